@@ -263,14 +263,16 @@ def test_reduces_to_undamped_peak_map():
     p_ = np.array([0.1, 1.0, 3.0])
     theta = np.arccos((1 - p_ / 4) / np.sqrt(1 + p_ / 2))
     expected = 0.01 / np.tanh(np.pi * np.log(1 + p_ / 2) / (4 * theta))
-    np.testing.assert_allclose(F.critical_initial_position_damped(p_, 0.01 * p_, 0.0), expected, rtol=1e-12)
+    np.testing.assert_allclose(F.critical_initial_position_damped(p_, 0.01 * p_, 0.0, method="peak_map"), expected,
+                               rtol=1e-12)
 
 
 def test_peak_map_expression_matches_numeric_layer():
     expr = ch5.derive_critical_position_damped()
     for p_, delta_ in ((0.5, 0.1), (2.0, 0.4), (3.5, 1.2)):
         symbolic = float(expr.subs({p: p_, psi: 0.01 * p_, delta: delta_}).evalf(30))
-        assert F.critical_initial_position_damped(p_, 0.01 * p_, delta_) == pytest.approx(symbolic, rel=1e-12)
+        assert F.critical_initial_position_damped(p_, 0.01 * p_, delta_, method="peak_map") == pytest.approx(
+            symbolic, rel=1e-12)
 
 
 @pytest.mark.parametrize("p_, fraction, tolerance", [
@@ -278,12 +280,116 @@ def test_peak_map_expression_matches_numeric_layer():
     (0.5, 0.5, 0.005), (1.0, 0.3, 0.005), (1.0, 0.85, 0.005), (2.0, 0.5, 0.005), (2.0, 0.9, 0.005),
     (3.0, 0.5, 0.015), (4.0, 0.3, 0.015),
 ])
-def test_critical_position_damped_against_simulation(p_, fraction, tolerance):
+def test_peak_map_damped_against_simulation(p_, fraction, tolerance):
+    delta_ = fraction * _delta_at_neimark_sacker(p_)
+    f0 = 0.01
+    predicted = F.critical_initial_position_damped(p_, f0 * p_, delta_, method="peak_map")
+    simulated = sampled_boundary(p_, f0 * p_, delta_, predicted)
+    assert abs(predicted / simulated - 1) < tolerance
+
+
+# the peak map's worst points for 2 < p <= 4 (+2.0 %, -2.9 %, -2.6 %) are among these
+@pytest.mark.parametrize("p_, fraction", [
+    (0.2, 0.7), (1.0, 0.85), (2.0, 0.0), (2.0, 0.9), (3.0, 0.5), (3.6, 0.85), (3.75, 0.95), (3.9, 0.75),
+    (3.9, 0.85), (4.0, 0.25), (4.0, 0.75),
+])
+def test_phase_resolved_against_simulation(p_, fraction):
     delta_ = fraction * _delta_at_neimark_sacker(p_)
     f0 = 0.01
     predicted = F.critical_initial_position_damped(p_, f0 * p_, delta_)
     simulated = sampled_boundary(p_, f0 * p_, delta_, predicted)
-    assert abs(predicted / simulated - 1) < tolerance
+    # issue goal: 0.5 % for p <= 2, 1.5 % above; measured: below 0.25 % everywhere for p <= 4
+    assert abs(predicted / simulated - 1) < 0.005
+
+
+# -- the phase-resolved peak map: its ingredients, three ways -----------------------------------
+def test_jump_factor_identities_are_derived():
+    at_one, at_zero = ch5.derive_jump_factor_at_samples()
+    assert at_one == 0 and at_zero == 0
+    total, fixed_point = ch5.derive_discounted_decrement_sum()
+    assert sp.simplify(total - fixed_point) == 0
+    assert ch5.derive_reversal_fraction_undamped() == sym("eta") or \
+        sp.simplify(ch5.derive_reversal_fraction_undamped() - sp.Symbol("eta", real=True)) == 0
+
+
+@pytest.mark.parametrize("p_, delta_", [(0.3, 0.0), (2.0, 0.05), (3.5, 1.0), (4.0, 0.9)])
+def test_left_eigenvector_and_partial_period_response(p_, delta_):
+    W = F.W_damped(p_, delta_, 1.0)
+    lam = np.linalg.eigvals(W)
+    lam = lam[np.argmax(lam.imag)]
+    gamma = complex(sp.N(ch5.derive_left_eigenvector().subs(
+        {sp.Symbol("W_11"): W[0, 0], sp.Symbol("W_21"): W[1, 0], sp.Symbol("lambda_b"): lam})))
+    row = np.array([1.0, gamma])
+    np.testing.assert_allclose(row @ W, lam * row, rtol=1e-12, atol=1e-14)
+    # a whole period of friction is w_b; the series and closed forms agree where both apply
+    np.testing.assert_allclose(F.partial_period_response(1.0, delta_) * 0.7 * np.array([1.0, 1.0]),
+                               F.w_damped(0.7, delta_, 1.0), rtol=1e-13)
+    sigma = np.linspace(0.0, 1.0, 7)
+    np.testing.assert_allclose(F.formula("partial_period_response_closed_form")(sigma, 0.09),
+                               F.formula("partial_period_response_series")(sigma, 0.09), rtol=1e-12, atol=1e-16)
+
+
+def test_reversal_fraction_matches_exact_simulator():
+    # a body moving left (v < 0) about the centre +f0 with the held force pushing right
+    for delta_ in (0.0, 0.4):
+        sys = fs.SampledOscillator(m=1.0, f_C=0.3, k_p=2.0, t_s=1.0, b=delta_)
+        f0 = sys.f0
+        x_j, v_j = -1.2, -0.9
+        traj = fs.simulate(sys, x_j, v_j, n_samples=1)
+        eta = v_j / (sys.p * (x_j - f0))
+        assert traj.reversal_times[0] == pytest.approx(F.reversal_fraction(delta_, eta), rel=1e-12)
+
+
+@pytest.mark.parametrize("p_, delta_", [(1.0, 0.0), (3.5, 1.0), (3.9, 1.26), (2.0, 0.3)])
+def test_jump_factor_against_one_simulated_period(p_, delta_):
+    """Exact period with a reversal: Z_{j+1} = λ^{1−φ} (R − 2 f0 e(φ)) about the new centre."""
+    W = F.W_damped(p_, delta_, 1.0)
+    lam = np.linalg.eigvals(W)
+    lam = lam[np.argmax(lam.imag)]
+    gamma = (lam - W[0, 0]) / W[1, 0]
+    theta, modulus = np.angle(lam), abs(lam)
+    f0, R = 1.0, 7.0
+    sys = fs.SampledOscillator(m=1.0, f_C=p_ * f0, k_p=p_, t_s=1.0, b=delta_)
+    for phase in (0.05, 0.3, 0.6, 0.95):
+        Z_j = R * modulus ** (-phase) * np.exp(1j * (np.pi - theta * phase))  # crosses at -R, j + phase
+        y_v = Z_j.imag / gamma.imag
+        y_x = Z_j.real - gamma.real * y_v
+        x_j = y_x + f0  # moving left (v < 0): centre +f0
+        traj = fs.simulate(sys, x_j, y_v, n_samples=1)
+        assert len(traj.reversal_times) == 1 and not traj.reversal_sticks[0]
+        Z_next = (traj.x[1] - (-f0)) + gamma * traj.v[1]  # about the new centre -f0
+        e = F.reversal_jump_factor(p_, delta_, phase)
+        expected = -(modulus * np.exp(1j * theta)) ** (1 - phase) * (R - 2 * f0 * e)  # mirrored back
+        assert Z_next == pytest.approx(expected, rel=1e-10)
+
+
+def test_jump_factor_limits():
+    for p_, delta_ in ((0.5, 0.0), (3.0, 0.8), (4.0, 0.0)):
+        assert F.reversal_jump_factor(p_, delta_, 0.0) == pytest.approx(1.0, abs=1e-12)
+        assert F.reversal_jump_factor(p_, delta_, 1.0) == pytest.approx(1.0, abs=1e-12)
+    # many samples per half cycle: the sub-sample effects vanish, e -> 1
+    e = F.reversal_jump_factor(1e-4, 0.0, np.linspace(0, 1, 11))
+    assert np.max(np.abs(e - 1)) < 1e-3
+
+
+def test_phase_resolved_limits():
+    # the special gain p = 4 (two samples per half cycle, reversals on sampling instants): 2 f0 exactly
+    assert F.critical_initial_position_damped(4.0, 4.0, 0.0) == pytest.approx(2.0, rel=1e-9)
+    # small p: reversals far apart in phase hardly matter, both estimates agree
+    small = np.array([0.002, 0.01])
+    np.testing.assert_allclose(F.critical_initial_position_damped(small, small, 0.0),
+                               F.critical_initial_position_damped(small, small, 0.0, method="peak_map"), rtol=2e-4)
+    # where the frictionless map is Schur stable every start stops
+    assert F.critical_initial_position_damped(0.5, 0.5, 0.4) == math.inf
+    # the Ch. 3 entry point is the same computation at delta = 0
+    assert F.critical_initial_position(3.0, 0.3, method="phase_resolved") == pytest.approx(
+        F.critical_initial_position_damped(3.0, 0.3, 0.0), rel=1e-14)
+    # scales with f0, vectorises like the scalar calls
+    p_ = np.array([1.0, 3.5, 3.9])
+    d_ = np.array([0.2, 0.9, 1.1])
+    vector = F.critical_initial_position_damped(p_, 0.02 * p_, d_)
+    scalars = [F.critical_initial_position_damped(a, 0.01 * a, b) * 2 for a, b in zip(p_, d_)]
+    np.testing.assert_allclose(vector, scalars, rtol=1e-12)
 
 
 def test_no_initial_position_diverges_when_frictionless_map_is_stable():

@@ -51,6 +51,8 @@ BAD = {
     "choice": ["bogus", 3],
     "positive_or_inf": [NAN, -INF, -1.0, 0.0, "abc"],
     "rtol": [0.0, -1e-9, 1.0, 2.0, NAN],
+    "unit": [NAN, INF, -0.1, 1.1],
+    "eta*delta>-1": [-2.0, -3.0, [-0.5, -2.0]],
 }
 
 
@@ -188,6 +190,13 @@ TABLE = [
     ("stability_limit_gain", F.stability_limit_gain, dict(delta=0.2), dict(delta="nonnegative")),
     ("critical_initial_position_damped", F.critical_initial_position_damped, dict(p=1.0, psi=0.01, delta=0.1),
      dict(p="positive", psi="nonnegative", delta="nonnegative+array:nonnegative", method="choice")),
+    ("partial_period_response", F.partial_period_response, dict(sigma=0.5, delta=0.2),
+     dict(sigma="unit+array:nonnegative", delta="nonnegative+array:nonnegative")),
+    ("reversal_fraction", F.reversal_fraction, dict(delta=0.2, eta=-0.5),
+     dict(delta="nonnegative+array:nonnegative", eta="finite+array:finite")),
+    ("reversal_fraction (no velocity zero)", F.reversal_fraction, dict(delta=0.5, eta=-0.5), dict(eta="eta*delta>-1")),
+    ("reversal_jump_factor", F.reversal_jump_factor, dict(p=2.0, delta=0.2, phase=0.3),
+     dict(p="positive", delta="nonnegative", phase="unit+array:nonnegative")),
     ("pd_stable", F.pd_stable, dict(p=0.5, d=1.0), dict(p="positive", d="nonnegative", delay="delay",
                                                         delta="nonnegative")),
 ]
@@ -278,5 +287,5 @@ def test_zero_friction_and_zero_damping_are_valid_and_give_the_frictionless_resu
 def test_every_generated_formula_has_a_table_entry():
     generated = {label.split(".", 1)[1] for label, *_ in _generated_formula_entries()}
     composites = {label for label, *_ in TABLE if hasattr(F, label)}
-    missing = set(F.names()) - generated - composites - {"CRITICAL_POSITION_METHODS"}
+    missing = set(F.names()) - generated - composites - {"CRITICAL_POSITION_METHODS", "PHASE_RESOLVED_MAX_TERMS"}
     assert not missing, f"public formulas without validation cases: {sorted(missing)}"

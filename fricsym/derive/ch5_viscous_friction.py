@@ -13,6 +13,11 @@ the dimensionless groups δ = b t_s/m, p = k_p t_s²/m, psi = f_C t_s²/m. From 
 * the combined effect of friction and damping: the peak-map critical initial position
   f0 (q_b + 1)/(q_b − 1), q_b = |λ_b|^{π/θ_b}, and its describing-function (passivity)
   variant;
+* the phase-resolved peak map: the exact effect of a reversal that falls inside a sampling
+  period (the partial-period friction response g(σ), the reversal fraction τ*/t_s, the
+  complex coordinate Z = y_x + γ y_v in which W_b is the multiplication by λ_b, and the
+  complex jump factor e(φ) with e(0) = e(1) = 1), from which the critical initial position
+  becomes a discounted sum of phase-resolved friction decrements;
 * PD control f_u = −k_p x_j − k_d v_j (d = k_d t_s/m) with viscous damping, with and without
   the unit delay: characteristic polynomials and their Schur (Jury) conditions.
 
@@ -26,7 +31,8 @@ from __future__ import annotations
 from functools import lru_cache
 
 import sympy as sp
-from sympy.codegen.cfunctions import expm1
+from sympy.codegen.cfunctions import expm1, log1p
+from sympy.functions.elementary.hyperbolic import HyperbolicFunction
 
 from .ch2_piecewise_map import read_off_period_map
 from .spec import Domain, FormulaSpec, sym
@@ -38,6 +44,9 @@ __all__ = [
     "derive_flip_gain_series", "derive_schur_margins", "derive_colgate_condition",
     "derive_boundary_crossing", "derive_peak_map_fixed_point", "derive_critical_position_damped",
     "derive_effective_viscous_damping", "derive_critical_position_damped_passivity",
+    "derive_partial_period_response", "derive_reversal_fraction", "derive_reversal_fraction_undamped",
+    "derive_left_eigenvector", "derive_reversal_jump_factor", "derive_jump_factor_at_samples",
+    "derive_discounted_decrement_sum",
     "derive_pd_characteristic_polynomial", "derive_pd_schur_margins", "accurate_form",
     "SERIES_ORDER", "FORMULAS",
 ]
@@ -52,6 +61,9 @@ q_b = sp.Symbol("q_b", positive=True)
 amplitude = sp.Symbol("A_n", positive=True)
 m, b, f_C, k_p, k_d, t_s = (sym(n) for n in ("m", "b", "f_C", "k_p", "k_d", "t_s"))
 p, psi, delta, d, f0, omega, A = (sym(n) for n in ("p", "psi", "delta", "d", "f0", "omega", "A"))
+sigma, eta = sp.Symbol("sigma", nonnegative=True), sp.Symbol("eta", real=True)
+gamma, lam_b = sp.symbols("gamma lambda_b")  # complex: coordinate weight and eigenvalue of W_b
+phase = sp.Symbol("phi", nonnegative=True)  # where in the period the crossing falls, 0 <= phi <= 1
 
 #: order (exclusive, in δ) of the small-δ polynomials; enough for double precision below δ = 0.1
 SERIES_ORDER = 12
@@ -176,7 +188,10 @@ def _series(expr, order=SERIES_ORDER):
         k = sp.simplify(e.args[0] / delta)
         return sum((k * delta) ** n / sp.factorial(n) for n in range(order + extra))
 
-    polynomial_form = expr.rewrite(sp.exp).replace(lambda e: isinstance(e, sp.exp), truncated_exp)
+    # only hyperbolic functions are rewritten: ``rewrite(exp)`` of the whole expression would
+    # also turn a bare 1/δ into exp(−log δ)
+    exponential_form = expr.replace(lambda e: isinstance(e, HyperbolicFunction), lambda e: e.rewrite(sp.exp))
+    polynomial_form = exponential_form.replace(lambda e: isinstance(e, sp.exp), truncated_exp)
     numerator, denominator = (sp.Poly(sp.expand(part), delta) for part in sp.fraction(sp.together(polynomial_form)))
     low_num = min(mon[0] for mon in numerator.monoms())
     low_den = min(mon[0] for mon in denominator.monoms())
@@ -272,6 +287,130 @@ def derive_critical_position_damped_passivity():
 
 
 @lru_cache(maxsize=None)
+def derive_partial_period_response():
+    """g(σ): the state after σ t_s of a constant force m a from rest, per a t_s² and a t_s.
+
+    From the piece solution (``dsolve``) with x_j = v_j = 0: g = [(δσ − 1 + e^{−δσ})/δ²,
+    (1 − e^{−δσ})/δ]. With the force applied over the *last* σ t_s of a period it is the
+    response at the sampling instant t_{j+1}; σ = 1 gives w_b/psi (friction over a whole
+    period). A reversal at t_j + τ* switches the friction force by 2 s f_C for the rest of
+    the period: its effect on z_{j+1} is 2 s psi g(1 − τ*/t_s) (units (t_s², t_s)).
+    """
+    accel = sp.Symbol("a", positive=True)
+    x_piece = derive_piece_solution().subs({x_j: 0, v_j: 0, s: 0, f_u: m * accel})
+    x_end = x_piece.subs(tau, sigma * t_s)
+    v_end = x_piece.diff(tau).subs(tau, sigma * t_s)
+    g = sp.Matrix([x_end / (accel * t_s**2), v_end / (accel * t_s)])
+    return g.subs(_GROUPS).applyfunc(lambda e: sp.simplify(sp.powsimp(sp.expand(e))))
+
+
+@lru_cache(maxsize=None)
+def derive_reversal_fraction():
+    """τ*/t_s = ln(1 + δη)/δ, η = v_j t_s/(p y_j), from ``derive_reversal_time``.
+
+    In coordinates about the current centre (y = x − c_s, c_s = (−s f0, 0)) the held force
+    minus friction is f_u − s f_C = −k_p y_j (because f_C = k_p f0), so the reversal time
+    depends on the direction of (y_j, v_j) only — not on the amplitude and not on s.
+    """
+    y = sp.Symbol("y", real=True, nonzero=True)
+    centred = {f_u: s * f_C - k_p * y, v_j: eta * p * y / t_s}
+    fraction = (derive_reversal_time().subs(centred) / t_s).subs(_GROUPS)
+    fraction = sp.simplify(sp.expand_log(sp.simplify(fraction), force=True))
+    return sp.simplify(fraction)
+
+
+@lru_cache(maxsize=None)
+def derive_reversal_fraction_undamped():
+    """lim_{δ→0} τ*/t_s = η (the undamped reversal time −v_j/(f_u − s f_C) of §2.3)."""
+    return sp.limit(derive_reversal_fraction(), delta, 0)
+
+
+def _reversal_fraction_accurate():
+    """ln(1 + δη)/δ written with log1p: no loss of digits for small δη."""
+    accurate = derive_reversal_fraction().replace(
+        lambda e: isinstance(e, sp.log), lambda e: log1p(sp.simplify(e.args[0] - 1)))
+    return accurate.subs(eta, sym("eta"))  # the spec's symbol, once the algebra (η real) is done
+
+
+@lru_cache(maxsize=None)
+def derive_left_eigenvector():
+    """γ with (1, γ) W_b = λ_b (1, γ): the coordinate Z = y_x + γ y_v of the sampled spiral.
+
+    Between reversals Z_{j+1} = λ_b Z_j exactly; |Z| is the invariant radius (|Z| = |x| on
+    the axis v = 0, where Z is real). Solved from the first component for a generic 2×2
+    matrix: γ = (λ_b − W_11)/W_21; the second component then holds because λ_b is an
+    eigenvalue (checked here).
+    """
+    w11, w12, w21, w22 = sp.symbols("W_11 W_12 W_21 W_22")
+    W = sp.Matrix([[w11, w12], [w21, w22]])
+    row = sp.Matrix([[1, gamma]]) * W - lam_b * sp.Matrix([[1, gamma]])
+    solution = sp.solve(row[0], gamma)
+    assert len(solution) == 1
+    residual = sp.numer(sp.together(row[1].subs(gamma, solution[0])))
+    characteristic = sp.expand((lam_b * sp.eye(2) - W).det())
+    assert sp.simplify(sp.rem(sp.expand(residual), characteristic, lam_b)) == 0
+    return solution[0]
+
+
+@lru_cache(maxsize=None)
+def derive_reversal_jump_factor():
+    """(K(σ), e(φ)): the exact jump of Z at a reversal inside a period, f0 = 1.
+
+    If the body reverses at t_j + τ* (friction switches from −s f_C to +s f_C), then
+    relative to the *new* centre z_{j+1} − c_{−s} = W_b y_j − 2 s (f0 e1 − psi g(1 − τ*/t_s)),
+    i.e. Z_{j+1} = λ_b Z_j − 2 s f0 K(1 − τ*/t_s), K(σ) = 1 − p (g_x(σ) + γ g_v(σ)) (t_s = 1).
+    The continuous picture that the peak map assumes — the spiral λ_b^τ Z_j crosses the
+    axis (Z real, v = 0) at j + φ and the centre jumps by 2 f0 there — gives instead
+    2 s f0 λ_b^{1−φ}. Their ratio e(φ) = K(1 − τ*/t_s)/λ_b^{1−φ} is the complex jump factor:
+    the exact jump at the crossing is 2 f0 e(φ); the peak map takes e ≡ 1.
+    Returns expressions in p, δ, γ, λ_b, σ and, for e, φ and the reversal fraction symbol
+    ``tau_frac``.
+    """
+    g = derive_partial_period_response()
+    K = 1 - p * (g[0] + gamma * g[1])
+    tau_frac = sp.Symbol("tau_frac", nonnegative=True)
+    return K, K.subs(sigma, 1 - tau_frac) / lam_b ** (1 - phase)
+
+
+@lru_cache(maxsize=None)
+def derive_jump_factor_at_samples():
+    """K(1) − λ_b = 0 and K(0) = 1: e(0) = e(1) = 1, the peak map is exact when the reversals
+    fall on sampling instants (§3.3.2, here with damping).
+
+    K(1) = 1 − p g_x(1) − p γ g_v(1) with γ = (λ_b − W_11)/W_21 and the derived entries
+    W_11 = 1 − p g_x(1), W_21 = −p g_v(1) of W_b (t_s = 1): the identity holds for every λ_b.
+    Returns the two simplified differences (both 0).
+    """
+    K, _ = derive_reversal_jump_factor()
+    W_b, _ = derive_damped_map()
+    W_unit = W_b.subs(t_s, 1)
+    gamma_b = derive_left_eigenvector().subs({sp.Symbol("W_11"): W_unit[0, 0], sp.Symbol("W_21"): W_unit[1, 0]})
+    at_one = sp.simplify((K.subs(sigma, 1).subs(gamma, gamma_b) - lam_b).rewrite(sp.exp))
+    at_zero = sp.simplify(K.subs(sigma, 0) - 1)
+    return at_one, at_zero
+
+
+@lru_cache(maxsize=None)
+def derive_discounted_decrement_sum():
+    """x0_crit = f0 + 2 f0 Σ_{n≥1} D_n q_b^{−n}, and its value f0 (q_b + 1)/(q_b − 1) for D ≡ 1.
+
+    The radius about the current centre just before reversal n, R_n, obeys
+    R_{n+1} = q_b (R_n − 2 f0 D_n) (D_n the decrement at reversal n, in units of 2 f0) with
+    R_1 = q_b (x0 − f0) for a start at rest; R_N q_b^{−N} = x0 − f0 − 2 f0 Σ_{n<N} D_n q_b^{−n}
+    stays bounded iff x0 − f0 = 2 f0 Σ_{n≥1} D_n q_b^{−n}. With D ≡ 1 this is the peak map's
+    fixed point (checked here with ``summation``). Returns (the sum for D ≡ 1, the peak-map
+    fixed point).
+    """
+    n = sp.Symbol("n", integer=True, positive=True)
+    excess = sp.Symbol("r", positive=True)  # q_b = 1 + r > 1
+    total = f0 + sp.summation(2 * f0 * (1 + excess) ** (-n), (n, 1, sp.oo))
+    total = sp.simplify(total.subs(excess, q_b - 1))
+    fixed_point = derive_peak_map_fixed_point()
+    assert sp.simplify(total - fixed_point) == 0
+    return total, fixed_point
+
+
+@lru_cache(maxsize=None)
 def derive_pd_characteristic_polynomial(delay: int = 0):
     """Characteristic polynomial in λ of PD control f_u = −k_p x_{j−delay} − k_d v_{j−delay}.
 
@@ -364,6 +503,18 @@ def _pd_margins_delayed():
     return accurate_form(derive_pd_schur_margins(1))
 
 
+def _g_closed():
+    """g(σ) through X = expm1(−δσ): 1 − e^{−δσ} without cancellation."""
+    X = sp.Symbol("X")
+    g = derive_partial_period_response().applyfunc(lambda e: e.subs(sp.exp(-delta * sigma), 1 + X))
+    g = g.applyfunc(lambda e: sp.factor(sp.simplify(e), X)).subs(X, expm1(-delta * sigma))
+    return g.subs(sigma, sym("sigma"))
+
+
+def _g_series():
+    return _series_matrix(derive_partial_period_response()).subs(sigma, sym("sigma"))
+
+
 _SMALL = {"delta": Domain("nonnegative")}
 _FRICTION = {"psi": Domain("nonnegative")}
 
@@ -424,6 +575,26 @@ FORMULAS = (
                     "use critical_initial_position_damped(..., method='passivity')",
         result="x0_crit [m (rad)]", latex_name=r"x_{0,\mathrm{crit}}^{\mathrm{DF}}",
         domains={**_FRICTION, "delta": Domain("nonnegative")},
+    ),
+    FormulaSpec(
+        name="partial_period_response_closed_form", build=_g_closed, args=("sigma", "delta"),
+        equation="derived here for §5.2",
+        description="g(sigma): state after sigma t_s of a unit force per mass from rest, in (t_s^2, t_s) "
+                    "(closed form; use partial_period_response)",
+        result="g [1]", latex_name=r"\mathbf{g}", domains={"sigma": Domain("nonnegative")},
+    ),
+    FormulaSpec(
+        name="partial_period_response_series", build=_g_series, args=("sigma", "delta"),
+        equation="derived here for §5.2",
+        description=f"Taylor polynomial of g(sigma) in delta to order {SERIES_ORDER - 1} (accurate for delta < 0.1)",
+        result="g [1]", latex_name=r"\mathbf{g}", domains={"sigma": Domain("nonnegative"), **_SMALL},
+    ),
+    FormulaSpec(
+        name="reversal_fraction_damped", build=_reversal_fraction_accurate, args=("delta", "eta"),
+        equation="derived here for §5.2",
+        description="tau*/t_s = ln(1 + delta eta)/delta: where in the period the velocity vanishes, "
+                    "eta = v_j t_s/(p y_j) about the current centre (use reversal_fraction, which covers delta = 0)",
+        result="tau*/t_s [1]", latex_name=r"\tau^*/t_s", domains={"eta": Domain("finite")},
     ),
     FormulaSpec(
         name="pd_schur_margins", build=_pd_margins, args=("p", "d", "delta"),

@@ -46,6 +46,8 @@ _TABLE = {
     "zeta": ("damping ratio", "1", r"\zeta"),
     "phi0": ("initial position (peak amplitude at rest)", "m (rad)", r"\varphi_0"),
     "t": ("time", "s", "t"),
+    "sigma": ("fraction of a sampling period (0 <= sigma <= 1)", "1", r"\sigma"),
+    "eta": ("ratio v_j t_s/(p y_j) at the start of a period, y_j = x_j minus the current centre", "1", r"\eta"),
     # DC motor (§2.1)
     "R": ("armature resistance", "Ohm", "R"),
     "L": ("armature inductance", "H", "L"),

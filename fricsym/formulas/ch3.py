@@ -44,7 +44,10 @@ def critical_initial_position(p, psi, method="peak_map"):
         ``"peak_map"``: the unstable limit cycle f0 (q + 1)/(q − 1) of the peak map
         A_{n+1} = q (A_n − f0) − f0, q = (1 + p/2)^{π/(2θ)} (derived here for §3.3);
         ``"dominant_frequency"``: the passivity bound at ω = θ/t_s, 8 f0/(π θ);
-        ``"passivity"``: the passivity bound at ω = ω_n, 8 f0/(π √p) (§3.2.2).
+        ``"passivity"``: the passivity bound at ω = ω_n, 8 f0/(π √p) (§3.2.2);
+        ``"phase_resolved"``: the peak recursion with each reversal's friction decrement
+        resolved in where it falls inside its sampling period (derived here for §5.2, the
+        δ = 0 case of ``critical_initial_position_damped``).
 
     Returns
     -------
@@ -64,9 +67,16 @@ def critical_initial_position(p, psi, method="peak_map"):
     gains p_N (p = 4: N = 2);
     for p > 4 it drifts (+3.8 % at p = 6) and for p >= 10 the set of stopping x0 is no
     longer an interval. The two passivity estimates are low by 0.7 % / 1.8 % at p = 0.1
-    and by 6 % / 15 % at p = 1.
+    and by 6 % / 15 % at p = 1. ``phase_resolved`` is within 0.05 % for p <= 4 (measured
+    in the Chapter 5 notebook) but also drifts for p > 4 (−2.9 % at p = 5, +9 % at p = 10).
     """
-    V.check_choice("method", method, tuple(CRITICAL_POSITION_METHODS))
+    V.check_choice("method", method, tuple(CRITICAL_POSITION_METHODS) + ("phase_resolved",))
+    if method == "phase_resolved":
+        from .ch5 import critical_initial_position_damped
+
+        V.check_open_interval("p", p, 0.0, 16.0)
+        V.check_positive("psi", psi)
+        return critical_initial_position_damped(p, psi, 0.0, method="phase_resolved")
     return _formula(CRITICAL_POSITION_METHODS[method])(p, psi)
 
 

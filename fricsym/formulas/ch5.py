@@ -7,8 +7,10 @@ Composites of the formulas generated from :mod:`fricsym.derive.ch5_viscous_frict
   (each branch only on its own entries — no ``numpy.select``), so they keep full double
   precision as δ → 0, where δ − 1 + e^{−δ} and e^δ − 1 − δ cancel;
 * :func:`stability_limit_gain` — the binding frictionless boundary min(p_NS, p_flip);
-* :func:`critical_initial_position_damped` — the peak-map (or passivity) critical initial
-  position with viscous damping;
+* :func:`partial_period_response`, :func:`reversal_fraction`, :func:`reversal_jump_factor` —
+  the exact effect of a reversal inside a sampling period;
+* :func:`critical_initial_position_damped` — the critical initial position with viscous
+  damping: phase-resolved peak map (default), peak map, or passivity estimate;
 * :func:`pd_stable` — PD control with viscous damping, with or without the unit delay.
 """
 from __future__ import annotations
@@ -19,11 +21,18 @@ from .. import _validation as V
 
 __all__ = [
     "W_damped", "w_damped", "neimark_sacker_gain", "flip_gain", "stability_limit_gain",
-    "critical_initial_position_damped", "pd_stable",
+    "partial_period_response", "reversal_fraction", "reversal_jump_factor",
+    "critical_initial_position_damped", "pd_stable", "PHASE_RESOLVED_MAX_TERMS",
 ]
 
 #: below this δ the derived polynomials replace the closed forms (both exact to ~1e-14 there)
 SMALL_DELTA = 0.1
+
+#: terms of the discounted decrement sum before the tail is summed with the mean decrement
+PHASE_RESOLVED_MAX_TERMS = 4000
+
+#: the sum stops once the discount q_b^{-n} of every entry is below this
+_DISCOUNT_TOLERANCE = 1e-12
 
 
 def _formula(name):
@@ -163,35 +172,224 @@ def stability_limit_gain(delta):
     return float(out) if np.ndim(out) == 0 else out
 
 
-def _damped_peak_map(p, psi, delta):
-    W = W_damped(p, delta, 1.0)  # eigenvalues do not depend on t_s
-    trace = W[..., 0, 0] + W[..., 1, 1]
-    det = W[..., 0, 0] * W[..., 1, 1] - W[..., 0, 1] * W[..., 1, 0]
-    schur_stable = (det < 1) & (1 + trace + det > 0)
-    complex_pair = trace**2 < 4 * det
-    growing = complex_pair & (det > 1)
-    bad = ~(schur_stable | growing | (complex_pair & (det <= 1)))
+def partial_period_response(sigma, delta):
+    """g(σ): state after σ t_s of a unit force per unit mass from rest, with viscous damping.
+
+    Derived here for §5.2 (``derive_partial_period_response``):
+    g = [(δσ − 1 + e^{−δσ})/δ², (1 − e^{−δσ})/δ] in units (t_s², t_s); σ = 1 gives w_b/psi,
+    δ = 0 gives (σ²/2, σ). A reversal at t_j + τ* changes z_{j+1} by 2 s psi g(1 − τ*/t_s).
+
+    Parameters
+    ----------
+    sigma : float or array_like
+        Fraction of the sampling period [1]; 0 <= sigma <= 1.
+    delta : float or array_like
+        Dimensionless damping b t_s/m [1]; 0 <= delta.
+
+    Returns
+    -------
+    g : ndarray, shape (..., 2)
+        [1] (position per a t_s², velocity per a t_s).
+    """
+    sigma = V.check_nonnegative("sigma", sigma)
+    if np.any(np.asarray(sigma) > 1):
+        raise ValueError("sigma must satisfy 0 <= sigma <= 1 (a fraction of one sampling period)")
+    delta = V.check_nonnegative("delta", delta)
+    return _split(delta, lambda dl, sg: _formula("partial_period_response_closed_form")(sg, dl),
+                  lambda dl, sg: _formula("partial_period_response_series")(sg, dl), sigma, trailing=(2,))
+
+
+def reversal_fraction(delta, eta):
+    """τ*/t_s = ln(1 + δη)/δ (η for δ = 0): where in the period the velocity vanishes.
+
+    Derived here for §5.2 (``derive_reversal_fraction``) from the closed-form reversal time
+    of the damped piece: about the current centre the held force minus friction is −k_p y_j,
+    so τ* depends only on η = v_j t_s/(p y_j) (y_j = x_j − c_s). A reversal falls inside the
+    period iff 0 < τ*/t_s <= 1 (η < 0, moving against the force).
+
+    Parameters
+    ----------
+    delta : float or array_like
+        Dimensionless damping b t_s/m [1]; 0 <= delta.
+    eta : float or array_like
+        v_j t_s/(p y_j) [1], finite; with δ > 0 it needs 1 + δη > 0 (otherwise the velocity
+        never vanishes: the held force cannot overcome the damped motion).
+
+    Returns
+    -------
+    fraction : float or ndarray
+        τ*/t_s [1].
+    """
+    delta = V.check_nonnegative("delta", delta)
+    eta = V.check_finite("eta", eta)
+    delta_, eta_ = np.broadcast_arrays(np.asarray(delta, float), np.asarray(eta, float))
+    if np.any(1 + delta_ * eta_ <= 0):
+        raise ValueError("eta must satisfy 1 + delta*eta > 0: otherwise the velocity never vanishes")
+    out = np.array(eta_, dtype=float)
+    damped = delta_ > 0
+    if np.any(damped):
+        out[damped] = _formula("reversal_fraction_damped")(delta_[damped], eta_[damped])
+    return float(out) if out.ndim == 0 else out
+
+
+class _Spiral:
+    """Eigen-structure of W_b (t_s = 1): λ_b = |λ_b| e^{iθ_b}, Z = y_x + γ y_v (derived γ)."""
+
+    def __init__(self, p, delta):
+        W = W_damped(p, delta, 1.0)  # eigenvalues do not depend on t_s
+        self.p, self.delta = np.asarray(p, float), np.asarray(delta, float)
+        self.trace = W[..., 0, 0] + W[..., 1, 1]
+        self.det = W[..., 0, 0] * W[..., 1, 1] - W[..., 0, 1] * W[..., 1, 0]
+        self.complex_pair = self.trace**2 < 4 * self.det
+        with np.errstate(invalid="ignore"):
+            self.lam = self.trace / 2 + 1j * np.sqrt(self.det - self.trace**2 / 4)
+            self.gamma = (self.lam - W[..., 0, 0]) / W[..., 1, 0]  # derive_left_eigenvector
+            self.modulus = np.sqrt(self.det)
+            self.theta = np.arccos(np.clip(self.trace / (2 * self.modulus), -1.0, 1.0))
+
+    def jump_factor(self, phase):
+        """e(φ) = K(1 − τ*/t_s)/λ_b^{1−φ} for a crossing of the axis v = 0 at j + φ."""
+        # the sample before the crossing, on the unit circle of Z, turned back by θ φ
+        Z_j = np.exp(1j * (np.pi - self.theta * phase))
+        y_v = Z_j.imag / self.gamma.imag
+        y_x = Z_j.real - self.gamma.real * y_v
+        eta = y_v / (self.p * y_x)
+        ok = (y_x != 0) & (1 + self.delta * eta > 0)
+        if not np.all(ok):
+            raise ValueError("reversal_jump_factor: no velocity zero in the period of the crossing "
+                             "(outside the validity range of the phase-resolved peak map)")
+        fraction = reversal_fraction(self.delta, eta)
+        fraction = np.clip(fraction, 0.0, 1.0)  # rounding at the period ends (φ = 0 or 1)
+        g = partial_period_response(1.0 - fraction, self.delta)
+        K = 1 - self.p * (g[..., 0] + self.gamma * g[..., 1])
+        return K / (self.modulus ** (1 - phase) * np.exp(1j * self.theta * (1 - phase)))
+
+
+def reversal_jump_factor(p, delta, phase):
+    """Complex jump factor e(φ) of a reversal inside a sampling period (derived here for §5.2).
+
+    In Z = y_x + γ y_v (``derive_left_eigenvector``: (1, γ) W_b = λ_b (1, γ)) the frictionless
+    sampled motion about the current centre is Z_{j+1} = λ_b Z_j, and v = 0 iff Z is real.
+    If the spiral λ_b^τ Z_j crosses the axis at j + φ, the body reverses at t_j + τ* (exactly,
+    :func:`reversal_fraction`) and the jump of Z at the crossing is 2 f0 e(φ) with
+    e(φ) = K(1 − τ*/t_s)/λ_b^{1−φ}, K(σ) = 1 − p (g_x(σ) + γ g_v(σ))
+    (``derive_reversal_jump_factor``). The peak map of §3.3/§5.2 takes e ≡ 1; exactly
+    e(0) = e(1) = 1 (``derive_jump_factor_at_samples``).
+
+    Parameters
+    ----------
+    p : float or array_like
+        Dimensionless gain k_p t_s²/m [1]; 0 < p, with complex eigenvalues of W_b.
+    delta : float or array_like
+        Dimensionless damping b t_s/m [1]; 0 <= delta.
+    phase : float or array_like
+        φ [1], where in the period the crossing falls; 0 <= phase <= 1.
+
+    Returns
+    -------
+    e : complex or ndarray of complex
+        [1].
+    """
+    p = V.check_positive("p", p)
+    delta = V.check_nonnegative("delta", delta)
+    phase = V.check_nonnegative("phase", phase)
+    if np.any(np.asarray(phase) > 1):
+        raise ValueError("phase must satisfy 0 <= phase <= 1 (a fraction of one sampling period)")
+    p_, delta_, phase_ = np.broadcast_arrays(np.asarray(p, float), np.asarray(delta, float),
+                                             np.asarray(phase, float))
+    spiral = _Spiral(p_, delta_)
+    if not np.all(spiral.complex_pair):
+        raise ValueError("reversal_jump_factor: W_b has real eigenvalues for some (p, delta) "
+                         "(no oscillation; valid: p < flip_gain(delta) and det W_b > tr(W_b)^2/4)")
+    out = spiral.jump_factor(phase_)
+    return complex(out) if out.ndim == 0 else out
+
+
+def _classify(spiral, p, delta):
+    schur_stable = (spiral.det < 1) & (1 + spiral.trace + spiral.det > 0)
+    growing = spiral.complex_pair & (spiral.det > 1)
+    bad = ~(schur_stable | growing | (spiral.complex_pair & (spiral.det <= 1)))
     if np.any(bad):
         i = np.flatnonzero(np.ravel(bad))[0]
         pv, dv = np.broadcast_to(p, bad.shape).ravel()[i], np.broadcast_to(delta, bad.shape).ravel()[i]
         raise ValueError("critical_initial_position_damped: W_b has real eigenvalues outside the unit "
                          f"circle for p={pv!r}, delta={dv!r} (no oscillation to which the peak map applies; "
                          "valid: p < flip_gain(delta), and p < 16 for delta = 0)")
+    return growing
+
+
+def _phase_resolved(p, psi, delta):
+    """x0_crit = f0 (1 + 2 Σ_{n≥1} D_n q_b^{−n}) with the phase-resolved decrements D_n.
+
+    ``derive_discounted_decrement_sum``: the radius before reversal n obeys
+    R_{n+1} = q_b (R_n − 2 f0 D_n) and stays bounded iff x0 − f0 = 2 f0 Σ D_n q_b^{−n}. The
+    exact jump R_n − 2 f0 e(φ_n) turns the spiral by α_n = arg(R_n − 2 f0 e) and so moves
+    the next crossing by −α_n/θ_b samples; both effects are evaluated on the peak map's
+    fixed radius R* = 2 q_b f0/(q_b − 1) (first order in the deviation of R_n from it):
+    D_n = [R* − |R* − 2 f0 e(φ_n)| |λ_b|^{−α_n/θ_b}]/(2 f0),
+    φ_{n+1} = frac(φ_n + (π − α_n)/θ_b), φ_1 = frac(π/θ_b) for a start at rest at a sample.
+    """
+    spiral = _Spiral(p, delta)
+    growing = _classify(spiral, p, delta)
+    out = np.full(np.shape(spiral.det), np.inf)
+    if not np.any(growing):
+        return out
+    sub = _Spiral(p[growing], delta[growing])
+    q = sub.det ** (np.pi / (2 * sub.theta))  # |λ_b|^{π/θ_b}
+    r_star = 2 * q / (q - 1)  # in units of f0
+    phase = np.mod(np.pi / sub.theta, 1.0)
+    total = np.zeros_like(q)
+    decrement_sum = np.zeros_like(q)
+    discount = np.ones_like(q)
+    log_modulus = np.log(sub.modulus)
+    n_terms = 0
+    for n_terms in range(1, PHASE_RESOLVED_MAX_TERMS + 1):
+        discount = discount / q
+        e = sub.jump_factor(phase)
+        after = r_star - 2 * e
+        alpha = np.angle(after)
+        decrement = (r_star - np.abs(after) * np.exp(-alpha / sub.theta * log_modulus)) / 2
+        total += 2 * decrement * discount
+        decrement_sum += decrement
+        phase = np.mod(phase + (np.pi - alpha) / sub.theta, 1.0)
+        if np.all(discount < _DISCOUNT_TOLERANCE):
+            break
+    # tail Σ_{n > N} q^{-n} = q^{-N}/(q − 1), summed with the mean decrement (equidistributed phases)
+    total += 2 * (decrement_sum / n_terms) * discount / (q - 1)
+    f0 = np.asarray(psi, float)[growing] / p[growing]
+    out[growing] = f0 * (1 + total)
+    return out
+
+
+def _damped_peak_map(p, psi, delta):
+    spiral = _Spiral(p, delta)
+    growing = _classify(spiral, p, delta)
     f0 = np.asarray(psi / p, dtype=float)
-    out = np.full(np.shape(det), np.inf)
+    out = np.full(np.shape(spiral.det), np.inf)
     with np.errstate(invalid="ignore", divide="ignore"):
-        theta = np.arccos(np.clip(trace / (2 * np.sqrt(det)), -1.0, 1.0))
-        half_log_q = np.pi * np.log(det) / (4 * theta)  # ln q_b / 2, q_b = det^{π/(2θ)}
+        half_log_q = np.pi * np.log(spiral.det) / (4 * spiral.theta)  # ln q_b / 2, q_b = det^{π/(2θ)}
     out[growing] = np.broadcast_to(f0, out.shape)[growing] / np.tanh(half_log_q[growing])
     return out
 
 
-def critical_initial_position_damped(p, psi, delta, method="peak_map"):
+def critical_initial_position_damped(p, psi, delta, method="phase_resolved"):
     """Critical initial position x0_crit (v0 = 0) of sampled P control with viscous damping.
 
-    Derived here for §5.2. ``method="peak_map"``: x0_crit = f0 (q_b + 1)/(q_b − 1) with
-    q_b = |λ_b|^{π/θ_b} from the complex eigenvalues λ_b = |λ_b| e^{±iθ_b} of W_b and
-    f0 = psi/p. Below it the motion stops in finite time, above it grows without bound.
+    Derived here for §5.2. Below x0_crit the motion stops in finite time, above it grows
+    without bound. Three estimates, all from the complex eigenvalues λ_b = |λ_b| e^{±iθ_b}
+    of W_b (f0 = psi/p, q_b = |λ_b|^{π/θ_b}):
+
+    ``method="phase_resolved"`` (default): x0_crit = f0 (1 + 2 Σ_{n≥1} D_n q_b^{−n}), the
+    bounded solution of the peak recursion R_{n+1} = q_b (R_n − 2 f0 D_n) with the friction
+    decrement D_n of each reversal resolved in the phase φ_n at which it falls inside its
+    sampling period (complex jump factor e(φ), :func:`reversal_jump_factor`; D_n and the
+    phase shift evaluated on the peak map's radius). ``derive_discounted_decrement_sum``
+    shows that D ≡ 1 gives back the peak map.
+
+    ``method="peak_map"``: f0 (q_b + 1)/(q_b − 1), the fixed point of
+    A_{n+1} = q_b (A_n − f0) − f0 (reversals treated as if they fell on the continuous
+    spiral's crossing of v = 0; ``derive_critical_position_damped``).
+
     ``method="passivity"``: the describing-function estimate 8 f0/(π √p (1 − 2δ/p)) from
     b + 4 f_C/(π ω_n A) = k_p t_s/2.
 
@@ -206,7 +404,7 @@ def critical_initial_position_damped(p, psi, delta, method="peak_map"):
         Dimensionless friction f_C t_s²/m [m (rad)]; 0 <= psi.
     delta : float or array_like
         Dimensionless damping b t_s/m [1]; 0 <= delta.
-    method : {"peak_map", "passivity"}
+    method : {"phase_resolved", "peak_map", "passivity"}
 
     Returns
     -------
@@ -216,24 +414,31 @@ def critical_initial_position_damped(p, psi, delta, method="peak_map"):
     Raises
     ------
     ValueError
-        For bad arguments, and (``peak_map``) where W_b has real eigenvalues outside the
-        unit circle (p beyond the flip boundary): no oscillation, the formula does not apply.
+        For bad arguments, and (``phase_resolved``, ``peak_map``) where W_b has real
+        eigenvalues outside the unit circle (p beyond the flip boundary): no oscillation,
+        the formula does not apply.
 
     Notes
     -----
-    Accuracy of ``peak_map`` against the true boundary on the exact sampled simulation
-    (measured over delta = 0 ... 0.9 delta_NS(p), Chapter 5 notebook): within 0.2 % for
-    p <= 2 and 1.5 % for 2 < p <= 3.25 wherever det W_b > 1, but up to +1.9 % at p = 3.5 and
-    -2.6 % at p = 4 (delta = 0.75 delta_NS): damping moves the dominant angle away from the
-    special values where the peak map is exact. Use ``fs.analysis.critical_initial_position``
-    above p = 3.
+    Accuracy against the true boundary on the exact sampled simulation
+    (``fs.analysis.critical_initial_position``), measured over δ = 0 … 0.9 δ_NS(p) in the
+    Chapter 5 notebook: ``phase_resolved`` within 0.01 % for p <= 2 and 0.21 % for
+    2 < p <= 4 (worst at p = 4, δ = 0.25 δ_NS); ``peak_map`` within 0.19 % for p <= 2 but
+    up to +2.03 % (p = 3.6) and −2.89 % (p = 3.9) between 3.5 and 4, where damping moves
+    θ_b off the special value π/2 at which reversals fall on sampling instants and the
+    reversal phases lock or drift slowly. For p > 4 both drift (``phase_resolved`` at
+    δ = 0: −2.9 % at p = 5, +9 % at p = 10): use the simulated boundary there.
+    The cost of ``phase_resolved`` grows like 1/ln q_b terms (capped at
+    ``PHASE_RESOLVED_MAX_TERMS``, then the tail is summed with the mean decrement).
     """
-    V.check_choice("method", method, ("peak_map", "passivity"))
+    V.check_choice("method", method, ("phase_resolved", "peak_map", "passivity"))
     p = V.check_positive("p", p)
     psi = V.check_nonnegative("psi", psi)
     delta = V.check_nonnegative("delta", delta)
     p_, psi_, delta_ = np.broadcast_arrays(np.asarray(p, float), np.asarray(psi, float), np.asarray(delta, float))
-    if method == "peak_map":
+    if method == "phase_resolved":
+        out = _phase_resolved(p_, psi_, delta_)
+    elif method == "peak_map":
         out = _damped_peak_map(p_, psi_, delta_)
     else:
         out = np.full(p_.shape, np.inf)
