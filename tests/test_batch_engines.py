@@ -5,6 +5,7 @@ delay 0/1, damping b, stiffness k, derivative gain k_d and p from 1e-4 to 15.9, 
 runs that stop, stop exactly on a sampling instant, or diverge. numba compiles once
 per process (and is loaded from its on-disk cache afterwards). No wall-clock asserts.
 """
+import math
 import subprocess
 import sys as _sys
 
@@ -25,10 +26,10 @@ RTOL = 1e-12
 def _expected(sys, traj, bound):
     """What simulate_batch must return for one run: (x, v, stop, diverge, x_scale, v_scale).
 
-    The run is frozen at the first sample k >= 1 whose max(|x_k|, |v_k|/omega_n) exceeds
+    The run is frozen at the first sample k >= 1 whose max(|x_k|, |v_k|/omega_loop) exceeds
     the bound (non-finite included); otherwise it ends as the scalar trajectory does.
     """
-    amplitude = np.maximum(np.abs(traj.x), np.abs(traj.v) / sys.omega_n)
+    amplitude = np.maximum(np.abs(traj.x), np.abs(traj.v) / sys.omega_loop)
     over = np.flatnonzero(~(amplitude[1:] <= bound)) + 1
     if over.size:
         k = int(over[0])
@@ -46,7 +47,7 @@ def _assert_engines_equal_scalar(sys, x0, v0, n_samples, divergence_factor=1e300
     for i in range(len(x0)):
         kwargs = {} if x_prev is None else dict(x_prev=float(x_prev[i]), v_prev=0.0)
         traj = simulate(sys, float(x0[i]), float(v0[i]), n_samples=n_samples, **kwargs)
-        scale = max(abs(x0[i]), abs(v0[i]) / sys.omega_n, sys.f0, 0.0 if x_prev is None else abs(x_prev[i]))
+        scale = max(abs(x0[i]), abs(v0[i]) / sys.omega_loop, sys.f0, 0.0 if x_prev is None else abs(x_prev[i]))
         x_end, v_end, stop, diverge, x_scale, v_scale = _expected(sys, traj, divergence_factor * scale)
         x_scale = max(x_scale, sys.f0)
         v_scale = max(v_scale, sys.f0 * sys.omega_n)
@@ -235,3 +236,19 @@ def test_engine_and_advance_arguments_are_validated():
         advance_periods(sys, [1.0], [0.0], 3, x_held=[0.0])
     with pytest.raises(ValueError, match="broadcast"):
         advance_periods(sys, [1.0, 2.0], [0.0, 0.0, 0.0], 3)
+
+
+def test_stiff_spring_motion_is_not_flagged_diverged():
+    """With k >> k_p the bounded motion oscillates near sqrt(k/m): velocities are scaled by
+    omega_loop = sqrt((k_p + k)/m) in the divergence test, not by omega_n = sqrt(k_p/m)."""
+    # k t_s^2/m = 1e-4, well damped: the sampled loop is stable and every run decays
+    sys = SampledOscillator(m=1.0, f_C=1e-9, k_p=1.0, t_s=1e-6, b=50.0, k=1e8)
+    assert sys.omega_loop == pytest.approx(math.sqrt(1e8 + 1.0))
+    x0 = np.array([1e-3, -2e-3, 5e-4])
+    for engine in ENGINES:
+        res = simulate_batch(sys, x0, n_samples=2000, engine=engine)
+        # |v| reaches about omega_loop * x0 = 1e4 x0: with omega_n it would pass 1e3 x0 at once
+        assert not res.diverged.any(), engine
+        assert np.all(np.abs(res.x) < np.abs(x0)), engine
+    traj = simulate(sys, 1e-3, n_samples=2000, divergence_factor=batch.DIVERGENCE_FACTOR)
+    assert not traj.diverged and np.max(np.abs(traj.v)) > 1e3 * 1e-3 * sys.omega_n

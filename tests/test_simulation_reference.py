@@ -26,7 +26,9 @@ def systems_and_states(draw):
         delay=draw(st.sampled_from([0, 1])),
     )
     x0 = f0 * draw(st.floats(-30.0, 30.0))
-    v0 = f0 * sys.omega_n * draw(st.one_of(st.just(0.0), st.floats(-2.0, 2.0)))
+    # no sub-ulp velocities (e.g. 1e-215 at x0 = f0): there the two simulators' stop samples
+    # differ by rounding alone, which is not what this test is about
+    v0 = f0 * sys.omega_n * draw(st.one_of(st.just(0.0), st.floats(-2.0, 2.0).filter(lambda r: abs(r) > 1e-9)))
     n_samples = 40 if kappa < 10 else 8  # a stiff spring: several reversals per period
     return sys, x0, v0, n_samples
 
@@ -34,7 +36,7 @@ def systems_and_states(draw):
 def _compare(exact, ref, rtol):
     sys = exact.system
     x_scale = np.maximum.accumulate(np.maximum(np.abs(exact.x), sys.f0))
-    v_scale = np.maximum.accumulate(np.maximum(np.abs(exact.v), sys.f0 * sys.omega_n))
+    v_scale = np.maximum.accumulate(np.maximum(np.abs(exact.v), sys.f0 * sys.omega_loop))  # v errors ~ omega x errors
     bounded = x_scale <= 1e4 * x_scale[0]  # compare while the motion is bounded
     assert np.all(np.abs(exact.x - ref.x)[bounded] <= rtol * x_scale[bounded])
     assert np.all(np.abs(exact.v - ref.v)[bounded] <= rtol * v_scale[bounded])

@@ -257,7 +257,7 @@ def simulate_runs(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay,
     lane_v = np.zeros(LANES)
     lane_xh = np.zeros(LANES)
     lane_vh = np.zeros(LANES)
-    lane_omega_n = np.ones(LANES)
+    lane_omega_loop = np.ones(LANES)
     next_run = 0
     live = 0
     for lane in range(LANES):
@@ -267,7 +267,7 @@ def simulate_runs(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay,
             lane_v[lane] = v[next_run]
             lane_xh[lane] = x_held[next_run]
             lane_vh[lane] = v_held[next_run]
-            lane_omega_n[lane] = math.sqrt(k_p[next_run * kp_stride] / m)
+            lane_omega_loop[lane] = math.sqrt(k_p[next_run * kp_stride] / m + w2)  # omega_loop
             next_run += 1
             live += 1
     failures = 0
@@ -307,7 +307,7 @@ def simulate_runs(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay,
                         done = True
                 j += 1
                 limit = bound[i]
-                if not (abs(xi) <= limit and abs(vi) / lane_omega_n[lane] <= limit):
+                if not (abs(xi) <= limit and abs(vi) / lane_omega_loop[lane] <= limit):
                     diverge_index[i] = j
                     done = True
             if done:
@@ -322,7 +322,7 @@ def simulate_runs(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay,
                     lane_v[lane] = v[next_run]
                     lane_xh[lane] = x_held[next_run]
                     lane_vh[lane] = v_held[next_run]
-                    lane_omega_n[lane] = math.sqrt(k_p[next_run * kp_stride] / m)
+                    lane_omega_loop[lane] = math.sqrt(k_p[next_run * kp_stride] / m + w2)  # omega_loop
                     next_run += 1
                 else:
                     lane_run[lane] = -1
@@ -353,7 +353,7 @@ def simulate_runs_dry(x, v, k_p, k_d, bound, n_samples, m, f_C, t_s, stop_index,
     lane_j = np.zeros(LANES, dtype=np.int64)
     lane_x = np.zeros(LANES)
     lane_v = np.zeros(LANES)
-    lane_omega_n = np.ones(LANES)
+    lane_omega_loop = np.ones(LANES)
     next_run = 0
     live = 0
     for lane in range(LANES):
@@ -361,7 +361,7 @@ def simulate_runs_dry(x, v, k_p, k_d, bound, n_samples, m, f_C, t_s, stop_index,
             lane_run[lane] = next_run
             lane_x[lane] = x[next_run]
             lane_v[lane] = v[next_run]
-            lane_omega_n[lane] = math.sqrt(k_p[next_run * kp_stride] / m)
+            lane_omega_loop[lane] = math.sqrt(k_p[next_run * kp_stride] / m)  # omega_loop (k = 0)
             next_run += 1
             live += 1
     while live > 0:
@@ -384,7 +384,7 @@ def simulate_runs_dry(x, v, k_p, k_d, bound, n_samples, m, f_C, t_s, stop_index,
                 xi, vi = _period_dry(xi, vi, -kp * xi - kd * vi, m, f_C, t_s, half_ts2, snap, ts_margin)
                 j += 1
                 limit = bound[i]
-                if not (abs(xi) <= limit and abs(vi) / lane_omega_n[lane] <= limit):
+                if not (abs(xi) <= limit and abs(vi) / lane_omega_loop[lane] <= limit):
                     diverge_index[i] = j
                     done = True
             if done:
@@ -395,7 +395,7 @@ def simulate_runs_dry(x, v, k_p, k_d, bound, n_samples, m, f_C, t_s, stop_index,
                     lane_j[lane] = 0
                     lane_x[lane] = x[next_run]
                     lane_v[lane] = v[next_run]
-                    lane_omega_n[lane] = math.sqrt(k_p[next_run * kp_stride] / m)
+                    lane_omega_loop[lane] = math.sqrt(k_p[next_run * kp_stride] / m)  # omega_loop (k = 0)
                     next_run += 1
                 else:
                     lane_run[lane] = -1

@@ -61,7 +61,7 @@ __all__ = [
 ]
 
 DIVERGENCE_FACTOR = 1e3
-"""Default: a run has diverged once max(|x|, |v|/omega_n) > DIVERGENCE_FACTOR * its initial scale."""
+"""Default: a run has diverged once max(|x|, |v|/omega_loop) > DIVERGENCE_FACTOR * its initial scale."""
 
 NOT_REACHED = -1
 """Sentinel of ``BatchResult.stop_index`` / ``diverge_index`` for runs that did not stop / diverge."""
@@ -100,8 +100,8 @@ class BatchResult:
     stop_index : ndarray of int
         First sample index from which the run rests for good; ``NOT_REACHED`` (-1) if not.
     diverged : ndarray of bool
-        max(|x_j|, |v_j|/omega_n) exceeded ``divergence_factor`` times the run's initial
-        scale max(|x0|, |v0|/omega_n, f0) (and of the held sample with delay=1), or
+        max(|x_j|, |v_j|/omega_loop) exceeded ``divergence_factor`` times the run's initial
+        scale max(|x0|, |v0|/omega_loop, f0) (and of the held sample with delay=1), or
         became non-finite.
     diverge_index : ndarray of int
         Sample index at which the bound was first exceeded; ``NOT_REACHED`` (-1) if never.
@@ -304,7 +304,7 @@ def _run_numba(sys, x, v, x_held, v_held, bound, n_samples, stop_index, diverge_
 
 def _run_numpy(sys, x, v, x_held, v_held, bound, n_samples, stop_index, diverge_index):
     """The numpy engine on one chunk of runs: every array is updated in place."""
-    omega_n = sys.omega_n
+    omega_loop = sys.omega_loop
     consts = _PieceConstants.of(sys)
     active = np.arange(x.shape[0])
     for j in range(n_samples + 1):
@@ -329,7 +329,7 @@ def _run_numpy(sys, x, v, x_held, v_held, bound, n_samples, stop_index, diverge_
             x_next, v_next = step_period_linear(xa, va, f_u, sys, consts)
         x[active], v[active] = x_next, v_next
         with np.errstate(invalid="ignore"):
-            escaped = ~(np.maximum(np.abs(x_next), np.abs(v_next) / omega_n) <= bound[active])
+            escaped = ~(np.maximum(np.abs(x_next), np.abs(v_next) / omega_loop) <= bound[active])
         diverge_index[active[escaped]] = j + 1
         active = active[~escaped]
 
@@ -350,8 +350,8 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
     x_prev, v_prev : array_like, optional
         With delay=1: the sample held on [0, t_s); default (x0, v0).
     divergence_factor : float, optional
-        A run is frozen as diverged once max(|x_j|, |v_j|/omega_n) exceeds
-        divergence_factor * max(|x0|, |v0|/omega_n, f0) (held sample included), > 0.
+        A run is frozen as diverged once max(|x_j|, |v_j|/omega_loop) exceeds
+        divergence_factor * max(|x0|, |v0|/omega_loop, f0) (held sample included), > 0.
     engine : {"auto", "numpy", "numba"}, optional
         "numpy": vectorised over runs, Python loop over periods (always available);
         "numba": compiled loop per run (needs numba; ValueError otherwise); "auto": numba
@@ -387,12 +387,12 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
     x0, v0, x_held, v_held = (np.array(a, dtype=float) for a in arrays)
     shape = x0.shape
     x, v, x_held, v_held = (np.ascontiguousarray(a).ravel() for a in (x0, v0, x_held, v_held))
-    omega_n = sys.omega_n
-    scale = np.maximum(np.abs(x), np.abs(v) / omega_n)
+    omega_loop = sys.omega_loop
+    scale = np.maximum(np.abs(x), np.abs(v) / omega_loop)
     np.maximum(scale, sys.f0, out=scale)
     if sys.delay == 1:
         np.maximum(scale, np.abs(x_held), out=scale)
-        np.maximum(scale, np.abs(v_held) / omega_n, out=scale)
+        np.maximum(scale, np.abs(v_held) / omega_loop, out=scale)
     bound = divergence_factor * scale
     stop_index = np.full(x.shape, NOT_REACHED, dtype=np.int64)
     diverge_index = np.full(x.shape, NOT_REACHED, dtype=np.int64)

@@ -38,8 +38,9 @@ a zero.
 Divergence guard: an unstable run (above the critical initial position, or a gain
 outside the stable range) grows geometrically and, over a long horizon, would overflow
 to inf and then NaN. ``simulate`` therefore ends a run at the first sample j with
-max(|x_j|, |v_j|/omega_n) > divergence_factor * max(|x0|, |v0|/omega_n, f0) (the held
-sample included with delay=1), or with a non-finite state: for the same factor, the same
+max(|x_j|, |v_j|/omega_loop) > divergence_factor * max(|x0|, |v0|/omega_loop, f0)
+(omega_loop = sqrt((k_p + k)/m); the held sample included with delay=1), or with a
+non-finite state: for the same factor, the same
 bound and the same sample as ``simulate_batch`` (``BatchResult.diverge_index``). The
 Trajectory is then *truncated* at that sample (``diverged=True``, ``diverge_index = j``,
 arrays of length j + 1, the last entry the first state past the bound, which is
@@ -88,7 +89,7 @@ SNAP_RTOL = 1e-12
 TRAJECTORY_DIVERGENCE_FACTOR = 1e100
 """Default ``divergence_factor`` of ``simulate``: an overflow guard, not a classification.
 
-A run ends as diverged once max(|x|, |v|/omega_n) > TRAJECTORY_DIVERGENCE_FACTOR times
+A run ends as diverged once max(|x|, |v|/omega_loop) > TRAJECTORY_DIVERGENCE_FACTOR times
 its initial scale (the bound of ``simulate_batch``). 1e100 follows a growing motion as
 far as is useful while squares (energies) of the states stay far from overflow.
 ``simulate_batch`` keeps only final states and classifies with its own default
@@ -553,8 +554,8 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
     x_prev, v_prev : float, optional
         With delay=1: the sample (x_{-1}, v_{-1}) held on [0, t_s); default (x0, v0).
     divergence_factor : float, optional
-        The run ends as diverged at the first sample with max(|x_j|, |v_j|/omega_n) >
-        divergence_factor * max(|x0|, |v0|/omega_n, f0) (held sample included with
+        The run ends as diverged at the first sample with max(|x_j|, |v_j|/omega_loop) >
+        divergence_factor * max(|x0|, |v0|/omega_loop, f0) (held sample included with
         delay=1) or with a non-finite state; 0 < divergence_factor < inf. The bound of
         ``simulate_batch``; the default ``TRAJECTORY_DIVERGENCE_FACTOR`` (1e100) only
         guards against overflow, ``divergence_factor=DIVERGENCE_FACTOR`` (1e3, from
@@ -581,7 +582,7 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
     xs[0], vs[0] = x, v
     stop_index = None
     diverge_index = None
-    omega_n = sys.omega_n
+    omega_loop = sys.omega_loop
     for j in range(n_samples):
         if _is_permanent_stop(sys, x, v, x_held, v_held):
             stop_index = j
@@ -596,7 +597,7 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
         x_held, v_held = x, v
         x, v = _advance_period(sys, consts, x, v, f_u, j * sys.t_s, pieces, events)
         xs[j + 1], vs[j + 1] = x, v
-        size = max(abs(x), abs(v) / omega_n)
+        size = max(abs(x), abs(v) / omega_loop)
         if not size <= bound or size == math.inf:  # "not <=" also catches NaN
             diverge_index = j + 1
             break
@@ -627,14 +628,14 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
 
 
 def _divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held) -> float:
-    """divergence_factor * max(|x0|, |v0|/omega_n, f0[, |x_held|, |v_held|/omega_n]) [m] (as simulate_batch)."""
+    """divergence_factor * max(|x0|, |v0|/omega_loop, f0[, |x_held|, |v_held|/omega_loop]) [m] (as simulate_batch)."""
     divergence_factor = check_positive("divergence_factor", divergence_factor)
     if not isinstance(divergence_factor, float):
         raise ValueError("divergence_factor must be a single real number "
                          f"(valid range: 0 < divergence_factor < inf), got an array of shape "
                          f"{divergence_factor.shape}")
-    omega_n = sys.omega_n
-    scale = max(abs(x0), abs(v0) / omega_n, sys.f0)
+    omega_loop = sys.omega_loop
+    scale = max(abs(x0), abs(v0) / omega_loop, sys.f0)
     if sys.delay == 1:
-        scale = max(scale, abs(x_held), abs(v_held) / omega_n)
+        scale = max(scale, abs(x_held), abs(v_held) / omega_loop)
     return divergence_factor * scale

@@ -52,7 +52,7 @@ def _initial(sys, x0, v0, x_prev, v_prev):
 
 def _escaped(sys, x, v, bound) -> bool:
     """The divergence test of ``exact.simulate``: past the bound, or non-finite."""
-    size = max(abs(x), abs(v) / sys.omega_n)
+    size = max(abs(x), abs(v) / sys.omega_loop)
     return not size <= bound or size == math.inf
 
 
@@ -137,7 +137,7 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
         only accurate to about rtol), >= 0.
     divergence_factor : float, optional
         As in ``simulate``: the run ends (``diverged=True``, arrays truncated at
-        ``diverge_index``) at the first sample with max(|x|, |v|/omega_n) above
+        ``diverge_index``) at the first sample with max(|x|, |v|/omega_loop) above
         divergence_factor times the initial scale, or non-finite; > 0.
 
     Returns
@@ -257,7 +257,7 @@ def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sam
         With delay=1 the sample held on [0, t_s); default (x0, v0).
     divergence_factor : float, optional
         As in ``simulate``: the run ends (``diverged=True``, arrays truncated at
-        ``diverge_index``) at the first sample with max(|x|, |v|/omega_n) above
+        ``diverge_index``) at the first sample with max(|x|, |v|/omega_loop) above
         divergence_factor times the initial scale, or non-finite; > 0.
 
     Returns
@@ -345,7 +345,7 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
         solve_ivp method.
     divergence_factor : float, optional
         As in ``simulate``: the run ends (``diverged=True``, arrays truncated at
-        ``diverge_index``) at the first sample with max(|x|, |v|/omega_n) above
+        ``diverge_index``) at the first sample with max(|x|, |v|/omega_loop) above
         divergence_factor times the initial scale, or non-finite; > 0.
 
     Returns

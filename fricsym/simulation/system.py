@@ -150,6 +150,16 @@ class SampledOscillator:
         return math.sqrt(self.k_p / self.m)
 
     @property
+    def omega_loop(self) -> float:
+        """Frequency of the continuous loop with the physical spring, sqrt((k_p + k)/m) [rad/s].
+
+        It scales velocities in the divergence test of ``simulate`` / ``simulate_batch``
+        (max(|x|, |v|/omega_loop)): with a stiff spring k >> k_p the motion oscillates near
+        sqrt(k/m), and dividing by omega_n = sqrt(k_p/m) would flag a bounded motion.
+        """
+        return math.sqrt((self.k_p + self.k) / self.m)
+
+    @property
     def has_linear_terms(self) -> bool:
         """True when b > 0 or k > 0, i.e. the pieces are exponentials/sinusoids, not parabolas."""
         return self.b > 0.0 or self.k > 0.0
