@@ -42,6 +42,7 @@ come to rest, and is counted as *not at rest* by the boundary search.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -159,12 +160,35 @@ def escape_radius(sys):
     return esc.u[0], float(esc.radius[0]), float(esc.modulus[0])
 
 
-def _default_horizon(modulus):
-    """2 ln(1e12)/ln|lambda| + 64 samples, capped at MAX_HORIZON (module docstring)."""
+def _needed_horizon(modulus):
+    """2 ln(1e12)/ln|lambda| + 64 samples: what runs 1e-12 from the boundary need (docstring)."""
     with np.errstate(divide="ignore"):
         log_growth = np.abs(np.log(np.asarray(modulus, dtype=float)))
-        n = np.where(log_growth > 0.0, 2.0 * _HORIZON_DECADES * math.log(10.0) / log_growth + 64.0, np.inf)
-    return np.minimum(np.ceil(n), MAX_HORIZON).astype(np.int64)
+        return np.where(log_growth > 0.0, 2.0 * _HORIZON_DECADES * math.log(10.0) / log_growth + 64.0, np.inf)
+
+
+def _default_horizon(modulus):
+    """The needed horizon, capped at MAX_HORIZON (module docstring)."""
+    return np.minimum(np.ceil(_needed_horizon(modulus)), MAX_HORIZON).astype(np.int64)
+
+
+def _warn_if_horizon_short(groups, n_undecided, k_p):
+    """Warn where runs reached a horizon shorter than the growth |lambda| needs to decide them.
+
+    Undecided runs count as *not at rest*, so there the boundary found may be too low (a
+    lower bound): near the Neimark-Sacker boundary |lambda| -> 1 and the needed horizon
+    exceeds MAX_HORIZON (or a caller's n_samples).
+    """
+    needed = _needed_horizon(groups.esc.modulus)
+    short = (n_undecided > 0) & (groups.horizon < needed)
+    if np.any(short):
+        i = int(np.flatnonzero(short)[0])
+        warnings.warn(
+            f"critical_initial_position: {int(n_undecided[i])} runs reached the horizon of "
+            f"{int(groups.horizon[i])} samples undecided (k_p={float(k_p[i])!r}: growth |lambda| = "
+            f"{float(groups.esc.modulus[i]):.8g} per sample needs about {float(needed[i]):.3g} samples "
+            "to decide runs near the boundary); the result may be too low (a lower bound). Pass a "
+            "larger n_samples to decide them.", RuntimeWarning, stacklevel=3)
 
 
 # --------------------------------------------------------------------------- the stepper
@@ -516,6 +540,14 @@ def critical_initial_position(sys, v0=0.0, *, rtol=1e-6, n_samples=None, x_max=N
     ValueError
         Naming the argument: sys not a SampledOscillator or f_C = 0, non-finite v0, rtol
         outside [1e-12, 0.1), n_samples < 1, n_scan < 4, x_max <= x_min.
+
+    Warns
+    -----
+    RuntimeWarning
+        When runs reached a horizon shorter than the growth |lambda| needs to decide runs
+        near the boundary (``n_samples`` too small, or |lambda| so close to 1 — near the
+        Neimark-Sacker boundary of a damped loop — that ``MAX_HORIZON`` binds): those runs
+        count as not at rest, so the result may be too low.
     """
     _check_sys(sys)
     V.check_choice("engine", engine, ENGINES)
@@ -530,6 +562,7 @@ def critical_initial_position(sys, v0=0.0, *, rtol=1e-6, n_samples=None, x_max=N
             raise ValueError(f"x_max must be > x_min = {x_min!r}, got {x_max!r}")
     groups = _Groups(sys, np.array([sys.k_p]), np.array([sys.k_d]), v0, horizon, engine)
     result = _search(groups, x_min, x_max, rtol=rtol, n_scan=n_scan)
+    _warn_if_horizon_short(groups, result[4], groups.k_p)
     if return_details:
         return _detail_results(groups, x_min, x_max, result, n_scan, 1.0)[0]
     return float(result[0][0])
@@ -566,6 +599,11 @@ def critical_initial_position_many(p_values, *, delay=0, delta=0.0, d=0.0, v0_ov
     Returns
     -------
     x0_crit_over_f0 : ndarray (shape of p_values), or a list of BoundarySearch (x in f0)
+
+    Warns
+    -----
+    RuntimeWarning
+        As :func:`critical_initial_position`, for the first p whose horizon was too short.
     """
     p = np.atleast_1d(V.check_positive("p_values", p_values)).astype(float)
     shape = np.shape(p_values)
@@ -581,6 +619,7 @@ def critical_initial_position_many(p_values, *, delay=0, delta=0.0, d=0.0, v0_ov
     f0 = 1.0 / flat
     groups = _Groups(_dimensionless_system(delta, delay), flat, np.full_like(flat, d), v0_over_f0 * f0, horizon, engine)
     result = _search(groups, f0, None, rtol=rtol, n_scan=n_scan)
+    _warn_if_horizon_short(groups, result[4], groups.k_p)
     if return_details:
         return _detail_results(groups, f0, None, result, n_scan, flat)
     return (result[0] * flat).reshape(shape)

@@ -278,3 +278,17 @@ def test_validation_errors_name_the_argument():
     for call, name in cases:
         with pytest.raises(ValueError, match=name):
             call()
+
+
+def test_short_horizon_warns_that_the_boundary_may_be_low():
+    import warnings
+
+    sys = fs.SampledOscillator.from_dimensionless(1.0, 0.01)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the default horizon decides every run: no warning
+        full = an.critical_initial_position(sys)
+    with pytest.warns(RuntimeWarning, match="n_samples"):
+        short = an.critical_initial_position(sys, n_samples=12)
+    assert short <= full
+    with pytest.warns(RuntimeWarning, match="horizon"):
+        an.critical_initial_position_many([1.0, 2.0], n_samples=12)
