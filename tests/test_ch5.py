@@ -420,3 +420,26 @@ def test_passivity_variant_and_validity():
         F.critical_initial_position_damped(1.0, 0.1, 0.0, method="nope")
     with pytest.raises(ValueError, match="psi"):
         F.critical_initial_position_damped(1.0, -0.1, 0.0)
+
+
+# -- PD control with the unit delay: the largest stabilisable gain -----------------------------
+def test_pd_delayed_gain_limit_derivation_and_limits():
+    p_max, d_star = ch5.derive_pd_delayed_gain_limit()
+    assert sp.limit(p_max, delta, 0) == sp.Rational(1, 4) and sp.limit(d_star, delta, 0) == sp.Rational(5, 8)
+    closed = sp.simplify(p_max - delta * (2 * sp.exp(delta) - 1) ** 2 * sp.exp(-delta) / (4 * (sp.exp(delta) - 1)))
+    assert closed == 0
+    np.testing.assert_allclose(F.pd_delayed_gain_limit(0.0), [0.25, 0.625], rtol=1e-15)
+    # closed form and series agree where both are accurate; large damping: p_max -> delta, d* -> 1
+    for name in ("closed_form", "series"):
+        assert F.formula(f"pd_delayed_gain_limit_{name}")(0.08)[0] == pytest.approx(
+            F.formula("pd_delayed_gain_limit_closed_form")(0.08)[0], rel=1e-12)
+    p_big, d_big = F.pd_delayed_gain_limit(30.0)
+    assert p_big == pytest.approx(30.0, rel=1e-9) and d_big == pytest.approx(1.0, rel=1e-6)
+
+
+@pytest.mark.parametrize("delta_", [0.0, 0.05, 0.5, 2.0, 6.0])
+def test_pd_delayed_gain_limit_against_the_spectral_radius(delta_):
+    """Just below p_max the loop is stable at d*; just above it no d in [0, 20] is."""
+    p_max, d_star = F.pd_delayed_gain_limit(delta_)
+    assert F.pd_stable(p_max * (1 - 1e-3), d_star, delay=1, delta=delta_)
+    assert not F.pd_stable(p_max * (1 + 1e-3), np.linspace(0.0, 20.0, 40001), delay=1, delta=delta_).any()

@@ -197,6 +197,7 @@ TABLE = [
     ("reversal_fraction (no velocity zero)", F.reversal_fraction, dict(delta=0.5, eta=-0.5), dict(eta="eta*delta>-1")),
     ("reversal_jump_factor", F.reversal_jump_factor, dict(p=2.0, delta=0.2, phase=0.3),
      dict(p="positive", delta="nonnegative", phase="unit+array:nonnegative")),
+    ("pd_delayed_gain_limit", F.pd_delayed_gain_limit, dict(delta=0.2), dict(delta="nonnegative+array:nonnegative")),
     ("pd_stable", F.pd_stable, dict(p=0.5, d=1.0), dict(p="positive", d="nonnegative", delay="delay",
                                                         delta="nonnegative")),
 ]

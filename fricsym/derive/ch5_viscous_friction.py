@@ -47,7 +47,8 @@ __all__ = [
     "derive_partial_period_response", "derive_reversal_fraction", "derive_reversal_fraction_undamped",
     "derive_left_eigenvector", "derive_reversal_jump_factor", "derive_jump_factor_at_samples",
     "derive_discounted_decrement_sum",
-    "derive_pd_characteristic_polynomial", "derive_pd_schur_margins", "accurate_form",
+    "derive_pd_characteristic_polynomial", "derive_pd_schur_margins", "derive_pd_delayed_gain_limit",
+    "accurate_form",
     "SERIES_ORDER", "FORMULAS",
 ]
 
@@ -452,6 +453,27 @@ def derive_pd_schur_margins(delay: int = 0):
     return sp.Matrix([sp.simplify(m_) for m_ in margins])
 
 
+@lru_cache(maxsize=None)
+def derive_pd_delayed_gain_limit():
+    """(p_max(δ), d*(δ)): the largest gain that PD control with the unit delay can stabilise.
+
+    The last Jury margin of the delayed cubic, 1 − a0² + (a0 a2 − a1), is a quadratic
+    A d² + B d + C in d with A < 0: positive only between its roots, which exist iff the
+    discriminant B² − 4AC > 0. That discriminant is linear in p and vanishes at
+    p_max = δ (2e^δ − 1)² e^{−δ}/(4 (e^δ − 1)) (→ 1/4 as δ → 0), where the band of d closes
+    at d* = −B/(2A) (→ 5/8). That no other margin binds there is checked numerically
+    (tests, Ch. 5 notebook). Returns both, simplified.
+    """
+    margin = sp.expand(derive_pd_schur_margins(1)[5])
+    A_d, B_d, C_d = sp.Poly(margin, d).all_coeffs()
+    discriminant = sp.factor(sp.simplify(B_d**2 - 4 * A_d * C_d))
+    roots = sp.solve(sp.Eq(discriminant, 0), p)
+    assert len(roots) == 1
+    p_max = sp.simplify(roots[0])
+    d_star = sp.simplify((-B_d / (2 * A_d)).subs(p, p_max))
+    return p_max, d_star
+
+
 def accurate_form(expr):
     """``expr`` with e^{±δ} written through X = expm1(−δ): no overflow for large δ, and
     1 − e^{−δ} evaluated without cancellation (δ − 1 + e^{−δ} still cancels for small δ;
@@ -501,6 +523,14 @@ def _pd_margins():
 
 def _pd_margins_delayed():
     return accurate_form(derive_pd_schur_margins(1))
+
+
+def _pd_gain_limit_closed():
+    return sp.Matrix([accurate_form(e) for e in derive_pd_delayed_gain_limit()])
+
+
+def _pd_gain_limit_series():
+    return sp.Matrix([_series(e) for e in derive_pd_delayed_gain_limit()])
 
 
 def _g_closed():
@@ -595,6 +625,19 @@ FORMULAS = (
         description="tau*/t_s = ln(1 + delta eta)/delta: where in the period the velocity vanishes, "
                     "eta = v_j t_s/(p y_j) about the current centre (use reversal_fraction, which covers delta = 0)",
         result="tau*/t_s [1]", latex_name=r"\tau^*/t_s", domains={"eta": Domain("finite")},
+    ),
+    FormulaSpec(
+        name="pd_delayed_gain_limit_closed_form", build=_pd_gain_limit_closed, args=("delta",),
+        equation="derived here for §5.3",
+        description="(p_max, d*): largest gain that PD control with the unit delay stabilises, and the "
+                    "derivative gain there (closed form; use pd_delayed_gain_limit)",
+        result="(p_max, d*) [1]", latex_name=r"(p_{\max}, d^*)",
+    ),
+    FormulaSpec(
+        name="pd_delayed_gain_limit_series", build=_pd_gain_limit_series, args=("delta",),
+        equation="derived here for §5.3",
+        description=f"Taylor polynomials of (p_max, d*) in delta to order {SERIES_ORDER - 1} (accurate for delta < 0.1)",
+        result="(p_max, d*) [1]", latex_name=r"(p_{\max}, d^*)", domains=_SMALL,
     ),
     FormulaSpec(
         name="pd_schur_margins", build=_pd_margins, args=("p", "d", "delta"),

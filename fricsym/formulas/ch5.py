@@ -11,7 +11,8 @@ Composites of the formulas generated from :mod:`fricsym.derive.ch5_viscous_frict
   the exact effect of a reversal inside a sampling period;
 * :func:`critical_initial_position_damped` — the critical initial position with viscous
   damping: phase-resolved peak map (default), peak map, or passivity estimate;
-* :func:`pd_stable` — PD control with viscous damping, with or without the unit delay.
+* :func:`pd_stable` — PD control with viscous damping, with or without the unit delay;
+  :func:`pd_delayed_gain_limit` — the largest gain PD control with the delay can stabilise.
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from .. import _validation as V
 __all__ = [
     "W_damped", "w_damped", "neimark_sacker_gain", "flip_gain", "stability_limit_gain",
     "partial_period_response", "reversal_fraction", "reversal_jump_factor",
-    "critical_initial_position_damped", "pd_stable", "PHASE_RESOLVED_MAX_TERMS",
+    "critical_initial_position_damped", "pd_stable", "pd_delayed_gain_limit", "PHASE_RESOLVED_MAX_TERMS",
 ]
 
 #: below this δ the derived polynomials replace the closed forms (both exact to ~1e-14 there)
@@ -506,3 +507,28 @@ def pd_stable(p, d, delay=0, delta=0.0):
     radius = np.max(np.abs(np.linalg.eigvals(M)), axis=-1)
     out = radius < 1 - 1e-12
     return bool(out) if out.ndim == 0 else out
+
+
+def pd_delayed_gain_limit(delta):
+    """(p_max, d*): the largest gain sampled PD control with the unit delay can stabilise.
+
+    Derived here for §5.3 (``derive_pd_delayed_gain_limit``): the last Jury margin of the
+    delayed cubic is a concave quadratic in d whose discriminant vanishes at
+    p_max = δ (2e^δ − 1)² e^{−δ}/(4 (e^δ − 1)); there the stable band of d closes at d*.
+    Without damping p_max = 1/4 at d* = 5/8 (k_p < m/(4 t_s²) whatever k_d); it grows
+    with δ (0.617 at δ = 0.5). Without the delay the corresponding limit is p < 4
+    (p/2 < d < 2, δ = 0).
+
+    Parameters
+    ----------
+    delta : float or array_like
+        Dimensionless damping b t_s/m [1]; 0 <= delta.
+
+    Returns
+    -------
+    limit : ndarray, shape (..., 2)
+        (p_max, d*) [1]: p = k_p t_s²/m, d = k_d t_s/m.
+    """
+    delta = V.check_nonnegative("delta", delta)
+    return _split(delta, _formula("pd_delayed_gain_limit_closed_form"), _formula("pd_delayed_gain_limit_series"),
+                  trailing=(2,))
