@@ -401,3 +401,32 @@ def test_half_cycles_to_stop_against_simulation(p_, share_equal):
     predicted = F.number_of_half_cycles_to_stop(x0, p_, p_)
     assert np.max(np.abs(zeros - predicted)) <= 1
     assert np.mean(zeros == predicted) >= share_equal
+
+
+# -- few samples per half cycle: the two-sample sticking orbit ---------------------------------
+def test_sticking_orbit_is_derived():
+    from fricsym.derive import ch3_sampled_oscillator as ch3
+    from fricsym.derive.spec import sym
+
+    p_, psi_ = sym("p"), sym("psi")
+    x0_crit, fraction, x1, slope = ch3.derive_sticking_orbit()
+    assert sp.simplify(x0_crit - (psi_ / p_) * p_**2 / (p_**2 - 4 * p_ + 8)) == 0
+    assert sp.solve(sp.Eq(fraction, 1), p_) == [4]          # the velocity zero reaches the sample at p = 4
+    assert sp.simplify(x0_crit.subs(p_, 4) - ch3.derive_critical_position().subs(p_, 4)) == 0  # = 2 f0
+    assert all(float(slope.subs(p_, v)) > 1 for v in (4.0, 6.0, 10.0))  # unstable orbit
+
+
+@pytest.mark.parametrize("p_", [4.0, 4.3, 5.5, 7.0, 8.5, 10.0])
+def test_sticking_orbit_is_the_true_boundary(p_):
+    predicted = F.critical_initial_position(p_, 0.01 * p_, method="sticking_orbit")
+    true = fs.analysis.critical_initial_position(fs.SampledOscillator.from_dimensionless(p_, 0.01 * p_), rtol=1e-10)
+    assert predicted == pytest.approx(true, rel=1e-8)
+
+
+def test_sticking_orbit_one_half_cycle_on_the_simulator():
+    """From x0 on the orbit: at rest on sample 2 at -x0, having stuck inside period 2."""
+    p_ = 6.0
+    x0 = F.critical_initial_position(p_, p_, method="sticking_orbit")  # f0 = 1: 9/5
+    traj = fs.simulate(fs.SampledOscillator.from_dimensionless(p_, p_), x0, 0.0, n_samples=2)
+    assert traj.x[2] == pytest.approx(-x0, rel=1e-12) and traj.v[2] == 0.0
+    assert traj.reversal_sticks[0] and traj.reversal_times[0] == pytest.approx(1 + 2 / (p_ - 2), rel=1e-12)

@@ -52,6 +52,7 @@ BAD = {
     "positive_or_inf": [NAN, -INF, -1.0, 0.0, "abc"],
     "rtol": [0.0, -1e-9, 1.0, 2.0, NAN],
     "unit": [NAN, INF, -0.1, 1.1],
+    "4<=p<=10": [3.99, 10.01, 0.0, -1.0, NAN, INF, [6.0, 12.0]],
     "eta*delta>-1": [-2.0, -3.0, [-0.5, -2.0]],
 }
 
@@ -165,6 +166,8 @@ TABLE = [
     # -- composite formulas (fricsym/formulas/ch*.py) --------------------------------------
     ("critical_initial_position", F.critical_initial_position, dict(p=0.5, psi=0.01),
      dict(p="p<16+array:positive", psi="positive+array:positive", method="choice")),
+    ("critical_initial_position (sticking orbit)", F.critical_initial_position,
+     dict(p=6.0, psi=0.06, method="sticking_orbit"), dict(p="4<=p<=10", psi="positive")),
     ("critical_initial_position_delayed", F.critical_initial_position_delayed, dict(p=0.5, psi=0.01),
      dict(p="p<16+array:positive", psi="positive+array:positive")),
     ("delayed_dominant_root", F.delayed_dominant_root, dict(p=0.5), dict(p="p<16+array:positive")),
@@ -288,5 +291,6 @@ def test_zero_friction_and_zero_damping_are_valid_and_give_the_frictionless_resu
 def test_every_generated_formula_has_a_table_entry():
     generated = {label.split(".", 1)[1] for label, *_ in _generated_formula_entries()}
     composites = {label for label, *_ in TABLE if hasattr(F, label)}
-    missing = set(F.names()) - generated - composites - {"CRITICAL_POSITION_METHODS", "PHASE_RESOLVED_MAX_TERMS"}
+    missing = set(F.names()) - generated - composites - {"CRITICAL_POSITION_METHODS", "PHASE_RESOLVED_MAX_TERMS",
+                                                            "STICKING_ORBIT_RANGE"}
     assert not missing, f"public formulas without validation cases: {sorted(missing)}"

@@ -34,7 +34,7 @@ __all__ = [
     "derive_samples_per_half_cycle", "derive_half_cycle_growth", "derive_peak_map",
     "derive_peak_sequence", "derive_limit_cycle_in_q", "derive_critical_position", "derive_critical_position_coth",
     "derive_envelope", "derive_envelope_continuous_limit", "derive_half_cycles_to_stop",
-    "derive_special_subset_gain", "FORMULAS",
+    "derive_special_subset_gain", "derive_sticking_orbit", "FORMULAS",
 ]
 
 m, k_p, k_d, t_s, f_C, p, psi, d, omega, A, phi0 = (
@@ -416,6 +416,50 @@ def derive_special_subset_gain():
 
 
 # --------------------------------------------------------------------------- numeric
+@lru_cache(maxsize=None)
+def derive_sticking_orbit():
+    """Few samples per half cycle (p >= 4): the half cycle that ends at rest, and its orbit.
+
+    Start at rest at x0 > f0 (moving left, s = −1, f_u = −k_p x0). Period 1 is one parabola
+    (Eq. 2.32) to (x1, v1). In period 2 the held force −k_p x1 brakes the body: its velocity
+    vanishes at τ* = 2 t_s/(p − 2) (``ch2.derive_reversal_time``; independent of x0), which
+    lies inside the period iff p >= 4, at x* = x(τ*). If |x1| <= f0 the held force cannot move
+    it on, so it *sticks* there for the rest of the period and sample 2 is at rest at x* —
+    a half cycle of exactly two samples, ending with v = 0 on a sample, whose amplitude map
+    x0 − f0 → −x* − f0 is affine with slope s_p = p/2 − 1 + p/(p − 2) > 1. Its fixed point
+    x* = −x0, the symmetric two-sample orbit, is unstable:
+
+        x0_crit = f0 p²/(p² − 4p + 8)   (= 2 f0 at p = 4, the special gain of §3.3.2).
+
+    On it x1 ∈ [−f0, f0] holds for every p (checked here). It is the critical position only
+    while motions that grow away from it diverge rather than fall back to rest, which the
+    simulated boundary shows up to p = 10 (Ch. 3 notebook; above it the set of stopping x0
+    is no longer an interval). Returns (x0_crit, τ*/t_s, x1 on the orbit, slope), in p, psi.
+    """
+    x_piece = ch2.derive_specific_solution()
+    x_start = sp.Symbol("x_0", positive=True)
+    moving_left = {s: -1, ch2.t_j: 0}
+    period_1 = x_piece.subs({**moving_left, ch2.x_j: x_start, ch2.v_j: 0, ch2.f_u: -k_p * x_start})
+    x1 = sp.expand(period_1.subs(ch2.t, t_s))
+    v1 = sp.expand(period_1.diff(ch2.t).subs(ch2.t, t_s))
+    held_2 = -k_p * x1
+    tau_star = sp.simplify(ch2.derive_reversal_time().subs({**moving_left, ch2.v_j: v1, ch2.f_u: held_2}))
+    period_2 = x_piece.subs({**moving_left, ch2.x_j: x1, ch2.v_j: v1, ch2.f_u: held_2})
+    x_rest = sp.simplify(period_2.subs(ch2.t, tau_star))
+    orbit = sp.solve(sp.Eq(x_rest, -x_start), x_start)
+    assert len(orbit) == 1
+    x0_crit = sp.factor(sp.simplify(orbit[0].subs(_GROUPS)))
+    fraction = sp.simplify((tau_star / t_s).subs(_GROUPS))
+    x1_on_orbit = sp.simplify(x1.subs(x_start, orbit[0]).subs(_GROUPS))
+    slope = sp.simplify(sp.diff(-x_rest, x_start).subs(_GROUPS))
+    # on the orbit the body sticks after the velocity zero: -f0 <= x1 <= f0 for every p
+    # (both margins are ratios of squares shifted by p = 2 + u, u real)
+    u = sp.Symbol("u", real=True)
+    for margin in ((x1_on_orbit + f0) / f0, (f0 - x1_on_orbit) / f0):
+        assert sp.factor(sp.simplify(margin.subs(p, 2 + u))).is_nonnegative
+    return x0_crit, fraction, x1_on_orbit, slope
+
+
 def _peak_map_in_p():
     return derive_peak_map().subs(q, derive_half_cycle_growth())
 
@@ -505,6 +549,14 @@ FORMULAS = (
         latex_name=r"A_{n+1}",
         description="Next peak magnitude A_{n+1} = q (A_n - f0) - f0 (a value <= f0 means the motion stops)",
         domains={"A": Domain("finite"), **_P_PSI},
+    ),
+    FormulaSpec(
+        name="critical_initial_position_sticking_orbit", build=lambda: derive_sticking_orbit()[0],
+        args=("p", "psi"), equation="derived here for §3.3", result="x0_crit [m (rad)]",
+        latex_name=r"x_{0,\mathrm{crit}}^{(2)}",
+        description="Two-sample sticking orbit f0 p^2/(p^2 - 4p + 8): the critical initial position "
+                    "for 4 <= p <= 10 (use critical_initial_position(..., method='sticking_orbit'))",
+        domains={"p": Domain("open", 2, 16), "psi": Domain("positive")},
     ),
     FormulaSpec(
         name="critical_initial_position_peak_map", build=derive_critical_position, args=("p", "psi"),

@@ -12,8 +12,11 @@ from .. import _validation as V
 
 __all__ = [
     "critical_initial_position", "critical_initial_position_delayed", "delayed_dominant_root",
-    "number_of_half_cycles_to_stop", "special_subset_gain", "CRITICAL_POSITION_METHODS",
+    "number_of_half_cycles_to_stop", "special_subset_gain", "CRITICAL_POSITION_METHODS", "STICKING_ORBIT_RANGE",
 ]
+
+#: gains p for which the two-sample sticking orbit is the critical position (both ends included)
+STICKING_ORBIT_RANGE = (4.0, 10.0)
 
 #: method name -> generated formula of ``critical_initial_position``
 CRITICAL_POSITION_METHODS = {
@@ -40,14 +43,17 @@ def critical_initial_position(p, psi, method="peak_map"):
         Dimensionless gain k_p t_s²/m [1]; 0 < p < 16.
     psi : float or array_like
         Dimensionless friction f_C t_s²/m [m (rad)]; psi > 0.
-    method : {"peak_map", "dominant_frequency", "passivity"}
+    method : {"peak_map", "dominant_frequency", "passivity", "phase_resolved", "sticking_orbit"}
         ``"peak_map"``: the unstable limit cycle f0 (q + 1)/(q − 1) of the peak map
         A_{n+1} = q (A_n − f0) − f0, q = (1 + p/2)^{π/(2θ)} (derived here for §3.3);
         ``"dominant_frequency"``: the passivity bound at ω = θ/t_s, 8 f0/(π θ);
         ``"passivity"``: the passivity bound at ω = ω_n, 8 f0/(π √p) (§3.2.2);
         ``"phase_resolved"``: the peak recursion with each reversal's friction decrement
         resolved in where it falls inside its sampling period (derived here for §5.2, the
-        δ = 0 case of ``critical_initial_position_damped``).
+        δ = 0 case of ``critical_initial_position_damped``);
+        ``"sticking_orbit"``: f0 p²/(p² − 4p + 8), the unstable orbit whose half cycles last
+        two samples and end at rest (``derive_sticking_orbit``, derived here for §3.3);
+        exact for 4 <= p <= 10 (only there; a ValueError elsewhere).
 
     Returns
     -------
@@ -69,8 +75,17 @@ def critical_initial_position(p, psi, method="peak_map"):
     longer an interval. The two passivity estimates are low by 0.7 % / 1.8 % at p = 0.1
     and by 6 % / 15 % at p = 1. ``phase_resolved`` is within 0.05 % for p <= 4 (measured
     in the Chapter 5 notebook) but also drifts for p > 4 (−2.9 % at p = 5, +9 % at p = 10).
+    For 4 <= p <= 10 ``sticking_orbit`` *is* the true boundary (to the 1e-10 of the
+    boundary search, Ch. 3 notebook): there each half cycle lasts two samples and ends at
+    rest on a sample, so nothing is left to approximate.
     """
-    V.check_choice("method", method, tuple(CRITICAL_POSITION_METHODS) + ("phase_resolved",))
+    V.check_choice("method", method, tuple(CRITICAL_POSITION_METHODS) + ("phase_resolved", "sticking_orbit"))
+    if method == "sticking_orbit":
+        p_ = V.check_finite("p", p)
+        if np.any((np.asarray(p_) < STICKING_ORBIT_RANGE[0]) | (np.asarray(p_) > STICKING_ORBIT_RANGE[1])):
+            raise ValueError("p must satisfy 4 <= p <= 10 for method='sticking_orbit' (two samples per half "
+                             "cycle, ending at rest; above p = 10 the orbit is no longer the boundary)")
+        return _formula("critical_initial_position_sticking_orbit")(p, psi)
     if method == "phase_resolved":
         from .ch5 import critical_initial_position_damped
 
