@@ -393,6 +393,14 @@ def main(argv=None):
         seconds, crit = timed(lambda: analysis.critical_initial_position_many(p_values), repeat=1 if quick else 2)
         emit(f"| boundary search: analysis.critical_initial_position_many, 100 p in [0.02, 2], rtol 1e-6 | "
              f"its own stepper | {seconds:.3g} |")
+        from fricsym import formulas
+        formulas.critical_initial_position(p_values[:2], p_values[:2], method="phase_resolved")  # derive once
+        for method in ("phase_resolved", "peak_map"):
+            formula_seconds, values = timed(lambda: formulas.critical_initial_position(p_values, p_values,
+                                                                                      method=method), repeat=3)
+            worst = np.max(np.abs(values / crit - 1))
+            emit(f"| the same 100 p from the formula `{method}` (max error {100 * worst:.2g} % vs the search) | "
+                 f"numpy | {formula_seconds:.3g} (search / formula = {seconds / formula_seconds:.3g}) |")
     else:
         # HOOK: the boundary search for 100 p values goes here once fricsym.analysis exists
         emit("| boundary search for 100 p | fricsym.analysis not available | - |")

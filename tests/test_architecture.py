@@ -34,6 +34,12 @@ def test_lambdify_is_called_in_one_module_only():
     assert offenders == []
 
 
+def test_notebooks_use_the_generated_formulas_not_their_own_lambdify():
+    offenders = [path.name for path in (ROOT / "notebooks").glob("*.ipynb")
+                 if "lambdify(" in path.read_text(encoding="utf-8")]
+    assert offenders == []
+
+
 def test_derive_layer_imports_no_numpy():
     for path in (ROOT / "fricsym" / "derive").glob("*.py"):
         text = path.read_text(encoding="utf-8")

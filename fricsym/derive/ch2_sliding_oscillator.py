@@ -149,7 +149,25 @@ def _stop_time():
     return _number_of_half_cycles() * sp.pi / omega_n
 
 
+def _closed_form_in_spec_symbols():
+    # (-1)^n = cos(pi n) for the integer half-cycle index; the cosine keeps a real (non-NaN)
+    # value if a non-integer n is passed
+    n_any = sym("n")  # not declared integer, so cos(pi n) is not folded back into (-1)^n
+    return derive_closed_form().subs(n, n_any).subs((-1) ** n_any, sp.cos(sp.pi * n_any))
+
+
+def _staircase():
+    return derive_envelopes()[0]
+
+
 FORMULAS = (
+    FormulaSpec("sliding_oscillator_position", _closed_form_in_spec_symbols, ("phi0", "f0", "omega_n", "t", "n"),
+                "Thesis Eq. (2.24)", "Position of the continuous sliding oscillator on half cycle n "
+                "(integer n = floor(omega_n t/pi) while it moves)", "phi [m (rad)]",
+                domains={"t": Domain("nonnegative"), "n": Domain("nonnegative")}, latex_name=r"\varphi(t)"),
+    FormulaSpec("sliding_oscillator_staircase_envelope", _staircase, ("phi0", "f0", "omega_n", "t"),
+                "Thesis Eq. (2.25)", "Peak magnitude of the current half cycle, phi0 - 2 f0 floor(omega_n t/pi)",
+                "phi [m (rad)]", domains={"t": Domain("nonnegative")}, latex_name=r"\phi(t)"),
     FormulaSpec("sliding_oscillator_envelope", _linear_envelope, ("phi0", "f0", "omega_n", "t"),
                 "Thesis Eq. (2.26)", "Linear envelope Phi(t) of the continuous sliding oscillator",
                 "Phi [m (rad)]", domains={"t": Domain("nonnegative")},

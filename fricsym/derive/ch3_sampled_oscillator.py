@@ -503,6 +503,19 @@ FORMULAS = (
         domains=_P,
     ),
     FormulaSpec(
+        name="pd_map", build=derive_pd_map, args=("p", "d", "t_s"),
+        equation="derived here for §3.1", result="W_PD [[1, s], [1/s, 1]]", latex_name=r"\mathbf{W}_{\mathrm{PD}}",
+        description="Frictionless one-period map of sampled PD control f_u = -k_p x_j - k_d v_j",
+        domains={"d": Domain("nonnegative")},
+    ),
+    FormulaSpec(
+        name="modified_energy", build=lambda: derive_modified_energy()[0].subs({x: sym("x"), v: sym("v")}),
+        args=("x", "v", "m", "k_p", "t_s"), equation="derived here for §3.2",
+        result="H [J]", latex_name="H",
+        description="H = m v^2/2 + k_p x^2/2 - (k_p t_s/4) x v: grows by exactly 1 + p/2 per sample without friction",
+        domains={"x": Domain("finite"), "v": Domain("finite")},
+    ),
+    FormulaSpec(
         name="effective_viscous_damping", build=derive_effective_viscous_damping, args=("f_C", "omega", "A"),
         equation="derived here for §3.2.1", result="b_eq [N s/m (N m s/rad)]", latex_name=r"b_\mathrm{eq}",
         description="Viscous damping that dissipates as much as Coulomb friction over a cycle x = A cos(omega t)",

@@ -253,6 +253,19 @@ def _limit_cycle_amplitude():
     return derive_limit_cycle(True)[1]
 
 
+def _in_spec_symbols(expr):
+    """The peak sequences in the spec's symbols (n, q, phi0 for A_0) for the numeric layer."""
+    return expr.subs({n: sym("n"), q: sym("q"), A0: sym("phi0")})
+
+
+def _peak_sequence():
+    return _in_spec_symbols(derive_peak_sequence())
+
+
+def _undamped_peak_sequence():
+    return _in_spec_symbols(derive_undamped_peak_sequence()[0])
+
+
 _ZETA = {"zeta": Domain("open", 0.0, 1.0)}
 _GAIN = {"p": Domain("open", 0.0, 16.0), "psi": Domain("nonnegative")}
 
@@ -270,6 +283,21 @@ FORMULAS = (
         description="Unstable limit cycle A* = f0 coth(pi zeta/(2 sqrt(1 - zeta^2))) of the negatively "
                     "damped oscillator with dry friction",
         result="A* [m (rad)]", latex_name="A^*", domains=_ZETA,
+    ),
+    FormulaSpec(
+        name="continuous_peak_sequence", build=_peak_sequence, args=("n", "q", "phi0", "f0"),
+        equation="derived here for §4.2",
+        description="Peak magnitude A_n = A* + q^n (A_0 - A*) after n half cycles (rsolve of the peak map; "
+                    "q > 1 negative, q < 1 positive damping; n may be continuous: the envelope)",
+        result="A_n [m (rad)]", latex_name="A_n",
+        domains={"n": Domain("nonnegative"), "q": Domain("positive"), "phi0": Domain("positive")},
+    ),
+    FormulaSpec(
+        name="continuous_peak_sequence_undamped", build=_undamped_peak_sequence, args=("n", "phi0", "f0"),
+        equation="§4.2, Thesis Eq. (2.26)",
+        description="zeta = 0: A_n = A_0 - 2 n f0, the linear envelope (limit q -> 1 of the peak sequence)",
+        result="A_n [m (rad)]", latex_name="A_n",
+        domains={"n": Domain("nonnegative"), "phi0": Domain("positive")},
     ),
     FormulaSpec(
         name="critical_initial_position_eigenvalue_model", build=derive_critical_position_eigenvalue_model,

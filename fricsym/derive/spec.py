@@ -47,6 +47,10 @@ _TABLE = {
     "phi0": ("initial position (peak amplitude at rest)", "m (rad)", r"\varphi_0"),
     "t": ("time", "s", "t"),
     "sigma": ("fraction of a sampling period (0 <= sigma <= 1)", "1", r"\sigma"),
+    "n": ("number of half cycles since the start (continuous along an envelope)", "1", "n"),
+    "x": ("position at a sampling instant", "m (rad)", "x"),
+    "v": ("velocity at a sampling instant", "m/s (rad/s)", "v"),
+    "q": ("growth of the distance to the shifted centre per half cycle", "1", "q"),
     "eta": ("ratio v_j t_s/(p y_j) at the start of a period, y_j = x_j minus the current centre", "1", r"\eta"),
     # DC motor (§2.1)
     "R": ("armature resistance", "Ohm", "R"),
