@@ -110,6 +110,23 @@ class NumericFormula:
             raise RuntimeError(f"{self.spec.name}: derived expression has unbound symbols {sorted(map(str, free))}")
         self._function = sp.lambdify(self.spec.symbols(), elements, modules="numpy", cse=self.cse)
 
+    def unchecked(self, *arrays):
+        """Evaluate on float arrays of one shape, positionally, without validation.
+
+        For composites that have validated their inputs once and evaluate the formula in
+        an inner loop (the phase-resolved peak map): no domain checks, no broadcasting,
+        no finiteness check — the caller owns all of that. Returns the same layout as a
+        call: shape (n,) or (n, rows[, cols]).
+        """
+        if self._function is None:
+            self._compile()
+        raw = self._function(*arrays)
+        n = np.shape(arrays[0])
+        out = np.stack([np.broadcast_to(np.asarray(r, dtype=float), n) for r in raw], axis=-1)
+        if self._shape is None:
+            return out[..., 0]
+        return out.reshape(n + self._shape)
+
     def __call__(self, *args, **kwargs):
         bound = self.__signature__.bind(*args, **kwargs)
         values = [

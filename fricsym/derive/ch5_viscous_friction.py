@@ -541,6 +541,12 @@ def _g_closed():
     return g.subs(sigma, sym("sigma"))
 
 
+def _g_undamped():
+    """lim_{δ→0} g(σ) = (σ²/2, σ): the parabola of Eq. (2.32)."""
+    g = derive_partial_period_response().applyfunc(lambda e: sp.limit(e, delta, 0))
+    return g.subs(sigma, sym("sigma"))
+
+
 def _g_series():
     return _series_matrix(derive_partial_period_response()).subs(sigma, sym("sigma"))
 
@@ -618,6 +624,12 @@ FORMULAS = (
         equation="derived here for §5.2",
         description=f"Taylor polynomial of g(sigma) in delta to order {SERIES_ORDER - 1} (accurate for delta < 0.1)",
         result="g [1]", latex_name=r"\mathbf{g}", domains={"sigma": Domain("nonnegative"), **_SMALL},
+    ),
+    FormulaSpec(
+        name="partial_period_response_undamped", build=_g_undamped, args=("sigma",),
+        equation="derived here for §5.2, Thesis Eq. (2.32)",
+        description="g(sigma) at delta = 0: (sigma^2/2, sigma) (use partial_period_response)",
+        result="g [1]", latex_name=r"\mathbf{g}", domains={"sigma": Domain("nonnegative")},
     ),
     FormulaSpec(
         name="reversal_fraction_damped", build=_reversal_fraction_accurate, args=("delta", "eta"),

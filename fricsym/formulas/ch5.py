@@ -249,21 +249,43 @@ class _Spiral:
             self.theta = np.arccos(np.clip(self.trace / (2 * self.modulus), -1.0, 1.0))
 
     def jump_factor(self, phase):
-        """e(φ) = K(1 − τ*/t_s)/λ_b^{1−φ} for a crossing of the axis v = 0 at j + φ."""
+        """e(φ) = K(1 − τ*/t_s)/λ_b^{1−φ} for a crossing of the axis v = 0 at j + φ.
+
+        Evaluated in a loop by the phase-resolved sum, so the generated formulas are called
+        unchecked on the entries of each branch (δ = 0: τ*/t_s = η; δ < SMALL_DELTA: the
+        series of g; else the closed forms); the inputs were validated by the caller.
+        """
+        if not hasattr(self, "_flat"):  # the loop's constants, flattened once
+            flat = [np.ravel(a) for a in np.broadcast_arrays(self.p, self.delta, self.gamma, self.theta,
+                                                              self.modulus)]
+            delta_ = flat[1].real
+            self._flat = (flat[0].real, delta_, flat[2], flat[3].real, flat[4].real, delta_ > 0,
+                          delta_ < SMALL_DELTA)
+        p, delta, gamma, theta, modulus, damped, small = self._flat
+        phase_ = np.ravel(np.broadcast_to(phase, np.shape(self.p)))
         # the sample before the crossing, on the unit circle of Z, turned back by θ φ
-        Z_j = np.exp(1j * (np.pi - self.theta * phase))
-        y_v = Z_j.imag / self.gamma.imag
-        y_x = Z_j.real - self.gamma.real * y_v
-        eta = y_v / (self.p * y_x)
-        ok = (y_x != 0) & (1 + self.delta * eta > 0)
-        if not np.all(ok):
+        angle = np.pi - theta * phase_
+        y_v = np.sin(angle) / gamma.imag
+        y_x = np.cos(angle) - gamma.real * y_v
+        eta = y_v / (p * y_x)
+        if not np.all((y_x != 0) & (1 + delta * eta > 0)):
             raise ValueError("reversal_jump_factor: no velocity zero in the period of the crossing "
                              "(outside the validity range of the phase-resolved peak map)")
-        fraction = reversal_fraction(self.delta, eta)
-        fraction = np.clip(fraction, 0.0, 1.0)  # rounding at the period ends (φ = 0 or 1)
-        g = partial_period_response(1.0 - fraction, self.delta)
-        K = 1 - self.p * (g[..., 0] + self.gamma * g[..., 1])
-        return K / (self.modulus ** (1 - phase) * np.exp(1j * self.theta * (1 - phase)))
+        fraction = eta.copy()  # δ = 0: derive_reversal_fraction_undamped
+        if np.any(damped):
+            fraction[damped] = _formula("reversal_fraction_damped").unchecked(delta[damped], eta[damped])
+        sigma = 1.0 - np.clip(fraction, 0.0, 1.0)  # clip: rounding at the period ends (φ = 0 or 1)
+        g = np.empty(sigma.shape + (2,))
+        undamped, series, closed = ~damped, small & damped, ~small
+        if np.any(undamped):
+            g[undamped] = _formula("partial_period_response_undamped").unchecked(sigma[undamped])
+        if np.any(series):
+            g[series] = _formula("partial_period_response_series").unchecked(sigma[series], delta[series])
+        if np.any(closed):
+            g[closed] = _formula("partial_period_response_closed_form").unchecked(sigma[closed], delta[closed])
+        K = 1 - p * (g[:, 0] + gamma * g[:, 1])
+        out = K / (modulus ** (1 - phase_) * np.exp(1j * theta * (1 - phase_)))
+        return out.reshape(np.shape(self.p))
 
 
 def reversal_jump_factor(p, delta, phase):
