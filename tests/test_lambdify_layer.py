@@ -81,3 +81,14 @@ def test_latex_and_expression_available():
 
 def test_every_formula_name_is_listed():
     assert {"W", "w", "proportional_gain_from_kappa", "motor_characteristic_roots"} <= set(fs.formulas.names())
+
+
+@pytest.mark.parametrize("name, args", [
+    ("reversal_fraction_damped", (np.array([0.2, 1.5]), np.array([-0.3, -0.1]))),          # scalar-valued
+    ("partial_period_response_closed_form", (np.array([0.0, 0.4, 1.0]), np.array([0.2, 0.5, 3.0]))),  # vector
+    ("W_damped_closed_form", (np.array([0.5, 2.0]), np.array([0.3, 1.0]), np.array([1.0, 0.1]))),     # matrix
+    ("partial_period_response_undamped", (np.array([0.0, 0.5, 1.0]),)),                     # constant-free
+])
+def test_unchecked_evaluation_equals_the_checked_call(name, args):
+    formula = fs.formulas.formula(name)
+    np.testing.assert_array_equal(formula.unchecked(*args), formula(*args))
