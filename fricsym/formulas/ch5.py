@@ -336,8 +336,9 @@ def _classify(spiral, p, delta):
         i = np.flatnonzero(np.ravel(bad))[0]
         pv, dv = np.broadcast_to(p, bad.shape).ravel()[i], np.broadcast_to(delta, bad.shape).ravel()[i]
         raise ValueError("critical_initial_position_damped: W_b has real eigenvalues outside the unit "
-                         f"circle for p={pv!r}, delta={dv!r} (no oscillation to which the peak map applies; "
-                         "valid: p < flip_gain(delta), and p < 16 for delta = 0)")
+                         f"circle for p={float(pv)!r}, delta={float(dv)!r} (no oscillation to which the peak "
+                         "map applies; valid: W_b Schur stable, or a complex pair, tr(W_b)^2 < 4 det(W_b): "
+                         "p < 16 for delta = 0, less with damping)")
     return growing
 
 
@@ -438,8 +439,8 @@ def critical_initial_position_damped(p, psi, delta, method="phase_resolved"):
     ------
     ValueError
         For bad arguments, and (``phase_resolved``, ``peak_map``) where W_b has real
-        eigenvalues outside the unit circle (p beyond the flip boundary): no oscillation,
-        the formula does not apply.
+        eigenvalues outside the unit circle (large p for the damping, e.g. p >= 16 at δ = 0):
+        no oscillation, the formula does not apply.
 
     Notes
     -----
