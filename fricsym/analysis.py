@@ -172,7 +172,7 @@ def _default_horizon(modulus):
     return np.minimum(np.ceil(_needed_horizon(modulus)), MAX_HORIZON).astype(np.int64)
 
 
-def _warn_if_horizon_short(groups, n_undecided, k_p):
+def _warn_if_horizon_short(groups, n_undecided):
     """Warn where runs reached a horizon shorter than the growth |lambda| needs to decide them.
 
     Undecided runs count as *not at rest*, so there the boundary found may be too low (a
@@ -185,7 +185,7 @@ def _warn_if_horizon_short(groups, n_undecided, k_p):
         i = int(np.flatnonzero(short)[0])
         warnings.warn(
             f"critical_initial_position: {int(n_undecided[i])} runs reached the horizon of "
-            f"{int(groups.horizon[i])} samples undecided (k_p={float(k_p[i])!r}: growth |lambda| = "
+            f"{int(groups.horizon[i])} samples undecided (k_p={float(groups.k_p[i])!r}: growth |lambda| = "
             f"{float(groups.esc.modulus[i]):.8g} per sample needs about {float(needed[i]):.3g} samples "
             "to decide runs near the boundary); the result may be too low (a lower bound). Pass a "
             "larger n_samples to decide them.", RuntimeWarning, stacklevel=3)
@@ -562,7 +562,7 @@ def critical_initial_position(sys, v0=0.0, *, rtol=1e-6, n_samples=None, x_max=N
             raise ValueError(f"x_max must be > x_min = {x_min!r}, got {x_max!r}")
     groups = _Groups(sys, np.array([sys.k_p]), np.array([sys.k_d]), v0, horizon, engine)
     result = _search(groups, x_min, x_max, rtol=rtol, n_scan=n_scan)
-    _warn_if_horizon_short(groups, result[4], groups.k_p)
+    _warn_if_horizon_short(groups, result[4])
     if return_details:
         return _detail_results(groups, x_min, x_max, result, n_scan, 1.0)[0]
     return float(result[0][0])
@@ -619,7 +619,7 @@ def critical_initial_position_many(p_values, *, delay=0, delta=0.0, d=0.0, v0_ov
     f0 = 1.0 / flat
     groups = _Groups(_dimensionless_system(delta, delay), flat, np.full_like(flat, d), v0_over_f0 * f0, horizon, engine)
     result = _search(groups, f0, None, rtol=rtol, n_scan=n_scan)
-    _warn_if_horizon_short(groups, result[4], groups.k_p)
+    _warn_if_horizon_short(groups, result[4])
     if return_details:
         return _detail_results(groups, f0, None, result, n_scan, flat)
     return (result[0] * flat).reshape(shape)

@@ -308,8 +308,7 @@ def test_jump_factor_identities_are_derived():
     assert at_one == 0 and at_zero == 0
     total, fixed_point = ch5.derive_discounted_decrement_sum()
     assert sp.simplify(total - fixed_point) == 0
-    assert ch5.derive_reversal_fraction_undamped() == sym("eta") or \
-        sp.simplify(ch5.derive_reversal_fraction_undamped() - sp.Symbol("eta", real=True)) == 0
+    assert ch5.derive_reversal_fraction_undamped() == ch5.eta
 
 
 @pytest.mark.parametrize("p_, delta_", [(0.3, 0.0), (2.0, 0.05), (3.5, 1.0), (4.0, 0.9)])

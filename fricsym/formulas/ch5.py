@@ -247,6 +247,23 @@ class _Spiral:
             self.gamma = (self.lam - W[..., 0, 0]) / W[..., 1, 0]  # derive_left_eigenvector
             self.modulus = np.sqrt(self.det)
             self.theta = np.arccos(np.clip(self.trace / (2 * self.modulus), -1.0, 1.0))
+        self._flatten()
+
+    _FIELDS = ("p", "delta", "trace", "det", "complex_pair", "lam", "gamma", "modulus", "theta")
+
+    def take(self, mask):
+        """The spiral of the entries where ``mask`` holds (1-D), without recomputing W_b."""
+        part = object.__new__(_Spiral)
+        for name in self._FIELDS:
+            setattr(part, name, np.broadcast_to(getattr(self, name), np.shape(mask))[mask])
+        part._flatten()
+        return part
+
+    def _flatten(self):
+        """The constants of the jump-factor loop, flattened once."""
+        flat = [np.ravel(a) for a in np.broadcast_arrays(self.p, self.delta, self.gamma, self.theta, self.modulus)]
+        delta = flat[1].real
+        self._flat = (flat[0].real, delta, flat[2], flat[3].real, flat[4].real, delta > 0, delta < SMALL_DELTA)
 
     def jump_factor(self, phase):
         """e(φ) = K(1 − τ*/t_s)/λ_b^{1−φ} for a crossing of the axis v = 0 at j + φ.
@@ -255,12 +272,6 @@ class _Spiral:
         unchecked on the entries of each branch (δ = 0: τ*/t_s = η; δ < SMALL_DELTA: the
         series of g; else the closed forms); the inputs were validated by the caller.
         """
-        if not hasattr(self, "_flat"):  # the loop's constants, flattened once
-            flat = [np.ravel(a) for a in np.broadcast_arrays(self.p, self.delta, self.gamma, self.theta,
-                                                              self.modulus)]
-            delta_ = flat[1].real
-            self._flat = (flat[0].real, delta_, flat[2], flat[3].real, flat[4].real, delta_ > 0,
-                          delta_ < SMALL_DELTA)
         p, delta, gamma, theta, modulus, damped, small = self._flat
         phase_ = np.ravel(np.broadcast_to(phase, np.shape(self.p)))
         # the sample before the crossing, on the unit circle of Z, turned back by θ φ
@@ -358,7 +369,7 @@ def _phase_resolved(p, psi, delta):
     out = np.full(np.shape(spiral.det), np.inf)
     if not np.any(growing):
         return out
-    sub = _Spiral(p[growing], delta[growing])
+    sub = spiral.take(growing)
     q = sub.det ** (np.pi / (2 * sub.theta))  # |λ_b|^{π/θ_b}
     r_star = 2 * q / (q - 1)  # in units of f0
     phase = np.mod(np.pi / sub.theta, 1.0)
