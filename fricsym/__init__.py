@@ -8,27 +8,36 @@ Stages, one place each:
 
 * ``fricsym.derive``     — pure sympy, one module per thesis chapter/section;
 * ``fricsym.formulas``   — the numeric functions generated from them (one lambdify layer);
+* ``fricsym.core``       — the scalar period logic of the sampled loop, written once;
+* ``fricsym.engines``    — numpy and numba engines that run it over many runs;
 * ``fricsym.simulation`` — exact event-driven simulators and reference integrators (no sympy);
+* ``fricsym.results``    — the result containers (``Trajectory``, ``BatchResult``, ``NOT_REACHED``);
 * ``fricsym.analysis``   — boundaries and stability charts computed on the simulators;
 * ``fricsym.plotting``   — the thesis' figures;
 * ``fricsym.parameters`` — the thesis' parameter sets, with units.
 
-Nothing is derived at import: every submodule loads on first attribute access, and each
-derivation is cached on first use.
+The simulator entry points are imported here (numpy only); every other submodule loads
+on first attribute access, so ``import fricsym`` stays cheap and loads no sympy. The
+names are written out below so that tools (jedi, IDEs) list them.
 """
 from __future__ import annotations
 
 import importlib
+from typing import TYPE_CHECKING
+
+from .results import NOT_REACHED, BatchResult, Trajectory
+from .simulation import DIVERGENCE_FACTOR, SampledOscillator, simulate, simulate_batch
+
+if TYPE_CHECKING:  # static tools see the submodules; at run time they load on first access
+    from . import analysis, core, derive, engines, formulas, friction, notebook, parameters, plotting, simulation
 
 __version__ = "0.1.0"
 
-_SUBMODULES = {
-    "analysis", "derive", "formulas", "friction", "notebook", "parameters", "plotting",
-    "simulation",
-}
-_FROM_SIMULATE = {"SampledOscillator", "simulate", "simulate_batch", "Trajectory", "BatchResult"}
+_SUBMODULES = ("analysis", "core", "derive", "engines", "formulas", "friction", "notebook", "parameters",
+               "plotting", "results", "simulation")
 
-__all__ = sorted(_SUBMODULES | _FROM_SIMULATE) + ["__version__"]
+__all__ = sorted({*_SUBMODULES, "BatchResult", "DIVERGENCE_FACTOR", "NOT_REACHED", "SampledOscillator",
+                  "Trajectory", "simulate", "simulate_batch"}) + ["__version__"]
 
 
 def __getattr__(name: str):
@@ -36,10 +45,6 @@ def __getattr__(name: str):
         module = importlib.import_module(f"{__name__}.{name}")
         globals()[name] = module
         return module
-    if name in _FROM_SIMULATE:
-        value = getattr(importlib.import_module(f"{__name__}.simulation"), name)
-        globals()[name] = value
-        return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

@@ -1,7 +1,10 @@
 """Argument checks shared by every public entry point.
 
 Each check raises ``ValueError`` that names the argument and its valid range, so a
-user never gets a silent NaN or a plausible wrong number. No sympy here.
+user never gets a silent NaN or a plausible wrong number; a value that is not a number
+at all (a string, bytes, None, an arbitrary object) raises ``TypeError`` naming the
+argument. Strings are never taken as numbers, not even "1.2". Every input check of the
+package lives here. No sympy here.
 """
 from __future__ import annotations
 
@@ -18,18 +21,37 @@ __all__ = [
     "check_open_interval",
     "check_choice",
     "check_int",
+    "check_scalar",
+    "check_system",
+    "check_initial",
 ]
 
 
 def as_float_array(name: str, value) -> np.ndarray:
-    """Return ``value`` as a float array; reject non-numeric and non-finite entries."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number or an array of real numbers, got {value!r}") from None
+    """Return ``value`` as a float array; reject non-numbers (TypeError) and non-finite entries (ValueError)."""
+    arr = _as_float(name, value)
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite (no NaN or inf), got {_show(arr, ~np.isfinite(arr))}")
     return arr
+
+
+def _as_float(name: str, value) -> np.ndarray:
+    """``value`` as a float array, or TypeError: strings, bytes and non-numeric objects are not numbers."""
+    not_a_number = TypeError(f"{name} must be a real number or an array of real numbers, got {value!r}")
+    if value is None or isinstance(value, (str, bytes, bytearray)):
+        raise not_a_number
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError):  # ragged nesting
+        raise not_a_number from None
+    if raw.dtype.kind in "USVMm":  # text, bytes, records, dates: numpy would parse text as numbers
+        raise not_a_number
+    if raw.dtype.kind == "O" and any(item is None or isinstance(item, (str, bytes, bytearray)) for item in raw.flat):
+        raise not_a_number  # numpy would turn None into NaN and parse text
+    try:
+        return np.asarray(raw, dtype=float)
+    except (TypeError, ValueError):
+        raise not_a_number from None
 
 
 def check_finite(name: str, value):
@@ -65,6 +87,50 @@ def check_open_interval(name: str, value, low: float, high: float):
     return _unwrap(arr)
 
 
+def check_scalar(name: str, value, check=None, *, hint: str = ""):
+    """One real number (not an array): ``check(name, value)`` (default ``check_finite``) as a float.
+
+    The one "must be a single number" test of the package; ``hint`` is appended to the
+    message (e.g. "use simulate_batch for arrays").
+    """
+    value = (check or check_finite)(name, value)
+    if not isinstance(value, float):
+        extra = f" ({hint})" if hint else ""
+        raise ValueError(f"{name} must be a single real number{extra}, got an array of shape {value.shape}")
+    return value
+
+
+def check_system(sys):
+    """``sys`` must be a ``SampledOscillator`` (TypeError otherwise)."""
+    from .simulation.system import SampledOscillator  # here, not at the top: system.py imports this module
+
+    if not isinstance(sys, SampledOscillator):
+        raise TypeError(f"sys must be a SampledOscillator, got {type(sys).__name__}")
+
+
+def check_initial(sys, x0, v0, x_prev, v_prev, scalar=True, names=("x0", "v0", "x_prev", "v_prev")):
+    """The initial state (x0 [m], v0 [m/s]) and the held sample (default: the initial state).
+
+    Single numbers when ``scalar`` (for ``simulate``), float arrays otherwise. The held
+    sample is only meaningful with ``sys.delay == 1``; ``names`` are the caller's argument
+    names, used in the messages.
+    """
+    def check(name, value):
+        if scalar:
+            return check_scalar(name, value, hint="use simulate_batch for arrays")
+        return as_float_array(name, value)
+
+    x_name, v_name, xp_name, vp_name = names
+    x0 = check(x_name, x0)
+    v0 = check(v_name, v0)
+    if sys.delay == 0 and (x_prev is not None or v_prev is not None):
+        raise ValueError(f"{xp_name} and {vp_name} are the sample held before the first period and need "
+                         f"delay=1; this system has delay={sys.delay}")
+    x_prev = x0 if x_prev is None else check(xp_name, x_prev)
+    v_prev = v0 if v_prev is None else check(vp_name, v_prev)
+    return x0, v0, x_prev, v_prev
+
+
 def check_choice(name: str, value, choices):
     """``value`` must be one of ``choices``."""
     if value not in choices:
@@ -77,6 +143,8 @@ def check_int(name: str, value, low: int | None = None, high: int | None = None)
     """An integer (bools rejected) inside [low, high]."""
     if isinstance(value, (bool, np.bool_)):  # True is an int to Python, not a count to a user
         raise ValueError(f"{name} must be an integer, got {value!r}")
+    if isinstance(value, (str, bytes, bytearray)) or value is None:
+        raise TypeError(f"{name} must be an integer, got {value!r}")
     if not isinstance(value, (int, np.integer)):
         if isinstance(value, Real) and math.isfinite(float(value)) and float(value).is_integer():
             value = int(value)

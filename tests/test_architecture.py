@@ -44,3 +44,53 @@ def test_derive_layer_imports_no_numpy():
     for path in (ROOT / "fricsym" / "derive").glob("*.py"):
         text = path.read_text(encoding="utf-8")
         assert "import numpy" not in text and "from numpy" not in text, path.name
+
+
+def test_import_fricsym_loads_neither_scipy_nor_numba():
+    mods = _modules_after("import fricsym, fricsym.simulation")
+    assert "scipy" not in mods and "numba" not in mods and "sympy" not in mods
+
+
+def test_the_scalar_core_imports_only_math():
+    """fricsym/core is plain Python over floats: numba compiles it unchanged, simulate runs it as is."""
+    import ast
+
+    for path in (ROOT / "fricsym" / "core").glob("*.py"):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        imported = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                imported |= {alias.name for alias in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                imported.add("." * node.level + (node.module or ""))
+        assert imported <= {"math", "__future__", ".", ".period"}, (path.name, imported)
+
+
+def test_the_numba_engine_compiles_the_core_function_objects_themselves():
+    """One source: every compiled kernel runs the code object of the plain-Python core function."""
+    import pytest
+
+    pytest.importorskip("numba")
+    from fricsym.core import period
+    from fricsym.engines import lanes, numba_engine
+
+    for name, dispatcher in numba_engine.kernels.items():
+        assert dispatcher.py_func.__code__ is getattr(period, name).__code__, name
+    assert numba_engine.run_lanes.py_func.__code__ is lanes.run_lanes.__code__
+
+
+def test_jedi_completes_the_public_names():
+    """fs.<TAB> in JupyterLab (jedi, static and on the live module) lists the entry points and submodules."""
+    import jedi
+
+    import fricsym
+
+    wanted = {"simulate", "SampledOscillator", "simulate_batch", "Trajectory", "BatchResult", "NOT_REACHED",
+              "analysis", "formulas", "simulation", "parameters", "friction", "plotting", "derive"}
+    static = {c.name for c in jedi.Script("import fricsym as fs\nfs.", path=str(ROOT / "scratch.py"),
+                                          project=jedi.Project(str(ROOT))).complete(2, 3)}
+    live = {c.name for c in jedi.Interpreter("fs.", [{"fs": fricsym}]).complete()}
+    assert wanted <= static, wanted - static
+    assert wanted <= live, wanted - live
+    simulation = {c.name for c in jedi.Interpreter("fs.simulation.", [{"fs": fricsym}]).complete()}
+    assert {"simulate", "simulate_batch", "simulate_reference", "advance_periods"} <= simulation

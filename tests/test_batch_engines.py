@@ -16,8 +16,9 @@ from hypothesis import strategies as st
 
 from fricsym.simulation import SampledOscillator, simulate, simulate_batch
 from fricsym.simulation import batch
+from fricsym.engines import choose
 from fricsym.simulation.batch import NOT_REACHED, advance_periods
-from fricsym.simulation.exact import _PieceConstants, flow_coefficients
+from fricsym.simulation.exact import flow_coefficients, system_constants
 
 ENGINES = ("numpy", "numba")
 RTOL = 1e-12
@@ -34,7 +35,7 @@ def _expected(sys, traj, bound):
     if over.size:
         k = int(over[0])
         return traj.x[k], traj.v[k], NOT_REACHED, k, np.abs(traj.x[:k + 1]).max(), np.abs(traj.v[:k + 1]).max()
-    stop = NOT_REACHED if traj.stop_index is None else traj.stop_index
+    stop = traj.stop_index
     return traj.x[-1], traj.v[-1], stop, NOT_REACHED, np.abs(traj.x).max(), np.abs(traj.v).max()
 
 
@@ -71,8 +72,8 @@ def _zero_on_first_sample(sys, x0):
     linear in v0 for a given direction s; the root is kept when its sign is s and the
     velocity does not vanish earlier in the period.
     """
-    cs = _PieceConstants.of(sys)
-    g, gp, _ = flow_coefficients(cs.alpha, cs.w2, cs.beta2, sys.t_s)
+    alpha, w2, beta2 = system_constants(sys)[4:7]
+    g, gp, _ = flow_coefficients(alpha, w2, beta2, sys.t_s)
     denominator = sys.m * gp - sys.k_d * g
     if denominator == 0.0:
         return None
@@ -152,18 +153,19 @@ def test_engines_agree_on_a_large_batch_of_stopping_and_diverging_runs(changes):
 
 def test_numba_engine_is_available_here_and_auto_uses_it_for_large_jobs(monkeypatch):
     assert batch.numba_available()
-    calls = []
-    monkeypatch.setattr(batch, "_run_numba", lambda *args: calls.append("numba"))
-    monkeypatch.setattr(batch, "_numba_warm", False)
-    sys = SampledOscillator(1.0, 0.1, 1.0, 0.1)
-    simulate_batch(sys, np.zeros(10), n_samples=5)
-    assert calls == []
-    simulate_batch(sys, np.zeros(10), n_samples=batch.AUTO_NUMBA_MIN_STEPS // 10)
-    assert calls == ["numba"]
+    monkeypatch.setattr(choose, "_numba_used", False)
+    assert choose.choose_engine("auto", 50) == "numpy"
+    assert choose.choose_engine("auto", choose.AUTO_NUMBA_MIN_STEPS - 1) == "numpy"
+    assert choose.choose_engine("auto", choose.AUTO_NUMBA_MIN_STEPS) == "numba"
+    assert choose.choose_engine("numpy", choose.AUTO_NUMBA_MIN_STEPS) == "numpy"
+    monkeypatch.setattr(choose, "_numba_used", True)  # once numba has run, it is free for any size
+    assert choose.choose_engine("auto", 50) == "numba"
+    # the same rule object is what simulate_batch and analysis import
+    assert batch.choose_engine is choose.choose_engine and batch.AUTO_NUMBA_MIN_STEPS is choose.AUTO_NUMBA_MIN_STEPS
 
 
 def test_without_numba_auto_falls_back_and_numba_is_refused(monkeypatch):
-    monkeypatch.setattr(batch, "_load_kernels", lambda: None)
+    monkeypatch.setattr(choose, "load_numba_engine", lambda: None)
     sys = SampledOscillator.from_dimensionless(0.3, 0.003, 0.01)
     x0 = np.linspace(-20, 20, 50) * sys.f0
     res = simulate_batch(sys, x0, n_samples=batch.AUTO_NUMBA_MIN_STEPS // 50, engine="auto")

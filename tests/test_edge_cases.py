@@ -18,60 +18,70 @@ from fricsym.formulas import (
 from fricsym.simulation import SampledOscillator, simulate, simulate_batch, simulate_reference
 from fricsym.simulation.batch import DIVERGENCE_FACTOR, NOT_REACHED
 from fricsym.simulation.exact import (
-    TRAJECTORY_DIVERGENCE_FACTOR,
     first_velocity_zero,
     first_velocity_zero_array,
 )
 
 
 def _size(traj):
-    return np.maximum(np.abs(traj.x), np.abs(traj.v) / traj.system.omega_n)
+    return np.maximum(np.abs(traj.x), np.abs(traj.v) / traj.system.omega_loop)
 
 
-# ------------------------------------------------------------------ divergence guard
-def test_long_unstable_run_ends_flagged_and_finite_instead_of_overflowing():
-    """The reported bug: 200000 samples above the critical position used to overflow to NaN."""
+# ------------------------------------------------------------------ divergence: the contract of simulate
+def test_long_unstable_run_keeps_every_sample_flags_the_bound_and_nans_only_the_overflow():
+    """n_samples + 1 entries always; diverged at simulate_batch's bound; NaN only where it would overflow."""
     disk = fs.parameters.disk_model(1.48e-3)
-    traj = simulate(disk, 1.4, n_samples=200_000)
-    assert traj.diverged and not traj.stopped
+    n = 200_000
+    traj = simulate(disk, 1.4, n_samples=n)
+    assert traj.x.shape == traj.v.shape == traj.t.shape == (n + 1,) and traj.control_force.shape == (n,)
+    assert traj.n_samples == n and traj.diverged and not traj.stopped and traj.stop_index == NOT_REACHED
     j = traj.diverge_index
-    assert 0 < j < 200_000 and traj.n_samples == j
-    assert traj.x.shape == traj.v.shape == traj.t.shape == (j + 1,) and traj.force.shape == (j,)
-    assert np.all(np.isfinite(traj.x)) and np.all(np.isfinite(traj.v))
-    bound = TRAJECTORY_DIVERGENCE_FACTOR * max(1.4, disk.f0)
+    bound = DIVERGENCE_FACTOR * max(1.4, disk.f0)
     size = _size(traj)
-    assert size[-1] > bound and np.all(size[:-1] <= bound)
-    # the pieces end with the run: dense output covers exactly [0, t_end]
-    x_end, _ = traj.dense([traj.t_end])
-    assert x_end[0] == pytest.approx(traj.x[-1], rel=1e-12)
-    with pytest.raises(ValueError, match="t must lie"):
-        traj.dense([traj.t_end * (1 + 1e-9)])
+    assert 0 < j < n and size[j] > bound and np.all(size[:j] <= bound)
+    finite = np.isfinite(traj.x) & np.isfinite(traj.v)
+    last = int(np.flatnonzero(finite)[-1])
+    assert last > j and np.all(finite[:last + 1]) and np.all(np.isnan(traj.x[last + 1:]))
+    # only the samples that would overflow are NaN: the last finite one is within a few
+    # periods' growth of the largest double
+    assert size[last] > 1e300
+    # past the bound the motion is still the exact one: restarting from sample j gives the same samples
+    restart = simulate(disk, float(traj.x[j]), float(traj.v[j]), n_samples=200)
+    np.testing.assert_array_equal(restart.x, traj.x[j:j + 201])
+    # the dense output covers [0, t_end]
+    x_mid, _ = traj.dense([traj.t[j]])
+    assert x_mid[0] == pytest.approx(traj.x[j], rel=1e-12)
 
 
 @pytest.mark.parametrize("delay", [0, 1])
-def test_divergence_index_and_final_state_equal_simulate_batch(delay):
-    """Same factor, same bound, same sample, same (frozen) final state as simulate_batch."""
+def test_divergence_index_and_state_equal_simulate_batch_with_the_same_default(delay):
+    """Same default factor (1e3), same bound, same sample; the batch's frozen state is simulate's sample there."""
     disk = fs.parameters.disk_model(1.48e-3, delay=delay)
     x0 = np.array([0.3, 1.0, 1.25, 1.32, 1.4, -1.5, 2.0, 4.0])
-    res = simulate_batch(disk, x0, n_samples=6000, divergence_factor=DIVERGENCE_FACTOR)
+    res = simulate_batch(disk, x0, n_samples=6000)
     assert res.diverged.any() and res.stopped.any()
     for i, start in enumerate(x0):
-        traj = simulate(disk, float(start), n_samples=6000, divergence_factor=DIVERGENCE_FACTOR)
+        traj = simulate(disk, float(start), n_samples=6000)
         assert traj.diverged == res.diverged[i] and traj.stopped == res.stopped[i]
-        assert (NOT_REACHED if traj.diverge_index is None else traj.diverge_index) == res.diverge_index[i]
-        assert traj.x[-1] == pytest.approx(res.x[i], rel=1e-12, abs=1e-15)
-        assert traj.v[-1] == pytest.approx(res.v[i], rel=1e-12, abs=1e-15)
+        assert traj.diverge_index == res.diverge_index[i] and traj.stop_index == res.stop_index[i]
+        k = traj.diverge_index if traj.diverged else -1
+        assert traj.x[k] == pytest.approx(res.x[i], rel=1e-12, abs=1e-15)
+        assert traj.v[k] == pytest.approx(res.v[i], rel=1e-12, abs=1e-15)
         if traj.diverged:
-            assert _size(traj)[-1] > res.divergence_bound[i] >= _size(traj)[:-1].max()
+            assert _size(traj)[k] > res.divergence_bound[i] >= _size(traj)[:k].max()
 
 
-def test_frictionless_growth_is_followed_to_the_overflow_guard_and_no_further():
+def test_frictionless_growth_is_flagged_at_the_bound_and_followed_to_the_overflow():
     sys = SampledOscillator.from_dimensionless(3.9, 0.0, 0.1)
-    short = simulate(sys, 1.0, n_samples=40)  # grows ~1e8 but is far from the guard
-    assert not short.diverged and short.diverge_index is None and short.n_samples == 40
+    short = simulate(sys, 1.0, n_samples=40)  # grows ~1e8: past the default bound 1e3
+    assert short.diverged and 0 < short.diverge_index < 40 and short.n_samples == 40
+    assert np.all(np.isfinite(short.x))
     long = simulate(sys, 1.0, n_samples=100_000)
-    assert long.diverged and np.all(np.isfinite(long.x)) and np.abs(long.x).max() < 1e110
+    assert long.diverged and long.diverge_index == short.diverge_index and long.x.shape == (100_001,)
+    assert np.isnan(long.x[-1]) and np.nanmax(np.abs(long.x)) > 1e300
     assert np.array_equal(long.x[:41], short.x)
+    wide = simulate(sys, 1.0, n_samples=40, divergence_factor=1e100)  # a wider bound is not passed
+    assert not wide.diverged and wide.diverge_index == NOT_REACHED
 
 
 def test_stable_and_stopping_runs_are_never_flagged():

@@ -129,11 +129,11 @@ def test_work_energy_identity_per_period_with_spring_damping_gain_and_delay(sys,
         points = _breakpoints(traj, j)
         x, _ = traj.dense(points)
         path = np.abs(np.diff(x)).sum()  # x is monotone between consecutive velocity zeros
-        work = traj.force[j] * (traj.x[j + 1] - traj.x[j]) - sys.f_C * path
+        work = traj.control_force[j] * (traj.x[j + 1] - traj.x[j]) - sys.f_C * path
         if sys.b > 0:
             work -= sys.b * _dissipation_integral(traj, points)
         # positions are known to eps |x|: a path shorter than that is lost in the subtraction
-        position_rounding = 1e-13 * len(points) * (abs(traj.force[j]) + sys.f_C) * np.abs(x).max()
+        position_rounding = 1e-13 * len(points) * (abs(traj.control_force[j]) + sys.f_C) * np.abs(x).max()
         tolerance = (1e-11 if sys.b == 0 else 1e-9) * scale + position_rounding
         assert abs(energy[j + 1] - energy[j] - work) <= tolerance, (j, energy[j + 1] - energy[j], work)
 
@@ -156,7 +156,7 @@ def test_stick_condition_at_every_stop_and_at_every_sample_at_rest(sys, data):
         x_held, v_held = _held(traj, j, x0, v0)
         net = abs(-sys.k_p * x_held - sys.k_d * v_held - sys.k * traj.x[j])
         moves = traj.x[j + 1] != traj.x[j] or traj.v[j + 1] != 0.0
-        assert traj.force[j] == -sys.k_p * x_held - sys.k_d * v_held
+        assert traj.control_force[j] == -sys.k_p * x_held - sys.k_d * v_held
         if net > sys.f_C * (1 + 1e-9) + 1e-300:
             assert moves, (j, net, sys.f_C)
         elif net < sys.f_C * (1 - 1e-9):
@@ -176,7 +176,7 @@ def test_each_sliding_period_is_time_reversible_without_damping(sys, data):
         if _events_in(traj, j).any() or traj.v[j] == 0.0 or traj.v[j + 1] == 0.0:
             continue
         s = math.copysign(1.0, traj.v[j])
-        reverse_force = traj.force[j] - 2.0 * s * sys.f_C
+        reverse_force = traj.control_force[j] - 2.0 * s * sys.f_C
         back = simulate(backwards, traj.x[j + 1], -traj.v[j + 1], n_samples=1,
                         x_prev=-reverse_force / sys.k_p, v_prev=0.0)
         x_scale = max(abs(traj.x[j]), abs(traj.x[j + 1]), abs(reverse_force) / sys.k_p)
@@ -230,7 +230,7 @@ def test_same_dimensionless_groups_give_the_same_dimensionless_trajectory(p, del
        delta=st.one_of(st.just(0.0), st.floats(1e-6, 0.5)), factor=st.floats(1.5, DIVERGENCE_FACTOR),
        seed=st.integers(0, 2**32 - 1))
 def test_batch_and_scalar_agree_on_divergence(p, f0, delay, delta, factor, seed):
-    """Same factor: same diverged/stopped flags, same indices, same frozen final state."""
+    """Same factor: same diverged/stopped flags, same indices; the batch's frozen state is simulate's sample there."""
     sys = SampledOscillator.from_dimensionless(p, p * f0, 0.01, m=0.5, delta=delta, delay=delay)
     rng = np.random.default_rng(seed)
     x0 = f0 * rng.uniform(-60.0, 60.0, size=8)
@@ -239,9 +239,10 @@ def test_batch_and_scalar_agree_on_divergence(p, f0, delay, delta, factor, seed)
     for i in range(8):
         traj = simulate(sys, x0[i], v0[i], n_samples=80, divergence_factor=factor)
         assert traj.diverged == res.diverged[i] and traj.stopped == res.stopped[i]
-        assert (NOT_REACHED if traj.diverge_index is None else traj.diverge_index) == res.diverge_index[i]
-        assert (NOT_REACHED if traj.stop_index is None else traj.stop_index) == res.stop_index[i]
-        x_scale = max(np.abs(traj.x).max(), sys.f0)
-        v_scale = max(np.abs(traj.v).max(), sys.f0 * sys.omega_n)
-        assert abs(traj.x[-1] - res.x[i]) <= 1e-12 * x_scale
-        assert abs(traj.v[-1] - res.v[i]) <= 1e-12 * v_scale
+        assert traj.diverge_index == res.diverge_index[i]
+        assert traj.stop_index == res.stop_index[i]
+        k = traj.diverge_index if traj.diverged else -1
+        x_scale = max(np.abs(traj.x[:k + 1 or None]).max(), sys.f0)
+        v_scale = max(np.abs(traj.v[:k + 1 or None]).max(), sys.f0 * sys.omega_n)
+        assert abs(traj.x[k] - res.x[i]) <= 1e-12 * x_scale
+        assert abs(traj.v[k] - res.v[i]) <= 1e-12 * v_scale

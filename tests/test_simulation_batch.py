@@ -8,7 +8,10 @@ from hypothesis import strategies as st
 
 import fricsym as fs
 from fricsym.simulation import SampledOscillator, simulate, simulate_batch
-from fricsym.simulation.batch import NOT_REACHED, step_period_dry_mass, step_period_linear
+from fricsym.core.period import REC_WIDTH
+from fricsym.core.period import step_period as core_step
+from fricsym.simulation.batch import NOT_REACHED, step_period, step_period_dry_mass, step_period_linear
+from fricsym.simulation.exact import system_constants
 
 
 def _assert_batch_equals_scalar(sys, x0, v0, n_samples, x_prev=None, v_prev=None, rtol=1e-12):
@@ -24,7 +27,7 @@ def _assert_batch_equals_scalar(sys, x0, v0, n_samples, x_prev=None, v_prev=None
         assert abs(res.x[i] - traj.x[-1]) <= rtol * x_scale, (i, res.x[i], traj.x[-1])
         assert abs(res.v[i] - traj.v[-1]) <= rtol * v_scale, (i, res.v[i], traj.v[-1])
         assert res.stopped[i] == traj.stopped
-        assert res.stop_index[i] == (NOT_REACHED if traj.stop_index is None else traj.stop_index)
+        assert res.stop_index[i] == traj.stop_index
     assert not res.diverged.any()
 
 
@@ -96,17 +99,29 @@ def test_frictionless_zero_state_rests_and_f_c_zero_is_valid():
     assert res.stopped[0] and res.stop_index[0] == 0 and not res.stopped[1]
 
 
-def test_step_functions_agree_with_each_other_for_b_k_zero():
-    """The general step with b = k = 0 reduces to the parabolic step."""
-    sys = SampledOscillator(m=0.7, f_C=0.2, k_p=3.0, t_s=0.05)
+@pytest.mark.parametrize("changes", [dict(), dict(b=0.4, k=7.0), dict(k=400.0), dict(b=30.0, k=2.0)])
+def test_the_vectorised_step_is_the_scalar_core_step(changes):
+    """numpy's step_period equals core.period.step_period run by run: bit for bit for b = k = 0."""
+    sys = SampledOscillator(m=0.7, f_C=0.2, k_p=3.0, t_s=0.05).with_(**changes)
     rng = np.random.default_rng(4)
     x = rng.uniform(-2, 2, 500)
     v = rng.uniform(-3, 3, 500) * (rng.random(500) < 0.7)
     f_u = -sys.k_p * x
-    x1, v1 = step_period_dry_mass(x, v, f_u, sys.m, sys.f_C, sys.t_s)
-    x2, v2 = step_period_linear(x, v, f_u, sys)
-    assert np.allclose(x1, x2, rtol=1e-14, atol=1e-15) and np.allclose(v1, v2, rtol=1e-14, atol=1e-14)
-    assert np.array_equal(v1 == 0.0, v2 == 0.0)
+    x1, v1 = step_period(x, v, f_u, sys)
+    pc = system_constants(sys)
+    none = np.zeros((0, REC_WIDTH))
+    scalar = np.array([core_step(float(a), float(b), float(f), 0.0, pc, none, 0)[:2] for a, b, f in zip(x, v, f_u)])
+    if not changes:
+        np.testing.assert_array_equal(x1, scalar[:, 0])
+        np.testing.assert_array_equal(v1, scalar[:, 1])
+    else:  # numpy's exp/sin/log1p against libm's: ulps
+        np.testing.assert_allclose(x1, scalar[:, 0], rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(v1, scalar[:, 1], rtol=1e-13, atol=1e-14)
+    assert np.array_equal(v1 == 0.0, scalar[:, 1] == 0.0)
+    # the deprecated names still answer, with the same numbers
+    np.testing.assert_array_equal(step_period_linear(x, v, f_u, sys)[0], x1)
+    if not changes:
+        np.testing.assert_array_equal(step_period_dry_mass(x, v, f_u, sys.m, sys.f_C, sys.t_s)[0], x1)
 
 
 def test_top_level_names():

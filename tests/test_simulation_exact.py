@@ -121,8 +121,8 @@ def test_frictionless_samples_follow_the_zoh_map(sys, x0, v0):
     phi, gamma = _zoh_matrices(sys)
     z = np.stack([traj.x, traj.v])
     held = z[:, :-1] if sys.delay == 0 else np.concatenate([z[:, :1], z[:, :-2]], axis=1)
-    assert np.allclose(traj.force, -sys.k_p * held[0] - sys.k_d * held[1], rtol=1e-15, atol=0)
-    predicted = phi @ z[:, :-1] + np.outer(gamma, traj.force)
+    assert np.allclose(traj.control_force, -sys.k_p * held[0] - sys.k_d * held[1], rtol=1e-15, atol=0)
+    predicted = phi @ z[:, :-1] + np.outer(gamma, traj.control_force)
     scale = np.maximum(np.abs(z[:, 1:]).max(axis=1), 1e-300)[:, None] + np.array(
         [[abs(x0)], [abs(v0)]])
     assert np.all(np.abs(predicted - z[:, 1:]) <= 1e-12 * scale)
@@ -220,7 +220,7 @@ def test_stick_and_reversal_decisions_and_final_rest(sys, ratio, v_ratio):
     j_of_event = np.minimum((traj.reversal_times / sys.t_s * (1 + 1e-13)).astype(int), traj.n_samples - 1)
     for t_event, x_event, stuck, j in zip(traj.reversal_times, traj.reversal_positions,
                                           traj.reversal_sticks, j_of_event):
-        net = abs(traj.force[j] - sys.k * x_event)
+        net = abs(traj.control_force[j] - sys.k * x_event)
         if t_event < traj.t[j + 1] * (1 - 1e-12):
             assert stuck == (net <= sys.f_C * (1 + 1e-9)) or abs(net - sys.f_C) < 1e-9 * sys.f_C
     # the sampled state agrees with the stored pieces
@@ -259,7 +259,7 @@ def test_several_reversals_within_one_period_with_a_stiff_spring():
     assert len(in_first) >= 5
     assert not traj.reversal_sticks[:len(in_first) - 1].any()
     # successive turning points alternate about the moving centre (f_u -+ f_C)/k
-    f_u = traj.force[0]
+    f_u = traj.control_force[0]
     deviations = traj.reversal_positions[:len(in_first)] - f_u / sys.k
     assert np.all(np.diff(np.sign(deviations[:-1])) != 0)
 
@@ -325,10 +325,10 @@ def test_thesis_disk_split_brackets_the_friction_torque(tau_c, x0, stops):
 def test_delay_uses_the_held_sample():
     sys = SampledOscillator(m=1.0, f_C=0.01, k_p=1.0, t_s=0.1, k_d=0.2, delay=1)
     traj = simulate(sys, 1.0, 0.0, n_samples=3, x_prev=2.0, v_prev=-1.0)
-    assert traj.force[0] == -1.0 * 2.0 - 0.2 * -1.0
-    assert traj.force[1] == -1.0 * traj.x[0] - 0.2 * traj.v[0]
+    assert traj.control_force[0] == -1.0 * 2.0 - 0.2 * -1.0
+    assert traj.control_force[1] == -1.0 * traj.x[0] - 0.2 * traj.v[0]
     default = simulate(sys, 1.0, 0.0, n_samples=3)
-    assert default.force[0] == -1.0
+    assert default.control_force[0] == -1.0
 
 
 @pytest.mark.parametrize(
@@ -351,9 +351,9 @@ def test_simulate_rejects_non_finite_held_sample_and_non_system():
     sys = SampledOscillator(1.0, 0.1, 1.0, 0.1, delay=1)
     with pytest.raises(ValueError, match="v_prev"):
         simulate(sys, 1.0, n_samples=3, v_prev=math.nan)
-    with pytest.raises(ValueError, match="sys"):
+    with pytest.raises(TypeError, match="sys"):
         simulate({"m": 1.0}, 1.0, n_samples=3)
     traj = simulate(sys, 1.0, n_samples=0)
-    assert traj.x.shape == (1,) and traj.force.shape == (0,)
+    assert traj.x.shape == (1,) and traj.control_force.shape == (0,)
     with pytest.raises(ValueError, match="t must lie"):
         traj.dense([0.5])

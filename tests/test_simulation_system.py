@@ -63,7 +63,7 @@ def test_repr_is_readable():
         (dict(t_s=0.0), "t_s"), (dict(t_s=-0.01), "t_s"),
         (dict(b=-1e-9), "b"), (dict(k=-1.0), "k"), (dict(k_d=-0.5), "k_d"),
         (dict(delay=2), "delay"), (dict(delay=-1), "delay"), (dict(delay=0.5), "delay"),
-        (dict(delay=True), "delay"), (dict(m=np.array([1.0, 2.0])), "m"), (dict(f_C="a"), "f_C"),
+        (dict(delay=True), "delay"), (dict(m=np.array([1.0, 2.0])), "m"),
     ],
 )
 def test_bad_parameters_raise_value_error_naming_them(kwargs, name):
@@ -71,6 +71,21 @@ def test_bad_parameters_raise_value_error_naming_them(kwargs, name):
     base.update(kwargs)
     with pytest.raises(ValueError, match=name):
         SampledOscillator(**base)
+
+
+@pytest.mark.parametrize("kwargs, name", [(dict(f_C="a"), "f_C"), (dict(m="1"), "m"), (dict(k_p=b"2"), "k_p"),
+                                          (dict(t_s=None), "t_s"), (dict(b=object()), "b"), (dict(delay="1"), "delay")])
+def test_strings_and_objects_are_not_numbers(kwargs, name):
+    base = dict(m=1.0, f_C=0.1, k_p=1.0, t_s=0.1)
+    base.update(kwargs)
+    with pytest.raises(TypeError, match=name):
+        SampledOscillator(**base)
+
+
+def test_optional_parameters_are_keyword_only():
+    with pytest.raises(TypeError):
+        SampledOscillator(1.0, 0.1, 1.0, 0.1, 0.2)  # would silently have set b
+    assert SampledOscillator(1.0, 0.1, 1.0, 0.1, b=0.2).b == 0.2
 
 
 def test_zero_friction_and_zero_damping_are_valid():

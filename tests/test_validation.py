@@ -233,18 +233,27 @@ def _bad_values(kind, good):
     return [bad for part in kind.split("+") for bad in BAD[part]]
 
 
+# entry points that still parse some arguments with their own checks instead of _validation
+# (string -> ValueError there); the module's owner moves them onto _validation
+_OWN_CHECKS = {"simulate_continuous", "simulate_continuous_reference"}
+
+
 def _cases():
     cases = []
     for label, function, good, kinds in TABLE + _generated_formula_entries():
         for arg, kind in kinds.items():
             for bad in _bad_values(kind, good.get(arg)):
-                cases.append(pytest.param(function, good, arg, bad, id=f"{label}-{arg}={bad!r}"))
+                # a string is a wrong type (TypeError), except where the argument is a choice of strings
+                error = TypeError if isinstance(bad, str) and "choice" not in str(kind) else ValueError
+                if label in _OWN_CHECKS:
+                    error = (TypeError, ValueError) if isinstance(bad, str) else ValueError
+                cases.append(pytest.param(function, good, arg, bad, error, id=f"{label}-{arg}={bad!r}"))
     return cases
 
 
-@pytest.mark.parametrize("function, good, arg, bad", _cases())
-def test_bad_input_raises_value_error_naming_the_argument(function, good, arg, bad):
-    with pytest.raises(ValueError) as info:
+@pytest.mark.parametrize("function, good, arg, bad, error", _cases())
+def test_bad_input_raises_value_error_naming_the_argument(function, good, arg, bad, error):
+    with pytest.raises(error) as info:
         function(**{**good, arg: bad})
     message = str(info.value)
     # the argument is named as a word (not merely inside another name) and the message says
@@ -256,6 +265,33 @@ def test_bad_input_raises_value_error_naming_the_argument(function, good, arg, b
 @pytest.mark.parametrize("label, function, good", [pytest.param(e[0], e[1], e[2], id=e[0]) for e in TABLE])
 def test_the_valid_arguments_of_each_entry_are_accepted(label, function, good):
     function(**good)
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: simulate(SYS, "1.2", n_samples=5), "x0"),
+    (lambda: simulate(SYS, 1.0, b"0.1", n_samples=5), "v0"),
+    (lambda: simulate(SYS, 1.0, n_samples="5"), "n_samples"),
+    (lambda: simulate(SYS, 1.0, n_samples=5, divergence_factor="1e3"), "divergence_factor"),
+    (lambda: simulate(SYS, None, n_samples=5), "x0"),
+    (lambda: simulate_batch(SYS, ["1.0", 2.0], n_samples=5), "x0"),
+    (lambda: simulate_batch(SYS, np.array(["1.0", "2.0"]), n_samples=5), "x0"),
+    (lambda: simulate_batch(SYS, [1.0, 2.0], [0.0, None], n_samples=5), "v0"),
+    (lambda: SampledOscillator(m="1", f_C=0.1, k_p=2.0, t_s=0.05), "m"),
+    (lambda: SampledOscillator.from_dimensionless("0.3", 0.01), "p"),
+])
+def test_strings_bytes_and_none_are_not_numbers(call, name):
+    """"1.2" is never taken as 1.2: TypeError naming the argument."""
+    with pytest.raises(TypeError, match=rf"\b{name}\b"):
+        call()
+
+
+def test_keyword_only_after_the_initial_state():
+    with pytest.raises(TypeError):
+        simulate(SYS, 1.0, 0.0, 5)
+    with pytest.raises(TypeError):
+        simulate_batch(SYS, [1.0], [0.0], 5)
+    with pytest.raises(TypeError):
+        SampledOscillator(0.7, 0.1, 2.0, 0.05, 0.3)
 
 
 def test_unknown_field_of_with_is_named():

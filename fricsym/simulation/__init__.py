@@ -16,13 +16,19 @@ from __future__ import annotations
 
 import importlib
 
-from .exact import SNAP_RTOL, STICK_RTOL, Trajectory, simulate
+from typing import TYPE_CHECKING
+
+from ..core.period import DIVERGENCE_FACTOR, SNAP_RTOL, STICK_RTOL
+from ..results import NOT_REACHED, BatchResult, Trajectory
+from .batch import advance_periods, simulate_batch
+from .exact import simulate
 from .system import SampledOscillator
 
+if TYPE_CHECKING:  # for static tools (completion); at run time these load on first access
+    from .friction_loop import FrictionLoopResult, simulate_friction_loop
+    from .reference import simulate_reference, simulate_rk4, simulate_smooth
+
 _LAZY = {
-    "simulate_batch": "batch",
-    "BatchResult": "batch",
-    "DIVERGENCE_FACTOR": "batch",
     "simulate_reference": "reference",
     "simulate_rk4": "reference",
     "simulate_smooth": "reference",
@@ -30,7 +36,8 @@ _LAZY = {
     "FrictionLoopResult": "friction_loop",
 }
 
-__all__ = ["SampledOscillator", "simulate", "Trajectory", "STICK_RTOL", "SNAP_RTOL", *_LAZY]
+__all__ = ["SampledOscillator", "simulate", "simulate_batch", "advance_periods", "Trajectory", "BatchResult",
+           "NOT_REACHED", "DIVERGENCE_FACTOR", "STICK_RTOL", "SNAP_RTOL", *_LAZY]
 
 
 def __getattr__(name: str):

@@ -23,8 +23,10 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._validation import check_choice, check_finite, check_int, check_open_interval, check_positive
-from .exact import TRAJECTORY_DIVERGENCE_FACTOR, Trajectory, _divergence_bound
+from .._validation import check_choice, check_finite, check_initial, check_int, check_open_interval, check_positive, check_system
+from ..core.period import DIVERGENCE_FACTOR, escaped
+from ..results import NOT_REACHED, Trajectory
+from .exact import divergence_bound
 from .system import SampledOscillator
 
 __all__ = ["simulate_reference", "simulate_rk4", "simulate_smooth"]
@@ -32,32 +34,13 @@ __all__ = ["simulate_reference", "simulate_rk4", "simulate_smooth"]
 _SOLVE_IVP_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
-def _scalar(name, value):
-    value = check_finite(name, value)
-    if not isinstance(value, float):
-        raise ValueError(f"{name} must be a single real number, got an array of shape {value.shape}")
-    return value
-
-
 def _initial(sys, x0, v0, x_prev, v_prev):
-    if not isinstance(sys, SampledOscillator):
-        raise ValueError(f"sys must be a SampledOscillator, got {type(sys).__name__}")
-    x0, v0 = _scalar("x0", x0), _scalar("v0", v0)
-    if sys.delay == 0 and (x_prev is not None or v_prev is not None):
-        raise ValueError("x_prev and v_prev are the sample held before t_0 and need delay=1")
-    x_prev = x0 if x_prev is None else _scalar("x_prev", x_prev)
-    v_prev = v0 if v_prev is None else _scalar("v_prev", v_prev)
-    return x0, v0, x_prev, v_prev
+    check_system(sys)
+    return check_initial(sys, x0, v0, x_prev, v_prev)
 
 
-def _escaped(sys, x, v, bound) -> bool:
-    """The divergence test of ``exact.simulate``: past the bound, or non-finite."""
-    size = max(abs(x), abs(v) / sys.omega_loop)
-    return not size <= bound or size == math.inf
-
-
-def _truncated(n_kept, xs, vs, forces):
-    return xs[:n_kept + 1], vs[:n_kept + 1], forces[:n_kept]
+def _finite(x, v) -> bool:
+    return math.isfinite(x) and math.isfinite(v)
 
 
 def _control_force(sys, x_j, v_j, x_held, v_held):
@@ -107,7 +90,7 @@ def _from_solution(solution):
 
 def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_prev=None,
                        rtol=1e-12, atol=None, method="DOP853", stick_rtol=1e-10,
-                       divergence_factor=TRAJECTORY_DIVERGENCE_FACTOR) -> Trajectory:
+                       divergence_factor=DIVERGENCE_FACTOR) -> Trajectory:
     """Reference solution by ``solve_ivp`` run as a mode machine (no closed forms).
 
     Each smooth piece m x'' + b x' + k x = f_u - s f_C (s fixed) is integrated until the
@@ -136,9 +119,9 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
         Tolerance of the stick test relative to f_C + |f_u| + |k x| (the event state is
         only accurate to about rtol), >= 0.
     divergence_factor : float, optional
-        As in ``simulate``: the run ends (``diverged=True``, arrays truncated at
-        ``diverge_index``) at the first sample with max(|x|, |v|/omega_loop) above
-        divergence_factor times the initial scale, or non-finite; > 0.
+        As in ``simulate``: ``diverged``/``diverge_index`` flag the first sample with
+        max(|x|, |v|/omega_loop) above divergence_factor times the initial scale; the run
+        goes on (samples that would overflow are NaN); > 0, default 1e3.
 
     Returns
     -------
@@ -147,7 +130,7 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
     """
     n_samples = check_int("n_samples", n_samples, 0)
     x0, v0, x_held, v_held = _initial(sys, x0, v0, x_prev, v_prev)
-    bound = _divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
+    bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
     rtol = check_open_interval("rtol", rtol, 0.0, 1.0)
     check_choice("method", method, _SOLVE_IVP_METHODS)
     stick_rtol = check_finite("stick_rtol", stick_rtol)
@@ -163,12 +146,12 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
     def sticks(f_u, x):
         return abs(f_u - k * x) <= f_C + stick_rtol * (f_C + abs(f_u) + abs(k * x))
 
-    xs, vs, forces = np.empty(n_samples + 1), np.empty(n_samples + 1), np.empty(n_samples)
+    xs, vs, forces = np.full(n_samples + 1, np.nan), np.full(n_samples + 1, np.nan), np.full(n_samples, np.nan)
     dense = _PiecewiseDense()
     events: list = []
     x, v = x0, v0
     xs[0], vs[0] = x, v
-    stop_index = diverge_index = None
+    stop_index = diverge_index = NOT_REACHED
     for j in range(n_samples + 1):
         f_next = _control_force(sys, x, v, x_held, v_held)
         if v == 0.0 and sticks(-sys.k_p * x, x) and (sys.delay == 0 or sticks(f_next, x)):
@@ -218,24 +201,24 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
             if t_end - t_zero <= snap:  # the body reaches the sampling instant at rest
                 break
             t = t_zero
-        xs[j + 1], vs[j + 1] = x, v
-        if _escaped(sys, x, v, bound):
-            diverge_index = j + 1
+        if not _finite(x, v):  # would overflow: this sample and the later ones stay NaN
+            diverge_index = min(diverge_index, j + 1)
             break
-    n_kept = n_samples if diverge_index is None else diverge_index
-    xs, vs, forces = _truncated(n_kept, xs, vs, forces)
+        xs[j + 1], vs[j + 1] = x, v
+        if diverge_index == NOT_REACHED and escaped(x, v, bound, sys.omega_loop):
+            diverge_index = j + 1
     ev = list(zip(*events)) if events else ([], [], [])
     return Trajectory(
-        system=sys, t=np.arange(n_kept + 1) * t_s, x=xs, v=vs, force=forces,
-        stopped=stop_index is not None, stop_index=stop_index,
+        system=sys, t=np.arange(n_samples + 1) * t_s, x=xs, v=vs, control_force=forces,
+        stopped=stop_index != NOT_REACHED, stop_index=stop_index,
         reversal_times=np.array(ev[0], dtype=float), reversal_positions=np.array(ev[1], dtype=float),
         reversal_sticks=np.array(ev[2], dtype=bool), method="reference",
-        diverged=diverge_index is not None, diverge_index=diverge_index, _dense=dense,
+        diverged=diverge_index != NOT_REACHED, diverge_index=diverge_index, _dense=dense,
     )
 
 
 def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sample=100,
-                 x_prev=None, v_prev=None, divergence_factor=TRAJECTORY_DIVERGENCE_FACTOR) -> Trajectory:
+                 x_prev=None, v_prev=None, divergence_factor=DIVERGENCE_FACTOR) -> Trajectory:
     """Naive fixed-step RK4 on m x'' + b x' + k x + f_C sgn(x') = f_u with sgn(0) = 0.
 
     The thesis' Matlab simulation (step t_s/100, §2.1). The held force is updated at
@@ -256,9 +239,9 @@ def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sam
     x_prev, v_prev : float, optional
         With delay=1 the sample held on [0, t_s); default (x0, v0).
     divergence_factor : float, optional
-        As in ``simulate``: the run ends (``diverged=True``, arrays truncated at
-        ``diverge_index``) at the first sample with max(|x|, |v|/omega_loop) above
-        divergence_factor times the initial scale, or non-finite; > 0.
+        As in ``simulate``: ``diverged``/``diverge_index`` flag the first sample with
+        max(|x|, |v|/omega_loop) above divergence_factor times the initial scale; the run
+        goes on (samples that would overflow are NaN); > 0, default 1e3.
 
     Returns
     -------
@@ -269,14 +252,14 @@ def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sam
     n_samples = check_int("n_samples", n_samples, 0)
     steps_per_sample = check_int("steps_per_sample", steps_per_sample, 1)
     x0, v0, x_held, v_held = _initial(sys, x0, v0, x_prev, v_prev)
-    bound = _divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
+    bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
     m, b, k, f_C = sys.m, sys.b, sys.k, sys.f_C
     h = sys.t_s / steps_per_sample
-    xs, vs, forces = np.empty(n_samples + 1), np.empty(n_samples + 1), np.empty(n_samples)
+    xs, vs, forces = np.full(n_samples + 1, np.nan), np.full(n_samples + 1, np.nan), np.full(n_samples, np.nan)
     reversal_times, reversal_positions = [], []
     x, v = x0, v0
     xs[0], vs[0] = x, v
-    diverge_index = None
+    diverge_index = NOT_REACHED
 
     def accel(x_, v_, f_u):
         friction = f_C if v_ > 0.0 else (-f_C if v_ < 0.0 else 0.0)
@@ -302,24 +285,24 @@ def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sam
                 reversal_times.append(t + (i + fraction) * h)
                 reversal_positions.append(x + fraction * (x_new - x))
             x, v = x_new, v_new
-        xs[j + 1], vs[j + 1] = x, v
-        if _escaped(sys, x, v, bound):
-            diverge_index = j + 1
+        if not _finite(x, v):  # would overflow: this sample and the later ones stay NaN
+            diverge_index = min(diverge_index, j + 1)
             break
-    n_kept = n_samples if diverge_index is None else diverge_index
-    xs, vs, forces = _truncated(n_kept, xs, vs, forces)
+        xs[j + 1], vs[j + 1] = x, v
+        if diverge_index == NOT_REACHED and escaped(x, v, bound, sys.omega_loop):
+            diverge_index = j + 1
     return Trajectory(
-        system=sys, t=np.arange(n_kept + 1) * sys.t_s, x=xs, v=vs, force=forces,
-        stopped=False, stop_index=None, reversal_times=np.array(reversal_times),
+        system=sys, t=np.arange(n_samples + 1) * sys.t_s, x=xs, v=vs, control_force=forces,
+        stopped=False, stop_index=NOT_REACHED, reversal_times=np.array(reversal_times),
         reversal_positions=np.array(reversal_positions),
         reversal_sticks=np.zeros(len(reversal_times), dtype=bool), method="rk4",
-        diverged=diverge_index is not None, diverge_index=diverge_index, _dense=None,
+        diverged=diverge_index != NOT_REACHED, diverge_index=diverge_index, _dense=None,
     )
 
 
 def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x_prev=None, v_prev=None,
                     rtol=1e-10, atol=None, method="LSODA",
-                    divergence_factor=TRAJECTORY_DIVERGENCE_FACTOR) -> Trajectory:
+                    divergence_factor=DIVERGENCE_FACTOR) -> Trajectory:
     """The sampled-data oscillator with smooth Coulomb friction f_C tanh(v/epsilon).
 
     m x'' + b x' + k x + f_C tanh(x'/epsilon) = f_u,j, integrated by solve_ivp over one
@@ -344,9 +327,9 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
     method : str, optional
         solve_ivp method.
     divergence_factor : float, optional
-        As in ``simulate``: the run ends (``diverged=True``, arrays truncated at
-        ``diverge_index``) at the first sample with max(|x|, |v|/omega_loop) above
-        divergence_factor times the initial scale, or non-finite; > 0.
+        As in ``simulate``: ``diverged``/``diverge_index`` flag the first sample with
+        max(|x|, |v|/omega_loop) above divergence_factor times the initial scale; the run
+        goes on (samples that would overflow are NaN); > 0, default 1e3.
 
     Returns
     -------
@@ -359,18 +342,18 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
     rtol = check_open_interval("rtol", rtol, 0.0, 1.0)
     check_choice("method", method, _SOLVE_IVP_METHODS)
     x0, v0, x_held, v_held = _initial(sys, x0, v0, x_prev, v_prev)
-    bound = _divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
+    bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
     rate = _fastest_rate(sys)
     scale = max(abs(x0), abs(v0) / rate, abs(x_held), abs(v_held) / rate, sys.f0) or 1.0
     atol = rtol * np.array([scale, min(scale * rate, epsilon)]) if atol is None else check_positive("atol", atol)
     m, b, k, f_C = sys.m, sys.b, sys.k, sys.f_C
-    xs, vs, forces = np.empty(n_samples + 1), np.empty(n_samples + 1), np.empty(n_samples)
+    xs, vs, forces = np.full(n_samples + 1, np.nan), np.full(n_samples + 1, np.nan), np.full(n_samples, np.nan)
     dense = _PiecewiseDense()
     reversal_times, reversal_positions = [], []
     x, v = x0, v0
     xs[0], vs[0] = x, v
 
-    diverge_index = None
+    diverge_index = NOT_REACHED
 
     def velocity_zero(_t, y):
         return y[1]
@@ -396,18 +379,18 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
         reversal_times.extend(sol.t_events[0])
         reversal_positions.extend(y[0] for y in sol.y_events[0])
         x, v = float(sol.y[0, -1]), float(sol.y[1, -1])
-        xs[j + 1], vs[j + 1] = x, v
-        if _escaped(sys, x, v, bound):
-            diverge_index = j + 1
+        if not _finite(x, v):  # would overflow: this sample and the later ones stay NaN
+            diverge_index = min(diverge_index, j + 1)
             break
+        xs[j + 1], vs[j + 1] = x, v
+        if diverge_index == NOT_REACHED and escaped(x, v, bound, sys.omega_loop):
+            diverge_index = j + 1
     if not dense.starts:
         dense.add(0.0, lambda t: (np.full_like(t, x0), np.full_like(t, v0)))
-    n_kept = n_samples if diverge_index is None else diverge_index
-    xs, vs, forces = _truncated(n_kept, xs, vs, forces)
     return Trajectory(
-        system=sys, t=np.arange(n_kept + 1) * sys.t_s, x=xs, v=vs, force=forces,
-        stopped=False, stop_index=None, reversal_times=np.array(reversal_times, dtype=float),
+        system=sys, t=np.arange(n_samples + 1) * sys.t_s, x=xs, v=vs, control_force=forces,
+        stopped=False, stop_index=NOT_REACHED, reversal_times=np.array(reversal_times, dtype=float),
         reversal_positions=np.array(reversal_positions, dtype=float),
         reversal_sticks=np.zeros(len(reversal_times), dtype=bool), method="smooth",
-        diverged=diverge_index is not None, diverge_index=diverge_index, _dense=dense,
+        diverged=diverge_index != NOT_REACHED, diverge_index=diverge_index, _dense=dense,
     )

@@ -14,11 +14,11 @@ No sympy here: the simulators are the independent check of the symbolic derivati
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import KW_ONLY, dataclass, fields, replace
 
 import numpy as np
 
-from .._validation import check_finite, check_int, check_nonnegative, check_positive
+from .._validation import check_int, check_nonnegative, check_positive, check_scalar
 
 __all__ = ["SampledOscillator"]
 
@@ -26,6 +26,9 @@ __all__ = ["SampledOscillator"]
 @dataclass(frozen=True, repr=False)
 class SampledOscillator:
     """Sampled-data (ZOH) position loop acting on a mass with Coulomb friction.
+
+    ``SampledOscillator(m, f_C, k_p, t_s, *, b=0.0, k=0.0, k_d=0.0, delay=0)``: the
+    optional parameters are keyword-only.
 
     Parameters
     ----------
@@ -54,13 +57,14 @@ class SampledOscillator:
     The dimensionless groups are properties: ``p``, ``psi``, ``f0``, ``delta``,
     ``kappa``, ``d`` and ``omega_n``. Instances are immutable and hashable; use
     ``with_(**changes)`` for a modified copy. Every bad argument raises ``ValueError``
-    naming it.
+    (or ``TypeError`` for a non-number such as a string) naming it.
     """
 
     m: float
     f_C: float
     k_p: float
     t_s: float
+    _: KW_ONLY
     b: float = 0.0
     k: float = 0.0
     k_d: float = 0.0
@@ -70,13 +74,13 @@ class SampledOscillator:
         if isinstance(self.delay, (bool, np.bool_)):
             raise ValueError(f"delay must be an integer in [0, 1], got {self.delay!r}")
         checked = {
-            "m": check_positive("m", _scalar("m", self.m)),
-            "f_C": check_nonnegative("f_C", _scalar("f_C", self.f_C)),
-            "k_p": check_positive("k_p", _scalar("k_p", self.k_p)),
-            "t_s": check_positive("t_s", _scalar("t_s", self.t_s)),
-            "b": check_nonnegative("b", _scalar("b", self.b)),
-            "k": check_nonnegative("k", _scalar("k", self.k)),
-            "k_d": check_nonnegative("k_d", _scalar("k_d", self.k_d)),
+            "m": check_scalar("m", self.m, check_positive),
+            "f_C": check_scalar("f_C", self.f_C, check_nonnegative),
+            "k_p": check_scalar("k_p", self.k_p, check_positive),
+            "t_s": check_scalar("t_s", self.t_s, check_positive),
+            "b": check_scalar("b", self.b, check_nonnegative),
+            "k": check_scalar("k", self.k, check_nonnegative),
+            "k_d": check_scalar("k_d", self.k_d, check_nonnegative),
             "delay": check_int("delay", self.delay, 0, 1),
         }
         for name, value in checked.items():
@@ -101,13 +105,13 @@ class SampledOscillator:
         delay : int, optional
             0 or 1.
         """
-        p = check_positive("p", _scalar("p", p))
-        psi = check_nonnegative("psi", _scalar("psi", psi))
-        t_s = check_positive("t_s", _scalar("t_s", t_s))
-        m = check_positive("m", _scalar("m", m))
-        delta = check_nonnegative("delta", _scalar("delta", delta))
-        kappa = check_nonnegative("kappa", _scalar("kappa", kappa))
-        d = check_nonnegative("d", _scalar("d", d))
+        p = check_scalar("p", p, check_positive)
+        psi = check_scalar("psi", psi, check_nonnegative)
+        t_s = check_scalar("t_s", t_s, check_positive)
+        m = check_scalar("m", m, check_positive)
+        delta = check_scalar("delta", delta, check_nonnegative)
+        kappa = check_scalar("kappa", kappa, check_nonnegative)
+        d = check_scalar("d", d, check_nonnegative)
         return cls(
             m=m, f_C=psi * m / t_s**2, k_p=p * m / t_s**2, t_s=t_s,
             b=delta * m / t_s, k=kappa * m / t_s**2, k_d=d * m / t_s, delay=delay,
@@ -182,10 +186,3 @@ class SampledOscillator:
             f"p={self.p:.6g}, psi={self.psi:.6g}, f0={self.f0:.6g})"
         )
 
-
-def _scalar(name: str, value):
-    """Reject arrays: one SampledOscillator describes one system."""
-    value = check_finite(name, value)
-    if not isinstance(value, float):
-        raise ValueError(f"{name} must be a single real number, got an array of shape {value.shape}")
-    return value

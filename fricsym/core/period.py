@@ -1,0 +1,350 @@
+"""One sampling period of m x'' + b x' + k x + f_C sgn(x') = f_u, exactly, for one run.
+
+Within one sampling period the held force f_u is constant, so the motion is a sequence
+of closed-form pieces of::
+
+    m x'' + b x' + k x = f_u - s f_C,   s = sgn(x') = +-1,      or rest (x' = 0),
+
+(the piecewise analytical solution of thesis §2.3, Eqs. 2.30-2.33, generalised to
+b, k >= 0), with the discrete-state evolution of thesis §2.3.2:
+
+1. at rest the body stays at rest for the period if |f_u - k x| <= f_C, else it starts
+   with s = sgn(f_u - k x);
+2. moving with sign s, the first velocity zero in the remaining period is found in
+   closed form (every zero is found: after each one the next piece starts afresh);
+3. at a zero it sticks for the rest of the period if |f_u - k x*| <= f_C (held force),
+   otherwise it moves on with s = sgn(f_u - k x*) (a reversal);
+4. it rests for good from sample j when v_j = 0 and the state is a fixed point (with the
+   unit delay the held sample must pass the stick test as well).
+
+Every piece is evaluated through g(tau) (impulse response of y'' + 2 alpha y' +
+omega_0^2 y = 0, g(0) = 0, g'(0) = 1), g'(tau) and G(tau) = integral of g, so that
+x(tau) = x0 + v0 g + c G and v(tau) = v0 g' + c g with c = (f - k x0)/m. They are
+computed without cancellation in every regime: a Taylor series when alpha tau <= 1 and
+omega_0 tau <= 1, expm1-type forms with the characteristic roots when over- or
+critically damped, e^{-alpha tau} sin/cos forms when underdamped. The first velocity
+zero is the first positive root of v e^{alpha tau} = v0 C + (c - alpha v0) tau S with
+C, S = cosh, sinh/x (overdamped), 1, 1 (critical) or cos, sin/x (underdamped), in
+closed form with atan/log1p: accurate to a few ulps, no iteration, no missed zero.
+
+Why this module looks the way it does: these functions are the *only* implementation
+of the period logic. ``fricsym.simulation.simulate`` calls them as plain Python, and
+``fricsym.engines.numba_engine`` compiles the very same function objects with
+``numba.njit`` (so only floats, ints, bools, tuples and float arrays, and only ``math``).
+The recording (pieces and velocity zeros for ``Trajectory``) goes into a caller-given
+float array ``rec`` of rows ``(kind, t, x, v, c)``; an array with zero rows switches it
+off, so the compiled batch path and the recording scalar path run the same step.
+
+Adding a loop variant (static friction f_S > f_C, integral action, computation latency,
+encoder quantisation) changes ``control_force`` (what is applied), ``step_period`` (what
+happens within the period) and ``rests_for_good`` (when the run is decided), and the
+per-run parameter tuple of ``period_constants``; every simulator follows.
+
+Imports nothing of fricsym, no numpy, no sympy.
+"""
+from __future__ import annotations
+
+import math
+
+__all__ = [
+    "DIVERGENCE_FACTOR", "MAX_PIECES", "REC_EVENT", "REC_EVENT_STUCK", "REC_PIECE", "REC_WIDTH",
+    "SERIES_TERMS", "SNAP_RTOL", "STICK_RTOL", "advance_sample", "control_force", "escaped",
+    "first_velocity_zero", "flow_coefficients", "period_constants", "rests_for_good", "sign",
+    "step_period", "sticks",
+]
+
+STICK_RTOL = 1e-12
+"""Relative tolerance of the stick test |f_u - k x| <= f_C + STICK_RTOL (f_C + |f_u| + |k x|).
+
+Exact ties (a start exactly on the stick boundary, x0 = f0) then stick, as the
+set-valued Coulomb law says, despite rounding in f_u and k x."""
+
+SNAP_RTOL = 1e-12
+"""A velocity zero within SNAP_RTOL * t_s of the period end is placed on the sampling instant."""
+
+MAX_PIECES = 100_000
+"""More velocity zeros than this in one period means a bug (a stiff spring gives about
+omega_0 t_s/pi of them); the step then reports failure."""
+
+DIVERGENCE_FACTOR = 1e3
+"""Default divergence bound of ``simulate`` and ``simulate_batch``: a run has diverged once
+max(|x_j|, |v_j|/omega_loop) > DIVERGENCE_FACTOR * max(|x0|, |v0|/omega_loop, f0)."""
+
+SERIES_TERMS = 26
+"""Terms of the Taylor series of (g, g', G): |terms| <= 2^n/n! there, 2^26/26! < 1e-18."""
+
+REC_WIDTH = 5
+"""Columns of a record row: (kind, t [s], x [m], v [m/s], c [m/s^2])."""
+REC_PIECE = 0.0
+"""Record kind: a closed-form piece starting at t from (x, v) with constant c."""
+REC_EVENT = 1.0
+"""Record kind: a velocity zero at (t, x) after which the body moves on."""
+REC_EVENT_STUCK = 2.0
+"""Record kind: a velocity zero at (t, x) at which the held force cannot move the body."""
+
+
+def sign(value):
+    """sgn(value) as a float, sgn(0) = 0."""
+    if value > 0.0:
+        return 1.0
+    if value < 0.0:
+        return -1.0
+    return 0.0
+
+
+def sticks(f_u, x, k, f_C):
+    """Stick test at rest: |f_u - k x| <= f_C within ``STICK_RTOL`` (steps 1, 3 and 4)."""
+    kx = k * x
+    return abs(f_u - kx) <= f_C + STICK_RTOL * (f_C + abs(f_u) + abs(kx))
+
+
+def _phi1(z):
+    """phi_1(z) = (e^z - 1)/z, phi_1(0) = 1, without cancellation."""
+    if z != 0.0:
+        return math.expm1(z) / z
+    return 1.0
+
+
+def flow_coefficients(alpha, w2, beta2, tau):
+    """Return (g, g', G) of y'' + 2 alpha y' + w2 y = 0 at elapsed time tau >= 0.
+
+    g is the impulse response (g(0) = 0, g'(0) = 1) and G its integral from 0. A piece of
+    m x'' + b x' + k x = f starting at (x0, v0) is x = x0 + v0 g + c G, v = v0 g' + c g
+    with c = f/m - w2 x0. Accurate to a few ulps of the natural scales (tau, 1, tau^2)
+    in every regime.
+
+    Parameters
+    ----------
+    alpha : float
+        Decay rate alpha = b/(2m) [1/s], >= 0.
+    w2 : float
+        omega_0^2 = k/m [1/s^2], >= 0.
+    beta2 : float
+        alpha^2 - w2 [1/s^2] (pass it factorised, (alpha - omega_0)(alpha + omega_0)).
+    tau : float
+        Elapsed time [s], >= 0.
+    """
+    if alpha == 0.0 and w2 == 0.0:
+        return tau, 1.0, 0.5 * tau * tau
+    a_tau = alpha * tau
+    if a_tau <= 1.0 and w2 * tau * tau <= 1.0:
+        two_a_tau = 2.0 * a_tau
+        b_tau2 = w2 * tau * tau
+        rho_prev = 0.0
+        rho = 1.0  # rho_n = d_n tau^(n-1)/n!, d_n the Taylor coefficients of g
+        sum_g = 1.0
+        sum_gp = 1.0
+        sum_big_g = 0.5
+        for n in range(2, SERIES_TERMS + 2):
+            rho_prev, rho = rho, -(two_a_tau * rho / n + b_tau2 * rho_prev / (n * (n - 1)))
+            sum_g += rho
+            sum_gp += n * rho
+            sum_big_g += rho / (n + 1)
+        return tau * sum_g, sum_gp, tau * tau * sum_big_g
+    if beta2 >= 0.0:  # over- or critically damped: roots r1 = -w2/(alpha+beta), r2 = -(alpha+beta)
+        beta = math.sqrt(beta2)
+        r2 = -(alpha + beta)
+        r1 = -w2 / (alpha + beta)
+        g = math.exp(r1 * tau) * tau * _phi1(-2.0 * beta * tau)
+        e2 = math.exp(r2 * tau)
+        gp = e2 + r1 * g
+        h = e2 - r2 * g  # free response from rest, h(0) = 1; 1 - h = w2 G
+        if h <= 0.5 or beta * tau < 0.5:
+            big_g = (1.0 - h) / w2
+        else:
+            big_g = tau * (_phi1(r1 * tau) - _phi1(r2 * tau)) / (2.0 * beta)
+        return g, gp, big_g
+    omega = math.sqrt(-beta2)  # underdamped; here omega_0 tau > 1, so (1 - h)/w2 is safe
+    decay = math.exp(-a_tau)
+    sine_over_omega = math.sin(omega * tau) / omega
+    cosine = math.cos(omega * tau)
+    g = decay * sine_over_omega
+    gp = decay * (cosine - alpha * sine_over_omega)
+    h = decay * (cosine + alpha * sine_over_omega)
+    return g, gp, (1.0 - h) / w2
+
+
+def first_velocity_zero(v0, c, alpha, beta2):
+    """First time tau > 0 at which v(tau) = v0 g'(tau) + c g(tau) vanishes (inf if never).
+
+    Over- and critically damped (beta2 >= 0): v = A e^{r1 tau} + B e^{r2 tau} vanishes
+    once at most, at tau = log1p(2 beta rho)/(2 beta) with rho = -v0/(c + r1 v0) > 0
+    (tau = rho when beta = 0: for b = k = 0 the thesis' t* = -m v/(f_u - s f_C)).
+    Underdamped: v e^{alpha tau} = v0 cos(omega tau) + q sin(omega tau)/omega with
+    q = c - alpha v0, whose zeros solve tan(omega tau)/omega = -v0/q; the first positive
+    one is taken in closed form. Both are accurate to a few ulps and cannot miss a zero.
+    """
+    if beta2 >= 0.0:
+        if v0 == 0.0:
+            return math.inf
+        beta = math.sqrt(beta2)
+        r1 = 0.0
+        if alpha + beta > 0.0:
+            r1 = -max(alpha * alpha - beta2, 0.0) / (alpha + beta)  # omega_0^2 = alpha^2 - beta2
+        denominator = c + r1 * v0
+        if denominator == 0.0:
+            return math.inf
+        if (v0 > 0.0) == (denominator > 0.0):
+            return math.inf  # rho = -v0/denominator <= 0: the exponentials never balance
+        rho = -v0 / denominator
+        if beta == 0.0:
+            return rho
+        y = 2.0 * beta * rho
+        if y > 1e15:  # log1p(y) = log(y) to rounding; in logs so that rho may overflow
+            return (math.log(2.0 * beta) + math.log(abs(v0)) - math.log(abs(denominator))) / (2.0 * beta)
+        if y > 1.0:
+            return math.log1p(y) / (2.0 * beta)
+        if y != 0.0:
+            return rho * math.log1p(y) / y
+        return rho
+    omega = math.sqrt(-beta2)
+    q = c - alpha * v0
+    if v0 == 0.0:
+        if q != 0.0:
+            return math.pi / omega
+        return math.inf
+    if q == 0.0:
+        return 0.5 * math.pi / omega
+    u = omega * (-v0 / q)  # may overflow to +-inf: atan(+-inf) = +-pi/2 is the right limit
+    # decide the quarter by the signs, not by u: for a subnormal v0, u underflows to 0 and
+    # the first zero (at ~0, the speed only falls) must not become the next one at pi/omega
+    if (v0 > 0.0) != (q > 0.0):
+        return math.atan(u) / omega
+    return (math.pi + math.atan(u)) / omega
+
+
+def period_constants(m, f_C, b, k, t_s):
+    """The per-system tuple every step takes: (m, f_C, k, t_s, alpha, w2, beta2, g, g', G at t_s).
+
+    alpha = b/(2m), w2 = omega_0^2 = k/m and beta2 = alpha^2 - w2, factorised as
+    (alpha - omega_0)(alpha + omega_0) to avoid cancellation near the critical case.
+    (g, g', G) at the full period are computed once: a period without a velocity zero is
+    a single piece of length exactly t_s.
+    """
+    alpha = b / (2.0 * m)
+    w2 = k / m
+    omega0 = math.sqrt(w2)
+    beta2 = (alpha - omega0) * (alpha + omega0)
+    g_ts, gp_ts, big_g_ts = flow_coefficients(alpha, w2, beta2, t_s)
+    return (m, f_C, k, t_s, alpha, w2, beta2, g_ts, gp_ts, big_g_ts)
+
+
+def _record(rec, n_rec, kind, t, x, v, c):
+    """Write one record row if it fits; always count it (the caller grows ``rec`` and redoes)."""
+    if n_rec < rec.shape[0]:
+        rec[n_rec, 0] = kind
+        rec[n_rec, 1] = t
+        rec[n_rec, 2] = x
+        rec[n_rec, 3] = v
+        rec[n_rec, 4] = c
+    return n_rec + 1
+
+
+def step_period(x, v, f_u, t_start, pc, rec, n_rec):
+    """Advance (x, v) exactly over one sampling period under the held force f_u [N].
+
+    Parameters
+    ----------
+    x, v : float
+        State at the sampling instant t_start [m], [m/s].
+    f_u : float
+        Held force [N].
+    t_start : float
+        Time of the sampling instant [s] (only for the records).
+    pc : tuple
+        ``period_constants`` of the system.
+    rec : float array, shape (capacity, REC_WIDTH)
+        Record buffer: rows (kind, t, x, v, c) of the pieces and velocity zeros; with zero
+        rows nothing is recorded.
+    n_rec : int
+        Rows already used.
+
+    Returns
+    -------
+    x, v : float
+        State at t_start + t_s (v exactly 0 where the body is at rest).
+    n_rec : int
+        Rows used now; more than ``rec.shape[0]`` means the buffer was too small (redo).
+    ok : bool
+        False after ``MAX_PIECES`` velocity zeros in the period.
+    """
+    m, f_C, k, t_s, alpha, w2, beta2, g_ts, gp_ts, big_g_ts = pc
+    record = rec.shape[0] > 0
+    snap = SNAP_RTOL * t_s
+    remaining = t_s
+    elapsed = 0.0
+    s = sign(v)
+    for _ in range(MAX_PIECES):
+        if s == 0.0:
+            v = 0.0
+            if sticks(f_u, x, k, f_C):
+                if record:
+                    n_rec = _record(rec, n_rec, REC_PIECE, t_start + elapsed, x, 0.0, 0.0)
+                return x, 0.0, n_rec, True
+            s = sign(f_u - k * x)
+        c = (f_u - s * f_C) / m - w2 * x
+        if record:
+            n_rec = _record(rec, n_rec, REC_PIECE, t_start + elapsed, x, v, c)
+        t_zero = first_velocity_zero(v, c, alpha, beta2)
+        if t_zero >= remaining - snap:  # the next zero is beyond (or snaps onto) the sampling instant
+            if elapsed == 0.0:  # remaining == t_s exactly
+                g, gp, big_g = g_ts, gp_ts, big_g_ts
+            else:
+                g, gp, big_g = flow_coefficients(alpha, w2, beta2, remaining)
+            x_new = x + v * g + c * big_g
+            v_new = v * gp + c * g
+            if t_zero <= remaining + snap:  # the zero falls on the sampling instant
+                v_new = 0.0
+                if record:
+                    kind = REC_EVENT_STUCK if sticks(f_u, x_new, k, f_C) else REC_EVENT
+                    n_rec = _record(rec, n_rec, kind, t_start + t_s, x_new, 0.0, 0.0)
+            return x_new, v_new, n_rec, True
+        g, gp, big_g = flow_coefficients(alpha, w2, beta2, t_zero)
+        x = x + v * g + c * big_g
+        v = 0.0
+        elapsed += t_zero
+        remaining = t_s - elapsed
+        stuck = sticks(f_u, x, k, f_C)
+        if record:
+            n_rec = _record(rec, n_rec, REC_EVENT_STUCK if stuck else REC_EVENT, t_start + elapsed, x, 0.0, 0.0)
+        if stuck:
+            s = 0.0
+        else:
+            s = sign(f_u - k * x)
+    return x, v, n_rec, False
+
+
+def control_force(x, v, x_held, v_held, k_p, k_d, delay):
+    """f_u,j = -k_p x_{j-d} - k_d v_{j-d} [N], held over the period (thesis Eqs. 2.21/2.22, PD form)."""
+    if delay == 0:
+        return -k_p * x - k_d * v
+    return -k_p * x_held - k_d * v_held
+
+
+def rests_for_good(x, v, x_held, v_held, k_p, k_d, delay, k, f_C):
+    """Step 4: v_j = 0 and every force still to come passes the stick test at x_j."""
+    if v != 0.0:
+        return False
+    if not sticks(-k_p * x - k_d * 0.0, x, k, f_C):
+        return False
+    return delay == 0 or sticks(-k_p * x_held - k_d * v_held, x, k, f_C)
+
+
+def advance_sample(x, v, x_held, v_held, k_p, k_d, delay, t_start, pc, rec, n_rec):
+    """One sample of the loop: the held force, then one period (``step_period``).
+
+    Returns (x, v, x_held, v_held, f_u, n_rec, ok): the state at the next sampling instant,
+    the sample held over the next period (with delay=1), the force applied [N], and as
+    ``step_period``.
+    """
+    f_u = control_force(x, v, x_held, v_held, k_p, k_d, delay)
+    if delay != 0:
+        x_held = x
+        v_held = v
+    x, v, n_rec, ok = step_period(x, v, f_u, t_start, pc, rec, n_rec)
+    return x, v, x_held, v_held, f_u, n_rec, ok
+
+
+def escaped(x, v, bound, omega_loop):
+    """Divergence test: max(|x|, |v|/omega_loop) > bound, or a non-finite state ("not <=" catches NaN)."""
+    return not (abs(x) <= bound and abs(v) / omega_loop <= bound)

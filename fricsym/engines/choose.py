@@ -1,0 +1,60 @@
+"""The one rule that picks the engine of a batch job ("auto"), shared by every caller.
+
+``engine="auto"`` takes numba when it is importable and the job has at least
+``AUTO_NUMBA_MIN_STEPS`` nominal sample-steps (runs x n_samples), or numba has already
+run in this process; numpy otherwise. A small job therefore never imports or loads numba.
+"""
+from __future__ import annotations
+
+import functools
+import importlib
+
+from .._validation import check_choice
+
+__all__ = ["AUTO_NUMBA_MIN_STEPS", "ENGINES", "choose_engine", "load_numba_engine", "mark_numba_used",
+           "numba_available"]
+
+ENGINES = ("auto", "numpy", "numba")
+"""Values of the ``engine`` keyword of ``simulate_batch``, ``advance_periods`` and ``fricsym.analysis``."""
+
+AUTO_NUMBA_MIN_STEPS = 10_000_000
+"""``engine="auto"`` takes numba from this many nominal sample-steps (runs x n_samples) on,
+or for any size once a numba kernel has run in this process. The first numba call of a
+process costs the import of numba and the load of its on-disk cache (see
+``benchmarks/bench_cold_start.py``) and much more without the cache (compilation); the
+numpy engine does 10^6-10^7 active sample-steps per second."""
+
+_numba_used = False  # set once a numba kernel has run: later calls cost nothing extra
+
+
+@functools.lru_cache(maxsize=None)
+def load_numba_engine():
+    """The compiled engine module, or None when numba cannot be imported (first use only)."""
+    try:
+        return importlib.import_module(f"{__package__}.numba_engine")
+    except ImportError:
+        return None
+
+
+def numba_available() -> bool:
+    """True when the ``numba`` engine can be used (numba importable); imports it on first call."""
+    return load_numba_engine() is not None
+
+
+def mark_numba_used():
+    """Record that a numba kernel ran: from now on "auto" takes numba for any size."""
+    global _numba_used
+    _numba_used = True
+
+
+def choose_engine(engine, nominal_steps: int) -> str:
+    """Resolve ``engine`` ("auto", "numpy" or "numba") for a job of ``nominal_steps`` sample-steps."""
+    engine = check_choice("engine", engine, ENGINES)
+    if engine == "numba":
+        if load_numba_engine() is None:
+            raise ValueError("engine='numba' needs numba (the optional 'fast' extra: pip install numba); "
+                             "engine='numpy' or 'auto' work without it")
+        return "numba"
+    if engine == "auto" and (_numba_used or nominal_steps >= AUTO_NUMBA_MIN_STEPS) and numba_available():
+        return "numba"
+    return "numpy"

@@ -1,0 +1,124 @@
+"""The per-run loop of the compiled engine, written for numba: plain Python over the scalar core.
+
+``run_lanes`` is the only compiled loop: it serves ``simulate_batch`` (with the stop and
+divergence decisions) and ``advance_periods`` (without them). Each run is advanced sample
+by sample through ``core.period.advance_sample`` in registers until it is decided or
+reaches n_samples, so a decided run costs nothing afterwards and memory stays O(runs).
+``LANES`` runs are in flight at once: their dependency chains interleave in the CPU's
+pipeline (one run alone is latency-bound: each period waits for the previous one), and a
+lane whose run is decided takes the next run.
+
+``numba_engine`` compiles this function unchanged; it also runs as Python (slowly).
+No sympy here.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..core.period import REC_WIDTH, advance_sample, escaped, rests_for_good
+
+__all__ = ["LANES", "run_lanes"]
+
+LANES = 16
+"""Runs advanced side by side by ``run_lanes``."""
+
+
+def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decide, stop_index, diverge_index):
+    """Run every run to n_samples, or (``decide``) to its permanent stop or its divergence.
+
+    Parameters
+    ----------
+    x, v, x_held, v_held : float64 arrays, shape (n,)
+        States [m], [m/s] and held samples, updated in place to the final state.
+    k_p, k_d : float64 arrays, shape (n,) or (1,)
+        Per-run (or common) gains [N/m], [N s/m].
+    bound : float64 array, shape (n,) or (1,)
+        Per-run divergence bound [m].
+    n_samples : int
+        Number of sampling periods.
+    delay : int
+        0 or 1.
+    pc : tuple
+        ``core.period.period_constants``.
+    decide : bool
+        True: a run ends at its permanent stop (``stop_index``) or its divergence
+        (``diverge_index``); False: every run advances n_samples periods.
+    stop_index, diverge_index : int64 arrays, shape (n,)
+        Filled by the caller with NOT_REACHED; receive the sample indices.
+
+    Returns
+    -------
+    int
+        The number of runs that hit ``MAX_PIECES`` velocity zeros in a period (0 unless
+        something is wrong); they are left where they failed.
+    """
+    n = x.shape[0]
+    m, f_C, k = pc[0], pc[1], pc[2]
+    no_records = np.zeros((0, REC_WIDTH))
+    kp_stride = 1 if k_p.shape[0] > 1 else 0
+    kd_stride = 1 if k_d.shape[0] > 1 else 0
+    bound_stride = 1 if bound.shape[0] > 1 else 0
+    lane_run = np.full(LANES, -1, dtype=np.int64)
+    lane_j = np.zeros(LANES, dtype=np.int64)
+    lane_x = np.zeros(LANES)
+    lane_v = np.zeros(LANES)
+    lane_xh = np.zeros(LANES)
+    lane_vh = np.zeros(LANES)
+    lane_omega_loop = np.ones(LANES)
+    next_run = 0
+    failures = 0
+    busy = True
+    while busy:
+        busy = False
+        for lane in range(LANES):
+            i = lane_run[lane]
+            if i < 0:
+                if next_run >= n:
+                    continue
+                i = next_run
+                next_run += 1
+                lane_run[lane] = i
+                lane_j[lane] = 0
+                lane_x[lane] = x[i]
+                lane_v[lane] = v[i]
+                lane_xh[lane] = x_held[i]
+                lane_vh[lane] = v_held[i]
+                lane_omega_loop[lane] = math.sqrt((k_p[i * kp_stride] + k) / m)  # SampledOscillator.omega_loop
+            busy = True
+            kp = k_p[i * kp_stride]
+            kd = k_d[i * kd_stride]
+            xi = lane_x[lane]
+            vi = lane_v[lane]
+            xh = lane_xh[lane]
+            vh = lane_vh[lane]
+            j = lane_j[lane]
+            done = False
+            if decide and rests_for_good(xi, vi, xh, vh, kp, kd, delay, k, f_C):
+                stop_index[i] = j
+                done = True
+            elif j == n_samples:
+                done = True
+            else:
+                xi, vi, xh, vh, _, _, ok = advance_sample(xi, vi, xh, vh, kp, kd, delay, 0.0, pc, no_records, 0)
+                j += 1
+                if not ok:
+                    failures += 1
+                    done = True
+                elif decide and escaped(xi, vi, bound[i * bound_stride], lane_omega_loop[lane]):
+                    diverge_index[i] = j
+                    done = True
+            if done:
+                x[i] = xi
+                v[i] = vi
+                x_held[i] = xh
+                v_held[i] = vh
+                lane_run[lane] = -1
+            else:
+                lane_x[lane] = xi
+                lane_v[lane] = vi
+                lane_xh[lane] = xh
+                lane_vh[lane] = vh
+                lane_j[lane] = j
+    return failures

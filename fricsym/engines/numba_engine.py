@@ -1,0 +1,87 @@
+"""The compiled engine: ``numba.njit`` applied to the scalar core and the lane loop, unchanged.
+
+Imported only when the numba engine is used (``choose.load_numba_engine``), so that the
+package works without numba and ``import fricsym`` does not pay for it.
+
+How the same functions are compiled: numba resolves a function's global names when it
+compiles it, so each plain-Python function of ``fricsym.core.period`` and
+``fricsym.engines.lanes`` is rebuilt from its own code object with a copy of its module's
+globals in which the other kernels are replaced by their compiled dispatchers, and the
+copy is passed to ``njit``. The plain-Python originals stay untouched (``simulate`` runs
+them), and both paths execute the same source lines.
+
+Start-up: only ``run_lanes`` is ever called from Python, with one fixed type signature
+(float64 arrays, int64, a tuple of 10 floats, a bool), compiled eagerly with
+``cache=True``. One dispatcher and one signature means one cache lookup and one load, and
+no type-dependent recompilation (e.g. an int n_samples vs a numpy int). numba stores the
+machine code next to the source in ``__pycache__`` when that is writable, otherwise in
+the user-wide cache directory (or ``NUMBA_CACHE_DIR``). No sympy here.
+"""
+from __future__ import annotations
+
+import types
+
+import numpy as np
+from numba import njit
+from numba.core import types as nt
+from numba.core.errors import NumbaError
+
+from ..core import period
+from . import lanes
+
+__all__ = ["run_lanes", "LANES", "MAX_PIECES"]
+
+LANES = lanes.LANES
+MAX_PIECES = period.MAX_PIECES
+
+_OPTIONS = dict(nogil=True, error_model="numpy")
+
+_CORE = ("sign", "sticks", "_phi1", "flow_coefficients", "first_velocity_zero", "_record", "step_period",
+         "control_force", "rests_for_good", "advance_sample", "escaped")
+
+_f8 = nt.float64
+_vec = nt.Array(_f8, 1, "C")
+_ivec = nt.Array(nt.int64, 1, "C")
+_RUN_LANES_SIGNATURE = nt.int64(_vec, _vec, _vec, _vec, _vec, _vec, _vec, nt.int64, nt.int64,
+                                nt.UniTuple(_f8, 10), nt.boolean, _ivec, _ivec)
+
+
+def _jit(function, sigs=None):
+    """njit with the on-disk cache; in memory only when no cache location is writable."""
+    try:
+        return njit(sigs, cache=True, **_OPTIONS)(function) if sigs else njit(cache=True, **_OPTIONS)(function)
+    except (RuntimeError, NumbaError):  # neither the source tree nor a user cache dir writable
+        return njit(sigs, cache=False, **_OPTIONS)(function) if sigs else njit(cache=False, **_OPTIONS)(function)
+
+
+def _rebind(function, namespace):
+    """A copy of ``function`` (same code object, same source lines) that looks its globals up in ``namespace``."""
+    copy = types.FunctionType(function.__code__, namespace, function.__name__, function.__defaults__,
+                              function.__closure__)
+    copy.__qualname__ = function.__qualname__
+    copy.__module__ = function.__module__
+    copy.__doc__ = function.__doc__
+    return copy
+
+
+def _compile():
+    core_namespace = dict(vars(period))
+    compiled = {}
+    for name in _CORE:  # dispatchers compile lazily: the namespace may be filled afterwards
+        compiled[name] = _jit(_rebind(getattr(period, name), core_namespace))
+    core_namespace.update(compiled)
+    lanes_namespace = dict(vars(lanes))
+    lanes_namespace.update(compiled)
+    return _jit(_rebind(lanes.run_lanes, lanes_namespace), [_RUN_LANES_SIGNATURE]), compiled
+
+
+run_lanes, kernels = _compile()
+"""The compiled ``lanes.run_lanes``; ``kernels`` holds the compiled core functions by name (for tests)."""
+
+
+def run(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decide, stop_index, diverge_index):
+    """Call ``run_lanes`` with the argument types of its one signature."""
+    return run_lanes(x, v, x_held, v_held, np.ascontiguousarray(k_p, dtype=float).reshape(-1),
+                     np.ascontiguousarray(k_d, dtype=float).reshape(-1),
+                     np.ascontiguousarray(bound, dtype=float).reshape(-1), int(n_samples), int(delay),
+                     tuple(float(c) for c in pc), bool(decide), stop_index, diverge_index)

@@ -1,0 +1,252 @@
+"""The exact period step vectorised over runs with numpy: the engine that needs nothing else.
+
+The same closed forms, branches, tolerances and order of floating-point operations as the
+scalar core ``fricsym.core.period`` (``flow_coefficients``, ``first_velocity_zero``,
+``sticks``, ``step_period``), regime by regime over arrays, so it equals the core run by
+run to rounding (numpy's vs libm's transcendental functions: ulps; the parabolic case
+b = k = 0 bit for bit). One step serves every model class: for b = k = 0 the pieces are
+parabolas and there is at most one velocity zero per period, which the same loop
+handles in one extra pass. No sympy here.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..core.period import MAX_PIECES, SERIES_TERMS, SNAP_RTOL, STICK_RTOL
+
+__all__ = ["flow_coefficients_array", "first_velocity_zero_array", "sticks_array", "step_period_array",
+           "run_chunk", "advance_arrays"]
+
+
+def flow_coefficients_array(alpha: float, w2: float, beta2: float, tau):
+    """Vectorised ``flow_coefficients``: the same formulas, regime by regime, over an array tau."""
+    tau = np.asarray(tau, dtype=float)
+    if alpha == 0.0 and w2 == 0.0:
+        return tau.copy(), np.ones_like(tau), 0.5 * tau * tau
+    g = np.empty_like(tau)
+    gp = np.empty_like(tau)
+    big_g = np.empty_like(tau)
+    series = (alpha * tau <= 1.0) & (w2 * tau * tau <= 1.0)
+    if series.any():
+        ts = tau[series]
+        two_a_tau = 2.0 * alpha * ts
+        b_tau2 = w2 * ts * ts
+        rho_prev = np.zeros_like(ts)
+        rho = np.ones_like(ts)
+        sum_g = np.ones_like(ts)
+        sum_gp = np.ones_like(ts)
+        sum_big_g = np.full_like(ts, 0.5)
+        for n in range(2, SERIES_TERMS + 2):
+            rho_prev, rho = rho, -(two_a_tau * rho / n + b_tau2 * rho_prev / (n * (n - 1)))
+            sum_g += rho
+            sum_gp += n * rho
+            sum_big_g += rho / (n + 1)
+        g[series] = ts * sum_g
+        gp[series] = sum_gp
+        big_g[series] = ts * ts * sum_big_g
+    rest = ~series
+    if rest.any():
+        tr = tau[rest]
+        if beta2 >= 0.0:
+            beta = math.sqrt(beta2)
+            r2 = -(alpha + beta)
+            r1 = -w2 / (alpha + beta)
+            z = -2.0 * beta * tr
+            gr = np.exp(r1 * tr) * tr * _phi1_array(z)
+            e2 = np.exp(r2 * tr)
+            gpr = e2 + r1 * gr
+            h = e2 - r2 * gr
+            use_h = (h <= 0.5) | (beta * tr < 0.5)
+            big_gr = np.empty_like(tr)
+            big_gr[use_h] = (1.0 - h[use_h]) / w2 if w2 > 0.0 else 0.0
+            other = ~use_h
+            if other.any():
+                to = tr[other]
+                big_gr[other] = to * (_phi1_array(r1 * to) - _phi1_array(r2 * to)) / (2.0 * beta)
+        else:
+            omega = math.sqrt(-beta2)
+            decay = np.exp(-alpha * tr)
+            sine_over_omega = np.sin(omega * tr) / omega
+            cosine = np.cos(omega * tr)
+            gr = decay * sine_over_omega
+            gpr = decay * (cosine - alpha * sine_over_omega)
+            big_gr = (1.0 - decay * (cosine + alpha * sine_over_omega)) / w2
+        g[rest] = gr
+        gp[rest] = gpr
+        big_g[rest] = big_gr
+    return g, gp, big_g
+
+
+def _phi1_array(z: np.ndarray) -> np.ndarray:
+    out = np.ones_like(z)
+    nonzero = z != 0.0
+    out[nonzero] = np.expm1(z[nonzero]) / z[nonzero]
+    return out
+
+
+def first_velocity_zero_array(v0, c, alpha: float, beta2: float) -> np.ndarray:
+    """Vectorised ``first_velocity_zero`` (same closed forms, same branches)."""
+    v0 = np.asarray(v0, dtype=float)
+    c = np.asarray(c, dtype=float)
+    v0, c = np.broadcast_arrays(v0, c)
+    with np.errstate(over="ignore", under="ignore"):  # overflow to inf = "no zero in reach"
+        return _first_velocity_zero_array(v0, c, alpha, beta2)
+
+
+def _first_velocity_zero_array(v0, c, alpha, beta2):
+    out = np.full(v0.shape, np.inf)
+    moving = v0 != 0.0
+    if beta2 >= 0.0:
+        beta = math.sqrt(beta2)
+        r1 = -max(alpha * alpha - beta2, 0.0) / (alpha + beta) if alpha + beta > 0.0 else 0.0
+        denominator = c + r1 * v0
+        ok = moving & (denominator != 0.0) & ((v0 > 0.0) != (denominator > 0.0))
+        rho = -v0[ok] / denominator[ok]
+        tz = rho.copy()
+        if beta > 0.0:
+            y = 2.0 * beta * rho
+            huge = y > 1e15
+            tz[huge] = (math.log(2.0 * beta) + np.log(np.abs(v0[ok][huge]))
+                        - np.log(np.abs(denominator[ok][huge]))) / (2.0 * beta)
+            large = (y > 1.0) & ~huge
+            tz[large] = np.log1p(y[large]) / (2.0 * beta)
+            small = (y <= 1.0) & (y != 0.0)
+            tz[small] = rho[small] * np.log1p(y[small]) / y[small]
+        out[ok] = tz
+        return out
+    omega = math.sqrt(-beta2)
+    q = c - alpha * v0
+    out[~moving & (q != 0.0)] = math.pi / omega
+    no_q = moving & (q == 0.0)
+    out[no_q] = 0.5 * math.pi / omega
+    general = moving & ~no_q
+    u = omega * (-v0[general] / q[general])
+    falls_first = (v0[general] > 0.0) != (q[general] > 0.0)  # by the signs: u may underflow to 0
+    tz = np.where(falls_first, np.arctan(u) / omega, (math.pi + np.arctan(u)) / omega)
+    out[general] = tz
+    return out
+
+
+def sticks_array(f_u, x, k, f_C):
+    """Vectorised ``core.period.sticks``: |f_u - k x| <= f_C + STICK_RTOL (f_C + |f_u| + |k x|)."""
+    kx = k * x
+    return np.abs(f_u - kx) <= f_C + STICK_RTOL * (f_C + np.abs(f_u) + np.abs(kx))
+
+
+def step_period_array(x, v, f_u, pc):
+    """One sampling period of m x'' + b x' + k x + f_C sgn(x') = f_u, exactly, for arrays.
+
+    ``core.period.step_period`` over arrays (without records): every run is advanced piece
+    by piece (closed-form pieces, closed-form first velocity zero, stick test with the held
+    force) until it reaches the sampling instant; runs with more velocity zeros take more
+    passes.
+
+    Parameters
+    ----------
+    x, v, f_u : ndarray
+        Sampled state (x_j [m], v_j [m/s]) and held force f_u,j [N], one entry per run.
+    pc : tuple
+        ``core.period.period_constants`` of the system.
+
+    Returns
+    -------
+    x_next, v_next : ndarray
+        The state at t_{j+1} (new arrays).
+    """
+    m, f_C, k, t_s, alpha, w2, beta2, _, _, _ = pc
+    snap = SNAP_RTOL * t_s
+    x = np.array(x, dtype=float)
+    v = np.array(v, dtype=float)
+    f_u = np.asarray(f_u, dtype=float)
+    s = np.sign(v)
+    elapsed = np.zeros_like(x)
+    remaining = np.full_like(x, t_s)
+    live = np.flatnonzero(np.ones(x.shape, dtype=bool))
+    for _ in range(MAX_PIECES):
+        if live.size == 0:
+            return x, v
+        xi, vi, si, fi = x[live], v[live], s[live], f_u[live]
+        at_rest = si == 0.0
+        vi[at_rest] = 0.0
+        stays = at_rest & sticks_array(fi, xi, k, f_C)
+        v[live[stays]] = 0.0
+        starts = at_rest & ~stays
+        si[starts] = np.sign(fi[starts] - k * xi[starts])
+        moving = ~stays
+        live, xi, vi, si, fi = live[moving], xi[moving], vi[moving], si[moving], fi[moving]
+        rem = remaining[live]
+        c = (fi - si * f_C) / m - w2 * xi
+        t_zero = first_velocity_zero_array(vi, c, alpha, beta2)
+        done = t_zero >= rem - snap  # the next zero is beyond (or snaps onto) the sampling instant
+        tau = np.where(done, rem, t_zero)
+        g, gp, big_g = flow_coefficients_array(alpha, w2, beta2, tau)
+        x_new = xi + vi * g + c * big_g
+        v_new = np.where(done & (t_zero > rem + snap), vi * gp + c * g, 0.0)
+        x[live] = x_new
+        v[live] = v_new
+        cont = ~done
+        live = live[cont]
+        x_zero, f_zero = x_new[cont], fi[cont]
+        elapsed[live] += t_zero[cont]
+        remaining[live] = t_s - elapsed[live]
+        stuck = sticks_array(f_zero, x_zero, k, f_C)
+        s[live] = np.where(stuck, 0.0, np.sign(f_zero - k * x_zero))
+    raise RuntimeError(f"more than {MAX_PIECES} velocity zeros in one period")
+
+
+def _control_force(x, v, x_held, v_held, k_p, k_d, delay):
+    """Vectorised ``core.period.control_force``."""
+    if delay == 0:
+        return -k_p * x - k_d * v
+    return -k_p * x_held - k_d * v_held
+
+
+def run_chunk(x, v, x_held, v_held, k_p, k_d, delay, pc, bound, omega_loop, n_samples, stop_index,
+              diverge_index):
+    """The numpy engine of ``simulate_batch`` on one chunk of runs: every array is updated in place.
+
+    Per sample: the permanent-stop test (step 4), the held force, one period for the runs
+    still active, the divergence test; decided runs are frozen. k_p, k_d, omega_loop are
+    scalars or per-run arrays.
+    """
+    k, f_C = pc[2], pc[1]
+    active = np.arange(x.shape[0])
+    per_run = [np.ndim(a) > 0 for a in (k_p, k_d, omega_loop)]
+
+    def pick(a, is_array, idx):
+        return a[idx] if is_array else a
+
+    for j in range(n_samples + 1):
+        xa, va = x[active], v[active]
+        kp, kd = pick(k_p, per_run[0], active), pick(k_d, per_run[1], active)
+        fixed = (va == 0.0) & sticks_array(-kp * xa - kd * 0.0, xa, k, f_C)
+        if delay == 1:
+            fixed &= sticks_array(-kp * x_held[active] - kd * v_held[active], xa, k, f_C)
+        stop_index[active[fixed]] = j
+        active = active[~fixed]
+        if j == n_samples or active.size == 0:
+            break
+        xa, va = x[active], v[active]
+        kp, kd = pick(k_p, per_run[0], active), pick(k_d, per_run[1], active)
+        f_u = _control_force(xa, va, x_held[active], v_held[active], kp, kd, delay)
+        if delay == 1:
+            x_held[active], v_held[active] = xa, va
+        x_next, v_next = step_period_array(xa, va, f_u, pc)
+        x[active], v[active] = x_next, v_next
+        with np.errstate(invalid="ignore"):
+            out = ~((np.abs(x_next) <= bound[active])
+                    & (np.abs(v_next) / pick(omega_loop, per_run[2], active) <= bound[active]))
+        diverge_index[active[out]] = j + 1
+        active = active[~out]
+
+
+def advance_arrays(x, v, x_held, v_held, k_p, k_d, delay, pc, n_periods):
+    """Advance every run by n_periods periods (no stop or divergence test); returns new arrays."""
+    for _ in range(n_periods):
+        f_u = _control_force(x, v, x_held, v_held, k_p, k_d, delay)
+        if delay == 1:
+            x_held, v_held = x, v
+        x, v = step_period_array(x, v, f_u, pc)
+    return x, v, x_held, v_held

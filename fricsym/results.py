@@ -1,0 +1,173 @@
+"""The result containers of the simulators, in the package's one result vocabulary.
+
+* ``Trajectory`` — one run sampled at every instant (``simulate`` and the reference
+  integrators);
+* ``BatchResult`` — final states and flags of many runs (``simulate_batch``);
+* ``NOT_REACHED`` — the index of an event that did not happen within the horizon.
+
+Field names shared by every result of the package: ``system``; ``t`` [s], ``x`` [m],
+``v`` [m/s]; ``control_force`` [N] (the held control force f_u,j); ``x_prev``/``v_prev``
+(the held pre-start sample); ``stopped``, ``stop_index``, ``diverged``,
+``diverge_index``, ``n_samples``, ``reversal_times``, ``reversal_positions``,
+``reversal_sticks``, ``stop_time`` [s].
+
+"Never happened": an index not reached is ``NOT_REACHED`` (the largest int64), in scalar
+results (a Python int) and batch results (int64 arrays) alike; a time not reached is
+``math.inf``. Both compare greater than every reached value, and using NOT_REACHED as an
+index raises IndexError. The bool flags (``stopped``, ``diverged``) say whether it
+happened. No sympy here.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validation import as_float_array
+
+__all__ = ["NOT_REACHED", "Trajectory", "BatchResult"]
+
+NOT_REACHED = int(np.iinfo(np.int64).max)
+"""Index of an event that did not happen (a stop or a divergence not reached): the largest int64."""
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """Sampled states of one run, its velocity zeros, and (for the exact simulator) its pieces.
+
+    Attributes
+    ----------
+    system : SampledOscillator
+        The simulated system.
+    t : ndarray, shape (n_samples + 1,)
+        Sampling instants t_j = j t_s [s].
+    x, v : ndarray, shape (n_samples + 1,)
+        Sampled position x_j [m] and velocity v_j [m/s] (z_j of thesis Eq. 2.29). NaN only
+        from the first sample that would overflow on (a diverging run followed to 1e308).
+    control_force : ndarray, shape (n_samples,)
+        Held control force f_u,j = -k_p x_{j-d} - k_d v_{j-d} [N] on [t_j, t_{j+1}).
+    stopped : bool
+        True when the body rests for good within the simulated horizon.
+    stop_index : int
+        First sample index j from which x stays x_j and v stays 0 forever; ``NOT_REACHED``
+        if not within the horizon.
+    diverged : bool
+        True when max(|x_j|, |v_j|/omega_loop) passed the divergence bound (see
+        ``simulate``). The motion is followed past it: it is still exact.
+    diverge_index : int
+        The first sample index past the bound (``NOT_REACHED`` if none); equal to
+        ``simulate_batch``'s ``diverge_index`` for the same run and factor.
+    reversal_times, reversal_positions : ndarray
+        Every instant [s] and position [m] where a sliding phase ended with v = 0: a
+        reversal of the motion, or the start of a stick phase (see ``reversal_sticks``).
+    reversal_sticks : ndarray of bool
+        True where the held force could not move the body at that velocity zero (it
+        sticks for the rest of the period). For a zero that falls on a sampling instant
+        the flag is the test with the force of the period that ends there.
+    method : str
+        Which simulator produced it ("exact", "reference", "rk4", "smooth").
+    """
+
+    system: object
+    t: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    control_force: np.ndarray
+    stopped: bool
+    stop_index: int
+    reversal_times: np.ndarray
+    reversal_positions: np.ndarray
+    reversal_sticks: np.ndarray
+    method: str = "exact"
+    diverged: bool = False
+    diverge_index: int = NOT_REACHED
+    _dense: object = field(default=None, repr=False)
+
+    @property
+    def force(self) -> np.ndarray:
+        """Deprecated name of ``control_force``."""
+        warnings.warn("Trajectory.force is deprecated; use Trajectory.control_force",
+                      DeprecationWarning, stacklevel=2)
+        return self.control_force
+
+    @property
+    def n_samples(self) -> int:
+        """Number of simulated sampling periods (the arrays hold n_samples + 1 samples)."""
+        return len(self.t) - 1
+
+    @property
+    def t_end(self) -> float:
+        """Last sampling instant [s]."""
+        return float(self.t[-1])
+
+    @property
+    def stop_time(self) -> float:
+        """Time of the permanent stop t_{stop_index} [s]; ``math.inf`` if it did not stop."""
+        return self.stop_index * float(self.system.t_s) if self.stopped else math.inf
+
+    def dense(self, t):
+        """Exact (x(t), v(t)) at arbitrary times t in [0, t_end] [s], for plots and checks.
+
+        Returns arrays of the shape of ``t``. The exact simulator evaluates its stored
+        closed-form pieces; reference integrators use their own dense output.
+        """
+        if self._dense is None:
+            raise ValueError(f"dense output is not available for method={self.method!r}")
+        t = as_float_array("t", t)
+        if np.any((t < 0.0) | (t > self.t_end)):
+            raise ValueError(f"t must lie in [0, t_end] = [0, {self.t_end:g}]")
+        return self._dense(t)
+
+
+@dataclass(frozen=True, eq=False)
+class BatchResult:
+    """Final states and flags of ``simulate_batch``; every array has the broadcast shape of the inputs.
+
+    Attributes
+    ----------
+    system : SampledOscillator
+    n_samples : int
+        Number of simulated sampling periods.
+    x, v : ndarray
+        Final position [m] and velocity [m/s]: the state at sample n_samples, or the rest
+        state of a stopped run, or the first state past the bound of a diverged run (runs
+        are frozen once they stop or diverge).
+    stopped : ndarray of bool
+        The run rests for good (``Trajectory.stopped``).
+    stop_index : ndarray of int64
+        First sample index from which the run rests for good; ``NOT_REACHED`` if not.
+    diverged : ndarray of bool
+        max(|x_j|, |v_j|/omega_loop) exceeded ``divergence_factor`` times the run's initial
+        scale max(|x0|, |v0|/omega_loop, f0) (and of the held sample with delay=1), or
+        became non-finite.
+    diverge_index : ndarray of int64
+        Sample index at which the bound was first exceeded; ``NOT_REACHED`` if never.
+    divergence_bound : ndarray
+        The bound [m] used for each run.
+    """
+
+    system: object
+    n_samples: int
+    x: np.ndarray
+    v: np.ndarray
+    stopped: np.ndarray
+    stop_index: np.ndarray
+    diverged: np.ndarray
+    diverge_index: np.ndarray
+    divergence_bound: np.ndarray
+
+    @property
+    def shape(self) -> tuple:
+        return self.x.shape
+
+    @property
+    def bounded(self) -> np.ndarray:
+        """Runs that neither stopped nor diverged within n_samples."""
+        return ~(self.stopped | self.diverged)
+
+    @property
+    def stop_time(self) -> np.ndarray:
+        """Time of the permanent stop [s]; ``inf`` where the run did not stop."""
+        return np.where(self.stopped, self.stop_index * float(self.system.t_s), math.inf)
