@@ -76,7 +76,7 @@ def test_the_numba_engine_compiles_the_core_function_objects_themselves():
 
     for name, dispatcher in numba_engine.kernels.items():
         assert dispatcher.py_func.__code__ is getattr(period, name).__code__, name
-    assert numba_engine.run_lanes.py_func.__code__ is lanes.run_lanes.__code__
+    assert numba_engine.run_lanes_variant(0, True).py_func.__code__ is lanes.run_lanes.__code__
 
 
 def test_jedi_completes_the_public_names():

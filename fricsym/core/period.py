@@ -164,8 +164,13 @@ def flow_coefficients(alpha, w2, beta2, tau):
     return g, gp, (1.0 - h) / w2
 
 
-def first_velocity_zero(v0, c, alpha, beta2):
+def first_velocity_zero(v0, c, alpha, beta2, horizon=math.inf):
     """First time tau > 0 at which v(tau) = v0 g'(tau) + c g(tau) vanishes (inf if never).
+
+    ``horizon`` [s]: the caller only needs zeros up to this time; a zero that certainly
+    lies beyond it may be returned as inf (the parabolic and critical case then skip the
+    division: |v0| > |c + r1 v0| horizon (1 + 1e-11) puts tau = rho past it for certain,
+    the rounding of either side being ~1e-16).
 
     Over- and critically damped (beta2 >= 0): v = A e^{r1 tau} + B e^{r2 tau} vanishes
     once at most, at tau = log1p(2 beta rho)/(2 beta) with rho = -v0/(c + r1 v0) > 0
@@ -186,9 +191,11 @@ def first_velocity_zero(v0, c, alpha, beta2):
             return math.inf
         if (v0 > 0.0) == (denominator > 0.0):
             return math.inf  # rho = -v0/denominator <= 0: the exponentials never balance
-        rho = -v0 / denominator
         if beta == 0.0:
-            return rho
+            if abs(v0) > abs(denominator) * horizon * (1.0 + 1e-11):
+                return math.inf
+            return -v0 / denominator
+        rho = -v0 / denominator
         y = 2.0 * beta * rho
         if y > 1e15:  # log1p(y) = log(y) to rounding; in logs so that rho may overflow
             return (math.log(2.0 * beta) + math.log(abs(v0)) - math.log(abs(denominator))) / (2.0 * beta)
@@ -232,11 +239,7 @@ def period_constants(m, f_C, b, k, t_s):
 def _record(rec, n_rec, kind, t, x, v, c):
     """Write one record row if it fits; always count it (the caller grows ``rec`` and redoes)."""
     if n_rec < rec.shape[0]:
-        rec[n_rec, 0] = kind
-        rec[n_rec, 1] = t
-        rec[n_rec, 2] = x
-        rec[n_rec, 3] = v
-        rec[n_rec, 4] = c
+        rec[n_rec] = (kind, t, x, v, c)
     return n_rec + 1
 
 
@@ -285,7 +288,7 @@ def step_period(x, v, f_u, t_start, pc, rec, n_rec):
         c = (f_u - s * f_C) / m - w2 * x
         if record:
             n_rec = _record(rec, n_rec, REC_PIECE, t_start + elapsed, x, v, c)
-        t_zero = first_velocity_zero(v, c, alpha, beta2)
+        t_zero = first_velocity_zero(v, c, alpha, beta2, remaining + snap)
         if t_zero >= remaining - snap:  # the next zero is beyond (or snaps onto) the sampling instant
             if elapsed == 0.0:  # remaining == t_s exactly
                 g, gp, big_g = g_ts, gp_ts, big_g_ts

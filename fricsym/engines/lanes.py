@@ -24,6 +24,20 @@ __all__ = ["LANES", "run_lanes"]
 LANES = 16
 """Runs advanced side by side by ``run_lanes``."""
 
+FIXED_DELAY = -1
+"""-1: ``run_lanes`` takes ``delay`` from its argument. ``numba_engine`` compiles the same
+function once per delay with this global frozen to 0 or 1 (numba treats globals as
+compile-time constants), so that the compiler drops the branches of the other case."""
+
+FIXED_DECIDE = -1
+"""As ``FIXED_DELAY``, for the ``decide`` argument (0 or 1 when frozen)."""
+
+FIXED_PARABOLIC = 0
+"""1 in the variant compiled for b = k = 0: the constants k, alpha, omega_0^2 and beta2 of
+``pc`` (exactly 0.0 there) are replaced by the literal 0.0, so that the compiler folds the
+general pieces of the core into the parabolas of thesis Eq. (2.30) (same operations on
+the same values: the same bits)."""
+
 
 def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decide, stop_index, diverge_index):
     """Run every run to n_samples, or (``decide``) to its permanent stop or its divergence.
@@ -54,6 +68,12 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
         The number of runs that hit ``MAX_PIECES`` velocity zeros in a period (0 unless
         something is wrong); they are left where they failed.
     """
+    if FIXED_DELAY >= 0:
+        delay = FIXED_DELAY
+    if FIXED_DECIDE >= 0:
+        decide = FIXED_DECIDE == 1
+    if FIXED_PARABOLIC == 1:
+        pc = (pc[0], pc[1], 0.0, pc[3], 0.0, 0.0, 0.0, pc[7], pc[8], pc[9])
     n = x.shape[0]
     m, f_C, k = pc[0], pc[1], pc[2]
     no_records = np.zeros((0, REC_WIDTH))

@@ -19,6 +19,8 @@ the user-wide cache directory (or ``NUMBA_CACHE_DIR``). No sympy here.
 """
 from __future__ import annotations
 
+import functools
+import hashlib
 import types
 
 import numpy as np
@@ -29,7 +31,7 @@ from numba.core.errors import NumbaError
 from ..core import period
 from . import lanes
 
-__all__ = ["run_lanes", "LANES", "MAX_PIECES"]
+__all__ = ["run", "run_lanes_variant", "kernels", "LANES", "MAX_PIECES"]
 
 LANES = lanes.LANES
 MAX_PIECES = period.MAX_PIECES
@@ -46,42 +48,76 @@ _RUN_LANES_SIGNATURE = nt.int64(_vec, _vec, _vec, _vec, _vec, _vec, _vec, nt.int
                                 nt.UniTuple(_f8, 10), nt.boolean, _ivec, _ivec)
 
 
-def _jit(function, sigs=None):
+_INLINE = "always"
+
+
+def _jit(function, sigs=None, inline="never"):
     """njit with the on-disk cache; in memory only when no cache location is writable."""
+    options = dict(_OPTIONS, inline=inline)
     try:
-        return njit(sigs, cache=True, **_OPTIONS)(function) if sigs else njit(cache=True, **_OPTIONS)(function)
+        return njit(sigs, cache=True, **options)(function) if sigs else njit(cache=True, **options)(function)
     except (RuntimeError, NumbaError):  # neither the source tree nor a user cache dir writable
-        return njit(sigs, cache=False, **_OPTIONS)(function) if sigs else njit(cache=False, **_OPTIONS)(function)
+        return njit(sigs, cache=False, **options)(function) if sigs else njit(cache=False, **options)(function)
 
 
-def _rebind(function, namespace):
-    """A copy of ``function`` (same code object, same source lines) that looks its globals up in ``namespace``."""
+def _rebind(function, namespace, tag):
+    """A copy of ``function`` (same code object, same source lines) that looks its globals up in ``namespace``.
+
+    ``tag`` goes into the qualified name, which names numba's cache files: numba checks
+    only the timestamp of a function's own file, so the tag carries a hash of the core's
+    and the lanes' sources (a changed core is recompiled, never loaded stale) and the
+    variant's frozen constants.
+    """
     copy = types.FunctionType(function.__code__, namespace, function.__name__, function.__defaults__,
                               function.__closure__)
-    copy.__qualname__ = function.__qualname__
+    copy.__qualname__ = f"{function.__qualname__}_{tag}"
     copy.__module__ = function.__module__
     copy.__doc__ = function.__doc__
     return copy
 
 
-def _compile():
-    core_namespace = dict(vars(period))
+def _source_hash() -> str:
+    digest = hashlib.sha256()
+    for module in (period, lanes):
+        with open(module.__file__, "rb") as source:
+            digest.update(source.read())
+    digest.update(repr((_OPTIONS, _INLINE)).encode())
+    return digest.hexdigest()[:16]
+
+
+def _compile_core(tag):
+    namespace = dict(vars(period))
     compiled = {}
     for name in _CORE:  # dispatchers compile lazily: the namespace may be filled afterwards
-        compiled[name] = _jit(_rebind(getattr(period, name), core_namespace))
-    core_namespace.update(compiled)
-    lanes_namespace = dict(vars(lanes))
-    lanes_namespace.update(compiled)
-    return _jit(_rebind(lanes.run_lanes, lanes_namespace), [_RUN_LANES_SIGNATURE]), compiled
+        compiled[name] = _jit(_rebind(getattr(period, name), namespace, tag), inline=_INLINE)
+    namespace.update(compiled)
+    return compiled
 
 
-run_lanes, kernels = _compile()
-"""The compiled ``lanes.run_lanes``; ``kernels`` holds the compiled core functions by name (for tests)."""
+_TAG = _source_hash()
+kernels = _compile_core(_TAG)
+"""The compiled core functions by name (inlined into ``run_lanes``; for tests)."""
+
+
+@functools.lru_cache(maxsize=None)
+def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False):
+    """``lanes.run_lanes`` compiled with ``delay``, ``decide`` (and b = k = 0) frozen, on first use.
+
+    Each variant is the same source compiled with other constants (see ``lanes.FIXED_*``);
+    it is loaded from numba's disk cache when there.
+    """
+    namespace = dict(vars(lanes))
+    namespace.update(kernels)
+    namespace.update(FIXED_DELAY=int(delay), FIXED_DECIDE=int(bool(decide)), FIXED_PARABOLIC=int(bool(parabolic)))
+    tag = f"{_TAG}_d{int(delay)}{'s' if decide else 'a'}{'p' if parabolic else 'g'}"
+    return _jit(_rebind(lanes.run_lanes, namespace, tag), [_RUN_LANES_SIGNATURE])
 
 
 def run(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decide, stop_index, diverge_index):
-    """Call ``run_lanes`` with the argument types of its one signature."""
-    return run_lanes(x, v, x_held, v_held, np.ascontiguousarray(k_p, dtype=float).reshape(-1),
-                     np.ascontiguousarray(k_d, dtype=float).reshape(-1),
-                     np.ascontiguousarray(bound, dtype=float).reshape(-1), int(n_samples), int(delay),
-                     tuple(float(c) for c in pc), bool(decide), stop_index, diverge_index)
+    """Run ``lanes.run_lanes`` compiled for (delay, decide), with the argument types of its one signature."""
+    parabolic = pc[2] == 0.0 and pc[4] == 0.0 and pc[5] == 0.0 and pc[6] == 0.0  # b = k = 0
+    kernel = run_lanes_variant(int(delay), bool(decide), bool(parabolic))
+    return kernel(x, v, x_held, v_held, np.ascontiguousarray(k_p, dtype=float).reshape(-1),
+                  np.ascontiguousarray(k_d, dtype=float).reshape(-1),
+                  np.ascontiguousarray(bound, dtype=float).reshape(-1), int(n_samples), int(delay),
+                  tuple(float(c) for c in pc), bool(decide), stop_index, diverge_index)
