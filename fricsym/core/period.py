@@ -73,6 +73,10 @@ max(|x_j|, |v_j|/omega_loop) > DIVERGENCE_FACTOR * max(|x0|, |v0|/omega_loop, f0
 SERIES_TERMS = 26
 """Terms of the Taylor series of (g, g', G): |terms| <= 2^n/n! there, 2^26/26! < 1e-18."""
 
+RECORDING = True
+"""Whether ``step_period`` may record at all. The compiled batch engine freezes it to False
+(numba takes globals as constants), so that its machine code holds no record path."""
+
 REC_WIDTH = 5
 """Columns of a record row: (kind, t [s], x [m], v [m/s], c [m/s^2])."""
 REC_PIECE = 0.0
@@ -272,7 +276,7 @@ def step_period(x, v, f_u, t_start, pc, rec, n_rec):
         False after ``MAX_PIECES`` velocity zeros in the period.
     """
     m, f_C, k, t_s, alpha, w2, beta2, g_ts, gp_ts, big_g_ts = pc
-    record = rec.shape[0] > 0
+    record = RECORDING and rec.shape[0] > 0
     snap = SNAP_RTOL * t_s
     remaining = t_s
     elapsed = 0.0

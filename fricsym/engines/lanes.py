@@ -111,8 +111,11 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
             kd = k_d[i * kd_stride]
             xi = lane_x[lane]
             vi = lane_v[lane]
-            xh = lane_xh[lane]
-            vh = lane_vh[lane]
+            xh = 0.0
+            vh = 0.0
+            if delay != 0:  # the held sample only exists with the delay (a constant in compiled variants)
+                xh = lane_xh[lane]
+                vh = lane_vh[lane]
             j = lane_j[lane]
             done = False
             if decide and rests_for_good(xi, vi, xh, vh, kp, kd, delay, k, f_C):
@@ -132,13 +135,15 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
             if done:
                 x[i] = xi
                 v[i] = vi
-                x_held[i] = xh
-                v_held[i] = vh
+                if delay != 0:
+                    x_held[i] = xh
+                    v_held[i] = vh
                 lane_run[lane] = -1
             else:
                 lane_x[lane] = xi
                 lane_v[lane] = vi
-                lane_xh[lane] = xh
-                lane_vh[lane] = vh
+                if delay != 0:
+                    lane_xh[lane] = xh
+                    lane_vh[lane] = vh
                 lane_j[lane] = j
     return failures

@@ -87,6 +87,7 @@ def _source_hash() -> str:
 
 def _compile_core(tag):
     namespace = dict(vars(period))
+    namespace["RECORDING"] = False  # the batch engine never records: no record path in its code
     compiled = {}
     for name in _CORE:  # dispatchers compile lazily: the namespace may be filled afterwards
         compiled[name] = _jit(_rebind(getattr(period, name), namespace, tag), inline=_INLINE)
