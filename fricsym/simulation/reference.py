@@ -49,6 +49,54 @@ def _control_force(sys, x_j, v_j, x_held, v_held):
     return -sys.k_p * x_held - sys.k_d * v_held
 
 
+def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, period, rests=None):
+    """The sampled loop shared by the reference integrators: held force, one period, the checks.
+
+    ``period(j, x, v, f_u)`` integrates one sampling period and returns (x, v);
+    ``rests(j, x, v, f_next)`` (optional) says whether the run rests for good at sample j.
+    The run goes on past the divergence bound (``diverge_index`` flags the first sample past
+    it); a state that would overflow ends it, its samples and the later ones staying NaN.
+    Returns (xs, vs, forces, stop_index, diverge_index).
+    """
+    xs, vs, forces = np.full(n_samples + 1, np.nan), np.full(n_samples + 1, np.nan), np.full(n_samples, np.nan)
+    x, v = x0, v0
+    xs[0], vs[0] = x, v
+    stop_index = diverge_index = NOT_REACHED
+    for j in range(n_samples + 1):
+        f_next = _control_force(sys, x, v, x_held, v_held)
+        if rests is not None and rests(j, x, v, f_next):
+            stop_index = j
+            xs[j:], vs[j:] = x, 0.0
+            forces[j:] = -sys.k_p * x
+            if j < n_samples:
+                forces[j] = f_next
+            break
+        if j == n_samples:
+            break
+        forces[j] = f_next
+        x_held, v_held = x, v
+        x, v = period(j, x, v, f_next)
+        if not _finite(x, v):  # would overflow: this sample and the later ones stay NaN
+            diverge_index = min(diverge_index, j + 1)
+            break
+        xs[j + 1], vs[j + 1] = x, v
+        if diverge_index == NOT_REACHED and escaped(x, v, bound, sys.omega_loop):
+            diverge_index = j + 1
+    return xs, vs, forces, stop_index, diverge_index
+
+
+def _trajectory(sys, method, loop, reversal_times, reversal_positions, reversal_sticks, dense):
+    xs, vs, forces, stop_index, diverge_index = loop
+    return Trajectory(
+        system=sys, t=np.arange(len(xs)) * sys.t_s, x=xs, v=vs, control_force=forces,
+        stopped=stop_index != NOT_REACHED, stop_index=stop_index,
+        reversal_times=np.asarray(reversal_times, dtype=float),
+        reversal_positions=np.asarray(reversal_positions, dtype=float),
+        reversal_sticks=np.asarray(reversal_sticks, dtype=bool), method=method,
+        diverged=diverge_index != NOT_REACHED, diverge_index=diverge_index, _dense=dense,
+    )
+
+
 def _fastest_rate(sys):
     """Largest natural rate of the pieces [1/s]: resolves their oscillation and decay."""
     return max(math.sqrt((sys.k_p + sys.k) / sys.m), sys.b / sys.m, 1.0 / sys.t_s)
@@ -146,33 +194,22 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
     def sticks(f_u, x):
         return abs(f_u - k * x) <= f_C + stick_rtol * (f_C + abs(f_u) + abs(k * x))
 
-    xs, vs, forces = np.full(n_samples + 1, np.nan), np.full(n_samples + 1, np.nan), np.full(n_samples, np.nan)
     dense = _PiecewiseDense()
     events: list = []
-    x, v = x0, v0
-    xs[0], vs[0] = x, v
-    stop_index = diverge_index = NOT_REACHED
-    for j in range(n_samples + 1):
-        f_next = _control_force(sys, x, v, x_held, v_held)
+
+    def rests(j, x, v, f_next):
         if v == 0.0 and sticks(-sys.k_p * x, x) and (sys.delay == 0 or sticks(f_next, x)):
-            stop_index = j
-            xs[j:], vs[j:] = x, 0.0
-            forces[j:] = -sys.k_p * x
-            if j < n_samples:
-                forces[j] = f_next
             dense.add(j * t_s, _at_rest(x))
-            break
-        if j == n_samples:
-            break
-        f_u = f_next
-        forces[j] = f_u
-        x_held, v_held = x, v
+            return True
+        return False
+
+    def period(j, x, v, f_u):
         t, t_end = j * t_s, (j + 1) * t_s
         while True:
             if v == 0.0:
                 if sticks(f_u, x):
                     dense.add(t, _at_rest(x))
-                    break
+                    return x, v
                 s = math.copysign(1.0, f_u - k * x)
             else:
                 s = math.copysign(1.0, v)
@@ -192,29 +229,17 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
                 raise RuntimeError(f"solve_ivp failed in period {j}: {sol.message}")
             dense.add(t, _from_solution(sol.sol))
             if sol.status != 1:
-                x, v = float(sol.y[0, -1]), float(sol.y[1, -1])
-                break
+                return float(sol.y[0, -1]), float(sol.y[1, -1])
             t_zero = float(sol.t_events[0][0])
             x, v = float(sol.y_events[0][0][0]), 0.0
-            stuck = sticks(f_u, x)
-            events.append((t_zero, x, stuck))
+            events.append((t_zero, x, sticks(f_u, x)))
             if t_end - t_zero <= snap:  # the body reaches the sampling instant at rest
-                break
+                return x, v
             t = t_zero
-        if not _finite(x, v):  # would overflow: this sample and the later ones stay NaN
-            diverge_index = min(diverge_index, j + 1)
-            break
-        xs[j + 1], vs[j + 1] = x, v
-        if diverge_index == NOT_REACHED and escaped(x, v, bound, sys.omega_loop):
-            diverge_index = j + 1
+
+    loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, period, rests)
     ev = list(zip(*events)) if events else ([], [], [])
-    return Trajectory(
-        system=sys, t=np.arange(n_samples + 1) * t_s, x=xs, v=vs, control_force=forces,
-        stopped=stop_index != NOT_REACHED, stop_index=stop_index,
-        reversal_times=np.array(ev[0], dtype=float), reversal_positions=np.array(ev[1], dtype=float),
-        reversal_sticks=np.array(ev[2], dtype=bool), method="reference",
-        diverged=diverge_index != NOT_REACHED, diverge_index=diverge_index, _dense=dense,
-    )
+    return _trajectory(sys, "reference", loop, ev[0], ev[1], ev[2], dense)
 
 
 def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sample=100,
@@ -229,19 +254,12 @@ def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sam
 
     Parameters
     ----------
-    sys : SampledOscillator
-    x0, v0 : float
-        Initial state [m], [m/s].
-    n_samples : int
-        Number of sampling periods, >= 0.
+    sys, x0, v0, n_samples, x_prev, v_prev
+        As in ``simulate_reference``.
     steps_per_sample : int, optional
         RK4 steps per period, >= 1 (h = t_s/steps_per_sample).
-    x_prev, v_prev : float, optional
-        With delay=1 the sample held on [0, t_s); default (x0, v0).
     divergence_factor : float, optional
-        As in ``simulate``: ``diverged``/``diverge_index`` flag the first sample with
-        max(|x|, |v|/omega_loop) above divergence_factor times the initial scale; the run
-        goes on (samples that would overflow are NaN); > 0, default 1e3.
+        As in ``simulate_reference``.
 
     Returns
     -------
@@ -255,20 +273,13 @@ def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sam
     bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
     m, b, k, f_C = sys.m, sys.b, sys.k, sys.f_C
     h = sys.t_s / steps_per_sample
-    xs, vs, forces = np.full(n_samples + 1, np.nan), np.full(n_samples + 1, np.nan), np.full(n_samples, np.nan)
     reversal_times, reversal_positions = [], []
-    x, v = x0, v0
-    xs[0], vs[0] = x, v
-    diverge_index = NOT_REACHED
 
     def accel(x_, v_, f_u):
         friction = f_C if v_ > 0.0 else (-f_C if v_ < 0.0 else 0.0)
         return (f_u - friction - b * v_ - k * x_) / m
 
-    for j in range(n_samples):
-        f_u = _control_force(sys, x, v, x_held, v_held)
-        forces[j] = f_u
-        x_held, v_held = x, v
+    def period(j, x, v, f_u):
         t = j * sys.t_s
         for i in range(steps_per_sample):
             a1 = accel(x, v, f_u)
@@ -285,19 +296,11 @@ def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sam
                 reversal_times.append(t + (i + fraction) * h)
                 reversal_positions.append(x + fraction * (x_new - x))
             x, v = x_new, v_new
-        if not _finite(x, v):  # would overflow: this sample and the later ones stay NaN
-            diverge_index = min(diverge_index, j + 1)
-            break
-        xs[j + 1], vs[j + 1] = x, v
-        if diverge_index == NOT_REACHED and escaped(x, v, bound, sys.omega_loop):
-            diverge_index = j + 1
-    return Trajectory(
-        system=sys, t=np.arange(n_samples + 1) * sys.t_s, x=xs, v=vs, control_force=forces,
-        stopped=False, stop_index=NOT_REACHED, reversal_times=np.array(reversal_times),
-        reversal_positions=np.array(reversal_positions),
-        reversal_sticks=np.zeros(len(reversal_times), dtype=bool), method="rk4",
-        diverged=diverge_index != NOT_REACHED, diverge_index=diverge_index, _dense=None,
-    )
+        return x, v
+
+    loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, period)
+    return _trajectory(sys, "rk4", loop, reversal_times, reversal_positions,
+                       np.zeros(len(reversal_times), dtype=bool), None)
 
 
 def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x_prev=None, v_prev=None,
@@ -313,23 +316,16 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
 
     Parameters
     ----------
-    sys : SampledOscillator
-    x0, v0 : float
-        Initial state [m], [m/s].
-    n_samples : int
-        Number of sampling periods, >= 0.
+    sys, x0, v0, n_samples, x_prev, v_prev
+        As in ``simulate_reference``.
     epsilon : float
         Velocity scale of the tanh regularisation [m/s], > 0.
-    x_prev, v_prev : float, optional
-        With delay=1 the sample held on [0, t_s); default (x0, v0).
     rtol, atol : float, optional
         solve_ivp tolerances, 0 < rtol < 1, atol > 0 (default rtol times the initial scales).
     method : str, optional
         solve_ivp method.
     divergence_factor : float, optional
-        As in ``simulate``: ``diverged``/``diverge_index`` flag the first sample with
-        max(|x|, |v|/omega_loop) above divergence_factor times the initial scale; the run
-        goes on (samples that would overflow are NaN); > 0, default 1e3.
+        As in ``simulate_reference``.
 
     Returns
     -------
@@ -347,23 +343,14 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
     scale = max(abs(x0), abs(v0) / rate, abs(x_held), abs(v_held) / rate, sys.f0) or 1.0
     atol = rtol * np.array([scale, min(scale * rate, epsilon)]) if atol is None else check_positive("atol", atol)
     m, b, k, f_C = sys.m, sys.b, sys.k, sys.f_C
-    xs, vs, forces = np.full(n_samples + 1, np.nan), np.full(n_samples + 1, np.nan), np.full(n_samples, np.nan)
     dense = _PiecewiseDense()
     reversal_times, reversal_positions = [], []
-    x, v = x0, v0
-    xs[0], vs[0] = x, v
-
-    diverge_index = NOT_REACHED
 
     def velocity_zero(_t, y):
         return y[1]
 
-    for j in range(n_samples):
-        f_u = _control_force(sys, x, v, x_held, v_held)
-        forces[j] = f_u
-        x_held, v_held = x, v
-
-        def rhs(_t, y, f_u=f_u):
+    def period(j, x, v, f_u):
+        def rhs(_t, y):
             return [y[1], (f_u - f_C * math.tanh(y[1] / epsilon) - b * y[1] - k * y[0]) / m]
 
         def jac(_t, y):
@@ -378,19 +365,10 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
         dense.add(j * sys.t_s, _from_solution(sol.sol))
         reversal_times.extend(sol.t_events[0])
         reversal_positions.extend(y[0] for y in sol.y_events[0])
-        x, v = float(sol.y[0, -1]), float(sol.y[1, -1])
-        if not _finite(x, v):  # would overflow: this sample and the later ones stay NaN
-            diverge_index = min(diverge_index, j + 1)
-            break
-        xs[j + 1], vs[j + 1] = x, v
-        if diverge_index == NOT_REACHED and escaped(x, v, bound, sys.omega_loop):
-            diverge_index = j + 1
+        return float(sol.y[0, -1]), float(sol.y[1, -1])
+
+    loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, period)
     if not dense.starts:
         dense.add(0.0, lambda t: (np.full_like(t, x0), np.full_like(t, v0)))
-    return Trajectory(
-        system=sys, t=np.arange(n_samples + 1) * sys.t_s, x=xs, v=vs, control_force=forces,
-        stopped=False, stop_index=NOT_REACHED, reversal_times=np.array(reversal_times, dtype=float),
-        reversal_positions=np.array(reversal_positions, dtype=float),
-        reversal_sticks=np.zeros(len(reversal_times), dtype=bool), method="smooth",
-        diverged=diverge_index != NOT_REACHED, diverge_index=diverge_index, _dense=dense,
-    )
+    return _trajectory(sys, "smooth", loop, reversal_times, reversal_positions,
+                       np.zeros(len(reversal_times), dtype=bool), dense)
