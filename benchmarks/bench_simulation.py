@@ -52,6 +52,11 @@ import numpy as np
 from fricsym.simulation import SampledOscillator, simulate, simulate_reference, simulate_rk4
 from fricsym.simulation.batch import simulate_batch
 
+try:
+    from fricsym.results import NOT_REACHED
+except ImportError:  # before the results module existed
+    from fricsym.simulation.batch import NOT_REACHED
+
 LINES: list[str] = []
 
 
@@ -133,6 +138,8 @@ def plain_compiled_loop():
         bound = divergence_factor * np.maximum(np.maximum(np.abs(x0), np.abs(v0) / sys.omega_n), sys.f0)
         out = (np.empty_like(x0), np.empty_like(x0), np.empty(x0.shape, np.int64), np.empty(x0.shape, np.int64))
         run(x0, v0, n_samples, sys.k_p, sys.m, sys.f_C, sys.t_s, bound, *out)
+        for index in out[2:]:
+            index[index < 0] = NOT_REACHED  # the package's "never happened"
         return out
 
     return simulate_plain
@@ -142,13 +149,17 @@ def plain_compiled_loop():
 def active_steps(stop_index, diverge_index, n_samples):
     stop_index = np.asarray(stop_index)
     diverge_index = np.asarray(diverge_index)
-    return int(np.where(stop_index >= 0, stop_index, np.where(diverge_index >= 0, diverge_index, n_samples)).sum())
+    def reached(index):
+        return (index >= 0) & (index < NOT_REACHED)  # -1 is the plain loop's "never"
+
+    return int(np.where(reached(stop_index), stop_index,
+                        np.where(reached(diverge_index), diverge_index, n_samples)).sum())
 
 
 def trajectory_indices(trajs):
-    stop = [-1 if t.stop_index is None else t.stop_index for t in trajs]
+    stop = [NOT_REACHED if t.stop_index is None else t.stop_index for t in trajs]
     diverge = [getattr(t, "diverge_index", None) for t in trajs]
-    diverge = [-1 if d is None else d for d in diverge]
+    diverge = [NOT_REACHED if d is None else d for d in diverge]
     return stop, diverge
 
 
@@ -193,7 +204,7 @@ def workload(table, sys, x0_all, n, args, *, divergence_factor, plain=None, scal
     x0_ref = pick(args.reference_runs)
     seconds, trajs = timed(lambda: [simulate_reference(sys, x0, n_samples=n) for x0 in x0_ref])
     stop, _ = trajectory_indices(trajs)
-    diverge = [-1] * len(trajs)  # the reference integrates every sample of an unbounded run
+    diverge = [NOT_REACHED] * len(trajs)  # the reference integrates every sample of an unbounded run
     table.add("solve_ivp reference (DOP853, rtol 1e-12)", len(x0_ref), seconds, len(x0_ref) * n,
               active_steps(stop, diverge, n))
     if rk4:
@@ -261,7 +272,12 @@ def numba_first_call_times():
     code = (
         "import time, numpy as np\n"
         "from fricsym.simulation import SampledOscillator\n"
-        "from fricsym.simulation.batch import simulate_batch\n"
+        "from fricsym.simulation.batch import simulate_batch
+
+try:
+    from fricsym.results import NOT_REACHED
+except ImportError:  # before the results module existed
+    from fricsym.simulation.batch import NOT_REACHED\n"
         "s = SampledOscillator.from_dimensionless(0.1, 0.001, 0.01)\n"
         "t = time.perf_counter()\n"
         "simulate_batch(s, np.array([1.0]), n_samples=3, engine='numba')\n"

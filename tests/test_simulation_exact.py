@@ -357,3 +357,33 @@ def test_simulate_rejects_non_finite_held_sample_and_non_system():
     assert traj.x.shape == (1,) and traj.control_force.shape == (0,)
     with pytest.raises(ValueError, match="t must lie"):
         traj.dense([0.5])
+
+
+def test_not_reached_is_one_marker_for_scalar_and_batch_results():
+    """NOT_REACHED = int64 max: compares above every index, cannot index an array, same in both results."""
+    import fricsym as fs
+
+    assert fs.NOT_REACHED == np.iinfo(np.int64).max and isinstance(fs.NOT_REACHED, int)
+    sys = SampledOscillator.from_dimensionless(0.1, 0.001, 0.01)
+    bounded = simulate(sys, 5.0 * sys.f0, 0.3, n_samples=3)  # neither stops nor diverges in 3 samples
+    assert not bounded.stopped and bounded.stop_index == fs.NOT_REACHED and bounded.stop_time == math.inf
+    assert not bounded.diverged and bounded.diverge_index == fs.NOT_REACHED
+    assert type(bounded.stop_index) is int and bounded.stop_index > 10**18
+    with pytest.raises(IndexError):
+        bounded.x[bounded.stop_index]
+    stops = simulate(sys, 5.0 * sys.f0, n_samples=300)
+    assert stops.stopped and stops.stop_index < fs.NOT_REACHED and type(stops.stop_index) is int
+    assert stops.stop_time == stops.stop_index * sys.t_s
+    res = fs.simulate_batch(sys, [5.0 * sys.f0, 5.0 * sys.f0], [0.3, 0.0], n_samples=3)
+    assert res.stop_index.dtype == np.int64 and np.all(res.stop_index == fs.NOT_REACHED)
+    assert np.all(res.stop_time == math.inf)
+    # results holding arrays compare by identity (eq=False): == never raises
+    assert stops == stops and not (stops == bounded) and res == res
+
+
+def test_control_force_and_its_deprecated_alias():
+    sys = SampledOscillator.from_dimensionless(0.1, 0.001, 0.01)
+    traj = simulate(sys, 5.0 * sys.f0, n_samples=20)
+    with pytest.warns(DeprecationWarning, match="control_force"):
+        assert traj.force is traj.control_force
+    assert traj.control_force[0] == -sys.k_p * traj.x[0]

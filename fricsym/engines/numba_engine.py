@@ -10,12 +10,23 @@ globals in which the other kernels are replaced by their compiled dispatchers, a
 copy is passed to ``njit``. The plain-Python originals stay untouched (``simulate`` runs
 them), and both paths execute the same source lines.
 
-Start-up: only ``run_lanes`` is ever called from Python, with one fixed type signature
-(float64 arrays, int64, a tuple of 10 floats, a bool), compiled eagerly with
-``cache=True``. One dispatcher and one signature means one cache lookup and one load, and
-no type-dependent recompilation (e.g. an int n_samples vs a numpy int). numba stores the
-machine code next to the source in ``__pycache__`` when that is writable, otherwise in
-the user-wide cache directory (or ``NUMBA_CACHE_DIR``). No sympy here.
+Specialisation without copies: numba takes module globals as compile-time constants, so
+the copies may freeze some: ``core.period.RECORDING = False`` (the batch engine never
+records: no record path in its machine code, which made it 2.5x faster), and per variant
+``lanes.FIXED_DELAY``, ``FIXED_DECIDE`` and ``FIXED_PARABOLIC`` (b = k = 0), so that the
+compiler drops the branches of the other cases. The core functions are inlined into
+``run_lanes`` (``inline="always"``).
+
+Start-up: only ``run_lanes`` variants are called from Python, each with one fixed type
+signature (float64 arrays, int64, a tuple of 10 floats, a bool), compiled on first use
+with ``cache=True``: one cache lookup and load per variant used, no type-dependent
+recompilation. The cache files are named with a hash of the core's and the lanes'
+sources, because numba checks only the timestamp of a function's own file and would
+otherwise load a kernel compiled against an older core. What remains of the first
+call is numba's own import and target initialisation (see
+``benchmarks/bench_cold_start.py``). numba stores the machine code next to the source in
+``__pycache__`` when that is writable, otherwise in the user-wide cache directory (or
+``NUMBA_CACHE_DIR``). No sympy here.
 """
 from __future__ import annotations
 
