@@ -272,12 +272,7 @@ def numba_first_call_times():
     code = (
         "import time, numpy as np\n"
         "from fricsym.simulation import SampledOscillator\n"
-        "from fricsym.simulation.batch import simulate_batch
-
-try:
-    from fricsym.results import NOT_REACHED
-except ImportError:  # before the results module existed
-    from fricsym.simulation.batch import NOT_REACHED\n"
+        "from fricsym.simulation.batch import simulate_batch\n"
         "s = SampledOscillator.from_dimensionless(0.1, 0.001, 0.01)\n"
         "t = time.perf_counter()\n"
         "simulate_batch(s, np.array([1.0]), n_samples=3, engine='numba')\n"
