@@ -60,6 +60,7 @@ _RUN_LANES_SIGNATURE = nt.int64(_vec, _vec, _vec, _vec, _vec, _vec, _vec, nt.int
 
 
 _INLINE = "always"
+_NOT_INLINED = ("flow_coefficients", "_phi1")  # large and off the hot path (zeros inside a period): compile time
 
 
 def _jit(function, sigs=None, inline="never"):
@@ -92,7 +93,7 @@ def _source_hash() -> str:
     for module in (period, lanes):
         with open(module.__file__, "rb") as source:
             digest.update(source.read())
-    digest.update(repr((_OPTIONS, _INLINE)).encode())
+    digest.update(repr((_OPTIONS, _INLINE, _NOT_INLINED)).encode())
     return digest.hexdigest()[:16]
 
 
@@ -101,7 +102,8 @@ def _compile_core(tag):
     namespace["RECORDING"] = False  # the batch engine never records: no record path in its code
     compiled = {}
     for name in _CORE:  # dispatchers compile lazily: the namespace may be filled afterwards
-        compiled[name] = _jit(_rebind(getattr(period, name), namespace, tag), inline=_INLINE)
+        inline = "never" if name in _NOT_INLINED else _INLINE
+        compiled[name] = _jit(_rebind(getattr(period, name), namespace, tag), inline=inline)
     namespace.update(compiled)
     return compiled
 
