@@ -98,3 +98,16 @@ def _show(arr: np.ndarray, bad: np.ndarray) -> str:
     if arr.ndim == 0:
         return repr(float(arr))
     return f"{arr[bad].flat[0]!r} in an array of shape {arr.shape}"
+
+
+def check_scalar(name: str, value, check=check_finite) -> float:
+    """A single real number that passes ``check`` (for example ``check_positive``).
+
+    For parameters of one system (a mass, a gain, one friction force): an array, even of
+    size one, is rejected, and so is a string (never read as a number).
+    """
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} must be a single real number, got the string {value!r}")
+    if np.ndim(value) != 0:
+        raise ValueError(f"{name} must be a single real number, got an array of shape {np.shape(value)}")
+    return float(check(name, value))

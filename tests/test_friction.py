@@ -27,7 +27,7 @@ from fricsym.friction import (
     Viscous,
     stribeck_curve,
 )
-from fricsym.simulation.friction_loop import FrictionLoopResult, simulate_friction_loop
+from fricsym.simulation.friction_loop import NOT_REACHED, FrictionLoopResult, simulate_friction_loop
 
 forces = st.floats(0.01, 100.0)
 velocities = st.floats(-10.0, 10.0)
@@ -75,7 +75,7 @@ def test_viscous_is_linear(b, v1, v2, a, c):
 
 @given(f_C=forces, v_S=st.floats(1e-3, 1.0), delta_S=st.floats(0.5, 3.0), v=velocities, applied=st.floats(-300, 300))
 def test_stribeck_equals_coulomb_when_static_equals_kinetic(f_C, v_S, delta_S, v, applied):
-    assert Stribeck(f_C, f_C, v_S, delta_S).force(v, applied) == pytest.approx(Coulomb(f_C).force(v, applied), rel=1e-14)
+    assert Stribeck(f_C, f_C, v_S, delta_S=delta_S).force(v, applied) == pytest.approx(Coulomb(f_C).force(v, applied), rel=1e-14)
 
 
 def test_stribeck_curve_limits_and_viscous_term():
@@ -135,8 +135,8 @@ def test_dahl_steady_state_is_coulomb(alpha):
 @given(f_C=forces, ratio=st.floats(1.0, 3.0), v_S=st.floats(1e-3, 1.0), delta_S=st.floats(0.5, 3.0),
        sigma_0=st.floats(1e2, 1e8), sigma_1=st.floats(0.0, 1e3), sigma_2=st.floats(0.0, 10.0), v=nonzero_velocities)
 def test_lugre_steady_state_is_the_stribeck_curve(f_C, ratio, v_S, delta_S, sigma_0, sigma_1, sigma_2, v):
-    lugre = LuGre(sigma_0, sigma_1, sigma_2, f_C, ratio * f_C, v_S, delta_S)
-    stribeck = Stribeck(f_C, ratio * f_C, v_S, delta_S, b=sigma_2)
+    lugre = LuGre(sigma_0, sigma_1, sigma_2, f_C, ratio * f_C, v_S, delta_S=delta_S)
+    stribeck = Stribeck(f_C, ratio * f_C, v_S, delta_S=delta_S, b=sigma_2)
     z_ss = lugre.steady_state_state(v)
     assert abs(lugre.state_derivative(v, z_ss)) <= 1e-15 * abs(v)
     assert lugre.steady_state_force(v) == pytest.approx(stribeck.force(v), rel=1e-14)
@@ -235,6 +235,8 @@ def test_coulomb_loop_stops_with_the_stick_condition_satisfied():
     assert isinstance(result, FrictionLoopResult) and result.stopped
     rest = result.t >= result.stop_time
     assert 0 < result.stop_time < result.t[-1] and np.count_nonzero(rest) > 5
+    # the rest for good is established at the first sampling instant of the rest
+    assert result.stop_index == np.argmax(rest) and result.n_samples == 60
     assert np.all(result.v[rest] == 0.0) and np.all(result.x[rest] == result.x[-1])
     assert abs(K_P * result.x[-1]) <= F_C  # the held force is within the break-away force
     np.testing.assert_allclose(result.control_force, -K_P * result.x[:-1], rtol=1e-15)
@@ -249,7 +251,7 @@ def test_coulomb_loop_stops_with_the_stick_condition_satisfied():
 def test_stiction_loop_breakaway():
     law = Stiction(f_C=1.0, f_S=1.5)
     held = simulate_friction_loop(law, m=M, k_p=K_P, t_s=T_S, x0=0.149, n_samples=20)
-    assert held.stopped and held.stop_time == 0.0 and np.all(held.x == 0.149)
+    assert held.stopped and held.stop_time == 0.0 and held.stop_index == 0 and np.all(held.x == 0.149)
     # The same start slides under Coulomb friction (1.49 > f_C) ...
     assert not coulomb_reference(n_samples=1, x0=0.149).stopped
     # ... and under stiction once the force exceeds f_S, then against the kinetic force f_C.
@@ -275,7 +277,8 @@ def test_viscous_loop_matches_the_exact_zoh_discretisation():
     for j in range(30):
         z = phi @ np.array([z[0], z[1], -K_P * z[0]])
         np.testing.assert_allclose([result.x[j + 1], result.v[j + 1]], z, rtol=1e-8, atol=1e-10)
-    assert not result.stopped and math.isnan(result.stop_time) and result.z is None
+    assert not result.stopped and result.stop_time == math.inf and result.stop_index == NOT_REACHED
+    assert result.z is None
 
 
 def state_errors(result, reference):
@@ -309,3 +312,41 @@ def test_stiff_lugre_loop_approaches_the_coulomb_loop():
         assert result.z.shape == (41, 1) and np.all(np.abs(result.z) <= F_C / sigma_0 * (1 + 1e-6))
         errors.append(state_errors(result, reference))
     assert errors[0] > errors[1] > errors[2] and errors[2] < 0.02
+
+
+# ---------------------------------------------------------------- the laws as values, the result vocabulary
+
+def test_laws_are_frozen_dataclasses_compared_by_parameters():
+    import dataclasses
+
+    law = Stribeck(1.0, 1.5, 0.01, b=0.2)
+    assert dataclasses.is_dataclass(law) and law == Stribeck(1.0, 1.5, 0.01, b=0.2) != Stribeck(1.0, 1.5, 0.01)
+    assert hash(law) == hash(Stribeck(1.0, 1.5, 0.01, b=0.2)) and law != Karnopp(1.0, 1.5, 0.01, b=0.2)
+    assert law.parameters() == dict(f_C=1.0, f_S=1.5, v_S=0.01, delta_S=2.0, b=0.2)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        law.f_C = 2.0
+    with pytest.raises(ValueError, match="^f_S must"):
+        dataclasses.replace(law, f_S=0.5)  # a variant is validated like a new law
+    with pytest.raises(TypeError):
+        Stribeck(1.0, 1.5, 0.01, 2.0)  # optional parameters are keyword only
+    with pytest.raises(ValueError, match="^f_C must be a single real number"):
+        Coulomb("1.0")  # a string is not a number
+
+
+@pytest.mark.parametrize("law", [Dahl(2.0, 1e4, alpha=2.0), LuGre(1e5, 300.0, 0.4, 1.0, 1.5, 0.01)])
+def test_integrator_entry_point_equals_the_checked_methods(law):
+    for v, z in ((0.3, 1e-5), (-0.01, 2e-5), (0.0, -1e-5)):
+        rate, force = law.state_derivative_and_force(v, np.array([z]))
+        assert rate.shape == (1,) and rate[0] == law.state_derivative(v, z) and force == law.force(v, z)
+
+
+def test_loop_result_vocabulary_and_deprecated_held_sample_keyword():
+    run = simulate_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, x0=0.2, n_samples=30, delay=1, x_prev=0.25)
+    assert run.x_prev == 0.25 and run.control_force[0] == -K_P * 0.25 and run.control_force[1] == -K_P * 0.2
+    with pytest.warns(DeprecationWarning, match="x_prev"):
+        old = simulate_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, x0=0.2, n_samples=30, delay=1,
+                                     x_previous=0.25)
+    np.testing.assert_array_equal(old.x, run.x)
+    with pytest.raises(TypeError, match="not both"), pytest.warns(DeprecationWarning):
+        simulate_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, x0=0.2, n_samples=3, x_prev=0.1, x_previous=0.1)
+    assert (run == old) is False and run != old  # identity comparison: arrays never compared elementwise

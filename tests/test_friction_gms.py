@@ -67,9 +67,9 @@ def test_steady_sliding_gives_the_stribeck_curve(n, seed, f_C, ratio, v_S, delta
     rng = np.random.default_rng(seed)
     weights = rng.uniform(0.1, 1.0, n)
     weights /= weights.sum()
-    law = GeneralizedMaxwellSlip(10 ** rng.uniform(2, 7, n), weights, f_C, ratio * f_C, v_S, delta_S,
+    law = GeneralizedMaxwellSlip(10 ** rng.uniform(2, 7, n), weights, f_C, ratio * f_C, v_S, delta_S=delta_S,
                                  C=10 ** rng.uniform(-1, 4), sigma=rng.uniform(0, 100, n), sigma_2=sigma_2)
-    stribeck = Stribeck(f_C, ratio * f_C, v_S, delta_S, b=sigma_2)
+    stribeck = Stribeck(f_C, ratio * f_C, v_S, delta_S=delta_S, b=sigma_2)
     z_ss = law.steady_state_state(v)
     assert z_ss.shape == (n,)
     assert law.steady_state_force(v) == pytest.approx(stribeck.force(v), rel=1e-14)

@@ -16,6 +16,10 @@ decides between stopping for good and reversing.
   of the stick band) without reaching it in finite time (``settles=True``, ``stop_time =
   inf``) and negative damping runs away (``diverged=True``).
 
+Result vocabulary (as ``fricsym.simulation.Trajectory``): ``reversal_times``,
+``reversal_positions`` and ``reversal_sticks`` list every velocity zero; a stop that never
+happens has ``stop_time = inf``.
+
 :func:`simulate_continuous_reference` is an independent hybrid solution with
 ``scipy.integrate.solve_ivp`` (a terminal event at v = 0 per arc, stick test, restart), for
 tests. numpy/scipy only.
@@ -23,7 +27,7 @@ tests. numpy/scipy only.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import KW_ONLY, dataclass, field
 
 import numpy as np
 
@@ -49,22 +53,21 @@ class DryFrictionOscillator:
         Stiffness k [N/m (N m/rad)]; > 0.
     f_C : float
         Coulomb friction force f_C [N (N m)]; >= 0.
-    c : float
-        Viscous damping coefficient [N s/m]; any sign, c < 0 is negative damping.
+    c : float, optional
+        Viscous damping coefficient [N s/m]; any sign, c < 0 is negative damping
+        (default 0; keyword only).
     """
 
     m: float
     k: float
     f_C: float
+    _: KW_ONLY
     c: float = 0.0
 
     def __post_init__(self):
         for name, check in (("m", V.check_positive), ("k", V.check_positive),
                             ("f_C", V.check_nonnegative), ("c", V.check_finite)):
-            value = check(name, getattr(self, name))
-            if not isinstance(value, float):  # one oscillator is one system
-                raise ValueError(f"{name} must be a single real number, got an array of shape {value.shape}")
-            object.__setattr__(self, name, value)
+            object.__setattr__(self, name, V.check_scalar(name, getattr(self, name), check))
 
     @classmethod
     def from_ratios(cls, omega_n, zeta, f0, *, negative_damping=False, m=1.0):
@@ -141,26 +144,37 @@ def _next_velocity_zero(osc, y0, v0):
     return math.atanh(ratio) / mu if ratio < 1 else math.inf
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class ContinuousTrajectory:
     """Result of :func:`simulate_continuous` (or of the reference integrator).
 
     Attributes
     ----------
+    system : DryFrictionOscillator
+        The simulated oscillator.
+    x0, v0 : float
+        Initial position [m] and velocity [m/s].
+    f0 : float
+        Half-width f_C/k of the stick band [m].
     peak_times, peak_positions : ndarray
         Times [s] and positions [m] of every velocity zero after t = 0 (the last one is
-        the stop if ``stopped``).
+        the stop if ``stopped``); also available as ``reversal_times`` and
+        ``reversal_positions``.
     stopped : bool
         Came to rest for good (|x| <= f0 at a velocity zero, or at t = 0).
-    stop_time, stop_position : float
-        When and where it rests (inf / the centre for an asymptotic settling; nan if it
-        neither stopped nor settled).
+    stop_time : float
+        When it rests [s]: ``inf`` when the stop is never reached (an asymptotic settling,
+        a run that diverged or was not followed that far).
+    stop_position : float
+        Where it rests [m] (the centre for an asymptotic settling; NaN if it neither
+        stopped nor settled, as there is no such position).
     settles : bool
         Over-damped approach onto the edge of the stick band, reached only as t → inf.
     diverged : bool
         Exceeded ``amplitude_limit`` or, with negative over-damping, runs away.
     """
 
+    system: DryFrictionOscillator
     x0: float
     v0: float
     f0: float
@@ -176,8 +190,21 @@ class ContinuousTrajectory:
 
     @property
     def reversal_times(self) -> np.ndarray:
-        """Velocity zeros at which the motion reverses (all but the final stop)."""
-        return self.peak_times[:-1] if self.stopped and len(self.peak_times) else self.peak_times
+        """Every velocity zero after t = 0 [s] (as ``Trajectory.reversal_times``; = ``peak_times``)."""
+        return self.peak_times
+
+    @property
+    def reversal_positions(self) -> np.ndarray:
+        """Positions [m] at the velocity zeros (= ``peak_positions``)."""
+        return self.peak_positions
+
+    @property
+    def reversal_sticks(self) -> np.ndarray:
+        """True at the velocity zero where the body sticks for good (the last one if ``stopped``)."""
+        sticks = np.zeros(len(self.peak_times), dtype=bool)
+        if self.stopped and len(sticks) and self.peak_times[-1] == self.stop_time:
+            sticks[-1] = True
+        return sticks
 
     @property
     def peaks(self) -> np.ndarray:
@@ -225,8 +252,8 @@ def _dense_closed_form(osc):
 def _check_run(osc, x0, v0, t_end, max_half_cycles, amplitude_limit):
     if not isinstance(osc, DryFrictionOscillator):
         raise ValueError(f"osc must be a DryFrictionOscillator, got {type(osc).__name__}")
-    x0 = _single("x0", V.check_finite("x0", x0))
-    v0 = _single("v0", V.check_finite("v0", v0))
+    x0 = V.check_scalar("x0", x0)
+    v0 = V.check_scalar("v0", v0)
     t_end = _positive_or_inf("t_end", t_end)
     max_half_cycles = V.check_int("max_half_cycles", max_half_cycles, 1)
     amplitude_limit = _positive_or_inf("amplitude_limit", amplitude_limit)
@@ -237,14 +264,10 @@ def _check_run(osc, x0, v0, t_end, max_half_cycles, amplitude_limit):
     return x0, v0, t_end, max_half_cycles, amplitude_limit
 
 
-def _single(name, value):
-    if not isinstance(value, float):
-        raise ValueError(f"{name} must be a single real number, got an array of shape {value.shape}")
-    return value
-
-
 def _positive_or_inf(name, value):
     """A single number in (0, inf]; inf means "no limit"."""
+    if isinstance(value, (str, bytes)) or np.ndim(value) != 0:
+        raise ValueError(f"{name} must be a single real number in (0, inf], got {value!r}")
     try:
         number = float(value)
     except (TypeError, ValueError):
@@ -288,7 +311,7 @@ def simulate_continuous(osc, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_0
     t, x, v = 0.0, x0, v0
     times, positions, pieces = [], [], []
     stopped = settles = diverged = False
-    stop_time, stop_position = math.nan, math.nan
+    stop_time, stop_position = math.inf, math.nan
     for _ in range(max_half_cycles + 1):
         s = _direction(osc, x, v)
         if s is None:
@@ -317,7 +340,7 @@ def simulate_continuous(osc, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_0
         if abs(x) > amplitude_limit:
             diverged = True
             break
-    return ContinuousTrajectory(x0=x0, v0=v0, f0=osc.f0, peak_times=np.array(times),
+    return ContinuousTrajectory(system=osc, x0=x0, v0=v0, f0=osc.f0, peak_times=np.array(times),
                                 peak_positions=np.array(positions), stopped=stopped, stop_time=stop_time,
                                 stop_position=stop_position, settles=settles, diverged=diverged,
                                 _pieces=pieces, _evaluate=_dense_closed_form(osc))
@@ -340,7 +363,7 @@ def simulate_continuous_reference(osc, x0, v0=0.0, *, t_end=math.inf, max_half_c
     t, x, v = 0.0, x0, v0
     times, positions, solutions = [], [], []
     stopped = diverged = False
-    stop_time, stop_position = math.nan, math.nan
+    stop_time, stop_position = math.inf, math.nan
     for _ in range(max_half_cycles + 1):
         s = _direction(osc, x, v)
         if s is None:
@@ -385,7 +408,7 @@ def simulate_continuous_reference(osc, x0, v0=0.0, *, t_end=math.inf, max_half_c
             xq[rest], vq[rest] = traj.stop_position, 0.0
         return xq, vq
 
-    return ContinuousTrajectory(x0=x0, v0=v0, f0=osc.f0, peak_times=np.array(times),
+    return ContinuousTrajectory(system=osc, x0=x0, v0=v0, f0=osc.f0, peak_times=np.array(times),
                                 peak_positions=np.array(positions), stopped=stopped, stop_time=stop_time,
                                 stop_position=stop_position, diverged=diverged, _pieces=solutions,
                                 _evaluate=evaluate)

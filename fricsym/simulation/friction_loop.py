@@ -22,15 +22,23 @@ No sympy here.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._validation import check_choice, check_finite, check_int, check_nonnegative, check_positive
+from .._validation import check_choice, check_finite, check_int, check_nonnegative, check_positive, check_scalar
 from ..friction import DynamicFrictionLaw, FrictionLaw, Karnopp, StaticFrictionLaw
 
-__all__ = ["FrictionLoopResult", "simulate_friction_loop"]
+__all__ = ["FrictionLoopResult", "simulate_friction_loop", "friction_loop_grows",
+           "critical_initial_position_friction_loop"]
+
+# The result vocabulary's "never happened" index (fricsym.results.NOT_REACHED once that
+# module exists; kept here, in this one place, until the merge).
+NOT_REACHED = int(np.iinfo(np.int64).max)
+
+_UNSET = object()  # default of the deprecated keyword x_previous
 
 # More velocity events than this in one period means a chattering (ill-posed) setup.
 _MAX_EVENTS_PER_PERIOD = 50
@@ -39,14 +47,7 @@ _MAX_EVENTS_PER_PERIOD = 50
 _SOLVE_IVP_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
-def _single(name, value, check) -> float:
-    """Run ``check`` and insist on one number (one loop is one system)."""
-    if np.ndim(value) != 0:
-        raise ValueError(f"{name} must be a single real number, got an array of shape {np.shape(value)}")
-    return float(check(name, value))
-
-
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class FrictionLoopResult:
     """Result of ``simulate_friction_loop``.
 
@@ -56,6 +57,8 @@ class FrictionLoopResult:
         Sampling instants t_j = j t_s [s], sampled position x_j [m] and velocity v_j [m/s].
     control_force : ndarray, shape (n_samples,)
         Held control force f_u,j = -k_p x_{j-d} [N] applied on [t_j, t_{j+1}).
+    x_prev : float
+        The held pre-start sample x_{-1} [m] (used by the first period when delay = 1).
     z : ndarray or None, shape (n_samples + 1, n_states)
         Sampled internal friction state [m] for the dynamic laws, else None.
     t_dense, x_dense, v_dense : ndarray
@@ -65,8 +68,12 @@ class FrictionLoopResult:
         True when the body came to rest for good (discontinuous laws only: v = 0 at a
         sampling instant with every force still to be applied within the break-away
         force). Smooth and dynamic laws never stop exactly.
+    stop_index : int
+        The sampling instant j at which the rest for good was established: x stays x_j and
+        v stays 0 from there on (``NOT_REACHED`` unless ``stopped``).
     stop_time : float
-        Time [s] at which the final rest began (NaN unless ``stopped``).
+        Time [s] at which the final rest began, at or before t[stop_index] (``inf``
+        unless ``stopped``).
     law : FrictionLaw
         The friction law simulated.
     """
@@ -75,13 +82,20 @@ class FrictionLoopResult:
     x: np.ndarray
     v: np.ndarray
     control_force: np.ndarray
+    x_prev: float
     z: np.ndarray | None
     t_dense: np.ndarray
     x_dense: np.ndarray
     v_dense: np.ndarray
     stopped: bool
+    stop_index: int
     stop_time: float
     law: FrictionLaw
+
+    @property
+    def n_samples(self) -> int:
+        """Number of simulated sampling periods."""
+        return len(self.t) - 1
 
 
 def simulate_friction_loop(
@@ -94,11 +108,12 @@ def simulate_friction_loop(
     v0: float = 0.0,
     n_samples: int,
     delay: int = 0,
-    x_previous: float | None = None,
+    x_prev: float | None = None,
     z0=None,
     dense_per_sample: int = 16,
     method: str | None = None,
     rtol: float = 1e-10,
+    x_previous=_UNSET,
 ) -> FrictionLoopResult:
     """Simulate the sampled P-controlled positioning loop with friction law ``law``.
 
@@ -118,9 +133,9 @@ def simulate_friction_loop(
         Number of sampling periods simulated, >= 1.
     delay : {0, 1}
         Sample delay d of the control force (thesis Eq. 2.22 for 0, Eq. 2.21 for 1).
-    x_previous : float, optional
-        The sample x_{-1} used by the first period when ``delay == 1`` (default x0: the
-        body rested at x0 before the start).
+    x_prev : float, optional
+        The held sample x_{-1} [m] used by the first period when ``delay == 1`` (default
+        x0: the body rested at x0 before the start), as in ``fricsym.simulate``.
     z0 : float or array_like, optional
         Initial internal state [m] of a dynamic law (default 0: relaxed bristles).
     dense_per_sample : int
@@ -132,6 +147,8 @@ def simulate_friction_loop(
     rtol : float
         Relative tolerance of the integrator, 0 < rtol < 1; absolute tolerances are
         ``1e-3 rtol`` times the problem's position, velocity and bristle scales.
+    x_previous : float, optional
+        Deprecated name of ``x_prev`` (DeprecationWarning).
 
     Returns
     -------
@@ -139,14 +156,21 @@ def simulate_friction_loop(
     """
     if not isinstance(law, FrictionLaw):
         raise TypeError(f"law must be a friction law from fricsym.friction, got {type(law).__name__}")
-    m = _single("m", m, check_positive)
-    k_p = _single("k_p", k_p, check_nonnegative)
-    t_s = _single("t_s", t_s, check_positive)
-    x0 = _single("x0", x0, check_finite)
-    v0 = _single("v0", v0, check_finite)
+    m = check_scalar("m", m, check_positive)
+    k_p = check_scalar("k_p", k_p, check_nonnegative)
+    t_s = check_scalar("t_s", t_s, check_positive)
+    x0 = check_scalar("x0", x0, check_finite)
+    v0 = check_scalar("v0", v0, check_finite)
     n_samples = check_int("n_samples", n_samples, low=1)
     delay = check_int("delay", delay, 0, 1)  # rejects True/False too
-    x_previous = x0 if x_previous is None else _single("x_previous", x_previous, check_finite)
+    if x_previous is not _UNSET:
+        warnings.warn("simulate_friction_loop(x_previous=...) is deprecated; use x_prev=", DeprecationWarning,
+                      stacklevel=2)
+        if x_prev is not None:
+            raise TypeError("give x_prev or its deprecated name x_previous, not both")
+        if x_previous is not None:
+            x_prev = check_scalar("x_previous", x_previous, check_finite)
+    x_prev = x0 if x_prev is None else check_scalar("x_prev", x_prev, check_finite)
     dense_per_sample = check_int("dense_per_sample", dense_per_sample, low=1)
     if method is not None:
         check_choice("method", method, _SOLVE_IVP_METHODS)
@@ -155,7 +179,7 @@ def simulate_friction_loop(
         raise ValueError(f"rtol must lie in the open interval (0, 1), got {rtol!r}")
 
     force_scale = getattr(law, "f_S", getattr(law, "f_C", 0.0))
-    x_scale = max(abs(x0), abs(x_previous), abs(v0) * t_s, force_scale * t_s**2 / m,
+    x_scale = max(abs(x0), abs(x_prev), abs(v0) * t_s, force_scale * t_s**2 / m,
                   force_scale / k_p if k_p > 0 else 0.0, 1e-300)
     v_scale = max(abs(v0), x_scale * max(math.sqrt(k_p / m), 1.0 / t_s))
     setup = _Setup(law, m, k_p, t_s, delay, dense_per_sample, rtol, x_scale, v_scale)
@@ -164,14 +188,14 @@ def simulate_friction_loop(
         z0 = np.zeros(law.n_states) if z0 is None else np.atleast_1d(np.asarray(check_finite("z0", z0), float))
         if z0.shape != (law.n_states,):
             raise ValueError(f"z0 must hold {law.n_states} value(s), got shape {z0.shape}")
-        return _simulate_smooth(setup, x0, v0, x_previous, z0, n_samples, method or "LSODA")
+        return _simulate_smooth(setup, x0, v0, x_prev, z0, n_samples, method or "LSODA")
     if z0 is not None:
         raise ValueError(f"z0 is only meaningful for dynamic friction laws, not {type(law).__name__}")
     if not isinstance(law, StaticFrictionLaw):
         raise TypeError(f"unsupported friction law {type(law).__name__}")
     if law.is_smooth:
-        return _simulate_smooth(setup, x0, v0, x_previous, None, n_samples, method or "LSODA")
-    return _simulate_mode_machine(setup, x0, v0, x_previous, n_samples)
+        return _simulate_smooth(setup, x0, v0, x_prev, None, n_samples, method or "LSODA")
+    return _simulate_mode_machine(setup, x0, v0, x_prev, n_samples)
 
 
 @dataclass(frozen=True)
@@ -190,10 +214,10 @@ class _Setup:
         scales = [self.x_scale, self.v_scale] + ([] if z_scale is None else [z_scale])
         return 1e-3 * self.rtol * np.array(scales)
 
-    def held_force(self, x_samples: list[float], j: int, x_previous: float) -> float:
+    def held_force(self, x_samples: list[float], j: int, x_prev: float) -> float:
         """f_u,j = -k_p x_{j-d}."""
         index = j - self.delay
-        return -self.k_p * (x_samples[index] if index >= 0 else x_previous)
+        return -self.k_p * (x_samples[index] if index >= 0 else x_prev)
 
     def dense_grid(self, t_j: float) -> np.ndarray:
         return t_j + self.t_s * np.arange(self.dense_per_sample) / self.dense_per_sample
@@ -218,7 +242,7 @@ class _Dense:
         return t[keep], x[keep], v[keep]
 
 
-def _simulate_smooth(setup: _Setup, x0, v0, x_previous, z0, n_samples, method) -> FrictionLoopResult:
+def _simulate_smooth(setup: _Setup, x0, v0, x_prev, z0, n_samples, method) -> FrictionLoopResult:
     law, m, t_s = setup.law, setup.m, setup.t_s
     dynamic = z0 is not None
     if dynamic:
@@ -226,7 +250,8 @@ def _simulate_smooth(setup: _Setup, x0, v0, x_previous, z0, n_samples, method) -
 
         def rhs(_t, y, f_u):
             v, z = y[1], y[2:]
-            return np.concatenate(([v, (f_u - law._force(v, z).sum()) / m], law._state_derivative(v, z)))
+            rate, friction = law.state_derivative_and_force(v, z)
+            return np.concatenate(([v, (f_u - friction) / m], rate))
 
         y = np.concatenate(([x0, v0], z0))
         atol = np.concatenate((setup.atol()[:2], np.full(n_z, 1e-3 * setup.rtol * law.state_scale)))
@@ -244,7 +269,7 @@ def _simulate_smooth(setup: _Setup, x0, v0, x_previous, z0, n_samples, method) -
     forces = np.empty(n_samples)
     dense = _Dense()
     for j in range(n_samples):
-        f_u = setup.held_force(list(samples[: j + 1, 0]), j, x_previous)
+        f_u = setup.held_force(list(samples[: j + 1, 0]), j, x_prev)
         forces[j] = f_u
         sol = solve_ivp(rhs, (times[j], times[j + 1]), y, method=method, args=(f_u,), rtol=setup.rtol,
                         atol=atol, dense_output=True)
@@ -258,13 +283,13 @@ def _simulate_smooth(setup: _Setup, x0, v0, x_previous, z0, n_samples, method) -
     dense.add(times[-1], samples[-1, 0], samples[-1, 1])
     t_dense, x_dense, v_dense = dense.arrays()
     return FrictionLoopResult(
-        t=times, x=samples[:, 0].copy(), v=samples[:, 1].copy(), control_force=forces,
+        t=times, x=samples[:, 0].copy(), v=samples[:, 1].copy(), control_force=forces, x_prev=x_prev,
         z=samples[:, 2:].copy() if dynamic else None, t_dense=t_dense, x_dense=x_dense, v_dense=v_dense,
-        stopped=False, stop_time=math.nan, law=law,
+        stopped=False, stop_index=NOT_REACHED, stop_time=math.inf, law=law,
     )
 
 
-def _simulate_mode_machine(setup: _Setup, x0, v0, x_previous, n_samples) -> FrictionLoopResult:
+def _simulate_mode_machine(setup: _Setup, x0, v0, x_prev, n_samples) -> FrictionLoopResult:
     law, m, t_s = setup.law, setup.m, setup.t_s
     karnopp = isinstance(law, Karnopp)
     f_break = law.breakaway_force
@@ -305,19 +330,19 @@ def _simulate_mode_machine(setup: _Setup, x0, v0, x_previous, n_samples) -> Fric
     else:
         mode = "slide"
     rest_since = 0.0 if mode == "rest" else math.nan
-    stopped = False
+    stopped, stop_index = False, NOT_REACHED
     x, v = x0, v0
 
     def at_rest_for_good(j):
         """At rest at t_j, and every force still to come (from x_{j-d} .. x_j) is holdable."""
-        upcoming = [xs[i] if i >= 0 else x_previous for i in range(j - setup.delay, j + 1)]
+        upcoming = [xs[i] if i >= 0 else x_prev for i in range(j - setup.delay, j + 1)]
         return mode == "rest" and all(abs(setup.k_p * xi) <= f_break for xi in upcoming)
 
     for j in range(n_samples):
-        f_u = setup.held_force(xs, j, x_previous)
+        f_u = setup.held_force(xs, j, x_prev)
         forces[j] = f_u
         if at_rest_for_good(j):
-            stopped = True
+            stopped, stop_index = True, j
             forces[j + 1:] = -setup.k_p * x
             xs.extend([x] * (n_samples - j))
             vs.extend([0.0] * (n_samples - j))
@@ -383,10 +408,92 @@ def _simulate_mode_machine(setup: _Setup, x0, v0, x_previous, n_samples) -> Fric
     else:
         dense.add(times[-1], x, v)
         stopped = at_rest_for_good(n_samples)
+        stop_index = n_samples if stopped else NOT_REACHED
 
     t_dense, x_dense, v_dense = dense.arrays()
     return FrictionLoopResult(
-        t=times, x=np.array(xs), v=np.array(vs), control_force=forces, z=None,
-        t_dense=t_dense, x_dense=x_dense, v_dense=v_dense,
-        stopped=stopped, stop_time=rest_since if stopped else math.nan, law=law,
+        t=times, x=np.array(xs), v=np.array(vs), control_force=forces, x_prev=x_prev, z=None,
+        t_dense=t_dense, x_dense=x_dense, v_dense=v_dense, stopped=stopped, stop_index=stop_index,
+        stop_time=rest_since if stopped else math.inf, law=law,
     )
+
+
+def friction_loop_grows(law: FrictionLaw, x0: float, *, m: float, k_p: float, t_s: float, n_samples: int,
+                        delay: int = 0, rtol: float = 1e-10) -> bool:
+    """Does the loop started at rest at ``x0`` grow? (For bisecting the critical position.)
+
+    A run of ``n_samples`` periods from (x0, 0) *grows* when the largest |x| of its dense
+    output over the last half period π sqrt(m/k_p) of the frictionless oscillator exceeds
+    |x0|; a run that stops does not grow. Near the critical initial position (the unstable
+    limit cycle of thesis §3.3) a run decays or grows slowly, so the horizon must cover
+    enough half cycles for the chosen resolution; this criterion is the notebooks' (Ch. 1),
+    not a proof of divergence.
+
+    Parameters
+    ----------
+    law, m, k_p, t_s, n_samples, delay, rtol
+        As in :func:`simulate_friction_loop` (here k_p > 0).
+    x0 : float
+        Initial position x(0) [m], the body at rest (v0 = 0).
+
+    Returns
+    -------
+    bool
+    """
+    m = check_scalar("m", m, check_positive)
+    k_p = check_scalar("k_p", k_p, check_positive)
+    run = simulate_friction_loop(law, m=m, k_p=k_p, t_s=t_s, x0=x0, n_samples=n_samples, delay=delay, rtol=rtol)
+    if run.stopped:
+        return False
+    last = run.t_dense >= run.t_dense[-1] - math.pi * math.sqrt(m / k_p)
+    return bool(np.max(np.abs(run.x_dense[last])) > abs(x0))
+
+
+def critical_initial_position_friction_loop(law: FrictionLaw, *, m: float, k_p: float, t_s: float, low: float,
+                                            high: float, n_samples: int, steps: int = 20, delay: int = 0,
+                                            rtol: float = 1e-10) -> tuple[float, float]:
+    """Bracket of the critical initial position of the loop under ``law``, by bisection.
+
+    The start at rest x0 = ``low`` must decay and x0 = ``high`` must grow (the criterion of
+    :func:`friction_loop_grows`); the bracket is halved ``steps`` times, so its width is
+    (high - low)/2**steps. With a set-valued law and a long enough horizon the bracket holds
+    the boundary between stopping and growing starts (thesis §3.3; for Coulomb friction
+    ``fricsym.analysis.critical_initial_position`` gives it exactly). Only a boundary inside
+    [low, high] is found: a set of growing starts need not be an interval.
+
+    Parameters
+    ----------
+    law, m, k_p, t_s, n_samples, delay, rtol
+        As in :func:`friction_loop_grows`.
+    low, high : float
+        Initial bracket [m], 0 < low < high.
+    steps : int, optional
+        Number of halvings, >= 0.
+
+    Returns
+    -------
+    (decays, grows) : tuple of float
+        [m]: the start ``decays`` decays, ``grows`` grows, grows - decays = (high - low)/2**steps.
+
+    Raises
+    ------
+    ValueError
+        If ``low`` does not decay or ``high`` does not grow (naming it), or for bad input.
+    """
+    low = check_scalar("low", low, check_positive)
+    high = check_scalar("high", high, check_positive)
+    if not high > low:
+        raise ValueError(f"high must be > low = {low!r}, got {high!r}")
+    steps = check_int("steps", steps, low=0)
+
+    def grows(x0):
+        return friction_loop_grows(law, x0, m=m, k_p=k_p, t_s=t_s, n_samples=n_samples, delay=delay, rtol=rtol)
+
+    if grows(low):
+        raise ValueError(f"low must be a start that decays (lower the bracket), got low = {low!r}, which grows")
+    if not grows(high):
+        raise ValueError(f"high must be a start that grows (raise the bracket or n_samples), got high = {high!r}")
+    for _ in range(steps):
+        middle = 0.5 * (low + high)
+        low, high = (low, middle) if grows(middle) else (middle, high)
+    return low, high
