@@ -1,6 +1,6 @@
 """Ch. 4: the continuous damped oscillator with dry friction, and its use for the sampled system.
 
-Symbolic identities against MODEL.md §4, the closed-form event-driven simulator against an
+Symbolic identities (the model of docs/model.md, Ch. 4), the closed-form event-driven simulator against an
 independent solve_ivp integrator, the peak map / limit cycle / stop count / equivalent peak
 against the simulator, and the equivalent continuous models against the exact sampled map.
 """
@@ -9,10 +9,11 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 import fricsym as fs
+from helpers import reference_boundary
 from fricsym.derive import ch4_damped_oscillator as ch4
 from fricsym.derive.spec import sym
 from fricsym.simulation.continuous import (DryFrictionOscillator, simulate_continuous,
@@ -90,7 +91,7 @@ def test_equivalent_models_of_the_sampled_system():
     expected = (psi / p) / sp.tanh(sp.pi * sp.log(1 + p / 2) / (4 * theta_model))
     for value in (0.05, 1.0, 3.0, 10.0):
         assert float(eigen.subs({p: value, psi: 0.1})) == pytest.approx(float(expected.subs({p: value, psi: 0.1})),
-                                                                         rel=1e-13)
+                                                                         rel=2e-15)
 
 
 # -- the continuous simulator ------------------------------------------------------------------
@@ -105,13 +106,14 @@ def test_closed_form_simulation_agrees_with_solve_ivp(negative, zeta_):
         reference = simulate_continuous_reference(osc, x0, v0, max_half_cycles=8)
         assert exact.half_cycles == reference.half_cycles and exact.stopped == reference.stopped
         scale = max(1.0, np.abs(exact.peak_positions).max(initial=abs(x0)))
-        np.testing.assert_allclose(exact.peak_times, reference.peak_times, rtol=0, atol=1e-9)
-        np.testing.assert_allclose(exact.peak_positions, reference.peak_positions, rtol=0, atol=1e-9 * scale)
+        # measured 1.6e-12 s and 2.0e-12 scale: the reference's rtol 1e-12, accumulated over 8 arcs
+        np.testing.assert_allclose(exact.peak_times, reference.peak_times, rtol=0, atol=2e-11)
+        np.testing.assert_allclose(exact.peak_positions, reference.peak_positions, rtol=0, atol=2e-11 * scale)
         t_end = min(exact.peak_times[-1], reference.peak_times[-1]) if exact.half_cycles else 1.0
         # past the last computed velocity zero only a run at rest has a defined motion
         grid = np.linspace(0, (1.1 if exact.stopped else 1.0) * t_end, 97)
         for a, b in zip(exact.dense(grid), reference.dense(grid)):
-            np.testing.assert_allclose(a, b, rtol=0, atol=1e-9 * scale * max(1.0, osc.omega_n))
+            np.testing.assert_allclose(a, b, rtol=0, atol=4e-11 * scale * max(1.0, osc.omega_n))  # measured 3.8e-12
 
 
 def test_dense_solution_satisfies_the_equation_and_the_stick_test():
@@ -128,7 +130,8 @@ def test_dense_solution_satisfies_the_equation_and_the_stick_test():
     x_p, _ = traj.dense(mids + h)
     acceleration = (x_p - 2 * x_c + x_m) / h**2
     residual = osc.m * acceleration + osc.c * v_c + osc.k * x_c + osc.f_C * np.sign(v_c)
-    assert np.abs(residual).max() < 1e-3 * osc.k * 0.5
+    # the rounding of the second difference, 4 m eps |x|/h**2 = 8.9e-6 N, bounds it (measured 2.4e-7 N)
+    assert np.abs(residual).max() < 4 * osc.m * np.finfo(float).eps * 0.5 / h**2
 
 
 def test_over_damped_and_run_away_arcs():
@@ -137,18 +140,17 @@ def test_over_damped_and_run_away_arcs():
     assert traj.settles and not traj.stopped and traj.half_cycles == 0
     assert traj.stop_position == pytest.approx(0.02)
     x_late, v_late = traj.dense(np.array([30.0]))
-    assert abs(x_late[0] - 0.02) < 1e-9 and abs(v_late[0]) < 1e-9
+    assert abs(x_late[0] - 0.02) < 1e-14 and abs(v_late[0]) < 1e-14  # measured 1.3e-15, 1.5e-15
     overshoot = simulate_continuous(creeping, 1.0, -40.0)  # one velocity zero past the centre
     assert overshoot.half_cycles == 1 and overshoot.peak_positions[0] < -0.02 and overshoot.settles
     reference = simulate_continuous_reference(creeping, 1.0, -40.0, t_end=10.0, max_half_cycles=1)
-    assert reference.peak_times[0] == pytest.approx(overshoot.peak_times[0], abs=1e-9)
-    assert reference.peak_positions[0] == pytest.approx(overshoot.peak_positions[0], abs=1e-9)
+    assert reference.peak_times[0] == pytest.approx(overshoot.peak_times[0], abs=1e-12)  # measured 4.9e-14
+    assert reference.peak_positions[0] == pytest.approx(overshoot.peak_positions[0], abs=2e-12)  # measured 1.6e-13
     runaway = simulate_continuous(DryFrictionOscillator.from_ratios(3.0, 1.2, 0.02, negative_damping=True), 1.0)
     assert runaway.diverged and not runaway.stopped
 
 
 # -- formulas against the simulator ------------------------------------------------------------
-@settings(max_examples=40, deadline=None)
 @given(st.one_of(st.just(0.0), st.floats(1e-3, 0.6)), st.booleans(), st.floats(1.05, 30.0))
 def test_peak_map_and_stop_count_match_simulation(zeta_, negative, ratio):
     f0_ = 0.01
@@ -161,7 +163,7 @@ def test_peak_map_and_stop_count_match_simulation(zeta_, negative, ratio):
     predicted = [A0]
     for _ in range(traj.half_cycles):
         predicted.append(F.continuous_peak_map(predicted[-1], f0_, zeta_, damping=damping))
-    np.testing.assert_allclose(traj.peaks, np.abs(predicted[1:]), rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(traj.peaks, np.abs(predicted[1:]), rtol=1e-11, atol=1e-14)  # measured 1.1e-12
     n_s = F.continuous_half_cycles_to_stop(A0, f0_, zeta_, damping=damping)
     assert n_s == traj.half_cycles
 
@@ -175,13 +177,12 @@ def test_limit_cycle_separates_stop_from_growth(zeta_):
     above = simulate_continuous(osc, A_star * (1 + 1e-6), 0.0, amplitude_limit=2 * A_star)
     assert below.stopped and above.diverged
     on_cycle = simulate_continuous(osc, A_star, 0.0, max_half_cycles=6)
-    np.testing.assert_allclose(on_cycle.peaks, A_star, rtol=1e-9)
+    np.testing.assert_allclose(on_cycle.peaks, A_star, rtol=5e-14)  # measured 3.8e-15
     assert F.continuous_half_cycles_to_stop(A_star, f0_, zeta_) == math.inf
     expected_count = F.continuous_half_cycles_to_stop(A_star * (1 - 1e-6), f0_, zeta_)
     assert below.half_cycles == expected_count
 
 
-@settings(max_examples=40, deadline=None)
 @given(st.one_of(st.just(0.0), st.floats(1e-3, 0.5)), st.booleans(), st.floats(-0.3, 0.3), st.floats(-2.0, 2.0))
 def test_equivalent_peak_predicts_the_next_peak(zeta_, negative, x0, v0):
     f0_, omega_n_ = 0.02, 4.0
@@ -194,7 +195,7 @@ def test_equivalent_peak_predicts_the_next_peak(zeta_, negative, x0, v0):
         return
     assert traj.half_cycles >= 1
     next_peak = F.continuous_peak_map(A_eq, f0_, zeta_, damping=damping)
-    assert abs(traj.peak_positions[0]) == pytest.approx(abs(next_peak), rel=1e-9, abs=1e-12)
+    assert abs(traj.peak_positions[0]) == pytest.approx(abs(next_peak), rel=5e-14, abs=1e-16)  # measured 3.5e-15
     if v0 != 0:
         assert np.sign(traj.peak_positions[0]) == np.sign(v0) or abs(traj.peak_positions[0]) <= f0_
 
@@ -207,7 +208,7 @@ def test_equivalent_peak_matches_its_derivation():
         values = {ch4.y0: x0 + s * f0_, ch4.v0: v0, ch4.s: s, f0: f0_,
                   ch4.sigma: zeta_ * omega_n_, ch4.omega_d: omega_n_ * math.sqrt(1 - zeta_**2)}
         symbolic = float(A_eq.subs(values))
-        assert F.continuous_equivalent_peak(x0, v0, f0_, omega_n_, zeta_) == pytest.approx(symbolic, rel=1e-13)
+        assert F.continuous_equivalent_peak(x0, v0, f0_, omega_n_, zeta_) == pytest.approx(symbolic, rel=2e-15)
 
 
 def test_input_validation():
@@ -250,27 +251,17 @@ def _sampled_run(p_, psi_, x0, n_max=200_000):
     raise AssertionError("undecided")
 
 
-def _sampled_boundary(p_, psi_, guess, rtol=1e-5):
-    lo, hi = 0.9 * guess, 1.1 * guess
-    while _sampled_run(p_, psi_, lo) != "stop":
-        lo *= 0.9
-    while _sampled_run(p_, psi_, hi) != "diverge":
-        hi *= 1.1
-    while hi - lo > rtol * lo:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if _sampled_run(p_, psi_, mid) == "stop" else (lo, mid)
-    return 0.5 * (lo + hi)
-
-
 @pytest.mark.parametrize("p_, eigen_tol, colgate_low", [
-    (0.01, 1e-4, (0.0010, 0.0025)), (0.1, 1e-4, (0.014, 0.018)), (0.5, 1e-3, (0.06, 0.08)),
-    (1.0, 2e-3, (0.11, 0.14)), (2.0, 2e-3, (0.19, 0.22)), (3.0, 1e-2, (0.24, 0.27)),
+    # measured |eigen/simulated - 1|: 3.1e-6 (the bisection's 1e-5), 3.1e-6, 6.6e-4, 1.2e-3, 6.4e-4, 8.6e-3;
+    # 1 - colgate/simulated: 0.00166, 0.0162, 0.0726, 0.128, 0.207, 0.257 (about p/6 at small p)
+    (0.01, 1e-5, (0.0016, 0.0017)), (0.1, 1e-5, (0.0157, 0.0167)), (0.5, 8e-4, (0.070, 0.075)),
+    (1.0, 1.4e-3, (0.125, 0.132)), (2.0, 8e-4, (0.203, 0.211)), (3.0, 1e-2, (0.252, 0.263)),
 ])
 def test_equivalent_models_against_sampled_boundary(p_, eigen_tol, colgate_low):
     f0_ = 0.01
     eigen = F.critical_initial_position_equivalent(p_, f0_ * p_, model="eigenvalue")
     colgate = F.critical_initial_position_equivalent(p_, f0_ * p_, model="colgate")
-    simulated = _sampled_boundary(p_, f0_ * p_, eigen)
+    simulated = reference_boundary(lambda x0: _sampled_run(p_, f0_ * p_, x0) == "stop", eigen, rtol=1e-5, widen=True)
     assert abs(eigen / simulated - 1) < eigen_tol
     low, high = colgate_low
     assert low < 1 - colgate / simulated < high  # the Colgate model is low, increasingly with p
@@ -283,3 +274,16 @@ def test_dense_refuses_times_past_the_computed_motion():
     traj.dense(traj.peak_times[-1])
     with pytest.raises(ValueError, match="t must lie within the computed motion"):
         traj.dense(traj.peak_times[-1] * 1.01)
+
+
+def test_result_vocabulary():
+    osc = DryFrictionOscillator.from_ratios(2 * math.pi, 0.1, 0.05, negative_damping=True)
+    stops = simulate_continuous(osc, 0.3, 0.0)
+    assert stops.stopped and stops.system is osc and stops.stop_time == stops.reversal_times[-1]
+    assert stops.reversal_sticks.tolist() == [False] * (stops.half_cycles - 1) + [True]
+    np.testing.assert_array_equal(stops.reversal_positions, stops.peak_positions)
+    cut = simulate_continuous(osc, 0.3, 0.0, max_half_cycles=2)  # not followed to its stop
+    assert not cut.stopped and cut.stop_time == math.inf and not cut.reversal_sticks.any()
+    assert (stops == cut) is False and stops == stops  # identity comparison, never elementwise
+    with pytest.raises(TypeError):
+        DryFrictionOscillator(1.0, 1.0, 0.1, -0.2)  # the damping is keyword only

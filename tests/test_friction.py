@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
@@ -27,7 +27,13 @@ from fricsym.friction import (
     Viscous,
     stribeck_curve,
 )
-from fricsym.simulation.friction_loop import NOT_REACHED, FrictionLoopResult, simulate_friction_loop
+from fricsym.simulation.friction_loop import (
+    NOT_REACHED,
+    FrictionLoopResult,
+    critical_initial_position_friction_loop,
+    friction_loop_grows,
+    simulate_friction_loop,
+)
 
 forces = st.floats(0.01, 100.0)
 velocities = st.floats(-10.0, 10.0)
@@ -69,18 +75,20 @@ def test_stiction_breakaway(f_C, ratio, applied, v):
 @given(b=st.floats(0.0, 50.0), v1=velocities, v2=velocities, a=st.floats(-3, 3), c=st.floats(-3, 3))
 def test_viscous_is_linear(b, v1, v2, a, c):
     law = Viscous(b)
-    assert law.force(a * v1 + c * v2) == pytest.approx(a * law.force(v1) + c * law.force(v2), abs=1e-9 * (1 + b))
+    # equal up to the rounding of three products and a sum (measured: <= 3.2e-15 (1 + b))
+    rounding = 8 * np.finfo(float).eps * b * (abs(a * v1) + abs(c * v2)) + 1e-300
+    assert law.force(a * v1 + c * v2) == pytest.approx(a * law.force(v1) + c * law.force(v2), abs=rounding)
     assert law.force(v1, applied_force=123.0) == b * v1
 
 
 @given(f_C=forces, v_S=st.floats(1e-3, 1.0), delta_S=st.floats(0.5, 3.0), v=velocities, applied=st.floats(-300, 300))
 def test_stribeck_equals_coulomb_when_static_equals_kinetic(f_C, v_S, delta_S, v, applied):
-    assert Stribeck(f_C, f_C, v_S, delta_S=delta_S).force(v, applied) == pytest.approx(Coulomb(f_C).force(v, applied), rel=1e-14)
+    assert Stribeck(f_C, f_C, v_S, delta_S=delta_S).force(v, applied) == Coulomb(f_C).force(v, applied)  # bit for bit
 
 
 def test_stribeck_curve_limits_and_viscous_term():
     law = Stribeck(f_C=1.0, f_S=1.5, v_S=0.01, delta_S=2.0, b=0.2)
-    assert law.stribeck_curve(1e-12) == pytest.approx(1.5, rel=1e-12)
+    assert law.stribeck_curve(1e-12) == pytest.approx(1.5, rel=1e-15)
     assert law.stribeck_curve(1.0) == pytest.approx(1.0, rel=1e-15)  # exp(-1e4) underflows
     assert law.force(0.01, 0.0) == pytest.approx(1.0 + 0.5 * math.exp(-1.0) + 0.2 * 0.01, rel=1e-14)
     assert law.force(-0.01, 0.0) == pytest.approx(-law.force(0.01, 0.0), rel=1e-15)  # odd
@@ -124,14 +132,13 @@ def test_dahl_steady_state_is_coulomb(alpha):
     # From relaxed bristles the force reaches f_C sgn(v): exponentially (alpha = 1, rate
     # sigma_0 |v| / f_C = 50 /s here), algebraically for alpha = 2.
     z_end = integrate_state(law, 0.01, 0.0, 2.0)
-    tolerance = 1e-6 if alpha == 1.0 else 2e-2
+    tolerance = 1e-13 if alpha == 1.0 else 2e-2  # measured 1.4e-14 and 9.9e-3
     assert law.force(0.01, z_end) == pytest.approx(2.0, rel=tolerance)
     if alpha == 1.0:
         z_half = integrate_state(law, 0.01, 0.0, 0.02)
-        assert law.force(0.01, z_half) == pytest.approx(2.0 * (1 - math.exp(-1.0)), rel=1e-7)
+        assert law.force(0.01, z_half) == pytest.approx(2.0 * (1 - math.exp(-1.0)), rel=5e-9)  # measured 8.7e-10
 
 
-@settings(max_examples=60)
 @given(f_C=forces, ratio=st.floats(1.0, 3.0), v_S=st.floats(1e-3, 1.0), delta_S=st.floats(0.5, 3.0),
        sigma_0=st.floats(1e2, 1e8), sigma_1=st.floats(0.0, 1e3), sigma_2=st.floats(0.0, 10.0), v=nonzero_velocities)
 def test_lugre_steady_state_is_the_stribeck_curve(f_C, ratio, v_S, delta_S, sigma_0, sigma_1, sigma_2, v):
@@ -141,7 +148,7 @@ def test_lugre_steady_state_is_the_stribeck_curve(f_C, ratio, v_S, delta_S, sigm
     assert abs(lugre.state_derivative(v, z_ss)) <= 1e-15 * abs(v)
     assert lugre.steady_state_force(v) == pytest.approx(stribeck.force(v), rel=1e-14)
     # The force given the steady state agrees up to sigma_1 times the rounding of dz/dt.
-    assert lugre.force(v, z_ss) == pytest.approx(stribeck.force(v), abs=1e-14 * (ratio * f_C + sigma_1 * abs(v)))
+    assert lugre.force(v, z_ss) == pytest.approx(stribeck.force(v), abs=2e-15 * (ratio * f_C + sigma_1 * abs(v)))
 
 
 def test_lugre_time_simulation_converges_to_steady_state():
@@ -149,7 +156,7 @@ def test_lugre_time_simulation_converges_to_steady_state():
     for v in (-0.05, 0.002, 0.3):
         # Relaxation rate sigma_0 |v| / g(v) >= 1e5 * 0.002 / 1.5 = 133 /s: 0.3 s is ~40 time constants.
         z_end = integrate_state(law, v, 0.0, 0.3)
-        assert law.force(v, z_end) == pytest.approx(float(law.steady_state_force(v)), rel=1e-8)
+        assert law.force(v, z_end) == pytest.approx(float(law.steady_state_force(v)), rel=3e-11)  # measured 2.7e-12
 
 
 def test_lugre_tends_to_coulomb_for_stiff_bristles():
@@ -160,7 +167,7 @@ def test_lugre_tends_to_coulomb_for_stiff_bristles():
         law = LuGre(sigma_0, 2 * math.sqrt(sigma_0), 0.0, f_C=1.0, f_S=1.0, v_S=0.01)
         errors.append(abs(law.force(v, integrate_state(law, v, 0.0, t)) - 1.0))
     assert all(a > b for a, b in zip(errors, errors[1:]))
-    assert errors[-1] < 1e-7
+    assert errors[-1] < 1e-13  # measured 1.1e-14
 
 
 # ---------------------------------------------------------------- validation
@@ -225,7 +232,8 @@ def test_coulomb_loop_matches_the_closed_form_map_between_reversals(delay):
         else:  # thesis Eq. (2.33) with the held force -k_p x_{j-1}
             f_u = -K_P * x_held[j]
             z_next = np.array([[1, T_S], [0, 1]]) @ z_j + np.array([T_S**2 / (2 * M), T_S / M]) * (f_u - F_C * s)
-        np.testing.assert_allclose([result.x[j + 1], result.v[j + 1]], z_next, rtol=0, atol=1e-12 * V_SCALE)
+        # measured 5.4e-16 V_SCALE: the mode machine's pieces are exact up to the integrator's rounding
+        np.testing.assert_allclose([result.x[j + 1], result.v[j + 1]], z_next, rtol=0, atol=5e-15 * V_SCALE)
         checked += 1
     assert checked >= 10
 
@@ -244,7 +252,7 @@ def test_coulomb_loop_stops_with_the_stick_condition_satisfied():
     assert np.all(result.v[(result.t < result.stop_time) & (result.t > 0)] != 0.0)
     # Dense history: sorted, consistent with the samples, zero velocity exactly at the stop.
     assert np.all(np.diff(result.t_dense) > 0)
-    np.testing.assert_allclose(np.interp(result.t, result.t_dense, result.x_dense), result.x, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(np.interp(result.t, result.t_dense, result.x_dense), result.x)
     assert np.interp(result.stop_time, result.t_dense, result.v_dense) == 0.0
 
 
@@ -256,15 +264,16 @@ def test_stiction_loop_breakaway():
     assert not coulomb_reference(n_samples=1, x0=0.149).stopped
     # ... and under stiction once the force exceeds f_S, then against the kinetic force f_C.
     moved = simulate_friction_loop(law, m=M, k_p=K_P, t_s=T_S, x0=0.151, n_samples=1)
-    assert moved.v[1] == pytest.approx(-(1.51 - 1.0) * T_S / M, rel=1e-12)
+    assert moved.v[1] == pytest.approx(-(1.51 - 1.0) * T_S / M, rel=1e-15)  # measured 1.4e-16
 
 
 def test_stribeck_with_equal_forces_reproduces_the_coulomb_loop():
     reference = coulomb_reference()
     result = simulate_friction_loop(Stribeck(F_C, F_C, v_S=0.05), m=M, k_p=K_P, t_s=T_S, x0=X0, n_samples=60)
-    np.testing.assert_allclose(result.x, reference.x, rtol=0, atol=1e-11)
-    np.testing.assert_allclose(result.v, reference.v, rtol=0, atol=1e-11)
-    assert result.stopped and result.stop_time == pytest.approx(reference.stop_time, abs=1e-10)
+    # f_S = f_C makes the Stribeck term exactly 0: the same arithmetic as Coulomb, bit for bit
+    np.testing.assert_array_equal(result.x, reference.x)
+    np.testing.assert_array_equal(result.v, reference.v)
+    assert result.stopped and result.stop_time == reference.stop_time
 
 
 def test_viscous_loop_matches_the_exact_zoh_discretisation():
@@ -290,8 +299,8 @@ def test_tanh_loop_converges_to_the_coulomb_loop():
     errors = [state_errors(simulate_friction_loop(SmoothCoulomb(F_C, eps * V_SCALE), m=M, k_p=K_P, t_s=T_S,
                                                   x0=X0, n_samples=60, rtol=1e-8), reference)
               for eps in (1e-2, 1e-3, 1e-4)]
-    assert errors[0] > errors[1] > errors[2]
-    assert errors[2] < 2e-3 and errors[0] / errors[2] > 30  # roughly first order in epsilon
+    # measured 2.0e-2, 2.1e-3, 2.2e-4: first order in epsilon (a factor 9.2, 9.9 per decade)
+    assert errors[2] < 2.5e-4 and all(8 < a / b < 12 for a, b in zip(errors, errors[1:]))
 
 
 def test_karnopp_loop_converges_to_the_coulomb_loop_as_the_band_shrinks():
@@ -299,7 +308,8 @@ def test_karnopp_loop_converges_to_the_coulomb_loop_as_the_band_shrinks():
     results = [simulate_friction_loop(Karnopp(F_C, F_C, D_v * V_SCALE), m=M, k_p=K_P, t_s=T_S, x0=X0, n_samples=60)
                for D_v in (1e-2, 1e-3, 1e-4)]
     errors = [state_errors(r, reference) for r in results]
-    assert errors[0] > errors[1] > errors[2] and errors[2] < 1e-3
+    # measured 1.26e-2, 1.26e-3, 1.26e-4: first order in D_v
+    assert errors[2] < 1.5e-4 and all(9 < a / b < 11 for a, b in zip(errors, errors[1:]))
     assert all(r.stopped and abs(K_P * r.x[-1]) <= F_C for r in results)
 
 
@@ -309,9 +319,11 @@ def test_stiff_lugre_loop_approaches_the_coulomb_loop():
     for sigma_0 in (1e3, 1e4, 1e5):
         law = LuGre(sigma_0, 2 * math.sqrt(sigma_0 * M), 0.0, f_C=F_C, f_S=F_C, v_S=1.0)
         result = simulate_friction_loop(law, m=M, k_p=K_P, t_s=T_S, x0=X0, n_samples=40, rtol=1e-8)
-        assert result.z.shape == (41, 1) and np.all(np.abs(result.z) <= F_C / sigma_0 * (1 + 1e-6))
+        # the invariant |z| <= f_C/sigma_0 holds to the integrator's tolerance (measured 2.7e-9)
+        assert result.z.shape == (41, 1) and np.all(np.abs(result.z) <= F_C / sigma_0 * (1 + 1e-8))
         errors.append(state_errors(result, reference))
-    assert errors[0] > errors[1] > errors[2] and errors[2] < 0.02
+    # measured 0.098, 0.033, 0.0104: about 1/sqrt(sigma_0) (a factor 3.0, 3.1 per decade)
+    assert errors[2] < 0.012 and all(2.5 < a / b < 3.6 for a, b in zip(errors, errors[1:]))
 
 
 # ---------------------------------------------------------------- the laws as values, the result vocabulary
@@ -350,3 +362,18 @@ def test_loop_result_vocabulary_and_deprecated_held_sample_keyword():
     with pytest.raises(TypeError, match="not both"), pytest.warns(DeprecationWarning):
         simulate_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, x0=0.2, n_samples=3, x_prev=0.1, x_previous=0.1)
     assert (run == old) is False and run != old  # identity comparison: arrays never compared elementwise
+
+
+def test_critical_bracket_of_the_coulomb_loop_holds_the_exact_boundary():
+    import fricsym as fs
+
+    # p = 0.1, psi = 0.01: the exact boundary of the same sampled system
+    system = fs.SampledOscillator(m=M, f_C=F_C, k_p=K_P, t_s=T_S)
+    exact = fs.analysis.critical_initial_position(system, rtol=1e-9)
+    low, high = critical_initial_position_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, low=0.5 * exact,
+                                                        high=1.5 * exact, n_samples=400, steps=12)
+    assert high - low == pytest.approx(exact / 2**12, rel=1e-12) and low <= exact <= high
+    with pytest.raises(ValueError, match="^high must be a start that grows"):
+        critical_initial_position_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, low=0.5 * exact,
+                                                high=0.9 * exact, n_samples=400, steps=1)
+    assert not friction_loop_grows(Coulomb(F_C), 0.9 * exact, m=M, k_p=K_P, t_s=T_S, n_samples=400)

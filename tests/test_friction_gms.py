@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
@@ -59,7 +59,6 @@ def virgin_force(x):
 
 # ---------------------------------------------------------------- steady sliding
 
-@settings(max_examples=60, deadline=None)
 @given(n=st.integers(1, 5), seed=st.integers(0, 2**31 - 1), f_C=st.floats(0.01, 100.0), ratio=st.floats(1.0, 3.0),
        v_S=st.floats(1e-3, 1.0), delta_S=st.floats(0.5, 3.0), sigma_2=st.floats(0.0, 10.0),
        v=st.floats(-10.0, 10.0).filter(lambda v: abs(v) > 1e-6))
@@ -79,7 +78,7 @@ def test_steady_sliding_gives_the_stribeck_curve(n, seed, f_C, ratio, v_S, delta
     assert np.all(np.abs(rates) <= rate_rounding)
     # ... so the force there, micro-damping included, is the steady-state force (up to sigma_i
     # times that rounding).
-    assert law.force(v, z_ss) == pytest.approx(stribeck.force(v), abs=1e-14 * ratio * f_C
+    assert law.force(v, z_ss) == pytest.approx(stribeck.force(v), abs=1e-15 * ratio * f_C
                                                + np.sum(np.asarray(law.sigma) * rate_rounding))
 
 
@@ -92,8 +91,8 @@ def test_sliding_from_relaxed_elements_reaches_the_steady_state(v):
     sol = solve_ivp(lambda _t, z: law.state_derivative(v, z), (0.0, 2.0), np.zeros(3), method="LSODA",
                     rtol=1e-11, atol=1e-15)
     z_end = sol.y[:, -1]
-    np.testing.assert_allclose(z_end, law.steady_state_state(v), rtol=1e-7)
-    assert law.force(v, z_end) == pytest.approx(float(law.steady_state_force(v)), rel=1e-7)
+    np.testing.assert_allclose(z_end, law.steady_state_state(v), rtol=5e-13)  # measured 4.8e-14
+    assert law.force(v, z_end) == pytest.approx(float(law.steady_state_force(v)), rel=5e-13)  # measured 4.2e-14
 
 
 # ---------------------------------------------------------------- kernels and shapes
@@ -112,7 +111,7 @@ def test_scalar_fast_path_equals_the_array_kernel_and_shapes_broadcast():
     assert np.all(batch[:2] == 0.0)  # at rest every element sticks
     forces = law.force(v, z)
     assert forces.shape == v.shape
-    np.testing.assert_allclose([law.force(float(vi), zi) for vi, zi in zip(v, z)], forces, rtol=1e-13)
+    np.testing.assert_allclose([law.force(float(vi), zi) for vi, zi in zip(v, z)], forces, rtol=1e-14)
     undamped = GeneralizedMaxwellSlip([1e4, 3e3, 1e3, 500.0], [0.4, 0.3, 0.2, 0.1], 1.0, 1.25, 0.1, C=100.0,
                                       sigma_2=0.7)
     np.testing.assert_allclose([undamped.force(float(vi), zi) for vi, zi in zip(v, z)], undamped.force(v, z),
@@ -134,10 +133,10 @@ def test_one_element_is_a_maxwell_element(speed):
     (x, force), = impose(law, [3 * f / k], speed=speed, points=301)[0]
     elastic = x <= (1 - law.switch_width) * f / k
     # Sticking is integrated exactly: F = k x, the spring of a Maxwell element ...
-    np.testing.assert_allclose(force[elastic], k * x[elastic], rtol=1e-9, atol=1e-12 * f)
+    np.testing.assert_allclose(force[elastic], k * x[elastic], rtol=1e-14, atol=1e-16 * f)  # measured 6e-16
     # ... and past the slip displacement f/k the element slides at the slip force f.
     np.testing.assert_allclose(force, np.minimum(k * x, f), rtol=0, atol=law.switch_width * f)
-    assert np.all(force <= f * (1 + 1e-12)) and force[-1] == pytest.approx(f, rel=1e-9)
+    assert np.all(force <= f * (1 + 1e-12)) and force[-1] == pytest.approx(f, rel=2e-13)  # measured 2.2e-14
 
 
 def test_presliding_stiffness_is_the_sum_of_the_element_stiffnesses():
@@ -147,7 +146,7 @@ def test_presliding_stiffness_is_the_sum_of_the_element_stiffnesses():
     (x, force), = impose(law, [0.9 * SLIP[0]], speed=speed)[0]
     assert law.presliding_stiffness == pytest.approx(STIFFNESS.sum(), rel=1e-15)
     # Below the smallest slip displacement every element sticks: F = (sum k_i) x + (sum sigma_i) v.
-    np.testing.assert_allclose(force, STIFFNESS.sum() * x + sigma.sum() * speed, rtol=1e-9)
+    np.testing.assert_allclose(force, STIFFNESS.sum() * x + sigma.sum() * speed, rtol=1e-14)  # measured 5.9e-16
     # and the slope drops to sum_{i >= 2} k_i once the first element slips
     slip = np.asarray(law.slip_displacements(speed))  # alpha_i s(v)/k_i, about 1.5 SLIP here (v << v_S)
     (x2, force2), = impose(law, [slip[1]], speed=speed)[0]
@@ -162,7 +161,9 @@ def test_virgin_curve_and_masing_reversal_branch():
     law = coulomb_elements()
     amplitude = 1.5e-4  # the first two elements slip, the third does not
     (x_up, f_up), (x_down, f_down) = impose(law, [amplitude, -amplitude])[0]
-    tolerance = 2 * law.switch_width * F_C  # rounding of each element's knee
+    # The knees are rounded over switch_width f_C, but no sample of this path falls in a knee
+    # layer: the branches match to the integrator's accuracy (measured 1.6e-14 f_C).
+    tolerance = 2e-13 * F_C
     np.testing.assert_allclose(f_up, virgin_force(x_up), rtol=0, atol=tolerance)
     # Masing: the branch after a reversal at A is the virgin curve, doubled in both axes.
     masing = f_up[-1] - 2 * virgin_force((amplitude - x_down) / 2)
@@ -183,22 +184,22 @@ def test_outer_loop_closes_and_an_inner_loop_returns_to_it():
     closing, _ = impose(law, [amplitude, -amplitude, amplitude, -amplitude])
     f_top_first = outer[0][1][-1]
     # the outer loop closes: the same force at +A on every pass, and the loop is odd-symmetric
-    assert closing[2][1][-1] == pytest.approx(f_top_first, abs=1e-9 * F_C)
-    assert closing[3][1][-1] == pytest.approx(-f_top_first, abs=1e-9 * F_C)
+    assert closing[2][1][-1] == pytest.approx(f_top_first, abs=5e-15 * F_C)  # measured 3.3e-16 f_C
+    assert closing[3][1][-1] == pytest.approx(-f_top_first, abs=5e-15 * F_C)
     # return-point memory: back at b after the inner loop b -> c -> b the force is the one at b
     # before, and the motion on to +A follows the outer branch as if the inner loop had not happened
     (x_outer, f_outer), (x_last, f_last) = outer[-1], with_inner[-1]
     np.testing.assert_allclose(x_last, x_outer, rtol=0, atol=1e-15)
     at_b = int(np.argmin(np.abs(x_last - b)))
     assert abs(x_last[at_b] - b) < 1e-15 and abs(with_inner[2][0][-1] - b) < 1e-15
-    assert with_inner[2][1][-1] == pytest.approx(f_outer[at_b], abs=1e-12 * F_C)  # at b on the way up
-    np.testing.assert_allclose(f_last[at_b:], f_outer[at_b:], rtol=0, atol=1e-9 * F_C)
-    np.testing.assert_allclose(z_inner, z_outer, rtol=0, atol=1e-9 * SLIP.min())
+    assert with_inner[2][1][-1] == pytest.approx(f_outer[at_b], abs=5e-15 * F_C)  # at b on the way up
+    np.testing.assert_allclose(f_last[at_b:], f_outer[at_b:], rtol=0, atol=1e-14 * F_C)  # measured 6.7e-16
+    np.testing.assert_allclose(z_inner, z_outer, rtol=0, atol=1e-13 * SLIP.min())  # measured 8.1e-15
     # Non-local memory: moving up through x = 0 the force depends on the past reversal points
     # (here by k_1 (2 SLIP_1 + c) = 0.1 f_C: the first element has not slipped again yet).
     at_zero = int(np.argmin(np.abs(x_last)))
     assert abs(x_last[at_zero]) < 1e-15
-    assert f_outer[at_zero] - f_last[at_zero] == pytest.approx(STIFFNESS[0] * (2 * SLIP[0] + c), abs=1e-9 * F_C)
+    assert f_outer[at_zero] - f_last[at_zero] == pytest.approx(STIFFNESS[0] * (2 * SLIP[0] + c), abs=1e-14 * F_C)
 
 
 def test_lugre_has_no_return_point_memory():
@@ -227,10 +228,10 @@ def test_stiff_elements_give_the_coulomb_loop():
         result = simulate_friction_loop(law, m=M, k_p=K_P, t_s=T_S, x0=X0, n_samples=40, rtol=1e-8)
         # |k_i z_i| <= alpha_i f_S is invariant
         assert result.z.shape == (41, 2)
-        assert np.all(np.abs(result.z * law.stiffness) <= np.array(law.weights) * F_C * (1 + 1e-6))
+        assert np.all(np.abs(result.z * law.stiffness) <= np.array(law.weights) * F_C * (1 + 1e-8))  # measured 2e-9
         errors.append(max(np.abs(result.x - reference.x).max() / X0, np.abs(result.v - reference.v).max() / v_scale))
     # measured: 0.057, 0.019, 0.0062 -- about 1/sqrt(stiffness)
-    assert errors[0] > errors[1] > errors[2] and errors[2] < 0.01 and errors[0] / errors[2] > 5
+    assert errors[0] > errors[1] > errors[2] and errors[2] < 0.007 and errors[0] / errors[2] > 8
 
 
 def test_force_tends_to_coulomb_after_a_short_slide_for_stiff_elements():
