@@ -18,6 +18,12 @@ def at_least(name: str, value: float, bound_name: str, bound: float) -> float:
     return value
 
 
+def kinetic_and_static(f_C, f_S, check) -> tuple[float, float]:
+    """The validated kinetic and static forces (f_C, f_S) [N], each passing ``check``, f_S >= f_C."""
+    f_C = check_scalar("f_C", f_C, check)
+    return f_C, at_least("f_S", check_scalar("f_S", f_S, check), "f_C", f_C)
+
+
 def unwrap(arr):
     """A 0-d result as a Python float, anything else as a float array."""
     arr = np.asarray(arr, dtype=float)
@@ -56,8 +62,7 @@ def stribeck_curve(v, f_C: float, f_S: float, v_S: float, *, delta_S: float = 2.
         [N], the shape of ``v``.
     """
     v = as_float_array("v", v)
-    f_C = check_scalar("f_C", f_C, check_nonnegative)
-    f_S = at_least("f_S", check_scalar("f_S", f_S, check_nonnegative), "f_C", f_C)
+    f_C, f_S = kinetic_and_static(f_C, f_S, check_nonnegative)
     v_S = check_scalar("v_S", v_S, check_positive)
     delta_S = check_scalar("delta_S", delta_S, check_positive)
     return unwrap(stribeck_kernel(v, f_C, f_S, v_S, delta_S))

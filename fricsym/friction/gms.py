@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from .._validation import as_float_array, check_nonnegative, check_positive, check_scalar
-from .base import DynamicFrictionLaw, at_least, stribeck_kernel, unwrap
+from .base import DynamicFrictionLaw, kinetic_and_static, stribeck_kernel, unwrap
 
 __all__ = ["GeneralizedMaxwellSlip"]
 
@@ -150,8 +150,7 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
         if abs(total - 1.0) > 1e-9:
             raise ValueError(f"weights must sum to 1 (valid range: each weight > 0, |sum - 1| <= 1e-9), "
                              f"got a sum of {total!r}")
-        f_C = check_scalar("f_C", self.f_C, check_positive)
-        f_S = at_least("f_S", check_scalar("f_S", self.f_S, check_positive), "f_C", f_C)
+        f_C, f_S = kinetic_and_static(self.f_C, self.f_S, check_positive)
         damping = _element_parameter("sigma", self.sigma, check_nonnegative, k.size)
         width = check_scalar("switch_width", self.switch_width, check_positive)
         if width >= 1:

@@ -6,7 +6,7 @@ import dataclasses
 import numpy as np
 
 from .._validation import as_float_array, check_nonnegative, check_positive, check_scalar
-from .base import StaticFrictionLaw, at_least, stribeck_kernel, unwrap
+from .base import StaticFrictionLaw, kinetic_and_static, stribeck_kernel, unwrap
 
 __all__ = ["Coulomb", "Stiction", "Viscous", "Stribeck", "Karnopp", "SmoothCoulomb"]
 
@@ -64,8 +64,8 @@ class Stiction(_DryFriction):
     f_S: float
 
     def __post_init__(self):
-        f_C = check_scalar("f_C", self.f_C, check_nonnegative)
-        self._assign(f_C=f_C, f_S=at_least("f_S", check_scalar("f_S", self.f_S, check_nonnegative), "f_C", f_C))
+        f_C, f_S = kinetic_and_static(self.f_C, self.f_S, check_nonnegative)
+        self._assign(f_C=f_C, f_S=f_S)
 
     @property
     def breakaway_force(self) -> float:
@@ -128,8 +128,8 @@ class Stribeck(StaticFrictionLaw):
     b: float = 0.0
 
     def __post_init__(self):
-        f_C = check_scalar("f_C", self.f_C, check_nonnegative)
-        self._assign(f_C=f_C, f_S=at_least("f_S", check_scalar("f_S", self.f_S, check_nonnegative), "f_C", f_C),
+        f_C, f_S = kinetic_and_static(self.f_C, self.f_S, check_nonnegative)
+        self._assign(f_C=f_C, f_S=f_S,
                      v_S=check_scalar("v_S", self.v_S, check_positive),
                      delta_S=check_scalar("delta_S", self.delta_S, check_positive),
                      b=check_scalar("b", self.b, check_nonnegative))
@@ -180,8 +180,8 @@ class Karnopp(_DryFriction):
     b: float = 0.0
 
     def __post_init__(self):
-        f_C = check_scalar("f_C", self.f_C, check_nonnegative)
-        self._assign(f_C=f_C, f_S=at_least("f_S", check_scalar("f_S", self.f_S, check_nonnegative), "f_C", f_C),
+        f_C, f_S = kinetic_and_static(self.f_C, self.f_S, check_nonnegative)
+        self._assign(f_C=f_C, f_S=f_S,
                      D_v=check_scalar("D_v", self.D_v, check_positive),
                      b=check_scalar("b", self.b, check_nonnegative))
 
