@@ -377,3 +377,13 @@ def test_critical_bracket_of_the_coulomb_loop_holds_the_exact_boundary():
         critical_initial_position_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, low=0.5 * exact,
                                                 high=0.9 * exact, n_samples=400, steps=1)
     assert not friction_loop_grows(Coulomb(F_C), 0.9 * exact, m=M, k_p=K_P, t_s=T_S, n_samples=400)
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"low": -0.1}, "low"), ({"low": "0.1"}, "low"), ({"high": 0.05}, "high"), ({"steps": -1}, "steps"),
+    ({"steps": 2.5}, "steps"), ({"k_p": 0.0}, "k_p"), ({"m": [1.0]}, "m"), ({"n_samples": 0}, "n_samples"),
+])
+def test_critical_bracket_rejects_invalid_inputs(kwargs, name):
+    args = dict(m=M, k_p=K_P, t_s=T_S, low=0.1, high=1.0, n_samples=50, steps=2) | kwargs
+    with pytest.raises(ValueError, match=rf"^{name} must"):
+        critical_initial_position_friction_loop(Coulomb(F_C), **args)
