@@ -18,6 +18,9 @@ def main(argv=None) -> int:
     rep.add_argument("--update-notebooks", action="store_true",
                      help="write the executed notebooks back in place (developers: refresh committed outputs)")
     sub.add_parser("formulas", help="list the generated formulas with their thesis equations")
+    from .book import add_command as add_book_command  # imports no Sphinx until the book is built
+
+    add_book_command(sub)
     args = parser.parse_args(argv)
 
     if args.command == "reproduce":
@@ -43,6 +46,8 @@ def main(argv=None) -> int:
                 what = (obj.__doc__ or "").strip().splitlines()[0] if obj.__doc__ else ""
             print(f"{name:<45} {what}")
         return 0
+    if args.command == "book":
+        return args.run(parser, args)
     return 2
 
 

@@ -1,0 +1,159 @@
+"""The book: built by ``python -m fricsym book`` and opened in a real headless Chromium.
+
+The browser is Debian's ``chromium`` with its ``chromedriver`` (``.ci/run`` installs them
+when missing), driven by selenium over file:// URLs, as a reader opens the site offline.
+"""
+import json
+import re
+import shutil
+import subprocess
+import sys
+import time
+from html.parser import HTMLParser
+from pathlib import Path
+from urllib.parse import unquote, urlparse
+
+import pytest
+
+from fricsym import formulas
+from fricsym.book import _checks_of, formula_reference, notebook_checks
+
+ROOT = Path(__file__).resolve().parent.parent
+CHROMIUM, CHROMEDRIVER = shutil.which("chromium"), shutil.which("chromedriver")
+BROWSER_FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run", "--window-size=1200,900"]
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    out = tmp_path_factory.mktemp("book") / "site"
+    start = time.perf_counter()
+    res = subprocess.run([sys.executable, "-m", "fricsym", "book", "--out", str(out)], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
+    print(f"book built in {time.perf_counter() - start:.1f} s")
+    return out
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    assert CHROMIUM and CHROMEDRIVER, "the browser test needs Debian's chromium and chromium-driver (apt-get install -y chromium chromium-driver)"
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in BROWSER_FLAGS + [f"--user-data-dir={tmp_path_factory.mktemp('chromium-profile')}"]:
+        options.add_argument(flag)
+    driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+    driver.set_script_timeout(60)
+    yield driver
+    driver.quit()
+
+
+# after MathJax has finished (its startup promise), what the reader sees on the page
+_INSPECT = """
+const done = arguments[arguments.length - 1];
+const ready = (window.MathJax && MathJax.startup && MathJax.startup.promise) || Promise.resolve();
+ready.then(() => done({
+  mathjax: !!(window.MathJax && MathJax.startup),
+  math_sources: document.querySelectorAll('.math, span.math, div.math').length,
+  typeset: document.querySelectorAll('mjx-container').length,
+  errors: Array.from(document.querySelectorAll('mjx-merror, [data-mjx-error]')).map(e => e.textContent).slice(0, 5),
+  images: Array.from(document.images).map(i => ({src: i.getAttribute('src'), ok: i.complete && i.naturalWidth > 0})),
+  links: Array.from(document.querySelectorAll('a[href]')).map(a => a.href),
+  resources: Array.from(document.querySelectorAll('script[src], link[href], img[src]'))
+                  .map(e => e.src || e.href),
+}));
+"""
+
+
+class _Ids(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.ids = set()
+
+    def handle_starttag(self, tag, attrs):
+        self.ids.update(v for k, v in attrs if k in {"id", "name"} and v)
+
+
+def _ids(path: Path, cache={}):
+    if path not in cache:
+        parser = _Ids()
+        parser.feed(path.read_text(encoding="utf-8"))
+        cache[path] = parser.ids
+    return cache[path]
+
+
+def _pages(site):
+    return sorted(p for p in site.rglob("*.html") if "_static" not in p.parts)
+
+
+def test_book_has_every_notebook_and_the_references(site):
+    pages = {p.relative_to(site).as_posix() for p in _pages(site)}
+    expected = {f"notebooks/{p.stem}.html" for p in (ROOT / "notebooks").glob("*.ipynb")}
+    assert expected and expected <= pages
+    assert {"index.html", "model.html", "formulas.html", "api.html"} <= pages
+    # offline: no resource of the site is fetched from the network
+    for page in _pages(site):
+        text = page.read_text(encoding="utf-8")
+        assert not re.search(r"""<(script|link|img)[^>]+(src|href)=["'](https?:)?//""", text), page
+
+
+def test_pages_typeset_load_and_link_in_chromium(site, browser):
+    start = time.perf_counter()
+    typeset_pages = 0
+    for page in _pages(site):
+        rel = page.relative_to(site).as_posix()
+        browser.get(page.as_uri())
+        seen = browser.execute_async_script(_INSPECT)
+        # Sphinx loads MathJax only on pages with math
+        assert seen["mathjax"] or not seen["math_sources"], f"{rel}: MathJax did not start"
+        assert not seen["errors"], f"{rel}: MathJax errors {seen['errors']}"
+        # every math source became typeset output (MathJax replaces the TeX by mjx-container)
+        assert seen["typeset"] >= seen["math_sources"], f"{rel}: {seen['typeset']} of {seen['math_sources']} typeset"
+        typeset_pages += seen["typeset"] > 0
+        broken = [i["src"] for i in seen["images"] if not i["ok"]]
+        assert not broken, f"{rel}: images that did not load: {broken}"
+        for url in seen["resources"]:
+            assert urlparse(url).scheme == "file", f"{rel}: loads {url} from the network"
+        for url in seen["links"]:
+            parsed = urlparse(url)
+            if parsed.scheme != "file":
+                continue
+            target = Path(unquote(parsed.path))
+            assert target.exists(), f"{rel}: link to missing {target.relative_to(site)}"
+            if parsed.fragment and target.suffix == ".html":
+                assert unquote(parsed.fragment) in _ids(target), f"{rel}: no anchor #{parsed.fragment} in {target.name}"
+    print(f"{len(_pages(site))} pages checked in the browser in {time.perf_counter() - start:.1f} s")
+    # the model, the formula reference and the derivation notebooks carry equations
+    assert typeset_pages >= 5
+
+
+def test_notebook_figures_are_images_in_the_book(site, browser):
+    nb = json.loads((ROOT / "notebooks" / "02_3_piecewise_map.ipynb").read_text(encoding="utf-8"))
+    pngs = sum("image/png" in out.get("data", {}) for c in nb["cells"] for out in c.get("outputs", []))
+    browser.get((site / "notebooks" / "02_3_piecewise_map.html").as_uri())
+    seen = browser.execute_async_script(_INSPECT)
+    assert pngs > 0 and sum(i["ok"] for i in seen["images"]) == pngs
+
+
+def test_formula_reference_lists_every_spec_with_its_symbols():
+    page = formula_reference(notebook_checks(ROOT / "notebooks"))
+    for name, spec in formulas.specs().items():
+        assert f"### `{name}`" in page
+        section = page.split(f"### `{name}`", 1)[1].split("\n### ", 1)[0]
+        assert "```{math}" in section and all(f"(`{a}`)" in section for a in spec.args), name
+    # the check that names W's equation appears under W with its measured value
+    w = page.split("### `W`", 1)[1].split("\n### ", 1)[0]
+    assert "map (2.34) equals adaptive integration of (2.28) over one period" in w
+    assert "max relative error" in w
+
+
+def test_checks_are_matched_by_name_or_thesis_equation():
+    checks = [{"notebook": "n", "name": "neimark_sacker_gain = closed form", "reference": "derived here", "passed": True},
+              {"notebook": "n", "name": "something", "reference": "Eqs. (2.33)-(2.35)", "passed": True},
+              {"notebook": "n", "name": "W_damped holds", "reference": "Eq. (5.1)", "passed": True}]
+    assert [c["name"] for c in _checks_of("W", "Thesis Eq. (2.35)", checks)] == ["something"]
+    assert [c["name"] for c in _checks_of("neimark_sacker_gain", "derived here for §5.1", checks)] == [checks[0]["name"]]
+    assert _checks_of("W", "derived here for §2.3", checks) == []
