@@ -3,7 +3,7 @@
 ``python -m fricsym book --out build/book`` lays out the Sphinx sources in a staging folder
 beside the output and builds them with ``docs/conf.py`` (Sphinx + myst-nb):
 
-* ``docs/*.md`` — the index page and the description of the model;
+* ``docs/*.md`` — the index page and the description of the model (``docs/model.md``);
 * ``notebooks/*.ipynb`` — every executed notebook, rendered from its stored outputs (never
   re-executed), taken from the committed notebooks or from the main job's output
   (``--from build/reproduce``, whose ``notebooks/`` folder holds the executed copies);
@@ -188,8 +188,12 @@ def api_reference() -> str:
 
 
 def _lay_out(src: Path, docs: Path, notebooks: list[Path], checks: list[dict]) -> None:
+    """The repository's layout, so that links between pages work in both: ``index.md`` at
+    the top, the other pages in ``docs/``, the notebooks in ``notebooks/`` (a notebook links
+    to ``../docs/model.md``), the generated references beside the index."""
+    (src / "docs").mkdir()
     for page in docs.glob("*.md"):
-        shutil.copy2(page, src / page.name)
+        shutil.copy2(page, src / ("index.md" if page.name == "index.md" else f"docs/{page.name}"))
     (src / "notebooks").mkdir()
     for nb in notebooks:
         shutil.copy2(nb, src / "notebooks" / nb.name)

@@ -20,7 +20,7 @@ import json
 import os
 from pathlib import Path
 
-__all__ = ["FAST", "resolution", "check", "save_figure", "setup", "equation", "table"]
+__all__ = ["FAST", "resolution", "check", "save_figure", "png_bytes", "setup", "equation", "table"]
 
 FAST: bool = os.environ.get("FRICSYM_FAST", "").strip().lower() in {"1", "true", "yes"}
 
@@ -65,8 +65,27 @@ def save_figure(fig, name: str):
     folder = os.environ.get("FRICSYM_FIGURE_DIR")
     if folder:
         Path(folder).mkdir(parents=True, exist_ok=True)
-        fig.savefig(Path(folder) / f"{name}.png", dpi=120, bbox_inches="tight")
+        (Path(folder) / f"{name}.png").write_bytes(png_bytes(fig, dpi=120))
     return fig
+
+
+def png_bytes(fig, dpi: float | None = None) -> bytes:
+    """``fig`` as a small PNG: 256-colour palette, no dithering, optimised.
+
+    A plot of lines needs few colours; the palette halves the size of a typical figure
+    (what keeps the committed notebooks and the book small) and is deterministic.
+    """
+    import io
+
+    from PIL import Image
+
+    raw = io.BytesIO()
+    fig.savefig(raw, format="png", dpi=dpi or fig.dpi, bbox_inches="tight", facecolor="white")
+    image = Image.open(raw).convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT,
+                                                     dither=Image.Dither.NONE)
+    out = io.BytesIO()
+    image.save(out, format="png", optimize=True)
+    return out.getvalue()
 
 
 def setup() -> None:
@@ -83,6 +102,19 @@ def setup() -> None:
         "savefig.dpi": 120,
         "svg.hashsalt": "fricsym",
     })
+    try:  # inside IPython: show figures as palette PNGs (see png_bytes)
+        from IPython import get_ipython
+        from matplotlib.figure import Figure
+
+        shell = get_ipython()
+    except ImportError:
+        shell = None
+    if shell is not None:
+        import matplotlib.pyplot as plt
+
+        # load the inline backend now (it registers its own PNG formatter when it loads)
+        plt.switch_backend(mpl.rcParams["backend"])
+        shell.display_formatter.formatters["image/png"].for_type(Figure, png_bytes)
 
 
 def equation(lhs, rhs=None, *, tag: str | None = None):

@@ -197,6 +197,8 @@ def _execute(path: Path, out_dir: Path, *, fast: bool, timeout: int, update: boo
     client = None
 
     def on_cell_start(cell, cell_index, **_):
+        if cell.cell_type != "code":  # nbclient calls this hook for Markdown cells too
+            return
         client.current_cell = cell_index
         if progress is not None:
             progress.on_cell(position.get(cell_index, 0))

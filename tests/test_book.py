@@ -93,7 +93,7 @@ def test_book_has_every_notebook_and_the_references(site):
     pages = {p.relative_to(site).as_posix() for p in _pages(site)}
     expected = {f"notebooks/{p.stem}.html" for p in (ROOT / "notebooks").glob("*.ipynb")}
     assert expected and expected <= pages
-    assert {"index.html", "model.html", "formulas.html", "api.html"} <= pages
+    assert {"index.html", "docs/model.html", "formulas.html", "api.html"} <= pages
     # offline: no resource of the site is fetched from the network
     for page in _pages(site):
         text = page.read_text(encoding="utf-8")
