@@ -172,6 +172,12 @@ class SampledOscillator:
                              f"{[f.name for f in fields(self)]}")
         return replace(self, **changes)
 
+    def to_control(self):
+        """The frictionless loop as a python-control ``StateSpace``, dt = t_s (:mod:`fricsym.interop.control`)."""
+        from ..interop.control import to_control
+
+        return to_control(self)
+
     def __repr__(self) -> str:
         extra = "".join(
             f", {name}={getattr(self, name):.6g}" for name in ("b", "k", "k_d") if getattr(self, name)
