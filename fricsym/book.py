@@ -128,20 +128,23 @@ def formula_reference(checks: list[dict] | None = None) -> str:
              "values they measured when the notebooks were executed.", ""]
     by_section: dict[str, list[str]] = {}
     for name, spec in specs.items():
-        by_section.setdefault(spec.build.__module__.rsplit(".", 1)[-1], []).append(name)
+        # grouped by the derivation module (fricsym.derive.chN_*) when the spec names one
+        module = getattr(getattr(spec, "build", None), "__module__", None) or "fricsym.formulas"
+        by_section.setdefault(module, []).append(name)
     for module, names in by_section.items():
-        lines += [f"## `fricsym.derive.{module}`", ""]
+        lines += [f"## `{module}`", ""]
         for name in names:
             formula = formulas.formula(name)
             spec = getattr(formula, "spec", specs[name])
-            lines += [f"### `{name}`", "", f"{_md_escape(spec.description)}", "",
-                      f"**Source:** {_md_escape(spec.equation)}. **Value:** {_md_escape(spec.result)}.", ""]
+            equation = getattr(spec, "equation", "")
+            lines += [f"### `{name}`", "", f"{_md_escape(getattr(spec, 'description', ''))}", "",
+                      f"**Source:** {_md_escape(equation)}. **Value:** {_md_escape(getattr(spec, 'result', ''))}.", ""]
             latex = formula.latex() if hasattr(formula, "latex") else None
             if latex:
                 lines += ["```{math}", latex, "```", ""]
             lines += ["| symbol | meaning | unit | validity |", "|---|---|---|---|", *_symbol_rows(spec), ""]
             accuracy = getattr(spec, "accuracy", None)
-            measured = _checks_of(name, spec.equation, checks)
+            measured = _checks_of(name, equation, checks)
             if accuracy or measured:
                 lines += ["**Measured:**", ""]
                 if accuracy:

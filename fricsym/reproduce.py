@@ -132,7 +132,8 @@ class _Progress:
     def line(self) -> str:
         elapsed = time.perf_counter() - self.start
         expected = f" (expected ~{self.expected:.0f} s)" if self.expected else ""
-        return f"{self.label} cell {self.cell}/{self.n}, {elapsed:.0f} s{expected}"
+        where = f"cell {self.cell}/{self.n}" if self.cell else "starting the kernel"
+        return f"{self.label} {where}, {elapsed:.0f} s{expected}"
 
     def _tick(self):
         while not self._stop.wait(1.0):

@@ -16,7 +16,7 @@ from urllib.parse import unquote, urlparse
 import pytest
 
 from fricsym import formulas
-from fricsym.book import _checks_of, formula_reference, notebook_checks
+from fricsym.book import _checks_of, notebook_checks
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM, CHROMEDRIVER = shutil.which("chromium"), shutil.which("chromedriver")
@@ -138,16 +138,20 @@ def test_notebook_figures_are_images_in_the_book(site, browser):
     assert pngs > 0 and sum(i["ok"] for i in seen["images"]) == pngs
 
 
-def test_formula_reference_lists_every_spec_with_its_symbols():
-    page = formula_reference(notebook_checks(ROOT / "notebooks"))
+def test_formula_reference_lists_every_spec_with_its_symbols(site):
+    page = (site / "formulas.html").read_text(encoding="utf-8")
+    # one <h3> per formula, its name the first literal of the heading
+    heading = re.compile(r'<code[^>]*><span class="pre">([^<]+)</span></code>')
+    sections = {m[1]: part.split("</section>", 1)[0]
+                for part in page.split("<h3>")[1:] if (m := heading.match(part))}
+    assert set(formulas.specs()) <= set(sections)
     for name, spec in formulas.specs().items():
-        assert f"### `{name}`" in page
-        section = page.split(f"### `{name}`", 1)[1].split("\n### ", 1)[0]
-        assert "```{math}" in section and all(f"(`{a}`)" in section for a in spec.args), name
-    # the check that names W's equation appears under W with its measured value
-    w = page.split("### `W`", 1)[1].split("\n### ", 1)[0]
-    assert "map (2.34) equals adaptive integration of (2.28) over one period" in w
-    assert "max relative error" in w
+        assert 'class="math' in sections[name], f"{name}: no equation"
+        for arg in spec.args:
+            assert f'<span class="pre">{arg}</span>' in sections[name], f"{name}: symbol {arg} missing"
+    # the check citing W's equation appears under W, with the error it measured
+    assert "map (2.34) equals adaptive integration of (2.28) over one period" in sections["W"]
+    assert "max relative error" in sections["W"]
 
 
 def test_checks_are_matched_by_name_or_thesis_equation():
@@ -157,3 +161,13 @@ def test_checks_are_matched_by_name_or_thesis_equation():
     assert [c["name"] for c in _checks_of("W", "Thesis Eq. (2.35)", checks)] == ["something"]
     assert [c["name"] for c in _checks_of("neimark_sacker_gain", "derived here for §5.1", checks)] == [checks[0]["name"]]
     assert _checks_of("W", "derived here for §2.3", checks) == []
+
+
+def test_checks_come_from_the_main_jobs_summary_when_given(tmp_path):
+    run = tmp_path / "reproduce"
+    (run / "notebooks").mkdir(parents=True)
+    (run / "summary.json").write_text(json.dumps([
+        {"notebook": "02_3_piecewise_map", "error": None, "figures": [],
+         "checks": [{"name": "a", "reference": "Eq. (2.35)", "passed": True, "detail": "err 1e-16"}]}]))
+    assert notebook_checks(run / "notebooks") == [
+        {"notebook": "02_3_piecewise_map", "name": "a", "reference": "Eq. (2.35)", "passed": True, "detail": "err 1e-16"}]
