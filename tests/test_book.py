@@ -24,11 +24,21 @@ BROWSER_FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-b
                  "--disable-component-update", "--disable-sync", "--no-first-run", "--window-size=1200,900"]
 
 
+MARK = "output of the main job, not the committed notebook"
+
+
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
-    out = tmp_path_factory.mktemp("book") / "site"
+    """The book built from the committed notebooks plus a main-job output holding one of them."""
+    base = tmp_path_factory.mktemp("book")
+    run = base / "reproduce"
+    (run / "notebooks").mkdir(parents=True)
+    nb = json.loads((ROOT / "notebooks" / "02_3_piecewise_map.ipynb").read_text(encoding="utf-8"))
+    nb["cells"][0]["source"] = "".join(nb["cells"][0]["source"]) + f"\n\n{MARK}\n"
+    (run / "notebooks" / "02_3_piecewise_map.ipynb").write_text(json.dumps(nb), encoding="utf-8")
+    out = base / "site"
     start = time.perf_counter()
-    res = subprocess.run([sys.executable, "-m", "fricsym", "book", "--out", str(out)], cwd=ROOT,
+    res = subprocess.run([sys.executable, "-m", "fricsym", "book", "--out", str(out), "--from", str(run)], cwd=ROOT,
                          capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr
     print(f"book built in {time.perf_counter() - start:.1f} s")
@@ -94,6 +104,9 @@ def test_book_has_every_notebook_and_the_references(site):
     expected = {f"notebooks/{p.stem}.html" for p in (ROOT / "notebooks").glob("*.ipynb")}
     assert expected and expected <= pages
     assert {"index.html", "docs/model.html", "formulas.html", "api.html"} <= pages
+    # the main job's copy replaced the committed one; the others come from the repository
+    assert MARK in (site / "notebooks" / "02_3_piecewise_map.html").read_text(encoding="utf-8")
+    assert MARK not in (site / "notebooks" / "02_2_simplest_model.html").read_text(encoding="utf-8")
     # offline: no resource of the site is fetched from the network
     for page in _pages(site):
         text = page.read_text(encoding="utf-8")

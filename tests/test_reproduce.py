@@ -197,3 +197,14 @@ def test_ctrl_c_prints_one_line_exits_130_and_keeps_the_previous_run(tmp_path):
     assert (tmp_path / "out" / "summary.md").read_text() == before
     assert not (tmp_path / "out" / "notebooks" / "02_slow.ipynb").exists()
     assert sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith(".out.lock")) == ["nbs", "out", "sleeping", "stdout.txt"]
+
+
+def test_update_notebooks_writes_kernelspec_and_expected_duration(tmp_path):
+    (tmp_path / "nbs").mkdir()
+    _notebook(tmp_path / "nbs" / "01_good.ipynb", ["print(1 + 1)"])
+    res = _run(tmp_path, "--update-notebooks")
+    assert res.returncode == 0, res.stdout + res.stderr
+    nb = nbformat.read(tmp_path / "nbs" / "01_good.ipynb", as_version=4)
+    assert nb.metadata["kernelspec"]["name"] == "python3"
+    assert nb.metadata["fricsym"]["expected_seconds"]["fast"] > 0
+    assert nb.cells[0].outputs[0]["text"] == "2\n"
