@@ -220,8 +220,6 @@ def build_book(out: Path, *, notebooks: Path = Path("notebooks"), executed: Path
     docs : Path
         Folder with ``conf.py`` and the hand-written pages.
     """
-    from sphinx.application import Sphinx
-
     out = Path(out).resolve()
     found = {p.name: p for p in sorted(Path(notebooks).glob("*.ipynb")) if not p.name.startswith("_")}
     if executed is not None:
@@ -236,6 +234,8 @@ def build_book(out: Path, *, notebooks: Path = Path("notebooks"), executed: Path
         # committed notebooks that the main job did not run still contribute their checks
         ran = {c["notebook"] for c in checks}
         checks += [c for c in notebook_checks(Path(notebooks)) if c["notebook"] not in ran]
+    from sphinx.application import Sphinx
+
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=f".{out.name}-", dir=out.parent) as tmp:
         src, html = Path(tmp) / "src", Path(tmp) / "html"

@@ -184,3 +184,10 @@ def test_checks_come_from_the_main_jobs_summary_when_given(tmp_path):
          "checks": [{"name": "a", "reference": "Eq. (2.35)", "passed": True, "detail": "err 1e-16"}]}]))
     assert notebook_checks(run / "notebooks") == [
         {"notebook": "02_3_piecewise_map", "name": "a", "reference": "Eq. (2.35)", "passed": True, "detail": "err 1e-16"}]
+
+
+def test_missing_notebooks_are_a_clear_error(tmp_path):
+    res = subprocess.run([sys.executable, "-m", "fricsym", "book", "--notebooks", str(tmp_path / "nope"),
+                          "--out", str(tmp_path / "site")], capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 2 and "--notebooks" in res.stderr and "Traceback" not in res.stderr
+    assert not (tmp_path / "site").exists()
