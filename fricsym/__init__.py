@@ -23,8 +23,8 @@ import importlib
 __version__ = "0.1.0"
 
 _SUBMODULES = {
-    "analysis", "derive", "formulas", "friction", "notebook", "parameters", "plotting",
-    "simulation",
+    "analysis", "derive", "design", "formulas", "friction", "identification", "notebook", "parameters",
+    "plotting", "simulation",
 }
 _FROM_SIMULATE = {"SampledOscillator", "simulate", "simulate_batch", "Trajectory", "BatchResult"}
 

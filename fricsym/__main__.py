@@ -18,6 +18,12 @@ def main(argv=None) -> int:
     rep.add_argument("--update-notebooks", action="store_true",
                      help="write the executed notebooks back in place (developers: refresh committed outputs)")
     sub.add_parser("formulas", help="list the generated formulas with their thesis equations")
+    sub.add_parser("design", help="gain design in physical units (python -m fricsym design --help)", add_help=False)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["design"]:  # the design command parses its own options
+        from .design import main as design_main
+
+        return design_main(argv[1:])
     args = parser.parse_args(argv)
 
     if args.command == "reproduce":
