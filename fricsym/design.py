@@ -397,7 +397,7 @@ def _horizon(sys, step):
 
 
 def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None, tau_S=None, delay=0,
-           latency=0.0, b=0.0, k=0.0, k_i=0.0, quantum=0.0, step=None, n_samples=None, progress=False):
+           latency=0.0, b=0.0, k=0.0, k_i=0.0, quantum=0.0, step=None, n_samples=None, rtol=1e-6, progress=False):
     """Per-gain design answers in physical units (module docstring): safe step, settling, accuracy.
 
     Model: m x'' + b x' + k x + f_C sgn(x') = f_u,j on [t_j, t_j + t_s) (thesis Eqs. 2.16,
@@ -434,6 +434,10 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
     n_samples : int, optional
         Horizon of the settling runs [samples]; default ~20 half cycles per f0 of step,
         within [1000, 200000].
+    rtol : float, optional
+        Relative accuracy of the boundary search (``fs.analysis.critical_initial_position``),
+        1e-12 <= rtol < 0.1; 1e-3 is three times faster where the loop grows slowly (a stiff
+        pendulum, |lambda| close to 1).
     progress : bool, optional
         Show a tqdm progress bar over the gains (if tqdm is installed).
 
@@ -484,6 +488,7 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
         step = _number("step", step, V.check_positive)
     if n_samples is not None:
         n_samples = V.check_int("n_samples", n_samples, 1)
+    rtol = _number("rtol", rtol, V.check_positive)
     if not isinstance(progress, bool):
         raise ValueError(f"progress must be True or False, got {progress!r}")
     # the newer core's parameters only when asked for: today's core works, a newer one is used
@@ -510,7 +515,7 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
             pass
     for i in order:
         sys = systems[i]
-        out["largest_step"][i] = critical_initial_position(sys)
+        out["largest_step"][i] = critical_initial_position(sys, rtol=rtol)
         out["largest_step_formula"][i], formula_name[i] = _formula_step(sys)
         eig = loop_eigenvalues(sys)
         linear_stable[i] = bool(np.max(np.abs(eig)) < 1.0 - 1e-12)
