@@ -77,7 +77,12 @@ def loop_eigenvalues(sys):
 
     if not isinstance(sys, SampledOscillator):
         raise ValueError(f"sys must be a SampledOscillator, got {type(sys).__name__}")
-    free = sys.with_(f_C=0.0)
+    # friction off (stiction too) and no encoder rounding: the map is then linear
+    off = {"f_C": 0.0, "f_S": None, "quantum": 0.0}
+    free = sys.with_(**{name: value for name, value in off.items() if name == "f_C" or hasattr(sys, name)})
+    if getattr(sys, "k_i", 0.0):
+        raise ValueError("loop_eigenvalues: integral action (k_i > 0) adds the integral to the state; "
+                         "only P and PD loops are covered")
     t_s = sys.t_s
     n_state = 2 if sys.delay == 0 else 4
     columns = []
@@ -153,7 +158,8 @@ class DesignResult:
     error_band : ndarray
         (f_S + k_p quantum/2)/(k_p + k) [m (rad)]: where the body can rest.
     linear_stable : ndarray of bool
-        The frictionless loop is stable (spectral radius < 1, :func:`loop_eigenvalues`).
+        The frictionless loop is stable (spectral radius < 1, :func:`loop_eigenvalues`);
+        not evaluated (False) with integral action.
     linear_stable_formula : ndarray
         ``fs.formulas.pd_stable`` (1.0/0.0; NaN where it does not apply: stiffness, latency).
     limits : GainLimits
@@ -517,8 +523,8 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
         sys = systems[i]
         out["largest_step"][i] = critical_initial_position(sys, rtol=rtol)
         out["largest_step_formula"][i], formula_name[i] = _formula_step(sys)
-        eig = loop_eigenvalues(sys)
-        linear_stable[i] = bool(np.max(np.abs(eig)) < 1.0 - 1e-12)
+        if k_i == 0.0:  # loop_eigenvalues covers P and PD loops (the integral adds a state)
+            linear_stable[i] = bool(np.max(np.abs(loop_eigenvalues(sys))) < 1.0 - 1e-12)
         if k == 0.0 and "latency" not in extra:
             out["linear_stable_formula"][i] = float(formulas.pd_stable(sys.p, sys.d, delay, sys.delta))
         x0 = step if step is not None else (0.5 * out["largest_step"][i] if math.isfinite(out["largest_step"][i])

@@ -464,29 +464,10 @@ def _loop_system(m, f_C, k_p, t_s, delay, b, k, k_d, extra):
 
 
 def _frictionless_eigenvalue(sys):
-    """Dominant eigenvalue of the frictionless one-period map, from the exact simulator.
+    """The dominant complex eigenvalue of the frictionless loop (``fs.design.loop_eigenvalues``), or None."""
+    from .design import loop_eigenvalues
 
-    The map z_j -> z_{j+1} (z = (x, v), with the held sample for delay = 1) is linear
-    without friction; its columns are one-sample runs from unit states.
-    """
-    from .simulation import simulate
-
-    free = sys.with_(f_C=0.0)
-    scale = (1.0, sys.t_s)  # x [m], v [m/s]: columns in the scaled state (x, t_s v)
-    if sys.delay == 0:
-        cols = []
-        for unit in ((1.0, 0.0), (0.0, 1.0)):
-            tr = simulate(free, unit[0] * scale[0], unit[1] / scale[1], n_samples=1)
-            cols.append((tr.x[1], tr.v[1] * scale[1]))
-        M = np.array(cols).T
-    else:
-        cols = []
-        for unit in np.eye(4):
-            x0, v0, xh, vh = unit[0], unit[1] / sys.t_s, unit[2], unit[3] / sys.t_s
-            tr = simulate(free, x0, v0, n_samples=1, x_prev=xh, v_prev=vh)
-            cols.append((tr.x[1], tr.v[1] * sys.t_s, x0, v0 * sys.t_s))
-        M = np.array(cols).T
-    eig = np.linalg.eigvals(M)
+    eig = loop_eigenvalues(sys)
     complex_ = eig[np.abs(eig.imag) > 1e-12]
     if complex_.size == 0:
         return None
@@ -613,7 +594,8 @@ def fit_decay(t, x, *, t_s, k_p, delay=0, quantum=0.0, b=0.0, k=0.0, k_d=0.0, qu
         out = tr.x
         if out.size < n_fit:  # diverged (truncated): hold the last state, a large residual
             out = np.concatenate([out, np.full(n_fit - out.size, out[-1])])
-        return out
+        # a run that overflowed is far off: a large finite residual keeps least_squares going
+        return np.where(np.isfinite(out), out, 1e6 * scale)
 
     def residual(params):
         return (model(params) - y) / scale
