@@ -18,6 +18,7 @@ __all__ = [
     "check_open_interval",
     "check_choice",
     "check_int",
+    "check_scalar",
 ]
 
 
@@ -87,6 +88,16 @@ def check_int(name: str, value, low: int | None = None, high: int | None = None)
         lo = "-inf" if low is None else str(low)
         hi = "inf" if high is None else str(high)
         raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {value}")
+    return value
+
+
+def check_scalar(name: str, value, check=check_finite) -> float:
+    """One real number (strings rejected, never parsed) that passes ``check``; returns a float."""
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} must be a real number, got the string {value!r}")
+    value = check(name, value)
+    if not isinstance(value, float):
+        raise ValueError(f"{name} must be a single real number, got an array of shape {np.shape(value)}")
     return value
 
 

@@ -339,15 +339,6 @@ def _pick(name_a, a, name_b, b, required=True):
     return (a, False) if a is not None else (b, True)
 
 
-def _number(name, value, check):
-    if isinstance(value, (str, bytes)):
-        raise ValueError(f"{name} must be a real number, got the string {value!r}")
-    value = check(name, value)
-    if not isinstance(value, float):
-        raise ValueError(f"{name} must be a single real number, got an array of shape {np.shape(value)}")
-    return value
-
-
 def _gains(name, value):
     if isinstance(value, (str, bytes)):
         raise ValueError(f"{name} must be a real number or an array of real numbers, got the string {value!r}")
@@ -466,14 +457,14 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
     fric, rot_f = _pick("f_C", f_C, "tau_C", tau_C)
     if rot_f != rotation:
         raise ValueError("give m with f_C (a slide) or J with tau_C (a rotation)")
-    mass = _number("J" if rotation else "m", mass, V.check_positive)
-    fric = _number("tau_C" if rotation else "f_C", fric, V.check_positive)
+    mass = V.check_scalar("J" if rotation else "m", mass, V.check_positive)
+    fric = V.check_scalar("tau_C" if rotation else "f_C", fric, V.check_positive)
     static, _ = _pick("f_S", f_S, "tau_S", tau_S, required=False)
     if static is not None:
-        static = _number("f_S", static, V.check_positive)
+        static = V.check_scalar("f_S", static, V.check_positive)
         if static < fric:
             raise ValueError(f"f_S (static friction) must be >= f_C = {fric:g}, got {static:g}")
-    t_s = _number("t_s", t_s, V.check_positive)
+    t_s = V.check_scalar("t_s", t_s, V.check_positive)
     gains = _gains("k_p", k_p)
     V.check_positive("k_p", gains)
     kd = _gains("k_d", k_d)
@@ -483,18 +474,18 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
     elif kd.shape != gains.shape:
         raise ValueError(f"k_d must be one number or one per k_p ({gains.size}), got {kd.size}")
     delay = V.check_int("delay", delay, 0, 1)
-    latency = _number("latency", latency, V.check_nonnegative)
+    latency = V.check_scalar("latency", latency, V.check_nonnegative)
     if latency > t_s:
         raise ValueError(f"latency must satisfy 0 <= latency <= t_s = {t_s:g} s, got {latency:g}")
-    b = _number("b", b, V.check_nonnegative)
-    k = _number("k", k, V.check_nonnegative)
-    k_i = _number("k_i", k_i, V.check_nonnegative)
-    quantum = _number("quantum", quantum, V.check_nonnegative)
+    b = V.check_scalar("b", b, V.check_nonnegative)
+    k = V.check_scalar("k", k, V.check_nonnegative)
+    k_i = V.check_scalar("k_i", k_i, V.check_nonnegative)
+    quantum = V.check_scalar("quantum", quantum, V.check_nonnegative)
     if step is not None:
-        step = _number("step", step, V.check_positive)
+        step = V.check_scalar("step", step, V.check_positive)
     if n_samples is not None:
         n_samples = V.check_int("n_samples", n_samples, 1)
-    rtol = _number("rtol", rtol, V.check_positive)
+    rtol = V.check_scalar("rtol", rtol, V.check_positive)
     if not isinstance(progress, bool):
         raise ValueError(f"progress must be True or False, got {progress!r}")
     # the newer core's parameters only when asked for: today's core works, a newer one is used

@@ -224,7 +224,7 @@ def quantise(x, quantum):
         Resolution [m (rad)], > 0 (2 pi/2000 for 2000 counts/rev).
     """
     x = V.as_float_array("x", x)
-    quantum = _scalar("quantum", quantum, V.check_positive)
+    quantum = V.check_scalar("quantum", quantum, V.check_positive)
     return quantum * (np.floor(x / quantum) + 0.5)
 
 
@@ -237,7 +237,7 @@ def find_peaks_hysteresis(x, threshold):
     extreme (a stop) is not returned.
     """
     x = V.as_float_array("x", x)
-    threshold = _scalar("threshold", threshold, V.check_positive)
+    threshold = V.check_scalar("threshold", threshold, V.check_positive)
     peaks = []
     i_ext = 0
     direction = 0  # +1 tracking a maximum, -1 a minimum, 0 undecided
@@ -310,7 +310,7 @@ def read_decay_csv(path, *, time_column=0, position_column=1, delimiter=None, po
         the header, times that do not increase, fewer than 8 samples, an unknown column name.
     """
     path = Path(path)
-    position_scale = _scalar("position_scale", position_scale, V.check_positive)
+    position_scale = V.check_scalar("position_scale", position_scale, V.check_positive)
     try:
         text = path.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -399,15 +399,6 @@ def _column_index(name, column, header, filename):
 # ---------------------------------------------------------------------------------------
 # Argument checks
 # ---------------------------------------------------------------------------------------
-def _scalar(name, value, check=V.check_finite):
-    if isinstance(value, (str, bytes)):
-        raise ValueError(f"{name} must be a real number, got the string {value!r}")
-    value = check(name, value)
-    if not isinstance(value, float):
-        raise ValueError(f"{name} must be a single real number, got an array of shape {np.shape(value)}")
-    return value
-
-
 def _check_record(t, x):
     for name, value in (("t", t), ("x", x)):
         if isinstance(value, (str, bytes)):
@@ -560,13 +551,13 @@ def fit_decay(t, x, *, t_s, k_p, delay=0, quantum=0.0, b=0.0, k=0.0, k_d=0.0, qu
     from .simulation import simulate
 
     t, x = _check_record(t, x)
-    t_s = _scalar("t_s", t_s, V.check_positive)
-    k_p = _scalar("k_p", k_p, V.check_positive)
+    t_s = V.check_scalar("t_s", t_s, V.check_positive)
+    k_p = V.check_scalar("k_p", k_p, V.check_positive)
     delay = V.check_int("delay", delay, 0, 1)
-    quantum = _scalar("quantum", quantum, V.check_nonnegative)
-    b = _scalar("b", b, V.check_nonnegative)
-    k = _scalar("k", k, V.check_nonnegative)
-    k_d = _scalar("k_d", k_d, V.check_nonnegative)
+    quantum = V.check_scalar("quantum", quantum, V.check_nonnegative)
+    b = V.check_scalar("b", b, V.check_nonnegative)
+    k = V.check_scalar("k", k, V.check_nonnegative)
+    k_d = V.check_scalar("k_d", k_d, V.check_nonnegative)
     V.check_choice("window", window, ("auto", "all"))
     if not isinstance(quantised_loop, bool):
         raise ValueError(f"quantised_loop must be True or False, got {quantised_loop!r}")
@@ -697,8 +688,8 @@ def fit_free_decay(t, x, *, m, quantum=0.0, window="auto"):
     from .simulation.continuous import DryFrictionOscillator, simulate_continuous
 
     t, x = _check_record(t, x)
-    m = _scalar("m", m, V.check_positive)
-    quantum = _scalar("quantum", quantum, V.check_nonnegative)
+    m = V.check_scalar("m", m, V.check_positive)
+    quantum = V.check_scalar("quantum", quantum, V.check_nonnegative)
     V.check_choice("window", window, ("auto", "all"))
     span = float(np.max(x) - np.min(x))
     rest, noise = _rest(x, quantum)
