@@ -107,10 +107,10 @@ class GainLimits:
     Attributes
     ----------
     p_control_k_p_max : float
-        Largest stable P gain [N/m (N m/rad)] without friction and without delay:
-        0 without damping (no P gain is stable), min(p_NS, p_flip)(delta) m/t_s^2 with it
-        (``fs.formulas.stability_limit_gain``); NaN where no formula applies (delay,
-        stiffness, latency).
+        Largest stable P gain [N/m (N m/rad)] without friction: 0 without damping (no P
+        gain is stable, with or without the delay), min(p_NS, p_flip)(delta) m/t_s^2 with
+        damping and no delay (``fs.formulas.stability_limit_gain``); NaN where no formula
+        applies (damping with the delay, stiffness, latency).
     neimark_sacker_k_p : float
         p_NS(delta) m/t_s^2 [N/m] (``fs.formulas.neimark_sacker_gain``): where the
         damped loop's complex pair leaves the unit circle.
@@ -547,8 +547,12 @@ def _limits(mass, t_s, b, k, delay, extra):
     to_k_p = mass / t_s**2
     plain = k == 0.0 and "latency" not in extra
     p_max = math.nan
-    if plain and delay == 0:
-        p_max = 0.0 if delta == 0.0 else float(formulas.stability_limit_gain(delta))
+    if plain and delta == 0.0:
+        # undamped: |lambda| = sqrt(1 + p/2) > 1 (§3.1); with the delay the dominant root of the
+        # cubic is outside the unit circle as well (fs.formulas.delayed_dominant_root)
+        p_max = 0.0
+    elif plain and delay == 0:
+        p_max = float(formulas.stability_limit_gain(delta))
     ns = float(formulas.neimark_sacker_gain(delta)) * to_k_p if k == 0.0 else math.nan
     pd = np.asarray(formulas.pd_delayed_gain_limit(delta)) if k == 0.0 else np.array([math.nan, math.nan])
     return GainLimits(p_control_k_p_max=p_max * to_k_p, neimark_sacker_k_p=ns,
@@ -633,9 +637,11 @@ def main(argv=None) -> int:
     fig.savefig(args.out / "design.png", dpi=110, bbox_inches="tight")
     print(result.to_table("text"), end="")
     lim = result.limits
-    print(f"gain limits without friction: P control stable up to k_p = {_cell(lim.p_control_k_p_max)} "
-          f"{result.gain_unit}; PD with the unit delay up to k_p = {_cell(lim.pd_delayed_k_p_max)} "
-          f"(at k_d = {_cell(lim.pd_delayed_k_d)})")
+    p_limit = ("no formula for this loop" if math.isnan(lim.p_control_k_p_max) else
+               "no k_p > 0 is stable" if lim.p_control_k_p_max == 0.0 else
+               f"stable up to k_p = {_cell(lim.p_control_k_p_max)} {result.gain_unit}")
+    print(f"gain limits without friction: P control: {p_limit}; PD with the unit delay: up to "
+          f"k_p = {_cell(lim.pd_delayed_k_p_max)} {result.gain_unit} (at k_d = {_cell(lim.pd_delayed_k_d)})")
     print(f"wrote {args.out / 'design.csv'} and {args.out / 'design.png'}")
     return 0
 

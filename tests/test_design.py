@@ -107,7 +107,11 @@ def test_without_friction_no_p_gain_is_stable_and_pd_delayed_limit():
                     k_d=d_star * J / T_S, delay=1)
     assert res.limits.pd_delayed_k_p_max == pytest.approx(0.25 * KP_UNIT, rel=1e-14)
     assert res.limits.pd_delayed_k_d == pytest.approx(0.625 * J / T_S, rel=1e-14)
-    assert res.limits.p_control_k_p_max != res.limits.p_control_k_p_max  # NaN: no P formula with the delay
+    assert res.limits.p_control_k_p_max == 0.0  # undamped P control is unstable with the delay too
+    for kp in (1e-4, K_P_THESIS, 1.0):  # ... as the simulator's one-period map confirms
+        assert np.max(np.abs(loop_eigenvalues(sys0.with_(k_p=kp, delay=1)))) > 1.0
+    damped_delayed = fs.design(J=J, tau_C=TAU_C, t_s=T_S, k_p=K_P_THESIS, b=0.05 * J / T_S, delay=1)
+    assert math.isnan(damped_delayed.limits.p_control_k_p_max)  # no formula for damping with the delay
     np.testing.assert_array_equal(res.linear_stable, [True, True, False])
     np.testing.assert_array_equal(res.linear_stable_formula, [1.0, 1.0, 0.0])
     assert np.isinf(res.largest_step[:2]).all() and np.isfinite(res.largest_step[2])
@@ -191,7 +195,7 @@ def test_cli_writes_table_and_figure(tmp_path, capsys):
                  "--out", str(tmp_path / "out"), "--no-progress"])
     assert code == 0
     printed = capsys.readouterr().out
-    assert "largest_step [rad]" in printed and "PD with the unit delay up to" in printed
+    assert "largest_step [rad]" in printed and "P control: no k_p > 0 is stable" in printed
     csv_rows = (tmp_path / "out" / "design.csv").read_text().splitlines()
     assert len(csv_rows) == 4 and csv_rows[0].startswith("k_p [N m/rad],")
     assert (tmp_path / "out" / "design.png").stat().st_size > 1000
