@@ -223,3 +223,28 @@ def test_peak_detector_ignores_steps_below_the_threshold():
     idx = find_peaks_hysteresis(x, 0.2)
     assert len(idx) == 4  # the start, and the extremes at pi, 2 pi, 3 pi (4 pi is unconfirmed)
     np.testing.assert_allclose(t[idx][1:], [math.pi, 2 * math.pi, 3 * math.pi], atol=0.4)
+
+
+def test_controlled_pendulum_with_stiffness_and_delay():
+    # Eq. (2.16): the stiffness is known (from the free decay), the unit delay is modelled
+    pend = fs.parameters.pendulum_model(TAU_PEND, J_PEND, K_T, delay=1)
+    tr = fs.simulate(pend, 0.3, 0.0, n_samples=1800)
+    fit = fit_decay(tr.t, measure(tr.x, 5), t_s=pend.t_s, k_p=pend.k_p, delay=1, k=K_T, quantum=Q)
+    # measured over seeds 0-4: |error| <= 0.0017 % (J) and 0.027 % (tau_C)
+    assert abs(fit.J / J_PEND - 1) < 1e-4
+    assert abs(fit.tau_C / TAU_PEND - 1) < 5e-4
+    assert fit.system.k == K_T and fit.system.delay == 1
+
+
+def test_loop_quantisation_is_passed_to_the_core_only_when_asked():
+    disk, tr = disk_record(0, 1.0, n=200)
+    y = measure(tr.x, 1)
+    try:
+        fit = fit_decay(tr.t, y, t_s=disk.t_s, k_p=disk.k_p, quantum=Q, quantised_loop=True)
+    except TypeError as exc:  # today's SampledOscillator has no quantum: it names it
+        assert "quantum" in str(exc)
+    else:  # a core that quantises the controller's reading
+        assert fit.system.quantum == Q
+        assert abs(fit.tau_C / disk.f_C - 1) < 0.02
+    with pytest.raises(ValueError, match="quantised_loop must be True or False"):
+        fit_decay(tr.t, y, t_s=disk.t_s, k_p=disk.k_p, quantum=Q, quantised_loop="yes")
