@@ -269,8 +269,15 @@ class DesignResult:
             fig.colorbar(sc, ax=ax, label="settling time [s]")
         if (~ok).any():
             ax.scatter(self.k_p[~ok], self.step[~ok], marker="x", color="C3", zorder=3, label="did not settle")
+        from matplotlib.ticker import FuncFormatter
+
         ax.set_xscale("log")
         ax.set_yscale("log")
+        # plain numbers at 1, 2 and 5 per decade (the default labels every minor tick of a
+        # narrow k_p range in scientific notation, overlapping)
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(FuncFormatter(
+            lambda v, _: f"{v:g}" if v > 0 and round(v / 10 ** math.floor(math.log10(v))) in (2, 5) else ""))
         top = np.nanmax(np.concatenate([self.largest_step[finite], self.step, self.error_band]))
         bottom = np.nanmin(np.concatenate([self.error_band, self.step]))
         ax.set_ylim(bottom / 3.0, top * 3.0)
