@@ -29,12 +29,13 @@ from .results import NOT_REACHED, BatchResult, Trajectory
 from .simulation import DIVERGENCE_FACTOR, SampledOscillator, simulate, simulate_batch
 
 if TYPE_CHECKING:  # static tools see the submodules; at run time they load on first access
-    from . import analysis, core, derive, engines, formulas, friction, notebook, parameters, plotting, simulation
+    from . import (analysis, core, derive, design, engines, formulas, friction, identification, notebook,
+                   parameters, peers, plotting, results, simulation)
 
 __version__ = "0.1.0"
 
-_SUBMODULES = ("analysis", "core", "derive", "engines", "formulas", "friction", "notebook", "parameters",
-               "plotting", "results", "simulation")
+_SUBMODULES = ("analysis", "core", "derive", "design", "engines", "formulas", "friction", "identification",
+               "notebook", "parameters", "peers", "plotting", "results", "simulation")
 
 __all__ = sorted({*_SUBMODULES, "BatchResult", "DIVERGENCE_FACTOR", "NOT_REACHED", "SampledOscillator",
                   "Trajectory", "simulate", "simulate_batch"}) + ["__version__"]

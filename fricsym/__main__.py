@@ -21,6 +21,12 @@ def main(argv=None) -> int:
     from .book import add_command as add_book_command  # imports no Sphinx until the book is built
 
     add_book_command(sub)
+    sub.add_parser("design", help="gain design in physical units (python -m fricsym design --help)", add_help=False)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["design"]:  # the design command parses its own options
+        from .design import main as design_main
+
+        return design_main(argv[1:])
     args = parser.parse_args(argv)
 
     if args.command == "reproduce":
