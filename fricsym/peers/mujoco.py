@@ -478,6 +478,8 @@ def _check_system(sys):
 
 
 def _scalar(name, value):
+    if isinstance(value, (str, bytes)):  # as_float_array would parse "1.0"; a string is never a number
+        raise ValueError(f"{name} must be a real number, got the string {value!r}")
     value = check_finite(name, value)
     if not isinstance(value, float):
         raise ValueError(f"{name} must be a single real number, got an array of shape {value.shape}")
