@@ -6,6 +6,9 @@ of Fig. 2.10: p = 0.0359, x0_crit = 1.2951 rad.
 """
 import dataclasses
 import math
+import pathlib
+import subprocess
+from sys import executable as PYTHON
 
 import numpy as np
 import pytest
@@ -26,6 +29,14 @@ def _error(peer, exact):
 
 
 # --------------------------------------------------------------------------- the model
+def test_importing_the_peer_loads_neither_mujoco_nor_sympy():
+    code = "import fricsym.peers, fricsym.peers.mujoco, sys; print(' '.join(sys.modules))"
+    out = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=pathlib.Path(__file__).resolve().parents[1])
+    modules = set(out.stdout.split())
+    assert "mujoco" not in modules and "sympy" not in modules
+
+
 def test_compiled_model_carries_the_system_and_settings():
     sys = DISK.with_(b=2e-5, k=3e-3)
     for joint in pm.JOINTS:

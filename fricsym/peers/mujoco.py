@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validation import as_float_array, check_choice, check_finite, check_int, check_positive
-from ..simulation.exact import sticks
+from ..simulation.exact import _check_system, sticks
 from ..simulation.system import SampledOscillator
 
 try:  # the one "not reached" marker of the result vocabulary
@@ -70,6 +70,7 @@ __all__ = [
     "PeerBoundary",
     "PeerTrajectory",
     "critical_initial_position",
+    "friction_law",
     "mjcf",
     "simulate",
     "stiff_friction",
@@ -472,11 +473,6 @@ class _Runner:
         )
 
 
-def _check_system(sys):
-    if not isinstance(sys, SampledOscillator):
-        raise ValueError(f"sys must be a SampledOscillator, got {type(sys).__name__}")
-
-
 def _scalar(name, value):
     if isinstance(value, (str, bytes)):  # as_float_array would parse "1.0"; a string is never a number
         raise ValueError(f"{name} must be a real number, got the string {value!r}")
@@ -608,3 +604,46 @@ def critical_initial_position(sys: SampledOscillator, bracket, *, n_samples, v0=
             high = middle
     return PeerBoundary(critical=0.5 * (low + high), low=low, high=high, n_runs=runs,
                         n_undecided=undecided, settings=settings)
+
+
+def friction_law(sys: SampledOscillator, velocities, applied_force, *, x=0.0,
+                 settings: MujocoSettings | None = None, **engine) -> np.ndarray:
+    """The friction force MuJoCo's constraint applies at each joint velocity [N] (torque [N m]).
+
+    For every v in ``velocities`` the joint is put at (x, v) under the actuator force
+    ``applied_force`` and MuJoCo's ``mj_forward`` solves the friction constraint; the
+    result is its generalised force (``qfrc_constraint``), i.e. the friction law of one
+    physics step. The exact model's law is -f_C sgn(v) for v != 0 and, at v = 0, whatever
+    force in [-f_C, f_C] keeps the body at rest; MuJoCo's soft constraint replaces the
+    jump at v = 0 by a steep linear zone whose width grows with the time constant.
+
+    Parameters
+    ----------
+    sys : SampledOscillator
+    velocities : array_like
+        Joint velocities v [m/s] (rad/s), finite.
+    applied_force : float
+        Actuator force f_u [N] (torque [N m]), finite.
+    x : float, optional
+        Joint position [m] (matters only through the spring k x).
+    settings, **engine
+        As in :func:`simulate`.
+
+    Returns
+    -------
+    ndarray
+        Friction force, the shape of ``velocities``.
+    """
+    _check_system(sys)
+    settings = _settings(settings, engine)
+    velocities = as_float_array("velocities", velocities)
+    applied_force, x = _scalar("applied_force", applied_force), _scalar("x", x)
+    runner = _Runner(sys, settings)
+    mj, model, data = runner.mj, runner.model, runner.data
+    out = np.empty(velocities.size)
+    for i, v in enumerate(velocities.ravel()):
+        mj.mj_resetData(model, data)
+        data.qpos[0], data.qvel[0], data.ctrl[0] = x, float(v), applied_force
+        mj.mj_forward(model, data)
+        out[i] = data.qfrc_constraint[0]
+    return out.reshape(velocities.shape)
