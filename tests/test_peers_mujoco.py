@@ -87,6 +87,12 @@ def test_frictionless_loop_is_the_exact_zoh_map_under_rk4(sys, joint):
     assert peer.t.shape == (201,) and peer.control_force.shape == (200,)
 
 
+def test_slide_and_hinge_are_the_same_loop_with_friction():
+    runs = [pm.simulate(DISK_DELAYED, 1.2, 0.5, n_samples=200, substeps=10, joint=joint) for joint in pm.JOINTS]
+    np.testing.assert_array_equal(runs[0].x, runs[1].x)
+    np.testing.assert_array_equal(runs[0].friction_holds, runs[1].friction_holds)
+
+
 def test_the_state_check_at_each_sample_leaves_mujocos_run_unchanged():
     # The runner calls mj_forward at every sample to read the friction force; a plain
     # MuJoCo loop over the same model must give the same floats.
