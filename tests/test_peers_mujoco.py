@@ -183,6 +183,15 @@ def test_bisection_finds_the_exact_boundary_with_a_stiff_constraint():
     assert float(found) == found.critical and found.n_runs >= 7
 
 
+def test_bisection_with_mujocos_default_constraint_lands_below_the_measured_split():
+    # the soft friction flips before each reversal and dissipates less per half cycle
+    # (notebook 08): the boundary drops by 1.4 %, below the measured stopping start 1.288 rad
+    x_crit = fs.analysis.critical_initial_position(DISK)
+    found = pm.critical_initial_position(DISK, (0.9 * x_crit, 1.05 * x_crit), n_samples=1200, rtol=1e-3,
+                                         substeps=10, integrator="RK4")
+    assert -0.0155 < found.critical / x_crit - 1 < -0.0135 and found.high < 1.288  # measured -1.44 %
+
+
 # --------------------------------------------------------------------------- PI, latency, quantum
 @dataclasses.dataclass(frozen=True, repr=False)
 class _LoopExtras(fs.SampledOscillator):
