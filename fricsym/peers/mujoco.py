@@ -31,11 +31,19 @@ What "at rest" means in MuJoCo
 The exact model sticks: v = 0 exactly once the held force is within the friction
 bound. MuJoCo's soft constraint never holds the joint exactly; it *creeps* while the
 constraint force is inside its bound. A run is taken to rest from sample j on when, at
-every later sample up to the horizon, (i) MuJoCo's friction constraint force is inside its
-bound f_C (the constraint is holding the joint, not sliding at f_C)
-under the force applied right after that sample, and (ii) every force acting in the
-coming period passes the exact model's stick test |f_u - k x_j| <= f_C. So a MuJoCo run
-"stops" when it enters the stick band for good, while its position may still creep.
+every later sample up to the horizon, (i) MuJoCo's friction constraint force is inside
+its bound f_C under the force applied right after that sample (the constraint holds the
+joint; it is not sliding at f_C), and (ii) every force acting in the coming period
+passes the exact model's stick test |f_u - k x_j| <= f_C. So a MuJoCo run "stops" when
+it enters the stick band for good, while its position may still creep.
+
+Agreement (measured in ``tests/test_peers_mujoco.py`` and notebook 08, on the disk of
+Fig. 2.10): without friction, RK4 gives the exact ZOH map to rounding. With the stiffest
+friction constraint (``stiff_friction``: time constant 2 h, impedance 0.9999) and RK4 the
+sampled states converge to ``fs.simulate``'s like h (2.5e-3 x0 at h = t_s/100) and the
+critical position is the exact one to 2e-4 (relative). MuJoCo's default constraint
+(20 ms) puts it 1.4 % low at every h; its default semi-implicit Euler at h = 2 ms, 23 %
+high.
 
 Divergence: as ``fs.simulate``, a run ends as diverged at the first sample with
 max(|x_j|, |v_j|/omega_loop) > divergence_factor * max(|x0|, |v0|/omega_loop, f0) (the held
