@@ -181,12 +181,12 @@ def test_fs_design_is_callable_and_a_module():
     (dict(m=1.0, f_C=1.0, latency=0.02), "latency must satisfy 0 <= latency <= t_s"),
     (dict(m=1.0, f_C=1.0, delay=2), r"delay must be an integer in \[0, 1\]"),
     (dict(m=1.0, f_C=1.0, step=0.0), "step must be > 0"),
-    (dict(m=1.0, f_C="1.0"), "f_C must be a real number, got the string"),
+    (dict(m=1.0, f_C="1.0"), "f_C must be a real number or an array of real numbers, got '1.0'"),
 ])
 def test_bad_input(kwargs, message):
     args = dict(t_s=0.01, k_p=[100.0, 200.0])
     args.update(kwargs)
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises((TypeError, ValueError), match=message):  # TypeError for strings
         fs.design(**args)
 
 

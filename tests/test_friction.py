@@ -341,7 +341,7 @@ def test_laws_are_frozen_dataclasses_compared_by_parameters():
         dataclasses.replace(law, f_S=0.5)  # a variant is validated like a new law
     with pytest.raises(TypeError):
         Stribeck(1.0, 1.5, 0.01, 2.0)  # optional parameters are keyword only
-    with pytest.raises(ValueError, match="^f_C must be a single real number"):
+    with pytest.raises(TypeError, match="^f_C must be a real number"):
         Coulomb("1.0")  # a string is not a number
 
 
@@ -385,5 +385,5 @@ def test_critical_bracket_of_the_coulomb_loop_holds_the_exact_boundary():
 ])
 def test_critical_bracket_rejects_invalid_inputs(kwargs, name):
     args = dict(m=M, k_p=K_P, t_s=T_S, low=0.1, high=1.0, n_samples=50, steps=2) | kwargs
-    with pytest.raises(ValueError, match=rf"^{name} must"):
+    with pytest.raises((TypeError, ValueError), match=rf"^{name} must"):  # TypeError for strings
         critical_initial_position_friction_loop(Coulomb(F_C), **args)

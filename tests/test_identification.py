@@ -201,7 +201,7 @@ def test_fit_decay_bad_input():
         fit_decay(tr.t[::-1], y, **ok)
     with pytest.raises(ValueError, match="k_p must be > 0"):
         fit_decay(tr.t, y, t_s=disk.t_s, k_p=-1.0)
-    with pytest.raises(ValueError, match="t_s must be a real number, got the string"):
+    with pytest.raises(TypeError, match="t_s must be a real number"):
         fit_decay(tr.t, y, t_s="0.01", k_p=disk.k_p)
     with pytest.raises(ValueError, match=r"delay must be an integer in \[0, 1\]"):
         fit_decay(tr.t, y, delay=2, **ok)

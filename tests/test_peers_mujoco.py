@@ -273,7 +273,7 @@ def test_bad_calls_name_the_argument():
         pm.simulate(DISK, 1.0, n_samples=1)
     with pytest.raises(ValueError, match="n_samples"):
         pm.simulate(DISK, 1.0, n_samples=-1, substeps=5)
-    with pytest.raises(ValueError, match="x0"):
+    with pytest.raises(TypeError, match="x0"):  # a string is not a number
         pm.simulate(DISK, "1.0", n_samples=1, substeps=5)
     with pytest.raises(ValueError, match="x_prev"):
         pm.simulate(DISK, 1.0, n_samples=1, substeps=5, x_prev=0.5)

@@ -59,14 +59,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import as_float_array, check_choice, check_finite, check_int, check_positive
-from ..simulation.exact import _check_system, sticks
+from .._validation import as_float_array, check_choice, check_finite, check_int, check_positive, check_scalar
+from .._validation import check_system as _check_system
+from ..core.period import sticks as _core_sticks
+from ..results import NOT_REACHED
 from ..simulation.system import SampledOscillator
 
-try:  # the one "not reached" marker of the result vocabulary
-    from ..results import NOT_REACHED
-except ImportError:  # until fricsym/results.py defines it; the lead repoints this import
-    NOT_REACHED = int(np.iinfo(np.int64).max)
+
+def sticks(sys, f_u, x):
+    """The core's stick test |f_u - k x| <= f_C (within its tolerance) for the system ``sys``."""
+    return _core_sticks(f_u, x, sys.k, sys.f_C)
 
 __all__ = [
     "DIVERGENCE_FACTOR",
@@ -122,7 +124,7 @@ def _mujoco():
 # --------------------------------------------------------------------------- settings
 def _float_tuple(name, value, lengths, description):
     if isinstance(value, (str, bytes)):
-        raise ValueError(f"{name} must be {description}, got the string {value!r}")
+        raise TypeError(f"{name} must be {description}, got the string {value!r}")
     arr = as_float_array(name, value)
     if arr.ndim != 1 or arr.shape[0] not in lengths:
         raise ValueError(f"{name} must be {description}, got {value!r}")
@@ -482,12 +484,7 @@ class _Runner:
 
 
 def _scalar(name, value):
-    if isinstance(value, (str, bytes)):  # as_float_array would parse "1.0"; a string is never a number
-        raise ValueError(f"{name} must be a real number, got the string {value!r}")
-    value = check_finite(name, value)
-    if not isinstance(value, float):
-        raise ValueError(f"{name} must be a single real number, got an array of shape {value.shape}")
-    return value
+    return check_scalar(name, value)
 
 
 def _initial(sys, x0, v0, x_prev, v_prev, latency):

@@ -30,13 +30,11 @@ from scipy.integrate import solve_ivp
 
 from .._validation import check_choice, check_finite, check_int, check_nonnegative, check_positive, check_scalar
 from ..friction import DynamicFrictionLaw, FrictionLaw, Karnopp, StaticFrictionLaw
+from ..results import NOT_REACHED
 
 __all__ = ["FrictionLoopResult", "simulate_friction_loop", "friction_loop_grows",
            "critical_initial_position_friction_loop"]
 
-# The result vocabulary's "never happened" index (fricsym.results.NOT_REACHED once that
-# module exists; kept here, in this one place, until the merge).
-NOT_REACHED = int(np.iinfo(np.int64).max)
 
 _UNSET = object()  # default of the deprecated keyword x_previous
 
