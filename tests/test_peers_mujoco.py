@@ -279,7 +279,7 @@ def test_bad_calls_name_the_argument():
         pm.simulate(DISK, 1.0, n_samples=1, substeps=5, x_prev=0.5)
     with pytest.raises(ValueError, match="latency"):
         pm.simulate(_system(latency=0.0015), 1.0, n_samples=1, substeps=10)
-    with pytest.raises(ValueError, match="sys"):
+    with pytest.raises(TypeError, match="sys"):
         pm.simulate("disk", 1.0, n_samples=1, substeps=5)
     with pytest.raises(ValueError, match="bracket"):
         pm.critical_initial_position(DISK, (1.3, 1.2), n_samples=10, substeps=5)
