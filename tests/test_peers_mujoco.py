@@ -264,7 +264,7 @@ def test_a_latency_of_one_period_is_the_unit_delay():
     (dict(substeps=10, noslip_iterations=-1), "noslip_iterations"),
 ])
 def test_bad_settings_name_the_argument(kwargs, name):
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises((TypeError, ValueError), match=name):  # TypeError for strings
         pm.simulate(DISK, 1.0, n_samples=1, **kwargs)
 
 
