@@ -1,15 +1,20 @@
-"""Command line: ``python -m fricsym reproduce`` (the main job) and ``python -m fricsym formulas``."""
+"""Command line: ``python -m fricsym <command>``.
+
+``reproduce`` (the main job), ``formulas`` (list the formulas) and ``generate`` (rewrite the
+generated numeric code after a change in ``fricsym/derive``). A command is a parser set up by
+``_add_<command>`` and a function ``_run_<command>(args, parser) -> exit code``, both
+registered in ``COMMANDS``.
+"""
 from __future__ import annotations
 
 import argparse
+import inspect
+import re
 import sys
 from pathlib import Path
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m fricsym", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
-    rep = sub.add_parser("reproduce", help="execute every chapter notebook headless and summarise its checks")
+def _add_reproduce(rep):
     rep.add_argument("--notebooks", type=Path, default=Path("notebooks"), help="folder of the notebooks")
     rep.add_argument("--out", type=Path, default=Path("build/reproduce"), help="output folder")
     rep.add_argument("--fast", action="store_true", help="coarser grids, same assertions (what the tests use)")
@@ -17,33 +22,105 @@ def main(argv=None) -> int:
     rep.add_argument("--timeout", type=int, default=1800, help="seconds allowed per cell")
     rep.add_argument("--update-notebooks", action="store_true",
                      help="write the executed notebooks back in place (developers: refresh committed outputs)")
-    sub.add_parser("formulas", help="list the generated formulas with their thesis equations")
-    args = parser.parse_args(argv)
 
-    if args.command == "reproduce":
-        from .reproduce import reproduce
 
-        if not args.notebooks.is_dir():
-            parser.error(f"--notebooks: folder {args.notebooks} not found (run from the repository root)")
-        try:
-            results = reproduce(args.notebooks, args.out, fast=args.fast, only=args.only, timeout=args.timeout,
-                                update=args.update_notebooks)
-        except FileNotFoundError as exc:
-            parser.error(f"--only/--notebooks: {exc}")
-        return 0 if all(r.passed for r in results) else 1
-    if args.command == "formulas":
-        from . import formulas
+def _run_reproduce(args, parser) -> int:
+    from .reproduce import reproduce
 
-        for name in formulas.names():
-            obj = getattr(formulas, name)
-            spec = getattr(obj, "spec", None)
-            if spec is not None:
-                what = f"{spec.equation}: {spec.description}"
-            else:
-                what = (obj.__doc__ or "").strip().splitlines()[0] if obj.__doc__ else ""
-            print(f"{name:<45} {what}")
+    if not args.notebooks.is_dir():
+        parser.error(f"--notebooks: folder {args.notebooks} not found (run from the repository root)")
+    try:
+        results = reproduce(args.notebooks, args.out, fast=args.fast, only=args.only, timeout=args.timeout,
+                            update=args.update_notebooks)
+    except FileNotFoundError as exc:
+        parser.error(f"--only/--notebooks: {exc}")
+    return 0 if all(r.passed for r in results) else 1
+
+
+def _add_formulas(sub):
+    sub.add_argument("name", nargs="?", help="show one formula in full: docstring and LaTeX")
+    sub.add_argument("--internal", action="store_true",
+                     help="also list the internal branches (closed forms and series) behind the composites")
+
+
+_EQUATION = re.compile(r"Thesis\s+Eqs?\.\s+\([\d.]+\)(?:[–-]\([\d.]+\))?|derived\s+here\s+for\s+§[\d.]*\d", re.I)
+
+
+def _equation(obj) -> str:
+    equation = getattr(obj, "equation", None)
+    if equation:
+        return equation
+    found = _EQUATION.search(inspect.getdoc(obj) or "")
+    return " ".join(found.group(0).split()).replace("Derived", "derived") if found else ""
+
+
+def _run_formulas(args, parser) -> int:
+    from . import formulas
+
+    listed = formulas.names()
+    if args.internal:
+        listed = sorted(set(listed) | set(formulas._GENERATED))
+    if args.name is not None:
+        if args.name not in listed and args.name not in formulas._GENERATED:
+            parser.error(f"name: no formula {args.name!r} (see `python -m fricsym formulas`)")
+        obj = formulas.formula(args.name) if args.name in formulas._GENERATED else getattr(formulas, args.name)
+        print(f"{args.name}{inspect.signature(obj)}\n\n{inspect.getdoc(obj)}")
+        if hasattr(obj, "latex"):
+            print(f"\nLaTeX: {obj.latex()}\nLaTeX, expanded: {obj.latex(expanded=True)}")
         return 0
-    return 2
+    rows = []
+    for name in listed:
+        obj = formulas.formula(name) if name in formulas._GENERATED else getattr(formulas, name)
+        rows.append((f"{name}{inspect.signature(obj)}", _equation(obj), "yes" if hasattr(obj, "latex") else "-"))
+    width = max(len(r[0]) for r in rows)
+    print(f"{'formula (signature)':<{width}}  {'.latex()':<8}  thesis equation")
+    for signature, equation, latex in rows:
+        print(f"{signature:<{width}}  {latex:<8}  {equation}")
+    return 0
+
+
+def _add_generate(sub):
+    sub.add_argument("--check", action="store_true",
+                     help="only check: exit 1 if fricsym/formulas/_generated.py is out of date, write nothing")
+
+
+def _run_generate(args, parser) -> int:
+    import tempfile
+
+    from ._lambdify import GENERATED, STALE_MESSAGE, write
+
+    if args.check:
+        with tempfile.TemporaryDirectory() as folder:
+            fresh = Path(folder) / GENERATED.name
+            write(fresh)
+            if fresh.read_text(encoding="utf-8") != GENERATED.read_text(encoding="utf-8"):
+                print(STALE_MESSAGE, file=sys.stderr)
+                return 1
+        print(f"{GENERATED.name} is up to date")
+        return 0
+    changed = write(GENERATED)
+    print(f"{'rewrote' if changed else 'unchanged:'} {GENERATED.relative_to(GENERATED.parents[2]).as_posix()}")
+    return 0
+
+
+#: command -> (help, set-up of its parser, run)
+COMMANDS = {
+    "reproduce": ("execute every chapter notebook headless and summarise its checks", _add_reproduce,
+                  _run_reproduce),
+    "formulas": ("list the formulas: signature, whether .latex() exists, thesis equation", _add_formulas,
+                 _run_formulas),
+    "generate": ("re-derive every formula and rewrite fricsym/formulas/_generated.py (after editing "
+                 "fricsym/derive)", _add_generate, _run_generate),
+}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m fricsym", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name, (help_text, add, _) in COMMANDS.items():
+        add(sub.add_parser(name, help=help_text, description=help_text))
+    args = parser.parse_args(argv)
+    return COMMANDS[args.command][2](args, parser)
 
 
 if __name__ == "__main__":

@@ -1,179 +1,243 @@
-"""The one lambdify layer: every numeric formula of fricsym is generated here.
+"""The one lambdify layer: sympy derivations become the committed module of numeric code.
 
-:class:`NumericFormula` wraps a :class:`~fricsym.derive.spec.FormulaSpec` and, on first
-call, derives its expression (cached), lambdifies it once with common-subexpression
-elimination, and then evaluates it on numpy arrays:
+Every :class:`~fricsym.derive.spec.FormulaSpec` published by a module of ``fricsym.derive``
+(its ``FORMULAS`` tuple) is derived here, handed to sympy's ``lambdify`` (numpy printer,
+common-subexpression elimination) and written, verbatim, into
+``fricsym/formulas/_generated.py`` together with
 
-* arguments by position or keyword, validated against the spec's domains
-  (``ValueError`` naming the argument and its valid range);
-* outputs broadcast to the common shape of the inputs, also when the expression is a
-  constant (sympy's lambdify returns a bare scalar then — a classic bug);
-* matrix results get shape ``(..., rows, cols)``;
-* the docstring is generated from the spec (symbols, units, thesis equation, validity)
-  without deriving anything; ``.expr``, ``.latex()`` and ``_repr_latex_`` show the
-  sympy result the numbers come from.
+* the expression's ``srepr`` (``NumericFormula.expr`` rebuilds it without deriving again),
+* its LaTeX, short and expanded, printed by sympy,
+* the spec's metadata (arguments, domains, equation, units) and the generated docstring,
+* ``SOURCE_HASH``: sha256 of the derive modules, this file and the sympy version.
 
-Only expressions are cached, never lambdified functions (they do not pickle).
+``python -m fricsym generate`` rewrites the module; ``tests/test_generated.py`` fails when
+the committed one is stale. Numeric use imports only the generated module, never sympy.
+This module is the only place that calls ``lambdify`` and it imports sympy freely.
 """
 from __future__ import annotations
 
-import functools
+import builtins
+import hashlib
+import importlib
 import inspect
-import threading
+import os
+import pkgutil
+import re
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
 
-from . import _validation as V
-from .derive.spec import Domain, FormulaSpec, latex_names, symbol_info
+from .derive.spec import FormulaSpec, latex_names, symbol_info
+from ._numeric import NumericFormula, _rebuild
 
-__all__ = ["NumericFormula", "derived_expression"]
+__all__ = ["specs", "derived_expression", "numeric_formula", "generate_source", "source_hash", "write",
+           "GENERATED", "STALE_MESSAGE"]
 
-_lock = threading.Lock()
+PACKAGE = Path(__file__).resolve().parent
+GENERATED = PACKAGE / "formulas" / "_generated.py"
+
+#: what a developer is told when the committed module does not match the derive sources
+STALE_MESSAGE = ("fricsym/formulas/_generated.py is out of date with fricsym/derive: run "
+                 "`python -m fricsym generate` (about a minute) and commit the rewritten file")
+
+_SPECS: dict[str, FormulaSpec] | None = None
+_EXPRESSIONS: dict[str, sp.Basic] = {}
 
 
-@functools.lru_cache(maxsize=None)
-def _cached_build(build):
-    return build()
+def specs() -> dict[str, FormulaSpec]:
+    """Every published FormulaSpec, keyed by name, in module then publication order (derives nothing)."""
+    global _SPECS
+    if _SPECS is None:
+        import fricsym.derive as derive
+
+        found: dict[str, FormulaSpec] = {}
+        for info in sorted(pkgutil.iter_modules(derive.__path__), key=lambda m: m.name):
+            if not info.name.startswith("ch"):
+                continue
+            module = importlib.import_module(f"fricsym.derive.{info.name}")
+            for spec in getattr(module, "FORMULAS", ()):
+                if spec.name in found:
+                    raise RuntimeError(f"formula name {spec.name!r} published twice")
+                found[spec.name] = spec
+        _SPECS = found
+    return _SPECS
 
 
 def derived_expression(spec: FormulaSpec):
     """The derived sympy expression of ``spec`` (derived once per process)."""
-    with _lock:
-        return _cached_build(spec.build)
-
-
-def _validate(domain: Domain, name: str, value):
-    if domain.kind == "positive":
-        return V.check_positive(name, value)
-    if domain.kind == "nonnegative":
-        return V.check_nonnegative(name, value)
-    if domain.kind == "open":
-        return V.check_open_interval(name, value, domain.low, domain.high)
-    return V.check_finite(name, value)
-
-
-class NumericFormula:
-    """A derived formula as a fast vectorised numpy function.
-
-    Parameters
-    ----------
-    spec : FormulaSpec
-        What to derive and how to present it.
-    cse : bool
-        Lambdify with common-subexpression elimination (default). ``cse=False`` exists
-        so the tests can check that both give the same numbers.
-    """
-
-    def __init__(self, spec: FormulaSpec, *, cse: bool = True):
-        self.spec = spec
-        self.cse = cse
-        self.__name__ = spec.name
-        self.__qualname__ = spec.name
-        self.__doc__ = self._make_doc()
-        self.__signature__ = inspect.Signature(
-            [inspect.Parameter(a, inspect.Parameter.POSITIONAL_OR_KEYWORD) for a in spec.args]
-        )
-        self._function = None
-        self._shape = None
-
-    # -- symbolic side -------------------------------------------------------------
-    @property
-    def expr(self):
-        """The derived sympy expression (or Matrix) behind the numbers."""
-        return derived_expression(self.spec)
-
-    def latex(self) -> str:
-        """``lhs = rhs`` in LaTeX, with the thesis' letters."""
-        lhs = self.spec.latex_name or sp.latex(sp.Symbol(self.spec.name))
-        rhs = sp.latex(self.expr, symbol_names=latex_names())
-        return f"{lhs} = {rhs}"
-
-    def _repr_latex_(self) -> str:
-        return f"$\\displaystyle {self.latex()}$"
-
-    def __repr__(self) -> str:
-        return f"<formula {self.spec.name}({', '.join(self.spec.args)}): {self.spec.equation}>"
-
-    # -- numeric side --------------------------------------------------------------
-    def _compile(self):
-        expr = self.expr
-        if isinstance(expr, sp.MatrixBase):
-            # a column vector is returned as shape (..., rows), a matrix as (..., rows, cols)
-            self._shape = (expr.rows,) if expr.cols == 1 else expr.shape
-            elements = list(expr)
-        else:
-            self._shape = None
-            elements = [expr]
-        free = expr.free_symbols - set(self.spec.symbols())
+    if spec.name not in _EXPRESSIONS:
+        expr = spec.build()
+        free = expr.free_symbols - set(spec.symbols())
         if free:
-            raise RuntimeError(f"{self.spec.name}: derived expression has unbound symbols {sorted(map(str, free))}")
-        self._function = sp.lambdify(self.spec.symbols(), elements, modules="numpy", cse=self.cse)
+            raise RuntimeError(f"{spec.name}: derived expression has unbound symbols {sorted(map(str, free))}")
+        _EXPRESSIONS[spec.name] = expr
+    return _EXPRESSIONS[spec.name]
 
-    def unchecked(self, *arrays):
-        """Evaluate on float arrays of one shape, positionally, without validation.
 
-        For composites that have validated their inputs once and evaluate the formula in
-        an inner loop (the phase-resolved peak map): no domain checks, no broadcasting,
-        no finiteness check — the caller owns all of that. Returns the same layout as a
-        call: shape (n,) or (n, rows[, cols]).
-        """
-        if self._function is None:
-            self._compile()
-        raw = self._function(*arrays)
-        n = np.shape(arrays[0])
-        out = np.stack([np.broadcast_to(np.asarray(r, dtype=float), n) for r in raw], axis=-1)
-        if self._shape is None:
-            return out[..., 0]
-        return out.reshape(n + self._shape)
+def source_hash() -> str:
+    """sha256 of the derive modules, this generator and the sympy version (line endings normalised)."""
+    digest = hashlib.sha256(f"sympy {sp.__version__}\n".encode())
+    for path in sorted((PACKAGE / "derive").glob("*.py")) + [Path(__file__).resolve()]:
+        digest.update(f"{path.relative_to(PACKAGE).as_posix()}\n".encode())
+        digest.update(path.read_bytes().replace(b"\r\n", b"\n"))
+    return digest.hexdigest()
 
-    def __call__(self, *args, **kwargs):
-        bound = self.__signature__.bind(*args, **kwargs)
-        values = [
-            _validate(self.spec.domain(name), name, bound.arguments[name]) for name in self.spec.args
-        ] if len(bound.arguments) == len(self.spec.args) else None
-        if values is None:
-            missing = [a for a in self.spec.args if a not in bound.arguments]
-            raise TypeError(f"{self.spec.name}() missing argument(s): {', '.join(missing)}")
-        if self._function is None:
-            self._compile()
-        dtype = complex if self.spec.complex_valued else float
-        arrays = [np.asarray(v, dtype=dtype) for v in values]
-        shape = np.broadcast_shapes(*(a.shape for a in arrays))
+
+# -- one formula ----------------------------------------------------------------------
+def _numpy_names(function) -> list[str]:
+    """Global names the lambdified code uses, each checked to be numpy's (or a builtin)."""
+    codes, names = [function.__code__], set()
+    while codes:
+        code = codes.pop()
+        names |= set(code.co_names)
+        codes += [c for c in code.co_consts if inspect.iscode(c)]
+    used = []
+    for name in sorted(names):
+        value = function.__globals__.get(name, None)
+        if name in function.__globals__ and getattr(np, name, None) is value:
+            used.append(name)
+        elif name not in function.__globals__ and hasattr(builtins, name):
+            continue
+        else:
+            raise RuntimeError(f"lambdified code uses {name!r}, which is neither numpy's nor a builtin")
+    return used
+
+
+def _sympy_names(expr, text: str) -> dict[str, str]:
+    """Classes in ``expr`` that ``from sympy import *`` does not provide, by module (e.g. log1p)."""
+    nodes = [expr] if not isinstance(expr, sp.MatrixBase) else list(expr)
+    found = {}
+    for node in (n for top in nodes for n in sp.preorder_traversal(top)):
+        cls = type(node)
+        name = cls.__name__
+        if getattr(sp, name, None) is not cls and re.search(rf"\b{re.escape(name)}\(", text):
+            found[name] = cls.__module__
+    return dict(sorted(found.items()))
+
+
+def _doc(spec: FormulaSpec) -> str:
+    lines = [f"{spec.description}", "", f"{spec.equation}.", "", "Parameters", "----------"]
+    for a in spec.args:
         try:
-            with np.errstate(divide="raise", invalid="raise", over="raise"):
-                raw = self._function(*arrays)
-        except FloatingPointError as exc:
-            raise ValueError(f"{self.spec.name}: cannot be evaluated for the given arguments ({exc}); "
-                             f"valid: {self._validity()}") from None
-        out = np.stack([np.broadcast_to(np.asarray(r, dtype=dtype), shape) for r in raw], axis=-1)
-        if not np.all(np.isfinite(out)):
-            raise ValueError(f"{self.spec.name}: result not finite for the given arguments "
-                             f"(valid: {self._validity()})")
-        if self._shape is None:
-            out = out[..., 0]
-            return out[()] if out.ndim == 0 else out
-        return out.reshape(shape + self._shape)
+            info = symbol_info(a)
+            meaning, unit = info.description, info.unit
+        except KeyError:
+            meaning, unit = a, "?"
+        lines += [f"{a} : float or array_like", f"    {meaning} [{unit}]; {spec.domain(a).describe(a)}."]
+    lines += ["", "Returns", "-------", f"{spec.result} : float or ndarray",
+              "    Broadcast to the common shape of the arguments (matrices: shape (..., rows, cols)).", "",
+              "Raises", "------", "ValueError",
+              "    If an argument is non-finite or outside its validity range.", "",
+              "Notes", "-----",
+              f"Generated from the sympy derivation ``{spec.build.__module__}.{spec.build.__name__}``;",
+              "``.expr`` is the expression, ``.latex()`` prints it (``expanded=True``: in full)."]
+    return "\n".join(lines)
 
-    # -- documentation -------------------------------------------------------------
-    def _validity(self) -> str:
-        return "; ".join(self.spec.domain(a).describe(a) for a in self.spec.args)
 
-    def _make_doc(self) -> str:
-        s = self.spec
-        lines = [f"{s.description}", "", f"{s.equation}.", "", "Parameters", "----------"]
-        for a in s.args:
-            try:
-                info = symbol_info(a)
-                meaning, unit = info.description, info.unit
-            except KeyError:
-                meaning, unit = a, "?"
-            lines += [f"{a} : float or array_like", f"    {meaning} [{unit}]; {s.domain(a).describe(a)}."]
-        lines += ["", "Returns", "-------", f"{s.result} : float or ndarray",
-                  "    Broadcast to the common shape of the arguments (matrices: shape (..., rows, cols)).", "",
-                  "Raises", "------", "ValueError",
-                  "    If an argument is non-finite or outside its validity range.", "",
-                  "Notes", "-----",
-                  f"Generated from the sympy derivation ``{s.build.__module__}.{s.build.__name__}``;",
-                  "``.expr`` is the expression, ``.latex()`` prints it."]
-        return "\n".join(lines)
+def _record(spec: FormulaSpec, cse: bool) -> dict:
+    """Everything the generated module stores about ``spec``: lambdify's source and the metadata."""
+    expr = derived_expression(spec)
+    if isinstance(expr, sp.MatrixBase):
+        # a column vector is returned as shape (..., rows), a matrix as (..., rows, cols)
+        shape = (expr.rows,) if expr.cols == 1 else tuple(expr.shape)
+        elements = list(expr)
+    else:
+        shape, elements = None, [expr]
+    function = sp.lambdify(spec.symbols(), elements, modules="numpy", cse=cse)
+    source = inspect.getsource(function)
+    srepr = sp.srepr(expr)
+    sympy_names = _sympy_names(expr, srepr)
+    if _rebuild(srepr, sympy_names) != expr:
+        raise RuntimeError(f"{spec.name}: srepr does not rebuild the derived expression")
+    symbols = latex_names()
+    lhs = spec.latex_name or sp.latex(sp.Symbol(spec.name))
+    return {
+        "name": spec.name, "source": source, "numpy_names": _numpy_names(function),
+        "args": tuple(spec.args),
+        "domains": {a: (spec.domain(a).kind, spec.domain(a).low, spec.domain(a).high, spec.domain(a).describe(a))
+                    for a in spec.args},
+        "shape": shape, "complex_valued": spec.complex_valued, "equation": spec.equation,
+        "description": spec.description, "result": spec.result, "doc": _doc(spec),
+        "latex_short": f"{lhs}({', '.join(symbols[s] for s in spec.symbols())})",
+        "latex_expanded": sp.latex(expr, symbol_names=symbols),
+        "srepr": srepr, "sympy_names": sympy_names, "public": spec.public,
+    }
+
+
+_KEYWORDS = ("args", "domains", "shape", "complex_valued", "equation", "description", "result", "doc",
+             "latex_short", "latex_expanded", "srepr", "sympy_names", "public")
+
+
+def numeric_formula(spec: FormulaSpec, *, cse: bool = True) -> NumericFormula:
+    """A NumericFormula lambdified now, in memory (the generated module holds the same code).
+
+    For tests and for developers trying a new derivation before ``python -m fricsym generate``;
+    ``cse=False`` exists so the tests can check that both give the same numbers.
+    """
+    record = _record(spec, cse)
+    namespace = {name: getattr(np, name) for name in record["numpy_names"]}
+    exec(record["source"], namespace)  # noqa: S102 - the code lambdify just wrote
+    return NumericFormula(spec.name, namespace["_lambdifygenerated"], **{k: record[k] for k in _KEYWORDS})
+
+
+# -- the module ---------------------------------------------------------------------------
+_HEADER = '''"""Generated by ``python -m fricsym generate`` from ``fricsym.derive`` -- do not edit.
+
+Every function below was written by sympy's ``lambdify`` (numpy printer, cse) from the
+derived expression whose ``srepr`` follows it; ``fricsym/_lambdify.py`` is the generator.
+``SOURCE_HASH`` is the sha256 of the derive modules, the generator and the sympy version:
+``tests/test_generated.py`` fails when the committed file no longer matches them.
+"""
+# fmt: off
+# ruff: noqa
+'''
+
+
+def _python_name(record) -> str:
+    return record["name"] if record["public"] else f"_{record['name']}"
+
+
+def generate_source(cse: bool = True) -> str:
+    """The text of ``fricsym/formulas/_generated.py`` (derives every formula: about a minute)."""
+    records = [_record(spec, cse) for spec in specs().values()]
+    used = sorted({n for r in records for n in r["numpy_names"]})
+    public = [r["name"] for r in records if r["public"]]
+    clash = (set(used) | {"NumericFormula", "FORMULAS", "SOURCE_HASH", "SYMPY_VERSION"}) & set(public)
+    if clash:
+        raise RuntimeError(f"formula names {sorted(clash)} clash with names the generated module uses")
+    out = [_HEADER, f"SOURCE_HASH = {source_hash()!r}", f"SYMPY_VERSION = {sp.__version__!r}", ""]
+    out += [f"from numpy import {', '.join(used)}" if used else "", "",
+            "from .._numeric import NumericFormula", "", "__all__ = [", *(f"    {n!r}," for n in public), "]", ""]
+    for r in records:
+        function = f"_{r['name']}_numeric"
+        body = r["source"].replace("def _lambdifygenerated(", f"def {function}(", 1).rstrip()
+        keywords = "".join(f"    {k}={r[k]!r},\n" for k in _KEYWORDS)
+        out += ["", body, "", "",
+                f"{_python_name(r)} = NumericFormula(\n    {r['name']!r}, {function},\n{keywords})", ""]
+    out += ["", "FORMULAS = {", *(f"    {r['name']!r}: {_python_name(r)}," for r in records), "}", ""]
+    return "\n".join(out)
+
+
+def write(path: Path = GENERATED) -> bool:
+    """Regenerate ``path``; True if its content changed.
+
+    Derivations can depend on the iteration order of sets, so the code is generated under
+    ``PYTHONHASHSEED=0`` (in a subprocess when this process runs with another seed).
+    """
+    path = Path(path)
+    if os.environ.get("PYTHONHASHSEED") != "0":
+        import subprocess
+        import sys
+
+        env = {**os.environ, "PYTHONHASHSEED": "0"}
+        code = f"import sys; from fricsym._lambdify import write; sys.exit(3 if write({str(path)!r}) else 0)"
+        done = subprocess.run([sys.executable, "-c", code], env=env, cwd=PACKAGE.parent)
+        if done.returncode not in (0, 3):
+            raise RuntimeError("generating the formulas failed (see the traceback above)")
+        return done.returncode == 3
+    text = generate_source()
+    old = path.read_text(encoding="utf-8") if path.exists() else None
+    if text != old:
+        path.write_text(text, encoding="utf-8", newline="\n")
+    return text != old

@@ -322,6 +322,16 @@ def test_special_subset_gains_exact():
         F.special_subset_gain(1)
 
 
+def test_special_subset_gain_without_cancellation():
+    """The conjugate form is the same expression and stays within 2 ulp where the plain one cancels."""
+    gain, accurate = ch3.derive_special_subset_gain(), ch3.derive_special_subset_gain_accurate()
+    assert zero(accurate - gain)
+    Ns = [2, 3, 4, 5, 7, 10, 31, 100, 1000, 10**4, 10**6]
+    exact = np.array([float(sp.N(gain.subs(ch3.N, n), 40)) for n in Ns])
+    np.testing.assert_allclose(F.special_subset_gain(np.array(Ns)), exact, rtol=4.5e-16, atol=0)
+    assert F.special_subset_gain(2) == 4.0  # the sticking-orbit range starts exactly here
+
+
 # --------------------------------------------------------------------------- numeric
 def test_validation_messages():
     for bad in (0.0, -1.0, 16.0, 20.0, np.nan):

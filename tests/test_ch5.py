@@ -117,8 +117,8 @@ def test_fixed_point_is_the_shifted_centre():
 
 def test_accurate_forms_are_identities():
     W_b, w_b = ch5.derive_damped_map()
-    for exact, accurate in ((W_b, F.W_damped_closed_form.expr), (w_b, F.w_damped_closed_form.expr),
-                            (ch5.derive_neimark_sacker_gain(), F.neimark_sacker_gain_closed_form.expr)):
+    closed = [F.formula(f"{name}_closed_form").expr for name in ("W_damped", "w_damped", "neimark_sacker_gain")]
+    for exact, accurate in zip((W_b, w_b, ch5.derive_neimark_sacker_gain()), closed):
         difference = sp.Matrix([exact]) - sp.Matrix([accurate])
         assert difference.applyfunc(lambda e: sp.simplify(e.rewrite(sp.exp))) == sp.zeros(*difference.shape)
 
@@ -191,12 +191,14 @@ def test_damped_map_matches_matrix_exponential(m_, b_, t_s_):
 
 def test_small_delta_branches_agree_and_reach_eq_2_35():
     d_ = np.array([0.03, 0.06, 0.1, 0.14, 0.2])
-    closed = F.W_damped_closed_form(0.7, d_, 0.01)
-    series = F.W_damped_series(0.7, d_, 0.01)
+    closed = F.formula("W_damped_closed_form")(0.7, d_, 0.01)
+    series = F.formula("W_damped_series")(0.7, d_, 0.01)
     np.testing.assert_allclose(series, closed, rtol=2e-13)
-    np.testing.assert_allclose(F.w_damped_series(0.2, d_, 0.01), F.w_damped_closed_form(0.2, d_, 0.01), rtol=2e-13)
-    np.testing.assert_allclose(F.neimark_sacker_gain_series(d_), F.neimark_sacker_gain_closed_form(d_), rtol=1e-13)
-    np.testing.assert_allclose(F.flip_gain_series(d_), F.flip_gain_closed_form(d_), rtol=1e-12)
+    branches = {name: (F.formula(f"{name}_series"), F.formula(f"{name}_closed_form"))
+                for name in ("w_damped", "neimark_sacker_gain", "flip_gain")}
+    np.testing.assert_allclose(*(f(0.2, d_, 0.01) for f in branches["w_damped"]), rtol=2e-13)
+    np.testing.assert_allclose(*(f(d_) for f in branches["neimark_sacker_gain"]), rtol=1e-13)
+    np.testing.assert_allclose(*(f(d_) for f in branches["flip_gain"]), rtol=1e-12)
     np.testing.assert_array_equal(F.W_damped(0.7, 0.0, 0.01), F.W(0.7, 0.01))
     np.testing.assert_array_equal(F.w_damped(0.2, 0.0, 0.01), F.w(0.2, 0.01))
     # first-order approach of W (entries O(delta) away), in full precision at tiny delta

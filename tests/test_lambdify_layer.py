@@ -1,10 +1,24 @@
-"""The one lambdify wrapper: broadcasting, validation, cse agreement, documentation."""
+"""The generated formulas: broadcasting, validation, cse agreement, documentation, tool visibility."""
+import pickle
+import subprocess
+import sys
+import zlib
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import fricsym as fs
-from fricsym._lambdify import NumericFormula
+from fricsym._lambdify import numeric_formula
 from fricsym.formulas import specs
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: the 12 branches behind W_damped, w_damped, neimark_sacker_gain, flip_gain,
+#: partial_period_response and pd_delayed_gain_limit
+INTERNAL = [f"{name}_{kind}" for name in ("W_damped", "w_damped", "neimark_sacker_gain", "flip_gain",
+                                          "partial_period_response", "pd_delayed_gain_limit")
+            for kind in ("closed_form", "series")]
 
 
 def test_W_reference_value():
@@ -45,9 +59,10 @@ def test_missing_argument_is_type_error():
 
 
 @pytest.mark.parametrize("name", sorted(specs()))
-def test_cse_and_plain_lambdify_agree(name):
+def test_generated_code_and_plain_lambdify_agree(name):
+    """The committed code (lambdify with cse) against a fresh lambdify without cse."""
     spec = specs()[name]
-    rng = np.random.default_rng(abs(hash(name)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(name.encode()))  # the same draw in every process
     args = []
     for a in spec.args:
         dom = spec.domain(a)
@@ -56,16 +71,16 @@ def test_cse_and_plain_lambdify_agree(name):
         else:
             args.append(rng.uniform(0.05, 2.0, size=5))
     try:
-        with_cse = NumericFormula(spec, cse=True)(*args)
+        with_cse = fs.formulas.formula(name)(*args)
     except ValueError:
         pytest.fail(f"{name}: random arguments inside the declared domain were rejected")
-    without = NumericFormula(spec, cse=False)(*args)
+    without = numeric_formula(spec, cse=False)(*args)
     np.testing.assert_allclose(with_cse, without, rtol=1e-10, atol=1e-300)
 
 
 @pytest.mark.parametrize("name", sorted(specs()))
 def test_generated_docstring_names_equation_and_units(name):
-    f = getattr(fs.formulas, name)
+    f = fs.formulas.formula(name)
     doc = f.__doc__
     assert specs()[name].equation in doc
     for a in specs()[name].args:
@@ -73,14 +88,75 @@ def test_generated_docstring_names_equation_and_units(name):
     assert "[" in doc and "Raises" in doc
 
 
-def test_latex_and_expression_available():
-    assert r"\frac{p}{2}" in fs.formulas.W.latex()
-    assert fs.formulas.W.expr.shape == (2, 2)
+def test_latex_short_and_expanded():
+    assert fs.formulas.W.latex() == r"\mathbf{W}(p, t_s)"
+    assert fs.formulas.critical_initial_position_peak_map.latex() == r"x_{0,\mathrm{crit}}(p, \psi)"
+    expanded = fs.formulas.W.latex(expanded=True)
+    assert expanded.startswith(r"\mathbf{W}(p, t_s) = ") and r"\frac{p}{2}" in expanded
     assert fs.formulas.W._repr_latex_().startswith("$")
+
+
+def test_expression_is_rebuilt_from_the_stored_form_equal_to_the_derivation():
+    from fricsym.derive import ch2_piecewise_map, ch5_viscous_friction
+
+    assert fs.formulas.W.expr == ch2_piecewise_map.derive_map()[0]
+    assert fs.formulas.W.expr.shape == (2, 2)
+    # a class outside sympy's top-level namespace (log1p) survives the round trip
+    assert fs.formulas.reversal_fraction_damped.expr.has(ch5_viscous_friction.log1p)
+
+
+def test_formulas_pickle_by_name():
+    assert pickle.loads(pickle.dumps(fs.formulas.W)) is fs.formulas.W
 
 
 def test_every_formula_name_is_listed():
     assert {"W", "w", "proportional_gain_from_kappa", "motor_characteristic_roots"} <= set(fs.formulas.names())
+    public = {name for name, spec in specs().items() if spec.public}
+    assert public <= set(fs.formulas.names())
+    assert all(callable(getattr(fs.formulas, name)) for name in fs.formulas.names())
+
+
+@pytest.mark.parametrize("name", INTERNAL)
+def test_internal_branches_are_not_public(name):
+    assert not specs()[name].public
+    assert not hasattr(fs.formulas, name) and name not in fs.formulas.names()
+    assert fs.formulas.formula(name).name == name  # the composites still reach them
+
+
+def test_jedi_completes_the_formulas():
+    """JupyterLab's completion (jedi, static and on the live object) lists the public names."""
+    jedi = pytest.importorskip("jedi")
+    wanted = {"W", "w", "critical_initial_position", "critical_initial_position_damped", "pd_delayed_gain_limit"}
+    code = "import fricsym as fs\nfs.formulas."
+    script = jedi.Script(code, project=jedi.Project(ROOT, sys_path=[str(ROOT)], smart_sys_path=False))
+    static = {c.name for c in script.complete(2, len("fs.formulas."))}
+    live = {c.name for c in jedi.Interpreter("fs.formulas.", [{"fs": fs}]).complete()}
+    for found in (static, live):
+        assert wanted <= found
+        assert not found & set(INTERNAL)
+
+
+_NO_SYMPY = """
+import sys
+import fricsym as fs
+F = fs.formulas
+calls = [F.W(0.3, 0.01), F.w(1e-3, 0.01), F.dominant_angle(0.3), F.half_cycle_growth(0.3),
+         F.effective_viscous_damping(1e-3, 10.0, 0.5), F.critical_initial_position(0.3, 1e-3),
+         F.critical_initial_position_delayed(0.3, 1e-3), F.critical_initial_position_damped(0.3, 1e-3, 0.05),
+         F.neimark_sacker_gain(0.1), F.pd_delayed_gain_limit(0.1), fs.parameters.disk_model(1e-3),
+         F.special_subset_gain(3), F.W.latex(expanded=True)]
+for name in sorted(F._GENERATED):
+    f = F.formula(name)
+    f(*[0.5 * (f._domains[a][1] + f._domains[a][2]) if f._domains[a][0] == "open" else 0.05 for a in f.args])
+print(" ".join(m for m in sys.modules if m == "sympy" or m.startswith(("sympy.", "fricsym.derive", "mpmath"))))
+"""
+
+
+def test_numeric_use_imports_no_sympy():
+    """The ten formulas of the benchmark, disk_model() and every generated formula, in a fresh process."""
+    done = subprocess.run([sys.executable, "-c", _NO_SYMPY], capture_output=True, text=True, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == []
 
 
 @pytest.mark.parametrize("name, args", [

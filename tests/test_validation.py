@@ -222,7 +222,7 @@ def _generated_formula_entries():
             else:
                 good[arg] = _GOOD_FOR_DOMAIN[domain.kind]
                 kinds[arg] = f"{domain.kind}+array:{domain.kind}"
-        entries.append((f"formulas.{name}", getattr(F, name), good, kinds))
+        entries.append((f"formulas.{name}", F.formula(name), good, kinds))
     return entries
 
 

@@ -34,7 +34,7 @@ __all__ = [
     "derive_samples_per_half_cycle", "derive_half_cycle_growth", "derive_peak_map",
     "derive_peak_sequence", "derive_limit_cycle_in_q", "derive_critical_position", "derive_critical_position_coth",
     "derive_envelope", "derive_envelope_continuous_limit", "derive_half_cycles_to_stop",
-    "derive_special_subset_gain", "derive_sticking_orbit", "FORMULAS",
+    "derive_special_subset_gain", "derive_special_subset_gain_accurate", "derive_sticking_orbit", "FORMULAS",
 ]
 
 m, k_p, k_d, t_s, f_C, p, psi, d, omega, A, phi0 = (
@@ -415,6 +415,21 @@ def derive_special_subset_gain():
     return sp.simplify(chosen[0]).subs(c, sp.cos(sp.pi / N))
 
 
+@lru_cache(maxsize=None)
+def derive_special_subset_gain_accurate():
+    """p_N = 4 sin²(π/N)/(2 − sin²(π/N) + cos(π/N) √(4 − sin²(π/N))), without cancellation.
+
+    (1 + c²) − √(c⁴ + 3c²) cancels as N grows (c → 1); multiplying by its conjugate turns
+    the difference into 1 − c² = sin²(π/N) over a sum of positive terms.
+    """
+    c = sp.Symbol("c", nonnegative=True)
+    gain = derive_special_subset_gain().subs(sp.cos(sp.pi / N), c)
+    radical = sp.Add(*[t for t in sp.Add.make_args(gain) if t.has(sp.sqrt(c**2 + 3))])
+    rest = gain - radical
+    accurate = sp.factor(sp.expand(rest**2 - radical**2)) / (rest - radical)
+    return sp.trigsimp(accurate.subs(c, sp.cos(sp.pi / N)))
+
+
 # --------------------------------------------------------------------------- numeric
 @lru_cache(maxsize=None)
 def derive_sticking_orbit():
@@ -570,6 +585,12 @@ FORMULAS = (
         description="Two-sample sticking orbit f0 p^2/(p^2 - 4p + 8): the critical initial position "
                     "for 4 <= p <= 10 (use critical_initial_position(..., method='sticking_orbit'))",
         domains={"p": Domain("open", 2, 16), "psi": Domain("positive")},
+    ),
+    FormulaSpec(
+        name="special_subset_gain_accurate", public=False, build=derive_special_subset_gain_accurate, args=("N",),
+        equation="derived here for §3.3.2", result="p_N [1]", latex_name="p_N",
+        description="Gain p_N with theta = pi/N, in a form without cancellation (meaningful for N >= 2; "
+                    "use special_subset_gain)",
     ),
     FormulaSpec(
         name="critical_initial_position_peak_map", build=derive_critical_position, args=("p", "psi"),

@@ -556,50 +556,50 @@ _FRICTION = {"psi": Domain("nonnegative")}
 
 FORMULAS = (
     FormulaSpec(
-        name="W_damped_closed_form", build=_W_closed, args=("p", "delta", "t_s"),
+        name="W_damped_closed_form", public=False, build=_W_closed, args=("p", "delta", "t_s"),
         equation="derived here for §5.1",
         description="Matrix W_b of the damped sampled map z_{j+1} = W_b z_j − w_b sgn(ẋ) (closed form; "
                     "use W_damped, which is accurate also for small delta)",
         result="W_b [[1, s], [1/s, 1]]", latex_name=r"\mathbf{W}_b",
     ),
     FormulaSpec(
-        name="W_damped_series", build=_W_series, args=("p", "delta", "t_s"),
+        name="W_damped_series", public=False, build=_W_series, args=("p", "delta", "t_s"),
         equation="derived here for §5.1",
         description=f"Taylor polynomial of W_b in delta to order {SERIES_ORDER - 1} (accurate for delta < 0.1)",
         result="W_b [[1, s], [1/s, 1]]", latex_name=r"\mathbf{W}_b", domains=_SMALL,
     ),
     FormulaSpec(
-        name="w_damped_closed_form", build=_w_closed, args=("psi", "delta", "t_s"),
+        name="w_damped_closed_form", public=False, build=_w_closed, args=("psi", "delta", "t_s"),
         equation="derived here for §5.1",
         description="Friction vector w_b of the damped sampled map (closed form; use w_damped)",
         result="w_b [m (rad), m/s (rad/s)]", latex_name=r"\mathbf{w}_b", domains=_FRICTION,
     ),
     FormulaSpec(
-        name="w_damped_series", build=_w_series, args=("psi", "delta", "t_s"),
+        name="w_damped_series", public=False, build=_w_series, args=("psi", "delta", "t_s"),
         equation="derived here for §5.1",
         description=f"Taylor polynomial of w_b in delta to order {SERIES_ORDER - 1} (accurate for delta < 0.1)",
         result="w_b [m (rad), m/s (rad/s)]", latex_name=r"\mathbf{w}_b", domains={**_SMALL, **_FRICTION},
     ),
     FormulaSpec(
-        name="neimark_sacker_gain_closed_form", build=_ns_closed, args=("delta",),
+        name="neimark_sacker_gain_closed_form", public=False, build=_ns_closed, args=("delta",),
         equation="derived here for §5.1",
         description="p_NS(delta): det W_b = 1 (closed form; use neimark_sacker_gain)",
         result="p_NS [1]", latex_name=r"p_{\mathrm{NS}}",
     ),
     FormulaSpec(
-        name="neimark_sacker_gain_series", build=derive_neimark_sacker_series, args=("delta",),
+        name="neimark_sacker_gain_series", public=False, build=derive_neimark_sacker_series, args=("delta",),
         equation="derived here for §5.1",
         description="Taylor polynomial of p_NS(delta) (accurate for delta < 0.1)",
         result="p_NS [1]", latex_name=r"p_{\mathrm{NS}}", domains=_SMALL,
     ),
     FormulaSpec(
-        name="flip_gain_closed_form", build=derive_flip_gain, args=("delta",),
+        name="flip_gain_closed_form", public=False, build=derive_flip_gain, args=("delta",),
         equation="derived here for §5.1",
         description="p_flip(delta): an eigenvalue of W_b at -1 (closed form; use flip_gain)",
         result="p_flip [1]", latex_name=r"p_{\mathrm{flip}}",
     ),
     FormulaSpec(
-        name="flip_gain_series", build=derive_flip_gain_series, args=("delta",),
+        name="flip_gain_series", public=False, build=derive_flip_gain_series, args=("delta",),
         equation="derived here for §5.1",
         description="Laurent polynomial of p_flip(delta) (accurate for delta < 0.1)",
         result="p_flip [1]", latex_name=r"p_{\mathrm{flip}}",
@@ -613,14 +613,14 @@ FORMULAS = (
         domains={**_FRICTION, "delta": Domain("nonnegative")},
     ),
     FormulaSpec(
-        name="partial_period_response_closed_form", build=_g_closed, args=("sigma", "delta"),
+        name="partial_period_response_closed_form", public=False, build=_g_closed, args=("sigma", "delta"),
         equation="derived here for §5.2",
         description="g(sigma): state after sigma t_s of a unit force per mass from rest, in (t_s^2, t_s) "
                     "(closed form; use partial_period_response)",
         result="g [1]", latex_name=r"\mathbf{g}", domains={"sigma": Domain("nonnegative")},
     ),
     FormulaSpec(
-        name="partial_period_response_series", build=_g_series, args=("sigma", "delta"),
+        name="partial_period_response_series", public=False, build=_g_series, args=("sigma", "delta"),
         equation="derived here for §5.2",
         description=f"Taylor polynomial of g(sigma) in delta to order {SERIES_ORDER - 1} (accurate for delta < 0.1)",
         result="g [1]", latex_name=r"\mathbf{g}", domains={"sigma": Domain("nonnegative"), **_SMALL},
@@ -639,14 +639,14 @@ FORMULAS = (
         result="tau*/t_s [1]", latex_name=r"\tau^*/t_s", domains={"eta": Domain("finite")},
     ),
     FormulaSpec(
-        name="pd_delayed_gain_limit_closed_form", build=_pd_gain_limit_closed, args=("delta",),
+        name="pd_delayed_gain_limit_closed_form", public=False, build=_pd_gain_limit_closed, args=("delta",),
         equation="derived here for §5.3",
         description="(p_max, d*): largest gain that PD control with the unit delay stabilises, and the "
                     "derivative gain there (closed form; use pd_delayed_gain_limit)",
         result="(p_max, d*) [1]", latex_name=r"(p_{\max}, d^*)",
     ),
     FormulaSpec(
-        name="pd_delayed_gain_limit_series", build=_pd_gain_limit_series, args=("delta",),
+        name="pd_delayed_gain_limit_series", public=False, build=_pd_gain_limit_series, args=("delta",),
         equation="derived here for §5.3",
         description=f"Taylor polynomials of (p_max, d*) in delta to order {SERIES_ORDER - 1} (accurate for delta < 0.1)",
         result="(p_max, d*) [1]", latex_name=r"(p_{\max}, d^*)", domains=_SMALL,

@@ -48,6 +48,7 @@ _TABLE = {
     "t": ("time", "s", "t"),
     "sigma": ("fraction of a sampling period (0 <= sigma <= 1)", "1", r"\sigma"),
     "n": ("number of half cycles since the start (continuous along an envelope)", "1", "n"),
+    "N": ("samples per half cycle (an integer N >= 2 on the special subset)", "1", "N"),
     "x": ("position at a sampling instant", "m (rad)", "x"),
     "v": ("velocity at a sampling instant", "m/s (rad/s)", "v"),
     "q": ("growth of the distance to the shifted centre per half cycle", "1", "q"),
@@ -140,6 +141,10 @@ class FormulaSpec:
         Short LaTeX for the left-hand side, e.g. ``r"x_{0,\\mathrm{crit}}"``.
     complex_valued : bool
         Evaluate in complex arithmetic and return complex values (e.g. eigenvalues).
+    public : bool
+        ``False`` for a branch that a composite of ``fricsym.formulas`` combines (a closed
+        form and its series): kept out of the ``fricsym.formulas`` namespace, reachable as
+        ``fricsym.formulas.formula(name)``.
     """
 
     name: str
@@ -151,6 +156,7 @@ class FormulaSpec:
     domains: dict[str, Domain] = field(default_factory=dict)
     latex_name: str = ""
     complex_valued: bool = False
+    public: bool = True
 
     def domain(self, arg: str) -> Domain:
         return self.domains.get(arg, Domain("positive"))

@@ -1,94 +1,80 @@
 """Vectorised numeric functions generated from the sympy derivations.
 
-Every name here is a :class:`~fricsym._lambdify.NumericFormula` built from a
-:class:`~fricsym.derive.spec.FormulaSpec` published by a module of ``fricsym.derive``
-(``FORMULAS``), or a small function of this package's chapter modules
-(``fricsym.formulas.chN``) that combines them (e.g. a ``method=`` dispatcher).
+Two kinds of names, both plain module attributes (tab completion sees them):
+
+* the generated formulas, one per :class:`~fricsym.derive.spec.FormulaSpec` published by a
+  module of ``fricsym.derive``: :class:`~fricsym._numeric.NumericFormula` objects whose code
+  sympy's ``lambdify`` wrote into the committed module ``fricsym.formulas._generated``
+  (``python -m fricsym generate`` rewrites it);
+* functions of the chapter modules ``fricsym.formulas.ch3``, ``ch4``, ``ch5`` that combine
+  generated formulas (a ``method=`` dispatcher, a closed form with its series for small δ).
 
 >>> import fricsym as fs
 >>> fs.formulas.W(p=0.3, t_s=0.01)          # Thesis Eq. (2.35)
 array([[  0.85,   0.01],
        [-30.  ,   1.  ]])
->>> fs.formulas.W.expr                       # the sympy matrix it comes from  # doctest: +SKIP
+>>> fs.formulas.W.latex()
+'\\\\mathbf{W}(p, t_s)'
 
-Nothing is derived until a formula is first called (or its ``.expr`` is asked for).
+Numeric use imports no sympy; ``.expr`` and ``.latex(expanded=True)`` show the derived
+result. Optional arguments are keyword-only. Argument order: the state or amplitude first
+(``A``, ``phi0``, ``x``, ``v``), then the dimensionless groups in the order p, psi, d, delta
+(δ follows the other groups), then ``t_s``; a variable inside one sampling period
+(``eta``, ``phase``) comes last — except ``partial_period_response(sigma, delta)``, kept
+as the notebooks call it.
 """
 from __future__ import annotations
 
-import importlib
-import pkgutil
+from .._numeric import NumericFormula
+from . import ch3, ch4, ch5
+from ._generated import *  # noqa: F403 - the generated module's __all__: every public formula
+from ._generated import FORMULAS as _GENERATED
+from .ch3 import (
+    critical_initial_position,
+    critical_initial_position_delayed,
+    delayed_dominant_root,
+    number_of_half_cycles_to_stop,
+    special_subset_gain,
+)
+from .ch4 import (
+    continuous_equivalent_peak,
+    continuous_half_cycles_to_stop,
+    continuous_peak_map,
+    critical_initial_position_equivalent,
+)
+from .ch5 import (
+    W_damped,
+    critical_initial_position_damped,
+    flip_gain,
+    neimark_sacker_gain,
+    partial_period_response,
+    pd_delayed_gain_limit,
+    pd_stable,
+    reversal_fraction,
+    reversal_jump_factor,
+    stability_limit_gain,
+    w_damped,
+)
 
-from .._lambdify import NumericFormula
-
-_FORMULAS: dict[str, NumericFormula] | None = None
-_EXTRAS: dict[str, object] | None = None
-
-
-def specs():
-    """All published FormulaSpec objects, keyed by public name (imports, never derives)."""
-    import fricsym.derive as derive
-
-    found = {}
-    for info in sorted(pkgutil.iter_modules(derive.__path__), key=lambda m: m.name):
-        if not info.name.startswith("ch"):
-            continue
-        module = importlib.import_module(f"fricsym.derive.{info.name}")
-        for spec in getattr(module, "FORMULAS", ()):
-            if spec.name in found:
-                raise RuntimeError(f"formula name {spec.name!r} published twice")
-            found[spec.name] = spec
-    return found
-
-
-def _formulas() -> dict[str, NumericFormula]:
-    global _FORMULAS
-    if _FORMULAS is None:
-        _FORMULAS = {name: NumericFormula(spec) for name, spec in specs().items()}
-    return _FORMULAS
-
-
-def _extras() -> dict[str, object]:
-    global _EXTRAS
-    if _EXTRAS is None:
-        _EXTRAS = {}
-        for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
-            if info.name.startswith("ch"):
-                module = importlib.import_module(f"{__name__}.{info.name}")
-                for name in getattr(module, "__all__", ()):
-                    value = getattr(module, name)
-                    if callable(value):  # constants stay in their chapter module
-                        _EXTRAS[name] = value
-    return _EXTRAS
+_COMPOSITES = tuple(name for module in (ch3, ch4, ch5) for name in module.__all__
+                    if callable(getattr(module, name)))
 
 
 def formula(name: str) -> NumericFormula:
-    """The generated formula ``name`` (for chapter modules combining formulas at call time)."""
+    """The generated formula ``name``, public or internal (e.g. ``"W_damped_series"``)."""
     try:
-        return _formulas()[name]
+        return _GENERATED[name]
     except KeyError:
         raise AttributeError(f"fricsym.formulas has no generated formula {name!r}") from None
 
 
 def names() -> list[str]:
-    """Every public formula name."""
-    return sorted(set(_formulas()) | set(_extras()))
+    """Every public name: the public generated formulas and the chapter modules' functions."""
+    return sorted({n for n, f in _GENERATED.items() if f.public} | set(_COMPOSITES))
 
 
-def __getattr__(name: str):
-    if name.startswith("__"):
-        raise AttributeError(name)
-    extras = _extras()
-    if name in extras:
-        value = extras[name]
-    elif name in _formulas():
-        value = _formulas()[name]
-    elif name in {m.name for m in pkgutil.iter_modules(__path__)}:
-        value = importlib.import_module(f"{__name__}.{name}")  # the chapter modules themselves
-    else:
-        raise AttributeError(f"fricsym.formulas has no formula {name!r}")
-    globals()[name] = value
-    return value
+def specs():
+    """All published FormulaSpec objects, keyed by name (imports sympy and the derive layer)."""
+    from .._lambdify import specs as _specs
 
-
-def __dir__():
-    return names() + ["formula", "names", "specs"]
+    return _specs()

@@ -32,7 +32,7 @@ def _formula(name):
     return formula(name)
 
 
-def critical_initial_position(p, psi, method="peak_map"):
+def critical_initial_position(p, psi, *, method="peak_map"):
     """Critical initial position x0_crit of the sampled sliding oscillator (v0 = 0, no delay).
 
     Below x0_crit the motion stops in finite time, above it grows without bound.
@@ -210,7 +210,9 @@ def special_subset_gain(N):
     """Gain p_N for which θ = π/N: N samples per half cycle, reversals on sampling instants.
 
     p_N = 4[(1 + c²) − √(c⁴ + 3c²)], c = cos(π/N) (derived here for §3.3.2); N = 2 → 4,
-    N = 3 → 5 − √13, N = 4 → 6 − 2√7. Evaluated exactly from the sympy result.
+    N = 3 → 5 − √13, N = 4 → 6 − 2√7. Evaluated in the derived form without cancellation,
+    4 sin²(π/N)/(2 − sin²(π/N) + cos(π/N) √(4 − sin²(π/N))), within 2 ulp of the exact value
+    for 2 <= N <= 10⁶ (``tests/test_ch3_formulas.py``).
 
     Parameters
     ----------
@@ -221,12 +223,7 @@ def special_subset_gain(N):
     -------
     p_N : float or ndarray
     """
-    import sympy as sp
-
-    from ..derive.ch3_sampled_oscillator import N as samples, derive_special_subset_gain
-
     values = np.asarray(N)
     flat = [V.check_int("N", item, low=2) for item in values.reshape(-1).tolist()]
-    expr = derive_special_subset_gain()
-    out = np.array([float(sp.N(expr.subs(samples, item), 17)) for item in flat]).reshape(values.shape)
+    out = _formula("special_subset_gain_accurate")(np.array(flat, dtype=float)).reshape(values.shape)
     return float(out) if out.ndim == 0 else out

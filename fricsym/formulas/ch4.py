@@ -47,7 +47,7 @@ def _out(a):
     return float(a) if a.ndim == 0 else a
 
 
-def continuous_peak_map(A, f0, zeta, damping="negative"):
+def continuous_peak_map(A, f0, zeta, *, damping="negative"):
     """Next peak amplitude A_{n+1} = q (A_n − f0) − f0, q = exp(±πζ/√(1 − ζ²)) (derived here for §4.2).
 
     Peaks alternate sides; a result <= f0 (in absolute value) means the body stops there.
@@ -75,7 +75,7 @@ def continuous_peak_map(A, f0, zeta, damping="negative"):
     return _out(_growth(zeta, damping) * (np.asarray(A) - f0) - f0)
 
 
-def continuous_half_cycles_to_stop(A0, f0, zeta, damping="negative"):
+def continuous_half_cycles_to_stop(A0, f0, zeta, *, damping="negative"):
     """Number of half cycles from the peak A0 to the stop (derived here for §4.2).
 
     n_s = ⌈ln((A* − f0)/(A* − A0))/ln q⌉ with A* = f0 (q + 1)/(q − 1), for both signs of the
@@ -121,7 +121,7 @@ def continuous_half_cycles_to_stop(A0, f0, zeta, damping="negative"):
     return _out(n.reshape(shape))
 
 
-def continuous_equivalent_peak(x0, v0, f0, omega_n, zeta, damping="negative"):
+def continuous_equivalent_peak(x0, v0, f0, omega_n, zeta, *, damping="negative"):
     """Equivalent peak amplitude of an arbitrary state (x0, v0) (derived here for §4.2).
 
     The arc through (x0, v0) (direction s = sgn v0, centre −s f0) left its previous —
@@ -168,7 +168,7 @@ def continuous_equivalent_peak(x0, v0, f0, omega_n, zeta, damping="negative"):
     return _out(np.where(v0 == 0, np.abs(x0), A_eq))
 
 
-def critical_initial_position_equivalent(p, psi, model="eigenvalue"):
+def critical_initial_position_equivalent(p, psi, *, model="eigenvalue"):
     """x0_crit of the sampled system predicted by an equivalent continuous model (derived here for §4.3).
 
     ``model="eigenvalue"``: σ = ln(1 + p/2)/(2 t_s), ω_d = θ/t_s matched to the eigenvalues of

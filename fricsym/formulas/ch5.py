@@ -407,7 +407,7 @@ def _damped_peak_map(p, psi, delta):
     return out
 
 
-def critical_initial_position_damped(p, psi, delta, method="phase_resolved"):
+def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
     """Critical initial position x0_crit (v0 = 0) of sampled P control with viscous damping.
 
     Derived here for §5.2. Below x0_crit the motion stops in finite time, above it grows
@@ -506,7 +506,7 @@ def _pd_matrix(p, d, delta, delay):
     return M
 
 
-def pd_stable(p, d, delay=0, delta=0.0):
+def pd_stable(p, d, *, delay=0, delta=0.0):
     """Whether frictionless sampled PD control f_u = −k_p x_{j−delay} − k_d v_{j−delay} is stable.
 
     Derived here for §5.3: the closed-loop map (with viscous damping δ) is Schur stable. The
