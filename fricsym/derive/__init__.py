@@ -3,8 +3,9 @@
 Every module here derives its results from the equations of motion (``dsolve``,
 ``integrate``, ``solve``, limits) instead of typing the final expressions in, and
 publishes the results that become numeric functions as :class:`FormulaSpec` objects in
-a module-level tuple ``FORMULAS``. ``fricsym.formulas`` turns each of them into a
-vectorised function through the one lambdify wrapper (``fricsym._lambdify``).
+a module-level tuple ``FORMULAS``. ``python -m fricsym generate`` turns each of them into a
+vectorised function through the one lambdify layer (``fricsym._lambdify``) and commits the
+code to ``fricsym.formulas._generated``; numeric use never imports this package.
 
 Nothing is derived at import: each ``derive_*``/``build`` function is cached on first use.
 

@@ -8,7 +8,7 @@ derived expression whose ``srepr`` follows it; ``fricsym/_lambdify.py`` is the g
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '0ce5fb42452775b7b5b6295ed3c0c0fef030af161298b84ec053c4e3e85c99c7'
+SOURCE_HASH = '431da9c7873d5f815102d902b829009fe63990f9c223628a1ab4b290160a72ee'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arccos, ceil, cos, exp, expm1, floor, log, log1p, pi, sin, sqrt, tanh

@@ -1,0 +1,241 @@
+"""Cost of the derived formulas in a fresh process: import, first call, ``.expr``.
+
+Every number is measured inside a new Python process (``time.perf_counter`` around the
+statement), so nothing is cached in memory. Scenarios:
+
+* ``import fricsym``, then ``fricsym.formulas`` (numpy, the generated module, the chapter
+  modules);
+* the first call of each formula alone, in its own process, after ``import fricsym.formulas``
+  (goal: <= 50 ms each);
+* the ten formulas of issue 13 plus ``parameters.disk_model()`` together, timed from just after
+  ``import fricsym`` (so the lazy import of ``fricsym.formulas`` is included; goal: < 0.5 s);
+* every public formula once, the same way (goal: < 2 s);
+* ``.latex()``, ``.latex(expanded=True)`` and ``.expr`` of ``W`` (the last imports sympy);
+* whether sympy was imported by the numeric calls.
+
+Each scenario runs on two trees: this one and a baseline (the commit given by ``--baseline``,
+default the last commit before the generated module, exported with ``git archive``), which
+derives every formula with sympy at its first call. A "fresh install" variant runs from a
+copy without ``__pycache__`` and with bytecode writing off, so every module is compiled from
+source as in the first process after ``pip install -e .``.
+
+Run:  python benchmarks/bench_formulas.py [--output benchmarks/RESULTS_formulas.md] [--baseline REV]
+Not part of the test suite.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: the ten formulas of issue 13 with the arguments used there, then disk_model()
+TEN = [
+    ("W", (0.3, 0.01)), ("w", (1e-3, 0.01)), ("dominant_angle", (0.3,)), ("half_cycle_growth", (0.3,)),
+    ("effective_viscous_damping", (1e-3, 10.0, 0.5)), ("critical_initial_position", (0.3, 1e-3)),
+    ("critical_initial_position_delayed", (0.3, 1e-3)), ("critical_initial_position_damped", (0.3, 1e-3, 0.05)),
+    ("neimark_sacker_gain", (0.1,)), ("pd_delayed_gain_limit", (0.1,)),
+]
+
+#: valid arguments of the composites (the generated formulas take theirs from their domains)
+COMPOSITE_ARGS = {
+    "critical_initial_position": (0.3, 1e-3), "critical_initial_position_delayed": (0.3, 1e-3),
+    "delayed_dominant_root": (0.3,), "number_of_half_cycles_to_stop": (0.005, 0.3, 1e-3),
+    "special_subset_gain": (3,), "continuous_equivalent_peak": (1.0, 0.5, 0.05, 6.0, 0.1),
+    "continuous_half_cycles_to_stop": (1.0, 0.05, 0.1), "continuous_peak_map": (1.0, 0.05, 0.1),
+    "critical_initial_position_equivalent": (0.3, 1e-3), "W_damped": (0.3, 0.05, 0.01),
+    "w_damped": (1e-3, 0.05, 0.01), "critical_initial_position_damped": (0.3, 1e-3, 0.05),
+    "flip_gain": (0.5,), "neimark_sacker_gain": (0.1,), "stability_limit_gain": (0.5,),
+    "partial_period_response": (0.5, 0.2), "pd_delayed_gain_limit": (0.1,), "pd_stable": (0.5, 1.0),
+    "reversal_fraction": (0.2, -0.5), "reversal_jump_factor": (2.0, 0.2, 0.3),
+}
+
+CHILD = r"""
+import json, sys, time
+job = json.loads(sys.argv[1])
+t0 = time.perf_counter()
+import fricsym as fs
+t1 = time.perf_counter()
+out = {"import_fricsym": t1 - t0}
+if job["kind"] == "import":
+    F = fs.formulas
+    out["import_formulas"] = time.perf_counter() - t1
+elif job["kind"] == "first_call":
+    F = fs.formulas
+    t2 = time.perf_counter()
+    out["import_formulas"] = t2 - t1
+    getattr(F, job["name"])(*job["args"])
+    out["call"] = time.perf_counter() - t2
+elif job["kind"] == "batch":
+    F = fs.formulas
+    for name, args in job["calls"]:
+        getattr(F, name)(*args)
+    if job["disk_model"]:
+        fs.parameters.disk_model(1e-3)
+    out["total"] = time.perf_counter() - t1
+elif job["kind"] == "symbolic":
+    F = fs.formulas
+    t2 = time.perf_counter()
+    short = F.W.latex()
+    t3 = time.perf_counter()
+    full = F.W.latex(expanded=True) if job["expanded_option"] else F.W.latex()
+    t4 = time.perf_counter()
+    F.W.expr
+    t5 = time.perf_counter()
+    F.critical_initial_position_peak_map.expr
+    t6 = time.perf_counter()
+    out.update(latex=t3 - t2, latex_expanded=t4 - t3, expr_first=t5 - t4, expr_second=t6 - t5)
+out["sympy_loaded"] = "sympy" in sys.modules
+print(json.dumps(out))
+"""
+
+
+def run(tree: Path, job: dict, fresh_install: bool) -> dict:
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONDONTWRITEBYTECODE")}
+    env["PYTHONPATH"] = str(tree)
+    if fresh_install:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"
+    done = subprocess.run([sys.executable, "-c", CHILD, json.dumps(job)], env=env, cwd=tree,
+                          capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise RuntimeError(f"child failed for {job}:\n{done.stderr}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def best(tree, job, fresh_install, repeats):
+    """Best of ``repeats`` fresh processes (the machine is shared; the minimum is the cost)."""
+    results = [run(tree, job, fresh_install) for _ in range(repeats)]
+    return {key: min(r[key] for r in results) if isinstance(results[0][key], float) else results[0][key]
+            for key in results[0]}
+
+
+def prepare_trees(baseline: str, folder: Path) -> dict[str, Path]:
+    """This tree (without __pycache__, so 'fresh install' compiles from source) and the baseline."""
+    trees = {}
+    for name in ("current", "current_fresh"):  # current_fresh never gets bytecode
+        shutil.copytree(ROOT / "fricsym", folder / name / "fricsym", ignore=shutil.ignore_patterns("__pycache__"))
+        trees[name] = folder / name
+    base = folder / "baseline"
+    base.mkdir()
+    archive = folder / "baseline.tar"
+    subprocess.run(["git", "archive", "--format=tar", "-o", str(archive), baseline, "fricsym"], cwd=ROOT, check=True)
+    with tarfile.open(archive) as tar:
+        tar.extractall(base, filter="data")
+    trees["baseline"] = base
+    return trees
+
+
+def public_calls(tree: Path) -> list:
+    """(name, args) of every public formula of this tree's fricsym.formulas, valid arguments."""
+    code = r"""
+import json, fricsym.formulas as F
+rows = []
+for name in F.names():
+    f = getattr(F, name)
+    if hasattr(f, "_domains"):
+        rows.append([name, [0.5 * (d[1] + d[2]) if d[0] == "open" else 0.05 for d in (f._domains[a] for a in f.args)]])
+    else:
+        rows.append([name, None])
+print(json.dumps(rows))
+"""
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    rows = json.loads(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                     check=True).stdout)
+    return [(name, args if args is not None else list(COMPOSITE_ARGS[name])) for name, args in rows]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--output", type=Path, default=None, help="write the Markdown report here")
+    parser.add_argument("--baseline", default="321664e", help="git revision that derives at first call")
+    parser.add_argument("--repeats", type=int, default=3, help="fresh processes per measurement (best of)")
+    args = parser.parse_args(argv)
+    lines = []
+
+    def emit(text=""):
+        print(text, flush=True)
+        lines.append(text)
+
+    import numpy
+    import sympy
+
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    emit("# Formula start-up benchmarks")
+    emit()
+    emit(f"{platform.processor() or platform.machine()}; {os.cpu_count()} cores; load average {load:.1f} at start. "
+         f"Python {platform.python_version()}, numpy {numpy.__version__}, sympy {sympy.__version__}.")
+    emit()
+    emit(f"Command: `python benchmarks/bench_formulas.py`. Every time is measured inside a fresh process, "
+         f"best of {args.repeats}; *baseline* is revision `{args.baseline}` (derives with sympy at the first call), "
+         "*current* this tree (the committed generated module). *Fresh install*: compiled from source, "
+         "no `__pycache__` (the first process after `pip install -e .`); *warm*: bytecode cached.")
+    emit()
+    with tempfile.TemporaryDirectory() as folder:
+        trees = prepare_trees(args.baseline, Path(folder))
+        calls = public_calls(trees["current"])
+        # the warm runs need bytecode: one import of everything in each tree writes it
+        for name in ("current", "baseline"):
+            run(trees[name], {"kind": "batch", "calls": calls, "disk_model": True}, fresh_install=False)
+        variants = [("current, fresh install", "current_fresh", True), ("current, warm", "current", False),
+                    ("baseline, warm", "baseline", False)]
+
+        emit("## Import, the ten formulas + disk_model(), every public formula")
+        emit()
+        emit("| tree | `import fricsym` [ms] | then `fricsym.formulas` [ms] | ten formulas + disk_model() [s] "
+             f"| all {len(calls)} public formulas [s] | sympy imported |")
+        emit("|---|---:|---:|---:|---:|---|")
+        totals = {}
+        for label, tree, fresh in variants:
+            imp = best(trees[tree], {"kind": "import"}, fresh, args.repeats)
+            ten = best(trees[tree], {"kind": "batch", "calls": TEN, "disk_model": True}, fresh, args.repeats)
+            every = best(trees[tree], {"kind": "batch", "calls": calls, "disk_model": False}, fresh, args.repeats)
+            totals[label] = (ten["total"], every["total"])
+            emit(f"| {label} | {imp['import_fricsym'] * 1e3:.1f} | {imp['import_formulas'] * 1e3:.1f} | "
+                 f"{ten['total']:.3f} | {every['total']:.3f} | {ten['sympy_loaded'] or every['sympy_loaded']} |")
+        emit()
+        for label in ("current, fresh install", "current, warm"):
+            emit(f"Baseline / {label}: ten + disk_model() {totals['baseline, warm'][0] / totals[label][0]:.0f}x, "
+                 f"all formulas {totals['baseline, warm'][1] / totals[label][1]:.0f}x faster.")
+        emit()
+
+        emit("## First call of each formula alone, after `import fricsym.formulas`")
+        emit()
+        emit("One fresh process per formula; the cost of the call itself (goal: <= 50 ms).")
+        emit()
+        emit("| tree | formulas | median [ms] | max [ms] | slowest |")
+        emit("|---|---:|---:|---:|---|")
+        for label, tree, fresh in variants[:2] + [("baseline, warm (the ten only)", "baseline", False)]:
+            chosen = TEN if tree == "baseline" else calls
+            costs = {name: best(trees[tree], {"kind": "first_call", "name": name, "args": list(a)}, fresh,
+                                1 if tree == "baseline" else args.repeats)["call"] for name, a in chosen}
+            slowest = max(costs, key=costs.get)
+            emit(f"| {label} | {len(costs)} | {statistics.median(costs.values()) * 1e3:.2f} | "
+                 f"{costs[slowest] * 1e3:.2f} | `{slowest}` |")
+        emit()
+
+        emit("## Symbolic side of `W` (current tree, warm)")
+        emit()
+        sym = best(trees["current"], {"kind": "symbolic", "expanded_option": True}, False, args.repeats)
+        emit("| `.latex()` [ms] | `.latex(expanded=True)` [ms] | first `.expr` (imports sympy) [ms] "
+             "| `.expr` of a second formula [ms] |")
+        emit("|---:|---:|---:|---:|")
+        emit(f"| {sym['latex'] * 1e3:.3f} | {sym['latex_expanded'] * 1e3:.3f} | {sym['expr_first'] * 1e3:.0f} "
+             f"| {sym['expr_second'] * 1e3:.1f} |")
+        emit()
+        emit("`.latex()` needs no sympy (sympy wrote both strings at generation time); `.expr` imports sympy "
+             "and rebuilds the expression from its stored `srepr`, without deriving.")
+    if args.output is not None:
+        args.output.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()
