@@ -67,14 +67,19 @@ import fricsym as fs
 t1 = time.perf_counter()
 out = {"import_fricsym": t1 - t0}
 if job["kind"] == "import":
+    import numpy
+    t2 = time.perf_counter()
     F = fs.formulas
-    out["import_formulas"] = time.perf_counter() - t1
+    out["import_numpy"] = t2 - t1
+    out["import_formulas"] = time.perf_counter() - t2
 elif job["kind"] == "first_call":
     F = fs.formulas
     t2 = time.perf_counter()
     out["import_formulas"] = t2 - t1
     getattr(F, job["name"])(*job["args"])
-    out["call"] = time.perf_counter() - t2
+    t3 = time.perf_counter()
+    getattr(F, job["name"])(*job["args"])
+    out["call"], out["second_call"] = t3 - t2, time.perf_counter() - t3
 elif job["kind"] == "batch":
     F = fs.formulas
     for name, args in job["calls"]:
@@ -190,16 +195,20 @@ def main(argv=None):
 
         emit("## Import, the ten formulas + disk_model(), every public formula")
         emit()
-        emit("| tree | `import fricsym` [ms] | then `fricsym.formulas` [ms] | ten formulas + disk_model() [s] "
-             f"| all {len(calls)} public formulas [s] | sympy imported |")
-        emit("|---|---:|---:|---:|---:|---|")
+        emit("Ten formulas and all formulas: timed from just after `import fricsym`, so the import of "
+             "`fricsym.formulas` (and of numpy) is included.")
+        emit()
+        emit("| tree | `import fricsym` [ms] | then `import numpy` [ms] | then `fricsym.formulas` [ms] "
+             f"| ten formulas + disk_model() [s] | all {len(calls)} public formulas [s] | sympy imported |")
+        emit("|---|---:|---:|---:|---:|---:|---|")
         totals = {}
         for label, tree, fresh in variants:
             imp = best(trees[tree], {"kind": "import"}, fresh, args.repeats)
             ten = best(trees[tree], {"kind": "batch", "calls": TEN, "disk_model": True}, fresh, args.repeats)
             every = best(trees[tree], {"kind": "batch", "calls": calls, "disk_model": False}, fresh, args.repeats)
             totals[label] = (ten["total"], every["total"])
-            emit(f"| {label} | {imp['import_fricsym'] * 1e3:.1f} | {imp['import_formulas'] * 1e3:.1f} | "
+            emit(f"| {label} | {imp['import_fricsym'] * 1e3:.1f} | {imp['import_numpy'] * 1e3:.1f} "
+                 f"| {imp['import_formulas'] * 1e3:.1f} | "
                  f"{ten['total']:.3f} | {every['total']:.3f} | {ten['sympy_loaded'] or every['sympy_loaded']} |")
         emit()
         for label in ("current, fresh install", "current, warm"):
@@ -209,17 +218,19 @@ def main(argv=None):
 
         emit("## First call of each formula alone, after `import fricsym.formulas`")
         emit()
-        emit("One fresh process per formula; the cost of the call itself (goal: <= 50 ms).")
+        emit("One fresh process per formula; the cost of the first call itself (goal: <= 50 ms), and of "
+             "a second call of the slowest one (what the computation costs once everything is loaded).")
         emit()
-        emit("| tree | formulas | median [ms] | max [ms] | slowest |")
-        emit("|---|---:|---:|---:|---|")
+        emit("| tree | formulas | median [ms] | max [ms] | slowest | its second call [ms] |")
+        emit("|---|---:|---:|---:|---|---:|")
         for label, tree, fresh in variants[:2] + [("baseline, warm (the ten only)", "baseline", False)]:
             chosen = TEN if tree == "baseline" else calls
-            costs = {name: best(trees[tree], {"kind": "first_call", "name": name, "args": list(a)}, fresh,
-                                1 if tree == "baseline" else args.repeats)["call"] for name, a in chosen}
+            timings = {name: best(trees[tree], {"kind": "first_call", "name": name, "args": list(a)}, fresh,
+                                  1 if tree == "baseline" else args.repeats) for name, a in chosen}
+            costs = {name: t["call"] for name, t in timings.items()}
             slowest = max(costs, key=costs.get)
             emit(f"| {label} | {len(costs)} | {statistics.median(costs.values()) * 1e3:.2f} | "
-                 f"{costs[slowest] * 1e3:.2f} | `{slowest}` |")
+                 f"{costs[slowest] * 1e3:.2f} | `{slowest}` | {timings[slowest]['second_call'] * 1e3:.2f} |")
         emit()
 
         emit("## Symbolic side of `W` (current tree, warm)")

@@ -94,12 +94,11 @@ def _numpy_names(function) -> list[str]:
         codes += [c for c in code.co_consts if inspect.iscode(c)]
     used = []
     for name in sorted(names):
-        value = function.__globals__.get(name, None)
-        if name in function.__globals__ and getattr(np, name, None) is value:
+        if name in function.__globals__ and getattr(np, name, None) is function.__globals__[name]:
             used.append(name)
         elif name not in function.__globals__ and hasattr(builtins, name):
             continue
-        else:
+        else:  # e.g. lambdify's I = 1j: extend the generated module's imports before allowing it
             raise RuntimeError(f"lambdified code uses {name!r}, which is neither numpy's nor a builtin")
     return used
 

@@ -17,11 +17,11 @@ array([[  0.85,   0.01],
 '\\\\mathbf{W}(p, t_s)'
 
 Numeric use imports no sympy; ``.expr`` and ``.latex(expanded=True)`` show the derived
-result. Optional arguments are keyword-only. Argument order: the state or amplitude first
-(``A``, ``phi0``, ``x``, ``v``), then the dimensionless groups in the order p, psi, d, delta
-(δ follows the other groups), then ``t_s``; a variable inside one sampling period
-(``eta``, ``phase``) comes last — except ``partial_period_response(sigma, delta)``, kept
-as the notebooks call it.
+result. Optional arguments are keyword-only. δ (``delta``) comes after the system's other
+dimensionless groups (p, psi, d) and before ``t_s`` and before a variable inside one sampling
+period (``eta``, ``phase``): ``W_damped(p, delta, t_s)``, ``reversal_fraction(delta, eta)``,
+``reversal_jump_factor(p, delta, phase)``. The exception is ``partial_period_response(sigma,
+delta)``, kept in the order in which existing code calls it positionally.
 """
 from __future__ import annotations
 

@@ -8,7 +8,7 @@ derived expression whose ``srepr`` follows it; ``fricsym/_lambdify.py`` is the g
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '431da9c7873d5f815102d902b829009fe63990f9c223628a1ab4b290160a72ee'
+SOURCE_HASH = '254d79a6b7d9ba71b16aa96660ba1cd62a202b390fb8c14f606ff63889ba5730'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arccos, ceil, cos, exp, expm1, floor, log, log1p, pi, sin, sqrt, tanh
