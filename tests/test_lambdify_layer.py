@@ -125,7 +125,7 @@ def test_internal_branches_are_not_public(name):
 
 def test_jedi_completes_the_formulas():
     """JupyterLab's completion (jedi, static and on the live object) lists the public names."""
-    jedi = pytest.importorskip("jedi")
+    import jedi  # JupyterLab's completion engine (the test extra pins it)
     wanted = {"W", "w", "critical_initial_position", "critical_initial_position_damped", "pd_delayed_gain_limit"}
     code = "import fricsym as fs\nfs.formulas."
     script = jedi.Script(code, project=jedi.Project(ROOT, sys_path=[str(ROOT)], smart_sys_path=False))
@@ -168,3 +168,24 @@ def test_numeric_use_imports_no_sympy():
 def test_unchecked_evaluation_equals_the_checked_call(name, args):
     formula = fs.formulas.formula(name)
     np.testing.assert_array_equal(formula.unchecked(*args), formula(*args))
+
+
+def test_optional_arguments_are_keyword_only():
+    import inspect
+
+    for name in fs.formulas.names():
+        for parameter in inspect.signature(getattr(fs.formulas, name)).parameters.values():
+            if parameter.default is not inspect.Parameter.empty:
+                assert parameter.kind is inspect.Parameter.KEYWORD_ONLY, f"{name}: {parameter.name}"
+    with pytest.raises(TypeError):
+        fs.formulas.critical_initial_position(0.3, 1e-3, "passivity")
+
+
+def test_command_line_lists_signature_equation_and_latex():
+    done = subprocess.run([sys.executable, "-m", "fricsym", "formulas"], capture_output=True, text=True, cwd=ROOT,
+                          check=True)
+    rows = {line.split("(")[0]: line for line in done.stdout.splitlines()[1:]}
+    assert set(rows) == set(fs.formulas.names())
+    assert rows["W"].split() == ["W(p,", "t_s)", "yes", "Thesis", "Eq.", "(2.35)"]
+    assert "critical_initial_position(p, psi, *, method='peak_map')" in rows["critical_initial_position"]
+    assert rows["critical_initial_position"].endswith("-         derived here for §3.3")  # a composite: no .latex()

@@ -23,7 +23,6 @@ period (``eta``, ``phase``): ``W_damped(p, delta, t_s)``, ``reversal_fraction(de
 ``reversal_jump_factor(p, delta, phase)``. The exception is ``partial_period_response(sigma,
 delta)``, kept in the order in which existing code calls it positionally.
 """
-from __future__ import annotations
 
 from .._numeric import NumericFormula
 from . import ch3, ch4, ch5
