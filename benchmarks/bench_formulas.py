@@ -98,7 +98,15 @@ elif job["kind"] == "symbolic":
     t5 = time.perf_counter()
     F.critical_initial_position_peak_map.expr
     t6 = time.perf_counter()
-    out.update(latex=t3 - t2, latex_expanded=t4 - t3, expr_first=t5 - t4, expr_second=t6 - t5)
+    rebuild = []
+    for name in sorted(F._GENERATED):
+        f = F.formula(name)
+        t = time.perf_counter()
+        f.expr
+        rebuild.append(time.perf_counter() - t)
+    rebuild.sort()
+    out.update(latex=t3 - t2, latex_expanded=t4 - t3, expr_first=t5 - t4, expr_second=t6 - t5,
+               expr_median=rebuild[len(rebuild) // 2], expr_max=rebuild[-1], expr_count=len(rebuild))
 out["sympy_loaded"] = "sympy" in sys.modules
 print(json.dumps(out))
 """
@@ -237,13 +245,14 @@ def main(argv=None):
         emit()
         sym = best(trees["current"], {"kind": "symbolic", "expanded_option": True}, False, args.repeats)
         emit("| `.latex()` [ms] | `.latex(expanded=True)` [ms] | first `.expr` (imports sympy) [ms] "
-             "| `.expr` of a second formula [ms] |")
-        emit("|---:|---:|---:|---:|")
+             f"| `.expr` of a second formula [ms] | then `.expr` of all {sym['expr_count']}: median [ms] | max [ms] |")
+        emit("|---:|---:|---:|---:|---:|---:|")
         emit(f"| {sym['latex'] * 1e3:.3f} | {sym['latex_expanded'] * 1e3:.3f} | {sym['expr_first'] * 1e3:.0f} "
-             f"| {sym['expr_second'] * 1e3:.1f} |")
+             f"| {sym['expr_second'] * 1e3:.1f} | {sym['expr_median'] * 1e3:.2f} | {sym['expr_max'] * 1e3:.1f} |")
         emit()
         emit("`.latex()` needs no sympy (sympy wrote both strings at generation time); `.expr` imports sympy "
-             "and rebuilds the expression from its stored `srepr`, without deriving.")
+             "and rebuilds the expression from its stored `srepr`, without deriving (the first few pay for "
+             "sympy's own lazy set-up).")
     if args.output is not None:
         args.output.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
