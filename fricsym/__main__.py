@@ -91,12 +91,12 @@ def _run_generate(args, parser) -> int:
 
     if args.check:
         with tempfile.TemporaryDirectory() as folder:
-            fresh = Path(folder) / GENERATED.name
-            write(fresh)
-            if fresh.read_text(encoding="utf-8") != GENERATED.read_text(encoding="utf-8"):
-                print(STALE_MESSAGE, file=sys.stderr)
-                return 1
-        print(f"{GENERATED.name} is up to date")
+            write(Path(folder) / GENERATED.name)
+            for committed in (GENERATED, GENERATED.with_suffix(".json")):
+                if (Path(folder) / committed.name).read_text(encoding="utf-8") != committed.read_text(encoding="utf-8"):
+                    print(STALE_MESSAGE, file=sys.stderr)
+                    return 1
+        print(f"{GENERATED.name} and {GENERATED.with_suffix('.json').name} are up to date")
         return 0
     changed = write(GENERATED)
     print(f"{'rewrote' if changed else 'unchanged:'} {GENERATED.relative_to(GENERATED.parents[2]).as_posix()}")
@@ -109,8 +109,8 @@ COMMANDS = {
                   _run_reproduce),
     "formulas": ("list the formulas: signature, whether .latex() exists, thesis equation", _add_formulas,
                  _run_formulas),
-    "generate": ("re-derive every formula and rewrite fricsym/formulas/_generated.py (after editing "
-                 "fricsym/derive)", _add_generate, _run_generate),
+    "generate": ("re-derive every formula and rewrite fricsym/formulas/_generated.py and .json (after "
+                 "editing fricsym/derive)", _add_generate, _run_generate),
 }
 
 

@@ -3,7 +3,8 @@
 A :class:`NumericFormula` wraps one function that sympy's ``lambdify`` wrote (with
 common-subexpression elimination) and that ``python -m fricsym generate`` stored in
 :mod:`fricsym.formulas._generated`, together with the metadata of its
-:class:`~fricsym.derive.spec.FormulaSpec`. Calling it
+:class:`~fricsym.derive.spec.FormulaSpec` (in ``_generated.json``, read by :class:`FormulaTable`).
+Calling it
 
 * takes the arguments by position or keyword and validates them against the spec's domains
   (``ValueError`` naming the argument and its valid range);
@@ -19,12 +20,14 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import json
+from pathlib import Path
 
 import numpy as np
 
 from . import _validation as V
 
-__all__ = ["NumericFormula"]
+__all__ = ["NumericFormula", "FormulaTable"]
 
 _CHECKS = {
     "positive": V.check_positive,
@@ -160,3 +163,27 @@ class NumericFormula:
             raise ValueError(f"{self.name}: result not finite for the given arguments "
                              f"(valid: {self._validity()})")
         return out[()] if out.ndim == 0 else out
+
+
+class FormulaTable:
+    """The formulas of a generated module: ``@table.formula`` turns lambdify's function into one.
+
+    The metadata of each formula (everything but its code) is read from the JSON file beside
+    the module, which must come from the same generation (``source_hash``).
+    """
+
+    def __init__(self, module_file: str, source_hash: str):
+        path = Path(module_file).with_suffix(".json")
+        data = json.loads(path.read_text(encoding="utf-8"))
+        if data["source_hash"] != source_hash:
+            raise ImportError(f"{path.name} and {Path(module_file).name} come from different generations: "
+                              "run `python -m fricsym generate`")
+        self._records = data["formulas"]
+        self.formulas: dict[str, NumericFormula] = {}
+
+    def formula(self, function) -> NumericFormula:
+        """The NumericFormula named like ``function`` (a leading underscore marks an internal one)."""
+        name = function.__name__.removeprefix("_")
+        made = NumericFormula(name, function, **self._records[name])
+        self.formulas[name] = made
+        return made

@@ -1,4 +1,4 @@
-"""The committed generated module (fricsym/formulas/_generated.py) matches the derive layer.
+"""The committed generated module (fricsym/formulas/_generated.py and .json) matches the derive layer.
 
 One test on purpose (one xdist worker): it derives and lambdifies every formula again
 (about a minute) and compares the text with the committed file. When it fails, run
@@ -13,5 +13,6 @@ def test_generated_module_is_fresh(tmp_path):
         f"{STALE_MESSAGE} (the derive modules, fricsym/_lambdify.py or the sympy version changed)")
     fresh = tmp_path / GENERATED.name
     write(fresh)
-    assert fresh.read_text(encoding="utf-8") == GENERATED.read_text(encoding="utf-8"), (
-        f"{STALE_MESSAGE} (regenerating changes the committed code)")
+    for committed in (GENERATED, GENERATED.with_suffix(".json")):
+        assert (tmp_path / committed.name).read_text(encoding="utf-8") == committed.read_text(encoding="utf-8"), (
+            f"{STALE_MESSAGE} (regenerating changes {committed.name})")
