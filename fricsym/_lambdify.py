@@ -42,8 +42,8 @@ PACKAGE = Path(__file__).resolve().parent
 GENERATED = PACKAGE / "formulas" / "_generated.py"
 
 #: what a developer is told when the committed module does not match the derive sources
-STALE_MESSAGE = ("fricsym/formulas/_generated.py is out of date with fricsym/derive: run "
-                 "`python -m fricsym generate` (re-derives everything, under a minute) and commit the rewritten file")
+STALE_MESSAGE = ("fricsym/formulas/_generated.py (and .json) are out of date with fricsym/derive: run "
+                 "`python -m fricsym generate` (re-derives everything, under a minute) and commit both files")
 
 _SPECS: dict[str, FormulaSpec] | None = None
 _EXPRESSIONS: dict[str, sp.Basic] = {}

@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '939fb4c470a4cc3bbf25f160af696591c710130802394159152fba6732fa6b7d'
+SOURCE_HASH = 'aaaa53cae35816423c221d75876f2da1133a552bd5cab2f465c23db9aa451678'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arccos, ceil, cos, exp, expm1, floor, log, log1p, pi, sin, sqrt, tanh
