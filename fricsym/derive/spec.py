@@ -48,6 +48,7 @@ _TABLE = {
     "t": ("time", "s", "t"),
     "sigma": ("fraction of a sampling period (0 <= sigma <= 1)", "1", r"\sigma"),
     "n": ("number of half cycles since the start (continuous along an envelope)", "1", "n"),
+    "n_samples": ("number of sampling periods", "1", "n"),
     "x": ("position at a sampling instant", "m (rad)", "x"),
     "v": ("velocity at a sampling instant", "m/s (rad/s)", "v"),
     "q": ("growth of the distance to the shifted centre per half cycle", "1", "q"),

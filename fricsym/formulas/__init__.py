@@ -30,7 +30,7 @@ def specs():
 
     found = {}
     for info in sorted(pkgutil.iter_modules(derive.__path__), key=lambda m: m.name):
-        if not info.name.startswith("ch"):
+        if not info.name.startswith(("ch", "beyond")):
             continue
         module = importlib.import_module(f"fricsym.derive.{info.name}")
         for spec in getattr(module, "FORMULAS", ()):
