@@ -63,7 +63,7 @@ def test_the_scalar_core_imports_only_math():
                 imported |= {alias.name for alias in node.names}
             elif isinstance(node, ast.ImportFrom):
                 imported.add("." * node.level + (node.module or ""))
-        assert imported <= {"math", "__future__", ".", ".period"}, (path.name, imported)
+        assert imported <= {"math", "__future__", ".", ".period", ".jump", "._generated_jump"}, (path.name, imported)
 
 
 def test_the_numba_engine_compiles_the_core_function_objects_themselves():

@@ -9,16 +9,35 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = 'aaaa53cae35816423c221d75876f2da1133a552bd5cab2f465c23db9aa451678'
+SOURCE_HASH = '36ff5795a64024bfb0e2e3d2e9532f8b90595c8d792babae23c4b931c2e50798'
 SYMPY_VERSION = '1.14.0'
 
-from numpy import arccos, ceil, cos, exp, expm1, floor, log, log1p, pi, sin, sqrt, tanh
+from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, log, log1p, pi, sin, sqrt, tanh
 
 from .._numeric import FormulaTable
 
-__all__ = ['electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'critical_initial_position_passivity', 'critical_initial_position_dominant_frequency', 'half_cycle_growth', 'peak_map_next', 'critical_initial_position_sticking_orbit', 'critical_initial_position_peak_map', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'critical_initial_position_eigenvalue_model', 'critical_initial_position_colgate_model', 'critical_initial_position_damped_passivity', 'partial_period_response_undamped', 'reversal_fraction_damped', 'pd_schur_margins', 'pd_schur_margins_delayed']
+__all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'critical_initial_position_passivity', 'critical_initial_position_dominant_frequency', 'half_cycle_growth', 'peak_map_next', 'critical_initial_position_sticking_orbit', 'critical_initial_position_peak_map', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'critical_initial_position_eigenvalue_model', 'critical_initial_position_colgate_model', 'critical_initial_position_damped_passivity', 'partial_period_response_undamped', 'reversal_fraction_damped', 'pd_schur_margins', 'pd_schur_margins_delayed']
 
 _table = FormulaTable(__file__, SOURCE_HASH)
+
+
+@_table.formula
+def n_step_map(p, t_s, n_samples):
+    x0 = (1/2)*sqrt(2)
+    x1 = p + 2
+    x2 = (1/2)*n_samples
+    x3 = x1**x2
+    x4 = sqrt(p)
+    x5 = sqrt(16 - p)
+    x6 = arctan2((1/2)*x4*x5, 2 - 1/2*p)
+    x7 = n_samples*x6
+    x8 = sin(x7)
+    x9 = x5**(-1.0)
+    x10 = x9/x4
+    x11 = 2**(2 - x2)*x3
+    x12 = x4*x8*x9
+    x13 = 2**(-x2)*x3
+    return [x0**n_samples*x10*(-x0*x1**(x2 - 1/2)*x8*(p - 2) - x3*sin(x6*(n_samples - 1)))*sqrt(-p**2 + 16*p + (p - 4)**2), t_s*x10*x11*x8, -x11*x12/t_s, x12*x13 + x13*cos(x7)]
 
 
 @_table.formula
