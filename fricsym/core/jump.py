@@ -30,8 +30,9 @@ __all__ = ["JUMP_MARGIN", "MIN_HALF_CYCLE_SAMPLES", "half_cycle_samples", "slidi
 JUMP_MARGIN = 3
 """Periods stepped before the predicted reversal: covers rounding of the phase near ties."""
 
-MIN_HALF_CYCLE_SAMPLES = 12.0
-"""Runs whose half cycle lasts fewer samples are stepped: a jump costs about ten steps."""
+MIN_HALF_CYCLE_SAMPLES = 20.0
+"""Runs whose half cycle lasts fewer samples are stepped: a jump costs about fifteen steps (measured
+crossover at 17-22 samples per half cycle, benchmarks/bench_jumps.py)."""
 
 _MIN_DEVIATION = 1e-9
 """Jump only while the distance to the centre exceeds this fraction of f0: below, the stretch

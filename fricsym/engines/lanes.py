@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from ..core.jump import MIN_HALF_CYCLE_SAMPLES, half_cycle_samples, sliding_jump
 from ..core.period import REC_WIDTH, advance_sample, escaped, rests_for_good
 
 __all__ = ["LANES", "run_lanes"]
@@ -37,6 +38,12 @@ FIXED_PARABOLIC = 0
 ``pc`` (exactly 0.0 there) are replaced by the literal 0.0, so that the compiler folds the
 general pieces of the core into the parabolas of thesis Eq. (2.30) (same operations on
 the same values: the same bits)."""
+
+
+FIXED_JUMP = 0
+"""1 in the variant compiled with half-cycle jumps (``core.jump``; no delay, k = 0, with the
+stop and divergence decisions): once per half cycle, right after a reversal, the sliding
+periods before the next reversal are skipped in closed form. 0: every period is stepped."""
 
 
 def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decide, stop_index, diverge_index):
@@ -87,6 +94,13 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
     lane_xh = np.zeros(LANES)
     lane_vh = np.zeros(LANES)
     lane_omega_loop = np.ones(LANES)
+    jumping = FIXED_JUMP == 1 and delay == 0 and k == 0.0 and decide
+    g_ts, big_g_ts, alpha = pc[7], pc[9], pc[4]
+    lane_can_jump = np.zeros(LANES, dtype=np.bool_)
+    lane_sign = np.zeros(LANES)  # direction of the half cycle whose jump was tried
+    common_can_jump = False
+    if jumping and kp_stride == 0 and kd_stride == 0:  # one gain for all runs: decide once
+        common_can_jump = half_cycle_samples(g_ts, big_g_ts, alpha, k_p[0] / m, k_d[0] / m) >= MIN_HALF_CYCLE_SAMPLES
     next_run = 0
     failures = 0
     busy = True
@@ -106,6 +120,13 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
                 lane_xh[lane] = x_held[i]
                 lane_vh[lane] = v_held[i]
                 lane_omega_loop[lane] = math.sqrt((k_p[i * kp_stride] + k) / m)  # SampledOscillator.omega_loop
+                if jumping:  # jumps pay from about 20 samples per half cycle on
+                    if kp_stride == 0 and kd_stride == 0:
+                        lane_can_jump[lane] = common_can_jump
+                    else:
+                        lane_can_jump[lane] = half_cycle_samples(g_ts, big_g_ts, alpha, k_p[i * kp_stride] / m,
+                                                                 k_d[i * kd_stride] / m) >= MIN_HALF_CYCLE_SAMPLES
+                    lane_sign[lane] = 0.0
             busy = True
             kp = k_p[i * kp_stride]
             kd = k_d[i * kd_stride]
@@ -124,8 +145,18 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
             elif j == n_samples:
                 done = True
             else:
-                xi, vi, xh, vh, _, _, ok = advance_sample(xi, vi, xh, vh, kp, kd, delay, 0.0, pc, no_records, 0)
-                j += 1
+                skipped = 0
+                if jumping and lane_can_jump[lane] and vi != 0.0:
+                    direction = 1.0 if vi > 0.0 else -1.0
+                    if direction != lane_sign[lane]:  # a new half cycle: try its jump once
+                        lane_sign[lane] = direction
+                        xi, vi, skipped = sliding_jump(xi, vi, n_samples - j, g_ts, big_g_ts, alpha, kp / m, kd / m,
+                                                       f_C / m, lane_omega_loop[lane], bound[i * bound_stride])
+                        j += skipped
+                ok = True
+                if skipped == 0:
+                    xi, vi, xh, vh, _, _, ok = advance_sample(xi, vi, xh, vh, kp, kd, delay, 0.0, pc, no_records, 0)
+                    j += 1
                 if not ok:
                     failures += 1
                     done = True

@@ -39,7 +39,7 @@ from numba import njit
 from numba.core import types as nt
 from numba.core.errors import NumbaError
 
-from ..core import period
+from ..core import _generated_jump, jump, period
 from . import lanes
 
 __all__ = ["run", "run_lanes_variant", "kernels", "LANES", "MAX_PIECES"]
@@ -90,7 +90,7 @@ def _rebind(function, namespace, tag):
 
 def _source_hash() -> str:
     digest = hashlib.sha256()
-    for module in (period, lanes):
+    for module in (period, lanes, jump, _generated_jump):
         with open(module.__file__, "rb") as source:
             digest.update(source.read())
     digest.update(repr((_OPTIONS, _INLINE, _NOT_INLINED)).encode())
@@ -108,13 +108,27 @@ def _compile_core(tag):
     return compiled
 
 
+def _compile_jump(tag):
+    """The half-cycle jump (``core.jump``) and its generated kernels, compiled like the core."""
+    generated_namespace = dict(vars(_generated_jump))
+    compiled = {name: _jit(_rebind(getattr(_generated_jump, name), generated_namespace, tag), inline=_INLINE)
+                for name in _JUMP_KERNELS}
+    jump_namespace = dict(vars(jump))
+    jump_namespace.update(compiled)
+    compiled["sliding_jump"] = _jit(_rebind(jump.sliding_jump, jump_namespace, tag))
+    return compiled
+
+
+_JUMP_KERNELS = ("jump_state", "samples_to_reversal", "velocity_envelope", "half_cycle_samples")
+
 _TAG = _source_hash()
 kernels = _compile_core(_TAG)
+kernels.update(_compile_jump(_TAG))
 """The compiled core functions by name (inlined into ``run_lanes``; for tests)."""
 
 
 @functools.lru_cache(maxsize=None)
-def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False):
+def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, jumps: bool = False):
     """``lanes.run_lanes`` compiled with ``delay``, ``decide`` (and b = k = 0) frozen, on first use.
 
     Each variant is the same source compiled with other constants (see ``lanes.FIXED_*``);
@@ -122,15 +136,25 @@ def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False):
     """
     namespace = dict(vars(lanes))
     namespace.update(kernels)
-    namespace.update(FIXED_DELAY=int(delay), FIXED_DECIDE=int(bool(decide)), FIXED_PARABOLIC=int(bool(parabolic)))
-    tag = f"{_TAG}_d{int(delay)}{'s' if decide else 'a'}{'p' if parabolic else 'g'}"
+    namespace.update(FIXED_DELAY=int(delay), FIXED_DECIDE=int(bool(decide)), FIXED_PARABOLIC=int(bool(parabolic)),
+                     FIXED_JUMP=int(bool(jumps)))
+    tag = f"{_TAG}_d{int(delay)}{'s' if decide else 'a'}{'p' if parabolic else 'g'}{'j' if jumps else ''}"
     return _jit(_rebind(lanes.run_lanes, namespace, tag), [_RUN_LANES_SIGNATURE])
 
 
-def run(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decide, stop_index, diverge_index):
-    """Run ``lanes.run_lanes`` compiled for (delay, decide), with the argument types of its one signature."""
+def run(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decide, stop_index, diverge_index, jumps=False):
+    """Run ``lanes.run_lanes`` compiled for (delay, decide), with the argument types of its one signature.
+
+    ``jumps``: skip sliding stretches in closed form where that is exact (``core.jump``:
+    no delay, k = 0, with decisions); elsewhere the flag changes nothing.
+    """
     parabolic = pc[2] == 0.0 and pc[4] == 0.0 and pc[5] == 0.0 and pc[6] == 0.0  # b = k = 0
-    kernel = run_lanes_variant(int(delay), bool(decide), bool(parabolic))
+    jumps = bool(jumps) and int(delay) == 0 and pc[2] == 0.0 and bool(decide)
+    if jumps and np.size(k_p) == 1 and np.size(k_d) == 1:  # one gain: if it never jumps, the plain variant
+        m = pc[0]
+        jumps = _generated_jump.half_cycle_samples(pc[7], pc[9], pc[4], float(np.ravel(k_p)[0]) / m,
+                                                   float(np.ravel(k_d)[0]) / m) >= jump.MIN_HALF_CYCLE_SAMPLES
+    kernel = run_lanes_variant(int(delay), bool(decide), bool(parabolic), jumps)
     return kernel(x, v, x_held, v_held, np.ascontiguousarray(k_p, dtype=float).reshape(-1),
                   np.ascontiguousarray(k_d, dtype=float).reshape(-1),
                   np.ascontiguousarray(bound, dtype=float).reshape(-1), int(n_samples), int(delay),

@@ -85,12 +85,13 @@ def _sticks(f_u, x, k, f_C):
     return sticks_array(f_u, x, k, f_C)
 
 
-def _run(engine, sys, x, v, x_held, v_held, k_p, k_d, bound, n_samples, decide, stop_index, diverge_index):
+def _run(engine, sys, x, v, x_held, v_held, k_p, k_d, bound, n_samples, decide, stop_index, diverge_index,
+         jumps=True):
     """Run the chosen engine in place on flat float arrays (``k_p``, ``k_d``: per-run or 1-element)."""
     pc = system_constants(sys)
     if engine == "numba":
         failures = load_numba_engine().run(x, v, x_held, v_held, k_p, k_d, bound, n_samples, sys.delay, pc,
-                                           decide, stop_index, diverge_index)
+                                           decide, stop_index, diverge_index, jumps=jumps)
         mark_numba_used()
         if failures:
             raise RuntimeError(f"more than {MAX_PIECES} velocity zeros in one period for {sys!r}")
@@ -123,7 +124,7 @@ def _broadcast(names, arrays):
 
 
 def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_prev=None,
-                   divergence_factor=DIVERGENCE_FACTOR, engine="auto") -> BatchResult:
+                   divergence_factor=DIVERGENCE_FACTOR, engine="auto", jumps=True) -> BatchResult:
     """Exact simulation of many initial conditions at once (vectorised ``simulate``).
 
     Parameters
@@ -147,6 +148,14 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
         when importable and runs x n_samples >= ``AUTO_NUMBA_MIN_STEPS`` (or numba has
         already run in this process), else numpy. The engines agree with each other and
         with ``simulate`` to rounding.
+    jumps : bool, optional
+        With the numba engine, skip the sliding periods of each half cycle in closed form
+        (``fricsym.core.jump``) where that is exact: no delay and no physical spring
+        (k = 0), P or PD control, any damping, and at least ``MIN_HALF_CYCLE_SAMPLES``
+        (12) samples per half cycle. The cost of a run is then O(half cycles) instead of
+        O(samples); stop and divergence indices are those of stepping, states agree to
+        about 1e-13 of the amplitude (tested). Other systems, and the numpy engine, step
+        every period. ``jumps=False`` always steps.
 
     Returns
     -------
@@ -169,8 +178,10 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
     stop_index = np.full(x.shape, NOT_REACHED, dtype=np.int64)
     diverge_index = np.full(x.shape, NOT_REACHED, dtype=np.int64)
     engine = choose_engine(engine, x.size * n_samples)
+    if not isinstance(jumps, (bool, np.bool_)):
+        raise TypeError(f"jumps must be True or False, got {jumps!r}")
     _run(engine, sys, x, v, x_held, v_held, np.array([sys.k_p]), np.array([sys.k_d]), bound, n_samples, True,
-         stop_index, diverge_index)
+         stop_index, diverge_index, jumps=bool(jumps))
     stopped = stop_index != NOT_REACHED
     diverged = diverge_index != NOT_REACHED
     return BatchResult(
