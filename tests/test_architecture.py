@@ -71,11 +71,12 @@ def test_the_numba_engine_compiles_the_core_function_objects_themselves():
     import pytest
 
     pytest.importorskip("numba")
-    from fricsym.core import period
+    from fricsym.core import _generated_jump, jump, period
     from fricsym.engines import lanes, numba_engine
 
     for name, dispatcher in numba_engine.kernels.items():
-        assert dispatcher.py_func.__code__ is getattr(period, name).__code__, name
+        source = next(m for m in (period, jump, _generated_jump) if hasattr(m, name))
+        assert dispatcher.py_func.__code__ is getattr(source, name).__code__, name
     assert numba_engine.run_lanes_variant(0, True).py_func.__code__ is lanes.run_lanes.__code__
 
 
