@@ -1,0 +1,138 @@
+"""Run a sweep's chunks on several cores (``workers=``) or on a Dask cluster (``client=``).
+
+Every sweep of fricsym (stability charts, basins, the boundary search over many gains, the
+design sweeps) splits its runs into chunks and hands them to :func:`run_chunks`, which
+calls a *pure* task on each chunk and streams each result to the caller as it arrives:
+
+* ``workers=1`` (default): in this process, one chunk after the other;
+* ``workers=n`` (scipy's convention: an int >= 1, or -1 for every core this process may
+  use): a thread pool of n threads in this process. The compiled engine releases the GIL
+  (numba ``nogil``), so the threads run truly in parallel with no start-up cost and no
+  copies; results are bit-identical to ``workers=1`` because every run is computed by the
+  same code on the same inputs, whichever thread takes its chunk;
+* ``client=`` a ``dask.distributed.Client``: the chunks are submitted as tasks, gathered
+  as they complete and written into place by index, so the order of completion never
+  changes the result. The tasks are pure functions of their arguments (no state, no side
+  effects), so a task that is re-run — because the worker that held it died — gives the
+  same bits, and Dask's rescheduling makes a sweep survive the loss of a worker.
+
+Memory: a worker holds one chunk's inputs and outputs at a time; the caller keeps only
+the per-run outcomes it asked for (``on_result`` writes them into its arrays).
+
+Interruption (Ctrl-C): the pending chunks are cancelled (in-process: not started; on a
+cluster: the futures are released, so the scheduler forgets them) and KeyboardInterrupt
+propagates; chunks already running in threads finish their current chunk first. Nothing is
+written anywhere: a sweep returns its result or nothing.
+"""
+from __future__ import annotations
+
+import os
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from typing import Callable, Sequence
+
+from ._validation import check_int
+
+__all__ = ["resolve_workers", "chunk_slices", "run_chunks", "simulate_chunk"]
+
+
+def resolve_workers(workers) -> int:
+    """The number of threads for ``workers`` (int >= 1, or -1 for all usable cores)."""
+    if isinstance(workers, bool) or not isinstance(workers, int):
+        raise TypeError(f"workers must be an int (>= 1, or -1 for all cores), got {workers!r}")
+    if workers == -1:
+        try:
+            return len(os.sched_getaffinity(0))
+        except AttributeError:  # not on Linux
+            return os.cpu_count() or 1
+    return check_int("workers", workers, 1)
+
+
+def chunk_slices(n_runs: int, chunk_size: int) -> list[slice]:
+    """Consecutive slices of at most ``chunk_size`` runs covering ``range(n_runs)``."""
+    n_runs = check_int("n_runs", n_runs, 0)
+    chunk_size = check_int("chunk_size", chunk_size, 1)
+    return [slice(start, min(start + chunk_size, n_runs)) for start in range(0, n_runs, chunk_size)]
+
+
+def _check_client(client):
+    try:
+        from distributed import Client
+    except ImportError:
+        raise TypeError("client= needs dask.distributed (the 'dask' extra: pip install fricsym[dask])") from None
+    if not isinstance(client, Client):
+        raise TypeError(f"client must be a dask.distributed.Client, got {type(client).__name__}")
+    return client
+
+
+def run_chunks(task: Callable, chunks: Sequence, on_result: Callable[[int, object], None], *,
+               workers=1, client=None) -> None:
+    """Call ``task(chunk)`` for every chunk and ``on_result(index, result)`` for each result.
+
+    ``task`` must be a pure, picklable (module-level) function; ``on_result`` runs in the
+    calling thread, one result at a time, in the order of completion (write by index).
+    ``workers`` and ``client`` are exclusive ways to spread the chunks (see the module).
+    """
+    if client is not None:
+        if workers != 1:
+            raise ValueError("give either workers= (cores of this process) or client= (a Dask cluster), not both")
+        return _run_dask(task, chunks, on_result, _check_client(client))
+    n_threads = min(resolve_workers(workers), max(len(chunks), 1))
+    if n_threads == 1:
+        for index, chunk in enumerate(chunks):
+            on_result(index, task(chunk))
+        return None
+    with ThreadPoolExecutor(max_workers=n_threads, thread_name_prefix="fricsym-sweep") as pool:
+        pending = {}
+        try:
+            # at most 2 chunks per thread in flight: inputs and outputs stay O(chunk)
+            queue = iter(enumerate(chunks))
+            for index, chunk in queue:
+                pending[pool.submit(task, chunk)] = index
+                if len(pending) >= 2 * n_threads:
+                    break
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    on_result(pending.pop(future), future.result())
+                for index, chunk in queue:
+                    pending[pool.submit(task, chunk)] = index
+                    if len(pending) >= 2 * n_threads:
+                        break
+        except BaseException:
+            for future in pending:
+                future.cancel()
+            raise
+    return None
+
+
+def _run_dask(task, chunks, on_result, client) -> None:
+    from dask.base import tokenize
+    from distributed import as_completed
+
+    chunks = list(chunks)
+    # deterministic keys, unique per chunk: a re-run task (after a worker died) is the same task
+    token = tokenize(task, chunks)
+    keys = [f"fricsym-chunk-{token}-{index}" for index in range(len(chunks))]
+    futures = client.map(task, chunks, key=keys, pure=True)
+    index_of = {future.key: index for index, future in enumerate(futures)}
+    try:
+        for future, result in as_completed(futures, with_results=True):
+            on_result(index_of[future.key], result)
+            future.release()
+    except BaseException:
+        client.cancel(futures)
+        raise
+    return None
+
+
+def simulate_chunk(spec):
+    """A pure sweep task: ``(system, x0, v0, n_samples, engine)`` -> per-run outcomes.
+
+    Returns ``(stop_index, diverge_index, x, v)`` of ``simulate_batch`` on the chunk; the
+    same inputs give the same bits in any process.
+    """
+    from .simulation import simulate_batch
+
+    system, x0, v0, n_samples, engine = spec
+    result = simulate_batch(system, x0, v0, n_samples=n_samples, engine=engine)
+    return result.stop_index, result.diverge_index, result.x, result.v
