@@ -37,7 +37,7 @@ def comes_to_rest(sys, x0, v0, n_samples):
     return False
 
 
-def reference_boundary(sys, guess, v0=0.0, *, spread=0.03, rtol=5e-5, n_scan=12):
+def reference_boundary(sys, guess, v0=0.0, *, spread=0.03, rtol=2e-6, n_scan=12):
     """Plain bisection with fs.simulate in [guess(1 - spread), guess(1 + spread)].
 
     Also checks that a coarse scan from f0 up to the bracket comes to rest, so that the
@@ -70,14 +70,15 @@ def reference_boundary(sys, guess, v0=0.0, *, spread=0.03, rtol=5e-5, n_scan=12)
     (dict(p=0.5, psi=0.5), -0.4),
     (dict(p=1.0, psi=1.0, delta=0.1), 0.0),
     (dict(p=1.0, psi=0.5, delta=0.3, delay=1), 0.2),
+    (dict(p=3.0, psi=3.0, d=0.3), 0.0),
 ])
 def test_boundary_matches_independent_bisection(kwargs, v0):
     sys = fs.SampledOscillator.from_dimensionless(**kwargs, t_s=0.01, m=2.0)
     v0 = v0 * sys.f0 / sys.t_s
     found = an.critical_initial_position(sys, v0, rtol=1e-6)
     reference = reference_boundary(sys, found, v0)
-    # both are exact; the reference bisection stops at 5e-5 (the API promises 0.2 %)
-    assert abs(found / reference - 1) < 1e-4
+    # both are exact; the reference bisection stops at 2e-6, the search at 1e-6: target 1e-5
+    assert abs(found / reference - 1) < 1e-5
 
 
 def test_boundary_is_unit_free_and_linear_in_friction():
@@ -89,12 +90,12 @@ def test_boundary_is_unit_free_and_linear_in_friction():
 
 def test_many_equals_one_by_one():
     p = np.array([[0.05, 0.7], [2.5, 12.0]])
-    many = an.critical_initial_position_many(p, rtol=1e-7)
+    many = an.critical_initial_position_over_f0(p, rtol=1e-7)
     assert many.shape == p.shape
     for pv, value in zip(p.ravel(), many.ravel()):
         sys = fs.SampledOscillator.from_dimensionless(pv, 2.0 * pv)  # f0 = 2
         assert value == pytest.approx(an.critical_initial_position(sys, rtol=1e-7) / 2.0, rel=2e-7)
-    delayed = an.critical_initial_position_many([0.4], delay=1, delta=0.05, v0_over_f0=0.3)
+    delayed = an.critical_initial_position_over_f0([0.4], delay=1, delta=0.05, v0_over_f0=0.3)
     sys = fs.SampledOscillator.from_dimensionless(0.4, 0.4, delay=1, delta=0.05)
     assert delayed[0] == pytest.approx(an.critical_initial_position(sys, 0.3 / sys.t_s), rel=2e-6)
 
@@ -105,7 +106,7 @@ def test_peak_map_formula_accuracy():
     # "auto" runs this search on the compiled engine
     p_small = np.array([1e-3, 0.01, 0.1, 0.5, 1.0, 1.5, 2.0])
     p_mid = np.array([2.5, 3.0, 3.5, 4.0])
-    true = an.critical_initial_position_many(np.concatenate([p_small, p_mid]))
+    true = an.critical_initial_position_over_f0(np.concatenate([p_small, p_mid]))
     true_small, true_mid = true[:p_small.size], true[p_small.size:]
     ratio_small = F.critical_initial_position(p_small, p_small) / true_small
     ratio_mid = F.critical_initial_position(p_mid, p_mid) / true_mid
@@ -118,29 +119,78 @@ def test_peak_map_formula_accuracy():
 @pytest.mark.parametrize("N", [2, 3, 4, 6])
 def test_special_subset_boundary_is_the_formula(N):
     p = F.special_subset_gain(N)
-    true = an.critical_initial_position_many([p], rtol=1e-8)[0]
+    true = an.critical_initial_position_over_f0([p], rtol=1e-8)[0]
     assert F.critical_initial_position(p, p) == pytest.approx(true, rel=1e-7)
 
 
 def test_delayed_formula_is_slightly_high():
     p = np.array([0.1, 1.0])
-    ratio = F.critical_initial_position_delayed(p, p) / an.critical_initial_position_many(p, delay=1)
+    ratio = F.critical_initial_position_delayed(p, p) / an.critical_initial_position_over_f0(p, delay=1)
     assert np.all((ratio > 1.0) & (ratio < 1.015)), ratio
 
 
-# --------------------------------------------------------------------------- non-interval, limits
-def test_non_interval_detected_at_p_10_not_at_p_2():
-    at_10 = an.critical_initial_position(fs.SampledOscillator.from_dimensionless(10.0, 10.0), return_details=True)
-    assert not at_10.is_interval
-    assert at_10.largest_stopping_x0 > 1.02 * at_10.x0_crit
-    lo, hi = at_10.bracket
-    assert lo < at_10.x0_crit < hi and hi - lo <= 1e-6 * hi
-    # the scan agrees: stopping below the boundary, the first failure right above it
-    below = at_10.scan_x0 < lo
-    assert np.all(at_10.scan_outcome[below] == an.STOPPED)
-    at_2 = an.critical_initial_position(fs.SampledOscillator.from_dimensionless(2.0, 2.0), return_details=True)
+# --------------------------------------------------------------------------- the stopping set
+def dense_scan(sys, lo, hi, n=200_001, n_samples=2000):
+    """Independent reference: fs.simulate_batch on a dense grid (stopped or not within n_samples)."""
+    x0 = np.linspace(lo, hi, n)
+    return x0, fs.simulate_batch(sys, x0, 0.0, n_samples=n_samples).stopped
+
+
+@pytest.mark.parametrize("p, is_interval", [(10.1, False), (10.45, False), (10.6, False), (11.0, True),
+                                            (12.0, True), (15.0, False)])
+def test_stopping_set_matches_a_dense_scan(p, is_interval):
+    """Every one of 200001 starts in [f0, 2 f0] agrees with the intervals (away from their ends)."""
+    sys = fs.SampledOscillator.from_dimensionless(p, p)  # f0 = 1
+    found = an.stopping_set(sys)
+    x0, stopped = dense_scan(sys, 1.0, 2.0)
+    inside = np.zeros(x0.size, dtype=bool)
+    for a, b in found.intervals:
+        inside |= (x0 >= a) & (x0 <= b)
+    near_end = np.zeros(x0.size, dtype=bool)
+    for end in found.intervals.ravel():
+        near_end |= np.abs(x0 - end) <= 2e-6 * end
+    assert np.array_equal(inside[~near_end], stopped[~near_end])
+    # a finer scan around the infimum (spacing 5e-9 relative): its first failure is an upper
+    # bound of the infimum, within the 1e-5 target of it
+    x0, stopped = dense_scan(sys, found.critical * (1 - 1e-4), found.critical * (1 + 1e-3))
+    assert np.all(stopped[x0 < found.critical * (1 - 1e-6)])
+    first_failure = x0[np.argmax(~stopped)]
+    assert -1e-6 <= first_failure / found.critical - 1 < 1e-5
+    assert found.is_interval == is_interval
+    assert found.intervals[0, 0] == 1.0 and found.intervals[-1, 1] < found.escape_radius * 10
+
+
+@pytest.mark.parametrize("p", [9.96, 10.2, 10.5, 10.67])
+def test_window_boundary_is_the_sticking_orbit(p):
+    """9.95 < p < 10.69: slivers of diverging starts begin at x0 = f0 p^2/(p^2 - 4p + 8)."""
+    sys = fs.SampledOscillator.from_dimensionless(p, p)
+    found = an.stopping_set(sys)
+    orbit = p * p / (p * p - 4 * p + 8)
+    assert not found.is_interval
+    assert abs(found.critical / orbit - 1) < 1e-6
+    assert an.critical_initial_position(sys) == found.critical
+
+
+def test_interval_again_above_the_window():
+    for p, expected in ((11.0, 1.59078), (12.0, 1.52886)):
+        found = an.stopping_set(fs.SampledOscillator.from_dimensionless(p, p))
+        assert found.is_interval and found.intervals.shape == (1, 2)
+        assert found.critical == pytest.approx(expected, abs=5e-6)
+    at_2 = an.stopping_set(fs.SampledOscillator.from_dimensionless(2.0, 2.0))
     assert at_2.is_interval and at_2.n_undecided == 0
-    assert np.all(at_2.scan_outcome[at_2.scan_x0 > at_2.bracket[1]] == an.DIVERGED)
+    assert np.all(at_2.outcome[at_2.x0 > at_2.critical] != an.STOPPED)
+    assert np.all(at_2.outcome[at_2.x0 < at_2.critical] == an.STOPPED)
+
+
+def test_deprecated_names_still_work():
+    sys = fs.SampledOscillator.from_dimensionless(1.0, 1.0)
+    with pytest.warns(DeprecationWarning, match="over_f0"):
+        many = an.critical_initial_position_many([1.0])
+    assert many[0] == an.critical_initial_position_over_f0([1.0])[0]
+    with pytest.warns(DeprecationWarning, match="stopping_set"):
+        details = an.critical_initial_position(sys, return_details=True)
+    assert float(details) == an.critical_initial_position(sys)
+    assert type(an.critical_initial_position(sys)) is float
 
 
 def test_stable_loops_give_inf():
@@ -149,7 +199,8 @@ def test_stable_loops_give_inf():
     assert an.critical_initial_position(damped) == np.inf
     pd = fs.SampledOscillator.from_dimensionless(0.25, 0.25, d=0.5)  # p/2 < d < 2
     assert an.critical_initial_position(pd) == np.inf
-    assert an.critical_initial_position_many([0.1], delta=0.1)[0] == np.inf
+    assert an.stopping_set(pd).is_interval
+    assert an.critical_initial_position_over_f0([0.1], delta=0.1)[0] == np.inf
     assert an.escape_radius(damped)[1] == np.inf
 
 
@@ -190,6 +241,22 @@ def test_escape_radius_of_plain_loop():
     # the top of the default scan lies beyond the peak-map boundary (about 2 x0_crit)
     x_top = radius / abs(u[0])
     assert 1.2 < x_top / F.critical_initial_position(0.5, 0.5) < 4.0
+
+
+@pytest.mark.parametrize("alpha, w2", [(0.0, 0.0), (0.7, 0.0), (0.0, 40.0), (0.3, 40.0), (3.0, 2.0), (1.0, 1.0)])
+def test_friction_box_is_exact(alpha, w2):
+    """int |g| and int |g'| from the sign changes equal a fine quadrature (to its 1e-9)."""
+    from fricsym.analysis.escape import friction_box
+    from fricsym.simulation.exact import flow_coefficients_array
+
+    omega0 = np.sqrt(w2)
+    beta2 = (alpha - omega0) * (alpha + omega0)
+    t_s = 1.3
+    tau = np.linspace(0.0, t_s, 2_000_001)
+    g, gp, _ = flow_coefficients_array(alpha, w2, beta2, tau)
+    int_g, int_gp = friction_box(alpha, w2, beta2, t_s)
+    assert int_g == pytest.approx(np.trapezoid(np.abs(g), tau), rel=1e-9)
+    assert int_gp == pytest.approx(np.trapezoid(np.abs(gp), tau), rel=1e-9)
 
 
 # --------------------------------------------------------------------------- charts
@@ -243,8 +310,8 @@ def test_engines_agree():
         pytest.fail("numba is part of the pinned environment")
     p = np.array([0.05, 1.0, 12.0])
     for delay in (0, 1):
-        a = an.critical_initial_position_many(p, delay=delay, engine="numpy")
-        b = an.critical_initial_position_many(p, delay=delay, engine="numba")
+        a = an.critical_initial_position_over_f0(p, delay=delay, engine="numpy")
+        b = an.critical_initial_position_over_f0(p, delay=delay, engine="numba")
         assert np.array_equal(a, b)
     sys = fs.SampledOscillator.from_dimensionless(0.5, 0.5, delta=0.05, delay=1)
     x0, v0 = np.linspace(-6, 6, 31) * sys.f0, np.linspace(-3, 3, 13) * sys.f0 / sys.t_s
@@ -265,9 +332,9 @@ def test_validation_errors_name_the_argument():
         (lambda: an.critical_initial_position(sys, n_scan=2), "n_scan"),
         (lambda: an.critical_initial_position(sys, x_max=0.5), "x_max"),
         (lambda: an.critical_initial_position(sys, v0=[1.0, 2.0]), "v0"),
-        (lambda: an.critical_initial_position_many([1.0, -1.0]), "p_values"),
-        (lambda: an.critical_initial_position_many([1.0], delay=2), "delay"),
-        (lambda: an.critical_initial_position_many([1.0], delta=-0.1), "delta"),
+        (lambda: an.critical_initial_position_over_f0([1.0, -1.0]), "p_values"),
+        (lambda: an.critical_initial_position_over_f0([1.0], delay=2), "delay"),
+        (lambda: an.critical_initial_position_over_f0([1.0], delta=-0.1), "delta"),
         (lambda: an.stability_chart([[1.0]], [1.0]), "p_values"),
         (lambda: an.stability_chart([1.0], [np.inf]), "x0_over_f0_values"),
         (lambda: an.basin_of_attraction(sys, [1.0], [[0.0]]), "v0_values"),
@@ -291,4 +358,4 @@ def test_short_horizon_warns_that_the_boundary_may_be_low():
         short = an.critical_initial_position(sys, n_samples=12)
     assert short <= full
     with pytest.warns(RuntimeWarning, match="horizon"):
-        an.critical_initial_position_many([1.0, 2.0], n_samples=12)
+        an.critical_initial_position_over_f0([1.0, 2.0], n_samples=12)

@@ -1,0 +1,120 @@
+"""Stability charts on the (p, x0/f0) plane and basins of attraction on the (x0, v0) plane.
+
+Every cell is one run of the exact discrete-state evolution (:mod:`.stepping`), decided
+as STOPPED, DIVERGED (entered the escape region: a proof, not a threshold) or UNDECIDED.
+numpy only.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .. import _validation as V
+from ..simulation.batch import ENGINES
+from .escape import check_system, default_horizon, escape_data
+from .stepping import Runs, evolve
+from .stopping import check_horizon, dimensionless_system, scalar
+
+__all__ = ["StabilityChart", "BasinOfAttraction", "stability_chart", "basin_of_attraction"]
+
+
+class StabilityChart(NamedTuple):
+    """Outcome codes on the (p, x0/f0) plane: ``outcome[i, j]`` for ``p[i]``, ``x0_over_f0[j]``."""
+
+    p: np.ndarray
+    x0_over_f0: np.ndarray
+    outcome: np.ndarray
+
+
+class BasinOfAttraction(NamedTuple):
+    """Outcome codes on the (x0, v0) plane of one system: ``outcome[i, j]`` for ``x0[i]``, ``v0[j]``."""
+
+    x0: np.ndarray
+    v0: np.ndarray
+    outcome: np.ndarray
+
+
+def _chart_runs(ref, delay, k_p, k_d, group, x0, v0, n_samples):
+    """Runs for starts (x0[i], v0[i]) with the gains (k_p, k_d)[group[i]]."""
+    esc = escape_data(ref, delay, k_p, k_d)
+    horizon = default_horizon(esc.modulus) if n_samples is None else np.full(k_p.shape, n_samples, np.int64)
+    return Runs(x=x0, v=v0, x_held=x0.copy(), v_held=v0.copy(), k_p=k_p[group], k_d=k_d[group],
+                u=esc.u[group], radius=esc.radius[group], horizon=horizon[group])
+
+
+def stability_chart(p_values, x0_over_f0_values, *, delay=0, delta=0.0, d=0.0, n_samples=None, engine="auto"):
+    """Outcome of every start (x0, v0 = 0) on a (p, x0/f0) grid: STOPPED, DIVERGED or UNDECIDED.
+
+    Exact discrete-state evolution of the dimensionless system (one batch over all
+    pairs); DIVERGED means the run entered the escape region, so it is a proof, not a
+    threshold. Derived here for §3.3 (stability chart).
+
+    Parameters
+    ----------
+    p_values : array_like, 1-D
+        Gains p [1], each > 0.
+    x0_over_f0_values : array_like, 1-D
+        Initial positions x0/f0 [1], finite.
+    delay : {0, 1}; delta : float >= 0; d : float >= 0
+        Unit delay, delta = b t_s/m, d = k_d t_s/m.
+    n_samples : int, optional
+        Horizon [samples]; default per p as in :func:`critical_initial_position`.
+    engine : {"auto", "numpy", "numba"}, optional
+        As in :func:`critical_initial_position`.
+
+    Returns
+    -------
+    StabilityChart
+        (p, x0_over_f0, outcome) with outcome.shape == (len(p), len(x0_over_f0)), int8.
+    """
+    p = V.as_float_array("p_values", p_values)
+    x0 = V.as_float_array("x0_over_f0_values", x0_over_f0_values)
+    if p.ndim != 1 or x0.ndim != 1:
+        raise ValueError("p_values and x0_over_f0_values must be 1-D arrays")
+    V.check_positive("p_values", p)
+    delay = V.check_int("delay", delay, 0, 1)
+    delta = scalar("delta", delta, V.check_nonnegative)
+    d = scalar("d", d, V.check_nonnegative)
+    n_samples = check_horizon(n_samples)
+    V.check_choice("engine", engine, ENGINES)
+    pp, xx = np.meshgrid(p, x0, indexing="ij")
+    group = np.repeat(np.arange(p.size), x0.size)
+    ref = dimensionless_system(delta, delay)
+    runs = _chart_runs(ref, delay, p, np.full_like(p, d), group, (xx / pp).ravel(), np.zeros(pp.size), n_samples)
+    outcome, _, _ = evolve(ref, delay, runs, engine=engine)
+    return StabilityChart(p, x0, outcome.reshape(pp.shape))
+
+
+def basin_of_attraction(sys, x0_values, v0_values, *, n_samples=None, engine="auto"):
+    """Outcome of every start (x0, v0) of one system: STOPPED, DIVERGED or UNDECIDED.
+
+    Parameters
+    ----------
+    sys : SampledOscillator
+        Any system with f_C > 0 (with delay=1 the held sample is (x0, v0)).
+    x0_values, v0_values : array_like, 1-D
+        Initial positions [m] and velocities [m/s], finite.
+    n_samples : int, optional
+        Horizon [samples]; default as in :func:`critical_initial_position`.
+    engine : {"auto", "numpy", "numba"}, optional
+        As in :func:`critical_initial_position`.
+
+    Returns
+    -------
+    BasinOfAttraction
+        (x0, v0, outcome) with outcome.shape == (len(x0), len(v0)), int8.
+    """
+    check_system(sys)
+    x0 = V.as_float_array("x0_values", x0_values)
+    v0 = V.as_float_array("v0_values", v0_values)
+    if x0.ndim != 1 or v0.ndim != 1:
+        raise ValueError("x0_values and v0_values must be 1-D arrays")
+    n_samples = check_horizon(n_samples)
+    V.check_choice("engine", engine, ENGINES)
+    xx, vv = np.meshgrid(x0, v0, indexing="ij")
+    n = xx.size
+    runs = _chart_runs(sys, sys.delay, np.array([sys.k_p]), np.array([sys.k_d]), np.zeros(n, dtype=np.int64),
+                       xx.ravel(), vv.ravel(), n_samples)
+    outcome, _, _ = evolve(sys, sys.delay, runs, engine=engine)
+    return BasinOfAttraction(x0, v0, outcome.reshape(xx.shape))

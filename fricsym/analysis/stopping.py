@@ -1,0 +1,567 @@
+"""The set of initial positions whose motion comes to rest, and its infimum x0_crit.
+
+Along x0 (v0 fixed) the state after j periods is a continuous, piecewise smooth function
+of x0: smooth between the breakpoints where the sequence of modes changes (sliding, a
+reversal inside a period, sticking). The set S of starts that stop is open around every
+start that stops with a strict stick margin (a nearby start comes to rest near it), and
+the escape region is open, so both are unions of open intervals; what separates them is
+the stable set of a bounded invariant set that never stops: the unstable limit cycle of
+the peak map, or the two-sample sticking orbit x0 = f0 p^2/(p^2 - 4p + 8) (Ch. 3
+notebook). A start at a distance d from such a boundary point lingers near the invariant
+set for about ln(1/d)/ln|lambda| samples before it is decided, so the decision time
+T(x0) grows without bound towards every boundary point of S and nowhere else.
+
+The search uses exactly that: starting from a scan of x0 over [x_min, x_max], it
+subdivides (15 interior points per cell, all cells of all groups in one batch) every
+cell whose two ends are decided differently (stop / not stop) and every cell next to a
+local maximum of T among the starts that stop or among those that do not, until each such cell is narrower than rtol
+x0. Transitions between scan points (the slivers of non-stopping starts of the window
+9.95 < p < 10.69, which begin at the sticking orbit) are found because T peaks next to
+them; the ends of each stopping interval are the midpoints of their final cells.
+Measured against independent dense scans with ``fs.simulate_batch`` in
+``tests/test_analysis.py`` (window, delay, damping, PD, v0 != 0).
+
+numpy only: no sympy, no formulas.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import _validation as V
+from ..simulation.batch import ENGINES
+from ..simulation.system import SampledOscillator
+from .escape import (
+    Escape, check_system, default_horizon, escape_data, needed_horizon, scan_top,
+)
+from .stepping import STOPPED, Runs, choose_engine, evolve
+
+__all__ = [
+    "StoppingSet", "BoundarySearch", "stopping_set", "critical_initial_position",
+    "critical_initial_position_over_f0", "critical_initial_position_many",
+]
+
+_SCAN_POINTS = 128   # default number of x0 in the first scan
+_ZOOM_POINTS = 15    # interior points per refined cell: a cell shrinks 16-fold per round
+_MAX_ROUNDS = 64     # a safeguard; rtol >= 1e-12 needs at most about 12 rounds per feature
+_DEEP_RTOL = 1e-13   # the deep zoom follows a peak of the decision time down to this (relative)
+_LOG_SCAN_POINTS = 1500  # per side of an accumulation point, 1e-12 ... 1e-6 (relative)
+_FINE_STEPS = 256    # aim: decision times resolved to 1/256 of the horizon (see _check_every)
+
+
+@dataclass(frozen=True, eq=False)
+class StoppingSet:
+    """The starts x0 (v0 fixed) whose motion comes to rest, resolved to ``rtol``.
+
+    Attributes
+    ----------
+    critical : float
+        x0_crit [m]: the infimum of the starts in [x_min, x_max] that do not stop
+        (within rtol/2 relative); ``x_min`` if x_min itself does not stop; ``inf`` if
+        every start up to x_max stops (in particular |lambda| <= 1: nothing can diverge).
+    intervals : ndarray, shape (n, 2)
+        [m] The stopping intervals in [x_min, x_max], ends within rtol/2 relative;
+        intervals and gaps narrower than rtol x0 are not resolved.
+    is_interval : bool
+        True when the starts that stop form one interval up to x_max (n == 1).
+    x0, outcome, decided_at : ndarray
+        Every start evaluated (sorted) [m], its outcome code (STOPPED, DIVERGED,
+        UNDECIDED) and the sample at which it was decided.
+    rtol : float
+    escape_radius, growth : float
+        R and |lambda| of :func:`escape_radius`.
+    horizon : int
+        Horizon [samples]; runs still undecided there count as not stopping.
+    n_undecided : int
+        Number of such runs.
+    """
+
+    critical: float
+    intervals: np.ndarray
+    is_interval: bool
+    x0: np.ndarray = field(repr=False)
+    outcome: np.ndarray = field(repr=False)
+    decided_at: np.ndarray = field(repr=False)
+    rtol: float = 1e-6
+    escape_radius: float = math.inf
+    growth: float = 1.0
+    horizon: int = 0
+    n_undecided: int = 0
+
+    def __float__(self) -> float:
+        return float(self.critical)
+
+
+@dataclass(frozen=True, eq=False)
+class BoundarySearch:
+    """Deprecated result of ``critical_initial_position(..., return_details=True)``.
+
+    Use :func:`stopping_set`. ``x0_crit`` = ``StoppingSet.critical``; ``bracket`` the final
+    cell around it; ``scan_x0``/``scan_outcome`` every start evaluated; ``is_interval``;
+    ``largest_stopping_x0`` the top of the stopping intervals found.
+    """
+
+    x0_crit: float
+    bracket: tuple
+    scan_x0: np.ndarray = field(repr=False)
+    scan_outcome: np.ndarray = field(repr=False)
+    is_interval: bool
+    largest_stopping_x0: float
+    escape_radius: float
+    growth: float
+    horizon: int
+    n_undecided: int
+    iterations: int
+
+    def __float__(self) -> float:
+        return float(self.x0_crit)
+
+
+class _Groups:
+    """Many systems sharing one reference (m, f_C, t_s, b, k): gains and escape data per group."""
+
+    def __init__(self, ref, k_p, k_d, v0, horizon, engine):
+        self.ref, self.delay, self.k_p, self.k_d = ref, ref.delay, k_p, k_d
+        self.v0 = np.broadcast_to(np.asarray(v0, dtype=float), k_p.shape)
+        self.esc: Escape = escape_data(ref, ref.delay, k_p, k_d)
+        self.horizon = (default_horizon(self.esc.modulus) if horizon is None
+                        else np.full(k_p.shape, horizon, dtype=np.int64))
+        # one engine for the whole search, chosen on its first batch (the scan)
+        self.engine = choose_engine(engine, k_p.shape[0] * _SCAN_POINTS, self.horizon)
+        self.check_every = _check_every(self.horizon, self.engine)
+
+    def run(self, group, x0):
+        """(outcome, decided_at, capped) of the starts x0[i] of groups group[i], unpruned."""
+        outcome = np.empty(x0.shape, dtype=np.int8)
+        decided_at = np.empty(x0.shape, dtype=np.int64)
+        capped = np.empty(x0.shape, dtype=bool)
+        every = self.check_every[group]
+        for step in np.unique(every):  # one batch per test interval
+            sel = np.flatnonzero(every == step)
+            g = group[sel]
+            xs = x0[sel].astype(float)
+            v0 = self.v0[g].astype(float)
+            runs = Runs(x=xs, v=v0, x_held=xs.copy(), v_held=v0.copy(), k_p=self.k_p[g], k_d=self.k_d[g],
+                        u=self.esc.u[g], radius=self.esc.radius[g], horizon=self.horizon[g])
+            outcome[sel], decided_at[sel], capped[sel] = evolve(self.ref, self.delay, runs, engine=self.engine,
+                                                                check_every=int(step))
+        return outcome, decided_at, capped
+
+
+def _check_every(horizon, engine):
+    """Samples between the tests: a power of two, horizon/_FINE_STEPS, at most the engine's default.
+
+    The search reads the decision times, so they are resolved to about 1/256 of the
+    horizon (1 sample for p >~ 1, where the slivers live) at a bounded number of tests.
+    """
+    cap = 16 if engine == "numpy" else 64
+    ratio = np.maximum(np.asarray(horizon, dtype=float) / _FINE_STEPS, 1.0)
+    return np.minimum(2 ** np.floor(np.log2(ratio)), cap).astype(np.int64)
+
+
+def _cells_to_refine(x, stops, decided_at, rtol):
+    """Cells (i, i+1) to subdivide: a change of outcome, or next to a peak of the decision time."""
+    wide = np.diff(x) > rtol * np.abs(x[1:])
+    change = stops[:-1] != stops[1:]
+    peak = np.zeros(x.shape, dtype=bool)
+    for members in (stops, ~stops):  # the decision time peaks next to a boundary on either side
+        peak[_peaks(x, members, decided_at)] = True
+    return np.flatnonzero(wide & (change | peak[:-1] | peak[1:]))
+
+
+def _stopping_sets(groups: _Groups, x_min, x_max, *, rtol, n_scan):
+    """Refined scans of every group: lists (x, outcome, decided_at, capped, rounds) per group."""
+    n_groups = groups.k_p.shape[0]
+    lo = np.array(np.broadcast_to(x_min, (n_groups,)), dtype=float)
+    if x_max is None:
+        hi = scan_top(groups.esc, groups.delay, groups.v0, lo)
+    else:
+        hi = np.array(np.broadcast_to(x_max, (n_groups,)), dtype=float)
+    grown = groups.esc.modulus > 1.0
+    hi = np.where(np.isfinite(hi), np.maximum(hi, lo * (1.0 + 4.0 * rtol) + 1e-300), 2.0 * lo)
+    unit = np.linspace(0.0, 1.0, n_scan)
+    x = lo[:, None] + (hi - lo)[:, None] * unit
+    state = []
+    # a loop that cannot grow has no escape region: without x_max nothing is evaluated
+    evaluate = grown | (x_max is not None)
+    flat_x = x[evaluate].ravel()
+    flat_g = np.repeat(np.flatnonzero(evaluate), n_scan)
+    out, dec, cap = groups.run(flat_g, flat_x) if flat_x.size else (np.empty(0, np.int8),) * 3
+    k = 0
+    for i in range(n_groups):
+        if evaluate[i]:
+            sl = slice(k * n_scan, (k + 1) * n_scan)
+            state.append([x[i], out[sl], dec[sl], cap[sl], 0])
+            k += 1
+        else:
+            state.append(None)
+    interior = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
+    for _ in range(_MAX_ROUNDS):
+        new_x, new_g = [], []
+        for i, st in enumerate(state):
+            if st is None:
+                continue
+            xs, oc, dc = st[0], st[1], st[2]
+            cells = _cells_to_refine(xs, oc == STOPPED, dc, rtol)
+            if cells.size:
+                pts = xs[cells, None] + (xs[cells + 1] - xs[cells])[:, None] * interior
+                new_x.append(pts.ravel())
+                new_g.append(np.full(pts.size, i))
+                st[4] += 1
+        if not new_x:
+            break
+        nx, ng = np.concatenate(new_x), np.concatenate(new_g)
+        out, dec, cap = groups.run(ng, nx)
+        for i in np.unique(ng):
+            sel = ng == i
+            st = state[i]
+            xs = np.concatenate([st[0], nx[sel]])
+            order = np.argsort(xs, kind="stable")
+            st[0] = xs[order]
+            st[1] = np.concatenate([st[1], out[sel]])[order]
+            st[2] = np.concatenate([st[2], dec[sel]])[order]
+            st[3] = np.concatenate([st[3], cap[sel]])[order]
+    _deep_zoom(groups, state, rtol)
+    return state, lo, hi
+
+
+def _peaks(x, members, decided_at):
+    """Indices of the members (a bool mask) at a strict local maximum of their decision time."""
+    stops = members
+    t = np.where(members, np.minimum(decided_at, np.iinfo(np.int64).max // 2), -1).astype(float)
+    left = np.concatenate([[-1.0], t[:-1]])
+    right = np.concatenate([t[1:], [-1.0]])
+    return np.flatnonzero(stops & (((t > left) & (t >= right)) | ((t >= left) & (t > right))))
+
+
+def _failure_near(st, x, rtol):
+    """Whether a start that does not stop is known within rtol |x| of x (then nothing to resolve)."""
+    xs, oc = st[0], st[1]
+    k = int(np.searchsorted(xs, x))
+    near = slice(max(k - 2, 0), k + 2)
+    return bool(np.any((oc[near] != STOPPED) & (np.abs(xs[near] - x) <= rtol * abs(x))))
+
+
+def _insert(st, x, outcome, decided_at, capped):
+    xs = np.concatenate([st[0], x])
+    order = np.argsort(xs, kind="stable")
+    st[0] = xs[order]
+    st[1] = np.concatenate([st[1], outcome])[order]
+    st[2] = np.concatenate([st[2], decided_at])[order]
+    st[3] = np.concatenate([st[3], capped])[order]
+
+
+def _deep_zoom(groups, state, rtol):
+    """Follow every peak of the decision time down to _DEEP_RTOL: is T unbounded there?
+
+    A start whose neighbours' decision times grow without bound lies on the stable set of
+    a bounded motion that never stops (module docstring): it does not stop, however thin
+    the non-stopping slivers around it. Each round puts 15 starts on either side of the
+    current peak (a 16-fold zoom). A peak of a finite piece stops growing once the piece
+    is resolved; where the largest decision time grew in at least two thirds of the
+    rounds, T is unbounded there. Such a point may still be an isolated start that never
+    stops (the sticking orbit itself for p > 10.69, whose neighbours all stop: a set of
+    measure zero, which is not counted), so the starts around it at log-spaced distances
+    1e-12 ... 1e-6 (relative) are run, and every one that does not stop is inserted
+    (unless a start that does not stop is already known within rtol).
+    """
+    peaks = []  # (group, left, centre, right, t_start, n_grew)
+    for i, st in enumerate(state):
+        if st is None:
+            continue
+        xs, stops, dc = st[0], st[1] == STOPPED, st[2]
+        for j in _peaks(xs, stops, dc):
+            left = xs[j - 1] if j > 0 else xs[j]
+            right = xs[j + 1] if j + 1 < xs.size else xs[j]
+            peaks.append([i, left, xs[j], right, int(dc[j]), int(dc[j]), 0])
+    if not peaks:
+        return
+    side = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
+    rounds = 0
+    while True:
+        active = [pk for pk in peaks if max(pk[3] - pk[2], pk[2] - pk[1]) > _DEEP_RTOL * abs(pk[2])]
+        if not active or rounds >= _MAX_ROUNDS:
+            break
+        rounds += 1
+        pts = np.concatenate([np.concatenate([pk[1] + (pk[2] - pk[1]) * side, pk[2] + (pk[3] - pk[2]) * side])
+                              for pk in active])
+        grp = np.repeat([pk[0] for pk in active], 2 * _ZOOM_POINTS)
+        out, dec, cap = groups.run(grp, pts)
+        for n, pk in enumerate(active):
+            sl = slice(2 * _ZOOM_POINTS * n, 2 * _ZOOM_POINTS * (n + 1))
+            x = np.concatenate([[pk[1]], pts[sl][:_ZOOM_POINTS], [pk[2]], pts[sl][_ZOOM_POINTS:], [pk[3]]])
+            t = np.concatenate([[-1], np.where(out[sl][:_ZOOM_POINTS] == STOPPED, dec[sl][:_ZOOM_POINTS], -1),
+                                [pk[5]], np.where(out[sl][_ZOOM_POINTS:] == STOPPED, dec[sl][_ZOOM_POINTS:], -1),
+                                [-1]])
+            k = int(np.argmax(t[1:-1])) + 1
+            if t[k] > pk[5]:
+                pk[6] += 1
+            pk[1], pk[2], pk[3], pk[5] = x[k - 1], x[k], x[k + 1], int(t[k])
+            pk.append(None)  # one entry per round played
+            if not np.all(out[sl] == STOPPED):
+                keep = out[sl] != STOPPED  # the slivers found on the way are real runs
+                _insert(state[pk[0]], pts[sl][keep], out[sl][keep], dec[sl][keep], cap[sl][keep])
+    accumulations = [pk for pk in peaks if len(pk) - 7 >= 3 and pk[6] >= 2 * (len(pk) - 7) / 3
+                     and not _failure_near(state[pk[0]], pk[2], rtol)]
+    if not accumulations:
+        return
+    # slivers of positive width accumulate self-similarly in ln(distance) (one period per
+    # orbit of the bounded motion): a log-spaced scan on either side finds them if they exist
+    offsets = np.geomspace(_DEEP_RTOL * 10.0, 1e-6, _LOG_SCAN_POINTS)
+    offsets = np.concatenate([-offsets[::-1], offsets])
+    pts = np.concatenate([pk[2] * (1.0 + offsets) for pk in accumulations])
+    grp = np.repeat([pk[0] for pk in accumulations], offsets.size)
+    out, dec, cap = groups.run(grp, pts)
+    failed = out != STOPPED
+    for i in np.unique(grp[failed]):
+        sel = failed & (grp == i)
+        _insert(state[i], pts[sel], out[sel], dec[sel], cap[sel])
+
+
+def _summarise(groups, i, st, lo, hi, rtol, scale):
+    """StoppingSet of group i from its refined scan, positions times ``scale``."""
+    esc = groups.esc
+    if st is None:  # |lambda| <= 1 and no x_max: every start comes to rest
+        return StoppingSet(critical=math.inf, intervals=np.array([[lo * scale, math.inf]]), is_interval=True,
+                           x0=np.empty(0), outcome=np.empty(0, np.int8), decided_at=np.empty(0, np.int64),
+                           rtol=rtol, escape_radius=float(esc.radius[i]), growth=float(esc.modulus[i]),
+                           horizon=int(groups.horizon[i]), n_undecided=0)
+    xs, oc, dc, cap, _ = st
+    stops = oc == STOPPED
+    edges = np.flatnonzero(stops[:-1] != stops[1:])
+    mids = 0.5 * (xs[edges] + xs[edges + 1])
+    starts = ([xs[0]] if stops[0] else []) + [m for m, e in zip(mids, edges) if stops[e + 1]]
+    ends = [m for m, e in zip(mids, edges) if stops[e]] + ([xs[-1]] if stops[-1] else [])
+    intervals = np.column_stack([starts, ends]) if starts else np.empty((0, 2))
+    if not stops[0]:
+        critical = float(xs[0])
+    elif edges.size:
+        critical = float(mids[0])
+    else:
+        critical = math.inf
+    return StoppingSet(critical=critical * scale, intervals=intervals * scale, is_interval=len(starts) == 1,
+                       x0=xs * scale, outcome=oc, decided_at=dc, rtol=rtol,
+                       escape_radius=float(esc.radius[i]), growth=float(esc.modulus[i]),
+                       horizon=int(groups.horizon[i]), n_undecided=int(np.count_nonzero(cap)))
+
+
+def _warn_if_horizon_short(groups, sets, name):
+    """Warn where runs reached a horizon shorter than the growth |lambda| needs to decide them.
+
+    Undecided runs count as *not at rest*, so there the boundary found may be too low (a
+    lower bound): near the Neimark-Sacker boundary |lambda| -> 1 and the needed horizon
+    exceeds MAX_HORIZON (or a caller's n_samples).
+    """
+    needed = needed_horizon(groups.esc.modulus)
+    for i, s in enumerate(sets):
+        if s.n_undecided and groups.horizon[i] < needed[i]:
+            warnings.warn(
+                f"{name}: {s.n_undecided} runs reached the horizon of {int(groups.horizon[i])} samples "
+                f"undecided (k_p={float(groups.k_p[i])!r}: growth |lambda| = {float(groups.esc.modulus[i]):.8g} "
+                f"per sample needs about {float(needed[i]):.3g} samples to decide runs near the boundary); "
+                "the result may be too low (a lower bound). Pass a larger n_samples to decide them.",
+                RuntimeWarning, stacklevel=3)
+            return
+
+
+# --------------------------------------------------------------------------- input checks
+def check_rtol(rtol):
+    rtol = V.check_finite("rtol", rtol)
+    if not isinstance(rtol, float) or not 1e-12 <= rtol < 0.1:
+        raise ValueError(f"rtol must be a number in [1e-12, 0.1), got {rtol!r}")
+    return rtol
+
+
+def check_horizon(n_samples):
+    return None if n_samples is None else V.check_int("n_samples", n_samples, low=1)
+
+
+def scalar(name, value, check=V.check_finite):
+    value = check(name, value)
+    if not isinstance(value, float):
+        raise ValueError(f"{name} must be a single number, got an array of shape {np.shape(value)}")
+    return value
+
+
+def dimensionless_system(delta, delay):
+    """m = t_s = f_C = 1 (psi = 1): x in units of psi, f0 = 1/p; one reference for every p."""
+    return SampledOscillator(m=1.0, f_C=1.0, k_p=1.0, t_s=1.0, b=delta, delay=delay)
+
+
+def _one_system(sys, v0, rtol, n_samples, x_max, x_min, n_scan, engine):
+    check_system(sys)
+    V.check_choice("engine", engine, ENGINES)
+    v0 = scalar("v0", v0)
+    rtol = check_rtol(rtol)
+    horizon = check_horizon(n_samples)
+    n_scan = V.check_int("n_scan", n_scan, low=4)
+    x_min = sys.f_C / (sys.k_p + sys.k) if x_min is None else scalar("x_min", x_min)
+    if x_max is not None:
+        x_max = scalar("x_max", x_max)
+        if not x_max > x_min:
+            raise ValueError(f"x_max must be > x_min = {x_min!r}, got {x_max!r}")
+    groups = _Groups(sys, np.array([sys.k_p]), np.array([sys.k_d]), v0, horizon, engine)
+    state, lo, hi = _stopping_sets(groups, x_min, x_max, rtol=rtol, n_scan=n_scan)
+    return groups, state, lo, hi, rtol
+
+
+# --------------------------------------------------------------------------- public API
+def stopping_set(sys, *, v0=0.0, x_max=None, rtol=1e-6, x_min=None, n_samples=None, n_scan=_SCAN_POINTS,
+                 engine="auto"):
+    """The starts x0 (with v0) whose motion comes to rest: intervals, and their infimum x0_crit.
+
+    Computed on the exact discrete-state evolution (the simulator's steps) for any gain,
+    delay, damping b, stiffness k and derivative gain k_d; the method is the module
+    docstring's (a scan refined at every change of outcome and at every peak of the
+    decision time, down to rtol). Derived here for §3.3.
+
+    Parameters
+    ----------
+    sys : SampledOscillator
+        The system, f_C > 0.
+    v0 : float, optional
+        Initial velocity v(0) [m/s] (finite); with delay=1 the held sample is (x0, v0).
+    x_max : float, optional
+        Top of the range [m]; default: where every start lies in the escape region
+        (:func:`escape_radius`), so that nothing above it stops.
+    rtol : float, optional
+        Relative resolution of the interval ends; 1e-12 <= rtol < 0.1.
+    x_min : float, optional
+        Bottom of the range [m]; default f_C/(k_p + k), the edge of the stick band at rest
+        (f0 for k = 0): for v0 = 0 every smaller x0 stays at rest.
+    n_samples : int, optional
+        Horizon [samples] after which an undecided run counts as not at rest; default
+        2 ln(1e12)/ln|lambda| + 64 (``fricsym.analysis.stepping``).
+    n_scan : int, optional
+        Number of x0 in the first scan (>= 4).
+    engine : {"auto", "numpy", "numba"}, optional
+        Engine of the simulator's ``advance_periods``; both give the same outcomes.
+
+    Returns
+    -------
+    StoppingSet
+        ``.critical`` [m], ``.intervals`` (n, 2) [m], ``.is_interval``.
+
+    Raises
+    ------
+    ValueError
+        Naming the argument: sys not a SampledOscillator or f_C = 0, non-finite v0, rtol
+        outside [1e-12, 0.1), n_samples < 1, n_scan < 4, x_max <= x_min.
+
+    Warns
+    -----
+    RuntimeWarning
+        When runs reached a horizon shorter than the growth |lambda| needs to decide runs
+        near the boundary: those count as not at rest, so the result may be too low.
+    """
+    groups, state, lo, hi, rtol = _one_system(sys, v0, rtol, n_samples, x_max, x_min, n_scan, engine)
+    result = _summarise(groups, 0, state[0], lo[0], hi[0], rtol, 1.0)
+    _warn_if_horizon_short(groups, [result], "stopping_set")
+    return result
+
+
+def critical_initial_position(sys, v0=0.0, *, rtol=1e-6, n_samples=None, x_max=None, x_min=None,
+                              n_scan=_SCAN_POINTS, return_details=False, engine="auto"):
+    """The true critical initial position [m]: the infimum of the starts x0 that do not stop.
+
+    Equal to ``stopping_set(sys, v0=v0, ...).critical`` (same arguments; see
+    :func:`stopping_set`). ``x_min`` if x_min itself does not come to rest; ``inf`` when no
+    start up to x_max fails to come to rest, in particular when the frictionless loop does
+    not grow (|lambda| <= 1, e.g. damped systems with det W_b <= 1 or a stabilising PD
+    gain). ``return_details=True`` is deprecated (use :func:`stopping_set`).
+
+    Returns
+    -------
+    x0_crit : float
+        [m].
+    """
+    groups, state, lo, hi, rtol = _one_system(sys, v0, rtol, n_samples, x_max, x_min, n_scan, engine)
+    result = _summarise(groups, 0, state[0], lo[0], hi[0], rtol, 1.0)
+    _warn_if_horizon_short(groups, [result], "critical_initial_position")
+    if return_details:
+        warnings.warn("critical_initial_position(..., return_details=True) is deprecated: "
+                      "use fricsym.analysis.stopping_set", DeprecationWarning, stacklevel=2)
+        return _boundary_search(result, state[0])
+    return float(result.critical)
+
+
+def _boundary_search(s: StoppingSet, st):
+    x = s.x0
+    crit = s.critical
+    if np.isfinite(crit) and x.size:
+        k = int(np.searchsorted(x, crit))
+        bracket = (float(x[max(k - 1, 0)]), float(x[min(k, x.size - 1)]))
+    else:
+        bracket = (float(x[-1]) if x.size else math.inf, math.inf)
+    top = float(s.intervals[-1, 1]) if s.intervals.size else math.nan
+    return BoundarySearch(x0_crit=crit, bracket=bracket, scan_x0=x, scan_outcome=s.outcome,
+                          is_interval=s.is_interval, largest_stopping_x0=top, escape_radius=s.escape_radius,
+                          growth=s.growth, horizon=s.horizon, n_undecided=s.n_undecided,
+                          iterations=int(st[4]) if st is not None else 0)
+
+
+def _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine, name):
+    p = np.atleast_1d(V.check_positive("p_values", p_values)).astype(float)
+    delay = V.check_int("delay", delay, 0, 1)
+    delta = scalar("delta", delta, V.check_nonnegative)
+    d = scalar("d", d, V.check_nonnegative)
+    V.check_choice("engine", engine, ENGINES)
+    v0_over_f0 = scalar("v0_over_f0", v0_over_f0)
+    rtol = check_rtol(rtol)
+    horizon = check_horizon(n_samples)
+    n_scan = V.check_int("n_scan", n_scan, low=4)
+    flat = p.ravel()
+    f0 = 1.0 / flat
+    groups = _Groups(dimensionless_system(delta, delay), flat, np.full_like(flat, d), v0_over_f0 * f0, horizon,
+                     engine)
+    state, lo, hi = _stopping_sets(groups, f0, None, rtol=rtol, n_scan=n_scan)
+    sets = [_summarise(groups, i, st, lo[i], hi[i], rtol, flat[i]) for i, st in enumerate(state)]
+    _warn_if_horizon_short(groups, sets, name)
+    return sets, state
+
+
+def critical_initial_position_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0, rtol=1e-6,
+                                      n_samples=None, n_scan=_SCAN_POINTS, engine="auto"):
+    """True critical initial positions x0_crit/f0 [1] for many gains p at once (vectorised).
+
+    In the dimensionless form (x/f0, t/t_s) the sampled system depends only on p, delta,
+    d and the delay, so every p is one group of runs of the same reference system and
+    every batch of every p advances together. Same method and conventions as
+    :func:`stopping_set` (x_min = f0).
+
+    Parameters
+    ----------
+    p_values : array_like
+        Dimensionless gains p = k_p t_s^2/m [1], each > 0.
+    delay : {0, 1}, optional
+    delta : float, optional
+        delta = b t_s/m [1], >= 0.
+    d : float, optional
+        d = k_d t_s/m [1], >= 0.
+    v0_over_f0 : float, optional
+        Initial velocity in units of f0/t_s.
+    rtol, n_samples, n_scan, engine
+        As in :func:`stopping_set`.
+
+    Returns
+    -------
+    x0_crit_over_f0 : ndarray (shape of p_values) [1]
+    """
+    sets, _ = _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine,
+                    "critical_initial_position_over_f0")
+    return np.array([s.critical for s in sets]).reshape(np.shape(p_values))
+
+
+def critical_initial_position_many(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0, rtol=1e-6,
+                                   n_samples=None, n_scan=_SCAN_POINTS, return_details=False, engine="auto"):
+    """Deprecated: :func:`critical_initial_position_over_f0` (the name says it returns x0_crit/f0)."""
+    warnings.warn("critical_initial_position_many is deprecated: use critical_initial_position_over_f0 "
+                  "(it returns x0_crit/f0, not metres)", DeprecationWarning, stacklevel=2)
+    sets, state = _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine,
+                        "critical_initial_position_many")
+    if return_details:
+        return [_boundary_search(s, st) for s, st in zip(sets, state)]
+    return np.array([s.critical for s in sets]).reshape(np.shape(p_values))
