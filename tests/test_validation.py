@@ -52,7 +52,7 @@ BAD = {
     "positive_or_inf": [NAN, -INF, -1.0, 0.0, "abc"],
     "rtol": [0.0, -1e-9, 1.0, 2.0, NAN],
     "unit": [NAN, INF, -0.1, 1.1],
-    "4<=p<=10": [3.99, 10.01, 0.0, -1.0, NAN, INF, [6.0, 12.0]],
+    "4<=p<=10.687": [3.99, 10.69, 0.0, -1.0, NAN, INF, [6.0, 12.0]],
     "eta*delta>-1": [-2.0, -3.0, [-0.5, -2.0]],
 }
 
@@ -167,7 +167,7 @@ TABLE = [
     ("critical_initial_position", F.critical_initial_position, dict(p=0.5, psi=0.01),
      dict(p="p<16+array:positive", psi="positive+array:positive", method="choice")),
     ("critical_initial_position (sticking orbit)", F.critical_initial_position,
-     dict(p=6.0, psi=0.06, method="sticking_orbit"), dict(p="4<=p<=10", psi="positive")),
+     dict(p=6.0, psi=0.06, method="sticking_orbit"), dict(p="4<=p<=10.687", psi="positive")),
     ("critical_initial_position_delayed", F.critical_initial_position_delayed, dict(p=0.5, psi=0.01),
      dict(p="p<16+array:positive", psi="positive+array:positive")),
     ("delayed_dominant_root", F.delayed_dominant_root, dict(p=0.5), dict(p="p<16+array:positive")),

@@ -162,18 +162,61 @@ def _check_every(horizon, engine):
     return np.minimum(2 ** np.floor(np.log2(ratio)), cap).astype(np.int64)
 
 
-def _cells_to_refine(x, stops, decided_at, rtol):
-    """Cells (i, i+1) to subdivide: a change of outcome, or next to a peak of the decision time."""
+class _Scan:
+    """The starts evaluated for one group, sorted by x0, with what the refinement needs."""
+
+    def __init__(self, x, outcome, decided_at, capped):
+        self.x, self.outcome, self.decided_at, self.capped = x, outcome, decided_at, capped
+        self.born = np.full(x.shape, -1.0)  # the larger decision time of the cell a start was put in
+        self.rounds = 0
+
+    def timing(self):
+        """Decision times as floats (runs never decided: a large number, not an overflow)."""
+        return np.minimum(self.decided_at, np.iinfo(np.int64).max // 2).astype(float)
+
+    def insert(self, x, outcome, decided_at, capped, born=None):
+        xs = np.concatenate([self.x, x])
+        order = np.argsort(xs, kind="stable")
+        self.x = xs[order]
+        self.outcome = np.concatenate([self.outcome, outcome])[order]
+        self.decided_at = np.concatenate([self.decided_at, decided_at])[order]
+        self.capped = np.concatenate([self.capped, capped])[order]
+        born = np.full(x.shape, -1.0) if born is None else born
+        self.born = np.concatenate([self.born, born])[order]
+
+
+def _peaks(members, t):
+    """Indices of the members (a bool mask) at a strict local maximum of their decision time t."""
+    t = np.where(members, t, -1.0)
+    left = np.concatenate([[-1.0], t[:-1]])
+    right = np.concatenate([t[1:], [-1.0]])
+    return np.flatnonzero(members & (((t > left) & (t >= right)) | ((t >= left) & (t > right))))
+
+
+def _cells_to_refine(scan: _Scan, rtol, every_peak):
+    """Cells (i, i+1) to subdivide: a change of outcome, or next to a peak of T.
+
+    Where T is resolved to the sample (``every_peak``: check_every = 1, p >~ 0.5) every
+    peak is followed. Where it is coarser (slowly growing loops, long horizons) a peak
+    counts only if its T exceeds that of the ends of the cell it was put in (``born``):
+    near a boundary of S, T keeps growing as the cells shrink; the jitter of T between
+    pieces that all stop (the half cycle in which a run sticks) does not, and following
+    it costs thousands of runs per peak.
+    """
+    x, t = scan.x, scan.timing()
+    stops = scan.outcome == STOPPED
     wide = np.diff(x) > rtol * np.abs(x[1:])
     change = stops[:-1] != stops[1:]
     peak = np.zeros(x.shape, dtype=bool)
     for members in (stops, ~stops):  # the decision time peaks next to a boundary on either side
-        peak[_peaks(x, members, decided_at)] = True
+        peak[_peaks(members, t)] = True
+    if not every_peak:
+        peak &= t > scan.born
     return np.flatnonzero(wide & (change | peak[:-1] | peak[1:]))
 
 
 def _stopping_sets(groups: _Groups, x_min, x_max, *, rtol, n_scan):
-    """Refined scans of every group: lists (x, outcome, decided_at, capped, rounds) per group."""
+    """Refined scans of every group: a list of _Scan (None where nothing was evaluated)."""
     n_groups = groups.k_p.shape[0]
     lo = np.array(np.broadcast_to(x_min, (n_groups,)), dtype=float)
     if x_max is None:
@@ -184,74 +227,50 @@ def _stopping_sets(groups: _Groups, x_min, x_max, *, rtol, n_scan):
     hi = np.where(np.isfinite(hi), np.maximum(hi, lo * (1.0 + 4.0 * rtol) + 1e-300), 2.0 * lo)
     unit = np.linspace(0.0, 1.0, n_scan)
     x = lo[:, None] + (hi - lo)[:, None] * unit
-    state = []
     # a loop that cannot grow has no escape region: without x_max nothing is evaluated
     evaluate = grown | (x_max is not None)
-    flat_x = x[evaluate].ravel()
     flat_g = np.repeat(np.flatnonzero(evaluate), n_scan)
-    out, dec, cap = groups.run(flat_g, flat_x) if flat_x.size else (np.empty(0, np.int8),) * 3
-    k = 0
-    for i in range(n_groups):
-        if evaluate[i]:
-            sl = slice(k * n_scan, (k + 1) * n_scan)
-            state.append([x[i], out[sl], dec[sl], cap[sl], 0])
-            k += 1
-        else:
-            state.append(None)
-    interior = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
-    for _ in range(_MAX_ROUNDS):
-        new_x, new_g = [], []
-        for i, st in enumerate(state):
-            if st is None:
-                continue
-            xs, oc, dc = st[0], st[1], st[2]
-            cells = _cells_to_refine(xs, oc == STOPPED, dc, rtol)
-            if cells.size:
-                pts = xs[cells, None] + (xs[cells + 1] - xs[cells])[:, None] * interior
-                new_x.append(pts.ravel())
-                new_g.append(np.full(pts.size, i))
-                st[4] += 1
-        if not new_x:
-            break
-        nx, ng = np.concatenate(new_x), np.concatenate(new_g)
-        out, dec, cap = groups.run(ng, nx)
-        for i in np.unique(ng):
-            sel = ng == i
-            st = state[i]
-            xs = np.concatenate([st[0], nx[sel]])
-            order = np.argsort(xs, kind="stable")
-            st[0] = xs[order]
-            st[1] = np.concatenate([st[1], out[sel]])[order]
-            st[2] = np.concatenate([st[2], dec[sel]])[order]
-            st[3] = np.concatenate([st[3], cap[sel]])[order]
-    _deep_zoom(groups, state, rtol)
+    out, dec, cap = groups.run(flat_g, x[evaluate].ravel())
+    state: list = [None] * n_groups
+    for k, i in enumerate(np.flatnonzero(evaluate)):
+        sl = slice(k * n_scan, (k + 1) * n_scan)
+        state[i] = _Scan(x[i], out[sl], dec[sl], cap[sl])
+    _refine(groups, state, rtol)
+    if _deep_zoom(groups, state, rtol):
+        _refine(groups, state, rtol)  # resolve the ends next to the slivers it found
     return state, lo, hi
 
 
-def _peaks(x, members, decided_at):
-    """Indices of the members (a bool mask) at a strict local maximum of their decision time."""
-    stops = members
-    t = np.where(members, np.minimum(decided_at, np.iinfo(np.int64).max // 2), -1).astype(float)
-    left = np.concatenate([[-1.0], t[:-1]])
-    right = np.concatenate([t[1:], [-1.0]])
-    return np.flatnonzero(stops & (((t > left) & (t >= right)) | ((t >= left) & (t > right))))
+def _refine(groups, state, rtol):
+    """Subdivide the cells of _cells_to_refine, all groups in one batch per round, until none is left."""
+    interior = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
+    for _ in range(_MAX_ROUNDS):
+        new_x, new_g, new_born = [], [], []
+        for i, scan in enumerate(state):
+            if scan is None:
+                continue
+            cells = _cells_to_refine(scan, rtol, groups.check_every[i] == 1)
+            if cells.size:
+                pts = scan.x[cells, None] + (scan.x[cells + 1] - scan.x[cells])[:, None] * interior
+                t = scan.timing()
+                new_x.append(pts.ravel())
+                new_g.append(np.full(pts.size, i))
+                new_born.append(np.repeat(np.maximum(t[cells], t[cells + 1]), _ZOOM_POINTS))
+                scan.rounds += 1
+        if not new_x:
+            break
+        nx, ng, nb = np.concatenate(new_x), np.concatenate(new_g), np.concatenate(new_born)
+        out, dec, cap = groups.run(ng, nx)
+        for i in np.unique(ng):
+            sel = ng == i
+            state[i].insert(nx[sel], out[sel], dec[sel], cap[sel], nb[sel])
 
 
-def _failure_near(st, x, rtol):
+def _failure_near(scan, x, rtol):
     """Whether a start that does not stop is known within rtol |x| of x (then nothing to resolve)."""
-    xs, oc = st[0], st[1]
-    k = int(np.searchsorted(xs, x))
+    k = int(np.searchsorted(scan.x, x))
     near = slice(max(k - 2, 0), k + 2)
-    return bool(np.any((oc[near] != STOPPED) & (np.abs(xs[near] - x) <= rtol * abs(x))))
-
-
-def _insert(st, x, outcome, decided_at, capped):
-    xs = np.concatenate([st[0], x])
-    order = np.argsort(xs, kind="stable")
-    st[0] = xs[order]
-    st[1] = np.concatenate([st[1], outcome])[order]
-    st[2] = np.concatenate([st[2], decided_at])[order]
-    st[3] = np.concatenate([st[3], capped])[order]
+    return bool(np.any((scan.outcome[near] != STOPPED) & (np.abs(scan.x[near] - x) <= rtol * abs(x))))
 
 
 def _deep_zoom(groups, state, rtol):
@@ -269,16 +288,17 @@ def _deep_zoom(groups, state, rtol):
     (unless a start that does not stop is already known within rtol).
     """
     peaks = []  # (group, left, centre, right, t_start, n_grew)
-    for i, st in enumerate(state):
-        if st is None:
+    for i, scan in enumerate(state):
+        if scan is None:
             continue
-        xs, stops, dc = st[0], st[1] == STOPPED, st[2]
-        for j in _peaks(xs, stops, dc):
+        xs, dc = scan.x, scan.decided_at
+        for j in _peaks(scan.outcome == STOPPED, scan.timing()):
             left = xs[j - 1] if j > 0 else xs[j]
             right = xs[j + 1] if j + 1 < xs.size else xs[j]
             peaks.append([i, left, xs[j], right, int(dc[j]), int(dc[j]), 0])
     if not peaks:
-        return
+        return False
+    found = False
     side = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
     rounds = 0
     while True:
@@ -303,11 +323,12 @@ def _deep_zoom(groups, state, rtol):
             pk.append(None)  # one entry per round played
             if not np.all(out[sl] == STOPPED):
                 keep = out[sl] != STOPPED  # the slivers found on the way are real runs
-                _insert(state[pk[0]], pts[sl][keep], out[sl][keep], dec[sl][keep], cap[sl][keep])
+                state[pk[0]].insert(pts[sl][keep], out[sl][keep], dec[sl][keep], cap[sl][keep])
+                found = True
     accumulations = [pk for pk in peaks if len(pk) - 7 >= 3 and pk[6] >= 2 * (len(pk) - 7) / 3
                      and not _failure_near(state[pk[0]], pk[2], rtol)]
     if not accumulations:
-        return
+        return found
     # slivers of positive width accumulate self-similarly in ln(distance) (one period per
     # orbit of the bounded motion): a log-spaced scan on either side finds them if they exist
     offsets = np.geomspace(_DEEP_RTOL * 10.0, 1e-6, _LOG_SCAN_POINTS)
@@ -318,7 +339,8 @@ def _deep_zoom(groups, state, rtol):
     failed = out != STOPPED
     for i in np.unique(grp[failed]):
         sel = failed & (grp == i)
-        _insert(state[i], pts[sel], out[sel], dec[sel], cap[sel])
+        state[i].insert(pts[sel], out[sel], dec[sel], cap[sel])
+    return found or bool(np.any(failed))
 
 
 def _summarise(groups, i, st, lo, hi, rtol, scale):
@@ -329,7 +351,7 @@ def _summarise(groups, i, st, lo, hi, rtol, scale):
                            x0=np.empty(0), outcome=np.empty(0, np.int8), decided_at=np.empty(0, np.int64),
                            rtol=rtol, escape_radius=float(esc.radius[i]), growth=float(esc.modulus[i]),
                            horizon=int(groups.horizon[i]), n_undecided=0)
-    xs, oc, dc, cap, _ = st
+    xs, oc, dc, cap = st.x, st.outcome, st.decided_at, st.capped
     stops = oc == STOPPED
     edges = np.flatnonzero(stops[:-1] != stops[1:])
     mids = 0.5 * (xs[edges] + xs[edges + 1])
@@ -500,7 +522,7 @@ def _boundary_search(s: StoppingSet, st):
     return BoundarySearch(x0_crit=crit, bracket=bracket, scan_x0=x, scan_outcome=s.outcome,
                           is_interval=s.is_interval, largest_stopping_x0=top, escape_radius=s.escape_radius,
                           growth=s.growth, horizon=s.horizon, n_undecided=s.n_undecided,
-                          iterations=int(st[4]) if st is not None else 0)
+                          iterations=int(st.rounds) if st is not None else 0)
 
 
 def _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine, name):

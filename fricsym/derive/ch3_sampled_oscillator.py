@@ -568,7 +568,7 @@ FORMULAS = (
         args=("p", "psi"), equation="derived here for §3.3", result="x0_crit [m (rad)]",
         latex_name=r"x_{0,\mathrm{crit}}^{(2)}",
         description="Two-sample sticking orbit f0 p^2/(p^2 - 4p + 8): the critical initial position "
-                    "for 4 <= p <= 10 (use critical_initial_position(..., method='sticking_orbit'))",
+                    "for 4 <= p <= 10.687 (use critical_initial_position(..., method='sticking_orbit'))",
         domains={"p": Domain("open", 2, 16), "psi": Domain("positive")},
     ),
     FormulaSpec(

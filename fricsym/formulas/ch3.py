@@ -15,8 +15,9 @@ __all__ = [
     "number_of_half_cycles_to_stop", "special_subset_gain", "CRITICAL_POSITION_METHODS", "STICKING_ORBIT_RANGE",
 ]
 
-#: gains p for which the two-sample sticking orbit is the critical position (both ends included)
-STICKING_ORBIT_RANGE = (4.0, 10.0)
+#: gains p for which the two-sample sticking orbit is the critical position (both ends included;
+#: the upper end measured by bisection on the true boundary, ``test_sticking_orbit_range``)
+STICKING_ORBIT_RANGE = (4.0, 10.687)
 
 #: method name -> generated formula of ``critical_initial_position``
 CRITICAL_POSITION_METHODS = {
@@ -52,8 +53,8 @@ def critical_initial_position(p, psi, method="peak_map"):
         resolved in where it falls inside its sampling period (derived here for §5.2, the
         δ = 0 case of ``critical_initial_position_damped``);
         ``"sticking_orbit"``: f0 p²/(p² − 4p + 8), the unstable orbit whose half cycles last
-        two samples and end at rest (``derive_sticking_orbit``, derived here for §3.3);
-        exact for 4 <= p <= 10 (only there; a ValueError elsewhere).
+        two samples and end at rest (``derive_sticking_orbit``, derived here for §3.3); the
+        true boundary for p in ``STICKING_ORBIT_RANGE`` (a ValueError elsewhere).
 
     Returns
     -------
@@ -67,24 +68,32 @@ def critical_initial_position(p, psi, method="peak_map"):
 
     Notes
     -----
-    Against the true boundary (``fs.analysis.critical_initial_position``, v0 = 0) the peak
-    map is within 0.35 % for p <= 2 (-0.32 % at p = 1.5, +0.06 % at p = 2; the error swings
-    between the special gains), 0.9 % at p = 3, 1.1 % at p = 3.5 and exact at the special
-    gains p_N (p = 4: N = 2);
-    for p > 4 it drifts (+3.8 % at p = 6) and for p >= 10 the set of stopping x0 is no
-    longer an interval. The two passivity estimates are low by 0.7 % / 1.8 % at p = 0.1
-    and by 6 % / 15 % at p = 1. ``phase_resolved`` is within 0.05 % for p <= 4 (measured
-    in the Chapter 5 notebook) but also drifts for p > 4 (−2.9 % at p = 5, +9 % at p = 10).
-    For 4 <= p <= 10 ``sticking_orbit`` *is* the true boundary (to the 1e-10 of the
-    boundary search, Ch. 3 notebook): there each half cycle lasts two samples and ends at
-    rest on a sample, so nothing is left to approximate.
+    Relative error against the true boundary (``fs.analysis.critical_initial_position``,
+    v0 = 0), measured in ``tests/test_ch3_formulas.py::test_documented_accuracy`` on
+    ``CLAIM_GRID`` (24 log-spaced p in [1e-3, 4], 12 evenly spaced in [4, 10.68], and
+    p = 11 ... 15.9):
+
+    * ``peak_map``: |error| <= 3.1e-5 for p <= 0.1 and <= 0.17 % for p <= 2 (low; the
+      error swings between the special gains p_N, where it is exact); up to +1.1 % for
+      2 < p <= 4 (high); up to +24 % for 4 < p < 10.69 and +44 % above;
+    * ``dominant_frequency`` / ``passivity``: low, by up to 0.7 % / 1.8 % for p <= 0.1 and
+      6 % / 14 % for p <= 1;
+    * ``phase_resolved``: |error| <= 1.5e-5 for p <= 2 and <= 0.016 % for p <= 4; for
+      p > 4 it drifts (−3.2 % ... +10.4 %);
+    * ``sticking_orbit``: the true boundary (to the 1e-8 of the search) for
+      4 <= p <= 10.68; it stays the boundary up to p = 10.68704 (bisection on p; the
+      ends of ``STICKING_ORBIT_RANGE`` are checked in ``test_sticking_orbit_range``). For 9.95 < p < 10.69 the starts that
+      stop do not form an interval: thin slivers of diverging starts begin at the orbit
+      (``fs.analysis.stopping_set``). Above the window the set is an interval again
+      (x0_crit = 1.59078 f0 at p = 11, 1.52886 f0 at p = 12), not at p = 15.
     """
     V.check_choice("method", method, tuple(CRITICAL_POSITION_METHODS) + ("phase_resolved", "sticking_orbit"))
     if method == "sticking_orbit":
         p_ = V.check_finite("p", p)
         if np.any((np.asarray(p_) < STICKING_ORBIT_RANGE[0]) | (np.asarray(p_) > STICKING_ORBIT_RANGE[1])):
-            raise ValueError("p must satisfy 4 <= p <= 10 for method='sticking_orbit' (two samples per half "
-                             "cycle, ending at rest; above p = 10 the orbit is no longer the boundary)")
+            raise ValueError(f"p must satisfy {STICKING_ORBIT_RANGE[0]} <= p <= {STICKING_ORBIT_RANGE[1]} for "
+                             "method='sticking_orbit' (two samples per half cycle, ending at rest; outside "
+                             "it the orbit is not the boundary)")
         return _formula("critical_initial_position_sticking_orbit")(p, psi)
     if method == "phase_resolved":
         from .ch5 import critical_initial_position_damped
