@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _validation as V
+from ..analysis.phase_resolved import PHASE_RESOLVED_MAX_TERMS  # the iteration lives there
 
 __all__ = [
     "W_damped", "w_damped", "neimark_sacker_gain", "flip_gain", "stability_limit_gain",
@@ -29,11 +30,6 @@ __all__ = [
 #: below this δ the derived polynomials replace the closed forms (both exact to ~1e-14 there)
 SMALL_DELTA = 0.1
 
-#: terms of the discounted decrement sum before the tail is summed with the mean decrement
-PHASE_RESOLVED_MAX_TERMS = 4000
-
-#: the sum stops once the discount q_b^{-n} of every entry is below this
-_DISCOUNT_TOLERANCE = 1e-12
 
 
 def _formula(name):
@@ -233,72 +229,6 @@ def reversal_fraction(delta, eta):
     return float(out) if out.ndim == 0 else out
 
 
-class _Spiral:
-    """Eigen-structure of W_b (t_s = 1): λ_b = |λ_b| e^{iθ_b}, Z = y_x + γ y_v (derived γ)."""
-
-    def __init__(self, p, delta):
-        W = W_damped(p, delta, 1.0)  # eigenvalues do not depend on t_s
-        self.p, self.delta = np.asarray(p, float), np.asarray(delta, float)
-        self.trace = W[..., 0, 0] + W[..., 1, 1]
-        self.det = W[..., 0, 0] * W[..., 1, 1] - W[..., 0, 1] * W[..., 1, 0]
-        self.complex_pair = self.trace**2 < 4 * self.det
-        with np.errstate(invalid="ignore"):
-            self.lam = self.trace / 2 + 1j * np.sqrt(self.det - self.trace**2 / 4)
-            self.gamma = (self.lam - W[..., 0, 0]) / W[..., 1, 0]  # derive_left_eigenvector
-            self.modulus = np.sqrt(self.det)
-            self.theta = np.arccos(np.clip(self.trace / (2 * self.modulus), -1.0, 1.0))
-        self._flatten()
-
-    _FIELDS = ("p", "delta", "trace", "det", "complex_pair", "lam", "gamma", "modulus", "theta")
-
-    def take(self, mask):
-        """The spiral of the entries where ``mask`` holds (1-D), without recomputing W_b."""
-        part = object.__new__(_Spiral)
-        for name in self._FIELDS:
-            setattr(part, name, np.broadcast_to(getattr(self, name), np.shape(mask))[mask])
-        part._flatten()
-        return part
-
-    def _flatten(self):
-        """The constants of the jump-factor loop, flattened once."""
-        flat = [np.ravel(a) for a in np.broadcast_arrays(self.p, self.delta, self.gamma, self.theta, self.modulus)]
-        delta = flat[1].real
-        self._flat = (flat[0].real, delta, flat[2], flat[3].real, flat[4].real, delta > 0, delta < SMALL_DELTA)
-
-    def jump_factor(self, phase):
-        """e(φ) = K(1 − τ*/t_s)/λ_b^{1−φ} for a crossing of the axis v = 0 at j + φ.
-
-        Evaluated in a loop by the phase-resolved sum, so the generated formulas are called
-        unchecked on the entries of each branch (δ = 0: τ*/t_s = η; δ < SMALL_DELTA: the
-        series of g; else the closed forms); the inputs were validated by the caller.
-        """
-        p, delta, gamma, theta, modulus, damped, small = self._flat
-        phase_ = np.ravel(np.broadcast_to(phase, np.shape(self.p)))
-        # the sample before the crossing, on the unit circle of Z, turned back by θ φ
-        angle = np.pi - theta * phase_
-        y_v = np.sin(angle) / gamma.imag
-        y_x = np.cos(angle) - gamma.real * y_v
-        eta = y_v / (p * y_x)
-        if not np.all((y_x != 0) & (1 + delta * eta > 0)):
-            raise ValueError("reversal_jump_factor: no velocity zero in the period of the crossing "
-                             "(outside the validity range of the phase-resolved peak map)")
-        fraction = eta.copy()  # δ = 0: derive_reversal_fraction_undamped
-        if np.any(damped):
-            fraction[damped] = _formula("reversal_fraction_damped").unchecked(delta[damped], eta[damped])
-        sigma = 1.0 - np.clip(fraction, 0.0, 1.0)  # clip: rounding at the period ends (φ = 0 or 1)
-        g = np.empty(sigma.shape + (2,))
-        undamped, series, closed = ~damped, small & damped, ~small
-        if np.any(undamped):
-            g[undamped] = _formula("partial_period_response_undamped").unchecked(sigma[undamped])
-        if np.any(series):
-            g[series] = _formula("partial_period_response_series").unchecked(sigma[series], delta[series])
-        if np.any(closed):
-            g[closed] = _formula("partial_period_response_closed_form").unchecked(sigma[closed], delta[closed])
-        K = 1 - p * (g[:, 0] + gamma * g[:, 1])
-        out = K / (modulus ** (1 - phase_) * np.exp(1j * theta * (1 - phase_)))
-        return out.reshape(np.shape(self.p))
-
-
 def reversal_jump_factor(p, delta, phase):
     """Complex jump factor e(φ) of a reversal inside a sampling period (derived here for §5.2).
 
@@ -331,7 +261,9 @@ def reversal_jump_factor(p, delta, phase):
         raise ValueError("phase must satisfy 0 <= phase <= 1 (a fraction of one sampling period)")
     p_, delta_, phase_ = np.broadcast_arrays(np.asarray(p, float), np.asarray(delta, float),
                                              np.asarray(phase, float))
-    spiral = _Spiral(p_, delta_)
+    from ..analysis.phase_resolved import Spiral
+
+    spiral = Spiral(p_, delta_)
     if not np.all(spiral.complex_pair):
         raise ValueError("reversal_jump_factor: W_b has real eigenvalues for some (p, delta) "
                          "(no oscillation; valid: p < flip_gain(delta) and det W_b > tr(W_b)^2/4)")
@@ -339,66 +271,11 @@ def reversal_jump_factor(p, delta, phase):
     return complex(out) if out.ndim == 0 else out
 
 
-def _classify(spiral, p, delta):
-    schur_stable = (spiral.det < 1) & (1 + spiral.trace + spiral.det > 0)
-    growing = spiral.complex_pair & (spiral.det > 1)
-    bad = ~(schur_stable | growing | (spiral.complex_pair & (spiral.det <= 1)))
-    if np.any(bad):
-        i = np.flatnonzero(np.ravel(bad))[0]
-        pv, dv = np.broadcast_to(p, bad.shape).ravel()[i], np.broadcast_to(delta, bad.shape).ravel()[i]
-        raise ValueError("critical_initial_position_damped: W_b has real eigenvalues outside the unit "
-                         f"circle for p={float(pv)!r}, delta={float(dv)!r} (no oscillation to which the peak "
-                         "map applies; valid: W_b Schur stable, or a complex pair, tr(W_b)^2 < 4 det(W_b): "
-                         "p < 16 for delta = 0, less with damping)")
-    return growing
-
-
-def _phase_resolved(p, psi, delta):
-    """x0_crit = f0 (1 + 2 Σ_{n≥1} D_n q_b^{−n}) with the phase-resolved decrements D_n.
-
-    ``derive_discounted_decrement_sum``: the radius before reversal n obeys
-    R_{n+1} = q_b (R_n − 2 f0 D_n) and stays bounded iff x0 − f0 = 2 f0 Σ D_n q_b^{−n}. The
-    exact jump R_n − 2 f0 e(φ_n) turns the spiral by α_n = arg(R_n − 2 f0 e) and so moves
-    the next crossing by −α_n/θ_b samples; both effects are evaluated on the peak map's
-    fixed radius R* = 2 q_b f0/(q_b − 1) (first order in the deviation of R_n from it):
-    D_n = [R* − |R* − 2 f0 e(φ_n)| |λ_b|^{−α_n/θ_b}]/(2 f0),
-    φ_{n+1} = frac(φ_n + (π − α_n)/θ_b), φ_1 = frac(π/θ_b) for a start at rest at a sample.
-    """
-    spiral = _Spiral(p, delta)
-    growing = _classify(spiral, p, delta)
-    out = np.full(np.shape(spiral.det), np.inf)
-    if not np.any(growing):
-        return out
-    sub = spiral.take(growing)
-    q = sub.det ** (np.pi / (2 * sub.theta))  # |λ_b|^{π/θ_b}
-    r_star = 2 * q / (q - 1)  # in units of f0
-    phase = np.mod(np.pi / sub.theta, 1.0)
-    total = np.zeros_like(q)
-    decrement_sum = np.zeros_like(q)
-    discount = np.ones_like(q)
-    log_modulus = np.log(sub.modulus)
-    n_terms = 0
-    for n_terms in range(1, PHASE_RESOLVED_MAX_TERMS + 1):
-        discount = discount / q
-        e = sub.jump_factor(phase)
-        after = r_star - 2 * e
-        alpha = np.angle(after)
-        decrement = (r_star - np.abs(after) * np.exp(-alpha / sub.theta * log_modulus)) / 2
-        total += 2 * decrement * discount
-        decrement_sum += decrement
-        phase = np.mod(phase + (np.pi - alpha) / sub.theta, 1.0)
-        if np.all(discount < _DISCOUNT_TOLERANCE):
-            break
-    # tail Σ_{n > N} q^{-n} = q^{-N}/(q − 1), summed with the mean decrement (equidistributed phases)
-    total += 2 * (decrement_sum / n_terms) * discount / (q - 1)
-    f0 = np.asarray(psi, float)[growing] / p[growing]
-    out[growing] = f0 * (1 + total)
-    return out
-
-
 def _damped_peak_map(p, psi, delta):
-    spiral = _Spiral(p, delta)
-    growing = _classify(spiral, p, delta)
+    from ..analysis.phase_resolved import Spiral, classify
+
+    spiral = Spiral(p, delta)
+    growing = classify(spiral, p, delta)
     f0 = np.asarray(psi / p, dtype=float)
     out = np.full(np.shape(spiral.det), np.inf)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -472,7 +349,9 @@ def critical_initial_position_damped(p, psi, delta, method="phase_resolved"):
     delta = V.check_nonnegative("delta", delta)
     p_, psi_, delta_ = np.broadcast_arrays(np.asarray(p, float), np.asarray(psi, float), np.asarray(delta, float))
     if method == "phase_resolved":
-        out = _phase_resolved(p_, psi_, delta_)
+        from ..analysis.phase_resolved import phase_resolved_critical_position
+
+        out = phase_resolved_critical_position(p_, psi_, delta_)
     elif method == "peak_map":
         out = _damped_peak_map(p_, psi_, delta_)
     else:
