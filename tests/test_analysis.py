@@ -359,3 +359,11 @@ def test_short_horizon_warns_that_the_boundary_may_be_low():
     assert short <= full
     with pytest.warns(RuntimeWarning, match="horizon"):
         an.critical_initial_position_over_f0([1.0, 2.0], n_samples=12)
+
+
+def test_cached_boundary_equals_the_search():
+    first = an.critical_over_f0_cached(0.7, 0.05)
+    assert first == an.critical_initial_position_over_f0([0.7], delta=0.05)[0]
+    assert an.critical_over_f0_cached(0.7, 0.05) is first or an.critical_over_f0_cached(0.7, 0.05) == first
+    with pytest.raises(ValueError, match="p"):
+        an.critical_over_f0_cached(-1.0)

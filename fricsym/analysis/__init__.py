@@ -26,6 +26,7 @@ from .stopping import (
     critical_initial_position,
     critical_initial_position_many,
     critical_initial_position_over_f0,
+    critical_over_f0_cached,
     stopping_set,
 )
 
@@ -33,5 +34,5 @@ __all__ = [
     "STOPPED", "DIVERGED", "UNDECIDED", "MAX_HORIZON",
     "StoppingSet", "BoundarySearch", "StabilityChart", "BasinOfAttraction",
     "stopping_set", "critical_initial_position", "critical_initial_position_over_f0",
-    "critical_initial_position_many", "stability_chart", "basin_of_attraction", "escape_radius",
+    "critical_initial_position_many", "critical_over_f0_cached", "stability_chart", "basin_of_attraction", "escape_radius",
 ]

@@ -25,6 +25,7 @@ numpy only: no sympy, no formulas.
 """
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -41,7 +42,7 @@ from .stepping import STOPPED, Runs, choose_engine, evolve
 
 __all__ = [
     "StoppingSet", "BoundarySearch", "stopping_set", "critical_initial_position",
-    "critical_initial_position_over_f0", "critical_initial_position_many",
+    "critical_initial_position_over_f0", "critical_initial_position_many", "critical_over_f0_cached",
 ]
 
 _SCAN_POINTS = 128   # default number of x0 in the first scan
@@ -587,3 +588,34 @@ def critical_initial_position_many(p_values, *, delay=0, delta=0.0, d=0.0, v0_ov
     if return_details:
         return [_boundary_search(s, st) for s, st in zip(sets, state)]
     return np.array([s.critical for s in sets]).reshape(np.shape(p_values))
+
+
+@functools.lru_cache(maxsize=4096)
+def _cached(p, delta, delay, d, rtol):
+    return float(critical_initial_position_over_f0([p], delay=delay, delta=delta, d=d, rtol=rtol)[0])
+
+
+def critical_over_f0_cached(p, delta=0.0, *, delay=0, d=0.0, rtol=1e-6):
+    """x0_crit/f0 [1] of one (p, delta, delay, d), v0 = 0, memoised for the process.
+
+    For notebooks and studies that ask for the same boundary from several cells: the
+    value of :func:`critical_initial_position_over_f0` (same conventions), computed once
+    per distinct argument tuple (an LRU cache of 4096 entries).
+
+    Parameters
+    ----------
+    p : float
+        Dimensionless gain k_p t_s^2/m [1], > 0.
+    delta : float, optional
+        delta = b t_s/m [1], >= 0.
+    delay : {0, 1}, optional
+    d : float, optional
+        d = k_d t_s/m [1], >= 0.
+    rtol : float, optional
+        As in :func:`stopping_set`.
+    """
+    p = scalar("p", p, V.check_positive)
+    delta = scalar("delta", delta, V.check_nonnegative)
+    d = scalar("d", d, V.check_nonnegative)
+    delay = V.check_int("delay", delay, 0, 1)
+    return _cached(p, delta, delay, d, check_rtol(rtol))

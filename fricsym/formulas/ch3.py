@@ -70,21 +70,21 @@ def critical_initial_position(p, psi, method="peak_map"):
     -----
     Relative error against the true boundary (``fs.analysis.critical_initial_position``,
     v0 = 0), measured in ``tests/test_ch3_formulas.py::test_documented_accuracy`` on
-    ``CLAIM_GRID`` (24 log-spaced p in [1e-3, 4], 12 evenly spaced in [4, 10.68], and
-    p = 11 ... 15.9):
+    ``CLAIM_GRID`` (24 log-spaced p in [1e-3, 4], 11 evenly spaced in (4, 10.68], and
+    p = 11, 12, 13, 14, 15, 15.9):
 
-    * ``peak_map``: |error| <= 3.1e-5 for p <= 0.1 and <= 0.17 % for p <= 2 (low; the
-      error swings between the special gains p_N, where it is exact); up to +1.1 % for
-      2 < p <= 4 (high); up to +24 % for 4 < p < 10.69 and +44 % above;
-    * ``dominant_frequency`` / ``passivity``: low, by up to 0.7 % / 1.8 % for p <= 0.1 and
-      6 % / 14 % for p <= 1;
-    * ``phase_resolved``: |error| <= 1.5e-5 for p <= 2 and <= 0.016 % for p <= 4; for
-      p > 4 it drifts (−3.2 % ... +10.4 %);
-    * ``sticking_orbit``: the true boundary (to the 1e-8 of the search) for
+    * ``peak_map``: low by at most 2.0e-5 for p <= 0.1; −0.089 % ... +0.005 % for p <= 1;
+      −0.089 % ... +0.145 % for p <= 2; 0 ... +0.80 % for 2 < p <= 4 (exact at the special
+      gains p_N); −0.92 % ... +24.4 % for 4 < p < 10.69 and +12 % ... +44.4 % above;
+    * ``dominant_frequency`` / ``passivity``: low, by up to 0.54 % / 1.4 % for p <= 0.1 and
+      6.0 % / 14 % for p <= 1;
+    * ``phase_resolved``: |error| <= 6.3e-9 for p <= 0.1, 1.2e-6 for p <= 1, 1.1e-5 for
+      p <= 2 and 1.3e-4 for p <= 4; −3.2 % ... +8.6 % for 4 < p < 10.69;
+    * ``sticking_orbit``: the true boundary (|error| <= 1.1e-8, the search's resolution) for
       4 <= p <= 10.68; it stays the boundary up to p = 10.68704 (bisection on p; the
-      ends of ``STICKING_ORBIT_RANGE`` are checked in ``test_sticking_orbit_range``). For 9.95 < p < 10.69 the starts that
-      stop do not form an interval: thin slivers of diverging starts begin at the orbit
-      (``fs.analysis.stopping_set``). Above the window the set is an interval again
+      ends of ``STICKING_ORBIT_RANGE`` are checked in ``test_sticking_orbit_range``).
+      For 9.95 < p < 10.69 the starts that stop do not form an interval: thin slivers of
+      diverging starts begin at the orbit (``fs.analysis.stopping_set``; Ch. 3 notebook). Above the window the set is an interval again
       (x0_crit = 1.59078 f0 at p = 11, 1.52886 f0 at p = 12), not at p = 15.
     """
     V.check_choice("method", method, tuple(CRITICAL_POSITION_METHODS) + ("phase_resolved", "sticking_orbit"))
@@ -161,9 +161,11 @@ def critical_initial_position_delayed(p, psi):
 
     Notes
     -----
-    Against the exact delayed simulation: +0.01 % at p = 0.1, +0.5 % at p = 0.5, +1.1 % at
-    p = 1, about +2 % for 2 <= p <= 15 (high except at p <= 0.01, where it is exact to
-    ~1e-7). As p → 0 it tends to
+    Relative error against the true delayed boundary (``fs.analysis``, delay=1), measured in
+    ``tests/test_ch3_formulas.py::test_documented_accuracy`` on ``CLAIM_GRID``: |error| <=
+    4.8e-7 for p <= 0.01, at most +0.008 % for p <= 0.1, +0.02 % ... +0.40 % for
+    0.1 < p <= 0.5, +1.0 % ... +1.12 % for 0.5 < p <= 1, +1.7 % ... +1.78 % for 1 < p <= 2
+    and +1.7 % ... +2.26 % for 2 < p < 16 (always high above p = 0.1). As p → 0 it tends to
     8 f0/(3π√p): the delay triples the ZOH's negative damping (k_p t_s/2 + k_p t_s).
     """
     p = V.check_open_interval("p", p, 0.0, 16.0)
