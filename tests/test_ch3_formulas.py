@@ -426,11 +426,13 @@ def test_sticking_orbit_is_derived():
     assert all(float(slope.subs(p_, v)) > 1 for v in (4.0, 6.0, 10.0))  # unstable orbit
 
 
-@pytest.mark.parametrize("p_", [4.0, 4.3, 5.5, 7.0, 8.5, 10.0])
+@pytest.mark.parametrize("p_", [4.0, 4.3, 5.5, 7.0, 8.5, 10.0, 10.3, 10.6])
 def test_sticking_orbit_is_the_true_boundary(p_):
     predicted = F.critical_initial_position(p_, 0.01 * p_, method="sticking_orbit")
-    true = fs.analysis.critical_initial_position(fs.SampledOscillator.from_dimensionless(p_, 0.01 * p_), rtol=1e-10)
-    assert predicted == pytest.approx(true, rel=1e-8)
+    # in the window (p > 9.95) the search resolves every sliver down to rtol: keep rtol coarse there
+    rtol = 1e-9 if p_ < 9.95 else 1e-6
+    true = fs.analysis.critical_initial_position(fs.SampledOscillator.from_dimensionless(p_, 0.01 * p_), rtol=rtol)
+    assert predicted == pytest.approx(true, rel=2 * rtol)
 
 
 def test_sticking_orbit_one_half_cycle_on_the_simulator():
@@ -440,3 +442,63 @@ def test_sticking_orbit_one_half_cycle_on_the_simulator():
     traj = fs.simulate(fs.SampledOscillator.from_dimensionless(p_, p_), x0, 0.0, n_samples=2)
     assert traj.x[2] == pytest.approx(-x0, rel=1e-12) and traj.v[2] == 0.0
     assert traj.reversal_sticks[0] and traj.reversal_times[0] == pytest.approx(1 + 2 / (p_ - 2), rel=1e-12)
+
+
+def test_sticking_orbit_range():
+    """The orbit is the true boundary at both ends of STICKING_ORBIT_RANGE and not just outside."""
+    from fricsym.formulas.ch3 import STICKING_ORBIT_RANGE
+
+    low, high = STICKING_ORBIT_RANGE
+    # close below the upper end the slivers thin out: at 10.687 the search reports the first
+    # sliver it resolves, 1.6e-5 above the orbit (measured); 10.68 is resolved
+    for p_, on_orbit in ((low, True), (10.68, True), (low - 0.01, False), (high + 1e-4, False)):
+        true = fs.analysis.critical_initial_position(fs.SampledOscillator.from_dimensionless(p_, p_))
+        orbit = p_ * p_ / (p_ * p_ - 4 * p_ + 8)
+        assert (abs(true / orbit - 1) < 2e-6) == on_orbit, (p_, true, orbit)
+    with pytest.raises(ValueError, match="p must satisfy"):
+        F.critical_initial_position(10.7, 10.7, method="sticking_orbit")
+
+
+# -- the documented accuracies (docstrings of fs.formulas.critical_initial_position{,_delayed}) --
+CLAIM_GRID = np.concatenate([np.geomspace(1e-3, 4, 24), np.linspace(4, 10.68, 12)[1:], [11, 12, 13, 14, 15, 15.9]])
+
+# (method, p_low, p_high, documented min, documented max of formula/true - 1 on p_low < p <= p_high)
+CLAIMS = [
+    ("peak_map", 0, 0.1, -2.0e-5, 0.0), ("peak_map", 0, 1, -8.9e-4, 5e-5), ("peak_map", 0, 2, -8.9e-4, 1.45e-3),
+    ("peak_map", 2, 4, 0.0, 8.0e-3), ("peak_map", 4, 10.69, -9.2e-3, 0.244), ("peak_map", 10.69, 16, 0.12, 0.444),
+    ("dominant_frequency", 0, 0.1, -5.4e-3, 0.0), ("dominant_frequency", 0, 1, -6.0e-2, 0.0),
+    ("passivity", 0, 0.1, -1.4e-2, 0.0), ("passivity", 0, 1, -0.14, 0.0),
+    ("phase_resolved", 0, 0.1, -6.3e-9, 6.3e-9), ("phase_resolved", 0, 1, -1.2e-6, 1.2e-6),
+    ("phase_resolved", 0, 2, -1.1e-5, 1.1e-5), ("phase_resolved", 0, 4, -1.3e-4, 1.3e-4),
+    ("phase_resolved", 4, 10.69, -3.2e-2, 8.6e-2),
+    ("sticking_orbit", 3.99, 10.68, -1.1e-8, 1.1e-8),
+    ("delayed", 0, 0.01, -4.8e-7, 4.8e-7), ("delayed", 0.01, 0.1, -8e-5, 8e-5), ("delayed", 0.1, 0.5, 2e-4, 4.0e-3),
+    ("delayed", 0.5, 1, 1.0e-2, 1.12e-2), ("delayed", 1, 2, 1.7e-2, 1.78e-2), ("delayed", 2, 16, 1.7e-2, 2.26e-2),
+]
+
+
+@pytest.fixture(scope="module")
+def claim_boundaries():
+    true = fs.analysis.critical_initial_position_over_f0(CLAIM_GRID, rtol=1e-7)
+    delayed = fs.analysis.critical_initial_position_over_f0(CLAIM_GRID, delay=1, rtol=1e-7)
+    return true, delayed
+
+
+@pytest.mark.parametrize("method, low, high, doc_min, doc_max", CLAIMS)
+def test_documented_accuracy(claim_boundaries, method, low, high, doc_min, doc_max):
+    """Each documented range holds on CLAIM_GRID, and its widest end is met (to 10 %): not loose."""
+    true, delayed = claim_boundaries
+    sel = (CLAIM_GRID > low) & (CLAIM_GRID <= high)
+    p_ = CLAIM_GRID[sel]
+    if method == "delayed":
+        error = F.critical_initial_position_delayed(p_, p_) / delayed[sel] - 1
+    else:
+        error = F.critical_initial_position(p_, p_, method=method) / true[sel] - 1
+    scale = max(abs(doc_min), abs(doc_max))
+    slack = 0.03 * scale
+    assert doc_min - slack <= error.min() and error.max() <= doc_max + slack, (error.min(), error.max())
+    if doc_min == -doc_max:  # documented as |error| <= doc_max
+        widest = np.max(np.abs(error))
+    else:
+        widest = error.min() if abs(doc_min) >= abs(doc_max) else error.max()
+    assert abs(widest) >= 0.9 * scale or scale <= 1.2e-8, (widest, scale)  # the search resolves ~1e-8
