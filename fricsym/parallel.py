@@ -32,7 +32,15 @@ from typing import Callable, Sequence
 
 from ._validation import check_int
 
-__all__ = ["resolve_workers", "chunk_slices", "run_chunks", "simulate_chunk"]
+__all__ = ["resolve_workers", "chunk_slices", "row_chunk", "run_chunks", "simulate_chunk"]
+
+CHUNK_RUNS = 1 << 17
+"""Target number of runs of one chunk: a worker holds O(CHUNK_RUNS) states at a time."""
+
+MIN_CHUNKS = 16
+"""A sweep is split into at least this many chunks (when it has that many rows), so that
+the chunks spread over the cores; the split never depends on ``workers`` or ``client``,
+so every way of running it computes the same chunks and gives the same bits."""
 
 
 def resolve_workers(workers) -> int:
@@ -52,6 +60,13 @@ def chunk_slices(n_runs: int, chunk_size: int) -> list[slice]:
     n_runs = check_int("n_runs", n_runs, 0)
     chunk_size = check_int("chunk_size", chunk_size, 1)
     return [slice(start, min(start + chunk_size, n_runs)) for start in range(0, n_runs, chunk_size)]
+
+
+def row_chunk(n_rows: int, n_cols: int) -> int:
+    """Rows per chunk of an (n_rows, n_cols) sweep: at least MIN_CHUNKS chunks, at most CHUNK_RUNS runs each."""
+    by_count = -(-n_rows // MIN_CHUNKS)
+    by_size = max(1, CHUNK_RUNS // max(n_cols, 1))
+    return max(1, min(by_count, by_size))
 
 
 def _check_client(client):
@@ -76,7 +91,7 @@ def run_chunks(task: Callable, chunks: Sequence, on_result: Callable[[int, objec
         if workers != 1:
             raise ValueError("give either workers= (cores of this process) or client= (a Dask cluster), not both")
         return _run_dask(task, chunks, on_result, _check_client(client))
-    n_threads = min(resolve_workers(workers), max(len(chunks), 1))
+    n_threads = resolve_workers(workers)
     if n_threads == 1:
         for index, chunk in enumerate(chunks):
             on_result(index, task(chunk))
@@ -109,18 +124,36 @@ def _run_dask(task, chunks, on_result, client) -> None:
     from dask.base import tokenize
     from distributed import as_completed
 
-    chunks = list(chunks)
-    # deterministic keys, unique per chunk: a re-run task (after a worker died) is the same task
-    token = tokenize(task, chunks)
-    keys = [f"fricsym-chunk-{token}-{index}" for index in range(len(chunks))]
-    futures = client.map(task, chunks, key=keys, pure=True)
-    index_of = {future.key: index for index, future in enumerate(futures)}
+    # a window of tasks in flight (a few per worker thread): inputs are made as they are
+    # needed and results are released once stored, so the client holds O(window) chunks
+    n_threads = sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values()) or 1
+    window = 4 * n_threads
+    queue = enumerate(chunks)
+    index_of = {}
+    live = {}
+    futures = as_completed(with_results=True)
+
+    def submit_next():
+        for index, chunk in queue:
+            # a deterministic key per chunk: a task re-run after a worker died is the same task
+            key = f"fricsym-chunk-{tokenize(task, chunk)}-{index}"
+            future = client.submit(task, chunk, key=key, pure=True)
+            index_of[future.key] = index
+            live[future.key] = future
+            futures.add(future)
+            return True
+        return False
+
     try:
-        for future, result in as_completed(futures, with_results=True):
-            on_result(index_of[future.key], result)
-            future.release()
+        for _ in range(window):
+            if not submit_next():
+                break
+        for future, result in futures:
+            on_result(index_of.pop(future.key), result)
+            live.pop(future.key).release()
+            submit_next()
     except BaseException:
-        client.cancel(futures)
+        client.cancel(list(live.values()))
         raise
     return None
 

@@ -104,3 +104,33 @@ def test_a_killed_worker_does_not_change_the_result(cluster_client):
     while len(cluster_client.scheduler_info()["workers"]) < 2 and time.monotonic() < deadline:
         time.sleep(0.2)
     assert victim not in cluster_client.run(os.getpid).values()
+
+
+# --------------------------------------------------------------------------- the sweeps of fs.analysis
+P_GRID = np.geomspace(5e-3, 0.5, 20)
+X_GRID = np.linspace(1.01, 30.0, 60)
+
+
+def test_stability_chart_with_threads_and_a_cluster_is_bit_identical(cluster_client):
+    serial = fs.analysis.stability_chart(P_GRID, X_GRID, n_samples=3000, engine="numpy")
+    for where in (dict(workers=2), dict(workers=-1), dict(client=cluster_client)):
+        chart = fs.analysis.stability_chart(P_GRID, X_GRID, n_samples=3000, engine="numpy", **where)
+        assert np.array_equal(chart.outcome, serial.outcome), where
+    assert (serial.outcome == 1).any() and (serial.outcome == -1).any()
+
+
+def test_basin_and_boundary_sweep_with_threads_and_a_cluster_are_bit_identical(cluster_client):
+    sys = fs.SampledOscillator(1.0, 10.0, 1000.0, 0.01)
+    x0 = np.linspace(-12, 12, 40) * sys.f0
+    v0 = np.linspace(-3, 3, 30) * sys.f0 * sys.omega_loop
+    basin = fs.analysis.basin_of_attraction(sys, x0, v0, n_samples=2000, engine="numpy")
+    for where in (dict(workers=2), dict(client=cluster_client)):
+        other = fs.analysis.basin_of_attraction(sys, x0, v0, n_samples=2000, engine="numpy", **where)
+        assert np.array_equal(basin.outcome, other.outcome), where
+    p = np.geomspace(0.2, 2.0, 5)  # five chunks of one gain
+    crit = fs.analysis.critical_initial_position_over_f0(p, rtol=1e-4)
+    for where in (dict(workers=2), dict(client=cluster_client)):
+        assert np.array_equal(crit, fs.analysis.critical_initial_position_over_f0(p, rtol=1e-4, **where)), where
+    # the sweep is the single-system search, gain by gain
+    one = fs.analysis.critical_initial_position(fs.SampledOscillator(1.0, 1.0, p[3], 1.0), rtol=1e-4)
+    assert abs(one / (1.0 / p[3]) - crit[3]) <= 1e-4 * crit[3]

@@ -148,3 +148,13 @@ def test_batch_rejects_non_finite_held_sample():
     sys = SampledOscillator(1.0, 0.1, 1.0, 0.1, delay=1)
     with pytest.raises(ValueError, match="x_prev"):
         simulate_batch(sys, [1.0, 2.0], n_samples=3, x_prev=[0.0, math.inf])
+
+
+def test_advance_periods_with_the_delay_returns_the_held_sample_of_one_period():
+    """After one period the held sample is the start: the numpy engine once wrote it through an alias."""
+    sys = fs.SampledOscillator(1.0, 1.0, 1.0, 1.0, delay=1)
+    x = np.linspace(1.2, 3.0, 5)
+    for engine in ("numpy", "numba") if fs.simulation.batch.numba_available() else ("numpy",):
+        out = fs.simulation.batch.advance_periods(sys, x, np.zeros(5), 1, x_held=x.copy(), v_held=np.zeros(5),
+                                                  k_p=np.ones(5), k_d=np.zeros(5), engine=engine)
+        assert np.array_equal(out[2], x) and np.array_equal(out[3], np.zeros(5))

@@ -14,7 +14,9 @@ from .. import _validation as V
 from ..simulation.batch import ENGINES
 from .escape import check_system, default_horizon, escape_data
 from .stepping import Runs, evolve
+from .stepping import choose_engine
 from .stopping import check_horizon, dimensionless_system, scalar
+from ..parallel import chunk_slices, row_chunk, run_chunks
 
 __all__ = ["StabilityChart", "BasinOfAttraction", "stability_chart", "basin_of_attraction"]
 
@@ -43,7 +45,41 @@ def _chart_runs(ref, delay, k_p, k_d, group, x0, v0, n_samples):
                 u=esc.u[group], radius=esc.radius[group], horizon=horizon[group])
 
 
-def stability_chart(p_values, x0_over_f0_values, *, delay=0, delta=0.0, d=0.0, n_samples=None, engine="auto"):
+def _chart_rows(spec):
+    """Pure task: the outcome rows of ``stability_chart`` for some of its gains."""
+    p, x0, delay, delta, d, n_samples, engine = spec
+    pp, xx = np.meshgrid(p, x0, indexing="ij")
+    group = np.repeat(np.arange(p.size), x0.size)
+    ref = dimensionless_system(delta, delay)
+    runs = _chart_runs(ref, delay, p, np.full_like(p, d), group, (xx / pp).ravel(), np.zeros(pp.size), n_samples)
+    outcome, _, _ = evolve(ref, delay, runs, engine=engine)
+    return outcome.reshape(pp.shape)
+
+
+def _basin_rows(spec):
+    """Pure task: the outcome rows of ``basin_of_attraction`` for some of its x0."""
+    sys, x0, v0, n_samples, engine = spec
+    xx, vv = np.meshgrid(x0, v0, indexing="ij")
+    runs = _chart_runs(sys, sys.delay, np.array([sys.k_p]), np.array([sys.k_d]), np.zeros(xx.size, dtype=np.int64),
+                       xx.ravel(), vv.ravel(), n_samples)
+    outcome, _, _ = evolve(sys, sys.delay, runs, engine=engine)
+    return outcome.reshape(xx.shape)
+
+
+def _rows_in_chunks(task, specs_of, n_rows, n_cols, workers, client):
+    """Outcome rows computed chunk by chunk (``fricsym.parallel``) into one int8 array."""
+    outcome = np.empty((n_rows, n_cols), dtype=np.int8)
+    rows = chunk_slices(n_rows, row_chunk(n_rows, n_cols))
+
+    def store(index, result):
+        outcome[rows[index]] = result
+
+    run_chunks(task, (specs_of(r) for r in rows), store, workers=workers, client=client)
+    return outcome
+
+
+def stability_chart(p_values, x0_over_f0_values, *, delay=0, delta=0.0, d=0.0, n_samples=None, engine="auto",
+                    workers=1, client=None):
     """Outcome of every start (x0, v0 = 0) on a (p, x0/f0) grid: STOPPED, DIVERGED or UNDECIDED.
 
     Exact discrete-state evolution of the dimensionless system (one batch over all
@@ -62,6 +98,11 @@ def stability_chart(p_values, x0_over_f0_values, *, delay=0, delta=0.0, d=0.0, n
         Horizon [samples]; default per p as in :func:`critical_initial_position`.
     engine : {"auto", "numpy", "numba"}, optional
         As in :func:`critical_initial_position`.
+    workers : int, optional
+        Threads of this process (scipy's convention: -1 = every core), see ``fricsym.parallel``.
+    client : dask.distributed.Client, optional
+        Run the chunks on a Dask cluster instead. The result is bit-identical in every case:
+        the chart is split into the same chunks of gains whatever runs them.
 
     Returns
     -------
@@ -78,15 +119,16 @@ def stability_chart(p_values, x0_over_f0_values, *, delay=0, delta=0.0, d=0.0, n
     d = scalar("d", d, V.check_nonnegative)
     n_samples = check_horizon(n_samples)
     V.check_choice("engine", engine, ENGINES)
-    pp, xx = np.meshgrid(p, x0, indexing="ij")
-    group = np.repeat(np.arange(p.size), x0.size)
     ref = dimensionless_system(delta, delay)
-    runs = _chart_runs(ref, delay, p, np.full_like(p, d), group, (xx / pp).ravel(), np.zeros(pp.size), n_samples)
-    outcome, _, _ = evolve(ref, delay, runs, engine=engine)
-    return StabilityChart(p, x0, outcome.reshape(pp.shape))
+    horizon = np.full(p.shape, n_samples) if n_samples is not None else default_horizon(escape_data(
+        ref, delay, p, np.full_like(p, d)).modulus)
+    engine = choose_engine(engine, p.size * x0.size, horizon)  # one engine for every chunk
+    outcome = _rows_in_chunks(_chart_rows, lambda r: (p[r], x0, delay, delta, d, n_samples, engine),
+                              p.size, x0.size, workers, client)
+    return StabilityChart(p, x0, outcome)
 
 
-def basin_of_attraction(sys, x0_values, v0_values, *, n_samples=None, engine="auto"):
+def basin_of_attraction(sys, x0_values, v0_values, *, n_samples=None, engine="auto", workers=1, client=None):
     """Outcome of every start (x0, v0) of one system: STOPPED, DIVERGED or UNDECIDED.
 
     Parameters
@@ -99,6 +141,8 @@ def basin_of_attraction(sys, x0_values, v0_values, *, n_samples=None, engine="au
         Horizon [samples]; default as in :func:`critical_initial_position`.
     engine : {"auto", "numpy", "numba"}, optional
         As in :func:`critical_initial_position`.
+    workers, client : optional
+        As in :func:`stability_chart` (chunks of x0 rows; bit-identical results).
 
     Returns
     -------
@@ -112,9 +156,9 @@ def basin_of_attraction(sys, x0_values, v0_values, *, n_samples=None, engine="au
         raise ValueError("x0_values and v0_values must be 1-D arrays")
     n_samples = check_horizon(n_samples)
     V.check_choice("engine", engine, ENGINES)
-    xx, vv = np.meshgrid(x0, v0, indexing="ij")
-    n = xx.size
-    runs = _chart_runs(sys, sys.delay, np.array([sys.k_p]), np.array([sys.k_d]), np.zeros(n, dtype=np.int64),
-                       xx.ravel(), vv.ravel(), n_samples)
-    outcome, _, _ = evolve(sys, sys.delay, runs, engine=engine)
-    return BasinOfAttraction(x0, v0, outcome.reshape(xx.shape))
+    esc = escape_data(sys, sys.delay, np.array([sys.k_p]), np.array([sys.k_d]))
+    horizon = default_horizon(esc.modulus) if n_samples is None else np.array([n_samples])
+    engine = choose_engine(engine, x0.size * v0.size, horizon)  # one engine for every chunk
+    outcome = _rows_in_chunks(_basin_rows, lambda r: (sys, x0[r], v0, n_samples, engine), x0.size, v0.size,
+                              workers, client)
+    return BasinOfAttraction(x0, v0, outcome)

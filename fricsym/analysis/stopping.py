@@ -39,6 +39,7 @@ from .escape import (
     Escape, check_system, default_horizon, escape_data, needed_horizon, scan_top,
 )
 from .stepping import STOPPED, Runs, choose_engine, evolve
+from ..parallel import chunk_slices, row_chunk, run_chunks
 
 __all__ = [
     "StoppingSet", "BoundarySearch", "stopping_set", "critical_initial_position",
@@ -371,6 +372,19 @@ def _summarise(groups, i, st, lo, hi, rtol, scale):
                        horizon=int(groups.horizon[i]), n_undecided=int(np.count_nonzero(cap)))
 
 
+@dataclass(frozen=True, eq=False)
+class _HorizonView:
+    """What ``_warn_if_horizon_short`` reads of the groups of a search done in chunks."""
+
+    horizon: np.ndarray
+    modulus: np.ndarray
+    k_p: np.ndarray
+
+    @property
+    def esc(self):
+        return self
+
+
 def _warn_if_horizon_short(groups, sets, name):
     """Warn where runs reached a horizon shorter than the growth |lambda| needs to decide them.
 
@@ -526,7 +540,17 @@ def _boundary_search(s: StoppingSet, st):
                           iterations=int(st.rounds) if st is not None else 0)
 
 
-def _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine, name):
+def _many_chunk(spec):
+    """Pure task: the stopping sets (and search states) of some of the gains of ``_many``."""
+    p, delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine = spec
+    f0 = 1.0 / p
+    groups = _Groups(dimensionless_system(delta, delay), p, np.full_like(p, d), v0_over_f0 * f0, horizon, engine)
+    state, lo, hi = _stopping_sets(groups, f0, None, rtol=rtol, n_scan=n_scan)
+    sets = [_summarise(groups, i, st, lo[i], hi[i], rtol, p[i]) for i, st in enumerate(state)]
+    return sets, state, groups.horizon, groups.esc.modulus
+
+
+def _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine, name, workers=1, client=None):
     p = np.atleast_1d(V.check_positive("p_values", p_values)).astype(float)
     delay = V.check_int("delay", delay, 0, 1)
     delta = scalar("delta", delta, V.check_nonnegative)
@@ -537,17 +561,27 @@ def _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine
     horizon = check_horizon(n_samples)
     n_scan = V.check_int("n_scan", n_scan, low=4)
     flat = p.ravel()
-    f0 = 1.0 / flat
-    groups = _Groups(dimensionless_system(delta, delay), flat, np.full_like(flat, d), v0_over_f0 * f0, horizon,
-                     engine)
-    state, lo, hi = _stopping_sets(groups, f0, None, rtol=rtol, n_scan=n_scan)
-    sets = [_summarise(groups, i, st, lo[i], hi[i], rtol, flat[i]) for i, st in enumerate(state)]
-    _warn_if_horizon_short(groups, sets, name)
+    ref = dimensionless_system(delta, delay)
+    esc = escape_data(ref, delay, flat, np.full_like(flat, d))
+    full_horizon = default_horizon(esc.modulus) if horizon is None else np.full(flat.shape, horizon, np.int64)
+    engine = choose_engine(engine, flat.size * _SCAN_POINTS, full_horizon)  # one engine for every chunk
+    # the gains are searched in chunks (fricsym.parallel): the same chunks however they are run
+    chunks = chunk_slices(flat.size, row_chunk(flat.size, _SCAN_POINTS))
+    sets, state = [None] * flat.size, [None] * flat.size
+
+    def store(index, result):
+        chunk_sets, chunk_state, chunk_horizon, chunk_modulus = result
+        for offset, i in enumerate(range(chunks[index].start, chunks[index].stop)):
+            sets[i], state[i] = chunk_sets[offset], chunk_state[offset]
+
+    specs = ((flat[c], delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine) for c in chunks)
+    run_chunks(_many_chunk, specs, store, workers=workers, client=client)
+    _warn_if_horizon_short(_HorizonView(full_horizon, esc.modulus, flat), sets, name)
     return sets, state
 
 
 def critical_initial_position_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0, rtol=1e-6,
-                                      n_samples=None, n_scan=_SCAN_POINTS, engine="auto"):
+                                      n_samples=None, n_scan=_SCAN_POINTS, engine="auto", workers=1, client=None):
     """True critical initial positions x0_crit/f0 [1] for many gains p at once (vectorised).
 
     In the dimensionless form (x/f0, t/t_s) the sampled system depends only on p, delta,
@@ -568,23 +602,28 @@ def critical_initial_position_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0
         Initial velocity in units of f0/t_s.
     rtol, n_samples, n_scan, engine
         As in :func:`stopping_set`.
+    workers : int, optional
+        Threads of this process (scipy's convention: -1 = every core), see ``fricsym.parallel``.
+    client : dask.distributed.Client, optional
+        Search the chunks of gains on a Dask cluster instead. Bit-identical in every case.
 
     Returns
     -------
     x0_crit_over_f0 : ndarray (shape of p_values) [1]
     """
     sets, _ = _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine,
-                    "critical_initial_position_over_f0")
+                    "critical_initial_position_over_f0", workers, client)
     return np.array([s.critical for s in sets]).reshape(np.shape(p_values))
 
 
 def critical_initial_position_many(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0, rtol=1e-6,
-                                   n_samples=None, n_scan=_SCAN_POINTS, return_details=False, engine="auto"):
+                                   n_samples=None, n_scan=_SCAN_POINTS, return_details=False, engine="auto",
+                                   workers=1, client=None):
     """Deprecated: :func:`critical_initial_position_over_f0` (the name says it returns x0_crit/f0)."""
     warnings.warn("critical_initial_position_many is deprecated: use critical_initial_position_over_f0 "
                   "(it returns x0_crit/f0, not metres)", DeprecationWarning, stacklevel=2)
     sets, state = _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine,
-                        "critical_initial_position_many")
+                        "critical_initial_position_many", workers, client)
     if return_details:
         return [_boundary_search(s, st) for s, st in zip(sets, state)]
     return np.array([s.critical for s in sets]).reshape(np.shape(p_values))

@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '36ff5795a64024bfb0e2e3d2e9532f8b90595c8d792babae23c4b931c2e50798'
+SOURCE_HASH = 'f0cba7a486b0d789a5d047d3552d638d3765ab33c523b397f66f6149b16246f6'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, log, log1p, pi, sin, sqrt, tanh

@@ -100,7 +100,8 @@ def _run(engine, sys, x, v, x_held, v_held, k_p, k_d, bound, n_samples, decide, 
     kd = k_d if k_d.size > 1 else float(k_d[0])
     if not decide:
         out = numpy_engine.advance_arrays(x, v, x_held, v_held, kp, kd, sys.delay, pc, n_samples)
-        for target, value in zip((x, v, x_held, v_held), out):
+        # copies first: after one period with the delay the held sample *is* the input x
+        for target, value in zip((x, v, x_held, v_held), [np.array(o, copy=True) for o in out]):
             target[...] = value
         return
     omega_loop = np.sqrt((k_p + sys.k) / sys.m) if k_p.size > 1 else sys.omega_loop
