@@ -27,7 +27,8 @@ P_GRID = np.array([1e-3, 0.01, 0.1, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0, 10.0, 15.0, 15
 
 
 def zero(expr):
-    return sp.simplify(expr) == 0
+    """Symbolic identity; log1p/expm1 (precision forms of the derivations) expanded first."""
+    return sp.simplify(sp.expand_func(expr)) == 0
 
 
 # --------------------------------------------------------------------------- stepper
@@ -265,10 +266,11 @@ def test_peak_map_sequence_and_fixed_point():
 def test_coth_form_equals_fixed_point_form():
     theta_symbol = sp.Symbol("Theta", positive=True)
     coth_form = ch3.derive_critical_position_coth()
-    (acos_coth,) = coth_form.atoms(sp.acos)
-    assert zero(sp.cos(acos_coth) - sp.cos(ch3.derive_dominant_angle()))  # same angle, other spelling
-    a = ch3.derive_critical_position().subs(ch3.derive_dominant_angle(), theta_symbol)
-    b = coth_form.subs(acos_coth, theta_symbol)
+    (angle,) = coth_form.atoms(sp.atan2)
+    assert angle == ch3.derive_dominant_angle()  # theta = atan2(Im lambda, Re lambda)
+    assert zero(sp.cos(angle).rewrite(sp.sqrt) - (1 - p / 4) / sp.sqrt(1 + p / 2))
+    a = ch3.derive_critical_position().subs(angle, theta_symbol)
+    b = coth_form.subs(angle, theta_symbol)
     assert zero((a - b).rewrite(sp.exp))
     assert zero(b - psi / p * sp.coth(sp.pi * sp.log(1 + p / 2) / (4 * theta_symbol)))
 
@@ -492,3 +494,31 @@ def test_documented_accuracy(claim_boundaries, method, low, high, doc_min, doc_m
     else:
         widest = error.min() if abs(doc_min) >= abs(doc_max) else error.max()
     assert abs(widest) >= 0.9 * scale or scale <= 1.2e-8, (widest, scale)  # the search resolves ~1e-8
+
+
+# -- full precision over the stated range (against the same expression at 50 digits) ---------
+PRECISION_P = np.concatenate([[1e-12], np.geomspace(1e-12, 16.0, 60)[1:-1], [16 * (1 - 1e-9)]])
+PRECISION_FORMULAS = [  # (name, arguments besides p, the range of p)
+    ("eigenvalue_modulus", {}, (0, 16)), ("dominant_angle", {}, (0, 16)),
+    ("dominant_frequency", {"t_s": 0.37}, (0, 16)), ("growth_rate", {"t_s": 0.37}, (0, 16)),
+    ("half_cycle_growth", {}, (0, 16)), ("critical_initial_position_peak_map", {"psi": 0.37}, (0, 16)),
+    ("critical_initial_position_dominant_frequency", {"psi": 0.37}, (0, 16)),
+    ("critical_initial_position_passivity", {"psi": 0.37}, (0, 16)),
+    ("critical_initial_position_sticking_orbit", {"psi": 0.37}, (2, 16)),
+]
+
+
+@pytest.mark.parametrize("name, others, p_range", PRECISION_FORMULAS)
+def test_formula_precision_over_the_range(name, others, p_range):
+    """1e-10 relative on 60 log-spaced p from 1e-12 to 16 (1 - 1e-9), ends of the range included."""
+    formula = getattr(F, name)
+    expr = formula.expr
+    p_values = PRECISION_P[(PRECISION_P > p_range[0]) & (PRECISION_P < p_range[1])]
+    p_values = np.concatenate([p_values, [p_range[0] * (1 + 1e-9)] if p_range[0] else [], [p_range[1] * (1 - 1e-9)]])
+    worst = 0.0
+    for p_ in p_values:
+        got = float(formula(p=p_, **others))
+        exact = {p: sp.Float(repr(float(p_)), 60), **{sym(k): sp.Float(repr(v), 60) for k, v in others.items()}}
+        reference = float(sp.N(expr.subs(exact), 50))
+        worst = max(worst, abs(got / reference - 1))
+    assert worst < 1e-10, worst

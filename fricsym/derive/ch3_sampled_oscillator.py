@@ -18,6 +18,7 @@ from __future__ import annotations
 from functools import lru_cache
 
 import sympy as sp
+from sympy.codegen.cfunctions import expm1, log1p
 
 from . import ch2_piecewise_map as ch2
 from .spec import Domain, FormulaSpec, sym
@@ -108,9 +109,13 @@ def derive_eigenvalue_modulus():
 
 @lru_cache(maxsize=None)
 def derive_dominant_angle():
-    """θ = arg λ = arccos((1 − p/4)/√(1 + p/2)), in (0, π) for 0 < p < 16."""
-    real, _ = derive_eigenvalues()
-    return sp.acos(real / derive_eigenvalue_modulus())
+    """θ = arg λ = atan2(Im λ, Re λ) = arccos((1 − p/4)/√(1 + p/2)), in (0, π) for 0 < p < 16.
+
+    Written with atan2 of the derived parts, not arccos of their ratio: arccos near 1
+    (p → 0) loses half the digits, atan2 none.
+    """
+    real, imag = derive_eigenvalues()
+    return sp.atan2(imag, real)
 
 
 @lru_cache(maxsize=None)
@@ -121,8 +126,13 @@ def derive_dominant_frequency():
 
 @lru_cache(maxsize=None)
 def derive_growth_rate():
-    """σ = ln|λ|/t_s = ln(1 + p/2)/(2 t_s): |z_j| ∝ e^{σ t_j}."""
-    return sp.expand_log(sp.log(derive_eigenvalue_modulus()), force=True) / t_s
+    """σ = ln|λ|/t_s = ln(1 + p/2)/(2 t_s): |z_j| ∝ e^{σ t_j} (written with log1p: exact as p → 0)."""
+    return log1p_form(sp.expand_log(sp.log(derive_eigenvalue_modulus()), force=True)) / t_s
+
+
+def log1p_form(expr):
+    """``expr`` with every ln(1 + u) written log1p(u) (no cancellation for small u)."""
+    return expr.replace(lambda e: isinstance(e, sp.log), lambda e: log1p(sp.expand(e.args[0] - 1)))
 
 
 @lru_cache(maxsize=None)
@@ -308,8 +318,12 @@ def derive_samples_per_half_cycle():
 
 @lru_cache(maxsize=None)
 def derive_half_cycle_growth():
-    """q = |λ|^N = (1 + p/2)^{π/(2θ)}: growth of the distance to the centre per half cycle."""
-    return sp.powsimp(derive_eigenvalue_modulus() ** derive_samples_per_half_cycle(), force=True)
+    """q = |λ|^N = (1 + p/2)^{π/(2θ)}: growth of the distance to the centre per half cycle.
+
+    Written exp(N log1p(p/2)/2): the power of a rounded 1 + p/2 loses digits of q − 1 as p → 0.
+    """
+    power = sp.powsimp(derive_eigenvalue_modulus() ** derive_samples_per_half_cycle(), force=True)
+    return sp.exp(log1p_form(sp.expand_log(sp.log(power), force=True)))
 
 
 @lru_cache(maxsize=None)
@@ -342,8 +356,13 @@ def derive_limit_cycle_in_q():
 
 @lru_cache(maxsize=None)
 def derive_critical_position():
-    """x0_crit = f0 (q + 1)/(q − 1) with q = (1 + p/2)^{π/(2θ)}: the unstable limit cycle."""
-    return derive_limit_cycle_in_q().subs(q, derive_half_cycle_growth())
+    """x0_crit = f0 (q + 1)/(q − 1) with q = (1 + p/2)^{π/(2θ)}: the unstable limit cycle.
+
+    Written with q − 1 = expm1(π log1p(p/2)/(2θ)), the same value without the cancellation
+    of q − 1 as p → 0.
+    """
+    q_minus_1 = expm1(log1p_form(sp.expand_log(sp.log(derive_half_cycle_growth()), force=True)))
+    return sp.simplify(derive_limit_cycle_in_q().subs(q, 1 + q_minus_1))
 
 
 @lru_cache(maxsize=None)
@@ -372,11 +391,14 @@ def derive_envelope():
 def derive_envelope_continuous_limit():
     """lim_{t_s → 0} Φ(t) with k_p, m, f_C fixed: φ0 − 2 f0 ω_n t/π (Thesis Eq. (2.26)).
 
-    The coth form of A* is used (same function, far quicker for ``limit``).
+    The coth form of A* is used (same function, far quicker for ``limit``); for the limit
+    the precision forms are written back as plain functions (log1p(u) = ln(1 + u), and
+    atan2(y, x) = atan(y/x), valid here since Re λ = 1 − p/4 > 0 as t_s → 0).
     """
     a_star = derive_critical_position_coth()
     envelope = a_star - (a_star - phi0) * sp.exp(derive_growth_rate() * t)
-    return sp.simplify(sp.limit(envelope.subs(_TO_PHYSICAL), t_s, 0, "+"))
+    plain = sp.expand_func(envelope).replace(sp.atan2, lambda y, x: sp.atan(y / x))
+    return sp.simplify(sp.limit(plain.subs(_TO_PHYSICAL), t_s, 0, "+"))
 
 
 @lru_cache(maxsize=None)
