@@ -333,13 +333,15 @@ def critical_initial_position_damped(p, psi, delta, method="phase_resolved"):
     Notes
     -----
     Accuracy against the true boundary on the exact sampled simulation
-    (``fs.analysis.critical_initial_position``), measured over δ = 0 … 0.9 δ_NS(p) in the
-    Chapter 5 notebook: ``phase_resolved`` within 0.01 % for p <= 2 and 0.21 % for
-    2 < p <= 4 (worst at p = 4, δ = 0.25 δ_NS); ``peak_map`` within 0.19 % for p <= 2 but
-    up to +2.03 % (p = 3.6) and −2.89 % (p = 3.9) between 3.5 and 4, where damping moves
+    (``fs.analysis.critical_initial_position``), measured in the Chapter 5 notebook over
+    13 gains 0.2 <= p <= 4 times δ = (0, 0.25, 0.3, 0.32, 0.5, 0.75, 0.85, 0.9) δ_NS(p):
+    ``phase_resolved`` within 0.004 % for p <= 2 and 0.24 % for 2 < p <= 4 (−0.237 % at
+    p = 4, δ = 0.32 δ_NS); ``peak_map`` within 0.46 % for p <= 2 (−0.459 % at p = 1.5,
+    δ = 0.32 δ_NS) and off by up to +2.03 % and −2.89 % for 2 < p <= 4, where damping moves
     θ_b off the special value π/2 at which reversals fall on sampling instants and the
-    reversal phases lock or drift slowly. For p > 4 both drift (``phase_resolved`` at
-    δ = 0: −2.9 % at p = 5, +9 % at p = 10): use the simulated boundary there.
+    reversal phases lock or drift slowly. For p > 4 both drift (``phase_resolved`` at δ = 0:
+    −3.2 % ... +8.6 % for 4 < p < 10.69, ``tests/test_ch3_formulas.py``): use the simulated
+    boundary there.
     The cost of ``phase_resolved`` grows like 1/ln q_b terms (capped at
     ``PHASE_RESOLVED_MAX_TERMS``, then the tail is summed with the mean decrement).
     """
