@@ -290,7 +290,9 @@ def _deep_zoom(groups, state, rtol):
     """
     peaks = []  # (group, left, centre, right, t_start, n_grew)
     for i, scan in enumerate(state):
-        if scan is None:
+        # on slowly growing loops (T coarser than a sample) the refinement follows growing
+        # peaks already (_cells_to_refine); the deep zoom serves the fast ones
+        if scan is None or groups.check_every[i] != 1:
             continue
         xs, dc = scan.x, scan.decided_at
         for j in _peaks(scan.outcome == STOPPED, scan.timing()):
