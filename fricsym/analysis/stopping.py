@@ -7,19 +7,31 @@ start that stops with a strict stick margin (a nearby start comes to rest near i
 the escape region is open, so both are unions of open intervals; what separates them is
 the stable set of a bounded invariant set that never stops: the unstable limit cycle of
 the peak map, or the two-sample sticking orbit x0 = f0 p^2/(p^2 - 4p + 8) (Ch. 3
-notebook). A start at a distance d from such a boundary point lingers near the invariant
-set for about ln(1/d)/ln|lambda| samples before it is decided, so the decision time
-T(x0) grows without bound towards every boundary point of S and nowhere else.
+notebook). A start at a distance d from such a set lingers near it for about
+ln(1/d)/ln|lambda| samples before it is decided, so the decision time T(x0) grows
+without bound towards every boundary point of S.
 
-The search uses exactly that: starting from a scan of x0 over [x_min, x_max], it
+The search uses exactly that. Starting from a scan of x0 over [x_min, x_max], it
 subdivides (15 interior points per cell, all cells of all groups in one batch) every
 cell whose two ends are decided differently (stop / not stop) and every cell next to a
-local maximum of T among the starts that stop or among those that do not, until each such cell is narrower than rtol
-x0. Transitions between scan points (the slivers of non-stopping starts of the window
-9.95 < p < 10.69, which begin at the sticking orbit) are found because T peaks next to
-them; the ends of each stopping interval are the midpoints of their final cells.
-Measured against independent dense scans with ``fs.simulate_batch`` in
-``tests/test_analysis.py`` (window, delay, damping, PD, v0 != 0).
+local maximum of T (among the starts that stop, or among those that do not), until each
+such cell is narrower than rtol x0. On slowly growing loops, whose T is resolved to
+several samples only, a peak is followed only while T keeps growing. On fast loops
+(T resolved to the sample) every peak of T among stopping starts is then followed down to
+1e-13 relative (the deep zoom). Where T keeps growing there, starts at log-spaced
+distances of 1e-12 ... 1e-6 on both sides are run: that finds the slivers of diverging
+starts that accumulate at the sticking orbit in the window 9.95 < p < 10.69. An isolated
+start that never stops (the orbit itself for p > 10.69, whose neighbours all stop) is a
+set of measure zero and is not counted. The ends of each stopping interval are the
+midpoints of their final cells.
+
+Measured against independent dense scans of 200001 starts with ``fs.simulate_batch``
+and an independent bisection with ``fs.simulate`` in ``tests/test_analysis.py`` (the
+window, p = 11, 12, 15, delay, damping, PD, v0 != 0): 1e-5 relative or better. The
+method is not a proof: a sliver narrower than rtol between two starts whose decision
+times show no peak is not seen. Close below the end of the window (p = 10.687) the
+slivers are so thin that the search reports the first one it resolves, 1.6e-5 above
+the orbit (``test_sticking_orbit_range``).
 
 numpy only: no sympy, no formulas.
 """
