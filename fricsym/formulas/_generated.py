@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = 'f0cba7a486b0d789a5d047d3552d638d3765ab33c523b397f66f6149b16246f6'
+SOURCE_HASH = '2b12e05e65661bce5716510190658f2b70a23386a9ed0825aa8927322f268c23'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, log, log1p, pi, sin, sqrt, tanh
@@ -115,17 +115,17 @@ def eigenvalue_modulus(p):
 
 @_table.formula
 def dominant_angle(p):
-    return [arccos((1 - 1/4*p)/sqrt((1/2)*p + 1))]
+    return [arctan2((1/4)*sqrt(p)*sqrt(16 - p), 1 - 1/4*p)]
 
 
 @_table.formula
 def dominant_frequency(p, t_s):
-    return [arccos((1 - 1/4*p)/sqrt((1/2)*p + 1))/t_s]
+    return [arctan2((1/4)*sqrt(p)*sqrt(16 - p), 1 - 1/4*p)/t_s]
 
 
 @_table.formula
 def growth_rate(p, t_s):
-    return [(1/2)*log((1/2)*p + 1)/t_s]
+    return [(1/2)*log1p((1/2)*p)/t_s]
 
 
 @_table.formula
@@ -151,7 +151,7 @@ def effective_viscous_damping(f_C, omega, A):
 
 @_table.formula
 def zoh_negative_damping(m, k_p, t_s):
-    return [m*log((1/2)*k_p*t_s**2/m + 1)/t_s]
+    return [m*log1p((1/2)*k_p*t_s**2/m)/t_s]
 
 
 @_table.formula
@@ -171,21 +171,19 @@ def critical_initial_position_passivity(p, psi):
 
 @_table.formula
 def critical_initial_position_dominant_frequency(p, psi):
-    return [8*psi/(pi*p*arccos((1/4)*sqrt(2)*(4 - p)/sqrt(p + 2)))]
+    return [8*psi/(pi*p*arctan2((1/4)*sqrt(p)*sqrt(16 - p), 1 - 1/4*p))]
 
 
 @_table.formula
 def half_cycle_growth(p):
-    x0 = (1/2)*p + 1
-    return [x0**((1/2)*pi/arccos((1 - 1/4*p)/sqrt(x0)))]
+    return [exp((1/2)*pi*log1p((1/2)*p)/arctan2((1/4)*sqrt(p)*sqrt(16 - p), 1 - 1/4*p))]
 
 
 @_table.formula
 def peak_map_next(A, p, psi):
     x0 = psi/p
-    x1 = (1/2)*p + 1
-    x2 = x1**((1/2)*pi/arccos((1 - 1/4*p)/sqrt(x1)))
-    return [A*x2 - x0*x2 - x0]
+    x1 = exp((1/2)*pi*log1p((1/2)*p)/arctan2((1/4)*sqrt(p)*sqrt(16 - p), 1 - 1/4*p))
+    return [A*x1 - x0*x1 - x0]
 
 
 @_table.formula
@@ -202,9 +200,8 @@ def _special_subset_gain_accurate(N):
 
 @_table.formula
 def critical_initial_position_peak_map(p, psi):
-    x0 = (1/2)*p + 1
-    x1 = x0**((1/2)*pi/arccos((1 - 1/4*p)/sqrt(x0)))
-    return [psi*(x1 + 1)/(p*(x1 - 1))]
+    x0 = psi/p
+    return [x0 + 2*x0/expm1((1/2)*pi*log1p((1/2)*p)/arctan2((1/4)*sqrt(p)*sqrt(16 - p), 1 - 1/4*p))]
 
 
 @_table.formula
