@@ -524,7 +524,7 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
         if k_i == 0.0:  # loop_eigenvalues covers P and PD loops (the integral adds a state)
             linear_stable[i] = bool(np.max(np.abs(loop_eigenvalues(sys))) < 1.0 - 1e-12)
         if k == 0.0 and "latency" not in extra:
-            out["linear_stable_formula"][i] = float(formulas.pd_stable(sys.p, sys.d, delay, sys.delta))
+            out["linear_stable_formula"][i] = float(formulas.pd_stable(sys.p, sys.d, delay=delay, delta=sys.delta))
         x0 = step if step is not None else (0.5 * out["largest_step"][i] if math.isfinite(out["largest_step"][i])
                                             else 0.5)
         out["step"][i] = x0

@@ -63,7 +63,7 @@ def to_control(system):
         import control
     except ImportError as exc:  # optional extra
         raise ImportError("to_control() needs python-control: pip install fricsym[control]") from exc
-    from ..analysis import _loop_matrices, _one_period_flow
+    from ..analysis.escape import _loop_matrices, _one_period_flow
 
     for attribute, meaning in _NOT_YET.items():
         if getattr(system, attribute, 0):
