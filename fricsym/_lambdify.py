@@ -50,6 +50,8 @@ def _validate(domain: Domain, name: str, value):
         return V.check_nonnegative(name, value)
     if domain.kind == "open":
         return V.check_open_interval(name, value, domain.low, domain.high)
+    if domain.kind == "closed":
+        return V.check_closed_interval(name, value, domain.low, domain.high)
     return V.check_finite(name, value)
 
 

@@ -65,6 +65,15 @@ def check_open_interval(name: str, value, low: float, high: float):
     return _unwrap(arr)
 
 
+def check_closed_interval(name: str, value, low: float, high: float):
+    """Finite and inside [low, high] (both ends included)."""
+    arr = as_float_array(name, value)
+    bad = (arr < low) | (arr > high)
+    if np.any(bad):
+        raise ValueError(f"{name} must lie in the closed interval [{low:g}, {high:g}], got {_show(arr, bad)}")
+    return _unwrap(arr)
+
+
 def check_choice(name: str, value, choices):
     """``value`` must be one of ``choices``."""
     if value not in choices:

@@ -51,7 +51,7 @@ def test_cse_and_plain_lambdify_agree(name):
     args = []
     for a in spec.args:
         dom = spec.domain(a)
-        if dom.kind == "open":
+        if dom.kind in ("open", "closed"):
             args.append(rng.uniform(dom.low, dom.high, size=5) * 0.98 + dom.low * 0.02 + 1e-9)
         else:
             args.append(rng.uniform(0.05, 2.0, size=5))

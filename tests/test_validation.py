@@ -215,10 +215,10 @@ def _generated_formula_entries():
         good, kinds = {}, {}
         for arg in spec.args:
             domain = spec.domain(arg)
-            if domain.kind == "open":
+            if domain.kind in ("open", "closed"):
                 low, high = float(domain.low), float(domain.high)
                 good[arg] = 0.5 * (low + high)
-                kinds[arg] = ("open", low, high)
+                kinds[arg] = (domain.kind, low, high)
             else:
                 good[arg] = _GOOD_FOR_DOMAIN[domain.kind]
                 kinds[arg] = f"{domain.kind}+array:{domain.kind}"
@@ -227,6 +227,9 @@ def _generated_formula_entries():
 
 
 def _bad_values(kind, good):
+    if isinstance(kind, tuple) and kind[0] == "closed":  # [low, high]: outside, NaN, and in an array
+        _, low, high = kind
+        return [low - 1.0, high + 1.0, NAN, INF, [good, high + 1.0]]
     if isinstance(kind, tuple):  # an open interval (low, high): both ends, outside, NaN, and in an array
         _, low, high = kind
         return [low, high, low - 1.0, high + 1.0, NAN, INF, [good, high]]

@@ -69,6 +69,13 @@ _TABLE = {
     "delta_max": ("maximum PWM duty-cycle count", "1", r"\delta_{\max}"),
     "kappa": ("controller gain on encoder counts (duty-cycle counts per count)", "1", r"\kappa"),
     "counts_per_rev": ("encoder counts per revolution after quadrature", "1", "N_{enc}"),
+    # beyond the thesis (notebook 06): latency, integral action, stiction, quantisation
+    "rho": ("latency fraction rho = tau/t_s (0 <= rho <= 1; rho = 1 is the unit delay)", "1", r"\rho"),
+    "p_i": ("dimensionless integral gain p_i = k_i t_s^3/m", "1", "p_i"),
+    "k_i": ("integral control gain (force per integrated position, I_j = t_s sum y_i)",
+            "N/(m s) (N m/(rad s))", "k_i"),
+    "f_S": ("static (break-away) friction force, f_S >= f_C", "N (N m)", "f_S"),
+    "Delta": ("quantum of the mid-riser position quantiser", "m (rad)", r"\Delta"),
 }
 
 SYMBOLS: dict[str, SymbolInfo] = {}
@@ -98,7 +105,7 @@ class Domain:
     """Validity range of one argument.
 
     ``kind`` is ``"positive"`` (0, inf), ``"nonnegative"`` [0, inf), ``"finite"`` (any real),
-    or ``"open"`` with bounds ``(low, high)``.
+    ``"open"`` with bounds ``(low, high)`` or ``"closed"`` with bounds ``[low, high]``.
     """
 
     kind: str = "positive"
@@ -112,6 +119,8 @@ class Domain:
             return f"0 <= {name} < inf"
         if self.kind == "open":
             return f"{self.low:g} < {name} < {self.high:g}"
+        if self.kind == "closed":
+            return f"{self.low:g} <= {name} <= {self.high:g}"
         return f"{name} finite"
 
 

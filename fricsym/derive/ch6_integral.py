@@ -1,0 +1,196 @@
+"""Beyond the thesis (notebook 06): PI and PID control with the integral state.
+
+m ẍ + f_C sgn(ẋ) = f_u(t) (held),   I_j = t_s Σ_{i<=j} x_i = I_{j−1} + t_s x_j,
+f_u,j = −k_p x_j − k_d v_j − k_i I_j,   dimensionless p = k_p t_s²/m, d = k_d t_s/m,
+p_i = k_i t_s³/m.
+
+The state is Z_j = (x_j, v_j, I_{j−1}) (the integral *before* the new sample is added), so
+the period map is Z_{j+1} = M Z_j − m_f s with a 3×3 M read off from the parabola (2.32).
+Derived here:
+
+* the characteristic polynomial λ³ + (d + p/2 + p_i/2 − 3) λ² + (3 − 2d + p_i/2) λ
+  + d − p/2 − 1 (collected, not typed: see the tests);
+* its Jury conditions, which close in the stability region
+  p/2 < d < 2,   0 < p_i < 2p (2d − p)/(p + 4 − 2d)
+  (so p < 4 and p_i < 2 (4 − p)); PI control (d = 0) is never stable, as without the
+  integral;
+* the fixed point for fixed s: x = 0 with k_i I = −s f_C — the integral, not the position,
+  absorbs the friction, so there is no stick band to come to rest in, only x = 0;
+* the same loop with latency ρ t_s (state (x_j, v_j, I_{j−1}, f_{j−1})), a quartic, which
+  is λ × the cubic at ρ = 0 and the unit-delay PID loop at ρ = 1. Pure sympy.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import sympy as sp
+
+from . import ch2_piecewise_map as ch2
+from .ch6_latency import cubic_jury_margins, period_piece
+from .spec import Domain, FormulaSpec, sym
+
+__all__ = [
+    "derive_pid_map", "derive_pid_fixed_point", "derive_pid_characteristic_polynomial", "derive_pid_jury_margins",
+    "derive_pid_stability_region", "derive_pid_latency_map", "derive_pid_latency_characteristic_polynomial",
+    "FORMULAS",
+]
+
+m, k_p, k_d, k_i, t_s, f_C, p, psi, d, p_i, rho = (
+    sym(n) for n in ("m", "k_p", "k_d", "k_i", "t_s", "f_C", "p", "psi", "d", "p_i", "rho"))
+lam = sp.Symbol("lambda")
+x_j, v_j = sp.symbols("x_j v_j", real=True)
+integral_prev = sp.Symbol("I_jm1", real=True)  # I_{j-1}
+f_held = sp.Symbol("f_jm1", real=True)
+s = ch2.s
+
+_GROUPS = {k_p: p * m / t_s**2, f_C: psi * m / t_s**2, k_d: d * m / t_s, k_i: p_i * m / t_s**3}
+
+
+def _law():
+    """(I_j, f_u,j) from the state: the integral including the new sample, then the force."""
+    integral = integral_prev + t_s * x_j
+    return integral, -k_p * x_j - k_d * v_j - k_i * integral
+
+
+@lru_cache(maxsize=None)
+def derive_pid_map():
+    """(M, m_f) of Z_{j+1} = M Z_j − m_f s, Z = (x_j, v_j, I_{j−1}), in p, d, p_i, t_s, m."""
+    integral, force = _law()
+    x_end, v_end = period_piece(x_j, v_j, force, t_s)
+    Z_next = sp.Matrix([x_end, v_end, integral])
+    Z = sp.Matrix([x_j, v_j, integral_prev])
+    M = Z_next.jacobian(Z)
+    friction = -Z_next.diff(s)
+    assert (Z_next - (M * Z - friction * s)).applyfunc(sp.simplify) == sp.zeros(3, 1)
+    return M.subs(_GROUPS).applyfunc(sp.simplify), friction.subs(_GROUPS).applyfunc(sp.simplify)
+
+
+@lru_cache(maxsize=None)
+def derive_pid_fixed_point():
+    """Fixed point for fixed s: (0, 0, −s psi/p_i t_s) = (0, 0, −s f_C/k_i), x = 0."""
+    M, friction = derive_pid_map()
+    X, V, J = sp.symbols("X V J", real=True)
+    Z = sp.Matrix([X, V, J])
+    solution = sp.solve(list(M * Z - friction * s - Z), [X, V, J], dict=True)
+    assert len(solution) == 1
+    return sp.Matrix([sp.simplify(solution[0][q]) for q in (X, V, J)])
+
+
+@lru_cache(maxsize=None)
+def derive_pid_characteristic_polynomial():
+    """det(λI − M), monic cubic in λ with coefficients in p, d, p_i."""
+    M, _ = derive_pid_map()
+    return sp.collect(sp.expand(M.charpoly(lam).as_expr()), lam)
+
+
+@lru_cache(maxsize=None)
+def derive_pid_jury_margins():
+    """The six Jury margins of the PID cubic (stable iff all > 0)."""
+    return cubic_jury_margins(derive_pid_characteristic_polynomial())
+
+
+@lru_cache(maxsize=None)
+def derive_pid_stability_region():
+    """The PID stability region in closed form, from the Jury margins.
+
+    P(1) = p_i > 0; −P(−1) = 4 (2 − d) > 0; 1 + a0 = d − p/2 > 0; 1 − a0 = (p + 4 − 2d)/2
+    (implied by d < 2); the fifth margin is linear in p_i with both coefficients positive
+    inside these bounds (implied); the sixth is linear in p_i and gives
+    p_i < 2p (2d − p)/(p + 4 − 2d). Its supremum over d < 2 (it increases with d) is
+    2 (4 − p). Returns a dict: ``"d_lower"`` (p/2), ``"d_upper"`` (2), ``"p_i_upper"``
+    (a function of p, d), ``"p_i_supremum"`` (of p), and ``"fifth_margin_parts"`` (the
+    coefficient of p_i and the rest, factored).
+    """
+    J = derive_pid_jury_margins()
+    assert sp.simplify(J[0] - p_i) == 0
+    (d_upper,) = sp.solve(J[1], d)
+    (d_lower,) = sp.solve(J[3], d)
+    (d_implied,) = sp.solve(J[2], d)
+    assert sp.simplify(d_implied - d_upper - p / 2) == 0  # 2 + p/2 > 2: implied by d < 2
+    fifth = sp.Poly(sp.expand(4 * J[4]), p_i)
+    assert fifth.degree() == 1
+    slope, rest = (sp.factor(c) for c in fifth.all_coeffs())
+    sixth = sp.Poly(sp.expand(4 * J[5]), p_i)
+    assert sixth.degree() == 1
+    a, b = sixth.all_coeffs()  # a p_i + b > 0 with a < 0 where p + 4 − 2d > 0
+    p_i_upper = sp.factor(-b / a)
+    supremum = sp.factor(sp.limit(p_i_upper, d, d_upper))
+    # increasing in d: its derivative is 16 p/(p + 4 − 2d)² > 0
+    slope_in_d = sp.factor(sp.diff(p_i_upper, d))
+    assert sp.simplify(slope_in_d * (p + 4 - 2 * d) ** 2 - 16 * p) == 0
+    return {"d_lower": d_lower, "d_upper": d_upper, "p_i_upper": p_i_upper, "p_i_supremum": supremum,
+            "fifth_margin_parts": (slope, rest)}
+
+
+@lru_cache(maxsize=None)
+def derive_pid_latency_map():
+    """M of the PID loop with latency ρ t_s, Z = (x_j, v_j, I_{j−1}, f_{j−1}), scaled state
+    (x, t_s v, I/t_s, t_s² f/m) so that M depends on p, d, p_i, ρ only."""
+    integral, force = _law()
+    x_mid, v_mid = period_piece(x_j, v_j, f_held, rho * t_s)
+    x_end, v_end = period_piece(x_mid, v_mid, force, (1 - rho) * t_s)
+    Z_next = sp.Matrix([x_end, v_end, integral, force])
+    Z = sp.Matrix([x_j, v_j, integral_prev, f_held])
+    M = Z_next.jacobian(Z).subs(_GROUPS)
+    T = sp.diag(1, t_s, 1 / t_s, t_s**2 / m)
+    scaled = (T * M * T.inv()).applyfunc(sp.simplify)
+    assert not scaled.free_symbols & {m, t_s}
+    return scaled
+
+
+@lru_cache(maxsize=None)
+def derive_pid_latency_characteristic_polynomial():
+    """det(λI − M) of the PID loop with latency: a monic quartic in λ (p, d, p_i, ρ)."""
+    return sp.collect(sp.expand(derive_pid_latency_map().charpoly(lam).as_expr()), lam)
+
+
+def _coefficients():
+    return sp.Matrix(sp.Poly(derive_pid_characteristic_polynomial(), lam).all_coeffs())
+
+
+def _p_i_upper():
+    return derive_pid_stability_region()["p_i_upper"]
+
+
+_GAINS = {"d": Domain("nonnegative"), "p_i": Domain("nonnegative")}
+
+FORMULAS = (
+    FormulaSpec(
+        name="pid_map", build=lambda: derive_pid_map()[0].subs(t_s, 1).subs(m, 1), args=("p", "d", "p_i"),
+        equation="derived here (beyond the thesis: integral action)", result="M [1]",
+        latex_name=r"\mathbf{M}_{\mathrm{PID}}",
+        description="Frictionless one-period map of sampled PID control in the state (x_j, v_j, I_{j-1}) "
+                    "with m = t_s = 1 (scaled units)",
+        domains=_GAINS,
+    ),
+    FormulaSpec(
+        name="pid_characteristic_coefficients", build=_coefficients, args=("p", "d", "p_i"),
+        equation="derived here (beyond the thesis: integral action)", result="(1, a2, a1, a0) [1]",
+        latex_name=r"\mathbf{a}_{\mathrm{PID}}",
+        description="Coefficients (highest power first) of the characteristic cubic of sampled PID control",
+        domains=_GAINS,
+    ),
+    FormulaSpec(
+        name="pid_jury_margins", build=derive_pid_jury_margins, args=("p", "d", "p_i"),
+        equation="derived here (beyond the thesis: integral action)", result="margins [1]",
+        latex_name=r"\mathbf{J}_{\mathrm{PID}}",
+        description="Jury margins of sampled PID control: Schur stable iff all six are > 0",
+        domains=_GAINS,
+    ),
+    FormulaSpec(
+        name="pid_integral_gain_limit", build=_p_i_upper, args=("p", "d"),
+        equation="derived here (beyond the thesis: integral action)", result="p_i,max [1]",
+        latex_name=r"p_{i,\max}",
+        description="Largest stable integral gain 2p(2d - p)/(p + 4 - 2d) of sampled PID control "
+                    "(meaningful for p/2 < d < 2)",
+        domains={"d": Domain("nonnegative")},
+    ),
+    FormulaSpec(
+        name="pid_latency_map", build=derive_pid_latency_map, args=("p", "d", "p_i", "rho"),
+        equation="derived here (beyond the thesis: integral action with latency)", result="M [1]",
+        latex_name=r"\mathbf{M}_{\mathrm{PID},\rho}",
+        description="Frictionless one-period map of PID control with latency rho t_s in the scaled state "
+                    "(x_j, t_s v_j, I_{j-1}/t_s, t_s^2 f_{j-1}/m)",
+        domains={**_GAINS, "rho": Domain("closed", 0.0, 1.0)},
+    ),
+)
