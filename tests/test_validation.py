@@ -203,6 +203,12 @@ TABLE = [
     ("pd_delayed_gain_limit", F.pd_delayed_gain_limit, dict(delta=0.2), dict(delta="nonnegative+array:nonnegative")),
     ("pd_stable", F.pd_stable, dict(p=0.5, d=1.0), dict(p="positive", d="nonnegative", delay="delay",
                                                         delta="nonnegative")),
+    ("latency_dominant_eigenvalue", F.latency_dominant_eigenvalue, dict(p=0.5, rho=0.3),
+     dict(p="p<16+array:positive", rho="unit+array:nonnegative", d="nonnegative")),
+    ("critical_initial_position_latency", F.critical_initial_position_latency, dict(p=0.5, psi=0.01, rho=0.3),
+     dict(p="p<16", psi="positive+array:positive", rho="unit")),
+    ("pd_latency_stable", F.pd_latency_stable, dict(p=0.5, d=1.0, rho=0.3),
+     dict(p="positive", d="nonnegative", rho="unit+array:nonnegative")),
 ]
 
 _GOOD_FOR_DOMAIN = {"positive": 0.7, "nonnegative": 0.3, "finite": -0.4}
