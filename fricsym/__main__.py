@@ -18,6 +18,15 @@ def main(argv=None) -> int:
     rep.add_argument("--update-notebooks", action="store_true",
                      help="write the executed notebooks back in place (developers: refresh committed outputs)")
     sub.add_parser("formulas", help="list the generated formulas with their thesis equations")
+    from .book import add_command as add_book_command  # imports no Sphinx until the book is built
+
+    add_book_command(sub)
+    sub.add_parser("design", help="gain design in physical units (python -m fricsym design --help)", add_help=False)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["design"]:  # the design command parses its own options
+        from .design import main as design_main
+
+        return design_main(argv[1:])
     args = parser.parse_args(argv)
 
     if args.command == "reproduce":
@@ -43,6 +52,8 @@ def main(argv=None) -> int:
                 what = (obj.__doc__ or "").strip().splitlines()[0] if obj.__doc__ else ""
             print(f"{name:<45} {what}")
         return 0
+    if args.command == "book":
+        return args.run(parser, args)
     return 2
 
 

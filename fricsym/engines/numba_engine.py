@@ -1,0 +1,137 @@
+"""The compiled engine: ``numba.njit`` applied to the scalar core and the lane loop, unchanged.
+
+Imported only when the numba engine is used (``choose.load_numba_engine``), so that the
+package works without numba and ``import fricsym`` does not pay for it.
+
+How the same functions are compiled: numba resolves a function's global names when it
+compiles it, so each plain-Python function of ``fricsym.core.period`` and
+``fricsym.engines.lanes`` is rebuilt from its own code object with a copy of its module's
+globals in which the other kernels are replaced by their compiled dispatchers, and the
+copy is passed to ``njit``. The plain-Python originals stay untouched (``simulate`` runs
+them), and both paths execute the same source lines.
+
+Specialisation without copies: numba takes module globals as compile-time constants, so
+the copies may freeze some: ``core.period.RECORDING = False`` (the batch engine never
+records: no record path in its machine code, which made it 2.5x faster), and per variant
+``lanes.FIXED_DELAY``, ``FIXED_DECIDE`` and ``FIXED_PARABOLIC`` (b = k = 0), so that the
+compiler drops the branches of the other cases. The core functions are inlined into
+``run_lanes`` (``inline="always"``).
+
+Start-up: only ``run_lanes`` variants are called from Python, each with one fixed type
+signature (float64 arrays, int64, a tuple of 10 floats, a bool), compiled on first use
+with ``cache=True``: one cache lookup and load per variant used, no type-dependent
+recompilation. The cache files are named with a hash of the core's and the lanes'
+sources, because numba checks only the timestamp of a function's own file and would
+otherwise load a kernel compiled against an older core. What remains of the first
+call is numba's own import and target initialisation (see
+``benchmarks/bench_cold_start.py``). numba stores the machine code next to the source in
+``__pycache__`` when that is writable, otherwise in the user-wide cache directory (or
+``NUMBA_CACHE_DIR``). No sympy here.
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import types
+
+import numpy as np
+from numba import njit
+from numba.core import types as nt
+from numba.core.errors import NumbaError
+
+from ..core import period
+from . import lanes
+
+__all__ = ["run", "run_lanes_variant", "kernels", "LANES", "MAX_PIECES"]
+
+LANES = lanes.LANES
+MAX_PIECES = period.MAX_PIECES
+
+_OPTIONS = dict(nogil=True, error_model="numpy")
+
+_CORE = ("sign", "sticks", "_phi1", "flow_coefficients", "first_velocity_zero", "_record", "step_period",
+         "control_force", "rests_for_good", "advance_sample", "escaped")
+
+_f8 = nt.float64
+_vec = nt.Array(_f8, 1, "C")
+_ivec = nt.Array(nt.int64, 1, "C")
+_RUN_LANES_SIGNATURE = nt.int64(_vec, _vec, _vec, _vec, _vec, _vec, _vec, nt.int64, nt.int64,
+                                nt.UniTuple(_f8, 10), nt.boolean, _ivec, _ivec)
+
+
+_INLINE = "always"
+_NOT_INLINED = ("flow_coefficients", "_phi1")  # large and off the hot path (zeros inside a period): compile time
+
+
+def _jit(function, sigs=None, inline="never"):
+    """njit with the on-disk cache; in memory only when no cache location is writable."""
+    options = dict(_OPTIONS, inline=inline)
+    try:
+        return njit(sigs, cache=True, **options)(function) if sigs else njit(cache=True, **options)(function)
+    except (RuntimeError, NumbaError):  # neither the source tree nor a user cache dir writable
+        return njit(sigs, cache=False, **options)(function) if sigs else njit(cache=False, **options)(function)
+
+
+def _rebind(function, namespace, tag):
+    """A copy of ``function`` (same code object, same source lines) that looks its globals up in ``namespace``.
+
+    ``tag`` goes into the qualified name, which names numba's cache files: numba checks
+    only the timestamp of a function's own file, so the tag carries a hash of the core's
+    and the lanes' sources (a changed core is recompiled, never loaded stale) and the
+    variant's frozen constants.
+    """
+    copy = types.FunctionType(function.__code__, namespace, function.__name__, function.__defaults__,
+                              function.__closure__)
+    copy.__qualname__ = f"{function.__qualname__}_{tag}"
+    copy.__module__ = function.__module__
+    copy.__doc__ = function.__doc__
+    return copy
+
+
+def _source_hash() -> str:
+    digest = hashlib.sha256()
+    for module in (period, lanes):
+        with open(module.__file__, "rb") as source:
+            digest.update(source.read())
+    digest.update(repr((_OPTIONS, _INLINE, _NOT_INLINED)).encode())
+    return digest.hexdigest()[:16]
+
+
+def _compile_core(tag):
+    namespace = dict(vars(period))
+    namespace["RECORDING"] = False  # the batch engine never records: no record path in its code
+    compiled = {}
+    for name in _CORE:  # dispatchers compile lazily: the namespace may be filled afterwards
+        inline = "never" if name in _NOT_INLINED else _INLINE
+        compiled[name] = _jit(_rebind(getattr(period, name), namespace, tag), inline=inline)
+    namespace.update(compiled)
+    return compiled
+
+
+_TAG = _source_hash()
+kernels = _compile_core(_TAG)
+"""The compiled core functions by name (inlined into ``run_lanes``; for tests)."""
+
+
+@functools.lru_cache(maxsize=None)
+def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False):
+    """``lanes.run_lanes`` compiled with ``delay``, ``decide`` (and b = k = 0) frozen, on first use.
+
+    Each variant is the same source compiled with other constants (see ``lanes.FIXED_*``);
+    it is loaded from numba's disk cache when there.
+    """
+    namespace = dict(vars(lanes))
+    namespace.update(kernels)
+    namespace.update(FIXED_DELAY=int(delay), FIXED_DECIDE=int(bool(decide)), FIXED_PARABOLIC=int(bool(parabolic)))
+    tag = f"{_TAG}_d{int(delay)}{'s' if decide else 'a'}{'p' if parabolic else 'g'}"
+    return _jit(_rebind(lanes.run_lanes, namespace, tag), [_RUN_LANES_SIGNATURE])
+
+
+def run(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decide, stop_index, diverge_index):
+    """Run ``lanes.run_lanes`` compiled for (delay, decide), with the argument types of its one signature."""
+    parabolic = pc[2] == 0.0 and pc[4] == 0.0 and pc[5] == 0.0 and pc[6] == 0.0  # b = k = 0
+    kernel = run_lanes_variant(int(delay), bool(decide), bool(parabolic))
+    return kernel(x, v, x_held, v_held, np.ascontiguousarray(k_p, dtype=float).reshape(-1),
+                  np.ascontiguousarray(k_d, dtype=float).reshape(-1),
+                  np.ascontiguousarray(bound, dtype=float).reshape(-1), int(n_samples), int(delay),
+                  tuple(float(c) for c in pc), bool(decide), stop_index, diverge_index)
