@@ -121,7 +121,7 @@ def check_initial(sys, x0, v0, x_prev, v_prev, scalar=True, names=("x0", "v0", "
     """The initial state (x0 [m], v0 [m/s]) and the held sample (default: the initial state).
 
     Single numbers when ``scalar`` (for ``simulate``), float arrays otherwise. The held
-    sample is only meaningful with ``sys.delay == 1``; ``names`` are the caller's argument
+    sample is only meaningful with ``sys.delay == 1`` or a latency; ``names`` are the caller's argument
     names, used in the messages.
     """
     def check(name, value):
@@ -132,9 +132,9 @@ def check_initial(sys, x0, v0, x_prev, v_prev, scalar=True, names=("x0", "v0", "
     x_name, v_name, xp_name, vp_name = names
     x0 = check(x_name, x0)
     v0 = check(v_name, v0)
-    if sys.delay == 0 and (x_prev is not None or v_prev is not None):
+    if not sys.holds_previous_sample and (x_prev is not None or v_prev is not None):
         raise ValueError(f"{xp_name} and {vp_name} are the sample held before the first period and need "
-                         f"delay=1; this system has delay={sys.delay}")
+                         f"delay=1 or latency > 0; this system has delay={sys.delay}, latency={sys.latency}")
     x_prev = x0 if x_prev is None else check(xp_name, x_prev)
     v_prev = v0 if v_prev is None else check(vp_name, v_prev)
     return x0, v0, x_prev, v_prev

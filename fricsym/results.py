@@ -47,7 +47,9 @@ class Trajectory:
         Sampled position x_j [m] and velocity v_j [m/s] (z_j of thesis Eq. 2.29). NaN only
         from the first sample that would overflow on (a diverging run followed to 1e308).
     control_force : ndarray, shape (n_samples,)
-        Held control force f_u,j = -k_p x_{j-d} - k_d v_{j-d} [N] on [t_j, t_{j+1}).
+        Held control force f_u,j = -k_p y_{j-d} - k_d v_{j-d} - k_i I_{j-d} [N] on
+        [t_j, t_{j+1}) (y = x without a quantiser); with a latency tau it is the force
+        computed at t_j, which acts on [t_j + tau, t_{j+1} + tau).
     stopped : bool
         True when the body rests for good within the simulated horizon.
     stop_index : int
@@ -68,6 +70,10 @@ class Trajectory:
         the flag is the test with the force of the period that ends there.
     method : str
         Which simulator produced it ("exact", "reference", "rk4", "smooth").
+    integral : ndarray, shape (n_samples + 1,), or None
+        The controller's integral I_j = t_s sum_{i<=j} y_i [m s] at each sample (y = q(x),
+        the quantised sample), tracked whatever k_i (``simulate`` and the reference
+        solver); None from simulators without a controller state (rk4, smooth).
     """
 
     system: object
@@ -83,6 +89,7 @@ class Trajectory:
     method: str = "exact"
     diverged: bool = False
     diverge_index: int = NOT_REACHED
+    integral: np.ndarray | None = None
     _dense: object = field(default=None, repr=False)
 
     @property
@@ -146,6 +153,9 @@ class BatchResult:
         Sample index at which the bound was first exceeded; ``NOT_REACHED`` if never.
     divergence_bound : ndarray
         The bound [m] used for each run.
+    integral : ndarray
+        The controller's integral I_j = t_s sum_{i<=j} y_i [m s] at the final sample (the
+        stop sample of a stopped run), as ``Trajectory.integral[-1]``.
     """
 
     system: object
@@ -157,6 +167,7 @@ class BatchResult:
     diverged: np.ndarray
     diverge_index: np.ndarray
     divergence_bound: np.ndarray
+    integral: np.ndarray | None = None
 
     @property
     def shape(self) -> tuple:

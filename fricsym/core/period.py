@@ -35,10 +35,23 @@ The recording (pieces and velocity zeros for ``Trajectory``) goes into a caller-
 float array ``rec`` of rows ``(kind, t, x, v, c)``; an array with zero rows switches it
 off, so the compiled batch path and the recording scalar path run the same step.
 
-Adding a loop variant (static friction f_S > f_C, integral action, computation latency,
-encoder quantisation) changes ``control_force`` (what is applied), ``step_period`` (what
-happens within the period) and ``rests_for_good`` (when the run is decided), and the
-per-run parameter tuple of ``period_constants``; every simulator follows.
+The loop variants beyond the thesis live here too, in the same functions (every
+simulator follows them):
+
+* stiction f_S >= f_C: the stick tests (at rest, at a velocity zero) compare with f_S,
+  the sliding friction stays f_C (``step_interval``'s ``f_stick``);
+* integral action k_i: I_j = I_{j-1} + t_s y_j, f_u,j = -k_p y_j - k_d v_j - k_i I_j
+  (``controller_forces``);
+* computation latency tau in [0, t_s] (delay 0): f_u,j acts on [t_j + tau, t_{j+1} + tau),
+  so a period is two sub-intervals, the old force f_u,{j-1} on [t_j, t_j + tau) and the
+  new one after it (``advance_sample``); tau = t_s is the unit delay;
+* the mid-riser quantiser y = q(x) = Delta (floor(x/Delta) + 1/2) on the sampled position,
+  the held pre-start sample included (``quantise``).
+
+Their constants travel in a second tuple, ``variant_constants`` (f_S, k_i, Delta, tau and
+the flow coefficients of the two sub-intervals); ``period_constants`` is unchanged. With
+f_S = f_C, k_i = 0, Delta = 0, tau = 0 every operation of the plain loop is the same as
+without the variants (bit for bit).
 
 Imports nothing of fricsym, no numpy, no sympy.
 """
@@ -48,9 +61,11 @@ import math
 
 __all__ = [
     "DIVERGENCE_FACTOR", "MAX_PIECES", "REC_EVENT", "REC_EVENT_STUCK", "REC_PIECE", "REC_WIDTH",
-    "SERIES_TERMS", "SNAP_RTOL", "STICK_RTOL", "advance_sample", "control_force", "escaped",
-    "first_velocity_zero", "flow_coefficients", "period_constants", "rests_for_good", "sign",
-    "step_period", "sticks",
+    "SERIES_TERMS", "SNAP_RTOL", "STICK_RTOL", "advance_sample", "control_force", "controller_forces",
+    "control_law", "escaped", "first_velocity_zero", "flow_coefficients", "period_constants", "quantise",
+    "rests_for_good",
+    "sign", "step_interval", "step_period", "sticks", "variant_constants", "advance_sample_variant",
+    "rests_for_good_variant", "plain_variant_constants", "is_plain_loop",
 ]
 
 STICK_RTOL = 1e-12
@@ -97,7 +112,9 @@ def sign(value):
 
 
 def sticks(f_u, x, k, f_C):
-    """Stick test at rest: |f_u - k x| <= f_C within ``STICK_RTOL`` (steps 1, 3 and 4)."""
+    """Stick test at rest: |f_u - k x| <= f_C within ``STICK_RTOL`` (steps 1, 3 and 4).
+
+    With stiction the callers pass the static level f_S as ``f_C``."""
     kx = k * x
     return abs(f_u - kx) <= f_C + STICK_RTOL * (f_C + abs(f_u) + abs(kx))
 
@@ -250,6 +267,8 @@ def _record(rec, n_rec, kind, t, x, v, c):
 def step_period(x, v, f_u, t_start, pc, rec, n_rec):
     """Advance (x, v) exactly over one sampling period under the held force f_u [N].
 
+    ``step_interval`` over the whole period with Coulomb's stick level f_C (no variants).
+
     Parameters
     ----------
     x, v : float
@@ -275,16 +294,28 @@ def step_period(x, v, f_u, t_start, pc, rec, n_rec):
     ok : bool
         False after ``MAX_PIECES`` velocity zeros in the period.
     """
-    m, f_C, k, t_s, alpha, w2, beta2, g_ts, gp_ts, big_g_ts = pc
+    return step_interval(x, v, f_u, t_start, pc[3], pc[7], pc[8], pc[9], pc[1], pc, rec, n_rec)
+
+
+def step_interval(x, v, f_u, t_start, duration, g_d, gp_d, big_g_d, f_stick, pc, rec, n_rec):
+    """Advance (x, v) exactly over ``duration`` [s] under the constant force f_u [N].
+
+    The discrete-state evolution of the module docstring on [t_start, t_start + duration):
+    sliding with the kinetic level f_C, sticking at rest while |f_u - k x| <= ``f_stick``
+    (f_S; f_C for Coulomb friction). (g_d, gp_d, big_g_d) are ``flow_coefficients`` at
+    ``duration``, precomputed: an interval without a velocity zero is one piece. A velocity
+    zero within ``SNAP_RTOL`` t_s of the end is placed on it. Returns as ``step_period``.
+    """
+    m, f_C, k, t_s, alpha, w2, beta2, _, _, _ = pc
     record = RECORDING and rec.shape[0] > 0
     snap = SNAP_RTOL * t_s
-    remaining = t_s
+    remaining = duration
     elapsed = 0.0
     s = sign(v)
     for _ in range(MAX_PIECES):
         if s == 0.0:
             v = 0.0
-            if sticks(f_u, x, k, f_C):
+            if sticks(f_u, x, k, f_stick):
                 if record:
                     n_rec = _record(rec, n_rec, REC_PIECE, t_start + elapsed, x, 0.0, 0.0)
                 return x, 0.0, n_rec, True
@@ -293,25 +324,25 @@ def step_period(x, v, f_u, t_start, pc, rec, n_rec):
         if record:
             n_rec = _record(rec, n_rec, REC_PIECE, t_start + elapsed, x, v, c)
         t_zero = first_velocity_zero(v, c, alpha, beta2, remaining + snap)
-        if t_zero >= remaining - snap:  # the next zero is beyond (or snaps onto) the sampling instant
-            if elapsed == 0.0:  # remaining == t_s exactly
-                g, gp, big_g = g_ts, gp_ts, big_g_ts
+        if t_zero >= remaining - snap:  # the next zero is beyond (or snaps onto) the end of the interval
+            if elapsed == 0.0:  # remaining == duration exactly
+                g, gp, big_g = g_d, gp_d, big_g_d
             else:
                 g, gp, big_g = flow_coefficients(alpha, w2, beta2, remaining)
             x_new = x + v * g + c * big_g
             v_new = v * gp + c * g
-            if t_zero <= remaining + snap:  # the zero falls on the sampling instant
+            if t_zero <= remaining + snap:  # the zero falls on the end of the interval
                 v_new = 0.0
                 if record:
-                    kind = REC_EVENT_STUCK if sticks(f_u, x_new, k, f_C) else REC_EVENT
-                    n_rec = _record(rec, n_rec, kind, t_start + t_s, x_new, 0.0, 0.0)
+                    kind = REC_EVENT_STUCK if sticks(f_u, x_new, k, f_stick) else REC_EVENT
+                    n_rec = _record(rec, n_rec, kind, t_start + duration, x_new, 0.0, 0.0)
             return x_new, v_new, n_rec, True
         g, gp, big_g = flow_coefficients(alpha, w2, beta2, t_zero)
         x = x + v * g + c * big_g
         v = 0.0
         elapsed += t_zero
-        remaining = t_s - elapsed
-        stuck = sticks(f_u, x, k, f_C)
+        remaining = duration - elapsed
+        stuck = sticks(f_u, x, k, f_stick)
         if record:
             n_rec = _record(rec, n_rec, REC_EVENT_STUCK if stuck else REC_EVENT, t_start + elapsed, x, 0.0, 0.0)
         if stuck:
@@ -321,6 +352,50 @@ def step_period(x, v, f_u, t_start, pc, rec, n_rec):
     return x, v, n_rec, False
 
 
+def variant_constants(pc, f_S, k_i, quantum, latency):
+    """The per-system tuple of the loop variants: (f_S, k_i, Delta, tau, g, g', G at tau,
+    g, g', G at t_s - tau).
+
+    f_S [N] static friction (>= f_C), k_i [N/(m s)] integral gain, Delta [m] quantum
+    (0: no quantiser), tau [s] latency in [0, t_s]. The flow coefficients of the two
+    sub-intervals of a period with latency are computed once, like those of the period.
+    """
+    t_s, alpha, w2, beta2 = pc[3], pc[4], pc[5], pc[6]
+    g_a, gp_a, big_g_a = flow_coefficients(alpha, w2, beta2, latency)
+    g_b, gp_b, big_g_b = flow_coefficients(alpha, w2, beta2, t_s - latency)
+    return (f_S, k_i, quantum, latency, g_a, gp_a, big_g_a, g_b, gp_b, big_g_b)
+
+
+def quantise(x, quantum):
+    """y = q(x) = Delta (floor(x/Delta) + 1/2), the mid-riser quantiser; y = x for Delta = 0."""
+    if quantum == 0.0:
+        return x
+    return quantum * (math.floor(x / quantum) + 0.5)
+
+
+def control_law(y, v, integral, k_p, k_d, k_i):
+    """f = -k_p y - k_d v - k_i I [N]: the controller on a (quantised) sample y, v and an integral I."""
+    f = -k_p * y - k_d * v
+    if k_i != 0.0:
+        f -= k_i * integral
+    return f
+
+
+def controller_forces(x, v, x_held, v_held, integral, k_p, k_d, k_i, quantum, t_s):
+    """The controller at sample j: (f_old, f_new, I_j).
+
+    I_j = I_{j-1} + t_s y_j with y = q(x) (``integral`` is I_{j-1}; the pre-start sample
+    has I = 0); f_new = f_u,j = -k_p y_j - k_d v_j - k_i I_j; f_old = -k_p y_{j-1} -
+    k_d v_{j-1} - k_i I_{j-1} from the held sample (x_held, v_held), i.e. f_u,{j-1}: the
+    force of the unit delay, and the one still acting during a latency.
+    """
+    y = quantise(x, quantum)
+    integral_new = integral + t_s * y
+    f_new = control_law(y, v, integral_new, k_p, k_d, k_i)
+    f_old = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i)
+    return f_old, f_new, integral_new
+
+
 def control_force(x, v, x_held, v_held, k_p, k_d, delay):
     """f_u,j = -k_p x_{j-d} - k_d v_{j-d} [N], held over the period (thesis Eqs. 2.21/2.22, PD form)."""
     if delay == 0:
@@ -328,28 +403,97 @@ def control_force(x, v, x_held, v_held, k_p, k_d, delay):
     return -k_p * x_held - k_d * v_held
 
 
+def plain_variant_constants(pc):
+    """``variant_constants`` of the plain loop (f_S = f_C, k_i = 0, Delta = 0, tau = 0)."""
+    return (pc[1], 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, pc[7], pc[8], pc[9])
+
+
+def is_plain_loop(pc, vc):
+    """True when the variants are switched off: f_S = f_C, k_i = 0, Delta = 0, tau = 0.
+
+    The thesis' loop (with delay, b, k, k_d as they are): what shortcuts valid only for it
+    (e.g. jumps over whole half cycles) must check first.
+    """
+    return vc[0] == pc[1] and vc[1] == 0.0 and vc[2] == 0.0 and vc[3] == 0.0
+
+
 def rests_for_good(x, v, x_held, v_held, k_p, k_d, delay, k, f_C):
-    """Step 4: v_j = 0 and every force still to come passes the stick test at x_j."""
+    """Step 4 of the plain loop: v_j = 0 and every force still to come passes the stick test
+    at x_j (``rests_for_good_variant`` without variants)."""
+    vc = (f_C, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0)  # only (f_S, k_i, Delta, tau) are read
+    return rests_for_good_variant(x, v, x_held, v_held, 0.0, k_p, k_d, delay, k, vc)
+
+
+def rests_for_good_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
+    """Step 4 with the variants: at sample j the body rests for good (``integral`` = I_{j-1}).
+
+    v_j = 0 and every force still to come passes the stick test |f - k x_j| <= f_S: the
+    force of sample j at rest, f_rest = -k_p y_j - k_i I_j (later samples repeat it), and,
+    with the unit delay or a latency, the old force f_u,{j-1} that still acts first. With
+    integral action the forces repeat only when y_j = 0 (otherwise the integral grows
+    until it breaks the body loose): with k_i > 0 a run rests for good only at y_j = 0,
+    which a mid-riser quantiser (|y| >= Delta/2) never gives.
+    """
     if v != 0.0:
         return False
-    if not sticks(-k_p * x - k_d * 0.0, x, k, f_C):
+    f_S, k_i, quantum, tau = vc[0], vc[1], vc[2], vc[3]
+    y = quantise(x, quantum)
+    if k_i != 0.0 and y != 0.0:
         return False
-    return delay == 0 or sticks(-k_p * x_held - k_d * v_held, x, k, f_C)
+    # I_j = I_{j-1} + t_s * 0 = ``integral``
+    if not sticks(control_law(y, 0.0, integral, k_p, k_d, k_i), x, k, f_S):
+        return False
+    if delay == 0 and tau == 0.0:
+        return True
+    return sticks(control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i), x, k, f_S)
 
 
 def advance_sample(x, v, x_held, v_held, k_p, k_d, delay, t_start, pc, rec, n_rec):
-    """One sample of the loop: the held force, then one period (``step_period``).
+    """One sample of the plain loop (``advance_sample_variant`` without variants).
 
     Returns (x, v, x_held, v_held, f_u, n_rec, ok): the state at the next sampling instant,
     the sample held over the next period (with delay=1), the force applied [N], and as
     ``step_period``.
     """
-    f_u = control_force(x, v, x_held, v_held, k_p, k_d, delay)
-    if delay != 0:
-        x_held = x
-        v_held = v
-    x, v, n_rec, ok = step_period(x, v, f_u, t_start, pc, rec, n_rec)
+    x, v, x_held, v_held, _, f_u, n_rec, ok = advance_sample_variant(
+        x, v, x_held, v_held, 0.0, k_p, k_d, delay, t_start, pc, plain_variant_constants(pc), rec, n_rec)
     return x, v, x_held, v_held, f_u, n_rec, ok
+
+
+def advance_sample_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, t_start, pc, vc, rec, n_rec):
+    """One sample of the loop with the variants (stiction, integral, latency, quantiser).
+
+    The controller (``control_law`` on y = q(x)) gives f_old = f_u,{j-1}, f_new = f_u,j and I_j.
+    Unit delay: f_old over the whole period. Latency tau: f_old on [t_j, t_j + tau), f_new
+    on [t_j + tau, t_{j+1}) (tau = t_s: f_old over the whole period, as the unit delay).
+    Otherwise f_new over the whole period. The stick level is f_S throughout.
+
+    Returns (x, v, x_held, v_held, I_j, f_u, n_rec, ok): the state at t_{j+1}, the sample
+    held for the next period (delay or latency), the integral I_j, the control force
+    f_u,j of this sample (the unit delay's applies f_u,{j-1}: that one is returned) [N],
+    and as ``step_period``.
+    """
+    t_s = pc[3]
+    f_S, k_i, quantum, tau = vc[0], vc[1], vc[2], vc[3]
+    y = quantise(x, quantum)
+    integral_new = integral + t_s * y
+    f_new = control_law(y, v, integral_new, k_p, k_d, k_i)
+    if delay == 0 and tau == 0.0:  # the thesis' timing (2.22): the new force over the whole period
+        x, v, n_rec, ok = step_interval(x, v, f_new, t_start, t_s, pc[7], pc[8], pc[9], f_S, pc, rec, n_rec)
+        return x, v, x_held, v_held, integral_new, f_new, n_rec, ok
+    f_old = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i)
+    x_held = x
+    v_held = v
+    if delay != 0 or tau >= t_s:  # the unit delay (2.21): the old force over the whole period
+        x, v, n_rec, ok = step_interval(x, v, f_old, t_start, t_s, pc[7], pc[8], pc[9], f_S, pc, rec, n_rec)
+    else:  # latency: the old force first, the new one from t_j + tau
+        x, v, n_rec, ok = step_interval(x, v, f_old, t_start, tau, vc[4], vc[5], vc[6], f_S, pc, rec, n_rec)
+        if ok:
+            x, v, n_rec, ok = step_interval(x, v, f_new, t_start + tau, t_s - tau, vc[7], vc[8], vc[9], f_S, pc,
+                                            rec, n_rec)
+    if delay != 0:
+        return x, v, x_held, v_held, integral_new, f_old, n_rec, ok
+    return x, v, x_held, v_held, integral_new, f_new, n_rec, ok
 
 
 def escaped(x, v, bound, omega_loop):

@@ -2,7 +2,7 @@
 
 ``run_lanes`` is the only compiled loop: it serves ``simulate_batch`` (with the stop and
 divergence decisions) and ``advance_periods`` (without them). Each run is advanced sample
-by sample through ``core.period.advance_sample`` in registers until it is decided or
+by sample through ``core.period.advance_sample_variant`` in registers until it is decided or
 reaches n_samples, so a decided run costs nothing afterwards and memory stays O(runs).
 ``LANES`` runs are in flight at once: their dependency chains interleave in the CPU's
 pipeline (one run alone is latency-bound: each period waits for the previous one), and a
@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from ..core.period import REC_WIDTH, advance_sample, escaped, rests_for_good
+from ..core.period import REC_WIDTH, advance_sample_variant, escaped, rests_for_good_variant
 
 __all__ = ["LANES", "run_lanes"]
 
@@ -32,6 +32,12 @@ compile-time constants), so that the compiler drops the branches of the other ca
 FIXED_DECIDE = -1
 """As ``FIXED_DELAY``, for the ``decide`` argument (0 or 1 when frozen)."""
 
+FIXED_PLAIN = 0
+"""1 in the variants compiled for the plain loop (f_S = f_C, k_i = 0, no quantiser, no
+latency): ``vc`` is replaced by those literal values, so that the compiler drops the
+branches of stiction, integral action, quantiser and latency (the same operations on the
+same values: the same bits as without them)."""
+
 FIXED_PARABOLIC = 0
 """1 in the variant compiled for b = k = 0: the constants k, alpha, omega_0^2 and beta2 of
 ``pc`` (exactly 0.0 there) are replaced by the literal 0.0, so that the compiler folds the
@@ -39,13 +45,17 @@ general pieces of the core into the parabolas of thesis Eq. (2.30) (same operati
 the same values: the same bits)."""
 
 
-def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decide, stop_index, diverge_index):
+def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
+              diverge_index):
     """Run every run to n_samples, or (``decide``) to its permanent stop or its divergence.
 
     Parameters
     ----------
     x, v, x_held, v_held : float64 arrays, shape (n,)
         States [m], [m/s] and held samples, updated in place to the final state.
+    integral : float64 array, shape (n,)
+        The controller's integral I_{j-1} = t_s sum_{i<j} y_i of each run (0 at the start),
+        updated in place (the value before the sample a run ended at).
     k_p, k_d : float64 arrays, shape (n,) or (1,)
         Per-run (or common) gains [N/m], [N s/m].
     bound : float64 array, shape (n,) or (1,)
@@ -56,6 +66,8 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
         0 or 1.
     pc : tuple
         ``core.period.period_constants``.
+    vc : tuple
+        ``core.period.variant_constants`` (stiction, integral gain, quantum, latency).
     decide : bool
         True: a run ends at its permanent stop (``stop_index``) or its divergence
         (``diverge_index``); False: every run advances n_samples periods.
@@ -74,8 +86,11 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
         decide = FIXED_DECIDE == 1
     if FIXED_PARABOLIC == 1:
         pc = (pc[0], pc[1], 0.0, pc[3], 0.0, 0.0, 0.0, pc[7], pc[8], pc[9])
+    if FIXED_PLAIN == 1:
+        vc = (pc[1], 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, pc[7], pc[8], pc[9])  # core.period.plain_variant_constants
+    held = delay != 0 or vc[3] > 0.0  # the sample before: with the delay or a latency
     n = x.shape[0]
-    m, f_C, k = pc[0], pc[1], pc[2]
+    m, k = pc[0], pc[2]
     no_records = np.zeros((0, REC_WIDTH))
     kp_stride = 1 if k_p.shape[0] > 1 else 0
     kd_stride = 1 if k_d.shape[0] > 1 else 0
@@ -86,6 +101,7 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
     lane_v = np.zeros(LANES)
     lane_xh = np.zeros(LANES)
     lane_vh = np.zeros(LANES)
+    lane_i = np.zeros(LANES)
     lane_omega_loop = np.ones(LANES)
     next_run = 0
     failures = 0
@@ -105,6 +121,7 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
                 lane_v[lane] = v[i]
                 lane_xh[lane] = x_held[i]
                 lane_vh[lane] = v_held[i]
+                lane_i[lane] = integral[i]
                 lane_omega_loop[lane] = math.sqrt((k_p[i * kp_stride] + k) / m)  # SampledOscillator.omega_loop
             busy = True
             kp = k_p[i * kp_stride]
@@ -113,18 +130,20 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
             vi = lane_v[lane]
             xh = 0.0
             vh = 0.0
-            if delay != 0:  # the held sample only exists with the delay (a constant in compiled variants)
+            if held:  # the held sample only exists with the delay or a latency (constant for plain kernels)
                 xh = lane_xh[lane]
                 vh = lane_vh[lane]
+            ii = lane_i[lane]
             j = lane_j[lane]
             done = False
-            if decide and rests_for_good(xi, vi, xh, vh, kp, kd, delay, k, f_C):
+            if decide and rests_for_good_variant(xi, vi, xh, vh, ii, kp, kd, delay, k, vc):
                 stop_index[i] = j
                 done = True
             elif j == n_samples:
                 done = True
             else:
-                xi, vi, xh, vh, _, _, ok = advance_sample(xi, vi, xh, vh, kp, kd, delay, 0.0, pc, no_records, 0)
+                xi, vi, xh, vh, ii, _, _, ok = advance_sample_variant(xi, vi, xh, vh, ii, kp, kd, delay, 0.0, pc, vc,
+                                                                      no_records, 0)
                 j += 1
                 if not ok:
                     failures += 1
@@ -135,15 +154,17 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
             if done:
                 x[i] = xi
                 v[i] = vi
-                if delay != 0:
+                if held:
                     x_held[i] = xh
                     v_held[i] = vh
+                integral[i] = ii
                 lane_run[lane] = -1
             else:
                 lane_x[lane] = xi
                 lane_v[lane] = vi
-                if delay != 0:
+                if held:
                     lane_xh[lane] = xh
                     lane_vh[lane] = vh
+                lane_i[lane] = ii
                 lane_j[lane] = j
     return failures

@@ -13,12 +13,13 @@ them), and both paths execute the same source lines.
 Specialisation without copies: numba takes module globals as compile-time constants, so
 the copies may freeze some: ``core.period.RECORDING = False`` (the batch engine never
 records: no record path in its machine code, which made it 2.5x faster), and per variant
-``lanes.FIXED_DELAY``, ``FIXED_DECIDE`` and ``FIXED_PARABOLIC`` (b = k = 0), so that the
-compiler drops the branches of the other cases. The core functions are inlined into
+``lanes.FIXED_DELAY``, ``FIXED_DECIDE``, ``FIXED_PARABOLIC`` (b = k = 0) and ``FIXED_PLAIN``
+(no stiction, integral action, quantiser or latency), so that the compiler drops the
+branches of the other cases. The core functions are inlined into
 ``run_lanes`` (``inline="always"``).
 
 Start-up: only ``run_lanes`` variants are called from Python, each with one fixed type
-signature (float64 arrays, int64, a tuple of 10 floats, a bool), compiled on first use
+signature (float64 arrays, int64, two tuples of 10 floats, a bool), compiled on first use
 with ``cache=True``: one cache lookup and load per variant used, no type-dependent
 recompilation. The cache files are named with a hash of the core's and the lanes'
 sources, because numba checks only the timestamp of a function's own file and would
@@ -49,14 +50,15 @@ MAX_PIECES = period.MAX_PIECES
 
 _OPTIONS = dict(nogil=True, error_model="numpy")
 
-_CORE = ("sign", "sticks", "_phi1", "flow_coefficients", "first_velocity_zero", "_record", "step_period",
-         "control_force", "rests_for_good", "advance_sample", "escaped")
+_CORE = ("sign", "sticks", "_phi1", "flow_coefficients", "first_velocity_zero", "_record", "step_interval",
+         "step_period", "quantise", "control_law", "controller_forces", "control_force", "plain_variant_constants",
+         "rests_for_good_variant", "rests_for_good", "advance_sample_variant", "advance_sample", "escaped")
 
 _f8 = nt.float64
 _vec = nt.Array(_f8, 1, "C")
 _ivec = nt.Array(nt.int64, 1, "C")
-_RUN_LANES_SIGNATURE = nt.int64(_vec, _vec, _vec, _vec, _vec, _vec, _vec, nt.int64, nt.int64,
-                                nt.UniTuple(_f8, 10), nt.boolean, _ivec, _ivec)
+_RUN_LANES_SIGNATURE = nt.int64(_vec, _vec, _vec, _vec, _vec, _vec, _vec, _vec, nt.int64, nt.int64,
+                                nt.UniTuple(_f8, 10), nt.UniTuple(_f8, 10), nt.boolean, _ivec, _ivec)
 
 
 _INLINE = "always"
@@ -114,24 +116,30 @@ kernels = _compile_core(_TAG)
 
 
 @functools.lru_cache(maxsize=None)
-def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False):
-    """``lanes.run_lanes`` compiled with ``delay``, ``decide`` (and b = k = 0) frozen, on first use.
+def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, plain: bool = True):
+    """``lanes.run_lanes`` compiled with ``delay``, ``decide`` (and b = k = 0, and the plain loop
+    without stiction, integral action, quantiser and latency) frozen, on first use.
 
     Each variant is the same source compiled with other constants (see ``lanes.FIXED_*``);
     it is loaded from numba's disk cache when there.
     """
     namespace = dict(vars(lanes))
     namespace.update(kernels)
-    namespace.update(FIXED_DELAY=int(delay), FIXED_DECIDE=int(bool(decide)), FIXED_PARABOLIC=int(bool(parabolic)))
-    tag = f"{_TAG}_d{int(delay)}{'s' if decide else 'a'}{'p' if parabolic else 'g'}"
+    namespace.update(FIXED_DELAY=int(delay), FIXED_DECIDE=int(bool(decide)), FIXED_PARABOLIC=int(bool(parabolic)),
+                     FIXED_PLAIN=int(bool(plain)))
+    tag = (f"{_TAG}_d{int(delay)}{'s' if decide else 'a'}{'p' if parabolic else 'g'}"
+           f"{'' if plain else 'v'}")
     return _jit(_rebind(lanes.run_lanes, namespace, tag), [_RUN_LANES_SIGNATURE])
 
 
-def run(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decide, stop_index, diverge_index):
-    """Run ``lanes.run_lanes`` compiled for (delay, decide), with the argument types of its one signature."""
+def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
+        diverge_index):
+    """Run ``lanes.run_lanes`` compiled for (delay, decide, model class), with the argument types of
+    its one signature."""
     parabolic = pc[2] == 0.0 and pc[4] == 0.0 and pc[5] == 0.0 and pc[6] == 0.0  # b = k = 0
-    kernel = run_lanes_variant(int(delay), bool(decide), bool(parabolic))
-    return kernel(x, v, x_held, v_held, np.ascontiguousarray(k_p, dtype=float).reshape(-1),
+    kernel = run_lanes_variant(int(delay), bool(decide), bool(parabolic), bool(period.is_plain_loop(pc, vc)))
+    return kernel(x, v, x_held, v_held, integral, np.ascontiguousarray(k_p, dtype=float).reshape(-1),
                   np.ascontiguousarray(k_d, dtype=float).reshape(-1),
                   np.ascontiguousarray(bound, dtype=float).reshape(-1), int(n_samples), int(delay),
-                  tuple(float(c) for c in pc), bool(decide), stop_index, diverge_index)
+                  tuple(float(c) for c in pc), tuple(float(c) for c in vc), bool(decide), stop_index,
+                  diverge_index)

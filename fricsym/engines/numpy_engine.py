@@ -17,6 +17,7 @@ import numpy as np
 from ..core.period import MAX_PIECES, SERIES_TERMS, SNAP_RTOL, STICK_RTOL
 
 __all__ = ["flow_coefficients_array", "first_velocity_zero_array", "sticks_array", "step_period_array",
+           "quantise_array", "controller_forces_array", "advance_sample_array", "rests_for_good_array",
            "run_chunk", "advance_arrays"]
 
 
@@ -135,7 +136,7 @@ def sticks_array(f_u, x, k, f_C):
     return np.abs(f_u - kx) <= f_C + STICK_RTOL * (f_C + np.abs(f_u) + np.abs(kx))
 
 
-def step_period_array(x, v, f_u, pc):
+def step_period_array(x, v, f_u, pc, duration=None, f_stick=None):
     """One sampling period of m x'' + b x' + k x + f_C sgn(x') = f_u, exactly, for arrays.
 
     ``core.period.step_period`` over arrays (without records): every run is advanced piece
@@ -149,20 +150,26 @@ def step_period_array(x, v, f_u, pc):
         Sampled state (x_j [m], v_j [m/s]) and held force f_u,j [N], one entry per run.
     pc : tuple
         ``core.period.period_constants`` of the system.
+    duration : float, optional
+        Length of the interval [s] (``core.period.step_interval``); default the period t_s.
+    f_stick : float, optional
+        Stick level [N] (the static friction f_S); default f_C.
 
     Returns
     -------
     x_next, v_next : ndarray
-        The state at t_{j+1} (new arrays).
+        The state at the end of the interval (new arrays).
     """
     m, f_C, k, t_s, alpha, w2, beta2, _, _, _ = pc
+    duration = t_s if duration is None else duration
+    f_stick = f_C if f_stick is None else f_stick
     snap = SNAP_RTOL * t_s
     x = np.array(x, dtype=float)
     v = np.array(v, dtype=float)
     f_u = np.asarray(f_u, dtype=float)
     s = np.sign(v)
     elapsed = np.zeros_like(x)
-    remaining = np.full_like(x, t_s)
+    remaining = np.full_like(x, duration)
     live = np.flatnonzero(np.ones(x.shape, dtype=bool))
     for _ in range(MAX_PIECES):
         if live.size == 0:
@@ -170,7 +177,7 @@ def step_period_array(x, v, f_u, pc):
         xi, vi, si, fi = x[live], v[live], s[live], f_u[live]
         at_rest = si == 0.0
         vi[at_rest] = 0.0
-        stays = at_rest & sticks_array(fi, xi, k, f_C)
+        stays = at_rest & sticks_array(fi, xi, k, f_stick)
         v[live[stays]] = 0.0
         starts = at_rest & ~stays
         si[starts] = np.sign(fi[starts] - k * xi[starts])
@@ -190,28 +197,79 @@ def step_period_array(x, v, f_u, pc):
         live = live[cont]
         x_zero, f_zero = x_new[cont], fi[cont]
         elapsed[live] += t_zero[cont]
-        remaining[live] = t_s - elapsed[live]
-        stuck = sticks_array(f_zero, x_zero, k, f_C)
+        remaining[live] = duration - elapsed[live]
+        stuck = sticks_array(f_zero, x_zero, k, f_stick)
         s[live] = np.where(stuck, 0.0, np.sign(f_zero - k * x_zero))
     raise RuntimeError(f"more than {MAX_PIECES} velocity zeros in one period")
 
 
-def _control_force(x, v, x_held, v_held, k_p, k_d, delay):
-    """Vectorised ``core.period.control_force``."""
-    if delay == 0:
-        return -k_p * x - k_d * v
-    return -k_p * x_held - k_d * v_held
+def quantise_array(x, quantum):
+    """Vectorised ``core.period.quantise``."""
+    if quantum == 0.0:
+        return x
+    return quantum * (np.floor(x / quantum) + 0.5)
 
 
-def run_chunk(x, v, x_held, v_held, k_p, k_d, delay, pc, bound, omega_loop, n_samples, stop_index,
+def controller_forces_array(x, v, x_held, v_held, integral, k_p, k_d, k_i, quantum, t_s):
+    """Vectorised ``core.period.controller_forces``: (f_old, f_new, I_j)."""
+    f_old = -k_p * quantise_array(x_held, quantum) - k_d * v_held
+    if k_i != 0.0:
+        f_old = f_old - k_i * integral
+    y = quantise_array(x, quantum)
+    integral_new = integral + t_s * y
+    f_new = -k_p * y - k_d * v
+    if k_i != 0.0:
+        f_new = f_new - k_i * integral_new
+    return f_old, f_new, integral_new
+
+
+def advance_sample_array(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc):
+    """Vectorised ``core.period.advance_sample_variant`` (without records).
+
+    Returns (x, v, x_held, v_held, I_j) after one sample: new arrays.
+    """
+    t_s = pc[3]
+    f_S, k_i, quantum, tau = vc[0], vc[1], vc[2], vc[3]
+    f_old, f_new, integral = controller_forces_array(x, v, x_held, v_held, integral, k_p, k_d, k_i, quantum, t_s)
+    if delay != 0 or tau >= t_s:
+        x_next, v_next = step_period_array(x, v, f_old, pc, t_s, f_S)
+    elif tau > 0.0:
+        x_next, v_next = step_period_array(x, v, f_old, pc, tau, f_S)
+        x_next, v_next = step_period_array(x_next, v_next, f_new, pc, t_s - tau, f_S)
+    else:
+        x_next, v_next = step_period_array(x, v, f_new, pc, t_s, f_S)
+    if delay != 0 or tau > 0.0:
+        x_held, v_held = x, v
+    return x_next, v_next, x_held, v_held, integral
+
+
+def rests_for_good_array(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
+    """Vectorised ``core.period.rests_for_good_variant``."""
+    f_S, k_i, quantum, tau = vc[0], vc[1], vc[2], vc[3]
+    y = quantise_array(x, quantum)
+    fixed = v == 0.0
+    f_rest = -k_p * y - k_d * 0.0
+    if k_i != 0.0:
+        fixed &= y == 0.0
+        f_rest = f_rest - k_i * integral
+    fixed &= sticks_array(f_rest, x, k, f_S)
+    if delay != 0 or tau > 0.0:
+        f_old = -k_p * quantise_array(x_held, quantum) - k_d * v_held
+        if k_i != 0.0:
+            f_old = f_old - k_i * integral
+        fixed &= sticks_array(f_old, x, k, f_S)
+    return fixed
+
+
+def run_chunk(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, bound, omega_loop, n_samples, stop_index,
               diverge_index):
     """The numpy engine of ``simulate_batch`` on one chunk of runs: every array is updated in place.
 
     Per sample: the permanent-stop test (step 4), the held force, one period for the runs
     still active, the divergence test; decided runs are frozen. k_p, k_d, omega_loop are
-    scalars or per-run arrays.
+    scalars or per-run arrays; ``integral`` holds I_{j-1} of each run.
     """
-    k, f_C = pc[2], pc[1]
+    k = pc[2]
     active = np.arange(x.shape[0])
     per_run = [np.ndim(a) > 0 for a in (k_p, k_d, omega_loop)]
 
@@ -219,22 +277,18 @@ def run_chunk(x, v, x_held, v_held, k_p, k_d, delay, pc, bound, omega_loop, n_sa
         return a[idx] if is_array else a
 
     for j in range(n_samples + 1):
-        xa, va = x[active], v[active]
+        xa, va, xh, vh, ia = x[active], v[active], x_held[active], v_held[active], integral[active]
         kp, kd = pick(k_p, per_run[0], active), pick(k_d, per_run[1], active)
-        fixed = (va == 0.0) & sticks_array(-kp * xa - kd * 0.0, xa, k, f_C)
-        if delay == 1:
-            fixed &= sticks_array(-kp * x_held[active] - kd * v_held[active], xa, k, f_C)
+        fixed = rests_for_good_array(xa, va, xh, vh, ia, kp, kd, delay, k, vc)
         stop_index[active[fixed]] = j
         active = active[~fixed]
         if j == n_samples or active.size == 0:
             break
-        xa, va = x[active], v[active]
+        keep = ~fixed
+        xa, va, xh, vh, ia = xa[keep], va[keep], xh[keep], vh[keep], ia[keep]
         kp, kd = pick(k_p, per_run[0], active), pick(k_d, per_run[1], active)
-        f_u = _control_force(xa, va, x_held[active], v_held[active], kp, kd, delay)
-        if delay == 1:
-            x_held[active], v_held[active] = xa, va
-        x_next, v_next = step_period_array(xa, va, f_u, pc)
-        x[active], v[active] = x_next, v_next
+        x_next, v_next, xh, vh, ia = advance_sample_array(xa, va, xh, vh, ia, kp, kd, delay, pc, vc)
+        x[active], v[active], x_held[active], v_held[active], integral[active] = x_next, v_next, xh, vh, ia
         with np.errstate(invalid="ignore"):
             out = ~((np.abs(x_next) <= bound[active])
                     & (np.abs(v_next) / pick(omega_loop, per_run[2], active) <= bound[active]))
@@ -242,11 +296,9 @@ def run_chunk(x, v, x_held, v_held, k_p, k_d, delay, pc, bound, omega_loop, n_sa
         active = active[~out]
 
 
-def advance_arrays(x, v, x_held, v_held, k_p, k_d, delay, pc, n_periods):
-    """Advance every run by n_periods periods (no stop or divergence test); returns new arrays."""
+def advance_arrays(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, n_periods):
+    """Advance every run by n_periods periods (no stop or divergence test); returns new arrays
+    (x, v, x_held, v_held, integral)."""
     for _ in range(n_periods):
-        f_u = _control_force(x, v, x_held, v_held, k_p, k_d, delay)
-        if delay == 1:
-            x_held, v_held = x, v
-        x, v = step_period_array(x, v, f_u, pc)
-    return x, v, x_held, v_held
+        x, v, x_held, v_held, integral = advance_sample_array(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc)
+    return x, v, x_held, v_held, integral

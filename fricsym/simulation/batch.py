@@ -34,7 +34,7 @@ from ..engines.choose import (
 )
 from ..engines.numpy_engine import sticks_array, step_period_array
 from ..results import NOT_REACHED, BatchResult
-from .exact import divergence_bound, system_constants
+from .exact import divergence_bound, system_constants, system_variant_constants
 from .system import SampledOscillator
 
 __all__ = [
@@ -85,12 +85,14 @@ def _sticks(f_u, x, k, f_C):
     return sticks_array(f_u, x, k, f_C)
 
 
-def _run(engine, sys, x, v, x_held, v_held, k_p, k_d, bound, n_samples, decide, stop_index, diverge_index):
+def _run(engine, sys, x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, decide, stop_index,
+         diverge_index):
     """Run the chosen engine in place on flat float arrays (``k_p``, ``k_d``: per-run or 1-element)."""
     pc = system_constants(sys)
+    vc = system_variant_constants(sys, pc)
     if engine == "numba":
-        failures = load_numba_engine().run(x, v, x_held, v_held, k_p, k_d, bound, n_samples, sys.delay, pc,
-                                           decide, stop_index, diverge_index)
+        failures = load_numba_engine().run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, sys.delay,
+                                           pc, vc, decide, stop_index, diverge_index)
         mark_numba_used()
         if failures:
             raise RuntimeError(f"more than {MAX_PIECES} velocity zeros in one period for {sys!r}")
@@ -98,16 +100,16 @@ def _run(engine, sys, x, v, x_held, v_held, k_p, k_d, bound, n_samples, decide, 
     kp = k_p if k_p.size > 1 else float(k_p[0])
     kd = k_d if k_d.size > 1 else float(k_d[0])
     if not decide:
-        out = numpy_engine.advance_arrays(x, v, x_held, v_held, kp, kd, sys.delay, pc, n_samples)
-        for target, value in zip((x, v, x_held, v_held), out):
+        out = numpy_engine.advance_arrays(x, v, x_held, v_held, integral, kp, kd, sys.delay, pc, vc, n_samples)
+        for target, value in zip((x, v, x_held, v_held, integral), out):
             target[...] = value
         return
     omega_loop = np.sqrt((k_p + sys.k) / sys.m) if k_p.size > 1 else sys.omega_loop
     for start in range(0, x.size, _NUMPY_CHUNK):
         chunk = slice(start, start + _NUMPY_CHUNK)  # basic slices are views: simulated in place
-        numpy_engine.run_chunk(x[chunk], v[chunk], x_held[chunk], v_held[chunk],
+        numpy_engine.run_chunk(x[chunk], v[chunk], x_held[chunk], v_held[chunk], integral[chunk],
                                kp if np.ndim(kp) == 0 else kp[chunk], kd if np.ndim(kd) == 0 else kd[chunk],
-                               sys.delay, pc, bound[chunk],
+                               sys.delay, pc, vc, bound[chunk],
                                omega_loop if np.ndim(omega_loop) == 0 else omega_loop[chunk],
                                n_samples, stop_index[chunk], diverge_index[chunk])
 
@@ -129,14 +131,16 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
     Parameters
     ----------
     sys : SampledOscillator
-        The system (any p, delay, b, k, k_d).
+        The system (any p, delay, b, k, k_d, and the variants f_S, k_i, latency, quantum;
+        ``stopped`` as in ``simulate``).
     x0, v0 : array_like
         Initial positions [m] and velocities [m/s], broadcast against each other (and
         against x_prev, v_prev); all finite.
     n_samples : int
         Number of sampling periods, >= 0 (keyword-only, as everything after v0).
     x_prev, v_prev : array_like, optional
-        With delay=1: the sample held on [0, t_s); default (x0, v0).
+        With delay=1 (or a latency): the sample held on [0, t_s) (whose force acts on
+        [0, tau)); default (x0, v0).
     divergence_factor : float, optional
         A run is frozen as diverged once max(|x_j|, |v_j|/omega_loop) exceeds
         divergence_factor * max(|x0|, |v0|/omega_loop, f0) (held sample included), > 0;
@@ -169,8 +173,14 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
     stop_index = np.full(x.shape, NOT_REACHED, dtype=np.int64)
     diverge_index = np.full(x.shape, NOT_REACHED, dtype=np.int64)
     engine = choose_engine(engine, x.size * n_samples)
-    _run(engine, sys, x, v, x_held, v_held, np.array([sys.k_p]), np.array([sys.k_d]), bound, n_samples, True,
-         stop_index, diverge_index)
+    integral = np.zeros_like(x)
+    _run(engine, sys, x, v, x_held, v_held, integral, np.array([sys.k_p]), np.array([sys.k_d]), bound, n_samples,
+         True, stop_index, diverge_index)
+    # the engines keep I_{j-1}, the integral before the sample they stopped at: add sample j
+    if sys.quantum == 0.0:
+        integral = integral + sys.t_s * x
+    else:
+        integral = integral + sys.t_s * numpy_engine.quantise_array(x, sys.quantum)
     stopped = stop_index != NOT_REACHED
     diverged = diverge_index != NOT_REACHED
     return BatchResult(
@@ -178,7 +188,7 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
         x=x.reshape(shape), v=v.reshape(shape),
         stopped=stopped.reshape(shape), stop_index=stop_index.reshape(shape),
         diverged=diverged.reshape(shape), diverge_index=diverge_index.reshape(shape),
-        divergence_bound=bound.reshape(shape),
+        divergence_bound=bound.reshape(shape), integral=integral.reshape(shape),
     )
 
 
@@ -222,6 +232,9 @@ def advance_periods(sys: SampledOscillator, x, v, n_periods, *, x_held=None, v_h
     shape, (x, v, x_held, v_held, k_p, k_d) = _broadcast(("x", "v", "x_held", "v_held", "k_p", "k_d"),
                                                         (x, v, x_held, v_held, k_p, k_d))
     engine = choose_engine(engine, x.size * n_periods)
+    if sys.k_i > 0.0:
+        raise ValueError("advance_periods does not carry the integral state: use simulate_batch for k_i > 0")
     none = np.zeros(0, dtype=np.int64)
-    _run(engine, sys, x, v, x_held, v_held, k_p, k_d, np.array([np.inf]), n_periods, False, none, none)
+    _run(engine, sys, x, v, x_held, v_held, np.zeros_like(x), k_p, k_d, np.array([np.inf]), n_periods, False, none,
+         none)
     return tuple(a.reshape(shape) for a in (x, v, x_held, v_held))

@@ -33,13 +33,16 @@ from ..core.period import (
     SERIES_TERMS as _SERIES_TERMS,
     SNAP_RTOL,
     STICK_RTOL,
-    advance_sample,
+    advance_sample_variant,
     control_force,
+    controller_forces,
     escaped,
     first_velocity_zero,
     flow_coefficients,
     period_constants,
-    rests_for_good,
+    quantise,
+    rests_for_good_variant,
+    variant_constants,
 )
 from ..core.period import sticks as _core_sticks
 from ..engines.numpy_engine import first_velocity_zero_array, flow_coefficients_array
@@ -78,6 +81,12 @@ def system_constants(sys: SampledOscillator) -> tuple:
     return period_constants(sys.m, sys.f_C, sys.b, sys.k, sys.t_s)
 
 
+def system_variant_constants(sys: SampledOscillator, pc=None) -> tuple:
+    """``core.period.variant_constants`` of a system (stiction, integral gain, quantum, latency)."""
+    pc = system_constants(sys) if pc is None else pc
+    return variant_constants(pc, sys.f_S, sys.k_i, sys.quantum, sys.latency)
+
+
 class _ExactPieces:
     """The stored closed-form pieces of one exact run, evaluated for ``Trajectory.dense``."""
 
@@ -108,7 +117,7 @@ def divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held):
     divergence_factor = check_scalar("divergence_factor", divergence_factor, check_positive)
     omega_loop = sys.omega_loop
     scale = np.maximum(np.maximum(np.abs(x0), np.abs(v0) / omega_loop), sys.f0)
-    if sys.delay == 1:
+    if sys.holds_previous_sample:
         scale = np.maximum(scale, np.maximum(np.abs(x_held), np.abs(v_held) / omega_loop))
     bound = divergence_factor * scale
     return float(bound) if np.ndim(bound) == 0 else bound
@@ -125,7 +134,15 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
 
     m x'' + b x' + k x + f_C sgn(x') = f_u,j on [t_j, t_j + t_s), f_u,j = -k_p x_{j-d}
     - k_d v_{j-d} (thesis Eqs. 2.21/2.22/2.28 with damping, stiffness and PD gain), with
-    the discrete-state evolution of thesis §2.3.2 (``fricsym.core.period``).
+    the discrete-state evolution of thesis §2.3.2 (``fricsym.core.period``), and the
+    variants of the system: stiction f_S, integral action k_i, latency, quantum.
+
+    When a run rests for good (``stopped``): the body is at rest at a sample and no force
+    still to come can move it, i.e. |f - k x_j| <= f_S for the force of that sample at rest
+    (all later samples repeat it) and, with the unit delay or a latency, for the previous
+    force that still acts first. With integral action the forces repeat only if the
+    quantised sample is exactly 0 (otherwise the integral grows until it breaks the body
+    loose): with k_i > 0 a run stops for good only at y_j = 0, never with a quantiser.
 
     Parameters
     ----------
@@ -138,52 +155,56 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
     n_samples : int
         Number of sampling periods to simulate, >= 0 (keyword-only).
     x_prev, v_prev : float, optional
-        With delay=1: the sample (x_{-1}, v_{-1}) held on [0, t_s); default (x0, v0).
+        With delay=1: the sample (x_{-1}, v_{-1}) held on [0, t_s); with a latency: the
+        sample whose force acts on [0, tau) (with zero integral); default (x0, v0).
     divergence_factor : float, optional
         ``diverged``/``diverge_index`` flag the first sample with max(|x_j|,
         |v_j|/omega_loop) > divergence_factor * max(|x0|, |v0|/omega_loop, f0) (held sample
-        included with delay=1); 0 < divergence_factor < inf, default ``DIVERGENCE_FACTOR``
-        (1e3, as ``simulate_batch``). The run goes on past the bound.
+        included with delay=1 or a latency); 0 < divergence_factor < inf, default
+        ``DIVERGENCE_FACTOR`` (1e3, as ``simulate_batch``). The run goes on past the bound.
 
     Returns
     -------
     Trajectory
         Arrays of shape (n_samples + 1,) (NaN only from a sample that would overflow on),
-        velocity zeros, stop and divergence flags and indices (``NOT_REACHED`` if none),
-        dense output.
+        the integral I_j, velocity zeros, stop and divergence flags and indices
+        (``NOT_REACHED`` if none), dense output.
     """
     check_system(sys)
     n_samples = check_int("n_samples", n_samples, 0)
     x0, v0, x_held, v_held = check_initial(sys, x0, v0, x_prev, v_prev)
     bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
     pc = system_constants(sys)
-    k_p, k_d, delay, k, f_C, t_s = sys.k_p, sys.k_d, sys.delay, sys.k, sys.f_C, sys.t_s
+    vc = system_variant_constants(sys, pc)
+    k_p, k_d, delay, k, t_s = sys.k_p, sys.k_d, sys.delay, sys.k, sys.t_s
     omega_loop = sys.omega_loop
     xs = np.full(n_samples + 1, np.nan)
     vs = np.full(n_samples + 1, np.nan)
+    integrals = np.full(n_samples + 1, np.nan)
     forces = np.full(n_samples, np.nan)
     rec = np.empty((min(4 * n_samples + 8, 4096), REC_WIDTH))
     n_rec = 0
     x, v = x0, v0
+    integral = 0.0  # I_{j-1}: the pre-start sample carries no integral
     xs[0], vs[0] = x, v
     stop_index = diverge_index = NOT_REACHED
     for j in range(n_samples + 1):
-        if rests_for_good(x, v, x_held, v_held, k_p, k_d, delay, k, f_C):
+        if rests_for_good_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
             stop_index = j
-            forces[j:j + 1] = control_force(x, 0.0, x_held, v_held, k_p, k_d, delay)
-            forces[j + 1:] = control_force(x, 0.0, x, 0.0, k_p, k_d, 0)
-            xs[j:] = x
-            vs[j:] = 0.0
+            _fill_rest(sys, j, x, x_held, v_held, integral, xs, vs, integrals, forces)
             rec, n_rec = _append(rec, n_rec, j * t_s, x)
             break
         if j == n_samples:
+            integrals[j] = integral + t_s * quantise(x, sys.quantum)
             break
         while True:  # the record buffer grows and the period is redone (the step is deterministic)
-            step = advance_sample(x, v, x_held, v_held, k_p, k_d, delay, j * t_s, pc, rec, n_rec)
-            if step[5] <= rec.shape[0]:
+            step = advance_sample_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, rec,
+                                          n_rec)
+            if step[6] <= rec.shape[0]:
                 break
-            rec = _grown(rec, step[5])
-        x_next, v_next, x_held, v_held, forces[j], n_next, ok = step
+            rec = _grown(rec, step[6])
+        x_next, v_next, x_held, v_held, integral, forces[j], n_next, ok = step
+        integrals[j] = integral
         if not ok:
             raise RuntimeError(f"more than {MAX_PIECES} velocity zeros in one period for {sys!r}")
         if not (math.isfinite(x_next) and math.isfinite(v_next)):
@@ -213,8 +234,28 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
         method="exact",
         diverged=diverge_index != NOT_REACHED,
         diverge_index=diverge_index,
+        integral=integrals,
         _dense=_ExactPieces(pc, pieces[:, 1], pieces[:, 2], pieces[:, 3], pieces[:, 4]),
     )
+
+
+def _fill_rest(sys, j, x, x_held, v_held, integral, xs, vs, integrals, forces):
+    """The samples from a permanent stop at sample j on: at rest at x, the controller repeats.
+
+    The force of sample j is the one the loop applies there (the unit delay's from the held
+    sample); every later sample sees (x, 0) and an integral that grows by t_s y per sample
+    (it acts only when k_i > 0, and then y = 0).
+    """
+    k_p, k_d, k_i, quantum, t_s = sys.k_p, sys.k_d, sys.k_i, sys.quantum, sys.t_s
+    y = quantise(x, quantum)
+    steps = np.arange(len(xs) - j)
+    integrals[j:] = integral + t_s * y * (steps + 1)
+    f_old, f_rest, _ = controller_forces(x, 0.0, x_held, v_held, integral, k_p, k_d, k_i, quantum, t_s)
+    if j < len(forces):
+        forces[j] = f_old if sys.delay == 1 else f_rest
+        forces[j + 1:] = f_rest  # with k_i > 0 a stop needs y = 0: the integral is constant
+    xs[j:] = x
+    vs[j:] = 0.0
 
 
 def _grown(rec, needed):

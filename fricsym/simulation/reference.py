@@ -43,58 +43,92 @@ def _finite(x, v) -> bool:
     return math.isfinite(x) and math.isfinite(v)
 
 
-def _control_force(sys, x_j, v_j, x_held, v_held):
-    if sys.delay == 0:
-        return -sys.k_p * x_j - sys.k_d * v_j
-    return -sys.k_p * x_held - sys.k_d * v_held
+def _quantised(x, quantum):
+    """The mid-riser quantiser Delta (floor(x/Delta) + 1/2) (x itself for Delta = 0)."""
+    return x if quantum == 0.0 else quantum * (math.floor(x / quantum) + 0.5)
 
 
-def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, period, rests=None):
-    """The sampled loop shared by the reference integrators: held force, one period, the checks.
+def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks=None):
+    """The sampled loop shared by the reference integrators: the controller, the held forces, the checks.
 
-    ``period(j, x, v, f_u)`` integrates one sampling period and returns (x, v);
-    ``rests(j, x, v, f_next)`` (optional) says whether the run rests for good at sample j.
-    The run goes on past the divergence bound (``diverge_index`` flags the first sample past
-    it); a state that would overflow ends it, its samples and the later ones staying NaN.
-    Returns (xs, vs, forces, stop_index, diverge_index).
+    Written here from the model, not taken from the core: y_j = q(x_j) (y = x without a
+    quantiser), I_j = I_{j-1} + t_s y_j (I = 0 before t_0), f_u,j = -k_p y_j - k_d v_j -
+    k_i I_j. The unit delay holds f_u,{j-1} on [t_j, t_{j+1}); a latency tau holds
+    f_u,{j-1} on [t_j, t_j + tau) and f_u,j on [t_j + tau, t_{j+1}); the force before t_0
+    is that of (x_prev, v_prev) with zero integral. ``hold(t, t_end, x, v, f)`` integrates
+    one interval under the constant force f and returns (x, v). With ``sticks(f, x)`` the
+    run rests for good at sample j when v_j = 0, every force still to come passes it, and
+    (k_i > 0) y_j = 0. The run goes on past the divergence bound (``diverge_index`` flags
+    the first sample past it); a state that would overflow ends it, its samples and the
+    later ones staying NaN. Returns (xs, vs, forces, integrals, stop_index, diverge_index).
     """
+    k_p, k_d, k_i, quantum, tau, t_s = sys.k_p, sys.k_d, sys.k_i, sys.quantum, sys.latency, sys.t_s
+
+    def law(x, v, integral):
+        return -k_p * _quantised(x, quantum) - k_d * v - k_i * integral
+
     xs, vs, forces = np.full(n_samples + 1, np.nan), np.full(n_samples + 1, np.nan), np.full(n_samples, np.nan)
+    integrals = np.full(n_samples + 1, np.nan)
     x, v = x0, v0
     xs[0], vs[0] = x, v
+    f_previous = law(x_held, v_held, 0.0)  # the force before t_0 (unit delay, latency)
+    integral = 0.0
     stop_index = diverge_index = NOT_REACHED
     for j in range(n_samples + 1):
-        f_next = _control_force(sys, x, v, x_held, v_held)
-        if rests is not None and rests(j, x, v, f_next):
+        y = _quantised(x, quantum)
+        integral_j = integral + t_s * y
+        integrals[j] = integral_j
+        f_j = law(x, v, integral_j)
+        applied = f_previous if sys.delay == 1 else f_j  # f_u of this sample, as ``simulate`` reports it
+        first = f_previous if sys.holds_previous_sample else f_j  # the force that acts first
+        f_rest = law(x, 0.0, integral_j)  # every later sample's force at rest
+        if (sticks is not None and v == 0.0 and (k_i == 0.0 or y == 0.0) and sticks(first, x)
+                and sticks(f_rest, x)):
             stop_index = j
             xs[j:], vs[j:] = x, 0.0
-            forces[j:] = -sys.k_p * x
+            integrals[j:] = integral_j + t_s * y * np.arange(n_samples + 1 - j)
+            forces[j:] = f_rest
             if j < n_samples:
-                forces[j] = f_next
+                forces[j] = applied
             break
         if j == n_samples:
             break
-        forces[j] = f_next
-        x_held, v_held = x, v
-        x, v = period(j, x, v, f_next)
+        forces[j] = applied
+        t, t_next = j * t_s, (j + 1) * t_s
+        if sys.delay == 1 or tau >= t_s:
+            x, v = hold(t, t_next, x, v, f_previous)
+        elif tau > 0.0:
+            x, v = hold(t, t + tau, x, v, f_previous)
+            x, v = hold(t + tau, t_next, x, v, f_j)
+        else:
+            x, v = hold(t, t_next, x, v, f_j)
+        f_previous, integral = f_j, integral_j
         if not _finite(x, v):  # would overflow: this sample and the later ones stay NaN
             diverge_index = min(diverge_index, j + 1)
             break
         xs[j + 1], vs[j + 1] = x, v
         if diverge_index == NOT_REACHED and escaped(x, v, bound, sys.omega_loop):
             diverge_index = j + 1
-    return xs, vs, forces, stop_index, diverge_index
+    return xs, vs, forces, integrals, stop_index, diverge_index
 
 
 def _trajectory(sys, method, loop, reversal_times, reversal_positions, reversal_sticks, dense):
-    xs, vs, forces, stop_index, diverge_index = loop
+    xs, vs, forces, integrals, stop_index, diverge_index = loop
     return Trajectory(
         system=sys, t=np.arange(len(xs)) * sys.t_s, x=xs, v=vs, control_force=forces,
         stopped=stop_index != NOT_REACHED, stop_index=stop_index,
         reversal_times=np.asarray(reversal_times, dtype=float),
         reversal_positions=np.asarray(reversal_positions, dtype=float),
         reversal_sticks=np.asarray(reversal_sticks, dtype=bool), method=method,
-        diverged=diverge_index != NOT_REACHED, diverge_index=diverge_index, _dense=dense,
+        diverged=diverge_index != NOT_REACHED, diverge_index=diverge_index, integral=integrals, _dense=dense,
     )
+
+
+def _plain_only(sys, name):
+    """rk4 and smooth model the thesis' loop only (no stiction, integral action, latency, quantiser)."""
+    if sys.has_variants:
+        raise ValueError(f"{name} simulates the plain loop (f_S = f_C, k_i = 0, latency = 0, quantum = 0); "
+                         f"use simulate or simulate_reference for {sys!r}")
 
 
 def _fastest_rate(sys):
@@ -141,11 +175,14 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
                        divergence_factor=DIVERGENCE_FACTOR) -> Trajectory:
     """Reference solution by ``solve_ivp`` run as a mode machine (no closed forms).
 
-    Each smooth piece m x'' + b x' + k x = f_u - s f_C (s fixed) is integrated until the
-    next sampling instant or a terminal event v = 0 crossed from the moving side; at the
-    event the stick test |f_u - k x| <= f_C (held force) decides between rest for the
-    rest of the period and a restart with s = sgn(f_u - k x). A run rests for good at
-    sample j when v_j = 0 and |(k_p + k) x_j| <= f_C (with delay=1 also the held force).
+    Each smooth piece m x'' + b x' + k x = f - s f_C (s fixed, f the force acting) is
+    integrated until the end of the interval on which f is held or a terminal event v = 0
+    crossed from the moving side; at the event (and at the start of an interval at rest)
+    the stick test |f - k x| <= f_S (the static level; f_C for Coulomb friction) decides
+    between rest for the rest of the interval and a restart with s = sgn(f - k x). Every
+    variant of the system (stiction, integral action, latency, quantiser) is supported; the
+    controller and the rest test are written from the model (``_sample_loop``), not taken
+    from the core.
 
     Parameters
     ----------
@@ -155,7 +192,7 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
     n_samples : int
         Number of sampling periods, >= 0.
     x_prev, v_prev : float, optional
-        With delay=1 the sample held on [0, t_s); default (x0, v0).
+        With delay=1 (or a latency) the sample held before t_0; default (x0, v0).
     rtol : float, optional
         Relative tolerance of solve_ivp, 0 < rtol < 1.
     atol : float, optional
@@ -164,7 +201,7 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
     method : str, optional
         solve_ivp method, one of RK45, RK23, DOP853, Radau, BDF, LSODA.
     stick_rtol : float, optional
-        Tolerance of the stick test relative to f_C + |f_u| + |k x| (the event state is
+        Tolerance of the stick test relative to f_S + |f| + |k x| (the event state is
         only accurate to about rtol), >= 0.
     divergence_factor : float, optional
         As in ``simulate``: ``diverged``/``diverge_index`` flag the first sample with
@@ -174,7 +211,8 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
     Returns
     -------
     Trajectory
-        ``method="reference"``; ``dense`` evaluates solve_ivp's dense output.
+        ``method="reference"``; ``dense`` evaluates solve_ivp's dense output; ``integral``
+        holds I_j.
     """
     n_samples = check_int("n_samples", n_samples, 0)
     x0, v0, x_held, v_held = _initial(sys, x0, v0, x_prev, v_prev)
@@ -189,31 +227,24 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
     atol = rtol * np.array([scale, scale * rate]) if atol is None else check_positive("atol", atol)
     max_step = min(sys.t_s, math.pi / rate) / 4.0  # never two velocity zeros within one step
     snap = 1e-10 * sys.t_s
-    m, b, k, f_C, t_s = sys.m, sys.b, sys.k, sys.f_C, sys.t_s
+    m, b, k, f_C, f_S = sys.m, sys.b, sys.k, sys.f_C, sys.f_S
 
-    def sticks(f_u, x):
-        return abs(f_u - k * x) <= f_C + stick_rtol * (f_C + abs(f_u) + abs(k * x))
+    def sticks(f, x):
+        return abs(f - k * x) <= f_S + stick_rtol * (f_S + abs(f) + abs(k * x))
 
     dense = _PiecewiseDense()
     events: list = []
 
-    def rests(j, x, v, f_next):
-        if v == 0.0 and sticks(-sys.k_p * x, x) and (sys.delay == 0 or sticks(f_next, x)):
-            dense.add(j * t_s, _at_rest(x))
-            return True
-        return False
-
-    def period(j, x, v, f_u):
-        t, t_end = j * t_s, (j + 1) * t_s
+    def hold(t, t_end, x, v, f):
         while True:
             if v == 0.0:
-                if sticks(f_u, x):
+                if sticks(f, x):
                     dense.add(t, _at_rest(x))
                     return x, v
-                s = math.copysign(1.0, f_u - k * x)
+                s = math.copysign(1.0, f - k * x)
             else:
                 s = math.copysign(1.0, v)
-            force = f_u - s * f_C
+            force = f - s * f_C
 
             def rhs(_t, y, force=force):
                 return [y[1], (force - b * y[1] - k * y[0]) / m]
@@ -226,18 +257,20 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
             sol = solve_ivp(rhs, (t, t_end), [x, v], method=method, rtol=rtol, atol=atol,
                             events=velocity_zero, dense_output=True, max_step=max_step)
             if not sol.success:
-                raise RuntimeError(f"solve_ivp failed in period {j}: {sol.message}")
+                raise RuntimeError(f"solve_ivp failed at t = {t!r}: {sol.message}")
             dense.add(t, _from_solution(sol.sol))
             if sol.status != 1:
                 return float(sol.y[0, -1]), float(sol.y[1, -1])
             t_zero = float(sol.t_events[0][0])
             x, v = float(sol.y_events[0][0][0]), 0.0
-            events.append((t_zero, x, sticks(f_u, x)))
-            if t_end - t_zero <= snap:  # the body reaches the sampling instant at rest
+            events.append((t_zero, x, sticks(f, x)))
+            if t_end - t_zero <= snap:  # the body reaches the end of the interval at rest
                 return x, v
             t = t_zero
 
-    loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, period, rests)
+    loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks)
+    if loop[4] != NOT_REACHED:
+        dense.add(loop[4] * sys.t_s, _at_rest(loop[0][loop[4]]))
     ev = list(zip(*events)) if events else ([], [], [])
     return _trajectory(sys, "reference", loop, ev[0], ev[1], ev[2], dense)
 
@@ -270,6 +303,7 @@ def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sam
     n_samples = check_int("n_samples", n_samples, 0)
     steps_per_sample = check_int("steps_per_sample", steps_per_sample, 1)
     x0, v0, x_held, v_held = _initial(sys, x0, v0, x_prev, v_prev)
+    _plain_only(sys, "simulate_rk4")
     bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
     m, b, k, f_C = sys.m, sys.b, sys.k, sys.f_C
     h = sys.t_s / steps_per_sample
@@ -279,8 +313,7 @@ def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sam
         friction = f_C if v_ > 0.0 else (-f_C if v_ < 0.0 else 0.0)
         return (f_u - friction - b * v_ - k * x_) / m
 
-    def period(j, x, v, f_u):
-        t = j * sys.t_s
+    def period(t, _t_end, x, v, f_u):  # always a whole period here (the plain loop)
         for i in range(steps_per_sample):
             a1 = accel(x, v, f_u)
             x2, v2 = x + 0.5 * h * v, v + 0.5 * h * a1
@@ -338,6 +371,7 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
     rtol = check_open_interval("rtol", rtol, 0.0, 1.0)
     check_choice("method", method, _SOLVE_IVP_METHODS)
     x0, v0, x_held, v_held = _initial(sys, x0, v0, x_prev, v_prev)
+    _plain_only(sys, "simulate_smooth")
     bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
     rate = _fastest_rate(sys)
     scale = max(abs(x0), abs(v0) / rate, abs(x_held), abs(v_held) / rate, sys.f0) or 1.0
@@ -349,7 +383,7 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
     def velocity_zero(_t, y):
         return y[1]
 
-    def period(j, x, v, f_u):
+    def period(t, t_end, x, v, f_u):
         def rhs(_t, y):
             return [y[1], (f_u - f_C * math.tanh(y[1] / epsilon) - b * y[1] - k * y[0]) / m]
 
@@ -358,11 +392,11 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
             return [[0.0, 1.0], [-k / m, -(b + slope) / m]]
 
         options = {} if method in ("RK45", "RK23", "DOP853") else {"jac": jac}
-        sol = solve_ivp(rhs, (j * sys.t_s, (j + 1) * sys.t_s), [x, v], method=method, rtol=rtol,
+        sol = solve_ivp(rhs, (t, t_end), [x, v], method=method, rtol=rtol,
                         atol=atol, events=velocity_zero, dense_output=True, **options)
         if not sol.success:
-            raise RuntimeError(f"solve_ivp failed in period {j}: {sol.message}")
-        dense.add(j * sys.t_s, _from_solution(sol.sol))
+            raise RuntimeError(f"solve_ivp failed at t = {t!r}: {sol.message}")
+        dense.add(t, _from_solution(sol.sol))
         reversal_times.extend(sol.t_events[0])
         reversal_positions.extend(y[0] for y in sol.y_events[0])
         return float(sol.y[0, -1]), float(sol.y[1, -1])

@@ -9,6 +9,12 @@ stiffness k and a derivative gain k_d)::
 with a zero-order hold (the force is held over each sampling period) and Coulomb
 friction that is set-valued at rest (static = kinetic = f_C, thesis Eq. 2.12).
 
+Beyond the thesis (notebook 06) the loop an engineer runs: stiction (the body sticks at
+zero velocity while |f_u - k x| <= f_S, f_S >= f_C, and slides with f_C), integral action
+(I_j = t_s sum_{i<=j} y_i, f_u,j = -k_p y_{j-d} - k_d v_{j-d} - k_i I_{j-d}), a
+computation latency tau in [0, t_s] (f_u,j acts on [t_j + tau, t_{j+1} + tau)) and the
+mid-riser quantiser y_j = q(x_j) = Delta (floor(x_j/Delta) + 1/2) of an encoder.
+
 No sympy here: the simulators are the independent check of the symbolic derivations.
 """
 from __future__ import annotations
@@ -27,8 +33,8 @@ __all__ = ["SampledOscillator"]
 class SampledOscillator:
     """Sampled-data (ZOH) position loop acting on a mass with Coulomb friction.
 
-    ``SampledOscillator(m, f_C, k_p, t_s, *, b=0.0, k=0.0, k_d=0.0, delay=0)``: the
-    optional parameters are keyword-only.
+    ``SampledOscillator(m, f_C, k_p, t_s, *, f_S=None, b=0.0, k=0.0, k_d=0.0, k_i=0.0,
+    delay=0, latency=0.0, quantum=0.0)``: the optional parameters are keyword-only.
 
     Parameters
     ----------
@@ -42,20 +48,34 @@ class SampledOscillator:
         Proportional gain k_p [N/m], 0 < k_p < inf.
     t_s : float
         Sampling time t_s [s], 0 < t_s < inf.
+    f_S : float, optional
+        Static (break-away) friction force f_S [N], f_C <= f_S < inf; default f_C (Coulomb:
+        static = kinetic). At zero velocity the body stays stuck while |f_u - k x| <= f_S;
+        once moving it slides with f_C. ``with_(f_C=...)`` of a Coulomb system keeps
+        f_S = f_C.
     b : float, optional
         Viscous damping b [N s/m], 0 <= b < inf (Ch. 5; thesis Eq. 2.11 calls it b_R).
     k : float, optional
         Physical stiffness k [N/m] (k_t of the pendulum, Eq. 2.16), 0 <= k < inf.
     k_d : float, optional
         Derivative gain k_d [N s/m] acting on the sampled velocity, 0 <= k_d < inf.
+    k_i : float, optional
+        Integral gain k_i [N/(m s)] on I_j = t_s sum_{i<=j} y_i [m s], 0 <= k_i < inf.
     delay : int, optional
         Number of samples d in {0, 1} between measuring and applying (Eq. 2.21: d = 1,
         Eq. 2.22: d = 0).
+    latency : float, optional
+        Computation latency tau [s], 0 <= tau <= t_s, only with delay = 0: f_u,j acts on
+        [t_j + tau, t_{j+1} + tau), the previous force before. tau = t_s is the unit delay.
+    quantum : float, optional
+        Quantum Delta [m] of the mid-riser quantiser on the sampled position (the held
+        pre-start sample included), 0 <= Delta < inf; 0 means an exact sample
+        (2 pi/2000 rad for the thesis' 2000 counts/rev).
 
     Notes
     -----
     The dimensionless groups are properties: ``p``, ``psi``, ``f0``, ``delta``,
-    ``kappa``, ``d`` and ``omega_n``. Instances are immutable and hashable; use
+    ``kappa``, ``d``, ``p_i`` (k_i t_s^3/m), ``rho`` (tau/t_s) and ``omega_n``. Instances are immutable and hashable; use
     ``with_(**changes)`` for a modified copy. Every bad argument raises ``ValueError``
     (or ``TypeError`` for a non-number such as a string) naming it.
     """
@@ -65,10 +85,14 @@ class SampledOscillator:
     k_p: float
     t_s: float
     _: KW_ONLY
+    f_S: float | None = None
     b: float = 0.0
     k: float = 0.0
     k_d: float = 0.0
+    k_i: float = 0.0
     delay: int = 0
+    latency: float = 0.0
+    quantum: float = 0.0
 
     def __post_init__(self):
         if isinstance(self.delay, (bool, np.bool_)):
@@ -81,8 +105,21 @@ class SampledOscillator:
             "b": check_scalar("b", self.b, check_nonnegative),
             "k": check_scalar("k", self.k, check_nonnegative),
             "k_d": check_scalar("k_d", self.k_d, check_nonnegative),
+            "k_i": check_scalar("k_i", self.k_i, check_nonnegative),
             "delay": check_int("delay", self.delay, 0, 1),
+            "latency": check_scalar("latency", self.latency, check_nonnegative),
+            "quantum": check_scalar("quantum", self.quantum, check_nonnegative),
         }
+        f_C, t_s = checked["f_C"], checked["t_s"]
+        f_S = f_C if self.f_S is None else check_scalar("f_S", self.f_S, check_nonnegative)
+        if f_S < f_C:
+            raise ValueError(f"f_S must be >= f_C (valid range: {f_C:g} <= f_S < inf), got {f_S!r}")
+        checked["f_S"] = f_S
+        if checked["latency"] > t_s:
+            raise ValueError(f"latency must lie in [0, t_s] = [0, {t_s:g}] s, got {checked['latency']!r}")
+        if checked["latency"] > 0.0 and checked["delay"] == 1:
+            raise ValueError("latency > 0 needs delay=0 (latency = t_s is the unit delay); got "
+                             f"latency={checked['latency']!r} with delay=1")
         for name, value in checked.items():
             object.__setattr__(self, name, value)
 
@@ -149,6 +186,32 @@ class SampledOscillator:
         return self.k_d * self.t_s / self.m
 
     @property
+    def p_i(self) -> float:
+        """Dimensionless integral gain p_i = k_i t_s^3/m [-] (PID region: p/2 < d < 2,
+        p_i < 2p(2d - p)/(p + 4 - 2d), notebook 06)."""
+        return self.k_i * self.t_s**3 / self.m
+
+    @property
+    def rho(self) -> float:
+        """Latency fraction rho = tau/t_s [-], 0 <= rho <= 1."""
+        return self.latency / self.t_s
+
+    @property
+    def f0_static(self) -> float:
+        """Static stick band half-width f_S/k_p [m]."""
+        return self.f_S / self.k_p
+
+    @property
+    def holds_previous_sample(self) -> bool:
+        """True when the sample before t_0 (x_prev, v_prev) matters: delay = 1 or latency > 0."""
+        return self.delay == 1 or self.latency > 0.0
+
+    @property
+    def has_variants(self) -> bool:
+        """True for stiction (f_S > f_C), integral action, latency or a quantiser."""
+        return self.f_S > self.f_C or self.k_i > 0.0 or self.latency > 0.0 or self.quantum > 0.0
+
+    @property
     def omega_n(self) -> float:
         """Natural frequency of the continuous loop omega_n = sqrt(k_p/m) [rad/s]."""
         return math.sqrt(self.k_p / self.m)
@@ -174,6 +237,8 @@ class SampledOscillator:
         if unknown:
             raise ValueError(f"with_() got unknown field(s) {sorted(unknown)}; valid: "
                              f"{[f.name for f in fields(self)]}")
+        if "f_C" in changes and "f_S" not in changes and self.f_S == self.f_C:
+            changes["f_S"] = None  # a Coulomb system stays Coulomb
         return replace(self, **changes)
 
     def to_control(self):
@@ -184,8 +249,11 @@ class SampledOscillator:
 
     def __repr__(self) -> str:
         extra = "".join(
-            f", {name}={getattr(self, name):.6g}" for name in ("b", "k", "k_d") if getattr(self, name)
+            f", {name}={getattr(self, name):.6g}" for name in ("b", "k", "k_d", "k_i", "latency", "quantum")
+            if getattr(self, name)
         )
+        if self.f_S != self.f_C:
+            extra = f", f_S={self.f_S:.6g}" + extra
         return (
             f"SampledOscillator(m={self.m:.6g}, f_C={self.f_C:.6g}, k_p={self.k_p:.6g}, "
             f"t_s={self.t_s:.6g}{extra}, delay={self.delay}; "
