@@ -60,21 +60,26 @@ def main(argv=None):
     ]
     for _, sys in cases:  # compile and load outside the timings
         simulate_batch(sys, x0[:2], n_samples=3, engine="numba")
-    print(f"workload: {x0.size} runs, x0 from 1.05 f0 to 30 f0, {n_samples} samples, divergence factor 1e300")
+    print(f"workload: {x0.size} runs, x0 from 1.05 f0 to 30 f0, {n_samples} samples, divergence factor 1e300; "
+          f"best of {repeat} interleaved repeats")
     print()
+    best = [math.inf] * len(cases)
+    steps = [0] * len(cases)
+    for _ in range(repeat):  # interleaved: a load change on the shared machine hits every case alike
+        for i, (_, sys) in enumerate(cases):
+            seconds, result = timed(lambda: simulate_batch(sys, x0, n_samples=n_samples, divergence_factor=1e300,
+                                                           engine="numba"), 1)
+            best[i] = min(best[i], seconds)
+            steps[i] = active_steps(result, n_samples)
     print("| model | numba [active steps/s] | ratio to plain | numpy [active steps/s] |")
     print("|---|---:|---:|---:|")
-    base = None
-    for label, sys in cases:
-        seconds, result = timed(lambda: simulate_batch(sys, x0, n_samples=n_samples, divergence_factor=1e300,
-                                                       engine="numba"), repeat)
-        rate = active_steps(result, n_samples) / seconds
-        base = rate if base is None else base
-        few = x0[::20]
+    few = x0[::20]
+    for i, (label, sys) in enumerate(cases):
+        rate = steps[i] / best[i]
         np_seconds, np_result = timed(lambda: simulate_batch(sys, few, n_samples=n_samples, divergence_factor=1e300,
                                                              engine="numpy"), 1)
         np_rate = active_steps(np_result, n_samples) / np_seconds
-        print(f"| {label} | {rate:.3g} | {rate / base:.2f} | {np_rate:.3g} |")
+        print(f"| {label} | {rate:.3g} | {rate / (steps[0] / best[0]):.2f} | {np_rate:.3g} |")
 
 
 if __name__ == "__main__":

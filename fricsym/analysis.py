@@ -57,7 +57,7 @@ __all__ = [
     "STOPPED", "DIVERGED", "UNDECIDED", "MAX_HORIZON",
     "BoundarySearch", "StabilityChart", "BasinOfAttraction",
     "critical_initial_position", "critical_initial_position_many",
-    "stability_chart", "basin_of_attraction", "escape_radius",
+    "stability_chart", "basin_of_attraction", "escape_radius", "stop_boundary",
 ]
 
 STOPPED = 1
@@ -467,6 +467,9 @@ def _check_sys(sys):
     if sys.f_C <= 0.0:
         raise ValueError("sys.f_C must be > 0 for a boundary between stopping and diverging motions "
                          f"(valid range: 0 < f_C < inf), got {sys.f_C!r}")
+    if sys.has_variants:  # its escape region and stop test are those of the plain loop
+        raise ValueError("the boundary search models the plain loop (f_S = f_C, k_i = 0, latency = 0, "
+                         f"quantum = 0); for {sys!r} use stop_boundary")
 
 
 def _check_rtol(rtol):
@@ -724,3 +727,61 @@ def basin_of_attraction(sys, x0_values, v0_values, *, n_samples=None, engine="au
                        xx.ravel(), vv.ravel(), n_samples)
     outcome, _, _ = _evolve(sys, sys.delay, runs, engine=engine)
     return BasinOfAttraction(x0, v0, outcome.reshape(xx.shape))
+
+
+def stop_boundary(sys, x_min, x_max, *, n_samples, rtol=1e-6, n_scan=64, engine="auto"):
+    """The smallest x0 in [x_min, x_max] (start at rest) whose run does not stop within n_samples.
+
+    For any system, the loop variants included (stiction, latency, quantiser; with integral
+    action no run stops for good, so the result is x_min): a scan of ``n_scan`` starts
+    through ``simulate_batch`` and then k-sections of the first bracket (a stopping start,
+    the first non-stopping one) until it is narrower than ``rtol`` times its top. Unlike
+    :func:`critical_initial_position` there is no escape-region proof: a run that has
+    neither stopped nor diverged at the horizon counts as not stopping, so choose
+    ``n_samples`` long enough for the growth near the boundary (the result is then a lower
+    bound that tightens with the horizon), and check that the set of stopping starts is an
+    interval where it matters. With v0 = 0 and the held sample x_prev = x0.
+
+    Parameters
+    ----------
+    sys : SampledOscillator
+        Any system with f_C > 0.
+    x_min, x_max : float
+        The scanned range [m], x_min < x_max; x_min should stop (else it is returned).
+    n_samples : int
+        Horizon [samples], >= 1.
+    rtol : float, optional
+        Relative width of the final bracket, 1e-12 <= rtol < 0.1; its midpoint is returned.
+    n_scan : int, optional
+        Starts per scan and per k-section, >= 4.
+    engine : {"auto", "numpy", "numba"}, optional
+        As in ``simulate_batch``.
+
+    Returns
+    -------
+    x0_crit : float
+        [m]; ``inf`` if every scanned start stops.
+    """
+    if not isinstance(sys, SampledOscillator):
+        raise ValueError(f"sys must be a SampledOscillator, got {type(sys).__name__}")
+    lo, hi = _scalar("x_min", x_min), _scalar("x_max", x_max)
+    if not hi > lo:
+        raise ValueError(f"x_max must be > x_min = {lo!r}, got {hi!r}")
+    n_samples = V.check_int("n_samples", n_samples, low=1)
+    rtol = _check_rtol(rtol)
+    n_scan = V.check_int("n_scan", n_scan, low=4)
+    V.check_choice("engine", engine, ENGINES)
+    from .simulation.batch import simulate_batch
+
+    while True:
+        starts = np.linspace(lo, hi, n_scan)
+        stops = simulate_batch(sys, starts, n_samples=n_samples, engine=engine).stopped
+        failing = np.flatnonzero(~stops)
+        if failing.size == 0:
+            return math.inf
+        first = int(failing[0])
+        if first == 0:
+            return float(starts[0])
+        lo, hi = float(starts[first - 1]), float(starts[first])
+        if hi - lo <= rtol * abs(hi):
+            return 0.5 * (lo + hi)

@@ -179,3 +179,17 @@ def test_with_keeps_a_coulomb_system_coulomb():
     assert sticky.with_(f_C=0.15).f_S == 0.2
     with pytest.raises(ValueError, match="f_S"):
         sticky.with_(f_C=0.3)
+
+
+def test_stop_boundary_for_the_variants():
+    """The scan/k-section boundary equals the exact search for the plain loop, and for a latency
+    the peak map with the latency map's dominant eigenvalue (disk of Table 2.3, p = 0.036)."""
+    disk = fs.parameters.disk_model(tau_C=1.48e-3)
+    plain = fs.analysis.stop_boundary(disk, 0.2, 2.0, n_samples=4000)
+    assert plain == pytest.approx(fs.analysis.critical_initial_position(disk), rel=2e-6)
+    late = disk.with_(latency=0.2 * disk.t_s)
+    boundary = fs.analysis.stop_boundary(late, 0.2, 2.0, n_samples=4000)
+    assert boundary == pytest.approx(float(fs.formulas.critical_initial_position_latency(disk.p, disk.psi, 0.2)),
+                                     rel=1e-5)  # measured 5.4e-6
+    with pytest.raises(ValueError, match="plain loop"):
+        fs.analysis.critical_initial_position(late)

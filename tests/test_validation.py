@@ -54,6 +54,8 @@ BAD = {
     "unit": [NAN, INF, -0.1, 1.1],
     "4<=p<=10": [3.99, 10.01, 0.0, -1.0, NAN, INF, [6.0, 12.0]],
     "eta*delta>-1": [-2.0, -3.0, [-0.5, -2.0]],
+    "f_S>=f_C": [0.05, 0.0, -1.0, NAN, INF],  # with f_C = 0.1
+    "latency<=t_s": [0.06, 1.0, -1e-3, NAN, INF],  # with t_s = 0.05
 }
 
 
@@ -67,7 +69,9 @@ TABLE = [
     # -- the system and the exact simulators ----------------------------------------
     ("SampledOscillator", SampledOscillator, dict(m=0.7, f_C=0.1, k_p=2.0, t_s=0.05),
      dict(m="positive+scalar", f_C="nonnegative+scalar", k_p="positive+scalar", t_s="positive+scalar",
-          b="nonnegative+scalar", k="nonnegative+scalar", k_d="nonnegative+scalar", delay="delay")),
+          b="nonnegative+scalar", k="nonnegative+scalar", k_d="nonnegative+scalar", delay="delay",
+          f_S="f_S>=f_C+scalar", k_i="nonnegative+scalar", latency="latency<=t_s+scalar",
+          quantum="nonnegative+scalar")),
     ("SampledOscillator.from_dimensionless", SampledOscillator.from_dimensionless, dict(p=0.3, psi=0.01),
      dict(p="positive+scalar", psi="nonnegative+scalar", t_s="positive", m="positive", delta="nonnegative",
           kappa="nonnegative", d="nonnegative", delay="delay")),

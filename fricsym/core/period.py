@@ -65,7 +65,7 @@ __all__ = [
     "control_law", "escaped", "first_velocity_zero", "flow_coefficients", "period_constants", "quantise",
     "rests_for_good",
     "sign", "step_interval", "step_period", "sticks", "variant_constants", "advance_sample_variant",
-    "rests_for_good_variant", "plain_variant_constants", "is_plain_loop",
+    "rests_for_good_variant", "plain_variant_constants", "is_plain_loop", "splits_period",
 ]
 
 STICK_RTOL = 1e-12
@@ -456,17 +456,24 @@ def advance_sample(x, v, x_held, v_held, k_p, k_d, delay, t_start, pc, rec, n_re
     ``step_period``.
     """
     x, v, x_held, v_held, _, f_u, n_rec, ok = advance_sample_variant(
-        x, v, x_held, v_held, 0.0, k_p, k_d, delay, t_start, pc, plain_variant_constants(pc), rec, n_rec)
+        x, v, x_held, v_held, 0.0, k_p, k_d, delay, t_start, pc, plain_variant_constants(pc), False, rec, n_rec)
     return x, v, x_held, v_held, f_u, n_rec, ok
 
 
-def advance_sample_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, t_start, pc, vc, rec, n_rec):
+def splits_period(delay, tau, t_s):
+    """True when a latency 0 < tau < t_s splits the period into two intervals (delay 0 only;
+    tau = t_s is the unit delay)."""
+    return delay == 0 and tau > 0.0 and tau < t_s
+
+
+def advance_sample_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, t_start, pc, vc, split, rec, n_rec):
     """One sample of the loop with the variants (stiction, integral, latency, quantiser).
 
-    The controller (``control_law`` on y = q(x)) gives f_old = f_u,{j-1}, f_new = f_u,j and I_j.
-    Unit delay: f_old over the whole period. Latency tau: f_old on [t_j, t_j + tau), f_new
-    on [t_j + tau, t_{j+1}) (tau = t_s: f_old over the whole period, as the unit delay).
-    Otherwise f_new over the whole period. The stick level is f_S throughout.
+    The controller (``control_law`` on y = q(x)) gives f_old = f_u,{j-1}, f_new = f_u,j and
+    I_j. Unit delay (or tau = t_s): f_old over the whole period. Latency (``split``, i.e.
+    ``splits_period``): f_old on [t_j, t_j + tau), f_new on [t_j + tau, t_{j+1}).
+    Otherwise f_new over the whole period. The stick level is f_S throughout. ``split`` is
+    an argument so that the compiled kernels can freeze it.
 
     Returns (x, v, x_held, v_held, I_j, f_u, n_rec, ok): the state at t_{j+1}, the sample
     held for the next period (delay or latency), the integral I_j, the control force
@@ -478,22 +485,25 @@ def advance_sample_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, t_st
     y = quantise(x, quantum)
     integral_new = integral + t_s * y
     f_new = control_law(y, v, integral_new, k_p, k_d, k_i)
-    if delay == 0 and tau == 0.0:  # the thesis' timing (2.22): the new force over the whole period
-        x, v, n_rec, ok = step_interval(x, v, f_new, t_start, t_s, pc[7], pc[8], pc[9], f_S, pc, rec, n_rec)
-        return x, v, x_held, v_held, integral_new, f_new, n_rec, ok
-    f_old = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i)
-    x_held = x
-    v_held = v
-    if delay != 0 or tau >= t_s:  # the unit delay (2.21): the old force over the whole period
-        x, v, n_rec, ok = step_interval(x, v, f_old, t_start, t_s, pc[7], pc[8], pc[9], f_S, pc, rec, n_rec)
-    else:  # latency: the old force first, the new one from t_j + tau
-        x, v, n_rec, ok = step_interval(x, v, f_old, t_start, tau, vc[4], vc[5], vc[6], f_S, pc, rec, n_rec)
-        if ok:
-            x, v, n_rec, ok = step_interval(x, v, f_new, t_start + tau, t_s - tau, vc[7], vc[8], vc[9], f_S, pc,
-                                            rec, n_rec)
-    if delay != 0:
-        return x, v, x_held, v_held, integral_new, f_old, n_rec, ok
-    return x, v, x_held, v_held, integral_new, f_new, n_rec, ok
+    f_u = f_new
+    if delay != 0 or tau > 0.0:
+        f_old = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i)  # f_u,{j-1}
+        x_held = x
+        v_held = v
+        if delay != 0:
+            f_u = f_old
+        if split:  # latency: the old force until t_j + tau, then the new one
+            x, v, n_rec, ok = step_interval(x, v, f_old, t_start, tau, vc[4], vc[5], vc[6], f_S, pc, rec, n_rec)
+            if ok:
+                x, v, n_rec, ok = step_interval(x, v, f_new, t_start + tau, t_s - tau, vc[7], vc[8], vc[9], f_S,
+                                                pc, rec, n_rec)
+            return x, v, x_held, v_held, integral_new, f_new, n_rec, ok
+        if delay == 0:  # tau = t_s: the unit delay
+            x, v, n_rec, ok = step_interval(x, v, f_old, t_start, t_s, pc[7], pc[8], pc[9], f_S, pc, rec, n_rec)
+            return x, v, x_held, v_held, integral_new, f_new, n_rec, ok
+    # the thesis' timings: the new force (2.22) or, with the unit delay, the old one (2.21)
+    x, v, n_rec, ok = step_interval(x, v, f_u, t_start, t_s, pc[7], pc[8], pc[9], f_S, pc, rec, n_rec)
+    return x, v, x_held, v_held, integral_new, f_u, n_rec, ok
 
 
 def escaped(x, v, bound, omega_loop):

@@ -17,9 +17,9 @@ import math
 
 import numpy as np
 
-from ..core.period import REC_WIDTH, advance_sample_variant, escaped, rests_for_good_variant
+from ..core.period import REC_WIDTH, advance_sample_variant, escaped, rests_for_good_variant, splits_period
 
-__all__ = ["LANES", "run_lanes"]
+__all__ = ["LANES", "run_lanes", "variant_flags"]
 
 LANES = 16
 """Runs advanced side by side by ``run_lanes``."""
@@ -32,11 +32,15 @@ compile-time constants), so that the compiler drops the branches of the other ca
 FIXED_DECIDE = -1
 """As ``FIXED_DELAY``, for the ``decide`` argument (0 or 1 when frozen)."""
 
-FIXED_PLAIN = 0
-"""1 in the variants compiled for the plain loop (f_S = f_C, k_i = 0, no quantiser, no
-latency): ``vc`` is replaced by those literal values, so that the compiler drops the
-branches of stiction, integral action, quantiser and latency (the same operations on the
-same values: the same bits as without them)."""
+FIXED_VARIANTS = -1
+"""-1: the loop variants are read from ``vc`` at run time. ``numba_engine`` compiles one
+kernel per set of variants present, with this global frozen to a bit mask (1: latency,
+2: integral action, 4: quantiser); an absent variant's entry of ``vc`` is replaced by the
+literal 0.0, so that the compiler drops its branches (the same operations on the same
+values: the plain loop keeps its bits). Stiction needs no flag: f_S is just the stick level."""
+
+LATENCY, INTEGRAL, QUANTUM = 1, 2, 4
+"""Bits of ``FIXED_VARIANTS``."""
 
 FIXED_PARABOLIC = 0
 """1 in the variant compiled for b = k = 0: the constants k, alpha, omega_0^2 and beta2 of
@@ -86,9 +90,17 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
         decide = FIXED_DECIDE == 1
     if FIXED_PARABOLIC == 1:
         pc = (pc[0], pc[1], 0.0, pc[3], 0.0, 0.0, 0.0, pc[7], pc[8], pc[9])
-    if FIXED_PLAIN == 1:
-        vc = (pc[1], 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, pc[7], pc[8], pc[9])  # core.period.plain_variant_constants
+    if FIXED_VARIANTS >= 0:
+        if (FIXED_VARIANTS & LATENCY) == 0:
+            vc = (vc[0], vc[1], vc[2], 0.0, 0.0, 1.0, 0.0, pc[7], pc[8], pc[9])
+        if (FIXED_VARIANTS & INTEGRAL) == 0:
+            vc = (vc[0], 0.0, vc[2], vc[3], vc[4], vc[5], vc[6], vc[7], vc[8], vc[9])
+        if (FIXED_VARIANTS & QUANTUM) == 0:
+            vc = (vc[0], vc[1], 0.0, vc[3], vc[4], vc[5], vc[6], vc[7], vc[8], vc[9])
     held = delay != 0 or vc[3] > 0.0  # the sample before: with the delay or a latency
+    split = splits_period(delay, vc[3], pc[3])
+    if FIXED_VARIANTS >= 0:
+        split = (FIXED_VARIANTS & LATENCY) != 0  # the engine passes 0 < tau < t_s here (tau = t_s: delay=1)
     n = x.shape[0]
     m, k = pc[0], pc[2]
     no_records = np.zeros((0, REC_WIDTH))
@@ -143,7 +155,7 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 done = True
             else:
                 xi, vi, xh, vh, ii, _, _, ok = advance_sample_variant(xi, vi, xh, vh, ii, kp, kd, delay, 0.0, pc, vc,
-                                                                      no_records, 0)
+                                                                      split, no_records, 0)
                 j += 1
                 if not ok:
                     failures += 1
@@ -168,3 +180,10 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 lane_i[lane] = ii
                 lane_j[lane] = j
     return failures
+
+
+def variant_flags(delay, pc, vc):
+    """The ``FIXED_VARIANTS`` bit mask of a ``core.period.variant_constants`` tuple (the latency
+    bit only where it splits the period, ``core.period.splits_period``)."""
+    return ((LATENCY if splits_period(delay, vc[3], pc[3]) else 0) | (INTEGRAL if vc[1] != 0.0 else 0)
+            | (QUANTUM if vc[2] != 0.0 else 0))

@@ -13,9 +13,9 @@ them), and both paths execute the same source lines.
 Specialisation without copies: numba takes module globals as compile-time constants, so
 the copies may freeze some: ``core.period.RECORDING = False`` (the batch engine never
 records: no record path in its machine code, which made it 2.5x faster), and per variant
-``lanes.FIXED_DELAY``, ``FIXED_DECIDE``, ``FIXED_PARABOLIC`` (b = k = 0) and ``FIXED_PLAIN``
-(no stiction, integral action, quantiser or latency), so that the compiler drops the
-branches of the other cases. The core functions are inlined into
+``lanes.FIXED_DELAY``, ``FIXED_DECIDE``, ``FIXED_PARABOLIC`` (b = k = 0) and
+``FIXED_VARIANTS`` (which of latency, integral action, quantiser are present), so that the
+compiler drops the branches of the other cases. The core functions are inlined into
 ``run_lanes`` (``inline="always"``).
 
 Start-up: only ``run_lanes`` variants are called from Python, each with one fixed type
@@ -52,7 +52,8 @@ _OPTIONS = dict(nogil=True, error_model="numpy")
 
 _CORE = ("sign", "sticks", "_phi1", "flow_coefficients", "first_velocity_zero", "_record", "step_interval",
          "step_period", "quantise", "control_law", "controller_forces", "control_force", "plain_variant_constants",
-         "rests_for_good_variant", "rests_for_good", "advance_sample_variant", "advance_sample", "escaped")
+         "rests_for_good_variant", "rests_for_good", "splits_period", "advance_sample_variant", "advance_sample",
+         "escaped")
 
 _f8 = nt.float64
 _vec = nt.Array(_f8, 1, "C")
@@ -116,9 +117,9 @@ kernels = _compile_core(_TAG)
 
 
 @functools.lru_cache(maxsize=None)
-def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, plain: bool = True):
-    """``lanes.run_lanes`` compiled with ``delay``, ``decide`` (and b = k = 0, and the plain loop
-    without stiction, integral action, quantiser and latency) frozen, on first use.
+def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, variants: int = 0):
+    """``lanes.run_lanes`` compiled with ``delay``, ``decide`` (and b = k = 0, and the set of loop
+    variants present, ``lanes.variant_flags``) frozen, on first use.
 
     Each variant is the same source compiled with other constants (see ``lanes.FIXED_*``);
     it is loaded from numba's disk cache when there.
@@ -126,9 +127,9 @@ def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, plain: 
     namespace = dict(vars(lanes))
     namespace.update(kernels)
     namespace.update(FIXED_DELAY=int(delay), FIXED_DECIDE=int(bool(decide)), FIXED_PARABOLIC=int(bool(parabolic)),
-                     FIXED_PLAIN=int(bool(plain)))
+                     FIXED_VARIANTS=int(variants))
     tag = (f"{_TAG}_d{int(delay)}{'s' if decide else 'a'}{'p' if parabolic else 'g'}"
-           f"{'' if plain else 'v'}")
+           f"{f'v{int(variants)}' if variants else ''}")
     return _jit(_rebind(lanes.run_lanes, namespace, tag), [_RUN_LANES_SIGNATURE])
 
 
@@ -137,7 +138,9 @@ def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, v
     """Run ``lanes.run_lanes`` compiled for (delay, decide, model class), with the argument types of
     its one signature."""
     parabolic = pc[2] == 0.0 and pc[4] == 0.0 and pc[5] == 0.0 and pc[6] == 0.0  # b = k = 0
-    kernel = run_lanes_variant(int(delay), bool(decide), bool(parabolic), bool(period.is_plain_loop(pc, vc)))
+    if delay == 0 and vc[3] >= pc[3]:  # a latency of a whole period is the unit delay: its kernel
+        delay, vc = 1, (vc[0], vc[1], vc[2], 0.0) + tuple(vc[4:])
+    kernel = run_lanes_variant(int(delay), bool(decide), bool(parabolic), lanes.variant_flags(delay, pc, vc))
     return kernel(x, v, x_held, v_held, integral, np.ascontiguousarray(k_p, dtype=float).reshape(-1),
                   np.ascontiguousarray(k_d, dtype=float).reshape(-1),
                   np.ascontiguousarray(bound, dtype=float).reshape(-1), int(n_samples), int(delay),

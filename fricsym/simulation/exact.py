@@ -42,6 +42,7 @@ from ..core.period import (
     period_constants,
     quantise,
     rests_for_good_variant,
+    splits_period,
     variant_constants,
 )
 from ..core.period import sticks as _core_sticks
@@ -177,6 +178,7 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
     pc = system_constants(sys)
     vc = system_variant_constants(sys, pc)
     k_p, k_d, delay, k, t_s = sys.k_p, sys.k_d, sys.delay, sys.k, sys.t_s
+    split = splits_period(delay, sys.latency, t_s)
     omega_loop = sys.omega_loop
     xs = np.full(n_samples + 1, np.nan)
     vs = np.full(n_samples + 1, np.nan)
@@ -198,8 +200,8 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
             integrals[j] = integral + t_s * quantise(x, sys.quantum)
             break
         while True:  # the record buffer grows and the period is redone (the step is deterministic)
-            step = advance_sample_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, rec,
-                                          n_rec)
+            step = advance_sample_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, split,
+                                          rec, n_rec)
             if step[6] <= rec.shape[0]:
                 break
             rec = _grown(rec, step[6])
