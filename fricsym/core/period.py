@@ -485,25 +485,25 @@ def advance_sample_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, t_st
     y = quantise(x, quantum)
     integral_new = integral + t_s * y
     f_new = control_law(y, v, integral_new, k_p, k_d, k_i)
-    f_u = f_new
-    if delay != 0 or tau > 0.0:
-        f_old = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i)  # f_u,{j-1}
+    if split:  # latency: the old force f_u,{j-1} until t_j + tau, then the new one; first, so that a
+        # compiled latency kernel (split frozen True) holds only this path
+        f_old = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i)
         x_held = x
         v_held = v
-        if delay != 0:
-            f_u = f_old
-        if split:  # latency: the old force until t_j + tau, then the new one
-            x, v, n_rec, ok = step_interval(x, v, f_old, t_start, tau, vc[4], vc[5], vc[6], f_S, pc, rec, n_rec)
-            if ok:
-                x, v, n_rec, ok = step_interval(x, v, f_new, t_start + tau, t_s - tau, vc[7], vc[8], vc[9], f_S,
-                                                pc, rec, n_rec)
-            return x, v, x_held, v_held, integral_new, f_new, n_rec, ok
-        if delay == 0:  # tau = t_s: the unit delay
-            x, v, n_rec, ok = step_interval(x, v, f_old, t_start, t_s, pc[7], pc[8], pc[9], f_S, pc, rec, n_rec)
-            return x, v, x_held, v_held, integral_new, f_new, n_rec, ok
-    # the thesis' timings: the new force (2.22) or, with the unit delay, the old one (2.21)
+        x, v, n_rec, ok = step_interval(x, v, f_old, t_start, tau, vc[4], vc[5], vc[6], f_S, pc, rec, n_rec)
+        if ok:
+            x, v, n_rec, ok = step_interval(x, v, f_new, t_start + tau, t_s - tau, vc[7], vc[8], vc[9], f_S, pc,
+                                            rec, n_rec)
+        return x, v, x_held, v_held, integral_new, f_new, n_rec, ok
+    f_u = f_new
+    if delay != 0 or tau > 0.0:  # the unit delay (2.21), or tau = t_s: the old force over the period
+        f_u = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i)  # f_u,{j-1}
+        x_held = x
+        v_held = v
     x, v, n_rec, ok = step_interval(x, v, f_u, t_start, t_s, pc[7], pc[8], pc[9], f_S, pc, rec, n_rec)
-    return x, v, x_held, v_held, integral_new, f_u, n_rec, ok
+    if delay != 0:
+        return x, v, x_held, v_held, integral_new, f_u, n_rec, ok
+    return x, v, x_held, v_held, integral_new, f_new, n_rec, ok
 
 
 def escaped(x, v, bound, omega_loop):
