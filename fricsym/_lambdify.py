@@ -139,6 +139,12 @@ def _doc(spec: FormulaSpec) -> str:
     return "\n".join(lines)
 
 
+def _same_value(a, b) -> bool:
+    """Mathematically equal: srepr re-evaluates, so a factored product may come back distributed."""
+    pairs = zip(a, b) if isinstance(a, sp.MatrixBase) and isinstance(b, sp.MatrixBase) else [(a, b)]
+    return all(sp.simplify(x - y) == 0 for x, y in pairs)
+
+
 def _record(spec: FormulaSpec, cse: bool) -> dict:
     """Everything the generated module stores about ``spec``: lambdify's source and the metadata."""
     expr = derived_expression(spec)
@@ -152,7 +158,8 @@ def _record(spec: FormulaSpec, cse: bool) -> dict:
     source = inspect.getsource(function)
     srepr = sp.srepr(expr)
     sympy_names = _sympy_names(expr, srepr)
-    if _rebuild(srepr, sympy_names) != expr:
+    rebuilt = _rebuild(srepr, sympy_names)
+    if rebuilt != expr and not _same_value(rebuilt, expr):
         raise RuntimeError(f"{spec.name}: srepr does not rebuild the derived expression")
     symbols = latex_names()
     lhs = spec.latex_name or sp.latex(sp.Symbol(spec.name))

@@ -122,6 +122,8 @@ class NumericFormula:
         kind, low, high, _ = self._domains[name]
         if kind == "open":
             return V.check_open_interval(name, value, low, high)
+        if kind == "closed":
+            return V.check_closed_interval(name, value, low, high)
         return _CHECKS[kind](name, value)
 
     def _validity(self) -> str:

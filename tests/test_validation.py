@@ -54,6 +54,8 @@ BAD = {
     "unit": [NAN, INF, -0.1, 1.1],
     "4<=p<=10.687": [3.99, 10.69, 0.0, -1.0, NAN, INF, [6.0, 12.0]],
     "eta*delta>-1": [-2.0, -3.0, [-0.5, -2.0]],
+    "f_S>=f_C": [0.05, 0.0, -1.0, NAN, INF],  # with f_C = 0.1
+    "latency<=t_s": [0.06, 1.0, -1e-3, NAN, INF],  # with t_s = 0.05
 }
 
 
@@ -67,7 +69,9 @@ TABLE = [
     # -- the system and the exact simulators ----------------------------------------
     ("SampledOscillator", SampledOscillator, dict(m=0.7, f_C=0.1, k_p=2.0, t_s=0.05),
      dict(m="positive+scalar", f_C="nonnegative+scalar", k_p="positive+scalar", t_s="positive+scalar",
-          b="nonnegative+scalar", k="nonnegative+scalar", k_d="nonnegative+scalar", delay="delay")),
+          b="nonnegative+scalar", k="nonnegative+scalar", k_d="nonnegative+scalar", delay="delay",
+          f_S="f_S>=f_C+scalar", k_i="nonnegative+scalar", latency="latency<=t_s+scalar",
+          quantum="nonnegative+scalar")),
     ("SampledOscillator.from_dimensionless", SampledOscillator.from_dimensionless, dict(p=0.3, psi=0.01),
      dict(p="positive+scalar", psi="nonnegative+scalar", t_s="positive", m="positive", delta="nonnegative",
           kappa="nonnegative", d="nonnegative", delay="delay")),
@@ -203,6 +207,12 @@ TABLE = [
     ("pd_delayed_gain_limit", F.pd_delayed_gain_limit, dict(delta=0.2), dict(delta="nonnegative+array:nonnegative")),
     ("pd_stable", F.pd_stable, dict(p=0.5, d=1.0), dict(p="positive", d="nonnegative", delay="delay",
                                                         delta="nonnegative")),
+    ("latency_dominant_eigenvalue", F.latency_dominant_eigenvalue, dict(p=0.5, rho=0.3),
+     dict(p="p<16+array:positive", rho="unit+array:nonnegative", d="nonnegative")),
+    ("critical_initial_position_latency", F.critical_initial_position_latency, dict(p=0.5, psi=0.01, rho=0.3),
+     dict(p="p<16", psi="positive+array:positive", rho="unit")),
+    ("pd_latency_stable", F.pd_latency_stable, dict(p=0.5, d=1.0, rho=0.3),
+     dict(p="positive", d="nonnegative", rho="unit+array:nonnegative")),
 ]
 
 _GOOD_FOR_DOMAIN = {"positive": 0.7, "nonnegative": 0.3, "finite": -0.4}
@@ -215,10 +225,10 @@ def _generated_formula_entries():
         good, kinds = {}, {}
         for arg in spec.args:
             domain = spec.domain(arg)
-            if domain.kind == "open":
+            if domain.kind in ("open", "closed"):
                 low, high = float(domain.low), float(domain.high)
                 good[arg] = 0.5 * (low + high)
-                kinds[arg] = ("open", low, high)
+                kinds[arg] = (domain.kind, low, high)
             else:
                 good[arg] = _GOOD_FOR_DOMAIN[domain.kind]
                 kinds[arg] = f"{domain.kind}+array:{domain.kind}"
@@ -227,6 +237,9 @@ def _generated_formula_entries():
 
 
 def _bad_values(kind, good):
+    if isinstance(kind, tuple) and kind[0] == "closed":  # [low, high]: outside, NaN, and in an array
+        _, low, high = kind
+        return [low - 1.0, high + 1.0, NAN, INF, [good, high + 1.0]]
     if isinstance(kind, tuple):  # an open interval (low, high): both ends, outside, NaN, and in an array
         _, low, high = kind
         return [low, high, low - 1.0, high + 1.0, NAN, INF, [good, high]]

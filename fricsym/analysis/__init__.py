@@ -27,6 +27,7 @@ from .stopping import (
     critical_initial_position_many,
     critical_initial_position_over_f0,
     critical_over_f0_cached,
+    stop_boundary,
     stopping_set,
 )
 
@@ -35,4 +36,5 @@ __all__ = [
     "StoppingSet", "BoundarySearch", "StabilityChart", "BasinOfAttraction",
     "stopping_set", "critical_initial_position", "critical_initial_position_over_f0",
     "critical_initial_position_many", "critical_over_f0_cached", "stability_chart", "basin_of_attraction", "escape_radius",
+    "stop_boundary",
 ]

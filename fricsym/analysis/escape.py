@@ -127,6 +127,9 @@ def check_system(sys):
     if sys.f_C <= 0.0:
         raise ValueError("sys.f_C must be > 0 for a boundary between stopping and diverging motions "
                          f"(valid range: 0 < f_C < inf), got {sys.f_C!r}")
+    if sys.has_variants:  # its escape region and stop test are those of the plain loop
+        raise ValueError("the boundary search models the plain loop (f_S = f_C, k_i = 0, latency = 0, "
+                         f"quantum = 0); for {sys!r} use fs.analysis.stop_boundary")
 
 
 def escape_radius(sys):

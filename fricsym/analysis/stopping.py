@@ -672,3 +672,60 @@ def critical_over_f0_cached(p, delta=0.0, *, delay=0, d=0.0, rtol=1e-6):
     d = scalar("d", d, V.check_nonnegative)
     delay = V.check_int("delay", delay, 0, 1)
     return _cached(p, delta, delay, d, check_rtol(rtol))
+
+
+def stop_boundary(sys, x_min, x_max, *, n_samples, rtol=1e-6, n_scan=64, engine="auto"):
+    """The smallest x0 in [x_min, x_max] (start at rest) whose run does not stop within n_samples.
+
+    For any system, the loop variants included (stiction, latency, quantiser; with integral
+    action no run stops for good, so the result is x_min): a scan of ``n_scan`` starts
+    through ``simulate_batch`` and then k-sections of the first bracket (a stopping start,
+    the first non-stopping one) until it is narrower than ``rtol`` times its top. Unlike
+    :func:`critical_initial_position` there is no escape-region proof: a run that has
+    neither stopped nor diverged at the horizon counts as not stopping, so choose
+    ``n_samples`` long enough for the growth near the boundary (the result is then a lower
+    bound that tightens with the horizon), and check that the set of stopping starts is an
+    interval where it matters. With v0 = 0 and the held sample x_prev = x0.
+
+    Parameters
+    ----------
+    sys : SampledOscillator
+        Any system with f_C > 0.
+    x_min, x_max : float
+        The scanned range [m], x_min < x_max; x_min should stop (else it is returned).
+    n_samples : int
+        Horizon [samples], >= 1.
+    rtol : float, optional
+        Relative width of the final bracket, 1e-12 <= rtol < 0.1; its midpoint is returned.
+    n_scan : int, optional
+        Starts per scan and per k-section, >= 4.
+    engine : {"auto", "numpy", "numba"}, optional
+        As in ``simulate_batch``.
+
+    Returns
+    -------
+    x0_crit : float
+        [m]; ``inf`` if every scanned start stops.
+    """
+    V.check_system(sys)
+    lo, hi = scalar("x_min", x_min), scalar("x_max", x_max)
+    if not hi > lo:
+        raise ValueError(f"x_max must be > x_min = {lo!r}, got {hi!r}")
+    n_samples = V.check_int("n_samples", n_samples, low=1)
+    rtol = check_rtol(rtol)
+    n_scan = V.check_int("n_scan", n_scan, low=4)
+    V.check_choice("engine", engine, ENGINES)
+    from ..simulation.batch import simulate_batch
+
+    while True:
+        starts = np.linspace(lo, hi, n_scan)
+        stops = simulate_batch(sys, starts, n_samples=n_samples, engine=engine).stopped
+        failing = np.flatnonzero(~stops)
+        if failing.size == 0:
+            return math.inf
+        first = int(failing[0])
+        if first == 0:
+            return float(starts[0])
+        lo, hi = float(starts[first - 1]), float(starts[first])
+        if hi - lo <= rtol * abs(hi):
+            return 0.5 * (lo + hi)

@@ -2,7 +2,7 @@
 
 ``run_lanes`` is the only compiled loop: it serves ``simulate_batch`` (with the stop and
 divergence decisions) and ``advance_periods`` (without them). Each run is advanced sample
-by sample through ``core.period.advance_sample`` in registers until it is decided or
+by sample through ``core.period.advance_sample_variant`` in registers until it is decided or
 reaches n_samples, so a decided run costs nothing afterwards and memory stays O(runs).
 ``LANES`` runs are in flight at once: their dependency chains interleave in the CPU's
 pipeline (one run alone is latency-bound: each period waits for the previous one), and a
@@ -18,9 +18,9 @@ import math
 import numpy as np
 
 from ..core.jump import MIN_HALF_CYCLE_SAMPLES, half_cycle_samples, sliding_jump
-from ..core.period import REC_WIDTH, advance_sample, escaped, rests_for_good
+from ..core.period import REC_WIDTH, advance_sample_variant, escaped, rests_for_good_variant, splits_period
 
-__all__ = ["LANES", "run_lanes"]
+__all__ = ["LANES", "run_lanes", "variant_flags"]
 
 LANES = 16
 """Runs advanced side by side by ``run_lanes``."""
@@ -33,6 +33,16 @@ compile-time constants), so that the compiler drops the branches of the other ca
 FIXED_DECIDE = -1
 """As ``FIXED_DELAY``, for the ``decide`` argument (0 or 1 when frozen)."""
 
+FIXED_VARIANTS = -1
+"""-1: the loop variants are read from ``vc`` at run time. ``numba_engine`` compiles one
+kernel per set of variants present, with this global frozen to a bit mask (1: latency,
+2: integral action, 4: quantiser); an absent variant's entry of ``vc`` is replaced by the
+literal 0.0, so that the compiler drops its branches (the same operations on the same
+values: the plain loop keeps its bits). Stiction needs no flag: f_S is just the stick level."""
+
+LATENCY, INTEGRAL, QUANTUM = 1, 2, 4
+"""Bits of ``FIXED_VARIANTS``."""
+
 FIXED_PARABOLIC = 0
 """1 in the variant compiled for b = k = 0: the constants k, alpha, omega_0^2 and beta2 of
 ``pc`` (exactly 0.0 there) are replaced by the literal 0.0, so that the compiler folds the
@@ -41,18 +51,22 @@ the same values: the same bits)."""
 
 
 FIXED_JUMP = 0
-"""1 in the variant compiled with half-cycle jumps (``core.jump``; no delay, k = 0, with the
-stop and divergence decisions): once per half cycle, right after a reversal, the sliding
-periods before the next reversal are skipped in closed form. 0: every period is stepped."""
+"""1 in the variant compiled with half-cycle jumps (``core.jump``; the plain loop without delay
+and k = 0): once per half cycle, right after a reversal, the sliding periods before the next
+reversal are skipped in closed form. 0: every period is stepped."""
 
 
-def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decide, stop_index, diverge_index):
+def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
+              diverge_index):
     """Run every run to n_samples, or (``decide``) to its permanent stop or its divergence.
 
     Parameters
     ----------
     x, v, x_held, v_held : float64 arrays, shape (n,)
         States [m], [m/s] and held samples, updated in place to the final state.
+    integral : float64 array, shape (n,)
+        The controller's integral I_{j-1} = t_s sum_{i<j} y_i of each run (0 at the start),
+        updated in place (the value before the sample a run ended at).
     k_p, k_d : float64 arrays, shape (n,) or (1,)
         Per-run (or common) gains [N/m], [N s/m].
     bound : float64 array, shape (n,) or (1,)
@@ -63,6 +77,8 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
         0 or 1.
     pc : tuple
         ``core.period.period_constants``.
+    vc : tuple
+        ``core.period.variant_constants`` (stiction, integral gain, quantum, latency).
     decide : bool
         True: a run ends at its permanent stop (``stop_index``) or its divergence
         (``diverge_index``); False: every run advances n_samples periods.
@@ -81,8 +97,19 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
         decide = FIXED_DECIDE == 1
     if FIXED_PARABOLIC == 1:
         pc = (pc[0], pc[1], 0.0, pc[3], 0.0, 0.0, 0.0, pc[7], pc[8], pc[9])
+    if FIXED_VARIANTS >= 0:
+        if (FIXED_VARIANTS & LATENCY) == 0:
+            vc = (vc[0], vc[1], vc[2], 0.0, 0.0, 1.0, 0.0, pc[7], pc[8], pc[9])
+        if (FIXED_VARIANTS & INTEGRAL) == 0:
+            vc = (vc[0], 0.0, vc[2], vc[3], vc[4], vc[5], vc[6], vc[7], vc[8], vc[9])
+        if (FIXED_VARIANTS & QUANTUM) == 0:
+            vc = (vc[0], vc[1], 0.0, vc[3], vc[4], vc[5], vc[6], vc[7], vc[8], vc[9])
+    held = delay != 0 or vc[3] > 0.0  # the sample before: with the delay or a latency
+    split = splits_period(delay, vc[3], pc[3])
+    if FIXED_VARIANTS >= 0:
+        split = (FIXED_VARIANTS & LATENCY) != 0  # the engine passes 0 < tau < t_s here (tau = t_s: delay=1)
     n = x.shape[0]
-    m, f_C, k = pc[0], pc[1], pc[2]
+    m, k = pc[0], pc[2]
     no_records = np.zeros((0, REC_WIDTH))
     kp_stride = 1 if k_p.shape[0] > 1 else 0
     kd_stride = 1 if k_d.shape[0] > 1 else 0
@@ -93,8 +120,9 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
     lane_v = np.zeros(LANES)
     lane_xh = np.zeros(LANES)
     lane_vh = np.zeros(LANES)
+    lane_i = np.zeros(LANES)
     lane_omega_loop = np.ones(LANES)
-    jumping = FIXED_JUMP == 1 and delay == 0 and k == 0.0 and decide
+    jumping = FIXED_JUMP == 1 and delay == 0 and k == 0.0  # the caller also checks: the plain loop only
     g_ts, big_g_ts, alpha = pc[7], pc[9], pc[4]
     lane_can_jump = np.zeros(LANES, dtype=np.bool_)
     lane_sign = np.zeros(LANES)  # direction of the half cycle whose jump was tried
@@ -119,6 +147,7 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
                 lane_v[lane] = v[i]
                 lane_xh[lane] = x_held[i]
                 lane_vh[lane] = v_held[i]
+                lane_i[lane] = integral[i]
                 lane_omega_loop[lane] = math.sqrt((k_p[i * kp_stride] + k) / m)  # SampledOscillator.omega_loop
                 if jumping:  # jumps pay from about 20 samples per half cycle on
                     if kp_stride == 0 and kd_stride == 0:
@@ -134,12 +163,13 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
             vi = lane_v[lane]
             xh = 0.0
             vh = 0.0
-            if delay != 0:  # the held sample only exists with the delay (a constant in compiled variants)
+            if held:  # the held sample only exists with the delay or a latency (constant for plain kernels)
                 xh = lane_xh[lane]
                 vh = lane_vh[lane]
+            ii = lane_i[lane]
             j = lane_j[lane]
             done = False
-            if decide and rests_for_good(xi, vi, xh, vh, kp, kd, delay, k, f_C):
+            if decide and rests_for_good_variant(xi, vi, xh, vh, ii, kp, kd, delay, k, vc):
                 stop_index[i] = j
                 done = True
             elif j == n_samples:
@@ -155,7 +185,8 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
                         j += skipped
                 ok = True
                 if skipped == 0:
-                    xi, vi, xh, vh, _, _, ok = advance_sample(xi, vi, xh, vh, kp, kd, delay, 0.0, pc, no_records, 0)
+                    xi, vi, xh, vh, ii, _, _, ok = advance_sample_variant(xi, vi, xh, vh, ii, kp, kd, delay, 0.0, pc,
+                                                                          vc, split, no_records, 0)
                     j += 1
                 if not ok:
                     failures += 1
@@ -166,15 +197,24 @@ def run_lanes(x, v, x_held, v_held, k_p, k_d, bound, n_samples, delay, pc, decid
             if done:
                 x[i] = xi
                 v[i] = vi
-                if delay != 0:
+                if held:
                     x_held[i] = xh
                     v_held[i] = vh
+                integral[i] = ii
                 lane_run[lane] = -1
             else:
                 lane_x[lane] = xi
                 lane_v[lane] = vi
-                if delay != 0:
+                if held:
                     lane_xh[lane] = xh
                     lane_vh[lane] = vh
+                lane_i[lane] = ii
                 lane_j[lane] = j
     return failures
+
+
+def variant_flags(delay, pc, vc):
+    """The ``FIXED_VARIANTS`` bit mask of a ``core.period.variant_constants`` tuple (the latency
+    bit only where it splits the period, ``core.period.splits_period``)."""
+    return ((LATENCY if splits_period(delay, vc[3], pc[3]) else 0) | (INTEGRAL if vc[1] != 0.0 else 0)
+            | (QUANTUM if vc[2] != 0.0 else 0))

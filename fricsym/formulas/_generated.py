@@ -9,14 +9,14 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '2b12e05e65661bce5716510190658f2b70a23386a9ed0825aa8927322f268c23'
+SOURCE_HASH = '4632dd135e555797fe2378a5e270e3e4d856a00e2177af7ccbf6e0f253096df4'
 SYMPY_VERSION = '1.14.0'
 
-from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, log, log1p, pi, sin, sqrt, tanh
+from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
 
 from .._numeric import FormulaTable
 
-__all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'critical_initial_position_passivity', 'critical_initial_position_dominant_frequency', 'half_cycle_growth', 'peak_map_next', 'critical_initial_position_sticking_orbit', 'critical_initial_position_peak_map', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'critical_initial_position_eigenvalue_model', 'critical_initial_position_colgate_model', 'critical_initial_position_damped_passivity', 'partial_period_response_undamped', 'reversal_fraction_damped', 'pd_schur_margins', 'pd_schur_margins_delayed']
+__all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'critical_initial_position_passivity', 'critical_initial_position_dominant_frequency', 'half_cycle_growth', 'peak_map_next', 'critical_initial_position_sticking_orbit', 'critical_initial_position_peak_map', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'critical_initial_position_eigenvalue_model', 'critical_initial_position_colgate_model', 'critical_initial_position_damped_passivity', 'partial_period_response_undamped', 'reversal_fraction_damped', 'pd_schur_margins', 'pd_schur_margins_delayed', 'pid_map', 'pid_characteristic_coefficients', 'pid_jury_margins', 'pid_integral_gain_limit', 'pid_latency_map', 'latency_map', 'latency_characteristic_coefficients', 'latency_jury_margins', 'pd_latency_gain_limit', 'critical_initial_position_latency_passivity', 'quantised_rest_half_width']
 
 _table = FormulaTable(__file__, SOURCE_HASH)
 
@@ -423,6 +423,96 @@ def pd_schur_margins_delayed(p, d, delta):
     x24 = x13 - x15
     x25 = -x17 + x18
     return [x1*(x0 + x5), -x1*(-x0 + x5), -p*x3/delta, x1*(4*x0 + x3*(x2 - 2*x4 + x7 + x8) + x6), -x10*(x11*(x16 + x19 + x21) + x16 + x3*(x19 + x22 + x23 - x9) - 2*x9), -x10*(x11*(x21 + x24 + x25) + x24 + x3*(-x22 + x23 + x25 + x9))]
+
+
+@_table.formula
+def pid_map(p, d, p_i):
+    x0 = (1/2)*p_i
+    return [-1/2*p - x0 + 1, 1 - 1/2*d, -x0, -p - p_i, 1 - d, -p_i, 1, 0, 1]
+
+
+@_table.formula
+def pid_characteristic_coefficients(p, d, p_i):
+    x0 = (1/2)*p
+    x1 = (1/2)*p_i
+    return [1, d + x0 + x1 - 3, -2*d + x1 + 3, d - x0 - 1]
+
+
+@_table.formula
+def pid_jury_margins(p, d, p_i):
+    x0 = 2*d
+    x1 = 4*d*p
+    x2 = p*p_i - p_i*x0 + 4*p_i
+    return [p_i, -4*(d - 2), (1/2)*p - 1/2*x0 + 2, -1/2*p + (1/2)*x0, -2*d**2 + 4*d - 2*p + (1/4)*x1 + (1/4)*x2, -1/2*p**2 + (1/4)*x1 - 1/4*x2]
+
+
+@_table.formula
+def pid_integral_gain_limit(p, d):
+    x0 = 2*d
+    return [-2*p*(p - x0)/(p - x0 + 4)]
+
+
+@_table.formula
+def pid_latency_map(p, d, p_i, rho):
+    x0 = (1/2)*p
+    x1 = (1/2)*p_i
+    x2 = rho**2
+    x3 = (1/2)*d
+    x4 = -p_i
+    x5 = -d
+    return [p*rho + p_i*rho - x0*x2 - x0 - x1*x2 - x1 + 1, d*rho - x2*x3 - x3 + 1, x1*(2*rho - x2 - 1), (1/2)*rho*(2 - rho), p*rho - p + p_i*rho + x4, d*rho + x5 + 1, p_i*(rho - 1), rho, 1, 0, 1, 0, -p - p_i, x5, x4, 0]
+
+
+@_table.formula
+def latency_map(p, d, rho):
+    x0 = (1/2)*p
+    x1 = rho**2
+    x2 = (1/2)*d
+    x3 = -d
+    return [p*rho - x0*x1 - x0 + 1, d*rho - x1*x2 - x2 + 1, (1/2)*rho*(2 - rho), p*(rho - 1), d*rho + x3 + 1, rho, -p, x3, 0]
+
+
+@_table.formula
+def latency_characteristic_coefficients(p, d, rho):
+    x0 = d*rho
+    x1 = rho**2
+    x2 = -1/2*p*x1 + x0
+    x3 = -d + p*rho
+    return [1, (1/2)*p - x2 - x3 - 2, -p*x1 + (1/2)*p + 2*x0 + x3 + 1, -x2]
+
+
+@_table.formula
+def latency_jury_margins(p, d, rho):
+    x0 = p*rho
+    x1 = 2*d
+    x2 = rho*x1
+    x3 = rho**2
+    x4 = -p*x3 + x2 + 2
+    x5 = p*x3
+    x6 = d**2
+    x7 = p**2
+    x8 = rho**3
+    x9 = -6*d*x5 - 4*d + 2*p + 4*rho*x6 + x0*x1 + 4*x0 - x3*x7 + 2*x7*x8
+    return [p, -2*d + 2*x0 + 2*x4, (1/2)*x4, -1/2*x2 + (1/2)*x5 + 1, 2*d*p*x8 - 1/2*rho**4*x7 - 2*x3*x6 + (1/4)*x9 + 2, -1/4*x9]
+
+
+@_table.formula
+def pd_latency_gain_limit(rho):
+    x0 = rho**2
+    x1 = less(rho, 0.142387380782454775516302335613)
+    x2 = select([x1,True], [0.142387380782454775516302335613,rho], default=nan)
+    x3 = 2*x2
+    return [select([less_equal(rho, 0.142387380782454775516302335613),True], [-4*(4*rho - 1)/(-2*rho + 2*x0 + 1),2/(3*x2 + x3*sqrt(x3 + 2) + select([x1,True], [0.0202741662060877715207443494399,x0], default=nan))], default=nan)]
+
+
+@_table.formula
+def critical_initial_position_latency_passivity(p, psi, rho):
+    return [8*psi/(pi*p**(3/2)*(2*rho + 1))]
+
+
+@_table.formula
+def quantised_rest_half_width(f_S, k_p, Delta):
+    return [Delta*floor(1/2 + f_S/(Delta*k_p))]
 
 
 FORMULAS = _table.formulas

@@ -34,7 +34,7 @@ from ..engines.choose import (
 )
 from ..engines.numpy_engine import sticks_array, step_period_array
 from ..results import NOT_REACHED, BatchResult
-from .exact import divergence_bound, system_constants
+from .exact import divergence_bound, system_constants, system_variant_constants
 from .system import SampledOscillator
 
 __all__ = [
@@ -85,13 +85,14 @@ def _sticks(f_u, x, k, f_C):
     return sticks_array(f_u, x, k, f_C)
 
 
-def _run(engine, sys, x, v, x_held, v_held, k_p, k_d, bound, n_samples, decide, stop_index, diverge_index,
-         jumps=True):
+def _run(engine, sys, x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, decide, stop_index,
+         diverge_index, jumps=True):
     """Run the chosen engine in place on flat float arrays (``k_p``, ``k_d``: per-run or 1-element)."""
     pc = system_constants(sys)
+    vc = system_variant_constants(sys, pc)
     if engine == "numba":
-        failures = load_numba_engine().run(x, v, x_held, v_held, k_p, k_d, bound, n_samples, sys.delay, pc,
-                                           decide, stop_index, diverge_index, jumps=jumps)
+        failures = load_numba_engine().run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, sys.delay,
+                                           pc, vc, decide, stop_index, diverge_index, jumps=jumps)
         mark_numba_used()
         if failures:
             raise RuntimeError(f"more than {MAX_PIECES} velocity zeros in one period for {sys!r}")
@@ -99,17 +100,17 @@ def _run(engine, sys, x, v, x_held, v_held, k_p, k_d, bound, n_samples, decide, 
     kp = k_p if k_p.size > 1 else float(k_p[0])
     kd = k_d if k_d.size > 1 else float(k_d[0])
     if not decide:
-        out = numpy_engine.advance_arrays(x, v, x_held, v_held, kp, kd, sys.delay, pc, n_samples)
+        out = numpy_engine.advance_arrays(x, v, x_held, v_held, integral, kp, kd, sys.delay, pc, vc, n_samples)
         # copies first: after one period with the delay the held sample *is* the input x
-        for target, value in zip((x, v, x_held, v_held), [np.array(o, copy=True) for o in out]):
+        for target, value in zip((x, v, x_held, v_held, integral), [np.array(o, copy=True) for o in out]):
             target[...] = value
         return
     omega_loop = np.sqrt((k_p + sys.k) / sys.m) if k_p.size > 1 else sys.omega_loop
     for start in range(0, x.size, _NUMPY_CHUNK):
         chunk = slice(start, start + _NUMPY_CHUNK)  # basic slices are views: simulated in place
-        numpy_engine.run_chunk(x[chunk], v[chunk], x_held[chunk], v_held[chunk],
+        numpy_engine.run_chunk(x[chunk], v[chunk], x_held[chunk], v_held[chunk], integral[chunk],
                                kp if np.ndim(kp) == 0 else kp[chunk], kd if np.ndim(kd) == 0 else kd[chunk],
-                               sys.delay, pc, bound[chunk],
+                               sys.delay, pc, vc, bound[chunk],
                                omega_loop if np.ndim(omega_loop) == 0 else omega_loop[chunk],
                                n_samples, stop_index[chunk], diverge_index[chunk])
 
@@ -131,14 +132,16 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
     Parameters
     ----------
     sys : SampledOscillator
-        The system (any p, delay, b, k, k_d).
+        The system (any p, delay, b, k, k_d, and the variants f_S, k_i, latency, quantum;
+        ``stopped`` as in ``simulate``).
     x0, v0 : array_like
         Initial positions [m] and velocities [m/s], broadcast against each other (and
         against x_prev, v_prev); all finite.
     n_samples : int
         Number of sampling periods, >= 0 (keyword-only, as everything after v0).
     x_prev, v_prev : array_like, optional
-        With delay=1: the sample held on [0, t_s); default (x0, v0).
+        With delay=1 (or a latency): the sample held on [0, t_s) (whose force acts on
+        [0, tau)); default (x0, v0).
     divergence_factor : float, optional
         A run is frozen as diverged once max(|x_j|, |v_j|/omega_loop) exceeds
         divergence_factor * max(|x0|, |v0|/omega_loop, f0) (held sample included), > 0;
@@ -181,8 +184,14 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
     engine = choose_engine(engine, x.size * n_samples)
     if not isinstance(jumps, (bool, np.bool_)):
         raise TypeError(f"jumps must be True or False, got {jumps!r}")
-    _run(engine, sys, x, v, x_held, v_held, np.array([sys.k_p]), np.array([sys.k_d]), bound, n_samples, True,
-         stop_index, diverge_index, jumps=bool(jumps))
+    integral = np.zeros_like(x)
+    _run(engine, sys, x, v, x_held, v_held, integral, np.array([sys.k_p]), np.array([sys.k_d]), bound, n_samples,
+         True, stop_index, diverge_index, jumps=bool(jumps))
+    # the engines keep I_{j-1}, the integral before the sample they stopped at: add sample j
+    if sys.quantum == 0.0:
+        integral = integral + sys.t_s * x
+    else:
+        integral = integral + sys.t_s * numpy_engine.quantise_array(x, sys.quantum)
     stopped = stop_index != NOT_REACHED
     diverged = diverge_index != NOT_REACHED
     return BatchResult(
@@ -190,7 +199,7 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
         x=x.reshape(shape), v=v.reshape(shape),
         stopped=stopped.reshape(shape), stop_index=stop_index.reshape(shape),
         diverged=diverged.reshape(shape), diverge_index=diverge_index.reshape(shape),
-        divergence_bound=bound.reshape(shape),
+        divergence_bound=bound.reshape(shape), integral=integral.reshape(shape),
     )
 
 
@@ -234,6 +243,9 @@ def advance_periods(sys: SampledOscillator, x, v, n_periods, *, x_held=None, v_h
     shape, (x, v, x_held, v_held, k_p, k_d) = _broadcast(("x", "v", "x_held", "v_held", "k_p", "k_d"),
                                                         (x, v, x_held, v_held, k_p, k_d))
     engine = choose_engine(engine, x.size * n_periods)
+    if sys.k_i > 0.0:
+        raise ValueError("advance_periods does not carry the integral state: use simulate_batch for k_i > 0")
     none = np.zeros(0, dtype=np.int64)
-    _run(engine, sys, x, v, x_held, v_held, k_p, k_d, np.array([np.inf]), n_periods, False, none, none)
+    _run(engine, sys, x, v, x_held, v_held, np.zeros_like(x), k_p, k_d, np.array([np.inf]), n_periods, False, none,
+         none)
     return tuple(a.reshape(shape) for a in (x, v, x_held, v_held))
