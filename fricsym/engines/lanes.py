@@ -181,7 +181,7 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                     if direction != lane_sign[lane]:  # a new half cycle: try its jump once
                         lane_sign[lane] = direction
                         xi, vi, skipped = sliding_jump(xi, vi, n_samples - j, g_ts, big_g_ts, alpha, kp / m, kd / m,
-                                                       f_C / m, lane_omega_loop[lane], bound[i * bound_stride])
+                                                       pc[1] / m, lane_omega_loop[lane], bound[i * bound_stride])
                         j += skipped
                 ok = True
                 if skipped == 0:

@@ -25,7 +25,7 @@ delta)``, kept in the order in which existing code calls it positionally.
 """
 
 from .._numeric import NumericFormula
-from . import ch3, ch4, ch5
+from . import ch3, ch4, ch5, ch6
 from ._generated import *  # noqa: F403 - the generated module's __all__: every public formula
 from ._generated import FORMULAS as _GENERATED
 from .ch3 import (
@@ -54,8 +54,9 @@ from .ch5 import (
     stability_limit_gain,
     w_damped,
 )
+from .ch6 import critical_initial_position_latency, latency_dominant_eigenvalue, pd_latency_stable
 
-_COMPOSITES = tuple(name for module in (ch3, ch4, ch5) for name in module.__all__
+_COMPOSITES = tuple(name for module in (ch3, ch4, ch5, ch6) for name in module.__all__
                     if callable(getattr(module, name)))
 
 
