@@ -401,7 +401,8 @@ def _horizon(sys, step):
 
 
 def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None, tau_S=None, delay=0,
-           latency=0.0, b=0.0, k=0.0, k_i=0.0, quantum=0.0, step=None, n_samples=None, rtol=1e-6, progress=False):
+           latency=0.0, b=0.0, k=0.0, k_i=0.0, quantum=0.0, step=None, n_samples=None, rtol=1e-6, progress=False,
+           workers=1, client=None):
     """Per-gain design answers in physical units (module docstring): safe step, settling, accuracy.
 
     Model: m x'' + b x' + k x + f_C sgn(x') = f_u,j on [t_j, t_j + t_s) (thesis Eqs. 2.16,
@@ -444,6 +445,9 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
         pendulum, |lambda| close to 1).
     progress : bool, optional
         Show a tqdm progress bar over the gains (if tqdm is installed).
+    workers, client : optional
+        Spread the gains over threads (``workers``, -1 = every core) or a Dask cluster
+        (``client``), see ``fricsym.parallel``; the result is the same whichever runs it.
 
     Returns
     -------
@@ -509,34 +513,30 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
     linear_stable = np.zeros(n, dtype=bool)
     systems = [SampledOscillator(mass, fric, float(kp), t_s, b=b, k=k, k_d=float(kdd), delay=delay, **extra)
                for kp, kdd in zip(gains, kd)]
-    order = range(n)
+    bar = None
     if progress:
         try:
             from tqdm import tqdm
 
-            order = tqdm(order, desc="gains", unit="gain")
+            bar = tqdm(total=n, desc="gains", unit="gain")
         except ImportError:  # the bar is a convenience: the sweep runs without it
             pass
-    for i in order:
-        sys = systems[i]
-        out["largest_step"][i] = critical_initial_position(sys, rtol=rtol)
-        out["largest_step_formula"][i], formula_name[i] = _formula_step(sys)
-        if k_i == 0.0:  # loop_eigenvalues covers P and PD loops (the integral adds a state)
-            linear_stable[i] = bool(np.max(np.abs(loop_eigenvalues(sys))) < 1.0 - 1e-12)
-        if k == 0.0 and "latency" not in extra:
-            out["linear_stable_formula"][i] = float(formulas.pd_stable(sys.p, sys.d, delay=delay, delta=sys.delta))
-        x0 = step if step is not None else (0.5 * out["largest_step"][i] if math.isfinite(out["largest_step"][i])
-                                            else 0.5)
-        out["step"][i] = x0
-        horizon = n_samples if n_samples is not None else _horizon(sys, x0)
-        tr = simulate(sys, x0, 0.0, n_samples=horizon)
-        settled[i] = bool(tr.stopped)
-        diverged[i] = bool(tr.diverged)
-        if tr.stopped:
-            out["settling_time"][i] = float(tr.stop_index) * t_s
-            out["final_error"][i] = abs(float(tr.x[-1]))
-        else:
-            out["settling_time"][i] = math.inf
+
+    def store(i, result):
+        (out["largest_step"][i], out["largest_step_formula"][i], formula_name[i], linear_stable[i],
+         out["linear_stable_formula"][i], out["step"][i], settled[i], diverged[i], out["settling_time"][i],
+         out["final_error"][i]) = result
+        if bar is not None:
+            bar.update(1)
+
+    from .parallel import run_chunks
+
+    specs = ((sys, step, n_samples, rtol, k_i, k, delay, "latency" in extra, t_s) for sys in systems)
+    try:
+        run_chunks(_one_gain, specs, store, workers=workers, client=client)
+    finally:
+        if bar is not None:
+            bar.close()
     band = error_band(gains, fric, f_S=static, quantum=quantum, k=k)
     return DesignResult(
         system=systems[0], rotation=rotation, k_p=gains, k_d=kd, p=gains * t_s**2 / mass, d=kd * t_s / mass,
@@ -545,6 +545,42 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
         diverged=diverged, final_error=out["final_error"], error_band=band, linear_stable=linear_stable,
         linear_stable_formula=out["linear_stable_formula"], limits=_limits(mass, t_s, b, k, delay, extra),
     )
+
+
+def _one_gain(spec):
+    """Pure task: the answers of ``design`` for one gain (the boundary search and one exact run)."""
+    from . import formulas
+    from .analysis import critical_initial_position, stop_boundary
+    from .simulation import SampledOscillator, simulate
+
+    sys, step, n_samples, rtol, k_i, k, delay, has_latency, t_s = spec
+    if sys.has_variants:
+        # stiction, integral action, latency or a quantiser: no escape-region proof, so the
+        # boundary is the first start in (f0, 4 x the plain loop's boundary] that does not stop
+        # within a horizon long enough for the plain loop's growth (a lower bound, see stop_boundary)
+        plain = SampledOscillator(sys.m, sys.f_C, sys.k_p, t_s, b=sys.b, k=sys.k, k_d=sys.k_d,
+                                  delay=1 if sys.latency > 0.5 * t_s else delay)
+        top = 4.0 * critical_initial_position(plain, rtol=1e-3)
+        horizon = n_samples if n_samples is not None else _horizon(plain, top)
+        largest = stop_boundary(sys, 1.001 * plain.f0, top, n_samples=horizon, rtol=max(rtol, 1e-6))
+    else:
+        largest = critical_initial_position(sys, rtol=rtol)
+    formula_value, formula_name = _formula_step(sys)
+    stable = False
+    if k_i == 0.0:  # loop_eigenvalues covers P and PD loops (the integral adds a state)
+        stable = bool(np.max(np.abs(loop_eigenvalues(sys))) < 1.0 - 1e-12)
+    stable_formula = math.nan
+    if k == 0.0 and not has_latency:
+        stable_formula = float(formulas.pd_stable(sys.p, sys.d, delay=delay, delta=sys.delta))
+    x0 = step if step is not None else (0.5 * largest if math.isfinite(largest) else 0.5)
+    horizon = n_samples if n_samples is not None else _horizon(sys, x0)
+    tr = simulate(sys, x0, 0.0, n_samples=horizon)
+    settling, final = math.inf, math.nan
+    if tr.stopped:
+        settling = float(tr.stop_index) * t_s
+        final = abs(float(tr.x[-1]))
+    return (largest, formula_value, formula_name, stable, stable_formula, x0, bool(tr.stopped), bool(tr.diverged),
+            settling, final)
 
 
 def _limits(mass, t_s, b, k, delay, extra):

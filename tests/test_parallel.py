@@ -134,3 +134,10 @@ def test_basin_and_boundary_sweep_with_threads_and_a_cluster_are_bit_identical(c
     # the sweep is the single-system search, gain by gain
     one = fs.analysis.critical_initial_position(fs.SampledOscillator(1.0, 1.0, p[3], 1.0), rtol=1e-4)
     assert abs(one / (1.0 / p[3]) - crit[3]) <= 1e-4 * crit[3]
+
+
+def test_design_sweep_with_threads_is_bit_identical():
+    kwargs = dict(J=431e-7, tau_C=1.48e-3, t_s=0.01, k_p=[8e-3, 1.5e-2, 3e-2], step=0.3, rtol=1e-4)
+    serial, threads = fs.design(**kwargs), fs.design(workers=2, **kwargs)
+    for name in ("largest_step", "settling_time", "final_error", "settled"):
+        assert np.array_equal(getattr(serial, name), getattr(threads, name), equal_nan=name != "settled"), name
