@@ -141,3 +141,26 @@ def test_design_sweep_with_threads_is_bit_identical():
     serial, threads = fs.design(**kwargs), fs.design(workers=2, **kwargs)
     for name in ("largest_step", "settling_time", "final_error", "settled"):
         assert np.array_equal(getattr(serial, name), getattr(threads, name), equal_nan=name != "settled"), name
+
+
+def test_a_sweep_holds_one_chunk_at_a_time_not_every_run(monkeypatch):
+    """Memory is O(chunk): eight times the runs raise the peak only by the 1-byte outcomes."""
+    import tracemalloc
+
+    import fricsym.parallel
+
+    monkeypatch.setattr(fricsym.parallel, "CHUNK_RUNS", 2000)
+    x0 = np.linspace(1.01, 30.0, 250)
+
+    def peak(n_gains):
+        p = np.geomspace(0.01, 1.0, n_gains)
+        tracemalloc.start()
+        chart = fs.analysis.stability_chart(p, x0, n_samples=30, engine="numpy")
+        _, top = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        assert chart.outcome.shape == (n_gains, x0.size)
+        return top
+
+    small, large = peak(160), peak(1280)  # 4e4 and 3.2e5 runs, chunks of 2000
+    assert large - small < 1.5 * (1280 - 160) * x0.size  # about one byte per extra run (the outcome)
+    assert large < 1280 * x0.size * 8  # less than one float per run: the states are never all held
