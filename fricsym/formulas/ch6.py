@@ -19,7 +19,7 @@ def _formula(name):
     return formula(name)
 
 
-def latency_dominant_eigenvalue(p, rho, d=0.0):
+def latency_dominant_eigenvalue(p, rho, *, d=0.0):
     """Dominant eigenvalue λ_d of the frictionless latency map (Im λ_d >= 0).
 
     The eigenvalues of the generated 3×3 map ``latency_map(p, d, rho)``
