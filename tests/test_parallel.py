@@ -162,5 +162,7 @@ def test_a_sweep_holds_one_chunk_at_a_time_not_every_run(monkeypatch):
         return top
 
     small, large = peak(160), peak(1280)  # 4e4 and 3.2e5 runs, chunks of 2000
-    assert large - small < 1.5 * (1280 - 160) * x0.size  # about one byte per extra run (the outcome)
+    # measured 1.5 bytes per extra run: the 1-byte outcome plus a few floats per gain (escape data);
+    # holding every run's state would take 64 bytes per run
+    assert large - small < 3.0 * (1280 - 160) * x0.size
     assert large < 1280 * x0.size * 8  # less than one float per run: the states are never all held
