@@ -71,7 +71,7 @@ def main(argv=None):
     emit("| run | time [s] | speed-up vs workers=1 | bit-identical |")
     emit("|---|---:|---:|---|")
     emit(f"| workers=1 | {t1:.3g} | 1 | — |")
-    emit(f"| workers=2 (threads, numba releases the GIL) | {t2:.3g} | {t1 / t2:.2f} | "
+    emit(f"| workers=2 (processes forked from this one) | {t2:.3g} | {t1 / t2:.2f} | "
          f"{np.array_equal(serial, threads)} |")
     emit(f"| client= LocalCluster, 2 processes | {td:.3g} | {t1 / td:.2f} | {np.array_equal(serial, dask)} |")
     emit()

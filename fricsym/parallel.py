@@ -6,10 +6,10 @@ calls a *pure* task on each chunk and streams each result to the caller as it ar
 
 * ``workers=1`` (default): in this process, one chunk after the other;
 * ``workers=n`` (scipy's convention: an int >= 1, or -1 for every core this process may
-  use): a thread pool of n threads in this process. The compiled engine releases the GIL
-  (numba ``nogil``), so the threads run truly in parallel with no start-up cost and no
-  copies; results are bit-identical to ``workers=1`` because every run is computed by the
-  same code on the same inputs, whichever thread takes its chunk;
+  use): n worker processes forked from this one (on Linux; threads elsewhere), which inherit
+  the loaded modules and compiled kernels and so start at once; results are bit-identical
+  to ``workers=1`` because every run is computed by the same code on the same inputs,
+  whichever process takes its chunk;
 * ``client=`` a ``dask.distributed.Client``: the chunks are submitted as tasks, gathered
   as they complete and written into place by index, so the order of completion never
   changes the result. The tasks are pure functions of their arguments (no state, no side
@@ -69,6 +69,18 @@ def row_chunk(n_rows: int, n_cols: int) -> int:
     return max(1, min(by_count, by_size))
 
 
+def _pool(n):
+    """n worker processes forked from this one (they inherit the loaded modules and compiled
+    kernels, so they start at once); threads where fork does not exist. Processes measure
+    better than threads: the sweeps' bookkeeping between compiled calls holds the GIL."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    if "fork" in multiprocessing.get_all_start_methods():
+        return ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("fork"))
+    return ThreadPoolExecutor(max_workers=n, thread_name_prefix="fricsym-sweep")
+
+
 def _check_client(client):
     try:
         from distributed import Client
@@ -96,7 +108,7 @@ def run_chunks(task: Callable, chunks: Sequence, on_result: Callable[[int, objec
         for index, chunk in enumerate(chunks):
             on_result(index, task(chunk))
         return None
-    with ThreadPoolExecutor(max_workers=n_threads, thread_name_prefix="fricsym-sweep") as pool:
+    with _pool(n_threads) as pool:
         pending = {}
         try:
             # at most 2 chunks per thread in flight: inputs and outputs stay O(chunk)
