@@ -2,7 +2,7 @@
 
 Every value is stored in SI units together with the unit the thesis prints it in and
 where it comes from. The text extraction of the thesis lost many numbers; values that
-are *reconstructed* from other printed values (MODEL.md §2.1) or *assumed* for an
+are *reconstructed* from other printed values (see docs/model.md and the Ch. 2 notebooks) or *assumed* for an
 illustration are marked as such (``Quantity.status``), so a notebook can show them
 honestly instead of passing them off as the thesis' own.
 
