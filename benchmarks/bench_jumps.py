@@ -36,7 +36,7 @@ import numpy as np
 
 import fricsym as fs
 
-LINES: list[str] = []
+from _timing import LINES, emit, timed  # noqa: E402 (run as a script from benchmarks/)
 
 C_SOURCE = r"""
 #include <math.h>
@@ -73,18 +73,6 @@ void run(int64_t n, const double *x0, const double *v0, int64_t n_samples, doubl
 """
 
 
-def emit(text=""):
-    print(text, flush=True)
-    LINES.append(text)
-
-
-def timed(function, repeat):
-    best, result = math.inf, None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = function()
-        best = min(best, time.perf_counter() - start)
-    return best, result
 
 
 def c_loop():

@@ -21,21 +21,9 @@ import numpy as np
 
 import fricsym as fs
 
-LINES: list[str] = []
+from _timing import LINES, emit, timed  # noqa: E402 (run as a script from benchmarks/)
 
 
-def emit(text=""):
-    print(text, flush=True)
-    LINES.append(text)
-
-
-def timed(function, repeat):
-    best, result = math.inf, None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = function()
-        best = min(best, time.perf_counter() - start)
-    return best, result
 
 
 def main(argv=None):

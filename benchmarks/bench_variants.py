@@ -22,15 +22,8 @@ import numpy as np
 
 from fricsym.simulation import SampledOscillator
 from fricsym.simulation.batch import simulate_batch
+from _timing import timed  # noqa: E402 (run as a script from benchmarks/)
 
-
-def timed(function, repeat):
-    best, result = math.inf, None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = function()
-        best = min(best, time.perf_counter() - start)
-    return best, result
 
 
 def active_steps(result, n_samples):
