@@ -203,6 +203,30 @@ def test_import_and_small_batches_do_not_import_numba():
     assert out.stdout.strip() == "False"
 
 
+def test_a_cached_kernel_loads_without_numbas_target_set_up_and_numba_still_compiles_afterwards():
+    """A fresh process loads the kernel from numba's disk cache without numba's implementation
+    registries (nor the scipy.linalg its BLAS check imports); its results equal the numpy engine's,
+    and numba compiles a user's function (with np.dot: BLAS) in the same process afterwards."""
+    code = (
+        "import sys, numpy as np, fricsym as fs\n"
+        "s = fs.SampledOscillator.from_dimensionless(0.1, 0.001, 0.01)\n"
+        "x0 = np.linspace(1.05, 8.15, 64) * s.f0\n"
+        "a = fs.simulate_batch(s, x0, n_samples=600, engine='numba')\n"
+        "skipped = [m not in sys.modules for m in ('numba.np.arraymath', 'scipy.linalg')]\n"
+        "b = fs.simulate_batch(s, x0, n_samples=600, engine='numpy')\n"
+        "same = np.array_equal(a.x, b.x) and np.array_equal(a.v, b.v) and np.array_equal(a.stop_index, b.stop_index)\n"
+        "import numba\n"
+        "dot = numba.njit(lambda u, w: np.dot(u, w))\n"
+        "print(*skipped, same, dot(np.arange(3.0), np.arange(3.0)) == 5.0)\n"
+    )
+    run = lambda: subprocess.run([_sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    first = run()  # compiles the kernel when the cache is empty, and stores it
+    assert first.returncode == 0, first.stderr
+    out = run()
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["True", "True", "True", "True"]
+
+
 @pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("changes", [dict(), dict(delay=1), dict(b=2.0, k=30.0, k_d=0.5)])
 def test_advance_periods_with_per_run_gains_equals_simulate(engine, changes):

@@ -37,8 +37,11 @@ import types
 
 import numpy as np
 from numba import njit
+from numba.core import typeinfer
 from numba.core import types as nt
+from numba.core.caching import FunctionCache
 from numba.core.errors import NumbaError
+from numba.core.runtime import rtsys
 
 from ..core import _generated_jump, jump, period
 from . import lanes
@@ -73,6 +76,34 @@ def _jit(function, sigs=None, inline="never"):
         return njit(sigs, cache=True, **options)(function) if sigs else njit(cache=True, **options)(function)
     except (RuntimeError, NumbaError):  # neither the source tree nor a user cache dir writable
         return njit(sigs, cache=False, **options)(function) if sigs else njit(cache=False, **options)(function)
+
+
+class _KernelCache(FunctionCache):
+    """numba's on-disk cache of one ``run_lanes`` variant, loaded without numba's full target set-up.
+
+    numba refreshes its CPU target before every cache load: it imports and registers all its
+    implementations (the scipy.linalg that its BLAS check imports, cffi's C parser, ...),
+    most of the first call of a process (``benchmarks/bench_cold_start.py``). A cached kernel
+    needs none of that, only its machine code and numba's runtime (NRT: the kernel allocates
+    its lanes), so only the runtime is initialised here. A miss compiles as before: numba's
+    compiler refreshes the target itself, and so does any later compile in the process.
+    """
+
+    def load_overload(self, sig, target_context):
+        rtsys.initialize(target_context)
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
+
+
+def _jit_kernel(function, signature):
+    """``_jit(function, [signature])``, compiled now, with the kernel's cache loaded by ``_KernelCache``."""
+    dispatcher = _jit(function)
+    if type(dispatcher._cache) is FunctionCache:  # on-disk cache in use (not numba's in-memory NullCache)
+        dispatcher._cache = _KernelCache(dispatcher.py_func)
+    with typeinfer.register_dispatcher(dispatcher):  # as numba's decorator does for explicit signatures
+        dispatcher.compile(signature)
+    dispatcher.disable_compile()
+    return dispatcher
 
 
 def _rebind(function, namespace, tag):
@@ -144,7 +175,7 @@ def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, variant
                      FIXED_VARIANTS=int(variants), FIXED_JUMP=int(bool(jumps)))
     tag = (f"{_TAG}_d{int(delay)}{'s' if decide else 'a'}{'p' if parabolic else 'g'}"
            f"{f'v{int(variants)}' if variants else ''}{'j' if jumps else ''}")
-    return _jit(_rebind(lanes.run_lanes, namespace, tag), [_RUN_LANES_SIGNATURE])
+    return _jit_kernel(_rebind(lanes.run_lanes, namespace, tag), _RUN_LANES_SIGNATURE)
 
 
 def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
