@@ -164,6 +164,28 @@ def test_numba_engine_is_available_here_and_auto_uses_it_for_large_jobs(monkeypa
     assert batch.choose_engine is choose.choose_engine and batch.AUTO_NUMBA_MIN_STEPS is choose.AUTO_NUMBA_MIN_STEPS
 
 
+def test_auto_takes_numba_for_a_small_job_only_when_its_kernel_is_loaded(monkeypatch):
+    """A small job never loads or compiles a kernel: once numba has run, "auto" takes numba for it
+    only if the kernel of its variant is in memory; a large job takes numba regardless."""
+    from fricsym.engines import numba_engine
+
+    monkeypatch.setattr(choose, "_numba_used", True)
+    assert choose.choose_engine("auto", 50, lambda: False) == "numpy"
+    assert choose.choose_engine("auto", 50, lambda: True) == "numba"
+    assert choose.choose_engine("auto", choose.AUTO_NUMBA_MIN_STEPS, lambda: False) == "numba"
+    sys = SampledOscillator.from_dimensionless(0.3, 0.003, 0.01)
+    loaded = batch._kernel_loaded(sys, np.array([sys.k_p]), np.array([sys.k_d]), True, True)
+    delayed = sys.with_(delay=1)
+    loaded_delayed = batch._kernel_loaded(delayed, np.array([delayed.k_p]), np.array([delayed.k_d]), True, True)
+    monkeypatch.setattr(numba_engine, "_LOADED", set())  # as in a process that has loaded no kernel yet
+    assert not loaded() and not loaded_delayed()
+    assert choose.choose_engine("auto", 50, loaded) == "numpy"
+    simulate_batch(sys, np.linspace(1, 8, 20) * sys.f0, n_samples=50, engine="numba")  # its kernel, not the delayed
+    assert loaded() and not loaded_delayed()
+    assert choose.choose_engine("auto", 50, loaded) == "numba"
+    assert choose.choose_engine("auto", 50, loaded_delayed) == "numpy"
+
+
 def test_without_numba_auto_falls_back_and_numba_is_refused(monkeypatch):
     monkeypatch.setattr(choose, "load_numba_engine", lambda: None)
     sys = SampledOscillator.from_dimensionless(0.3, 0.003, 0.01)

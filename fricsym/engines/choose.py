@@ -2,7 +2,8 @@
 
 ``engine="auto"`` takes numba when it is importable and the job has at least
 ``AUTO_NUMBA_MIN_STEPS`` nominal sample-steps (runs x n_samples), or numba has already
-run in this process; numpy otherwise. A small job therefore never imports or loads numba.
+run in this process and the job's kernel is loaded; numpy otherwise. A small job therefore
+never imports numba, loads a kernel or compiles one.
 """
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ ENGINES = ("auto", "numpy", "numba")
 
 AUTO_NUMBA_MIN_STEPS = 10_000_000
 """``engine="auto"`` takes numba from this many nominal sample-steps (runs x n_samples) on,
-or for any size once a numba kernel has run in this process. The first numba call of a
+or for any size once numba has run in this process and the job's kernel is loaded. The first numba call of a
 process costs the import of numba and the load of its on-disk cache (see
 ``benchmarks/bench_cold_start.py``) and much more without the cache (compilation); the
 numpy engine does 10^6-10^7 active sample-steps per second."""
@@ -47,14 +48,22 @@ def mark_numba_used():
     _numba_used = True
 
 
-def choose_engine(engine, nominal_steps: int) -> str:
-    """Resolve ``engine`` ("auto", "numpy" or "numba") for a job of ``nominal_steps`` sample-steps."""
+def choose_engine(engine, nominal_steps: int, kernel_loaded=None) -> str:
+    """Resolve ``engine`` ("auto", "numpy" or "numba") for a job of ``nominal_steps`` sample-steps.
+
+    ``kernel_loaded``: a callable without arguments, True when the numba kernel of this job is
+    in memory already (``numba_engine.kernel_loaded``); asked only for a small job once numba
+    has run, which then takes numba only if it is (a small job never loads or compiles a kernel).
+    None: any kernel counts as loaded.
+    """
     engine = check_choice("engine", engine, ENGINES)
     if engine == "numba":
         if load_numba_engine() is None:
             raise ValueError("engine='numba' needs numba (the optional 'fast' extra: pip install numba); "
                              "engine='numpy' or 'auto' work without it")
         return "numba"
-    if engine == "auto" and (_numba_used or nominal_steps >= AUTO_NUMBA_MIN_STEPS) and numba_available():
+    if engine == "auto" and nominal_steps >= AUTO_NUMBA_MIN_STEPS and numba_available():
+        return "numba"
+    if engine == "auto" and _numba_used and (kernel_loaded is None or kernel_loaded()):
         return "numba"
     return "numpy"

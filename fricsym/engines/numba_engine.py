@@ -21,10 +21,11 @@ compiler drops the branches of the other cases. The core functions are inlined i
 Start-up: only ``run_lanes`` variants are called from Python, each with one fixed type
 signature (float64 arrays, int64, two tuples of 10 floats, a bool), compiled on first use
 with ``cache=True``: one cache lookup and load per variant used, no type-dependent
-recompilation. The cache files are named with a hash of the core's and the lanes'
-sources, because numba checks only the timestamp of a function's own file and would
-otherwise load a kernel compiled against an older core. What remains of the first
-call is numba's own import and target initialisation (see
+recompilation; the core's dispatchers are only compiled when a variant is. The cache files
+are named with a hash of the core's and the lanes' sources, because numba checks only the
+timestamp of a function's own file and would otherwise load a kernel compiled against an
+older core. A cached variant is loaded without numba's full target set-up (``_KernelCache``),
+so what remains of the first call is numba's own import (see
 ``benchmarks/bench_cold_start.py``). numba stores the machine code next to the source in
 ``__pycache__`` when that is writable, otherwise in the user-wide cache directory (or
 ``NUMBA_CACHE_DIR``). No sympy here.
@@ -46,7 +47,7 @@ from numba.core.runtime import rtsys
 from ..core import _generated_jump, jump, period
 from . import lanes
 
-__all__ = ["run", "run_lanes_variant", "kernels", "LANES", "MAX_PIECES"]
+__all__ = ["run", "run_lanes_variant", "kernel_loaded", "kernels", "LANES", "MAX_PIECES"]
 
 LANES = lanes.LANES
 MAX_PIECES = period.MAX_PIECES
@@ -178,14 +179,12 @@ def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, variant
     return _jit_kernel(_rebind(lanes.run_lanes, namespace, tag), _RUN_LANES_SIGNATURE)
 
 
-def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
-        diverge_index, jumps=False):
-    """Run ``lanes.run_lanes`` compiled for (delay, decide, model class), with the argument types of
-    its one signature.
+_LOADED = set()  # run_lanes_variant keys of the kernels ``run`` has loaded (for kernel_loaded)
 
-    ``jumps``: skip sliding stretches in closed form where that is exact (``core.jump``: the
-    plain loop without delay and without a physical spring); elsewhere the flag changes nothing.
-    """
+
+def _variant(delay, pc, vc, k_p, k_d, decide, jumps):
+    """(delay, vc, key): the delay and variant constants a job runs with, and the ``run_lanes_variant``
+    arguments of its kernel."""
     parabolic = pc[2] == 0.0 and pc[4] == 0.0 and pc[5] == 0.0 and pc[6] == 0.0  # b = k = 0
     if delay == 0 and vc[3] >= pc[3]:  # a latency of a whole period is the unit delay: its kernel
         delay, vc = 1, (vc[0], vc[1], vc[2], 0.0) + tuple(vc[4:])
@@ -195,7 +194,26 @@ def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, v
         m = pc[0]
         jumps = _generated_jump.half_cycle_samples(pc[7], pc[9], pc[4], float(np.ravel(k_p)[0]) / m,
                                                    float(np.ravel(k_d)[0]) / m) >= jump.MIN_HALF_CYCLE_SAMPLES
-    kernel = run_lanes_variant(int(delay), bool(decide), bool(parabolic), variants, jumps)
+    return delay, vc, (int(delay), bool(decide), bool(parabolic), int(variants), bool(jumps))
+
+
+def kernel_loaded(delay, pc, vc, k_p, k_d, decide, jumps=False) -> bool:
+    """True when the kernel of this job (arguments as ``run``) is in this process already: running
+    it costs neither a load from numba's disk cache nor a compile."""
+    return _variant(delay, pc, vc, k_p, k_d, decide, jumps)[2] in _LOADED
+
+
+def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
+        diverge_index, jumps=False):
+    """Run ``lanes.run_lanes`` compiled for (delay, decide, model class), with the argument types of
+    its one signature.
+
+    ``jumps``: skip sliding stretches in closed form where that is exact (``core.jump``: the
+    plain loop without delay and without a physical spring); elsewhere the flag changes nothing.
+    """
+    delay, vc, key = _variant(delay, pc, vc, k_p, k_d, decide, jumps)
+    kernel = run_lanes_variant(*key)
+    _LOADED.add(key)
     return kernel(x, v, x_held, v_held, integral, np.ascontiguousarray(k_p, dtype=float).reshape(-1),
                   np.ascontiguousarray(k_d, dtype=float).reshape(-1),
                   np.ascontiguousarray(bound, dtype=float).reshape(-1), int(n_samples), int(delay),

@@ -115,6 +115,15 @@ def _run(engine, sys, x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples
                                n_samples, stop_index[chunk], diverge_index[chunk])
 
 
+def _kernel_loaded(sys, k_p, k_d, decide, jumps):
+    """For ``choose_engine``: whether the numba kernel of this job is loaded (asked only once numba has run)."""
+    def loaded():
+        pc = system_constants(sys)
+        return load_numba_engine().kernel_loaded(sys.delay, pc, system_variant_constants(sys, pc), k_p, k_d,
+                                                 decide, jumps)
+    return loaded
+
+
 def _broadcast(names, arrays):
     try:
         arrays = np.broadcast_arrays(*arrays)
@@ -181,9 +190,10 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
     bound = np.asarray(divergence_bound(sys, divergence_factor, x, v, x_held, v_held), dtype=float)
     stop_index = np.full(x.shape, NOT_REACHED, dtype=np.int64)
     diverge_index = np.full(x.shape, NOT_REACHED, dtype=np.int64)
-    engine = choose_engine(engine, x.size * n_samples)
     if not isinstance(jumps, (bool, np.bool_)):
         raise TypeError(f"jumps must be True or False, got {jumps!r}")
+    engine = choose_engine(engine, x.size * n_samples,
+                           _kernel_loaded(sys, np.array([sys.k_p]), np.array([sys.k_d]), True, bool(jumps)))
     integral = np.zeros_like(x)
     _run(engine, sys, x, v, x_held, v_held, integral, np.array([sys.k_p]), np.array([sys.k_d]), bound, n_samples,
          True, stop_index, diverge_index, jumps=bool(jumps))
@@ -242,7 +252,7 @@ def advance_periods(sys: SampledOscillator, x, v, n_periods, *, x_held=None, v_h
     k_d = np.array(sys.k_d) if k_d is None else np.asarray(check_nonnegative("k_d", k_d), dtype=float)
     shape, (x, v, x_held, v_held, k_p, k_d) = _broadcast(("x", "v", "x_held", "v_held", "k_p", "k_d"),
                                                         (x, v, x_held, v_held, k_p, k_d))
-    engine = choose_engine(engine, x.size * n_periods)
+    engine = choose_engine(engine, x.size * n_periods, _kernel_loaded(sys, k_p, k_d, False, True))  # as _run
     if sys.k_i > 0.0:
         raise ValueError("advance_periods does not carry the integral state: use simulate_batch for k_i > 0")
     none = np.zeros(0, dtype=np.int64)
