@@ -70,7 +70,8 @@ def choose_engine(engine, n_runs, horizon):
     """The engine of ``advance_periods`` for a job of n_runs runs up to ``horizon`` samples.
 
     ``"auto"`` takes numba (when importable) for jobs of at least AUTO_NUMBA_MIN_STEPS
-    nominal sample-steps, where its start-up (about 2 s once per process) pays off.
+    nominal sample-steps, where its start-up (once per process: about 0.3 s of CPU with numba's
+    disk cache, see ``benchmarks/bench_cold_start.py``) pays off.
     """
     engine = V.check_choice("engine", engine, ENGINES)
     if engine == "auto":

@@ -20,10 +20,11 @@ ENGINES = ("auto", "numpy", "numba")
 
 AUTO_NUMBA_MIN_STEPS = 10_000_000
 """``engine="auto"`` takes numba from this many nominal sample-steps (runs x n_samples) on,
-or for any size once numba has run in this process and the job's kernel is loaded. The first numba call of a
-process costs the import of numba and the load of its on-disk cache (see
-``benchmarks/bench_cold_start.py``) and much more without the cache (compilation); the
-numpy engine does 10^6-10^7 active sample-steps per second."""
+or for any size once numba has run in this process and the job's kernel is loaded. The
+first numba call of a process costs the import of numba and the load of the kernel from
+its on-disk cache (about 0.3 s of CPU, see ``benchmarks/bench_cold_start.py``) and much
+more without the cache (the compile, about 9 s per kernel variant); the numpy engine does
+10^6-10^7 active sample-steps per second."""
 
 _numba_used = False  # set once a numba kernel has run: later calls cost nothing extra
 

@@ -99,7 +99,7 @@ class _KernelCache(FunctionCache):
 def _jit_kernel(function, signature):
     """``_jit(function, [signature])``, compiled now, with the kernel's cache loaded by ``_KernelCache``."""
     dispatcher = _jit(function)
-    if type(dispatcher._cache) is FunctionCache:  # on-disk cache in use (not numba's in-memory NullCache)
+    if type(dispatcher._cache) is FunctionCache and hasattr(FunctionCache, "_load_overload"):  # the disk cache
         dispatcher._cache = _KernelCache(dispatcher.py_func)
     with typeinfer.register_dispatcher(dispatcher):  # as numba's decorator does for explicit signatures
         dispatcher.compile(signature)
