@@ -21,7 +21,7 @@ import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
 
 from . import ch2_piecewise_map as ch2
-from .spec import Domain, FormulaSpec, sym
+from .spec import Domain, formula_table, sym
 
 __all__ = [
     "schur_cohn_conditions",
@@ -508,116 +508,65 @@ def _delayed_coefficients():
 _P = {"p": Domain("open", 0, 16)}
 _P_PSI = {"p": Domain("open", 0, 16), "psi": Domain("positive")}
 
-FORMULAS = (
-    FormulaSpec(
-        name="eigenvalue_modulus", build=derive_eigenvalue_modulus, args=("p",),
-        equation="derived here for §3.1", result="|lambda| [1]", latex_name=r"|\lambda|",
-        description="Modulus of the eigenvalues of W (frictionless sampled loop); > 1 for all p > 0",
-        domains=_P,
-    ),
-    FormulaSpec(
-        name="dominant_angle", build=derive_dominant_angle, args=("p",),
-        equation="derived here for §3.1", result="theta [rad]", latex_name=r"\theta",
-        description="Angle theta = arg(lambda) of the eigenvalues of W, turned per sample",
-        domains=_P,
-    ),
-    FormulaSpec(
-        name="dominant_frequency", build=derive_dominant_frequency, args=("p", "t_s"),
-        equation="derived here for §3.1", result="omega_d [rad/s]", latex_name=r"\omega_d",
-        description="Dominant angular frequency omega_d = theta/t_s of the sampled loop",
-        domains=_P,
-    ),
-    FormulaSpec(
-        name="growth_rate", build=derive_growth_rate, args=("p", "t_s"),
-        equation="derived here for §3.1", result="sigma [1/s]", latex_name=r"\sigma",
-        description="Exponential growth rate sigma = ln(1 + p/2)/(2 t_s) of the frictionless sampled loop",
-        domains=_P,
-    ),
-    FormulaSpec(
-        name="delayed_characteristic_coefficients", build=_delayed_coefficients, args=("p",),
-        equation="derived here for §3.1", result="(1, a2, a1, a0) [1]", latex_name=r"\mathbf{a}",
-        description="Coefficients (highest power first) of det(lambda I - M) of the unit-delay loop",
-        domains=_P,
-    ),
-    FormulaSpec(
-        name="pd_map", build=derive_pd_map, args=("p", "d", "t_s"),
-        equation="derived here for §3.1", result="W_PD [[1, s], [1/s, 1]]", latex_name=r"\mathbf{W}_{\mathrm{PD}}",
-        description="Frictionless one-period map of sampled PD control f_u = -k_p x_j - k_d v_j",
-        domains={"d": Domain("nonnegative")},
-    ),
-    FormulaSpec(
-        name="modified_energy", build=lambda: derive_modified_energy()[0].subs({x: sym("x"), v: sym("v")}),
-        args=("x", "v", "m", "k_p", "t_s"), equation="derived here for §3.2",
-        result="H [J]", latex_name="H",
-        description="H = m v^2/2 + k_p x^2/2 - (k_p t_s/4) x v: grows by exactly 1 + p/2 per sample without friction",
-        domains={"x": Domain("finite"), "v": Domain("finite")},
-    ),
-    FormulaSpec(
-        name="effective_viscous_damping", build=derive_effective_viscous_damping, args=("f_C", "omega", "A"),
-        equation="derived here for §3.2.1", result="b_eq [N s/m (N m s/rad)]", latex_name=r"b_\mathrm{eq}",
-        description="Viscous damping that dissipates as much as Coulomb friction over a cycle x = A cos(omega t)",
-    ),
-    FormulaSpec(
-        name="zoh_negative_damping", build=derive_zoh_negative_damping, args=("m", "k_p", "t_s"),
-        equation="derived here for §3.2.1", result="b_ZOH [N s/m (N m s/rad)]", latex_name=r"b_\mathrm{ZOH}",
-        description="Magnitude of the negative viscous damping equivalent to the ZOH (matches the growth "
-                    "rate sigma; meaningful for p < 16, where the eigenvalues are complex)",
-    ),
-    FormulaSpec(
-        name="zoh_negative_damping_colgate", build=derive_zoh_negative_damping_colgate, args=("k_p", "t_s"),
-        equation="derived here for §3.2.1 (Colgate's leading-order value)", result="b_ZOH [N s/m (N m s/rad)]",
-        latex_name=r"b_\mathrm{ZOH}^{(1)}",
-        description="Leading term k_p t_s/2 of the series of the ZOH negative damping in t_s",
-    ),
-    FormulaSpec(
-        name="passivity_amplitude_bound", build=derive_passivity_bound, args=("f_C", "omega", "k_p", "t_s"),
-        equation="derived here for §3.2.2", result="A_max [m (rad)]", latex_name=r"A_\mathrm{max}",
-        description="Largest amplitude at which b_eq exceeds k_p t_s/2 (Colgate–Schenkel passivity)",
-    ),
-    FormulaSpec(
-        name="critical_initial_position_passivity", build=derive_critical_position_passivity, args=("p", "psi"),
-        equation="derived here for §3.2.2", result="x0_crit [m (rad)]", latex_name=r"x_{0,\mathrm{crit}}^{\mathrm{pass}}",
-        description="Passivity estimate 8 f0/(pi sqrt(p)) of the critical initial position (omega = omega_n)",
-        domains=_P_PSI,
-    ),
-    FormulaSpec(
-        name="critical_initial_position_dominant_frequency", build=derive_critical_position_dominant_frequency,
-        args=("p", "psi"), equation="derived here for §3.2.2", result="x0_crit [m (rad)]",
-        latex_name=r"x_{0,\mathrm{crit}}^{\omega_d}",
-        description="Passivity estimate 8 f0/(pi theta) of the critical initial position (omega = theta/t_s)",
-        domains=_P_PSI,
-    ),
-    FormulaSpec(
-        name="half_cycle_growth", build=derive_half_cycle_growth, args=("p",),
-        equation="derived here for §3.3", result="q [1]", latex_name="q",
-        description="Growth q = (1 + p/2)^(pi/(2 theta)) of the distance to the shifted centre per half cycle",
-        domains=_P,
-    ),
-    FormulaSpec(
-        name="peak_map_next", build=_peak_map_in_p,
-        args=("A", "p", "psi"), equation="derived here for §3.3", result="A_{n+1} [m (rad)]",
-        latex_name=r"A_{n+1}",
-        description="Next peak magnitude A_{n+1} = q (A_n - f0) - f0 (a value <= f0 means the motion stops)",
-        domains={"A": Domain("finite"), **_P_PSI},
-    ),
-    FormulaSpec(
-        name="critical_initial_position_sticking_orbit", build=lambda: derive_sticking_orbit()[0],
-        args=("p", "psi"), equation="derived here for §3.3", result="x0_crit [m (rad)]",
-        latex_name=r"x_{0,\mathrm{crit}}^{(2)}",
-        description="Two-sample sticking orbit f0 p^2/(p^2 - 4p + 8): the critical initial position "
-                    "for 4 <= p <= 10.687 (use critical_initial_position(..., method='sticking_orbit'))",
-        domains={"p": Domain("open", 2, 16), "psi": Domain("positive")},
-    ),
-    FormulaSpec(
-        name="special_subset_gain_accurate", public=False, build=derive_special_subset_gain_accurate, args=("N",),
-        equation="derived here for §3.3.2", result="p_N [1]", latex_name="p_N",
-        description="Gain p_N with theta = pi/N, in a form without cancellation (meaningful for N >= 2; "
-                    "use special_subset_gain)",
-    ),
-    FormulaSpec(
-        name="critical_initial_position_peak_map", build=derive_critical_position, args=("p", "psi"),
-        equation="derived here for §3.3", result="x0_crit [m (rad)]", latex_name=r"x_{0,\mathrm{crit}}",
-        description="Unstable limit cycle f0 (q + 1)/(q - 1) = critical initial position for v0 = 0",
-        domains=_P_PSI,
-    ),
+FORMULAS = formula_table(
+    # name, build, args, result, latex_name, description[, fields of this row]
+    ("eigenvalue_modulus", derive_eigenvalue_modulus, "p", "|lambda| [1]", r"|\lambda|",
+     "Modulus of the eigenvalues of W (frictionless sampled loop); > 1 for all p > 0"),
+    ("dominant_angle", derive_dominant_angle, "p", "theta [rad]", r"\theta",
+     "Angle theta = arg(lambda) of the eigenvalues of W, turned per sample"),
+    ("dominant_frequency", derive_dominant_frequency, "p t_s", "omega_d [rad/s]", r"\omega_d",
+     "Dominant angular frequency omega_d = theta/t_s of the sampled loop"),
+    ("growth_rate", derive_growth_rate, "p t_s", "sigma [1/s]", r"\sigma",
+     "Exponential growth rate sigma = ln(1 + p/2)/(2 t_s) of the frictionless sampled loop"),
+    ("delayed_characteristic_coefficients", _delayed_coefficients, "p", "(1, a2, a1, a0) [1]", r"\mathbf{a}",
+     "Coefficients (highest power first) of det(lambda I - M) of the unit-delay loop"),
+    ("pd_map", derive_pd_map, "p d t_s", "W_PD [[1, s], [1/s, 1]]", r"\mathbf{W}_{\mathrm{PD}}",
+     "Frictionless one-period map of sampled PD control f_u = -k_p x_j - k_d v_j",
+     {"domains": {"d": Domain("nonnegative")}}),
+    equation="derived here for §3.1", domains=_P,
+) + formula_table(
+    ("modified_energy", lambda: derive_modified_energy()[0].subs({x: sym("x"), v: sym("v")}), "x v m k_p t_s",
+     "H [J]", "H",
+     "H = m v^2/2 + k_p x^2/2 - (k_p t_s/4) x v: grows by exactly 1 + p/2 per sample without friction",
+     {"domains": {"x": Domain("finite"), "v": Domain("finite")}}),
+    equation="derived here for §3.2",
+) + formula_table(
+    ("effective_viscous_damping", derive_effective_viscous_damping, "f_C omega A", "b_eq [N s/m (N m s/rad)]",
+     r"b_\mathrm{eq}", "Viscous damping that dissipates as much as Coulomb friction over a cycle x = A cos(omega t)"),
+    ("zoh_negative_damping", derive_zoh_negative_damping, "m k_p t_s", "b_ZOH [N s/m (N m s/rad)]",
+     r"b_\mathrm{ZOH}", "Magnitude of the negative viscous damping equivalent to the ZOH (matches the growth "
+     "rate sigma; meaningful for p < 16, where the eigenvalues are complex)"),
+    ("zoh_negative_damping_colgate", derive_zoh_negative_damping_colgate, "k_p t_s", "b_ZOH [N s/m (N m s/rad)]",
+     r"b_\mathrm{ZOH}^{(1)}", "Leading term k_p t_s/2 of the series of the ZOH negative damping in t_s",
+     {"equation": "derived here for §3.2.1 (Colgate's leading-order value)"}),
+    equation="derived here for §3.2.1",
+) + formula_table(
+    ("passivity_amplitude_bound", derive_passivity_bound, "f_C omega k_p t_s", "A_max [m (rad)]",
+     r"A_\mathrm{max}", "Largest amplitude at which b_eq exceeds k_p t_s/2 (Colgate–Schenkel passivity)",
+     {"domains": {}}),
+    ("critical_initial_position_passivity", derive_critical_position_passivity, "p psi", "x0_crit [m (rad)]",
+     r"x_{0,\mathrm{crit}}^{\mathrm{pass}}",
+     "Passivity estimate 8 f0/(pi sqrt(p)) of the critical initial position (omega = omega_n)"),
+    ("critical_initial_position_dominant_frequency", derive_critical_position_dominant_frequency, "p psi",
+     "x0_crit [m (rad)]", r"x_{0,\mathrm{crit}}^{\omega_d}",
+     "Passivity estimate 8 f0/(pi theta) of the critical initial position (omega = theta/t_s)"),
+    equation="derived here for §3.2.2", domains=_P_PSI,
+) + formula_table(
+    ("half_cycle_growth", derive_half_cycle_growth, "p", "q [1]", "q",
+     "Growth q = (1 + p/2)^(pi/(2 theta)) of the distance to the shifted centre per half cycle",
+     {"domains": _P}),
+    ("peak_map_next", _peak_map_in_p, "A p psi", "A_{n+1} [m (rad)]", r"A_{n+1}",
+     "Next peak magnitude A_{n+1} = q (A_n - f0) - f0 (a value <= f0 means the motion stops)",
+     {"domains": {"A": Domain("finite"), **_P_PSI}}),
+    ("critical_initial_position_sticking_orbit", lambda: derive_sticking_orbit()[0], "p psi", "x0_crit [m (rad)]",
+     r"x_{0,\mathrm{crit}}^{(2)}",
+     "Two-sample sticking orbit f0 p^2/(p^2 - 4p + 8): the critical initial position "
+     "for 4 <= p <= 10.687 (use critical_initial_position(..., method='sticking_orbit'))",
+     {"domains": {"p": Domain("open", 2, 16), "psi": Domain("positive")}}),
+    ("special_subset_gain_accurate", derive_special_subset_gain_accurate, "N", "p_N [1]", "p_N",
+     "Gain p_N with theta = pi/N, in a form without cancellation (meaningful for N >= 2; "
+     "use special_subset_gain)", {"equation": "derived here for §3.3.2", "domains": {}, "public": False}),
+    ("critical_initial_position_peak_map", derive_critical_position, "p psi", "x0_crit [m (rad)]",
+     r"x_{0,\mathrm{crit}}", "Unstable limit cycle f0 (q + 1)/(q - 1) = critical initial position for v0 = 0"),
+    equation="derived here for §3.3", domains=_P_PSI,
 )

@@ -26,8 +26,8 @@ from functools import lru_cache
 import sympy as sp
 
 from . import ch2_piecewise_map as ch2
-from .ch6_latency import cubic_jury_margins, period_piece
-from .spec import Domain, FormulaSpec, sym
+from .ch6_latency import affine_fixed_point, cubic_jury_margins, period_piece
+from .spec import Domain, formula_table, sym
 
 __all__ = [
     "derive_pid_map", "derive_pid_fixed_point", "derive_pid_characteristic_polynomial", "derive_pid_jury_margins",
@@ -68,12 +68,7 @@ def derive_pid_map():
 @lru_cache(maxsize=None)
 def derive_pid_fixed_point():
     """Fixed point for fixed s: (0, 0, −s psi/p_i t_s) = (0, 0, −s f_C/k_i), x = 0."""
-    M, friction = derive_pid_map()
-    X, V, J = sp.symbols("X V J", real=True)
-    Z = sp.Matrix([X, V, J])
-    solution = sp.solve(list(M * Z - friction * s - Z), [X, V, J], dict=True)
-    assert len(solution) == 1
-    return sp.Matrix([sp.simplify(solution[0][q]) for q in (X, V, J)])
+    return affine_fixed_point(*derive_pid_map(), "X V J")
 
 
 @lru_cache(maxsize=None)
@@ -154,43 +149,23 @@ def _p_i_upper():
 
 _GAINS = {"d": Domain("nonnegative"), "p_i": Domain("nonnegative")}
 
-FORMULAS = (
-    FormulaSpec(
-        name="pid_map", build=lambda: derive_pid_map()[0].subs(t_s, 1).subs(m, 1), args=("p", "d", "p_i"),
-        equation="derived here (beyond the thesis: integral action)", result="M [1]",
-        latex_name=r"\mathbf{M}_{\mathrm{PID}}",
-        description="Frictionless one-period map of sampled PID control in the state (x_j, v_j, I_{j-1}) "
-                    "with m = t_s = 1 (scaled units)",
-        domains=_GAINS,
-    ),
-    FormulaSpec(
-        name="pid_characteristic_coefficients", build=_coefficients, args=("p", "d", "p_i"),
-        equation="derived here (beyond the thesis: integral action)", result="(1, a2, a1, a0) [1]",
-        latex_name=r"\mathbf{a}_{\mathrm{PID}}",
-        description="Coefficients (highest power first) of the characteristic cubic of sampled PID control",
-        domains=_GAINS,
-    ),
-    FormulaSpec(
-        name="pid_jury_margins", build=derive_pid_jury_margins, args=("p", "d", "p_i"),
-        equation="derived here (beyond the thesis: integral action)", result="margins [1]",
-        latex_name=r"\mathbf{J}_{\mathrm{PID}}",
-        description="Jury margins of sampled PID control: Schur stable iff all six are > 0",
-        domains=_GAINS,
-    ),
-    FormulaSpec(
-        name="pid_integral_gain_limit", build=_p_i_upper, args=("p", "d"),
-        equation="derived here (beyond the thesis: integral action)", result="p_i,max [1]",
-        latex_name=r"p_{i,\max}",
-        description="Largest stable integral gain 2p(2d - p)/(p + 4 - 2d) of sampled PID control "
-                    "(meaningful for p/2 < d < 2)",
-        domains={"d": Domain("nonnegative")},
-    ),
-    FormulaSpec(
-        name="pid_latency_map", build=derive_pid_latency_map, args=("p", "d", "p_i", "rho"),
-        equation="derived here (beyond the thesis: integral action with latency)", result="M [1]",
-        latex_name=r"\mathbf{M}_{\mathrm{PID},\rho}",
-        description="Frictionless one-period map of PID control with latency rho t_s in the scaled state "
-                    "(x_j, t_s v_j, I_{j-1}/t_s, t_s^2 f_{j-1}/m)",
-        domains={**_GAINS, "rho": Domain("closed", 0.0, 1.0)},
-    ),
+FORMULAS = formula_table(
+    # name, build, args, result, latex_name, description[, fields of this row]
+    ("pid_map", lambda: derive_pid_map()[0].subs(t_s, 1).subs(m, 1), "p d p_i", "M [1]",
+     r"\mathbf{M}_{\mathrm{PID}}",
+     "Frictionless one-period map of sampled PID control in the state (x_j, v_j, I_{j-1}) "
+     "with m = t_s = 1 (scaled units)"),
+    ("pid_characteristic_coefficients", _coefficients, "p d p_i", "(1, a2, a1, a0) [1]",
+     r"\mathbf{a}_{\mathrm{PID}}", "Coefficients (highest power first) of the characteristic cubic of sampled PID control"),
+    ("pid_jury_margins", derive_pid_jury_margins, "p d p_i", "margins [1]", r"\mathbf{J}_{\mathrm{PID}}",
+     "Jury margins of sampled PID control: Schur stable iff all six are > 0"),
+    ("pid_integral_gain_limit", _p_i_upper, "p d", "p_i,max [1]", r"p_{i,\max}",
+     "Largest stable integral gain 2p(2d - p)/(p + 4 - 2d) of sampled PID control "
+     "(meaningful for p/2 < d < 2)", {"domains": {"d": Domain("nonnegative")}}),
+    ("pid_latency_map", derive_pid_latency_map, "p d p_i rho", "M [1]", r"\mathbf{M}_{\mathrm{PID},\rho}",
+     "Frictionless one-period map of PID control with latency rho t_s in the scaled state "
+     "(x_j, t_s v_j, I_{j-1}/t_s, t_s^2 f_{j-1}/m)",
+     {"equation": "derived here (beyond the thesis: integral action with latency)",
+      "domains": {**_GAINS, "rho": Domain("closed", 0.0, 1.0)}}),
+    equation="derived here (beyond the thesis: integral action)", domains=_GAINS,
 )

@@ -30,11 +30,12 @@ import sympy as sp
 
 from . import ch2_piecewise_map as ch2
 from . import ch3_sampled_oscillator as ch3
-from .spec import Domain, FormulaSpec, sym
+from .spec import Domain, formula_table, sym
 
 __all__ = [
     "period_piece", "derive_latency_period_map", "derive_latency_map", "derive_latency_map_scaled",
-    "derive_latency_fixed_point", "derive_latency_characteristic_polynomial", "cubic_jury_margins",
+    "derive_latency_fixed_point", "affine_fixed_point", "derive_latency_characteristic_polynomial",
+    "cubic_jury_margins",
     "derive_latency_jury_margins", "derive_latency_small_gain_modulus", "derive_latency_negative_damping",
     "derive_critical_position_latency_passivity", "derive_latency_p_control_unstable",
     "derive_pd_latency_gain_limit", "FORMULAS",
@@ -110,12 +111,18 @@ def derive_latency_fixed_point():
     −k_p x = s f_C balances the sliding friction, whichever part of the period it acts on.
     Returned with d = 0 (P control); with k_d it is the same since v = 0 there.
     """
-    M, friction = derive_latency_map()
-    X, V, F = sp.symbols("X V F", real=True)
-    Z = sp.Matrix([X, V, F])
-    solution = sp.solve(list(M * Z - friction * s - Z), [X, V, F], dict=True)
+    return affine_fixed_point(*derive_latency_map(), "X V F")
+
+
+def affine_fixed_point(M, friction, names):
+    """The one state Z with Z = M Z + friction s (the affine map for a fixed direction s).
+
+    ``names`` names the unknowns (one per state, separated by spaces); each entry simplified.
+    """
+    Z = sp.symbols(names, real=True)
+    solution = sp.solve(list(M * sp.Matrix(Z) - friction * s - sp.Matrix(Z)), list(Z), dict=True)
     assert len(solution) == 1
-    return sp.Matrix([sp.simplify(solution[0][q]) for q in (X, V, F)])
+    return sp.Matrix([sp.simplify(solution[0][q]) for q in Z])
 
 
 @lru_cache(maxsize=None)
@@ -295,41 +302,21 @@ def _coefficients():
 
 _RHO = {"rho": Domain("closed", 0.0, 1.0), "d": Domain("nonnegative")}
 
-FORMULAS = (
-    FormulaSpec(
-        name="latency_map", build=_scaled_map, args=("p", "d", "rho"),
-        equation="derived here (beyond the thesis: latency)", result="M [1]", latex_name=r"\mathbf{M}_\rho",
-        description="Frictionless one-period map of PD control with latency rho t_s in the scaled state "
-                    "(x_j, t_s v_j, t_s^2 f_{j-1}/m)",
-        domains=_RHO,
-    ),
-    FormulaSpec(
-        name="latency_characteristic_coefficients", build=_coefficients, args=("p", "d", "rho"),
-        equation="derived here (beyond the thesis: latency)", result="(1, a2, a1, a0) [1]",
-        latex_name=r"\mathbf{a}_\rho",
-        description="Coefficients (highest power first) of det(lambda I - M) of PD control with latency",
-        domains=_RHO,
-    ),
-    FormulaSpec(
-        name="latency_jury_margins", build=derive_latency_jury_margins, args=("p", "d", "rho"),
-        equation="derived here (beyond the thesis: latency)", result="margins [1]",
-        latex_name=r"\mathbf{J}_\rho",
-        description="Jury margins of the latency cubic (PD control): Schur stable iff all six are > 0",
-        domains=_RHO,
-    ),
-    FormulaSpec(
-        name="pd_latency_gain_limit", build=_pd_gain_limit, args=("rho",),
-        equation="derived here (beyond the thesis: latency)", result="p_max [1]", latex_name=r"p_{\max}(\rho)",
-        description="Largest gain p that frictionless PD control with latency rho t_s stabilises "
-                    "(4 at rho = 0, 1/4 at the unit delay)",
-        domains={"rho": _RHO["rho"]},
-    ),
-    FormulaSpec(
-        name="critical_initial_position_latency_passivity", build=derive_critical_position_latency_passivity,
-        args=("p", "psi", "rho"), equation="derived here (beyond the thesis: latency)",
-        result="x0_crit [m (rad)]", latex_name=r"x_{0,\mathrm{crit}}^{\mathrm{pass},\rho}",
-        description="Passivity estimate 8 f0/(pi sqrt(p) (1 + 2 rho)) of the critical initial position "
-                    "with latency rho t_s",
-        domains={"rho": _RHO["rho"]},
-    ),
+FORMULAS = formula_table(
+    # name, build, args, result, latex_name, description[, fields of this row]
+    ("latency_map", _scaled_map, "p d rho", "M [1]", r"\mathbf{M}_\rho",
+     "Frictionless one-period map of PD control with latency rho t_s in the scaled state "
+     "(x_j, t_s v_j, t_s^2 f_{j-1}/m)"),
+    ("latency_characteristic_coefficients", _coefficients, "p d rho", "(1, a2, a1, a0) [1]", r"\mathbf{a}_\rho",
+     "Coefficients (highest power first) of det(lambda I - M) of PD control with latency"),
+    ("latency_jury_margins", derive_latency_jury_margins, "p d rho", "margins [1]", r"\mathbf{J}_\rho",
+     "Jury margins of the latency cubic (PD control): Schur stable iff all six are > 0"),
+    ("pd_latency_gain_limit", _pd_gain_limit, "rho", "p_max [1]", r"p_{\max}(\rho)",
+     "Largest gain p that frictionless PD control with latency rho t_s stabilises "
+     "(4 at rho = 0, 1/4 at the unit delay)", {"domains": {"rho": _RHO["rho"]}}),
+    ("critical_initial_position_latency_passivity", derive_critical_position_latency_passivity, "p psi rho",
+     "x0_crit [m (rad)]", r"x_{0,\mathrm{crit}}^{\mathrm{pass},\rho}",
+     "Passivity estimate 8 f0/(pi sqrt(p) (1 + 2 rho)) of the critical initial position with latency rho t_s",
+     {"domains": {"rho": _RHO["rho"]}}),
+    equation="derived here (beyond the thesis: latency)", domains=_RHO,
 )

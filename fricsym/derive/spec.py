@@ -12,7 +12,8 @@ from typing import Callable
 
 import sympy as sp
 
-__all__ = ["Domain", "FormulaSpec", "SymbolInfo", "SYMBOLS", "symbol_info", "sym", "latex_names"]
+__all__ = ["Domain", "FormulaSpec", "SymbolInfo", "SYMBOLS", "symbol_info", "sym", "latex_names",
+           "formula_table"]
 
 
 @dataclass(frozen=True)
@@ -25,66 +26,66 @@ class SymbolInfo:
     unit: str
 
 
-# name: (description, unit, LaTeX); every symbol is real and positive unless stated.
+# name: (description, unit[, LaTeX where it is not the name]); every symbol is real and positive
+# unless stated.
 _TABLE = {
     # generalised mechanical system (x in m or rad)
-    "m": ("generalised mass (J for the rotating disk)", "kg (kg m^2)", "m"),
-    "k_p": ("proportional control gain", "N/m (N m/rad)", "k_p"),
-    "k_d": ("derivative control gain", "N s/m (N m s/rad)", "k_d"),
-    "t_s": ("sampling time", "s", "t_s"),
-    "f_C": ("Coulomb (kinetic = static) friction force", "N (N m)", "f_C"),
-    "b": ("viscous damping coefficient", "N s/m (N m s/rad)", "b"),
-    "k": ("physical stiffness (k_t for the pendulum)", "N/m (N m/rad)", "k"),
-    "p": ("dimensionless gain p = k_p t_s^2/m = (omega_n t_s)^2", "1", "p"),
+    "m": ("generalised mass (J for the rotating disk)", "kg (kg m^2)"),
+    "k_p": ("proportional control gain", "N/m (N m/rad)"),
+    "k_d": ("derivative control gain", "N s/m (N m s/rad)"),
+    "t_s": ("sampling time", "s"),
+    "f_C": ("Coulomb (kinetic = static) friction force", "N (N m)"),
+    "b": ("viscous damping coefficient", "N s/m (N m s/rad)"),
+    "k": ("physical stiffness (k_t for the pendulum)", "N/m (N m/rad)"),
+    "p": ("dimensionless gain p = k_p t_s^2/m = (omega_n t_s)^2", "1"),
     "psi": ("dimensionless friction psi = f_C t_s^2/m", "m (rad)", r"\psi"),
     "f0": ("friction offset f0 = f_C/k_p (half-width of the stick band)", "m (rad)", "f_0"),
     "delta": ("dimensionless damping delta = b t_s/m", "1", r"\delta"),
-    "d": ("dimensionless derivative gain d = k_d t_s/m", "1", "d"),
+    "d": ("dimensionless derivative gain d = k_d t_s/m", "1"),
     "omega_n": ("undamped natural angular frequency sqrt(k_p/m)", "rad/s", r"\omega_n"),
     "omega": ("angular frequency of a harmonic vibration", "rad/s", r"\omega"),
-    "A": ("vibration amplitude", "m (rad)", "A"),
+    "A": ("vibration amplitude", "m (rad)"),
     "zeta": ("damping ratio", "1", r"\zeta"),
     "phi0": ("initial position (peak amplitude at rest)", "m (rad)", r"\varphi_0"),
-    "t": ("time", "s", "t"),
+    "t": ("time", "s"),
     "sigma": ("fraction of a sampling period (0 <= sigma <= 1)", "1", r"\sigma"),
-    "n": ("number of half cycles since the start (continuous along an envelope)", "1", "n"),
-    "N": ("samples per half cycle (an integer N >= 2 on the special subset)", "1", "N"),
+    "n": ("number of half cycles since the start (continuous along an envelope)", "1"),
+    "N": ("samples per half cycle (an integer N >= 2 on the special subset)", "1"),
     "n_samples": ("number of sampling periods", "1", "n"),
-    "x": ("position at a sampling instant", "m (rad)", "x"),
-    "v": ("velocity at a sampling instant", "m/s (rad/s)", "v"),
-    "q": ("growth of the distance to the shifted centre per half cycle", "1", "q"),
+    "x": ("position at a sampling instant", "m (rad)"),
+    "v": ("velocity at a sampling instant", "m/s (rad/s)"),
+    "q": ("growth of the distance to the shifted centre per half cycle", "1"),
     "eta": ("ratio v_j t_s/(p y_j) at the start of a period, y_j = x_j minus the current centre", "1", r"\eta"),
     # DC motor (§2.1)
-    "R": ("armature resistance", "Ohm", "R"),
-    "L": ("armature inductance", "H", "L"),
-    "J_r": ("rotor second moment of inertia", "kg m^2", "J_r"),
-    "J_L": ("load second moment of inertia", "kg m^2", "J_L"),
-    "J": ("combined second moment of inertia J_r + J_L", "kg m^2", "J"),
-    "K_m": ("motor torque constant", "N m/A", "K_m"),
-    "K_e": ("back-EMF constant", "V s/rad", "K_e"),
-    "k_t": ("torsional stiffness of the load (gravity)", "N m/rad", "k_t"),
-    "k_L": ("effective torsional stiffness of the armature inductance K_m K_e/L", "N m/rad", "k_L"),
-    "b_R": ("effective viscous damping of the armature resistance K_m K_e/R", "N m s/rad", "b_R"),
-    "t_e": ("electrical time constant L/R", "s", "t_e"),
-    "t_m": ("mechanical time constant R J_r/(K_m K_e)", "s", "t_m"),
-    "u_n": ("nominal supply voltage of the H-bridge", "V", "u_n"),
+    "R": ("armature resistance", "Ohm"),
+    "L": ("armature inductance", "H"),
+    "J_r": ("rotor second moment of inertia", "kg m^2"),
+    "J_L": ("load second moment of inertia", "kg m^2"),
+    "J": ("combined second moment of inertia J_r + J_L", "kg m^2"),
+    "K_m": ("motor torque constant", "N m/A"),
+    "K_e": ("back-EMF constant", "V s/rad"),
+    "k_t": ("torsional stiffness of the load (gravity)", "N m/rad"),
+    "k_L": ("effective torsional stiffness of the armature inductance K_m K_e/L", "N m/rad"),
+    "b_R": ("effective viscous damping of the armature resistance K_m K_e/R", "N m s/rad"),
+    "t_e": ("electrical time constant L/R", "s"),
+    "t_m": ("mechanical time constant R J_r/(K_m K_e)", "s"),
+    "u_n": ("nominal supply voltage of the H-bridge", "V"),
     "delta_max": ("maximum PWM duty-cycle count", "1", r"\delta_{\max}"),
     "kappa": ("controller gain on encoder counts (duty-cycle counts per count)", "1", r"\kappa"),
     "counts_per_rev": ("encoder counts per revolution after quadrature", "1", "N_{enc}"),
     # beyond the thesis (notebook 06): latency, integral action, stiction, quantisation
     "rho": ("latency fraction rho = tau/t_s (0 <= rho <= 1; rho = 1 is the unit delay)", "1", r"\rho"),
-    "p_i": ("dimensionless integral gain p_i = k_i t_s^3/m", "1", "p_i"),
-    "k_i": ("integral control gain (force per integrated position, I_j = t_s sum y_i)",
-            "N/(m s) (N m/(rad s))", "k_i"),
-    "f_S": ("static (break-away) friction force, f_S >= f_C", "N (N m)", "f_S"),
+    "p_i": ("dimensionless integral gain p_i = k_i t_s^3/m", "1"),
+    "k_i": ("integral control gain (force per integrated position, I_j = t_s sum y_i)", "N/(m s) (N m/(rad s))"),
+    "f_S": ("static (break-away) friction force, f_S >= f_C", "N (N m)"),
     "Delta": ("quantum of the mid-riser position quantiser", "m (rad)", r"\Delta"),
 }
 
 SYMBOLS: dict[str, SymbolInfo] = {}
 _LATEX: dict[str, str] = {}
-for _name, (_desc, _unit, _latex) in _TABLE.items():
+for _name, (_desc, _unit, *_latex) in _TABLE.items():
     SYMBOLS[_name] = SymbolInfo(_name, sp.Symbol(_name, positive=True), _desc, _unit)
-    _LATEX[_name] = _latex
+    _LATEX[_name] = _latex[0] if _latex else _name
 
 
 def sym(name: str) -> sp.Symbol:
@@ -173,3 +174,25 @@ class FormulaSpec:
 
     def symbols(self) -> tuple[sp.Symbol, ...]:
         return tuple(sym(a) for a in self.args)
+
+
+#: the columns of a row of :func:`formula_table`
+TABLE_COLUMNS = ("name", "build", "args", "result", "latex_name", "description")
+
+
+def formula_table(*rows, **shared) -> tuple[FormulaSpec, ...]:
+    """The FormulaSpecs of a table: one row per formula, the fields they share given once.
+
+    Each row is ``(name, build, args, result, latex_name, description)`` (see
+    :data:`TABLE_COLUMNS`; ``args`` is a string of argument names separated by spaces),
+    optionally followed by a dict of further :class:`FormulaSpec` fields for that row alone.
+    ``shared`` holds the fields common to every row (``equation``, ``domains``, ...); a row's
+    own dict overrides them.
+    """
+    specs = []
+    for row in rows:
+        columns, extra = row[:len(TABLE_COLUMNS)], row[len(TABLE_COLUMNS):]
+        fields = {**shared, **dict(zip(TABLE_COLUMNS, columns)), **(extra[0] if extra else {})}
+        fields["args"] = tuple(fields["args"].split())
+        specs.append(FormulaSpec(**fields))
+    return tuple(specs)

@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '4632dd135e555797fe2378a5e270e3e4d856a00e2177af7ccbf6e0f253096df4'
+SOURCE_HASH = 'a886140f071e288d9ee43d366eb7a21442726e37fde45435f28de22e1cbb14f0'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
