@@ -116,11 +116,6 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
     bound_stride = 1 if bound.shape[0] > 1 else 0
     lane_run = np.full(LANES, -1, dtype=np.int64)
     lane_j = np.zeros(LANES, dtype=np.int64)
-    lane_x = np.zeros(LANES)
-    lane_v = np.zeros(LANES)
-    lane_xh = np.zeros(LANES)
-    lane_vh = np.zeros(LANES)
-    lane_i = np.zeros(LANES)
     lane_omega_loop = np.ones(LANES)
     jumping = FIXED_JUMP == 1 and delay == 0 and k == 0.0  # the caller also checks: the plain loop only
     g_ts, big_g_ts, alpha = pc[7], pc[9], pc[4]
@@ -143,11 +138,6 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 next_run += 1
                 lane_run[lane] = i
                 lane_j[lane] = 0
-                lane_x[lane] = x[i]
-                lane_v[lane] = v[i]
-                lane_xh[lane] = x_held[i]
-                lane_vh[lane] = v_held[i]
-                lane_i[lane] = integral[i]
                 lane_omega_loop[lane] = math.sqrt((k_p[i * kp_stride] + k) / m)  # SampledOscillator.omega_loop
                 if jumping:  # jumps pay from about 20 samples per half cycle on
                     if kp_stride == 0 and kd_stride == 0:
@@ -159,14 +149,15 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
             busy = True
             kp = k_p[i * kp_stride]
             kd = k_d[i * kd_stride]
-            xi = lane_x[lane]
-            vi = lane_v[lane]
+            # a run's state lives in its own entries of the arrays, updated after every step
+            xi = x[i]
+            vi = v[i]
             xh = 0.0
             vh = 0.0
             if held:  # the held sample only exists with the delay or a latency (constant for plain kernels)
-                xh = lane_xh[lane]
-                vh = lane_vh[lane]
-            ii = lane_i[lane]
+                xh = x_held[i]
+                vh = v_held[i]
+            ii = integral[i]
             j = lane_j[lane]
             done = False
             if decide and rests_for_good_variant(xi, vi, xh, vh, ii, kp, kd, delay, k, vc):
@@ -194,22 +185,15 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 elif decide and escaped(xi, vi, bound[i * bound_stride], lane_omega_loop[lane]):
                     diverge_index[i] = j
                     done = True
+            x[i] = xi
+            v[i] = vi
+            if held:
+                x_held[i] = xh
+                v_held[i] = vh
+            integral[i] = ii
+            lane_j[lane] = j
             if done:
-                x[i] = xi
-                v[i] = vi
-                if held:
-                    x_held[i] = xh
-                    v_held[i] = vh
-                integral[i] = ii
                 lane_run[lane] = -1
-            else:
-                lane_x[lane] = xi
-                lane_v[lane] = vi
-                if held:
-                    lane_xh[lane] = xh
-                    lane_vh[lane] = vh
-                lane_i[lane] = ii
-                lane_j[lane] = j
     return failures
 
 

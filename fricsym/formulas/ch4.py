@@ -66,7 +66,7 @@ def continuous_peak_map(A, f0, zeta, *, damping="negative"):
     Returns
     -------
     A_next : float or ndarray
-        [m].
+        Magnitude of the next peak [m]; a value <= f0 means the motion stops there.
     """
     V.check_choice("damping", damping, _DAMPING)
     A = V.check_positive("A", A)
@@ -148,7 +148,7 @@ def continuous_equivalent_peak(x0, v0, f0, omega_n, zeta, *, damping="negative")
     Returns
     -------
     A_eq : float or ndarray
-        [m].
+        Peak magnitude of the (possibly virtual) velocity zero the arc came from [m].
     """
     V.check_choice("damping", damping, _DAMPING)
     x0 = V.check_finite("x0", x0)

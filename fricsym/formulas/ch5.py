@@ -38,16 +38,20 @@ def _formula(name):
     return formula(name)
 
 
-def _split(delta, closed, series, *others, trailing=()):
-    """Evaluate ``series`` where delta < SMALL_DELTA and ``closed`` elsewhere."""
-    arrays = np.broadcast_arrays(np.asarray(delta, dtype=float), *(np.asarray(o, dtype=float) for o in others))
+def _composite(name, *args, delta_at=0, trailing=()):
+    """Formula ``name``: its ``_series`` where delta < SMALL_DELTA and its ``_closed_form`` elsewhere.
+
+    ``args`` in the formula's own order, delta at position ``delta_at``; each branch is
+    evaluated only on its own entries.
+    """
+    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in args))
     shape = arrays[0].shape
     flat = [a.ravel() for a in arrays]
-    small = flat[0] < SMALL_DELTA
+    small = flat[delta_at] < SMALL_DELTA
     out = np.empty(flat[0].shape + tuple(trailing))
-    for mask, function in ((small, series), (~small, closed)):
+    for mask, branch in ((small, "series"), (~small, "closed_form")):
         if np.any(mask):
-            out[mask] = function(*(a[mask] for a in flat))
+            out[mask] = _formula(f"{name}_{branch}")(*(a[mask] for a in flat))
     out = out.reshape(shape + tuple(trailing))
     return float(out) if out.ndim == 0 else out
 
@@ -77,8 +81,7 @@ def W_damped(p, delta, t_s):
     p = V.check_positive("p", p)
     delta = V.check_nonnegative("delta", delta)
     t_s = V.check_positive("t_s", t_s)
-    return _split(delta, lambda dl, pp, ts: _formula("W_damped_closed_form")(pp, dl, ts),
-                  lambda dl, pp, ts: _formula("W_damped_series")(pp, dl, ts), p, t_s, trailing=(2, 2))
+    return _composite("W_damped", p, delta, t_s, delta_at=1, trailing=(2, 2))
 
 
 def w_damped(psi, delta, t_s):
@@ -104,8 +107,7 @@ def w_damped(psi, delta, t_s):
     psi = V.check_nonnegative("psi", psi)
     delta = V.check_nonnegative("delta", delta)
     t_s = V.check_positive("t_s", t_s)
-    return _split(delta, lambda dl, ps, ts: _formula("w_damped_closed_form")(ps, dl, ts),
-                  lambda dl, ps, ts: _formula("w_damped_series")(ps, dl, ts), psi, t_s, trailing=(2,))
+    return _composite("w_damped", psi, delta, t_s, delta_at=1, trailing=(2,))
 
 
 def neimark_sacker_gain(delta):
@@ -122,10 +124,9 @@ def neimark_sacker_gain(delta):
     Returns
     -------
     p_NS : float or ndarray
-        Dimensionless gain k_p t_s²/m [1].
+        The gain p = k_p t_s²/m [1] at which det W_b = 1 (a complex pair on the unit circle).
     """
-    delta = V.check_nonnegative("delta", delta)
-    return _split(delta, _formula("neimark_sacker_gain_closed_form"), _formula("neimark_sacker_gain_series"))
+    return _composite("neimark_sacker_gain", V.check_nonnegative("delta", delta))
 
 
 def flip_gain(delta):
@@ -141,10 +142,9 @@ def flip_gain(delta):
     Returns
     -------
     p_flip : float or ndarray
-        Dimensionless gain k_p t_s²/m [1].
+        The gain p = k_p t_s²/m [1] at which W_b has the eigenvalue −1.
     """
-    delta = V.check_positive("delta", delta)
-    return _split(delta, _formula("flip_gain_closed_form"), _formula("flip_gain_series"))
+    return _composite("flip_gain", V.check_positive("delta", delta))
 
 
 def stability_limit_gain(delta):
@@ -155,7 +155,7 @@ def stability_limit_gain(delta):
     Parameters
     ----------
     delta : float or array_like
-        Dimensionless damping b t_s/m [1]; 0 <= delta.
+        Dimensionless damping b t_s/m [1]; 0 <= delta (at delta = 0 no gain is stable: p_max = 0).
 
     Returns
     -------
@@ -192,8 +192,7 @@ def partial_period_response(sigma, delta):
     if np.any(np.asarray(sigma) > 1):
         raise ValueError("sigma must satisfy 0 <= sigma <= 1 (a fraction of one sampling period)")
     delta = V.check_nonnegative("delta", delta)
-    return _split(delta, lambda dl, sg: _formula("partial_period_response_closed_form")(sg, dl),
-                  lambda dl, sg: _formula("partial_period_response_series")(sg, dl), sigma, trailing=(2,))
+    return _composite("partial_period_response", sigma, delta, delta_at=1, trailing=(2,))
 
 
 def reversal_fraction(delta, eta):
@@ -445,5 +444,4 @@ def pd_delayed_gain_limit(delta):
         (p_max, d*) [1]: p = k_p t_s²/m, d = k_d t_s/m.
     """
     delta = V.check_nonnegative("delta", delta)
-    return _split(delta, _formula("pd_delayed_gain_limit_closed_form"), _formula("pd_delayed_gain_limit_series"),
-                  trailing=(2,))
+    return _composite("pd_delayed_gain_limit", delta, trailing=(2,))

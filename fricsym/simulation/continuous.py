@@ -286,6 +286,38 @@ def _direction(osc, x, v):
     return -math.copysign(1.0, x)
 
 
+def _follow_arcs(osc, x0, v0, max_half_cycles, amplitude_limit, arc, **dense):
+    """The motion from (x0, v0) at t = 0, arc by arc: the loop both simulators share.
+
+    ``arc(t, x, v, s)`` follows one arc of direction s from (x, v) at time t and returns its
+    velocity zero ``(t, x)``, or, where the run ends inside the arc, a dict of the result
+    fields that say why (empty: not followed further). ``dense`` holds the trajectory's
+    ``_pieces`` and ``_evaluate``.
+    """
+    t, x, v = 0.0, x0, v0
+    times, positions = [], []
+    ending = {"stopped": False, "stop_time": math.inf, "stop_position": math.nan}
+    for _ in range(max_half_cycles + 1):
+        s = _direction(osc, x, v)
+        if s is None:
+            ending = {"stopped": True, "stop_time": t, "stop_position": x}
+            break
+        if len(times) == max_half_cycles:
+            break
+        zero = arc(t, x, v, s)
+        if isinstance(zero, dict):
+            ending.update(zero)
+            break
+        t, x, v = *zero, 0.0
+        times.append(t)
+        positions.append(x)
+        if abs(x) > amplitude_limit:
+            ending["diverged"] = True
+            break
+    return ContinuousTrajectory(system=osc, x0=x0, v0=v0, f0=osc.f0, peak_times=np.array(times),
+                                peak_positions=np.array(positions), **ending, **dense)
+
+
 def simulate_continuous(osc, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_000, amplitude_limit=math.inf):
     """Exact piecewise-analytical solution from (x0, v0) at t = 0.
 
@@ -308,42 +340,24 @@ def simulate_continuous(osc, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_0
     """
     x0, v0, t_end, max_half_cycles, amplitude_limit = _check_run(osc, x0, v0, t_end, max_half_cycles,
                                                                  amplitude_limit)
-    t, x, v = 0.0, x0, v0
-    times, positions, pieces = [], [], []
-    stopped = settles = diverged = False
-    stop_time, stop_position = math.inf, math.nan
-    for _ in range(max_half_cycles + 1):
-        s = _direction(osc, x, v)
-        if s is None:
-            stopped, stop_time, stop_position = True, t, x
-            break
-        if len(times) == max_half_cycles:
-            break
+    pieces = []
+
+    def arc(t, x, v, s):
         centre = -s * osc.f0
         y0 = x - centre
         tau = _next_velocity_zero(osc, y0, v)
         if math.isinf(tau):
             pieces.append((t, math.inf, centre, y0, v))
-            if osc.sigma < 0:
-                settles, stop_time, stop_position = True, math.inf, centre
-            else:
-                diverged = True
-            break
+            return {"settles": True, "stop_position": centre} if osc.sigma < 0 else {"diverged": True}
         if t + tau > t_end:
             pieces.append((t, t_end, centre, y0, v))
-            break
+            return {}
         pieces.append((t, t + tau, centre, y0, v))
         y, _ = _arc(osc, y0, v, tau)
-        t, x, v = t + tau, centre + float(y), 0.0
-        times.append(t)
-        positions.append(x)
-        if abs(x) > amplitude_limit:
-            diverged = True
-            break
-    return ContinuousTrajectory(system=osc, x0=x0, v0=v0, f0=osc.f0, peak_times=np.array(times),
-                                peak_positions=np.array(positions), stopped=stopped, stop_time=stop_time,
-                                stop_position=stop_position, settles=settles, diverged=diverged,
-                                _pieces=pieces, _evaluate=_dense_closed_form(osc))
+        return t + tau, centre + float(y)
+
+    return _follow_arcs(osc, x0, v0, max_half_cycles, amplitude_limit, arc, _pieces=pieces,
+                        _evaluate=_dense_closed_form(osc))
 
 
 def simulate_continuous_reference(osc, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_000,
@@ -360,19 +374,10 @@ def simulate_continuous_reference(osc, x0, v0=0.0, *, t_end=math.inf, max_half_c
                                                                  amplitude_limit)
     m, c, k, f_C = osc.m, osc.c, osc.k, osc.f_C
     period_bound = 2 * math.pi / osc.omega_d if osc.zeta < 1 else math.inf
-    t, x, v = 0.0, x0, v0
-    times, positions, solutions = [], [], []
-    stopped = diverged = False
-    stop_time, stop_position = math.inf, math.nan
-    for _ in range(max_half_cycles + 1):
-        s = _direction(osc, x, v)
-        if s is None:
-            stopped, stop_time, stop_position = True, t, x
-            break
-        if len(times) == max_half_cycles:
-            break
+    solutions = []
 
-        def rhs(_t, z, s=s):
+    def arc(t, x, v, s):
+        def rhs(_t, z):
             return [z[1], -(c * z[1] + k * z[0] + f_C * s) / m]
 
         def velocity_zero(_t, z):
@@ -387,13 +392,8 @@ def simulate_continuous_reference(osc, x0, v0=0.0, *, t_end=math.inf, max_half_c
                         events=velocity_zero, dense_output=True)
         solutions.append((t, sol.t[-1], sol.sol))
         if sol.status != 1:  # no event before the horizon
-            break
-        t, x, v = float(sol.t_events[0][0]), float(sol.y_events[0][0][0]), 0.0
-        times.append(t)
-        positions.append(x)
-        if abs(x) > amplitude_limit:
-            diverged = True
-            break
+            return {}
+        return float(sol.t_events[0][0]), float(sol.y_events[0][0][0])
 
     def evaluate(traj, tq):
         xq = np.full(tq.shape, np.nan)
@@ -408,7 +408,4 @@ def simulate_continuous_reference(osc, x0, v0=0.0, *, t_end=math.inf, max_half_c
             xq[rest], vq[rest] = traj.stop_position, 0.0
         return xq, vq
 
-    return ContinuousTrajectory(system=osc, x0=x0, v0=v0, f0=osc.f0, peak_times=np.array(times),
-                                peak_positions=np.array(positions), stopped=stopped, stop_time=stop_time,
-                                stop_position=stop_position, diverged=diverged, _pieces=solutions,
-                                _evaluate=evaluate)
+    return _follow_arcs(osc, x0, v0, max_half_cycles, amplitude_limit, arc, _pieces=solutions, _evaluate=evaluate)
