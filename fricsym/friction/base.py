@@ -81,6 +81,14 @@ class FrictionLaw:
         for name, value in values.items():
             object.__setattr__(self, name, value)
 
+    def _assign_checked(self, forces=None, **checks) -> None:
+        """Validate and store the parameters, in this order: with ``forces`` (a check of
+        ``_validation``) the kinetic and static forces (f_C, f_S), f_S >= f_C; then each
+        scalar parameter named in ``checks`` with its check."""
+        values = dict(zip(("f_C", "f_S"), kinetic_and_static(self.f_C, self.f_S, forces))) if forces else {}
+        values.update({name: check_scalar(name, getattr(self, name), check) for name, check in checks.items()})
+        self._assign(**values)
+
     def parameters(self) -> dict[str, float]:
         """The law's parameters as a ``{name: value}`` dict (SI units)."""
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
@@ -107,7 +115,11 @@ class StaticFrictionLaw(FrictionLaw):
     """
 
     is_smooth = False
-    breakaway_force = np.inf
+
+    @property
+    def breakaway_force(self) -> float:
+        """f_S for a law with a static force, else f_C; inf for the smooth laws."""
+        return np.inf if self.is_smooth else getattr(self, "f_S", self.f_C)
 
     def kinetic_force(self, v, direction):
         """Sliding force [N] for a motion in ``direction`` (+1 or -1), smooth in v.

@@ -6,7 +6,7 @@ import dataclasses
 import numpy as np
 
 from .._validation import as_float_array, check_finite, check_nonnegative, check_positive, check_scalar
-from .base import DynamicFrictionLaw, at_least, kinetic_and_static, stribeck_kernel, unwrap
+from .base import DynamicFrictionLaw, at_least, stribeck_kernel, unwrap
 
 __all__ = ["Dahl", "LuGre"]
 
@@ -101,13 +101,8 @@ class LuGre(DynamicFrictionLaw):
     delta_S: float = 2.0
 
     def __post_init__(self):
-        f_C, f_S = kinetic_and_static(self.f_C, self.f_S, check_positive)
-        self._assign(sigma_0=check_scalar("sigma_0", self.sigma_0, check_positive),
-                     sigma_1=check_scalar("sigma_1", self.sigma_1, check_nonnegative),
-                     sigma_2=check_scalar("sigma_2", self.sigma_2, check_nonnegative),
-                     f_C=f_C, f_S=f_S,
-                     v_S=check_scalar("v_S", self.v_S, check_positive),
-                     delta_S=check_scalar("delta_S", self.delta_S, check_positive))
+        self._assign_checked(check_positive, sigma_0=check_positive, sigma_1=check_nonnegative,
+                             sigma_2=check_nonnegative, v_S=check_positive, delta_S=check_positive)
 
     @property
     def state_scale(self) -> float:

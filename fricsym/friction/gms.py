@@ -96,12 +96,11 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
         Weights α_i [-], each > 0, summing to 1 (|sum - 1| <= 1e-9; then normalised).
     f_C : float
         Coulomb (kinetic) friction force f_C [N], f_C > 0.
-    f_S : float
-        Static friction force f_S [N], f_S >= f_C.
-    v_S : float
-        Stribeck velocity v_S [m/s], v_S > 0.
+    f_S, v_S : float
+        Static friction force f_S [N], f_S >= f_C, and Stribeck velocity v_S [m/s], v_S > 0,
+        of the Stribeck curve s(v) (as in :class:`~fricsym.friction.Stribeck`).
     delta_S : float, optional
-        Stribeck exponent δ_S [-], δ_S > 0 (default 2; keyword only).
+        Stribeck exponent δ_S [-] of s(v), δ_S > 0 (default 2; keyword only).
     C : float
         Attraction parameter C [N/s], C > 0 (keyword only; the slipping spring force
         relaxes to its limit at the rate C/s(v)).

@@ -5,8 +5,8 @@ import dataclasses
 
 import numpy as np
 
-from .._validation import as_float_array, check_nonnegative, check_positive, check_scalar
-from .base import StaticFrictionLaw, kinetic_and_static, stribeck_kernel, unwrap
+from .._validation import as_float_array, check_nonnegative, check_positive
+from .base import StaticFrictionLaw, stribeck_kernel, unwrap
 
 __all__ = ["Coulomb", "Stiction", "Viscous", "Stribeck", "Karnopp", "SmoothCoulomb"]
 
@@ -36,11 +36,7 @@ class Coulomb(_DryFriction):
     f_C: float
 
     def __post_init__(self):
-        self._assign(f_C=check_scalar("f_C", self.f_C, check_nonnegative))
-
-    @property
-    def breakaway_force(self) -> float:
-        return self.f_C
+        self._assign_checked(f_C=check_nonnegative)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,12 +60,7 @@ class Stiction(_DryFriction):
     f_S: float
 
     def __post_init__(self):
-        f_C, f_S = kinetic_and_static(self.f_C, self.f_S, check_nonnegative)
-        self._assign(f_C=f_C, f_S=f_S)
-
-    @property
-    def breakaway_force(self) -> float:
-        return self.f_S
+        self._assign_checked(check_nonnegative)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,7 +80,7 @@ class Viscous(StaticFrictionLaw):
     is_smooth = True
 
     def __post_init__(self):
-        self._assign(b=check_scalar("b", self.b, check_nonnegative))
+        self._assign_checked(b=check_nonnegative)
 
     def kinetic_force(self, v, direction):
         return self.b * np.asarray(v, dtype=float)
@@ -128,15 +119,7 @@ class Stribeck(StaticFrictionLaw):
     b: float = 0.0
 
     def __post_init__(self):
-        f_C, f_S = kinetic_and_static(self.f_C, self.f_S, check_nonnegative)
-        self._assign(f_C=f_C, f_S=f_S,
-                     v_S=check_scalar("v_S", self.v_S, check_positive),
-                     delta_S=check_scalar("delta_S", self.delta_S, check_positive),
-                     b=check_scalar("b", self.b, check_nonnegative))
-
-    @property
-    def breakaway_force(self) -> float:
-        return self.f_S
+        self._assign_checked(check_nonnegative, v_S=check_positive, delta_S=check_positive, b=check_nonnegative)
 
     def stribeck_curve(self, v):
         """g(v) [N], the sliding-force magnitude without the viscous term."""
@@ -180,14 +163,7 @@ class Karnopp(_DryFriction):
     b: float = 0.0
 
     def __post_init__(self):
-        f_C, f_S = kinetic_and_static(self.f_C, self.f_S, check_nonnegative)
-        self._assign(f_C=f_C, f_S=f_S,
-                     D_v=check_scalar("D_v", self.D_v, check_positive),
-                     b=check_scalar("b", self.b, check_nonnegative))
-
-    @property
-    def breakaway_force(self) -> float:
-        return self.f_S
+        self._assign_checked(check_nonnegative, D_v=check_positive, b=check_nonnegative)
 
     def in_stick_band(self, v):
         """True where |v| < D_v."""
@@ -219,8 +195,7 @@ class SmoothCoulomb(StaticFrictionLaw):
     is_smooth = True
 
     def __post_init__(self):
-        self._assign(f_C=check_scalar("f_C", self.f_C, check_nonnegative),
-                     epsilon=check_scalar("epsilon", self.epsilon, check_positive))
+        self._assign_checked(f_C=check_nonnegative, epsilon=check_positive)
 
     def kinetic_force(self, v, direction):
         return self.f_C * np.tanh(np.asarray(v, dtype=float) / self.epsilon)
