@@ -66,6 +66,7 @@ from __future__ import annotations
 import csv
 import math
 from dataclasses import dataclass
+from operator import attrgetter
 from pathlib import Path
 
 import numpy as np
@@ -85,6 +86,11 @@ _TIME_RTOL = 1e-3  # a CSV export prints rounded times: a spacing within 0.1 % o
 # ---------------------------------------------------------------------------------------
 # Results
 # ---------------------------------------------------------------------------------------
+def _alias(field: str) -> property:
+    """A read-only second name of ``field``: the rotation's symbol (thesis Eqs. 2.16, 2.21/2.22)."""
+    return property(attrgetter(field), doc=f"The same as ``{field}`` (the name for a rotation).")
+
+
 @dataclass(frozen=True, eq=False)
 class _FitResult:
     """What every least-squares fit of a decay reports (see the subclasses)."""
@@ -101,13 +107,8 @@ class _FitResult:
     nfev: int
 
     # rotation name (thesis Eqs. 2.16, 2.21/2.22): tau_C [N m]
-    @property
-    def tau_C(self) -> float:
-        return self.f_C
-
-    @property
-    def tau_C_std(self) -> float:
-        return self.f_C_std
+    tau_C = _alias("f_C")
+    tau_C_std = _alias("f_C_std")
 
 
 @dataclass(frozen=True, eq=False)
@@ -152,13 +153,8 @@ class DecayFit(_FitResult):
     peak_estimate: tuple
     system: object
 
-    @property
-    def J(self) -> float:
-        return self.m
-
-    @property
-    def J_std(self) -> float:
-        return self.m_std
+    J = _alias("m")
+    J_std = _alias("m_std")
 
 
 @dataclass(frozen=True, eq=False)
@@ -188,13 +184,8 @@ class FreeDecayFit(_FitResult):
     envelope_estimate: tuple
     oscillator: object
 
-    @property
-    def k_t(self) -> float:
-        return self.k
-
-    @property
-    def k_t_std(self) -> float:
-        return self.k_std
+    k_t = _alias("k")
+    k_t_std = _alias("k_std")
 
 
 @dataclass(frozen=True, eq=False)
