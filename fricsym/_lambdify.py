@@ -90,8 +90,9 @@ def source_hash() -> str:
 
 
 # -- one formula ----------------------------------------------------------------------
-def _numpy_names(function) -> list[str]:
-    """Global names the lambdified code uses, each checked to be numpy's (or a builtin)."""
+def _numpy_names(function, helpers=()) -> list[str]:
+    """Global names the lambdified code uses, each checked to be numpy's (or a builtin, or a
+    shared helper of the generated module named in ``helpers``)."""
     codes, names = [function.__code__], set()
     while codes:
         code = codes.pop()
@@ -101,7 +102,7 @@ def _numpy_names(function) -> list[str]:
     for name in sorted(names):
         if name in function.__globals__ and getattr(np, name, None) is function.__globals__[name]:
             used.append(name)
-        elif name not in function.__globals__ and hasattr(builtins, name):
+        elif name not in function.__globals__ and (hasattr(builtins, name) or name in helpers):
             continue
         else:  # e.g. lambdify's I = 1j: extend the generated module's imports before allowing it
             raise RuntimeError(f"lambdified code uses {name!r}, which is neither numpy's nor a builtin")
@@ -145,16 +146,38 @@ def _same_value(a, b) -> bool:
     return all(sp.simplify(x - y) == 0 for x, y in pairs)
 
 
-def _record(spec: FormulaSpec, cse: bool) -> dict:
-    """Everything the generated module stores about ``spec``: lambdify's source and the metadata."""
-    expr = derived_expression(spec)
+def _elements(expr) -> tuple[tuple | None, list]:
+    """The result shape and the list of expressions lambdify evaluates."""
     if isinstance(expr, sp.MatrixBase):
         # a column vector is returned as shape (..., rows), a matrix as (..., rows, cols)
-        shape = (expr.rows,) if expr.cols == 1 else tuple(expr.shape)
-        elements = list(expr)
-    else:
-        shape, elements = None, [expr]
-    function = sp.lambdify(spec.symbols(), elements, modules="numpy", cse=cse)
+        return ((expr.rows,) if expr.cols == 1 else tuple(expr.shape)), list(expr)
+    return None, [expr]
+
+
+def _cse(elements):
+    """The common subexpressions lambdify's ``cse=True`` takes out: (assignments, reduced)."""
+    return sp.cse(elements, list=False)
+
+
+def _record(spec: FormulaSpec, cse: bool, shared=None) -> dict:
+    """Everything the generated module stores about ``spec``: lambdify's source and the metadata.
+
+    ``shared`` = (helper name, its arguments, assignments): the leading cse assignments that the
+    helper of the generated module computes (see :func:`_shared_blocks`); the code calls it instead.
+    """
+    expr = derived_expression(spec)
+    shape, elements = _elements(expr)
+    take_out = cse
+    if shared:
+        helper, arguments, block = shared
+
+        def take_out(elements):
+            assignments, reduced = _cse(elements)
+            assert tuple(assignments[:len(block)]) == block
+            call = (sp.Tuple(*(symbol for symbol, _ in block)), sp.Function(helper)(*arguments))
+            return [call, *assignments[len(block):]], reduced
+
+    function = sp.lambdify(spec.symbols(), elements, modules="numpy", cse=take_out)
     source = inspect.getsource(function)
     srepr = sp.srepr(expr)
     sympy_names = _sympy_names(expr, srepr)
@@ -164,7 +187,7 @@ def _record(spec: FormulaSpec, cse: bool) -> dict:
     symbols = latex_names()
     lhs = spec.latex_name or sp.latex(sp.Symbol(spec.name))
     return {
-        "name": spec.name, "source": source, "numpy_names": _numpy_names(function),
+        "name": spec.name, "source": source, "numpy_names": _numpy_names(function, [shared[0]] if shared else ()),
         "args": tuple(spec.args),
         "domains": {a: (spec.domain(a).kind, spec.domain(a).low, spec.domain(a).high, spec.domain(a).describe(a))
                     for a in spec.args},
@@ -210,10 +233,55 @@ def _python_name(record) -> str:
     return record["name"] if record["public"] else f"_{record['name']}"
 
 
+#: a run of at least this many leading cse assignments that formulas share is computed once
+SHARED_CSE_MIN = 4
+
+
+def _shared_blocks(leading: dict[str, tuple]) -> dict[str, tuple]:
+    """Formula name -> the longest run of leading cse assignments it shares with another formula.
+
+    ``leading`` maps each formula to its cse assignments ((symbol, expression) pairs); runs
+    shorter than ``SHARED_CSE_MIN`` are not shared.
+    """
+    blocks = {}
+    for name, own in leading.items():
+        best = ()
+        for other, theirs in leading.items():
+            n = 0
+            while other != name and n < min(len(own), len(theirs)) and own[n] == theirs[n]:
+                n += 1
+            best = own[:n] if n > len(best) else best
+        if len(best) >= SHARED_CSE_MIN:
+            blocks[name] = best
+    return blocks
+
+
+def _helper_source(helper: str, arguments, block) -> tuple[str, list[str]]:
+    """lambdify's code of the helper that computes ``block`` (returns its symbols) and its numpy names."""
+    function = sp.lambdify(arguments, [symbol for symbol, _ in block], modules="numpy",
+                           cse=lambda elements: (list(block), elements))
+    return inspect.getsource(function).replace("def _lambdifygenerated(", f"def {helper}(", 1), _numpy_names(function)
+
+
 def generate_source(cse: bool = True) -> tuple[str, str]:
-    """The texts of ``fricsym/formulas/_generated.py`` and ``_generated.json`` (derives every formula)."""
-    records = [_record(spec, cse) for spec in specs().values()]
-    used = sorted({n for r in records for n in r["numpy_names"]})
+    """The texts of ``fricsym/formulas/_generated.py`` and ``_generated.json`` (derives every formula).
+
+    With ``cse``, a run of leading cse assignments that several formulas share (e.g. the powers
+    of delta in the series) is written once, as a helper function lambdify writes too.
+    """
+    blocks = {}
+    if cse:
+        blocks = _shared_blocks({spec.name: tuple(_cse(_elements(derived_expression(spec))[1])[0])
+                                 for spec in specs().values()})
+    helpers = {}  # block -> (helper name, its arguments), in the order of first use
+    for block in blocks.values():
+        if block not in helpers:
+            free = set().union(*(e.free_symbols for _, e in block)) - {symbol for symbol, _ in block}
+            helpers[block] = (f"_shared_cse_{len(helpers) + 1}", sorted(free, key=str))
+    records = [_record(spec, cse, (*helpers[blocks[spec.name]], blocks[spec.name]) if spec.name in blocks else None)
+               for spec in specs().values()]
+    helper_sources = [_helper_source(name, arguments, block) for block, (name, arguments) in helpers.items()]
+    used = sorted({n for r in records for n in r["numpy_names"]} | {n for _, names in helper_sources for n in names})
     public = [r["name"] for r in records if r["public"]]
     clash = (set(used) | {"FormulaTable", "FORMULAS", "SOURCE_HASH", "SYMPY_VERSION"}) & set(public)
     if clash:
@@ -222,6 +290,8 @@ def generate_source(cse: bool = True) -> tuple[str, str]:
     out = [_HEADER, f"SOURCE_HASH = {digest!r}", f"SYMPY_VERSION = {sp.__version__!r}", ""]
     out += [f"from numpy import {', '.join(used)}" if used else "", "", "from .._numeric import FormulaTable", "",
             f"__all__ = {public!r}", "", "_table = FormulaTable(__file__, SOURCE_HASH)", ""]
+    for source, _ in helper_sources:  # subexpressions several formulas share, computed once
+        out += ["", source.rstrip(), ""]
     for r in records:
         # each function becomes the NumericFormula of the same name (internal ones start with _)
         body = r["source"].replace("def _lambdifygenerated(", f"def {_python_name(r)}(", 1).rstrip()

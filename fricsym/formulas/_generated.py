@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = 'a886140f071e288d9ee43d366eb7a21442726e37fde45435f28de22e1cbb14f0'
+SOURCE_HASH = 'bbb82ca0b7bd8b64c79de350c4f7a5e6aa5d09934a307be485bb8ae784db0567'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
@@ -19,6 +19,29 @@ from .._numeric import FormulaTable
 __all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'critical_initial_position_passivity', 'critical_initial_position_dominant_frequency', 'half_cycle_growth', 'peak_map_next', 'critical_initial_position_sticking_orbit', 'critical_initial_position_peak_map', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'critical_initial_position_eigenvalue_model', 'critical_initial_position_colgate_model', 'critical_initial_position_damped_passivity', 'partial_period_response_undamped', 'reversal_fraction_damped', 'pd_schur_margins', 'pd_schur_margins_delayed', 'pid_map', 'pid_characteristic_coefficients', 'pid_jury_margins', 'pid_integral_gain_limit', 'pid_latency_map', 'latency_map', 'latency_characteristic_coefficients', 'latency_jury_margins', 'pd_latency_gain_limit', 'critical_initial_position_latency_passivity', 'quantised_rest_half_width']
 
 _table = FormulaTable(__file__, SOURCE_HASH)
+
+
+def _shared_cse_1(delta):
+    x0 = delta**2
+    x1 = delta**3
+    x2 = delta**4
+    x3 = delta**5
+    x4 = delta**6
+    x5 = delta**7
+    x6 = delta**8
+    x7 = delta**9
+    x8 = delta**10
+    x9 = delta**11
+    return [x0, x1, x2, x3, x4, x5, x6, x7, x8, x9]
+
+
+def _shared_cse_2(d, delta, p):
+    x0 = delta**2
+    x1 = x0**(-1.0)
+    x2 = delta*p
+    x3 = expm1(-delta)
+    x4 = d*delta
+    return [x0, x1, x2, x3, x4]
 
 
 @_table.formula
@@ -274,16 +297,7 @@ def _w_damped_closed_form(psi, delta, t_s):
 
 @_table.formula
 def _w_damped_series(psi, delta, t_s):
-    x0 = delta**2
-    x1 = delta**3
-    x2 = delta**4
-    x3 = delta**5
-    x4 = delta**6
-    x5 = delta**7
-    x6 = delta**8
-    x7 = delta**9
-    x8 = delta**10
-    x9 = delta**11
+    (x0, x1, x2, x3, x4, x5, x6, x7, x8, x9) = _shared_cse_1(delta)
     x10 = t_s**(-1.0)
     x11 = psi*x10
     return [-1/6*delta*psi + (1/24)*psi*x0 - 1/120*psi*x1 + (1/720)*psi*x2 - 1/5040*psi*x3 + (1/40320)*psi*x4 - 1/362880*psi*x5 + (1/3628800)*psi*x6 - 1/39916800*psi*x7 + (1/479001600)*psi*x8 - 1/6227020800*psi*x9 + (1/2)*psi, -1/2*delta*psi*x10 + (1/6)*psi*x0*x10 + (1/120)*psi*x10*x2 + (1/5040)*psi*x10*x4 + (1/362880)*psi*x10*x6 + (1/39916800)*psi*x10*x8 + psi*x10 - 1/24*x1*x11 - 1/720*x11*x3 - 1/40320*x11*x5 - 1/3628800*x11*x7 - 1/479001600*x11*x9]
@@ -368,26 +382,13 @@ def _pd_delayed_gain_limit_closed_form(delta):
 
 @_table.formula
 def _pd_delayed_gain_limit_series(delta):
-    x0 = delta**2
-    x1 = delta**3
-    x2 = delta**4
-    x3 = delta**5
-    x4 = delta**6
-    x5 = delta**7
-    x6 = delta**8
-    x7 = delta**9
-    x8 = delta**10
-    x9 = delta**11
+    (x0, x1, x2, x3, x4, x5, x6, x7, x8, x9) = _shared_cse_1(delta)
     return [(5/8)*delta + (13/48)*x0 - 1/8*x1 + (119/2880)*x2 - 1/96*x3 + (253/120960)*x4 - 1/2880*x5 + (239/4838400)*x6 - 1/161280*x7 + (19/27371520)*x8 - 1/14515200*x9 + 1/4, (1/24)*delta + (1/8)*x0 - 61/720*x1 + (1/32)*x2 - 167/20160*x3 + (1/576)*x4 - 181/604800*x5 + (1/23040)*x6 - 523/95800320*x7 + (1/1612800)*x8 - 27991/435891456000*x9 + 5/8]
 
 
 @_table.formula
 def pd_schur_margins(p, d, delta):
-    x0 = delta**2
-    x1 = x0**(-1.0)
-    x2 = delta*p
-    x3 = expm1(-delta)
-    x4 = d*delta
+    (x0, x1, x2, x3, x4) = _shared_cse_2(d, delta, p)
     x5 = -delta*p
     x6 = x2 + x3*(p - x0 - x4 - x5)
     x7 = 2*x0
@@ -396,11 +397,7 @@ def pd_schur_margins(p, d, delta):
 
 @_table.formula
 def pd_schur_margins_delayed(p, d, delta):
-    x0 = delta**2
-    x1 = x0**(-1.0)
-    x2 = delta*p
-    x3 = expm1(-delta)
-    x4 = d*delta
+    (x0, x1, x2, x3, x4) = _shared_cse_2(d, delta, p)
     x5 = x2 + x3*(p + x2 - x4)
     x6 = 2*x2
     x7 = 2*p
