@@ -65,13 +65,13 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass
 from operator import attrgetter
 from pathlib import Path
 
 import numpy as np
 
 from . import _validation as V
+from .results import result_dataclass
 
 __all__ = [
     "DecayFit", "FreeDecayFit", "DecayRecord", "fit_decay", "fit_free_decay", "read_decay_csv",
@@ -86,14 +86,18 @@ _TIME_RTOL = 1e-3  # a CSV export prints rounded times: a spacing within 0.1 % o
 # ---------------------------------------------------------------------------------------
 # Results
 # ---------------------------------------------------------------------------------------
-def _alias(field: str) -> property:
-    """A read-only second name of ``field``: the rotation's symbol (thesis Eqs. 2.16, 2.21/2.22)."""
-    return property(attrgetter(field), doc=f"The same as ``{field}`` (the name for a rotation).")
+def _rotation_names(field: str) -> tuple[property, property]:
+    """Read-only second names of the estimate ``field`` and of its uncertainty ``field_std``:
+    the rotation's symbols (thesis Eqs. 2.16, 2.21/2.22: tau_C, J, k_t)."""
+    return tuple(property(attrgetter(name), doc=f"The same as ``{name}`` (the name for a rotation).")
+                 for name in (field, f"{field}_std"))
 
 
-@dataclass(frozen=True, eq=False)
+@result_dataclass
 class _FitResult:
     """What every least-squares fit of a decay reports (see the subclasses)."""
+
+    tau_C, tau_C_std = _rotation_names("f_C")  # the torque tau_C [N m]
 
     f_C: float
     f_C_std: float
@@ -106,12 +110,8 @@ class _FitResult:
     message: str
     nfev: int
 
-    # rotation name (thesis Eqs. 2.16, 2.21/2.22): tau_C [N m]
-    tau_C = _alias("f_C")
-    tau_C_std = _alias("f_C_std")
 
-
-@dataclass(frozen=True, eq=False)
+@result_dataclass
 class DecayFit(_FitResult):
     """Result of :func:`fit_decay`: the P-controlled decay's m (J) and f_C (tau_C).
 
@@ -145,6 +145,8 @@ class DecayFit(_FitResult):
         The fitted loop (known k_p, t_s, delay, b, k, k_d; estimated m, f_C).
     """
 
+    J, J_std = _rotation_names("m")  # the inertia J [kg m^2]
+
     m: float
     m_std: float
     x0: float
@@ -153,11 +155,8 @@ class DecayFit(_FitResult):
     peak_estimate: tuple
     system: object
 
-    J = _alias("m")
-    J_std = _alias("m_std")
 
-
-@dataclass(frozen=True, eq=False)
+@result_dataclass
 class FreeDecayFit(_FitResult):
     """Result of :func:`fit_free_decay`: stiffness k (k_t) and friction f_C (tau_C).
 
@@ -177,6 +176,8 @@ class FreeDecayFit(_FitResult):
         The fitted model.
     """
 
+    k_t, k_t_std = _rotation_names("k")  # the torsional stiffness k_t [N m/rad]
+
     k: float
     k_std: float
     x0: float
@@ -184,11 +185,8 @@ class FreeDecayFit(_FitResult):
     envelope_estimate: tuple
     oscillator: object
 
-    k_t = _alias("k")
-    k_t_std = _alias("k_std")
 
-
-@dataclass(frozen=True, eq=False)
+@result_dataclass
 class DecayRecord:
     """A measured record read by :func:`read_decay_csv`: times t [s] and positions x [m (rad)]."""
 

@@ -22,18 +22,26 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from typing import dataclass_transform
 
 import numpy as np
 
 from ._validation import as_float_array
 
-__all__ = ["NOT_REACHED", "Trajectory", "BatchResult"]
+__all__ = ["NOT_REACHED", "Trajectory", "BatchResult", "result_dataclass"]
 
 NOT_REACHED = int(np.iinfo(np.int64).max)
 """Index of an event that did not happen (a stop or a divergence not reached): the largest int64."""
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass_transform(eq_default=False, frozen_default=True, field_specifiers=(field,))
+def result_dataclass(cls):
+    """``cls`` as a result dataclass: frozen, and ``eq=False`` (``==`` of two results holding
+    arrays would raise; they compare by identity). Every result object of the package is one."""
+    return dataclass(frozen=True, eq=False)(cls)
+
+
+@result_dataclass
 class Trajectory:
     """Sampled states of one run, its velocity zeros, and (for the exact simulator) its pieces.
 
@@ -128,7 +136,7 @@ class Trajectory:
         return self._dense(t)
 
 
-@dataclass(frozen=True, eq=False)
+@result_dataclass
 class BatchResult:
     """Final states and flags of ``simulate_batch``; every array has the broadcast shape of the inputs.
 

@@ -62,7 +62,7 @@ import numpy as np
 from .._validation import as_float_array, check_choice, check_finite, check_int, check_positive, check_scalar
 from .._validation import check_system as _check_system
 from ..core.period import sticks as _core_sticks
-from ..results import NOT_REACHED
+from ..results import NOT_REACHED, result_dataclass
 from ..simulation.system import SampledOscillator
 
 
@@ -280,7 +280,7 @@ def mjcf(sys: SampledOscillator, settings: MujocoSettings | None = None, **kwarg
 
 
 # --------------------------------------------------------------------------- results
-@dataclass(frozen=True, eq=False)
+@result_dataclass
 class PeerTrajectory:
     """One run of the sampled loop in MuJoCo, in fricsym's result vocabulary.
 

@@ -32,6 +32,7 @@ from dataclasses import KW_ONLY, dataclass, field
 import numpy as np
 
 from .. import _validation as V
+from ..results import result_dataclass
 
 __all__ = ["DryFrictionOscillator", "ContinuousTrajectory", "simulate_continuous",
            "simulate_continuous_reference", "OVERFLOW_GUARD_FACTOR"]
@@ -144,7 +145,7 @@ def _next_velocity_zero(osc, y0, v0):
     return math.atanh(ratio) / mu if ratio < 1 else math.inf
 
 
-@dataclass(frozen=True, eq=False)
+@result_dataclass
 class ContinuousTrajectory:
     """Result of :func:`simulate_continuous` (or of the reference integrator).
 

@@ -30,7 +30,7 @@ from scipy.integrate import solve_ivp
 
 from .._validation import check_choice, check_finite, check_int, check_nonnegative, check_positive, check_scalar
 from ..friction import DynamicFrictionLaw, FrictionLaw, Karnopp, StaticFrictionLaw
-from ..results import NOT_REACHED
+from ..results import NOT_REACHED, result_dataclass
 
 __all__ = ["FrictionLoopResult", "simulate_friction_loop", "friction_loop_grows",
            "critical_initial_position_friction_loop"]
@@ -45,7 +45,7 @@ _MAX_EVENTS_PER_PERIOD = 50
 _SOLVE_IVP_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
-@dataclass(frozen=True, eq=False)
+@result_dataclass
 class FrictionLoopResult:
     """Result of ``simulate_friction_loop``.
 
