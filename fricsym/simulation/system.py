@@ -28,6 +28,15 @@ from .._validation import check_int, check_nonnegative, check_positive, check_sc
 
 __all__ = ["SampledOscillator"]
 
+#: the thesis' dimensionless groups: name -> (the field, n) with group = field t_s^n/m
+_GROUPS = {"p": ("k_p", 2), "psi": ("f_C", 2), "delta": ("b", 1), "kappa": ("k", 2), "d": ("k_d", 1), "p_i": ("k_i", 3)}
+
+
+def _group(name: str, doc: str) -> property:
+    """The read-only property of the dimensionless group ``name`` (see ``_GROUPS``)."""
+    field, n = _GROUPS[name]
+    return property(lambda system: getattr(system, field) * system.t_s**n / system.m, doc=doc)
+
 
 @dataclass(frozen=True, repr=False)
 class SampledOscillator:
@@ -149,47 +158,23 @@ class SampledOscillator:
         delta = check_scalar("delta", delta, check_nonnegative)
         kappa = check_scalar("kappa", kappa, check_nonnegative)
         d = check_scalar("d", d, check_nonnegative)
-        return cls(
-            m=m, f_C=psi * m / t_s**2, k_p=p * m / t_s**2, t_s=t_s,
-            b=delta * m / t_s, k=kappa * m / t_s**2, k_d=d * m / t_s, delay=delay,
-        )
+        groups = {"p": p, "psi": psi, "delta": delta, "kappa": kappa, "d": d}
+        return cls(m=m, t_s=t_s, delay=delay, **{_GROUPS[name][0]: value * m / t_s**_GROUPS[name][1]
+                                                 for name, value in groups.items()})
 
-    # -- dimensionless groups --------------------------------------------------------
-    @property
-    def p(self) -> float:
-        """Dimensionless gain p = k_p t_s^2/m = (omega_n t_s)^2 [-] (thesis Eq. 2.35)."""
-        return self.k_p * self.t_s**2 / self.m
-
-    @property
-    def psi(self) -> float:
-        """Dimensionless friction psi = f_C t_s^2/m [m] (thesis Eq. 2.35)."""
-        return self.f_C * self.t_s**2 / self.m
+    # -- dimensionless groups (each = its field t_s^n/m, see _GROUPS) -----------------
+    p = _group("p", "Dimensionless gain p = k_p t_s^2/m = (omega_n t_s)^2 [-] (thesis Eq. 2.35).")
+    psi = _group("psi", "Dimensionless friction psi = f_C t_s^2/m [m] (thesis Eq. 2.35).")
+    delta = _group("delta", "Dimensionless damping delta = b t_s/m [-] (Ch. 5).")
+    kappa = _group("kappa", "Dimensionless physical stiffness kappa = k t_s^2/m [-].")
+    d = _group("d", "Dimensionless derivative gain d = k_d t_s/m [-] (PD control, §3.1: stable iff p/2 < d < 2).")
+    p_i = _group("p_i", "Dimensionless integral gain p_i = k_i t_s^3/m [-] (PID region: p/2 < d < 2,\n"
+                 "        p_i < 2p(2d - p)/(p + 4 - 2d), notebook 06).")
 
     @property
     def f0(self) -> float:
         """Friction-equivalent position f0 = f_C/k_p = psi/p [m]: half-width of the stick band."""
         return self.f_C / self.k_p
-
-    @property
-    def delta(self) -> float:
-        """Dimensionless damping delta = b t_s/m [-] (Ch. 5)."""
-        return self.b * self.t_s / self.m
-
-    @property
-    def kappa(self) -> float:
-        """Dimensionless physical stiffness kappa = k t_s^2/m [-]."""
-        return self.k * self.t_s**2 / self.m
-
-    @property
-    def d(self) -> float:
-        """Dimensionless derivative gain d = k_d t_s/m [-] (PD control, §3.1: stable iff p/2 < d < 2)."""
-        return self.k_d * self.t_s / self.m
-
-    @property
-    def p_i(self) -> float:
-        """Dimensionless integral gain p_i = k_i t_s^3/m [-] (PID region: p/2 < d < 2,
-        p_i < 2p(2d - p)/(p + 4 - 2d), notebook 06)."""
-        return self.k_i * self.t_s**3 / self.m
 
     @property
     def rho(self) -> float:
