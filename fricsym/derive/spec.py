@@ -26,8 +26,8 @@ class SymbolInfo:
     unit: str
 
 
-# name: (description, unit[, LaTeX where it is not the name]); every symbol is real and positive
-# unless stated.
+# name: (description, unit[, LaTeX]); every symbol is real and positive unless stated. The LaTeX
+# is the name, a Greek letter's command for a Greek name (psi: \psi, omega_n: \omega_n).
 _TABLE = {
     # generalised mechanical system (x in m or rad)
     "m": ("generalised mass (J for the rotating disk)", "kg (kg m^2)"),
@@ -38,24 +38,24 @@ _TABLE = {
     "b": ("viscous damping coefficient", "N s/m (N m s/rad)"),
     "k": ("physical stiffness (k_t for the pendulum)", "N/m (N m/rad)"),
     "p": ("dimensionless gain p = k_p t_s^2/m = (omega_n t_s)^2", "1"),
-    "psi": ("dimensionless friction psi = f_C t_s^2/m", "m (rad)", r"\psi"),
+    "psi": ("dimensionless friction psi = f_C t_s^2/m", "m (rad)"),
     "f0": ("friction offset f0 = f_C/k_p (half-width of the stick band)", "m (rad)", "f_0"),
-    "delta": ("dimensionless damping delta = b t_s/m", "1", r"\delta"),
+    "delta": ("dimensionless damping delta = b t_s/m", "1"),
     "d": ("dimensionless derivative gain d = k_d t_s/m", "1"),
-    "omega_n": ("undamped natural angular frequency sqrt(k_p/m)", "rad/s", r"\omega_n"),
-    "omega": ("angular frequency of a harmonic vibration", "rad/s", r"\omega"),
+    "omega_n": ("undamped natural angular frequency sqrt(k_p/m)", "rad/s"),
+    "omega": ("angular frequency of a harmonic vibration", "rad/s"),
     "A": ("vibration amplitude", "m (rad)"),
-    "zeta": ("damping ratio", "1", r"\zeta"),
+    "zeta": ("damping ratio", "1"),
     "phi0": ("initial position (peak amplitude at rest)", "m (rad)", r"\varphi_0"),
     "t": ("time", "s"),
-    "sigma": ("fraction of a sampling period (0 <= sigma <= 1)", "1", r"\sigma"),
+    "sigma": ("fraction of a sampling period (0 <= sigma <= 1)", "1"),
     "n": ("number of half cycles since the start (continuous along an envelope)", "1"),
     "N": ("samples per half cycle (an integer N >= 2 on the special subset)", "1"),
     "n_samples": ("number of sampling periods", "1", "n"),
     "x": ("position at a sampling instant", "m (rad)"),
     "v": ("velocity at a sampling instant", "m/s (rad/s)"),
     "q": ("growth of the distance to the shifted centre per half cycle", "1"),
-    "eta": ("ratio v_j t_s/(p y_j) at the start of a period, y_j = x_j minus the current centre", "1", r"\eta"),
+    "eta": ("ratio v_j t_s/(p y_j) at the start of a period, y_j = x_j minus the current centre", "1"),
     # DC motor (§2.1)
     "R": ("armature resistance", "Ohm"),
     "L": ("armature inductance", "H"),
@@ -71,21 +71,23 @@ _TABLE = {
     "t_m": ("mechanical time constant R J_r/(K_m K_e)", "s"),
     "u_n": ("nominal supply voltage of the H-bridge", "V"),
     "delta_max": ("maximum PWM duty-cycle count", "1", r"\delta_{\max}"),
-    "kappa": ("controller gain on encoder counts (duty-cycle counts per count)", "1", r"\kappa"),
+    "kappa": ("controller gain on encoder counts (duty-cycle counts per count)", "1"),
     "counts_per_rev": ("encoder counts per revolution after quadrature", "1", "N_{enc}"),
     # beyond the thesis (notebook 06): latency, integral action, stiction, quantisation
-    "rho": ("latency fraction rho = tau/t_s (0 <= rho <= 1; rho = 1 is the unit delay)", "1", r"\rho"),
+    "rho": ("latency fraction rho = tau/t_s (0 <= rho <= 1; rho = 1 is the unit delay)", "1"),
     "p_i": ("dimensionless integral gain p_i = k_i t_s^3/m", "1"),
     "k_i": ("integral control gain (force per integrated position, I_j = t_s sum y_i)", "N/(m s) (N m/(rad s))"),
     "f_S": ("static (break-away) friction force, f_S >= f_C", "N (N m)"),
-    "Delta": ("quantum of the mid-riser position quantiser", "m (rad)", r"\Delta"),
+    "Delta": ("quantum of the mid-riser position quantiser", "m (rad)"),
 }
 
 SYMBOLS: dict[str, SymbolInfo] = {}
 _LATEX: dict[str, str] = {}
+_GREEK = set("alpha beta gamma delta epsilon zeta eta theta iota kappa lambda mu nu xi pi rho sigma tau upsilon phi "
+             "chi psi omega Gamma Delta Theta Lambda Xi Pi Sigma Upsilon Phi Psi Omega".split())
 for _name, (_desc, _unit, *_latex) in _TABLE.items():
     SYMBOLS[_name] = SymbolInfo(_name, sp.Symbol(_name, positive=True), _desc, _unit)
-    _LATEX[_name] = _latex[0] if _latex else _name
+    _LATEX[_name] = _latex[0] if _latex else (f"\\{_name}" if _name.split("_")[0] in _GREEK else _name)
 
 
 def sym(name: str) -> sp.Symbol:
