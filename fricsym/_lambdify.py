@@ -10,6 +10,9 @@ common-subexpression elimination) and written, verbatim, into
 * the spec's metadata (arguments, domains, equation, units) and the generated docstring,
 * ``SOURCE_HASH``: sha256 of the derive modules, this file and the sympy version.
 
+A run of leading cse assignments that several formulas share (the powers of δ of the series)
+is written once, as a helper function that lambdify writes too, and the formulas call it.
+
 The module holds the numeric code; everything else goes into its JSON sidecar
 ``_generated.json`` (data: fifty-odd records of the same shape are not code to maintain).
 
@@ -204,7 +207,8 @@ _KEYWORDS = ("args", "domains", "shape", "complex_valued", "equation", "descript
 
 
 def numeric_formula(spec: FormulaSpec, *, cse: bool = True) -> NumericFormula:
-    """A NumericFormula lambdified now, in memory (the generated module holds the same code).
+    """A NumericFormula lambdified now, in memory (the generated module does the same operations;
+    there, leading cse assignments several formulas share are a helper function).
 
     For tests and for developers trying a new derivation before ``python -m fricsym generate``;
     ``cse=False`` exists so the tests can check that both give the same numbers.

@@ -1,5 +1,6 @@
 """The generated formulas: broadcasting, validation, cse agreement, documentation, tool visibility."""
 import pickle
+import re
 import subprocess
 import sys
 import zlib
@@ -189,3 +190,22 @@ def test_command_line_lists_signature_equation_and_latex():
     assert rows["W"].split() == ["W(p,", "t_s)", "yes", "Thesis", "Eq.", "(2.35)"]
     assert "critical_initial_position(p, psi, *, method='peak_map')" in rows["critical_initial_position"]
     assert rows["critical_initial_position"].endswith("-         derived here for §3.3")  # a composite: no .latex()
+
+
+def test_shared_cse_runs_are_the_longest_common_leading_runs_from_the_minimum_on():
+    """_shared_blocks: what several formulas would compute alike is written once."""
+    import sympy as sp
+
+    from fricsym._lambdify import SHARED_CSE_MIN, _shared_blocks
+
+    delta, t_s = sp.symbols("delta t_s", positive=True)
+    xs = sp.symbols(f"x0:{SHARED_CSE_MIN + 2}")
+    powers = tuple((x, delta ** (k + 2)) for k, x in enumerate(xs))
+    leading = {"a": powers, "b": powers[:SHARED_CSE_MIN] + ((xs[-1], t_s),), "c": powers[:SHARED_CSE_MIN - 1]}
+    assert _shared_blocks(leading) == {"a": powers[:SHARED_CSE_MIN], "b": powers[:SHARED_CSE_MIN]}
+
+
+def test_each_shared_cse_helper_serves_several_formulas():
+    source = (ROOT / "fricsym" / "formulas" / "_generated.py").read_text(encoding="utf-8")
+    for helper in re.findall(r"^def (_shared_cse_\d+)\(", source, flags=re.M):
+        assert source.count(f") = {helper}(") >= 2, helper

@@ -271,26 +271,26 @@ _GAIN = {"p": Domain("open", 0.0, 16.0), "psi": Domain("nonnegative")}
 
 FORMULAS = formula_table(
     # name, build, args, result, latex_name, description[, fields of this row]
-    ("continuous_half_cycle_growth", _growth_negative, "zeta", "q [1]", "q",
+    ("continuous_half_cycle_growth", _growth_negative, ("zeta",), "q [1]", "q",
      "q = exp(pi zeta/sqrt(1 - zeta^2)): growth of the distance to the centre per half "
      "cycle with negative damping (1/q with positive damping)", {"domains": _ZETA}),
-    ("continuous_limit_cycle_amplitude", _limit_cycle_amplitude, "f0 zeta", "A* [m (rad)]", "A^*",
+    ("continuous_limit_cycle_amplitude", _limit_cycle_amplitude, ("f0", "zeta"), "A* [m (rad)]", "A^*",
      "Unstable limit cycle A* = f0 coth(pi zeta/(2 sqrt(1 - zeta^2))) of the negatively "
      "damped oscillator with dry friction", {"domains": _ZETA}),
-    ("continuous_peak_sequence", _peak_sequence, "n q phi0 f0", "A_n [m (rad)]", "A_n",
+    ("continuous_peak_sequence", _peak_sequence, ("n", "q", "phi0", "f0"), "A_n [m (rad)]", "A_n",
      "Peak magnitude A_n = A* + q^n (A_0 - A*) after n half cycles (rsolve of the peak map; "
      "q > 1 negative, q < 1 positive damping; n may be continuous: the envelope)",
      {"domains": {"n": Domain("nonnegative"), "q": Domain("positive"), "phi0": Domain("positive")}}),
-    ("continuous_peak_sequence_undamped", _undamped_peak_sequence, "n phi0 f0", "A_n [m (rad)]", "A_n",
+    ("continuous_peak_sequence_undamped", _undamped_peak_sequence, ("n", "phi0", "f0"), "A_n [m (rad)]", "A_n",
      "zeta = 0: A_n = A_0 - 2 n f0, the linear envelope (limit q -> 1 of the peak sequence)",
      {"equation": "§4.2, Thesis Eq. (2.26)", "domains": {"n": Domain("nonnegative"), "phi0": Domain("positive")}}),
     equation="derived here for §4.2",
 ) + formula_table(
-    ("critical_initial_position_eigenvalue_model", derive_critical_position_eigenvalue_model, "p psi",
+    ("critical_initial_position_eigenvalue_model", derive_critical_position_eigenvalue_model, ("p", "psi"),
      "x0_crit [m (rad)]", r"x_{0,\mathrm{crit}}^{\lambda}",
      "x0_crit of the continuous model matched to the eigenvalues of W "
      "(sigma = ln(1 + p/2)/(2 t_s), omega_d = theta/t_s)"),
-    ("critical_initial_position_colgate_model", derive_critical_position_colgate_model, "p psi",
+    ("critical_initial_position_colgate_model", derive_critical_position_colgate_model, ("p", "psi"),
      "x0_crit [m (rad)]", r"x_{0,\mathrm{crit}}^{\mathrm{C}}",
      "x0_crit of the continuous model with the Colgate negative damping c = k_p t_s/2 "
      "(zeta = sqrt(p)/4)"),

@@ -151,18 +151,19 @@ _GAINS = {"d": Domain("nonnegative"), "p_i": Domain("nonnegative")}
 
 FORMULAS = formula_table(
     # name, build, args, result, latex_name, description[, fields of this row]
-    ("pid_map", lambda: derive_pid_map()[0].subs(t_s, 1).subs(m, 1), "p d p_i", "M [1]",
+    ("pid_map", lambda: derive_pid_map()[0].subs(t_s, 1).subs(m, 1), ("p", "d", "p_i"), "M [1]",
      r"\mathbf{M}_{\mathrm{PID}}",
      "Frictionless one-period map of sampled PID control in the state (x_j, v_j, I_{j-1}) "
      "with m = t_s = 1 (scaled units)"),
-    ("pid_characteristic_coefficients", _coefficients, "p d p_i", "(1, a2, a1, a0) [1]",
-     r"\mathbf{a}_{\mathrm{PID}}", "Coefficients (highest power first) of the characteristic cubic of sampled PID control"),
-    ("pid_jury_margins", derive_pid_jury_margins, "p d p_i", "margins [1]", r"\mathbf{J}_{\mathrm{PID}}",
+    ("pid_characteristic_coefficients", _coefficients, ("p", "d", "p_i"), "(1, a2, a1, a0) [1]",
+     r"\mathbf{a}_{\mathrm{PID}}",
+     "Coefficients (highest power first) of the characteristic cubic of sampled PID control"),
+    ("pid_jury_margins", derive_pid_jury_margins, ("p", "d", "p_i"), "margins [1]", r"\mathbf{J}_{\mathrm{PID}}",
      "Jury margins of sampled PID control: Schur stable iff all six are > 0"),
-    ("pid_integral_gain_limit", _p_i_upper, "p d", "p_i,max [1]", r"p_{i,\max}",
+    ("pid_integral_gain_limit", _p_i_upper, ("p", "d"), "p_i,max [1]", r"p_{i,\max}",
      "Largest stable integral gain 2p(2d - p)/(p + 4 - 2d) of sampled PID control "
      "(meaningful for p/2 < d < 2)", {"domains": {"d": Domain("nonnegative")}}),
-    ("pid_latency_map", derive_pid_latency_map, "p d p_i rho", "M [1]", r"\mathbf{M}_{\mathrm{PID},\rho}",
+    ("pid_latency_map", derive_pid_latency_map, ("p", "d", "p_i", "rho"), "M [1]", r"\mathbf{M}_{\mathrm{PID},\rho}",
      "Frictionless one-period map of PID control with latency rho t_s in the scaled state "
      "(x_j, t_s v_j, I_{j-1}/t_s, t_s^2 f_{j-1}/m)",
      {"equation": "derived here (beyond the thesis: integral action with latency)",

@@ -304,17 +304,17 @@ _RHO = {"rho": Domain("closed", 0.0, 1.0), "d": Domain("nonnegative")}
 
 FORMULAS = formula_table(
     # name, build, args, result, latex_name, description[, fields of this row]
-    ("latency_map", _scaled_map, "p d rho", "M [1]", r"\mathbf{M}_\rho",
+    ("latency_map", _scaled_map, ("p", "d", "rho"), "M [1]", r"\mathbf{M}_\rho",
      "Frictionless one-period map of PD control with latency rho t_s in the scaled state "
      "(x_j, t_s v_j, t_s^2 f_{j-1}/m)"),
-    ("latency_characteristic_coefficients", _coefficients, "p d rho", "(1, a2, a1, a0) [1]", r"\mathbf{a}_\rho",
+    ("latency_characteristic_coefficients", _coefficients, ("p", "d", "rho"), "(1, a2, a1, a0) [1]", r"\mathbf{a}_\rho",
      "Coefficients (highest power first) of det(lambda I - M) of PD control with latency"),
-    ("latency_jury_margins", derive_latency_jury_margins, "p d rho", "margins [1]", r"\mathbf{J}_\rho",
+    ("latency_jury_margins", derive_latency_jury_margins, ("p", "d", "rho"), "margins [1]", r"\mathbf{J}_\rho",
      "Jury margins of the latency cubic (PD control): Schur stable iff all six are > 0"),
-    ("pd_latency_gain_limit", _pd_gain_limit, "rho", "p_max [1]", r"p_{\max}(\rho)",
+    ("pd_latency_gain_limit", _pd_gain_limit, ("rho",), "p_max [1]", r"p_{\max}(\rho)",
      "Largest gain p that frictionless PD control with latency rho t_s stabilises "
      "(4 at rho = 0, 1/4 at the unit delay)", {"domains": {"rho": _RHO["rho"]}}),
-    ("critical_initial_position_latency_passivity", derive_critical_position_latency_passivity, "p psi rho",
+    ("critical_initial_position_latency_passivity", derive_critical_position_latency_passivity, ("p", "psi", "rho"),
      "x0_crit [m (rad)]", r"x_{0,\mathrm{crit}}^{\mathrm{pass},\rho}",
      "Passivity estimate 8 f0/(pi sqrt(p) (1 + 2 rho)) of the critical initial position with latency rho t_s",
      {"domains": {"rho": _RHO["rho"]}}),

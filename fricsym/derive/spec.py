@@ -186,8 +186,8 @@ def formula_table(*rows, **shared) -> tuple[FormulaSpec, ...]:
     """The FormulaSpecs of a table: one row per formula, the fields they share given once.
 
     Each row is ``(name, build, args, result, latex_name, description)`` (see
-    :data:`TABLE_COLUMNS`; ``args`` is a string of argument names separated by spaces),
-    optionally followed by a dict of further :class:`FormulaSpec` fields for that row alone.
+    :data:`TABLE_COLUMNS`), optionally followed by a dict of further :class:`FormulaSpec`
+    fields for that row alone.
     ``shared`` holds the fields common to every row (``equation``, ``domains``, ...); a row's
     own dict overrides them.
     """
@@ -195,6 +195,5 @@ def formula_table(*rows, **shared) -> tuple[FormulaSpec, ...]:
     for row in rows:
         columns, extra = row[:len(TABLE_COLUMNS)], row[len(TABLE_COLUMNS):]
         fields = {**shared, **dict(zip(TABLE_COLUMNS, columns)), **(extra[0] if extra else {})}
-        fields["args"] = tuple(fields["args"].split())
         specs.append(FormulaSpec(**fields))
     return tuple(specs)

@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = 'bbb82ca0b7bd8b64c79de350c4f7a5e6aa5d09934a307be485bb8ae784db0567'
+SOURCE_HASH = 'f7b789f3eede308d81b757c9109b3e3e57a96c7ce8757f56a7a5d6629a1cfdf4'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
