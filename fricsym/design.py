@@ -51,6 +51,8 @@ __all__ = ["design", "DesignResult", "GainLimits", "error_band", "loop_eigenvalu
 
 #: settling runs: this many sampling periods at least, and at most
 MIN_HORIZON, MAX_HORIZON = 1_000, 200_000
+#: hunting runs (integral action) are doubled from the settling horizon up to this many periods
+MAX_HUNTING_HORIZON = 1_600_000
 
 
 # ---------------------------------------------------------------------------------------
@@ -65,13 +67,19 @@ def loop_eigenvalues(sys):
     simulator knows (damping, stiffness, PD, delay, and later latency) is covered without
     a formula. |lambda| < 1 for all eigenvalues: the frictionless loop is stable.
 
+    With integral action (k_i > 0, no delay, no latency) the state is z = (x, t_s v,
+    I_{j-1}/t_s) (the integral before the new sample, as ``fricsym.derive.ch6_integral``).
+    A run starts with I_{-1} = 0, so the integral's column is read off the second period:
+    from x_0 = 1 the first period ends with I_0 = t_s x_0 != 0, and
+    M e_3 = (z_2 - M_{:,1} z_1[0] - M_{:,2} z_1[1])/z_1[2].
+
     Parameters
     ----------
     sys : SampledOscillator
 
     Returns
     -------
-    ndarray of complex, shape (2,) or (4,) with the unit delay
+    ndarray of complex, shape (2,), (3,) with integral action or (4,) with the unit delay
     """
     from .simulation import SampledOscillator, simulate
 
@@ -80,10 +88,21 @@ def loop_eigenvalues(sys):
     # friction off (stiction too) and no encoder rounding: the map is then linear
     off = {"f_C": 0.0, "f_S": None, "quantum": 0.0}
     free = sys.with_(**{name: value for name, value in off.items() if name == "f_C" or hasattr(sys, name)})
-    if getattr(sys, "k_i", 0.0):
-        raise ValueError("loop_eigenvalues: integral action (k_i > 0) adds the integral to the state; "
-                         "only P and PD loops are covered")
     t_s = sys.t_s
+    if getattr(sys, "k_i", 0.0):
+        if sys.delay != 0 or getattr(sys, "latency", 0.0) != 0.0:
+            raise ValueError("loop_eigenvalues: integral action (k_i > 0) is covered without delay and latency only "
+                             f"(delay=0, latency=0), got delay={sys.delay}, latency={sys.latency:g}")
+
+        def state(tr, j):  # z_j = (x_j, t_s v_j, I_{j-1}/t_s), I_{-1} = 0
+            return np.array([tr.x[j], tr.v[j] * t_s, 0.0 if j == 0 else tr.integral[j - 1] / t_s])
+
+        from_x = simulate(free, 1.0, 0.0, n_samples=2)
+        from_v = simulate(free, 0.0, 1.0 / t_s, n_samples=1)
+        col_x, col_v = state(from_x, 1), state(from_v, 1)
+        z1, z2 = col_x, state(from_x, 2)
+        col_i = (z2 - col_x * z1[0] - col_v * z1[1]) / z1[2]
+        return np.linalg.eigvals(np.column_stack([col_x, col_v, col_i]))
     n_state = 2 if sys.delay == 0 else 4
     columns = []
     for unit in np.eye(n_state):
@@ -135,13 +154,15 @@ class DesignResult:
         The loop at the first gain (the fixed parameters: m, f_C, t_s, b, k, delay, ...).
     rotation : bool
         True when given as J, tau_C: positions in rad, gains in N m/rad.
-    k_p, k_d : ndarray
-        Gains [N/m, N s/m] ([N m/rad, N m s/rad]).
-    p, d : ndarray
-        Dimensionless gains k_p t_s^2/m and k_d t_s/m [1].
+    k_p, k_d, k_i : ndarray
+        Gains [N/m, N s/m, N/(m s)] ([N m/rad, N m s/rad, N m/(rad s)]); k_i = 0: no integral.
+    p, d, p_i : ndarray
+        Dimensionless gains k_p t_s^2/m, k_d t_s/m and k_i t_s^3/m [1].
     largest_step : ndarray
         Critical initial position [m (rad)] from the exact boundary search: steps below
         it settle (v0 = 0); ``inf`` where every step settles (a stable frictionless loop).
+        With integral action "settles" means "does not diverge" (the loop may hunt): ``inf``
+        for a stable frictionless loop, else the first start of a scan that diverges.
     largest_step_formula : ndarray
         The derived formula's value [m (rad)]; NaN where none applies.
     formula : ndarray of str
@@ -159,9 +180,31 @@ class DesignResult:
         (f_S + k_p quantum/2)/(k_p + k) [m (rad)]: where the body can rest.
     linear_stable : ndarray of bool
         The frictionless loop is stable (spectral radius < 1, :func:`loop_eigenvalues`);
-        not evaluated (False) with integral action.
+        not evaluated (False) with integral action and the unit delay or a latency.
     linear_stable_formula : ndarray
-        ``fs.formulas.pd_stable`` (1.0/0.0; NaN where it does not apply: stiffness, latency).
+        ``fs.formulas.pd_stable`` (1.0/0.0; NaN where it does not apply: stiffness, latency);
+        with integral action the Jury region p/2 < d < 2, p_i < ``pid_integral_gain_limit``
+        (derived for b = k = 0 without delay and latency; NaN otherwise).
+    hunting : ndarray of bool
+        With integral action: the settling run ends in a sustained stick-slip cycle around
+        the target (``fs.analysis.hunting_cycle``: stiction f_S > f_C). False for k_i = 0
+        (no run is made) and where the run settles, stops or diverges.
+    hunting_period : ndarray
+        Mean period T [s] of the hunting cycle: between stick phases on the same side of
+        the target, over the whole cycles in the second half of an exact run from ``step``
+        (the run is doubled from the settling horizon up to ``MAX_HUNTING_HORIZON``
+        samples until at least 3 cycles decide it; ``n_samples`` fixes it); ``inf``
+        without hunting.
+    hunting_frequency : ndarray
+        1/T [Hz]; 0.0 without hunting.
+    hunting_amplitude : ndarray
+        Half the peak-to-peak of x(t) over the measured cycles [m (rad)] (the exact
+        reversals, the largest excursion from the target); 0.0 without hunting. In
+        dimensionless form the loop depends on p, d, p_i, delta, f_S/f_C only, so at fixed
+        (p, d, p_i, delta, f_S/f_C) the amplitude scales with psi = f_C t_s^2/m and the
+        frequency with 1/t_s (tested).
+    hunting_cycles : ndarray of int64
+        The number of whole cycles measured (0 without hunting).
     limits : GainLimits
     """
 
@@ -169,8 +212,10 @@ class DesignResult:
     rotation: bool
     k_p: np.ndarray
     k_d: np.ndarray
+    k_i: np.ndarray
     p: np.ndarray
     d: np.ndarray
+    p_i: np.ndarray
     largest_step: np.ndarray
     largest_step_formula: np.ndarray
     formula: np.ndarray
@@ -182,6 +227,11 @@ class DesignResult:
     error_band: np.ndarray
     linear_stable: np.ndarray
     linear_stable_formula: np.ndarray
+    hunting: np.ndarray
+    hunting_period: np.ndarray
+    hunting_frequency: np.ndarray
+    hunting_amplitude: np.ndarray
+    hunting_cycles: np.ndarray
     limits: GainLimits
 
     @property
@@ -215,12 +265,15 @@ class DesignResult:
     def columns(self):
         """(header, unit, values) of the table's columns."""
         pos, gain = self.position_unit, self.gain_unit
+        integral = [("k_i", gain.replace("/", "/(") + " s)", self.k_i)] if np.any(self.k_i > 0) else []
+        hunting = [("hunting_frequency", "Hz", self.hunting_frequency), ("hunting_amplitude", pos, self.hunting_amplitude)
+                   ] if np.any(self.k_i > 0) else []
         return [
-            ("k_p", gain, self.k_p), ("k_d", gain.replace("/", " s/"), self.k_d), ("p", "1", self.p),
+            ("k_p", gain, self.k_p), ("k_d", gain.replace("/", " s/"), self.k_d), *integral, ("p", "1", self.p),
             ("largest_step", pos, self.largest_step), ("formula_step", pos, self.largest_step_formula),
             ("formula", "", self.formula), ("step", pos, self.step), ("settling_time", "s", self.settling_time),
             ("final_error", pos, self.final_error), ("error_band", pos, self.error_band),
-            ("linear_stable", "", self.linear_stable),
+            ("linear_stable", "", self.linear_stable), *hunting,
         ]
 
     def to_table(self, fmt="text"):
@@ -243,7 +296,8 @@ class DesignResult:
 
         The exact boundary (line), the derived formula (dashed), the error band (shaded:
         where the body may rest) and, per gain, the settling run's step coloured by its
-        settling time (crosses: did not settle). Returns the figure.
+        settling time (crosses: did not settle; plus signs and triangles: the run hunts,
+        with its hunting amplitude). Returns the figure.
         """
         import matplotlib.pyplot as plt
 
@@ -267,8 +321,14 @@ class DesignResult:
             sc = ax.scatter(self.k_p[ok], self.step[ok], c=self.settling_time[ok], cmap="viridis", s=28,
                             zorder=3, label="settling run (colour: settling time)")
             fig.colorbar(sc, ax=ax, label="settling time [s]")
-        if (~ok).any():
-            ax.scatter(self.k_p[~ok], self.step[~ok], marker="x", color="C3", zorder=3, label="did not settle")
+        hunts = self.hunting
+        if (~ok & ~hunts).any():
+            ax.scatter(self.k_p[~ok & ~hunts], self.step[~ok & ~hunts], marker="x", color="C3", zorder=3,
+                       label="did not settle")
+        if hunts.any():  # integral action with stiction: the run hunts around the target instead
+            ax.scatter(self.k_p[hunts], self.step[hunts], marker="+", color="C3", zorder=3, label="run from (hunts)")
+            ax.plot(self.k_p[hunts], self.hunting_amplitude[hunts], "v-", color="C4", ms=5, lw=1.0, zorder=3,
+                    label="hunting amplitude (integral action)")
         from matplotlib.ticker import FuncFormatter
 
         ax.set_xscale("log")
@@ -279,7 +339,7 @@ class DesignResult:
         ax.xaxis.set_minor_formatter(FuncFormatter(
             lambda v, _: f"{v:g}" if v > 0 and round(v / 10 ** math.floor(math.log10(v))) in (2, 5) else ""))
         top = np.nanmax(np.concatenate([self.largest_step[finite], self.step, self.error_band]))
-        bottom = np.nanmin(np.concatenate([self.error_band, self.step]))
+        bottom = np.nanmin(np.concatenate([self.error_band, self.step, self.hunting_amplitude[hunts]]))
         ax.set_ylim(bottom / 3.0, top * 3.0)
         ax.set(xlabel=f"$k_p$ [{self.gain_unit}]", ylabel=f"step, error [{pos}]")
         sysm = self.system
@@ -490,7 +550,12 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
         raise ValueError(f"latency must satisfy 0 <= latency <= t_s = {t_s:g} s, got {latency:g}")
     b = V.check_scalar("b", b, V.check_nonnegative)
     k = V.check_scalar("k", k, V.check_nonnegative)
-    k_i = V.check_scalar("k_i", k_i, V.check_nonnegative)
+    ki = _gains("k_i", k_i)
+    V.check_nonnegative("k_i", ki)
+    if ki.size == 1:
+        ki = np.full(gains.shape, ki[0])
+    elif ki.shape != gains.shape:
+        raise ValueError(f"k_i must be one number or one per k_p ({gains.size}), got {ki.size}")
     quantum = V.check_scalar("quantum", quantum, V.check_nonnegative)
     if step is not None:
         step = V.check_scalar("step", step, V.check_positive)
@@ -501,18 +566,22 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
         raise ValueError(f"progress must be True or False, got {progress!r}")
     # the newer core's parameters only when asked for: today's core works, a newer one is used
     extra = {name: value for name, value, default in
-             (("f_S", static, None), ("latency", latency, 0.0), ("k_i", k_i, 0.0), ("quantum", quantum, 0.0))
+             (("f_S", static, None), ("latency", latency, 0.0), ("quantum", quantum, 0.0))
              if value != default}
 
     n = gains.size
     out = {name: np.full(n, np.nan) for name in
-           ("largest_step", "largest_step_formula", "step", "settling_time", "final_error", "linear_stable_formula")}
+           ("largest_step", "largest_step_formula", "step", "settling_time", "final_error", "linear_stable_formula",
+            "hunting_period", "hunting_frequency", "hunting_amplitude")}
+    hunting = np.zeros(n, dtype=bool)
+    hunting_cycles = np.zeros(n, dtype=np.int64)
     formula_name = np.empty(n, dtype=object)
     settled = np.zeros(n, dtype=bool)
     diverged = np.zeros(n, dtype=bool)
     linear_stable = np.zeros(n, dtype=bool)
-    systems = [SampledOscillator(mass, fric, float(kp), t_s, b=b, k=k, k_d=float(kdd), delay=delay, **extra)
-               for kp, kdd in zip(gains, kd)]
+    systems = [SampledOscillator(mass, fric, float(kp), t_s, b=b, k=k, k_d=float(kdd), delay=delay, **extra,
+                                 **({"k_i": float(kii)} if kii > 0.0 else {}))
+               for kp, kdd, kii in zip(gains, kd, ki)]
     bar = None
     if progress:
         try:
@@ -525,13 +594,14 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
     def store(i, result):
         (out["largest_step"][i], out["largest_step_formula"][i], formula_name[i], linear_stable[i],
          out["linear_stable_formula"][i], out["step"][i], settled[i], diverged[i], out["settling_time"][i],
-         out["final_error"][i]) = result
+         out["final_error"][i], hunting[i], out["hunting_period"][i], out["hunting_frequency"][i],
+         out["hunting_amplitude"][i], hunting_cycles[i]) = result
         if bar is not None:
             bar.update(1)
 
     from .parallel import run_chunks
 
-    specs = ((sys, step, n_samples, rtol, k_i, k, delay, "latency" in extra, t_s) for sys in systems)
+    specs = ((sys, step, n_samples, rtol, sys.k_i, k, delay, "latency" in extra, t_s) for sys in systems)
     try:
         run_chunks(_one_gain, specs, store, workers=workers, client=client)
     finally:
@@ -539,48 +609,105 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
             bar.close()
     band = error_band(gains, fric, f_S=static, quantum=quantum, k=k)
     return DesignResult(
-        system=systems[0], rotation=rotation, k_p=gains, k_d=kd, p=gains * t_s**2 / mass, d=kd * t_s / mass,
+        system=systems[0], rotation=rotation, k_p=gains, k_d=kd, k_i=ki, p=gains * t_s**2 / mass, d=kd * t_s / mass,
+        p_i=ki * t_s**3 / mass,
         largest_step=out["largest_step"], largest_step_formula=out["largest_step_formula"],
         formula=formula_name.astype(str), step=out["step"], settling_time=out["settling_time"], settled=settled,
         diverged=diverged, final_error=out["final_error"], error_band=band, linear_stable=linear_stable,
-        linear_stable_formula=out["linear_stable_formula"], limits=_limits(mass, t_s, b, k, delay, extra),
+        linear_stable_formula=out["linear_stable_formula"], hunting=hunting, hunting_period=out["hunting_period"],
+        hunting_frequency=out["hunting_frequency"], hunting_amplitude=out["hunting_amplitude"],
+        hunting_cycles=hunting_cycles, limits=_limits(mass, t_s, b, k, delay, extra),
     )
 
 
 def _one_gain(spec):
     """Pure task: the answers of ``design`` for one gain (the boundary search and one exact run)."""
     from . import formulas
-    from .analysis import critical_initial_position, stop_boundary
+    from .analysis import critical_initial_position, hunting_cycle, stop_boundary
+    from .analysis.hunting import TOO_SHORT
     from .simulation import SampledOscillator, simulate
 
     sys, step, n_samples, rtol, k_i, k, delay, has_latency, t_s = spec
-    if sys.has_variants:
-        # stiction, integral action, latency or a quantiser: no escape-region proof, so the
-        # boundary is the first start in (f0, 4 x the plain loop's boundary] that does not stop
-        # within a horizon long enough for the plain loop's growth (a lower bound, see stop_boundary)
-        plain = SampledOscillator(sys.m, sys.f_C, sys.k_p, t_s, b=sys.b, k=sys.k, k_d=sys.k_d,
-                                  delay=1 if sys.latency > 0.5 * t_s else delay)
+    integral_action = k_i > 0.0
+    stable = False
+    if not integral_action or (delay == 0 and not has_latency):  # what loop_eigenvalues covers
+        stable = bool(np.max(np.abs(loop_eigenvalues(sys))) < 1.0 - 1e-12)
+    plain = SampledOscillator(sys.m, sys.f_C, sys.k_p, t_s, b=sys.b, k=sys.k, k_d=sys.k_d,
+                              delay=1 if sys.latency > 0.5 * t_s else delay)
+    if integral_action:
+        # no run stops for good off y = 0 (the integral breaks it loose), so "settles" means
+        # "does not diverge": every step with a stable frictionless loop (friction is a bounded
+        # input), else the first diverging start of a scan (a lower bound, see _divergence_boundary)
+        largest = math.inf
+        if not stable:
+            plain_crit = critical_initial_position(plain, rtol=1e-3)
+            top = 4.0 * plain_crit if math.isfinite(plain_crit) else 1e3 * plain.f0
+            horizon = n_samples if n_samples is not None else _horizon(plain, top)
+            largest = _divergence_boundary(sys, 1.001 * plain.f0, top, horizon, max(rtol, 1e-6))
+    elif sys.has_variants:
+        # stiction, latency or a quantiser: no escape-region proof, so the boundary is the
+        # first start in (f0, 4 x the plain loop's boundary] that does not stop within a
+        # horizon long enough for the plain loop's growth (a lower bound, see stop_boundary)
         top = 4.0 * critical_initial_position(plain, rtol=1e-3)
-        horizon = n_samples if n_samples is not None else _horizon(plain, top)
-        largest = stop_boundary(sys, 1.001 * plain.f0, top, n_samples=horizon, rtol=max(rtol, 1e-6))
+        largest = math.inf
+        if math.isfinite(top):
+            horizon = n_samples if n_samples is not None else _horizon(plain, top)
+            largest = stop_boundary(sys, 1.001 * plain.f0, top, n_samples=horizon, rtol=max(rtol, 1e-6))
     else:
         largest = critical_initial_position(sys, rtol=rtol)
     formula_value, formula_name = _formula_step(sys)
-    stable = False
-    if k_i == 0.0:  # loop_eigenvalues covers P and PD loops (the integral adds a state)
-        stable = bool(np.max(np.abs(loop_eigenvalues(sys))) < 1.0 - 1e-12)
     stable_formula = math.nan
-    if k == 0.0 and not has_latency:
+    if k == 0.0 and not has_latency and not integral_action:
         stable_formula = float(formulas.pd_stable(sys.p, sys.d, delay=delay, delta=sys.delta))
+    elif integral_action and k == 0.0 and sys.b == 0.0 and delay == 0 and not has_latency:
+        # the Jury region of the sampled PID loop (fricsym.derive.ch6_integral)
+        stable_formula = float(sys.p / 2 < sys.d < 2.0 and
+                               sys.p_i < float(formulas.pid_integral_gain_limit(sys.p, sys.d)))
     x0 = step if step is not None else (0.5 * largest if math.isfinite(largest) else 0.5)
     horizon = n_samples if n_samples is not None else _horizon(sys, x0)
     tr = simulate(sys, x0, 0.0, n_samples=horizon)
+    cycle = None
+    if integral_action:
+        cycle = hunting_cycle(tr)
+        # the steady state is the run's second half: lengthen the run until it is decided
+        while n_samples is None and cycle.state == TOO_SHORT and horizon < MAX_HUNTING_HORIZON:
+            horizon = min(2 * horizon, MAX_HUNTING_HORIZON)
+            tr = simulate(sys, x0, 0.0, n_samples=horizon)
+            cycle = hunting_cycle(tr)
     settling, final = math.inf, math.nan
     if tr.stopped:
         settling = float(tr.stop_index) * t_s
         final = abs(float(tr.x[-1]))
+    hunt = (False, math.inf, 0.0, 0.0, 0) if cycle is None else (
+        cycle.hunting, cycle.period, cycle.frequency, cycle.amplitude, cycle.n_cycles)
     return (largest, formula_value, formula_name, stable, stable_formula, x0, bool(tr.stopped), bool(tr.diverged),
-            settling, final)
+            settling, final, *hunt)
+
+
+def _divergence_boundary(sys, lo, hi, horizon, rtol):
+    """The smallest start at rest in [lo, hi] [m] that diverges within ``horizon`` samples.
+
+    A scan of 32 log-spaced starts with ``simulate_batch`` (its divergence flag: 1e3 times
+    the start), then bisection of the first bracket to ``rtol``; ``inf`` if no scanned start
+    diverges. Like ``stop_boundary``: a lower bound that tightens with the horizon.
+    """
+    from .simulation import simulate, simulate_batch
+
+    starts = np.geomspace(lo, hi, 32)
+    diverges = simulate_batch(sys, starts, n_samples=horizon).diverged
+    if not diverges.any():
+        return math.inf
+    first = int(np.argmax(diverges))
+    if first == 0:
+        return float(lo)
+    a, b = float(starts[first - 1]), float(starts[first])
+    while b - a > rtol * b:
+        mid = 0.5 * (a + b)
+        if simulate(sys, mid, 0.0, n_samples=horizon).diverged:
+            b = mid
+        else:
+            a = mid
+    return 0.5 * (a + b)
 
 
 def _limits(mass, t_s, b, k, delay, extra):
@@ -640,6 +767,10 @@ def _parser():
     loop.add_argument("--kp-range", type=_range, default=None,
                       help="LO:HI[:N] gains k_p, N log-spaced (default N = 20; default range: p = 1e-3 .. 4)")
     loop.add_argument("--kd", type=float, default=0.0, help="derivative gain [N s/m] (default 0)")
+    loop.add_argument("--ki", "--k-i", dest="ki", type=float, default=0.0,
+                      help="integral gain [N/(m s)] (default 0); with --f-S > --f-C the table gives the hunting")
+    what.add_argument("--f-S", "--tau-S", dest="f_S", type=float, default=None,
+                      help="static friction [N or N m], >= f_C (default: = f_C)")
     loop.add_argument("--quantum", type=float, default=0.0, help="encoder resolution [m or rad] (default 0)")
     loop.add_argument("--step", type=float, default=None,
                       help="step for the settling runs [m or rad] (default: half the largest safe step)")
@@ -667,8 +798,9 @@ def main(argv=None) -> int:
     gains = np.geomspace(lo, hi, n)
     plant = dict(J=args.J, tau_C=args.tau_C) if rotation else dict(m=args.m, f_C=args.f_C)
     try:
-        result = design(**plant, t_s=args.t_s, k_p=gains, k_d=args.kd, delay=args.delay, b=args.b, k=args.k,
-                        quantum=args.quantum, step=args.step, progress=not args.no_progress)
+        static = {} if args.f_S is None else ({"tau_S": args.f_S} if rotation else {"f_S": args.f_S})
+        result = design(**plant, t_s=args.t_s, k_p=gains, k_d=args.kd, k_i=args.ki, delay=args.delay, b=args.b,
+                        k=args.k, quantum=args.quantum, step=args.step, progress=not args.no_progress, **static)
     except (ValueError, TypeError) as exc:
         parser.error(str(exc))
     args.out.mkdir(parents=True, exist_ok=True)

@@ -13,12 +13,14 @@ Modules, one job each:
 * :mod:`.stopping` — the set of starts that stop, its infimum x0_crit
   (:func:`stopping_set`, :func:`critical_initial_position`);
 * :mod:`.charts` — stability charts and basins of attraction;
-* :mod:`.phase_resolved` — the phase-resolved peak recursion behind the Ch. 5 formula.
+* :mod:`.phase_resolved` — the phase-resolved peak recursion behind the Ch. 5 formula;
+* :mod:`.hunting` — the stick-slip limit cycle under integral action (:func:`hunting_cycle`).
 """
 from __future__ import annotations
 
 from .charts import BasinOfAttraction, StabilityChart, basin_of_attraction, stability_chart
 from .escape import MAX_HORIZON, escape_radius
+from .hunting import HuntingCycle, hunting_cycle
 from .stepping import DIVERGED, STOPPED, UNDECIDED
 from .stopping import (
     BoundarySearch,
@@ -36,5 +38,5 @@ __all__ = [
     "StoppingSet", "BoundarySearch", "StabilityChart", "BasinOfAttraction",
     "stopping_set", "critical_initial_position", "critical_initial_position_over_f0",
     "critical_initial_position_many", "critical_over_f0_cached", "stability_chart", "basin_of_attraction", "escape_radius",
-    "stop_boundary",
+    "stop_boundary", "HuntingCycle", "hunting_cycle",
 ]
