@@ -193,7 +193,7 @@ class DesignResult:
         Mean period T [s] of the hunting cycle: between stick phases on the same side of
         the target, over the whole cycles in the second half of an exact run from ``step``
         (the run is doubled from the settling horizon up to ``MAX_HUNTING_HORIZON``
-        samples until at least 3 cycles decide it; ``n_samples`` fixes it); ``inf``
+        samples until at least 10 cycles decide it; ``n_samples`` fixes it); ``inf``
         without hunting.
     hunting_frequency : ndarray
         1/T [Hz]; 0.0 without hunting.

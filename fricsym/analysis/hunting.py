@@ -17,12 +17,14 @@ instants and positions, not the samples):
 * **period** T [s]: the time from the first side entry in the window to the last one of
   the same side, divided by the number n of whole cycles between them (two side entries
   per cycle); **frequency** 1/T [Hz];
-* **amplitude** [m (rad)]: half the peak-to-peak of x(t) over those n cycles, i.e.
-  (max - min)/2 of the velocity zeros in them (every extremum of x(t) is a velocity zero);
-  the largest excursion from the target, not an average.
+* **amplitude** [m (rad)]: the mean over those n cycles of each cycle's half peak-to-peak
+  of x(t), (max - min)/2 of the velocity zeros in it (every extremum of x(t) is a velocity
+  zero, so these are the exact extremes, not the samples'). The sampled cycle need not be
+  exactly periodic (the stick positions scatter by a few per cent): the mean over cycles
+  converges with the run's length, the largest excursion would not.
 
 The run hunts when it neither stopped nor diverged, has at least ``min_cycles`` whole
-cycles in the window, the half peak-to-peak of the later half of them is at least
+cycles in the window, the mean half peak-to-peak of the later half of them is at least
 ``sustain`` times that of the earlier half (a sustained, not a decaying, oscillation), and
 the amplitude is above the round-off of x (1e-9 f_S/k_p). Otherwise, with the result
 vocabulary's "never happened": ``hunting`` False, ``period`` = ``math.inf``,
@@ -63,7 +65,9 @@ class HuntingCycle:
     frequency : float
         1/T [Hz]; 0.0 without hunting.
     amplitude : float
-        Half the peak-to-peak of x(t) over the measured cycles [m (rad)]; 0.0 without hunting.
+        Mean half peak-to-peak of x(t) per cycle [m (rad)]; 0.0 without hunting.
+    amplitude_spread : float
+        Standard deviation of the single cycles' half peak-to-peak [m (rad)]; 0.0 without hunting.
     n_cycles : int
         Whole cycles measured (0 without hunting).
     period_spread : float
@@ -80,16 +84,17 @@ class HuntingCycle:
     period: float
     frequency: float
     amplitude: float
+    amplitude_spread: float
     n_cycles: int
     period_spread: float
     state: str
 
 
 def _no_hunting(state):
-    return HuntingCycle(False, math.inf, 0.0, 0.0, 0, 0.0, state)
+    return HuntingCycle(False, math.inf, 0.0, 0.0, 0.0, 0, 0.0, state)
 
 
-def hunting_cycle(run, *, window=0.5, min_cycles=3, sustain=0.5):
+def hunting_cycle(run, *, window=0.5, min_cycles=10, sustain=0.5):
     """Period, frequency and amplitude of the hunting cycle of an exact run (module docstring).
 
     Parameters
@@ -135,18 +140,16 @@ def hunting_cycle(run, *, window=0.5, min_cycles=3, sustain=0.5):
     if n < min_cycles:
         return _no_hunting(SETTLING if stuck_near_zero else TOO_SHORT)
     t_entry = times[entry[: 2 * n + 1]]
-    t0, t1 = t_entry[0], t_entry[-1]
-    every = run.reversal_times
-
-    def half_peak_to_peak(a, b):
-        inside = (every >= a) & (every <= b)
-        return 0.5 * float(np.ptp(run.reversal_positions[inside]))
-
-    amplitude = half_peak_to_peak(t0, t1)
-    middle = t_entry[2 * (n // 2)]
-    early, late = half_peak_to_peak(t0, middle), half_peak_to_peak(middle, t1)
-    if amplitude <= floor or (n >= 2 and late < sustain * early):
+    bounds = t_entry[::2]  # n + 1 instants: the cycles lie between neighbours
+    zeros = np.searchsorted(run.reversal_times, bounds)
+    # each cycle's velocity zeros from its first side entry up to (not including) the next
+    # cycle's: one stick phase on either side, so one maximum and one minimum per cycle
+    halves = np.array([0.5 * float(np.ptp(run.reversal_positions[a:b])) for a, b in zip(zeros[:-1], zeros[1:])])
+    amplitude = float(np.mean(halves))
+    early, late = np.mean(halves[: n // 2]) if n >= 2 else amplitude, np.mean(halves[n // 2:])
+    if amplitude <= floor or late < sustain * early:
         return _no_hunting(TOO_SHORT)
-    periods = np.diff(t_entry[::2])
-    period = float((t1 - t0) / n)
-    return HuntingCycle(True, period, 1.0 / period, amplitude, int(n), float(np.std(periods)), HUNTING)
+    periods = np.diff(bounds)
+    period = float((bounds[-1] - bounds[0]) / n)
+    return HuntingCycle(True, period, 1.0 / period, amplitude, float(np.std(halves)), int(n), float(np.std(periods)),
+                        HUNTING)
