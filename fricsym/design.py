@@ -205,6 +205,20 @@ class DesignResult:
         frequency with 1/t_s (tested).
     hunting_cycles : ndarray of int64
         The number of whole cycles measured (0 without hunting).
+    hunting_state : ndarray of str
+        ``fs.analysis.hunting_cycle``'s verdict: ``"hunting"``, ``"settling"`` (the stick
+        positions shrink: Coulomb friction), ``"stopped"``, ``"diverged"``, ``"too_short"``
+        (fewer than 10 cycles even in the longest run: undecided, not "no hunting"); ``""``
+        for k_i = 0.
+    hunting_frequency_formula, hunting_amplitude_formula : ndarray
+        The quasi-static continuous-time cycle derived in ``fricsym.derive.ch6_integral``
+        (``fs.formulas.hunting_period_quasi_static``, ``hunting_amplitude_quasi_static``:
+        a* = (f_S - f_C)(1 + q)/(2 k_p), q = exp(-pi zeta/sqrt(1 - zeta^2)),
+        zeta = (k_d + b)/(2 sqrt(k_p m))) [Hz, m (rad)]; NaN where it does not apply
+        (k_i = 0, f_S = f_C, k > 0, zeta >= 1). An approximation for p << 1 and slow
+        wind-up: on the disk (p = 0.036, d = 0.1, f_S = 1.5 f_C, p_i = 0.05 p_i,max) the
+        exact sampled cycle is 5.9 % larger in amplitude and its period 7.3 % shorter; the
+        same loop sampled at t_s/4: 2.1 % and 2.6 % (tests/test_design_hunting.py).
     limits : GainLimits
     """
 
@@ -232,6 +246,9 @@ class DesignResult:
     hunting_frequency: np.ndarray
     hunting_amplitude: np.ndarray
     hunting_cycles: np.ndarray
+    hunting_state: np.ndarray
+    hunting_frequency_formula: np.ndarray
+    hunting_amplitude_formula: np.ndarray
     limits: GainLimits
 
     @property
@@ -266,7 +283,10 @@ class DesignResult:
         """(header, unit, values) of the table's columns."""
         pos, gain = self.position_unit, self.gain_unit
         integral = [("k_i", gain.replace("/", "/(") + " s)", self.k_i)] if np.any(self.k_i > 0) else []
-        hunting = [("hunting_frequency", "Hz", self.hunting_frequency), ("hunting_amplitude", pos, self.hunting_amplitude)
+        hunting = [("hunting_frequency", "Hz", self.hunting_frequency),
+                   ("formula_hunting_frequency", "Hz", self.hunting_frequency_formula),
+                   ("hunting_amplitude", pos, self.hunting_amplitude),
+                   ("formula_hunting_amplitude", pos, self.hunting_amplitude_formula),
                    ] if np.any(self.k_i > 0) else []
         return [
             ("k_p", gain, self.k_p), ("k_d", gain.replace("/", " s/"), self.k_d), *integral, ("p", "1", self.p),
@@ -329,6 +349,10 @@ class DesignResult:
             ax.scatter(self.k_p[hunts], self.step[hunts], marker="+", color="C3", zorder=3, label="run from (hunts)")
             ax.plot(self.k_p[hunts], self.hunting_amplitude[hunts], "v-", color="C4", ms=5, lw=1.0, zorder=3,
                     label="hunting amplitude (integral action)")
+            quasi = hunts & np.isfinite(self.hunting_amplitude_formula)
+            if quasi.any():
+                ax.plot(self.k_p[quasi], self.hunting_amplitude_formula[quasi], ":", color="C4", lw=1.2,
+                        label="hunting amplitude, quasi-static formula")
         from matplotlib.ticker import FuncFormatter
 
         ax.set_xscale("log")
@@ -575,6 +599,7 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
             "hunting_period", "hunting_frequency", "hunting_amplitude")}
     hunting = np.zeros(n, dtype=bool)
     hunting_cycles = np.zeros(n, dtype=np.int64)
+    hunting_state = np.empty(n, dtype=object)
     formula_name = np.empty(n, dtype=object)
     settled = np.zeros(n, dtype=bool)
     diverged = np.zeros(n, dtype=bool)
@@ -595,7 +620,7 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
         (out["largest_step"][i], out["largest_step_formula"][i], formula_name[i], linear_stable[i],
          out["linear_stable_formula"][i], out["step"][i], settled[i], diverged[i], out["settling_time"][i],
          out["final_error"][i], hunting[i], out["hunting_period"][i], out["hunting_frequency"][i],
-         out["hunting_amplitude"][i], hunting_cycles[i]) = result
+         out["hunting_amplitude"][i], hunting_cycles[i], hunting_state[i]) = result
         if bar is not None:
             bar.update(1)
 
@@ -608,6 +633,7 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
         if bar is not None:
             bar.close()
     band = error_band(gains, fric, f_S=static, quantum=quantum, k=k)
+    formula_hunt = np.array([_hunting_formula(sys) for sys in systems]).reshape(n, 2)
     return DesignResult(
         system=systems[0], rotation=rotation, k_p=gains, k_d=kd, k_i=ki, p=gains * t_s**2 / mass, d=kd * t_s / mass,
         p_i=ki * t_s**3 / mass,
@@ -616,7 +642,9 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
         diverged=diverged, final_error=out["final_error"], error_band=band, linear_stable=linear_stable,
         linear_stable_formula=out["linear_stable_formula"], hunting=hunting, hunting_period=out["hunting_period"],
         hunting_frequency=out["hunting_frequency"], hunting_amplitude=out["hunting_amplitude"],
-        hunting_cycles=hunting_cycles, limits=_limits(mass, t_s, b, k, delay, extra),
+        hunting_cycles=hunting_cycles, hunting_state=hunting_state.astype(str),
+        hunting_frequency_formula=formula_hunt[:, 0], hunting_amplitude_formula=formula_hunt[:, 1],
+        limits=_limits(mass, t_s, b, k, delay, extra),
     )
 
 
@@ -678,10 +706,26 @@ def _one_gain(spec):
     if tr.stopped:
         settling = float(tr.stop_index) * t_s
         final = abs(float(tr.x[-1]))
-    hunt = (False, math.inf, 0.0, 0.0, 0) if cycle is None else (
-        cycle.hunting, cycle.period, cycle.frequency, cycle.amplitude, cycle.n_cycles)
+    hunt = (False, math.inf, 0.0, 0.0, 0, "") if cycle is None else (
+        cycle.hunting, cycle.period, cycle.frequency, cycle.amplitude, cycle.n_cycles, cycle.state)
     return (largest, formula_value, formula_name, stable, stable_formula, x0, bool(tr.stopped), bool(tr.diverged),
             settling, final, *hunt)
+
+
+def _hunting_formula(sys):
+    """(frequency [Hz], amplitude [m]) of the quasi-static hunting cycle; NaN where it does not apply."""
+    from . import formulas
+
+    if sys.k_i == 0.0 or sys.f_S <= sys.f_C or sys.k != 0.0:
+        return math.nan, math.nan
+    args = (sys.p, sys.d, sys.delta)
+    ratio = sys.f_S / sys.f_C
+    try:
+        period = float(formulas.hunting_period_quasi_static(*args, sys.p_i, ratio)) * sys.t_s
+        amplitude = float(formulas.hunting_amplitude_quasi_static(*args, sys.psi, ratio))
+    except ValueError:  # overdamped slip (zeta >= 1): no overshoot, the formula has no real value
+        return math.nan, math.nan
+    return 1.0 / period, amplitude
 
 
 def _divergence_boundary(sys, lo, hi, horizon, rtol):

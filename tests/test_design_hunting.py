@@ -59,6 +59,44 @@ def test_hunting_against_an_independent_long_run(hunting):
     assert np.all(hunting.hunting_amplitude < TAU_S / K_P)
 
 
+def test_quasi_static_formula_beside_it_and_its_limit():
+    """The derived quasi-static cycle: symbolic check, the design's formula columns, and the
+    known limit: the exact sampled cycle approaches it as t_s -> 0 at slow wind-up."""
+    import sympy as sp
+
+    from fricsym.derive import ch6_integral as ch6i
+    from fricsym.derive.spec import sym
+
+    derived = ch6i.derive_hunting_quasi_static()
+    f_S, f_C, k_p, k_d, b, m = (sym(n) for n in ("f_S", "f_C", "k_p", "k_d", "b", "m"))
+    zeta = (k_d + b) / (2 * sp.sqrt(k_p * m))
+    q = sp.exp(-sp.pi * zeta / sp.sqrt(1 - zeta**2))
+    assert sp.simplify(derived["amplitude_physical"] - (f_S - f_C) * (1 + q) / (2 * k_p)) == 0
+    # every gain's formula column is the generated formula at its dimensionless groups
+    res = fs.design(J=J, tau_C=TAU_C, t_s=T_S, k_p=K_P, k_d=K_D, k_i=0.05 * PI_MAX * J / T_S**3, tau_S=TAU_S)
+    sys = res.system
+    amp = float(fs.formulas.hunting_amplitude_quasi_static(sys.p, sys.d, 0.0, sys.psi, 1.5))
+    period = float(fs.formulas.hunting_period_quasi_static(sys.p, sys.d, 0.0, sys.p_i, 1.5)) * T_S
+    assert res.hunting_amplitude_formula[0] == pytest.approx(amp, rel=1e-14)
+    assert res.hunting_frequency_formula[0] == pytest.approx(1 / period, rel=1e-14)
+    # the same physical loop sampled 4x faster: the gap closes (measured 5.9 % -> 2.1 % in the
+    # amplitude, 7.3 % -> 2.6 % in the period)
+    fine = fs.design(J=J, tau_C=TAU_C, t_s=T_S / 4, k_p=K_P, k_d=K_D, k_i=0.05 * PI_MAX * J / T_S**3, tau_S=TAU_S,
+                     step=0.1)
+    coarse_err = abs(res.hunting_amplitude[0] / res.hunting_amplitude_formula[0] - 1)
+    fine_err = abs(fine.hunting_amplitude[0] / fine.hunting_amplitude_formula[0] - 1)
+    coarse_period = abs(res.hunting_frequency_formula[0] / res.hunting_frequency[0] - 1)
+    fine_period = abs(fine.hunting_frequency_formula[0] / fine.hunting_frequency[0] - 1)
+    assert fine_err < 0.4 * coarse_err and fine_err < 0.025
+    assert fine_period < 0.4 * coarse_period and fine_period < 0.03
+    # no formula where it does not apply: Coulomb friction, an overdamped slip
+    none = fs.design(J=J, tau_C=TAU_C, t_s=T_S, k_p=[K_P, K_P], k_d=[K_D, 2.0 * J / T_S], k_i=K_I,
+                     tau_S=TAU_S, n_samples=2000)
+    assert math.isfinite(none.hunting_amplitude_formula[0]) and math.isnan(none.hunting_amplitude_formula[1])
+    coulomb = fs.design(J=J, tau_C=TAU_C, t_s=T_S, k_p=K_P, k_d=K_D, k_i=K_I[0], n_samples=2000)
+    assert math.isnan(coulomb.hunting_frequency_formula[0]) and coulomb.hunting_state[0] != "hunting"
+
+
 def test_hunting_scales_as_the_dimensionless_loop():
     """At fixed p, d, p_i, f_S/f_C the loop in x/psi and t/t_s is one: doubling m with the gains
     halves the amplitude (psi = f_C t_s^2/m) and keeps the frequency; doubling t_s with psi,

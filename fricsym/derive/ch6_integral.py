@@ -17,7 +17,16 @@ Derived here:
 * the fixed point for fixed s: x = 0 with k_i I = −s f_C — the integral, not the position,
   absorbs the friction, so there is no stick band to come to rest in, only x = 0;
 * the same loop with latency ρ t_s (state (x_j, v_j, I_{j−1}, f_{j−1})), a quartic, which
-  is λ × the cubic at ρ = 0 and the unit-delay PID loop at ρ = 1. Pure sympy.
+  is λ × the cubic at ρ = 0 and the unit-delay PID loop at ρ = 1;
+* the **hunting cycle with stiction** f_S = r_S f_C > f_C in a quasi-static, continuous-time
+  approximation (``derive_hunting_quasi_static``): the body sticks at ±a while the
+  integral winds up, breaks away when the force reaches f_S, and slips to the other side
+  under the (continuous) PD force with the integral's force frozen. A symmetric cycle has
+  a* = (f_S − f_C)(1 + q)/(2 k_p), q = exp(−π ζ/√(1 − ζ²)) the overshoot of the slip,
+  ζ = (k_d + b)/(2√(k_p m)), and period 2(T_stick + π/ω_d). Valid for p ≪ 1 (the
+  sampling neglected), slow wind-up (T_stick ≫ π/ω_d, small p_i), 0 < ζ < 1, k = 0;
+  the exact sampled cycle is measured by ``fs.analysis.hunting_cycle`` (notebook 06, 07).
+  Pure sympy.
 """
 from __future__ import annotations
 
@@ -32,11 +41,12 @@ from .spec import Domain, FormulaSpec, sym
 __all__ = [
     "derive_pid_map", "derive_pid_fixed_point", "derive_pid_characteristic_polynomial", "derive_pid_jury_margins",
     "derive_pid_stability_region", "derive_pid_latency_map", "derive_pid_latency_characteristic_polynomial",
-    "FORMULAS",
+    "derive_hunting_quasi_static", "FORMULAS",
 ]
 
 m, k_p, k_d, k_i, t_s, f_C, p, psi, d, p_i, rho = (
     sym(n) for n in ("m", "k_p", "k_d", "k_i", "t_s", "f_C", "p", "psi", "d", "p_i", "rho"))
+f_S, b, delta, r_S = (sym(n) for n in ("f_S", "b", "delta", "r_S"))
 lam = sp.Symbol("lambda")
 x_j, v_j = sp.symbols("x_j v_j", real=True)
 integral_prev = sp.Symbol("I_jm1", real=True)  # I_{j-1}
@@ -144,6 +154,54 @@ def derive_pid_latency_characteristic_polynomial():
     return sp.collect(sp.expand(derive_pid_latency_map().charpoly(lam).as_expr()), lam)
 
 
+@lru_cache(maxsize=None)
+def derive_hunting_quasi_static():
+    """The symmetric hunting cycle of PID control with stiction, quasi-static and continuous.
+
+    Slip from rest at x = −a (to the right): the held force k_p a + F_I has just reached
+    f_S, so the integral's force is F_I = f_S − k_p a, frozen during the slip, and
+    m x'' + (k_d + b) x' + k_p x = F_I − f_C, written with k_d + b = 2 m α,
+    k_p = m (α² + ω_d²) (underdamped). dsolve gives x(t); the velocity is
+    (f_S − f_C) e^{−αt} sin(ω_d t)/(m ω_d) > 0 up to t = π/ω_d, where the slip ends at x_1.
+    Symmetry x_1 = a gives a*. Stuck at +a the force −k_p a + F_I (|.| <= f_S: it sticks)
+    changes at the rate −k_i a (dI/dt = a) until it reaches −f_S: T_stick. One period is two
+    slips and two sticks.
+
+    Returns a dict of dimensionless results, ζ = (d + δ)/(2√p): ``"amplitude"`` a* [m]
+    in (p, d, delta, psi, r_S), ``"period"`` T*/t_s [1] in (p, d, delta, p_i, r_S), and the
+    steps ``"velocity"`` (the slip's v(t)), ``"amplitude_physical"``, ``"stick_time"``.
+    """
+    a, t, alpha, omega = sp.symbols("a t alpha omega_d", positive=True)
+    x = sp.Function("x")
+    spring = m * (alpha**2 + omega**2)  # k_p
+    force_integral = f_S - spring * a
+    ode = sp.Eq(m * x(t).diff(t, 2) + 2 * m * alpha * x(t).diff(t) + spring * x(t), force_integral - f_C)
+    slip = sp.dsolve(ode, x(t), ics={x(0): -a, x(t).diff(t).subs(t, 0): 0}).rhs
+    velocity = sp.factor(sp.simplify(slip.diff(t)))
+    assert sp.simplify(velocity - (f_S - f_C) * sp.exp(-alpha * t) * sp.sin(omega * t) / (m * omega)) == 0
+    x_end = sp.simplify(slip.subs(t, sp.pi / omega))
+    (amplitude,) = sp.solve(sp.Eq(x_end, a), a)
+    # stuck at +a: -k_p a + F_I - k_i a T = -f_S
+    T = sp.Symbol("T", positive=True)
+    (stick,) = sp.solve(sp.Eq(-spring * a + force_integral - k_i * a * T, -f_S), T)
+    period = 2 * (stick + sp.pi / omega)
+    # to the thesis' groups: alpha = (k_d + b)/(2m), omega_d^2 = k_p/m - alpha^2, then p, d, delta, p_i
+    to_physical = {alpha: (k_d + b) / (2 * m), omega: sp.sqrt(k_p / m - (k_d + b) ** 2 / (4 * m**2))}
+    amplitude_physical = sp.simplify(amplitude.subs(to_physical))
+    groups = {k_p: p * m / t_s**2, k_d: d * m / t_s, b: delta * m / t_s, k_i: p_i * m / t_s**3, f_S: r_S * f_C}
+    amp = sp.simplify(amplitude_physical.subs(groups).subs(f_C, psi * m / t_s**2))
+    assert not amp.free_symbols & {m, t_s, f_C}
+    stick_physical = sp.simplify(stick.subs(a, amplitude).subs(to_physical))
+    per = sp.simplify(period.subs(a, amplitude).subs(to_physical).subs(groups) / t_s)
+    assert not per.free_symbols & {m, t_s, f_C}
+    return {"amplitude": amp, "period": per, "velocity": velocity, "amplitude_physical": amplitude_physical,
+            "stick_time": stick_physical}
+
+
+def _hunting(key):
+    return derive_hunting_quasi_static()[key]
+
+
 def _coefficients():
     return sp.Matrix(sp.Poly(derive_pid_characteristic_polynomial(), lam).all_coeffs())
 
@@ -192,5 +250,24 @@ FORMULAS = (
         description="Frictionless one-period map of PID control with latency rho t_s in the scaled state "
                     "(x_j, t_s v_j, I_{j-1}/t_s, t_s^2 f_{j-1}/m)",
         domains={**_GAINS, "rho": Domain("closed", 0.0, 1.0)},
+    ),
+    FormulaSpec(
+        name="hunting_amplitude_quasi_static", build=lambda: _hunting("amplitude"),
+        args=("p", "d", "delta", "psi", "r_S"),
+        equation="derived here (beyond the thesis: quasi-static continuous-time hunting)", result="a* [m (rad)]",
+        latex_name=r"a^*",
+        description="Hunting amplitude (f_S - f_C)(1 + q)/(2 k_p) of PID control with stiction, q the slip's "
+                    "overshoot exp(-pi zeta/sqrt(1 - zeta^2)); valid for p << 1, slow wind-up, "
+                    "zeta = (d + delta)/(2 sqrt(p)) < 1 (NaN beyond), k = 0",
+        domains={"d": Domain("nonnegative"), "delta": Domain("nonnegative"), "r_S": Domain("open", 1.0, float("inf"))},
+    ),
+    FormulaSpec(
+        name="hunting_period_quasi_static", build=lambda: _hunting("period"),
+        args=("p", "d", "delta", "p_i", "r_S"),
+        equation="derived here (beyond the thesis: quasi-static continuous-time hunting)", result="T*/t_s [1]",
+        latex_name=r"T^*/t_s",
+        description="Hunting period over t_s of PID control with stiction: two wind-up sticks and two slips; "
+                    "valid for p << 1, slow wind-up (small p_i), zeta = (d + delta)/(2 sqrt(p)) < 1 (NaN beyond), k = 0",
+        domains={"d": Domain("nonnegative"), "delta": Domain("nonnegative"), "r_S": Domain("open", 1.0, float("inf"))},
     ),
 )

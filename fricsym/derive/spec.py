@@ -77,6 +77,7 @@ _TABLE = {
     "k_i": ("integral control gain (force per integrated position, I_j = t_s sum y_i)",
             "N/(m s) (N m/(rad s))", "k_i"),
     "f_S": ("static (break-away) friction force, f_S >= f_C", "N (N m)", "f_S"),
+    "r_S": ("stiction ratio r_S = f_S/f_C (break-away over sliding friction)", "1", "r_S"),
     "Delta": ("quantum of the mid-riser position quantiser", "m (rad)", r"\Delta"),
 }
 

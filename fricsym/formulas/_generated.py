@@ -9,14 +9,14 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '4632dd135e555797fe2378a5e270e3e4d856a00e2177af7ccbf6e0f253096df4'
+SOURCE_HASH = '8a7c2445cfaa2f752ee0b60c515bb4b5f01521c68e062a5f4e2d6b86c77a695e'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
 
 from .._numeric import FormulaTable
 
-__all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'critical_initial_position_passivity', 'critical_initial_position_dominant_frequency', 'half_cycle_growth', 'peak_map_next', 'critical_initial_position_sticking_orbit', 'critical_initial_position_peak_map', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'critical_initial_position_eigenvalue_model', 'critical_initial_position_colgate_model', 'critical_initial_position_damped_passivity', 'partial_period_response_undamped', 'reversal_fraction_damped', 'pd_schur_margins', 'pd_schur_margins_delayed', 'pid_map', 'pid_characteristic_coefficients', 'pid_jury_margins', 'pid_integral_gain_limit', 'pid_latency_map', 'latency_map', 'latency_characteristic_coefficients', 'latency_jury_margins', 'pd_latency_gain_limit', 'critical_initial_position_latency_passivity', 'quantised_rest_half_width']
+__all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'critical_initial_position_passivity', 'critical_initial_position_dominant_frequency', 'half_cycle_growth', 'peak_map_next', 'critical_initial_position_sticking_orbit', 'critical_initial_position_peak_map', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'critical_initial_position_eigenvalue_model', 'critical_initial_position_colgate_model', 'critical_initial_position_damped_passivity', 'partial_period_response_undamped', 'reversal_fraction_damped', 'pd_schur_margins', 'pd_schur_margins_delayed', 'pid_map', 'pid_characteristic_coefficients', 'pid_jury_margins', 'pid_integral_gain_limit', 'pid_latency_map', 'hunting_amplitude_quasi_static', 'hunting_period_quasi_static', 'latency_map', 'latency_characteristic_coefficients', 'latency_jury_margins', 'pd_latency_gain_limit', 'critical_initial_position_latency_passivity', 'quantised_rest_half_width']
 
 _table = FormulaTable(__file__, SOURCE_HASH)
 
@@ -461,6 +461,25 @@ def pid_latency_map(p, d, p_i, rho):
     x4 = -p_i
     x5 = -d
     return [p*rho + p_i*rho - x0*x2 - x0 - x1*x2 - x1 + 1, d*rho - x2*x3 - x3 + 1, x1*(2*rho - x2 - 1), (1/2)*rho*(2 - rho), p*rho - p + p_i*rho + x4, d*rho + x5 + 1, p_i*(rho - 1), rho, 1, 0, 1, 0, -p - p_i, x5, x4, 0]
+
+
+@_table.formula
+def hunting_amplitude_quasi_static(p, d, delta, psi, r_S):
+    x0 = d + delta
+    x1 = pi*x0/sqrt(4*p - x0**2)
+    x2 = exp(x1)
+    return [(1/2)*psi*(r_S*x2 + r_S - x2 - 1)*exp(-x1)/p]
+
+
+@_table.formula
+def hunting_period_quasi_static(p, d, delta, p_i, r_S):
+    x0 = d + delta
+    x1 = sqrt(4*p - x0**2)
+    x2 = x1**(-1.0)
+    x3 = exp(pi*x0*x2)
+    x4 = r_S*x3
+    x5 = r_S - x3 + x4 - 1
+    return [4*x2*(p*x1*(-r_S + x3 + x4 + 1) + pi*p_i*x5)/(p_i*x5)]
 
 
 @_table.formula
