@@ -24,12 +24,21 @@ Coulomb friction asks (thesis Ch. 2-5, in kilograms, newtons, radians and second
   spectral radius of the one-period map is computed from the exact simulator itself
   (:func:`loop_eigenvalues`), with ``fs.formulas.pd_stable`` beside it.
 
-Stiction f_S, latency, the encoder quantum and integral action k_i are passed to
-``SampledOscillator`` only when given (not default): the simulator core models them once it
-has those parameters (until then ``SampledOscillator`` raises ``TypeError`` naming them); the
-error band's formula above covers f_S and the quantum either way. The derived formulas
-exist for the plain, delayed and damped P loops only; elsewhere the ``formula`` columns are
-NaN.
+* the **hunting** with integral action k_i > 0 [Hz, m (rad)]: with stiction f_S > f_C the
+  loop sticks off target, the integral winds up, breaks it loose, and it overshoots to a
+  stick on the other side, for ever; ``fs.analysis.hunting_cycle`` measures the cycle's
+  frequency (1/period between stick phases on one side) and amplitude (mean half
+  peak-to-peak per cycle) on the exact run's velocity zeros in its steady state (the second
+  half of a run lengthened until it holds >= 10 cycles), with the derived quasi-static cycle
+  (``fs.formulas.hunting_period_quasi_static``, ``hunting_amplitude_quasi_static``) beside
+  it. No hunting (k_i = 0, f_S = f_C, a run that settles, stops or diverges): frequency 0.0,
+  amplitude 0.0, period ``inf``, ``hunting`` False. The frictionless PID loop's eigenvalues
+  come from the simulator too, with the derived Jury region beside them.
+
+Stiction f_S, latency and the encoder quantum are passed to ``SampledOscillator`` only when
+given (not default), integral action per gain; the error band's formula above covers f_S and
+the quantum either way. The derived step formulas exist for the plain, delayed and damped P
+loops only; elsewhere the ``formula`` columns are NaN.
 
 ``python -m fricsym design --J 431e-7 --tau-C 1.48e-3 --t-s 0.01 --out DIR`` prints the table
 and writes the chart (:func:`main`).
@@ -439,6 +448,17 @@ def _gains(name, value):
     return arr
 
 
+def _per_gain(name, value, gains):
+    """A gain >= 0 given as one number for all k_p or one per k_p, as an array like ``gains``."""
+    arr = _gains(name, value)
+    V.check_nonnegative(name, arr)
+    if arr.size == 1:
+        return np.full(gains.shape, arr[0])
+    if arr.shape != gains.shape:
+        raise ValueError(f"{name} must be one number or one per k_p ({gains.size}), got {arr.size}")
+    return arr
+
+
 def _formula_step(sys):
     """(value [m], name) of the derived critical position where a formula applies."""
     from . import formulas
@@ -512,8 +532,11 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
         Computation latency [s], 0 <= latency <= t_s (needs the core's latency).
     b, k : float, optional
         Viscous damping [N s/m] and physical stiffness [N/m] (k_t of the pendulum), >= 0.
-    k_i : float, optional
-        Integral gain (needs the core's integral action).
+    k_i : float or array_like, optional
+        Integral gain [N/(m s) (N m/(rad s))] on I_j = t_s sum y_i, >= 0: a number for all
+        k_p, or one per k_p. The PID loop is stable without friction for p/2 < d < 2 and
+        p_i = k_i t_s^3/m < 2p(2d - p)/(p + 4 - 2d) (PI alone never); k_i > 0 adds the
+        hunting columns.
     quantum : float, optional
         Encoder resolution [m (rad)], >= 0 (2 pi/2000 for 2000 counts/rev); widens the
         band by k_p quantum/2/(k_p + k) (loop quantisation needs the core's ``quantum``).
@@ -562,24 +585,14 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
     t_s = V.check_scalar("t_s", t_s, V.check_positive)
     gains = _gains("k_p", k_p)
     V.check_positive("k_p", gains)
-    kd = _gains("k_d", k_d)
-    V.check_nonnegative("k_d", kd)
-    if kd.size == 1:
-        kd = np.full(gains.shape, kd[0])
-    elif kd.shape != gains.shape:
-        raise ValueError(f"k_d must be one number or one per k_p ({gains.size}), got {kd.size}")
+    kd = _per_gain("k_d", k_d, gains)
     delay = V.check_int("delay", delay, 0, 1)
     latency = V.check_scalar("latency", latency, V.check_nonnegative)
     if latency > t_s:
         raise ValueError(f"latency must satisfy 0 <= latency <= t_s = {t_s:g} s, got {latency:g}")
     b = V.check_scalar("b", b, V.check_nonnegative)
     k = V.check_scalar("k", k, V.check_nonnegative)
-    ki = _gains("k_i", k_i)
-    V.check_nonnegative("k_i", ki)
-    if ki.size == 1:
-        ki = np.full(gains.shape, ki[0])
-    elif ki.shape != gains.shape:
-        raise ValueError(f"k_i must be one number or one per k_p ({gains.size}), got {ki.size}")
+    ki = _per_gain("k_i", k_i, gains)
     quantum = V.check_scalar("quantum", quantum, V.check_nonnegative)
     if step is not None:
         step = V.check_scalar("step", step, V.check_positive)

@@ -211,6 +211,9 @@ def _p_i_upper():
 
 
 _GAINS = {"d": Domain("nonnegative"), "p_i": Domain("nonnegative")}
+_HUNTING_DOMAINS = {"d": Domain("nonnegative"), "delta": Domain("nonnegative"), "r_S": Domain("open", 1.0, float("inf"))}
+_HUNTING_VALIDITY = ("; valid for p << 1, slow wind-up (small p_i), zeta = (d + delta)/(2 sqrt(p)) < 1 "
+                     "(no real value beyond), k = 0")
 
 FORMULAS = (
     FormulaSpec(
@@ -251,23 +254,13 @@ FORMULAS = (
                     "(x_j, t_s v_j, I_{j-1}/t_s, t_s^2 f_{j-1}/m)",
         domains={**_GAINS, "rho": Domain("closed", 0.0, 1.0)},
     ),
-    FormulaSpec(
-        name="hunting_amplitude_quasi_static", build=lambda: _hunting("amplitude"),
-        args=("p", "d", "delta", "psi", "r_S"),
-        equation="derived here (beyond the thesis: quasi-static continuous-time hunting)", result="a* [m (rad)]",
-        latex_name=r"a^*",
-        description="Hunting amplitude (f_S - f_C)(1 + q)/(2 k_p) of PID control with stiction, q the slip's "
-                    "overshoot exp(-pi zeta/sqrt(1 - zeta^2)); valid for p << 1, slow wind-up, "
-                    "zeta = (d + delta)/(2 sqrt(p)) < 1 (NaN beyond), k = 0",
-        domains={"d": Domain("nonnegative"), "delta": Domain("nonnegative"), "r_S": Domain("open", 1.0, float("inf"))},
-    ),
-    FormulaSpec(
-        name="hunting_period_quasi_static", build=lambda: _hunting("period"),
-        args=("p", "d", "delta", "p_i", "r_S"),
-        equation="derived here (beyond the thesis: quasi-static continuous-time hunting)", result="T*/t_s [1]",
-        latex_name=r"T^*/t_s",
-        description="Hunting period over t_s of PID control with stiction: two wind-up sticks and two slips; "
-                    "valid for p << 1, slow wind-up (small p_i), zeta = (d + delta)/(2 sqrt(p)) < 1 (NaN beyond), k = 0",
-        domains={"d": Domain("nonnegative"), "delta": Domain("nonnegative"), "r_S": Domain("open", 1.0, float("inf"))},
-    ),
+    *(FormulaSpec(name=f"hunting_{key}_quasi_static", build=lambda key=key: _hunting(key), args=args,
+                  equation="derived here (beyond the thesis: quasi-static continuous-time hunting)", result=result,
+                  latex_name=latex, description=text + _HUNTING_VALIDITY, domains=_HUNTING_DOMAINS)
+      for key, args, result, latex, text in (
+          ("amplitude", ("p", "d", "delta", "psi", "r_S"), "a* [m (rad)]", r"a^*",
+           "Hunting amplitude (f_S - f_C)(1 + q)/(2 k_p) of PID control with stiction, q the slip's "
+           "overshoot exp(-pi zeta/sqrt(1 - zeta^2))"),
+          ("period", ("p", "d", "delta", "p_i", "r_S"), "T*/t_s [1]", r"T^*/t_s",
+           "Hunting period over t_s of PID control with stiction: two wind-up sticks and two slips"))),
 )
