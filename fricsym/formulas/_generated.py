@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '8a7c2445cfaa2f752ee0b60c515bb4b5f01521c68e062a5f4e2d6b86c77a695e'
+SOURCE_HASH = 'd2f03e4ab810ce3d83bbcdf2c80a7e0bb763f06f3a24e2d61fded8cb10e22532'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
