@@ -67,8 +67,12 @@ def test_generated_code_and_plain_lambdify_agree(name):
     args = []
     for a in spec.args:
         dom = spec.domain(a)
-        if dom.kind in ("open", "closed"):
+        if dom.kind in ("open", "closed") and np.isinf(dom.high):  # a half-line (low, inf)
+            args.append(dom.low + rng.uniform(0.05, 2.0, size=5))
+        elif dom.kind in ("open", "closed"):
             args.append(rng.uniform(dom.low, dom.high, size=5) * 0.98 + dom.low * 0.02 + 1e-9)
+        elif a in ("d", "delta"):  # small, so that zeta = (d + delta)/(2 sqrt(p)) < 1 for p >= 0.05
+            args.append(rng.uniform(0.0, 0.2, size=5))
         else:
             args.append(rng.uniform(0.05, 2.0, size=5))
     try:
@@ -148,7 +152,11 @@ calls = [F.W(0.3, 0.01), F.w(1e-3, 0.01), F.dominant_angle(0.3), F.half_cycle_gr
          F.special_subset_gain(3), F.W.latex(expanded=True)]
 for name in sorted(F._GENERATED):
     f = F.formula(name)
-    f(*[0.5 * (f._domains[a][1] + f._domains[a][2]) if f._domains[a][0] == "open" else 0.05 for a in f.args])
+    def inside(kind, low, high):
+        if kind != "open":
+            return 0.05
+        return low + 1.0 if high == float("inf") else 0.5 * (low + high)
+    f(*[inside(*f._domains[a][:3]) for a in f.args])
 print(" ".join(m for m in sys.modules if m == "sympy" or m.startswith(("sympy.", "fricsym.derive", "mpmath"))))
 """
 

@@ -78,6 +78,7 @@ _TABLE = {
     "p_i": ("dimensionless integral gain p_i = k_i t_s^3/m", "1"),
     "k_i": ("integral control gain (force per integrated position, I_j = t_s sum y_i)", "N/(m s) (N m/(rad s))"),
     "f_S": ("static (break-away) friction force, f_S >= f_C", "N (N m)"),
+    "r_S": ("stiction ratio r_S = f_S/f_C (break-away over sliding friction)", "1"),
     "Delta": ("quantum of the mid-riser position quantiser", "m (rad)"),
 }
 
