@@ -56,6 +56,16 @@ and k = 0): once per half cycle, right after a reversal, the sliding periods bef
 reversal are skipped in closed form. 0: every period is stepped."""
 
 
+NO_RECORDS = np.zeros((0, REC_WIDTH))
+NO_RECORDS.flags.writeable = False
+"""The empty record buffer of ``run_lanes`` (it never records). A module global, not a local
+``np.zeros``: numba freezes a global array into a constant without a reference count, so the
+inlined core passes it around for free. A local array was reference-counted at every inlined
+call, and with the two intervals of a latency period the compiler kept an atomic incref/decref
+pair (and the register spills around the calls) in every period (latency ran at 0.39x the
+plain loop's throughput, 0.65x without; ``benchmarks/bench_variants.py``)."""
+
+
 def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
               diverge_index):
     """Run every run to n_samples, or (``decide``) to its permanent stop or its divergence.
@@ -110,7 +120,7 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
         split = (FIXED_VARIANTS & LATENCY) != 0  # the engine passes 0 < tau < t_s here (tau = t_s: delay=1)
     n = x.shape[0]
     m, k = pc[0], pc[2]
-    no_records = np.zeros((0, REC_WIDTH))
+    no_records = NO_RECORDS
     kp_stride = 1 if k_p.shape[0] > 1 else 0
     kd_stride = 1 if k_d.shape[0] > 1 else 0
     bound_stride = 1 if bound.shape[0] > 1 else 0
