@@ -62,8 +62,8 @@ NO_RECORDS.flags.writeable = False
 ``np.zeros``: numba freezes a global array into a constant without a reference count, so the
 inlined core passes it around for free. A local array was reference-counted at every inlined
 call, and with the two intervals of a latency period the compiler kept an atomic incref/decref
-pair (and the register spills around the calls) in every period (latency ran at 0.39x the
-plain loop's throughput, 0.65x without; ``benchmarks/bench_variants.py``)."""
+pair (and the register spills around the calls) in every period: latency ran at 0.28-0.39x the
+plain loop's throughput, 0.62x without (``benchmarks/bench_variants.py``)."""
 
 
 def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
