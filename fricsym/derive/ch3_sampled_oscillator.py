@@ -28,6 +28,7 @@ __all__ = [
     "derive_characteristic_polynomial", "derive_eigenvalues", "derive_eigenvalue_modulus",
     "derive_dominant_angle", "derive_dominant_frequency", "derive_growth_rate",
     "derive_delayed_map", "derive_delayed_characteristic_polynomial", "derive_delayed_instability",
+    "derive_delayed_fixed_point", "derive_delayed_reversal",
     "derive_pd_map", "derive_pd_characteristic_polynomial", "derive_pd_stability",
     "derive_energy_change", "derive_modified_energy", "derive_effective_viscous_damping",
     "derive_zoh_negative_damping", "derive_zoh_negative_damping_colgate", "derive_passivity_bound",
@@ -156,6 +157,87 @@ def derive_delayed_characteristic_polynomial():
     """det(λI − M) = λ³ − 2λ² + (1 + p/2) λ + p/2 (unit delay)."""
     M, _ = derive_delayed_map()
     return sp.expand(M.charpoly(lam).as_expr())
+
+
+@lru_cache(maxsize=None)
+def derive_delayed_fixed_point():
+    """(−s f0, 0, −s f0): the fixed point of the delayed map for a fixed direction s.
+
+    The same centre as without delay (``ch2.derive_fixed_point``), now also for the held
+    sample x_{j−1}: between reversals the delayed loop is the frictionless one about it.
+    """
+    M, friction = derive_delayed_map()
+    X = sp.Matrix(sp.symbols("X_1:4", real=True))
+    solution = sp.solve(list(M * X - friction * s - X), list(X), dict=True)[0]
+    return sp.Matrix([sp.simplify(solution[c]) for c in X])
+
+
+#: the centred, scaled state of the delayed loop, y = ((x_j − c)/f0, t_s v_j/f0, (x_{j−1} − c)/f0)
+y_x, y_v, y_prev = sp.symbols("y_x y_v y_prev", real=True)
+sigma = sym("sigma")
+
+
+@lru_cache(maxsize=None)
+def derive_delayed_reversal():
+    """The period of the unit-delay loop in which the body reverses, as affine maps of y.
+
+    Frame: the motion before the reversal is leftward (s = −1), about its centre c = +f0
+    (``derive_delayed_fixed_point``, every half cycle is mapped onto this one by y → −y), in
+    the state y = ((x_j − f0)/f0, t_s v_j/f0, (x_{j−1} − f0)/f0). The held force −k_p x_{j−1}
+    minus friction is −k_p f0 y_prev, so the velocity vanishes at the fraction
+    τ*/t_s = y_v/(p y_prev) of the period (``ch2.derive_reversal_time``; independent of the
+    amplitude). With σ = 1 − τ*/t_s, two cases (model: the stick test uses the held force):
+
+    * slide, |x_{j−1}| > f0: friction switches sign at τ* and the body moves on to the right;
+    * stick, |x_{j−1}| <= f0: it rests at x* = x(τ*) for the rest of the period, so the
+      next sample is (x*, 0, x_j).
+
+    Both are returned as 3×4 matrices [A | b] with y_next = A y + b, where y_next is the
+    state after the period about the new centre −f0, sign-flipped (y_next = −(x − (−f0))/f0,
+    ...) so that the next half cycle is leftward again. Checked here: A_slide = −M
+    (friction does not touch the linear part), b_slide(0) = −2 c/f0 (a reversal at the
+    period's end only moves the centre) and b_slide(1) = M b_slide(0) (at its start: the
+    centre moves first); with a left eigenvector ℓ of M (ℓ M = λ ℓ, ℓ·c = f0, i.e. ℓ·(1, 0, 1) = 1) the jump of
+    the coordinate ℓ·y is thus 1 at σ = 0 and λ at σ = 1, as for ``derive_reversal_jump_factor``
+    of §5.2. The two cases agree on the band edge x_{j−1} = −f0, where the held force equals
+    friction. Returns (fraction, slide, stick) in p and σ (fraction in y_v, y_prev, p).
+    """
+    x_piece = ch2.derive_specific_solution()
+    M, _ = derive_delayed_map()
+    centre = derive_delayed_fixed_point()
+    old = centre.subs(s, -1) / f0  # (1, 0, 1)
+    new = centre.subs(s, 1) / f0   # (−1, 0, −1)
+    f_zero = psi / p
+    physical = {ch2.x_j: f_zero * (old[0] + y_x), ch2.v_j: f_zero * y_v / t_s, ch2.t_j: 0}
+    held = -k_p * f_zero * (old[2] + y_prev)
+    tau = sp.Symbol("tau", positive=True)
+    fraction = sp.simplify((ch2.derive_reversal_time().subs({s: -1, ch2.f_u: held, **physical}) / t_s)
+                           .subs(_GROUPS))
+    first = x_piece.subs({s: -1, ch2.f_u: held, **physical})
+    x_rev, v_rev = first.subs(ch2.t, tau), first.diff(ch2.t).subs(ch2.t, tau)
+    second = x_piece.subs({s: 1, ch2.f_u: held, ch2.x_j: x_rev, ch2.v_j: v_rev, ch2.t_j: tau})
+    slid = [second.subs(ch2.t, t_s), second.diff(ch2.t).subs(ch2.t, t_s) * t_s, f_zero * (old[0] + y_x)]
+    stuck = [x_rev, 0, f_zero * (old[0] + y_x)]
+    y = sp.Matrix([y_x, y_v, y_prev])
+
+    def affine(after):
+        scaled = sp.Matrix([-(a / f_zero - c) for a, c in zip(after, new)])
+        scaled = scaled.subs(_GROUPS).subs(tau, (1 - sigma) * t_s).applyfunc(sp.expand)
+        A_ = scaled.jacobian(y)
+        b_ = scaled.subs({y_x: 0, y_v: 0, y_prev: 0})
+        assert (scaled - A_ * y - b_).applyfunc(sp.simplify) == sp.zeros(3, 1), "not affine in y"
+        return A_.row_join(b_).applyfunc(sp.simplify)
+
+    slide, stick = affine(slid), affine(stuck)
+    M_unit = M.subs(t_s, 1)
+    assert (slide[:, :3] + M_unit).applyfunc(sp.simplify) == sp.zeros(3, 3)
+    assert (slide[:, 3].subs(sigma, 0) + 2 * old).applyfunc(sp.simplify) == sp.zeros(3, 1)
+    assert (slide[:, 3].subs(sigma, 1) - M_unit * slide[:, 3].subs(sigma, 0)).applyfunc(sp.simplify) == sp.zeros(3, 1)
+    # on the band edge x_{j−1} = −f0 (y_prev = −2), at the true τ* (y_v = p y_prev τ*/t_s), slide = stick
+    edge = {y_v: p * y_prev * (1 - sigma)}
+    difference = ((slide - stick) * y.col_join(sp.Matrix([1]))).subs(edge).subs(y_prev, -2)
+    assert difference.applyfunc(sp.simplify) == sp.zeros(3, 1)
+    return sp.simplify(fraction), slide, stick
 
 
 @lru_cache(maxsize=None)
@@ -538,6 +620,29 @@ FORMULAS = (
         equation="derived here for §3.1", result="(1, a2, a1, a0) [1]", latex_name=r"\mathbf{a}",
         description="Coefficients (highest power first) of det(lambda I - M) of the unit-delay loop",
         domains=_P,
+    ),
+    FormulaSpec(
+        name="delayed_map", build=lambda: derive_delayed_map()[0], args=("p", "t_s"),
+        equation="derived here for §3.1 (cf. Thesis Eq. (2.21))", result="M [[1, s, 1], [1/s, 1, 1/s], [1, 0, 0]]",
+        latex_name=r"\mathbf{M}",
+        description="Frictionless one-period map of the unit-delay loop, state (x_j, v_j, x_{j-1})",
+        domains=_P,
+    ),
+    FormulaSpec(
+        name="delayed_reversal_slide", public=False, build=lambda: derive_delayed_reversal()[1],
+        args=("p", "sigma"), equation="derived here for §3.3", result="[A | b] [1]",
+        latex_name=r"[\mathbf{A}\,|\,\mathbf{b}]_\mathrm{slide}",
+        description="Unit delay: the reversal period as y_next = A y + b (scaled, centred, sign-flipped state) "
+                    "when the body slides through v = 0 (used by the phase-resolved delayed peak map)",
+        domains={"p": Domain("open", 0, 16), "sigma": Domain("closed", 0, 1)},
+    ),
+    FormulaSpec(
+        name="delayed_reversal_stick", public=False, build=lambda: derive_delayed_reversal()[2],
+        args=("p", "sigma"), equation="derived here for §3.3", result="[A | b] [1]",
+        latex_name=r"[\mathbf{A}\,|\,\mathbf{b}]_\mathrm{stick}",
+        description="Unit delay: the reversal period as y_next = A y + b when the held force is inside the "
+                    "stick band and the body rests from the velocity zero to the period's end",
+        domains={"p": Domain("open", 0, 16), "sigma": Domain("closed", 0, 1)},
     ),
     FormulaSpec(
         name="pd_map", build=derive_pd_map, args=("p", "d", "t_s"),

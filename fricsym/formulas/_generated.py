@@ -9,14 +9,14 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '4632dd135e555797fe2378a5e270e3e4d856a00e2177af7ccbf6e0f253096df4'
+SOURCE_HASH = '5d4dbb0db3e01e7eb485dfaee861d6221b4afec23c5454c43356189318a82bf2'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
 
 from .._numeric import FormulaTable
 
-__all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'critical_initial_position_passivity', 'critical_initial_position_dominant_frequency', 'half_cycle_growth', 'peak_map_next', 'critical_initial_position_sticking_orbit', 'critical_initial_position_peak_map', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'critical_initial_position_eigenvalue_model', 'critical_initial_position_colgate_model', 'critical_initial_position_damped_passivity', 'partial_period_response_undamped', 'reversal_fraction_damped', 'pd_schur_margins', 'pd_schur_margins_delayed', 'pid_map', 'pid_characteristic_coefficients', 'pid_jury_margins', 'pid_integral_gain_limit', 'pid_latency_map', 'latency_map', 'latency_characteristic_coefficients', 'latency_jury_margins', 'pd_latency_gain_limit', 'critical_initial_position_latency_passivity', 'quantised_rest_half_width']
+__all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'delayed_map', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'critical_initial_position_passivity', 'critical_initial_position_dominant_frequency', 'half_cycle_growth', 'peak_map_next', 'critical_initial_position_sticking_orbit', 'critical_initial_position_peak_map', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'critical_initial_position_eigenvalue_model', 'critical_initial_position_colgate_model', 'critical_initial_position_damped_passivity', 'partial_period_response_undamped', 'reversal_fraction_damped', 'pd_schur_margins', 'pd_schur_margins_delayed', 'pid_map', 'pid_characteristic_coefficients', 'pid_jury_margins', 'pid_integral_gain_limit', 'pid_latency_map', 'latency_map', 'latency_characteristic_coefficients', 'latency_jury_margins', 'pd_latency_gain_limit', 'critical_initial_position_latency_passivity', 'quantised_rest_half_width']
 
 _table = FormulaTable(__file__, SOURCE_HASH)
 
@@ -132,6 +132,21 @@ def growth_rate(p, t_s):
 def delayed_characteristic_coefficients(p):
     x0 = (1/2)*p
     return [1, -2, x0 + 1, x0]
+
+
+@_table.formula
+def delayed_map(p, t_s):
+    return [1, t_s, -1/2*p, 0, 1, -p/t_s, 1, 0, 0]
+
+
+@_table.formula
+def _delayed_reversal_slide(p, sigma):
+    return [-1, -1, (1/2)*p, p*sigma**2 - 2, 0, -1, p, 2*p*sigma, -1, 0, 0, -2]
+
+
+@_table.formula
+def _delayed_reversal_stick(p, sigma):
+    return [-1, sigma - 1, (1/2)*p*(sigma**2 - 2*sigma + 1), -2, 0, 0, 0, 0, -1, 0, 0, -2]
 
 
 @_table.formula
