@@ -416,6 +416,91 @@ def test_half_cycles_to_stop_against_simulation(p_, share_equal):
 
 
 # -- few samples per half cycle: the two-sample sticking orbit ---------------------------------
+# -- the unit delay, phase resolved: the reversal period and the bounded orbit ---------------
+def _reversal_map(name, p_, sigma_):
+    """The generated [A | b] of a delayed reversal period at one (p, sigma)."""
+    return F.formula(name)(p_, sigma_)
+
+
+def test_delayed_reversal_maps_symbolic():
+    fraction, slide, stick, stick_two = ch3.derive_delayed_reversal()
+    y_v, y_prev, sigma = ch3.y_v, ch3.y_prev, ch3.sigma
+    assert zero(fraction - y_v / (p * y_prev))  # τ*/t_s: the held force minus friction is −k_p f0 y_prev
+    M_unit = ch3.derive_delayed_map()[0].subs(t_s, 1)
+    assert zero(sp.Matrix(slide[:, :3] + M_unit).norm())  # friction leaves the linear part alone
+    b0, b1 = slide[:, 3].subs(sigma, 0), slide[:, 3].subs(sigma, 1)
+    assert b0 == sp.Matrix([-2, 0, -2])  # −2 c/f0, c = (f0, 0, f0): derive_delayed_fixed_point
+    assert ch3.derive_delayed_fixed_point() == sp.Matrix([-ch3.s * psi / p, 0, -ch3.s * psi / p])
+    # a left eigenvector of M sees the jump 1 at σ = 0 and λ at σ = 1 (b1 = M b0), for every p
+    assert zero(sp.Matrix(b1 - M_unit * b0).norm())
+    assert stick_two[1, :] == sp.zeros(1, 4) and stick_two[0, :] == stick_two[2, :]  # (x*, 0, x*)
+
+
+@pytest.mark.parametrize("x_prev_, x_j_, name", [
+    (-1.8, -1.9, "delayed_reversal_slide"),    # held sample outside the band: slides on
+    (-0.6, -1.5, "delayed_reversal_stick"),    # inside: rests for the rest of the period
+    (-0.6, -0.9, "delayed_reversal_stick_two"),  # and the next held sample too: two periods
+])
+def test_delayed_reversal_maps_on_the_stepper(x_prev_, x_j_, name):
+    """The generated maps against this file's exact stepper over the reversal period(s)."""
+    p_ = 0.8  # f0 = 1 (psi = p), m = t_s = 1; moving left about the centre +1
+    y = np.array([x_j_ - 1, 0.0, x_prev_ - 1])
+    y[1] = p_ * y[2] * 0.37  # velocity that vanishes at τ* = 0.37 of the period
+    x, v = x_j_, y[1]
+    x1, v1, stopped = period_step(np.array(x), np.array(v), -p_ * x_prev_, 1.0, p_, 1.0)
+    assert stopped
+    after = [float(x1), float(v1), x_j_]
+    if name == "delayed_reversal_stick_two":
+        x2, v2, _ = period_step(x1, v1, -p_ * x_j_, 1.0, p_, 1.0)
+        after = [float(x2), float(v2), float(x1)]
+    expected = -(np.array(after) - np.array([-1.0, 0.0, -1.0]))  # about the new centre −1, flipped
+    maps = _reversal_map(name, p_, 1 - 0.37)
+    assert np.allclose(maps[:, :3] @ y + maps[:, 3], expected, rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize("p_", [0.64, 1.1])
+def test_delayed_phase_resolved_on_the_stepper(p_):
+    """Against this file's independent stepper; a single pass on R* is off where reversals stick."""
+    from fricsym.analysis.phase_resolved import DelayedSpiral, _reversal_pass
+
+    formula = F.critical_initial_position_delayed(p_, p_, method="phase_resolved")
+    simulated = simulated_boundary(p_, p_, formula, delay=1, spread=2e-4, rtol=5e-9)
+    assert abs(formula / simulated - 1) <= 5e-9  # the bisection's resolution (measured: inside it)
+    spiral = DelayedSpiral(np.array([p_]))
+    q, r_star = spiral.growth()
+    single = 1 + _reversal_pass(spiral, q, r_star)[0][0]
+    if p_ == 0.64:  # the worst single pass measured on a dense grid in [0.3, 1]
+        assert 1.9e-3 < single / simulated - 1 < 2.1e-3
+
+
+def test_delayed_phase_resolved_small_gain():
+    """As p → 0 the phase-resolved and peak-map values meet (the reversal phases matter less)."""
+    small = np.array([1e-5, 1e-4])
+    resolved = F.critical_initial_position_delayed(small, small * 0.3, method="phase_resolved")
+    peak_map = F.critical_initial_position_delayed(small, small * 0.3)
+    assert np.allclose(resolved, peak_map, rtol=1e-10, atol=0)
+    # both on the asymptote 8 f0/(3π√p), with a correction of order p
+    assert np.allclose(resolved * np.sqrt(small) / 0.3 * 3 * np.pi / 8 - 1, 1.18 * small, rtol=0.01)
+
+
+def test_delayed_phase_resolved_validation_and_shapes():
+    from fricsym.formulas.ch3 import DELAYED_PHASE_RESOLVED_MAX_P
+
+    with pytest.raises(ValueError, match="p must satisfy"):
+        F.critical_initial_position_delayed(DELAYED_PHASE_RESOLVED_MAX_P * 1.01, 1.0, method="phase_resolved")
+    with pytest.raises(ValueError, match="method"):
+        F.critical_initial_position_delayed(1.0, 1.0, method="phase")
+    with pytest.raises(ValueError, match="psi"):
+        F.critical_initial_position_delayed(1.0, -1.0, method="phase_resolved")
+    grid_p = np.array([[0.1], [1.0]])
+    grid_psi = np.array([0.01, 0.02, 0.03])
+    out = F.critical_initial_position_delayed(grid_p, grid_psi, method="phase_resolved")
+    assert out.shape == (2, 3)
+    assert out[1, 2] == pytest.approx(F.critical_initial_position_delayed(1.0, 0.03, method="phase_resolved"),
+                                      rel=1e-12)
+    assert out[0, 1] == pytest.approx(2 * out[0, 0], rel=1e-12)  # linear in psi
+
+
 def test_sticking_orbit_is_derived():
     from fricsym.derive import ch3_sampled_oscillator as ch3
     from fricsym.derive.spec import sym
@@ -476,6 +561,7 @@ CLAIMS = [
     ("sticking_orbit", 3.99, 10.68, -1.1e-8, 1.1e-8),
     ("delayed", 0, 0.01, -4.8e-7, 4.8e-7), ("delayed", 0.01, 0.1, -8e-5, 8e-5), ("delayed", 0.1, 0.5, 2e-4, 4.0e-3),
     ("delayed", 0.5, 1, 1.0e-2, 1.12e-2), ("delayed", 1, 2, 1.7e-2, 1.78e-2), ("delayed", 2, 16, 1.7e-2, 2.26e-2),
+    ("delayed_phase_resolved", 0, 2, -6e-9, 6e-9),  # the search's resolution at rtol = 1e-7
 ]
 
 
@@ -494,6 +580,8 @@ def test_documented_accuracy(claim_boundaries, method, low, high, doc_min, doc_m
     p_ = CLAIM_GRID[sel]
     if method == "delayed":
         error = F.critical_initial_position_delayed(p_, p_) / delayed[sel] - 1
+    elif method == "delayed_phase_resolved":
+        error = F.critical_initial_position_delayed(p_, p_, method="phase_resolved") / delayed[sel] - 1
     else:
         error = F.critical_initial_position(p_, p_, method=method) / true[sel] - 1
     scale = max(abs(doc_min), abs(doc_max))

@@ -4,13 +4,18 @@
 ``fs.formulas.reversal_jump_factor``) call into this module; it combines the generated
 formulas of ``fricsym.derive.ch5_viscous_friction`` (W_b, the reversal fraction, the
 partial-period response g) in a loop over the reversals of the frictionless spiral.
+``fs.formulas.critical_initial_position_delayed(..., method="phase_resolved")`` runs the
+same loop on the unit-delay map (:class:`DelayedSpiral`, formulas of
+``fricsym.derive.ch3_sampled_oscillator``), repeated until the orbit is self-consistent
+(:func:`bounded_orbit_excess`).
 numpy only; the generated formulas are fetched with ``fricsym.formulas.formula``.
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["PHASE_RESOLVED_MAX_TERMS", "Spiral", "classify", "phase_resolved_critical_position"]
+__all__ = ["PHASE_RESOLVED_MAX_TERMS", "Spiral", "DelayedSpiral", "classify", "phase_resolved_critical_position",
+           "bounded_orbit_excess", "delayed_phase_resolved_critical_position"]
 
 #: terms of the discounted decrement sum before the tail is summed with the mean decrement
 PHASE_RESOLVED_MAX_TERMS = 4000
@@ -54,6 +59,22 @@ class Spiral:
         self._flatten()
 
     _FIELDS = ("p", "delta", "trace", "det", "complex_pair", "lam", "gamma", "modulus", "theta")
+
+    def growth(self):
+        """(q_b, R*/f0): half-cycle growth |λ_b|^{π/θ_b} and the peak map's fixed radius 2 q_b/(q_b − 1)."""
+        q = self.det ** (np.pi / (2 * self.theta))
+        return q, 2 * q / (q - 1)
+
+    def start(self, excess):
+        """No state beyond the phase: Z is the whole state of the 2-D map."""
+        return None
+
+    def reverse(self, phase, radius, state, active):
+        """Z at the crossing after the exact jump, R − 2 f0 e(φ) (f0 = 1), and the (empty) state."""
+        return radius - 2 * self.jump_factor(phase), None
+
+    def carry(self, state, phase, advance):
+        return None
 
     def take(self, mask):
         """The spiral of the entries where ``mask`` holds (1-D), without recomputing W_b."""
@@ -118,6 +139,51 @@ def classify(spiral, p, delta):
     return growing
 
 
+def _reversal_pass(spiral, q, r_star, radii=None, n_terms=None):
+    """One pass over the reversals: (x0/f0 − 1, the decrements D_n, the terms used per entry).
+
+    The spiral crosses the axis before reversal n with the radius ``radii[n − 1]`` (R* for
+    every n if None). Each entry sums ``n_terms`` terms if given, else until its discount
+    q^{−n} is below the tolerance (at most ``PHASE_RESOLVED_MAX_TERMS``). ``spiral.reverse``
+    gives Z at the crossing after the exact jump; its modulus and argument α_n give the
+    decrement D_n = [R_n − |Z| |λ|^{−α_n/θ}]/2 (in units of 2 f0) and move the next crossing
+    by −α_n/θ samples. The sum Σ 2 D_n q^{−n} is x0/f0 − 1 (``derive_discounted_decrement_sum``),
+    its tail beyond the last term summed with the mean decrement.
+    """
+    phase = np.mod(np.pi / spiral.theta, 1.0)
+    state = spiral.start((r_star if radii is None else radii[0]) / q)
+    total = np.zeros_like(q)
+    decrement_sum = np.zeros_like(q)
+    discount = np.ones_like(q)
+    log_modulus = np.log(spiral.modulus)
+    used = np.zeros(np.shape(q), dtype=int)
+    active = np.ones(np.shape(q), dtype=bool)
+    kept = []
+    n_max = PHASE_RESOLVED_MAX_TERMS if n_terms is None else int(np.max(n_terms))
+    for n in range(1, n_max + 1):
+        if n_terms is not None:
+            active = n <= n_terms
+        discount = np.where(active, discount / q, discount)
+        radius = r_star if radii is None else radii[n - 1]
+        after, state = spiral.reverse(phase, radius, state, active)
+        alpha = np.angle(after)
+        decrement = np.where(active, (radius - np.abs(after) * np.exp(-alpha / spiral.theta * log_modulus)) / 2, 0.0)
+        total += 2 * decrement * discount
+        decrement_sum += decrement
+        used += active
+        kept.append(decrement)
+        advance = (np.pi - alpha) / spiral.theta
+        state = spiral.carry(state, phase, advance)
+        phase = np.where(active, np.mod(phase + advance, 1.0), phase)
+        if n_terms is None:
+            active = active & (discount >= _DISCOUNT_TOLERANCE)
+        if not np.any(active):
+            break
+    # tail Σ_{n > N} q^{-n} = q^{-N}/(q − 1), summed with the mean decrement (equidistributed phases)
+    total += 2 * (decrement_sum / used) * discount / (q - 1)
+    return total, np.array(kept), used
+
+
 def phase_resolved_critical_position(p, psi, delta):
     """x0_crit = f0 (1 + 2 Σ_{n≥1} D_n q_b^{−n}) with the phase-resolved decrements D_n.
 
@@ -135,29 +201,146 @@ def phase_resolved_critical_position(p, psi, delta):
     if not np.any(growing):
         return out
     sub = spiral.take(growing)
-    q = sub.det ** (np.pi / (2 * sub.theta))  # |λ_b|^{π/θ_b}
-    r_star = 2 * q / (q - 1)  # in units of f0
-    phase = np.mod(np.pi / sub.theta, 1.0)
-    total = np.zeros_like(q)
-    decrement_sum = np.zeros_like(q)
-    discount = np.ones_like(q)
-    log_modulus = np.log(sub.modulus)
-    n_terms = 0
-    for n_terms in range(1, PHASE_RESOLVED_MAX_TERMS + 1):
-        discount = discount / q
-        e = sub.jump_factor(phase)
-        after = r_star - 2 * e
-        alpha = np.angle(after)
-        decrement = (r_star - np.abs(after) * np.exp(-alpha / sub.theta * log_modulus)) / 2
-        total += 2 * decrement * discount
-        decrement_sum += decrement
-        phase = np.mod(phase + (np.pi - alpha) / sub.theta, 1.0)
-        if np.all(discount < _DISCOUNT_TOLERANCE):
-            break
-    # tail Σ_{n > N} q^{-n} = q^{-N}/(q − 1), summed with the mean decrement (equidistributed phases)
-    total += 2 * (decrement_sum / n_terms) * discount / (q - 1)
+    q, r_star = sub.growth()
+    total, _, _ = _reversal_pass(sub, q, r_star)
     f0 = np.asarray(psi, float)[growing] / p[growing]
     out[growing] = f0 * (1 + total)
     return out
 
 
+def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200):
+    """x0/f0 − 1 of the bounded orbit: the decrements and the radii made self-consistent.
+
+    The first pass evaluates every reversal on the fixed radius R* (the first-order
+    method of :func:`phase_resolved_critical_position`). On the bounded orbit the radius
+    before reversal n is the discounted sum of the decrements still to come,
+    R_n = 2 f0 Σ_{k≥0} D_{n+k} q^{−k} (the recursion R_{n+1} = q (R_n − 2 f0 D_n) solved
+    backwards, the tail beyond the last term with the mean decrement); the next pass
+    evaluates the reversals on these R_n, until x0/f0 changes by less than ``rtol``.
+    ValueError if it does not settle within ``max_passes``.
+    """
+    q, r_star = spiral.growth()
+    excess, decrements, used = _reversal_pass(spiral, q, r_star)
+    for _ in range(max_passes):
+        radii = np.empty_like(decrements)
+        later = 2 * (decrements.sum(axis=0) / used) * q / (q - 1)  # R_{N+1}: the tail's mean decrement
+        for n in range(len(decrements) - 1, -1, -1):
+            later = np.where(n < used, 2 * decrements[n] + later / q, later)
+            radii[n] = later
+        previous = excess
+        excess, decrements, _ = _reversal_pass(spiral, q, r_star, radii=radii, n_terms=used)
+        if np.all(np.abs(excess - previous) <= rtol * (1 + np.abs(excess))):
+            return excess
+    raise ValueError("the phase-resolved orbit did not settle (decrements and radii not self-consistent "
+                     f"after {max_passes} passes): outside the validity range of the method")
+
+
+class DelayedSpiral:
+    """The unit-delay loop (t_s = 1) in the modes of its map M, and its reversal period.
+
+    M (``delayed_map``) has the growing complex pair λ = |λ| e^{iθ} and a real root μ,
+    |μ| < 1. With left eigenvectors ℓ M = λ ℓ, ℓ_μ M = μ ℓ_μ, both normalised by
+    ℓ·c = 1 on the centre direction c = (1, 0, 1) (the fixed point (−s f0, 0, −s f0) of
+    ``derive_delayed_fixed_point`` over f0; read off the derived slide map, b(0) = −2c), the
+    centred scaled state y = (x_j, t_s v_j, x_{j−1})/f0 − c splits into Z = ℓ·y, multiplied
+    by λ per sample, and ζ = ℓ_μ·y, multiplied by μ. Unlike the 2-D spiral the state at a
+    crossing is Z together with ζ (the decaying mode, which moves the velocity zero), and
+    a reversal may end in a stick of one or two periods (``derive_delayed_reversal``).
+    """
+
+    def __init__(self, p):
+        self.p = np.ravel(np.asarray(p, float))
+        M = _formula("delayed_map")(self.p, 1.0).reshape(-1, 3, 3)
+        values, vectors = np.linalg.eig(np.swapaxes(M, 1, 2))  # columns: left eigenvectors of M
+        rows = np.arange(len(self.p))
+        # largest modulus first and, of the conjugate pair, Im > 0 (as delayed_dominant_root)
+        dominant = np.lexsort((-values.imag, -np.abs(values)), axis=-1)[:, 0]
+        real = np.argmin(np.abs(values.imag), axis=-1)
+        self.lam, self.mu = values[rows, dominant], values[rows, real].real
+        if not np.all((self.lam.imag > 0) & (np.abs(self.mu) < 1)):
+            raise ValueError("p: the delayed map has no complex dominant pair over a decaying real root "
+                             "(valid range: 0 < p < 16)")
+        zeros = np.zeros_like(self.p)
+        self.centre = -_formula("delayed_reversal_slide").unchecked(self.p, zeros)[:, :, 3] / 2
+        left = vectors[rows, :, dominant]
+        left_mu = vectors[rows, :, real].real
+        self.left = left / np.sum(left * self.centre, axis=-1, keepdims=True)
+        self.left_mu = left_mu / np.sum(left_mu * self.centre, axis=-1, keepdims=True)
+        # y = R (Z, conj Z, ζ): the right eigenvectors, dual to the three left ones
+        self.right = np.linalg.inv(np.stack([self.left, self.left.conj(), self.left_mu + 0j], axis=1))
+        self.modulus, self.theta = np.abs(self.lam), np.angle(self.lam)
+
+    def growth(self):
+        """(q, R*/f0): q = |λ|^{π/θ} and 2q/(q − 1), with expm1 (no cancellation as p → 0)."""
+        log_q = np.pi * np.log(self.modulus) / self.theta
+        return np.exp(log_q), 2 * np.exp(log_q) / np.expm1(log_q)
+
+    def _state(self, Z, zeta):
+        return np.einsum("nij,nj->ni", self.right, np.stack([Z, Z.conj(), zeta + 0j], axis=-1)).real
+
+    def _turn(self, Z, zeta, step):
+        """Z and ζ ``step`` samples later (step may be −1)."""
+        return Z * self.lam**step, zeta * self.mu**step.astype(float)
+
+    def start(self, excess):
+        """ζ at the sample before the first crossing: y_0 = (x0/f0 − 1) c, held sample x0, at rest."""
+        return excess * self.mu ** np.floor(np.pi / self.theta)
+
+    def reverse(self, phase, radius, zeta, active):
+        """Z at the crossing after the reversal period, and (ζ after it, the index of that sample).
+
+        The sample before the crossing at j + φ has Z = R |λ|^{−φ} e^{i(π − θφ)} and the
+        carried ζ; the velocity vanishes at the fraction y_v/(p y_prev) of its period
+        (``derive_delayed_reversal``); if that is outside [0, 1] the zero falls in the
+        neighbouring period (the decaying mode moves it). The derived slide or stick maps
+        give the state after the period (two periods if the held x_j is in the band too),
+        whose Z is turned back to the crossing. Entries
+        that are not ``active`` (their sum has ended) are carried along unchecked.
+        """
+        Z = radius * self.modulus ** (-phase) * np.exp(1j * (np.pi - self.theta * phase))
+        shift = np.zeros(len(self.p), dtype=int)
+        for _ in range(3):
+            y = self._state(Z, zeta)
+            fraction = y[:, 1] / (self.p * y[:, 2])  # derive_delayed_reversal: τ*/t_s = y_v/(p y_prev)
+            step = np.where(active, (fraction > 1).astype(int) - (fraction < 0), 0)
+            if not np.any(step):
+                break
+            Z, zeta = self._turn(Z, zeta, step)
+            shift += step
+        if np.any(active & ~((fraction >= 0) & (fraction <= 1))):
+            raise ValueError("no velocity zero near the crossing (outside the validity range of the "
+                             "phase-resolved delayed peak map)")
+        sigma = 1.0 - np.clip(np.nan_to_num(fraction), 0.0, 1.0)
+        # the stick tests with the held forces (|x_{j-1}| <= f0, then |x_j| <= f0), x/f0 = y + c
+        stick = np.abs(y[:, 2] + self.centre[:, 2]) <= 1
+        twice = stick & (np.abs(y[:, 0] + self.centre[:, 0]) <= 1)
+        maps = _formula("delayed_reversal_slide").unchecked(self.p, sigma)
+        for name, mask in (("delayed_reversal_stick", stick & ~twice), ("delayed_reversal_stick_two", twice)):
+            if np.any(mask):
+                maps[mask] = _formula(name).unchecked(self.p[mask], sigma[mask])
+        after = np.einsum("nij,nj->ni", maps[:, :, :3], y) + maps[:, :, 3]
+        # the body must move on after it: the held x* outside the band (else it would stop for good)
+        if np.any(active & twice & (np.abs(after[:, 0] + self.centre[:, 0]) <= 1)):
+            raise ValueError("the body would stop at a reversal (outside the validity range of the "
+                             "phase-resolved delayed peak map)")
+        end = shift + 1 + twice  # the sample after the reversal, counted from the one before the crossing
+        lag = end - phase
+        Z_after = np.sum(self.left * after, axis=-1) * self.modulus ** (-lag) * np.exp(-1j * self.theta * lag)
+        return Z_after, (np.sum(self.left_mu * after, axis=-1), end)
+
+    def carry(self, state, phase, advance):
+        """ζ at the sample before the next crossing, at j + φ + advance."""
+        zeta, end = state
+        return zeta * self.mu ** (np.floor(phase + advance) - end)
+
+
+def delayed_phase_resolved_critical_position(p, psi):
+    """x0_crit [m] of the unit-delay loop: the bounded orbit of the phase-resolved recursion.
+
+    The decrements come from the exact reversal period of the delayed loop (slide or stick)
+    on the 3-D state of :class:`DelayedSpiral`; :func:`bounded_orbit_excess` makes them
+    consistent with the radii of the orbit they belong to. Inputs validated by the caller.
+    """
+    p_, psi_ = np.broadcast_arrays(np.asarray(p, float), np.asarray(psi, float))
+    excess = bounded_orbit_excess(DelayedSpiral(p_))
+    return (psi_ / p_ * (1 + excess.reshape(p_.shape)))

@@ -190,17 +190,22 @@ def derive_delayed_reversal():
 
     * slide, |x_{j−1}| > f0: friction switches sign at τ* and the body moves on to the right;
     * stick, |x_{j−1}| <= f0: it rests at x* = x(τ*) for the rest of the period, so the
-      next sample is (x*, 0, x_j).
+      next sample is (x*, 0, x_j);
+    * stick for two periods, |x_{j−1}| <= f0 and |x_j| <= f0: the next held force cannot
+      move it either, and the sample after is (x*, 0, x*) (then the held x* moves it on:
+      on a growing or bounded orbit |x*| > f0).
 
-    Both are returned as 3×4 matrices [A | b] with y_next = A y + b, where y_next is the
-    state after the period about the new centre −f0, sign-flipped (y_next = −(x − (−f0))/f0,
-    ...) so that the next half cycle is leftward again. Checked here: A_slide = −M
+    All are returned as 3×4 matrices [A | b] with y_next = A y + b, where y_next is the
+    state after the period (two for the last case) about the new centre −f0, sign-flipped
+    (y_next = −(x − (−f0))/f0, ...) so that the next half cycle is leftward again. Checked here: A_slide = −M
     (friction does not touch the linear part), b_slide(0) = −2 c/f0 (a reversal at the
     period's end only moves the centre) and b_slide(1) = M b_slide(0) (at its start: the
     centre moves first); with a left eigenvector ℓ of M (ℓ M = λ ℓ, ℓ·c = f0, i.e. ℓ·(1, 0, 1) = 1) the jump of
     the coordinate ℓ·y is thus 1 at σ = 0 and λ at σ = 1, as for ``derive_reversal_jump_factor``
-    of §5.2. The two cases agree on the band edge x_{j−1} = −f0, where the held force equals
-    friction. Returns (fraction, slide, stick) in p and σ (fraction in y_v, y_prev, p).
+    of §5.2. Slide and stick agree on the band edge x_{j−1} = −f0, where the held force
+    equals friction, and one stick followed by a period of M agrees with the two-period stick
+    on the edge x_j = −f0. Returns (fraction, slide, stick, stick_two) in p and σ (fraction
+    in y_v, y_prev, p).
     """
     x_piece = ch2.derive_specific_solution()
     M, _ = derive_delayed_map()
@@ -218,6 +223,7 @@ def derive_delayed_reversal():
     second = x_piece.subs({s: 1, ch2.f_u: held, ch2.x_j: x_rev, ch2.v_j: v_rev, ch2.t_j: tau})
     slid = [second.subs(ch2.t, t_s), second.diff(ch2.t).subs(ch2.t, t_s) * t_s, f_zero * (old[0] + y_x)]
     stuck = [x_rev, 0, f_zero * (old[0] + y_x)]
+    stuck_two = [x_rev, 0, x_rev]
     y = sp.Matrix([y_x, y_v, y_prev])
 
     def affine(after):
@@ -228,7 +234,7 @@ def derive_delayed_reversal():
         assert (scaled - A_ * y - b_).applyfunc(sp.simplify) == sp.zeros(3, 1), "not affine in y"
         return A_.row_join(b_).applyfunc(sp.simplify)
 
-    slide, stick = affine(slid), affine(stuck)
+    slide, stick, stick_two = affine(slid), affine(stuck), affine(stuck_two)
     M_unit = M.subs(t_s, 1)
     assert (slide[:, :3] + M_unit).applyfunc(sp.simplify) == sp.zeros(3, 3)
     assert (slide[:, 3].subs(sigma, 0) + 2 * old).applyfunc(sp.simplify) == sp.zeros(3, 1)
@@ -237,7 +243,12 @@ def derive_delayed_reversal():
     edge = {y_v: p * y_prev * (1 - sigma)}
     difference = ((slide - stick) * y.col_join(sp.Matrix([1]))).subs(edge).subs(y_prev, -2)
     assert difference.applyfunc(sp.simplify) == sp.zeros(3, 1)
-    return sp.simplify(fraction), slide, stick
+    # on the edge x_j = −f0 (y_x = −2) the period after the stick is a period of M (in the new,
+    # flipped frame the loop is linear about its centre) that leaves the body at rest
+    one = y.col_join(sp.Matrix([1]))
+    later = (M_unit * (stick * one) - stick_two * one).subs(edge).subs(y_x, -2)
+    assert later.applyfunc(sp.simplify) == sp.zeros(3, 1)
+    return sp.simplify(fraction), slide, stick, stick_two
 
 
 @lru_cache(maxsize=None)
@@ -642,6 +653,14 @@ FORMULAS = (
         latex_name=r"[\mathbf{A}\,|\,\mathbf{b}]_\mathrm{stick}",
         description="Unit delay: the reversal period as y_next = A y + b when the held force is inside the "
                     "stick band and the body rests from the velocity zero to the period's end",
+        domains={"p": Domain("open", 0, 16), "sigma": Domain("closed", 0, 1)},
+    ),
+    FormulaSpec(
+        name="delayed_reversal_stick_two", public=False, build=lambda: derive_delayed_reversal()[3],
+        args=("p", "sigma"), equation="derived here for §3.3", result="[A | b] [1]",
+        latex_name=r"[\mathbf{A}\,|\,\mathbf{b}]_\mathrm{stick,2}",
+        description="Unit delay: the reversal period and the next as y_next = A y + b when both held forces "
+                    "are inside the stick band (the body rests from the velocity zero for two periods)",
         domains={"p": Domain("open", 0, 16), "sigma": Domain("closed", 0, 1)},
     ),
     FormulaSpec(

@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '5d4dbb0db3e01e7eb485dfaee861d6221b4afec23c5454c43356189318a82bf2'
+SOURCE_HASH = '3b29401e751ad1b4b2131c2fd9001d3938065a6956335fbf92aa57eafb140a27'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
@@ -147,6 +147,13 @@ def _delayed_reversal_slide(p, sigma):
 @_table.formula
 def _delayed_reversal_stick(p, sigma):
     return [-1, sigma - 1, (1/2)*p*(sigma**2 - 2*sigma + 1), -2, 0, 0, 0, 0, -1, 0, 0, -2]
+
+
+@_table.formula
+def _delayed_reversal_stick_two(p, sigma):
+    x0 = sigma - 1
+    x1 = (1/2)*p*(sigma**2 - 2*sigma + 1)
+    return [-1, x0, x1, -2, 0, 0, 0, 0, -1, x0, x1, -2]
 
 
 @_table.formula

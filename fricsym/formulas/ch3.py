@@ -13,11 +13,16 @@ from .. import _validation as V
 __all__ = [
     "critical_initial_position", "critical_initial_position_delayed", "delayed_dominant_root",
     "number_of_half_cycles_to_stop", "special_subset_gain", "CRITICAL_POSITION_METHODS", "STICKING_ORBIT_RANGE",
+    "DELAYED_PHASE_RESOLVED_MAX_P",
 ]
 
 #: gains p for which the two-sample sticking orbit is the critical position (both ends included;
 #: the upper end measured by bisection on the true boundary, ``test_sticking_orbit_range``)
 STICKING_ORBIT_RANGE = (4.0, 10.687)
+
+#: largest p for ``critical_initial_position_delayed(..., method="phase_resolved")`` (checked against
+#: the boundary search up to there, ``tests/test_ch3_formulas.py::test_documented_accuracy``)
+DELAYED_PHASE_RESOLVED_MAX_P = 2.0
 
 #: method name -> generated formula of ``critical_initial_position``
 CRITICAL_POSITION_METHODS = {
@@ -139,20 +144,32 @@ def delayed_dominant_root(p):
     return complex(dominant) if dominant.ndim == 0 else dominant
 
 
-def critical_initial_position_delayed(p, psi):
+def critical_initial_position_delayed(p, psi, *, method="peak_map"):
     """Critical initial position with one sample delay (held force −k_p x_{j−1}).
 
-    The peak map of §3.3 with the dominant root λ_d of the unit-delay cubic in place of
-    the eigenvalue of W: q_d = |λ_d|^{π/θ_d}, θ_d = arg λ_d, x0_crit = f0 (q_d + 1)/(q_d − 1).
-    The fixed point of the delayed map with fixed s is still (−s f0, 0), so the centre
-    shift is the same. Derived here for §3.3 (delayed variant, cf. Thesis Eq. (2.21)).
+    ``method="peak_map"`` (default): the peak map of §3.3 with the dominant root λ_d of
+    the unit-delay cubic in place of the eigenvalue of W: q_d = |λ_d|^{π/θ_d},
+    θ_d = arg λ_d, x0_crit = f0 (q_d + 1)/(q_d − 1). The fixed point of the delayed map
+    with fixed s is still (−s f0, 0), so the centre shift is the same. Derived here for
+    §3.3 (delayed variant, cf. Thesis Eq. (2.21)).
+
+    ``method="phase_resolved"``: x0_crit = f0 (1 + 2 Σ_{n≥1} D_n q_d^{−n}), the damped
+    loop's phase-resolved recursion (``critical_initial_position_damped``, §5.2) on the
+    3-D delayed map (derived here for §3.3): at each reversal the exact reversal period
+    (``derive_delayed_reversal``: the body slides through v = 0, or, when the held sample
+    is inside the band, |x_{j−1}| <= f0, rests there for the rest of the period — or for
+    two periods if |x_j| <= f0 too) acts on the dominant mode and on the decaying real
+    mode of the delayed map, and the radii of the orbit are made consistent with its
+    decrements (``fricsym.analysis.phase_resolved.bounded_orbit_excess``). For
+    0 < p <= ``DELAYED_PHASE_RESOLVED_MAX_P`` (= 2); a ValueError above.
 
     Parameters
     ----------
     p : float or array_like
-        Dimensionless gain [1]; 0 < p < 16.
+        Dimensionless gain [1]; 0 < p < 16 (``phase_resolved``: 0 < p <= 2).
     psi : float or array_like
         Dimensionless friction [m (rad)]; psi > 0.
+    method : {"peak_map", "phase_resolved"}
 
     Returns
     -------
@@ -167,10 +184,32 @@ def critical_initial_position_delayed(p, psi):
     0.1 < p <= 0.5, +1.0 % ... +1.12 % for 0.5 < p <= 1, +1.7 % ... +1.78 % for 1 < p <= 2
     and +1.7 % ... +2.26 % for 2 < p < 16 (always high above p = 0.1). As p → 0 it tends to
     8 f0/(3π√p): the delay triples the ZOH's negative damping (k_p t_s/2 + k_p t_s).
+
+    ``phase_resolved``: |error| <= 6e-9 on the 22 points p <= 2 of ``CLAIM_GRID`` (the
+    search's resolution at rtol = 1e-7; 5.6e-9 measured, ``test_documented_accuracy``), and within the 5e-9 resolution
+    of a bisection with an independent exact stepper at p = 0.64 and 1.1
+    (``tests/test_ch3_formulas.py::test_delayed_phase_resolved_on_the_stepper``).
+    A single pass on the fixed radius R* (the first-order approximation that the damped
+    method uses) is +0.20 % off at p = 0.64 (same test): where reversals start to stick
+    (p > 0.3) the radius of the orbit varies too much from one reversal to the next. As
+    p → 0 it agrees with ``peak_map`` (to 3.2e-11 at p = 1e-5 and 1e-4, both
+    8 f0/(3π√p) (1 + 1.18 p), ``test_delayed_phase_resolved_small_gain``); below p ≈ 1e-7 the eigenvalues of the
+    delayed map limit its precision (relative error about 1e-16/p). Cost: about 1 ms
+    per reversal and pass (two passes at small p, up to about 15 near p = 1), capped at
+    ``PHASE_RESOLVED_MAX_TERMS`` reversals.
     """
+    V.check_choice("method", method, ("peak_map", "phase_resolved"))
     p = V.check_open_interval("p", p, 0.0, 16.0)
     psi = V.check_positive("psi", psi)
     p_b, psi_b = np.broadcast_arrays(np.asarray(p, float), np.asarray(psi, float))
+    if method == "phase_resolved":
+        if np.any(p_b > DELAYED_PHASE_RESOLVED_MAX_P):
+            raise ValueError(f"p must satisfy 0 < p <= {DELAYED_PHASE_RESOLVED_MAX_P} for method='phase_resolved' "
+                             "(the range checked against the boundary search)")
+        from ..analysis.phase_resolved import delayed_phase_resolved_critical_position
+
+        out = np.asarray(delayed_phase_resolved_critical_position(p_b, psi_b))
+        return float(out) if out.ndim == 0 else out
     root = np.asarray(delayed_dominant_root(p_b))
     growth = np.abs(root) ** (np.pi / np.angle(root))
     out = psi_b / p_b * (growth + 1.0) / (growth - 1.0)
