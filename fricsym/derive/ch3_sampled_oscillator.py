@@ -639,30 +639,18 @@ FORMULAS = (
         description="Frictionless one-period map of the unit-delay loop, state (x_j, v_j, x_{j-1})",
         domains=_P,
     ),
-    FormulaSpec(
-        name="delayed_reversal_slide", public=False, build=lambda: derive_delayed_reversal()[1],
+    *(FormulaSpec(
+        name=f"delayed_reversal_{case}", public=False, build=lambda i=i: derive_delayed_reversal()[i],
         args=("p", "sigma"), equation="derived here for §3.3", result="[A | b] [1]",
-        latex_name=r"[\mathbf{A}\,|\,\mathbf{b}]_\mathrm{slide}",
-        description="Unit delay: the reversal period as y_next = A y + b (scaled, centred, sign-flipped state) "
-                    "when the body slides through v = 0 (used by the phase-resolved delayed peak map)",
+        latex_name=rf"[\mathbf{{A}}\,|\,\mathbf{{b}}]_\mathrm{{{case.replace('_', ',')}}}",
+        description=f"Unit delay: the reversal period as y_next = A y + b (scaled, centred, sign-flipped state) "
+                    f"when {when} (used by the phase-resolved delayed peak map)",
         domains={"p": Domain("open", 0, 16), "sigma": Domain("closed", 0, 1)},
-    ),
-    FormulaSpec(
-        name="delayed_reversal_stick", public=False, build=lambda: derive_delayed_reversal()[2],
-        args=("p", "sigma"), equation="derived here for §3.3", result="[A | b] [1]",
-        latex_name=r"[\mathbf{A}\,|\,\mathbf{b}]_\mathrm{stick}",
-        description="Unit delay: the reversal period as y_next = A y + b when the held force is inside the "
-                    "stick band and the body rests from the velocity zero to the period's end",
-        domains={"p": Domain("open", 0, 16), "sigma": Domain("closed", 0, 1)},
-    ),
-    FormulaSpec(
-        name="delayed_reversal_stick_two", public=False, build=lambda: derive_delayed_reversal()[3],
-        args=("p", "sigma"), equation="derived here for §3.3", result="[A | b] [1]",
-        latex_name=r"[\mathbf{A}\,|\,\mathbf{b}]_\mathrm{stick,2}",
-        description="Unit delay: the reversal period and the next as y_next = A y + b when both held forces "
-                    "are inside the stick band (the body rests from the velocity zero for two periods)",
-        domains={"p": Domain("open", 0, 16), "sigma": Domain("closed", 0, 1)},
-    ),
+    ) for i, case, when in (
+        (1, "slide", "the body slides through v = 0"),
+        (2, "stick", "the held force is inside the stick band: it rests from the velocity zero to the period's end"),
+        (3, "stick_two", "both held forces are inside the stick band: it rests from the velocity zero for two periods"),
+    )),
     FormulaSpec(
         name="pd_map", build=derive_pd_map, args=("p", "d", "t_s"),
         equation="derived here for §3.1", result="W_PD [[1, s], [1/s, 1]]", latex_name=r"\mathbf{W}_{\mathrm{PD}}",

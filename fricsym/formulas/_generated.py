@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '3b29401e751ad1b4b2131c2fd9001d3938065a6956335fbf92aa57eafb140a27'
+SOURCE_HASH = 'c9ede4e1e3aadae7ae69fc84beadb570906409067b5c1fe1d84cccd6a58734ad'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
