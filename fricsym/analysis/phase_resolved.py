@@ -139,8 +139,8 @@ def classify(spiral, p, delta):
     return growing
 
 
-def _reversal_pass(spiral, q, r_star, radii=None, n_terms=None):
-    """One pass over the reversals: (x0/f0 − 1, the decrements D_n, the terms used per entry).
+def _reversal_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False):
+    """One pass over the reversals: (x0/f0 − 1, the decrements D_n if ``keep``, the terms per entry).
 
     The spiral crosses the axis before reversal n with the radius ``radii[n − 1]`` (R* for
     every n if None). Each entry sums ``n_terms`` terms if given, else until its discount
@@ -171,7 +171,8 @@ def _reversal_pass(spiral, q, r_star, radii=None, n_terms=None):
         total += 2 * decrement * discount
         decrement_sum += decrement
         used += active
-        kept.append(decrement)
+        if keep:
+            kept.append(decrement)
         advance = (np.pi - alpha) / spiral.theta
         state = spiral.carry(state, phase, advance)
         phase = np.where(active, np.mod(phase + advance, 1.0), phase)
@@ -181,7 +182,7 @@ def _reversal_pass(spiral, q, r_star, radii=None, n_terms=None):
             break
     # tail Σ_{n > N} q^{-n} = q^{-N}/(q − 1), summed with the mean decrement (equidistributed phases)
     total += 2 * (decrement_sum / used) * discount / (q - 1)
-    return total, np.array(kept), used
+    return total, (np.array(kept) if keep else None), used
 
 
 def phase_resolved_critical_position(p, psi, delta):
@@ -220,7 +221,7 @@ def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200):
     ValueError if it does not settle within ``max_passes``.
     """
     q, r_star = spiral.growth()
-    excess, decrements, used = _reversal_pass(spiral, q, r_star)
+    excess, decrements, used = _reversal_pass(spiral, q, r_star, keep=True)
     for _ in range(max_passes):
         radii = np.empty_like(decrements)
         later = 2 * (decrements.sum(axis=0) / used) * q / (q - 1)  # R_{N+1}: the tail's mean decrement
@@ -228,7 +229,7 @@ def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200):
             later = np.where(n < used, 2 * decrements[n] + later / q, later)
             radii[n] = later
         previous = excess
-        excess, decrements, _ = _reversal_pass(spiral, q, r_star, radii=radii, n_terms=used)
+        excess, decrements, _ = _reversal_pass(spiral, q, r_star, radii=radii, n_terms=used, keep=True)
         if np.all(np.abs(excess - previous) <= rtol * (1 + np.abs(excess))):
             return excess
     raise ValueError("the phase-resolved orbit did not settle (decrements and radii not self-consistent "
