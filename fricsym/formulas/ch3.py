@@ -194,9 +194,9 @@ def critical_initial_position_delayed(p, psi, *, method="peak_map"):
     (p > 0.3) the radius of the orbit varies too much from one reversal to the next. As
     p → 0 it agrees with ``peak_map`` (to 3.2e-11 at p = 1e-5 and 1e-4, both
     8 f0/(3π√p) (1 + 1.18 p), ``test_delayed_phase_resolved_small_gain``); below p ≈ 1e-7 the eigenvalues of the
-    delayed map limit its precision (relative error about 1e-16/p). Cost: about 1 ms
-    per reversal and pass (two passes at small p, up to about 15 near p = 1), capped at
-    ``PHASE_RESOLVED_MAX_TERMS`` reversals.
+    delayed map limit its precision (relative error about 1e-16/p). The cost grows like
+    1/ln q_d reversals per pass (capped at ``PHASE_RESOLVED_MAX_TERMS``) times the passes the
+    radii need to settle.
     """
     V.check_choice("method", method, ("peak_map", "phase_resolved"))
     p = V.check_open_interval("p", p, 0.0, 16.0)
