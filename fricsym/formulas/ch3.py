@@ -193,8 +193,8 @@ def critical_initial_position_delayed(p, psi, *, method="peak_map"):
     method uses) is +0.20 % off at p = 0.64 (same test): where reversals start to stick
     (p > 0.3) the radius of the orbit varies too much from one reversal to the next. As
     p → 0 it agrees with ``peak_map`` (to 3.2e-11 at p = 1e-5 and 1e-4, both
-    8 f0/(3π√p) (1 + 1.18 p), ``test_delayed_phase_resolved_small_gain``); below p ≈ 1e-7 the eigenvalues of the
-    delayed map limit its precision (relative error about 1e-16/p). The cost grows like
+    8 f0/(3π√p) (1 + 1.18 p), ``test_delayed_phase_resolved_small_gain``); much further down the numerically computed
+    eigenvalues of the delayed map limit its precision (|λ_d| − 1 is of order p). The cost grows like
     1/ln q_d reversals per pass (capped at ``PHASE_RESOLVED_MAX_TERMS``) times the passes the
     radii need to settle.
     """
