@@ -186,17 +186,17 @@ def critical_initial_position_delayed(p, psi, *, method="peak_map"):
     8 f0/(3π√p): the delay triples the ZOH's negative damping (k_p t_s/2 + k_p t_s).
 
     ``phase_resolved``: |error| <= 6e-9 on the 22 points p <= 2 of ``CLAIM_GRID`` (the
-    search's resolution at rtol = 1e-7; 5.6e-9 measured, ``test_documented_accuracy``), and within the 5e-9 resolution
-    of a bisection with an independent exact stepper at p = 0.64 and 1.1
-    (``tests/test_ch3_formulas.py::test_delayed_phase_resolved_on_the_stepper``).
+    search's resolution at rtol = 1e-7; 5.6e-9 measured, ``test_documented_accuracy``), and
+    within the 5e-9 resolution of a bisection with an independent exact stepper at p = 0.64
+    and 1.1 (``tests/test_ch3_formulas.py::test_delayed_phase_resolved_on_the_stepper``).
     A single pass on the fixed radius R* (the first-order approximation that the damped
-    method uses) is +0.20 % off at p = 0.64 (same test): where reversals start to stick
-    (p > 0.3) the radius of the orbit varies too much from one reversal to the next. As
-    p → 0 it agrees with ``peak_map`` (to 3.2e-11 at p = 1e-5 and 1e-4, both
-    8 f0/(3π√p) (1 + 1.18 p), ``test_delayed_phase_resolved_small_gain``); much further down the numerically computed
-    eigenvalues of the delayed map limit its precision (|λ_d| − 1 is of order p). The cost grows like
-    1/ln q_d reversals per pass (capped at ``PHASE_RESOLVED_MAX_TERMS``) times the passes the
-    radii need to settle.
+    method uses) is +0.20 % off at p = 0.64 (same test): where reversals stick, the radius
+    of the orbit varies too much from one reversal to the next. As p → 0 it agrees with
+    ``peak_map`` (to 3.2e-11 at p = 1e-5 and 1e-4, both 8 f0/(3π√p) (1 + 1.18 p),
+    ``test_delayed_phase_resolved_small_gain``); much further down the numerically computed
+    eigenvalues of the delayed map limit its precision (|λ_d| − 1 is of order p). The cost
+    grows like 1/ln q_d reversals per pass (capped at ``PHASE_RESOLVED_MAX_TERMS``) times
+    the passes the radii need to settle.
     """
     V.check_choice("method", method, ("peak_map", "phase_resolved"))
     p = V.check_open_interval("p", p, 0.0, 16.0)
