@@ -24,6 +24,7 @@ import hashlib
 import importlib
 import inspect
 import json
+import math
 import os
 import pkgutil
 import re
@@ -35,8 +36,8 @@ import sympy as sp
 from .derive.spec import FormulaSpec, latex_names, symbol_info
 from ._numeric import NumericFormula, _rebuild
 
-__all__ = ["specs", "derived_expression", "numeric_formula", "generate_source", "source_hash", "write",
-           "GENERATED", "STALE_MESSAGE"]
+__all__ = ["specs", "derived_expression", "numeric_formula", "reference_formula", "generate_source", "source_hash",
+           "write", "GENERATED", "STALE_MESSAGE"]
 
 PACKAGE = Path(__file__).resolve().parent
 GENERATED = PACKAGE / "formulas" / "_generated.py"
@@ -190,6 +191,32 @@ def numeric_formula(spec: FormulaSpec, *, cse: bool = True) -> NumericFormula:
     namespace = {name: getattr(np, name) for name in record["numpy_names"]}
     exec(record["source"], namespace)  # noqa: S102 - the code lambdify just wrote
     return NumericFormula(spec.name, namespace["_lambdifygenerated"], **{k: record[k] for k in _KEYWORDS})
+
+
+def reference_formula(spec: FormulaSpec, dps: int = 50):
+    """The derived expression of ``spec`` evaluated by mpmath at ``dps`` significant digits.
+
+    The precision reference of the tests: the same expression the generated code evaluates,
+    each argument taken exactly (the binary value of the float), lambdified with mpmath's
+    functions (``expm1``, ``log1p`` included). Returns ``evaluate(*values) -> ndarray`` of
+    the result's shape (complex where the spec is complex-valued), rounded to double.
+    """
+    import mpmath
+
+    expr = derived_expression(spec)
+    elements = list(expr) if isinstance(expr, sp.MatrixBase) else [expr]
+    shape = () if not isinstance(expr, sp.MatrixBase) else ((expr.rows,) if expr.cols == 1 else tuple(expr.shape))
+    function = sp.lambdify(spec.symbols(), elements, modules=[{"expm1": mpmath.expm1, "log1p": mpmath.log1p},
+                                                              "mpmath"])
+
+    def evaluate(*values):
+        with mpmath.workdps(dps):
+            out = [mpmath.mpmathify(e) for e in function(*(mpmath.mpf(float(v)) for v in values))]
+            parts = ([complex(e) for e in out] if spec.complex_valued  # a real formula off its domain: NaN
+                     else [float(mpmath.re(e)) if mpmath.im(e) == 0 else math.nan for e in out])
+        return np.array(parts).reshape(shape)
+
+    return evaluate
 
 
 # -- the module ---------------------------------------------------------------------------

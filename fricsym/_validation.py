@@ -37,21 +37,23 @@ def as_float_array(name: str, value) -> np.ndarray:
 
 def _as_float(name: str, value) -> np.ndarray:
     """``value`` as a float array, or TypeError: strings, bytes and non-numeric objects are not numbers."""
-    not_a_number = TypeError(f"{name} must be a real number or an array of real numbers, got {value!r}")
+    def not_a_number():  # the message only on failure: repr of a large array costs more than the check
+        return TypeError(f"{name} must be a real number or an array of real numbers, got {value!r}")
+
     if value is None or isinstance(value, (str, bytes, bytearray)):
-        raise not_a_number
+        raise not_a_number()
     try:
         raw = np.asarray(value)
     except (TypeError, ValueError):  # ragged nesting
-        raise not_a_number from None
+        raise not_a_number() from None
     if raw.dtype.kind in "USVMm":  # text, bytes, records, dates: numpy would parse text as numbers
-        raise not_a_number
+        raise not_a_number()
     if raw.dtype.kind == "O" and any(item is None or isinstance(item, (str, bytes, bytearray)) for item in raw.flat):
-        raise not_a_number  # numpy would turn None into NaN and parse text
+        raise not_a_number()  # numpy would turn None into NaN and parse text
     try:
         return np.asarray(raw, dtype=float)
     except (TypeError, ValueError):
-        raise not_a_number from None
+        raise not_a_number() from None
 
 
 def check_finite(name: str, value):

@@ -79,7 +79,7 @@ def test_invariant_and_equivalent_peak():
 def test_equivalent_models_of_the_sampled_system():
     growth, frequency, _, theta = ch4.derive_eigenvalue_model()
     t_s = sym("t_s")
-    assert sp.simplify(growth - sp.log(1 + p / 2) / (2 * t_s)) == 0
+    assert sp.simplify(sp.expand_func(growth) - sp.log(1 + p / 2) / (2 * t_s)) == 0  # log1p: ln(1 + u)
     theta_model = sp.acos((1 - p / 4) / sp.sqrt(1 + p / 2))
     for value in (0.1, 1.0, 5.0, 15.0):
         assert float(theta.subs(p, value)) == pytest.approx(float(theta_model.subs(p, value)), rel=1e-14)

@@ -147,7 +147,12 @@ def _time_constant_mechanical():
 
 
 def _characteristic_roots():
-    return sp.Matrix(derive_characteristic_roots())
+    """λ1 as solved (−√t_m − √(t_m − 4 t_e) keeps its digits) and λ2 = (c/a)/λ1 by Vieta: the
+    solved λ2 is a difference of square roots that cancels as t_e/t_m → 0."""
+    a, _, c = derive_characteristic_equation().all_coeffs()
+    first, second = derive_characteristic_roots()
+    assert first.has(-sp.sqrt(t_m)) and sp.simplify(first * second - c / a) == 0
+    return sp.Matrix([first, c / (a * first)])
 
 
 def _k_L():

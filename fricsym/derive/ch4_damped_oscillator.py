@@ -209,10 +209,13 @@ def derive_eigenvalue_model():
     """
     from .ch2_piecewise_map import derive_map
 
+    from .ch3_sampled_oscillator import derive_dominant_angle, log1p_form
+
     W, _ = derive_map()
     det, trace = sp.simplify(W.det()), sp.simplify(W.trace())
-    growth = sp.log(det) / (2 * t_s)  # |λ| = e^{σ t_s}
-    theta = sp.acos(sp.simplify(trace / (2 * sp.sqrt(det))))
+    growth = log1p_form(sp.log(det)) / (2 * t_s)  # |λ| = e^{σ t_s}; log1p: exact as p → 0
+    theta = derive_dominant_angle()  # atan2 of the eigenvalue's parts: arccos near 1 loses digits
+    assert sp.simplify(sp.cos(theta) - trace / (2 * sp.sqrt(det))) == 0
     frequency = theta / t_s
     damping_ratio = sp.simplify(growth / sp.sqrt(growth**2 + frequency**2))
     return growth, frequency, damping_ratio, theta
@@ -250,7 +253,8 @@ def _growth_negative():
 
 
 def _limit_cycle_amplitude():
-    return derive_limit_cycle(True)[1]
+    """A* with coth(u) written 1/tanh(u): the numeric printer's (e^u + e^-u)/(e^u − e^-u) cancels as u → 0."""
+    return derive_limit_cycle(True)[1].replace(sp.coth, lambda u: 1 / sp.tanh(u))
 
 
 def _in_spec_symbols(expr):
@@ -259,7 +263,14 @@ def _in_spec_symbols(expr):
 
 
 def _peak_sequence():
-    return _in_spec_symbols(derive_peak_sequence())
+    """A_n = A_0 q^n − f0 (q + 1)(q^n − 1)/(q − 1), with q^n − 1 = expm1(n ln q): the solved form
+    A* + q^n (A_0 − A*) cancels where f0 ≫ A_0 and where q → 1."""
+    from sympy.codegen.cfunctions import expm1
+
+    solved = derive_peak_sequence()
+    accurate = A0 * q**n - f0 * (q + 1) * expm1(n * sp.log(q)) / (q - 1)
+    assert sp.simplify(accurate.rewrite(sp.exp) - solved) == 0
+    return _in_spec_symbols(accurate)
 
 
 def _undamped_peak_sequence():

@@ -48,8 +48,8 @@ __all__ = [
     "derive_left_eigenvector", "derive_reversal_jump_factor", "derive_jump_factor_at_samples",
     "derive_discounted_decrement_sum",
     "derive_pd_characteristic_polynomial", "derive_pd_schur_margins", "derive_pd_delayed_gain_limit",
-    "accurate_form",
-    "SERIES_ORDER", "FORMULAS",
+    "accurate_form", "closed_or_series",
+    "SERIES_ORDER", "SERIES_BELOW", "FORMULAS",
 ]
 
 t = sp.Symbol("t", real=True)
@@ -68,6 +68,8 @@ phase = sp.Symbol("phi", nonnegative=True)  # where in the period the crossing f
 
 #: order (exclusive, in δ) of the small-δ polynomials; enough for double precision below δ = 0.1
 SERIES_ORDER = 12
+#: below this δ the polynomials replace the closed forms (``SMALL_DELTA`` of ``fricsym.formulas.ch5``)
+SERIES_BELOW = sp.Rational(1, 10)
 
 _GROUPS = {b: delta * m / t_s, k_p: p * m / t_s**2, f_C: psi * m / t_s**2, k_d: d * m / t_s}
 
@@ -103,10 +105,8 @@ def derive_damped_map():
 def derive_fixed_point():
     """Fixed point of the affine map for fixed s: (−s f0, 0) with f0 = psi/p, as with b = 0."""
     W_b, w_b = derive_damped_map()
-    x, v = sp.symbols("x v", real=True)
-    z = sp.Matrix([x, v])
-    sol = sp.solve(list(W_b * z - w_b * s - z), [x, v], dict=True)[0]
-    return sp.Matrix([sp.simplify(sol[x]), sp.simplify(sol[v])])
+    # z = W_b z − w_b s  ⇔  (I − W_b) z = −w_b s, solved by elimination
+    return (sp.eye(2) - W_b).LUsolve(-w_b * s).applyfunc(sp.simplify)
 
 
 @lru_cache(maxsize=None)
@@ -477,7 +477,8 @@ def derive_pd_delayed_gain_limit():
 def accurate_form(expr):
     """``expr`` with e^{±δ} written through X = expm1(−δ): no overflow for large δ, and
     1 − e^{−δ} evaluated without cancellation (δ − 1 + e^{−δ} still cancels for small δ;
-    the series polynomials cover that range)."""
+    the series polynomials cover that range). A factor 1 + X is written back as e^{−δ}:
+    for large δ it is tiny and 1 + expm1(−δ) would keep none of its digits."""
     X = sp.Symbol("X")
 
     def through_X(e):
@@ -490,7 +491,8 @@ def accurate_form(expr):
         simplified = replaced.applyfunc(lambda e: sp.factor(sp.simplify(e), X))
     else:
         simplified = sp.factor(sp.simplify(replaced), X)
-    return simplified.subs(X, expm1(-delta))
+    # xreplace: only a literal 1 + X (subs would also rewrite δ + X as δ − 1 + e^{−δ})
+    return simplified.xreplace({X + 1: sp.exp(-delta)}).subs(X, expm1(-delta))
 
 
 def _series_matrix(M):
@@ -517,12 +519,23 @@ def _ns_closed():
     return accurate_form(derive_neimark_sacker_gain())
 
 
+def closed_or_series(expr):
+    """Piecewise in δ: the Taylor polynomial below ``SERIES_BELOW``, the accurate closed form above.
+
+    For a formula published without a composite of ``fricsym.formulas.ch5`` around it (the
+    PD margins): the generated code then chooses the branch itself.
+    """
+    if isinstance(expr, sp.MatrixBase):
+        return expr.applyfunc(closed_or_series)
+    return sp.Piecewise((_series(expr), delta < SERIES_BELOW), (accurate_form(expr), True))
+
+
 def _pd_margins():
-    return accurate_form(derive_pd_schur_margins(0))
+    return closed_or_series(derive_pd_schur_margins(0))
 
 
 def _pd_margins_delayed():
-    return accurate_form(derive_pd_schur_margins(1))
+    return closed_or_series(derive_pd_schur_margins(1))
 
 
 def _pd_gain_limit_closed():
@@ -553,57 +566,40 @@ def _g_series():
 
 _SMALL = {"delta": Domain("nonnegative")}
 _FRICTION = {"psi": Domain("nonnegative")}
+#: the ranges of δ over which each branch is used and measured (tests/test_precision.py)
+_CLOSED_RANGE = "accurate to 1e-10 relative for 0.1 <= {0} <= 1000, where the composite uses it"
+_SERIES_RANGE = "accurate to 1e-10 relative for {0} < 0.1, where the composite uses it"
+
+
+def _branches(name, closed, series, args, *, what, result, latex_name, equation, domains=None, laurent=False,
+              split="delta"):
+    """The two internal branches ``<name>_closed_form`` and ``<name>_series`` of a composite ``name``
+    (which uses the series where ``split`` < 0.1)."""
+    domains = domains or {}
+    kind = "Laurent" if laurent else "Taylor"
+    common = dict(public=False, args=args, equation=equation, result=result, latex_name=latex_name)
+    return (
+        FormulaSpec(name=f"{name}_closed_form", build=closed, domains=domains, **common,
+                    description=f"{what} (closed form, {_CLOSED_RANGE.format(split)}; use {name})"),
+        FormulaSpec(name=f"{name}_series", build=series, domains=domains if laurent else {**domains, **_SMALL},
+                    **common, description=f"{kind} polynomial in delta to order {SERIES_ORDER - 1} of {what} "
+                                          f"({_SERIES_RANGE.format(split)}; use {name})"),
+    )
+
 
 FORMULAS = (
-    FormulaSpec(
-        name="W_damped_closed_form", public=False, build=_W_closed, args=("p", "delta", "t_s"),
-        equation="derived here for §5.1",
-        description="Matrix W_b of the damped sampled map z_{j+1} = W_b z_j − w_b sgn(ẋ) (closed form; "
-                    "use W_damped, which is accurate also for small delta)",
-        result="W_b [[1, s], [1/s, 1]]", latex_name=r"\mathbf{W}_b",
-    ),
-    FormulaSpec(
-        name="W_damped_series", public=False, build=_W_series, args=("p", "delta", "t_s"),
-        equation="derived here for §5.1",
-        description=f"Taylor polynomial of W_b in delta to order {SERIES_ORDER - 1} (accurate for delta < 0.1)",
-        result="W_b [[1, s], [1/s, 1]]", latex_name=r"\mathbf{W}_b", domains=_SMALL,
-    ),
-    FormulaSpec(
-        name="w_damped_closed_form", public=False, build=_w_closed, args=("psi", "delta", "t_s"),
-        equation="derived here for §5.1",
-        description="Friction vector w_b of the damped sampled map (closed form; use w_damped)",
-        result="w_b [m (rad), m/s (rad/s)]", latex_name=r"\mathbf{w}_b", domains=_FRICTION,
-    ),
-    FormulaSpec(
-        name="w_damped_series", public=False, build=_w_series, args=("psi", "delta", "t_s"),
-        equation="derived here for §5.1",
-        description=f"Taylor polynomial of w_b in delta to order {SERIES_ORDER - 1} (accurate for delta < 0.1)",
-        result="w_b [m (rad), m/s (rad/s)]", latex_name=r"\mathbf{w}_b", domains={**_SMALL, **_FRICTION},
-    ),
-    FormulaSpec(
-        name="neimark_sacker_gain_closed_form", public=False, build=_ns_closed, args=("delta",),
-        equation="derived here for §5.1",
-        description="p_NS(delta): det W_b = 1 (closed form; use neimark_sacker_gain)",
-        result="p_NS [1]", latex_name=r"p_{\mathrm{NS}}",
-    ),
-    FormulaSpec(
-        name="neimark_sacker_gain_series", public=False, build=derive_neimark_sacker_series, args=("delta",),
-        equation="derived here for §5.1",
-        description="Taylor polynomial of p_NS(delta) (accurate for delta < 0.1)",
-        result="p_NS [1]", latex_name=r"p_{\mathrm{NS}}", domains=_SMALL,
-    ),
-    FormulaSpec(
-        name="flip_gain_closed_form", public=False, build=derive_flip_gain, args=("delta",),
-        equation="derived here for §5.1",
-        description="p_flip(delta): an eigenvalue of W_b at -1 (closed form; use flip_gain)",
-        result="p_flip [1]", latex_name=r"p_{\mathrm{flip}}",
-    ),
-    FormulaSpec(
-        name="flip_gain_series", public=False, build=derive_flip_gain_series, args=("delta",),
-        equation="derived here for §5.1",
-        description="Laurent polynomial of p_flip(delta) (accurate for delta < 0.1)",
-        result="p_flip [1]", latex_name=r"p_{\mathrm{flip}}",
-    ),
+    *_branches("W_damped", _W_closed, _W_series, ("p", "delta", "t_s"), equation="derived here for §5.1",
+               what="Matrix W_b of the damped sampled map z_{j+1} = W_b z_j − w_b sgn(ẋ)",
+               result="W_b [[1, s], [1/s, 1]]", latex_name=r"\mathbf{W}_b"),
+    *_branches("w_damped", _w_closed, _w_series, ("psi", "delta", "t_s"), equation="derived here for §5.1",
+               what="Friction vector w_b of the damped sampled map", result="w_b [m (rad), m/s (rad/s)]",
+               latex_name=r"\mathbf{w}_b", domains=_FRICTION),
+    *_branches("neimark_sacker_gain", _ns_closed, derive_neimark_sacker_series, ("delta",),
+               equation="derived here for §5.1", what="p_NS(delta): det W_b = 1", result="p_NS [1]",
+               latex_name=r"p_{\mathrm{NS}}"),
+    *_branches("flip_gain", derive_flip_gain, derive_flip_gain_series, ("delta",), equation="derived here for §5.1",
+               what="p_flip(delta): an eigenvalue of W_b at -1", result="p_flip [1]",
+               latex_name=r"p_{\mathrm{flip}}", laurent=True),
     FormulaSpec(
         name="critical_initial_position_damped_passivity", build=derive_critical_position_damped_passivity,
         args=("p", "psi", "delta"), equation="derived here for §5.2",
@@ -612,19 +608,10 @@ FORMULAS = (
         result="x0_crit [m (rad)]", latex_name=r"x_{0,\mathrm{crit}}^{\mathrm{DF}}",
         domains={**_FRICTION, "delta": Domain("nonnegative")},
     ),
-    FormulaSpec(
-        name="partial_period_response_closed_form", public=False, build=_g_closed, args=("sigma", "delta"),
-        equation="derived here for §5.2",
-        description="g(sigma): state after sigma t_s of a unit force per mass from rest, in (t_s^2, t_s) "
-                    "(closed form; use partial_period_response)",
-        result="g [1]", latex_name=r"\mathbf{g}", domains={"sigma": Domain("nonnegative")},
-    ),
-    FormulaSpec(
-        name="partial_period_response_series", public=False, build=_g_series, args=("sigma", "delta"),
-        equation="derived here for §5.2",
-        description=f"Taylor polynomial of g(sigma) in delta to order {SERIES_ORDER - 1} (accurate for delta < 0.1)",
-        result="g [1]", latex_name=r"\mathbf{g}", domains={"sigma": Domain("nonnegative"), **_SMALL},
-    ),
+    *_branches("partial_period_response", _g_closed, _g_series, ("sigma", "delta"), equation="derived here for §5.2",
+               what="g(sigma): state after sigma t_s of a unit force per mass from rest, in (t_s^2, t_s)",
+               result="g [1]", latex_name=r"\mathbf{g}", domains={"sigma": Domain("nonnegative")},
+               split="delta sigma"),
     FormulaSpec(
         name="partial_period_response_undamped", build=_g_undamped, args=("sigma",),
         equation="derived here for §5.2, Thesis Eq. (2.32)",
@@ -635,33 +622,29 @@ FORMULAS = (
         name="reversal_fraction_damped", build=_reversal_fraction_accurate, args=("delta", "eta"),
         equation="derived here for §5.2",
         description="tau*/t_s = ln(1 + delta eta)/delta: where in the period the velocity vanishes, "
-                    "eta = v_j t_s/(p y_j) about the current centre (use reversal_fraction, which covers delta = 0)",
+                    "eta = v_j t_s/(p y_j) about the current centre, real for 1 + delta eta > 0 "
+                    "(use reversal_fraction, which covers delta = 0)",
         result="tau*/t_s [1]", latex_name=r"\tau^*/t_s", domains={"eta": Domain("finite")},
     ),
-    FormulaSpec(
-        name="pd_delayed_gain_limit_closed_form", public=False, build=_pd_gain_limit_closed, args=("delta",),
-        equation="derived here for §5.3",
-        description="(p_max, d*): largest gain that PD control with the unit delay stabilises, and the "
-                    "derivative gain there (closed form; use pd_delayed_gain_limit)",
-        result="(p_max, d*) [1]", latex_name=r"(p_{\max}, d^*)",
-    ),
-    FormulaSpec(
-        name="pd_delayed_gain_limit_series", public=False, build=_pd_gain_limit_series, args=("delta",),
-        equation="derived here for §5.3",
-        description=f"Taylor polynomials of (p_max, d*) in delta to order {SERIES_ORDER - 1} (accurate for delta < 0.1)",
-        result="(p_max, d*) [1]", latex_name=r"(p_{\max}, d^*)", domains=_SMALL,
-    ),
+    *_branches("pd_delayed_gain_limit", _pd_gain_limit_closed, _pd_gain_limit_series, ("delta",),
+               equation="derived here for §5.3", result="(p_max, d*) [1]", latex_name=r"(p_{\max}, d^*)",
+               what="(p_max, d*): largest gain that PD control with the unit delay stabilises, and the "
+                    "derivative gain there"),
     FormulaSpec(
         name="pd_schur_margins", build=_pd_margins, args=("p", "d", "delta"),
         equation="derived here for §5.3",
         description="Jury margins (1 - a0, 1 + a0, P(1), P(-1)) of PD control with viscous damping, "
-                    "no delay: stable iff all > 0",
+                    "no delay: stable iff all > 0 (Taylor polynomial in delta below delta = 0.1; "
+                    "1e-10 relative for 1e-8 <= p <= 1e3, 0 <= d <= 100, 1e-12 <= delta <= 1e3)",
         result="margins [1]", latex_name=r"\mathbf{J}_{\mathrm{PD}}", domains={"d": Domain("nonnegative")},
     ),
     FormulaSpec(
         name="pd_schur_margins_delayed", build=_pd_margins_delayed, args=("p", "d", "delta"),
         equation="derived here for §5.3",
-        description="Jury margins of PD control with viscous damping and a unit delay: stable iff all > 0",
+        description="Jury margins of PD control with viscous damping and a unit delay: stable iff all > 0 "
+                    "(Taylor polynomial in delta below delta = 0.1; 1e-10 relative, 1e-15 absolute where a "
+                    "margin is below 1e-5 (near a stability boundary), for 1e-8 <= p <= 1e3, 0 <= d <= 100, "
+                    "1e-12 <= delta <= 1e3)",
         result="margins [1]", latex_name=r"\mathbf{J}_{\mathrm{PD},1}", domains={"d": Domain("nonnegative")},
     ),
 )

@@ -9,10 +9,10 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '4632dd135e555797fe2378a5e270e3e4d856a00e2177af7ccbf6e0f253096df4'
+SOURCE_HASH = 'f010001f264adf1f4f219fb8aacd76f635ebb07b4c24abe2bc01ea2c99acedac'
 SYMPY_VERSION = '1.14.0'
 
-from numpy import arccos, arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
+from numpy import arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
 
 from .._numeric import FormulaTable
 
@@ -53,9 +53,9 @@ def mechanical_time_constant(R, J_r, K_m, K_e):
 @_table.formula
 def motor_characteristic_roots(t_e, t_m):
     x0 = sqrt(t_m)
-    x1 = sqrt(-4*t_e + t_m)
-    x2 = (1/2)/(t_e*x0)
-    return [x2*(-x0 - x1), x2*(-x0 + x1)]
+    x1 = x0**(-1.0)
+    x2 = -x0 - sqrt(-4*t_e + t_m)
+    return [(1/2)*x1*x2/t_e, 2*x1/x2]
 
 
 @_table.formula
@@ -211,12 +211,12 @@ def continuous_half_cycle_growth(zeta):
 
 @_table.formula
 def continuous_limit_cycle_amplitude(f0, zeta):
-    return [f0*((exp((1/2)*pi*zeta/sqrt(1 - zeta**2)) + exp(-1/2*pi*zeta/sqrt(1 - zeta**2)))/(exp((1/2)*pi*zeta/sqrt(1 - zeta**2)) - exp(-1/2*pi*zeta/sqrt(1 - zeta**2))))]
+    return [f0/tanh((1/2)*pi*zeta/sqrt(1 - zeta**2))]
 
 
 @_table.formula
 def continuous_peak_sequence(n, q, phi0, f0):
-    return [(f0*(q + 1) + q**n*(-f0*q - f0 + phi0*q - phi0))/(q - 1)]
+    return [-f0*(q + 1)*expm1(n*log(q))/(q - 1) + phi0*q**n]
 
 
 @_table.formula
@@ -226,7 +226,7 @@ def continuous_peak_sequence_undamped(n, phi0, f0):
 
 @_table.formula
 def critical_initial_position_eigenvalue_model(p, psi):
-    return [psi/(p*tanh((1/4)*pi*log((1/2)*p + 1)/arccos(-sqrt(2)*((1/4)*p - 1)/sqrt(p + 2))))]
+    return [psi/(p*tanh((1/4)*pi*log1p((1/2)*p)/arctan2((1/4)*sqrt(p)*sqrt(16 - p), 1 - 1/4*p)))]
 
 
 @_table.formula
@@ -237,10 +237,11 @@ def critical_initial_position_colgate_model(p, psi):
 @_table.formula
 def _W_damped_closed_form(p, delta, t_s):
     x0 = delta**2
-    x1 = expm1(-delta)
-    x2 = p*x1
-    x3 = delta**(-1.0)
-    return [-(delta*p - x0 + x2)/x0, -t_s*x1*x3, x2*x3/t_s, x1 + 1]
+    x1 = -delta
+    x2 = expm1(x1)
+    x3 = p*x2
+    x4 = delta**(-1.0)
+    return [-(delta*p - x0 + x3)/x0, -t_s*x2*x4, x3*x4/t_s, exp(x1)]
 
 
 @_table.formula
@@ -383,46 +384,198 @@ def _pd_delayed_gain_limit_series(delta):
 
 @_table.formula
 def pd_schur_margins(p, d, delta):
-    x0 = delta**2
-    x1 = x0**(-1.0)
-    x2 = delta*p
-    x3 = expm1(-delta)
-    x4 = d*delta
-    x5 = -delta*p
-    x6 = x2 + x3*(p - x0 - x4 - x5)
-    x7 = 2*x0
-    return [x1*x6, -x1*(x6 - x7), -p*x3/delta, -x1*(-4*x0 + 2*x2 + x3*(2*p - 2*x4 - x5 - x7))]
+    x0 = (1/2)*p
+    x1 = d*delta
+    x2 = (1/2)*x1
+    x3 = delta*p
+    x4 = (1/3)*x3
+    x5 = delta**2
+    x6 = (1/2)*x5
+    x7 = delta**3
+    x8 = (1/6)*x7
+    x9 = delta**4
+    x10 = (1/24)*x9
+    x11 = delta**5
+    x12 = (1/120)*x11
+    x13 = delta**6
+    x14 = (1/720)*x13
+    x15 = delta**7
+    x16 = (1/5040)*x15
+    x17 = delta**8
+    x18 = (1/40320)*x17
+    x19 = delta**9
+    x20 = (1/362880)*x19
+    x21 = delta**10
+    x22 = (1/3628800)*x21
+    x23 = delta**11
+    x24 = (1/39916800)*x23
+    x25 = d*x5
+    x26 = (1/6)*x25
+    x27 = (1/24)*x7
+    x28 = d*x27
+    x29 = d*x9
+    x30 = (1/120)*x29
+    x31 = (1/720)*x11
+    x32 = d*x31
+    x33 = d*x13
+    x34 = (1/5040)*x33
+    x35 = (1/40320)*x15
+    x36 = d*x35
+    x37 = d*x17
+    x38 = (1/362880)*x37
+    x39 = (1/3628800)*x19
+    x40 = d*x39
+    x41 = d*x21
+    x42 = (1/39916800)*x41
+    x43 = (1/479001600)*x23
+    x44 = d*x43
+    x45 = (1/8)*p*x5
+    x46 = p*x7
+    x47 = (1/30)*x46
+    x48 = (1/144)*p*x9
+    x49 = p*x11
+    x50 = (1/840)*x49
+    x51 = (1/5760)*p*x13
+    x52 = p*x15
+    x53 = (1/45360)*x52
+    x54 = (1/403200)*p*x17
+    x55 = p*x19
+    x56 = (1/3991680)*x55
+    x57 = (1/43545600)*p*x21
+    x58 = p*x23
+    x59 = (1/518918400)*x58
+    x60 = less(delta, 1/10)
+    x61 = x5**(-1.0)
+    x62 = -delta
+    x63 = expm1(x62)
+    x64 = -p
+    x65 = -delta*p
+    x66 = x3 + x63*(-x1 - x5 - x64 - x65)
+    x67 = 2*x5
+    return [select([x60,True], [d + delta - x0 - x10 + x12 - x14 + x16 - x18 - x2 + x20 - x22 + x24 + x26 - x28 + x30 - x32 + x34 - x36 + x38 + x4 - x40 + x42 - x44 - x45 + x47 - x48 + x50 - x51 + x53 - x54 + x56 - x57 + x59 - x6 + x8,x61*x66], default=nan), select([x60,True], [-d + x0 + x10 - x12 + x14 - x16 + x18 + x2 - x20 + x22 - x24 - x26 + x28 - x30 + x32 - x34 + x36 - x38 - x4 + x40 - x42 + x44 + x45 - x47 + x48 - x50 + x51 - x53 + x54 - x56 + x57 - x59 + x6 + x62 - x8 + 2,-x61*(x66 - x67)], default=nan), select([x60,True], [-delta*x0 + (1/5040)*p*x13 + (1/362880)*p*x17 + (1/39916800)*p*x21 - p*x27 - p*x31 - p*x35 - p*x39 - p*x43 + (1/6)*p*x5 + (1/120)*p*x9 - x64,-p*x63/delta], default=nan), select([x60,True], [(1/360)*d*x11 + (1/20160)*d*x15 + (1/1814400)*d*x19 + (1/239500800)*d*x23 + (1/12)*d*x7 - 2*d - 2*delta + (1/6720)*p*x13 + (1/453600)*p*x17 + (1/47900160)*p*x21 + (1/12)*p*x5 + (1/180)*p*x9 + x1 - 1/60*x11 + (1/360)*x13 - 1/2520*x15 + (1/20160)*x17 - 1/181440*x19 + (1/1814400)*x21 - 1/19958400*x23 - 1/3*x25 - 1/60*x29 - 1/6*x3 - 1/2520*x33 - 1/181440*x37 - 1/19958400*x41 - 1/40*x46 - 1/1008*x49 + x5 - 1/51840*x52 - 1/4435200*x55 - 1/566092800*x58 - 1/3*x7 + (1/12)*x9 + 4,-x61*(2*x3 - 4*x5 + x63*(2*p - 2*x1 - x65 - x67))], default=nan)]
 
 
 @_table.formula
 def pd_schur_margins_delayed(p, d, delta):
-    x0 = delta**2
-    x1 = x0**(-1.0)
-    x2 = delta*p
-    x3 = expm1(-delta)
-    x4 = d*delta
-    x5 = x2 + x3*(p + x2 - x4)
-    x6 = 2*x2
-    x7 = 2*p
-    x8 = 2*x0
-    x9 = delta**4
-    x10 = x9**(-1.0)
-    x11 = x3**2
-    x12 = p**2
-    x13 = x0*x12
-    x14 = delta**3
-    x15 = p*x14
-    x16 = x13 + x15
-    x17 = p*x0
-    x18 = d*x14
-    x19 = x17 - x18
-    x20 = -d*x0*x7 + 2*delta*x12
-    x21 = d**2*x0 - d*x6 + x12 + x20
-    x22 = 3*x15
-    x23 = x12*x8 + x20
-    x24 = x13 - x15
-    x25 = -x17 + x18
-    return [x1*(x0 + x5), -x1*(-x0 + x5), -p*x3/delta, x1*(4*x0 + x3*(x2 - 2*x4 + x7 + x8) + x6), -x10*(x11*(x16 + x19 + x21) + x16 + x3*(x19 + x22 + x23 - x9) - 2*x9), -x10*(x11*(x21 + x24 + x25) + x24 + x3*(-x22 + x23 + x25 + x9))]
+    x0 = (1/2)*p
+    x1 = d*delta
+    x2 = (1/2)*x1
+    x3 = delta*p
+    x4 = (1/3)*x3
+    x5 = delta**2
+    x6 = d*x5
+    x7 = (1/6)*x6
+    x8 = delta**3
+    x9 = d*x8
+    x10 = (1/24)*x9
+    x11 = delta**4
+    x12 = d*x11
+    x13 = (1/120)*x12
+    x14 = delta**5
+    x15 = (1/720)*x14
+    x16 = d*x15
+    x17 = delta**6
+    x18 = d*x17
+    x19 = (1/5040)*x18
+    x20 = delta**7
+    x21 = (1/40320)*x20
+    x22 = d*x21
+    x23 = delta**8
+    x24 = d*x23
+    x25 = (1/362880)*x24
+    x26 = delta**9
+    x27 = (1/3628800)*x26
+    x28 = d*x27
+    x29 = delta**10
+    x30 = d*x29
+    x31 = (1/39916800)*x30
+    x32 = delta**11
+    x33 = (1/479001600)*x32
+    x34 = d*x33
+    x35 = p*x5
+    x36 = (1/8)*x35
+    x37 = p*x8
+    x38 = (1/30)*x37
+    x39 = p*x11
+    x40 = (1/144)*x39
+    x41 = p*x14
+    x42 = (1/840)*x41
+    x43 = p*x17
+    x44 = (1/5760)*x43
+    x45 = p*x20
+    x46 = (1/45360)*x45
+    x47 = p*x23
+    x48 = (1/403200)*x47
+    x49 = p*x26
+    x50 = (1/3991680)*x49
+    x51 = p*x29
+    x52 = (1/43545600)*x51
+    x53 = p*x32
+    x54 = (1/518918400)*x53
+    x55 = less(delta, 1/10)
+    x56 = x5**(-1.0)
+    x57 = -delta
+    x58 = expm1(x57)
+    x59 = -x1
+    x60 = x3 + x58*(p + x3 + x59)
+    x61 = -d
+    x62 = 2*d
+    x63 = 2*delta
+    x64 = d*x14
+    x65 = d*x20
+    x66 = d*x26
+    x67 = d*x32
+    x68 = 2*x5
+    x69 = (1/2)*x5
+    x70 = (1/6)*x8
+    x71 = (1/120)*x14
+    x72 = (1/5040)*x20
+    x73 = (1/362880)*x26
+    x74 = (1/39916800)*x32
+    x75 = (1/24)*x11
+    x76 = (1/720)*x17
+    x77 = (1/40320)*x23
+    x78 = (1/3628800)*x29
+    x79 = (3/2)*p
+    x80 = (4507/622702080)*x53
+    x81 = (2047/39916800)*x30
+    x82 = (901/181440)*x45
+    x83 = (769/3326400)*x49
+    x84 = (127/5040)*x18
+    x85 = (73/51840)*x24
+    x86 = (41/630)*x41
+    x87 = (31/120)*x12
+    x88 = (9/20)*x37
+    x89 = (7/6)*x6
+    x90 = (4/3)*x3
+    x91 = (3/2)*x1
+    x92 = (3/16)*x39
+    x93 = (5/8)*x9
+    x94 = (7/8)*x35
+    x95 = (7/80)*x64
+    x96 = (13/1520640)*x67
+    x97 = (17/2688)*x65
+    x98 = (23/537600)*x51
+    x99 = (37/1920)*x43
+    x100 = (341/1209600)*x66
+    x101 = (1369/1209600)*x47
+    x102 = d**2
+    x103 = p**2
+    x104 = d*p
+    x105 = x103*x5
+    x106 = x102*x5
+    x107 = -7/6*d*x3 + delta*x102 + (1/3)*delta*x103 - 31/360*x102*x11 + (1/40)*x102*x14 - 127/20160*x102*x17 + (17/12096)*x102*x20 - 73/259200*x102*x23 + (31/604800)*x102*x26 - 2047/239500800*x102*x29 + (1/760320)*x102*x32 + (1/4)*x102*x8 - x102 - 43/960*x103*x11 + (107/7560)*x103*x14 - 769/201600*x103*x17 + (163/181440)*x103*x20 - 4097/21772800*x103*x23 + (709/19958400)*x103*x26 - 6827/1117670400*x103*x29 + (15019/15567552000)*x103*x32 + (7/60)*x103*x8 - 1/4*x103 + (1/8)*x104*x11 - 127/3360*x104*x14 + (17/1728)*x104*x17 - 73/32400*x104*x20 + (31/67200)*x104*x23 - 2047/23950080*x104*x26 + (1/69120)*x104*x29 - 8191/3632428800*x104*x32 + (3/4)*x104*x5 - 31/90*x104*x8 + x104 - 17/72*x105 - 7/12*x106
+    x108 = x11**(-1.0)
+    x109 = x58**2
+    x110 = x105 + x37
+    x111 = x35 - x9
+    x112 = x103*x63 - x35*x62
+    x113 = x103 + x106 + x112 - x3*x62
+    x114 = 3*x37
+    x115 = x103*x68 + x112
+    x116 = x105 - x37
+    x117 = -x35 + x9
+    return [select([x55,True], [d - x0 - x10 + x13 - x16 + x19 - x2 - x22 + x25 - x28 + x31 - x34 - x36 + x38 + x4 - x40 + x42 - x44 + x46 - x48 + x50 - x52 + x54 + x7 + 1,x56*(x5 + x60)], default=nan), select([x55,True], [x0 + x10 - x13 + x16 - x19 + x2 + x22 - x25 + x28 - x31 + x34 + x36 - x38 - x4 + x40 - x42 + x44 - x46 + x48 - x50 + x52 - x54 + x61 - x7 + 1,-x56*(-x5 + x60)], default=nan), select([x55,True], [-delta*x0 + (1/120)*p*x11 - p*x15 + (1/5040)*p*x17 - p*x21 + (1/362880)*p*x23 - p*x27 + (1/39916800)*p*x29 - p*x33 + (1/6)*p*x5 + p - 1/24*x37,-p*x58/delta], default=nan), select([x55,True], [(1/12)*x11 + (1/60)*x12 - 1/60*x14 + (1/360)*x17 + (1/2520)*x18 - 1/2520*x20 + (1/20160)*x23 + (1/181440)*x24 - 1/181440*x26 + (1/1814400)*x29 + (1/6)*x3 + (1/19958400)*x30 - 1/19958400*x32 - 1/12*x35 + (1/40)*x37 - 1/180*x39 + (1/1008)*x41 - 1/6720*x43 + (1/51840)*x45 - 1/453600*x47 + (1/4435200)*x49 + x5 - 1/47900160*x51 + (1/566092800)*x53 + x59 + (1/3)*x6 + x62 - x63 - 1/360*x64 - 1/20160*x65 - 1/1814400*x66 - 1/239500800*x67 - 1/3*x8 - 1/12*x9 + 4,x56*(2*x3 + 4*x5 + x58*(2*p - 2*x1 + x3 + x68))], default=nan), select([x55,True], [x100 + x101 + x107 + x57 + x61 + x69 - x70 - x71 - x72 - x73 - x74 + x75 + x76 + x77 + x78 + x79 - x80 - x81 - x82 - x83 - x84 - x85 - x86 - x87 - x88 - x89 - x90 + x91 + x92 + x93 + x94 + x95 + x96 + x97 + x98 + x99 + 2,-x108*(x109*(x110 + x111 + x113) - 2*x11 + x110 + x58*(-x11 + x111 + x114 + x115))], default=nan), select([x55,True], [d + delta - x100 - x101 + x107 - x69 + x70 + x71 + x72 + x73 + x74 - x75 - x76 - x77 - x78 - x79 + x80 + x81 + x82 + x83 + x84 + x85 + x86 + x87 + x88 + x89 + x90 - x91 - x92 - x93 - x94 - x95 - x96 - x97 - x98 - x99,-x108*(x109*(x113 + x116 + x117) + x116 + x58*(x11 - x114 + x115 + x117))], default=nan)]
 
 
 @_table.formula

@@ -38,12 +38,12 @@ def _formula(name):
     return formula(name)
 
 
-def _split(delta, closed, series, *others, trailing=()):
-    """Evaluate ``series`` where delta < SMALL_DELTA and ``closed`` elsewhere."""
+def _split(delta, closed, series, *others, trailing=(), by=None):
+    """Evaluate ``series`` where delta (or ``by(delta, *others)``) < SMALL_DELTA, ``closed`` elsewhere."""
     arrays = np.broadcast_arrays(np.asarray(delta, dtype=float), *(np.asarray(o, dtype=float) for o in others))
     shape = arrays[0].shape
     flat = [a.ravel() for a in arrays]
-    small = flat[0] < SMALL_DELTA
+    small = (flat[0] if by is None else by(*flat)) < SMALL_DELTA
     out = np.empty(flat[0].shape + tuple(trailing))
     for mask, function in ((small, series), (~small, closed)):
         if np.any(mask):
@@ -193,7 +193,8 @@ def partial_period_response(sigma, delta):
         raise ValueError("sigma must satisfy 0 <= sigma <= 1 (a fraction of one sampling period)")
     delta = V.check_nonnegative("delta", delta)
     return _split(delta, lambda dl, sg: _formula("partial_period_response_closed_form")(sg, dl),
-                  lambda dl, sg: _formula("partial_period_response_series")(sg, dl), sigma, trailing=(2,))
+                  lambda dl, sg: _formula("partial_period_response_series")(sg, dl), sigma, trailing=(2,),
+                  by=np.multiply)  # g depends on δσ: the closed form cancels as δσ → 0, at any δ
 
 
 def reversal_fraction(delta, eta):
