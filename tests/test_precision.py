@@ -4,14 +4,19 @@ Each formula has a stated range per argument (below; the spec's domain where tha
 bounded interval). Over the product of log-spaced grids that include both ends of every
 range (and 0 where the range starts at 0, both signs for a finite argument), every entry of
 the result must agree with the 50-digit value of the same expression to 1e-10 relative.
+The Ch. 5 Taylor branches are also checked against the closed forms they were derived
+from (at 50 digits, delta < 0.1): the truncation, not only the evaluation.
 """
 import math
 
 import numpy as np
 import pytest
+import sympy as sp
 
 import fricsym as fs
 from fricsym._lambdify import reference_formula, specs
+from fricsym.derive import ch5_viscous_friction as ch5
+from fricsym.derive.spec import FormulaSpec, sym
 
 TOLERANCE = 1e-10
 POINTS = 600  # grid points per formula: about POINTS ** (1/number of arguments) per argument
@@ -122,3 +127,42 @@ def test_formula_precision_over_its_stated_range(name):
     worst, where, n_points = measure(name)
     assert n_points >= min(50, len(grid(name)[0])), n_points
     assert worst < TOLERANCE, (worst, where)
+
+
+# -- the series branches are the functions (truncation), not only precise polynomials ------------
+def _exact(name, build, args):
+    return reference_formula(FormulaSpec(name=name, build=build, args=args, equation="", description="", result=""))
+
+
+SERIES_AXES = {"p": np.geomspace(1e-8, 1e3, 5), "d": np.array([0.0, 0.01, 1.0, 100.0]), "t_s": np.array([1e-3]),
+               "psi": np.array([0.3]), "sigma": np.array([0.0, 1e-6, 0.5, 1.0]), "delta": np.geomspace(1e-8, 0.0999, 8)}
+
+
+#: the series branches (and the Piecewise margins) -> the closed form they were derived from
+EXACT = {
+    "W_damped_series": lambda: ch5.derive_damped_map()[0],
+    "w_damped_series": lambda: ch5.derive_damped_map()[1],
+    "neimark_sacker_gain_series": ch5.derive_neimark_sacker_gain,
+    "flip_gain_series": ch5.derive_flip_gain,
+    "partial_period_response_series": lambda: ch5.derive_partial_period_response().xreplace(
+        {ch5.sigma: sym("sigma")}),
+    "pd_delayed_gain_limit_series": lambda: sp.Matrix(ch5.derive_pd_delayed_gain_limit()),
+    "pd_schur_margins": lambda: ch5.derive_pd_schur_margins(0),
+    "pd_schur_margins_delayed": lambda: ch5.derive_pd_schur_margins(1),
+}
+
+
+@pytest.mark.parametrize("name, exact_build", sorted(EXACT.items()))
+def test_series_branch_equals_the_closed_form_below_the_split(name, exact_build):
+    """At 50 digits, the Taylor branch against the closed form it was derived from, delta < 0.1."""
+    spec = specs()[name]
+    series = reference_formula(spec)
+    exact = _exact(f"{name}_exact_reference", exact_build, spec.args)
+    points = [m.ravel() for m in np.meshgrid(*(SERIES_AXES[a] for a in spec.args), indexing="ij")]
+    worst = 0.0
+    for values in zip(*points):
+        truth = exact(*values)
+        scale = np.maximum(np.abs(truth), FLOORS.get(name, 0.0))
+        error = np.abs(series(*values) - truth) / np.where(scale > 0, scale, 1.0)
+        worst = max(worst, float(np.max(error)))
+    assert worst < 1e-12, worst
