@@ -207,7 +207,7 @@ def _peaks(members, t):
     return np.flatnonzero(members & (((t > left) & (t >= right)) | ((t >= left) & (t > right))))
 
 
-def _cells_to_refine(scan: _Scan, rtol, every_peak):
+def _cells_to_refine(scan: _Scan, rtol, every_peak, fast=False):
     """Cells (i, i+1) to subdivide: a change of outcome, or next to a peak of T.
 
     Where T is resolved to the sample (``every_peak``: check_every = 1, p >~ 0.5) every
@@ -215,7 +215,8 @@ def _cells_to_refine(scan: _Scan, rtol, every_peak):
     counts only if its T exceeds that of the ends of the cell it was put in (``born``):
     near a boundary of S, T keeps growing as the cells shrink; the jitter of T between
     pieces that all stop (the half cycle in which a run sticks) does not, and following
-    it costs thousands of runs per peak.
+    it costs thousands of runs per peak. ``fast`` (the first pass of ``_stopping_sets``)
+    follows only growing peaks on every loop.
     """
     x, t = scan.x, scan.timing()
     stops = scan.outcome == STOPPED
@@ -224,7 +225,7 @@ def _cells_to_refine(scan: _Scan, rtol, every_peak):
     peak = np.zeros(x.shape, dtype=bool)
     for members in (stops, ~stops):  # the decision time peaks next to a boundary on either side
         peak[_peaks(members, t)] = True
-    if not every_peak:
+    if not every_peak or fast:
         peak &= t > scan.born
     return np.flatnonzero(wide & (change | peak[:-1] | peak[1:]))
 
@@ -246,16 +247,41 @@ def _stopping_sets(groups: _Groups, x_min, x_max, *, rtol, n_scan):
     flat_g = np.repeat(np.flatnonzero(evaluate), n_scan)
     out, dec, cap = groups.run(flat_g, x[evaluate].ravel())
     state: list = [None] * n_groups
+    scans = {}
     for k, i in enumerate(np.flatnonzero(evaluate)):
         sl = slice(k * n_scan, (k + 1) * n_scan)
-        state[i] = _Scan(x[i], out[sl], dec[sl], cap[sl])
-    _refine(groups, state, rtol)
-    if _deep_zoom(groups, state, rtol):
-        _refine(groups, state, rtol)  # resolve the ends next to the slivers it found
+        scans[i] = (x[i], out[sl], dec[sl], cap[sl])
+        state[i] = _Scan(*scans[i])
+    # first pass, fast: only growing peaks of T, deep zoom only where T grew down to rtol and
+    # no end of S is resolved there. Where it sees a sign of the window (more than one
+    # interval, a sliver) the group is searched again in full from its scan: every peak,
+    # every zoom
+    flagged = _search(groups, state, rtol, fast=True)
+    # (on slow loops both passes are the same search)
+    suspect = [i for i in scans if groups.check_every[i] == 1 and (i in flagged or _n_intervals(state[i]) > 1)]
+    if suspect:
+        full = [_Scan(*scans[i]) if i in suspect else None for i in range(n_groups)]
+        _search(groups, full, rtol, fast=False)
+        for i in suspect:
+            state[i] = full[i]
     return state, lo, hi
 
 
-def _refine(groups, state, rtol):
+def _n_intervals(scan):
+    stops = scan.outcome == STOPPED
+    return int(stops[0]) + int(np.count_nonzero(~stops[:-1] & stops[1:]))
+
+
+def _search(groups, state, rtol, fast):
+    """Refine, deep zoom, refine again where it found slivers; the groups it flagged (a set)."""
+    _refine(groups, state, rtol, fast)
+    flagged = _deep_zoom(groups, state, rtol, fast)
+    if flagged:
+        _refine(groups, state, rtol, fast)  # resolve the ends next to the slivers it found
+    return flagged
+
+
+def _refine(groups, state, rtol, fast=False):
     """Subdivide the cells of _cells_to_refine, all groups in one batch per round, until none is left."""
     interior = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
     for _ in range(_MAX_ROUNDS):
@@ -263,7 +289,7 @@ def _refine(groups, state, rtol):
         for i, scan in enumerate(state):
             if scan is None:
                 continue
-            cells = _cells_to_refine(scan, rtol, groups.check_every[i] == 1)
+            cells = _cells_to_refine(scan, rtol, groups.check_every[i] == 1, fast)
             if cells.size:
                 pts = scan.x[cells, None] + (scan.x[cells + 1] - scan.x[cells])[:, None] * interior
                 t = scan.timing()
@@ -287,7 +313,21 @@ def _failure_near(scan, x, rtol):
     return bool(np.any((scan.outcome[near] != STOPPED) & (np.abs(scan.x[near] - x) <= rtol * abs(x))))
 
 
-def _deep_zoom(groups, state, rtol):
+def _may_accumulate(pk):
+    """Whether the peak pk can still pass the test of ``_deep_zoom`` (T grew in >= 2/3 of the rounds).
+
+    Each round shrinks the cell 16-fold, so the rounds left until _DEEP_RTOL are known; a
+    peak that has stopped growing so often that it fails even if it grows in all of them
+    is a finite piece and is not followed further (most peaks outside the window: the
+    common case costs a few rounds, not a dozen).
+    """
+    played, grew = len(pk) - 7, pk[6]
+    width = max(pk[3] - pk[2], pk[2] - pk[1])
+    left = math.ceil(math.log(max(width / (_DEEP_RTOL * abs(pk[2])), 1.0)) / math.log(_ZOOM_POINTS + 1)) + 1
+    return grew + left >= 2 * (played + left) / 3
+
+
+def _deep_zoom(groups, state, rtol, fast=False):
     """Follow every peak of the decision time down to _DEEP_RTOL: is T unbounded there?
 
     A start whose neighbours' decision times grow without bound lies on the stable set of
@@ -299,7 +339,9 @@ def _deep_zoom(groups, state, rtol):
     stops (the sticking orbit itself for p > 10.69, whose neighbours all stop: a set of
     measure zero, which is not counted), so the starts around it at log-spaced distances
     1e-12 ... 1e-6 (relative) are run, and every one that does not stop is inserted
-    (unless a start that does not stop is already known within rtol).
+    (unless a start that does not stop is already known within rtol). ``fast``: peaks
+    within rtol of a start that does not stop (a resolved end of S) are not followed.
+    Returns the groups in which it found starts that do not stop (a set).
     """
     peaks = []  # (group, left, centre, right, t_start, n_grew)
     for i, scan in enumerate(state):
@@ -311,14 +353,19 @@ def _deep_zoom(groups, state, rtol):
         for j in _peaks(scan.outcome == STOPPED, scan.timing()):
             left = xs[j - 1] if j > 0 else xs[j]
             right = xs[j + 1] if j + 1 < xs.size else xs[j]
+            if fast and (_failure_near(scan, xs[j], rtol) or max(right - xs[j], xs[j] - left) > rtol * abs(xs[j])):
+                # an end of S resolved to rtol already (x0_crit itself, outside the window), or a
+                # peak the refinement left wide because its T stopped growing (a finite piece)
+                continue
             peaks.append([i, left, xs[j], right, int(dc[j]), int(dc[j]), 0])
     if not peaks:
-        return False
-    found = False
+        return set()
+    found = set()  # the groups in which it found starts that do not stop (slivers)
     side = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
     rounds = 0
     while True:
-        active = [pk for pk in peaks if max(pk[3] - pk[2], pk[2] - pk[1]) > _DEEP_RTOL * abs(pk[2])]
+        active = [pk for pk in peaks if max(pk[3] - pk[2], pk[2] - pk[1]) > _DEEP_RTOL * abs(pk[2])
+                  and _may_accumulate(pk)]
         if not active or rounds >= _MAX_ROUNDS:
             break
         rounds += 1
@@ -340,7 +387,7 @@ def _deep_zoom(groups, state, rtol):
             if not np.all(out[sl] == STOPPED):
                 keep = out[sl] != STOPPED  # the slivers found on the way are real runs
                 state[pk[0]].insert(pts[sl][keep], out[sl][keep], dec[sl][keep], cap[sl][keep])
-                found = True
+                found.add(pk[0])
     accumulations = [pk for pk in peaks if len(pk) - 7 >= 3 and pk[6] >= 2 * (len(pk) - 7) / 3
                      and not _failure_near(state[pk[0]], pk[2], rtol)]
     if not accumulations:
@@ -356,7 +403,8 @@ def _deep_zoom(groups, state, rtol):
     for i in np.unique(grp[failed]):
         sel = failed & (grp == i)
         state[i].insert(pts[sel], out[sel], dec[sel], cap[sel])
-    return found or bool(np.any(failed))
+        found.add(int(i))
+    return found
 
 
 def _summarise(groups, i, st, lo, hi, rtol, scale):
