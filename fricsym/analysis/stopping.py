@@ -25,6 +25,14 @@ start that never stops (the orbit itself for p > 10.69, whose neighbours all sto
 set of measure zero and is not counted. The ends of each stopping interval are the
 midpoints of their final cells.
 
+The common case is an interval, and a first pass does less: it follows only growing
+peaks of T, deep-zooms only peaks that it followed down to rtol and that are not an end
+of S already resolved (x0_crit itself), and drops a zoomed peak as soon as it can no
+longer pass the accumulation test. A group in which that pass finds more than one
+stopping interval or a sliver is searched again in full from its scan (every peak, every
+zoom), so the window gets the search above. ``benchmarks/bench_stopping.py`` measures
+the gain.
+
 Measured against independent dense scans of 200001 starts with ``fs.simulate_batch``
 and an independent bisection with ``fs.simulate`` in ``tests/test_analysis.py`` (the
 window, p = 11, 12, 15, delay, damping, PD, v0 != 0): 1e-5 relative or better. The
@@ -64,6 +72,7 @@ _MAX_ROUNDS = 64     # a safeguard; rtol >= 1e-12 needs at most about 12 rounds 
 _DEEP_RTOL = 1e-13   # the deep zoom follows a peak of the decision time down to this (relative)
 _LOG_SCAN_POINTS = 1500  # per side of an accumulation point, 1e-12 ... 1e-6 (relative)
 _FINE_STEPS = 256    # aim: decision times resolved to 1/256 of the horizon (see _check_every)
+_FAST_FIRST_PASS = True  # False: every group gets the full search (the benchmark's baseline)
 
 
 @dataclass(frozen=True, eq=False)
@@ -256,9 +265,10 @@ def _stopping_sets(groups: _Groups, x_min, x_max, *, rtol, n_scan):
     # no end of S is resolved there. Where it sees a sign of the window (more than one
     # interval, a sliver) the group is searched again in full from its scan: every peak,
     # every zoom
-    flagged = _search(groups, state, rtol, fast=True)
+    flagged = _search(groups, state, rtol, fast=_FAST_FIRST_PASS)
     # (on slow loops both passes are the same search)
-    suspect = [i for i in scans if groups.check_every[i] == 1 and (i in flagged or _n_intervals(state[i]) > 1)]
+    suspect = [i for i in scans if _FAST_FIRST_PASS and groups.check_every[i] == 1
+               and (i in flagged or _n_intervals(state[i]) > 1)]
     if suspect:
         full = [_Scan(*scans[i]) if i in suspect else None for i in range(n_groups)]
         _search(groups, full, rtol, fast=False)
