@@ -175,6 +175,8 @@ def partial_period_response(sigma, delta):
     Derived here for §5.2 (``derive_partial_period_response``):
     g = [(δσ − 1 + e^{−δσ})/δ², (1 − e^{−δσ})/δ] in units (t_s², t_s); σ = 1 gives w_b/psi,
     δ = 0 gives (σ²/2, σ). A reversal at t_j + τ* changes z_{j+1} by 2 s psi g(1 − τ*/t_s).
+    g depends on δσ: the derived Taylor polynomial serves δσ < 0.1, the closed form the rest
+    (both to 1e-10 relative against 50 digits, ``tests/test_precision.py``).
 
     Parameters
     ----------
