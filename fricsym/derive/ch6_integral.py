@@ -184,13 +184,23 @@ def derive_hunting_quasi_static():
     to_physical = {alpha: (k_d + b) / (2 * m), omega: sp.sqrt(k_p / m - (k_d + b) ** 2 / (4 * m**2))}
     amplitude_physical = sp.simplify(amplitude.subs(to_physical))
     groups = {k_p: p * m / t_s**2, k_d: d * m / t_s, b: delta * m / t_s, k_i: p_i * m / t_s**3, f_S: r_S * f_C}
-    amp = sp.simplify(amplitude_physical.subs(groups).subs(f_C, psi * m / t_s**2))
+    amp = _in_stiction_excess(sp.simplify(amplitude_physical.subs(groups).subs(f_C, psi * m / t_s**2)))
     assert not amp.free_symbols & {m, t_s, f_C}
     stick_physical = sp.simplify(stick.subs(a, amplitude).subs(to_physical))
-    per = sp.simplify(period.subs(a, amplitude).subs(to_physical).subs(groups) / t_s)
+    per = _in_stiction_excess(sp.simplify(period.subs(a, amplitude).subs(to_physical).subs(groups) / t_s))
     assert not per.free_symbols & {m, t_s, f_C}
     return {"amplitude": amp, "period": per, "velocity": velocity, "amplitude_physical": amplitude_physical,
             "stick_time": stick_physical}
+
+
+def _in_stiction_excess(expr):
+    """``expr`` written in r_S - 1, formed once: the expanded sums cancel as r_S -> 1."""
+    excess = sp.Dummy("excess")
+    numerator, denominator = sp.fraction(sp.together(expr.subs(r_S, 1 + excess)))
+    collected = (sp.factor_terms(sp.collect(sp.expand_mul(numerator), excess))
+                 / sp.factor_terms(sp.collect(sp.expand_mul(denominator), excess))).subs(excess, r_S - 1)
+    assert sp.simplify(collected - expr) == 0
+    return collected
 
 
 def _hunting(key):

@@ -38,8 +38,8 @@ def _formula(name):
     return formula(name)
 
 
-def _composite(name, *args, delta_at=0, trailing=()):
-    """Formula ``name``: its ``_series`` where delta < SMALL_DELTA and its ``_closed_form`` elsewhere.
+def _composite(name, *args, delta_at=0, trailing=(), by=None):
+    """Formula ``name``: its ``_series`` where delta (or ``by(*args)``) < SMALL_DELTA, its ``_closed_form`` elsewhere.
 
     ``args`` in the formula's own order, delta at position ``delta_at``; each branch is
     evaluated only on its own entries.
@@ -47,7 +47,7 @@ def _composite(name, *args, delta_at=0, trailing=()):
     arrays = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in args))
     shape = arrays[0].shape
     flat = [a.ravel() for a in arrays]
-    small = flat[delta_at] < SMALL_DELTA
+    small = (flat[delta_at] if by is None else by(*flat)) < SMALL_DELTA
     out = np.empty(flat[0].shape + tuple(trailing))
     for mask, branch in ((small, "series"), (~small, "closed_form")):
         if np.any(mask):
@@ -175,6 +175,8 @@ def partial_period_response(sigma, delta):
     Derived here for §5.2 (``derive_partial_period_response``):
     g = [(δσ − 1 + e^{−δσ})/δ², (1 − e^{−δσ})/δ] in units (t_s², t_s); σ = 1 gives w_b/psi,
     δ = 0 gives (σ²/2, σ). A reversal at t_j + τ* changes z_{j+1} by 2 s psi g(1 − τ*/t_s).
+    g depends on δσ: the derived Taylor polynomial serves δσ < 0.1, the closed form the rest
+    (both to 1e-10 relative against 50 digits, ``tests/test_precision.py``).
 
     Parameters
     ----------
@@ -192,7 +194,8 @@ def partial_period_response(sigma, delta):
     if np.any(np.asarray(sigma) > 1):
         raise ValueError("sigma must satisfy 0 <= sigma <= 1 (a fraction of one sampling period)")
     delta = V.check_nonnegative("delta", delta)
-    return _composite("partial_period_response", sigma, delta, delta_at=1, trailing=(2,))
+    # g depends on δσ: the closed form cancels as δσ → 0, at any δ
+    return _composite("partial_period_response", sigma, delta, delta_at=1, trailing=(2,), by=np.multiply)
 
 
 def reversal_fraction(delta, eta):
