@@ -553,7 +553,7 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
     progress : bool, optional
         Show a tqdm progress bar over the gains (if tqdm is installed).
     workers, client : optional
-        Spread the gains over threads (``workers``, -1 = every core) or a Dask cluster
+        Spread the gains over worker processes (``workers``, -1 = every core) or a Dask cluster
         (``client``), see ``fricsym.parallel``; the result is the same whichever runs it.
 
     Returns
@@ -564,8 +564,7 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
     ------
     ValueError
         Naming the argument (both or neither of m/J, non-positive gains, f_S < f_C, a
-        k_d array of another length, ...); ``TypeError`` from ``SampledOscillator`` when
-        f_S, latency, k_i or quantum is asked of a core that does not have it yet.
+        k_d array of another length, ...); ``TypeError`` for a string given as a number.
     """
     from . import formulas
     from .analysis import critical_initial_position
