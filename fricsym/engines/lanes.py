@@ -96,7 +96,7 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
     if FIXED_DECIDE >= 0:
         decide = FIXED_DECIDE == 1
     if FIXED_PARABOLIC == 1:
-        pc = (pc[0], pc[1], 0.0, pc[3], 0.0, 0.0, 0.0, pc[7], pc[8], pc[9])
+        pc = (pc[0], pc[1], 0.0, pc[3], 0.0, 0.0, 0.0, pc[7], 1.0, pc[9])  # g'(t_s) = 1 exactly there
     if FIXED_VARIANTS >= 0:
         if (FIXED_VARIANTS & LATENCY) == 0:
             vc = (vc[0], vc[1], vc[2], 0.0, 0.0, 1.0, 0.0, pc[7], pc[8], pc[9])
@@ -122,6 +122,9 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
     lane_vh = np.zeros(LANES)
     lane_i = np.zeros(LANES)
     lane_omega_loop = np.ones(LANES)
+    lane_kp = np.zeros(LANES)  # the run's gains and bound, read once per run (not by stride each sample)
+    lane_kd = np.zeros(LANES)
+    lane_bound = np.zeros(LANES)
     jumping = FIXED_JUMP == 1 and delay == 0 and k == 0.0  # the caller also checks: the plain loop only
     g_ts, big_g_ts, alpha = pc[7], pc[9], pc[4]
     lane_can_jump = np.zeros(LANES, dtype=np.bool_)
@@ -148,6 +151,9 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 lane_xh[lane] = x_held[i]
                 lane_vh[lane] = v_held[i]
                 lane_i[lane] = integral[i]
+                lane_kp[lane] = k_p[i * kp_stride]
+                lane_kd[lane] = k_d[i * kd_stride]
+                lane_bound[lane] = bound[i * bound_stride]
                 lane_omega_loop[lane] = math.sqrt((k_p[i * kp_stride] + k) / m)  # SampledOscillator.omega_loop
                 if jumping:  # jumps pay from about 20 samples per half cycle on
                     if kp_stride == 0 and kd_stride == 0:
@@ -157,8 +163,8 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                                                                  k_d[i * kd_stride] / m) >= MIN_HALF_CYCLE_SAMPLES
                     lane_sign[lane] = 0.0
             busy = True
-            kp = k_p[i * kp_stride]
-            kd = k_d[i * kd_stride]
+            kp = lane_kp[lane]
+            kd = lane_kd[lane]
             xi = lane_x[lane]
             vi = lane_v[lane]
             xh = 0.0
@@ -181,7 +187,7 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                     if direction != lane_sign[lane]:  # a new half cycle: try its jump once
                         lane_sign[lane] = direction
                         xi, vi, skipped = sliding_jump(xi, vi, n_samples - j, g_ts, big_g_ts, alpha, kp / m, kd / m,
-                                                       pc[1] / m, lane_omega_loop[lane], bound[i * bound_stride])
+                                                       pc[1] / m, lane_omega_loop[lane], lane_bound[lane])
                         j += skipped
                 ok = True
                 if skipped == 0:
@@ -191,7 +197,7 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 if not ok:
                     failures += 1
                     done = True
-                elif decide and escaped(xi, vi, bound[i * bound_stride], lane_omega_loop[lane]):
+                elif decide and escaped(xi, vi, lane_bound[lane], lane_omega_loop[lane]):
                     diverge_index[i] = j
                     done = True
             if done:

@@ -100,12 +100,13 @@ def _source_hash() -> str:
     return digest.hexdigest()[:16]
 
 
-def _compile_core(tag):
+def _compile_core(tag, inline_all=False):
+    """The core functions compiled (lazily); ``inline_all`` inlines ``_NOT_INLINED`` as well."""
     namespace = dict(vars(period))
     namespace["RECORDING"] = False  # the batch engine never records: no record path in its code
     compiled = {}
     for name in _CORE:  # dispatchers compile lazily: the namespace may be filled afterwards
-        inline = "never" if name in _NOT_INLINED else _INLINE
+        inline = "never" if name in _NOT_INLINED and not inline_all else _INLINE
         compiled[name] = _jit(_rebind(getattr(period, name), namespace, tag), inline=inline)
     namespace.update(compiled)
     return compiled
@@ -129,6 +130,11 @@ kernels = _compile_core(_TAG)
 kernels.update(_compile_jump(_TAG))
 """The compiled core functions by name (inlined into ``run_lanes``; for tests)."""
 
+_parabolic_kernels = _compile_core(f"{_TAG}_inlined", inline_all=True)
+"""The core once more with ``flow_coefficients`` inlined, for the b = k = 0 kernels: there its
+arguments alpha = omega_0^2 = 0 are literals and it folds to (tau, 1, tau^2/2) in place of a
+call that spills every register at each velocity zero (same operations: the same bits)."""
+
 
 @functools.lru_cache(maxsize=None)
 def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, variants: int = 0, jumps: bool = False):
@@ -140,6 +146,8 @@ def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, variant
     """
     namespace = dict(vars(lanes))
     namespace.update(kernels)
+    if parabolic:
+        namespace.update(_parabolic_kernels)
     namespace.update(FIXED_DELAY=int(delay), FIXED_DECIDE=int(bool(decide)), FIXED_PARABOLIC=int(bool(parabolic)),
                      FIXED_VARIANTS=int(variants), FIXED_JUMP=int(bool(jumps)))
     tag = (f"{_TAG}_d{int(delay)}{'s' if decide else 'a'}{'p' if parabolic else 'g'}"
