@@ -1,8 +1,8 @@
 """Stepping many runs of the sampled oscillator until each is decided.
 
-Every run is advanced sample by sample (the periods of
-``fricsym.simulation.batch.advance_periods``, i.e. the same operations as ``fs.simulate``
-and ``fs.simulate_batch``, on its numpy or compiled numba engine) until it is decided:
+Every run is advanced sample by sample (the periods of ``fs.simulate`` and
+``fs.simulate_batch``, the same operations, on the numpy or the compiled numba engine)
+until it is decided:
 
 * **stopped** (``STOPPED``): v_j = 0 and the state is a fixed point of the loop (every
   force still to come passes the stick test; step 4 of the discrete-state evolution,
@@ -16,7 +16,16 @@ limit cycle, a sticking orbit) departs from it like eps |lambda|^j and is decide
 about ln(1/eps)/ln|lambda| samples. The default horizon is 2 ln(1e12)/ln|lambda| + 64
 samples (capped at ``MAX_HORIZON``), twice what a run 1e-12 from the boundary needs;
 runs are stepped only until decided, so the horizon costs nothing for runs that decide
-early. numpy only.
+early.
+
+Engines. numpy: ``advance_periods`` in slices of ``check_every`` samples, the tests in
+between. numba: one compiled call runs every run until it rests for good, enters the
+escape region (both tested at every sample) or passes its horizon
+(``numba_engine.run_until_decided``), with half-cycle jumps (``fricsym.core.jump``, the
+plain loop without delay; ``NUMBA_MODE``) that never skip a sample of entry into the escape
+region; the tests every ``check_every`` samples are then replayed from the samples of the
+events (both outcomes are absorbing), so outcomes and decision times are those of the
+sliced loop. No sympy here.
 """
 from __future__ import annotations
 
@@ -25,8 +34,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validation as V
+from ..engines.choose import load_numba_engine, mark_numba_used
 from ..simulation.batch import AUTO_NUMBA_MIN_STEPS, ENGINES, advance_periods, numba_available
-from ..simulation.exact import STICK_RTOL
+from ..simulation.exact import STICK_RTOL, system_constants, system_variant_constants
 
 __all__ = ["STOPPED", "DIVERGED", "UNDECIDED"]
 
@@ -41,6 +51,14 @@ NEVER = np.iinfo(np.int64).max
 """decided_at of a run never decided (the project's NOT_REACHED value)."""
 
 _CHECK_EVERY = {"numpy": 16, "numba": 64}  # samples between the stop/escape tests (both are absorbing)
+
+NUMBA_MODES = ("jumps", "steps", "slices")
+NUMBA_MODE = "jumps"
+"""How ``evolve`` advances runs on the numba engine: "jumps" (default): one compiled call until
+decided, jumping over the sliding stretches of half cycles (decisions equal stepping's except
+for starts within rounding, ~1e-13 relative, of a boundary); "steps": the same call, every
+period stepped; "slices": ``advance_periods`` in slices of check_every samples with the tests
+in numpy between them (the numpy engine's loop). benchmarks/bench_jumps.py compares them."""
 
 
 def _sticks(f_u, x, k, f_C):
@@ -89,6 +107,11 @@ def evolve(ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto",
     undecided; a multiple of ``check_every``, default 16 on numpy and 64 on numba), and
     whether the run reached its horizon.
     """
+    engine = choose_engine(engine, runs.x.shape[0], runs.horizon)
+    check_every = _CHECK_EVERY[engine] if check_every is None else int(check_every)
+    mode = V.check_choice("stepping.NUMBA_MODE", NUMBA_MODE, NUMBA_MODES)
+    if engine == "numba" and mode != "slices" and runs.group is None and delay == ref.delay:
+        return _evolve_compiled(ref, runs, check_every, jumps=mode == "jumps")
     n = runs.x.shape[0]
     outcome = np.full(n, UNDECIDED, dtype=np.int8)
     decided_at = np.full(n, NEVER, dtype=np.int64)
@@ -99,8 +122,6 @@ def evolve(ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto",
     x, v, xh, vh = (np.array(a, dtype=float) for a in (runs.x, runs.v, runs.x_held, runs.v_held))
     kp, kd, u, radius, horizon = runs.k_p, runs.k_d, runs.u, runs.radius, runs.horizon
     group, rank = runs.group, runs.rank
-    engine = choose_engine(engine, n, horizon)
-    check_every = _CHECK_EVERY[engine] if check_every is None else int(check_every)
     f_C, k = ref.f_C, ref.k
     j = 0
     while ids.size:
@@ -138,4 +159,66 @@ def evolve(ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto",
         else:
             x, v, _, _ = advance_periods(ref, x, v, steps, k_p=kp, k_d=kd, engine=engine)
         j += steps
+    return outcome, decided_at, capped
+
+
+def _evolve_compiled(ref, runs: Runs, check_every, jumps):
+    """``evolve`` (unpruned) on the compiled engine: each run once until its event, then the tests replayed."""
+    n = runs.x.shape[0]
+    x, v, xh, vh = (np.array(a, dtype=float).reshape(-1) for a in (runs.x, runs.v, runs.x_held, runs.v_held))
+    stop = np.full(n, NEVER, dtype=np.int64)
+    enter = np.full(n, NEVER, dtype=np.int64)
+    horizon = np.asarray(runs.horizon, dtype=np.int64)
+    # the first test at or after a run's horizon comes at most check_every - 1 samples later
+    limit = horizon + (check_every - 1)
+    pc = system_constants(ref)
+    failures = load_numba_engine().run_until_decided(
+        x, v, xh, vh, np.asarray(runs.k_p, dtype=float), np.asarray(runs.k_d, dtype=float), runs.u,
+        np.asarray(runs.radius, dtype=float), limit, ref.delay, pc, system_variant_constants(ref, pc), stop, enter,
+        jumps=jumps)
+    mark_numba_used()
+    if failures:
+        raise RuntimeError(f"more than the allowed velocity zeros in one period for {ref!r}")
+    return _replay_tests(stop, enter, horizon, check_every)
+
+
+def _replay_tests(stop, enter, horizon, check_every):
+    """(outcome, decided_at, capped) of ``evolve``'s loop from the sample of each run's event.
+
+    ``stop``/``enter``: the first sample at which a run rests for good / is in the escape
+    region (``NEVER`` if not up to its horizon plus check_every - 1). ``evolve`` tests at
+    j = 0 and then every ``min(check_every, max(1, H - j))`` samples, H the largest horizon
+    of the runs still undecided; a run is decided at the first test at or after its event,
+    or capped at the first test at or after its horizon (if its event comes later). Between
+    two tests at which nothing happens H is constant, so the test grid is walked in strides.
+    """
+    n = stop.shape[0]
+    outcome = np.full(n, UNDECIDED, dtype=np.int8)
+    decided_at = np.full(n, NEVER, dtype=np.int64)
+    capped = np.zeros(n, dtype=bool)
+    ids = np.arange(n)
+    event = np.minimum(stop, enter)
+    rests = stop <= enter
+    h = horizon.copy()
+    j = 0
+    while ids.size:
+        decided = event <= j
+        at_horizon = ~decided & (j >= h)
+        done = ids[decided]
+        outcome[done] = np.where(rests[decided], STOPPED, DIVERGED)
+        decided_at[done] = j
+        capped[ids[at_horizon]] = True
+        keep = ~(decided | at_horizon)
+        if not keep.all():
+            ids, event, rests, h = ids[keep], event[keep], rests[keep], h[keep]
+            if ids.size == 0:
+                break
+        h_max = int(h.max())
+        target = int(min(event.min(), h.min()))  # the next sample at which a test can decide something
+        full = (h_max - j) // check_every  # strides of check_every the loop takes from here
+        needed = -(-(target - j) // check_every)
+        if full >= 1:
+            j += check_every * max(1, min(needed, full))
+        else:
+            j += max(1, h_max - j)
     return outcome, decided_at, capped

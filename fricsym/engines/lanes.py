@@ -1,7 +1,9 @@
 """The per-run loop of the compiled engine, written for numba: plain Python over the scalar core.
 
 ``run_lanes`` is the only compiled loop: it serves ``simulate_batch`` (with the stop and
-divergence decisions) and ``advance_periods`` (without them). Each run is advanced sample
+divergence decisions), ``advance_periods`` (without them) and the analysis' runs until
+decided (``fricsym.analysis.stepping.evolve``: the stop test and the escape region in
+place of the divergence bound, ``FIXED_ESCAPE``). Each run is advanced sample
 by sample through ``core.period.advance_sample_variant`` in registers until it is decided or
 reaches n_samples, so a decided run costs nothing afterwards and memory stays O(runs).
 ``LANES`` runs are in flight at once: their dependency chains interleave in the CPU's
@@ -50,6 +52,17 @@ general pieces of the core into the parabolas of thesis Eq. (2.30) (same operati
 the same values: the same bits)."""
 
 
+FIXED_ESCAPE = 0
+"""1 in the variant that decides divergence by the escape region of ``fricsym.analysis.escape``
+(|u^T z_j| > R, tested at every sample before its period, j = 0 included, as the analysis
+tests it) instead of the divergence bound after each period; ``bound`` then holds R and
+``u`` the eigenvectors."""
+
+ESCAPE_JUMP_MARGIN = 1.0 - 1e-9
+"""With the escape test a jump is taken only if no skipped sample can enter the escape region:
+|u^T z| <= |u_x| |x| + |u_v| |v| <= R with |x|, |v|/omega_loop below R/(|u_x| + |u_v| omega_loop)
+times this margin (rounding of u^T z), so that the sample of entry is a stepped one."""
+
 FIXED_JUMP = 0
 """1 in the variant compiled with half-cycle jumps (``core.jump``; the plain loop without delay
 and k = 0): once per half cycle, right after a reversal, the sliding periods before the next
@@ -57,7 +70,7 @@ reversal are skipped in closed form. 0: every period is stepped."""
 
 
 def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
-              diverge_index):
+              diverge_index, u):
     """Run every run to n_samples, or (``decide``) to its permanent stop or its divergence.
 
     Parameters
@@ -70,9 +83,9 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
     k_p, k_d : float64 arrays, shape (n,) or (1,)
         Per-run (or common) gains [N/m], [N s/m].
     bound : float64 array, shape (n,) or (1,)
-        Per-run divergence bound [m].
-    n_samples : int
-        Number of sampling periods.
+        Per-run divergence bound [m]; with ``FIXED_ESCAPE`` the escape radius R.
+    n_samples : int64 array, shape (n,) or (1,)
+        Number of sampling periods per run (or common).
     delay : int
         0 or 1.
     pc : tuple
@@ -84,6 +97,10 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
         (``diverge_index``); False: every run advances n_samples periods.
     stop_index, diverge_index : int64 arrays, shape (n,)
         Filled by the caller with NOT_REACHED; receive the sample indices.
+    u : float64 array, shape (n, 2 dim) or (1, 2 dim)
+        With ``FIXED_ESCAPE``: the complex left eigenvector u of the escape region per run,
+        real and imaginary parts interleaved (dim = 2, or 4 with the delay:
+        z = (x_j, v_j, x_{j-1}, v_{j-1})); not read otherwise.
 
     Returns
     -------
@@ -111,7 +128,10 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
     n = x.shape[0]
     m, k = pc[0], pc[2]
     no_records = np.zeros((0, REC_WIDTH))
+    escape = FIXED_ESCAPE == 1 and decide
     kp_stride = 1 if k_p.shape[0] > 1 else 0
+    ns_stride = 1 if n_samples.shape[0] > 1 else 0
+    u_stride = 1 if u.shape[0] > 1 else 0
     kd_stride = 1 if k_d.shape[0] > 1 else 0
     bound_stride = 1 if bound.shape[0] > 1 else 0
     lane_run = np.full(LANES, -1, dtype=np.int64)
@@ -125,6 +145,8 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
     lane_kp = np.zeros(LANES)  # the run's gains and bound, read once per run (not by stride each sample)
     lane_kd = np.zeros(LANES)
     lane_bound = np.zeros(LANES)
+    lane_jump_bound = np.zeros(LANES)  # the bound a jump must respect (the escape region's, in that mode)
+    lane_limit = np.zeros(LANES, dtype=np.int64)
     jumping = FIXED_JUMP == 1 and delay == 0 and k == 0.0  # the caller also checks: the plain loop only
     g_ts, big_g_ts, alpha = pc[7], pc[9], pc[4]
     lane_can_jump = np.zeros(LANES, dtype=np.bool_)
@@ -154,7 +176,13 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 lane_kp[lane] = k_p[i * kp_stride]
                 lane_kd[lane] = k_d[i * kd_stride]
                 lane_bound[lane] = bound[i * bound_stride]
+                lane_limit[lane] = n_samples[i * ns_stride]
                 lane_omega_loop[lane] = math.sqrt((k_p[i * kp_stride] + k) / m)  # SampledOscillator.omega_loop
+                lane_jump_bound[lane] = lane_bound[lane]
+                if escape and jumping:
+                    r = i * u_stride
+                    lane_jump_bound[lane] = ESCAPE_JUMP_MARGIN * lane_bound[lane] / (
+                        math.hypot(u[r, 0], u[r, 1]) + math.hypot(u[r, 2], u[r, 3]) * lane_omega_loop[lane])
                 if jumping:  # jumps pay from about 20 samples per half cycle on
                     if kp_stride == 0 and kd_stride == 0:
                         lane_can_jump[lane] = common_can_jump
@@ -175,10 +203,27 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
             ii = lane_i[lane]
             j = lane_j[lane]
             done = False
-            if decide and rests_for_good_variant(xi, vi, xh, vh, ii, kp, kd, delay, k, vc):
+            outside = False  # in the escape region (escape mode; only tested where the run is not at rest)
+            resting = decide and rests_for_good_variant(xi, vi, xh, vh, ii, kp, kd, delay, k, vc)
+            if escape and not resting:  # |u^T z_j| > R, in the order of operations of the analysis' numpy test
+                r = i * u_stride
+                y_re = u[r, 0] * xi + u[r, 2] * vi
+                y_im = u[r, 1] * xi + u[r, 3] * vi
+                if delay != 0:
+                    y_re = y_re + u[r, 4] * xh
+                    y_im = y_im + u[r, 5] * xh
+                    y_re = y_re + u[r, 6] * vh
+                    y_im = y_im + u[r, 7] * vh
+                # |y| <= |Re y| + |Im y|: a sum (with room for the roundings) below R needs no hypot call
+                if not (abs(y_re) + abs(y_im)) * (1.0 + 1e-15) <= lane_bound[lane]:
+                    outside = not (math.hypot(y_re, y_im) <= lane_bound[lane])
+            if resting:
                 stop_index[i] = j
                 done = True
-            elif j == n_samples:
+            elif outside:
+                diverge_index[i] = j
+                done = True
+            elif j >= lane_limit[lane]:
                 done = True
             else:
                 skipped = 0
@@ -186,8 +231,8 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                     direction = 1.0 if vi > 0.0 else -1.0
                     if direction != lane_sign[lane]:  # a new half cycle: try its jump once
                         lane_sign[lane] = direction
-                        xi, vi, skipped = sliding_jump(xi, vi, n_samples - j, g_ts, big_g_ts, alpha, kp / m, kd / m,
-                                                       pc[1] / m, lane_omega_loop[lane], lane_bound[lane])
+                        xi, vi, skipped = sliding_jump(xi, vi, lane_limit[lane] - j, g_ts, big_g_ts, alpha, kp / m,
+                                                       kd / m, pc[1] / m, lane_omega_loop[lane], lane_jump_bound[lane])
                         j += skipped
                 ok = True
                 if skipped == 0:
@@ -197,7 +242,7 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 if not ok:
                     failures += 1
                     done = True
-                elif decide and escaped(xi, vi, lane_bound[lane], lane_omega_loop[lane]):
+                elif decide and not escape and escaped(xi, vi, lane_bound[lane], lane_omega_loop[lane]):
                     diverge_index[i] = j
                     done = True
             if done:

@@ -43,7 +43,7 @@ from numba.core.errors import NumbaError
 from ..core import _generated_jump, jump, period
 from . import lanes
 
-__all__ = ["run", "run_lanes_variant", "kernels", "LANES", "MAX_PIECES"]
+__all__ = ["run", "run_until_decided", "run_lanes_variant", "kernels", "LANES", "MAX_PIECES"]
 
 LANES = lanes.LANES
 MAX_PIECES = period.MAX_PIECES
@@ -58,8 +58,10 @@ _CORE = ("sign", "sticks", "_phi1", "flow_coefficients", "first_velocity_zero", 
 _f8 = nt.float64
 _vec = nt.Array(_f8, 1, "C")
 _ivec = nt.Array(nt.int64, 1, "C")
-_RUN_LANES_SIGNATURE = nt.int64(_vec, _vec, _vec, _vec, _vec, _vec, _vec, _vec, nt.int64, nt.int64,
-                                nt.UniTuple(_f8, 10), nt.UniTuple(_f8, 10), nt.boolean, _ivec, _ivec)
+_RUN_LANES_SIGNATURE = nt.int64(_vec, _vec, _vec, _vec, _vec, _vec, _vec, _vec, _ivec, nt.int64,
+                                nt.UniTuple(_f8, 10), nt.UniTuple(_f8, 10), nt.boolean, _ivec, _ivec,
+                                nt.Array(_f8, 2, "C"))
+_NO_EIGENVECTOR = np.zeros((1, 4))  # ``u`` of the kernels without the escape test (not read)
 
 
 _INLINE = "always"
@@ -137,9 +139,11 @@ call that spills every register at each velocity zero (same operations: the same
 
 
 @functools.lru_cache(maxsize=None)
-def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, variants: int = 0, jumps: bool = False):
+def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, variants: int = 0, jumps: bool = False,
+                      escape: bool = False):
     """``lanes.run_lanes`` compiled with ``delay``, ``decide`` (and b = k = 0, the set of loop
-    variants present, ``lanes.variant_flags``, and the half-cycle jumps) frozen, on first use.
+    variants present, ``lanes.variant_flags``, the half-cycle jumps and the escape-region test
+    of ``lanes.FIXED_ESCAPE``) frozen, on first use.
 
     Each variant is the same source compiled with other constants (see ``lanes.FIXED_*``);
     it is loaded from numba's disk cache when there.
@@ -149,10 +153,28 @@ def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, variant
     if parabolic:
         namespace.update(_parabolic_kernels)
     namespace.update(FIXED_DELAY=int(delay), FIXED_DECIDE=int(bool(decide)), FIXED_PARABOLIC=int(bool(parabolic)),
-                     FIXED_VARIANTS=int(variants), FIXED_JUMP=int(bool(jumps)))
+                     FIXED_VARIANTS=int(variants), FIXED_JUMP=int(bool(jumps)), FIXED_ESCAPE=int(bool(escape)))
     tag = (f"{_TAG}_d{int(delay)}{'s' if decide else 'a'}{'p' if parabolic else 'g'}"
-           f"{f'v{int(variants)}' if variants else ''}{'j' if jumps else ''}")
+           f"{f'v{int(variants)}' if variants else ''}{'j' if jumps else ''}{'e' if escape else ''}")
     return _jit(_rebind(lanes.run_lanes, namespace, tag), [_RUN_LANES_SIGNATURE])
+
+
+def _kernel_for(delay, decide, pc, vc, k_p, k_d, jumps, escape):
+    """(kernel, delay, vc): the compiled variant for this model class (``run_lanes_variant``)."""
+    parabolic = pc[2] == 0.0 and pc[4] == 0.0 and pc[5] == 0.0 and pc[6] == 0.0  # b = k = 0
+    if delay == 0 and vc[3] >= pc[3]:  # a latency of a whole period is the unit delay: its kernel
+        delay, vc = 1, (vc[0], vc[1], vc[2], 0.0) + tuple(vc[4:])
+    variants = lanes.variant_flags(delay, pc, vc)
+    jumps = bool(jumps) and int(delay) == 0 and pc[2] == 0.0 and variants == 0
+    if jumps and np.size(k_p) == 1 and np.size(k_d) == 1:  # one gain: if it never jumps, the plain variant
+        m = pc[0]
+        jumps = _generated_jump.half_cycle_samples(pc[7], pc[9], pc[4], float(np.ravel(k_p)[0]) / m,
+                                                   float(np.ravel(k_d)[0]) / m) >= jump.MIN_HALF_CYCLE_SAMPLES
+    return run_lanes_variant(int(delay), bool(decide), bool(parabolic), variants, jumps, bool(escape)), delay, vc
+
+
+def _vector(values, dtype=float):
+    return np.ascontiguousarray(values, dtype=dtype).reshape(-1)
 
 
 def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
@@ -163,18 +185,24 @@ def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, v
     ``jumps``: skip sliding stretches in closed form where that is exact (``core.jump``: the
     plain loop without delay and without a physical spring); elsewhere the flag changes nothing.
     """
-    parabolic = pc[2] == 0.0 and pc[4] == 0.0 and pc[5] == 0.0 and pc[6] == 0.0  # b = k = 0
-    if delay == 0 and vc[3] >= pc[3]:  # a latency of a whole period is the unit delay: its kernel
-        delay, vc = 1, (vc[0], vc[1], vc[2], 0.0) + tuple(vc[4:])
-    variants = lanes.variant_flags(delay, pc, vc)
-    jumps = bool(jumps) and int(delay) == 0 and pc[2] == 0.0 and variants == 0
-    if jumps and np.size(k_p) == 1 and np.size(k_d) == 1:  # one gain: if it never jumps, the plain variant
-        m = pc[0]
-        jumps = _generated_jump.half_cycle_samples(pc[7], pc[9], pc[4], float(np.ravel(k_p)[0]) / m,
-                                                   float(np.ravel(k_d)[0]) / m) >= jump.MIN_HALF_CYCLE_SAMPLES
-    kernel = run_lanes_variant(int(delay), bool(decide), bool(parabolic), variants, jumps)
-    return kernel(x, v, x_held, v_held, integral, np.ascontiguousarray(k_p, dtype=float).reshape(-1),
-                  np.ascontiguousarray(k_d, dtype=float).reshape(-1),
-                  np.ascontiguousarray(bound, dtype=float).reshape(-1), int(n_samples), int(delay),
-                  tuple(float(c) for c in pc), tuple(float(c) for c in vc), bool(decide), stop_index,
-                  diverge_index)
+    kernel, delay, vc = _kernel_for(delay, decide, pc, vc, k_p, k_d, jumps, False)
+    return kernel(x, v, x_held, v_held, integral, _vector(k_p), _vector(k_d), _vector(bound),
+                  np.array([n_samples], dtype=np.int64), int(delay), tuple(float(c) for c in pc),
+                  tuple(float(c) for c in vc), bool(decide), stop_index, diverge_index, _NO_EIGENVECTOR)
+
+
+def run_until_decided(x, v, x_held, v_held, k_p, k_d, u, radius, n_samples, delay, pc, vc, stop_index,
+                      diverge_index, jumps=True):
+    """Run every run until it rests for good (``stop_index``), enters the escape region
+    |u^T z_j| > R (``diverge_index``; tested at every sample, j = 0 included) or has done
+    n_samples[i] periods: ``lanes.run_lanes`` with ``lanes.FIXED_ESCAPE``.
+
+    ``u``: complex left eigenvectors, shape (n, dim) or (1, dim); ``radius``: R per run or
+    common; ``n_samples``: int per run or common. States are updated in place. Returns the
+    number of failed runs, as ``run``.
+    """
+    kernel, delay, vc = _kernel_for(delay, True, pc, vc, k_p, k_d, jumps, True)
+    u = np.ascontiguousarray(np.atleast_2d(np.asarray(u, dtype=complex))).view(np.float64)
+    return kernel(x, v, x_held, v_held, np.zeros_like(x), _vector(k_p), _vector(k_d), _vector(radius),
+                  _vector(n_samples, np.int64), int(delay), tuple(float(c) for c in pc),
+                  tuple(float(c) for c in vc), True, stop_index, diverge_index, u)
