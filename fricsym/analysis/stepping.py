@@ -37,6 +37,7 @@ from .. import _validation as V
 from ..engines.choose import load_numba_engine, mark_numba_used
 from ..simulation.batch import AUTO_NUMBA_MIN_STEPS, ENGINES, advance_periods, numba_available
 from ..simulation.exact import STICK_RTOL, system_constants, system_variant_constants
+from .escape import _loop_matrices
 
 __all__ = ["STOPPED", "DIVERGED", "UNDECIDED"]
 
@@ -172,10 +173,11 @@ def _evolve_compiled(ref, runs: Runs, check_every, jumps):
     # the first test at or after a run's horizon comes at most check_every - 1 samples later
     limit = horizon + (check_every - 1)
     pc = system_constants(ref)
+    k_p, k_d = np.asarray(runs.k_p, dtype=float), np.asarray(runs.k_d, dtype=float)
+    centre, growth = _sliding_centre(ref, k_p, k_d, runs.u) if jumps else (np.zeros(n), np.zeros(n))
     failures = load_numba_engine().run_until_decided(
-        x, v, xh, vh, np.asarray(runs.k_p, dtype=float), np.asarray(runs.k_d, dtype=float), runs.u,
-        np.asarray(runs.radius, dtype=float), limit, ref.delay, pc, system_variant_constants(ref, pc), stop, enter,
-        jumps=jumps)
+        x, v, xh, vh, k_p, k_d, runs.u, np.asarray(runs.radius, dtype=float), centre, growth, limit, ref.delay, pc,
+        system_variant_constants(ref, pc), stop, enter, jumps=jumps)
     mark_numba_used()
     if failures:
         raise RuntimeError(f"more than the allowed velocity zeros in one period for {ref!r}")
@@ -222,3 +224,23 @@ def _replay_tests(stop, enter, horizon, check_every):
         else:
             j += max(1, h_max - j)
     return outcome, decided_at, capped
+
+
+def _sliding_centre(ref, k_p, k_d, u):
+    """Per run (Y, ln|lambda|) for the jumps' escape guard (``lanes.ESCAPE_JUMP_MARGIN``).
+
+    While the body slides with sign s the sampled map is z_{j+1} = M z_j - s e with e in the
+    friction box (|e_x| <= E_x, |e_v| <= E_v), so y = u^T z moves about the centre
+    y* = -s u^T e/(1 - lambda): |y*| <= Y = (|u_x| E_x + |u_v| E_v)/|1 - lambda|. Zeros
+    without jumps (delay or a spring: no jumps there).
+    """
+    n = k_p.shape[0]
+    if ref.delay != 0 or ref.k != 0.0 or n == 0:
+        return np.zeros(n), np.zeros(n)
+    gains, which = np.unique(np.stack([k_p, k_d], axis=-1), axis=0, return_inverse=True)
+    M, e_x, e_v = _loop_matrices(ref, 0, gains[:, 0], gains[:, 1])
+    eigenvalues = np.linalg.eigvals(M)
+    dominant = eigenvalues[np.arange(gains.shape[0]), np.argmax(np.abs(eigenvalues), axis=-1)][np.ravel(which)]
+    with np.errstate(divide="ignore"):
+        centre = (np.abs(u[:, 0]) * e_x + np.abs(u[:, 1]) * e_v) / np.abs(1.0 - dominant)
+    return centre, np.log(np.abs(dominant))

@@ -59,9 +59,11 @@ tests it) instead of the divergence bound after each period; ``bound`` then hold
 ``u`` the eigenvectors."""
 
 ESCAPE_JUMP_MARGIN = 1.0 - 1e-9
-"""With the escape test a jump is taken only if no skipped sample can enter the escape region:
-|u^T z| <= |u_x| |x| + |u_v| |v| <= R with |x|, |v|/omega_loop below R/(|u_x| + |u_v| omega_loop)
-times this margin (rounding of u^T z), so that the sample of entry is a stepped one."""
+"""With the escape test a jump never skips a sample in the escape region, so that the sample of
+entry is a stepped one: while sliding, y = u^T z obeys y_{j+1} = lambda y_j + u^T e_s (the
+affine sliding map; u a left eigenvector), so |y_j| <= Y + |lambda|^j (|y_0| + Y) with Y >=
+|u^T e_s|/|1 - lambda| the centre's bound; a jump is limited to the n periods for which that
+stays below R times this margin (the roundings of y)."""
 
 FIXED_JUMP = 0
 """1 in the variant compiled with half-cycle jumps (``core.jump``; the plain loop without delay
@@ -97,10 +99,11 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
         (``diverge_index``); False: every run advances n_samples periods.
     stop_index, diverge_index : int64 arrays, shape (n,)
         Filled by the caller with NOT_REACHED; receive the sample indices.
-    u : float64 array, shape (n, 2 dim) or (1, 2 dim)
+    u : float64 array, shape (n, 2 dim + 2) or (1, 2 dim + 2)
         With ``FIXED_ESCAPE``: the complex left eigenvector u of the escape region per run,
         real and imaginary parts interleaved (dim = 2, or 4 with the delay:
-        z = (x_j, v_j, x_{j-1}, v_{j-1})); not read otherwise.
+        z = (x_j, v_j, x_{j-1}, v_{j-1})), then Y and ln|lambda| of ``ESCAPE_JUMP_MARGIN``
+        (read only with jumps); not read without ``FIXED_ESCAPE``.
 
     Returns
     -------
@@ -178,11 +181,7 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 lane_bound[lane] = bound[i * bound_stride]
                 lane_limit[lane] = n_samples[i * ns_stride]
                 lane_omega_loop[lane] = math.sqrt((k_p[i * kp_stride] + k) / m)  # SampledOscillator.omega_loop
-                lane_jump_bound[lane] = lane_bound[lane]
-                if escape and jumping:
-                    r = i * u_stride
-                    lane_jump_bound[lane] = ESCAPE_JUMP_MARGIN * lane_bound[lane] / (
-                        math.hypot(u[r, 0], u[r, 1]) + math.hypot(u[r, 2], u[r, 3]) * lane_omega_loop[lane])
+                lane_jump_bound[lane] = math.inf if escape else lane_bound[lane]  # escape: the periods are limited
                 if jumping:  # jumps pay from about 20 samples per half cycle on
                     if kp_stride == 0 and kd_stride == 0:
                         lane_can_jump[lane] = common_can_jump
@@ -204,6 +203,8 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
             j = lane_j[lane]
             done = False
             outside = False  # in the escape region (escape mode; only tested where the run is not at rest)
+            y_re = 0.0
+            y_im = 0.0
             resting = decide and rests_for_good_variant(xi, vi, xh, vh, ii, kp, kd, delay, k, vc)
             if escape and not resting:  # |u^T z_j| > R, in the order of operations of the analysis' numpy test
                 r = i * u_stride
@@ -231,7 +232,17 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                     direction = 1.0 if vi > 0.0 else -1.0
                     if direction != lane_sign[lane]:  # a new half cycle: try its jump once
                         lane_sign[lane] = direction
-                        xi, vi, skipped = sliding_jump(xi, vi, lane_limit[lane] - j, g_ts, big_g_ts, alpha, kp / m,
+                        room = lane_limit[lane] - j
+                        if escape:  # at most the periods that cannot reach the escape region (ESCAPE_JUMP_MARGIN)
+                            r = i * u_stride
+                            centre = u[r, u.shape[1] - 2]
+                            growth = u[r, u.shape[1] - 1]
+                            ratio = (ESCAPE_JUMP_MARGIN * lane_bound[lane] - centre) / (abs(y_re) + abs(y_im) + centre)
+                            if not ratio > 1.0:
+                                room = 0
+                            elif growth > 0.0 and math.log(ratio) < room * growth:
+                                room = int(math.log(ratio) / growth * ESCAPE_JUMP_MARGIN) - 1
+                        xi, vi, skipped = sliding_jump(xi, vi, room, g_ts, big_g_ts, alpha, kp / m,
                                                        kd / m, pc[1] / m, lane_omega_loop[lane], lane_jump_bound[lane])
                         j += skipped
                 ok = True

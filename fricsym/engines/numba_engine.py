@@ -191,18 +191,21 @@ def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, v
                   tuple(float(c) for c in vc), bool(decide), stop_index, diverge_index, _NO_EIGENVECTOR)
 
 
-def run_until_decided(x, v, x_held, v_held, k_p, k_d, u, radius, n_samples, delay, pc, vc, stop_index,
-                      diverge_index, jumps=True):
+def run_until_decided(x, v, x_held, v_held, k_p, k_d, u, radius, centre, growth, n_samples, delay, pc, vc,
+                      stop_index, diverge_index, jumps=True):
     """Run every run until it rests for good (``stop_index``), enters the escape region
     |u^T z_j| > R (``diverge_index``; tested at every sample, j = 0 included) or has done
     n_samples[i] periods: ``lanes.run_lanes`` with ``lanes.FIXED_ESCAPE``.
 
-    ``u``: complex left eigenvectors, shape (n, dim) or (1, dim); ``radius``: R per run or
-    common; ``n_samples``: int per run or common. States are updated in place. Returns the
-    number of failed runs, as ``run``.
+    ``u``: complex left eigenvectors, shape (n, dim); ``radius``: R; ``centre``: a bound Y of
+    |u^T e_s|/|1 - lambda| and ``growth``: ln|lambda| (``lanes.ESCAPE_JUMP_MARGIN``; read
+    only with jumps); ``n_samples``: int; each per run. States are updated in place. Returns
+    the number of failed runs, as ``run``.
     """
     kernel, delay, vc = _kernel_for(delay, True, pc, vc, k_p, k_d, jumps, True)
     u = np.ascontiguousarray(np.atleast_2d(np.asarray(u, dtype=complex))).view(np.float64)
+    u = np.ascontiguousarray(np.column_stack([u, np.broadcast_to(centre, u.shape[:1]),
+                                              np.broadcast_to(growth, u.shape[:1])]))
     return kernel(x, v, x_held, v_held, np.zeros_like(x), _vector(k_p), _vector(k_d), _vector(radius),
                   _vector(n_samples, np.int64), int(delay), tuple(float(c) for c in pc),
                   tuple(float(c) for c in vc), True, stop_index, diverge_index, u)
