@@ -1,7 +1,9 @@
 """The per-run loop of the compiled engine, written for numba: plain Python over the scalar core.
 
 ``run_lanes`` is the only compiled loop: it serves ``simulate_batch`` (with the stop and
-divergence decisions) and ``advance_periods`` (without them). Each run is advanced sample
+divergence decisions), ``advance_periods`` (without them) and the analysis' runs until
+decided (``fricsym.analysis.stepping.evolve``: the stop test and the escape region in
+place of the divergence bound, ``FIXED_ESCAPE``). Each run is advanced sample
 by sample through ``core.period.advance_sample_variant`` in registers until it is decided or
 reaches n_samples, so a decided run costs nothing afterwards and memory stays O(runs).
 ``LANES`` runs are in flight at once: their dependency chains interleave in the CPU's
@@ -50,6 +52,19 @@ general pieces of the core into the parabolas of thesis Eq. (2.30) (same operati
 the same values: the same bits)."""
 
 
+FIXED_ESCAPE = 0
+"""1 in the variant that decides divergence by the escape region of ``fricsym.analysis.escape``
+(|u^T z_j| > R, tested at every sample before its period, j = 0 included, as the analysis
+tests it) instead of the divergence bound after each period; ``bound`` then holds R and
+``u`` the eigenvectors."""
+
+ESCAPE_JUMP_MARGIN = 1.0 - 1e-9
+"""With the escape test a jump never skips a sample in the escape region, so that the sample of
+entry is a stepped one: while sliding, y = u^T z obeys y_{j+1} = lambda y_j + u^T e_s (the
+affine sliding map; u a left eigenvector), so |y_j| <= Y + |lambda|^j (|y_0| + Y) with Y >=
+|u^T e_s|/|1 - lambda| the centre's bound; a jump is limited to the n periods for which that
+stays below R times this margin (the roundings of y)."""
+
 FIXED_JUMP = 0
 """1 in the variant compiled with half-cycle jumps (``core.jump``; the plain loop without delay
 and k = 0): once per half cycle, right after a reversal, the sliding periods before the next
@@ -67,7 +82,7 @@ plain loop's throughput, 0.62x without (``benchmarks/bench_variants.py``)."""
 
 
 def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
-              diverge_index):
+              diverge_index, u):
     """Run every run to n_samples, or (``decide``) to its permanent stop or its divergence.
 
     Parameters
@@ -80,9 +95,9 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
     k_p, k_d : float64 arrays, shape (n,) or (1,)
         Per-run (or common) gains [N/m], [N s/m].
     bound : float64 array, shape (n,) or (1,)
-        Per-run divergence bound [m].
-    n_samples : int
-        Number of sampling periods.
+        Per-run divergence bound [m]; with ``FIXED_ESCAPE`` the escape radius R.
+    n_samples : int64 array, shape (n,) or (1,)
+        Number of sampling periods per run (or common).
     delay : int
         0 or 1.
     pc : tuple
@@ -94,6 +109,11 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
         (``diverge_index``); False: every run advances n_samples periods.
     stop_index, diverge_index : int64 arrays, shape (n,)
         Filled by the caller with NOT_REACHED; receive the sample indices.
+    u : float64 array, shape (n, 2 dim + 2) or (1, 2 dim + 2)
+        With ``FIXED_ESCAPE``: the complex left eigenvector u of the escape region per run,
+        real and imaginary parts interleaved (dim = 2, or 4 with the delay:
+        z = (x_j, v_j, x_{j-1}, v_{j-1})), then Y and ln|lambda| of ``ESCAPE_JUMP_MARGIN``
+        (read only with jumps); not read without ``FIXED_ESCAPE``.
 
     Returns
     -------
@@ -106,7 +126,7 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
     if FIXED_DECIDE >= 0:
         decide = FIXED_DECIDE == 1
     if FIXED_PARABOLIC == 1:
-        pc = (pc[0], pc[1], 0.0, pc[3], 0.0, 0.0, 0.0, pc[7], pc[8], pc[9])
+        pc = (pc[0], pc[1], 0.0, pc[3], 0.0, 0.0, 0.0, pc[7], 1.0, pc[9])  # g'(t_s) = 1 exactly there
     if FIXED_VARIANTS >= 0:
         if (FIXED_VARIANTS & LATENCY) == 0:
             vc = (vc[0], vc[1], vc[2], 0.0, 0.0, 1.0, 0.0, pc[7], pc[8], pc[9])
@@ -121,12 +141,20 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
     n = x.shape[0]
     m, k = pc[0], pc[2]
     no_records = NO_RECORDS
+    escape = FIXED_ESCAPE == 1 and decide
     kp_stride = 1 if k_p.shape[0] > 1 else 0
+    ns_stride = 1 if n_samples.shape[0] > 1 else 0
+    u_stride = 1 if u.shape[0] > 1 else 0
     kd_stride = 1 if k_d.shape[0] > 1 else 0
     bound_stride = 1 if bound.shape[0] > 1 else 0
     lane_run = np.full(LANES, -1, dtype=np.int64)
     lane_j = np.zeros(LANES, dtype=np.int64)
     lane_omega_loop = np.ones(LANES)
+    lane_kp = np.zeros(LANES)  # the run's gains and bound, read once per run (not by stride each sample)
+    lane_kd = np.zeros(LANES)
+    lane_bound = np.zeros(LANES)
+    lane_jump_bound = np.zeros(LANES)  # the bound a jump must respect (the escape region's, in that mode)
+    lane_limit = np.zeros(LANES, dtype=np.int64)
     jumping = FIXED_JUMP == 1 and delay == 0 and k == 0.0  # the caller also checks: the plain loop only
     g_ts, big_g_ts, alpha = pc[7], pc[9], pc[4]
     lane_can_jump = np.zeros(LANES, dtype=np.bool_)
@@ -148,7 +176,12 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 next_run += 1
                 lane_run[lane] = i
                 lane_j[lane] = 0
+                lane_kp[lane] = k_p[i * kp_stride]
+                lane_kd[lane] = k_d[i * kd_stride]
+                lane_bound[lane] = bound[i * bound_stride]
+                lane_limit[lane] = n_samples[i * ns_stride]
                 lane_omega_loop[lane] = math.sqrt((k_p[i * kp_stride] + k) / m)  # SampledOscillator.omega_loop
+                lane_jump_bound[lane] = math.inf if escape else lane_bound[lane]  # escape: the periods are limited
                 if jumping:  # jumps pay from about 20 samples per half cycle on
                     if kp_stride == 0 and kd_stride == 0:
                         lane_can_jump[lane] = common_can_jump
@@ -157,8 +190,8 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                                                                  k_d[i * kd_stride] / m) >= MIN_HALF_CYCLE_SAMPLES
                     lane_sign[lane] = 0.0
             busy = True
-            kp = k_p[i * kp_stride]
-            kd = k_d[i * kd_stride]
+            kp = lane_kp[lane]
+            kd = lane_kd[lane]
             # a run's state lives in its own entries of the arrays, updated after every step
             xi = x[i]
             vi = v[i]
@@ -170,10 +203,29 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
             ii = integral[i]
             j = lane_j[lane]
             done = False
-            if decide and rests_for_good_variant(xi, vi, xh, vh, ii, kp, kd, delay, k, vc):
+            outside = False  # in the escape region (escape mode; only tested where the run is not at rest)
+            y_re = 0.0
+            y_im = 0.0
+            resting = decide and rests_for_good_variant(xi, vi, xh, vh, ii, kp, kd, delay, k, vc)
+            if escape and not resting:  # |u^T z_j| > R, in the order of operations of the analysis' numpy test
+                r = i * u_stride
+                y_re = u[r, 0] * xi + u[r, 2] * vi
+                y_im = u[r, 1] * xi + u[r, 3] * vi
+                if delay != 0:
+                    y_re = y_re + u[r, 4] * xh
+                    y_im = y_im + u[r, 5] * xh
+                    y_re = y_re + u[r, 6] * vh
+                    y_im = y_im + u[r, 7] * vh
+                # |y| <= |Re y| + |Im y|: a sum (with room for the roundings) below R needs no hypot call
+                if not (abs(y_re) + abs(y_im)) * (1.0 + 1e-15) <= lane_bound[lane]:
+                    outside = not (math.hypot(y_re, y_im) <= lane_bound[lane])
+            if resting:
                 stop_index[i] = j
                 done = True
-            elif j == n_samples:
+            elif outside:
+                diverge_index[i] = j
+                done = True
+            elif j >= lane_limit[lane]:
                 done = True
             else:
                 skipped = 0
@@ -181,8 +233,18 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                     direction = 1.0 if vi > 0.0 else -1.0
                     if direction != lane_sign[lane]:  # a new half cycle: try its jump once
                         lane_sign[lane] = direction
-                        xi, vi, skipped = sliding_jump(xi, vi, n_samples - j, g_ts, big_g_ts, alpha, kp / m, kd / m,
-                                                       pc[1] / m, lane_omega_loop[lane], bound[i * bound_stride])
+                        room = lane_limit[lane] - j
+                        if escape:  # at most the periods that cannot reach the escape region (ESCAPE_JUMP_MARGIN)
+                            r = i * u_stride
+                            centre = u[r, u.shape[1] - 2]
+                            growth = u[r, u.shape[1] - 1]
+                            ratio = (ESCAPE_JUMP_MARGIN * lane_bound[lane] - centre) / (abs(y_re) + abs(y_im) + centre)
+                            if not ratio > 1.0:
+                                room = 0
+                            elif growth > 0.0 and math.log(ratio) < room * growth:
+                                room = int(math.log(ratio) / growth * ESCAPE_JUMP_MARGIN) - 1
+                        xi, vi, skipped = sliding_jump(xi, vi, room, g_ts, big_g_ts, alpha, kp / m,
+                                                       kd / m, pc[1] / m, lane_omega_loop[lane], lane_jump_bound[lane])
                         j += skipped
                 ok = True
                 if skipped == 0:
@@ -192,7 +254,7 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 if not ok:
                     failures += 1
                     done = True
-                elif decide and escaped(xi, vi, bound[i * bound_stride], lane_omega_loop[lane]):
+                elif decide and not escape and escaped(xi, vi, lane_bound[lane], lane_omega_loop[lane]):
                     diverge_index[i] = j
                     done = True
             x[i] = xi

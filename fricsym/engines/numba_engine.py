@@ -47,7 +47,7 @@ from numba.core.runtime import rtsys
 from ..core import _generated_jump, jump, period
 from . import lanes
 
-__all__ = ["run", "run_lanes_variant", "kernel_loaded", "kernels", "LANES", "MAX_PIECES"]
+__all__ = ["run", "run_until_decided", "run_lanes_variant", "kernel_loaded", "kernels", "LANES", "MAX_PIECES"]
 
 LANES = lanes.LANES
 MAX_PIECES = period.MAX_PIECES
@@ -62,8 +62,10 @@ _CORE = ("sign", "sticks", "_phi1", "flow_coefficients", "first_velocity_zero", 
 _f8 = nt.float64
 _vec = nt.Array(_f8, 1, "C")
 _ivec = nt.Array(nt.int64, 1, "C")
-_RUN_LANES_SIGNATURE = nt.int64(_vec, _vec, _vec, _vec, _vec, _vec, _vec, _vec, nt.int64, nt.int64,
-                                nt.UniTuple(_f8, 10), nt.UniTuple(_f8, 10), nt.boolean, _ivec, _ivec)
+_RUN_LANES_SIGNATURE = nt.int64(_vec, _vec, _vec, _vec, _vec, _vec, _vec, _vec, _ivec, nt.int64,
+                                nt.UniTuple(_f8, 10), nt.UniTuple(_f8, 10), nt.boolean, _ivec, _ivec,
+                                nt.Array(_f8, 2, "C"))
+_NO_EIGENVECTOR = np.zeros((1, 4))  # ``u`` of the kernels without the escape test (not read)
 
 
 _INLINE = "always"
@@ -132,12 +134,13 @@ def _source_hash() -> str:
     return digest.hexdigest()[:16]
 
 
-def _compile_core(tag):
+def _compile_core(tag, inline_all=False):
+    """The core functions compiled (lazily); ``inline_all`` inlines ``_NOT_INLINED`` as well."""
     namespace = dict(vars(period))
     namespace["RECORDING"] = False  # the batch engine never records: no record path in its code
     compiled = {}
     for name in _CORE:  # dispatchers compile lazily: the namespace may be filled afterwards
-        inline = "never" if name in _NOT_INLINED else _INLINE
+        inline = "never" if name in _NOT_INLINED and not inline_all else _INLINE
         compiled[name] = _jit(_rebind(getattr(period, name), namespace, tag), inline=inline)
     namespace.update(compiled)
     return compiled
@@ -161,28 +164,37 @@ kernels = _compile_core(_TAG)
 kernels.update(_compile_jump(_TAG))
 """The compiled core functions by name (inlined into ``run_lanes``; for tests)."""
 
+_parabolic_kernels = _compile_core(f"{_TAG}_inlined", inline_all=True)
+"""The core once more with ``flow_coefficients`` inlined, for the b = k = 0 kernels: there its
+arguments alpha = omega_0^2 = 0 are literals and it folds to (tau, 1, tau^2/2) in place of a
+call that spills every register at each velocity zero (same operations: the same bits)."""
+
 
 @functools.lru_cache(maxsize=None)
-def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, variants: int = 0, jumps: bool = False):
+def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, variants: int = 0, jumps: bool = False,
+                      escape: bool = False):
     """``lanes.run_lanes`` compiled with ``delay``, ``decide`` (and b = k = 0, the set of loop
-    variants present, ``lanes.variant_flags``, and the half-cycle jumps) frozen, on first use.
+    variants present, ``lanes.variant_flags``, the half-cycle jumps and the escape-region test
+    of ``lanes.FIXED_ESCAPE``) frozen, on first use.
 
     Each variant is the same source compiled with other constants (see ``lanes.FIXED_*``);
     it is loaded from numba's disk cache when there.
     """
     namespace = dict(vars(lanes))
     namespace.update(kernels)
+    if parabolic:
+        namespace.update(_parabolic_kernels)
     namespace.update(FIXED_DELAY=int(delay), FIXED_DECIDE=int(bool(decide)), FIXED_PARABOLIC=int(bool(parabolic)),
-                     FIXED_VARIANTS=int(variants), FIXED_JUMP=int(bool(jumps)))
+                     FIXED_VARIANTS=int(variants), FIXED_JUMP=int(bool(jumps)), FIXED_ESCAPE=int(bool(escape)))
     tag = (f"{_TAG}_d{int(delay)}{'s' if decide else 'a'}{'p' if parabolic else 'g'}"
-           f"{f'v{int(variants)}' if variants else ''}{'j' if jumps else ''}")
+           f"{f'v{int(variants)}' if variants else ''}{'j' if jumps else ''}{'e' if escape else ''}")
     return _jit_kernel(_rebind(lanes.run_lanes, namespace, tag), _RUN_LANES_SIGNATURE)
 
 
 _LOADED = set()  # run_lanes_variant keys of the kernels ``run`` has loaded (for kernel_loaded)
 
 
-def _variant(delay, pc, vc, k_p, k_d, decide, jumps):
+def _variant(delay, pc, vc, k_p, k_d, decide, jumps, escape=False):
     """(delay, vc, key): the delay and variant constants a job runs with, and the ``run_lanes_variant``
     arguments of its kernel."""
     parabolic = pc[2] == 0.0 and pc[4] == 0.0 and pc[5] == 0.0 and pc[6] == 0.0  # b = k = 0
@@ -194,13 +206,25 @@ def _variant(delay, pc, vc, k_p, k_d, decide, jumps):
         m = pc[0]
         jumps = _generated_jump.half_cycle_samples(pc[7], pc[9], pc[4], float(np.ravel(k_p)[0]) / m,
                                                    float(np.ravel(k_d)[0]) / m) >= jump.MIN_HALF_CYCLE_SAMPLES
-    return delay, vc, (int(delay), bool(decide), bool(parabolic), int(variants), bool(jumps))
+    return delay, vc, (int(delay), bool(decide), bool(parabolic), int(variants), bool(jumps), bool(escape))
 
 
 def kernel_loaded(delay, pc, vc, k_p, k_d, decide, jumps=False) -> bool:
     """True when the kernel of this job (arguments as ``run``) is in this process already: running
     it costs neither a load from numba's disk cache nor a compile."""
     return _variant(delay, pc, vc, k_p, k_d, decide, jumps)[2] in _LOADED
+
+
+def _kernel_for(delay, decide, pc, vc, k_p, k_d, jumps, escape):
+    """(kernel, delay, vc): the compiled variant for this model class (``run_lanes_variant``)."""
+    delay, vc, key = _variant(delay, pc, vc, k_p, k_d, decide, jumps, escape)
+    kernel = run_lanes_variant(*key)
+    _LOADED.add(key)
+    return kernel, delay, vc
+
+
+def _vector(values, dtype=float):
+    return np.ascontiguousarray(values, dtype=dtype).reshape(-1)
 
 
 def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
@@ -211,11 +235,27 @@ def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, v
     ``jumps``: skip sliding stretches in closed form where that is exact (``core.jump``: the
     plain loop without delay and without a physical spring); elsewhere the flag changes nothing.
     """
-    delay, vc, key = _variant(delay, pc, vc, k_p, k_d, decide, jumps)
-    kernel = run_lanes_variant(*key)
-    _LOADED.add(key)
-    return kernel(x, v, x_held, v_held, integral, np.ascontiguousarray(k_p, dtype=float).reshape(-1),
-                  np.ascontiguousarray(k_d, dtype=float).reshape(-1),
-                  np.ascontiguousarray(bound, dtype=float).reshape(-1), int(n_samples), int(delay),
-                  tuple(float(c) for c in pc), tuple(float(c) for c in vc), bool(decide), stop_index,
-                  diverge_index)
+    kernel, delay, vc = _kernel_for(delay, decide, pc, vc, k_p, k_d, jumps, False)
+    return kernel(x, v, x_held, v_held, integral, _vector(k_p), _vector(k_d), _vector(bound),
+                  np.array([n_samples], dtype=np.int64), int(delay), tuple(float(c) for c in pc),
+                  tuple(float(c) for c in vc), bool(decide), stop_index, diverge_index, _NO_EIGENVECTOR)
+
+
+def run_until_decided(x, v, x_held, v_held, k_p, k_d, u, radius, centre, growth, n_samples, delay, pc, vc,
+                      stop_index, diverge_index, jumps=True):
+    """Run every run until it rests for good (``stop_index``), enters the escape region
+    |u^T z_j| > R (``diverge_index``; tested at every sample, j = 0 included) or has done
+    n_samples[i] periods: ``lanes.run_lanes`` with ``lanes.FIXED_ESCAPE``.
+
+    ``u``: complex left eigenvectors, shape (n, dim); ``radius``: R; ``centre``: a bound Y of
+    |u^T e_s|/|1 - lambda| and ``growth``: ln|lambda| (``lanes.ESCAPE_JUMP_MARGIN``; read
+    only with jumps); ``n_samples``: int; each per run. States are updated in place. Returns
+    the number of failed runs, as ``run``.
+    """
+    kernel, delay, vc = _kernel_for(delay, True, pc, vc, k_p, k_d, jumps, True)
+    u = np.ascontiguousarray(np.atleast_2d(np.asarray(u, dtype=complex))).view(np.float64)
+    u = np.ascontiguousarray(np.column_stack([u, np.broadcast_to(centre, u.shape[:1]),
+                                              np.broadcast_to(growth, u.shape[:1])]))
+    return kernel(x, v, x_held, v_held, np.zeros_like(x), _vector(k_p), _vector(k_d), _vector(radius),
+                  _vector(n_samples, np.int64), int(delay), tuple(float(c) for c in pc),
+                  tuple(float(c) for c in vc), True, stop_index, diverge_index, u)
