@@ -90,3 +90,16 @@ def test_jumps_flag_is_checked():
     sys = fs.SampledOscillator(1.0, 1e-5, 1e-4, 1.0)
     with pytest.raises(TypeError, match="jumps"):
         fs.simulate_batch(sys, [2e-1], n_samples=10, jumps="yes")
+
+
+@pytest.mark.parametrize("stiction_ratio", [1.5, 3.0])
+def test_stiction_systems_jump_to_the_same_results(stiction_ratio):
+    """Stiction f_S > f_C acts only at rest (the stick test at a reversal sample, which a jump
+    never skips), so the jumps stay exact with it: the same samples and states as stepping."""
+    sys = fs.SampledOscillator(1.0, 1e-3 * 0.005, 0.005, 1.0, f_S=stiction_ratio * 1e-3 * 0.005)  # p = 0.005
+    assert math.pi / math.sqrt(sys.p) >= MIN_HALF_CYCLE_SAMPLES  # the runs do jump
+    x0 = np.linspace(1.01, 60.0, 400) * sys.f0
+    stepped, jumped = _both(sys, x0, n_samples=int(40 * math.pi / math.sqrt(sys.p)))
+    assert stepped.stopped.any() and (~stepped.stopped).any()
+    assert not np.array_equal(stepped.x, jumped.x)  # other roundings: the runs did jump
+    _assert_same(stepped, jumped, sys, rtol=1e-10)  # measured 1.1e-11 (f_S = 1.5 f_C), 7.7e-12 (3 f_C)
