@@ -164,7 +164,8 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
     jumps : bool, optional
         With the numba engine, skip the sliding periods of each half cycle in closed form
         (``fricsym.core.jump``) where that is exact: no delay and no physical spring
-        (k = 0), P or PD control, any damping, and at least ``MIN_HALF_CYCLE_SAMPLES``
+        (k = 0), P or PD control, any damping, stiction f_S >= f_C (it acts only at rest,
+        at a reversal sample, which a jump never skips), and at least ``MIN_HALF_CYCLE_SAMPLES``
         (20) samples per half cycle. The cost of a run is then O(half cycles) instead of
         O(samples); stop and divergence indices are those of stepping, states agree to
         about 1e-13 of the amplitude (tested). Other systems, and the numpy engine, step
