@@ -168,7 +168,8 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
         at a reversal sample, which a jump never skips), and at least ``MIN_HALF_CYCLE_SAMPLES``
         (20) samples per half cycle. The cost of a run is then O(half cycles) instead of
         O(samples); stop and divergence indices are those of stepping, states agree to
-        about 1e-13 of the amplitude (tested). Other systems, and the numpy engine, step
+        rounding (at most 2.6e-11 of max(|x|, f0) measured over 40 half cycles of random
+        systems, ``tests/test_jumps.py``). Other systems, and the numpy engine, step
         every period. ``jumps=False`` always steps.
 
     Returns
