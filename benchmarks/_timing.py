@@ -2,7 +2,12 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import tarfile
 import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
 
 LINES: list[str] = []
 
@@ -21,3 +26,13 @@ def timed(function, repeat=1):
         result = function()
         best = min(best, time.perf_counter() - start)
     return best, result
+
+
+def extract_package(revision: str, folder: Path) -> Path:
+    """``fricsym`` as it is at git ``revision``, unpacked into ``folder`` (a baseline to time against)."""
+    folder.mkdir(parents=True)
+    archive = folder.with_suffix(".tar")
+    subprocess.run(["git", "archive", "--format=tar", "-o", str(archive), revision, "fricsym"], cwd=ROOT, check=True)
+    with tarfile.open(archive) as tar:
+        tar.extractall(folder, filter="data")
+    return folder

@@ -31,11 +31,10 @@ import shutil
 import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 from pathlib import Path
 
-from _timing import LINES, emit
+from _timing import LINES, emit, extract_package
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -139,13 +138,7 @@ def prepare_trees(baseline: str, folder: Path) -> dict[str, Path]:
     """Copies of this tree's and the baseline's ``fricsym`` (numba caches by source path: separate caches)."""
     current = folder / "current"
     shutil.copytree(ROOT / "fricsym", current / "fricsym", ignore=shutil.ignore_patterns("__pycache__"))
-    base = folder / "baseline"
-    base.mkdir()
-    archive = folder / "baseline.tar"
-    subprocess.run(["git", "archive", "--format=tar", "-o", str(archive), baseline, "fricsym"], cwd=ROOT, check=True)
-    with tarfile.open(archive) as tar:
-        tar.extractall(base, filter="data")
-    return {"current": current, "baseline": base}
+    return {"current": current, "baseline": extract_package(baseline, folder / "baseline")}
 
 
 def import_children(stderr: str, top: str = "numba", count: int = 8):

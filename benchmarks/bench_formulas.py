@@ -32,9 +32,10 @@ import shutil
 import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 from pathlib import Path
+
+from _timing import extract_package
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -137,13 +138,7 @@ def prepare_trees(baseline: str, folder: Path) -> dict[str, Path]:
     for name in ("current", "current_fresh"):  # current_fresh never gets bytecode
         shutil.copytree(ROOT / "fricsym", folder / name / "fricsym", ignore=shutil.ignore_patterns("__pycache__"))
         trees[name] = folder / name
-    base = folder / "baseline"
-    base.mkdir()
-    archive = folder / "baseline.tar"
-    subprocess.run(["git", "archive", "--format=tar", "-o", str(archive), baseline, "fricsym"], cwd=ROOT, check=True)
-    with tarfile.open(archive) as tar:
-        tar.extractall(base, filter="data")
-    trees["baseline"] = base
+    trees["baseline"] = extract_package(baseline, folder / "baseline")
     return trees
 
 
