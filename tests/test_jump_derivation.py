@@ -68,7 +68,7 @@ def _system_stretch(rng, damped, derivative):
 
 def test_jump_and_reversal_sample_match_stepping_the_affine_map():
     rng = np.random.default_rng(20261215)
-    worst, checked = 0.0, 0
+    worst, worst_sum, checked = 0.0, 0.0, 0
     for trial in range(240):
         c = _system_stretch(rng, damped=trial % 3 != 0, derivative=trial % 2 == 1)
         if kernels.half_cycle_samples(c["g"], c["G"], c["alpha"], c["kp_m"], c["kd_m"]) == 0.0:
@@ -93,9 +93,28 @@ def test_jump_and_reversal_sample_match_stepping_the_affine_map():
             worst = max(worst, err)
             envelope = kernels.velocity_envelope(*args, x0, v0, float(n))
             assert max(abs(s[1]) for s in states[: n + 1]) <= envelope * (1 + 1e-12)
+            # the skipped positions x_j + ... + x_{j+n-1} from the two ends (the integral's share)
+            total = kernels.position_sum(*args, x0, v0, xj, vj, float(n))
+            direct = math.fsum(s[0] for s in states[:n])
+            worst_sum = max(worst_sum, abs(total - direct) / (n * amplitude))
         checked += 1
     assert checked > 150
     assert worst <= 1e-12  # measured 1.7e-13 (p down to 1e-6, jumps up to 2.5e4 samples)
+    assert worst_sum <= 1e-12  # measured 2.1e-13 (relative to n times the amplitude)
+
+
+def test_position_sum_adds_one_sample_per_period():
+    """S_{n+1} - S_n = x_{j+n} for the states z_{j+n}, z_{j+n+1} = M z_{j+n} + c_s (symbolic),
+    and S_1 = x_j, S_0 = 0."""
+    M, c_s, _ = bj.derive_sliding_map()
+    total = bj.derive_position_sum()
+    x_n, v_n = bj.x_end, bj.v_end
+    after = M * sp.Matrix([x_n, v_n]) + c_s
+    step = total.subs({bj.n_real: bj.n_real + 1, x_n: after[0], v_n: after[1]}, simultaneous=True) - total
+    assert sp.simplify(step - x_n) == 0
+    first = M * sp.Matrix([bj.x, bj.v]) + c_s
+    assert sp.simplify(total.subs({bj.n_real: 1, x_n: first[0], v_n: first[1]}, simultaneous=True) - bj.x) == 0
+    assert sp.simplify(total.subs({bj.n_real: 0, x_n: bj.x, v_n: bj.v})) == 0
 
 
 def test_generated_jump_kernels_are_fresh():

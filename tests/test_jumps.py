@@ -1,4 +1,4 @@
-"""Half-cycle jumps give the results of stepping every period (numba engine)."""
+"""Half-cycle jumps give the results of stepping every period (both engines)."""
 import math
 
 import numpy as np
@@ -7,14 +7,18 @@ import pytest
 import fricsym as fs
 from fricsym.core.jump import MIN_HALF_CYCLE_SAMPLES
 
-pytestmark = pytest.mark.requires_numba
 
-
-def _both(sys, x0, v0=0.0, n_samples=4000, divergence_factor=fs.DIVERGENCE_FACTOR):
-    kwargs = dict(n_samples=n_samples, engine="numba", divergence_factor=divergence_factor)
+def _both(sys, x0, v0=0.0, n_samples=4000, divergence_factor=fs.DIVERGENCE_FACTOR, engine="numba"):
+    kwargs = dict(n_samples=n_samples, engine=engine, divergence_factor=divergence_factor)
     stepped = fs.simulate_batch(sys, x0, v0, jumps=False, **kwargs)
     jumped = fs.simulate_batch(sys, x0, v0, jumps=True, **kwargs)
     return stepped, jumped
+
+
+def _integral_error(stepped, jumped, sys):
+    """Largest |I difference| over t_s (max|x| at the start, f0): the integral per sample's size."""
+    scale = sys.t_s * max(float(np.max(stepped.divergence_bound)) / fs.DIVERGENCE_FACTOR, sys.f0)
+    return float(np.max(np.abs(stepped.integral - jumped.integral))) / scale
 
 
 def _assert_same(stepped, jumped, sys, rtol):
@@ -23,6 +27,8 @@ def _assert_same(stepped, jumped, sys, rtol):
     scale = np.maximum(np.maximum(np.abs(stepped.x), np.abs(stepped.v) / sys.omega_loop), sys.f0)
     assert np.max(np.abs(stepped.x - jumped.x) / scale) <= rtol
     assert np.max(np.abs(stepped.v - jumped.v) / sys.omega_loop / scale) <= rtol
+    # the integral I = t_s sum x_j counts the skipped samples (position_sum)
+    assert _integral_error(stepped, jumped, sys) <= rtol
 
 
 def _random_system(rng):
@@ -36,10 +42,10 @@ def _random_system(rng):
     return fs.SampledOscillator(m, 1e-3 * k_p * rng.uniform(0.5, 2.0), k_p, t_s, b=b, k_d=k_d)
 
 
-def test_random_systems_stop_and_diverge_at_the_same_samples():
+def test_random_systems_stop_and_diverge_at_the_same_samples(engine):
     rng = np.random.default_rng(18)
-    worst_short, worst_rest = 0.0, 0.0
-    for _ in range(12):
+    worst_short, worst_rest, worst_integral = 0.0, 0.0, 0.0
+    for _ in range(12 if engine == "numba" else 4):  # the numpy engine steps ~100x slower: the first 4
         sys = _random_system(rng)
         crit = fs.analysis.critical_initial_position(sys, rtol=1e-4) if sys.b == 0 and sys.k_d == 0 else None
         top = 2.0 * crit if crit is not None else 200 * sys.f0
@@ -47,42 +53,47 @@ def test_random_systems_stop_and_diverge_at_the_same_samples():
         v0 = np.concatenate([np.zeros(300), rng.normal(0, 5, 50) * sys.f0 * sys.omega_loop])
         half_cycle = math.pi / math.sqrt(sys.p)
         # 40 half cycles: every state agrees to rounding
-        stepped, jumped = _both(sys, x0, v0, n_samples=int(40 * half_cycle))
+        stepped, jumped = _both(sys, x0, v0, n_samples=int(40 * half_cycle), engine=engine)
         _assert_same(stepped, jumped, sys, rtol=1e-9)
         scale = np.maximum(np.abs(stepped.x), sys.f0)
         worst_short = max(worst_short, float(np.max(np.abs(stepped.x - jumped.x) / scale)))
+        worst_integral = max(worst_integral, _integral_error(stepped, jumped, sys))
         # 300 half cycles with a low bound (the jumps' divergence guard is exercised): the same
         # decisions; rest positions agree to rounding. Moving states are not compared: near the
         # unstable orbit a rounding difference grows like q^n, in stepping as much as in jumps.
-        stepped, jumped = _both(sys, x0, v0, n_samples=min(int(300 * half_cycle), 200_000), divergence_factor=3.0)
+        stepped, jumped = _both(sys, x0, v0, n_samples=min(int(300 * half_cycle), 200_000), divergence_factor=3.0,
+                                engine=engine)
         assert np.array_equal(stepped.stop_index, jumped.stop_index)
         assert np.array_equal(stepped.diverge_index, jumped.diverge_index)
         rest = stepped.stopped
         worst_rest = max(worst_rest, float(np.max(np.abs(stepped.x[rest] - jumped.x[rest])) / sys.f0))
         if crit is not None:
             assert stepped.stopped.any() and stepped.diverged.any()  # both outcomes are exercised
-    # measured 2.6e-11 (40 half cycles) and 5.0e-9 f0 (rest positions after up to 300 half cycles,
-    # where runs just below the boundary spend many half cycles near the unstable orbit)
-    assert worst_short < 1e-10 and worst_rest < 1e-8
+    # rest positions after up to 300 half cycles: runs just below the boundary spend many half
+    # cycles near the unstable orbit
+    # measured (numba, 12 systems; numpy, the first 4): 2.6e-11, 4.0e-12 (40 half cycles), 5.0e-9,
+    # 1.6e-9 f0 (rest positions), 2.0e-12, 1.7e-12 (integral, in t_s max(|x0|, f0))
+    assert worst_short < 1e-10 and worst_rest < 1e-8 and worst_integral < 1e-11
 
 
-def test_starts_on_reversal_ties_and_at_the_horizon():
+def test_starts_on_reversal_ties_and_at_the_horizon(engine):
     """Reversals that fall just on a sampling instant, and horizons that end inside a jump."""
     sys = fs.SampledOscillator(1.0, 1e-6, 1e-4, 1.0)  # p = 1e-4: 314 samples per half cycle
     # velocity zero exactly at a sample: start at rest (the first period starts the motion)
     x0 = np.linspace(1.001, 150.0, 2001) * sys.f0
     for n in (1, 7, 313, 314, 315, 5000):
-        stepped, jumped = _both(sys, x0, n_samples=n)
+        stepped, jumped = _both(sys, x0, n_samples=n, engine=engine)
         _assert_same(stepped, jumped, sys, rtol=1e-9)
 
 
-def test_systems_that_cannot_jump_give_identical_bits():
+def test_systems_that_cannot_jump_give_identical_bits(engine):
     for sys in (fs.SampledOscillator(1.0, 1e-5, 1e-4, 1.0, delay=1),
                 fs.SampledOscillator(1.0, 1e-5, 1e-4, 1.0, k=2e-4),
                 fs.SampledOscillator(1.0, 1e-3, 0.1, 1.0)):  # p = 0.1: below MIN_HALF_CYCLE_SAMPLES
         x0 = np.linspace(1.1, 20, 200) * sys.f0
-        stepped, jumped = _both(sys, x0, n_samples=3000)
+        stepped, jumped = _both(sys, x0, n_samples=3000, engine=engine)
         assert np.array_equal(stepped.x, jumped.x) and np.array_equal(stepped.stop_index, jumped.stop_index)
+        assert np.array_equal(stepped.integral, jumped.integral)
     assert math.pi / math.sqrt(0.1) < MIN_HALF_CYCLE_SAMPLES
 
 
@@ -93,13 +104,31 @@ def test_jumps_flag_is_checked():
 
 
 @pytest.mark.parametrize("stiction_ratio", [1.5, 3.0])
-def test_stiction_systems_jump_to_the_same_results(stiction_ratio):
+def test_stiction_systems_jump_to_the_same_results(stiction_ratio, engine):
     """Stiction f_S > f_C acts only at rest (the stick test at a reversal sample, which a jump
     never skips), so the jumps stay exact with it: the same samples and states as stepping."""
     sys = fs.SampledOscillator(1.0, 1e-3 * 0.005, 0.005, 1.0, f_S=stiction_ratio * 1e-3 * 0.005)  # p = 0.005
     assert math.pi / math.sqrt(sys.p) >= MIN_HALF_CYCLE_SAMPLES  # the runs do jump
     x0 = np.linspace(1.01, 60.0, 400) * sys.f0
-    stepped, jumped = _both(sys, x0, n_samples=int(40 * math.pi / math.sqrt(sys.p)))
+    stepped, jumped = _both(sys, x0, n_samples=int(40 * math.pi / math.sqrt(sys.p)), engine=engine)
     assert stepped.stopped.any() and (~stepped.stopped).any()
     assert not np.array_equal(stepped.x, jumped.x)  # other roundings: the runs did jump
     _assert_same(stepped, jumped, sys, rtol=1e-10)  # measured 1.1e-11 (f_S = 1.5 f_C), 7.7e-12 (3 f_C)
+
+
+@pytest.mark.requires_numba
+def test_both_engines_jump_alike_and_count_the_skipped_samples_in_the_integral():
+    """The disk at 1 kHz (166 samples per half cycle): the numpy engine's jumps give the numba
+    engine's samples and states, and BatchResult.integral = t_s sum x_j includes the samples a
+    jump skipped (it once kept only the stepped ones: off by up to 100 %)."""
+    base = fs.parameters.disk_model(tau_C=1.48e-3, delay=0)
+    sys = fs.SampledOscillator(base.m, base.f_C, base.k_p, 1e-3)
+    x0 = np.linspace(1.05, 120.0, 300) * sys.f0
+    numba_stepped, numba_jumped = _both(sys, x0, n_samples=30000, engine="numba")
+    numpy_stepped, numpy_jumped = _both(sys, x0, n_samples=30000, engine="numpy")
+    assert numba_jumped.stopped.any() and not numba_jumped.diverged.any()
+    for result in (numba_jumped, numpy_stepped, numpy_jumped):
+        _assert_same(numba_stepped, result, sys, rtol=1e-9)
+    # measured: numpy and numba jumps agree to 0 (the same kernels, the same roundings here)
+    assert _integral_error(numba_jumped, numpy_jumped, sys) <= 1e-12
+    assert np.max(np.abs(numba_jumped.x - numpy_jumped.x)) <= 1e-12 * sys.f0

@@ -62,3 +62,9 @@ def half_cycle_samples(g, G, alpha, kp_m, kd_m):
     x3 = 4*x0
     x4 = G**2*kp_m**2 - 4*G*alpha*g*kp_m + alpha**2*x3 + alpha*kd_m*x3 + kd_m**2*x0 - 4*kp_m*x0 + 2*x1*x2
     return ((pi/atan2(sqrt(-x4), -2*alpha*g - x1 - x2 + 2)) if (x4 < 0) else (0.0))
+
+
+def position_sum(g, G, alpha, kp_m, kd_m, fc_m, s, x, v, x_n, v_n, n_steps):
+    x0 = 1/kp_m
+    x1 = 2*alpha
+    return -fc_m*n_steps*s*x0 + x0*(-G*kd_m*v + G*kd_m*v_n + 2*alpha*g*x + g*kd_m*x - g*kd_m*x_n + g*v - g*v_n - g*x1*x_n)/(g*(G*x1 + g))

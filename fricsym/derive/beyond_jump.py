@@ -43,6 +43,7 @@ __all__ = [
     "derive_samples_to_reversal",
     "derive_velocity_envelope",
     "derive_half_cycle_samples",
+    "derive_position_sum",
     "derive_n_step_map",
     "KERNELS",
     "FORMULAS",
@@ -55,6 +56,7 @@ T, D = sp.symbols("T D", real=True)
 g, G, alpha = sp.symbols("g G alpha", nonnegative=True)
 kp_m, kd_m, fc_m = sp.symbols("kp_m kd_m fc_m", nonnegative=True)
 s, x, v = sp.symbols("s x v", real=True)
+x_end, v_end = sp.symbols("x_n v_n", real=True)  # the state n periods later
 n_real = sp.Symbol("n_steps", nonnegative=True)
 
 
@@ -159,6 +161,23 @@ def derive_half_cycle_samples():
 
 
 @lru_cache(maxsize=None)
+def derive_position_sum():
+    """S_n = x_j + x_{j+1} + ... + x_{j+n-1}, the positions the jump skips, from both ends.
+
+    The controller's integral I = t_s sum x_i (``BatchResult.integral``, beyond the thesis)
+    must count the skipped samples. From z_{i+1} − z* = M (z_i − z*), the sum of the
+    deviations is (I − M)⁻¹ (z_j − z_{j+n}) (I − M is regular: its eigenvalues 1 − λ ≠ 0),
+    so S_n = n x* + e_x^T (I − M)⁻¹ (z_j − z_{j+n}), in terms of the two states at the ends
+    of the jump, which the engines have: no powers and no cancellation beyond that of the
+    difference of the two states (for b = k_d = 0 it is the momentum balance
+    S_n = −n s f0 − (v_{j+n} − v_j)/(k_p t_s/m)).
+    """
+    M, _, centre = derive_sliding_map()
+    deviation_sum = (sp.eye(2) - M).LUsolve(sp.Matrix([x - x_end, v - v_end]))
+    return n_real * centre[0] + sp.factor(sp.simplify(deviation_sum[0]))
+
+
+@lru_cache(maxsize=None)
 def derive_n_step_map():
     """W^n of thesis Eq. (2.35) in closed form, in p, t_s and the number of samples n."""
     from .ch2_piecewise_map import derive_map
@@ -176,6 +195,7 @@ KERNELS = {
     "samples_to_reversal": ((g, G, alpha, kp_m, kd_m, fc_m, s, x, v), derive_samples_to_reversal),
     "velocity_envelope": ((g, G, alpha, kp_m, kd_m, fc_m, s, x, v, n_real), derive_velocity_envelope),
     "half_cycle_samples": ((g, G, alpha, kp_m, kd_m), derive_half_cycle_samples),
+    "position_sum": ((g, G, alpha, kp_m, kd_m, fc_m, s, x, v, x_end, v_end, n_real), derive_position_sum),
 }
 """Generated into plain-Python scalar functions (math module) that numba compiles."""
 

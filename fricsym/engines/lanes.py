@@ -243,9 +243,11 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                                 room = 0
                             elif growth > 0.0 and math.log(ratio) < room * growth:
                                 room = int(math.log(ratio) / growth * ESCAPE_JUMP_MARGIN) - 1
-                        xi, vi, skipped = sliding_jump(xi, vi, room, g_ts, big_g_ts, alpha, kp / m,
-                                                       kd / m, pc[1] / m, lane_omega_loop[lane], lane_jump_bound[lane])
+                        xi, vi, skipped, skipped_sum = sliding_jump(xi, vi, room, g_ts, big_g_ts, alpha, kp / m, kd / m,
+                                                                    pc[1] / m, lane_omega_loop[lane],
+                                                                    lane_jump_bound[lane])
                         j += skipped
+                        ii = ii + pc[3] * skipped_sum  # I_{j-1} counts the skipped samples (k_i = 0 here: output only)
                 ok = True
                 if skipped == 0:
                     xi, vi, xh, vh, ii, _, _, ok = advance_sample_variant(xi, vi, xh, vh, ii, kp, kd, delay, 0.0, pc,

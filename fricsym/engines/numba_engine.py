@@ -157,7 +157,7 @@ def _compile_jump(tag):
     return compiled
 
 
-_JUMP_KERNELS = ("jump_state", "samples_to_reversal", "velocity_envelope", "half_cycle_samples")
+_JUMP_KERNELS = ("jump_state", "samples_to_reversal", "velocity_envelope", "half_cycle_samples", "position_sum")
 
 _TAG = _source_hash()
 kernels = _compile_core(_TAG)
@@ -201,7 +201,7 @@ def _variant(delay, pc, vc, k_p, k_d, decide, jumps, escape=False):
     if delay == 0 and vc[3] >= pc[3]:  # a latency of a whole period is the unit delay: its kernel
         delay, vc = 1, (vc[0], vc[1], vc[2], 0.0) + tuple(vc[4:])
     variants = lanes.variant_flags(delay, pc, vc)
-    jumps = bool(jumps) and int(delay) == 0 and pc[2] == 0.0 and variants == 0
+    jumps = bool(jumps) and jump.jumps_apply(int(delay), pc, vc)  # vc after the latency-as-delay swap
     if jumps and np.size(k_p) == 1 and np.size(k_d) == 1:  # one gain: if it never jumps, the plain variant
         m = pc[0]
         jumps = _generated_jump.half_cycle_samples(pc[7], pc[9], pc[4], float(np.ravel(k_p)[0]) / m,

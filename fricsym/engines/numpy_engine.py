@@ -7,18 +7,25 @@ run to rounding (numpy's vs libm's transcendental functions: ulps; the parabolic
 b = k = 0 bit for bit). One step serves every model class: for b = k = 0 the pieces are
 parabolas and there is at most one velocity zero per period, which the same loop
 handles in one extra pass. No sympy here.
+
+With ``jumps`` the runs of the plain loop skip their sliding stretches in closed form as in
+the numba engine (``core.jump``, the same generated kernels evaluated over arrays,
+``sliding_jump_array``): each run then keeps its own sample index.
 """
 from __future__ import annotations
 
 import math
+import types
 
 import numpy as np
 
+from ..core import _generated_jump
+from ..core.jump import JUMP_MARGIN, MIN_DEVIATION, MIN_HALF_CYCLE_SAMPLES, half_cycle_samples, jumps_apply
 from ..core.period import MAX_PIECES, SERIES_TERMS, SNAP_RTOL, STICK_RTOL
 
 __all__ = ["flow_coefficients_array", "first_velocity_zero_array", "sticks_array", "step_period_array",
            "quantise_array", "controller_forces_array", "advance_sample_array", "rests_for_good_array",
-           "run_chunk", "advance_arrays"]
+           "sliding_jump_array", "run_chunk", "advance_arrays"]
 
 
 def flow_coefficients_array(alpha: float, w2: float, beta2: float, tau):
@@ -261,38 +268,128 @@ def rests_for_good_array(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc)
     return fixed
 
 
+def _array_kernel(name):
+    """The generated jump kernel ``name`` (``core._generated_jump``) over arrays: the same code
+    object, its ``math`` functions looked up as numpy's (``max`` of Max as the elementwise one)."""
+    function = getattr(_generated_jump, name)
+    namespace = dict(vars(_generated_jump), sqrt=np.sqrt, atan2=np.arctan2, sin=np.sin, cos=np.cos, max=np.maximum)
+    return types.FunctionType(function.__code__, namespace, name)
+
+
+_jump_state_array = _array_kernel("jump_state")
+_samples_to_reversal_array = _array_kernel("samples_to_reversal")
+_velocity_envelope_array = _array_kernel("velocity_envelope")
+_position_sum_array = _array_kernel("position_sum")
+
+
+def sliding_jump_array(x, v, n_left, g, big_g, alpha, kp_m, kd_m, fc_m, omega_loop, bound):
+    """Vectorised ``core.jump.sliding_jump``: (x, v, n_skipped, position_sum) per run.
+
+    The same tests in the same order, as masks: where no jump is safe n_skipped is 0 and
+    (x, v) are returned unchanged (the run is stepped). ``x``, ``v`` (v != 0), ``n_left``
+    are arrays over runs; the gains per unit mass, omega_loop and bound are scalars or
+    arrays of the same length.
+    """
+    s = np.where(v > 0.0, 1.0, -1.0)
+    f0 = fc_m / kp_m
+    with np.errstate(all="ignore"):  # entries that cannot jump may give inf or NaN: masked out
+        safe = ~(np.abs(x + s * f0) + np.abs(v) / omega_loop <= MIN_DEVIATION * f0)
+        n_star = _samples_to_reversal_array(g, big_g, alpha, kp_m, kd_m, fc_m, s, x, v)
+        safe &= n_star < 1e15
+        n = np.minimum(np.ceil(np.where(safe, n_star, 0.0)) - 1.0 - JUMP_MARGIN, n_left)
+        safe &= n >= 2.0
+        n = np.where(safe, n, 0.0)
+        x_new, v_new = _jump_state_array(g, big_g, alpha, kp_m, kd_m, fc_m, s, x, v, n)
+        safe &= v_new * s > 0.0
+        safe &= ~(np.maximum(np.abs(x), np.abs(x_new)) > bound)
+        safe &= ~(_velocity_envelope_array(g, big_g, alpha, kp_m, kd_m, fc_m, s, x, v, n) / omega_loop > bound)
+        total = _position_sum_array(g, big_g, alpha, kp_m, kd_m, fc_m, s, x, v, x_new, v_new, n)
+    return (np.where(safe, x_new, x), np.where(safe, v_new, v), np.where(safe, n, 0.0).astype(np.int64),
+            np.where(safe, total, 0.0))
+
+
+def _runs_that_jump(k_p, k_d, delay, pc, vc):
+    """None when no run may jump, else True or a per-run bool array: the model class admits
+    jumps (``core.jump.jumps_apply``) and the run's gains give >= MIN_HALF_CYCLE_SAMPLES."""
+    if not jumps_apply(delay, pc, vc):
+        return None
+    m, g, big_g, alpha = pc[0], pc[7], pc[9], pc[4]
+    if np.ndim(k_p) == 0 and np.ndim(k_d) == 0:
+        return True if half_cycle_samples(g, big_g, alpha, k_p / m, k_d / m) >= MIN_HALF_CYCLE_SAMPLES else None
+    samples = np.vectorize(lambda kp, kd: half_cycle_samples(g, big_g, alpha, kp / m, kd / m), otypes=[float])
+    can = samples(k_p, k_d) >= MIN_HALF_CYCLE_SAMPLES
+    return can if can.any() else None
+
+
 def run_chunk(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, bound, omega_loop, n_samples, stop_index,
-              diverge_index):
+              diverge_index, jumps=False):
     """The numpy engine of ``simulate_batch`` on one chunk of runs: every array is updated in place.
 
     Per sample: the permanent-stop test (step 4), the held force, one period for the runs
     still active, the divergence test; decided runs are frozen. k_p, k_d, omega_loop are
-    scalars or per-run arrays; ``integral`` holds I_{j-1} of each run.
+    scalars or per-run arrays; ``integral`` holds I_{j-1} of each run. ``jumps``: runs of
+    the plain loop skip each sliding stretch in closed form once per half cycle
+    (``sliding_jump_array``) where the numba engine does; each run keeps its own sample
+    index, and the loop runs until every run is decided or at its horizon.
     """
-    k = pc[2]
+    k, t_s, m = pc[2], pc[3], pc[0]
     active = np.arange(x.shape[0])
+    sample = np.zeros(x.shape[0], dtype=np.int64)  # each run's index j (runs that jumped are ahead)
     per_run = [np.ndim(a) > 0 for a in (k_p, k_d, omega_loop)]
+    can_jump = _runs_that_jump(k_p, k_d, delay, pc, vc) if jumps else None
+    tried = np.zeros(x.shape[0])  # direction of the half cycle whose jump each run tried (0: none yet)
 
     def pick(a, is_array, idx):
         return a[idx] if is_array else a
 
-    for j in range(n_samples + 1):
+    while active.size:
         xa, va, xh, vh, ia = x[active], v[active], x_held[active], v_held[active], integral[active]
         kp, kd = pick(k_p, per_run[0], active), pick(k_d, per_run[1], active)
         fixed = rests_for_good_array(xa, va, xh, vh, ia, kp, kd, delay, k, vc)
-        stop_index[active[fixed]] = j
-        active = active[~fixed]
-        if j == n_samples or active.size == 0:
+        stop_index[active[fixed]] = sample[active[fixed]]
+        keep = ~fixed & (sample[active] < n_samples)
+        active = active[keep]
+        if active.size == 0:
             break
-        keep = ~fixed
         xa, va, xh, vh, ia = xa[keep], va[keep], xh[keep], vh[keep], ia[keep]
         kp, kd = pick(k_p, per_run[0], active), pick(k_d, per_run[1], active)
-        x_next, v_next, xh, vh, ia = advance_sample_array(xa, va, xh, vh, ia, kp, kd, delay, pc, vc)
+        omega = pick(omega_loop, per_run[2], active)
+        stepped = slice(None)
+        if can_jump is not None:
+            direction = np.sign(va)
+            attempt = (va != 0.0) & (direction != tried[active])  # a new half cycle: try its jump once
+            if can_jump is not True:
+                attempt &= can_jump[active]
+            at = np.flatnonzero(attempt)
+            if at.size:
+                runs = active[at]
+                tried[runs] = direction[at]
+                xj, vj, skipped, position_sum = sliding_jump_array(
+                    xa[at], va[at], (n_samples - sample[runs]).astype(float), pc[7], pc[9], pc[4],
+                    kp[at] / m if per_run[0] else kp / m, kd[at] / m if per_run[1] else kd / m, pc[1] / m,
+                    omega[at] if per_run[2] else omega, bound[runs])
+                took = skipped > 0
+                if took.any():
+                    jumped = at[took]
+                    xa[jumped], va[jumped] = xj[took], vj[took]
+                    ia[jumped] += t_s * position_sum[took]  # I_{j-1} counts the skipped samples
+                    sample[active[jumped]] += skipped[took]
+                    stepped = np.ones(active.size, dtype=bool)
+                    stepped[jumped] = False
+        if isinstance(stepped, slice):
+            x_next, v_next, xh, vh, ia = advance_sample_array(xa, va, xh, vh, ia, kp, kd, delay, pc, vc)
+            sample[active] += 1
+        else:
+            x_next, v_next, ia = xa, va, ia.copy()
+            sub = np.flatnonzero(stepped)
+            x_next[sub], v_next[sub], xh[sub], vh[sub], ia[sub] = advance_sample_array(
+                xa[sub], va[sub], xh[sub], vh[sub], ia[sub], pick(kp, per_run[0], sub), pick(kd, per_run[1], sub),
+                delay, pc, vc)
+            sample[active[sub]] += 1
         x[active], v[active], x_held[active], v_held[active], integral[active] = x_next, v_next, xh, vh, ia
         with np.errstate(invalid="ignore"):
-            out = ~((np.abs(x_next) <= bound[active])
-                    & (np.abs(v_next) / pick(omega_loop, per_run[2], active) <= bound[active]))
-        diverge_index[active[out]] = j + 1
+            out = ~((np.abs(x_next) <= bound[active]) & (np.abs(v_next) / omega <= bound[active]))
+        diverge_index[active[out]] = sample[active[out]]
         active = active[~out]
 
 

@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '38868add12c037a6ea3684703d7d5e54874a9b64393bfd0fc7bc5158ae6462e8'
+SOURCE_HASH = '4624139035c2bac10f718037e1fc474433d6af9d6cf38e9c7f8559874bcd2547'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh

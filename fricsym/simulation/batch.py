@@ -112,7 +112,7 @@ def _run(engine, sys, x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples
                                kp if np.ndim(kp) == 0 else kp[chunk], kd if np.ndim(kd) == 0 else kd[chunk],
                                sys.delay, pc, vc, bound[chunk],
                                omega_loop if np.ndim(omega_loop) == 0 else omega_loop[chunk],
-                               n_samples, stop_index[chunk], diverge_index[chunk])
+                               n_samples, stop_index[chunk], diverge_index[chunk], jumps=jumps)
 
 
 def _kernel_loaded(sys, k_p, k_d, decide, jumps):
@@ -162,15 +162,16 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
         already run in this process), else numpy. The engines agree with each other and
         with ``simulate`` to rounding.
     jumps : bool, optional
-        With the numba engine, skip the sliding periods of each half cycle in closed form
-        (``fricsym.core.jump``) where that is exact: no delay and no physical spring
+        Skip the sliding periods of each half cycle in closed form (``fricsym.core.jump``;
+        both engines, the same generated kernels) where that is exact: no delay and no physical spring
         (k = 0), P or PD control, any damping, stiction f_S >= f_C (it acts only at rest,
         at a reversal sample, which a jump never skips), and at least ``MIN_HALF_CYCLE_SAMPLES``
         (20) samples per half cycle. The cost of a run is then O(half cycles) instead of
         O(samples); stop and divergence indices are those of stepping, states agree to
         rounding (at most 2.6e-11 of max(|x|, f0) measured over 40 half cycles of random
-        systems, ``tests/test_jumps.py``). Other systems, and the numpy engine, step
-        every period. ``jumps=False`` always steps.
+        systems, ``tests/test_jumps.py``), and ``integral`` counts the skipped samples in
+        closed form (2.0e-12 of t_s max(|x0|, f0) there). Other systems step every
+        period. ``jumps=False`` always steps.
 
     Returns
     -------
