@@ -22,7 +22,8 @@ Workloads (issue: performance beyond a step-by-step loop):
 Then the boundary search (``fs.analysis.critical_initial_position_over_f0``) for 100 gains
 and a 500 x 500 basin (``fs.analysis.basin_of_attraction``), each with the runs advanced in
 slices by ``advance_periods`` (the analysis before), by one compiled call until decided
-stepping every period, and by that call with jumps (``fricsym.analysis.stepping.NUMBA_MODE``);
+stepping every period (``jumps=False``), and by that call with jumps (the default; the sliced
+loop through ``fricsym.analysis.stepping.NUMBA_LOOP``);
 and the cost per run against p from 1e-6 to 3 at a fixed number of half cycles (a figure).
 
 Run:  python benchmarks/bench_jumps.py [--quick] [--output benchmarks/RESULTS_jumps.md] [--figure FILE]
@@ -188,24 +189,26 @@ def analysis_workloads(repeat, quick):
     jobs = (
         (f"boundary search: critical_initial_position_over_f0 for {n_p} gains p = {p_values[0]:.3g} ... "
          f"{p_values[-1]:.3g} (rtol 1e-6)",
-         lambda: fs.analysis.critical_initial_position_over_f0(p_values, engine="numba"),
+         lambda jumps: fs.analysis.critical_initial_position_over_f0(p_values, engine="numba", jumps=jumps),
          lambda a, b: f"max relative difference of x0_crit {float(np.max(np.abs(a - b) / np.abs(b))):.2g}"),
         (f"basin of attraction: {n_grid} x {n_grid} starts (x0, v0) of the disk at 1 kHz (p = {sys.p:.3g}), "
          f"|x0|, |v0|/omega <= {top / sys.f0:.0f} f0",
-         lambda: fs.analysis.basin_of_attraction(sys, x0, v0, engine="numba").outcome,
+         lambda jumps: fs.analysis.basin_of_attraction(sys, x0, v0, engine="numba", jumps=jumps).outcome,
          lambda a, b: f"cells decided differently {int(np.count_nonzero(a != b))} of {a.size}"),
     )
-    saved = stepping.NUMBA_MODE
+    def run(job, mode):
+        stepping.NUMBA_LOOP = "slices" if mode == "slices" else "compiled"
+        return job(mode == "jumps")
+
+    saved = stepping.NUMBA_LOOP
     try:
         for title, job, compare in jobs:
             for mode, _ in modes:  # compile (or load) every kernel outside the timing
-                stepping.NUMBA_MODE = mode
-                job()
+                run(job, mode)
             best, results = {}, {}
             for _ in range(repeat):
                 for mode, _ in modes:
-                    stepping.NUMBA_MODE = mode
-                    t, results[mode] = timed(job)
+                    t, results[mode] = timed(lambda: run(job, mode))
                     best[mode] = min(best.get(mode, math.inf), t)
             emit(f"### {title}")
             emit()
@@ -219,7 +222,7 @@ def analysis_workloads(repeat, quick):
                  f"{best['slices'] / best['jumps']:.3g}x.")
             emit()
     finally:
-        stepping.NUMBA_MODE = saved
+        stepping.NUMBA_LOOP = saved
 
 
 def main(argv=None):

@@ -150,6 +150,13 @@ def check_choice(name: str, value, choices):
     return value
 
 
+def check_bool(name: str, value) -> bool:
+    """``value`` must be True or False (a bool or numpy bool; 0, 1 and strings are refused)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
 def check_int(name: str, value, low: int | None = None, high: int | None = None) -> int:
     """An integer (bools rejected) inside [low, high]."""
     if isinstance(value, (bool, np.bool_)):  # True is an int to Python, not a count to a user

@@ -598,8 +598,7 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
     if n_samples is not None:
         n_samples = V.check_int("n_samples", n_samples, 1)
     rtol = V.check_scalar("rtol", rtol, V.check_positive)
-    if not isinstance(progress, bool):
-        raise ValueError(f"progress must be True or False, got {progress!r}")
+    V.check_bool("progress", progress)
     # the newer core's parameters only when asked for: today's core works, a newer one is used
     extra = {name: value for name, value, default in
              (("f_S", static, None), ("latency", latency, 0.0), ("quantum", quantum, 0.0))

@@ -548,8 +548,7 @@ def fit_decay(t, x, *, t_s, k_p, delay=0, quantum=0.0, b=0.0, k=0.0, k_d=0.0, qu
     k = V.check_scalar("k", k, V.check_nonnegative)
     k_d = V.check_scalar("k_d", k_d, V.check_nonnegative)
     V.check_choice("window", window, ("auto", "all"))
-    if not isinstance(quantised_loop, bool):
-        raise ValueError(f"quantised_loop must be True or False, got {quantised_loop!r}")
+    V.check_bool("quantised_loop", quantised_loop)
     spacing = np.diff(t)
     off = np.abs(spacing - t_s) > _TIME_RTOL * t_s
     if np.any(off):

@@ -25,9 +25,18 @@ def _chart_runs(p, x0_over_f0, delay, delta, d, v0_over_f0=0.0):
     return ref, charts._chart_runs(ref, delay, p, np.full_like(p, d), group, x0, v0, None)
 
 
+MODES = ("jumps", "steps", "slices")
+
+
+def _use(monkeypatch, mode):
+    """The keyword arguments of one way of advancing the runs: the compiled call with or
+    without jumps, or the sliced loop of before (``stepping.NUMBA_LOOP``)."""
+    monkeypatch.setattr(stepping, "NUMBA_LOOP", "slices" if mode == "slices" else "compiled")
+    return dict(engine="numba", jumps=mode == "jumps")
+
+
 def _evolve(monkeypatch, mode, ref, runs, check_every):
-    monkeypatch.setattr(stepping, "NUMBA_MODE", mode)
-    return stepping.evolve(ref, ref.delay, runs, engine="numba", check_every=check_every)
+    return stepping.evolve(ref, ref.delay, runs, check_every=check_every, **_use(monkeypatch, mode))
 
 
 @pytest.mark.parametrize("delay, delta, d, v0", [(0, 0.0, 0.0, 0.0), (1, 0.0, 0.0, 0.0), (0, 0.05, 0.0, 3.0),
@@ -63,10 +72,8 @@ def test_jumps_decide_the_disk_at_1_khz_as_steps(monkeypatch):
     top = 160.0 * sys.f0
     x0 = np.linspace(-top, top, 41)
     v0 = np.linspace(-top, top, 41) * sys.omega_loop
-    monkeypatch.setattr(stepping, "NUMBA_MODE", "steps")
-    stepped = fs.analysis.basin_of_attraction(sys, x0, v0, engine="numba").outcome
-    monkeypatch.setattr(stepping, "NUMBA_MODE", "jumps")
-    jumped = fs.analysis.basin_of_attraction(sys, x0, v0, engine="numba").outcome
+    stepped = fs.analysis.basin_of_attraction(sys, x0, v0, engine="numba", jumps=False).outcome
+    jumped = fs.analysis.basin_of_attraction(sys, x0, v0, engine="numba", jumps=True).outcome
     assert np.array_equal(stepped, jumped)
     assert {STOPPED, DIVERGED} <= set(np.unique(stepped).tolist())
     p = np.geomspace(3.59e-4, 0.02, 5)
@@ -80,15 +87,30 @@ def test_jumps_decide_the_disk_at_1_khz_as_steps(monkeypatch):
 def test_boundary_search_is_the_same_on_every_path(monkeypatch):
     p = np.array([3.59e-4, 0.01, 0.3, 2.0])
     found = {}
-    for mode in stepping.NUMBA_MODES:
-        monkeypatch.setattr(stepping, "NUMBA_MODE", mode)
-        found[mode] = fs.analysis.critical_initial_position_over_f0(p, engine="numba", rtol=1e-8)
+    for mode in MODES:
+        found[mode] = fs.analysis.critical_initial_position_over_f0(p, rtol=1e-8, **_use(monkeypatch, mode))
     assert np.array_equal(found["slices"], found["steps"])
     assert np.allclose(found["jumps"], found["steps"], rtol=1e-8, atol=0.0)
+    # the keyword reaches the worker threads (it is part of each chunk's task)
+    threaded = fs.analysis.critical_initial_position_over_f0(p, rtol=1e-8, workers=2, **_use(monkeypatch, "steps"))
+    assert np.array_equal(threaded, found["steps"])
+
+
+@pytest.mark.parametrize("call", [
+    lambda: fs.analysis.critical_initial_position(fs.SampledOscillator(1.0, 1.0, 0.3, 1.0), jumps="yes"),
+    lambda: fs.analysis.stopping_set(fs.SampledOscillator(1.0, 1.0, 0.3, 1.0), jumps=1),
+    lambda: fs.analysis.critical_initial_position_over_f0([0.3], jumps=None),
+    lambda: fs.analysis.stability_chart([0.3], [2.0], jumps="no"),
+    lambda: fs.analysis.basin_of_attraction(fs.SampledOscillator(1.0, 1.0, 0.3, 1.0), [2.0], [0.0], jumps=0),
+    lambda: fs.analysis.stop_boundary(fs.SampledOscillator(1.0, 1.0, 0.3, 1.0), 1.0, 5.0, n_samples=10, jumps="1"),
+])
+def test_the_jumps_keyword_is_checked(call):
+    with pytest.raises(TypeError, match="jumps must be True or False"):
+        call()
 
 
 def test_an_unknown_mode_is_refused(monkeypatch):
-    monkeypatch.setattr(stepping, "NUMBA_MODE", "fast")
+    monkeypatch.setattr(stepping, "NUMBA_LOOP", "fast")
     ref, runs = _chart_runs(np.array([0.5]), np.array([2.0]), 0, 0.0, 0.0)
-    with pytest.raises(ValueError, match="NUMBA_MODE"):
+    with pytest.raises(ValueError, match="NUMBA_LOOP"):
         stepping.evolve(ref, 0, runs, engine="numba")

@@ -246,5 +246,5 @@ def test_loop_quantisation_is_passed_to_the_core_only_when_asked():
     else:  # a core that quantises the controller's reading
         assert fit.system.quantum == Q
         assert abs(fit.tau_C / disk.f_C - 1) < 0.02
-    with pytest.raises(ValueError, match="quantised_loop must be True or False"):
+    with pytest.raises(TypeError, match="quantised_loop must be True or False"):
         fit_decay(tr.t, y, t_s=disk.t_s, k_p=disk.k_p, quantum=Q, quantised_loop="yes")

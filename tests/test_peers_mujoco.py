@@ -83,7 +83,7 @@ def test_frictionless_loop_is_the_exact_zoh_map_under_rk4(sys, joint):
     scale = np.max(np.abs(exact.x))
     tol = 1e-13 if not sys.has_linear_terms else 1e-9  # measured 8e-15 and 3e-10
     assert np.max(np.abs(peer.x - exact.x)) <= tol * scale
-    assert np.max(np.abs(peer.control_force - exact.force)) <= tol * np.max(np.abs(exact.force))
+    assert np.max(np.abs(peer.control_force - exact.control_force)) <= tol * np.max(np.abs(exact.control_force))
     assert peer.t.shape == (201,) and peer.control_force.shape == (200,)
 
 

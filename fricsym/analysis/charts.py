@@ -47,22 +47,22 @@ def _chart_runs(ref, delay, k_p, k_d, group, x0, v0, n_samples):
 
 def _chart_rows(spec):
     """Pure task: the outcome rows of ``stability_chart`` for some of its gains."""
-    p, x0, delay, delta, d, n_samples, engine = spec
+    p, x0, delay, delta, d, n_samples, engine, jumps = spec
     pp, xx = np.meshgrid(p, x0, indexing="ij")
     group = np.repeat(np.arange(p.size), x0.size)
     ref = dimensionless_system(delta, delay)
     runs = _chart_runs(ref, delay, p, np.full_like(p, d), group, (xx / pp).ravel(), np.zeros(pp.size), n_samples)
-    outcome, _, _ = evolve(ref, delay, runs, engine=engine)
+    outcome, _, _ = evolve(ref, delay, runs, engine=engine, jumps=jumps)
     return outcome.reshape(pp.shape)
 
 
 def _basin_rows(spec):
     """Pure task: the outcome rows of ``basin_of_attraction`` for some of its x0."""
-    sys, x0, v0, n_samples, engine = spec
+    sys, x0, v0, n_samples, engine, jumps = spec
     xx, vv = np.meshgrid(x0, v0, indexing="ij")
     runs = _chart_runs(sys, sys.delay, np.array([sys.k_p]), np.array([sys.k_d]), np.zeros(xx.size, dtype=np.int64),
                        xx.ravel(), vv.ravel(), n_samples)
-    outcome, _, _ = evolve(sys, sys.delay, runs, engine=engine)
+    outcome, _, _ = evolve(sys, sys.delay, runs, engine=engine, jumps=jumps)
     return outcome.reshape(xx.shape)
 
 
@@ -79,7 +79,7 @@ def _rows_in_chunks(task, specs_of, n_rows, n_cols, workers, client):
 
 
 def stability_chart(p_values, x0_over_f0_values, *, delay=0, delta=0.0, d=0.0, n_samples=None, engine="auto",
-                    workers=1, client=None):
+                    workers=1, client=None, jumps=True):
     """Outcome of every start (x0, v0 = 0) on a (p, x0/f0) grid: STOPPED, DIVERGED or UNDECIDED.
 
     Exact discrete-state evolution of the dimensionless system (one batch over all
@@ -98,6 +98,8 @@ def stability_chart(p_values, x0_over_f0_values, *, delay=0, delta=0.0, d=0.0, n
         Horizon [samples]; default per p as in :func:`critical_initial_position`.
     engine : {"auto", "numpy", "numba"}, optional
         As in :func:`critical_initial_position`.
+    jumps : bool, optional
+        As in :func:`stopping_set` (default True: half-cycle jumps on numba; the same outcomes).
     workers : int, optional
         Threads of this process (scipy's convention: -1 = every core), see ``fricsym.parallel``.
     client : dask.distributed.Client, optional
@@ -119,16 +121,18 @@ def stability_chart(p_values, x0_over_f0_values, *, delay=0, delta=0.0, d=0.0, n
     d = scalar("d", d, V.check_nonnegative)
     n_samples = check_horizon(n_samples)
     V.check_choice("engine", engine, ENGINES)
+    jumps = V.check_bool("jumps", jumps)
     ref = dimensionless_system(delta, delay)
     horizon = np.full(p.shape, n_samples) if n_samples is not None else default_horizon(escape_data(
         ref, delay, p, np.full_like(p, d)).modulus)
     engine = choose_engine(engine, p.size * x0.size, horizon)  # one engine for every chunk
-    outcome = _rows_in_chunks(_chart_rows, lambda r: (p[r], x0, delay, delta, d, n_samples, engine),
+    outcome = _rows_in_chunks(_chart_rows, lambda r: (p[r], x0, delay, delta, d, n_samples, engine, jumps),
                               p.size, x0.size, workers, client)
     return StabilityChart(p, x0, outcome)
 
 
-def basin_of_attraction(sys, x0_values, v0_values, *, n_samples=None, engine="auto", workers=1, client=None):
+def basin_of_attraction(sys, x0_values, v0_values, *, n_samples=None, engine="auto", workers=1, client=None,
+                        jumps=True):
     """Outcome of every start (x0, v0) of one system: STOPPED, DIVERGED or UNDECIDED.
 
     Parameters
@@ -141,6 +145,8 @@ def basin_of_attraction(sys, x0_values, v0_values, *, n_samples=None, engine="au
         Horizon [samples]; default as in :func:`critical_initial_position`.
     engine : {"auto", "numpy", "numba"}, optional
         As in :func:`critical_initial_position`.
+    jumps : bool, optional
+        As in :func:`stopping_set`.
     workers, client : optional
         As in :func:`stability_chart` (chunks of x0 rows; bit-identical results).
 
@@ -156,9 +162,10 @@ def basin_of_attraction(sys, x0_values, v0_values, *, n_samples=None, engine="au
         raise ValueError("x0_values and v0_values must be 1-D arrays")
     n_samples = check_horizon(n_samples)
     V.check_choice("engine", engine, ENGINES)
+    jumps = V.check_bool("jumps", jumps)
     esc = escape_data(sys, sys.delay, np.array([sys.k_p]), np.array([sys.k_d]))
     horizon = default_horizon(esc.modulus) if n_samples is None else np.array([n_samples])
     engine = choose_engine(engine, x0.size * v0.size, horizon)  # one engine for every chunk
-    outcome = _rows_in_chunks(_basin_rows, lambda r: (sys, x0[r], v0, n_samples, engine), x0.size, v0.size,
-                              workers, client)
+    outcome = _rows_in_chunks(_basin_rows, lambda r: (sys, x0[r], v0, n_samples, engine, jumps), x0.size,
+                              v0.size, workers, client)
     return BasinOfAttraction(x0, v0, outcome)

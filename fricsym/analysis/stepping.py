@@ -22,10 +22,10 @@ Engines. numpy: ``advance_periods`` in slices of ``check_every`` samples, the te
 between. numba: one compiled call runs every run until it rests for good, enters the
 escape region (both tested at every sample) or passes its horizon
 (``numba_engine.run_until_decided``), with half-cycle jumps (``fricsym.core.jump``, the
-plain loop without delay; ``NUMBA_MODE``) that never skip a sample of entry into the escape
-region; the tests every ``check_every`` samples are then replayed from the samples of the
-events (both outcomes are absorbing), so outcomes and decision times are those of the
-sliced loop. No sympy here.
+plain loop without delay; ``jumps=True``, the default of every analysis function) that
+never skip a sample of entry into the escape region; the tests every ``check_every``
+samples are then replayed from the samples of the events (both outcomes are absorbing), so
+outcomes and decision times are those of the sliced loop. No sympy here.
 """
 from __future__ import annotations
 
@@ -53,13 +53,14 @@ NEVER = np.iinfo(np.int64).max
 
 _CHECK_EVERY = {"numpy": 16, "numba": 64}  # samples between the stop/escape tests (both are absorbing)
 
-NUMBA_MODES = ("jumps", "steps", "slices")
-NUMBA_MODE = "jumps"
-"""How ``evolve`` advances runs on the numba engine: "jumps" (default): one compiled call until
-decided, jumping over the sliding stretches of half cycles (decisions equal stepping's except
-for starts within rounding, ~1e-13 relative, of a boundary); "steps": the same call, every
-period stepped; "slices": ``advance_periods`` in slices of check_every samples with the tests
-in numpy between them (the numpy engine's loop). benchmarks/bench_jumps.py compares them."""
+NUMBA_LOOPS = ("compiled", "slices")
+NUMBA_LOOP = "compiled"
+"""For benchmarks and tests only: how ``evolve`` advances runs on the numba engine. "compiled"
+(default): one compiled call until decided, with or without half-cycle jumps (the ``jumps``
+keyword of the analysis functions; with jumps, decisions equal stepping's except for starts
+within rounding, ~1e-13 relative, of a boundary); "slices": ``advance_periods`` in slices of
+check_every samples with the tests in numpy between them (the numpy engine's loop, and the
+numba engine's before the compiled call). benchmarks/bench_jumps.py compares them."""
 
 
 def _sticks(f_u, x, k, f_C):
@@ -99,7 +100,7 @@ def choose_engine(engine, n_runs, horizon):
     return engine
 
 
-def evolve(ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto", check_every=None):
+def evolve(ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto", check_every=None, jumps=True):
     """Step every run until it stops, escapes or reaches its horizon.
 
     With ``runs.group`` given, a run is dropped as soon as a run of lower rank in its
@@ -107,13 +108,16 @@ def evolve(ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto",
     only needs the first failure in each group. Returns (outcome, decided_at, capped):
     outcome codes, the sample index at which each was decided (``NEVER`` if dropped or
     undecided; a multiple of ``check_every``, default 16 on numpy and 64 on numba), and
-    whether the run reached its horizon.
+    whether the run reached its horizon. ``jumps`` (bool): on the numba engine's compiled
+    call, skip sliding stretches in closed form (the same decisions); False steps every
+    period. The numpy engine's slices step every period either way.
     """
     engine = choose_engine(engine, runs.x.shape[0], runs.horizon)
     check_every = _CHECK_EVERY[engine] if check_every is None else int(check_every)
-    mode = V.check_choice("stepping.NUMBA_MODE", NUMBA_MODE, NUMBA_MODES)
-    if engine == "numba" and mode != "slices" and runs.group is None and delay == ref.delay:
-        return _evolve_compiled(ref, runs, check_every, jumps=mode == "jumps")
+    jumps = V.check_bool("jumps", jumps)
+    loop = V.check_choice("stepping.NUMBA_LOOP", NUMBA_LOOP, NUMBA_LOOPS)
+    if engine == "numba" and loop == "compiled" and runs.group is None and delay == ref.delay:
+        return _evolve_compiled(ref, runs, check_every, jumps=jumps)
     n = runs.x.shape[0]
     outcome = np.full(n, UNDECIDED, dtype=np.int8)
     decided_at = np.full(n, NEVER, dtype=np.int64)

@@ -146,7 +146,7 @@ class BoundarySearch:
 class _Groups:
     """Many systems sharing one reference (m, f_C, t_s, b, k): gains and escape data per group."""
 
-    def __init__(self, ref, k_p, k_d, v0, horizon, engine):
+    def __init__(self, ref, k_p, k_d, v0, horizon, engine, jumps=True):
         self.ref, self.delay, self.k_p, self.k_d = ref, ref.delay, k_p, k_d
         self.v0 = np.broadcast_to(np.asarray(v0, dtype=float), k_p.shape)
         self.esc: Escape = escape_data(ref, ref.delay, k_p, k_d)
@@ -154,6 +154,7 @@ class _Groups:
                         else np.full(k_p.shape, horizon, dtype=np.int64))
         # one engine for the whole search, chosen on its first batch (the scan)
         self.engine = choose_engine(engine, k_p.shape[0] * _SCAN_POINTS, self.horizon)
+        self.jumps = jumps
         self.check_every = _check_every(self.horizon, self.engine)
 
     def run(self, group, x0):
@@ -170,7 +171,7 @@ class _Groups:
             runs = Runs(x=xs, v=v0, x_held=xs.copy(), v_held=v0.copy(), k_p=self.k_p[g], k_d=self.k_d[g],
                         u=self.esc.u[g], radius=self.esc.radius[g], horizon=self.horizon[g])
             outcome[sel], decided_at[sel], capped[sel] = evolve(self.ref, self.delay, runs, engine=self.engine,
-                                                                check_every=int(step))
+                                                                check_every=int(step), jumps=self.jumps)
         return outcome, decided_at, capped
 
 
@@ -500,9 +501,10 @@ def dimensionless_system(delta, delay):
     return SampledOscillator(m=1.0, f_C=1.0, k_p=1.0, t_s=1.0, b=delta, delay=delay)
 
 
-def _one_system(sys, v0, rtol, n_samples, x_max, x_min, n_scan, engine):
+def _one_system(sys, v0, rtol, n_samples, x_max, x_min, n_scan, engine, jumps):
     check_system(sys)
     V.check_choice("engine", engine, ENGINES)
+    jumps = V.check_bool("jumps", jumps)
     v0 = scalar("v0", v0)
     rtol = check_rtol(rtol)
     horizon = check_horizon(n_samples)
@@ -512,14 +514,14 @@ def _one_system(sys, v0, rtol, n_samples, x_max, x_min, n_scan, engine):
         x_max = scalar("x_max", x_max)
         if not x_max > x_min:
             raise ValueError(f"x_max must be > x_min = {x_min!r}, got {x_max!r}")
-    groups = _Groups(sys, np.array([sys.k_p]), np.array([sys.k_d]), v0, horizon, engine)
+    groups = _Groups(sys, np.array([sys.k_p]), np.array([sys.k_d]), v0, horizon, engine, jumps)
     state, lo, hi = _stopping_sets(groups, x_min, x_max, rtol=rtol, n_scan=n_scan)
     return groups, state, lo, hi, rtol
 
 
 # --------------------------------------------------------------------------- public API
 def stopping_set(sys, *, v0=0.0, x_max=None, rtol=1e-6, x_min=None, n_samples=None, n_scan=_SCAN_POINTS,
-                 engine="auto"):
+                 engine="auto", jumps=True):
     """The starts x0 (with v0) whose motion comes to rest: intervals, and their infimum x0_crit.
 
     Computed on the exact discrete-state evolution (the simulator's steps) for any gain,
@@ -548,6 +550,10 @@ def stopping_set(sys, *, v0=0.0, x_max=None, rtol=1e-6, x_min=None, n_samples=No
         Number of x0 in the first scan (>= 4).
     engine : {"auto", "numpy", "numba"}, optional
         Engine of the simulator's ``advance_periods``; both give the same outcomes.
+    jumps : bool, optional
+        On the numba engine, skip the sliding stretches of half cycles in closed form
+        (default; the plain loop without delay, ``fricsym.core.jump``); False steps every
+        period. Both give the same decisions (tests/test_evolve_compiled.py).
 
     Returns
     -------
@@ -559,6 +565,8 @@ def stopping_set(sys, *, v0=0.0, x_max=None, rtol=1e-6, x_min=None, n_samples=No
     ValueError
         Naming the argument: sys not a SampledOscillator or f_C = 0, non-finite v0, rtol
         outside [1e-12, 0.1), n_samples < 1, n_scan < 4, x_max <= x_min.
+    TypeError
+        jumps not True or False.
 
     Warns
     -----
@@ -566,14 +574,14 @@ def stopping_set(sys, *, v0=0.0, x_max=None, rtol=1e-6, x_min=None, n_samples=No
         When runs reached a horizon shorter than the growth |lambda| needs to decide runs
         near the boundary: those count as not at rest, so the result may be too low.
     """
-    groups, state, lo, hi, rtol = _one_system(sys, v0, rtol, n_samples, x_max, x_min, n_scan, engine)
+    groups, state, lo, hi, rtol = _one_system(sys, v0, rtol, n_samples, x_max, x_min, n_scan, engine, jumps)
     result = _summarise(groups, 0, state[0], lo[0], hi[0], rtol, 1.0)
     _warn_if_horizon_short(groups, [result], "stopping_set")
     return result
 
 
 def critical_initial_position(sys, v0=0.0, *, rtol=1e-6, n_samples=None, x_max=None, x_min=None,
-                              n_scan=_SCAN_POINTS, return_details=False, engine="auto"):
+                              n_scan=_SCAN_POINTS, return_details=False, engine="auto", jumps=True):
     """The true critical initial position [m]: the infimum of the starts x0 that do not stop.
 
     Equal to ``stopping_set(sys, v0=v0, ...).critical`` (same arguments; see
@@ -587,7 +595,7 @@ def critical_initial_position(sys, v0=0.0, *, rtol=1e-6, n_samples=None, x_max=N
     x0_crit : float
         [m].
     """
-    groups, state, lo, hi, rtol = _one_system(sys, v0, rtol, n_samples, x_max, x_min, n_scan, engine)
+    groups, state, lo, hi, rtol = _one_system(sys, v0, rtol, n_samples, x_max, x_min, n_scan, engine, jumps)
     result = _summarise(groups, 0, state[0], lo[0], hi[0], rtol, 1.0)
     _warn_if_horizon_short(groups, [result], "critical_initial_position")
     if return_details:
@@ -614,17 +622,20 @@ def _boundary_search(s: StoppingSet, st):
 
 def _many_chunk(spec):
     """Pure task: the stopping sets (and search states) of some of the gains of ``_many``."""
-    p, delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine = spec
+    p, delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine, jumps = spec
     f0 = 1.0 / p
-    groups = _Groups(dimensionless_system(delta, delay), p, np.full_like(p, d), v0_over_f0 * f0, horizon, engine)
+    groups = _Groups(dimensionless_system(delta, delay), p, np.full_like(p, d), v0_over_f0 * f0, horizon, engine,
+                     jumps)
     state, lo, hi = _stopping_sets(groups, f0, None, rtol=rtol, n_scan=n_scan)
     sets = [_summarise(groups, i, st, lo[i], hi[i], rtol, p[i]) for i, st in enumerate(state)]
     return sets, state, groups.horizon, groups.esc.modulus
 
 
-def _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine, name, workers=1, client=None):
+def _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine, name, workers=1, client=None,
+          jumps=True):
     p = np.atleast_1d(V.check_positive("p_values", p_values)).astype(float)
     delay = V.check_int("delay", delay, 0, 1)
+    jumps = V.check_bool("jumps", jumps)
     delta = scalar("delta", delta, V.check_nonnegative)
     d = scalar("d", d, V.check_nonnegative)
     V.check_choice("engine", engine, ENGINES)
@@ -646,14 +657,15 @@ def _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine
         for offset, i in enumerate(range(chunks[index].start, chunks[index].stop)):
             sets[i], state[i] = chunk_sets[offset], chunk_state[offset]
 
-    specs = ((flat[c], delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine) for c in chunks)
+    specs = ((flat[c], delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine, jumps) for c in chunks)
     run_chunks(_many_chunk, specs, store, workers=workers, client=client)
     _warn_if_horizon_short(_HorizonView(full_horizon, esc.modulus, flat), sets, name)
     return sets, state
 
 
 def critical_initial_position_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0, rtol=1e-6,
-                                      n_samples=None, n_scan=_SCAN_POINTS, engine="auto", workers=1, client=None):
+                                      n_samples=None, n_scan=_SCAN_POINTS, engine="auto", workers=1, client=None,
+                                      jumps=True):
     """True critical initial positions x0_crit/f0 [1] for many gains p at once (vectorised).
 
     In the dimensionless form (x/f0, t/t_s) the sampled system depends only on p, delta,
@@ -672,7 +684,7 @@ def critical_initial_position_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0
         d = k_d t_s/m [1], >= 0.
     v0_over_f0 : float, optional
         Initial velocity in units of f0/t_s.
-    rtol, n_samples, n_scan, engine
+    rtol, n_samples, n_scan, engine, jumps
         As in :func:`stopping_set`.
     workers : int, optional
         Threads of this process (scipy's convention: -1 = every core), see ``fricsym.parallel``.
@@ -684,7 +696,7 @@ def critical_initial_position_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0
     x0_crit_over_f0 : ndarray (shape of p_values) [1]
     """
     sets, _ = _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine,
-                    "critical_initial_position_over_f0", workers, client)
+                    "critical_initial_position_over_f0", workers, client, jumps)
     return np.array([s.critical for s in sets]).reshape(np.shape(p_values))
 
 
@@ -732,7 +744,7 @@ def critical_over_f0_cached(p, delta=0.0, *, delay=0, d=0.0, rtol=1e-6):
     return _cached(p, delta, delay, d, check_rtol(rtol))
 
 
-def stop_boundary(sys, x_min, x_max, *, n_samples, rtol=1e-6, n_scan=64, engine="auto"):
+def stop_boundary(sys, x_min, x_max, *, n_samples, rtol=1e-6, n_scan=64, engine="auto", jumps=True):
     """The smallest x0 in [x_min, x_max] (start at rest) whose run does not stop within n_samples.
 
     For any system, the loop variants included (stiction, latency, quantiser; with integral
@@ -759,6 +771,8 @@ def stop_boundary(sys, x_min, x_max, *, n_samples, rtol=1e-6, n_scan=64, engine=
         Starts per scan and per k-section, >= 4.
     engine : {"auto", "numpy", "numba"}, optional
         As in ``simulate_batch``.
+    jumps : bool, optional
+        As in ``simulate_batch`` (half-cycle jumps where exact; the same stop samples).
 
     Returns
     -------
@@ -773,11 +787,12 @@ def stop_boundary(sys, x_min, x_max, *, n_samples, rtol=1e-6, n_scan=64, engine=
     rtol = check_rtol(rtol)
     n_scan = V.check_int("n_scan", n_scan, low=4)
     V.check_choice("engine", engine, ENGINES)
+    jumps = V.check_bool("jumps", jumps)
     from ..simulation.batch import simulate_batch
 
     while True:
         starts = np.linspace(lo, hi, n_scan)
-        stops = simulate_batch(sys, starts, n_samples=n_samples, engine=engine).stopped
+        stops = simulate_batch(sys, starts, n_samples=n_samples, engine=engine, jumps=jumps).stopped
         failing = np.flatnonzero(~stops)
         if failing.size == 0:
             return math.inf

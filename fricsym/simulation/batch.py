@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_choice, check_initial, check_int, check_nonnegative, check_positive, check_system
+from .._validation import (check_bool, check_choice, check_initial, check_int, check_nonnegative, check_positive,
+                           check_system)
 from ..core.period import DIVERGENCE_FACTOR, MAX_PIECES
 from ..engines import numpy_engine
 from ..engines.choose import (
@@ -193,8 +194,7 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
     bound = np.asarray(divergence_bound(sys, divergence_factor, x, v, x_held, v_held), dtype=float)
     stop_index = np.full(x.shape, NOT_REACHED, dtype=np.int64)
     diverge_index = np.full(x.shape, NOT_REACHED, dtype=np.int64)
-    if not isinstance(jumps, (bool, np.bool_)):
-        raise TypeError(f"jumps must be True or False, got {jumps!r}")
+    jumps = check_bool("jumps", jumps)
     engine = choose_engine(engine, x.size * n_samples,
                            _kernel_loaded(sys, np.array([sys.k_p]), np.array([sys.k_d]), True, bool(jumps)))
     integral = np.zeros_like(x)
