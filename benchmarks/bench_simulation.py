@@ -446,6 +446,15 @@ def main(argv=None):
     emit()
     emit("Peak traced memory: the numpy allocations during the call (tracemalloc), inputs included. "
          "The numba kernel itself allocates 16 lanes only.")
+    emit()
+    # the benchmarks with a results file of their own (this file is rewritten whole)
+    emit("### numba start-up in a fresh process")
+    emit()
+    emit("Measured by `python benchmarks/bench_cold_start.py`: see [`RESULTS_cold_start.md`](RESULTS_cold_start.md).")
+    emit()
+    emit("### Loop variants on the numba engine")
+    emit()
+    emit("Measured by `python benchmarks/bench_variants.py`: see [`RESULTS_variants.md`](RESULTS_variants.md).")
 
     if args.output:
         with open(args.output, "w") as out:

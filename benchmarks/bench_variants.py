@@ -9,7 +9,7 @@ workload keeps every run active for most of its samples: p = 0.1, x0 from 1.05 f
 grow without being cut off). Each timing is the best of a few repeats; the numpy engine
 is shown for orientation.
 
-Run:  python benchmarks/bench_variants.py [--quick]
+Run:  python benchmarks/bench_variants.py [--quick] [--output benchmarks/RESULTS_variants.md]
 Not part of the test suite.
 """
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy as np
 
 from fricsym.simulation import SampledOscillator
 from fricsym.simulation.batch import simulate_batch
-from _timing import timed  # noqa: E402 (run as a script from benchmarks/)
+from _timing import LINES, emit, timed  # noqa: E402 (run as a script from benchmarks/)
 
 
 
@@ -34,6 +34,7 @@ def active_steps(result, n_samples):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller workload, fewer repeats")
+    parser.add_argument("--output", default=None, help="write the report to this file (its own: RESULTS_variants.md)")
     args = parser.parse_args(argv)
     repeat = 2 if args.quick else 5
     n_samples = 2000
@@ -53,9 +54,11 @@ def main(argv=None):
     ]
     for _, sys in cases:  # compile and load outside the timings
         simulate_batch(sys, x0[:2], n_samples=3, engine="numba")
-    print(f"workload: {x0.size} runs, x0 from 1.05 f0 to 30 f0, {n_samples} samples, divergence factor 1e300; "
+    emit("# Loop variants on the numba engine (`python benchmarks/bench_variants.py`)")
+    emit()
+    emit(f"workload: {x0.size} runs, x0 from 1.05 f0 to 30 f0, {n_samples} samples, divergence factor 1e300; "
           f"best of {repeat} interleaved repeats")
-    print()
+    emit()
     best = [math.inf] * len(cases)
     steps = [0] * len(cases)
     for _ in range(repeat):  # interleaved: a load change on the shared machine hits every case alike
@@ -64,15 +67,18 @@ def main(argv=None):
                                                            engine="numba"), 1)
             best[i] = min(best[i], seconds)
             steps[i] = active_steps(result, n_samples)
-    print("| model | numba [active steps/s] | ratio to plain | numpy [active steps/s] |")
-    print("|---|---:|---:|---:|")
+    emit("| model | numba [active steps/s] | ratio to plain | numpy [active steps/s] |")
+    emit("|---|---:|---:|---:|")
     few = x0[::20]
     for i, (label, sys) in enumerate(cases):
         rate = steps[i] / best[i]
         np_seconds, np_result = timed(lambda: simulate_batch(sys, few, n_samples=n_samples, divergence_factor=1e300,
                                                              engine="numpy"), 1)
         np_rate = active_steps(np_result, n_samples) / np_seconds
-        print(f"| {label} | {rate:.3g} | {rate / (steps[0] / best[0]):.2f} | {np_rate:.3g} |")
+        emit(f"| {label} | {rate:.3g} | {rate / (steps[0] / best[0]):.2f} | {np_rate:.3g} |")
+    if args.output:
+        with open(args.output, "w", encoding="utf-8") as out:
+            out.write("\n".join(LINES) + "\n")
 
 
 if __name__ == "__main__":
