@@ -9,9 +9,11 @@ path is timed beside them as a reference. Each timing is the best of a few round
 simulators taking turns; the machine is shared and noisy, so only same-run ratios are quoted.
 
 Workloads: the thesis' disk (Table 2.3, tau_C = 1.48 mNm) sampled at 1 kHz (p = 3.59e-4,
-166 samples per half cycle), 2000 starts from 1.05 f0 to 120 f0, 30000 samples; and at
-100 Hz (p = 0.0359, 17 samples per half cycle: below MIN_HALF_CYCLE_SAMPLES, stepped either
-way), 2000 starts from 1.05 f0 to 13.4 f0, 3000 samples.
+166 samples per half cycle), 2000 starts from 1.05 f0 to 120 f0, 30000 samples; at 100 Hz
+(p = 0.0359, 17 samples per half cycle), 2000 starts from 1.05 f0 to 13.4 f0, 3000
+samples; and p = 0.1 (10 samples per half cycle), 2000 starts from 1.05 f0 to 8.15 f0, 600
+samples. The numpy engine jumps from NUMPY_MIN_HALF_CYCLE_SAMPLES (8) samples per half
+cycle on; the numba engine from MIN_HALF_CYCLE_SAMPLES (20).
 
 Run:  python benchmarks/bench_numpy_jumps.py [--quick] [--output benchmarks/RESULTS_numpy_jumps.md]
 Not part of the test suite.
@@ -26,7 +28,7 @@ import platform
 import numpy as np
 
 import fricsym as fs
-from fricsym.core.jump import MIN_HALF_CYCLE_SAMPLES
+from fricsym.engines.numpy_engine import NUMPY_MIN_HALF_CYCLE_SAMPLES
 
 from _timing import LINES, emit, timed  # noqa: E402 (run as a script from benchmarks/)
 
@@ -63,11 +65,12 @@ def workload(name, sys, x0, n_samples, repeat):
     for label, t in best.items():
         emit(f"| {label} | {t:.4g} | {best[base_label] / t:.3g} |")
     emit()
-    jumps = math.pi / math.sqrt(sys.p) >= MIN_HALF_CYCLE_SAMPLES
+    jumps = math.pi / math.sqrt(sys.p) >= NUMPY_MIN_HALF_CYCLE_SAMPLES
     emit(f"numpy jumps vs numpy steps: identical stop and divergence indices: {same}; "
          f"max |x difference|/max(|x|, f0) = {state:.2g}. "
-         + ("The runs jump." if jumps else f"Fewer than MIN_HALF_CYCLE_SAMPLES = {MIN_HALF_CYCLE_SAMPLES:.0f} samples "
-            "per half cycle: both numpy rows step, by the same code; their ratio is the machine's noise."))
+         + ("The runs jump." if jumps else
+            f"Fewer than NUMPY_MIN_HALF_CYCLE_SAMPLES = {NUMPY_MIN_HALF_CYCLE_SAMPLES:.0f} samples per half "
+            "cycle: both numpy rows step, by the same code; their ratio is the machine's noise."))
     emit()
 
 
@@ -87,6 +90,8 @@ def main(argv=None):
     workload("disk at 1 kHz", sys, np.linspace(1.05, 120.0, n_runs) * sys.f0, 30000, repeat)
     sys = disk(1e-2)
     workload("disk at 100 Hz", sys, np.linspace(1.05, 13.4, n_runs) * sys.f0, 3000, repeat)
+    sys = fs.SampledOscillator(1.0, 10.0, 1000.0, 0.01)
+    workload("p = 0.1", sys, np.linspace(1.05, 8.15, n_runs) * sys.f0, 600, repeat)
     if args.output:
         with open(args.output, "w", encoding="utf-8") as out:
             out.write("\n".join(LINES) + "\n")

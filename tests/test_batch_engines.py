@@ -235,7 +235,7 @@ def test_a_cached_kernel_loads_without_numbas_target_set_up_and_numba_still_comp
         "x0 = np.linspace(1.05, 8.15, 64) * s.f0\n"
         "a = fs.simulate_batch(s, x0, n_samples=600, engine='numba')\n"
         "skipped = [m not in sys.modules for m in ('numba.np.arraymath', 'scipy.linalg')]\n"
-        "b = fs.simulate_batch(s, x0, n_samples=600, engine='numpy')\n"
+        "b = fs.simulate_batch(s, x0, n_samples=600, engine='numpy', jumps=False)\n"  # numba steps at p = 0.1 too
         "same = np.array_equal(a.x, b.x) and np.array_equal(a.v, b.v) and np.array_equal(a.stop_index, b.stop_index)\n"
         "import numba\n"
         "dot = numba.njit(lambda u, w: np.dot(u, w))\n"

@@ -55,10 +55,11 @@ def test_long_unstable_run_keeps_every_sample_flags_the_bound_and_nans_only_the_
 
 @pytest.mark.parametrize("delay", [0, 1])
 def test_divergence_index_and_state_equal_simulate_batch_with_the_same_default(delay):
-    """Same default factor (1e3), same bound, same sample; the batch's frozen state is simulate's sample there."""
+    """Same default factor (1e3), same bound, same sample; the batch's frozen state is simulate's sample there
+    (stepped: half-cycle jumps agree to rounding only, tests/test_jumps.py)."""
     disk = fs.parameters.disk_model(1.48e-3, delay=delay)
     x0 = np.array([0.3, 1.0, 1.25, 1.32, 1.4, -1.5, 2.0, 4.0])
-    res = simulate_batch(disk, x0, n_samples=6000)
+    res = simulate_batch(disk, x0, n_samples=6000, jumps=False)
     assert res.diverged.any() and res.stopped.any()
     for i, start in enumerate(x0):
         traj = simulate(disk, float(start), n_samples=6000)

@@ -6,6 +6,7 @@ import pytest
 
 import fricsym as fs
 from fricsym.core.jump import MIN_HALF_CYCLE_SAMPLES
+from fricsym.engines.numpy_engine import NUMPY_MIN_HALF_CYCLE_SAMPLES
 
 
 def _both(sys, x0, v0=0.0, n_samples=4000, divergence_factor=fs.DIVERGENCE_FACTOR, engine="numba"):
@@ -87,14 +88,34 @@ def test_starts_on_reversal_ties_and_at_the_horizon(engine):
 
 
 def test_systems_that_cannot_jump_give_identical_bits(engine):
+    short = 0.1 if engine == "numba" else 0.3  # below the engine's threshold of samples per half cycle
+    assert math.pi / math.sqrt(short) < (MIN_HALF_CYCLE_SAMPLES if engine == "numba" else NUMPY_MIN_HALF_CYCLE_SAMPLES)
     for sys in (fs.SampledOscillator(1.0, 1e-5, 1e-4, 1.0, delay=1),
                 fs.SampledOscillator(1.0, 1e-5, 1e-4, 1.0, k=2e-4),
-                fs.SampledOscillator(1.0, 1e-3, 0.1, 1.0)):  # p = 0.1: below MIN_HALF_CYCLE_SAMPLES
+                fs.SampledOscillator(1.0, 1e-2 * short, short, 1.0)):
         x0 = np.linspace(1.1, 20, 200) * sys.f0
         stepped, jumped = _both(sys, x0, n_samples=3000, engine=engine)
         assert np.array_equal(stepped.x, jumped.x) and np.array_equal(stepped.stop_index, jumped.stop_index)
         assert np.array_equal(stepped.integral, jumped.integral)
-    assert math.pi / math.sqrt(0.1) < MIN_HALF_CYCLE_SAMPLES
+
+
+def test_the_numpy_engine_jumps_short_half_cycles_exactly():
+    """The numpy engine jumps from 8 samples per half cycle on (its loop costs per period for
+    all runs): there JUMP_MARGIN leaves only a few periods to skip, and ties are frequent."""
+    rng = np.random.default_rng(8)
+    worst = 0.0
+    for p in np.geomspace((math.pi / 19.5) ** 2, (math.pi / NUMPY_MIN_HALF_CYCLE_SAMPLES) ** 2, 6):
+        sys = fs.SampledOscillator(1.0, 1e-2 * p * rng.uniform(0.5, 2.0), p, 1.0)
+        crit = fs.analysis.critical_initial_position(sys, rtol=1e-4)
+        x0 = np.concatenate([np.linspace(1.01 * sys.f0, 3.0 * crit, 300), -np.linspace(1.2, 8, 40) * sys.f0])
+        v0 = np.concatenate([np.zeros(300), rng.normal(0, 3, 40) * sys.f0 * sys.omega_loop])
+        stepped, jumped = _both(sys, x0, v0, n_samples=int(40 * math.pi / math.sqrt(p)), engine="numpy")
+        assert not np.array_equal(stepped.x, jumped.x)  # other roundings: the runs did jump
+        assert stepped.stopped.any() and (~stepped.stopped).any()  # both sides of the boundary
+        _assert_same(stepped, jumped, sys, rtol=1e-10)
+        scale = np.maximum(np.abs(stepped.x), sys.f0)
+        worst = max(worst, float(np.max(np.abs(stepped.x - jumped.x) / scale)), _integral_error(stepped, jumped, sys))
+    assert worst <= 1e-10  # measured 5.5e-11 (states and integral, 6 gains from 8 to 19.5 samples per half cycle)
 
 
 def test_jumps_flag_is_checked():

@@ -20,12 +20,19 @@ import types
 import numpy as np
 
 from ..core import _generated_jump
-from ..core.jump import JUMP_MARGIN, MIN_DEVIATION, MIN_HALF_CYCLE_SAMPLES, half_cycle_samples, jumps_apply
+from ..core.jump import JUMP_MARGIN, MIN_DEVIATION, half_cycle_samples, jumps_apply
 from ..core.period import MAX_PIECES, SERIES_TERMS, SNAP_RTOL, STICK_RTOL
 
 __all__ = ["flow_coefficients_array", "first_velocity_zero_array", "sticks_array", "step_period_array",
            "quantise_array", "controller_forces_array", "advance_sample_array", "rests_for_good_array",
-           "sliding_jump_array", "run_chunk", "advance_arrays"]
+           "sliding_jump_array", "run_chunk", "advance_arrays", "NUMPY_MIN_HALF_CYCLE_SAMPLES"]
+
+NUMPY_MIN_HALF_CYCLE_SAMPLES = 8.0
+"""Runs whose half cycle lasts fewer samples are stepped by this engine. Its cost is per
+iteration of the Python loop (a period for all runs at once), and a jump takes the place of
+the periods up to JUMP_MARGIN + 1 before the reversal: the measured crossover is 7-8 samples
+per half cycle (0.96x at 7, 1.09x at 8, 1.36x at 10; the numba engine's, per run, is
+``core.jump.MIN_HALF_CYCLE_SAMPLES`` = 20)."""
 
 
 def flow_coefficients_array(alpha: float, w2: float, beta2: float, tau):
@@ -310,14 +317,14 @@ def sliding_jump_array(x, v, n_left, g, big_g, alpha, kp_m, kd_m, fc_m, omega_lo
 
 def _runs_that_jump(k_p, k_d, delay, pc, vc):
     """None when no run may jump, else True or a per-run bool array: the model class admits
-    jumps (``core.jump.jumps_apply``) and the run's gains give >= MIN_HALF_CYCLE_SAMPLES."""
+    jumps (``core.jump.jumps_apply``) and the run's gains give >= NUMPY_MIN_HALF_CYCLE_SAMPLES."""
     if not jumps_apply(delay, pc, vc):
         return None
     m, g, big_g, alpha = pc[0], pc[7], pc[9], pc[4]
     if np.ndim(k_p) == 0 and np.ndim(k_d) == 0:
-        return True if half_cycle_samples(g, big_g, alpha, k_p / m, k_d / m) >= MIN_HALF_CYCLE_SAMPLES else None
+        return True if half_cycle_samples(g, big_g, alpha, k_p / m, k_d / m) >= NUMPY_MIN_HALF_CYCLE_SAMPLES else None
     samples = np.vectorize(lambda kp, kd: half_cycle_samples(g, big_g, alpha, kp / m, kd / m), otypes=[float])
-    can = samples(k_p, k_d) >= MIN_HALF_CYCLE_SAMPLES
+    can = samples(k_p, k_d) >= NUMPY_MIN_HALF_CYCLE_SAMPLES
     return can if can.any() else None
 
 

@@ -164,15 +164,17 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
         with ``simulate`` to rounding.
     jumps : bool, optional
         Skip the sliding periods of each half cycle in closed form (``fricsym.core.jump``;
-        both engines, the same generated kernels) where that is exact: no delay and no physical spring
-        (k = 0), P or PD control, any damping, stiction f_S >= f_C (it acts only at rest,
-        at a reversal sample, which a jump never skips), and at least ``MIN_HALF_CYCLE_SAMPLES``
-        (20) samples per half cycle. The cost of a run is then O(half cycles) instead of
-        O(samples); stop and divergence indices are those of stepping, states agree to
-        rounding (at most 2.6e-11 of max(|x|, f0) measured over 40 half cycles of random
-        systems, ``tests/test_jumps.py``), and ``integral`` counts the skipped samples in
-        closed form (2.0e-12 of t_s max(|x0|, f0) there). Other systems step every
-        period. ``jumps=False`` always steps.
+        both engines, the same generated kernels) where that is exact: no delay and no
+        physical spring (k = 0), P or PD control, any damping, stiction f_S >= f_C (it acts
+        only at rest, at a reversal sample, which a jump never skips), and enough samples
+        per half cycle for a jump to pay (numba: ``MIN_HALF_CYCLE_SAMPLES`` = 20; numpy:
+        ``NUMPY_MIN_HALF_CYCLE_SAMPLES`` = 8, its cost being per period for all runs). The
+        cost of a run is then O(half cycles) instead of O(samples); stop and divergence
+        indices are those of stepping, states agree to rounding (at most 2.6e-11 of
+        max(|x|, f0) measured over 40 half cycles of random systems,
+        ``tests/test_jumps.py``), and ``integral`` counts the skipped samples in closed form
+        (2.0e-12 of t_s max(|x0|, f0) there). Other systems step every period.
+        ``jumps=False`` always steps.
 
     Returns
     -------
