@@ -4,11 +4,13 @@
 divergence decisions), ``advance_periods`` (without them) and the analysis' runs until
 decided (``fricsym.analysis.stepping.evolve``: the stop test and the escape region in
 place of the divergence bound, ``FIXED_ESCAPE``). Each run is advanced sample
-by sample through ``core.period.advance_sample_variant`` in registers until it is decided or
-reaches n_samples, so a decided run costs nothing afterwards and memory stays O(runs).
+by sample through ``core.period.advance_sample_variant`` until it is decided or reaches
+n_samples, so a decided run costs nothing afterwards and memory stays O(runs).
 ``LANES`` runs are in flight at once: their dependency chains interleave in the CPU's
 pipeline (one run alone is latency-bound: each period waits for the previous one), and a
-lane whose run is decided takes the next run.
+lane whose run is decided takes the next run. A run's state lives in its lane's entries
+(indexed by the lane, with no index arithmetic per sample) and goes back to the caller's
+arrays when the run ends.
 
 ``numba_engine`` compiles this function unchanged; it also runs as Python (slowly).
 No sympy here.
@@ -22,10 +24,17 @@ import numpy as np
 from ..core.jump import MIN_HALF_CYCLE_SAMPLES, half_cycle_samples, sliding_jump
 from ..core.period import REC_WIDTH, advance_sample_variant, escaped, rests_for_good_variant, splits_period
 
-__all__ = ["LANES", "run_lanes", "variant_flags"]
+__all__ = ["JUMP_LANES", "LANES", "run_lanes", "speed_bound", "store_state", "variant_flags"]
 
-LANES = 16
-"""Runs advanced side by side by ``run_lanes``."""
+LANES = 4
+"""Runs advanced side by side by ``run_lanes`` when it steps every period. Four keep the core busy
+(two already do when neighbouring runs take the same branches); more interleave runs further
+apart in phase, whose branches the CPU predicts worse (``benchmarks/bench_jumps.py`` at p = 0.1:
+4 lanes ran 1.08x the speed of 8 and 1.12x that of 16, same bits)."""
+
+JUMP_LANES = 16
+"""Runs side by side in the kernels with the half-cycle jumps (``FIXED_JUMP``): a jump is a long
+chain of closed-form functions, whose latency more runs in flight hide."""
 
 FIXED_DELAY = -1
 """-1: ``run_lanes`` takes ``delay`` from its argument. ``numba_engine`` compiles the same
@@ -147,27 +156,33 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
     u_stride = 1 if u.shape[0] > 1 else 0
     kd_stride = 1 if k_d.shape[0] > 1 else 0
     bound_stride = 1 if bound.shape[0] > 1 else 0
-    lane_run = np.full(LANES, -1, dtype=np.int64)
-    lane_j = np.zeros(LANES, dtype=np.int64)
-    lane_omega_loop = np.ones(LANES)
-    lane_kp = np.zeros(LANES)  # the run's gains and bound, read once per run (not by stride each sample)
-    lane_kd = np.zeros(LANES)
-    lane_bound = np.zeros(LANES)
-    lane_jump_bound = np.zeros(LANES)  # the bound a jump must respect (the escape region's, in that mode)
-    lane_limit = np.zeros(LANES, dtype=np.int64)
+    n_lanes = JUMP_LANES if FIXED_JUMP == 1 else LANES  # a compile-time constant in the kernels
+    lane_run = np.full(n_lanes, -1, dtype=np.int64)
+    lane_j = np.zeros(n_lanes, dtype=np.int64)
+    lane_x = np.zeros(n_lanes)  # the run's state, in the lanes' own arrays while it runs (written back at its end)
+    lane_v = np.zeros(n_lanes)
+    lane_x_held = np.zeros(n_lanes)
+    lane_v_held = np.zeros(n_lanes)
+    lane_integral = np.zeros(n_lanes)
+    lane_omega_loop = np.ones(n_lanes)
+    lane_kp = np.zeros(n_lanes)  # the run's gains and bound, read once per run (not by stride each sample)
+    lane_kd = np.zeros(n_lanes)
+    lane_bound = np.zeros(n_lanes)
+    lane_speed_bound = np.zeros(n_lanes)  # |v| up to this passes escaped's speed test for certain (no division)
+    lane_jump_bound = np.zeros(n_lanes)  # the bound a jump must respect (the escape region's, in that mode)
+    lane_limit = np.zeros(n_lanes, dtype=np.int64)
     jumping = FIXED_JUMP == 1 and delay == 0 and k == 0.0  # the caller also checks: the plain loop only
     g_ts, big_g_ts, alpha = pc[7], pc[9], pc[4]
-    lane_can_jump = np.zeros(LANES, dtype=np.bool_)
-    lane_sign = np.zeros(LANES)  # direction of the half cycle whose jump was tried
+    lane_can_jump = np.zeros(n_lanes, dtype=np.bool_)
+    lane_sign = np.zeros(n_lanes)  # direction of the half cycle whose jump was tried
     common_can_jump = False
     if jumping and kp_stride == 0 and kd_stride == 0:  # one gain for all runs: decide once
         common_can_jump = half_cycle_samples(g_ts, big_g_ts, alpha, k_p[0] / m, k_d[0] / m) >= MIN_HALF_CYCLE_SAMPLES
     next_run = 0
     failures = 0
-    busy = True
-    while busy:
-        busy = False
-        for lane in range(LANES):
+    unfinished = n  # runs not yet ended
+    while unfinished > 0:
+        for lane in range(n_lanes):
             i = lane_run[lane]
             if i < 0:
                 if next_run >= n:
@@ -176,12 +191,15 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 next_run += 1
                 lane_run[lane] = i
                 lane_j[lane] = 0
+                store_state(lane_x, lane_v, lane_x_held, lane_v_held, lane_integral, lane, x[i], v[i], x_held[i],
+                            v_held[i], integral[i], held)
                 lane_kp[lane] = k_p[i * kp_stride]
                 lane_kd[lane] = k_d[i * kd_stride]
                 lane_bound[lane] = bound[i * bound_stride]
                 lane_limit[lane] = n_samples[i * ns_stride]
                 lane_omega_loop[lane] = math.sqrt((k_p[i * kp_stride] + k) / m)  # SampledOscillator.omega_loop
                 lane_jump_bound[lane] = math.inf if escape else lane_bound[lane]  # escape: the periods are limited
+                lane_speed_bound[lane] = speed_bound(lane_bound[lane], lane_omega_loop[lane])
                 if jumping:  # jumps pay from about 20 samples per half cycle on
                     if kp_stride == 0 and kd_stride == 0:
                         lane_can_jump[lane] = common_can_jump
@@ -189,18 +207,16 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                         lane_can_jump[lane] = half_cycle_samples(g_ts, big_g_ts, alpha, k_p[i * kp_stride] / m,
                                                                  k_d[i * kd_stride] / m) >= MIN_HALF_CYCLE_SAMPLES
                     lane_sign[lane] = 0.0
-            busy = True
             kp = lane_kp[lane]
             kd = lane_kd[lane]
-            # a run's state lives in its own entries of the arrays, updated after every step
-            xi = x[i]
-            vi = v[i]
+            xi = lane_x[lane]
+            vi = lane_v[lane]
             xh = 0.0
             vh = 0.0
             if held:  # the held sample only exists with the delay or a latency (constant for plain kernels)
-                xh = x_held[i]
-                vh = v_held[i]
-            ii = integral[i]
+                xh = lane_x_held[lane]
+                vh = lane_v_held[lane]
+            ii = lane_integral[lane]
             j = lane_j[lane]
             done = False
             outside = False  # in the escape region (escape mode; only tested where the run is not at rest)
@@ -254,19 +270,42 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 if not ok:
                     failures += 1
                     done = True
-                elif decide and not escape and escaped(xi, vi, lane_bound[lane], lane_omega_loop[lane]):
+                elif (decide and not escape and not (abs(xi) <= lane_bound[lane] and abs(vi) <= lane_speed_bound[lane])
+                      and escaped(xi, vi, lane_bound[lane], lane_omega_loop[lane])):
                     diverge_index[i] = j
                     done = True
-            x[i] = xi
-            v[i] = vi
-            if held:
-                x_held[i] = xh
-                v_held[i] = vh
-            integral[i] = ii
+            store_state(lane_x, lane_v, lane_x_held, lane_v_held, lane_integral, lane, xi, vi, xh, vh, ii, held)
             lane_j[lane] = j
-            if done:
+            if done:  # the run's final state to its entries
+                store_state(x, v, x_held, v_held, integral, i, xi, vi, xh, vh, ii, held)
                 lane_run[lane] = -1
+                unfinished -= 1
     return failures
+
+
+def store_state(x, v, x_held, v_held, integral, index, xi, vi, xh, vh, ii, held):
+    """Write one run's state into entry ``index`` of the state arrays (the held sample only where
+    ``held``: with the delay or a latency)."""
+    x[index] = xi
+    v[index] = vi
+    if held:
+        x_held[index] = xh
+        v_held[index] = vh
+    integral[index] = ii
+
+
+def speed_bound(bound, omega_loop):
+    """A speed below which |v|/omega_loop <= bound holds for certain: the product bound omega_loop,
+    less 1e-14 relative for its two roundings (the division's test then never decides it
+    otherwise); -1 where that is not safe (tiny, zero, negative or NaN product). ``run_lanes``
+    tests |v| against it first, so that the division of ``core.period.escaped``, the last
+    link of every period's chain, runs only near the bound (same decisions)."""
+    speed = bound * omega_loop * (1.0 - 1e-14)
+    if not speed >= 1e-290:
+        return -1.0
+    if speed > 1.7976931348623157e308:  # inf (an infinite |v| must still fail the test)
+        return 1.7976931348623157e308
+    return speed
 
 
 def variant_flags(delay, pc, vc):

@@ -164,6 +164,11 @@ kernels = _compile_core(_TAG)
 kernels.update(_compile_jump(_TAG))
 """The compiled core functions by name (inlined into ``run_lanes``; for tests)."""
 
+_LANE_HELPERS = ("speed_bound", "store_state")
+_lane_helpers = {name: _jit(_rebind(getattr(lanes, name), dict(vars(lanes)), _TAG), inline=_INLINE)
+                 for name in _LANE_HELPERS}
+"""The lanes' own helpers of ``run_lanes``, compiled (and inlined) like the core."""
+
 _parabolic_kernels = _compile_core(f"{_TAG}_inlined", inline_all=True)
 """The core once more with ``flow_coefficients`` inlined, for the b = k = 0 kernels: there its
 arguments alpha = omega_0^2 = 0 are literals and it folds to (tau, 1, tau^2/2) in place of a
@@ -182,6 +187,7 @@ def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, variant
     """
     namespace = dict(vars(lanes))
     namespace.update(kernels)
+    namespace.update(_lane_helpers)
     if parabolic:
         namespace.update(_parabolic_kernels)
     namespace.update(FIXED_DELAY=int(delay), FIXED_DECIDE=int(bool(decide)), FIXED_PARABOLIC=int(bool(parabolic)),
