@@ -27,14 +27,16 @@ from ..core.period import REC_WIDTH, advance_sample_variant, escaped, rests_for_
 __all__ = ["JUMP_LANES", "LANES", "run_lanes", "speed_bound", "store_state", "variant_flags"]
 
 LANES = 4
-"""Runs advanced side by side by ``run_lanes`` when it steps every period. Four keep the core busy
-(two already do when neighbouring runs take the same branches); more interleave runs further
-apart in phase, whose branches the CPU predicts worse (``benchmarks/bench_jumps.py`` at p = 0.1:
-4 lanes ran 1.08x the speed of 8 and 1.12x that of 16, same bits)."""
+"""Runs advanced side by side by ``run_lanes`` when it steps every period. Two already fill the
+core where neighbouring runs take the same branches; more lanes interleave runs further apart
+in phase, whose branches the CPU predicts worse. Measured on the p = 0.1 workload of
+``benchmarks/bench_jumps.py`` (step path, best of 40): 5.5-5.6 ms with 4 lanes, 6.1 with 8,
+6.2 with 6, 6.3 with 16, 6.7 with 2 (the C loop 7.5-7.9 ms); the results are the same bits."""
 
 JUMP_LANES = 16
 """Runs side by side in the kernels with the half-cycle jumps (``FIXED_JUMP``): a jump is a long
-chain of closed-form functions, whose latency more runs in flight hide."""
+chain of closed-form functions, whose latency more runs in flight hide (disk at 1 kHz with
+jumps: 134 ms with 16 lanes, 136 with 8, 146 with 32)."""
 
 FIXED_DELAY = -1
 """-1: ``run_lanes`` takes ``delay`` from its argument. ``numba_engine`` compiles the same
