@@ -10,9 +10,9 @@ returns what ``simulate_batch`` returns: final x, v, the integral I = t_s sum x_
 with it, per workload:
 ``simulate_batch(engine="numba", jumps=False)`` (the step-by-step engine) and
 ``jumps=True`` (the default: whole sliding stretches in closed form for the runs with
-enough samples per half cycle, steps otherwise). Each timing is the best of a few rounds,
-the simulators taking turns within a round; the machine is shared and noisy, so only
-same-run ratios are quoted.
+enough samples per half cycle, steps otherwise). Each timing is the best of a few rounds
+(of up to 40 where a round is short: about 0.5 s of C loop), the simulators taking turns
+within a round; the machine is shared and noisy, so only same-run ratios are quoted.
 
 Workloads (issue: performance beyond a step-by-step loop):
 * ``disk at 1 kHz``: the thesis' disk (Table 2.3, tau_C = 1.48 mNm) sampled at 1 kHz,
@@ -124,8 +124,10 @@ def disk(t_s):
 def workload(name, sys, x0, n_samples, simulate_c, repeat):
     engine = lambda jumps: (lambda: fs.simulate_batch(sys, x0, n_samples=n_samples, engine="numba", jumps=jumps))
     engine(True)(), engine(False)()  # compile outside the timing
+    t_once, _ = timed(lambda: simulate_c(sys, x0, n_samples))
+    rounds = max(repeat, min(40, int(0.5 / t_once)))  # a short workload takes more rounds: its best escapes the load
     t_c = t_step = t_jump = math.inf
-    for _ in range(repeat):  # in turns: load from other processes hits all three alike
+    for _ in range(rounds):  # in turns: load from other processes hits all three alike
         t, ref = timed(lambda: simulate_c(sys, x0, n_samples))
         t_c = min(t_c, t)
         t, stepped = timed(engine(False))
