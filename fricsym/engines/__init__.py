@@ -4,8 +4,8 @@
   ``numba_available``, ``choose_engine``), shared by ``simulate_batch``,
   ``advance_periods`` and ``fricsym.analysis``;
 * ``numpy_engine`` — the period step vectorised over runs (always available);
-* ``lanes`` — the compiled per-run loop (16 runs interleaved), plain Python written for
-  numba;
+* ``lanes`` — the compiled per-run loop (4 runs interleaved, 16 with the half-cycle jumps), plain
+  Python written for numba;
 * ``numba_engine`` — compiles ``fricsym.core.period`` and ``lanes`` with ``numba.njit``
   (imported only when the numba engine runs).
 """
