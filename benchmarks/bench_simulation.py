@@ -445,7 +445,7 @@ def main(argv=None):
         emit(f"| engine={engine} | {peak / 1e6:.1f} | {peak / n_mem:.0f} | {seconds:.3g} |")
     emit()
     emit("Peak traced memory: the numpy allocations during the call (tracemalloc), inputs included. "
-         "The numba kernel itself allocates 16 lanes only.")
+         "The numba kernel itself allocates its lanes only (a few runs' state).")
     emit()
     # the benchmarks with a results file of their own (this file is rewritten whole)
     emit("### numba start-up in a fresh process")

@@ -30,13 +30,15 @@ LANES = 4
 """Runs advanced side by side by ``run_lanes`` when it steps every period. Two already fill the
 core where neighbouring runs take the same branches; more lanes interleave runs further apart
 in phase, whose branches the CPU predicts worse. Measured on the p = 0.1 workload of
-``benchmarks/bench_jumps.py`` (step path, best of 40): 5.5-5.6 ms with 4 lanes, 6.1 with 8,
-6.2 with 6, 6.3 with 16, 6.7 with 2 (the C loop 7.5-7.9 ms); the results are the same bits."""
+``benchmarks/bench_jumps.py`` (step path, best of 40; ``benchmarks/bench_lanes.py``,
+``RESULTS_lanes.md``): 5.62 ms with 4 lanes, 5.88 with 8, 6.37 with 16, 6.64 with 2 (the C
+loop 7.5-7.6 ms in the same processes); the results are the same bits."""
 
 JUMP_LANES = 16
 """Runs side by side in the kernels with the half-cycle jumps (``FIXED_JUMP``): a jump is a long
-chain of closed-form functions, whose latency more runs in flight hide (disk at 1 kHz with
-jumps: 134 ms with 16 lanes, 136 with 8, 146 with 32)."""
+chain of closed-form functions, whose latency more runs in flight hide; from 8 lanes on the
+count hardly matters (disk at 1 kHz with jumps: 136 ms with 8 and 16 lanes, 134 with 32,
+``benchmarks/bench_lanes.py``, ``RESULTS_lanes.md``)."""
 
 FIXED_DELAY = -1
 """-1: ``run_lanes`` takes ``delay`` from its argument. ``numba_engine`` compiles the same

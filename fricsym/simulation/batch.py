@@ -8,8 +8,8 @@ picked by the one rule of ``fricsym.engines.choose``:
 * ``engine="numpy"`` — ``fricsym.engines.numpy_engine``: a Python loop over sampling
   periods, numpy over runs (always available);
 * ``engine="numba"`` — ``fricsym.engines.numba_engine``: the scalar core compiled with
-  numba, one loop per run, 16 runs interleaved (the optional ``fast`` extra; imported only
-  on first use);
+  numba, one loop per run, a few runs interleaved (``lanes.LANES``, ``lanes.JUMP_LANES``;
+  the optional ``fast`` extra; imported only on first use);
 * ``engine="auto"`` (default) — numba when it is importable and the job has at least
   ``AUTO_NUMBA_MIN_STEPS`` nominal sample-steps (runs x n_samples), or numba has already
   run in this process; numpy otherwise: a small batch never loads numba.
