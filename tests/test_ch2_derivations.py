@@ -57,7 +57,7 @@ def test_loaded_equation_eq_2_9_and_reduction_eq_2_11():
 
 
 def test_gain_conversion_eq_2_20():
-    # MODEL.md §2.1 / thesis: kappa = 0.5 -> 15.5 mNm/rad (printed), kappa = 2.8 -> 86.6 mNm/rad
+    # thesis Eq. (2.20): kappa = 0.5 -> 15.5 mNm/rad (printed), kappa = 2.8 -> 86.6 mNm/rad
     kp = fs.parameters.proportional_gain(np.array([0.5, 2.8]))
     np.testing.assert_allclose(kp, [15.46e-3, 86.6e-3], rtol=1e-3)
     assert abs(kp[0] - 15.5e-3) / 15.5e-3 < 0.005

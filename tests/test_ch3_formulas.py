@@ -129,7 +129,7 @@ def test_growth_rate_symbolic():
 def test_delayed_map_and_cubic():
     M, friction = ch3.derive_delayed_map()
     cubic = ch3.derive_delayed_characteristic_polynomial()
-    # MODEL.md's cubic, constant term +p/2 (checked: it is right)
+    # the characteristic cubic of the delayed loop (thesis Eq. 2.21), written out here: constant term +p/2
     assert zero(cubic - (lam**3 - 2 * lam**2 + (1 + p / 2) * lam + p / 2))
     # numeric: the delayed map reproduces the exact stepper over a period without reversal
     p_, psi_ = 0.3, 0.01

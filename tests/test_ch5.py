@@ -1,8 +1,8 @@
 """Ch. 5: viscous damping and dry friction in the sampled oscillator.
 
-Three ways: symbolic identities against the expressions of MODEL.md §5, limits and
-closed forms against ``scipy.linalg.expm`` of the augmented continuous system, and the
-critical initial position against an exact sampled-data stepper (below).
+Three ways: symbolic identities against expressions of Ch. 5 written out independently here,
+limits and closed forms against ``scipy.linalg.expm`` of the augmented continuous system, and
+the critical initial position against an exact sampled-data stepper (below).
 """
 import math
 
