@@ -153,3 +153,22 @@ def test_both_engines_jump_alike_and_count_the_skipped_samples_in_the_integral()
     # measured: numpy and numba jumps agree to 0 (the same kernels, the same roundings here)
     assert _integral_error(numba_jumped, numpy_jumped, sys) <= 1e-12
     assert np.max(np.abs(numba_jumped.x - numpy_jumped.x)) <= 1e-12 * sys.f0
+
+
+@pytest.mark.requires_numba
+def test_advance_periods_takes_the_jumps_keyword():
+    """advance_periods (the analysis' building block) jumps on numba by default: to rounding of
+    stepping; jumps=False gives the numpy engine's bits; the flag is checked."""
+    from fricsym.simulation.batch import advance_periods
+
+    base = fs.parameters.disk_model(tau_C=1.48e-3, delay=0)
+    sys = fs.SampledOscillator(base.m, base.f_C, base.k_p, 1e-3)
+    x = np.linspace(2.0, 100.0, 50) * sys.f0
+    jumped = advance_periods(sys, x, 0.0, 5000, engine="numba")
+    stepped = advance_periods(sys, x, 0.0, 5000, engine="numba", jumps=False)
+    reference = advance_periods(sys, x, 0.0, 5000, engine="numpy")
+    assert np.array_equal(stepped[0], reference[0]) and np.array_equal(stepped[1], reference[1])
+    assert not np.array_equal(jumped[0], stepped[0])  # the runs did jump
+    assert np.max(np.abs(jumped[0] - stepped[0])) <= 1e-10 * sys.f0  # measured 7.9e-12 f0
+    with pytest.raises(TypeError, match="jumps must be True or False"):
+        advance_periods(sys, x, 0.0, 5, jumps="no")

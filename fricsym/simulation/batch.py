@@ -219,7 +219,7 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
 
 
 def advance_periods(sys: SampledOscillator, x, v, n_periods, *, x_held=None, v_held=None,
-                    k_p=None, k_d=None, engine="auto"):
+                    k_p=None, k_d=None, engine="auto", jumps=True):
     """Advance many states by n_periods sampling periods (no stop or divergence bookkeeping).
 
     The building block for searches that decide runs by their own tests (e.g. the
@@ -242,6 +242,9 @@ def advance_periods(sys: SampledOscillator, x, v, n_periods, *, x_held=None, v_h
         the system's.
     engine : {"auto", "numpy", "numba"}, optional
         As in ``simulate_batch``.
+    jumps : bool, optional
+        As in ``simulate_batch``, on the numba engine (the numpy engine steps every period
+        here); states agree with stepping to rounding.
 
     Returns
     -------
@@ -252,15 +255,16 @@ def advance_periods(sys: SampledOscillator, x, v, n_periods, *, x_held=None, v_h
     check_system(sys)
     n_periods = check_int("n_periods", n_periods, 0)
     check_choice("engine", engine, ENGINES)
+    jumps = check_bool("jumps", jumps)
     x, v, x_held, v_held = check_initial(sys, x, v, x_held, v_held, scalar=False, names=("x", "v", "x_held", "v_held"))
     k_p = np.array(sys.k_p) if k_p is None else np.asarray(check_positive("k_p", k_p), dtype=float)
     k_d = np.array(sys.k_d) if k_d is None else np.asarray(check_nonnegative("k_d", k_d), dtype=float)
     shape, (x, v, x_held, v_held, k_p, k_d) = _broadcast(("x", "v", "x_held", "v_held", "k_p", "k_d"),
                                                         (x, v, x_held, v_held, k_p, k_d))
-    engine = choose_engine(engine, x.size * n_periods, _kernel_loaded(sys, k_p, k_d, False, True))  # as _run
+    engine = choose_engine(engine, x.size * n_periods, _kernel_loaded(sys, k_p, k_d, False, jumps))  # as _run
     if sys.k_i > 0.0:
         raise ValueError("advance_periods does not carry the integral state: use simulate_batch for k_i > 0")
     none = np.zeros(0, dtype=np.int64)
     _run(engine, sys, x, v, x_held, v_held, np.zeros_like(x), k_p, k_d, np.array([np.inf]), n_periods, False, none,
-         none)
+         none, jumps=jumps)
     return tuple(a.reshape(shape) for a in (x, v, x_held, v_held))
