@@ -361,7 +361,7 @@ def run_chunk(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, bound, om
         xa, va, xh, vh, ia = xa[keep], va[keep], xh[keep], vh[keep], ia[keep]
         kp, kd = pick(k_p, per_run[0], active), pick(k_d, per_run[1], active)
         omega = pick(omega_loop, per_run[2], active)
-        stepped = slice(None)
+        stepped = None  # every active run steps this period unless some jumped
         if can_jump is not None:
             direction = np.sign(va)
             attempt = (va != 0.0) & (direction != tried[active])  # a new half cycle: try its jump once
@@ -383,11 +383,11 @@ def run_chunk(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, bound, om
                     sample[active[jumped]] += skipped[took]
                     stepped = np.ones(active.size, dtype=bool)
                     stepped[jumped] = False
-        if isinstance(stepped, slice):
+        if stepped is None:
             x_next, v_next, xh, vh, ia = advance_sample_array(xa, va, xh, vh, ia, kp, kd, delay, pc, vc)
             sample[active] += 1
         else:
-            x_next, v_next, ia = xa, va, ia.copy()
+            x_next, v_next = xa, va  # copies (fancy indexing): updated in place below
             sub = np.flatnonzero(stepped)
             x_next[sub], v_next[sub], xh[sub], vh[sub], ia[sub] = advance_sample_array(
                 xa[sub], va[sub], xh[sub], vh[sub], ia[sub], pick(kp, per_run[0], sub), pick(kd, per_run[1], sub),
