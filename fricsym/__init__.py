@@ -11,7 +11,8 @@ Stages, one place each:
 * ``fricsym.core``       — the scalar period logic of the sampled loop, written once;
 * ``fricsym.engines``    — numpy and numba engines that run it over many runs;
 * ``fricsym.simulation`` — exact event-driven simulators and reference integrators (no sympy);
-* ``fricsym.results``    — the result containers (``Trajectory``, ``BatchResult``, ``NOT_REACHED``);
+* ``fricsym.results``    — the result containers (``Trajectory``, ``BatchResult``, ``NOT_REACHED``,
+  ``TrajectoryProtocol``: what every single-run result has);
 * ``fricsym.analysis``   — boundaries and stability charts computed on the simulators;
 * ``fricsym.plotting``   — the thesis' figures;
 * ``fricsym.parameters`` — the thesis' parameter sets, with units.
@@ -20,15 +21,12 @@ The simulator entry points are imported here (numpy only); every other submodule
 on first attribute access, so ``import fricsym`` stays cheap and loads no sympy. The
 names are written out below so that tools (jedi, IDEs) list them.
 """
-from __future__ import annotations
-
-import importlib
-from typing import TYPE_CHECKING
+import typing as _typing
 
 from .results import NOT_REACHED, BatchResult, Trajectory
 from .simulation import DIVERGENCE_FACTOR, SampledOscillator, simulate, simulate_batch
 
-if TYPE_CHECKING:  # static tools see the submodules; at run time they load on first access
+if _typing.TYPE_CHECKING:  # static tools see the submodules; at run time they load on first access
     from . import (analysis, core, derive, design, engines, formulas, friction, identification, notebook,
                    parameters, peers, plotting, results, simulation)
 
@@ -43,7 +41,9 @@ __all__ = sorted({*_SUBMODULES, "BatchResult", "DIVERGENCE_FACTOR", "NOT_REACHED
 
 def __getattr__(name: str):
     if name in _SUBMODULES:
-        module = importlib.import_module(f"{__name__}.{name}")
+        from importlib import import_module
+
+        module = import_module(f"{__name__}.{name}")
         globals()[name] = module
         return module
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

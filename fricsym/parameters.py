@@ -186,3 +186,7 @@ def pendulum_model(tau_C: float, J: float, k_t: float, *, delay: int = 1, kappa:
     kappa = PENDULUM.value("kappa") if kappa is None else V.check_positive("kappa", kappa)
     return SampledOscillator(m=V.check_positive("J", J), f_C=tau_C, k_p=float(proportional_gain(kappa)),
                              t_s=PENDULUM.value("t_s"), k=V.check_nonnegative("k_t", k_t), delay=delay)
+
+
+def __dir__():
+    return __all__

@@ -3,7 +3,11 @@
 * ``Trajectory`` — one run sampled at every instant (``simulate`` and the reference
   integrators);
 * ``BatchResult`` — final states and flags of many runs (``simulate_batch``);
-* ``NOT_REACHED`` — the index of an event that did not happen within the horizon.
+* ``NOT_REACHED`` — the index of an event that did not happen within the horizon;
+* ``TrajectoryProtocol`` — what every single-run result of every simulator has (``Trajectory``,
+  ``ContinuousTrajectory``, ``FrictionLoopResult``, ``PeerTrajectory``): ``t``, ``x``, ``v``,
+  ``stopped``, ``stop_index``, ``stop_time``, ``diverged``, ``diverge_index``; those whose
+  motion between the samples is known exactly also have ``dense(t)``.
 
 Field names shared by every result of the package: ``system``; ``t`` [s], ``x`` [m],
 ``v`` [m/s]; ``control_force`` [N] (the held control force f_u,j); ``x_prev``/``v_prev``
@@ -20,18 +24,46 @@ happened. No sympy here.
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass, field
-from typing import dataclass_transform
+from typing import Protocol, dataclass_transform, runtime_checkable
 
 import numpy as np
 
 from ._validation import as_float_array
 
-__all__ = ["NOT_REACHED", "Trajectory", "BatchResult", "result_dataclass"]
+__all__ = ["NOT_REACHED", "Trajectory", "BatchResult", "TrajectoryProtocol", "result_dataclass"]
 
 NOT_REACHED = int(np.iinfo(np.int64).max)
 """Index of an event that did not happen (a stop or a divergence not reached): the largest int64."""
+
+
+@runtime_checkable
+class TrajectoryProtocol(Protocol):
+    """One run of a simulator, in the package's one trajectory vocabulary.
+
+    ``isinstance(result, TrajectoryProtocol)`` checks that the attributes exist; their
+    meaning, the same for every simulator:
+
+    * ``t``, ``x``, ``v`` — arrays of one length: the recorded instants t_0 = 0 < t_1 < ...
+      [s] (the sampling instants of a sampled loop; the start and the velocity zeros of the
+      continuous oscillator) and the position [m] and velocity [m/s] there;
+    * ``stopped`` — the run rests for good within the horizon; ``stop_index`` — the first
+      index of ``t`` from which it rests, ``NOT_REACHED`` if and only if not ``stopped``;
+      ``stop_time`` [s] — when the final rest began (at or before ``t[stop_index]``),
+      ``math.inf`` if not ``stopped``;
+    * ``diverged`` — the run passed its divergence bound; ``diverge_index`` — the first index
+      of ``t`` past it (or from which the motion runs away), ``NOT_REACHED`` if and only if
+      not ``diverged``.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    stopped: bool
+    stop_index: int
+    stop_time: float
+    diverged: bool
+    diverge_index: int
 
 
 @dataclass_transform(eq_default=False, frozen_default=True, field_specifiers=(field,))
@@ -99,13 +131,6 @@ class Trajectory:
     diverge_index: int = NOT_REACHED
     integral: np.ndarray | None = None
     _dense: object = field(default=None, repr=False)
-
-    @property
-    def force(self) -> np.ndarray:
-        """Deprecated name of ``control_force``."""
-        warnings.warn("Trajectory.force is deprecated; use Trajectory.control_force",
-                      DeprecationWarning, stacklevel=2)
-        return self.control_force
 
     @property
     def n_samples(self) -> int:
@@ -190,3 +215,7 @@ class BatchResult:
     def stop_time(self) -> np.ndarray:
         """Time of the permanent stop [s]; ``inf`` where the run did not stop."""
         return np.where(self.stopped, self.stop_index * float(self.system.t_s), math.inf)
+
+
+def __dir__():
+    return __all__

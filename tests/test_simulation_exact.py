@@ -381,9 +381,8 @@ def test_not_reached_is_one_marker_for_scalar_and_batch_results():
     assert stops == stops and not (stops == bounded) and res == res
 
 
-def test_control_force_and_its_deprecated_alias():
+def test_control_force_has_one_name():
     sys = SampledOscillator.from_dimensionless(0.1, 0.001, 0.01)
     traj = simulate(sys, 5.0 * sys.f0, n_samples=20)
-    with pytest.warns(DeprecationWarning, match="control_force"):
-        assert traj.force is traj.control_force
+    assert not hasattr(traj, "force")  # the removed alias of control_force
     assert traj.control_force[0] == -sys.k_p * traj.x[0]

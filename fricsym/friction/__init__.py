@@ -26,8 +26,6 @@ and friction compensation", European Journal of Control 4(3), 176–195 (1998) �
 analysis tools and compensation methods for the control of machines with friction",
 Automatica 30(7), 1083–1138 (1994). No sympy here.
 """
-from __future__ import annotations
-
 from .base import DynamicFrictionLaw, FrictionLaw, StaticFrictionLaw, stribeck_curve
 from .dynamic import Dahl, LuGre
 from .gms import GeneralizedMaxwellSlip
@@ -48,3 +46,7 @@ __all__ = [
     "GeneralizedMaxwellSlip",
     "stribeck_curve",
 ]
+
+
+def __dir__():
+    return __all__

@@ -9,22 +9,24 @@
   integrators: a ``solve_ivp`` mode machine, the naive fixed-step RK4 of the thesis'
   Matlab runs, and the tanh-smoothed model (``reference``, loads scipy.integrate on
   first use);
-* ``simulate_friction_loop`` — the same loop with any friction law of
-  :mod:`fricsym.friction` (Stribeck, Karnopp, LuGre, …), event-driven (``friction_loop``).
+* ``simulate_friction_loop`` / ``FrictionLoopResult`` — the same loop with any friction law
+  of :mod:`fricsym.friction` (Stribeck, Karnopp, LuGre, …), event-driven (``friction_loop``);
+* ``simulate_continuous`` / ``ContinuousTrajectory`` — the continuous oscillator with dry
+  friction of Ch. 4 (``DryFrictionOscillator``), exact arc by arc (``continuous``).
+
+Every simulator is called as ``simulate_*(sys, x0, v0=0.0, *, ...)``, and every single-run
+result satisfies ``TrajectoryProtocol`` (``fricsym.results``).
 """
-from __future__ import annotations
-
-import importlib
-
-from typing import TYPE_CHECKING
+import typing as _typing
 
 from ..core.period import DIVERGENCE_FACTOR, SNAP_RTOL, STICK_RTOL
-from ..results import NOT_REACHED, BatchResult, Trajectory
+from ..results import NOT_REACHED, BatchResult, Trajectory, TrajectoryProtocol
 from .batch import advance_periods, simulate_batch
 from .exact import simulate
 from .system import SampledOscillator
 
-if TYPE_CHECKING:  # for static tools (completion); at run time these load on first access
+if _typing.TYPE_CHECKING:  # for static tools (completion); at run time these load on first access
+    from .continuous import ContinuousTrajectory, DryFrictionOscillator, simulate_continuous
     from .friction_loop import FrictionLoopResult, simulate_friction_loop
     from .reference import simulate_reference, simulate_rk4, simulate_smooth
 
@@ -34,19 +36,24 @@ _LAZY = {
     "simulate_smooth": "reference",
     "simulate_friction_loop": "friction_loop",
     "FrictionLoopResult": "friction_loop",
+    "simulate_continuous": "continuous",
+    "ContinuousTrajectory": "continuous",
+    "DryFrictionOscillator": "continuous",
 }
 
 __all__ = ["SampledOscillator", "simulate", "simulate_batch", "advance_periods", "Trajectory", "BatchResult",
-           "NOT_REACHED", "DIVERGENCE_FACTOR", "STICK_RTOL", "SNAP_RTOL", *_LAZY]
+           "TrajectoryProtocol", "NOT_REACHED", "DIVERGENCE_FACTOR", "STICK_RTOL", "SNAP_RTOL", *_LAZY]
 
 
 def __getattr__(name: str):
     if name in _LAZY:
-        value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+        from importlib import import_module
+
+        value = getattr(import_module(f"{__name__}.{_LAZY[name]}"), name)
         globals()[name] = value
         return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def __dir__():
-    return sorted(set(globals()) | set(__all__))
+    return __all__

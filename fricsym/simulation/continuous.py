@@ -16,9 +16,11 @@ decides between stopping for good and reversing.
   of the stick band) without reaching it in finite time (``settles=True``, ``stop_time =
   inf``) and negative damping runs away (``diverged=True``).
 
-Result vocabulary (as ``fricsym.simulation.Trajectory``): ``reversal_times``,
-``reversal_positions`` and ``reversal_sticks`` list every velocity zero; a stop that never
-happens has ``stop_time = inf``.
+Result vocabulary (``fricsym.results.TrajectoryProtocol``, as ``fricsym.simulation.Trajectory``):
+``t``, ``x``, ``v`` are the start and the velocity zeros (the events of the motion),
+``stop_index``/``diverge_index`` index them (``NOT_REACHED`` when it did not happen);
+``reversal_times``, ``reversal_positions`` and ``reversal_sticks`` list every velocity zero;
+a stop that never happens has ``stop_time = inf``; ``dense(t)`` is the exact motion.
 
 :func:`simulate_continuous_reference` is an independent hybrid solution with
 ``scipy.integrate.solve_ivp`` (a terminal event at v = 0 per arc, stick test, restart), for
@@ -32,7 +34,7 @@ from dataclasses import KW_ONLY, dataclass, field
 import numpy as np
 
 from .. import _validation as V
-from ..results import result_dataclass
+from ..results import NOT_REACHED, result_dataclass
 
 __all__ = ["DryFrictionOscillator", "ContinuousTrajectory", "simulate_continuous",
            "simulate_continuous_reference", "OVERFLOW_GUARD_FACTOR"]
@@ -173,6 +175,9 @@ class ContinuousTrajectory:
         Over-damped approach onto the edge of the stick band, reached only as t → inf.
     diverged : bool
         Exceeded ``amplitude_limit`` or, with negative over-damping, runs away.
+
+    The protocol's ``t``, ``x``, ``v``, ``stop_index`` and ``diverge_index`` are properties
+    over the start and the velocity zeros (see :class:`fricsym.results.TrajectoryProtocol`).
     """
 
     system: DryFrictionOscillator
@@ -188,6 +193,32 @@ class ContinuousTrajectory:
     diverged: bool = False
     _pieces: list = field(default_factory=list, repr=False)
     _evaluate: object = field(default=None, repr=False)
+
+    @property
+    def t(self) -> np.ndarray:
+        """The recorded instants [s]: the start t = 0 and every velocity zero (``peak_times``)."""
+        return np.concatenate(([0.0], self.peak_times))
+
+    @property
+    def x(self) -> np.ndarray:
+        """Positions [m] at ``t``: x0, then ``peak_positions``."""
+        return np.concatenate(([self.x0], self.peak_positions))
+
+    @property
+    def v(self) -> np.ndarray:
+        """Velocities [m/s] at ``t``: v0, then 0 at every velocity zero."""
+        return np.concatenate(([self.v0], np.zeros(len(self.peak_times))))
+
+    @property
+    def stop_index(self) -> int:
+        """Index of ``t`` at which the body rests for good (``stop_time``); ``NOT_REACHED`` unless ``stopped``."""
+        return len(self.peak_times) if self.stopped else NOT_REACHED
+
+    @property
+    def diverge_index(self) -> int:
+        """Index of ``t`` of the peak past ``amplitude_limit``, or of the start of the arc that runs
+        away (negative over-damping); ``NOT_REACHED`` unless ``diverged``."""
+        return len(self.peak_times) if self.diverged else NOT_REACHED
 
     @property
     def reversal_times(self) -> np.ndarray:
@@ -252,7 +283,7 @@ def _dense_closed_form(osc):
 
 def _check_run(osc, x0, v0, t_end, max_half_cycles, amplitude_limit):
     if not isinstance(osc, DryFrictionOscillator):
-        raise ValueError(f"osc must be a DryFrictionOscillator, got {type(osc).__name__}")
+        raise TypeError(f"sys must be a DryFrictionOscillator, got {type(osc).__name__}")
     x0 = V.check_scalar("x0", x0)
     v0 = V.check_scalar("v0", v0)
     t_end = _positive_or_inf("t_end", t_end)
@@ -319,12 +350,12 @@ def _follow_arcs(osc, x0, v0, max_half_cycles, amplitude_limit, arc, **dense):
                                 peak_positions=np.array(positions), **ending, **dense)
 
 
-def simulate_continuous(osc, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_000, amplitude_limit=math.inf):
+def simulate_continuous(sys, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_000, amplitude_limit=math.inf):
     """Exact piecewise-analytical solution from (x0, v0) at t = 0.
 
     Parameters
     ----------
-    osc : DryFrictionOscillator
+    sys : DryFrictionOscillator
     x0, v0 : float
         Initial position [m] and velocity [m/s].
     t_end : float
@@ -339,29 +370,29 @@ def simulate_continuous(osc, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_0
     -------
     ContinuousTrajectory
     """
-    x0, v0, t_end, max_half_cycles, amplitude_limit = _check_run(osc, x0, v0, t_end, max_half_cycles,
+    x0, v0, t_end, max_half_cycles, amplitude_limit = _check_run(sys, x0, v0, t_end, max_half_cycles,
                                                                  amplitude_limit)
     pieces = []
 
     def arc(t, x, v, s):
-        centre = -s * osc.f0
+        centre = -s * sys.f0
         y0 = x - centre
-        tau = _next_velocity_zero(osc, y0, v)
+        tau = _next_velocity_zero(sys, y0, v)
         if math.isinf(tau):
             pieces.append((t, math.inf, centre, y0, v))
-            return {"settles": True, "stop_position": centre} if osc.sigma < 0 else {"diverged": True}
+            return {"settles": True, "stop_position": centre} if sys.sigma < 0 else {"diverged": True}
         if t + tau > t_end:
             pieces.append((t, t_end, centre, y0, v))
             return {}
         pieces.append((t, t + tau, centre, y0, v))
-        y, _ = _arc(osc, y0, v, tau)
+        y, _ = _arc(sys, y0, v, tau)
         return t + tau, centre + float(y)
 
-    return _follow_arcs(osc, x0, v0, max_half_cycles, amplitude_limit, arc, _pieces=pieces,
-                        _evaluate=_dense_closed_form(osc))
+    return _follow_arcs(sys, x0, v0, max_half_cycles, amplitude_limit, arc, _pieces=pieces,
+                        _evaluate=_dense_closed_form(sys))
 
 
-def simulate_continuous_reference(osc, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_000,
+def simulate_continuous_reference(sys, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_000,
                                   amplitude_limit=math.inf, rtol=1e-12, atol=1e-13, method="DOP853"):
     """Hybrid ``solve_ivp`` solution (terminal event at v = 0 per arc, stick test, restart).
 
@@ -371,10 +402,10 @@ def simulate_continuous_reference(osc, x0, v0=0.0, *, t_end=math.inf, max_half_c
     """
     from scipy.integrate import solve_ivp
 
-    x0, v0, t_end, max_half_cycles, amplitude_limit = _check_run(osc, x0, v0, t_end, max_half_cycles,
+    x0, v0, t_end, max_half_cycles, amplitude_limit = _check_run(sys, x0, v0, t_end, max_half_cycles,
                                                                  amplitude_limit)
-    m, c, k, f_C = osc.m, osc.c, osc.k, osc.f_C
-    period_bound = 2 * math.pi / osc.omega_d if osc.zeta < 1 else math.inf
+    m, c, k, f_C = sys.m, sys.c, sys.k, sys.f_C
+    period_bound = 2 * math.pi / sys.omega_d if sys.zeta < 1 else math.inf
     solutions = []
 
     def arc(t, x, v, s):
@@ -409,4 +440,4 @@ def simulate_continuous_reference(osc, x0, v0=0.0, *, t_end=math.inf, max_half_c
             xq[rest], vq[rest] = traj.stop_position, 0.0
         return xq, vq
 
-    return _follow_arcs(osc, x0, v0, max_half_cycles, amplitude_limit, arc, _pieces=solutions, _evaluate=evaluate)
+    return _follow_arcs(sys, x0, v0, max_half_cycles, amplitude_limit, arc, _pieces=solutions, _evaluate=evaluate)

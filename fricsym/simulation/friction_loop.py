@@ -4,8 +4,11 @@ Model (thesis Eqs. 2.21/2.22 and 2.28 with a general friction law)::
 
     m x'' = -F_friction + f_u,j,   f_u,j = -k_p x(t_{j-d}),   t in [t_j, t_j + t_s),
 
-with a zero-order hold and d ∈ {0, 1} sample delay. The held force jumps at every
-sampling instant, so each period is integrated on its own:
+with a zero-order hold and d ∈ {0, 1} sample delay: the loop of a ``SampledOscillator``
+(m, k_p, t_s, delay) whose friction is ``law``. Called as every simulator,
+``simulate_friction_loop(sys, x0, v0=0.0, *, law, n_samples, ...)``; the result has the
+trajectory vocabulary of ``fricsym.results.TrajectoryProtocol``. The held force jumps at
+every sampling instant, so each period is integrated on its own:
 
 * smooth and dynamic laws (``Viscous``, ``SmoothCoulomb``, ``Dahl``, ``LuGre``):
   ``scipy.integrate.solve_ivp`` over one sampling period at a time (stiff-capable
@@ -22,21 +25,20 @@ No sympy here.
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._validation import check_choice, check_finite, check_int, check_nonnegative, check_positive, check_scalar
+from .._validation import check_choice, check_finite, check_initial, check_int, check_positive, check_scalar, check_system
+from ..core.period import DIVERGENCE_FACTOR
 from ..friction import DynamicFrictionLaw, FrictionLaw, Karnopp, StaticFrictionLaw
 from ..results import NOT_REACHED, result_dataclass
+from .system import SampledOscillator
 
 __all__ = ["FrictionLoopResult", "simulate_friction_loop", "friction_loop_grows",
            "critical_initial_position_friction_loop"]
 
-
-_UNSET = object()  # default of the deprecated keyword x_previous
 
 # More velocity events than this in one period means a chattering (ill-posed) setup.
 _MAX_EVENTS_PER_PERIOD = 50
@@ -47,10 +49,12 @@ _SOLVE_IVP_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 @result_dataclass
 class FrictionLoopResult:
-    """Result of ``simulate_friction_loop``.
+    """Result of ``simulate_friction_loop``, in the package's trajectory vocabulary.
 
     Attributes
     ----------
+    system : SampledOscillator
+        The simulated loop (its friction replaced by ``law``).
     t, x, v : ndarray, shape (n_samples + 1,)
         Sampling instants t_j = j t_s [s], sampled position x_j [m] and velocity v_j [m/s].
     control_force : ndarray, shape (n_samples,)
@@ -61,7 +65,8 @@ class FrictionLoopResult:
         Sampled internal friction state [m] for the dynamic laws, else None.
     t_dense, x_dense, v_dense : ndarray
         Dense time history for plots (``dense_per_sample`` points per period plus every
-        velocity event), sorted in time.
+        velocity event), sorted in time; an integrator's output, not exact, so the result
+        has no ``dense()``.
     stopped : bool
         True when the body came to rest for good (discontinuous laws only: v = 0 at a
         sampling instant with every force still to be applied within the break-away
@@ -74,8 +79,15 @@ class FrictionLoopResult:
         unless ``stopped``).
     law : FrictionLaw
         The friction law simulated.
+    diverged, diverge_index : bool, int (properties)
+        The first sample j with max(|x_j|, |v_j|/omega_loop) above ``DIVERGENCE_FACTOR``
+        times the initial scale max(|x0|, |v0|/omega_loop, f_level/k_p) (|x_prev| included
+        with delay = 1; f_level the law's static or Coulomb force, 0 for a law without
+        one), the default bound of ``simulate``; ``NOT_REACHED`` if none. The run is
+        followed past it.
     """
 
+    system: SampledOscillator
     t: np.ndarray
     x: np.ndarray
     v: np.ndarray
@@ -95,45 +107,73 @@ class FrictionLoopResult:
         """Number of simulated sampling periods."""
         return len(self.t) - 1
 
+    @property
+    def diverge_index(self) -> int:
+        """First sample index past the divergence bound (see the class), ``NOT_REACHED`` if none."""
+        sys = self.system
+        omega = sys.omega_loop
+        scale = max(abs(self.x[0]), abs(self.v[0]) / omega, _friction_level(self.law) / sys.k_p)
+        if sys.delay == 1:
+            scale = max(scale, abs(self.x_prev))
+        size = np.maximum(np.abs(self.x), np.abs(self.v) / omega)
+        past = np.flatnonzero(~(size <= DIVERGENCE_FACTOR * scale))  # "not <=" also catches NaN
+        return int(past[0]) if past.size else NOT_REACHED
+
+    @property
+    def diverged(self) -> bool:
+        """True when the run passed the divergence bound (``diverge_index``)."""
+        return self.diverge_index != NOT_REACHED
+
+
+def _friction_level(law: FrictionLaw) -> float:
+    """The law's static force f_S, else its Coulomb force f_C, else 0 [N]: its force scale."""
+    return getattr(law, "f_S", getattr(law, "f_C", 0.0))
+
+
+#: the system's features this loop does not model: name -> its value in a plain loop
+_NOT_MODELLED = {"b": 0.0, "k": 0.0, "k_d": 0.0, "k_i": 0.0, "latency": 0.0, "quantum": 0.0}
+
+
+def _check_loop_system(sys) -> None:
+    """``sys`` must be a ``SampledOscillator`` whose loop this module models (m, k_p, t_s, delay)."""
+    check_system(sys)
+    for name, plain in _NOT_MODELLED.items():
+        if getattr(sys, name) != plain:
+            raise ValueError(f"sys.{name} must be {plain:g}: simulate_friction_loop models m, k_p, t_s and delay "
+                             f"(the friction comes from law=); use simulate or simulate_reference for {sys!r}")
+
 
 def simulate_friction_loop(
-    law: FrictionLaw,
-    *,
-    m: float,
-    k_p: float,
-    t_s: float,
+    sys: SampledOscillator,
     x0: float,
     v0: float = 0.0,
+    *,
+    law: FrictionLaw,
     n_samples: int,
-    delay: int = 0,
     x_prev: float | None = None,
     z0=None,
     dense_per_sample: int = 16,
     method: str | None = None,
     rtol: float = 1e-10,
-    x_previous=_UNSET,
 ) -> FrictionLoopResult:
-    """Simulate the sampled P-controlled positioning loop with friction law ``law``.
+    """Simulate the sampled P-controlled positioning loop of ``sys`` with the friction law ``law``.
 
     Parameters
     ----------
-    law : FrictionLaw
-        Any law of ``fricsym.friction``.
-    m : float
-        Generalised mass m [kg] (J [kg m²] for a rotating axis), m > 0.
-    k_p : float
-        Proportional gain k_p [N/m] (N m/rad), k_p >= 0.
-    t_s : float
-        Sampling time t_s [s], t_s > 0.
+    sys : SampledOscillator
+        The loop: mass m [kg] (J [kg m²] for a rotating axis), gain k_p [N/m], sampling time
+        t_s [s] and delay d in {0, 1} (thesis Eq. 2.22 for 0, Eq. 2.21 for 1). Its friction
+        f_C, f_S is replaced by ``law``; a system with b, k, k_d, k_i, a latency or a quantum
+        is refused (ValueError), as this loop does not model them.
     x0, v0 : float
         Initial position x(0) [m] and velocity v(0) [m/s].
+    law : FrictionLaw
+        Any law of ``fricsym.friction``.
     n_samples : int
         Number of sampling periods simulated, >= 1.
-    delay : {0, 1}
-        Sample delay d of the control force (thesis Eq. 2.22 for 0, Eq. 2.21 for 1).
     x_prev : float, optional
-        The held sample x_{-1} [m] used by the first period when ``delay == 1`` (default
-        x0: the body rested at x0 before the start), as in ``fricsym.simulate``.
+        With delay = 1 the held sample x_{-1} [m] used by the first period (default x0: the
+        body rested at x0 before the start), as in ``fricsym.simulate``.
     z0 : float or array_like, optional
         Initial internal state [m] of a dynamic law (default 0: relaxed bristles).
     dense_per_sample : int
@@ -145,30 +185,17 @@ def simulate_friction_loop(
     rtol : float
         Relative tolerance of the integrator, 0 < rtol < 1; absolute tolerances are
         ``1e-3 rtol`` times the problem's position, velocity and bristle scales.
-    x_previous : float, optional
-        Deprecated name of ``x_prev`` (DeprecationWarning).
 
     Returns
     -------
     FrictionLoopResult
     """
+    _check_loop_system(sys)
     if not isinstance(law, FrictionLaw):
         raise TypeError(f"law must be a friction law from fricsym.friction, got {type(law).__name__}")
-    m = check_scalar("m", m, check_positive)
-    k_p = check_scalar("k_p", k_p, check_nonnegative)
-    t_s = check_scalar("t_s", t_s, check_positive)
-    x0 = check_scalar("x0", x0, check_finite)
-    v0 = check_scalar("v0", v0, check_finite)
+    m, k_p, t_s, delay = sys.m, sys.k_p, sys.t_s, sys.delay
+    x0, v0, x_prev, _ = check_initial(sys, x0, v0, x_prev, None)
     n_samples = check_int("n_samples", n_samples, low=1)
-    delay = check_int("delay", delay, 0, 1)  # rejects True/False too
-    if x_previous is not _UNSET:
-        warnings.warn("simulate_friction_loop(x_previous=...) is deprecated; use x_prev=", DeprecationWarning,
-                      stacklevel=2)
-        if x_prev is not None:
-            raise TypeError("give x_prev or its deprecated name x_previous, not both")
-        if x_previous is not None:
-            x_prev = check_scalar("x_previous", x_previous, check_finite)
-    x_prev = x0 if x_prev is None else check_scalar("x_prev", x_prev, check_finite)
     dense_per_sample = check_int("dense_per_sample", dense_per_sample, low=1)
     if method is not None:
         check_choice("method", method, _SOLVE_IVP_METHODS)
@@ -176,11 +203,11 @@ def simulate_friction_loop(
     if rtol >= 1:
         raise ValueError(f"rtol must lie in the open interval (0, 1), got {rtol!r}")
 
-    force_scale = getattr(law, "f_S", getattr(law, "f_C", 0.0))
+    force_scale = _friction_level(law)
     x_scale = max(abs(x0), abs(x_prev), abs(v0) * t_s, force_scale * t_s**2 / m,
                   force_scale / k_p if k_p > 0 else 0.0, 1e-300)
     v_scale = max(abs(v0), x_scale * max(math.sqrt(k_p / m), 1.0 / t_s))
-    setup = _Setup(law, m, k_p, t_s, delay, dense_per_sample, rtol, x_scale, v_scale)
+    setup = _Setup(sys, law, m, k_p, t_s, delay, dense_per_sample, rtol, x_scale, v_scale)
 
     if isinstance(law, DynamicFrictionLaw):
         z0 = np.zeros(law.n_states) if z0 is None else np.atleast_1d(np.asarray(check_finite("z0", z0), float))
@@ -198,6 +225,7 @@ def simulate_friction_loop(
 
 @dataclass(frozen=True)
 class _Setup:
+    system: SampledOscillator
     law: FrictionLaw
     m: float
     k_p: float
@@ -281,7 +309,7 @@ def _simulate_smooth(setup: _Setup, x0, v0, x_prev, z0, n_samples, method) -> Fr
     dense.add(times[-1], samples[-1, 0], samples[-1, 1])
     t_dense, x_dense, v_dense = dense.arrays()
     return FrictionLoopResult(
-        t=times, x=samples[:, 0].copy(), v=samples[:, 1].copy(), control_force=forces, x_prev=x_prev,
+        system=setup.system, t=times, x=samples[:, 0].copy(), v=samples[:, 1].copy(), control_force=forces, x_prev=x_prev,
         z=samples[:, 2:].copy() if dynamic else None, t_dense=t_dense, x_dense=x_dense, v_dense=v_dense,
         stopped=False, stop_index=NOT_REACHED, stop_time=math.inf, law=law,
     )
@@ -410,14 +438,14 @@ def _simulate_mode_machine(setup: _Setup, x0, v0, x_prev, n_samples) -> Friction
 
     t_dense, x_dense, v_dense = dense.arrays()
     return FrictionLoopResult(
-        t=times, x=np.array(xs), v=np.array(vs), control_force=forces, x_prev=x_prev, z=None,
+        system=setup.system, t=times, x=np.array(xs), v=np.array(vs), control_force=forces, x_prev=x_prev, z=None,
         t_dense=t_dense, x_dense=x_dense, v_dense=v_dense, stopped=stopped, stop_index=stop_index,
         stop_time=rest_since if stopped else math.inf, law=law,
     )
 
 
-def friction_loop_grows(law: FrictionLaw, x0: float, *, m: float, k_p: float, t_s: float, n_samples: int,
-                        delay: int = 0, rtol: float = 1e-10) -> bool:
+def friction_loop_grows(sys: SampledOscillator, x0: float, *, law: FrictionLaw, n_samples: int,
+                        rtol: float = 1e-10) -> bool:
     """Does the loop started at rest at ``x0`` grow? (For bisecting the critical position.)
 
     A run of ``n_samples`` periods from (x0, 0) *grows* when the largest |x| of its dense
@@ -429,8 +457,8 @@ def friction_loop_grows(law: FrictionLaw, x0: float, *, m: float, k_p: float, t_
 
     Parameters
     ----------
-    law, m, k_p, t_s, n_samples, delay, rtol
-        As in :func:`simulate_friction_loop` (here k_p > 0).
+    sys, law, n_samples, rtol
+        As in :func:`simulate_friction_loop`.
     x0 : float
         Initial position x(0) [m], the body at rest (v0 = 0).
 
@@ -438,19 +466,17 @@ def friction_loop_grows(law: FrictionLaw, x0: float, *, m: float, k_p: float, t_
     -------
     bool
     """
-    m = check_scalar("m", m, check_positive)
-    k_p = check_scalar("k_p", k_p, check_positive)
-    run = simulate_friction_loop(law, m=m, k_p=k_p, t_s=t_s, x0=x0, n_samples=n_samples, delay=delay, rtol=rtol)
+    run = simulate_friction_loop(sys, x0, law=law, n_samples=n_samples, rtol=rtol)
     if run.stopped:
         return False
-    last = run.t_dense >= run.t_dense[-1] - math.pi * math.sqrt(m / k_p)
+    last = run.t_dense >= run.t_dense[-1] - math.pi * math.sqrt(sys.m / sys.k_p)
     return bool(np.max(np.abs(run.x_dense[last])) > abs(x0))
 
 
-def critical_initial_position_friction_loop(law: FrictionLaw, *, m: float, k_p: float, t_s: float, low: float,
-                                            high: float, n_samples: int, steps: int = 20, delay: int = 0,
+def critical_initial_position_friction_loop(sys: SampledOscillator, *, law: FrictionLaw, low: float, high: float,
+                                            n_samples: int, steps: int = 20,
                                             rtol: float = 1e-10) -> tuple[float, float]:
-    """Bracket of the critical initial position of the loop under ``law``, by bisection.
+    """Bracket of the critical initial position of the loop ``sys`` under ``law``, by bisection.
 
     The start at rest x0 = ``low`` must decay and x0 = ``high`` must grow (the criterion of
     :func:`friction_loop_grows`); the bracket is halved ``steps`` times, so its width is
@@ -461,8 +487,8 @@ def critical_initial_position_friction_loop(law: FrictionLaw, *, m: float, k_p: 
 
     Parameters
     ----------
-    law, m, k_p, t_s, n_samples, delay, rtol
-        As in :func:`friction_loop_grows`.
+    sys, law, n_samples, rtol
+        As in :func:`simulate_friction_loop`.
     low, high : float
         Initial bracket [m], 0 < low < high.
     steps : int, optional
@@ -478,6 +504,7 @@ def critical_initial_position_friction_loop(law: FrictionLaw, *, m: float, k_p: 
     ValueError
         If ``low`` does not decay or ``high`` does not grow (naming it), or for bad input.
     """
+    _check_loop_system(sys)
     low = check_scalar("low", low, check_positive)
     high = check_scalar("high", high, check_positive)
     if not high > low:
@@ -485,7 +512,7 @@ def critical_initial_position_friction_loop(law: FrictionLaw, *, m: float, k_p: 
     steps = check_int("steps", steps, low=0)
 
     def grows(x0):
-        return friction_loop_grows(law, x0, m=m, k_p=k_p, t_s=t_s, n_samples=n_samples, delay=delay, rtol=rtol)
+        return friction_loop_grows(sys, x0, law=law, n_samples=n_samples, rtol=rtol)
 
     if grows(low):
         raise ValueError(f"low must be a start that decays (lower the bracket), got low = {low!r}, which grows")
