@@ -27,6 +27,7 @@ from fricsym.friction import (
     Viscous,
     stribeck_curve,
 )
+from fricsym.simulation import SampledOscillator
 from fricsym.simulation.friction_loop import (
     NOT_REACHED,
     FrictionLoopResult,
@@ -42,10 +43,11 @@ nonzero_velocities = velocities.filter(lambda v: abs(v) > 1e-6)
 # A loop that slides for ~40 periods and stops: p = k_p t_s²/m = 0.1, psi = 0.01.
 M, K_P, T_S, F_C, X0 = 1.0, 10.0, 0.1, 1.0, 0.5
 V_SCALE = X0 * math.sqrt(K_P / M)
+LOOP = SampledOscillator(m=M, f_C=F_C, k_p=K_P, t_s=T_S)  # the loop; each test's friction comes from law=
 
 
 def coulomb_reference(n_samples=60, delay=0, x0=X0):
-    return simulate_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, x0=x0, n_samples=n_samples, delay=delay)
+    return simulate_friction_loop(LOOP.with_(delay=delay), x0, law=Coulomb(F_C), n_samples=n_samples)
 
 
 # ---------------------------------------------------------------- static laws
@@ -197,18 +199,18 @@ def test_invalid_values_name_the_argument(make, name):
 
 
 @pytest.mark.parametrize("kwargs, name", [
-    ({"m": 0.0}, "m"), ({"k_p": -1.0}, "k_p"), ({"t_s": float("nan")}, "t_s"), ({"x0": float("inf")}, "x0"),
-    ({"n_samples": 0}, "n_samples"), ({"delay": 2}, "delay"), ({"rtol": 1.5}, "rtol"), ({"z0": 0.0}, "z0"),
+    ({"x0": float("inf")}, "x0"), ({"v0": float("nan")}, "v0"), ({"n_samples": 0}, "n_samples"),
+    ({"rtol": 1.5}, "rtol"), ({"z0": 0.0}, "z0"), ({"dense_per_sample": 0}, "dense_per_sample"),
 ])
 def test_loop_rejects_invalid_inputs(kwargs, name):
-    args = dict(m=M, k_p=K_P, t_s=T_S, x0=X0, n_samples=5) | kwargs
+    args = dict(x0=X0, n_samples=5) | kwargs
     with pytest.raises(ValueError, match=rf"^{name} must|^{name} is only"):
-        simulate_friction_loop(Coulomb(F_C), **args)
+        simulate_friction_loop(LOOP, law=Coulomb(F_C), **args)
 
 
 def test_loop_rejects_a_non_law():
     with pytest.raises(TypeError, match="law"):
-        simulate_friction_loop("coulomb", m=M, k_p=K_P, t_s=T_S, x0=X0, n_samples=5)
+        simulate_friction_loop(LOOP, X0, law="coulomb", n_samples=5)
 
 
 # ---------------------------------------------------------------- the loop
@@ -258,18 +260,18 @@ def test_coulomb_loop_stops_with_the_stick_condition_satisfied():
 
 def test_stiction_loop_breakaway():
     law = Stiction(f_C=1.0, f_S=1.5)
-    held = simulate_friction_loop(law, m=M, k_p=K_P, t_s=T_S, x0=0.149, n_samples=20)
+    held = simulate_friction_loop(LOOP, 0.149, law=law, n_samples=20)
     assert held.stopped and held.stop_time == 0.0 and held.stop_index == 0 and np.all(held.x == 0.149)
     # The same start slides under Coulomb friction (1.49 > f_C) ...
     assert not coulomb_reference(n_samples=1, x0=0.149).stopped
     # ... and under stiction once the force exceeds f_S, then against the kinetic force f_C.
-    moved = simulate_friction_loop(law, m=M, k_p=K_P, t_s=T_S, x0=0.151, n_samples=1)
+    moved = simulate_friction_loop(LOOP, 0.151, law=law, n_samples=1)
     assert moved.v[1] == pytest.approx(-(1.51 - 1.0) * T_S / M, rel=1e-15)  # measured 1.4e-16
 
 
 def test_stribeck_with_equal_forces_reproduces_the_coulomb_loop():
     reference = coulomb_reference()
-    result = simulate_friction_loop(Stribeck(F_C, F_C, v_S=0.05), m=M, k_p=K_P, t_s=T_S, x0=X0, n_samples=60)
+    result = simulate_friction_loop(LOOP, X0, law=Stribeck(F_C, F_C, v_S=0.05), n_samples=60)
     # f_S = f_C makes the Stribeck term exactly 0: the same arithmetic as Coulomb, bit for bit
     np.testing.assert_array_equal(result.x, reference.x)
     np.testing.assert_array_equal(result.v, reference.v)
@@ -278,7 +280,7 @@ def test_stribeck_with_equal_forces_reproduces_the_coulomb_loop():
 
 def test_viscous_loop_matches_the_exact_zoh_discretisation():
     b = 0.7
-    result = simulate_friction_loop(Viscous(b), m=M, k_p=K_P, t_s=T_S, x0=X0, v0=0.3, n_samples=30)
+    result = simulate_friction_loop(LOOP, X0, 0.3, law=Viscous(b), n_samples=30)
     # Augmented state (x, v, f_u) with f_u held: exp(A t_s) is the exact one-period map.
     A = np.array([[0.0, 1.0, 0.0], [0.0, -b / M, 1.0 / M], [0.0, 0.0, 0.0]])
     phi = expm(A * T_S)[:2]
@@ -296,8 +298,8 @@ def state_errors(result, reference):
 
 def test_tanh_loop_converges_to_the_coulomb_loop():
     reference = coulomb_reference()
-    errors = [state_errors(simulate_friction_loop(SmoothCoulomb(F_C, eps * V_SCALE), m=M, k_p=K_P, t_s=T_S,
-                                                  x0=X0, n_samples=60, rtol=1e-8), reference)
+    errors = [state_errors(simulate_friction_loop(LOOP, X0, law=SmoothCoulomb(F_C, eps * V_SCALE), n_samples=60,
+                                                  rtol=1e-8), reference)
               for eps in (1e-2, 1e-3, 1e-4)]
     # measured 2.0e-2, 2.1e-3, 2.2e-4: first order in epsilon (a factor 9.2, 9.9 per decade)
     assert errors[2] < 2.5e-4 and all(8 < a / b < 12 for a, b in zip(errors, errors[1:]))
@@ -305,7 +307,7 @@ def test_tanh_loop_converges_to_the_coulomb_loop():
 
 def test_karnopp_loop_converges_to_the_coulomb_loop_as_the_band_shrinks():
     reference = coulomb_reference()
-    results = [simulate_friction_loop(Karnopp(F_C, F_C, D_v * V_SCALE), m=M, k_p=K_P, t_s=T_S, x0=X0, n_samples=60)
+    results = [simulate_friction_loop(LOOP, X0, law=Karnopp(F_C, F_C, D_v * V_SCALE), n_samples=60)
                for D_v in (1e-2, 1e-3, 1e-4)]
     errors = [state_errors(r, reference) for r in results]
     # measured 1.26e-2, 1.26e-3, 1.26e-4: first order in D_v
@@ -318,7 +320,7 @@ def test_stiff_lugre_loop_approaches_the_coulomb_loop():
     errors = []
     for sigma_0 in (1e3, 1e4, 1e5):
         law = LuGre(sigma_0, 2 * math.sqrt(sigma_0 * M), 0.0, f_C=F_C, f_S=F_C, v_S=1.0)
-        result = simulate_friction_loop(law, m=M, k_p=K_P, t_s=T_S, x0=X0, n_samples=40, rtol=1e-8)
+        result = simulate_friction_loop(LOOP, X0, law=law, n_samples=40, rtol=1e-8)
         # the invariant |z| <= f_C/sigma_0 holds to the integrator's tolerance (measured 2.7e-9)
         assert result.z.shape == (41, 1) and np.all(np.abs(result.z) <= F_C / sigma_0 * (1 + 1e-8))
         errors.append(state_errors(result, reference))
@@ -352,16 +354,13 @@ def test_integrator_entry_point_equals_the_checked_methods(law):
         assert rate.shape == (1,) and rate[0] == law.state_derivative(v, z) and force == law.force(v, z)
 
 
-def test_loop_result_vocabulary_and_deprecated_held_sample_keyword():
-    run = simulate_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, x0=0.2, n_samples=30, delay=1, x_prev=0.25)
+def test_loop_result_vocabulary_and_held_sample():
+    run = simulate_friction_loop(LOOP.with_(delay=1), 0.2, law=Coulomb(F_C), n_samples=30, x_prev=0.25)
     assert run.x_prev == 0.25 and run.control_force[0] == -K_P * 0.25 and run.control_force[1] == -K_P * 0.2
-    with pytest.warns(DeprecationWarning, match="x_prev"):
-        old = simulate_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, x0=0.2, n_samples=30, delay=1,
-                                     x_previous=0.25)
-    np.testing.assert_array_equal(old.x, run.x)
-    with pytest.raises(TypeError, match="not both"), pytest.warns(DeprecationWarning):
-        simulate_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, x0=0.2, n_samples=3, x_prev=0.1, x_previous=0.1)
-    assert (run == old) is False and run != old  # identity comparison: arrays never compared elementwise
+    assert run.system == LOOP.with_(delay=1) and not run.diverged and run.diverge_index == NOT_REACHED
+    again = simulate_friction_loop(LOOP.with_(delay=1), 0.2, law=Coulomb(F_C), n_samples=30, x_prev=0.25)
+    np.testing.assert_array_equal(again.x, run.x)
+    assert (run == again) is False and run != again  # identity comparison: arrays never compared elementwise
 
 
 def test_critical_bracket_of_the_coulomb_loop_holds_the_exact_boundary():
@@ -370,20 +369,20 @@ def test_critical_bracket_of_the_coulomb_loop_holds_the_exact_boundary():
     # p = 0.1, psi = 0.01: the exact boundary of the same sampled system
     system = fs.SampledOscillator(m=M, f_C=F_C, k_p=K_P, t_s=T_S)
     exact = fs.analysis.critical_initial_position(system, rtol=1e-9)
-    low, high = critical_initial_position_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, low=0.5 * exact,
+    low, high = critical_initial_position_friction_loop(LOOP, law=Coulomb(F_C), low=0.5 * exact,
                                                         high=1.5 * exact, n_samples=400, steps=12)
     assert high - low == pytest.approx(exact / 2**12, rel=1e-12) and low <= exact <= high
     with pytest.raises(ValueError, match="^high must be a start that grows"):
-        critical_initial_position_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, low=0.5 * exact,
-                                                high=0.9 * exact, n_samples=400, steps=1)
-    assert not friction_loop_grows(Coulomb(F_C), 0.9 * exact, m=M, k_p=K_P, t_s=T_S, n_samples=400)
+        critical_initial_position_friction_loop(LOOP, law=Coulomb(F_C), low=0.5 * exact, high=0.9 * exact,
+                                                n_samples=400, steps=1)
+    assert not friction_loop_grows(LOOP, 0.9 * exact, law=Coulomb(F_C), n_samples=400)
 
 
 @pytest.mark.parametrize("kwargs, name", [
     ({"low": -0.1}, "low"), ({"low": "0.1"}, "low"), ({"high": 0.05}, "high"), ({"steps": -1}, "steps"),
-    ({"steps": 2.5}, "steps"), ({"k_p": 0.0}, "k_p"), ({"m": [1.0]}, "m"), ({"n_samples": 0}, "n_samples"),
+    ({"steps": 2.5}, "steps"), ({"n_samples": 0}, "n_samples"), ({"sys": LOOP.with_(k_d=0.1)}, "sys.k_d"),
 ])
 def test_critical_bracket_rejects_invalid_inputs(kwargs, name):
-    args = dict(m=M, k_p=K_P, t_s=T_S, low=0.1, high=1.0, n_samples=50, steps=2) | kwargs
+    args = dict(sys=LOOP, law=Coulomb(F_C), low=0.1, high=1.0, n_samples=50, steps=2) | kwargs
     with pytest.raises((TypeError, ValueError), match=rf"^{name} must"):  # TypeError for strings
-        critical_initial_position_friction_loop(Coulomb(F_C), **args)
+        critical_initial_position_friction_loop(**args)

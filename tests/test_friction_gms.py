@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from fricsym.friction import Coulomb, GeneralizedMaxwellSlip, LuGre, Stribeck
+from fricsym.simulation import SampledOscillator
 from fricsym.simulation.friction_loop import simulate_friction_loop
 
 # Three elements with slip displacements alpha_i f_C / k_i = 0.5, 1, 2 (x 1e-4 m).
@@ -217,15 +218,16 @@ def test_lugre_has_no_return_point_memory():
 # ---------------------------------------------------------------- Coulomb limit and the loop
 
 M, K_P, T_S, X0 = 1.0, 10.0, 0.1, 0.5
+LOOP = SampledOscillator(m=M, f_C=F_C, k_p=K_P, t_s=T_S)  # the loop; its friction comes from law=
 
 
 def test_stiff_elements_give_the_coulomb_loop():
-    reference = simulate_friction_loop(Coulomb(F_C), m=M, k_p=K_P, t_s=T_S, x0=X0, n_samples=40)
+    reference = simulate_friction_loop(LOOP, X0, law=Coulomb(F_C), n_samples=40)
     v_scale = X0 * math.sqrt(K_P / M)
     errors = []
     for stiffness in (1e3, 1e4, 1e5):
         law = GeneralizedMaxwellSlip(stiffness * np.array([0.7, 0.3]), [0.6, 0.4], F_C, F_C, v_S=1.0, C=1e3)
-        result = simulate_friction_loop(law, m=M, k_p=K_P, t_s=T_S, x0=X0, n_samples=40, rtol=1e-8)
+        result = simulate_friction_loop(LOOP, X0, law=law, n_samples=40, rtol=1e-8)
         # |k_i z_i| <= alpha_i f_S is invariant
         assert result.z.shape == (41, 2)
         assert np.all(np.abs(result.z * law.stiffness) <= np.array(law.weights) * F_C * (1 + 1e-8))  # measured 2e-9
@@ -285,7 +287,7 @@ def test_invalid_states_and_velocities_are_named():
     with pytest.raises(ValueError, match=r"^v must"):
         law.state_derivative(float("inf"), [0.0, 0.0])
     with pytest.raises(ValueError, match=r"^z0 must hold 2 value"):
-        simulate_friction_loop(law, m=M, k_p=K_P, t_s=T_S, x0=X0, n_samples=2, z0=0.0)
+        simulate_friction_loop(LOOP, X0, law=law, n_samples=2, z0=0.0)
     with pytest.raises(TypeError):
         GeneralizedMaxwellSlip([1e4], [1.0], 1.0, 1.0, 0.01)  # C is required
 
