@@ -284,6 +284,9 @@ def mjcf(sys: SampledOscillator, settings: MujocoSettings | None = None, **kwarg
 class PeerTrajectory:
     """One run of the sampled loop in MuJoCo, in fricsym's result vocabulary.
 
+    It satisfies ``fricsym.results.TrajectoryProtocol``; it has no ``dense()``, as MuJoCo's
+    motion between the samples is a numerical integration, not an exact one.
+
     Attributes
     ----------
     system : SampledOscillator
