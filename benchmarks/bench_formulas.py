@@ -97,7 +97,7 @@ elif job["kind"] == "symbolic":
     t4 = time.perf_counter()
     F.W.expr
     t5 = time.perf_counter()
-    F.critical_initial_position_peak_map.expr
+    F.critical_initial_position.methods["peak_map"].expr
     t6 = time.perf_counter()
     rebuild = []
     for name in sorted(F._GENERATED):
@@ -238,8 +238,8 @@ def main(argv=None):
 
         emit("## Symbolic side of `W` (current tree, warm)")
         emit()
-        sym = best(trees["current"], {"kind": "symbolic", "expanded_option": True}, False, args.repeats)
-        emit("| `.latex()` [ms] | `.latex(expanded=True)` [ms] | first `.expr` (imports sympy) [ms] "
+        sym = best(trees["current"], {"kind": "symbolic", "expanded_option": False}, False, args.repeats)
+        emit("| `.latex()` [ms] | `.latex()` again [ms] | first `.expr` (imports sympy) [ms] "
              f"| `.expr` of a second formula [ms] | then `.expr` of all {sym['expr_count']}: median [ms] | max [ms] |")
         emit("|---:|---:|---:|---:|---:|---:|")
         emit(f"| {sym['latex'] * 1e3:.3f} | {sym['latex_expanded'] * 1e3:.3f} | {sym['expr_first'] * 1e3:.0f} "

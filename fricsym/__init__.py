@@ -16,8 +16,9 @@ Stages, one place each:
 * ``fricsym.plotting``   — the thesis' figures;
 * ``fricsym.parameters`` — the thesis' parameter sets, with units.
 
-The simulator entry points are imported here (numpy only); every other submodule loads
-on first attribute access, so ``import fricsym`` stays cheap and loads no sympy. The
+The simulator entry points and every submodule load on first attribute access, so
+``import fricsym`` stays cheap and loads no sympy, and ``import fricsym.formulas`` loads no
+simulator. The
 names are written out below so that tools (jedi, IDEs) list them.
 """
 from __future__ import annotations
@@ -25,20 +26,23 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING
 
-from .results import NOT_REACHED, BatchResult, Trajectory
-from .simulation import DIVERGENCE_FACTOR, SampledOscillator, simulate, simulate_batch
-
 if TYPE_CHECKING:  # static tools see the submodules; at run time they load on first access
     from . import (analysis, core, derive, design, engines, formulas, friction, identification, notebook,
                    parameters, peers, plotting, results, simulation)
+    from .results import NOT_REACHED, BatchResult, Trajectory
+    from .simulation import DIVERGENCE_FACTOR, SampledOscillator, simulate, simulate_batch
 
 __version__ = "0.1.0"
 
 _SUBMODULES = ("analysis", "core", "derive", "design", "engines", "formulas", "friction", "identification",
                "notebook", "parameters", "peers", "plotting", "results", "simulation")
 
-__all__ = sorted({*_SUBMODULES, "BatchResult", "DIVERGENCE_FACTOR", "NOT_REACHED", "SampledOscillator",
-                  "Trajectory", "simulate", "simulate_batch"}) + ["__version__"]
+#: name -> the submodule it comes from
+_ENTRY_POINTS = {"NOT_REACHED": "results", "BatchResult": "results", "Trajectory": "results",
+                 "DIVERGENCE_FACTOR": "simulation", "SampledOscillator": "simulation", "simulate": "simulation",
+                 "simulate_batch": "simulation"}
+
+__all__ = sorted({*_SUBMODULES, *_ENTRY_POINTS}) + ["__version__"]
 
 
 def __getattr__(name: str):
@@ -46,6 +50,10 @@ def __getattr__(name: str):
         module = importlib.import_module(f"{__name__}.{name}")
         globals()[name] = module
         return module
+    if name in _ENTRY_POINTS:
+        value = getattr(importlib.import_module(f"{__name__}.{_ENTRY_POINTS[name]}"), name)
+        globals()[name] = value
+        return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

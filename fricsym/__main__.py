@@ -66,7 +66,7 @@ def _run_formulas(args, parser) -> int:
         obj = formulas.formula(args.name) if args.name in formulas._GENERATED else getattr(formulas, args.name)
         print(f"{args.name}{inspect.signature(obj)}\n\n{inspect.getdoc(obj)}")
         if hasattr(obj, "latex"):
-            print(f"\nLaTeX: {obj.latex()}\nLaTeX, expanded: {obj.latex(expanded=True)}")
+            print(f"\nLaTeX: {obj.latex()}")
         return 0
     rows = []
     for name in listed:

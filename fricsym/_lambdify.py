@@ -6,7 +6,8 @@ common-subexpression elimination) and written, verbatim, into
 ``fricsym/formulas/_generated.py`` together with
 
 * the expression's ``srepr`` (``NumericFormula.expr`` rebuilds it without deriving again),
-* its LaTeX, short and expanded, printed by sympy,
+* its equation in LaTeX, the thesis' name on the left and the derived expression on the right,
+  printed by sympy (:func:`latex`: ``log1p``/``expm1`` as the reader writes them),
 * the spec's metadata (arguments, domains, equation, units) and the generated docstring,
 * ``SOURCE_HASH``: sha256 of the derive modules, this file and the sympy version.
 
@@ -35,12 +36,16 @@ from pathlib import Path
 
 import numpy as np
 import sympy as sp
+from sympy.codegen.cfunctions import expm1, log1p
+
+from sympy.printing.latex import LatexPrinter
+from sympy.printing.precedence import PRECEDENCE
 
 from .derive.spec import FormulaSpec, latex_names, symbol_info
 from ._numeric import NumericFormula, _rebuild
 
 __all__ = ["specs", "derived_expression", "numeric_formula", "reference_formula", "generate_source", "source_hash",
-           "write", "GENERATED", "STALE_MESSAGE"]
+           "write", "latex", "GENERATED", "STALE_MESSAGE"]
 
 PACKAGE = Path(__file__).resolve().parent
 GENERATED = PACKAGE / "formulas" / "_generated.py"
@@ -93,6 +98,41 @@ def source_hash() -> str:
     return digest.hexdigest()
 
 
+# -- LaTeX ---------------------------------------------------------------------------
+class _LatexPrinter(LatexPrinter):
+    """sympy's LaTeX printer, with the accurate functions written as a reader writes them.
+
+    The derivations use ``log1p`` and ``expm1`` for their numerics; sympy would print them as
+    operator names ("log 1p"). Here log1p(x) is ``\\log(1 + x)`` and expm1(x) is ``e^{x} - 1``,
+    bracketed wherever the sum needs it.
+    """
+
+    def _print_log1p(self, expr, exp=None):
+        inner = self._print_Add(sp.Add(sp.S.One, *sp.Add.make_args(expr.args[0]), evaluate=False), order="none")
+        tex = rf"\log{{\left({inner} \right)}}"
+        return tex if exp is None else rf"{tex}^{{{exp}}}"
+
+    def _print_expm1(self, expr, exp=None):
+        tex = f"e^{{{self._print(expr.args[0])}}} - 1"
+        return tex if exp is None else rf"\left({tex}\right)^{{{exp}}}"
+
+    def _needs_mul_brackets(self, expr, first=False, last=False):
+        return isinstance(expr, expm1) or super()._needs_mul_brackets(expr, first=first, last=last)
+
+    def _needs_add_brackets(self, expr):
+        return isinstance(expr, expm1) or super()._needs_add_brackets(expr)
+
+    def parenthesize(self, item, level, is_neg=False, strict=False):
+        if isinstance(item, expm1) and level >= PRECEDENCE["Add"]:
+            return rf"\left({self._print(item)}\right)"
+        return super().parenthesize(item, level, is_neg=is_neg, strict=strict)
+
+
+def latex(expr, **settings) -> str:
+    """``expr`` in LaTeX as the formulas print it (sympy's printer; log1p, expm1 written out)."""
+    return _LatexPrinter(settings).doprint(expr)
+
+
 # -- one formula ----------------------------------------------------------------------
 def _numpy_names(function, helpers=()) -> list[str]:
     """Global names the lambdified code uses, each checked to be numpy's (or a builtin, or a
@@ -140,7 +180,7 @@ def _doc(spec: FormulaSpec) -> str:
               "    If an argument is non-finite or outside its validity range.", "",
               "Notes", "-----",
               f"Generated from the sympy derivation ``{spec.build.__module__}.{spec.build.__name__}``;",
-              "``.expr`` is the expression, ``.latex()`` prints it (``expanded=True``: in full)."]
+              "``.expr`` is the expression, ``.latex()`` prints the equation (``.lhs`` its left-hand side)."]
     return "\n".join(lines)
 
 
@@ -197,14 +237,14 @@ def _record(spec: FormulaSpec, cse: bool, shared=None) -> dict:
                     for a in spec.args},
         "shape": shape, "complex_valued": spec.complex_valued, "equation": spec.equation,
         "description": spec.description, "result": spec.result, "doc": _doc(spec),
-        "latex_short": f"{lhs}({', '.join(symbols[s] for s in spec.symbols())})",
-        "latex_expanded": sp.latex(expr, symbol_names=symbols),
+        "latex_lhs": f"{lhs}({', '.join(symbols[s] for s in spec.symbols())})",
+        "latex_rhs": latex(expr, symbol_names=symbols),
         "srepr": srepr, "sympy_names": sympy_names, "public": spec.public,
     }
 
 
 _KEYWORDS = ("args", "domains", "shape", "complex_valued", "equation", "description", "result", "doc",
-             "latex_short", "latex_expanded", "srepr", "sympy_names", "public")
+             "latex_lhs", "latex_rhs", "srepr", "sympy_names", "public")
 
 
 def numeric_formula(spec: FormulaSpec, *, cse: bool = True) -> NumericFormula:

@@ -1,4 +1,4 @@
-"""The numeric side of a generated formula: validation, broadcasting, documentation. No sympy.
+"""The numeric side of a formula: validation, broadcasting, its equation. No sympy.
 
 A :class:`NumericFormula` wraps one function that sympy's ``lambdify`` wrote (with
 common-subexpression elimination) and that ``python -m fricsym generate`` stored in
@@ -7,27 +7,37 @@ common-subexpression elimination) and that ``python -m fricsym generate`` stored
 Calling it
 
 * takes the arguments by position or keyword and validates them against the spec's domains
-  (``ValueError`` naming the argument and its valid range);
+  (``ValueError`` naming the argument and its valid range, ``TypeError`` for what is not a
+  real number);
 * broadcasts the output to the common shape of the inputs, also when the expression is a
   constant (lambdify returns a bare scalar then);
 * gives matrix results the shape ``(..., rows, cols)`` and column vectors ``(..., rows)``.
 
-The symbolic side costs nothing until asked for: :meth:`NumericFormula.latex` returns LaTeX
-strings written at generation time, and :attr:`NumericFormula.expr` imports sympy and
-rebuilds the derived expression from its stored ``srepr`` (milliseconds, no derivation).
+A :class:`Formula` is a hand-written numeric function of the formula layer (a ``method=``
+dispatcher, a closed form with its series for small δ, an eigenvalue picked numerically, an
+iterative recursion) together with its equation: a generated formula whose derived
+expression it evaluates, or, where there is no closed form, a :class:`Relation` that states
+the defining relation and says so. A dispatcher's branches are in ``.methods``.
+
+The symbolic side costs nothing until asked for: ``.latex()`` returns the equation
+``lhs = rhs`` from LaTeX strings that sympy wrote at generation time, and ``.expr`` imports
+sympy and rebuilds the derived expression from its stored ``srepr`` (milliseconds, no
+derivation). This module imports nothing of fricsym but ``_validation``.
 """
 from __future__ import annotations
 
+import functools
 import importlib
 import inspect
 import json
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
 from . import _validation as V
 
-__all__ = ["NumericFormula", "FormulaTable"]
+__all__ = ["NumericFormula", "FormulaTable", "Formula", "Relation", "formula_function"]
 
 _CHECKS = {
     "positive": V.check_positive,
@@ -46,7 +56,49 @@ def _rebuild(srepr: str, sympy_names: dict[str, str]):
     return eval(srepr, namespace)  # noqa: S307 - our own generated srepr, not user input
 
 
-class NumericFormula:
+def _from_table(module: str, name: str) -> "NumericFormula":
+    """The formula ``name`` of the generated module ``module`` (how a NumericFormula is unpickled)."""
+    return importlib.import_module(module).FORMULAS[name]
+
+
+def _attribute(module: str, name: str):
+    """``module.name``: how formulas are unpickled (by name, so a worker gets the same object)."""
+    return getattr(importlib.import_module(module), name)
+
+
+class _Equation:
+    """What every formula shows: ``latex()`` is the equation, ``_repr_latex_`` typesets it in Jupyter."""
+
+    def latex(self) -> str:  # pragma: no cover - every subclass defines it
+        raise NotImplementedError
+
+    def _repr_latex_(self) -> str:
+        return f"$\\displaystyle {self.latex()}$"
+
+
+class Relation(_Equation):
+    """The defining relation of a formula that has no closed form (``lhs = rhs`` in LaTeX).
+
+    ``note`` says how it is evaluated instead (e.g. "no closed form: an iteration over the
+    reversals"); ``latex()`` appends it, so the reader is told. ``expr`` is None: there is no
+    derived sympy expression to rebuild.
+    """
+
+    expr = None
+
+    def __init__(self, lhs: str, rhs: str, note: str):
+        if any(c in note for c in "_^\\{}$#%&"):  # set as \text{...}: plain words only
+            raise ValueError(f"the note of a Relation must be plain text, got {note!r}")
+        self.lhs, self.rhs, self.note = lhs, rhs, note
+
+    def latex(self) -> str:
+        return f"{self.lhs} = {self.rhs} \\quad \\text{{({self.note})}}"
+
+    def __repr__(self) -> str:
+        return f"<relation {self.lhs} = {self.rhs} ({self.note})>"
+
+
+class NumericFormula(_Equation):
     """A derived formula as a fast vectorised numpy function (see the module docstring).
 
     Instances are created by the generated module (or, for tests, by
@@ -60,11 +112,13 @@ class NumericFormula:
         Where the thesis states the result, e.g. ``"Thesis Eq. (2.35)"``.
     description, result : str
         What the value is; its symbol and unit.
+    lhs : str
+        The left-hand side in LaTeX with the thesis' letters, e.g. ``x_{0,\\mathrm{crit}}(p, \\psi)``.
     """
 
     def __init__(self, name, function, *, args, domains, shape=None, complex_valued=False, equation="",
-                 description="", result="", doc="", latex_short="", latex_expanded="", srepr="",
-                 sympy_names=None, public=True):
+                 description="", result="", doc="", latex_lhs="", latex_rhs="", srepr="",
+                 sympy_names=None, public=True, home=None):
         self.__name__ = self.__qualname__ = self.name = name
         self.__module__ = "fricsym.formulas"
         self._function = function
@@ -75,7 +129,8 @@ class NumericFormula:
         self.equation, self.description, self.result = equation, description, result
         self.public = public
         self.__doc__ = doc
-        self._latex = (latex_short, latex_expanded)
+        self.lhs, self._rhs = latex_lhs, latex_rhs
+        self._home = home  # the module whose FORMULAS holds it (pickling by name)
         self._srepr, self._sympy_names = srepr, dict(sympy_names or {})
         self._expr = None
         self.__signature__ = inspect.Signature(
@@ -89,33 +144,22 @@ class NumericFormula:
             self._expr = _rebuild(self._srepr, self._sympy_names)
         return self._expr
 
-    @property
-    def spec(self):
-        """The :class:`~fricsym.derive.spec.FormulaSpec` this formula was generated from (imports sympy)."""
-        from ._lambdify import specs
+    def latex(self) -> str:
+        """The equation ``lhs = rhs`` in LaTeX with the thesis' letters.
 
-        return specs()[self.name]
-
-    def latex(self, expanded: bool = False) -> str:
-        """The formula in LaTeX with the thesis' letters.
-
-        ``expanded=False`` gives the short form the thesis prints, e.g.
-        ``x_{0,\\mathrm{crit}}(p, \\psi)``; ``expanded=True`` adds ``= `` and the derived
-        expression in full. Both strings were written by sympy at generation time.
+        The left-hand side is the name the thesis prints (:attr:`lhs`), the right-hand side the
+        derived expression in full; sympy wrote both at generation time (no sympy here).
         """
-        short, full = self._latex
-        return f"{short} = {full}" if expanded else short
-
-    def _repr_latex_(self) -> str:
-        return f"$\\displaystyle {self.latex(expanded=True)}$"
+        return f"{self.lhs} = {self._rhs}"
 
     def __repr__(self) -> str:
         return f"<formula {self.name}({', '.join(self.args)}): {self.equation}>"
 
     def __reduce__(self):
-        from .formulas import formula
-
-        return formula, (self.name,)
+        if self._home is None:
+            raise TypeError(f"formula {self.name!r} was made in memory, not by a generated module: "
+                            "it cannot be pickled by name")
+        return _from_table, (self._home, self.name)
 
     # -- numeric side ------------------------------------------------------------------
     def _check(self, name, value):
@@ -164,7 +208,7 @@ class NumericFormula:
         if not np.all(np.isfinite(out)):
             raise ValueError(f"{self.name}: result not finite for the given arguments "
                              f"(valid: {self._validity()})")
-        return out[()] if out.ndim == 0 else out
+        return V.as_result(out)
 
 
 class FormulaTable:
@@ -186,6 +230,63 @@ class FormulaTable:
     def formula(self, function) -> NumericFormula:
         """The NumericFormula named like ``function`` (a leading underscore marks an internal one)."""
         name = function.__name__.removeprefix("_")
-        made = NumericFormula(name, function, **self._records[name])
+        made = NumericFormula(name, function, **self._records[name], home=function.__module__)
         self.formulas[name] = made
         return made
+
+
+class Formula(_Equation):
+    """A hand-written numeric function of the formula layer, with its equation.
+
+    Calls go to the wrapped function unchanged (its signature, docstring and validation).
+    ``equation`` is the generated :class:`NumericFormula` whose derived expression the function
+    evaluates (a closed form: ``.expr`` and ``.latex()`` come from it), or a :class:`Relation`
+    where there is no closed form. A ``method=`` dispatcher passes ``methods`` instead: method
+    name -> its NumericFormula or Relation; ``.latex()`` and ``.expr`` are the default method's,
+    ``.latex(method=...)`` another's. Made with :func:`formula_function`.
+    """
+
+    def __init__(self, function, equation=None, *, methods=None):
+        if (equation is None) == (methods is None):
+            raise TypeError("a Formula takes either its equation or its methods")
+        functools.update_wrapper(self, function)
+        self._function = function
+        self._equation = equation
+        self.methods = MappingProxyType(dict(methods or {}))
+        #: the method used when none is given (None: not a dispatcher)
+        self.default = inspect.signature(function).parameters["method"].default if methods else None
+
+    def __call__(self, *args, **kwargs):
+        return self._function(*args, **kwargs)
+
+    def _equation_of(self, method):
+        if not self.methods:
+            if method is not None:
+                raise TypeError(f"{self.__name__} has no methods: call latex() without method=")
+            return self._equation
+        return self.methods[V.check_choice("method", self.default if method is None else method,
+                                           tuple(self.methods))]
+
+    def latex(self, method: str | None = None) -> str:
+        """The equation ``lhs = rhs`` in LaTeX (a dispatcher: of ``method``, default its default).
+
+        From the derived expression where there is one; otherwise the defining relation, which
+        says that it has no closed form.
+        """
+        return self._equation_of(method).latex()
+
+    @property
+    def expr(self):
+        """The derived sympy expression (the default method's; None without a closed form; imports sympy)."""
+        return self._equation_of(None).expr
+
+    def __repr__(self) -> str:
+        return f"<formula {self.__name__}{inspect.signature(self._function)}>"
+
+    def __reduce__(self):
+        return _attribute, (self.__module__, self.__name__)
+
+
+def formula_function(equation=None, *, methods=None):
+    """Decorator: the function as a :class:`Formula` with ``equation`` or ``methods``."""
+    return lambda function: Formula(function, equation, methods=methods)

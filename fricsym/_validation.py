@@ -2,8 +2,9 @@
 
 Each check raises ``ValueError`` that names the argument and its valid range, so a
 user never gets a silent NaN or a plausible wrong number; a value that is not a number
-at all (a string, bytes, None, an arbitrary object) raises ``TypeError`` naming the
-argument. Strings are never taken as numbers, not even "1.2". Every input check of the
+at all (a string, bytes, None, a complex number, a bool, an arbitrary object) raises
+``TypeError`` naming the argument. Strings are never taken as numbers, not even "1.2";
+a complex number is never cut to its real part; True is not 1. Every input check of the
 package lives here. No sympy here.
 """
 from __future__ import annotations
@@ -15,6 +16,7 @@ import numpy as np
 
 __all__ = [
     "as_float_array",
+    "as_result",
     "check_finite",
     "check_positive",
     "check_nonnegative",
@@ -36,30 +38,43 @@ def as_float_array(name: str, value) -> np.ndarray:
 
 
 def _as_float(name: str, value) -> np.ndarray:
-    """``value`` as a float array, or TypeError: strings, bytes and non-numeric objects are not numbers."""
+    """``value`` as a float array, or TypeError: strings, bytes, complex numbers, bools and
+    non-numeric objects are not real numbers."""
     def not_a_number():  # the message only on failure: repr of a large array costs more than the check
         return TypeError(f"{name} must be a real number or an array of real numbers, got {value!r}")
 
-    if value is None or isinstance(value, (str, bytes, bytearray)):
+    if value is None or isinstance(value, (str, bytes, bytearray, bool, np.bool_, complex, np.complexfloating)):
         raise not_a_number()
     try:
         raw = np.asarray(value)
     except (TypeError, ValueError):  # ragged nesting
         raise not_a_number() from None
-    if raw.dtype.kind in "USVMm":  # text, bytes, records, dates: numpy would parse text as numbers
+    # text, bytes, records, dates, complex, bool: numpy would parse text, drop the imaginary part, take True as 1
+    if raw.dtype.kind in "USVMmcb":
         raise not_a_number()
-    if raw.dtype.kind == "O" and any(item is None or isinstance(item, (str, bytes, bytearray)) for item in raw.flat):
-        raise not_a_number()  # numpy would turn None into NaN and parse text
+    if raw.dtype.kind == "O" and any(item is None or isinstance(item, _NOT_REAL) for item in raw.flat):
+        raise not_a_number()
     try:
         return np.asarray(raw, dtype=float)
     except (TypeError, ValueError):
         raise not_a_number() from None
 
 
+#: Python and numpy scalars that numpy would turn into a float although they are no real number
+_NOT_REAL = (str, bytes, bytearray, bool, np.bool_, complex, np.complexfloating)
+
+
+def as_result(out, dtype=None):
+    """A computed result as the caller gets it: a 0-d array as a Python scalar of its kind
+    (float, complex or bool), any other array as it is (converted to ``dtype`` if given)."""
+    out = np.asarray(out, dtype=dtype)
+    return out.item() if out.ndim == 0 else out
+
+
 def check_finite(name: str, value):
     """Finite real number or array; returns a float (scalar) or float array."""
     arr = as_float_array(name, value)
-    return _unwrap(arr)
+    return as_result(arr)
 
 
 def check_positive(name: str, value):
@@ -68,7 +83,7 @@ def check_positive(name: str, value):
     bad = arr <= 0
     if np.any(bad):
         raise ValueError(f"{name} must be > 0 (valid range: 0 < {name} < inf), got {_show(arr, bad)}")
-    return _unwrap(arr)
+    return as_result(arr)
 
 
 def check_nonnegative(name: str, value):
@@ -77,7 +92,7 @@ def check_nonnegative(name: str, value):
     bad = arr < 0
     if np.any(bad):
         raise ValueError(f"{name} must be >= 0 (valid range: 0 <= {name} < inf), got {_show(arr, bad)}")
-    return _unwrap(arr)
+    return as_result(arr)
 
 
 def check_open_interval(name: str, value, low: float, high: float):
@@ -86,7 +101,7 @@ def check_open_interval(name: str, value, low: float, high: float):
     bad = (arr <= low) | (arr >= high)
     if np.any(bad):
         raise ValueError(f"{name} must lie in the open interval ({low:g}, {high:g}), got {_show(arr, bad)}")
-    return _unwrap(arr)
+    return as_result(arr)
 
 
 def check_closed_interval(name: str, value, low: float, high: float):
@@ -95,7 +110,7 @@ def check_closed_interval(name: str, value, low: float, high: float):
     bad = (arr < low) | (arr > high)
     if np.any(bad):
         raise ValueError(f"{name} must lie in the closed interval [{low:g}, {high:g}], got {_show(arr, bad)}")
-    return _unwrap(arr)
+    return as_result(arr)
 
 
 def check_scalar(name: str, value, check=None, *, hint: str = ""):
@@ -159,9 +174,8 @@ def check_bool(name: str, value) -> bool:
 
 def check_int(name: str, value, low: int | None = None, high: int | None = None) -> int:
     """An integer (bools rejected) inside [low, high]."""
-    if isinstance(value, (bool, np.bool_)):  # True is an int to Python, not a count to a user
-        raise ValueError(f"{name} must be an integer, got {value!r}")
-    if isinstance(value, (str, bytes, bytearray)) or value is None:
+    # True is an int to Python, not a count to a user
+    if isinstance(value, (str, bytes, bytearray, bool, np.bool_, complex, np.complexfloating)) or value is None:
         raise TypeError(f"{name} must be an integer, got {value!r}")
     if not isinstance(value, (int, np.integer)):
         if isinstance(value, Real) and math.isfinite(float(value)) and float(value).is_integer():
@@ -174,10 +188,6 @@ def check_int(name: str, value, low: int | None = None, high: int | None = None)
         hi = "inf" if high is None else str(high)
         raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {value}")
     return value
-
-
-def _unwrap(arr: np.ndarray):
-    return float(arr) if arr.ndim == 0 else arr
 
 
 def _show(arr: np.ndarray, bad: np.ndarray) -> str:

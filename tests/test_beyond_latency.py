@@ -129,7 +129,7 @@ def test_peak_map_critical_position_endpoints():
     assert np.all(np.diff(grid) < 0)
     # the small-gain limit is the passivity estimate (leading order)
     small = F.critical_initial_position_latency(1e-6, 1e-8, 0.4)
-    assert small == pytest.approx(F.critical_initial_position_latency_passivity(1e-6, 1e-8, 0.4), rel=1e-6)
+    assert small == pytest.approx(F.critical_initial_position_latency(1e-6, 1e-8, 0.4, method="passivity"), rel=1e-6)
 
 
 def test_pd_gain_limit_closed_form():

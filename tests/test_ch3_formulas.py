@@ -461,7 +461,7 @@ def test_delayed_reversal_maps_on_the_stepper(x_prev_, x_j_, name):
 @pytest.mark.parametrize("p_", [0.64, 1.1])
 def test_delayed_phase_resolved_on_the_stepper(p_):
     """Against this file's independent stepper; a single pass on R* is off where reversals stick."""
-    from fricsym.analysis.phase_resolved import DelayedSpiral, _reversal_pass
+    from fricsym.formulas._phase_resolved import DelayedSpiral, _reversal_pass
 
     formula = F.critical_initial_position_delayed(p_, p_, method="phase_resolved")
     simulated = simulated_boundary(p_, p_, formula, delay=1, spread=2e-4, rtol=5e-9)
@@ -609,7 +609,7 @@ PRECISION_FORMULAS = [  # (name, arguments besides p, the range of p)
 @pytest.mark.parametrize("name, others, p_range", PRECISION_FORMULAS)
 def test_formula_precision_over_the_range(name, others, p_range):
     """1e-10 relative on 60 log-spaced p from 1e-12 to 16 (1 - 1e-9), ends of the range included."""
-    formula = getattr(F, name)
+    formula = F.formula(name)
     expr = formula.expr
     p_values = PRECISION_P[(PRECISION_P > p_range[0]) & (PRECISION_P < p_range[1])]
     p_values = np.concatenate([p_values, [p_range[0] * (1 + 1e-9)] if p_range[0] else [], [p_range[1] * (1 - 1e-9)]])

@@ -217,7 +217,7 @@ def test_input_validation():
     with pytest.raises(ValueError, match="damping"):
         F.continuous_peak_map(1.0, 0.1, 0.1, damping="neg")
     with pytest.raises(ValueError, match="model"):
-        F.critical_initial_position_equivalent(1.0, 0.1, model="x")
+        F.critical_initial_position_equivalent(1.0, 0.1, method="x")
     with pytest.raises(ValueError, match="p"):
         F.critical_initial_position_equivalent(16.0, 0.1)
     with pytest.raises(ValueError, match="k"):
@@ -259,8 +259,8 @@ def _sampled_run(p_, psi_, x0, n_max=200_000):
 ])
 def test_equivalent_models_against_sampled_boundary(p_, eigen_tol, colgate_low):
     f0_ = 0.01
-    eigen = F.critical_initial_position_equivalent(p_, f0_ * p_, model="eigenvalue")
-    colgate = F.critical_initial_position_equivalent(p_, f0_ * p_, model="colgate")
+    eigen = F.critical_initial_position_equivalent(p_, f0_ * p_, method="eigenvalue")
+    colgate = F.critical_initial_position_equivalent(p_, f0_ * p_, method="colgate")
     simulated = reference_boundary(lambda x0: _sampled_run(p_, f0_ * p_, x0) == "stop", eigen, rtol=1e-5, widen=True)
     assert abs(eigen / simulated - 1) < eigen_tol
     low, high = colgate_low

@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 
 import fricsym as fs
+from fricsym import _lambdify
 from fricsym._lambdify import numeric_formula
+from fricsym.derive.spec import latex_names
 from fricsym.formulas import specs
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -19,7 +21,14 @@ ROOT = Path(__file__).resolve().parents[1]
 #: partial_period_response and pd_delayed_gain_limit
 INTERNAL = [f"{name}_{kind}" for name in ("W_damped", "w_damped", "neimark_sacker_gain", "flip_gain",
                                           "partial_period_response", "pd_delayed_gain_limit")
-            for kind in ("closed_form", "series")]
+            for kind in ("closed_form", "series")] + [
+    # the branches of a method= dispatcher, reached through its .methods
+    "critical_initial_position_peak_map", "critical_initial_position_dominant_frequency",
+    "critical_initial_position_passivity", "critical_initial_position_sticking_orbit",
+    "critical_initial_position_eigenvalue_model", "critical_initial_position_colgate_model",
+    "critical_initial_position_damped_passivity", "critical_initial_position_latency_passivity",
+    # the delta = 0 and delta > 0 cases of partial_period_response and reversal_fraction
+    "partial_period_response_undamped", "reversal_fraction_damped"]
 
 
 def test_W_reference_value():
@@ -93,12 +102,14 @@ def test_generated_docstring_names_equation_and_units(name):
     assert "[" in doc and "Raises" in doc
 
 
-def test_latex_short_and_expanded():
-    assert fs.formulas.W.latex() == r"\mathbf{W}(p, t_s)"
-    assert fs.formulas.critical_initial_position_peak_map.latex() == r"x_{0,\mathrm{crit}}(p, \psi)"
-    expanded = fs.formulas.W.latex(expanded=True)
-    assert expanded.startswith(r"\mathbf{W}(p, t_s) = ") and r"\frac{p}{2}" in expanded
-    assert fs.formulas.W._repr_latex_().startswith("$")
+def test_latex_is_the_equation_from_the_derived_expression():
+    W = fs.formulas.W
+    assert W.lhs == r"\mathbf{W}(p, t_s)"
+    assert W.latex() == W.lhs + " = " + _lambdify.latex(W.expr, symbol_names=latex_names())
+    assert r"\begin{matrix}" in W.latex() and r"\frac{p}{2}" in W.latex()
+    assert W._repr_latex_() == f"$\\displaystyle {W.latex()}$"
+    peak_map = fs.formulas.critical_initial_position.methods["peak_map"]
+    assert peak_map.latex().startswith(r"x_{0,\mathrm{crit}}(p, \psi) = ")
 
 
 def test_expression_is_rebuilt_from_the_stored_form_equal_to_the_derivation():
@@ -107,7 +118,7 @@ def test_expression_is_rebuilt_from_the_stored_form_equal_to_the_derivation():
     assert fs.formulas.W.expr == ch2_piecewise_map.derive_map()[0]
     assert fs.formulas.W.expr.shape == (2, 2)
     # a class outside sympy's top-level namespace (log1p) survives the round trip
-    assert fs.formulas.reversal_fraction_damped.expr.has(ch5_viscous_friction.log1p)
+    assert fs.formulas.formula("reversal_fraction_damped").expr.has(ch5_viscous_friction.log1p)
 
 
 def test_formulas_pickle_by_name():
@@ -149,7 +160,8 @@ calls = [F.W(0.3, 0.01), F.w(1e-3, 0.01), F.dominant_angle(0.3), F.half_cycle_gr
          F.effective_viscous_damping(1e-3, 10.0, 0.5), F.critical_initial_position(0.3, 1e-3),
          F.critical_initial_position_delayed(0.3, 1e-3), F.critical_initial_position_damped(0.3, 1e-3, 0.05),
          F.neimark_sacker_gain(0.1), F.pd_delayed_gain_limit(0.1), fs.parameters.disk_model(1e-3),
-         F.special_subset_gain(3), F.W.latex(expanded=True)]
+         F.special_subset_gain(3), F.W.latex(), F.critical_initial_position.latex(method="passivity"),
+         F.critical_initial_position_damped.latex(), F.W_damped.latex()]
 for name in sorted(F._GENERATED):
     f = F.formula(name)
     def inside(kind, low, high):
@@ -197,7 +209,7 @@ def test_command_line_lists_signature_equation_and_latex():
     assert set(rows) == set(fs.formulas.names())
     assert rows["W"].split() == ["W(p,", "t_s)", "yes", "Thesis", "Eq.", "(2.35)"]
     assert "critical_initial_position(p, psi, *, method='peak_map')" in rows["critical_initial_position"]
-    assert rows["critical_initial_position"].endswith("-         derived here for §3.3")  # a composite: no .latex()
+    assert rows["critical_initial_position"].endswith("yes       derived here for §3.3")  # a dispatcher has one too
 
 
 def test_shared_cse_runs_are_the_longest_common_leading_runs_from_the_minimum_on():

@@ -187,7 +187,7 @@ TABLE = [
      dict(x0="finite+array:finite", v0="finite", f0="nonnegative", omega_n="positive", zeta="zeta<1",
           damping="choice")),
     ("critical_initial_position_equivalent", F.critical_initial_position_equivalent, dict(p=0.5, psi=0.01),
-     dict(p="p<16", psi="nonnegative", model="choice")),
+     dict(p="p<16", psi="nonnegative", method="choice")),
     ("W_damped", F.W_damped, dict(p=0.5, delta=0.2, t_s=0.01),
      dict(p="positive+array:positive", delta="nonnegative+array:nonnegative", t_s="positive")),
     ("w_damped", F.w_damped, dict(psi=0.01, delta=0.2, t_s=0.01),
@@ -340,6 +340,6 @@ def test_zero_friction_and_zero_damping_are_valid_and_give_the_frictionless_resu
 def test_every_generated_formula_has_a_table_entry():
     generated = {label.split(".", 1)[1] for label, *_ in _generated_formula_entries()}
     composites = {label for label, *_ in TABLE if hasattr(F, label)}
-    missing = set(F.names()) - generated - composites - {"CRITICAL_POSITION_METHODS", "PHASE_RESOLVED_MAX_TERMS",
+    missing = set(F.names()) - generated - composites - {"PHASE_RESOLVED_MAX_TERMS",
                                                             "STICKING_ORBIT_RANGE"}
     assert not missing, f"public formulas without validation cases: {sorted(missing)}"

@@ -13,7 +13,6 @@ Modules, one job each:
 * :mod:`.stopping` — the set of starts that stop, its infimum x0_crit
   (:func:`stopping_set`, :func:`critical_initial_position`);
 * :mod:`.charts` — stability charts and basins of attraction;
-* :mod:`.phase_resolved` — the phase-resolved peak recursion behind the Ch. 5 formula;
 * :mod:`.hunting` — the stick-slip limit cycle under integral action (:func:`hunting_cycle`).
 """
 from __future__ import annotations

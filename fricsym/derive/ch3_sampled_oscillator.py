@@ -653,10 +653,12 @@ FORMULAS = formula_table(
      {"domains": {}}),
     ("critical_initial_position_passivity", derive_critical_position_passivity, ("p", "psi"), "x0_crit [m (rad)]",
      r"x_{0,\mathrm{crit}}^{\mathrm{pass}}",
-     "Passivity estimate 8 f0/(pi sqrt(p)) of the critical initial position (omega = omega_n)"),
+     "Passivity estimate 8 f0/(pi sqrt(p)) of the critical initial position (omega = omega_n)",
+     {"public": False}),
     ("critical_initial_position_dominant_frequency", derive_critical_position_dominant_frequency, ("p", "psi"),
      "x0_crit [m (rad)]", r"x_{0,\mathrm{crit}}^{\omega_d}",
-     "Passivity estimate 8 f0/(pi theta) of the critical initial position (omega = theta/t_s)"),
+     "Passivity estimate 8 f0/(pi theta) of the critical initial position (omega = theta/t_s)",
+     {"public": False}),
     equation="derived here for §3.2.2", domains=_P_PSI,
 ) + formula_table(
     ("half_cycle_growth", derive_half_cycle_growth, ("p",), "q [1]", "q",
@@ -669,11 +671,12 @@ FORMULAS = formula_table(
      r"x_{0,\mathrm{crit}}^{(2)}",
      "Two-sample sticking orbit f0 p^2/(p^2 - 4p + 8): the critical initial position "
      "for 4 <= p <= 10.687 (use critical_initial_position(..., method='sticking_orbit'))",
-     {"domains": {"p": Domain("open", 2, 16), "psi": Domain("positive")}}),
+     {"domains": {"p": Domain("open", 2, 16), "psi": Domain("positive")}, "public": False}),
     ("special_subset_gain_accurate", derive_special_subset_gain_accurate, ("N",), "p_N [1]", "p_N",
      "Gain p_N with theta = pi/N, in a form without cancellation (meaningful for N >= 2; "
      "use special_subset_gain)", {"equation": "derived here for §3.3.2", "domains": {}, "public": False}),
     ("critical_initial_position_peak_map", derive_critical_position, ("p", "psi"), "x0_crit [m (rad)]",
-     r"x_{0,\mathrm{crit}}", "Unstable limit cycle f0 (q + 1)/(q - 1) = critical initial position for v0 = 0"),
+     r"x_{0,\mathrm{crit}}", "Unstable limit cycle f0 (q + 1)/(q - 1) = critical initial position for v0 = 0",
+     {"public": False}),
     equation="derived here for §3.3", domains=_P_PSI,
 )

@@ -300,10 +300,10 @@ FORMULAS = formula_table(
     ("critical_initial_position_eigenvalue_model", derive_critical_position_eigenvalue_model, ("p", "psi"),
      "x0_crit [m (rad)]", r"x_{0,\mathrm{crit}}^{\lambda}",
      "x0_crit of the continuous model matched to the eigenvalues of W "
-     "(sigma = ln(1 + p/2)/(2 t_s), omega_d = theta/t_s)"),
+     "(sigma = ln(1 + p/2)/(2 t_s), omega_d = theta/t_s)", {"public": False}),
     ("critical_initial_position_colgate_model", derive_critical_position_colgate_model, ("p", "psi"),
      "x0_crit [m (rad)]", r"x_{0,\mathrm{crit}}^{\mathrm{C}}",
      "x0_crit of the continuous model with the Colgate negative damping c = k_p t_s/2 "
-     "(zeta = sqrt(p)/4)"),
+     "(zeta = sqrt(p)/4)", {"public": False}),
     equation="derived here for §4.3", domains=_GAIN,
 )

@@ -606,7 +606,7 @@ FORMULAS = (
         description="Describing-function (passivity) estimate 8 f0/(pi sqrt(p) (1 - 2 delta/p)); "
                     "use critical_initial_position_damped(..., method='passivity')",
         result="x0_crit [m (rad)]", latex_name=r"x_{0,\mathrm{crit}}^{\mathrm{DF}}",
-        domains={**_FRICTION, "delta": Domain("nonnegative")},
+        domains={**_FRICTION, "delta": Domain("nonnegative")}, public=False,
     ),
     *_branches("partial_period_response", _g_closed, _g_series, ("sigma", "delta"), equation="derived here for §5.2",
                what="g(sigma): state after sigma t_s of a unit force per mass from rest, in (t_s^2, t_s)",
@@ -616,7 +616,7 @@ FORMULAS = (
         name="partial_period_response_undamped", build=_g_undamped, args=("sigma",),
         equation="derived here for §5.2, Thesis Eq. (2.32)",
         description="g(sigma) at delta = 0: (sigma^2/2, sigma) (use partial_period_response)",
-        result="g [1]", latex_name=r"\mathbf{g}", domains={"sigma": Domain("nonnegative")},
+        result="g [1]", latex_name=r"\mathbf{g}", domains={"sigma": Domain("nonnegative")}, public=False,
     ),
     FormulaSpec(
         name="reversal_fraction_damped", build=_reversal_fraction_accurate, args=("delta", "eta"),
@@ -624,7 +624,7 @@ FORMULAS = (
         description="tau*/t_s = ln(1 + delta eta)/delta: where in the period the velocity vanishes, "
                     "eta = v_j t_s/(p y_j) about the current centre, real for 1 + delta eta > 0 "
                     "(use reversal_fraction, which covers delta = 0)",
-        result="tau*/t_s [1]", latex_name=r"\tau^*/t_s", domains={"eta": Domain("finite")},
+        result="tau*/t_s [1]", latex_name=r"\tau^*/t_s", domains={"eta": Domain("finite")}, public=False,
     ),
     *_branches("pd_delayed_gain_limit", _pd_gain_limit_closed, _pd_gain_limit_series, ("delta",),
                equation="derived here for §5.3", result="(p_max, d*) [1]", latex_name=r"(p_{\max}, d^*)",

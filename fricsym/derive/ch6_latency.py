@@ -317,6 +317,6 @@ FORMULAS = formula_table(
     ("critical_initial_position_latency_passivity", derive_critical_position_latency_passivity, ("p", "psi", "rho"),
      "x0_crit [m (rad)]", r"x_{0,\mathrm{crit}}^{\mathrm{pass},\rho}",
      "Passivity estimate 8 f0/(pi sqrt(p) (1 + 2 rho)) of the critical initial position with latency rho t_s",
-     {"domains": {"rho": _RHO["rho"]}}),
+     {"domains": {"rho": _RHO["rho"]}, "public": False}),
     equation="derived here (beyond the thesis: latency)", domains=_RHO,
 )

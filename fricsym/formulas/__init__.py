@@ -6,18 +6,31 @@ Two kinds of names, both plain module attributes (tab completion sees them):
   module of ``fricsym.derive``: :class:`~fricsym._numeric.NumericFormula` objects whose code
   sympy's ``lambdify`` wrote into the committed module ``fricsym.formulas._generated``
   (``python -m fricsym generate`` rewrites it);
-* functions of the chapter modules ``fricsym.formulas.ch3``, ``ch4``, ``ch5`` that combine
-  generated formulas (a ``method=`` dispatcher, a closed form with its series for small δ).
+* functions of the chapter modules ``fricsym.formulas.ch3``, ``ch4``, ``ch5``, ``ch6`` that
+  combine generated formulas (a ``method=`` dispatcher, a closed form with its series for
+  small δ, an eigenvalue picked numerically) and the phase-resolved recursions (an iteration
+  over the reversals): :class:`~fricsym._numeric.Formula` objects.
+
+One public name per idea: a dispatcher's branches are not public names but its ``.methods``
+(method -> formula), e.g. ``critical_initial_position.methods["passivity"]``;
+:func:`formula` finds every generated formula by name, internal ones included.
+
+Every formula shows its equation, left = right: ``.latex()`` (a dispatcher: its default
+method's, ``.latex(method=...)`` another's; JupyterLab typesets it), the right-hand side
+printed by sympy from the derived expression at generation time. Where there is no closed
+form (an iteration, a numerically picked eigenvalue) it is the defining relation, and says so.
 
 >>> import fricsym as fs
 >>> fs.formulas.W(p=0.3, t_s=0.01)          # Thesis Eq. (2.35)
 array([[  0.85,   0.01],
        [-30.  ,   1.  ]])
->>> fs.formulas.W.latex()
-'\\\\mathbf{W}(p, t_s)'
+>>> print(fs.formulas.W.latex())
+\\mathbf{W}(p, t_s) = \\left[\\begin{matrix}1 - \\frac{p}{2} & t_{s}\\\\- \\frac{p}{t_{s}} & 1\\end{matrix}\\right]
+>>> print(fs.formulas.critical_initial_position.latex(method="passivity"))
+x_{0,\\mathrm{crit}}^{\\mathrm{pass}}(p, \\psi) = \\frac{8 \\psi}{\\pi p^{\\frac{3}{2}}}
 
-Numeric use imports no sympy; ``.expr`` and ``.latex(expanded=True)`` show the derived
-result. Optional arguments are keyword-only. δ (``delta``) comes after the system's other
+Numeric use imports no sympy; ``.expr`` rebuilds the derived expression (imports sympy).
+Optional arguments are keyword-only. δ (``delta``) comes after the system's other
 dimensionless groups (p, psi, d) and before ``t_s`` and before a variable inside one sampling
 period (``eta``, ``phase``): ``W_damped(p, delta, t_s)``, ``reversal_fraction(delta, eta)``,
 ``reversal_jump_factor(p, delta, phase)``. The exception is ``partial_period_response(sigma,
@@ -28,6 +41,7 @@ from .._numeric import NumericFormula
 from . import ch3, ch4, ch5, ch6
 from ._generated import *  # noqa: F403 - the generated module's __all__: every public formula
 from ._generated import FORMULAS as _GENERATED
+from ._table import formula
 from .ch3 import (
     critical_initial_position,
     critical_initial_position_delayed,
@@ -58,14 +72,6 @@ from .ch6 import critical_initial_position_latency, latency_dominant_eigenvalue,
 
 _COMPOSITES = tuple(name for module in (ch3, ch4, ch5, ch6) for name in module.__all__
                     if callable(getattr(module, name)))
-
-
-def formula(name: str) -> NumericFormula:
-    """The generated formula ``name``, public or internal (e.g. ``"W_damped_series"``)."""
-    try:
-        return _GENERATED[name]
-    except KeyError:
-        raise AttributeError(f"fricsym.formulas has no generated formula {name!r}") from None
 
 
 def names() -> list[str]:

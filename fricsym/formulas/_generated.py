@@ -9,14 +9,14 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '4624139035c2bac10f718037e1fc474433d6af9d6cf38e9c7f8559874bcd2547'
+SOURCE_HASH = 'ba2bc15ce39e604f1477455d6e895a86093047997a836d837ac15f616ac77966'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
 
 from .._numeric import FormulaTable
 
-__all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'delayed_map', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'critical_initial_position_passivity', 'critical_initial_position_dominant_frequency', 'half_cycle_growth', 'peak_map_next', 'critical_initial_position_sticking_orbit', 'critical_initial_position_peak_map', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'critical_initial_position_eigenvalue_model', 'critical_initial_position_colgate_model', 'critical_initial_position_damped_passivity', 'partial_period_response_undamped', 'reversal_fraction_damped', 'pd_schur_margins', 'pd_schur_margins_delayed', 'pid_map', 'pid_characteristic_coefficients', 'pid_jury_margins', 'pid_integral_gain_limit', 'pid_latency_map', 'hunting_amplitude_quasi_static', 'hunting_period_quasi_static', 'latency_map', 'latency_characteristic_coefficients', 'latency_jury_margins', 'pd_latency_gain_limit', 'critical_initial_position_latency_passivity', 'quantised_rest_half_width']
+__all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'delayed_map', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'half_cycle_growth', 'peak_map_next', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'pd_schur_margins', 'pd_schur_margins_delayed', 'pid_map', 'pid_characteristic_coefficients', 'pid_jury_margins', 'pid_integral_gain_limit', 'pid_latency_map', 'hunting_amplitude_quasi_static', 'hunting_period_quasi_static', 'latency_map', 'latency_characteristic_coefficients', 'latency_jury_margins', 'pd_latency_gain_limit', 'quantised_rest_half_width']
 
 _table = FormulaTable(__file__, SOURCE_HASH)
 
@@ -211,12 +211,12 @@ def passivity_amplitude_bound(f_C, omega, k_p, t_s):
 
 
 @_table.formula
-def critical_initial_position_passivity(p, psi):
+def _critical_initial_position_passivity(p, psi):
     return [8*psi/(pi*p**(3/2))]
 
 
 @_table.formula
-def critical_initial_position_dominant_frequency(p, psi):
+def _critical_initial_position_dominant_frequency(p, psi):
     return [8*psi/(pi*p*arctan2((1/4)*sqrt(p)*sqrt(16 - p), 1 - 1/4*p))]
 
 
@@ -233,7 +233,7 @@ def peak_map_next(A, p, psi):
 
 
 @_table.formula
-def critical_initial_position_sticking_orbit(p, psi):
+def _critical_initial_position_sticking_orbit(p, psi):
     return [p*psi/(p**2 - 4*p + 8)]
 
 
@@ -245,7 +245,7 @@ def _special_subset_gain_accurate(N):
 
 
 @_table.formula
-def critical_initial_position_peak_map(p, psi):
+def _critical_initial_position_peak_map(p, psi):
     x0 = psi/p
     return [x0 + 2*x0/expm1((1/2)*pi*log1p((1/2)*p)/arctan2((1/4)*sqrt(p)*sqrt(16 - p), 1 - 1/4*p))]
 
@@ -271,12 +271,12 @@ def continuous_peak_sequence_undamped(n, phi0, f0):
 
 
 @_table.formula
-def critical_initial_position_eigenvalue_model(p, psi):
+def _critical_initial_position_eigenvalue_model(p, psi):
     return [psi/(p*tanh((1/4)*pi*log1p((1/2)*p)/arctan2((1/4)*sqrt(p)*sqrt(16 - p), 1 - 1/4*p)))]
 
 
 @_table.formula
-def critical_initial_position_colgate_model(p, psi):
+def _critical_initial_position_colgate_model(p, psi):
     return [psi/(p*tanh((1/2)*pi*sqrt(p)/sqrt(16 - p)))]
 
 
@@ -349,7 +349,7 @@ def _flip_gain_series(delta):
 
 
 @_table.formula
-def critical_initial_position_damped_passivity(p, psi, delta):
+def _critical_initial_position_damped_passivity(p, psi, delta):
     return [-8*psi/(pi*sqrt(p)*(2*delta - p))]
 
 
@@ -387,12 +387,12 @@ def _partial_period_response_series(sigma, delta):
 
 
 @_table.formula
-def partial_period_response_undamped(sigma):
+def _partial_period_response_undamped(sigma):
     return [(1/2)*sigma**2, sigma]
 
 
 @_table.formula
-def reversal_fraction_damped(delta, eta):
+def _reversal_fraction_damped(delta, eta):
     return [log1p(delta*eta)/delta]
 
 
@@ -697,7 +697,7 @@ def pd_latency_gain_limit(rho):
 
 
 @_table.formula
-def critical_initial_position_latency_passivity(p, psi, rho):
+def _critical_initial_position_latency_passivity(p, psi, rho):
     return [8*psi/(pi*p**(3/2)*(2*rho + 1))]
 
 

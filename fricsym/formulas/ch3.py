@@ -2,17 +2,22 @@
 ``fricsym.derive.ch3_sampled_oscillator`` (a ``method=`` dispatcher, the dominant root of
 the unit-delay cubic picked numerically, the rounded stop count, the special subset).
 
-Generated formulas are fetched at call time with :func:`fricsym.formulas.formula`.
+Each function is a :class:`~fricsym._numeric.Formula`: ``.latex()`` gives its equation, a
+dispatcher's branches are in ``.methods``. Generated formulas come from
+:func:`fricsym.formulas.formula`.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .. import _validation as V
+from .._numeric import Relation, formula_function
+from ._phase_resolved import delayed_phase_resolved_critical_position
+from ._table import formula as _formula
 
 __all__ = [
     "critical_initial_position", "critical_initial_position_delayed", "delayed_dominant_root",
-    "number_of_half_cycles_to_stop", "special_subset_gain", "CRITICAL_POSITION_METHODS", "STICKING_ORBIT_RANGE",
+    "number_of_half_cycles_to_stop", "special_subset_gain", "STICKING_ORBIT_RANGE",
     "DELAYED_PHASE_RESOLVED_MAX_P",
 ]
 
@@ -24,20 +29,23 @@ STICKING_ORBIT_RANGE = (4.0, 10.687)
 #: the boundary search up to there, ``tests/test_ch3_formulas.py::test_documented_accuracy``)
 DELAYED_PHASE_RESOLVED_MAX_P = 2.0
 
-#: method name -> generated formula of ``critical_initial_position``
-CRITICAL_POSITION_METHODS = {
-    "peak_map": "critical_initial_position_peak_map",
-    "dominant_frequency": "critical_initial_position_dominant_frequency",
-    "passivity": "critical_initial_position_passivity",
-}
+_X0_CRIT = r"x_{0,\mathrm{crit}}(p, \psi)"
+_NUMERIC_ROOT = "no closed form: the root of the cubic by numpy.linalg.eigvals"
+
+#: the phase-resolved peak recursion (§5.2), shared by the undelayed and the delayed loop
+_PHASE_RESOLVED = (r"f_0 \left(1 + 2 \sum_{n \ge 1} D_n\, q^{-n}\right),\; "
+                   r"R_{n+1} = q \left(R_n - 2 f_0 D_n\right)")
 
 
-def _formula(name):
-    from . import formula
-
-    return formula(name)
-
-
+@formula_function(methods={
+    "peak_map": _formula("critical_initial_position_peak_map"),
+    "dominant_frequency": _formula("critical_initial_position_dominant_frequency"),
+    "passivity": _formula("critical_initial_position_passivity"),
+    "phase_resolved": Relation(_X0_CRIT, _PHASE_RESOLVED,
+                               "no closed form: the peak recursion with phase-resolved decrements, "
+                               "summed over the reversals (delta = 0)"),
+    "sticking_orbit": _formula("critical_initial_position_sticking_orbit"),
+})
 def critical_initial_position(p, psi, *, method="peak_map"):
     """Critical initial position x0_crit of the sampled sliding oscillator (v0 = 0, no delay).
 
@@ -92,23 +100,25 @@ def critical_initial_position(p, psi, *, method="peak_map"):
       diverging starts begin at the orbit (``fs.analysis.stopping_set``; Ch. 3 notebook). Above the window the set is an interval again
       (x0_crit = 1.59078 f0 at p = 11, 1.52886 f0 at p = 12), not at p = 15.
     """
-    V.check_choice("method", method, tuple(CRITICAL_POSITION_METHODS) + ("phase_resolved", "sticking_orbit"))
+    V.check_choice("method", method, tuple(critical_initial_position.methods))
     if method == "sticking_orbit":
         p_ = V.check_finite("p", p)
         if np.any((np.asarray(p_) < STICKING_ORBIT_RANGE[0]) | (np.asarray(p_) > STICKING_ORBIT_RANGE[1])):
             raise ValueError(f"p must satisfy {STICKING_ORBIT_RANGE[0]} <= p <= {STICKING_ORBIT_RANGE[1]} for "
                              "method='sticking_orbit' (two samples per half cycle, ending at rest; outside "
                              "it the orbit is not the boundary)")
-        return _formula("critical_initial_position_sticking_orbit")(p, psi)
+        return critical_initial_position.methods["sticking_orbit"](p, psi)
     if method == "phase_resolved":
         from .ch5 import critical_initial_position_damped
 
         V.check_open_interval("p", p, 0.0, 16.0)
         V.check_positive("psi", psi)
         return critical_initial_position_damped(p, psi, 0.0, method="phase_resolved")
-    return _formula(CRITICAL_POSITION_METHODS[method])(p, psi)
+    return critical_initial_position.methods[method](p, psi)
 
 
+@formula_function(Relation(r"\lambda_d(p)", r"\arg\max_{\lambda^3 - 2\lambda^2 + (1 + p/2)\lambda + p/2 = 0,\; "
+                           r"\operatorname{Im}\lambda > 0} |\lambda|", _NUMERIC_ROOT))
 def delayed_dominant_root(p):
     """Dominant root λ_d of the unit-delay cubic λ³ − 2λ² + (1 + p/2)λ + p/2 = 0.
 
@@ -140,10 +150,17 @@ def delayed_dominant_root(p):
     if np.any(dominant.imag <= 0):
         raise ValueError("p: the dominant root of the delayed cubic is not complex for some p "
                          "(valid range: 0 < p < 16)")
-    dominant = dominant.reshape(shape)
-    return complex(dominant) if dominant.ndim == 0 else dominant
+    return V.as_result(dominant.reshape(shape))
 
 
+@formula_function(methods={
+    "peak_map": Relation(r"x_{0,\mathrm{crit}}^{(1)}(p, \psi)",
+                         r"f_0 \frac{q_d + 1}{q_d - 1},\; q_d = |\lambda_d|^{\pi/\theta_d},\; "
+                         r"\theta_d = \arg \lambda_d", _NUMERIC_ROOT),
+    "phase_resolved": Relation(r"x_{0,\mathrm{crit}}^{(1)}(p, \psi)", _PHASE_RESOLVED,
+                               "no closed form: the phase-resolved recursion on the unit-delay map, "
+                               "repeated until the orbit's radii are self-consistent"),
+})
 def critical_initial_position_delayed(p, psi, *, method="peak_map"):
     """Critical initial position with one sample delay (held force −k_p x_{j−1}).
 
@@ -160,7 +177,7 @@ def critical_initial_position_delayed(p, psi, *, method="peak_map"):
     is inside the band, |x_{j−1}| <= f0, rests there for the rest of the period — or for
     two periods if |x_j| <= f0 too) acts on the dominant mode and on the decaying real
     mode of the delayed map, and the radii of the orbit are made consistent with its
-    decrements (``fricsym.analysis.phase_resolved.bounded_orbit_excess``). For
+    decrements (``fricsym.formulas._phase_resolved.bounded_orbit_excess``). For
     0 < p <= ``DELAYED_PHASE_RESOLVED_MAX_P`` (= 2); a ValueError above.
 
     Parameters
@@ -206,16 +223,16 @@ def critical_initial_position_delayed(p, psi, *, method="peak_map"):
         if np.any(p_b > DELAYED_PHASE_RESOLVED_MAX_P):
             raise ValueError(f"p must satisfy 0 < p <= {DELAYED_PHASE_RESOLVED_MAX_P} for method='phase_resolved' "
                              "(the range checked against the boundary search)")
-        from ..analysis.phase_resolved import delayed_phase_resolved_critical_position
-
-        out = np.asarray(delayed_phase_resolved_critical_position(p_b, psi_b))
-        return float(out) if out.ndim == 0 else out
+        return V.as_result(delayed_phase_resolved_critical_position(p_b, psi_b))
     root = np.asarray(delayed_dominant_root(p_b))
     growth = np.abs(root) ** (np.pi / np.angle(root))
-    out = psi_b / p_b * (growth + 1.0) / (growth - 1.0)
-    return float(out) if out.ndim == 0 else out
+    return V.as_result(psi_b / p_b * (growth + 1.0) / (growth - 1.0))
 
 
+@formula_function(Relation(r"n_s(\varphi_0, p, \psi)",
+                           r"\left\lceil \frac{\ln\left((A^* - f_0)/(A^* - \varphi_0)\right)}{\ln q} \right\rceil,\; "
+                           r"A^* = f_0 \frac{q + 1}{q - 1}",
+                           "no closed form: rounded up; 0 inside the stick band, infinite above the boundary"))
 def number_of_half_cycles_to_stop(phi0, p, psi):
     """Number of half cycles (reversals) until the motion stops, by the peak map.
 
@@ -253,9 +270,10 @@ def number_of_half_cycles_to_stop(phi0, p, psi):
     # argument is positive only for f0 < phi0 < A*, so it cannot be a FormulaSpec of its own
     unrounded = np.log((a_star[moving] - f0[moving]) / (a_star[moving] - phi0_b[moving])) / np.log(growth[moving])
     out[moving] = np.maximum(np.ceil(unrounded), 1.0)
-    return float(out) if out.ndim == 0 else out
+    return V.as_result(out)
 
 
+@formula_function(_formula("special_subset_gain_accurate"))
 def special_subset_gain(N):
     """Gain p_N for which θ = π/N: N samples per half cycle, reversals on sampling instants.
 
@@ -276,4 +294,4 @@ def special_subset_gain(N):
     values = np.asarray(N)
     flat = [V.check_int("N", item, low=2) for item in values.reshape(-1).tolist()]
     out = _formula("special_subset_gain_accurate")(np.array(flat, dtype=float)).reshape(values.shape)
-    return float(out) if out.ndim == 0 else out
+    return V.as_result(out)

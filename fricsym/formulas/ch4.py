@@ -2,13 +2,16 @@
 
 m ẍ ∓ c ẋ + k x + f_C sgn(ẋ) = 0 (upper sign: negative damping), ζ = c/(2 m ω_n) in [0, 1),
 f0 = f_C/k. ``damping="negative"`` is the upper sign, ``"positive"`` the lower. Composites of
-the formulas generated from :mod:`fricsym.derive.ch4_damped_oscillator`.
+the formulas generated from :mod:`fricsym.derive.ch4_damped_oscillator`; each is a
+:class:`~fricsym._numeric.Formula` (``.latex()`` gives its equation).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .. import _validation as V
+from .._numeric import Relation, formula_function
+from ._table import formula as _formula
 
 __all__ = [
     "continuous_peak_map", "continuous_half_cycles_to_stop", "continuous_equivalent_peak",
@@ -16,12 +19,6 @@ __all__ = [
 ]
 
 _DAMPING = ("negative", "positive")
-
-
-def _formula(name):
-    from . import formula
-
-    return formula(name)
 
 
 def _growth(zeta, damping):
@@ -42,11 +39,11 @@ def _check_zeta(zeta):
     return zeta
 
 
-def _out(a):
-    a = np.asarray(a)
-    return float(a) if a.ndim == 0 else a
+_GROWTH = r"q = e^{\pm \pi \zeta/\sqrt{1 - \zeta^2}}"
+_PIECEWISE = "no closed form: evaluated piecewise, each sign of the damping and zeta = 0 apart"
 
 
+@formula_function(Relation(r"A_{n+1}(A, f_0, \zeta)", r"q \left(A - f_0\right) - f_0,\; " + _GROWTH, _PIECEWISE))
 def continuous_peak_map(A, f0, zeta, *, damping="negative"):
     """Next peak amplitude A_{n+1} = q (A_n − f0) − f0, q = exp(±πζ/√(1 − ζ²)) (derived here for §4.2).
 
@@ -72,9 +69,13 @@ def continuous_peak_map(A, f0, zeta, *, damping="negative"):
     A = V.check_positive("A", A)
     f0 = V.check_nonnegative("f0", f0)
     zeta = _check_zeta(zeta)
-    return _out(_growth(zeta, damping) * (np.asarray(A) - f0) - f0)
+    return V.as_result(_growth(zeta, damping) * (np.asarray(A) - f0) - f0)
 
 
+@formula_function(Relation(r"n_s(A_0, f_0, \zeta)",
+                           r"\left\lceil \frac{\ln\left((A^* - f_0)/(A^* - A_0)\right)}{\ln q} \right\rceil,\; "
+                           r"A^* = f_0 \frac{q + 1}{q - 1},\; " + _GROWTH,
+                           _PIECEWISE + "; rounded up"))
 def continuous_half_cycles_to_stop(A0, f0, zeta, *, damping="negative"):
     """Number of half cycles from the peak A0 to the stop (derived here for §4.2).
 
@@ -118,9 +119,14 @@ def continuous_half_cycles_to_stop(A0, f0, zeta, *, damping="negative"):
     # a peak landing exactly on the band's edge sticks: do not round 2.0000000000000004 up
     n = np.ceil(n - 1e-12 * np.maximum(1.0, n))
     n[grows_forever] = np.inf
-    return _out(n.reshape(shape))
+    return V.as_result(n.reshape(shape))
 
 
+@formula_function(Relation(r"A_\mathrm{eq}(x_0, v_0, f_0, \omega_n, \zeta)",
+                           r"f_0 + |Z_0| \frac{\omega_d}{\omega_n} e^{-\sigma \tau},\; "
+                           r"\omega_d \tau = \operatorname{atan2}\left(s \omega_d v_0,\, "
+                           r"s (\sigma v_0 - \omega_n^2 y_0)\right)",
+                           "no closed form: the elapsed time from the two-argument arctangent"))
 def continuous_equivalent_peak(x0, v0, f0, omega_n, zeta, *, damping="negative"):
     """Equivalent peak amplitude of an arbitrary state (x0, v0) (derived here for §4.2).
 
@@ -165,15 +171,17 @@ def continuous_equivalent_peak(x0, v0, f0, omega_n, zeta, *, damping="negative")
     Y_cos = s * (sigma * v0 - omega_n**2 * y0) / omega_n**2
     elapsed = np.arctan2(Y_sin, Y_cos) / omega_d
     A_eq = f0 + np.hypot(Y_sin, Y_cos) * np.exp(-sigma * elapsed)
-    return _out(np.where(v0 == 0, np.abs(x0), A_eq))
+    return V.as_result(np.where(v0 == 0, np.abs(x0), A_eq))
 
 
-def critical_initial_position_equivalent(p, psi, *, model="eigenvalue"):
+@formula_function(methods={"eigenvalue": _formula("critical_initial_position_eigenvalue_model"),
+                           "colgate": _formula("critical_initial_position_colgate_model")})
+def critical_initial_position_equivalent(p, psi, *, method="eigenvalue"):
     """x0_crit of the sampled system predicted by an equivalent continuous model (derived here for §4.3).
 
-    ``model="eigenvalue"``: σ = ln(1 + p/2)/(2 t_s), ω_d = θ/t_s matched to the eigenvalues of
+    ``method="eigenvalue"``: σ = ln(1 + p/2)/(2 t_s), ω_d = θ/t_s matched to the eigenvalues of
     W, giving f0 coth(π ln(1 + p/2)/(4θ)) (the same value as the §3.3 peak map).
-    ``model="colgate"``: negative damping c = k_p t_s/2 with k = k_p, ζ = √p/4, giving
+    ``method="colgate"``: negative damping c = k_p t_s/2 with k = k_p, ζ = √p/4, giving
     f0 coth(π√p/(2√(16 − p))) ≈ 8 f0/(π√p) for small p. f0 = psi/p in both (the centres
     ±f_C/k_p of the sampled map).
 
@@ -183,14 +191,13 @@ def critical_initial_position_equivalent(p, psi, *, model="eigenvalue"):
         Dimensionless gain k_p t_s²/m [1]; 0 < p < 16.
     psi : float or array_like
         Dimensionless friction f_C t_s²/m [m]; >= 0.
-    model : {"eigenvalue", "colgate"}
+    method : {"eigenvalue", "colgate"}
+        The equivalent continuous model (``critical_initial_position_equivalent.methods``).
 
     Returns
     -------
     x0_crit : float or ndarray
         [m].
     """
-    V.check_choice("model", model, ("eigenvalue", "colgate"))
-    name = {"eigenvalue": "critical_initial_position_eigenvalue_model",
-            "colgate": "critical_initial_position_colgate_model"}[model]
-    return _formula(name)(p, psi)
+    V.check_choice("method", method, tuple(critical_initial_position_equivalent.methods))
+    return critical_initial_position_equivalent.methods[method](p, psi)

@@ -13,13 +13,19 @@ Composites of the formulas generated from :mod:`fricsym.derive.ch5_viscous_frict
   damping: phase-resolved peak map (default), peak map, or passivity estimate;
 * :func:`pd_stable` — PD control with viscous damping, with or without the unit delay;
   :func:`pd_delayed_gain_limit` — the largest gain PD control with the delay can stabilise.
+
+Each is a :class:`~fricsym._numeric.Formula`: ``.latex()`` gives the equation of the closed
+form it evaluates (or the defining relation, where there is none), ``.expr`` its derived
+expression.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .. import _validation as V
-from ..analysis.phase_resolved import PHASE_RESOLVED_MAX_TERMS  # the iteration lives there
+from .._numeric import Relation, formula_function
+from ._phase_resolved import PHASE_RESOLVED_MAX_TERMS, Spiral, classify, phase_resolved_critical_position
+from ._table import formula as _formula
 
 __all__ = [
     "W_damped", "w_damped", "neimark_sacker_gain", "flip_gain", "stability_limit_gain",
@@ -29,13 +35,6 @@ __all__ = [
 
 #: below this δ the derived polynomials replace the closed forms (both exact to ~1e-14 there)
 SMALL_DELTA = 0.1
-
-
-
-def _formula(name):
-    from . import formula
-
-    return formula(name)
 
 
 def _composite(name, *args, delta_at=0, trailing=(), by=None):
@@ -52,10 +51,10 @@ def _composite(name, *args, delta_at=0, trailing=(), by=None):
     for mask, branch in ((small, "series"), (~small, "closed_form")):
         if np.any(mask):
             out[mask] = _formula(f"{name}_{branch}")(*(a[mask] for a in flat))
-    out = out.reshape(shape + tuple(trailing))
-    return float(out) if out.ndim == 0 else out
+    return V.as_result(out.reshape(shape + tuple(trailing)))
 
 
+@formula_function(_formula("W_damped_closed_form"))
 def W_damped(p, delta, t_s):
     """Matrix W_b of the damped sampled map z_{j+1} = W_b z_j − w_b sgn(ẋ), z = (x, v).
 
@@ -84,6 +83,7 @@ def W_damped(p, delta, t_s):
     return _composite("W_damped", p, delta, t_s, delta_at=1, trailing=(2, 2))
 
 
+@formula_function(_formula("w_damped_closed_form"))
 def w_damped(psi, delta, t_s):
     """Friction vector w_b of the damped sampled map (derived here for §5.1).
 
@@ -110,6 +110,7 @@ def w_damped(psi, delta, t_s):
     return _composite("w_damped", psi, delta, t_s, delta_at=1, trailing=(2,))
 
 
+@formula_function(_formula("neimark_sacker_gain_closed_form"))
 def neimark_sacker_gain(delta):
     """p_NS(δ) = δ²(e^δ − 1)/(e^δ − 1 − δ) ≈ 2δ + δ²/3: det W_b = 1 (derived here for §5.1).
 
@@ -129,6 +130,7 @@ def neimark_sacker_gain(delta):
     return _composite("neimark_sacker_gain", V.check_nonnegative("delta", delta))
 
 
+@formula_function(_formula("flip_gain_closed_form"))
 def flip_gain(delta):
     """p_flip(δ) = 2δ²/(δ − 2 tanh(δ/2)) ≈ 24/δ: an eigenvalue of W_b at −1 (derived here for §5.1).
 
@@ -147,6 +149,8 @@ def flip_gain(delta):
     return _composite("flip_gain", V.check_positive("delta", delta))
 
 
+@formula_function(Relation(r"p_{\max}(\delta)", r"\min\left(p_{\mathrm{NS}}(\delta),\, p_{\mathrm{flip}}(\delta)\right)",
+                           "no closed form of its own: the smaller of two closed forms"))
 def stability_limit_gain(delta):
     """min(p_NS(δ), p_flip(δ)): frictionless damped sampled P control is stable iff p below it.
 
@@ -165,10 +169,10 @@ def stability_limit_gain(delta):
     delta = V.check_nonnegative("delta", delta)
     ns = neimark_sacker_gain(delta)
     flip = np.where(np.asarray(delta) > 0, flip_gain(np.where(np.asarray(delta) > 0, delta, 1.0)), np.inf)
-    out = np.minimum(ns, flip)
-    return float(out) if np.ndim(out) == 0 else out
+    return V.as_result(np.minimum(ns, flip))
 
 
+@formula_function(_formula("partial_period_response_closed_form"))
 def partial_period_response(sigma, delta):
     """g(σ): state after σ t_s of a unit force per unit mass from rest, with viscous damping.
 
@@ -198,6 +202,7 @@ def partial_period_response(sigma, delta):
     return _composite("partial_period_response", sigma, delta, delta_at=1, trailing=(2,), by=np.multiply)
 
 
+@formula_function(_formula("reversal_fraction_damped"))
 def reversal_fraction(delta, eta):
     """τ*/t_s = ln(1 + δη)/δ (η for δ = 0): where in the period the velocity vanishes.
 
@@ -228,9 +233,13 @@ def reversal_fraction(delta, eta):
     damped = delta_ > 0
     if np.any(damped):
         out[damped] = _formula("reversal_fraction_damped")(delta_[damped], eta_[damped])
-    return float(out) if out.ndim == 0 else out
+    return V.as_result(out)
 
 
+@formula_function(Relation(r"e(p, \delta, \varphi)",
+                           r"\frac{K(1 - \tau^*/t_s)}{\lambda_b^{1 - \varphi}},\; "
+                           r"K(\sigma) = 1 - p \left(g_x(\sigma) + \gamma g_v(\sigma)\right)",
+                           "no closed form: the eigenvalues of the damped map and the reversal time evaluated numerically"))
 def reversal_jump_factor(p, delta, phase):
     """Complex jump factor e(φ) of a reversal inside a sampling period (derived here for §5.2).
 
@@ -263,19 +272,14 @@ def reversal_jump_factor(p, delta, phase):
         raise ValueError("phase must satisfy 0 <= phase <= 1 (a fraction of one sampling period)")
     p_, delta_, phase_ = np.broadcast_arrays(np.asarray(p, float), np.asarray(delta, float),
                                              np.asarray(phase, float))
-    from ..analysis.phase_resolved import Spiral
-
     spiral = Spiral(p_, delta_)
     if not np.all(spiral.complex_pair):
         raise ValueError("reversal_jump_factor: W_b has real eigenvalues for some (p, delta) "
                          "(no oscillation; valid: p < flip_gain(delta) and det W_b > tr(W_b)^2/4)")
-    out = spiral.jump_factor(phase_)
-    return complex(out) if out.ndim == 0 else out
+    return V.as_result(spiral.jump_factor(phase_))
 
 
 def _damped_peak_map(p, psi, delta):
-    from ..analysis.phase_resolved import Spiral, classify
-
     spiral = Spiral(p, delta)
     growing = classify(spiral, p, delta)
     f0 = np.asarray(psi / p, dtype=float)
@@ -286,6 +290,18 @@ def _damped_peak_map(p, psi, delta):
     return out
 
 
+_X0_CRIT_DAMPED = r"x_{0,\mathrm{crit}}(p, \psi, \delta)"
+
+
+@formula_function(methods={
+    "phase_resolved": Relation(_X0_CRIT_DAMPED, r"f_0 \left(1 + 2 \sum_{n \ge 1} D_n\, q_b^{-n}\right),\; "
+                               r"R_{n+1} = q_b \left(R_n - 2 f_0 D_n\right)",
+                               "no closed form: the decrements of the reversals, phase-resolved, "
+                               "summed numerically"),
+    "peak_map": Relation(_X0_CRIT_DAMPED, r"f_0 \frac{q_b + 1}{q_b - 1},\; q_b = |\lambda_b|^{\pi/\theta_b}",
+                         "no closed form: the eigenvalues of the damped map evaluated numerically"),
+    "passivity": _formula("critical_initial_position_damped_passivity"),
+})
 def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
     """Critical initial position x0_crit (v0 = 0) of sampled P control with viscous damping.
 
@@ -347,14 +363,12 @@ def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
     The cost of ``phase_resolved`` grows like 1/ln q_b terms (capped at
     ``PHASE_RESOLVED_MAX_TERMS``, then the tail is summed with the mean decrement).
     """
-    V.check_choice("method", method, ("phase_resolved", "peak_map", "passivity"))
+    V.check_choice("method", method, tuple(critical_initial_position_damped.methods))
     p = V.check_positive("p", p)
     psi = V.check_nonnegative("psi", psi)
     delta = V.check_nonnegative("delta", delta)
     p_, psi_, delta_ = np.broadcast_arrays(np.asarray(p, float), np.asarray(psi, float), np.asarray(delta, float))
     if method == "phase_resolved":
-        from ..analysis.phase_resolved import phase_resolved_critical_position
-
         out = phase_resolved_critical_position(p_, psi_, delta_)
     elif method == "peak_map":
         out = _damped_peak_map(p_, psi_, delta_)
@@ -362,9 +376,9 @@ def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
         out = np.full(p_.shape, np.inf)
         active = delta_ < p_ / 2
         if np.any(active):
-            out[active] = _formula("critical_initial_position_damped_passivity")(
+            out[active] = critical_initial_position_damped.methods["passivity"](
                 p_[active], psi_[active], delta_[active])
-    return float(out) if out.ndim == 0 else out
+    return V.as_result(out)
 
 
 def _pd_matrix(p, d, delta, delay):
@@ -389,6 +403,8 @@ def _pd_matrix(p, d, delta, delay):
     return M
 
 
+@formula_function(Relation(r"\mathrm{stable}(p, d)", r"\rho\left(\mathbf{M}_{\mathrm{PD}}\right) < 1",
+                           "no closed form: the spectral radius of the closed-loop map by numpy.linalg.eigvals"))
 def pd_stable(p, d, *, delay=0, delta=0.0):
     """Whether frictionless sampled PD control f_u = −k_p x_{j−delay} − k_d v_{j−delay} is stable.
 
@@ -422,10 +438,10 @@ def pd_stable(p, d, *, delay=0, delta=0.0):
     p_, d_, delta_ = np.broadcast_arrays(np.asarray(p, float), np.asarray(d, float), np.asarray(delta, float))
     M = _pd_matrix(p_, d_, delta_, delay)
     radius = np.max(np.abs(np.linalg.eigvals(M)), axis=-1)
-    out = radius < 1 - 1e-12
-    return bool(out) if out.ndim == 0 else out
+    return V.as_result(radius < 1 - 1e-12)
 
 
+@formula_function(_formula("pd_delayed_gain_limit_closed_form"))
 def pd_delayed_gain_limit(delta):
     """(p_max, d*): the largest gain sampled PD control with the unit delay can stabilise.
 

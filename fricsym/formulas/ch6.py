@@ -2,23 +2,25 @@
 ``fricsym.derive.ch6_latency`` (the dominant eigenvalue of the latency map, picked
 numerically, and the peak-map critical position with latency).
 
-Generated formulas are fetched at call time with :func:`fricsym.formulas.formula`.
+Each is a :class:`~fricsym._numeric.Formula` (``.latex()`` gives its equation); generated
+formulas come from :func:`fricsym.formulas.formula`.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .. import _validation as V
+from .._numeric import Relation, formula_function
+from ._table import formula as _formula
 
 __all__ = ["latency_dominant_eigenvalue", "critical_initial_position_latency", "pd_latency_stable"]
 
-
-def _formula(name):
-    from . import formula
-
-    return formula(name)
+_EIGVALS = "no closed form: the eigenvalues of the latency map by numpy.linalg.eigvals"
 
 
+@formula_function(Relation(r"\lambda_d(p, \rho)",
+                           r"\arg\max_{\lambda \in \operatorname{eig} \mathbf{M}_\rho(p, d, \rho),\; "
+                           r"\operatorname{Im}\lambda \ge 0} |\lambda|", _EIGVALS))
 def latency_dominant_eigenvalue(p, rho, *, d=0.0):
     """Dominant eigenvalue λ_d of the frictionless latency map (Im λ_d >= 0).
 
@@ -47,20 +49,28 @@ def latency_dominant_eigenvalue(p, rho, *, d=0.0):
     eigenvalues = np.linalg.eigvals(matrices)
     # largest modulus first; of a conjugate pair the one with Im >= 0
     order = np.lexsort((-eigenvalues.imag, -np.abs(eigenvalues)), axis=-1)
-    dominant = np.take_along_axis(eigenvalues, order[..., :1], axis=-1)[..., 0]
-    return complex(dominant) if dominant.ndim == 0 else dominant
+    return V.as_result(np.take_along_axis(eigenvalues, order[..., :1], axis=-1)[..., 0])
 
 
-def critical_initial_position_latency(p, psi, rho):
-    """Critical initial position x0_crit with latency τ = ρ t_s, by the peak map.
+@formula_function(methods={
+    "peak_map": Relation(r"x_{0,\mathrm{crit}}^{\rho}(p, \psi, \rho)",
+                         r"f_0 \frac{q + 1}{q - 1},\; q = |\lambda_d|^{\pi/\theta_d},\; \theta_d = \arg \lambda_d",
+                         _EIGVALS),
+    "passivity": _formula("critical_initial_position_latency_passivity"),
+})
+def critical_initial_position_latency(p, psi, rho, *, method="peak_map"):
+    """Critical initial position x0_crit with latency τ = ρ t_s (v0 = 0).
 
-    The peak map of §3.3 with the dominant eigenvalue λ_d of the latency map:
+    ``method="peak_map"`` (default): the peak map of §3.3 with the dominant eigenvalue λ_d of the latency map:
     q = |λ_d|^{π/θ_d}, θ_d = arg λ_d, x0_crit = f0 (q + 1)/(q − 1), f0 = psi/p. The centre
     of the map for fixed s is still (−s f0, 0, s f_C) (``derive_latency_fixed_point``), so the
     shift per reversal is the same as without latency. ρ = 0 is
-    ``critical_initial_position_peak_map``, ρ = 1 ``critical_initial_position_delayed``
+    ``critical_initial_position(method="peak_map")``, ρ = 1 ``critical_initial_position_delayed``
     (to rounding; tests). v0 = 0 and the force before t_0 is −k_p x0. Derived here (beyond
     the thesis); its accuracy against the exact simulation is measured in notebook 06.
+
+    ``method="passivity"``: the passivity estimate 8 f0/(π √p (1 + 2ρ)) (derived here, beyond
+    the thesis).
 
     Parameters
     ----------
@@ -70,21 +80,27 @@ def critical_initial_position_latency(p, psi, rho):
         Dimensionless friction f_C t_s²/m [m (rad)]; psi > 0.
     rho : float or array_like
         Latency fraction τ/t_s [1]; 0 <= rho <= 1.
+    method : {"peak_map", "passivity"}
+        ``critical_initial_position_latency.methods`` holds both formulas.
 
     Returns
     -------
     x0_crit : float or ndarray
         [m (rad)].
     """
+    V.check_choice("method", method, tuple(critical_initial_position_latency.methods))
+    if method == "passivity":
+        return critical_initial_position_latency.methods["passivity"](p, psi, rho)
     psi = V.check_positive("psi", psi)
     root = np.asarray(latency_dominant_eigenvalue(p, rho))
     if np.any(root.imag <= 0):
         raise ValueError("p: the dominant eigenvalue of the latency map is not complex (valid range: 0 < p < 16)")
     growth = np.abs(root) ** (np.pi / np.angle(root))
-    out = np.asarray(psi, float) / np.asarray(p, float) * (growth + 1.0) / (growth - 1.0)
-    return float(out) if out.ndim == 0 else out
+    return V.as_result(np.asarray(psi, float) / np.asarray(p, float) * (growth + 1.0) / (growth - 1.0))
 
 
+@formula_function(Relation(r"\mathrm{stable}(p, d, \rho)", r"\min \mathbf{J}_\rho(p, d, \rho) > 0",
+                           "no closed form of its own: all six Jury margins of the latency cubic positive"))
 def pd_latency_stable(p, d, rho):
     """Whether frictionless PD control with latency ρ t_s is Schur stable (all six Jury
     margins of ``latency_jury_margins`` > 0; boundary points count as unstable).
@@ -99,5 +115,4 @@ def pd_latency_stable(p, d, rho):
     stable : bool or ndarray of bool
     """
     margins = np.asarray(_formula("latency_jury_margins")(p, d, rho))
-    out = np.all(margins > 0, axis=-1)
-    return bool(out) if out.ndim == 0 else out
+    return V.as_result(np.all(margins > 0, axis=-1))

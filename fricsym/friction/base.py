@@ -5,7 +5,7 @@ import dataclasses
 
 import numpy as np
 
-from .._validation import as_float_array, check_nonnegative, check_positive, check_scalar
+from .._validation import as_float_array, as_result, check_nonnegative, check_positive, check_scalar
 
 __all__ = ["FrictionLaw", "StaticFrictionLaw", "DynamicFrictionLaw", "stribeck_curve"]
 
@@ -22,12 +22,6 @@ def kinetic_and_static(f_C, f_S, check) -> tuple[float, float]:
     """The validated kinetic and static forces (f_C, f_S) [N], each passing ``check``, f_S >= f_C."""
     f_C = check_scalar("f_C", f_C, check)
     return f_C, at_least("f_S", check_scalar("f_S", f_S, check), "f_C", f_C)
-
-
-def unwrap(arr):
-    """A 0-d result as a Python float, anything else as a float array."""
-    arr = np.asarray(arr, dtype=float)
-    return float(arr) if arr.ndim == 0 else arr
 
 
 def stribeck_kernel(v, f_C, f_S, v_S, delta_S):
@@ -65,7 +59,7 @@ def stribeck_curve(v, f_C: float, f_S: float, v_S: float, *, delta_S: float = 2.
     f_C, f_S = kinetic_and_static(f_C, f_S, check_nonnegative)
     v_S = check_scalar("v_S", v_S, check_positive)
     delta_S = check_scalar("delta_S", delta_S, check_positive)
-    return unwrap(stribeck_kernel(v, f_C, f_S, v_S, delta_S))
+    return as_result(stribeck_kernel(v, f_C, f_S, v_S, delta_S), float)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -145,9 +139,9 @@ class StaticFrictionLaw(FrictionLaw):
         applied_force = as_float_array("applied_force", applied_force)
         sliding = self.kinetic_force(v, np.sign(v))
         if self.is_smooth:
-            return unwrap(sliding)
+            return as_result(sliding, float)
         limit = self.breakaway_force
-        return unwrap(np.where(self.at_rest(v), np.clip(applied_force, -limit, limit), sliding))
+        return as_result(np.where(self.at_rest(v), np.clip(applied_force, -limit, limit), sliding), float)
 
     def steady_state_force(self, v):
         """Force–velocity curve [N]; 0 at v = 0 for the set-valued laws."""
@@ -169,11 +163,11 @@ class DynamicFrictionLaw(FrictionLaw):
 
     def state_derivative(self, v, z):
         """dz/dt [m/s] at velocity v and state z (vectorised, broadcast)."""
-        return unwrap(self._state_derivative(as_float_array("v", v), self._states(z)))
+        return as_result(self._state_derivative(as_float_array("v", v), self._states(z)), float)
 
     def force(self, v, z):
         """Friction force [N] at velocity v and state z (vectorised, broadcast)."""
-        return unwrap(self._force(as_float_array("v", v), self._states(z)))
+        return as_result(self._force(as_float_array("v", v), self._states(z)), float)
 
     def state_derivative_and_force(self, v: float, z: np.ndarray) -> tuple[np.ndarray, float]:
         """(dz/dt [m/s], F [N]) for one velocity v and one state vector z of ``n_states`` entries.

@@ -5,8 +5,8 @@ import dataclasses
 
 import numpy as np
 
-from .._validation import as_float_array, check_finite, check_nonnegative, check_positive, check_scalar
-from .base import DynamicFrictionLaw, at_least, stribeck_kernel, unwrap
+from .._validation import as_float_array, as_result, check_finite, check_nonnegative, check_positive, check_scalar
+from .base import DynamicFrictionLaw, at_least, stribeck_kernel
 
 __all__ = ["Dahl", "LuGre"]
 
@@ -56,7 +56,7 @@ class Dahl(DynamicFrictionLaw):
 
     def steady_state_state(self, v):
         v = as_float_array("v", v)
-        return unwrap(self.f_C * np.sign(v) / self.sigma_0)
+        return as_result(self.f_C * np.sign(v) / self.sigma_0, float)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -110,7 +110,7 @@ class LuGre(DynamicFrictionLaw):
 
     def stribeck_curve(self, v):
         """g(v) [N], the steady sliding force magnitude without the viscous term."""
-        return unwrap(stribeck_kernel(as_float_array("v", v), self.f_C, self.f_S, self.v_S, self.delta_S))
+        return as_result(stribeck_kernel(as_float_array("v", v), self.f_C, self.f_S, self.v_S, self.delta_S), float)
 
     def _state_derivative(self, v, z):
         g = stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S)
@@ -121,9 +121,9 @@ class LuGre(DynamicFrictionLaw):
 
     def steady_state_state(self, v):
         v = as_float_array("v", v)
-        return unwrap(stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S) * np.sign(v) / self.sigma_0)
+        return as_result(stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S) * np.sign(v) / self.sigma_0, float)
 
     def steady_state_force(self, v):
         # dz/dt = 0 exactly in steady state; evaluating it would let sigma_1 amplify rounding.
         v = as_float_array("v", v)
-        return unwrap(self.sigma_0 * np.asarray(self.steady_state_state(v)) + self.sigma_2 * v)
+        return as_result(self.sigma_0 * np.asarray(self.steady_state_state(v)) + self.sigma_2 * v, float)

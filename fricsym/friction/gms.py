@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from .._validation import as_float_array, check_nonnegative, check_positive, check_scalar
-from .base import DynamicFrictionLaw, kinetic_and_static, stribeck_kernel, unwrap
+from .._validation import as_float_array, as_result, check_nonnegative, check_positive, check_scalar
+from .base import DynamicFrictionLaw, kinetic_and_static, stribeck_kernel
 
 __all__ = ["GeneralizedMaxwellSlip"]
 
@@ -184,13 +184,13 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
     def slip_displacements(self, v=0.0):
         """alpha_i s(v)/k_i [m]: the deflection at which each element slips, shape v.shape + (N,)."""
         v = as_float_array("v", v)
-        return unwrap(self._alpha * stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S)[..., None]
-                       / self._k)
+        return as_result(self._alpha * stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S)[..., None]
+                       / self._k, float)
 
     def stribeck_curve(self, v):
         """s(v) [N], the steady sliding force magnitude without the viscous term."""
         v = as_float_array("v", v)
-        return unwrap(stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S))
+        return as_result(stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S), float)
 
     def _states(self, z):
         z = as_float_array("z", z)
@@ -247,11 +247,11 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
 
     def steady_state_state(self, v):
         v = as_float_array("v", v)
-        return unwrap(self._alpha * (stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S)
-                                      * np.sign(v))[..., None] / self._k)
+        return as_result(self._alpha * (stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S)
+                                      * np.sign(v))[..., None] / self._k, float)
 
     def steady_state_force(self, v):
         # dz/dt = 0 exactly in steady state; evaluating it would let sigma_i amplify rounding.
         v = as_float_array("v", v)
         z = np.asarray(self.steady_state_state(v))
-        return unwrap((self._k * z).sum(axis=-1) + self.sigma_2 * v)
+        return as_result((self._k * z).sum(axis=-1) + self.sigma_2 * v, float)

@@ -5,8 +5,8 @@ import dataclasses
 
 import numpy as np
 
-from .._validation import as_float_array, check_nonnegative, check_positive
-from .base import StaticFrictionLaw, stribeck_kernel, unwrap
+from .._validation import as_float_array, as_result, check_nonnegative, check_positive
+from .base import StaticFrictionLaw, stribeck_kernel
 
 __all__ = ["Coulomb", "Stiction", "Viscous", "Stribeck", "Karnopp", "SmoothCoulomb"]
 
@@ -123,7 +123,7 @@ class Stribeck(StaticFrictionLaw):
 
     def stribeck_curve(self, v):
         """g(v) [N], the sliding-force magnitude without the viscous term."""
-        return unwrap(stribeck_kernel(as_float_array("v", v), self.f_C, self.f_S, self.v_S, self.delta_S))
+        return as_result(stribeck_kernel(as_float_array("v", v), self.f_C, self.f_S, self.v_S, self.delta_S), float)
 
     def kinetic_force(self, v, direction):
         v = np.asarray(v, dtype=float)

@@ -1,7 +1,8 @@
-"""The phase-resolved peak recursion of §5.2: an iteration over reversals, not a formula.
+"""The phase-resolved peak recursion of §5.2: a numeric formula that iterates over reversals.
 
-``fs.formulas.critical_initial_position_damped(..., method="phase_resolved")`` (and
-``fs.formulas.reversal_jump_factor``) call into this module; it combines the generated
+It has no closed form, so it is not generated; it lives in the formula layer and imports
+nothing above it. ``fs.formulas.critical_initial_position_damped(..., method="phase_resolved")``
+(and ``fs.formulas.reversal_jump_factor``) call into this module; it combines the generated
 formulas of ``fricsym.derive.ch5_viscous_friction`` (W_b, the reversal fraction, the
 partial-period response g) in a loop over the reversals of the frictionless spiral.
 ``fs.formulas.critical_initial_position_delayed(..., method="phase_resolved")`` runs the
@@ -14,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._table import formula as _formula
+
 __all__ = ["PHASE_RESOLVED_MAX_TERMS", "Spiral", "DelayedSpiral", "classify", "phase_resolved_critical_position",
            "bounded_orbit_excess", "delayed_phase_resolved_critical_position"]
 
@@ -24,20 +27,14 @@ PHASE_RESOLVED_MAX_TERMS = 4000
 _DISCOUNT_TOLERANCE = 1e-12
 
 
-def _formula(name):
-    from ..formulas import formula
-
-    return formula(name)
-
-
 def _W_damped(p, delta, t_s):
-    from ..formulas.ch5 import W_damped
+    from .ch5 import W_damped  # ch5 imports this module at its top
 
     return W_damped(p, delta, t_s)
 
 
 def _small_delta():
-    from ..formulas.ch5 import SMALL_DELTA
+    from .ch5 import SMALL_DELTA
 
     return SMALL_DELTA
 
