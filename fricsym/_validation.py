@@ -49,6 +49,9 @@ def _as_float(name: str, value) -> np.ndarray:
         raw = np.asarray(value)
     except (TypeError, ValueError):  # ragged nesting
         raise not_a_number() from None
+    if isinstance(value, (list, tuple)) and raw.dtype.kind == "f":  # numpy takes True in [1.0, True] as 1.0
+        if any(isinstance(item, (bool, np.bool_)) for item in np.asarray(value, dtype=object).flat):
+            raise not_a_number()
     # text, bytes, records, dates, complex, bool: numpy would parse text, drop the imaginary part, take True as 1
     if raw.dtype.kind in "USVMmcb":
         raise not_a_number()

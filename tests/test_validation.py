@@ -256,8 +256,10 @@ def _cases():
     for label, function, good, kinds in TABLE + _generated_formula_entries():
         for arg, kind in kinds.items():
             for bad in _bad_values(kind, good.get(arg)):
-                # a string is a wrong type (TypeError), except where the argument is a choice of strings
-                error = TypeError if isinstance(bad, str) and "choice" not in str(kind) else ValueError
+                # a string is a wrong type (TypeError), except where the argument is a choice of strings;
+                # so is a bool where a number is asked for (True is not 1)
+                error = (TypeError if (isinstance(bad, str) and "choice" not in str(kind)) or isinstance(bad, bool)
+                         else ValueError)
                 if label in _OWN_CHECKS:
                     error = (TypeError, ValueError) if isinstance(bad, str) else ValueError
                 cases.append(pytest.param(function, good, arg, bad, error, id=f"{label}-{arg}={bad!r}"))

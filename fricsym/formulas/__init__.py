@@ -25,7 +25,7 @@ form (an iteration, a numerically picked eigenvalue) it is the defining relation
 array([[  0.85,   0.01],
        [-30.  ,   1.  ]])
 >>> print(fs.formulas.W.latex())
-\\mathbf{W}(p, t_s) = \\left[\\begin{matrix}1 - \\frac{p}{2} & t_{s}\\\\- \\frac{p}{t_{s}} & 1\\end{matrix}\\right]
+\\mathbf{W}(p, t_s) = \\left[\\begin{matrix}1 - \\frac{p}{2} & t_s\\\\- \\frac{p}{t_s} & 1\\end{matrix}\\right]
 >>> print(fs.formulas.critical_initial_position.latex(method="passivity"))
 x_{0,\\mathrm{crit}}^{\\mathrm{pass}}(p, \\psi) = \\frac{8 \\psi}{\\pi p^{\\frac{3}{2}}}
 

@@ -105,7 +105,7 @@ class SampledOscillator:
 
     def __post_init__(self):
         if isinstance(self.delay, (bool, np.bool_)):
-            raise ValueError(f"delay must be an integer in [0, 1], got {self.delay!r}")
+            raise TypeError(f"delay must be an integer in [0, 1], got {self.delay!r}")
         checked = {
             "m": check_scalar("m", self.m, check_positive),
             "f_C": check_scalar("f_C", self.f_C, check_nonnegative),
