@@ -216,7 +216,7 @@ def test_input_validation():
         F.continuous_peak_map(1.0, 0.1, 1.0)
     with pytest.raises(ValueError, match="damping"):
         F.continuous_peak_map(1.0, 0.1, 0.1, damping="neg")
-    with pytest.raises(ValueError, match="model"):
+    with pytest.raises(ValueError, match="method"):
         F.critical_initial_position_equivalent(1.0, 0.1, method="x")
     with pytest.raises(ValueError, match="p"):
         F.critical_initial_position_equivalent(16.0, 0.1)

@@ -128,3 +128,10 @@ def test_a_bool_is_not_a_count():
         fs.simulate(SYS, 1.0, n_samples=True)
     with pytest.raises(TypeError, match="N"):
         F.special_subset_gain(True)
+
+
+def test_formulas_and_their_methods_pickle_by_name():
+    import pickle
+
+    for obj in (F.critical_initial_position, F.W_damped, F.critical_initial_position.methods["passivity"]):
+        assert pickle.loads(pickle.dumps(obj)) is obj

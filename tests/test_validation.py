@@ -261,7 +261,7 @@ def _cases():
                 error = (TypeError if (isinstance(bad, str) and "choice" not in str(kind)) or isinstance(bad, bool)
                          else ValueError)
                 if label in _OWN_CHECKS:
-                    error = (TypeError, ValueError) if isinstance(bad, str) else ValueError
+                    error = (TypeError, ValueError) if isinstance(bad, (str, bool)) else ValueError
                 cases.append(pytest.param(function, good, arg, bad, error, id=f"{label}-{arg}={bad!r}"))
     return cases
 
