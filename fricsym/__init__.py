@@ -32,7 +32,12 @@ if TYPE_CHECKING:  # static tools see the submodules; at run time they load on f
     from . import (analysis, core, derive, design, engines, formulas, friction, identification, notebook,
                    parameters, peers, plotting, results, simulation)
 
-__version__ = "0.1.0"
+from importlib import metadata as _metadata
+
+try:  # pyproject.toml's `version` is the one source; an install (editable or wheel) records it
+    __version__ = _metadata.version(__name__)
+except _metadata.PackageNotFoundError:  # a source tree put on sys.path without ever being installed
+    __version__ = "0+unknown"
 
 _SUBMODULES = ("analysis", "core", "derive", "design", "engines", "formulas", "friction", "identification",
                "notebook", "parameters", "peers", "plotting", "results", "simulation")

@@ -121,6 +121,9 @@ def main(argv=None) -> int:
 
         return design_main(argv[1:])
     parser = argparse.ArgumentParser(prog="python -m fricsym", description=__doc__.splitlines()[0])
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"fricsym {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for name, (help_text, add, _) in COMMANDS.items():
         add(sub.add_parser(name, help=help_text, description=help_text))
