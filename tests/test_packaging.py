@@ -89,9 +89,11 @@ def venv(dist, tmp_path_factory):
     """A fresh venv outside the checkout with the wheel and only its declared dependencies."""
     folder = tmp_path_factory.mktemp("venv")
     assert ROOT not in folder.parents
-    _run([sys.executable, "-m", "venv", folder / "env"], cwd=folder)
+    _run([sys.executable, "-m", "venv", "--without-pip", folder / "env"], cwd=folder)
     python = folder / "env" / "bin" / "python"
-    _run([python, "-m", "pip", "install", "-q", dist[1]], cwd=folder)
+    # this environment's pip installs into the new venv (no pip of its own to set up); Python
+    # compiles the modules on first import instead of pip byte-compiling all of scipy and sympy
+    _run([sys.executable, "-m", "pip", "--python", python, "install", "-q", "--no-compile", dist[1]], cwd=folder)
     return python
 
 
