@@ -241,7 +241,8 @@ def _book(tmp_path):
 
     import fricsym.book
 
-    assert sphinx.version_info >= (8,) and myst_nb.__version__ and selenium.webdriver.Chrome and fricsym.book.add_command
+    assert sphinx.version_info >= (8,) and myst_nb.__version__ and selenium.webdriver.Chrome
+    assert fricsym.book.add_command
     mathjax = importlib.import_module("sphinx-mathjax-offline")  # the extension docs/conf.py names
     assert (Path(mathjax.__file__).parent / "static" / "mathjax" / "tex-chtml.js").is_file()  # the offline MathJax
 
@@ -252,7 +253,9 @@ def _notebooks(tmp_path):
     from nbclient import NotebookClient
 
     notebook = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("import fricsym; print(fricsym.__version__)")])
-    NotebookClient(notebook, kernel_name="python3", timeout=120, resources={"metadata": {"path": str(tmp_path)}}).execute()
+    client = NotebookClient(notebook, kernel_name="python3", timeout=120,
+                            resources={"metadata": {"path": str(tmp_path)}})
+    client.execute()
     assert notebook.cells[0].outputs[0]["text"].strip() == VERSION and jupyterlab.__version__
 
 
