@@ -75,7 +75,7 @@ def dist(tmp_path_factory):
     source = work / "source"
     shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
         ".git", ".venv", "build", "dist", "__pycache__", "*.egg-info", ".pytest_cache", ".hypothesis",
-        ".ipynb_checkpoints", ".benchmarks"))
+        ".ipynb_checkpoints", ".benchmarks", ".mypy_cache", ".ruff_cache"))
     env = _clean_env()
     env.pop("PYTHONDONTWRITEBYTECODE", None)  # else setuptools warns that it skips byte-compiling
     out = _run([sys.executable, "-m", "build", "--outdir", work / "dist", source], cwd=work, env=env)
