@@ -8,8 +8,11 @@ registered in ``COMMANDS``.
 from __future__ import annotations
 
 import argparse
+import functools
 import inspect
+import os
 import re
+import signal
 import sys
 from pathlib import Path
 
@@ -114,6 +117,25 @@ COMMANDS = {
 }
 
 
+def _closed_pipe_ends_quietly(run):
+    """A reader that stops reading (``python -m fricsym formulas | head``) ends the command
+    quietly: exit status 141 (128 + SIGPIPE, as a shell tool killed by it), no traceback."""
+
+    @functools.wraps(run)
+    def quietly(*args, **kwargs):
+        try:
+            status = run(*args, **kwargs)
+            sys.stdout.flush()  # what is still buffered meets the closed pipe here, not at exit
+            return status
+        except BrokenPipeError:
+            # Python flushes stdout once more at exit: let that flush go to /dev/null
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 128 + signal.SIGPIPE
+
+    return quietly
+
+
+@_closed_pipe_ends_quietly
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["design"]:  # the design command parses its own options (python -m fricsym design --help)

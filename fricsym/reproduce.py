@@ -7,16 +7,24 @@ prints one line per check the notebook asserted (``fricsym.notebook.check``): na
 thesis reference, pass/fail. A failing check or any notebook error makes the exit code
 non-zero and names the notebook and the cell.
 
+``--only TEXT`` runs the notebooks whose name contains TEXT. Into a folder that holds an
+earlier run, their results replace those of the same notebooks and every other notebook's
+results are kept, so ``<out>`` stays one complete run.
+
+Cells are numbered as Jupyter numbers a run from the top, ``In [k]``: the k-th code cell of
+n, ``code cell k/n``, the same in the progress line, an error and an interruption.
+
 Faults. A run writes into a temporary folder beside ``<out>`` and moves it into place
 only when every notebook has run, so ``<out>`` always holds one complete run (passed or
 failed), never a mix of two, and an interrupted run leaves the previous one untouched.
 Ctrl-C prints one line naming the notebook and cell that was interrupted and exits with
 130 (:class:`RunInterrupted`). A second run into the same folder while one is going fails
-at once with :class:`OutputLocked`.
+at once with :class:`OutputLocked`; the lock file beside ``<out>`` is removed when the run
+ends, passed, failed or interrupted.
 
 While a notebook runs, a progress line shows the cell, the elapsed time and the chapter's
-expected duration: the previous run's time in the same folder, else the duration stored in
-the notebook's metadata (``fricsym.expected_seconds``) by the last ``--update-notebooks``.
+expected duration: the time the notebook took when it last passed in this output folder in
+the same mode (``<out>/durations.json``, measured on this machine), else no estimate.
 """
 from __future__ import annotations
 
@@ -64,6 +72,7 @@ class NotebookResult:
     error: str | None = None
     seconds: float = 0.0
     figures: list = field(default_factory=list)
+    fast: bool | None = None  # the mode it ran in (None: unknown, an entry of an older summary)
 
     @property
     def passed(self) -> bool:
@@ -114,8 +123,13 @@ def _client_class():
     return InterruptibleClient
 
 
+def _code_cell(position: int, n_code: int) -> str:
+    """The one way a cell is named: ``code cell k/n``, k counted from 1 like Jupyter's ``In [k]``."""
+    return f"code cell {position}/{n_code}"
+
+
 class _Progress:
-    """One live line per notebook: ``cell i/n, elapsed s (expected ~E s)``.
+    """One live line per notebook: ``code cell k/n, elapsed s (expected ~E s)``.
 
     On a terminal the line is redrawn every second; elsewhere (logs, CI) a line is printed
     at a cell start at most every ``every`` seconds, and never when ``every`` is None.
@@ -132,7 +146,7 @@ class _Progress:
     def line(self) -> str:
         elapsed = time.perf_counter() - self.start
         expected = f" (expected ~{self.expected:.0f} s)" if self.expected else ""
-        where = f"cell {self.cell}/{self.n}" if self.cell else "starting the kernel"
+        where = _code_cell(self.cell, self.n) if self.cell else "starting the kernel"
         return f"{self.label} {where}, {elapsed:.0f} s{expected}"
 
     def _tick(self):
@@ -179,7 +193,7 @@ def _execute(path: Path, out_dir: Path, *, fast: bool, timeout: int, update: boo
     import nbformat
     from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
 
-    result = NotebookResult(path.stem)
+    result = NotebookResult(path.stem, fast=fast)
     checks_file = out_dir / "checks" / f"{path.stem}.jsonl"
     figure_dir = out_dir / "figures" / path.stem
     checks_file.parent.mkdir(parents=True, exist_ok=True)
@@ -215,18 +229,20 @@ def _execute(path: Path, out_dir: Path, *, fast: bool, timeout: int, update: boo
     except (CellExecutionError, CellTimeoutError, DeadKernelError, asyncio.CancelledError, KeyboardInterrupt) as exc:
         if client.interrupted_at is not None or isinstance(exc, (asyncio.CancelledError, KeyboardInterrupt)):
             at = client.interrupted_at if client.interrupted_at is not None else client.current_cell
-            where = f"cell {at} (code cell {position.get(at, 0)} of {len(code_cells)})" if at >= 0 else "kernel start-up"
+            where = _code_cell(position[at], len(code_cells)) if at in position else "kernel start-up"
             raise RunInterrupted(f"interrupted: {path.name}, {where}") from None
         cell, message = _failing_cell(nb)
-        where = f"cell {cell}" if cell is not None else "kernel"
+        where = _code_cell(position[cell], len(code_cells)) if cell in position else "kernel"
         result.error = f"{path.name}, {where}: {message or type(exc).__name__}"
     result.seconds = time.perf_counter() - start
     (out_dir / "notebooks").mkdir(parents=True, exist_ok=True)
     nbformat.write(nb, out_dir / "notebooks" / path.name)
     if update and result.error is None:
         nb.metadata["kernelspec"] = dict(KERNELSPEC)
-        expected = nb.metadata.setdefault("fricsym", {}).setdefault("expected_seconds", {})
-        expected["fast" if fast else "full"] = float(f"{max(result.seconds, 1.0):.2g}")
+        # a duration measured elsewhere is no estimate for this machine: none is committed
+        nb.metadata.get("fricsym", {}).pop("expected_seconds", None)
+        if nb.metadata.get("fricsym") == {}:
+            del nb.metadata["fricsym"]
         _write_notebook(nb, path)
     if checks_file.exists():
         result.checks = [json.loads(line) for line in checks_file.read_text().splitlines() if line.strip()]
@@ -234,43 +250,93 @@ def _execute(path: Path, out_dir: Path, *, fast: bool, timeout: int, update: boo
     return result
 
 
-def _expected_seconds(path: Path, previous: dict, fast: bool) -> float | None:
-    """The previous run's time in this output folder (same mode), else the notebook's metadata."""
-    if path.stem in previous:
-        return previous[path.stem]
-    try:
-        meta = json.loads(path.read_text(encoding="utf-8")).get("metadata", {})
-        return meta.get("fricsym", {}).get("expected_seconds", {}).get("fast" if fast else "full")
-    except (OSError, ValueError):
-        return None
+DURATIONS = "durations.json"
 
 
-def _previous_seconds(out_dir: Path, fast: bool) -> dict:
+def _mode(fast: bool) -> str:
+    return "fast" if fast else "full"
+
+
+def _read_durations(out_dir: Path) -> dict:
+    """``{"fast": {notebook: seconds}, "full": {...}}``: the last passing run of each notebook
+    into ``out_dir``, per mode (empty when there is none or the file is unreadable)."""
     try:
-        runs = json.loads((out_dir / "summary.json").read_text(encoding="utf-8"))
-        return {r["notebook"]: r["seconds"] for r in runs
-                if isinstance(r, dict) and r.get("fast") == fast and r.get("seconds") and not r.get("error")}
-    except (OSError, ValueError, KeyError, TypeError):
-        return {}
+        stored = json.loads((out_dir / DURATIONS).read_text(encoding="utf-8"))
+        return {mode: {str(k): float(v) for k, v in stored.get(mode, {}).items()} for mode in ("fast", "full")}
+    except (OSError, ValueError, AttributeError, TypeError):
+        return {"fast": {}, "full": {}}
+
+
+def _write_durations(durations: dict, results, folder: Path) -> None:
+    for res in results:
+        if res.error is None:  # a notebook that stopped early measured no full run
+            durations[_mode(res.fast)][res.name] = round(res.seconds, 1)
+    (folder / DURATIONS).write_text(json.dumps(durations, indent=1, sort_keys=True) + "\n", encoding="utf-8")
 
 
 def _lock(out_dir: Path):
-    """Hold an exclusive lock for ``out_dir`` (released when the process ends, however it ends)."""
+    """Hold an exclusive lock for ``out_dir``; :func:`_unlock` removes the lock file again.
+
+    The lock is ``flock`` on ``.<out>.lock`` beside the folder, so a run killed outright
+    (SIGKILL) leaves a file that no longer locks anything.
+    """
     lock_path = out_dir.parent / f".{out_dir.name}.lock"
-    handle = open(lock_path, "a+")  # noqa: SIM115 - held for the whole run, closed by _unlock
-    try:
-        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        handle.seek(0)
-        holder = handle.read().strip() or "another process"
+    while True:
+        handle = open(lock_path, "a+")  # noqa: SIM115 - held for the whole run, closed by _unlock
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            holder = handle.read().strip() or "another process"
+            handle.close()
+            raise OutputLocked(f"another reproduce run ({holder}) is writing into {out_dir}; "
+                               f"wait for it or choose another --out") from None
+        try:
+            current = os.stat(lock_path).st_ino
+        except FileNotFoundError:
+            current = None
+        if current == os.fstat(handle.fileno()).st_ino:
+            break
+        # the run that held it removed this file meanwhile: lock the file now at that path
         handle.close()
-        raise OutputLocked(f"another reproduce run ({holder}) is writing into {out_dir}; "
-                           f"wait for it or choose another --out") from None
     handle.seek(0)
     handle.truncate()
     handle.write(f"pid {os.getpid()}")
     handle.flush()
     return handle
+
+
+def _unlock(handle) -> None:
+    """Remove the lock file, then release it (in this order: no one locks a removed file)."""
+    try:
+        os.unlink(handle.name)
+    except FileNotFoundError:
+        pass
+    handle.close()
+
+
+def _previous_run(out_dir: Path) -> list[NotebookResult]:
+    """The notebooks recorded in ``out_dir/summary.json`` (none when there is no earlier run)."""
+    try:
+        entries = json.loads((out_dir / "summary.json").read_text(encoding="utf-8"))
+        return [NotebookResult(e["notebook"], checks=list(e.get("checks", [])), error=e.get("error"),
+                               seconds=float(e.get("seconds", 0.0)), figures=list(e.get("figures", [])),
+                               fast=e.get("fast")) for e in entries]
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return []
+
+
+def _keep_others(out_dir: Path, staging: Path, rerun: set[str]) -> list[NotebookResult]:
+    """Copy the earlier run's files of every notebook not in ``rerun`` into ``staging``."""
+    kept = [r for r in _previous_run(out_dir) if r.name not in rerun]
+    for res in kept:
+        for part in (Path("notebooks") / f"{res.name}.ipynb", Path("checks") / f"{res.name}.jsonl"):
+            if (out_dir / part).is_file():
+                (staging / part).parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(out_dir / part, staging / part)
+        if (out_dir / "figures" / res.name).is_dir():
+            shutil.copytree(out_dir / "figures" / res.name, staging / "figures" / res.name)
+    return kept
 
 
 def _replaceable(out_dir: Path) -> bool:
@@ -293,10 +359,13 @@ def reproduce(notebooks: Path, out_dir: Path, *, fast: bool = False, only: str |
               progress_every: float | None = 30.0) -> list[NotebookResult]:
     """Execute the notebooks, write results under ``out_dir`` and print progress + summary.
 
-    ``update=True`` also writes each successfully executed notebook back in place (how
-    the committed outputs are made; use it in full mode), with its kernelspec and its
-    measured duration as the expected one. ``progress_every`` is the interval of progress
-    lines when ``stream`` is not a terminal (None: none).
+    ``only`` selects the notebooks whose name contains it; an earlier run in ``out_dir``
+    keeps its results of the other notebooks. ``update=True`` also writes each successfully
+    executed notebook back in place (how the committed outputs are made; use it in full
+    mode), with its kernelspec. ``progress_every`` is the interval of progress lines when
+    ``stream`` is not a terminal (None: none).
+
+    Returns the results of the notebooks executed now (the kept ones are in ``summary.json``).
 
     Raises
     ------
@@ -318,13 +387,15 @@ def reproduce(notebooks: Path, out_dir: Path, *, fast: bool = False, only: str |
     try:
         if not _replaceable(out_dir):
             raise OutputLocked(f"{out_dir} exists and is not the output of an earlier run; choose another --out")
-        previous = _previous_seconds(out_dir, fast)
+        durations = _read_durations(out_dir)
         kept = f"{out_dir} keeps the previous run" if out_dir.exists() else f"nothing was written to {out_dir}"
         staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=out_dir.parent))
         try:
-            results = _run_all(paths, staging, previous, fast=fast, timeout=timeout, update=update,
+            others = _keep_others(out_dir, staging, {p.stem for p in paths}) if only else []
+            results = _run_all(paths, staging, durations[_mode(fast)], fast=fast, timeout=timeout, update=update,
                                stream=stream, progress_every=progress_every)
-            _write_summary(results, staging, stream, fast=fast, shown=out_dir)
+            _write_summary(results, staging, stream, kept=others, shown=out_dir)
+            _write_durations(durations, results, staging)
         except KeyboardInterrupt:
             # Ctrl-C outside a kernel (between notebooks, while writing the summary)
             raise RunInterrupted(f"interrupted: the run into {out_dir}") from None
@@ -337,14 +408,15 @@ def reproduce(notebooks: Path, out_dir: Path, *, fast: bool = False, only: str |
     finally:
         if staging is not None:
             shutil.rmtree(staging, ignore_errors=True)
-        lock.close()
+        _unlock(lock)
 
 
-def _run_all(paths, staging, previous, *, fast, timeout, update, stream, progress_every) -> list[NotebookResult]:
+def _run_all(paths, staging, expected_seconds, *, fast, timeout, update, stream,
+             progress_every) -> list[NotebookResult]:
     results = []
     for k, path in enumerate(paths, 1):
         label = f"[{k}/{len(paths)}] {path.name}"
-        expected = _expected_seconds(path, previous, fast)
+        expected = expected_seconds.get(path.stem)
         n_code = sum(c.get("cell_type") == "code" for c in json.loads(path.read_text(encoding="utf-8"))["cells"])
         with _Progress(stream, label, n_code, expected, progress_every) as bar:
             res = _execute(path, staging, fast=fast, timeout=timeout, update=update, progress=bar)
@@ -361,28 +433,41 @@ def _cell(text) -> str:
     return str(text).replace("\\", "\\\\").replace("|", "\\|").replace("\r", " ").replace("\n", " ")
 
 
-def _write_summary(results, out_dir: Path, stream, *, fast: bool = False, shown: Path | None = None) -> None:
-    lines = ["# fricsym reproduce — summary", "", "| notebook | check | thesis reference | measured | result |",
-             "|---|---|---|---|---|"]
-    print("\nChecks:", file=stream)
-    for res in results:
-        for c in res.checks:
-            mark = "PASS" if c["passed"] else "FAIL"
-            print(f"  {mark}  {res.name}: {c['name']}  [{c['reference']}]", file=stream)
-            lines.append(f"| {_cell(res.name)} | {_cell(c['name'])} | {_cell(c['reference'])} | "
-                         f"{_cell(c.get('detail', ''))} | {mark} |")
-        if res.error:
-            print(f"  FAIL  {res.name}: notebook error — {res.error}", file=stream)
-            lines.append(f"| {_cell(res.name)} | notebook executed without error | — | — | FAIL: {_cell(res.error)} |")
+def _verdict(results) -> tuple[int, str]:
     n_checks = sum(len(r.checks) for r in results)
     failed_checks = sum(not c["passed"] for r in results for c in r.checks)
     # a failing check also stops its notebook; count only the notebooks that raised otherwise
     raised = sum(r.error is not None and "CheckFailed" not in r.error for r in results)
     problems = [f"{failed_checks} checks FAILED"] * bool(failed_checks) + [f"{raised} notebooks raised"] * bool(raised)
-    verdict = "all passed" if not problems else ", ".join(problems)
+    return n_checks, "all passed" if not problems else ", ".join(problems)
+
+
+def _write_summary(results, out_dir: Path, stream, *, kept=(), shown: Path | None = None) -> None:
+    """Print the checks of ``results`` and write ``summary.md``/``summary.json`` of the whole
+    run: ``results`` and the ``kept`` results of an earlier run, in notebook order."""
+    print("\nChecks:", file=stream)
+    for res in results:
+        for c in res.checks:
+            print(f"  {'PASS' if c['passed'] else 'FAIL'}  {res.name}: {c['name']}  [{c['reference']}]", file=stream)
+        if res.error:
+            print(f"  FAIL  {res.name}: notebook error — {res.error}", file=stream)
+    n_checks, verdict = _verdict(results)
     print(f"\n{len(results)} notebooks, {n_checks} checks: {verdict}. Output in {shown or out_dir}", file=stream)
-    (out_dir / "summary.md").write_text("\n".join(lines) + f"\n\n{verdict}\n", encoding="utf-8")
+    if kept:
+        print(f"Kept from the earlier run in that folder: {', '.join(r.name for r in kept)}", file=stream)
+    everything = sorted([*results, *kept], key=lambda r: r.name)
+    lines = ["# fricsym reproduce — summary", "", "| notebook | check | thesis reference | measured | result |",
+             "|---|---|---|---|---|"]
+    for res in everything:
+        for c in res.checks:
+            lines.append(f"| {_cell(res.name)} | {_cell(c['name'])} | {_cell(c['reference'])} | "
+                         f"{_cell(c.get('detail', ''))} | {'PASS' if c['passed'] else 'FAIL'} |")
+        if res.error:
+            lines.append(f"| {_cell(res.name)} | notebook executed without error | — | — | FAIL: {_cell(res.error)} |")
+    total, overall = _verdict(everything)
+    (out_dir / "summary.md").write_text("\n".join(lines) + f"\n\n{len(everything)} notebooks, {total} checks: "
+                                        f"{overall}\n", encoding="utf-8")
     (out_dir / "summary.json").write_text(json.dumps(
         [{"notebook": r.name, "error": r.error, "checks": r.checks, "figures": r.figures,
-          "seconds": round(r.seconds, 1), "fast": fast} for r in results],
+          "seconds": round(r.seconds, 1), "fast": r.fast} for r in everything],
         indent=1), encoding="utf-8")

@@ -1,5 +1,6 @@
 """The main job: executes notebooks, records checks and figures, fails loudly naming notebook and cell."""
 import json
+import re
 import subprocess
 import sys
 
@@ -35,13 +36,13 @@ def test_passing_and_failing_notebooks(tmp_path):
     assert res.returncode == 1
     assert "PASS  01_good: one plus one  [Eq. (0.1)]" in res.stdout
     assert "FAIL  02_bad: a wrong claim  [Eq. (9.9)]" in res.stdout
-    assert "02_bad.ipynb, cell 1" in res.stdout
+    assert "02_bad.ipynb, code cell 2/2" in res.stdout
     assert "2 checks: 1 checks FAILED." in res.stdout
     assert (tmp_path / "out" / "figures" / "01_good" / "line.png").stat().st_size > 0
     assert (tmp_path / "out" / "notebooks" / "02_bad.ipynb").exists()
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert [r["notebook"] for r in summary] == ["01_good", "02_bad"]
-    assert summary[0]["error"] is None and summary[1]["error"].startswith("02_bad.ipynb, cell 1")
+    assert summary[0]["error"] is None and summary[1]["error"].startswith("02_bad.ipynb, code cell 2/2")
 
 
 def test_all_passing_exits_zero(tmp_path):
@@ -54,10 +55,14 @@ def test_all_passing_exits_zero(tmp_path):
 
 def test_exception_in_notebook_is_reported(tmp_path):
     (tmp_path / "nbs").mkdir()
-    _notebook(tmp_path / "nbs" / "03_raises.ipynb", ["x = 1", "raise RuntimeError('boom')"])
+    nb = nbformat.v4.new_notebook()
+    # a Markdown cell first: cells are counted as Jupyter counts them, code cells from 1
+    nb.cells = [nbformat.v4.new_markdown_cell("# title"), nbformat.v4.new_code_cell("x = 1"),
+                nbformat.v4.new_code_cell("raise RuntimeError('boom')"), nbformat.v4.new_code_cell("y = 2")]
+    nbformat.write(nb, tmp_path / "nbs" / "03_raises.ipynb")
     res = _run(tmp_path)
     assert res.returncode == 1
-    assert "03_raises.ipynb, cell 1: RuntimeError: boom" in res.stdout
+    assert "03_raises.ipynb, code cell 2/3: RuntimeError: boom" in res.stdout
     assert "0 checks: 1 notebooks raised." in res.stdout
 
 
@@ -118,18 +123,47 @@ def test_the_environment_reaches_the_kernel(tmp_path):
     assert "2 checks: all passed" in res.stdout
 
 
-def test_second_run_replaces_the_first(tmp_path):
+def test_a_full_run_replaces_the_previous_one(tmp_path):
     (tmp_path / "nbs").mkdir()
     _notebook(tmp_path / "nbs" / "01_good.ipynb", ["from fricsym.notebook import check\ncheck('x', 'y', True)"])
     _notebook(tmp_path / "nbs" / "02_other.ipynb", ["from fricsym.notebook import check\ncheck('z', 'y', True)"])
     assert _run(tmp_path).returncode == 0
-    assert (tmp_path / "out" / "notebooks" / "02_other.ipynb").exists()
-    res = _run(tmp_path, "--only", "01")
+    (tmp_path / "nbs" / "02_other.ipynb").unlink()
+    res = _run(tmp_path)
     assert res.returncode == 0, res.stdout + res.stderr
     assert sorted(p.name for p in (tmp_path / "out" / "notebooks").iterdir()) == ["01_good.ipynb"]
-    assert sorted((tmp_path / "out" / "checks").iterdir()) == [tmp_path / "out" / "checks" / "01_good.jsonl"]
-    # nothing of a run is left beside the output folder
-    assert sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith(".out.lock")) == ["nbs", "out"]
+    # nothing of a run is left beside the output folder, no lock file either
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["nbs", "out"]
+
+
+def test_only_updates_those_notebooks_inside_the_previous_run(tmp_path):
+    (tmp_path / "nbs").mkdir()
+    figure = "import matplotlib.pyplot as plt\nfrom fricsym.notebook import save_figure\n" \
+             "fig, ax = plt.subplots(); save_figure(fig, 'f'); plt.close(fig)"
+    _notebook(tmp_path / "nbs" / "01_good.ipynb", ["from fricsym.notebook import check\ncheck('x', 'y', True)", figure])
+    _notebook(tmp_path / "nbs" / "02_other.ipynb", ["from fricsym.notebook import check\ncheck('z', 'y', True)", figure])
+    _notebook(tmp_path / "nbs" / "03_third.ipynb", ["from fricsym.notebook import check\ncheck('w', 'y', True)"])
+    assert _run(tmp_path).returncode == 0
+    out = tmp_path / "out"
+    kept_before = {p: (out / p).read_bytes() for p in ["notebooks/01_good.ipynb", "checks/01_good.jsonl",
+                                                        "figures/01_good/f.png", "notebooks/03_third.ipynb"]}
+    _notebook(tmp_path / "nbs" / "02_other.ipynb", ["from fricsym.notebook import check\ncheck('z changed', 'y', True)"])
+    res = _run(tmp_path, "--only", "02")
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "1 notebooks, 1 checks: all passed" in res.stdout
+    assert "Kept from the earlier run in that folder: 01_good, 03_third" in res.stdout
+    # the other notebooks' files are the earlier run's, byte for byte
+    assert {p: (out / p).read_bytes() for p in kept_before} == kept_before
+    assert sorted(p.name for p in (out / "notebooks").iterdir()) == ["01_good.ipynb", "02_other.ipynb", "03_third.ipynb"]
+    # 02's own earlier files are gone with its earlier run: its new run saved no figure
+    assert not (out / "figures" / "02_other").exists() or not any((out / "figures" / "02_other").iterdir())
+    summary = json.loads((out / "summary.json").read_text())
+    assert [(r["notebook"], [c["name"] for c in r["checks"]]) for r in summary] == [
+        ("01_good", ["x"]), ("02_other", ["z changed"]), ("03_third", ["w"])]
+    table = (out / "summary.md").read_text()
+    assert "| 01_good | x |" in table and "| 02_other | z changed |" in table and "| 03_third | w |" in table
+    assert "3 notebooks, 3 checks: all passed" in table
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["nbs", "out"]
 
 
 def test_a_folder_that_is_not_a_run_is_never_replaced(tmp_path):
@@ -142,7 +176,82 @@ def test_a_folder_that_is_not_a_run_is_never_replaced(tmp_path):
     assert (tmp_path / "out" / "thesis.pdf").read_text() == "mine"
 
 
-def test_progress_shows_cell_elapsed_and_expected_duration(tmp_path):
+class _Terminal:
+    """A pseudo-terminal as a subprocess' stdout (the progress line is drawn on a terminal),
+    drained by a thread; ``text`` is everything written so far."""
+
+    def __init__(self):
+        import os
+        import pty
+        import threading
+
+        self.master, self.slave = pty.openpty()
+        self._chunks = []
+        self._thread = threading.Thread(target=self._drain, args=(os,), daemon=True)
+        self._thread.start()
+
+    def _drain(self, os):
+        while True:
+            try:
+                chunk = os.read(self.master, 4096)
+            except OSError:  # the slave side closed
+                return
+            if not chunk:
+                return
+            self._chunks.append(chunk)
+
+    @property
+    def text(self) -> str:
+        return b"".join(self._chunks).decode(errors="replace")
+
+    def close(self):
+        import os
+
+        os.close(self.slave)
+        self._thread.join(timeout=10)
+        os.close(self.master)
+
+
+def _run_on_terminal(tmp_path, *extra):
+    term = _Terminal()
+    try:
+        res = subprocess.run([sys.executable, "-m", "fricsym", "reproduce", "--notebooks", str(tmp_path / "nbs"),
+                              "--out", str(tmp_path / "out"), "--fast", *extra], stdout=term.slave,
+                             stderr=subprocess.PIPE, text=True)
+    finally:
+        term.close()
+    return res.returncode, term.text, res.stderr
+
+
+def test_progress_expects_the_duration_measured_in_the_last_run_here(tmp_path):
+    (tmp_path / "nbs").mkdir()
+    _notebook(tmp_path / "nbs" / "01_two.ipynb", ["import time", "time.sleep(2.5)"])
+    # a duration stored in the notebook (measured on another machine) is no estimate
+    nb = nbformat.read(tmp_path / "nbs" / "01_two.ipynb", as_version=4)
+    nb.metadata["fricsym"] = {"expected_seconds": {"fast": 330.0, "full": 330.0}}
+    nbformat.write(nb, tmp_path / "nbs" / "01_two.ipynb")
+    status, screen, stderr = _run_on_terminal(tmp_path)
+    assert status == 0, screen + stderr
+    assert "[1/1] 01_two.ipynb code cell 2/2, " in screen
+    assert "expected" not in screen  # nothing measured here yet
+    measured = json.loads((tmp_path / "out" / "durations.json").read_text())
+    assert set(measured) == {"fast", "full"} and measured["full"] == {}
+    seconds = measured["fast"]["01_two"]
+    assert seconds >= 2.5
+    status, screen, stderr = _run_on_terminal(tmp_path)
+    assert status == 0, screen + stderr
+    assert re.search(rf"code cell 2/2, \d+ s \(expected ~{seconds:.0f} s\)", screen), screen
+    assert "330" not in screen
+    # a run in the other mode keeps this mode's measurement
+    _notebook(tmp_path / "nbs" / "01_two.ipynb", ["x = 1"])
+    res = subprocess.run([sys.executable, "-m", "fricsym", "reproduce", "--notebooks", str(tmp_path / "nbs"),
+                          "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
+    measured_after = json.loads((tmp_path / "out" / "durations.json").read_text())
+    assert measured_after["fast"]["01_two"] >= 2.5 and 0 < measured_after["full"]["01_two"] < 2.5
+
+
+def test_progress_lines_in_a_log(tmp_path):
     import io
 
     from fricsym.reproduce import reproduce
@@ -152,11 +261,26 @@ def test_progress_shows_cell_elapsed_and_expected_duration(tmp_path):
     stream = io.StringIO()
     reproduce(tmp_path / "nbs", tmp_path / "out", fast=True, stream=stream, progress_every=0)
     lines = stream.getvalue().splitlines()
-    assert any(line.strip().startswith("[1/1] 01_two.ipynb cell 2/2, ") for line in lines), lines
-    assert not any("expected" in line for line in lines)  # nothing to expect on a first run
+    assert any(line.strip().startswith("[1/1] 01_two.ipynb code cell 2/2, ") for line in lines), lines
+    assert not any("expected" in line for line in lines)
     stream = io.StringIO()
     reproduce(tmp_path / "nbs", tmp_path / "out", fast=True, stream=stream, progress_every=0)
     assert "s (expected ~" in stream.getvalue()
+
+
+def test_a_failed_run_leaves_no_lock(tmp_path):
+    (tmp_path / "nbs").mkdir()
+    _notebook(tmp_path / "nbs" / "01_raises.ipynb", ["raise RuntimeError('boom')"])
+    res = _run(tmp_path)
+    assert res.returncode == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["nbs", "out"]
+    # nor a refused one
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "mine.txt").write_text("mine")
+    res = subprocess.run([sys.executable, "-m", "fricsym", "reproduce", "--notebooks", str(tmp_path / "nbs"),
+                          "--out", str(tmp_path / "other"), "--fast"], capture_output=True, text=True)
+    assert res.returncode == 1 and "is not the output of an earlier run" in res.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["nbs", "other", "out"]
 
 
 def test_ctrl_c_prints_one_line_exits_130_and_keeps_the_previous_run(tmp_path):
@@ -170,17 +294,17 @@ def test_ctrl_c_prints_one_line_exits_130_and_keeps_the_previous_run(tmp_path):
     before = (tmp_path / "out" / "summary.md").read_text()
     marker = tmp_path / "sleeping"
     _notebook(tmp_path / "nbs" / "02_slow.ipynb", ["import time", f"open({str(marker)!r}, 'w').close()\ntime.sleep(120)"])
-    log = tmp_path / "stdout.txt"
-    with open(log, "w") as out:
-        # its own process group, which receives the SIGINT as a terminal's Ctrl-C would
-        run = subprocess.Popen([sys.executable, "-m", "fricsym", "reproduce", "--notebooks", str(tmp_path / "nbs"),
-                                "--out", str(tmp_path / "out"), "--fast"], stdout=out, stderr=subprocess.PIPE,
-                               text=True, start_new_session=True)
+    term = _Terminal()
+    # its own process group, which receives the SIGINT as a terminal's Ctrl-C would
+    run = subprocess.Popen([sys.executable, "-m", "fricsym", "reproduce", "--notebooks", str(tmp_path / "nbs"),
+                            "--out", str(tmp_path / "out"), "--fast"], stdout=term.slave, stderr=subprocess.PIPE,
+                           text=True, start_new_session=True)
     try:
         deadline = time.monotonic() + 120
         while not marker.exists() and time.monotonic() < deadline:
             time.sleep(0.2)
-        assert marker.exists(), log.read_text()
+        assert marker.exists(), term.text
+        time.sleep(1.5)  # a redraw of the progress line
         # a second run into the same folder meanwhile: a clear error, nothing touched
         second = _run(tmp_path)
         assert second.returncode == 1 and "another reproduce run (pid" in second.stderr
@@ -190,21 +314,28 @@ def test_ctrl_c_prints_one_line_exits_130_and_keeps_the_previous_run(tmp_path):
     finally:
         if run.poll() is None:
             run.kill()
+        term.close()
     assert run.returncode == 130
+    # the progress line and the message name the cell alike
+    assert "[2/2] 02_slow.ipynb code cell 2/2, " in term.text
     assert "Traceback" not in stderr and "Error" not in stderr
     assert stderr.strip().splitlines() == [
-        f"interrupted: 02_slow.ipynb, cell 1 (code cell 2 of 2); {tmp_path / 'out'} keeps the previous run"]
+        f"interrupted: 02_slow.ipynb, code cell 2/2; {tmp_path / 'out'} keeps the previous run"]
     assert (tmp_path / "out" / "summary.md").read_text() == before
     assert not (tmp_path / "out" / "notebooks" / "02_slow.ipynb").exists()
-    assert sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith(".out.lock")) == ["nbs", "out", "sleeping", "stdout.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["nbs", "out", "sleeping"]
 
 
-def test_update_notebooks_writes_kernelspec_and_expected_duration(tmp_path):
+def test_update_notebooks_writes_kernelspec_and_no_duration(tmp_path):
     (tmp_path / "nbs").mkdir()
     _notebook(tmp_path / "nbs" / "01_good.ipynb", ["print(1 + 1)"])
+    nb = nbformat.read(tmp_path / "nbs" / "01_good.ipynb", as_version=4)
+    nb.metadata["fricsym"] = {"expected_seconds": {"full": 330.0}}
+    nbformat.write(nb, tmp_path / "nbs" / "01_good.ipynb")
     res = _run(tmp_path, "--update-notebooks")
     assert res.returncode == 0, res.stdout + res.stderr
     nb = nbformat.read(tmp_path / "nbs" / "01_good.ipynb", as_version=4)
     assert nb.metadata["kernelspec"]["name"] == "python3"
-    assert nb.metadata["fricsym"]["expected_seconds"]["fast"] > 0
+    # a duration depends on the machine: the committed notebook carries none
+    assert "fricsym" not in nb.metadata
     assert nb.cells[0].outputs[0]["text"] == "2\n"
