@@ -2,8 +2,9 @@
 
 ``fricsym.book`` lays out the sources (these pages, the executed notebooks, the generated
 formula and API references) in a staging folder and builds them with this configuration.
-The site works offline: MathJax is bundled (sphinx-mathjax-offline), the theme loads no
-web fonts, and the notebooks are rendered from their stored outputs, never re-executed.
+The site works offline: MathJax is bundled (sphinx-mathjax-offline), the book theme
+(sphinx-book-theme, on the PyData theme) ships its fonts and icons in ``_static``, and the
+notebooks are rendered from their stored outputs, never re-executed.
 """
 project = "fricsym"
 author = "fricsym contributors"
@@ -34,9 +35,17 @@ napoleon_numpy_docstring = True
 napoleon_google_docstring = False
 napoleon_use_ivar = True  # "Attributes" as fields: no second description of dataclass fields
 
-html_theme = "alabaster"
-html_theme_options = {"font_family": "sans-serif", "head_font_family": "sans-serif",
-                      "code_font_family": "monospace", "page_width": "1100px"}
+# a side navigation by chapter (the index's toctree captions), a page outline on the right, search
+html_theme = "sphinx_book_theme"
+html_theme_options = {
+    "home_page_in_toc": True,
+    "show_navbar_depth": 1,
+    "show_toc_level": 2,
+    "use_download_button": False,  # the download menu links to the sources, which the book does not copy
+    "use_fullscreen_button": False,
+    "navigation_with_keys": False,
+    "extra_footer": "",
+}
 html_title = "fricsym — friction in sampled position loops"
 html_show_sourcelink = False
 html_show_sphinx = False  # the footer links to the web; the book stays offline

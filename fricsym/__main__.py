@@ -11,7 +11,6 @@ import argparse
 import functools
 import inspect
 import os
-import re
 import signal
 import sys
 from pathlib import Path
@@ -46,19 +45,9 @@ def _add_formulas(sub):
                      help="also list the internal branches (closed forms and series) behind the composites")
 
 
-_EQUATION = re.compile(r"Thesis\s+Eqs?\.\s+\([\d.]+\)(?:[–-]\([\d.]+\))?|derived\s+here\s+for\s+§[\d.]*\d", re.I)
-
-
-def _equation(obj) -> str:
-    equation = getattr(obj, "equation", None)
-    if equation:
-        return equation
-    found = _EQUATION.search(inspect.getdoc(obj) or "")
-    return " ".join(found.group(0).split()).replace("Derived", "derived") if found else ""
-
-
 def _run_formulas(args, parser) -> int:
     from . import formulas
+    from .book import thesis_equation
 
     listed = formulas.names()
     if args.internal:
@@ -74,7 +63,7 @@ def _run_formulas(args, parser) -> int:
     rows = []
     for name in listed:
         obj = formulas.formula(name) if name in formulas._GENERATED else getattr(formulas, name)
-        rows.append((f"{name}{inspect.signature(obj)}", _equation(obj), "yes" if hasattr(obj, "latex") else "-"))
+        rows.append((f"{name}{inspect.signature(obj)}", thesis_equation(obj), "yes" if hasattr(obj, "latex") else "-"))
     width = max(len(r[0]) for r in rows)
     print(f"{'formula (signature)':<{width}}  {'.latex()':<8}  thesis equation")
     for signature, equation, latex in rows:

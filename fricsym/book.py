@@ -14,6 +14,7 @@ The site is self-contained: MathJax is bundled, nothing is loaded from the netwo
 """
 from __future__ import annotations
 
+import inspect
 import io
 import json
 import pkgutil
@@ -23,7 +24,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-__all__ = ["build_book", "formula_reference", "notebook_checks", "DOCS_DIR"]
+__all__ = ["build_book", "formula_reference", "notebook_checks", "thesis_equation", "thesis_place", "DOCS_DIR"]
 
 DOCS_DIR = Path(__file__).resolve().parent.parent / "docs"
 
@@ -106,65 +107,131 @@ def _symbol_rows(spec) -> list[str]:
     return rows
 
 
-def formula_reference(checks: list[dict] | None = None) -> str:
-    """The formula reference page (MyST Markdown), generated from the published specs.
+# the thesis' chapters and sections as the formula reference groups them (titles as the chapter
+# notebooks give them); a derive module that states no section is placed by its topic
+BEYOND = 99  # the chapter number that sorts the results beyond the thesis last
+_CHAPTERS = {1: "Chapter 1 — The friction laws", 2: "Chapter 2 — The sampled positioning loop",
+             3: "Chapter 3 — The sampled-data sliding oscillator",
+             4: "Chapter 4 — The damped oscillator with dry friction",
+             5: "Chapter 5 — Viscous damping and dry friction", BEYOND: "Beyond the thesis"}
+_SECTIONS = {(2, 1): "Modeling of the experimental setup", (2, 2): "The simplest representative model",
+             (2, 3): "Piecewise analytical simulation"}
+_MODULE_SECTION = {"ch2_dc_motor": (2, 1), "ch2_sliding_oscillator": (2, 2), "ch2_piecewise_map": (2, 3)}
+_BEYOND_TOPIC = {"ch6_latency": "latency", "ch6_integral": "integral action and stiction",
+                 "ch6_quantisation": "quantisation", "beyond_jump": "whole half cycles in one step", "ch6": "latency"}
+_PLACE_EQUATION = re.compile(r"Thesis\s+Eqs?\.\s+\([\d.]+\)(?:[–-]\([\d.]+\))?|derived\s+here\s+for\s+§[\d.]*\d", re.I)
 
-    For each generated formula: name, description, the LaTeX of the derived expression,
-    its symbols with units and validity ranges, the thesis equation, and the accuracy
-    measured by the notebook checks that name it or cite its equation. Relies on
-    ``fricsym.formulas.specs()``, ``fricsym.formulas.formula(name)`` and, on a formula,
-    ``.spec`` (``name``, ``args``, ``equation``, ``description``, ``result``, ``domain()``)
-    and ``.latex()``; an optional ``spec.accuracy`` string is shown as well.
+
+def thesis_equation(obj) -> str:
+    """Where the thesis has a formula: its spec's ``equation``, else the first ``Thesis Eq. (N.M)``
+    or ``derived here for §N.M`` of its docstring ("" when it names none)."""
+    spec = getattr(obj, "spec", None)
+    equation = getattr(spec, "equation", None) or getattr(obj, "equation", None)
+    if equation:
+        return equation
+    found = _PLACE_EQUATION.search(inspect.getdoc(obj) or "")
+    return " ".join(found.group(0).split()).replace("Derived", "derived") if found else ""
+
+
+def thesis_place(equation: str, module: str) -> tuple:
+    """Sort key of a formula in the thesis' order: ``(chapter, section, equation number)``.
+
+    The section (a tuple, ``(3, 2, 1)`` for §3.2.1; ``()`` for none) is the first ``§N.M`` of
+    ``equation``, else the derivation module's section; the chapter is that of the section or of
+    the first ``Eq. (N.M)``, else of the module (``fricsym.derive.chN_*``,
+    ``fricsym.formulas.chN``). Results beyond the thesis come last, grouped by topic:
+    ``(99, topic, 0)``.
+    """
+    leaf = module.rsplit(".", 1)[-1]
+    if "beyond the thesis" in equation.lower() or leaf.startswith(("ch6", "beyond")):
+        topic = re.search(r"beyond the thesis:\s*([^)]+)", equation, re.I)
+        return (BEYOND, topic[1].split(",")[0].strip() if topic else _BEYOND_TOPIC.get(leaf, "other"), 0)
+    eq = re.search(r"Eqs?\.\s*\((\d+)\.(\d+)\)", equation)
+    number = int(eq[2]) if eq else 0
+    found = re.search(r"§\s*(\d+(?:\.\d+)+)", equation)
+    section = tuple(int(k) for k in found[1].split(".")) if found else _MODULE_SECTION.get(leaf, ())
+    if section:
+        return (section[0], section, number)
+    chapter = int(eq[1]) if eq else int(m[1]) if (m := re.match(r"ch(\d+)", leaf)) else BEYOND
+    return (chapter, (), number)
+
+
+def _headings(place: tuple) -> tuple[str, str]:
+    """The chapter and the section heading of a place."""
+    chapter, section, _ = place
+    if chapter == BEYOND:
+        return _CHAPTERS[BEYOND], f"Beyond the thesis: {section}"
+    title = _CHAPTERS.get(chapter, f"Chapter {chapter}")
+    if not section:  # a formula whose docstring names no section (a heading keeps the levels even)
+        return title, f"Chapter {chapter}: the section is not stated"
+    name = _SECTIONS.get(section[:2], "") if len(section) == 2 else ""
+    return title, "§" + ".".join(map(str, section)) + (f" {name}" if name else "")
+
+
+def formula_reference(checks: list[dict] | None = None) -> str:
+    """The formula reference page (MyST Markdown), generated from the published formulas.
+
+    Every formula of :mod:`fricsym.formulas`, the generated ones (``specs()``) and the composites
+    of ``names()`` alike, grouped by thesis chapter and section in the thesis' order
+    (:func:`thesis_place`): its name, description, the equation as ``.latex()`` returns it,
+    its symbols with units and validity ranges, the thesis equation, and the accuracy measured
+    by the notebook checks that name it or cite its equation (an optional ``spec.accuracy``
+    string is shown as well).
     """
     from . import formulas
 
     checks = checks or []
     specs = formulas.specs()
+    entries = []
+    for name in [*specs, *(n for n in formulas.names() if n not in specs)]:
+        obj = formulas.formula(name) if name in specs else getattr(formulas, name)
+        spec = getattr(obj, "spec", None) or specs.get(name)
+        equation = thesis_equation(obj) if spec is None else spec.equation
+        module = getattr(getattr(spec, "build", None), "__module__", None) or getattr(obj, "__module__", "")
+        entries.append((thesis_place(equation, module), name, obj, spec, equation))
+    entries.sort(key=lambda e: e[0])  # stable: within one place, the generated formulas first
     lines = ["# Formula reference", "",
-             "Every formula of `fricsym.formulas` that is generated from a sympy derivation, "
-             "in the order of the thesis. The LaTeX is printed from the derived expression "
-             "itself (`fricsym.formulas.NAME.latex()`), not typed in. *Measured* lists the "
-             "notebook checks that name the formula or cite its thesis equation, with the "
-             "values they measured when the notebooks were executed.", ""]
-    by_section: dict[str, list[str]] = {}
-    for name, spec in specs.items():
-        # grouped by the derivation module (fricsym.derive.chN_*) when the spec names one
-        module = getattr(getattr(spec, "build", None), "__module__", None) or "fricsym.formulas"
-        by_section.setdefault(module, []).append(name)
-    for module, names in by_section.items():
-        lines += [f"## `{module}`", ""]
-        for name in names:
-            formula = formulas.formula(name)
-            spec = getattr(formula, "spec", specs[name])
-            equation = getattr(spec, "equation", "")
-            lines += [f"### `{name}`", "", f"{_md_escape(getattr(spec, 'description', ''))}", "",
-                      f"**Source:** {_md_escape(equation)}. **Value:** {_md_escape(getattr(spec, 'result', ''))}.", ""]
-            latex = formula.latex() if hasattr(formula, "latex") else None
-            if latex:
-                lines += ["```{math}", latex, "```", ""]
+             "Every formula of `fricsym.formulas`, grouped by the chapters and sections of the thesis "
+             "in its order, the results derived beyond it last. Each equation is printed from the "
+             "derived sympy expression itself (`fricsym.formulas.NAME.latex()`), not typed in. "
+             "*Measured* lists the notebook checks that name the formula or cite its thesis equation, "
+             "with the values they measured when the notebooks were executed.", ""]
+    shown_chapter = shown_section = None
+    for place, name, obj, spec, equation in entries:
+        chapter, section = _headings(place)
+        if chapter != shown_chapter:
+            lines += [f"## {chapter}", ""]
+            shown_chapter, shown_section = chapter, None
+        if section != shown_section:
+            lines += [f"### {section}", ""]
+            shown_section = section
+        doc = (inspect.getdoc(obj) or "").strip().split("\n\n")[0].replace("\n", " ")
+        description = getattr(spec, "description", "") or doc
+        lines += [f"#### `{name}`", "", _md_escape(description), ""]
+        source = f"**Source:** {_md_escape(equation)}." if equation else ""
+        value = f" **Value:** {_md_escape(spec.result)}." if getattr(spec, "result", "") else ""
+        if source or value:
+            lines += [(source + value).strip(), ""]
+        latex = obj.latex() if callable(getattr(obj, "latex", None)) else None
+        if latex:
+            lines += ["```{math}", latex, "```", ""]
+        if spec is not None and getattr(spec, "args", ()):
             lines += ["| symbol | meaning | unit | validity |", "|---|---|---|---|", *_symbol_rows(spec), ""]
-            accuracy = getattr(spec, "accuracy", None)
-            measured = _checks_of(name, equation, checks)
-            if accuracy or measured:
-                lines += ["**Measured:**", ""]
-                if accuracy:
-                    lines += [f"- {_md_escape(accuracy)}"]
-                for c in measured:
-                    mark = "PASS" if c["passed"] else "FAIL"
-                    detail = f": {_md_escape(c['detail'])}" if c.get("detail") else ""
-                    lines += [f"- {mark} — {_md_escape(c['name'])} [{_md_escape(c['reference'])}]"
-                              f"{detail} ({c['notebook']})"]
-                lines += [""]
-    others = [n for n in formulas.names() if n not in specs]
-    if others:
-        lines += ["## Combined formulas", "",
-                  "Functions of `fricsym.formulas` that combine the generated ones (a `method=` "
-                  "dispatcher, a fixed point, a search); their docstrings are in the "
-                  "[API reference](api.md).", ""]
-        for name in others:
-            doc = (getattr(formulas, name).__doc__ or "").strip().splitlines()
-            lines += [f"- `{name}` — {_md_escape(doc[0]) if doc else ''}"]
-        lines += [""]
+        else:
+            lines += [f"Signature: `{name}{inspect.signature(obj)}`; its docstring is in the "
+                      f"[API reference](api.md).", ""]
+        accuracy = getattr(spec, "accuracy", None)
+        measured = _checks_of(name, equation, checks)
+        if accuracy or measured:
+            lines += ["**Measured:**", ""]
+            if accuracy:
+                lines += [f"- {_md_escape(accuracy)}"]
+            for c in measured:
+                mark = "PASS" if c["passed"] else "FAIL"
+                detail = f": {_md_escape(c['detail'])}" if c.get("detail") else ""
+                lines += [f"- {mark} — {_md_escape(c['name'])} [{_md_escape(c['reference'])}]"
+                          f"{detail} ({c['notebook']})"]
+            lines += [""]
     return "\n".join(lines)
 
 

@@ -60,13 +60,16 @@ def check(name: str, reference: str, passed: bool, detail: str = "") -> None:
         raise CheckFailed(f"check failed: {name} [{reference}] {detail}".rstrip())
 
 
-def save_figure(fig, name: str):
-    """Write ``fig`` to ``$FRICSYM_FIGURE_DIR/<name>.png`` when that folder is set."""
+def save_figure(fig, name: str) -> None:
+    """Write ``fig`` to ``$FRICSYM_FIGURE_DIR/<name>.png`` when that folder is set.
+
+    Returns nothing: a cell that ends with this call shows the figure once (the inline
+    backend draws it), not a second time as the cell's value.
+    """
     folder = os.environ.get("FRICSYM_FIGURE_DIR")
     if folder:
         Path(folder).mkdir(parents=True, exist_ok=True)
         (Path(folder) / f"{name}.png").write_bytes(png_bytes(fig, dpi=120))
-    return fig
 
 
 def png_bytes(fig, dpi: float | None = None) -> bytes:

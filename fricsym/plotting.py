@@ -2,12 +2,13 @@
 
 Each function takes the data it draws and an optional matplotlib ``Axes`` and returns the
 ``Axes``, so notebooks compose them and tests can inspect the plotted lines.
+:func:`check_ticks` checks a finished figure for tick labels that overlap.
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["sliding_oscillator_figure", "time_history", "envelope_lines"]
+__all__ = ["sliding_oscillator_figure", "time_history", "envelope_lines", "check_ticks", "TickLabelsOverlap", "log_ticks"]
 
 
 def _axes(ax):
@@ -50,3 +51,78 @@ def envelope_lines(t, envelope, *, ax=None, label=None, **style):
     ax.plot(t, envelope, label=label, **style)
     ax.plot(t, -np.asarray(envelope), **style)
     return ax
+
+
+def log_ticks(axis, subs=(1.0, 2.0, 5.0)):
+    """Readable ticks on a log ``axis`` (``ax.xaxis``) spanning a decade or two: labels at
+    ``subs`` times the powers of ten, printed as plain numbers (0.02, 0.05, 0.1), and
+    unlabelled minor ticks (matplotlib labels the minor ticks of a narrow log range, and
+    they overlap)."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    axis.set_major_locator(LogLocator(base=10.0, subs=subs))
+    axis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
+    axis.set_minor_locator(LogLocator(base=10.0, subs=np.arange(1.0, 10.0)))
+    axis.set_minor_formatter(NullFormatter())
+    return axis
+
+
+class TickLabelsOverlap(ValueError):
+    """Two tick labels of one axis of a figure overlap (unreadable text)."""
+
+
+def _drawn_tick_labels(axis, side: str):
+    """The tick labels ``axis`` draws on one side (``label1``: bottom/left, ``label2``: top/right)."""
+    lo, hi = sorted(axis.get_view_interval())
+    span = (hi - lo) * 1e-9
+    labels = []
+    for tick in [*axis.get_major_ticks(), *axis.get_minor_ticks()]:
+        label = getattr(tick, side)
+        # ticks outside the view keep old labels that are not drawn
+        if label.get_visible() and label.get_text().strip() and lo - span <= tick.get_loc() <= hi + span:
+            labels.append(label)
+    return labels
+
+
+def check_ticks(fig, *, pad: float = 1.0):
+    """Raise :class:`TickLabelsOverlap` if two tick labels of one axis of ``fig`` overlap.
+
+    The figure is drawn with the Agg renderer (as saved and as shown inline), and the bounding
+    boxes of the drawn labels, major and minor, are compared pairwise per axis and side.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The finished figure (after ``tight_layout`` or with its final layout).
+    pad : float
+        Gap in pixels two labels need between them, >= 0.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``, unchanged.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    if not isinstance(fig, Figure):
+        raise TypeError(f"fig: expected a matplotlib Figure, got {type(fig).__name__}")
+    if not pad >= 0:
+        raise ValueError(f"pad: the gap between two labels in pixels must be >= 0, got {pad!r}")
+    canvas = fig.canvas if hasattr(fig.canvas, "get_renderer") else FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    for number, ax in enumerate(fig.axes, 1):
+        for axis_name, axis in (("x", ax.xaxis), ("y", ax.yaxis)):
+            for side in ("label1", "label2"):
+                labels = _drawn_tick_labels(axis, side)
+                boxes = [label.get_window_extent(renderer).padded(pad / 2) for label in labels]
+                for i in range(len(labels)):
+                    for j in range(i + 1, len(labels)):
+                        if boxes[i].overlaps(boxes[j]):
+                            title = ax.get_title() or f"axes {number} of {len(fig.axes)}"
+                            raise TickLabelsOverlap(
+                                f"fig: the {axis_name} tick labels {labels[i].get_text()!r} and "
+                                f"{labels[j].get_text()!r} overlap in {title!r}; use fewer ticks "
+                                f"(e.g. a LogLocator with a NullFormatter for the minor ticks)")
+    return fig

@@ -153,11 +153,11 @@ def test_notebook_figures_are_images_in_the_book(site, browser):
 
 def test_formula_reference_lists_every_spec_with_its_symbols(site):
     page = (site / "formulas.html").read_text(encoding="utf-8")
-    # one <h3> per formula, its name the first literal of the heading
+    # one <h4> per formula, its name the first literal of the heading
     heading = re.compile(r'<code[^>]*><span class="pre">([^<]+)</span></code>')
     sections = {m[1]: part.split("</section>", 1)[0]
-                for part in page.split("<h3>")[1:] if (m := heading.match(part))}
-    assert set(formulas.specs()) <= set(sections)
+                for part in page.split("<h4>")[1:] if (m := heading.match(part))}
+    assert set(formulas.specs()) | set(formulas.names()) <= set(sections)
     for name, spec in formulas.specs().items():
         assert 'class="math' in sections[name], f"{name}: no equation"
         for arg in spec.args:
@@ -191,3 +191,98 @@ def test_missing_notebooks_are_a_clear_error(tmp_path):
                           "--out", str(tmp_path / "site")], capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 2 and "--notebooks" in res.stderr and "Traceback" not in res.stderr
     assert not (tmp_path / "site").exists()
+
+
+def test_formula_reference_follows_the_thesis_order():
+    from fricsym.book import formula_reference, thesis_place
+
+    page = formula_reference([])
+    chapters = [line[3:] for line in page.splitlines() if line.startswith("## ")]
+    assert chapters[0].startswith("Chapter 2") and chapters[-1] == "Beyond the thesis"
+    assert [int(c.split()[1]) for c in chapters[:-1]] == sorted(int(c.split()[1]) for c in chapters[:-1])
+    order = [line[6:-1] for line in page.splitlines() if line.startswith("#### `")]
+    # the thesis' own order: the motor (§2.1), the sliding oscillator (2.24)-(2.26), the map (2.35), Ch. 3 ...
+    assert order.index("electrical_time_constant") < order.index("sliding_oscillator_position") \
+        < order.index("sliding_oscillator_envelope") < order.index("W") < order.index("critical_initial_position") \
+        < order.index("W_damped") < order.index("n_step_map")
+    assert thesis_place("Thesis Eq. (2.35)", "fricsym.derive.ch2_piecewise_map") == (2, (2, 3), 35)
+    assert thesis_place("derived here for §3.2.1", "fricsym.derive.ch3_sampled_oscillator") == (3, (3, 2, 1), 0)
+    assert thesis_place("derived here (beyond the thesis: latency)", "fricsym.derive.ch6_latency")[0] == 99
+
+
+_SEARCH = """
+const done = arguments[arguments.length - 1];
+const started = Date.now();
+(function poll() {
+  const links = Array.from(document.querySelectorAll('#search-results a')).map(a => a.href);
+  const status = (document.querySelector('#search-results p, .search-summary') || {}).textContent || '';
+  if (links.length || Date.now() - started > 30000 || /did not match|no results/i.test(status)) done({links, status});
+  else setTimeout(poll, 200);
+})();
+"""
+
+# what a reader sees as text: not code, not typeset math, not the notebooks' code cells
+_TEXT = """
+const skip = 'pre, code, script, style, mjx-container, .cell_input, .highlight, .MathJax';
+const walker = document.createTreeWalker(document.querySelector('main') || document.body, NodeFilter.SHOW_TEXT);
+const texts = [];
+for (let node = walker.nextNode(); node; node = walker.nextNode()) {
+  if (!node.parentElement.closest(skip)) texts.push(node.textContent);
+}
+const outputs = Array.from(document.querySelectorAll('.cell_output pre, .output pre')).map(e => e.textContent);
+return {text: texts.join(' '), outputs: outputs};
+"""
+
+
+def test_side_navigation_lists_every_chapter_and_reference(site, browser):
+    browser.get((site / "notebooks" / "03_sampled_sliding_oscillator.html").as_uri())
+    nav = browser.execute_script(
+        "const n = document.querySelector('nav.bd-docs-nav, #bd-docs-nav');"
+        "return n && {links: Array.from(n.querySelectorAll('a')).map(a => a.href),"
+        " captions: Array.from(n.querySelectorAll('.caption, p.caption')).map(c => c.textContent.trim())};")
+    assert nav, "no side navigation"
+    targets = {unquote(urlparse(u).path).split("/site/", 1)[-1] for u in nav["links"]}
+    expected = {f"notebooks/{p.stem}.html" for p in (ROOT / "notebooks").glob("*.ipynb")}
+    assert expected | {"docs/model.html", "formulas.html", "api.html"} <= targets
+    assert {"The model", "Chapters", "Reference"} <= set(nav["captions"])
+    assert browser.execute_script("return !!document.querySelector('form[action*=search] input, .search-button, input[name=q]')")
+
+
+def test_search_finds_a_formulas_page(site, browser):
+    browser.get((site / "search.html").as_uri() + "?q=neimark_sacker_gain")
+    found = browser.execute_async_script(_SEARCH)
+    pages = {unquote(urlparse(u).path).rsplit("/", 1)[-1] for u in found["links"]}
+    assert "formulas.html" in pages, found
+
+
+def test_no_unrendered_dollar_and_no_raw_pipe_tables(site, browser):
+    pipe_row = re.compile(r"\|\s*:?-{3,}:?\s*\|")
+    problems = []
+    for page in _pages(site):
+        rel = page.relative_to(site).as_posix()
+        if rel in {"genindex.html", "search.html", "py-modindex.html"}:
+            continue
+        browser.get(page.as_uri())
+        browser.execute_async_script(_INSPECT)  # after MathJax typeset the page
+        seen = browser.execute_script(_TEXT)
+        if "$" in seen["text"]:
+            at = seen["text"].index("$")
+            problems.append(f"{rel}: unrendered $ in ...{seen['text'][max(0, at - 60):at + 40]!r}")
+        for text in [seen["text"], *seen["outputs"]]:
+            if pipe_row.search(text):
+                problems.append(f"{rel}: a Markdown table shown as text: {pipe_row.search(text)[0]!r}")
+                break
+    assert not problems, "\n".join(problems)
+
+
+def test_every_formula_reference_equation_has_a_right_hand_side(site):
+    page = (site / "formulas.html").read_text(encoding="utf-8")
+    heading = re.compile(r'<code[^>]*><span class="pre">([^<]+)</span></code>')
+    missing = []
+    for part in page.split("<h4>")[1:]:
+        m = heading.match(part)
+        body = part.split("</section>", 1)[0]
+        for tex in re.findall(r'<div class="math[^"]*"[^>]*>(.*?)</div>', body, re.S):
+            if "=" not in tex.replace("&lt;", "<").replace("&gt;", ">"):
+                missing.append(m[1] if m else "?")
+    assert not missing, f"equations without a right-hand side: {missing}"
