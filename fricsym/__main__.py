@@ -8,8 +8,10 @@ registered in ``COMMANDS``.
 from __future__ import annotations
 
 import argparse
+import functools
 import inspect
-import re
+import os
+import signal
 import sys
 from pathlib import Path
 
@@ -43,19 +45,9 @@ def _add_formulas(sub):
                      help="also list the internal branches (closed forms and series) behind the composites")
 
 
-_EQUATION = re.compile(r"Thesis\s+Eqs?\.\s+\([\d.]+\)(?:[–-]\([\d.]+\))?|derived\s+here\s+for\s+§[\d.]*\d", re.I)
-
-
-def _equation(obj) -> str:
-    equation = getattr(obj, "equation", None)
-    if equation:
-        return equation
-    found = _EQUATION.search(inspect.getdoc(obj) or "")
-    return " ".join(found.group(0).split()).replace("Derived", "derived") if found else ""
-
-
 def _run_formulas(args, parser) -> int:
     from . import formulas
+    from .book import thesis_equation
 
     listed = formulas.names()
     if args.internal:
@@ -71,7 +63,7 @@ def _run_formulas(args, parser) -> int:
     rows = []
     for name in listed:
         obj = formulas.formula(name) if name in formulas._GENERATED else getattr(formulas, name)
-        rows.append((f"{name}{inspect.signature(obj)}", _equation(obj), "yes" if hasattr(obj, "latex") else "-"))
+        rows.append((f"{name}{inspect.signature(obj)}", thesis_equation(obj), "yes" if hasattr(obj, "latex") else "-"))
     width = max(len(r[0]) for r in rows)
     print(f"{'formula (signature)':<{width}}  {'.latex()':<8}  thesis equation")
     for signature, equation, latex in rows:
@@ -114,6 +106,25 @@ COMMANDS = {
 }
 
 
+def _closed_pipe_ends_quietly(run):
+    """A reader that stops reading (``python -m fricsym formulas | head``) ends the command
+    quietly: exit status 141 (128 + SIGPIPE, as a shell tool killed by it), no traceback."""
+
+    @functools.wraps(run)
+    def quietly(*args, **kwargs):
+        try:
+            status = run(*args, **kwargs)
+            sys.stdout.flush()  # what is still buffered meets the closed pipe here, not at exit
+            return status
+        except BrokenPipeError:
+            # Python flushes stdout once more at exit: let that flush go to /dev/null
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 128 + signal.SIGPIPE
+
+    return quietly
+
+
+@_closed_pipe_ends_quietly
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["design"]:  # the design command parses its own options (python -m fricsym design --help)
