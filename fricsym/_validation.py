@@ -194,7 +194,10 @@ def check_int(name: str, value, low: int | None = None, high: int | None = None)
 
 
 def _show(arr: np.ndarray, bad: np.ndarray) -> str:
+    """The first offending entry, with its index, so a user finds it in a long array."""
     if arr.ndim == 0:
         return repr(float(arr))
-    return f"{arr[bad].flat[0]!r} in an array of shape {arr.shape}"
+    index = tuple(int(i) for i in np.argwhere(bad)[0])
+    where = index[0] if len(index) == 1 else index
+    return f"{arr[index]!r} at index {where} of an array of shape {arr.shape}"
 
