@@ -399,10 +399,10 @@ def main(argv=None):
         from fricsym import analysis
     except ImportError:
         analysis = None
-    if analysis is not None and hasattr(analysis, "critical_initial_position_many"):
+    if analysis is not None and hasattr(analysis, "critical_initial_position_over_f0"):
         p_values = np.linspace(0.02, 2.0, 100)
-        seconds, crit = timed(lambda: analysis.critical_initial_position_many(p_values), repeat=1 if quick else 2)
-        emit(f"| boundary search: analysis.critical_initial_position_many, 100 p in [0.02, 2], rtol 1e-6 | "
+        seconds, crit = timed(lambda: analysis.critical_initial_position_over_f0(p_values), repeat=1 if quick else 2)
+        emit(f"| boundary search: analysis.critical_initial_position_over_f0, 100 p in [0.02, 2], rtol 1e-6 | "
              f"its own stepper | {seconds:.3g} |")
         from fricsym import formulas
         formulas.critical_initial_position(p_values[:2], p_values[:2], method="phase_resolved")  # derive once

@@ -1,7 +1,7 @@
 """The boundary search: the fast first pass of ``stopping_set`` against the full search, same process.
 
 ``python benchmarks/bench_stopping.py [--quick]`` writes ``benchmarks/RESULTS_stopping.md``. The
-baseline is the same code with ``_FAST_FIRST_PASS = False`` (every group searched in full:
+baseline is the same code with ``fast_first_pass=False`` (every group searched in full:
 every peak of the decision time followed, every peak deep-zoomed), i.e. the search before
 the first pass existed. Both must give the same x0_crit to well inside rtol.
 """
@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from _timing import LINES, emit, timed
-from fricsym.analysis import stopping
+from fricsym.analysis import critical_initial_position_over_f0, stopping_sets_over_f0
 
 HERE = Path(__file__).resolve().parent
 
@@ -27,11 +27,10 @@ def main(quick=False):
     cases = [("100 p in [0.02, 2]", np.linspace(0.02, 2.0, 100)), ("100 p in [2, 9.9]", np.linspace(2.0, 9.9, 100)),
              ("8 p in the window [9.96, 10.67]", np.linspace(9.96, 10.67, 8))]
     for label, p in cases[:2] if quick else cases:
-        stopping.critical_initial_position_over_f0(p[:2])  # compile / warm
-        stopping._FAST_FIRST_PASS = False
-        full_s, full = timed(lambda: stopping.critical_initial_position_over_f0(p), repeat)
-        stopping._FAST_FIRST_PASS = True
-        fast_s, fast = timed(lambda: stopping.critical_initial_position_over_f0(p), repeat)
+        critical_initial_position_over_f0(p[:2])  # compile / warm
+        full_s, full = timed(lambda: np.array([s.critical for s in stopping_sets_over_f0(p, fast_first_pass=False)]),
+                             repeat)
+        fast_s, fast = timed(lambda: critical_initial_position_over_f0(p), repeat)
         emit(f"| {label} | {full_s:.3g} | {fast_s:.3g} | {full_s / fast_s:.3g} | "
              f"{np.max(np.abs(fast / full - 1)):.2g} |")
     emit()

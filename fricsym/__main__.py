@@ -117,7 +117,7 @@ COMMANDS = {
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["design"]:  # the design command parses its own options (python -m fricsym design --help)
-        from .design import main as design_main
+        from .design.cli import main as design_main
 
         return design_main(argv[1:])
     parser = argparse.ArgumentParser(prog="python -m fricsym", description=__doc__.splitlines()[0])

@@ -24,6 +24,7 @@ __all__ = [
     "check_scalar",
     "check_system",
     "check_initial",
+    "check_rtol",
 ]
 
 
@@ -140,6 +141,14 @@ def check_initial(sys, x0, v0, x_prev, v_prev, scalar=True, names=("x0", "v0", "
     x_prev = x0 if x_prev is None else check(xp_name, x_prev)
     v_prev = v0 if v_prev is None else check(vp_name, v_prev)
     return x0, v0, x_prev, v_prev
+
+
+def check_rtol(rtol, name: str = "rtol"):
+    """A relative tolerance of a search: one number in [1e-12, 0.1) (finer is below rounding)."""
+    rtol = check_finite(name, rtol)
+    if not isinstance(rtol, float) or not 1e-12 <= rtol < 0.1:
+        raise ValueError(f"{name} must be a number in [1e-12, 0.1), got {rtol!r}")
+    return rtol
 
 
 def check_choice(name: str, value, choices):

@@ -182,15 +182,69 @@ def test_interval_again_above_the_window():
     assert np.all(at_2.outcome[at_2.x0 < at_2.critical] == an.STOPPED)
 
 
-def test_deprecated_names_still_work():
+def test_bracket_search_finds_a_threshold():
+    from fricsym.analysis.search import Bracket, first_failure, narrow_bracket
+
+    edge = 0.7316
+    calls = []
+
+    def fails(starts):
+        calls.append(starts.size)
+        return starts >= edge
+
+    for points in (1, 5, 62):
+        found = narrow_bracket(fails, 0.1, 2.0, rtol=1e-9, points=points)
+        assert found.low < edge <= found.high and found.high - found.low <= 1e-9 * found.high
+        assert abs(found.midpoint - edge) <= 1e-9 * edge
+    assert narrow_bracket(fails, 0.5, 0.5 + 1e-12, rtol=1e-6) == Bracket(0.5, 0.5 + 1e-12)  # already narrow
+    starts = np.linspace(0.1, 2.0, 16)
+    assert abs(first_failure(fails, starts, rtol=1e-9, points=3) - edge) <= 1e-9 * edge
+    assert first_failure(fails, starts[starts < edge], rtol=1e-9) == np.inf  # nothing fails
+    assert first_failure(fails, starts[starts >= edge], rtol=1e-9) == starts[starts >= edge][0]
+    calls.clear()
+    first_failure(fails, starts, rtol=1e-3, scan_fails=lambda x: x >= edge)  # the scan by another predicate
+    assert calls and all(n == 1 for n in calls)  # bisection: one start per call
+
+
+def test_stop_boundary_is_the_bracket_search_on_the_batch_simulator():
+    disk = fs.parameters.disk_model(tau_C=1.48e-3)
+    found = an.stop_boundary(disk, 1.0, 1.6, n_samples=4000, rtol=1e-6)
+    below, above = fs.simulate_batch(disk, np.array([found * (1 - 2e-6), found * (1 + 2e-6)]), n_samples=4000).stopped
+    assert below and not above
+
+
+def test_one_name_per_idea_and_one_return_type():
     sys = fs.SampledOscillator.from_dimensionless(1.0, 1.0)
-    with pytest.warns(DeprecationWarning, match="over_f0"):
-        many = an.critical_initial_position_many([1.0])
-    assert many[0] == an.critical_initial_position_over_f0([1.0])[0]
-    with pytest.warns(DeprecationWarning, match="stopping_set"):
-        details = an.critical_initial_position(sys, return_details=True)
-    assert float(details) == an.critical_initial_position(sys)
-    assert type(an.critical_initial_position(sys)) is float
+    for removed in ("critical_initial_position_many", "BoundarySearch"):
+        assert not hasattr(an, removed)
+    with pytest.raises(TypeError, match="return_details"):
+        an.critical_initial_position(sys, return_details=True)
+    crit = an.critical_initial_position(sys)
+    assert type(crit) is float
+    # the details have their own function, with v0 in the same place
+    assert an.stopping_set(sys, 0.0).critical == an.stopping_set(sys, v0=0.0).critical == crit
+    sets = an.stopping_sets_over_f0([1.0, 2.0])
+    assert [s.critical for s in sets] == list(an.critical_initial_position_over_f0([1.0, 2.0]))
+    assert sets[0].critical == crit  # f0 = psi/p = 1 for this system
+
+
+def test_the_namespace_lists_its_public_names_only():
+    listed = dir(an)
+    for leaked in ("annotations", "TYPE_CHECKING", "importlib", "np", "V"):
+        assert leaked not in listed
+    assert set(an.__all__) <= set(listed)
+    assert all(hasattr(an, name) for name in an.__all__)
+
+
+def test_the_full_first_pass_is_an_argument_with_the_same_answer_on_an_interval():
+    p = [0.3, 1.0]  # one stopping interval each: both searches resolve the same end
+    fast = an.stopping_sets_over_f0(p)
+    full = an.stopping_sets_over_f0(p, fast_first_pass=False)
+    for a, b in zip(fast, full):
+        assert a.is_interval and b.is_interval
+        assert abs(a.critical - b.critical) <= 1e-6 * a.critical
+    with pytest.raises(TypeError, match="fast_first_pass"):
+        an.stopping_sets_over_f0(p, fast_first_pass=1)
 
 
 def test_stable_loops_give_inf():

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import fricsym as fs
-from fricsym.design import DesignResult, error_band, loop_eigenvalues, main
+from fricsym.design import DesignResult, error_band, loop_eigenvalues
+from fricsym.design.cli import main
 
 J, TAU_C, T_S = 431e-7, 1.48e-3, 0.01  # the disk (Table 2.3); tau_C from Fig. 2.10 (Ch. 2 notebook)
 KP_UNIT = J / T_S**2  # k_p for p = 1 [N m/rad]
@@ -165,6 +166,14 @@ def test_table_and_plot(plain, tmp_path):
 def test_fs_design_is_callable_and_a_module():
     assert isinstance(fs.design(m=1.0, f_C=0.5, t_s=0.01, k_p=[2000.0]), DesignResult)
     assert fs.design.DesignResult is DesignResult
+    import inspect
+
+    import fricsym.design
+
+    assert fricsym.design is fs.design  # the package, whichever way it was reached
+    assert inspect.signature(fs.design) == inspect.signature(fs.design.design)
+    assert "k_p" in inspect.signature(fs.design).parameters
+    assert set(dir(fs.design)) == set(fs.design.__all__)
     res = fs.design(m=1.0, f_C=0.5, t_s=0.01, k_p=2000.0)
     assert not res.rotation and res.position_unit == "m" and res.gain_unit == "N/m"
 
@@ -175,6 +184,7 @@ def test_fs_design_is_callable_and_a_module():
     (dict(m=1.0, tau_C=1.0), "give m with f_C"),
     (dict(m=-1.0, f_C=1.0), "m must be > 0"),
     (dict(m=1.0, f_C=1.0, k_p=[1.0, -2.0]), "k_p must be > 0"),
+    (dict(m=1.0, f_C=1.0, k_p=[]), "k_p must hold at least one gain"),
     (dict(m=1.0, f_C=1.0, k_p="3"), "k_p must be a real number or an array"),
     (dict(m=1.0, f_C=1.0, k_d=[0.1, 0.2, 0.3]), "k_d must be one number or one per k_p"),
     (dict(m=1.0, f_C=1.0, f_S=0.5), "f_S .* must be >= f_C"),
@@ -209,6 +219,25 @@ def test_cli_through_python_m_fricsym(tmp_path):
     assert "largest_step [m]" in run.stdout and "delayed" in run.stdout
     assert "gains" in run.stderr  # the tqdm progress bar
     assert (tmp_path / "design.png").exists()
+
+
+@pytest.mark.parametrize("value", [["--J=-1"], ["--J", "-1"], ["--J", "-431e-7"], ["--J=-431e-7"]])
+def test_cli_negative_numbers_reach_the_range_check(value, tmp_path):
+    # argparse alone takes "-431e-7" for an option; both spellings must reach the check
+    run = subprocess.run([sys.executable, "-m", "fricsym", "design", *value, "--tau-C", "1.48e-3", "--t-s", "0.01",
+                          "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 2
+    assert "--J must be > 0" in run.stderr, run.stderr
+    assert not list(tmp_path.iterdir())  # nothing written
+
+
+def test_cli_negative_option_values_are_passed_on(capsys):
+    with pytest.raises(SystemExit):
+        main(["--J", "1", "--tau-C", "1", "--t-s", "-0.01", "--out", "x"])
+    assert "t_s must be > 0" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["--J", "1", "--tau-C", "1", "--t-s", "0.01", "--kp-range", "-1:2", "--out", "x"])
+    assert "need 0 < LO < HI" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("argv, message", [

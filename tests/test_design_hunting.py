@@ -8,7 +8,8 @@ import pytest
 
 import fricsym as fs
 from fricsym.analysis.hunting import SETTLING, TOO_SHORT
-from fricsym.design import loop_eigenvalues, main
+from fricsym.design import loop_eigenvalues
+from fricsym.design.cli import main
 
 J, TAU_C, T_S = 431e-7, 1.48e-3, 0.01  # the disk (Table 2.3)
 K_P = float(fs.parameters.proportional_gain(0.5))  # p = 0.0359

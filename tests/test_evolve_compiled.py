@@ -11,13 +11,12 @@ import pytest
 import fricsym as fs
 from fricsym.analysis import charts, stepping
 from fricsym.analysis.stepping import DIVERGED, STOPPED, UNDECIDED
-from fricsym.analysis.stopping import dimensionless_system
 
 pytestmark = pytest.mark.requires_numba
 
 
 def _chart_runs(p, x0_over_f0, delay, delta, d, v0_over_f0=0.0):
-    ref = dimensionless_system(delta, delay)
+    ref = fs.SampledOscillator.from_dimensionless(1.0, 1.0, delta=delta, delay=delay)  # f0 = 1/p
     pp, xx = np.meshgrid(p, x0_over_f0, indexing="ij")
     group = np.repeat(np.arange(p.size), x0_over_f0.size)
     x0 = (xx / pp).ravel()  # f0 = f_C/k_p = 1/p in the dimensionless system

@@ -4,39 +4,42 @@ The formulas of §3.3 (peak map), §3.2.2 (passivity) and Ch. 5 are approximatio
 functions here give the *true* answers of the exact discrete-state evolution (the
 periods of ``fricsym.simulation.batch.advance_periods``, i.e. the same operations as
 ``fs.simulate`` and ``fs.simulate_batch``), vectorised over initial conditions and over
-many gains at once. numpy only: no sympy, no formulas.
+many gains at once. numpy only: no sympy.
 
 Modules, one job each:
 
 * :mod:`.escape` — the escape region |u^T z| > R, a proof that a motion never rests;
 * :mod:`.stepping` — stepping runs until each is decided (STOPPED, DIVERGED, UNDECIDED);
-* :mod:`.stopping` — the set of starts that stop, its infimum x0_crit
+* :mod:`.refinement` — the refinement engine: which starts stop, to rtol (:class:`StoppingSet`);
+* :mod:`.stopping` — one system's stopping set and its infimum x0_crit
   (:func:`stopping_set`, :func:`critical_initial_position`);
+* :mod:`.sweeps` — the same for many gains at once, in units of f0
+  (:func:`stopping_sets_over_f0`, :func:`critical_initial_position_over_f0`, memoised:
+  :func:`critical_over_f0_cached`);
+* :mod:`.search` — the one bracket search (scan, then k-sections or bisection);
+* :mod:`.boundary` — :func:`stop_boundary`, the first start that does not stop within a
+  horizon, for every loop variant;
 * :mod:`.charts` — stability charts and basins of attraction;
 * :mod:`.phase_resolved` — the phase-resolved peak recursion behind the Ch. 5 formula;
 * :mod:`.hunting` — the stick-slip limit cycle under integral action (:func:`hunting_cycle`).
 """
-from __future__ import annotations
-
+from .boundary import stop_boundary
 from .charts import BasinOfAttraction, StabilityChart, basin_of_attraction, stability_chart
 from .escape import MAX_HORIZON, escape_radius
 from .hunting import HuntingCycle, hunting_cycle
+from .refinement import StoppingSet
 from .stepping import DIVERGED, STOPPED, UNDECIDED
-from .stopping import (
-    BoundarySearch,
-    StoppingSet,
-    critical_initial_position,
-    critical_initial_position_many,
-    critical_initial_position_over_f0,
-    critical_over_f0_cached,
-    stop_boundary,
-    stopping_set,
-)
+from .stopping import critical_initial_position, stopping_set
+from .sweeps import critical_initial_position_over_f0, critical_over_f0_cached, stopping_sets_over_f0
 
 __all__ = [
     "STOPPED", "DIVERGED", "UNDECIDED", "MAX_HORIZON",
-    "StoppingSet", "BoundarySearch", "StabilityChart", "BasinOfAttraction",
-    "stopping_set", "critical_initial_position", "critical_initial_position_over_f0",
-    "critical_initial_position_many", "critical_over_f0_cached", "stability_chart", "basin_of_attraction", "escape_radius",
-    "stop_boundary", "HuntingCycle", "hunting_cycle",
+    "StoppingSet", "StabilityChart", "BasinOfAttraction", "HuntingCycle",
+    "stopping_set", "critical_initial_position", "stopping_sets_over_f0", "critical_initial_position_over_f0",
+    "critical_over_f0_cached", "stop_boundary", "stability_chart", "basin_of_attraction", "escape_radius",
+    "hunting_cycle",
 ]
+
+
+def __dir__():
+    return sorted(__all__)

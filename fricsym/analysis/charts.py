@@ -12,11 +12,10 @@ import numpy as np
 
 from .. import _validation as V
 from ..simulation.batch import ENGINES
-from .escape import check_system, default_horizon, escape_data
-from .stepping import Runs, evolve
-from .stepping import choose_engine
-from .stopping import check_horizon, dimensionless_system, scalar
 from ..parallel import chunk_slices, row_chunk, run_chunks
+from ..simulation.system import SampledOscillator
+from .escape import check_system, default_horizon, escape_data
+from .stepping import Runs, choose_engine, evolve
 
 __all__ = ["StabilityChart", "BasinOfAttraction", "stability_chart", "basin_of_attraction"]
 
@@ -50,7 +49,7 @@ def _chart_rows(spec):
     p, x0, delay, delta, d, n_samples, engine, jumps = spec
     pp, xx = np.meshgrid(p, x0, indexing="ij")
     group = np.repeat(np.arange(p.size), x0.size)
-    ref = dimensionless_system(delta, delay)
+    ref = SampledOscillator.from_dimensionless(1.0, 1.0, delta=delta, delay=delay)
     runs = _chart_runs(ref, delay, p, np.full_like(p, d), group, (xx / pp).ravel(), np.zeros(pp.size), n_samples)
     outcome, _, _ = evolve(ref, delay, runs, engine=engine, jumps=jumps)
     return outcome.reshape(pp.shape)
@@ -117,12 +116,12 @@ def stability_chart(p_values, x0_over_f0_values, *, delay=0, delta=0.0, d=0.0, n
         raise ValueError("p_values and x0_over_f0_values must be 1-D arrays")
     V.check_positive("p_values", p)
     delay = V.check_int("delay", delay, 0, 1)
-    delta = scalar("delta", delta, V.check_nonnegative)
-    d = scalar("d", d, V.check_nonnegative)
-    n_samples = check_horizon(n_samples)
+    delta = V.check_scalar("delta", delta, V.check_nonnegative)
+    d = V.check_scalar("d", d, V.check_nonnegative)
+    n_samples = None if n_samples is None else V.check_int("n_samples", n_samples, low=1)
     V.check_choice("engine", engine, ENGINES)
     jumps = V.check_bool("jumps", jumps)
-    ref = dimensionless_system(delta, delay)
+    ref = SampledOscillator.from_dimensionless(1.0, 1.0, delta=delta, delay=delay)
     horizon = np.full(p.shape, n_samples) if n_samples is not None else default_horizon(escape_data(
         ref, delay, p, np.full_like(p, d)).modulus)
     engine = choose_engine(engine, p.size * x0.size, horizon)  # one engine for every chunk
@@ -160,7 +159,7 @@ def basin_of_attraction(sys, x0_values, v0_values, *, n_samples=None, engine="au
     v0 = V.as_float_array("v0_values", v0_values)
     if x0.ndim != 1 or v0.ndim != 1:
         raise ValueError("x0_values and v0_values must be 1-D arrays")
-    n_samples = check_horizon(n_samples)
+    n_samples = None if n_samples is None else V.check_int("n_samples", n_samples, low=1)
     V.check_choice("engine", engine, ENGINES)
     jumps = V.check_bool("jumps", jumps)
     esc = escape_data(sys, sys.delay, np.array([sys.k_p]), np.array([sys.k_d]))

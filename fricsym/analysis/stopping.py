@@ -1,538 +1,59 @@
-"""The set of initial positions whose motion comes to rest, and its infimum x0_crit.
+"""The stopping set of one system and its infimum, the true critical initial position x0_crit.
 
-Along x0 (v0 fixed) the state after j periods is a continuous, piecewise smooth function
-of x0: smooth between the breakpoints where the sequence of modes changes (sliding, a
-reversal inside a period, sticking). The set S of starts that stop is open around every
-start that stops with a strict stick margin (a nearby start comes to rest near it), and
-the escape region is open, so both are unions of open intervals; what separates them is
-the stable set of a bounded invariant set that never stops: the unstable limit cycle of
-the peak map, or the two-sample sticking orbit x0 = f0 p^2/(p^2 - 4p + 8) (Ch. 3
-notebook). A start at a distance d from such a set lingers near it for about
-ln(1/d)/ln|lambda| samples before it is decided, so the decision time T(x0) grows
-without bound towards every boundary point of S.
-
-The search uses exactly that. Starting from a scan of x0 over [x_min, x_max], it
-subdivides (15 interior points per cell, all cells of all groups in one batch) every
-cell whose two ends are decided differently (stop / not stop) and every cell next to a
-local maximum of T (among the starts that stop, or among those that do not), until each
-such cell is narrower than rtol x0. On slowly growing loops, whose T is resolved to
-several samples only, a peak is followed only while T keeps growing. On fast loops
-(T resolved to the sample) every peak of T among stopping starts is then followed down to
-1e-13 relative (the deep zoom). Where T keeps growing there, starts at log-spaced
-distances of 1e-12 ... 1e-6 on both sides are run: that finds the slivers of diverging
-starts that accumulate at the sticking orbit in the window 9.95 < p < 10.69. An isolated
-start that never stops (the orbit itself for p > 10.69, whose neighbours all stop) is a
-set of measure zero and is not counted. The ends of each stopping interval are the
-midpoints of their final cells.
-
-The common case is an interval, and a first pass does less: it follows only growing
-peaks of T, deep-zooms only peaks that it followed down to rtol and that are not an end
-of S already resolved (x0_crit itself), and drops a zoomed peak as soon as it can no
-longer pass the accumulation test. A group in which that pass finds more than one
-stopping interval or a sliver is searched again in full from its scan (every peak, every
-zoom), so the window gets the search above. ``benchmarks/bench_stopping.py`` measures
-the gain.
-
-Measured against independent dense scans of 200001 starts with ``fs.simulate_batch``
-and an independent bisection with ``fs.simulate`` in ``tests/test_analysis.py`` (the
-window, p = 11, 12, 15, delay, damping, PD, v0 != 0): 1e-5 relative or better. The
-method is not a proof: a sliver narrower than rtol between two starts whose decision
-times show no peak is not seen. Close below the end of the window (p = 10.687) the
-slivers are so thin that the search reports the first one it resolves, 1.6e-5 above
-the orbit (``test_sticking_orbit_range``).
+:func:`stopping_set` returns the starts x0 (v0 fixed) whose motion comes to rest, as
+intervals with every start evaluated; :func:`critical_initial_position` returns its
+infimum only. Both run the refinement engine of :mod:`.refinement` (method, accuracy and
+limits in its docstring) on one system; :mod:`.sweeps` does the same for many gains at once.
 
 numpy only: no sympy, no formulas.
 """
 from __future__ import annotations
 
-import functools
-import math
-import warnings
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from .. import _validation as V
 from ..simulation.batch import ENGINES
-from ..simulation.system import SampledOscillator
-from .escape import (
-    Escape, check_system, default_horizon, escape_data, needed_horizon, scan_top,
-)
-from .stepping import STOPPED, Runs, choose_engine, evolve
-from ..parallel import chunk_slices, row_chunk, run_chunks
+from .escape import check_system
+from .refinement import SCAN_POINTS, SearchGroups, StoppingSet, stopping_sets, summarise, warn_if_horizon_short
 
-__all__ = [
-    "StoppingSet", "BoundarySearch", "stopping_set", "critical_initial_position",
-    "critical_initial_position_over_f0", "critical_initial_position_many", "critical_over_f0_cached",
-]
+__all__ = ["stopping_set", "critical_initial_position"]
 
-_SCAN_POINTS = 128   # default number of x0 in the first scan
-_ZOOM_POINTS = 15    # interior points per refined cell: a cell shrinks 16-fold per round
-_MAX_ROUNDS = 64     # a safeguard; rtol >= 1e-12 needs at most about 12 rounds per feature
-_DEEP_RTOL = 1e-13   # the deep zoom follows a peak of the decision time down to this (relative)
-_LOG_SCAN_POINTS = 1500  # per side of an accumulation point, 1e-12 ... 1e-6 (relative)
-_FINE_STEPS = 256    # aim: decision times resolved to 1/256 of the horizon (see _check_every)
-_FAST_FIRST_PASS = True  # False: every group gets the full search (the benchmark's baseline)
 
-
-@dataclass(frozen=True, eq=False)
-class StoppingSet:
-    """The starts x0 (v0 fixed) whose motion comes to rest, resolved to ``rtol``.
-
-    Attributes
-    ----------
-    critical : float
-        x0_crit [m]: the infimum of the starts in [x_min, x_max] that do not stop
-        (within rtol/2 relative); ``x_min`` if x_min itself does not stop; ``inf`` if
-        every start up to x_max stops (in particular |lambda| <= 1: nothing can diverge).
-    intervals : ndarray, shape (n, 2)
-        [m] The stopping intervals in [x_min, x_max], ends within rtol/2 relative;
-        intervals and gaps narrower than rtol x0 are not resolved.
-    is_interval : bool
-        True when the starts that stop form one interval up to x_max (n == 1).
-    x0, outcome, decided_at : ndarray
-        Every start evaluated (sorted) [m], its outcome code (STOPPED, DIVERGED,
-        UNDECIDED) and the sample at which it was decided.
-    rtol : float
-    escape_radius, growth : float
-        R and |lambda| of :func:`escape_radius`.
-    horizon : int
-        Horizon [samples]; runs still undecided there count as not stopping.
-    n_undecided : int
-        Number of such runs.
-    """
-
-    critical: float
-    intervals: np.ndarray
-    is_interval: bool
-    x0: np.ndarray = field(repr=False)
-    outcome: np.ndarray = field(repr=False)
-    decided_at: np.ndarray = field(repr=False)
-    rtol: float = 1e-6
-    escape_radius: float = math.inf
-    growth: float = 1.0
-    horizon: int = 0
-    n_undecided: int = 0
-
-    def __float__(self) -> float:
-        return float(self.critical)
-
-
-@dataclass(frozen=True, eq=False)
-class BoundarySearch:
-    """Deprecated result of ``critical_initial_position(..., return_details=True)``.
-
-    Use :func:`stopping_set`. ``x0_crit`` = ``StoppingSet.critical``; ``bracket`` the final
-    cell around it; ``scan_x0``/``scan_outcome`` every start evaluated; ``is_interval``;
-    ``largest_stopping_x0`` the top of the stopping intervals found.
-    """
-
-    x0_crit: float
-    bracket: tuple
-    scan_x0: np.ndarray = field(repr=False)
-    scan_outcome: np.ndarray = field(repr=False)
-    is_interval: bool
-    largest_stopping_x0: float
-    escape_radius: float
-    growth: float
-    horizon: int
-    n_undecided: int
-    iterations: int
-
-    def __float__(self) -> float:
-        return float(self.x0_crit)
-
-
-class _Groups:
-    """Many systems sharing one reference (m, f_C, t_s, b, k): gains and escape data per group."""
-
-    def __init__(self, ref, k_p, k_d, v0, horizon, engine, jumps=True):
-        self.ref, self.delay, self.k_p, self.k_d = ref, ref.delay, k_p, k_d
-        self.v0 = np.broadcast_to(np.asarray(v0, dtype=float), k_p.shape)
-        self.esc: Escape = escape_data(ref, ref.delay, k_p, k_d)
-        self.horizon = (default_horizon(self.esc.modulus) if horizon is None
-                        else np.full(k_p.shape, horizon, dtype=np.int64))
-        # one engine for the whole search, chosen on its first batch (the scan)
-        self.engine = choose_engine(engine, k_p.shape[0] * _SCAN_POINTS, self.horizon)
-        self.jumps = jumps
-        self.check_every = _check_every(self.horizon, self.engine)
-
-    def run(self, group, x0):
-        """(outcome, decided_at, capped) of the starts x0[i] of groups group[i], unpruned."""
-        outcome = np.empty(x0.shape, dtype=np.int8)
-        decided_at = np.empty(x0.shape, dtype=np.int64)
-        capped = np.empty(x0.shape, dtype=bool)
-        every = self.check_every[group]
-        for step in np.unique(every):  # one batch per test interval
-            sel = np.flatnonzero(every == step)
-            g = group[sel]
-            xs = x0[sel].astype(float)
-            v0 = self.v0[g].astype(float)
-            runs = Runs(x=xs, v=v0, x_held=xs.copy(), v_held=v0.copy(), k_p=self.k_p[g], k_d=self.k_d[g],
-                        u=self.esc.u[g], radius=self.esc.radius[g], horizon=self.horizon[g])
-            outcome[sel], decided_at[sel], capped[sel] = evolve(self.ref, self.delay, runs, engine=self.engine,
-                                                                check_every=int(step), jumps=self.jumps)
-        return outcome, decided_at, capped
-
-
-def _check_every(horizon, engine):
-    """Samples between the tests: a power of two, horizon/_FINE_STEPS, at most the engine's default.
-
-    The search reads the decision times, so they are resolved to about 1/256 of the
-    horizon (1 sample for p >~ 1, where the slivers live) at a bounded number of tests.
-    """
-    cap = 16 if engine == "numpy" else 64
-    ratio = np.maximum(np.asarray(horizon, dtype=float) / _FINE_STEPS, 1.0)
-    return np.minimum(2 ** np.floor(np.log2(ratio)), cap).astype(np.int64)
-
-
-class _Scan:
-    """The starts evaluated for one group, sorted by x0, with what the refinement needs."""
-
-    def __init__(self, x, outcome, decided_at, capped):
-        self.x, self.outcome, self.decided_at, self.capped = x, outcome, decided_at, capped
-        self.born = np.full(x.shape, -1.0)  # the larger decision time of the cell a start was put in
-        self.rounds = 0
-
-    def timing(self):
-        """Decision times as floats (runs never decided: a large number, not an overflow)."""
-        return np.minimum(self.decided_at, np.iinfo(np.int64).max // 2).astype(float)
-
-    def insert(self, x, outcome, decided_at, capped, born=None):
-        xs = np.concatenate([self.x, x])
-        order = np.argsort(xs, kind="stable")
-        self.x = xs[order]
-        self.outcome = np.concatenate([self.outcome, outcome])[order]
-        self.decided_at = np.concatenate([self.decided_at, decided_at])[order]
-        self.capped = np.concatenate([self.capped, capped])[order]
-        born = np.full(x.shape, -1.0) if born is None else born
-        self.born = np.concatenate([self.born, born])[order]
-
-
-def _peaks(members, t):
-    """Indices of the members (a bool mask) at a strict local maximum of their decision time t."""
-    t = np.where(members, t, -1.0)
-    left = np.concatenate([[-1.0], t[:-1]])
-    right = np.concatenate([t[1:], [-1.0]])
-    return np.flatnonzero(members & (((t > left) & (t >= right)) | ((t >= left) & (t > right))))
-
-
-def _cells_to_refine(scan: _Scan, rtol, every_peak, fast=False):
-    """Cells (i, i+1) to subdivide: a change of outcome, or next to a peak of T.
-
-    Where T is resolved to the sample (``every_peak``: check_every = 1, p >~ 0.5) every
-    peak is followed. Where it is coarser (slowly growing loops, long horizons) a peak
-    counts only if its T exceeds that of the ends of the cell it was put in (``born``):
-    near a boundary of S, T keeps growing as the cells shrink; the jitter of T between
-    pieces that all stop (the half cycle in which a run sticks) does not, and following
-    it costs thousands of runs per peak. ``fast`` (the first pass of ``_stopping_sets``)
-    follows only growing peaks on every loop.
-    """
-    x, t = scan.x, scan.timing()
-    stops = scan.outcome == STOPPED
-    wide = np.diff(x) > rtol * np.abs(x[1:])
-    change = stops[:-1] != stops[1:]
-    peak = np.zeros(x.shape, dtype=bool)
-    for members in (stops, ~stops):  # the decision time peaks next to a boundary on either side
-        peak[_peaks(members, t)] = True
-    if not every_peak or fast:
-        peak &= t > scan.born
-    return np.flatnonzero(wide & (change | peak[:-1] | peak[1:]))
-
-
-def _stopping_sets(groups: _Groups, x_min, x_max, *, rtol, n_scan):
-    """Refined scans of every group: a list of _Scan (None where nothing was evaluated)."""
-    n_groups = groups.k_p.shape[0]
-    lo = np.array(np.broadcast_to(x_min, (n_groups,)), dtype=float)
-    if x_max is None:
-        hi = scan_top(groups.esc, groups.delay, groups.v0, lo)
-    else:
-        hi = np.array(np.broadcast_to(x_max, (n_groups,)), dtype=float)
-    grown = groups.esc.modulus > 1.0
-    hi = np.where(np.isfinite(hi), np.maximum(hi, lo * (1.0 + 4.0 * rtol) + 1e-300), 2.0 * lo)
-    unit = np.linspace(0.0, 1.0, n_scan)
-    x = lo[:, None] + (hi - lo)[:, None] * unit
-    # a loop that cannot grow has no escape region: without x_max nothing is evaluated
-    evaluate = grown | (x_max is not None)
-    flat_g = np.repeat(np.flatnonzero(evaluate), n_scan)
-    out, dec, cap = groups.run(flat_g, x[evaluate].ravel())
-    state: list = [None] * n_groups
-    scans = {}
-    for k, i in enumerate(np.flatnonzero(evaluate)):
-        sl = slice(k * n_scan, (k + 1) * n_scan)
-        scans[i] = (x[i], out[sl], dec[sl], cap[sl])
-        state[i] = _Scan(*scans[i])
-    # first pass, fast: only growing peaks of T, deep zoom only where T grew down to rtol and
-    # no end of S is resolved there. Where it sees a sign of the window (more than one
-    # interval, a sliver) the group is searched again in full from its scan: every peak,
-    # every zoom
-    flagged = _search(groups, state, rtol, fast=_FAST_FIRST_PASS)
-    # (on slow loops both passes are the same search)
-    suspect = [i for i in scans if _FAST_FIRST_PASS and groups.check_every[i] == 1
-               and (i in flagged or _n_intervals(state[i]) > 1)]
-    if suspect:
-        full = [_Scan(*scans[i]) if i in suspect else None for i in range(n_groups)]
-        _search(groups, full, rtol, fast=False)
-        for i in suspect:
-            state[i] = full[i]
-    return state, lo, hi
-
-
-def _n_intervals(scan):
-    stops = scan.outcome == STOPPED
-    return int(stops[0]) + int(np.count_nonzero(~stops[:-1] & stops[1:]))
-
-
-def _search(groups, state, rtol, fast):
-    """Refine, deep zoom, refine again where it found slivers; the groups it flagged (a set)."""
-    _refine(groups, state, rtol, fast)
-    flagged = _deep_zoom(groups, state, rtol, fast)
-    if flagged:
-        _refine(groups, state, rtol, fast)  # resolve the ends next to the slivers it found
-    return flagged
-
-
-def _refine(groups, state, rtol, fast=False):
-    """Subdivide the cells of _cells_to_refine, all groups in one batch per round, until none is left."""
-    interior = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
-    for _ in range(_MAX_ROUNDS):
-        new_x, new_g, new_born = [], [], []
-        for i, scan in enumerate(state):
-            if scan is None:
-                continue
-            cells = _cells_to_refine(scan, rtol, groups.check_every[i] == 1, fast)
-            if cells.size:
-                pts = scan.x[cells, None] + (scan.x[cells + 1] - scan.x[cells])[:, None] * interior
-                t = scan.timing()
-                new_x.append(pts.ravel())
-                new_g.append(np.full(pts.size, i))
-                new_born.append(np.repeat(np.maximum(t[cells], t[cells + 1]), _ZOOM_POINTS))
-                scan.rounds += 1
-        if not new_x:
-            break
-        nx, ng, nb = np.concatenate(new_x), np.concatenate(new_g), np.concatenate(new_born)
-        out, dec, cap = groups.run(ng, nx)
-        for i in np.unique(ng):
-            sel = ng == i
-            state[i].insert(nx[sel], out[sel], dec[sel], cap[sel], nb[sel])
-
-
-def _failure_near(scan, x, rtol):
-    """Whether a start that does not stop is known within rtol |x| of x (then nothing to resolve)."""
-    k = int(np.searchsorted(scan.x, x))
-    near = slice(max(k - 2, 0), k + 2)
-    return bool(np.any((scan.outcome[near] != STOPPED) & (np.abs(scan.x[near] - x) <= rtol * abs(x))))
-
-
-def _may_accumulate(pk):
-    """Whether the peak pk can still pass the test of ``_deep_zoom`` (T grew in >= 2/3 of the rounds).
-
-    Each round shrinks the cell 16-fold, so the rounds left until _DEEP_RTOL are known; a
-    peak that has stopped growing so often that it fails even if it grows in all of them
-    is a finite piece and is not followed further (most peaks outside the window: the
-    common case costs a few rounds, not a dozen).
-    """
-    played, grew = len(pk) - 7, pk[6]
-    width = max(pk[3] - pk[2], pk[2] - pk[1])
-    left = math.ceil(math.log(max(width / (_DEEP_RTOL * abs(pk[2])), 1.0)) / math.log(_ZOOM_POINTS + 1)) + 1
-    return grew + left >= 2 * (played + left) / 3
-
-
-def _deep_zoom(groups, state, rtol, fast=False):
-    """Follow every peak of the decision time down to _DEEP_RTOL: is T unbounded there?
-
-    A start whose neighbours' decision times grow without bound lies on the stable set of
-    a bounded motion that never stops (module docstring): it does not stop, however thin
-    the non-stopping slivers around it. Each round puts 15 starts on either side of the
-    current peak (a 16-fold zoom). A peak of a finite piece stops growing once the piece
-    is resolved; where the largest decision time grew in at least two thirds of the
-    rounds, T is unbounded there. Such a point may still be an isolated start that never
-    stops (the sticking orbit itself for p > 10.69, whose neighbours all stop: a set of
-    measure zero, which is not counted), so the starts around it at log-spaced distances
-    1e-12 ... 1e-6 (relative) are run, and every one that does not stop is inserted
-    (unless a start that does not stop is already known within rtol). ``fast``: peaks
-    within rtol of a start that does not stop (a resolved end of S) are not followed.
-    Returns the groups in which it found starts that do not stop (a set).
-    """
-    peaks = []  # (group, left, centre, right, t_start, n_grew)
-    for i, scan in enumerate(state):
-        # on slowly growing loops (T coarser than a sample) the refinement follows growing
-        # peaks already (_cells_to_refine); the deep zoom serves the fast ones
-        if scan is None or groups.check_every[i] != 1:
-            continue
-        xs, dc = scan.x, scan.decided_at
-        for j in _peaks(scan.outcome == STOPPED, scan.timing()):
-            left = xs[j - 1] if j > 0 else xs[j]
-            right = xs[j + 1] if j + 1 < xs.size else xs[j]
-            if fast and (_failure_near(scan, xs[j], rtol) or max(right - xs[j], xs[j] - left) > rtol * abs(xs[j])):
-                # an end of S resolved to rtol already (x0_crit itself, outside the window), or a
-                # peak the refinement left wide because its T stopped growing (a finite piece)
-                continue
-            peaks.append([i, left, xs[j], right, int(dc[j]), int(dc[j]), 0])
-    if not peaks:
-        return set()
-    found = set()  # the groups in which it found starts that do not stop (slivers)
-    side = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
-    rounds = 0
-    while True:
-        active = [pk for pk in peaks if max(pk[3] - pk[2], pk[2] - pk[1]) > _DEEP_RTOL * abs(pk[2])
-                  and _may_accumulate(pk)]
-        if not active or rounds >= _MAX_ROUNDS:
-            break
-        rounds += 1
-        pts = np.concatenate([np.concatenate([pk[1] + (pk[2] - pk[1]) * side, pk[2] + (pk[3] - pk[2]) * side])
-                              for pk in active])
-        grp = np.repeat([pk[0] for pk in active], 2 * _ZOOM_POINTS)
-        out, dec, cap = groups.run(grp, pts)
-        for n, pk in enumerate(active):
-            sl = slice(2 * _ZOOM_POINTS * n, 2 * _ZOOM_POINTS * (n + 1))
-            x = np.concatenate([[pk[1]], pts[sl][:_ZOOM_POINTS], [pk[2]], pts[sl][_ZOOM_POINTS:], [pk[3]]])
-            t = np.concatenate([[-1], np.where(out[sl][:_ZOOM_POINTS] == STOPPED, dec[sl][:_ZOOM_POINTS], -1),
-                                [pk[5]], np.where(out[sl][_ZOOM_POINTS:] == STOPPED, dec[sl][_ZOOM_POINTS:], -1),
-                                [-1]])
-            k = int(np.argmax(t[1:-1])) + 1
-            if t[k] > pk[5]:
-                pk[6] += 1
-            pk[1], pk[2], pk[3], pk[5] = x[k - 1], x[k], x[k + 1], int(t[k])
-            pk.append(None)  # one entry per round played
-            if not np.all(out[sl] == STOPPED):
-                keep = out[sl] != STOPPED  # the slivers found on the way are real runs
-                state[pk[0]].insert(pts[sl][keep], out[sl][keep], dec[sl][keep], cap[sl][keep])
-                found.add(pk[0])
-    accumulations = [pk for pk in peaks if len(pk) - 7 >= 3 and pk[6] >= 2 * (len(pk) - 7) / 3
-                     and not _failure_near(state[pk[0]], pk[2], rtol)]
-    if not accumulations:
-        return found
-    # slivers of positive width accumulate self-similarly in ln(distance) (one period per
-    # orbit of the bounded motion): a log-spaced scan on either side finds them if they exist
-    offsets = np.geomspace(_DEEP_RTOL * 10.0, 1e-6, _LOG_SCAN_POINTS)
-    offsets = np.concatenate([-offsets[::-1], offsets])
-    pts = np.concatenate([pk[2] * (1.0 + offsets) for pk in accumulations])
-    grp = np.repeat([pk[0] for pk in accumulations], offsets.size)
-    out, dec, cap = groups.run(grp, pts)
-    failed = out != STOPPED
-    for i in np.unique(grp[failed]):
-        sel = failed & (grp == i)
-        state[i].insert(pts[sel], out[sel], dec[sel], cap[sel])
-        found.add(int(i))
-    return found
-
-
-def _summarise(groups, i, st, lo, hi, rtol, scale):
-    """StoppingSet of group i from its refined scan, positions times ``scale``."""
-    esc = groups.esc
-    if st is None:  # |lambda| <= 1 and no x_max: every start comes to rest
-        return StoppingSet(critical=math.inf, intervals=np.array([[lo * scale, math.inf]]), is_interval=True,
-                           x0=np.empty(0), outcome=np.empty(0, np.int8), decided_at=np.empty(0, np.int64),
-                           rtol=rtol, escape_radius=float(esc.radius[i]), growth=float(esc.modulus[i]),
-                           horizon=int(groups.horizon[i]), n_undecided=0)
-    xs, oc, dc, cap = st.x, st.outcome, st.decided_at, st.capped
-    stops = oc == STOPPED
-    edges = np.flatnonzero(stops[:-1] != stops[1:])
-    mids = 0.5 * (xs[edges] + xs[edges + 1])
-    starts = ([xs[0]] if stops[0] else []) + [m for m, e in zip(mids, edges) if stops[e + 1]]
-    ends = [m for m, e in zip(mids, edges) if stops[e]] + ([xs[-1]] if stops[-1] else [])
-    intervals = np.column_stack([starts, ends]) if starts else np.empty((0, 2))
-    if not stops[0]:
-        critical = float(xs[0])
-    elif edges.size:
-        critical = float(mids[0])
-    else:
-        critical = math.inf
-    return StoppingSet(critical=critical * scale, intervals=intervals * scale, is_interval=len(starts) == 1,
-                       x0=xs * scale, outcome=oc, decided_at=dc, rtol=rtol,
-                       escape_radius=float(esc.radius[i]), growth=float(esc.modulus[i]),
-                       horizon=int(groups.horizon[i]), n_undecided=int(np.count_nonzero(cap)))
-
-
-@dataclass(frozen=True, eq=False)
-class _HorizonView:
-    """What ``_warn_if_horizon_short`` reads of the groups of a search done in chunks."""
-
-    horizon: np.ndarray
-    modulus: np.ndarray
-    k_p: np.ndarray
-
-    @property
-    def esc(self):
-        return self
-
-
-def _warn_if_horizon_short(groups, sets, name):
-    """Warn where runs reached a horizon shorter than the growth |lambda| needs to decide them.
-
-    Undecided runs count as *not at rest*, so there the boundary found may be too low (a
-    lower bound): near the Neimark-Sacker boundary |lambda| -> 1 and the needed horizon
-    exceeds MAX_HORIZON (or a caller's n_samples).
-    """
-    needed = needed_horizon(groups.esc.modulus)
-    for i, s in enumerate(sets):
-        if s.n_undecided and groups.horizon[i] < needed[i]:
-            warnings.warn(
-                f"{name}: {s.n_undecided} runs reached the horizon of {int(groups.horizon[i])} samples "
-                f"undecided (k_p={float(groups.k_p[i])!r}: growth |lambda| = {float(groups.esc.modulus[i]):.8g} "
-                f"per sample needs about {float(needed[i]):.3g} samples to decide runs near the boundary); "
-                "the result may be too low (a lower bound). Pass a larger n_samples to decide them.",
-                RuntimeWarning, stacklevel=3)
-            return
-
-
-# --------------------------------------------------------------------------- input checks
-def check_rtol(rtol):
-    rtol = V.check_finite("rtol", rtol)
-    if not isinstance(rtol, float) or not 1e-12 <= rtol < 0.1:
-        raise ValueError(f"rtol must be a number in [1e-12, 0.1), got {rtol!r}")
-    return rtol
-
-
-def check_horizon(n_samples):
-    return None if n_samples is None else V.check_int("n_samples", n_samples, low=1)
-
-
-def scalar(name, value, check=V.check_finite):
-    value = check(name, value)
-    if not isinstance(value, float):
-        raise ValueError(f"{name} must be a single number, got an array of shape {np.shape(value)}")
-    return value
-
-
-def dimensionless_system(delta, delay):
-    """m = t_s = f_C = 1 (psi = 1): x in units of psi, f0 = 1/p; one reference for every p."""
-    return SampledOscillator(m=1.0, f_C=1.0, k_p=1.0, t_s=1.0, b=delta, delay=delay)
-
-
-def _one_system(sys, v0, rtol, n_samples, x_max, x_min, n_scan, engine, jumps):
+def _search_one(sys, v0, *, x_max, rtol, x_min, n_samples, n_scan, engine, jumps, name) -> StoppingSet:
+    """The checked arguments of :func:`stopping_set`, searched by the engine (one group)."""
     check_system(sys)
+    v0 = V.check_scalar("v0", v0)
+    rtol = V.check_rtol(rtol)
+    horizon = None if n_samples is None else V.check_int("n_samples", n_samples, low=1)
+    n_scan = V.check_int("n_scan", n_scan, low=4)
     V.check_choice("engine", engine, ENGINES)
     jumps = V.check_bool("jumps", jumps)
-    v0 = scalar("v0", v0)
-    rtol = check_rtol(rtol)
-    horizon = check_horizon(n_samples)
-    n_scan = V.check_int("n_scan", n_scan, low=4)
-    x_min = sys.f_C / (sys.k_p + sys.k) if x_min is None else scalar("x_min", x_min)
+    x_min = sys.f_C / (sys.k_p + sys.k) if x_min is None else V.check_scalar("x_min", x_min)
     if x_max is not None:
-        x_max = scalar("x_max", x_max)
+        x_max = V.check_scalar("x_max", x_max)
         if not x_max > x_min:
             raise ValueError(f"x_max must be > x_min = {x_min!r}, got {x_max!r}")
-    groups = _Groups(sys, np.array([sys.k_p]), np.array([sys.k_d]), v0, horizon, engine, jumps)
-    state, lo, hi = _stopping_sets(groups, x_min, x_max, rtol=rtol, n_scan=n_scan)
-    return groups, state, lo, hi, rtol
+    groups = SearchGroups(sys, np.array([sys.k_p]), np.array([sys.k_d]), v0, horizon, engine, jumps)
+    state, lo, hi = stopping_sets(groups, x_min, x_max, rtol=rtol, n_scan=n_scan)
+    result = summarise(groups, 0, state[0], lo[0], hi[0], rtol, 1.0)
+    warn_if_horizon_short(groups, [result], name, stacklevel=4)
+    return result
 
 
-# --------------------------------------------------------------------------- public API
-def stopping_set(sys, *, v0=0.0, x_max=None, rtol=1e-6, x_min=None, n_samples=None, n_scan=_SCAN_POINTS,
-                 engine="auto", jumps=True):
+def stopping_set(sys, v0=0.0, *, x_max=None, rtol=1e-6, x_min=None, n_samples=None, n_scan=SCAN_POINTS,
+                 engine="auto", jumps=True) -> StoppingSet:
     """The starts x0 (with v0) whose motion comes to rest: intervals, and their infimum x0_crit.
 
     Computed on the exact discrete-state evolution (the simulator's steps) for any gain,
-    delay, damping b, stiffness k and derivative gain k_d; the method is the module
-    docstring's (a scan refined at every change of outcome and at every peak of the
-    decision time, down to rtol). Derived here for §3.3.
+    delay, damping b, stiffness k and derivative gain k_d; the method is that of
+    :mod:`fricsym.analysis.refinement` (a scan refined at every change of outcome and at
+    every peak of the decision time, down to rtol). Derived here for §3.3.
 
     Parameters
     ----------
     sys : SampledOscillator
-        The system, f_C > 0.
+        The system, f_C > 0, without the loop variants (f_S = f_C, k_i = 0, no latency, no
+        quantum: for those use :func:`fricsym.analysis.stop_boundary`).
     v0 : float, optional
         Initial velocity v(0) [m/s] (finite); with delay=1 the held sample is (x0, v0).
     x_max : float, optional
@@ -558,7 +79,8 @@ def stopping_set(sys, *, v0=0.0, x_max=None, rtol=1e-6, x_min=None, n_samples=No
     Returns
     -------
     StoppingSet
-        ``.critical`` [m], ``.intervals`` (n, 2) [m], ``.is_interval``.
+        ``.critical`` [m], ``.intervals`` (n, 2) [m], ``.is_interval``, and every start
+        evaluated with its outcome (``.x0``, ``.outcome``, ``.decided_at``).
 
     Raises
     ------
@@ -574,231 +96,24 @@ def stopping_set(sys, *, v0=0.0, x_max=None, rtol=1e-6, x_min=None, n_samples=No
         When runs reached a horizon shorter than the growth |lambda| needs to decide runs
         near the boundary: those count as not at rest, so the result may be too low.
     """
-    groups, state, lo, hi, rtol = _one_system(sys, v0, rtol, n_samples, x_max, x_min, n_scan, engine, jumps)
-    result = _summarise(groups, 0, state[0], lo[0], hi[0], rtol, 1.0)
-    _warn_if_horizon_short(groups, [result], "stopping_set")
-    return result
+    return _search_one(sys, v0, x_max=x_max, rtol=rtol, x_min=x_min, n_samples=n_samples, n_scan=n_scan,
+                       engine=engine, jumps=jumps, name="stopping_set")
 
 
-def critical_initial_position(sys, v0=0.0, *, rtol=1e-6, n_samples=None, x_max=None, x_min=None,
-                              n_scan=_SCAN_POINTS, return_details=False, engine="auto", jumps=True):
+def critical_initial_position(sys, v0=0.0, *, x_max=None, rtol=1e-6, x_min=None, n_samples=None,
+                              n_scan=SCAN_POINTS, engine="auto", jumps=True) -> float:
     """The true critical initial position [m]: the infimum of the starts x0 that do not stop.
 
-    Equal to ``stopping_set(sys, v0=v0, ...).critical`` (same arguments; see
-    :func:`stopping_set`). ``x_min`` if x_min itself does not come to rest; ``inf`` when no
-    start up to x_max fails to come to rest, in particular when the frictionless loop does
-    not grow (|lambda| <= 1, e.g. damped systems with det W_b <= 1 or a stabilising PD
-    gain). ``return_details=True`` is deprecated (use :func:`stopping_set`).
+    Equal to ``stopping_set(sys, v0, ...).critical`` (same arguments, see
+    :func:`stopping_set`, which also returns the details: the intervals and every start
+    evaluated). ``x_min`` if x_min itself does not come to rest; ``inf`` when no start up
+    to x_max fails to come to rest, in particular when the frictionless loop does not grow
+    (|lambda| <= 1, e.g. damped systems with det W_b <= 1 or a stabilising PD gain).
 
     Returns
     -------
     x0_crit : float
         [m].
     """
-    groups, state, lo, hi, rtol = _one_system(sys, v0, rtol, n_samples, x_max, x_min, n_scan, engine, jumps)
-    result = _summarise(groups, 0, state[0], lo[0], hi[0], rtol, 1.0)
-    _warn_if_horizon_short(groups, [result], "critical_initial_position")
-    if return_details:
-        warnings.warn("critical_initial_position(..., return_details=True) is deprecated: "
-                      "use fricsym.analysis.stopping_set", DeprecationWarning, stacklevel=2)
-        return _boundary_search(result, state[0])
-    return float(result.critical)
-
-
-def _boundary_search(s: StoppingSet, st):
-    x = s.x0
-    crit = s.critical
-    if np.isfinite(crit) and x.size:
-        k = int(np.searchsorted(x, crit))
-        bracket = (float(x[max(k - 1, 0)]), float(x[min(k, x.size - 1)]))
-    else:
-        bracket = (float(x[-1]) if x.size else math.inf, math.inf)
-    top = float(s.intervals[-1, 1]) if s.intervals.size else math.nan
-    return BoundarySearch(x0_crit=crit, bracket=bracket, scan_x0=x, scan_outcome=s.outcome,
-                          is_interval=s.is_interval, largest_stopping_x0=top, escape_radius=s.escape_radius,
-                          growth=s.growth, horizon=s.horizon, n_undecided=s.n_undecided,
-                          iterations=int(st.rounds) if st is not None else 0)
-
-
-def _many_chunk(spec):
-    """Pure task: the stopping sets (and search states) of some of the gains of ``_many``."""
-    p, delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine, jumps = spec
-    f0 = 1.0 / p
-    groups = _Groups(dimensionless_system(delta, delay), p, np.full_like(p, d), v0_over_f0 * f0, horizon, engine,
-                     jumps)
-    state, lo, hi = _stopping_sets(groups, f0, None, rtol=rtol, n_scan=n_scan)
-    sets = [_summarise(groups, i, st, lo[i], hi[i], rtol, p[i]) for i, st in enumerate(state)]
-    return sets, state, groups.horizon, groups.esc.modulus
-
-
-def _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine, name, workers=1, client=None,
-          jumps=True):
-    p = np.atleast_1d(V.check_positive("p_values", p_values)).astype(float)
-    delay = V.check_int("delay", delay, 0, 1)
-    jumps = V.check_bool("jumps", jumps)
-    delta = scalar("delta", delta, V.check_nonnegative)
-    d = scalar("d", d, V.check_nonnegative)
-    V.check_choice("engine", engine, ENGINES)
-    v0_over_f0 = scalar("v0_over_f0", v0_over_f0)
-    rtol = check_rtol(rtol)
-    horizon = check_horizon(n_samples)
-    n_scan = V.check_int("n_scan", n_scan, low=4)
-    flat = p.ravel()
-    ref = dimensionless_system(delta, delay)
-    esc = escape_data(ref, delay, flat, np.full_like(flat, d))
-    full_horizon = default_horizon(esc.modulus) if horizon is None else np.full(flat.shape, horizon, np.int64)
-    engine = choose_engine(engine, flat.size * _SCAN_POINTS, full_horizon)  # one engine for every chunk
-    # the gains are searched in chunks (fricsym.parallel): the same chunks however they are run
-    chunks = chunk_slices(flat.size, row_chunk(flat.size, _SCAN_POINTS))
-    sets, state = [None] * flat.size, [None] * flat.size
-
-    def store(index, result):
-        chunk_sets, chunk_state, chunk_horizon, chunk_modulus = result
-        for offset, i in enumerate(range(chunks[index].start, chunks[index].stop)):
-            sets[i], state[i] = chunk_sets[offset], chunk_state[offset]
-
-    specs = ((flat[c], delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine, jumps) for c in chunks)
-    run_chunks(_many_chunk, specs, store, workers=workers, client=client)
-    _warn_if_horizon_short(_HorizonView(full_horizon, esc.modulus, flat), sets, name)
-    return sets, state
-
-
-def critical_initial_position_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0, rtol=1e-6,
-                                      n_samples=None, n_scan=_SCAN_POINTS, engine="auto", workers=1, client=None,
-                                      jumps=True):
-    """True critical initial positions x0_crit/f0 [1] for many gains p at once (vectorised).
-
-    In the dimensionless form (x/f0, t/t_s) the sampled system depends only on p, delta,
-    d and the delay, so every p is one group of runs of the same reference system and
-    every batch of every p advances together. Same method and conventions as
-    :func:`stopping_set` (x_min = f0).
-
-    Parameters
-    ----------
-    p_values : array_like
-        Dimensionless gains p = k_p t_s^2/m [1], each > 0.
-    delay : {0, 1}, optional
-    delta : float, optional
-        delta = b t_s/m [1], >= 0.
-    d : float, optional
-        d = k_d t_s/m [1], >= 0.
-    v0_over_f0 : float, optional
-        Initial velocity in units of f0/t_s.
-    rtol, n_samples, n_scan, engine, jumps
-        As in :func:`stopping_set`.
-    workers : int, optional
-        Threads of this process (scipy's convention: -1 = every core), see ``fricsym.parallel``.
-    client : dask.distributed.Client, optional
-        Search the chunks of gains on a Dask cluster instead. Bit-identical in every case.
-
-    Returns
-    -------
-    x0_crit_over_f0 : ndarray (shape of p_values) [1]
-    """
-    sets, _ = _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine,
-                    "critical_initial_position_over_f0", workers, client, jumps)
-    return np.array([s.critical for s in sets]).reshape(np.shape(p_values))
-
-
-def critical_initial_position_many(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0, rtol=1e-6,
-                                   n_samples=None, n_scan=_SCAN_POINTS, return_details=False, engine="auto",
-                                   workers=1, client=None):
-    """Deprecated: :func:`critical_initial_position_over_f0` (the name says it returns x0_crit/f0)."""
-    warnings.warn("critical_initial_position_many is deprecated: use critical_initial_position_over_f0 "
-                  "(it returns x0_crit/f0, not metres)", DeprecationWarning, stacklevel=2)
-    sets, state = _many(p_values, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine,
-                        "critical_initial_position_many", workers, client)
-    if return_details:
-        return [_boundary_search(s, st) for s, st in zip(sets, state)]
-    return np.array([s.critical for s in sets]).reshape(np.shape(p_values))
-
-
-@functools.lru_cache(maxsize=4096)
-def _cached(p, delta, delay, d, rtol):
-    return float(critical_initial_position_over_f0([p], delay=delay, delta=delta, d=d, rtol=rtol)[0])
-
-
-def critical_over_f0_cached(p, delta=0.0, *, delay=0, d=0.0, rtol=1e-6):
-    """x0_crit/f0 [1] of one (p, delta, delay, d), v0 = 0, memoised for the process.
-
-    For notebooks and studies that ask for the same boundary from several cells: the
-    value of :func:`critical_initial_position_over_f0` (same conventions), computed once
-    per distinct argument tuple (an LRU cache of 4096 entries).
-
-    Parameters
-    ----------
-    p : float
-        Dimensionless gain k_p t_s^2/m [1], > 0.
-    delta : float, optional
-        delta = b t_s/m [1], >= 0.
-    delay : {0, 1}, optional
-    d : float, optional
-        d = k_d t_s/m [1], >= 0.
-    rtol : float, optional
-        As in :func:`stopping_set`.
-    """
-    p = scalar("p", p, V.check_positive)
-    delta = scalar("delta", delta, V.check_nonnegative)
-    d = scalar("d", d, V.check_nonnegative)
-    delay = V.check_int("delay", delay, 0, 1)
-    return _cached(p, delta, delay, d, check_rtol(rtol))
-
-
-def stop_boundary(sys, x_min, x_max, *, n_samples, rtol=1e-6, n_scan=64, engine="auto", jumps=True):
-    """The smallest x0 in [x_min, x_max] (start at rest) whose run does not stop within n_samples.
-
-    For any system, the loop variants included (stiction, latency, quantiser; with integral
-    action no run stops for good, so the result is x_min): a scan of ``n_scan`` starts
-    through ``simulate_batch`` and then k-sections of the first bracket (a stopping start,
-    the first non-stopping one) until it is narrower than ``rtol`` times its top. Unlike
-    :func:`critical_initial_position` there is no escape-region proof: a run that has
-    neither stopped nor diverged at the horizon counts as not stopping, so choose
-    ``n_samples`` long enough for the growth near the boundary (the result is then a lower
-    bound that tightens with the horizon), and check that the set of stopping starts is an
-    interval where it matters. With v0 = 0 and the held sample x_prev = x0.
-
-    Parameters
-    ----------
-    sys : SampledOscillator
-        Any system with f_C > 0.
-    x_min, x_max : float
-        The scanned range [m], x_min < x_max; x_min should stop (else it is returned).
-    n_samples : int
-        Horizon [samples], >= 1.
-    rtol : float, optional
-        Relative width of the final bracket, 1e-12 <= rtol < 0.1; its midpoint is returned.
-    n_scan : int, optional
-        Starts per scan and per k-section, >= 4.
-    engine : {"auto", "numpy", "numba"}, optional
-        As in ``simulate_batch``.
-    jumps : bool, optional
-        As in ``simulate_batch`` (half-cycle jumps where exact; the same stop samples).
-
-    Returns
-    -------
-    x0_crit : float
-        [m]; ``inf`` if every scanned start stops.
-    """
-    V.check_system(sys)
-    lo, hi = scalar("x_min", x_min), scalar("x_max", x_max)
-    if not hi > lo:
-        raise ValueError(f"x_max must be > x_min = {lo!r}, got {hi!r}")
-    n_samples = V.check_int("n_samples", n_samples, low=1)
-    rtol = check_rtol(rtol)
-    n_scan = V.check_int("n_scan", n_scan, low=4)
-    V.check_choice("engine", engine, ENGINES)
-    jumps = V.check_bool("jumps", jumps)
-    from ..simulation.batch import simulate_batch
-
-    while True:
-        starts = np.linspace(lo, hi, n_scan)
-        stops = simulate_batch(sys, starts, n_samples=n_samples, engine=engine, jumps=jumps).stopped
-        failing = np.flatnonzero(~stops)
-        if failing.size == 0:
-            return math.inf
-        first = int(failing[0])
-        if first == 0:
-            return float(starts[0])
-        lo, hi = float(starts[first - 1]), float(starts[first])
-        if hi - lo <= rtol * abs(hi):
-            return 0.5 * (lo + hi)
+    return float(_search_one(sys, v0, x_max=x_max, rtol=rtol, x_min=x_min, n_samples=n_samples, n_scan=n_scan,
+                             engine=engine, jumps=jumps, name="critical_initial_position").critical)

@@ -59,8 +59,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import as_float_array, check_choice, check_finite, check_int, check_positive, check_scalar
+from .._validation import as_float_array, check_choice, check_int, check_positive, check_rtol, check_scalar
 from .._validation import check_system as _check_system
+from ..analysis.search import narrow_bracket
 from ..core.period import sticks as _core_sticks
 from ..results import NOT_REACHED, result_dataclass
 from ..simulation.system import SampledOscillator
@@ -578,9 +579,7 @@ def critical_initial_position(sys: SampledOscillator, bracket, *, n_samples, v0=
     _check_system(sys)
     settings = _settings(settings, engine)
     n_samples = check_int("n_samples", n_samples, 1)
-    rtol = _scalar("rtol", rtol)
-    if not 1e-12 <= rtol < 0.1:
-        raise ValueError(f"rtol must lie in [1e-12, 0.1), got {rtol!r}")
+    rtol = check_rtol(rtol)
     low, high = _float_tuple("bracket", bracket, (2,), "two starts (x_low, x_high) [m]")
     if not 0.0 <= low < high:
         raise ValueError(f"bracket must satisfy 0 <= x_low < x_high, got {(low, high)!r}")
@@ -601,13 +600,9 @@ def critical_initial_position(sys: SampledOscillator, bracket, *, n_samples, v0=
                          "pass a smaller x_low")
     if at_rest(high):
         raise ValueError(f"bracket[1] = {high!r} comes to rest in MuJoCo; pass a larger x_high")
-    while high - low > rtol * high:
-        middle = 0.5 * (low + high)
-        if at_rest(middle):
-            low = middle
-        else:
-            high = middle
-    return PeerBoundary(critical=0.5 * (low + high), low=low, high=high, n_runs=runs,
+    # one MuJoCo run per step: bisection at the midpoint (the package's one bracket search)
+    found = narrow_bracket(lambda starts: np.array([not at_rest(float(x)) for x in starts]), low, high, rtol=rtol)
+    return PeerBoundary(critical=found.midpoint, low=found.low, high=found.high, n_runs=runs,
                         n_undecided=undecided, settings=settings)
 
 

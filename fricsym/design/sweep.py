@@ -1,0 +1,394 @@
+"""The design sweep: the answers of :func:`design` gain by gain (``fricsym.design``).
+
+Every gain is one pure task (:func:`answer_gain` on a :class:`GainTask`, run through
+``fricsym.parallel``): the boundary search for the largest step that settles, the derived
+formula beside it, the frictionless loop's stability, and one exact settling run (with
+integral action lengthened until its hunting cycle is decided). The answers come back as a
+:class:`GainAnswers` and :func:`design` gathers them into a :class:`DesignResult`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validation as V
+from .limits import error_band, gain_limits, loop_eigenvalues
+from .result import DesignResult
+
+__all__ = ["design", "GainTask", "GainAnswers", "answer_gain", "MIN_HORIZON", "MAX_HORIZON", "MAX_HUNTING_HORIZON"]
+
+#: settling runs: this many sampling periods at least, and at most
+MIN_HORIZON, MAX_HORIZON = 1_000, 200_000
+#: hunting runs (integral action) are doubled from the settling horizon up to this many periods
+MAX_HUNTING_HORIZON = 1_600_000
+
+
+@dataclass(frozen=True)
+class GainTask:
+    """One gain of a design sweep: the loop at that gain and how to run it.
+
+    Attributes
+    ----------
+    system : SampledOscillator
+        The loop at this gain (k_p, k_d, k_i and the fixed parameters).
+    step : float or None
+        Step for the settling run [m (rad)]; None: half the largest step that settles.
+    n_samples : int or None
+        Horizon of the runs [samples]; None: from the step (``_horizon``).
+    rtol : float
+        Relative accuracy of the boundary search.
+    """
+
+    system: object
+    step: float | None
+    n_samples: int | None
+    rtol: float
+
+
+@dataclass(frozen=True)
+class GainAnswers:
+    """The answers for one gain: one entry of each per-gain array of :class:`DesignResult` (same names)."""
+
+    largest_step: float
+    largest_step_formula: float
+    formula: str
+    linear_stable: bool
+    linear_stable_formula: float
+    step: float
+    settled: bool
+    diverged: bool
+    settling_time: float
+    final_error: float
+    hunting: bool = False
+    hunting_period: float = math.inf
+    hunting_frequency: float = 0.0
+    hunting_amplitude: float = 0.0
+    hunting_cycles: int = 0
+    hunting_state: str = ""
+
+
+def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None, tau_S=None, delay=0,
+           latency=0.0, b=0.0, k=0.0, k_i=0.0, quantum=0.0, step=None, n_samples=None, rtol=1e-6, progress=False,
+           workers=1, client=None):
+    """Per-gain design answers in physical units (``fricsym.design``): safe step, settling, accuracy.
+
+    Model: m x'' + b x' + k x + f_C sgn(x') = f_u,j on [t_j, t_j + t_s) (thesis Eqs. 2.16,
+    2.21, 2.22, 2.28 with damping), f_u,j = -k_p x_{j-d} - k_d v_{j-d}.
+
+    Parameters
+    ----------
+    m, f_C : float
+        Mass [kg] and Coulomb friction [N] (a slide), m > 0, f_C > 0; or
+    J, tau_C : float
+        Inertia [kg m^2] and friction torque [N m] (a rotation: positions in rad).
+    t_s : float
+        Sampling time [s], > 0.
+    k_p : float or array_like, 1-D
+        Proportional gains [N/m (N m/rad)], each > 0; at least one.
+    k_d : float or array_like, optional
+        Derivative gains [N s/m], >= 0: a number for all k_p, or one per k_p.
+    f_S (tau_S) : float, optional
+        Static friction [N (N m)] >= f_C (needs the core's stiction; the band uses it anyway).
+    delay : {0, 1}, optional
+        Samples of delay (Eq. 2.21: 1).
+    latency : float, optional
+        Computation latency [s], 0 <= latency <= t_s (needs the core's latency).
+    b, k : float, optional
+        Viscous damping [N s/m] and physical stiffness [N/m] (k_t of the pendulum), >= 0.
+    k_i : float or array_like, optional
+        Integral gain [N/(m s) (N m/(rad s))] on I_j = t_s sum y_i, >= 0: a number for all
+        k_p, or one per k_p. The PID loop is stable without friction for p/2 < d < 2 and
+        p_i = k_i t_s^3/m < 2p(2d - p)/(p + 4 - 2d) (PI alone never); k_i > 0 adds the
+        hunting columns.
+    quantum : float, optional
+        Encoder resolution [m (rad)], >= 0 (2 pi/2000 for 2000 counts/rev); widens the
+        band by k_p quantum/2/(k_p + k) (loop quantisation needs the core's ``quantum``).
+    step : float, optional
+        Step [m (rad)] for the settling runs, > 0; default half of each gain's largest
+        safe step (0.5 rad/m where every step settles).
+    n_samples : int, optional
+        Horizon of the settling runs [samples]; default ~20 half cycles per f0 of step,
+        within [1000, 200000].
+    rtol : float, optional
+        Relative accuracy of the boundary search (``fs.analysis.critical_initial_position``),
+        1e-12 <= rtol < 0.1; 1e-3 is three times faster where the loop grows slowly (a stiff
+        pendulum, |lambda| close to 1).
+    progress : bool, optional
+        Show a tqdm progress bar over the gains (if tqdm is installed).
+    workers, client : optional
+        Spread the gains over worker processes (``workers``, -1 = every core) or a Dask cluster
+        (``client``), see ``fricsym.parallel``; the result is the same whichever runs it.
+
+    Returns
+    -------
+    DesignResult
+
+    Raises
+    ------
+    ValueError
+        Naming the argument (both or neither of m/J, non-positive or no gains, f_S < f_C, a
+        k_d array of another length, ...); ``TypeError`` for a string given as a number.
+    """
+    from ..simulation import SampledOscillator
+
+    mass, rotation = _pick("m", m, "J", J)
+    fric, rot_f = _pick("f_C", f_C, "tau_C", tau_C)
+    if rot_f != rotation:
+        raise ValueError("give m with f_C (a slide) or J with tau_C (a rotation)")
+    mass = V.check_scalar("J" if rotation else "m", mass, V.check_positive)
+    fric = V.check_scalar("tau_C" if rotation else "f_C", fric, V.check_positive)
+    static, _ = _pick("f_S", f_S, "tau_S", tau_S, required=False)
+    if static is not None:
+        static = V.check_scalar("f_S", static, V.check_positive)
+        if static < fric:
+            raise ValueError(f"f_S (static friction) must be >= f_C = {fric:g}, got {static:g}")
+    t_s = V.check_scalar("t_s", t_s, V.check_positive)
+    gains = _gains("k_p", k_p)
+    V.check_positive("k_p", gains)
+    kd = _per_gain("k_d", k_d, gains)
+    delay = V.check_int("delay", delay, 0, 1)
+    latency = V.check_scalar("latency", latency, V.check_nonnegative)
+    if latency > t_s:
+        raise ValueError(f"latency must satisfy 0 <= latency <= t_s = {t_s:g} s, got {latency:g}")
+    b = V.check_scalar("b", b, V.check_nonnegative)
+    k = V.check_scalar("k", k, V.check_nonnegative)
+    ki = _per_gain("k_i", k_i, gains)
+    quantum = V.check_scalar("quantum", quantum, V.check_nonnegative)
+    if step is not None:
+        step = V.check_scalar("step", step, V.check_positive)
+    if n_samples is not None:
+        n_samples = V.check_int("n_samples", n_samples, 1)
+    rtol = V.check_scalar("rtol", rtol, V.check_positive)
+    V.check_bool("progress", progress)
+    # the newer core's parameters only when asked for: today's core works, a newer one is used
+    extra = {name: value for name, value, default in
+             (("f_S", static, None), ("latency", latency, 0.0), ("quantum", quantum, 0.0))
+             if value != default}
+
+
+    systems = [SampledOscillator(mass, fric, float(kp), t_s, b=b, k=k, k_d=float(kdd), delay=delay, **extra,
+                                 **({"k_i": float(kii)} if kii > 0.0 else {}))
+               for kp, kdd, kii in zip(gains, kd, ki)]
+    n = gains.size
+    answers: list = [None] * n
+    bar = None
+    if progress:
+        try:
+            from tqdm import tqdm
+
+            bar = tqdm(total=n, desc="gains", unit="gain")
+        except ImportError:  # the bar is a convenience: the sweep runs without it
+            pass
+
+    def store(i, answer):
+        answers[i] = answer
+        if bar is not None:
+            bar.update(1)
+
+    from ..parallel import run_chunks
+
+    try:
+        run_chunks(answer_gain, (GainTask(sys, step, n_samples, rtol) for sys in systems), store, workers=workers,
+                   client=client)
+    finally:
+        if bar is not None:
+            bar.close()
+
+    def column(name, dtype):
+        return np.array([getattr(answer, name) for answer in answers], dtype=dtype)
+
+    band = error_band(gains, fric, f_S=static, quantum=quantum, k=k)
+    formula_hunt = np.array([_hunting_formula(sys) for sys in systems]).reshape(n, 2)
+    floats = {name: column(name, float) for name in
+              ("largest_step", "largest_step_formula", "step", "settling_time", "final_error", "linear_stable_formula",
+               "hunting_period", "hunting_frequency", "hunting_amplitude")}
+    flags = {name: column(name, bool) for name in ("settled", "diverged", "linear_stable", "hunting")}
+    return DesignResult(
+        system=systems[0], rotation=rotation, k_p=gains, k_d=kd, k_i=ki, p=gains * t_s**2 / mass, d=kd * t_s / mass,
+        p_i=ki * t_s**3 / mass, **floats, **flags, formula=column("formula", object).astype(str),
+        error_band=band, hunting_cycles=column("hunting_cycles", np.int64),
+        hunting_state=column("hunting_state", object).astype(str),
+        hunting_frequency_formula=formula_hunt[:, 0], hunting_amplitude_formula=formula_hunt[:, 1],
+        limits=gain_limits(mass, t_s, b, k, delay, extra),
+    )
+
+
+def answer_gain(task: GainTask) -> GainAnswers:
+    """Pure task: the answers of :func:`design` for one gain (the boundary search and one exact run)."""
+    from .. import formulas
+    from ..analysis import critical_initial_position, hunting_cycle, stop_boundary
+    from ..analysis.hunting import TOO_SHORT
+    from ..simulation import SampledOscillator, simulate
+
+    sys, step, n_samples, rtol = task.system, task.step, task.n_samples, task.rtol
+    k_i, k, delay, t_s, has_latency = sys.k_i, sys.k, sys.delay, sys.t_s, sys.latency != 0.0
+    integral_action = k_i > 0.0
+    stable = False
+    if not integral_action or (delay == 0 and not has_latency):  # what loop_eigenvalues covers
+        stable = bool(np.max(np.abs(loop_eigenvalues(sys))) < 1.0 - 1e-12)
+    plain = SampledOscillator(sys.m, sys.f_C, sys.k_p, t_s, b=sys.b, k=sys.k, k_d=sys.k_d,
+                              delay=1 if sys.latency > 0.5 * t_s else delay)
+    if integral_action:
+        # no run stops for good off y = 0 (the integral breaks it loose), so "settles" means
+        # "does not diverge": every step with a stable frictionless loop (friction is a bounded
+        # input), else the first diverging start of a scan (a lower bound, see _divergence_boundary)
+        largest = math.inf
+        if not stable:
+            plain_crit = critical_initial_position(plain, rtol=1e-3)
+            top = 4.0 * plain_crit if math.isfinite(plain_crit) else 1e3 * plain.f0
+            horizon = n_samples if n_samples is not None else _horizon(plain, top)
+            largest = _divergence_boundary(sys, 1.001 * plain.f0, top, horizon, max(rtol, 1e-6))
+    elif sys.has_variants:
+        # stiction, latency or a quantiser: no escape-region proof, so the boundary is the
+        # first start in (f0, 4 x the plain loop's boundary] that does not stop within a
+        # horizon long enough for the plain loop's growth (a lower bound, see stop_boundary)
+        top = 4.0 * critical_initial_position(plain, rtol=1e-3)
+        largest = math.inf
+        if math.isfinite(top):
+            horizon = n_samples if n_samples is not None else _horizon(plain, top)
+            largest = stop_boundary(sys, 1.001 * plain.f0, top, n_samples=horizon, rtol=max(rtol, 1e-6))
+    else:
+        largest = critical_initial_position(sys, rtol=rtol)
+    formula_value, formula_name = _formula_step(sys)
+    stable_formula = math.nan
+    if k == 0.0 and not has_latency and not integral_action:
+        stable_formula = float(formulas.pd_stable(sys.p, sys.d, delay=delay, delta=sys.delta))
+    elif integral_action and k == 0.0 and sys.b == 0.0 and delay == 0 and not has_latency:
+        # the Jury region of the sampled PID loop (fricsym.derive.ch6_integral)
+        stable_formula = float(sys.p / 2 < sys.d < 2.0 and
+                               sys.p_i < float(formulas.pid_integral_gain_limit(sys.p, sys.d)))
+    x0 = step if step is not None else (0.5 * largest if math.isfinite(largest) else 0.5)
+    horizon = n_samples if n_samples is not None else _horizon(sys, x0)
+    tr = simulate(sys, x0, 0.0, n_samples=horizon)
+    hunt = {}
+    if integral_action:
+        cycle = hunting_cycle(tr)
+        # the steady state is the run's second half: lengthen the run until it is decided
+        while n_samples is None and cycle.state == TOO_SHORT and horizon < MAX_HUNTING_HORIZON:
+            horizon = min(2 * horizon, MAX_HUNTING_HORIZON)
+            tr = simulate(sys, x0, 0.0, n_samples=horizon)
+            cycle = hunting_cycle(tr)
+        hunt = dict(hunting=cycle.hunting, hunting_period=cycle.period, hunting_frequency=cycle.frequency,
+                    hunting_amplitude=cycle.amplitude, hunting_cycles=cycle.n_cycles, hunting_state=cycle.state)
+    settling, final = math.inf, math.nan
+    if tr.stopped:
+        settling = float(tr.stop_index) * t_s
+        final = abs(float(tr.x[-1]))
+    return GainAnswers(largest_step=largest, largest_step_formula=formula_value, formula=formula_name,
+                       linear_stable=stable, linear_stable_formula=stable_formula, step=x0, settled=bool(tr.stopped),
+                       diverged=bool(tr.diverged), settling_time=settling, final_error=final, **hunt)
+
+
+def _hunting_formula(sys):
+    """(frequency [Hz], amplitude [m]) of the quasi-static hunting cycle; NaN where it does not apply."""
+    from .. import formulas
+
+    if sys.k_i == 0.0 or sys.f_S <= sys.f_C or sys.k != 0.0:
+        return math.nan, math.nan
+    args = (sys.p, sys.d, sys.delta)
+    ratio = sys.f_S / sys.f_C
+    try:
+        period = float(formulas.hunting_period_quasi_static(*args, sys.p_i, ratio)) * sys.t_s
+        amplitude = float(formulas.hunting_amplitude_quasi_static(*args, sys.psi, ratio))
+    except ValueError:  # overdamped slip (zeta >= 1): no overshoot, the formula has no real value
+        return math.nan, math.nan
+    return 1.0 / period, amplitude
+
+
+
+def _divergence_boundary(sys, lo, hi, horizon, rtol):
+    """The smallest start at rest in [lo, hi] [m] that diverges within ``horizon`` samples.
+
+    A scan of 32 log-spaced starts with ``simulate_batch`` (its divergence flag: 1e3 times
+    the start), then bisection of the first bracket to ``rtol`` with ``simulate``
+    (``fricsym.analysis.search``); ``inf`` if no scanned start diverges. Like
+    ``stop_boundary``: a lower bound that tightens with the horizon.
+    """
+    from ..analysis.search import first_failure
+    from ..simulation import simulate, simulate_batch
+
+    def diverges(starts):
+        return np.array([simulate(sys, float(x), 0.0, n_samples=horizon).diverged for x in starts])
+
+    return first_failure(diverges, np.geomspace(lo, hi, 32), rtol=rtol,
+                         scan_fails=lambda starts: simulate_batch(sys, starts, n_samples=horizon).diverged)
+
+
+def _pick(name_a, a, name_b, b, required=True):
+    if a is not None and b is not None:
+        raise ValueError(f"give {name_a} or {name_b}, not both")
+    if a is None and b is None:
+        if required:
+            raise ValueError(f"{name_a} (or {name_b}) is required")
+        return None, False
+    return (a, False) if a is not None else (b, True)
+
+
+def _gains(name, value):
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} must be a real number or an array of real numbers, got the string {value!r}")
+    arr = np.atleast_1d(V.as_float_array(name, value)).astype(float)
+    if arr.ndim != 1:
+        raise ValueError(f"{name} must be a number or a 1-D array, got shape {arr.shape}")
+    if arr.size == 0:
+        raise ValueError(f"{name} must hold at least one gain (a number or a non-empty 1-D array), got an empty array")
+    return arr
+
+
+def _per_gain(name, value, gains):
+    """A gain >= 0 given as one number for all k_p or one per k_p, as an array like ``gains``."""
+    arr = _gains(name, value)
+    V.check_nonnegative(name, arr)
+    if arr.size == 1:
+        return np.full(gains.shape, arr[0])
+    if arr.shape != gains.shape:
+        raise ValueError(f"{name} must be one number or one per k_p ({gains.size}), got {arr.size}")
+    return arr
+
+
+def _formula_step(sys):
+    """(value [m], name) of the derived critical position where a formula applies."""
+    from .. import formulas
+    from ..formulas.ch3 import STICKING_ORBIT_RANGE
+
+    plain = sys.k == 0.0 and sys.k_d == 0.0 and sys.f_C > 0.0 and not _extras_of(sys)
+    if not plain:
+        return math.nan, ""
+    p, psi = sys.p, sys.psi
+    try:
+        if sys.delay == 1:
+            if sys.b == 0.0 and p < 16.0:
+                return float(formulas.critical_initial_position_delayed(p, psi)), "delayed"
+            return math.nan, ""
+        if sys.b > 0.0:
+            return float(formulas.critical_initial_position_damped(p, psi, sys.delta)), "damped"
+        if p < STICKING_ORBIT_RANGE[0]:
+            return float(formulas.critical_initial_position(p, psi)), "peak_map"
+        if p <= STICKING_ORBIT_RANGE[1]:
+            return float(formulas.critical_initial_position(p, psi, method="sticking_orbit")), "sticking_orbit"
+    except ValueError:  # outside a formula's validity (e.g. real eigenvalues of W_b)
+        pass
+    return math.nan, ""
+
+
+def _extras_of(sys):
+    """The parameters of a newer core that no derived formula covers, when set."""
+    out = {}
+    for name, default in (("latency", 0.0), ("quantum", 0.0), ("k_i", 0.0)):
+        if getattr(sys, name, default) != default:
+            out[name] = getattr(sys, name)
+    if getattr(sys, "f_S", None) not in (None, getattr(sys, "f_C", None)):
+        out["f_S"] = sys.f_S
+    return out
+
+
+def _horizon(sys, step):
+    """Samples for a settling run: ~20 half cycles per f0 of step, clipped (a horizon only)."""
+    theta = min(math.sqrt(sys.p), math.pi / 2)  # angle per sample, roughly; a horizon needs no more
+    half = math.pi / theta
+    f0 = sys.f_C / (sys.k_p + sys.k) if sys.f_C > 0 else step
+    n = 20.0 * half * (step / f0 + 5.0)
+    return int(min(MAX_HORIZON, max(MIN_HORIZON, math.ceil(n))))
+
