@@ -248,3 +248,15 @@ def test_loop_quantisation_is_passed_to_the_core_only_when_asked():
         assert abs(fit.tau_C / disk.f_C - 1) < 0.02
     with pytest.raises(TypeError, match="quantised_loop must be True or False"):
         fit_decay(tr.t, y, t_s=disk.t_s, k_p=disk.k_p, quantum=Q, quantised_loop="yes")
+
+
+def test_the_package_lists_its_public_names_one_job_per_module():
+    import fricsym.identification as ident
+
+    assert set(dir(fs.identification)) == set(ident.__all__)
+    assert all(hasattr(ident, name) for name in ident.__all__)
+    # each public name has its home: the reader, the signal helpers, the fits
+    homes = {"read_decay_csv": "io", "DecayRecord": "io", "quantise": "signal", "find_peaks_hysteresis": "signal",
+             "fit_decay": "fit", "fit_free_decay": "fit", "DecayFit": "results", "FreeDecayFit": "results"}
+    for name, module in homes.items():
+        assert getattr(ident, name).__module__ == f"fricsym.identification.{module}"
