@@ -36,7 +36,8 @@ class GainTask:
     step : float or None
         Step for the settling run [m (rad)]; None: half the largest step that settles.
     n_samples : int or None
-        Horizon of the runs [samples]; None: from the step (``_horizon``).
+        Horizon of the runs [samples]; None: ~20 half cycles per f0 of step, within
+        [MIN_HORIZON, MAX_HORIZON].
     rtol : float
         Relative accuracy of the boundary search.
     """
