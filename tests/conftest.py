@@ -13,7 +13,22 @@ matplotlib.use("Agg")
 # profiles alone set the number of examples: tests carry no max_examples of their own.
 settings.register_profile("deterministic", derandomize=True, database=None, max_examples=50, deadline=None)
 settings.register_profile("explore", max_examples=500, deadline=None)
-settings.load_profile(os.environ.get("FRICSYM_HYPOTHESIS", "deterministic"))
+_MODE = os.environ.get("FRICSYM_HYPOTHESIS", "deterministic")
+settings.load_profile(_MODE)
+
+# Tests whose examples cost more or less than the default take one of these profiles,
+# ``@settings(settings.get_profile("costly"))``: the examples per mode (deterministic, explore).
+# They are the only other place that sets max_examples (test_suite_hygiene checks it).
+EXAMPLE_BUDGETS = {
+    "costly": (25, 250),     # long or stiff runs, bisections
+    "moderate": (40, 400),   # runs of a few hundred samples on both engines
+    "light": (60, 600),      # single periods, formulas
+    "cheap": (120, 1200),    # a period of one system
+    "trivial": (300, 3000),  # a closed form
+}
+for _name, _examples in EXAMPLE_BUDGETS.items():
+    settings.register_profile(_name, settings.get_profile(_MODE),
+                              max_examples=_examples[_MODE == "explore"])
 
 HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 

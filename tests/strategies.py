@@ -1,0 +1,57 @@
+"""The suite's hypothesis strategies (import as ``from strategies import ...``).
+
+``systems`` draws a ``SampledOscillator`` from the thesis' dimensionless groups; each argument
+is the strategy of one group, so that a test narrows a range without a strategy of its own.
+"""
+from __future__ import annotations
+
+from hypothesis import strategies as st
+
+from fricsym.simulation import SampledOscillator
+
+
+def log_uniform(low_exp, high_exp):
+    """Floats 10**e with e uniform in [low_exp, high_exp]."""
+    return st.floats(low_exp, high_exp).map(lambda e: 10.0**e)
+
+
+#: p = k_p t_s^2/m over the range where the loop oscillates (4 samples per half cycle at p = 4)
+GAINS = st.floats(0.01, 3.0)
+#: p over every regime up to p = 16 (no oscillation beyond): tiny, moderate, few samples per half cycle
+ALL_GAINS = st.one_of(st.floats(1e-4, 0.05), st.floats(0.05, 4.0), st.floats(4.0, 15.9))
+#: f0 = f_C/k_p [m]
+FRICTION = st.floats(1e-3, 1.0)
+#: delta = b t_s/m
+DAMPING = st.one_of(st.just(0.0), st.floats(1e-9, 2.0))
+#: kappa = k t_s^2/m: none, soft, and stiff (many oscillations of the spring per period)
+STIFFNESS = st.one_of(st.just(0.0), st.floats(1e-6, 2.0), st.floats(50.0, 900.0))
+#: d = k_d t_s/m
+DERIVATIVE = st.one_of(st.just(0.0), st.floats(0.0, 1.5))
+SAMPLING_TIMES = st.floats(1e-4, 1.0)
+MASSES = st.floats(1e-4, 1e3)
+
+
+@st.composite
+def systems(draw, *, p=GAINS, f0=FRICTION, delta=DAMPING, kappa=STIFFNESS, d=DERIVATIVE, delay=st.sampled_from([0, 1]),
+            t_s=SAMPLING_TIMES, m=MASSES, variants=False):
+    """A ``SampledOscillator`` from p, f0 (psi = p f0), delta, kappa, d, delay, t_s, m.
+
+    ``variants=True`` adds, each in about half of the draws: stiction f_S in (f_C, 2 f_C],
+    integral action p_i = k_i t_s^3/m up to 0.1, a latency in (0, t_s] (delay 0 only) and a
+    quantum in [0.1, 0.7] f0.
+    """
+    p_ = draw(p)
+    sys = SampledOscillator.from_dimensionless(p_, p_ * draw(f0), draw(t_s), m=draw(m), delta=draw(delta),
+                                               kappa=draw(kappa), d=draw(d), delay=draw(delay))
+    if not variants:
+        return sys
+    changes = {}
+    if draw(st.booleans()):
+        changes["f_S"] = sys.f_C * draw(st.floats(1.0, 2.0, exclude_min=True))
+    if draw(st.booleans()):
+        changes["k_i"] = sys.m / sys.t_s**3 * draw(st.floats(0.0, 0.1, exclude_min=True))
+    if sys.delay == 0 and draw(st.booleans()):
+        changes["latency"] = sys.t_s * draw(st.floats(0.0, 1.0, exclude_min=True))
+    if sys.f0 > 0 and draw(st.booleans()):
+        changes["quantum"] = sys.f0 * draw(st.floats(0.1, 0.7))
+    return sys.with_(**changes)
