@@ -1,10 +1,8 @@
 """Ch. 3 sampled sliding oscillator: symbolic identities, limits, and exact simulation.
 
-The simulation checks use a small exact stepper for b = k = 0 written here from the
-model of §2.3 (constant held force per period, reversal time t* = −m v/(f_u − s f_C),
-stick test |f_u| ≤ f_C at a stop), vectorised over initial positions, so the boundary
-between stopping and diverging can be bisected quickly. It is independent of the
-package's simulator.
+The simulation checks use the tests' oracle (tests/oracle.py: an exact stepper written
+from the model of §2.3, independent of the package's simulator) and its bisection of the
+boundary between stopping and diverging.
 """
 from __future__ import annotations
 
@@ -15,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fricsym as fs
+import oracle
 from fricsym.derive import ch2_piecewise_map as ch2
 from fricsym.derive import ch3_sampled_oscillator as ch3
 from fricsym.derive.spec import sym
@@ -33,61 +32,27 @@ def zero(expr):
 
 # --------------------------------------------------------------------------- stepper
 def period_step(x, v, f_u, m_, f_c, ts):
-    """One sampling period of m x'' + f_C sgn(x') = f_u, exactly; returns (x, v, stopped)."""
-    s = np.sign(v)
-    s = np.where(s == 0, np.where(np.abs(f_u) > f_c, np.sign(f_u), 0.0), s)
-    a = np.where(s != 0, (f_u - s * f_c) / m_, 0.0)
-    decelerating = s * a < 0
-    t_stop = np.where(decelerating, -v / np.where(decelerating, a, 1.0), np.inf)
-    stops = t_stop < ts
-    tau = np.where(stops, t_stop, 0.0)
-    x_stop = x + v * tau + 0.5 * a * tau**2
-    rest = ts - tau
-    # after the stop: stick for the rest of the period unless the held force breaks away
-    a2 = np.where(np.abs(f_u) <= f_c, 0.0, (f_u - np.sign(f_u) * f_c) / m_)
-    x_new = np.where(stops, x_stop + 0.5 * a2 * rest**2, x + v * ts + 0.5 * a * ts**2)
-    v_new = np.where(stops, a2 * rest, v + a * ts)
-    return x_new, v_new, stops
+    """One sampling period of m x'' + f_C sgn(x') = f_u on the oracle; returns (x, v, stopped)."""
+    x_new, v_new, zeros = oracle.interval(oracle.Loop(m_, f_c, 1.0, ts), float(x), float(v), float(f_u), ts)
+    return x_new, v_new, bool(zeros)
 
 
 def run(x0, p_, psi_, *, delay=0, escape, max_steps=400_000):
-    """m = t_s = 1 (k_p = p, f_C = psi), v0 = 0, x_{-1} = x0.
+    """The oracle from (x0, 0) (m = t_s = 1, k_p = p, f_C = psi, x_{-1} = x0) for each x0.
 
-    Returns (status, velocity zeros): +1 at rest for good, −1 past ``escape``.
+    Returns (status, velocity zeros): +1 at rest for good, -1 past ``escape``.
     """
-    x = np.array(x0, dtype=float)
-    v = np.zeros_like(x)
-    x_prev = x.copy()
-    status = np.zeros(x.shape, dtype=int)
-    zeros = np.zeros(x.shape, dtype=int)
-    for _ in range(max_steps):
-        held = x_prev if delay else x
-        x_new, v_new, stopped = period_step(x, v, -p_ * held, 1.0, psi_, 1.0)
-        # a velocity zero inside the period, or one that falls on the sampling instant
-        zeros += (stopped | ((v_new == 0) & (v != 0)) | (np.sign(v_new) * np.sign(v) < 0)) & (status == 0)
-        v = v_new
-        x_prev, x = x, x_new
-        rest = (v == 0) & (np.abs(p_ * x) <= psi_)
-        if delay:
-            rest &= np.abs(p_ * x_prev) <= psi_
-        status = np.where((status == 0) & rest, 1, status)
-        status = np.where((status == 0) & (np.abs(x) > escape), -1, status)
-        if np.all(status != 0):
-            return status, zeros
-    raise AssertionError("undecided runs: raise max_steps")
+    loop = oracle.dimensionless(p_, psi_, delay=delay)
+    runs = [oracle.simulate(loop, float(x), n_samples=max_steps, escape=escape) for x in np.ravel(x0)]
+    assert all(r.outcome != "running" for r in runs), "undecided runs: raise max_steps"
+    status = np.array([1 if r.outcome == "stop" else -1 for r in runs])
+    return status, np.array([r.zeros for r in runs])
 
 
-def simulated_boundary(p_, psi_, guess, *, delay=0, spread=0.08, rtol=2e-5, points=16):
-    """Critical x0 (v0 = 0): bisection on a grid; asserts the bracket and monotonicity."""
-    lo, hi = (1 - spread) * guess, (1 + spread) * guess
-    while (hi - lo) / hi > rtol:
-        grid = np.linspace(lo, hi, points)
-        status, _ = run(grid, p_, psi_, delay=delay, escape=3 * hi)
-        first = int(np.argmax(status == -1))
-        assert status[0] == 1 and status[-1] == -1, "boundary not bracketed"
-        assert np.all(status[:first] == 1) and np.all(status[first:] == -1), "not an interval"
-        lo, hi = grid[first - 1], grid[first]
-    return 0.5 * (lo + hi)
+def simulated_boundary(p_, psi_, guess, *, delay=0, spread=0.08, rtol=2e-5, points=14):
+    """Critical x0 (v0 = 0): the oracle's bisection on a grid (asserts the bracket and monotonicity)."""
+    stops = oracle.stops(oracle.dimensionless(p_, psi_, delay=delay), escape_factor=3.0)
+    return oracle.critical_position(stops, guess, spread=spread, rtol=rtol, points=points)
 
 
 def W_numeric(p_):
@@ -356,7 +321,7 @@ def test_small_gain_limits_agree():
         scaled = F.critical_initial_position(small, psi_, method=method) * np.sqrt(small) / 0.01
         assert np.allclose(scaled, 8 / np.pi, rtol=2e-4)
     assert F.critical_initial_position_delayed(1e-6, 1e-8) * 1e-3 / 0.01 == pytest.approx(
-        8 / np.pi / 3, rel=1e-2)  # delay triples the ZOH's negative damping at leading order
+        8 / np.pi / 3, rel=3e-6)  # delay triples the ZOH's negative damping at leading order (measured 1.2e-6)
 
 
 @settings(max_examples=60, deadline=None)
