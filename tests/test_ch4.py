@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import fricsym as fs
-from helpers import reference_boundary
+import oracle
 from fricsym.derive import ch4_damped_oscillator as ch4
 from fricsym.derive.spec import sym
 from fricsym.simulation.continuous import (DryFrictionOscillator, simulate_continuous,
@@ -190,14 +190,21 @@ def test_equivalent_peak_predicts_the_next_peak(zeta_, negative, x0, v0):
     osc = DryFrictionOscillator.from_ratios(omega_n_, zeta_, f0_, negative_damping=negative)
     traj = simulate_continuous(osc, x0, v0, max_half_cycles=3)
     A_eq = F.continuous_equivalent_peak(x0, v0, f0_, omega_n_, zeta_, damping=damping)
-    if v0 == 0 and abs(x0) <= f0_:
-        assert traj.half_cycles == 0
-        return
+    assume(not (v0 == 0 and abs(x0) <= f0_))  # at rest in the stick band: test_rest_in_the_stick_band
     assert traj.half_cycles >= 1
     next_peak = F.continuous_peak_map(A_eq, f0_, zeta_, damping=damping)
     assert abs(traj.peak_positions[0]) == pytest.approx(abs(next_peak), rel=5e-14, abs=1e-16)  # measured 3.5e-15
     if v0 != 0:
         assert np.sign(traj.peak_positions[0]) == np.sign(v0) or abs(traj.peak_positions[0]) <= f0_
+
+
+@pytest.mark.parametrize("x0", [0.0, 0.019, -0.02])
+@pytest.mark.parametrize("negative", [False, True])
+def test_rest_in_the_stick_band(x0, negative):
+    """v0 = 0 and |x0| <= f0: the body never moves (no half cycle)."""
+    osc = DryFrictionOscillator.from_ratios(4.0, 0.2, 0.02, negative_damping=negative)
+    traj = simulate_continuous(osc, x0, 0.0, max_half_cycles=3)
+    assert traj.half_cycles == 0 and traj.stopped
 
 
 def test_equivalent_peak_matches_its_derivation():
@@ -226,31 +233,7 @@ def test_input_validation():
         simulate_continuous(DryFrictionOscillator(1.0, 1.0, 0.1), math.nan)
 
 
-# -- application to the sampled system (b = k = 0, exact map stepper) ---------------------------
-def _sampled_run(p_, psi_, x0, n_max=200_000):
-    """Exact sampled P control of m x'' + f_C sgn(x') (m = t_s = 1): 'stop' or 'diverge'."""
-    x, v = x0, 0.0
-    for _ in range(n_max):
-        u = -p_ * x
-        if v == 0.0 and abs(u) <= psi_:
-            return "stop"
-        remaining = 1.0
-        s = math.copysign(1.0, v) if v != 0.0 else math.copysign(1.0, u)
-        a = u - s * psi_
-        if v != 0.0 and s * a < 0 and -v / a < remaining:
-            tau = -v / a  # reversal time t* = −m v/(f_u − s f_C)
-            x, v = x + v * tau + 0.5 * a * tau**2, 0.0
-            remaining -= tau
-            if abs(u) <= psi_:
-                continue
-            s = math.copysign(1.0, u)
-            a = u - s * psi_
-        x, v = x + v * remaining + 0.5 * a * remaining**2, v + a * remaining
-        if abs(x) > 4 * abs(x0):
-            return "diverge"
-    raise AssertionError("undecided")
-
-
+# -- application to the sampled system (b = k = 0, the tests' oracle) ---------------------------
 @pytest.mark.parametrize("p_, eigen_tol, colgate_low", [
     # measured |eigen/simulated - 1|: 3.1e-6 (the bisection's 1e-5), 3.1e-6, 6.6e-4, 1.2e-3, 6.4e-4, 8.6e-3;
     # 1 - colgate/simulated: 0.00166, 0.0162, 0.0726, 0.128, 0.207, 0.257 (about p/6 at small p)
@@ -261,7 +244,8 @@ def test_equivalent_models_against_sampled_boundary(p_, eigen_tol, colgate_low):
     f0_ = 0.01
     eigen = F.critical_initial_position_equivalent(p_, f0_ * p_, model="eigenvalue")
     colgate = F.critical_initial_position_equivalent(p_, f0_ * p_, model="colgate")
-    simulated = reference_boundary(lambda x0: _sampled_run(p_, f0_ * p_, x0) == "stop", eigen, rtol=1e-5, widen=True)
+    stops = oracle.stops(oracle.dimensionless(p_, f0_ * p_), escape_factor=4.0, max_samples=200_000)
+    simulated = oracle.critical_position(stops, eigen, rtol=1e-5, widen=True)
     assert abs(eigen / simulated - 1) < eigen_tol
     low, high = colgate_low
     assert low < 1 - colgate / simulated < high  # the Colgate model is low, increasingly with p
