@@ -2,7 +2,7 @@
 
 Three ways: symbolic identities against expressions of Ch. 5 written out independently here,
 limits and closed forms against ``scipy.linalg.expm`` of the augmented continuous system, and
-the critical initial position against an exact sampled-data stepper (below).
+the critical initial position against the tests' oracle (tests/oracle.py, an exact stepper).
 """
 import math
 
@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 import sympy as sp
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 import fricsym as fs
+import oracle
 from fricsym.derive import ch2_piecewise_map as ch2
 from fricsym.derive import ch5_viscous_friction as ch5
 from fricsym.derive.spec import sym
@@ -23,65 +24,16 @@ F = fs.formulas
 p, psi, delta, t_s, d = (sym(n) for n in ("p", "psi", "delta", "t_s", "d"))
 
 
-# -- an exact stepper of the damped sampled system (m = t_s = 1: k_p = p, f_C = psi, b = delta) --
-def _piece(x, v, force, tau, b):
-    """Exact state after tau under x'' + b x' = force."""
-    if b == 0.0:
-        return x + v * tau + 0.5 * force * tau**2, v + force * tau
-    u = b * tau
-    one_minus_E = -math.expm1(-u)
-    return (x + v * one_minus_E / b + force * (u - one_minus_E) / b**2,
-            v * (1 - one_minus_E) + force * one_minus_E / b)
-
-
-def _zero_velocity_time(v, force, b):
-    """First tau > 0 with v(tau) = 0 on a piece whose force opposes v (closed form)."""
-    if b == 0.0:
-        return -v / force
-    return math.log1p(-b * v / force) / b
-
-
+# -- the damped sampled system on the tests' oracle (m = t_s = 1: k_p = p, f_C = psi, b = delta) --
 def sampled_run(p_, psi_, delta_, x0, n_max=400_000, escape=4.0, final_state=False):
-    """'stop', 'diverge' or (after n_max samples) 'running', from (x0, 0)."""
-    x, v = x0, 0.0
-    for _ in range(n_max):
-        u = -p_ * x
-        if v == 0.0 and abs(u) <= psi_:
-            return "stop"
-        remaining = 1.0
-        s = math.copysign(1.0, v) if v != 0.0 else math.copysign(1.0, u)
-        force = u - s * psi_
-        if v != 0.0 and s * force < 0:
-            tau = _zero_velocity_time(v, force, delta_)
-            if tau < remaining:
-                x, _ = _piece(x, v, force, tau, delta_)
-                v = 0.0
-                remaining -= tau
-                if abs(u) <= psi_:
-                    continue  # sticks for the rest of the period under the held force
-                s = math.copysign(1.0, u)
-                force = u - s * psi_
-        x, v = _piece(x, v, force, remaining, delta_)
-        if abs(x) > escape * abs(x0):
-            return "diverge"
-    return ("running", x, v) if final_state else "running"
+    """'stop', 'diverge' (past escape |x0|) or (after n_max samples) 'running', from (x0, 0)."""
+    run = oracle.simulate(oracle.dimensionless(p_, psi_, delta=delta_), x0, n_samples=n_max, escape=escape * abs(x0))
+    return (run.outcome, run.x[-1], run.v[-1]) if final_state else run.outcome
 
 
 def sampled_boundary(p_, psi_, delta_, guess, rtol=2e-5):
-    lo, hi = 0.9 * guess, 1.1 * guess
-    while sampled_run(p_, psi_, delta_, lo) != "stop":
-        lo *= 0.9
-    while sampled_run(p_, psi_, delta_, hi) != "diverge":
-        hi *= 1.1
-    while hi - lo > rtol * lo:
-        mid = 0.5 * (lo + hi)
-        outcome = sampled_run(p_, psi_, delta_, mid)
-        assert outcome != "running", f"undecided: p={p_}, delta={delta_}, x0={mid}"
-        if outcome == "stop":
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    stops = oracle.stops(oracle.dimensionless(p_, psi_, delta=delta_), escape_factor=4.0)
+    return oracle.critical_position(stops, guess, rtol=rtol, widen=True)
 
 
 def _expm_map(m_, b_, k_p_, f_C_, t_s_):
@@ -220,18 +172,17 @@ def test_neimark_sacker_gain_values():
         F.neimark_sacker_gain(-1.0)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(settings.get_profile("light"))
 @given(st.floats(0.01, 20.0), st.floats(0.01, 30.0))
 def test_frictionless_stability_region_against_expm(delta_, p_):
     limit = F.stability_limit_gain(delta_)
-    if abs(p_ - limit) < 1e-6 * limit:
-        return
+    assume(abs(p_ - limit) >= 1e-6 * limit)
     W_ref, _, _, _ = _expm_map(1.0, delta_, p_, 0.0, 1.0)
     radius = np.abs(np.linalg.eigvals(W_ref)).max()
     assert (radius < 1) == (p_ < limit)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(settings.get_profile("light"))
 @given(st.floats(0.05, 8.0), st.floats(0.0, 4.0), st.floats(0.0, 3.0), st.sampled_from([0, 1]))
 def test_pd_stability_against_expm_and_jury_margins(p_, d_, delta_, delay):
     _, _, A, B = _expm_map(1.0, delta_, 0.0, 0.0, 1.0)
@@ -241,8 +192,7 @@ def test_pd_stability_against_expm_and_jury_margins(p_, d_, delta_, delay):
     else:
         M = np.block([[A, B[:, None]], [K[None, :], np.zeros((1, 1))]])
     radius = np.abs(np.linalg.eigvals(M)).max()
-    if abs(radius - 1) < 1e-7:
-        return
+    assume(abs(radius - 1) >= 1e-7)
     assert F.pd_stable(p_, d_, delay=delay, delta=delta_) == (radius < 1)
     if delta_ > 0.05:
         margins = (F.pd_schur_margins if delay == 0 else F.pd_schur_margins_delayed)(p_, d_, delta_)
