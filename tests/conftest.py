@@ -1,7 +1,9 @@
 import importlib.util
 import os
+import zlib
 
 import matplotlib
+import numpy as np
 import pytest
 from hypothesis import settings
 
@@ -43,3 +45,10 @@ def pytest_runtest_setup(item):
 def engine(request):
     """Each engine of simulate_batch in turn; the numba case skips when numba is absent."""
     return request.param
+
+
+@pytest.fixture
+def rng(request):
+    """A fresh generator per test, seeded by the test's name: its draws do not depend on which
+    tests ran before it (no module-level generator)."""
+    return np.random.default_rng(zlib.crc32(request.node.name.encode()))

@@ -1,6 +1,6 @@
 """PI/PID control with the integral state I_j = t_s sum_{i<=j} x_i (notebook 06): symbolic
 identities, limits (k_i -> 0 is §3.1's PD loop; latency rho = 0 / 1), and numeric checks
-against an explicit numpy recursion of the frictionless loop (m = t_s = 1).
+against the tests' oracle (an exact stepper) of the frictionless loop (m = t_s = 1).
 """
 from __future__ import annotations
 
@@ -9,30 +9,26 @@ import pytest
 import sympy as sp
 
 import fricsym as fs
+import oracle
 from fricsym.derive import ch3_sampled_oscillator as ch3
 from fricsym.derive import ch6_integral as I
 
 p, d, p_i, rho, psi = I.p, I.d, I.p_i, I.rho, I.psi
 lam = I.lam
 F = fs.formulas
-RNG = np.random.default_rng(16)
 
 
 def run_explicit(x0, v0, p_, d_, pi_, n, rho_=0.0):
-    """The frictionless PID loop, period by period (m = t_s = 1), written from the model:
-    I_j = I_{j-1} + x_j, f_j = -p x_j - d v_j - p_i I_j, held from t_j + rho to t_{j+1} + rho."""
-    x, v, integral, f_prev = x0, v0, 0.0, None
-    states = []
-    for _ in range(n):
-        integral_new = integral + x
-        f = -p_ * x - d_ * v - pi_ * integral_new
-        f_old = f if f_prev is None else f_prev
-        states.append((x, v, integral, f_old))
-        x, v = x + v * rho_ + f_old * rho_**2 / 2, v + f_old * rho_      # old force first
-        h = 1.0 - rho_
-        x, v = x + v * h + f * h * h / 2, v + f * h
-        integral, f_prev = integral_new, f
-    return np.array(states)
+    """The frictionless PID loop on the tests' oracle (m = t_s = 1): I_j = I_{j-1} + x_j,
+    f_j = -p x_j - d v_j - p_i I_j, held from t_j + rho to t_{j+1} + rho.
+
+    Returns the rows (x_j, v_j, I_{j-1}, f_{j-1}) for j < n (f_{-1} from the pre-start sample
+    (x0, v0) with I_{-1} = 0)."""
+    run = oracle.simulate(oracle.dimensionless(p_, 0.0, d=d_, p_i=pi_, rho=rho_), x0, v0, n_samples=n - 1)
+    assert run.stop_index is None and len(run.x) == n
+    integral_before = np.concatenate([[0.0], run.integral[:-1]])
+    force_before = np.concatenate([[-p_ * x0 - d_ * v0], run.force[:-1]])
+    return np.column_stack([run.x, run.v, integral_before, force_before])
 
 
 def test_characteristic_polynomial_form():
@@ -65,14 +61,14 @@ def test_stability_region_closed_form():
     assert pd_bounds["P(-1)=0"] == [2] and pd_bounds["P(0)=1"] == [p / 2]
 
 
-def test_region_agrees_with_spectral_radius_of_explicit_loop():
+def test_region_agrees_with_spectral_radius_of_explicit_loop(rng):
     """Inside the closed-form region the loop (its map, checked against the explicit
     recursion below) is Schur stable, outside it is not."""
     inside = outside = 0
     for _ in range(400):
-        p_ = RNG.uniform(0.05, 4.5)
-        d_ = RNG.uniform(max(p_ / 2 - 0.3, 0.0), 2.3)
-        pi_ = RNG.uniform(0.0, 2.4 * max(4 - p_, 0.2))
+        p_ = rng.uniform(0.05, 4.5)
+        d_ = rng.uniform(max(p_ / 2 - 0.3, 0.0), 2.3)
+        pi_ = rng.uniform(0.0, 2.4 * max(4 - p_, 0.2))
         in_region = p_ / 2 < d_ < 2 and pi_ < float(F.pid_integral_gain_limit(p_, d_))
         M = np.asarray(F.pid_map(p_, d_, pi_))
         radius = np.max(np.abs(np.linalg.eigvals(M)))
@@ -92,38 +88,41 @@ def test_pi_control_is_never_stable():
     assert np.all(radius > 1)
 
 
-def test_map_against_explicit_recursion():
+def test_map_against_explicit_recursion(rng):
     for _ in range(10):
-        p_, d_, pi_ = RNG.uniform(0.1, 3), RNG.uniform(0, 2), RNG.uniform(0, 2)
+        p_, d_, pi_ = rng.uniform(0.1, 3), rng.uniform(0, 2), rng.uniform(0, 2)
         states = run_explicit(1.0, -0.3, p_, d_, pi_, 30)
         M = np.asarray(F.pid_map(p_, d_, pi_))
         z = states[0, :3]
         for k in range(1, 30):
             z = M @ z
-            np.testing.assert_allclose(z, states[k, :3], rtol=1e-12, atol=1e-12 * np.max(np.abs(states[k, :3])))
+            # measured |map - oracle| / max|state|: 9.0e-14 (200 draws); tolerance 3.3x
+            np.testing.assert_allclose(z, states[k, :3], rtol=0, atol=3e-13 * np.max(np.abs(states[k, :3])))
 
 
-def test_latency_quartic_endpoints():
+def test_latency_quartic_endpoints(rng):
     quartic = I.derive_pid_latency_characteristic_polynomial()
     assert sp.expand(quartic.subs(rho, 0) - lam * I.derive_pid_characteristic_polynomial()) == 0
     # rho = 1: the unit-delay PID loop, f_u,j = -k_p x_{j-1} - k_d v_{j-1} - k_i I_{j-1}:
     # from the explicit recursion, the rho = 1 map reproduces the delayed loop
     for _ in range(5):
-        p_, d_, pi_ = RNG.uniform(0.05, 1), RNG.uniform(0, 1), RNG.uniform(0, 0.5)
+        p_, d_, pi_ = rng.uniform(0.05, 1), rng.uniform(0, 1), rng.uniform(0, 0.5)
         states = run_explicit(0.7, 0.2, p_, d_, pi_, 25, rho_=1.0)
         M = np.asarray(F.pid_latency_map(p_, d_, pi_, 1.0))
         z = states[1]  # from sample 1 on the held force is the previous sample's
         for k in range(2, 25):
             z = M @ z
-            np.testing.assert_allclose(z, states[k], rtol=1e-11, atol=1e-11 * np.max(np.abs(states[k])))
+            # measured |map - oracle| / max|state|: 1.9e-15 (200 draws); tolerance 5x
+            np.testing.assert_allclose(z, states[k], rtol=0, atol=1e-14 * np.max(np.abs(states[k])))
 
 
-def test_latency_map_against_explicit_recursion():
+def test_latency_map_against_explicit_recursion(rng):
     for _ in range(10):
-        p_, d_, pi_, r_ = RNG.uniform(0.1, 3), RNG.uniform(0, 2), RNG.uniform(0, 2), RNG.uniform(0, 1)
+        p_, d_, pi_, r_ = rng.uniform(0.1, 3), rng.uniform(0, 2), rng.uniform(0, 2), rng.uniform(0, 1)
         states = run_explicit(1.0, 0.4, p_, d_, pi_, 20, rho_=r_)
         M = np.asarray(F.pid_latency_map(p_, d_, pi_, r_))
         z = states[1]
         for k in range(2, 20):
             z = M @ z
-            np.testing.assert_allclose(z, states[k], rtol=1e-11, atol=1e-11 * np.max(np.abs(states[k])))
+            # measured |map - oracle| / max|state|: 1.6e-14 (200 draws); tolerance 3x
+            np.testing.assert_allclose(z, states[k], rtol=0, atol=5e-14 * np.max(np.abs(states[k])))
