@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import fricsym as fs
+import oracle
 from fricsym import analysis as an
 
 F = fs.formulas
@@ -28,34 +29,25 @@ def growth_per_sample(sys):
 
 
 def comes_to_rest(sys, x0, v0, n_samples):
-    """True if fs.simulate stops, False if it grows past 100 x0; an undecided run fails the test."""
-    traj = fs.simulate(sys, x0, v0, n_samples=n_samples)
-    if traj.stopped:
-        return True
+    """True if the oracle stops, False if it grows past 100 x0; an undecided run fails the test."""
     scale = max(abs(x0), abs(v0) / sys.omega_n, sys.f0)
-    assert np.max(np.abs(traj.x)) > 100 * scale, f"undecided run x0={x0!r}: raise n_samples"
-    return False
+    result = oracle.outcome(sys, x0, v0, escape=100 * scale, max_samples=n_samples)
+    assert result != "running", f"undecided run x0={x0!r}: raise n_samples"
+    return result == "stop"
 
 
 def reference_boundary(sys, guess, v0=0.0, *, spread=0.03, rtol=2e-6, n_scan=12):
-    """Plain bisection with fs.simulate in [guess(1 - spread), guess(1 + spread)].
+    """The oracle's bisection in [guess(1 - spread), guess(1 + spread)].
 
     Also checks that a coarse scan from f0 up to the bracket comes to rest, so that the
     transition found is the smallest one at that resolution.
     """
     sigma = np.log(growth_per_sample(sys))
     n_samples = int(min(600 / sigma, 60 / sigma + 40 * np.pi / sigma**0.5))
-    lo, hi = guess * (1 - spread), guess * (1 + spread)
-    assert comes_to_rest(sys, lo, v0, n_samples) and not comes_to_rest(sys, hi, v0, n_samples)
+    lo = guess * (1 - spread)
     for x0 in np.linspace(sys.f0 * 1.001, lo, n_scan):
         assert comes_to_rest(sys, x0, v0, n_samples), "a smaller x0 fails to come to rest"
-    while hi - lo > rtol * hi:
-        mid = 0.5 * (lo + hi)
-        if comes_to_rest(sys, mid, v0, n_samples):
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    return oracle.critical_position(lambda x0: comes_to_rest(sys, x0, v0, n_samples), guess, spread=spread, rtol=rtol)
 
 
 # --------------------------------------------------------------------------- boundary vs reference
@@ -212,14 +204,13 @@ def test_x_min_fails_and_x_max_without_failure():
 
 
 # --------------------------------------------------------------------------- escape region (a theorem)
-@settings(max_examples=25, deadline=None)
+@settings(settings.get_profile("costly"))
 @given(p=st.floats(0.05, 15.0), delay=st.integers(0, 1), delta=st.sampled_from([0.0, 0.2]),
        angle=st.floats(0.0, 2 * np.pi), factor=st.floats(1.0001, 3.0))
 def test_escape_region_is_never_left(p, delay, delta, angle, factor):
     sys = fs.SampledOscillator.from_dimensionless(p, p, delay=delay, delta=delta)
     u, radius, modulus = an.escape_radius(sys)
-    if not np.isfinite(radius):
-        return
+    assume(np.isfinite(radius))
     # a start (x0, v0) (held sample the same) with |u^T z| = factor R
     direction = np.array([np.cos(angle), np.sin(angle) * sys.omega_n])
     z_dir = np.concatenate([direction, direction]) if delay else direction

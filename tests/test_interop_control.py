@@ -41,13 +41,9 @@ def test_damping_and_pd_match_their_derived_maps_and_c2d(delta, d):
     loop = system.to_control()
     closed = _zoh_closed_loop(system)
     np.testing.assert_allclose(loop.A, closed.A, rtol=1e-11, atol=1e-12 * np.abs(closed.A).max())
-    if d == 0.0:
-        derived = fs.formulas.W_damped(p, delta, t_s)
-    elif delta == 0.0:
-        derived = fs.formulas.pd_map(p, d, t_s)
-    else:
-        return  # no single derived map for damping and PD together; c2d above is the check
-    np.testing.assert_allclose(loop.A, derived, rtol=1e-11, atol=1e-12 * np.abs(derived).max())
+    if d == 0.0 or delta == 0.0:  # no single derived map for damping and PD together: c2d above checks those
+        derived = fs.formulas.W_damped(p, delta, t_s) if d == 0.0 else fs.formulas.pd_map(p, d, t_s)
+        np.testing.assert_allclose(loop.A, derived, rtol=1e-11, atol=1e-12 * np.abs(derived).max())
 
 
 @pytest.mark.parametrize("p", [0.05, 0.5, 2.0])

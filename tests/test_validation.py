@@ -277,7 +277,12 @@ def test_bad_input_raises_value_error_naming_the_argument(function, good, arg, b
 
 @pytest.mark.parametrize("label, function, good", [pytest.param(e[0], e[1], e[2], id=e[0]) for e in TABLE])
 def test_the_valid_arguments_of_each_entry_are_accepted(label, function, good):
-    function(**good)
+    result = function(**good)
+    # accepted: a value comes back (an object, or numbers that are not NaN; inf is a valid answer,
+    # e.g. no velocity zero or no stop)
+    assert result is not None
+    if isinstance(result, (int, float, complex, np.number, np.ndarray, tuple)):
+        assert not np.any(np.isnan(np.asarray(result, dtype=complex))), result
 
 
 @pytest.mark.parametrize("call, name", [
