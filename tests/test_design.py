@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import fricsym as fs
+import oracle
 from fricsym.design import DesignResult, error_band, loop_eigenvalues, main
 
 J, TAU_C, T_S = 431e-7, 1.48e-3, 0.01  # the disk (Table 2.3); tau_C from Fig. 2.10 (Ch. 2 notebook)
@@ -35,12 +36,20 @@ def test_formula_beside_the_search(plain):
     assert list(plain.formula) == ["peak_map"] * 3
     # the peak map is within 0.35 % of the true boundary for p <= 2 (fs.formulas docstring)
     np.testing.assert_allclose(plain.largest_step_formula, plain.largest_step, rtol=3.5e-3)
-    np.testing.assert_allclose(plain.p, plain.k_p * T_S**2 / J, rtol=1e-15)
+    # p from the dynamics: one frictionless period from (1, 0) under f = -k_p gives x_1 = 1 - p/2
+    # (the oracle; measured 5.8e-15, the cancellation in 1 - x_1)
+    for i, k_p in enumerate(plain.k_p):
+        x_1, _, _ = oracle.interval(oracle.Loop(J, 0.0, k_p, T_S), 1.0, 0.0, -k_p, T_S)
+        assert plain.p[i] == pytest.approx(2 * (1 - x_1), rel=2e-14)
 
 
 def test_settling_time_and_final_error_from_the_exact_simulator(plain):
     np.testing.assert_allclose(plain.step, plain.largest_step / 2)  # the default step
-    np.testing.assert_allclose(plain.error_band, TAU_C / plain.k_p, rtol=1e-15)  # f0 = tau_C/k_p
+    for i, k_p in enumerate(plain.k_p):  # the band of rest starts: at rest inside it, moving outside (oracle)
+        disk = oracle.Loop(J, TAU_C, k_p, T_S)
+        inside = oracle.simulate(disk, plain.error_band[i] * (1 - 1e-9), n_samples=1).stop_index
+        outside = oracle.simulate(disk, plain.error_band[i] * (1 + 1e-9), n_samples=1).stop_index
+        assert inside == 0 and outside is None
     assert plain.settled.all() and not plain.diverged.any()
     for i in range(plain.k_p.size):
         tr = fs.simulate(plain.system.with_(k_p=float(plain.k_p[i])), plain.step[i], 0.0, n_samples=5000)
@@ -61,7 +70,7 @@ def test_given_step_and_feasible_choice():
     np.testing.assert_array_equal(res.step, 0.5)
     # 0.5 rad is safe for the two lower gains only (largest steps 7.8, 1.30, 0.18 rad)
     np.testing.assert_array_equal(res.settled, [True, True, False])
-    assert res.diverged[2] or not np.isfinite(res.settling_time[2])
+    assert res.diverged[2] and res.settling_time[2] == np.inf
     np.testing.assert_array_equal(res.feasible(0.5), [True, True, False])
     np.testing.assert_array_equal(res.feasible(0.5, accuracy=0.2), [False, True, False])
     with pytest.raises(ValueError, match="accuracy must be > 0"):

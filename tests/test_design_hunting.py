@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import fricsym as fs
+import oracle
 from fricsym.analysis.hunting import SETTLING, TOO_SHORT
 from fricsym.design import loop_eigenvalues, main
 
@@ -39,12 +40,16 @@ def _dense_cycle(sys, x0, n_samples, per_sample=16):
 def test_hunting_against_an_independent_long_run(hunting):
     assert hunting.hunting.all() and not hunting.settled.any() and not hunting.diverged.any()
     assert np.all(hunting.hunting_cycles >= 10)
-    np.testing.assert_allclose(hunting.hunting_frequency, 1.0 / hunting.hunting_period, rtol=1e-15)
-    np.testing.assert_allclose(hunting.p_i, K_I * T_S**3 / J, rtol=1e-15)
+    for i in range(2):  # p_i from the dynamics: one period of the integral force alone from (1, 0)
+        # gives x_1 = 1 - p_i/2 (the oracle: f_0 = -k_i I_0 = -k_i t_s)
+        x_1, _, _ = oracle.interval(oracle.Loop(J, 0.0, 0.0, T_S), 1.0, 0.0, -float(K_I[i]) * T_S, T_S)
+        assert hunting.p_i[i] == pytest.approx(2 * (1 - x_1), rel=1e-13)  # measured 3.3e-14 (cancellation in 1 - x_1)
     for i in range(2):
         sys = fs.parameters.disk_model(tau_C=TAU_C).with_(k_d=K_D, k_i=float(K_I[i]), f_S=TAU_S)
         period, amplitude, cycles = _dense_cycle(sys, hunting.step[i], 300_000)
         assert cycles > 200
+        # the design's frequency against the independent dense run's period: measured 5.9e-4, 8.3e-4
+        assert hunting.hunting_frequency[i] == pytest.approx(1.0 / period, rel=2e-3)
         # the same long run through hunting_cycle: measured 2e-5 / 5e-7 (period), 2e-5 / 0 (amplitude)
         long = fs.analysis.hunting_cycle(fs.simulate(sys, hunting.step[i], n_samples=300_000))
         assert long.period == pytest.approx(period, rel=1e-4) and long.amplitude == pytest.approx(amplitude, rel=1e-4)

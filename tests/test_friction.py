@@ -247,7 +247,14 @@ def test_coulomb_loop_stops_with_the_stick_condition_satisfied():
     assert result.stop_index == np.argmax(rest) and result.n_samples == 60
     assert np.all(result.v[rest] == 0.0) and np.all(result.x[rest] == result.x[-1])
     assert abs(K_P * result.x[-1]) <= F_C  # the held force is within the break-away force
-    np.testing.assert_allclose(result.control_force, -K_P * result.x[:-1], rtol=1e-15)
+    # the held force from the motion: on a period that slides one way, M (v_{j+1} - v_j)/t_s + s F_C
+    # (measured 1.6e-15 of the largest force on the 36 such periods)
+    s = np.sign(result.v[:-1])
+    sliding = (s != 0) & (np.sign(result.v[1:]) == s)
+    from_motion = M * np.diff(result.v) / T_S + s * F_C
+    assert np.count_nonzero(sliding) > 30
+    np.testing.assert_allclose(from_motion[sliding], result.control_force[sliding], rtol=0,
+                               atol=5e-15 * np.max(np.abs(result.control_force)))
     # Before the final rest, the body was moving at every sampling instant.
     assert np.all(result.v[(result.t < result.stop_time) & (result.t > 0)] != 0.0)
     # Dense history: sorted, consistent with the samples, zero velocity exactly at the stop.

@@ -57,14 +57,16 @@ def test_fitted_system_reproduces_the_record():
     assert fit.n_fitted == pytest.approx(tr.stop_index + 4, abs=3)  # cut at the rest
 
 
-@pytest.mark.parametrize("delay, x0, sigma", [(0, 1.0, 2e-3), (1, 0.4, 2e-3)])
-def test_error_bars_are_honest_with_noise(delay, x0, sigma):
+# J_tol, tau_C_tol: the worst relative errors over the 24 seeds, measured 1.7e-4, 8.0e-4 (no delay)
+# and 1.4e-3, 3.3e-3 (unit delay); tolerances about 2.5x those
+@pytest.mark.parametrize("delay, x0, sigma, J_tol, tau_C_tol", [(0, 1.0, 2e-3, 5e-4, 2e-3), (1, 0.4, 2e-3, 3.5e-3, 8e-3)])
+def test_error_bars_are_honest_with_noise(delay, x0, sigma, J_tol, tau_C_tol):
     disk, tr = disk_record(delay, x0)
     z = []
     for seed in range(24):
         fit = fit_decay(tr.t, measure(tr.x, seed, sigma), t_s=disk.t_s, k_p=disk.k_p, delay=delay, quantum=Q)
         z.append(((fit.J - disk.m) / fit.J_std, (fit.tau_C - disk.f_C) / fit.tau_C_std))
-        assert abs(fit.J / disk.m - 1) < 0.02 and abs(fit.tau_C / disk.f_C - 1) < 0.02
+        assert abs(fit.J / disk.m - 1) < J_tol and abs(fit.tau_C / disk.f_C - 1) < tau_C_tol
         assert fit.residual_rms == pytest.approx(math.hypot(sigma, fit.noise_floor), rel=0.2)
     z = np.abs(np.array(z))
     within_1 = np.mean(z < 1.0, axis=0)
