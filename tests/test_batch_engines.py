@@ -14,6 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import strategies
 from fricsym.simulation import SampledOscillator, simulate, simulate_batch
 from fricsym.simulation import batch
 from fricsym.engines import choose
@@ -86,21 +87,10 @@ def _zero_on_first_sample(sys, x0):
     return None
 
 
-systems = st.builds(
-    lambda p, f0, delta, kappa, d, delay, t_s, m: SampledOscillator.from_dimensionless(
-        p, p * f0, t_s, m=m, delta=delta, kappa=kappa, d=d, delay=delay),
-    p=st.one_of(st.floats(1e-4, 0.05), st.floats(0.05, 4.0), st.floats(4.0, 15.9)),
-    f0=st.floats(1e-3, 1.0),
-    delta=st.one_of(st.just(0.0), st.floats(1e-9, 2.0)),
-    kappa=st.one_of(st.just(0.0), st.floats(1e-6, 2.0), st.floats(50.0, 900.0)),
-    d=st.one_of(st.just(0.0), st.floats(0.0, 1.5)),
-    delay=st.sampled_from([0, 1]),
-    t_s=st.floats(1e-4, 1.0),
-    m=st.floats(1e-4, 1e3),
-)
+systems = strategies.systems(p=strategies.ALL_GAINS)
 
 
-@settings(max_examples=30, deadline=None)
+@settings(settings.get_profile("costly"))
 @given(sys=systems, seed=st.integers(0, 2**32 - 1))
 def test_every_engine_equals_the_scalar_simulator_on_random_systems(sys, seed):
     rng = np.random.default_rng(seed)

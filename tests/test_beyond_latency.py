@@ -19,7 +19,6 @@ from fricsym.derive import ch6_latency as L
 p, d, rho, psi = L.p, L.d, L.rho, L.psi
 lam = L.lam
 F = fs.formulas
-RNG = np.random.default_rng(20261215)
 
 
 def explicit_matrix(p_, d_, rho_):
@@ -34,9 +33,9 @@ def explicit_matrix(p_, d_, rho_):
     return M
 
 
-def test_map_is_the_explicit_two_piece_period():
+def test_map_is_the_explicit_two_piece_period(rng):
     for _ in range(20):
-        p_, d_, rho_ = RNG.uniform(0.01, 8), RNG.uniform(0, 3), RNG.uniform(0, 1)
+        p_, d_, rho_ = rng.uniform(0.01, 8), rng.uniform(0, 3), rng.uniform(0, 1)
         assert np.allclose(F.latency_map(p_, d_, rho_), explicit_matrix(p_, d_, rho_), rtol=0, atol=1e-14)
 
 
@@ -68,9 +67,9 @@ def test_fixed_point_is_the_thesis_centre():
     assert sp.simplify(fixed[2] - s * L.f_C.subs(L.f_C, psi * L.m / L.t_s**2)) == 0
 
 
-def test_eigenvalues_match_numpy_of_explicit_matrix():
+def test_eigenvalues_match_numpy_of_explicit_matrix(rng):
     for _ in range(20):
-        p_, rho_ = RNG.uniform(0.01, 15), RNG.uniform(0, 1)
+        p_, rho_ = rng.uniform(0.01, 15), rng.uniform(0, 1)
         ours = F.latency_dominant_eigenvalue(p_, rho_)
         theirs = np.linalg.eigvals(explicit_matrix(p_, 0.0, rho_))
         best = theirs[np.argmax(np.abs(theirs) + 1e-12 * np.sign(theirs.imag))]

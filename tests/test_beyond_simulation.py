@@ -16,7 +16,6 @@ import pytest
 import fricsym as fs
 from fricsym.simulation.reference import simulate_reference
 
-RNG = np.random.default_rng(1606)
 ENGINES = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(not fs.simulation.batch.numba_available(),
                                                                    reason="numba not installed"))]
 
@@ -46,11 +45,11 @@ VARIANTS = ["stiction", "integral", "latency", "quantum", "all"]
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_simulate_matches_the_independent_reference(variant):
+def test_simulate_matches_the_independent_reference(variant, rng):
     worst = 0.0
     for i in range(4):
-        sys = random_system(variant, RNG)
-        x0 = sys.f0 * RNG.uniform(1.5, 4.0)
+        sys = random_system(variant, rng)
+        x0 = sys.f0 * rng.uniform(1.5, 4.0)
         exact = fs.simulate(sys, x0, n_samples=400)
         ref = simulate_reference(sys, x0, n_samples=400)
         scale = np.nanmax(np.abs(exact.x))
@@ -63,10 +62,10 @@ def test_simulate_matches_the_independent_reference(variant):
 
 @pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_engines_match_simulate(variant, engine):
+def test_engines_match_simulate(variant, engine, rng):
     for _ in range(3):
-        sys = random_system(variant, RNG)
-        x0 = sys.f0 * RNG.uniform(1.2, 5.0, 24)
+        sys = random_system(variant, rng)
+        x0 = sys.f0 * rng.uniform(1.2, 5.0, 24)
         batch = fs.simulate_batch(sys, x0, n_samples=300, engine=engine)
         for i in range(x0.size):
             run = fs.simulate(sys, float(x0[i]), n_samples=300)
@@ -79,11 +78,11 @@ def test_engines_match_simulate(variant, engine):
 
 
 @pytest.mark.parametrize("variant", ["plain", "stiction", "integral", "quantum"])
-def test_latency_of_a_whole_period_is_the_unit_delay(variant):
+def test_latency_of_a_whole_period_is_the_unit_delay(variant, rng):
     for _ in range(3):
-        base = random_system(variant, RNG) if variant != "plain" else random_system("stiction", RNG).with_(f_S=None)
+        base = random_system(variant, rng) if variant != "plain" else random_system("stiction", rng).with_(f_S=None)
         base = base.with_(latency=0.0)
-        x0, x_prev = base.f0 * RNG.uniform(1.2, 3.0), base.f0 * RNG.uniform(-3.0, 3.0)
+        x0, x_prev = base.f0 * rng.uniform(1.2, 3.0), base.f0 * rng.uniform(-3.0, 3.0)
         delayed = fs.simulate(base.with_(delay=1), x0, n_samples=200, x_prev=x_prev)
         late = fs.simulate(base.with_(latency=base.t_s), x0, n_samples=200, x_prev=x_prev)
         np.testing.assert_array_equal(late.x, delayed.x)
@@ -99,14 +98,14 @@ def test_latency_of_a_whole_period_is_the_unit_delay(variant):
             assert a.x == b.x and a.v == b.v and a.stop_index == b.stop_index
 
 
-def test_neutral_variants_are_the_plain_period_step_bit_for_bit():
+def test_neutral_variants_are_the_plain_period_step_bit_for_bit(rng):
     """simulate (through the variant step) equals a loop over the plain ``step_period``."""
     from fricsym.core import period
 
     for i in range(12):
-        sys = random_system("stiction", RNG).with_(f_S=None, delay=i % 2)
+        sys = random_system("stiction", rng).with_(f_S=None, delay=i % 2)
         assert not sys.has_variants
-        x0 = sys.f0 * RNG.uniform(1.2, 5.0)
+        x0 = sys.f0 * rng.uniform(1.2, 5.0)
         run = fs.simulate(sys, x0, n_samples=200)
         pc = period.period_constants(sys.m, sys.f_C, sys.b, sys.k, sys.t_s)
         x, v, xh, vh = x0, 0.0, x0, 0.0

@@ -324,7 +324,7 @@ def test_small_gain_limits_agree():
         8 / np.pi / 3, rel=3e-6)  # delay triples the ZOH's negative damping at leading order (measured 1.2e-6)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(settings.get_profile("light"))
 @given(st.floats(1e-4, 15.9), st.floats(1e-3, 10.0))
 def test_methods_ordered_and_linear_in_psi(p_, f0):
     values = [F.critical_initial_position(p_, f0 * p_, method=m) for m in ("passivity", "dominant_frequency", "peak_map")]

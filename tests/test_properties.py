@@ -21,23 +21,18 @@ import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+import strategies
 from fricsym.simulation import SampledOscillator, simulate, simulate_batch
+from strategies import log_uniform
 from fricsym.simulation.batch import DIVERGENCE_FACTOR, NOT_REACHED
 
 
-def _log_uniform(low_exp, high_exp):
-    return st.floats(low_exp, high_exp).map(lambda e: 10.0**e)
-
-
-@st.composite
-def systems(draw, damping=True, frictionless=False):
-    p = draw(st.floats(0.01, 3.0))
-    f0 = 0.0 if frictionless else draw(_log_uniform(-4.0, 0.0))
-    delta = draw(st.one_of(st.just(0.0), st.floats(1e-6, 2.0))) if damping else 0.0
-    kappa = draw(st.one_of(st.just(0.0), st.floats(1e-6, 2.0), st.floats(40.0, 400.0)))
-    return SampledOscillator.from_dimensionless(
-        p, p * f0, draw(_log_uniform(-4.0, 0.0)), m=draw(_log_uniform(-4.0, 3.0)), delta=delta,
-        kappa=kappa, d=draw(st.one_of(st.just(0.0), st.floats(0.0, 1.5))), delay=draw(st.sampled_from([0, 1])))
+def systems(damping=True, frictionless=False):
+    return strategies.systems(
+        f0=st.just(0.0) if frictionless else log_uniform(-4.0, 0.0),
+        delta=st.one_of(st.just(0.0), st.floats(1e-6, 2.0)) if damping else st.just(0.0),
+        kappa=st.one_of(st.just(0.0), st.floats(1e-6, 2.0), st.floats(40.0, 400.0)),
+        t_s=log_uniform(-4.0, 0.0), m=log_uniform(-4.0, 3.0))
 
 
 def _start(draw, sys):
@@ -71,7 +66,7 @@ def _held(traj, j, x0, v0):
 
 
 # ---------------------------------------------------------------------------------------
-@settings(max_examples=40, deadline=None)
+@settings(settings.get_profile("moderate"))
 @given(sys=systems(), data=st.data())
 def test_sliding_periods_are_the_frictionless_map_about_the_affine_fixed_point(sys, data):
     """z_{j+1} - c = Phi_0 (z_j - c) on a period with one sliding piece of sign s, c = (-s f_C/(k_p+k), 0)."""
@@ -115,7 +110,7 @@ def _dissipation_integral(traj, points):
     return total
 
 
-@settings(max_examples=40, deadline=None)
+@settings(settings.get_profile("moderate"))
 @given(sys=systems(), data=st.data())
 def test_work_energy_identity_per_period_with_spring_damping_gain_and_delay(sys, data):
     """Delta(m v^2/2 + k x^2/2) = f_u,j (x_{j+1} - x_j) - f_C L_j - b * integral of v^2 over each period."""
@@ -138,7 +133,7 @@ def test_work_energy_identity_per_period_with_spring_damping_gain_and_delay(sys,
         assert abs(energy[j + 1] - energy[j] - work) <= tolerance, (j, energy[j + 1] - energy[j], work)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(settings.get_profile("moderate"))
 @given(sys=systems(), data=st.data())
 def test_stick_condition_at_every_stop_and_at_every_sample_at_rest(sys, data):
     x0, v0 = _start(data.draw, sys)
@@ -163,7 +158,7 @@ def test_stick_condition_at_every_stop_and_at_every_sample_at_rest(sys, data):
             assert not moves, (j, net, sys.f_C)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(settings.get_profile("moderate"))
 @given(sys=systems(damping=False), data=st.data())
 def test_each_sliding_period_is_time_reversible_without_damping(sys, data):
     """b = 0: along one piece friction is the constant force -s f_C, so the piece runs backwards
@@ -189,7 +184,7 @@ def test_each_sliding_period_is_time_reversible_without_damping(sys, data):
     assume(checked > 0)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(settings.get_profile("moderate"))
 @given(p=st.floats(0.01, 3.0), delta=st.one_of(st.just(0.0), st.floats(1e-6, 2.0)),
        kappa=st.one_of(st.just(0.0), st.floats(1e-6, 2.0)), d=st.one_of(st.just(0.0), st.floats(0.0, 1.5)),
        delay=st.sampled_from([0, 1]), ratio=st.floats(-30.0, 30.0), v_ratio=st.floats(-2.0, 2.0),
@@ -225,7 +220,7 @@ def test_same_dimensionless_groups_give_the_same_dimensionless_trajectory(p, del
         assert np.abs(eta_b[first:last + 1]).max() <= 1e-12 * scale
 
 
-@settings(max_examples=25, deadline=None)
+@settings(settings.get_profile("costly"))
 @given(p=st.floats(0.05, 6.0), f0=st.floats(1e-3, 1.0), delay=st.sampled_from([0, 1]),
        delta=st.one_of(st.just(0.0), st.floats(1e-6, 0.5)), factor=st.floats(1.5, DIVERGENCE_FACTOR),
        seed=st.integers(0, 2**32 - 1))

@@ -7,6 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fricsym as fs
+import strategies
 from fricsym.simulation import SampledOscillator, simulate, simulate_batch
 from fricsym.core.period import REC_WIDTH
 from fricsym.core.period import step_period as core_step
@@ -37,21 +38,10 @@ def test_dry_mass_batch_equals_scalar_on_the_thesis_disk():
     _assert_batch_equals_scalar(disk, x0, 0.0, 700)
 
 
-systems = st.builds(
-    lambda p, f0, delta, kappa, d, delay, t_s, m: SampledOscillator.from_dimensionless(
-        p, p * f0, t_s, m=m, delta=delta, kappa=kappa, d=d, delay=delay),
-    p=st.floats(0.01, 3.0),
-    f0=st.one_of(st.just(0.0), st.floats(1e-3, 1.0)),
-    delta=st.one_of(st.just(0.0), st.floats(1e-9, 2.0)),
-    kappa=st.one_of(st.just(0.0), st.floats(1e-6, 2.0), st.floats(50.0, 900.0)),
-    d=st.one_of(st.just(0.0), st.floats(0.0, 1.5)),
-    delay=st.sampled_from([0, 1]),
-    t_s=st.floats(1e-4, 1.0),
-    m=st.floats(1e-4, 1e3),
-)
+systems = strategies.systems(f0=st.one_of(st.just(0.0), strategies.FRICTION))
 
 
-@settings(max_examples=40, deadline=None)
+@settings(settings.get_profile("moderate"))
 @given(sys=systems, seed=st.integers(0, 2**32 - 1))
 def test_batch_equals_scalar_for_random_systems(sys, seed):
     rng = np.random.default_rng(seed)

@@ -56,7 +56,7 @@ def test_flow_coefficients_match_matrix_exponential(alpha, w2):
         assert abs(big_g_arr[i] - big_g) <= 4e-16 * scale * scale
 
 
-@settings(max_examples=300, deadline=None)
+@settings(settings.get_profile("trivial"))
 @given(
     alpha=st.one_of(st.just(0.0), st.floats(1e-6, 50.0)),
     w2=st.one_of(st.just(0.0), st.floats(1e-6, 3000.0)),
@@ -112,7 +112,7 @@ systems_frictionless = st.builds(
 )
 
 
-@settings(max_examples=60, deadline=None)
+@settings(settings.get_profile("light"))
 @given(sys=systems_frictionless, x0=st.floats(-5.0, 5.0), v0=st.floats(-5.0, 5.0))
 def test_frictionless_samples_follow_the_zoh_map(sys, x0, v0):
     """With f_C = 0 every velocity zero is passed through: z_{j+1} = Phi z_j + Gamma f_u,j exactly."""
@@ -179,7 +179,7 @@ def _path_length_per_period(traj):
     return lengths
 
 
-@settings(max_examples=25, deadline=None)
+@settings(settings.get_profile("costly"))
 @given(p=st.floats(0.01, 3.5), ratio=st.floats(1.0, 40.0), v0=st.floats(-2.0, 2.0),
        sign=st.sampled_from([-1.0, 1.0]))
 def test_energy_identity_per_period(p, ratio, v0, sign):
@@ -208,7 +208,7 @@ systems_general = st.builds(
 )
 
 
-@settings(max_examples=60, deadline=None)
+@settings(settings.get_profile("light"))
 @given(sys=systems_general, ratio=st.floats(-30.0, 30.0), v_ratio=st.floats(-3.0, 3.0))
 def test_stick_and_reversal_decisions_and_final_rest(sys, ratio, v_ratio):
     x0 = ratio * sys.f0
@@ -240,7 +240,7 @@ def test_stick_and_reversal_decisions_and_final_rest(sys, ratio, v_ratio):
                 or sys.delay == 1
 
 
-@settings(max_examples=40, deadline=None)
+@settings(settings.get_profile("moderate"))
 @given(sys=systems_general, ratio=st.floats(0.0, 30.0), v_ratio=st.floats(-3.0, 3.0))
 def test_mirror_symmetry(sys, ratio, v_ratio):
     v0 = v_ratio * sys.f0 * sys.omega_n

@@ -43,7 +43,7 @@ def _compare(exact, ref, rtol):
     return bounded
 
 
-@settings(max_examples=120, deadline=None)
+@settings(settings.get_profile("cheap"))
 @given(case=systems_and_states())
 def test_exact_matches_solve_ivp_mode_machine(case):
     sys, x0, v0, n_samples = case
