@@ -36,13 +36,13 @@ import importlib.util, json, sys
 import fricsym as fs
 
 W = fs.formulas.W(p=0.3, t_s=0.01)
-latex, latex_expanded = fs.formulas.W.latex(), fs.formulas.W.latex(expanded=True)
+latex, latex_lhs = fs.formulas.W.latex(), fs.formulas.W.lhs
 sympy_after_numbers = "sympy" in sys.modules
 disk = fs.parameters.disk_model(tau_C=1.48e-3)
 traj = fs.simulate(disk, 1.0, n_samples=100)
 batch = fs.simulate_batch(disk, [0.5, 1.0, 1.3], n_samples=100)
 same = {
-    "W": W.tolist(), "latex": latex, "latex_expanded": latex_expanded,
+    "W": W.tolist(), "latex": latex, "latex_lhs": latex_lhs,
     "x_crit": float(fs.formulas.critical_initial_position(disk.p, disk.psi)),
     "traj_x": traj.x.tolist(), "traj_v": traj.v.tolist(), "stopped": bool(traj.stopped),
     "batch_x": batch.x.tolist(), "batch_stopped": batch.stopped.tolist(),
@@ -61,7 +61,7 @@ def _clean_env() -> dict:
     return env
 
 
-def _run(args, *, cwd, env=None, timeout=600) -> subprocess.CompletedProcess:
+def check_run(args, *, cwd, env=None, timeout=600) -> subprocess.CompletedProcess:
     result = subprocess.run([str(a) for a in args], cwd=cwd, env=env or _clean_env(), capture_output=True,
                             text=True, timeout=timeout)
     assert result.returncode == 0, f"{args} failed ({result.returncode}):\n{result.stdout}\n{result.stderr}"
@@ -78,7 +78,7 @@ def dist(tmp_path_factory):
         ".ipynb_checkpoints", ".benchmarks", ".mypy_cache", ".ruff_cache"))
     env = _clean_env()
     env.pop("PYTHONDONTWRITEBYTECODE", None)  # else setuptools warns that it skips byte-compiling
-    out = _run([sys.executable, "-m", "build", "--outdir", work / "dist", source], cwd=work, env=env)
+    out = check_run([sys.executable, "-m", "build", "--outdir", work / "dist", source], cwd=work, env=env)
     sdists, wheels = sorted((work / "dist").glob("*.tar.gz")), sorted((work / "dist").glob("*.whl"))
     assert len(sdists) == 1 and len(wheels) == 1, (sdists, wheels)
     return sdists[0], wheels[0], out.stdout + out.stderr
@@ -89,11 +89,11 @@ def venv(dist, tmp_path_factory):
     """A fresh venv outside the checkout with the wheel and only its declared dependencies."""
     folder = tmp_path_factory.mktemp("venv")
     assert ROOT not in folder.parents
-    _run([sys.executable, "-m", "venv", "--without-pip", folder / "env"], cwd=folder)
+    check_run([sys.executable, "-m", "venv", "--without-pip", folder / "env"], cwd=folder)
     python = folder / "env" / "bin" / "python"
     # this environment's pip installs into the new venv (no pip of its own to set up); Python
     # compiles the modules on first import instead of pip byte-compiling all of scipy and sympy
-    _run([sys.executable, "-m", "pip", "--python", python, "install", "-q", "--no-compile", dist[1]], cwd=folder)
+    check_run([sys.executable, "-m", "pip", "--python", python, "install", "-q", "--no-compile", dist[1]], cwd=folder)
     return python
 
 
@@ -106,8 +106,8 @@ def test_build_makes_an_sdist_and_a_wheel_without_warnings(dist):
 
 def test_twine_and_check_wheel_contents_pass(dist):
     sdist, wheel, _ = dist
-    _run([sys.executable, "-m", "twine", "check", "--strict", sdist, wheel], cwd=wheel.parent)
-    _run([sys.executable, "-m", "check_wheel_contents", wheel], cwd=wheel.parent)
+    check_run([sys.executable, "-m", "twine", "check", "--strict", sdist, wheel], cwd=wheel.parent)
+    check_run([sys.executable, "-m", "check_wheel_contents", wheel], cwd=wheel.parent)
 
 
 def test_the_wheel_ships_the_generated_code_its_json_the_marker_and_the_license(dist):
@@ -126,8 +126,8 @@ def test_the_wheel_ships_the_generated_code_its_json_the_marker_and_the_license(
 
 
 def test_the_installed_wheel_computes_what_the_source_tree_computes(venv, tmp_path):
-    installed = json.loads(_run([venv, "-c", _USE], cwd=tmp_path).stdout)
-    source = json.loads(_run([sys.executable, "-c", _USE], cwd=ROOT, env=dict(os.environ)).stdout)
+    installed = json.loads(check_run([venv, "-c", _USE], cwd=tmp_path).stdout)
+    source = json.loads(check_run([sys.executable, "-c", _USE], cwd=ROOT, env=dict(os.environ)).stdout)
     site = Path(installed["file"]).resolve()
     assert "site-packages" in site.parts and ROOT not in site.parents
     assert installed["same"] == source["same"]  # bit for bit: the same generated code and JSON
@@ -140,11 +140,11 @@ def test_the_installed_wheel_computes_what_the_source_tree_computes(venv, tmp_pa
 def test_the_installed_command_line(venv, tmp_path):
     scripts = venv.parent
     for command in ([venv, "-m", "fricsym", "--version"], [scripts / "fricsym", "--version"]):
-        assert _run(command, cwd=tmp_path).stdout.strip() == f"fricsym {VERSION}"
-    listed = _run([venv, "-m", "fricsym", "formulas"], cwd=tmp_path).stdout
-    assert listed == _run([sys.executable, "-m", "fricsym", "formulas"], cwd=ROOT, env=dict(os.environ)).stdout
+        assert check_run(command, cwd=tmp_path).stdout.strip() == f"fricsym {VERSION}"
+    listed = check_run([venv, "-m", "fricsym", "formulas"], cwd=tmp_path).stdout
+    assert listed == check_run([sys.executable, "-m", "fricsym", "formulas"], cwd=ROOT, env=dict(os.environ)).stdout
     assert re.search(r"^W\(p, t_s\)", listed, re.M)
-    design_help = _run([scripts / "fricsym", "design", "--help"], cwd=tmp_path).stdout
+    design_help = check_run([scripts / "fricsym", "design", "--help"], cwd=tmp_path).stdout
     assert "--kp-range" in design_help and "--tau-C" in design_help
 
 
@@ -195,7 +195,7 @@ def _disk():
     return fs.parameters.disk_model(tau_C=1.48e-3)
 
 
-def _fast(tmp_path):
+def check_fast_extra(tmp_path):
     import numba
 
     from fricsym.engines.choose import numba_available
@@ -204,7 +204,7 @@ def _fast(tmp_path):
     assert numba.njit(lambda n: n * (n + 1) // 2)(100) == 5050
 
 
-def _dask(tmp_path):
+def check_dask_extra(tmp_path):
     import numpy as np
     from distributed import Client
 
@@ -217,7 +217,7 @@ def _dask(tmp_path):
     np.testing.assert_array_equal(np.asarray(there.outcome), np.asarray(here.outcome))
 
 
-def _control(tmp_path):
+def check_control_extra(tmp_path):
     import control
 
     disk = _disk()
@@ -225,7 +225,7 @@ def _control(tmp_path):
     assert isinstance(loop, control.StateSpace) and loop.dt == disk.t_s and loop.A.shape == (2, 2)
 
 
-def _mujoco(tmp_path):
+def check_mujoco_extra(tmp_path):
     import numpy as np
 
     from fricsym.peers import mujoco
@@ -234,7 +234,7 @@ def _mujoco(tmp_path):
     assert run.x.shape == (6,) and np.isfinite(run.x).all() and run.x[0] == 1.0
 
 
-def _book(tmp_path):
+def check_book_extra(tmp_path):
     import myst_nb
     import selenium.webdriver
     import sphinx
@@ -247,7 +247,7 @@ def _book(tmp_path):
     assert (Path(mathjax.__file__).parent / "static" / "mathjax" / "tex-chtml.js").is_file()  # the offline MathJax
 
 
-def _notebooks(tmp_path):
+def check_notebooks_extra(tmp_path):
     import jupyterlab
     import nbformat
     from nbclient import NotebookClient
@@ -259,19 +259,20 @@ def _notebooks(tmp_path):
     assert notebook.cells[0].outputs[0]["text"].strip() == VERSION and jupyterlab.__version__
 
 
-def _test(tmp_path):
+def check_test_extra(tmp_path):
     for module in ("pytest", "hypothesis", "jedi", "nbval", "xdist", "build", "twine", "check_wheel_contents",
                    "packaging", "yaml", "jsonschema"):
         importlib.import_module(module)
 
 
-def _lint(tmp_path):
+def check_lint_extra(tmp_path):
     for tool in ("ruff", "nbqa", "mypy"):
-        assert _run([sys.executable, "-m", tool, "--version"], cwd=tmp_path, env=dict(os.environ)).stdout
+        assert check_run([sys.executable, "-m", tool, "--version"], cwd=tmp_path, env=dict(os.environ)).stdout
 
 
-FEATURES = {"fast": _fast, "dask": _dask, "control": _control, "mujoco": _mujoco, "book": _book,
-            "notebooks": _notebooks, "test": _test, "lint": _lint}
+FEATURES = {"fast": check_fast_extra, "dask": check_dask_extra, "control": check_control_extra,
+            "mujoco": check_mujoco_extra, "book": check_book_extra, "notebooks": check_notebooks_extra,
+            "test": check_test_extra, "lint": check_lint_extra}
 
 
 def test_every_extra_has_a_feature_check():
@@ -280,7 +281,8 @@ def test_every_extra_has_a_feature_check():
 
 @pytest.mark.parametrize("extra", sorted(FEATURES))
 def test_the_feature_of_each_extra_works(extra, tmp_path):
-    FEATURES[extra](tmp_path)
+    check_feature = FEATURES[extra]  # each check asserts what its extra enables
+    check_feature(tmp_path)
 
 
 # -- version, changelog, citation ------------------------------------------------------------
@@ -289,7 +291,7 @@ def test_version_is_read_from_the_installed_metadata():
     import fricsym
 
     assert fricsym.__version__ == importlib.metadata.version("fricsym") == VERSION
-    assert _run([sys.executable, "-m", "fricsym", "--version"], cwd=ROOT, env=dict(os.environ)).stdout.strip() == (
+    assert check_run([sys.executable, "-m", "fricsym", "--version"], cwd=ROOT, env=dict(os.environ)).stdout.strip() == (
         f"fricsym {VERSION}")
 
 
