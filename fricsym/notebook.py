@@ -154,3 +154,71 @@ def table(rows, header, *, floatfmt: str = ".4g"):
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(fmt(v) for v in row) + " |" for row in rows]
     display(Markdown("\n".join(lines)))
+
+
+def _format_cell(value, floatfmt: str) -> str:
+    """One table entry: booleans as yes/no, integers as they are, other numbers with ``floatfmt``."""
+    import numbers
+
+    import numpy as np
+
+    if isinstance(value, (bool, np.bool_)):
+        return "yes" if value else "no"
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return format(float(value), floatfmt)
+    return str(value).replace("|", r"\|")  # a literal pipe would split the cell
+
+
+def markdown_table(rows, headers, *, floatfmt: str = ".4g") -> str:
+    """The rows as a GitHub-flavoured Markdown table (a header row, a rule, one line per row).
+
+    Parameters
+    ----------
+    rows : iterable of sequences
+        One sequence of entries per row, each as long as ``headers``.
+    headers : sequence of str
+        The column titles.
+    floatfmt : str, optional
+        ``format`` spec of the real numbers (default ``".4g"``); rounding here keeps the
+        printed table, and so the committed notebook, deterministic.
+    """
+    headers = [str(h) for h in headers]
+    if not headers:
+        raise ValueError("headers must name at least one column, got none")
+    lines = ["| " + " | ".join(h.replace("|", r"\|") for h in headers) + " |", "|" + "---|" * len(headers)]
+    for i, row in enumerate(rows):
+        row = list(row)
+        if len(row) != len(headers):
+            raise ValueError(f"rows[{i}] must have {len(headers)} entries (one per header), got {len(row)}")
+        lines.append("| " + " | ".join(_format_cell(v, floatfmt) for v in row) + " |")
+    return "\n".join(lines)
+
+
+def _markdown_class():
+    from IPython.display import Markdown
+
+    class MarkdownTable(Markdown):
+        """Markdown whose plain-text form is the Markdown itself (nbval compares it; a terminal shows it)."""
+
+        def __repr__(self):
+            return self.data
+
+    return MarkdownTable
+
+
+def show_table(rows, headers, *, floatfmt: str = ".4g"):
+    """Display rows as a table: rendered (HTML) in JupyterLab and the book, Markdown as plain text.
+
+    The displayed object carries ``text/markdown`` and a ``text/plain`` that is the same
+    Markdown (:func:`markdown_table`), so nbval compares the rounded numbers and a console
+    shows a readable table. Arguments as :func:`markdown_table`. Returns None (the table is
+    displayed, not returned, so a last-line call does not show it twice).
+    """
+    from IPython.display import display
+
+    display(_markdown_class()(markdown_table(rows, headers, floatfmt=floatfmt)))
+
+
+__all__ += ["markdown_table", "show_table"]

@@ -50,3 +50,25 @@ def envelope_lines(t, envelope, *, ax=None, label=None, **style):
     ax.plot(t, envelope, label=label, **style)
     ax.plot(t, -np.asarray(envelope), **style)
     return ax
+
+
+def friction_law_curve(law, v, *, ax=None, label=None, style="-", scale=1e3, **line):
+    """The force–velocity curve of a static friction law (§1.1), in units of 1/``scale`` N (mN).
+
+    Draws ``law.steady_state_force(v)`` and, for a law that can stick (finite
+    ``breakaway_force``), the set-valued part at v = 0 as a vertical segment from
+    -breakaway to +breakaway force: at rest the friction balances any applied force up to
+    it. Karnopp's law sticks over a band |v| < D_v instead, which the caller shades.
+    """
+    from .friction import Karnopp
+
+    ax = _axes(ax)
+    line = {"lw": 1.5, **line}
+    curve, = ax.plot(v, law.steady_state_force(v) * scale, style, label=label, **line)
+    if np.isfinite(law.breakaway_force) and not isinstance(law, Karnopp):
+        ax.plot([0, 0], [-law.breakaway_force * scale, law.breakaway_force * scale], color=curve.get_color(),
+                lw=2.2)
+    return ax
+
+
+__all__ += ["friction_law_curve"]

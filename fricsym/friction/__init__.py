@@ -18,7 +18,9 @@ hashed by its parameters, ``parameters()`` lists them). Two families:
   ``GeneralizedMaxwellSlip``): an internal bristle state z (one per elasto-slide element
   for GMS) obeys ``dz/dt = state_derivative(v, z)`` and ``force(v, z)`` is the force given
   the state; ``steady_state_state(v)`` is the z reached in steady sliding;
-  ``state_derivative_and_force(v, z)`` is both at once for an integrator's right-hand side.
+  ``state_derivative_and_force(v, z)`` is both at once for an integrator's right-hand side;
+  :mod:`.imposed` gives their force under an imposed motion (``imposed_sinusoid``,
+  ``imposed_path``: hysteresis loops).
 
 Main references: Olsson, Åström, Canudas de Wit, Gäfvert, Lischinsky, "Friction models
 and friction compensation", European Journal of Control 4(3), 176–195 (1998) — cited as
@@ -29,6 +31,7 @@ Automatica 30(7), 1083–1138 (1994). No sympy here.
 from .base import DynamicFrictionLaw, FrictionLaw, StaticFrictionLaw, stribeck_curve
 from .dynamic import Dahl, LuGre
 from .gms import GeneralizedMaxwellSlip
+from .imposed import ImposedMotion, imposed_path, imposed_sinusoid
 from .static import Coulomb, Karnopp, SmoothCoulomb, Stiction, Stribeck, Viscous
 
 __all__ = [
@@ -45,6 +48,9 @@ __all__ = [
     "LuGre",
     "GeneralizedMaxwellSlip",
     "stribeck_curve",
+    "ImposedMotion",
+    "imposed_sinusoid",
+    "imposed_path",
 ]
 
 

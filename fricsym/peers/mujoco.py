@@ -655,3 +655,68 @@ def friction_law(sys: SampledOscillator, velocities, applied_force, *, x=0.0,
         mj.mj_forward(model, data)
         out[i] = data.qfrc_constraint[0]
     return out.reshape(velocities.shape)
+
+
+def one_period_matrix(sys: SampledOscillator, settings: MujocoSettings | None = None, **engine) -> np.ndarray:
+    """MuJoCo's one-period map of the frictionless loop: the 2 x 2 matrix M with z_1 = M z_0.
+
+    Without friction (and without delay) the sampled loop is linear, z_{j+1} = M z_j with
+    z = (x, v); its columns are one period of :func:`simulate` from (1, 0) and from (0, 1).
+    The exact loop's M is W of thesis Eq. (2.35) (with a damper and a spring, their
+    one-period matrix): RK4 integrates a held force on a mass exactly, so it gives W to
+    rounding; MuJoCo's semi-implicit Euler does not (it moves x with the new v).
+
+    Parameters
+    ----------
+    sys : SampledOscillator
+        f_C = 0 and delay = 0 (the state is (x, v)).
+    settings, **engine
+        As in :func:`simulate`.
+
+    Returns
+    -------
+    ndarray, shape (2, 2)
+        [[x_1(1, 0), x_1(0, 1)], [v_1(1, 0), v_1(0, 1)]].
+    """
+    _check_system(sys)
+    if sys.f_C != 0 or sys.delay != 0:
+        raise ValueError(f"sys must have f_C = 0 and delay = 0 (a linear loop of state (x, v)), "
+                         f"got f_C = {sys.f_C!r}, delay = {sys.delay!r}")
+    columns = [simulate(sys, x0, v0, n_samples=1, settings=settings, **engine) for x0, v0 in ((1.0, 0.0), (0.0, 1.0))]
+    return np.array([[c.x[1] for c in columns], [c.v[1] for c in columns]])
+
+
+def friction_linear_zone(velocities, force, f_C) -> tuple[float, float]:
+    """(lowest, highest) velocity [m/s (rad/s)] at which |force| is inside its bound f_C.
+
+    MuJoCo's soft friction constraint (:func:`friction_law`) replaces the jump of Coulomb's
+    law at v = 0 by a linear zone in which |F| < f_C; outside it |F| = f_C to rounding. The
+    zone is read off the sampled law to the grid's resolution (|F| < f_C (1 - 1e-9)).
+
+    Parameters
+    ----------
+    velocities, force : array_like, one shape
+        The velocity grid and the friction force on it (:func:`friction_law`).
+    f_C : float
+        The bound [N (N m)], > 0.
+
+    Returns
+    -------
+    (float, float)
+
+    Raises
+    ------
+    ValueError
+        If no velocity of the grid lies inside the zone.
+    """
+    velocities, force = as_float_array("velocities", velocities), as_float_array("force", force)
+    if velocities.shape != force.shape:
+        raise ValueError(f"velocities and force must have one shape, got {velocities.shape} and {force.shape}")
+    f_C = check_scalar("f_C", f_C, check_positive)
+    inside = velocities[np.abs(force) < f_C * (1 - _SATURATION_RTOL)]
+    if inside.size == 0:
+        raise ValueError("force must lie inside its bound f_C somewhere on the grid (refine the velocities)")
+    return float(inside.min()), float(inside.max())
+
+
+__all__ += ["one_period_matrix", "friction_linear_zone"]

@@ -24,12 +24,15 @@ a stop that never happens has ``stop_time = inf``; ``dense(t)`` is the exact mot
 
 :func:`simulate_continuous_reference` is an independent hybrid solution with
 ``scipy.integrate.solve_ivp`` (a terminal event at v = 0 per arc, stick test, restart), for
-tests. numpy/scipy only.
+tests; :func:`discrepancy_from_reference` compares the two. :func:`peak_envelope` is the
+peak sequence through the velocity zeros, and :func:`eigenvalue_matched_model` the
+oscillator matched to the sampled map W (Ch. 4.3). numpy/scipy only.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import KW_ONLY, dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -37,7 +40,8 @@ from .. import _validation as V
 from ..results import NOT_REACHED, result_dataclass
 
 __all__ = ["DryFrictionOscillator", "ContinuousTrajectory", "simulate_continuous",
-           "simulate_continuous_reference", "OVERFLOW_GUARD_FACTOR"]
+           "simulate_continuous_reference", "OVERFLOW_GUARD_FACTOR", "discrepancy_from_reference",
+           "peak_envelope", "EquivalentOscillator", "eigenvalue_matched_model"]
 
 OVERFLOW_GUARD_FACTOR = 1e100
 """A run also ends as ``diverged`` once a peak exceeds this times max(|x0|, |v0|/omega_n, f0),
@@ -441,3 +445,127 @@ def simulate_continuous_reference(sys, x0, v0=0.0, *, t_end=math.inf, max_half_c
         return xq, vq
 
     return _follow_arcs(sys, x0, v0, max_half_cycles, amplitude_limit, arc, _pieces=solutions, _evaluate=evaluate)
+
+
+def discrepancy_from_reference(sys, x0, v0=0.0, *, max_half_cycles, rtol=1e-12):
+    """How far :func:`simulate_continuous` is from :func:`simulate_continuous_reference`.
+
+    Both run from (x0, v0) for at most ``max_half_cycles`` arcs; the reference integrates
+    the ODE with ``solve_ivp`` (DOP853, ``rtol``). A run that did not stop is compared only
+    up to its last computed velocity zero, on 400 instants (to 1.05 times the last zero for
+    a run that stopped). Positions are relative to max(1, the largest |peak|, |x0|) [m],
+    velocities to ω_n times that.
+
+    Parameters
+    ----------
+    sys : DryFrictionOscillator
+    x0, v0 : float
+        Initial state [m], [m/s].
+    max_half_cycles : int
+        Arcs to follow, >= 1.
+    rtol : float, optional
+        The reference's relative tolerance, > 0.
+
+    Returns
+    -------
+    same_events : bool
+        Both have the same number of half cycles and the same stop/no-stop outcome.
+    errors : dict
+        ``"peak times"`` [s] and the relative ``"peak positions"``, ``"dense x"``, ``"dense v"``.
+    """
+    exact = simulate_continuous(sys, x0, v0, max_half_cycles=max_half_cycles)
+    reference = simulate_continuous_reference(sys, x0, v0, max_half_cycles=max_half_cycles, rtol=rtol)
+    same = exact.half_cycles == reference.half_cycles and exact.stopped == reference.stopped
+    n = min(exact.half_cycles, reference.half_cycles)
+    if n == 0:
+        return same, {"peak times": math.nan, "peak positions": math.nan, "dense x": math.nan, "dense v": math.nan}
+    scale = max(1.0, float(np.abs(exact.peak_positions).max(initial=abs(exact.x[0]))))
+    t_last = min(exact.peak_times[n - 1], reference.peak_times[n - 1])
+    grid = np.linspace(0.0, 1.05 * t_last if exact.stopped and same else t_last, 400)
+    (xe, ve), (xr, vr) = exact.dense(grid), reference.dense(grid)
+    return same, {"peak times": float(np.abs(exact.peak_times[:n] - reference.peak_times[:n]).max()),
+                  "peak positions": float(np.abs(exact.peak_positions[:n] - reference.peak_positions[:n]).max()
+                                          / scale),
+                  "dense x": float(np.abs(xe - xr).max() / scale),
+                  "dense v": float(np.abs(ve - vr).max() / (scale * sys.omega_n))}
+
+
+def peak_envelope(n, A0, f0, zeta, *, negative_damping):
+    """A_n [m]: the peak after n half cycles from the peak A0, n continuous (derived here for §4.2).
+
+    The half-cycle map A_{n+1} = q (A_n - f0) - f0 of the damped oscillator with dry friction
+    solved by ``rsolve``: ``fricsym.formulas.continuous_peak_sequence`` with q =
+    ``continuous_half_cycle_growth(zeta)`` for negative damping and 1/q for positive damping,
+    and its limit A0 - 2 n f0 (``continuous_peak_sequence_undamped``) for ζ = 0. At integer n
+    these are the simulated peaks while the motion lasts (A_n > f0 before the stop); at
+    n = ω_d t/π, the envelope Φ(t) through them (Thesis Fig. 2.4).
+
+    Parameters
+    ----------
+    n : float or array_like
+        Half cycles, >= 0.
+    A0, f0 : float
+        First peak and f_C/k [m], > 0.
+    zeta : float
+        Damping ratio ζ, 0 <= ζ < 1.
+    negative_damping : bool
+        The sign of the damping (irrelevant for ζ = 0).
+
+    Returns
+    -------
+    float or ndarray
+    """
+    from .. import formulas as F
+
+    zeta = V.check_scalar("zeta", zeta, lambda name, value: V.check_closed_interval(name, value, 0.0, 1.0))
+    if zeta == 1.0:
+        raise ValueError("zeta must be < 1 (a half cycle needs an oscillation), got 1.0")
+    if zeta == 0:
+        return F.continuous_peak_sequence_undamped(n, A0, f0)
+    q = F.continuous_half_cycle_growth(zeta)
+    return F.continuous_peak_sequence(n, q if negative_damping else 1.0 / q, A0, f0)
+
+
+class EquivalentOscillator(NamedTuple):
+    """The continuous oscillator matched to the eigenvalues of the sampled map W (§4.3)."""
+
+    omega_n: float
+    """Natural frequency |σ + iω_d| [rad/s]."""
+    zeta: float
+    """Negative damping ratio σ/ω_n [-]."""
+    q: float
+    """Growth of the distance to the centre per half cycle, e^{πσ/ω_d} [-]."""
+    samples_per_half_cycle: float
+    """π/θ with θ = arg λ = ω_d t_s: sampling periods per half cycle [-]."""
+
+
+def eigenvalue_matched_model(p, t_s=1.0) -> EquivalentOscillator:
+    """The continuous model e^{(σ ± iω_d) t_s} = λ, λ the eigenvalues of W(p, t_s) (derived here for §4.3).
+
+    Between two velocity reversals the sampled sliding oscillator (thesis Eq. 2.28) is the
+    linear map W of Eq. (2.35) about a shifted centre; the continuous oscillator with
+    negative damping whose flow over t_s has W's eigenvalues grows by the same factor per
+    half cycle. The eigenvalues come from ``numpy.linalg.eigvals`` of ``fricsym.formulas.W``;
+    ``fricsym.derive.ch4_damped_oscillator.derive_eigenvalue_model`` gives the closed form.
+
+    Parameters
+    ----------
+    p : float
+        Dimensionless gain k_p t_s²/m, 0 < p < 16 (complex eigenvalues).
+    t_s : float, optional
+        Sampling period [s], > 0.
+
+    Returns
+    -------
+    EquivalentOscillator
+    """
+    from .. import formulas as F
+
+    p = V.check_scalar("p", p, lambda name, value: V.check_open_interval(name, value, 0.0, 16.0))
+    t_s = V.check_scalar("t_s", t_s, V.check_positive)
+    eigenvalues = np.linalg.eigvals(F.W(p, t_s))
+    lam = eigenvalues[np.argmax(eigenvalues.imag)]
+    sigma, omega_d = math.log(abs(lam)) / t_s, float(np.angle(lam)) / t_s
+    omega_n = math.hypot(sigma, omega_d)
+    return EquivalentOscillator(omega_n, sigma / omega_n, math.exp(math.pi * sigma / omega_d),
+                                math.pi / (omega_d * t_s))

@@ -37,7 +37,7 @@ from ..results import NOT_REACHED, result_dataclass
 from .system import SampledOscillator
 
 __all__ = ["FrictionLoopResult", "simulate_friction_loop", "friction_loop_grows",
-           "critical_initial_position_friction_loop"]
+           "critical_initial_position_friction_loop", "critical_viscous_damping"]
 
 
 # More velocity events than this in one period means a chattering (ill-posed) setup.
@@ -522,3 +522,48 @@ def critical_initial_position_friction_loop(sys: SampledOscillator, *, law: Fric
         middle = 0.5 * (low + high)
         low, high = (low, middle) if grows(middle) else (middle, high)
     return low, high
+
+
+def critical_viscous_damping(sys: SampledOscillator) -> float:
+    """b* [N s/m (N m s/rad)]: the least viscous damping that makes the frictionless loop stable.
+
+    The loop m x'' + b x' = -k_p x(t_j) (P control, zero-order hold, no delay, no spring) is
+    stable iff p = k_p t_s²/m lies below the Neimark–Sacker gain p_NS(δ), δ = b t_s/m (derived
+    here for §5.1, ``fricsym.formulas.neimark_sacker_gain``), which increases with δ; b* solves
+    p_NS(b* t_s/m) = p. Valid while p_NS binds, i.e. δ* < 3.7208 (beyond it the flip gain
+    limits; see ``fricsym.formulas.flip_gain``). Friction plays no part: with a ``Viscous``
+    law of b > b* the loop of :func:`simulate_friction_loop` decays from every start, below
+    b* it grows from every start.
+
+    Parameters
+    ----------
+    sys : SampledOscillator
+        k = 0, b = 0 (the damping is the unknown), delay = 0.
+
+    Returns
+    -------
+    float
+        b* > 0, to a relative 1e-12.
+    """
+    from scipy.optimize import brentq
+
+    from ..formulas import neimark_sacker_gain
+
+    _check_loop_system(sys)  # also k = 0 and b = 0
+    if sys.delay != 0:
+        raise ValueError(f"sys.delay must be 0 (p_NS is the gain limit without delay), got {sys.delay!r}")
+    scale = sys.m / sys.t_s  # b = scale * delta
+
+    def excess(delta):
+        return float(neimark_sacker_gain(delta)) - sys.p
+
+    high = 1.0
+    while excess(high) <= 0:  # p_NS(delta) ~ 2 delta: a few doublings at most
+        if high == _NS_BINDS_BELOW:
+            raise ValueError(f"sys.p must be below p_NS({_NS_BINDS_BELOW}) = {neimark_sacker_gain(high):.6g} "
+                             f"(beyond it the flip gain limits the damped loop), got {sys.p!r}")
+        high = min(2.0 * high, _NS_BINDS_BELOW)
+    return scale * brentq(excess, 0.0, high, xtol=1e-14 * high, rtol=1e-12)
+
+
+_NS_BINDS_BELOW = 3.7208  # delta at which the flip gain takes over from p_NS (fricsym.formulas.flip_gain)
