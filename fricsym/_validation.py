@@ -22,7 +22,6 @@ __all__ = [
     "check_choice",
     "check_int",
     "check_scalar",
-    "check_system",
     "check_initial",
 ]
 
@@ -109,14 +108,6 @@ def check_scalar(name: str, value, check=None, *, hint: str = ""):
         extra = f" ({hint})" if hint else ""
         raise ValueError(f"{name} must be a single real number{extra}, got an array of shape {value.shape}")
     return value
-
-
-def check_system(sys):
-    """``sys`` must be a ``SampledOscillator`` (TypeError otherwise)."""
-    from .simulation.system import SampledOscillator  # here, not at the top: system.py imports this module
-
-    if not isinstance(sys, SampledOscillator):
-        raise TypeError(f"sys must be a SampledOscillator, got {type(sys).__name__}")
 
 
 def check_initial(sys, x0, v0, x_prev, v_prev, scalar=True, names=("x0", "v0", "x_prev", "v_prev")):

@@ -55,6 +55,8 @@ from pathlib import Path
 import numpy as np
 
 from . import _validation as V
+from .core import loop as core_loop
+from .simulation.system import check_system
 
 __all__ = ["design", "DesignResult", "GainLimits", "error_band", "loop_eigenvalues", "main"]
 
@@ -68,11 +70,11 @@ MAX_HUNTING_HORIZON = 1_600_000
 # The frictionless loop, from the exact simulator
 # ---------------------------------------------------------------------------------------
 def loop_eigenvalues(sys):
-    """Eigenvalues of the frictionless loop's one-period map, computed with ``fs.simulate``.
+    """Eigenvalues of the frictionless loop's one-period map (``fricsym.core.loop.loop_eigenvalues``).
 
     Without friction the sampled loop is linear, z_{j+1} = M z_j with z = (x, t_s v) (and
     the held sample (x_{j-1}, t_s v_{j-1}) with the unit delay); the columns of M are
-    one-period runs of the exact simulator from unit states. So every variant the
+    one-period steps of the exact simulator's core from unit states. So every variant the
     simulator knows (damping, stiffness, PD, delay, and later latency) is covered without
     a formula. |lambda| < 1 for all eigenvalues: the frictionless loop is stable.
 
@@ -90,39 +92,7 @@ def loop_eigenvalues(sys):
     -------
     ndarray of complex, shape (2,), (3,) with integral action or (4,) with the unit delay
     """
-    from .simulation import SampledOscillator, simulate
-
-    if not isinstance(sys, SampledOscillator):
-        raise ValueError(f"sys must be a SampledOscillator, got {type(sys).__name__}")
-    # friction off (stiction too) and no encoder rounding: the map is then linear
-    off = {"f_C": 0.0, "f_S": None, "quantum": 0.0}
-    free = sys.with_(**{name: value for name, value in off.items() if name == "f_C" or hasattr(sys, name)})
-    t_s = sys.t_s
-    if getattr(sys, "k_i", 0.0):
-        if sys.delay != 0 or getattr(sys, "latency", 0.0) != 0.0:
-            raise ValueError("loop_eigenvalues: integral action (k_i > 0) is covered without delay and latency only "
-                             f"(delay=0, latency=0), got delay={sys.delay}, latency={sys.latency:g}")
-
-        def state(tr, j):  # z_j = (x_j, t_s v_j, I_{j-1}/t_s), I_{-1} = 0
-            return np.array([tr.x[j], tr.v[j] * t_s, 0.0 if j == 0 else tr.integral[j - 1] / t_s])
-
-        from_x = simulate(free, 1.0, 0.0, n_samples=2)
-        from_v = simulate(free, 0.0, 1.0 / t_s, n_samples=1)
-        col_x, col_v = state(from_x, 1), state(from_v, 1)
-        z1, z2 = col_x, state(from_x, 2)
-        col_i = (z2 - col_x * z1[0] - col_v * z1[1]) / z1[2]
-        return np.linalg.eigvals(np.column_stack([col_x, col_v, col_i]))
-    n_state = 2 if sys.delay == 0 else 4
-    columns = []
-    for unit in np.eye(n_state):
-        x0, v0 = unit[0], unit[1] / t_s
-        if sys.delay == 0:
-            tr = simulate(free, x0, v0, n_samples=1)
-            columns.append((tr.x[1], tr.v[1] * t_s))
-        else:
-            tr = simulate(free, x0, v0, n_samples=1, x_prev=unit[2], v_prev=unit[3] / t_s)
-            columns.append((tr.x[1], tr.v[1] * t_s, x0, v0 * t_s))
-    return np.linalg.eigvals(np.array(columns).T)
+    return core_loop.loop_eigenvalues(check_system(sys))
 
 
 # ---------------------------------------------------------------------------------------

@@ -444,8 +444,8 @@ def _loop_system(m, f_C, k_p, t_s, delay, b, k, k_d, extra):
 
 
 def _frictionless_eigenvalue(sys):
-    """The dominant complex eigenvalue of the frictionless loop (``fs.design.loop_eigenvalues``), or None."""
-    from .design import loop_eigenvalues
+    """The dominant complex eigenvalue of the frictionless loop (``fricsym.core.loop.loop_eigenvalues``), or None."""
+    from .core.loop import loop_eigenvalues
 
     eig = loop_eigenvalues(sys)
     complex_ = eig[np.abs(eig.imag) > 1e-12]

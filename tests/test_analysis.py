@@ -246,8 +246,8 @@ def test_escape_radius_of_plain_loop():
 @pytest.mark.parametrize("alpha, w2", [(0.0, 0.0), (0.7, 0.0), (0.0, 40.0), (0.3, 40.0), (3.0, 2.0), (1.0, 1.0)])
 def test_friction_box_is_exact(alpha, w2):
     """int |g| and int |g'| from the sign changes equal a fine quadrature (to its 1e-9)."""
-    from fricsym.analysis.escape import friction_box
-    from fricsym.simulation.exact import flow_coefficients_array
+    from fricsym.core.loop import friction_box
+    from fricsym.engines.numpy_engine import flow_coefficients_array
 
     omega0 = np.sqrt(w2)
     beta2 = (alpha - omega0) * (alpha + omega0)

@@ -52,9 +52,13 @@ def test_import_fricsym_loads_neither_scipy_nor_numba():
 
 
 def test_the_scalar_core_imports_only_math():
-    """fricsym/core is plain Python over floats: numba compiles it unchanged, simulate runs it as is."""
+    """fricsym/core is plain Python over floats: numba compiles it unchanged, simulate runs it as is.
+
+    The one exception is ``core/loop.py``, the frictionless loop's matrices over many gains and
+    their eigenvalues: it needs numpy, is never compiled, and no compiled module imports it."""
     import ast
 
+    allowed = {"math", "__future__", ".", ".period", ".jump", "._generated_jump"}
     for path in (ROOT / "fricsym" / "core").glob("*.py"):
         tree = ast.parse(path.read_text(encoding="utf-8"))
         imported = set()
@@ -63,7 +67,10 @@ def test_the_scalar_core_imports_only_math():
                 imported |= {alias.name for alias in node.names}
             elif isinstance(node, ast.ImportFrom):
                 imported.add("." * node.level + (node.module or ""))
-        assert imported <= {"math", "__future__", ".", ".period", ".jump", "._generated_jump"}, (path.name, imported)
+        if path.name == "loop.py":
+            assert imported <= allowed | {"numpy"}, (path.name, imported)
+        else:
+            assert imported <= allowed, (path.name, imported)
 
 
 def test_the_numba_engine_compiles_the_core_function_objects_themselves():

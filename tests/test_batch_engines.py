@@ -18,7 +18,7 @@ from fricsym.simulation import SampledOscillator, simulate, simulate_batch
 from fricsym.simulation import batch
 from fricsym.engines import choose
 from fricsym.simulation.batch import NOT_REACHED, advance_periods
-from fricsym.simulation.exact import flow_coefficients, system_constants
+from fricsym.core.period import flow_coefficients
 
 ENGINES = ("numpy", "numba")
 RTOL = 1e-12
@@ -72,7 +72,7 @@ def _zero_on_first_sample(sys, x0):
     linear in v0 for a given direction s; the root is kept when its sign is s and the
     velocity does not vanish earlier in the period.
     """
-    alpha, w2, beta2 = system_constants(sys)[4:7]
+    alpha, w2, beta2 = sys.period_constants[4:7]
     g, gp, _ = flow_coefficients(alpha, w2, beta2, sys.t_s)
     denominator = sys.m * gp - sys.k_d * g
     if denominator == 0.0:

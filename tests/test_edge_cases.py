@@ -17,10 +17,8 @@ from fricsym.formulas import (
 )
 from fricsym.simulation import SampledOscillator, simulate, simulate_batch, simulate_reference
 from fricsym.simulation.batch import DIVERGENCE_FACTOR, NOT_REACHED
-from fricsym.simulation.exact import (
-    first_velocity_zero,
-    first_velocity_zero_array,
-)
+from fricsym.core.period import first_velocity_zero
+from fricsym.engines.numpy_engine import first_velocity_zero_array
 
 
 def _size(traj):

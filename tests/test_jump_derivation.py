@@ -59,7 +59,7 @@ def _system_stretch(rng, damped, derivative):
     f_C = 1e-3 * k_p
     alpha = b / (2 * m)
     # flow coefficients of y'' + 2 alpha y' = 0 at t_s, from the core
-    from fricsym.simulation.exact import flow_coefficients
+    from fricsym.core.period import flow_coefficients
 
     g, gp, big_g = flow_coefficients(alpha, 0.0, alpha * alpha, t_s)
     return dict(g=g, gp=gp, G=big_g, alpha=alpha, kp_m=k_p / m, kd_m=k_d / m, fc_m=f_C / m,

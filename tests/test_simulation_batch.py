@@ -10,8 +10,7 @@ import fricsym as fs
 from fricsym.simulation import SampledOscillator, simulate, simulate_batch
 from fricsym.core.period import REC_WIDTH
 from fricsym.core.period import step_period as core_step
-from fricsym.simulation.batch import NOT_REACHED, step_period, step_period_dry_mass, step_period_linear
-from fricsym.simulation.exact import system_constants
+from fricsym.simulation.batch import NOT_REACHED, step_period
 
 
 def _assert_batch_equals_scalar(sys, x0, v0, n_samples, x_prev=None, v_prev=None, rtol=1e-12):
@@ -108,7 +107,7 @@ def test_the_vectorised_step_is_the_scalar_core_step(changes):
     v = rng.uniform(-3, 3, 500) * (rng.random(500) < 0.7)
     f_u = -sys.k_p * x
     x1, v1 = step_period(x, v, f_u, sys)
-    pc = system_constants(sys)
+    pc = sys.period_constants
     none = np.zeros((0, REC_WIDTH))
     scalar = np.array([core_step(float(a), float(b), float(f), 0.0, pc, none, 0)[:2] for a, b, f in zip(x, v, f_u)])
     if not changes:
@@ -118,10 +117,6 @@ def test_the_vectorised_step_is_the_scalar_core_step(changes):
         np.testing.assert_allclose(x1, scalar[:, 0], rtol=1e-13, atol=1e-15)
         np.testing.assert_allclose(v1, scalar[:, 1], rtol=1e-13, atol=1e-14)
     assert np.array_equal(v1 == 0.0, scalar[:, 1] == 0.0)
-    # the deprecated names still answer, with the same numbers
-    np.testing.assert_array_equal(step_period_linear(x, v, f_u, sys)[0], x1)
-    if not changes:
-        np.testing.assert_array_equal(step_period_dry_mass(x, v, f_u, sys.m, sys.f_C, sys.t_s)[0], x1)
 
 
 def test_top_level_names():

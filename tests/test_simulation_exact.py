@@ -8,12 +8,8 @@ from hypothesis import strategies as st
 from scipy.linalg import expm
 
 from fricsym.simulation import STICK_RTOL, SampledOscillator, simulate
-from fricsym.simulation.exact import (
-    first_velocity_zero,
-    first_velocity_zero_array,
-    flow_coefficients,
-    flow_coefficients_array,
-)
+from fricsym.core.period import first_velocity_zero, flow_coefficients
+from fricsym.engines.numpy_engine import first_velocity_zero_array, flow_coefficients_array
 
 
 def _factored_beta2(alpha, w2):

@@ -92,3 +92,48 @@ def test_zero_friction_and_zero_damping_are_valid():
     sys = SampledOscillator(1.0, 0.0, 1.0, 0.1, b=0.0, k=0.0, k_d=0.0, delay=1.0)
     assert sys.f0 == 0.0 and sys.delay == 1 and isinstance(sys.delay, int)
     assert not sys.has_linear_terms
+
+
+def test_the_system_computes_its_core_constants_once():
+    """``period_constants``/``variant_constants`` are the core's tuples of the system's fields, cached."""
+    from fricsym.core.period import period_constants, variant_constants
+
+    sys = SampledOscillator(2.0, 0.3, 5.0, 0.1, f_S=0.4, b=0.4, k=7.0, k_i=0.5, latency=0.03, quantum=1e-3)
+    pc = period_constants(2.0, 0.3, 0.4, 7.0, 0.1)
+    assert sys.period_constants == pc and sys.period_constants is sys.period_constants
+    assert sys.variant_constants == variant_constants(pc, 0.4, 0.5, 1e-3, 0.03)
+    changed = sys.with_(b=0.0)
+    assert changed.period_constants == period_constants(2.0, 0.3, 0.0, 7.0, 0.1) != pc
+    assert hash(changed) == hash(SampledOscillator(2.0, 0.3, 5.0, 0.1, f_S=0.4, k=7.0, k_i=0.5, latency=0.03,
+                                                   quantum=1e-3))
+
+
+@pytest.mark.parametrize("not_a_system", [None, 1.0, "disk", (1.0, 0.1, 1.0, 0.1)])
+def test_check_system_is_the_one_type_check(not_a_system):
+    """Every entry point taking a system raises the same TypeError naming ``sys``."""
+    from fricsym.simulation.system import check_system
+
+    disk = fs.parameters.disk_model(1.48e-3)
+    assert check_system(disk) is disk
+    calls = [lambda: check_system(not_a_system), lambda: fs.simulate(not_a_system, 1.0, n_samples=3),
+             lambda: fs.simulate_batch(not_a_system, [1.0], n_samples=3),
+             lambda: fs.design.loop_eigenvalues(not_a_system),
+             lambda: fs.analysis.escape_radius(not_a_system)]
+    for call in calls:
+        with pytest.raises(TypeError, match="sys must be a SampledOscillator"):
+            call()
+
+
+@pytest.mark.parametrize("kwargs", [dict(), dict(b=0.3), dict(k=40.0), dict(k_d=0.2), dict(delay=1),
+                                    dict(b=0.2, k=3.0, k_d=0.1, delay=1), dict(b=30.0, k=5.0)])
+def test_the_two_loop_matrices_agree(kwargs):
+    """The closed-form loop matrix (escape region, python-control) equals the one stepped by the core
+    (loop eigenvalues), in the stepped form's state scaling z = (x, t_s v, ...), to rounding."""
+    from fricsym.core.loop import loop_matrices, stepped_loop_matrix
+
+    sys = SampledOscillator(1.0, 0.1, 30.0, 0.05, **kwargs)
+    closed = loop_matrices(sys, sys.delay, np.array([sys.k_p]), np.array([sys.k_d]))[0][0]
+    scale = np.tile([1.0, sys.t_s], closed.shape[0] // 2)  # z_stepped = S z, M_stepped = S M S^-1
+    stepped = stepped_loop_matrix(sys)
+    np.testing.assert_allclose(stepped, scale[:, None] * closed / scale[None, :], rtol=1e-12, atol=1e-14)
+    assert not np.array_equal(stepped, np.zeros_like(stepped))

@@ -15,7 +15,8 @@ both known in closed form (underdamped: omega tau = n pi and omega tau = atan2(o
 alpha) + n pi; critically/overdamped: g > 0, and g' vanishes once, at
 tau = ln((alpha + beta)/omega_0)/beta, 1/alpha at beta = 0), so
 int |g| = sum |G(tau_{k+1}) - G(tau_k)| and int |g'| = sum |g(tau_{k+1}) - g(tau_k)| over
-the pieces between them, with the simulator's own g, G (``flow_coefficients``).
+the pieces between them, with the simulator's own g, G (``fricsym.core.loop``: the loop
+matrices and the friction box live there).
 
 numpy only.
 """
@@ -26,8 +27,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..simulation.exact import flow_coefficients
-from ..simulation.system import SampledOscillator
+from ..core.loop import loop_matrices
+from ..simulation.system import check_system as system_type_check
 
 __all__ = ["escape_radius"]
 
@@ -41,62 +42,6 @@ MAX_HORIZON = 400_000
 """Largest default horizon [samples]; p = 1e-3 needs about 2.2e5 (2 ln(1e12)/ln|lambda|)."""
 
 
-def _zeros(alpha, w2, beta2, t_s):
-    """Sign changes of g and of g' in (0, t_s): two sorted lists of tau [s]."""
-    if beta2 >= 0.0:  # over- or critically damped: g > 0; g' vanishes at most once
-        if w2 == 0.0:
-            return [], []  # g' = e^{-2 alpha tau} > 0
-        beta = math.sqrt(beta2)
-        omega0 = math.sqrt(w2)
-        tau = 1.0 / alpha if beta == 0.0 else math.log((alpha + beta) / omega0) / beta
-        return [], ([tau] if tau < t_s else [])
-    omega = math.sqrt(-beta2)
-    g_zeros = [n * math.pi / omega for n in range(1, int(omega * t_s / math.pi) + 2)]
-    first = math.atan2(omega, alpha)
-    gp_zeros = [(first + n * math.pi) / omega for n in range(0, int(omega * t_s / math.pi) + 2)]
-    return [t for t in g_zeros if t < t_s], [t for t in gp_zeros if t < t_s]
-
-
-def friction_box(alpha, w2, beta2, t_s):
-    """(int_0^t_s |g|, int_0^t_s |g'|) [s^2, s], exactly from G and g at the sign changes."""
-    g_zeros, gp_zeros = _zeros(alpha, w2, beta2, t_s)
-    values = {tau: flow_coefficients(alpha, w2, beta2, tau) for tau in [0.0, t_s, *g_zeros, *gp_zeros]}
-    nodes_g = [0.0, *g_zeros, t_s]
-    nodes_gp = [0.0, *gp_zeros, t_s]
-    int_g = sum(abs(values[b][2] - values[a][2]) for a, b in zip(nodes_g, nodes_g[1:]))
-    int_gp = sum(abs(values[b][0] - values[a][0]) for a, b in zip(nodes_gp, nodes_gp[1:]))
-    return int_g, int_gp
-
-
-def _one_period_flow(ref: SampledOscillator):
-    """(A, B, E_x, E_v): z_{j+1} = A z_j + B f_u - e, |e_x| <= E_x, |e_v| <= E_v (one period)."""
-    m, b, k, t_s = ref.m, ref.b, ref.k, ref.t_s
-    alpha, w2 = b / (2.0 * m), k / m
-    omega0 = math.sqrt(w2)
-    beta2 = (alpha - omega0) * (alpha + omega0)
-    g, gp, big_g = flow_coefficients(alpha, w2, beta2, t_s)
-    A = np.array([[1.0 - w2 * big_g, g], [-w2 * g, gp]])
-    B = np.array([big_g / m, g / m])
-    int_g, int_gp = friction_box(alpha, w2, beta2, t_s)
-    return A, B, ref.f_C * int_g / m, ref.f_C * int_gp / m
-
-
-def _loop_matrices(ref, delay, k_p, k_d):
-    """Frictionless loop matrices M, shape (n, dim, dim), for gains k_p[i], k_d[i]."""
-    A, B, e_x, e_v = _one_period_flow(ref)
-    gains = np.stack([k_p, k_d], axis=-1)                # (n, 2)
-    feedback = -B[None, :, None] * gains[:, None, :]     # B (-k_p, -k_d): (n, 2, 2)
-    n = k_p.shape[0]
-    if delay == 0:
-        M = A[None] + feedback
-    else:
-        M = np.zeros((n, 4, 4))
-        M[:, :2, :2] = A
-        M[:, :2, 2:] = feedback
-        M[:, 2, 0] = M[:, 3, 1] = 1.0
-    return M, e_x, e_v
-
-
 class Escape(NamedTuple):
     """Escape data of many gains: ``u`` (n, dim), ``radius`` (n,) and ``modulus`` (n,)."""
 
@@ -107,7 +52,7 @@ class Escape(NamedTuple):
 
 def escape_data(ref, delay, k_p, k_d) -> Escape:
     """:class:`Escape` for the reference system with gains k_p[i], k_d[i] (arrays)."""
-    M, e_x, e_v = _loop_matrices(ref, delay, k_p, k_d)
+    M, e_x, e_v = loop_matrices(ref, delay, k_p, k_d)
     eigenvalues, vectors = np.linalg.eig(np.swapaxes(M, -1, -2))  # u^T M = lambda u^T
     dominant = np.argmax(np.abs(eigenvalues), axis=-1)
     rows = np.arange(M.shape[0])
@@ -121,9 +66,9 @@ def escape_data(ref, delay, k_p, k_d) -> Escape:
 
 
 def check_system(sys):
-    """A SampledOscillator with f_C > 0 (a boundary between stopping and diverging motions)."""
-    if not isinstance(sys, SampledOscillator):
-        raise ValueError(f"sys must be a SampledOscillator, got {type(sys).__name__}")
+    """A SampledOscillator (TypeError otherwise) with f_C > 0 (a boundary between stopping and
+    diverging motions) of the plain loop (ValueError otherwise)."""
+    system_type_check(sys)
     if sys.f_C <= 0.0:
         raise ValueError("sys.f_C must be > 0 for a boundary between stopping and diverging motions "
                          f"(valid range: 0 < f_C < inf), got {sys.f_C!r}")

@@ -34,10 +34,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validation as V
+from ..core.loop import loop_matrices
 from ..engines.choose import load_numba_engine, mark_numba_used
 from ..simulation.batch import AUTO_NUMBA_MIN_STEPS, ENGINES, advance_periods, numba_available
-from ..simulation.exact import STICK_RTOL, system_constants, system_variant_constants
-from .escape import _loop_matrices
+from ..core.period import STICK_RTOL
 
 __all__ = ["STOPPED", "DIVERGED", "UNDECIDED"]
 
@@ -177,12 +177,11 @@ def _evolve_compiled(ref, runs: Runs, check_every, jumps):
     horizon = np.asarray(runs.horizon, dtype=np.int64)
     # the first test at or after a run's horizon comes at most check_every - 1 samples later
     limit = horizon + (check_every - 1)
-    pc = system_constants(ref)
     k_p, k_d = np.asarray(runs.k_p, dtype=float), np.asarray(runs.k_d, dtype=float)
     centre, growth = _sliding_centre(ref, k_p, k_d, runs.u) if jumps else (np.zeros(n), np.zeros(n))
     failures = load_numba_engine().run_until_decided(
-        x, v, xh, vh, k_p, k_d, runs.u, np.asarray(runs.radius, dtype=float), centre, growth, limit, ref.delay, pc,
-        system_variant_constants(ref, pc), stop, enter, jumps=jumps)
+        x, v, xh, vh, k_p, k_d, runs.u, np.asarray(runs.radius, dtype=float), centre, growth, limit, ref.delay,
+        ref.period_constants, ref.variant_constants, stop, enter, jumps=jumps)
     mark_numba_used()
     if failures:
         raise RuntimeError(f"more than the allowed velocity zeros in one period for {ref!r}")
@@ -243,7 +242,7 @@ def _sliding_centre(ref, k_p, k_d, u):
     if ref.delay != 0 or ref.k != 0.0 or n == 0:
         return np.zeros(n), np.zeros(n)
     gains, which = np.unique(np.stack([k_p, k_d], axis=-1), axis=0, return_inverse=True)
-    M, e_x, e_v = _loop_matrices(ref, 0, gains[:, 0], gains[:, 1])
+    M, e_x, e_v = loop_matrices(ref, 0, gains[:, 0], gains[:, 1])
     eigenvalues = np.linalg.eigvals(M)
     dominant = eigenvalues[np.arange(gains.shape[0]), np.argmax(np.abs(eigenvalues), axis=-1)][np.ravel(which)]
     with np.errstate(divide="ignore"):

@@ -55,6 +55,7 @@ import numpy as np
 from .. import _validation as V
 from ..simulation.batch import ENGINES
 from ..simulation.system import SampledOscillator
+from ..simulation.system import check_system as check_system_type
 from .escape import (
     Escape, check_system, default_horizon, escape_data, needed_horizon, scan_top,
 )
@@ -779,7 +780,7 @@ def stop_boundary(sys, x_min, x_max, *, n_samples, rtol=1e-6, n_scan=64, engine=
     x0_crit : float
         [m]; ``inf`` if every scanned start stops.
     """
-    V.check_system(sys)
+    check_system_type(sys)
     lo, hi = scalar("x_min", x_min), scalar("x_max", x_max)
     if not hi > lo:
         raise ValueError(f"x_max must be > x_min = {lo!r}, got {hi!r}")

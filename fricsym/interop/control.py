@@ -18,22 +18,19 @@ with the zero-order hold::
   sample.
 
 The matrices come from the one loop builder that the stability analysis uses
-(``fricsym.analysis``), so a loop structure added there (integral action, latency) appears
+(``fricsym.core.loop``), so a loop structure added there (integral action, latency) appears
 here with it; the state names are the single place to extend.
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["to_control", "state_names"]
+from ..core.loop import loop_matrices, one_period_flow, state_names
+
+__all__ = ["to_control"]
 
 # system attributes whose loop structure this bridge does not build yet (added with the loop builder)
 _NOT_YET = {"k_i": "integral gain k_i", "latency": "latency"}
-
-
-def state_names(system) -> list[str]:
-    """Names of the discrete state of the loop of ``system``, in state order."""
-    return ["x", "v"] if system.delay == 0 else ["x", "v", "x_prev", "v_prev"]
 
 
 def to_control(system):
@@ -49,7 +46,7 @@ def to_control(system):
     -------
     control.StateSpace
         dt = t_s [s]; input ``f`` [N] (a force held over the period); outputs ``x`` [m]
-        and ``v`` [m/s]; states :func:`state_names`. For delay 0, A equals W of thesis
+        and ``v`` [m/s]; states ``fricsym.core.loop.state_names``. For delay 0, A equals W of thesis
         Eq. (2.35) and B f_C equals w (tested to 1e-12).
 
     Raises
@@ -63,18 +60,16 @@ def to_control(system):
         import control
     except ImportError as exc:  # optional extra
         raise ImportError("to_control() needs python-control: pip install fricsym[control]") from exc
-    from ..analysis.escape import _loop_matrices, _one_period_flow
-
     for attribute, meaning in _NOT_YET.items():
         if getattr(system, attribute, 0):
             raise NotImplementedError(f"to_control: {attribute} (the {meaning}) is not supported yet; "
                                       f"got {attribute}={getattr(system, attribute)!r}")
-    A = _loop_matrices(system, system.delay, np.array([system.k_p]), np.array([system.k_d]))[0][0]
-    held = _one_period_flow(system)[1]                 # response of (x, v) to a force held over t_s
+    A = loop_matrices(system, system.delay, np.array([system.k_p]), np.array([system.k_d]))[0][0]
+    held = one_period_flow(system)[1]                 # response of (x, v) to a force held over t_s
     n = A.shape[0]
     B = np.zeros((n, 1))
     B[:2, 0] = held
     C = np.eye(2, n)
     return control.StateSpace(A, B, C, np.zeros((2, 1)), system.t_s,
-                              inputs=["f"], outputs=["x", "v"], states=state_names(system),
+                              inputs=["f"], outputs=["x", "v"], states=list(state_names(system.delay)),
                               name="fricsym_loop")

@@ -60,7 +60,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validation import as_float_array, check_choice, check_finite, check_int, check_positive, check_scalar
-from .._validation import check_system as _check_system
+from ..simulation.system import check_system as _check_system
 from ..core.period import sticks as _core_sticks
 from ..results import NOT_REACHED, result_dataclass
 from ..simulation.system import SampledOscillator

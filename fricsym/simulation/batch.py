@@ -21,8 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import (check_bool, check_choice, check_initial, check_int, check_nonnegative, check_positive,
-                           check_system)
+from .._validation import check_bool, check_choice, check_initial, check_int, check_nonnegative, check_positive
 from ..core.period import DIVERGENCE_FACTOR, MAX_PIECES
 from ..engines import numpy_engine
 from ..engines.choose import (
@@ -33,10 +32,10 @@ from ..engines.choose import (
     mark_numba_used,
     numba_available,
 )
-from ..engines.numpy_engine import sticks_array, step_period_array
+from ..engines.numpy_engine import step_period_array
 from ..results import NOT_REACHED, BatchResult
-from .exact import divergence_bound, system_constants, system_variant_constants
-from .system import SampledOscillator
+from .exact import divergence_bound
+from .system import SampledOscillator, check_system
 
 __all__ = [
     "AUTO_NUMBA_MIN_STEPS",
@@ -52,8 +51,6 @@ __all__ = [
 ]
 
 _NUMPY_CHUNK = 1 << 16  # runs per chunk of the numpy engine: its temporaries stay in cache
-_choose_engine = choose_engine  # old private name
-_load_kernels = load_numba_engine  # old private name
 
 
 def step_period(x, v, f_u, sys: SampledOscillator):
@@ -66,31 +63,14 @@ def step_period(x, v, f_u, sys: SampledOscillator):
     x_next, v_next : ndarray
         The states at the next sampling instant.
     """
-    return step_period_array(x, v, f_u, system_constants(sys))
-
-
-def step_period_dry_mass(x, v, f_u, m: float, f_C: float, t_s: float):
-    """Deprecated: ``step_period`` of ``SampledOscillator(m, f_C, k_p, t_s)`` (b = k = 0)."""
-    from ..core.period import period_constants
-
-    return step_period_array(x, v, f_u, period_constants(float(m), float(f_C), 0.0, 0.0, float(t_s)))
-
-
-def step_period_linear(x, v, f_u, sys: SampledOscillator, consts=None):
-    """Deprecated name of ``step_period``."""
-    return step_period(x, v, f_u, sys)
-
-
-def _sticks(f_u, x, k, f_C):
-    """Deprecated name of ``numpy_engine.sticks_array``."""
-    return sticks_array(f_u, x, k, f_C)
+    return step_period_array(x, v, f_u, sys.period_constants)
 
 
 def _run(engine, sys, x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, decide, stop_index,
          diverge_index, jumps=True):
     """Run the chosen engine in place on flat float arrays (``k_p``, ``k_d``: per-run or 1-element)."""
-    pc = system_constants(sys)
-    vc = system_variant_constants(sys, pc)
+    pc = sys.period_constants
+    vc = sys.variant_constants
     if engine == "numba":
         failures = load_numba_engine().run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, sys.delay,
                                            pc, vc, decide, stop_index, diverge_index, jumps=jumps)
@@ -119,8 +99,7 @@ def _run(engine, sys, x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples
 def _kernel_loaded(sys, k_p, k_d, decide, jumps):
     """For ``choose_engine``: whether the numba kernel of this job is loaded (asked only once numba has run)."""
     def loaded():
-        pc = system_constants(sys)
-        return load_numba_engine().kernel_loaded(sys.delay, pc, system_variant_constants(sys, pc), k_p, k_d,
+        return load_numba_engine().kernel_loaded(sys.delay, sys.period_constants, sys.variant_constants, k_p, k_d,
                                                  decide, jumps)
     return loaded
 

@@ -23,32 +23,25 @@ import math
 
 import numpy as np
 
-from .._validation import as_float_array, check_initial, check_int, check_positive, check_scalar, check_system
+from .._validation import check_initial, check_int, check_positive, check_scalar
 from ..core.period import (
     DIVERGENCE_FACTOR,
     MAX_PIECES,
     REC_PIECE,
     REC_EVENT_STUCK,
     REC_WIDTH,
-    SERIES_TERMS as _SERIES_TERMS,
     SNAP_RTOL,
     STICK_RTOL,
     advance_sample_variant,
-    control_force,
     controller_forces,
     escaped,
-    first_velocity_zero,
-    flow_coefficients,
-    period_constants,
     quantise,
     rests_for_good_variant,
     splits_period,
-    variant_constants,
 )
-from ..core.period import sticks as _core_sticks
-from ..engines.numpy_engine import first_velocity_zero_array, flow_coefficients_array
+from ..engines.numpy_engine import flow_coefficients_array
 from ..results import NOT_REACHED, Trajectory
-from .system import SampledOscillator
+from .system import SampledOscillator, check_system
 
 __all__ = [
     "DIVERGENCE_FACTOR",
@@ -57,35 +50,7 @@ __all__ = [
     "SNAP_RTOL",
     "Trajectory",
     "simulate",
-    "flow_coefficients",
-    "flow_coefficients_array",
-    "first_velocity_zero",
-    "first_velocity_zero_array",
 ]
-
-TRAJECTORY_DIVERGENCE_FACTOR = DIVERGENCE_FACTOR
-"""Deprecated: ``simulate`` now uses ``DIVERGENCE_FACTOR`` (1e3) like ``simulate_batch``."""
-
-
-def sticks(sys: SampledOscillator, f_u: float, x: float) -> bool:
-    """Stick test at rest of ``sys``: |f_u - k x| <= f_C within ``STICK_RTOL`` (``core.period.sticks``)."""
-    return _core_sticks(f_u, x, sys.k, sys.f_C)
-
-
-def held_force(sys: SampledOscillator, x_held: float, v_held: float) -> float:
-    """f_u = -k_p x_held - k_d v_held [N], held over one period (thesis Eq. 2.34, PD form)."""
-    return control_force(x_held, v_held, x_held, v_held, sys.k_p, sys.k_d, 0)
-
-
-def system_constants(sys: SampledOscillator) -> tuple:
-    """``core.period.period_constants`` of a system."""
-    return period_constants(sys.m, sys.f_C, sys.b, sys.k, sys.t_s)
-
-
-def system_variant_constants(sys: SampledOscillator, pc=None) -> tuple:
-    """``core.period.variant_constants`` of a system (stiction, integral gain, quantum, latency)."""
-    pc = system_constants(sys) if pc is None else pc
-    return variant_constants(pc, sys.f_S, sys.k_i, sys.quantum, sys.latency)
 
 
 class _ExactPieces:
@@ -122,11 +87,6 @@ def divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held):
         scale = np.maximum(scale, np.maximum(np.abs(x_held), np.abs(v_held) / omega_loop))
     bound = divergence_factor * scale
     return float(bound) if np.ndim(bound) == 0 else bound
-
-
-_check_system = check_system  # old private names, used by older callers
-_check_initial = check_initial
-_divergence_bound = divergence_bound
 
 
 def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_prev=None,
@@ -175,8 +135,8 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
     n_samples = check_int("n_samples", n_samples, 0)
     x0, v0, x_held, v_held = check_initial(sys, x0, v0, x_prev, v_prev)
     bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
-    pc = system_constants(sys)
-    vc = system_variant_constants(sys, pc)
+    pc = sys.period_constants
+    vc = sys.variant_constants
     k_p, k_d, delay, k, t_s = sys.k_p, sys.k_d, sys.delay, sys.k, sys.t_s
     split = splits_period(delay, sys.latency, t_s)
     omega_loop = sys.omega_loop

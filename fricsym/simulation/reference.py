@@ -23,11 +23,11 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._validation import check_choice, check_finite, check_initial, check_int, check_open_interval, check_positive, check_system
+from .._validation import check_choice, check_finite, check_initial, check_int, check_open_interval, check_positive
 from ..core.period import DIVERGENCE_FACTOR, escaped
 from ..results import NOT_REACHED, Trajectory
 from .exact import divergence_bound
-from .system import SampledOscillator
+from .system import SampledOscillator, check_system
 
 __all__ = ["simulate_reference", "simulate_rk4", "simulate_smooth"]
 

@@ -21,12 +21,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import KW_ONLY, dataclass, fields, replace
+from functools import cached_property
 
 import numpy as np
 
 from .._validation import check_int, check_nonnegative, check_positive, check_scalar
+from ..core.period import period_constants, variant_constants
 
-__all__ = ["SampledOscillator"]
+__all__ = ["SampledOscillator", "check_system"]
 
 #: the thesis' dimensionless groups: name -> (the field, n) with group = field t_s^n/m
 _GROUPS = {"p": ("k_p", 2), "psi": ("f_C", 2), "delta": ("b", 1), "kappa": ("k", 2), "d": ("k_d", 1), "p_i": ("k_i", 3)}
@@ -141,7 +143,8 @@ class SampledOscillator:
         p : float
             Dimensionless gain p = k_p t_s^2/m (thesis Eq. 2.35), 0 < p < inf.
         psi : float
-            Dimensionless friction psi = f_C t_s^2/m [m] (Eq. 2.35), 0 <= psi < inf.
+            Friction group psi = f_C t_s^2/m (Eq. 2.35): [m] for a translating mass, [rad] for a
+            rotating disk; 0 <= psi < inf.
         t_s : float, optional
             Sampling time [s].
         m : float, optional
@@ -164,7 +167,8 @@ class SampledOscillator:
 
     # -- dimensionless groups (each = its field t_s^n/m, see _GROUPS) -----------------
     p = _group("p", "Dimensionless gain p = k_p t_s^2/m = (omega_n t_s)^2 [-] (thesis Eq. 2.35).")
-    psi = _group("psi", "Dimensionless friction psi = f_C t_s^2/m [m] (thesis Eq. 2.35).")
+    psi = _group("psi", "Friction group psi = f_C t_s^2/m (thesis Eq. 2.35): a length [m] for a translating\n"
+                 "        mass (f_C [N], m [kg]), an angle [rad] for a rotating disk (tau_C [N m], J [kg m^2]).")
     delta = _group("delta", "Dimensionless damping delta = b t_s/m [-] (Ch. 5).")
     kappa = _group("kappa", "Dimensionless physical stiffness kappa = k t_s^2/m [-].")
     d = _group("d", "Dimensionless derivative gain d = k_d t_s/m [-] (PD control, §3.1: stable iff p/2 < d < 2).")
@@ -216,6 +220,19 @@ class SampledOscillator:
         """True when b > 0 or k > 0, i.e. the pieces are exponentials/sinusoids, not parabolas."""
         return self.b > 0.0 or self.k > 0.0
 
+    # -- the constants of the core's period step, computed once per system ------------
+    @cached_property
+    def period_constants(self):
+        """``fricsym.core.period.period_constants`` of the system (m, f_C, k, t_s, alpha, omega_0^2,
+        beta2 and the flow coefficients at t_s), computed on first use."""
+        return period_constants(self.m, self.f_C, self.b, self.k, self.t_s)
+
+    @cached_property
+    def variant_constants(self):
+        """``fricsym.core.period.variant_constants`` of the system (f_S, k_i, quantum, latency and the
+        flow coefficients of the latency's two sub-intervals), computed on first use."""
+        return variant_constants(self.period_constants, self.f_S, self.k_i, self.quantum, self.latency)
+
     def with_(self, **changes) -> "SampledOscillator":
         """Return a validated copy with some fields changed, e.g. ``sys.with_(delay=1)``."""
         unknown = set(changes) - {f.name for f in fields(self)}
@@ -245,3 +262,14 @@ class SampledOscillator:
             f"p={self.p:.6g}, psi={self.psi:.6g}, f0={self.f0:.6g})"
         )
 
+
+def check_system(sys, name: str = "sys") -> SampledOscillator:
+    """Return ``sys`` if it is a ``SampledOscillator``; TypeError naming the argument otherwise.
+
+    The one type check of a system argument (every simulator, analysis, design and peer entry
+    point calls it); checks of what a system must be for a given job (e.g. f_C > 0) are
+    ValueErrors of that job.
+    """
+    if not isinstance(sys, SampledOscillator):
+        raise TypeError(f"{name} must be a SampledOscillator, got {type(sys).__name__}")
+    return sys
