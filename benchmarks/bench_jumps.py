@@ -23,7 +23,7 @@ Then the boundary search (``fs.analysis.critical_initial_position_over_f0``) for
 and a 500 x 500 basin (``fs.analysis.basin_of_attraction``), each with the runs advanced in
 slices by ``advance_periods`` (the analysis before), by one compiled call until decided
 stepping every period (``jumps=False``), and by that call with jumps (the default; the sliced
-loop through ``fricsym.analysis.stepping.NUMBA_LOOP``);
+loop through ``fricsym.analysis.stepping.evolve(..., loop="slices")``);
 and the cost per run against p from 1e-6 to 3 at a fixed number of half cycles (a figure).
 
 Run:  python benchmarks/bench_jumps.py [--quick] [--output benchmarks/RESULTS_jumps.md] [--figure FILE]
@@ -33,12 +33,14 @@ from __future__ import annotations
 
 import argparse
 import ctypes
+import functools
 import math
 import os
 import pathlib
 import platform
 import subprocess
 import tempfile
+from sys import modules as loaded_modules
 import time
 
 import numpy as np
@@ -198,33 +200,40 @@ def analysis_workloads(repeat, quick):
          lambda jumps: fs.analysis.basin_of_attraction(sys, x0, v0, engine="numba", jumps=jumps).outcome,
          lambda a, b: f"cells decided differently {int(np.count_nonzero(a != b))} of {a.size}"),
     )
-    def run(job, mode):
-        stepping.NUMBA_LOOP = "slices" if mode == "slices" else "compiled"
-        return job(mode == "jumps")
+    sliced = functools.partial(stepping.evolve, loop="slices")
+    analysis_modules = [m for name, m in loaded_modules.items()
+                        if name.startswith("fricsym.analysis") and getattr(m, "evolve", None) is stepping.evolve]
 
-    saved = stepping.NUMBA_LOOP
-    try:
-        for title, job, compare in jobs:
-            for mode, _ in modes:  # compile (or load) every kernel outside the timing
-                run(job, mode)
-            best, results = {}, {}
-            for _ in range(repeat):
-                for mode, _ in modes:
-                    t, results[mode] = timed(lambda: run(job, mode))
-                    best[mode] = min(best.get(mode, math.inf), t)
-            emit(f"### {title}")
-            emit()
-            emit("| runs advanced by | time [s] | vs step by step (higher = faster) |")
-            emit("|---|---:|---:|")
-            for mode, label in modes:
-                emit(f"| {label} | {best[mode]:.4g} | {best['steps'] / best[mode]:.3g} |")
-            emit()
-            emit(f"Slices vs steps: {compare(results['slices'], results['steps'])}; jumps vs steps: "
-                 f"{compare(results['jumps'], results['steps'])}. Jumps vs slices speed-up: "
-                 f"{best['slices'] / best['jumps']:.3g}x.")
-            emit()
-    finally:
-        stepping.NUMBA_LOOP = saved
+    def run(job, mode):  # the sliced loop: the analysis modules' evolve bound to loop="slices" for this call
+        if mode != "slices":
+            return job(mode == "jumps")
+        for module in analysis_modules:
+            module.evolve = sliced
+        try:
+            return job(False)
+        finally:
+            for module in analysis_modules:
+                module.evolve = stepping.evolve
+
+    for title, job, compare in jobs:
+        for mode, _ in modes:  # compile (or load) every kernel outside the timing
+            run(job, mode)
+        best, results = {}, {}
+        for _ in range(repeat):
+            for mode, _ in modes:
+                t, results[mode] = timed(lambda: run(job, mode))
+                best[mode] = min(best.get(mode, math.inf), t)
+        emit(f"### {title}")
+        emit()
+        emit("| runs advanced by | time [s] | vs step by step (higher = faster) |")
+        emit("|---|---:|---:|")
+        for mode, label in modes:
+            emit(f"| {label} | {best[mode]:.4g} | {best['steps'] / best[mode]:.3g} |")
+        emit()
+        emit(f"Slices vs steps: {compare(results['slices'], results['steps'])}; jumps vs steps: "
+             f"{compare(results['jumps'], results['steps'])}. Jumps vs slices speed-up: "
+             f"{best['slices'] / best['jumps']:.3g}x.")
+        emit()
 
 
 def main(argv=None):

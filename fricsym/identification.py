@@ -212,9 +212,11 @@ def quantise(x, quantum):
     quantum : float
         Resolution [m (rad)], > 0 (2 pi/2000 for 2000 counts/rev).
     """
+    from .engines.numpy_engine import quantise_array  # the core's quantiser over arrays
+
     x = V.as_float_array("x", x)
     quantum = V.check_scalar("quantum", quantum, V.check_positive)
-    return quantum * (np.floor(x / quantum) + 0.5)
+    return quantise_array(x, quantum)
 
 
 def find_peaks_hysteresis(x, threshold):

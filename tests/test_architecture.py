@@ -54,11 +54,11 @@ def test_import_fricsym_loads_neither_scipy_nor_numba():
 def test_the_scalar_core_imports_only_math():
     """fricsym/core is plain Python over floats: numba compiles it unchanged, simulate runs it as is.
 
-    The one exception is ``core/loop.py``, the frictionless loop's matrices over many gains and
+    ``typing`` gives the named tuples of the constants (numba compiles them as tuples). The one exception is ``core/loop.py``, the frictionless loop's matrices over many gains and
     their eigenvalues: it needs numpy, is never compiled, and no compiled module imports it."""
     import ast
 
-    allowed = {"math", "__future__", ".", ".period", ".jump", "._generated_jump"}
+    allowed = {"math", "typing", "__future__", ".", ".period", ".jump", "._generated_jump"}
     for path in (ROOT / "fricsym" / "core").glob("*.py"):
         tree = ast.parse(path.read_text(encoding="utf-8"))
         imported = set()

@@ -100,7 +100,8 @@ def test_latency_of_a_whole_period_is_the_unit_delay(variant):
 
 
 def test_neutral_variants_are_the_plain_period_step_bit_for_bit():
-    """simulate (through the variant step) equals a loop over the plain ``step_period``."""
+    """simulate (through the step with its variants) equals the thesis' loop written out: the held force
+    -k_p x_{j-d} - k_d v_{j-d} and one ``step_interval`` over the period with the stick level f_C."""
     from fricsym.core import period
 
     for i in range(12):
@@ -112,10 +113,11 @@ def test_neutral_variants_are_the_plain_period_step_bit_for_bit():
         x, v, xh, vh = x0, 0.0, x0, 0.0
         no_rec = np.zeros((0, period.REC_WIDTH))
         for j in range(min(run.stop_index, 200)):
-            f_u = period.control_force(x, v, xh, vh, sys.k_p, sys.k_d, sys.delay)
+            f_u = -sys.k_p * xh - sys.k_d * vh if sys.delay else -sys.k_p * x - sys.k_d * v
             if sys.delay:
                 xh, vh = x, v
-            x, v, _, _ = period.step_period(x, v, f_u, 0.0, pc, no_rec, 0)
+            x, v, _, _ = period.step_interval(x, v, f_u, 0.0, pc.t_s, pc.g, pc.gp, pc.big_g, pc.f_C, pc, False,
+                                              no_rec, 0)
             assert x == run.x[j + 1] and v == run.v[j + 1] and f_u == run.control_force[j]
 
 

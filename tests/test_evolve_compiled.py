@@ -5,6 +5,10 @@ the escape region or passes its horizon, and replays the tests of the sliced loo
 samples of the events; stepping every period it must give the sliced loop's outcomes, decision
 times and capped flags bit for bit, and with half-cycle jumps the same decisions.
 """
+import contextlib
+import functools
+import sys
+
 import numpy as np
 import pytest
 
@@ -28,45 +32,54 @@ def _chart_runs(p, x0_over_f0, delay, delta, d, v0_over_f0=0.0):
 MODES = ("jumps", "steps", "slices")
 
 
-def _use(monkeypatch, mode):
-    """The keyword arguments of one way of advancing the runs: the compiled call with or
-    without jumps, or the sliced loop of before (``stepping.NUMBA_LOOP``)."""
-    monkeypatch.setattr(stepping, "NUMBA_LOOP", "slices" if mode == "slices" else "compiled")
-    return dict(engine="numba", jumps=mode == "jumps")
+@contextlib.contextmanager
+def _advancing(mode):
+    """The keyword arguments of the analysis functions for one way of advancing the runs: the
+    compiled call with or without jumps, or the sliced loop of before (``evolve``'s ``loop``;
+    inside the block the analysis modules' ``evolve`` is bound to it, as the analysis functions
+    have no such keyword)."""
+    with pytest.MonkeyPatch.context() as patch:
+        if mode == "slices":
+            sliced = functools.partial(stepping.evolve, loop="slices")
+            for module in [m for name, m in sys.modules.items() if name.startswith("fricsym.analysis")]:
+                if getattr(module, "evolve", None) is stepping.evolve:
+                    patch.setattr(module, "evolve", sliced)
+        yield dict(engine="numba", jumps=mode == "jumps")
 
 
-def _evolve(monkeypatch, mode, ref, runs, check_every):
-    return stepping.evolve(ref, ref.delay, runs, check_every=check_every, **_use(monkeypatch, mode))
+def _evolve(mode, ref, runs, check_every):
+    return stepping.evolve(ref, ref.delay, runs, check_every=check_every, engine="numba", jumps=mode == "jumps",
+                           loop="slices" if mode == "slices" else "compiled")
 
 
 @pytest.mark.parametrize("delay, delta, d, v0", [(0, 0.0, 0.0, 0.0), (1, 0.0, 0.0, 0.0), (0, 0.05, 0.0, 3.0),
                                                  (0, 0.0, 0.3, 0.0), (1, 0.02, 0.1, 2.0)])
 @pytest.mark.parametrize("check_every", [None, 1, 8])
-def test_compiled_steps_give_the_outcomes_and_decision_times_of_the_sliced_loop(monkeypatch, delay, delta, d, v0,
+def test_compiled_steps_give_the_outcomes_and_decision_times_of_the_sliced_loop(delay, delta, d, v0,
                                                                                 check_every):
     # per-gain horizons (default_horizon): the sliced loop's test grid shrinks as runs are decided
     p = np.geomspace(0.01, 3.5 if delay == 0 else 0.9, 12)
     ref, runs = _chart_runs(p, np.linspace(0.5, 30.0, 60), delay, delta, d, v0)
-    sliced = _evolve(monkeypatch, "slices", ref, runs, check_every)
-    stepped = _evolve(monkeypatch, "steps", ref, runs, check_every)
+    sliced = _evolve("slices", ref, runs, check_every)
+    stepped = _evolve("steps", ref, runs, check_every)
     for name, a, b in zip(("outcome", "decided_at", "capped"), sliced, stepped):
         assert np.array_equal(a, b), name
     assert {STOPPED, DIVERGED} <= set(np.unique(sliced[0]).tolist())
 
 
-def test_short_horizons_cap_the_same_runs(monkeypatch):
+def test_short_horizons_cap_the_same_runs():
     """A horizon shorter than the decisions: the capped runs and the test grid near the horizon."""
     p = np.array([0.02, 0.3, 2.0])
     ref, runs = _chart_runs(p, np.linspace(0.5, 30.0, 200), 0, 0.0, 0.0)
     runs.horizon = np.array([37, 300, 5])[np.repeat(np.arange(3), 200)]
-    sliced = _evolve(monkeypatch, "slices", ref, runs, 16)
-    stepped = _evolve(monkeypatch, "steps", ref, runs, 16)
+    sliced = _evolve("slices", ref, runs, 16)
+    stepped = _evolve("steps", ref, runs, 16)
     for name, a, b in zip(("outcome", "decided_at", "capped"), sliced, stepped):
         assert np.array_equal(a, b), name
     assert np.any(sliced[0] == UNDECIDED) and np.any(sliced[2])
 
 
-def test_jumps_decide_the_disk_at_1_khz_as_steps(monkeypatch):
+def test_jumps_decide_the_disk_at_1_khz_as_steps():
     """Where jumps pay (p = 3.59e-4, 166 samples per half cycle): the same basin and decision times."""
     sys = fs.SampledOscillator(1.0, 3.59e-4 * 1e-3, 3.59e-4, 1.0)  # m = t_s = 1: p = k_p, f0 = 1e-3
     top = 160.0 * sys.f0
@@ -78,21 +91,23 @@ def test_jumps_decide_the_disk_at_1_khz_as_steps(monkeypatch):
     assert {STOPPED, DIVERGED} <= set(np.unique(stepped).tolist())
     p = np.geomspace(3.59e-4, 0.02, 5)
     ref, runs = _chart_runs(p, np.linspace(0.5, 200.0, 80), 0, 0.0, 0.0)
-    stepped = _evolve(monkeypatch, "steps", ref, runs, None)
-    jumped = _evolve(monkeypatch, "jumps", ref, runs, None)
+    stepped = _evolve("steps", ref, runs, None)
+    jumped = _evolve("jumps", ref, runs, None)
     for name, a, b in zip(("outcome", "decided_at", "capped"), stepped, jumped):
         assert np.array_equal(a, b), name
 
 
-def test_boundary_search_is_the_same_on_every_path(monkeypatch):
+def test_boundary_search_is_the_same_on_every_path():
     p = np.array([3.59e-4, 0.01, 0.3, 2.0])
     found = {}
     for mode in MODES:
-        found[mode] = fs.analysis.critical_initial_position_over_f0(p, rtol=1e-8, **_use(monkeypatch, mode))
+        with _advancing(mode) as keywords:
+            found[mode] = fs.analysis.critical_initial_position_over_f0(p, rtol=1e-8, **keywords)
     assert np.array_equal(found["slices"], found["steps"])
     assert np.allclose(found["jumps"], found["steps"], rtol=1e-8, atol=0.0)
     # the keyword reaches the worker threads (it is part of each chunk's task)
-    threaded = fs.analysis.critical_initial_position_over_f0(p, rtol=1e-8, workers=2, **_use(monkeypatch, "steps"))
+    with _advancing("steps") as keywords:
+        threaded = fs.analysis.critical_initial_position_over_f0(p, rtol=1e-8, workers=2, **keywords)
     assert np.array_equal(threaded, found["steps"])
 
 
@@ -109,8 +124,7 @@ def test_the_jumps_keyword_is_checked(call):
         call()
 
 
-def test_an_unknown_mode_is_refused(monkeypatch):
-    monkeypatch.setattr(stepping, "NUMBA_LOOP", "fast")
+def test_an_unknown_mode_is_refused():
     ref, runs = _chart_runs(np.array([0.5]), np.array([2.0]), 0, 0.0, 0.0)
-    with pytest.raises(ValueError, match="NUMBA_LOOP"):
-        stepping.evolve(ref, 0, runs, engine="numba")
+    with pytest.raises(ValueError, match="loop must be one of"):
+        stepping.evolve(ref, 0, runs, engine="numba", loop="fast")

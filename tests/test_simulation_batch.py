@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 import fricsym as fs
 from fricsym.simulation import SampledOscillator, simulate, simulate_batch
 from fricsym.core.period import REC_WIDTH
-from fricsym.core.period import step_period as core_step
+from fricsym.core.period import step_interval
 from fricsym.simulation.batch import NOT_REACHED, step_period
 
 
@@ -100,7 +100,7 @@ def test_frictionless_zero_state_rests_and_f_c_zero_is_valid():
 
 @pytest.mark.parametrize("changes", [dict(), dict(b=0.4, k=7.0), dict(k=400.0), dict(b=30.0, k=2.0)])
 def test_the_vectorised_step_is_the_scalar_core_step(changes):
-    """numpy's step_period equals core.period.step_period run by run: bit for bit for b = k = 0."""
+    """numpy's step_period equals the core's step over a period run by run: bit for bit for b = k = 0."""
     sys = SampledOscillator(m=0.7, f_C=0.2, k_p=3.0, t_s=0.05).with_(**changes)
     rng = np.random.default_rng(4)
     x = rng.uniform(-2, 2, 500)
@@ -109,7 +109,8 @@ def test_the_vectorised_step_is_the_scalar_core_step(changes):
     x1, v1 = step_period(x, v, f_u, sys)
     pc = sys.period_constants
     none = np.zeros((0, REC_WIDTH))
-    scalar = np.array([core_step(float(a), float(b), float(f), 0.0, pc, none, 0)[:2] for a, b, f in zip(x, v, f_u)])
+    scalar = np.array([step_interval(float(a), float(b), float(f), 0.0, pc.t_s, pc.g, pc.gp, pc.big_g, pc.f_C, pc,
+                                     False, none, 0)[:2] for a, b, f in zip(x, v, f_u)])
     if not changes:
         np.testing.assert_array_equal(x1, scalar[:, 0])
         np.testing.assert_array_equal(v1, scalar[:, 1])

@@ -37,7 +37,7 @@ from .. import _validation as V
 from ..core.loop import loop_matrices
 from ..engines.choose import load_numba_engine, mark_numba_used
 from ..simulation.batch import AUTO_NUMBA_MIN_STEPS, ENGINES, advance_periods, numba_available
-from ..core.period import STICK_RTOL
+from ..core.period import sticks
 
 __all__ = ["STOPPED", "DIVERGED", "UNDECIDED"]
 
@@ -54,19 +54,12 @@ NEVER = np.iinfo(np.int64).max
 _CHECK_EVERY = {"numpy": 16, "numba": 64}  # samples between the stop/escape tests (both are absorbing)
 
 NUMBA_LOOPS = ("compiled", "slices")
-NUMBA_LOOP = "compiled"
-"""For benchmarks and tests only: how ``evolve`` advances runs on the numba engine. "compiled"
-(default): one compiled call until decided, with or without half-cycle jumps (the ``jumps``
+"""Values of ``evolve``'s ``loop``: how it advances runs on the numba engine. "compiled" (the
+default): one compiled call until decided, with or without half-cycle jumps (the ``jumps``
 keyword of the analysis functions; with jumps, decisions equal stepping's except for starts
 within rounding, ~1e-13 relative, of a boundary); "slices": ``advance_periods`` in slices of
 check_every samples with the tests in numpy between them (the numpy engine's loop, and the
-numba engine's before the compiled call). benchmarks/bench_jumps.py compares them."""
-
-
-def _sticks(f_u, x, k, f_C):
-    """``exact.sticks`` over arrays: |f_u - k x| <= f_C + STICK_RTOL (f_C + |f_u| + |k x|)."""
-    kx = k * x
-    return np.abs(f_u - kx) <= f_C + STICK_RTOL * (f_C + np.abs(f_u) + np.abs(kx))
+numba engine's before the compiled call; for tests and benchmarks/bench_jumps.py)."""
 
 
 @dataclass
@@ -100,7 +93,8 @@ def choose_engine(engine, n_runs, horizon):
     return engine
 
 
-def evolve(ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto", check_every=None, jumps=True):
+def evolve(ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto", check_every=None, jumps=True,
+           loop="compiled"):
     """Step every run until it stops, escapes or reaches its horizon.
 
     With ``runs.group`` given, a run is dropped as soon as a run of lower rank in its
@@ -110,12 +104,13 @@ def evolve(ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto",
     undecided; a multiple of ``check_every``, default 16 on numpy and 64 on numba), and
     whether the run reached its horizon. ``jumps`` (bool): on the numba engine's compiled
     call, skip sliding stretches in closed form (the same decisions); False steps every
-    period. The numpy engine's slices step every period either way.
+    period. The numpy engine's slices step every period either way. ``loop``: one of
+    ``NUMBA_LOOPS``, how the numba engine advances the runs (the numpy engine always slices).
     """
     engine = choose_engine(engine, runs.x.shape[0], runs.horizon)
     check_every = _CHECK_EVERY[engine] if check_every is None else int(check_every)
     jumps = V.check_bool("jumps", jumps)
-    loop = V.check_choice("stepping.NUMBA_LOOP", NUMBA_LOOP, NUMBA_LOOPS)
+    loop = V.check_choice("loop", loop, NUMBA_LOOPS)
     if engine == "numba" and loop == "compiled" and runs.group is None and delay == ref.delay:
         return _evolve_compiled(ref, runs, check_every, jumps=jumps)
     n = runs.x.shape[0]
@@ -131,9 +126,9 @@ def evolve(ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto",
     f_C, k = ref.f_C, ref.k
     j = 0
     while ids.size:
-        rest = (v == 0.0) & _sticks(-kp * x, x, k, f_C)
+        rest = (v == 0.0) & sticks(-kp * x, x, k, f_C)
         if delay:
-            rest &= _sticks(-kp * xh - kd * vh, x, k, f_C)
+            rest &= sticks(-kp * xh - kd * vh, x, k, f_C)
             y = u[:, 0] * x + u[:, 1] * v + u[:, 2] * xh + u[:, 3] * vh
         else:
             y = u[:, 0] * x + u[:, 1] * v

@@ -16,7 +16,7 @@ The loop matrix is built in two ways, and both stay:
 * ``loop_matrices``: the closed form above, vectorised over many gains (the escape region of
   ``fricsym.analysis``, the python-control bridge): the plain loop with or without delay;
 * ``stepped_loop_matrix``: the columns are one-period steps of the simulator's own core
-  (``period.advance_sample_variant``) from unit states, so every loop structure the step
+  (``period.advance_sample``) from unit states, so every loop structure the step
   knows (integral action; later ones with it) is covered without a formula
   (``loop_eigenvalues``, the design and identification).
 
@@ -37,10 +37,10 @@ import numpy as np
 
 from .period import (
     REC_WIDTH,
-    advance_sample_variant,
+    advance_sample,
     flow_coefficients,
     period_constants,
-    rests_for_good_variant,
+    rests_for_good,
     splits_period,
     variant_constants,
 )
@@ -103,10 +103,10 @@ def one_period_flow(system):
     t_s, E_x [m] and E_v [m/s] the friction box of f_C (module docstring).
     """
     pc = system.period_constants
-    m, w2, g, gp, big_g = pc[0], pc[5], pc[7], pc[8], pc[9]
+    m, w2, g, gp, big_g = pc.m, pc.w2, pc.g, pc.gp, pc.big_g
     A = np.array([[1.0 - w2 * big_g, g], [-w2 * g, gp]])
     B = np.array([big_g / m, g / m])
-    int_g, int_gp = friction_box(pc[4], w2, pc[6], pc[3])
+    int_g, int_gp = friction_box(pc.alpha, w2, pc.beta2, pc.t_s)
     return A, B, system.f_C * int_g / m, system.f_C * int_gp / m
 
 
@@ -146,15 +146,15 @@ def _frictionless_steps(system, x, v, x_held, v_held, n_periods):
     xs, vs, integrals = [], [], []
     integral = 0.0
     for j in range(n_periods):
-        if rests_for_good_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, pc[2], vc):
+        if rests_for_good(x, v, x_held, v_held, integral, k_p, k_d, delay, pc.k, vc):
             y = x  # no quantiser: y = x
             for i in range(j, n_periods):
                 xs.append(x)
                 vs.append(0.0)
                 integrals.append(integral + t_s * y * (i - j + 1))
             break
-        x, v, x_held, v_held, integral, _, _, _ = advance_sample_variant(
-            x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, split, _NO_RECORDS, 0)
+        x, v, x_held, v_held, integral, _, _, _ = advance_sample(
+            x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, split, False, _NO_RECORDS, 0)
         if not (math.isfinite(x) and math.isfinite(v)):
             x = v = math.nan
         xs.append(x)

@@ -30,10 +30,11 @@ closed form with atan/log1p: accurate to a few ulps, no iteration, no missed zer
 Why this module looks the way it does: these functions are the *only* implementation
 of the period logic. ``fricsym.simulation.simulate`` calls them as plain Python, and
 ``fricsym.engines.numba_engine`` compiles the very same function objects with
-``numba.njit`` (so only floats, ints, bools, tuples and float arrays, and only ``math``).
-The recording (pieces and velocity zeros for ``Trajectory``) goes into a caller-given
-float array ``rec`` of rows ``(kind, t, x, v, c)``; an array with zero rows switches it
-off, so the compiled batch path and the recording scalar path run the same step.
+``numba.njit`` (so only floats, ints, bools, named tuples and float arrays, and only
+``math``). The recording (pieces and velocity zeros for ``Trajectory``) goes into a
+caller-given float array ``rec`` of rows ``(kind, t, x, v, c)`` when the argument
+``record`` is True; the compiled kernels pass False (a literal: their machine code holds no
+record path), so the compiled batch path and the recording scalar path run the same step.
 
 The loop variants beyond the thesis live here too, in the same functions (every
 simulator follows them):
@@ -46,26 +47,28 @@ simulator follows them):
   so a period is two sub-intervals, the old force f_u,{j-1} on [t_j, t_j + tau) and the
   new one after it (``advance_sample``); tau = t_s is the unit delay;
 * the mid-riser quantiser y = q(x) = Delta (floor(x/Delta) + 1/2) on the sampled position,
-  the held pre-start sample included (``quantise``).
+  the held pre-start sample included (``quantise``, the package's one quantiser).
 
-Their constants travel in a second tuple, ``variant_constants`` (f_S, k_i, Delta, tau and
-the flow coefficients of the two sub-intervals); ``period_constants`` is unchanged. With
-f_S = f_C, k_i = 0, Delta = 0, tau = 0 every operation of the plain loop is the same as
-without the variants (bit for bit).
+The constants of a system travel in two named tuples: ``PeriodConstants`` (the plant and
+the flow coefficients of a whole period) and ``VariantConstants`` (f_S, k_i, Delta, tau and
+the flow coefficients of the two sub-intervals of a latency). With f_S = f_C, k_i = 0,
+Delta = 0, tau = 0 every operation of the loop is that of the thesis' plain loop (bit for
+bit): the plain loop is not a second code path.
 
-Imports nothing of fricsym, no numpy, no sympy.
+Imports nothing of fricsym, no numpy, no sympy (``typing.NamedTuple`` only, which numba
+compiles as a tuple with names).
 """
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 __all__ = [
     "DIVERGENCE_FACTOR", "MAX_PIECES", "REC_EVENT", "REC_EVENT_STUCK", "REC_PIECE", "REC_WIDTH",
-    "SERIES_TERMS", "SNAP_RTOL", "STICK_RTOL", "advance_sample", "control_force", "controller_forces",
-    "control_law", "escaped", "first_velocity_zero", "flow_coefficients", "period_constants", "quantise",
-    "rests_for_good",
-    "sign", "step_interval", "step_period", "sticks", "variant_constants", "advance_sample_variant",
-    "rests_for_good_variant", "plain_variant_constants", "is_plain_loop", "splits_period",
+    "SERIES_TERMS", "SNAP_RTOL", "STICK_RTOL", "PeriodConstants", "VariantConstants", "advance_sample",
+    "controller_forces", "control_law", "escaped", "first_velocity_zero", "flow_coefficients",
+    "period_constants", "quantise", "rests_for_good", "sign", "splits_period", "step_interval", "sticks",
+    "variant_constants",
 ]
 
 STICK_RTOL = 1e-12
@@ -87,10 +90,6 @@ max(|x_j|, |v_j|/omega_loop) > DIVERGENCE_FACTOR * max(|x0|, |v0|/omega_loop, f0
 
 SERIES_TERMS = 26
 """Terms of the Taylor series of (g, g', G): |terms| <= 2^n/n! there, 2^26/26! < 1e-18."""
-
-RECORDING = True
-"""Whether ``step_period`` may record at all. The compiled batch engine freezes it to False
-(numba takes globals as constants), so that its machine code holds no record path."""
 
 REC_WIDTH = 5
 """Columns of a record row: (kind, t [s], x [m], v [m/s], c [m/s^2])."""
@@ -241,8 +240,38 @@ def first_velocity_zero(v0, c, alpha, beta2, horizon=math.inf):
     return (math.pi + math.atan(u)) / omega
 
 
+class PeriodConstants(NamedTuple):
+    """The per-system constants every step takes (``period_constants``)."""
+
+    m: float       # mass [kg]
+    f_C: float     # Coulomb (sliding) friction [N]
+    k: float       # physical stiffness [N/m]
+    t_s: float     # sampling time [s]
+    alpha: float   # b/(2m) [1/s]
+    w2: float      # omega_0^2 = k/m [1/s^2]
+    beta2: float   # alpha^2 - omega_0^2 [1/s^2]
+    g: float       # g(t_s) [s]
+    gp: float      # g'(t_s) [1]
+    big_g: float   # G(t_s) [s^2]
+
+
+class VariantConstants(NamedTuple):
+    """The per-system constants of the loop variants (``variant_constants``)."""
+
+    f_S: float      # static friction, the stick level [N] (f_C without stiction)
+    k_i: float      # integral gain [N/(m s)]
+    quantum: float  # quantum Delta of the mid-riser quantiser [m] (0: exact samples)
+    latency: float  # tau [s], in [0, t_s]
+    g_a: float      # g, g', G at tau: the first sub-interval of a latency period
+    gp_a: float
+    big_g_a: float
+    g_b: float      # g, g', G at t_s - tau: the second sub-interval
+    gp_b: float
+    big_g_b: float
+
+
 def period_constants(m, f_C, b, k, t_s):
-    """The per-system tuple every step takes: (m, f_C, k, t_s, alpha, w2, beta2, g, g', G at t_s).
+    """The ``PeriodConstants`` of a system: (m, f_C, k, t_s, alpha, w2, beta2, g, g', G at t_s).
 
     alpha = b/(2m), w2 = omega_0^2 = k/m and beta2 = alpha^2 - w2, factorised as
     (alpha - omega_0)(alpha + omega_0) to avoid cancellation near the critical case.
@@ -254,7 +283,7 @@ def period_constants(m, f_C, b, k, t_s):
     omega0 = math.sqrt(w2)
     beta2 = (alpha - omega0) * (alpha + omega0)
     g_ts, gp_ts, big_g_ts = flow_coefficients(alpha, w2, beta2, t_s)
-    return (m, f_C, k, t_s, alpha, w2, beta2, g_ts, gp_ts, big_g_ts)
+    return PeriodConstants(m, f_C, k, t_s, alpha, w2, beta2, g_ts, gp_ts, big_g_ts)
 
 
 def _record(rec, n_rec, kind, t, x, v, c):
@@ -264,50 +293,44 @@ def _record(rec, n_rec, kind, t, x, v, c):
     return n_rec + 1
 
 
-def step_period(x, v, f_u, t_start, pc, rec, n_rec):
-    """Advance (x, v) exactly over one sampling period under the held force f_u [N].
+def step_interval(x, v, f_u, t_start, duration, g_d, gp_d, big_g_d, f_stick, pc, record, rec, n_rec):
+    """Advance (x, v) exactly over ``duration`` [s] under the constant force f_u [N].
 
-    ``step_interval`` over the whole period with Coulomb's stick level f_C (no variants).
+    The discrete-state evolution of the module docstring on [t_start, t_start + duration):
+    sliding with the kinetic level f_C, sticking at rest while |f_u - k x| <= ``f_stick``
+    (f_S; f_C for Coulomb friction). (g_d, gp_d, big_g_d) are ``flow_coefficients`` at
+    ``duration``, precomputed: an interval without a velocity zero is one piece (for a whole
+    period: ``pc.t_s, pc.g, pc.gp, pc.big_g``). A velocity zero within ``SNAP_RTOL`` t_s of
+    the end is placed on it.
 
     Parameters
     ----------
     x, v : float
-        State at the sampling instant t_start [m], [m/s].
+        State at t_start [m], [m/s].
     f_u : float
         Held force [N].
     t_start : float
-        Time of the sampling instant [s] (only for the records).
-    pc : tuple
-        ``period_constants`` of the system.
+        Time of the start [s] (only for the records).
+    pc : PeriodConstants
+        The system's ``period_constants``.
+    record : bool
+        Record the pieces and velocity zeros into ``rec`` (False: ``rec`` is not touched).
     rec : float array, shape (capacity, REC_WIDTH)
-        Record buffer: rows (kind, t, x, v, c) of the pieces and velocity zeros; with zero
-        rows nothing is recorded.
+        Record buffer: rows (kind, t, x, v, c); with zero rows nothing is recorded.
     n_rec : int
         Rows already used.
 
     Returns
     -------
     x, v : float
-        State at t_start + t_s (v exactly 0 where the body is at rest).
+        State at t_start + duration (v exactly 0 where the body is at rest).
     n_rec : int
         Rows used now; more than ``rec.shape[0]`` means the buffer was too small (redo).
     ok : bool
-        False after ``MAX_PIECES`` velocity zeros in the period.
-    """
-    return step_interval(x, v, f_u, t_start, pc[3], pc[7], pc[8], pc[9], pc[1], pc, rec, n_rec)
-
-
-def step_interval(x, v, f_u, t_start, duration, g_d, gp_d, big_g_d, f_stick, pc, rec, n_rec):
-    """Advance (x, v) exactly over ``duration`` [s] under the constant force f_u [N].
-
-    The discrete-state evolution of the module docstring on [t_start, t_start + duration):
-    sliding with the kinetic level f_C, sticking at rest while |f_u - k x| <= ``f_stick``
-    (f_S; f_C for Coulomb friction). (g_d, gp_d, big_g_d) are ``flow_coefficients`` at
-    ``duration``, precomputed: an interval without a velocity zero is one piece. A velocity
-    zero within ``SNAP_RTOL`` t_s of the end is placed on it. Returns as ``step_period``.
+        False after ``MAX_PIECES`` velocity zeros in the interval.
     """
     m, f_C, k, t_s, alpha, w2, beta2, _, _, _ = pc
-    record = RECORDING and rec.shape[0] > 0
+    record = record and rec.shape[0] > 0
     snap = SNAP_RTOL * t_s
     remaining = duration
     elapsed = 0.0
@@ -353,21 +376,23 @@ def step_interval(x, v, f_u, t_start, duration, g_d, gp_d, big_g_d, f_stick, pc,
 
 
 def variant_constants(pc, f_S, k_i, quantum, latency):
-    """The per-system tuple of the loop variants: (f_S, k_i, Delta, tau, g, g', G at tau,
+    """The ``VariantConstants`` of a system: (f_S, k_i, Delta, tau, g, g', G at tau,
     g, g', G at t_s - tau).
 
     f_S [N] static friction (>= f_C), k_i [N/(m s)] integral gain, Delta [m] quantum
     (0: no quantiser), tau [s] latency in [0, t_s]. The flow coefficients of the two
     sub-intervals of a period with latency are computed once, like those of the period.
     """
-    t_s, alpha, w2, beta2 = pc[3], pc[4], pc[5], pc[6]
-    g_a, gp_a, big_g_a = flow_coefficients(alpha, w2, beta2, latency)
-    g_b, gp_b, big_g_b = flow_coefficients(alpha, w2, beta2, t_s - latency)
-    return (f_S, k_i, quantum, latency, g_a, gp_a, big_g_a, g_b, gp_b, big_g_b)
+    g_a, gp_a, big_g_a = flow_coefficients(pc.alpha, pc.w2, pc.beta2, latency)
+    g_b, gp_b, big_g_b = flow_coefficients(pc.alpha, pc.w2, pc.beta2, pc.t_s - latency)
+    return VariantConstants(f_S, k_i, quantum, latency, g_a, gp_a, big_g_a, g_b, gp_b, big_g_b)
 
 
 def quantise(x, quantum):
-    """y = q(x) = Delta (floor(x/Delta) + 1/2), the mid-riser quantiser; y = x for Delta = 0."""
+    """y = q(x) = Delta (floor(x/Delta) + 1/2) [m], the mid-riser quantiser; y = x for Delta = 0.
+
+    The package's one quantiser: the numpy engine evaluates this function over arrays
+    (``engines.numpy_engine.quantise_array``), the reference integrators and the peers call it."""
     if quantum == 0.0:
         return x
     return quantum * (math.floor(x / quantum) + 0.5)
@@ -396,36 +421,8 @@ def controller_forces(x, v, x_held, v_held, integral, k_p, k_d, k_i, quantum, t_
     return f_old, f_new, integral_new
 
 
-def control_force(x, v, x_held, v_held, k_p, k_d, delay):
-    """f_u,j = -k_p x_{j-d} - k_d v_{j-d} [N], held over the period (thesis Eqs. 2.21/2.22, PD form)."""
-    if delay == 0:
-        return -k_p * x - k_d * v
-    return -k_p * x_held - k_d * v_held
-
-
-def plain_variant_constants(pc):
-    """``variant_constants`` of the plain loop (f_S = f_C, k_i = 0, Delta = 0, tau = 0)."""
-    return (pc[1], 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, pc[7], pc[8], pc[9])
-
-
-def is_plain_loop(pc, vc):
-    """True when the variants are switched off: f_S = f_C, k_i = 0, Delta = 0, tau = 0.
-
-    The thesis' loop (with delay, b, k, k_d as they are): what shortcuts valid only for it
-    (e.g. jumps over whole half cycles) must check first.
-    """
-    return vc[0] == pc[1] and vc[1] == 0.0 and vc[2] == 0.0 and vc[3] == 0.0
-
-
-def rests_for_good(x, v, x_held, v_held, k_p, k_d, delay, k, f_C):
-    """Step 4 of the plain loop: v_j = 0 and every force still to come passes the stick test
-    at x_j (``rests_for_good_variant`` without variants)."""
-    vc = (f_C, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0)  # only (f_S, k_i, Delta, tau) are read
-    return rests_for_good_variant(x, v, x_held, v_held, 0.0, k_p, k_d, delay, k, vc)
-
-
-def rests_for_good_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
-    """Step 4 with the variants: at sample j the body rests for good (``integral`` = I_{j-1}).
+def rests_for_good(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
+    """Step 4: at sample j the body rests for good (``integral`` = I_{j-1}; ``vc``: VariantConstants).
 
     v_j = 0 and every force still to come passes the stick test |f - k x_j| <= f_S: the
     force of sample j at rest, f_rest = -k_p y_j - k_i I_j (later samples repeat it), and,
@@ -436,7 +433,7 @@ def rests_for_good_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, k, v
     """
     if v != 0.0:
         return False
-    f_S, k_i, quantum, tau = vc[0], vc[1], vc[2], vc[3]
+    f_S, k_i, quantum, tau = vc.f_S, vc.k_i, vc.quantum, vc.latency
     y = quantise(x, quantum)
     if k_i != 0.0 and y != 0.0:
         return False
@@ -448,40 +445,28 @@ def rests_for_good_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, k, v
     return sticks(control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i), x, k, f_S)
 
 
-def advance_sample(x, v, x_held, v_held, k_p, k_d, delay, t_start, pc, rec, n_rec):
-    """One sample of the plain loop (``advance_sample_variant`` without variants).
-
-    Returns (x, v, x_held, v_held, f_u, n_rec, ok): the state at the next sampling instant,
-    the sample held over the next period (with delay=1), the force applied [N], and as
-    ``step_period``.
-    """
-    x, v, x_held, v_held, _, f_u, n_rec, ok = advance_sample_variant(
-        x, v, x_held, v_held, 0.0, k_p, k_d, delay, t_start, pc, plain_variant_constants(pc), False, rec, n_rec)
-    return x, v, x_held, v_held, f_u, n_rec, ok
-
-
 def splits_period(delay, tau, t_s):
     """True when a latency 0 < tau < t_s splits the period into two intervals (delay 0 only;
     tau = t_s is the unit delay)."""
     return delay == 0 and tau > 0.0 and tau < t_s
 
 
-def advance_sample_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, t_start, pc, vc, split, rec, n_rec):
-    """One sample of the loop with the variants (stiction, integral, latency, quantiser).
+def advance_sample(x, v, x_held, v_held, integral, k_p, k_d, delay, t_start, pc, vc, split, record, rec, n_rec):
+    """One sample of the loop, with its variants (stiction, integral, latency, quantiser).
 
     The controller (``control_law`` on y = q(x)) gives f_old = f_u,{j-1}, f_new = f_u,j and
     I_j. Unit delay (or tau = t_s): f_old over the whole period. Latency (``split``, i.e.
     ``splits_period``): f_old on [t_j, t_j + tau), f_new on [t_j + tau, t_{j+1}).
     Otherwise f_new over the whole period. The stick level is f_S throughout. ``split`` is
-    an argument so that the compiled kernels can freeze it.
+    an argument so that the compiled kernels can freeze it, as ``record`` (``step_interval``).
 
     Returns (x, v, x_held, v_held, I_j, f_u, n_rec, ok): the state at t_{j+1}, the sample
     held for the next period (delay or latency), the integral I_j, the control force
     f_u,j of this sample (the unit delay's applies f_u,{j-1}: that one is returned) [N],
-    and as ``step_period``.
+    and as ``step_interval``.
     """
-    t_s = pc[3]
-    f_S, k_i, quantum, tau = vc[0], vc[1], vc[2], vc[3]
+    t_s = pc.t_s
+    f_S, k_i, quantum, tau = vc.f_S, vc.k_i, vc.quantum, vc.latency
     y = quantise(x, quantum)
     integral_new = integral + t_s * y
     f_new = control_law(y, v, integral_new, k_p, k_d, k_i)
@@ -490,17 +475,18 @@ def advance_sample_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, t_st
         f_old = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i)
         x_held = x
         v_held = v
-        x, v, n_rec, ok = step_interval(x, v, f_old, t_start, tau, vc[4], vc[5], vc[6], f_S, pc, rec, n_rec)
+        x, v, n_rec, ok = step_interval(x, v, f_old, t_start, tau, vc.g_a, vc.gp_a, vc.big_g_a, f_S, pc, record,
+                                        rec, n_rec)
         if ok:
-            x, v, n_rec, ok = step_interval(x, v, f_new, t_start + tau, t_s - tau, vc[7], vc[8], vc[9], f_S, pc,
-                                            rec, n_rec)
+            x, v, n_rec, ok = step_interval(x, v, f_new, t_start + tau, t_s - tau, vc.g_b, vc.gp_b, vc.big_g_b, f_S,
+                                            pc, record, rec, n_rec)
         return x, v, x_held, v_held, integral_new, f_new, n_rec, ok
     f_u = f_new
     if delay != 0 or tau > 0.0:  # the unit delay (2.21), or tau = t_s: the old force over the period
         f_u = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i)  # f_u,{j-1}
         x_held = x
         v_held = v
-    x, v, n_rec, ok = step_interval(x, v, f_u, t_start, t_s, pc[7], pc[8], pc[9], f_S, pc, rec, n_rec)
+    x, v, n_rec, ok = step_interval(x, v, f_u, t_start, t_s, pc.g, pc.gp, pc.big_g, f_S, pc, record, rec, n_rec)
     if delay != 0:
         return x, v, x_held, v_held, integral_new, f_u, n_rec, ok
     return x, v, x_held, v_held, integral_new, f_new, n_rec, ok

@@ -4,7 +4,7 @@
 divergence decisions), ``advance_periods`` (without them) and the analysis' runs until
 decided (``fricsym.analysis.stepping.evolve``: the stop test and the escape region in
 place of the divergence bound, ``FIXED_ESCAPE``). Each run is advanced sample
-by sample through ``core.period.advance_sample_variant`` until it is decided or reaches
+by sample through ``core.period.advance_sample`` until it is decided or reaches
 n_samples, so a decided run costs nothing afterwards and memory stays O(runs).
 ``LANES`` runs are in flight at once: their dependency chains interleave in the CPU's
 pipeline (one run alone is latency-bound: each period waits for the previous one), and a
@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from ..core.jump import MIN_HALF_CYCLE_SAMPLES, half_cycle_samples, sliding_jump
-from ..core.period import REC_WIDTH, advance_sample_variant, escaped, rests_for_good_variant, splits_period
+from ..core.period import REC_WIDTH, PeriodConstants, VariantConstants, advance_sample, escaped, rests_for_good, splits_period
 
 __all__ = ["JUMP_LANES", "LANES", "run_lanes", "speed_bound", "store_state", "variant_flags"]
 
@@ -49,7 +49,7 @@ FIXED_DECIDE = -1
 """As ``FIXED_DELAY``, for the ``decide`` argument (0 or 1 when frozen)."""
 
 FIXED_VARIANTS = -1
-"""-1: the loop variants are read from ``vc`` at run time. ``numba_engine`` compiles one
+"""-1: the loop variants are read from ``vc`` (``VariantConstants``) at run time. ``numba_engine`` compiles one
 kernel per set of variants present, with this global frozen to a bit mask (1: latency,
 2: integral action, 4: quantiser); an absent variant's entry of ``vc`` is replaced by the
 literal 0.0, so that the compiler drops its branches (the same operations on the same
@@ -60,7 +60,7 @@ LATENCY, INTEGRAL, QUANTUM = 1, 2, 4
 
 FIXED_PARABOLIC = 0
 """1 in the variant compiled for b = k = 0: the constants k, alpha, omega_0^2 and beta2 of
-``pc`` (exactly 0.0 there) are replaced by the literal 0.0, so that the compiler folds the
+``pc`` (``PeriodConstants``; exactly 0.0 there) are replaced by the literal 0.0, so that the compiler folds the
 general pieces of the core into the parabolas of thesis Eq. (2.30) (same operations on
 the same values: the same bits)."""
 
@@ -113,9 +113,9 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
         Number of sampling periods per run (or common).
     delay : int
         0 or 1.
-    pc : tuple
+    pc : PeriodConstants
         ``core.period.period_constants``.
-    vc : tuple
+    vc : VariantConstants
         ``core.period.variant_constants`` (stiction, integral gain, quantum, latency).
     decide : bool
         True: a run ends at its permanent stop (``stop_index``) or its divergence
@@ -138,21 +138,23 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
         delay = FIXED_DELAY
     if FIXED_DECIDE >= 0:
         decide = FIXED_DECIDE == 1
-    if FIXED_PARABOLIC == 1:
-        pc = (pc[0], pc[1], 0.0, pc[3], 0.0, 0.0, 0.0, pc[7], 1.0, pc[9])  # g'(t_s) = 1 exactly there
+    if FIXED_PARABOLIC == 1:  # k = alpha = omega_0^2 = beta2 = 0, and g'(t_s) = 1 exactly there
+        pc = PeriodConstants(pc.m, pc.f_C, 0.0, pc.t_s, 0.0, 0.0, 0.0, pc.g, 1.0, pc.big_g)
     if FIXED_VARIANTS >= 0:
         if (FIXED_VARIANTS & LATENCY) == 0:
-            vc = (vc[0], vc[1], vc[2], 0.0, 0.0, 1.0, 0.0, pc[7], pc[8], pc[9])
+            vc = VariantConstants(vc.f_S, vc.k_i, vc.quantum, 0.0, 0.0, 1.0, 0.0, pc.g, pc.gp, pc.big_g)
         if (FIXED_VARIANTS & INTEGRAL) == 0:
-            vc = (vc[0], 0.0, vc[2], vc[3], vc[4], vc[5], vc[6], vc[7], vc[8], vc[9])
+            vc = VariantConstants(vc.f_S, 0.0, vc.quantum, vc.latency, vc.g_a, vc.gp_a, vc.big_g_a, vc.g_b, vc.gp_b,
+                                  vc.big_g_b)
         if (FIXED_VARIANTS & QUANTUM) == 0:
-            vc = (vc[0], vc[1], 0.0, vc[3], vc[4], vc[5], vc[6], vc[7], vc[8], vc[9])
-    held = delay != 0 or vc[3] > 0.0  # the sample before: with the delay or a latency
-    split = splits_period(delay, vc[3], pc[3])
+            vc = VariantConstants(vc.f_S, vc.k_i, 0.0, vc.latency, vc.g_a, vc.gp_a, vc.big_g_a, vc.g_b, vc.gp_b,
+                                  vc.big_g_b)
+    held = delay != 0 or vc.latency > 0.0  # the sample before: with the delay or a latency
+    split = splits_period(delay, vc.latency, pc.t_s)
     if FIXED_VARIANTS >= 0:
         split = (FIXED_VARIANTS & LATENCY) != 0  # the engine passes 0 < tau < t_s here (tau = t_s: delay=1)
     n = x.shape[0]
-    m, k = pc[0], pc[2]
+    m, k = pc.m, pc.k
     no_records = NO_RECORDS
     escape = FIXED_ESCAPE == 1 and decide
     kp_stride = 1 if k_p.shape[0] > 1 else 0
@@ -176,7 +178,7 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
     lane_jump_bound = np.zeros(n_lanes)  # the bound a jump must respect (the escape region's, in that mode)
     lane_limit = np.zeros(n_lanes, dtype=np.int64)
     jumping = FIXED_JUMP == 1 and delay == 0 and k == 0.0  # the caller also checks: the plain loop only
-    g_ts, big_g_ts, alpha = pc[7], pc[9], pc[4]
+    g_ts, big_g_ts, alpha = pc.g, pc.big_g, pc.alpha
     lane_can_jump = np.zeros(n_lanes, dtype=np.bool_)
     lane_sign = np.zeros(n_lanes)  # direction of the half cycle whose jump was tried
     common_can_jump = False
@@ -226,7 +228,7 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
             outside = False  # in the escape region (escape mode; only tested where the run is not at rest)
             y_re = 0.0
             y_im = 0.0
-            resting = decide and rests_for_good_variant(xi, vi, xh, vh, ii, kp, kd, delay, k, vc)
+            resting = decide and rests_for_good(xi, vi, xh, vh, ii, kp, kd, delay, k, vc)
             if escape and not resting:  # |u^T z_j| > R, in the order of operations of the analysis' numpy test
                 r = i * u_stride
                 y_re = u[r, 0] * xi + u[r, 2] * vi
@@ -264,14 +266,14 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                             elif growth > 0.0 and math.log(ratio) < room * growth:
                                 room = int(math.log(ratio) / growth * ESCAPE_JUMP_MARGIN) - 1
                         xi, vi, skipped, skipped_sum = sliding_jump(xi, vi, room, g_ts, big_g_ts, alpha, kp / m, kd / m,
-                                                                    pc[1] / m, lane_omega_loop[lane],
+                                                                    pc.f_C / m, lane_omega_loop[lane],
                                                                     lane_jump_bound[lane])
                         j += skipped
-                        ii = ii + pc[3] * skipped_sum  # I_{j-1} counts the skipped samples (k_i = 0 here: output only)
+                        ii = ii + pc.t_s * skipped_sum  # I_{j-1} counts the skipped samples (k_i = 0 here: output only)
                 ok = True
                 if skipped == 0:
-                    xi, vi, xh, vh, ii, _, _, ok = advance_sample_variant(xi, vi, xh, vh, ii, kp, kd, delay, 0.0, pc,
-                                                                          vc, split, no_records, 0)
+                    xi, vi, xh, vh, ii, _, _, ok = advance_sample(xi, vi, xh, vh, ii, kp, kd, delay, 0.0, pc, vc,
+                                                                  split, False, no_records, 0)  # never records
                     j += 1
                 if not ok:
                     failures += 1
@@ -315,7 +317,7 @@ def speed_bound(bound, omega_loop):
 
 
 def variant_flags(delay, pc, vc):
-    """The ``FIXED_VARIANTS`` bit mask of a ``core.period.variant_constants`` tuple (the latency
-    bit only where it splits the period, ``core.period.splits_period``)."""
-    return ((LATENCY if splits_period(delay, vc[3], pc[3]) else 0) | (INTEGRAL if vc[1] != 0.0 else 0)
-            | (QUANTUM if vc[2] != 0.0 else 0))
+    """The ``FIXED_VARIANTS`` bit mask of ``VariantConstants`` (the latency bit only where it splits
+    the period, ``core.period.splits_period``)."""
+    return ((LATENCY if splits_period(delay, vc.latency, pc.t_s) else 0) | (INTEGRAL if vc.k_i != 0.0 else 0)
+            | (QUANTUM if vc.quantum != 0.0 else 0))

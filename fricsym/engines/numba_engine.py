@@ -11,15 +11,17 @@ copy is passed to ``njit``. The plain-Python originals stay untouched (``simulat
 them), and both paths execute the same source lines.
 
 Specialisation without copies: numba takes module globals as compile-time constants, so
-the copies may freeze some: ``core.period.RECORDING = False`` (the batch engine never
-records: no record path in its machine code, which made it 2.5x faster), and per variant
-``lanes.FIXED_DELAY``, ``FIXED_DECIDE``, ``FIXED_PARABOLIC`` (b = k = 0) and
-``FIXED_VARIANTS`` (which of latency, integral action, quantiser are present), so that the
-compiler drops the branches of the other cases. The core functions are inlined into
-``run_lanes`` (``inline="always"``).
+the copies of ``run_lanes`` freeze, per variant, ``lanes.FIXED_DELAY``, ``FIXED_DECIDE``,
+``FIXED_PARABOLIC`` (b = k = 0) and ``FIXED_VARIANTS`` (which of latency, integral action,
+quantiser are present), so that the compiler drops the branches of the other cases. The core
+functions are inlined into ``run_lanes`` (``inline="always"``), so that the literal
+``record=False`` it passes to ``core.period.advance_sample`` removes the record path from
+the machine code (the batch engine never records; that made it 2.5x faster). The core's
+own namespace is copied only to point its calls at the compiled dispatchers.
 
 Start-up: only ``run_lanes`` variants are called from Python, each with one fixed type
-signature (float64 arrays, int64, two tuples of 10 floats, a bool), compiled on first use
+signature (float64 arrays, int64, ``PeriodConstants`` and ``VariantConstants``, named tuples
+of 10 floats, a bool), compiled on first use
 with ``cache=True``: one cache lookup and load per variant used, no type-dependent
 recompilation; the core's dispatchers are only compiled when a variant is. The cache files
 are named with a hash of the core's and the lanes' sources, because numba checks only the
@@ -55,15 +57,15 @@ MAX_PIECES = period.MAX_PIECES
 _OPTIONS = dict(nogil=True, error_model="numpy")
 
 _CORE = ("sign", "sticks", "_phi1", "flow_coefficients", "first_velocity_zero", "_record", "step_interval",
-         "step_period", "quantise", "control_law", "controller_forces", "control_force", "plain_variant_constants",
-         "rests_for_good_variant", "rests_for_good", "splits_period", "advance_sample_variant", "advance_sample",
+         "quantise", "control_law", "controller_forces", "rests_for_good", "splits_period", "advance_sample",
          "escaped")
 
 _f8 = nt.float64
 _vec = nt.Array(_f8, 1, "C")
 _ivec = nt.Array(nt.int64, 1, "C")
 _RUN_LANES_SIGNATURE = nt.int64(_vec, _vec, _vec, _vec, _vec, _vec, _vec, _vec, _ivec, nt.int64,
-                                nt.UniTuple(_f8, 10), nt.UniTuple(_f8, 10), nt.boolean, _ivec, _ivec,
+                                nt.NamedUniTuple(_f8, 10, period.PeriodConstants),
+                                nt.NamedUniTuple(_f8, 10, period.VariantConstants), nt.boolean, _ivec, _ivec,
                                 nt.Array(_f8, 2, "C"))
 _NO_EIGENVECTOR = np.zeros((1, 4))  # ``u`` of the kernels without the escape test (not read)
 
@@ -137,7 +139,6 @@ def _source_hash() -> str:
 def _compile_core(tag, inline_all=False):
     """The core functions compiled (lazily); ``inline_all`` inlines ``_NOT_INLINED`` as well."""
     namespace = dict(vars(period))
-    namespace["RECORDING"] = False  # the batch engine never records: no record path in its code
     compiled = {}
     for name in _CORE:  # dispatchers compile lazily: the namespace may be filled afterwards
         inline = "never" if name in _NOT_INLINED and not inline_all else _INLINE
@@ -203,14 +204,14 @@ _LOADED = set()  # run_lanes_variant keys of the kernels ``run`` has loaded (for
 def _variant(delay, pc, vc, k_p, k_d, decide, jumps, escape=False):
     """(delay, vc, key): the delay and variant constants a job runs with, and the ``run_lanes_variant``
     arguments of its kernel."""
-    parabolic = pc[2] == 0.0 and pc[4] == 0.0 and pc[5] == 0.0 and pc[6] == 0.0  # b = k = 0
-    if delay == 0 and vc[3] >= pc[3]:  # a latency of a whole period is the unit delay: its kernel
-        delay, vc = 1, (vc[0], vc[1], vc[2], 0.0) + tuple(vc[4:])
+    parabolic = pc.k == 0.0 and pc.alpha == 0.0 and pc.w2 == 0.0 and pc.beta2 == 0.0  # b = k = 0
+    if delay == 0 and vc.latency >= pc.t_s:  # a latency of a whole period is the unit delay: its kernel
+        delay, vc = 1, vc._replace(latency=0.0)
     variants = lanes.variant_flags(delay, pc, vc)
     jumps = bool(jumps) and jump.jumps_apply(int(delay), pc, vc)  # vc after the latency-as-delay swap
     if jumps and np.size(k_p) == 1 and np.size(k_d) == 1:  # one gain: if it never jumps, the plain variant
-        m = pc[0]
-        jumps = _generated_jump.half_cycle_samples(pc[7], pc[9], pc[4], float(np.ravel(k_p)[0]) / m,
+        m = pc.m
+        jumps = _generated_jump.half_cycle_samples(pc.g, pc.big_g, pc.alpha, float(np.ravel(k_p)[0]) / m,
                                                    float(np.ravel(k_d)[0]) / m) >= jump.MIN_HALF_CYCLE_SAMPLES
     return delay, vc, (int(delay), bool(decide), bool(parabolic), int(variants), bool(jumps), bool(escape))
 
@@ -229,6 +230,11 @@ def _kernel_for(delay, decide, pc, vc, k_p, k_d, jumps, escape):
     return kernel, delay, vc
 
 
+def _floats(constants, values):
+    """``values`` as the named tuple ``constants`` of Python floats (the kernels' one signature)."""
+    return constants(*(float(c) for c in values))
+
+
 def _vector(values, dtype=float):
     return np.ascontiguousarray(values, dtype=dtype).reshape(-1)
 
@@ -243,8 +249,8 @@ def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, v
     """
     kernel, delay, vc = _kernel_for(delay, decide, pc, vc, k_p, k_d, jumps, False)
     return kernel(x, v, x_held, v_held, integral, _vector(k_p), _vector(k_d), _vector(bound),
-                  np.array([n_samples], dtype=np.int64), int(delay), tuple(float(c) for c in pc),
-                  tuple(float(c) for c in vc), bool(decide), stop_index, diverge_index, _NO_EIGENVECTOR)
+                  np.array([n_samples], dtype=np.int64), int(delay), _floats(period.PeriodConstants, pc),
+                  _floats(period.VariantConstants, vc), bool(decide), stop_index, diverge_index, _NO_EIGENVECTOR)
 
 
 def run_until_decided(x, v, x_held, v_held, k_p, k_d, u, radius, centre, growth, n_samples, delay, pc, vc,
@@ -263,5 +269,5 @@ def run_until_decided(x, v, x_held, v_held, k_p, k_d, u, radius, centre, growth,
     u = np.ascontiguousarray(np.column_stack([u, np.broadcast_to(centre, u.shape[:1]),
                                               np.broadcast_to(growth, u.shape[:1])]))
     return kernel(x, v, x_held, v_held, np.zeros_like(x), _vector(k_p), _vector(k_d), _vector(radius),
-                  _vector(n_samples, np.int64), int(delay), tuple(float(c) for c in pc),
-                  tuple(float(c) for c in vc), True, stop_index, diverge_index, u)
+                  _vector(n_samples, np.int64), int(delay), _floats(period.PeriodConstants, pc),
+                  _floats(period.VariantConstants, vc), True, stop_index, diverge_index, u)

@@ -2,7 +2,7 @@
 
 The same closed forms, branches, tolerances and order of floating-point operations as the
 scalar core ``fricsym.core.period`` (``flow_coefficients``, ``first_velocity_zero``,
-``sticks``, ``step_period``), regime by regime over arrays, so it equals the core run by
+``sticks``, ``step_interval``), regime by regime over arrays, so it equals the core run by
 run to rounding (numpy's vs libm's transcendental functions: ulps; the parabolic case
 b = k = 0 bit for bit). One step serves every model class: for b = k = 0 the pieces are
 parabolas and there is at most one velocity zero per period, which the same loop
@@ -11,6 +11,17 @@ handles in one extra pass. No sympy here.
 With ``jumps`` the runs of the plain loop skip their sliding stretches in closed form as in
 the numba engine (``core.jump``, the same generated kernels evaluated over arrays,
 ``sliding_jump_array``): each run then keeps its own sample index.
+
+One source where the core's code is branch-free per value: the stick test is
+``core.period.sticks`` itself (``abs`` and arithmetic work on arrays), and the quantiser and
+the controller are the core's ``quantise`` and ``controller_forces`` run over arrays (their
+code objects with numpy's ``floor``). Two forms stay where the scalar core branches per run
+(which regime, how many velocity zeros, early returns): ``flow_coefficients_array``,
+``first_velocity_zero_array``, ``step_period_array``, ``advance_sample_array`` and
+``rests_for_good_array`` follow the core's branches as masks. A per-run Python call of the
+scalar core would cost ~100x the vectorised pass; the tests pin both forms equal
+(``tests/test_simulation_batch.py``, ``tests/test_batch_engines.py``: bit for bit for
+b = k = 0, to libm-vs-numpy ulps otherwise).
 """
 from __future__ import annotations
 
@@ -19,9 +30,9 @@ import types
 
 import numpy as np
 
-from ..core import _generated_jump
+from ..core import _generated_jump, period
 from ..core.jump import JUMP_MARGIN, MIN_DEVIATION, half_cycle_samples, jumps_apply
-from ..core.period import MAX_PIECES, SERIES_TERMS, SNAP_RTOL, STICK_RTOL
+from ..core.period import MAX_PIECES, SERIES_TERMS, SNAP_RTOL
 
 __all__ = ["flow_coefficients_array", "first_velocity_zero_array", "sticks_array", "step_period_array",
            "quantise_array", "controller_forces_array", "advance_sample_array", "rests_for_good_array",
@@ -144,16 +155,14 @@ def _first_velocity_zero_array(v0, c, alpha, beta2):
     return out
 
 
-def sticks_array(f_u, x, k, f_C):
-    """Vectorised ``core.period.sticks``: |f_u - k x| <= f_C + STICK_RTOL (f_C + |f_u| + |k x|)."""
-    kx = k * x
-    return np.abs(f_u - kx) <= f_C + STICK_RTOL * (f_C + np.abs(f_u) + np.abs(kx))
+sticks_array = period.sticks
+"""``core.period.sticks`` itself: |f_u - k x| <= f_C + STICK_RTOL (f_C + |f_u| + |k x|), also over arrays."""
 
 
 def step_period_array(x, v, f_u, pc, duration=None, f_stick=None):
     """One sampling period of m x'' + b x' + k x + f_C sgn(x') = f_u, exactly, for arrays.
 
-    ``core.period.step_period`` over arrays (without records): every run is advanced piece
+    ``core.period.step_interval`` over arrays (without records): every run is advanced piece
     by piece (closed-form pieces, closed-form first velocity zero, stick test with the held
     force) until it reaches the sampling instant; runs with more velocity zeros take more
     passes.
@@ -162,7 +171,7 @@ def step_period_array(x, v, f_u, pc, duration=None, f_stick=None):
     ----------
     x, v, f_u : ndarray
         Sampled state (x_j [m], v_j [m/s]) and held force f_u,j [N], one entry per run.
-    pc : tuple
+    pc : PeriodConstants
         ``core.period.period_constants`` of the system.
     duration : float, optional
         Length of the interval [s] (``core.period.step_interval``); default the period t_s.
@@ -217,33 +226,28 @@ def step_period_array(x, v, f_u, pc, duration=None, f_stick=None):
     raise RuntimeError(f"more than {MAX_PIECES} velocity zeros in one period")
 
 
-def quantise_array(x, quantum):
-    """Vectorised ``core.period.quantise``."""
-    if quantum == 0.0:
-        return x
-    return quantum * (np.floor(x / quantum) + 0.5)
+def _over_arrays(name, **names):
+    """The core function ``name`` (``core.period``) over arrays: its code object, with ``math.floor``
+    looked up as numpy's and the core functions it calls replaced by ``names``."""
+    function = getattr(period, name)
+    namespace = dict(vars(period), math=types.SimpleNamespace(floor=np.floor), **names)
+    return types.FunctionType(function.__code__, namespace, f"{name}_array")
 
 
-def controller_forces_array(x, v, x_held, v_held, integral, k_p, k_d, k_i, quantum, t_s):
-    """Vectorised ``core.period.controller_forces``: (f_old, f_new, I_j)."""
-    f_old = -k_p * quantise_array(x_held, quantum) - k_d * v_held
-    if k_i != 0.0:
-        f_old = f_old - k_i * integral
-    y = quantise_array(x, quantum)
-    integral_new = integral + t_s * y
-    f_new = -k_p * y - k_d * v
-    if k_i != 0.0:
-        f_new = f_new - k_i * integral_new
-    return f_old, f_new, integral_new
+quantise_array = _over_arrays("quantise")
+"""``core.period.quantise`` over arrays: y = Delta (floor(x/Delta) + 1/2), y = x for Delta = 0."""
+
+controller_forces_array = _over_arrays("controller_forces", quantise=quantise_array)
+"""``core.period.controller_forces`` over arrays: (f_old, f_new, I_j)."""
 
 
 def advance_sample_array(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc):
-    """Vectorised ``core.period.advance_sample_variant`` (without records).
+    """Vectorised ``core.period.advance_sample`` (without records).
 
     Returns (x, v, x_held, v_held, I_j) after one sample: new arrays.
     """
-    t_s = pc[3]
-    f_S, k_i, quantum, tau = vc[0], vc[1], vc[2], vc[3]
+    t_s = pc.t_s
+    f_S, k_i, quantum, tau = vc.f_S, vc.k_i, vc.quantum, vc.latency
     f_old, f_new, integral = controller_forces_array(x, v, x_held, v_held, integral, k_p, k_d, k_i, quantum, t_s)
     if delay != 0 or tau >= t_s:
         x_next, v_next = step_period_array(x, v, f_old, pc, t_s, f_S)
@@ -258,8 +262,8 @@ def advance_sample_array(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc
 
 
 def rests_for_good_array(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
-    """Vectorised ``core.period.rests_for_good_variant``."""
-    f_S, k_i, quantum, tau = vc[0], vc[1], vc[2], vc[3]
+    """Vectorised ``core.period.rests_for_good``."""
+    f_S, k_i, quantum, tau = vc.f_S, vc.k_i, vc.quantum, vc.latency
     y = quantise_array(x, quantum)
     fixed = v == 0.0
     f_rest = -k_p * y - k_d * 0.0
@@ -320,7 +324,7 @@ def _runs_that_jump(k_p, k_d, delay, pc, vc):
     jumps (``core.jump.jumps_apply``) and the run's gains give >= NUMPY_MIN_HALF_CYCLE_SAMPLES."""
     if not jumps_apply(delay, pc, vc):
         return None
-    m, g, big_g, alpha = pc[0], pc[7], pc[9], pc[4]
+    m, g, big_g, alpha = pc.m, pc.g, pc.big_g, pc.alpha
     if np.ndim(k_p) == 0 and np.ndim(k_d) == 0:
         return True if half_cycle_samples(g, big_g, alpha, k_p / m, k_d / m) >= NUMPY_MIN_HALF_CYCLE_SAMPLES else None
     samples = np.vectorize(lambda kp, kd: half_cycle_samples(g, big_g, alpha, kp / m, kd / m), otypes=[float])
@@ -339,7 +343,7 @@ def run_chunk(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, bound, om
     (``sliding_jump_array``) where the numba engine does; each run keeps its own sample
     index, and the loop runs until every run is decided or at its horizon.
     """
-    k, t_s, m = pc[2], pc[3], pc[0]
+    k, t_s, m = pc.k, pc.t_s, pc.m
     active = np.arange(x.shape[0])
     sample = np.zeros(x.shape[0], dtype=np.int64)  # each run's index j (runs that jumped are ahead)
     per_run = [np.ndim(a) > 0 for a in (k_p, k_d, omega_loop)]
@@ -372,8 +376,8 @@ def run_chunk(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, bound, om
                 runs = active[at]
                 tried[runs] = direction[at]
                 xj, vj, skipped, position_sum = sliding_jump_array(
-                    xa[at], va[at], (n_samples - sample[runs]).astype(float), pc[7], pc[9], pc[4],
-                    kp[at] / m if per_run[0] else kp / m, kd[at] / m if per_run[1] else kd / m, pc[1] / m,
+                    xa[at], va[at], (n_samples - sample[runs]).astype(float), pc.g, pc.big_g, pc.alpha,
+                    kp[at] / m if per_run[0] else kp / m, kd[at] / m if per_run[1] else kd / m, pc.f_C / m,
                     omega[at] if per_run[2] else omega, bound[runs])
                 took = skipped > 0
                 if took.any():

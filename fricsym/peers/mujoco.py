@@ -61,6 +61,7 @@ import numpy as np
 
 from .._validation import as_float_array, check_choice, check_finite, check_int, check_positive, check_scalar
 from ..simulation.system import check_system as _check_system
+from ..core.period import quantise
 from ..core.period import sticks as _core_sticks
 from ..results import NOT_REACHED, result_dataclass
 from ..simulation.system import SampledOscillator
@@ -387,8 +388,7 @@ class _Controller:
         self.history = [held, held]  # F_{j-2}, F_{j-1}: before t_0 both are the held sample's
 
     def measure(self, x):
-        q = self.quantum
-        return q * (math.floor(x / q) + 0.5) if q > 0.0 else x
+        return quantise(x, self.quantum)  # the core's mid-riser quantiser (x itself for quantum = 0)
 
     def _law(self, y, v, integral):
         return -self.sys.k_p * y - self.sys.k_d * v - self.k_i * integral

@@ -32,11 +32,11 @@ from ..core.period import (
     REC_WIDTH,
     SNAP_RTOL,
     STICK_RTOL,
-    advance_sample_variant,
+    advance_sample,
     controller_forces,
     escaped,
     quantise,
-    rests_for_good_variant,
+    rests_for_good,
     splits_period,
 )
 from ..engines.numpy_engine import flow_coefficients_array
@@ -68,7 +68,7 @@ class _ExactPieces:
         t = t.ravel()
         idx = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.starts) - 1)
         tau = np.maximum(t - self.starts[idx], 0.0)
-        alpha, w2, beta2 = self.pc[4:7]
+        alpha, w2, beta2 = self.pc.alpha, self.pc.w2, self.pc.beta2
         g, gp, big_g = flow_coefficients_array(alpha, w2, beta2, tau)
         x = self.x0[idx] + self.v0[idx] * g + self.c[idx] * big_g
         v = self.v0[idx] * gp + self.c[idx] * g
@@ -151,7 +151,7 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
     xs[0], vs[0] = x, v
     stop_index = diverge_index = NOT_REACHED
     for j in range(n_samples + 1):
-        if rests_for_good_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
+        if rests_for_good(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
             stop_index = j
             _fill_rest(sys, j, x, x_held, v_held, integral, xs, vs, integrals, forces)
             rec, n_rec = _append(rec, n_rec, j * t_s, x)
@@ -160,8 +160,8 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
             integrals[j] = integral + t_s * quantise(x, sys.quantum)
             break
         while True:  # the record buffer grows and the period is redone (the step is deterministic)
-            step = advance_sample_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, split,
-                                          rec, n_rec)
+            step = advance_sample(x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, split, True,
+                                  rec, n_rec)
             if step[6] <= rec.shape[0]:
                 break
             rec = _grown(rec, step[6])

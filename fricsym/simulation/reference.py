@@ -24,7 +24,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .._validation import check_choice, check_finite, check_initial, check_int, check_open_interval, check_positive
-from ..core.period import DIVERGENCE_FACTOR, escaped
+from ..core.period import DIVERGENCE_FACTOR, escaped, quantise
 from ..results import NOT_REACHED, Trajectory
 from .exact import divergence_bound
 from .system import SampledOscillator, check_system
@@ -41,11 +41,6 @@ def _initial(sys, x0, v0, x_prev, v_prev):
 
 def _finite(x, v) -> bool:
     return math.isfinite(x) and math.isfinite(v)
-
-
-def _quantised(x, quantum):
-    """The mid-riser quantiser Delta (floor(x/Delta) + 1/2) (x itself for Delta = 0)."""
-    return x if quantum == 0.0 else quantum * (math.floor(x / quantum) + 0.5)
 
 
 def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks=None):
@@ -65,7 +60,7 @@ def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks=Non
     k_p, k_d, k_i, quantum, tau, t_s = sys.k_p, sys.k_d, sys.k_i, sys.quantum, sys.latency, sys.t_s
 
     def law(x, v, integral):
-        return -k_p * _quantised(x, quantum) - k_d * v - k_i * integral
+        return -k_p * quantise(x, quantum) - k_d * v - k_i * integral
 
     xs, vs, forces = np.full(n_samples + 1, np.nan), np.full(n_samples + 1, np.nan), np.full(n_samples, np.nan)
     integrals = np.full(n_samples + 1, np.nan)
@@ -75,7 +70,7 @@ def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks=Non
     integral = 0.0
     stop_index = diverge_index = NOT_REACHED
     for j in range(n_samples + 1):
-        y = _quantised(x, quantum)
+        y = quantise(x, quantum)
         integral_j = integral + t_s * y
         integrals[j] = integral_j
         f_j = law(x, v, integral_j)
