@@ -22,7 +22,8 @@ import math
 import numpy as np
 
 from ..core.jump import MIN_HALF_CYCLE_SAMPLES, half_cycle_samples, sliding_jump
-from ..core.period import REC_WIDTH, PeriodConstants, VariantConstants, advance_sample, escaped, rests_for_good, splits_period
+from ..core.period import (REC_WIDTH, PeriodConstants, VariantConstants, advance_sample, escaped, rests_for_good,
+                           splits_period)
 
 __all__ = ["JUMP_LANES", "LANES", "run_lanes", "speed_bound", "store_state", "variant_flags"]
 
