@@ -200,20 +200,21 @@ def analysis_workloads(repeat, quick):
          lambda jumps: fs.analysis.basin_of_attraction(sys, x0, v0, engine="numba", jumps=jumps).outcome,
          lambda a, b: f"cells decided differently {int(np.count_nonzero(a != b))} of {a.size}"),
     )
-    sliced = functools.partial(stepping.evolve, loop="slices")
-    analysis_modules = [m for name, m in loaded_modules.items()
-                        if name.startswith("fricsym.analysis") and getattr(m, "evolve", None) is stepping.evolve]
+    evolve = stepping.evolve
+    sliced = functools.partial(evolve, loop="slices")
+    callers = [m for name, m in loaded_modules.items()  # the analysis modules that call evolve
+               if name.startswith("fricsym.analysis") and m is not stepping and getattr(m, "evolve", None) is evolve]
 
-    def run(job, mode):  # the sliced loop: the analysis modules' evolve bound to loop="slices" for this call
+    def run(job, mode):  # the sliced loop: the callers' evolve bound to loop="slices" for this call
         if mode != "slices":
             return job(mode == "jumps")
-        for module in analysis_modules:
+        for module in callers:
             module.evolve = sliced
         try:
             return job(False)
         finally:
-            for module in analysis_modules:
-                module.evolve = stepping.evolve
+            for module in callers:
+                module.evolve = evolve
 
     for title, job, compare in jobs:
         for mode, _ in modes:  # compile (or load) every kernel outside the timing

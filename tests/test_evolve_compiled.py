@@ -42,7 +42,7 @@ def _advancing(mode):
         if mode == "slices":
             sliced = functools.partial(stepping.evolve, loop="slices")
             for module in [m for name, m in sys.modules.items() if name.startswith("fricsym.analysis")]:
-                if getattr(module, "evolve", None) is stepping.evolve:
+                if module is not stepping and getattr(module, "evolve", None) is stepping.evolve:
                     patch.setattr(module, "evolve", sliced)
         yield dict(engine="numba", jumps=mode == "jumps")
 
