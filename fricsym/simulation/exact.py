@@ -23,32 +23,25 @@ import math
 
 import numpy as np
 
-from .._validation import as_float_array, check_initial, check_int, check_positive, check_scalar, check_system
+from .._validation import check_initial, check_int, check_positive, check_scalar
 from ..core.period import (
     DIVERGENCE_FACTOR,
     MAX_PIECES,
     REC_PIECE,
     REC_EVENT_STUCK,
     REC_WIDTH,
-    SERIES_TERMS as _SERIES_TERMS,
     SNAP_RTOL,
     STICK_RTOL,
-    advance_sample_variant,
-    control_force,
+    advance_sample,
     controller_forces,
     escaped,
-    first_velocity_zero,
-    flow_coefficients,
-    period_constants,
     quantise,
-    rests_for_good_variant,
+    rests_for_good,
     splits_period,
-    variant_constants,
 )
-from ..core.period import sticks as _core_sticks
-from ..engines.numpy_engine import first_velocity_zero_array, flow_coefficients_array
+from ..engines.numpy_engine import flow_coefficients_array
 from ..results import NOT_REACHED, Trajectory
-from .system import SampledOscillator
+from .system import SampledOscillator, check_system
 
 __all__ = [
     "DIVERGENCE_FACTOR",
@@ -57,35 +50,7 @@ __all__ = [
     "SNAP_RTOL",
     "Trajectory",
     "simulate",
-    "flow_coefficients",
-    "flow_coefficients_array",
-    "first_velocity_zero",
-    "first_velocity_zero_array",
 ]
-
-TRAJECTORY_DIVERGENCE_FACTOR = DIVERGENCE_FACTOR
-"""Deprecated: ``simulate`` now uses ``DIVERGENCE_FACTOR`` (1e3) like ``simulate_batch``."""
-
-
-def sticks(sys: SampledOscillator, f_u: float, x: float) -> bool:
-    """Stick test at rest of ``sys``: |f_u - k x| <= f_C within ``STICK_RTOL`` (``core.period.sticks``)."""
-    return _core_sticks(f_u, x, sys.k, sys.f_C)
-
-
-def held_force(sys: SampledOscillator, x_held: float, v_held: float) -> float:
-    """f_u = -k_p x_held - k_d v_held [N], held over one period (thesis Eq. 2.34, PD form)."""
-    return control_force(x_held, v_held, x_held, v_held, sys.k_p, sys.k_d, 0)
-
-
-def system_constants(sys: SampledOscillator) -> tuple:
-    """``core.period.period_constants`` of a system."""
-    return period_constants(sys.m, sys.f_C, sys.b, sys.k, sys.t_s)
-
-
-def system_variant_constants(sys: SampledOscillator, pc=None) -> tuple:
-    """``core.period.variant_constants`` of a system (stiction, integral gain, quantum, latency)."""
-    pc = system_constants(sys) if pc is None else pc
-    return variant_constants(pc, sys.f_S, sys.k_i, sys.quantum, sys.latency)
 
 
 class _ExactPieces:
@@ -103,7 +68,7 @@ class _ExactPieces:
         t = t.ravel()
         idx = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.starts) - 1)
         tau = np.maximum(t - self.starts[idx], 0.0)
-        alpha, w2, beta2 = self.pc[4:7]
+        alpha, w2, beta2 = self.pc.alpha, self.pc.w2, self.pc.beta2
         g, gp, big_g = flow_coefficients_array(alpha, w2, beta2, tau)
         x = self.x0[idx] + self.v0[idx] * g + self.c[idx] * big_g
         v = self.v0[idx] * gp + self.c[idx] * g
@@ -122,11 +87,6 @@ def divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held):
         scale = np.maximum(scale, np.maximum(np.abs(x_held), np.abs(v_held) / omega_loop))
     bound = divergence_factor * scale
     return float(bound) if np.ndim(bound) == 0 else bound
-
-
-_check_system = check_system  # old private names, used by older callers
-_check_initial = check_initial
-_divergence_bound = divergence_bound
 
 
 def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_prev=None,
@@ -175,8 +135,8 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
     n_samples = check_int("n_samples", n_samples, 0)
     x0, v0, x_held, v_held = check_initial(sys, x0, v0, x_prev, v_prev)
     bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
-    pc = system_constants(sys)
-    vc = system_variant_constants(sys, pc)
+    pc = sys.period_constants
+    vc = sys.variant_constants
     k_p, k_d, delay, k, t_s = sys.k_p, sys.k_d, sys.delay, sys.k, sys.t_s
     split = splits_period(delay, sys.latency, t_s)
     omega_loop = sys.omega_loop
@@ -191,7 +151,7 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
     xs[0], vs[0] = x, v
     stop_index = diverge_index = NOT_REACHED
     for j in range(n_samples + 1):
-        if rests_for_good_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
+        if rests_for_good(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
             stop_index = j
             _fill_rest(sys, j, x, x_held, v_held, integral, xs, vs, integrals, forces)
             rec, n_rec = _append(rec, n_rec, j * t_s, x)
@@ -200,8 +160,8 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
             integrals[j] = integral + t_s * quantise(x, sys.quantum)
             break
         while True:  # the record buffer grows and the period is redone (the step is deterministic)
-            step = advance_sample_variant(x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, split,
-                                          rec, n_rec)
+            step = advance_sample(x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, split, True,
+                                  rec, n_rec)
             if step[6] <= rec.shape[0]:
                 break
             rec = _grown(rec, step[6])

@@ -30,11 +30,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._validation import check_choice, check_finite, check_initial, check_int, check_positive, check_scalar, check_system
+from .._validation import check_choice, check_finite, check_initial, check_int, check_positive, check_scalar
 from ..core.period import DIVERGENCE_FACTOR
 from ..friction import DynamicFrictionLaw, FrictionLaw, Karnopp, StaticFrictionLaw
 from ..results import NOT_REACHED, result_dataclass
-from .system import SampledOscillator
+from .system import SampledOscillator, check_system
 
 __all__ = ["FrictionLoopResult", "simulate_friction_loop", "friction_loop_grows",
            "critical_initial_position_friction_loop", "critical_viscous_damping"]

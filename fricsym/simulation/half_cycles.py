@@ -12,7 +12,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validation import as_float_array, check_positive, check_scalar, check_system
+from .._validation import as_float_array, check_positive, check_scalar
+from .system import check_system
 
 __all__ = ["half_swing_peaks", "EnvelopeShape", "envelope_shape", "friction_work_per_half_cycle"]
 
