@@ -473,14 +473,47 @@ def test_delayed_phase_resolved_on_the_stepper(p_):
         assert 1.9e-3 < single / simulated - 1 < 2.1e-3
 
 
+def test_delayed_shifted_cubic():
+    """The cubic in u = λ − 1 that the delayed eigenvalues are polished on (no cancellation as p → 0)."""
+    u = sp.Symbol("u")
+    cubic = lam**3 - 2 * lam**2 + (1 + p / 2) * lam + p / 2
+    assert sp.expand(cubic.subs(lam, 1 + u) - (u**3 + u**2 + p / 2 * u + p)) == 0
+
+
 def test_delayed_phase_resolved_small_gain():
-    """As p → 0 the phase-resolved and peak-map values meet (the reversal phases matter less)."""
-    small = np.array([1e-5, 1e-4])
-    resolved = F.critical_initial_position_delayed(small, small * 0.3, method="phase_resolved")
-    peak_map = F.critical_initial_position_delayed(small, small * 0.3)
-    assert np.allclose(resolved, peak_map, rtol=1e-10, atol=0)
+    """Full precision as p → 0, and the recursion meets its closed form to 1e-10 at the switch."""
+    import mpmath as mp
+
+    from fricsym.formulas._phase_resolved import DELAYED_SMALL_GAIN, DelayedSpiral, bounded_orbit_excess
+
+    def closed_form(p_):  # f0 (q + 1)/(q − 1) over f0, the root of the cubic to 50 digits
+        with mp.workdps(50):
+            roots = mp.polyroots([1, -2, 1 + mp.mpf(p_) / 2, mp.mpf(p_) / 2], maxsteps=200, extraprec=200)
+            root = max(roots, key=lambda r: (abs(r), mp.im(r)))
+            q = abs(root) ** (mp.pi / mp.arg(root))
+            return float((q + 1) / (q - 1))
+
+    small = np.array([1e-12, 1e-10, 1e-8, 1e-6, DELAYED_SMALL_GAIN])
+    resolved = F.critical_initial_position_delayed(small, small * 0.3, method="phase_resolved") / 0.3
+    assert np.allclose(resolved, [closed_form(x) for x in small], rtol=1e-14, atol=0)
+    # the recursion itself just above the switch and at twice it: 0.0039 p² from the closed form (measured)
+    gains = np.array([DELAYED_SMALL_GAIN, 2 * DELAYED_SMALL_GAIN])
+    excess, settled = bounded_orbit_excess(DelayedSpiral(gains))
+    error = (1 + excess) / np.array([closed_form(x) for x in gains]) - 1
+    assert settled.all() and abs(error[0]) < 1e-10 and 1.2e-10 < abs(error[1]) < 1.8e-10, error
     # both on the asymptote 8 f0/(3π√p), with a correction of order p
-    assert np.allclose(resolved * np.sqrt(small) / 0.3 * 3 * np.pi / 8 - 1, 1.18 * small, rtol=0.01)
+    assert np.allclose(resolved[-2:] * np.sqrt(small[-2:]) * 3 * np.pi / 8 - 1, 1.18 * small[-2:], rtol=0.01)
+
+
+def test_delayed_phase_resolved_settles():
+    """The orbit settles over 0 < p <= 6 (a 0.05 grid above 2) except in a narrow band at p = 2.43."""
+    from fricsym.formulas.ch3 import DELAYED_PHASE_RESOLVED_MAX_P
+
+    grid = np.concatenate([np.arange(2.0, DELAYED_PHASE_RESOLVED_MAX_P + 1e-9, 0.05), [2.42, 2.44]])
+    values = F.critical_initial_position_delayed(grid, grid, method="phase_resolved")
+    assert np.all(np.isfinite(values)) and np.all((values > 1) & (values < 1.3))
+    with pytest.raises(ValueError, match="does not settle"):
+        F.critical_initial_position_delayed(2.43, 2.43, method="phase_resolved")
 
 
 def test_delayed_phase_resolved_validation_and_shapes():
@@ -561,7 +594,7 @@ CLAIMS = [
     ("sticking_orbit", 3.99, 10.68, -1.1e-8, 1.1e-8),
     ("delayed", 0, 0.01, -4.8e-7, 4.8e-7), ("delayed", 0.01, 0.1, -8e-5, 8e-5), ("delayed", 0.1, 0.5, 2e-4, 4.0e-3),
     ("delayed", 0.5, 1, 1.0e-2, 1.12e-2), ("delayed", 1, 2, 1.7e-2, 1.78e-2), ("delayed", 2, 16, 1.7e-2, 2.26e-2),
-    ("delayed_phase_resolved", 0, 2, -6e-9, 6e-9),  # the search's resolution at rtol = 1e-7
+    ("delayed_phase_resolved", 0, 6, -6e-9, 6e-9),  # the search's resolution at rtol = 1e-7
 ]
 
 

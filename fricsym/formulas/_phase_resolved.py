@@ -18,7 +18,8 @@ import numpy as np
 from ._table import formula as _formula
 
 __all__ = ["PHASE_RESOLVED_MAX_TERMS", "Spiral", "DelayedSpiral", "classify", "phase_resolved_critical_position",
-           "bounded_orbit_excess", "delayed_phase_resolved_critical_position"]
+           "bounded_orbit_excess", "delayed_phase_resolved_critical_position",
+           "DELAYED_SMALL_GAIN"]
 
 #: terms of the discounted decrement sum before the tail is summed with the mean decrement
 PHASE_RESOLVED_MAX_TERMS = 4000
@@ -56,6 +57,10 @@ class Spiral:
         self._flatten()
 
     _FIELDS = ("p", "delta", "trace", "det", "complex_pair", "lam", "gamma", "modulus", "theta")
+
+    @property
+    def log_modulus(self):
+        return np.log(self.modulus)
 
     def growth(self):
         """(q_b, R*/f0): half-cycle growth |λ_b|^{π/θ_b} and the peak map's fixed radius 2 q_b/(q_b − 1)."""
@@ -152,7 +157,7 @@ def _reversal_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False):
     total = np.zeros_like(q)
     decrement_sum = np.zeros_like(q)
     discount = np.ones_like(q)
-    log_modulus = np.log(spiral.modulus)
+    log_modulus = spiral.log_modulus
     used = np.zeros(np.shape(q), dtype=int)
     active = np.ones(np.shape(q), dtype=bool)
     kept = []
@@ -206,31 +211,61 @@ def phase_resolved_critical_position(p, psi, delta):
     return out
 
 
+def _orbit_radii(decrements, used, q):
+    """R_n/f0 = 2 Σ_{k≥0} D_{n+k} q^{−k}: the recursion R_{n+1} = q (R_n − 2 f0 D_n) solved backwards.
+
+    The tail beyond the last term an entry summed is taken with its mean decrement.
+    """
+    radii = np.empty_like(decrements)
+    later = 2 * (decrements.sum(axis=0) / used) * q / (q - 1)  # R_{N+1}: the tail's mean decrement
+    for n in range(len(decrements) - 1, -1, -1):
+        later = np.where(n < used, 2 * decrements[n] + later / q, later)
+        radii[n] = later
+    return radii
+
+
 def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200):
     """x0/f0 − 1 of the bounded orbit: the decrements and the radii made self-consistent.
 
     The first pass evaluates every reversal on the fixed radius R* (the first-order
     method of :func:`phase_resolved_critical_position`). On the bounded orbit the radius
     before reversal n is the discounted sum of the decrements still to come,
-    R_n = 2 f0 Σ_{k≥0} D_{n+k} q^{−k} (the recursion R_{n+1} = q (R_n − 2 f0 D_n) solved
-    backwards, the tail beyond the last term with the mean decrement); the next pass
-    evaluates the reversals on these R_n, until x0/f0 changes by less than ``rtol``.
-    ValueError if it does not settle within ``max_passes``.
+    R_n = 2 f0 Σ_{k≥0} D_{n+k} q^{−k} (:func:`_orbit_radii`); the next pass evaluates the
+    reversals on these R_n, until x0/f0 changes by less than ``rtol``. Returns
+    (x0/f0 − 1, settled): where an entry has not settled within ``max_passes`` its last
+    value is returned with ``settled`` False (the caller decides). Anderson mixing of the
+    passes was tried and settles less often (nine gains of 2.41 ... 2.43 with the delay
+    instead of three): where the substitution stalls, the pass map is not smooth (the
+    reversal phases nearly lock).
     """
     q, r_star = spiral.growth()
     excess, decrements, used = _reversal_pass(spiral, q, r_star, keep=True)
+    settled = np.zeros(np.shape(excess), dtype=bool)
     for _ in range(max_passes):
-        radii = np.empty_like(decrements)
-        later = 2 * (decrements.sum(axis=0) / used) * q / (q - 1)  # R_{N+1}: the tail's mean decrement
-        for n in range(len(decrements) - 1, -1, -1):
-            later = np.where(n < used, 2 * decrements[n] + later / q, later)
-            radii[n] = later
         previous = excess
-        excess, decrements, _ = _reversal_pass(spiral, q, r_star, radii=radii, n_terms=used, keep=True)
-        if np.all(np.abs(excess - previous) <= rtol * (1 + np.abs(excess))):
-            return excess
-    raise ValueError("the phase-resolved orbit did not settle (decrements and radii not self-consistent "
-                     f"after {max_passes} passes): outside the validity range of the method")
+        excess, decrements, _ = _reversal_pass(spiral, q, r_star, radii=_orbit_radii(decrements, used, q),
+                                               n_terms=used, keep=True)
+        settled = np.abs(excess - previous) <= rtol * (1 + np.abs(excess))
+        if np.all(settled):
+            break
+    return excess, settled
+
+
+def _delayed_root_offset(p):
+    """u = λ_d − 1 of the dominant root of the unit-delay cubic, to full relative precision.
+
+    With λ = 1 + u the cubic λ³ − 2λ² + (1 + p/2)λ + p/2 reads u³ + u² + (p/2)u + p = 0
+    (``tests/test_ch3_formulas.py::test_delayed_shifted_cubic``), whose terms do not cancel
+    as p → 0 (u ≈ i√p + p/4). Newton's method on it polishes the root of
+    ``delayed_dominant_root`` (an eigenvalue, accurate to ~1e-16 absolute only, so to
+    1e-16/√p relative in u) to a few ulp of u.
+    """
+    from .ch3 import delayed_dominant_root  # ch3 imports this module at its top
+
+    u = np.atleast_1d(np.asarray(delayed_dominant_root(p), complex)) - 1
+    for _ in range(3):  # quadratic convergence from 1e-16/√p relative
+        u = u - (((u + 1) * u + p / 2) * u + p) / ((3 * u + 2) * u + p / 2)
+    return u
 
 
 class DelayedSpiral:
@@ -248,29 +283,35 @@ class DelayedSpiral:
 
     def __init__(self, p):
         self.p = np.ravel(np.asarray(p, float))
-        M = _formula("delayed_map")(self.p, 1.0).reshape(-1, 3, 3)
-        values, vectors = np.linalg.eig(np.swapaxes(M, 1, 2))  # columns: left eigenvectors of M
-        rows = np.arange(len(self.p))
-        # largest modulus first and, of the conjugate pair, Im > 0 (as delayed_dominant_root)
-        dominant = np.lexsort((-values.imag, -np.abs(values)), axis=-1)[:, 0]
-        real = np.argmin(np.abs(values.imag), axis=-1)
-        self.lam, self.mu = values[rows, dominant], values[rows, real].real
-        if not np.all((self.lam.imag > 0) & (np.abs(self.mu) < 1)):
-            raise ValueError("p: the delayed map has no complex dominant pair over a decaying real root "
-                             "(valid range: 0 < p < 16)")
+        u = _delayed_root_offset(self.p)  # λ − 1, to full relative precision
+        self.lam = 1 + u
+        # the product of the roots is −p/2: μ = −p/(2|λ|²), no cancellation as μ → 0
+        self.mu = -self.p / (2 * np.abs(self.lam) ** 2)
         zeros = np.zeros_like(self.p)
         self.centre = -_formula("delayed_reversal_slide").unchecked(self.p, zeros)[:, :, 3] / 2
-        left = vectors[rows, :, dominant]
-        left_mu = vectors[rows, :, real].real
-        self.left = left / np.sum(left * self.centre, axis=-1, keepdims=True)
-        self.left_mu = left_mu / np.sum(left_mu * self.centre, axis=-1, keepdims=True)
+        # of M = [[1, 1, −p/2], [0, 1, −p], [1, 0, 0]] (t_s = 1) with the eigenvalue ν = 1 + w:
+        # left ℓ ∝ (1, 1/w, w) (ℓ·c = ν for c = (1, 0, 1)), right r ∝ (ν, −p/w, 1); written
+        # with w rather than computed, because the pair is ill-conditioned as p → 0 (it meets at 1)
+        self.left, right_lam = self._eigenvectors(self.lam, u)
+        left_mu, right_mu = self._eigenvectors(self.mu + 0j, self.mu - 1 + 0j)
+        self.left_mu = left_mu.real
         # y = R (Z, conj Z, ζ): the right eigenvectors, dual to the three left ones
-        self.right = np.linalg.inv(np.stack([self.left, self.left.conj(), self.left_mu + 0j], axis=1))
-        self.modulus, self.theta = np.abs(self.lam), np.angle(self.lam)
+        self.right = np.stack([right_lam, right_lam.conj(), right_mu], axis=-1)
+        self.modulus = np.abs(self.lam)
+        self.theta = np.arctan2(u.imag, 1 + u.real)
+        # ln|λ| = ln(1 + 2 Re w + |w|²)/2, both terms positive: no cancellation as p → 0
+        self.log_modulus = 0.5 * np.log1p(2 * u.real + np.abs(u) ** 2)
+
+    def _eigenvectors(self, nu, w):
+        """(ℓ, r) of M for its eigenvalue ν = 1 + w, ℓ·c = 1 and ℓ·r = 1."""
+        one = np.ones_like(nu)
+        left = np.stack([one, 1 / w, w], axis=-1) / nu[:, None]
+        right = np.stack([nu, -self.p / w, one], axis=-1)
+        return left, right / np.sum(left * right, axis=-1, keepdims=True)
 
     def growth(self):
         """(q, R*/f0): q = |λ|^{π/θ} and 2q/(q − 1), with expm1 (no cancellation as p → 0)."""
-        log_q = np.pi * np.log(self.modulus) / self.theta
+        log_q = np.pi * self.log_modulus / self.theta
         return np.exp(log_q), 2 * np.exp(log_q) / np.expm1(log_q)
 
     def _state(self, Z, zeta):
@@ -332,13 +373,35 @@ class DelayedSpiral:
         return zeta * self.mu ** (np.floor(phase + advance) - end)
 
 
+#: below this p the delayed phase-resolved value is its small-p closed form, the peak map
+#: f0 (q_d + 1)/(q_d − 1) on the accurate root: the recursion differs from it by 0.0039 p²
+#: (3.9e-11 at p = 1e-4, 1.5e-10 at 2e-4, measured; ``test_delayed_phase_resolved_small_gain``)
+#: while its cost grows like 1/√p reversals (0.3 s per call at p = 1e-4)
+DELAYED_SMALL_GAIN = 1e-4
+
+
 def delayed_phase_resolved_critical_position(p, psi):
     """x0_crit [m] of the unit-delay loop: the bounded orbit of the phase-resolved recursion.
 
     The decrements come from the exact reversal period of the delayed loop (slide or stick)
     on the 3-D state of :class:`DelayedSpiral`; :func:`bounded_orbit_excess` makes them
-    consistent with the radii of the orbit they belong to. Inputs validated by the caller.
+    consistent with the radii of the orbit they belong to. For p <= ``DELAYED_SMALL_GAIN``
+    the small-p closed form f0 (q_d + 1)/(q_d − 1) (with the eigenvalues of
+    :class:`DelayedSpiral`, to full precision). ValueError where the orbit does not settle.
+    Inputs validated by the caller.
     """
     p_, psi_ = np.broadcast_arrays(np.asarray(p, float), np.asarray(psi, float))
-    excess = bounded_orbit_excess(DelayedSpiral(p_))
-    return (psi_ / p_ * (1 + excess.reshape(p_.shape)))
+    flat = np.ravel(p_)
+    excess = np.empty(flat.shape)
+    small = flat <= DELAYED_SMALL_GAIN
+    if np.any(small):
+        excess[small] = DelayedSpiral(flat[small]).growth()[1] - 2  # (q + 1)/(q − 1) − 1 = 2/(q − 1)
+    if np.any(~small):
+        value, settled = bounded_orbit_excess(DelayedSpiral(flat[~small]))
+        if not np.all(settled):
+            bad = flat[~small][~settled][0]
+            raise ValueError(f"p={float(bad)!r}: the phase-resolved delayed orbit does not settle here "
+                             "(its decrements and radii are not self-consistent: near p = 2.43 the reversal "
+                             "phases nearly lock); use method='peak_map' or the simulated boundary")
+        excess[~small] = value
+    return psi_ / p_ * (1 + excess.reshape(p_.shape))

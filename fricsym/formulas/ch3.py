@@ -26,8 +26,9 @@ __all__ = [
 STICKING_ORBIT_RANGE = (4.0, 10.687)
 
 #: largest p for ``critical_initial_position_delayed(..., method="phase_resolved")`` (checked against
-#: the boundary search up to there, ``tests/test_ch3_formulas.py::test_documented_accuracy``)
-DELAYED_PHASE_RESOLVED_MAX_P = 2.0
+#: the boundary search up to there, ``tests/test_ch3_formulas.py::test_documented_accuracy``; its
+#: orbit settles on a 0.01 grid of 2 <= p <= 7 except near p = 2.43, ``test_delayed_phase_resolved_settles``)
+DELAYED_PHASE_RESOLVED_MAX_P = 6.0
 
 _X0_CRIT = r"x_{0,\mathrm{crit}}(p, \psi)"
 _NUMERIC_ROOT = "no closed form: the root of the cubic by numpy.linalg.eigvals"
@@ -178,12 +179,15 @@ def critical_initial_position_delayed(p, psi, *, method="peak_map"):
     two periods if |x_j| <= f0 too) acts on the dominant mode and on the decaying real
     mode of the delayed map, and the radii of the orbit are made consistent with its
     decrements (``fricsym.formulas._phase_resolved.bounded_orbit_excess``). For
-    0 < p <= ``DELAYED_PHASE_RESOLVED_MAX_P`` (= 2); a ValueError above.
+    0 < p <= ``DELAYED_PHASE_RESOLVED_MAX_P`` (= 6); a ValueError above, and in the narrow
+    band 2.427 < p < 2.433 where the orbit does not settle (the reversal phases nearly lock;
+    measured on a 0.002 grid). For p <= ``DELAYED_SMALL_GAIN`` (= 1e-4) it is its small-p
+    closed form f0 (q_d + 1)/(q_d − 1) with the eigenvalues computed without cancellation.
 
     Parameters
     ----------
     p : float or array_like
-        Dimensionless gain [1]; 0 < p < 16 (``phase_resolved``: 0 < p <= 2).
+        Dimensionless gain [1]; 0 < p < 16 (``phase_resolved``: 0 < p <= 6, not 2.427 < p < 2.433).
     psi : float or array_like
         Dimensionless friction [m (rad)]; psi > 0.
     method : {"peak_map", "phase_resolved"}
@@ -202,18 +206,21 @@ def critical_initial_position_delayed(p, psi, *, method="peak_map"):
     and +1.7 % ... +2.26 % for 2 < p < 16 (always high above p = 0.1). As p → 0 it tends to
     8 f0/(3π√p): the delay triples the ZOH's negative damping (k_p t_s/2 + k_p t_s).
 
-    ``phase_resolved``: |error| <= 6e-9 on the 22 points p <= 2 of ``CLAIM_GRID`` (the
+    ``phase_resolved``: |error| <= 6e-9 on the 25 points p <= 6 of ``CLAIM_GRID`` (the
     search's resolution at rtol = 1e-7; 5.6e-9 measured, ``test_documented_accuracy``), and
     within the 5e-9 resolution of a bisection with an independent exact stepper at p = 0.64
     and 1.1 (``tests/test_ch3_formulas.py::test_delayed_phase_resolved_on_the_stepper``).
     A single pass on the fixed radius R* (the first-order approximation that the damped
     method uses) is +0.20 % off at p = 0.64 (same test): where reversals stick, the radius
-    of the orbit varies too much from one reversal to the next. As p → 0 it agrees with
-    ``peak_map`` (to 3.2e-11 at p = 1e-5 and 1e-4, both 8 f0/(3π√p) (1 + 1.18 p),
-    ``test_delayed_phase_resolved_small_gain``); much further down the numerically computed
-    eigenvalues of the delayed map limit its precision (|λ_d| − 1 is of order p). The cost
-    grows like 1/ln q_d reversals per pass (capped at ``PHASE_RESOLVED_MAX_TERMS``) times
-    the passes the radii need to settle.
+    of the orbit varies too much from one reversal to the next. As p → 0 the recursion
+    tends to the closed form f0 (q_d + 1)/(q_d − 1), by 0.0039 p² (3.9e-11 at p = 1e-4;
+    ``test_delayed_phase_resolved_small_gain``), which is used for p <= 1e-4; its
+    eigenvalues come from the shifted cubic u³ + u² + (p/2)u + p = 0, u = λ_d − 1, and the
+    eigenvectors of the delayed map written in u, so it keeps full precision as p → 0
+    (1e-15 against 50 digits down to p = 1e-12; the default ``peak_map``, whose root is a
+    numerical eigenvalue, is off by 3.5e-8 at p = 1e-8 and 2.6e-4 at 1e-12). The cost above
+    p = 1e-4 grows like 1/ln q_d reversals per pass times the passes the radii need to
+    settle: 50–80 ms per call for 0.01 <= p <= 6, 0.25 s at p = 1e-3, 0.7 s just above 1e-4.
     """
     V.check_choice("method", method, ("peak_map", "phase_resolved"))
     p = V.check_open_interval("p", p, 0.0, 16.0)
