@@ -11,7 +11,9 @@ statement), so nothing is cached in memory. Scenarios:
   ``import fricsym`` (so the lazy import of ``fricsym.formulas`` is included; goal: < 0.5 s);
 * every public formula once, the same way (goal: < 2 s);
 * ``.latex()``, ``.latex(expanded=True)`` and ``.expr`` of ``W`` (the last imports sympy);
-* whether sympy was imported by the numeric calls.
+* whether sympy was imported by the numeric calls;
+* the formulas that iterate (the phase-resolved recursions), ms per call once loaded, on this
+  tree and on ``--iterative-baseline`` (default ``main``; goal: <= 10 ms per call).
 
 Each scenario runs on two trees: this one and a baseline (the commit given by ``--baseline``,
 default the last commit before the generated module, exported with ``git archive``), which
@@ -20,6 +22,7 @@ copy without ``__pycache__`` and with bytecode writing off, so every module is c
 source as in the first process after ``pip install -e .``.
 
 Run:  python benchmarks/bench_formulas.py [--output benchmarks/RESULTS_formulas.md] [--baseline REV]
+      [--iterative-baseline REV] [--only-iterative]
 Not part of the test suite.
 """
 from __future__ import annotations
@@ -59,6 +62,14 @@ COMPOSITE_ARGS = {
     "partial_period_response": (0.5, 0.2), "pd_delayed_gain_limit": (0.1,), "pd_stable": (0.5, 1.0),
     "reversal_fraction": (0.2, -0.5), "reversal_jump_factor": (2.0, 0.2, 0.3),
 }
+
+#: the iterative formulas and their arguments (p, psi[, delta]) over their stated ranges
+ITERATIVE = (
+    [("critical_initial_position_delayed", (p, p), {"method": "phase_resolved"})
+     for p in (1e-8, 1e-5, 1e-4, 1.01e-4, 1e-3, 0.01, 0.1, 1.0, 2.0, 2.6, 4.0, 6.0)]
+    + [("critical_initial_position_damped", (p, p, delta), {})
+       for p, delta in ((1e-3, 0.0), (0.01, 0.0), (0.1, 0.0), (1.0, 0.0), (1.0, 0.3), (4.0, 0.0), (4.0, 0.7))]
+)
 
 CHILD = r"""
 import json, sys, time
@@ -108,6 +119,19 @@ elif job["kind"] == "symbolic":
     rebuild.sort()
     out.update(latex=t3 - t2, latex_expanded=t4 - t3, expr_first=t5 - t4, expr_second=t6 - t5,
                expr_median=rebuild[len(rebuild) // 2], expr_max=rebuild[-1], expr_count=len(rebuild))
+elif job["kind"] == "iterative":
+    F = fs.formulas
+    name, args, kwargs = job["call"]
+    try:
+        getattr(F, name)(*args, **kwargs)  # loads what the call needs
+        costs = []
+        for _ in range(job["repeats"]):
+            t = time.perf_counter()
+            getattr(F, name)(*args, **kwargs)
+            costs.append(time.perf_counter() - t)
+        out["call"] = min(costs)
+    except ValueError as exc:
+        out["error"] = str(exc)[:40]
 out["sympy_loaded"] = "sympy" in sys.modules
 print(json.dumps(out))
 """
@@ -161,11 +185,38 @@ print(json.dumps(rows))
     return [(name, args if args is not None else list(COMPOSITE_ARGS[name])) for name, args in rows]
 
 
+def iterative_section(emit, args, folder: Path):
+    """ms per call of the iterative formulas, this tree against ``args.iterative_baseline``."""
+    trees = {"current": ROOT, "baseline": extract_package(args.iterative_baseline, folder / "iterative_baseline")}
+    emit(f"## The iterative formulas: ms per call once loaded (this tree and `{args.iterative_baseline}`)")
+    emit()
+    emit("Best of 3 calls after a first one, in a fresh process per call and tree; goal: <= 10 ms.")
+    emit()
+    emit(f"| call | current [ms] | `{args.iterative_baseline}` [ms] | ratio |")
+    emit("|---|---:|---:|---:|")
+    for name, call_args, kwargs in ITERATIVE:
+        cells = []
+        for tree in ("current", "baseline"):
+            out = run(trees[tree], {"kind": "iterative", "call": [name, list(call_args), kwargs], "repeats": 3}, False)
+            cells.append(out.get("call"))
+            cells.append(out.get("error"))
+        now, now_error, before, before_error = cells
+        text = [f"{v * 1e3:.2f}" if v is not None else f"ValueError ({e})" for v, e in ((now, now_error),
+                                                                                       (before, before_error))]
+        ratio = f"{before / now:.0f}x" if now and before else "—"
+        label = f"`{name}({', '.join(f'{a:g}' for a in call_args)}{', ' if kwargs else ''}" \
+                f"{', '.join(f'{k}={v!r}' for k, v in kwargs.items())})`"
+        emit(f"| {label} | {text[0]} | {text[1]} | {ratio} |")
+    emit()
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--output", type=Path, default=None, help="write the Markdown report here")
     parser.add_argument("--baseline", default="321664e", help="git revision that derives at first call")
     parser.add_argument("--repeats", type=int, default=3, help="fresh processes per measurement (best of)")
+    parser.add_argument("--iterative-baseline", default="main", help="git revision for the iterative formulas")
+    parser.add_argument("--only-iterative", action="store_true", help="measure the iterative formulas only")
     args = parser.parse_args(argv)
     lines = []
 
@@ -187,6 +238,12 @@ def main(argv=None):
          "*current* this tree (the committed generated module). *Fresh install*: compiled from source, "
          "no `__pycache__` (the first process after `pip install -e .`); *warm*: bytecode cached.")
     emit()
+    if args.only_iterative:
+        with tempfile.TemporaryDirectory() as folder:
+            iterative_section(emit, args, Path(folder))
+        if args.output is not None:
+            args.output.write_text("\n".join(lines) + "\n", encoding="utf-8")
+        return
     with tempfile.TemporaryDirectory() as folder:
         trees = prepare_trees(args.baseline, Path(folder))
         calls = public_calls(trees["current"])
@@ -248,6 +305,8 @@ def main(argv=None):
         emit("`.latex()` needs no sympy (sympy wrote both strings at generation time); `.expr` imports sympy "
              "and rebuilds the expression from its stored `srepr`, without deriving (the first few pay for "
              "sympy's own lazy set-up).")
+        emit()
+        iterative_section(emit, args, Path(folder))
     if args.output is not None:
         args.output.write_text("\n".join(lines) + "\n", encoding="utf-8")
 

@@ -588,8 +588,9 @@ CLAIMS = [
     ("peak_map", 2, 4, 0.0, 8.0e-3), ("peak_map", 4, 10.69, -9.2e-3, 0.244), ("peak_map", 10.69, 16, 0.12, 0.444),
     ("dominant_frequency", 0, 0.1, -5.4e-3, 0.0), ("dominant_frequency", 0, 1, -6.0e-2, 0.0),
     ("passivity", 0, 0.1, -1.4e-2, 0.0), ("passivity", 0, 1, -0.14, 0.0),
-    ("phase_resolved", 0, 0.1, -6.3e-9, 6.3e-9), ("phase_resolved", 0, 1, -1.2e-6, 1.2e-6),
-    ("phase_resolved", 0, 2, -1.1e-5, 1.1e-5), ("phase_resolved", 0, 4, -1.3e-4, 1.3e-4),
+    # phase_resolved to p = 2: the search's resolution at rtol = 1e-7 (the radii self-consistent)
+    ("phase_resolved", 0, 0.1, -6.3e-9, 6.3e-9), ("phase_resolved", 0, 1, -7e-9, 7e-9),
+    ("phase_resolved", 0, 2, -8.1e-9, 8.1e-9), ("phase_resolved", 0, 4, -3.3e-5, 3.3e-5),
     ("phase_resolved", 4, 10.69, -3.2e-2, 8.6e-2),
     ("sticking_orbit", 3.99, 10.68, -1.1e-8, 1.1e-8),
     ("delayed", 0, 0.01, -4.8e-7, 4.8e-7), ("delayed", 0.01, 0.1, -8e-5, 8e-5), ("delayed", 0.1, 0.5, 2e-4, 4.0e-3),

@@ -304,6 +304,46 @@ def test_phase_resolved_against_simulation(p_, fraction):
     assert abs(predicted / simulated - 1) < 0.005
 
 
+# (p, δ/δ_NS, measured error of the first pass on R* alone, of the self-consistent radii)
+# against the boundary search at rtol 1e-7 (Ch. 5 notebook grid; the docstring's figures)
+RADIUS_ITERATION_POINTS = [
+    (1.5, 0.32, -8.9e-6, 0.0),     # p <= 2: from 9e-6 to the search's resolution
+    (2.0, 0.0, 3.55e-5, 2.09e-5),  # the worst entry for p <= 2
+    (4.0, 0.3, -2.31e-3, -1.96e-3),  # the worst entry for 2 < p <= 4
+    (4.0, 0.32, -2.37e-3, -1.37e-3),
+]
+
+
+@pytest.mark.parametrize("p_, fraction, first_pass, iterated", RADIUS_ITERATION_POINTS)
+def test_phase_resolved_radius_iteration_against_the_search(p_, fraction, first_pass, iterated):
+    """The radii made self-consistent are closer to the true boundary than the first pass on R*."""
+    from fricsym.formulas._phase_resolved import Spiral, _reversal_pass
+
+    delta_ = fraction * _delta_at_neimark_sacker(p_)
+    true = fs.analysis.critical_initial_position_over_f0([p_], delta=delta_, rtol=1e-7)[0]
+    error = F.critical_initial_position_damped(p_, p_, delta_) / true - 1
+    spiral = Spiral(np.array([p_]), np.array([delta_]))
+    single = (1 + _reversal_pass(spiral, *spiral.growth())[0][0]) / true - 1
+    resolution = 1e-8  # the search's at rtol = 1e-7
+    assert single == pytest.approx(first_pass, rel=0.02, abs=resolution)
+    assert error == pytest.approx(iterated, rel=0.02, abs=resolution)
+    assert abs(error) < abs(single)
+
+
+def test_phase_resolved_falls_back_per_entry_where_the_radii_do_not_settle():
+    """At δ = 0 for most 4 < p < 10.69 the radii do not settle: those entries keep the first pass."""
+    from fricsym.formulas._phase_resolved import Spiral, _reversal_pass, bounded_orbit_excess
+
+    p_ = np.array([1.0, 5.215, 8.251])
+    zero = np.zeros_like(p_)
+    _, settled = bounded_orbit_excess(Spiral(p_, zero), max_passes=60)
+    assert settled.tolist() == [True, False, False]
+    spiral = Spiral(p_[1:], zero[1:])
+    single = 1 + _reversal_pass(spiral, *spiral.growth())[0]
+    np.testing.assert_allclose(F.critical_initial_position_damped(p_[1:], p_[1:], 0.0), single, rtol=1e-15)
+    assert np.all(np.isfinite(F.critical_initial_position_damped(p_, p_, 0.0)))
+
+
 # -- the phase-resolved peak map: its ingredients, three ways -----------------------------------
 def test_jump_factor_identities_are_derived():
     at_one, at_zero = ch5.derive_jump_factor_at_samples()

@@ -193,10 +193,12 @@ def phase_resolved_critical_position(p, psi, delta):
     ``derive_discounted_decrement_sum``: the radius before reversal n obeys
     R_{n+1} = q_b (R_n − 2 f0 D_n) and stays bounded iff x0 − f0 = 2 f0 Σ D_n q_b^{−n}. The
     exact jump R_n − 2 f0 e(φ_n) turns the spiral by α_n = arg(R_n − 2 f0 e) and so moves
-    the next crossing by −α_n/θ_b samples; both effects are evaluated on the peak map's
-    fixed radius R* = 2 q_b f0/(q_b − 1) (first order in the deviation of R_n from it):
-    D_n = [R* − |R* − 2 f0 e(φ_n)| |λ_b|^{−α_n/θ_b}]/(2 f0),
+    the next crossing by −α_n/θ_b samples:
+    D_n = [R_n − |R_n − 2 f0 e(φ_n)| |λ_b|^{−α_n/θ_b}]/(2 f0),
     φ_{n+1} = frac(φ_n + (π − α_n)/θ_b), φ_1 = frac(π/θ_b) for a start at rest at a sample.
+    A first pass takes every R_n on the peak map's fixed radius R* = 2 q_b f0/(q_b − 1); the
+    radii are then made self-consistent (:func:`bounded_orbit_excess`, as for the delayed
+    loop), per entry keeping the first pass where they do not settle (most 4 < p < 10.69 at δ = 0).
     """
     spiral = Spiral(p, delta)
     growing = classify(spiral, p, delta)
@@ -205,7 +207,10 @@ def phase_resolved_critical_position(p, psi, delta):
         return out
     sub = spiral.take(growing)
     q, r_star = sub.growth()
-    total, _, _ = _reversal_pass(sub, q, r_star)
+    total, settled = bounded_orbit_excess(sub, max_passes=_DAMPED_MAX_PASSES)
+    if not np.all(settled):  # per entry: the first pass on R* where the radii do not settle
+        unsettled = sub.take(~settled)
+        total[~settled] = _reversal_pass(unsettled, *unsettled.growth())[0]
     f0 = np.asarray(psi, float)[growing] / p[growing]
     out[growing] = f0 * (1 + total)
     return out
@@ -222,6 +227,10 @@ def _orbit_radii(decrements, used, q):
         later = np.where(n < used, 2 * decrements[n] + later / q, later)
         radii[n] = later
     return radii
+
+
+#: passes of the radius iteration for the damped spiral before its entry falls back to the single pass
+_DAMPED_MAX_PASSES = 60
 
 
 def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200):

@@ -92,8 +92,8 @@ def critical_initial_position(p, psi, *, method="peak_map"):
       gains p_N); −0.92 % ... +24.4 % for 4 < p < 10.69 and +12 % ... +44.4 % above;
     * ``dominant_frequency`` / ``passivity``: low, by up to 0.54 % / 1.4 % for p <= 0.1 and
       6.0 % / 14 % for p <= 1;
-    * ``phase_resolved``: |error| <= 6.3e-9 for p <= 0.1, 1.2e-6 for p <= 1, 1.1e-5 for
-      p <= 2 and 1.3e-4 for p <= 4; −3.2 % ... +8.6 % for 4 < p < 10.69;
+    * ``phase_resolved``: |error| <= 8.1e-9 for p <= 2 (the search's resolution at
+      rtol = 1e-7), 3.3e-5 for p <= 4; −3.2 % ... +8.6 % for 4 < p < 10.69;
     * ``sticking_orbit``: the true boundary (|error| <= 1.1e-8, the search's resolution) for
       4 <= p <= 10.68; it stays the boundary up to p = 10.68704 (bisection on p; the
       ends of ``STICKING_ORBIT_RANGE`` are checked in ``test_sticking_orbit_range``).

@@ -312,9 +312,12 @@ def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
     ``method="phase_resolved"`` (default): x0_crit = f0 (1 + 2 Σ_{n≥1} D_n q_b^{−n}), the
     bounded solution of the peak recursion R_{n+1} = q_b (R_n − 2 f0 D_n) with the friction
     decrement D_n of each reversal resolved in the phase φ_n at which it falls inside its
-    sampling period (complex jump factor e(φ), :func:`reversal_jump_factor`; D_n and the
-    phase shift evaluated on the peak map's radius). ``derive_discounted_decrement_sum``
-    shows that D ≡ 1 gives back the peak map.
+    sampling period (complex jump factor e(φ), :func:`reversal_jump_factor`). D_n and the
+    phase shift are first evaluated on the peak map's radius; the radii R_n of the orbit are
+    then made consistent with its decrements, as for the delayed loop
+    (``fricsym.formulas._phase_resolved.bounded_orbit_excess``), per entry falling back to
+    the first pass where they do not settle within 60 passes (most 4 < p < 10.69 at δ = 0).
+    ``derive_discounted_decrement_sum`` shows that D ≡ 1 gives back the peak map.
 
     ``method="peak_map"``: f0 (q_b + 1)/(q_b − 1), the fixed point of
     A_{n+1} = q_b (A_n − f0) − f0 (reversals treated as if they fell on the continuous
@@ -353,15 +356,19 @@ def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
     Accuracy against the true boundary on the exact sampled simulation
     (``fs.analysis.critical_initial_position``), measured in the Chapter 5 notebook over
     13 gains 0.2 <= p <= 4 times δ = (0, 0.25, 0.3, 0.32, 0.5, 0.75, 0.85, 0.9) δ_NS(p):
-    ``phase_resolved`` within 0.004 % for p <= 2 and 0.24 % for 2 < p <= 4 (−0.237 % at
-    p = 4, δ = 0.32 δ_NS); ``peak_map`` within 0.46 % for p <= 2 (−0.459 % at p = 1.5,
+    ``phase_resolved`` within 0.0021 % for p <= 2 (+0.0021 % at p = 2, δ = 0) and 0.20 % for
+    2 < p <= 4 (−0.196 % at p = 4, δ = 0.3 δ_NS; −0.137 % at δ = 0.32 δ_NS, where the first
+    pass on R* alone is −0.237 %); ``peak_map`` within 0.46 % for p <= 2 (−0.459 % at p = 1.5,
     δ = 0.32 δ_NS) and off by up to +2.03 % and −2.89 % for 2 < p <= 4, where damping moves
     θ_b off the special value π/2 at which reversals fall on sampling instants and the
-    reversal phases lock or drift slowly. For p > 4 both drift (``phase_resolved`` at δ = 0:
-    −3.2 % ... +8.6 % for 4 < p < 10.69, ``tests/test_ch3_formulas.py``): use the simulated
+    reversal phases lock or drift slowly. At δ = 0 on the 24 gains 1e-3 <= p <= 4 of
+    ``tests/test_ch3_formulas.py`` ``phase_resolved`` is within 8.1e-9 for p <= 2 (the search's
+    resolution; the first pass alone: 1.1e-5) and 3.3e-5 for p <= 4. For p > 4 both drift
+    (``phase_resolved`` at δ = 0: −3.2 % ... +8.6 % for 4 < p < 10.69): use the simulated
     boundary there.
     The cost of ``phase_resolved`` grows like 1/ln q_b terms (capped at
-    ``PHASE_RESOLVED_MAX_TERMS``, then the tail is summed with the mean decrement).
+    ``PHASE_RESOLVED_MAX_TERMS``, then the tail is summed with the mean decrement) times the
+    passes the radii need: 20–50 ms per call for p >= 0.1, 0.3 s at p = 1e-3 (δ = 0).
     """
     V.check_choice("method", method, tuple(critical_initial_position_damped.methods))
     p = V.check_positive("p", p)
