@@ -332,16 +332,24 @@ def test_phase_resolved_radius_iteration_against_the_search(p_, fraction, first_
 
 def test_phase_resolved_falls_back_per_entry_where_the_radii_do_not_settle():
     """At δ = 0 for most 4 < p < 10.69 the radii do not settle: those entries keep the first pass."""
-    from fricsym.formulas._phase_resolved import Spiral, _reversal_pass, bounded_orbit_excess
+    from fricsym.formulas._phase_resolved import _DAMPED_MAX_PASSES, Spiral, _reversal_pass, bounded_orbit_excess
 
     p_ = np.array([1.0, 5.215, 8.251])
     zero = np.zeros_like(p_)
-    _, settled = bounded_orbit_excess(Spiral(p_, zero), max_passes=60)
+    _, settled = bounded_orbit_excess(Spiral(p_, zero), max_passes=_DAMPED_MAX_PASSES)
     assert settled.tolist() == [True, False, False]
     spiral = Spiral(p_[1:], zero[1:])
     single = 1 + _reversal_pass(spiral, *spiral.growth())[0]
     np.testing.assert_allclose(F.critical_initial_position_damped(p_[1:], p_[1:], 0.0), single, rtol=1e-15)
     assert np.all(np.isfinite(F.critical_initial_position_damped(p_, p_, 0.0)))
+    # and up to p = 0.1 the first pass is the value (self-consistent to 4e-12, measured)
+    small = np.array([0.01, 0.1])
+    spiral = Spiral(small, 0.3 * small)
+    np.testing.assert_allclose(F.critical_initial_position_damped(small, small, 0.3 * small),
+                               1 + _reversal_pass(spiral, *spiral.growth())[0], rtol=1e-15)
+    excess, settled = bounded_orbit_excess(spiral)
+    assert settled.all()
+    np.testing.assert_allclose(1 + excess, F.critical_initial_position_damped(small, small, 0.3 * small), rtol=4e-12)
 
 
 # -- the phase-resolved peak map: its ingredients, three ways -----------------------------------

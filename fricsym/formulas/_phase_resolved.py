@@ -197,8 +197,9 @@ def phase_resolved_critical_position(p, psi, delta):
     D_n = [R_n − |R_n − 2 f0 e(φ_n)| |λ_b|^{−α_n/θ_b}]/(2 f0),
     φ_{n+1} = frac(φ_n + (π − α_n)/θ_b), φ_1 = frac(π/θ_b) for a start at rest at a sample.
     A first pass takes every R_n on the peak map's fixed radius R* = 2 q_b f0/(q_b − 1); the
-    radii are then made self-consistent (:func:`bounded_orbit_excess`, as for the delayed
-    loop), per entry keeping the first pass where they do not settle (most 4 < p < 10.69 at δ = 0).
+    radii are then made self-consistent for p > ``_DAMPED_SELF_CONSISTENT_P`` (:func:`bounded_orbit_excess`,
+    as for the delayed loop), per entry keeping the first pass where they do not settle within
+    ``_DAMPED_MAX_PASSES`` (most 4 < p < 10.69 at δ = 0).
     """
     spiral = Spiral(p, delta)
     growing = classify(spiral, p, delta)
@@ -207,10 +208,14 @@ def phase_resolved_critical_position(p, psi, delta):
         return out
     sub = spiral.take(growing)
     q, r_star = sub.growth()
-    total, settled = bounded_orbit_excess(sub, max_passes=_DAMPED_MAX_PASSES)
-    if not np.all(settled):  # per entry: the first pass on R* where the radii do not settle
-        unsettled = sub.take(~settled)
-        total[~settled] = _reversal_pass(unsettled, *unsettled.growth())[0]
+    iterate = sub.p > _DAMPED_SELF_CONSISTENT_P
+    total = np.empty(np.shape(q))
+    settled = np.zeros(np.shape(q), dtype=bool)
+    if np.any(iterate):
+        total[iterate], settled[iterate] = bounded_orbit_excess(sub.take(iterate), max_passes=_DAMPED_MAX_PASSES)
+    if not np.all(settled):  # the first pass on R*: small p, and per entry where the radii do not settle
+        first = sub.take(~settled)
+        total[~settled] = _reversal_pass(first, *first.growth())[0]
     f0 = np.asarray(psi, float)[growing] / p[growing]
     out[growing] = f0 * (1 + total)
     return out
@@ -229,8 +234,14 @@ def _orbit_radii(decrements, used, q):
     return radii
 
 
-#: passes of the radius iteration for the damped spiral before its entry falls back to the single pass
-_DAMPED_MAX_PASSES = 60
+#: passes of the radius iteration for the damped spiral before its entry falls back to the first
+#: pass (at most 15 needed on the Ch. 5 notebook's grid of 13 gains 0.2 <= p <= 4 times 8 dampings)
+_DAMPED_MAX_PASSES = 20
+
+#: up to this p the damped first pass is already self-consistent (the radius iteration changes
+#: x0_crit by at most 4e-12 for p <= 0.1, 0 <= δ <= 0.9 δ_NS, measured): it is skipped there,
+#: where the reversals are many and a pass costs most
+_DAMPED_SELF_CONSISTENT_P = 0.1
 
 
 def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200):

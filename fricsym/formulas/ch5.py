@@ -313,10 +313,11 @@ def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
     bounded solution of the peak recursion R_{n+1} = q_b (R_n − 2 f0 D_n) with the friction
     decrement D_n of each reversal resolved in the phase φ_n at which it falls inside its
     sampling period (complex jump factor e(φ), :func:`reversal_jump_factor`). D_n and the
-    phase shift are first evaluated on the peak map's radius; the radii R_n of the orbit are
-    then made consistent with its decrements, as for the delayed loop
-    (``fricsym.formulas._phase_resolved.bounded_orbit_excess``), per entry falling back to
-    the first pass where they do not settle within 60 passes (most 4 < p < 10.69 at δ = 0).
+    phase shift are first evaluated on the peak map's radius; for p > 0.1 the radii R_n of
+    the orbit are then made consistent with its decrements, as for the delayed loop
+    (``fricsym.formulas._phase_resolved.bounded_orbit_excess``; below, the first pass is
+    consistent to 4e-12), per entry falling back to the first pass where they do not settle
+    within 20 passes (most 4 < p < 10.69 at δ = 0).
     ``derive_discounted_decrement_sum`` shows that D ≡ 1 gives back the peak map.
 
     ``method="peak_map"``: f0 (q_b + 1)/(q_b − 1), the fixed point of
@@ -368,7 +369,7 @@ def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
     boundary there.
     The cost of ``phase_resolved`` grows like 1/ln q_b terms (capped at
     ``PHASE_RESOLVED_MAX_TERMS``, then the tail is summed with the mean decrement) times the
-    passes the radii need: 20–50 ms per call for p >= 0.1, 0.3 s at p = 1e-3 (δ = 0).
+    passes the radii need (``benchmarks/bench_formulas.py``).
     """
     V.check_choice("method", method, tuple(critical_initial_position_damped.methods))
     p = V.check_positive("p", p)
