@@ -501,6 +501,11 @@ def test_delayed_phase_resolved_small_gain():
     excess, settled = bounded_orbit_excess(DelayedSpiral(gains))
     error = (1 + excess) / np.array([closed_form(x) for x in gains]) - 1
     assert settled.all() and abs(error[0]) < 1e-10 and 1.2e-10 < abs(error[1]) < 1.8e-10, error
+    # up to p = 0.03 the first pass is the value: the radius iteration would change it by < 1e-11
+    gains = np.array([1e-3, 0.01, 0.03])
+    excess, settled = bounded_orbit_excess(DelayedSpiral(gains))
+    np.testing.assert_allclose(F.critical_initial_position_delayed(gains, gains, method="phase_resolved"),
+                               1 + excess, rtol=1e-11, atol=0)
     # both on the asymptote 8 f0/(3π√p), with a correction of order p
     assert np.allclose(resolved[-2:] * np.sqrt(small[-2:]) * 3 * np.pi / 8 - 1, 1.18 * small[-2:], rtol=0.01)
 

@@ -399,13 +399,18 @@ class DelayedSpiral:
 #: while its cost grows like 1/√p reversals (0.3 s per call at p = 1e-4)
 DELAYED_SMALL_GAIN = 1e-4
 
+#: up to this p no reversal sticks and the first pass on R* is already self-consistent (the
+#: radius iteration changes x0_crit by 9e-15 at p = 0.01 and 9.2e-12 at 0.03, measured): it is skipped
+_DELAYED_SELF_CONSISTENT_P = 0.03
+
 
 def delayed_phase_resolved_critical_position(p, psi):
     """x0_crit [m] of the unit-delay loop: the bounded orbit of the phase-resolved recursion.
 
     The decrements come from the exact reversal period of the delayed loop (slide or stick)
     on the 3-D state of :class:`DelayedSpiral`; :func:`bounded_orbit_excess` makes them
-    consistent with the radii of the orbit they belong to. For p <= ``DELAYED_SMALL_GAIN``
+    consistent with the radii of the orbit they belong to (for p > ``_DELAYED_SELF_CONSISTENT_P``;
+    below, the first pass is consistent already). For p <= ``DELAYED_SMALL_GAIN``
     the small-p closed form f0 (q_d + 1)/(q_d − 1) (with the eigenvalues of
     :class:`DelayedSpiral`, to full precision). ValueError where the orbit does not settle.
     Inputs validated by the caller.
@@ -416,12 +421,17 @@ def delayed_phase_resolved_critical_position(p, psi):
     small = flat <= DELAYED_SMALL_GAIN
     if np.any(small):
         excess[small] = DelayedSpiral(flat[small]).growth()[1] - 2  # (q + 1)/(q − 1) − 1 = 2/(q − 1)
-    if np.any(~small):
-        value, settled = bounded_orbit_excess(DelayedSpiral(flat[~small]))
+    first = ~small & (flat <= _DELAYED_SELF_CONSISTENT_P)
+    if np.any(first):
+        spiral = DelayedSpiral(flat[first])
+        excess[first] = _reversal_pass(spiral, *spiral.growth())[0]
+    iterate = flat > _DELAYED_SELF_CONSISTENT_P
+    if np.any(iterate):
+        value, settled = bounded_orbit_excess(DelayedSpiral(flat[iterate]))
         if not np.all(settled):
-            bad = flat[~small][~settled][0]
+            bad = flat[iterate][~settled][0]
             raise ValueError(f"p={float(bad)!r}: the phase-resolved delayed orbit does not settle here "
                              "(its decrements and radii are not self-consistent: near p = 2.43 the reversal "
                              "phases nearly lock); use method='peak_map' or the simulated boundary")
-        excess[~small] = value
+        excess[iterate] = value
     return psi_ / p_ * (1 + excess.reshape(p_.shape))
