@@ -78,6 +78,14 @@ class Spiral:
     def carry(self, state, phase, advance):
         return None
 
+    def repeated(self, count):
+        """The spiral with every entry repeated ``count`` times (1-D), for a vectorised pass."""
+        part = object.__new__(Spiral)
+        for name in self._FIELDS:
+            setattr(part, name, np.repeat(np.ravel(getattr(self, name)), count))
+        part._flatten()
+        return part
+
     def take(self, mask):
         """The spiral of the entries where ``mask`` holds (1-D), without recomputing W_b."""
         part = object.__new__(Spiral)
@@ -187,6 +195,92 @@ def _reversal_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False):
     return total, (np.array(kept) if keep else None), used
 
 
+#: Newton steps of :func:`_vector_pass` before an entry falls back to the sequential pass
+_NEWTON_STEPS = 30
+
+
+def _terms(q):
+    """Terms each entry of a pass sums: up to the first n with q^{−n} < the tolerance, capped."""
+    return np.minimum(np.floor(np.log(1 / _DISCOUNT_TOLERANCE) / np.log(q)) + 1, PHASE_RESOLVED_MAX_TERMS).astype(int)
+
+
+def _vector_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False, guess=None):
+    """``_reversal_pass`` with all reversals at once: (x0/f0 − 1, the decrements if ``keep``, the terms, the phases).
+
+    For a spiral whose state at a crossing is its phase alone (the 2-D spiral; the delayed
+    one where its decaying mode has died out between reversals, |μ|^{π/θ − 2} negligible),
+    the phases follow φ_{n+1} = frac(φ_n + a_n(φ_n)), a_n = (π − α_n(φ))/θ on the radius
+    R_n of reversal n. The N phases solve r_n = φ_n + a_n(φ_n) − φ_{n+1} = 0 (mod 1), a
+    bidiagonal system: Newton's method with a_n' by a difference quotient; each step is the
+    linear recursion δ_{n+1} = (1 + a_n') δ_n + r_n, solved with cumulative products and
+    sums, and evaluates every reversal in one vectorised call (3–4 steps from the rotation by
+    the mean advance, measured; fewer from ``guess``, the phases of a previous pass). The
+    slope a_n' is taken once, at the start (a chord method: the phases move by less than
+    1e-3 after it). Entries whose phases do not settle to 1e-13 within ``_NEWTON_STEPS`` are
+    summed reversal by reversal (``_reversal_pass``).
+    """
+    used = _terms(q) if n_terms is None else np.asarray(n_terms)
+    count = int(np.max(used))
+    entries = len(q)
+    every = spiral.repeated(count)  # entry e, reversal n at e * count + n
+    theta = np.repeat(spiral.theta, count)
+    log_modulus = np.repeat(spiral.log_modulus, count)
+    radius = np.repeat(r_star, count) if radii is None else np.ravel(np.asarray(radii)[:count].T)
+    state = every.start(np.zeros(entries * count))
+    active = np.ones(entries * count, dtype=bool)
+
+    def reversal(phase):
+        return every.reverse(phase, radius, state, active)[0]
+
+    def advance(phase):
+        return (np.pi - np.angle(reversal(phase))) / theta
+
+    if guess is None:
+        grid = np.broadcast_to((np.arange(count) + 0.5) / count, (entries, count)).ravel()
+        mean = advance(grid).reshape(entries, count).mean(axis=1)
+        first = np.mod(np.pi / spiral.theta, 1.0)
+        phase = np.mod(first[:, None] + np.arange(count) * mean[:, None], 1.0)
+    else:
+        phase = np.array(guess, dtype=float)
+    step = 1e-7
+    settled = np.zeros(entries, dtype=bool)
+    counted = np.arange(count)[None, :] < used[:, None]
+    slope, largest = None, np.inf
+    for _ in range(_NEWTON_STEPS):
+        flat = phase.ravel()
+        moved = advance(flat)
+        residual = np.mod(phase[:, :-1] + moved.reshape(entries, count)[:, :-1] - phase[:, 1:] + 0.5, 1.0) - 0.5
+        residual = np.where(counted[:, 1:], residual, 0.0)  # an entry's phases beyond its terms: free
+        settled = np.all(np.abs(residual) < 1e-13, axis=1)
+        if np.all(settled):
+            break
+        if slope is None or np.max(np.abs(residual)) > 1e-3 * largest:  # the chord is not contracting fast: renew it
+            slope = (advance(np.mod(flat + step, 1.0)) - moved).reshape(entries, count) / step
+            products = np.cumprod(1 + slope[:, :-1], axis=1)
+        largest = np.max(np.abs(residual))
+        # δ_{n+1} = g_n δ_n + r_n, δ_0 = 0: δ_n = P_n Σ_{k<n} r_k/P_{k+1}, P_n = Π_{k<n} g_k
+        correction = products * np.cumsum(residual / products, axis=1)
+        if not np.all(np.isfinite(correction)):
+            break
+        phase[:, 1:] = np.mod(phase[:, 1:] + correction, 1.0)
+    after = reversal(phase.ravel())
+    alpha = np.angle(after)
+    decrement = ((radius - np.abs(after) * np.exp(-alpha / theta * log_modulus)) / 2).reshape(entries, count)
+    decrement = np.where(counted, decrement, 0.0)
+    discount = np.exp(-np.arange(1, count + 1)[None, :] * np.log(q)[:, None])
+    final = np.exp(-used * np.log(q))
+    total = np.sum(2 * decrement * discount, axis=1) + 2 * (decrement.sum(axis=1) / used) * final / (q - 1)
+    if not np.all(settled):
+        rest = ~settled
+        kept = None if radii is None else np.asarray(radii)[:, rest]
+        value, sequential, _ = _reversal_pass(spiral.take(rest), q[rest], r_star[rest], radii=kept,
+                                              n_terms=None if n_terms is None else used[rest], keep=True)
+        total[rest] = value
+        decrement[rest] = 0.0
+        decrement[rest, :len(sequential)] = sequential.T
+    return total, (decrement.T if keep else None), used, phase
+
+
 def phase_resolved_critical_position(p, psi, delta):
     """x0_crit = f0 (1 + 2 Σ_{n≥1} D_n q_b^{−n}) with the phase-resolved decrements D_n.
 
@@ -197,9 +291,9 @@ def phase_resolved_critical_position(p, psi, delta):
     D_n = [R_n − |R_n − 2 f0 e(φ_n)| |λ_b|^{−α_n/θ_b}]/(2 f0),
     φ_{n+1} = frac(φ_n + (π − α_n)/θ_b), φ_1 = frac(π/θ_b) for a start at rest at a sample.
     A first pass takes every R_n on the peak map's fixed radius R* = 2 q_b f0/(q_b − 1); the
-    radii are then made self-consistent for p > ``_DAMPED_SELF_CONSISTENT_P`` (:func:`bounded_orbit_excess`,
-    as for the delayed loop), per entry keeping the first pass where they do not settle within
-    ``_DAMPED_MAX_PASSES`` (most 4 < p < 10.69 at δ = 0).
+    radii are then made self-consistent for ``_DAMPED_SELF_CONSISTENT_P`` < p <=
+    ``_DAMPED_ITERATED_MAX_P`` (:func:`bounded_orbit_excess`, as for the delayed loop), per
+    entry keeping the first pass where they do not settle within ``_DAMPED_MAX_PASSES``.
     """
     spiral = Spiral(p, delta)
     growing = classify(spiral, p, delta)
@@ -208,14 +302,15 @@ def phase_resolved_critical_position(p, psi, delta):
         return out
     sub = spiral.take(growing)
     q, r_star = sub.growth()
-    iterate = sub.p > _DAMPED_SELF_CONSISTENT_P
+    iterate = (sub.p > _DAMPED_SELF_CONSISTENT_P) & (sub.p <= _DAMPED_ITERATED_MAX_P)
     total = np.empty(np.shape(q))
     settled = np.zeros(np.shape(q), dtype=bool)
     if np.any(iterate):
-        total[iterate], settled[iterate] = bounded_orbit_excess(sub.take(iterate), max_passes=_DAMPED_MAX_PASSES)
+        total[iterate], settled[iterate] = bounded_orbit_excess(sub.take(iterate), max_passes=_DAMPED_MAX_PASSES,
+                                                                vectorised=True)
     if not np.all(settled):  # the first pass on R*: small p, and per entry where the radii do not settle
         first = sub.take(~settled)
-        total[~settled] = _reversal_pass(first, *first.growth())[0]
+        total[~settled] = _vector_pass(first, *first.growth())[0]
     f0 = np.asarray(psi, float)[growing] / p[growing]
     out[growing] = f0 * (1 + total)
     return out
@@ -243,8 +338,14 @@ _DAMPED_MAX_PASSES = 20
 #: where the reversals are many and a pass costs most
 _DAMPED_SELF_CONSISTENT_P = 0.1
 
+#: above this p (fewer than two samples per half cycle at δ = 0) reversals stick, which the 2-D
+#: spiral does not model: the radii settle for few gains (at δ = 0 on the 11 gains 4 < p <= 10.68
+#: of ``tests/test_ch3_formulas.py`` only at p = 4.6, and there −2.55 % against −2.07 % for the
+#: first pass), so the first pass is the value
+_DAMPED_ITERATED_MAX_P = 4.0
 
-def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200):
+
+def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200, vectorised=False):
     """x0/f0 − 1 of the bounded orbit: the decrements and the radii made self-consistent.
 
     The first pass evaluates every reversal on the fixed radius R* (the first-order
@@ -253,18 +354,27 @@ def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200):
     R_n = 2 f0 Σ_{k≥0} D_{n+k} q^{−k} (:func:`_orbit_radii`); the next pass evaluates the
     reversals on these R_n, until x0/f0 changes by less than ``rtol``. Returns
     (x0/f0 − 1, settled): where an entry has not settled within ``max_passes`` its last
-    value is returned with ``settled`` False (the caller decides). Anderson mixing of the
+    value is returned with ``settled`` False (the caller decides). ``vectorised``: each pass
+    by :func:`_vector_pass` (for a spiral whose state at a crossing is its phase). Anderson mixing of the
     passes was tried and settles less often (nine gains of 2.41 ... 2.43 with the delay
     instead of three): where the substitution stalls, the pass map is not smooth (the
     reversal phases nearly lock).
     """
     q, r_star = spiral.growth()
-    excess, decrements, used = _reversal_pass(spiral, q, r_star, keep=True)
+    phases = None  # a vectorised pass starts from the phases of the previous one
+
+    def one_pass(**radii):
+        nonlocal phases
+        if not vectorised:
+            return _reversal_pass(spiral, q, r_star, keep=True, **radii)
+        *out, phases = _vector_pass(spiral, q, r_star, keep=True, guess=phases, **radii)
+        return out
+
+    excess, decrements, used = one_pass()
     settled = np.zeros(np.shape(excess), dtype=bool)
     for _ in range(max_passes):
         previous = excess
-        excess, decrements, _ = _reversal_pass(spiral, q, r_star, radii=_orbit_radii(decrements, used, q),
-                                               n_terms=used, keep=True)
+        excess, decrements, _ = one_pass(radii=_orbit_radii(decrements, used, q), n_terms=used)
         settled = np.abs(excess - previous) <= rtol * (1 + np.abs(excess))
         if np.all(settled):
             break
@@ -387,6 +497,19 @@ class DelayedSpiral:
         Z_after = np.sum(self.left * after, axis=-1) * self.modulus ** (-lag) * np.exp(-1j * self.theta * lag)
         return Z_after, (np.sum(self.left_mu * after, axis=-1), end)
 
+    _FIELDS = ("p", "lam", "mu", "centre", "left", "left_mu", "right", "modulus", "theta", "log_modulus")
+
+    def repeated(self, count):
+        """The spiral with every entry repeated ``count`` times, for a vectorised pass."""
+        part = object.__new__(DelayedSpiral)
+        for name in self._FIELDS:
+            setattr(part, name, np.repeat(getattr(self, name), count, axis=0))
+        return part
+
+    def take(self, mask):
+        """The spiral of the entries where ``mask`` holds."""
+        return DelayedSpiral(self.p[mask])
+
     def carry(self, state, phase, advance):
         """ζ at the sample before the next crossing, at j + φ + advance."""
         zeta, end = state
@@ -424,7 +547,7 @@ def delayed_phase_resolved_critical_position(p, psi):
     first = ~small & (flat <= _DELAYED_SELF_CONSISTENT_P)
     if np.any(first):
         spiral = DelayedSpiral(flat[first])
-        excess[first] = _reversal_pass(spiral, *spiral.growth())[0]
+        excess[first] = _vector_pass(spiral, *spiral.growth())[0]
     iterate = flat > _DELAYED_SELF_CONSISTENT_P
     if np.any(iterate):
         value, settled = bounded_orbit_excess(DelayedSpiral(flat[iterate]))

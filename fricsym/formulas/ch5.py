@@ -313,11 +313,13 @@ def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
     bounded solution of the peak recursion R_{n+1} = q_b (R_n − 2 f0 D_n) with the friction
     decrement D_n of each reversal resolved in the phase φ_n at which it falls inside its
     sampling period (complex jump factor e(φ), :func:`reversal_jump_factor`). D_n and the
-    phase shift are first evaluated on the peak map's radius; for p > 0.1 the radii R_n of
-    the orbit are then made consistent with its decrements, as for the delayed loop
-    (``fricsym.formulas._phase_resolved.bounded_orbit_excess``; below, the first pass is
-    consistent to 4e-12), per entry falling back to the first pass where they do not settle
-    within 20 passes (most 4 < p < 10.69 at δ = 0).
+    phase shift are first evaluated on the peak map's radius; for 0.1 < p <= 4 the radii R_n
+    of the orbit are then made consistent with its decrements, as for the delayed loop
+    (``fricsym.formulas._phase_resolved.bounded_orbit_excess``; below p = 0.1 the first pass
+    is consistent to 4e-12; above p = 4 reversals stick, which this recursion does not
+    model, and the radii rarely settle), per entry falling back to the first pass where they
+    do not settle within 20 passes. All reversals of a pass are evaluated at once (Newton's
+    method on their phases, ``_vector_pass``).
     ``derive_discounted_decrement_sum`` shows that D ≡ 1 gives back the peak map.
 
     ``method="peak_map"``: f0 (q_b + 1)/(q_b − 1), the fixed point of
