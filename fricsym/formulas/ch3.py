@@ -218,9 +218,12 @@ def critical_initial_position_delayed(p, psi, *, method="peak_map"):
     eigenvalues come from the shifted cubic u³ + u² + (p/2)u + p = 0, u = λ_d − 1, and the
     eigenvectors of the delayed map written in u, so it keeps full precision as p → 0
     (1e-15 against 50 digits down to p = 1e-12; the default ``peak_map``, whose root is a
-    numerical eigenvalue, is off by 3.5e-8 at p = 1e-8 and 2.6e-4 at 1e-12). The cost above
-    p = 1e-4 grows like 1/ln q_d reversals per pass times the passes the radii need to
-    settle: 50–80 ms per call for 0.01 <= p <= 6, 0.25 s at p = 1e-3, 0.7 s just above 1e-4.
+    numerical eigenvalue, is off by 3.5e-8 at p = 1e-8 and 2.6e-4 at 1e-12). For
+    1e-4 < p <= 0.03 no reversal sticks and one pass on R* is the value (the radii are
+    consistent to 9.2e-12), its reversals evaluated all at once (Newton's method on their
+    phases); above, the passes go reversal by reversal and repeat until the radii settle.
+    Cost per call (``benchmarks/bench_formulas.py``): 0.2 ms for p <= 1e-4, 1–2.5 ms for
+    1e-4 < p <= 0.03, 25–55 ms for 0.03 < p <= 6.
     """
     V.check_choice("method", method, ("peak_map", "phase_resolved"))
     p = V.check_open_interval("p", p, 0.0, 16.0)

@@ -369,9 +369,11 @@ def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
     resolution; the first pass alone: 1.1e-5) and 3.3e-5 for p <= 4. For p > 4 both drift
     (``phase_resolved`` at δ = 0: −3.2 % ... +8.6 % for 4 < p < 10.69): use the simulated
     boundary there.
-    The cost of ``phase_resolved`` grows like 1/ln q_b terms (capped at
-    ``PHASE_RESOLVED_MAX_TERMS``, then the tail is summed with the mean decrement) times the
-    passes the radii need (``benchmarks/bench_formulas.py``).
+    ``phase_resolved`` sums about ln 10^12/ln q_b reversals (capped at
+    ``PHASE_RESOLVED_MAX_TERMS``, then the tail is summed with the mean decrement) per pass,
+    all at once, times the passes the radii need: about 1 ms per call for p <= 0.1, 2–3 ms
+    at p = 1 to 4 without damping, up to 20–45 ms close to δ_NS for 2 < p <= 4, where q_b → 1
+    (``benchmarks/bench_formulas.py``; the Ch. 5 notebook's grid: median 13 ms).
     """
     V.check_choice("method", method, tuple(critical_initial_position_damped.methods))
     p = V.check_positive("p", p)
