@@ -233,17 +233,19 @@ def main(argv=None):
     emit(f"{platform.processor() or platform.machine()}; {os.cpu_count()} cores; load average {load:.1f} at start. "
          f"Python {platform.python_version()}, numpy {numpy.__version__}, sympy {sympy.__version__}.")
     emit()
-    emit(f"Command: `python benchmarks/bench_formulas.py`. Every time is measured inside a fresh process, "
-         f"best of {args.repeats}; *baseline* is revision `{args.baseline}` (derives with sympy at the first call), "
-         "*current* this tree (the committed generated module). *Fresh install*: compiled from source, "
-         "no `__pycache__` (the first process after `pip install -e .`); *warm*: bytecode cached.")
-    emit()
     if args.only_iterative:
+        emit("Command: `python benchmarks/bench_formulas.py --only-iterative`.")
+        emit()
         with tempfile.TemporaryDirectory() as folder:
             iterative_section(emit, args, Path(folder))
         if args.output is not None:
             args.output.write_text("\n".join(lines) + "\n", encoding="utf-8")
         return
+    emit(f"Command: `python benchmarks/bench_formulas.py`. Every time is measured inside a fresh process, "
+         f"best of {args.repeats}; *baseline* is revision `{args.baseline}` (derives with sympy at the first call), "
+         "*current* this tree (the committed generated module). *Fresh install*: compiled from source, "
+         "no `__pycache__` (the first process after `pip install -e .`); *warm*: bytecode cached.")
+    emit()
     with tempfile.TemporaryDirectory() as folder:
         trees = prepare_trees(args.baseline, Path(folder))
         calls = public_calls(trees["current"])
