@@ -18,7 +18,8 @@ import numpy as np
 from ._table import formula as _formula
 
 __all__ = ["PHASE_RESOLVED_MAX_TERMS", "Spiral", "DelayedSpiral", "classify", "phase_resolved_critical_position",
-           "bounded_orbit_excess", "delayed_phase_resolved_critical_position"]
+           "bounded_orbit_excess", "delayed_phase_resolved_critical_position",
+           "DELAYED_SMALL_GAIN"]
 
 #: terms of the discounted decrement sum before the tail is summed with the mean decrement
 PHASE_RESOLVED_MAX_TERMS = 4000
@@ -57,6 +58,10 @@ class Spiral:
 
     _FIELDS = ("p", "delta", "trace", "det", "complex_pair", "lam", "gamma", "modulus", "theta")
 
+    @property
+    def log_modulus(self):
+        return np.log(self.modulus)
+
     def growth(self):
         """(q_b, R*/f0): half-cycle growth |λ_b|^{π/θ_b} and the peak map's fixed radius 2 q_b/(q_b − 1)."""
         q = self.det ** (np.pi / (2 * self.theta))
@@ -72,6 +77,14 @@ class Spiral:
 
     def carry(self, state, phase, advance):
         return None
+
+    def repeated(self, count):
+        """The spiral with every entry repeated ``count`` times (1-D), for a vectorised pass."""
+        part = object.__new__(Spiral)
+        for name in self._FIELDS:
+            setattr(part, name, np.repeat(np.ravel(getattr(self, name)), count))
+        part._flatten()
+        return part
 
     def take(self, mask):
         """The spiral of the entries where ``mask`` holds (1-D), without recomputing W_b."""
@@ -152,7 +165,7 @@ def _reversal_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False):
     total = np.zeros_like(q)
     decrement_sum = np.zeros_like(q)
     discount = np.ones_like(q)
-    log_modulus = np.log(spiral.modulus)
+    log_modulus = spiral.log_modulus
     used = np.zeros(np.shape(q), dtype=int)
     active = np.ones(np.shape(q), dtype=bool)
     kept = []
@@ -182,16 +195,105 @@ def _reversal_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False):
     return total, (np.array(kept) if keep else None), used
 
 
+#: Newton steps of :func:`_vector_pass` before an entry falls back to the sequential pass
+_NEWTON_STEPS = 30
+
+
+def _terms(q):
+    """Terms each entry of a pass sums: up to the first n with q^{−n} < the tolerance, capped."""
+    return np.minimum(np.floor(np.log(1 / _DISCOUNT_TOLERANCE) / np.log(q)) + 1, PHASE_RESOLVED_MAX_TERMS).astype(int)
+
+
+def _vector_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False, guess=None):
+    """``_reversal_pass`` with all reversals at once: (x0/f0 − 1, the decrements if ``keep``, the terms, the phases).
+
+    For a spiral whose state at a crossing is its phase alone (the 2-D spiral; the delayed
+    one where its decaying mode has died out between reversals, |μ|^{π/θ − 2} negligible),
+    the phases follow φ_{n+1} = frac(φ_n + a_n(φ_n)), a_n = (π − α_n(φ))/θ on the radius
+    R_n of reversal n. The N phases solve r_n = φ_n + a_n(φ_n) − φ_{n+1} = 0 (mod 1), a
+    bidiagonal system: Newton's method with a_n' by a difference quotient; each step is the
+    linear recursion δ_{n+1} = (1 + a_n') δ_n + r_n, solved with cumulative products and
+    sums, and evaluates every reversal in one vectorised call (3–4 steps from the rotation by
+    the mean advance, measured; fewer from ``guess``, the phases of a previous pass). The
+    slope a_n' is taken once, at the start (a chord method: the phases move by less than
+    1e-3 after it). Entries whose phases do not settle to 1e-13 within ``_NEWTON_STEPS`` are
+    summed reversal by reversal (``_reversal_pass``).
+    """
+    used = _terms(q) if n_terms is None else np.asarray(n_terms)
+    count = int(np.max(used))
+    entries = len(q)
+    every = spiral.repeated(count)  # entry e, reversal n at e * count + n
+    theta = np.repeat(spiral.theta, count)
+    log_modulus = np.repeat(spiral.log_modulus, count)
+    radius = np.repeat(r_star, count) if radii is None else np.ravel(np.asarray(radii)[:count].T)
+    state = every.start(np.zeros(entries * count))
+    active = np.ones(entries * count, dtype=bool)
+
+    def reversal(phase):
+        return every.reverse(phase, radius, state, active)[0]
+
+    def advance(phase):
+        return (np.pi - np.angle(reversal(phase))) / theta
+
+    if guess is None:
+        grid = np.broadcast_to((np.arange(count) + 0.5) / count, (entries, count)).ravel()
+        mean = advance(grid).reshape(entries, count).mean(axis=1)
+        first = np.mod(np.pi / spiral.theta, 1.0)
+        phase = np.mod(first[:, None] + np.arange(count) * mean[:, None], 1.0)
+    else:
+        phase = np.array(guess, dtype=float)
+    step = 1e-7
+    settled = np.zeros(entries, dtype=bool)
+    counted = np.arange(count)[None, :] < used[:, None]
+    slope, largest = None, np.inf
+    for _ in range(_NEWTON_STEPS):
+        flat = phase.ravel()
+        moved = advance(flat)
+        residual = np.mod(phase[:, :-1] + moved.reshape(entries, count)[:, :-1] - phase[:, 1:] + 0.5, 1.0) - 0.5
+        residual = np.where(counted[:, 1:], residual, 0.0)  # an entry's phases beyond its terms: free
+        settled = np.all(np.abs(residual) < 1e-13, axis=1)
+        if np.all(settled):
+            break
+        if slope is None or np.max(np.abs(residual)) > 1e-3 * largest:  # the chord is not contracting fast: renew it
+            slope = (advance(np.mod(flat + step, 1.0)) - moved).reshape(entries, count) / step
+            products = np.cumprod(1 + slope[:, :-1], axis=1)
+        largest = np.max(np.abs(residual))
+        # δ_{n+1} = g_n δ_n + r_n, δ_0 = 0: δ_n = P_n Σ_{k<n} r_k/P_{k+1}, P_n = Π_{k<n} g_k
+        correction = products * np.cumsum(residual / products, axis=1)
+        if not np.all(np.isfinite(correction)):
+            break
+        phase[:, 1:] = np.mod(phase[:, 1:] + correction, 1.0)
+    after = reversal(phase.ravel())
+    alpha = np.angle(after)
+    decrement = ((radius - np.abs(after) * np.exp(-alpha / theta * log_modulus)) / 2).reshape(entries, count)
+    decrement = np.where(counted, decrement, 0.0)
+    discount = np.exp(-np.arange(1, count + 1)[None, :] * np.log(q)[:, None])
+    final = np.exp(-used * np.log(q))
+    total = np.sum(2 * decrement * discount, axis=1) + 2 * (decrement.sum(axis=1) / used) * final / (q - 1)
+    if not np.all(settled):
+        rest = ~settled
+        kept = None if radii is None else np.asarray(radii)[:, rest]
+        value, sequential, _ = _reversal_pass(spiral.take(rest), q[rest], r_star[rest], radii=kept,
+                                              n_terms=None if n_terms is None else used[rest], keep=True)
+        total[rest] = value
+        decrement[rest] = 0.0
+        decrement[rest, :len(sequential)] = sequential.T
+    return total, (decrement.T if keep else None), used, phase
+
+
 def phase_resolved_critical_position(p, psi, delta):
     """x0_crit = f0 (1 + 2 Σ_{n≥1} D_n q_b^{−n}) with the phase-resolved decrements D_n.
 
     ``derive_discounted_decrement_sum``: the radius before reversal n obeys
     R_{n+1} = q_b (R_n − 2 f0 D_n) and stays bounded iff x0 − f0 = 2 f0 Σ D_n q_b^{−n}. The
     exact jump R_n − 2 f0 e(φ_n) turns the spiral by α_n = arg(R_n − 2 f0 e) and so moves
-    the next crossing by −α_n/θ_b samples; both effects are evaluated on the peak map's
-    fixed radius R* = 2 q_b f0/(q_b − 1) (first order in the deviation of R_n from it):
-    D_n = [R* − |R* − 2 f0 e(φ_n)| |λ_b|^{−α_n/θ_b}]/(2 f0),
+    the next crossing by −α_n/θ_b samples:
+    D_n = [R_n − |R_n − 2 f0 e(φ_n)| |λ_b|^{−α_n/θ_b}]/(2 f0),
     φ_{n+1} = frac(φ_n + (π − α_n)/θ_b), φ_1 = frac(π/θ_b) for a start at rest at a sample.
+    A first pass takes every R_n on the peak map's fixed radius R* = 2 q_b f0/(q_b − 1); the
+    radii are then made self-consistent for ``_DAMPED_SELF_CONSISTENT_P`` < p <=
+    ``_DAMPED_ITERATED_MAX_P`` (:func:`bounded_orbit_excess`, as for the delayed loop), per
+    entry keeping the first pass where they do not settle within ``_DAMPED_MAX_PASSES``.
     """
     spiral = Spiral(p, delta)
     growing = classify(spiral, p, delta)
@@ -200,37 +302,100 @@ def phase_resolved_critical_position(p, psi, delta):
         return out
     sub = spiral.take(growing)
     q, r_star = sub.growth()
-    total, _, _ = _reversal_pass(sub, q, r_star)
+    iterate = (sub.p > _DAMPED_SELF_CONSISTENT_P) & (sub.p <= _DAMPED_ITERATED_MAX_P)
+    total = np.empty(np.shape(q))
+    settled = np.zeros(np.shape(q), dtype=bool)
+    if np.any(iterate):
+        total[iterate], settled[iterate] = bounded_orbit_excess(sub.take(iterate), max_passes=_DAMPED_MAX_PASSES,
+                                                                vectorised=True)
+    if not np.all(settled):  # the first pass on R*: small p, and per entry where the radii do not settle
+        first = sub.take(~settled)
+        total[~settled] = _vector_pass(first, *first.growth())[0]
     f0 = np.asarray(psi, float)[growing] / p[growing]
     out[growing] = f0 * (1 + total)
     return out
 
 
-def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200):
+def _orbit_radii(decrements, used, q):
+    """R_n/f0 = 2 Σ_{k≥0} D_{n+k} q^{−k}: the recursion R_{n+1} = q (R_n − 2 f0 D_n) solved backwards.
+
+    The tail beyond the last term an entry summed is taken with its mean decrement.
+    """
+    radii = np.empty_like(decrements)
+    later = 2 * (decrements.sum(axis=0) / used) * q / (q - 1)  # R_{N+1}: the tail's mean decrement
+    for n in range(len(decrements) - 1, -1, -1):
+        later = np.where(n < used, 2 * decrements[n] + later / q, later)
+        radii[n] = later
+    return radii
+
+
+#: passes of the radius iteration for the damped spiral before its entry falls back to the first
+#: pass (at most 15 needed on the Ch. 5 notebook's grid of 13 gains 0.2 <= p <= 4 times 8 dampings)
+_DAMPED_MAX_PASSES = 20
+
+#: up to this p the damped first pass is already self-consistent (the radius iteration changes
+#: x0_crit by at most 4e-12 for p <= 0.1, 0 <= δ <= 0.9 δ_NS, measured): it is skipped there,
+#: where the reversals are many and a pass costs most
+_DAMPED_SELF_CONSISTENT_P = 0.1
+
+#: above this p (fewer than two samples per half cycle at δ = 0) reversals stick, which the 2-D
+#: spiral does not model: the radii settle for few gains (at δ = 0 on the 11 gains 4 < p <= 10.68
+#: of ``tests/test_ch3_formulas.py`` only at p = 4.6, and there −2.55 % against −2.07 % for the
+#: first pass), so the first pass is the value
+_DAMPED_ITERATED_MAX_P = 4.0
+
+
+def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200, vectorised=False):
     """x0/f0 − 1 of the bounded orbit: the decrements and the radii made self-consistent.
 
     The first pass evaluates every reversal on the fixed radius R* (the first-order
     method of :func:`phase_resolved_critical_position`). On the bounded orbit the radius
     before reversal n is the discounted sum of the decrements still to come,
-    R_n = 2 f0 Σ_{k≥0} D_{n+k} q^{−k} (the recursion R_{n+1} = q (R_n − 2 f0 D_n) solved
-    backwards, the tail beyond the last term with the mean decrement); the next pass
-    evaluates the reversals on these R_n, until x0/f0 changes by less than ``rtol``.
-    ValueError if it does not settle within ``max_passes``.
+    R_n = 2 f0 Σ_{k≥0} D_{n+k} q^{−k} (:func:`_orbit_radii`); the next pass evaluates the
+    reversals on these R_n, until x0/f0 changes by less than ``rtol``. Returns
+    (x0/f0 − 1, settled): where an entry has not settled within ``max_passes`` its last
+    value is returned with ``settled`` False (the caller decides). ``vectorised``: each pass
+    by :func:`_vector_pass` (for a spiral whose state at a crossing is its phase). Anderson mixing of the
+    passes was tried and settles less often (nine gains of 2.41 ... 2.43 with the delay
+    instead of three): where the substitution stalls, the pass map is not smooth (the
+    reversal phases nearly lock).
     """
     q, r_star = spiral.growth()
-    excess, decrements, used = _reversal_pass(spiral, q, r_star, keep=True)
+    phases = None  # a vectorised pass starts from the phases of the previous one
+
+    def one_pass(**radii):
+        nonlocal phases
+        if not vectorised:
+            return _reversal_pass(spiral, q, r_star, keep=True, **radii)
+        *out, phases = _vector_pass(spiral, q, r_star, keep=True, guess=phases, **radii)
+        return out
+
+    excess, decrements, used = one_pass()
+    settled = np.zeros(np.shape(excess), dtype=bool)
     for _ in range(max_passes):
-        radii = np.empty_like(decrements)
-        later = 2 * (decrements.sum(axis=0) / used) * q / (q - 1)  # R_{N+1}: the tail's mean decrement
-        for n in range(len(decrements) - 1, -1, -1):
-            later = np.where(n < used, 2 * decrements[n] + later / q, later)
-            radii[n] = later
         previous = excess
-        excess, decrements, _ = _reversal_pass(spiral, q, r_star, radii=radii, n_terms=used, keep=True)
-        if np.all(np.abs(excess - previous) <= rtol * (1 + np.abs(excess))):
-            return excess
-    raise ValueError("the phase-resolved orbit did not settle (decrements and radii not self-consistent "
-                     f"after {max_passes} passes): outside the validity range of the method")
+        excess, decrements, _ = one_pass(radii=_orbit_radii(decrements, used, q), n_terms=used)
+        settled = np.abs(excess - previous) <= rtol * (1 + np.abs(excess))
+        if np.all(settled):
+            break
+    return excess, settled
+
+
+def _delayed_root_offset(p):
+    """u = λ_d − 1 of the dominant root of the unit-delay cubic, to full relative precision.
+
+    With λ = 1 + u the cubic λ³ − 2λ² + (1 + p/2)λ + p/2 reads u³ + u² + (p/2)u + p = 0
+    (``tests/test_ch3_formulas.py::test_delayed_shifted_cubic``), whose terms do not cancel
+    as p → 0 (u ≈ i√p + p/4). Newton's method on it polishes the root of
+    ``delayed_dominant_root`` (an eigenvalue, accurate to ~1e-16 absolute only, so to
+    1e-16/√p relative in u) to a few ulp of u.
+    """
+    from .ch3 import delayed_dominant_root  # ch3 imports this module at its top
+
+    u = np.atleast_1d(np.asarray(delayed_dominant_root(p), complex)) - 1
+    for _ in range(3):  # quadratic convergence from 1e-16/√p relative
+        u = u - (((u + 1) * u + p / 2) * u + p) / ((3 * u + 2) * u + p / 2)
+    return u
 
 
 class DelayedSpiral:
@@ -248,29 +413,35 @@ class DelayedSpiral:
 
     def __init__(self, p):
         self.p = np.ravel(np.asarray(p, float))
-        M = _formula("delayed_map")(self.p, 1.0).reshape(-1, 3, 3)
-        values, vectors = np.linalg.eig(np.swapaxes(M, 1, 2))  # columns: left eigenvectors of M
-        rows = np.arange(len(self.p))
-        # largest modulus first and, of the conjugate pair, Im > 0 (as delayed_dominant_root)
-        dominant = np.lexsort((-values.imag, -np.abs(values)), axis=-1)[:, 0]
-        real = np.argmin(np.abs(values.imag), axis=-1)
-        self.lam, self.mu = values[rows, dominant], values[rows, real].real
-        if not np.all((self.lam.imag > 0) & (np.abs(self.mu) < 1)):
-            raise ValueError("p: the delayed map has no complex dominant pair over a decaying real root "
-                             "(valid range: 0 < p < 16)")
+        u = _delayed_root_offset(self.p)  # λ − 1, to full relative precision
+        self.lam = 1 + u
+        # the product of the roots is −p/2: μ = −p/(2|λ|²), no cancellation as μ → 0
+        self.mu = -self.p / (2 * np.abs(self.lam) ** 2)
         zeros = np.zeros_like(self.p)
         self.centre = -_formula("delayed_reversal_slide").unchecked(self.p, zeros)[:, :, 3] / 2
-        left = vectors[rows, :, dominant]
-        left_mu = vectors[rows, :, real].real
-        self.left = left / np.sum(left * self.centre, axis=-1, keepdims=True)
-        self.left_mu = left_mu / np.sum(left_mu * self.centre, axis=-1, keepdims=True)
+        # of M = [[1, 1, −p/2], [0, 1, −p], [1, 0, 0]] (t_s = 1) with the eigenvalue ν = 1 + w:
+        # left ℓ ∝ (1, 1/w, w) (ℓ·c = ν for c = (1, 0, 1)), right r ∝ (ν, −p/w, 1); written
+        # with w rather than computed, because the pair is ill-conditioned as p → 0 (it meets at 1)
+        self.left, right_lam = self._eigenvectors(self.lam, u)
+        left_mu, right_mu = self._eigenvectors(self.mu + 0j, self.mu - 1 + 0j)
+        self.left_mu = left_mu.real
         # y = R (Z, conj Z, ζ): the right eigenvectors, dual to the three left ones
-        self.right = np.linalg.inv(np.stack([self.left, self.left.conj(), self.left_mu + 0j], axis=1))
-        self.modulus, self.theta = np.abs(self.lam), np.angle(self.lam)
+        self.right = np.stack([right_lam, right_lam.conj(), right_mu], axis=-1)
+        self.modulus = np.abs(self.lam)
+        self.theta = np.arctan2(u.imag, 1 + u.real)
+        # ln|λ| = ln(1 + 2 Re w + |w|²)/2, both terms positive: no cancellation as p → 0
+        self.log_modulus = 0.5 * np.log1p(2 * u.real + np.abs(u) ** 2)
+
+    def _eigenvectors(self, nu, w):
+        """(ℓ, r) of M for its eigenvalue ν = 1 + w, ℓ·c = 1 and ℓ·r = 1."""
+        one = np.ones_like(nu)
+        left = np.stack([one, 1 / w, w], axis=-1) / nu[:, None]
+        right = np.stack([nu, -self.p / w, one], axis=-1)
+        return left, right / np.sum(left * right, axis=-1, keepdims=True)
 
     def growth(self):
         """(q, R*/f0): q = |λ|^{π/θ} and 2q/(q − 1), with expm1 (no cancellation as p → 0)."""
-        log_q = np.pi * np.log(self.modulus) / self.theta
+        log_q = np.pi * self.log_modulus / self.theta
         return np.exp(log_q), 2 * np.exp(log_q) / np.expm1(log_q)
 
     def _state(self, Z, zeta):
@@ -326,10 +497,34 @@ class DelayedSpiral:
         Z_after = np.sum(self.left * after, axis=-1) * self.modulus ** (-lag) * np.exp(-1j * self.theta * lag)
         return Z_after, (np.sum(self.left_mu * after, axis=-1), end)
 
+    _FIELDS = ("p", "lam", "mu", "centre", "left", "left_mu", "right", "modulus", "theta", "log_modulus")
+
+    def repeated(self, count):
+        """The spiral with every entry repeated ``count`` times, for a vectorised pass."""
+        part = object.__new__(DelayedSpiral)
+        for name in self._FIELDS:
+            setattr(part, name, np.repeat(getattr(self, name), count, axis=0))
+        return part
+
+    def take(self, mask):
+        """The spiral of the entries where ``mask`` holds."""
+        return DelayedSpiral(self.p[mask])
+
     def carry(self, state, phase, advance):
         """ζ at the sample before the next crossing, at j + φ + advance."""
         zeta, end = state
         return zeta * self.mu ** (np.floor(phase + advance) - end)
+
+
+#: below this p the delayed phase-resolved value is its small-p closed form, the peak map
+#: f0 (q_d + 1)/(q_d − 1) on the accurate root: the recursion differs from it by 0.0039 p²
+#: (3.9e-11 at p = 1e-4, 1.5e-10 at 2e-4, measured; ``test_delayed_phase_resolved_small_gain``)
+#: while its cost grows like 1/√p reversals (0.3 s per call at p = 1e-4)
+DELAYED_SMALL_GAIN = 1e-4
+
+#: up to this p no reversal sticks and the first pass on R* is already self-consistent (the
+#: radius iteration changes x0_crit by 9e-15 at p = 0.01 and 9.2e-12 at 0.03, measured): it is skipped
+_DELAYED_SELF_CONSISTENT_P = 0.03
 
 
 def delayed_phase_resolved_critical_position(p, psi):
@@ -337,8 +532,29 @@ def delayed_phase_resolved_critical_position(p, psi):
 
     The decrements come from the exact reversal period of the delayed loop (slide or stick)
     on the 3-D state of :class:`DelayedSpiral`; :func:`bounded_orbit_excess` makes them
-    consistent with the radii of the orbit they belong to. Inputs validated by the caller.
+    consistent with the radii of the orbit they belong to (for p > ``_DELAYED_SELF_CONSISTENT_P``;
+    below, the first pass is consistent already). For p <= ``DELAYED_SMALL_GAIN``
+    the small-p closed form f0 (q_d + 1)/(q_d − 1) (with the eigenvalues of
+    :class:`DelayedSpiral`, to full precision). ValueError where the orbit does not settle.
+    Inputs validated by the caller.
     """
     p_, psi_ = np.broadcast_arrays(np.asarray(p, float), np.asarray(psi, float))
-    excess = bounded_orbit_excess(DelayedSpiral(p_))
-    return (psi_ / p_ * (1 + excess.reshape(p_.shape)))
+    flat = np.ravel(p_)
+    excess = np.empty(flat.shape)
+    small = flat <= DELAYED_SMALL_GAIN
+    if np.any(small):
+        excess[small] = DelayedSpiral(flat[small]).growth()[1] - 2  # (q + 1)/(q − 1) − 1 = 2/(q − 1)
+    first = ~small & (flat <= _DELAYED_SELF_CONSISTENT_P)
+    if np.any(first):
+        spiral = DelayedSpiral(flat[first])
+        excess[first] = _vector_pass(spiral, *spiral.growth())[0]
+    iterate = flat > _DELAYED_SELF_CONSISTENT_P
+    if np.any(iterate):
+        value, settled = bounded_orbit_excess(DelayedSpiral(flat[iterate]))
+        if not np.all(settled):
+            bad = flat[iterate][~settled][0]
+            raise ValueError(f"p={float(bad)!r}: the phase-resolved delayed orbit does not settle here "
+                             "(its decrements and radii are not self-consistent: near p = 2.43 the reversal "
+                             "phases nearly lock); use method='peak_map' or the simulated boundary")
+        excess[iterate] = value
+    return psi_ / p_ * (1 + excess.reshape(p_.shape))
