@@ -5,6 +5,7 @@ The "measurements" are exact simulations (fs.simulate, simulate_continuous) read
 that seeds differ even without noise), optionally with Gaussian noise before the rounding.
 """
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -67,7 +68,9 @@ def test_error_bars_are_honest_with_noise(delay, x0, sigma, J_tol, tau_C_tol):
         fit = fit_decay(tr.t, measure(tr.x, seed, sigma), t_s=disk.t_s, k_p=disk.k_p, delay=delay, quantum=Q)
         z.append(((fit.J - disk.m) / fit.J_std, (fit.tau_C - disk.f_C) / fit.tau_C_std))
         assert abs(fit.J / disk.m - 1) < J_tol and abs(fit.tau_C / disk.f_C - 1) < tau_C_tol
-        assert fit.residual_rms == pytest.approx(math.hypot(sigma, fit.noise_floor), rel=0.2)
+        # the residual is the noise and the rounding; the independent floor (the resting tail) says so
+        assert fit.residual_rms == pytest.approx(math.hypot(sigma, Q / math.sqrt(12)), rel=0.2)
+        assert fit.noise_floor == pytest.approx(math.hypot(sigma, Q / math.sqrt(12)), rel=0.3)
     z = np.abs(np.array(z))
     within_1 = np.mean(z < 1.0, axis=0)
     within_2 = np.mean(z < 2.0, axis=0)
@@ -148,14 +151,36 @@ def test_csv_dialects(tmp_path):
     counts = np.array([2000, 1990, 1970, 1940, 1900, 1850, 1790, 1720, 1640])
     semi = write(tmp_path / "a.csv", ["% exported by a scope", "t;counts;current"]
                  + [f"{0.01 * i:.2f};{c};0.1" for i, c in enumerate(counts)])
-    rec = read_decay_csv(semi, position_column="counts", position_scale=Q)
+    rec = read_decay_csv(semi, columns=(0, "counts"), position_unit="counts", counts_per_rev=2000)
     np.testing.assert_allclose(rec.x, counts * Q)
     blanks = write(tmp_path / "b.txt", ["# Simulink To File"] + [f"{0.01 * i:.2f}   {c}" for i, c in enumerate(counts)])
     t, x = read_decay_csv(blanks)
     np.testing.assert_allclose(x, counts)
     np.testing.assert_allclose(t, 0.01 * np.arange(counts.size))
     tabs = write(tmp_path / "c.tsv", ["time\tangle"] + [f"{0.01 * i}\t{c}" for i, c in enumerate(counts)])
-    assert read_decay_csv(tabs, time_column="time").x.size == counts.size
+    assert read_decay_csv(tabs, columns=("time", 1)).x.size == counts.size
+
+
+@pytest.mark.parametrize("time_unit, position_unit, to_file", [
+    ("s", "rad", lambda t, x: (f"{t:.6f}", f"{x:.9f}")),
+    ("ms", "deg", lambda t, x: (f"{1e3 * t:.3f}", f"{math.degrees(x):.7f}")),
+    ("ms", "counts", lambda t, x: (f"{1e3 * t:.0f}", f"{round(x / Q - 0.5):d}")),
+])
+def test_csv_unit_systems_give_the_same_fit(tmp_path, time_unit, position_unit, to_file):
+    # a real export in each unit system: seconds/radians, milliseconds/degrees, milliseconds/counts
+    disk, tr = disk_record(0, 1.0)
+    rng = np.random.default_rng(11)
+    y = quantise(tr.x + 1e-3 * rng.standard_normal(tr.x.size), Q)  # encoder zero at the target
+    lines = [f'"Time ({time_unit})","Angle ({position_unit})"'] + [",".join(to_file(t, v)) for t, v in zip(tr.t, y)]
+    counts = 2000 if position_unit == "counts" else None
+    t, x = read_decay_csv(write(tmp_path / "export.csv", lines), time_unit=time_unit, position_unit=position_unit,
+                          counts_per_rev=counts)
+    np.testing.assert_allclose(t, tr.t, atol=5e-7)
+    # counts are the encoder's integers (the mid-riser reading is count + 1/2)
+    np.testing.assert_allclose(x + (Q / 2 if counts else 0.0), y, atol=2e-9)
+    fit = fit_decay(t, x, t_s=disk.t_s, k_p=disk.k_p, quantum=Q, fit=("J", "tau_C", "offset") if counts else
+                    ("J", "tau_C"))
+    assert abs(fit.tau_C - TAU_C) < 4 * fit.tau_C_std and abs(fit.J - disk.m) < 4 * fit.J_std
 
 
 @pytest.mark.parametrize("bad_line, message", [
@@ -173,15 +198,34 @@ def test_malformed_csv_names_line_and_column(tmp_path, bad_line, message):
 
 
 def test_csv_other_errors(tmp_path):
-    with pytest.raises(ValueError, match="no numeric data"):
-        read_decay_csv(write(tmp_path / "empty.csv", ["time,angle"]))
-    with pytest.raises(ValueError, match="at least 8"):
+    with pytest.raises(ValueError, match="line 1: no numeric data"):
+        read_decay_csv(write(tmp_path / "header_only.csv", ["time,angle"]))
+    (tmp_path / "empty.csv").write_bytes(b"")
+    with pytest.raises(ValueError, match="empty.csv, line 1: the file is empty"):
+        read_decay_csv(tmp_path / "empty.csv")
+    (tmp_path / "scope.bin").write_bytes(b"time,angle\n0,1\n\x89PNG\x00\x01")
+    with pytest.raises(ValueError, match="scope.bin, line 3: a NUL byte: a binary file"):
+        read_decay_csv(tmp_path / "scope.bin")
+    (tmp_path / "latin.csv").write_bytes(b"time,angle\n0,1\n0.01,\xb0\n")
+    with pytest.raises(ValueError, match=r"latin.csv, line 3: byte 0xb0 is not text"):
+        read_decay_csv(tmp_path / "latin.csv")
+    with pytest.raises(ValueError, match="line 2: 2 data line"):
         read_decay_csv(write(tmp_path / "short.csv", ["0,1", "0.01,0.9"]))
     good = write(tmp_path / "good.csv", ["time,angle"] + [f"{0.01 * i},{i}" for i in range(10)])
-    with pytest.raises(ValueError, match="position_column: good.csv has no column named 'phi'"):
-        read_decay_csv(good, position_column="phi")
-    with pytest.raises(ValueError, match="position_scale must be > 0"):
-        read_decay_csv(good, position_scale=0.0)
+    with pytest.raises(ValueError, match=r"columns\[1\]: good.csv has no column named 'phi'"):
+        read_decay_csv(good, columns=(0, "phi"))
+    with pytest.raises(ValueError, match="columns must be a pair"):
+        read_decay_csv(good, columns=(0, 1, 2))
+    with pytest.raises(ValueError, match="counts_per_rev: position_unit='counts' needs"):
+        read_decay_csv(good, position_unit="counts")
+    with pytest.raises(ValueError, match="counts_per_rev is only used with position_unit='counts'"):
+        read_decay_csv(good, counts_per_rev=2000)
+    with pytest.raises(ValueError, match=r"counts_per_rev must be an integer in \[1, inf\]"):
+        read_decay_csv(good, position_unit="counts", counts_per_rev=0)
+    with pytest.raises(ValueError, match="time_unit must be one of"):
+        read_decay_csv(good, time_unit="min")
+    with pytest.raises(ValueError, match="position_unit must be one of"):
+        read_decay_csv(good, position_unit="grad")
     with pytest.raises(FileNotFoundError):
         read_decay_csv(tmp_path / "missing.csv")
 
@@ -242,7 +286,9 @@ def test_loop_quantisation_is_passed_to_the_core_only_when_asked():
     disk, tr = disk_record(0, 1.0, n=200)
     y = measure(tr.x, 1)
     try:
-        fit = fit_decay(tr.t, y, t_s=disk.t_s, k_p=disk.k_p, quantum=Q, quantised_loop=True)
+        with warnings.catch_warnings():  # the record's loop saw the exact position: a misfit flag is right
+            warnings.simplefilter("ignore", UserWarning)
+            fit = fit_decay(tr.t, y, t_s=disk.t_s, k_p=disk.k_p, quantum=Q, quantised_loop=True)
     except TypeError as exc:  # today's SampledOscillator has no quantum: it names it
         assert "quantum" in str(exc)
     else:  # a core that quantises the controller's reading

@@ -11,7 +11,7 @@ from .. import _validation as V
 from ..results import result_dataclass
 from .signal import MIN_SAMPLES
 
-__all__ = ["DecayRecord", "read_decay_csv"]
+__all__ = ["DecayRecord", "POSITION_UNITS", "TIME_UNITS", "read_decay_csv"]
 
 
 @result_dataclass
@@ -29,41 +29,76 @@ class DecayRecord:
 
 
 
-def read_decay_csv(path, *, time_column=0, position_column=1, delimiter=None, position_scale=1.0):
-    """Read a measured decay (time, position) from a CSV file, e.g. a Simulink or scope export.
+#: seconds per unit of the time column
+TIME_UNITS = {"s": 1.0, "ms": 1e-3}
+#: the position units read_decay_csv converts to radians ("counts" needs counts_per_rev)
+POSITION_UNITS = ("rad", "deg", "counts")
 
-    Header lines (any non-numeric first rows, e.g. ``"Time (s)","Angle (rad)"``) and lines
-    starting with ``#`` or ``%`` are skipped; the delimiter (``,``, ``;``, tab or blanks) is
-    detected unless given.
+
+def read_decay_csv(path, *, time_unit="s", position_unit="rad", counts_per_rev=None, columns=None, delimiter=None):
+    """Read a measured decay (time, position) from a CSV export, in seconds and radians.
+
+    Header lines (any non-numeric first rows, e.g. ``"Time (ms)","Encoder (counts)"``) and
+    lines starting with ``#`` or ``%`` are skipped; the delimiter (``,``, ``;``, tab or
+    blanks) is detected unless given.
 
     Parameters
     ----------
     path : str or Path
-        The file.
-    time_column, position_column : int or str, optional
-        Column index (0-based) or header name of the time [s] and position columns.
+        The file (UTF-8 or ASCII text).
+    time_unit : {"s", "ms"}, optional
+        Unit of the time column; converted to seconds.
+    position_unit : {"rad", "deg", "counts"}, optional
+        Unit of the position column; converted to radians (counts: 2 pi/counts_per_rev each).
+    counts_per_rev : int, optional
+        Encoder counts per revolution, > 0 (e.g. 2000): required with ``position_unit="counts"``.
+    columns : (time, position), optional
+        The two columns, each a 0-based index or a header name; default (0, 1).
     delimiter : str, optional
         Column separator; detected from the first data line by default.
-    position_scale : float, optional
-        Factor applied to the positions (e.g. pi/180 for degrees, 2 pi/2000 for counts).
 
     Returns
     -------
     DecayRecord
-        (t [s], x [m (rad)], header names); unpacks as ``t, x = read_decay_csv(path)``.
+        (t [s], x [rad], header names); unpacks as ``t, x = read_decay_csv(path)``.
 
     Raises
     ------
     ValueError
-        Naming the line and column: a missing column, a non-numeric or NaN/inf entry after
-        the header, times that do not increase, fewer than 8 samples, an unknown column name.
+        Naming the line (and column): an empty or binary file, a missing column, a non-numeric
+        or NaN/inf entry after the header, times that do not increase, fewer than 8 samples, an
+        unknown column name; a bad time_unit, position_unit, counts_per_rev or columns.
     """
     path = Path(path)
-    position_scale = V.check_scalar("position_scale", position_scale, V.check_positive)
+    V.check_choice("time_unit", time_unit, tuple(TIME_UNITS))
+    V.check_choice("position_unit", position_unit, POSITION_UNITS)
+    if position_unit == "counts":
+        if counts_per_rev is None:
+            raise ValueError("counts_per_rev: position_unit='counts' needs the encoder's counts per revolution "
+                             "(e.g. counts_per_rev=2000)")
+        counts_per_rev = V.check_int("counts_per_rev", counts_per_rev, 1)
+        position_scale = 2.0 * math.pi / counts_per_rev
+    elif counts_per_rev is not None:
+        raise ValueError(f"counts_per_rev is only used with position_unit='counts', got {counts_per_rev!r} "
+                         f"with position_unit={position_unit!r}")
+    else:
+        position_scale = math.pi / 180.0 if position_unit == "deg" else 1.0
+    if columns is None:
+        columns = (0, 1)
+    if isinstance(columns, (str, bytes)) or not hasattr(columns, "__len__") or len(columns) != 2:
+        raise ValueError(f"columns must be a pair (time, position) of indices or header names, got {columns!r}")
+    raw_bytes = path.read_bytes()
+    if b"\x00" in raw_bytes:
+        line = raw_bytes[:raw_bytes.index(b"\x00")].count(b"\n") + 1
+        raise ValueError(f"{path.name}, line {line}: a NUL byte: a binary file, not a text CSV export")
     try:
-        text = path.read_text(encoding="utf-8-sig")
+        text = raw_bytes.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise ValueError(f"{path.name}: not a text CSV file ({exc})") from None
+        line = raw_bytes[:exc.start].count(b"\n") + 1
+        raise ValueError(f"{path.name}, line {line}: byte {raw_bytes[exc.start]:#04x} is not text (UTF-8): "
+                         "a binary file, not a text CSV export") from None
+    if not text.strip():
+        raise ValueError(f"{path.name}, line 1: the file is empty (no header, no data lines)")
     lines = text.splitlines()
     header = None
     rows = []  # (line number, fields)
@@ -74,17 +109,14 @@ def read_decay_csv(path, *, time_column=0, position_column=1, delimiter=None, po
         if delimiter is None:
             delimiter = _detect_delimiter(line)
         fields = _split_fields(line, delimiter)
-        if not rows and header is None and not _numeric_row(fields):
-            header = [f.strip().strip('"') for f in fields]
-            continue
-        if not rows and header is not None and not _numeric_row(fields):
+        if not rows and not _numeric_row(fields):
             header = [f.strip().strip('"') for f in fields]  # several header lines: keep the last
             continue
         rows.append((number, fields))
     if not rows:
-        raise ValueError(f"{path.name}: no numeric data lines found")
-    ti = _column_index("time_column", time_column, header, path.name)
-    xi = _column_index("position_column", position_column, header, path.name)
+        raise ValueError(f"{path.name}, line {len(lines)}: no numeric data lines found (only a header or comments)")
+    ti = _column_index("columns[0]", columns[0], header, path.name)
+    xi = _column_index("columns[1]", columns[1], header, path.name)
     t = np.empty(len(rows))
     x = np.empty(len(rows))
     for n, (number, fields) in enumerate(rows):
@@ -103,14 +135,15 @@ def read_decay_csv(path, *, time_column=0, position_column=1, delimiter=None, po
                                  f"{entry!r}; every sample must be finite (drop or repair it)")
             out[n] = value
     if len(rows) < MIN_SAMPLES:
-        raise ValueError(f"{path.name}: {len(rows)} data line(s); a decay needs at least {MIN_SAMPLES}")
+        raise ValueError(f"{path.name}, line {rows[-1][0]}: {len(rows)} data line(s); a decay needs at least "
+                         f"{MIN_SAMPLES}")
     step = np.diff(t)
     if np.any(step <= 0):
         bad = int(np.argmax(step <= 0)) + 1
         raise ValueError(f"{path.name}, line {rows[bad][0]}, column {ti + 1} (time): the time "
                          f"{float(t[bad])!r} does not increase (previous {float(t[bad - 1])!r})")
     names = header or []
-    return DecayRecord(t=t, x=x * position_scale,
+    return DecayRecord(t=t * TIME_UNITS[time_unit], x=x * position_scale,
                        time_name=names[ti] if ti < len(names) else f"column {ti + 1}",
                        position_name=names[xi] if xi < len(names) else f"column {xi + 1}")
 

@@ -37,45 +37,92 @@ class _FitResult:
 
 @result_dataclass
 class DecayFit(_FitResult):
-    """Result of :func:`fit_decay`: the P-controlled decay's m (J) and f_C (tau_C).
+    """Result of :func:`fit_decay`: the P-controlled decay's J (m), tau_C (f_C) and the rig's other effects.
+
+    Every estimate has its standard (1-sigma) uncertainty ``*_std``; a parameter not fitted
+    holds its known value with ``*_std`` 0.0 (and is listed in ``assumed_exact``).
 
     Attributes
     ----------
+    m, m_std : float
+        Mass m [kg] (inertia J [kg m^2], also ``.J``, ``.J_std``).
     f_C, f_C_std : float
-        Estimated Coulomb friction f_C [N] (torque tau_C [N m], also ``.tau_C``) and its
-        standard (1-sigma) uncertainty, from the linearised least-squares problem.
-    covariance : ndarray, shape (3, 3)
-        Covariance of (m, f_C, x0).
+        Coulomb friction f_C [N] (torque tau_C [N m], also ``.tau_C``, ``.tau_C_std``).
+    b, b_std : float
+        Viscous damping b [N s/m (N m s/rad)].
+    k, k_std : float
+        Stiffness k [N/m] (k_t [N m/rad], also ``.k_t``, ``.k_t_std``).
+    f_S, f_S_std : float
+        Static friction f_S >= f_C [N] (tau_S [N m], also ``.tau_S``, ``.tau_S_std``).
+    offset, offset_std : float
+        Target offset [m (rad)]: the loop regulates x - offset to 0.
+    x0, x0_std : float
+        Initial position [m (rad)] (the step).
+    parameters : tuple of str
+        The estimated parameters in the order of ``covariance`` (the fitted ones and "x0").
+    covariance, correlation : ndarray, shape (n_par, n_par)
+        Covariance and correlation matrix of ``parameters`` (physical units), the known
+        inputs' stated uncertainties (``k_p_std``, ``t_s_std``) included.
+    uncertainty_method : str
+        How the bars were computed: "least-squares", "linearised bootstrap" or "parametric
+        bootstrap" (see ``fit_decay``'s ``uncertainty``).
+    assumed_exact : tuple of str
+        The inputs taken as exact (no uncertainty propagated): e.g. ("k_p", "t_s", "delay",
+        "k_d", "b", ...).
     residual : ndarray
         Measured minus simulated position at the fitted samples [m (rad)].
     residual_rms : float
         RMS of ``residual`` [m (rad)].
     noise_floor : float
-        quantum/sqrt(12) [m (rad)]: the RMS residual the rounding alone would leave.
+        The RMS error the measurement alone leaves [m (rad)] (noise and rounding, at least
+        quantum/sqrt(12)), estimated independently of the fit (``noise_floor_source``).
+    noise_floor_source : str
+        "the resting tail" (after the fitted window and the record's rest) or "the 4th differences".
+    chi2 : float
+        Reduced chi^2: the residual variance RSS/(n - n_par) over ``noise_floor``^2 (about
+        1 when the model fits).
+    misfit : bool
+        ``chi2 > MISFIT_CHI2`` (3; a correct model stays below 2 on the disk's records): the model does not explain the record.
+    diagnosis : str
+        What the goodness of fit says; on a misfit, the parameter that is probably missing.
     n_fitted : int
-        Number of samples fitted (the record up to its rest, see ``fit_decay``).
+        Number of samples fitted (up to the fitted model's stop plus 3 with ``window="auto"``).
+    half_cycles : int
+        Confirmed reversals of the record (the start included).
     success : bool; message : str; nfev : int
         As reported by ``scipy.optimize.least_squares`` for the best start; ``nfev`` counts
-        the simulations of all starts.
-    m, m_std : float
-        Estimated mass m [kg] (inertia J [kg m^2], also ``.J``) and its uncertainty.
-    x0, x0_std : float
-        Estimated initial position [m (rad)] (the step) and its uncertainty.
-    correlation : float
-        Correlation coefficient of the m and f_C estimates.
+        the simulations of all starts and refits.
     peak_estimate : tuple of float
         (m, f_C) from the reversal structure alone (the starting point).
     system : SampledOscillator
-        The fitted loop (known k_p, t_s, delay, b, k, k_d; estimated m, f_C).
+        The fitted loop.
     """
 
     J, J_std = _rotation_names("m")  # the inertia J [kg m^2]
+    tau_S, tau_S_std = _rotation_names("f_S")  # the static friction torque tau_S [N m]
+    k_t, k_t_std = _rotation_names("k")  # the stiffness k_t [N m/rad]
 
     m: float
     m_std: float
+    b: float
+    b_std: float
+    k: float
+    k_std: float
+    f_S: float
+    f_S_std: float
+    offset: float
+    offset_std: float
     x0: float
     x0_std: float
-    correlation: float
+    parameters: tuple
+    correlation: np.ndarray
+    noise_floor_source: str
+    chi2: float
+    misfit: bool
+    diagnosis: str
+    uncertainty_method: str
+    assumed_exact: tuple
+    half_cycles: int
     peak_estimate: tuple
     system: object
 

@@ -101,20 +101,25 @@ def check_record(t, x):
 
 
 def rest_start(x, quantum):
-    """(first sample of the rest, noise scale of the resting tail) of a record.
+    """(first sample of the rest, robust noise scale of the resting tail) of a record: a first window.
 
-    The tail is the last 10 % (>= 5 samples) and its noise scale its standard deviation;
-    the rest starts after the last sample farther from the tail's median than the tail's
-    own spread plus one quantum (the whole record when it never settles).
+    The tail is the last 10 % (>= 10 samples), its centre the median and its noise scale
+    sigma 1.4826 times the median absolute deviation (robust: a few outliers do not move it).
+    The rest starts after the last pair of neighbouring samples both farther from the centre
+    than one quantum plus 5 sigma (a Gaussian sample does so with probability 6e-7, two
+    neighbours practically never), or at 0 when the record never leaves the band. ``fit_decay``
+    then moves the window to the fitted model's own stop.
     """
     n = x.size
-    n_tail = max(5, n // 10)
+    n_tail = max(10, n // 10)
     tail = x[-n_tail:]
     centre = float(np.median(tail))
-    tol = float(np.max(np.abs(tail - centre))) + quantum + 1e-12 * max(1.0, float(np.max(np.abs(x))))
+    sigma = 1.4826 * float(np.median(np.abs(tail - centre)))
+    tol = quantum + 5.0 * sigma + 1e-12 * max(1.0, float(np.max(np.abs(x))))
     outside = np.abs(x - centre) > tol
-    start = int(np.nonzero(outside)[0][-1]) + 1 if outside.any() else 0
-    return start, float(np.std(tail))
+    both = outside[:-1] & outside[1:]
+    start = int(np.nonzero(both)[0][-1]) + 2 if both.any() else 0
+    return start, sigma
 
 
 def peak_threshold(x, quantum, noise):
