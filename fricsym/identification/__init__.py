@@ -24,7 +24,7 @@ Method (both fits)
 2. *Exact simulation* (the estimate). ``scipy.optimize.least_squares`` adjusts (ln m,
    ln f_C, x0) — (ln k_t, ln tau_C, x0, v0) for the free decay — so that the exact
    simulator (``fs.simulate``, ``simulate_continuous``) reproduces every recorded sample.
-   The standard uncertainties are those of the linearised least-squares problem,
+   The standard uncertainties (``fit_free_decay``; ``fit_decay``: below) are those of the linearised least-squares problem,
    s^2 (J^T J)^-1 with s^2 = RSS/(n - n_par): honest when the residuals are independent,
    which is why the resting tail of the record is cut off (see below).
 
@@ -45,17 +45,21 @@ right basin (an oscillatory decay has many local minima one half cycle apart).
 Quantisation in the loop
 ------------------------
 The encoder also quantises what the *controller* sees. ``fit_decay(..., quantised_loop=True)``
-passes ``quantum`` to ``SampledOscillator``, which models that once the simulator core has
-its ``quantum`` parameter (before then ``SampledOscillator`` raises ``TypeError``). The default
+passes ``quantum`` to ``SampledOscillator``. The default
 models only the measurement's quantisation; a loop quantum moves the held force by at most
 k_p quantum/2, small against f_C when quantum << f_C/k_p (the disk: 3.1 mrad against 96 mrad).
 
-Accuracy (measured with the cases of ``tests/test_identification.py``: the thesis disk,
-tau_C = 1.48 mNm, 2000 counts/rev mid-riser quantisation, 30 encoder offsets): without noise
-J within 0.031 % and tau_C within 0.11 % (steps 1.0 and 1.25 rad without delay, 0.4 rad with
-the unit delay; worst with the delay); with Gaussian noise of 1-5 mrad before the rounding
-the 1-sigma bars contain the true value in 63-87 % and the 2-sigma bars in 87-100 % of the
-seeds (nominal 68 % and 95 %). The free decay (the Ch. 2 pendulum, J = 1e-3 kg m^2,
+Uncertainty, rest and goodness of fit (``fit_decay``): the fitted window ends three samples
+after the fitted model's own stop (from a robust first window); the bars are the fit's linear
+response to error vectors drawn from the encoder's rounding with a random sub-count offset plus
+the noise left in the residual ("linearised bootstrap"), widened along the profile likelihood
+of tau_C where it is flatter than the Gaussian, a "parametric bootstrap" with fewer than four
+reversals, and ``k_p_std``/``t_s_std`` propagated. The reduced chi^2 against the resting tail's
+noise floor flags a misfit (> 3) and names the parameter that would fix it. Measured in
+``tests/test_identification_calibration.py`` (an independent oracle generator, the thesis disk,
+2000 counts/rev, noise 0-5 mrad, starts 0.8 and 1.2 rad, 128 fits): 1-sigma coverage 68 % (J),
+65 % (tau_C), 2-sigma 98 % and 95 %, no error beyond 2.3 sigma.
+The free decay (the Ch. 2 pendulum, J = 1e-3 kg m^2,
 k_t = 0.1 N m/rad, tau_C = 2.3 mN m, 2 ms samples) gives k_t within 0.018 % and tau_C within
 0.10 % without noise; the linear-envelope start alone is up to 4 % off. Without noise the
 rounding errors of neighbouring slow samples are correlated, so the bars are then only
