@@ -412,3 +412,48 @@ def test_cached_boundary_equals_the_search():
     assert an.critical_over_f0_cached(0.7, 0.05) is first or an.critical_over_f0_cached(0.7, 0.05) == first
     with pytest.raises(ValueError, match="p"):
         an.critical_over_f0_cached(-1.0)
+
+
+# --------------------------------------------------------------------------- the interval path
+def test_interval_path_equals_the_full_search_on_200_random_systems():
+    """method="auto" (the interval path for p <= 4) vs "full": x0_crit within rtol, and the same shape of S.
+
+    Eight random families (delay, damping delta, PD gain d, v0) of 25 random gains p <= 4
+    each: 200 systems, each family one sweep (the gains searched together).
+    """
+    rng = np.random.default_rng(20261224)
+    rtol = 1e-6
+    for _ in range(8):
+        delay = int(rng.integers(0, 2))
+        delta = float(rng.choice([0.0, rng.uniform(0.0, 0.3)]))
+        d = float(rng.choice([0.0, rng.uniform(0.0, 0.4)]))
+        v0 = float(rng.choice([0.0, rng.uniform(-0.5, 0.5)]))
+        p = rng.uniform(0.01, 4.0, 25)
+        kwargs = dict(delay=delay, delta=delta, d=d, v0_over_f0=v0, rtol=rtol)
+        fast = an.stopping_sets_over_f0(p, **kwargs)
+        full = an.stopping_sets_over_f0(p, method="full", **kwargs)
+        for a, b in zip(fast, full):
+            assert a.is_interval == b.is_interval, (kwargs, a.critical, b.critical)
+            if np.isfinite(b.critical):
+                assert abs(a.critical - b.critical) <= rtol * b.critical, (kwargs, a.critical, b.critical)
+            else:
+                assert a.critical == b.critical
+            # the interval path runs a fraction of the starts of the full search
+            assert a.x0.size <= b.x0.size
+
+
+def test_interval_path_sends_a_non_interval_to_the_full_search(monkeypatch):
+    """A group whose outcomes change more than once fails the certificate and gets the full search."""
+    from fricsym.analysis import interval
+
+    # try the path in the window, where the scan sees a second interval (at p = 15 the gap is
+    # 1.6e-5 wide, narrower than the scan's spacing: the path alone would miss it, hence p <= 4)
+    monkeypatch.setattr(interval, "INTERVAL_MAX_P", 16.0)
+    p = [10.2, 10.5]
+    tried = an.stopping_sets_over_f0(p)
+    full = an.stopping_sets_over_f0(p, method="full")
+    for a, b in zip(tried, full):
+        assert not b.is_interval
+        assert a.critical == b.critical and np.array_equal(a.intervals, b.intervals)
+    with pytest.raises(ValueError, match="method"):
+        an.critical_initial_position(fs.SampledOscillator.from_dimensionless(1.0, 1.0), method="fast")

@@ -55,10 +55,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .escape import Escape, default_horizon, escape_data, needed_horizon, scan_top
+from .interval import guess_points, interval_groups, narrow_to_rtol
+from ..simulation.batch import numba_available
 from .stepping import STOPPED, Runs, choose_engine, evolve
 
 __all__ = ["StoppingSet", "SearchGroups", "stopping_sets", "summarise", "HorizonView", "warn_if_horizon_short",
-           "SCAN_POINTS"]
+           "search_engine", "SCAN_POINTS", "NUMBA_SEARCH_HORIZON"]
 
 SCAN_POINTS = 128    # default number of x0 in the first scan
 _ZOOM_POINTS = 15    # interior points per refined cell: a cell shrinks 16-fold per round
@@ -66,6 +68,7 @@ _MAX_ROUNDS = 64     # a safeguard; rtol >= 1e-12 needs at most about 12 rounds 
 _DEEP_RTOL = 1e-13   # the deep zoom follows a peak of the decision time down to this (relative)
 _LOG_SCAN_POINTS = 1500  # per side of an accumulation point, 1e-12 ... 1e-6 (relative)
 _FINE_STEPS = 256    # aim: decision times resolved to 1/256 of the horizon (see _check_every)
+NUMBA_SEARCH_HORIZON = 1000  # "auto" searches on numba from this horizon on (search_engine)
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,8 +123,8 @@ class SearchGroups:
         self.esc: Escape = escape_data(ref, ref.delay, k_p, k_d)
         self.horizon = (default_horizon(self.esc.modulus) if horizon is None
                         else np.full(k_p.shape, horizon, dtype=np.int64))
-        # one engine for the whole search, chosen on its first batch (the scan)
-        self.engine = choose_engine(engine, k_p.shape[0] * SCAN_POINTS, self.horizon)
+        # one engine for the whole search
+        self.engine = search_engine(engine, k_p.shape[0], self.horizon)
         self.jumps = jumps
         self.check_every = _check_every(self.horizon, self.engine)
 
@@ -141,6 +144,21 @@ class SearchGroups:
             outcome[sel], decided_at[sel], capped[sel] = evolve(self.ref, self.delay, runs, engine=self.engine,
                                                                 check_every=int(step), jumps=self.jumps)
         return outcome, decided_at, capped
+
+
+def search_engine(engine, n_groups, horizon):
+    """The engine of a search of n_groups groups up to ``horizon`` samples (``choose_engine`` on its scan).
+
+    ``"auto"`` also takes numba (when importable) where the horizon reaches
+    ``NUMBA_SEARCH_HORIZON``: a search is a chain of batches, each as long as its slowest
+    run, and the numpy engine pays about 0.1 ms per sample of each batch, which there
+    exceeds numba's start-up (about 0.3 s once per process) within a few searches.
+    """
+    chosen = choose_engine(engine, n_groups * SCAN_POINTS, horizon)
+    if engine == "auto" and chosen == "numpy" and np.max(horizon, initial=0) >= NUMBA_SEARCH_HORIZON \
+            and numba_available():
+        return "numba"
+    return chosen
 
 
 def _check_every(horizon, engine):
@@ -208,11 +226,15 @@ def _cells_to_refine(scan: _Scan, rtol, every_peak, fast=False):
     return np.flatnonzero(wide & (change | peak[:-1] | peak[1:]))
 
 
-def stopping_sets(groups: SearchGroups, x_min, x_max, *, rtol, n_scan, fast_first_pass=True):
+def stopping_sets(groups: SearchGroups, x_min, x_max, *, rtol, n_scan, fast_first_pass=True, method="auto"):
     """Refined scans of every group: (list of _Scan (None where nothing was evaluated), lo, hi).
 
-    ``fast_first_pass=False`` searches every group in full from its scan (the module
-    docstring; ``benchmarks/bench_stopping.py`` measures the fast pass against it).
+    ``method="auto"`` takes the interval path of :mod:`.interval` on the groups with
+    p <= 4 (a k-section of the scan's first change of outcome, certified by the outcomes
+    being one change) and the full search on the others and on those that fail the
+    certificate; ``"full"`` the full search on every group. ``fast_first_pass=False``
+    searches every group of the full search in full from its scan (the module docstring;
+    ``benchmarks/bench_stopping.py`` measures the fast pass against it).
     """
     n_groups = groups.k_p.shape[0]
     lo = np.array(np.broadcast_to(x_min, (n_groups,)), dtype=float)
@@ -226,28 +248,47 @@ def stopping_sets(groups: SearchGroups, x_min, x_max, *, rtol, n_scan, fast_firs
     x = lo[:, None] + (hi - lo)[:, None] * unit
     # a loop that cannot grow has no escape region: without x_max nothing is evaluated
     evaluate = grown | (x_max is not None)
+    tried = interval_groups(groups, evaluate) if method == "auto" else np.zeros(n_groups, dtype=bool)
+    guess_g, guess_x = guess_points(groups, tried, lo, hi)
     flat_g = np.repeat(np.flatnonzero(evaluate), n_scan)
-    out, dec, cap = groups.run(flat_g, x[evaluate].ravel())
+    out, dec, cap = groups.run(np.concatenate([flat_g, guess_g]), np.concatenate([x[evaluate].ravel(), guess_x]))
     state: list = [None] * n_groups
     scans = {}
     for k, i in enumerate(np.flatnonzero(evaluate)):
         sl = slice(k * n_scan, (k + 1) * n_scan)
         scans[i] = (x[i], out[sl], dec[sl], cap[sl])
         state[i] = _Scan(*scans[i])
+    if guess_g.size:
+        extra = slice(flat_g.size, None)
+        for i in np.unique(guess_g):
+            sel = guess_g == i
+            state[i].insert(guess_x[sel], out[extra][sel], dec[extra][sel], cap[extra][sel])
+    # the interval path where it is tried; the full search on the rest and where its certificate fails
+    failed = narrow_to_rtol(groups, state, [int(i) for i in np.flatnonzero(tried)], rtol)
+    full_groups = [i for i in scans if not tried[i] or i in failed]
+    if full_groups:
+        full = [_Scan(*scans[i]) if i in full_groups else None for i in range(n_groups)]
+        _full_search(groups, full, scans, rtol, fast_first_pass)
+        for i in full_groups:
+            state[i] = full[i]
+    return state, lo, hi
+
+
+def _full_search(groups, state, scans, rtol, fast_first_pass):
+    """The full search of the groups whose ``state`` is a scan (the module docstring), in place."""
     # first pass, fast: only growing peaks of T, deep zoom only where T grew down to rtol and
     # no end of S is resolved there. Where it sees a sign of the window (more than one
     # interval, a sliver) the group is searched again in full from its scan: every peak,
     # every zoom
     flagged = _search(groups, state, rtol, fast=fast_first_pass)
     # (on slow loops both passes are the same search)
-    suspect = [i for i in scans if fast_first_pass and groups.check_every[i] == 1
-               and (i in flagged or _n_intervals(state[i]) > 1)]
+    suspect = [i for i, scan in enumerate(state) if scan is not None and fast_first_pass
+               and groups.check_every[i] == 1 and (i in flagged or _n_intervals(scan) > 1)]
     if suspect:
-        full = [_Scan(*scans[i]) if i in suspect else None for i in range(n_groups)]
+        full = [_Scan(*scans[i]) if i in suspect else None for i in range(len(state))]
         _search(groups, full, rtol, fast=False)
         for i in suspect:
             state[i] = full[i]
-    return state, lo, hi
 
 
 def _n_intervals(scan):

@@ -14,12 +14,13 @@ import numpy as np
 from .. import _validation as V
 from ..simulation.batch import ENGINES
 from .escape import check_system
+from .interval import METHODS
 from .refinement import SCAN_POINTS, SearchGroups, StoppingSet, stopping_sets, summarise, warn_if_horizon_short
 
-__all__ = ["stopping_set", "critical_initial_position"]
+__all__ = ["stopping_set", "critical_initial_position", "stopping_sets_over_gains"]
 
 
-def _search_one(sys, v0, *, x_max, rtol, x_min, n_samples, n_scan, engine, jumps, name) -> StoppingSet:
+def _search_one(sys, v0, *, x_max, rtol, x_min, n_samples, n_scan, engine, jumps, method, name) -> StoppingSet:
     """The checked arguments of :func:`stopping_set`, searched by the engine (one group)."""
     check_system(sys)
     v0 = V.check_scalar("v0", v0)
@@ -28,20 +29,21 @@ def _search_one(sys, v0, *, x_max, rtol, x_min, n_samples, n_scan, engine, jumps
     n_scan = V.check_int("n_scan", n_scan, low=4)
     V.check_choice("engine", engine, ENGINES)
     jumps = V.check_bool("jumps", jumps)
+    V.check_choice("method", method, METHODS)
     x_min = sys.f_C / (sys.k_p + sys.k) if x_min is None else V.check_scalar("x_min", x_min)
     if x_max is not None:
         x_max = V.check_scalar("x_max", x_max)
         if not x_max > x_min:
             raise ValueError(f"x_max must be > x_min = {x_min!r}, got {x_max!r}")
     groups = SearchGroups(sys, np.array([sys.k_p]), np.array([sys.k_d]), v0, horizon, engine, jumps)
-    state, lo, hi = stopping_sets(groups, x_min, x_max, rtol=rtol, n_scan=n_scan)
+    state, lo, hi = stopping_sets(groups, x_min, x_max, rtol=rtol, n_scan=n_scan, method=method)
     result = summarise(groups, 0, state[0], lo[0], hi[0], rtol, 1.0)
     warn_if_horizon_short(groups, [result], name, stacklevel=4)
     return result
 
 
 def stopping_set(sys, v0=0.0, *, x_max=None, rtol=1e-6, x_min=None, n_samples=None, n_scan=SCAN_POINTS,
-                 engine="auto", jumps=True) -> StoppingSet:
+                 engine="auto", jumps=True, method="auto") -> StoppingSet:
     """The starts x0 (with v0) whose motion comes to rest: intervals, and their infimum x0_crit.
 
     Computed on the exact discrete-state evolution (the simulator's steps) for any gain,
@@ -75,6 +77,12 @@ def stopping_set(sys, v0=0.0, *, x_max=None, rtol=1e-6, x_min=None, n_samples=No
         On the numba engine, skip the sliding stretches of half cycles in closed form
         (default; the plain loop without delay, ``fricsym.core.jump``); False steps every
         period. Both give the same decisions (tests/test_evolve_compiled.py).
+    method : {"auto", "full"}, optional
+        "auto" (default): for p = k_p t_s^2/m <= 4 the interval path of
+        :mod:`fricsym.analysis.interval` (the scan, then k-sections of its first change of
+        outcome, certified by the outcomes changing once; the full search where they do
+        not), which gives x0_crit within rtol of the full search's at the cost of a few
+        k-sections; the full search above p = 4. "full": the full search everywhere.
 
     Returns
     -------
@@ -86,7 +94,8 @@ def stopping_set(sys, v0=0.0, *, x_max=None, rtol=1e-6, x_min=None, n_samples=No
     ------
     ValueError
         Naming the argument: sys not a SampledOscillator or f_C = 0, non-finite v0, rtol
-        outside [1e-12, 0.1), n_samples < 1, n_scan < 4, x_max <= x_min.
+        outside [1e-12, 0.1), n_samples < 1, n_scan < 4, x_max <= x_min, method not
+        "auto" or "full".
     TypeError
         jumps not True or False.
 
@@ -97,11 +106,11 @@ def stopping_set(sys, v0=0.0, *, x_max=None, rtol=1e-6, x_min=None, n_samples=No
         near the boundary: those count as not at rest, so the result may be too low.
     """
     return _search_one(sys, v0, x_max=x_max, rtol=rtol, x_min=x_min, n_samples=n_samples, n_scan=n_scan,
-                       engine=engine, jumps=jumps, name="stopping_set")
+                       engine=engine, jumps=jumps, method=method, name="stopping_set")
 
 
 def critical_initial_position(sys, v0=0.0, *, x_max=None, rtol=1e-6, x_min=None, n_samples=None,
-                              n_scan=SCAN_POINTS, engine="auto", jumps=True) -> float:
+                              n_scan=SCAN_POINTS, engine="auto", jumps=True, method="auto") -> float:
     """The true critical initial position [m]: the infimum of the starts x0 that do not stop.
 
     Equal to ``stopping_set(sys, v0, ...).critical`` (same arguments, see
@@ -116,4 +125,43 @@ def critical_initial_position(sys, v0=0.0, *, x_max=None, rtol=1e-6, x_min=None,
         [m].
     """
     return float(_search_one(sys, v0, x_max=x_max, rtol=rtol, x_min=x_min, n_samples=n_samples, n_scan=n_scan,
-                             engine=engine, jumps=jumps, name="critical_initial_position").critical)
+                             engine=engine, jumps=jumps, method=method,
+                             name="critical_initial_position").critical)
+
+
+def stopping_sets_over_gains(sys, k_p, k_d, *, rtol=1e-6, method="auto", engine="auto", jumps=True) -> list:
+    """``stopping_set(sys.with_(k_p=k_p[i], k_d=k_d[i]))`` for every i, v0 = 0, in one search.
+
+    The gains of one system (``fs.design``'s sweep) are groups of one search, so every batch
+    of runs serves all of them: the same starts and decisions as one search per gain
+    (default x_min, x_max and horizon of :func:`stopping_set`), in a few compiled calls.
+
+    Parameters
+    ----------
+    sys : SampledOscillator
+        The fixed parameters (m, f_C, t_s, b, k, delay), as for :func:`stopping_set`.
+    k_p, k_d : array_like, 1-D
+        Proportional gains [N/m], > 0, and derivative gains [N s/m], >= 0, one per entry.
+    rtol, method, engine, jumps
+        As in :func:`stopping_set`.
+
+    Returns
+    -------
+    list of StoppingSet
+        One per gain, positions in metres.
+    """
+    check_system(sys)
+    k_p = np.atleast_1d(V.check_positive("k_p", k_p)).astype(float)
+    k_d = np.atleast_1d(V.check_nonnegative("k_d", k_d)).astype(float)
+    if k_p.ndim != 1 or k_p.shape != k_d.shape:
+        raise ValueError(f"k_p and k_d must be 1-D arrays of one length, got shapes {k_p.shape} and {k_d.shape}")
+    rtol = V.check_rtol(rtol)
+    V.check_choice("method", method, METHODS)
+    V.check_choice("engine", engine, ENGINES)
+    jumps = V.check_bool("jumps", jumps)
+    groups = SearchGroups(sys, k_p, k_d, 0.0, None, engine, jumps)
+    state, lo, hi = stopping_sets(groups, sys.f_C / (k_p + sys.k), None, rtol=rtol, n_scan=SCAN_POINTS,
+                                  method=method)
+    sets = [summarise(groups, i, st, lo[i], hi[i], rtol, 1.0) for i, st in enumerate(state)]
+    warn_if_horizon_short(groups, sets, "stopping_sets_over_gains", stacklevel=3)
+    return sets

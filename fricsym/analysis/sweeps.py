@@ -24,31 +24,34 @@ from ..parallel import chunk_slices, row_chunk, run_chunks
 from ..simulation.batch import ENGINES
 from ..simulation.system import SampledOscillator
 from .escape import default_horizon, escape_data
+from .interval import METHODS
 from .refinement import (
-    SCAN_POINTS, HorizonView, SearchGroups, StoppingSet, stopping_sets, summarise, warn_if_horizon_short,
+    SCAN_POINTS, HorizonView, SearchGroups, StoppingSet, search_engine, stopping_sets, summarise,
+    warn_if_horizon_short,
 )
-from .stepping import choose_engine
 
 __all__ = ["stopping_sets_over_f0", "critical_initial_position_over_f0", "critical_over_f0_cached"]
 
 
 def _chunk_sets(spec):
     """Pure task: the stopping sets of some of the gains (``fricsym.parallel``)."""
-    p, delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine, jumps, fast_first_pass = spec
+    p, delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine, jumps, fast_first_pass, method = spec
     f0 = 1.0 / p
     # x in units of psi (m = t_s = f_C = 1): one reference system for every p, f0 = 1/p
     ref = SampledOscillator.from_dimensionless(1.0, 1.0, delta=delta, delay=delay)
     groups = SearchGroups(ref, p, np.full_like(p, d), v0_over_f0 * f0, horizon, engine, jumps)
-    state, lo, hi = stopping_sets(groups, f0, None, rtol=rtol, n_scan=n_scan, fast_first_pass=fast_first_pass)
+    state, lo, hi = stopping_sets(groups, f0, None, rtol=rtol, n_scan=n_scan, fast_first_pass=fast_first_pass,
+                                   method=method)
     return [summarise(groups, i, st, lo[i], hi[i], rtol, p[i]) for i, st in enumerate(state)]
 
 
 def _sweep(p_values, *, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine, workers, client, jumps,
-           fast_first_pass, name) -> list:
+           fast_first_pass, method, name) -> list:
     p = np.atleast_1d(V.check_positive("p_values", p_values)).astype(float)
     delay = V.check_int("delay", delay, 0, 1)
     jumps = V.check_bool("jumps", jumps)
     fast_first_pass = V.check_bool("fast_first_pass", fast_first_pass)
+    V.check_choice("method", method, METHODS)
     delta = V.check_scalar("delta", delta, V.check_nonnegative)
     d = V.check_scalar("d", d, V.check_nonnegative)
     V.check_choice("engine", engine, ENGINES)
@@ -60,7 +63,7 @@ def _sweep(p_values, *, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, en
     ref = SampledOscillator.from_dimensionless(1.0, 1.0, delta=delta, delay=delay)
     esc = escape_data(ref, delay, flat, np.full_like(flat, d))
     full_horizon = default_horizon(esc.modulus) if horizon is None else np.full(flat.shape, horizon, np.int64)
-    engine = choose_engine(engine, flat.size * SCAN_POINTS, full_horizon)  # one engine for every chunk
+    engine = search_engine(engine, flat.size, full_horizon)  # one engine for every chunk
     # the gains are searched in chunks (fricsym.parallel): the same chunks however they are run
     chunks = chunk_slices(flat.size, row_chunk(flat.size, SCAN_POINTS))
     sets = [None] * flat.size
@@ -68,7 +71,7 @@ def _sweep(p_values, *, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, en
     def store(index, chunk_sets):
         sets[chunks[index]] = chunk_sets
 
-    specs = ((flat[c], delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine, jumps, fast_first_pass)
+    specs = ((flat[c], delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine, jumps, fast_first_pass, method)
              for c in chunks)
     run_chunks(_chunk_sets, specs, store, workers=workers, client=client)
     warn_if_horizon_short(HorizonView(full_horizon, esc.modulus, flat), sets, name, stacklevel=4)
@@ -77,7 +80,7 @@ def _sweep(p_values, *, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, en
 
 def stopping_sets_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0, rtol=1e-6, n_samples=None,
                           n_scan=SCAN_POINTS, engine="auto", workers=1, client=None, jumps=True,
-                          fast_first_pass=True) -> list[StoppingSet]:
+                          fast_first_pass=True, method="auto") -> list[StoppingSet]:
     """The stopping sets of many gains p at once, positions in units of f0 (x0/f0 [1]).
 
     Same method and conventions as :func:`fricsym.analysis.stopping_set` (x_min = f0),
@@ -94,8 +97,9 @@ def stopping_sets_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0
         d = k_d t_s/m [1], >= 0.
     v0_over_f0 : float, optional
         Initial velocity in units of f0/t_s.
-    rtol, n_samples, n_scan, engine, jumps
-        As in :func:`fricsym.analysis.stopping_set`.
+    rtol, n_samples, n_scan, engine, jumps, method
+        As in :func:`fricsym.analysis.stopping_set` (``method="auto"``: the interval path
+        for p <= 4, :mod:`fricsym.analysis.interval`; ``"full"``: the full search).
     workers : int, optional
         Worker processes (scipy's convention: -1 = every core), see ``fricsym.parallel``.
     client : dask.distributed.Client, optional
@@ -104,7 +108,8 @@ def stopping_sets_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0
         True (default): a first pass follows only the growing peaks of the decision time
         and searches a gain again in full where it sees more than one interval or a sliver
         (:mod:`fricsym.analysis.refinement`); False searches every gain in full at once
-        (the baseline of ``benchmarks/bench_stopping.py``).
+        (the baseline of ``benchmarks/bench_stopping.py``). Both are of the full search
+        (the gains it runs on: all with ``method="full"``, p > 4 otherwise).
 
     Returns
     -------
@@ -113,12 +118,12 @@ def stopping_sets_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0
     """
     return _sweep(p_values, delay=delay, delta=delta, d=d, v0_over_f0=v0_over_f0, rtol=rtol, n_samples=n_samples,
                   n_scan=n_scan, engine=engine, workers=workers, client=client, jumps=jumps,
-                  fast_first_pass=fast_first_pass, name="stopping_sets_over_f0")
+                  fast_first_pass=fast_first_pass, method=method, name="stopping_sets_over_f0")
 
 
 def critical_initial_position_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0, rtol=1e-6,
                                       n_samples=None, n_scan=SCAN_POINTS, engine="auto", workers=1, client=None,
-                                      jumps=True) -> np.ndarray:
+                                      jumps=True, method="auto") -> np.ndarray:
     """True critical initial positions x0_crit/f0 [1] for many gains p at once (vectorised).
 
     The infima of :func:`stopping_sets_over_f0` (same arguments), shaped like ``p_values``.
@@ -129,7 +134,7 @@ def critical_initial_position_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0
     """
     sets = _sweep(p_values, delay=delay, delta=delta, d=d, v0_over_f0=v0_over_f0, rtol=rtol, n_samples=n_samples,
                   n_scan=n_scan, engine=engine, workers=workers, client=client, jumps=jumps, fast_first_pass=True,
-                  name="critical_initial_position_over_f0")
+                  method=method, name="critical_initial_position_over_f0")
     return np.array([s.critical for s in sets]).reshape(np.shape(p_values))
 
 

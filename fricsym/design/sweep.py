@@ -40,12 +40,20 @@ class GainTask:
         [MIN_HORIZON, MAX_HORIZON].
     rtol : float
         Relative accuracy of the boundary search.
+    largest_step : float or None
+        The plain loop's critical initial position [m (rad)] when already searched (all
+        gains of a sweep in one search, :func:`design`); None: searched by the task.
+    pd_stable : float or None
+        ``fs.formulas.pd_stable`` of the gain (1.0/0.0) when already evaluated (all gains at
+        once, :func:`design`); None: evaluated by the task where it applies.
     """
 
     system: object
     step: float | None
     n_samples: int | None
     rtol: float
+    largest_step: float | None = None
+    pd_stable: float | None = None
 
 
 @dataclass(frozen=True)
@@ -190,9 +198,10 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
 
     from ..parallel import run_chunks
 
+    tasks = (GainTask(sys, step, n_samples, rtol, largest, pd) for sys, largest, pd in
+             zip(systems, _plain_boundaries(systems, rtol), _pd_stable_column(systems)))
     try:
-        run_chunks(answer_gain, (GainTask(sys, step, n_samples, rtol) for sys in systems), store, workers=workers,
-                   client=client)
+        run_chunks(answer_gain, tasks, store, workers=workers, client=client)
     finally:
         if bar is not None:
             bar.close()
@@ -229,8 +238,9 @@ def answer_gain(task: GainTask) -> GainAnswers:
     stable = False
     if not integral_action or (delay == 0 and not has_latency):  # what loop_eigenvalues covers
         stable = bool(np.max(np.abs(loop_eigenvalues(sys))) < 1.0 - 1e-12)
-    plain = SampledOscillator(sys.m, sys.f_C, sys.k_p, t_s, b=sys.b, k=sys.k, k_d=sys.k_d,
-                              delay=1 if sys.latency > 0.5 * t_s else delay)
+    if integral_action or sys.has_variants:
+        plain = SampledOscillator(sys.m, sys.f_C, sys.k_p, t_s, b=sys.b, k=sys.k, k_d=sys.k_d,
+                                  delay=1 if sys.latency > 0.5 * t_s else delay)
     if integral_action:
         # no run stops for good off y = 0 (the integral breaks it loose), so "settles" means
         # "does not diverge": every step with a stable frictionless loop (friction is a bounded
@@ -250,11 +260,15 @@ def answer_gain(task: GainTask) -> GainAnswers:
         if math.isfinite(top):
             horizon = n_samples if n_samples is not None else _horizon(plain, top)
             largest = stop_boundary(sys, 1.001 * plain.f0, top, n_samples=horizon, rtol=max(rtol, 1e-6))
+    elif task.largest_step is not None:
+        largest = task.largest_step
     else:
         largest = critical_initial_position(sys, rtol=rtol)
     formula_value, formula_name = _formula_step(sys)
     stable_formula = math.nan
-    if k == 0.0 and not has_latency and not integral_action:
+    if task.pd_stable is not None:
+        stable_formula = task.pd_stable
+    elif k == 0.0 and not has_latency and not integral_action:
         stable_formula = float(formulas.pd_stable(sys.p, sys.d, delay=delay, delta=sys.delta))
     elif integral_action and k == 0.0 and sys.b == 0.0 and delay == 0 and not has_latency:
         # the Jury region of the sampled PID loop (fricsym.derive.ch6_integral)
@@ -280,6 +294,40 @@ def answer_gain(task: GainTask) -> GainAnswers:
     return GainAnswers(largest_step=largest, largest_step_formula=formula_value, formula=formula_name,
                        linear_stable=stable, linear_stable_formula=stable_formula, step=x0, settled=bool(tr.stopped),
                        diverged=bool(tr.diverged), settling_time=settling, final_error=final, **hunt)
+
+
+def _plain_boundaries(systems, rtol):
+    """x0_crit [m] of every gain of the plain loop (no integral action, no variants), in one search; None elsewhere.
+
+    The same starts and decisions as ``critical_initial_position`` gain by gain
+    (``fricsym.analysis.stopping.stopping_sets_over_gains``): every batch of runs serves all gains.
+    """
+    from ..analysis.stopping import stopping_sets_over_gains
+
+    plain = [i for i, sys in enumerate(systems) if sys.k_i == 0.0 and not sys.has_variants]
+    out: list = [None] * len(systems)
+    if plain:
+        k_p = np.array([systems[i].k_p for i in plain])
+        k_d = np.array([systems[i].k_d for i in plain])
+        sets = stopping_sets_over_gains(systems[plain[0]], k_p, k_d, rtol=V.check_rtol(rtol))
+        for i, found in zip(plain, sets):
+            out[i] = float(found.critical)
+    return out
+
+
+def _pd_stable_column(systems):
+    """``fs.formulas.pd_stable`` (1.0/0.0) of every gain where it applies (k = 0, no latency, k_i = 0), at once; None elsewhere."""
+    from .. import formulas
+
+    where = [i for i, sys in enumerate(systems) if sys.k == 0.0 and sys.latency == 0.0 and sys.k_i == 0.0]
+    out: list = [None] * len(systems)
+    if where:
+        ref = systems[where[0]]  # delay and delta are those of the sweep
+        p = np.array([systems[i].p for i in where])
+        d = np.array([systems[i].d for i in where])
+        for i, value in zip(where, np.atleast_1d(formulas.pd_stable(p, d, delay=ref.delay, delta=ref.delta))):
+            out[i] = float(value)
+    return out
 
 
 def _hunting_formula(sys):
