@@ -3,7 +3,8 @@
 ``python benchmarks/bench_stopping.py [--quick]`` writes ``benchmarks/RESULTS_stopping.md``. The
 baseline is the same code with ``fast_first_pass=False`` (every group searched in full:
 every peak of the decision time followed, every peak deep-zoomed), i.e. the search before
-the first pass existed. Both must give the same x0_crit to well inside rtol.
+the first pass existed. Both must give the same x0_crit to well inside rtol. Both are the full
+search (``method="full"``): the interval path of p <= 4 is measured by ``bench_analysis.py``.
 """
 from __future__ import annotations
 
@@ -28,9 +29,9 @@ def main(quick=False):
              ("8 p in the window [9.96, 10.67]", np.linspace(9.96, 10.67, 8))]
     for label, p in cases[:2] if quick else cases:
         critical_initial_position_over_f0(p[:2])  # compile / warm
-        full_s, full = timed(lambda: np.array([s.critical for s in stopping_sets_over_f0(p, fast_first_pass=False)]),
-                             repeat)
-        fast_s, fast = timed(lambda: critical_initial_position_over_f0(p), repeat)
+        full_s, full = timed(lambda: np.array([s.critical for s in
+                                               stopping_sets_over_f0(p, fast_first_pass=False, method="full")]), repeat)
+        fast_s, fast = timed(lambda: critical_initial_position_over_f0(p, method="full"), repeat)
         emit(f"| {label} | {full_s:.3g} | {fast_s:.3g} | {full_s / fast_s:.3g} | "
              f"{np.max(np.abs(fast / full - 1)):.2g} |")
     emit()

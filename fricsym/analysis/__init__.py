@@ -11,6 +11,8 @@ Modules, one job each:
 * :mod:`.escape` — the escape region |u^T z| > R, a proof that a motion never rests;
 * :mod:`.stepping` — stepping runs until each is decided (STOPPED, DIVERGED, UNDECIDED);
 * :mod:`.refinement` — the refinement engine: which starts stop, to rtol (:class:`StoppingSet`);
+* :mod:`.interval` — the interval path for p <= 4 (``method="auto"``): k-sections of the scan's
+  first change of outcome, certified by the outcomes changing once (else the full search);
 * :mod:`.stopping` — one system's stopping set and its infimum x0_crit
   (:func:`stopping_set`, :func:`critical_initial_position`);
 * :mod:`.sweeps` — the same for many gains at once, in units of f0

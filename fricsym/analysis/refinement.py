@@ -43,6 +43,8 @@ the orbit (``test_sticking_orbit_range``).
 
 The public entry points are :mod:`.stopping` (one system) and :mod:`.sweeps` (many gains
 at once); this module holds the search itself and its result, :class:`StoppingSet`.
+This is the full search (``method="full"``); ``method="auto"`` (the default) takes the
+interval path of :mod:`.interval` instead for p <= 4, from the same scan.
 
 numpy only: no sympy, no formulas.
 """
