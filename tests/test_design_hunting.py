@@ -221,3 +221,29 @@ def test_hunting_cycle_bad_input(kwargs, message):
         fs.analysis.hunting_cycle(run, **kwargs)
     with pytest.raises(ValueError, match="run must be a Trajectory"):
         fs.analysis.hunting_cycle(np.zeros(3))
+
+
+def test_a_slow_wind_up_is_decided_from_one_slip():
+    """Tiny k_i: the quasi-static cycle of one exact slip, not a run capped at MAX_HUNTING_HORIZON."""
+    import time
+
+    from fricsym.analysis.hunting import QUASI_STATIC, quasi_static_cycle
+
+    k_i = np.array([1e-3, 1e-6]) * PI_MAX * J / T_S**3
+    start = time.process_time()
+    slow = fs.design(J=J, tau_C=TAU_C, t_s=T_S, k_p=[K_P, K_P], k_d=K_D, k_i=k_i, tau_S=TAU_S)
+    assert time.process_time() - start < 0.5  # two gains; the capped runs took about 7 s each
+    assert list(slow.hunting_state) == [QUASI_STATIC, QUASI_STATIC] and slow.hunting.all()
+    # the wind-up scales like 1/k_i: the period almost exactly, the amplitude not at all
+    assert slow.hunting_period[1] / slow.hunting_period[0] == pytest.approx(1e3, rel=2e-3)
+    assert slow.hunting_amplitude[1] == slow.hunting_amplitude[0]
+    # its error against the exact run shrinks with epsilon = n_slip/n_windup (about 1.3 epsilon)
+    sys = fs.parameters.disk_model(tau_C=TAU_C).with_(k_d=K_D, k_i=0.05 * PI_MAX * J / T_S**3, f_S=TAU_S)
+    quasi = quasi_static_cycle(sys)
+    exact = fs.design(J=J, tau_C=TAU_C, t_s=T_S, k_p=[K_P], k_d=K_D, k_i=sys.k_i, tau_S=TAU_S)
+    assert exact.hunting_state[0] == "hunting" and 5e-3 < quasi.ratio < 2e-2
+    for measured, derived in ((exact.hunting_period[0], quasi.cycle.period),
+                              (exact.hunting_amplitude[0], quasi.cycle.amplitude)):
+        assert 0.2 * quasi.ratio < abs(derived / measured - 1) < 2.0 * quasi.ratio
+    with pytest.raises(ValueError, match="k_i > 0"):
+        quasi_static_cycle(fs.parameters.disk_model(tau_C=TAU_C))

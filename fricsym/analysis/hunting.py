@@ -41,9 +41,11 @@ import numpy as np
 
 from .. import _validation as V
 
-__all__ = ["HuntingCycle", "hunting_cycle", "HUNTING", "SETTLING", "STOPPED_RUN", "DIVERGED_RUN", "TOO_SHORT"]
+__all__ = ["HuntingCycle", "hunting_cycle", "QuasiStaticCycle", "quasi_static_cycle", "QUASI_STATIC_MAX_RATIO",
+           "HUNTING", "SETTLING", "STOPPED_RUN", "DIVERGED_RUN", "TOO_SHORT", "QUASI_STATIC"]
 
 HUNTING, SETTLING, STOPPED_RUN, DIVERGED_RUN, TOO_SHORT = "hunting", "settling", "stopped", "diverged", "too_short"
+QUASI_STATIC = "quasi_static"  # the cycle of a slow wind-up, decided from one slip (quasi_static_cycle)
 
 #: stick positions below this fraction of f_S/k_p are round-off of x, not a cycle
 ROUND_OFF = 1e-9
@@ -153,3 +155,87 @@ def hunting_cycle(run, *, window=0.5, min_cycles=10, sustain=0.5):
     period = float((bounds[-1] - bounds[0]) / n)
     return HuntingCycle(True, period, 1.0 / period, amplitude, float(np.std(halves)), int(n), float(np.std(periods)),
                         HUNTING)
+
+
+#: the quasi-static cycle is used where a slip lasts at most this fraction of a wind-up
+#: (its period and amplitude are then within about 1.3 times that fraction of the exact run's)
+QUASI_STATIC_MAX_RATIO = 1e-3
+
+
+@dataclass(frozen=True)
+class QuasiStaticCycle:
+    """The hunting cycle in the limit of a slow wind-up, from one exact slip (:func:`quasi_static_cycle`).
+
+    Attributes
+    ----------
+    cycle : HuntingCycle
+        Period, frequency and amplitude of the limit (``state`` ``"quasi_static"``,
+        ``n_cycles`` 0: no cycle was run); ``hunting`` False where the slip does not
+        stick (state ``"diverged"``).
+    ratio : float
+        epsilon = n_slip/n_windup [1]: the slip's samples over the wind-up's; the relative
+        error of the period and the amplitude is about 1.3 epsilon (measured on the disk,
+        p = 0.0359, d = 0.1, f_S = 1.5 f_C: -0.62 %/-0.46 % at epsilon = 4.8e-3).
+    """
+
+    cycle: HuntingCycle
+    ratio: float
+
+
+def quasi_static_cycle(sys, *, max_slip_samples=100_000):
+    """The stick-slip cycle of a slow integral action, from one exact slip of the PD loop.
+
+    While the body sticks at x_s the integral winds up by t_s x_s per sample; as
+    p_i = k_i t_s^3/m -> 0 it breaks loose when the held force reaches f_S exactly, and
+    the slip that follows is that of the loop without integral action about a shifted
+    target (the integral's force is constant to O(p_i) during the slip; translation
+    invariant: k = 0 and no quantiser). So the cycle is decided by one exact slip
+    (``fs.simulate`` of the PD loop with stiction, from x' = f_S/k_p (1 + 1e-9) at rest to
+    its first stick x'_1):
+
+    * the sticks lie at +-A, A = (x'_0 - x'_1)/2 (a symmetric cycle);
+    * a wind-up takes n_w = 2 |f_S - k_p A|/(k_i t_s A) samples (the integral's force
+      changes by k_i t_s A per sample, from breaking loose on one side to the other);
+    * period T = 2 (n_w + n_slip) t_s; amplitude: the largest |x| of the cycle's velocity
+      zeros (A, or a deeper first swing of the slip).
+
+    Valid for epsilon = n_slip/n_w -> 0 (error about 1.3 epsilon, :class:`QuasiStaticCycle`),
+    plain loop without delay or latency, k = 0, quantum = 0, f_S > f_C, k_i > 0. Derived
+    here (the sampled counterpart of ``fs.formulas.hunting_period_quasi_static``, whose
+    continuous-time slip is 5-7 % off on the disk at 100 Hz).
+
+    Parameters
+    ----------
+    sys : SampledOscillator
+        With k_i > 0 and f_S > f_C, k = 0, quantum = 0, delay = 0, latency = 0.
+    max_slip_samples : int, optional
+        Horizon of the slip run [samples], >= 1.
+
+    Returns
+    -------
+    QuasiStaticCycle
+    """
+    from ..simulation import SampledOscillator, simulate
+
+    if not isinstance(sys, SampledOscillator):
+        raise ValueError(f"sys must be a SampledOscillator, got {type(sys).__name__}")
+    if not (sys.k_i > 0.0 and sys.f_S > sys.f_C and sys.k == 0.0 and sys.quantum == 0.0 and sys.delay == 0
+            and sys.latency == 0.0):
+        raise ValueError("quasi_static_cycle needs k_i > 0, f_S > f_C, k = 0, quantum = 0, delay = 0 and latency = 0, "
+                         f"got {sys!r}")
+    max_slip_samples = V.check_int("max_slip_samples", max_slip_samples, 1)
+    slip_loop = SampledOscillator(sys.m, sys.f_C, sys.k_p, sys.t_s, b=sys.b, k_d=sys.k_d, f_S=sys.f_S)
+    start = sys.f_S / sys.k_p * (1.0 + 1e-9)  # just past the break-away force (the stick test's 1e-12 tolerance)
+    slip = simulate(slip_loop, start, 0.0, n_samples=max_slip_samples)
+    if not slip.stopped:
+        return QuasiStaticCycle(_no_hunting(DIVERGED_RUN), math.inf)
+    end = float(slip.x[-1])
+    half_span = 0.5 * (start - end)
+    centre = half_span - start  # the shifted target of the slip from +A
+    extremes = np.abs(slip.reversal_positions + centre)
+    amplitude = max(half_span, float(np.max(extremes, initial=0.0)))
+    n_slip = float(slip.stop_index)
+    n_windup = 2.0 * abs(sys.f_S - sys.k_p * half_span) / (sys.k_i * sys.t_s * half_span)
+    period = 2.0 * (n_windup + n_slip) * sys.t_s
+    cycle = HuntingCycle(True, period, 1.0 / period, amplitude, 0.0, 0, 0.0, QUASI_STATIC)
+    return QuasiStaticCycle(cycle, n_slip / n_windup)

@@ -76,8 +76,10 @@ class DesignResult:
     hunting_state : ndarray of str
         ``fs.analysis.hunting_cycle``'s verdict: ``"hunting"``, ``"settling"`` (the stick
         positions shrink: Coulomb friction), ``"stopped"``, ``"diverged"``, ``"too_short"``
-        (fewer than 10 cycles even in the longest run: undecided, not "no hunting"); ``""``
-        for k_i = 0.
+        (fewer than 10 cycles even in the longest run: undecided, not "no hunting"),
+        ``"quasi_static"`` (a slow wind-up: a slip lasts at most 1e-3 of a wind-up, and the
+        cycle is decided from one exact slip, ``fs.analysis.hunting.quasi_static_cycle``,
+        within about 0.13 %; ``hunting_cycles`` 0); ``""`` for k_i = 0.
     hunting_frequency_formula, hunting_amplitude_formula : ndarray
         The quasi-static continuous-time cycle derived in ``fricsym.derive.ch6_integral``
         (``fs.formulas.hunting_period_quasi_static``, ``hunting_amplitude_quasi_static``:

@@ -280,6 +280,8 @@ def answer_gain(task: GainTask) -> GainAnswers:
     hunt = {}
     if integral_action:
         cycle = hunting_cycle(tr)
+        if n_samples is None and cycle.state == TOO_SHORT:
+            cycle = _slow_windup_cycle(sys) or cycle
         # the steady state is the run's second half: lengthen the run until it is decided
         while n_samples is None and cycle.state == TOO_SHORT and horizon < MAX_HUNTING_HORIZON:
             horizon = min(2 * horizon, MAX_HUNTING_HORIZON)
@@ -313,6 +315,23 @@ def _plain_boundaries(systems, rtol):
         for i, found in zip(plain, sets):
             out[i] = float(found.critical)
     return out
+
+
+def _slow_windup_cycle(sys):
+    """The quasi-static cycle (``fs.analysis.hunting.quasi_static_cycle``) where the wind-up is slow; else None.
+
+    Where a slip lasts at most QUASI_STATIC_MAX_RATIO of a wind-up (its error is then
+    about 0.13 % at most), the cycle is decided from one exact slip instead of a run of
+    >= 10 cycles (which there needs more than MAX_HUNTING_HORIZON samples and ends
+    ``too_short``); elsewhere (or outside its validity: delay, latency, spring, quantiser)
+    the run is lengthened as before.
+    """
+    from ..analysis.hunting import QUASI_STATIC_MAX_RATIO, quasi_static_cycle
+
+    if not (sys.f_S > sys.f_C and sys.k == 0.0 and sys.quantum == 0.0 and sys.delay == 0 and sys.latency == 0.0):
+        return None
+    found = quasi_static_cycle(sys)
+    return found.cycle if found.cycle.hunting and found.ratio <= QUASI_STATIC_MAX_RATIO else None
 
 
 def _pd_stable_column(systems):
