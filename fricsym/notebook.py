@@ -225,3 +225,27 @@ def show_table(rows, headers, *, floatfmt: str = ".4g"):
 
 
 __all__ += ["markdown_table", "show_table"]
+
+
+def decade_above(value) -> float:
+    """The power of ten at or above |value|, at least the one above the double epsilon (2.2e-16).
+
+    For a notebook's printed round-off error: the error itself differs between CPUs and
+    BLAS builds in its last digits, its decade (``1e-15`` for 4.4e-16) rarely does, so the
+    printed line stays comparable under nbval. Returns 1e-15 for 0 and for anything below
+    the epsilon; raises ValueError for NaN or inf (an error that is not a number is a bug).
+    """
+    import math
+    import numbers
+
+    import numpy as np
+
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"value must be a real number, got {value!r}")
+    value = abs(float(value))
+    if not math.isfinite(value):
+        raise ValueError(f"value must be finite, got {value!r}")
+    return 10.0 ** math.ceil(math.log10(max(value, float(np.finfo(float).eps))))
+
+
+__all__ += ["decade_above"]

@@ -181,3 +181,56 @@ def simulate_chunk(spec):
     system, x0, v0, n_samples, engine = spec
     result = simulate_batch(system, x0, v0, n_samples=n_samples, engine=engine)
     return result.stop_index, result.diverge_index, result.x, result.v
+
+
+def best_wall_time(task: Callable, *, repeats: int = 2) -> float:
+    """The shortest wall time [s] of ``repeats`` calls of ``task()`` (``time.perf_counter``).
+
+    The minimum, not the mean: other work on the machine only ever adds time, so the
+    shortest run is the best estimate of the task's own cost. For comparing ``workers=``
+    and ``client=`` on one sweep; the numbers depend on the machine and its load.
+
+    Parameters
+    ----------
+    task : callable
+        Called without arguments (e.g. ``functools.partial(stability_chart, p, x0, workers=2)``).
+    repeats : int >= 1, optional
+        Number of calls (default 2).
+    """
+    import time
+
+    if not callable(task):
+        raise TypeError(f"task must be callable (called without arguments), got {type(task).__name__}")
+    repeats = check_int("repeats", repeats, 1)
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        task()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def scheduler_overhead(client, *, n_tasks: int = 200) -> float:
+    """The wall time [s] per task of ``n_tasks`` trivial tasks on a Dask cluster: the scheduler's cost per chunk.
+
+    Each task is ``abs(i)``, submitted with ``pure=False`` (so none is taken from a cache),
+    and gathered; the time is what a chunk costs beyond its computation. With it and the
+    time of one chunk, the wall time of a sweep on a larger cluster can be estimated.
+
+    Parameters
+    ----------
+    client : dask.distributed.Client
+        The cluster to measure.
+    n_tasks : int >= 1, optional
+        Number of tasks (default 200).
+    """
+    import time
+
+    client = _check_client(client)
+    n_tasks = check_int("n_tasks", n_tasks, 1)
+    start = time.perf_counter()
+    client.gather(client.map(abs, range(n_tasks), pure=False))
+    return (time.perf_counter() - start) / n_tasks
+
+
+__all__ += ["best_wall_time", "scheduler_overhead"]
