@@ -23,6 +23,7 @@ CHECKED = [  # the remaining notebooks join this list once they are converted
     "02_1_dc_motor_positioning",
     "02_2_simplest_model",
     "02_3_piecewise_map",
+    "03_sampled_sliding_oscillator",
     "04_damped_oscillator_dry_friction",
     "08_mujoco_cross_check",
 ]
