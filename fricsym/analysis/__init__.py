@@ -21,6 +21,11 @@ Modules, one job each:
   horizon, for every loop variant;
 * :mod:`.charts` — stability charts and basins of attraction;
 * :mod:`.hunting` — the stick-slip limit cycle under integral action (:func:`hunting_cycle`).
+* :mod:`.atlas` — one stability chart per (delta, d) pair, and the boundary read off a chart
+  at its resolution (:func:`~.atlas.stability_atlas`, :func:`~.atlas.first_unstopped_start`);
+* :mod:`.energy` — the energy the ZOH injects and friction removes in each period, §3.2
+  (:func:`~.energy.energy_balance`, :func:`~.energy.path_per_period`);
+* :mod:`.periodicity` — the period in samples of a settled motion (:func:`~.periodicity.period_in_samples`).
 """
 from .boundary import stop_boundary
 from .charts import BasinOfAttraction, StabilityChart, basin_of_attraction, stability_chart
