@@ -25,6 +25,7 @@ CHECKED = [  # the remaining notebooks join this list once they are converted
     "02_3_piecewise_map",
     "03_sampled_sliding_oscillator",
     "04_damped_oscillator_dry_friction",
+    "06_beyond_the_thesis",
     "08_mujoco_cross_check",
 ]
 MAX_CODE_LINES = 40
