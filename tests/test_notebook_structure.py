@@ -27,6 +27,7 @@ CHECKED = [  # the remaining notebooks join this list once they are converted
     "04_damped_oscillator_dry_friction",
     "06_beyond_the_thesis",
     "08_mujoco_cross_check",
+    "09_sweeps_at_scale",
 ]
 MAX_CODE_LINES = 40
 _COMMENT_MARKER = re.compile(r"^\s*#\s*(NBVAL_IGNORE_OUTPUT|PYTEST_VALIDATE_IGNORE_OUTPUT)\b", re.M)
