@@ -23,8 +23,11 @@ CHECKED = [  # the remaining notebooks join this list once they are converted
     "02_1_dc_motor_positioning",
     "02_2_simplest_model",
     "02_3_piecewise_map",
+    "03_sampled_sliding_oscillator",
     "04_damped_oscillator_dry_friction",
+    "06_beyond_the_thesis",
     "08_mujoco_cross_check",
+    "09_sweeps_at_scale",
 ]
 MAX_CODE_LINES = 40
 _COMMENT_MARKER = re.compile(r"^\s*#\s*(NBVAL_IGNORE_OUTPUT|PYTEST_VALIDATE_IGNORE_OUTPUT)\b", re.M)
