@@ -63,7 +63,7 @@ def test_repr_is_readable():
         (dict(t_s=0.0), "t_s"), (dict(t_s=-0.01), "t_s"),
         (dict(b=-1e-9), "b"), (dict(k=-1.0), "k"), (dict(k_d=-0.5), "k_d"),
         (dict(delay=2), "delay"), (dict(delay=-1), "delay"), (dict(delay=0.5), "delay"),
-        (dict(delay=True), "delay"), (dict(m=np.array([1.0, 2.0])), "m"),
+        (dict(m=np.array([1.0, 2.0])), "m"),
     ],
 )
 def test_bad_parameters_raise_value_error_naming_them(kwargs, name):
@@ -74,7 +74,8 @@ def test_bad_parameters_raise_value_error_naming_them(kwargs, name):
 
 
 @pytest.mark.parametrize("kwargs, name", [(dict(f_C="a"), "f_C"), (dict(m="1"), "m"), (dict(k_p=b"2"), "k_p"),
-                                          (dict(t_s=None), "t_s"), (dict(b=object()), "b"), (dict(delay="1"), "delay")])
+                                          (dict(t_s=None), "t_s"), (dict(b=object()), "b"), (dict(delay="1"), "delay"),
+                                          (dict(delay=True), "delay"), (dict(k_d=1 + 1j), "k_d")])
 def test_strings_and_objects_are_not_numbers(kwargs, name):
     base = dict(m=1.0, f_C=0.1, k_p=1.0, t_s=0.1)
     base.update(kwargs)
