@@ -42,7 +42,7 @@ from sympy.printing.latex import LatexPrinter
 from sympy.printing.precedence import PRECEDENCE
 
 from .derive.spec import FormulaSpec, latex_names, symbol_info
-from ._numeric import NumericFormula, _rebuild
+from ._numeric import NumericFormula, rebuild_expression
 
 __all__ = ["specs", "derived_expression", "numeric_formula", "reference_formula", "generate_source", "source_hash",
            "write", "latex", "GENERATED", "STALE_MESSAGE"]
@@ -225,7 +225,7 @@ def _record(spec: FormulaSpec, cse: bool, shared=None) -> dict:
     source = inspect.getsource(function)
     srepr = sp.srepr(expr)
     sympy_names = _sympy_names(expr, srepr)
-    rebuilt = _rebuild(srepr, sympy_names)
+    rebuilt = rebuild_expression(srepr, sympy_names)
     if rebuilt != expr and not _same_value(rebuilt, expr):
         raise RuntimeError(f"{spec.name}: srepr does not rebuild the derived expression")
     symbols = latex_names()

@@ -46,7 +46,7 @@ _CHECKS = {
 }
 
 
-def _rebuild(srepr: str, sympy_names: dict[str, str]):
+def rebuild_expression(srepr: str, sympy_names: dict[str, str]):
     """The sympy object whose ``srepr`` is ``srepr`` (``eval`` of committed, generated text)."""
     import sympy
 
@@ -141,7 +141,7 @@ class NumericFormula(_Equation):
     def expr(self):
         """The derived sympy expression (or Matrix) behind the numbers (imports sympy)."""
         if self._expr is None:
-            self._expr = _rebuild(self._srepr, self._sympy_names)
+            self._expr = rebuild_expression(self._srepr, self._sympy_names)
         return self._expr
 
     def latex(self) -> str:

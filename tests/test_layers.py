@@ -41,3 +41,44 @@ def test_a_forbidden_import_breaks_the_contract(tmp_path, module, planted):
     run = _lint(tmp_path)
     assert run.returncode != 0, run.stdout
     assert "BROKEN" in run.stdout or "broken" in run.stdout
+
+
+def _private_name_imports(root: pathlib.Path) -> list[str]:
+    """Every ``from X import _name`` in the package, where ``_name`` is not a module of X.
+
+    Private *modules* (``_validation``, ``_numeric``, the generated ``core._generated_jump``) are
+    the package's shared infrastructure and are imported whole; a private *name* defined inside
+    another module is that module's business only.
+    """
+    import ast
+
+    found = []
+    for path in sorted((root / "fricsym").rglob("*.py")):
+        package = path.parent
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if not isinstance(node, ast.ImportFrom):
+                continue
+            base = package
+            for _ in range(max(node.level - 1, 0)):
+                base = base.parent
+            target = base.joinpath(*(node.module or "").split(".")) if node.level else None
+            for alias in node.names:
+                if not alias.name.startswith("_") or alias.name.startswith("__"):
+                    continue
+                is_module = target is not None and ((target / f"{alias.name}.py").exists()
+                                                    or (target / alias.name).is_dir())
+                if not is_module:
+                    found.append(f"{path.relative_to(root)}: from {'.' * node.level}{node.module or ''} "
+                                 f"import {alias.name}")
+    return found
+
+
+def test_no_module_imports_another_modules_private_names():
+    assert _private_name_imports(ROOT) == []
+
+
+def test_the_private_name_check_finds_a_planted_import(tmp_path):
+    shutil.copytree(ROOT / "fricsym", tmp_path / "fricsym", ignore=shutil.ignore_patterns("__pycache__"))
+    target = tmp_path / "fricsym" / "design" / "limits.py"
+    target.write_text(target.read_text(encoding="utf-8") + "\nfrom ..core.period import _planted\n", encoding="utf-8")
+    assert _private_name_imports(tmp_path) == ["fricsym/design/limits.py: from ..core.period import _planted"]
