@@ -149,7 +149,8 @@ def test_stopping_set_matches_a_dense_scan(p, is_interval):
     first_failure = x0[np.argmax(~stopped)]
     assert -1e-6 <= first_failure / found.critical - 1 < 1e-5
     assert found.is_interval == is_interval
-    assert found.intervals[0, 0] == 1.0 and found.intervals[-1, 1] < found.escape_radius * 10
+    # the stick band [0, f0] rests at once and is part of the first interval
+    assert found.intervals[0, 0] == 0.0 and found.intervals[-1, 1] < found.escape_radius * 10
 
 
 @pytest.mark.parametrize("p", [9.96, 10.2, 10.5, 10.67])
@@ -457,3 +458,17 @@ def test_interval_path_sends_a_non_interval_to_the_full_search(monkeypatch):
         assert a.critical == b.critical and np.array_equal(a.intervals, b.intervals)
     with pytest.raises(ValueError, match="method"):
         an.critical_initial_position(fs.SampledOscillator.from_dimensionless(1.0, 1.0), method="fast")
+
+
+def test_the_stick_band_is_part_of_the_first_stopping_interval():
+    """From rest every start in [0, f0] stays put (Thesis §2.3.2, the stick test), so the reported
+    set starts at 0; with v0 != 0 or an explicit x_min the searched range is reported as it is."""
+    disk = fs.parameters.disk_model(tau_C=1.48e-3)
+    found = an.stopping_set(disk)
+    assert found.intervals[0, 0] == 0.0
+    inside = np.linspace(0.0, disk.f0, 7)
+    assert fs.simulate_batch(disk, inside, n_samples=3).stopped.all()
+    assert np.all(fs.simulate_batch(disk, inside, n_samples=3).stop_index == 0)
+    explicit = an.stopping_set(disk, x_min=disk.f0)
+    assert explicit.intervals[0, 0] == disk.f0
+    assert explicit.critical == found.critical

@@ -9,6 +9,8 @@ numpy only: no sympy, no formulas.
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .. import _validation as V
@@ -30,7 +32,9 @@ def _search_one(sys, v0, *, x_max, rtol, x_min, n_samples, n_scan, engine, jumps
     V.check_choice("engine", engine, ENGINES)
     jumps = V.check_bool("jumps", jumps)
     V.check_choice("method", method, METHODS)
-    x_min = sys.f_C / (sys.k_p + sys.k) if x_min is None else V.check_scalar("x_min", x_min)
+    stick_band = sys.f_C / (sys.k_p + sys.k)
+    from_rest_in_band = x_min is None and v0 == 0.0  # every start in [0, stick_band] stays at rest
+    x_min = stick_band if x_min is None else V.check_scalar("x_min", x_min)
     if x_max is not None:
         x_max = V.check_scalar("x_max", x_max)
         if not x_max > x_min:
@@ -39,6 +43,11 @@ def _search_one(sys, v0, *, x_max, rtol, x_min, n_samples, n_scan, engine, jumps
     state, lo, hi = stopping_sets(groups, x_min, x_max, rtol=rtol, n_scan=n_scan, method=method)
     result = summarise(groups, 0, state[0], lo[0], hi[0], rtol, 1.0)
     warn_if_horizon_short(groups, [result], name, stacklevel=4)
+    if from_rest_in_band and result.intervals.size and result.intervals[0, 0] == x_min:
+        # the search starts at the band's edge; the starts below it rest at once: report them
+        intervals = result.intervals.copy()
+        intervals[0, 0] = 0.0
+        result = dataclasses.replace(result, intervals=intervals)
     return result
 
 
@@ -64,8 +73,9 @@ def stopping_set(sys, v0=0.0, *, x_max=None, rtol=1e-6, x_min=None, n_samples=No
     rtol : float, optional
         Relative resolution of the interval ends; 1e-12 <= rtol < 0.1.
     x_min : float, optional
-        Bottom of the range [m]; default f_C/(k_p + k), the edge of the stick band at rest
-        (f0 for k = 0): for v0 = 0 every smaller x0 stays at rest.
+        Bottom of the searched range [m]; default f_C/(k_p + k), the edge of the stick band at
+        rest (f0 for k = 0). For v0 = 0 every smaller x0 stays at rest, so with the default the
+        first stopping interval is reported from 0 (the stick band included).
     n_samples : int, optional
         Horizon [samples] after which an undecided run counts as not at rest; default
         2 ln(1e12)/ln|lambda| + 64 (``fricsym.analysis.stepping``).
