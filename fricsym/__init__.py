@@ -4,18 +4,24 @@ The derivations of Cs. Budai, *Friction Effects in Mechanical System Dynamics an
 Control* (PhD thesis, BME 2017), derived with sympy, turned into vectorised numeric
 functions, and checked against an exact sampled-data simulator.
 
-Stages, one place each:
+Layers, from the ground up (each imports only those below it; ``[tool.importlinter]`` in
+``pyproject.toml`` is the contract and ``tests/test_layers.py`` checks it):
 
-* ``fricsym.derive``     — pure sympy, one module per thesis chapter/section;
-* ``fricsym.formulas``   — the numeric functions generated from them (one lambdify layer);
-* ``fricsym.core``       — the scalar period logic of the sampled loop, written once;
-* ``fricsym.engines``    — numpy and numba engines that run it over many runs;
-* ``fricsym.simulation`` — exact event-driven simulators and reference integrators (no sympy);
-* ``fricsym.results``    — the result containers (``Trajectory``, ``BatchResult``, ``NOT_REACHED``,
-  ``TrajectoryProtocol``: what every single-run result has);
-* ``fricsym.analysis``   — boundaries and stability charts computed on the simulators;
-* ``fricsym.plotting``   — the thesis' figures;
-* ``fricsym.parameters`` — the thesis' parameter sets, with units.
+* ``fricsym._validation`` — the shared input checks (imports nothing of fricsym);
+* ``fricsym.derive`` — pure sympy, one module per thesis section; ``fricsym._numeric`` — the
+  numeric formula objects; ``fricsym._lambdify`` — the one lambdify layer (the generator);
+* ``fricsym.formulas`` — the numeric functions generated from the derivations, the ``method=``
+  dispatchers and the phase-resolved recursions;
+* ``fricsym.core`` — the sampled loop written once (one period, the jumps, the frictionless loop);
+* ``fricsym.engines`` — numpy and numba engines that run the core over many runs;
+* ``fricsym.results``, ``fricsym.friction``, ``fricsym.interop`` — the result vocabulary, the
+  friction laws of Ch. 1, python-control;
+* ``fricsym.simulation`` — the system object, the exact simulators, the reference integrators;
+* ``fricsym.parallel``, ``fricsym.parameters`` — sweeps on cores and Dask; the thesis' tables;
+* ``fricsym.analysis`` — boundaries, stopping sets and charts computed on the simulators;
+* ``fricsym.design``, ``fricsym.identification``, ``fricsym.peers`` — answers in physical units,
+  fits from measured decays, the MuJoCo cross-check;
+* ``fricsym.notebook``, ``fricsym.plotting``, ``fricsym.book``, ``fricsym.reproduce`` and the CLI.
 
 The simulator entry points and every submodule load on first attribute access, so
 ``import fricsym`` stays cheap and loads no sympy, and ``import fricsym.formulas`` loads no
