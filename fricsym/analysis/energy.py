@@ -15,7 +15,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validation import as_float_array, check_system
+from .._validation import as_float_array
+from ..simulation.system import check_system
 
 __all__ = ["path_per_period", "EnergyBalance", "energy_balance"]
 

@@ -84,3 +84,11 @@ def specs():
     from .._lambdify import specs as _specs
 
     return _specs()
+
+
+#: the public surface: every formula, the three lookups and the chapter modules (for ``.methods``)
+__all__ = [*names(), "formula", "names", "specs", "NumericFormula", "ch3", "ch4", "ch5", "ch6"]
+
+
+def __dir__():
+    return __all__

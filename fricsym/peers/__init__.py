@@ -7,3 +7,5 @@
 
 Nothing is imported here: ``import fricsym.peers`` stays free of every engine.
 """
+
+__all__ = ["mujoco"]  # submodules, imported on demand (their extras are optional)
