@@ -10,6 +10,7 @@ package lives here. No sympy here.
 from __future__ import annotations
 
 import math
+import os
 from numbers import Real
 
 import numpy as np
@@ -26,6 +27,8 @@ __all__ = [
     "check_scalar",
     "check_initial",
     "check_rtol",
+    "check_text",
+    "check_path",
 ]
 
 
@@ -162,9 +165,27 @@ def check_rtol(rtol, name: str = "rtol"):
 
 def check_choice(name: str, value, choices):
     """``value`` must be one of ``choices``."""
-    if value not in choices:
+    try:
+        known = value in choices
+    except (TypeError, ValueError):  # an array or an unhashable value: `in` compares element-wise or fails
+        known = False
+    if not known:
         listed = ", ".join(repr(c) for c in choices)
         raise ValueError(f"{name} must be one of {{{listed}}}, got {value!r}")
+    return value
+
+
+def check_text(name: str, value) -> str:
+    """``value`` must be a string (a name, a delimiter); anything else is a TypeError naming it."""
+    if not isinstance(value, str):
+        raise TypeError(f"{name} must be a string, got {value!r}")
+    return value
+
+
+def check_path(name: str, value):
+    """``value`` must name a file: a string or a path-like object (TypeError naming it otherwise)."""
+    if not isinstance(value, (str, os.PathLike)):
+        raise TypeError(f"{name} must be a file path (a str or a pathlib.Path), got {value!r}")
     return value
 
 

@@ -168,8 +168,8 @@ def disk_model(tau_C: float, *, delay: int = 0, kappa: float | None = None):
     """
     from .simulation import SampledOscillator
 
-    tau_C = V.check_nonnegative("tau_C", tau_C)
-    kappa = DISK.value("kappa") if kappa is None else V.check_positive("kappa", kappa)
+    tau_C = V.check_scalar("tau_C", tau_C, V.check_nonnegative)
+    kappa = DISK.value("kappa") if kappa is None else V.check_scalar("kappa", kappa, V.check_positive)
     return SampledOscillator(m=DISK.value("J"), f_C=tau_C, k_p=float(proportional_gain(kappa)),
                              t_s=DISK.value("t_s"), delay=delay)
 
@@ -182,10 +182,11 @@ def pendulum_model(tau_C: float, J: float, k_t: float, *, delay: int = 1, kappa:
     """
     from .simulation import SampledOscillator
 
-    tau_C = V.check_nonnegative("tau_C", tau_C)
-    kappa = PENDULUM.value("kappa") if kappa is None else V.check_positive("kappa", kappa)
-    return SampledOscillator(m=V.check_positive("J", J), f_C=tau_C, k_p=float(proportional_gain(kappa)),
-                             t_s=PENDULUM.value("t_s"), k=V.check_nonnegative("k_t", k_t), delay=delay)
+    tau_C = V.check_scalar("tau_C", tau_C, V.check_nonnegative)
+    kappa = PENDULUM.value("kappa") if kappa is None else V.check_scalar("kappa", kappa, V.check_positive)
+    return SampledOscillator(m=V.check_scalar("J", J, V.check_positive), f_C=tau_C,
+                             k_p=float(proportional_gain(kappa)), t_s=PENDULUM.value("t_s"),
+                             k=V.check_scalar("k_t", k_t, V.check_nonnegative), delay=delay)
 
 
 def __dir__():

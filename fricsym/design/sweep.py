@@ -148,11 +148,12 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
         raise ValueError("give m with f_C (a slide) or J with tau_C (a rotation)")
     mass = V.check_scalar("J" if rotation else "m", mass, V.check_positive)
     fric = V.check_scalar("tau_C" if rotation else "f_C", fric, V.check_positive)
-    static, _ = _pick("f_S", f_S, "tau_S", tau_S, required=False)
+    static, static_by_tau = _pick("f_S", f_S, "tau_S", tau_S, required=False)
     if static is not None:
-        static = V.check_scalar("f_S", static, V.check_positive)
+        static_name, fric_name = ("tau_S", "tau_C") if static_by_tau else ("f_S", "f_C")  # the caller's names
+        static = V.check_scalar(static_name, static, V.check_positive)
         if static < fric:
-            raise ValueError(f"f_S (static friction) must be >= f_C = {fric:g}, got {static:g}")
+            raise ValueError(f"{static_name} (static friction) must be >= {fric_name} = {fric:g}, got {static:g}")
     t_s = V.check_scalar("t_s", t_s, V.check_positive)
     gains = _gains("k_p", k_p)
     V.check_positive("k_p", gains)

@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._validation import check_finite, check_int, check_positive, check_scalar
+from .._validation import as_float_array, check_int, check_positive, check_scalar
 from .base import DynamicFrictionLaw
 
 __all__ = ["ImposedMotion", "imposed_sinusoid", "imposed_path"]
@@ -122,7 +122,10 @@ def imposed_path(law, waypoints, *, speed: float = 1e-5, points: int = 241,
     speed = check_scalar("speed", speed, check_positive)
     points = check_int("points", points, low=2)
     rtol = check_scalar("rtol", rtol, check_positive)
-    waypoints = [check_scalar(f"waypoints[{i}]", w, check_finite) for i, w in enumerate(waypoints)]
+    points_x = as_float_array("waypoints", waypoints)
+    if points_x.ndim != 1:
+        raise ValueError(f"waypoints must be a 1-D sequence of positions, got shape {points_x.shape}")
+    waypoints = [float(w) for w in points_x]
     z = np.zeros(law.n_states)
     x_start, segments = 0.0, []
     for i, x_end in enumerate(waypoints):

@@ -69,7 +69,9 @@ def read_decay_csv(path, *, time_unit="s", position_unit="rad", counts_per_rev=N
         or NaN/inf entry after the header, times that do not increase, fewer than 8 samples, an
         unknown column name; a bad time_unit, position_unit, counts_per_rev or columns.
     """
-    path = Path(path)
+    path = Path(V.check_path("path", path))
+    if delimiter is not None:
+        V.check_text("delimiter", delimiter)
     V.check_choice("time_unit", time_unit, tuple(TIME_UNITS))
     V.check_choice("position_unit", position_unit, POSITION_UNITS)
     if position_unit == "counts":

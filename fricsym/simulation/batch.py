@@ -240,6 +240,8 @@ def advance_periods(sys: SampledOscillator, x, v, n_periods, *, x_held=None, v_h
     k_d = np.array(sys.k_d) if k_d is None else np.asarray(check_nonnegative("k_d", k_d), dtype=float)
     shape, (x, v, x_held, v_held, k_p, k_d) = _broadcast(("x", "v", "x_held", "v_held", "k_p", "k_d"),
                                                         (x, v, x_held, v_held, k_p, k_d))
+    if x.size == 0:  # no runs: the empty state of the broadcast shape (the engines index the first run)
+        return tuple(a.reshape(shape) for a in (x, v, x_held, v_held))
     engine = choose_engine(engine, x.size * n_periods, _kernel_loaded(sys, k_p, k_d, False, jumps))  # as _run
     if sys.k_i > 0.0:
         raise ValueError("advance_periods does not carry the integral state: use simulate_batch for k_i > 0")

@@ -79,9 +79,11 @@ class DryFrictionOscillator:
     @classmethod
     def from_ratios(cls, omega_n, zeta, f0, *, negative_damping=False, m=1.0):
         """Build from ω_n [rad/s], ζ >= 0 [1], f0 = f_C/k [m]; ``negative_damping`` flips c."""
-        omega_n = V.check_positive("omega_n", omega_n)
-        zeta = V.check_nonnegative("zeta", zeta)
-        f0 = V.check_nonnegative("f0", f0)
+        omega_n = V.check_scalar("omega_n", omega_n, V.check_positive)
+        zeta = V.check_scalar("zeta", zeta, V.check_nonnegative)
+        f0 = V.check_scalar("f0", f0, V.check_nonnegative)
+        negative_damping = V.check_bool("negative_damping", negative_damping)
+        m = V.check_scalar("m", m, V.check_positive)
         k = m * omega_n**2
         c = 2 * m * omega_n * zeta * (-1.0 if negative_damping else 1.0)
         return cls(m=m, k=k, f_C=f0 * k, c=c)

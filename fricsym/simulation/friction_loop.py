@@ -30,7 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._validation import check_choice, check_finite, check_initial, check_int, check_positive, check_scalar
+from .._validation import (check_choice, check_finite, check_initial, check_int, check_open_interval, check_positive,
+                           check_scalar)
 from ..core.period import DIVERGENCE_FACTOR
 from ..friction import DynamicFrictionLaw, FrictionLaw, Karnopp, StaticFrictionLaw
 from ..results import NOT_REACHED, result_dataclass
@@ -199,9 +200,7 @@ def simulate_friction_loop(
     dense_per_sample = check_int("dense_per_sample", dense_per_sample, low=1)
     if method is not None:
         check_choice("method", method, _SOLVE_IVP_METHODS)
-    rtol = float(check_positive("rtol", rtol))
-    if rtol >= 1:
-        raise ValueError(f"rtol must lie in the open interval (0, 1), got {rtol!r}")
+    rtol = check_open_interval("rtol", check_scalar("rtol", rtol), 0.0, 1.0)
 
     force_scale = _friction_level(law)
     x_scale = max(abs(x0), abs(x_prev), abs(v0) * t_s, force_scale * t_s**2 / m,

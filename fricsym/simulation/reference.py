@@ -23,7 +23,8 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._validation import check_choice, check_finite, check_initial, check_int, check_open_interval, check_positive
+from .._validation import (check_choice, check_initial, check_int, check_nonnegative, check_open_interval,
+                           check_positive, check_scalar)
 from ..core.period import DIVERGENCE_FACTOR, escaped, quantise
 from ..results import NOT_REACHED, Trajectory
 from .exact import divergence_bound
@@ -212,11 +213,9 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
     n_samples = check_int("n_samples", n_samples, 0)
     x0, v0, x_held, v_held = _initial(sys, x0, v0, x_prev, v_prev)
     bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
-    rtol = check_open_interval("rtol", rtol, 0.0, 1.0)
+    rtol = check_open_interval("rtol", check_scalar("rtol", rtol), 0.0, 1.0)
     check_choice("method", method, _SOLVE_IVP_METHODS)
-    stick_rtol = check_finite("stick_rtol", stick_rtol)
-    if stick_rtol < 0:
-        raise ValueError(f"stick_rtol must be >= 0, got {stick_rtol}")
+    stick_rtol = check_scalar("stick_rtol", stick_rtol, check_nonnegative)
     rate = _fastest_rate(sys)
     scale = max(abs(x0), abs(v0) / rate, abs(x_held), abs(v_held) / rate, sys.f0) or 1.0
     atol = rtol * np.array([scale, scale * rate]) if atol is None else check_positive("atol", atol)
@@ -362,8 +361,8 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
         from solve_ivp.
     """
     n_samples = check_int("n_samples", n_samples, 0)
-    epsilon = check_positive("epsilon", epsilon)
-    rtol = check_open_interval("rtol", rtol, 0.0, 1.0)
+    epsilon = check_scalar("epsilon", epsilon, check_positive)
+    rtol = check_open_interval("rtol", check_scalar("rtol", rtol), 0.0, 1.0)
     check_choice("method", method, _SOLVE_IVP_METHODS)
     x0, v0, x_held, v_held = _initial(sys, x0, v0, x_prev, v_prev)
     _plain_only(sys, "simulate_smooth")
