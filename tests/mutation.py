@@ -1,0 +1,272 @@
+"""Mutation check: does the suite catch small, real regressions of the package's source?
+
+Run from the repository root (not collected by pytest: the file name does not start with
+``test_``)::
+
+    python tests/mutation.py                          # every mutant of fricsym/core/period.py
+    python tests/mutation.py --module engines --sample 40
+    python tests/mutation.py --module ch3 --sample 30 --seed 1
+    python tests/mutation.py --list                   # the mutants, without running them
+
+Each mutant changes one node of the module's syntax tree:
+
+* ``compare``: flips a comparison, < <-> <=, > <-> >=, == <-> !=;
+* ``constant``: a numeric literal c becomes c + 1, and c * 2 (c - 1 for c = 0);
+* ``branch``: the body of an ``if`` becomes ``pass``, or its test becomes True, or False
+  (the same for a conditional expression ``a if t else b``);
+* ``arith``: swaps + and - (binary, and the augmented += and -=).
+
+For every mutant the whole checkout (``fricsym``, ``tests``, ``conftest.py``,
+``pyproject.toml``) is copied into a temporary directory, the mutated source is written
+there, and a fast focused subset of the suite runs against the copy (``PYTHONPATH`` and the
+working directory point at the copy; the checkout's files are never touched). A mutant is
+*killed* when a test fails (or the run exceeds its time limit: a mutant that loops forever is
+caught too); it *survives* when every test passes. The numba engine compiles the same core
+functions, so the subsets run the numpy paths only (``-m "not requires_numba"``, and
+``NUMBA_DISABLE_JIT=1`` in case a test reaches numba anyway): no compiled kernel of the
+unmutated source is reused for a mutant.
+
+``EQUIVALENT`` lists the mutants that cannot change what the module computes, each with the
+reason; they are reported apart and do not count as survivors. A mutant's key is
+``function: kind: original -> mutated #n`` (n counts identical keys in the function), so
+the list does not depend on line numbers.
+"""
+from __future__ import annotations
+
+import argparse
+import ast
+import copy
+import os
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: module -> (source file, the focused tests that exercise it)
+TARGETS = {
+    "period": ("fricsym/core/period.py",
+               ["tests/test_period_step.py", "tests/test_oracle.py", "tests/test_simulation_exact.py"]),
+    "engines": ("fricsym/engines/numpy_engine.py",
+                ["tests/test_simulation_exact.py", "tests/test_period_step.py", "tests/test_simulation_batch.py"]),
+    "ch3": ("fricsym/formulas/ch3.py", ["tests/test_ch3_formulas.py"]),
+    "ch5": ("fricsym/formulas/ch5.py", ["tests/test_ch5.py"]),
+}
+
+#: mutants that cannot change behaviour, with the reason (keys as printed by ``--list``)
+EQUIVALENT = {
+}
+
+COMPARE_FLIPS = {ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: ast.Gt, ast.Eq: ast.NotEq,
+                 ast.NotEq: ast.Eq}
+ARITH_SWAPS = {ast.Add: ast.Sub, ast.Sub: ast.Add}
+
+
+@dataclass
+class Mutant:
+    key: str
+    line: int
+    path: tuple  # field path from the module node to the mutated node
+    kind: str
+    change: object  # what to do at the node (see ``_apply``)
+
+
+def _numeric(node):
+    return (isinstance(node, ast.Constant) and isinstance(node.value, (int, float))
+            and not isinstance(node.value, bool))
+
+
+def _is_docstring(parent, node):
+    return (isinstance(parent, (ast.Module, ast.FunctionDef, ast.ClassDef)) and parent.body
+            and parent.body[0] is node and isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant))
+
+
+def _walk(node, path=(), func="<module>"):
+    """Yield (node, path, enclosing function) for every node, skipping docstrings, __all__ and annotations."""
+    yield node, path, func
+    if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+        func = node.name if func == "<module>" else f"{func}.{node.name}"
+    for field, value in ast.iter_fields(node):
+        if field in ("annotation", "returns", "decorator_list"):
+            continue
+        items = value if isinstance(value, list) else [value]
+        for index, child in enumerate(items):
+            if not isinstance(child, ast.AST) or _is_docstring(node, child):
+                continue
+            if isinstance(child, ast.Assign) and any(isinstance(t, ast.Name) and t.id == "__all__"
+                                                     for t in child.targets):
+                continue
+            step = (field, index) if isinstance(value, list) else (field, None)
+            yield from _walk(child, path + (step,), func)
+
+
+def mutants(tree):
+    """Every mutant of ``tree`` (a parsed module), in source order."""
+    found, seen = [], {}
+
+    def add(func, kind, before, after, node, path, change):
+        base = f"{func}: {kind}: {before} -> {after}"
+        seen[base] = seen.get(base, 0) + 1
+        found.append(Mutant(f"{base} #{seen[base]}", getattr(node, "lineno", 0), path, kind, change))
+
+    for node, path, func in _walk(tree):
+        text = ast.unparse(node) if isinstance(node, (ast.expr, ast.stmt)) else ""
+        if isinstance(node, ast.Compare):
+            for i, op in enumerate(node.ops):
+                if type(op) in COMPARE_FLIPS:
+                    new = copy.deepcopy(node)
+                    new.ops[i] = COMPARE_FLIPS[type(op)]()
+                    add(func, "compare", text, ast.unparse(new), node, path, ("replace", new))
+        elif _numeric(node):
+            c = node.value
+            for value in (c + 1, c * 2 if c != 0 else c - 1):
+                add(func, "constant", repr(c), repr(value), node, path, ("replace", ast.Constant(value)))
+        elif isinstance(node, ast.If):
+            test = ast.unparse(node.test)
+            add(func, "branch", f"if {test}: <body>", "if ...: pass", node, path, ("body_pass", None))
+            for value in (True, False):
+                add(func, "branch", f"if {test}", f"if {value}", node, path, ("test", value))
+        elif isinstance(node, ast.IfExp):
+            for value in (True, False):
+                new = copy.deepcopy(node)
+                new.test = ast.Constant(value)
+                add(func, "branch", text, ast.unparse(new), node, path, ("replace", new))
+        elif isinstance(node, ast.BinOp) and type(node.op) in ARITH_SWAPS:
+            new = copy.deepcopy(node)
+            new.op = ARITH_SWAPS[type(node.op)]()
+            add(func, "arith", text, ast.unparse(new), node, path, ("replace", new))
+        elif isinstance(node, ast.AugAssign) and type(node.op) in ARITH_SWAPS:
+            new = copy.deepcopy(node)
+            new.op = ARITH_SWAPS[type(node.op)]()
+            add(func, "arith", text, ast.unparse(new), node, path, ("replace", new))
+    return found
+
+
+def _apply(tree, mutant):
+    """A mutated copy of ``tree``."""
+    tree = copy.deepcopy(tree)
+    parent, node = None, tree
+    for field, index in mutant.path:
+        parent, last = node, (field, index)
+        node = getattr(node, field) if index is None else getattr(node, field)[index]
+    action, payload = mutant.change
+    if action == "body_pass":
+        node.body = [ast.Pass()]
+        return ast.fix_missing_locations(tree)
+    if action == "test":
+        node.test = ast.Constant(payload)
+        return ast.fix_missing_locations(tree)
+    field, index = last
+    replacement = copy.deepcopy(payload)
+    if index is None:
+        setattr(parent, field, replacement)
+    else:
+        getattr(parent, field)[index] = replacement
+    return ast.fix_missing_locations(tree)
+
+
+def _copy_checkout(dest):
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", ".hypothesis", "*.nbi", "*.nbc")
+    shutil.copytree(ROOT / "fricsym", dest / "fricsym", ignore=ignore)
+    shutil.copytree(ROOT / "tests", dest / "tests", ignore=ignore)
+    for name in ("conftest.py", "pyproject.toml"):
+        shutil.copy2(ROOT / name, dest / name)
+
+
+def _run_tests(dest, tests, timeout):
+    env = dict(os.environ, PYTHONPATH=str(dest), NUMBA_DISABLE_JIT="1", PYTHONDONTWRITEBYTECODE="1")
+    command = [sys.executable, "-m", "pytest", *tests, "-x", "-q", "-p", "no:randomly", "-m", "not requires_numba",
+               "-o", "addopts=-p no:cacheprovider"]
+    try:
+        result = subprocess.run(command, cwd=dest, env=env, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return "timeout"
+    if result.returncode == 0:
+        return "passed"
+    if result.returncode == 1:
+        return "failed"
+    return f"error {result.returncode}: {result.stdout[-400:]}{result.stderr[-400:]}"
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--module", choices=sorted(TARGETS), default="period")
+    parser.add_argument("--sample", type=int, default=0, help="run a random sample of this many mutants (0: all)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sample")
+    parser.add_argument("--timeout", type=float, default=120.0, help="seconds per mutant before it counts as killed")
+    parser.add_argument("--jobs", type=int, default=1, help="mutants run at the same time (one copy each)")
+    parser.add_argument("--list", action="store_true", help="list the mutants and exit")
+    args = parser.parse_args(argv)
+    source_path, tests = TARGETS[args.module]
+    tree = ast.parse((ROOT / source_path).read_text())
+    every = mutants(tree)
+    chosen = every if not args.sample else random.Random(args.seed).sample(every, min(args.sample, len(every)))
+    chosen.sort(key=lambda m: m.line)
+    if args.list:
+        for m in chosen:
+            print(f"{m.line:4d}  {m.key}{'   [equivalent]' if m.key in EQUIVALENT else ''}")
+        print(f"{len(chosen)} of {len(every)} mutants")
+        return 0
+    tests = [t for t in tests if (ROOT / t).exists()]
+    results = {}
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="fricsym-mutation-") as tmp:
+        copies = []
+        for worker in range(args.jobs):
+            dest = Path(tmp) / f"copy{worker}"
+            _copy_checkout(dest)
+            copies.append(dest)
+        check = subprocess.run([sys.executable, "-c", "import fricsym; print(fricsym.__file__)"], cwd=copies[0],
+                               env=dict(os.environ, PYTHONPATH=str(copies[0])), capture_output=True, text=True)
+        assert check.stdout.strip().startswith(str(copies[0])), f"the copy is not the package imported: {check.stdout}"
+        (copies[0] / source_path).write_text(ast.unparse(tree))  # the unmutated, unparsed source must pass first
+        baseline = _run_tests(copies[0], tests, args.timeout * 3)
+        assert baseline == "passed", f"the focused tests fail on the unmutated copy: {baseline}"
+        queue = list(enumerate(chosen, 1))
+        lock = threading.Lock()
+
+        def work(dest):
+            while True:
+                with lock:
+                    if not queue:
+                        return
+                    n, m = queue.pop(0)
+                (dest / source_path).write_text(ast.unparse(_apply(tree, m)))
+                status = _run_tests(dest, tests, args.timeout)
+                flag = {"passed": "SURVIVED", "failed": "killed", "timeout": "killed (timeout)"}.get(status, status)
+                if m.key in EQUIVALENT:
+                    flag += " [listed equivalent]"
+                with lock:
+                    results[m.key] = status
+                    print(f"[{n}/{len(chosen)}] line {m.line}: {m.key}: {flag}", flush=True)
+
+        threads = [threading.Thread(target=work, args=(dest,)) for dest in copies]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+    survivors = [m for m in chosen if results[m.key] == "passed" and m.key not in EQUIVALENT]
+    equivalent = [m for m in chosen if results[m.key] == "passed" and m.key in EQUIVALENT]
+    errors = [(m, results[m.key]) for m in chosen if results[m.key].startswith("error")]
+    counted = len([m for m in chosen if m.key not in EQUIVALENT])
+    print(f"\n{source_path}: {len(chosen)} mutants ({len(every)} in all), {len(equivalent)} equivalent (listed), "
+          f"{len(survivors)} survived of {counted}: survival rate {len(survivors) / max(counted, 1):.1%} "
+          f"({time.perf_counter() - start:.0f} s)")
+    for m in survivors:
+        print(f"  survivor: line {m.line}: {m.key}")
+    for m, status in errors:
+        print(f"  error: line {m.line}: {m.key}: {status}")
+    listed_killed = [m for m in chosen if m.key in EQUIVALENT and m not in equivalent]
+    for m in listed_killed:
+        print(f"  listed as equivalent but killed (remove it from EQUIVALENT): {m.key}")
+    return 1 if survivors or listed_killed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

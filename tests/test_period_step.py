@@ -1,0 +1,313 @@
+"""The core period step (fricsym.core.period) function by function, against the tests' oracle.
+
+``tests/mutation.py`` runs this file first on every mutant of the core: each check compares a
+core function with an independent quantity (the oracle's stepper, the model's equations, a
+closed form), so that a flipped comparison, a changed constant or a dropped branch fails here.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import oracle
+from fricsym.core import period
+
+# (m, f_C, b, k, t_s): parabola, damping only, soft spring, stiff spring (many zeros per period),
+# overdamped, critically damped, lightly damped spring
+PLANTS = [
+    (1.0, 0.05, 0.0, 0.0, 1.0), (2.0, 0.1, 0.6, 0.0, 0.5), (1.0, 0.02, 0.0, 0.5, 1.0),
+    (1.0, 0.01, 0.0, 900.0, 1.0), (1.0, 0.03, 80.0, 2.0, 1.0), (1.0, 0.04, 2.0, 1.0, 1.0),
+    (0.5, 0.02, 0.05, 30.0, 0.2),
+]
+# measured: 4e-15 relative to the scale of the state; pinned at 25x
+AGREEMENT = 1e-13
+
+
+def _loop(m, f_C, b, k, t_s, f_S=None):
+    return oracle.Loop(m=m, f_C=f_C, k_p=1.0, t_s=t_s, f_S=f_S, b=b, k=k)
+
+
+def _interval(x, v, f, duration, plant, f_stick, record=True):
+    m, f_C, b, k, t_s = plant
+    pc = period.period_constants(m, f_C, b, k, t_s)
+    g, gp, big_g = period.flow_coefficients(pc.alpha, pc.w2, pc.beta2, duration)
+    rec = np.zeros((400, period.REC_WIDTH))
+    x1, v1, n_rec, ok = period.step_interval(x, v, f, 0.0, duration, g, gp, big_g, f_stick, pc, record, rec, 0)
+    return x1, v1, rec[:n_rec], ok
+
+
+def _starts(rng, plant):
+    """(x, v, f) starts: at rest sticking and breaking loose both ways, moving both ways."""
+    m, f_C, b, k, t_s = plant
+    scale = max(f_C, 1.0)
+    starts = [(0.3, 0.0, 0.3 * k), (0.2, 0.0, 0.2 * k + 0.5 * f_C), (0.2, 0.0, 0.2 * k + 3 * f_C),
+              (-0.1, 0.0, -0.1 * k - 4 * f_C), (0.0, 0.0, 0.0)]
+    for _ in range(8):
+        x = rng.uniform(-1, 1) * scale
+        v = rng.choice([0.0, rng.uniform(-1, 1) * scale / t_s])
+        starts.append((x, v, k * x + rng.uniform(-6, 6) * f_C))
+    return starts
+
+
+@pytest.mark.parametrize("plant", PLANTS)
+@pytest.mark.parametrize("stiction", [1.0, 1.6])
+@pytest.mark.parametrize("fraction", [1.0, 0.37])
+def test_step_interval_is_the_oracles_interval(plant, stiction, fraction, rng):
+    m, f_C, b, k, t_s = plant
+    f_S = stiction * f_C
+    loop = _loop(*plant, f_S=f_S)
+    duration = fraction * t_s
+    for x, v, f in _starts(rng, plant):
+        x1, v1, rec, ok = _interval(x, v, f, duration, plant, f_S)
+        x_ref, v_ref, zeros = oracle.interval(loop, x, v, f, duration)
+        scale = max(abs(x), abs(x_ref), abs(v) * t_s, f_C, 1e-3)
+        assert ok
+        assert abs(x1 - x_ref) <= AGREEMENT * scale
+        assert abs(v1 - v_ref) <= AGREEMENT * scale / t_s * (1 + math.sqrt(k / m) * t_s)
+        assert (v1 == 0.0) == (v_ref == 0.0)
+        # the records: one piece per motion, an event per velocity zero at the oracle's times
+        events = rec[rec[:, 0] != period.REC_PIECE]
+        np.testing.assert_allclose(events[:, 1], zeros, rtol=1e-12, atol=1e-12 * t_s)
+        assert np.all(events[:, 3] == 0.0)
+        for kind, _, x_event, _, _ in events:
+            stuck = abs(f - k * x_event) <= f_S * (1 + 1e-9)
+            assert (kind == period.REC_EVENT_STUCK) == stuck
+        pieces = rec[rec[:, 0] == period.REC_PIECE]
+        assert pieces[0, 1] == 0.0 and pieces[0, 2] == x
+        assert np.all(np.diff(rec[:, 1]) >= 0.0)
+        for _, t, x_piece, v_piece, c in pieces:
+            if v_piece != 0.0 or c != 0.0:  # a moving piece: c = (f - s f_C)/m - k x/m, s the direction
+                s = math.copysign(1.0, v_piece) if v_piece != 0.0 else math.copysign(1.0, f - k * x_piece)
+                assert c == pytest.approx((f - s * f_C) / m - k * x_piece / m, rel=1e-12, abs=1e-15)
+        # without recording the step is the same and writes nothing
+        x2, v2, rec2, _ = _interval(x, v, f, duration, plant, f_S, record=False)
+        assert (x2, v2) == (x1, v1) and rec2.shape[0] == 0
+
+
+def test_record_buffer_counts_rows_beyond_its_capacity():
+    plant = (1.0, 0.01, 0.0, 900.0, 1.0)
+    pc = period.period_constants(*plant[:4], plant[4])
+    full = np.zeros((400, period.REC_WIDTH))
+    short = np.zeros((3, period.REC_WIDTH))
+    _, _, n_full, _ = period.step_interval(1.0, 0.0, 0.0, 0.0, 1.0, pc.g, pc.gp, pc.big_g, 0.01, pc, True, full, 0)
+    _, _, n_short, _ = period.step_interval(1.0, 0.0, 0.0, 0.0, 1.0, pc.g, pc.gp, pc.big_g, 0.01, pc, True, short, 0)
+    assert n_short == n_full > 3
+    np.testing.assert_array_equal(short, full[:3])
+    empty = np.zeros((0, period.REC_WIDTH))
+    _, _, n_empty, _ = period.step_interval(1.0, 0.0, 0.0, 0.0, 1.0, pc.g, pc.gp, pc.big_g, 0.01, pc, True, empty, 0)
+    assert n_empty == 0
+
+
+def test_a_zero_on_the_period_end_is_placed_on_it():
+    """b = k = 0, f_C = 0.5, f = -0.5: from v0 the speed falls at 1 m/s^2 and vanishes at t = v0."""
+    plant = (1.0, 0.5, 0.0, 0.0, 1.0)
+    # on the end, or within SNAP_RTOL t_s of it: at rest there (a tie |f| = f_C sticks), one event at t_s
+    for v0 in (1.0, 1.0 + 1e-13, 1.0 - 1e-13):
+        x1, v1, rec, ok = _interval(0.0, v0, -0.5, 1.0, plant, 0.5)
+        assert ok and v1 == 0.0 and x1 == pytest.approx(0.5, rel=1e-12)
+        assert len(rec) == 2 and rec[-1, 0] == period.REC_EVENT_STUCK and rec[-1, 1] == 1.0
+    # a zero 1e-9 t_s after the end is not snapped: the body still moves at the end
+    x1, v1, rec, ok = _interval(0.0, 1.0 + 1e-9, -0.5, 1.0, plant, 0.5)
+    assert v1 == pytest.approx(1e-9, rel=1e-6) and len(rec) == 1
+    # a zero 1e-9 t_s before the end is an event inside the period, then a rest piece
+    x1, v1, rec, ok = _interval(0.0, 1.0 - 1e-9, -0.5, 1.0, plant, 0.5)
+    assert v1 == 0.0 and len(rec) == 3 and rec[1, 1] == pytest.approx(1.0 - 1e-9, rel=1e-12)
+    # breaking away at the end is an event that does not stick
+    x1, v1, rec, ok = _interval(0.0, 1.0, -0.5, 1.0, plant, 0.4)
+    assert v1 == 0.0 and rec[-1, 0] == period.REC_EVENT
+
+
+def test_a_step_past_max_pieces_reports_failure(monkeypatch):
+    """The piece budget is enforced: with room for 5 pieces a 20-zero period fails."""
+    plant = (1.0, 1e-4, 0.0, 900.0, 1.0)
+    pc = period.period_constants(*plant)
+    rec = np.zeros((0, period.REC_WIDTH))
+    *_, ok = period.step_interval(1.0, 0.0, 0.0, 0.0, 1.0, pc.g, pc.gp, pc.big_g, 1e-4, pc, False, rec, 0)
+    assert ok
+    monkeypatch.setattr(period, "MAX_PIECES", 5)
+    x, v, _, ok = period.step_interval(1.0, 0.0, 0.0, 0.0, 1.0, pc.g, pc.gp, pc.big_g, 1e-4, pc, False, rec, 0)
+    assert not ok
+
+
+def test_sign_and_sticks():
+    assert [period.sign(s) for s in (2.0, -3.0, 0.0, -0.0, 5e-324, -5e-324)] == [1.0, -1.0, 0.0, 0.0, 1.0, -1.0]
+    # |f - k x| against f_C, with the spring term: exact ties stick, a relative 1e-9 beyond does not
+    assert period.sticks(1.5, 1.0, 1.0, 0.5) and period.sticks(0.5, 1.0, 1.0, 0.5)
+    assert not period.sticks(1.5 + 1e-9, 1.0, 1.0, 0.5) and not period.sticks(0.5 - 1e-9, 1.0, 1.0, 0.5)
+    assert period.sticks(-0.5, 0.0, 3.0, 0.5) and not period.sticks(-0.5 - 1e-9, 0.0, 3.0, 0.5)
+    assert period.sticks(0.0, 0.0, 0.0, 0.0) and not period.sticks(1e-300, 0.0, 0.0, 0.0)
+
+
+def test_quantiser_control_law_and_controller_forces():
+    assert period.quantise(0.37, 0.0) == 0.37
+    assert period.quantise(0.37, 0.1) == pytest.approx(0.35, rel=1e-15)
+    assert period.quantise(-0.37, 0.1) == pytest.approx(-0.35, rel=1e-15)
+    assert period.quantise(0.0, 0.1) == pytest.approx(0.05, rel=1e-15)
+    assert period.control_law(2.0, 3.0, 5.0, 7.0, 11.0, 13.0) == -7.0 * 2.0 - 11.0 * 3.0 - 13.0 * 5.0
+    assert period.control_law(2.0, 3.0, 5.0, 7.0, 11.0, 0.0) == -7.0 * 2.0 - 11.0 * 3.0
+    f_old, f_new, integral = period.controller_forces(0.37, 0.2, -0.12, 0.4, 1.5, 2.0, 0.5, 0.25, 0.1, 0.01)
+    y, y_held = 0.35, -0.15
+    assert integral == pytest.approx(1.5 + 0.01 * y, rel=1e-15)
+    assert f_new == pytest.approx(-2.0 * y - 0.5 * 0.2 - 0.25 * (1.5 + 0.01 * y), rel=1e-14)
+    assert f_old == pytest.approx(-2.0 * y_held - 0.5 * 0.4 - 0.25 * 1.5, rel=1e-14)
+
+
+def test_escaped_bounds_and_nan():
+    assert not period.escaped(1.0, 2.0, 1.0, 2.0)  # on the bound: not yet
+    assert period.escaped(1.0 + 1e-12, 0.0, 1.0, 2.0) and period.escaped(-1.5, 0.0, 1.0, 2.0)
+    assert period.escaped(0.0, 2.0 + 1e-12, 1.0, 2.0) and period.escaped(0.0, -2.5, 1.0, 2.0)
+    assert period.escaped(math.nan, 0.0, 1.0, 2.0) and period.escaped(0.0, math.inf, 1.0, 2.0)
+
+
+def test_splits_period():
+    assert period.splits_period(0, 0.3, 1.0)
+    assert not period.splits_period(0, 0.0, 1.0) and not period.splits_period(0, 1.0, 1.0)
+    assert not period.splits_period(1, 0.3, 1.0)
+
+
+def test_first_velocity_zero_parabola_and_horizon():
+    # b = k = 0: v = v0 + c t vanishes at -v0/c
+    assert period.first_velocity_zero(1.0, -4.0, 0.0, 0.0) == 0.25
+    assert period.first_velocity_zero(-1.0, 4.0, 0.0, 0.0) == 0.25
+    assert period.first_velocity_zero(1.0, 4.0, 0.0, 0.0) == math.inf
+    assert period.first_velocity_zero(0.0, 4.0, 0.0, 0.0) == math.inf
+    assert period.first_velocity_zero(1.0, 0.0, 0.0, 0.0) == math.inf
+    assert period.first_velocity_zero(1.0, -4.0, 0.0, 0.0, horizon=0.25) == 0.25
+    assert period.first_velocity_zero(1.0, -4.0, 0.0, 0.0, horizon=0.2) == math.inf
+    # underdamped from rest or with q = c - alpha v0 = 0: pi/omega and pi/(2 omega)
+    alpha, omega = 0.1, 3.0
+    beta2 = -omega * omega
+    assert period.first_velocity_zero(0.0, 1.0, alpha, beta2) == pytest.approx(math.pi / omega, rel=1e-15)
+    assert period.first_velocity_zero(0.0, 0.0, alpha, beta2) == math.inf
+    assert period.first_velocity_zero(1.0, alpha, alpha, beta2) == pytest.approx(0.5 * math.pi / omega, rel=1e-15)
+    # v e^{alpha t} = v0 cos(omega t) + q sin(omega t)/omega, both quarters
+    for v0, q in [(1.0, 2.0), (1.0, -2.0), (-1.0, 2.0), (-1.0, -2.0)]:
+        t = period.first_velocity_zero(v0, q + alpha * v0, alpha, beta2)
+        assert 0.0 < t < math.pi / omega
+        assert v0 * math.cos(omega * t) + q * math.sin(omega * t) / omega == pytest.approx(0.0, abs=1e-14)
+        # no earlier zero: the sign of v is that of v0 just before t
+        t_before = 0.999 * t
+        assert (v0 * math.cos(omega * t_before) + q * math.sin(omega * t_before) / omega) * v0 > 0.0
+    # overdamped: v = A e^{r1 t} + B e^{r2 t}, r1,2 = -alpha +- beta
+    for alpha, w2, v0, c in [(3.0, 1.0, 1.0, -2.0), (3.0, 1.0, 1.0, -50.0), (3.0, 1.0, -1.0, 50.0), (1.0, 1.0, 1.0, -3.0),
+                             (5e8, 1.0, 1.0, -1e9 - 1e-6), (3.0, 1.0, 1e-3, -1e5)]:
+        omega0 = math.sqrt(w2)
+        beta2 = (alpha - omega0) * (alpha + omega0)
+        t = period.first_velocity_zero(v0, c, alpha, beta2)
+        g, gp, _ = period.flow_coefficients(alpha, w2, beta2, t)
+        assert 0.0 < t < math.inf
+        assert abs(v0 * gp + c * g) <= 1e-12 * (abs(v0) * abs(gp) + abs(c) * abs(g))
+    assert period.first_velocity_zero(1.0, 1.0, 3.0, 8.0) == math.inf  # never balances: no zero
+    assert period.first_velocity_zero(0.0, -0.1, 3.0, 8.0) == math.inf
+    assert period.first_velocity_zero(1.0, -0.1, 3.0, 8.0) < math.inf
+
+
+def _drive(sys, x0, v0, n, x_prev=None):
+    """The loop of ``simulate`` written out with the core functions, sample by sample."""
+    pc, vc = sys.period_constants, sys.variant_constants
+    split = period.splits_period(sys.delay, vc.latency, sys.t_s)
+    rec = np.zeros((0, period.REC_WIDTH))
+    x, v = x0, v0
+    x_held = x0 if x_prev is None else x_prev
+    v_held = v0
+    integral = 0.0
+    xs, vs, integrals, forces, rests = [], [], [], [], []
+    for j in range(n):
+        rests.append(period.rests_for_good(x, v, x_held, v_held, integral, sys.k_p, sys.k_d, sys.delay, sys.k, vc))
+        xs.append(x), vs.append(v)
+        x, v, x_held, v_held, integral, f_u, _, ok = period.advance_sample(
+            x, v, x_held, v_held, integral, sys.k_p, sys.k_d, sys.delay, j * sys.t_s, pc, vc, split, False, rec, 0)
+        assert ok
+        integrals.append(integral), forces.append(f_u)
+    return np.array(xs), np.array(vs), np.array(integrals), np.array(forces), rests
+
+
+VARIANT_SYSTEMS = [
+    dict(), dict(delay=1), dict(f_S=1.5), dict(k_i=0.05), dict(latency=0.3), dict(latency=1.0), dict(quantum=0.0137),
+    dict(delta=0.3, kappa=0.2, d=0.4), dict(kappa=60.0, latency=0.6, f_S=1.3), dict(k_i=0.05, delay=1, quantum=0.0113),
+]
+
+
+@pytest.mark.parametrize("variant", VARIANT_SYSTEMS, ids=lambda v: ",".join(v) or "plain")
+def test_advance_sample_and_rests_for_good_follow_the_oracle(variant):
+    import fricsym as fs
+
+    variant = dict(variant)
+    t_s = 0.1
+    base = fs.SampledOscillator.from_dimensionless(0.6, 0.6 * 0.05, t_s=t_s, m=2.0, delta=variant.pop("delta", 0.0),
+                                                   kappa=variant.pop("kappa", 0.0), d=variant.pop("d", 0.0),
+                                                   delay=variant.pop("delay", 0))
+    changes = {}
+    if "f_S" in variant:
+        changes["f_S"] = variant.pop("f_S") * base.f_C
+    if "k_i" in variant:
+        changes["k_i"] = variant.pop("k_i") * base.m / t_s**3
+    if "latency" in variant:
+        changes["latency"] = variant.pop("latency") * t_s
+    if "quantum" in variant:
+        changes["quantum"] = variant.pop("quantum")
+    sys = base.with_(**changes) if changes else base
+    for x0, v0, x_prev in [(0.7, 0.0, None), (-0.4, 0.9, 0.1), (0.0637, 0.0, 0.05)]:
+        if x_prev is not None and not sys.holds_previous_sample:
+            x_prev = None
+        n = 80
+        run = oracle.simulate(sys, x0, v0, n_samples=n, x_prev=x_prev)
+        xs, vs, integrals, forces, rests = _drive(sys, x0, v0, n + 1, x_prev)
+        k = len(run.x)
+        scale = max(np.max(np.abs(run.x)), sys.f0)
+        np.testing.assert_allclose(xs[:k], run.x, rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(vs[:k], run.v, rtol=0, atol=1e-12 * scale / t_s)
+        stop = run.stop_index if run.stop_index is not None else k
+        np.testing.assert_allclose(integrals[:stop], run.integral[:stop], rtol=0, atol=1e-12 * scale * n * t_s)
+        # the force applied over sample j: f_u,j, or f_u,{j-1} with the unit delay (latency: f_u,j is returned)
+        if sys.delay == 1:
+            f_first = oracle._force(oracle.loop_of(sys), x0 if x_prev is None else x_prev, v0, 0.0)
+            expected = np.concatenate([[f_first], run.force[:stop - 1]])
+        else:
+            expected = run.force[:stop]
+        np.testing.assert_allclose(forces[:stop], expected, rtol=0, atol=1e-12 * scale * sys.k_p)
+        assert rests[:k].count(True) == (1 if run.stop_index is not None else 0)
+        if run.stop_index is not None:
+            assert rests[run.stop_index] and not any(rests[:run.stop_index])
+
+
+def test_rests_for_good_needs_the_held_force_to_stick_as_well():
+    import fricsym as fs
+
+    sys = fs.SampledOscillator.from_dimensionless(0.6, 0.03, t_s=0.1, delay=1)
+    vc = sys.variant_constants
+    f0 = sys.f0
+    # at rest inside the band, the held sample far outside: the old force breaks it loose
+    assert period.rests_for_good(0.5 * f0, 0.0, 0.5 * f0, 0.0, 0.0, sys.k_p, sys.k_d, 1, 0.0, vc)
+    assert not period.rests_for_good(0.5 * f0, 0.0, 3.0 * f0, 0.0, 0.0, sys.k_p, sys.k_d, 1, 0.0, vc)
+    assert not period.rests_for_good(0.5 * f0, 1e-9, 0.5 * f0, 0.0, 0.0, sys.k_p, sys.k_d, 1, 0.0, vc)
+    assert not period.rests_for_good(3.0 * f0, 0.0, 0.5 * f0, 0.0, 0.0, sys.k_p, sys.k_d, 1, 0.0, vc)
+    plain = sys.with_(delay=0)
+    assert period.rests_for_good(0.5 * f0, 0.0, 3.0 * f0, 0.0, 0.0, sys.k_p, sys.k_d, 0, 0.0, plain.variant_constants)
+    # integral action: a rest needs y = 0, and then the integral's force must stick
+    integral_sys = plain.with_(k_i=0.5)
+    ivc = integral_sys.variant_constants
+    assert period.rests_for_good(0.0, 0.0, 0.0, 0.0, 0.01 * f0 / 0.5 * sys.k_p, sys.k_p, 0.0, 0, 0.0, ivc)
+    assert not period.rests_for_good(1e-6 * f0, 0.0, 0.0, 0.0, 0.0, sys.k_p, 0.0, 0, 0.0, ivc)
+    assert not period.rests_for_good(0.0, 0.0, 0.0, 0.0, 3.0 * f0 * sys.k_p / 0.5, sys.k_p, 0.0, 0, 0.0, ivc)
+
+
+@pytest.mark.parametrize("plant", PLANTS)
+def test_period_and_variant_constants(plant):
+    m, f_C, b, k, t_s = plant
+    pc = period.period_constants(m, f_C, b, k, t_s)
+    assert (pc.m, pc.f_C, pc.k, pc.t_s) == (m, f_C, k, t_s)
+    assert pc.alpha == pytest.approx(b / (2 * m), rel=1e-15) and pc.w2 == pytest.approx(k / m, rel=1e-15)
+    assert pc.beta2 == pytest.approx((b / (2 * m)) ** 2 - k / m, rel=1e-12, abs=1e-15)
+    # (g, g', G) at t_s from the oracle's matrix exponential: x = x0 + v0 g + c G for x0 = 0
+    flow = oracle._flow(m, b, k, t_s)
+    assert pc.g == pytest.approx(flow[0, 1], rel=1e-12, abs=1e-14)
+    assert pc.gp == pytest.approx(flow[1, 1], rel=1e-12, abs=1e-14)
+    assert pc.big_g == pytest.approx(flow[0, 2], rel=1e-12, abs=1e-14)
+    vc = period.variant_constants(pc, 1.2 * f_C, 0.3, 0.01, 0.25 * t_s)
+    assert (vc.f_S, vc.k_i, vc.quantum, vc.latency) == (1.2 * f_C, 0.3, 0.01, 0.25 * t_s)
+    for tau, coefficients in [(0.25 * t_s, vc[4:7]), (0.75 * t_s, vc[7:10])]:
+        flow = oracle._flow(m, b, k, tau)
+        np.testing.assert_allclose(coefficients, (flow[0, 1], flow[1, 1], flow[0, 2]), rtol=1e-12, atol=1e-14)
