@@ -35,13 +35,14 @@ from .escape import MAX_HORIZON, escape_radius
 from .hunting import HuntingCycle, hunting_cycle
 from .refinement import StoppingSet
 from .stepping import DIVERGED, STOPPED, UNDECIDED
-from .stopping import critical_initial_position, stopping_set
+from .stopping import critical_initial_position, highest_gain_for_step, stopping_set
 from .sweeps import critical_initial_position_over_f0, critical_over_f0_cached, stopping_sets_over_f0
 
 __all__ = [
     "STOPPED", "DIVERGED", "UNDECIDED", "MAX_HORIZON",
     "StoppingSet", "StabilityChart", "BasinOfAttraction", "HuntingCycle",
-    "stopping_set", "critical_initial_position", "stopping_sets_over_f0", "critical_initial_position_over_f0",
+    "stopping_set", "critical_initial_position", "highest_gain_for_step", "stopping_sets_over_f0",
+    "critical_initial_position_over_f0",
     "critical_over_f0_cached", "stop_boundary", "stability_chart", "basin_of_attraction", "escape_radius",
     "hunting_cycle",
 ]

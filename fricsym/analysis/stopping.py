@@ -9,6 +9,8 @@ numpy only: no sympy, no formulas.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import _validation as V
@@ -17,7 +19,7 @@ from .escape import check_system
 from .interval import METHODS
 from .refinement import SCAN_POINTS, SearchGroups, StoppingSet, stopping_sets, summarise, warn_if_horizon_short
 
-__all__ = ["stopping_set", "critical_initial_position", "stopping_sets_over_gains"]
+__all__ = ["stopping_set", "critical_initial_position", "stopping_sets_over_gains", "highest_gain_for_step"]
 
 
 def _search_one(sys, v0, *, x_max, rtol, x_min, n_samples, n_scan, engine, jumps, method, name) -> StoppingSet:
@@ -165,3 +167,39 @@ def stopping_sets_over_gains(sys, k_p, k_d, *, rtol=1e-6, method="auto", engine=
     sets = [summarise(groups, i, st, lo[i], hi[i], rtol, 1.0) for i, st in enumerate(state)]
     warn_if_horizon_short(groups, sets, "stopping_sets_over_gains", stacklevel=3)
     return sets
+
+
+def highest_gain_for_step(sys, step, k_p_min, k_p_max, *, xtol=1e-6) -> float:
+    """The largest k_p in [k_p_min, k_p_max] whose critical initial position is still >= ``step`` [N/m].
+
+    The critical initial position (:func:`critical_initial_position`, the exact boundary
+    search) falls with the gain (like k_p^(-3/2) for the plain loop, thesis §3.3), so the root
+    of x0_crit(k_p) = step is found by ``scipy.optimize.brentq`` on log k_p, to ``xtol`` in
+    log k_p; the other parameters are those of ``sys``.
+
+    Parameters
+    ----------
+    sys : SampledOscillator
+        The loop (its k_p is replaced).
+    step : float
+        Required step [m (rad)], > 0.
+    k_p_min, k_p_max : float
+        Bracket of the gain [N/m (N m/rad)], 0 < k_p_min < k_p_max; x0_crit - step must change
+        sign over it.
+    xtol : float
+        Tolerance of the root in log k_p, > 0.
+    """
+    from scipy.optimize import brentq  # lazily: importing fricsym loads no scipy
+
+    check_system(sys)
+    step = V.check_scalar("step", step, V.check_positive)
+    k_p_min = V.check_scalar("k_p_min", k_p_min, V.check_positive)
+    k_p_max = V.check_scalar("k_p_max", k_p_max, V.check_positive)
+    if not k_p_min < k_p_max:
+        raise ValueError(f"k_p_min must be below k_p_max, got {k_p_min!r} >= {k_p_max!r}")
+    xtol = V.check_scalar("xtol", xtol, V.check_positive)
+
+    def excess(log_k_p):
+        return critical_initial_position(sys.with_(k_p=math.exp(log_k_p))) - step
+
+    return math.exp(brentq(excess, math.log(k_p_min), math.log(k_p_max), xtol=xtol))

@@ -72,11 +72,11 @@ result types) and :mod:`.fit` (:func:`fit_decay`, :func:`fit_free_decay`).
 from .fit import fit_decay, fit_free_decay
 from .io import DecayRecord, read_decay_csv
 from .results import DecayFit, FreeDecayFit
-from .signal import find_peaks_hysteresis, quantise
+from .signal import encoder_reading, find_peaks_hysteresis, quantise
 
 __all__ = [
     "DecayFit", "FreeDecayFit", "DecayRecord", "fit_decay", "fit_free_decay", "read_decay_csv",
-    "find_peaks_hysteresis", "quantise",
+    "encoder_reading", "find_peaks_hysteresis", "quantise",
 ]
 
 

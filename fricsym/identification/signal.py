@@ -5,8 +5,8 @@ import numpy as np
 
 from .. import _validation as V
 
-__all__ = ["MIN_SAMPLES", "quantise", "find_peaks_hysteresis", "refine_peak_times", "check_record", "rest_start",
-           "peak_threshold"]
+__all__ = ["MIN_SAMPLES", "quantise", "encoder_reading", "find_peaks_hysteresis", "refine_peak_times", "check_record",
+           "rest_start", "peak_threshold"]
 
 #: a decay record needs at least this many samples
 MIN_SAMPLES = 8
@@ -131,3 +131,26 @@ def peak_threshold(x, quantum, noise):
 
 
 # ---------------------------------------------------------------------------------------
+
+
+def encoder_reading(x, quantum, noise, rng):
+    """What an encoder records of the angles (positions) ``x``: x plus noise, then the quantiser.
+
+    y = quantise(x + noise n, quantum) with n standard normal draws from ``rng`` (one per
+    sample, in order): a synthetic measurement for the identification examples (notebook 07).
+
+    Parameters
+    ----------
+    x : array_like
+        True positions [m (rad)], finite.
+    quantum : float
+        Resolution [m (rad)], > 0.
+    noise : float
+        Standard deviation of the added noise [m (rad)], >= 0.
+    rng : numpy.random.Generator
+        Source of the noise draws.
+    """
+    noise = V.check_scalar("noise", noise, V.check_nonnegative)
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    return quantise(x + noise * rng.standard_normal(np.shape(x)), quantum)
