@@ -52,7 +52,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: module -> (source file, the focused tests that exercise it)
 TARGETS = {
     "period": ("fricsym/core/period.py",
-               ["tests/test_period_step.py", "tests/test_oracle.py", "tests/test_simulation_exact.py"]),
+               ["tests/test_period_step.py", "tests/test_oracle.py"]),
     "engines": ("fricsym/engines/numpy_engine.py",
                 ["tests/test_simulation_exact.py", "tests/test_period_step.py", "tests/test_simulation_batch.py"]),
     "ch3": ("fricsym/formulas/ch3.py", ["tests/test_ch3_formulas.py"]),
@@ -194,28 +194,63 @@ def _run_tests(dest, tests, timeout):
     return f"error {result.returncode}: {result.stdout[-400:]}{result.stderr[-400:]}"
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--module", choices=sorted(TARGETS), default="period")
-    parser.add_argument("--sample", type=int, default=0, help="run a random sample of this many mutants (0: all)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the sample")
-    parser.add_argument("--timeout", type=float, default=120.0, help="seconds per mutant before it counts as killed")
-    parser.add_argument("--jobs", type=int, default=1, help="mutants run at the same time (one copy each)")
-    parser.add_argument("--list", action="store_true", help="list the mutants and exit")
-    args = parser.parse_args(argv)
-    source_path, tests = TARGETS[args.module]
-    tree = ast.parse((ROOT / source_path).read_text())
-    every = mutants(tree)
-    chosen = every if not args.sample else random.Random(args.seed).sample(every, min(args.sample, len(every)))
-    chosen.sort(key=lambda m: m.line)
-    if args.list:
-        for m in chosen:
-            print(f"{m.line:4d}  {m.key}{'   [equivalent]' if m.key in EQUIVALENT else ''}")
-        print(f"{len(chosen)} of {len(every)} mutants")
-        return 0
-    tests = [t for t in tests if (ROOT / t).exists()]
-    results = {}
-    start = time.perf_counter()
+def _module_name(source_path):
+    return source_path[:-3].replace("/", ".")
+
+
+def _run_forked(source_path, mutated_tree, tests, timeout):
+    """Run ``tests`` in a forked child in which the module holds the mutant (nothing is written).
+
+    The parent has imported the package and the test modules once; the child executes the
+    mutated source in the module's namespace and rebinds every name other modules imported
+    from it (``from ..core.period import step_interval``), so that every caller runs the mutant.
+    Classes keep their identity (no mutant changes a class body's behaviour: annotations and
+    docstrings are not mutated).
+    """
+    import pytest
+
+    pid = os.fork()
+    if pid == 0:  # the child
+        status = 3
+        try:
+            module = sys.modules[_module_name(source_path)]
+            old = dict(vars(module))
+            code = compile(mutated_tree, f"<mutant of {source_path}>", "exec")
+            exec(code, vars(module))
+            for name, value in old.items():
+                if isinstance(value, type):
+                    setattr(module, name, value)
+            swaps = {id(value): getattr(module, name) for name, value in old.items()
+                     if callable(value) and not isinstance(value, type) and getattr(module, name) is not value}
+            for other in list(sys.modules.values()):
+                namespace = getattr(other, "__dict__", None)
+                if other is module or not isinstance(namespace, dict):
+                    continue
+                for name, value in list(namespace.items()):
+                    if id(value) in swaps:
+                        namespace[name] = swaps[id(value)]
+            sys.stdout = sys.stderr = open(os.devnull, "w")
+            status = int(pytest.main([*tests, "-x", "-q", "-p", "no:randomly", "-m", "not requires_numba",
+                                      "-o", "addopts=-p no:cacheprovider"]))
+        except BaseException:  # a mutant that breaks the import or the collection is caught
+            status = 4
+        finally:
+            os._exit(status)
+    deadline = time.monotonic() + timeout
+    while True:
+        done, code = os.waitpid(pid, os.WNOHANG)
+        if done:
+            code = os.waitstatus_to_exitcode(code)
+            return "passed" if code == 0 else "failed"
+        if time.monotonic() > deadline:
+            os.kill(pid, 9)
+            os.waitpid(pid, 0)
+            return "timeout"
+        time.sleep(0.02)
+
+
+def _run_copies(args, source_path, tests, tree, chosen, results):
+    """Every mutant in a copy of the checkout, the tests in a fresh interpreter (the default)."""
     with tempfile.TemporaryDirectory(prefix="fricsym-mutation-") as tmp:
         copies = []
         for worker in range(args.jobs):
@@ -251,6 +286,62 @@ def main(argv=None):
             thread.start()
         for thread in threads:
             thread.join()
+
+
+def _main_forked(args, source_path, tests, tree, chosen):
+    """Every mutant in a forked child of this process (``--forked``): no start-up cost per mutant."""
+    import importlib
+
+    import pytest
+
+    os.environ["NUMBA_DISABLE_JIT"] = "1"
+    sys.path.insert(0, str(ROOT / "tests"))
+    importlib.import_module(_module_name(source_path))
+    for name in ("fricsym", "fricsym.simulation", "fricsym.analysis", "fricsym.formulas", "hypothesis", "scipy.linalg",
+                 "scipy.optimize", "matplotlib.pyplot", "oracle"):  # imported once, in the parent
+        importlib.import_module(name)
+    del pytest  # imported here too: the children only collect and run
+    baseline = _run_forked(source_path, tree, tests, args.timeout * 3)
+    assert baseline == "passed", f"the focused tests fail on the unmutated source: {baseline}"
+    results = {}
+    for n, m in enumerate(chosen, 1):
+        status = _run_forked(source_path, _apply(tree, m), tests, args.timeout)
+        results[m.key] = status
+        flag = {"passed": "SURVIVED", "failed": "killed", "timeout": "killed (timeout)"}[status]
+        print(f"[{n}/{len(chosen)}] line {m.line}: {m.key}: {flag}" + (" [listed equivalent]" if m.key in EQUIVALENT
+                                                                        else ""), flush=True)
+    return results
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--module", choices=sorted(TARGETS), default="period")
+    parser.add_argument("--sample", type=int, default=0, help="run a random sample of this many mutants (0: all)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sample")
+    parser.add_argument("--timeout", type=float, default=120.0, help="seconds per mutant before it counts as killed")
+    parser.add_argument("--jobs", type=int, default=1, help="mutants run at the same time (one copy each)")
+    parser.add_argument("--forked", action="store_true",
+                        help="run each mutant in a fork of this process instead of a copy of the checkout (faster)")
+    parser.add_argument("--list", action="store_true", help="list the mutants and exit")
+    args = parser.parse_args(argv)
+    source_path, tests = TARGETS[args.module]
+    tree = ast.parse((ROOT / source_path).read_text())
+    every = mutants(tree)
+    chosen = every if not args.sample else random.Random(args.seed).sample(every, min(args.sample, len(every)))
+    chosen.sort(key=lambda m: m.line)
+    if args.list:
+        for m in chosen:
+            print(f"{m.line:4d}  {m.key}{'   [equivalent]' if m.key in EQUIVALENT else ''}")
+        print(f"{len(chosen)} of {len(every)} mutants")
+        return 0
+    tests = [t for t in tests if (ROOT / t).exists()]
+    results = {}
+    start = time.perf_counter()
+    if args.forked:
+        os.chdir(ROOT)
+        results = _main_forked(args, source_path, tests, tree, chosen)
+    else:
+        _run_copies(args, source_path, tests, tree, chosen, results)
     survivors = [m for m in chosen if results[m.key] == "passed" and m.key not in EQUIVALENT]
     equivalent = [m for m in chosen if results[m.key] == "passed" and m.key in EQUIVALENT]
     errors = [(m, results[m.key]) for m in chosen if results[m.key].startswith("error")]
