@@ -61,6 +61,10 @@ TARGETS = {
 
 #: mutants that cannot change behaviour, with the reason (keys as printed by ``--list``)
 EQUIVALENT = {
+    # -- fricsym/core/period.py
+    "flow_coefficients: branch: if alpha == 0.0 and w2 == 0.0 -> if False #1":
+        "b = k = 0 then takes the Taylor series, whose terms beyond the first vanish for alpha = w2 = 0: "
+        "it returns the same tau, 1.0, 0.5 tau^2 bit for bit",
 }
 
 COMPARE_FLIPS = {ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: ast.Gt, ast.Eq: ast.NotEq,
@@ -205,7 +209,8 @@ def _run_forked(source_path, mutated_tree, tests, timeout):
     mutated source in the module's namespace and rebinds every name other modules imported
     from it (``from ..core.period import step_interval``), so that every caller runs the mutant.
     Classes keep their identity (no mutant changes a class body's behaviour: annotations and
-    docstrings are not mutated).
+    docstrings are not mutated); a changed constant replaces the old one where another module
+    imported it or bound it as a default argument.
     """
     import pytest
 
@@ -221,14 +226,22 @@ def _run_forked(source_path, mutated_tree, tests, timeout):
                 if isinstance(value, type):
                     setattr(module, name, value)
             swaps = {id(value): getattr(module, name) for name, value in old.items()
-                     if callable(value) and not isinstance(value, type) and getattr(module, name) is not value}
+                     if not isinstance(value, type) and getattr(module, name) is not value
+                     and not name.startswith("__")}
             for other in list(sys.modules.values()):
                 namespace = getattr(other, "__dict__", None)
-                if other is module or not isinstance(namespace, dict):
+                if not isinstance(namespace, dict):
                     continue
                 for name, value in list(namespace.items()):
-                    if id(value) in swaps:
+                    if other is not module and id(value) in swaps:
                         namespace[name] = swaps[id(value)]
+                    for function in ([value] + list(vars(value).values()) if isinstance(value, type) else [value]):
+                        defaults = getattr(function, "__defaults__", None)  # a constant bound as a default
+                        if isinstance(defaults, tuple) and any(id(d) in swaps for d in defaults):
+                            function.__defaults__ = tuple(swaps.get(id(d), d) for d in defaults)
+                        kwdefaults = getattr(function, "__kwdefaults__", None)
+                        if isinstance(kwdefaults, dict) and any(id(d) in swaps for d in kwdefaults.values()):
+                            function.__kwdefaults__ = {k: swaps.get(id(d), d) for k, d in kwdefaults.items()}
             sys.stdout = sys.stderr = open(os.devnull, "w")
             status = int(pytest.main([*tests, "-x", "-q", "-p", "no:randomly", "-m", "not requires_numba",
                                       "-o", "addopts=-p no:cacheprovider"]))

@@ -311,3 +311,41 @@ def test_period_and_variant_constants(plant):
     for tau, coefficients in [(0.25 * t_s, vc[4:7]), (0.75 * t_s, vc[7:10])]:
         flow = oracle._flow(m, b, k, tau)
         np.testing.assert_allclose(coefficients, (flow[0, 1], flow[1, 1], flow[0, 2]), rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("tau", [0.6, 1.0, 3.0])
+def test_flow_coefficients_at_exact_critical_damping(tau):
+    """alpha = omega_0 (beta = 0) past the series' range: the critical closed form, against expm."""
+    alpha, w2 = 2.0, 4.0
+    beta2 = (alpha - 2.0) * (alpha + 2.0)
+    assert beta2 == 0.0 and alpha * tau > 1.0
+    g, gp, big_g = period.flow_coefficients(alpha, w2, beta2, tau)
+    flow = oracle._flow(1.0, 2.0 * alpha, w2, tau)
+    np.testing.assert_allclose((g, gp, big_g), (flow[0, 1], flow[1, 1], flow[0, 2]), rtol=1e-12)
+
+
+def test_simulate_diverges_past_the_documented_default_bound():
+    """simulate's default bound is 1e3 max(|x0|, |v0|/omega_loop, f0) (``DIVERGENCE_FACTOR``'s documented value)."""
+    import fricsym as fs
+
+    sys = fs.SampledOscillator.from_dimensionless(0.6, 0.03, t_s=0.1, m=2.0)  # undamped P loop: grows
+    x0 = 0.7
+    traj = fs.simulate(sys, x0, n_samples=2000)
+    assert traj.diverged
+    size = np.maximum(np.abs(traj.x), np.abs(traj.v) / sys.omega_loop)
+    bound = 1e3 * max(x0, sys.f0)
+    assert size[traj.diverge_index] > bound and np.all(size[:traj.diverge_index] <= bound)
+
+
+@pytest.mark.parametrize("alpha, w2, tau", [(3e4, 2.0, 1.0), (300.0, 2.0, 1.0), (5.0, 1.0, 0.5)])
+def test_integral_of_g_of_a_heavily_overdamped_plant(alpha, w2, tau):
+    """G(tau) = [(e^{r1 tau} - 1)/r1 - (e^{r2 tau} - 1)/r2]/(r1 - r2) in 40 digits: no cancellation in 1 - h."""
+    mpmath = pytest.importorskip("mpmath")
+    with mpmath.workdps(40):
+        a, w = mpmath.mpf(alpha), mpmath.mpf(w2)
+        beta = mpmath.sqrt(a * a - w)
+        r1, r2 = -a + beta, -a - beta
+        exact = (mpmath.expm1(r1 * tau) / r1 - mpmath.expm1(r2 * tau) / r2) / (r1 - r2)
+    omega0 = math.sqrt(w2)
+    *_, big_g = period.flow_coefficients(alpha, w2, (alpha - omega0) * (alpha + omega0), tau)
+    assert big_g == pytest.approx(float(exact), rel=1e-14)
