@@ -26,6 +26,7 @@ CHECKED = [  # the remaining notebooks join this list once they are converted
     "03_sampled_sliding_oscillator",
     "04_damped_oscillator_dry_friction",
     "06_beyond_the_thesis",
+    "07_design_guide",
     "08_mujoco_cross_check",
     "09_sweeps_at_scale",
 ]
