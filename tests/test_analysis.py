@@ -369,7 +369,6 @@ def test_engines_agree():
 def test_validation_errors_name_the_argument():
     sys = fs.SampledOscillator.from_dimensionless(1.0, 1.0)
     cases = [
-        (lambda: an.critical_initial_position("sys"), "sys"),
         (lambda: an.critical_initial_position(sys.with_(f_C=0.0)), "f_C"),
         (lambda: an.critical_initial_position(sys, float("nan")), "v0"),
         (lambda: an.critical_initial_position(sys, rtol=0.5), "rtol"),
@@ -391,6 +390,8 @@ def test_validation_errors_name_the_argument():
     for call, name in cases:
         with pytest.raises(ValueError, match=name):
             call()
+    with pytest.raises(TypeError, match="sys"):  # not a system at all: a type error
+        an.critical_initial_position("sys")
 
 
 def test_short_horizon_warns_that_the_boundary_may_be_low():

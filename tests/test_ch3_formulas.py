@@ -571,7 +571,9 @@ CLAIMS = [
 
 @pytest.fixture(scope="module")
 def claim_boundaries():
-    true = fs.analysis.critical_initial_position_over_f0(CLAIM_GRID, rtol=1e-7)
+    # the full search is the reference: the claims are about the formulas, measured at its
+    # resolution (the fast interval path agrees with it to rtol, not to its last digits)
+    true = fs.analysis.critical_initial_position_over_f0(CLAIM_GRID, rtol=1e-7, method="full")
     delayed = fs.analysis.critical_initial_position_over_f0(CLAIM_GRID, delay=1, rtol=1e-7)
     return true, delayed
 

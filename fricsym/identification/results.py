@@ -79,7 +79,7 @@ class DecayFit(_FitResult):
     noise_floor_source : str
         "the resting tail" (after the fitted window and the record's rest) or "the 4th differences".
     chi2 : float
-        Reduced chi^2: the residual variance RSS/(n - n_par) over ``noise_floor``^2 (about
+        Reduced chi^2: the residual variance RSS/(n - n_par) over noise_floor² (about
         1 when the model fits).
     misfit : bool
         ``chi2 > MISFIT_CHI2`` (3; a correct model stays below 2 on the disk's records): the model does not explain the record.
