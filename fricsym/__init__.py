@@ -27,7 +27,7 @@ if _typing.TYPE_CHECKING:  # static tools see the submodules; at run time they l
     from . import (analysis, core, derive, design, engines, formulas, friction, identification, notebook,
                    parameters, peers, plotting, results, simulation)
     from .results import NOT_REACHED, BatchResult, Trajectory
-    from .simulation import DIVERGENCE_FACTOR, SampledOscillator, simulate, simulate_batch
+    from .simulation import DIVERGENCE_FACTOR, Ramp, SampledOscillator, simulate, simulate_batch
 
 from importlib import metadata as _metadata
 
@@ -42,7 +42,7 @@ _SUBMODULES = ("analysis", "core", "derive", "design", "engines", "formulas", "f
 #: name -> the submodule it comes from
 _ENTRY_POINTS = {"NOT_REACHED": "results", "BatchResult": "results", "Trajectory": "results",
                  "DIVERGENCE_FACTOR": "simulation", "SampledOscillator": "simulation", "simulate": "simulation",
-                 "simulate_batch": "simulation"}
+                 "simulate_batch": "simulation", "Ramp": "simulation"}
 
 __all__ = sorted({*_SUBMODULES, *_ENTRY_POINTS}) + ["__version__"]
 

@@ -3,17 +3,23 @@
 Written from the model's equations, not from the package (it imports nothing of fricsym)::
 
     m x'' + b x' + k x + friction = f   with f constant on each interval,
-    f_u,j = -k_p y_{j-d} - k_d v_{j-d} - k_i I_{j-d},  y_j = q(x_j),  I_j = t_s sum_{i<=j} y_i,
+    u_j = k_p e_{j-d} + k_d (r'_{j-d} - w_{j-d}) + k_i I_{j-d} + c sgn(w_{j-d}),
+    y_j = q(x_j),  e_j = r_j - y_j,  I_j = t_s sum_{i<=j} e_i,
+
+with the reference r_j = r_0 + V t_j, r'_j = V (none: r = 0), the friction compensation c >= 0
+(sgn(0) = 0) and the velocity estimate w_j: the measured v_j, or (y_j - y_{j-1})/t_s with
+y_{-1} = q(x_prev) ("difference"). The target 0 without compensation is the thesis' loop
+f_u,j = -k_p y_{j-d} - k_d v_{j-d} - k_i t_s sum y_i.
 
 q the mid-riser quantiser q(x) = Delta (floor(x/Delta) + 1/2) (q(x) = x for Delta = 0). Delay
 d = 1 holds f_u,{j-1} over [t_j, t_{j+1}); the pre-start sample is (x_prev, v_prev) (default
-(x0, v0)) with I_{-1} = 0. A latency 0 < tau < t_s (delay 0) applies f_u,{j-1} on
+(x0, v0)) with I_{-1} = 0, r_{-1} = r_0 - V t_s and the velocity estimate v_prev. A latency 0 < tau < t_s (delay 0) applies f_u,{j-1} on
 [t_j, t_j + tau) and f_u,j on [t_j + tau, t_{j+1}); tau = t_s is the unit delay. Friction:
 sliding, -s f_C with s = sgn(v); at zero velocity the body sticks while |f - k x| <= f_S
 (f_S >= f_C, default f_C), else it starts in the direction of f - k x. The run rests for
-good at sample j when v_j = 0 and every force still to come sticks at x_j: f_u,j (repeated
-by all later samples, which with k_i > 0 needs y_j = 0) and, with the delay or a latency,
-f_u,{j-1}.
+good at sample j when v_j = 0, the reference stands still (V = 0), the estimate w_j is 0 and
+every force still to come sticks at x_j: f_u,j (repeated by all later samples, which with
+k_i > 0 needs e_j = 0) and, with the delay or a latency, f_u,{j-1}.
 
 How it is exact: on a piece (fixed s and f) z = (x, v, c), c = (f - s f_C)/m, obeys z' = A z
 with A = [[0, 1, 0], [-k/m, -b/m, 1], [0, 0, 0]], so z(t) = expm(A t) z(0) (scipy). The
@@ -52,13 +58,16 @@ class Loop:
     delay: int = 0
     latency: float = 0.0
     quantum: float = 0.0
+    compensation: float = 0.0
+    velocity: str = "measured"
 
     @property
     def static(self) -> float:
         return self.f_C if self.f_S is None else self.f_S
 
 
-_FIELDS = ("m", "f_C", "k_p", "t_s", "f_S", "b", "k", "k_d", "k_i", "delay", "latency", "quantum")
+_FIELDS = ("m", "f_C", "k_p", "t_s", "f_S", "b", "k", "k_d", "k_i", "delay", "latency", "quantum", "compensation",
+           "velocity")
 
 
 def loop_of(system) -> Loop:
@@ -161,9 +170,19 @@ def quantise(x, quantum):
     return x if quantum == 0.0 else quantum * (math.floor(x / quantum) + 0.5)
 
 
-def _force(loop, x, v, integral):
-    """f_u = -k_p q(x) - k_d v - k_i I."""
-    return -loop.k_p * quantise(x, loop.quantum) - loop.k_d * v - loop.k_i * integral
+def _force(loop, y, w, integral, r, rate):
+    """u = k_p (r - y) + k_d (r' - w) + k_i I + c sgn(w), I = t_s sum e."""
+    sgn = (w > 0.0) - (w < 0.0)
+    return loop.k_p * (r - y) + loop.k_d * (rate - w) + loop.k_i * integral + loop.compensation * sgn
+
+
+def _ramp(reference):
+    """(r_0, V) of a reference: None (the target 0), a number, or anything with .start and .velocity."""
+    if reference is None:
+        return 0.0, 0.0
+    if hasattr(reference, "velocity"):
+        return float(reference.start), float(reference.velocity)
+    return float(reference), 0.0
 
 
 @dataclass
@@ -172,7 +191,7 @@ class Run:
 
     x: np.ndarray
     v: np.ndarray
-    integral: np.ndarray          # I_j
+    integral: np.ndarray          # -I_j = t_s sum_{i<=j} (y_i - r_i) (the sign of the package's integral)
     force: np.ndarray             # f_u,j computed at sample j (applied at once, after tau or a period later)
     stop_index: int | None        # rests for good from this sample on
     zero_times: list              # velocity zeros before the stop [s]
@@ -183,33 +202,38 @@ class Run:
         return len(self.zero_times)
 
 
-def simulate(system, x0, v0=0.0, *, n_samples, x_prev=None, v_prev=None, escape=math.inf) -> Run:
-    """Run the loop from (x0, v0) for up to ``n_samples`` periods (or until |x_j| > escape)."""
+def simulate(system, x0, v0=0.0, *, n_samples, reference=None, x_prev=None, v_prev=None, escape=math.inf) -> Run:
+    """Run the loop from (x0, v0) for up to ``n_samples`` periods (or until |x_j - r_j| > escape)."""
     loop = loop_of(system)
     t_s, tau = loop.t_s, loop.latency
+    r_0, rate = _ramp(reference)
+    difference = loop.velocity == "difference"
     x_prev = x0 if x_prev is None else x_prev
     v_prev = v0 if v_prev is None else v_prev
-    f_old = _force(loop, x_prev, v_prev, 0.0)  # f_u,{-1}: the pre-start sample, I_{-1} = 0
+    y_prev = quantise(x_prev, loop.quantum)
+    f_old = _force(loop, y_prev, v_prev, 0.0, r_0 - rate * t_s, rate)  # u_{-1}: the pre-start sample, I_{-1} = 0
     split = loop.delay == 0 and 0.0 < tau < t_s
     old_over_period = loop.delay == 1 or tau == t_s
     xs, vs, integrals, forces, zero_times = [], [], [], [], []
     x, v, integral = float(x0), float(v0), 0.0
     stop_index, outcome = None, "running"
     for j in range(n_samples + 1):
+        t_j = j * t_s
+        r = r_0 + rate * t_j
         y = quantise(x, loop.quantum)
-        integral += t_s * y
-        f_new = _force(loop, x, v, integral)
-        xs.append(x), vs.append(v), integrals.append(integral), forces.append(f_new)
-        if (v == 0.0 and (loop.k_i == 0.0 or y == 0.0) and _sticks(loop, f_new, x)
+        w = (y - y_prev) / t_s if difference else v
+        integral += t_s * (r - y)
+        f_new = _force(loop, y, w, integral, r, rate)
+        xs.append(x), vs.append(v), integrals.append(-integral), forces.append(f_new)
+        if (v == 0.0 and rate == 0.0 and w == 0.0 and (loop.k_i == 0.0 or y == r) and _sticks(loop, f_new, x)
                 and (not (split or old_over_period) or _sticks(loop, f_old, x))):
             stop_index, outcome = j, "stop"
             break
-        if abs(x) > escape:
+        if abs(x - r) > escape:
             outcome = "diverge"
             break
         if j == n_samples:
             break
-        t_j = j * t_s
         if split:
             x, v, zs = interval(loop, x, v, f_old, tau)
             zero_times += [t_j + t for t in zs]
@@ -218,7 +242,7 @@ def simulate(system, x0, v0=0.0, *, n_samples, x_prev=None, v_prev=None, escape=
         else:
             x, v, zs = interval(loop, x, v, f_old if old_over_period else f_new, t_s)
             zero_times += [t_j + t for t in zs]
-        f_old = f_new
+        f_old, y_prev = f_new, y
     return Run(np.array(xs), np.array(vs), np.array(integrals), np.array(forces), stop_index, zero_times, outcome)
 
 

@@ -33,19 +33,25 @@ MASSES = st.floats(1e-4, 1e3)
 
 @st.composite
 def systems(draw, *, p=GAINS, f0=FRICTION, delta=DAMPING, kappa=STIFFNESS, d=DERIVATIVE, delay=st.sampled_from([0, 1]),
-            t_s=SAMPLING_TIMES, m=MASSES, variants=False):
+            t_s=SAMPLING_TIMES, m=MASSES, variants=False, tracking=False):
     """A ``SampledOscillator`` from p, f0 (psi = p f0), delta, kappa, d, delay, t_s, m.
 
     ``variants=True`` adds, each in about half of the draws: stiction f_S in (f_C, 2 f_C],
     integral action p_i = k_i t_s^3/m up to 0.1, a latency in (0, t_s] (delay 0 only) and a
-    quantum in [0.1, 0.7] f0.
+    quantum in [0.1, 0.7] f0. ``tracking=True`` adds, each in about half of the draws, a friction
+    compensation in (0, 1.5] f_C and the differenced velocity estimate.
     """
     p_ = draw(p)
     sys = SampledOscillator.from_dimensionless(p_, p_ * draw(f0), draw(t_s), m=draw(m), delta=draw(delta),
                                                kappa=draw(kappa), d=draw(d), delay=draw(delay))
-    if not variants:
-        return sys
     changes = {}
+    if tracking:
+        if draw(st.booleans()):
+            changes["compensation"] = sys.f_C * draw(st.floats(0.0, 1.5, exclude_min=True))
+        if draw(st.booleans()):
+            changes["velocity"] = "difference"
+    if not variants:
+        return sys.with_(**changes)
     if draw(st.booleans()):
         changes["f_S"] = sys.f_C * draw(st.floats(1.0, 2.0, exclude_min=True))
     if draw(st.booleans()):
@@ -55,3 +61,18 @@ def systems(draw, *, p=GAINS, f0=FRICTION, delta=DAMPING, kappa=STIFFNESS, d=DER
     if sys.f0 > 0 and draw(st.booleans()):
         changes["quantum"] = sys.f0 * draw(st.floats(0.1, 0.7))
     return sys.with_(**changes)
+
+
+@st.composite
+def references(draw, sys):
+    """A reference for ``sys``: None, a constant target or a ``Ramp`` (start and speed in units of f0
+    and f0/t_s)."""
+    from fricsym import Ramp
+
+    kind = draw(st.sampled_from(["none", "constant", "ramp"]))
+    if kind == "none":
+        return None
+    start = draw(st.floats(-10.0, 10.0)) * sys.f0
+    if kind == "constant":
+        return start
+    return Ramp(start, draw(st.floats(-3.0, 3.0)) * sys.f0 / sys.t_s)

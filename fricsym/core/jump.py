@@ -45,13 +45,15 @@ is rounding noise about the band edge and stepping decides it as before."""
 
 def jumps_apply(delay, pc, vc):
     """True for the model classes whose sliding stretches the jump may skip (see the module
-    docstring): no delay, no physical spring, no integral action, quantiser or latency.
+    docstring): no delay, no physical spring, no integral action, quantiser, latency, reference,
+    compensation or differenced velocity estimate (the closed form is that of f_u = -k_p x - k_d v).
 
     ``pc``, ``vc``: ``core.period.PeriodConstants`` and ``VariantConstants`` (a latency
     tau = t_s counts as the unit delay: no jumps either). Whether a run's gains give enough
     samples per half cycle is decided per run (``half_cycle_samples``).
     """
-    return delay == 0 and pc.k == 0.0 and vc.k_i == 0.0 and vc.quantum == 0.0 and vc.latency == 0.0
+    return (delay == 0 and pc.k == 0.0 and vc.k_i == 0.0 and vc.quantum == 0.0 and vc.latency == 0.0
+            and vc.compensation == 0.0 and vc.difference == 0.0 and vc.r_start == 0.0 and vc.r_velocity == 0.0)
 
 
 def sliding_jump(x, v, n_left, g, big_g, alpha, kp_m, kd_m, fc_m, omega_loop, bound):

@@ -177,6 +177,9 @@ def stepped_loop_matrix(system):
     Returns an ndarray of shape (2, 2), (3, 3) with integral action or (4, 4) with the delay.
     """
     t_s = system.t_s
+    if system.velocity != "measured":
+        raise ValueError("loop_eigenvalues: the loop matrix models the measured velocity (velocity='measured'), got "
+                         f"velocity={system.velocity!r}")
     if system.k_i:
         if system.delay != 0 or system.latency != 0.0:
             raise ValueError("loop_eigenvalues: integral action (k_i > 0) is covered without delay and latency only "

@@ -47,12 +47,19 @@ simulator follows them):
   so a period is two sub-intervals, the old force f_u,{j-1} on [t_j, t_j + tau) and the
   new one after it (``advance_sample``); tau = t_s is the unit delay;
 * the mid-riser quantiser y = q(x) = Delta (floor(x/Delta) + 1/2) on the sampled position,
-  the held pre-start sample included (``quantise``, the package's one quantiser).
+  the held pre-start sample included (``quantise``, the package's one quantiser);
+* a reference r_j = r_0 + V t_j (a ramp; a constant target for V = 0), friction
+  compensation f_hat_C sgn(v_hat) and the velocity estimate v_hat (the measured v_j, or the
+  difference (y_j - y_{j-1})/t_s): e_j = r_j - y_j, f_u,j = k_p e_j + k_d (V - v_hat_j) +
+  k_i I_j + f_hat_C sgn(v_hat_j) (``control_law``). The integral the step carries is
+  I_y = t_s sum (y_i - r_i) = -I_e (the sign of the thesis' f_u = -k_p y - ...), and the
+  held sample carries its velocity *estimate* (v_held = v_hat_{j-1}).
 
 The constants of a system travel in two named tuples: ``PeriodConstants`` (the plant and
 the flow coefficients of a whole period) and ``VariantConstants`` (f_S, k_i, Delta, tau and
-the flow coefficients of the two sub-intervals of a latency). With f_S = f_C, k_i = 0,
-Delta = 0, tau = 0 every operation of the loop is that of the thesis' plain loop (bit for
+the flow coefficients of the two sub-intervals of a latency, the compensation, the velocity
+estimate and the reference). With f_S = f_C, k_i = 0, Delta = 0, tau = 0, no compensation,
+the measured velocity and the target 0 every operation of the loop is that of the thesis' plain loop (bit for
 bit): the plain loop is not a second code path.
 
 Imports nothing of fricsym, no numpy, no sympy (``typing.NamedTuple`` only, which numba
@@ -67,8 +74,8 @@ __all__ = [
     "DIVERGENCE_FACTOR", "MAX_PIECES", "REC_EVENT", "REC_EVENT_STUCK", "REC_PIECE", "REC_WIDTH",
     "SERIES_TERMS", "SNAP_RTOL", "STICK_RTOL", "PeriodConstants", "VariantConstants", "advance_sample",
     "controller_forces", "control_law", "escaped", "first_velocity_zero", "flow_coefficients",
-    "period_constants", "quantise", "rests_for_good", "sign", "splits_period", "step_interval", "sticks",
-    "variant_constants",
+    "period_constants", "quantise", "reference_at", "rests_for_good", "sign", "splits_period", "step_interval",
+    "sticks", "variant_constants", "velocity_estimate",
 ]
 
 STICK_RTOL = 1e-12
@@ -268,6 +275,10 @@ class VariantConstants(NamedTuple):
     g_b: float      # g, g', G at t_s - tau: the second sub-interval
     gp_b: float
     big_g_b: float
+    compensation: float  # f_hat_C [N] >= 0 of the term f_hat_C sgn(v_hat) (0: none)
+    difference: float    # 1.0: v_hat_j = (y_j - y_{j-1})/t_s; 0.0: v_hat_j = v_j (measured)
+    r_start: float       # reference r_j = r_start + r_velocity t_j [m] (0, 0: the target 0)
+    r_velocity: float    # [m/s]; also the reference's rate r'_j in the D term
 
 
 def period_constants(m, f_C, b, k, t_s):
@@ -375,17 +386,21 @@ def step_interval(x, v, f_u, t_start, duration, g_d, gp_d, big_g_d, f_stick, pc,
     return x, v, n_rec, False
 
 
-def variant_constants(pc, f_S, k_i, quantum, latency):
+def variant_constants(pc, f_S, k_i, quantum, latency, compensation=0.0, difference=False, r_start=0.0,
+                      r_velocity=0.0):
     """The ``VariantConstants`` of a system: (f_S, k_i, Delta, tau, g, g', G at tau,
-    g, g', G at t_s - tau).
+    g, g', G at t_s - tau, f_hat_C, difference, r_0, V).
 
     f_S [N] static friction (>= f_C), k_i [N/(m s)] integral gain, Delta [m] quantum
-    (0: no quantiser), tau [s] latency in [0, t_s]. The flow coefficients of the two
-    sub-intervals of a period with latency are computed once, like those of the period.
+    (0: no quantiser), tau [s] latency in [0, t_s], f_hat_C [N] >= 0 friction compensation,
+    ``difference`` True for the differenced velocity estimate, r_0 [m] and V [m/s] the
+    reference r_j = r_0 + V t_j. The flow coefficients of the two sub-intervals of a period
+    with latency are computed once, like those of the period.
     """
     g_a, gp_a, big_g_a = flow_coefficients(pc.alpha, pc.w2, pc.beta2, latency)
     g_b, gp_b, big_g_b = flow_coefficients(pc.alpha, pc.w2, pc.beta2, pc.t_s - latency)
-    return VariantConstants(f_S, k_i, quantum, latency, g_a, gp_a, big_g_a, g_b, gp_b, big_g_b)
+    return VariantConstants(f_S, k_i, quantum, latency, g_a, gp_a, big_g_a, g_b, gp_b, big_g_b, compensation,
+                            1.0 if difference else 0.0, r_start, r_velocity)
 
 
 def quantise(x, quantum):
@@ -398,51 +413,86 @@ def quantise(x, quantum):
     return quantum * (math.floor(x / quantum) + 0.5)
 
 
-def control_law(y, v, integral, k_p, k_d, k_i):
-    """f = -k_p y - k_d v - k_i I [N]: the controller on a (quantised) sample y, v and an integral I."""
-    f = -k_p * y - k_d * v
+def reference_at(t, r_start, r_velocity):
+    """r(t) = r_start + r_velocity t [m], the reference at time t [s] (the constant r_start when
+    r_velocity = 0, without a product: the target 0 stays exactly 0)."""
+    if r_velocity == 0.0:
+        return r_start
+    return r_start + r_velocity * t
+
+
+def velocity_estimate(y, v, x_held, t_s, vc):
+    """v_hat_j [m/s]: the measured v_j, or (``vc.difference``) (y_j - y_{j-1})/t_s with
+    y_{j-1} = q(x_held), x_held the previous sample (x_prev before t_0)."""
+    if vc.difference != 0.0:
+        return (y - quantise(x_held, vc.quantum)) / t_s
+    return v
+
+
+def control_law(y, v_hat, integral, k_p, k_d, k_i, r, r_rate, compensation):
+    """f = -k_p (y - r) - k_d (v_hat - r') - k_i I_y + f_hat_C sgn(v_hat) [N].
+
+    The controller on a (quantised) sample y [m], a velocity estimate v_hat [m/s], the
+    integral I_y = t_s sum (y_i - r_i) [m s] (= -I of e = r - y), the reference r [m] and its
+    rate r' [m/s]: k_p e + k_d (r' - v_hat) + k_i I_e + f_hat_C sgn(v_hat). With r = r' = 0
+    the subtractions are exact (y - 0 = y): the operations of f = -k_p y - k_d v - k_i I.
+    """
+    f = -k_p * (y - r) - k_d * (v_hat - r_rate)
     if k_i != 0.0:
         f -= k_i * integral
+    if compensation != 0.0:
+        f += compensation * sign(v_hat)
     return f
 
 
-def controller_forces(x, v, x_held, v_held, integral, k_p, k_d, k_i, quantum, t_s):
-    """The controller at sample j: (f_old, f_new, I_j).
+def controller_forces(x, v, x_held, v_held, integral, k_p, k_d, t, t_s, vc):
+    """The controller at sample j (time t = t_j [s]): (f_old, f_new, I_j, v_hat_j).
 
-    I_j = I_{j-1} + t_s y_j with y = q(x) (``integral`` is I_{j-1}; the pre-start sample
-    has I = 0); f_new = f_u,j = -k_p y_j - k_d v_j - k_i I_j; f_old = -k_p y_{j-1} -
-    k_d v_{j-1} - k_i I_{j-1} from the held sample (x_held, v_held), i.e. f_u,{j-1}: the
-    force of the unit delay, and the one still acting during a latency.
+    I_j = I_{j-1} + t_s (y_j - r_j) with y = q(x) (``integral`` is I_{j-1}; the pre-start sample
+    has I = 0); f_new = f_u,j (``control_law`` on y_j, v_hat_j, I_j, r_j); f_old = f_u,{j-1}
+    from the held sample (x_held, v_held = its velocity estimate) and r_{j-1} = r(t - t_s):
+    the force of the unit delay, and the one still acting during a latency.
     """
+    k_i, quantum, compensation, r_velocity = vc.k_i, vc.quantum, vc.compensation, vc.r_velocity
     y = quantise(x, quantum)
-    integral_new = integral + t_s * y
-    f_new = control_law(y, v, integral_new, k_p, k_d, k_i)
-    f_old = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i)
-    return f_old, f_new, integral_new
+    r = reference_at(t, vc.r_start, r_velocity)
+    v_hat = velocity_estimate(y, v, x_held, t_s, vc)
+    integral_new = integral + t_s * (y - r)
+    f_new = control_law(y, v_hat, integral_new, k_p, k_d, k_i, r, r_velocity, compensation)
+    f_old = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i,
+                        reference_at(t - t_s, vc.r_start, r_velocity), r_velocity, compensation)
+    return f_old, f_new, integral_new, v_hat
 
 
 def rests_for_good(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
     """Step 4: at sample j the body rests for good (``integral`` = I_{j-1}; ``vc``: VariantConstants).
 
     v_j = 0 and every force still to come passes the stick test |f - k x_j| <= f_S: the
-    force of sample j at rest, f_rest = -k_p y_j - k_i I_j (later samples repeat it), and,
+    force of sample j at rest, f_rest = k_p (r - y_j) - k_i I_j (later samples repeat it), and,
     with the unit delay or a latency, the old force f_u,{j-1} that still acts first. With
-    integral action the forces repeat only when y_j = 0 (otherwise the integral grows
-    until it breaks the body loose): with k_i > 0 a run rests for good only at y_j = 0,
-    which a mid-riser quantiser (|y| >= Delta/2) never gives.
+    integral action the forces repeat only when y_j = r (otherwise the integral grows
+    until it breaks the body loose): with k_i > 0 a run rests for good only at y_j = r,
+    which a mid-riser quantiser (|y| >= Delta/2) never gives at r = 0. A ramp (V != 0)
+    never rests; with the differenced estimate the sample must also repeat the previous
+    one (v_hat_j = 0: later estimates are 0 at rest).
     """
     if v != 0.0:
         return False
-    f_S, k_i, quantum, tau = vc.f_S, vc.k_i, vc.quantum, vc.latency
+    if vc.r_velocity != 0.0:
+        return False
+    f_S, k_i, quantum, tau, r, compensation = vc.f_S, vc.k_i, vc.quantum, vc.latency, vc.r_start, vc.compensation
     y = quantise(x, quantum)
-    if k_i != 0.0 and y != 0.0:
+    if k_i != 0.0 and y - r != 0.0:
+        return False
+    if vc.difference != 0.0 and y != quantise(x_held, quantum):
         return False
     # I_j = I_{j-1} + t_s * 0 = ``integral``
-    if not sticks(control_law(y, 0.0, integral, k_p, k_d, k_i), x, k, f_S):
+    if not sticks(control_law(y, 0.0, integral, k_p, k_d, k_i, r, 0.0, compensation), x, k, f_S):
         return False
     if delay == 0 and tau == 0.0:
         return True
-    return sticks(control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i), x, k, f_S)
+    return sticks(control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i, r, 0.0, compensation), x,
+                  k, f_S)
 
 
 def splits_period(delay, tau, t_s):
@@ -452,29 +502,35 @@ def splits_period(delay, tau, t_s):
 
 
 def advance_sample(x, v, x_held, v_held, integral, k_p, k_d, delay, t_start, pc, vc, split, record, rec, n_rec):
-    """One sample of the loop, with its variants (stiction, integral, latency, quantiser).
+    """One sample of the loop, with its variants (stiction, integral, latency, quantiser, reference,
+    compensation, velocity estimate).
 
-    The controller (``control_law`` on y = q(x)) gives f_old = f_u,{j-1}, f_new = f_u,j and
-    I_j. Unit delay (or tau = t_s): f_old over the whole period. Latency (``split``, i.e.
-    ``splits_period``): f_old on [t_j, t_j + tau), f_new on [t_j + tau, t_{j+1}).
-    Otherwise f_new over the whole period. The stick level is f_S throughout. ``split`` is
-    an argument so that the compiled kernels can freeze it, as ``record`` (``step_interval``).
+    The controller (``control_law`` on y = q(x), v_hat and r_j = r(t_start)) gives f_old =
+    f_u,{j-1}, f_new = f_u,j and I_j. Unit delay (or tau = t_s): f_old over the whole period.
+    Latency (``split``, i.e. ``splits_period``): f_old on [t_j, t_j + tau), f_new on
+    [t_j + tau, t_{j+1}). Otherwise f_new over the whole period. The stick level is f_S
+    throughout. ``split`` is an argument so that the compiled kernels can freeze it, as
+    ``record`` (``step_interval``). ``t_start`` = t_j [s] (the reference's time; the records').
 
     Returns (x, v, x_held, v_held, I_j, f_u, n_rec, ok): the state at t_{j+1}, the sample
-    held for the next period (delay or latency), the integral I_j, the control force
-    f_u,j of this sample (the unit delay's applies f_u,{j-1}: that one is returned) [N],
-    and as ``step_interval``.
+    held for the next period (delay, latency or the differenced estimate: x_j and v_hat_j),
+    the integral I_j, the control force f_u,j of this sample (the unit delay's applies
+    f_u,{j-1}: that one is returned) [N], and as ``step_interval``.
     """
     t_s = pc.t_s
     f_S, k_i, quantum, tau = vc.f_S, vc.k_i, vc.quantum, vc.latency
+    compensation, r_velocity = vc.compensation, vc.r_velocity
     y = quantise(x, quantum)
-    integral_new = integral + t_s * y
-    f_new = control_law(y, v, integral_new, k_p, k_d, k_i)
+    r = reference_at(t_start, vc.r_start, r_velocity)
+    v_hat = velocity_estimate(y, v, x_held, t_s, vc)
+    integral_new = integral + t_s * (y - r)
+    f_new = control_law(y, v_hat, integral_new, k_p, k_d, k_i, r, r_velocity, compensation)
     if split:  # latency: the old force f_u,{j-1} until t_j + tau, then the new one; first, so that a
         # compiled latency kernel (split frozen True) holds only this path
-        f_old = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i)
+        f_old = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i,
+                            reference_at(t_start - t_s, vc.r_start, r_velocity), r_velocity, compensation)
         x_held = x
-        v_held = v
+        v_held = v_hat
         x, v, n_rec, ok = step_interval(x, v, f_old, t_start, tau, vc.g_a, vc.gp_a, vc.big_g_a, f_S, pc, record,
                                         rec, n_rec)
         if ok:
@@ -483,9 +539,11 @@ def advance_sample(x, v, x_held, v_held, integral, k_p, k_d, delay, t_start, pc,
         return x, v, x_held, v_held, integral_new, f_new, n_rec, ok
     f_u = f_new
     if delay != 0 or tau > 0.0:  # the unit delay (2.21), or tau = t_s: the old force over the period
-        f_u = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i)  # f_u,{j-1}
+        f_u = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i,
+                          reference_at(t_start - t_s, vc.r_start, r_velocity), r_velocity, compensation)  # f_u,{j-1}
+    if delay != 0 or tau > 0.0 or vc.difference != 0.0:  # the sample the next period holds (or differences)
         x_held = x
-        v_held = v
+        v_held = v_hat
     x, v, n_rec, ok = step_interval(x, v, f_u, t_start, t_s, pc.g, pc.gp, pc.big_g, f_S, pc, record, rec, n_rec)
     if delay != 0:
         return x, v, x_held, v_held, integral_new, f_u, n_rec, ok

@@ -22,8 +22,8 @@ import math
 import numpy as np
 
 from ..core.jump import MIN_HALF_CYCLE_SAMPLES, half_cycle_samples, sliding_jump
-from ..core.period import (REC_WIDTH, PeriodConstants, VariantConstants, advance_sample, escaped, rests_for_good,
-                           splits_period)
+from ..core.period import (REC_WIDTH, PeriodConstants, VariantConstants, advance_sample, escaped, reference_at,
+                           rests_for_good, splits_period)
 
 __all__ = ["JUMP_LANES", "LANES", "run_lanes", "speed_bound", "store_state", "variant_flags"]
 
@@ -52,11 +52,12 @@ FIXED_DECIDE = -1
 FIXED_VARIANTS = -1
 """-1: the loop variants are read from ``vc`` (``VariantConstants``) at run time. ``numba_engine`` compiles one
 kernel per set of variants present, with this global frozen to a bit mask (1: latency,
-2: integral action, 4: quantiser); an absent variant's entry of ``vc`` is replaced by the
+2: integral action, 4: quantiser, 8: a reference other than 0, 16: friction compensation,
+32: the differenced velocity estimate); an absent variant's entry of ``vc`` is replaced by the
 literal 0.0, so that the compiler drops its branches (the same operations on the same
 values: the plain loop keeps its bits). Stiction needs no flag: f_S is just the stick level."""
 
-LATENCY, INTEGRAL, QUANTUM = 1, 2, 4
+LATENCY, INTEGRAL, QUANTUM, REFERENCE, COMPENSATION, DIFFERENCE = 1, 2, 4, 8, 16, 32
 """Bits of ``FIXED_VARIANTS``."""
 
 FIXED_PARABOLIC = 0
@@ -141,16 +142,25 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
         decide = FIXED_DECIDE == 1
     if FIXED_PARABOLIC == 1:  # k = alpha = omega_0^2 = beta2 = 0, and g'(t_s) = 1 exactly there
         pc = PeriodConstants(pc.m, pc.f_C, 0.0, pc.t_s, 0.0, 0.0, 0.0, pc.g, 1.0, pc.big_g)
-    if FIXED_VARIANTS >= 0:
+    if FIXED_VARIANTS >= 0:  # an absent variant's entries become literals (VariantConstants field order)
+        f_S, k_i, quantum, latency = vc.f_S, vc.k_i, vc.quantum, vc.latency
+        g_a, gp_a, big_g_a, g_b, gp_b, big_g_b = vc.g_a, vc.gp_a, vc.big_g_a, vc.g_b, vc.gp_b, vc.big_g_b
+        compensation, difference, r_start, r_velocity = vc.compensation, vc.difference, vc.r_start, vc.r_velocity
         if (FIXED_VARIANTS & LATENCY) == 0:
-            vc = VariantConstants(vc.f_S, vc.k_i, vc.quantum, 0.0, 0.0, 1.0, 0.0, pc.g, pc.gp, pc.big_g)
+            latency, g_a, gp_a, big_g_a, g_b, gp_b, big_g_b = 0.0, 0.0, 1.0, 0.0, pc.g, pc.gp, pc.big_g
         if (FIXED_VARIANTS & INTEGRAL) == 0:
-            vc = VariantConstants(vc.f_S, 0.0, vc.quantum, vc.latency, vc.g_a, vc.gp_a, vc.big_g_a, vc.g_b, vc.gp_b,
-                                  vc.big_g_b)
+            k_i = 0.0
         if (FIXED_VARIANTS & QUANTUM) == 0:
-            vc = VariantConstants(vc.f_S, vc.k_i, 0.0, vc.latency, vc.g_a, vc.gp_a, vc.big_g_a, vc.g_b, vc.gp_b,
-                                  vc.big_g_b)
-    held = delay != 0 or vc.latency > 0.0  # the sample before: with the delay or a latency
+            quantum = 0.0
+        if (FIXED_VARIANTS & REFERENCE) == 0:
+            r_start, r_velocity = 0.0, 0.0
+        if (FIXED_VARIANTS & COMPENSATION) == 0:
+            compensation = 0.0
+        if (FIXED_VARIANTS & DIFFERENCE) == 0:
+            difference = 0.0
+        vc = VariantConstants(f_S, k_i, quantum, latency, g_a, gp_a, big_g_a, g_b, gp_b, big_g_b, compensation,
+                              difference, r_start, r_velocity)
+    held = delay != 0 or vc.latency > 0.0 or vc.difference != 0.0  # the sample before: delay, latency, difference
     split = splits_period(delay, vc.latency, pc.t_s)
     if FIXED_VARIANTS >= 0:
         split = (FIXED_VARIANTS & LATENCY) != 0  # the engine passes 0 < tau < t_s here (tau = t_s: delay=1)
@@ -220,7 +230,7 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
             vi = lane_v[lane]
             xh = 0.0
             vh = 0.0
-            if held:  # the held sample only exists with the delay or a latency (constant for plain kernels)
+            if held:  # the held sample only exists with the delay, a latency or the difference (constant for plain kernels)
                 xh = lane_x_held[lane]
                 vh = lane_v_held[lane]
             ii = lane_integral[lane]
@@ -273,14 +283,17 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                         ii = ii + pc.t_s * skipped_sum  # I_{j-1} counts the skipped samples (k_i = 0 here: output only)
                 ok = True
                 if skipped == 0:
-                    xi, vi, xh, vh, ii, _, _, ok = advance_sample(xi, vi, xh, vh, ii, kp, kd, delay, 0.0, pc, vc,
-                                                                  split, False, no_records, 0)  # never records
+                    xi, vi, xh, vh, ii, _, _, ok = advance_sample(xi, vi, xh, vh, ii, kp, kd, delay, j * pc.t_s, pc,
+                                                                  vc, split, False, no_records, 0)  # never records
                     j += 1
                 if not ok:
                     failures += 1
                     done = True
-                elif (decide and not escape and not (abs(xi) <= lane_bound[lane] and abs(vi) <= lane_speed_bound[lane])
-                      and escaped(xi, vi, lane_bound[lane], lane_omega_loop[lane])):
+                elif (decide and not escape and not (abs(xi - reference_at(j * pc.t_s, vc.r_start, vc.r_velocity))
+                                                     <= lane_bound[lane] and abs(vi - vc.r_velocity)
+                                                     <= lane_speed_bound[lane])
+                      and escaped(xi - reference_at(j * pc.t_s, vc.r_start, vc.r_velocity), vi - vc.r_velocity,
+                                  lane_bound[lane], lane_omega_loop[lane])):  # the deviation from the reference
                     diverge_index[i] = j
                     done = True
             store_state(lane_x, lane_v, lane_x_held, lane_v_held, lane_integral, lane, xi, vi, xh, vh, ii, held)
@@ -321,4 +334,6 @@ def variant_flags(delay, pc, vc):
     """The ``FIXED_VARIANTS`` bit mask of ``VariantConstants`` (the latency bit only where it splits
     the period, ``core.period.splits_period``)."""
     return ((LATENCY if splits_period(delay, vc.latency, pc.t_s) else 0) | (INTEGRAL if vc.k_i != 0.0 else 0)
-            | (QUANTUM if vc.quantum != 0.0 else 0))
+            | (QUANTUM if vc.quantum != 0.0 else 0)
+            | (REFERENCE if vc.r_start != 0.0 or vc.r_velocity != 0.0 else 0)
+            | (COMPENSATION if vc.compensation != 0.0 else 0) | (DIFFERENCE if vc.difference != 0.0 else 0))

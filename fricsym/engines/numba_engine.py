@@ -21,7 +21,7 @@ own namespace is copied only to point its calls at the compiled dispatchers.
 
 Start-up: only ``run_lanes`` variants are called from Python, each with one fixed type
 signature (float64 arrays, int64, ``PeriodConstants`` and ``VariantConstants``, named tuples
-of 10 floats, a bool), compiled on first use
+of 10 and 14 floats, a bool), compiled on first use
 with ``cache=True``: one cache lookup and load per variant used, no type-dependent
 recompilation; the core's dispatchers are only compiled when a variant is. The cache files
 are named with a hash of the core's and the lanes' sources, because numba checks only the
@@ -57,7 +57,7 @@ MAX_PIECES = period.MAX_PIECES
 _OPTIONS = dict(nogil=True, error_model="numpy")
 
 _CORE = ("sign", "sticks", "_phi1", "flow_coefficients", "first_velocity_zero", "_record", "step_interval",
-         "quantise", "control_law", "controller_forces", "rests_for_good", "splits_period", "advance_sample",
+         "quantise", "reference_at", "velocity_estimate", "control_law", "controller_forces", "rests_for_good", "splits_period", "advance_sample",
          "escaped")
 
 _f8 = nt.float64
@@ -65,7 +65,7 @@ _vec = nt.Array(_f8, 1, "C")
 _ivec = nt.Array(nt.int64, 1, "C")
 _RUN_LANES_SIGNATURE = nt.int64(_vec, _vec, _vec, _vec, _vec, _vec, _vec, _vec, _ivec, nt.int64,
                                 nt.NamedUniTuple(_f8, 10, period.PeriodConstants),
-                                nt.NamedUniTuple(_f8, 10, period.VariantConstants), nt.boolean, _ivec, _ivec,
+                                nt.NamedUniTuple(_f8, 14, period.VariantConstants), nt.boolean, _ivec, _ivec,
                                 nt.Array(_f8, 2, "C"))
 _NO_EIGENVECTOR = np.zeros((1, 4))  # ``u`` of the kernels without the escape test (not read)
 

@@ -237,18 +237,25 @@ def _over_arrays(name, **names):
 quantise_array = _over_arrays("quantise")
 """``core.period.quantise`` over arrays: y = Delta (floor(x/Delta) + 1/2), y = x for Delta = 0."""
 
-controller_forces_array = _over_arrays("controller_forces", quantise=quantise_array)
-"""``core.period.controller_forces`` over arrays: (f_old, f_new, I_j)."""
+control_law_array = _over_arrays("control_law", sign=np.sign)
+"""``core.period.control_law`` over arrays (sgn as numpy's)."""
+
+velocity_estimate_array = _over_arrays("velocity_estimate", quantise=quantise_array)
+"""``core.period.velocity_estimate`` over arrays."""
+
+controller_forces_array = _over_arrays("controller_forces", quantise=quantise_array, control_law=control_law_array,
+                                       velocity_estimate=velocity_estimate_array)
+"""``core.period.controller_forces`` over arrays: (f_old, f_new, I_j, v_hat_j)."""
 
 
-def advance_sample_array(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc):
-    """Vectorised ``core.period.advance_sample`` (without records).
+def advance_sample_array(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, t=0.0):
+    """Vectorised ``core.period.advance_sample`` (without records); ``t``: t_j [s] (scalar or per run).
 
     Returns (x, v, x_held, v_held, I_j) after one sample: new arrays.
     """
     t_s = pc.t_s
-    f_S, k_i, quantum, tau = vc.f_S, vc.k_i, vc.quantum, vc.latency
-    f_old, f_new, integral = controller_forces_array(x, v, x_held, v_held, integral, k_p, k_d, k_i, quantum, t_s)
+    f_S, tau = vc.f_S, vc.latency
+    f_old, f_new, integral, v_hat = controller_forces_array(x, v, x_held, v_held, integral, k_p, k_d, t, t_s, vc)
     if delay != 0 or tau >= t_s:
         x_next, v_next = step_period_array(x, v, f_old, pc, t_s, f_S)
     elif tau > 0.0:
@@ -256,25 +263,27 @@ def advance_sample_array(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc
         x_next, v_next = step_period_array(x_next, v_next, f_new, pc, t_s - tau, f_S)
     else:
         x_next, v_next = step_period_array(x, v, f_new, pc, t_s, f_S)
-    if delay != 0 or tau > 0.0:
-        x_held, v_held = x, v
+    if delay != 0 or tau > 0.0 or vc.difference != 0.0:
+        x_held, v_held = x, (v if vc.difference == 0.0 else v_hat)
     return x_next, v_next, x_held, v_held, integral
 
 
 def rests_for_good_array(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
     """Vectorised ``core.period.rests_for_good``."""
-    f_S, k_i, quantum, tau = vc.f_S, vc.k_i, vc.quantum, vc.latency
+    f_S, k_i, quantum, tau, r, compensation = vc.f_S, vc.k_i, vc.quantum, vc.latency, vc.r_start, vc.compensation
     y = quantise_array(x, quantum)
     fixed = v == 0.0
-    f_rest = -k_p * y - k_d * 0.0
+    if vc.r_velocity != 0.0:  # a ramp never rests
+        fixed &= False
+    f_rest = control_law_array(y, 0.0, integral, k_p, k_d, k_i, r, 0.0, compensation)
     if k_i != 0.0:
-        fixed &= y == 0.0
-        f_rest = f_rest - k_i * integral
+        fixed &= y - r == 0.0
+    if vc.difference != 0.0:
+        fixed &= y == quantise_array(x_held, quantum)
     fixed &= sticks_array(f_rest, x, k, f_S)
     if delay != 0 or tau > 0.0:
-        f_old = -k_p * quantise_array(x_held, quantum) - k_d * v_held
-        if k_i != 0.0:
-            f_old = f_old - k_i * integral
+        f_old = control_law_array(quantise_array(x_held, quantum), v_held, integral, k_p, k_d, k_i, r, 0.0,
+                                  compensation)
         fixed &= sticks_array(f_old, x, k, f_S)
     return fixed
 
@@ -388,25 +397,28 @@ def run_chunk(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, bound, om
                     stepped = np.ones(active.size, dtype=bool)
                     stepped[jumped] = False
         if stepped is None:
-            x_next, v_next, xh, vh, ia = advance_sample_array(xa, va, xh, vh, ia, kp, kd, delay, pc, vc)
+            x_next, v_next, xh, vh, ia = advance_sample_array(xa, va, xh, vh, ia, kp, kd, delay, pc, vc,
+                                                              sample[active] * t_s)
             sample[active] += 1
         else:
             x_next, v_next = xa, va  # copies (fancy indexing): updated in place below
             sub = np.flatnonzero(stepped)
             x_next[sub], v_next[sub], xh[sub], vh[sub], ia[sub] = advance_sample_array(
                 xa[sub], va[sub], xh[sub], vh[sub], ia[sub], pick(kp, per_run[0], sub), pick(kd, per_run[1], sub),
-                delay, pc, vc)
+                delay, pc, vc, sample[active[sub]] * t_s)
             sample[active[sub]] += 1
         x[active], v[active], x_held[active], v_held[active], integral[active] = x_next, v_next, xh, vh, ia
+        x_dev = x_next - period.reference_at(sample[active] * t_s, vc.r_start, vc.r_velocity)  # x_j - r_j
         with np.errstate(invalid="ignore"):
-            out = ~((np.abs(x_next) <= bound[active]) & (np.abs(v_next) / omega <= bound[active]))
+            out = ~((np.abs(x_dev) <= bound[active]) & (np.abs(v_next - vc.r_velocity) / omega <= bound[active]))
         diverge_index[active[out]] = sample[active[out]]
         active = active[~out]
 
 
 def advance_arrays(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, n_periods):
     """Advance every run by n_periods periods (no stop or divergence test); returns new arrays
-    (x, v, x_held, v_held, integral)."""
-    for _ in range(n_periods):
-        x, v, x_held, v_held, integral = advance_sample_array(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc)
+    (x, v, x_held, v_held, integral); the reference's time counts from 0."""
+    for j in range(n_periods):
+        x, v, x_held, v_held, integral = advance_sample_array(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc,
+                                                              j * pc.t_s)
     return x, v, x_held, v_held, integral

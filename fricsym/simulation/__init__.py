@@ -1,6 +1,7 @@
 """Simulators of the sampled-data oscillator with Coulomb friction (no sympy here).
 
-* ``SampledOscillator`` — the validated parameter object (``system``);
+* ``SampledOscillator`` — the validated parameter object, and ``Ramp`` — the reference
+  r(t) = start + velocity t of a tracking loop (``system``);
 * ``simulate`` / ``Trajectory`` — the exact event-driven piecewise-analytical simulator,
   the project's ground truth (``exact``);
 * ``simulate_batch`` / ``BatchResult`` — the same, vectorised over many initial
@@ -23,7 +24,7 @@ from ..core.period import DIVERGENCE_FACTOR, SNAP_RTOL, STICK_RTOL
 from ..results import NOT_REACHED, BatchResult, Trajectory, TrajectoryProtocol
 from .batch import advance_periods, simulate_batch
 from .exact import simulate
-from .system import SampledOscillator
+from .system import Ramp, SampledOscillator
 
 if _typing.TYPE_CHECKING:  # for static tools (completion); at run time these load on first access
     from .continuous import ContinuousTrajectory, DryFrictionOscillator, simulate_continuous
@@ -41,7 +42,7 @@ _LAZY = {
     "DryFrictionOscillator": "continuous",
 }
 
-__all__ = ["SampledOscillator", "simulate", "simulate_batch", "advance_periods", "Trajectory", "BatchResult",
+__all__ = ["SampledOscillator", "Ramp", "simulate", "simulate_batch", "advance_periods", "Trajectory", "BatchResult",
            "TrajectoryProtocol", "NOT_REACHED", "DIVERGENCE_FACTOR", "STICK_RTOL", "SNAP_RTOL", *_LAZY]
 
 

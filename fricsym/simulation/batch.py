@@ -35,7 +35,7 @@ from ..engines.choose import (
 from ..engines.numpy_engine import step_period_array
 from ..results import NOT_REACHED, BatchResult
 from .exact import divergence_bound
-from .system import SampledOscillator, check_system
+from .system import SampledOscillator, check_reference, check_system
 
 __all__ = [
     "AUTO_NUMBA_MIN_STEPS",
@@ -67,10 +67,11 @@ def step_period(x, v, f_u, sys: SampledOscillator):
 
 
 def _run(engine, sys, x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, decide, stop_index,
-         diverge_index, jumps=True):
-    """Run the chosen engine in place on flat float arrays (``k_p``, ``k_d``: per-run or 1-element)."""
+         diverge_index, jumps=True, vc=None):
+    """Run the chosen engine in place on flat float arrays (``k_p``, ``k_d``: per-run or 1-element;
+    ``vc``: the variant constants with the reference, default the system's)."""
     pc = sys.period_constants
-    vc = sys.variant_constants
+    vc = sys.variant_constants if vc is None else vc
     if engine == "numba":
         failures = load_numba_engine().run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, sys.delay,
                                            pc, vc, decide, stop_index, diverge_index, jumps=jumps)
@@ -96,11 +97,11 @@ def _run(engine, sys, x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples
                                n_samples, stop_index[chunk], diverge_index[chunk], jumps=jumps)
 
 
-def _kernel_loaded(sys, k_p, k_d, decide, jumps):
+def _kernel_loaded(sys, k_p, k_d, decide, jumps, vc=None):
     """For ``choose_engine``: whether the numba kernel of this job is loaded (asked only once numba has run)."""
     def loaded():
-        return load_numba_engine().kernel_loaded(sys.delay, sys.period_constants, sys.variant_constants, k_p, k_d,
-                                                 decide, jumps)
+        return load_numba_engine().kernel_loaded(sys.delay, sys.period_constants,
+                                                 sys.variant_constants if vc is None else vc, k_p, k_d, decide, jumps)
     return loaded
 
 
@@ -114,7 +115,7 @@ def _broadcast(names, arrays):
     return shape, [np.array(a, dtype=float).ravel() for a in arrays]
 
 
-def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_prev=None,
+def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, reference=None, x_prev=None, v_prev=None,
                    divergence_factor=DIVERGENCE_FACTOR, engine="auto", jumps=True) -> BatchResult:
     """Exact simulation of many initial conditions at once (vectorised ``simulate``).
 
@@ -128,6 +129,8 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
         against x_prev, v_prev); all finite.
     n_samples : int
         Number of sampling periods, >= 0 (keyword-only, as everything after v0).
+    reference : None, float or Ramp, optional
+        The reference r_j of every run, as in ``simulate`` (default None: the target 0).
     x_prev, v_prev : array_like, optional
         With delay=1 (or a latency): the sample held on [0, t_s) (whose force acts on
         [0, tau)); default (x0, v0).
@@ -144,7 +147,8 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
     jumps : bool, optional
         Skip the sliding periods of each half cycle in closed form (``fricsym.core.jump``;
         both engines, the same generated kernels) where that is exact: no delay and no
-        physical spring (k = 0), P or PD control, any damping, stiction f_S >= f_C (it acts
+        physical spring (k = 0), P or PD control to the target 0 without compensation and with
+        the measured velocity, any damping, stiction f_S >= f_C (it acts
         only at rest, at a reversal sample, which a jump never skips), and enough samples
         per half cycle for a jump to pay (numba: ``MIN_HALF_CYCLE_SAMPLES`` = 20; numpy:
         ``NUMPY_MIN_HALF_CYCLE_SAMPLES`` = 8, its cost being per period for all runs). The
@@ -172,22 +176,27 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None
     check_choice("engine", engine, ENGINES)
     x0, v0, x_held, v_held = check_initial(sys, x0, v0, x_prev, v_prev, scalar=False)
     shape, (x, v, x_held, v_held) = _broadcast(("x0", "v0", "x_prev", "v_prev"), (x0, v0, x_held, v_held))
-    bound = np.asarray(divergence_bound(sys, divergence_factor, x, v, x_held, v_held), dtype=float)
+    ramp = check_reference(reference)
+    bound = np.asarray(divergence_bound(sys, divergence_factor, x, v, x_held, v_held, ramp), dtype=float)
     stop_index = np.full(x.shape, NOT_REACHED, dtype=np.int64)
     diverge_index = np.full(x.shape, NOT_REACHED, dtype=np.int64)
     jumps = check_bool("jumps", jumps)
+    vc = sys.tracking_constants(ramp)
     engine = choose_engine(engine, x.size * n_samples,
-                           _kernel_loaded(sys, np.array([sys.k_p]), np.array([sys.k_d]), True, bool(jumps)))
+                           _kernel_loaded(sys, np.array([sys.k_p]), np.array([sys.k_d]), True, bool(jumps), vc))
     integral = np.zeros_like(x)
     _run(engine, sys, x, v, x_held, v_held, integral, np.array([sys.k_p]), np.array([sys.k_d]), bound, n_samples,
-         True, stop_index, diverge_index, jumps=bool(jumps))
-    # the engines keep I_{j-1}, the integral before the sample they stopped at: add sample j
-    if sys.quantum == 0.0:
-        integral = integral + sys.t_s * x
-    else:
-        integral = integral + sys.t_s * numpy_engine.quantise_array(x, sys.quantum)
+         True, stop_index, diverge_index, jumps=bool(jumps), vc=vc)
     stopped = stop_index != NOT_REACHED
     diverged = diverge_index != NOT_REACHED
+    # the engines keep I_{j-1}, the integral before the sample they stopped at: add sample j
+    y = x if sys.quantum == 0.0 else numpy_engine.quantise_array(x, sys.quantum)
+    if ramp.velocity != 0.0:  # r_j at each run's last sample j
+        last = np.where(stopped, stop_index, np.where(diverged, diverge_index, n_samples))
+        y = y - (ramp.start + ramp.velocity * (last * sys.t_s))
+    elif ramp.start != 0.0:
+        y = y - ramp.start
+    integral = integral + sys.t_s * y
     return BatchResult(
         system=sys, n_samples=n_samples,
         x=x.reshape(shape), v=v.reshape(shape),

@@ -10,7 +10,8 @@ The contract of a trajectory: it always has n_samples + 1 samples. ``diverged`` 
 ``diverge_index`` flag the first sample j with max(|x_j|, |v_j|/omega_loop) >
 divergence_factor * max(|x0|, |v0|/omega_loop, f0) (omega_loop = sqrt((k_p + k)/m); the
 held sample included with delay=1), with the default bound of ``simulate_batch``
-(``DIVERGENCE_FACTOR`` = 1e3), so both give the same flags run by run. The motion is
+(``DIVERGENCE_FACTOR`` = 1e3), so both give the same flags run by run; with a reference
+the test is on the deviation (x_j - r_j, v_j - V). The motion is
 followed past the bound, since it is still exact; only samples that would overflow (a
 non-finite state, after ~1e308) and everything after them are NaN.
 
@@ -36,12 +37,13 @@ from ..core.period import (
     controller_forces,
     escaped,
     quantise,
+    reference_at,
     rests_for_good,
     splits_period,
 )
 from ..engines.numpy_engine import flow_coefficients_array
 from ..results import NOT_REACHED, Trajectory
-from .system import SampledOscillator, check_system
+from .system import SampledOscillator, check_reference, check_system
 
 __all__ = [
     "DIVERGENCE_FACTOR",
@@ -75,12 +77,17 @@ class _ExactPieces:
         return x.reshape(shape), v.reshape(shape)
 
 
-def divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held):
+def divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held, reference=None):
     """divergence_factor * max(|x0|, |v0|/omega_loop, f0[, |x_held|, |v_held|/omega_loop]) [m].
 
-    Scalars or arrays (the bound of ``simulate`` and ``simulate_batch``).
+    Scalars or arrays (the bound of ``simulate`` and ``simulate_batch``). With a ``reference``
+    (a ``Ramp``) the states are its deviations x - r, v - V (r = r(-t_s) for the held sample):
+    a tracking run diverges when its error grows, not when it follows the ramp away.
     """
     divergence_factor = check_scalar("divergence_factor", divergence_factor, check_positive)
+    if reference is not None and (reference.start != 0.0 or reference.velocity != 0.0):
+        x0, v0 = x0 - reference.start, v0 - reference.velocity
+        x_held, v_held = x_held - reference(-sys.t_s), v_held - reference.velocity
     omega_loop = sys.omega_loop
     scale = np.maximum(np.maximum(np.abs(x0), np.abs(v0) / omega_loop), sys.f0)
     if sys.holds_previous_sample:
@@ -89,14 +96,17 @@ def divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held):
     return float(bound) if np.ndim(bound) == 0 else bound
 
 
-def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_prev=None,
+def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, reference=None, x_prev=None, v_prev=None,
              divergence_factor=DIVERGENCE_FACTOR) -> Trajectory:
     """Exact piecewise-analytical simulation of the sampled-data oscillator (the ground truth).
 
     m x'' + b x' + k x + f_C sgn(x') = f_u,j on [t_j, t_j + t_s), f_u,j = -k_p x_{j-d}
     - k_d v_{j-d} (thesis Eqs. 2.21/2.22/2.28 with damping, stiffness and PD gain), with
     the discrete-state evolution of thesis §2.3.2 (``fricsym.core.period``), and the
-    variants of the system: stiction f_S, integral action k_i, latency, quantum.
+    variants of the system: stiction f_S, integral action k_i, latency, quantum, friction
+    compensation, velocity estimate, and the reference (``reference``): then f_u,j =
+    k_p e_{j-d} + k_d (r'_{j-d} - v_hat_{j-d}) + k_i I_{j-d} + f_hat_C sgn(v_hat_{j-d}),
+    e_j = r_j - y_j (``fricsym.simulation.system``). A ramp (V != 0) never rests for good.
 
     When a run rests for good (``stopped``): the body is at rest at a sample and no force
     still to come can move it, i.e. |f - k x_j| <= f_S for the force of that sample at rest
@@ -115,9 +125,13 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
         Initial velocity v(0) [m/s], finite.
     n_samples : int
         Number of sampling periods to simulate, >= 0 (keyword-only).
+    reference : None, float or Ramp, optional
+        The reference r_j: None (default) the target 0, a number a constant target [m],
+        ``Ramp(start, velocity)`` the ramp r_j = start + velocity t_j.
     x_prev, v_prev : float, optional
         With delay=1: the sample (x_{-1}, v_{-1}) held on [0, t_s); with a latency: the
-        sample whose force acts on [0, tau) (with zero integral); default (x0, v0).
+        sample whose force acts on [0, tau) (with zero integral; v_prev is its velocity
+        estimate); with the differenced velocity y_{-1} = q(x_prev); default (x0, v0).
     divergence_factor : float, optional
         ``diverged``/``diverge_index`` flag the first sample with max(|x_j|,
         |v_j|/omega_loop) > divergence_factor * max(|x0|, |v0|/omega_loop, f0) (held sample
@@ -128,15 +142,17 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
     -------
     Trajectory
         Arrays of shape (n_samples + 1,) (NaN only from a sample that would overflow on),
-        the integral I_j, velocity zeros, stop and divergence flags and indices
+        the integral t_s sum_{i<=j} (y_i - r_i) (= -I_j of e = r - y; t_s sum y_i for the
+        target 0), velocity zeros, stop and divergence flags and indices
         (``NOT_REACHED`` if none), dense output.
     """
     check_system(sys)
     n_samples = check_int("n_samples", n_samples, 0)
     x0, v0, x_held, v_held = check_initial(sys, x0, v0, x_prev, v_prev)
-    bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
+    ramp = check_reference(reference)
+    bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held, ramp)
     pc = sys.period_constants
-    vc = sys.variant_constants
+    vc = sys.tracking_constants(ramp)
     k_p, k_d, delay, k, t_s = sys.k_p, sys.k_d, sys.delay, sys.k, sys.t_s
     split = splits_period(delay, sys.latency, t_s)
     omega_loop = sys.omega_loop
@@ -153,11 +169,12 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
     for j in range(n_samples + 1):
         if rests_for_good(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
             stop_index = j
-            _fill_rest(sys, j, x, x_held, v_held, integral, xs, vs, integrals, forces)
+            _fill_rest(sys, vc, j, x, x_held, v_held, integral, xs, vs, integrals, forces)
             rec, n_rec = _append(rec, n_rec, j * t_s, x)
             break
         if j == n_samples:
-            integrals[j] = integral + t_s * quantise(x, sys.quantum)
+            integrals[j] = integral + t_s * (quantise(x, sys.quantum) - reference_at(j * t_s, vc.r_start,
+                                                                                      vc.r_velocity))
             break
         while True:  # the record buffer grows and the period is redone (the step is deterministic)
             step = advance_sample(x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, split, True,
@@ -175,7 +192,8 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
             break
         x, v, n_rec = x_next, v_next, n_next
         xs[j + 1], vs[j + 1] = x, v
-        if diverge_index == NOT_REACHED and escaped(x, v, bound, omega_loop):
+        if diverge_index == NOT_REACHED and escaped(x - reference_at((j + 1) * t_s, vc.r_start, vc.r_velocity),
+                                                    v - vc.r_velocity, bound, omega_loop):
             diverge_index = j + 1
     if n_rec == 0:
         rec, n_rec = _append(rec, n_rec, 0.0, x0, v0)
@@ -201,18 +219,18 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
     )
 
 
-def _fill_rest(sys, j, x, x_held, v_held, integral, xs, vs, integrals, forces):
+def _fill_rest(sys, vc, j, x, x_held, v_held, integral, xs, vs, integrals, forces):
     """The samples from a permanent stop at sample j on: at rest at x, the controller repeats.
 
     The force of sample j is the one the loop applies there (the unit delay's from the held
-    sample); every later sample sees (x, 0) and an integral that grows by t_s y per sample
-    (it acts only when k_i > 0, and then y = 0).
+    sample); every later sample sees (x, 0) and an integral that grows by t_s (y - r) per
+    sample (it acts only when k_i > 0, and then y = r; a ramp never stops).
     """
-    k_p, k_d, k_i, quantum, t_s = sys.k_p, sys.k_d, sys.k_i, sys.quantum, sys.t_s
-    y = quantise(x, quantum)
+    k_p, k_d, t_s = sys.k_p, sys.k_d, sys.t_s
+    y = quantise(x, sys.quantum)
     steps = np.arange(len(xs) - j)
-    integrals[j:] = integral + t_s * y * (steps + 1)
-    f_old, f_rest, _ = controller_forces(x, 0.0, x_held, v_held, integral, k_p, k_d, k_i, quantum, t_s)
+    integrals[j:] = integral + t_s * (y - vc.r_start) * (steps + 1)
+    f_old, f_rest, _, _ = controller_forces(x, 0.0, x_held, v_held, integral, k_p, k_d, j * t_s, t_s, vc)
     if j < len(forces):
         forces[j] = f_old if sys.delay == 1 else f_rest
         forces[j + 1:] = f_rest  # with k_i > 0 a stop needs y = 0: the integral is constant

@@ -27,7 +27,7 @@ from .._validation import check_choice, check_finite, check_initial, check_int, 
 from ..core.period import DIVERGENCE_FACTOR, escaped, quantise
 from ..results import NOT_REACHED, Trajectory
 from .exact import divergence_bound
-from .system import SampledOscillator, check_system
+from .system import SampledOscillator, check_reference, check_system
 
 __all__ = ["simulate_reference", "simulate_rk4", "simulate_smooth"]
 
@@ -43,45 +43,58 @@ def _finite(x, v) -> bool:
     return math.isfinite(x) and math.isfinite(v)
 
 
-def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks=None):
+def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks=None, reference=None):
     """The sampled loop shared by the reference integrators: the controller, the held forces, the checks.
 
     Written here from the model, not taken from the core: y_j = q(x_j) (y = x without a
-    quantiser), I_j = I_{j-1} + t_s y_j (I = 0 before t_0), f_u,j = -k_p y_j - k_d v_j -
-    k_i I_j. The unit delay holds f_u,{j-1} on [t_j, t_{j+1}); a latency tau holds
-    f_u,{j-1} on [t_j, t_j + tau) and f_u,j on [t_j + tau, t_{j+1}); the force before t_0
-    is that of (x_prev, v_prev) with zero integral. ``hold(t, t_end, x, v, f)`` integrates
-    one interval under the constant force f and returns (x, v). With ``sticks(f, x)`` the
-    run rests for good at sample j when v_j = 0, every force still to come passes it, and
-    (k_i > 0) y_j = 0. The run goes on past the divergence bound (``diverge_index`` flags
-    the first sample past it); a state that would overflow ends it, its samples and the
-    later ones staying NaN. Returns (xs, vs, forces, integrals, stop_index, diverge_index).
+    quantiser), the reference r_j = r_0 + V t_j (``reference``, a ``Ramp``; default the target
+    0), e_j = r_j - y_j, I_j = I_{j-1} + t_s e_j (I = 0 before t_0), the velocity estimate
+    v_hat_j (v_j, or (y_j - y_{j-1})/t_s with y_{-1} = q(x_prev)) and u_j = k_p e_j +
+    k_d (V - v_hat_j) + k_i I_j + f_hat_C sgn(v_hat_j). The unit delay holds u_{j-1} on
+    [t_j, t_{j+1}); a latency tau holds u_{j-1} on [t_j, t_j + tau) and u_j on
+    [t_j + tau, t_{j+1}); the force before t_0 is that of (x_prev, v_prev) (v_prev its
+    velocity estimate) with zero integral and r_{-1} = r(-t_s). ``hold(t, t_end, x, v, f)``
+    integrates one interval under the constant force f and returns (x, v). With
+    ``sticks(f, x)`` the run rests for good at sample j when v_j = 0, V = 0, every force still
+    to come passes it, (k_i > 0) e_j = 0 and (difference) v_hat_j = 0. The run goes on past
+    the divergence bound (``diverge_index`` flags the first sample past it); a state that would
+    overflow ends it, its samples and the later ones staying NaN. Returns (xs, vs, forces,
+    integrals, stop_index, diverge_index) with integrals = -I_j = t_s sum (y_i - r_i), the
+    convention of ``simulate``.
     """
     k_p, k_d, k_i, quantum, tau, t_s = sys.k_p, sys.k_d, sys.k_i, sys.quantum, sys.latency, sys.t_s
+    compensation, difference = sys.compensation, sys.velocity == "difference"
+    ramp = check_reference(reference)
+    rate = ramp.velocity
 
-    def law(x, v, integral):
-        return -k_p * quantise(x, quantum) - k_d * v - k_i * integral
+    def law(y, v_hat, integral, r):
+        sgn = 1.0 if v_hat > 0.0 else (-1.0 if v_hat < 0.0 else 0.0)
+        return k_p * (r - y) + k_d * (rate - v_hat) + k_i * integral + compensation * sgn
 
     xs, vs, forces = np.full(n_samples + 1, np.nan), np.full(n_samples + 1, np.nan), np.full(n_samples, np.nan)
     integrals = np.full(n_samples + 1, np.nan)
     x, v = x0, v0
     xs[0], vs[0] = x, v
-    f_previous = law(x_held, v_held, 0.0)  # the force before t_0 (unit delay, latency)
+    y_previous = quantise(x_held, quantum)
+    f_previous = law(y_previous, v_held, 0.0, ramp.start + rate * -t_s)  # the force before t_0
     integral = 0.0
     stop_index = diverge_index = NOT_REACHED
+    old_first = sys.delay == 1 or tau > 0.0  # the previous force acts first (unit delay, latency)
     for j in range(n_samples + 1):
         y = quantise(x, quantum)
-        integral_j = integral + t_s * y
-        integrals[j] = integral_j
-        f_j = law(x, v, integral_j)
+        r = ramp.start + rate * (j * t_s)
+        v_hat = (y - y_previous) / t_s if difference else v
+        integral_j = integral + t_s * (r - y)
+        integrals[j] = -integral_j
+        f_j = law(y, v_hat, integral_j, r)
         applied = f_previous if sys.delay == 1 else f_j  # f_u of this sample, as ``simulate`` reports it
-        first = f_previous if sys.holds_previous_sample else f_j  # the force that acts first
-        f_rest = law(x, 0.0, integral_j)  # every later sample's force at rest
-        if (sticks is not None and v == 0.0 and (k_i == 0.0 or y == 0.0) and sticks(first, x)
-                and sticks(f_rest, x)):
+        first = f_previous if old_first else f_j  # the force that acts first
+        f_rest = law(y, 0.0, integral_j, r)  # every later sample's force at rest
+        if (sticks is not None and v == 0.0 and rate == 0.0 and (k_i == 0.0 or y == r) and v_hat == 0.0
+                and sticks(first, x) and sticks(f_rest, x)):
             stop_index = j
             xs[j:], vs[j:] = x, 0.0
-            integrals[j:] = integral_j + t_s * y * np.arange(n_samples + 1 - j)
+            integrals[j:] = -integral_j + t_s * (y - r) * np.arange(n_samples + 1 - j)
             forces[j:] = f_rest
             if j < n_samples:
                 forces[j] = applied
@@ -97,12 +110,13 @@ def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks=Non
             x, v = hold(t + tau, t_next, x, v, f_j)
         else:
             x, v = hold(t, t_next, x, v, f_j)
-        f_previous, integral = f_j, integral_j
+        f_previous, integral, y_previous = f_j, integral_j, y
         if not _finite(x, v):  # would overflow: this sample and the later ones stay NaN
             diverge_index = min(diverge_index, j + 1)
             break
         xs[j + 1], vs[j + 1] = x, v
-        if diverge_index == NOT_REACHED and escaped(x, v, bound, sys.omega_loop):
+        if diverge_index == NOT_REACHED and escaped(x - (ramp.start + rate * ((j + 1) * t_s)), v - rate, bound,
+                                                    sys.omega_loop):
             diverge_index = j + 1
     return xs, vs, forces, integrals, stop_index, diverge_index
 
@@ -120,10 +134,11 @@ def _trajectory(sys, method, loop, reversal_times, reversal_positions, reversal_
 
 
 def _plain_only(sys, name):
-    """rk4 and smooth model the thesis' loop only (no stiction, integral action, latency, quantiser)."""
+    """rk4 and smooth model the thesis' loop only (no stiction, integral action, latency, quantiser,
+    compensation or differenced velocity; a reference is part of the controller and allowed)."""
     if sys.has_variants:
-        raise ValueError(f"{name} simulates the plain loop (f_S = f_C, k_i = 0, latency = 0, quantum = 0); "
-                         f"use simulate or simulate_reference for {sys!r}")
+        raise ValueError(f"{name} simulates the plain loop (f_S = f_C, k_i = 0, latency = 0, quantum = 0, "
+                         f"compensation = 0, velocity='measured'); use simulate or simulate_reference for {sys!r}")
 
 
 def _fastest_rate(sys):
@@ -165,7 +180,7 @@ def _from_solution(solution):
     return evaluate
 
 
-def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_prev=None,
+def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, reference=None, x_prev=None, v_prev=None,
                        rtol=1e-12, atol=None, method="DOP853", stick_rtol=1e-10,
                        divergence_factor=DIVERGENCE_FACTOR) -> Trajectory:
     """Reference solution by ``solve_ivp`` run as a mode machine (no closed forms).
@@ -175,7 +190,8 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
     crossed from the moving side; at the event (and at the start of an interval at rest)
     the stick test |f - k x| <= f_S (the static level; f_C for Coulomb friction) decides
     between rest for the rest of the interval and a restart with s = sgn(f - k x). Every
-    variant of the system (stiction, integral action, latency, quantiser) is supported; the
+    variant of the system (stiction, integral action, latency, quantiser, compensation, velocity
+    estimate) and the reference are supported; the
     controller and the rest test are written from the model (``_sample_loop``), not taken
     from the core.
 
@@ -186,8 +202,11 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
         Initial state [m], [m/s].
     n_samples : int
         Number of sampling periods, >= 0.
+    reference : None, float or Ramp, optional
+        The reference r_j, as in ``simulate`` (default the target 0).
     x_prev, v_prev : float, optional
-        With delay=1 (or a latency) the sample held before t_0; default (x0, v0).
+        With delay=1 (or a latency) the sample held before t_0, with the differenced velocity
+        y_{-1} = q(x_prev); default (x0, v0).
     rtol : float, optional
         Relative tolerance of solve_ivp, 0 < rtol < 1.
     atol : float, optional
@@ -211,7 +230,7 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
     """
     n_samples = check_int("n_samples", n_samples, 0)
     x0, v0, x_held, v_held = _initial(sys, x0, v0, x_prev, v_prev)
-    bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
+    bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held, check_reference(reference))
     rtol = check_open_interval("rtol", rtol, 0.0, 1.0)
     check_choice("method", method, _SOLVE_IVP_METHODS)
     stick_rtol = check_finite("stick_rtol", stick_rtol)
@@ -263,14 +282,14 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=
                 return x, v
             t = t_zero
 
-    loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks)
+    loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks, reference)
     if loop[4] != NOT_REACHED:
         dense.add(loop[4] * sys.t_s, _at_rest(loop[0][loop[4]]))
     ev = list(zip(*events)) if events else ([], [], [])
     return _trajectory(sys, "reference", loop, ev[0], ev[1], ev[2], dense)
 
 
-def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sample=100,
+def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, reference=None, steps_per_sample=100,
                  x_prev=None, v_prev=None, divergence_factor=DIVERGENCE_FACTOR) -> Trajectory:
     """Naive fixed-step RK4 on m x'' + b x' + k x + f_C sgn(x') = f_u with sgn(0) = 0.
 
@@ -282,8 +301,8 @@ def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sam
 
     Parameters
     ----------
-    sys, x0, v0, n_samples, x_prev, v_prev
-        As in ``simulate_reference``.
+    sys, x0, v0, n_samples, reference, x_prev, v_prev
+        As in ``simulate_reference`` (the plain loop only; a reference is allowed).
     steps_per_sample : int, optional
         RK4 steps per period, >= 1 (h = t_s/steps_per_sample).
     divergence_factor : float, optional
@@ -299,7 +318,7 @@ def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sam
     steps_per_sample = check_int("steps_per_sample", steps_per_sample, 1)
     x0, v0, x_held, v_held = _initial(sys, x0, v0, x_prev, v_prev)
     _plain_only(sys, "simulate_rk4")
-    bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
+    bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held, check_reference(reference))
     m, b, k, f_C = sys.m, sys.b, sys.k, sys.f_C
     h = sys.t_s / steps_per_sample
     reversal_times, reversal_positions = [], []
@@ -326,12 +345,13 @@ def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, steps_per_sam
             x, v = x_new, v_new
         return x, v
 
-    loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, period)
+    loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, period, reference=reference)
     return _trajectory(sys, "rk4", loop, reversal_times, reversal_positions,
                        np.zeros(len(reversal_times), dtype=bool), None)
 
 
-def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x_prev=None, v_prev=None,
+def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, reference=None, x_prev=None,
+                    v_prev=None,
                     rtol=1e-10, atol=None, method="LSODA",
                     divergence_factor=DIVERGENCE_FACTOR) -> Trajectory:
     """The sampled-data oscillator with smooth Coulomb friction f_C tanh(v/epsilon).
@@ -344,8 +364,8 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
 
     Parameters
     ----------
-    sys, x0, v0, n_samples, x_prev, v_prev
-        As in ``simulate_reference``.
+    sys, x0, v0, n_samples, reference, x_prev, v_prev
+        As in ``simulate_reference`` (the plain loop only; a reference is allowed).
     epsilon : float
         Velocity scale of the tanh regularisation [m/s], > 0.
     rtol, atol : float, optional
@@ -367,7 +387,7 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
     check_choice("method", method, _SOLVE_IVP_METHODS)
     x0, v0, x_held, v_held = _initial(sys, x0, v0, x_prev, v_prev)
     _plain_only(sys, "simulate_smooth")
-    bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held)
+    bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held, check_reference(reference))
     rate = _fastest_rate(sys)
     scale = max(abs(x0), abs(v0) / rate, abs(x_held), abs(v_held) / rate, sys.f0) or 1.0
     atol = rtol * np.array([scale, min(scale * rate, epsilon)]) if atol is None else check_positive("atol", atol)
@@ -396,7 +416,7 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, x
         reversal_positions.extend(y[0] for y in sol.y_events[0])
         return float(sol.y[0, -1]), float(sol.y[1, -1])
 
-    loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, period)
+    loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, period, reference=reference)
     if not dense.starts:
         dense.add(0.0, lambda t: (np.full_like(t, x0), np.full_like(t, v0)))
     return _trajectory(sys, "smooth", loop, reversal_times, reversal_positions,

@@ -15,6 +15,14 @@ zero velocity while |f_u - k x| <= f_S, f_S >= f_C, and slides with f_C), integr
 computation latency tau in [0, t_s] (f_u,j acts on [t_j + tau, t_{j+1} + tau)) and the
 mid-riser quantiser y_j = q(x_j) = Delta (floor(x_j/Delta) + 1/2) of an encoder.
 
+Tracking (notebook 10): a reference r_j = r_0 + V t_j (``Ramp``; a number is a constant
+target, the default None the target 0), given to the simulators as ``reference=``, a
+friction compensation f_hat_C sgn(v_hat) (``compensation``) and the velocity estimate v_hat
+(``velocity``: the measured v_j, or the encoder difference (y_j - y_{j-1})/t_s):
+e_j = r_j - y_j, I_j = t_s sum_{i<=j} e_i and
+u_j = k_p e_{j-d} + k_d (V - v_hat_{j-d}) + k_i I_{j-d} + f_hat_C sgn(v_hat_{j-d}).
+With r = 0, f_hat_C = 0 and the measured velocity this is f_u,j above, bit for bit.
+
 No sympy here: the simulators are the independent check of the symbolic derivations.
 """
 from __future__ import annotations
@@ -25,10 +33,50 @@ from functools import cached_property
 
 import numpy as np
 
-from .._validation import check_int, check_nonnegative, check_positive, check_scalar
+from .._validation import check_choice, check_int, check_nonnegative, check_positive, check_scalar
 from ..core.period import period_constants, variant_constants
 
-__all__ = ["SampledOscillator", "check_system"]
+__all__ = ["VELOCITY_ESTIMATES", "Ramp", "SampledOscillator", "check_reference", "check_system"]
+
+VELOCITY_ESTIMATES = ("measured", "difference")
+"""The velocity estimates v_hat_j of ``SampledOscillator(velocity=...)``: the measured v(t_j), or
+the encoder difference (y_j - y_{j-1})/t_s."""
+
+
+@dataclass(frozen=True)
+class Ramp:
+    """The reference r(t) = start + velocity t of a tracking loop: r_j = r(t_j), r'_j = velocity.
+
+    Parameters
+    ----------
+    start : float
+        r(0) [m] (rad for the disk), finite.
+    velocity : float
+        V [m/s] (rad/s), finite; 0 is the constant target ``start``.
+    """
+
+    start: float = 0.0
+    velocity: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "start", check_scalar("start", self.start))
+        object.__setattr__(self, "velocity", check_scalar("velocity", self.velocity))
+
+    def __call__(self, t):
+        """r(t) [m] at the time(s) t [s]."""
+        return self.start + self.velocity * (np.asarray(t, dtype=float) if np.ndim(t) else t)
+
+
+def check_reference(reference, name: str = "reference") -> Ramp:
+    """The reference of a simulator as a ``Ramp``: None is the target 0, a finite number a constant target."""
+    if reference is None:
+        return Ramp()
+    if isinstance(reference, Ramp):
+        return reference
+    if isinstance(reference, (str, bytes)) or not np.ndim(reference) == 0:
+        raise TypeError(f"{name} must be None, a number (a constant target) or fricsym.Ramp(start, velocity), "
+                        f"got {reference!r}")
+    return Ramp(check_scalar(name, reference))
 
 #: the thesis' dimensionless groups: name -> (the field, n) with group = field t_s^n/m
 _GROUPS = {"p": ("k_p", 2), "psi": ("f_C", 2), "delta": ("b", 1), "kappa": ("k", 2), "d": ("k_d", 1), "p_i": ("k_i", 3)}
@@ -45,7 +93,8 @@ class SampledOscillator:
     """Sampled-data (ZOH) position loop acting on a mass with Coulomb friction.
 
     ``SampledOscillator(m, f_C, k_p, t_s, *, f_S=None, b=0.0, k=0.0, k_d=0.0, k_i=0.0,
-    delay=0, latency=0.0, quantum=0.0)``: the optional parameters are keyword-only.
+    delay=0, latency=0.0, quantum=0.0, compensation=0.0, velocity="measured")``: the optional
+    parameters are keyword-only.
 
     Parameters
     ----------
@@ -82,6 +131,12 @@ class SampledOscillator:
         Quantum Delta [m] of the mid-riser quantiser on the sampled position (the held
         pre-start sample included), 0 <= Delta < inf; 0 means an exact sample
         (2 pi/2000 rad for the thesis' 2000 counts/rev).
+    compensation : float, optional
+        Friction compensation f_hat_C [N] (torque [N m]), 0 <= f_hat_C < inf: the controller adds
+        f_hat_C sgn(v_hat_{j-d}) (sgn(0) = 0).
+    velocity : {"measured", "difference"}, optional
+        The velocity estimate v_hat_j of the D term and the compensation: the measured v(t_j)
+        (default), or (y_j - y_{j-1})/t_s with y_{-1} = q(x_prev) (x_prev default x0).
 
     Notes
     -----
@@ -104,10 +159,15 @@ class SampledOscillator:
     delay: int = 0
     latency: float = 0.0
     quantum: float = 0.0
+    compensation: float = 0.0
+    velocity: str = "measured"
 
     def __post_init__(self):
         if isinstance(self.delay, (bool, np.bool_)):
             raise TypeError(f"delay must be an integer in [0, 1], got {self.delay!r}")
+        if not isinstance(self.velocity, str):
+            raise TypeError(f"velocity must be one of {VELOCITY_ESTIMATES}, got {self.velocity!r}")
+        check_choice("velocity", self.velocity, VELOCITY_ESTIMATES)
         checked = {
             "m": check_scalar("m", self.m, check_positive),
             "f_C": check_scalar("f_C", self.f_C, check_nonnegative),
@@ -120,6 +180,7 @@ class SampledOscillator:
             "delay": check_int("delay", self.delay, 0, 1),
             "latency": check_scalar("latency", self.latency, check_nonnegative),
             "quantum": check_scalar("quantum", self.quantum, check_nonnegative),
+            "compensation": check_scalar("compensation", self.compensation, check_nonnegative),
         }
         f_C, t_s = checked["f_C"], checked["t_s"]
         f_S = f_C if self.f_S is None else check_scalar("f_S", self.f_S, check_nonnegative)
@@ -192,13 +253,16 @@ class SampledOscillator:
 
     @property
     def holds_previous_sample(self) -> bool:
-        """True when the sample before t_0 (x_prev, v_prev) matters: delay = 1 or latency > 0."""
-        return self.delay == 1 or self.latency > 0.0
+        """True when the sample before t_0 (x_prev, v_prev) matters: delay = 1, latency > 0 or the
+        differenced velocity estimate (y_{-1} = q(x_prev))."""
+        return self.delay == 1 or self.latency > 0.0 or self.velocity == "difference"
 
     @property
     def has_variants(self) -> bool:
-        """True for stiction (f_S > f_C), integral action, latency or a quantiser."""
-        return self.f_S > self.f_C or self.k_i > 0.0 or self.latency > 0.0 or self.quantum > 0.0
+        """True for stiction (f_S > f_C), integral action, latency, a quantiser, friction compensation or
+        the differenced velocity estimate."""
+        return (self.f_S > self.f_C or self.k_i > 0.0 or self.latency > 0.0 or self.quantum > 0.0
+                or self.compensation > 0.0 or self.velocity != "measured")
 
     @property
     def omega_n(self) -> float:
@@ -229,9 +293,18 @@ class SampledOscillator:
 
     @cached_property
     def variant_constants(self):
-        """``fricsym.core.period.variant_constants`` of the system (f_S, k_i, quantum, latency and the
-        flow coefficients of the latency's two sub-intervals), computed on first use."""
-        return variant_constants(self.period_constants, self.f_S, self.k_i, self.quantum, self.latency)
+        """``fricsym.core.period.variant_constants`` of the system (f_S, k_i, quantum, latency, the
+        flow coefficients of the latency's two sub-intervals, compensation and velocity estimate;
+        the reference 0), computed on first use."""
+        return variant_constants(self.period_constants, self.f_S, self.k_i, self.quantum, self.latency,
+                                 self.compensation, self.velocity == "difference")
+
+    def tracking_constants(self, reference=None):
+        """``variant_constants`` with the reference ``reference`` (None, a number or a ``Ramp``)."""
+        ramp = check_reference(reference)
+        if ramp.start == 0.0 and ramp.velocity == 0.0:
+            return self.variant_constants
+        return self.variant_constants._replace(r_start=ramp.start, r_velocity=ramp.velocity)
 
     def with_(self, **changes) -> "SampledOscillator":
         """Return a validated copy with some fields changed, e.g. ``sys.with_(delay=1)``."""
@@ -251,9 +324,12 @@ class SampledOscillator:
 
     def __repr__(self) -> str:
         extra = "".join(
-            f", {name}={getattr(self, name):.6g}" for name in ("b", "k", "k_d", "k_i", "latency", "quantum")
+            f", {name}={getattr(self, name):.6g}" for name in ("b", "k", "k_d", "k_i", "latency", "quantum",
+                                                             "compensation")
             if getattr(self, name)
         )
+        if self.velocity != "measured":
+            extra += f", velocity={self.velocity!r}"
         if self.f_S != self.f_C:
             extra = f", f_S={self.f_S:.6g}" + extra
         return (
