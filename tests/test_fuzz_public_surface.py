@@ -129,6 +129,7 @@ EXAMPLES = {
     "simulation.simulate_smooth": lambda _: dict(sys=_sys(), x0=1.0, n_samples=2, epsilon=1e-3),
     "simulation.simulate_friction_loop": lambda _: dict(sys=_sys(), x0=1.0, law=_law(), n_samples=2,
                                                         dense_per_sample=2),
+    "simulation.Ramp": lambda _: dict(start=0.1, velocity=0.5),
     "simulation.simulate_continuous": lambda _: dict(sys=_oscillator(), x0=1.0, max_half_cycles=3),
     "simulation.DryFrictionOscillator": lambda _: dict(m=0.7, k=3.0, f_C=0.1),
     "simulation.DryFrictionOscillator.from_ratios": lambda _: dict(omega_n=2.0, zeta=0.1, f0=0.05),
@@ -146,6 +147,7 @@ EXAMPLES = {
                                                    engine="numpy"),
     "analysis.escape_radius": lambda _: dict(sys=_sys()),
     "analysis.hunting_cycle": lambda _: _run(),
+    "analysis.highest_gain_for_step": lambda _: dict(sys=_scanned(), step=0.05, k_p_min=0.5, k_p_max=2.0, xtol=0.1),
     # -- design
     "design.design": lambda _: dict(m=0.7, f_C=0.1, t_s=0.05, k_p=2.0, n_samples=40),
     "design.error_band": lambda _: dict(k_p=2.0, f_C=0.1),
@@ -155,6 +157,8 @@ EXAMPLES = {
     "identification.fit_free_decay": lambda _: _free_decay(),
     "identification.read_decay_csv": _csv,
     "identification.find_peaks_hysteresis": lambda _: dict(x=np.cos(np.linspace(0, 20, 200)), threshold=0.1),
+    "identification.encoder_reading": lambda _: dict(x=np.array([0.1, 0.26]), quantum=0.05, noise=1e-3,
+                                                     rng=np.random.default_rng(1)),
     "identification.quantise": lambda _: dict(x=np.array([0.1, 0.26]), quantum=0.05),
     # -- the thesis' models
     "parameters.proportional_gain": lambda _: dict(kappa=0.5),

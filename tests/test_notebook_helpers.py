@@ -38,7 +38,9 @@ def test_encoder_reading_bad_input(kwargs, error, message):
 
 def test_highest_gain_for_step_is_where_the_boundary_meets_the_step():
     """At the returned gain the oracle's stop boundary equals the step (to the search's tolerance)."""
-    sys = fs.SampledOscillator(m=0.02, f_C=1.5e-3, k_p=0.02, t_s=0.01)
+    # the thesis' disk (J = 431 g cm^2): every gain of the bracket decides within the default
+    # horizon (a much heavier mass puts p near 1e-5, whose runs need ~1e7 samples to decide)
+    sys = fs.SampledOscillator(m=431e-7, f_C=1.5e-3, k_p=0.02, t_s=0.01)
     step = 0.5
     k_p = fs.analysis.highest_gain_for_step(sys, step, 4e-3, 8e-2, xtol=1e-7)
     assert 4e-3 < k_p < 8e-2

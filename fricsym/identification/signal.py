@@ -150,6 +150,7 @@ def encoder_reading(x, quantum, noise, rng):
     rng : numpy.random.Generator
         Source of the noise draws.
     """
+    x = V.as_float_array("x", x)
     noise = V.check_scalar("noise", noise, V.check_nonnegative)
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
