@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 
 import oracle
+
+import fricsym as fs
 from fricsym.core import period
 
 # (m, f_C, b, k, t_s): parabola, damping only, soft spring, stiff spring (many zeros per period),
@@ -145,10 +147,16 @@ def test_quantiser_control_law_and_controller_forces():
     assert period.quantise(0.37, 0.1) == pytest.approx(0.35, rel=1e-15)
     assert period.quantise(-0.37, 0.1) == pytest.approx(-0.35, rel=1e-15)
     assert period.quantise(0.0, 0.1) == pytest.approx(0.05, rel=1e-15)
-    assert period.control_law(2.0, 3.0, 5.0, 7.0, 11.0, 13.0) == -7.0 * 2.0 - 11.0 * 3.0 - 13.0 * 5.0
-    assert period.control_law(2.0, 3.0, 5.0, 7.0, 11.0, 0.0) == -7.0 * 2.0 - 11.0 * 3.0
-    f_old, f_new, integral = period.controller_forces(0.37, 0.2, -0.12, 0.4, 1.5, 2.0, 0.5, 0.25, 0.1, 0.01)
+    # control_law(y, v_hat, I_y, k_p, k_d, k_i, r, r', f_hat_C): -k_p (y - r) - k_d (v_hat - r') - k_i I_y + f_hat_C sgn(v_hat)
+    assert period.control_law(2.0, 3.0, 5.0, 7.0, 11.0, 13.0, 0.0, 0.0, 0.0) == -7.0 * 2.0 - 11.0 * 3.0 - 13.0 * 5.0
+    assert period.control_law(2.0, 3.0, 5.0, 7.0, 11.0, 0.0, 0.0, 0.0, 0.0) == -7.0 * 2.0 - 11.0 * 3.0
+    assert period.control_law(2.0, -3.0, 5.0, 7.0, 11.0, 13.0, 0.5, 0.25, 0.125) == pytest.approx(
+        -7.0 * 1.5 - 11.0 * (-3.25) - 13.0 * 5.0 - 0.125, rel=1e-15)
+    sys = fs.SampledOscillator(m=1.0, f_C=0.1, k_p=2.0, t_s=0.01, k_d=0.5, k_i=0.25, quantum=0.1)
+    f_old, f_new, integral, v_hat = period.controller_forces(0.37, 0.2, -0.12, 0.4, 1.5, 2.0, 0.5, 0.0, 0.01,
+                                                             sys.variant_constants)
     y, y_held = 0.35, -0.15
+    assert v_hat == 0.2  # the measured velocity
     assert integral == pytest.approx(1.5 + 0.01 * y, rel=1e-15)
     assert f_new == pytest.approx(-2.0 * y - 0.5 * 0.2 - 0.25 * (1.5 + 0.01 * y), rel=1e-14)
     assert f_old == pytest.approx(-2.0 * y_held - 0.5 * 0.4 - 0.25 * 1.5, rel=1e-14)
@@ -263,7 +271,8 @@ def test_advance_sample_and_rests_for_good_follow_the_oracle(variant):
         np.testing.assert_allclose(integrals[:stop], run.integral[:stop], rtol=0, atol=1e-12 * scale * n * t_s)
         # the force applied over sample j: f_u,j, or f_u,{j-1} with the unit delay (latency: f_u,j is returned)
         if sys.delay == 1:
-            f_first = oracle._force(oracle.loop_of(sys), x0 if x_prev is None else x_prev, v0, 0.0)
+            held = x0 if x_prev is None else x_prev  # the controller sees q(x) of the held sample too
+            f_first = oracle._force(oracle.loop_of(sys), oracle.quantise(held, sys.quantum), v0, 0.0, 0.0, 0.0)
             expected = np.concatenate([[f_first], run.force[:stop - 1]])
         else:
             expected = run.force[:stop]

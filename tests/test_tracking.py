@@ -70,7 +70,7 @@ def test_both_engines_equal_the_oracle(engine, case):
     assert abs(float(batch.integral[0]) - run.integral[last]) <= AGREEMENT * scale * sys.t_s * (N_SAMPLES + 1)
 
 
-@settings(settings.get_profile("costly"), max_examples=15)
+@settings(settings.get_profile("slowest"))
 @given(case=cases())
 def test_simulate_reference_equals_the_oracle(case):
     sys, reference, x0, v0, x_prev = case
