@@ -1,4 +1,5 @@
 """Helpers shared by the benchmarks: best-of-n wall times and the report they print and write."""
+
 from __future__ import annotations
 
 import math

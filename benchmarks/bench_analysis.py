@@ -24,6 +24,7 @@ Workloads (each timed warm, after a first call, best of a few calls):
 Run:  python benchmarks/bench_analysis.py [--baseline REV] [--quick] [--output benchmarks/RESULTS_analysis.md]
 Not part of the test suite.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,7 +38,6 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-
 from _timing import LINES, ROOT, emit, extract_package, timed  # noqa: E402 (run as a script from benchmarks/)
 
 C_SOURCE = r"""
@@ -118,13 +118,23 @@ def c_bisection():
     folder = Path(tempfile.mkdtemp(prefix="fricsym-bench-"))
     (folder / "bisect.c").write_text(C_SOURCE)
     library = folder / "bisect.so"
-    subprocess.run(["cc", "-O2", "-shared", "-fPIC", "-o", str(library), str(folder / "bisect.c"), "-lm"],
-                   check=True)
+    subprocess.run(["cc", "-O2", "-shared", "-fPIC", "-o", str(library), str(folder / "bisect.c"), "-lm"], check=True)
     lib = ctypes.CDLL(str(library))
     dp = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
     ip = np.ctypeslib.ndpointer(dtype=np.int64, flags="C_CONTIGUOUS")
-    lib.bisect.argtypes = [ctypes.c_int64, dp, dp, dp, ip, ctypes.c_double, ctypes.c_double, ctypes.c_double,
-                           ctypes.c_double, ctypes.c_double, dp]
+    lib.bisect.argtypes = [
+        ctypes.c_int64,
+        dp,
+        dp,
+        dp,
+        ip,
+        ctypes.c_double,
+        ctypes.c_double,
+        ctypes.c_double,
+        ctypes.c_double,
+        ctypes.c_double,
+        dp,
+    ]
     lib.bisect.restype = None
     compiler = subprocess.run(["cc", "--version"], capture_output=True, text=True).stdout.splitlines()[0]
 
@@ -137,8 +147,19 @@ def c_bisection():
         guess = np.asarray(fs.formulas.critical_initial_position(p, psi), dtype=float)
         horizon = np.ascontiguousarray(default_horizon(np.sqrt(1.0 + p / 2.0)), dtype=np.int64)
         out = np.empty_like(k_p)
-        lib.bisect(k_p.size, np.ascontiguousarray(0.75 * guess), np.ascontiguousarray(1.25 * guess), k_p, horizon,
-                   m, f_C, t_s, rtol, fs.simulation.DIVERGENCE_FACTOR, out)
+        lib.bisect(
+            k_p.size,
+            np.ascontiguousarray(0.75 * guess),
+            np.ascontiguousarray(1.25 * guess),
+            k_p,
+            horizon,
+            m,
+            f_C,
+            t_s,
+            rtol,
+            fs.simulation.DIVERGENCE_FACTOR,
+            out,
+        )
         return out
 
     return bisect, compiler
@@ -147,8 +168,9 @@ def c_bisection():
 def child(tree: Path, repeat: int) -> dict:
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["PYTHONPATH"] = str(tree)
-    run = subprocess.run([sys.executable, "-c", CHILD, str(repeat)], check=True, capture_output=True, text=True,
-                         env=env, cwd=tree)
+    run = subprocess.run(
+        [sys.executable, "-c", CHILD, str(repeat)], check=True, capture_output=True, text=True, env=env, cwd=tree
+    )
     return json.loads(run.stdout.strip().splitlines()[-1])
 
 
@@ -183,17 +205,25 @@ def main(argv=None):
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     emit("# The analysis against a plain C bisection of the exact map")
     emit()
-    emit(f"{platform.processor() or platform.machine()}; {os.cpu_count()} cores; load average {load:.1f} at the end. "
-         f"Python {platform.python_version()}, numpy {np.__version__}; C: {compiler} (`-O2`).")
+    emit(
+        f"{platform.processor() or platform.machine()}; {os.cpu_count()} cores; load average {load:.1f} at the end. "
+        f"Python {platform.python_version()}, numpy {np.__version__}; C: {compiler} (`-O2`)."
+    )
     emit()
-    emit(f"Command: `python benchmarks/bench_analysis.py`. *current*: this tree; *baseline*: revision "
-         f"`{args.baseline}`; each in its own process, warm (after a first call), best of {repeat} "
-         "(design and the sweep: of half as many; baseline: of 1-2). *C bisection*: the exact map of the plain loop "
-         "in C, bisected from +-25 % around the peak-map formula to rtol 1e-6, one run per step (the module "
-         "docstring). Ratios are of the same run; the machine is shared.")
+    emit(
+        f"Command: `python benchmarks/bench_analysis.py`. *current*: this tree; *baseline*: revision "
+        f"`{args.baseline}`; each in its own process, warm (after a first call), best of {repeat} "
+        "(design and the sweep: of half as many; baseline: of 1-2). *C bisection*: the exact map of the plain loop "
+        "in C, bisected from +-25 % around the peak-map formula to rtol 1e-6, one run per step (the module "
+        "docstring). Ratios are of the same run; the machine is shared."
+    )
     emit()
-    labels = {"critical": "`critical_initial_position(disk)`", "stopping_set": "`stopping_set(disk)`",
-              "design": "`fs.design`, 20 gains 5-50 mNm/rad", "over_f0": "`critical_initial_position_over_f0`, 100 p"}
+    labels = {
+        "critical": "`critical_initial_position(disk)`",
+        "stopping_set": "`stopping_set(disk)`",
+        "design": "`fs.design`, 20 gains 5-50 mNm/rad",
+        "over_f0": "`critical_initial_position_over_f0`, 100 p",
+    }
     header = "| workload | C bisection [ms] | current [ms] | current / C |"
     rule = "|---|---:|---:|---:|"
     if "baseline" in results:

@@ -21,6 +21,7 @@ measured in the same run. One more warm process of the current tree runs under
 Run:  python benchmarks/bench_cold_start.py [--runs N] [--baseline REV] [--output benchmarks/RESULTS_cold_start.md]
 Not part of the test suite.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -102,13 +103,15 @@ marks.append(time.process_time())
 print(json.dumps([b - a for a, b in zip(marks, marks[1:])]))
 """
 
-PART_NAMES = ("`import numba`",
-              "numba's scan of the installed packages' entry points (at its first dispatcher)",
-              "fricsym's engine module (24 lazy dispatchers of the core, the source hash)",
-              "numba's runtime (NRT) initialisation: the kernel's arrays need it",
-              "`numba.np.arrayobj`, imported to rebuild the environments of the kernel's np.empty/zeros/full/ones",
-              "`numpy.ma`, imported by numba's typeof of an ndarray argument",
-              "the rest of the first batch: reading the cache files, linking the machine code, the call")
+PART_NAMES = (
+    "`import numba`",
+    "numba's scan of the installed packages' entry points (at its first dispatcher)",
+    "fricsym's engine module (24 lazy dispatchers of the core, the source hash)",
+    "numba's runtime (NRT) initialisation: the kernel's arrays need it",
+    "`numba.np.arrayobj`, imported to rebuild the environments of the kernel's np.empty/zeros/full/ones",
+    "`numpy.ma`, imported by numba's typeof of an ndarray argument",
+    "the rest of the first batch: reading the cache files, linking the machine code, the call",
+)
 
 
 def _env(tree: Path, cache: Path) -> dict:
@@ -176,12 +179,16 @@ def main(argv=None):
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     emit("# numba start-up in a fresh process")
     emit()
-    emit(f"{platform.processor() or platform.machine()}; {os.cpu_count()} cores; load average {load:.1f} at start. "
-         f"Python {platform.python_version()}, numpy {numpy.__version__}, numba {numba.__version__}.")
+    emit(
+        f"{platform.processor() or platform.machine()}; {os.cpu_count()} cores; load average {load:.1f} at start. "
+        f"Python {platform.python_version()}, numpy {numpy.__version__}, numba {numba.__version__}."
+    )
     emit()
-    emit(f"Command: `python benchmarks/bench_cold_start.py --runs {args.runs}`. *current*: this tree; *baseline*: "
-         f"revision `{args.baseline}`. Warm cache: median (min) of {args.runs} fresh processes; empty cache: one "
-         "process. The workload: 64 runs of 600 samples (the plain loop, p = 0.1).")
+    emit(
+        f"Command: `python benchmarks/bench_cold_start.py --runs {args.runs}`. *current*: this tree; *baseline*: "
+        f"revision `{args.baseline}`. Warm cache: median (min) of {args.runs} fresh processes; empty cache: one "
+        "process. The workload: 64 runs of 600 samples (the plain loop, p = 0.1)."
+    )
     emit()
     results = {}
     with tempfile.TemporaryDirectory() as folder:
@@ -197,14 +204,16 @@ def main(argv=None):
         values = [r[key] for r in runs]
         return f"{statistics.median(values):.3f} ({min(values):.3f})"
 
-    rows = [("`import fricsym`", "import_fricsym"),
-            ("first small batch, engine='auto' (numpy)", "small_auto_batch"),
-            ("`import numba`", "import_numba"),
-            ("fricsym's numba engine module (lazy dispatchers)", "engine_module"),
-            ("first numba batch (cache load, call)", "first"),
-            ("second numba batch", "second"),
-            ("then a batch of another kernel variant (delay = 1: its cache load, call)", "other_variant"),
-            ("**extra cost of the first numba batch** (the three numba phases - second)", "extra")]
+    rows = [
+        ("`import fricsym`", "import_fricsym"),
+        ("first small batch, engine='auto' (numpy)", "small_auto_batch"),
+        ("`import numba`", "import_numba"),
+        ("fricsym's numba engine module (lazy dispatchers)", "engine_module"),
+        ("first numba batch (cache load, call)", "first"),
+        ("second numba batch", "second"),
+        ("then a batch of another kernel variant (delay = 1: its cache load, call)", "other_variant"),
+        ("**extra cost of the first numba batch** (the three numba phases - second)", "extra"),
+    ]
     emit("## Warm on-disk cache")
     emit()
     emit("| phase (fresh process) | current: wall [s] | current: CPU [s] | baseline: wall [s] | baseline: CPU [s] |")
@@ -215,13 +224,17 @@ def main(argv=None):
     emit()
     for name in ("current", "baseline"):
         warm = results[name][1]
-        emit(f"{name}: a small auto batch loaded numba: {warm[0]['small_loaded_numba']}; modules loaded by the "
-             f"first numba batch: {', '.join(warm[0]['loaded']) or 'none of scipy.linalg, cffi, numba.np.arraymath'}.")
+        emit(
+            f"{name}: a small auto batch loaded numba: {warm[0]['small_loaded_numba']}; modules loaded by the "
+            f"first numba batch: {', '.join(warm[0]['loaded']) or 'none of scipy.linalg, cffi, numba.np.arraymath'}."
+        )
     extra = {t: statistics.median(r["extra"] for r in results[t][1]) for t in results}
     extra_cpu = {t: statistics.median(r["extra_cpu"] for r in results[t][1]) for t in results}
     emit()
-    emit(f"Extra cost of the first numba batch, baseline / current: {extra['baseline'] / extra['current']:.1f}x "
-         f"(wall), {extra_cpu['baseline'] / extra_cpu['current']:.1f}x (CPU).")
+    emit(
+        f"Extra cost of the first numba batch, baseline / current: {extra['baseline'] / extra['current']:.1f}x "
+        f"(wall), {extra_cpu['baseline'] / extra_cpu['current']:.1f}x (CPU)."
+    )
     emit()
     emit("## Empty cache (the very first run: compile)")
     emit()
@@ -244,8 +257,10 @@ def main(argv=None):
     total, children, nested = import_children(stderr)
     emit("## What `import numba` consists of (current, warm, one process under `-X importtime`)")
     emit()
-    emit(f"`import numba` took {total:.0f} ms under `-X importtime` (which inflates it); its largest direct "
-         "imports, cumulative:")
+    emit(
+        f"`import numba` took {total:.0f} ms under `-X importtime` (which inflates it); its largest direct "
+        "imports, cumulative:"
+    )
     emit()
     emit("| module | ms |")
     emit("|---|---:|")
@@ -253,8 +268,11 @@ def main(argv=None):
         emit(f"| `{name}` | {ms:.0f} |")
     emit()
     optional = [(name, nested[name]) for name in ("coverage", "importlib.metadata", "scipy") if name in nested]
-    emit("Inside it, imported only because they are installed or needed by numba's own checks: "
-         + ", ".join(f"`{name}` {ms:.0f} ms" for name, ms in optional) + ".")
+    emit(
+        "Inside it, imported only because they are installed or needed by numba's own checks: "
+        + ", ".join(f"`{name}` {ms:.0f} ms" for name, ms in optional)
+        + "."
+    )
     if args.output:
         args.output.write_text("\n".join(LINES) + "\n")
 

@@ -25,6 +25,7 @@ Run:  python benchmarks/bench_formulas.py [--output benchmarks/RESULTS_formulas.
       [--iterative-baseline REV] [--only-iterative]
 Not part of the test suite.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,32 +45,50 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: the ten formulas of issue 13 with the arguments used there, then disk_model()
 TEN = [
-    ("W", (0.3, 0.01)), ("w", (1e-3, 0.01)), ("dominant_angle", (0.3,)), ("half_cycle_growth", (0.3,)),
-    ("effective_viscous_damping", (1e-3, 10.0, 0.5)), ("critical_initial_position", (0.3, 1e-3)),
-    ("critical_initial_position_delayed", (0.3, 1e-3)), ("critical_initial_position_damped", (0.3, 1e-3, 0.05)),
-    ("neimark_sacker_gain", (0.1,)), ("pd_delayed_gain_limit", (0.1,)),
+    ("W", (0.3, 0.01)),
+    ("w", (1e-3, 0.01)),
+    ("dominant_angle", (0.3,)),
+    ("half_cycle_growth", (0.3,)),
+    ("effective_viscous_damping", (1e-3, 10.0, 0.5)),
+    ("critical_initial_position", (0.3, 1e-3)),
+    ("critical_initial_position_delayed", (0.3, 1e-3)),
+    ("critical_initial_position_damped", (0.3, 1e-3, 0.05)),
+    ("neimark_sacker_gain", (0.1,)),
+    ("pd_delayed_gain_limit", (0.1,)),
 ]
 
 #: valid arguments of the composites (the generated formulas take theirs from their domains)
 COMPOSITE_ARGS = {
-    "critical_initial_position": (0.3, 1e-3), "critical_initial_position_delayed": (0.3, 1e-3),
-    "delayed_dominant_root": (0.3,), "number_of_half_cycles_to_stop": (0.005, 0.3, 1e-3),
-    "special_subset_gain": (3,), "continuous_equivalent_peak": (1.0, 0.5, 0.05, 6.0, 0.1),
-    "continuous_half_cycles_to_stop": (1.0, 0.05, 0.1), "continuous_peak_map": (1.0, 0.05, 0.1),
-    "critical_initial_position_equivalent": (0.3, 1e-3), "W_damped": (0.3, 0.05, 0.01),
-    "w_damped": (1e-3, 0.05, 0.01), "critical_initial_position_damped": (0.3, 1e-3, 0.05),
-    "flip_gain": (0.5,), "neimark_sacker_gain": (0.1,), "stability_limit_gain": (0.5,),
-    "partial_period_response": (0.5, 0.2), "pd_delayed_gain_limit": (0.1,), "pd_stable": (0.5, 1.0),
-    "reversal_fraction": (0.2, -0.5), "reversal_jump_factor": (2.0, 0.2, 0.3),
+    "critical_initial_position": (0.3, 1e-3),
+    "critical_initial_position_delayed": (0.3, 1e-3),
+    "delayed_dominant_root": (0.3,),
+    "number_of_half_cycles_to_stop": (0.005, 0.3, 1e-3),
+    "special_subset_gain": (3,),
+    "continuous_equivalent_peak": (1.0, 0.5, 0.05, 6.0, 0.1),
+    "continuous_half_cycles_to_stop": (1.0, 0.05, 0.1),
+    "continuous_peak_map": (1.0, 0.05, 0.1),
+    "critical_initial_position_equivalent": (0.3, 1e-3),
+    "W_damped": (0.3, 0.05, 0.01),
+    "w_damped": (1e-3, 0.05, 0.01),
+    "critical_initial_position_damped": (0.3, 1e-3, 0.05),
+    "flip_gain": (0.5,),
+    "neimark_sacker_gain": (0.1,),
+    "stability_limit_gain": (0.5,),
+    "partial_period_response": (0.5, 0.2),
+    "pd_delayed_gain_limit": (0.1,),
+    "pd_stable": (0.5, 1.0),
+    "reversal_fraction": (0.2, -0.5),
+    "reversal_jump_factor": (2.0, 0.2, 0.3),
 }
 
 #: the iterative formulas and their arguments (p, psi[, delta]) over their stated ranges
-ITERATIVE = (
-    [("critical_initial_position_delayed", (p, p), {"method": "phase_resolved"})
-     for p in (1e-8, 1e-5, 1e-4, 1.01e-4, 1e-3, 0.01, 0.1, 1.0, 2.0, 2.6, 4.0, 6.0)]
-    + [("critical_initial_position_damped", (p, p, delta), {})
-       for p, delta in ((1e-3, 0.0), (0.01, 0.0), (0.1, 0.0), (1.0, 0.0), (1.0, 0.3), (4.0, 0.0), (4.0, 0.7))]
-)
+ITERATIVE = [
+    ("critical_initial_position_delayed", (p, p), {"method": "phase_resolved"})
+    for p in (1e-8, 1e-5, 1e-4, 1.01e-4, 1e-3, 0.01, 0.1, 1.0, 2.0, 2.6, 4.0, 6.0)
+] + [
+    ("critical_initial_position_damped", (p, p, delta), {})
+    for p, delta in ((1e-3, 0.0), (0.01, 0.0), (0.1, 0.0), (1.0, 0.0), (1.0, 0.3), (4.0, 0.0), (4.0, 0.7))
+]
 
 CHILD = r"""
 import json, sys, time
@@ -142,8 +161,9 @@ def run(tree: Path, job: dict, fresh_install: bool) -> dict:
     env["PYTHONPATH"] = str(tree)
     if fresh_install:
         env["PYTHONDONTWRITEBYTECODE"] = "1"
-    done = subprocess.run([sys.executable, "-c", CHILD, json.dumps(job)], env=env, cwd=tree,
-                          capture_output=True, text=True, check=False)
+    done = subprocess.run(
+        [sys.executable, "-c", CHILD, json.dumps(job)], env=env, cwd=tree, capture_output=True, text=True, check=False
+    )
     if done.returncode != 0:
         raise RuntimeError(f"child failed for {job}:\n{done.stderr}")
     return json.loads(done.stdout.strip().splitlines()[-1])
@@ -152,8 +172,10 @@ def run(tree: Path, job: dict, fresh_install: bool) -> dict:
 def best(tree, job, fresh_install, repeats):
     """Best of ``repeats`` fresh processes (the machine is shared; the minimum is the cost)."""
     results = [run(tree, job, fresh_install) for _ in range(repeats)]
-    return {key: min(r[key] for r in results) if isinstance(results[0][key], float) else results[0][key]
-            for key in results[0]}
+    return {
+        key: min(r[key] for r in results) if isinstance(results[0][key], float) else results[0][key]
+        for key in results[0]
+    }
 
 
 def prepare_trees(baseline: str, folder: Path) -> dict[str, Path]:
@@ -180,8 +202,9 @@ for name in F.names():
 print(json.dumps(rows))
 """
     env = {**os.environ, "PYTHONPATH": str(tree)}
-    rows = json.loads(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                                     check=True).stdout)
+    rows = json.loads(
+        subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    )
     return [(name, args if args is not None else list(COMPOSITE_ARGS[name])) for name, args in rows]
 
 
@@ -201,11 +224,15 @@ def iterative_section(emit, args, folder: Path):
             cells.append(out.get("call"))
             cells.append(out.get("error"))
         now, now_error, before, before_error = cells
-        text = [f"{v * 1e3:.2f}" if v is not None else f"ValueError ({e})" for v, e in ((now, now_error),
-                                                                                       (before, before_error))]
+        text = [
+            f"{v * 1e3:.2f}" if v is not None else f"ValueError ({e})"
+            for v, e in ((now, now_error), (before, before_error))
+        ]
         ratio = f"{before / now:.0f}x" if now and before else "—"
-        label = f"`{name}({', '.join(f'{a:g}' for a in call_args)}{', ' if kwargs else ''}" \
-                f"{', '.join(f'{k}={v!r}' for k, v in kwargs.items())})`"
+        label = (
+            f"`{name}({', '.join(f'{a:g}' for a in call_args)}{', ' if kwargs else ''}"
+            f"{', '.join(f'{k}={v!r}' for k, v in kwargs.items())})`"
+        )
         emit(f"| {label} | {text[0]} | {text[1]} | {ratio} |")
     emit()
 
@@ -230,8 +257,10 @@ def main(argv=None):
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     emit("# Formula start-up benchmarks")
     emit()
-    emit(f"{platform.processor() or platform.machine()}; {os.cpu_count()} cores; load average {load:.1f} at start. "
-         f"Python {platform.python_version()}, numpy {numpy.__version__}, sympy {sympy.__version__}.")
+    emit(
+        f"{platform.processor() or platform.machine()}; {os.cpu_count()} cores; load average {load:.1f} at start. "
+        f"Python {platform.python_version()}, numpy {numpy.__version__}, sympy {sympy.__version__}."
+    )
     emit()
     if args.only_iterative:
         emit("Command: `python benchmarks/bench_formulas.py --only-iterative`.")
@@ -241,10 +270,12 @@ def main(argv=None):
         if args.output is not None:
             args.output.write_text("\n".join(lines) + "\n", encoding="utf-8")
         return
-    emit(f"Command: `python benchmarks/bench_formulas.py`. Every time is measured inside a fresh process, "
-         f"best of {args.repeats}; *baseline* is revision `{args.baseline}` (derives with sympy at the first call), "
-         "*current* this tree (the committed generated module). *Fresh install*: compiled from source, "
-         "no `__pycache__` (the first process after `pip install -e .`); *warm*: bytecode cached.")
+    emit(
+        f"Command: `python benchmarks/bench_formulas.py`. Every time is measured inside a fresh process, "
+        f"best of {args.repeats}; *baseline* is revision `{args.baseline}` (derives with sympy at the first call), "
+        "*current* this tree (the committed generated module). *Fresh install*: compiled from source, "
+        "no `__pycache__` (the first process after `pip install -e .`); *warm*: bytecode cached."
+    )
     emit()
     with tempfile.TemporaryDirectory() as folder:
         trees = prepare_trees(args.baseline, Path(folder))
@@ -252,16 +283,23 @@ def main(argv=None):
         # the warm runs need bytecode: one import of everything in each tree writes it
         for name in ("current", "baseline"):
             run(trees[name], {"kind": "batch", "calls": calls, "disk_model": True}, fresh_install=False)
-        variants = [("current, fresh install", "current_fresh", True), ("current, warm", "current", False),
-                    ("baseline, warm", "baseline", False)]
+        variants = [
+            ("current, fresh install", "current_fresh", True),
+            ("current, warm", "current", False),
+            ("baseline, warm", "baseline", False),
+        ]
 
         emit("## Import, the ten formulas + disk_model(), every public formula")
         emit()
-        emit("Ten formulas and all formulas: timed from just after `import fricsym`, so the import of "
-             "`fricsym.formulas` (and of numpy) is included.")
+        emit(
+            "Ten formulas and all formulas: timed from just after `import fricsym`, so the import of "
+            "`fricsym.formulas` (and of numpy) is included."
+        )
         emit()
-        emit("| tree | `import fricsym` [ms] | then `import numpy` [ms] | then `fricsym.formulas` [ms] "
-             f"| ten formulas + disk_model() [s] | all {len(calls)} public formulas [s] | sympy imported |")
+        emit(
+            "| tree | `import fricsym` [ms] | then `import numpy` [ms] | then `fricsym.formulas` [ms] "
+            f"| ten formulas + disk_model() [s] | all {len(calls)} public formulas [s] | sympy imported |"
+        )
         emit("|---|---:|---:|---:|---:|---:|---|")
         totals = {}
         for label, tree, fresh in variants:
@@ -269,44 +307,65 @@ def main(argv=None):
             ten = best(trees[tree], {"kind": "batch", "calls": TEN, "disk_model": True}, fresh, args.repeats)
             every = best(trees[tree], {"kind": "batch", "calls": calls, "disk_model": False}, fresh, args.repeats)
             totals[label] = (ten["total"], every["total"])
-            emit(f"| {label} | {imp['import_fricsym'] * 1e3:.1f} | {imp['import_numpy'] * 1e3:.1f} "
-                 f"| {imp['import_formulas'] * 1e3:.1f} | "
-                 f"{ten['total']:.3f} | {every['total']:.3f} | {ten['sympy_loaded'] or every['sympy_loaded']} |")
+            emit(
+                f"| {label} | {imp['import_fricsym'] * 1e3:.1f} | {imp['import_numpy'] * 1e3:.1f} "
+                f"| {imp['import_formulas'] * 1e3:.1f} | "
+                f"{ten['total']:.3f} | {every['total']:.3f} | {ten['sympy_loaded'] or every['sympy_loaded']} |"
+            )
         emit()
         for label in ("current, fresh install", "current, warm"):
-            emit(f"Baseline / {label}: ten + disk_model() {totals['baseline, warm'][0] / totals[label][0]:.0f}x, "
-                 f"all formulas {totals['baseline, warm'][1] / totals[label][1]:.0f}x faster.")
+            emit(
+                f"Baseline / {label}: ten + disk_model() {totals['baseline, warm'][0] / totals[label][0]:.0f}x, "
+                f"all formulas {totals['baseline, warm'][1] / totals[label][1]:.0f}x faster."
+            )
         emit()
 
         emit("## First call of each formula alone, after `import fricsym.formulas`")
         emit()
-        emit("One fresh process per formula; the cost of the first call itself (goal: <= 50 ms), and of "
-             "a second call of the slowest one (what the computation costs once everything is loaded).")
+        emit(
+            "One fresh process per formula; the cost of the first call itself (goal: <= 50 ms), and of "
+            "a second call of the slowest one (what the computation costs once everything is loaded)."
+        )
         emit()
         emit("| tree | formulas | median [ms] | max [ms] | slowest | its second call [ms] |")
         emit("|---|---:|---:|---:|---|---:|")
         for label, tree, fresh in variants[:2] + [("baseline, warm (the ten only)", "baseline", False)]:
             chosen = TEN if tree == "baseline" else calls
-            timings = {name: best(trees[tree], {"kind": "first_call", "name": name, "args": list(a)}, fresh,
-                                  1 if tree == "baseline" else args.repeats) for name, a in chosen}
+            timings = {
+                name: best(
+                    trees[tree],
+                    {"kind": "first_call", "name": name, "args": list(a)},
+                    fresh,
+                    1 if tree == "baseline" else args.repeats,
+                )
+                for name, a in chosen
+            }
             costs = {name: t["call"] for name, t in timings.items()}
             slowest = max(costs, key=costs.get)
-            emit(f"| {label} | {len(costs)} | {statistics.median(costs.values()) * 1e3:.2f} | "
-                 f"{costs[slowest] * 1e3:.2f} | `{slowest}` | {timings[slowest]['second_call'] * 1e3:.2f} |")
+            emit(
+                f"| {label} | {len(costs)} | {statistics.median(costs.values()) * 1e3:.2f} | "
+                f"{costs[slowest] * 1e3:.2f} | `{slowest}` | {timings[slowest]['second_call'] * 1e3:.2f} |"
+            )
         emit()
 
         emit("## Symbolic side of `W` (current tree, warm)")
         emit()
         sym = best(trees["current"], {"kind": "symbolic", "expanded_option": False}, False, args.repeats)
-        emit("| `.latex()` [ms] | `.latex()` again [ms] | first `.expr` (imports sympy) [ms] "
-             f"| `.expr` of a second formula [ms] | then `.expr` of all {sym['expr_count']}: median [ms] | max [ms] |")
+        emit(
+            "| `.latex()` [ms] | `.latex()` again [ms] | first `.expr` (imports sympy) [ms] "
+            f"| `.expr` of a second formula [ms] | then `.expr` of all {sym['expr_count']}: median [ms] | max [ms] |"
+        )
         emit("|---:|---:|---:|---:|---:|---:|")
-        emit(f"| {sym['latex'] * 1e3:.3f} | {sym['latex_expanded'] * 1e3:.3f} | {sym['expr_first'] * 1e3:.0f} "
-             f"| {sym['expr_second'] * 1e3:.1f} | {sym['expr_median'] * 1e3:.2f} | {sym['expr_max'] * 1e3:.1f} |")
+        emit(
+            f"| {sym['latex'] * 1e3:.3f} | {sym['latex_expanded'] * 1e3:.3f} | {sym['expr_first'] * 1e3:.0f} "
+            f"| {sym['expr_second'] * 1e3:.1f} | {sym['expr_median'] * 1e3:.2f} | {sym['expr_max'] * 1e3:.1f} |"
+        )
         emit()
-        emit("`.latex()` needs no sympy (sympy wrote both strings at generation time); `.expr` imports sympy "
-             "and rebuilds the expression from its stored `srepr`, without deriving (the first few pay for "
-             "sympy's own lazy set-up).")
+        emit(
+            "`.latex()` needs no sympy (sympy wrote both strings at generation time); `.expr` imports sympy "
+            "and rebuilds the expression from its stored `srepr`, without deriving (the first few pay for "
+            "sympy's own lazy set-up)."
+        )
         emit()
         iterative_section(emit, args, Path(folder))
     if args.output is not None:

@@ -29,6 +29,7 @@ and the cost per run against p from 1e-6 to 3 at a fixed number of half cycles (
 Run:  python benchmarks/bench_jumps.py [--quick] [--output benchmarks/RESULTS_jumps.md] [--figure FILE]
 Not part of the test suite.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -41,13 +42,11 @@ import platform
 import subprocess
 import tempfile
 from sys import modules as loaded_modules
-import time
 
 import numpy as np
+from _timing import LINES, emit, timed  # noqa: E402 (run as a script from benchmarks/)
 
 import fricsym as fs
-
-from _timing import LINES, emit, timed  # noqa: E402 (run as a script from benchmarks/)
 
 C_SOURCE = r"""
 #include <math.h>
@@ -89,8 +88,6 @@ void run(int64_t n, const double *x0, const double *v0, int64_t n_samples, doubl
 """
 
 
-
-
 def c_loop():
     """Compile the C baseline once (a temporary folder) and return a caller."""
     folder = pathlib.Path(tempfile.mkdtemp(prefix="fricsym-bench-"))
@@ -101,9 +98,23 @@ def c_loop():
     lib = ctypes.CDLL(str(library))
     double_p = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
     int_p = np.ctypeslib.ndpointer(dtype=np.int64, flags="C_CONTIGUOUS")
-    lib.run.argtypes = [ctypes.c_int64, double_p, double_p, ctypes.c_int64, ctypes.c_double, ctypes.c_double,
-                        ctypes.c_double, ctypes.c_double, double_p, double_p, double_p, double_p, int_p, int_p,
-                        ctypes.c_int64]
+    lib.run.argtypes = [
+        ctypes.c_int64,
+        double_p,
+        double_p,
+        ctypes.c_int64,
+        ctypes.c_double,
+        ctypes.c_double,
+        ctypes.c_double,
+        ctypes.c_double,
+        double_p,
+        double_p,
+        double_p,
+        double_p,
+        int_p,
+        int_p,
+        ctypes.c_int64,
+    ]
     lib.run.restype = None
     compiler = subprocess.run(["cc", "--version"], capture_output=True, text=True).stdout.splitlines()[0]
 
@@ -111,8 +122,13 @@ def c_loop():
         x0 = np.ascontiguousarray(x0, dtype=float)
         v0 = np.zeros_like(x0)
         bound = divergence_factor * np.maximum(np.abs(x0), sys.f0)
-        out = (np.empty_like(x0), np.empty_like(x0), np.empty_like(x0), np.empty(x0.shape, np.int64),
-               np.empty(x0.shape, np.int64))
+        out = (
+            np.empty_like(x0),
+            np.empty_like(x0),
+            np.empty_like(x0),
+            np.empty(x0.shape, np.int64),
+            np.empty(x0.shape, np.int64),
+        )
         lib.run(x0.shape[0], x0, v0, n_samples, sys.k_p, sys.m, sys.f_C, sys.t_s, bound, *out, fs.NOT_REACHED)
         return out
 
@@ -125,7 +141,7 @@ def disk(t_s):
 
 
 def workload(name, sys, x0, n_samples, simulate_c, repeat):
-    engine = lambda jumps: (lambda: fs.simulate_batch(sys, x0, n_samples=n_samples, engine="numba", jumps=jumps))
+    engine = lambda jumps: lambda: fs.simulate_batch(sys, x0, n_samples=n_samples, engine="numba", jumps=jumps)
     engine(True)(), engine(False)()  # compile outside the timing
     t_once, _ = timed(lambda: simulate_c(sys, x0, n_samples))
     rounds = max(repeat, min(40, int(0.5 / t_once)))  # a short workload takes more rounds: its best escapes the load
@@ -137,14 +153,19 @@ def workload(name, sys, x0, n_samples, simulate_c, repeat):
         t_step = min(t_step, t)
         t, jumped = timed(engine(True))
         t_jump = min(t_jump, t)
-    same_flags = (np.array_equal(stepped.stop_index, jumped.stop_index)
-                  and np.array_equal(stepped.diverge_index, jumped.diverge_index))
+    same_flags = np.array_equal(stepped.stop_index, jumped.stop_index) and np.array_equal(
+        stepped.diverge_index, jumped.diverge_index
+    )
     scale = np.maximum(np.abs(stepped.x), sys.f0)
     state_diff = float(np.max(np.abs(stepped.x - jumped.x) / scale))
     c_flags = np.array_equal(ref[3], stepped.stop_index) and np.array_equal(ref[4], stepped.diverge_index)
-    c_integral = float(np.max(np.abs(ref[2] - stepped.integral) / np.maximum(np.abs(stepped.integral), sys.t_s * sys.f0)))
-    emit(f"### {name}: p = {sys.p:.3g}, {x0.size} starts from {x0.min() / sys.f0:.3g} f0 to "
-         f"{x0.max() / sys.f0:.3g} f0, {n_samples} samples (half cycle ~ {math.pi / math.sqrt(sys.p):.0f} samples)")
+    c_integral = float(
+        np.max(np.abs(ref[2] - stepped.integral) / np.maximum(np.abs(stepped.integral), sys.t_s * sys.f0))
+    )
+    emit(
+        f"### {name}: p = {sys.p:.3g}, {x0.size} starts from {x0.min() / sys.f0:.3g} f0 to "
+        f"{x0.max() / sys.f0:.3g} f0, {n_samples} samples (half cycle ~ {math.pi / math.sqrt(sys.p):.0f} samples)"
+    )
     emit()
     emit("| simulator | time [s] | vs C loop (higher = faster) |")
     emit("|---|---:|---:|")
@@ -152,10 +173,12 @@ def workload(name, sys, x0, n_samples, simulate_c, repeat):
     emit(f"| simulate_batch numba, step by step (jumps=False) | {t_step:.4g} | {t_c / t_step:.3g} |")
     emit(f"| simulate_batch numba, half-cycle jumps (jumps=True) | {t_jump:.4g} | {t_c / t_jump:.3g} |")
     emit()
-    emit(f"Jumps vs steps: identical stop and divergence indices: {same_flags}; max |x difference|/max(|x|, f0) = "
-         f"{state_diff:.2g}. C loop vs steps: identical indices: {c_flags}, max relative integral difference "
-         f"{c_integral:.2g}. Jumps vs steps speed-up: "
-         f"{t_step / t_jump:.3g}x.")
+    emit(
+        f"Jumps vs steps: identical stop and divergence indices: {same_flags}; max |x difference|/max(|x|, f0) = "
+        f"{state_diff:.2g}. C loop vs steps: identical indices: {c_flags}, max relative integral difference "
+        f"{c_integral:.2g}. Jumps vs steps speed-up: "
+        f"{t_step / t_jump:.3g}x."
+    )
     emit()
     return t_c / t_jump
 
@@ -180,9 +203,11 @@ def analysis_workloads(repeat, quick):
     """The boundary search over many gains and a basin of attraction with each way of advancing the runs."""
     from fricsym.analysis import stepping
 
-    modes = (("slices", "numba `advance_periods` in slices of `check_every` samples (before)"),
-             ("steps", "numba, one compiled call until decided, step by step"),
-             ("jumps", "numba, one compiled call until decided, half-cycle jumps (default)"))
+    modes = (
+        ("slices", "numba `advance_periods` in slices of `check_every` samples (before)"),
+        ("steps", "numba, one compiled call until decided, step by step"),
+        ("jumps", "numba, one compiled call until decided, half-cycle jumps (default)"),
+    )
     n_p = 10 if quick else 100
     p_values = np.geomspace(3.59e-4, 0.03, n_p)  # the disk at 1 kHz ... the end of the jumps' range
     sys = disk(1e-3)
@@ -191,19 +216,26 @@ def analysis_workloads(repeat, quick):
     x0 = np.linspace(-top, top, n_grid)
     v0 = np.linspace(-top, top, n_grid) * sys.omega_loop
     jobs = (
-        (f"boundary search: critical_initial_position_over_f0 for {n_p} gains p = {p_values[0]:.3g} ... "
-         f"{p_values[-1]:.3g} (rtol 1e-6)",
-         lambda jumps: fs.analysis.critical_initial_position_over_f0(p_values, engine="numba", jumps=jumps),
-         lambda a, b: f"max relative difference of x0_crit {float(np.max(np.abs(a - b) / np.abs(b))):.2g}"),
-        (f"basin of attraction: {n_grid} x {n_grid} starts (x0, v0) of the disk at 1 kHz (p = {sys.p:.3g}), "
-         f"|x0|, |v0|/omega <= {top / sys.f0:.0f} f0",
-         lambda jumps: fs.analysis.basin_of_attraction(sys, x0, v0, engine="numba", jumps=jumps).outcome,
-         lambda a, b: f"cells decided differently {int(np.count_nonzero(a != b))} of {a.size}"),
+        (
+            f"boundary search: critical_initial_position_over_f0 for {n_p} gains p = {p_values[0]:.3g} ... "
+            f"{p_values[-1]:.3g} (rtol 1e-6)",
+            lambda jumps: fs.analysis.critical_initial_position_over_f0(p_values, engine="numba", jumps=jumps),
+            lambda a, b: f"max relative difference of x0_crit {float(np.max(np.abs(a - b) / np.abs(b))):.2g}",
+        ),
+        (
+            f"basin of attraction: {n_grid} x {n_grid} starts (x0, v0) of the disk at 1 kHz (p = {sys.p:.3g}), "
+            f"|x0|, |v0|/omega <= {top / sys.f0:.0f} f0",
+            lambda jumps: fs.analysis.basin_of_attraction(sys, x0, v0, engine="numba", jumps=jumps).outcome,
+            lambda a, b: f"cells decided differently {int(np.count_nonzero(a != b))} of {a.size}",
+        ),
     )
     evolve = stepping.evolve
     sliced = functools.partial(evolve, loop="slices")
-    callers = [m for name, m in loaded_modules.items()  # the analysis modules that call evolve
-               if name.startswith("fricsym.analysis") and m is not stepping and getattr(m, "evolve", None) is evolve]
+    callers = [
+        m
+        for name, m in loaded_modules.items()  # the analysis modules that call evolve
+        if name.startswith("fricsym.analysis") and m is not stepping and getattr(m, "evolve", None) is evolve
+    ]
 
     def run(job, mode):  # the sliced loop: the callers' evolve bound to loop="slices" for this call
         if mode != "slices":
@@ -231,9 +263,11 @@ def analysis_workloads(repeat, quick):
         for mode, label in modes:
             emit(f"| {label} | {best[mode]:.4g} | {best['steps'] / best[mode]:.3g} |")
         emit()
-        emit(f"Slices vs steps: {compare(results['slices'], results['steps'])}; jumps vs steps: "
-             f"{compare(results['jumps'], results['steps'])}. Jumps vs slices speed-up: "
-             f"{best['slices'] / best['jumps']:.3g}x.")
+        emit(
+            f"Slices vs steps: {compare(results['slices'], results['steps'])}; jumps vs steps: "
+            f"{compare(results['jumps'], results['steps'])}. Jumps vs slices speed-up: "
+            f"{best['slices'] / best['jumps']:.3g}x."
+        )
         emit()
 
 
@@ -247,13 +281,21 @@ def main(argv=None):
     simulate_c, compiler = c_loop()
     emit("# Half-cycle jumps: benchmark")
     emit()
-    emit(f"CPU: {platform.processor() or platform.machine()}; {os.cpu_count()} cores; load average "
-         f"{os.getloadavg()[0]:.1f} at start. {compiler}. Ratios are between timings of this one run.")
+    emit(
+        f"CPU: {platform.processor() or platform.machine()}; {os.cpu_count()} cores; load average "
+        f"{os.getloadavg()[0]:.1f} at start. {compiler}. Ratios are between timings of this one run."
+    )
     emit()
     n_runs = 2000 if args.quick else 20000
     sys = disk(1e-3)
-    workload("disk at 1 kHz", sys, np.linspace(1.05, 120.0, n_runs) * sys.f0, 3000 if args.quick else 30000,
-             simulate_c, repeat)
+    workload(
+        "disk at 1 kHz",
+        sys,
+        np.linspace(1.05, 120.0, n_runs) * sys.f0,
+        3000 if args.quick else 30000,
+        simulate_c,
+        repeat,
+    )
     sys = disk(1e-2)
     workload("disk at 100 Hz", sys, np.linspace(1.05, 13.4, n_runs) * sys.f0, 3000, simulate_c, repeat)
     sys = fs.SampledOscillator(1.0, 10.0, 1000.0, 0.01)

@@ -14,6 +14,7 @@ The results are the same bits for every lane count (checked here against the fir
 Run:  python benchmarks/bench_lanes.py [--output benchmarks/RESULTS_lanes.md]
 Not part of the test suite.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -58,8 +59,14 @@ print(json.dumps({"c": t_c, "engine": t_e, "digest": digest.hexdigest()}))
 def measure(name, count):
     with tempfile.TemporaryDirectory(prefix="fricsym-lanes-") as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        out = subprocess.run([sys.executable, "-c", CHILD, name, str(count)], cwd=HERE, env=env,
-                             capture_output=True, text=True, check=True)
+        out = subprocess.run(
+            [sys.executable, "-c", CHILD, name, str(count)],
+            cwd=HERE,
+            env=env,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -69,11 +76,15 @@ def main(argv=None):
     args = parser.parse_args(argv)
     emit("# Lane counts of the numba engine")
     emit()
-    emit(f"{os.cpu_count()} cores; load average {os.getloadavg()[0]:.1f} at start. Each row: a fresh process, "
-         "its own numba cache; C loop and engine timed in turns there.")
+    emit(
+        f"{os.cpu_count()} cores; load average {os.getloadavg()[0]:.1f} at start. Each row: a fresh process, "
+        "its own numba cache; C loop and engine timed in turns there."
+    )
     emit()
-    for name, counts, workload in (("LANES", (2, 4, 8, 16), "p = 0.1, step path"),
-                                   ("JUMP_LANES", (8, 16, 32), "disk at 1 kHz, jumps")):
+    for name, counts, workload in (
+        ("LANES", (2, 4, 8, 16), "p = 0.1, step path"),
+        ("JUMP_LANES", (8, 16, 32), "disk at 1 kHz, jumps"),
+    ):
         emit(f"### `{name}` ({workload})")
         emit()
         emit("| lanes | engine [ms] | C loop [ms] | vs C loop (higher = faster) | same bits |")
@@ -82,8 +93,10 @@ def main(argv=None):
         for count in counts:
             m = measure(name, count)
             first = first or m["digest"]
-            emit(f"| {count} | {m['engine'] * 1e3:.3g} | {m['c'] * 1e3:.3g} | {m['c'] / m['engine']:.3g} | "
-                 f"{m['digest'] == first} |")
+            emit(
+                f"| {count} | {m['engine'] * 1e3:.3g} | {m['c'] * 1e3:.3g} | {m['c'] / m['engine']:.3g} | "
+                f"{m['digest'] == first} |"
+            )
         emit()
     if args.output:
         with open(args.output, "w", encoding="utf-8") as out:

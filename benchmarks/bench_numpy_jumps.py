@@ -18,6 +18,7 @@ cycle on; the numba engine from MIN_HALF_CYCLE_SAMPLES (20).
 Run:  python benchmarks/bench_numpy_jumps.py [--quick] [--output benchmarks/RESULTS_numpy_jumps.md]
 Not part of the test suite.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -26,11 +27,10 @@ import os
 import platform
 
 import numpy as np
+from _timing import LINES, emit, timed  # noqa: E402 (run as a script from benchmarks/)
 
 import fricsym as fs
 from fricsym.engines.numpy_engine import NUMPY_MIN_HALF_CYCLE_SAMPLES
-
-from _timing import LINES, emit, timed  # noqa: E402 (run as a script from benchmarks/)
 
 
 def disk(t_s):
@@ -42,9 +42,11 @@ def workload(name, sys, x0, n_samples, repeat):
     def run(engine, jumps):
         return lambda: fs.simulate_batch(sys, x0, n_samples=n_samples, engine=engine, jumps=jumps)
 
-    simulators = {"numpy, step by step (jumps=False)": run("numpy", False),
-                  "numpy, half-cycle jumps (jumps=True)": run("numpy", True),
-                  "numba, step by step (jumps=False)": run("numba", False)}
+    simulators = {
+        "numpy, step by step (jumps=False)": run("numpy", False),
+        "numpy, half-cycle jumps (jumps=True)": run("numpy", True),
+        "numba, step by step (jumps=False)": run("numba", False),
+    }
     simulators["numba, step by step (jumps=False)"]()  # compile (or load) outside the timing
     best = dict.fromkeys(simulators, math.inf)
     results = {}
@@ -54,11 +56,14 @@ def workload(name, sys, x0, n_samples, repeat):
             best[label] = min(best[label], t)
     base_label = "numpy, step by step (jumps=False)"
     stepped, jumped = results[base_label], results["numpy, half-cycle jumps (jumps=True)"]
-    same = (np.array_equal(stepped.stop_index, jumped.stop_index)
-            and np.array_equal(stepped.diverge_index, jumped.diverge_index))
+    same = np.array_equal(stepped.stop_index, jumped.stop_index) and np.array_equal(
+        stepped.diverge_index, jumped.diverge_index
+    )
     state = float(np.max(np.abs(stepped.x - jumped.x) / np.maximum(np.abs(stepped.x), sys.f0)))
-    emit(f"### {name}: p = {sys.p:.3g}, {x0.size} starts from {x0.min() / sys.f0:.3g} f0 to "
-         f"{x0.max() / sys.f0:.3g} f0, {n_samples} samples (half cycle ~ {math.pi / math.sqrt(sys.p):.0f} samples)")
+    emit(
+        f"### {name}: p = {sys.p:.3g}, {x0.size} starts from {x0.min() / sys.f0:.3g} f0 to "
+        f"{x0.max() / sys.f0:.3g} f0, {n_samples} samples (half cycle ~ {math.pi / math.sqrt(sys.p):.0f} samples)"
+    )
     emit()
     emit("| simulate_batch | time [s] | vs numpy step by step (higher = faster) |")
     emit("|---|---:|---:|")
@@ -66,11 +71,16 @@ def workload(name, sys, x0, n_samples, repeat):
         emit(f"| {label} | {t:.4g} | {best[base_label] / t:.3g} |")
     emit()
     jumps = math.pi / math.sqrt(sys.p) >= NUMPY_MIN_HALF_CYCLE_SAMPLES
-    emit(f"numpy jumps vs numpy steps: identical stop and divergence indices: {same}; "
-         f"max |x difference|/max(|x|, f0) = {state:.2g}. "
-         + ("The runs jump." if jumps else
-            f"Fewer than NUMPY_MIN_HALF_CYCLE_SAMPLES = {NUMPY_MIN_HALF_CYCLE_SAMPLES:.0f} samples per half "
-            "cycle: both numpy rows step, by the same code; their ratio is the machine's noise."))
+    emit(
+        f"numpy jumps vs numpy steps: identical stop and divergence indices: {same}; "
+        f"max |x difference|/max(|x|, f0) = {state:.2g}. "
+        + (
+            "The runs jump."
+            if jumps
+            else f"Fewer than NUMPY_MIN_HALF_CYCLE_SAMPLES = {NUMPY_MIN_HALF_CYCLE_SAMPLES:.0f} samples per half "
+            "cycle: both numpy rows step, by the same code; their ratio is the machine's noise."
+        )
+    )
     emit()
 
 
@@ -83,8 +93,10 @@ def main(argv=None):
     n_runs = 500 if args.quick else 2000
     emit("# The numpy engine's half-cycle jumps: benchmark")
     emit()
-    emit(f"CPU: {platform.processor() or platform.machine()}; {os.cpu_count()} cores; load average "
-         f"{os.getloadavg()[0]:.1f} at start. Ratios are between timings of this one run.")
+    emit(
+        f"CPU: {platform.processor() or platform.machine()}; {os.cpu_count()} cores; load average "
+        f"{os.getloadavg()[0]:.1f} at start. Ratios are between timings of this one run."
+    )
     emit()
     sys = disk(1e-3)
     workload("disk at 1 kHz", sys, np.linspace(1.05, 120.0, n_runs) * sys.f0, 30000, repeat)

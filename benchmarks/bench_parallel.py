@@ -9,21 +9,18 @@ scheduler's overhead per task, for an estimate of larger clusters.
 Run:  python benchmarks/bench_parallel.py [--quick] [--output benchmarks/RESULTS_parallel.md]
 Not part of the test suite.
 """
+
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import pathlib
 import time
 
 import numpy as np
-
-import fricsym as fs
-
 from _timing import LINES, emit, timed  # noqa: E402 (run as a script from benchmarks/)
 
-
+import fricsym as fs
 
 
 def main(argv=None):
@@ -41,15 +38,21 @@ def main(argv=None):
     chart(workers=1)  # compile and warm outside the timing
     emit("# Sweeps on several cores and on a Dask cluster")
     emit()
-    emit(f"{os.cpu_count()} cores; load average {os.getloadavg()[0]:.1f} at start. stability_chart of {n_p} gains "
-         f"(5e-4 to 0.02) x {n_x} starts (1.01 to 120 f0), {n_samples} samples, numba engine; best of {repeat}.")
+    emit(
+        f"{os.cpu_count()} cores; load average {os.getloadavg()[0]:.1f} at start. stability_chart of {n_p} gains "
+        f"(5e-4 to 0.02) x {n_x} starts (1.01 to 120 f0), {n_samples} samples, numba engine; best of {repeat}."
+    )
     emit()
     t1, serial = timed(lambda: chart(workers=1), repeat)
     t2, threads = timed(lambda: chart(workers=2), repeat)
     from distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=40) as cluster, Client(cluster) as client:
+    with (
+        LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+        ) as cluster,
+        Client(cluster) as client,
+    ):
         chart(client=client)  # workers load fricsym and numba's cache once
         td, dask = timed(lambda: chart(client=client), repeat)
         start = time.perf_counter()
@@ -59,17 +62,20 @@ def main(argv=None):
     emit("| run | time [s] | speed-up vs workers=1 | bit-identical |")
     emit("|---|---:|---:|---|")
     emit(f"| workers=1 | {t1:.3g} | 1 | — |")
-    emit(f"| workers=2 (processes forked from this one) | {t2:.3g} | {t1 / t2:.2f} | "
-         f"{np.array_equal(serial, threads)} |")
+    emit(
+        f"| workers=2 (processes forked from this one) | {t2:.3g} | {t1 / t2:.2f} | {np.array_equal(serial, threads)} |"
+    )
     emit(f"| client= LocalCluster, 2 processes | {td:.3g} | {t1 / td:.2f} | {np.array_equal(serial, dask)} |")
     emit()
     per_chunk = t1 / n_chunks
-    emit(f"{n_chunks} chunks: {per_chunk * 1e3:.0f} ms per chunk on one core; the scheduler costs "
-         f"{overhead * 1e3:.2f} ms per task. On 64 cores the same chart would take about "
-         f"{n_chunks * per_chunk / 64 + n_chunks * overhead:.3g} s (compute / 64 + one scheduling cost per "
-         f"chunk), and the 1e12-sample-step atlas of the issue about "
-         f"{1e12 / (n_p * n_x * n_samples / n_chunks) * (per_chunk / 64 + overhead) / 3600:.2g} h "
-         "(nominal steps: an upper bound, decided runs cost nothing).")
+    emit(
+        f"{n_chunks} chunks: {per_chunk * 1e3:.0f} ms per chunk on one core; the scheduler costs "
+        f"{overhead * 1e3:.2f} ms per task. On 64 cores the same chart would take about "
+        f"{n_chunks * per_chunk / 64 + n_chunks * overhead:.3g} s (compute / 64 + one scheduling cost per "
+        f"chunk), and the 1e12-sample-step atlas of the issue about "
+        f"{1e12 / (n_p * n_x * n_samples / n_chunks) * (per_chunk / 64 + overhead) / 3600:.2g} h "
+        "(nominal steps: an upper bound, decided runs cost nothing)."
+    )
     if args.output:
         pathlib.Path(args.output).write_text("\n".join(LINES) + "\n", encoding="utf-8")
 

@@ -35,6 +35,7 @@ numba's first-call time with a cold and a warm on-disk cache, and the peak memor
 Run:  python benchmarks/bench_simulation.py [--quick] [--output benchmarks/RESULTS.md]
 Not part of the test suite.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -149,11 +150,13 @@ def plain_compiled_loop():
 def active_steps(stop_index, diverge_index, n_samples):
     stop_index = np.asarray(stop_index)
     diverge_index = np.asarray(diverge_index)
+
     def reached(index):
         return (index >= 0) & (index < NOT_REACHED)  # -1 is the plain loop's "never"
 
-    return int(np.where(reached(stop_index), stop_index,
-                        np.where(reached(diverge_index), diverge_index, n_samples)).sum())
+    return int(
+        np.where(reached(stop_index), stop_index, np.where(reached(diverge_index), diverge_index, n_samples)).sum()
+    )
 
 
 def trajectory_indices(trajs):
@@ -189,8 +192,10 @@ class Table:
         emit(sep)
         base = self.rate(plain) if plain else None
         for name, runs, seconds, nominal, active in self.rows:
-            line = (f"| {name} | {runs} | {seconds:.4g} | {nominal:.3g} | {nominal / ref[3]:.3g} | "
-                    f"{active:.3g} | {active / ref[4]:.3g} |")
+            line = (
+                f"| {name} | {runs} | {seconds:.4g} | {nominal:.3g} | {nominal / ref[3]:.3g} | "
+                f"{active:.3g} | {active / ref[4]:.3g} |"
+            )
             if plain:
                 line += f" {active / base[4]:.3g} |"
             emit(line)
@@ -205,8 +210,13 @@ def workload(table, sys, x0_all, n, args, *, divergence_factor, plain=None, scal
     seconds, trajs = timed(lambda: [simulate_reference(sys, x0, n_samples=n) for x0 in x0_ref])
     stop, _ = trajectory_indices(trajs)
     diverge = [NOT_REACHED] * len(trajs)  # the reference integrates every sample of an unbounded run
-    table.add("solve_ivp reference (DOP853, rtol 1e-12)", len(x0_ref), seconds, len(x0_ref) * n,
-              active_steps(stop, diverge, n))
+    table.add(
+        "solve_ivp reference (DOP853, rtol 1e-12)",
+        len(x0_ref),
+        seconds,
+        len(x0_ref) * n,
+        active_steps(stop, diverge, n),
+    )
     if rk4:
         seconds, _ = timed(lambda: [simulate_rk4(sys, x0, n_samples=n, steps_per_sample=100) for x0 in x0_ref])
         table.add("RK4, t_s/100 (never stops)", len(x0_ref), seconds, len(x0_ref) * n, len(x0_ref) * n)
@@ -215,28 +225,47 @@ def workload(table, sys, x0_all, n, args, *, divergence_factor, plain=None, scal
         kwargs = {"divergence_factor": divergence_factor} if _simulate_has_divergence_factor() else {}
         seconds, trajs = timed(lambda: [simulate(sys, x0, n_samples=n, **kwargs) for x0 in x0_scalar])
         stop, diverge = trajectory_indices(trajs)
-        table.add("simulate (exact, scalar Python)", len(x0_scalar), seconds, len(x0_scalar) * n,
-                  active_steps(stop, diverge, n))
+        table.add(
+            "simulate (exact, scalar Python)",
+            len(x0_scalar),
+            seconds,
+            len(x0_scalar) * n,
+            active_steps(stop, diverge, n),
+        )
     results = {}
     for engine in ("numpy", "numba"):
-        seconds, res = timed(lambda: simulate_batch(sys, x0_all, n_samples=n, divergence_factor=divergence_factor,
-                                                    engine=engine), repeat=repeat)
+        seconds, res = timed(
+            lambda: simulate_batch(sys, x0_all, n_samples=n, divergence_factor=divergence_factor, engine=engine),
+            repeat=repeat,
+        )
         results[engine] = res
-        table.add(f"simulate_batch, engine={engine}", len(x0_all), seconds, len(x0_all) * n,
-                  active_steps(res.stop_index, res.diverge_index, n))
+        table.add(
+            f"simulate_batch, engine={engine}",
+            len(x0_all),
+            seconds,
+            len(x0_all) * n,
+            active_steps(res.stop_index, res.diverge_index, n),
+        )
     if plain is not None:
         seconds, out = timed(lambda: plain(sys, x0_all, 0.0, n, divergence_factor), repeat=repeat)
-        table.add("plain compiled loop (numba njit, one run at a time)", len(x0_all), seconds, len(x0_all) * n,
-                  active_steps(out[2], out[3], n))
-        same = (np.array_equal(out[2], results["numba"].stop_index)
-                and np.array_equal(out[3], results["numba"].diverge_index))
+        table.add(
+            "plain compiled loop (numba njit, one run at a time)",
+            len(x0_all),
+            seconds,
+            len(x0_all) * n,
+            active_steps(out[2], out[3], n),
+        )
+        same = np.array_equal(out[2], results["numba"].stop_index) and np.array_equal(
+            out[3], results["numba"].diverge_index
+        )
         scale = np.maximum(np.abs(results["numba"].x), sys.f0)
         table.plain_agreement = (same, float(np.max(np.abs(out[0] - results["numba"].x) / scale)))
     a, b = results["numpy"], results["numba"]
     scale = np.maximum(np.abs(a.x), sys.f0)
-    table.engine_agreement = (np.array_equal(a.stop_index, b.stop_index)
-                              and np.array_equal(a.diverge_index, b.diverge_index),
-                              float(np.max(np.abs(a.x - b.x) / scale)))
+    table.engine_agreement = (
+        np.array_equal(a.stop_index, b.stop_index) and np.array_equal(a.diverge_index, b.diverge_index),
+        float(np.max(np.abs(a.x - b.x) / scale)),
+    )
     return results
 
 
@@ -280,10 +309,12 @@ def numba_first_call_times():
     )
     with tempfile.TemporaryDirectory() as cache:
         env = _child_env(NUMBA_CACHE_DIR=cache)
-        cold = float(subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True,
-                                    env=env).stdout)
-        warm = float(subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True,
-                                    env=env).stdout)
+        cold = float(
+            subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, env=env).stdout
+        )
+        warm = float(
+            subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, env=env).stdout
+        )
     return cold, warm
 
 
@@ -314,9 +345,11 @@ def machine():
     import numba
     import scipy
 
-    return (f"CPU: {model}; {os.cpu_count()} cores; load average {os.getloadavg()[0]:.1f} at start. "
-            f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
-            f"numba {numba.__version__}.")
+    return (
+        f"CPU: {model}; {os.cpu_count()} cores; load average {os.getloadavg()[0]:.1f} at start. "
+        f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
+        f"numba {numba.__version__}."
+    )
 
 
 # --------------------------------------------------------------------------- main
@@ -334,15 +367,17 @@ def main(argv=None):
     emit()
     emit(machine())
     emit()
-    emit(f"Command: `python benchmarks/bench_simulation.py{' --quick' if quick else ''}`. Ratios are between "
-         "timings of this one run (best of a few repeats); absolute rates are for orientation only "
-         "(the machine is shared).")
+    emit(
+        f"Command: `python benchmarks/bench_simulation.py{' --quick' if quick else ''}`. Ratios are between "
+        "timings of this one run (best of a few repeats); absolute rates are for orientation only "
+        "(the machine is shared)."
+    )
     emit()
 
     t_s, p = 0.01, 0.1
     sys_ = SampledOscillator.from_dimensionless(p, 0.01 * p, t_s)  # f0 = 0.01
     plain = plain_compiled_loop()
-    plain(sys_, np.array([1.0]) * sys_.f0, 0.0, 3, 1e3)          # compile outside the timings
+    plain(sys_, np.array([1.0]) * sys_.f0, 0.0, 3, 1e3)  # compile outside the timings
     simulate_batch(sys_, np.array([1.0]), n_samples=3, engine="numba")
 
     n = 600
@@ -350,22 +385,30 @@ def main(argv=None):
     table = Table(f"goal-1 workload: {sys_!r}, x0 from 1.05 f0 to 8.15 f0 at rest, {n} samples", n)
     workload(table, sys_, x0_all, n, args, divergence_factor=1e3, plain=plain, repeat=repeat)
     table.show("solve_ivp reference (DOP853, rtol 1e-12)", plain="plain compiled loop (numba njit, one run at a time)")
-    emit(f"numpy vs numba engine: identical stop/divergence indices: {table.engine_agreement[0]}; "
-         f"max |x difference|/max(|x|, f0) = {table.engine_agreement[1]:.2g}. Plain loop vs numba engine: "
-         f"identical indices: {table.plain_agreement[0]}, max relative x difference {table.plain_agreement[1]:.2g}.")
+    emit(
+        f"numpy vs numba engine: identical stop/divergence indices: {table.engine_agreement[0]}; "
+        f"max |x difference|/max(|x|, f0) = {table.engine_agreement[1]:.2g}. Plain loop vs numba engine: "
+        f"identical indices: {table.plain_agreement[0]}, max relative x difference {table.plain_agreement[1]:.2g}."
+    )
     emit()
 
     n_long = 2000 if quick else 10_000
     x0_long = np.linspace(8.3, 12.0, 400 if quick else 2000) * sys_.f0
-    table = Table(f"sustained workload: the same system, x0 from 8.3 f0 to 12 f0 (above x0_crit), "
-                  f"divergence_factor 1e300, {n_long} samples: every run is active for every sample", n_long)
-    workload(table, sys_, x0_long, n_long, args, divergence_factor=1e300, plain=plain, rk4=False,
-             repeat=1 if quick else 2)
+    table = Table(
+        f"sustained workload: the same system, x0 from 8.3 f0 to 12 f0 (above x0_crit), "
+        f"divergence_factor 1e300, {n_long} samples: every run is active for every sample",
+        n_long,
+    )
+    workload(
+        table, sys_, x0_long, n_long, args, divergence_factor=1e300, plain=plain, rk4=False, repeat=1 if quick else 2
+    )
     table.show("solve_ivp reference (DOP853, rtol 1e-12)", plain="plain compiled loop (numba njit, one run at a time)")
-    emit(f"numpy vs numba engine: identical indices: {table.engine_agreement[0]}; max relative x difference "
-         f"{table.engine_agreement[1]:.2g}. Plain loop vs numba engine: identical indices: "
-         f"{table.plain_agreement[0]}, max relative x difference {table.plain_agreement[1]:.2g} (the plain "
-         "loop has no snap/stick tolerances).")
+    emit(
+        f"numpy vs numba engine: identical indices: {table.engine_agreement[0]}; max relative x difference "
+        f"{table.engine_agreement[1]:.2g}. Plain loop vs numba engine: identical indices: "
+        f"{table.plain_agreement[0]}, max relative x difference {table.plain_agreement[1]:.2g} (the plain "
+        "loop has no snap/stick tolerances)."
+    )
     emit()
 
     variants = [
@@ -377,24 +420,29 @@ def main(argv=None):
         table = Table(f"variant {label}: x0 from 1.05 f0 to 8.15 f0, {n} samples", n)
         workload(table, variant, x0_all, n, args, divergence_factor=1e3, rk4=False, repeat=repeat)
         table.show("solve_ivp reference (DOP853, rtol 1e-12)")
-        emit(f"numpy vs numba: identical indices: {table.engine_agreement[0]}; max relative x difference "
-             f"{table.engine_agreement[1]:.2g}.")
+        emit(
+            f"numpy vs numba: identical indices: {table.engine_agreement[0]}; max relative x difference "
+            f"{table.engine_agreement[1]:.2g}."
+        )
         emit()
 
     emit("### Basin of attraction and boundary search")
     emit()
     side = 200 if quick else 500
     n_basin = 2000
-    x0_grid, v0_grid = np.meshgrid(np.linspace(-12.0, 12.0, side) * sys_.f0,
-                                   np.linspace(-12.0, 12.0, side) * sys_.f0 * sys_.omega_n)
-    emit(f"| task | engine | wall time [s] |")
+    x0_grid, v0_grid = np.meshgrid(
+        np.linspace(-12.0, 12.0, side) * sys_.f0, np.linspace(-12.0, 12.0, side) * sys_.f0 * sys_.omega_n
+    )
+    emit("| task | engine | wall time [s] |")
     emit("|---|---|---:|")
     basin = {}
     for engine in ("numba", "numpy"):
         seconds, res = timed(lambda: simulate_batch(sys_, x0_grid, v0_grid, n_samples=n_basin, engine=engine))
         basin[engine] = res
-        emit(f"| {side} x {side} basin (x0, v0 in +-12 f0, +-12 f0 omega_n), {n_basin} samples | {engine} | "
-             f"{seconds:.3g} |")
+        emit(
+            f"| {side} x {side} basin (x0, v0 in +-12 f0, +-12 f0 omega_n), {n_basin} samples | {engine} | "
+            f"{seconds:.3g} |"
+        )
     try:
         from fricsym import analysis
     except ImportError:
@@ -402,23 +450,31 @@ def main(argv=None):
     if analysis is not None and hasattr(analysis, "critical_initial_position_over_f0"):
         p_values = np.linspace(0.02, 2.0, 100)
         seconds, crit = timed(lambda: analysis.critical_initial_position_over_f0(p_values), repeat=1 if quick else 2)
-        emit(f"| boundary search: analysis.critical_initial_position_over_f0, 100 p in [0.02, 2], rtol 1e-6 | "
-             f"its own stepper | {seconds:.3g} |")
+        emit(
+            f"| boundary search: analysis.critical_initial_position_over_f0, 100 p in [0.02, 2], rtol 1e-6 | "
+            f"its own stepper | {seconds:.3g} |"
+        )
         from fricsym import formulas
+
         formulas.critical_initial_position(p_values[:2], p_values[:2], method="phase_resolved")  # derive once
         for method in ("phase_resolved", "peak_map"):
-            formula_seconds, values = timed(lambda: formulas.critical_initial_position(p_values, p_values,
-                                                                                      method=method), repeat=3)
+            formula_seconds, values = timed(
+                lambda: formulas.critical_initial_position(p_values, p_values, method=method), repeat=3
+            )
             worst = np.max(np.abs(values / crit - 1))
-            emit(f"| the same 100 p from the formula `{method}` (max error {100 * worst:.2g} % vs the search) | "
-                 f"numpy | {formula_seconds:.3g} (search / formula = {seconds / formula_seconds:.3g}) |")
+            emit(
+                f"| the same 100 p from the formula `{method}` (max error {100 * worst:.2g} % vs the search) | "
+                f"numpy | {formula_seconds:.3g} (search / formula = {seconds / formula_seconds:.3g}) |"
+            )
     else:
         # HOOK: the boundary search for 100 p values goes here once fricsym.analysis exists
         emit("| boundary search for 100 p | fricsym.analysis not available | - |")
     emit()
     stopped = basin["numba"].stopped
-    emit(f"Basin: {stopped.mean():.1%} of the grid comes to rest; engines agree on every stop index: "
-         f"{np.array_equal(basin['numba'].stop_index, basin['numpy'].stop_index)}.")
+    emit(
+        f"Basin: {stopped.mean():.1%} of the grid comes to rest; engines agree on every stop index: "
+        f"{np.array_equal(basin['numba'].stop_index, basin['numpy'].stop_index)}."
+    )
     emit()
 
     emit("### Start-up")
@@ -428,7 +484,7 @@ def main(argv=None):
     emit("| what | time [s] |")
     emit("|---|---:|")
     emit(f"| `python -c pass` (interpreter alone) | {bare:.3g} |")
-    emit(f"| `python -c \"import fricsym\"` | {imported:.3g} |")
+    emit(f'| `python -c "import fricsym"` | {imported:.3g} |')
     emit(f"| `import fricsym` alone (difference) | {imported - bare:.3g} |")
     emit(f"| `import fricsym; fricsym.simulate_batch` (difference) | {attribute - bare:.3g} |")
     emit(f"| first numba call, empty cache (import numba + compile) | {cold:.3g} |")
@@ -444,8 +500,10 @@ def main(argv=None):
         peak, seconds = peak_memory(sys_, n_mem, 600, engine)
         emit(f"| engine={engine} | {peak / 1e6:.1f} | {peak / n_mem:.0f} | {seconds:.3g} |")
     emit()
-    emit("Peak traced memory: the numpy allocations during the call (tracemalloc), inputs included. "
-         "The numba kernel itself allocates its lanes only (a few runs' state).")
+    emit(
+        "Peak traced memory: the numpy allocations during the call (tracemalloc), inputs included. "
+        "The numba kernel itself allocates its lanes only (a few runs' state)."
+    )
     emit()
     # the benchmarks with a results file of their own (this file is rewritten whole)
     emit("### numba start-up in a fresh process")

@@ -12,18 +12,17 @@ is shown for orientation.
 Run:  python benchmarks/bench_variants.py [--quick] [--output benchmarks/RESULTS_variants.md]
 Not part of the test suite.
 """
+
 from __future__ import annotations
 
 import argparse
 import math
-import time
 
 import numpy as np
+from _timing import LINES, emit, timed  # noqa: E402 (run as a script from benchmarks/)
 
 from fricsym.simulation import SampledOscillator
 from fricsym.simulation.batch import simulate_batch
-from _timing import LINES, emit, timed  # noqa: E402 (run as a script from benchmarks/)
-
 
 
 def active_steps(result, n_samples):
@@ -49,22 +48,27 @@ def main(argv=None):
         ("quantum Delta = f0/3", plain.with_(quantum=plain.f0 / 3)),
         ("PD (d = 0.1), the reference of the PID case", pid),
         ("PID (d = 0.1, p_i = 0.01)", pid.with_(k_i=0.01 * plain.m / t_s**3)),
-        ("all four (f_S = 1.5 f_C, PID, tau = 0.4 t_s, Delta = f0/3)",
-         pid.with_(f_S=1.5 * plain.f_C, k_i=0.01 * plain.m / t_s**3, latency=0.4 * t_s, quantum=plain.f0 / 3)),
+        (
+            "all four (f_S = 1.5 f_C, PID, tau = 0.4 t_s, Delta = f0/3)",
+            pid.with_(f_S=1.5 * plain.f_C, k_i=0.01 * plain.m / t_s**3, latency=0.4 * t_s, quantum=plain.f0 / 3),
+        ),
     ]
     for _, sys in cases:  # compile and load outside the timings
         simulate_batch(sys, x0[:2], n_samples=3, engine="numba")
     emit("# Loop variants on the numba engine (`python benchmarks/bench_variants.py`)")
     emit()
-    emit(f"workload: {x0.size} runs, x0 from 1.05 f0 to 30 f0, {n_samples} samples, divergence factor 1e300; "
-          f"best of {repeat} interleaved repeats")
+    emit(
+        f"workload: {x0.size} runs, x0 from 1.05 f0 to 30 f0, {n_samples} samples, divergence factor 1e300; "
+        f"best of {repeat} interleaved repeats"
+    )
     emit()
     best = [math.inf] * len(cases)
     steps = [0] * len(cases)
     for _ in range(repeat):  # interleaved: a load change on the shared machine hits every case alike
         for i, (_, sys) in enumerate(cases):
-            seconds, result = timed(lambda: simulate_batch(sys, x0, n_samples=n_samples, divergence_factor=1e300,
-                                                           engine="numba"), 1)
+            seconds, result = timed(
+                lambda: simulate_batch(sys, x0, n_samples=n_samples, divergence_factor=1e300, engine="numba"), 1
+            )
             best[i] = min(best[i], seconds)
             steps[i] = active_steps(result, n_samples)
     emit("| model | numba [active steps/s] | ratio to plain | numpy [active steps/s] |")
@@ -72,8 +76,9 @@ def main(argv=None):
     few = x0[::20]
     for i, (label, sys) in enumerate(cases):
         rate = steps[i] / best[i]
-        np_seconds, np_result = timed(lambda: simulate_batch(sys, few, n_samples=n_samples, divergence_factor=1e300,
-                                                             engine="numpy"), 1)
+        np_seconds, np_result = timed(
+            lambda: simulate_batch(sys, few, n_samples=n_samples, divergence_factor=1e300, engine="numpy"), 1
+        )
         np_rate = active_steps(np_result, n_samples) / np_seconds
         emit(f"| {label} | {rate:.3g} | {rate / (steps[0] / best[0]):.2f} | {np_rate:.3g} |")
     if args.output:

@@ -27,11 +27,26 @@ The simulator entry points and every submodule load on first attribute access, s
 ``import fricsym`` stays cheap and loads no sympy, and ``import fricsym.formulas`` loads no
 simulator. The names are written out below so that tools (jedi, IDEs) list them.
 """
+
 import typing as _typing
 
 if _typing.TYPE_CHECKING:  # static tools see the submodules; at run time they load on first access
-    from . import (analysis, core, derive, design, engines, formulas, friction, identification, notebook,
-                   parameters, peers, plotting, results, simulation)
+    from . import (
+        analysis,
+        core,
+        derive,
+        design,
+        engines,
+        formulas,
+        friction,
+        identification,
+        notebook,
+        parameters,
+        peers,
+        plotting,
+        results,
+        simulation,
+    )
     from .results import NOT_REACHED, BatchResult, Trajectory
     from .simulation import DIVERGENCE_FACTOR, Ramp, SampledOscillator, simulate, simulate_batch
 
@@ -42,13 +57,34 @@ try:  # pyproject.toml's `version` is the one source; an install (editable or wh
 except _metadata.PackageNotFoundError:  # a source tree put on sys.path without ever being installed
     __version__ = "0+unknown"
 
-_SUBMODULES = ("analysis", "core", "derive", "design", "engines", "formulas", "friction", "identification",
-               "notebook", "parameters", "peers", "plotting", "results", "simulation")
+_SUBMODULES = (
+    "analysis",
+    "core",
+    "derive",
+    "design",
+    "engines",
+    "formulas",
+    "friction",
+    "identification",
+    "notebook",
+    "parameters",
+    "peers",
+    "plotting",
+    "results",
+    "simulation",
+)
 
 #: name -> the submodule it comes from
-_ENTRY_POINTS = {"NOT_REACHED": "results", "BatchResult": "results", "Trajectory": "results",
-                 "DIVERGENCE_FACTOR": "simulation", "SampledOscillator": "simulation", "simulate": "simulation",
-                 "simulate_batch": "simulation", "Ramp": "simulation"}
+_ENTRY_POINTS = {
+    "NOT_REACHED": "results",
+    "BatchResult": "results",
+    "Trajectory": "results",
+    "DIVERGENCE_FACTOR": "simulation",
+    "SampledOscillator": "simulation",
+    "simulate": "simulation",
+    "simulate_batch": "simulation",
+    "Ramp": "simulation",
+}
 
 __all__ = sorted({*_SUBMODULES, *_ENTRY_POINTS}) + ["__version__"]
 

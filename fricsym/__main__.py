@@ -5,6 +5,7 @@ generated numeric code after a change in ``fricsym/derive``). A command is a par
 ``_add_<command>`` and a function ``_run_<command>(args, parser) -> exit code``, both
 registered in ``COMMANDS``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -22,8 +23,11 @@ def _add_reproduce(rep):
     rep.add_argument("--fast", action="store_true", help="coarser grids, same assertions (what the tests use)")
     rep.add_argument("--only", default=None, help="run only notebooks whose file name contains this text")
     rep.add_argument("--timeout", type=int, default=1800, help="seconds allowed per cell")
-    rep.add_argument("--update-notebooks", action="store_true",
-                     help="write the executed notebooks back in place (developers: refresh committed outputs)")
+    rep.add_argument(
+        "--update-notebooks",
+        action="store_true",
+        help="write the executed notebooks back in place (developers: refresh committed outputs)",
+    )
 
 
 def _run_reproduce(args, parser) -> int:
@@ -32,8 +36,9 @@ def _run_reproduce(args, parser) -> int:
     if not args.notebooks.is_dir():
         parser.error(f"--notebooks: folder {args.notebooks} not found (run from the repository root)")
     try:
-        results = reproduce(args.notebooks, args.out, fast=args.fast, only=args.only, timeout=args.timeout,
-                            update=args.update_notebooks)
+        results = reproduce(
+            args.notebooks, args.out, fast=args.fast, only=args.only, timeout=args.timeout, update=args.update_notebooks
+        )
     except FileNotFoundError as exc:
         parser.error(f"--only/--notebooks: {exc}")
     return 0 if all(r.passed for r in results) else 1
@@ -41,8 +46,11 @@ def _run_reproduce(args, parser) -> int:
 
 def _add_formulas(sub):
     sub.add_argument("name", nargs="?", help="show one formula in full: docstring and LaTeX")
-    sub.add_argument("--internal", action="store_true",
-                     help="also list the internal branches (closed forms and series) behind the composites")
+    sub.add_argument(
+        "--internal",
+        action="store_true",
+        help="also list the internal branches (closed forms and series) behind the composites",
+    )
 
 
 def _run_formulas(args, parser) -> int:
@@ -72,8 +80,11 @@ def _run_formulas(args, parser) -> int:
 
 
 def _add_generate(sub):
-    sub.add_argument("--check", action="store_true",
-                     help="only check: exit 1 if fricsym/formulas/_generated.py is out of date, write nothing")
+    sub.add_argument(
+        "--check",
+        action="store_true",
+        help="only check: exit 1 if fricsym/formulas/_generated.py is out of date, write nothing",
+    )
 
 
 def _run_generate(args, parser) -> int:
@@ -97,12 +108,17 @@ def _run_generate(args, parser) -> int:
 
 #: command -> (help, set-up of its parser, run)
 COMMANDS = {
-    "reproduce": ("execute every chapter notebook headless and summarise its checks", _add_reproduce,
-                  _run_reproduce),
-    "formulas": ("list the formulas: signature, whether .latex() exists, thesis equation", _add_formulas,
-                 _run_formulas),
-    "generate": ("re-derive every formula and rewrite fricsym/formulas/_generated.py and .json (after "
-                 "editing fricsym/derive)", _add_generate, _run_generate),
+    "reproduce": ("execute every chapter notebook headless and summarise its checks", _add_reproduce, _run_reproduce),
+    "formulas": (
+        "list the formulas: signature, whether .latex() exists, thesis equation",
+        _add_formulas,
+        _run_formulas,
+    ),
+    "generate": (
+        "re-derive every formula and rewrite fricsym/formulas/_generated.py and .json (after editing fricsym/derive)",
+        _add_generate,
+        _run_generate,
+    ),
 }
 
 

@@ -21,6 +21,7 @@ The module holds the numeric code; everything else goes into its JSON sidecar
 the committed one is stale. Numeric use imports only the generated module, never sympy.
 This module is the only place that calls ``lambdify`` and it imports sympy freely.
 """
+
 from __future__ import annotations
 
 import builtins
@@ -36,24 +37,35 @@ from pathlib import Path
 
 import numpy as np
 import sympy as sp
-from sympy.codegen.cfunctions import expm1, log1p
-
+from sympy.codegen.cfunctions import expm1
 from sympy.printing.latex import LatexPrinter
 from sympy.printing.precedence import PRECEDENCE
 
-from .derive.spec import FormulaSpec, latex_names, symbol_info
 from ._numeric import NumericFormula, rebuild_expression
+from .derive.spec import FormulaSpec, latex_names, symbol_info
 
-__all__ = ["specs", "derived_expression", "numeric_formula", "reference_formula", "generate_source", "source_hash",
-           "write", "latex", "GENERATED", "STALE_MESSAGE"]
+__all__ = [
+    "specs",
+    "derived_expression",
+    "numeric_formula",
+    "reference_formula",
+    "generate_source",
+    "source_hash",
+    "write",
+    "latex",
+    "GENERATED",
+    "STALE_MESSAGE",
+]
 
 PACKAGE = Path(__file__).resolve().parent
 GENERATED = PACKAGE / "formulas" / "_generated.py"
 KERNELS_GENERATED = PACKAGE / "core" / "_generated_jump.py"
 
 #: what a developer is told when the committed module does not match the derive sources
-STALE_MESSAGE = ("fricsym/formulas/_generated.py (and .json) are out of date with fricsym/derive: run "
-                 "`python -m fricsym generate` (re-derives everything, under a minute) and commit both files")
+STALE_MESSAGE = (
+    "fricsym/formulas/_generated.py (and .json) are out of date with fricsym/derive: run "
+    "`python -m fricsym generate` (re-derives everything, under a minute) and commit both files"
+)
 
 _SPECS: dict[str, FormulaSpec] | None = None
 _EXPRESSIONS: dict[str, sp.Basic] = {}
@@ -174,19 +186,29 @@ def _doc(spec: FormulaSpec) -> str:
         except KeyError:
             meaning, unit = a, "?"
         lines += [f"{a} : float or array_like", f"    {meaning} [{unit}]; {spec.domain(a).describe(a)}."]
-    lines += ["", "Returns", "-------", f"{spec.result} : float or ndarray",
-              "    Broadcast to the common shape of the arguments (matrices: shape (..., rows, cols)).", "",
-              "Raises", "------", "ValueError",
-              "    If an argument is non-finite or outside its validity range.", "",
-              "Notes", "-----",
-              f"Generated from the sympy derivation ``{spec.build.__module__}.{spec.build.__name__}``;",
-              "``.expr`` is the expression, ``.latex()`` prints the equation (``.lhs`` its left-hand side)."]
+    lines += [
+        "",
+        "Returns",
+        "-------",
+        f"{spec.result} : float or ndarray",
+        "    Broadcast to the common shape of the arguments (matrices: shape (..., rows, cols)).",
+        "",
+        "Raises",
+        "------",
+        "ValueError",
+        "    If an argument is non-finite or outside its validity range.",
+        "",
+        "Notes",
+        "-----",
+        f"Generated from the sympy derivation ``{spec.build.__module__}.{spec.build.__name__}``;",
+        "``.expr`` is the expression, ``.latex()`` prints the equation (``.lhs`` its left-hand side).",
+    ]
     return "\n".join(lines)
 
 
 def _same_value(a, b) -> bool:
     """Mathematically equal: srepr re-evaluates, so a factored product may come back distributed."""
-    pairs = zip(a, b) if isinstance(a, sp.MatrixBase) and isinstance(b, sp.MatrixBase) else [(a, b)]
+    pairs = zip(a, b, strict=False) if isinstance(a, sp.MatrixBase) and isinstance(b, sp.MatrixBase) else [(a, b)]
     return all(sp.simplify(x - y) == 0 for x, y in pairs)
 
 
@@ -217,9 +239,9 @@ def _record(spec: FormulaSpec, cse: bool, shared=None) -> dict:
 
         def take_out(elements):
             assignments, reduced = _cse(elements)
-            assert tuple(assignments[:len(block)]) == block
+            assert tuple(assignments[: len(block)]) == block
             call = (sp.Tuple(*(symbol for symbol, _ in block)), sp.Function(helper)(*arguments))
-            return [call, *assignments[len(block):]], reduced
+            return [call, *assignments[len(block) :]], reduced
 
     function = sp.lambdify(spec.symbols(), elements, modules="numpy", cse=take_out)
     source = inspect.getsource(function)
@@ -231,20 +253,43 @@ def _record(spec: FormulaSpec, cse: bool, shared=None) -> dict:
     symbols = latex_names()
     lhs = spec.latex_name or sp.latex(sp.Symbol(spec.name))
     return {
-        "name": spec.name, "source": source, "numpy_names": _numpy_names(function, [shared[0]] if shared else ()),
+        "name": spec.name,
+        "source": source,
+        "numpy_names": _numpy_names(function, [shared[0]] if shared else ()),
         "args": tuple(spec.args),
-        "domains": {a: (spec.domain(a).kind, spec.domain(a).low, spec.domain(a).high, spec.domain(a).describe(a))
-                    for a in spec.args},
-        "shape": shape, "complex_valued": spec.complex_valued, "equation": spec.equation,
-        "description": spec.description, "result": spec.result, "doc": _doc(spec),
+        "domains": {
+            a: (spec.domain(a).kind, spec.domain(a).low, spec.domain(a).high, spec.domain(a).describe(a))
+            for a in spec.args
+        },
+        "shape": shape,
+        "complex_valued": spec.complex_valued,
+        "equation": spec.equation,
+        "description": spec.description,
+        "result": spec.result,
+        "doc": _doc(spec),
         "latex_lhs": f"{lhs}({', '.join(symbols[s] for s in spec.symbols())})",
         "latex_rhs": latex(expr, symbol_names=symbols),
-        "srepr": srepr, "sympy_names": sympy_names, "public": spec.public,
+        "srepr": srepr,
+        "sympy_names": sympy_names,
+        "public": spec.public,
     }
 
 
-_KEYWORDS = ("args", "domains", "shape", "complex_valued", "equation", "description", "result", "doc",
-             "latex_lhs", "latex_rhs", "srepr", "sympy_names", "public")
+_KEYWORDS = (
+    "args",
+    "domains",
+    "shape",
+    "complex_valued",
+    "equation",
+    "description",
+    "result",
+    "doc",
+    "latex_lhs",
+    "latex_rhs",
+    "srepr",
+    "sympy_names",
+    "public",
+)
 
 
 def numeric_formula(spec: FormulaSpec, *, cse: bool = True) -> NumericFormula:
@@ -273,14 +318,16 @@ def reference_formula(spec: FormulaSpec, dps: int = 50):
     expr = derived_expression(spec)
     elements = list(expr) if isinstance(expr, sp.MatrixBase) else [expr]
     shape = () if not isinstance(expr, sp.MatrixBase) else ((expr.rows,) if expr.cols == 1 else tuple(expr.shape))
-    function = sp.lambdify(spec.symbols(), elements, modules=[{"expm1": mpmath.expm1, "log1p": mpmath.log1p},
-                                                              "mpmath"])
+    function = sp.lambdify(spec.symbols(), elements, modules=[{"expm1": mpmath.expm1, "log1p": mpmath.log1p}, "mpmath"])
 
     def evaluate(*values):
         with mpmath.workdps(dps):
             out = [mpmath.mpmathify(e) for e in function(*(mpmath.mpf(float(v)) for v in values))]
-            parts = ([complex(e) for e in out] if spec.complex_valued  # a real formula off its domain: NaN
-                     else [float(mpmath.re(e)) if mpmath.im(e) == 0 else math.nan for e in out])
+            parts = (
+                [complex(e) for e in out]
+                if spec.complex_valued  # a real formula off its domain: NaN
+                else [float(mpmath.re(e)) if mpmath.im(e) == 0 else math.nan for e in out]
+            )
         return np.array(parts).reshape(shape)
 
     return evaluate
@@ -329,8 +376,9 @@ def _shared_blocks(leading: dict[str, tuple]) -> dict[str, tuple]:
 
 def _helper_source(helper: str, arguments, block) -> tuple[str, list[str]]:
     """lambdify's code of the helper that computes ``block`` (returns its symbols) and its numpy names."""
-    function = sp.lambdify(arguments, [symbol for symbol, _ in block], modules="numpy",
-                           cse=lambda elements: (list(block), elements))
+    function = sp.lambdify(
+        arguments, [symbol for symbol, _ in block], modules="numpy", cse=lambda elements: (list(block), elements)
+    )
     return inspect.getsource(function).replace("def _lambdifygenerated(", f"def {helper}(", 1), _numpy_names(function)
 
 
@@ -342,15 +390,18 @@ def generate_source(cse: bool = True) -> tuple[str, str]:
     """
     blocks = {}
     if cse:
-        blocks = _shared_blocks({spec.name: tuple(_cse(_elements(derived_expression(spec))[1])[0])
-                                 for spec in specs().values()})
+        blocks = _shared_blocks(
+            {spec.name: tuple(_cse(_elements(derived_expression(spec))[1])[0]) for spec in specs().values()}
+        )
     helpers = {}  # block -> (helper name, its arguments), in the order of first use
     for block in blocks.values():
         if block not in helpers:
             free = set().union(*(e.free_symbols for _, e in block)) - {symbol for symbol, _ in block}
             helpers[block] = (f"_shared_cse_{len(helpers) + 1}", sorted(free, key=str))
-    records = [_record(spec, cse, (*helpers[blocks[spec.name]], blocks[spec.name]) if spec.name in blocks else None)
-               for spec in specs().values()]
+    records = [
+        _record(spec, cse, (*helpers[blocks[spec.name]], blocks[spec.name]) if spec.name in blocks else None)
+        for spec in specs().values()
+    ]
     helper_sources = [_helper_source(name, arguments, block) for block, (name, arguments) in helpers.items()]
     used = sorted({n for r in records for n in r["numpy_names"]} | {n for _, names in helper_sources for n in names})
     public = [r["name"] for r in records if r["public"]]
@@ -359,8 +410,16 @@ def generate_source(cse: bool = True) -> tuple[str, str]:
         raise RuntimeError(f"formula names {sorted(clash)} clash with names the generated module uses")
     digest = source_hash()
     out = [_HEADER, f"SOURCE_HASH = {digest!r}", f"SYMPY_VERSION = {sp.__version__!r}", ""]
-    out += [f"from numpy import {', '.join(used)}" if used else "", "", "from .._numeric import FormulaTable", "",
-            f"__all__ = {public!r}", "", "_table = FormulaTable(__file__, SOURCE_HASH)", ""]
+    out += [
+        f"from numpy import {', '.join(used)}" if used else "",
+        "",
+        "from .._numeric import FormulaTable",
+        "",
+        f"__all__ = {public!r}",
+        "",
+        "_table = FormulaTable(__file__, SOURCE_HASH)",
+        "",
+    ]
     for source, _ in helper_sources:  # subexpressions several formulas share, computed once
         out += ["", source.rstrip(), ""]
     for r in records:
@@ -390,7 +449,7 @@ def write(path: Path = GENERATED) -> bool:
             raise RuntimeError("generating the formulas failed (see the traceback above)")
         return done.returncode == 3
     changed = False
-    outputs = list(zip((path, path.with_suffix(".json")), generate_source()))
+    outputs = list(zip((path, path.with_suffix(".json")), generate_source(), strict=False))
     if path == GENERATED:  # the engines' scalar kernels are generated beside the formulas
         outputs.append((KERNELS_GENERATED, kernel_source()))
     for target, text in outputs:
@@ -399,7 +458,6 @@ def write(path: Path = GENERATED) -> bool:
             target.write_text(text, encoding="utf-8", newline="\n")
             changed = True
     return changed
-
 
 
 # -- scalar engine kernels ---------------------------------------------------------------

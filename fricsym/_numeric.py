@@ -24,6 +24,7 @@ The symbolic side costs nothing until asked for: ``.latex()`` returns the equati
 sympy and rebuilds the derived expression from its stored ``srepr`` (milliseconds, no
 derivation). This module imports nothing of fricsym but ``_validation``.
 """
+
 from __future__ import annotations
 
 import functools
@@ -56,7 +57,7 @@ def rebuild_expression(srepr: str, sympy_names: dict[str, str]):
     return eval(srepr, namespace)  # noqa: S307 - our own generated srepr, not user input
 
 
-def _from_table(module: str, name: str) -> "NumericFormula":
+def _from_table(module: str, name: str) -> NumericFormula:
     """The formula ``name`` of the generated module ``module`` (how a NumericFormula is unpickled)."""
     return importlib.import_module(module).FORMULAS[name]
 
@@ -116,9 +117,26 @@ class NumericFormula(_Equation):
         The left-hand side in LaTeX with the thesis' letters, e.g. ``x_{0,\\mathrm{crit}}(p, \\psi)``.
     """
 
-    def __init__(self, name, function, *, args, domains, shape=None, complex_valued=False, equation="",
-                 description="", result="", doc="", latex_lhs="", latex_rhs="", srepr="",
-                 sympy_names=None, public=True, home=None):
+    def __init__(
+        self,
+        name,
+        function,
+        *,
+        args,
+        domains,
+        shape=None,
+        complex_valued=False,
+        equation="",
+        description="",
+        result="",
+        doc="",
+        latex_lhs="",
+        latex_rhs="",
+        srepr="",
+        sympy_names=None,
+        public=True,
+        home=None,
+    ):
         self.__name__ = self.__qualname__ = self.name = name
         self.__module__ = "fricsym.formulas"
         self._function = function
@@ -134,7 +152,8 @@ class NumericFormula(_Equation):
         self._srepr, self._sympy_names = srepr, dict(sympy_names or {})
         self._expr = None
         self.__signature__ = inspect.Signature(
-            [inspect.Parameter(a, inspect.Parameter.POSITIONAL_OR_KEYWORD) for a in self.args])
+            [inspect.Parameter(a, inspect.Parameter.POSITIONAL_OR_KEYWORD) for a in self.args]
+        )
 
     # -- symbolic side (sympy only on demand) ---------------------------------------
     @property
@@ -157,8 +176,9 @@ class NumericFormula(_Equation):
 
     def __reduce__(self):
         if self._home is None:
-            raise TypeError(f"formula {self.name!r} was made in memory, not by a generated module: "
-                            "it cannot be pickled by name")
+            raise TypeError(
+                f"formula {self.name!r} was made in memory, not by a generated module: it cannot be pickled by name"
+            )
         return _from_table, (self._home, self.name)
 
     # -- numeric side ------------------------------------------------------------------
@@ -202,12 +222,12 @@ class NumericFormula(_Equation):
             with np.errstate(divide="raise", invalid="raise", over="raise"):
                 raw = self._function(*arrays)
         except FloatingPointError as exc:
-            raise ValueError(f"{self.name}: cannot be evaluated for the given arguments ({exc}); "
-                             f"valid: {self._validity()}") from None
+            raise ValueError(
+                f"{self.name}: cannot be evaluated for the given arguments ({exc}); valid: {self._validity()}"
+            ) from None
         out = self._layout(raw, shape, dtype)
         if not np.all(np.isfinite(out)):
-            raise ValueError(f"{self.name}: result not finite for the given arguments "
-                             f"(valid: {self._validity()})")
+            raise ValueError(f"{self.name}: result not finite for the given arguments (valid: {self._validity()})")
         return V.as_result(out)
 
 
@@ -222,8 +242,10 @@ class FormulaTable:
         path = Path(module_file).with_suffix(".json")
         data = json.loads(path.read_text(encoding="utf-8"))
         if data["source_hash"] != source_hash:
-            raise ImportError(f"{path.name} and {Path(module_file).name} come from different generations: "
-                              "run `python -m fricsym generate`")
+            raise ImportError(
+                f"{path.name} and {Path(module_file).name} come from different generations: "
+                "run `python -m fricsym generate`"
+            )
         self._records = data["formulas"]
         self.formulas: dict[str, NumericFormula] = {}
 
@@ -264,8 +286,7 @@ class Formula(_Equation):
             if method is not None:
                 raise TypeError(f"{self.__name__} has no methods: call latex() without method=")
             return self._equation
-        return self.methods[V.check_choice("method", self.default if method is None else method,
-                                           tuple(self.methods))]
+        return self.methods[V.check_choice("method", self.default if method is None else method, tuple(self.methods))]
 
     def latex(self, method: str | None = None) -> str:
         """The equation ``lhs = rhs`` in LaTeX (a dispatcher: of ``method``, default its default).

@@ -7,6 +7,7 @@ at all (a string, bytes, None, a complex number, a bool, an arbitrary object) ra
 a complex number is never cut to its real part; True is not 1. Every input check of the
 package lives here. No sympy here.
 """
+
 from __future__ import annotations
 
 import math
@@ -43,6 +44,7 @@ def as_float_array(name: str, value) -> np.ndarray:
 def _as_float(name: str, value) -> np.ndarray:
     """``value`` as a float array, or TypeError: strings, bytes, complex numbers, bools and
     non-numeric objects are not real numbers."""
+
     def not_a_number():  # the message only on failure: repr of a large array costs more than the check
         return TypeError(f"{name} must be a real number or an array of real numbers, got {value!r}")
 
@@ -139,6 +141,7 @@ def check_initial(sys, x0, v0, x_prev, v_prev, scalar=True, names=("x0", "v0", "
     sample is only meaningful with ``sys.delay == 1`` or a latency; ``names`` are the caller's argument
     names, used in the messages.
     """
+
     def check(name, value):
         if scalar:
             return check_scalar(name, value, hint="use simulate_batch for arrays")
@@ -148,8 +151,10 @@ def check_initial(sys, x0, v0, x_prev, v_prev, scalar=True, names=("x0", "v0", "
     x0 = check(x_name, x0)
     v0 = check(v_name, v0)
     if not sys.holds_previous_sample and (x_prev is not None or v_prev is not None):
-        raise ValueError(f"{xp_name} and {vp_name} are the sample held before the first period and need "
-                         f"delay=1 or latency > 0; this system has delay={sys.delay}, latency={sys.latency}")
+        raise ValueError(
+            f"{xp_name} and {vp_name} are the sample held before the first period and need "
+            f"delay=1 or latency > 0; this system has delay={sys.delay}, latency={sys.latency}"
+        )
     x_prev = x0 if x_prev is None else check(xp_name, x_prev)
     v_prev = v0 if v_prev is None else check(vp_name, v_prev)
     return x0, v0, x_prev, v_prev
@@ -221,4 +226,3 @@ def _show(arr: np.ndarray, bad: np.ndarray) -> str:
     index = tuple(int(i) for i in np.argwhere(bad)[0])
     where = index[0] if len(index) == 1 else index
     return f"{arr[index]!r} at index {where} of an array of shape {arr.shape}"
-

@@ -12,6 +12,7 @@ beside the output and builds them with ``docs/conf.py`` (Sphinx + myst-nb):
 
 The site is self-contained: MathJax is bundled, nothing is loaded from the network.
 """
+
 from __future__ import annotations
 
 import inspect
@@ -64,8 +65,15 @@ def notebook_checks(folder: Path) -> list[dict]:
                 for line in ("".join(text) if isinstance(text, list) else text).splitlines():
                     m = _CHECK_LINE.match(line)
                     if m:
-                        records.append({"notebook": path.stem, "name": m[2], "reference": m[3],
-                                        "passed": m[1] == "PASS", "detail": m[4] or ""})
+                        records.append(
+                            {
+                                "notebook": path.stem,
+                                "name": m[2],
+                                "reference": m[3],
+                                "passed": m[1] == "PASS",
+                                "detail": m[4] or "",
+                            }
+                        )
     return records
 
 
@@ -86,8 +94,7 @@ def _checks_of(name: str, equation: str, checks: list[dict]) -> list[dict]:
     """Checks that name the formula, or that cite the thesis equation the formula reproduces."""
     word = re.compile(rf"(?<![A-Za-z0-9_]){re.escape(name)}(?![A-Za-z0-9_])")
     eqs = _equations(equation) if "Thesis" in equation else set()
-    return [c for c in checks
-            if word.search(c["name"]) or (eqs and eqs & _equations(c["reference"]))]
+    return [c for c in checks if word.search(c["name"]) or (eqs and eqs & _equations(c["reference"]))]
 
 
 def _symbol_rows(spec) -> list[str]:
@@ -110,15 +117,27 @@ def _symbol_rows(spec) -> list[str]:
 # the thesis' chapters and sections as the formula reference groups them (titles as the chapter
 # notebooks give them); a derive module that states no section is placed by its topic
 BEYOND = 99  # the chapter number that sorts the results beyond the thesis last
-_CHAPTERS = {1: "Chapter 1 — The friction laws", 2: "Chapter 2 — The sampled positioning loop",
-             3: "Chapter 3 — The sampled-data sliding oscillator",
-             4: "Chapter 4 — The damped oscillator with dry friction",
-             5: "Chapter 5 — Viscous damping and dry friction", BEYOND: "Beyond the thesis"}
-_SECTIONS = {(2, 1): "Modeling of the experimental setup", (2, 2): "The simplest representative model",
-             (2, 3): "Piecewise analytical simulation"}
+_CHAPTERS = {
+    1: "Chapter 1 — The friction laws",
+    2: "Chapter 2 — The sampled positioning loop",
+    3: "Chapter 3 — The sampled-data sliding oscillator",
+    4: "Chapter 4 — The damped oscillator with dry friction",
+    5: "Chapter 5 — Viscous damping and dry friction",
+    BEYOND: "Beyond the thesis",
+}
+_SECTIONS = {
+    (2, 1): "Modeling of the experimental setup",
+    (2, 2): "The simplest representative model",
+    (2, 3): "Piecewise analytical simulation",
+}
 _MODULE_SECTION = {"ch2_dc_motor": (2, 1), "ch2_sliding_oscillator": (2, 2), "ch2_piecewise_map": (2, 3)}
-_BEYOND_TOPIC = {"ch6_latency": "latency", "ch6_integral": "integral action and stiction",
-                 "ch6_quantisation": "quantisation", "beyond_jump": "whole half cycles in one step", "ch6": "latency"}
+_BEYOND_TOPIC = {
+    "ch6_latency": "latency",
+    "ch6_integral": "integral action and stiction",
+    "ch6_quantisation": "quantisation",
+    "beyond_jump": "whole half cycles in one step",
+    "ch6": "latency",
+}
 _PLACE_EQUATION = re.compile(r"Thesis\s+Eqs?\.\s+\([\d.]+\)(?:[–-]\([\d.]+\))?|derived\s+here\s+for\s+§[\d.]*\d", re.I)
 
 
@@ -190,12 +209,16 @@ def formula_reference(checks: list[dict] | None = None) -> str:
         module = getattr(getattr(spec, "build", None), "__module__", None) or getattr(obj, "__module__", "")
         entries.append((thesis_place(equation, module), name, obj, spec, equation))
     entries.sort(key=lambda e: e[0])  # stable: within one place, the generated formulas first
-    lines = ["# Formula reference", "",
-             "Every formula of `fricsym.formulas`, grouped by the chapters and sections of the thesis "
-             "in its order, the results derived beyond it last. Each equation is printed from the "
-             "derived sympy expression itself (`fricsym.formulas.NAME.latex()`), not typed in. "
-             "*Measured* lists the notebook checks that name the formula or cite its thesis equation, "
-             "with the values they measured when the notebooks were executed.", ""]
+    lines = [
+        "# Formula reference",
+        "",
+        "Every formula of `fricsym.formulas`, grouped by the chapters and sections of the thesis "
+        "in its order, the results derived beyond it last. Each equation is printed from the "
+        "derived sympy expression itself (`fricsym.formulas.NAME.latex()`), not typed in. "
+        "*Measured* lists the notebook checks that name the formula or cite its thesis equation, "
+        "with the values they measured when the notebooks were executed.",
+        "",
+    ]
     shown_chapter = shown_section = None
     for place, name, obj, spec, equation in entries:
         chapter, section = _headings(place)
@@ -218,8 +241,10 @@ def formula_reference(checks: list[dict] | None = None) -> str:
         if spec is not None and getattr(spec, "args", ()):
             lines += ["| symbol | meaning | unit | validity |", "|---|---|---|---|", *_symbol_rows(spec), ""]
         else:
-            lines += [f"Signature: `{name}{inspect.signature(obj)}`; its docstring is in the "
-                      f"[API reference](api.md).", ""]
+            lines += [
+                f"Signature: `{name}{inspect.signature(obj)}`; its docstring is in the [API reference](api.md).",
+                "",
+            ]
         accuracy = getattr(spec, "accuracy", None)
         measured = _checks_of(name, equation, checks)
         if accuracy or measured:
@@ -229,8 +254,9 @@ def formula_reference(checks: list[dict] | None = None) -> str:
             for c in measured:
                 mark = "PASS" if c["passed"] else "FAIL"
                 detail = f": {_md_escape(c['detail'])}" if c.get("detail") else ""
-                lines += [f"- {mark} — {_md_escape(c['name'])} [{_md_escape(c['reference'])}]"
-                          f"{detail} ({c['notebook']})"]
+                lines += [
+                    f"- {mark} — {_md_escape(c['name'])} [{_md_escape(c['reference'])}]{detail} ({c['notebook']})"
+                ]
             lines += [""]
     return "\n".join(lines)
 
@@ -271,8 +297,14 @@ def _lay_out(src: Path, docs: Path, notebooks: list[Path], checks: list[dict]) -
     (src / "api.md").write_text(api_reference(), encoding="utf-8")
 
 
-def build_book(out: Path, *, notebooks: Path = Path("notebooks"), executed: Path | None = None,
-               docs: Path = DOCS_DIR, quiet: bool = True) -> Path:
+def build_book(
+    out: Path,
+    *,
+    notebooks: Path = Path("notebooks"),
+    executed: Path | None = None,
+    docs: Path = DOCS_DIR,
+    quiet: bool = True,
+) -> Path:
     """Build the book into ``out`` and return the path of its ``index.html``.
 
     Parameters
@@ -309,8 +341,17 @@ def build_book(out: Path, *, notebooks: Path = Path("notebooks"), executed: Path
         src.mkdir()
         _lay_out(src, Path(docs), list(found.values()), checks)
         warnings = io.StringIO()
-        app = Sphinx(str(src), str(Path(docs).resolve()), str(html), str(Path(tmp) / "doctrees"), "html",
-                     status=None if quiet else sys.stdout, warning=warnings, freshenv=True, parallel=1)
+        app = Sphinx(
+            str(src),
+            str(Path(docs).resolve()),
+            str(html),
+            str(Path(tmp) / "doctrees"),
+            "html",
+            status=None if quiet else sys.stdout,
+            warning=warnings,
+            freshenv=True,
+            parallel=1,
+        )
         app.build()
         if app.statuscode:
             raise RuntimeError(f"the book did not build (Sphinx status {app.statuscode}):\n{warnings.getvalue()}")
@@ -322,14 +363,20 @@ def build_book(out: Path, *, notebooks: Path = Path("notebooks"), executed: Path
     return out / "index.html"
 
 
-
 def add_command(subparsers) -> None:
     """Register ``python -m fricsym book`` on the command line's subparsers."""
-    book = subparsers.add_parser("book", help="build the static HTML book (executed notebooks, formula and API reference)")
+    book = subparsers.add_parser(
+        "book", help="build the static HTML book (executed notebooks, formula and API reference)"
+    )
     book.add_argument("--out", type=Path, default=Path("build/book"), help="output folder (replaced as a whole)")
     book.add_argument("--notebooks", type=Path, default=Path("notebooks"), help="folder of the committed notebooks")
-    book.add_argument("--from", dest="executed", type=Path, default=None,
-                      help="the main job's output folder (reproduce --out): render its executed notebooks")
+    book.add_argument(
+        "--from",
+        dest="executed",
+        type=Path,
+        default=None,
+        help="the main job's output folder (reproduce --out): render its executed notebooks",
+    )
     book.set_defaults(run=_run)
 
 

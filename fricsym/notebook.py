@@ -14,6 +14,7 @@ Environment variables (set by ``python -m fricsym reproduce`` and by the test su
 ``FRICSYM_FIGURE_DIR``
     a folder where :func:`save_figure` writes PNG files.
 """
+
 from __future__ import annotations
 
 import json
@@ -84,8 +85,9 @@ def png_bytes(fig, dpi: float | None = None) -> bytes:
 
     raw = io.BytesIO()
     fig.savefig(raw, format="png", dpi=dpi or fig.dpi, bbox_inches="tight", facecolor="white")
-    image = Image.open(raw).convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT,
-                                                     dither=Image.Dither.NONE)
+    image = (
+        Image.open(raw).convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+    )
     out = io.BytesIO()
     image.save(out, format="png", optimize=True)
     return out.getvalue()
@@ -97,14 +99,16 @@ def setup() -> None:
     import numpy as np
 
     np.set_printoptions(precision=6, suppress=True)
-    mpl.rcParams.update({
-        "figure.figsize": (7.0, 3.6),
-        "figure.dpi": 90,
-        "axes.grid": True,
-        "grid.alpha": 0.3,
-        "savefig.dpi": 120,
-        "svg.hashsalt": "fricsym",
-    })
+    mpl.rcParams.update(
+        {
+            "figure.figsize": (7.0, 3.6),
+            "figure.dpi": 90,
+            "axes.grid": True,
+            "grid.alpha": 0.3,
+            "savefig.dpi": 120,
+            "svg.hashsalt": "fricsym",
+        }
+    )
     try:  # inside IPython: show figures as palette PNGs (see png_bytes)
         from IPython import get_ipython
         from matplotlib.figure import Figure

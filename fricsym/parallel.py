@@ -24,11 +24,12 @@ cluster: the futures are released, so the scheduler forgets them) and KeyboardIn
 propagates; chunks already running in threads finish their current chunk first. Nothing is
 written anywhere: a sweep returns its result or nothing.
 """
+
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
-from typing import Callable, Sequence
 
 from ._validation import check_int
 
@@ -91,8 +92,9 @@ def _check_client(client):
     return client
 
 
-def run_chunks(task: Callable, chunks: Sequence, on_result: Callable[[int, object], None], *,
-               workers=1, client=None) -> None:
+def run_chunks(
+    task: Callable, chunks: Sequence, on_result: Callable[[int, object], None], *, workers=1, client=None
+) -> None:
     """Call ``task(chunk)`` for every chunk and ``on_result(index, result)`` for each result.
 
     ``task`` must be a pure, picklable (module-level) function; ``on_result`` runs in the

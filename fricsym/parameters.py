@@ -10,6 +10,7 @@ Canned models (PyDy's ``models.py`` idea) build ready :class:`fricsym.SampledOsc
 objects for the thesis' setups: :func:`disk_model` (Eqs. 2.21/2.22) and
 :func:`pendulum_model` (Eq. 2.16).
 """
+
 from __future__ import annotations
 
 import math
@@ -18,8 +19,17 @@ from dataclasses import dataclass
 from . import _validation as V
 
 __all__ = [
-    "Quantity", "ParameterSet", "MOTOR", "CONTROLLER", "PENDULUM", "DISK", "FIG_2_10", "FIG_2_12",
-    "proportional_gain", "disk_model", "pendulum_model",
+    "Quantity",
+    "ParameterSet",
+    "MOTOR",
+    "CONTROLLER",
+    "PENDULUM",
+    "DISK",
+    "FIG_2_10",
+    "FIG_2_12",
+    "proportional_gain",
+    "disk_model",
+    "pendulum_model",
 ]
 
 PRINTED = "printed"
@@ -99,45 +109,66 @@ _K_L = 2.23
 _K_E = _K_M  # in SI units the back-EMF constant equals the torque constant
 _L = _K_M * _K_E / _K_L
 
-MOTOR = ParameterSet("Table 2.1 — DC motor (Maxon A-max 32)", [
-    Quantity("u_n,motor", 30.0, "V", "V", 1.0, "Table 2.1", note="motor nominal voltage"),
-    Quantity("J_r", 44.0e-7, "kg m^2", "g cm^2", 1e7, "Table 2.1"),
-    Quantity("R", _R, "Ohm", "Ohm", 1.0, "Table 2.1"),
-    Quantity("K_m", _K_M, "N m/A", "mNm/A", 1e3, "Table 2.1"),
-    Quantity("K_e", _K_E, "V s/rad", "mV/rpm", 1e3 * 2 * math.pi / 60, "Table 2.1", RECONSTRUCTED,
-             "K_e = K_m in SI units (energy balance of an ideal motor)"),
-    Quantity("L", _L, "H", "mH", 1e3, "Table 2.1", RECONSTRUCTED, "L = K_m K_e / k_L from the printed k_L"),
-    Quantity("J_L", None, "kg m^2", "kg cm^2", 1e4, "Table 2.1", LOST),
-    Quantity("k_t", None, "N m/rad", "mNm/rad", 1e3, "Table 2.1", LOST),
-    Quantity("k_L", _K_L, "N m/rad", "Nm/rad", 1.0, "Table 2.1"),
-    Quantity("b_R", _K_M * _K_E / _R, "N m s/rad", "mNm s/rad", 1e3, "Table 2.1", RECONSTRUCTED,
-             "b_R = K_m K_e / R"),
-    Quantity("t_e,printed", 3.91e-3, "s", "ms", 1e3, "§2.1 text", note="as printed; inconsistent with the table"),
-    Quantity("t_m,printed", 0.51e-3, "s", "ms", 1e3, "§2.1 text", note="as printed; inconsistent with the table"),
-])
+MOTOR = ParameterSet(
+    "Table 2.1 — DC motor (Maxon A-max 32)",
+    [
+        Quantity("u_n,motor", 30.0, "V", "V", 1.0, "Table 2.1", note="motor nominal voltage"),
+        Quantity("J_r", 44.0e-7, "kg m^2", "g cm^2", 1e7, "Table 2.1"),
+        Quantity("R", _R, "Ohm", "Ohm", 1.0, "Table 2.1"),
+        Quantity("K_m", _K_M, "N m/A", "mNm/A", 1e3, "Table 2.1"),
+        Quantity(
+            "K_e",
+            _K_E,
+            "V s/rad",
+            "mV/rpm",
+            1e3 * 2 * math.pi / 60,
+            "Table 2.1",
+            RECONSTRUCTED,
+            "K_e = K_m in SI units (energy balance of an ideal motor)",
+        ),
+        Quantity("L", _L, "H", "mH", 1e3, "Table 2.1", RECONSTRUCTED, "L = K_m K_e / k_L from the printed k_L"),
+        Quantity("J_L", None, "kg m^2", "kg cm^2", 1e4, "Table 2.1", LOST),
+        Quantity("k_t", None, "N m/rad", "mNm/rad", 1e3, "Table 2.1", LOST),
+        Quantity("k_L", _K_L, "N m/rad", "Nm/rad", 1.0, "Table 2.1"),
+        Quantity(
+            "b_R", _K_M * _K_E / _R, "N m s/rad", "mNm s/rad", 1e3, "Table 2.1", RECONSTRUCTED, "b_R = K_m K_e / R"
+        ),
+        Quantity("t_e,printed", 3.91e-3, "s", "ms", 1e3, "§2.1 text", note="as printed; inconsistent with the table"),
+        Quantity("t_m,printed", 0.51e-3, "s", "ms", 1e3, "§2.1 text", note="as printed; inconsistent with the table"),
+    ],
+)
 
-CONTROLLER = ParameterSet("§2.1 — PWM H-bridge and encoder", [
-    Quantity("u_n", 12.0, "V", "V", 1.0, "§2.1 text", note="supply voltage used in the experiments"),
-    Quantity("delta_max", 794.0, "1", "counts", 1.0, "§2.1 text", note="maximum duty cycle (20 kHz PWM)"),
-    Quantity("counts_per_rev", 2000.0, "1", "counts/rev", 1.0, "§2.1 text", note="500 cpr encoder, x4 quadrature"),
-])
+CONTROLLER = ParameterSet(
+    "§2.1 — PWM H-bridge and encoder",
+    [
+        Quantity("u_n", 12.0, "V", "V", 1.0, "§2.1 text", note="supply voltage used in the experiments"),
+        Quantity("delta_max", 794.0, "1", "counts", 1.0, "§2.1 text", note="maximum duty cycle (20 kHz PWM)"),
+        Quantity("counts_per_rev", 2000.0, "1", "counts/rev", 1.0, "§2.1 text", note="500 cpr encoder, x4 quadrature"),
+    ],
+)
 
-PENDULUM = ParameterSet("Table 2.2 — pendulum experiment (Eq. 2.16, unit delay)", [
-    Quantity("kappa", 2.8, "1", "Nm/rad (as printed)", 1.0, "Table 2.2"),
-    Quantity("t_s", 5e-3, "s", "ms", 1e3, "Table 2.2"),
-    Quantity("omega_0", 0.0, "rad/s", "rad/s", 1.0, "Table 2.2"),
-    Quantity("phi_0", None, "rad", "rad", 1.0, "Table 2.2", LOST),
-    Quantity("tau_C", None, "N m", "mNm", 1e3, "§2.1 text", LOST),
-])
+PENDULUM = ParameterSet(
+    "Table 2.2 — pendulum experiment (Eq. 2.16, unit delay)",
+    [
+        Quantity("kappa", 2.8, "1", "Nm/rad (as printed)", 1.0, "Table 2.2"),
+        Quantity("t_s", 5e-3, "s", "ms", 1e3, "Table 2.2"),
+        Quantity("omega_0", 0.0, "rad/s", "rad/s", 1.0, "Table 2.2"),
+        Quantity("phi_0", None, "rad", "rad", 1.0, "Table 2.2", LOST),
+        Quantity("tau_C", None, "N m", "mNm", 1e3, "§2.1 text", LOST),
+    ],
+)
 
-DISK = ParameterSet("Table 2.3 — rotating disk experiment (Eqs. 2.21/2.22)", [
-    Quantity("kappa", 0.5, "1", "Nm/rad (as printed)", 1.0, "Table 2.3"),
-    Quantity("t_s", 10e-3, "s", "ms", 1e3, "Table 2.3"),
-    Quantity("J", 431e-7, "kg m^2", "g cm^2", 1e7, "Table 2.3"),
-    Quantity("omega_0", 0.0, "rad/s", "rad/s", 1.0, "Table 2.3"),
-    Quantity("phi_0", None, "rad", "rad", 1.0, "Table 2.3", LOST),
-    Quantity("tau_C", None, "N m", "mNm", 1e3, "Table 2.3", LOST),
-])
+DISK = ParameterSet(
+    "Table 2.3 — rotating disk experiment (Eqs. 2.21/2.22)",
+    [
+        Quantity("kappa", 0.5, "1", "Nm/rad (as printed)", 1.0, "Table 2.3"),
+        Quantity("t_s", 10e-3, "s", "ms", 1e3, "Table 2.3"),
+        Quantity("J", 431e-7, "kg m^2", "g cm^2", 1e7, "Table 2.3"),
+        Quantity("omega_0", 0.0, "rad/s", "rad/s", 1.0, "Table 2.3"),
+        Quantity("phi_0", None, "rad", "rad", 1.0, "Table 2.3", LOST),
+        Quantity("tau_C", None, "N m", "mNm", 1e3, "Table 2.3", LOST),
+    ],
+)
 
 #: Fig. 2.10: measured starting angles [rad] that came to rest, and those that diverged.
 FIG_2_10 = {"stopped": (1.090, 1.150, 1.288), "diverged": (1.301, 1.382), "t_s": 0.01}
@@ -156,8 +187,13 @@ def proportional_gain(kappa):
     from .formulas import formula
 
     return formula("proportional_gain_from_kappa")(
-        MOTOR.value("K_m"), MOTOR.value("R"), CONTROLLER.value("u_n"), CONTROLLER.value("delta_max"),
-        CONTROLLER.value("counts_per_rev"), kappa)
+        MOTOR.value("K_m"),
+        MOTOR.value("R"),
+        CONTROLLER.value("u_n"),
+        CONTROLLER.value("delta_max"),
+        CONTROLLER.value("counts_per_rev"),
+        kappa,
+    )
 
 
 def disk_model(tau_C: float, *, delay: int = 0, kappa: float | None = None):
@@ -170,8 +206,9 @@ def disk_model(tau_C: float, *, delay: int = 0, kappa: float | None = None):
 
     tau_C = V.check_scalar("tau_C", tau_C, V.check_nonnegative)
     kappa = DISK.value("kappa") if kappa is None else V.check_scalar("kappa", kappa, V.check_positive)
-    return SampledOscillator(m=DISK.value("J"), f_C=tau_C, k_p=float(proportional_gain(kappa)),
-                             t_s=DISK.value("t_s"), delay=delay)
+    return SampledOscillator(
+        m=DISK.value("J"), f_C=tau_C, k_p=float(proportional_gain(kappa)), t_s=DISK.value("t_s"), delay=delay
+    )
 
 
 def pendulum_model(tau_C: float, J: float, k_t: float, *, delay: int = 1, kappa: float | None = None):
@@ -184,9 +221,14 @@ def pendulum_model(tau_C: float, J: float, k_t: float, *, delay: int = 1, kappa:
 
     tau_C = V.check_scalar("tau_C", tau_C, V.check_nonnegative)
     kappa = PENDULUM.value("kappa") if kappa is None else V.check_scalar("kappa", kappa, V.check_positive)
-    return SampledOscillator(m=V.check_scalar("J", J, V.check_positive), f_C=tau_C,
-                             k_p=float(proportional_gain(kappa)), t_s=PENDULUM.value("t_s"),
-                             k=V.check_scalar("k_t", k_t, V.check_nonnegative), delay=delay)
+    return SampledOscillator(
+        m=V.check_scalar("J", J, V.check_positive),
+        f_C=tau_C,
+        k_p=float(proportional_gain(kappa)),
+        t_s=PENDULUM.value("t_s"),
+        k=V.check_scalar("k_t", k_t, V.check_nonnegative),
+        delay=delay,
+    )
 
 
 def __dir__():

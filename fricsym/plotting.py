@@ -4,12 +4,20 @@ Each function takes the data it draws and an optional matplotlib ``Axes`` and re
 ``Axes``, so notebooks compose them and tests can inspect the plotted lines.
 :func:`check_ticks` checks a finished figure for tick labels that overlap.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["sliding_oscillator_figure", "time_history", "envelope_lines", "check_ticks", "TickLabelsOverlap", "log_ticks",
-           "friction_law_curve"]
+__all__ = [
+    "sliding_oscillator_figure",
+    "time_history",
+    "envelope_lines",
+    "check_ticks",
+    "TickLabelsOverlap",
+    "log_ticks",
+    "friction_law_curve",
+]
 
 
 def _axes(ax):
@@ -28,9 +36,12 @@ def sliding_oscillator_figure(t, phi, staircase, envelope, *, phi0, f0, omega_n,
     ax.plot(t, -staircase, color="C2", lw=1.0)
     ax.plot(t, envelope, color="C3", lw=1.2, ls="--", label=r"$\pm\Phi(t)$, Eq. (2.26)")
     ax.plot(t, -envelope, color="C3", lw=1.2, ls="--")
-    ax.set(xlabel="Time [s]", ylabel="Position [rad]",
-           title=rf"Sliding oscillator: $\varphi_0$ = {phi0:g} rad, $f_0$ = {f0:g} rad, "
-                 rf"$\omega_n$ = {omega_n / np.pi:g}$\pi$ rad/s")
+    ax.set(
+        xlabel="Time [s]",
+        ylabel="Position [rad]",
+        title=rf"Sliding oscillator: $\varphi_0$ = {phi0:g} rad, $f_0$ = {f0:g} rad, "
+        rf"$\omega_n$ = {omega_n / np.pi:g}$\pi$ rad/s",
+    )
     ax.legend(loc="upper right", fontsize="small")
     return ax
 
@@ -125,7 +136,8 @@ def check_ticks(fig, *, pad: float = 1.0):
                             raise TickLabelsOverlap(
                                 f"fig: the {axis_name} tick labels {labels[i].get_text()!r} and "
                                 f"{labels[j].get_text()!r} overlap in {title!r}; use fewer ticks "
-                                f"(e.g. a LogLocator with a NullFormatter for the minor ticks)")
+                                f"(e.g. a LogLocator with a NullFormatter for the minor ticks)"
+                            )
     return fig
 
 
@@ -141,9 +153,7 @@ def friction_law_curve(law, v, *, ax=None, label=None, style="-", scale=1e3, **l
 
     ax = _axes(ax)
     line = {"lw": 1.5, **line}
-    curve, = ax.plot(v, law.steady_state_force(v) * scale, style, label=label, **line)
+    (curve,) = ax.plot(v, law.steady_state_force(v) * scale, style, label=label, **line)
     if np.isfinite(law.breakaway_force) and not isinstance(law, Karnopp):
-        ax.plot([0, 0], [-law.breakaway_force * scale, law.breakaway_force * scale], color=curve.get_color(),
-                lw=2.2)
+        ax.plot([0, 0], [-law.breakaway_force * scale, law.breakaway_force * scale], color=curve.get_color(), lw=2.2)
     return ax
-

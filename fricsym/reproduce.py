@@ -26,6 +26,7 @@ While a notebook runs, a progress line shows the cell, the elapsed time and the 
 expected duration: the time the notebook took when it last passed in this output folder in
 the same mode (``<out>/durations.json``, measured on this machine), else no estimate.
 """
+
 from __future__ import annotations
 
 import asyncio
@@ -188,8 +189,9 @@ def _write_notebook(nb, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def _execute(path: Path, out_dir: Path, *, fast: bool, timeout: int, update: bool = False,
-             progress: _Progress | None = None) -> NotebookResult:
+def _execute(
+    path: Path, out_dir: Path, *, fast: bool, timeout: int, update: bool = False, progress: _Progress | None = None
+) -> NotebookResult:
     import nbformat
     from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
 
@@ -198,12 +200,14 @@ def _execute(path: Path, out_dir: Path, *, fast: bool, timeout: int, update: boo
     figure_dir = out_dir / "figures" / path.stem
     checks_file.parent.mkdir(parents=True, exist_ok=True)
     figure_dir.mkdir(parents=True, exist_ok=True)
-    env = {**os.environ,
-           "FRICSYM_FAST": "1" if fast else "0",
-           "FRICSYM_CHECKS_FILE": str(checks_file.resolve()),
-           "FRICSYM_FIGURE_DIR": str(figure_dir.resolve()),
-           "MPLBACKEND": "module://matplotlib_inline.backend_inline",
-           "PYDEVD_DISABLE_FILE_VALIDATION": "1"}
+    env = {
+        **os.environ,
+        "FRICSYM_FAST": "1" if fast else "0",
+        "FRICSYM_CHECKS_FILE": str(checks_file.resolve()),
+        "FRICSYM_FIGURE_DIR": str(figure_dir.resolve()),
+        "MPLBACKEND": "module://matplotlib_inline.backend_inline",
+        "PYDEVD_DISABLE_FILE_VALIDATION": "1",
+    }
     nb = nbformat.read(path, as_version=4)
     code_cells = [i for i, c in enumerate(nb.cells) if c.cell_type == "code"]
     position = {index: k for k, index in enumerate(code_cells, 1)}
@@ -219,9 +223,14 @@ def _execute(path: Path, out_dir: Path, *, fast: bool, timeout: int, update: boo
             progress.on_cell(position.get(cell_index, 0))
 
     # no per-cell timestamps: committed notebooks must be deterministic
-    client = client_class(nb, timeout=timeout, kernel_name="python3", record_timing=False,
-                          resources={"metadata": {"path": str(path.parent.resolve())}},
-                          on_cell_start=on_cell_start)
+    client = client_class(
+        nb,
+        timeout=timeout,
+        kernel_name="python3",
+        record_timing=False,
+        resources={"metadata": {"path": str(path.parent.resolve())}},
+        on_cell_start=on_cell_start,
+    )
     start = time.perf_counter()
     try:
         # the kernel's own stderr only carries its start-up chatter; cell errors arrive as outputs
@@ -289,8 +298,9 @@ def _lock(out_dir: Path):
             handle.seek(0)
             holder = handle.read().strip() or "another process"
             handle.close()
-            raise OutputLocked(f"another reproduce run ({holder}) is writing into {out_dir}; "
-                               f"wait for it or choose another --out") from None
+            raise OutputLocked(
+                f"another reproduce run ({holder}) is writing into {out_dir}; wait for it or choose another --out"
+            ) from None
         try:
             current = os.stat(lock_path).st_ino
         except FileNotFoundError:
@@ -319,9 +329,17 @@ def _previous_run(out_dir: Path) -> list[NotebookResult]:
     """The notebooks recorded in ``out_dir/summary.json`` (none when there is no earlier run)."""
     try:
         entries = json.loads((out_dir / "summary.json").read_text(encoding="utf-8"))
-        return [NotebookResult(e["notebook"], checks=list(e.get("checks", [])), error=e.get("error"),
-                               seconds=float(e.get("seconds", 0.0)), figures=list(e.get("figures", [])),
-                               fast=e.get("fast")) for e in entries]
+        return [
+            NotebookResult(
+                e["notebook"],
+                checks=list(e.get("checks", [])),
+                error=e.get("error"),
+                seconds=float(e.get("seconds", 0.0)),
+                figures=list(e.get("figures", [])),
+                fast=e.get("fast"),
+            )
+            for e in entries
+        ]
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return []
 
@@ -354,9 +372,17 @@ def _move_into_place(staging: Path, out_dir: Path) -> None:
         os.replace(staging, out_dir)
 
 
-def reproduce(notebooks: Path, out_dir: Path, *, fast: bool = False, only: str | None = None,
-              timeout: int = 1800, update: bool = False, stream=sys.stdout,
-              progress_every: float | None = 30.0) -> list[NotebookResult]:
+def reproduce(
+    notebooks: Path,
+    out_dir: Path,
+    *,
+    fast: bool = False,
+    only: str | None = None,
+    timeout: int = 1800,
+    update: bool = False,
+    stream=sys.stdout,
+    progress_every: float | None = 30.0,
+) -> list[NotebookResult]:
     """Execute the notebooks, write results under ``out_dir`` and print progress + summary.
 
     ``only`` selects the notebooks whose name contains it; an earlier run in ``out_dir``
@@ -392,8 +418,16 @@ def reproduce(notebooks: Path, out_dir: Path, *, fast: bool = False, only: str |
         staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=out_dir.parent))
         try:
             others = _keep_others(out_dir, staging, {p.stem for p in paths}) if only else []
-            results = _run_all(paths, staging, durations[_mode(fast)], fast=fast, timeout=timeout, update=update,
-                               stream=stream, progress_every=progress_every)
+            results = _run_all(
+                paths,
+                staging,
+                durations[_mode(fast)],
+                fast=fast,
+                timeout=timeout,
+                update=update,
+                stream=stream,
+                progress_every=progress_every,
+            )
             _write_summary(results, staging, stream, kept=others, shown=out_dir)
             _write_durations(durations, results, staging)
         except KeyboardInterrupt:
@@ -411,8 +445,9 @@ def reproduce(notebooks: Path, out_dir: Path, *, fast: bool = False, only: str |
         _unlock(lock)
 
 
-def _run_all(paths, staging, expected_seconds, *, fast, timeout, update, stream,
-             progress_every) -> list[NotebookResult]:
+def _run_all(
+    paths, staging, expected_seconds, *, fast, timeout, update, stream, progress_every
+) -> list[NotebookResult]:
     results = []
     for k, path in enumerate(paths, 1):
         label = f"[{k}/{len(paths)}] {path.name}"
@@ -421,12 +456,16 @@ def _run_all(paths, staging, expected_seconds, *, fast, timeout, update, stream,
         with _Progress(stream, label, n_code, expected, progress_every) as bar:
             res = _execute(path, staging, fast=fast, timeout=timeout, update=update, progress=bar)
         status = "ok" if res.passed else "FAILED"
-        print(f"{label} {status} ({len(res.checks)} checks, {len(res.figures)} figures, {res.seconds:.0f} s)",
-              file=stream, flush=True)
+        print(
+            f"{label} {status} ({len(res.checks)} checks, {len(res.figures)} figures, {res.seconds:.0f} s)",
+            file=stream,
+            flush=True,
+        )
         if res.error:
             print(f"    error: {res.error}", file=stream)
         results.append(res)
     return results
+
 
 def _cell(text) -> str:
     """A Markdown table cell: bars escaped, line breaks flattened."""
@@ -456,18 +495,38 @@ def _write_summary(results, out_dir: Path, stream, *, kept=(), shown: Path | Non
     if kept:
         print(f"Kept from the earlier run in that folder: {', '.join(r.name for r in kept)}", file=stream)
     everything = sorted([*results, *kept], key=lambda r: r.name)
-    lines = ["# fricsym reproduce — summary", "", "| notebook | check | thesis reference | measured | result |",
-             "|---|---|---|---|---|"]
+    lines = [
+        "# fricsym reproduce — summary",
+        "",
+        "| notebook | check | thesis reference | measured | result |",
+        "|---|---|---|---|---|",
+    ]
     for res in everything:
         for c in res.checks:
-            lines.append(f"| {_cell(res.name)} | {_cell(c['name'])} | {_cell(c['reference'])} | "
-                         f"{_cell(c.get('detail', ''))} | {'PASS' if c['passed'] else 'FAIL'} |")
+            lines.append(
+                f"| {_cell(res.name)} | {_cell(c['name'])} | {_cell(c['reference'])} | "
+                f"{_cell(c.get('detail', ''))} | {'PASS' if c['passed'] else 'FAIL'} |"
+            )
         if res.error:
             lines.append(f"| {_cell(res.name)} | notebook executed without error | — | — | FAIL: {_cell(res.error)} |")
     total, overall = _verdict(everything)
-    (out_dir / "summary.md").write_text("\n".join(lines) + f"\n\n{len(everything)} notebooks, {total} checks: "
-                                        f"{overall}\n", encoding="utf-8")
-    (out_dir / "summary.json").write_text(json.dumps(
-        [{"notebook": r.name, "error": r.error, "checks": r.checks, "figures": r.figures,
-          "seconds": round(r.seconds, 1), "fast": r.fast} for r in everything],
-        indent=1), encoding="utf-8")
+    (out_dir / "summary.md").write_text(
+        "\n".join(lines) + f"\n\n{len(everything)} notebooks, {total} checks: {overall}\n", encoding="utf-8"
+    )
+    (out_dir / "summary.json").write_text(
+        json.dumps(
+            [
+                {
+                    "notebook": r.name,
+                    "error": r.error,
+                    "checks": r.checks,
+                    "figures": r.figures,
+                    "seconds": round(r.seconds, 1),
+                    "fast": r.fast,
+                }
+                for r in everything
+            ],
+            indent=1,
+        ),
+        encoding="utf-8",
+    )

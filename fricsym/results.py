@@ -21,6 +21,7 @@ results (a Python int) and batch results (int64 arrays) alike; a time not reache
 index raises IndexError. The bool flags (``stopped``, ``diverged``) say whether it
 happened. No sympy here.
 """
+
 from __future__ import annotations
 
 import math

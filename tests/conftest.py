@@ -22,16 +22,15 @@ settings.load_profile(_MODE)
 # ``@settings(settings.get_profile("costly"))``: the examples per mode (deterministic, explore).
 # They are the only other place that sets max_examples (test_suite_hygiene checks it).
 EXAMPLE_BUDGETS = {
-    "slowest": (15, 150),    # solve_ivp reference runs (each example integrates every event)
-    "costly": (25, 250),     # long or stiff runs, bisections
-    "moderate": (40, 400),   # runs of a few hundred samples on both engines
-    "light": (60, 600),      # single periods, formulas
-    "cheap": (120, 1200),    # a period of one system
+    "slowest": (15, 150),  # solve_ivp reference runs (each example integrates every event)
+    "costly": (25, 250),  # long or stiff runs, bisections
+    "moderate": (40, 400),  # runs of a few hundred samples on both engines
+    "light": (60, 600),  # single periods, formulas
+    "cheap": (120, 1200),  # a period of one system
     "trivial": (300, 3000),  # a closed form
 }
 for _name, _examples in EXAMPLE_BUDGETS.items():
-    settings.register_profile(_name, settings.get_profile(_MODE),
-                              max_examples=_examples[_MODE == "explore"])
+    settings.register_profile(_name, settings.get_profile(_MODE), max_examples=_examples[_MODE == "explore"])
 
 HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 

@@ -31,6 +31,7 @@ reason; they are reported apart and do not count as survivors. A mutant's key is
 ``function: kind: original -> mutated #n`` (n counts identical keys in the function), so
 the list does not depend on line numbers.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -51,10 +52,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: module -> (source file, the focused tests that exercise it)
 TARGETS = {
-    "period": ("fricsym/core/period.py",
-               ["tests/test_period_step.py", "tests/test_oracle.py"]),
-    "engines": ("fricsym/engines/numpy_engine.py",
-                ["tests/test_simulation_exact.py", "tests/test_period_step.py", "tests/test_simulation_batch.py"]),
+    "period": ("fricsym/core/period.py", ["tests/test_period_step.py", "tests/test_oracle.py"]),
+    "engines": (
+        "fricsym/engines/numpy_engine.py",
+        ["tests/test_simulation_exact.py", "tests/test_period_step.py", "tests/test_simulation_batch.py"],
+    ),
     "ch3": ("fricsym/formulas/ch3.py", ["tests/test_ch3_formulas.py"]),
     "ch5": ("fricsym/formulas/ch5.py", ["tests/test_ch5.py"]),
 }
@@ -62,15 +64,19 @@ TARGETS = {
 #: mutants that cannot change behaviour, with the reason (keys as printed by ``--list``)
 EQUIVALENT = {
     # -- fricsym/core/period.py
-    "flow_coefficients: branch: if alpha == 0.0 and w2 == 0.0 -> if False #1":
-        "b = k = 0 then takes the Taylor series, whose terms beyond the first vanish for alpha = w2 = 0: "
-        "it returns the same tau, 1.0, 0.5 tau^2 bit for bit",
-    "first_velocity_zero: compare: denominator > 0.0 -> denominator >= 0.0 #1":
-        "denominator == 0.0 has returned inf just before: here the denominator is never 0",
+    "flow_coefficients: branch: if alpha == 0.0 and w2 == 0.0 -> if False #1": "b = k = 0 then takes the Taylor series, whose terms beyond the first vanish for alpha = w2 = 0: "
+    "it returns the same tau, 1.0, 0.5 tau^2 bit for bit",
+    "first_velocity_zero: compare: denominator > 0.0 -> denominator >= 0.0 #1": "denominator == 0.0 has returned inf just before: here the denominator is never 0",
 }
 
-COMPARE_FLIPS = {ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: ast.Gt, ast.Eq: ast.NotEq,
-                 ast.NotEq: ast.Eq}
+COMPARE_FLIPS = {
+    ast.Lt: ast.LtE,
+    ast.LtE: ast.Lt,
+    ast.Gt: ast.GtE,
+    ast.GtE: ast.Gt,
+    ast.Eq: ast.NotEq,
+    ast.NotEq: ast.Eq,
+}
 ARITH_SWAPS = {ast.Add: ast.Sub, ast.Sub: ast.Add}
 
 
@@ -84,13 +90,17 @@ class Mutant:
 
 
 def _numeric(node):
-    return (isinstance(node, ast.Constant) and isinstance(node.value, (int, float))
-            and not isinstance(node.value, bool))
+    return isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool)
 
 
 def _is_docstring(parent, node):
-    return (isinstance(parent, (ast.Module, ast.FunctionDef, ast.ClassDef)) and parent.body
-            and parent.body[0] is node and isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant))
+    return (
+        isinstance(parent, (ast.Module, ast.FunctionDef, ast.ClassDef))
+        and parent.body
+        and parent.body[0] is node
+        and isinstance(node, ast.Expr)
+        and isinstance(node.value, ast.Constant)
+    )
 
 
 def _walk(node, path=(), func="<module>"):
@@ -105,8 +115,9 @@ def _walk(node, path=(), func="<module>"):
         for index, child in enumerate(items):
             if not isinstance(child, ast.AST) or _is_docstring(node, child):
                 continue
-            if isinstance(child, ast.Assign) and any(isinstance(t, ast.Name) and t.id == "__all__"
-                                                     for t in child.targets):
+            if isinstance(child, ast.Assign) and any(
+                isinstance(t, ast.Name) and t.id == "__all__" for t in child.targets
+            ):
                 continue
             step = (field, index) if isinstance(value, list) else (field, None)
             yield from _walk(child, path + (step,), func)
@@ -187,8 +198,20 @@ def _copy_checkout(dest):
 
 def _run_tests(dest, tests, timeout):
     env = dict(os.environ, PYTHONPATH=str(dest), NUMBA_DISABLE_JIT="1", PYTHONDONTWRITEBYTECODE="1")
-    command = [sys.executable, "-m", "pytest", *tests, "-x", "-q", "-p", "no:randomly", "-m", "not requires_numba",
-               "-o", "addopts=-p no:cacheprovider"]
+    command = [
+        sys.executable,
+        "-m",
+        "pytest",
+        *tests,
+        "-x",
+        "-q",
+        "-p",
+        "no:randomly",
+        "-m",
+        "not requires_numba",
+        "-o",
+        "addopts=-p no:cacheprovider",
+    ]
     try:
         result = subprocess.run(command, cwd=dest, env=env, capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
@@ -227,9 +250,11 @@ def _run_forked(source_path, mutated_tree, tests, timeout):
             for name, value in old.items():
                 if isinstance(value, type):
                     setattr(module, name, value)
-            swaps = {id(value): getattr(module, name) for name, value in old.items()
-                     if not isinstance(value, type) and getattr(module, name) is not value
-                     and not name.startswith("__")}
+            swaps = {
+                id(value): getattr(module, name)
+                for name, value in old.items()
+                if not isinstance(value, type) and getattr(module, name) is not value and not name.startswith("__")
+            }
             for other in list(sys.modules.values()):
                 namespace = getattr(other, "__dict__", None)
                 if not isinstance(namespace, dict):
@@ -237,7 +262,7 @@ def _run_forked(source_path, mutated_tree, tests, timeout):
                 for name, value in list(namespace.items()):
                     if other is not module and id(value) in swaps:
                         namespace[name] = swaps[id(value)]
-                    for function in ([value] + list(vars(value).values()) if isinstance(value, type) else [value]):
+                    for function in [value] + list(vars(value).values()) if isinstance(value, type) else [value]:
                         defaults = getattr(function, "__defaults__", None)  # a constant bound as a default
                         if isinstance(defaults, tuple) and any(id(d) in swaps for d in defaults):
                             function.__defaults__ = tuple(swaps.get(id(d), d) for d in defaults)
@@ -245,8 +270,21 @@ def _run_forked(source_path, mutated_tree, tests, timeout):
                         if isinstance(kwdefaults, dict) and any(id(d) in swaps for d in kwdefaults.values()):
                             function.__kwdefaults__ = {k: swaps.get(id(d), d) for k, d in kwdefaults.items()}
             sys.stdout = sys.stderr = open(os.devnull, "w")
-            status = int(pytest.main([*tests, "-x", "-q", "-p", "no:randomly", "-m", "not requires_numba",
-                                      "-o", "addopts=-p no:cacheprovider"]))
+            status = int(
+                pytest.main(
+                    [
+                        *tests,
+                        "-x",
+                        "-q",
+                        "-p",
+                        "no:randomly",
+                        "-m",
+                        "not requires_numba",
+                        "-o",
+                        "addopts=-p no:cacheprovider",
+                    ]
+                )
+            )
         except BaseException:  # a mutant that breaks the import or the collection is caught
             status = 4
         finally:
@@ -272,8 +310,13 @@ def _run_copies(args, source_path, tests, tree, chosen, results):
             dest = Path(tmp) / f"copy{worker}"
             _copy_checkout(dest)
             copies.append(dest)
-        check = subprocess.run([sys.executable, "-c", "import fricsym; print(fricsym.__file__)"], cwd=copies[0],
-                               env=dict(os.environ, PYTHONPATH=str(copies[0])), capture_output=True, text=True)
+        check = subprocess.run(
+            [sys.executable, "-c", "import fricsym; print(fricsym.__file__)"],
+            cwd=copies[0],
+            env=dict(os.environ, PYTHONPATH=str(copies[0])),
+            capture_output=True,
+            text=True,
+        )
         assert check.stdout.strip().startswith(str(copies[0])), f"the copy is not the package imported: {check.stdout}"
         (copies[0] / source_path).write_text(ast.unparse(tree))  # the unmutated, unparsed source must pass first
         baseline = _run_tests(copies[0], tests, args.timeout * 3)
@@ -312,8 +355,17 @@ def _main_forked(args, source_path, tests, tree, chosen):
     os.environ["NUMBA_DISABLE_JIT"] = "1"
     sys.path.insert(0, str(ROOT / "tests"))
     importlib.import_module(_module_name(source_path))
-    for name in ("fricsym", "fricsym.simulation", "fricsym.analysis", "fricsym.formulas", "hypothesis", "scipy.linalg",
-                 "scipy.optimize", "matplotlib.pyplot", "oracle"):  # imported once, in the parent
+    for name in (
+        "fricsym",
+        "fricsym.simulation",
+        "fricsym.analysis",
+        "fricsym.formulas",
+        "hypothesis",
+        "scipy.linalg",
+        "scipy.optimize",
+        "matplotlib.pyplot",
+        "oracle",
+    ):  # imported once, in the parent
         importlib.import_module(name)
     del pytest  # imported here too: the children only collect and run
     baseline = _run_forked(source_path, tree, tests, args.timeout * 3)
@@ -323,8 +375,11 @@ def _main_forked(args, source_path, tests, tree, chosen):
         status = _run_forked(source_path, _apply(tree, m), tests, args.timeout)
         results[m.key] = status
         flag = {"passed": "SURVIVED", "failed": "killed", "timeout": "killed (timeout)"}[status]
-        print(f"[{n}/{len(chosen)}] line {m.line}: {m.key}: {flag}" + (" [listed equivalent]" if m.key in EQUIVALENT
-                                                                        else ""), flush=True)
+        print(
+            f"[{n}/{len(chosen)}] line {m.line}: {m.key}: {flag}"
+            + (" [listed equivalent]" if m.key in EQUIVALENT else ""),
+            flush=True,
+        )
     return results
 
 
@@ -335,8 +390,11 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=0, help="seed of the sample")
     parser.add_argument("--timeout", type=float, default=120.0, help="seconds per mutant before it counts as killed")
     parser.add_argument("--jobs", type=int, default=1, help="mutants run at the same time (one copy each)")
-    parser.add_argument("--forked", action="store_true",
-                        help="run each mutant in a fork of this process instead of a copy of the checkout (faster)")
+    parser.add_argument(
+        "--forked",
+        action="store_true",
+        help="run each mutant in a fork of this process instead of a copy of the checkout (faster)",
+    )
     parser.add_argument("--list", action="store_true", help="list the mutants and exit")
     args = parser.parse_args(argv)
     source_path, tests = TARGETS[args.module]
@@ -361,9 +419,11 @@ def main(argv=None):
     equivalent = [m for m in chosen if results[m.key] == "passed" and m.key in EQUIVALENT]
     errors = [(m, results[m.key]) for m in chosen if results[m.key].startswith("error")]
     counted = len([m for m in chosen if m.key not in EQUIVALENT])
-    print(f"\n{source_path}: {len(chosen)} mutants ({len(every)} in all), {len(equivalent)} equivalent (listed), "
-          f"{len(survivors)} survived of {counted}: survival rate {len(survivors) / max(counted, 1):.1%} "
-          f"({time.perf_counter() - start:.0f} s)")
+    print(
+        f"\n{source_path}: {len(chosen)} mutants ({len(every)} in all), {len(equivalent)} equivalent (listed), "
+        f"{len(survivors)} survived of {counted}: survival rate {len(survivors) / max(counted, 1):.1%} "
+        f"({time.perf_counter() - start:.0f} s)"
+    )
     for m in survivors:
         print(f"  survivor: line {m.line}: {m.key}")
     for m, status in errors:

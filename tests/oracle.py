@@ -28,11 +28,12 @@ apart (omega_d^2 = k/m - (b/2m)^2); otherwise it has at most one. So on a grid o
 longer than pi/(2 omega_d) every zero is a sign change of one cell, and brentq finds it to
 rounding. Slow (a Python loop, a matrix exponential per reversal) and independent.
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 from scipy.linalg import expm
@@ -66,8 +67,22 @@ class Loop:
         return self.f_C if self.f_S is None else self.f_S
 
 
-_FIELDS = ("m", "f_C", "k_p", "t_s", "f_S", "b", "k", "k_d", "k_i", "delay", "latency", "quantum", "compensation",
-           "velocity")
+_FIELDS = (
+    "m",
+    "f_C",
+    "k_p",
+    "t_s",
+    "f_S",
+    "b",
+    "k",
+    "k_d",
+    "k_i",
+    "delay",
+    "latency",
+    "quantum",
+    "compensation",
+    "velocity",
+)
 
 
 def loop_of(system) -> Loop:
@@ -79,12 +94,11 @@ def loop_of(system) -> Loop:
 
 def dimensionless(p, psi, *, delta=0.0, kappa=0.0, d=0.0, p_i=0.0, delay=0, rho=0.0, f_S=None, quantum=0.0):
     """The loop with m = t_s = 1: k_p = p, f_C = psi, b = delta, k = kappa, k_d = d, k_i = p_i."""
-    return Loop(1.0, psi, p, 1.0, f_S=f_S, b=delta, k=kappa, k_d=d, k_i=p_i, delay=delay, latency=rho,
-                quantum=quantum)
+    return Loop(1.0, psi, p, 1.0, f_S=f_S, b=delta, k=kappa, k_d=d, k_i=p_i, delay=delay, latency=rho, quantum=quantum)
 
 
 # -- one piece: the flow of z = (x, v, c) -------------------------------------------------------
-@lru_cache(maxsize=None)
+@cache
 def _generator(m, b, k):
     return np.array([[0.0, 1.0, 0.0], [-k / m, -b / m, 1.0], [0.0, 0.0, 0.0]])
 
@@ -116,7 +130,7 @@ def _first_zero(m, b, k, z, duration, grid=None):
     times, flows = grid if grid is not None else _cells(m, b, k, duration)
     v_ends = flows[:, 1, :] @ z
     t_prev, v_prev = 0.0, z[1]
-    for t, v_t in zip(times, v_ends):
+    for t, v_t in zip(times, v_ends, strict=False):
         if v_t == 0.0:
             return t
         if v_prev * v_t < 0.0:
@@ -191,11 +205,11 @@ class Run:
 
     x: np.ndarray
     v: np.ndarray
-    integral: np.ndarray          # -I_j = t_s sum_{i<=j} (y_i - r_i) (the sign of the package's integral)
-    force: np.ndarray             # f_u,j computed at sample j (applied at once, after tau or a period later)
-    stop_index: int | None        # rests for good from this sample on
-    zero_times: list              # velocity zeros before the stop [s]
-    outcome: str                  # "stop", "diverge" (|x_j| > escape) or "running"
+    integral: np.ndarray  # -I_j = t_s sum_{i<=j} (y_i - r_i) (the sign of the package's integral)
+    force: np.ndarray  # f_u,j computed at sample j (applied at once, after tau or a period later)
+    stop_index: int | None  # rests for good from this sample on
+    zero_times: list  # velocity zeros before the stop [s]
+    outcome: str  # "stop", "diverge" (|x_j| > escape) or "running"
 
     @property
     def zeros(self) -> int:
@@ -225,8 +239,14 @@ def simulate(system, x0, v0=0.0, *, n_samples, reference=None, x_prev=None, v_pr
         integral += t_s * (r - y)
         f_new = _force(loop, y, w, integral, r, rate)
         xs.append(x), vs.append(v), integrals.append(-integral), forces.append(f_new)
-        if (v == 0.0 and rate == 0.0 and w == 0.0 and (loop.k_i == 0.0 or y == r) and _sticks(loop, f_new, x)
-                and (not (split or old_over_period) or _sticks(loop, f_old, x))):
+        if (
+            v == 0.0
+            and rate == 0.0
+            and w == 0.0
+            and (loop.k_i == 0.0 or y == r)
+            and _sticks(loop, f_new, x)
+            and (not (split or old_over_period) or _sticks(loop, f_old, x))
+        ):
             stop_index, outcome = j, "stop"
             break
         if abs(x - r) > escape:
@@ -247,7 +267,7 @@ def simulate(system, x0, v0=0.0, *, n_samples, reference=None, x_prev=None, v_pr
 
 
 def outcome(system, x0, v0=0.0, *, escape, max_samples=400_000, x_prev=None, v_prev=None) -> str:
-    """"stop", "diverge" (|x_j| > escape) or "running" (undecided after ``max_samples``)."""
+    """ "stop", "diverge" (|x_j| > escape) or "running" (undecided after ``max_samples``)."""
     return simulate(system, x0, v0, n_samples=max_samples, x_prev=x_prev, v_prev=v_prev, escape=escape).outcome
 
 

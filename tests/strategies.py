@@ -3,6 +3,7 @@
 ``systems`` draws a ``SampledOscillator`` from the thesis' dimensionless groups; each argument
 is the strategy of one group, so that a test narrows a range without a strategy of its own.
 """
+
 from __future__ import annotations
 
 from hypothesis import strategies as st
@@ -32,8 +33,20 @@ MASSES = st.floats(1e-4, 1e3)
 
 
 @st.composite
-def systems(draw, *, p=GAINS, f0=FRICTION, delta=DAMPING, kappa=STIFFNESS, d=DERIVATIVE, delay=st.sampled_from([0, 1]),
-            t_s=SAMPLING_TIMES, m=MASSES, variants=False, tracking=False):
+def systems(
+    draw,
+    *,
+    p=GAINS,
+    f0=FRICTION,
+    delta=DAMPING,
+    kappa=STIFFNESS,
+    d=DERIVATIVE,
+    delay=st.sampled_from([0, 1]),
+    t_s=SAMPLING_TIMES,
+    m=MASSES,
+    variants=False,
+    tracking=False,
+):
     """A ``SampledOscillator`` from p, f0 (psi = p f0), delta, kappa, d, delay, t_s, m.
 
     ``variants=True`` adds, each in about half of the draws: stiction f_S in (f_C, 2 f_C],
@@ -42,8 +55,9 @@ def systems(draw, *, p=GAINS, f0=FRICTION, delta=DAMPING, kappa=STIFFNESS, d=DER
     compensation in (0, 1.5] f_C and the differenced velocity estimate.
     """
     p_ = draw(p)
-    sys = SampledOscillator.from_dimensionless(p_, p_ * draw(f0), draw(t_s), m=draw(m), delta=draw(delta),
-                                               kappa=draw(kappa), d=draw(d), delay=draw(delay))
+    sys = SampledOscillator.from_dimensionless(
+        p_, p_ * draw(f0), draw(t_s), m=draw(m), delta=draw(delta), kappa=draw(kappa), d=draw(d), delay=draw(delay)
+    )
     changes = {}
     if tracking:
         if draw(st.booleans()):

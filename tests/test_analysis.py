@@ -4,15 +4,16 @@ The boundary is checked against an independent bisection that classifies each st
 the scalar exact simulator ``fs.simulate`` (stopped, or grown by a factor 100) and
 against the formulas of §3.3; the escape region is checked as the theorem it is.
 """
+
 from __future__ import annotations
 
 import numpy as np
+import oracle
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import fricsym as fs
-import oracle
 from fricsym import analysis as an
 
 F = fs.formulas
@@ -51,19 +52,22 @@ def reference_boundary(sys, guess, v0=0.0, *, spread=0.03, rtol=2e-6, n_scan=12)
 
 
 # --------------------------------------------------------------------------- boundary vs reference
-@pytest.mark.parametrize("kwargs, v0", [
-    (dict(p=0.1, psi=0.1), 0.0),
-    (dict(p=1.0, psi=1.0), 0.0),
-    (dict(p=3.0, psi=3.0), 0.0),
-    (dict(p=6.0, psi=6.0), 0.0),
-    (dict(p=1.0, psi=1.0, delay=1), 0.0),
-    (dict(p=3.0, psi=3.0, delay=1), 0.0),
-    (dict(p=0.5, psi=0.5), 0.4),
-    (dict(p=0.5, psi=0.5), -0.4),
-    (dict(p=1.0, psi=1.0, delta=0.1), 0.0),
-    (dict(p=1.0, psi=0.5, delta=0.3, delay=1), 0.2),
-    (dict(p=3.0, psi=3.0, d=0.3), 0.0),
-])
+@pytest.mark.parametrize(
+    "kwargs, v0",
+    [
+        (dict(p=0.1, psi=0.1), 0.0),
+        (dict(p=1.0, psi=1.0), 0.0),
+        (dict(p=3.0, psi=3.0), 0.0),
+        (dict(p=6.0, psi=6.0), 0.0),
+        (dict(p=1.0, psi=1.0, delay=1), 0.0),
+        (dict(p=3.0, psi=3.0, delay=1), 0.0),
+        (dict(p=0.5, psi=0.5), 0.4),
+        (dict(p=0.5, psi=0.5), -0.4),
+        (dict(p=1.0, psi=1.0, delta=0.1), 0.0),
+        (dict(p=1.0, psi=0.5, delta=0.3, delay=1), 0.2),
+        (dict(p=3.0, psi=3.0, d=0.3), 0.0),
+    ],
+)
 def test_boundary_matches_independent_bisection(kwargs, v0):
     sys = fs.SampledOscillator.from_dimensionless(**kwargs, t_s=0.01, m=2.0)
     v0 = v0 * sys.f0 / sys.t_s
@@ -84,7 +88,7 @@ def test_many_equals_one_by_one():
     p = np.array([[0.05, 0.7], [2.5, 12.0]])
     many = an.critical_initial_position_over_f0(p, rtol=1e-7)
     assert many.shape == p.shape
-    for pv, value in zip(p.ravel(), many.ravel()):
+    for pv, value in zip(p.ravel(), many.ravel(), strict=False):
         sys = fs.SampledOscillator.from_dimensionless(pv, 2.0 * pv)  # f0 = 2
         assert value == pytest.approx(an.critical_initial_position(sys, rtol=1e-7) / 2.0, rel=2e-7)
     delayed = an.critical_initial_position_over_f0([0.4], delay=1, delta=0.05, v0_over_f0=0.3)
@@ -99,7 +103,7 @@ def test_peak_map_formula_accuracy():
     p_small = np.array([1e-3, 0.01, 0.1, 0.5, 1.0, 1.5, 2.0])
     p_mid = np.array([2.5, 3.0, 3.5, 4.0])
     true = an.critical_initial_position_over_f0(np.concatenate([p_small, p_mid]))
-    true_small, true_mid = true[:p_small.size], true[p_small.size:]
+    true_small, true_mid = true[: p_small.size], true[p_small.size :]
     ratio_small = F.critical_initial_position(p_small, p_small) / true_small
     ratio_mid = F.critical_initial_position(p_mid, p_mid) / true_mid
     assert np.all(np.abs(ratio_small - 1) < 5e-3), ratio_small
@@ -128,8 +132,9 @@ def dense_scan(sys, lo, hi, n=200_001, n_samples=2000):
     return x0, fs.simulate_batch(sys, x0, 0.0, n_samples=n_samples).stopped
 
 
-@pytest.mark.parametrize("p, is_interval", [(10.1, False), (10.45, False), (10.6, False), (11.0, True),
-                                            (12.0, True), (15.0, False)])
+@pytest.mark.parametrize(
+    "p, is_interval", [(10.1, False), (10.45, False), (10.6, False), (11.0, True), (12.0, True), (15.0, False)]
+)
 def test_stopping_set_matches_a_dense_scan(p, is_interval):
     """Every one of 200001 starts in [f0, 2 f0] agrees with the intervals (away from their ends)."""
     sys = fs.SampledOscillator.from_dimensionless(p, p)  # f0 = 1
@@ -233,7 +238,7 @@ def test_the_full_first_pass_is_an_argument_with_the_same_answer_on_an_interval(
     p = [0.3, 1.0]  # one stopping interval each: both searches resolve the same end
     fast = an.stopping_sets_over_f0(p)
     full = an.stopping_sets_over_f0(p, fast_first_pass=False)
-    for a, b in zip(fast, full):
+    for a, b in zip(fast, full, strict=False):
         assert a.is_interval and b.is_interval
         assert abs(a.critical - b.critical) <= 1e-6 * a.critical
     with pytest.raises(TypeError, match="fast_first_pass"):
@@ -260,8 +265,13 @@ def test_x_min_fails_and_x_max_without_failure():
 
 # --------------------------------------------------------------------------- escape region (a theorem)
 @settings(settings.get_profile("costly"))
-@given(p=st.floats(0.05, 15.0), delay=st.integers(0, 1), delta=st.sampled_from([0.0, 0.2]),
-       angle=st.floats(0.0, 2 * np.pi), factor=st.floats(1.0001, 3.0))
+@given(
+    p=st.floats(0.05, 15.0),
+    delay=st.integers(0, 1),
+    delta=st.sampled_from([0.0, 0.2]),
+    angle=st.floats(0.0, 2 * np.pi),
+    factor=st.floats(1.0001, 3.0),
+)
 def test_escape_region_is_never_left(p, delay, delta, angle, factor):
     sys = fs.SampledOscillator.from_dimensionless(p, p, delay=delay, delta=delta)
     u, radius, modulus = an.escape_radius(sys)
@@ -311,9 +321,9 @@ def test_stability_chart_shape_and_known_cells():
     x0 = np.array([0.5, 1.0, 2.0, 2.9, 3.1, 20.0])
     chart = an.stability_chart(p, x0)
     assert chart.outcome.shape == (3, 6) and chart.outcome.dtype == np.int8
-    assert np.all(chart.outcome[:, :2] == an.STOPPED)   # inside the stick band
+    assert np.all(chart.outcome[:, :2] == an.STOPPED)  # inside the stick band
     assert np.all(chart.outcome[:, -1] == an.DIVERGED)  # far above every boundary
-    crit_1 = F.critical_initial_position(1.0, 1.0)     # 2.985: 2.9 stops, 3.1 diverges
+    crit_1 = F.critical_initial_position(1.0, 1.0)  # 2.985: 2.9 stops, 3.1 diverges
     assert x0[3] < crit_1 < x0[4]
     assert chart.outcome[1, 3] == an.STOPPED and chart.outcome[1, 4] == an.DIVERGED
     # a one-sample horizon leaves the moving runs undecided
@@ -334,8 +344,12 @@ def test_charts_agree_with_simulate_batch():
     assert np.all(basin.outcome != an.UNDECIDED)
     # what the escape test calls diverged grows past simulate_batch's own bound (1e3 x start)
     escaped = basin.outcome == an.DIVERGED
-    longer = fs.simulate_batch(sys, np.broadcast_to(x0[:, None], escaped.shape)[escaped],
-                               np.broadcast_to(v0[None, :], escaped.shape)[escaped], n_samples=3000)
+    longer = fs.simulate_batch(
+        sys,
+        np.broadcast_to(x0[:, None], escaped.shape)[escaped],
+        np.broadcast_to(v0[None, :], escaped.shape)[escaped],
+        n_samples=3000,
+    )
     assert escaped.sum() > 20 and np.all(longer.diverged)
 
 
@@ -361,8 +375,10 @@ def test_engines_agree():
         assert np.array_equal(a, b)
     sys = fs.SampledOscillator.from_dimensionless(0.5, 0.5, delta=0.05, delay=1)
     x0, v0 = np.linspace(-6, 6, 31) * sys.f0, np.linspace(-3, 3, 13) * sys.f0 / sys.t_s
-    assert np.array_equal(an.basin_of_attraction(sys, x0, v0, engine="numpy").outcome,
-                          an.basin_of_attraction(sys, x0, v0, engine="numba").outcome)
+    assert np.array_equal(
+        an.basin_of_attraction(sys, x0, v0, engine="numpy").outcome,
+        an.basin_of_attraction(sys, x0, v0, engine="numba").outcome,
+    )
 
 
 # --------------------------------------------------------------------------- validation
@@ -434,7 +450,7 @@ def test_interval_path_equals_the_full_search_on_200_random_systems():
         kwargs = dict(delay=delay, delta=delta, d=d, v0_over_f0=v0, rtol=rtol)
         fast = an.stopping_sets_over_f0(p, **kwargs)
         full = an.stopping_sets_over_f0(p, method="full", **kwargs)
-        for a, b in zip(fast, full):
+        for a, b in zip(fast, full, strict=False):
             assert a.is_interval == b.is_interval, (kwargs, a.critical, b.critical)
             if np.isfinite(b.critical):
                 assert abs(a.critical - b.critical) <= rtol * b.critical, (kwargs, a.critical, b.critical)
@@ -454,7 +470,7 @@ def test_interval_path_sends_a_non_interval_to_the_full_search(monkeypatch):
     p = [10.2, 10.5]
     tried = an.stopping_sets_over_f0(p)
     full = an.stopping_sets_over_f0(p, method="full")
-    for a, b in zip(tried, full):
+    for a, b in zip(tried, full, strict=False):
         assert not b.is_interval
         assert a.critical == b.critical and np.array_equal(a.intervals, b.intervals)
     with pytest.raises(ValueError, match="method"):

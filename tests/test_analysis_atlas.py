@@ -5,6 +5,7 @@ different algorithm on the same evolution: scan, then k-sections to rtol 1e-6): 
 interval part of the (p, x0) plane, p <= 4, the first start that does not stop must be the
 first grid point above the searched boundary.
 """
+
 import numpy as np
 import pytest
 
@@ -18,9 +19,13 @@ X0 = np.geomspace(1.01, 30.0, 50)
 
 def test_first_unstopped_start_of_known_outcomes():
     x0 = np.array([1.0, 2.0, 3.0, 4.0])
-    outcome = np.array([[STOPPED, STOPPED, DIVERGED, STOPPED],   # a sliver that stops above: still 3
-                        [STOPPED, STOPPED, STOPPED, STOPPED],    # every start rests
-                        [UNDECIDED, STOPPED, STOPPED, DIVERGED]])  # undecided counts as not stopping
+    outcome = np.array(
+        [
+            [STOPPED, STOPPED, DIVERGED, STOPPED],  # a sliver that stops above: still 3
+            [STOPPED, STOPPED, STOPPED, STOPPED],  # every start rests
+            [UNDECIDED, STOPPED, STOPPED, DIVERGED],
+        ]
+    )  # undecided counts as not stopping
     chart = fs.analysis.StabilityChart(np.array([1.0, 2.0, 3.0]), x0, outcome.astype(np.int8))
     np.testing.assert_array_equal(first_unstopped_start(chart), [3.0, np.inf, 1.0])
 

@@ -5,13 +5,13 @@ of the exact dense motion, and the energy theorem applied to the samples of the 
 oracle (path_j = ((k_p/2) Δx_j² - ΔE_j)/f_C, from a stepper that shares no code with the
 package). The count of periods with a velocity zero inside comes from the oracle's zeros.
 """
+
 import numpy as np
+import oracle
 import pytest
 
 import fricsym as fs
 from fricsym.analysis.energy import energy_balance, path_per_period
-
-import oracle
 
 P = 0.3
 SYSTEM = fs.SampledOscillator.from_dimensionless(P, P)  # m = t_s = 1, f0 = 1

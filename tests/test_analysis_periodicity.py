@@ -1,4 +1,5 @@
 """The period in samples of a settled motion, on signals whose period is known."""
+
 import numpy as np
 import pytest
 

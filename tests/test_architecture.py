@@ -1,4 +1,5 @@
 """Stage separation: import stays light, simulators never touch sympy, lambdify lives in one place."""
+
 import pathlib
 import subprocess
 import sys
@@ -7,8 +8,13 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def _modules_after(code: str) -> set[str]:
-    out = subprocess.run([sys.executable, "-c", code + "\nimport sys; print(' '.join(sys.modules))"],
-                         capture_output=True, text=True, check=True, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-c", code + "\nimport sys; print(' '.join(sys.modules))"],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=ROOT,
+    )
     return set(out.stdout.split())
 
 
@@ -35,8 +41,9 @@ def test_lambdify_is_called_in_one_module_only():
 
 
 def test_notebooks_use_the_generated_formulas_not_their_own_lambdify():
-    offenders = [path.name for path in (ROOT / "notebooks").glob("*.ipynb")
-                 if "lambdify(" in path.read_text(encoding="utf-8")]
+    offenders = [
+        path.name for path in (ROOT / "notebooks").glob("*.ipynb") if "lambdify(" in path.read_text(encoding="utf-8")
+    ]
     assert offenders == []
 
 
@@ -93,10 +100,27 @@ def test_jedi_completes_the_public_names():
 
     import fricsym
 
-    wanted = {"simulate", "SampledOscillator", "simulate_batch", "Trajectory", "BatchResult", "NOT_REACHED",
-              "analysis", "formulas", "simulation", "parameters", "friction", "plotting", "derive"}
-    static = {c.name for c in jedi.Script("import fricsym as fs\nfs.", path=str(ROOT / "scratch.py"),
-                                          project=jedi.Project(str(ROOT))).complete(2, 3)}
+    wanted = {
+        "simulate",
+        "SampledOscillator",
+        "simulate_batch",
+        "Trajectory",
+        "BatchResult",
+        "NOT_REACHED",
+        "analysis",
+        "formulas",
+        "simulation",
+        "parameters",
+        "friction",
+        "plotting",
+        "derive",
+    }
+    static = {
+        c.name
+        for c in jedi.Script(
+            "import fricsym as fs\nfs.", path=str(ROOT / "scratch.py"), project=jedi.Project(str(ROOT))
+        ).complete(2, 3)
+    }
     live = {c.name for c in jedi.Interpreter("fs.", [{"fs": fricsym}]).complete()}
     assert wanted <= static, wanted - static
     assert wanted <= live, wanted - live

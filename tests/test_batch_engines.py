@@ -5,21 +5,21 @@ delay 0/1, damping b, stiffness k, derivative gain k_d and p from 1e-4 to 15.9, 
 runs that stop, stop exactly on a sampling instant, or diverge. numba compiles once
 per process (and is loaded from its on-disk cache afterwards). No wall-clock asserts.
 """
+
 import math
 import subprocess
 import sys as _sys
 
 import numpy as np
 import pytest
+import strategies
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import strategies
-from fricsym.simulation import SampledOscillator, simulate, simulate_batch
-from fricsym.simulation import batch
-from fricsym.engines import choose
-from fricsym.simulation.batch import NOT_REACHED, advance_periods
 from fricsym.core.period import flow_coefficients
+from fricsym.engines import choose
+from fricsym.simulation import SampledOscillator, batch, simulate, simulate_batch
+from fricsym.simulation.batch import NOT_REACHED, advance_periods
 
 ENGINES = ("numpy", "numba")
 RTOL = 1e-12
@@ -35,7 +35,7 @@ def _expected(sys, traj, bound):
     over = np.flatnonzero(~(amplitude[1:] <= bound)) + 1
     if over.size:
         k = int(over[0])
-        return traj.x[k], traj.v[k], NOT_REACHED, k, np.abs(traj.x[:k + 1]).max(), np.abs(traj.v[:k + 1]).max()
+        return traj.x[k], traj.v[k], NOT_REACHED, k, np.abs(traj.x[: k + 1]).max(), np.abs(traj.v[: k + 1]).max()
     stop = traj.stop_index
     return traj.x[-1], traj.v[-1], stop, NOT_REACHED, np.abs(traj.x).max(), np.abs(traj.v).max()
 
@@ -43,8 +43,19 @@ def _expected(sys, traj, bound):
 def _assert_engines_equal_scalar(sys, x0, v0, n_samples, divergence_factor=1e300, x_prev=None):
     """Both engines equal ``simulate`` run by run; returns (number stopped, number diverged)."""
     v_prev = None if x_prev is None else np.zeros_like(x0)
-    results = {e: simulate_batch(sys, x0, v0, n_samples=n_samples, divergence_factor=divergence_factor,
-                                 x_prev=x_prev, v_prev=v_prev, engine=e) for e in ENGINES}
+    results = {
+        e: simulate_batch(
+            sys,
+            x0,
+            v0,
+            n_samples=n_samples,
+            divergence_factor=divergence_factor,
+            x_prev=x_prev,
+            v_prev=v_prev,
+            engine=e,
+        )
+        for e in ENGINES
+    }
     n_stopped = n_diverged = 0
     for i in range(len(x0)):
         kwargs = {} if x_prev is None else dict(x_prev=float(x_prev[i]), v_prev=0.0)
@@ -97,20 +108,20 @@ def test_every_engine_equals_the_scalar_simulator_on_random_systems(sys, seed):
     n = 8
     x0 = sys.f0 * rng.uniform(-20.0, 20.0, size=n)
     v0 = sys.f0 * sys.omega_n * rng.uniform(-2.0, 2.0, size=n) * (rng.random(n) < 0.6)
-    x0[0], v0[0] = sys.f0, 0.0                        # on the stick boundary
-    x0[1], v0[1] = 0.3 * sys.f0, 0.0                  # at rest in the band: stops at sample 0
-    x0[2], v0[2] = 500.0 * sys.f0, 0.0                # far out: diverges where unstable
+    x0[0], v0[0] = sys.f0, 0.0  # on the stick boundary
+    x0[1], v0[1] = 0.3 * sys.f0, 0.0  # at rest in the band: stops at sample 0
+    x0[2], v0[2] = 500.0 * sys.f0, 0.0  # far out: diverges where unstable
     if sys.delay == 0:
         on_sample = _zero_on_first_sample(sys, 0.5 * sys.f0)
         if on_sample is not None:
-            x0[3], v0[3] = 0.5 * sys.f0, on_sample    # reaches sample 1 exactly at rest
+            x0[3], v0[3] = 0.5 * sys.f0, on_sample  # reaches sample 1 exactly at rest
     x_prev = sys.f0 * rng.uniform(-20.0, 20.0, size=n) if sys.delay == 1 else None
     _assert_engines_equal_scalar(sys, x0, v0, 40, divergence_factor=30.0, x_prev=x_prev)
 
 
 def test_runs_that_stop_exactly_on_a_sampling_instant():
     """The velocity zero lands on t_s: v_1 = 0 and the run rests for good from sample 1."""
-    sys = SampledOscillator.from_dimensionless(0.1, 0.001, 0.01)   # b = k = 0
+    sys = SampledOscillator.from_dimensionless(0.1, 0.001, 0.01)  # b = k = 0
     x0 = np.array([-0.5, 0.0, 0.5, 0.9]) * sys.f0
     v0 = np.array([_zero_on_first_sample(sys, float(x)) for x in x0])
     assert _assert_engines_equal_scalar(sys, x0, v0, 50) == (4, 0)
@@ -126,8 +137,9 @@ def test_runs_that_stop_exactly_on_a_sampling_instant():
         assert np.all(res.stopped) and np.count_nonzero(res.stop_index == 1) >= 3, engine
 
 
-@pytest.mark.parametrize("changes", [dict(), dict(delay=1), dict(b=3.0, k=40.0), dict(k_d=2.0),
-                                     dict(b=0.5, k_d=1.0, delay=1)])
+@pytest.mark.parametrize(
+    "changes", [dict(), dict(delay=1), dict(b=3.0, k=40.0), dict(k_d=2.0), dict(b=0.5, k_d=1.0, delay=1)]
+)
 def test_engines_agree_on_a_large_batch_of_stopping_and_diverging_runs(changes):
     sys = SampledOscillator.from_dimensionless(0.8, 0.008, 0.01).with_(**changes)
     rng = np.random.default_rng(7)

@@ -2,14 +2,14 @@
 identities, limits (k_i -> 0 is §3.1's PD loop; latency rho = 0 / 1), and numeric checks
 against the tests' oracle (an exact stepper) of the frictionless loop (m = t_s = 1).
 """
+
 from __future__ import annotations
 
 import numpy as np
-import pytest
+import oracle
 import sympy as sp
 
 import fricsym as fs
-import oracle
 from fricsym.derive import ch3_sampled_oscillator as ch3
 from fricsym.derive import ch6_integral as I
 

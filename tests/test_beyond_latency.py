@@ -5,6 +5,7 @@ The explicit matrix here is written from the parabola x' = x + v h + f h²/(2m),
 v' = v + f h/m over the two pieces of a period (lengths ρ t_s and (1 − ρ) t_s), with
 m = t_s = 1; it is independent of the sympy derivation.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -23,12 +24,13 @@ F = fs.formulas
 
 def explicit_matrix(p_, d_, rho_):
     """Scaled state (x, v, f_{j-1}) with m = t_s = 1, built by hand from two parabola pieces."""
+
     def piece(h):  # (x, v, f) -> (x, v, f) after h with the force f held
         return np.array([[1.0, h, h * h / 2], [0.0, 1.0, h], [0.0, 0.0, 1.0]])
 
-    new_force = np.array([-p_, -d_, 0.0])          # f_j = -p x_j - d v_j, from the sample
-    middle = piece(rho_)                           # the old force f_{j-1} acts first
-    middle[2, :] = new_force                       # then the new one replaces it
+    new_force = np.array([-p_, -d_, 0.0])  # f_j = -p x_j - d v_j, from the sample
+    middle = piece(rho_)  # the old force f_{j-1} acts first
+    middle[2, :] = new_force  # then the new one replaces it
     M = piece(1.0 - rho_) @ middle
     return M
 
@@ -119,10 +121,12 @@ def test_passivity_estimate_endpoints():
 def test_peak_map_critical_position_endpoints():
     p_ = np.array([0.01, 0.1, 1.0, 3.0, 10.0])
     psi_ = 0.02 * p_
-    assert np.allclose(F.critical_initial_position_latency(p_, psi_, 0.0), F.critical_initial_position(p_, psi_),
-                       rtol=1e-12)
-    assert np.allclose(F.critical_initial_position_latency(p_, psi_, 1.0),
-                       F.critical_initial_position_delayed(p_, psi_), rtol=1e-11)
+    assert np.allclose(
+        F.critical_initial_position_latency(p_, psi_, 0.0), F.critical_initial_position(p_, psi_), rtol=1e-12
+    )
+    assert np.allclose(
+        F.critical_initial_position_latency(p_, psi_, 1.0), F.critical_initial_position_delayed(p_, psi_), rtol=1e-11
+    )
     # monotone in the latency: more lag, more negative damping, a smaller critical position
     grid = F.critical_initial_position_latency(0.5, 0.01, np.linspace(0, 1, 11))
     assert np.all(np.diff(grid) < 0)

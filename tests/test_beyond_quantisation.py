@@ -2,16 +2,17 @@
 scan of the stick condition, its Δ -> 0 limit, and runs of the tests' oracle (an independent exact
 stepper, m = t_s = 1, b = k = 0, P control on q(x_j), stiction f_S >= f_C) that must end inside it.
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
+import oracle
 import pytest
 import sympy as sp
 
 import fricsym as fs
-import oracle
 from fricsym.derive import ch6_quantisation as Q
 
 F = fs.formulas

@@ -8,6 +8,7 @@ action k_i, latency tau, mid-riser quantum Delta.
   bit for bit;
 * input checks.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -16,15 +17,21 @@ import pytest
 import fricsym as fs
 from fricsym.simulation.reference import simulate_reference
 
-ENGINES = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(not fs.simulation.batch.numba_available(),
-                                                                   reason="numba not installed"))]
+ENGINES = [
+    "numpy",
+    pytest.param(
+        "numba", marks=pytest.mark.skipif(not fs.simulation.batch.numba_available(), reason="numba not installed")
+    ),
+]
 
 
 def random_system(variant, rng):
     """A random system (t_s = 0.01 s, m = 1) with the given variant switched on."""
     p = rng.uniform(0.05, 1.5)
-    kwargs = dict(delta=rng.uniform(0.0, 0.4) if rng.uniform() < 0.5 else 0.0,
-                  kappa=rng.uniform(0.0, 0.3) if rng.uniform() < 0.3 else 0.0)
+    kwargs = dict(
+        delta=rng.uniform(0.0, 0.4) if rng.uniform() < 0.5 else 0.0,
+        kappa=rng.uniform(0.0, 0.3) if rng.uniform() < 0.3 else 0.0,
+    )
     if variant in ("integral", "all"):
         kwargs["d"] = rng.uniform(p / 2 + 0.05, 1.5)  # a stable PID region needs p/2 < d < 2
     sys = fs.SampledOscillator.from_dimensionless(p, 0.03 * p, t_s=0.01, **kwargs)
@@ -53,9 +60,12 @@ def test_simulate_matches_the_independent_reference(variant, rng):
         exact = fs.simulate(sys, x0, n_samples=400)
         ref = simulate_reference(sys, x0, n_samples=400)
         scale = np.nanmax(np.abs(exact.x))
-        worst = max(worst, np.nanmax(np.abs(exact.x - ref.x)) / scale,
-                    np.nanmax(np.abs(exact.v - ref.v)) / (scale * sys.omega_loop),
-                    np.nanmax(np.abs(exact.integral - ref.integral)) / (scale * sys.t_s * 401))
+        worst = max(
+            worst,
+            np.nanmax(np.abs(exact.x - ref.x)) / scale,
+            np.nanmax(np.abs(exact.v - ref.v)) / (scale * sys.omega_loop),
+            np.nanmax(np.abs(exact.integral - ref.integral)) / (scale * sys.t_s * 401),
+        )
         assert exact.stop_index == ref.stop_index
     assert worst < 1e-8, worst
 
@@ -91,7 +101,7 @@ def test_latency_of_a_whole_period_is_the_unit_delay(variant, rng):
         assert late.stop_index == delayed.stop_index and late.diverge_index == delayed.diverge_index
         # f_u,j of the latency acts from t_j + t_s = t_{j+1}: the delayed loop's f_u,{j+1}
         n = min(delayed.stop_index, 200) - 1
-        np.testing.assert_array_equal(late.control_force[:n], delayed.control_force[1:n + 1])
+        np.testing.assert_array_equal(late.control_force[:n], delayed.control_force[1 : n + 1])
         for engine in ("numpy",) + (("numba",) if fs.simulation.batch.numba_available() else ()):
             a = fs.simulate_batch(base.with_(delay=1), x0, n_samples=200, x_prev=x_prev, engine=engine)
             b = fs.simulate_batch(base.with_(latency=base.t_s), x0, n_samples=200, x_prev=x_prev, engine=engine)
@@ -115,8 +125,9 @@ def test_neutral_variants_are_the_plain_period_step_bit_for_bit(rng):
             f_u = -sys.k_p * xh - sys.k_d * vh if sys.delay else -sys.k_p * x - sys.k_d * v
             if sys.delay:
                 xh, vh = x, v
-            x, v, _, _ = period.step_interval(x, v, f_u, 0.0, pc.t_s, pc.g, pc.gp, pc.big_g, pc.f_C, pc, False,
-                                              no_rec, 0)
+            x, v, _, _ = period.step_interval(
+                x, v, f_u, 0.0, pc.t_s, pc.g, pc.gp, pc.big_g, pc.f_C, pc, False, no_rec, 0
+            )
             assert x == run.x[j + 1] and v == run.v[j + 1] and f_u == run.control_force[j]
 
 
@@ -154,13 +165,16 @@ def test_quantised_rest_positions_lie_in_the_derived_rest_set():
     assert np.all((batch.x >= -half_width) & (batch.x < half_width))
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(f_S=0.05), "f_S"),
-    (dict(latency=0.02), "latency"),
-    (dict(latency=0.005, delay=1), "latency"),
-    (dict(quantum=-1e-3), "quantum"),
-    (dict(k_i=-1.0), "k_i"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(f_S=0.05), "f_S"),
+        (dict(latency=0.02), "latency"),
+        (dict(latency=0.005, delay=1), "latency"),
+        (dict(quantum=-1e-3), "quantum"),
+        (dict(k_i=-1.0), "k_i"),
+    ],
+)
 def test_bad_variant_parameters(kwargs, message):
     with pytest.raises(ValueError, match=message):
         fs.SampledOscillator(1.0, 0.1, 1.0, 0.01, **kwargs)
@@ -190,7 +204,8 @@ def test_stop_boundary_for_the_variants():
     assert plain == pytest.approx(fs.analysis.critical_initial_position(disk), rel=2e-6)
     late = disk.with_(latency=0.2 * disk.t_s)
     boundary = fs.analysis.stop_boundary(late, 0.2, 2.0, n_samples=4000)
-    assert boundary == pytest.approx(float(fs.formulas.critical_initial_position_latency(disk.p, disk.psi, 0.2)),
-                                     rel=1e-5)  # measured 5.4e-6
+    assert boundary == pytest.approx(
+        float(fs.formulas.critical_initial_position_latency(disk.p, disk.psi, 0.2)), rel=1e-5
+    )  # measured 5.4e-6
     with pytest.raises(ValueError, match="plain loop"):
         fs.analysis.critical_initial_position(late)

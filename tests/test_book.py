@@ -3,6 +3,7 @@
 The browser is Debian's ``chromium`` with its ``chromedriver`` (``.ci/run`` installs them
 when missing), driven by selenium over file:// URLs, as a reader opens the site offline.
 """
+
 import json
 import re
 import shutil
@@ -20,8 +21,16 @@ from fricsym.book import _checks_of, notebook_checks
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM, CHROMEDRIVER = shutil.which("chromium"), shutil.which("chromedriver")
-BROWSER_FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--no-first-run", "--window-size=1200,900"]
+BROWSER_FLAGS = [
+    "--headless=new",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--window-size=1200,900",
+]
 
 
 MARK = "output of the main job, not the committed notebook"
@@ -38,8 +47,12 @@ def site(tmp_path_factory):
     (run / "notebooks" / "02_3_piecewise_map.ipynb").write_text(json.dumps(nb), encoding="utf-8")
     out = base / "site"
     start = time.perf_counter()
-    res = subprocess.run([sys.executable, "-m", "fricsym", "book", "--out", str(out), "--from", str(run)], cwd=ROOT,
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-m", "fricsym", "book", "--out", str(out), "--from", str(run)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 0, res.stdout + res.stderr
     print(f"book built in {time.perf_counter() - start:.1f} s")
     return out
@@ -47,7 +60,9 @@ def site(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
-    assert CHROMIUM and CHROMEDRIVER, "the browser test needs Debian's chromium and chromium-driver (apt-get install -y chromium chromium-driver)"
+    assert CHROMIUM and CHROMEDRIVER, (
+        "the browser test needs Debian's chromium and chromium-driver (apt-get install -y chromium chromium-driver)"
+    )
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
@@ -155,8 +170,7 @@ def test_formula_reference_lists_every_spec_with_its_symbols(site):
     page = (site / "formulas.html").read_text(encoding="utf-8")
     # one <h4> per formula, its name the first literal of the heading
     heading = re.compile(r'<code[^>]*><span class="pre">([^<]+)</span></code>')
-    sections = {m[1]: part.split("</section>", 1)[0]
-                for part in page.split("<h4>")[1:] if (m := heading.match(part))}
+    sections = {m[1]: part.split("</section>", 1)[0] for part in page.split("<h4>")[1:] if (m := heading.match(part))}
     assert set(formulas.specs()) | set(formulas.names()) <= set(sections)
     for name, spec in formulas.specs().items():
         assert 'class="math' in sections[name], f"{name}: no equation"
@@ -168,27 +182,60 @@ def test_formula_reference_lists_every_spec_with_its_symbols(site):
 
 
 def test_checks_are_matched_by_name_or_thesis_equation():
-    checks = [{"notebook": "n", "name": "neimark_sacker_gain = closed form", "reference": "derived here", "passed": True},
-              {"notebook": "n", "name": "something", "reference": "Eqs. (2.33)-(2.35)", "passed": True},
-              {"notebook": "n", "name": "W_damped holds", "reference": "Eq. (5.1)", "passed": True}]
+    checks = [
+        {"notebook": "n", "name": "neimark_sacker_gain = closed form", "reference": "derived here", "passed": True},
+        {"notebook": "n", "name": "something", "reference": "Eqs. (2.33)-(2.35)", "passed": True},
+        {"notebook": "n", "name": "W_damped holds", "reference": "Eq. (5.1)", "passed": True},
+    ]
     assert [c["name"] for c in _checks_of("W", "Thesis Eq. (2.35)", checks)] == ["something"]
-    assert [c["name"] for c in _checks_of("neimark_sacker_gain", "derived here for §5.1", checks)] == [checks[0]["name"]]
+    assert [c["name"] for c in _checks_of("neimark_sacker_gain", "derived here for §5.1", checks)] == [
+        checks[0]["name"]
+    ]
     assert _checks_of("W", "derived here for §2.3", checks) == []
 
 
 def test_checks_come_from_the_main_jobs_summary_when_given(tmp_path):
     run = tmp_path / "reproduce"
     (run / "notebooks").mkdir(parents=True)
-    (run / "summary.json").write_text(json.dumps([
-        {"notebook": "02_3_piecewise_map", "error": None, "figures": [],
-         "checks": [{"name": "a", "reference": "Eq. (2.35)", "passed": True, "detail": "err 1e-16"}]}]))
+    (run / "summary.json").write_text(
+        json.dumps(
+            [
+                {
+                    "notebook": "02_3_piecewise_map",
+                    "error": None,
+                    "figures": [],
+                    "checks": [{"name": "a", "reference": "Eq. (2.35)", "passed": True, "detail": "err 1e-16"}],
+                }
+            ]
+        )
+    )
     assert notebook_checks(run / "notebooks") == [
-        {"notebook": "02_3_piecewise_map", "name": "a", "reference": "Eq. (2.35)", "passed": True, "detail": "err 1e-16"}]
+        {
+            "notebook": "02_3_piecewise_map",
+            "name": "a",
+            "reference": "Eq. (2.35)",
+            "passed": True,
+            "detail": "err 1e-16",
+        }
+    ]
 
 
 def test_missing_notebooks_are_a_clear_error(tmp_path):
-    res = subprocess.run([sys.executable, "-m", "fricsym", "book", "--notebooks", str(tmp_path / "nope"),
-                          "--out", str(tmp_path / "site")], capture_output=True, text=True, cwd=ROOT)
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fricsym",
+            "book",
+            "--notebooks",
+            str(tmp_path / "nope"),
+            "--out",
+            str(tmp_path / "site"),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert res.returncode == 2 and "--notebooks" in res.stderr and "Traceback" not in res.stderr
     assert not (tmp_path / "site").exists()
 
@@ -202,9 +249,15 @@ def test_formula_reference_follows_the_thesis_order():
     assert [int(c.split()[1]) for c in chapters[:-1]] == sorted(int(c.split()[1]) for c in chapters[:-1])
     order = [line[6:-1] for line in page.splitlines() if line.startswith("#### `")]
     # the thesis' own order: the motor (§2.1), the sliding oscillator (2.24)-(2.26), the map (2.35), Ch. 3 ...
-    assert order.index("electrical_time_constant") < order.index("sliding_oscillator_position") \
-        < order.index("sliding_oscillator_envelope") < order.index("W") < order.index("critical_initial_position") \
-        < order.index("W_damped") < order.index("n_step_map")
+    assert (
+        order.index("electrical_time_constant")
+        < order.index("sliding_oscillator_position")
+        < order.index("sliding_oscillator_envelope")
+        < order.index("W")
+        < order.index("critical_initial_position")
+        < order.index("W_damped")
+        < order.index("n_step_map")
+    )
     assert thesis_place("Thesis Eq. (2.35)", "fricsym.derive.ch2_piecewise_map") == (2, (2, 3), 35)
     assert thesis_place("derived here for §3.2.1", "fricsym.derive.ch3_sampled_oscillator") == (3, (3, 2, 1), 0)
     assert thesis_place("derived here (beyond the thesis: latency)", "fricsym.derive.ch6_latency")[0] == 99
@@ -239,13 +292,16 @@ def test_side_navigation_lists_every_chapter_and_reference(site, browser):
     nav = browser.execute_script(
         "const n = document.querySelector('nav.bd-docs-nav, #bd-docs-nav');"
         "return n && {links: Array.from(n.querySelectorAll('a')).map(a => a.href),"
-        " captions: Array.from(n.querySelectorAll('.caption, p.caption')).map(c => c.textContent.trim())};")
+        " captions: Array.from(n.querySelectorAll('.caption, p.caption')).map(c => c.textContent.trim())};"
+    )
     assert nav, "no side navigation"
     targets = {unquote(urlparse(u).path).split("/site/", 1)[-1] for u in nav["links"]}
     expected = {f"notebooks/{p.stem}.html" for p in (ROOT / "notebooks").glob("*.ipynb")}
     assert expected | {"docs/model.html", "formulas.html", "api.html"} <= targets
     assert {"The model", "Chapters", "Reference"} <= set(nav["captions"])
-    assert browser.execute_script("return !!document.querySelector('form[action*=search] input, .search-button, input[name=q]')")
+    assert browser.execute_script(
+        "return !!document.querySelector('form[action*=search] input, .search-button, input[name=q]')"
+    )
 
 
 def test_search_finds_a_formulas_page(site, browser):
@@ -267,7 +323,7 @@ def test_no_unrendered_dollar_and_no_raw_pipe_tables(site, browser):
         seen = browser.execute_script(_TEXT)
         if "$" in seen["text"]:
             at = seen["text"].index("$")
-            problems.append(f"{rel}: unrendered $ in ...{seen['text'][max(0, at - 60):at + 40]!r}")
+            problems.append(f"{rel}: unrendered $ in ...{seen['text'][max(0, at - 60) : at + 40]!r}")
         for text in [seen["text"], *seen["outputs"]]:
             if pipe_row.search(text):
                 problems.append(f"{rel}: a Markdown table shown as text: {pipe_row.search(text)[0]!r}")

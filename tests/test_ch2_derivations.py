@@ -1,4 +1,5 @@
 """Chapter 2: symbolic identities, known limits and numeric cross-checks of §2.1–§2.3."""
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -17,8 +18,12 @@ def test_combined_equation_matches_eq_2_4():
     t = motor.t
     w, tf, tl, u = motor.omega(t), motor.tau_fr(t), motor.tau_L(t), motor.u0(t)
     L, R, J_r, K_m, K_e = (sym(n) for n in ("L", "R", "J_r", "K_m", "K_e"))
-    eq_2_4 = (L * J_r * w.diff(t, 2) + R * J_r * w.diff(t) + K_m * K_e * w
-              - (K_m * u - R * tf - L * tf.diff(t) - R * tl - L * tl.diff(t)))
+    eq_2_4 = (
+        L * J_r * w.diff(t, 2)
+        + R * J_r * w.diff(t)
+        + K_m * K_e * w
+        - (K_m * u - R * tf - L * tf.diff(t) - R * tl - L * tl.diff(t))
+    )
     assert sp.simplify(motor.derive_combined_motor_equation() - eq_2_4) == 0
 
 
@@ -39,15 +44,21 @@ def test_roots_numerically_real_iff_ratio_at_least_4():
         roots = fs.formulas.motor_characteristic_roots(t_e, ratio * t_e)
         assert np.all(roots.real < 0)
         assert (np.max(np.abs(roots.imag)) < 1e-9) == (ratio >= 4)
-        np.testing.assert_allclose(np.sort_complex(roots), np.sort_complex(np.roots([t_e * ratio * t_e, ratio * t_e, 1])),
-                                   rtol=1e-12)
+        np.testing.assert_allclose(
+            np.sort_complex(roots), np.sort_complex(np.roots([t_e * ratio * t_e, ratio * t_e, 1])), rtol=1e-12
+        )
 
 
 def test_loaded_equation_eq_2_9_and_reduction_eq_2_11():
     t, ph, tf, u = motor.t, motor.phi(motor.t), motor.tau_fr(motor.t), motor.u0(motor.t)
     L, R, J, K_m, K_e, k_t, b_R = (sym(n) for n in ("L", "R", "J", "K_m", "K_e", "k_t", "b_R"))
-    eq_2_9 = (L * J * ph.diff(t, 3) + R * J * ph.diff(t, 2) + (K_m * K_e + L * k_t) * ph.diff(t) + R * k_t * ph
-              - (K_m * u - R * tf - L * tf.diff(t)))
+    eq_2_9 = (
+        L * J * ph.diff(t, 3)
+        + R * J * ph.diff(t, 2)
+        + (K_m * K_e + L * k_t) * ph.diff(t)
+        + R * k_t * ph
+        - (K_m * u - R * tf - L * tf.diff(t))
+    )
     assert sp.simplify(motor.derive_loaded_motor_equation() - eq_2_9) == 0
     eq_2_10, eq_2_11 = motor.derive_reduced_equation()
     assert sym("k_L") in eq_2_10.free_symbols and L not in eq_2_10.free_symbols
@@ -69,8 +80,9 @@ def test_table_2_1_reconstruction_and_time_constant_inconsistency():
     t_m = fs.formulas.mechanical_time_constant(M.value("R"), M.value("J_r"), M.value("K_m"), M.value("K_e"))
     np.testing.assert_allclose([t_e, t_m], [0.133e-3, 14.8e-3], rtol=5e-3)
     np.testing.assert_allclose(M.value("L"), 0.953e-3, rtol=1e-3)
-    np.testing.assert_allclose(fs.formulas.effective_resistance_damping(M.value("K_m"), M.value("K_e"), M.value("R")),
-                               0.296e-3, rtol=2e-3)
+    np.testing.assert_allclose(
+        fs.formulas.effective_resistance_damping(M.value("K_m"), M.value("K_e"), M.value("R")), 0.296e-3, rtol=2e-3
+    )
     # the printed time constants disagree with the table: ratios on opposite sides of 4
     assert M.value("t_m,printed") / M.value("t_e,printed") < 4 < t_m / t_e
     assert M["L"].status == "reconstructed" and M["J_r"].status == "printed"
@@ -101,8 +113,14 @@ def test_closed_form_against_numerical_integration():
     x, v, t0, out = phi0, 0.0, 0.0, np.empty_like(ts)
     for k in range(9):
         s = -1.0 if x > 0 else 1.0
-        sol = solve_ivp(lambda t, y: [y[1], -wn**2 * y[0] - f0 * wn**2 * s], (t0, t0 + np.pi / wn), [x, v],
-                        rtol=1e-12, atol=1e-14, dense_output=True)
+        sol = solve_ivp(
+            lambda t, y: [y[1], -(wn**2) * y[0] - f0 * wn**2 * s],
+            (t0, t0 + np.pi / wn),
+            [x, v],
+            rtol=1e-12,
+            atol=1e-14,
+            dense_output=True,
+        )
         sel = (ts >= t0) & (ts <= t0 + np.pi / wn)
         out[sel] = sol.sol(ts[sel])[0]
         t0, x, v = t0 + np.pi / wn, sol.y[0, -1], 0.0
@@ -115,8 +133,9 @@ def test_envelopes_eq_2_25_2_26():
     phi0, f0, wn = sym("phi0"), sym("f0"), sym("omega_n")
     assert sp.simplify(linear - (phi0 - 2 * f0 * wn * t / sp.pi)) == 0
     assert sp.simplify(staircase - (phi0 - 2 * f0 * sp.floor(wn * t / sp.pi))) == 0
-    np.testing.assert_allclose(fs.formulas.sliding_oscillator_envelope(1.0, 0.05, 2 * np.pi, [0.0, 0.5, 2.0]),
-                               [1.0, 0.9, 0.6], rtol=1e-12)
+    np.testing.assert_allclose(
+        fs.formulas.sliding_oscillator_envelope(1.0, 0.05, 2 * np.pi, [0.0, 0.5, 2.0]), [1.0, 0.9, 0.6], rtol=1e-12
+    )
     assert fs.formulas.sliding_oscillator_half_cycles_to_stop(1.0, 0.05) == 10
 
 
@@ -140,7 +159,8 @@ def test_fixed_point_is_shifted_centre():
     z = pmap.derive_fixed_point()
     assert sp.simplify(z - sp.Matrix([-s * sym("psi") / sym("p"), 0])) == sp.zeros(2, 1)
     np.testing.assert_allclose(
-        fs.formulas.W(0.3, 0.01) @ [-0.002, 0.0] - fs.formulas.w(0.3 * 0.002, 0.01) * 1.0, [-0.002, 0.0], atol=1e-15)
+        fs.formulas.W(0.3, 0.01) @ [-0.002, 0.0] - fs.formulas.w(0.3 * 0.002, 0.01) * 1.0, [-0.002, 0.0], atol=1e-15
+    )
 
 
 @pytest.mark.parametrize("t_s", [1e-4, 1e-3, 0.01, 0.1])

@@ -4,22 +4,24 @@ The simulation checks use the tests' oracle (tests/oracle.py: an exact stepper w
 from the model of §2.3, independent of the package's simulator) and its bisection of the
 boundary between stopping and diverging.
 """
+
 from __future__ import annotations
 
 import numpy as np
+import oracle
 import pytest
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fricsym as fs
-import oracle
 from fricsym.derive import ch2_piecewise_map as ch2
 from fricsym.derive import ch3_sampled_oscillator as ch3
 from fricsym.derive.spec import sym
 
 p, psi, t_s, m, k_p, f_C, d, phi0, A, omega = (
-    sym(n) for n in ("p", "psi", "t_s", "m", "k_p", "f_C", "d", "phi0", "A", "omega"))
+    sym(n) for n in ("p", "psi", "t_s", "m", "k_p", "f_C", "d", "phi0", "A", "omega")
+)
 lam = ch3.lam
 F = fs.formulas
 P_GRID = np.array([1e-3, 0.01, 0.1, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0, 10.0, 15.0, 15.9])
@@ -111,9 +113,12 @@ def test_delayed_loop_unstable_for_every_gain():
     assert stable == sp.EmptySet
     assert zero(margins[0] - (1 - p**2 / 4))
     # the product of the roots (−p/2) alone leaves 0 < p < 2 open: the second margin closes it
-    assert sp.solve_univariate_inequality(margins[1].subs(p, sp.Symbol("u", real=True)) > 0,
-                                          sp.Symbol("u", real=True), relational=False
-                                          ).intersect(sp.Interval.open(0, 2)) == sp.EmptySet
+    assert (
+        sp.solve_univariate_inequality(
+            margins[1].subs(p, sp.Symbol("u", real=True)) > 0, sp.Symbol("u", real=True), relational=False
+        ).intersect(sp.Interval.open(0, 2))
+        == sp.EmptySet
+    )
     roots = np.array([np.roots(F.delayed_characteristic_coefficients(x)) for x in P_GRID])
     assert np.all(np.abs(roots).max(axis=1) > 1)
 
@@ -186,7 +191,8 @@ def test_zoh_negative_damping():
         b = F.zoh_negative_damping(0.04, 15.5e-3, ts)
         assert b / (2 * 0.04) == pytest.approx(F.growth_rate(15.5e-3 * ts**2 / 0.04, ts), rel=1e-12)
     ratios = F.zoh_negative_damping(1.0, 2.0, np.array([0.1, 0.01, 0.001])) / F.zoh_negative_damping_colgate(
-        2.0, np.array([0.1, 0.01, 0.001]))
+        2.0, np.array([0.1, 0.01, 0.001])
+    )
     assert np.all(np.diff(np.abs(ratios - 1)) < 0) and abs(ratios[-1] - 1) < 1e-6
 
 
@@ -197,10 +203,18 @@ def test_passivity_bounds():
     assert zero(ch3.derive_critical_position_dominant_frequency() - 8 * f0 / (sp.pi * ch3.derive_dominant_angle()))
     psi_ = 0.05 * P_GRID
     f0n = psi_ / P_GRID
-    assert np.allclose(fs.formulas.critical_initial_position(P_GRID, psi_, method="passivity"),
-                       8 * f0n / (np.pi * np.sqrt(P_GRID)), rtol=1e-12, atol=0)
-    assert np.allclose(fs.formulas.critical_initial_position(P_GRID, psi_, method="dominant_frequency"),
-                       8 * f0n / (np.pi * F.dominant_angle(P_GRID)), rtol=1e-12, atol=0)
+    assert np.allclose(
+        fs.formulas.critical_initial_position(P_GRID, psi_, method="passivity"),
+        8 * f0n / (np.pi * np.sqrt(P_GRID)),
+        rtol=1e-12,
+        atol=0,
+    )
+    assert np.allclose(
+        fs.formulas.critical_initial_position(P_GRID, psi_, method="dominant_frequency"),
+        8 * f0n / (np.pi * F.dominant_angle(P_GRID)),
+        rtol=1e-12,
+        atol=0,
+    )
 
 
 # --------------------------------------------------------------------------- §3.3
@@ -268,7 +282,9 @@ def test_half_cycles_to_stop_symbolic_and_limits():
     counts = F_n(np.linspace(1.01 * f0, 0.999 * crit, 50), p_, psi_)
     assert np.all(np.diff(counts) >= 0) and counts[0] >= 1
     # the rounded count satisfies A_{k} <= f0 < A_{k-1} along the peak map
-    for x0, k in zip(np.linspace(1.5 * f0, 0.99 * crit, 7), F_n(np.linspace(1.5 * f0, 0.99 * crit, 7), p_, psi_)):
+    for x0, k in zip(
+        np.linspace(1.5 * f0, 0.99 * crit, 7), F_n(np.linspace(1.5 * f0, 0.99 * crit, 7), p_, psi_), strict=False
+    ):
         peaks = [x0]
         for _ in range(int(k)):
             peaks.append(F.peak_map_next(peaks[-1], p_, psi_))
@@ -321,13 +337,16 @@ def test_small_gain_limits_agree():
         scaled = F.critical_initial_position(small, psi_, method=method) * np.sqrt(small) / 0.01
         assert np.allclose(scaled, 8 / np.pi, rtol=2e-4)
     assert F.critical_initial_position_delayed(1e-6, 1e-8) * 1e-3 / 0.01 == pytest.approx(
-        8 / np.pi / 3, rel=3e-6)  # delay triples the ZOH's negative damping at leading order (measured 1.2e-6)
+        8 / np.pi / 3, rel=3e-6
+    )  # delay triples the ZOH's negative damping at leading order (measured 1.2e-6)
 
 
 @settings(settings.get_profile("light"))
 @given(st.floats(1e-4, 15.9), st.floats(1e-3, 10.0))
 def test_methods_ordered_and_linear_in_psi(p_, f0):
-    values = [F.critical_initial_position(p_, f0 * p_, method=m) for m in ("passivity", "dominant_frequency", "peak_map")]
+    values = [
+        F.critical_initial_position(p_, f0 * p_, method=m) for m in ("passivity", "dominant_frequency", "peak_map")
+    ]
     assert values[0] < values[1] < values[2]
     assert F.critical_initial_position(p_, 2 * f0 * p_) == pytest.approx(2 * values[2], rel=1e-12)
     delayed = F.critical_initial_position_delayed(p_, f0 * p_)
@@ -345,8 +364,9 @@ def test_vectorised_shapes():
 
 
 # --------------------------------------------------------------------------- simulation
-@pytest.mark.parametrize("p_, tolerance", [(0.01, 5e-3), (0.1, 5e-3), (0.5, 5e-3), (1.0, 5e-3), (2.0, 5e-3),
-                                           (3.0, 1.5e-2), (4.0, 1.5e-2)])
+@pytest.mark.parametrize(
+    "p_, tolerance", [(0.01, 5e-3), (0.1, 5e-3), (0.5, 5e-3), (1.0, 5e-3), (2.0, 5e-3), (3.0, 1.5e-2), (4.0, 1.5e-2)]
+)
 def test_peak_map_boundary_against_simulation(p_, tolerance):
     psi_ = p_  # f0 = 1
     formula = F.critical_initial_position(p_, psi_)
@@ -401,11 +421,14 @@ def test_delayed_reversal_maps_symbolic():
     assert stick_two[1, :] == sp.zeros(1, 4) and stick_two[0, :] == stick_two[2, :]  # (x*, 0, x*)
 
 
-@pytest.mark.parametrize("x_prev_, x_j_, name", [
-    (-1.8, -1.9, "delayed_reversal_slide"),    # held sample outside the band: slides on
-    (-0.6, -1.5, "delayed_reversal_stick"),    # inside: rests for the rest of the period
-    (-0.6, -0.9, "delayed_reversal_stick_two"),  # and the next held sample too: two periods
-])
+@pytest.mark.parametrize(
+    "x_prev_, x_j_, name",
+    [
+        (-1.8, -1.9, "delayed_reversal_slide"),  # held sample outside the band: slides on
+        (-0.6, -1.5, "delayed_reversal_stick"),  # inside: rests for the rest of the period
+        (-0.6, -0.9, "delayed_reversal_stick_two"),  # and the next held sample too: two periods
+    ],
+)
 def test_delayed_reversal_maps_on_the_stepper(x_prev_, x_j_, name):
     """The generated maps against this file's exact stepper over the reversal period(s)."""
     p_ = 0.8  # f0 = 1 (psi = p), m = t_s = 1; moving left about the centre +1
@@ -469,8 +492,9 @@ def test_delayed_phase_resolved_small_gain():
     # up to p = 0.03 the first pass is the value: the radius iteration would change it by < 1e-11
     gains = np.array([1e-3, 0.01, 0.03])
     excess, settled = bounded_orbit_excess(DelayedSpiral(gains))
-    np.testing.assert_allclose(F.critical_initial_position_delayed(gains, gains, method="phase_resolved"),
-                               1 + excess, rtol=1e-11, atol=0)
+    np.testing.assert_allclose(
+        F.critical_initial_position_delayed(gains, gains, method="phase_resolved"), 1 + excess, rtol=1e-11, atol=0
+    )
     # both on the asymptote 8 f0/(3π√p), with a correction of order p
     assert np.allclose(resolved[-2:] * np.sqrt(small[-2:]) * 3 * np.pi / 8 - 1, 1.18 * small[-2:], rtol=0.01)
 
@@ -499,8 +523,9 @@ def test_delayed_phase_resolved_validation_and_shapes():
     grid_psi = np.array([0.01, 0.02, 0.03])
     out = F.critical_initial_position_delayed(grid_p, grid_psi, method="phase_resolved")
     assert out.shape == (2, 3)
-    assert out[1, 2] == pytest.approx(F.critical_initial_position_delayed(1.0, 0.03, method="phase_resolved"),
-                                      rel=1e-12)
+    assert out[1, 2] == pytest.approx(
+        F.critical_initial_position_delayed(1.0, 0.03, method="phase_resolved"), rel=1e-12
+    )
     assert out[0, 1] == pytest.approx(2 * out[0, 0], rel=1e-12)  # linear in psi
 
 
@@ -511,7 +536,7 @@ def test_sticking_orbit_is_derived():
     p_, psi_ = sym("p"), sym("psi")
     x0_crit, fraction, x1, slope = ch3.derive_sticking_orbit()
     assert sp.simplify(x0_crit - (psi_ / p_) * p_**2 / (p_**2 - 4 * p_ + 8)) == 0
-    assert sp.solve(sp.Eq(fraction, 1), p_) == [4]          # the velocity zero reaches the sample at p = 4
+    assert sp.solve(sp.Eq(fraction, 1), p_) == [4]  # the velocity zero reaches the sample at p = 4
     assert sp.simplify(x0_crit.subs(p_, 4) - ch3.derive_critical_position().subs(p_, 4)) == 0  # = 2 f0
     assert all(float(slope.subs(p_, v)) > 1 for v in (4.0, 6.0, 10.0))  # unstable orbit
 
@@ -554,17 +579,29 @@ CLAIM_GRID = np.concatenate([np.geomspace(1e-3, 4, 24), np.linspace(4, 10.68, 12
 
 # (method, p_low, p_high, documented min, documented max of formula/true - 1 on p_low < p <= p_high)
 CLAIMS = [
-    ("peak_map", 0, 0.1, -2.0e-5, 0.0), ("peak_map", 0, 1, -8.9e-4, 5e-5), ("peak_map", 0, 2, -8.9e-4, 1.45e-3),
-    ("peak_map", 2, 4, 0.0, 8.0e-3), ("peak_map", 4, 10.69, -9.2e-3, 0.244), ("peak_map", 10.69, 16, 0.12, 0.444),
-    ("dominant_frequency", 0, 0.1, -5.4e-3, 0.0), ("dominant_frequency", 0, 1, -6.0e-2, 0.0),
-    ("passivity", 0, 0.1, -1.4e-2, 0.0), ("passivity", 0, 1, -0.14, 0.0),
+    ("peak_map", 0, 0.1, -2.0e-5, 0.0),
+    ("peak_map", 0, 1, -8.9e-4, 5e-5),
+    ("peak_map", 0, 2, -8.9e-4, 1.45e-3),
+    ("peak_map", 2, 4, 0.0, 8.0e-3),
+    ("peak_map", 4, 10.69, -9.2e-3, 0.244),
+    ("peak_map", 10.69, 16, 0.12, 0.444),
+    ("dominant_frequency", 0, 0.1, -5.4e-3, 0.0),
+    ("dominant_frequency", 0, 1, -6.0e-2, 0.0),
+    ("passivity", 0, 0.1, -1.4e-2, 0.0),
+    ("passivity", 0, 1, -0.14, 0.0),
     # phase_resolved to p = 2: the search's resolution at rtol = 1e-7 (the radii self-consistent)
-    ("phase_resolved", 0, 0.1, -6.3e-9, 6.3e-9), ("phase_resolved", 0, 1, -7e-9, 7e-9),
-    ("phase_resolved", 0, 2, -8.1e-9, 8.1e-9), ("phase_resolved", 0, 4, -3.3e-5, 3.3e-5),
+    ("phase_resolved", 0, 0.1, -6.3e-9, 6.3e-9),
+    ("phase_resolved", 0, 1, -7e-9, 7e-9),
+    ("phase_resolved", 0, 2, -8.1e-9, 8.1e-9),
+    ("phase_resolved", 0, 4, -3.3e-5, 3.3e-5),
     ("phase_resolved", 4, 10.69, -3.2e-2, 8.6e-2),
     ("sticking_orbit", 3.99, 10.68, -1.1e-8, 1.1e-8),
-    ("delayed", 0, 0.01, -4.8e-7, 4.8e-7), ("delayed", 0.01, 0.1, -8e-5, 8e-5), ("delayed", 0.1, 0.5, 2e-4, 4.0e-3),
-    ("delayed", 0.5, 1, 1.0e-2, 1.12e-2), ("delayed", 1, 2, 1.7e-2, 1.78e-2), ("delayed", 2, 16, 1.7e-2, 2.26e-2),
+    ("delayed", 0, 0.01, -4.8e-7, 4.8e-7),
+    ("delayed", 0.01, 0.1, -8e-5, 8e-5),
+    ("delayed", 0.1, 0.5, 2e-4, 4.0e-3),
+    ("delayed", 0.5, 1, 1.0e-2, 1.12e-2),
+    ("delayed", 1, 2, 1.7e-2, 1.78e-2),
+    ("delayed", 2, 16, 1.7e-2, 2.26e-2),
     ("delayed_phase_resolved", 0, 6, -6e-9, 6e-9),  # the search's resolution at rtol = 1e-7
 ]
 
@@ -603,9 +640,12 @@ def test_documented_accuracy(claim_boundaries, method, low, high, doc_min, doc_m
 # -- full precision over the stated range (against the same expression at 50 digits) ---------
 PRECISION_P = np.concatenate([[1e-12], np.geomspace(1e-12, 16.0, 60)[1:-1], [16 * (1 - 1e-9)]])
 PRECISION_FORMULAS = [  # (name, arguments besides p, the range of p)
-    ("eigenvalue_modulus", {}, (0, 16)), ("dominant_angle", {}, (0, 16)),
-    ("dominant_frequency", {"t_s": 0.37}, (0, 16)), ("growth_rate", {"t_s": 0.37}, (0, 16)),
-    ("half_cycle_growth", {}, (0, 16)), ("critical_initial_position_peak_map", {"psi": 0.37}, (0, 16)),
+    ("eigenvalue_modulus", {}, (0, 16)),
+    ("dominant_angle", {}, (0, 16)),
+    ("dominant_frequency", {"t_s": 0.37}, (0, 16)),
+    ("growth_rate", {"t_s": 0.37}, (0, 16)),
+    ("half_cycle_growth", {}, (0, 16)),
+    ("critical_initial_position_peak_map", {"psi": 0.37}, (0, 16)),
     ("critical_initial_position_dominant_frequency", {"psi": 0.37}, (0, 16)),
     ("critical_initial_position_passivity", {"psi": 0.37}, (0, 16)),
     ("critical_initial_position_sticking_orbit", {"psi": 0.37}, (2, 16)),

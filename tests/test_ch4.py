@@ -4,20 +4,20 @@ Symbolic identities (the model of docs/model.md, Ch. 4), the closed-form event-d
 independent solve_ivp integrator, the peak map / limit cycle / stop count / equivalent peak
 against the simulator, and the equivalent continuous models against the exact sampled map.
 """
+
 import math
 
 import numpy as np
+import oracle
 import pytest
 import sympy as sp
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import fricsym as fs
-import oracle
 from fricsym.derive import ch4_damped_oscillator as ch4
 from fricsym.derive.spec import sym
-from fricsym.simulation.continuous import (DryFrictionOscillator, simulate_continuous,
-                                           simulate_continuous_reference)
+from fricsym.simulation.continuous import DryFrictionOscillator, simulate_continuous, simulate_continuous_reference
 
 F = fs.formulas
 zeta, omega_n, f0, A, p, psi = (sym(n) for n in ("zeta", "omega_n", "f0", "A", "p", "psi"))
@@ -31,7 +31,7 @@ def test_arc_solves_the_equation_of_motion_with_either_sign_of_damping():
         m, c = sp.symbols("m c", positive=True)
         c_value = 2 * m * zeta * omega_n
         # m x'' ∓ c x' + k x + f_C s = 0 with k = m ω_n², f_C = k f0
-        residual = (m * x_arc.diff(t, 2) + sign * c_value * x_arc.diff(t) + m * omega_n**2 * (x_arc + s * f0))
+        residual = m * x_arc.diff(t, 2) + sign * c_value * x_arc.diff(t) + m * omega_n**2 * (x_arc + s * f0)
         assert sp.simplify(residual.subs(roots)) == 0
     assert sp.simplify(v_arc - x_arc.diff(t)) == 0
     assert sp.simplify(x_arc.subs(t, 0) - ch4.x0) == 0 and sp.simplify(v_arc.subs(t, 0) - ch4.v0) == 0
@@ -72,7 +72,7 @@ def test_invariant_and_equivalent_peak():
     y = sp.Symbol("y", real=True)
     assert sp.simplify(at_zero - y**2 * (sigma**2 + omega_d**2) / omega_d**2) == 0
     _, _, Y = ch4.derive_equivalent_peak()
-    Z0_at = (ch4.y0**2 + (ch4.v0 - sigma * ch4.y0) ** 2 / omega_d**2)
+    Z0_at = ch4.y0**2 + (ch4.v0 - sigma * ch4.y0) ** 2 / omega_d**2
     assert sp.simplify(Y**2 - Z0_at * omega_d**2 / (sigma**2 + omega_d**2)) == 0
 
 
@@ -90,8 +90,9 @@ def test_equivalent_models_of_the_sampled_system():
     eigen = ch4.derive_critical_position_eigenvalue_model()
     expected = (psi / p) / sp.tanh(sp.pi * sp.log(1 + p / 2) / (4 * theta_model))
     for value in (0.05, 1.0, 3.0, 10.0):
-        assert float(eigen.subs({p: value, psi: 0.1})) == pytest.approx(float(expected.subs({p: value, psi: 0.1})),
-                                                                         rel=2e-15)
+        assert float(eigen.subs({p: value, psi: 0.1})) == pytest.approx(
+            float(expected.subs({p: value, psi: 0.1})), rel=2e-15
+        )
 
 
 # -- the continuous simulator ------------------------------------------------------------------
@@ -112,7 +113,7 @@ def test_closed_form_simulation_agrees_with_solve_ivp(negative, zeta_):
         t_end = min(exact.peak_times[-1], reference.peak_times[-1]) if exact.half_cycles else 1.0
         # past the last computed velocity zero only a run at rest has a defined motion
         grid = np.linspace(0, (1.1 if exact.stopped else 1.0) * t_end, 97)
-        for a, b in zip(exact.dense(grid), reference.dense(grid)):
+        for a, b in zip(exact.dense(grid), reference.dense(grid), strict=False):
             np.testing.assert_allclose(a, b, rtol=0, atol=4e-11 * scale * max(1.0, osc.omega_n))  # measured 3.8e-12
 
 
@@ -212,8 +213,14 @@ def test_equivalent_peak_matches_its_derivation():
     zeta_, omega_n_, f0_ = 0.3, 2.0, 0.05
     for x0, v0 in ((0.4, 1.3), (-0.2, 0.7), (0.1, -2.0)):
         s = math.copysign(1.0, v0)
-        values = {ch4.y0: x0 + s * f0_, ch4.v0: v0, ch4.s: s, f0: f0_,
-                  ch4.sigma: zeta_ * omega_n_, ch4.omega_d: omega_n_ * math.sqrt(1 - zeta_**2)}
+        values = {
+            ch4.y0: x0 + s * f0_,
+            ch4.v0: v0,
+            ch4.s: s,
+            f0: f0_,
+            ch4.sigma: zeta_ * omega_n_,
+            ch4.omega_d: omega_n_ * math.sqrt(1 - zeta_**2),
+        }
         symbolic = float(A_eq.subs(values))
         assert F.continuous_equivalent_peak(x0, v0, f0_, omega_n_, zeta_) == pytest.approx(symbolic, rel=2e-15)
 
@@ -234,12 +241,19 @@ def test_input_validation():
 
 
 # -- application to the sampled system (b = k = 0, the tests' oracle) ---------------------------
-@pytest.mark.parametrize("p_, eigen_tol, colgate_low", [
-    # measured |eigen/simulated - 1|: 3.1e-6 (the bisection's 1e-5), 3.1e-6, 6.6e-4, 1.2e-3, 6.4e-4, 8.6e-3;
-    # 1 - colgate/simulated: 0.00166, 0.0162, 0.0726, 0.128, 0.207, 0.257 (about p/6 at small p)
-    (0.01, 1e-5, (0.0016, 0.0017)), (0.1, 1e-5, (0.0157, 0.0167)), (0.5, 8e-4, (0.070, 0.075)),
-    (1.0, 1.4e-3, (0.125, 0.132)), (2.0, 8e-4, (0.203, 0.211)), (3.0, 1e-2, (0.252, 0.263)),
-])
+@pytest.mark.parametrize(
+    "p_, eigen_tol, colgate_low",
+    [
+        # measured |eigen/simulated - 1|: 3.1e-6 (the bisection's 1e-5), 3.1e-6, 6.6e-4, 1.2e-3, 6.4e-4, 8.6e-3;
+        # 1 - colgate/simulated: 0.00166, 0.0162, 0.0726, 0.128, 0.207, 0.257 (about p/6 at small p)
+        (0.01, 1e-5, (0.0016, 0.0017)),
+        (0.1, 1e-5, (0.0157, 0.0167)),
+        (0.5, 8e-4, (0.070, 0.075)),
+        (1.0, 1.4e-3, (0.125, 0.132)),
+        (2.0, 8e-4, (0.203, 0.211)),
+        (3.0, 1e-2, (0.252, 0.263)),
+    ],
+)
 def test_equivalent_models_against_sampled_boundary(p_, eigen_tol, colgate_low):
     f0_ = 0.01
     eigen = F.critical_initial_position_equivalent(p_, f0_ * p_, method="eigenvalue")

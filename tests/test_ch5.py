@@ -4,9 +4,11 @@ Three ways: symbolic identities against expressions of Ch. 5 written out indepen
 limits and closed forms against ``scipy.linalg.expm`` of the augmented continuous system, and
 the critical initial position against the tests' oracle (tests/oracle.py, an exact stepper).
 """
+
 import math
 
 import numpy as np
+import oracle
 import pytest
 import scipy.linalg as sl
 import sympy as sp
@@ -15,7 +17,6 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 import fricsym as fs
-import oracle
 from fricsym.derive import ch2_piecewise_map as ch2
 from fricsym.derive import ch5_viscous_friction as ch5
 from fricsym.derive.spec import sym
@@ -48,8 +49,9 @@ def _expm_map(m_, b_, k_p_, f_C_, t_s_):
 def test_damped_map_matches_the_reconstruction():
     W_b, w_b = ch5.derive_damped_map()
     E = sp.exp(-delta)
-    W_model = sp.Matrix([[1 - p * (delta - 1 + E) / delta**2, t_s * (1 - E) / delta],
-                         [-(p / t_s) * (1 - E) / delta, E]])
+    W_model = sp.Matrix(
+        [[1 - p * (delta - 1 + E) / delta**2, t_s * (1 - E) / delta], [-(p / t_s) * (1 - E) / delta, E]]
+    )
     w_model = sp.Matrix([psi * (delta - 1 + E) / delta**2, (psi / t_s) * (1 - E) / delta])
     assert (W_b - W_model).applyfunc(sp.simplify) == sp.zeros(2, 2)
     assert (w_b - w_model).applyfunc(sp.simplify) == sp.zeros(2, 1)
@@ -70,7 +72,7 @@ def test_fixed_point_is_the_shifted_centre():
 def test_accurate_forms_are_identities():
     W_b, w_b = ch5.derive_damped_map()
     closed = [F.formula(f"{name}_closed_form").expr for name in ("W_damped", "w_damped", "neimark_sacker_gain")]
-    for exact, accurate in zip((W_b, w_b, ch5.derive_neimark_sacker_gain()), closed):
+    for exact, accurate in zip((W_b, w_b, ch5.derive_neimark_sacker_gain()), closed, strict=False):
         difference = sp.Matrix([exact]) - sp.Matrix([accurate])
         assert difference.applyfunc(lambda e: sp.simplify(e.rewrite(sp.exp))) == sp.zeros(*difference.shape)
 
@@ -131,8 +133,9 @@ def test_pd_without_delay_and_damping_is_the_band_p_half_to_two():
 
 
 # -- numerics: closed forms, series, and the matrix exponential ---------------------------------
-@pytest.mark.parametrize("m_, b_, t_s_", [(1.0, 0.3, 0.01), (0.0431, 0.002, 0.01), (2.0, 50.0, 0.2),
-                                          (0.5, 1e-7, 0.05), (1.0, 8.0, 1.0)])
+@pytest.mark.parametrize(
+    "m_, b_, t_s_", [(1.0, 0.3, 0.01), (0.0431, 0.002, 0.01), (2.0, 50.0, 0.2), (0.5, 1e-7, 0.05), (1.0, 8.0, 1.0)]
+)
 def test_damped_map_matches_matrix_exponential(m_, b_, t_s_):
     k_p_, f_C_ = 7.0, 0.3
     W_ref, w_ref, _, _ = _expm_map(m_, b_, k_p_, f_C_, t_s_)
@@ -146,8 +149,10 @@ def test_small_delta_branches_agree_and_reach_eq_2_35():
     closed = F.formula("W_damped_closed_form")(0.7, d_, 0.01)
     series = F.formula("W_damped_series")(0.7, d_, 0.01)
     np.testing.assert_allclose(series, closed, rtol=2e-13)
-    branches = {name: (F.formula(f"{name}_series"), F.formula(f"{name}_closed_form"))
-                for name in ("w_damped", "neimark_sacker_gain", "flip_gain")}
+    branches = {
+        name: (F.formula(f"{name}_series"), F.formula(f"{name}_closed_form"))
+        for name in ("w_damped", "neimark_sacker_gain", "flip_gain")
+    }
     np.testing.assert_allclose(*(f(0.2, d_, 0.01) for f in branches["w_damped"]), rtol=2e-13)
     np.testing.assert_allclose(*(f(d_) for f in branches["neimark_sacker_gain"]), rtol=1e-13)
     np.testing.assert_allclose(*(f(d_) for f in branches["flip_gain"]), rtol=1e-12)
@@ -162,7 +167,9 @@ def test_small_delta_branches_agree_and_reach_eq_2_35():
 
 def test_neimark_sacker_gain_values():
     d_ = np.array([1e-9, 1e-4, 0.05, 0.5, 2.0, 10.0, 800.0])
-    expected = [x**2 * math.expm1(x) / (math.expm1(x) - x) if x > 1e-3 else 2 * x + x**2 / 3 + x**3 / 18 for x in d_[:-1]]
+    expected = [
+        x**2 * math.expm1(x) / (math.expm1(x) - x) if x > 1e-3 else 2 * x + x**2 / 3 + x**3 / 18 for x in d_[:-1]
+    ]
     np.testing.assert_allclose(F.neimark_sacker_gain(d_[:-1]), expected, rtol=1e-12)
     assert F.neimark_sacker_gain(800.0) == pytest.approx(800.0**2 / (1 - 801.0 * math.exp(-800.0)), rel=1e-12)
     assert F.neimark_sacker_gain(0.0) == 0.0
@@ -215,8 +222,9 @@ def test_reduces_to_undamped_peak_map():
     p_ = np.array([0.1, 1.0, 3.0])
     theta = np.arccos((1 - p_ / 4) / np.sqrt(1 + p_ / 2))
     expected = 0.01 / np.tanh(np.pi * np.log(1 + p_ / 2) / (4 * theta))
-    np.testing.assert_allclose(F.critical_initial_position_damped(p_, 0.01 * p_, 0.0, method="peak_map"), expected,
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        F.critical_initial_position_damped(p_, 0.01 * p_, 0.0, method="peak_map"), expected, rtol=1e-12
+    )
 
 
 def test_peak_map_expression_matches_numeric_layer():
@@ -224,14 +232,27 @@ def test_peak_map_expression_matches_numeric_layer():
     for p_, delta_ in ((0.5, 0.1), (2.0, 0.4), (3.5, 1.2)):
         symbolic = float(expr.subs({p: p_, psi: 0.01 * p_, delta: delta_}).evalf(30))
         assert F.critical_initial_position_damped(p_, 0.01 * p_, delta_, method="peak_map") == pytest.approx(
-            symbolic, rel=1e-12)
+            symbolic, rel=1e-12
+        )
 
 
-@pytest.mark.parametrize("p_, fraction, tolerance", [
-    (0.05, 0.0, 0.005), (0.05, 0.5, 0.005), (0.2, 0.0, 0.005), (0.2, 0.7, 0.005), (0.5, 0.0, 0.005),
-    (0.5, 0.5, 0.005), (1.0, 0.3, 0.005), (1.0, 0.85, 0.005), (2.0, 0.5, 0.005), (2.0, 0.9, 0.005),
-    (3.0, 0.5, 0.015), (4.0, 0.3, 0.015),
-])
+@pytest.mark.parametrize(
+    "p_, fraction, tolerance",
+    [
+        (0.05, 0.0, 0.005),
+        (0.05, 0.5, 0.005),
+        (0.2, 0.0, 0.005),
+        (0.2, 0.7, 0.005),
+        (0.5, 0.0, 0.005),
+        (0.5, 0.5, 0.005),
+        (1.0, 0.3, 0.005),
+        (1.0, 0.85, 0.005),
+        (2.0, 0.5, 0.005),
+        (2.0, 0.9, 0.005),
+        (3.0, 0.5, 0.015),
+        (4.0, 0.3, 0.015),
+    ],
+)
 def test_peak_map_damped_against_simulation(p_, fraction, tolerance):
     delta_ = fraction * _delta_at_neimark_sacker(p_)
     f0 = 0.01
@@ -241,10 +262,22 @@ def test_peak_map_damped_against_simulation(p_, fraction, tolerance):
 
 
 # the peak map's worst points for 2 < p <= 4 (+2.0 %, -2.9 %, -2.6 %) are among these
-@pytest.mark.parametrize("p_, fraction", [
-    (0.2, 0.7), (1.0, 0.85), (2.0, 0.0), (2.0, 0.9), (3.0, 0.5), (3.6, 0.85), (3.75, 0.95), (3.9, 0.75),
-    (3.9, 0.85), (4.0, 0.25), (4.0, 0.75),
-])
+@pytest.mark.parametrize(
+    "p_, fraction",
+    [
+        (0.2, 0.7),
+        (1.0, 0.85),
+        (2.0, 0.0),
+        (2.0, 0.9),
+        (3.0, 0.5),
+        (3.6, 0.85),
+        (3.75, 0.95),
+        (3.9, 0.75),
+        (3.9, 0.85),
+        (4.0, 0.25),
+        (4.0, 0.75),
+    ],
+)
 def test_phase_resolved_against_simulation(p_, fraction):
     delta_ = fraction * _delta_at_neimark_sacker(p_)
     f0 = 0.01
@@ -257,7 +290,7 @@ def test_phase_resolved_against_simulation(p_, fraction):
 # (p, δ/δ_NS, measured error of the first pass on R* alone, of the self-consistent radii)
 # against the boundary search at rtol 1e-7 (Ch. 5 notebook grid; the docstring's figures)
 RADIUS_ITERATION_POINTS = [
-    (1.5, 0.32, -8.9e-6, 0.0),     # p <= 2: from 9e-6 to the search's resolution
+    (1.5, 0.32, -8.9e-6, 0.0),  # p <= 2: from 9e-6 to the search's resolution
     (2.0, 0.0, 3.55e-5, 2.09e-5),  # the worst entry for p <= 2
     (4.0, 0.3, -2.31e-3, -1.96e-3),  # the worst entry for 2 < p <= 4
     (4.0, 0.32, -2.37e-3, -1.37e-3),
@@ -295,8 +328,11 @@ def test_phase_resolved_falls_back_per_entry_where_the_radii_do_not_settle():
     # and up to p = 0.1 the first pass is the value (self-consistent to 4e-12, measured)
     small = np.array([0.01, 0.1])
     spiral = Spiral(small, 0.3 * small)
-    np.testing.assert_allclose(F.critical_initial_position_damped(small, small, 0.3 * small),
-                               1 + _reversal_pass(spiral, *spiral.growth())[0], rtol=1e-15)
+    np.testing.assert_allclose(
+        F.critical_initial_position_damped(small, small, 0.3 * small),
+        1 + _reversal_pass(spiral, *spiral.growth())[0],
+        rtol=1e-15,
+    )
     excess, settled = bounded_orbit_excess(spiral)
     assert settled.all()
     np.testing.assert_allclose(1 + excess, F.critical_initial_position_damped(small, small, 0.3 * small), rtol=4e-12)
@@ -316,16 +352,26 @@ def test_left_eigenvector_and_partial_period_response(p_, delta_):
     W = F.W_damped(p_, delta_, 1.0)
     lam = np.linalg.eigvals(W)
     lam = lam[np.argmax(lam.imag)]
-    gamma = complex(sp.N(ch5.derive_left_eigenvector().subs(
-        {sp.Symbol("W_11"): W[0, 0], sp.Symbol("W_21"): W[1, 0], sp.Symbol("lambda_b"): lam})))
+    gamma = complex(
+        sp.N(
+            ch5.derive_left_eigenvector().subs(
+                {sp.Symbol("W_11"): W[0, 0], sp.Symbol("W_21"): W[1, 0], sp.Symbol("lambda_b"): lam}
+            )
+        )
+    )
     row = np.array([1.0, gamma])
     np.testing.assert_allclose(row @ W, lam * row, rtol=1e-12, atol=1e-14)
     # a whole period of friction is w_b; the series and closed forms agree where both apply
-    np.testing.assert_allclose(F.partial_period_response(1.0, delta_) * 0.7 * np.array([1.0, 1.0]),
-                               F.w_damped(0.7, delta_, 1.0), rtol=1e-13)
+    np.testing.assert_allclose(
+        F.partial_period_response(1.0, delta_) * 0.7 * np.array([1.0, 1.0]), F.w_damped(0.7, delta_, 1.0), rtol=1e-13
+    )
     sigma = np.linspace(0.0, 1.0, 7)
-    np.testing.assert_allclose(F.formula("partial_period_response_closed_form")(sigma, 0.09),
-                               F.formula("partial_period_response_series")(sigma, 0.09), rtol=1e-12, atol=1e-16)
+    np.testing.assert_allclose(
+        F.formula("partial_period_response_closed_form")(sigma, 0.09),
+        F.formula("partial_period_response_series")(sigma, 0.09),
+        rtol=1e-12,
+        atol=1e-16,
+    )
 
 
 def test_reversal_fraction_matches_exact_simulator():
@@ -358,7 +404,7 @@ def test_jump_factor_against_one_simulated_period(p_, delta_):
         assert len(traj.reversal_times) == 1 and not traj.reversal_sticks[0]
         Z_next = (traj.x[1] - (-f0)) + gamma * traj.v[1]  # about the new centre -f0
         e = F.reversal_jump_factor(p_, delta_, phase)
-        expected = -(modulus * np.exp(1j * theta)) ** (1 - phase) * (R - 2 * f0 * e)  # mirrored back
+        expected = -((modulus * np.exp(1j * theta)) ** (1 - phase)) * (R - 2 * f0 * e)  # mirrored back
         assert Z_next == pytest.approx(expected, rel=1e-10)
 
 
@@ -376,18 +422,22 @@ def test_phase_resolved_limits():
     assert F.critical_initial_position_damped(4.0, 4.0, 0.0) == pytest.approx(2.0, rel=1e-9)
     # small p: reversals far apart in phase hardly matter, both estimates agree
     small = np.array([0.002, 0.01])
-    np.testing.assert_allclose(F.critical_initial_position_damped(small, small, 0.0),
-                               F.critical_initial_position_damped(small, small, 0.0, method="peak_map"), rtol=2e-4)
+    np.testing.assert_allclose(
+        F.critical_initial_position_damped(small, small, 0.0),
+        F.critical_initial_position_damped(small, small, 0.0, method="peak_map"),
+        rtol=2e-4,
+    )
     # where the frictionless map is Schur stable every start stops
     assert F.critical_initial_position_damped(0.5, 0.5, 0.4) == math.inf
     # the Ch. 3 entry point is the same computation at delta = 0
     assert F.critical_initial_position(3.0, 0.3, method="phase_resolved") == pytest.approx(
-        F.critical_initial_position_damped(3.0, 0.3, 0.0), rel=1e-14)
+        F.critical_initial_position_damped(3.0, 0.3, 0.0), rel=1e-14
+    )
     # scales with f0, vectorises like the scalar calls
     p_ = np.array([1.0, 3.5, 3.9])
     d_ = np.array([0.2, 0.9, 1.1])
     vector = F.critical_initial_position_damped(p_, 0.02 * p_, d_)
-    scalars = [F.critical_initial_position_damped(a, 0.01 * a, b) * 2 for a, b in zip(p_, d_)]
+    scalars = [F.critical_initial_position_damped(a, 0.01 * a, b) * 2 for a, b in zip(p_, d_, strict=False)]
     np.testing.assert_allclose(vector, scalars, rtol=1e-12)
 
 
@@ -431,7 +481,8 @@ def test_pd_delayed_gain_limit_derivation_and_limits():
     # closed form and series agree where both are accurate; large damping: p_max -> delta, d* -> 1
     for name in ("closed_form", "series"):
         assert F.formula(f"pd_delayed_gain_limit_{name}")(0.08)[0] == pytest.approx(
-            F.formula("pd_delayed_gain_limit_closed_form")(0.08)[0], rel=1e-12)
+            F.formula("pd_delayed_gain_limit_closed_form")(0.08)[0], rel=1e-12
+        )
     p_big, d_big = F.pd_delayed_gain_limit(30.0)
     assert p_big == pytest.approx(30.0, rel=1e-9) and d_big == pytest.approx(1.0, rel=1e-6)
 

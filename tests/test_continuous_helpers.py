@@ -1,11 +1,17 @@
 """The Ch. 4 helpers of fricsym.simulation.continuous, against independent closed forms."""
+
 import math
 
 import numpy as np
 import pytest
 
-from fricsym.simulation.continuous import (DryFrictionOscillator, discrepancy_from_reference,
-                                           eigenvalue_matched_model, peak_envelope, simulate_continuous)
+from fricsym.simulation.continuous import (
+    DryFrictionOscillator,
+    discrepancy_from_reference,
+    eigenvalue_matched_model,
+    peak_envelope,
+    simulate_continuous,
+)
 
 OMEGA_N, F0 = 2 * math.pi, 0.05
 
@@ -22,16 +28,20 @@ def _iterated_peaks(A0, f0, zeta, negative, n):
 @pytest.mark.parametrize("zeta, negative", [(0.02, True), (0.3, True), (0.05, False), (0.6, False), (0.0, False)])
 def test_peak_envelope_is_the_iterated_half_cycle_map(zeta, negative):
     n = np.arange(6)
-    np.testing.assert_allclose(peak_envelope(n, 1.0, 0.04, zeta, negative_damping=negative),
-                               _iterated_peaks(1.0, 0.04, zeta, negative, 5), rtol=1e-12)
+    np.testing.assert_allclose(
+        peak_envelope(n, 1.0, 0.04, zeta, negative_damping=negative),
+        _iterated_peaks(1.0, 0.04, zeta, negative, 5),
+        rtol=1e-12,
+    )
 
 
 def test_peak_envelope_passes_through_the_simulated_peaks():
     osc = DryFrictionOscillator.from_ratios(OMEGA_N, 0.02, 0.04, negative_damping=True)
     traj = simulate_continuous(osc, 1.0, 0.0)
     n = np.arange(1, traj.half_cycles + 1)
-    np.testing.assert_allclose(np.abs(traj.peak_positions[:-1]),
-                               peak_envelope(n[:-1], 1.0, 0.04, 0.02, negative_damping=True), rtol=1e-10)
+    np.testing.assert_allclose(
+        np.abs(traj.peak_positions[:-1]), peak_envelope(n[:-1], 1.0, 0.04, 0.02, negative_damping=True), rtol=1e-10
+    )
     with pytest.raises(ValueError, match="zeta"):
         peak_envelope(1, 1.0, 0.04, 1.0, negative_damping=True)
 

@@ -1,14 +1,15 @@
 """fs.design and the design CLI: per-gain answers in physical units, checked against the
 exact simulator and the derived formulas (the thesis' disk, Table 2.3)."""
+
 import math
 import subprocess
 import sys
 
 import numpy as np
+import oracle
 import pytest
 
 import fricsym as fs
-import oracle
 from fricsym.design import DesignResult, error_band, loop_eigenvalues
 from fricsym.design.cli import main
 
@@ -58,8 +59,10 @@ def test_settling_time_and_final_error_from_the_exact_simulator(plain):
         assert plain.settling_time[i] == pytest.approx(tr.stop_index * T_S, abs=1e-12)
         # just before the settling time the disk still moves; after it, it rests at the final error
         t_before = plain.settling_time[i] - 0.5 * T_S
-        assert np.any(np.abs(tr.dense(np.linspace(t_before, plain.settling_time[i], 5))[0] - rest) > 0) or \
-            tr.v[tr.stop_index - 1] != 0.0
+        assert (
+            np.any(np.abs(tr.dense(np.linspace(t_before, plain.settling_time[i], 5))[0] - rest) > 0)
+            or tr.v[tr.stop_index - 1] != 0.0
+        )
         assert plain.final_error[i] == pytest.approx(abs(rest), abs=0)
         assert plain.final_error[i] <= plain.error_band[i] * (1 + 1e-12)
     # a higher gain settles faster from its own (smaller) safe step, and more accurately
@@ -113,8 +116,9 @@ def test_without_friction_no_p_gain_is_stable_and_pd_delayed_limit():
         eig = loop_eigenvalues(sys0.with_(k_p=kp))
         assert np.max(np.abs(eig)) == pytest.approx(math.sqrt(1 + kp * T_S**2 / J / 2), rel=1e-12)
     p_max, d_star = fs.formulas.pd_delayed_gain_limit(0.0)  # (1/4, 5/8)
-    res = fs.design(J=J, tau_C=TAU_C, t_s=T_S, k_p=np.array([0.5, 0.95, 1.05]) * p_max * KP_UNIT,
-                    k_d=d_star * J / T_S, delay=1)
+    res = fs.design(
+        J=J, tau_C=TAU_C, t_s=T_S, k_p=np.array([0.5, 0.95, 1.05]) * p_max * KP_UNIT, k_d=d_star * J / T_S, delay=1
+    )
     assert res.limits.pd_delayed_k_p_max == pytest.approx(0.25 * KP_UNIT, rel=1e-14)
     assert res.limits.pd_delayed_k_d == pytest.approx(0.625 * J / T_S, rel=1e-14)
     assert res.limits.p_control_k_p_max == 0.0  # undamped P control is unstable with the delay too
@@ -187,21 +191,24 @@ def test_fs_design_is_callable_and_a_module():
     assert not res.rotation and res.position_unit == "m" and res.gain_unit == "N/m"
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(m=1.0, J=1.0, f_C=1.0), "give m or J, not both"),
-    (dict(f_C=1.0), r"m \(or J\) is required"),
-    (dict(m=1.0, tau_C=1.0), "give m with f_C"),
-    (dict(m=-1.0, f_C=1.0), "m must be > 0"),
-    (dict(m=1.0, f_C=1.0, k_p=[1.0, -2.0]), "k_p must be > 0"),
-    (dict(m=1.0, f_C=1.0, k_p=[]), "k_p must hold at least one gain"),
-    (dict(m=1.0, f_C=1.0, k_p="3"), "k_p must be a real number or an array"),
-    (dict(m=1.0, f_C=1.0, k_d=[0.1, 0.2, 0.3]), "k_d must be one number or one per k_p"),
-    (dict(m=1.0, f_C=1.0, f_S=0.5), "f_S .* must be >= f_C"),
-    (dict(m=1.0, f_C=1.0, latency=0.02), "latency must satisfy 0 <= latency <= t_s"),
-    (dict(m=1.0, f_C=1.0, delay=2), r"delay must be an integer in \[0, 1\]"),
-    (dict(m=1.0, f_C=1.0, step=0.0), "step must be > 0"),
-    (dict(m=1.0, f_C="1.0"), "f_C must be a real number or an array of real numbers, got '1.0'"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(m=1.0, J=1.0, f_C=1.0), "give m or J, not both"),
+        (dict(f_C=1.0), r"m \(or J\) is required"),
+        (dict(m=1.0, tau_C=1.0), "give m with f_C"),
+        (dict(m=-1.0, f_C=1.0), "m must be > 0"),
+        (dict(m=1.0, f_C=1.0, k_p=[1.0, -2.0]), "k_p must be > 0"),
+        (dict(m=1.0, f_C=1.0, k_p=[]), "k_p must hold at least one gain"),
+        (dict(m=1.0, f_C=1.0, k_p="3"), "k_p must be a real number or an array"),
+        (dict(m=1.0, f_C=1.0, k_d=[0.1, 0.2, 0.3]), "k_d must be one number or one per k_p"),
+        (dict(m=1.0, f_C=1.0, f_S=0.5), "f_S .* must be >= f_C"),
+        (dict(m=1.0, f_C=1.0, latency=0.02), "latency must satisfy 0 <= latency <= t_s"),
+        (dict(m=1.0, f_C=1.0, delay=2), r"delay must be an integer in \[0, 1\]"),
+        (dict(m=1.0, f_C=1.0, step=0.0), "step must be > 0"),
+        (dict(m=1.0, f_C="1.0"), "f_C must be a real number or an array of real numbers, got '1.0'"),
+    ],
+)
 def test_bad_input(kwargs, message):
     args = dict(t_s=0.01, k_p=[100.0, 200.0])
     args.update(kwargs)
@@ -210,8 +217,21 @@ def test_bad_input(kwargs, message):
 
 
 def test_cli_writes_table_and_figure(tmp_path, capsys):
-    code = main(["--J", "431e-7", "--tau-C", "1.48e-3", "--t-s", "0.01", "--kp-range", "5e-3:5e-2:3",
-                 "--out", str(tmp_path / "out"), "--no-progress"])
+    code = main(
+        [
+            "--J",
+            "431e-7",
+            "--tau-C",
+            "1.48e-3",
+            "--t-s",
+            "0.01",
+            "--kp-range",
+            "5e-3:5e-2:3",
+            "--out",
+            str(tmp_path / "out"),
+            "--no-progress",
+        ]
+    )
     assert code == 0
     printed = capsys.readouterr().out
     assert "largest_step [rad]" in printed and "P control: no k_p > 0 is stable" in printed
@@ -221,9 +241,29 @@ def test_cli_writes_table_and_figure(tmp_path, capsys):
 
 
 def test_cli_through_python_m_fricsym(tmp_path):
-    run = subprocess.run([sys.executable, "-m", "fricsym", "design", "--m", "1.0", "--f-C", "0.5", "--t-s", "0.01",
-                          "--delay", "1", "--kp-range", "500:2000:2", "--out", str(tmp_path)],
-                         capture_output=True, text=True, timeout=300)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fricsym",
+            "design",
+            "--m",
+            "1.0",
+            "--f-C",
+            "0.5",
+            "--t-s",
+            "0.01",
+            "--delay",
+            "1",
+            "--kp-range",
+            "500:2000:2",
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert run.returncode == 0, run.stderr
     assert "largest_step [m]" in run.stdout and "delayed" in run.stdout
     assert "gains" in run.stderr  # the tqdm progress bar
@@ -233,8 +273,24 @@ def test_cli_through_python_m_fricsym(tmp_path):
 @pytest.mark.parametrize("value", [["--J=-1"], ["--J", "-1"], ["--J", "-431e-7"], ["--J=-431e-7"]])
 def test_cli_negative_numbers_reach_the_range_check(value, tmp_path):
     # argparse alone takes "-431e-7" for an option; both spellings must reach the check
-    run = subprocess.run([sys.executable, "-m", "fricsym", "design", *value, "--tau-C", "1.48e-3", "--t-s", "0.01",
-                          "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fricsym",
+            "design",
+            *value,
+            "--tau-C",
+            "1.48e-3",
+            "--t-s",
+            "0.01",
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert run.returncode == 2
     assert "--J must be > 0" in run.stderr, run.stderr
     assert not list(tmp_path.iterdir())  # nothing written
@@ -249,12 +305,15 @@ def test_cli_negative_option_values_are_passed_on(capsys):
     assert "need 0 < LO < HI" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--t-s", "0.01", "--out", "x"], "give --J and --tau-C"),
-    (["--J", "1", "--tau-C", "1", "--t-s", "0.01", "--kp-range", "5:1", "--out", "x"], "need 0 < LO < HI"),
-    (["--J", "1", "--tau-C", "1", "--t-s", "0.01", "--kp-range", "a:b", "--out", "x"], "expected numbers"),
-    (["--J", "1", "--tau-C", "-1", "--t-s", "0.01", "--out", "x", "--kp-range", "1:2:2"], "tau_C must be > 0"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--t-s", "0.01", "--out", "x"], "give --J and --tau-C"),
+        (["--J", "1", "--tau-C", "1", "--t-s", "0.01", "--kp-range", "5:1", "--out", "x"], "need 0 < LO < HI"),
+        (["--J", "1", "--tau-C", "1", "--t-s", "0.01", "--kp-range", "a:b", "--out", "x"], "expected numbers"),
+        (["--J", "1", "--tau-C", "-1", "--t-s", "0.01", "--out", "x", "--kp-range", "1:2:2"], "tau_C must be > 0"),
+    ],
+)
 def test_cli_bad_arguments(argv, message, capsys):
     with pytest.raises(SystemExit) as exc:
         main(argv)

@@ -1,13 +1,14 @@
 """fs.design with integral action: the hunting frequency and amplitude (fs.analysis.hunting_cycle),
 checked against independent long runs of the exact simulator, the unit scaling of the
 dimensionless loop, the derived PID stability region, and the no-hunting cases."""
+
 import math
 
 import numpy as np
+import oracle
 import pytest
 
 import fricsym as fs
-import oracle
 from fricsym.analysis.hunting import SETTLING, TOO_SHORT
 from fricsym.design import loop_eigenvalues
 from fricsym.design.cli import main
@@ -34,7 +35,7 @@ def _dense_cycle(sys, x0, n_samples, per_sample=16):
     t = np.linspace(run.t_end / 2, run.t_end, n_samples // 2 * per_sample + 1)
     x = run.dense(t)[0]
     up = np.flatnonzero((x[:-1] < 0.0) & (x[1:] >= 0.0)) + 1
-    halves = [0.5 * np.ptp(x[a:b]) for a, b in zip(up[:-1], up[1:])]
+    halves = [0.5 * np.ptp(x[a:b]) for a, b in zip(up[:-1], up[1:], strict=False)]
     return float(np.mean(np.diff(t[up]))), float(np.mean(halves)), up.size - 1
 
 
@@ -87,8 +88,9 @@ def test_quasi_static_formula_beside_it_and_its_limit():
     assert res.hunting_frequency_formula[0] == pytest.approx(1 / period, rel=1e-14)
     # the same physical loop sampled 4x faster: the gap closes (measured 5.9 % -> 2.1 % in the
     # amplitude, 7.3 % -> 2.6 % in the period)
-    fine = fs.design(J=J, tau_C=TAU_C, t_s=T_S / 4, k_p=K_P, k_d=K_D, k_i=0.05 * PI_MAX * J / T_S**3, tau_S=TAU_S,
-                     step=0.1)
+    fine = fs.design(
+        J=J, tau_C=TAU_C, t_s=T_S / 4, k_p=K_P, k_d=K_D, k_i=0.05 * PI_MAX * J / T_S**3, tau_S=TAU_S, step=0.1
+    )
     coarse_err = abs(res.hunting_amplitude[0] / res.hunting_amplitude_formula[0] - 1)
     fine_err = abs(fine.hunting_amplitude[0] / fine.hunting_amplitude_formula[0] - 1)
     coarse_period = abs(res.hunting_frequency_formula[0] / res.hunting_frequency[0] - 1)
@@ -96,8 +98,9 @@ def test_quasi_static_formula_beside_it_and_its_limit():
     assert fine_err < 0.4 * coarse_err and fine_err < 0.025
     assert fine_period < 0.4 * coarse_period and fine_period < 0.03
     # no formula where it does not apply: Coulomb friction, an overdamped slip
-    none = fs.design(J=J, tau_C=TAU_C, t_s=T_S, k_p=[K_P, K_P], k_d=[K_D, 2.0 * J / T_S], k_i=K_I,
-                     tau_S=TAU_S, n_samples=2000)
+    none = fs.design(
+        J=J, tau_C=TAU_C, t_s=T_S, k_p=[K_P, K_P], k_d=[K_D, 2.0 * J / T_S], k_i=K_I, tau_S=TAU_S, n_samples=2000
+    )
     assert math.isfinite(none.hunting_amplitude_formula[0]) and math.isnan(none.hunting_amplitude_formula[1])
     coulomb = fs.design(J=J, tau_C=TAU_C, t_s=T_S, k_p=K_P, k_d=K_D, k_i=K_I[0], n_samples=2000)
     assert math.isnan(coulomb.hunting_frequency_formula[0]) and coulomb.hunting_state[0] != "hunting"
@@ -110,8 +113,9 @@ def test_hunting_scales_as_the_dimensionless_loop():
     kw = dict(tau_C=TAU_C, t_s=T_S, k_p=[K_P, K_P], k_d=K_D, k_i=K_I, tau_S=TAU_S)
     base = fs.design(J=J, step=0.5, **kw)
     heavy = fs.design(J=2 * J, step=0.25, **{**kw, "k_p": [2 * K_P] * 2, "k_d": 2 * K_D, "k_i": 2 * K_I})
-    slow = fs.design(J=J, tau_C=TAU_C / 4, t_s=2 * T_S, k_p=[K_P / 4] * 2, k_d=K_D / 2, k_i=K_I / 8,
-                     tau_S=TAU_S / 4, step=0.5)
+    slow = fs.design(
+        J=J, tau_C=TAU_C / 4, t_s=2 * T_S, k_p=[K_P / 4] * 2, k_d=K_D / 2, k_i=K_I / 8, tau_S=TAU_S / 4, step=0.5
+    )
     assert base.hunting.all() and heavy.hunting.all() and slow.hunting.all()
     np.testing.assert_allclose(heavy.hunting_amplitude, base.hunting_amplitude / 2, rtol=1e-9)
     np.testing.assert_allclose(heavy.hunting_frequency, base.hunting_frequency, rtol=1e-9)
@@ -188,9 +192,27 @@ def test_table_plot_and_cli(hunting, tmp_path, capsys):
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert "hunting amplitude (integral action)" in labels
     fig.savefig(tmp_path / "h.png", dpi=60)
-    code = main(["--J", "431e-7", "--tau-C", "1.48e-3", "--tau-S", "2.22e-3", "--t-s", "0.01", "--kd", str(K_D),
-                 "--ki", str(K_I[1]), "--kp-range", f"{K_P}:{1.5 * K_P}:2", "--out", str(tmp_path / "o"),
-                 "--no-progress"])
+    code = main(
+        [
+            "--J",
+            "431e-7",
+            "--tau-C",
+            "1.48e-3",
+            "--tau-S",
+            "2.22e-3",
+            "--t-s",
+            "0.01",
+            "--kd",
+            str(K_D),
+            "--ki",
+            str(K_I[1]),
+            "--kp-range",
+            f"{K_P}:{1.5 * K_P}:2",
+            "--out",
+            str(tmp_path / "o"),
+            "--no-progress",
+        ]
+    )
     assert code == 0
     out = capsys.readouterr().out
     assert "hunting_frequency [Hz]" in out
@@ -198,23 +220,29 @@ def test_table_plot_and_cli(hunting, tmp_path, capsys):
     assert csv["hunting_frequency_Hz"][0] == pytest.approx(hunting.hunting_frequency[1], rel=1e-3)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(k_i=-1.0), "k_i must be >= 0"),
-    (dict(k_i=[1.0, 2.0, 3.0]), "k_i must be one number or one per k_p"),
-    (dict(k_i="1"), "k_i must be a real number or an array"),
-    (dict(k_i=[[1.0, 2.0]]), "k_i must be a number or a 1-D array"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(k_i=-1.0), "k_i must be >= 0"),
+        (dict(k_i=[1.0, 2.0, 3.0]), "k_i must be one number or one per k_p"),
+        (dict(k_i="1"), "k_i must be a real number or an array"),
+        (dict(k_i=[[1.0, 2.0]]), "k_i must be a number or a 1-D array"),
+    ],
+)
 def test_bad_integral_gain(kwargs, message):
     with pytest.raises(ValueError, match=message):
         fs.design(m=1.0, f_C=1.0, t_s=0.01, k_p=[100.0, 200.0], **kwargs)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(window=0.0), "window must lie in"),
-    (dict(window=1.5), "window must lie in"),
-    (dict(min_cycles=0), r"min_cycles must be an integer in \[1, inf\]"),
-    (dict(sustain=2.0), "sustain must lie in"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(window=0.0), "window must lie in"),
+        (dict(window=1.5), "window must lie in"),
+        (dict(min_cycles=0), r"min_cycles must be an integer in \[1, inf\]"),
+        (dict(sustain=2.0), "sustain must lie in"),
+    ],
+)
 def test_hunting_cycle_bad_input(kwargs, message):
     run = fs.simulate(fs.SampledOscillator(1.0, 0.1, 1.0, 0.01), 0.5, n_samples=5)
     with pytest.raises(ValueError, match=message):
@@ -242,8 +270,10 @@ def test_a_slow_wind_up_is_decided_from_one_slip():
     quasi = quasi_static_cycle(sys)
     exact = fs.design(J=J, tau_C=TAU_C, t_s=T_S, k_p=[K_P], k_d=K_D, k_i=sys.k_i, tau_S=TAU_S)
     assert exact.hunting_state[0] == "hunting" and 5e-3 < quasi.ratio < 2e-2
-    for measured, derived in ((exact.hunting_period[0], quasi.cycle.period),
-                              (exact.hunting_amplitude[0], quasi.cycle.amplitude)):
+    for measured, derived in (
+        (exact.hunting_period[0], quasi.cycle.period),
+        (exact.hunting_amplitude[0], quasi.cycle.amplitude),
+    ):
         assert 0.2 * quasi.ratio < abs(derived / measured - 1) < 2.0 * quasi.ratio
     with pytest.raises(ValueError, match="k_i > 0"):
         quasi_static_cycle(fs.parameters.disk_model(tau_C=TAU_C))

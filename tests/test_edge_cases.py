@@ -1,11 +1,14 @@
 """Edge cases of the exact simulator: divergence guard, ties on sampling instants and on the
 stick boundary, the limits p -> 0 and p -> 16, extreme scales, long runs, stiff springs."""
+
 import math
 
 import numpy as np
 import pytest
 
 import fricsym as fs
+from fricsym.core.period import first_velocity_zero
+from fricsym.engines.numpy_engine import first_velocity_zero_array
 from fricsym.formulas import (
     critical_initial_position,
     dominant_angle,
@@ -17,8 +20,6 @@ from fricsym.formulas import (
 )
 from fricsym.simulation import SampledOscillator, simulate, simulate_batch, simulate_reference
 from fricsym.simulation.batch import DIVERGENCE_FACTOR, NOT_REACHED
-from fricsym.core.period import first_velocity_zero
-from fricsym.engines.numpy_engine import first_velocity_zero_array
 
 
 def _size(traj):
@@ -39,13 +40,13 @@ def test_long_unstable_run_keeps_every_sample_flags_the_bound_and_nans_only_the_
     assert 0 < j < n and size[j] > bound and np.all(size[:j] <= bound)
     finite = np.isfinite(traj.x) & np.isfinite(traj.v)
     last = int(np.flatnonzero(finite)[-1])
-    assert last > j and np.all(finite[:last + 1]) and np.all(np.isnan(traj.x[last + 1:]))
+    assert last > j and np.all(finite[: last + 1]) and np.all(np.isnan(traj.x[last + 1 :]))
     # only the samples that would overflow are NaN: the last finite one is within a few
     # periods' growth of the largest double
     assert size[last] > 1e300
     # past the bound the motion is still the exact one: restarting from sample j gives the same samples
     restart = simulate(disk, float(traj.x[j]), float(traj.v[j]), n_samples=200)
-    np.testing.assert_array_equal(restart.x, traj.x[j:j + 201])
+    np.testing.assert_array_equal(restart.x, traj.x[j : j + 201])
     # the dense output covers [0, t_end]
     x_mid, _ = traj.dense([traj.t[j]])
     assert x_mid[0] == pytest.approx(traj.x[j], rel=1e-12)
@@ -157,12 +158,16 @@ def test_a_velocity_zero_within_the_snap_tolerance_of_an_instant_lands_on_it():
     assert simulate_batch(sys, 0.25, 0.75 * (1 - 1e-13), n_samples=1).v == 0.0
 
 
-@pytest.mark.parametrize("sys", [
-    SampledOscillator(m=0.3, f_C=0.7, k_p=2.0, t_s=0.01),
-    SampledOscillator(m=0.3, f_C=0.7, k_p=2.0, t_s=0.01, k=0.9, b=0.2),
-    SampledOscillator(m=0.3, f_C=0.7, k_p=2.0, t_s=0.01, k=0.9, delay=1),
-    SampledOscillator(m=3e-9, f_C=7e-3, k_p=1.1e5, t_s=1e-4, k_d=2.0),
-], ids=["dry mass", "spring and damper", "delay", "micro"])
+@pytest.mark.parametrize(
+    "sys",
+    [
+        SampledOscillator(m=0.3, f_C=0.7, k_p=2.0, t_s=0.01),
+        SampledOscillator(m=0.3, f_C=0.7, k_p=2.0, t_s=0.01, k=0.9, b=0.2),
+        SampledOscillator(m=0.3, f_C=0.7, k_p=2.0, t_s=0.01, k=0.9, delay=1),
+        SampledOscillator(m=3e-9, f_C=7e-3, k_p=1.1e5, t_s=1e-4, k_d=2.0),
+    ],
+    ids=["dry mass", "spring and damper", "delay", "micro"],
+)
 def test_starting_exactly_on_the_stick_boundary(sys):
     band = sys.f_C / (sys.k_p + sys.k)  # |(k_p + k) x| <= f_C holds the body
     for x0 in (band, -band):
@@ -220,15 +225,31 @@ _BASE = dict(m=0.7, f_C=0.5, k_p=40.0, t_s=0.05, b=0.03, k=0.4, k_d=0.01)
 
 def _scaled(length, time, mass, delay=0):
     """(m, f_C, k_p, t_s, b, k, k_d) in units scaled by mass, length and time."""
-    units = dict(m=mass, f_C=mass * length / time**2, k_p=mass / time**2, t_s=time, b=mass / time,
-                 k=mass / time**2, k_d=mass / time)
+    units = dict(
+        m=mass,
+        f_C=mass * length / time**2,
+        k_p=mass / time**2,
+        t_s=time,
+        b=mass / time,
+        k=mass / time**2,
+        k_d=mass / time,
+    )
     return SampledOscillator(**{name: value * units[name] for name, value in _BASE.items()}, delay=delay)
 
 
-@pytest.mark.parametrize("length, time, mass", [
-    (2.0**-30, 1.0, 1.0), (2.0**30, 1.0, 1.0), (1.0, 2.0**-30, 1.0), (1.0, 2.0**30, 1.0),
-    (1.0, 1.0, 2.0**-30), (1.0, 1.0, 2.0**30), (2.0**-30, 2.0**30, 2.0**-30), (2.0**30, 2.0**-30, 2.0**30),
-])
+@pytest.mark.parametrize(
+    "length, time, mass",
+    [
+        (2.0**-30, 1.0, 1.0),
+        (2.0**30, 1.0, 1.0),
+        (1.0, 2.0**-30, 1.0),
+        (1.0, 2.0**30, 1.0),
+        (1.0, 1.0, 2.0**-30),
+        (1.0, 1.0, 2.0**30),
+        (2.0**-30, 2.0**30, 2.0**-30),
+        (2.0**30, 2.0**-30, 2.0**30),
+    ],
+)
 @pytest.mark.parametrize("delay", [0, 1])
 def test_binary_rescaling_by_two_to_the_thirty_is_bit_exact(length, time, mass, delay):
     """2^+-30 ~ 1e+-9: every operation of the simulator commutes with scaling by powers of two."""
@@ -243,9 +264,19 @@ def test_binary_rescaling_by_two_to_the_thirty_is_bit_exact(length, time, mass, 
     assert reference.stopped or delay == 1  # without delay it sticks for good: the stick path is covered
 
 
-@pytest.mark.parametrize("length, time, mass", [(1e-9, 1.0, 1.0), (1e9, 1.0, 1.0), (1.0, 1e-9, 1.0),
-                                                (1.0, 1e9, 1.0), (1.0, 1.0, 1e-9), (1.0, 1.0, 1e9),
-                                                (1e-9, 1e-3, 1e-6), (1e6, 1e3, 1e9)])
+@pytest.mark.parametrize(
+    "length, time, mass",
+    [
+        (1e-9, 1.0, 1.0),
+        (1e9, 1.0, 1.0),
+        (1.0, 1e-9, 1.0),
+        (1.0, 1e9, 1.0),
+        (1.0, 1.0, 1e-9),
+        (1.0, 1.0, 1e9),
+        (1e-9, 1e-3, 1e-6),
+        (1e6, 1e3, 1e9),
+    ],
+)
 def test_decimal_rescaling_from_1e_minus_9_to_1e9_agrees_to_rounding(length, time, mass):
     reference = simulate(_scaled(1.0, 1.0, 1.0), 0.05, -0.1, n_samples=200)
     traj = simulate(_scaled(length, time, mass), 0.05 * length, -0.1 * length / time, n_samples=200)

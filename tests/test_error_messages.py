@@ -1,15 +1,19 @@
 """Array errors name the offending entry's index, so a user finds it in a long array."""
+
 import numpy as np
 import pytest
 
 import fricsym as fs
 
 
-@pytest.mark.parametrize("p, index", [
-    (np.array([0.1, np.nan]), "at index 1 of an array of shape (2,)"),
-    (np.array([[0.1, 0.2], [np.inf, 1.0]]), "at index (1, 0) of an array of shape (2, 2)"),
-    (np.array([0.1, 0.2, -0.3]), "at index 2 of an array of shape (3,)"),
-])
+@pytest.mark.parametrize(
+    "p, index",
+    [
+        (np.array([0.1, np.nan]), "at index 1 of an array of shape (2,)"),
+        (np.array([[0.1, 0.2], [np.inf, 1.0]]), "at index (1, 0) of an array of shape (2, 2)"),
+        (np.array([0.1, 0.2, -0.3]), "at index 2 of an array of shape (3,)"),
+    ],
+)
 def test_a_bad_array_entry_is_named_by_its_index(p, index):
     with pytest.raises(ValueError, match="^p must") as info:
         fs.formulas.W(p, 0.01)

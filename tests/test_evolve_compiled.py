@@ -5,6 +5,7 @@ the escape region or passes its horizon, and replays the tests of the sliced loo
 samples of the events; stepping every period it must give the sliced loop's outcomes, decision
 times and capped flags bit for bit, and with half-cycle jumps the same decisions.
 """
+
 import contextlib
 import functools
 import sys
@@ -47,21 +48,29 @@ def _advancing(mode):
 
 
 def _evolve(mode, ref, runs, check_every):
-    return stepping.evolve(ref, ref.delay, runs, check_every=check_every, engine="numba", jumps=mode == "jumps",
-                           loop="slices" if mode == "slices" else "compiled")
+    return stepping.evolve(
+        ref,
+        ref.delay,
+        runs,
+        check_every=check_every,
+        engine="numba",
+        jumps=mode == "jumps",
+        loop="slices" if mode == "slices" else "compiled",
+    )
 
 
-@pytest.mark.parametrize("delay, delta, d, v0", [(0, 0.0, 0.0, 0.0), (1, 0.0, 0.0, 0.0), (0, 0.05, 0.0, 3.0),
-                                                 (0, 0.0, 0.3, 0.0), (1, 0.02, 0.1, 2.0)])
+@pytest.mark.parametrize(
+    "delay, delta, d, v0",
+    [(0, 0.0, 0.0, 0.0), (1, 0.0, 0.0, 0.0), (0, 0.05, 0.0, 3.0), (0, 0.0, 0.3, 0.0), (1, 0.02, 0.1, 2.0)],
+)
 @pytest.mark.parametrize("check_every", [None, 1, 8])
-def test_compiled_steps_give_the_outcomes_and_decision_times_of_the_sliced_loop(delay, delta, d, v0,
-                                                                                check_every):
+def test_compiled_steps_give_the_outcomes_and_decision_times_of_the_sliced_loop(delay, delta, d, v0, check_every):
     # per-gain horizons (default_horizon): the sliced loop's test grid shrinks as runs are decided
     p = np.geomspace(0.01, 3.5 if delay == 0 else 0.9, 12)
     ref, runs = _chart_runs(p, np.linspace(0.5, 30.0, 60), delay, delta, d, v0)
     sliced = _evolve("slices", ref, runs, check_every)
     stepped = _evolve("steps", ref, runs, check_every)
-    for name, a, b in zip(("outcome", "decided_at", "capped"), sliced, stepped):
+    for name, a, b in zip(("outcome", "decided_at", "capped"), sliced, stepped, strict=False):
         assert np.array_equal(a, b), name
     assert {STOPPED, DIVERGED} <= set(np.unique(sliced[0]).tolist())
 
@@ -73,7 +82,7 @@ def test_short_horizons_cap_the_same_runs():
     runs.horizon = np.array([37, 300, 5])[np.repeat(np.arange(3), 200)]
     sliced = _evolve("slices", ref, runs, 16)
     stepped = _evolve("steps", ref, runs, 16)
-    for name, a, b in zip(("outcome", "decided_at", "capped"), sliced, stepped):
+    for name, a, b in zip(("outcome", "decided_at", "capped"), sliced, stepped, strict=False):
         assert np.array_equal(a, b), name
     assert np.any(sliced[0] == UNDECIDED) and np.any(sliced[2])
 
@@ -92,7 +101,7 @@ def test_jumps_decide_the_disk_at_1_khz_as_steps():
     ref, runs = _chart_runs(p, np.linspace(0.5, 200.0, 80), 0, 0.0, 0.0)
     stepped = _evolve("steps", ref, runs, None)
     jumped = _evolve("jumps", ref, runs, None)
-    for name, a, b in zip(("outcome", "decided_at", "capped"), stepped, jumped):
+    for name, a, b in zip(("outcome", "decided_at", "capped"), stepped, jumped, strict=False):
         assert np.array_equal(a, b), name
 
 
@@ -110,14 +119,17 @@ def test_boundary_search_is_the_same_on_every_path():
     assert np.array_equal(threaded, found["steps"])
 
 
-@pytest.mark.parametrize("call", [
-    lambda: fs.analysis.critical_initial_position(fs.SampledOscillator(1.0, 1.0, 0.3, 1.0), jumps="yes"),
-    lambda: fs.analysis.stopping_set(fs.SampledOscillator(1.0, 1.0, 0.3, 1.0), jumps=1),
-    lambda: fs.analysis.critical_initial_position_over_f0([0.3], jumps=None),
-    lambda: fs.analysis.stability_chart([0.3], [2.0], jumps="no"),
-    lambda: fs.analysis.basin_of_attraction(fs.SampledOscillator(1.0, 1.0, 0.3, 1.0), [2.0], [0.0], jumps=0),
-    lambda: fs.analysis.stop_boundary(fs.SampledOscillator(1.0, 1.0, 0.3, 1.0), 1.0, 5.0, n_samples=10, jumps="1"),
-])
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: fs.analysis.critical_initial_position(fs.SampledOscillator(1.0, 1.0, 0.3, 1.0), jumps="yes"),
+        lambda: fs.analysis.stopping_set(fs.SampledOscillator(1.0, 1.0, 0.3, 1.0), jumps=1),
+        lambda: fs.analysis.critical_initial_position_over_f0([0.3], jumps=None),
+        lambda: fs.analysis.stability_chart([0.3], [2.0], jumps="no"),
+        lambda: fs.analysis.basin_of_attraction(fs.SampledOscillator(1.0, 1.0, 0.3, 1.0), [2.0], [0.0], jumps=0),
+        lambda: fs.analysis.stop_boundary(fs.SampledOscillator(1.0, 1.0, 0.3, 1.0), 1.0, 5.0, n_samples=10, jumps="1"),
+    ],
+)
 def test_the_jumps_keyword_is_checked(call):
     with pytest.raises(TypeError, match="jumps must be True or False"):
         call()

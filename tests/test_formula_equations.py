@@ -1,4 +1,5 @@
 """Every public formula shows its equation, left = right; a dispatcher each of its methods'."""
+
 import json
 import pathlib
 import re
@@ -50,9 +51,11 @@ def test_the_branches_are_reached_through_the_dispatcher_and_evaluate_alike():
         assert not hasattr(F, f"critical_initial_position_{method}")
     assert F.critical_initial_position.expr == methods["peak_map"].expr
     assert F.critical_initial_position_equivalent.methods["colgate"] is F.formula(
-        "critical_initial_position_colgate_model")
+        "critical_initial_position_colgate_model"
+    )
     assert F.critical_initial_position_latency(0.3, 1e-3, 0.5, method="passivity") == F.formula(
-        "critical_initial_position_latency_passivity")(0.3, 1e-3, 0.5)
+        "critical_initial_position_latency_passivity"
+    )(0.3, 1e-3, 0.5)
 
 
 def test_a_closed_form_composite_shows_the_derived_expression():
@@ -105,18 +108,21 @@ def test_the_expm1_printer_brackets_the_difference():
 SYS = fs.SampledOscillator(m=0.7, f_C=0.1, k_p=2.0, t_s=0.05)
 
 
-@pytest.mark.parametrize("call, name", [
-    (lambda bad: F.W(bad, 0.01), "p"),
-    (lambda bad: F.W(0.3, t_s=bad), "t_s"),
-    (lambda bad: F.W_damped(0.3, bad, 0.01), "delta"),
-    (lambda bad: F.critical_initial_position(bad, 1e-3), "p"),
-    (lambda bad: F.critical_initial_position_damped(0.3, bad, 0.01), "psi"),
-    (lambda bad: F.formula("critical_initial_position_peak_map")(0.3, bad), "psi"),
-    (lambda bad: fs.simulate(SYS, bad, n_samples=3), "x0"),
-    (lambda bad: fs.simulate(SYS, 1.0, bad, n_samples=3), "v0"),
-    (lambda bad: fs.simulate_batch(SYS, [1.0, bad], n_samples=3), "x0"),
-    (lambda bad: fs.SampledOscillator(m=bad, f_C=0.1, k_p=2.0, t_s=0.05), "m"),
-])
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda bad: F.W(bad, 0.01), "p"),
+        (lambda bad: F.W(0.3, t_s=bad), "t_s"),
+        (lambda bad: F.W_damped(0.3, bad, 0.01), "delta"),
+        (lambda bad: F.critical_initial_position(bad, 1e-3), "p"),
+        (lambda bad: F.critical_initial_position_damped(0.3, bad, 0.01), "psi"),
+        (lambda bad: F.formula("critical_initial_position_peak_map")(0.3, bad), "psi"),
+        (lambda bad: fs.simulate(SYS, bad, n_samples=3), "x0"),
+        (lambda bad: fs.simulate(SYS, 1.0, bad, n_samples=3), "v0"),
+        (lambda bad: fs.simulate_batch(SYS, [1.0, bad], n_samples=3), "x0"),
+        (lambda bad: fs.SampledOscillator(m=bad, f_C=0.1, k_p=2.0, t_s=0.05), "m"),
+    ],
+)
 @pytest.mark.parametrize("bad", [1 + 1j, np.complex128(0.3 + 0j), np.array([0.3, 0.2j]), True, np.True_, "0.3"])
 def test_complex_bool_and_text_are_not_real_numbers(call, name, bad):
     with pytest.raises(TypeError, match=rf"\b{name}\b.*real number"):

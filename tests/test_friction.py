@@ -5,6 +5,7 @@ closed-form sampled map (thesis Eq. 2.34–2.35), the viscous loop against the e
 discretisation (matrix exponential), and convergence of the regularised laws (tanh,
 Karnopp, stiff LuGre) to the Coulomb loop.
 """
+
 from __future__ import annotations
 
 import math
@@ -25,7 +26,6 @@ from fricsym.friction import (
     Stiction,
     Stribeck,
     Viscous,
-    stribeck_curve,
 )
 from fricsym.simulation import SampledOscillator
 from fricsym.simulation.friction_loop import (
@@ -51,6 +51,7 @@ def coulomb_reference(n_samples=60, delay=0, x0=X0):
 
 
 # ---------------------------------------------------------------- static laws
+
 
 def test_coulomb_is_set_valued_at_rest_and_vectorised():
     law = Coulomb(2.0)
@@ -103,9 +104,9 @@ def test_stribeck_curve_limits_and_viscous_term():
 @pytest.mark.parametrize("v", [-2.0, -0.01, 0.003, 1.0])
 def test_smooth_coulomb_tends_to_sign_pointwise(v):
     errors = [abs(SmoothCoulomb(3.0, eps).force(v) - 3.0 * np.sign(v)) for eps in (1e-1, 1e-2, 1e-3, 1e-4)]
-    for eps, error in zip((1e-1, 1e-2, 1e-3, 1e-4), errors):
+    for eps, error in zip((1e-1, 1e-2, 1e-3, 1e-4), errors, strict=False):
         assert error <= 2 * 3.0 * math.exp(-2 * abs(v) / eps) + 1e-15  # 1 - tanh y <= 2 exp(-2y)
-    assert errors[-1] < 1e-12 and all(a >= b for a, b in zip(errors, errors[1:]))
+    assert errors[-1] < 1e-12 and all(a >= b for a, b in zip(errors, errors[1:], strict=False))
     assert SmoothCoulomb(3.0, 1e-4).force(0.0) == 0.0
 
 
@@ -119,9 +120,16 @@ def test_karnopp_stick_band():
 
 # ---------------------------------------------------------------- dynamic laws
 
+
 def integrate_state(law, v, z0, t_end):
-    sol = solve_ivp(lambda t, z: np.atleast_1d(law.state_derivative(v, z)), (0, t_end), [z0],
-                    method="LSODA", rtol=1e-10, atol=1e-14 * law.state_scale / 1e-6)
+    sol = solve_ivp(
+        lambda t, z: np.atleast_1d(law.state_derivative(v, z)),
+        (0, t_end),
+        [z0],
+        method="LSODA",
+        rtol=1e-10,
+        atol=1e-14 * law.state_scale / 1e-6,
+    )
     return sol.y[0, -1]
 
 
@@ -141,8 +149,16 @@ def test_dahl_steady_state_is_coulomb(alpha):
         assert law.force(0.01, z_half) == pytest.approx(2.0 * (1 - math.exp(-1.0)), rel=5e-9)  # measured 8.7e-10
 
 
-@given(f_C=forces, ratio=st.floats(1.0, 3.0), v_S=st.floats(1e-3, 1.0), delta_S=st.floats(0.5, 3.0),
-       sigma_0=st.floats(1e2, 1e8), sigma_1=st.floats(0.0, 1e3), sigma_2=st.floats(0.0, 10.0), v=nonzero_velocities)
+@given(
+    f_C=forces,
+    ratio=st.floats(1.0, 3.0),
+    v_S=st.floats(1e-3, 1.0),
+    delta_S=st.floats(0.5, 3.0),
+    sigma_0=st.floats(1e2, 1e8),
+    sigma_1=st.floats(0.0, 1e3),
+    sigma_2=st.floats(0.0, 10.0),
+    v=nonzero_velocities,
+)
 def test_lugre_steady_state_is_the_stribeck_curve(f_C, ratio, v_S, delta_S, sigma_0, sigma_1, sigma_2, v):
     lugre = LuGre(sigma_0, sigma_1, sigma_2, f_C, ratio * f_C, v_S, delta_S=delta_S)
     stribeck = Stribeck(f_C, ratio * f_C, v_S, delta_S=delta_S, b=sigma_2)
@@ -168,40 +184,51 @@ def test_lugre_tends_to_coulomb_for_stiff_bristles():
     for sigma_0 in (1e4, 1e5, 1e6, 1e7):
         law = LuGre(sigma_0, 2 * math.sqrt(sigma_0), 0.0, f_C=1.0, f_S=1.0, v_S=0.01)
         errors.append(abs(law.force(v, integrate_state(law, v, 0.0, t)) - 1.0))
-    assert all(a > b for a, b in zip(errors, errors[1:]))
+    assert all(a > b for a, b in zip(errors, errors[1:], strict=False))
     assert errors[-1] < 1e-13  # measured 1.1e-14
 
 
 # ---------------------------------------------------------------- validation
 
-@pytest.mark.parametrize("make, name", [
-    (lambda: Coulomb(-1.0), "f_C"),
-    (lambda: Coulomb(float("nan")), "f_C"),
-    (lambda: Coulomb([1.0, 2.0]), "f_C"),
-    (lambda: Stiction(2.0, 1.0), "f_S"),
-    (lambda: Viscous(-0.1), "b"),
-    (lambda: Stribeck(1.0, 1.5, 0.0), "v_S"),
-    (lambda: Stribeck(1.0, 1.5, 0.1, delta_S=-1.0), "delta_S"),
-    (lambda: Stribeck(1.0, 1.5, 0.1, b=float("inf")), "b"),
-    (lambda: Karnopp(1.0, 1.5, 0.0), "D_v"),
-    (lambda: SmoothCoulomb(1.0, 0.0), "epsilon"),
-    (lambda: Dahl(0.0, 1e4), "f_C"),
-    (lambda: Dahl(1.0, 1e4, alpha=0.5), "alpha"),
-    (lambda: LuGre(-1.0, 1.0, 0.0, 1.0, 1.5, 0.01), "sigma_0"),
-    (lambda: LuGre(1e5, -1.0, 0.0, 1.0, 1.5, 0.01), "sigma_1"),
-    (lambda: LuGre(1e5, 1.0, 0.0, 1.0, 0.5, 0.01), "f_S"),
-    (lambda: Coulomb(1.0).force([0.0, float("nan")]), "v"),
-    (lambda: LuGre(1e5, 1.0, 0.0, 1.0, 1.5, 0.01).force(0.1, float("inf")), "z"),
-])
+
+@pytest.mark.parametrize(
+    "make, name",
+    [
+        (lambda: Coulomb(-1.0), "f_C"),
+        (lambda: Coulomb(float("nan")), "f_C"),
+        (lambda: Coulomb([1.0, 2.0]), "f_C"),
+        (lambda: Stiction(2.0, 1.0), "f_S"),
+        (lambda: Viscous(-0.1), "b"),
+        (lambda: Stribeck(1.0, 1.5, 0.0), "v_S"),
+        (lambda: Stribeck(1.0, 1.5, 0.1, delta_S=-1.0), "delta_S"),
+        (lambda: Stribeck(1.0, 1.5, 0.1, b=float("inf")), "b"),
+        (lambda: Karnopp(1.0, 1.5, 0.0), "D_v"),
+        (lambda: SmoothCoulomb(1.0, 0.0), "epsilon"),
+        (lambda: Dahl(0.0, 1e4), "f_C"),
+        (lambda: Dahl(1.0, 1e4, alpha=0.5), "alpha"),
+        (lambda: LuGre(-1.0, 1.0, 0.0, 1.0, 1.5, 0.01), "sigma_0"),
+        (lambda: LuGre(1e5, -1.0, 0.0, 1.0, 1.5, 0.01), "sigma_1"),
+        (lambda: LuGre(1e5, 1.0, 0.0, 1.0, 0.5, 0.01), "f_S"),
+        (lambda: Coulomb(1.0).force([0.0, float("nan")]), "v"),
+        (lambda: LuGre(1e5, 1.0, 0.0, 1.0, 1.5, 0.01).force(0.1, float("inf")), "z"),
+    ],
+)
 def test_invalid_values_name_the_argument(make, name):
     with pytest.raises(ValueError, match=rf"^{name} must"):
         make()
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    ({"x0": float("inf")}, "x0"), ({"v0": float("nan")}, "v0"), ({"n_samples": 0}, "n_samples"),
-    ({"rtol": 1.5}, "rtol"), ({"z0": 0.0}, "z0"), ({"dense_per_sample": 0}, "dense_per_sample"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"x0": float("inf")}, "x0"),
+        ({"v0": float("nan")}, "v0"),
+        ({"n_samples": 0}, "n_samples"),
+        ({"rtol": 1.5}, "rtol"),
+        ({"z0": 0.0}, "z0"),
+        ({"dense_per_sample": 0}, "dense_per_sample"),
+    ],
+)
 def test_loop_rejects_invalid_inputs(kwargs, name):
     args = dict(x0=X0, n_samples=5) | kwargs
     with pytest.raises(ValueError, match=rf"^{name} must|^{name} is only"):
@@ -214,6 +241,7 @@ def test_loop_rejects_a_non_law():
 
 
 # ---------------------------------------------------------------- the loop
+
 
 @pytest.mark.parametrize("delay", [0, 1])
 def test_coulomb_loop_matches_the_closed_form_map_between_reversals(delay):
@@ -255,8 +283,9 @@ def test_coulomb_loop_stops_with_the_stick_condition_satisfied():
     sliding = (s != 0) & (np.sign(result.v[1:]) == s)
     from_motion = M * np.diff(result.v) / T_S + s * F_C
     assert np.count_nonzero(sliding) > 30
-    np.testing.assert_allclose(from_motion[sliding], result.control_force[sliding], rtol=0,
-                               atol=5e-15 * np.max(np.abs(result.control_force)))
+    np.testing.assert_allclose(
+        from_motion[sliding], result.control_force[sliding], rtol=0, atol=5e-15 * np.max(np.abs(result.control_force))
+    )
     # Before the final rest, the body was moving at every sampling instant.
     assert np.all(result.v[(result.t < result.stop_time) & (result.t > 0)] != 0.0)
     # Dense history: sorted, consistent with the samples, zero velocity exactly at the stop.
@@ -305,20 +334,25 @@ def state_errors(result, reference):
 
 def test_tanh_loop_converges_to_the_coulomb_loop():
     reference = coulomb_reference()
-    errors = [state_errors(simulate_friction_loop(LOOP, X0, law=SmoothCoulomb(F_C, eps * V_SCALE), n_samples=60,
-                                                  rtol=1e-8), reference)
-              for eps in (1e-2, 1e-3, 1e-4)]
+    errors = [
+        state_errors(
+            simulate_friction_loop(LOOP, X0, law=SmoothCoulomb(F_C, eps * V_SCALE), n_samples=60, rtol=1e-8), reference
+        )
+        for eps in (1e-2, 1e-3, 1e-4)
+    ]
     # measured 2.0e-2, 2.1e-3, 2.2e-4: first order in epsilon (a factor 9.2, 9.9 per decade)
-    assert errors[2] < 2.5e-4 and all(8 < a / b < 12 for a, b in zip(errors, errors[1:]))
+    assert errors[2] < 2.5e-4 and all(8 < a / b < 12 for a, b in zip(errors, errors[1:], strict=False))
 
 
 def test_karnopp_loop_converges_to_the_coulomb_loop_as_the_band_shrinks():
     reference = coulomb_reference()
-    results = [simulate_friction_loop(LOOP, X0, law=Karnopp(F_C, F_C, D_v * V_SCALE), n_samples=60)
-               for D_v in (1e-2, 1e-3, 1e-4)]
+    results = [
+        simulate_friction_loop(LOOP, X0, law=Karnopp(F_C, F_C, D_v * V_SCALE), n_samples=60)
+        for D_v in (1e-2, 1e-3, 1e-4)
+    ]
     errors = [state_errors(r, reference) for r in results]
     # measured 1.26e-2, 1.26e-3, 1.26e-4: first order in D_v
-    assert errors[2] < 1.5e-4 and all(9 < a / b < 11 for a, b in zip(errors, errors[1:]))
+    assert errors[2] < 1.5e-4 and all(9 < a / b < 11 for a, b in zip(errors, errors[1:], strict=False))
     assert all(r.stopped and abs(K_P * r.x[-1]) <= F_C for r in results)
 
 
@@ -332,10 +366,11 @@ def test_stiff_lugre_loop_approaches_the_coulomb_loop():
         assert result.z.shape == (41, 1) and np.all(np.abs(result.z) <= F_C / sigma_0 * (1 + 1e-8))
         errors.append(state_errors(result, reference))
     # measured 0.098, 0.033, 0.0104: about 1/sqrt(sigma_0) (a factor 3.0, 3.1 per decade)
-    assert errors[2] < 0.012 and all(2.5 < a / b < 3.6 for a, b in zip(errors, errors[1:]))
+    assert errors[2] < 0.012 and all(2.5 < a / b < 3.6 for a, b in zip(errors, errors[1:], strict=False))
 
 
 # ---------------------------------------------------------------- the laws as values, the result vocabulary
+
 
 def test_laws_are_frozen_dataclasses_compared_by_parameters():
     import dataclasses
@@ -376,19 +411,29 @@ def test_critical_bracket_of_the_coulomb_loop_holds_the_exact_boundary():
     # p = 0.1, psi = 0.01: the exact boundary of the same sampled system
     system = fs.SampledOscillator(m=M, f_C=F_C, k_p=K_P, t_s=T_S)
     exact = fs.analysis.critical_initial_position(system, rtol=1e-9)
-    low, high = critical_initial_position_friction_loop(LOOP, law=Coulomb(F_C), low=0.5 * exact,
-                                                        high=1.5 * exact, n_samples=400, steps=12)
+    low, high = critical_initial_position_friction_loop(
+        LOOP, law=Coulomb(F_C), low=0.5 * exact, high=1.5 * exact, n_samples=400, steps=12
+    )
     assert high - low == pytest.approx(exact / 2**12, rel=1e-12) and low <= exact <= high
     with pytest.raises(ValueError, match="^high must be a start that grows"):
-        critical_initial_position_friction_loop(LOOP, law=Coulomb(F_C), low=0.5 * exact, high=0.9 * exact,
-                                                n_samples=400, steps=1)
+        critical_initial_position_friction_loop(
+            LOOP, law=Coulomb(F_C), low=0.5 * exact, high=0.9 * exact, n_samples=400, steps=1
+        )
     assert not friction_loop_grows(LOOP, 0.9 * exact, law=Coulomb(F_C), n_samples=400)
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    ({"low": -0.1}, "low"), ({"low": "0.1"}, "low"), ({"high": 0.05}, "high"), ({"steps": -1}, "steps"),
-    ({"steps": 2.5}, "steps"), ({"n_samples": 0}, "n_samples"), ({"sys": LOOP.with_(k_d=0.1)}, "sys.k_d"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"low": -0.1}, "low"),
+        ({"low": "0.1"}, "low"),
+        ({"high": 0.05}, "high"),
+        ({"steps": -1}, "steps"),
+        ({"steps": 2.5}, "steps"),
+        ({"n_samples": 0}, "n_samples"),
+        ({"sys": LOOP.with_(k_d=0.1)}, "sys.k_d"),
+    ],
+)
 def test_critical_bracket_rejects_invalid_inputs(kwargs, name):
     args = dict(sys=LOOP, law=Coulomb(F_C), low=0.1, high=1.0, n_samples=50, steps=2) | kwargs
     with pytest.raises((TypeError, ValueError), match=rf"^{name} must"):  # TypeError for strings

@@ -7,6 +7,7 @@ hysteresis obeys the Masing rules, its loops close and an inner loop returns to 
 loop (non-local memory, which LuGre lacks); stiff elements give the Coulomb loop;
 invalid parameters are named.
 """
+
 from __future__ import annotations
 
 import math
@@ -30,8 +31,9 @@ STIFFNESS = WEIGHTS * F_C / SLIP
 
 def coulomb_elements(switch_width=1e-3, **kwargs):
     """f_S = f_C: a constant slip limit, the setting of the Masing rules."""
-    return GeneralizedMaxwellSlip(STIFFNESS, WEIGHTS, F_C, F_C, v_S=0.01, C=kwargs.pop("C", 1e3),
-                                  switch_width=switch_width, **kwargs)
+    return GeneralizedMaxwellSlip(
+        STIFFNESS, WEIGHTS, F_C, F_C, v_S=0.01, C=kwargs.pop("C", 1e3), switch_width=switch_width, **kwargs
+    )
 
 
 def impose(law, waypoints, speed=1e-5, points=201, z0=None):
@@ -43,8 +45,15 @@ def impose(law, waypoints, speed=1e-5, points=201, z0=None):
         v = speed * math.copysign(1.0, x_end - x_start)
         duration = abs(x_end - x_start) / speed
         t = np.linspace(0.0, duration, points)
-        sol = solve_ivp(lambda _t, state: np.atleast_1d(law.state_derivative(v, state)), (0.0, duration), z,
-                        method="LSODA", t_eval=t, rtol=1e-11, atol=1e-14 * law.state_scale)
+        sol = solve_ivp(
+            lambda _t, state: np.atleast_1d(law.state_derivative(v, state)),
+            (0.0, duration),
+            z,
+            method="LSODA",
+            t_eval=t,
+            rtol=1e-11,
+            atol=1e-14 * law.state_scale,
+        )
         assert sol.success
         states = sol.y.T if isinstance(law, GeneralizedMaxwellSlip) else sol.y[0]  # LuGre: one scalar state
         segments.append((x_start + v * t, np.asarray(law.force(v, states))))
@@ -60,15 +69,32 @@ def virgin_force(x):
 
 # ---------------------------------------------------------------- steady sliding
 
-@given(n=st.integers(1, 5), seed=st.integers(0, 2**31 - 1), f_C=st.floats(0.01, 100.0), ratio=st.floats(1.0, 3.0),
-       v_S=st.floats(1e-3, 1.0), delta_S=st.floats(0.5, 3.0), sigma_2=st.floats(0.0, 10.0),
-       v=st.floats(-10.0, 10.0).filter(lambda v: abs(v) > 1e-6))
+
+@given(
+    n=st.integers(1, 5),
+    seed=st.integers(0, 2**31 - 1),
+    f_C=st.floats(0.01, 100.0),
+    ratio=st.floats(1.0, 3.0),
+    v_S=st.floats(1e-3, 1.0),
+    delta_S=st.floats(0.5, 3.0),
+    sigma_2=st.floats(0.0, 10.0),
+    v=st.floats(-10.0, 10.0).filter(lambda v: abs(v) > 1e-6),
+)
 def test_steady_sliding_gives_the_stribeck_curve(n, seed, f_C, ratio, v_S, delta_S, sigma_2, v):
     rng = np.random.default_rng(seed)
     weights = rng.uniform(0.1, 1.0, n)
     weights /= weights.sum()
-    law = GeneralizedMaxwellSlip(10 ** rng.uniform(2, 7, n), weights, f_C, ratio * f_C, v_S, delta_S=delta_S,
-                                 C=10 ** rng.uniform(-1, 4), sigma=rng.uniform(0, 100, n), sigma_2=sigma_2)
+    law = GeneralizedMaxwellSlip(
+        10 ** rng.uniform(2, 7, n),
+        weights,
+        f_C,
+        ratio * f_C,
+        v_S,
+        delta_S=delta_S,
+        C=10 ** rng.uniform(-1, 4),
+        sigma=rng.uniform(0, 100, n),
+        sigma_2=sigma_2,
+    )
     stribeck = Stribeck(f_C, ratio * f_C, v_S, delta_S=delta_S, b=sigma_2)
     z_ss = law.steady_state_state(v)
     assert z_ss.shape == (n,)
@@ -79,18 +105,21 @@ def test_steady_sliding_gives_the_stribeck_curve(n, seed, f_C, ratio, v_S, delta
     assert np.all(np.abs(rates) <= rate_rounding)
     # ... so the force there, micro-damping included, is the steady-state force (up to sigma_i
     # times that rounding).
-    assert law.force(v, z_ss) == pytest.approx(stribeck.force(v), abs=1e-15 * ratio * f_C
-                                               + np.sum(np.asarray(law.sigma) * rate_rounding))
+    assert law.force(v, z_ss) == pytest.approx(
+        stribeck.force(v), abs=1e-15 * ratio * f_C + np.sum(np.asarray(law.sigma) * rate_rounding)
+    )
 
 
 @pytest.mark.parametrize("v", [-0.05, 0.002, 0.3])
 def test_sliding_from_relaxed_elements_reaches_the_steady_state(v):
-    law = GeneralizedMaxwellSlip(STIFFNESS, WEIGHTS, F_C, 1.5 * F_C, v_S=0.01, C=50.0, sigma=[0.1, 0.0, 0.2],
-                                 sigma_2=0.4)
+    law = GeneralizedMaxwellSlip(
+        STIFFNESS, WEIGHTS, F_C, 1.5 * F_C, v_S=0.01, C=50.0, sigma=[0.1, 0.0, 0.2], sigma_2=0.4
+    )
     # Sticking takes alpha_i s(v)/(k_i |v|) <= 2e-4 * 1.5 / 0.002 = 0.15 s; the slip law then relaxes at
     # C/s(v) >= 33 /s: 2 s is many time constants.
-    sol = solve_ivp(lambda _t, z: law.state_derivative(v, z), (0.0, 2.0), np.zeros(3), method="LSODA",
-                    rtol=1e-11, atol=1e-15)
+    sol = solve_ivp(
+        lambda _t, z: law.state_derivative(v, z), (0.0, 2.0), np.zeros(3), method="LSODA", rtol=1e-11, atol=1e-15
+    )
     z_end = sol.y[:, -1]
     np.testing.assert_allclose(z_end, law.steady_state_state(v), rtol=5e-13)  # measured 4.8e-14
     assert law.force(v, z_end) == pytest.approx(float(law.steady_state_force(v)), rel=5e-13)  # measured 4.2e-14
@@ -98,25 +127,36 @@ def test_sliding_from_relaxed_elements_reaches_the_steady_state(v):
 
 # ---------------------------------------------------------------- kernels and shapes
 
+
 def test_scalar_fast_path_equals_the_array_kernel_and_shapes_broadcast():
-    law = GeneralizedMaxwellSlip([1e4, 3e3, 1e3, 500.0], [0.4, 0.3, 0.2, 0.1], 1.0, 1.25, 0.1, C=100.0,
-                                 switch_width=0.05, sigma=[1.0, 0.0, 2.0, 0.5])
+    law = GeneralizedMaxwellSlip(
+        [1e4, 3e3, 1e3, 500.0],
+        [0.4, 0.3, 0.2, 0.1],
+        1.0,
+        1.25,
+        0.1,
+        C=100.0,
+        switch_width=0.05,
+        sigma=[1.0, 0.0, 2.0, 0.5],
+    )
     rng = np.random.default_rng(7)
     limits = np.asarray(law.slip_displacements(0.0))
     v = np.concatenate(([0.0, -0.0], rng.normal(0.0, 0.3, 500)))
     z = rng.uniform(-1.1, 1.1, (v.size, 4)) * limits  # stick, layer, slip and past-limit states
     batch = law.state_derivative(v, z)
-    single = np.array([law.state_derivative(float(vi), zi) for vi, zi in zip(v, z)])
+    single = np.array([law.state_derivative(float(vi), zi) for vi, zi in zip(v, z, strict=False)])
     assert batch.shape == (v.size, 4)
     np.testing.assert_allclose(single, batch, rtol=1e-13, atol=1e-16)
     assert np.all(batch[:2] == 0.0)  # at rest every element sticks
     forces = law.force(v, z)
     assert forces.shape == v.shape
-    np.testing.assert_allclose([law.force(float(vi), zi) for vi, zi in zip(v, z)], forces, rtol=1e-14)
-    undamped = GeneralizedMaxwellSlip([1e4, 3e3, 1e3, 500.0], [0.4, 0.3, 0.2, 0.1], 1.0, 1.25, 0.1, C=100.0,
-                                      sigma_2=0.7)
-    np.testing.assert_allclose([undamped.force(float(vi), zi) for vi, zi in zip(v, z)], undamped.force(v, z),
-                               rtol=1e-13)
+    np.testing.assert_allclose([law.force(float(vi), zi) for vi, zi in zip(v, z, strict=False)], forces, rtol=1e-14)
+    undamped = GeneralizedMaxwellSlip(
+        [1e4, 3e3, 1e3, 500.0], [0.4, 0.3, 0.2, 0.1], 1.0, 1.25, 0.1, C=100.0, sigma_2=0.7
+    )
+    np.testing.assert_allclose(
+        [undamped.force(float(vi), zi) for vi, zi in zip(v, z, strict=False)], undamped.force(v, z), rtol=1e-13
+    )
     # broadcasting: one state for many velocities, and a grid of velocities x states
     assert law.force(v, z[0]).shape == v.shape
     assert law.state_derivative(v[:, None], z[None, :7]).shape == (v.size, 7, 4)
@@ -127,11 +167,12 @@ def test_scalar_fast_path_equals_the_array_kernel_and_shapes_broadcast():
 
 # ---------------------------------------------------------------- pre-sliding
 
+
 @pytest.mark.parametrize("speed", [1e-5, 1e-2])
 def test_one_element_is_a_maxwell_element(speed):
     k, f = 1e4, 2.0
     law = GeneralizedMaxwellSlip(k, 1.0, f, f, v_S=0.01, C=1e3)
-    (x, force), = impose(law, [3 * f / k], speed=speed, points=301)[0]
+    ((x, force),) = impose(law, [3 * f / k], speed=speed, points=301)[0]
     elastic = x <= (1 - law.switch_width) * f / k
     # Sticking is integrated exactly: F = k x, the spring of a Maxwell element ...
     np.testing.assert_allclose(force[elastic], k * x[elastic], rtol=1e-14, atol=1e-16 * f)  # measured 6e-16
@@ -144,19 +185,20 @@ def test_presliding_stiffness_is_the_sum_of_the_element_stiffnesses():
     sigma = np.array([0.3, 0.0, 1.2])
     law = GeneralizedMaxwellSlip(STIFFNESS, WEIGHTS, F_C, 1.5 * F_C, v_S=0.01, C=10.0, sigma=sigma)
     speed = 1e-5
-    (x, force), = impose(law, [0.9 * SLIP[0]], speed=speed)[0]
+    ((x, force),) = impose(law, [0.9 * SLIP[0]], speed=speed)[0]
     assert law.presliding_stiffness == pytest.approx(STIFFNESS.sum(), rel=1e-15)
     # Below the smallest slip displacement every element sticks: F = (sum k_i) x + (sum sigma_i) v.
     np.testing.assert_allclose(force, STIFFNESS.sum() * x + sigma.sum() * speed, rtol=1e-14)  # measured 5.9e-16
     # and the slope drops to sum_{i >= 2} k_i once the first element slips
     slip = np.asarray(law.slip_displacements(speed))  # alpha_i s(v)/k_i, about 1.5 SLIP here (v << v_S)
-    (x2, force2), = impose(law, [slip[1]], speed=speed)[0]
+    ((x2, force2),) = impose(law, [slip[1]], speed=speed)[0]
     between = (x2 > 1.1 * slip[0]) & (x2 < 0.9 * slip[1])  # element 1 slips, elements 2 and 3 stick
     slope = np.polyfit(x2[between], force2[between], 1)[0]
     assert slope == pytest.approx(STIFFNESS[1:].sum(), rel=1e-6)
 
 
 # ---------------------------------------------------------------- hysteresis
+
 
 def test_virgin_curve_and_masing_reversal_branch():
     law = coulomb_elements()
@@ -241,9 +283,9 @@ def test_force_tends_to_coulomb_after_a_short_slide_for_stiff_elements():
     errors = []
     for stiffness in (1e4, 1e5, 1e6, 1e7):
         law = GeneralizedMaxwellSlip(stiffness * np.array([0.5, 0.5]), [0.5, 0.5], F_C, F_C, v_S=0.01, C=1e3)
-        (_, force), = impose(law, [v * duration], speed=v, points=2)[0]
+        ((_, force),) = impose(law, [v * duration], speed=v, points=2)[0]
         errors.append(abs(force[-1] - F_C))
-    assert all(a > b for a, b in zip(errors, errors[1:])) and errors[-1] < 1e-9
+    assert all(a > b for a, b in zip(errors, errors[1:], strict=False)) and errors[-1] < 1e-9
 
 
 # ---------------------------------------------------------------- validation
@@ -251,26 +293,29 @@ def test_force_tends_to_coulomb_after_a_short_slide_for_stiff_elements():
 GOOD = dict(stiffness=[1e4, 1e3], weights=[0.7, 0.3], f_C=1.0, f_S=1.5, v_S=0.01, C=10.0)
 
 
-@pytest.mark.parametrize("change, name", [
-    (dict(stiffness=[1e4, -1.0]), "stiffness"),
-    (dict(stiffness=[]), "stiffness"),
-    (dict(stiffness=[[1e4, 1e3]]), "stiffness"),
-    (dict(stiffness=[1e4, float("nan")]), "stiffness"),
-    (dict(weights=[0.7, 0.2]), "weights"),  # sum 0.9
-    (dict(weights=[1.0, 0.0]), "weights"),
-    (dict(weights=[0.5, 0.3, 0.2]), "weights"),  # one weight per element
-    (dict(f_C=0.0), "f_C"),
-    (dict(f_S=0.5), "f_S"),
-    (dict(v_S=0.0), "v_S"),
-    (dict(delta_S=-2.0), "delta_S"),
-    (dict(C=0.0), "C"),
-    (dict(C=float("inf")), "C"),
-    (dict(sigma=[1.0, -1.0]), "sigma"),
-    (dict(sigma=[1.0, 2.0, 3.0]), "sigma"),
-    (dict(sigma_2=-0.1), "sigma_2"),
-    (dict(switch_width=0.0), "switch_width"),
-    (dict(switch_width=1.0), "switch_width"),
-])
+@pytest.mark.parametrize(
+    "change, name",
+    [
+        (dict(stiffness=[1e4, -1.0]), "stiffness"),
+        (dict(stiffness=[]), "stiffness"),
+        (dict(stiffness=[[1e4, 1e3]]), "stiffness"),
+        (dict(stiffness=[1e4, float("nan")]), "stiffness"),
+        (dict(weights=[0.7, 0.2]), "weights"),  # sum 0.9
+        (dict(weights=[1.0, 0.0]), "weights"),
+        (dict(weights=[0.5, 0.3, 0.2]), "weights"),  # one weight per element
+        (dict(f_C=0.0), "f_C"),
+        (dict(f_S=0.5), "f_S"),
+        (dict(v_S=0.0), "v_S"),
+        (dict(delta_S=-2.0), "delta_S"),
+        (dict(C=0.0), "C"),
+        (dict(C=float("inf")), "C"),
+        (dict(sigma=[1.0, -1.0]), "sigma"),
+        (dict(sigma=[1.0, 2.0, 3.0]), "sigma"),
+        (dict(sigma_2=-0.1), "sigma_2"),
+        (dict(switch_width=0.0), "switch_width"),
+        (dict(switch_width=1.0), "switch_width"),
+    ],
+)
 def test_invalid_parameters_name_the_argument(change, name):
     with pytest.raises(ValueError, match=rf"^{name} must"):
         GeneralizedMaxwellSlip(**(GOOD | change))

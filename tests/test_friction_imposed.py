@@ -4,6 +4,7 @@ Dahl's law (alpha = 1) under a monotone motion has a closed form: with dz/dx = 1
 sgn(v)/f_C along the path, z relaxes exponentially towards sgn(v) f_C/sigma0 over the
 pre-sliding displacement f_C/sigma0.
 """
+
 import math
 
 import numpy as np
@@ -23,8 +24,9 @@ def test_dahl_virgin_and_reversal_branches_follow_the_exponential_closed_form():
     np.testing.assert_allclose(up.force, F_C * (1 - np.exp(-up.x / Z_PS)), rtol=1e-8, atol=1e-12 * F_C)
     # after the reversal at A: F + f_C = (F_A + f_C) exp((x - A)/z_ps)
     F_A = F_C * (1 - math.exp(-3.0))
-    np.testing.assert_allclose(down.force, -F_C + (F_A + F_C) * np.exp((down.x - 3 * Z_PS) / Z_PS),
-                               rtol=1e-8, atol=1e-12 * F_C)
+    np.testing.assert_allclose(
+        down.force, -F_C + (F_A + F_C) * np.exp((down.x - 3 * Z_PS) / Z_PS), rtol=1e-8, atol=1e-12 * F_C
+    )
     assert up.x[0] == 0.0 and up.x[-1] == pytest.approx(3 * Z_PS) and down.x[-1] == pytest.approx(-2 * Z_PS)
     assert np.all(up.v > 0) and np.all(down.v < 0)
 
@@ -51,8 +53,9 @@ def test_sinusoid_in_sliding_reaches_the_steady_force_and_is_periodic():
     amplitude, omega = 200 * Z_PS, 19.0
     loop = imposed_sinusoid(dahl, amplitude, omega, points=2001)
     np.testing.assert_allclose((loop.x / amplitude) ** 2 + (loop.v / (amplitude * omega)) ** 2, 1.0, rtol=1e-12)
-    assert np.max(loop.x) == pytest.approx(amplitude, rel=1e-5) and np.max(loop.v) == pytest.approx(amplitude * omega,
-                                                                                                    rel=1e-5)
+    assert np.max(loop.x) == pytest.approx(amplitude, rel=1e-5) and np.max(loop.v) == pytest.approx(
+        amplitude * omega, rel=1e-5
+    )
     peak = np.argmax(loop.v)  # 200 z_ps after the last reversal: F = f_C (1 - 2 e^{-200}) = f_C
     assert loop.force[peak] == pytest.approx(F_C, rel=1e-8)
     assert loop.force[0] == pytest.approx(loop.force[-1], rel=1e-6)  # the returned period closes

@@ -26,6 +26,7 @@ The rule every case must follow:
 The valid call itself must run without a warning, so a case cannot pass by rejecting
 everything. Small ``n_samples`` and scan sizes keep the CPU time of the file to seconds.
 """
+
 from __future__ import annotations
 
 import inspect
@@ -45,7 +46,7 @@ FUZZED = ("results", "formulas", "simulation", "analysis", "design", "identifica
 #: subpackages left out, and why
 NOT_FUZZED = {
     "core": "the scalar period kernels that the engines compile; their inputs are checked by the "
-            "public simulators before they reach them (a check per call would cost the engines' speed)",
+    "public simulators before they reach them (a check per call would cost the engines' speed)",
     "engines": "run the kernels over checked arrays; reached through simulate_batch(engine=...)",
     "derive": "sympy derivations: their arguments are sympy symbols, not numbers",
     "notebook": "helpers of the book's notebooks (figures, tables), not a numeric interface",
@@ -80,8 +81,14 @@ def _decay():
     """A short quantised decay of the thesis' disk loop (time [s], angle [rad])."""
     disk = fs.parameters.disk_model(tau_C=1.48e-3)
     run = fs.simulate(disk, 0.8, n_samples=400)
-    return dict(t=run.t, x=fs.identification.quantise(run.x, 2 * np.pi / 2000), t_s=disk.t_s, k_p=disk.k_p,
-                quantum=2 * np.pi / 2000, uncertainty="least-squares")
+    return dict(
+        t=run.t,
+        x=fs.identification.quantise(run.x, 2 * np.pi / 2000),
+        t_s=disk.t_s,
+        k_p=disk.k_p,
+        quantum=2 * np.pi / 2000,
+        uncertainty="least-squares",
+    )
 
 
 def _free_decay():
@@ -94,7 +101,7 @@ def _free_decay():
 def _csv(tmp_path):
     t = np.arange(20) * 0.01
     path = tmp_path / "decay.csv"
-    path.write_text("t,x\n" + "".join(f"{a},{b}\n" for a, b in zip(t, 0.5 * np.cos(3 * t))))
+    path.write_text("t,x\n" + "".join(f"{a},{b}\n" for a, b in zip(t, 0.5 * np.cos(3 * t), strict=False)))
     return dict(path=path)
 
 
@@ -122,13 +129,15 @@ EXAMPLES = {
     "simulation.SampledOscillator.from_dimensionless": lambda _: dict(p=0.3, psi=0.01),
     "simulation.simulate": lambda _: dict(sys=_sys(), x0=1.0, n_samples=3),
     "simulation.simulate_batch": lambda _: dict(sys=_sys(), x0=[1.0, 0.5], n_samples=3, engine="numpy"),
-    "simulation.advance_periods": lambda _: dict(sys=_sys(), x=np.array([1.0]), v=np.array([0.0]), n_periods=2,
-                                                 engine="numpy"),
+    "simulation.advance_periods": lambda _: dict(
+        sys=_sys(), x=np.array([1.0]), v=np.array([0.0]), n_periods=2, engine="numpy"
+    ),
     "simulation.simulate_reference": lambda _: dict(sys=_sys(), x0=1.0, n_samples=2),
     "simulation.simulate_rk4": lambda _: dict(sys=_sys(), x0=1.0, n_samples=2, steps_per_sample=10),
     "simulation.simulate_smooth": lambda _: dict(sys=_sys(), x0=1.0, n_samples=2, epsilon=1e-3),
-    "simulation.simulate_friction_loop": lambda _: dict(sys=_sys(), x0=1.0, law=_law(), n_samples=2,
-                                                        dense_per_sample=2),
+    "simulation.simulate_friction_loop": lambda _: dict(
+        sys=_sys(), x0=1.0, law=_law(), n_samples=2, dense_per_sample=2
+    ),
     "simulation.Ramp": lambda _: dict(start=0.1, velocity=0.5),
     "simulation.simulate_continuous": lambda _: dict(sys=_oscillator(), x0=1.0, max_half_cycles=3),
     "simulation.DryFrictionOscillator": lambda _: dict(m=0.7, k=3.0, f_C=0.1),
@@ -139,12 +148,13 @@ EXAMPLES = {
     "analysis.stopping_sets_over_f0": lambda _: dict(p_values=[1.0], **_CHEAP_SCAN),
     "analysis.critical_initial_position_over_f0": lambda _: dict(p_values=[1.0], **_CHEAP_SCAN),
     "analysis.critical_over_f0_cached": lambda _: dict(p=0.5, rtol=0.01),
-    "analysis.stop_boundary": lambda _: dict(sys=_scanned(), x_min=0.01, x_max=0.1, n_samples=200, rtol=0.01, n_scan=8,
-                                             engine="numpy"),
-    "analysis.stability_chart": lambda _: dict(p_values=[0.5], x0_over_f0_values=[2.0], n_samples=40,
-                                               engine="numpy"),
-    "analysis.basin_of_attraction": lambda _: dict(sys=_sys(), x0_values=[1.0], v0_values=[0.0], n_samples=40,
-                                                   engine="numpy"),
+    "analysis.stop_boundary": lambda _: dict(
+        sys=_scanned(), x_min=0.01, x_max=0.1, n_samples=200, rtol=0.01, n_scan=8, engine="numpy"
+    ),
+    "analysis.stability_chart": lambda _: dict(p_values=[0.5], x0_over_f0_values=[2.0], n_samples=40, engine="numpy"),
+    "analysis.basin_of_attraction": lambda _: dict(
+        sys=_sys(), x0_values=[1.0], v0_values=[0.0], n_samples=40, engine="numpy"
+    ),
     "analysis.escape_radius": lambda _: dict(sys=_sys()),
     "analysis.hunting_cycle": lambda _: _run(),
     "analysis.highest_gain_for_step": lambda _: dict(sys=_scanned(), step=0.05, k_p_min=0.5, k_p_max=2.0, xtol=0.1),
@@ -157,8 +167,9 @@ EXAMPLES = {
     "identification.fit_free_decay": lambda _: _free_decay(),
     "identification.read_decay_csv": _csv,
     "identification.find_peaks_hysteresis": lambda _: dict(x=np.cos(np.linspace(0, 20, 200)), threshold=0.1),
-    "identification.encoder_reading": lambda _: dict(x=np.array([0.1, 0.26]), quantum=0.05, noise=1e-3,
-                                                     rng=np.random.default_rng(1)),
+    "identification.encoder_reading": lambda _: dict(
+        x=np.array([0.1, 0.26]), quantum=0.05, noise=1e-3, rng=np.random.default_rng(1)
+    ),
     "identification.quantise": lambda _: dict(x=np.array([0.1, 0.26]), quantum=0.05),
     # -- the thesis' models
     "parameters.proportional_gain": lambda _: dict(kappa=0.5),
@@ -173,10 +184,13 @@ EXAMPLES = {
     "friction.SmoothCoulomb": lambda _: dict(f_C=0.1, epsilon=1e-3),
     "friction.Dahl": lambda _: dict(f_C=0.1, sigma_0=1e4),
     "friction.LuGre": lambda _: dict(_LUGRE),
-    "friction.GeneralizedMaxwellSlip": lambda _: dict(stiffness=[1e4, 2e4], weights=[0.6, 0.4], f_C=0.1,
-                                                      f_S=0.15, v_S=0.01, C=100.0),
+    "friction.GeneralizedMaxwellSlip": lambda _: dict(
+        stiffness=[1e4, 2e4], weights=[0.6, 0.4], f_C=0.1, f_S=0.15, v_S=0.01, C=100.0
+    ),
     "friction.stribeck_curve": lambda _: dict(v=np.array([0.1, -0.2]), f_C=0.1, f_S=0.15, v_S=0.01),
-    "friction.imposed_sinusoid": lambda _: dict(law=fs.friction.LuGre(**_LUGRE), amplitude=1e-3, omega=1.0, n_periods=1, points=40),
+    "friction.imposed_sinusoid": lambda _: dict(
+        law=fs.friction.LuGre(**_LUGRE), amplitude=1e-3, omega=1.0, n_periods=1, points=40
+    ),
     "friction.imposed_path": lambda _: dict(law=fs.friction.LuGre(**_LUGRE), waypoints=[1e-4, -1e-4], points=11),
     # -- the composite formulas (the generated ones get their valid call from their spec)
     "formulas.formula": lambda _: dict(name="W"),
@@ -208,12 +222,25 @@ EXAMPLES = {
 _OUTPUT = "a result container the package fills from checked input; its fields are output, not user input"
 #: discovered name -> why it is not fuzzed
 NOT_INPUT = {
-    **{name: _OUTPUT for name in (
-        "results.Trajectory", "results.BatchResult", "simulation.FrictionLoopResult",
-        "simulation.ContinuousTrajectory", "analysis.StoppingSet", "analysis.StabilityChart",
-        "analysis.BasinOfAttraction", "analysis.HuntingCycle", "design.DesignResult", "design.GainLimits",
-        "identification.DecayFit", "identification.FreeDecayFit", "identification.DecayRecord",
-        "friction.ImposedMotion")},
+    **{
+        name: _OUTPUT
+        for name in (
+            "results.Trajectory",
+            "results.BatchResult",
+            "simulation.FrictionLoopResult",
+            "simulation.ContinuousTrajectory",
+            "analysis.StoppingSet",
+            "analysis.StabilityChart",
+            "analysis.BasinOfAttraction",
+            "analysis.HuntingCycle",
+            "design.DesignResult",
+            "design.GainLimits",
+            "identification.DecayFit",
+            "identification.FreeDecayFit",
+            "identification.DecayRecord",
+            "friction.ImposedMotion",
+        )
+    },
     "results.TrajectoryProtocol": "a typing protocol (what every single-run result has), never called",
     "results.result_dataclass": "the decorator that makes the result containers (a class in, a class out)",
     "friction.FrictionLaw": "abstract base class of the friction laws",
@@ -302,8 +329,13 @@ def _names_argument(arg, message):
 def _empty(result):
     """True for an empty result: an empty array, list or tuple, a tuple of them, or a result
     container whose highest-dimensional arrays (the outcome over the grid or the runs) are empty."""
-    fields = (vars(result).values() if hasattr(result, "__dataclass_fields__")
-              else result if hasattr(result, "_fields") else None)  # a dataclass or a named tuple
+    fields = (
+        vars(result).values()
+        if hasattr(result, "__dataclass_fields__")
+        else result
+        if hasattr(result, "_fields")
+        else None
+    )  # a dataclass or a named tuple
     if fields is not None:
         arrays = [value for value in fields if isinstance(value, np.ndarray)]
         top = max((a.ndim for a in arrays), default=-1)
@@ -345,8 +377,14 @@ def test_every_subpackage_is_fuzzed_or_left_out_with_a_reason():
 
 def test_the_discovery_finds_the_surface():
     # a check that the walk works at all: the simulators, a formula, a class method, the reader
-    for name in ("simulation.simulate", "formulas.W", "simulation.SampledOscillator.from_dimensionless",
-                 "identification.read_decay_csv", "analysis.stopping_set", "friction.LuGre"):
+    for name in (
+        "simulation.simulate",
+        "formulas.W",
+        "simulation.SampledOscillator.from_dimensionless",
+        "identification.read_decay_csv",
+        "analysis.stopping_set",
+        "friction.LuGre",
+    ):
         assert name in SURFACE, name
     assert len(SURFACE) > 150
 

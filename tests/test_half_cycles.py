@@ -4,12 +4,13 @@ The envelope tests use signals whose envelope is known; the friction work is che
 exact Coulomb simulator, where it must be f_C per unit path; b* against the spectral radius
 of the damped one-period matrix computed with scipy's expm (not the formula p_NS).
 """
+
 import numpy as np
 import pytest
 from scipy.linalg import expm
 
 import fricsym as fs
-from fricsym.friction import Coulomb, SmoothCoulomb
+from fricsym.friction import Coulomb
 from fricsym.simulation.friction_loop import critical_viscous_damping, simulate_friction_loop
 from fricsym.simulation.half_cycles import envelope_shape, friction_work_per_half_cycle, half_swing_peaks
 
@@ -19,15 +20,20 @@ T = np.linspace(0.0, 10.0, 200_001)  # contains every integer t
 def _swings(envelope):
     """Half swings between the zeros t = n + 1/2 of cos(pi t), the n-th of amplitude envelope(n) at t = n."""
     return envelope(np.floor(T + 0.5)) * np.cos(np.pi * T)
+
+
 DISK = fs.parameters.disk_model(1.48e-3, delay=0)
 
 
-@pytest.mark.parametrize("envelope, shape", [
-    (lambda t: 1 - 0.09 * t, "linear"),
-    (lambda t: np.exp(-0.3 * t), "convex"),
-    (lambda t: 1 - 0.009 * t**2, "concave"),
-    (lambda t: np.exp(0.05 * t), "grows"),
-])
+@pytest.mark.parametrize(
+    "envelope, shape",
+    [
+        (lambda t: 1 - 0.09 * t, "linear"),
+        (lambda t: np.exp(-0.3 * t), "convex"),
+        (lambda t: 1 - 0.009 * t**2, "concave"),
+        (lambda t: np.exp(0.05 * t), "grows"),
+    ],
+)
 def test_envelope_shape_of_known_envelopes(envelope, shape):
     result = envelope_shape(T, _swings(envelope), 1.0)
     assert result.shape == shape

@@ -4,6 +4,7 @@ The "measurements" are exact simulations (fs.simulate, simulate_continuous) read
 2000 counts/rev mid-riser encoder (with a random sub-count offset of the encoder's zero, so
 that seeds differ even without noise), optionally with Gaussian noise before the rounding.
 """
+
 import math
 import warnings
 
@@ -12,7 +13,11 @@ import pytest
 
 import fricsym as fs
 from fricsym.identification import (
-    find_peaks_hysteresis, fit_decay, fit_free_decay, quantise, read_decay_csv,
+    find_peaks_hysteresis,
+    fit_decay,
+    fit_free_decay,
+    quantise,
+    read_decay_csv,
 )
 from fricsym.simulation.continuous import DryFrictionOscillator, simulate_continuous
 
@@ -60,7 +65,9 @@ def test_fitted_system_reproduces_the_record():
 
 # J_tol, tau_C_tol: the worst relative errors over the 24 seeds, measured 1.7e-4, 8.0e-4 (no delay)
 # and 1.4e-3, 3.3e-3 (unit delay); tolerances about 2.5x those
-@pytest.mark.parametrize("delay, x0, sigma, J_tol, tau_C_tol", [(0, 1.0, 2e-3, 5e-4, 2e-3), (1, 0.4, 2e-3, 3.5e-3, 8e-3)])
+@pytest.mark.parametrize(
+    "delay, x0, sigma, J_tol, tau_C_tol", [(0, 1.0, 2e-3, 5e-4, 2e-3), (1, 0.4, 2e-3, 3.5e-3, 8e-3)]
+)
 def test_error_bars_are_honest_with_noise(delay, x0, sigma, J_tol, tau_C_tol):
     disk, tr = disk_record(delay, x0)
     z = []
@@ -135,7 +142,7 @@ def write(path, lines):
 def test_csv_round_trip_gives_the_same_fit(tmp_path):
     disk, tr = disk_record(0, 1.0)
     y = measure(tr.x, 11)
-    lines = ['"Time (s)","Angle (rad)"'] + [f"{t:.6f},{v:.9f}" for t, v in zip(tr.t, y)]
+    lines = ['"Time (s)","Angle (rad)"'] + [f"{t:.6f},{v:.9f}" for t, v in zip(tr.t, y, strict=False)]
     record = read_decay_csv(write(tmp_path / "scope.csv", lines))
     assert record.time_name == "Time (s)" and record.position_name == "Angle (rad)"
     t, x = record
@@ -149,8 +156,10 @@ def test_csv_round_trip_gives_the_same_fit(tmp_path):
 
 def test_csv_dialects(tmp_path):
     counts = np.array([2000, 1990, 1970, 1940, 1900, 1850, 1790, 1720, 1640])
-    semi = write(tmp_path / "a.csv", ["% exported by a scope", "t;counts;current"]
-                 + [f"{0.01 * i:.2f};{c};0.1" for i, c in enumerate(counts)])
+    semi = write(
+        tmp_path / "a.csv",
+        ["% exported by a scope", "t;counts;current"] + [f"{0.01 * i:.2f};{c};0.1" for i, c in enumerate(counts)],
+    )
     rec = read_decay_csv(semi, columns=(0, "counts"), position_unit="counts", counts_per_rev=2000)
     np.testing.assert_allclose(rec.x, counts * Q)
     blanks = write(tmp_path / "b.txt", ["# Simulink To File"] + [f"{0.01 * i:.2f}   {c}" for i, c in enumerate(counts)])
@@ -161,38 +170,52 @@ def test_csv_dialects(tmp_path):
     assert read_decay_csv(tabs, columns=("time", 1)).x.size == counts.size
 
 
-@pytest.mark.parametrize("time_unit, position_unit, to_file", [
-    ("s", "rad", lambda t, x: (f"{t:.6f}", f"{x:.9f}")),
-    ("ms", "deg", lambda t, x: (f"{1e3 * t:.3f}", f"{math.degrees(x):.7f}")),
-    ("ms", "counts", lambda t, x: (f"{1e3 * t:.0f}", f"{round(x / Q - 0.5):d}")),
-])
+@pytest.mark.parametrize(
+    "time_unit, position_unit, to_file",
+    [
+        ("s", "rad", lambda t, x: (f"{t:.6f}", f"{x:.9f}")),
+        ("ms", "deg", lambda t, x: (f"{1e3 * t:.3f}", f"{math.degrees(x):.7f}")),
+        ("ms", "counts", lambda t, x: (f"{1e3 * t:.0f}", f"{round(x / Q - 0.5):d}")),
+    ],
+)
 def test_csv_unit_systems_give_the_same_fit(tmp_path, time_unit, position_unit, to_file):
     # a real export in each unit system: seconds/radians, milliseconds/degrees, milliseconds/counts
     disk, tr = disk_record(0, 1.0)
     rng = np.random.default_rng(11)
     y = quantise(tr.x + 1e-3 * rng.standard_normal(tr.x.size), Q)  # encoder zero at the target
-    lines = [f'"Time ({time_unit})","Angle ({position_unit})"'] + [",".join(to_file(t, v)) for t, v in zip(tr.t, y)]
+    lines = [f'"Time ({time_unit})","Angle ({position_unit})"'] + [
+        ",".join(to_file(t, v)) for t, v in zip(tr.t, y, strict=False)
+    ]
     counts = 2000 if position_unit == "counts" else None
-    t, x = read_decay_csv(write(tmp_path / "export.csv", lines), time_unit=time_unit, position_unit=position_unit,
-                          counts_per_rev=counts)
+    t, x = read_decay_csv(
+        write(tmp_path / "export.csv", lines), time_unit=time_unit, position_unit=position_unit, counts_per_rev=counts
+    )
     np.testing.assert_allclose(t, tr.t, atol=5e-7)
     # counts are the encoder's integers (the mid-riser reading is count + 1/2)
     np.testing.assert_allclose(x + (Q / 2 if counts else 0.0), y, atol=2e-9)
-    fit = fit_decay(t, x, t_s=disk.t_s, k_p=disk.k_p, quantum=Q, fit=("J", "tau_C", "offset") if counts else
-                    ("J", "tau_C"))
+    fit = fit_decay(
+        t, x, t_s=disk.t_s, k_p=disk.k_p, quantum=Q, fit=("J", "tau_C", "offset") if counts else ("J", "tau_C")
+    )
     assert abs(fit.tau_C - TAU_C) < 4 * fit.tau_C_std and abs(fit.J - disk.m) < 4 * fit.J_std
 
 
-@pytest.mark.parametrize("bad_line, message", [
-    ("0.05,abc", r"line 7, column 2 \(position\): 'abc' is not a number"),
-    ("0.05,nan", r"line 7, column 2 \(position\): the sample is 'nan'"),
-    ("0.05", r"line 7: has 1 column\(s\), the position column 2 is missing"),
-    ("xyz,1.0", r"line 7, column 1 \(time\): 'xyz' is not a number"),
-    ("0.01,1.0", r"line 7, column 1 \(time\): the time 0.01 does not increase"),
-])
+@pytest.mark.parametrize(
+    "bad_line, message",
+    [
+        ("0.05,abc", r"line 7, column 2 \(position\): 'abc' is not a number"),
+        ("0.05,nan", r"line 7, column 2 \(position\): the sample is 'nan'"),
+        ("0.05", r"line 7: has 1 column\(s\), the position column 2 is missing"),
+        ("xyz,1.0", r"line 7, column 1 \(time\): 'xyz' is not a number"),
+        ("0.01,1.0", r"line 7, column 1 \(time\): the time 0.01 does not increase"),
+    ],
+)
 def test_malformed_csv_names_line_and_column(tmp_path, bad_line, message):
-    lines = ["time,angle"] + [f"{0.01 * i:.2f},{1.0 - 0.01 * i}" for i in range(5)] + [bad_line] \
+    lines = (
+        ["time,angle"]
+        + [f"{0.01 * i:.2f},{1.0 - 0.01 * i}" for i in range(5)]
+        + [bad_line]
         + [f"{0.01 * i:.2f},0.9" for i in range(6, 12)]
+    )
     with pytest.raises(ValueError, match=message):
         read_decay_csv(write(tmp_path / "bad.csv", lines))
 
@@ -304,7 +327,15 @@ def test_the_package_lists_its_public_names_one_job_per_module():
     assert set(dir(fs.identification)) == set(ident.__all__)
     assert all(hasattr(ident, name) for name in ident.__all__)
     # each public name has its home: the reader, the signal helpers, the fits
-    homes = {"read_decay_csv": "io", "DecayRecord": "io", "quantise": "signal", "find_peaks_hysteresis": "signal",
-             "fit_decay": "fit", "fit_free_decay": "fit", "DecayFit": "results", "FreeDecayFit": "results"}
+    homes = {
+        "read_decay_csv": "io",
+        "DecayRecord": "io",
+        "quantise": "signal",
+        "find_peaks_hysteresis": "signal",
+        "fit_decay": "fit",
+        "fit_free_decay": "fit",
+        "DecayFit": "results",
+        "FreeDecayFit": "results",
+    }
     for name, module in homes.items():
         assert getattr(ident, name).__module__ == f"fricsym.identification.{module}"

@@ -5,16 +5,17 @@ The generator is independent of the package: the oracle stepper of ``tests/oracl
 samples) gives the true samples; the measurement adds Gaussian noise and reads them through a
 2000 counts/rev mid-riser encoder whose zero has a random sub-count offset.
 """
+
 import math
 import warnings
 
 import numpy as np
 import pytest
+from oracle import Loop
+from oracle import simulate as oracle_simulate
 
 import fricsym as fs
 from fricsym.identification import fit_decay
-
-from oracle import Loop, simulate as oracle_simulate
 
 Q = 2 * math.pi / 2000  # 2000 counts/rev [rad]
 DISK = fs.parameters.disk_model(tau_C=1.48e-3)  # the disk's own k_p, J, t_s (thesis Table 2.3)
@@ -127,24 +128,26 @@ def test_k_p_uncertainty_is_propagated():
 
 def test_few_half_cycles_use_the_parametric_bootstrap():
     t, x = true_samples(0.45)  # two reversals past the start
-    r = fit_decay(t, measure(x, np.random.default_rng(1), 1e-3), t_s=DISK.t_s, k_p=DISK.k_p, quantum=Q,
-                  n_bootstrap=12)
+    r = fit_decay(t, measure(x, np.random.default_rng(1), 1e-3), t_s=DISK.t_s, k_p=DISK.k_p, quantum=Q, n_bootstrap=12)
     assert r.half_cycles < 4 and r.uncertainty_method == "parametric bootstrap"
     assert abs(r.tau_C - DISK.f_C) < 4 * r.tau_C_std and r.tau_C_std > 0
 
 
-@pytest.mark.parametrize("kwargs, error, message", [
-    (dict(fit=("J", "mass")), ValueError, r"fit: unknown parameter 'mass'"),
-    (dict(fit=()), ValueError, "fit must name each parameter once"),
-    (dict(fit=3), TypeError, "fit must be a tuple"),
-    (dict(fit=("tau_C",)), ValueError, r"J: not in fit"),
-    (dict(k_p_std=-1.0), ValueError, "k_p_std must be >= 0"),
-    (dict(t_s_std="a"), TypeError, "t_s_std must be a real number"),
-    (dict(uncertainty="exact"), ValueError, "uncertainty must be one of"),
-    (dict(n_bootstrap=3), ValueError, r"n_bootstrap must be an integer in \[10, inf\]"),
-    (dict(tau_S=1e-3, tau_C=1.48e-3, J=DISK.m, fit=("offset",)), ValueError, "tau_S must be >= tau_C"),
-    (dict(offset=float("nan")), ValueError, "offset must be finite"),
-])
+@pytest.mark.parametrize(
+    "kwargs, error, message",
+    [
+        (dict(fit=("J", "mass")), ValueError, r"fit: unknown parameter 'mass'"),
+        (dict(fit=()), ValueError, "fit must name each parameter once"),
+        (dict(fit=3), TypeError, "fit must be a tuple"),
+        (dict(fit=("tau_C",)), ValueError, r"J: not in fit"),
+        (dict(k_p_std=-1.0), ValueError, "k_p_std must be >= 0"),
+        (dict(t_s_std="a"), TypeError, "t_s_std must be a real number"),
+        (dict(uncertainty="exact"), ValueError, "uncertainty must be one of"),
+        (dict(n_bootstrap=3), ValueError, r"n_bootstrap must be an integer in \[10, inf\]"),
+        (dict(tau_S=1e-3, tau_C=1.48e-3, J=DISK.m, fit=("offset",)), ValueError, "tau_S must be >= tau_C"),
+        (dict(offset=float("nan")), ValueError, "offset must be finite"),
+    ],
+)
 def test_bad_arguments_are_named(kwargs, error, message):
     t, x = true_samples(1.0)
     with pytest.raises(error, match=message):
@@ -154,5 +157,7 @@ def test_bad_arguments_are_named(kwargs, error, message):
 if __name__ == "__main__":  # the coverage table the README quotes
     warnings.simplefilter("error")
     for (x0, sigma), zc in coverage_table().items():
-        print(f"| {x0} | {1e3 * sigma:g} | {np.mean(zc[:, 0] < 1):.0%} / {np.mean(zc[:, 1] < 1):.0%} | "
-              f"{np.mean(zc[:, 0] < 2):.0%} / {np.mean(zc[:, 1] < 2):.0%} | {zc.max():.2f} |")
+        print(
+            f"| {x0} | {1e3 * sigma:g} | {np.mean(zc[:, 0] < 1):.0%} / {np.mean(zc[:, 1] < 1):.0%} | "
+            f"{np.mean(zc[:, 0] < 2):.0%} / {np.mean(zc[:, 1] < 2):.0%} | {zc.max():.2f} |"
+        )

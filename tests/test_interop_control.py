@@ -4,6 +4,7 @@ Three independent sources agree: the sympy-derived maps (fs.formulas), python-co
 ZOH discretisation (control.c2d) of the continuous plant closed with the sampled gain, and
 the exact simulator run without friction.
 """
+
 import control  # the optional extra fricsym[control], pinned in environment.txt
 import numpy as np
 import pytest
@@ -13,8 +14,12 @@ import fricsym as fs
 
 def _zoh_closed_loop(system):
     """control.c2d of m x'' + b x' + k x = f, closed with f = -k_p x_j - k_d v_j + u (no delay)."""
-    plant = control.ss([[0.0, 1.0], [-system.k / system.m, -system.b / system.m]], [[0.0], [1.0 / system.m]],
-                       np.eye(2), np.zeros((2, 1)))
+    plant = control.ss(
+        [[0.0, 1.0], [-system.k / system.m, -system.b / system.m]],
+        [[0.0], [1.0 / system.m]],
+        np.eye(2),
+        np.zeros((2, 1)),
+    )
     sampled = control.c2d(plant, system.t_s, method="zoh")
     gain = control.ss([], [], [], [[system.k_p, system.k_d]], dt=system.t_s)
     return control.feedback(sampled, gain)
@@ -51,7 +56,7 @@ def test_unit_delay_poles_are_the_roots_of_the_delayed_characteristic_polynomial
     system = fs.SampledOscillator.from_dimensionless(p, 0.01, t_s=0.01, delay=1)
     loop = system.to_control()
     assert loop.nstates == 4 and loop.state_labels == ["x", "v", "x_prev", "v_prev"]
-    coefficients = fs.formulas.delayed_characteristic_coefficients(p)   # (1, a2, a1, a0), derived for §3.1
+    coefficients = fs.formulas.delayed_characteristic_coefficients(p)  # (1, a2, a1, a0), derived for §3.1
     expected = np.sort_complex(np.append(np.roots(coefficients), 0.0))  # v_prev adds a pole at 0
     np.testing.assert_allclose(np.sort_complex(control.poles(loop)), expected, atol=1e-9)
     assert np.abs(control.poles(loop)).max() > 1.0  # unstable for every p (§3.1)

@@ -1,4 +1,5 @@
 """The closed-form n-step map of a sliding stretch: identity, limits, and against stepping."""
+
 import math
 import pathlib
 
@@ -62,8 +63,17 @@ def _system_stretch(rng, damped, derivative):
     from fricsym.core.period import flow_coefficients
 
     g, gp, big_g = flow_coefficients(alpha, 0.0, alpha * alpha, t_s)
-    return dict(g=g, gp=gp, G=big_g, alpha=alpha, kp_m=k_p / m, kd_m=k_d / m, fc_m=f_C / m,
-                f0=f_C / k_p, omega=math.sqrt(k_p / m))
+    return dict(
+        g=g,
+        gp=gp,
+        G=big_g,
+        alpha=alpha,
+        kp_m=k_p / m,
+        kd_m=k_d / m,
+        fc_m=f_C / m,
+        f0=f_C / k_p,
+        omega=math.sqrt(k_p / m),
+    )
 
 
 def test_jump_and_reversal_sample_match_stepping_the_affine_map():
@@ -87,8 +97,9 @@ def test_jump_and_reversal_sample_match_stepping_the_affine_map():
         assert math.ceil(n_star) == len(states) - 1
         for n in {1, (len(states) - 1) // 2, len(states) - 2} - {0}:
             xj, vj = kernels.jump_state(*args, x0, v0, float(n))
-            amplitude = max(math.hypot(x0 + c["f0"], v0 / c["omega"]),
-                            math.hypot(states[n][0] + c["f0"], states[n][1] / c["omega"]))
+            amplitude = max(
+                math.hypot(x0 + c["f0"], v0 / c["omega"]), math.hypot(states[n][0] + c["f0"], states[n][1] / c["omega"])
+            )
             err = max(abs(xj - states[n][0]), abs(vj - states[n][1]) / c["omega"]) / amplitude
             worst = max(worst, err)
             envelope = kernels.velocity_envelope(*args, x0, v0, float(n))

@@ -1,4 +1,5 @@
 """Half-cycle jumps give the results of stepping every period (both engines)."""
+
 import math
 
 import numpy as np
@@ -62,8 +63,9 @@ def test_random_systems_stop_and_diverge_at_the_same_samples(engine):
         # 300 half cycles with a low bound (the jumps' divergence guard is exercised): the same
         # decisions; rest positions agree to rounding. Moving states are not compared: near the
         # unstable orbit a rounding difference grows like q^n, in stepping as much as in jumps.
-        stepped, jumped = _both(sys, x0, v0, n_samples=min(int(300 * half_cycle), 200_000), divergence_factor=3.0,
-                                engine=engine)
+        stepped, jumped = _both(
+            sys, x0, v0, n_samples=min(int(300 * half_cycle), 200_000), divergence_factor=3.0, engine=engine
+        )
         assert np.array_equal(stepped.stop_index, jumped.stop_index)
         assert np.array_equal(stepped.diverge_index, jumped.diverge_index)
         rest = stepped.stopped
@@ -90,9 +92,11 @@ def test_starts_on_reversal_ties_and_at_the_horizon(engine):
 def test_systems_that_cannot_jump_give_identical_bits(engine):
     short = 0.1 if engine == "numba" else 0.3  # below the engine's threshold of samples per half cycle
     assert math.pi / math.sqrt(short) < (MIN_HALF_CYCLE_SAMPLES if engine == "numba" else NUMPY_MIN_HALF_CYCLE_SAMPLES)
-    for sys in (fs.SampledOscillator(1.0, 1e-5, 1e-4, 1.0, delay=1),
-                fs.SampledOscillator(1.0, 1e-5, 1e-4, 1.0, k=2e-4),
-                fs.SampledOscillator(1.0, 1e-2 * short, short, 1.0)):
+    for sys in (
+        fs.SampledOscillator(1.0, 1e-5, 1e-4, 1.0, delay=1),
+        fs.SampledOscillator(1.0, 1e-5, 1e-4, 1.0, k=2e-4),
+        fs.SampledOscillator(1.0, 1e-2 * short, short, 1.0),
+    ):
         x0 = np.linspace(1.1, 20, 200) * sys.f0
         stepped, jumped = _both(sys, x0, n_samples=3000, engine=engine)
         assert np.array_equal(stepped.x, jumped.x) and np.array_equal(stepped.stop_index, jumped.stop_index)

@@ -1,4 +1,5 @@
 """The generated formulas: broadcasting, validation, cse agreement, documentation, tool visibility."""
+
 import pickle
 import re
 import subprocess
@@ -19,16 +20,31 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: the 12 branches behind W_damped, w_damped, neimark_sacker_gain, flip_gain,
 #: partial_period_response and pd_delayed_gain_limit
-INTERNAL = [f"{name}_{kind}" for name in ("W_damped", "w_damped", "neimark_sacker_gain", "flip_gain",
-                                          "partial_period_response", "pd_delayed_gain_limit")
-            for kind in ("closed_form", "series")] + [
+INTERNAL = [
+    f"{name}_{kind}"
+    for name in (
+        "W_damped",
+        "w_damped",
+        "neimark_sacker_gain",
+        "flip_gain",
+        "partial_period_response",
+        "pd_delayed_gain_limit",
+    )
+    for kind in ("closed_form", "series")
+] + [
     # the branches of a method= dispatcher, reached through its .methods
-    "critical_initial_position_peak_map", "critical_initial_position_dominant_frequency",
-    "critical_initial_position_passivity", "critical_initial_position_sticking_orbit",
-    "critical_initial_position_eigenvalue_model", "critical_initial_position_colgate_model",
-    "critical_initial_position_damped_passivity", "critical_initial_position_latency_passivity",
+    "critical_initial_position_peak_map",
+    "critical_initial_position_dominant_frequency",
+    "critical_initial_position_passivity",
+    "critical_initial_position_sticking_orbit",
+    "critical_initial_position_eigenvalue_model",
+    "critical_initial_position_colgate_model",
+    "critical_initial_position_damped_passivity",
+    "critical_initial_position_latency_passivity",
     # the delta = 0 and delta > 0 cases of partial_period_response and reversal_fraction
-    "partial_period_response_undamped", "reversal_fraction_damped"]
+    "partial_period_response_undamped",
+    "reversal_fraction_damped",
+]
 
 
 def test_W_reference_value():
@@ -142,6 +158,7 @@ def test_internal_branches_are_not_public(name):
 def test_jedi_completes_the_formulas():
     """JupyterLab's completion (jedi, static and on the live object) lists the public names."""
     import jedi  # JupyterLab's completion engine (the test extra pins it)
+
     wanted = {"W", "w", "critical_initial_position", "critical_initial_position_damped", "pd_delayed_gain_limit"}
     code = "import fricsym as fs\nfs.formulas."
     script = jedi.Script(code, project=jedi.Project(ROOT, sys_path=[str(ROOT)], smart_sys_path=False))
@@ -180,12 +197,15 @@ def test_numeric_use_imports_no_sympy():
     assert done.stdout.split() == []
 
 
-@pytest.mark.parametrize("name, args", [
-    ("reversal_fraction_damped", (np.array([0.2, 1.5]), np.array([-0.3, -0.1]))),          # scalar-valued
-    ("partial_period_response_closed_form", (np.array([0.0, 0.4, 1.0]), np.array([0.2, 0.5, 3.0]))),  # vector
-    ("W_damped_closed_form", (np.array([0.5, 2.0]), np.array([0.3, 1.0]), np.array([1.0, 0.1]))),     # matrix
-    ("partial_period_response_undamped", (np.array([0.0, 0.5, 1.0]),)),                     # constant-free
-])
+@pytest.mark.parametrize(
+    "name, args",
+    [
+        ("reversal_fraction_damped", (np.array([0.2, 1.5]), np.array([-0.3, -0.1]))),  # scalar-valued
+        ("partial_period_response_closed_form", (np.array([0.0, 0.4, 1.0]), np.array([0.2, 0.5, 3.0]))),  # vector
+        ("W_damped_closed_form", (np.array([0.5, 2.0]), np.array([0.3, 1.0]), np.array([1.0, 0.1]))),  # matrix
+        ("partial_period_response_undamped", (np.array([0.0, 0.5, 1.0]),)),  # constant-free
+    ],
+)
 def test_unchecked_evaluation_equals_the_checked_call(name, args):
     formula = fs.formulas.formula(name)
     np.testing.assert_array_equal(formula.unchecked(*args), formula(*args))
@@ -203,8 +223,9 @@ def test_optional_arguments_are_keyword_only():
 
 
 def test_command_line_lists_signature_equation_and_latex():
-    done = subprocess.run([sys.executable, "-m", "fricsym", "formulas"], capture_output=True, text=True, cwd=ROOT,
-                          check=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "fricsym", "formulas"], capture_output=True, text=True, cwd=ROOT, check=True
+    )
     rows = {line.split("(")[0]: line for line in done.stdout.splitlines()[1:]}
     assert set(rows) == set(fs.formulas.names())
     assert rows["W"].split() == ["W(p,", "t_s)", "yes", "Thesis", "Eq.", "(2.35)"]
@@ -221,7 +242,7 @@ def test_shared_cse_runs_are_the_longest_common_leading_runs_from_the_minimum_on
     delta, t_s = sp.symbols("delta t_s", positive=True)
     xs = sp.symbols(f"x0:{SHARED_CSE_MIN + 2}")
     powers = tuple((x, delta ** (k + 2)) for k, x in enumerate(xs))
-    leading = {"a": powers, "b": powers[:SHARED_CSE_MIN] + ((xs[-1], t_s),), "c": powers[:SHARED_CSE_MIN - 1]}
+    leading = {"a": powers, "b": powers[:SHARED_CSE_MIN] + ((xs[-1], t_s),), "c": powers[: SHARED_CSE_MIN - 1]}
     assert _shared_blocks(leading) == {"a": powers[:SHARED_CSE_MIN], "b": powers[:SHARED_CSE_MIN]}
 
 

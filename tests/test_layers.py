@@ -4,6 +4,7 @@ import-linter (grimp) reads every import of the package, those inside functions 
 and checks that each layer imports only the layers below it. The second test plants a
 forbidden import in a copy of the package and checks that the same contract then fails.
 """
+
 import pathlib
 import shutil
 import subprocess
@@ -14,13 +15,19 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-
 def _lint(package_parent: pathlib.Path) -> subprocess.CompletedProcess:
     """Run lint-imports on the package found in ``package_parent`` with the project's contract."""
-    code = ("import sys; from importlinter.cli import lint_imports; "
-            f"sys.exit(lint_imports(config_filename={str(ROOT / 'pyproject.toml')!r}, no_cache=True))")
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          cwd=package_parent, env={"PYTHONPATH": str(package_parent), "PATH": ""})
+    code = (
+        "import sys; from importlinter.cli import lint_imports; "
+        f"sys.exit(lint_imports(config_filename={str(ROOT / 'pyproject.toml')!r}, no_cache=True))"
+    )
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        cwd=package_parent,
+        env={"PYTHONPATH": str(package_parent), "PATH": ""},
+    )
 
 
 def test_the_layer_contract_holds():
@@ -29,11 +36,14 @@ def test_the_layer_contract_holds():
     assert "0 broken" in run.stdout
 
 
-@pytest.mark.parametrize("module, planted", [
-    ("formulas/ch3.py", "from ..analysis import stopping_set"),          # a formula reaching up
-    ("_validation.py", "from .simulation.system import SampledOscillator"),  # checks importing the system
-    ("core/period.py", "def _f():\n    from ..engines import choose\n"),  # inside a function counts too
-])
+@pytest.mark.parametrize(
+    "module, planted",
+    [
+        ("formulas/ch3.py", "from ..analysis import stopping_set"),  # a formula reaching up
+        ("_validation.py", "from .simulation.system import SampledOscillator"),  # checks importing the system
+        ("core/period.py", "def _f():\n    from ..engines import choose\n"),  # inside a function counts too
+    ],
+)
 def test_a_forbidden_import_breaks_the_contract(tmp_path, module, planted):
     shutil.copytree(ROOT / "fricsym", tmp_path / "fricsym", ignore=shutil.ignore_patterns("__pycache__"))
     target = tmp_path / "fricsym" / module
@@ -65,11 +75,13 @@ def _private_name_imports(root: pathlib.Path) -> list[str]:
             for alias in node.names:
                 if not alias.name.startswith("_") or alias.name.startswith("__"):
                     continue
-                is_module = target is not None and ((target / f"{alias.name}.py").exists()
-                                                    or (target / alias.name).is_dir())
+                is_module = target is not None and (
+                    (target / f"{alias.name}.py").exists() or (target / alias.name).is_dir()
+                )
                 if not is_module:
-                    found.append(f"{path.relative_to(root)}: from {'.' * node.level}{node.module or ''} "
-                                 f"import {alias.name}")
+                    found.append(
+                        f"{path.relative_to(root)}: from {'.' * node.level}{node.module or ''} import {alias.name}"
+                    )
     return found
 
 

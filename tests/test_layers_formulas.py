@@ -1,4 +1,5 @@
 """The formula layer imports nothing above it: no simulator, engine, analysis or design module."""
+
 import ast
 import pathlib
 import subprocess
@@ -6,13 +7,25 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
-ABOVE = ("fricsym.simulation", "fricsym.analysis", "fricsym.engines", "fricsym.parallel", "fricsym.design",
-         "fricsym.core", "fricsym.identification")
+ABOVE = (
+    "fricsym.simulation",
+    "fricsym.analysis",
+    "fricsym.engines",
+    "fricsym.parallel",
+    "fricsym.design",
+    "fricsym.core",
+    "fricsym.identification",
+)
 
 
 def _loaded_after(code: str) -> set[str]:
-    done = subprocess.run([sys.executable, "-c", code + "\nimport sys; print(' '.join(sys.modules))"],
-                          capture_output=True, text=True, check=True, cwd=ROOT)
+    done = subprocess.run(
+        [sys.executable, "-c", code + "\nimport sys; print(' '.join(sys.modules))"],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=ROOT,
+    )
     return set(done.stdout.split())
 
 

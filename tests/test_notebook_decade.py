@@ -1,4 +1,5 @@
 """decade_above: the printed order of magnitude of a notebook's round-off error."""
+
 import math
 
 import numpy as np
@@ -7,10 +8,22 @@ import pytest
 from fricsym.notebook import decade_above
 
 
-@pytest.mark.parametrize("value, decade", [
-    (4.4e-16, 1e-15), (8.9e-16, 1e-15), (1.2e-15, 1e-14), (3.6e-13, 1e-12), (-2.5e-9, 1e-8),
-    (1e-3, 1e-3), (0.5, 1.0), (7.0, 10.0), (0.0, 1e-15), (1e-300, 1e-15), (np.float32(3e-7), 1e-6),
-])
+@pytest.mark.parametrize(
+    "value, decade",
+    [
+        (4.4e-16, 1e-15),
+        (8.9e-16, 1e-15),
+        (1.2e-15, 1e-14),
+        (3.6e-13, 1e-12),
+        (-2.5e-9, 1e-8),
+        (1e-3, 1e-3),
+        (0.5, 1.0),
+        (7.0, 10.0),
+        (0.0, 1e-15),
+        (1e-300, 1e-15),
+        (np.float32(3e-7), 1e-6),
+    ],
+)
 def test_decade_above(value, decade):
     result = decade_above(value)
     assert result == pytest.approx(decade, rel=1e-12)

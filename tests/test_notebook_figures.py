@@ -1,4 +1,5 @@
 """Figures as a reader sees them: each drawn once, with tick labels that do not overlap."""
+
 import json
 import re
 from pathlib import Path
@@ -59,11 +60,25 @@ def _output(output_type, data):
 
 def test_a_figure_shown_twice_is_found():
     png = {"image/png": "iVBORw0KGgo=", "text/plain": "<Figure size 630x324 with 1 Axes>"}
-    twice = {"cells": [{"cell_type": "code", "outputs": [_output("execute_result", png), _output("display_data", png)]}]}
+    twice = {
+        "cells": [{"cell_type": "code", "outputs": [_output("execute_result", png), _output("display_data", png)]}]
+    }
     assert doubled_figures(twice) == ["cell 0: the cell's value is a Figure", "cell 0: the same image twice"]
-    as_text = {"cells": [{"cell_type": "code", "outputs": [
-        _output("execute_result", {"text/plain": "<Figure size 630x324 with 1 Axes>"}), _output("display_data", png)]}]}
-    assert doubled_figures(as_text) == ["cell 0: the cell's value is a Figure", "cell 0: a Figure as text beside an image"]
+    as_text = {
+        "cells": [
+            {
+                "cell_type": "code",
+                "outputs": [
+                    _output("execute_result", {"text/plain": "<Figure size 630x324 with 1 Axes>"}),
+                    _output("display_data", png),
+                ],
+            }
+        ]
+    }
+    assert doubled_figures(as_text) == [
+        "cell 0: the cell's value is a Figure",
+        "cell 0: a Figure as text beside an image",
+    ]
     # two different figures of one cell, each once, are fine
     other = {**png, "image/png": "iVBORw0KGgoA"}
     once = {"cells": [{"cell_type": "code", "outputs": [_output("display_data", png), _output("display_data", other)]}]}
@@ -91,8 +106,11 @@ def test_check_ticks_passes_readable_ticks_and_log_ticks_makes_them():
     for ax in axes:
         log_ticks(ax.xaxis)
     assert check_ticks(fig) is fig
-    labels = [t.get_text() for t in axes[0].xaxis.get_majorticklabels()
-              if axes[0].get_xlim()[0] <= t.get_position()[0] <= axes[0].get_xlim()[1]]
+    labels = [
+        t.get_text()
+        for t in axes[0].xaxis.get_majorticklabels()
+        if axes[0].get_xlim()[0] <= t.get_position()[0] <= axes[0].get_xlim()[1]
+    ]
     assert labels == ["0.02", "0.05", "0.1", "0.2", "0.5"]
     plt.close(fig)
 

@@ -1,13 +1,14 @@
 """Helpers that moved from the notebooks into the package, checked independently."""
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
+import oracle
 import pytest
 
 import fricsym as fs
-import oracle
 from fricsym.identification import encoder_reading
 
 
@@ -25,11 +26,14 @@ def test_encoder_reading_is_noise_then_the_mid_riser_rounding():
     assert np.array_equal(encoder_reading(x, quantum, 0.0, rng), quantum * (np.floor(x / quantum) + 0.5))
 
 
-@pytest.mark.parametrize("kwargs, error, message", [
-    (dict(noise=-1e-3), ValueError, "noise"),
-    (dict(rng=np.random.RandomState(0)), TypeError, "rng"),
-    (dict(quantum=0.0), ValueError, "quantum"),
-])
+@pytest.mark.parametrize(
+    "kwargs, error, message",
+    [
+        (dict(noise=-1e-3), ValueError, "noise"),
+        (dict(rng=np.random.RandomState(0)), TypeError, "rng"),
+        (dict(quantum=0.0), ValueError, "quantum"),
+    ],
+)
 def test_encoder_reading_bad_input(kwargs, error, message):
     args = dict(x=np.zeros(3), quantum=0.01, noise=1e-3, rng=np.random.default_rng(0)) | kwargs
     with pytest.raises(error, match=message):
@@ -51,9 +55,14 @@ def test_highest_gain_for_step_is_where_the_boundary_meets_the_step():
     assert fs.analysis.critical_initial_position(sys.with_(k_p=0.99 * k_p)) > step
 
 
-@pytest.mark.parametrize("args, message", [
-    ((0.0, 4e-3, 8e-2), "step"), ((0.5, 0.0, 8e-2), "k_p_min"), ((0.5, 8e-2, 4e-3), "k_p_min must be below"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        ((0.0, 4e-3, 8e-2), "step"),
+        ((0.5, 0.0, 8e-2), "k_p_min"),
+        ((0.5, 8e-2, 4e-3), "k_p_min must be below"),
+    ],
+)
 def test_highest_gain_for_step_bad_input(args, message):
     sys = fs.SampledOscillator(m=0.02, f_C=1.5e-3, k_p=0.02, t_s=0.01)
     with pytest.raises(ValueError, match=message):

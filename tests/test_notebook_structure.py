@@ -7,6 +7,7 @@ Markdown cell that names what it shows and the thesis section; display math stan
 paragraph (a ``$$`` inside a paragraph pairs wrongly in the book); a figure cell is followed by
 a Markdown caption.
 """
+
 import ast
 import pathlib
 import re
@@ -52,7 +53,9 @@ def problems(nb) -> list[str]:
         source = cell.source
         lines = source.count("\n") + 1 if source else 0
         if lines > MAX_CODE_LINES:
-            found.append(f"cell {i}: {lines} code lines (at most {MAX_CODE_LINES}; move the computation into the package)")
+            found.append(
+                f"cell {i}: {lines} code lines (at most {MAX_CODE_LINES}; move the computation into the package)"
+            )
         if _COMMENT_MARKER.search(source):
             found.append(f"cell {i}: the comment marker NBVAL_IGNORE_OUTPUT (use the cell tag nbval-ignore-output)")
         try:
@@ -82,8 +85,9 @@ def math_problems(markdown: str) -> list[str]:
         if text.count("$$") % 2:
             found.append(f"unpaired $$ in {text[:40]!r}")
         elif not (text.startswith("$$") and text.endswith("$$") and text.count("$$") == 2):
-            found.append(f"display math inside a paragraph (put $$ ... $$ on its own, blank lines around): "
-                         f"{text[:50]!r}")
+            found.append(
+                f"display math inside a paragraph (put $$ ... $$ on its own, blank lines around): {text[:50]!r}"
+            )
     return found
 
 
@@ -106,21 +110,26 @@ def _notebook(*cells):
 
 
 def test_a_clean_planted_notebook_passes():
-    nb = _notebook(nbformat.v4.new_code_cell("x = 1\nprint(x)"),
-                   nbformat.v4.new_markdown_cell("Some text\n\n$$x = 1$$\n\nmore text"),
-                   nbformat.v4.new_code_cell("import matplotlib.pyplot as plt\nplt.show()"),
-                   nbformat.v4.new_markdown_cell("The figure shows a line."))
+    nb = _notebook(
+        nbformat.v4.new_code_cell("x = 1\nprint(x)"),
+        nbformat.v4.new_markdown_cell("Some text\n\n$$x = 1$$\n\nmore text"),
+        nbformat.v4.new_code_cell("import matplotlib.pyplot as plt\nplt.show()"),
+        nbformat.v4.new_markdown_cell("The figure shows a line."),
+    )
     assert problems(nb) == []
 
 
-@pytest.mark.parametrize("source, message", [
-    ("def helper(x):\n    return x", "defines the function 'helper'"),
-    ("if True:\n    def nested():\n        pass", "defines the function 'nested'"),
-    ("class Helper:\n    pass", "defines the class 'Helper'"),
-    ("\n".join(f"x{i} = {i}" for i in range(41)), "41 code lines"),
-    ("# NBVAL_IGNORE_OUTPUT\nprint(1)", "comment marker NBVAL_IGNORE_OUTPUT"),
-    ("import matplotlib.pyplot as plt\nplt.show()", "a figure without a Markdown caption"),
-])
+@pytest.mark.parametrize(
+    "source, message",
+    [
+        ("def helper(x):\n    return x", "defines the function 'helper'"),
+        ("if True:\n    def nested():\n        pass", "defines the function 'nested'"),
+        ("class Helper:\n    pass", "defines the class 'Helper'"),
+        ("\n".join(f"x{i} = {i}" for i in range(41)), "41 code lines"),
+        ("# NBVAL_IGNORE_OUTPUT\nprint(1)", "comment marker NBVAL_IGNORE_OUTPUT"),
+        ("import matplotlib.pyplot as plt\nplt.show()", "a figure without a Markdown caption"),
+    ],
+)
 def test_a_planted_bad_code_cell_fails(source, message):
     found = problems(_notebook(nbformat.v4.new_code_cell(source)))
     assert any(message in line for line in found), found
@@ -132,11 +141,14 @@ def test_forty_lines_pass_and_a_tag_is_not_a_comment_marker():
     assert problems(_notebook(cell)) == []
 
 
-@pytest.mark.parametrize("markdown", [
-    "The model (2.16)\n$$J\\ddot\\varphi = 0,$$\nis simulated below.",
-    "text $$a$$ and $$b$$",
-    "an unpaired $$ sign",
-])
+@pytest.mark.parametrize(
+    "markdown",
+    [
+        "The model (2.16)\n$$J\\ddot\\varphi = 0,$$\nis simulated below.",
+        "text $$a$$ and $$b$$",
+        "an unpaired $$ sign",
+    ],
+)
 def test_display_math_inside_a_paragraph_fails(markdown):
     assert problems(_notebook(nbformat.v4.new_markdown_cell(markdown)))
 

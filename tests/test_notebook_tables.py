@@ -1,4 +1,5 @@
 """fricsym.notebook.show_table / markdown_table and fricsym.plotting.friction_law_curve."""
+
 import numpy as np
 import pytest
 from IPython.core.formatters import DisplayFormatter
@@ -9,8 +10,11 @@ from fricsym.plotting import friction_law_curve
 
 
 def test_markdown_table_rounds_and_formats_each_kind_of_entry():
-    text = notebook.markdown_table([("a", 1, np.int64(7), True, np.bool_(False), 0.123456, np.float64(2.5e-7))],
-                                   ["s", "i", "np.i", "b", "np.b", "x", "y"], floatfmt=".3g")
+    text = notebook.markdown_table(
+        [("a", 1, np.int64(7), True, np.bool_(False), 0.123456, np.float64(2.5e-7))],
+        ["s", "i", "np.i", "b", "np.b", "x", "y"],
+        floatfmt=".3g",
+    )
     header, rule, row = text.split("\n")
     assert header == "| s | i | np.i | b | np.b | x | y |"
     assert rule == "|---|---|---|---|---|---|---|"

@@ -4,18 +4,19 @@ The oracle is written from the model's equations alone; the package's ``simulate
 ground truth the rest of the suite checks against it. Both are exact, so they agree to
 rounding: the tolerance below is pinned to the measured error.
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
+import oracle
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import systems
 
 import fricsym as fs
-import oracle
-from strategies import systems
 
 # measured worst error (positions and velocities, relative to the run's largest |x| and that
 # times omega_loop): 1.8e-14 on the examples below, 2.9e-12 on 200 random variant systems of
@@ -24,8 +25,10 @@ AGREEMENT = 1e-11
 
 
 @settings(settings.get_profile("costly"))
-@given(sys=systems(kappa=st.one_of(st.just(0.0), st.floats(1e-6, 2.0), st.floats(50.0, 200.0)), variants=True),
-       start=st.tuples(st.floats(-20.0, 20.0), st.floats(-2.0, 2.0), st.booleans(), st.floats(-20.0, 20.0)))
+@given(
+    sys=systems(kappa=st.one_of(st.just(0.0), st.floats(1e-6, 2.0), st.floats(50.0, 200.0)), variants=True),
+    start=st.tuples(st.floats(-20.0, 20.0), st.floats(-2.0, 2.0), st.booleans(), st.floats(-20.0, 20.0)),
+)
 def test_oracle_equals_simulate_on_every_variant(sys, start):
     x0_f0, v0_rate, moving, x_prev_f0 = start
     x0 = x0_f0 * sys.f0
@@ -39,8 +42,9 @@ def test_oracle_equals_simulate_on_every_variant(sys, start):
     scale = max(np.max(np.abs(traj.x)), sys.f0)
     assert np.max(np.abs(traj.x[:samples] - run.x)) <= AGREEMENT * scale
     assert np.max(np.abs(traj.v[:samples] - run.v)) <= AGREEMENT * scale * sys.omega_loop
-    np.testing.assert_allclose(traj.integral[:samples], run.integral, rtol=0,
-                               atol=AGREEMENT * scale * sys.t_s * (n + 1))
+    np.testing.assert_allclose(
+        traj.integral[:samples], run.integral, rtol=0, atol=AGREEMENT * scale * sys.t_s * (n + 1)
+    )
 
 
 def test_velocity_zeros_are_the_reversals():

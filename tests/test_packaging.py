@@ -6,6 +6,7 @@ outside the checkout with only its declared dependencies, through pip's own conf
 In that venv, from a folder outside the checkout, the formulas, the simulator and the command
 line must give what the source tree gives.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -62,8 +63,9 @@ def _clean_env() -> dict:
 
 
 def check_run(args, *, cwd, env=None, timeout=600) -> subprocess.CompletedProcess:
-    result = subprocess.run([str(a) for a in args], cwd=cwd, env=env or _clean_env(), capture_output=True,
-                            text=True, timeout=timeout)
+    result = subprocess.run(
+        [str(a) for a in args], cwd=cwd, env=env or _clean_env(), capture_output=True, text=True, timeout=timeout
+    )
     assert result.returncode == 0, f"{args} failed ({result.returncode}):\n{result.stdout}\n{result.stderr}"
     return result
 
@@ -73,9 +75,24 @@ def dist(tmp_path_factory):
     """(sdist, wheel, build log) built by `python -m build` from a copy of the source tree."""
     work = tmp_path_factory.mktemp("build")
     source = work / "source"
-    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(
-        ".git", ".venv", "build", "dist", "__pycache__", "*.egg-info", ".pytest_cache", ".hypothesis",
-        ".ipynb_checkpoints", ".benchmarks", ".mypy_cache", ".ruff_cache"))
+    shutil.copytree(
+        ROOT,
+        source,
+        ignore=shutil.ignore_patterns(
+            ".git",
+            ".venv",
+            "build",
+            "dist",
+            "__pycache__",
+            "*.egg-info",
+            ".pytest_cache",
+            ".hypothesis",
+            ".ipynb_checkpoints",
+            ".benchmarks",
+            ".mypy_cache",
+            ".ruff_cache",
+        ),
+    )
     env = _clean_env()
     env.pop("PYTHONDONTWRITEBYTECODE", None)  # else setuptools warns that it skips byte-compiling
     out = check_run([sys.executable, "-m", "build", "--outdir", work / "dist", source], cwd=work, env=env)
@@ -114,14 +131,20 @@ def test_the_wheel_ships_the_generated_code_its_json_the_marker_and_the_license(
     names = set(zipfile.ZipFile(dist[1]).namelist())
     sources = {p.relative_to(ROOT).as_posix() for p in (ROOT / "fricsym").rglob("*.py")}
     assert sources <= names  # every module, the generated ones included
-    assert {"fricsym/formulas/_generated.json", "fricsym/py.typed",
-            f"fricsym-{VERSION}.dist-info/licenses/LICENSE"} <= names
+    assert {
+        "fricsym/formulas/_generated.json",
+        "fricsym/py.typed",
+        f"fricsym-{VERSION}.dist-info/licenses/LICENSE",
+    } <= names
     assert not any(n.startswith(("tests/", "notebooks/", "benchmarks/", "docs/")) for n in names)
     metadata = zipfile.ZipFile(dist[1]).read(f"fricsym-{VERSION}.dist-info/METADATA").decode()
     assert re.search(r"^License-Expression: MIT$", metadata, re.M)
     declared = {str(Requirement(r)) for r in PYPROJECT["project"]["dependencies"]}
-    required = {str(Requirement(line.split(":", 1)[1])) for line in metadata.splitlines()
-                if line.startswith("Requires-Dist:") and "extra ==" not in line}
+    required = {
+        str(Requirement(line.split(":", 1)[1]))
+        for line in metadata.splitlines()
+        if line.startswith("Requires-Dist:") and "extra ==" not in line
+    }
     assert required == declared
 
 
@@ -150,6 +173,7 @@ def test_the_installed_command_line(venv, tmp_path):
 
 # -- extras and pins -------------------------------------------------------------------------
 
+
 def _pins() -> dict[str, Version]:
     pins = {}
     for line in (ROOT / "environment.txt").read_text(encoding="utf-8").splitlines():
@@ -164,8 +188,9 @@ def _unsatisfied(requirement: Requirement, pins: dict[str, Version]) -> list[str
     name = canonicalize_name(requirement.name)
     if name not in pins:
         return [f"{requirement}: not pinned"]
-    missing = [] if requirement.specifier.contains(pins[name], prereleases=True) else [
-        f"{requirement}: pinned {pins[name]}"]
+    missing = (
+        [] if requirement.specifier.contains(pins[name], prereleases=True) else [f"{requirement}: pinned {pins[name]}"]
+    )
     for extra in requirement.extras:  # e.g. dask[distributed]: what dask's own extra requires
         for text in importlib.metadata.requires(requirement.name) or []:
             inner = Requirement(text)
@@ -253,15 +278,27 @@ def check_notebooks_extra(tmp_path):
     from nbclient import NotebookClient
 
     notebook = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("import fricsym; print(fricsym.__version__)")])
-    client = NotebookClient(notebook, kernel_name="python3", timeout=120,
-                            resources={"metadata": {"path": str(tmp_path)}})
+    client = NotebookClient(
+        notebook, kernel_name="python3", timeout=120, resources={"metadata": {"path": str(tmp_path)}}
+    )
     client.execute()
     assert notebook.cells[0].outputs[0]["text"].strip() == VERSION and jupyterlab.__version__
 
 
 def check_test_extra(tmp_path):
-    for module in ("pytest", "hypothesis", "jedi", "nbval", "xdist", "build", "twine", "check_wheel_contents",
-                   "packaging", "yaml", "jsonschema"):
+    for module in (
+        "pytest",
+        "hypothesis",
+        "jedi",
+        "nbval",
+        "xdist",
+        "build",
+        "twine",
+        "check_wheel_contents",
+        "packaging",
+        "yaml",
+        "jsonschema",
+    ):
         importlib.import_module(module)
 
 
@@ -270,9 +307,16 @@ def check_lint_extra(tmp_path):
         assert check_run([sys.executable, "-m", tool, "--version"], cwd=tmp_path, env=dict(os.environ)).stdout
 
 
-FEATURES = {"fast": check_fast_extra, "dask": check_dask_extra, "control": check_control_extra,
-            "mujoco": check_mujoco_extra, "book": check_book_extra, "notebooks": check_notebooks_extra,
-            "test": check_test_extra, "lint": check_lint_extra}
+FEATURES = {
+    "fast": check_fast_extra,
+    "dask": check_dask_extra,
+    "control": check_control_extra,
+    "mujoco": check_mujoco_extra,
+    "book": check_book_extra,
+    "notebooks": check_notebooks_extra,
+    "test": check_test_extra,
+    "lint": check_lint_extra,
+}
 
 
 def test_every_extra_has_a_feature_check():
@@ -287,19 +331,20 @@ def test_the_feature_of_each_extra_works(extra, tmp_path):
 
 # -- version, changelog, citation ------------------------------------------------------------
 
+
 def test_version_is_read_from_the_installed_metadata():
     import fricsym
 
     assert fricsym.__version__ == importlib.metadata.version("fricsym") == VERSION
     assert check_run([sys.executable, "-m", "fricsym", "--version"], cwd=ROOT, env=dict(os.environ)).stdout.strip() == (
-        f"fricsym {VERSION}")
+        f"fricsym {VERSION}"
+    )
 
 
 def test_the_changelog_starts_at_the_current_version():
     import fricsym
 
-    versions = re.findall(r"^## \[(\d+\.\d+\.\d+[^\]]*)\]", (ROOT / "CHANGELOG.md").read_text(encoding="utf-8"),
-                          re.M)
+    versions = re.findall(r"^## \[(\d+\.\d+\.\d+[^\]]*)\]", (ROOT / "CHANGELOG.md").read_text(encoding="utf-8"), re.M)
     assert versions and versions[0] == fricsym.__version__
     assert versions[-1] == "0.1.0"
 
@@ -310,7 +355,8 @@ class _CffLoader(yaml.SafeLoader):
 
 _CffLoader.yaml_implicit_resolvers = {
     first: [r for r in resolvers if r[0] != "tag:yaml.org,2002:timestamp"]
-    for first, resolvers in _CffLoader.yaml_implicit_resolvers.items()}
+    for first, resolvers in _CffLoader.yaml_implicit_resolvers.items()
+}
 
 
 def _cff_errors(data) -> list[str]:

@@ -1,4 +1,5 @@
 """workers= and client=: the same bits in one thread, in several, and on a real Dask cluster."""
+
 import os
 import signal
 import time
@@ -69,8 +70,12 @@ def test_client_and_workers_are_exclusive_and_checked():
 @pytest.fixture(scope="module")
 def cluster_client():
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  silence_logs=40) as cluster, distributed.Client(cluster) as client:
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         yield client
 
 

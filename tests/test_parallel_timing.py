@@ -1,4 +1,5 @@
 """Wall-time measurements of a sweep: the best of several calls, and the scheduler's cost per task."""
+
 import math
 import time
 
@@ -30,8 +31,12 @@ def test_best_wall_time_rejects_bad_input():
 
 def test_scheduler_overhead_on_a_cluster():
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None,
-                                  silence_logs=40) as cluster, distributed.Client(cluster) as client:
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None, silence_logs=40
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         start = time.perf_counter()
         per_task = scheduler_overhead(client, n_tasks=50)
         elapsed = time.perf_counter() - start

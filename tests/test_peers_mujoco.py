@@ -4,6 +4,7 @@ Every test runs MuJoCo for real (short horizons); the module skips only where Mu
 cannot be imported. The disk of Table 2.3 (Eq. 2.22, tau_C = 1.48 mNm) is the system
 of Fig. 2.10: p = 0.0359, x0_crit = 1.2951 rad.
 """
+
 import dataclasses
 import math
 import pathlib
@@ -31,8 +32,13 @@ def _error(peer, exact):
 # --------------------------------------------------------------------------- the model
 def test_importing_the_peer_loads_neither_mujoco_nor_sympy():
     code = "import fricsym.peers, fricsym.peers.mujoco, sys; print(' '.join(sys.modules))"
-    out = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, check=True,
-                         cwd=pathlib.Path(__file__).resolve().parents[1])
+    out = subprocess.run(
+        [PYTHON, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=pathlib.Path(__file__).resolve().parents[1],
+    )
     modules = set(out.stdout.split())
     assert "mujoco" not in modules and "sympy" not in modules
 
@@ -40,8 +46,9 @@ def test_importing_the_peer_loads_neither_mujoco_nor_sympy():
 def test_compiled_model_carries_the_system_and_settings():
     sys = DISK.with_(b=2e-5, k=3e-3)
     for joint in pm.JOINTS:
-        settings = pm.MujocoSettings(20, joint=joint, integrator="RK4", solreffriction=(0.004, 0.7),
-                                     solimpfriction=(0.95, 0.99, 0.001, 0.5, 2.0))
+        settings = pm.MujocoSettings(
+            20, joint=joint, integrator="RK4", solreffriction=(0.004, 0.7), solimpfriction=(0.95, 0.99, 0.001, 0.5, 2.0)
+        )
         model = mujoco.MjModel.from_xml_string(pm.mjcf(sys, settings))
         assert model.nv == 1 and model.nu == 1
         assert model.opt.timestep == sys.t_s / 20
@@ -71,9 +78,11 @@ def test_defaults_are_mujocos_own():
 
 
 # --------------------------------------------------------------------------- the sampled loop
-@pytest.mark.parametrize("sys", [DISK.with_(f_C=0.0), DISK.with_(f_C=0.0, delay=1),
-                                 DISK.with_(f_C=0.0, k_d=1e-4, b=1e-5, k=3e-3)],
-                         ids=["P", "P-delay", "PD-b-k"])
+@pytest.mark.parametrize(
+    "sys",
+    [DISK.with_(f_C=0.0), DISK.with_(f_C=0.0, delay=1), DISK.with_(f_C=0.0, k_d=1e-4, b=1e-5, k=3e-3)],
+    ids=["P", "P-delay", "PD-b-k"],
+)
 @pytest.mark.parametrize("joint", pm.JOINTS)
 def test_frictionless_loop_is_the_exact_zoh_map_under_rk4(sys, joint):
     # RK4 integrates a held force on a mass exactly (parabolas); with b, k to O(h^4):
@@ -110,25 +119,34 @@ def test_the_state_check_at_each_sample_leaves_mujocos_run_unchanged():
 
 
 # --------------------------------------------------------------------------- convergence
-@pytest.mark.parametrize(("integrator", "substeps", "bounds"), [
-    ("RK4", (10, 30, 100), (0.0255, 0.0085, 0.0026)),     # measured 0.0241, 0.0081, 0.00248
-    ("Euler", (10, 100), (0.55, 0.10)),                   # measured 0.526, 0.0958
-])
+@pytest.mark.parametrize(
+    ("integrator", "substeps", "bounds"),
+    [
+        ("RK4", (10, 30, 100), (0.0255, 0.0085, 0.0026)),  # measured 0.0241, 0.0081, 0.00248
+        ("Euler", (10, 100), (0.55, 0.10)),  # measured 0.526, 0.0958
+    ],
+)
 def test_stiff_constraint_converges_to_the_exact_sampled_states(integrator, substeps, bounds):
     exact = fs.simulate(DISK, 1.2, 0.0, n_samples=300)
-    errors = [_error(pm.simulate(DISK, 1.2, n_samples=300, settings=pm.stiff_friction(n, integrator=integrator)),
-                     exact) for n in substeps]
-    assert all(e <= b for e, b in zip(errors, bounds)), errors
+    errors = [
+        _error(pm.simulate(DISK, 1.2, n_samples=300, settings=pm.stiff_friction(n, integrator=integrator)), exact)
+        for n in substeps
+    ]
+    assert all(e <= b for e, b in zip(errors, bounds, strict=False)), errors
     # first order in the physics step: the error falls at least like h^0.7 (measured ~h^1)
-    for (n1, e1), (n2, e2) in zip(zip(substeps, errors), zip(substeps[1:], errors[1:])):
+    for (n1, e1), (n2, e2) in zip(
+        zip(substeps, errors, strict=False), zip(substeps[1:], errors[1:], strict=False), strict=False
+    ):
         assert e2 < e1 * (n1 / n2) ** 0.7, errors
 
 
 def test_stiff_constraint_converges_with_delay_and_damping():
     sys = DISK_DELAYED.with_(b=0.005 * DISK.m / DISK.t_s)
     exact = fs.simulate(sys, 1.2, 0.0, n_samples=300)
-    errors = [_error(pm.simulate(sys, 1.2, n_samples=300, settings=pm.stiff_friction(n, integrator="RK4")), exact)
-              for n in (10, 100)]
+    errors = [
+        _error(pm.simulate(sys, 1.2, n_samples=300, settings=pm.stiff_friction(n, integrator="RK4")), exact)
+        for n in (10, 100)
+    ]
     assert errors[1] < 0.12 * errors[0] and errors[1] <= 1.6e-3, errors  # measured 0.0146 -> 0.00152
 
 
@@ -142,8 +160,11 @@ def test_default_soft_constraint_does_not_converge_to_the_exact_states():
 
 # --------------------------------------------------------------------------- outcomes
 @pytest.mark.parametrize("sys", [DISK, DISK_DELAYED, DISK_DAMPED], ids=["disk", "delayed", "damped"])
-@pytest.mark.parametrize("settings", [pm.stiff_friction(10, integrator="RK4"), pm.MujocoSettings(10, integrator="RK4")],
-                         ids=["stiff", "default"])
+@pytest.mark.parametrize(
+    "settings",
+    [pm.stiff_friction(10, integrator="RK4"), pm.MujocoSettings(10, integrator="RK4")],
+    ids=["stiff", "default"],
+)
 def test_both_engines_agree_on_stop_or_diverge_away_from_the_boundary(sys, settings):
     x_crit = fs.analysis.critical_initial_position(sys)
     for factor, expect_stop in ((0.85, True), (1.15, False)):
@@ -158,7 +179,7 @@ def test_not_reached_convention_and_stop_semantics():
     stopped = pm.simulate(DISK, 1.0, n_samples=600, settings=pm.stiff_friction(10, integrator="RK4"))
     assert stopped.stopped and not stopped.diverged
     assert stopped.diverge_index == pm.NOT_REACHED == np.iinfo(np.int64).max
-    assert isinstance(stopped.stop_index, int) and stopped.friction_holds[stopped.stop_index:].all()
+    assert isinstance(stopped.stop_index, int) and stopped.friction_holds[stopped.stop_index :].all()
     assert not stopped.friction_holds[stopped.stop_index - 1]
     assert stopped.stop_time == stopped.t[stopped.stop_index]
     exact = fs.simulate(DISK, 1.0, 0.0, n_samples=600)
@@ -176,8 +197,13 @@ def test_not_reached_convention_and_stop_semantics():
 
 def test_bisection_finds_the_exact_boundary_with_a_stiff_constraint():
     x_crit = fs.analysis.critical_initial_position(DISK)
-    found = pm.critical_initial_position(DISK, (0.95 * x_crit, 1.05 * x_crit), n_samples=1200, rtol=1e-3,
-                                         settings=pm.stiff_friction(10, integrator="RK4"))
+    found = pm.critical_initial_position(
+        DISK,
+        (0.95 * x_crit, 1.05 * x_crit),
+        n_samples=1200,
+        rtol=1e-3,
+        settings=pm.stiff_friction(10, integrator="RK4"),
+    )
     assert found.low < found.high and found.high - found.low <= 1e-3 * found.high
     assert abs(found.critical / x_crit - 1) < 1e-3  # measured -3.9e-4, within the bracket's width
     assert float(found) == found.critical and found.n_runs >= 7
@@ -187,8 +213,9 @@ def test_bisection_with_mujocos_default_constraint_lands_below_the_measured_spli
     # the soft friction flips before each reversal and dissipates less per half cycle
     # (notebook 08): the boundary drops by 1.4 %, below the measured stopping start 1.288 rad
     x_crit = fs.analysis.critical_initial_position(DISK)
-    found = pm.critical_initial_position(DISK, (0.9 * x_crit, 1.05 * x_crit), n_samples=1200, rtol=1e-3,
-                                         substeps=10, integrator="RK4")
+    found = pm.critical_initial_position(
+        DISK, (0.9 * x_crit, 1.05 * x_crit), n_samples=1200, rtol=1e-3, substeps=10, integrator="RK4"
+    )
     assert -0.0155 < found.critical / x_crit - 1 < -0.0135 and found.high < 1.288  # measured -1.44 %
 
 
@@ -229,14 +256,17 @@ def _zoh_frictionless(sys, x0, v0, n, k_i, latency, quantum):
     return np.array(xs)
 
 
-@pytest.mark.parametrize("extras", [dict(k_i=5e-3), dict(latency=0.004), dict(quantum=1e-3),
-                                    dict(k_i=2e-3, latency=0.002, quantum=5e-4)],
-                         ids=["PI", "latency", "quantum", "all"])
+@pytest.mark.parametrize(
+    "extras",
+    [dict(k_i=5e-3), dict(latency=0.004), dict(quantum=1e-3), dict(k_i=2e-3, latency=0.002, quantum=5e-4)],
+    ids=["PI", "latency", "quantum", "all"],
+)
 def test_pi_latency_and_quantum_follow_the_api_law(extras):
     sys = _system(**extras)
     peer = pm.simulate(sys, 0.9, 0.1, n_samples=150, substeps=10, integrator="RK4")
-    expected = _zoh_frictionless(sys, 0.9, 0.1, 150, extras.get("k_i", 0.0), extras.get("latency", 0.0),
-                                 extras.get("quantum", 0.0))
+    expected = _zoh_frictionless(
+        sys, 0.9, 0.1, 150, extras.get("k_i", 0.0), extras.get("latency", 0.0), extras.get("quantum", 0.0)
+    )
     np.testing.assert_allclose(peer.x, expected, rtol=0, atol=1e-12 * np.max(np.abs(expected)))
     quantum = extras.get("quantum", 0.0)
     measured = quantum * (np.floor(peer.x / quantum) + 0.5) if quantum else peer.x
@@ -252,17 +282,20 @@ def test_a_latency_of_one_period_is_the_unit_delay():
 
 
 # --------------------------------------------------------------------------- bad input
-@pytest.mark.parametrize(("kwargs", "name"), [
-    (dict(substeps=0), "substeps"),
-    (dict(substeps=True), "substeps"),
-    (dict(substeps=10, joint="ball"), "joint"),
-    (dict(substeps=10, integrator="rk4"), "integrator"),
-    (dict(substeps=10, solreffriction="0.02 1"), "solreffriction"),
-    (dict(substeps=10, solreffriction=(0.02, -1.0)), "solreffriction"),
-    (dict(substeps=10, solimpfriction=(0.9, 1.5, 0.001)), "solimpfriction"),
-    (dict(substeps=10, solimpfriction=(0.9, 0.95)), "solimpfriction"),
-    (dict(substeps=10, noslip_iterations=-1), "noslip_iterations"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        (dict(substeps=0), "substeps"),
+        (dict(substeps=True), "substeps"),
+        (dict(substeps=10, joint="ball"), "joint"),
+        (dict(substeps=10, integrator="rk4"), "integrator"),
+        (dict(substeps=10, solreffriction="0.02 1"), "solreffriction"),
+        (dict(substeps=10, solreffriction=(0.02, -1.0)), "solreffriction"),
+        (dict(substeps=10, solimpfriction=(0.9, 1.5, 0.001)), "solimpfriction"),
+        (dict(substeps=10, solimpfriction=(0.9, 0.95)), "solimpfriction"),
+        (dict(substeps=10, noslip_iterations=-1), "noslip_iterations"),
+    ],
+)
 def test_bad_settings_name_the_argument(kwargs, name):
     with pytest.raises((TypeError, ValueError), match=name):  # TypeError for strings
         pm.simulate(DISK, 1.0, n_samples=1, **kwargs)

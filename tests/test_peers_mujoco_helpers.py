@@ -1,4 +1,5 @@
 """MuJoCo helpers appended to fricsym.peers.mujoco: the one-period map and the friction zone."""
+
 import numpy as np
 import pytest
 

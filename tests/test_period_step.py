@@ -4,14 +4,14 @@
 core function with an independent quantity (the oracle's stepper, the model's equations, a
 closed form), so that a flipped comparison, a changed constant or a dropped branch fails here.
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
-import pytest
-
 import oracle
+import pytest
 
 import fricsym as fs
 from fricsym.core import period
@@ -19,8 +19,12 @@ from fricsym.core import period
 # (m, f_C, b, k, t_s): parabola, damping only, soft spring, stiff spring (many zeros per period),
 # overdamped, critically damped, lightly damped spring
 PLANTS = [
-    (1.0, 0.05, 0.0, 0.0, 1.0), (2.0, 0.1, 0.6, 0.0, 0.5), (1.0, 0.02, 0.0, 0.5, 1.0),
-    (1.0, 0.01, 0.0, 900.0, 1.0), (1.0, 0.03, 80.0, 2.0, 1.0), (1.0, 0.04, 2.0, 1.0, 1.0),
+    (1.0, 0.05, 0.0, 0.0, 1.0),
+    (2.0, 0.1, 0.6, 0.0, 0.5),
+    (1.0, 0.02, 0.0, 0.5, 1.0),
+    (1.0, 0.01, 0.0, 900.0, 1.0),
+    (1.0, 0.03, 80.0, 2.0, 1.0),
+    (1.0, 0.04, 2.0, 1.0, 1.0),
     (0.5, 0.02, 0.05, 30.0, 0.2),
 ]
 # measured: 4e-15 relative to the scale of the state; pinned at 25x
@@ -44,8 +48,13 @@ def _starts(rng, plant):
     """(x, v, f) starts: at rest sticking and breaking loose both ways, moving both ways."""
     m, f_C, b, k, t_s = plant
     scale = max(f_C, 1.0)
-    starts = [(0.3, 0.0, 0.3 * k), (0.2, 0.0, 0.2 * k + 0.5 * f_C), (0.2, 0.0, 0.2 * k + 3 * f_C),
-              (-0.1, 0.0, -0.1 * k - 4 * f_C), (0.0, 0.0, 0.0)]
+    starts = [
+        (0.3, 0.0, 0.3 * k),
+        (0.2, 0.0, 0.2 * k + 0.5 * f_C),
+        (0.2, 0.0, 0.2 * k + 3 * f_C),
+        (-0.1, 0.0, -0.1 * k - 4 * f_C),
+        (0.0, 0.0, 0.0),
+    ]
     for _ in range(8):
         x = rng.uniform(-1, 1) * scale
         v = rng.choice([0.0, rng.uniform(-1, 1) * scale / t_s])
@@ -151,10 +160,12 @@ def test_quantiser_control_law_and_controller_forces():
     assert period.control_law(2.0, 3.0, 5.0, 7.0, 11.0, 13.0, 0.0, 0.0, 0.0) == -7.0 * 2.0 - 11.0 * 3.0 - 13.0 * 5.0
     assert period.control_law(2.0, 3.0, 5.0, 7.0, 11.0, 0.0, 0.0, 0.0, 0.0) == -7.0 * 2.0 - 11.0 * 3.0
     assert period.control_law(2.0, -3.0, 5.0, 7.0, 11.0, 13.0, 0.5, 0.25, 0.125) == pytest.approx(
-        -7.0 * 1.5 - 11.0 * (-3.25) - 13.0 * 5.0 - 0.125, rel=1e-15)
+        -7.0 * 1.5 - 11.0 * (-3.25) - 13.0 * 5.0 - 0.125, rel=1e-15
+    )
     sys = fs.SampledOscillator(m=1.0, f_C=0.1, k_p=2.0, t_s=0.01, k_d=0.5, k_i=0.25, quantum=0.1)
-    f_old, f_new, integral, v_hat = period.controller_forces(0.37, 0.2, -0.12, 0.4, 1.5, 2.0, 0.5, 0.0, 0.01,
-                                                             sys.variant_constants)
+    f_old, f_new, integral, v_hat = period.controller_forces(
+        0.37, 0.2, -0.12, 0.4, 1.5, 2.0, 0.5, 0.0, 0.01, sys.variant_constants
+    )
     y, y_held = 0.35, -0.15
     assert v_hat == 0.2  # the measured velocity
     assert integral == pytest.approx(1.5 + 0.01 * y, rel=1e-15)
@@ -199,8 +210,14 @@ def test_first_velocity_zero_parabola_and_horizon():
         t_before = 0.999 * t
         assert (v0 * math.cos(omega * t_before) + q * math.sin(omega * t_before) / omega) * v0 > 0.0
     # overdamped: v = A e^{r1 t} + B e^{r2 t}, r1,2 = -alpha +- beta
-    for alpha, w2, v0, c in [(3.0, 1.0, 1.0, -2.0), (3.0, 1.0, 1.0, -50.0), (3.0, 1.0, -1.0, 50.0), (1.0, 1.0, 1.0, -3.0),
-                             (5e8, 1.0, 1.0, -1e9 - 1e-6), (3.0, 1.0, 1e-3, -1e5)]:
+    for alpha, w2, v0, c in [
+        (3.0, 1.0, 1.0, -2.0),
+        (3.0, 1.0, 1.0, -50.0),
+        (3.0, 1.0, -1.0, 50.0),
+        (1.0, 1.0, 1.0, -3.0),
+        (5e8, 1.0, 1.0, -1e9 - 1e-6),
+        (3.0, 1.0, 1e-3, -1e5),
+    ]:
         omega0 = math.sqrt(w2)
         beta2 = (alpha - omega0) * (alpha + omega0)
         t = period.first_velocity_zero(v0, c, alpha, beta2)
@@ -226,15 +243,24 @@ def _drive(sys, x0, v0, n, x_prev=None):
         rests.append(period.rests_for_good(x, v, x_held, v_held, integral, sys.k_p, sys.k_d, sys.delay, sys.k, vc))
         xs.append(x), vs.append(v)
         x, v, x_held, v_held, integral, f_u, _, ok = period.advance_sample(
-            x, v, x_held, v_held, integral, sys.k_p, sys.k_d, sys.delay, j * sys.t_s, pc, vc, split, False, rec, 0)
+            x, v, x_held, v_held, integral, sys.k_p, sys.k_d, sys.delay, j * sys.t_s, pc, vc, split, False, rec, 0
+        )
         assert ok
         integrals.append(integral), forces.append(f_u)
     return np.array(xs), np.array(vs), np.array(integrals), np.array(forces), rests
 
 
 VARIANT_SYSTEMS = [
-    dict(), dict(delay=1), dict(f_S=1.5), dict(k_i=0.05), dict(latency=0.3), dict(latency=1.0), dict(quantum=0.0137),
-    dict(delta=0.3, kappa=0.2, d=0.4), dict(kappa=60.0, latency=0.6, f_S=1.3), dict(k_i=0.05, delay=1, quantum=0.0113),
+    dict(),
+    dict(delay=1),
+    dict(f_S=1.5),
+    dict(k_i=0.05),
+    dict(latency=0.3),
+    dict(latency=1.0),
+    dict(quantum=0.0137),
+    dict(delta=0.3, kappa=0.2, d=0.4),
+    dict(kappa=60.0, latency=0.6, f_S=1.3),
+    dict(k_i=0.05, delay=1, quantum=0.0113),
 ]
 
 
@@ -244,9 +270,16 @@ def test_advance_sample_and_rests_for_good_follow_the_oracle(variant):
 
     variant = dict(variant)
     t_s = 0.1
-    base = fs.SampledOscillator.from_dimensionless(0.6, 0.6 * 0.05, t_s=t_s, m=2.0, delta=variant.pop("delta", 0.0),
-                                                   kappa=variant.pop("kappa", 0.0), d=variant.pop("d", 0.0),
-                                                   delay=variant.pop("delay", 0))
+    base = fs.SampledOscillator.from_dimensionless(
+        0.6,
+        0.6 * 0.05,
+        t_s=t_s,
+        m=2.0,
+        delta=variant.pop("delta", 0.0),
+        kappa=variant.pop("kappa", 0.0),
+        d=variant.pop("d", 0.0),
+        delay=variant.pop("delay", 0),
+    )
     changes = {}
     if "f_S" in variant:
         changes["f_S"] = variant.pop("f_S") * base.f_C
@@ -273,13 +306,13 @@ def test_advance_sample_and_rests_for_good_follow_the_oracle(variant):
         if sys.delay == 1:
             held = x0 if x_prev is None else x_prev  # the controller sees q(x) of the held sample too
             f_first = oracle._force(oracle.loop_of(sys), oracle.quantise(held, sys.quantum), v0, 0.0, 0.0, 0.0)
-            expected = np.concatenate([[f_first], run.force[:stop - 1]])
+            expected = np.concatenate([[f_first], run.force[: stop - 1]])
         else:
             expected = run.force[:stop]
         np.testing.assert_allclose(forces[:stop], expected, rtol=0, atol=1e-12 * scale * sys.k_p)
         assert rests[:k].count(True) == (1 if run.stop_index is not None else 0)
         if run.stop_index is not None:
-            assert rests[run.stop_index] and not any(rests[:run.stop_index])
+            assert rests[run.stop_index] and not any(rests[: run.stop_index])
 
 
 def test_rests_for_good_needs_the_held_force_to_stick_as_well():
@@ -343,7 +376,7 @@ def test_simulate_diverges_past_the_documented_default_bound():
     assert traj.diverged
     size = np.maximum(np.abs(traj.x), np.abs(traj.v) / sys.omega_loop)
     bound = 1e3 * max(x0, sys.f0)
-    assert size[traj.diverge_index] > bound and np.all(size[:traj.diverge_index] <= bound)
+    assert size[traj.diverge_index] > bound and np.all(size[: traj.diverge_index] <= bound)
 
 
 @pytest.mark.parametrize("alpha, w2, tau", [(3e4, 2.0, 1.0), (300.0, 2.0, 1.0), (5.0, 1.0, 0.5)])

@@ -4,6 +4,7 @@
 once (Newton's method on the circle map of the phases); ``_reversal_pass`` steps through the
 reversals one after the other. Both must give the same sums, decrements and terms.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -22,7 +23,7 @@ def _delta_at_neimark_sacker(p_):
 
 def _damped(p_, fractions):
     p_ = np.asarray(p_, float)
-    delta_ = np.array([f * _delta_at_neimark_sacker(x) for x, f in zip(p_, fractions)])
+    delta_ = np.array([f * _delta_at_neimark_sacker(x) for x, f in zip(p_, fractions, strict=False)])
     return PR.Spiral(p_, delta_)
 
 
@@ -41,7 +42,7 @@ def test_first_pass_equals_the_sequential_pass(case):
     vector, vector_decrements, vector_used, _ = PR._vector_pass(spiral, q, r_star, keep=True)
     assert np.array_equal(used, vector_used)
     np.testing.assert_allclose(1 + vector, 1 + total, rtol=2e-14, atol=0)
-    np.testing.assert_allclose(vector_decrements[:len(decrements)], decrements, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(vector_decrements[: len(decrements)], decrements, rtol=0, atol=1e-12)
     if case.startswith("damped"):  # the capped sum is among them
         assert np.any(used == PR.PHASE_RESOLVED_MAX_TERMS)
 

@@ -7,6 +7,7 @@ the result must agree with the 50-digit value of the same expression to 1e-10 re
 The Ch. 5 Taylor branches are also checked against the closed forms they were derived
 from (at 50 digits, delta < 0.1): the truncation, not only the evaluation.
 """
+
 import math
 
 import numpy as np
@@ -30,19 +31,37 @@ RANGES = {
     "n_step_map": {"p": (1e-12, 16 * (1 - EDGE)), "n_samples": [0, 1, 2, 3, 7, 30, 100, 200]},
     "special_subset_gain_accurate": {"N": [2, 3, 4, 5, 8, 13, 30, 100, 1000, 10**4]},
     "sliding_oscillator_position": {"n": [0, 1, 2, 5, 10, 100], "t": (0.0, 1e3), "omega_n": (1e-3, 1e3)},
-    "continuous_peak_sequence": {"n": [0, 1, 2, 5, 10, 100],
-                                 "q": [1e-3, 0.01, 0.1, 0.5, 0.9, 0.99, 1.01, 1.1, 2.0, 10.0]},
+    "continuous_peak_sequence": {
+        "n": [0, 1, 2, 5, 10, 100],
+        "q": [1e-3, 0.01, 0.1, 0.5, 0.9, 0.99, 1.01, 1.1, 2.0, 10.0],
+    },
     "continuous_peak_sequence_undamped": {"n": [0, 1, 2, 5, 10, 100]},
     # ζ → 1: q = exp(π ζ/√(1 − ζ²)) leaves double range at ζ ≈ 0.99998
     "continuous_half_cycle_growth": {"zeta": (1e-12, 0.9999)},
     "continuous_limit_cycle_amplitude": {"zeta": (1e-12, 0.9999)},
     # the Ch. 5 branches where their composites use them, and the Ch. 5 formulas
-    **{f"{name}_closed_form": {"delta": (0.1, 1e3)} for name in (
-        "W_damped", "w_damped", "neimark_sacker_gain", "flip_gain", "partial_period_response",
-        "pd_delayed_gain_limit")},
-    **{f"{name}_series": {"delta": (1e-12, 0.1 * (1 - EDGE))} for name in (
-        "W_damped", "w_damped", "neimark_sacker_gain", "flip_gain", "partial_period_response",
-        "pd_delayed_gain_limit")},
+    **{
+        f"{name}_closed_form": {"delta": (0.1, 1e3)}
+        for name in (
+            "W_damped",
+            "w_damped",
+            "neimark_sacker_gain",
+            "flip_gain",
+            "partial_period_response",
+            "pd_delayed_gain_limit",
+        )
+    },
+    **{
+        f"{name}_series": {"delta": (1e-12, 0.1 * (1 - EDGE))}
+        for name in (
+            "W_damped",
+            "w_damped",
+            "neimark_sacker_gain",
+            "flip_gain",
+            "partial_period_response",
+            "pd_delayed_gain_limit",
+        )
+    },
 }
 #: name -> floor: the error is taken relative to max(|value|, floor). The Jury margins cross zero
 #: on the stability boundaries, where no evaluation in double keeps relative digits; there
@@ -54,13 +73,30 @@ CONDITIONS = {
     # real for 1 + δη > 0; nearer than 1e-6 to the singularity the rounding of δη dominates
     "reversal_fraction_damped": lambda delta, eta: 1 + delta * eta >= 1e-6,
     # the quasi-static hunting cycle: an underdamped slip, zeta = (d + delta)/(2 sqrt(p)) < 1
-    **{f"hunting_{key}_quasi_static": (lambda p, d, delta, *rest: (d + delta) / (2 * np.sqrt(p)) <= 0.9999)
-       for key in ("amplitude", "period")},
+    **{
+        f"hunting_{key}_quasi_static": (lambda p, d, delta, *rest: (d + delta) / (2 * np.sqrt(p)) <= 0.9999)
+        for key in ("amplitude", "period")
+    },
 }
-_DIMENSIONLESS = {"p": (1e-8, 1e3), "d": (0.0, 100.0), "delta": (1e-12, 1e3), "psi": (1e-6, 1.0),
-                  "p_i": (0.0, 10.0), "sigma": (0.0, 1.0), "f0": (1e-6, 1.0), "phi0": (1e-6, 1e3),
-                  "A": (1e-6, 1e3), "x": (1e-6, 1e3), "v": (1e-6, 1e3), "eta": (1e-6, 1e3),
-                  "omega": (1e-3, 1e6), "t": (0.0, 1e3), "n": (0.0, 1e3), "kappa": (1e-3, 1e3), "r_S": (1 + 1e-9, 1e3)}
+_DIMENSIONLESS = {
+    "p": (1e-8, 1e3),
+    "d": (0.0, 100.0),
+    "delta": (1e-12, 1e3),
+    "psi": (1e-6, 1.0),
+    "p_i": (0.0, 10.0),
+    "sigma": (0.0, 1.0),
+    "f0": (1e-6, 1.0),
+    "phi0": (1e-6, 1e3),
+    "A": (1e-6, 1e3),
+    "x": (1e-6, 1e3),
+    "v": (1e-6, 1e3),
+    "eta": (1e-6, 1e3),
+    "omega": (1e-3, 1e6),
+    "t": (0.0, 1e3),
+    "n": (0.0, 1e3),
+    "kappa": (1e-3, 1e3),
+    "r_S": (1 + 1e-9, 1e3),
+}
 
 
 def stated_range(name, arg):
@@ -117,14 +153,18 @@ def measure(name):
     formula = fs.formulas.formula(name)
     points = grid(name)
     reference = reference_formula(spec)
-    exact = np.array([reference(*values) for values in zip(*points)])
+    exact = np.array([reference(*values) for values in zip(*points, strict=False)])
     keep = np.all(np.isfinite(exact).reshape(len(exact), -1), axis=1)  # off the formula's real domain
     with np.errstate(all="ignore"):
         got = np.asarray(formula(*[p[keep] for p in points]))
     got = got.reshape(exact[keep].shape)
     error = relative_error(got, exact[keep], FLOORS.get(name, 0.0))
     worst = int(np.argmax(error))
-    return float(error[worst]), {a: float(p[keep][worst]) for a, p in zip(spec.args, points)}, int(keep.sum())
+    return (
+        float(error[worst]),
+        {a: float(p[keep][worst]) for a, p in zip(spec.args, points, strict=False)},
+        int(keep.sum()),
+    )
 
 
 @pytest.mark.parametrize("name", sorted(specs()))
@@ -139,8 +179,14 @@ def _exact(name, build, args):
     return reference_formula(FormulaSpec(name=name, build=build, args=args, equation="", description="", result=""))
 
 
-SERIES_AXES = {"p": np.geomspace(1e-8, 1e3, 5), "d": np.array([0.0, 0.01, 1.0, 100.0]), "t_s": np.array([1e-3]),
-               "psi": np.array([0.3]), "sigma": np.array([0.0, 1e-6, 0.5, 1.0]), "delta": np.geomspace(1e-8, 0.0999, 8)}
+SERIES_AXES = {
+    "p": np.geomspace(1e-8, 1e3, 5),
+    "d": np.array([0.0, 0.01, 1.0, 100.0]),
+    "t_s": np.array([1e-3]),
+    "psi": np.array([0.3]),
+    "sigma": np.array([0.0, 1e-6, 0.5, 1.0]),
+    "delta": np.geomspace(1e-8, 0.0999, 8),
+}
 
 
 #: the series branches (and the Piecewise margins) -> the closed form they were derived from
@@ -149,8 +195,7 @@ EXACT = {
     "w_damped_series": lambda: ch5.derive_damped_map()[1],
     "neimark_sacker_gain_series": ch5.derive_neimark_sacker_gain,
     "flip_gain_series": ch5.derive_flip_gain,
-    "partial_period_response_series": lambda: ch5.derive_partial_period_response().xreplace(
-        {ch5.sigma: sym("sigma")}),
+    "partial_period_response_series": lambda: ch5.derive_partial_period_response().xreplace({ch5.sigma: sym("sigma")}),
     "pd_delayed_gain_limit_series": lambda: sp.Matrix(ch5.derive_pd_delayed_gain_limit()),
     "pd_schur_margins": lambda: ch5.derive_pd_schur_margins(0),
     "pd_schur_margins_delayed": lambda: ch5.derive_pd_schur_margins(1),
@@ -165,7 +210,7 @@ def test_series_branch_equals_the_closed_form_below_the_split(name, exact_build)
     exact = _exact(f"{name}_exact_reference", exact_build, spec.args)
     points = [m.ravel() for m in np.meshgrid(*(SERIES_AXES[a] for a in spec.args), indexing="ij")]
     worst = 0.0
-    for values in zip(*points):
+    for values in zip(*points, strict=False):
         truth = exact(*values)
         scale = np.maximum(np.abs(truth), FLOORS.get(name, 0.0))
         error = np.abs(series(*values) - truth) / np.where(scale > 0, scale, 1.0)

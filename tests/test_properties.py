@@ -15,16 +15,17 @@ delay, the mirror symmetry x0 -> -x0, batch = scalar without divergence). Added:
   dimensionless groups and x0/f0 have the same dimensionless trajectory;
 * batch = scalar for the divergence flags, indices and frozen final states.
 """
+
 import math
 
 import numpy as np
+import strategies
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-
-import strategies
-from fricsym.simulation import SampledOscillator, simulate, simulate_batch
 from strategies import log_uniform
-from fricsym.simulation.batch import DIVERGENCE_FACTOR, NOT_REACHED
+
+from fricsym.simulation import SampledOscillator, simulate, simulate_batch
+from fricsym.simulation.batch import DIVERGENCE_FACTOR
 
 
 def systems(damping=True, frictionless=False):
@@ -32,7 +33,9 @@ def systems(damping=True, frictionless=False):
         f0=st.just(0.0) if frictionless else log_uniform(-4.0, 0.0),
         delta=st.one_of(st.just(0.0), st.floats(1e-6, 2.0)) if damping else st.just(0.0),
         kappa=st.one_of(st.just(0.0), st.floats(1e-6, 2.0), st.floats(40.0, 400.0)),
-        t_s=log_uniform(-4.0, 0.0), m=log_uniform(-4.0, 3.0))
+        t_s=log_uniform(-4.0, 0.0),
+        m=log_uniform(-4.0, 3.0),
+    )
 
 
 def _start(draw, sys):
@@ -101,7 +104,7 @@ _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(24)
 def _dissipation_integral(traj, points):
     """integral of v^2 dt over [points[0], points[-1]], Gauss-Legendre on each smooth piece."""
     total = 0.0
-    for a, b in zip(points[:-1], points[1:]):
+    for a, b in zip(points[:-1], points[1:], strict=False):
         if b <= a:
             continue
         t = 0.5 * (b - a) * _NODES + 0.5 * (a + b)
@@ -140,7 +143,9 @@ def test_stick_condition_at_every_stop_and_at_every_sample_at_rest(sys, data):
     traj = simulate(sys, x0, v0, n_samples=40 if sys.kappa < 10 else 8)
     t_s = sys.t_s
     # a velocity zero that sticks inside a period: at rest, at that position, until the period ends
-    for t_event, x_event, stuck in zip(traj.reversal_times, traj.reversal_positions, traj.reversal_sticks):
+    for t_event, x_event, stuck in zip(
+        traj.reversal_times, traj.reversal_positions, traj.reversal_sticks, strict=False
+    ):
         j = min(int(t_event / t_s * (1 + 1e-13)), traj.n_samples - 1)
         if stuck and t_event < traj.t[j + 1] * (1 - 1e-12):
             assert traj.v[j + 1] == 0.0 and traj.x[j + 1] == x_event
@@ -172,8 +177,9 @@ def test_each_sliding_period_is_time_reversible_without_damping(sys, data):
             continue
         s = math.copysign(1.0, traj.v[j])
         reverse_force = traj.control_force[j] - 2.0 * s * sys.f_C
-        back = simulate(backwards, traj.x[j + 1], -traj.v[j + 1], n_samples=1,
-                        x_prev=-reverse_force / sys.k_p, v_prev=0.0)
+        back = simulate(
+            backwards, traj.x[j + 1], -traj.v[j + 1], n_samples=1, x_prev=-reverse_force / sys.k_p, v_prev=0.0
+        )
         x_scale = max(abs(traj.x[j]), abs(traj.x[j + 1]), abs(reverse_force) / sys.k_p)
         v_scale = max(abs(traj.v[j]), abs(traj.v[j + 1])) + x_scale * _rate(sys)
         # no velocity zero on the way back, except on the final instant when v_j is ~0 (snapped)
@@ -185,19 +191,25 @@ def test_each_sliding_period_is_time_reversible_without_damping(sys, data):
 
 
 @settings(settings.get_profile("moderate"))
-@given(p=st.floats(0.01, 3.0), delta=st.one_of(st.just(0.0), st.floats(1e-6, 2.0)),
-       kappa=st.one_of(st.just(0.0), st.floats(1e-6, 2.0)), d=st.one_of(st.just(0.0), st.floats(0.0, 1.5)),
-       delay=st.sampled_from([0, 1]), ratio=st.floats(-30.0, 30.0), v_ratio=st.floats(-2.0, 2.0),
-       scales=st.tuples(*[st.floats(-6.0, 6.0)] * 6))
-def test_same_dimensionless_groups_give_the_same_dimensionless_trajectory(p, delta, kappa, d, delay, ratio,
-                                                                          v_ratio, scales):
+@given(
+    p=st.floats(0.01, 3.0),
+    delta=st.one_of(st.just(0.0), st.floats(1e-6, 2.0)),
+    kappa=st.one_of(st.just(0.0), st.floats(1e-6, 2.0)),
+    d=st.one_of(st.just(0.0), st.floats(0.0, 1.5)),
+    delay=st.sampled_from([0, 1]),
+    ratio=st.floats(-30.0, 30.0),
+    v_ratio=st.floats(-2.0, 2.0),
+    scales=st.tuples(*[st.floats(-6.0, 6.0)] * 6),
+)
+def test_same_dimensionless_groups_give_the_same_dimensionless_trajectory(
+    p, delta, kappa, d, delay, ratio, v_ratio, scales
+):
     """m x'' + b x' + k x + f_C sgn x' = -k_p x_j - k_d v_j in units of f0 and t_s depends on p, delta,
     kappa, d only: xi = x/f0, tau = t/t_s, xi' = v t_s/f0 (derived from the equation of motion)."""
     runs = []
     for m_exp, t_exp, f0_exp in (scales[:3], scales[3:]):
         m, t_s, f0 = 10.0**m_exp, 10.0**t_exp, 10.0**f0_exp
-        sys = SampledOscillator.from_dimensionless(p, p * f0, t_s, m=m, delta=delta, kappa=kappa, d=d,
-                                                   delay=delay)
+        sys = SampledOscillator.from_dimensionless(p, p * f0, t_s, m=m, delta=delta, kappa=kappa, d=d, delay=delay)
         traj = simulate(sys, ratio * f0, v_ratio * f0 / t_s, n_samples=40)
         runs.append((traj, sys))
     (a, sa), (b, sb) = runs
@@ -216,14 +228,19 @@ def test_same_dimensionless_groups_give_the_same_dimensionless_trajectory(p, del
     if a.stop_index != b.stop_index:
         assert a.stopped and b.stopped
         first, last = sorted((a.stop_index, b.stop_index))
-        assert np.abs(eta_a[first:last + 1]).max() <= 1e-12 * scale
-        assert np.abs(eta_b[first:last + 1]).max() <= 1e-12 * scale
+        assert np.abs(eta_a[first : last + 1]).max() <= 1e-12 * scale
+        assert np.abs(eta_b[first : last + 1]).max() <= 1e-12 * scale
 
 
 @settings(settings.get_profile("costly"))
-@given(p=st.floats(0.05, 6.0), f0=st.floats(1e-3, 1.0), delay=st.sampled_from([0, 1]),
-       delta=st.one_of(st.just(0.0), st.floats(1e-6, 0.5)), factor=st.floats(1.5, DIVERGENCE_FACTOR),
-       seed=st.integers(0, 2**32 - 1))
+@given(
+    p=st.floats(0.05, 6.0),
+    f0=st.floats(1e-3, 1.0),
+    delay=st.sampled_from([0, 1]),
+    delta=st.one_of(st.just(0.0), st.floats(1e-6, 0.5)),
+    factor=st.floats(1.5, DIVERGENCE_FACTOR),
+    seed=st.integers(0, 2**32 - 1),
+)
 def test_batch_and_scalar_agree_on_divergence(p, f0, delay, delta, factor, seed):
     """Same factor: same diverged/stopped flags, same indices; the batch's frozen state is simulate's sample there."""
     sys = SampledOscillator.from_dimensionless(p, p * f0, 0.01, m=0.5, delta=delta, delay=delay)
@@ -237,7 +254,7 @@ def test_batch_and_scalar_agree_on_divergence(p, f0, delay, delta, factor, seed)
         assert traj.diverge_index == res.diverge_index[i]
         assert traj.stop_index == res.stop_index[i]
         k = traj.diverge_index if traj.diverged else -1
-        x_scale = max(np.abs(traj.x[:k + 1 or None]).max(), sys.f0)
-        v_scale = max(np.abs(traj.v[:k + 1 or None]).max(), sys.f0 * sys.omega_n)
+        x_scale = max(np.abs(traj.x[: k + 1 or None]).max(), sys.f0)
+        v_scale = max(np.abs(traj.v[: k + 1 or None]).max(), sys.f0 * sys.omega_n)
         assert abs(traj.x[k] - res.x[i]) <= 1e-12 * x_scale
         assert abs(traj.v[k] - res.v[i]) <= 1e-12 * v_scale

@@ -1,4 +1,5 @@
 """The main job: executes notebooks, records checks and figures, fails loudly naming notebook and cell."""
+
 import json
 import re
 import subprocess
@@ -17,21 +18,41 @@ def _notebook(path, sources):
 
 
 def _run(tmp_path, *extra):
-    return subprocess.run([sys.executable, "-m", "fricsym", "reproduce", "--notebooks", str(tmp_path / "nbs"),
-                           "--out", str(tmp_path / "out"), "--fast", *extra], capture_output=True, text=True)
+    return subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fricsym",
+            "reproduce",
+            "--notebooks",
+            str(tmp_path / "nbs"),
+            "--out",
+            str(tmp_path / "out"),
+            "--fast",
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+    )
 
 
 def test_passing_and_failing_notebooks(tmp_path):
     (tmp_path / "nbs").mkdir()
-    _notebook(tmp_path / "nbs" / "01_good.ipynb", [
-        "import matplotlib.pyplot as plt\nfrom fricsym.notebook import check, save_figure, FAST",
-        "check('one plus one', 'Eq. (0.1)', 1 + 1 == 2)\nassert FAST",
-        "fig, ax = plt.subplots(); ax.plot([0, 1]); save_figure(fig, 'line'); plt.close(fig)",
-    ])
-    _notebook(tmp_path / "nbs" / "02_bad.ipynb", [
-        "from fricsym.notebook import check",
-        "check('a wrong claim', 'Eq. (9.9)', 1 + 1 == 3)",
-    ])
+    _notebook(
+        tmp_path / "nbs" / "01_good.ipynb",
+        [
+            "import matplotlib.pyplot as plt\nfrom fricsym.notebook import check, save_figure, FAST",
+            "check('one plus one', 'Eq. (0.1)', 1 + 1 == 2)\nassert FAST",
+            "fig, ax = plt.subplots(); ax.plot([0, 1]); save_figure(fig, 'line'); plt.close(fig)",
+        ],
+    )
+    _notebook(
+        tmp_path / "nbs" / "02_bad.ipynb",
+        [
+            "from fricsym.notebook import check",
+            "check('a wrong claim', 'Eq. (9.9)', 1 + 1 == 3)",
+        ],
+    )
     res = _run(tmp_path)
     assert res.returncode == 1
     assert "PASS  01_good: one plus one  [Eq. (0.1)]" in res.stdout
@@ -57,8 +78,12 @@ def test_exception_in_notebook_is_reported(tmp_path):
     (tmp_path / "nbs").mkdir()
     nb = nbformat.v4.new_notebook()
     # a Markdown cell first: cells are counted as Jupyter counts them, code cells from 1
-    nb.cells = [nbformat.v4.new_markdown_cell("# title"), nbformat.v4.new_code_cell("x = 1"),
-                nbformat.v4.new_code_cell("raise RuntimeError('boom')"), nbformat.v4.new_code_cell("y = 2")]
+    nb.cells = [
+        nbformat.v4.new_markdown_cell("# title"),
+        nbformat.v4.new_code_cell("x = 1"),
+        nbformat.v4.new_code_cell("raise RuntimeError('boom')"),
+        nbformat.v4.new_code_cell("y = 2"),
+    ]
     nbformat.write(nb, tmp_path / "nbs" / "03_raises.ipynb")
     res = _run(tmp_path)
     assert res.returncode == 1
@@ -78,8 +103,11 @@ def test_check_raises_and_records(tmp_path, monkeypatch, capsys):
 
 
 def test_missing_notebook_folder_is_a_clear_error(tmp_path):
-    res = subprocess.run([sys.executable, "-m", "fricsym", "reproduce", "--notebooks", str(tmp_path / "nope")],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-m", "fricsym", "reproduce", "--notebooks", str(tmp_path / "nope")],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 2 and "--notebooks" in res.stderr
 
 
@@ -93,9 +121,12 @@ def test_only_matching_nothing_is_a_clear_error(tmp_path):
 
 def test_summary_escapes_bars_and_shows_the_measured_detail(tmp_path):
     (tmp_path / "nbs").mkdir()
-    _notebook(tmp_path / "nbs" / "01_bars.ipynb", [
-        "from fricsym.notebook import check\ncheck('|F| < f_C in the band', 'Eq. (2.12)', True, 'max |F| = 0.46 f_C')",
-    ])
+    _notebook(
+        tmp_path / "nbs" / "01_bars.ipynb",
+        [
+            "from fricsym.notebook import check\ncheck('|F| < f_C in the band', 'Eq. (2.12)', True, 'max |F| = 0.46 f_C')",
+        ],
+    )
     res = _run(tmp_path)
     assert res.returncode == 0, res.stdout + res.stderr
     table = [line for line in (tmp_path / "out" / "summary.md").read_text().splitlines() if line.startswith("|")]
@@ -110,15 +141,32 @@ def test_summary_escapes_bars_and_shows_the_measured_detail(tmp_path):
 
 def test_the_environment_reaches_the_kernel(tmp_path):
     (tmp_path / "nbs").mkdir()
-    _notebook(tmp_path / "nbs" / "01_env.ipynb", [
-        "import os\nfrom fricsym.notebook import check\n"
-        "check('parent variable inherited', 'env', os.environ.get('FRICSYM_TEST_MARK') == 'seen')\n"
-        "check('fast mode set', 'env', os.environ['FRICSYM_FAST'] == '1')",
-    ])
+    _notebook(
+        tmp_path / "nbs" / "01_env.ipynb",
+        [
+            "import os\nfrom fricsym.notebook import check\n"
+            "check('parent variable inherited', 'env', os.environ.get('FRICSYM_TEST_MARK') == 'seen')\n"
+            "check('fast mode set', 'env', os.environ['FRICSYM_FAST'] == '1')",
+        ],
+    )
     import os
-    res = subprocess.run([sys.executable, "-m", "fricsym", "reproduce", "--notebooks", str(tmp_path / "nbs"),
-                          "--out", str(tmp_path / "out"), "--fast"], capture_output=True, text=True,
-                         env={**os.environ, "FRICSYM_TEST_MARK": "seen"})
+
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fricsym",
+            "reproduce",
+            "--notebooks",
+            str(tmp_path / "nbs"),
+            "--out",
+            str(tmp_path / "out"),
+            "--fast",
+        ],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "FRICSYM_TEST_MARK": "seen"},
+    )
     assert res.returncode == 0, res.stdout + res.stderr
     assert "2 checks: all passed" in res.stdout
 
@@ -138,28 +186,48 @@ def test_a_full_run_replaces_the_previous_one(tmp_path):
 
 def test_only_updates_those_notebooks_inside_the_previous_run(tmp_path):
     (tmp_path / "nbs").mkdir()
-    figure = "import matplotlib.pyplot as plt\nfrom fricsym.notebook import save_figure\n" \
-             "fig, ax = plt.subplots(); save_figure(fig, 'f'); plt.close(fig)"
+    figure = (
+        "import matplotlib.pyplot as plt\nfrom fricsym.notebook import save_figure\n"
+        "fig, ax = plt.subplots(); save_figure(fig, 'f'); plt.close(fig)"
+    )
     _notebook(tmp_path / "nbs" / "01_good.ipynb", ["from fricsym.notebook import check\ncheck('x', 'y', True)", figure])
-    _notebook(tmp_path / "nbs" / "02_other.ipynb", ["from fricsym.notebook import check\ncheck('z', 'y', True)", figure])
+    _notebook(
+        tmp_path / "nbs" / "02_other.ipynb", ["from fricsym.notebook import check\ncheck('z', 'y', True)", figure]
+    )
     _notebook(tmp_path / "nbs" / "03_third.ipynb", ["from fricsym.notebook import check\ncheck('w', 'y', True)"])
     assert _run(tmp_path).returncode == 0
     out = tmp_path / "out"
-    kept_before = {p: (out / p).read_bytes() for p in ["notebooks/01_good.ipynb", "checks/01_good.jsonl",
-                                                        "figures/01_good/f.png", "notebooks/03_third.ipynb"]}
-    _notebook(tmp_path / "nbs" / "02_other.ipynb", ["from fricsym.notebook import check\ncheck('z changed', 'y', True)"])
+    kept_before = {
+        p: (out / p).read_bytes()
+        for p in [
+            "notebooks/01_good.ipynb",
+            "checks/01_good.jsonl",
+            "figures/01_good/f.png",
+            "notebooks/03_third.ipynb",
+        ]
+    }
+    _notebook(
+        tmp_path / "nbs" / "02_other.ipynb", ["from fricsym.notebook import check\ncheck('z changed', 'y', True)"]
+    )
     res = _run(tmp_path, "--only", "02")
     assert res.returncode == 0, res.stdout + res.stderr
     assert "1 notebooks, 1 checks: all passed" in res.stdout
     assert "Kept from the earlier run in that folder: 01_good, 03_third" in res.stdout
     # the other notebooks' files are the earlier run's, byte for byte
     assert {p: (out / p).read_bytes() for p in kept_before} == kept_before
-    assert sorted(p.name for p in (out / "notebooks").iterdir()) == ["01_good.ipynb", "02_other.ipynb", "03_third.ipynb"]
+    assert sorted(p.name for p in (out / "notebooks").iterdir()) == [
+        "01_good.ipynb",
+        "02_other.ipynb",
+        "03_third.ipynb",
+    ]
     # 02's own earlier files are gone with its earlier run: its new run saved no figure
     assert not (out / "figures" / "02_other").exists() or not any((out / "figures" / "02_other").iterdir())
     summary = json.loads((out / "summary.json").read_text())
     assert [(r["notebook"], [c["name"] for c in r["checks"]]) for r in summary] == [
-        ("01_good", ["x"]), ("02_other", ["z changed"]), ("03_third", ["w"])]
+        ("01_good", ["x"]),
+        ("02_other", ["z changed"]),
+        ("03_third", ["w"]),
+    ]
     table = (out / "summary.md").read_text()
     assert "| 01_good | x |" in table and "| 02_other | z changed |" in table and "| 03_third | w |" in table
     assert "3 notebooks, 3 checks: all passed" in table
@@ -215,9 +283,23 @@ class _Terminal:
 def _run_on_terminal(tmp_path, *extra):
     term = _Terminal()
     try:
-        res = subprocess.run([sys.executable, "-m", "fricsym", "reproduce", "--notebooks", str(tmp_path / "nbs"),
-                              "--out", str(tmp_path / "out"), "--fast", *extra], stdout=term.slave,
-                             stderr=subprocess.PIPE, text=True)
+        res = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "fricsym",
+                "reproduce",
+                "--notebooks",
+                str(tmp_path / "nbs"),
+                "--out",
+                str(tmp_path / "out"),
+                "--fast",
+                *extra,
+            ],
+            stdout=term.slave,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
     finally:
         term.close()
     return res.returncode, term.text, res.stderr
@@ -244,8 +326,20 @@ def test_progress_expects_the_duration_measured_in_the_last_run_here(tmp_path):
     assert "330" not in screen
     # a run in the other mode keeps this mode's measurement
     _notebook(tmp_path / "nbs" / "01_two.ipynb", ["x = 1"])
-    res = subprocess.run([sys.executable, "-m", "fricsym", "reproduce", "--notebooks", str(tmp_path / "nbs"),
-                          "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fricsym",
+            "reproduce",
+            "--notebooks",
+            str(tmp_path / "nbs"),
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 0, res.stdout + res.stderr
     measured_after = json.loads((tmp_path / "out" / "durations.json").read_text())
     assert measured_after["fast"]["01_two"] >= 2.5 and 0 < measured_after["full"]["01_two"] < 2.5
@@ -277,8 +371,21 @@ def test_a_failed_run_leaves_no_lock(tmp_path):
     # nor a refused one
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "mine.txt").write_text("mine")
-    res = subprocess.run([sys.executable, "-m", "fricsym", "reproduce", "--notebooks", str(tmp_path / "nbs"),
-                          "--out", str(tmp_path / "other"), "--fast"], capture_output=True, text=True)
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fricsym",
+            "reproduce",
+            "--notebooks",
+            str(tmp_path / "nbs"),
+            "--out",
+            str(tmp_path / "other"),
+            "--fast",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 1 and "is not the output of an earlier run" in res.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["nbs", "other", "out"]
 
@@ -293,12 +400,28 @@ def test_ctrl_c_prints_one_line_exits_130_and_keeps_the_previous_run(tmp_path):
     assert _run(tmp_path).returncode == 0
     before = (tmp_path / "out" / "summary.md").read_text()
     marker = tmp_path / "sleeping"
-    _notebook(tmp_path / "nbs" / "02_slow.ipynb", ["import time", f"open({str(marker)!r}, 'w').close()\ntime.sleep(120)"])
+    _notebook(
+        tmp_path / "nbs" / "02_slow.ipynb", ["import time", f"open({str(marker)!r}, 'w').close()\ntime.sleep(120)"]
+    )
     term = _Terminal()
     # its own process group, which receives the SIGINT as a terminal's Ctrl-C would
-    run = subprocess.Popen([sys.executable, "-m", "fricsym", "reproduce", "--notebooks", str(tmp_path / "nbs"),
-                            "--out", str(tmp_path / "out"), "--fast"], stdout=term.slave, stderr=subprocess.PIPE,
-                           text=True, start_new_session=True)
+    run = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "fricsym",
+            "reproduce",
+            "--notebooks",
+            str(tmp_path / "nbs"),
+            "--out",
+            str(tmp_path / "out"),
+            "--fast",
+        ],
+        stdout=term.slave,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     try:
         deadline = time.monotonic() + 120
         while not marker.exists() and time.monotonic() < deadline:
@@ -320,7 +443,8 @@ def test_ctrl_c_prints_one_line_exits_130_and_keeps_the_previous_run(tmp_path):
     assert "[2/2] 02_slow.ipynb code cell 2/2, " in term.text
     assert "Traceback" not in stderr and "Error" not in stderr
     assert stderr.strip().splitlines() == [
-        f"interrupted: 02_slow.ipynb, code cell 2/2; {tmp_path / 'out'} keeps the previous run"]
+        f"interrupted: 02_slow.ipynb, code cell 2/2; {tmp_path / 'out'} keeps the previous run"
+    ]
     assert (tmp_path / "out" / "summary.md").read_text() == before
     assert not (tmp_path / "out" / "notebooks" / "02_slow.ipynb").exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["nbs", "out", "sleeping"]

@@ -1,22 +1,21 @@
 """simulate_batch equals simulate run by run; flags, sentinels, divergence, validation."""
+
 import math
 
 import numpy as np
 import pytest
+import strategies
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fricsym as fs
-import strategies
+from fricsym.core.period import REC_WIDTH, step_interval
 from fricsym.simulation import SampledOscillator, simulate, simulate_batch
-from fricsym.core.period import REC_WIDTH
-from fricsym.core.period import step_interval
 from fricsym.simulation.batch import NOT_REACHED, step_period
 
 
 def _assert_batch_equals_scalar(sys, x0, v0, n_samples, x_prev=None, v_prev=None, rtol=1e-12):
-    res = simulate_batch(sys, x0, v0, n_samples=n_samples, x_prev=x_prev, v_prev=v_prev,
-                         divergence_factor=1e300)
+    res = simulate_batch(sys, x0, v0, n_samples=n_samples, x_prev=x_prev, v_prev=v_prev, divergence_factor=1e300)
     x0b, v0b = np.broadcast_arrays(np.asarray(x0, float), np.asarray(v0, float))
     held = (None, None) if x_prev is None else np.broadcast_arrays(np.asarray(x_prev, float), np.asarray(v_prev, float))
     for i in np.ndindex(res.shape):
@@ -57,8 +56,9 @@ def test_batch_equals_scalar_for_random_systems(sys, seed):
 
 def test_broadcasting_shapes_and_sentinels():
     sys = SampledOscillator(m=1.0, f_C=0.1, k_p=1.0, t_s=0.1)
-    res = simulate_batch(sys, np.array([[0.05], [2.0], [50.0]]), np.array([0.0, 0.3]), n_samples=200,
-                         divergence_factor=3.0)
+    res = simulate_batch(
+        sys, np.array([[0.05], [2.0], [50.0]]), np.array([0.0, 0.3]), n_samples=200, divergence_factor=3.0
+    )
     assert res.shape == (3, 2) and res.stop_index.dtype.kind == "i"
     # inside the stick band and at rest: stops at sample 0
     assert res.stopped[0, 0] and res.stop_index[0, 0] == 0 and res.x[0, 0] == 0.05
@@ -99,8 +99,14 @@ def test_the_vectorised_step_is_the_scalar_core_step(changes):
     x1, v1 = step_period(x, v, f_u, sys)
     pc = sys.period_constants
     none = np.zeros((0, REC_WIDTH))
-    scalar = np.array([step_interval(float(a), float(b), float(f), 0.0, pc.t_s, pc.g, pc.gp, pc.big_g, pc.f_C, pc,
-                                     False, none, 0)[:2] for a, b, f in zip(x, v, f_u)])
+    scalar = np.array(
+        [
+            step_interval(float(a), float(b), float(f), 0.0, pc.t_s, pc.g, pc.gp, pc.big_g, pc.f_C, pc, False, none, 0)[
+                :2
+            ]
+            for a, b, f in zip(x, v, f_u, strict=False)
+        ]
+    )
     if not changes:
         np.testing.assert_array_equal(x1, scalar[:, 0])
         np.testing.assert_array_equal(v1, scalar[:, 1])
@@ -117,9 +123,12 @@ def test_top_level_names():
 @pytest.mark.parametrize(
     "kwargs, name",
     [
-        (dict(x0=[1.0, math.nan]), "x0"), (dict(v0=[0.0, math.inf]), "v0"),
-        (dict(n_samples=-3), "n_samples"), (dict(divergence_factor=0.0), "divergence_factor"),
-        (dict(divergence_factor=math.nan), "divergence_factor"), (dict(x_prev=[1.0, 2.0]), "x_prev"),
+        (dict(x0=[1.0, math.nan]), "x0"),
+        (dict(v0=[0.0, math.inf]), "v0"),
+        (dict(n_samples=-3), "n_samples"),
+        (dict(divergence_factor=0.0), "divergence_factor"),
+        (dict(divergence_factor=math.nan), "divergence_factor"),
+        (dict(x_prev=[1.0, 2.0]), "x_prev"),
         (dict(x0=[1.0, 2.0], v0=[1.0, 2.0, 3.0]), "x0, v0.*broadcast"),
     ],
 )
@@ -141,6 +150,7 @@ def test_advance_periods_with_the_delay_returns_the_held_sample_of_one_period():
     sys = fs.SampledOscillator(1.0, 1.0, 1.0, 1.0, delay=1)
     x = np.linspace(1.2, 3.0, 5)
     for engine in ("numpy", "numba") if fs.simulation.batch.numba_available() else ("numpy",):
-        out = fs.simulation.batch.advance_periods(sys, x, np.zeros(5), 1, x_held=x.copy(), v_held=np.zeros(5),
-                                                  k_p=np.ones(5), k_d=np.zeros(5), engine=engine)
+        out = fs.simulation.batch.advance_periods(
+            sys, x, np.zeros(5), 1, x_held=x.copy(), v_held=np.zeros(5), k_p=np.ones(5), k_d=np.zeros(5), engine=engine
+        )
         assert np.array_equal(out[2], x) and np.array_equal(out[3], np.zeros(5))

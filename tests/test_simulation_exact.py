@@ -1,4 +1,5 @@
 """The exact event-driven simulator: kernels, invariants, ties, the thesis disk example."""
+
 import math
 
 import numpy as np
@@ -7,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.linalg import expm
 
-from fricsym.simulation import STICK_RTOL, SampledOscillator, simulate
 from fricsym.core.period import first_velocity_zero, flow_coefficients
 from fricsym.engines.numpy_engine import first_velocity_zero_array, flow_coefficients_array
+from fricsym.simulation import STICK_RTOL, SampledOscillator, simulate
 
 
 def _factored_beta2(alpha, w2):
@@ -26,9 +27,23 @@ def _expm_coefficients(alpha, w2, tau):
 
 # regimes: parabola, series, overdamped, near-critical, underdamped, heavy overdamping
 _KERNEL_CASES = [
-    (0.0, 0.0), (1e-9, 0.0), (0.3, 0.0), (40.0, 0.0), (0.0, 1e-8), (0.0, 4.0), (0.0, 900.0),
-    (2.0, 4.0), (2.0, 4.0 * (1 + 1e-13)), (2.0, 4.0 * (1 - 1e-13)), (2.0, 4.0 * (1 + 1e-7)),
-    (2.0, 3.0), (5.0, 1.0), (300.0, 2.0), (0.05, 2500.0), (1e-7, 1e-3), (7.0, 49.5),
+    (0.0, 0.0),
+    (1e-9, 0.0),
+    (0.3, 0.0),
+    (40.0, 0.0),
+    (0.0, 1e-8),
+    (0.0, 4.0),
+    (0.0, 900.0),
+    (2.0, 4.0),
+    (2.0, 4.0 * (1 + 1e-13)),
+    (2.0, 4.0 * (1 - 1e-13)),
+    (2.0, 4.0 * (1 + 1e-7)),
+    (2.0, 3.0),
+    (5.0, 1.0),
+    (300.0, 2.0),
+    (0.05, 2500.0),
+    (1e-7, 1e-3),
+    (7.0, 49.5),
 ]
 
 
@@ -98,7 +113,8 @@ def _zoh_matrices(sys):
 
 systems_frictionless = st.builds(
     lambda p, delta, kappa, d, delay, t_s: SampledOscillator.from_dimensionless(
-        p, 0.0, t_s, m=1.7, delta=delta, kappa=kappa, d=d, delay=delay),
+        p, 0.0, t_s, m=1.7, delta=delta, kappa=kappa, d=d, delay=delay
+    ),
     p=st.floats(0.01, 3.0),
     delta=st.one_of(st.just(0.0), st.floats(1e-8, 3.0)),
     kappa=st.one_of(st.just(0.0), st.floats(1e-6, 2.0), st.floats(50.0, 900.0)),
@@ -119,8 +135,7 @@ def test_frictionless_samples_follow_the_zoh_map(sys, x0, v0):
     held = z[:, :-1] if sys.delay == 0 else np.concatenate([z[:, :1], z[:, :-2]], axis=1)
     assert np.allclose(traj.control_force, -sys.k_p * held[0] - sys.k_d * held[1], rtol=1e-15, atol=0)
     predicted = phi @ z[:, :-1] + np.outer(gamma, traj.control_force)
-    scale = np.maximum(np.abs(z[:, 1:]).max(axis=1), 1e-300)[:, None] + np.array(
-        [[abs(x0)], [abs(v0)]])
+    scale = np.maximum(np.abs(z[:, 1:]).max(axis=1), 1e-300)[:, None] + np.array([[abs(x0)], [abs(v0)]])
     assert np.all(np.abs(predicted - z[:, 1:]) <= 1e-12 * scale)
 
 
@@ -176,8 +191,7 @@ def _path_length_per_period(traj):
 
 
 @settings(settings.get_profile("costly"))
-@given(p=st.floats(0.01, 3.5), ratio=st.floats(1.0, 40.0), v0=st.floats(-2.0, 2.0),
-       sign=st.sampled_from([-1.0, 1.0]))
+@given(p=st.floats(0.01, 3.5), ratio=st.floats(1.0, 40.0), v0=st.floats(-2.0, 2.0), sign=st.sampled_from([-1.0, 1.0]))
 def test_energy_identity_per_period(p, ratio, v0, sign):
     """No delay, b = k = k_d = 0: Delta E_j = (k_p/2)(x_{j+1} - x_j)^2 - f_C L_j (derived in the test doc)."""
     # Work-energy over one period with f_u = -k_p x_j held: Delta(m v^2/2) = f_u (x_{j+1} - x_j)
@@ -192,7 +206,8 @@ def test_energy_identity_per_period(p, ratio, v0, sign):
 
 systems_general = st.builds(
     lambda p, f0, delta, kappa, d, delay, t_s, m: SampledOscillator.from_dimensionless(
-        p, p * f0, t_s, m=m, delta=delta, kappa=kappa, d=d, delay=delay),
+        p, p * f0, t_s, m=m, delta=delta, kappa=kappa, d=d, delay=delay
+    ),
     p=st.floats(0.01, 3.0),
     f0=st.floats(1e-3, 1.0),
     delta=st.one_of(st.just(0.0), st.floats(1e-9, 2.0)),
@@ -214,8 +229,9 @@ def test_stick_and_reversal_decisions_and_final_rest(sys, ratio, v_ratio):
     dense_x, dense_v = traj.dense(traj.reversal_times)
     assert np.allclose(dense_x, traj.reversal_positions, rtol=1e-13, atol=1e-13 * sys.f0 + time_rounding)
     j_of_event = np.minimum((traj.reversal_times / sys.t_s * (1 + 1e-13)).astype(int), traj.n_samples - 1)
-    for t_event, x_event, stuck, j in zip(traj.reversal_times, traj.reversal_positions,
-                                          traj.reversal_sticks, j_of_event):
+    for t_event, x_event, stuck, j in zip(
+        traj.reversal_times, traj.reversal_positions, traj.reversal_sticks, j_of_event, strict=False
+    ):
         net = abs(traj.control_force[j] - sys.k * x_event)
         if t_event < traj.t[j + 1] * (1 - 1e-12):
             assert stuck == (net <= sys.f_C * (1 + 1e-9)) or abs(net - sys.f_C) < 1e-9 * sys.f_C
@@ -232,8 +248,9 @@ def test_stick_and_reversal_decisions_and_final_rest(sys, ratio, v_ratio):
             v_held = traj.v[0] if j == 0 else traj.v[j - 1]
             assert abs(-sys.k_p * x_held - sys.k_d * v_held - sys.k * x_rest) <= sys.f_C * (1 + 1e-11)
         if j > 0:  # it was not a fixed point one sample earlier
-            assert traj.v[j - 1] != 0.0 or abs((sys.k_p + sys.k) * traj.x[j - 1]) > sys.f_C * (1 - 1e-11) \
-                or sys.delay == 1
+            assert (
+                traj.v[j - 1] != 0.0 or abs((sys.k_p + sys.k) * traj.x[j - 1]) > sys.f_C * (1 - 1e-11) or sys.delay == 1
+            )
 
 
 @settings(settings.get_profile("moderate"))
@@ -253,10 +270,10 @@ def test_several_reversals_within_one_period_with_a_stiff_spring():
     traj = simulate(sys, 1.0, 0.0, n_samples=3)
     in_first = traj.reversal_times[traj.reversal_times < sys.t_s]
     assert len(in_first) >= 5
-    assert not traj.reversal_sticks[:len(in_first) - 1].any()
+    assert not traj.reversal_sticks[: len(in_first) - 1].any()
     # successive turning points alternate about the moving centre (f_u -+ f_C)/k
     f_u = traj.control_force[0]
-    deviations = traj.reversal_positions[:len(in_first)] - f_u / sys.k
+    deviations = traj.reversal_positions[: len(in_first)] - f_u / sys.k
     assert np.all(np.diff(np.sign(deviations[:-1])) != 0)
 
 
@@ -330,8 +347,11 @@ def test_delay_uses_the_held_sample():
 @pytest.mark.parametrize(
     "kwargs, name",
     [
-        (dict(x0=math.nan), "x0"), (dict(v0=math.inf), "v0"), (dict(n_samples=-1), "n_samples"),
-        (dict(n_samples=2.5), "n_samples"), (dict(x_prev=1.0), "x_prev"),
+        (dict(x0=math.nan), "x0"),
+        (dict(v0=math.inf), "v0"),
+        (dict(n_samples=-1), "n_samples"),
+        (dict(n_samples=2.5), "n_samples"),
+        (dict(x_prev=1.0), "x_prev"),
         (dict(x0=np.array([1.0, 2.0])), "x0"),
     ],
 )

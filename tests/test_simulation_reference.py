@@ -1,4 +1,5 @@
 """The exact simulator against independent integrators (solve_ivp mode machine, RK4, tanh)."""
+
 import math
 
 import numpy as np
@@ -19,7 +20,10 @@ def systems_and_states(draw):
     p = draw(st.floats(0.01, 3.0))
     kappa = draw(st.one_of(st.just(0.0), st.floats(1e-6, 2.0), st.floats(40.0, 400.0)))
     sys = SampledOscillator.from_dimensionless(
-        p, p * f0, t_s, m=m,
+        p,
+        p * f0,
+        t_s,
+        m=m,
         delta=draw(st.one_of(st.just(0.0), st.floats(1e-8, 2.0))),
         kappa=kappa,
         d=draw(st.one_of(st.just(0.0), st.floats(0.0, 1.5))),

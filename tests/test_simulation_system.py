@@ -1,4 +1,5 @@
 """SampledOscillator: validation, dimensionless groups, copies and repr."""
+
 import math
 
 import numpy as np
@@ -57,12 +58,21 @@ def test_repr_is_readable():
 @pytest.mark.parametrize(
     "kwargs, name",
     [
-        (dict(m=0.0), "m"), (dict(m=-1.0), "m"), (dict(m=math.nan), "m"),
-        (dict(f_C=-0.1), "f_C"), (dict(f_C=math.inf), "f_C"),
-        (dict(k_p=0.0), "k_p"), (dict(k_p=-2.0), "k_p"),
-        (dict(t_s=0.0), "t_s"), (dict(t_s=-0.01), "t_s"),
-        (dict(b=-1e-9), "b"), (dict(k=-1.0), "k"), (dict(k_d=-0.5), "k_d"),
-        (dict(delay=2), "delay"), (dict(delay=-1), "delay"), (dict(delay=0.5), "delay"),
+        (dict(m=0.0), "m"),
+        (dict(m=-1.0), "m"),
+        (dict(m=math.nan), "m"),
+        (dict(f_C=-0.1), "f_C"),
+        (dict(f_C=math.inf), "f_C"),
+        (dict(k_p=0.0), "k_p"),
+        (dict(k_p=-2.0), "k_p"),
+        (dict(t_s=0.0), "t_s"),
+        (dict(t_s=-0.01), "t_s"),
+        (dict(b=-1e-9), "b"),
+        (dict(k=-1.0), "k"),
+        (dict(k_d=-0.5), "k_d"),
+        (dict(delay=2), "delay"),
+        (dict(delay=-1), "delay"),
+        (dict(delay=0.5), "delay"),
         (dict(m=np.array([1.0, 2.0])), "m"),
     ],
 )
@@ -73,9 +83,19 @@ def test_bad_parameters_raise_value_error_naming_them(kwargs, name):
         SampledOscillator(**base)
 
 
-@pytest.mark.parametrize("kwargs, name", [(dict(f_C="a"), "f_C"), (dict(m="1"), "m"), (dict(k_p=b"2"), "k_p"),
-                                          (dict(t_s=None), "t_s"), (dict(b=object()), "b"), (dict(delay="1"), "delay"),
-                                          (dict(delay=True), "delay"), (dict(k_d=1 + 1j), "k_d")])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(f_C="a"), "f_C"),
+        (dict(m="1"), "m"),
+        (dict(k_p=b"2"), "k_p"),
+        (dict(t_s=None), "t_s"),
+        (dict(b=object()), "b"),
+        (dict(delay="1"), "delay"),
+        (dict(delay=True), "delay"),
+        (dict(k_d=1 + 1j), "k_d"),
+    ],
+)
 def test_strings_and_objects_are_not_numbers(kwargs, name):
     base = dict(m=1.0, f_C=0.1, k_p=1.0, t_s=0.1)
     base.update(kwargs)
@@ -105,8 +125,9 @@ def test_the_system_computes_its_core_constants_once():
     assert sys.variant_constants == variant_constants(pc, 0.4, 0.5, 1e-3, 0.03)
     changed = sys.with_(b=0.0)
     assert changed.period_constants == period_constants(2.0, 0.3, 0.0, 7.0, 0.1) != pc
-    assert hash(changed) == hash(SampledOscillator(2.0, 0.3, 5.0, 0.1, f_S=0.4, k=7.0, k_i=0.5, latency=0.03,
-                                                   quantum=1e-3))
+    assert hash(changed) == hash(
+        SampledOscillator(2.0, 0.3, 5.0, 0.1, f_S=0.4, k=7.0, k_i=0.5, latency=0.03, quantum=1e-3)
+    )
 
 
 @pytest.mark.parametrize("not_a_system", [None, 1.0, "disk", (1.0, 0.1, 1.0, 0.1)])
@@ -116,17 +137,30 @@ def test_check_system_is_the_one_type_check(not_a_system):
 
     disk = fs.parameters.disk_model(1.48e-3)
     assert check_system(disk) is disk
-    calls = [lambda: check_system(not_a_system), lambda: fs.simulate(not_a_system, 1.0, n_samples=3),
-             lambda: fs.simulate_batch(not_a_system, [1.0], n_samples=3),
-             lambda: fs.design.loop_eigenvalues(not_a_system),
-             lambda: fs.analysis.escape_radius(not_a_system)]
+    calls = [
+        lambda: check_system(not_a_system),
+        lambda: fs.simulate(not_a_system, 1.0, n_samples=3),
+        lambda: fs.simulate_batch(not_a_system, [1.0], n_samples=3),
+        lambda: fs.design.loop_eigenvalues(not_a_system),
+        lambda: fs.analysis.escape_radius(not_a_system),
+    ]
     for call in calls:
         with pytest.raises(TypeError, match="sys must be a SampledOscillator"):
             call()
 
 
-@pytest.mark.parametrize("kwargs", [dict(), dict(b=0.3), dict(k=40.0), dict(k_d=0.2), dict(delay=1),
-                                    dict(b=0.2, k=3.0, k_d=0.1, delay=1), dict(b=30.0, k=5.0)])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(),
+        dict(b=0.3),
+        dict(k=40.0),
+        dict(k_d=0.2),
+        dict(delay=1),
+        dict(b=0.2, k=3.0, k_d=0.1, delay=1),
+        dict(b=30.0, k=5.0),
+    ],
+)
 def test_the_two_loop_matrices_agree(kwargs):
     """The closed-form loop matrix (escape region, python-control) equals the one stepped by the core
     (loop eigenvalues), in the stepped form's state scaling z = (x, t_s v, ...), to rounding."""

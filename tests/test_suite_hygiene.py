@@ -19,6 +19,7 @@ Each file under tests/ is parsed with ``ast`` and these rules are enforced:
    the ``rng`` fixture or makes its own generator, so its draws do not depend on which tests
    ran before it.
 """
+
 from __future__ import annotations
 
 import ast
@@ -74,8 +75,11 @@ def _test_functions(tree):
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.name.startswith("test"):
             yield node
         elif isinstance(node, ast.ClassDef) and node.name.startswith("Test"):
-            yield from (item for item in node.body
-                        if isinstance(item, (ast.FunctionDef, ast.AsyncFunctionDef)) and item.name.startswith("test"))
+            yield from (
+                item
+                for item in node.body
+                if isinstance(item, (ast.FunctionDef, ast.AsyncFunctionDef)) and item.name.startswith("test")
+            )
 
 
 def _module_level_statements(tree):
@@ -103,8 +107,9 @@ def problems(source: str, filename: str) -> list[str]:
             if _is_hypothesis_test(function):
                 for node in _own_returns(function):
                     if node.value is None:
-                        found.append(f"{filename}:{node.lineno}: bare return in the hypothesis test "
-                                     f"{function.name} (use assume)")
+                        found.append(
+                            f"{filename}:{node.lineno}: bare return in the hypothesis test {function.name} (use assume)"
+                        )
     if Path(filename).name != "conftest.py":
         for node in ast.walk(tree):
             if isinstance(node, ast.Call) and any(k.arg == "max_examples" for k in node.keywords):
@@ -127,7 +132,7 @@ def test_the_suite_follows_the_rules(path):
 
 
 # -- the checker itself, on planted breaches -----------------------------------------------
-PLANTED = '''
+PLANTED = """
 import numpy as np
 from hypothesis import given, settings, assume
 from hypothesis import strategies as st
@@ -166,7 +171,7 @@ def test_good_numpy():
 
 def helper_without_assert():
     return 1
-'''
+"""
 
 
 def test_the_checker_finds_the_planted_breaches():
@@ -182,7 +187,9 @@ def test_the_checker_finds_the_planted_breaches():
 def test_the_checker_allows_max_examples_in_conftest_and_ignores_helpers_outside_test_files():
     assert problems(PLANTED, "conftest.py") == [
         "conftest.py:6: module-level random generator (default_rng)",
-        "conftest.py:7: module-level random generator (seed)"]
+        "conftest.py:7: module-level random generator (seed)",
+    ]
     assert problems("def test_x():\n    pass\n", "helpers.py") == []
     assert problems("class TestA:\n    def test_x(self):\n        pass\n", "test_a.py") == [
-        "test_a.py:2: test_x asserts nothing"]
+        "test_a.py:2: test_x asserts nothing"
+    ]

@@ -4,19 +4,20 @@ The oracle (tests/oracle.py) writes u_j = k_p e_{j-d} + k_d (r'_{j-d} - v_hat_{j
 + f_hat_C sgn(v_hat_{j-d}) from the equations; ``simulate``, both engines of ``simulate_batch`` and
 ``simulate_reference`` must agree with it on random systems with every variant.
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
+import oracle
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import references, systems
 
 import fricsym as fs
-import oracle
 from fricsym.simulation import simulate_reference, simulate_rk4
-from strategies import references, systems
 
 AGREEMENT = 1e-10  # of the run's scale max(|x - r|, |x|, f0) (and that times omega_loop for v)
 N_SAMPLES = 60
@@ -50,8 +51,9 @@ def test_simulate_equals_the_oracle(case):
     scale = _scale(traj)
     assert np.max(np.abs(traj.x[:n] - run.x)) <= AGREEMENT * scale
     assert np.max(np.abs(traj.v[:n] - run.v)) <= AGREEMENT * scale * sys.omega_loop
-    np.testing.assert_allclose(traj.integral[:n], run.integral, rtol=0,
-                               atol=AGREEMENT * scale * sys.t_s * (N_SAMPLES + 1))
+    np.testing.assert_allclose(
+        traj.integral[:n], run.integral, rtol=0, atol=AGREEMENT * scale * sys.t_s * (N_SAMPLES + 1)
+    )
 
 
 @pytest.mark.parametrize("engine", ["numpy", "numba"])
@@ -60,8 +62,9 @@ def test_simulate_equals_the_oracle(case):
 def test_both_engines_equal_the_oracle(engine, case):
     sys, reference, x0, v0, x_prev = case
     run = oracle.simulate(sys, x0, v0, n_samples=N_SAMPLES, reference=reference, x_prev=x_prev)
-    batch = fs.simulate_batch(sys, [x0], v0, n_samples=N_SAMPLES, reference=reference, x_prev=x_prev,
-                              divergence_factor=1e300, engine=engine)
+    batch = fs.simulate_batch(
+        sys, [x0], v0, n_samples=N_SAMPLES, reference=reference, x_prev=x_prev, divergence_factor=1e300, engine=engine
+    )
     last = run.stop_index if run.stop_index is not None else N_SAMPLES
     assert (int(batch.stop_index[0]) if batch.stopped[0] else None) == run.stop_index
     scale = max(float(np.max(np.abs(run.x))), sys.f0)
@@ -124,19 +127,23 @@ def test_rk4_accepts_a_reference_and_rejects_compensation():
         simulate_rk4(sys.with_(compensation=0.1), 0.0, n_samples=5)
 
 
-@pytest.mark.parametrize("changes, error, match", [
-    ({"compensation": -0.1}, ValueError, "compensation"),
-    ({"compensation": math.inf}, ValueError, "compensation"),
-    ({"velocity": "estimated"}, ValueError, "velocity"),
-    ({"velocity": 1}, TypeError, "velocity"),
-])
+@pytest.mark.parametrize(
+    "changes, error, match",
+    [
+        ({"compensation": -0.1}, ValueError, "compensation"),
+        ({"compensation": math.inf}, ValueError, "compensation"),
+        ({"velocity": "estimated"}, ValueError, "velocity"),
+        ({"velocity": 1}, TypeError, "velocity"),
+    ],
+)
 def test_bad_tracking_parameters(changes, error, match):
     with pytest.raises(error, match=match):
         fs.SampledOscillator(1.0, 0.2, 3000.0, 0.01, **changes)
 
 
-@pytest.mark.parametrize("reference, error", [
-    (math.nan, ValueError), (math.inf, ValueError), ("ramp", TypeError), ([0.0, 1.0], TypeError)])
+@pytest.mark.parametrize(
+    "reference, error", [(math.nan, ValueError), (math.inf, ValueError), ("ramp", TypeError), ([0.0, 1.0], TypeError)]
+)
 def test_bad_references(reference, error):
     sys = fs.SampledOscillator(1.0, 0.2, 3000.0, 0.01)
     with pytest.raises(error, match="reference"):

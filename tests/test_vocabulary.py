@@ -9,6 +9,7 @@
 * The public namespaces list their public names and no helper (``annotations``,
   ``TYPE_CHECKING``, ``importlib``, ``np`` ...).
 """
+
 import inspect
 import math
 
@@ -64,18 +65,26 @@ CASES = {
     "smooth never stops": (lambda: simulate_smooth(SYS, 0.05, epsilon=1e-3, n_samples=20), "neither"),
     "continuous stops": (lambda: simulate_continuous(OSC, 2.0), "stopped"),
     "continuous rests from the start": (lambda: simulate_continuous(OSC, 0.01), "stopped"),
-    "continuous grows past the limit": (lambda: simulate_continuous(OSC_NEGATIVE, 2.0, amplitude_limit=10.0),
-                                        "diverged"),
+    "continuous grows past the limit": (
+        lambda: simulate_continuous(OSC_NEGATIVE, 2.0, amplitude_limit=10.0),
+        "diverged",
+    ),
     "continuous runs away": (lambda: simulate_continuous(OSC_RUNAWAY, 1.0), "diverged"),
     "continuous creeps onto the band": (lambda: simulate_continuous(OSC_CREEP, 1.0), "neither"),
     "continuous reference stops": (lambda: simulate_continuous_reference(OSC, 2.0), "stopped"),
     "friction loop stops": (lambda: simulate_friction_loop(SYS, 0.05, law=Coulomb(0.2), n_samples=300), "stopped"),
-    "friction loop (Stribeck) stops": (lambda: simulate_friction_loop(
-        SYS, 0.05, law=Stribeck(0.2, 0.3, 0.05), n_samples=600), "stopped"),
-    "friction loop (tanh) never stops": (lambda: simulate_friction_loop(
-        SYS, 0.1, law=SmoothCoulomb(0.2, 1e-2), n_samples=20), "neither"),
-    "friction loop diverges": (lambda: simulate_friction_loop(UNSTABLE, 0.5, law=Coulomb(0.2), n_samples=40),
-                               "diverged"),
+    "friction loop (Stribeck) stops": (
+        lambda: simulate_friction_loop(SYS, 0.05, law=Stribeck(0.2, 0.3, 0.05), n_samples=600),
+        "stopped",
+    ),
+    "friction loop (tanh) never stops": (
+        lambda: simulate_friction_loop(SYS, 0.1, law=SmoothCoulomb(0.2, 1e-2), n_samples=20),
+        "neither",
+    ),
+    "friction loop diverges": (
+        lambda: simulate_friction_loop(UNSTABLE, 0.5, law=Coulomb(0.2), n_samples=40),
+        "diverged",
+    ),
 }
 
 
@@ -90,12 +99,13 @@ def assert_trajectory_protocol(traj, outcome, rests_exactly=True):
     assert (traj.stop_index != NOT_REACHED) is traj.stopped
     assert (traj.diverge_index != NOT_REACHED) is traj.diverged
     assert {"stopped": traj.stopped, "diverged": traj.diverged, "neither": not (traj.stopped or traj.diverged)}[
-        outcome], (outcome, traj.stopped, traj.diverged)
+        outcome
+    ], (outcome, traj.stopped, traj.diverged)
     if traj.stopped:
         assert 0 <= traj.stop_index < t.size
         assert math.isfinite(traj.stop_time) and traj.stop_time <= t[traj.stop_index]
         if rests_exactly:  # the body stays where it stopped, at v = 0
-            assert np.all(x[traj.stop_index:] == x[traj.stop_index]) and np.all(v[traj.stop_index:] == 0.0)
+            assert np.all(x[traj.stop_index :] == x[traj.stop_index]) and np.all(v[traj.stop_index :] == 0.0)
     else:
         assert traj.stop_time == math.inf
     if traj.diverged:
@@ -141,23 +151,30 @@ def test_continuous_trajectory_indexes_its_events():
     runaway = simulate_continuous(OSC_RUNAWAY, 1.0)
     assert runaway.diverge_index == len(runaway.t) - 1  # the start of the arc that runs away
     limited = simulate_continuous(OSC_NEGATIVE, 2.0, amplitude_limit=10.0)
-    assert abs(limited.x[limited.diverge_index]) > 10.0 >= np.max(np.abs(limited.x[:limited.diverge_index]))
+    assert abs(limited.x[limited.diverge_index]) > 10.0 >= np.max(np.abs(limited.x[: limited.diverge_index]))
 
 
 def test_friction_loop_flags_divergence_with_the_bound_of_simulate():
     exact = simulate(UNSTABLE, 0.5, n_samples=40)
     loop = simulate_friction_loop(UNSTABLE, 0.5, law=Coulomb(UNSTABLE.f_C), n_samples=40)
     assert exact.diverged and loop.diverge_index == exact.diverge_index
-    np.testing.assert_allclose(loop.x[:exact.diverge_index + 1], exact.x[:exact.diverge_index + 1], rtol=1e-6)
+    np.testing.assert_allclose(loop.x[: exact.diverge_index + 1], exact.x[: exact.diverge_index + 1], rtol=1e-6)
 
 
 # ---------------------------------------------------------------- the call convention
 
+
 def _simulators():
-    sims = {"simulate": simulate, "simulate_batch": fs.simulate_batch, "simulate_reference": simulate_reference,
-            "simulate_rk4": simulate_rk4, "simulate_smooth": simulate_smooth,
-            "simulate_friction_loop": simulate_friction_loop, "simulate_continuous": simulate_continuous,
-            "simulate_continuous_reference": simulate_continuous_reference}
+    sims = {
+        "simulate": simulate,
+        "simulate_batch": fs.simulate_batch,
+        "simulate_reference": simulate_reference,
+        "simulate_rk4": simulate_rk4,
+        "simulate_smooth": simulate_smooth,
+        "simulate_friction_loop": simulate_friction_loop,
+        "simulate_continuous": simulate_continuous,
+        "simulate_continuous_reference": simulate_continuous_reference,
+    }
     from fricsym.peers import mujoco as pm
 
     sims["peers.mujoco.simulate"] = pm.simulate
@@ -169,8 +186,11 @@ def test_every_simulator_is_called_as_sys_x0_v0_then_keywords(name):
     parameters = list(inspect.signature(_simulators()[name]).parameters.values())
     head = [(p.name, p.kind, p.default) for p in parameters[:3]]
     positional = inspect.Parameter.POSITIONAL_OR_KEYWORD
-    assert head == [("sys", positional, inspect.Parameter.empty), ("x0", positional, inspect.Parameter.empty),
-                    ("v0", positional, 0.0)]
+    assert head == [
+        ("sys", positional, inspect.Parameter.empty),
+        ("x0", positional, inspect.Parameter.empty),
+        ("v0", positional, 0.0),
+    ]
     rest = parameters[3:]
     assert all(p.kind in (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.VAR_KEYWORD) for p in rest)
     names = [p.name for p in rest]
@@ -210,8 +230,9 @@ def test_friction_loop_takes_its_friction_from_the_law():
 HELPERS = {"annotations", "TYPE_CHECKING", "importlib", "typing", "np", "math", "warnings", "dataclass", "field"}
 
 
-@pytest.mark.parametrize("name", ["fricsym", "fricsym.simulation", "fricsym.friction", "fricsym.results",
-                                  "fricsym.parameters"])
+@pytest.mark.parametrize(
+    "name", ["fricsym", "fricsym.simulation", "fricsym.friction", "fricsym.results", "fricsym.parameters"]
+)
 def test_public_namespaces_list_their_public_names_and_no_helpers(name):
     import importlib
 

@@ -29,6 +29,7 @@ Modules, one job each:
   (:func:`~.energy.energy_balance`, :func:`~.energy.path_per_period`);
 * :mod:`.periodicity` — the period in samples of a settled motion (:func:`~.periodicity.period_in_samples`).
 """
+
 from .boundary import stop_boundary
 from .charts import BasinOfAttraction, StabilityChart, basin_of_attraction, stability_chart
 from .escape import MAX_HORIZON, escape_radius
@@ -39,11 +40,24 @@ from .stopping import critical_initial_position, highest_gain_for_step, stopping
 from .sweeps import critical_initial_position_over_f0, critical_over_f0_cached, stopping_sets_over_f0
 
 __all__ = [
-    "STOPPED", "DIVERGED", "UNDECIDED", "MAX_HORIZON",
-    "StoppingSet", "StabilityChart", "BasinOfAttraction", "HuntingCycle",
-    "stopping_set", "critical_initial_position", "highest_gain_for_step", "stopping_sets_over_f0",
+    "STOPPED",
+    "DIVERGED",
+    "UNDECIDED",
+    "MAX_HORIZON",
+    "StoppingSet",
+    "StabilityChart",
+    "BasinOfAttraction",
+    "HuntingCycle",
+    "stopping_set",
+    "critical_initial_position",
+    "highest_gain_for_step",
+    "stopping_sets_over_f0",
     "critical_initial_position_over_f0",
-    "critical_over_f0_cached", "stop_boundary", "stability_chart", "basin_of_attraction", "escape_radius",
+    "critical_over_f0_cached",
+    "stop_boundary",
+    "stability_chart",
+    "basin_of_attraction",
+    "escape_radius",
     "hunting_cycle",
 ]
 

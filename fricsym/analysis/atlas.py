@@ -7,6 +7,7 @@ p × delta × d × x0; :func:`stability_atlas` computes it chart by chart with
 bit-identical chunks), and :func:`first_unstopped_start` reads the boundary off any chart
 or atlas at the grid's resolution. numpy only.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -30,8 +31,19 @@ class StabilityAtlas(NamedTuple):
     outcome: np.ndarray
 
 
-def stability_atlas(p_values, x0_over_f0_values, delta_values, d_values, *, delay=0, n_samples=None,
-                    engine="auto", workers=1, client=None, jumps=True) -> StabilityAtlas:
+def stability_atlas(
+    p_values,
+    x0_over_f0_values,
+    delta_values,
+    d_values,
+    *,
+    delay=0,
+    n_samples=None,
+    engine="auto",
+    workers=1,
+    client=None,
+    jumps=True,
+) -> StabilityAtlas:
     """Outcome of every start (x0, v0 = 0) on a p × delta × d × x0/f0 grid: STOPPED, DIVERGED or UNDECIDED.
 
     One :func:`~fricsym.analysis.stability_chart` per (delta, d) pair (derived here for §3.3
@@ -58,12 +70,29 @@ def stability_atlas(p_values, x0_over_f0_values, delta_values, d_values, *, dela
     delta = V.as_float_array("delta_values", delta_values)
     d = V.as_float_array("d_values", d_values)
     if delta.ndim != 1 or d.ndim != 1 or delta.size == 0 or d.size == 0:
-        raise ValueError(f"delta_values and d_values must be non-empty 1-D arrays, got shapes {delta.shape} and {d.shape}")
+        raise ValueError(
+            f"delta_values and d_values must be non-empty 1-D arrays, got shapes {delta.shape} and {d.shape}"
+        )
     V.check_nonnegative("delta_values", delta)
     V.check_nonnegative("d_values", d)
-    charts = [[stability_chart(p_values, x0_over_f0_values, delay=delay, delta=float(dl), d=float(dd),
-                               n_samples=n_samples, engine=engine, workers=workers, client=client, jumps=jumps)
-               for dd in d] for dl in delta]
+    charts = [
+        [
+            stability_chart(
+                p_values,
+                x0_over_f0_values,
+                delay=delay,
+                delta=float(dl),
+                d=float(dd),
+                n_samples=n_samples,
+                engine=engine,
+                workers=workers,
+                client=client,
+                jumps=jumps,
+            )
+            for dd in d
+        ]
+        for dl in delta
+    ]
     first = charts[0][0]
     outcome = np.array([[chart.outcome for chart in row] for row in charts], dtype=np.int8)
     return StabilityAtlas(first.p, first.x0_over_f0, delta, d, outcome)
@@ -91,8 +120,9 @@ def first_unstopped_start(chart) -> np.ndarray:
     x0 = V.as_float_array("chart.x0_over_f0", chart.x0_over_f0)
     outcome = np.asarray(chart.outcome)
     if x0.ndim != 1 or outcome.ndim < 1 or outcome.shape[-1] != x0.size:
-        raise ValueError(f"chart.outcome's last axis must run over chart.x0_over_f0, got shapes {outcome.shape} "
-                         f"and {x0.shape}")
+        raise ValueError(
+            f"chart.outcome's last axis must run over chart.x0_over_f0, got shapes {outcome.shape} and {x0.shape}"
+        )
     if x0.size > 1 and np.any(np.diff(x0) <= 0):
         raise ValueError("chart.x0_over_f0 must increase strictly (the first failure is the smallest start)")
     fails = outcome != STOPPED

@@ -5,6 +5,7 @@
 starts through ``simulate_batch`` and k-sections of the first bracket, the bracket search
 of :mod:`.search`. numpy only.
 """
+
 from __future__ import annotations
 
 import numpy as np

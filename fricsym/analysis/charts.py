@@ -4,6 +4,7 @@ Every cell is one run of the exact discrete-state evolution (:mod:`.stepping`), 
 as STOPPED, DIVERGED (entered the escape region: a proof, not a threshold) or UNDECIDED.
 numpy only.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -11,8 +12,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import _validation as V
-from ..simulation.batch import ENGINES
 from ..parallel import chunk_slices, row_chunk, run_chunks
+from ..simulation.batch import ENGINES
 from ..simulation.system import SampledOscillator
 from .escape import check_system, default_horizon, escape_data
 from .stepping import Runs, choose_engine, evolve
@@ -40,8 +41,17 @@ def _chart_runs(ref, delay, k_p, k_d, group, x0, v0, n_samples):
     """Runs for starts (x0[i], v0[i]) with the gains (k_p, k_d)[group[i]]."""
     esc = escape_data(ref, delay, k_p, k_d)
     horizon = default_horizon(esc.modulus) if n_samples is None else np.full(k_p.shape, n_samples, np.int64)
-    return Runs(x=x0, v=v0, x_held=x0.copy(), v_held=v0.copy(), k_p=k_p[group], k_d=k_d[group],
-                u=esc.u[group], radius=esc.radius[group], horizon=horizon[group])
+    return Runs(
+        x=x0,
+        v=v0,
+        x_held=x0.copy(),
+        v_held=v0.copy(),
+        k_p=k_p[group],
+        k_d=k_d[group],
+        u=esc.u[group],
+        radius=esc.radius[group],
+        horizon=horizon[group],
+    )
 
 
 def _chart_rows(spec):
@@ -59,8 +69,16 @@ def _basin_rows(spec):
     """Pure task: the outcome rows of ``basin_of_attraction`` for some of its x0."""
     sys, x0, v0, n_samples, engine, jumps = spec
     xx, vv = np.meshgrid(x0, v0, indexing="ij")
-    runs = _chart_runs(sys, sys.delay, np.array([sys.k_p]), np.array([sys.k_d]), np.zeros(xx.size, dtype=np.int64),
-                       xx.ravel(), vv.ravel(), n_samples)
+    runs = _chart_runs(
+        sys,
+        sys.delay,
+        np.array([sys.k_p]),
+        np.array([sys.k_d]),
+        np.zeros(xx.size, dtype=np.int64),
+        xx.ravel(),
+        vv.ravel(),
+        n_samples,
+    )
     outcome, _, _ = evolve(sys, sys.delay, runs, engine=engine, jumps=jumps)
     return outcome.reshape(xx.shape)
 
@@ -77,8 +95,19 @@ def _rows_in_chunks(task, specs_of, n_rows, n_cols, workers, client):
     return outcome
 
 
-def stability_chart(p_values, x0_over_f0_values, *, delay=0, delta=0.0, d=0.0, n_samples=None, engine="auto",
-                    workers=1, client=None, jumps=True):
+def stability_chart(
+    p_values,
+    x0_over_f0_values,
+    *,
+    delay=0,
+    delta=0.0,
+    d=0.0,
+    n_samples=None,
+    engine="auto",
+    workers=1,
+    client=None,
+    jumps=True,
+):
     """Outcome of every start (x0, v0 = 0) on a (p, x0/f0) grid: STOPPED, DIVERGED or UNDECIDED.
 
     Exact discrete-state evolution of the dimensionless system (one batch over all
@@ -122,16 +151,21 @@ def stability_chart(p_values, x0_over_f0_values, *, delay=0, delta=0.0, d=0.0, n
     V.check_choice("engine", engine, ENGINES)
     jumps = V.check_bool("jumps", jumps)
     ref = SampledOscillator.from_dimensionless(1.0, 1.0, delta=delta, delay=delay)
-    horizon = np.full(p.shape, n_samples) if n_samples is not None else default_horizon(escape_data(
-        ref, delay, p, np.full_like(p, d)).modulus)
+    horizon = (
+        np.full(p.shape, n_samples)
+        if n_samples is not None
+        else default_horizon(escape_data(ref, delay, p, np.full_like(p, d)).modulus)
+    )
     engine = choose_engine(engine, p.size * x0.size, horizon)  # one engine for every chunk
-    outcome = _rows_in_chunks(_chart_rows, lambda r: (p[r], x0, delay, delta, d, n_samples, engine, jumps),
-                              p.size, x0.size, workers, client)
+    outcome = _rows_in_chunks(
+        _chart_rows, lambda r: (p[r], x0, delay, delta, d, n_samples, engine, jumps), p.size, x0.size, workers, client
+    )
     return StabilityChart(p, x0, outcome)
 
 
-def basin_of_attraction(sys, x0_values, v0_values, *, n_samples=None, engine="auto", workers=1, client=None,
-                        jumps=True):
+def basin_of_attraction(
+    sys, x0_values, v0_values, *, n_samples=None, engine="auto", workers=1, client=None, jumps=True
+):
     """Outcome of every start (x0, v0) of one system: STOPPED, DIVERGED or UNDECIDED.
 
     Parameters
@@ -165,6 +199,7 @@ def basin_of_attraction(sys, x0_values, v0_values, *, n_samples=None, engine="au
     esc = escape_data(sys, sys.delay, np.array([sys.k_p]), np.array([sys.k_d]))
     horizon = default_horizon(esc.modulus) if n_samples is None else np.array([n_samples])
     engine = choose_engine(engine, x0.size * v0.size, horizon)  # one engine for every chunk
-    outcome = _rows_in_chunks(_basin_rows, lambda r: (sys, x0[r], v0, n_samples, engine, jumps), x0.size,
-                              v0.size, workers, client)
+    outcome = _rows_in_chunks(
+        _basin_rows, lambda r: (sys, x0[r], v0, n_samples, engine, jumps), x0.size, v0.size, workers, client
+    )
     return BasinOfAttraction(x0, v0, outcome)

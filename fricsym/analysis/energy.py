@@ -9,6 +9,7 @@ for every period, also one with a reversal or a stick inside it (derived here fo
 The ZOH injects ∝ A², friction removes ∝ A: that is why dry friction stabilises only
 locally. These functions measure both sides from a simulated run. numpy only.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -43,13 +44,17 @@ def path_per_period(t, x, reversal_times, reversal_positions) -> np.ndarray:
         path_j >= |x_{j+1} - x_j| for j = 0 … n - 1.
     """
     t, x = as_float_array("t", t), as_float_array("x", x)
-    times, positions = as_float_array("reversal_times", reversal_times), as_float_array(
-        "reversal_positions", reversal_positions)
+    times, positions = (
+        as_float_array("reversal_times", reversal_times),
+        as_float_array("reversal_positions", reversal_positions),
+    )
     if t.ndim != 1 or t.shape != x.shape or t.size < 2:
         raise ValueError(f"t and x must be 1-D arrays of one length >= 2, got shapes {t.shape} and {x.shape}")
     if times.ndim != 1 or times.shape != positions.shape:
-        raise ValueError(f"reversal_times and reversal_positions must be 1-D arrays of one length, got shapes "
-                         f"{times.shape} and {positions.shape}")
+        raise ValueError(
+            f"reversal_times and reversal_positions must be 1-D arrays of one length, got shapes "
+            f"{times.shape} and {positions.shape}"
+        )
     if np.any(np.diff(t) <= 0):
         raise ValueError(f"t must increase strictly, got a step <= 0 at index {int(np.argmax(np.diff(t) <= 0))}")
     path = np.abs(np.diff(x))
@@ -110,11 +115,15 @@ def energy_balance(run) -> EnergyBalance:
     others = {name: getattr(sys, name) for name in ("b", "k", "k_d", "k_i", "delay", "latency", "quantum")}
     if any(value != 0 for value in others.values()):
         given = ", ".join(f"{name} = {value!r}" for name, value in others.items() if value != 0)
-        raise ValueError(f"run.system must be the P loop (2.22): b, k, k_d, k_i, delay, latency and quantum all 0 "
-                         f"(the balance holds for f_u = -k_p x_j only), got {given}")
+        raise ValueError(
+            f"run.system must be the P loop (2.22): b, k, k_d, k_i, delay, latency and quantum all 0 "
+            f"(the balance holds for f_u = -k_p x_j only), got {given}"
+        )
     x, v = as_float_array("run.x", run.x), as_float_array("run.v", run.v)
     path = path_per_period(run.t, x, run.reversal_times, run.reversal_positions)
     energy = sys.m * v**2 / 2 + sys.k_p * x**2 / 2
-    period = _period_of_each_zero(as_float_array("run.t", run.t), as_float_array("run.reversal_times", run.reversal_times))
+    period = _period_of_each_zero(
+        as_float_array("run.t", run.t), as_float_array("run.reversal_times", run.reversal_times)
+    )
     reversal_periods = int(np.unique(period[period >= 0]).size)
     return EnergyBalance(energy, sys.k_p / 2 * np.diff(x) ** 2, sys.f_C * path, reversal_periods)

@@ -20,6 +20,7 @@ matrices and the friction box live there).
 
 numpy only.
 """
+
 from __future__ import annotations
 
 import math
@@ -35,7 +36,7 @@ __all__ = ["escape_radius"]
 # On R: the integrals are exact, so this only covers rounding and the simulator's stick and
 # snap tolerances (both 1e-12 relative), by a wide margin.
 _RADIUS_MARGIN = 1.0 + 1e-9
-_TOP_MARGIN = 1.05       # the top of a scan lies this far inside the escape region
+_TOP_MARGIN = 1.05  # the top of a scan lies this far inside the escape region
 _HORIZON_DECADES = 12.0  # the default horizon serves runs down to 1e-12 from the boundary
 
 MAX_HORIZON = 400_000
@@ -45,8 +46,8 @@ MAX_HORIZON = 400_000
 class Escape(NamedTuple):
     """Escape data of many gains: ``u`` (n, dim), ``radius`` (n,) and ``modulus`` (n,)."""
 
-    u: np.ndarray        # complex left eigenvectors of the dominant eigenvalue
-    radius: np.ndarray   # R; inf where |lambda| <= 1
+    u: np.ndarray  # complex left eigenvectors of the dominant eigenvalue
+    radius: np.ndarray  # R; inf where |lambda| <= 1
     modulus: np.ndarray  # |lambda| of the dominant eigenvalue
 
 
@@ -59,9 +60,11 @@ def escape_data(ref, delay, k_p, k_d) -> Escape:
     modulus = np.abs(eigenvalues[rows, dominant])
     u = vectors[rows, :, dominant]
     with np.errstate(divide="ignore"):
-        radius = np.where(modulus > 1.0,
-                          _RADIUS_MARGIN * (np.abs(u[:, 0]) * e_x + np.abs(u[:, 1]) * e_v)
-                          / np.maximum(modulus - 1.0, 1e-300), np.inf)
+        radius = np.where(
+            modulus > 1.0,
+            _RADIUS_MARGIN * (np.abs(u[:, 0]) * e_x + np.abs(u[:, 1]) * e_v) / np.maximum(modulus - 1.0, 1e-300),
+            np.inf,
+        )
     return Escape(u, radius, modulus)
 
 
@@ -70,11 +73,15 @@ def check_system(sys):
     diverging motions) of the plain loop (ValueError otherwise)."""
     system_type_check(sys)
     if sys.f_C <= 0.0:
-        raise ValueError("sys.f_C must be > 0 for a boundary between stopping and diverging motions "
-                         f"(valid range: 0 < f_C < inf), got {sys.f_C!r}")
+        raise ValueError(
+            "sys.f_C must be > 0 for a boundary between stopping and diverging motions "
+            f"(valid range: 0 < f_C < inf), got {sys.f_C!r}"
+        )
     if sys.has_variants:  # its escape region and stop test are those of the plain loop
-        raise ValueError("the boundary search models the plain loop (f_S = f_C, k_i = 0, latency = 0, "
-                         f"quantum = 0); for {sys!r} use fs.analysis.stop_boundary")
+        raise ValueError(
+            "the boundary search models the plain loop (f_S = f_C, k_i = 0, latency = 0, "
+            f"quantum = 0); for {sys!r} use fs.analysis.stop_boundary"
+        )
 
 
 def escape_radius(sys):

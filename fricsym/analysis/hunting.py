@@ -32,6 +32,7 @@ vocabulary's "never happened": ``hunting`` False, ``period`` = ``math.inf``,
 
 numpy only.
 """
+
 from __future__ import annotations
 
 import math
@@ -41,8 +42,19 @@ import numpy as np
 
 from .. import _validation as V
 
-__all__ = ["HuntingCycle", "hunting_cycle", "QuasiStaticCycle", "quasi_static_cycle", "QUASI_STATIC_MAX_RATIO",
-           "HUNTING", "SETTLING", "STOPPED_RUN", "DIVERGED_RUN", "TOO_SHORT", "QUASI_STATIC"]
+__all__ = [
+    "HuntingCycle",
+    "hunting_cycle",
+    "QuasiStaticCycle",
+    "quasi_static_cycle",
+    "QUASI_STATIC_MAX_RATIO",
+    "HUNTING",
+    "SETTLING",
+    "STOPPED_RUN",
+    "DIVERGED_RUN",
+    "TOO_SHORT",
+    "QUASI_STATIC",
+]
 
 HUNTING, SETTLING, STOPPED_RUN, DIVERGED_RUN, TOO_SHORT = "hunting", "settling", "stopped", "diverged", "too_short"
 QUASI_STATIC = "quasi_static"  # the cycle of a slow wind-up, decided from one slip (quasi_static_cycle)
@@ -146,15 +158,18 @@ def hunting_cycle(run, *, window=0.5, min_cycles=10, sustain=0.5):
     zeros = np.searchsorted(run.reversal_times, bounds)
     # each cycle's velocity zeros from its first side entry up to (not including) the next
     # cycle's: one stick phase on either side, so one maximum and one minimum per cycle
-    halves = np.array([0.5 * float(np.ptp(run.reversal_positions[a:b])) for a, b in zip(zeros[:-1], zeros[1:])])
+    halves = np.array(
+        [0.5 * float(np.ptp(run.reversal_positions[a:b])) for a, b in zip(zeros[:-1], zeros[1:], strict=False)]
+    )
     amplitude = float(np.mean(halves))
-    early, late = np.mean(halves[: n // 2]) if n >= 2 else amplitude, np.mean(halves[n // 2:])
+    early, late = np.mean(halves[: n // 2]) if n >= 2 else amplitude, np.mean(halves[n // 2 :])
     if amplitude <= floor or late < sustain * early:
         return _no_hunting(TOO_SHORT)
     periods = np.diff(bounds)
     period = float((bounds[-1] - bounds[0]) / n)
-    return HuntingCycle(True, period, 1.0 / period, amplitude, float(np.std(halves)), int(n), float(np.std(periods)),
-                        HUNTING)
+    return HuntingCycle(
+        True, period, 1.0 / period, amplitude, float(np.std(halves)), int(n), float(np.std(periods)), HUNTING
+    )
 
 
 #: the quasi-static cycle is used where a slip lasts at most this fraction of a wind-up
@@ -219,10 +234,17 @@ def quasi_static_cycle(sys, *, max_slip_samples=100_000):
 
     if not isinstance(sys, SampledOscillator):
         raise ValueError(f"sys must be a SampledOscillator, got {type(sys).__name__}")
-    if not (sys.k_i > 0.0 and sys.f_S > sys.f_C and sys.k == 0.0 and sys.quantum == 0.0 and sys.delay == 0
-            and sys.latency == 0.0):
-        raise ValueError("quasi_static_cycle needs k_i > 0, f_S > f_C, k = 0, quantum = 0, delay = 0 and latency = 0, "
-                         f"got {sys!r}")
+    if not (
+        sys.k_i > 0.0
+        and sys.f_S > sys.f_C
+        and sys.k == 0.0
+        and sys.quantum == 0.0
+        and sys.delay == 0
+        and sys.latency == 0.0
+    ):
+        raise ValueError(
+            f"quasi_static_cycle needs k_i > 0, f_S > f_C, k = 0, quantum = 0, delay = 0 and latency = 0, got {sys!r}"
+        )
     max_slip_samples = V.check_int("max_slip_samples", max_slip_samples, 1)
     slip_loop = SampledOscillator(sys.m, sys.f_C, sys.k_p, sys.t_s, b=sys.b, k_d=sys.k_d, f_S=sys.f_S)
     start = sys.f_S / sys.k_p * (1.0 + 1e-9)  # just past the break-away force (the stick test's 1e-12 tolerance)

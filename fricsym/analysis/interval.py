@@ -37,6 +37,7 @@ x0_crit (each is within rtol/2 of it). ``method="full"`` runs the full search ev
 
 numpy only (the formula is a generated numeric function).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -52,15 +53,15 @@ INTERVAL_MAX_P = 4.0
 """Largest dimensionless gain p [1] on which the interval path is tried (below the sticking-orbit range)."""
 
 _GUESS_SPREAD = 5e-4  # relative half-width of the starts around the formula (it is within 4e-4 for p <= 4)
-_GUESS_POINTS = 9     # starts around the formula: a cell of 1.25e-4 (relative) to start the k-sections from
+_GUESS_POINTS = 9  # starts around the formula: a cell of 1.25e-4 (relative) to start the k-sections from
 _SECTION_POINTS = 15  # interior starts per k-section: the cell shrinks 16-fold per round
-_MAX_ROUNDS = 64      # a safeguard; rtol >= 1e-12 from a 1 % cell needs at most 9 rounds
+_MAX_ROUNDS = 64  # a safeguard; rtol >= 1e-12 from a 1 % cell needs at most 9 rounds
 
 
 def interval_groups(groups, evaluate):
     """Bool mask of the groups on which the interval path is tried: evaluated, and p <= INTERVAL_MAX_P."""
     ref = groups.ref
-    p = groups.k_p * ref.t_s ** 2 / ref.m
+    p = groups.k_p * ref.t_s**2 / ref.m
     return np.asarray(evaluate, dtype=bool) & (p <= INTERVAL_MAX_P)
 
 
@@ -71,16 +72,18 @@ def guess_points(groups, tried, lo, hi):
     value lies inside (lo, hi); none elsewhere (the scan's cell is then the first bracket).
     """
     ref = groups.ref
-    plain = (ref.b == 0.0 and ref.k == 0.0 and groups.delay == 0)
-    chosen = np.flatnonzero(tried & plain & (groups.k_d == 0.0) & (groups.v0 == 0.0)
-                            & (groups.k_p * ref.t_s ** 2 / ref.m < INTERVAL_MAX_P))
+    plain = ref.b == 0.0 and ref.k == 0.0 and groups.delay == 0
+    chosen = np.flatnonzero(
+        tried & plain & (groups.k_d == 0.0) & (groups.v0 == 0.0) & (groups.k_p * ref.t_s**2 / ref.m < INTERVAL_MAX_P)
+    )
     if chosen.size == 0:
         return np.empty(0, dtype=np.int64), np.empty(0)
     from .. import formulas  # the derived boundary (§3.3): a start, never the answer
 
-    psi = ref.f_C * ref.t_s ** 2 / ref.m
-    guess = np.asarray(formulas.critical_initial_position(groups.k_p[chosen] * ref.t_s ** 2 / ref.m, psi),
-                       dtype=float).reshape(-1)
+    psi = ref.f_C * ref.t_s**2 / ref.m
+    guess = np.asarray(
+        formulas.critical_initial_position(groups.k_p[chosen] * ref.t_s**2 / ref.m, psi), dtype=float
+    ).reshape(-1)
     offsets = _GUESS_SPREAD * np.linspace(-1.0, 1.0, _GUESS_POINTS)
     pts = guess[:, None] * (1.0 + offsets)
     inside = np.isfinite(guess) & (pts[:, 0] > lo[chosen]) & (pts[:, -1] < hi[chosen])

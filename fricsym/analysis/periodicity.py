@@ -6,6 +6,7 @@ the loop map is the same contraction in every quantiser cell it settles on a per
 orbit (derived here for the encoder quantisation of §2.1). :func:`period_in_samples`
 finds that period from the samples. numpy only.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -44,7 +45,8 @@ def period_in_samples(x, v, *, atol_x: float, atol_v: float, max_period: int | N
     atol_v = check_scalar("atol_v", atol_v, check_nonnegative)
     max_period = x.size // 2 if max_period is None else check_int("max_period", max_period, 1, x.size - 1)
     for period in range(1, max_period + 1):
-        if (np.allclose(x[period:], x[:-period], rtol=0, atol=atol_x)
-                and np.allclose(v[period:], v[:-period], rtol=0, atol=atol_v)):
+        if np.allclose(x[period:], x[:-period], rtol=0, atol=atol_x) and np.allclose(
+            v[period:], v[:-period], rtol=0, atol=atol_v
+        ):
             return period
     return None

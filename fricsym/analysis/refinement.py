@@ -48,6 +48,7 @@ interval path of :mod:`.interval` instead for p <= 4, from the same scan.
 
 numpy only: no sympy, no formulas.
 """
+
 from __future__ import annotations
 
 import math
@@ -56,20 +57,29 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..simulation.batch import numba_available
 from .escape import Escape, default_horizon, escape_data, needed_horizon, scan_top
 from .interval import guess_points, interval_groups, narrow_to_rtol
-from ..simulation.batch import numba_available
 from .stepping import STOPPED, Runs, choose_engine, evolve
 
-__all__ = ["StoppingSet", "SearchGroups", "stopping_sets", "summarise", "HorizonView", "warn_if_horizon_short",
-           "search_engine", "SCAN_POINTS", "NUMBA_SEARCH_HORIZON"]
+__all__ = [
+    "StoppingSet",
+    "SearchGroups",
+    "stopping_sets",
+    "summarise",
+    "HorizonView",
+    "warn_if_horizon_short",
+    "search_engine",
+    "SCAN_POINTS",
+    "NUMBA_SEARCH_HORIZON",
+]
 
-SCAN_POINTS = 128    # default number of x0 in the first scan
-_ZOOM_POINTS = 15    # interior points per refined cell: a cell shrinks 16-fold per round
-_MAX_ROUNDS = 64     # a safeguard; rtol >= 1e-12 needs at most about 12 rounds per feature
-_DEEP_RTOL = 1e-13   # the deep zoom follows a peak of the decision time down to this (relative)
+SCAN_POINTS = 128  # default number of x0 in the first scan
+_ZOOM_POINTS = 15  # interior points per refined cell: a cell shrinks 16-fold per round
+_MAX_ROUNDS = 64  # a safeguard; rtol >= 1e-12 needs at most about 12 rounds per feature
+_DEEP_RTOL = 1e-13  # the deep zoom follows a peak of the decision time down to this (relative)
 _LOG_SCAN_POINTS = 1500  # per side of an accumulation point, 1e-12 ... 1e-6 (relative)
-_FINE_STEPS = 256    # aim: decision times resolved to 1/256 of the horizon (see _check_every)
+_FINE_STEPS = 256  # aim: decision times resolved to 1/256 of the horizon (see _check_every)
 NUMBA_SEARCH_HORIZON = 1000  # "auto" searches on numba from this horizon on (search_engine)
 
 
@@ -123,8 +133,9 @@ class SearchGroups:
         self.ref, self.delay, self.k_p, self.k_d = ref, ref.delay, k_p, k_d
         self.v0 = np.broadcast_to(np.asarray(v0, dtype=float), k_p.shape)
         self.esc: Escape = escape_data(ref, ref.delay, k_p, k_d)
-        self.horizon = (default_horizon(self.esc.modulus) if horizon is None
-                        else np.full(k_p.shape, horizon, dtype=np.int64))
+        self.horizon = (
+            default_horizon(self.esc.modulus) if horizon is None else np.full(k_p.shape, horizon, dtype=np.int64)
+        )
         # one engine for the whole search
         self.engine = search_engine(engine, k_p.shape[0], self.horizon)
         self.jumps = jumps
@@ -141,10 +152,20 @@ class SearchGroups:
             g = group[sel]
             xs = x0[sel].astype(float)
             v0 = self.v0[g].astype(float)
-            runs = Runs(x=xs, v=v0, x_held=xs.copy(), v_held=v0.copy(), k_p=self.k_p[g], k_d=self.k_d[g],
-                        u=self.esc.u[g], radius=self.esc.radius[g], horizon=self.horizon[g])
-            outcome[sel], decided_at[sel], capped[sel] = evolve(self.ref, self.delay, runs, engine=self.engine,
-                                                                check_every=int(step), jumps=self.jumps)
+            runs = Runs(
+                x=xs,
+                v=v0,
+                x_held=xs.copy(),
+                v_held=v0.copy(),
+                k_p=self.k_p[g],
+                k_d=self.k_d[g],
+                u=self.esc.u[g],
+                radius=self.esc.radius[g],
+                horizon=self.horizon[g],
+            )
+            outcome[sel], decided_at[sel], capped[sel] = evolve(
+                self.ref, self.delay, runs, engine=self.engine, check_every=int(step), jumps=self.jumps
+            )
         return outcome, decided_at, capped
 
 
@@ -157,8 +178,12 @@ def search_engine(engine, n_groups, horizon):
     exceeds numba's start-up (about 0.3 s once per process) within a few searches.
     """
     chosen = choose_engine(engine, n_groups * SCAN_POINTS, horizon)
-    if engine == "auto" and chosen == "numpy" and np.max(horizon, initial=0) >= NUMBA_SEARCH_HORIZON \
-            and numba_available():
+    if (
+        engine == "auto"
+        and chosen == "numpy"
+        and np.max(horizon, initial=0) >= NUMBA_SEARCH_HORIZON
+        and numba_available()
+    ):
         return "numba"
     return chosen
 
@@ -284,8 +309,14 @@ def _full_search(groups, state, scans, rtol, fast_first_pass):
     # every zoom
     flagged = _search(groups, state, rtol, fast=fast_first_pass)
     # (on slow loops both passes are the same search)
-    suspect = [i for i, scan in enumerate(state) if scan is not None and fast_first_pass
-               and groups.check_every[i] == 1 and (i in flagged or _n_intervals(scan) > 1)]
+    suspect = [
+        i
+        for i, scan in enumerate(state)
+        if scan is not None
+        and fast_first_pass
+        and groups.check_every[i] == 1
+        and (i in flagged or _n_intervals(scan) > 1)
+    ]
     if suspect:
         full = [_Scan(*scans[i]) if i in suspect else None for i in range(len(state))]
         _search(groups, full, rtol, fast=False)
@@ -390,21 +421,29 @@ def _deep_zoom(groups, state, rtol, fast=False):
     side = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
     rounds = 0
     while True:
-        active = [pk for pk in peaks if max(pk[3] - pk[2], pk[2] - pk[1]) > _DEEP_RTOL * abs(pk[2])
-                  and _may_accumulate(pk)]
+        active = [
+            pk for pk in peaks if max(pk[3] - pk[2], pk[2] - pk[1]) > _DEEP_RTOL * abs(pk[2]) and _may_accumulate(pk)
+        ]
         if not active or rounds >= _MAX_ROUNDS:
             break
         rounds += 1
-        pts = np.concatenate([np.concatenate([pk[1] + (pk[2] - pk[1]) * side, pk[2] + (pk[3] - pk[2]) * side])
-                              for pk in active])
+        pts = np.concatenate(
+            [np.concatenate([pk[1] + (pk[2] - pk[1]) * side, pk[2] + (pk[3] - pk[2]) * side]) for pk in active]
+        )
         grp = np.repeat([pk[0] for pk in active], 2 * _ZOOM_POINTS)
         out, dec, cap = groups.run(grp, pts)
         for n, pk in enumerate(active):
             sl = slice(2 * _ZOOM_POINTS * n, 2 * _ZOOM_POINTS * (n + 1))
             x = np.concatenate([[pk[1]], pts[sl][:_ZOOM_POINTS], [pk[2]], pts[sl][_ZOOM_POINTS:], [pk[3]]])
-            t = np.concatenate([[-1], np.where(out[sl][:_ZOOM_POINTS] == STOPPED, dec[sl][:_ZOOM_POINTS], -1),
-                                [pk[5]], np.where(out[sl][_ZOOM_POINTS:] == STOPPED, dec[sl][_ZOOM_POINTS:], -1),
-                                [-1]])
+            t = np.concatenate(
+                [
+                    [-1],
+                    np.where(out[sl][:_ZOOM_POINTS] == STOPPED, dec[sl][:_ZOOM_POINTS], -1),
+                    [pk[5]],
+                    np.where(out[sl][_ZOOM_POINTS:] == STOPPED, dec[sl][_ZOOM_POINTS:], -1),
+                    [-1],
+                ]
+            )
             k = int(np.argmax(t[1:-1])) + 1
             if t[k] > pk[5]:
                 pk[6] += 1
@@ -414,8 +453,11 @@ def _deep_zoom(groups, state, rtol, fast=False):
                 keep = out[sl] != STOPPED  # the slivers found on the way are real runs
                 state[pk[0]].insert(pts[sl][keep], out[sl][keep], dec[sl][keep], cap[sl][keep])
                 found.add(pk[0])
-    accumulations = [pk for pk in peaks if len(pk) - 7 >= 3 and pk[6] >= 2 * (len(pk) - 7) / 3
-                     and not _failure_near(state[pk[0]], pk[2], rtol)]
+    accumulations = [
+        pk
+        for pk in peaks
+        if len(pk) - 7 >= 3 and pk[6] >= 2 * (len(pk) - 7) / 3 and not _failure_near(state[pk[0]], pk[2], rtol)
+    ]
     if not accumulations:
         return found
     # slivers of positive width accumulate self-similarly in ln(distance) (one period per
@@ -437,16 +479,25 @@ def summarise(groups, i, st, lo, hi, rtol, scale):
     """StoppingSet of group i from its refined scan, positions times ``scale``."""
     esc = groups.esc
     if st is None:  # |lambda| <= 1 and no x_max: every start comes to rest
-        return StoppingSet(critical=math.inf, intervals=np.array([[lo * scale, math.inf]]), is_interval=True,
-                           x0=np.empty(0), outcome=np.empty(0, np.int8), decided_at=np.empty(0, np.int64),
-                           rtol=rtol, escape_radius=float(esc.radius[i]), growth=float(esc.modulus[i]),
-                           horizon=int(groups.horizon[i]), n_undecided=0)
+        return StoppingSet(
+            critical=math.inf,
+            intervals=np.array([[lo * scale, math.inf]]),
+            is_interval=True,
+            x0=np.empty(0),
+            outcome=np.empty(0, np.int8),
+            decided_at=np.empty(0, np.int64),
+            rtol=rtol,
+            escape_radius=float(esc.radius[i]),
+            growth=float(esc.modulus[i]),
+            horizon=int(groups.horizon[i]),
+            n_undecided=0,
+        )
     xs, oc, dc, cap = st.x, st.outcome, st.decided_at, st.capped
     stops = oc == STOPPED
     edges = np.flatnonzero(stops[:-1] != stops[1:])
     mids = 0.5 * (xs[edges] + xs[edges + 1])
-    starts = ([xs[0]] if stops[0] else []) + [m for m, e in zip(mids, edges) if stops[e + 1]]
-    ends = [m for m, e in zip(mids, edges) if stops[e]] + ([xs[-1]] if stops[-1] else [])
+    starts = ([xs[0]] if stops[0] else []) + [m for m, e in zip(mids, edges, strict=False) if stops[e + 1]]
+    ends = [m for m, e in zip(mids, edges, strict=False) if stops[e]] + ([xs[-1]] if stops[-1] else [])
     intervals = np.column_stack([starts, ends]) if starts else np.empty((0, 2))
     if not stops[0]:
         critical = float(xs[0])
@@ -454,10 +505,19 @@ def summarise(groups, i, st, lo, hi, rtol, scale):
         critical = float(mids[0])
     else:
         critical = math.inf
-    return StoppingSet(critical=critical * scale, intervals=intervals * scale, is_interval=len(starts) == 1,
-                       x0=xs * scale, outcome=oc, decided_at=dc, rtol=rtol,
-                       escape_radius=float(esc.radius[i]), growth=float(esc.modulus[i]),
-                       horizon=int(groups.horizon[i]), n_undecided=int(np.count_nonzero(cap)))
+    return StoppingSet(
+        critical=critical * scale,
+        intervals=intervals * scale,
+        is_interval=len(starts) == 1,
+        x0=xs * scale,
+        outcome=oc,
+        decided_at=dc,
+        rtol=rtol,
+        escape_radius=float(esc.radius[i]),
+        growth=float(esc.modulus[i]),
+        horizon=int(groups.horizon[i]),
+        n_undecided=int(np.count_nonzero(cap)),
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -488,6 +548,7 @@ def warn_if_horizon_short(groups, sets, name, stacklevel=3):
                 f"undecided (k_p={float(groups.k_p[i])!r}: growth |lambda| = {float(groups.esc.modulus[i]):.8g} "
                 f"per sample needs about {float(needed[i]):.3g} samples to decide runs near the boundary); "
                 "the result may be too low (a lower bound). Pass a larger n_samples to decide them.",
-                RuntimeWarning, stacklevel=stacklevel)
+                RuntimeWarning,
+                stacklevel=stacklevel,
+            )
             return
-

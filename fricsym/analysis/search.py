@@ -19,11 +19,12 @@ where it matters: a gap narrower than the scan's spacing is not seen.
 
 numpy only.
 """
+
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -73,8 +74,9 @@ def narrow_bracket(fails: Predicate, low: float, high: float, *, rtol: float, po
     return Bracket(low, high)
 
 
-def first_failure(fails: Predicate, starts, *, rtol: float, points: int = 1,
-                  scan_fails: Predicate | None = None) -> float:
+def first_failure(
+    fails: Predicate, starts, *, rtol: float, points: int = 1, scan_fails: Predicate | None = None
+) -> float:
     """The first start in ``starts`` (increasing) at which ``fails`` holds, refined to rtol [m].
 
     ``scan_fails`` (default ``fails``) decides the scan; ``fails`` the refinement (they must

@@ -27,6 +27,7 @@ never skip a sample of entry into the escape region; the tests every ``check_eve
 samples are then replayed from the samples of the events (both outcomes are absorbing), so
 outcomes and decision times are those of the sliced loop. No sympy here.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -35,9 +36,9 @@ import numpy as np
 
 from .. import _validation as V
 from ..core.loop import loop_matrices
+from ..core.period import sticks
 from ..engines.choose import load_numba_engine, mark_numba_used
 from ..simulation.batch import AUTO_NUMBA_MIN_STEPS, ENGINES, advance_periods, numba_available
-from ..core.period import sticks
 
 __all__ = ["STOPPED", "DIVERGED", "UNDECIDED"]
 
@@ -76,7 +77,7 @@ class Runs:
     radius: np.ndarray
     horizon: np.ndarray
     group: np.ndarray | None = None  # for pruning: runs of one bracket share a group ...
-    rank: np.ndarray | None = None   # ... and are ordered by rank (increasing x0)
+    rank: np.ndarray | None = None  # ... and are ordered by rank (increasing x0)
 
 
 def choose_engine(engine, n_runs, horizon):
@@ -93,8 +94,9 @@ def choose_engine(engine, n_runs, horizon):
     return engine
 
 
-def evolve(ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto", check_every=None, jumps=True,
-           loop="compiled"):
+def evolve(
+    ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto", check_every=None, jumps=True, loop="compiled"
+):
     """Step every run until it stops, escapes or reaches its horizon.
 
     With ``runs.group`` given, a run is dropped as soon as a run of lower rank in its
@@ -147,7 +149,8 @@ def evolve(ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto",
             keep &= rank < first_failure[group]
         if not keep.all():
             ids, x, v, xh, vh, kp, kd, u, radius, horizon = (
-                a[keep] for a in (ids, x, v, xh, vh, kp, kd, u, radius, horizon))
+                a[keep] for a in (ids, x, v, xh, vh, kp, kd, u, radius, horizon)
+            )
             if prune:
                 group, rank = group[keep], rank[keep]
             if ids.size == 0:
@@ -175,8 +178,24 @@ def _evolve_compiled(ref, runs: Runs, check_every, jumps):
     k_p, k_d = np.asarray(runs.k_p, dtype=float), np.asarray(runs.k_d, dtype=float)
     centre, growth = _sliding_centre(ref, k_p, k_d, runs.u) if jumps else (np.zeros(n), np.zeros(n))
     failures = load_numba_engine().run_until_decided(
-        x, v, xh, vh, k_p, k_d, runs.u, np.asarray(runs.radius, dtype=float), centre, growth, limit, ref.delay,
-        ref.period_constants, ref.variant_constants, stop, enter, jumps=jumps)
+        x,
+        v,
+        xh,
+        vh,
+        k_p,
+        k_d,
+        runs.u,
+        np.asarray(runs.radius, dtype=float),
+        centre,
+        growth,
+        limit,
+        ref.delay,
+        ref.period_constants,
+        ref.variant_constants,
+        stop,
+        enter,
+        jumps=jumps,
+    )
     mark_numba_used()
     if failures:
         raise RuntimeError(f"more than the allowed velocity zeros in one period for {ref!r}")

@@ -7,6 +7,7 @@ limits in its docstring) on one system; :mod:`.sweeps` does the same for many ga
 
 numpy only: no sympy, no formulas.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -52,8 +53,19 @@ def _search_one(sys, v0, *, x_max, rtol, x_min, n_samples, n_scan, engine, jumps
     return result
 
 
-def stopping_set(sys, v0=0.0, *, x_max=None, rtol=1e-6, x_min=None, n_samples=None, n_scan=SCAN_POINTS,
-                 engine="auto", jumps=True, method="auto") -> StoppingSet:
+def stopping_set(
+    sys,
+    v0=0.0,
+    *,
+    x_max=None,
+    rtol=1e-6,
+    x_min=None,
+    n_samples=None,
+    n_scan=SCAN_POINTS,
+    engine="auto",
+    jumps=True,
+    method="auto",
+) -> StoppingSet:
     """The starts x0 (with v0) whose motion comes to rest: intervals, and their infimum x0_crit.
 
     Computed on the exact discrete-state evolution (the simulator's steps) for any gain,
@@ -116,12 +128,34 @@ def stopping_set(sys, v0=0.0, *, x_max=None, rtol=1e-6, x_min=None, n_samples=No
         When runs reached a horizon shorter than the growth |lambda| needs to decide runs
         near the boundary: those count as not at rest, so the result may be too low.
     """
-    return _search_one(sys, v0, x_max=x_max, rtol=rtol, x_min=x_min, n_samples=n_samples, n_scan=n_scan,
-                       engine=engine, jumps=jumps, method=method, name="stopping_set")
+    return _search_one(
+        sys,
+        v0,
+        x_max=x_max,
+        rtol=rtol,
+        x_min=x_min,
+        n_samples=n_samples,
+        n_scan=n_scan,
+        engine=engine,
+        jumps=jumps,
+        method=method,
+        name="stopping_set",
+    )
 
 
-def critical_initial_position(sys, v0=0.0, *, x_max=None, rtol=1e-6, x_min=None, n_samples=None,
-                              n_scan=SCAN_POINTS, engine="auto", jumps=True, method="auto") -> float:
+def critical_initial_position(
+    sys,
+    v0=0.0,
+    *,
+    x_max=None,
+    rtol=1e-6,
+    x_min=None,
+    n_samples=None,
+    n_scan=SCAN_POINTS,
+    engine="auto",
+    jumps=True,
+    method="auto",
+) -> float:
     """The true critical initial position [m]: the infimum of the starts x0 that do not stop.
 
     Equal to ``stopping_set(sys, v0, ...).critical`` (same arguments, see
@@ -135,9 +169,21 @@ def critical_initial_position(sys, v0=0.0, *, x_max=None, rtol=1e-6, x_min=None,
     x0_crit : float
         [m].
     """
-    return float(_search_one(sys, v0, x_max=x_max, rtol=rtol, x_min=x_min, n_samples=n_samples, n_scan=n_scan,
-                             engine=engine, jumps=jumps, method=method,
-                             name="critical_initial_position").critical)
+    return float(
+        _search_one(
+            sys,
+            v0,
+            x_max=x_max,
+            rtol=rtol,
+            x_min=x_min,
+            n_samples=n_samples,
+            n_scan=n_scan,
+            engine=engine,
+            jumps=jumps,
+            method=method,
+            name="critical_initial_position",
+        ).critical
+    )
 
 
 def stopping_sets_over_gains(sys, k_p, k_d, *, rtol=1e-6, method="auto", engine="auto", jumps=True) -> list:
@@ -171,8 +217,7 @@ def stopping_sets_over_gains(sys, k_p, k_d, *, rtol=1e-6, method="auto", engine=
     V.check_choice("engine", engine, ENGINES)
     jumps = V.check_bool("jumps", jumps)
     groups = SearchGroups(sys, k_p, k_d, 0.0, None, engine, jumps)
-    state, lo, hi = stopping_sets(groups, sys.f_C / (k_p + sys.k), None, rtol=rtol, n_scan=SCAN_POINTS,
-                                  method=method)
+    state, lo, hi = stopping_sets(groups, sys.f_C / (k_p + sys.k), None, rtol=rtol, n_scan=SCAN_POINTS, method=method)
     sets = [summarise(groups, i, st, lo[i], hi[i], rtol, 1.0) for i, st in enumerate(state)]
     warn_if_horizon_short(groups, sets, "stopping_sets_over_gains", stacklevel=3)
     return sets

@@ -13,6 +13,7 @@ so the result is bit-identical with workers or a Dask client).
 
 numpy only: no sympy, no formulas.
 """
+
 from __future__ import annotations
 
 import functools
@@ -26,7 +27,13 @@ from ..simulation.system import SampledOscillator
 from .escape import default_horizon, escape_data
 from .interval import METHODS
 from .refinement import (
-    SCAN_POINTS, HorizonView, SearchGroups, StoppingSet, search_engine, stopping_sets, summarise,
+    SCAN_POINTS,
+    HorizonView,
+    SearchGroups,
+    StoppingSet,
+    search_engine,
+    stopping_sets,
+    summarise,
     warn_if_horizon_short,
 )
 
@@ -40,13 +47,30 @@ def _chunk_sets(spec):
     # x in units of psi (m = t_s = f_C = 1): one reference system for every p, f0 = 1/p
     ref = SampledOscillator.from_dimensionless(1.0, 1.0, delta=delta, delay=delay)
     groups = SearchGroups(ref, p, np.full_like(p, d), v0_over_f0 * f0, horizon, engine, jumps)
-    state, lo, hi = stopping_sets(groups, f0, None, rtol=rtol, n_scan=n_scan, fast_first_pass=fast_first_pass,
-                                   method=method)
+    state, lo, hi = stopping_sets(
+        groups, f0, None, rtol=rtol, n_scan=n_scan, fast_first_pass=fast_first_pass, method=method
+    )
     return [summarise(groups, i, st, lo[i], hi[i], rtol, p[i]) for i, st in enumerate(state)]
 
 
-def _sweep(p_values, *, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, engine, workers, client, jumps,
-           fast_first_pass, method, name) -> list:
+def _sweep(
+    p_values,
+    *,
+    delay,
+    delta,
+    d,
+    v0_over_f0,
+    rtol,
+    n_samples,
+    n_scan,
+    engine,
+    workers,
+    client,
+    jumps,
+    fast_first_pass,
+    method,
+    name,
+) -> list:
     p = np.atleast_1d(V.check_positive("p_values", p_values)).astype(float)
     delay = V.check_int("delay", delay, 0, 1)
     jumps = V.check_bool("jumps", jumps)
@@ -71,16 +95,32 @@ def _sweep(p_values, *, delay, delta, d, v0_over_f0, rtol, n_samples, n_scan, en
     def store(index, chunk_sets):
         sets[chunks[index]] = chunk_sets
 
-    specs = ((flat[c], delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine, jumps, fast_first_pass, method)
-             for c in chunks)
+    specs = (
+        (flat[c], delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine, jumps, fast_first_pass, method)
+        for c in chunks
+    )
     run_chunks(_chunk_sets, specs, store, workers=workers, client=client)
     warn_if_horizon_short(HorizonView(full_horizon, esc.modulus, flat), sets, name, stacklevel=4)
     return sets
 
 
-def stopping_sets_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0, rtol=1e-6, n_samples=None,
-                          n_scan=SCAN_POINTS, engine="auto", workers=1, client=None, jumps=True,
-                          fast_first_pass=True, method="auto") -> list[StoppingSet]:
+def stopping_sets_over_f0(
+    p_values,
+    *,
+    delay=0,
+    delta=0.0,
+    d=0.0,
+    v0_over_f0=0.0,
+    rtol=1e-6,
+    n_samples=None,
+    n_scan=SCAN_POINTS,
+    engine="auto",
+    workers=1,
+    client=None,
+    jumps=True,
+    fast_first_pass=True,
+    method="auto",
+) -> list[StoppingSet]:
     """The stopping sets of many gains p at once, positions in units of f0 (x0/f0 [1]).
 
     Same method and conventions as :func:`fricsym.analysis.stopping_set` (x_min = f0),
@@ -116,14 +156,41 @@ def stopping_sets_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0
     list of StoppingSet
         One per entry of ``p_values`` (flattened), ``.critical`` and ``.intervals`` in units of f0.
     """
-    return _sweep(p_values, delay=delay, delta=delta, d=d, v0_over_f0=v0_over_f0, rtol=rtol, n_samples=n_samples,
-                  n_scan=n_scan, engine=engine, workers=workers, client=client, jumps=jumps,
-                  fast_first_pass=fast_first_pass, method=method, name="stopping_sets_over_f0")
+    return _sweep(
+        p_values,
+        delay=delay,
+        delta=delta,
+        d=d,
+        v0_over_f0=v0_over_f0,
+        rtol=rtol,
+        n_samples=n_samples,
+        n_scan=n_scan,
+        engine=engine,
+        workers=workers,
+        client=client,
+        jumps=jumps,
+        fast_first_pass=fast_first_pass,
+        method=method,
+        name="stopping_sets_over_f0",
+    )
 
 
-def critical_initial_position_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0_over_f0=0.0, rtol=1e-6,
-                                      n_samples=None, n_scan=SCAN_POINTS, engine="auto", workers=1, client=None,
-                                      jumps=True, method="auto") -> np.ndarray:
+def critical_initial_position_over_f0(
+    p_values,
+    *,
+    delay=0,
+    delta=0.0,
+    d=0.0,
+    v0_over_f0=0.0,
+    rtol=1e-6,
+    n_samples=None,
+    n_scan=SCAN_POINTS,
+    engine="auto",
+    workers=1,
+    client=None,
+    jumps=True,
+    method="auto",
+) -> np.ndarray:
     """True critical initial positions x0_crit/f0 [1] for many gains p at once (vectorised).
 
     The infima of :func:`stopping_sets_over_f0` (same arguments), shaped like ``p_values``.
@@ -132,9 +199,23 @@ def critical_initial_position_over_f0(p_values, *, delay=0, delta=0.0, d=0.0, v0
     -------
     x0_crit_over_f0 : ndarray (shape of p_values) [1]
     """
-    sets = _sweep(p_values, delay=delay, delta=delta, d=d, v0_over_f0=v0_over_f0, rtol=rtol, n_samples=n_samples,
-                  n_scan=n_scan, engine=engine, workers=workers, client=client, jumps=jumps, fast_first_pass=True,
-                  method=method, name="critical_initial_position_over_f0")
+    sets = _sweep(
+        p_values,
+        delay=delay,
+        delta=delta,
+        d=d,
+        v0_over_f0=v0_over_f0,
+        rtol=rtol,
+        n_samples=n_samples,
+        n_scan=n_scan,
+        engine=engine,
+        workers=workers,
+        client=client,
+        jumps=jumps,
+        fast_first_pass=True,
+        method=method,
+        name="critical_initial_position_over_f0",
+    )
     return np.array([s.critical for s in sets]).reshape(np.shape(p_values))
 
 

@@ -8,6 +8,7 @@ Python; the numba engine (``fricsym.engines.numba_engine``) compiles the *same f
 objects* with ``numba.njit``. Tolerances and limits (``STICK_RTOL``, ``SNAP_RTOL``,
 ``MAX_PIECES``, ``DIVERGENCE_FACTOR``) are defined here, once.
 """
+
 from . import period
 from .period import *  # noqa: F401,F403 (the names of period.__all__)
 

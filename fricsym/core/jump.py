@@ -22,14 +22,21 @@ jump is taken only if no skipped sample can pass the bound: x is monotone within
 half cycle (v keeps its sign), so |x| is largest at an end, and |v| is below the derived
 envelope. Otherwise the stretch is stepped, and the sample of divergence is the stepped one.
 """
+
 from __future__ import annotations
 
 import math
 
 from ._generated_jump import half_cycle_samples, jump_state, position_sum, samples_to_reversal, velocity_envelope
 
-__all__ = ["JUMP_MARGIN", "MIN_HALF_CYCLE_SAMPLES", "MIN_DEVIATION", "half_cycle_samples", "jumps_apply",
-           "sliding_jump"]
+__all__ = [
+    "JUMP_MARGIN",
+    "MIN_HALF_CYCLE_SAMPLES",
+    "MIN_DEVIATION",
+    "half_cycle_samples",
+    "jumps_apply",
+    "sliding_jump",
+]
 
 JUMP_MARGIN = 3
 """Periods stepped before the predicted reversal: covers rounding of the phase near ties."""
@@ -52,8 +59,17 @@ def jumps_apply(delay, pc, vc):
     tau = t_s counts as the unit delay: no jumps either). Whether a run's gains give enough
     samples per half cycle is decided per run (``half_cycle_samples``).
     """
-    return (delay == 0 and pc.k == 0.0 and vc.k_i == 0.0 and vc.quantum == 0.0 and vc.latency == 0.0
-            and vc.compensation == 0.0 and vc.difference == 0.0 and vc.r_start == 0.0 and vc.r_velocity == 0.0)
+    return (
+        delay == 0
+        and pc.k == 0.0
+        and vc.k_i == 0.0
+        and vc.quantum == 0.0
+        and vc.latency == 0.0
+        and vc.compensation == 0.0
+        and vc.difference == 0.0
+        and vc.r_start == 0.0
+        and vc.r_velocity == 0.0
+    )
 
 
 def sliding_jump(x, v, n_left, g, big_g, alpha, kp_m, kd_m, fc_m, omega_loop, bound):

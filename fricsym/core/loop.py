@@ -29,6 +29,7 @@ eigenvalues) and is never compiled by numba; the architecture test states the ex
 Its functions take a system (a ``SampledOscillator``, checked by the caller), read its
 fields and its ``period_constants``, and import nothing else of fricsym.
 """
+
 from __future__ import annotations
 
 import math
@@ -45,8 +46,15 @@ from .period import (
     variant_constants,
 )
 
-__all__ = ["STATE_NAMES", "friction_box", "loop_eigenvalues", "loop_matrices", "one_period_flow", "state_names",
-           "stepped_loop_matrix"]
+__all__ = [
+    "STATE_NAMES",
+    "friction_box",
+    "loop_eigenvalues",
+    "loop_matrices",
+    "one_period_flow",
+    "state_names",
+    "stepped_loop_matrix",
+]
 
 STATE_NAMES = ("x", "v", "x_prev", "v_prev")
 """Names of the loop state z = (x_j [m], v_j [m/s], x_{j-1} [m], v_{j-1} [m/s]), in state order."""
@@ -91,8 +99,8 @@ def friction_box(alpha, w2, beta2, t_s):
     values = {tau: flow_coefficients(alpha, w2, beta2, tau) for tau in [0.0, t_s, *g_zeros, *gp_zeros]}
     nodes_g = [0.0, *g_zeros, t_s]
     nodes_gp = [0.0, *gp_zeros, t_s]
-    int_g = sum(abs(values[b][2] - values[a][2]) for a, b in zip(nodes_g, nodes_g[1:]))
-    int_gp = sum(abs(values[b][0] - values[a][0]) for a, b in zip(nodes_gp, nodes_gp[1:]))
+    int_g = sum(abs(values[b][2] - values[a][2]) for a, b in zip(nodes_g, nodes_g[1:], strict=False))
+    int_gp = sum(abs(values[b][0] - values[a][0]) for a, b in zip(nodes_gp, nodes_gp[1:], strict=False))
     return int_g, int_gp
 
 
@@ -118,8 +126,8 @@ def loop_matrices(system, delay, k_p, k_d):
     box of ``one_period_flow``. ``k_p``, ``k_d``: float arrays of shape (n,).
     """
     A, B, e_x, e_v = one_period_flow(system)
-    gains = np.stack([k_p, k_d], axis=-1)                # (n, 2)
-    feedback = -B[None, :, None] * gains[:, None, :]     # B (-k_p, -k_d): (n, 2, 2)
+    gains = np.stack([k_p, k_d], axis=-1)  # (n, 2)
+    feedback = -B[None, :, None] * gains[:, None, :]  # B (-k_p, -k_d): (n, 2, 2)
     n = k_p.shape[0]
     if delay == 0:
         M = A[None] + feedback
@@ -154,7 +162,8 @@ def _frictionless_steps(system, x, v, x_held, v_held, n_periods):
                 integrals.append(integral + t_s * y * (i - j + 1))
             break
         x, v, x_held, v_held, integral, _, _, _ = advance_sample(
-            x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, split, False, _NO_RECORDS, 0)
+            x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, split, False, _NO_RECORDS, 0
+        )
         if not (math.isfinite(x) and math.isfinite(v)):
             x = v = math.nan
         xs.append(x)
@@ -178,12 +187,16 @@ def stepped_loop_matrix(system):
     """
     t_s = system.t_s
     if system.velocity != "measured":
-        raise ValueError("loop_eigenvalues: the loop matrix models the measured velocity (velocity='measured'), got "
-                         f"velocity={system.velocity!r}")
+        raise ValueError(
+            "loop_eigenvalues: the loop matrix models the measured velocity (velocity='measured'), got "
+            f"velocity={system.velocity!r}"
+        )
     if system.k_i:
         if system.delay != 0 or system.latency != 0.0:
-            raise ValueError("loop_eigenvalues: integral action (k_i > 0) is covered without delay and latency only "
-                             f"(delay=0, latency=0), got delay={system.delay}, latency={system.latency:g}")
+            raise ValueError(
+                "loop_eigenvalues: integral action (k_i > 0) is covered without delay and latency only "
+                f"(delay=0, latency=0), got delay={system.delay}, latency={system.latency:g}"
+            )
 
         def state(steps, j):  # z_j = (x_j, t_s v_j, I_{j-1}/t_s) of a run from (1, 0) or (0, 1/t_s)
             xs, vs, integrals = steps

@@ -65,17 +65,40 @@ bit): the plain loop is not a second code path.
 Imports nothing of fricsym, no numpy, no sympy (``typing.NamedTuple`` only, which numba
 compiles as a tuple with names).
 """
+
 from __future__ import annotations
 
 import math
 from typing import NamedTuple
 
 __all__ = [
-    "DIVERGENCE_FACTOR", "MAX_PIECES", "REC_EVENT", "REC_EVENT_STUCK", "REC_PIECE", "REC_WIDTH",
-    "SERIES_TERMS", "SNAP_RTOL", "STICK_RTOL", "PeriodConstants", "VariantConstants", "advance_sample",
-    "controller_forces", "control_law", "escaped", "first_velocity_zero", "flow_coefficients",
-    "period_constants", "quantise", "reference_at", "rests_for_good", "sign", "splits_period", "step_interval",
-    "sticks", "variant_constants", "velocity_estimate",
+    "DIVERGENCE_FACTOR",
+    "MAX_PIECES",
+    "REC_EVENT",
+    "REC_EVENT_STUCK",
+    "REC_PIECE",
+    "REC_WIDTH",
+    "SERIES_TERMS",
+    "SNAP_RTOL",
+    "STICK_RTOL",
+    "PeriodConstants",
+    "VariantConstants",
+    "advance_sample",
+    "controller_forces",
+    "control_law",
+    "escaped",
+    "first_velocity_zero",
+    "flow_coefficients",
+    "period_constants",
+    "quantise",
+    "reference_at",
+    "rests_for_good",
+    "sign",
+    "splits_period",
+    "step_interval",
+    "sticks",
+    "variant_constants",
+    "velocity_estimate",
 ]
 
 STICK_RTOL = 1e-12
@@ -250,35 +273,35 @@ def first_velocity_zero(v0, c, alpha, beta2, horizon=math.inf):
 class PeriodConstants(NamedTuple):
     """The per-system constants every step takes (``period_constants``)."""
 
-    m: float       # mass [kg]
-    f_C: float     # Coulomb (sliding) friction [N]
-    k: float       # physical stiffness [N/m]
-    t_s: float     # sampling time [s]
-    alpha: float   # b/(2m) [1/s]
-    w2: float      # omega_0^2 = k/m [1/s^2]
-    beta2: float   # alpha^2 - omega_0^2 [1/s^2]
-    g: float       # g(t_s) [s]
-    gp: float      # g'(t_s) [1]
-    big_g: float   # G(t_s) [s^2]
+    m: float  # mass [kg]
+    f_C: float  # Coulomb (sliding) friction [N]
+    k: float  # physical stiffness [N/m]
+    t_s: float  # sampling time [s]
+    alpha: float  # b/(2m) [1/s]
+    w2: float  # omega_0^2 = k/m [1/s^2]
+    beta2: float  # alpha^2 - omega_0^2 [1/s^2]
+    g: float  # g(t_s) [s]
+    gp: float  # g'(t_s) [1]
+    big_g: float  # G(t_s) [s^2]
 
 
 class VariantConstants(NamedTuple):
     """The per-system constants of the loop variants (``variant_constants``)."""
 
-    f_S: float      # static friction, the stick level [N] (f_C without stiction)
-    k_i: float      # integral gain [N/(m s)]
+    f_S: float  # static friction, the stick level [N] (f_C without stiction)
+    k_i: float  # integral gain [N/(m s)]
     quantum: float  # quantum Delta of the mid-riser quantiser [m] (0: exact samples)
     latency: float  # tau [s], in [0, t_s]
-    g_a: float      # g, g', G at tau: the first sub-interval of a latency period
+    g_a: float  # g, g', G at tau: the first sub-interval of a latency period
     gp_a: float
     big_g_a: float
-    g_b: float      # g, g', G at t_s - tau: the second sub-interval
+    g_b: float  # g, g', G at t_s - tau: the second sub-interval
     gp_b: float
     big_g_b: float
     compensation: float  # f_hat_C [N] >= 0 of the term f_hat_C sgn(v_hat) (0: none)
-    difference: float    # 1.0: v_hat_j = (y_j - y_{j-1})/t_s; 0.0: v_hat_j = v_j (measured)
-    r_start: float       # reference r_j = r_start + r_velocity t_j [m] (0, 0: the target 0)
-    r_velocity: float    # [m/s]; also the reference's rate r'_j in the D term
+    difference: float  # 1.0: v_hat_j = (y_j - y_{j-1})/t_s; 0.0: v_hat_j = v_j (measured)
+    r_start: float  # reference r_j = r_start + r_velocity t_j [m] (0, 0: the target 0)
+    r_velocity: float  # [m/s]; also the reference's rate r'_j in the D term
 
 
 def period_constants(m, f_C, b, k, t_s):
@@ -386,8 +409,7 @@ def step_interval(x, v, f_u, t_start, duration, g_d, gp_d, big_g_d, f_stick, pc,
     return x, v, n_rec, False
 
 
-def variant_constants(pc, f_S, k_i, quantum, latency, compensation=0.0, difference=False, r_start=0.0,
-                      r_velocity=0.0):
+def variant_constants(pc, f_S, k_i, quantum, latency, compensation=0.0, difference=False, r_start=0.0, r_velocity=0.0):
     """The ``VariantConstants`` of a system: (f_S, k_i, Delta, tau, g, g', G at tau,
     g, g', G at t_s - tau, f_hat_C, difference, r_0, V).
 
@@ -399,8 +421,22 @@ def variant_constants(pc, f_S, k_i, quantum, latency, compensation=0.0, differen
     """
     g_a, gp_a, big_g_a = flow_coefficients(pc.alpha, pc.w2, pc.beta2, latency)
     g_b, gp_b, big_g_b = flow_coefficients(pc.alpha, pc.w2, pc.beta2, pc.t_s - latency)
-    return VariantConstants(f_S, k_i, quantum, latency, g_a, gp_a, big_g_a, g_b, gp_b, big_g_b, compensation,
-                            1.0 if difference else 0.0, r_start, r_velocity)
+    return VariantConstants(
+        f_S,
+        k_i,
+        quantum,
+        latency,
+        g_a,
+        gp_a,
+        big_g_a,
+        g_b,
+        gp_b,
+        big_g_b,
+        compensation,
+        1.0 if difference else 0.0,
+        r_start,
+        r_velocity,
+    )
 
 
 def quantise(x, quantum):
@@ -459,8 +495,17 @@ def controller_forces(x, v, x_held, v_held, integral, k_p, k_d, t, t_s, vc):
     v_hat = velocity_estimate(y, v, x_held, t_s, vc)
     integral_new = integral + t_s * (y - r)
     f_new = control_law(y, v_hat, integral_new, k_p, k_d, k_i, r, r_velocity, compensation)
-    f_old = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i,
-                        reference_at(t - t_s, vc.r_start, r_velocity), r_velocity, compensation)
+    f_old = control_law(
+        quantise(x_held, quantum),
+        v_held,
+        integral,
+        k_p,
+        k_d,
+        k_i,
+        reference_at(t - t_s, vc.r_start, r_velocity),
+        r_velocity,
+        compensation,
+    )
     return f_old, f_new, integral_new, v_hat
 
 
@@ -491,8 +536,9 @@ def rests_for_good(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
         return False
     if delay == 0 and tau == 0.0:
         return True
-    return sticks(control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i, r, 0.0, compensation), x,
-                  k, f_S)
+    return sticks(
+        control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i, r, 0.0, compensation), x, k, f_S
+    )
 
 
 def splits_period(delay, tau, t_s):
@@ -527,20 +573,40 @@ def advance_sample(x, v, x_held, v_held, integral, k_p, k_d, delay, t_start, pc,
     f_new = control_law(y, v_hat, integral_new, k_p, k_d, k_i, r, r_velocity, compensation)
     if split:  # latency: the old force f_u,{j-1} until t_j + tau, then the new one; first, so that a
         # compiled latency kernel (split frozen True) holds only this path
-        f_old = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i,
-                            reference_at(t_start - t_s, vc.r_start, r_velocity), r_velocity, compensation)
+        f_old = control_law(
+            quantise(x_held, quantum),
+            v_held,
+            integral,
+            k_p,
+            k_d,
+            k_i,
+            reference_at(t_start - t_s, vc.r_start, r_velocity),
+            r_velocity,
+            compensation,
+        )
         x_held = x
         v_held = v_hat
-        x, v, n_rec, ok = step_interval(x, v, f_old, t_start, tau, vc.g_a, vc.gp_a, vc.big_g_a, f_S, pc, record,
-                                        rec, n_rec)
+        x, v, n_rec, ok = step_interval(
+            x, v, f_old, t_start, tau, vc.g_a, vc.gp_a, vc.big_g_a, f_S, pc, record, rec, n_rec
+        )
         if ok:
-            x, v, n_rec, ok = step_interval(x, v, f_new, t_start + tau, t_s - tau, vc.g_b, vc.gp_b, vc.big_g_b, f_S,
-                                            pc, record, rec, n_rec)
+            x, v, n_rec, ok = step_interval(
+                x, v, f_new, t_start + tau, t_s - tau, vc.g_b, vc.gp_b, vc.big_g_b, f_S, pc, record, rec, n_rec
+            )
         return x, v, x_held, v_held, integral_new, f_new, n_rec, ok
     f_u = f_new
     if delay != 0 or tau > 0.0:  # the unit delay (2.21), or tau = t_s: the old force over the period
-        f_u = control_law(quantise(x_held, quantum), v_held, integral, k_p, k_d, k_i,
-                          reference_at(t_start - t_s, vc.r_start, r_velocity), r_velocity, compensation)  # f_u,{j-1}
+        f_u = control_law(
+            quantise(x_held, quantum),
+            v_held,
+            integral,
+            k_p,
+            k_d,
+            k_i,
+            reference_at(t_start - t_s, vc.r_start, r_velocity),
+            r_velocity,
+            compensation,
+        )  # f_u,{j-1}
     if delay != 0 or tau > 0.0 or vc.difference != 0.0:  # the sample the next period holds (or differences)
         x_held = x
         v_held = v_hat

@@ -16,6 +16,7 @@ ch2_sliding_oscillator  §2.2  continuous sliding oscillator, Eqs. (2.23)–(2.2
 ch2_piecewise_map       §2.3  piecewise analytical solution and the map W, w, Eqs. (2.28)–(2.35)
 ch3_*, ch4_*, ch5_*     Chapters 3–5 (reconstructed; "derived here for §x.y")
 """
+
 from .spec import SYMBOLS, Domain, FormulaSpec, latex_names, sym, symbol_info
 
 __all__ = ["SYMBOLS", "Domain", "FormulaSpec", "latex_names", "sym", "symbol_info"]

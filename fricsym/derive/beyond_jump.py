@@ -27,9 +27,10 @@ y'' + 2α y' = 0 (fricsym.core.flow; g' = 1 − 2α g there), so the same genera
 serves b = 0 (Eq. 2.35: g = t_s, G = t_s²/2) and b > 0 (Ch. 5), with or without k_d.
 Pure sympy.
 """
+
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
@@ -60,7 +61,7 @@ x_end, v_end = sp.symbols("x_n v_n", real=True)  # the state n periods later
 n_real = sp.Symbol("n_steps", nonnegative=True)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_power_coefficients():
     """(α_n, β_n) of M^n = α_n M + β_n I for a 2x2 M with eigenvalues r e^{±iθ}.
 
@@ -77,7 +78,7 @@ def derive_power_coefficients():
     return alpha_n, beta_n
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_sliding_map():
     """(M, c_s, z*) of one sliding period z_{j+1} = M z_j + c_s under f_u = −k_p x_j − k_d v_j.
 
@@ -103,7 +104,7 @@ def _modulus_and_angle(M):
     return sp.sqrt(M.det()), sp.atan2(sp.sqrt(discriminant), trace)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_jump():
     """(x_{j+n}, v_{j+n}) after n sliding periods, from (x_j, v_j) and the direction s."""
     M, _, centre = derive_sliding_map()
@@ -114,7 +115,7 @@ def derive_jump():
     return centre + power * deviation
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_velocity_coefficients():
     """(A, B) of v_{j+n} = r^n (A sin nθ + B cos nθ)/sin θ, read off α_n, β_n (in r, θ)."""
     M, _, centre = derive_sliding_map()
@@ -131,7 +132,7 @@ def derive_velocity_coefficients():
     return A_coef, B_coef
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_samples_to_reversal():
     """(π − φ)/θ, φ = atan2(sB, sA): the first sample after j whose velocity is not of sign s is its ceiling."""
     M, _, _ = derive_sliding_map()
@@ -141,7 +142,7 @@ def derive_samples_to_reversal():
     return (sp.pi - phase) / angle
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_velocity_envelope():
     """max over 0 <= i <= n of the envelope r^i sqrt(A² + B²)/sin θ >= |v_{j+i}| (divergence guard)."""
     M, _, _ = derive_sliding_map()
@@ -151,7 +152,7 @@ def derive_velocity_envelope():
     return envelope.subs({r: modulus, theta: angle, n: n_real})
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_half_cycle_samples():
     """π/θ, the samples per half cycle of the sliding map (0 where its eigenvalues are real: no jumps)."""
     M, _, _ = derive_sliding_map()
@@ -160,7 +161,7 @@ def derive_half_cycle_samples():
     return sp.Piecewise((sp.pi / sp.atan2(sp.sqrt(discriminant), trace), discriminant > 0), (sp.Float(0.0), True))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_position_sum():
     """S_n = x_j + x_{j+1} + ... + x_{j+n-1}, the positions the jump skips, from both ends.
 
@@ -177,7 +178,7 @@ def derive_position_sum():
     return n_real * centre[0] + sp.factor(sp.simplify(deviation_sum[0]))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_n_step_map():
     """W^n of thesis Eq. (2.35) in closed form, in p, t_s and the number of samples n."""
     from .ch2_piecewise_map import derive_map
@@ -202,10 +203,13 @@ KERNELS = {
 
 FORMULAS = (
     FormulaSpec(
-        name="n_step_map", build=derive_n_step_map, args=("p", "t_s", "n_samples"),
+        name="n_step_map",
+        build=derive_n_step_map,
+        args=("p", "t_s", "n_samples"),
         equation="derived here (beyond the thesis), from Thesis Eq. (2.35)",
         description="W^n in closed form: n sampling periods of sliding in one direction, 0 < p < 16",
-        result="W^n [[1, s], [1/s, 1]]", latex_name=r"\mathbf{W}^n",
+        result="W^n [[1, s], [1/s, 1]]",
+        latex_name=r"\mathbf{W}^n",
         domains={"p": Domain("open", 0.0, 16.0), "n_samples": Domain("nonnegative")},
     ),
 )

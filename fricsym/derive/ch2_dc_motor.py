@@ -12,32 +12,36 @@ Derived here from the electrical and mechanical equations of the motor:
 
 Pure sympy; nothing is derived at import.
 """
+
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
-from .spec import Domain, FormulaSpec, sym
+from .spec import FormulaSpec, sym
 
 __all__ = [
-    "derive_combined_motor_equation", "derive_characteristic_equation", "derive_characteristic_roots",
-    "derive_real_root_condition", "derive_loaded_motor_equation", "derive_reduced_equation",
-    "derive_gain_conversion", "FORMULAS",
+    "derive_combined_motor_equation",
+    "derive_characteristic_equation",
+    "derive_characteristic_roots",
+    "derive_real_root_condition",
+    "derive_loaded_motor_equation",
+    "derive_reduced_equation",
+    "derive_gain_conversion",
+    "FORMULAS",
 ]
 
 t = sp.Symbol("t", real=True)
 R, L, J_r, J_L, J, K_m, K_e, k_t, k_L, b_R, t_e, t_m = (
     sym(n) for n in ("R", "L", "J_r", "J_L", "J", "K_m", "K_e", "k_t", "k_L", "b_R", "t_e", "t_m")
 )
-u_n, delta_max, kappa, counts_per_rev, k_p = (
-    sym(n) for n in ("u_n", "delta_max", "kappa", "counts_per_rev", "k_p")
-)
+u_n, delta_max, kappa, counts_per_rev, k_p = (sym(n) for n in ("u_n", "delta_max", "kappa", "counts_per_rev", "k_p"))
 lam = sp.Symbol("lambda")
 u0, i, omega, tau_fr, tau_L, phi = (sp.Function(n) for n in ("u_0", "i", "omega", "tau_fr", "tau_L", "varphi"))
 
 
-@lru_cache(maxsize=None)
+@cache
 def motor_equations():
     """Eqs. (2.1)–(2.3) as sympy equations (electrical, mechanical, coupling substituted)."""
     electrical = sp.Eq(u0(t), R * i(t) + L * i(t).diff(t) + K_e * omega(t))
@@ -45,7 +49,7 @@ def motor_equations():
     return electrical, mechanical
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_combined_motor_equation():
     """Eq. (2.4): L J_r ω̈ + R J_r ω̇ + K_m K_e ω = K_m u0 − R τ_fr − L τ̇_fr − R τ_L − L τ̇_L.
 
@@ -58,7 +62,7 @@ def derive_combined_motor_equation():
     return sp.expand(combined)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_characteristic_equation():
     """Eq. (2.5): t_e t_m λ² + t_m λ + 1 = 0 (no load), as a polynomial in λ.
 
@@ -72,13 +76,13 @@ def derive_characteristic_equation():
     return sp.Poly(sp.expand(in_time_constants), lam)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_characteristic_roots():
     """Eq. (2.6): λ_{1,2} = −(1 ± √(1 − 4 t_e/t_m))/(2 t_e)."""
     return tuple(sp.simplify(r) for r in sp.solve(derive_characteristic_equation().as_expr(), lam))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_real_root_condition():
     """Eq. (2.7): the roots are real iff t_m/t_e ≥ 4, i.e. R² J_r/(K_m K_e L) ≥ 4.
 
@@ -93,7 +97,7 @@ def derive_real_root_condition():
     return ratio, ratio_motor
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_loaded_motor_equation():
     """Eq. (2.9): L J φ⃛ + R J φ̈ + (K_m K_e + L k_t) φ̇ + R k_t φ = K_m u0 − R τ_fr − L τ̇_fr.
 
@@ -108,7 +112,7 @@ def derive_loaded_motor_equation():
     return sp.expand(sp.expand(loaded).subs(J_L, J - J_r))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_reduced_equation():
     """Eqs. (2.10)–(2.11) with k_L = K_m K_e/L and b_R = K_m K_e/R.
 
@@ -124,7 +128,7 @@ def derive_reduced_equation():
     return eq, eq_2_11
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_gain_conversion():
     """Eqs. (2.17)–(2.20): k_p from the controller gain κ acting on encoder counts.
 
@@ -164,20 +168,59 @@ def _b_R():
 
 
 FORMULAS = (
-    FormulaSpec("electrical_time_constant", _time_constant_electrical, ("L", "R"), "Thesis §2.1, t_e = L/R",
-                "Electrical time constant t_e of the armature", "t_e [s]", latex_name="t_e"),
-    FormulaSpec("mechanical_time_constant", _time_constant_mechanical, ("R", "J_r", "K_m", "K_e"),
-                "Thesis §2.1, t_m = R J_r/(K_m K_e)", "Mechanical time constant t_m of the unloaded motor",
-                "t_m [s]", latex_name="t_m"),
-    FormulaSpec("motor_characteristic_roots", _characteristic_roots, ("t_e", "t_m"), "Thesis Eq. (2.6)",
-                "Characteristic roots (lambda_1, lambda_2) of the unloaded motor; complex when t_m/t_e < 4",
-                "lambda [1/s], shape (..., 2), complex", latex_name=r"\lambda_{1,2}", complex_valued=True),
-    FormulaSpec("effective_inductance_stiffness", _k_L, ("K_m", "K_e", "L"), "Thesis Eq. (2.10), k_L = K_m K_e/L",
-                "Effective torsional stiffness k_L due to the armature inductance", "k_L [N m/rad]", latex_name="k_L"),
-    FormulaSpec("effective_resistance_damping", _b_R, ("K_m", "K_e", "R"), "Thesis Eq. (2.10), b_R = K_m K_e/R",
-                "Effective viscous damping b_R due to the armature resistance", "b_R [N m s/rad]", latex_name="b_R"),
-    FormulaSpec("proportional_gain_from_kappa", derive_gain_conversion,
-                ("K_m", "R", "u_n", "delta_max", "counts_per_rev", "kappa"), "Thesis Eq. (2.20)",
-                "Proportional position gain k_p realised by the controller gain kappa on encoder counts",
-                "k_p [N m/rad]", latex_name="k_p"),
+    FormulaSpec(
+        "electrical_time_constant",
+        _time_constant_electrical,
+        ("L", "R"),
+        "Thesis §2.1, t_e = L/R",
+        "Electrical time constant t_e of the armature",
+        "t_e [s]",
+        latex_name="t_e",
+    ),
+    FormulaSpec(
+        "mechanical_time_constant",
+        _time_constant_mechanical,
+        ("R", "J_r", "K_m", "K_e"),
+        "Thesis §2.1, t_m = R J_r/(K_m K_e)",
+        "Mechanical time constant t_m of the unloaded motor",
+        "t_m [s]",
+        latex_name="t_m",
+    ),
+    FormulaSpec(
+        "motor_characteristic_roots",
+        _characteristic_roots,
+        ("t_e", "t_m"),
+        "Thesis Eq. (2.6)",
+        "Characteristic roots (lambda_1, lambda_2) of the unloaded motor; complex when t_m/t_e < 4",
+        "lambda [1/s], shape (..., 2), complex",
+        latex_name=r"\lambda_{1,2}",
+        complex_valued=True,
+    ),
+    FormulaSpec(
+        "effective_inductance_stiffness",
+        _k_L,
+        ("K_m", "K_e", "L"),
+        "Thesis Eq. (2.10), k_L = K_m K_e/L",
+        "Effective torsional stiffness k_L due to the armature inductance",
+        "k_L [N m/rad]",
+        latex_name="k_L",
+    ),
+    FormulaSpec(
+        "effective_resistance_damping",
+        _b_R,
+        ("K_m", "K_e", "R"),
+        "Thesis Eq. (2.10), b_R = K_m K_e/R",
+        "Effective viscous damping b_R due to the armature resistance",
+        "b_R [N m s/rad]",
+        latex_name="b_R",
+    ),
+    FormulaSpec(
+        "proportional_gain_from_kappa",
+        derive_gain_conversion,
+        ("K_m", "R", "u_n", "delta_max", "counts_per_rev", "kappa"),
+        "Thesis Eq. (2.20)",
+        "Proportional position gain k_p realised by the controller gain kappa on encoder counts",
+        "k_p [N m/rad]",
+        latex_name="k_p",
+    ),
 )

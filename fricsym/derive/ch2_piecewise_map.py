@@ -8,17 +8,24 @@ equation is a linear ODE with constant right-hand side. It is integrated here wi
 t_{j+1} (2.33), and with the proportional law f_u = −k_p x_j the map
 z_{j+1} = W z_j − w s (2.34) is *read off* as a Jacobian (2.35). Pure sympy.
 """
+
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
 from .spec import Domain, FormulaSpec, sym
 
 __all__ = [
-    "derive_general_solution", "derive_specific_solution", "derive_one_period_map",
-    "derive_map", "derive_fixed_point", "derive_reversal_time", "read_off_period_map", "FORMULAS",
+    "derive_general_solution",
+    "derive_specific_solution",
+    "derive_one_period_map",
+    "derive_map",
+    "derive_fixed_point",
+    "derive_reversal_time",
+    "read_off_period_map",
+    "FORMULAS",
 ]
 
 t, t_j = sp.symbols("t t_j", real=True)
@@ -29,7 +36,7 @@ C1, C2 = sp.symbols("C1 C2")
 m, f_C, k_p, t_s, p, psi = (sym(n) for n in ("m", "f_C", "k_p", "t_s", "p", "psi"))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_general_solution():
     """Eq. (2.30): x_gen(t) for ẋ > 0 (s = +1), with integration constants C1, C2.
 
@@ -40,7 +47,7 @@ def derive_general_solution():
     return sp.dsolve(ode, x(t)).rhs
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_integration_constants():
     """Eq. (2.31): C1, C2 from x(t_j) = x_j, ẋ(t_j) = v_j."""
     x_gen = derive_general_solution()
@@ -48,13 +55,13 @@ def derive_integration_constants():
     return sp.solve(eqs, [C1, C2], dict=True)[0]
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_specific_solution():
     """Eq. (2.32): x_spec(t) = (f_u − s f_C)/(2m) (t − t_j)² + v_j (t − t_j) + x_j."""
     return sp.expand(derive_general_solution().subs(derive_integration_constants()))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_one_period_map():
     """Eq. (2.33): (A, B, C) with z_{j+1} = A z_j + B f_u − C s f_C, z = (x, v).
 
@@ -80,7 +87,7 @@ def read_off_period_map(x_piece, time, end, *, state, force, direction, friction
     return A, B, C
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_map():
     """Eqs. (2.34)–(2.35): W and w of z_{j+1} = W z_j − w s under f_u = −k_p x_j.
 
@@ -96,7 +103,7 @@ def derive_map():
     return W, w
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_fixed_point():
     """Fixed point of the affine map for fixed s: (−s f0, 0), f0 = psi/p = f_C/k_p."""
     W, w = derive_map()
@@ -106,7 +113,7 @@ def derive_fixed_point():
     return sp.Matrix([sol[x], sol[v]])
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_reversal_time():
     """Time after t_j at which the velocity of the piece with direction s vanishes.
 
@@ -129,14 +136,22 @@ def _w():
 
 FORMULAS = (
     FormulaSpec(
-        name="W", build=_W, args=("p", "t_s"), equation="Thesis Eq. (2.35)",
+        name="W",
+        build=_W,
+        args=("p", "t_s"),
+        equation="Thesis Eq. (2.35)",
         description="Matrix W of the sampled sliding-oscillator map z_{j+1} = W z_j − w sgn(ẋ), z = (x, v)",
-        result="W [[1, s], [1/s, 1]]", latex_name=r"\mathbf{W}",
+        result="W [[1, s], [1/s, 1]]",
+        latex_name=r"\mathbf{W}",
     ),
     FormulaSpec(
-        name="w", build=_w, args=("psi", "t_s"), equation="Thesis Eq. (2.35)",
+        name="w",
+        build=_w,
+        args=("psi", "t_s"),
+        equation="Thesis Eq. (2.35)",
         description="Friction vector w of the map z_{j+1} = W z_j − w sgn(ẋ)",
-        result="w [m (rad), m/s (rad/s)]", latex_name=r"\mathbf{w}",
+        result="w [m (rad), m/s (rad/s)]",
+        latex_name=r"\mathbf{w}",
         domains={"psi": Domain("nonnegative")},
     ),
 )

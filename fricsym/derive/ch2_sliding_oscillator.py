@@ -13,24 +13,30 @@ valid while the peaks stay outside the stick band (φ0 − 2n f0 > f0). The peak
 the linear envelope Φ(t) = φ0 − 2 f0 ω_n t/π (2.26); the staircase (2.25) is
 φ0 − 2 f0 ⌊ω_n t/π⌋. Pure sympy.
 """
+
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
 from .spec import Domain, FormulaSpec, sym
 
 __all__ = [
-    "derive_half_cycle_arc", "derive_peak_recursion", "derive_peaks", "derive_closed_form",
-    "derive_envelopes", "verify_closed_form", "FORMULAS",
+    "derive_half_cycle_arc",
+    "derive_peak_recursion",
+    "derive_peaks",
+    "derive_closed_form",
+    "derive_envelopes",
+    "verify_closed_form",
+    "FORMULAS",
 ]
 
 t = sym("t")
 tau = sp.Symbol("tau", nonnegative=True)  # time since the start of the half cycle
 n = sp.Symbol("n", integer=True, nonnegative=True)
-A_n = sp.Symbol("A_n", positive=True)     # |peak| at the start of half cycle n
-s = sp.Symbol("s", real=True)              # direction of motion on the half cycle, ±1
+A_n = sp.Symbol("A_n", positive=True)  # |peak| at the start of half cycle n
+s = sp.Symbol("s", real=True)  # direction of motion on the half cycle, ±1
 omega_n, f0, phi0 = sym("omega_n"), sym("f0"), sym("phi0")
 
 
@@ -39,7 +45,7 @@ def equation_of_motion(x, direction):
     return x.diff(t, 2) + omega_n**2 * x + f0 * omega_n**2 * direction
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_half_cycle_arc():
     """Arc that starts at rest at x = X0 with direction s: x(τ) = −s f0 + (X0 + s f0) cos(ω_n τ).
 
@@ -52,7 +58,7 @@ def derive_half_cycle_arc():
     return sp.simplify(sol.subs(t, tau)), X0
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_peak_recursion():
     """|peak| after half cycle n: A_{n+1} = A_n − 2 f0 (from the arc at ω_n τ = π).
 
@@ -65,7 +71,7 @@ def derive_peak_recursion():
     return sp.simplify(-end)  # the next peak is negative: its magnitude
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_peaks():
     """|peak n| = φ0 − 2 n f0 (rsolve of the peak recursion with A_0 = φ0)."""
     a = sp.Function("a")
@@ -73,7 +79,7 @@ def derive_peaks():
     return sp.simplify(sp.rsolve(a(n + 1) - step, a(n), {a(0): phi0}))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_closed_form():
     """Eq. (2.24) for half cycle n: φ(t) = (φ0 − f0 (2n + 1)) cos(ω_n t) + (−1)ⁿ f0.
 
@@ -89,7 +95,7 @@ def derive_closed_form():
     return sp.collect(sp.expand(piece), sp.cos(omega_n * t))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_envelopes():
     """Eqs. (2.25)–(2.26): (staircase φ(t), linear envelope Φ(t)).
 
@@ -103,7 +109,7 @@ def derive_envelopes():
     return staircase, sp.expand(linear)
 
 
-@lru_cache(maxsize=None)
+@cache
 def verify_closed_form():
     """Symbolic checks of (2.24); each entry must be zero.
 
@@ -161,23 +167,53 @@ def _staircase():
 
 
 FORMULAS = (
-    FormulaSpec("sliding_oscillator_position", _closed_form_in_spec_symbols, ("phi0", "f0", "omega_n", "t", "n"),
-                "Thesis Eq. (2.24)", "Position of the continuous sliding oscillator on half cycle n "
-                "(integer n = floor(omega_n t/pi) while it moves)", "phi [m (rad)]",
-                domains={"t": Domain("nonnegative"), "n": Domain("nonnegative")}, latex_name=r"\varphi(t)"),
-    FormulaSpec("sliding_oscillator_staircase_envelope", _staircase, ("phi0", "f0", "omega_n", "t"),
-                "Thesis Eq. (2.25)", "Peak magnitude of the current half cycle, phi0 - 2 f0 floor(omega_n t/pi)",
-                "phi [m (rad)]", domains={"t": Domain("nonnegative")}, latex_name=r"\phi(t)"),
-    FormulaSpec("sliding_oscillator_envelope", _linear_envelope, ("phi0", "f0", "omega_n", "t"),
-                "Thesis Eq. (2.26)", "Linear envelope Phi(t) of the continuous sliding oscillator",
-                "Phi [m (rad)]", domains={"t": Domain("nonnegative")},
-                latex_name=r"\Phi(t)"),
-    FormulaSpec("sliding_oscillator_half_cycles_to_stop", _number_of_half_cycles, ("phi0", "f0"),
-                "derived here for §2.2 from Eq. (2.24)",
-                "Number of half cycles until the continuous sliding oscillator sticks (first peak with |x| <= f0)",
-                "n_s [1]", latex_name="n_s"),
-    FormulaSpec("sliding_oscillator_stop_time", _stop_time, ("phi0", "f0", "omega_n"),
-                "derived here for §2.2 from Eq. (2.24)",
-                "Time at which the continuous sliding oscillator comes to rest for good", "t_s,stop [s]",
-                latex_name=r"t_{\mathrm{stop}}"),
+    FormulaSpec(
+        "sliding_oscillator_position",
+        _closed_form_in_spec_symbols,
+        ("phi0", "f0", "omega_n", "t", "n"),
+        "Thesis Eq. (2.24)",
+        "Position of the continuous sliding oscillator on half cycle n "
+        "(integer n = floor(omega_n t/pi) while it moves)",
+        "phi [m (rad)]",
+        domains={"t": Domain("nonnegative"), "n": Domain("nonnegative")},
+        latex_name=r"\varphi(t)",
+    ),
+    FormulaSpec(
+        "sliding_oscillator_staircase_envelope",
+        _staircase,
+        ("phi0", "f0", "omega_n", "t"),
+        "Thesis Eq. (2.25)",
+        "Peak magnitude of the current half cycle, phi0 - 2 f0 floor(omega_n t/pi)",
+        "phi [m (rad)]",
+        domains={"t": Domain("nonnegative")},
+        latex_name=r"\phi(t)",
+    ),
+    FormulaSpec(
+        "sliding_oscillator_envelope",
+        _linear_envelope,
+        ("phi0", "f0", "omega_n", "t"),
+        "Thesis Eq. (2.26)",
+        "Linear envelope Phi(t) of the continuous sliding oscillator",
+        "Phi [m (rad)]",
+        domains={"t": Domain("nonnegative")},
+        latex_name=r"\Phi(t)",
+    ),
+    FormulaSpec(
+        "sliding_oscillator_half_cycles_to_stop",
+        _number_of_half_cycles,
+        ("phi0", "f0"),
+        "derived here for §2.2 from Eq. (2.24)",
+        "Number of half cycles until the continuous sliding oscillator sticks (first peak with |x| <= f0)",
+        "n_s [1]",
+        latex_name="n_s",
+    ),
+    FormulaSpec(
+        "sliding_oscillator_stop_time",
+        _stop_time,
+        ("phi0", "f0", "omega_n"),
+        "derived here for §2.2 from Eq. (2.24)",
+        "Time at which the continuous sliding oscillator comes to rest for good",
+        "t_s,stop [s]",
+        latex_name=r"t_{\mathrm{stop}}",
+    ),
 )

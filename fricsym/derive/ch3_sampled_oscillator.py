@@ -13,9 +13,10 @@ amplitude follows from the peak map of §3.3, A_{n+1} = q (A_n − f0) − f0.
 Every result is derived from the map W, w of §2.3 (``ch2_piecewise_map``) with
 solve / integrate / series / limit / rsolve. Pure sympy.
 """
+
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
@@ -25,31 +26,56 @@ from .spec import Domain, formula_table, sym
 
 __all__ = [
     "schur_cohn_conditions",
-    "derive_characteristic_polynomial", "derive_eigenvalues", "derive_eigenvalue_modulus",
-    "derive_dominant_angle", "derive_dominant_frequency", "derive_growth_rate",
-    "derive_delayed_map", "derive_delayed_characteristic_polynomial", "derive_delayed_instability",
-    "derive_delayed_fixed_point", "derive_delayed_reversal",
-    "derive_pd_map", "derive_pd_characteristic_polynomial", "derive_pd_stability",
-    "derive_energy_change", "derive_modified_energy", "derive_effective_viscous_damping",
-    "derive_zoh_negative_damping", "derive_zoh_negative_damping_colgate", "derive_passivity_bound",
-    "derive_critical_position_passivity", "derive_critical_position_dominant_frequency",
-    "derive_samples_per_half_cycle", "derive_half_cycle_growth", "derive_peak_map",
-    "derive_peak_sequence", "derive_limit_cycle_in_q", "derive_critical_position", "derive_critical_position_coth",
-    "derive_envelope", "derive_envelope_continuous_limit", "derive_half_cycles_to_stop",
-    "derive_special_subset_gain", "derive_special_subset_gain_accurate", "derive_sticking_orbit", "FORMULAS",
+    "derive_characteristic_polynomial",
+    "derive_eigenvalues",
+    "derive_eigenvalue_modulus",
+    "derive_dominant_angle",
+    "derive_dominant_frequency",
+    "derive_growth_rate",
+    "derive_delayed_map",
+    "derive_delayed_characteristic_polynomial",
+    "derive_delayed_instability",
+    "derive_delayed_fixed_point",
+    "derive_delayed_reversal",
+    "derive_pd_map",
+    "derive_pd_characteristic_polynomial",
+    "derive_pd_stability",
+    "derive_energy_change",
+    "derive_modified_energy",
+    "derive_effective_viscous_damping",
+    "derive_zoh_negative_damping",
+    "derive_zoh_negative_damping_colgate",
+    "derive_passivity_bound",
+    "derive_critical_position_passivity",
+    "derive_critical_position_dominant_frequency",
+    "derive_samples_per_half_cycle",
+    "derive_half_cycle_growth",
+    "derive_peak_map",
+    "derive_peak_sequence",
+    "derive_limit_cycle_in_q",
+    "derive_critical_position",
+    "derive_critical_position_coth",
+    "derive_envelope",
+    "derive_envelope_continuous_limit",
+    "derive_half_cycles_to_stop",
+    "derive_special_subset_gain",
+    "derive_special_subset_gain_accurate",
+    "derive_sticking_orbit",
+    "FORMULAS",
 ]
 
 m, k_p, k_d, t_s, f_C, p, psi, d, omega, A, phi0 = (
-    sym(n) for n in ("m", "k_p", "k_d", "t_s", "f_C", "p", "psi", "d", "omega", "A", "phi0"))
+    sym(n) for n in ("m", "k_p", "k_d", "t_s", "f_C", "p", "psi", "d", "omega", "A", "phi0")
+)
 f0 = psi / p  # = f_C/k_p, the half-width of the stick band
-lam = sp.Symbol("lambda")                      # eigenvalue (multiplier) of a map
-x, v = sp.symbols("x v", real=True)            # sampled state
+lam = sp.Symbol("lambda")  # eigenvalue (multiplier) of a map
+x, v = sp.symbols("x v", real=True)  # sampled state
 x_j, v_j, x_prev = sp.symbols("x_j v_j x_jm1", real=True)
-s = ch2.s                                      # direction of motion ±1
-t = sp.Symbol("t", nonnegative=True)           # time since the start of the motion
+s = ch2.s  # direction of motion ±1
+t = sp.Symbol("t", nonnegative=True)  # time since the start of the motion
 n = sp.Symbol("n", integer=True, nonnegative=True)  # half-cycle counter
-N = sp.Symbol("N", positive=True)              # samples per half cycle (special subset)
-q = sp.Symbol("q", positive=True)              # half-cycle growth, as an unknown
+N = sp.Symbol("N", positive=True)  # samples per half cycle (special subset)
+q = sp.Symbol("q", positive=True)  # half-cycle growth, as an unknown
 
 _GROUPS = {k_p: p * m / t_s**2, f_C: psi * m / t_s**2}
 _TO_PHYSICAL = {p: k_p * t_s**2 / m, psi: f_C * t_s**2 / m}
@@ -74,20 +100,20 @@ def schur_cohn_conditions(coefficients):
         a_n, a_0 = coeffs[0], coeffs[-1]
         margins.append(sp.factor(a_n**2 - a_0**2))
         reversed_ = coeffs[::-1]
-        reduced = [sp.expand(a_n * c - a_0 * r) for c, r in zip(coeffs, reversed_)]
+        reduced = [sp.expand(a_n * c - a_0 * r) for c, r in zip(coeffs, reversed_, strict=False)]
         coeffs = reduced[:-1]  # the constant term cancels: divide by λ
     return margins
 
 
 # --------------------------------------------------------------------------- §3.1
-@lru_cache(maxsize=None)
+@cache
 def derive_characteristic_polynomial():
     """det(λI − W) of the frictionless sampled loop: λ² − (2 − p/2) λ + 1 + p/2."""
     W, _ = ch2.derive_map()
     return sp.expand(W.charpoly(lam).as_expr())
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_eigenvalues():
     """(Re λ, Im λ) of the complex pair for 0 < p < 16: 1 − p/4, √(p(16 − p))/4.
 
@@ -101,14 +127,14 @@ def derive_eigenvalues():
     return real, imag
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_eigenvalue_modulus():
     """|λ| = √(1 + p/2): > 1 for every p > 0 (the frictionless loop is unstable)."""
     real, imag = derive_eigenvalues()
     return sp.sqrt(sp.simplify(real**2 + imag**2))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_dominant_angle():
     """θ = arg λ = atan2(Im λ, Re λ) = arccos((1 − p/4)/√(1 + p/2)), in (0, π) for 0 < p < 16.
 
@@ -119,13 +145,13 @@ def derive_dominant_angle():
     return sp.atan2(imag, real)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_dominant_frequency():
     """ω_d = θ/t_s: the angle advanced per sample over the sampling time."""
     return derive_dominant_angle() / t_s
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_growth_rate():
     """σ = ln|λ|/t_s = ln(1 + p/2)/(2 t_s): |z_j| ∝ e^{σ t_j} (written with log1p: exact as p → 0)."""
     return log1p_form(sp.expand_log(sp.log(derive_eigenvalue_modulus()), force=True)) / t_s
@@ -136,7 +162,7 @@ def log1p_form(expr):
     return expr.replace(lambda e: isinstance(e, sp.log), lambda e: log1p(sp.expand(e.args[0] - 1)))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_delayed_map():
     """(M, m_f) of Z_{j+1} = M Z_j − m_f s, Z = (x_j, v_j, x_{j−1}), held force −k_p x_{j−1}.
 
@@ -152,14 +178,14 @@ def derive_delayed_map():
     return M, friction
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_delayed_characteristic_polynomial():
     """det(λI − M) = λ³ − 2λ² + (1 + p/2) λ + p/2 (unit delay)."""
     M, _ = derive_delayed_map()
     return sp.expand(M.charpoly(lam).as_expr())
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_delayed_fixed_point():
     """(−s f0, 0, −s f0): the fixed point of the delayed map for a fixed direction s.
 
@@ -177,7 +203,7 @@ y_x, y_v, y_prev = sp.symbols("y_x y_v y_prev", real=True)
 sigma = sym("sigma")
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_delayed_reversal():
     """The period of the unit-delay loop in which the body reverses, as affine maps of y.
 
@@ -211,13 +237,12 @@ def derive_delayed_reversal():
     M, _ = derive_delayed_map()
     centre = derive_delayed_fixed_point()
     old = centre.subs(s, -1) / f0  # (1, 0, 1)
-    new = centre.subs(s, 1) / f0   # (−1, 0, −1)
+    new = centre.subs(s, 1) / f0  # (−1, 0, −1)
     f_zero = psi / p
     physical = {ch2.x_j: f_zero * (old[0] + y_x), ch2.v_j: f_zero * y_v / t_s, ch2.t_j: 0}
     held = -k_p * f_zero * (old[2] + y_prev)
     tau = sp.Symbol("tau", positive=True)
-    fraction = sp.simplify((ch2.derive_reversal_time().subs({s: -1, ch2.f_u: held, **physical}) / t_s)
-                           .subs(_GROUPS))
+    fraction = sp.simplify((ch2.derive_reversal_time().subs({s: -1, ch2.f_u: held, **physical}) / t_s).subs(_GROUPS))
     first = x_piece.subs({s: -1, ch2.f_u: held, **physical})
     x_rev, v_rev = first.subs(ch2.t, tau), first.diff(ch2.t).subs(ch2.t, tau)
     second = x_piece.subs({s: 1, ch2.f_u: held, ch2.x_j: x_rev, ch2.v_j: v_rev, ch2.t_j: tau})
@@ -227,7 +252,7 @@ def derive_delayed_reversal():
     y = sp.Matrix([y_x, y_v, y_prev])
 
     def affine(after):
-        scaled = sp.Matrix([-(a / f_zero - c) for a, c in zip(after, new)])
+        scaled = sp.Matrix([-(a / f_zero - c) for a, c in zip(after, new, strict=False)])
         scaled = scaled.subs(_GROUPS).subs(tau, (1 - sigma) * t_s).applyfunc(sp.expand)
         A_ = scaled.jacobian(y)
         b_ = scaled.subs({y_x: 0, y_v: 0, y_prev: 0})
@@ -251,7 +276,7 @@ def derive_delayed_reversal():
     return sp.simplify(fraction), slide, stick, stick_two
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_delayed_instability():
     """The set of p > 0 for which the delayed loop is Schur stable: the empty set.
 
@@ -268,7 +293,7 @@ def derive_delayed_instability():
     return margins, stable
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pd_map():
     """W_PD of the frictionless loop under f_u = −k_p x_j − k_d v_j (d = k_d t_s/m)."""
     A_, B_, _ = ch2.derive_one_period_map()
@@ -276,13 +301,13 @@ def derive_pd_map():
     return W_phys.subs({**_GROUPS, k_d: d * m / t_s}).applyfunc(sp.simplify)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pd_characteristic_polynomial():
     """λ² − (2 − p/2 − d) λ + (1 − d + p/2)."""
     return sp.expand(derive_pd_map().charpoly(lam).as_expr())
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pd_stability():
     """Jury conditions of the PD loop and the boundaries they put on d.
 
@@ -299,8 +324,13 @@ def derive_pd_stability():
         "P(0)=1": sp.solve(at[0] - 1, d),
         "P(0)=-1": sp.solve(at[0] + 1, d),
     }
-    return {"P(1)": at[1], "P(-1)": at[-1], "P(0)": at[0],
-            "margins": schur_cohn_conditions(_monic_coefficients(poly)), "d_bounds": bounds}
+    return {
+        "P(1)": at[1],
+        "P(-1)": at[-1],
+        "P(0)": at[0],
+        "margins": schur_cohn_conditions(_monic_coefficients(poly)),
+        "d_bounds": bounds,
+    }
 
 
 # --------------------------------------------------------------------------- §3.2
@@ -308,7 +338,7 @@ def _energy(xx, vv):
     return m * vv**2 / 2 + k_p * xx**2 / 2
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_energy_change():
     """ΔE_j over a period with fixed s, as a polynomial in Δx = x_{j+1} − x_j.
 
@@ -324,7 +354,7 @@ def derive_energy_change():
     return sp.collect(sp.expand(change.subs(v_j, v_of_step)), step), step
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_modified_energy():
     """(H, P): H = zᵀ P z with Wᵀ P W = det(W) P, scaled so that H = k_p x²/2 + ….
 
@@ -343,7 +373,7 @@ def derive_modified_energy():
     return sp.expand((z.T * P * z)[0]), P
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_effective_viscous_damping():
     """b_eq = 4 f_C/(π ω A): Coulomb and viscous dissipation equal over x = A cos ωt.
 
@@ -358,7 +388,7 @@ def derive_effective_viscous_damping():
     return sp.solve(sp.Eq(coulomb, viscous), b_eq)[0]
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_zoh_negative_damping():
     """b_ZOH = (m/t_s) ln(1 + p/2): the negative damping of the ZOH loop (magnitude).
 
@@ -374,13 +404,13 @@ def derive_zoh_negative_damping():
     return sp.expand(-b_matched.subs(_TO_PHYSICAL))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_zoh_negative_damping_colgate():
     """Colgate's k_p t_s/2: the leading term of the series of b_ZOH in t_s."""
     return sp.series(derive_zoh_negative_damping(), t_s, 0, 2).removeO()
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_passivity_bound():
     """A < 8 f_C/(π ω k_p t_s): Colgate–Schenkel b > k_p t_s/2 with b = b_eq(A)."""
     return sp.solve(sp.Eq(derive_effective_viscous_damping(), derive_zoh_negative_damping_colgate()), A)[0]
@@ -390,26 +420,26 @@ def _in_groups(expr):
     return sp.simplify(expr.subs(_GROUPS))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_critical_position_passivity():
     """x0_crit = 8 f0/(π √p): the passivity bound at ω = ω_n = √(k_p/m)."""
     return _in_groups(derive_passivity_bound().subs(omega, sp.sqrt(k_p / m)))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_critical_position_dominant_frequency():
     """x0_crit = 8 f0/(π θ): the passivity bound at the dominant frequency ω = θ/t_s."""
     return _in_groups(derive_passivity_bound().subs(omega, derive_dominant_frequency()))
 
 
 # --------------------------------------------------------------------------- §3.3
-@lru_cache(maxsize=None)
+@cache
 def derive_samples_per_half_cycle():
     """N = π/θ: a half cycle turns the state by π, each sample by θ (not an integer)."""
     return sp.pi / derive_dominant_angle()
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_half_cycle_growth():
     """q = |λ|^N = (1 + p/2)^{π/(2θ)}: growth of the distance to the centre per half cycle.
 
@@ -419,7 +449,7 @@ def derive_half_cycle_growth():
     return sp.exp(log1p_form(sp.expand_log(sp.log(power), force=True)))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_peak_map():
     """A_{n+1} = q (A_n − f0) − f0 as a function of the symbols (A, q).
 
@@ -432,7 +462,7 @@ def derive_peak_map():
     return sp.expand(-(centre - q * (A - centre)))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_peak_sequence():
     """A_n = A* + (φ0 − A*) qⁿ: ``rsolve`` of the peak map with A_0 = φ0."""
     peak = sp.Function("A_peak")
@@ -441,13 +471,13 @@ def derive_peak_sequence():
     return sp.simplify(sp.rsolve(recursion, peak(n), {peak(0): phi0}))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_limit_cycle_in_q():
     """A* = f0 (q + 1)/(q − 1): fixed point of the peak map (symbol q)."""
     return sp.factor(sp.solve(sp.Eq(A, derive_peak_map()), A)[0])
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_critical_position():
     """x0_crit = f0 (q + 1)/(q − 1) with q = (1 + p/2)^{π/(2θ)}: the unstable limit cycle.
 
@@ -458,7 +488,7 @@ def derive_critical_position():
     return sp.simplify(derive_limit_cycle_in_q().subs(q, 1 + q_minus_1))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_critical_position_coth():
     """x0_crit = f0 coth(ln(q)/2) = f0 coth(π ln(1 + p/2)/(4θ)).
 
@@ -468,7 +498,7 @@ def derive_critical_position_coth():
     return f0 * sp.coth(sp.simplify(u))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_envelope():
     """Φ(t) = A* − (A* − φ0) e^{σ t}: the peak sequence with n = t/T_half, T_half = π t_s/θ."""
     half_period = sp.pi * t_s / derive_dominant_angle()
@@ -480,7 +510,7 @@ def derive_envelope():
     return a_star + (phi0 - a_star) * grown
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_envelope_continuous_limit():
     """lim_{t_s → 0} Φ(t) with k_p, m, f_C fixed: φ0 − 2 f0 ω_n t/π (Thesis Eq. (2.26)).
 
@@ -494,7 +524,7 @@ def derive_envelope_continuous_limit():
     return sp.simplify(sp.limit(plain.subs(_TO_PHYSICAL), t_s, 0, "+"))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_half_cycles_to_stop():
     """n_real with A_{n_real} = f0 (symbol q); the stop takes ⌈n_real⌉ half cycles.
 
@@ -512,7 +542,7 @@ def derive_half_cycles_to_stop():
     return sp.simplify(sp.expand_log(solution, force=True)).subs(a_star, derive_limit_cycle_in_q())
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_special_subset_gain():
     """p_N = 4[(1 + c²) − √(c⁴ + 3c²)], c = cos(π/N): θ = π/N exactly.
 
@@ -525,12 +555,11 @@ def derive_special_subset_gain():
     modulus = derive_eigenvalue_modulus()
     roots = sp.solve(sp.Eq(c**2 * modulus**2, real**2), p)
     # keep the root that satisfies the unsquared equation at c = 1/2 (N = 3)
-    chosen = [r for r in roots
-              if sp.simplify((real / modulus - c).subs(p, r).subs(c, sp.Rational(1, 2))) == 0]
+    chosen = [r for r in roots if sp.simplify((real / modulus - c).subs(p, r).subs(c, sp.Rational(1, 2))) == 0]
     return sp.simplify(chosen[0]).subs(c, sp.cos(sp.pi / N))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_special_subset_gain_accurate():
     """p_N = 4 sin²(π/N)/(2 − sin²(π/N) + cos(π/N) √(4 − sin²(π/N))), without cancellation.
 
@@ -546,7 +575,7 @@ def derive_special_subset_gain_accurate():
 
 
 # --------------------------------------------------------------------------- numeric
-@lru_cache(maxsize=None)
+@cache
 def derive_sticking_orbit():
     """Few samples per half cycle (p >= 4): the half cycle that ends at rest, and its orbit.
 
@@ -601,82 +630,220 @@ def _delayed_coefficients():
 _P = {"p": Domain("open", 0, 16)}
 _P_PSI = {"p": Domain("open", 0, 16), "psi": Domain("positive")}
 
-FORMULAS = formula_table(
-    # name, build, args, result, latex_name, description[, fields of this row]
-    ("eigenvalue_modulus", derive_eigenvalue_modulus, ("p",), "|lambda| [1]", r"|\lambda|",
-     "Modulus of the eigenvalues of W (frictionless sampled loop); > 1 for all p > 0"),
-    ("dominant_angle", derive_dominant_angle, ("p",), "theta [rad]", r"\theta",
-     "Angle theta = arg(lambda) of the eigenvalues of W, turned per sample"),
-    ("dominant_frequency", derive_dominant_frequency, ("p", "t_s"), "omega_d [rad/s]", r"\omega_d",
-     "Dominant angular frequency omega_d = theta/t_s of the sampled loop"),
-    ("growth_rate", derive_growth_rate, ("p", "t_s"), "sigma [1/s]", r"\sigma",
-     "Exponential growth rate sigma = ln(1 + p/2)/(2 t_s) of the frictionless sampled loop"),
-    ("delayed_characteristic_coefficients", _delayed_coefficients, ("p",), "(1, a2, a1, a0) [1]", r"\mathbf{a}",
-     "Coefficients (highest power first) of det(lambda I - M) of the unit-delay loop"),
-    ("delayed_map", lambda: derive_delayed_map()[0], ("p", "t_s"), "M [[1, s, 1], [1/s, 1, 1/s], [1, 0, 0]]",
-     r"\mathbf{M}", "Frictionless one-period map of the unit-delay loop, state (x_j, v_j, x_{j-1})",
-     {"equation": "derived here for §3.1 (cf. Thesis Eq. (2.21))"}),
-    *((f"delayed_reversal_{case}", lambda i=i: derive_delayed_reversal()[i], ("p", "sigma"), "[A | b] [1]",
-       rf"[\mathbf{{A}}\,|\,\mathbf{{b}}]_\mathrm{{{case.replace('_', ',')}}}",
-       f"Unit delay: the reversal period as y_next = A y + b (scaled, centred, sign-flipped state) "
-       f"when {when} (used by the phase-resolved delayed peak map)",
-       {"public": False, "equation": "derived here for §3.3",
-        "domains": {"p": Domain("open", 0, 16), "sigma": Domain("closed", 0, 1)}})
-      for i, case, when in (
-          (1, "slide", "the body slides through v = 0"),
-          (2, "stick", "the held force is inside the stick band: it rests from the velocity zero to the period's end"),
-          (3, "stick_two", "both held forces are inside the stick band: it rests from the velocity zero for two periods"),
-      )),
-    ("pd_map", derive_pd_map, ("p", "d", "t_s"), "W_PD [[1, s], [1/s, 1]]", r"\mathbf{W}_{\mathrm{PD}}",
-     "Frictionless one-period map of sampled PD control f_u = -k_p x_j - k_d v_j",
-     {"domains": {"d": Domain("nonnegative")}}),
-    equation="derived here for §3.1", domains=_P,
-) + formula_table(
-    ("modified_energy", lambda: derive_modified_energy()[0].subs({x: sym("x"), v: sym("v")}),
-     ("x", "v", "m", "k_p", "t_s"), "H [J]", "H",
-     "H = m v^2/2 + k_p x^2/2 - (k_p t_s/4) x v: grows by exactly 1 + p/2 per sample without friction",
-     {"domains": {"x": Domain("finite"), "v": Domain("finite")}}),
-    equation="derived here for §3.2",
-) + formula_table(
-    ("effective_viscous_damping", derive_effective_viscous_damping, ("f_C", "omega", "A"), "b_eq [N s/m (N m s/rad)]",
-     r"b_\mathrm{eq}", "Viscous damping that dissipates as much as Coulomb friction over a cycle x = A cos(omega t)"),
-    ("zoh_negative_damping", derive_zoh_negative_damping, ("m", "k_p", "t_s"), "b_ZOH [N s/m (N m s/rad)]",
-     r"b_\mathrm{ZOH}", "Magnitude of the negative viscous damping equivalent to the ZOH (matches the growth "
-     "rate sigma; meaningful for p < 16, where the eigenvalues are complex)"),
-    ("zoh_negative_damping_colgate", derive_zoh_negative_damping_colgate, ("k_p", "t_s"), "b_ZOH [N s/m (N m s/rad)]",
-     r"b_\mathrm{ZOH}^{(1)}", "Leading term k_p t_s/2 of the series of the ZOH negative damping in t_s",
-     {"equation": "derived here for §3.2.1 (Colgate's leading-order value)"}),
-    equation="derived here for §3.2.1",
-) + formula_table(
-    ("passivity_amplitude_bound", derive_passivity_bound, ("f_C", "omega", "k_p", "t_s"), "A_max [m (rad)]",
-     r"A_\mathrm{max}", "Largest amplitude at which b_eq exceeds k_p t_s/2 (Colgate–Schenkel passivity)",
-     {"domains": {}}),
-    ("critical_initial_position_passivity", derive_critical_position_passivity, ("p", "psi"), "x0_crit [m (rad)]",
-     r"x_{0,\mathrm{crit}}^{\mathrm{pass}}",
-     "Passivity estimate 8 f0/(pi sqrt(p)) of the critical initial position (omega = omega_n)",
-     {"public": False}),
-    ("critical_initial_position_dominant_frequency", derive_critical_position_dominant_frequency, ("p", "psi"),
-     "x0_crit [m (rad)]", r"x_{0,\mathrm{crit}}^{\omega_d}",
-     "Passivity estimate 8 f0/(pi theta) of the critical initial position (omega = theta/t_s)",
-     {"public": False}),
-    equation="derived here for §3.2.2", domains=_P_PSI,
-) + formula_table(
-    ("half_cycle_growth", derive_half_cycle_growth, ("p",), "q [1]", "q",
-     "Growth q = (1 + p/2)^(pi/(2 theta)) of the distance to the shifted centre per half cycle",
-     {"domains": _P}),
-    ("peak_map_next", _peak_map_in_p, ("A", "p", "psi"), "A_{n+1} [m (rad)]", r"A_{n+1}",
-     "Next peak magnitude A_{n+1} = q (A_n - f0) - f0 (a value <= f0 means the motion stops)",
-     {"domains": {"A": Domain("finite"), **_P_PSI}}),
-    ("critical_initial_position_sticking_orbit", lambda: derive_sticking_orbit()[0], ("p", "psi"), "x0_crit [m (rad)]",
-     r"x_{0,\mathrm{crit}}^{(2)}",
-     "Two-sample sticking orbit f0 p^2/(p^2 - 4p + 8): the critical initial position "
-     "for 4 <= p <= 10.687 (use critical_initial_position(..., method='sticking_orbit'))",
-     {"domains": {"p": Domain("open", 2, 16), "psi": Domain("positive")}, "public": False}),
-    ("special_subset_gain_accurate", derive_special_subset_gain_accurate, ("N",), "p_N [1]", "p_N",
-     "Gain p_N with theta = pi/N, in a form without cancellation (meaningful for N >= 2; "
-     "use special_subset_gain)", {"equation": "derived here for §3.3.2", "domains": {}, "public": False}),
-    ("critical_initial_position_peak_map", derive_critical_position, ("p", "psi"), "x0_crit [m (rad)]",
-     r"x_{0,\mathrm{crit}}", "Unstable limit cycle f0 (q + 1)/(q - 1) = critical initial position for v0 = 0",
-     {"public": False}),
-    equation="derived here for §3.3", domains=_P_PSI,
+FORMULAS = (
+    formula_table(
+        # name, build, args, result, latex_name, description[, fields of this row]
+        (
+            "eigenvalue_modulus",
+            derive_eigenvalue_modulus,
+            ("p",),
+            "|lambda| [1]",
+            r"|\lambda|",
+            "Modulus of the eigenvalues of W (frictionless sampled loop); > 1 for all p > 0",
+        ),
+        (
+            "dominant_angle",
+            derive_dominant_angle,
+            ("p",),
+            "theta [rad]",
+            r"\theta",
+            "Angle theta = arg(lambda) of the eigenvalues of W, turned per sample",
+        ),
+        (
+            "dominant_frequency",
+            derive_dominant_frequency,
+            ("p", "t_s"),
+            "omega_d [rad/s]",
+            r"\omega_d",
+            "Dominant angular frequency omega_d = theta/t_s of the sampled loop",
+        ),
+        (
+            "growth_rate",
+            derive_growth_rate,
+            ("p", "t_s"),
+            "sigma [1/s]",
+            r"\sigma",
+            "Exponential growth rate sigma = ln(1 + p/2)/(2 t_s) of the frictionless sampled loop",
+        ),
+        (
+            "delayed_characteristic_coefficients",
+            _delayed_coefficients,
+            ("p",),
+            "(1, a2, a1, a0) [1]",
+            r"\mathbf{a}",
+            "Coefficients (highest power first) of det(lambda I - M) of the unit-delay loop",
+        ),
+        (
+            "delayed_map",
+            lambda: derive_delayed_map()[0],
+            ("p", "t_s"),
+            "M [[1, s, 1], [1/s, 1, 1/s], [1, 0, 0]]",
+            r"\mathbf{M}",
+            "Frictionless one-period map of the unit-delay loop, state (x_j, v_j, x_{j-1})",
+            {"equation": "derived here for §3.1 (cf. Thesis Eq. (2.21))"},
+        ),
+        *(
+            (
+                f"delayed_reversal_{case}",
+                lambda i=i: derive_delayed_reversal()[i],
+                ("p", "sigma"),
+                "[A | b] [1]",
+                rf"[\mathbf{{A}}\,|\,\mathbf{{b}}]_\mathrm{{{case.replace('_', ',')}}}",
+                f"Unit delay: the reversal period as y_next = A y + b (scaled, centred, sign-flipped state) "
+                f"when {when} (used by the phase-resolved delayed peak map)",
+                {
+                    "public": False,
+                    "equation": "derived here for §3.3",
+                    "domains": {"p": Domain("open", 0, 16), "sigma": Domain("closed", 0, 1)},
+                },
+            )
+            for i, case, when in (
+                (1, "slide", "the body slides through v = 0"),
+                (
+                    2,
+                    "stick",
+                    "the held force is inside the stick band: it rests from the velocity zero to the period's end",
+                ),
+                (
+                    3,
+                    "stick_two",
+                    "both held forces are inside the stick band: it rests from the velocity zero for two periods",
+                ),
+            )
+        ),
+        (
+            "pd_map",
+            derive_pd_map,
+            ("p", "d", "t_s"),
+            "W_PD [[1, s], [1/s, 1]]",
+            r"\mathbf{W}_{\mathrm{PD}}",
+            "Frictionless one-period map of sampled PD control f_u = -k_p x_j - k_d v_j",
+            {"domains": {"d": Domain("nonnegative")}},
+        ),
+        equation="derived here for §3.1",
+        domains=_P,
+    )
+    + formula_table(
+        (
+            "modified_energy",
+            lambda: derive_modified_energy()[0].subs({x: sym("x"), v: sym("v")}),
+            ("x", "v", "m", "k_p", "t_s"),
+            "H [J]",
+            "H",
+            "H = m v^2/2 + k_p x^2/2 - (k_p t_s/4) x v: grows by exactly 1 + p/2 per sample without friction",
+            {"domains": {"x": Domain("finite"), "v": Domain("finite")}},
+        ),
+        equation="derived here for §3.2",
+    )
+    + formula_table(
+        (
+            "effective_viscous_damping",
+            derive_effective_viscous_damping,
+            ("f_C", "omega", "A"),
+            "b_eq [N s/m (N m s/rad)]",
+            r"b_\mathrm{eq}",
+            "Viscous damping that dissipates as much as Coulomb friction over a cycle x = A cos(omega t)",
+        ),
+        (
+            "zoh_negative_damping",
+            derive_zoh_negative_damping,
+            ("m", "k_p", "t_s"),
+            "b_ZOH [N s/m (N m s/rad)]",
+            r"b_\mathrm{ZOH}",
+            "Magnitude of the negative viscous damping equivalent to the ZOH (matches the growth "
+            "rate sigma; meaningful for p < 16, where the eigenvalues are complex)",
+        ),
+        (
+            "zoh_negative_damping_colgate",
+            derive_zoh_negative_damping_colgate,
+            ("k_p", "t_s"),
+            "b_ZOH [N s/m (N m s/rad)]",
+            r"b_\mathrm{ZOH}^{(1)}",
+            "Leading term k_p t_s/2 of the series of the ZOH negative damping in t_s",
+            {"equation": "derived here for §3.2.1 (Colgate's leading-order value)"},
+        ),
+        equation="derived here for §3.2.1",
+    )
+    + formula_table(
+        (
+            "passivity_amplitude_bound",
+            derive_passivity_bound,
+            ("f_C", "omega", "k_p", "t_s"),
+            "A_max [m (rad)]",
+            r"A_\mathrm{max}",
+            "Largest amplitude at which b_eq exceeds k_p t_s/2 (Colgate–Schenkel passivity)",
+            {"domains": {}},
+        ),
+        (
+            "critical_initial_position_passivity",
+            derive_critical_position_passivity,
+            ("p", "psi"),
+            "x0_crit [m (rad)]",
+            r"x_{0,\mathrm{crit}}^{\mathrm{pass}}",
+            "Passivity estimate 8 f0/(pi sqrt(p)) of the critical initial position (omega = omega_n)",
+            {"public": False},
+        ),
+        (
+            "critical_initial_position_dominant_frequency",
+            derive_critical_position_dominant_frequency,
+            ("p", "psi"),
+            "x0_crit [m (rad)]",
+            r"x_{0,\mathrm{crit}}^{\omega_d}",
+            "Passivity estimate 8 f0/(pi theta) of the critical initial position (omega = theta/t_s)",
+            {"public": False},
+        ),
+        equation="derived here for §3.2.2",
+        domains=_P_PSI,
+    )
+    + formula_table(
+        (
+            "half_cycle_growth",
+            derive_half_cycle_growth,
+            ("p",),
+            "q [1]",
+            "q",
+            "Growth q = (1 + p/2)^(pi/(2 theta)) of the distance to the shifted centre per half cycle",
+            {"domains": _P},
+        ),
+        (
+            "peak_map_next",
+            _peak_map_in_p,
+            ("A", "p", "psi"),
+            "A_{n+1} [m (rad)]",
+            r"A_{n+1}",
+            "Next peak magnitude A_{n+1} = q (A_n - f0) - f0 (a value <= f0 means the motion stops)",
+            {"domains": {"A": Domain("finite"), **_P_PSI}},
+        ),
+        (
+            "critical_initial_position_sticking_orbit",
+            lambda: derive_sticking_orbit()[0],
+            ("p", "psi"),
+            "x0_crit [m (rad)]",
+            r"x_{0,\mathrm{crit}}^{(2)}",
+            "Two-sample sticking orbit f0 p^2/(p^2 - 4p + 8): the critical initial position "
+            "for 4 <= p <= 10.687 (use critical_initial_position(..., method='sticking_orbit'))",
+            {"domains": {"p": Domain("open", 2, 16), "psi": Domain("positive")}, "public": False},
+        ),
+        (
+            "special_subset_gain_accurate",
+            derive_special_subset_gain_accurate,
+            ("N",),
+            "p_N [1]",
+            "p_N",
+            "Gain p_N with theta = pi/N, in a form without cancellation (meaningful for N >= 2; "
+            "use special_subset_gain)",
+            {"equation": "derived here for §3.3.2", "domains": {}, "public": False},
+        ),
+        (
+            "critical_initial_position_peak_map",
+            derive_critical_position,
+            ("p", "psi"),
+            "x0_crit [m (rad)]",
+            r"x_{0,\mathrm{crit}}",
+            "Unstable limit cycle f0 (q + 1)/(q - 1) = critical initial position for v0 = 0",
+            {"public": False},
+        ),
+        equation="derived here for §3.3",
+        domains=_P_PSI,
+    )
 )

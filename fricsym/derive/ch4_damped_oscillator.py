@@ -19,20 +19,31 @@ from which this module derives
 
 Pure sympy.
 """
+
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
 from .spec import Domain, formula_table, sym
 
 __all__ = [
-    "derive_arc", "derive_centre", "derive_stick_band", "derive_half_cycle_map",
-    "derive_half_cycle_growth", "derive_peak_sequence", "derive_limit_cycle",
-    "derive_half_cycles_to_stop", "derive_undamped_peak_sequence", "derive_invariant",
-    "derive_equivalent_peak", "derive_eigenvalue_model", "derive_colgate_model",
-    "derive_critical_position_eigenvalue_model", "derive_critical_position_colgate_model",
+    "derive_arc",
+    "derive_centre",
+    "derive_stick_band",
+    "derive_half_cycle_map",
+    "derive_half_cycle_growth",
+    "derive_peak_sequence",
+    "derive_limit_cycle",
+    "derive_half_cycles_to_stop",
+    "derive_undamped_peak_sequence",
+    "derive_invariant",
+    "derive_equivalent_peak",
+    "derive_eigenvalue_model",
+    "derive_colgate_model",
+    "derive_critical_position_eigenvalue_model",
+    "derive_critical_position_colgate_model",
     "FORMULAS",
 ]
 
@@ -54,14 +65,14 @@ NEGATIVE_DAMPING = {sigma: zeta * omega_n, omega_d: omega_n * sp.sqrt(1 - zeta**
 POSITIVE_DAMPING = {sigma: -zeta * omega_n, omega_d: omega_n * sp.sqrt(1 - zeta**2)}
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_centre():
     """Equilibrium of the arc with direction s: x = −s f0 (k x + s f_C = 0, f0 = f_C/k)."""
     x = sp.Symbol("x", real=True)
     return sp.solve(sp.Eq(k * x + s * f_C, 0), x)[0].subs(f_C, f0 * k)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_arc():
     """x(t), v(t) on one arc from (x0, v0) at t = 0 with direction s (``dsolve``).
 
@@ -79,14 +90,14 @@ def derive_arc():
     return x_arc, sp.collect(sp.expand(x_arc.diff(t)), sp.exp(sigma * t))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_stick_band():
     """At v = 0 the body sticks iff the spring force is within the friction: |x| <= f0."""
     x = sp.Symbol("x", real=True)
     return sp.solve_univariate_inequality(k * sp.Abs(x) <= f0 * k, x, relational=False)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_half_cycle_map():
     """A_{n+1}(A_n) and the half period: from the peak x = A_n > f0 (v = 0, s = −1) to the next
     velocity zero at t = π/ω_d, where x = −A_{n+1}."""
@@ -98,7 +109,7 @@ def derive_half_cycle_map():
     return A_next, half_period
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_half_cycle_growth(negative_damping: bool = True):
     """q: the distance to the centre grows (q > 1) or shrinks (q < 1) by q per half cycle.
 
@@ -110,7 +121,7 @@ def derive_half_cycle_growth(negative_damping: bool = True):
     return sp.simplify(growth.subs(NEGATIVE_DAMPING if negative_damping else POSITIVE_DAMPING))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_peak_sequence():
     """A_n = A* + q^n (A_0 − A*) from ``rsolve`` of A_{n+1} = q (A_n − f0) − f0."""
     A_seq = sp.Function("A")
@@ -118,7 +129,7 @@ def derive_peak_sequence():
     return sp.simplify(solution)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_limit_cycle(negative_damping: bool = True):
     """Fixed point of the peak map, A* = f0 (q + 1)/(q − 1) = f0 coth(ln q/2).
 
@@ -133,7 +144,7 @@ def derive_limit_cycle(negative_damping: bool = True):
     return fixed, sp.simplify(in_zeta)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_half_cycles_to_stop():
     """n where the peak sequence reaches the stick band, A_n = f0, from A_0 > f0.
 
@@ -151,7 +162,7 @@ def derive_half_cycles_to_stop():
     return in_A_star
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_undamped_peak_sequence():
     """ζ = 0: the limit q → 1 of the peak sequence, A_n = A0 − 2 n f0 (the linear envelope),
     and the half cycles to the stop n = (A0 − f0)/(2 f0) (ceiling)."""
@@ -160,7 +171,7 @@ def derive_undamped_peak_sequence():
     return linear, sp.solve(sp.Eq(linear.subs(n, n_real), f0), n_real)[0]
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_invariant():
     """|Z|² e^{−2σt}, Z = y + i(v − σy)/ω_d, y = x + s f0, is constant on an arc.
 
@@ -173,11 +184,11 @@ def derive_invariant():
     invariant = sp.expand(sp.trigsimp(sp.expand((re_Z**2 + im_Z**2) * sp.exp(-2 * sigma * t))))
     assert not invariant.has(t)
     y_at_zero = sp.Symbol("y", real=True)
-    at_velocity_zero = sp.simplify((y_at_zero**2 + (0 - sigma * y_at_zero) ** 2 / omega_d**2))
+    at_velocity_zero = sp.simplify(y_at_zero**2 + (0 - sigma * y_at_zero) ** 2 / omega_d**2)
     return invariant, at_velocity_zero
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_equivalent_peak():
     """Equivalent peak of a state (y0 = x0 + s f0, v0) on an arc with direction s.
 
@@ -201,14 +212,13 @@ def derive_equivalent_peak():
     return f0 + Y * sp.exp(-sigma * elapsed), elapsed, Y
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_eigenvalue_model():
     """(σ, ω_d, ζ) of the continuous model matched to the eigenvalues λ = e^{(σ ± iω_d) t_s} of W.
 
     |λ|² = det W = 1 + p/2 and θ = arg λ (``fricsym.derive.ch2_piecewise_map.derive_map``).
     """
     from .ch2_piecewise_map import derive_map
-
     from .ch3_sampled_oscillator import derive_dominant_angle, log1p_form
 
     W, _ = derive_map()
@@ -221,7 +231,7 @@ def derive_eigenvalue_model():
     return growth, frequency, damping_ratio, theta
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_colgate_model():
     """ζ of negative damping c = k_p t_s/2 with k = k_p: ζ = √p/4."""
     damping_ratio = (k_p * t_s / 2) / (2 * m * sp.sqrt(k_p / m))
@@ -234,14 +244,14 @@ def _limit_cycle_in(ratio_sigma_over_omega_d):
     return sp.simplify(fixed.subs(q, sp.exp(sp.pi * ratio_sigma_over_omega_d)).rewrite(sp.coth)).subs(f0, psi / p)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_critical_position_eigenvalue_model():
     """x0_crit = f0 coth(π ln(1 + p/2)/(4θ)) of the eigenvalue-matched model (f0 = psi/p)."""
     growth, frequency, _, _ = derive_eigenvalue_model()
     return sp.simplify(_limit_cycle_in(sp.simplify(growth / frequency)))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_critical_position_colgate_model():
     """x0_crit = f0 coth(π ζ/(2√(1 − ζ²))), ζ = √p/4, of the Colgate-damping model (p < 16)."""
     damping_ratio = derive_colgate_model()
@@ -282,28 +292,66 @@ _GAIN = {"p": Domain("open", 0.0, 16.0), "psi": Domain("nonnegative")}
 
 FORMULAS = formula_table(
     # name, build, args, result, latex_name, description[, fields of this row]
-    ("continuous_half_cycle_growth", _growth_negative, ("zeta",), "q [1]", "q",
-     "q = exp(pi zeta/sqrt(1 - zeta^2)): growth of the distance to the centre per half "
-     "cycle with negative damping (1/q with positive damping)", {"domains": _ZETA}),
-    ("continuous_limit_cycle_amplitude", _limit_cycle_amplitude, ("f0", "zeta"), "A* [m (rad)]", "A^*",
-     "Unstable limit cycle A* = f0 coth(pi zeta/(2 sqrt(1 - zeta^2))) of the negatively "
-     "damped oscillator with dry friction", {"domains": _ZETA}),
-    ("continuous_peak_sequence", _peak_sequence, ("n", "q", "phi0", "f0"), "A_n [m (rad)]", "A_n",
-     "Peak magnitude A_n = A* + q^n (A_0 - A*) after n half cycles (rsolve of the peak map; "
-     "q > 1 negative, q < 1 positive damping; n may be continuous: the envelope)",
-     {"domains": {"n": Domain("nonnegative"), "q": Domain("positive"), "phi0": Domain("positive")}}),
-    ("continuous_peak_sequence_undamped", _undamped_peak_sequence, ("n", "phi0", "f0"), "A_n [m (rad)]", "A_n",
-     "zeta = 0: A_n = A_0 - 2 n f0, the linear envelope (limit q -> 1 of the peak sequence)",
-     {"equation": "§4.2, Thesis Eq. (2.26)", "domains": {"n": Domain("nonnegative"), "phi0": Domain("positive")}}),
+    (
+        "continuous_half_cycle_growth",
+        _growth_negative,
+        ("zeta",),
+        "q [1]",
+        "q",
+        "q = exp(pi zeta/sqrt(1 - zeta^2)): growth of the distance to the centre per half "
+        "cycle with negative damping (1/q with positive damping)",
+        {"domains": _ZETA},
+    ),
+    (
+        "continuous_limit_cycle_amplitude",
+        _limit_cycle_amplitude,
+        ("f0", "zeta"),
+        "A* [m (rad)]",
+        "A^*",
+        "Unstable limit cycle A* = f0 coth(pi zeta/(2 sqrt(1 - zeta^2))) of the negatively "
+        "damped oscillator with dry friction",
+        {"domains": _ZETA},
+    ),
+    (
+        "continuous_peak_sequence",
+        _peak_sequence,
+        ("n", "q", "phi0", "f0"),
+        "A_n [m (rad)]",
+        "A_n",
+        "Peak magnitude A_n = A* + q^n (A_0 - A*) after n half cycles (rsolve of the peak map; "
+        "q > 1 negative, q < 1 positive damping; n may be continuous: the envelope)",
+        {"domains": {"n": Domain("nonnegative"), "q": Domain("positive"), "phi0": Domain("positive")}},
+    ),
+    (
+        "continuous_peak_sequence_undamped",
+        _undamped_peak_sequence,
+        ("n", "phi0", "f0"),
+        "A_n [m (rad)]",
+        "A_n",
+        "zeta = 0: A_n = A_0 - 2 n f0, the linear envelope (limit q -> 1 of the peak sequence)",
+        {"equation": "§4.2, Thesis Eq. (2.26)", "domains": {"n": Domain("nonnegative"), "phi0": Domain("positive")}},
+    ),
     equation="derived here for §4.2",
 ) + formula_table(
-    ("critical_initial_position_eigenvalue_model", derive_critical_position_eigenvalue_model, ("p", "psi"),
-     "x0_crit [m (rad)]", r"x_{0,\mathrm{crit}}^{\lambda}",
-     "x0_crit of the continuous model matched to the eigenvalues of W "
-     "(sigma = ln(1 + p/2)/(2 t_s), omega_d = theta/t_s)", {"public": False}),
-    ("critical_initial_position_colgate_model", derive_critical_position_colgate_model, ("p", "psi"),
-     "x0_crit [m (rad)]", r"x_{0,\mathrm{crit}}^{\mathrm{C}}",
-     "x0_crit of the continuous model with the Colgate negative damping c = k_p t_s/2 "
-     "(zeta = sqrt(p)/4)", {"public": False}),
-    equation="derived here for §4.3", domains=_GAIN,
+    (
+        "critical_initial_position_eigenvalue_model",
+        derive_critical_position_eigenvalue_model,
+        ("p", "psi"),
+        "x0_crit [m (rad)]",
+        r"x_{0,\mathrm{crit}}^{\lambda}",
+        "x0_crit of the continuous model matched to the eigenvalues of W "
+        "(sigma = ln(1 + p/2)/(2 t_s), omega_d = theta/t_s)",
+        {"public": False},
+    ),
+    (
+        "critical_initial_position_colgate_model",
+        derive_critical_position_colgate_model,
+        ("p", "psi"),
+        "x0_crit [m (rad)]",
+        r"x_{0,\mathrm{crit}}^{\mathrm{C}}",
+        "x0_crit of the continuous model with the Colgate negative damping c = k_p t_s/2 (zeta = sqrt(p)/4)",
+        {"public": False},
+    ),
+    equation="derived here for §4.3",
+    domains=_GAIN,
 )

@@ -26,9 +26,10 @@ the closed forms (rewritten with expm1 so that large δ does not overflow) this 
 publishes their Taylor/Laurent polynomials in δ, and ``fricsym.formulas.ch5`` switches
 between the two. Pure sympy.
 """
+
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
@@ -38,18 +39,39 @@ from .ch2_piecewise_map import read_off_period_map
 from .spec import Domain, FormulaSpec, sym
 
 __all__ = [
-    "derive_piece_solution", "derive_one_period_map", "derive_damped_map", "derive_fixed_point",
-    "derive_reversal_time", "derive_undamped_limit", "derive_characteristic_polynomial",
-    "derive_neimark_sacker_gain", "derive_neimark_sacker_series", "derive_flip_gain",
-    "derive_flip_gain_series", "derive_schur_margins", "derive_colgate_condition",
-    "derive_boundary_crossing", "derive_peak_map_fixed_point", "derive_critical_position_damped",
-    "derive_effective_viscous_damping", "derive_critical_position_damped_passivity",
-    "derive_partial_period_response", "derive_reversal_fraction", "derive_reversal_fraction_undamped",
-    "derive_left_eigenvector", "derive_reversal_jump_factor", "derive_jump_factor_at_samples",
+    "derive_piece_solution",
+    "derive_one_period_map",
+    "derive_damped_map",
+    "derive_fixed_point",
+    "derive_reversal_time",
+    "derive_undamped_limit",
+    "derive_characteristic_polynomial",
+    "derive_neimark_sacker_gain",
+    "derive_neimark_sacker_series",
+    "derive_flip_gain",
+    "derive_flip_gain_series",
+    "derive_schur_margins",
+    "derive_colgate_condition",
+    "derive_boundary_crossing",
+    "derive_peak_map_fixed_point",
+    "derive_critical_position_damped",
+    "derive_effective_viscous_damping",
+    "derive_critical_position_damped_passivity",
+    "derive_partial_period_response",
+    "derive_reversal_fraction",
+    "derive_reversal_fraction_undamped",
+    "derive_left_eigenvector",
+    "derive_reversal_jump_factor",
+    "derive_jump_factor_at_samples",
     "derive_discounted_decrement_sum",
-    "derive_pd_characteristic_polynomial", "derive_pd_schur_margins", "derive_pd_delayed_gain_limit",
-    "accurate_form", "closed_or_series",
-    "SERIES_ORDER", "SERIES_BELOW", "FORMULAS",
+    "derive_pd_characteristic_polynomial",
+    "derive_pd_schur_margins",
+    "derive_pd_delayed_gain_limit",
+    "accurate_form",
+    "closed_or_series",
+    "SERIES_ORDER",
+    "SERIES_BELOW",
+    "FORMULAS",
 ]
 
 t = sp.Symbol("t", real=True)
@@ -74,7 +96,7 @@ SERIES_BELOW = sp.Rational(1, 10)
 _GROUPS = {b: delta * m / t_s, k_p: p * m / t_s**2, f_C: psi * m / t_s**2, k_d: d * m / t_s}
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_piece_solution():
     """x(τ) of m ẍ + b ẋ = f_u − s f_C with x(0) = x_j, ẋ(0) = v_j (``dsolve``), τ = t − t_j."""
     x = sp.Function("x")
@@ -85,14 +107,15 @@ def derive_piece_solution():
     return sp.expand(general.subs(constants[0]))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_one_period_map():
     """(A, B, C) with z_{j+1} = A z_j + B f_u − C s f_C, z = (x, v) (physical units)."""
-    return read_off_period_map(derive_piece_solution(), tau, t_s, state=(x_j, v_j), force=f_u, direction=s,
-                               friction=f_C)
+    return read_off_period_map(
+        derive_piece_solution(), tau, t_s, state=(x_j, v_j), force=f_u, direction=s, friction=f_C
+    )
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_damped_map():
     """W_b, w_b of z_{j+1} = W_b z_j − w_b s under f_u = −k_p x_j, in p, psi, δ, t_s."""
     A_mat, B_vec, C_vec = derive_one_period_map()
@@ -101,7 +124,7 @@ def derive_damped_map():
     return W_b, w_b
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_fixed_point():
     """Fixed point of the affine map for fixed s: (−s f0, 0) with f0 = psi/p, as with b = 0."""
     W_b, w_b = derive_damped_map()
@@ -109,7 +132,7 @@ def derive_fixed_point():
     return (sp.eye(2) - W_b).LUsolve(-w_b * s).applyfunc(sp.simplify)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_reversal_time():
     """τ* > 0 at which the velocity of the piece with direction s vanishes (closed form).
 
@@ -121,14 +144,14 @@ def derive_reversal_time():
     return sp.simplify(roots[0])
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_undamped_limit():
     """lim_{δ→0} of (W_b, w_b): the map W, w of Thesis Eq. (2.35)."""
     W_b, w_b = derive_damped_map()
     return W_b.applyfunc(lambda e: sp.limit(e, delta, 0)), w_b.applyfunc(lambda e: sp.limit(e, delta, 0))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_characteristic_polynomial():
     """det(λ I − W_b) = λ² − tr(W_b) λ + det(W_b), frictionless."""
     W_b, _ = derive_damped_map()
@@ -140,7 +163,7 @@ def _trace_det():
     return sp.simplify(W_b.trace()), sp.simplify(W_b.det())
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_schur_margins():
     """Jury conditions of the frictionless damped map: all three > 0 iff |λ1,2| < 1.
 
@@ -152,7 +175,7 @@ def derive_schur_margins():
     return sp.Matrix([sp.simplify(1 - det), sp.simplify(P.subs(lam, 1)), sp.simplify(P.subs(lam, -1))])
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_neimark_sacker_gain():
     """p_NS(δ): det W_b = 1 solved for p (eigenvalues on the unit circle, complex pair)."""
     _, det = _trace_det()
@@ -161,7 +184,7 @@ def derive_neimark_sacker_gain():
     return sp.simplify(roots[0])
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_flip_gain():
     """p_flip(δ): P(−1) = 0 solved for p (an eigenvalue at λ = −1), in the tanh form."""
     P = derive_characteristic_polynomial()
@@ -169,8 +192,9 @@ def derive_flip_gain():
     assert len(roots) == 1
     # e^{−δ} = (1 − tanh(δ/2))/(1 + tanh(δ/2)) turns the exponentials into tanh(δ/2)
     h = sp.Symbol("h")
-    as_tanh = sp.simplify(roots[0].rewrite(sp.exp).subs(sp.exp(delta), (1 + h) / (1 - h))
-                          .subs(sp.exp(-delta), (1 - h) / (1 + h)))
+    as_tanh = sp.simplify(
+        roots[0].rewrite(sp.exp).subs(sp.exp(delta), (1 + h) / (1 - h)).subs(sp.exp(-delta), (1 - h) / (1 + h))
+    )
     result = sp.factor(sp.simplify(as_tanh)).subs(h, sp.tanh(delta / 2))
     assert sp.simplify((result - roots[0]).rewrite(sp.exp)) == 0
     return result
@@ -207,19 +231,19 @@ def _series(expr, order=SERIES_ORDER):
     return sp.expand(sum(c * delta ** (i + shift) for i, c in enumerate(quotient)))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_neimark_sacker_series():
     """Taylor polynomial of p_NS(δ) at δ = 0: 2δ + δ²/3 − δ³/18 + …"""
     return _series(derive_neimark_sacker_gain())
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_flip_gain_series():
     """Laurent polynomial of p_flip(δ) at δ = 0: 24/δ + 12δ/5 − …"""
     return _series(derive_flip_gain())
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_colgate_condition():
     """Leading order of p < p_NS(δ) solved for b: b > k_p t_s/2 (Colgate–Schenkel).
 
@@ -232,21 +256,21 @@ def derive_colgate_condition():
     return p_leading, b_min
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_boundary_crossing(digits: int = 15):
     """δ at which p_NS(δ) = p_flip(δ) (``nsolve``); above it the flip boundary binds."""
     difference = derive_neimark_sacker_gain() - derive_flip_gain()
     return sp.nsolve(difference, delta, 3.7, prec=digits + 5)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_peak_map_fixed_point():
     """Fixed point A* of the peak map A_{n+1} = q_b (A_n − f0) − f0: f0 (q_b + 1)/(q_b − 1)."""
     A_next = q_b * (amplitude - f0) - f0
     return sp.simplify(sp.solve(sp.Eq(A_next, amplitude), amplitude)[0])
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_critical_position_damped():
     """x0_crit(p, psi, δ) = f0 (q_b + 1)/(q_b − 1), q_b = |λ_b|^{π/θ_b}, f0 = psi/p.
 
@@ -261,7 +285,7 @@ def derive_critical_position_damped():
     return derive_peak_map_fixed_point().subs({q_b: growth, f0: psi / p})
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_effective_viscous_damping():
     """b_eq = 4 f_C/(π ω A): Coulomb work per cycle of x = A cos ωt equals viscous work."""
     phase = sp.Symbol("phase", real=True)
@@ -273,7 +297,7 @@ def derive_effective_viscous_damping():
     return sp.solve(sp.Eq(coulomb, viscous), b_eq)[0]
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_critical_position_damped_passivity():
     """Describing-function bound: A with b_eq(ω_n, A) + b = k_p t_s/2, in p, psi, δ.
 
@@ -287,7 +311,7 @@ def derive_critical_position_damped_passivity():
     return sp.simplify(A_crit.subs(_GROUPS))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_partial_period_response():
     """g(σ): the state after σ t_s of a constant force m a from rest, per a t_s² and a t_s.
 
@@ -305,7 +329,7 @@ def derive_partial_period_response():
     return g.subs(_GROUPS).applyfunc(lambda e: sp.simplify(sp.powsimp(sp.expand(e))))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_reversal_fraction():
     """τ*/t_s = ln(1 + δη)/δ, η = v_j t_s/(p y_j), from ``derive_reversal_time``.
 
@@ -320,7 +344,7 @@ def derive_reversal_fraction():
     return sp.simplify(fraction)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_reversal_fraction_undamped():
     """lim_{δ→0} τ*/t_s = η (the undamped reversal time −v_j/(f_u − s f_C) of §2.3)."""
     return sp.limit(derive_reversal_fraction(), delta, 0)
@@ -329,11 +353,12 @@ def derive_reversal_fraction_undamped():
 def _reversal_fraction_accurate():
     """ln(1 + δη)/δ written with log1p: no loss of digits for small δη."""
     accurate = derive_reversal_fraction().replace(
-        lambda e: isinstance(e, sp.log), lambda e: log1p(sp.simplify(e.args[0] - 1)))
+        lambda e: isinstance(e, sp.log), lambda e: log1p(sp.simplify(e.args[0] - 1))
+    )
     return accurate.subs(eta, sym("eta"))  # the spec's symbol, once the algebra (η real) is done
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_left_eigenvector():
     """γ with (1, γ) W_b = λ_b (1, γ): the coordinate Z = y_x + γ y_v of the sampled spiral.
 
@@ -353,7 +378,7 @@ def derive_left_eigenvector():
     return solution[0]
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_reversal_jump_factor():
     """(K(σ), e(φ)): the exact jump of Z at a reversal inside a period, f0 = 1.
 
@@ -373,7 +398,7 @@ def derive_reversal_jump_factor():
     return K, K.subs(sigma, 1 - tau_frac) / lam_b ** (1 - phase)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_jump_factor_at_samples():
     """K(1) − λ_b = 0 and K(0) = 1: e(0) = e(1) = 1, the peak map is exact when the reversals
     fall on sampling instants (§3.3.2, here with damping).
@@ -391,7 +416,7 @@ def derive_jump_factor_at_samples():
     return at_one, at_zero
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_discounted_decrement_sum():
     """x0_crit = f0 + 2 f0 Σ_{n≥1} D_n q_b^{−n}, and its value f0 (q_b + 1)/(q_b − 1) for D ≡ 1.
 
@@ -411,7 +436,7 @@ def derive_discounted_decrement_sum():
     return total, fixed_point
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pd_characteristic_polynomial(delay: int = 0):
     """Characteristic polynomial in λ of PD control f_u = −k_p x_{j−delay} − k_d v_{j−delay}.
 
@@ -431,7 +456,7 @@ def derive_pd_characteristic_polynomial(delay: int = 0):
     return sp.collect(sp.expand(sp.simplify(P)), lam)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pd_schur_margins(delay: int = 0):
     """Jury conditions of the PD characteristic polynomial: stable iff every entry is > 0.
 
@@ -448,12 +473,18 @@ def derive_pd_schur_margins(delay: int = 0):
         margins = [1 - a0, 1 + a0, expr.subs(lam, 1), expr.subs(lam, -1)]
     else:
         a0, a1, a2 = coeffs[:3]
-        margins = [1 - a0, 1 + a0, expr.subs(lam, 1), -expr.subs(lam, -1),
-                   1 - a0**2 - (a0 * a2 - a1), 1 - a0**2 + (a0 * a2 - a1)]
+        margins = [
+            1 - a0,
+            1 + a0,
+            expr.subs(lam, 1),
+            -expr.subs(lam, -1),
+            1 - a0**2 - (a0 * a2 - a1),
+            1 - a0**2 + (a0 * a2 - a1),
+        ]
     return sp.Matrix([sp.simplify(m_) for m_ in margins])
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pd_delayed_gain_limit():
     """(p_max(δ), d*(δ)): the largest gain that PD control with the unit delay can stabilise.
 
@@ -571,80 +602,157 @@ _CLOSED_RANGE = "accurate to 1e-10 relative for 0.1 <= {0} <= 1000, where the co
 _SERIES_RANGE = "accurate to 1e-10 relative for {0} < 0.1, where the composite uses it"
 
 
-def _branches(name, closed, series, args, *, what, result, latex_name, equation, domains=None, laurent=False,
-              split="delta"):
+def _branches(
+    name, closed, series, args, *, what, result, latex_name, equation, domains=None, laurent=False, split="delta"
+):
     """The two internal branches ``<name>_closed_form`` and ``<name>_series`` of a composite ``name``
     (which uses the series where ``split`` < 0.1)."""
     domains = domains or {}
     kind = "Laurent" if laurent else "Taylor"
     common = dict(public=False, args=args, equation=equation, result=result, latex_name=latex_name)
     return (
-        FormulaSpec(name=f"{name}_closed_form", build=closed, domains=domains, **common,
-                    description=f"{what} (closed form, {_CLOSED_RANGE.format(split)}; use {name})"),
-        FormulaSpec(name=f"{name}_series", build=series, domains=domains if laurent else {**domains, **_SMALL},
-                    **common, description=f"{kind} polynomial in delta to order {SERIES_ORDER - 1} of {what} "
-                                          f"({_SERIES_RANGE.format(split)}; use {name})"),
+        FormulaSpec(
+            name=f"{name}_closed_form",
+            build=closed,
+            domains=domains,
+            **common,
+            description=f"{what} (closed form, {_CLOSED_RANGE.format(split)}; use {name})",
+        ),
+        FormulaSpec(
+            name=f"{name}_series",
+            build=series,
+            domains=domains if laurent else {**domains, **_SMALL},
+            **common,
+            description=f"{kind} polynomial in delta to order {SERIES_ORDER - 1} of {what} "
+            f"({_SERIES_RANGE.format(split)}; use {name})",
+        ),
     )
 
 
 FORMULAS = (
-    *_branches("W_damped", _W_closed, _W_series, ("p", "delta", "t_s"), equation="derived here for §5.1",
-               what="Matrix W_b of the damped sampled map z_{j+1} = W_b z_j − w_b sgn(ẋ)",
-               result="W_b [[1, s], [1/s, 1]]", latex_name=r"\mathbf{W}_b"),
-    *_branches("w_damped", _w_closed, _w_series, ("psi", "delta", "t_s"), equation="derived here for §5.1",
-               what="Friction vector w_b of the damped sampled map", result="w_b [m (rad), m/s (rad/s)]",
-               latex_name=r"\mathbf{w}_b", domains=_FRICTION),
-    *_branches("neimark_sacker_gain", _ns_closed, derive_neimark_sacker_series, ("delta",),
-               equation="derived here for §5.1", what="p_NS(delta): det W_b = 1", result="p_NS [1]",
-               latex_name=r"p_{\mathrm{NS}}"),
-    *_branches("flip_gain", derive_flip_gain, derive_flip_gain_series, ("delta",), equation="derived here for §5.1",
-               what="p_flip(delta): an eigenvalue of W_b at -1", result="p_flip [1]",
-               latex_name=r"p_{\mathrm{flip}}", laurent=True),
-    FormulaSpec(
-        name="critical_initial_position_damped_passivity", build=derive_critical_position_damped_passivity,
-        args=("p", "psi", "delta"), equation="derived here for §5.2",
-        description="Describing-function (passivity) estimate 8 f0/(pi sqrt(p) (1 - 2 delta/p)); "
-                    "use critical_initial_position_damped(..., method='passivity')",
-        result="x0_crit [m (rad)]", latex_name=r"x_{0,\mathrm{crit}}^{\mathrm{DF}}",
-        domains={**_FRICTION, "delta": Domain("nonnegative")}, public=False,
+    *_branches(
+        "W_damped",
+        _W_closed,
+        _W_series,
+        ("p", "delta", "t_s"),
+        equation="derived here for §5.1",
+        what="Matrix W_b of the damped sampled map z_{j+1} = W_b z_j − w_b sgn(ẋ)",
+        result="W_b [[1, s], [1/s, 1]]",
+        latex_name=r"\mathbf{W}_b",
     ),
-    *_branches("partial_period_response", _g_closed, _g_series, ("sigma", "delta"), equation="derived here for §5.2",
-               what="g(sigma): state after sigma t_s of a unit force per mass from rest, in (t_s^2, t_s)",
-               result="g [1]", latex_name=r"\mathbf{g}", domains={"sigma": Domain("nonnegative")},
-               split="delta sigma"),
+    *_branches(
+        "w_damped",
+        _w_closed,
+        _w_series,
+        ("psi", "delta", "t_s"),
+        equation="derived here for §5.1",
+        what="Friction vector w_b of the damped sampled map",
+        result="w_b [m (rad), m/s (rad/s)]",
+        latex_name=r"\mathbf{w}_b",
+        domains=_FRICTION,
+    ),
+    *_branches(
+        "neimark_sacker_gain",
+        _ns_closed,
+        derive_neimark_sacker_series,
+        ("delta",),
+        equation="derived here for §5.1",
+        what="p_NS(delta): det W_b = 1",
+        result="p_NS [1]",
+        latex_name=r"p_{\mathrm{NS}}",
+    ),
+    *_branches(
+        "flip_gain",
+        derive_flip_gain,
+        derive_flip_gain_series,
+        ("delta",),
+        equation="derived here for §5.1",
+        what="p_flip(delta): an eigenvalue of W_b at -1",
+        result="p_flip [1]",
+        latex_name=r"p_{\mathrm{flip}}",
+        laurent=True,
+    ),
     FormulaSpec(
-        name="partial_period_response_undamped", build=_g_undamped, args=("sigma",),
+        name="critical_initial_position_damped_passivity",
+        build=derive_critical_position_damped_passivity,
+        args=("p", "psi", "delta"),
+        equation="derived here for §5.2",
+        description="Describing-function (passivity) estimate 8 f0/(pi sqrt(p) (1 - 2 delta/p)); "
+        "use critical_initial_position_damped(..., method='passivity')",
+        result="x0_crit [m (rad)]",
+        latex_name=r"x_{0,\mathrm{crit}}^{\mathrm{DF}}",
+        domains={**_FRICTION, "delta": Domain("nonnegative")},
+        public=False,
+    ),
+    *_branches(
+        "partial_period_response",
+        _g_closed,
+        _g_series,
+        ("sigma", "delta"),
+        equation="derived here for §5.2",
+        what="g(sigma): state after sigma t_s of a unit force per mass from rest, in (t_s^2, t_s)",
+        result="g [1]",
+        latex_name=r"\mathbf{g}",
+        domains={"sigma": Domain("nonnegative")},
+        split="delta sigma",
+    ),
+    FormulaSpec(
+        name="partial_period_response_undamped",
+        build=_g_undamped,
+        args=("sigma",),
         equation="derived here for §5.2, Thesis Eq. (2.32)",
         description="g(sigma) at delta = 0: (sigma^2/2, sigma) (use partial_period_response)",
-        result="g [1]", latex_name=r"\mathbf{g}", domains={"sigma": Domain("nonnegative")}, public=False,
+        result="g [1]",
+        latex_name=r"\mathbf{g}",
+        domains={"sigma": Domain("nonnegative")},
+        public=False,
     ),
     FormulaSpec(
-        name="reversal_fraction_damped", build=_reversal_fraction_accurate, args=("delta", "eta"),
+        name="reversal_fraction_damped",
+        build=_reversal_fraction_accurate,
+        args=("delta", "eta"),
         equation="derived here for §5.2",
         description="tau*/t_s = ln(1 + delta eta)/delta: where in the period the velocity vanishes, "
-                    "eta = v_j t_s/(p y_j) about the current centre, real for 1 + delta eta > 0 "
-                    "(use reversal_fraction, which covers delta = 0)",
-        result="tau*/t_s [1]", latex_name=r"\tau^*/t_s", domains={"eta": Domain("finite")}, public=False,
+        "eta = v_j t_s/(p y_j) about the current centre, real for 1 + delta eta > 0 "
+        "(use reversal_fraction, which covers delta = 0)",
+        result="tau*/t_s [1]",
+        latex_name=r"\tau^*/t_s",
+        domains={"eta": Domain("finite")},
+        public=False,
     ),
-    *_branches("pd_delayed_gain_limit", _pd_gain_limit_closed, _pd_gain_limit_series, ("delta",),
-               equation="derived here for §5.3", result="(p_max, d*) [1]", latex_name=r"(p_{\max}, d^*)",
-               what="(p_max, d*): largest gain that PD control with the unit delay stabilises, and the "
-                    "derivative gain there"),
+    *_branches(
+        "pd_delayed_gain_limit",
+        _pd_gain_limit_closed,
+        _pd_gain_limit_series,
+        ("delta",),
+        equation="derived here for §5.3",
+        result="(p_max, d*) [1]",
+        latex_name=r"(p_{\max}, d^*)",
+        what="(p_max, d*): largest gain that PD control with the unit delay stabilises, and the derivative gain there",
+    ),
     FormulaSpec(
-        name="pd_schur_margins", build=_pd_margins, args=("p", "d", "delta"),
+        name="pd_schur_margins",
+        build=_pd_margins,
+        args=("p", "d", "delta"),
         equation="derived here for §5.3",
         description="Jury margins (1 - a0, 1 + a0, P(1), P(-1)) of PD control with viscous damping, "
-                    "no delay: stable iff all > 0 (Taylor polynomial in delta below delta = 0.1; "
-                    "1e-10 relative for 1e-8 <= p <= 1e3, 0 <= d <= 100, 1e-12 <= delta <= 1e3)",
-        result="margins [1]", latex_name=r"\mathbf{J}_{\mathrm{PD}}", domains={"d": Domain("nonnegative")},
+        "no delay: stable iff all > 0 (Taylor polynomial in delta below delta = 0.1; "
+        "1e-10 relative for 1e-8 <= p <= 1e3, 0 <= d <= 100, 1e-12 <= delta <= 1e3)",
+        result="margins [1]",
+        latex_name=r"\mathbf{J}_{\mathrm{PD}}",
+        domains={"d": Domain("nonnegative")},
     ),
     FormulaSpec(
-        name="pd_schur_margins_delayed", build=_pd_margins_delayed, args=("p", "d", "delta"),
+        name="pd_schur_margins_delayed",
+        build=_pd_margins_delayed,
+        args=("p", "d", "delta"),
         equation="derived here for §5.3",
         description="Jury margins of PD control with viscous damping and a unit delay: stable iff all > 0 "
-                    "(Taylor polynomial in delta below delta = 0.1; 1e-10 relative, 1e-15 absolute where a "
-                    "margin is below 1e-5 (near a stability boundary), for 1e-8 <= p <= 1e3, 0 <= d <= 100, "
-                    "1e-12 <= delta <= 1e3)",
-        result="margins [1]", latex_name=r"\mathbf{J}_{\mathrm{PD},1}", domains={"d": Domain("nonnegative")},
+        "(Taylor polynomial in delta below delta = 0.1; 1e-10 relative, 1e-15 absolute where a "
+        "margin is below 1e-5 (near a stability boundary), for 1e-8 <= p <= 1e3, 0 <= d <= 100, "
+        "1e-12 <= delta <= 1e3)",
+        result="margins [1]",
+        latex_name=r"\mathbf{J}_{\mathrm{PD},1}",
+        domains={"d": Domain("nonnegative")},
     ),
 )

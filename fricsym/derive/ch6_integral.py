@@ -28,9 +28,10 @@ Derived here:
   the exact sampled cycle is measured by ``fs.analysis.hunting_cycle`` (notebook 06, 07).
   Pure sympy.
 """
+
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
@@ -39,13 +40,20 @@ from .ch6_latency import affine_fixed_point, cubic_jury_margins, period_piece
 from .spec import Domain, formula_table, sym
 
 __all__ = [
-    "derive_pid_map", "derive_pid_fixed_point", "derive_pid_characteristic_polynomial", "derive_pid_jury_margins",
-    "derive_pid_stability_region", "derive_pid_latency_map", "derive_pid_latency_characteristic_polynomial",
-    "derive_hunting_quasi_static", "FORMULAS",
+    "derive_pid_map",
+    "derive_pid_fixed_point",
+    "derive_pid_characteristic_polynomial",
+    "derive_pid_jury_margins",
+    "derive_pid_stability_region",
+    "derive_pid_latency_map",
+    "derive_pid_latency_characteristic_polynomial",
+    "derive_hunting_quasi_static",
+    "FORMULAS",
 ]
 
 m, k_p, k_d, k_i, t_s, f_C, p, psi, d, p_i, rho = (
-    sym(n) for n in ("m", "k_p", "k_d", "k_i", "t_s", "f_C", "p", "psi", "d", "p_i", "rho"))
+    sym(n) for n in ("m", "k_p", "k_d", "k_i", "t_s", "f_C", "p", "psi", "d", "p_i", "rho")
+)
 f_S, b, delta, r_S = (sym(n) for n in ("f_S", "b", "delta", "r_S"))
 lam = sp.Symbol("lambda")
 x_j, v_j = sp.symbols("x_j v_j", real=True)
@@ -62,7 +70,7 @@ def _law():
     return integral, -k_p * x_j - k_d * v_j - k_i * integral
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pid_map():
     """(M, m_f) of Z_{j+1} = M Z_j − m_f s, Z = (x_j, v_j, I_{j−1}), in p, d, p_i, t_s, m."""
     integral, force = _law()
@@ -75,26 +83,26 @@ def derive_pid_map():
     return M.subs(_GROUPS).applyfunc(sp.simplify), friction.subs(_GROUPS).applyfunc(sp.simplify)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pid_fixed_point():
     """Fixed point for fixed s: (0, 0, −s psi/p_i t_s) = (0, 0, −s f_C/k_i), x = 0."""
     return affine_fixed_point(*derive_pid_map(), "X V J")
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pid_characteristic_polynomial():
     """det(λI − M), monic cubic in λ with coefficients in p, d, p_i."""
     M, _ = derive_pid_map()
     return sp.collect(sp.expand(M.charpoly(lam).as_expr()), lam)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pid_jury_margins():
     """The six Jury margins of the PID cubic (stable iff all > 0)."""
     return cubic_jury_margins(derive_pid_characteristic_polynomial())
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pid_stability_region():
     """The PID stability region in closed form, from the Jury margins.
 
@@ -123,11 +131,16 @@ def derive_pid_stability_region():
     # increasing in d: its derivative is 16 p/(p + 4 − 2d)² > 0
     slope_in_d = sp.factor(sp.diff(p_i_upper, d))
     assert sp.simplify(slope_in_d * (p + 4 - 2 * d) ** 2 - 16 * p) == 0
-    return {"d_lower": d_lower, "d_upper": d_upper, "p_i_upper": p_i_upper, "p_i_supremum": supremum,
-            "fifth_margin_parts": (slope, rest)}
+    return {
+        "d_lower": d_lower,
+        "d_upper": d_upper,
+        "p_i_upper": p_i_upper,
+        "p_i_supremum": supremum,
+        "fifth_margin_parts": (slope, rest),
+    }
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pid_latency_map():
     """M of the PID loop with latency ρ t_s, Z = (x_j, v_j, I_{j−1}, f_{j−1}), scaled state
     (x, t_s v, I/t_s, t_s² f/m) so that M depends on p, d, p_i, ρ only."""
@@ -143,13 +156,13 @@ def derive_pid_latency_map():
     return scaled
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pid_latency_characteristic_polynomial():
     """det(λI − M) of the PID loop with latency: a monic quartic in λ (p, d, p_i, ρ)."""
     return sp.collect(sp.expand(derive_pid_latency_map().charpoly(lam).as_expr()), lam)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_hunting_quasi_static():
     """The symmetric hunting cycle of PID control with stiction, quasi-static and continuous.
 
@@ -189,16 +202,23 @@ def derive_hunting_quasi_static():
     stick_physical = sp.simplify(stick.subs(a, amplitude).subs(to_physical))
     per = _in_stiction_excess(sp.simplify(period.subs(a, amplitude).subs(to_physical).subs(groups) / t_s))
     assert not per.free_symbols & {m, t_s, f_C}
-    return {"amplitude": amp, "period": per, "velocity": velocity, "amplitude_physical": amplitude_physical,
-            "stick_time": stick_physical}
+    return {
+        "amplitude": amp,
+        "period": per,
+        "velocity": velocity,
+        "amplitude_physical": amplitude_physical,
+        "stick_time": stick_physical,
+    }
 
 
 def _in_stiction_excess(expr):
     """``expr`` written in r_S - 1, formed once: the expanded sums cancel as r_S -> 1."""
     excess = sp.Dummy("excess")
     numerator, denominator = sp.fraction(sp.together(expr.subs(r_S, 1 + excess)))
-    collected = (sp.factor_terms(sp.collect(sp.expand_mul(numerator), excess))
-                 / sp.factor_terms(sp.collect(sp.expand_mul(denominator), excess))).subs(excess, r_S - 1)
+    collected = (
+        sp.factor_terms(sp.collect(sp.expand_mul(numerator), excess))
+        / sp.factor_terms(sp.collect(sp.expand_mul(denominator), excess))
+    ).subs(excess, r_S - 1)
     assert sp.simplify(collected - expr) == 0
     return collected
 
@@ -216,37 +236,95 @@ def _p_i_upper():
 
 
 _GAINS = {"d": Domain("nonnegative"), "p_i": Domain("nonnegative")}
-_HUNTING_DOMAINS = {"d": Domain("nonnegative"), "delta": Domain("nonnegative"), "r_S": Domain("open", 1.0, float("inf"))}
-_HUNTING_VALIDITY = ("; valid for p << 1, slow wind-up (small p_i), zeta = (d + delta)/(2 sqrt(p)) < 1 "
-                     "(no real value beyond), k = 0")
+_HUNTING_DOMAINS = {
+    "d": Domain("nonnegative"),
+    "delta": Domain("nonnegative"),
+    "r_S": Domain("open", 1.0, float("inf")),
+}
+_HUNTING_VALIDITY = (
+    "; valid for p << 1, slow wind-up (small p_i), zeta = (d + delta)/(2 sqrt(p)) < 1 (no real value beyond), k = 0"
+)
 
 FORMULAS = formula_table(
     # name, build, args, result, latex_name, description[, fields of this row]
-    ("pid_map", lambda: derive_pid_map()[0].subs(t_s, 1).subs(m, 1), ("p", "d", "p_i"), "M [1]",
-     r"\mathbf{M}_{\mathrm{PID}}",
-     "Frictionless one-period map of sampled PID control in the state (x_j, v_j, I_{j-1}) "
-     "with m = t_s = 1 (scaled units)"),
-    ("pid_characteristic_coefficients", _coefficients, ("p", "d", "p_i"), "(1, a2, a1, a0) [1]",
-     r"\mathbf{a}_{\mathrm{PID}}",
-     "Coefficients (highest power first) of the characteristic cubic of sampled PID control"),
-    ("pid_jury_margins", derive_pid_jury_margins, ("p", "d", "p_i"), "margins [1]", r"\mathbf{J}_{\mathrm{PID}}",
-     "Jury margins of sampled PID control: Schur stable iff all six are > 0"),
-    ("pid_integral_gain_limit", _p_i_upper, ("p", "d"), "p_i,max [1]", r"p_{i,\max}",
-     "Largest stable integral gain 2p(2d - p)/(p + 4 - 2d) of sampled PID control "
-     "(meaningful for p/2 < d < 2)", {"domains": {"d": Domain("nonnegative")}}),
-    ("pid_latency_map", derive_pid_latency_map, ("p", "d", "p_i", "rho"), "M [1]", r"\mathbf{M}_{\mathrm{PID},\rho}",
-     "Frictionless one-period map of PID control with latency rho t_s in the scaled state "
-     "(x_j, t_s v_j, I_{j-1}/t_s, t_s^2 f_{j-1}/m)",
-     {"equation": "derived here (beyond the thesis: integral action with latency)",
-      "domains": {**_GAINS, "rho": Domain("closed", 0.0, 1.0)}}),
-    *((f"hunting_{key}_quasi_static", lambda key=key: _hunting(key), args, result, latex, text + _HUNTING_VALIDITY,
-       {"equation": "derived here (beyond the thesis: quasi-static continuous-time hunting)",
-        "domains": _HUNTING_DOMAINS})
-      for key, args, result, latex, text in (
-          ("amplitude", ("p", "d", "delta", "psi", "r_S"), "a* [m (rad)]", r"a^*",
-           "Hunting amplitude (f_S - f_C)(1 + q)/(2 k_p) of PID control with stiction, q the slip's "
-           "overshoot exp(-pi zeta/sqrt(1 - zeta^2))"),
-          ("period", ("p", "d", "delta", "p_i", "r_S"), "T*/t_s [1]", r"T^*/t_s",
-           "Hunting period over t_s of PID control with stiction: two wind-up sticks and two slips"))),
-    equation="derived here (beyond the thesis: integral action)", domains=_GAINS,
+    (
+        "pid_map",
+        lambda: derive_pid_map()[0].subs(t_s, 1).subs(m, 1),
+        ("p", "d", "p_i"),
+        "M [1]",
+        r"\mathbf{M}_{\mathrm{PID}}",
+        "Frictionless one-period map of sampled PID control in the state (x_j, v_j, I_{j-1}) "
+        "with m = t_s = 1 (scaled units)",
+    ),
+    (
+        "pid_characteristic_coefficients",
+        _coefficients,
+        ("p", "d", "p_i"),
+        "(1, a2, a1, a0) [1]",
+        r"\mathbf{a}_{\mathrm{PID}}",
+        "Coefficients (highest power first) of the characteristic cubic of sampled PID control",
+    ),
+    (
+        "pid_jury_margins",
+        derive_pid_jury_margins,
+        ("p", "d", "p_i"),
+        "margins [1]",
+        r"\mathbf{J}_{\mathrm{PID}}",
+        "Jury margins of sampled PID control: Schur stable iff all six are > 0",
+    ),
+    (
+        "pid_integral_gain_limit",
+        _p_i_upper,
+        ("p", "d"),
+        "p_i,max [1]",
+        r"p_{i,\max}",
+        "Largest stable integral gain 2p(2d - p)/(p + 4 - 2d) of sampled PID control (meaningful for p/2 < d < 2)",
+        {"domains": {"d": Domain("nonnegative")}},
+    ),
+    (
+        "pid_latency_map",
+        derive_pid_latency_map,
+        ("p", "d", "p_i", "rho"),
+        "M [1]",
+        r"\mathbf{M}_{\mathrm{PID},\rho}",
+        "Frictionless one-period map of PID control with latency rho t_s in the scaled state "
+        "(x_j, t_s v_j, I_{j-1}/t_s, t_s^2 f_{j-1}/m)",
+        {
+            "equation": "derived here (beyond the thesis: integral action with latency)",
+            "domains": {**_GAINS, "rho": Domain("closed", 0.0, 1.0)},
+        },
+    ),
+    *(
+        (
+            f"hunting_{key}_quasi_static",
+            lambda key=key: _hunting(key),
+            args,
+            result,
+            latex,
+            text + _HUNTING_VALIDITY,
+            {
+                "equation": "derived here (beyond the thesis: quasi-static continuous-time hunting)",
+                "domains": _HUNTING_DOMAINS,
+            },
+        )
+        for key, args, result, latex, text in (
+            (
+                "amplitude",
+                ("p", "d", "delta", "psi", "r_S"),
+                "a* [m (rad)]",
+                r"a^*",
+                "Hunting amplitude (f_S - f_C)(1 + q)/(2 k_p) of PID control with stiction, q the slip's "
+                "overshoot exp(-pi zeta/sqrt(1 - zeta^2))",
+            ),
+            (
+                "period",
+                ("p", "d", "delta", "p_i", "r_S"),
+                "T*/t_s [1]",
+                r"T^*/t_s",
+                "Hunting period over t_s of PID control with stiction: two wind-up sticks and two slips",
+            ),
+        )
+    ),
+    equation="derived here (beyond the thesis: integral action)",
+    domains=_GAINS,
 )

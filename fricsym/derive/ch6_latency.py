@@ -22,9 +22,10 @@ Eq. (2.32) (``ch2_piecewise_map.derive_specific_solution``), of lengths ρ t_s a
 The peak-map critical position with the dominant root of this cubic is computed numerically
 in ``fricsym.formulas.ch6`` (roots of the generated coefficients). Pure sympy.
 """
+
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
@@ -33,21 +34,29 @@ from . import ch3_sampled_oscillator as ch3
 from .spec import Domain, formula_table, sym
 
 __all__ = [
-    "period_piece", "derive_latency_period_map", "derive_latency_map", "derive_latency_map_scaled",
-    "derive_latency_fixed_point", "affine_fixed_point", "derive_latency_characteristic_polynomial",
+    "period_piece",
+    "derive_latency_period_map",
+    "derive_latency_map",
+    "derive_latency_map_scaled",
+    "derive_latency_fixed_point",
+    "affine_fixed_point",
+    "derive_latency_characteristic_polynomial",
     "cubic_jury_margins",
-    "derive_latency_jury_margins", "derive_latency_small_gain_modulus", "derive_latency_negative_damping",
-    "derive_critical_position_latency_passivity", "derive_latency_p_control_unstable",
-    "derive_pd_latency_gain_limit", "FORMULAS",
+    "derive_latency_jury_margins",
+    "derive_latency_small_gain_modulus",
+    "derive_latency_negative_damping",
+    "derive_critical_position_latency_passivity",
+    "derive_latency_p_control_unstable",
+    "derive_pd_latency_gain_limit",
+    "FORMULAS",
 ]
 
-m, k_p, k_d, t_s, f_C, p, psi, d, rho = (
-    sym(n) for n in ("m", "k_p", "k_d", "t_s", "f_C", "p", "psi", "d", "rho"))
+m, k_p, k_d, t_s, f_C, p, psi, d, rho = (sym(n) for n in ("m", "k_p", "k_d", "t_s", "f_C", "p", "psi", "d", "rho"))
 lam = ch3.lam
 x_j, v_j = sp.symbols("x_j v_j", real=True)
-f_held = sp.Symbol("f_jm1", real=True)         # force held from the previous sample, f_{j-1}
-s = ch2.s                                      # direction of motion ±1 (fixed over the period)
-eps = sp.Symbol("epsilon", positive=True)      # sqrt(p), for the small-gain expansion
+f_held = sp.Symbol("f_jm1", real=True)  # force held from the previous sample, f_{j-1}
+s = ch2.s  # direction of motion ±1 (fixed over the period)
+eps = sp.Symbol("epsilon", positive=True)  # sqrt(p), for the small-gain expansion
 
 _GROUPS = {k_p: p * m / t_s**2, f_C: psi * m / t_s**2, k_d: d * m / t_s}
 _TO_PHYSICAL = {p: k_p * t_s**2 / m, psi: f_C * t_s**2 / m, d: k_d * t_s / m}
@@ -56,12 +65,13 @@ _TO_PHYSICAL = {p: k_p * t_s**2 / m, psi: f_C * t_s**2 / m, d: k_d * t_s / m}
 def period_piece(x0, v0, force, duration):
     """(x, v) after ``duration`` of the parabola (2.32) with held ``force`` and direction s."""
     # simultaneous: x0, v0 and the force are expressions in the same symbols x_j, v_j
-    x_piece = ch2.derive_specific_solution().subs({ch2.t_j: 0, ch2.x_j: x0, ch2.v_j: v0, ch2.f_u: force},
-                                                  simultaneous=True)
+    x_piece = ch2.derive_specific_solution().subs(
+        {ch2.t_j: 0, ch2.x_j: x0, ch2.v_j: v0, ch2.f_u: force}, simultaneous=True
+    )
     return (sp.expand(x_piece.subs(ch2.t, duration)), sp.expand(x_piece.diff(ch2.t).subs(ch2.t, duration)))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_latency_period_map():
     """The exact period with latency, in physical units: Z_{j+1} as expressions in Z_j, s.
 
@@ -75,7 +85,7 @@ def derive_latency_period_map():
     return sp.Matrix([x_end, v_end, f_new])
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_latency_map():
     """(M, m_f) of Z_{j+1} = M Z_j − m_f s, Z = (x_j, v_j, f_{j−1}); M in p, d, ρ, t_s, m.
 
@@ -90,7 +100,7 @@ def derive_latency_map():
     return M_phys.subs(_GROUPS).applyfunc(sp.simplify), friction.subs(_GROUPS).applyfunc(sp.simplify)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_latency_map_scaled():
     """(M̃, m̃_f) in the scaled state (x_j, t_s v_j, t_s² f_{j−1}/m): M̃ depends on p, d, ρ only.
 
@@ -103,7 +113,7 @@ def derive_latency_map_scaled():
     return scaled, (T * friction).applyfunc(sp.simplify)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_latency_fixed_point():
     """Fixed point of the affine map for fixed s: (−s f0, 0, s f_C), f0 = psi/p.
 
@@ -125,7 +135,7 @@ def affine_fixed_point(M, friction, names):
     return sp.Matrix([sp.simplify(solution[0][q]) for q in Z])
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_latency_characteristic_polynomial(derivative: bool = False):
     """det(λI − M): a monic cubic in λ with coefficients in p, ρ (and d if ``derivative``).
 
@@ -148,12 +158,22 @@ def cubic_jury_margins(poly):
     coefficients = sp.Poly(poly, lam).all_coeffs()
     assert len(coefficients) == 4 and sp.simplify(coefficients[0] - 1) == 0
     _, a2, a1, a0 = coefficients
-    return sp.Matrix([sp.factor(e) for e in (
-        poly.subs(lam, 1), -poly.subs(lam, -1), 1 - a0, 1 + a0,
-        1 - a0**2 - (a0 * a2 - a1), 1 - a0**2 + (a0 * a2 - a1))])
+    return sp.Matrix(
+        [
+            sp.factor(e)
+            for e in (
+                poly.subs(lam, 1),
+                -poly.subs(lam, -1),
+                1 - a0,
+                1 + a0,
+                1 - a0**2 - (a0 * a2 - a1),
+                1 - a0**2 + (a0 * a2 - a1),
+            )
+        ]
+    )
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_latency_jury_margins(derivative: bool = True):
     """Jury margins of the latency cubic (PD control if ``derivative``, else P control).
 
@@ -163,7 +183,7 @@ def derive_latency_jury_margins(derivative: bool = True):
     return cubic_jury_margins(derive_latency_characteristic_polynomial(derivative))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_latency_small_gain_modulus():
     """|λ_d|² = 1 + (1/2 + ρ) p + O(p²) for the dominant pair of the P-control cubic.
 
@@ -188,7 +208,7 @@ def derive_latency_small_gain_modulus():
     return sp.expand(leading.subs(eps, sp.sqrt(p)))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_latency_negative_damping():
     """b_ZOH,τ = k_p (t_s/2 + τ): the negative viscous damping of the ZOH with latency.
 
@@ -201,7 +221,7 @@ def derive_latency_negative_damping():
     return sp.expand(-value.subs(_TO_PHYSICAL))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_critical_position_latency_passivity():
     """x0_crit ≈ 8 f0/(π √p (1 + 2ρ)): Coulomb's b_eq(ω_n, A) = k_p (t_s/2 + τ).
 
@@ -214,7 +234,7 @@ def derive_critical_position_latency_passivity():
     return sp.simplify(amplitude[0].subs(_GROUPS))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_latency_p_control_unstable():
     """Proof that no latency ρ ∈ [0, 1] makes frictionless P control stable, for any p > 0.
 
@@ -233,7 +253,7 @@ def derive_latency_p_control_unstable():
     return in_w, sp.factor(in_w.subs(w, 0)), sp.factor(in_w.subs(w, 2))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_pd_latency_gain_limit():
     """p_max(ρ): the largest gain that frictionless PD control with latency ρ t_s stabilises.
 
@@ -255,8 +275,12 @@ def derive_pd_latency_gain_limit():
     discriminant = sp.expand(b**2 - 4 * a * c)
     roots = sp.solve(discriminant, p)
     # the smaller root, (2ρ + 6 − 4√(2ρ + 2))/(ρ (1 − ρ)²), rationalised (removes 0/0 at ρ = 1)
-    smaller = [r for r in roots if sp.N(r.subs(rho, sp.Rational(1, 2))) < sp.N(
-        max(roots, key=lambda e: sp.N(e.subs(rho, sp.Rational(1, 2)))).subs(rho, sp.Rational(1, 2)))]
+    smaller = [
+        r
+        for r in roots
+        if sp.N(r.subs(rho, sp.Rational(1, 2)))
+        < sp.N(max(roots, key=lambda e: sp.N(e.subs(rho, sp.Rational(1, 2)))).subs(rho, sp.Rational(1, 2)))
+    ]
     assert len(smaller) == 1
     root_symbol = sp.Symbol("R", positive=True)  # R = sqrt(2ρ + 2)
     in_root = sp.together(smaller[0].subs(sp.sqrt(2 * rho + 2), root_symbol))
@@ -279,8 +303,13 @@ def derive_pd_latency_gain_limit():
     assert len(factors) == 1
     w_c = [r for r in sp.Poly(factors[0], w).real_roots() if r > sp.sqrt(2)]
     assert len(w_c) == 1
-    return {"corner": corner, "tangency": tangency, "d_tangency": d_tangency,
-            "switch": (w_c[0] ** 2 - 2) / 2, "switch_polynomial": factors[0]}
+    return {
+        "corner": corner,
+        "tangency": tangency,
+        "d_tangency": d_tangency,
+        "switch": (w_c[0] ** 2 - 2) / 2,
+        "switch_polynomial": factors[0],
+    }
 
 
 def _pd_gain_limit():
@@ -304,19 +333,50 @@ _RHO = {"rho": Domain("closed", 0.0, 1.0), "d": Domain("nonnegative")}
 
 FORMULAS = formula_table(
     # name, build, args, result, latex_name, description[, fields of this row]
-    ("latency_map", _scaled_map, ("p", "d", "rho"), "M [1]", r"\mathbf{M}_\rho",
-     "Frictionless one-period map of PD control with latency rho t_s in the scaled state "
-     "(x_j, t_s v_j, t_s^2 f_{j-1}/m)"),
-    ("latency_characteristic_coefficients", _coefficients, ("p", "d", "rho"), "(1, a2, a1, a0) [1]", r"\mathbf{a}_\rho",
-     "Coefficients (highest power first) of det(lambda I - M) of PD control with latency"),
-    ("latency_jury_margins", derive_latency_jury_margins, ("p", "d", "rho"), "margins [1]", r"\mathbf{J}_\rho",
-     "Jury margins of the latency cubic (PD control): Schur stable iff all six are > 0"),
-    ("pd_latency_gain_limit", _pd_gain_limit, ("rho",), "p_max [1]", r"p_{\max}(\rho)",
-     "Largest gain p that frictionless PD control with latency rho t_s stabilises "
-     "(4 at rho = 0, 1/4 at the unit delay)", {"domains": {"rho": _RHO["rho"]}}),
-    ("critical_initial_position_latency_passivity", derive_critical_position_latency_passivity, ("p", "psi", "rho"),
-     "x0_crit [m (rad)]", r"x_{0,\mathrm{crit}}^{\mathrm{pass},\rho}",
-     "Passivity estimate 8 f0/(pi sqrt(p) (1 + 2 rho)) of the critical initial position with latency rho t_s",
-     {"domains": {"rho": _RHO["rho"]}, "public": False}),
-    equation="derived here (beyond the thesis: latency)", domains=_RHO,
+    (
+        "latency_map",
+        _scaled_map,
+        ("p", "d", "rho"),
+        "M [1]",
+        r"\mathbf{M}_\rho",
+        "Frictionless one-period map of PD control with latency rho t_s in the scaled state "
+        "(x_j, t_s v_j, t_s^2 f_{j-1}/m)",
+    ),
+    (
+        "latency_characteristic_coefficients",
+        _coefficients,
+        ("p", "d", "rho"),
+        "(1, a2, a1, a0) [1]",
+        r"\mathbf{a}_\rho",
+        "Coefficients (highest power first) of det(lambda I - M) of PD control with latency",
+    ),
+    (
+        "latency_jury_margins",
+        derive_latency_jury_margins,
+        ("p", "d", "rho"),
+        "margins [1]",
+        r"\mathbf{J}_\rho",
+        "Jury margins of the latency cubic (PD control): Schur stable iff all six are > 0",
+    ),
+    (
+        "pd_latency_gain_limit",
+        _pd_gain_limit,
+        ("rho",),
+        "p_max [1]",
+        r"p_{\max}(\rho)",
+        "Largest gain p that frictionless PD control with latency rho t_s stabilises "
+        "(4 at rho = 0, 1/4 at the unit delay)",
+        {"domains": {"rho": _RHO["rho"]}},
+    ),
+    (
+        "critical_initial_position_latency_passivity",
+        derive_critical_position_latency_passivity,
+        ("p", "psi", "rho"),
+        "x0_crit [m (rad)]",
+        r"x_{0,\mathrm{crit}}^{\mathrm{pass},\rho}",
+        "Passivity estimate 8 f0/(pi sqrt(p) (1 + 2 rho)) of the critical initial position with latency rho t_s",
+        {"domains": {"rho": _RHO["rho"]}, "public": False},
+    ),
+    equation="derived here (beyond the thesis: latency)",
+    domains=_RHO,
 )

@@ -15,30 +15,37 @@ condition on the cell only. Derived here:
 * |q(x)| >= Δ/2 for every x: with integral action the integral grows while the body sticks,
   so with Δ > 0 a PI(D) loop never comes to rest for good. Pure sympy.
 """
+
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
 from .spec import FormulaSpec, sym
 
-__all__ = ["derive_quantiser", "derive_rest_cells", "derive_rest_half_width", "derive_rest_width_error",
-           "derive_quantiser_magnitude_bound", "FORMULAS"]
+__all__ = [
+    "derive_quantiser",
+    "derive_rest_cells",
+    "derive_rest_half_width",
+    "derive_rest_width_error",
+    "derive_quantiser_magnitude_bound",
+    "FORMULAS",
+]
 
 Delta, k_p, f_S = (sym(n) for n in ("Delta", "k_p", "f_S"))
 x = sp.Symbol("x", real=True)
-cell = sp.Symbol("n", integer=True)           # floor(x/Δ)
-c = sp.Symbol("c", positive=True)             # f_S/(k_p Δ): the stick band in quanta
+cell = sp.Symbol("n", integer=True)  # floor(x/Δ)
+c = sp.Symbol("c", positive=True)  # f_S/(k_p Δ): the stick band in quanta
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_quantiser():
     """q(x) = Δ (floor(x/Δ) + 1/2), the mid-riser quantiser (Thesis §2.1, [58])."""
     return Delta * (sp.floor(x / Delta) + sp.Rational(1, 2))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_rest_cells():
     """(n_min, n_max): the cells n = floor(x/Δ) in which the body rests for good.
 
@@ -54,7 +61,7 @@ def derive_rest_cells():
     return sp.ceiling(interval.start), sp.floor(interval.end)
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_rest_half_width():
     """N Δ with N = floor(f_S/(k_p Δ) + 1/2): the rest set is [−N Δ, N Δ).
 
@@ -73,7 +80,7 @@ def derive_rest_half_width():
     return (N * Delta).subs(c, f_S / (k_p * Delta))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_rest_width_error():
     """(lower, upper) bounds of N Δ − f_S/k_p: (−Δ/2, Δ/2], from y − 1 < floor(y) <= y."""
     y = c + sp.Rational(1, 2)
@@ -84,22 +91,28 @@ def derive_rest_width_error():
     return lower, upper
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_quantiser_magnitude_bound():
     """min |q(x)|/Δ = min_n |n + 1/2| = 1/2: the controller never sees zero."""
     nearest = [abs(sp.Integer(k) + sp.Rational(1, 2)) for k in (-1, 0)]  # the two cells around 0
     # |n + 1/2| grows away from these two cells (|n + 1/2| >= 1/2 for every integer n)
-    assert sp.solve_univariate_inequality(sp.Abs(sp.Symbol("u", real=True) + sp.Rational(1, 2)) < sp.Rational(1, 2),
-                                          sp.Symbol("u", real=True), relational=False) == sp.Interval.open(-1, 0)
+    assert sp.solve_univariate_inequality(
+        sp.Abs(sp.Symbol("u", real=True) + sp.Rational(1, 2)) < sp.Rational(1, 2),
+        sp.Symbol("u", real=True),
+        relational=False,
+    ) == sp.Interval.open(-1, 0)
     return min(nearest)
 
 
 FORMULAS = (
     FormulaSpec(
-        name="quantised_rest_half_width", build=derive_rest_half_width, args=("f_S", "k_p", "Delta"),
-        equation="derived here (beyond the thesis: quantisation, cf. Thesis §2.1)", result="x_rest [m (rad)]",
+        name="quantised_rest_half_width",
+        build=derive_rest_half_width,
+        args=("f_S", "k_p", "Delta"),
+        equation="derived here (beyond the thesis: quantisation, cf. Thesis §2.1)",
+        result="x_rest [m (rad)]",
         latex_name=r"N\Delta",
         description="Half-width N Delta, N = floor(f_S/(k_p Delta) + 1/2), of the set [-N Delta, N Delta) "
-                    "where a P/PD loop with a mid-riser quantiser rests for good",
+        "where a P/PD loop with a mid-riser quantiser rests for good",
     ),
 )

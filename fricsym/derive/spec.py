@@ -5,15 +5,15 @@ name, the symbols it takes (in order), the equation it reproduces, its validity 
 the unit of its value. The expression itself is produced lazily by ``build`` (a cached
 derivation), so importing a derive module costs nothing.
 """
+
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import sympy as sp
 
-__all__ = ["Domain", "FormulaSpec", "SymbolInfo", "SYMBOLS", "symbol_info", "sym", "latex_names",
-           "formula_table"]
+__all__ = ["Domain", "FormulaSpec", "SymbolInfo", "SYMBOLS", "symbol_info", "sym", "latex_names", "formula_table"]
 
 
 @dataclass(frozen=True)
@@ -84,8 +84,10 @@ _TABLE = {
 
 SYMBOLS: dict[str, SymbolInfo] = {}
 _LATEX: dict[str, str] = {}
-_GREEK = set("alpha beta gamma delta epsilon zeta eta theta iota kappa lambda mu nu xi pi rho sigma tau upsilon phi "
-             "chi psi omega Gamma Delta Theta Lambda Xi Pi Sigma Upsilon Phi Psi Omega".split())
+_GREEK = set(
+    "alpha beta gamma delta epsilon zeta eta theta iota kappa lambda mu nu xi pi rho sigma tau upsilon phi "
+    "chi psi omega Gamma Delta Theta Lambda Xi Pi Sigma Upsilon Phi Psi Omega".split()
+)
 for _name, (_desc, _unit, *_latex) in _TABLE.items():
     SYMBOLS[_name] = SymbolInfo(_name, sp.Symbol(_name, positive=True), _desc, _unit)
     _LATEX[_name] = _latex[0] if _latex else (f"\\{_name}" if _name.split("_")[0] in _GREEK else _name)
@@ -194,7 +196,7 @@ def formula_table(*rows, **shared) -> tuple[FormulaSpec, ...]:
     """
     specs = []
     for row in rows:
-        columns, extra = row[:len(TABLE_COLUMNS)], row[len(TABLE_COLUMNS):]
-        fields = {**shared, **dict(zip(TABLE_COLUMNS, columns)), **(extra[0] if extra else {})}
+        columns, extra = row[: len(TABLE_COLUMNS)], row[len(TABLE_COLUMNS) :]
+        fields = {**shared, **dict(zip(TABLE_COLUMNS, columns, strict=False)), **(extra[0] if extra else {})}
         specs.append(FormulaSpec(**fields))
     return tuple(specs)

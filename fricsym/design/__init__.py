@@ -54,6 +54,7 @@ name exists (importing the package rebinds the name to it), so the package is ma
 its ``__call__`` is :func:`design`, and ``inspect.signature(fs.design)`` is that of
 :func:`design`.
 """
+
 from __future__ import annotations
 
 import inspect as _inspect

@@ -4,6 +4,7 @@ Prints the per-gain table of :func:`fricsym.design.design`, and writes it as ``d
 with the chart ``design.png`` (:meth:`DesignResult.plot`). Negative numbers reach the range
 checks whether given as ``--J=-1`` or ``--J -1``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -40,7 +41,8 @@ def _parser():
     parser = argparse.ArgumentParser(
         prog="python -m fricsym design",
         description="Gain design of a sampled position loop with Coulomb friction, in physical units: per "
-                    "k_p the largest step that settles, the settling time, the final error band.")
+        "k_p the largest step that settles, the settling time, the final error band.",
+    )
     what = parser.add_argument_group("the plant (a rotation: --J/--tau-C; a slide: --m/--f-C)")
     what.add_argument("--J", type=float, help="inertia [kg m^2]")
     what.add_argument("--tau-C", type=float, help="Coulomb friction torque [N m]")
@@ -51,16 +53,36 @@ def _parser():
     loop = parser.add_argument_group("the controller")
     loop.add_argument("--t-s", type=float, required=True, help="sampling time [s]")
     loop.add_argument("--delay", type=int, default=0, choices=(0, 1), help="samples of delay (default 0)")
-    loop.add_argument("--kp-range", type=_range, default=None,
-                      help="LO:HI[:N] gains k_p, N log-spaced (default N = 20; default range: p = 1e-3 .. 4)")
+    loop.add_argument(
+        "--kp-range",
+        type=_range,
+        default=None,
+        help="LO:HI[:N] gains k_p, N log-spaced (default N = 20; default range: p = 1e-3 .. 4)",
+    )
     loop.add_argument("--kd", type=float, default=0.0, help="derivative gain [N s/m] (default 0)")
-    loop.add_argument("--ki", "--k-i", dest="ki", type=float, default=0.0,
-                      help="integral gain [N/(m s)] (default 0); with --f-S > --f-C the table gives the hunting")
-    what.add_argument("--f-S", "--tau-S", dest="f_S", type=float, default=None,
-                      help="static friction [N or N m], >= f_C (default: = f_C)")
+    loop.add_argument(
+        "--ki",
+        "--k-i",
+        dest="ki",
+        type=float,
+        default=0.0,
+        help="integral gain [N/(m s)] (default 0); with --f-S > --f-C the table gives the hunting",
+    )
+    what.add_argument(
+        "--f-S",
+        "--tau-S",
+        dest="f_S",
+        type=float,
+        default=None,
+        help="static friction [N or N m], >= f_C (default: = f_C)",
+    )
     loop.add_argument("--quantum", type=float, default=0.0, help="encoder resolution [m or rad] (default 0)")
-    loop.add_argument("--step", type=float, default=None,
-                      help="step for the settling runs [m or rad] (default: half the largest safe step)")
+    loop.add_argument(
+        "--step",
+        type=float,
+        default=None,
+        help="step for the settling runs [m or rad] (default: half the largest safe step)",
+    )
     parser.add_argument("--out", type=Path, required=True, help="output folder (table and figure)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
@@ -107,8 +129,20 @@ def main(argv=None) -> int:
     plant = dict(J=args.J, tau_C=args.tau_C) if rotation else dict(m=args.m, f_C=args.f_C)
     try:
         static = {} if args.f_S is None else ({"tau_S": args.f_S} if rotation else {"f_S": args.f_S})
-        result = design(**plant, t_s=args.t_s, k_p=gains, k_d=args.kd, k_i=args.ki, delay=args.delay, b=args.b,
-                        k=args.k, quantum=args.quantum, step=args.step, progress=not args.no_progress, **static)
+        result = design(
+            **plant,
+            t_s=args.t_s,
+            k_p=gains,
+            k_d=args.kd,
+            k_i=args.ki,
+            delay=args.delay,
+            b=args.b,
+            k=args.k,
+            quantum=args.quantum,
+            step=args.step,
+            progress=not args.no_progress,
+            **static,
+        )
     except (ValueError, TypeError) as exc:
         parser.error(str(exc))
     args.out.mkdir(parents=True, exist_ok=True)
@@ -120,10 +154,16 @@ def main(argv=None) -> int:
     fig.savefig(args.out / "design.png", dpi=110, bbox_inches="tight")
     print(result.to_table("text"), end="")
     lim = result.limits
-    p_limit = ("no formula for this loop" if math.isnan(lim.p_control_k_p_max) else
-               "no k_p > 0 is stable" if lim.p_control_k_p_max == 0.0 else
-               f"stable up to k_p = {format_cell(lim.p_control_k_p_max)} {result.gain_unit}")
-    print(f"gain limits without friction: P control: {p_limit}; PD with the unit delay: up to "
-          f"k_p = {format_cell(lim.pd_delayed_k_p_max)} {result.gain_unit} (at k_d = {format_cell(lim.pd_delayed_k_d)})")
+    p_limit = (
+        "no formula for this loop"
+        if math.isnan(lim.p_control_k_p_max)
+        else "no k_p > 0 is stable"
+        if lim.p_control_k_p_max == 0.0
+        else f"stable up to k_p = {format_cell(lim.p_control_k_p_max)} {result.gain_unit}"
+    )
+    print(
+        f"gain limits without friction: P control: {p_limit}; PD with the unit delay: up to "
+        f"k_p = {format_cell(lim.pd_delayed_k_p_max)} {result.gain_unit} (at k_d = {format_cell(lim.pd_delayed_k_d)})"
+    )
     print(f"wrote {args.out / 'design.csv'} and {args.out / 'design.png'}")
     return 0

@@ -5,6 +5,7 @@
 * :class:`GainLimits` — the derived gain limits (§3.1, §5.1, §5.3), :func:`gain_limits`;
 * :func:`error_band` — where the loop can rest, (f_S + k_p quantum/2)/(k_p + k) (Eq. 2.12).
 """
+
 from __future__ import annotations
 
 import math
@@ -43,6 +44,7 @@ def loop_eigenvalues(sys):
     ndarray of complex, shape (2,), (3,) with integral action or (4,) with the unit delay
     """
     return core_loop.loop_eigenvalues(check_system(sys))
+
 
 @dataclass(frozen=True, eq=False)
 class GainLimits:
@@ -86,8 +88,12 @@ def gain_limits(mass, t_s, b, k, delay, extra) -> GainLimits:
         p_max = float(formulas.stability_limit_gain(delta))
     ns = float(formulas.neimark_sacker_gain(delta)) * to_k_p if k == 0.0 else math.nan
     pd = np.asarray(formulas.pd_delayed_gain_limit(delta)) if k == 0.0 else np.array([math.nan, math.nan])
-    return GainLimits(p_control_k_p_max=p_max * to_k_p, neimark_sacker_k_p=ns,
-                      pd_delayed_k_p_max=float(pd[0]) * to_k_p, pd_delayed_k_d=float(pd[1]) * mass / t_s)
+    return GainLimits(
+        p_control_k_p_max=p_max * to_k_p,
+        neimark_sacker_k_p=ns,
+        pd_delayed_k_p_max=float(pd[0]) * to_k_p,
+        pd_delayed_k_d=float(pd[1]) * mass / t_s,
+    )
 
 
 def error_band(k_p, f_C, *, f_S=None, quantum=0.0, k=0.0):

@@ -1,4 +1,5 @@
 """The result of a design: :class:`DesignResult`, its table and its chart, in physical units."""
+
 from __future__ import annotations
 
 import math
@@ -153,17 +154,30 @@ class DesignResult:
         """(header, unit, values) of the table's columns."""
         pos, gain = self.position_unit, self.gain_unit
         integral = [("k_i", gain.replace("/", "/(") + " s)", self.k_i)] if np.any(self.k_i > 0) else []
-        hunting = [("hunting_frequency", "Hz", self.hunting_frequency),
-                   ("formula_hunting_frequency", "Hz", self.hunting_frequency_formula),
-                   ("hunting_amplitude", pos, self.hunting_amplitude),
-                   ("formula_hunting_amplitude", pos, self.hunting_amplitude_formula),
-                   ] if np.any(self.k_i > 0) else []
+        hunting = (
+            [
+                ("hunting_frequency", "Hz", self.hunting_frequency),
+                ("formula_hunting_frequency", "Hz", self.hunting_frequency_formula),
+                ("hunting_amplitude", pos, self.hunting_amplitude),
+                ("formula_hunting_amplitude", pos, self.hunting_amplitude_formula),
+            ]
+            if np.any(self.k_i > 0)
+            else []
+        )
         return [
-            ("k_p", gain, self.k_p), ("k_d", gain.replace("/", " s/"), self.k_d), *integral, ("p", "1", self.p),
-            ("largest_step", pos, self.largest_step), ("formula_step", pos, self.largest_step_formula),
-            ("formula", "", self.formula), ("step", pos, self.step), ("settling_time", "s", self.settling_time),
-            ("final_error", pos, self.final_error), ("error_band", pos, self.error_band),
-            ("linear_stable", "", self.linear_stable), *hunting,
+            ("k_p", gain, self.k_p),
+            ("k_d", gain.replace("/", " s/"), self.k_d),
+            *integral,
+            ("p", "1", self.p),
+            ("largest_step", pos, self.largest_step),
+            ("formula_step", pos, self.largest_step_formula),
+            ("formula", "", self.formula),
+            ("step", pos, self.step),
+            ("settling_time", "s", self.settling_time),
+            ("final_error", pos, self.final_error),
+            ("error_band", pos, self.error_band),
+            ("linear_stable", "", self.linear_stable),
+            *hunting,
         ]
 
     def to_table(self, fmt="text"):
@@ -178,7 +192,7 @@ class DesignResult:
             lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
             return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in body]) + "\n"
         widths = [max(len(h), *(len(r[c]) for r in body)) for c, h in enumerate(head)]
-        fmt_row = lambda row: "  ".join(cell.rjust(w) for cell, w in zip(row, widths))  # noqa: E731
+        fmt_row = lambda row: "  ".join(cell.rjust(w) for cell, w in zip(row, widths, strict=False))  # noqa: E731
         return "\n".join([fmt_row(head)] + [fmt_row(r) for r in body]) + "\n"
 
     def plot(self, ax=None):
@@ -197,32 +211,77 @@ class DesignResult:
             fig = ax.figure
         pos = self.position_unit
         finite = np.isfinite(self.largest_step)
-        ax.plot(self.k_p[finite], self.largest_step[finite], "-", color="C0", lw=1.6,
-                label="largest step that settles (exact boundary search)")
+        ax.plot(
+            self.k_p[finite],
+            self.largest_step[finite],
+            "-",
+            color="C0",
+            lw=1.6,
+            label="largest step that settles (exact boundary search)",
+        )
         has_formula = np.isfinite(self.largest_step_formula)
         if has_formula.any():
-            ax.plot(self.k_p[has_formula], self.largest_step_formula[has_formula], "--", color="C1", lw=1.2,
-                    label="derived formula")
-        ax.fill_between(self.k_p, 1e-300, self.error_band, color="0.8", alpha=0.7,
-                        label=r"final error band $(f_S + k_p q/2)/(k_p + k)$")
+            ax.plot(
+                self.k_p[has_formula],
+                self.largest_step_formula[has_formula],
+                "--",
+                color="C1",
+                lw=1.2,
+                label="derived formula",
+            )
+        ax.fill_between(
+            self.k_p,
+            1e-300,
+            self.error_band,
+            color="0.8",
+            alpha=0.7,
+            label=r"final error band $(f_S + k_p q/2)/(k_p + k)$",
+        )
         ax.plot(self.k_p, self.error_band, color="0.5", lw=0.8)
         ok = self.settled
         if ok.any():
-            sc = ax.scatter(self.k_p[ok], self.step[ok], c=self.settling_time[ok], cmap="viridis", s=28,
-                            zorder=3, label="settling run (colour: settling time)")
+            sc = ax.scatter(
+                self.k_p[ok],
+                self.step[ok],
+                c=self.settling_time[ok],
+                cmap="viridis",
+                s=28,
+                zorder=3,
+                label="settling run (colour: settling time)",
+            )
             fig.colorbar(sc, ax=ax, label="settling time [s]")
         hunts = self.hunting
         if (~ok & ~hunts).any():
-            ax.scatter(self.k_p[~ok & ~hunts], self.step[~ok & ~hunts], marker="x", color="C3", zorder=3,
-                       label="did not settle")
+            ax.scatter(
+                self.k_p[~ok & ~hunts],
+                self.step[~ok & ~hunts],
+                marker="x",
+                color="C3",
+                zorder=3,
+                label="did not settle",
+            )
         if hunts.any():  # integral action with stiction: the run hunts around the target instead
             ax.scatter(self.k_p[hunts], self.step[hunts], marker="+", color="C3", zorder=3, label="run from (hunts)")
-            ax.plot(self.k_p[hunts], self.hunting_amplitude[hunts], "v-", color="C4", ms=5, lw=1.0, zorder=3,
-                    label="hunting amplitude (integral action)")
+            ax.plot(
+                self.k_p[hunts],
+                self.hunting_amplitude[hunts],
+                "v-",
+                color="C4",
+                ms=5,
+                lw=1.0,
+                zorder=3,
+                label="hunting amplitude (integral action)",
+            )
             quasi = hunts & np.isfinite(self.hunting_amplitude_formula)
             if quasi.any():
-                ax.plot(self.k_p[quasi], self.hunting_amplitude_formula[quasi], ":", color="C4", lw=1.2,
-                        label="hunting amplitude, quasi-static formula")
+                ax.plot(
+                    self.k_p[quasi],
+                    self.hunting_amplitude_formula[quasi],
+                    ":",
+                    color="C4",
+                    lw=1.2,
+                    label="hunting amplitude, quasi-static formula",
+                )
         from matplotlib.ticker import FuncFormatter
 
         ax.set_xscale("log")
@@ -230,8 +289,11 @@ class DesignResult:
         # plain numbers at 1, 2 and 5 per decade (the default labels every minor tick of a
         # narrow k_p range in scientific notation, overlapping)
         ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-        ax.xaxis.set_minor_formatter(FuncFormatter(
-            lambda v, _: f"{v:g}" if v > 0 and round(v / 10 ** math.floor(math.log10(v))) in (2, 5) else ""))
+        ax.xaxis.set_minor_formatter(
+            FuncFormatter(
+                lambda v, _: f"{v:g}" if v > 0 and round(v / 10 ** math.floor(math.log10(v))) in (2, 5) else ""
+            )
+        )
         top = np.nanmax(np.concatenate([self.largest_step[finite], self.step, self.error_band]))
         bottom = np.nanmin(np.concatenate([self.error_band, self.step, self.hunting_amplitude[hunts]]))
         ax.set_ylim(bottom / 3.0, top * 3.0)
@@ -239,8 +301,10 @@ class DesignResult:
         sysm = self.system
         mass = "$J$ = {:.4g} kg m$^2$" if self.rotation else "$m$ = {:.4g} kg"
         fric = r"$\tau_C$ = {:.4g} N m" if self.rotation else "$f_C$ = {:.4g} N"
-        ax.set_title(f"{mass.format(sysm.m)}, {fric.format(sysm.f_C)}, $t_s$ = {sysm.t_s:g} s, "
-                     f"delay = {sysm.delay}", fontsize="medium")
+        ax.set_title(
+            f"{mass.format(sysm.m)}, {fric.format(sysm.f_C)}, $t_s$ = {sysm.t_s:g} s, delay = {sysm.delay}",
+            fontsize="medium",
+        )
         ax.legend(fontsize="x-small", loc="best")
         return fig
 
@@ -257,4 +321,3 @@ def format_cell(value) -> str:
     if math.isinf(value):
         return "inf"
     return f"{value:.4g}"
-

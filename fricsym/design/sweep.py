@@ -6,6 +6,7 @@ formula beside it, the frictionless loop's stability, and one exact settling run
 integral action lengthened until its hunting cycle is decided). The answers come back as a
 :class:`GainAnswers` and :func:`design` gathers them into a :class:`DesignResult`.
 """
+
 from __future__ import annotations
 
 import math
@@ -78,9 +79,30 @@ class GainAnswers:
     hunting_state: str = ""
 
 
-def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None, tau_S=None, delay=0,
-           latency=0.0, b=0.0, k=0.0, k_i=0.0, quantum=0.0, step=None, n_samples=None, rtol=1e-6, progress=False,
-           workers=1, client=None):
+def design(
+    m=None,
+    f_C=None,
+    *,
+    J=None,
+    tau_C=None,
+    t_s,
+    k_p,
+    k_d=0.0,
+    f_S=None,
+    tau_S=None,
+    delay=0,
+    latency=0.0,
+    b=0.0,
+    k=0.0,
+    k_i=0.0,
+    quantum=0.0,
+    step=None,
+    n_samples=None,
+    rtol=1e-6,
+    progress=False,
+    workers=1,
+    client=None,
+):
     """Per-gain design answers in physical units (``fricsym.design``): safe step, settling, accuracy.
 
     Model: m x'' + b x' + k x + f_C sgn(x') = f_u,j on [t_j, t_j + t_s) (thesis Eqs. 2.16,
@@ -173,14 +195,27 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
     rtol = V.check_scalar("rtol", rtol, V.check_positive)
     V.check_bool("progress", progress)
     # the newer core's parameters only when asked for: today's core works, a newer one is used
-    extra = {name: value for name, value, default in
-             (("f_S", static, None), ("latency", latency, 0.0), ("quantum", quantum, 0.0))
-             if value != default}
+    extra = {
+        name: value
+        for name, value, default in (("f_S", static, None), ("latency", latency, 0.0), ("quantum", quantum, 0.0))
+        if value != default
+    }
 
-
-    systems = [SampledOscillator(mass, fric, float(kp), t_s, b=b, k=k, k_d=float(kdd), delay=delay, **extra,
-                                 **({"k_i": float(kii)} if kii > 0.0 else {}))
-               for kp, kdd, kii in zip(gains, kd, ki)]
+    systems = [
+        SampledOscillator(
+            mass,
+            fric,
+            float(kp),
+            t_s,
+            b=b,
+            k=k,
+            k_d=float(kdd),
+            delay=delay,
+            **extra,
+            **({"k_i": float(kii)} if kii > 0.0 else {}),
+        )
+        for kp, kdd, kii in zip(gains, kd, ki, strict=False)
+    ]
     n = gains.size
     answers: list = [None] * n
     bar = None
@@ -199,8 +234,10 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
 
     from ..parallel import run_chunks
 
-    tasks = (GainTask(sys, step, n_samples, rtol, largest, pd) for sys, largest, pd in
-             zip(systems, _plain_boundaries(systems, rtol), _pd_stable_column(systems)))
+    tasks = (
+        GainTask(sys, step, n_samples, rtol, largest, pd)
+        for sys, largest, pd in zip(systems, _plain_boundaries(systems, rtol), _pd_stable_column(systems), strict=False)
+    )
     try:
         run_chunks(answer_gain, tasks, store, workers=workers, client=client)
     finally:
@@ -212,16 +249,38 @@ def design(m=None, f_C=None, *, J=None, tau_C=None, t_s, k_p, k_d=0.0, f_S=None,
 
     band = error_band(gains, fric, f_S=static, quantum=quantum, k=k)
     formula_hunt = np.array([_hunting_formula(sys) for sys in systems]).reshape(n, 2)
-    floats = {name: column(name, float) for name in
-              ("largest_step", "largest_step_formula", "step", "settling_time", "final_error", "linear_stable_formula",
-               "hunting_period", "hunting_frequency", "hunting_amplitude")}
+    floats = {
+        name: column(name, float)
+        for name in (
+            "largest_step",
+            "largest_step_formula",
+            "step",
+            "settling_time",
+            "final_error",
+            "linear_stable_formula",
+            "hunting_period",
+            "hunting_frequency",
+            "hunting_amplitude",
+        )
+    }
     flags = {name: column(name, bool) for name in ("settled", "diverged", "linear_stable", "hunting")}
     return DesignResult(
-        system=systems[0], rotation=rotation, k_p=gains, k_d=kd, k_i=ki, p=gains * t_s**2 / mass, d=kd * t_s / mass,
-        p_i=ki * t_s**3 / mass, **floats, **flags, formula=column("formula", object).astype(str),
-        error_band=band, hunting_cycles=column("hunting_cycles", np.int64),
+        system=systems[0],
+        rotation=rotation,
+        k_p=gains,
+        k_d=kd,
+        k_i=ki,
+        p=gains * t_s**2 / mass,
+        d=kd * t_s / mass,
+        p_i=ki * t_s**3 / mass,
+        **floats,
+        **flags,
+        formula=column("formula", object).astype(str),
+        error_band=band,
+        hunting_cycles=column("hunting_cycles", np.int64),
         hunting_state=column("hunting_state", object).astype(str),
-        hunting_frequency_formula=formula_hunt[:, 0], hunting_amplitude_formula=formula_hunt[:, 1],
+        hunting_frequency_formula=formula_hunt[:, 0],
+        hunting_amplitude_formula=formula_hunt[:, 1],
         limits=gain_limits(mass, t_s, b, k, delay, extra),
     )
 
@@ -240,8 +299,9 @@ def answer_gain(task: GainTask) -> GainAnswers:
     if not integral_action or (delay == 0 and not has_latency):  # what loop_eigenvalues covers
         stable = bool(np.max(np.abs(loop_eigenvalues(sys))) < 1.0 - 1e-12)
     if integral_action or sys.has_variants:
-        plain = SampledOscillator(sys.m, sys.f_C, sys.k_p, t_s, b=sys.b, k=sys.k, k_d=sys.k_d,
-                                  delay=1 if sys.latency > 0.5 * t_s else delay)
+        plain = SampledOscillator(
+            sys.m, sys.f_C, sys.k_p, t_s, b=sys.b, k=sys.k, k_d=sys.k_d, delay=1 if sys.latency > 0.5 * t_s else delay
+        )
     if integral_action:
         # no run stops for good off y = 0 (the integral breaks it loose), so "settles" means
         # "does not diverge": every step with a stable frictionless loop (friction is a bounded
@@ -273,8 +333,9 @@ def answer_gain(task: GainTask) -> GainAnswers:
         stable_formula = float(formulas.pd_stable(sys.p, sys.d, delay=delay, delta=sys.delta))
     elif integral_action and k == 0.0 and sys.b == 0.0 and delay == 0 and not has_latency:
         # the Jury region of the sampled PID loop (fricsym.derive.ch6_integral)
-        stable_formula = float(sys.p / 2 < sys.d < 2.0 and
-                               sys.p_i < float(formulas.pid_integral_gain_limit(sys.p, sys.d)))
+        stable_formula = float(
+            sys.p / 2 < sys.d < 2.0 and sys.p_i < float(formulas.pid_integral_gain_limit(sys.p, sys.d))
+        )
     x0 = step if step is not None else (0.5 * largest if math.isfinite(largest) else 0.5)
     horizon = n_samples if n_samples is not None else _horizon(sys, x0)
     tr = simulate(sys, x0, 0.0, n_samples=horizon)
@@ -288,15 +349,31 @@ def answer_gain(task: GainTask) -> GainAnswers:
             horizon = min(2 * horizon, MAX_HUNTING_HORIZON)
             tr = simulate(sys, x0, 0.0, n_samples=horizon)
             cycle = hunting_cycle(tr)
-        hunt = dict(hunting=cycle.hunting, hunting_period=cycle.period, hunting_frequency=cycle.frequency,
-                    hunting_amplitude=cycle.amplitude, hunting_cycles=cycle.n_cycles, hunting_state=cycle.state)
+        hunt = dict(
+            hunting=cycle.hunting,
+            hunting_period=cycle.period,
+            hunting_frequency=cycle.frequency,
+            hunting_amplitude=cycle.amplitude,
+            hunting_cycles=cycle.n_cycles,
+            hunting_state=cycle.state,
+        )
     settling, final = math.inf, math.nan
     if tr.stopped:
         settling = float(tr.stop_index) * t_s
         final = abs(float(tr.x[-1]))
-    return GainAnswers(largest_step=largest, largest_step_formula=formula_value, formula=formula_name,
-                       linear_stable=stable, linear_stable_formula=stable_formula, step=x0, settled=bool(tr.stopped),
-                       diverged=bool(tr.diverged), settling_time=settling, final_error=final, **hunt)
+    return GainAnswers(
+        largest_step=largest,
+        largest_step_formula=formula_value,
+        formula=formula_name,
+        linear_stable=stable,
+        linear_stable_formula=stable_formula,
+        step=x0,
+        settled=bool(tr.stopped),
+        diverged=bool(tr.diverged),
+        settling_time=settling,
+        final_error=final,
+        **hunt,
+    )
 
 
 def _plain_boundaries(systems, rtol):
@@ -313,7 +390,7 @@ def _plain_boundaries(systems, rtol):
         k_p = np.array([systems[i].k_p for i in plain])
         k_d = np.array([systems[i].k_d for i in plain])
         sets = stopping_sets_over_gains(systems[plain[0]], k_p, k_d, rtol=V.check_rtol(rtol))
-        for i, found in zip(plain, sets):
+        for i, found in zip(plain, sets, strict=False):
             out[i] = float(found.critical)
     return out
 
@@ -345,7 +422,9 @@ def _pd_stable_column(systems):
         ref = systems[where[0]]  # delay and delta are those of the sweep
         p = np.array([systems[i].p for i in where])
         d = np.array([systems[i].d for i in where])
-        for i, value in zip(where, np.atleast_1d(formulas.pd_stable(p, d, delay=ref.delay, delta=ref.delta))):
+        for i, value in zip(
+            where, np.atleast_1d(formulas.pd_stable(p, d, delay=ref.delay, delta=ref.delta)), strict=False
+        ):
             out[i] = float(value)
     return out
 
@@ -366,7 +445,6 @@ def _hunting_formula(sys):
     return 1.0 / period, amplitude
 
 
-
 def _divergence_boundary(sys, lo, hi, horizon, rtol):
     """The smallest start at rest in [lo, hi] [m] that diverges within ``horizon`` samples.
 
@@ -381,8 +459,12 @@ def _divergence_boundary(sys, lo, hi, horizon, rtol):
     def diverges(starts):
         return np.array([simulate(sys, float(x), 0.0, n_samples=horizon).diverged for x in starts])
 
-    return first_failure(diverges, np.geomspace(lo, hi, 32), rtol=rtol,
-                         scan_fails=lambda starts: simulate_batch(sys, starts, n_samples=horizon).diverged)
+    return first_failure(
+        diverges,
+        np.geomspace(lo, hi, 32),
+        rtol=rtol,
+        scan_fails=lambda starts: simulate_batch(sys, starts, n_samples=horizon).diverged,
+    )
 
 
 def _pick(name_a, a, name_b, b, required=True):
@@ -460,4 +542,3 @@ def _horizon(sys, step):
     f0 = sys.f_C / (sys.k_p + sys.k) if sys.f_C > 0 else step
     n = 20.0 * half * (step / f0 + 5.0)
     return int(min(MAX_HORIZON, max(MIN_HORIZON, math.ceil(n))))
-

@@ -9,6 +9,7 @@
 * ``numba_engine`` — compiles ``fricsym.core.period`` and ``lanes`` with ``numba.njit``
   (imported only when the numba engine runs).
 """
+
 from .choose import AUTO_NUMBA_MIN_STEPS, ENGINES, choose_engine, numba_available
 
 __all__ = ["AUTO_NUMBA_MIN_STEPS", "ENGINES", "choose_engine", "numba_available"]

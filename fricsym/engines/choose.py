@@ -5,6 +5,7 @@
 run in this process and the job's kernel is loaded; numpy otherwise. A small job therefore
 never imports numba, loads a kernel or compiles one.
 """
+
 from __future__ import annotations
 
 import functools
@@ -12,8 +13,14 @@ import importlib
 
 from .._validation import check_choice
 
-__all__ = ["AUTO_NUMBA_MIN_STEPS", "ENGINES", "choose_engine", "load_numba_engine", "mark_numba_used",
-           "numba_available"]
+__all__ = [
+    "AUTO_NUMBA_MIN_STEPS",
+    "ENGINES",
+    "choose_engine",
+    "load_numba_engine",
+    "mark_numba_used",
+    "numba_available",
+]
 
 ENGINES = ("auto", "numpy", "numba")
 """Values of the ``engine`` keyword of ``simulate_batch``, ``advance_periods`` and ``fricsym.analysis``."""
@@ -29,7 +36,7 @@ more without the cache (the compile, about 9 s per kernel variant); the numpy en
 _numba_used = False  # set once a numba kernel has run: later calls cost nothing extra
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def load_numba_engine():
     """The compiled engine module, or None when numba cannot be imported (first use only)."""
     try:
@@ -60,8 +67,10 @@ def choose_engine(engine, nominal_steps: int, kernel_loaded=None) -> str:
     engine = check_choice("engine", engine, ENGINES)
     if engine == "numba":
         if load_numba_engine() is None:
-            raise ValueError("engine='numba' needs numba (the optional 'fast' extra: pip install numba); "
-                             "engine='numpy' or 'auto' work without it")
+            raise ValueError(
+                "engine='numba' needs numba (the optional 'fast' extra: pip install numba); "
+                "engine='numpy' or 'auto' work without it"
+            )
         return "numba"
     if engine == "auto" and nominal_steps >= AUTO_NUMBA_MIN_STEPS and numba_available():
         return "numba"

@@ -15,6 +15,7 @@ arrays when the run ends.
 ``numba_engine`` compiles this function unchanged; it also runs as Python (slowly).
 No sympy here.
 """
+
 from __future__ import annotations
 
 import math
@@ -22,8 +23,16 @@ import math
 import numpy as np
 
 from ..core.jump import MIN_HALF_CYCLE_SAMPLES, half_cycle_samples, sliding_jump
-from ..core.period import (REC_WIDTH, PeriodConstants, VariantConstants, advance_sample, escaped, reference_at,
-                           rests_for_good, splits_period)
+from ..core.period import (
+    REC_WIDTH,
+    PeriodConstants,
+    VariantConstants,
+    advance_sample,
+    escaped,
+    reference_at,
+    rests_for_good,
+    splits_period,
+)
 
 __all__ = ["JUMP_LANES", "LANES", "run_lanes", "speed_bound", "store_state", "variant_flags"]
 
@@ -96,8 +105,9 @@ pair (and the register spills around the calls) in every period: latency ran at 
 plain loop's throughput, 0.62x without (``benchmarks/bench_variants.py``)."""
 
 
-def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
-              diverge_index, u):
+def run_lanes(
+    x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index, diverge_index, u
+):
     """Run every run to n_samples, or (``decide``) to its permanent stop or its divergence.
 
     Parameters
@@ -158,8 +168,22 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
             compensation = 0.0
         if (FIXED_VARIANTS & DIFFERENCE) == 0:
             difference = 0.0
-        vc = VariantConstants(f_S, k_i, quantum, latency, g_a, gp_a, big_g_a, g_b, gp_b, big_g_b, compensation,
-                              difference, r_start, r_velocity)
+        vc = VariantConstants(
+            f_S,
+            k_i,
+            quantum,
+            latency,
+            g_a,
+            gp_a,
+            big_g_a,
+            g_b,
+            gp_b,
+            big_g_b,
+            compensation,
+            difference,
+            r_start,
+            r_velocity,
+        )
     held = delay != 0 or vc.latency > 0.0 or vc.difference != 0.0  # the sample before: delay, latency, difference
     split = splits_period(delay, vc.latency, pc.t_s)
     if FIXED_VARIANTS >= 0:
@@ -208,8 +232,20 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                 next_run += 1
                 lane_run[lane] = i
                 lane_j[lane] = 0
-                store_state(lane_x, lane_v, lane_x_held, lane_v_held, lane_integral, lane, x[i], v[i], x_held[i],
-                            v_held[i], integral[i], held)
+                store_state(
+                    lane_x,
+                    lane_v,
+                    lane_x_held,
+                    lane_v_held,
+                    lane_integral,
+                    lane,
+                    x[i],
+                    v[i],
+                    x_held[i],
+                    v_held[i],
+                    integral[i],
+                    held,
+                )
                 lane_kp[lane] = k_p[i * kp_stride]
                 lane_kd[lane] = k_d[i * kd_stride]
                 lane_bound[lane] = bound[i * bound_stride]
@@ -221,8 +257,10 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                     if kp_stride == 0 and kd_stride == 0:
                         lane_can_jump[lane] = common_can_jump
                     else:
-                        lane_can_jump[lane] = half_cycle_samples(g_ts, big_g_ts, alpha, k_p[i * kp_stride] / m,
-                                                                 k_d[i * kd_stride] / m) >= MIN_HALF_CYCLE_SAMPLES
+                        lane_can_jump[lane] = (
+                            half_cycle_samples(g_ts, big_g_ts, alpha, k_p[i * kp_stride] / m, k_d[i * kd_stride] / m)
+                            >= MIN_HALF_CYCLE_SAMPLES
+                        )
                     lane_sign[lane] = 0.0
             kp = lane_kp[lane]
             kd = lane_kd[lane]
@@ -230,7 +268,9 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
             vi = lane_v[lane]
             xh = 0.0
             vh = 0.0
-            if held:  # the held sample only exists with the delay, a latency or the difference (constant for plain kernels)
+            if (
+                held
+            ):  # the held sample only exists with the delay, a latency or the difference (constant for plain kernels)
                 xh = lane_x_held[lane]
                 vh = lane_v_held[lane]
             ii = lane_integral[lane]
@@ -276,24 +316,44 @@ def run_lanes(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay,
                                 room = 0
                             elif growth > 0.0 and math.log(ratio) < room * growth:
                                 room = int(math.log(ratio) / growth * ESCAPE_JUMP_MARGIN) - 1
-                        xi, vi, skipped, skipped_sum = sliding_jump(xi, vi, room, g_ts, big_g_ts, alpha, kp / m, kd / m,
-                                                                    pc.f_C / m, lane_omega_loop[lane],
-                                                                    lane_jump_bound[lane])
+                        xi, vi, skipped, skipped_sum = sliding_jump(
+                            xi,
+                            vi,
+                            room,
+                            g_ts,
+                            big_g_ts,
+                            alpha,
+                            kp / m,
+                            kd / m,
+                            pc.f_C / m,
+                            lane_omega_loop[lane],
+                            lane_jump_bound[lane],
+                        )
                         j += skipped
                         ii = ii + pc.t_s * skipped_sum  # I_{j-1} counts the skipped samples (k_i = 0 here: output only)
                 ok = True
                 if skipped == 0:
-                    xi, vi, xh, vh, ii, _, _, ok = advance_sample(xi, vi, xh, vh, ii, kp, kd, delay, j * pc.t_s, pc,
-                                                                  vc, split, False, no_records, 0)  # never records
+                    xi, vi, xh, vh, ii, _, _, ok = advance_sample(
+                        xi, vi, xh, vh, ii, kp, kd, delay, j * pc.t_s, pc, vc, split, False, no_records, 0
+                    )  # never records
                     j += 1
                 if not ok:
                     failures += 1
                     done = True
-                elif (decide and not escape and not (abs(xi - reference_at(j * pc.t_s, vc.r_start, vc.r_velocity))
-                                                     <= lane_bound[lane] and abs(vi - vc.r_velocity)
-                                                     <= lane_speed_bound[lane])
-                      and escaped(xi - reference_at(j * pc.t_s, vc.r_start, vc.r_velocity), vi - vc.r_velocity,
-                                  lane_bound[lane], lane_omega_loop[lane])):  # the deviation from the reference
+                elif (
+                    decide
+                    and not escape
+                    and not (
+                        abs(xi - reference_at(j * pc.t_s, vc.r_start, vc.r_velocity)) <= lane_bound[lane]
+                        and abs(vi - vc.r_velocity) <= lane_speed_bound[lane]
+                    )
+                    and escaped(
+                        xi - reference_at(j * pc.t_s, vc.r_start, vc.r_velocity),
+                        vi - vc.r_velocity,
+                        lane_bound[lane],
+                        lane_omega_loop[lane],
+                    )
+                ):  # the deviation from the reference
                     diverge_index[i] = j
                     done = True
             store_state(lane_x, lane_v, lane_x_held, lane_v_held, lane_integral, lane, xi, vi, xh, vh, ii, held)
@@ -333,7 +393,11 @@ def speed_bound(bound, omega_loop):
 def variant_flags(delay, pc, vc):
     """The ``FIXED_VARIANTS`` bit mask of ``VariantConstants`` (the latency bit only where it splits
     the period, ``core.period.splits_period``)."""
-    return ((LATENCY if splits_period(delay, vc.latency, pc.t_s) else 0) | (INTEGRAL if vc.k_i != 0.0 else 0)
-            | (QUANTUM if vc.quantum != 0.0 else 0)
-            | (REFERENCE if vc.r_start != 0.0 or vc.r_velocity != 0.0 else 0)
-            | (COMPENSATION if vc.compensation != 0.0 else 0) | (DIFFERENCE if vc.difference != 0.0 else 0))
+    return (
+        (LATENCY if splits_period(delay, vc.latency, pc.t_s) else 0)
+        | (INTEGRAL if vc.k_i != 0.0 else 0)
+        | (QUANTUM if vc.quantum != 0.0 else 0)
+        | (REFERENCE if vc.r_start != 0.0 or vc.r_velocity != 0.0 else 0)
+        | (COMPENSATION if vc.compensation != 0.0 else 0)
+        | (DIFFERENCE if vc.difference != 0.0 else 0)
+    )

@@ -32,6 +32,7 @@ so what remains of the first call is numba's own import (see
 ``__pycache__`` when that is writable, otherwise in the user-wide cache directory (or
 ``NUMBA_CACHE_DIR``). No sympy here.
 """
+
 from __future__ import annotations
 
 import functools
@@ -56,17 +57,46 @@ MAX_PIECES = period.MAX_PIECES
 
 _OPTIONS = dict(nogil=True, error_model="numpy")
 
-_CORE = ("sign", "sticks", "_phi1", "flow_coefficients", "first_velocity_zero", "_record", "step_interval",
-         "quantise", "reference_at", "velocity_estimate", "control_law", "controller_forces", "rests_for_good", "splits_period", "advance_sample",
-         "escaped")
+_CORE = (
+    "sign",
+    "sticks",
+    "_phi1",
+    "flow_coefficients",
+    "first_velocity_zero",
+    "_record",
+    "step_interval",
+    "quantise",
+    "reference_at",
+    "velocity_estimate",
+    "control_law",
+    "controller_forces",
+    "rests_for_good",
+    "splits_period",
+    "advance_sample",
+    "escaped",
+)
 
 _f8 = nt.float64
 _vec = nt.Array(_f8, 1, "C")
 _ivec = nt.Array(nt.int64, 1, "C")
-_RUN_LANES_SIGNATURE = nt.int64(_vec, _vec, _vec, _vec, _vec, _vec, _vec, _vec, _ivec, nt.int64,
-                                nt.NamedUniTuple(_f8, 10, period.PeriodConstants),
-                                nt.NamedUniTuple(_f8, 14, period.VariantConstants), nt.boolean, _ivec, _ivec,
-                                nt.Array(_f8, 2, "C"))
+_RUN_LANES_SIGNATURE = nt.int64(
+    _vec,
+    _vec,
+    _vec,
+    _vec,
+    _vec,
+    _vec,
+    _vec,
+    _vec,
+    _ivec,
+    nt.int64,
+    nt.NamedUniTuple(_f8, 10, period.PeriodConstants),
+    nt.NamedUniTuple(_f8, 14, period.VariantConstants),
+    nt.boolean,
+    _ivec,
+    _ivec,
+    nt.Array(_f8, 2, "C"),
+)
 _NO_EIGENVECTOR = np.zeros((1, 4))  # ``u`` of the kernels without the escape test (not read)
 
 
@@ -119,8 +149,9 @@ def _rebind(function, namespace, tag):
     and the lanes' sources (a changed core is recompiled, never loaded stale) and the
     variant's frozen constants.
     """
-    copy = types.FunctionType(function.__code__, namespace, function.__name__, function.__defaults__,
-                              function.__closure__)
+    copy = types.FunctionType(
+        function.__code__, namespace, function.__name__, function.__defaults__, function.__closure__
+    )
     copy.__qualname__ = f"{function.__qualname__}_{tag}"
     copy.__module__ = function.__module__
     copy.__doc__ = function.__doc__
@@ -150,8 +181,10 @@ def _compile_core(tag, inline_all=False):
 def _compile_jump(tag):
     """The half-cycle jump (``core.jump``) and its generated kernels, compiled like the core."""
     generated_namespace = dict(vars(_generated_jump))
-    compiled = {name: _jit(_rebind(getattr(_generated_jump, name), generated_namespace, tag), inline=_INLINE)
-                for name in _JUMP_KERNELS}
+    compiled = {
+        name: _jit(_rebind(getattr(_generated_jump, name), generated_namespace, tag), inline=_INLINE)
+        for name in _JUMP_KERNELS
+    }
     jump_namespace = dict(vars(jump))
     jump_namespace.update(compiled)
     compiled["sliding_jump"] = _jit(_rebind(jump.sliding_jump, jump_namespace, tag))
@@ -166,8 +199,9 @@ kernels.update(_compile_jump(_TAG))
 """The compiled core functions by name (inlined into ``run_lanes``; for tests)."""
 
 _LANE_HELPERS = ("speed_bound", "store_state")
-_lane_helpers = {name: _jit(_rebind(getattr(lanes, name), dict(vars(lanes)), _TAG), inline=_INLINE)
-                 for name in _LANE_HELPERS}
+_lane_helpers = {
+    name: _jit(_rebind(getattr(lanes, name), dict(vars(lanes)), _TAG), inline=_INLINE) for name in _LANE_HELPERS
+}
 """The lanes' own helpers of ``run_lanes``, compiled (and inlined) like the core."""
 
 _parabolic_kernels = _compile_core(f"{_TAG}_inlined", inline_all=True)
@@ -176,9 +210,10 @@ arguments alpha = omega_0^2 = 0 are literals and it folds to (tau, 1, tau^2/2) i
 call that spills every register at each velocity zero (same operations: the same bits)."""
 
 
-@functools.lru_cache(maxsize=None)
-def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, variants: int = 0, jumps: bool = False,
-                      escape: bool = False):
+@functools.cache
+def run_lanes_variant(
+    delay: int, decide: bool, parabolic: bool = False, variants: int = 0, jumps: bool = False, escape: bool = False
+):
     """``lanes.run_lanes`` compiled with ``delay``, ``decide`` (and b = k = 0, the set of loop
     variants present, ``lanes.variant_flags``, the half-cycle jumps and the escape-region test
     of ``lanes.FIXED_ESCAPE``) frozen, on first use.
@@ -191,10 +226,18 @@ def run_lanes_variant(delay: int, decide: bool, parabolic: bool = False, variant
     namespace.update(_lane_helpers)
     if parabolic:
         namespace.update(_parabolic_kernels)
-    namespace.update(FIXED_DELAY=int(delay), FIXED_DECIDE=int(bool(decide)), FIXED_PARABOLIC=int(bool(parabolic)),
-                     FIXED_VARIANTS=int(variants), FIXED_JUMP=int(bool(jumps)), FIXED_ESCAPE=int(bool(escape)))
-    tag = (f"{_TAG}_d{int(delay)}{'s' if decide else 'a'}{'p' if parabolic else 'g'}"
-           f"{f'v{int(variants)}' if variants else ''}{'j' if jumps else ''}{'e' if escape else ''}")
+    namespace.update(
+        FIXED_DELAY=int(delay),
+        FIXED_DECIDE=int(bool(decide)),
+        FIXED_PARABOLIC=int(bool(parabolic)),
+        FIXED_VARIANTS=int(variants),
+        FIXED_JUMP=int(bool(jumps)),
+        FIXED_ESCAPE=int(bool(escape)),
+    )
+    tag = (
+        f"{_TAG}_d{int(delay)}{'s' if decide else 'a'}{'p' if parabolic else 'g'}"
+        f"{f'v{int(variants)}' if variants else ''}{'j' if jumps else ''}{'e' if escape else ''}"
+    )
     return _jit_kernel(_rebind(lanes.run_lanes, namespace, tag), _RUN_LANES_SIGNATURE)
 
 
@@ -211,8 +254,12 @@ def _variant(delay, pc, vc, k_p, k_d, decide, jumps, escape=False):
     jumps = bool(jumps) and jump.jumps_apply(int(delay), pc, vc)  # vc after the latency-as-delay swap
     if jumps and np.size(k_p) == 1 and np.size(k_d) == 1:  # one gain: if it never jumps, the plain variant
         m = pc.m
-        jumps = _generated_jump.half_cycle_samples(pc.g, pc.big_g, pc.alpha, float(np.ravel(k_p)[0]) / m,
-                                                   float(np.ravel(k_d)[0]) / m) >= jump.MIN_HALF_CYCLE_SAMPLES
+        jumps = (
+            _generated_jump.half_cycle_samples(
+                pc.g, pc.big_g, pc.alpha, float(np.ravel(k_p)[0]) / m, float(np.ravel(k_d)[0]) / m
+            )
+            >= jump.MIN_HALF_CYCLE_SAMPLES
+        )
     return delay, vc, (int(delay), bool(decide), bool(parabolic), int(variants), bool(jumps), bool(escape))
 
 
@@ -239,8 +286,24 @@ def _vector(values, dtype=float):
     return np.ascontiguousarray(values, dtype=dtype).reshape(-1)
 
 
-def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, vc, decide, stop_index,
-        diverge_index, jumps=False):
+def run(
+    x,
+    v,
+    x_held,
+    v_held,
+    integral,
+    k_p,
+    k_d,
+    bound,
+    n_samples,
+    delay,
+    pc,
+    vc,
+    decide,
+    stop_index,
+    diverge_index,
+    jumps=False,
+):
     """Run ``lanes.run_lanes`` compiled for (delay, decide, model class), with the argument types of
     its one signature.
 
@@ -248,13 +311,45 @@ def run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, delay, pc, v
     plain loop without delay and without a physical spring); elsewhere the flag changes nothing.
     """
     kernel, delay, vc = _kernel_for(delay, decide, pc, vc, k_p, k_d, jumps, False)
-    return kernel(x, v, x_held, v_held, integral, _vector(k_p), _vector(k_d), _vector(bound),
-                  np.array([n_samples], dtype=np.int64), int(delay), _floats(period.PeriodConstants, pc),
-                  _floats(period.VariantConstants, vc), bool(decide), stop_index, diverge_index, _NO_EIGENVECTOR)
+    return kernel(
+        x,
+        v,
+        x_held,
+        v_held,
+        integral,
+        _vector(k_p),
+        _vector(k_d),
+        _vector(bound),
+        np.array([n_samples], dtype=np.int64),
+        int(delay),
+        _floats(period.PeriodConstants, pc),
+        _floats(period.VariantConstants, vc),
+        bool(decide),
+        stop_index,
+        diverge_index,
+        _NO_EIGENVECTOR,
+    )
 
 
-def run_until_decided(x, v, x_held, v_held, k_p, k_d, u, radius, centre, growth, n_samples, delay, pc, vc,
-                      stop_index, diverge_index, jumps=True):
+def run_until_decided(
+    x,
+    v,
+    x_held,
+    v_held,
+    k_p,
+    k_d,
+    u,
+    radius,
+    centre,
+    growth,
+    n_samples,
+    delay,
+    pc,
+    vc,
+    stop_index,
+    diverge_index,
+    jumps=True,
+):
     """Run every run until it rests for good (``stop_index``), enters the escape region
     |u^T z_j| > R (``diverge_index``; tested at every sample, j = 0 included) or has done
     n_samples[i] periods: ``lanes.run_lanes`` with ``lanes.FIXED_ESCAPE``.
@@ -266,8 +361,24 @@ def run_until_decided(x, v, x_held, v_held, k_p, k_d, u, radius, centre, growth,
     """
     kernel, delay, vc = _kernel_for(delay, True, pc, vc, k_p, k_d, jumps, True)
     u = np.ascontiguousarray(np.atleast_2d(np.asarray(u, dtype=complex))).view(np.float64)
-    u = np.ascontiguousarray(np.column_stack([u, np.broadcast_to(centre, u.shape[:1]),
-                                              np.broadcast_to(growth, u.shape[:1])]))
-    return kernel(x, v, x_held, v_held, np.zeros_like(x), _vector(k_p), _vector(k_d), _vector(radius),
-                  _vector(n_samples, np.int64), int(delay), _floats(period.PeriodConstants, pc),
-                  _floats(period.VariantConstants, vc), True, stop_index, diverge_index, u)
+    u = np.ascontiguousarray(
+        np.column_stack([u, np.broadcast_to(centre, u.shape[:1]), np.broadcast_to(growth, u.shape[:1])])
+    )
+    return kernel(
+        x,
+        v,
+        x_held,
+        v_held,
+        np.zeros_like(x),
+        _vector(k_p),
+        _vector(k_d),
+        _vector(radius),
+        _vector(n_samples, np.int64),
+        int(delay),
+        _floats(period.PeriodConstants, pc),
+        _floats(period.VariantConstants, vc),
+        True,
+        stop_index,
+        diverge_index,
+        u,
+    )

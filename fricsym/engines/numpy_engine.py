@@ -23,6 +23,7 @@ scalar core would cost ~100x the vectorised pass; the tests pin both forms equal
 (``tests/test_simulation_batch.py``, ``tests/test_batch_engines.py``: bit for bit for
 b = k = 0, to libm-vs-numpy ulps otherwise).
 """
+
 from __future__ import annotations
 
 import math
@@ -34,9 +35,20 @@ from ..core import _generated_jump, period
 from ..core.jump import JUMP_MARGIN, MIN_DEVIATION, half_cycle_samples, jumps_apply
 from ..core.period import MAX_PIECES, SERIES_TERMS, SNAP_RTOL
 
-__all__ = ["flow_coefficients_array", "first_velocity_zero_array", "sticks_array", "step_period_array",
-           "quantise_array", "controller_forces_array", "advance_sample_array", "rests_for_good_array",
-           "sliding_jump_array", "run_chunk", "advance_arrays", "NUMPY_MIN_HALF_CYCLE_SAMPLES"]
+__all__ = [
+    "flow_coefficients_array",
+    "first_velocity_zero_array",
+    "sticks_array",
+    "step_period_array",
+    "quantise_array",
+    "controller_forces_array",
+    "advance_sample_array",
+    "rests_for_good_array",
+    "sliding_jump_array",
+    "run_chunk",
+    "advance_arrays",
+    "NUMPY_MIN_HALF_CYCLE_SAMPLES",
+]
 
 NUMPY_MIN_HALF_CYCLE_SAMPLES = 8.0
 """Runs whose half cycle lasts fewer samples are stepped by this engine. Its cost is per
@@ -134,8 +146,9 @@ def _first_velocity_zero_array(v0, c, alpha, beta2):
         if beta > 0.0:
             y = 2.0 * beta * rho
             huge = y > 1e15
-            tz[huge] = (math.log(2.0 * beta) + np.log(np.abs(v0[ok][huge]))
-                        - np.log(np.abs(denominator[ok][huge]))) / (2.0 * beta)
+            tz[huge] = (math.log(2.0 * beta) + np.log(np.abs(v0[ok][huge])) - np.log(np.abs(denominator[ok][huge]))) / (
+                2.0 * beta
+            )
             large = (y > 1.0) & ~huge
             tz[large] = np.log1p(y[large]) / (2.0 * beta)
             small = (y <= 1.0) & (y != 0.0)
@@ -243,8 +256,12 @@ control_law_array = _over_arrays("control_law", sign=np.sign)
 velocity_estimate_array = _over_arrays("velocity_estimate", quantise=quantise_array)
 """``core.period.velocity_estimate`` over arrays."""
 
-controller_forces_array = _over_arrays("controller_forces", quantise=quantise_array, control_law=control_law_array,
-                                       velocity_estimate=velocity_estimate_array)
+controller_forces_array = _over_arrays(
+    "controller_forces",
+    quantise=quantise_array,
+    control_law=control_law_array,
+    velocity_estimate=velocity_estimate_array,
+)
 """``core.period.controller_forces`` over arrays: (f_old, f_new, I_j, v_hat_j)."""
 
 
@@ -282,8 +299,9 @@ def rests_for_good_array(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc)
         fixed &= y == quantise_array(x_held, quantum)
     fixed &= sticks_array(f_rest, x, k, f_S)
     if delay != 0 or tau > 0.0:
-        f_old = control_law_array(quantise_array(x_held, quantum), v_held, integral, k_p, k_d, k_i, r, 0.0,
-                                  compensation)
+        f_old = control_law_array(
+            quantise_array(x_held, quantum), v_held, integral, k_p, k_d, k_i, r, 0.0, compensation
+        )
         fixed &= sticks_array(f_old, x, k, f_S)
     return fixed
 
@@ -324,8 +342,12 @@ def sliding_jump_array(x, v, n_left, g, big_g, alpha, kp_m, kd_m, fc_m, omega_lo
         safe &= ~(np.maximum(np.abs(x), np.abs(x_new)) > bound)
         safe &= ~(_velocity_envelope_array(g, big_g, alpha, kp_m, kd_m, fc_m, s, x, v, n) / omega_loop > bound)
         total = _position_sum_array(g, big_g, alpha, kp_m, kd_m, fc_m, s, x, v, x_new, v_new, n)
-    return (np.where(safe, x_new, x), np.where(safe, v_new, v), np.where(safe, n, 0.0).astype(np.int64),
-            np.where(safe, total, 0.0))
+    return (
+        np.where(safe, x_new, x),
+        np.where(safe, v_new, v),
+        np.where(safe, n, 0.0).astype(np.int64),
+        np.where(safe, total, 0.0),
+    )
 
 
 def _runs_that_jump(k_p, k_d, delay, pc, vc):
@@ -341,8 +363,24 @@ def _runs_that_jump(k_p, k_d, delay, pc, vc):
     return can if can.any() else None
 
 
-def run_chunk(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, bound, omega_loop, n_samples, stop_index,
-              diverge_index, jumps=False):
+def run_chunk(
+    x,
+    v,
+    x_held,
+    v_held,
+    integral,
+    k_p,
+    k_d,
+    delay,
+    pc,
+    vc,
+    bound,
+    omega_loop,
+    n_samples,
+    stop_index,
+    diverge_index,
+    jumps=False,
+):
     """The numpy engine of ``simulate_batch`` on one chunk of runs: every array is updated in place.
 
     Per sample: the permanent-stop test (step 4), the held force, one period for the runs
@@ -385,9 +423,18 @@ def run_chunk(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, bound, om
                 runs = active[at]
                 tried[runs] = direction[at]
                 xj, vj, skipped, position_sum = sliding_jump_array(
-                    xa[at], va[at], (n_samples - sample[runs]).astype(float), pc.g, pc.big_g, pc.alpha,
-                    kp[at] / m if per_run[0] else kp / m, kd[at] / m if per_run[1] else kd / m, pc.f_C / m,
-                    omega[at] if per_run[2] else omega, bound[runs])
+                    xa[at],
+                    va[at],
+                    (n_samples - sample[runs]).astype(float),
+                    pc.g,
+                    pc.big_g,
+                    pc.alpha,
+                    kp[at] / m if per_run[0] else kp / m,
+                    kd[at] / m if per_run[1] else kd / m,
+                    pc.f_C / m,
+                    omega[at] if per_run[2] else omega,
+                    bound[runs],
+                )
                 took = skipped > 0
                 if took.any():
                     jumped = at[took]
@@ -397,15 +444,26 @@ def run_chunk(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, bound, om
                     stepped = np.ones(active.size, dtype=bool)
                     stepped[jumped] = False
         if stepped is None:
-            x_next, v_next, xh, vh, ia = advance_sample_array(xa, va, xh, vh, ia, kp, kd, delay, pc, vc,
-                                                              sample[active] * t_s)
+            x_next, v_next, xh, vh, ia = advance_sample_array(
+                xa, va, xh, vh, ia, kp, kd, delay, pc, vc, sample[active] * t_s
+            )
             sample[active] += 1
         else:
             x_next, v_next = xa, va  # copies (fancy indexing): updated in place below
             sub = np.flatnonzero(stepped)
             x_next[sub], v_next[sub], xh[sub], vh[sub], ia[sub] = advance_sample_array(
-                xa[sub], va[sub], xh[sub], vh[sub], ia[sub], pick(kp, per_run[0], sub), pick(kd, per_run[1], sub),
-                delay, pc, vc, sample[active[sub]] * t_s)
+                xa[sub],
+                va[sub],
+                xh[sub],
+                vh[sub],
+                ia[sub],
+                pick(kp, per_run[0], sub),
+                pick(kd, per_run[1], sub),
+                delay,
+                pc,
+                vc,
+                sample[active[sub]] * t_s,
+            )
             sample[active[sub]] += 1
         x[active], v[active], x_held[active], v_held[active], integral[active] = x_next, v_next, xh, vh, ia
         x_dev = x_next - period.reference_at(sample[active] * t_s, vc.r_start, vc.r_velocity)  # x_j - r_j
@@ -419,6 +477,7 @@ def advance_arrays(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, n_pe
     """Advance every run by n_periods periods (no stop or divergence test); returns new arrays
     (x, v, x_held, v_held, integral); the reference's time counts from 0."""
     for j in range(n_periods):
-        x, v, x_held, v_held, integral = advance_sample_array(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc,
-                                                              j * pc.t_s)
+        x, v, x_held, v_held, integral = advance_sample_array(
+            x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, j * pc.t_s
+        )
     return x, v, x_held, v_held, integral

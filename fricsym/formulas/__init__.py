@@ -70,8 +70,9 @@ from .ch5 import (
 )
 from .ch6 import critical_initial_position_latency, latency_dominant_eigenvalue, pd_latency_stable
 
-_COMPOSITES = tuple(name for module in (ch3, ch4, ch5, ch6) for name in module.__all__
-                    if callable(getattr(module, name)))
+_COMPOSITES = tuple(
+    name for module in (ch3, ch4, ch5, ch6) for name in module.__all__ if callable(getattr(module, name))
+)
 
 
 def names() -> list[str]:

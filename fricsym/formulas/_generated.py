@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '758f68c946c71cfc1ab13f0742e5dc2bf0e3029098d6964a91e22ccc8b121011'
+SOURCE_HASH = 'a58e414ace68ca0535173dbd4862cecc7eec9c58f2e6f217d4b70eee12630451'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh

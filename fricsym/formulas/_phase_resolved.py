@@ -11,15 +11,23 @@ same loop on the unit-delay map (:class:`DelayedSpiral`, formulas of
 (:func:`bounded_orbit_excess`).
 numpy only; the generated formulas are fetched with ``fricsym.formulas.formula``.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 from ._table import formula as _formula
 
-__all__ = ["PHASE_RESOLVED_MAX_TERMS", "Spiral", "DelayedSpiral", "classify", "phase_resolved_critical_position",
-           "bounded_orbit_excess", "delayed_phase_resolved_critical_position",
-           "DELAYED_SMALL_GAIN"]
+__all__ = [
+    "PHASE_RESOLVED_MAX_TERMS",
+    "Spiral",
+    "DelayedSpiral",
+    "classify",
+    "phase_resolved_critical_position",
+    "bounded_orbit_excess",
+    "delayed_phase_resolved_critical_position",
+    "DELAYED_SMALL_GAIN",
+]
 
 #: terms of the discounted decrement sum before the tail is summed with the mean decrement
 PHASE_RESOLVED_MAX_TERMS = 4000
@@ -115,8 +123,10 @@ class Spiral:
         y_x = np.cos(angle) - gamma.real * y_v
         eta = y_v / (p * y_x)
         if not np.all((y_x != 0) & (1 + delta * eta > 0)):
-            raise ValueError("reversal_jump_factor: no velocity zero in the period of the crossing "
-                             "(outside the validity range of the phase-resolved peak map)")
+            raise ValueError(
+                "reversal_jump_factor: no velocity zero in the period of the crossing "
+                "(outside the validity range of the phase-resolved peak map)"
+            )
         fraction = eta.copy()  # δ = 0: derive_reversal_fraction_undamped
         if np.any(damped):
             fraction[damped] = _formula("reversal_fraction_damped").unchecked(delta[damped], eta[damped])
@@ -142,10 +152,12 @@ def classify(spiral, p, delta):
     if np.any(bad):
         i = np.flatnonzero(np.ravel(bad))[0]
         pv, dv = np.broadcast_to(p, bad.shape).ravel()[i], np.broadcast_to(delta, bad.shape).ravel()[i]
-        raise ValueError("critical_initial_position_damped: W_b has real eigenvalues outside the unit "
-                         f"circle for p={float(pv)!r}, delta={float(dv)!r} (no oscillation to which the peak "
-                         "map applies; valid: W_b Schur stable, or a complex pair, tr(W_b)^2 < 4 det(W_b): "
-                         "p < 16 for delta = 0, less with damping)")
+        raise ValueError(
+            "critical_initial_position_damped: W_b has real eigenvalues outside the unit "
+            f"circle for p={float(pv)!r}, delta={float(dv)!r} (no oscillation to which the peak "
+            "map applies; valid: W_b Schur stable, or a complex pair, tr(W_b)^2 < 4 det(W_b): "
+            "p < 16 for delta = 0, less with damping)"
+        )
     return growing
 
 
@@ -273,11 +285,17 @@ def _vector_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False, guess=
     if not np.all(settled):
         rest = ~settled
         kept = None if radii is None else np.asarray(radii)[:, rest]
-        value, sequential, _ = _reversal_pass(spiral.take(rest), q[rest], r_star[rest], radii=kept,
-                                              n_terms=None if n_terms is None else used[rest], keep=True)
+        value, sequential, _ = _reversal_pass(
+            spiral.take(rest),
+            q[rest],
+            r_star[rest],
+            radii=kept,
+            n_terms=None if n_terms is None else used[rest],
+            keep=True,
+        )
         total[rest] = value
         decrement[rest] = 0.0
-        decrement[rest, :len(sequential)] = sequential.T
+        decrement[rest, : len(sequential)] = sequential.T
     return total, (decrement.T if keep else None), used, phase
 
 
@@ -306,8 +324,9 @@ def phase_resolved_critical_position(p, psi, delta):
     total = np.empty(np.shape(q))
     settled = np.zeros(np.shape(q), dtype=bool)
     if np.any(iterate):
-        total[iterate], settled[iterate] = bounded_orbit_excess(sub.take(iterate), max_passes=_DAMPED_MAX_PASSES,
-                                                                vectorised=True)
+        total[iterate], settled[iterate] = bounded_orbit_excess(
+            sub.take(iterate), max_passes=_DAMPED_MAX_PASSES, vectorised=True
+        )
     if not np.all(settled):  # the first pass on R*: small p, and per entry where the radii do not settle
         first = sub.take(~settled)
         total[~settled] = _vector_pass(first, *first.growth())[0]
@@ -449,7 +468,7 @@ class DelayedSpiral:
 
     def _turn(self, Z, zeta, step):
         """Z and ζ ``step`` samples later (step may be −1)."""
-        return Z * self.lam**step, zeta * self.mu**step.astype(float)
+        return Z * self.lam**step, zeta * self.mu ** step.astype(float)
 
     def start(self, excess):
         """ζ at the sample before the first crossing: y_0 = (x0/f0 − 1) c, held sample x0, at rest."""
@@ -477,8 +496,9 @@ class DelayedSpiral:
             Z, zeta = self._turn(Z, zeta, step)
             shift += step
         if np.any(active & ~((fraction >= 0) & (fraction <= 1))):
-            raise ValueError("no velocity zero near the crossing (outside the validity range of the "
-                             "phase-resolved delayed peak map)")
+            raise ValueError(
+                "no velocity zero near the crossing (outside the validity range of the phase-resolved delayed peak map)"
+            )
         sigma = 1.0 - np.clip(np.nan_to_num(fraction), 0.0, 1.0)
         # the stick tests with the held forces (|x_{j-1}| <= f0, then |x_j| <= f0), x/f0 = y + c
         stick = np.abs(y[:, 2] + self.centre[:, 2]) <= 1
@@ -490,8 +510,9 @@ class DelayedSpiral:
         after = np.einsum("nij,nj->ni", maps[:, :, :3], y) + maps[:, :, 3]
         # the body must move on after it: the held x* outside the band (else it would stop for good)
         if np.any(active & twice & (np.abs(after[:, 0] + self.centre[:, 0]) <= 1)):
-            raise ValueError("the body would stop at a reversal (outside the validity range of the "
-                             "phase-resolved delayed peak map)")
+            raise ValueError(
+                "the body would stop at a reversal (outside the validity range of the phase-resolved delayed peak map)"
+            )
         end = shift + 1 + twice  # the sample after the reversal, counted from the one before the crossing
         lag = end - phase
         Z_after = np.sum(self.left * after, axis=-1) * self.modulus ** (-lag) * np.exp(-1j * self.theta * lag)
@@ -553,8 +574,10 @@ def delayed_phase_resolved_critical_position(p, psi):
         value, settled = bounded_orbit_excess(DelayedSpiral(flat[iterate]))
         if not np.all(settled):
             bad = flat[iterate][~settled][0]
-            raise ValueError(f"p={float(bad)!r}: the phase-resolved delayed orbit does not settle here "
-                             "(its decrements and radii are not self-consistent: near p = 2.43 the reversal "
-                             "phases nearly lock); use method='peak_map' or the simulated boundary")
+            raise ValueError(
+                f"p={float(bad)!r}: the phase-resolved delayed orbit does not settle here "
+                "(its decrements and radii are not self-consistent: near p = 2.43 the reversal "
+                "phases nearly lock); use method='peak_map' or the simulated boundary"
+            )
         excess[iterate] = value
     return psi_ / p_ * (1 + excess.reshape(p_.shape))

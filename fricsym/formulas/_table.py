@@ -1,4 +1,5 @@
 """The generated formulas by name: the one lookup the chapter modules and the recursions share."""
+
 from __future__ import annotations
 
 from .. import _validation as V
@@ -14,5 +15,7 @@ def formula(name: str) -> NumericFormula:
     try:
         return FORMULAS[name]
     except KeyError:
-        raise ValueError(f"name must be the name of a generated formula (fricsym.formulas.names() lists the "
-                         f"public ones), got {name!r}") from None
+        raise ValueError(
+            f"name must be the name of a generated formula (fricsym.formulas.names() lists the "
+            f"public ones), got {name!r}"
+        ) from None

@@ -6,6 +6,7 @@ Each function is a :class:`~fricsym._numeric.Formula`: ``.latex()`` gives its eq
 dispatcher's branches are in ``.methods``. Generated formulas come from
 :func:`fricsym.formulas.formula`.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -16,8 +17,12 @@ from ._phase_resolved import delayed_phase_resolved_critical_position
 from ._table import formula as _formula
 
 __all__ = [
-    "critical_initial_position", "critical_initial_position_delayed", "delayed_dominant_root",
-    "number_of_half_cycles_to_stop", "special_subset_gain", "STICKING_ORBIT_RANGE",
+    "critical_initial_position",
+    "critical_initial_position_delayed",
+    "delayed_dominant_root",
+    "number_of_half_cycles_to_stop",
+    "special_subset_gain",
+    "STICKING_ORBIT_RANGE",
     "DELAYED_PHASE_RESOLVED_MAX_P",
 ]
 
@@ -34,19 +39,25 @@ _X0_CRIT = r"x_{0,\mathrm{crit}}(p, \psi)"
 _NUMERIC_ROOT = "no closed form: the root of the cubic by numpy.linalg.eigvals"
 
 #: the phase-resolved peak recursion (§5.2), shared by the undelayed and the delayed loop
-_PHASE_RESOLVED = (r"f_0 \left(1 + 2 \sum_{n \ge 1} D_n\, q^{-n}\right),\; "
-                   r"R_{n+1} = q \left(R_n - 2 f_0 D_n\right)")
+_PHASE_RESOLVED = (
+    r"f_0 \left(1 + 2 \sum_{n \ge 1} D_n\, q^{-n}\right),\; "
+    r"R_{n+1} = q \left(R_n - 2 f_0 D_n\right)"
+)
 
 
-@formula_function(methods={
-    "peak_map": _formula("critical_initial_position_peak_map"),
-    "dominant_frequency": _formula("critical_initial_position_dominant_frequency"),
-    "passivity": _formula("critical_initial_position_passivity"),
-    "phase_resolved": Relation(_X0_CRIT, _PHASE_RESOLVED,
-                               "no closed form: the peak recursion with phase-resolved decrements, "
-                               "summed over the reversals (delta = 0)"),
-    "sticking_orbit": _formula("critical_initial_position_sticking_orbit"),
-})
+@formula_function(
+    methods={
+        "peak_map": _formula("critical_initial_position_peak_map"),
+        "dominant_frequency": _formula("critical_initial_position_dominant_frequency"),
+        "passivity": _formula("critical_initial_position_passivity"),
+        "phase_resolved": Relation(
+            _X0_CRIT,
+            _PHASE_RESOLVED,
+            "no closed form: the peak recursion with phase-resolved decrements, summed over the reversals (delta = 0)",
+        ),
+        "sticking_orbit": _formula("critical_initial_position_sticking_orbit"),
+    }
+)
 def critical_initial_position(p, psi, *, method="peak_map"):
     """Critical initial position x0_crit of the sampled sliding oscillator (v0 = 0, no delay).
 
@@ -105,9 +116,11 @@ def critical_initial_position(p, psi, *, method="peak_map"):
     if method == "sticking_orbit":
         p_ = V.check_finite("p", p)
         if np.any((np.asarray(p_) < STICKING_ORBIT_RANGE[0]) | (np.asarray(p_) > STICKING_ORBIT_RANGE[1])):
-            raise ValueError(f"p must satisfy {STICKING_ORBIT_RANGE[0]} <= p <= {STICKING_ORBIT_RANGE[1]} for "
-                             "method='sticking_orbit' (two samples per half cycle, ending at rest; outside "
-                             "it the orbit is not the boundary)")
+            raise ValueError(
+                f"p must satisfy {STICKING_ORBIT_RANGE[0]} <= p <= {STICKING_ORBIT_RANGE[1]} for "
+                "method='sticking_orbit' (two samples per half cycle, ending at rest; outside "
+                "it the orbit is not the boundary)"
+            )
         return critical_initial_position.methods["sticking_orbit"](p, psi)
     if method == "phase_resolved":
         from .ch5 import critical_initial_position_damped
@@ -118,8 +131,14 @@ def critical_initial_position(p, psi, *, method="peak_map"):
     return critical_initial_position.methods[method](p, psi)
 
 
-@formula_function(Relation(r"\lambda_d(p)", r"\arg\max_{\lambda^3 - 2\lambda^2 + (1 + p/2)\lambda + p/2 = 0,\; "
-                           r"\operatorname{Im}\lambda > 0} |\lambda|", _NUMERIC_ROOT))
+@formula_function(
+    Relation(
+        r"\lambda_d(p)",
+        r"\arg\max_{\lambda^3 - 2\lambda^2 + (1 + p/2)\lambda + p/2 = 0,\; "
+        r"\operatorname{Im}\lambda > 0} |\lambda|",
+        _NUMERIC_ROOT,
+    )
+)
 def delayed_dominant_root(p):
     """Dominant root λ_d of the unit-delay cubic λ³ − 2λ² + (1 + p/2)λ + p/2 = 0.
 
@@ -149,19 +168,28 @@ def delayed_dominant_root(p):
     order = np.lexsort((-roots.imag, -np.abs(roots)), axis=-1)
     dominant = np.take_along_axis(roots, order[:, :1], axis=-1)[:, 0]
     if np.any(dominant.imag <= 0):
-        raise ValueError("p: the dominant root of the delayed cubic is not complex for some p "
-                         "(valid range: 0 < p < 16)")
+        raise ValueError(
+            "p: the dominant root of the delayed cubic is not complex for some p (valid range: 0 < p < 16)"
+        )
     return V.as_result(dominant.reshape(shape))
 
 
-@formula_function(methods={
-    "peak_map": Relation(r"x_{0,\mathrm{crit}}^{(1)}(p, \psi)",
-                         r"f_0 \frac{q_d + 1}{q_d - 1},\; q_d = |\lambda_d|^{\pi/\theta_d},\; "
-                         r"\theta_d = \arg \lambda_d", _NUMERIC_ROOT),
-    "phase_resolved": Relation(r"x_{0,\mathrm{crit}}^{(1)}(p, \psi)", _PHASE_RESOLVED,
-                               "no closed form: the phase-resolved recursion on the unit-delay map, "
-                               "repeated until the orbit's radii are self-consistent"),
-})
+@formula_function(
+    methods={
+        "peak_map": Relation(
+            r"x_{0,\mathrm{crit}}^{(1)}(p, \psi)",
+            r"f_0 \frac{q_d + 1}{q_d - 1},\; q_d = |\lambda_d|^{\pi/\theta_d},\; "
+            r"\theta_d = \arg \lambda_d",
+            _NUMERIC_ROOT,
+        ),
+        "phase_resolved": Relation(
+            r"x_{0,\mathrm{crit}}^{(1)}(p, \psi)",
+            _PHASE_RESOLVED,
+            "no closed form: the phase-resolved recursion on the unit-delay map, "
+            "repeated until the orbit's radii are self-consistent",
+        ),
+    }
+)
 def critical_initial_position_delayed(p, psi, *, method="peak_map"):
     """Critical initial position with one sample delay (held force −k_p x_{j−1}).
 
@@ -231,18 +259,24 @@ def critical_initial_position_delayed(p, psi, *, method="peak_map"):
     p_b, psi_b = np.broadcast_arrays(np.asarray(p, float), np.asarray(psi, float))
     if method == "phase_resolved":
         if np.any(p_b > DELAYED_PHASE_RESOLVED_MAX_P):
-            raise ValueError(f"p must satisfy 0 < p <= {DELAYED_PHASE_RESOLVED_MAX_P} for method='phase_resolved' "
-                             "(the range checked against the boundary search)")
+            raise ValueError(
+                f"p must satisfy 0 < p <= {DELAYED_PHASE_RESOLVED_MAX_P} for method='phase_resolved' "
+                "(the range checked against the boundary search)"
+            )
         return V.as_result(delayed_phase_resolved_critical_position(p_b, psi_b))
     root = np.asarray(delayed_dominant_root(p_b))
     growth = np.abs(root) ** (np.pi / np.angle(root))
     return V.as_result(psi_b / p_b * (growth + 1.0) / (growth - 1.0))
 
 
-@formula_function(Relation(r"n_s(\varphi_0, p, \psi)",
-                           r"\left\lceil \frac{\ln\left((A^* - f_0)/(A^* - \varphi_0)\right)}{\ln q} \right\rceil,\; "
-                           r"A^* = f_0 \frac{q + 1}{q - 1}",
-                           "no closed form: rounded up; 0 inside the stick band, infinite above the boundary"))
+@formula_function(
+    Relation(
+        r"n_s(\varphi_0, p, \psi)",
+        r"\left\lceil \frac{\ln\left((A^* - f_0)/(A^* - \varphi_0)\right)}{\ln q} \right\rceil,\; "
+        r"A^* = f_0 \frac{q + 1}{q - 1}",
+        "no closed form: rounded up; 0 inside the stick band, infinite above the boundary",
+    )
+)
 def number_of_half_cycles_to_stop(phi0, p, psi):
     """Number of half cycles (reversals) until the motion stops, by the peak map.
 

@@ -5,6 +5,7 @@ f0 = f_C/k. ``damping="negative"`` is the upper sign, ``"positive"`` the lower. 
 the formulas generated from :mod:`fricsym.derive.ch4_damped_oscillator`; each is a
 :class:`~fricsym._numeric.Formula` (``.latex()`` gives its equation).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -14,7 +15,9 @@ from .._numeric import Relation, formula_function
 from ._table import formula as _formula
 
 __all__ = [
-    "continuous_peak_map", "continuous_half_cycles_to_stop", "continuous_equivalent_peak",
+    "continuous_peak_map",
+    "continuous_half_cycles_to_stop",
+    "continuous_equivalent_peak",
     "critical_initial_position_equivalent",
 ]
 
@@ -72,10 +75,14 @@ def continuous_peak_map(A, f0, zeta, *, damping="negative"):
     return V.as_result(_growth(zeta, damping) * (np.asarray(A) - f0) - f0)
 
 
-@formula_function(Relation(r"n_s(A_0, f_0, \zeta)",
-                           r"\left\lceil \frac{\ln\left((A^* - f_0)/(A^* - A_0)\right)}{\ln q} \right\rceil,\; "
-                           r"A^* = f_0 \frac{q + 1}{q - 1},\; " + _GROWTH,
-                           _PIECEWISE + "; rounded up"))
+@formula_function(
+    Relation(
+        r"n_s(A_0, f_0, \zeta)",
+        r"\left\lceil \frac{\ln\left((A^* - f_0)/(A^* - A_0)\right)}{\ln q} \right\rceil,\; "
+        r"A^* = f_0 \frac{q + 1}{q - 1},\; " + _GROWTH,
+        _PIECEWISE + "; rounded up",
+    )
+)
 def continuous_half_cycles_to_stop(A0, f0, zeta, *, damping="negative"):
     """Number of half cycles from the peak A0 to the stop (derived here for §4.2).
 
@@ -114,19 +121,22 @@ def continuous_half_cycles_to_stop(A0, f0, zeta, *, damping="negative"):
         A_star = f0 * (q + 1) / (q - 1)
         grows_forever = damped & (q > 1) & (A0 >= A_star)
         finite = damped & ~grows_forever
-        n[finite] = (np.log((A_star[finite] - f0[finite]) / (A_star[finite] - A0[finite]))
-                     / np.log(q[finite]))
+        n[finite] = np.log((A_star[finite] - f0[finite]) / (A_star[finite] - A0[finite])) / np.log(q[finite])
     # a peak landing exactly on the band's edge sticks: do not round 2.0000000000000004 up
     n = np.ceil(n - 1e-12 * np.maximum(1.0, n))
     n[grows_forever] = np.inf
     return V.as_result(n.reshape(shape))
 
 
-@formula_function(Relation(r"A_\mathrm{eq}(x_0, v_0, f_0, \omega_n, \zeta)",
-                           r"f_0 + |Z_0| \frac{\omega_d}{\omega_n} e^{-\sigma \tau},\; "
-                           r"\omega_d \tau = \operatorname{atan2}\left(s \omega_d v_0,\, "
-                           r"s (\sigma v_0 - \omega_n^2 y_0)\right)",
-                           "no closed form: the elapsed time from the two-argument arctangent"))
+@formula_function(
+    Relation(
+        r"A_\mathrm{eq}(x_0, v_0, f_0, \omega_n, \zeta)",
+        r"f_0 + |Z_0| \frac{\omega_d}{\omega_n} e^{-\sigma \tau},\; "
+        r"\omega_d \tau = \operatorname{atan2}\left(s \omega_d v_0,\, "
+        r"s (\sigma v_0 - \omega_n^2 y_0)\right)",
+        "no closed form: the elapsed time from the two-argument arctangent",
+    )
+)
 def continuous_equivalent_peak(x0, v0, f0, omega_n, zeta, *, damping="negative"):
     """Equivalent peak amplitude of an arbitrary state (x0, v0) (derived here for §4.2).
 
@@ -174,8 +184,12 @@ def continuous_equivalent_peak(x0, v0, f0, omega_n, zeta, *, damping="negative")
     return V.as_result(np.where(v0 == 0, np.abs(x0), A_eq))
 
 
-@formula_function(methods={"eigenvalue": _formula("critical_initial_position_eigenvalue_model"),
-                           "colgate": _formula("critical_initial_position_colgate_model")})
+@formula_function(
+    methods={
+        "eigenvalue": _formula("critical_initial_position_eigenvalue_model"),
+        "colgate": _formula("critical_initial_position_colgate_model"),
+    }
+)
 def critical_initial_position_equivalent(p, psi, *, method="eigenvalue"):
     """x0_crit of the sampled system predicted by an equivalent continuous model (derived here for §4.3).
 

@@ -18,6 +18,7 @@ Each is a :class:`~fricsym._numeric.Formula`: ``.latex()`` gives the equation of
 form it evaluates (or the defining relation, where there is none), ``.expr`` its derived
 expression.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -28,9 +29,18 @@ from ._phase_resolved import PHASE_RESOLVED_MAX_TERMS, Spiral, classify, phase_r
 from ._table import formula as _formula
 
 __all__ = [
-    "W_damped", "w_damped", "neimark_sacker_gain", "flip_gain", "stability_limit_gain",
-    "partial_period_response", "reversal_fraction", "reversal_jump_factor",
-    "critical_initial_position_damped", "pd_stable", "pd_delayed_gain_limit", "PHASE_RESOLVED_MAX_TERMS",
+    "W_damped",
+    "w_damped",
+    "neimark_sacker_gain",
+    "flip_gain",
+    "stability_limit_gain",
+    "partial_period_response",
+    "reversal_fraction",
+    "reversal_jump_factor",
+    "critical_initial_position_damped",
+    "pd_stable",
+    "pd_delayed_gain_limit",
+    "PHASE_RESOLVED_MAX_TERMS",
 ]
 
 #: below this δ the derived polynomials replace the closed forms (both exact to ~1e-14 there)
@@ -149,8 +159,13 @@ def flip_gain(delta):
     return _composite("flip_gain", V.check_positive("delta", delta))
 
 
-@formula_function(Relation(r"p_{\max}(\delta)", r"\min\left(p_{\mathrm{NS}}(\delta),\, p_{\mathrm{flip}}(\delta)\right)",
-                           "no closed form of its own: the smaller of two closed forms"))
+@formula_function(
+    Relation(
+        r"p_{\max}(\delta)",
+        r"\min\left(p_{\mathrm{NS}}(\delta),\, p_{\mathrm{flip}}(\delta)\right)",
+        "no closed form of its own: the smaller of two closed forms",
+    )
+)
 def stability_limit_gain(delta):
     """min(p_NS(δ), p_flip(δ)): frictionless damped sampled P control is stable iff p below it.
 
@@ -236,10 +251,14 @@ def reversal_fraction(delta, eta):
     return V.as_result(out)
 
 
-@formula_function(Relation(r"e(p, \delta, \varphi)",
-                           r"\frac{K(1 - \tau^*/t_s)}{\lambda_b^{1 - \varphi}},\; "
-                           r"K(\sigma) = 1 - p \left(g_x(\sigma) + \gamma g_v(\sigma)\right)",
-                           "no closed form: the eigenvalues of the damped map and the reversal time evaluated numerically"))
+@formula_function(
+    Relation(
+        r"e(p, \delta, \varphi)",
+        r"\frac{K(1 - \tau^*/t_s)}{\lambda_b^{1 - \varphi}},\; "
+        r"K(\sigma) = 1 - p \left(g_x(\sigma) + \gamma g_v(\sigma)\right)",
+        "no closed form: the eigenvalues of the damped map and the reversal time evaluated numerically",
+    )
+)
 def reversal_jump_factor(p, delta, phase):
     """Complex jump factor e(φ) of a reversal inside a sampling period (derived here for §5.2).
 
@@ -270,12 +289,13 @@ def reversal_jump_factor(p, delta, phase):
     phase = V.check_nonnegative("phase", phase)
     if np.any(np.asarray(phase) > 1):
         raise ValueError("phase must satisfy 0 <= phase <= 1 (a fraction of one sampling period)")
-    p_, delta_, phase_ = np.broadcast_arrays(np.asarray(p, float), np.asarray(delta, float),
-                                             np.asarray(phase, float))
+    p_, delta_, phase_ = np.broadcast_arrays(np.asarray(p, float), np.asarray(delta, float), np.asarray(phase, float))
     spiral = Spiral(p_, delta_)
     if not np.all(spiral.complex_pair):
-        raise ValueError("reversal_jump_factor: W_b has real eigenvalues for some (p, delta) "
-                         "(no oscillation; valid: p < flip_gain(delta) and det W_b > tr(W_b)^2/4)")
+        raise ValueError(
+            "reversal_jump_factor: W_b has real eigenvalues for some (p, delta) "
+            "(no oscillation; valid: p < flip_gain(delta) and det W_b > tr(W_b)^2/4)"
+        )
     return V.as_result(spiral.jump_factor(phase_))
 
 
@@ -293,15 +313,22 @@ def _damped_peak_map(p, psi, delta):
 _X0_CRIT_DAMPED = r"x_{0,\mathrm{crit}}(p, \psi, \delta)"
 
 
-@formula_function(methods={
-    "phase_resolved": Relation(_X0_CRIT_DAMPED, r"f_0 \left(1 + 2 \sum_{n \ge 1} D_n\, q_b^{-n}\right),\; "
-                               r"R_{n+1} = q_b \left(R_n - 2 f_0 D_n\right)",
-                               "no closed form: the decrements of the reversals, phase-resolved, "
-                               "summed numerically"),
-    "peak_map": Relation(_X0_CRIT_DAMPED, r"f_0 \frac{q_b + 1}{q_b - 1},\; q_b = |\lambda_b|^{\pi/\theta_b}",
-                         "no closed form: the eigenvalues of the damped map evaluated numerically"),
-    "passivity": _formula("critical_initial_position_damped_passivity"),
-})
+@formula_function(
+    methods={
+        "phase_resolved": Relation(
+            _X0_CRIT_DAMPED,
+            r"f_0 \left(1 + 2 \sum_{n \ge 1} D_n\, q_b^{-n}\right),\; "
+            r"R_{n+1} = q_b \left(R_n - 2 f_0 D_n\right)",
+            "no closed form: the decrements of the reversals, phase-resolved, summed numerically",
+        ),
+        "peak_map": Relation(
+            _X0_CRIT_DAMPED,
+            r"f_0 \frac{q_b + 1}{q_b - 1},\; q_b = |\lambda_b|^{\pi/\theta_b}",
+            "no closed form: the eigenvalues of the damped map evaluated numerically",
+        ),
+        "passivity": _formula("critical_initial_position_damped_passivity"),
+    }
+)
 def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
     """Critical initial position x0_crit (v0 = 0) of sampled P control with viscous damping.
 
@@ -389,7 +416,8 @@ def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
         active = delta_ < p_ / 2
         if np.any(active):
             out[active] = critical_initial_position_damped.methods["passivity"](
-                p_[active], psi_[active], delta_[active])
+                p_[active], psi_[active], delta_[active]
+            )
     return V.as_result(out)
 
 
@@ -415,8 +443,13 @@ def _pd_matrix(p, d, delta, delay):
     return M
 
 
-@formula_function(Relation(r"\mathrm{stable}(p, d)", r"\rho\left(\mathbf{M}_{\mathrm{PD}}\right) < 1",
-                           "no closed form: the spectral radius of the closed-loop map by numpy.linalg.eigvals"))
+@formula_function(
+    Relation(
+        r"\mathrm{stable}(p, d)",
+        r"\rho\left(\mathbf{M}_{\mathrm{PD}}\right) < 1",
+        "no closed form: the spectral radius of the closed-loop map by numpy.linalg.eigvals",
+    )
+)
 def pd_stable(p, d, *, delay=0, delta=0.0):
     """Whether frictionless sampled PD control f_u = −k_p x_{j−delay} − k_d v_{j−delay} is stable.
 

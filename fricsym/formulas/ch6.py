@@ -5,6 +5,7 @@ numerically, and the peak-map critical position with latency).
 Each is a :class:`~fricsym._numeric.Formula` (``.latex()`` gives its equation); generated
 formulas come from :func:`fricsym.formulas.formula`.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,9 +19,14 @@ __all__ = ["latency_dominant_eigenvalue", "critical_initial_position_latency", "
 _EIGVALS = "no closed form: the eigenvalues of the latency map by numpy.linalg.eigvals"
 
 
-@formula_function(Relation(r"\lambda_d(p, \rho)",
-                           r"\arg\max_{\lambda \in \operatorname{eig} \mathbf{M}_\rho(p, d, \rho),\; "
-                           r"\operatorname{Im}\lambda \ge 0} |\lambda|", _EIGVALS))
+@formula_function(
+    Relation(
+        r"\lambda_d(p, \rho)",
+        r"\arg\max_{\lambda \in \operatorname{eig} \mathbf{M}_\rho(p, d, \rho),\; "
+        r"\operatorname{Im}\lambda \ge 0} |\lambda|",
+        _EIGVALS,
+    )
+)
 def latency_dominant_eigenvalue(p, rho, *, d=0.0):
     """Dominant eigenvalue λ_d of the frictionless latency map (Im λ_d >= 0).
 
@@ -52,12 +58,16 @@ def latency_dominant_eigenvalue(p, rho, *, d=0.0):
     return V.as_result(np.take_along_axis(eigenvalues, order[..., :1], axis=-1)[..., 0])
 
 
-@formula_function(methods={
-    "peak_map": Relation(r"x_{0,\mathrm{crit}}^{\rho}(p, \psi, \rho)",
-                         r"f_0 \frac{q + 1}{q - 1},\; q = |\lambda_d|^{\pi/\theta_d},\; \theta_d = \arg \lambda_d",
-                         _EIGVALS),
-    "passivity": _formula("critical_initial_position_latency_passivity"),
-})
+@formula_function(
+    methods={
+        "peak_map": Relation(
+            r"x_{0,\mathrm{crit}}^{\rho}(p, \psi, \rho)",
+            r"f_0 \frac{q + 1}{q - 1},\; q = |\lambda_d|^{\pi/\theta_d},\; \theta_d = \arg \lambda_d",
+            _EIGVALS,
+        ),
+        "passivity": _formula("critical_initial_position_latency_passivity"),
+    }
+)
 def critical_initial_position_latency(p, psi, rho, *, method="peak_map"):
     """Critical initial position x0_crit with latency τ = ρ t_s (v0 = 0).
 
@@ -99,8 +109,13 @@ def critical_initial_position_latency(p, psi, rho, *, method="peak_map"):
     return V.as_result(np.asarray(psi, float) / np.asarray(p, float) * (growth + 1.0) / (growth - 1.0))
 
 
-@formula_function(Relation(r"\mathrm{stable}(p, d, \rho)", r"\min \mathbf{J}_\rho(p, d, \rho) > 0",
-                           "no closed form of its own: all six Jury margins of the latency cubic positive"))
+@formula_function(
+    Relation(
+        r"\mathrm{stable}(p, d, \rho)",
+        r"\min \mathbf{J}_\rho(p, d, \rho) > 0",
+        "no closed form of its own: all six Jury margins of the latency cubic positive",
+    )
+)
 def pd_latency_stable(p, d, rho):
     """Whether frictionless PD control with latency ρ t_s is Schur stable (all six Jury
     margins of ``latency_jury_margins`` > 0; boundary points count as unstable).

@@ -28,6 +28,7 @@ and friction compensation", European Journal of Control 4(3), 176–195 (1998) �
 analysis tools and compensation methods for the control of machines with friction",
 Automatica 30(7), 1083–1138 (1994). No sympy here.
 """
+
 from .base import DynamicFrictionLaw, FrictionLaw, StaticFrictionLaw, stribeck_curve
 from .dynamic import Dahl, LuGre
 from .gms import GeneralizedMaxwellSlip

@@ -1,4 +1,5 @@
 """The common base of the friction laws, the two families' interfaces, and the Stribeck curve."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -27,7 +28,7 @@ def kinetic_and_static(f_C, f_S, check) -> tuple[float, float]:
 def stribeck_kernel(v, f_C, f_S, v_S, delta_S):
     """Unvalidated ``stribeck_curve`` for the laws, whose parameters are already checked."""
     v = np.asarray(v, dtype=float)
-    return f_C + (f_S - f_C) * np.exp(-np.abs(v / v_S) ** delta_S)
+    return f_C + (f_S - f_C) * np.exp(-(np.abs(v / v_S) ** delta_S))
 
 
 def stribeck_curve(v, f_C: float, f_S: float, v_S: float, *, delta_S: float = 2.0):
@@ -79,7 +80,9 @@ class FrictionLaw:
         """Validate and store the parameters, in this order: with ``forces`` (a check of
         ``_validation``) the kinetic and static forces (f_C, f_S), f_S >= f_C; then each
         scalar parameter named in ``checks`` with its check."""
-        values = dict(zip(("f_C", "f_S"), kinetic_and_static(self.f_C, self.f_S, forces))) if forces else {}
+        values = (
+            dict(zip(("f_C", "f_S"), kinetic_and_static(self.f_C, self.f_S, forces), strict=False)) if forces else {}
+        )
         values.update({name: check_scalar(name, getattr(self, name), check) for name, check in checks.items()})
         self._assign(**values)
 
@@ -176,8 +179,10 @@ class DynamicFrictionLaw(FrictionLaw):
         since the integrator calls it thousands of times with floats it made itself.
         """
         z = np.asarray(z, dtype=float).reshape(self.n_states)
-        return (np.asarray(self._state_derivative(v, z), dtype=float).reshape(self.n_states),
-                float(np.sum(self._force(v, z))))
+        return (
+            np.asarray(self._state_derivative(v, z), dtype=float).reshape(self.n_states),
+            float(np.sum(self._force(v, z))),
+        )
 
     def _state_derivative(self, v, z):
         raise NotImplementedError

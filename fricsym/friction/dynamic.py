@@ -1,4 +1,5 @@
 """Dynamic friction laws with one bristle state: Dahl and LuGre (Ch. 1, §1.1)."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -39,9 +40,11 @@ class Dahl(DynamicFrictionLaw):
     alpha: float = 1.0
 
     def __post_init__(self):
-        self._assign(f_C=check_scalar("f_C", self.f_C, check_positive),
-                     sigma_0=check_scalar("sigma_0", self.sigma_0, check_positive),
-                     alpha=at_least("alpha", check_scalar("alpha", self.alpha, check_finite), "1", 1.0))
+        self._assign(
+            f_C=check_scalar("f_C", self.f_C, check_positive),
+            sigma_0=check_scalar("sigma_0", self.sigma_0, check_positive),
+            alpha=at_least("alpha", check_scalar("alpha", self.alpha, check_finite), "1", 1.0),
+        )
 
     @property
     def state_scale(self) -> float:
@@ -101,8 +104,14 @@ class LuGre(DynamicFrictionLaw):
     delta_S: float = 2.0
 
     def __post_init__(self):
-        self._assign_checked(check_positive, sigma_0=check_positive, sigma_1=check_nonnegative,
-                             sigma_2=check_nonnegative, v_S=check_positive, delta_S=check_positive)
+        self._assign_checked(
+            check_positive,
+            sigma_0=check_positive,
+            sigma_1=check_nonnegative,
+            sigma_2=check_nonnegative,
+            v_S=check_positive,
+            delta_S=check_positive,
+        )
 
     @property
     def state_scale(self) -> float:
@@ -121,7 +130,9 @@ class LuGre(DynamicFrictionLaw):
 
     def steady_state_state(self, v):
         v = as_float_array("v", v)
-        return as_result(stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S) * np.sign(v) / self.sigma_0, float)
+        return as_result(
+            stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S) * np.sign(v) / self.sigma_0, float
+        )
 
     def steady_state_force(self, v):
         # dz/dt = 0 exactly in steady state; evaluating it would let sigma_1 amplify rounding.

@@ -1,4 +1,5 @@
 """The generalised Maxwell-slip (GMS) friction model: N elasto-slide elements (Ch. 1, §1.1)."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -17,15 +18,17 @@ def _element_parameter(name: str, value, check, n: int | None) -> np.ndarray:
     broadcast to ``n`` elements when ``n`` is given)."""
     arr = np.asarray(check(name, value), dtype=float)
     if arr.ndim > 1:
-        raise ValueError(f"{name} must be a number or a 1-D sequence (one value per element), "
-                         f"got an array of shape {arr.shape}")
+        raise ValueError(
+            f"{name} must be a number or a 1-D sequence (one value per element), got an array of shape {arr.shape}"
+        )
     arr = np.atleast_1d(arr)
     if n is not None:
         if arr.size == 1:
             arr = np.full(n, arr[0])
         elif arr.size != n:
-            raise ValueError(f"{name} must hold one value per element ({n} elements, as in stiffness), "
-                             f"got {arr.size} values")
+            raise ValueError(
+                f"{name} must hold one value per element ({n} elements, as in stiffness), got {arr.size} values"
+            )
     elif arr.size == 0:
         raise ValueError(f"{name} must hold at least one value (valid range: N >= 1 elements), got none")
     return arr
@@ -147,8 +150,9 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
         alpha = _element_parameter("weights", self.weights, check_positive, k.size)
         total = float(alpha.sum())
         if abs(total - 1.0) > 1e-9:
-            raise ValueError(f"weights must sum to 1 (valid range: each weight > 0, |sum - 1| <= 1e-9), "
-                             f"got a sum of {total!r}")
+            raise ValueError(
+                f"weights must sum to 1 (valid range: each weight > 0, |sum - 1| <= 1e-9), got a sum of {total!r}"
+            )
         f_C, f_S = kinetic_and_static(self.f_C, self.f_S, check_positive)
         damping = _element_parameter("sigma", self.sigma, check_nonnegative, k.size)
         width = check_scalar("switch_width", self.switch_width, check_positive)
@@ -157,15 +161,28 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
         alpha = alpha / total
         C = check_scalar("C", self.C, check_positive)
         # Tuples, so that the laws compare and hash by value.
-        self._assign(stiffness=tuple(float(x) for x in k), weights=tuple(float(x) for x in alpha), f_C=f_C, f_S=f_S,
-                     v_S=check_scalar("v_S", self.v_S, check_positive),
-                     delta_S=check_scalar("delta_S", self.delta_S, check_positive), C=C,
-                     sigma=tuple(float(x) for x in damping),
-                     sigma_2=check_scalar("sigma_2", self.sigma_2, check_nonnegative), switch_width=width)
+        self._assign(
+            stiffness=tuple(float(x) for x in k),
+            weights=tuple(float(x) for x in alpha),
+            f_C=f_C,
+            f_S=f_S,
+            v_S=check_scalar("v_S", self.v_S, check_positive),
+            delta_S=check_scalar("delta_S", self.delta_S, check_positive),
+            C=C,
+            sigma=tuple(float(x) for x in damping),
+            sigma_2=check_scalar("sigma_2", self.sigma_2, check_nonnegative),
+            switch_width=width,
+        )
         slip_rate_scale = C * alpha / k  # C alpha_i / k_i [m/s]
-        self._assign(_k=k, _alpha=alpha, _sigma=damping, _slip_rate_scale=slip_rate_scale,
-                     _damped=bool(np.any(damping > 0)), _k_per_alpha=(k / alpha).tolist(),
-                     _slip_rate_list=slip_rate_scale.tolist())
+        self._assign(
+            _k=k,
+            _alpha=alpha,
+            _sigma=damping,
+            _slip_rate_scale=slip_rate_scale,
+            _damped=bool(np.any(damping > 0)),
+            _k_per_alpha=(k / alpha).tolist(),
+            _slip_rate_list=slip_rate_scale.tolist(),
+        )
 
     @property
     def n_states(self) -> int:
@@ -184,8 +201,9 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
     def slip_displacements(self, v=0.0):
         """alpha_i s(v)/k_i [m]: the deflection at which each element slips, shape v.shape + (N,)."""
         v = as_float_array("v", v)
-        return as_result(self._alpha * stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S)[..., None]
-                       / self._k, float)
+        return as_result(
+            self._alpha * stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S)[..., None] / self._k, float
+        )
 
     def stribeck_curve(self, v):
         """s(v) [N], the steady sliding force magnitude without the viscous term."""
@@ -197,8 +215,9 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
         if z.ndim == 0 and self.n_states == 1:
             z = z[None]
         if z.ndim == 0 or z.shape[-1] != self.n_states:
-            raise ValueError(f"z must have its last axis of length {self.n_states} (one state per element), "
-                             f"got shape {z.shape}")
+            raise ValueError(
+                f"z must have its last axis of length {self.n_states} (one state per element), got shape {z.shape}"
+            )
         return z
 
     def _state_derivative(self, v, z):
@@ -219,11 +238,13 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
         if v == 0.0:
             return np.zeros(self._k.size)
         direction = 1.0 if v > 0 else -1.0
-        scale = direction / (self.f_C + (self.f_S - self.f_C) * math.exp(-abs(v / self.v_S) ** self.delta_S))
+        scale = direction / (self.f_C + (self.f_S - self.f_C) * math.exp(-(abs(v / self.v_S) ** self.delta_S)))
         stick_below = 1.0 - self.switch_width
         inverse_width = 1.0 / self.switch_width
         rates = []
-        for stiffness_per_weight, slip_rate_scale, state in zip(self._k_per_alpha, self._slip_rate_list, z.tolist()):
+        for stiffness_per_weight, slip_rate_scale, state in zip(
+            self._k_per_alpha, self._slip_rate_list, z.tolist(), strict=False
+        ):
             loading = stiffness_per_weight * state * scale
             if loading <= stick_below:
                 rates.append(v)
@@ -247,8 +268,12 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
 
     def steady_state_state(self, v):
         v = as_float_array("v", v)
-        return as_result(self._alpha * (stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S)
-                                      * np.sign(v))[..., None] / self._k, float)
+        return as_result(
+            self._alpha
+            * (stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S) * np.sign(v))[..., None]
+            / self._k,
+            float,
+        )
 
     def steady_state_force(self, v):
         # dz/dt = 0 exactly in steady state; evaluating it would let sigma_i amplify rounding.

@@ -6,6 +6,7 @@ and the force F(v, z) follow from one integration of that state equation alone. 
 the laws' pre-sliding hysteresis and frictional lag are shown (thesis §1.1; Olsson et al.
 (1998), §4). The state starts relaxed (z = 0). scipy is imported only when called.
 """
+
 from __future__ import annotations
 
 import math
@@ -29,13 +30,15 @@ class ImposedMotion(NamedTuple):
 
 def _check_law(law) -> DynamicFrictionLaw:
     if not isinstance(law, DynamicFrictionLaw):
-        raise TypeError(f"law must be a dynamic friction law (Dahl, LuGre, GeneralizedMaxwellSlip), "
-                        f"got {type(law).__name__}")
+        raise TypeError(
+            f"law must be a dynamic friction law (Dahl, LuGre, GeneralizedMaxwellSlip), got {type(law).__name__}"
+        )
     return law
 
 
-def imposed_sinusoid(law, amplitude, omega, *, n_periods: int = 8, points: int = 4000,
-                     rtol: float = 1e-10) -> ImposedMotion:
+def imposed_sinusoid(
+    law, amplitude, omega, *, n_periods: int = 8, points: int = 4000, rtol: float = 1e-10
+) -> ImposedMotion:
     """The last period of the force of ``law`` under x(t) = A sin(ωt), from a relaxed state.
 
     The state equation dz/dt = g(v(t), z), v = Aω cos(ωt), is integrated with LSODA (stiff
@@ -78,9 +81,16 @@ def imposed_sinusoid(law, amplitude, omega, *, n_periods: int = 8, points: int =
         return amplitude * omega * np.cos(omega * t)
 
     t_end = period * n_periods
-    sol = solve_ivp(lambda t, z: np.atleast_1d(law.state_derivative(velocity(t), z)), (0.0, t_end),
-                    np.zeros(law.n_states), method="LSODA", rtol=rtol, atol=1e-9 * law.state_scale,
-                    dense_output=True, max_step=period / 200)
+    sol = solve_ivp(
+        lambda t, z: np.atleast_1d(law.state_derivative(velocity(t), z)),
+        (0.0, t_end),
+        np.zeros(law.n_states),
+        method="LSODA",
+        rtol=rtol,
+        atol=1e-9 * law.state_scale,
+        dense_output=True,
+        max_step=period / 200,
+    )
     t = np.linspace(t_end - period, t_end, points)
     z = sol.sol(t)
     states = z.T if law.n_states > 1 else z[0]
@@ -88,8 +98,7 @@ def imposed_sinusoid(law, amplitude, omega, *, n_periods: int = 8, points: int =
     return ImposedMotion(amplitude * np.sin(omega * t), v, np.asarray(law.force(v, states)))
 
 
-def imposed_path(law, waypoints, *, speed: float = 1e-5, points: int = 241,
-                 rtol: float = 1e-11) -> list[ImposedMotion]:
+def imposed_path(law, waypoints, *, speed: float = 1e-5, points: int = 241, rtol: float = 1e-11) -> list[ImposedMotion]:
     """The force of ``law`` while x runs from 0 through ``waypoints`` at the constant speed |v|.
 
     One segment per waypoint, from a relaxed state at x = 0; each segment is integrated with
@@ -134,8 +143,15 @@ def imposed_path(law, waypoints, *, speed: float = 1e-5, points: int = 241,
         v = speed * math.copysign(1.0, x_end - x_start)
         duration = abs(x_end - x_start) / speed
         t = np.linspace(0.0, duration, points)
-        sol = solve_ivp(lambda _t, state: np.atleast_1d(law.state_derivative(v, state)), (0.0, duration), z,
-                        method="LSODA", t_eval=t, rtol=rtol, atol=1e-14 * law.state_scale)
+        sol = solve_ivp(
+            lambda _t, state: np.atleast_1d(law.state_derivative(v, state)),
+            (0.0, duration),
+            z,
+            method="LSODA",
+            t_eval=t,
+            rtol=rtol,
+            atol=1e-14 * law.state_scale,
+        )
         states = sol.y.T if law.n_states > 1 else sol.y[0]
         segments.append(ImposedMotion(x_start + v * t, np.full(points, v), np.asarray(law.force(v, states))))
         z, x_start = sol.y[:, -1], x_end

@@ -1,4 +1,5 @@
 """Static friction laws: the force depends on the velocity alone while sliding (Ch. 1, §1.1)."""
+
 from __future__ import annotations
 
 import dataclasses

@@ -69,14 +69,22 @@ Modules, one job each: :mod:`.io` (the CSV reader, :class:`DecayRecord`), :mod:`
 (the record's checks, peaks, rest and the encoder's quantiser), :mod:`.results` (the fits'
 result types) and :mod:`.fit` (:func:`fit_decay`, :func:`fit_free_decay`).
 """
+
 from .fit import fit_decay, fit_free_decay
 from .io import DecayRecord, read_decay_csv
 from .results import DecayFit, FreeDecayFit
 from .signal import encoder_reading, find_peaks_hysteresis, quantise
 
 __all__ = [
-    "DecayFit", "FreeDecayFit", "DecayRecord", "fit_decay", "fit_free_decay", "read_decay_csv",
-    "encoder_reading", "find_peaks_hysteresis", "quantise",
+    "DecayFit",
+    "FreeDecayFit",
+    "DecayRecord",
+    "fit_decay",
+    "fit_free_decay",
+    "read_decay_csv",
+    "encoder_reading",
+    "find_peaks_hysteresis",
+    "quantise",
 ]
 
 

@@ -2,6 +2,7 @@
 
 Method, robustness and measured accuracy: the docstring of ``fricsym.identification``.
 """
+
 from __future__ import annotations
 
 import math
@@ -42,8 +43,10 @@ def _peak_estimate(t, x, *, t_s, k_p, delay, b, k, k_d, threshold, extra):
 
     idx = find_peaks_hysteresis(x, threshold)
     if idx.size < 3:
-        raise ValueError(f"x: the record shows {idx.size} confirmed reversal(s) (retreat > {threshold:.3g}); "
-                         "a decay to identify needs at least 3 (start from a larger step, or lower the noise)")
+        raise ValueError(
+            f"x: the record shows {idx.size} confirmed reversal(s) (retreat > {threshold:.3g}); "
+            "a decay to identify needs at least 3 (start from a larger step, or lower the noise)"
+        )
     times = refine_peak_times(t, x, idx)
     half = float(np.median(np.diff(times)))
     theta = math.pi * t_s / half  # angle turned per sample
@@ -102,7 +105,7 @@ class _DecayModel:
 
     def values(self, u):
         v = dict(self.known)
-        for name, ui in zip(self.names, u):
+        for name, ui in zip(self.names, u, strict=False):
             if name in ("J", "tau_C"):
                 v[name] = math.exp(ui)
             elif name == "tau_S":
@@ -117,9 +120,18 @@ class _DecayModel:
         from ..simulation import SampledOscillator
 
         f_S = values["f_S"] if values["f_S"] > values["f_C"] else None
-        return SampledOscillator(values["m"], values["f_C"], self.k_p if k_p is None else k_p,
-                                 self.t_s if t_s is None else t_s, f_S=f_S, b=values["b"], k=values["k"],
-                                 k_d=self.k_d, delay=self.delay, **self.extra)
+        return SampledOscillator(
+            values["m"],
+            values["f_C"],
+            self.k_p if k_p is None else k_p,
+            self.t_s if t_s is None else t_s,
+            f_S=f_S,
+            b=values["b"],
+            k=values["k"],
+            k_d=self.k_d,
+            delay=self.delay,
+            **self.extra,
+        )
 
     def run(self, u, n, *, k_p=None, t_s=None):
         """(positions x_0..x_{n-1}, the trajectory) of the loop with the parameters u."""
@@ -170,9 +182,30 @@ def _check_fit(fit):
     return tuple(name for name in FITTABLE if name in fit)  # one order: the covariance's
 
 
-def fit_decay(t, x, *, t_s, k_p, delay=0, quantum=0.0, fit=("J", "tau_C"), J=None, tau_C=None, b=0.0, k=0.0,
-              k_d=0.0, tau_S=None, offset=0.0, k_p_std=0.0, t_s_std=0.0, uncertainty="auto", n_bootstrap=40,
-              seed=0, quantised_loop=False, window="auto"):
+def fit_decay(
+    t,
+    x,
+    *,
+    t_s,
+    k_p,
+    delay=0,
+    quantum=0.0,
+    fit=("J", "tau_C"),
+    J=None,
+    tau_C=None,
+    b=0.0,
+    k=0.0,
+    k_d=0.0,
+    tau_S=None,
+    offset=0.0,
+    k_p_std=0.0,
+    t_s_std=0.0,
+    uncertainty="auto",
+    n_bootstrap=40,
+    seed=0,
+    quantised_loop=False,
+    window="auto",
+):
     """Estimate J (m), tau_C (f_C) and, on request, b, tau_S, k and a target offset from a measured decay.
 
     Model (thesis Eqs. 2.21/2.22, 2.16 with k): J phi'' + b phi' + k phi + tau_C sgn(phi') =
@@ -255,11 +288,15 @@ def fit_decay(t, x, *, t_s, k_p, delay=0, quantum=0.0, fit=("J", "tau_C"), J=Non
     delay = V.check_int("delay", delay, 0, 1)
     quantum = V.check_scalar("quantum", quantum, V.check_nonnegative)
     fit = _check_fit(fit)
-    known = {"J": None if J is None else V.check_scalar("J", J, V.check_positive),
-             "tau_C": None if tau_C is None else V.check_scalar("tau_C", tau_C, V.check_positive),
-             "b": V.check_scalar("b", b, V.check_nonnegative), "k": V.check_scalar("k", k, V.check_nonnegative),
-             "tau_S": None if tau_S is None else V.check_scalar("tau_S", tau_S, V.check_positive),
-             "offset": V.check_scalar("offset", offset), "tau_S_excess": 0.0}
+    known = {
+        "J": None if J is None else V.check_scalar("J", J, V.check_positive),
+        "tau_C": None if tau_C is None else V.check_scalar("tau_C", tau_C, V.check_positive),
+        "b": V.check_scalar("b", b, V.check_nonnegative),
+        "k": V.check_scalar("k", k, V.check_nonnegative),
+        "tau_S": None if tau_S is None else V.check_scalar("tau_S", tau_S, V.check_positive),
+        "offset": V.check_scalar("offset", offset),
+        "tau_S_excess": 0.0,
+    }
     for name in ("J", "tau_C"):
         if name not in fit and known[name] is None:
             raise ValueError(f"{name}: not in fit={fit}, so its known value is needed (pass {name}=...)")
@@ -268,8 +305,9 @@ def fit_decay(t, x, *, t_s, k_p, delay=0, quantum=0.0, fit=("J", "tau_C"), J=Non
     k_d = V.check_scalar("k_d", k_d, V.check_nonnegative)
     k_p_std = V.check_scalar("k_p_std", k_p_std, V.check_nonnegative)
     t_s_std = V.check_scalar("t_s_std", t_s_std, V.check_nonnegative)
-    V.check_choice("uncertainty", uncertainty, ("auto", "least-squares", "linearised bootstrap",
-                                                "parametric bootstrap"))
+    V.check_choice(
+        "uncertainty", uncertainty, ("auto", "least-squares", "linearised bootstrap", "parametric bootstrap")
+    )
     n_bootstrap = V.check_int("n_bootstrap", n_bootstrap, 10)
     seed = V.check_int("seed", seed, 0)
     V.check_choice("window", window, ("auto", "all"))
@@ -278,16 +316,28 @@ def fit_decay(t, x, *, t_s, k_p, delay=0, quantum=0.0, fit=("J", "tau_C"), J=Non
     off = np.abs(spacing - t_s) > _TIME_RTOL * t_s
     if np.any(off):
         j = int(np.argmax(off))
-        raise ValueError(f"t must be spaced by t_s = {t_s:g} s (within {_TIME_RTOL:.0e} relative): "
-                         f"t[{j + 1}] - t[{j}] = {spacing[j]:g} s")
+        raise ValueError(
+            f"t must be spaced by t_s = {t_s:g} s (within {_TIME_RTOL:.0e} relative): "
+            f"t[{j + 1}] - t[{j}] = {spacing[j]:g} s"
+        )
     extra = {"quantum": quantum} if quantised_loop and quantum > 0 else {}
 
     # 1. a first window (robust rest detection) and the reversal structure (the starting point)
     rest, noise = rest_start(x, quantum)
     moving = max(rest, MIN_SAMPLES)
     threshold = peak_threshold(x[:moving], quantum, noise)
-    m0, f_C0 = _peak_estimate(t[:moving], x[:moving] - known["offset"], t_s=t_s, k_p=k_p, delay=delay,
-                              b=known["b"], k=known["k"], k_d=k_d, threshold=threshold, extra=extra)
+    m0, f_C0 = _peak_estimate(
+        t[:moving],
+        x[:moving] - known["offset"],
+        t_s=t_s,
+        k_p=k_p,
+        delay=delay,
+        b=known["b"],
+        k=known["k"],
+        k_d=k_d,
+        threshold=threshold,
+        extra=extra,
+    )
     half_cycles = find_peaks_hysteresis(x[:moving], threshold).size
     m_start = m0 if "J" in fit else known["J"]
     f_start = f_C0 if "tau_C" in fit else known["tau_C"]
@@ -417,24 +467,50 @@ def fit_decay(t, x, *, t_s, k_p, delay=0, quantum=0.0, fit=("J", "tau_C"), J=Non
 
     # 6. goodness of fit: the residual against the independent noise floor
     misfit = chi2 > MISFIT_CHI2
-    diagnosis = "the model fits: residual within the noise floor" if not misfit else \
-        _diagnose(model, u_hat, x, n_fit, scale, bounds, s2, floor, fit)
+    diagnosis = (
+        "the model fits: residual within the noise floor"
+        if not misfit
+        else _diagnose(model, u_hat, x, n_fit, scale, bounds, s2, floor, fit)
+    )
     if misfit:
         warnings.warn(f"fit_decay: {diagnosis}", UserWarning, stacklevel=2)
     v = model.values(u_hat)
-    est = dict(zip(model.names, model.physical(u_hat)))
-    err = dict(zip(model.names, std))
+    est = dict(zip(model.names, model.physical(u_hat), strict=False))
+    err = dict(zip(model.names, std, strict=False))
     res = residual
     return DecayFit(
-        m=v["m"], f_C=v["f_C"], m_std=float(err.get("J", 0.0)), f_C_std=float(err.get("tau_C", 0.0)),
-        b=v["b"], b_std=float(err.get("b", 0.0)), k=v["k"], k_std=float(err.get("k", 0.0)),
-        f_S=v["f_S"], f_S_std=float(err.get("tau_S", 0.0)), offset=v["offset"],
-        offset_std=float(err.get("offset", 0.0)), x0=float(est["x0"]), x0_std=float(err["x0"]),
-        parameters=model.names, covariance=cov, correlation=corr, residual=res,
-        residual_rms=float(np.sqrt(np.mean(res**2))), noise_floor=floor, noise_floor_source=floor_source,
-        chi2=float(chi2), misfit=bool(misfit), diagnosis=diagnosis, uncertainty_method=method,
-        assumed_exact=tuple(assumed_exact), n_fitted=int(n_fit), half_cycles=int(half_cycles),
-        success=bool(sol.success), message=str(sol.message), nfev=int(nfev), peak_estimate=(m0, f_C0),
+        m=v["m"],
+        f_C=v["f_C"],
+        m_std=float(err.get("J", 0.0)),
+        f_C_std=float(err.get("tau_C", 0.0)),
+        b=v["b"],
+        b_std=float(err.get("b", 0.0)),
+        k=v["k"],
+        k_std=float(err.get("k", 0.0)),
+        f_S=v["f_S"],
+        f_S_std=float(err.get("tau_S", 0.0)),
+        offset=v["offset"],
+        offset_std=float(err.get("offset", 0.0)),
+        x0=float(est["x0"]),
+        x0_std=float(err["x0"]),
+        parameters=model.names,
+        covariance=cov,
+        correlation=corr,
+        residual=res,
+        residual_rms=float(np.sqrt(np.mean(res**2))),
+        noise_floor=floor,
+        noise_floor_source=floor_source,
+        chi2=float(chi2),
+        misfit=bool(misfit),
+        diagnosis=diagnosis,
+        uncertainty_method=method,
+        assumed_exact=tuple(assumed_exact),
+        n_fitted=int(n_fit),
+        half_cycles=int(half_cycles),
+        success=bool(sol.success),
+        message=str(sol.message),
+        nfev=int(nfev),
+        peak_estimate=(m0, f_C0),
         system=model.system(v),
     )
 
@@ -456,11 +532,20 @@ def _profile_widening(model, u_hat, i_tau, sd, y, scale, s2, fit):
     for c in (-5.0, -3.0, 3.0, 5.0):
         u_tau = u_hat[i_tau] + c * sd
         known = dict(model.known, tau_C=math.exp(u_tau))
-        fixed = _DecayModel(rest_fit, known, k_p=model.k_p, t_s=model.t_s, delay=model.delay, k_d=model.k_d,
-                            extra=model.extra, units=model.units)
+        fixed = _DecayModel(
+            rest_fit,
+            known,
+            k_p=model.k_p,
+            t_s=model.t_s,
+            delay=model.delay,
+            k_d=model.k_d,
+            extra=model.extra,
+            units=model.units,
+        )
         lower = np.array([0.0 if n in ("b", "k", "tau_S") else -np.inf for n in fixed.names])
-        sol = _least_squares(lambda u: (fixed.run(u, y.size)[0] - y) / scale, u_hat[keep],
-                             (lower, np.full(lower.size, np.inf)))
+        sol = _least_squares(
+            lambda u: (fixed.run(u, y.size)[0] - y) / scale, u_hat[keep], (lower, np.full(lower.size, np.inf))
+        )
         nfev += sol.nfev
         dchi2 = (float(np.sum((sol.fun * scale) ** 2)) - rss) / s2
         sigma = abs(c) * sd / math.sqrt(max(dchi2, 1.0))
@@ -477,8 +562,7 @@ def _least_squares(residual, u0, bounds):
     from scipy.optimize import least_squares
 
     u0 = np.clip(u0, bounds[0], bounds[1])
-    return least_squares(residual, u0, bounds=bounds, diff_step=1e-7, xtol=1e-12, ftol=1e-12, gtol=1e-12,
-                         max_nfev=400)
+    return least_squares(residual, u0, bounds=bounds, diff_step=1e-7, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=400)
 
 
 def _measurement_errors(y, quantum, sigma, n_draws, rng):
@@ -501,7 +585,7 @@ def _noise_floor(x, n_fit, rest, tr, quantum):
     (robust: their median absolute deviation; var(4th difference) = 70 sigma^2).
     """
     q2 = quantum**2 / 12.0
-    tail = x[max(n_fit, rest + 1):]
+    tail = x[max(n_fit, rest + 1) :]
     if tr.stopped and tail.size >= 10:
         return math.sqrt(max(float(np.var(tail)), q2)), "the resting tail"
     d4 = np.diff(x[:n_fit], 4)
@@ -517,21 +601,33 @@ def _diagnose(model, u_hat, x, n_fit, scale, bounds, s2, floor, fit):
         if name in fit:
             continue
         trial_fit = _check_fit(fit + (name,))
-        trial = _DecayModel(trial_fit, model.known, k_p=model.k_p, t_s=model.t_s, delay=model.delay,
-                            k_d=model.k_d, extra=model.extra, units=model.units)
-        base = dict(zip(model.names, u_hat))
+        trial = _DecayModel(
+            trial_fit,
+            model.known,
+            k_p=model.k_p,
+            t_s=model.t_s,
+            delay=model.delay,
+            k_d=model.k_d,
+            extra=model.extra,
+            units=model.units,
+        )
+        base = dict(zip(model.names, u_hat, strict=False))
         u0 = np.array([base.get(n, 1e-2 if n in ("b", "k", "tau_S") else 0.0) for n in trial.names])
         lower = np.array([0.0 if n in ("b", "k", "tau_S") else -np.inf for n in trial.names])
         sol = _least_squares(lambda u: (trial.run(u, n_fit)[0] - y) / scale, u0, (lower, np.full(lower.size, np.inf)))
         trial_s2 = float(np.sum((sol.fun * scale) ** 2)) / max(n_fit - sol.x.size, 1)
         if trial_s2 < best_s2:
             best, best_s2 = name, trial_s2
-    head = (f"the model does not fit: the residual RMS {math.sqrt(s2):.3g} is {math.sqrt(s2) / floor:.2g} x "
-            f"the noise floor {floor:.3g}")
+    head = (
+        f"the model does not fit: the residual RMS {math.sqrt(s2):.3g} is {math.sqrt(s2) / floor:.2g} x "
+        f"the noise floor {floor:.3g}"
+    )
     if best is None:
         return head + "; none of b, offset, tau_S, k helps: check delay, k_p, t_s and the friction law"
-    return (head + f"; probably missing: {_WHAT_IT_MODELS[best]} - fit it with fit={fit + (best,)} "
-            f"(residual RMS then {math.sqrt(best_s2):.3g})")
+    return (
+        head + f"; probably missing: {_WHAT_IT_MODELS[best]} - fit it with fit={fit + (best,)} "
+        f"(residual RMS then {math.sqrt(best_s2):.3g})"
+    )
 
 
 def _solve(residual, starts, x_scale, scale):
@@ -545,8 +641,9 @@ def _solve(residual, starts, x_scale, scale):
 
     sol, nfev = None, 0
     for start in starts:
-        trial = least_squares(residual, start, x_scale=x_scale, diff_step=1e-7, xtol=1e-12, ftol=1e-12,
-                              gtol=1e-12, max_nfev=400)
+        trial = least_squares(
+            residual, start, x_scale=x_scale, diff_step=1e-7, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=400
+        )
         nfev += trial.nfev
         if sol is None or trial.cost < sol.cost:
             sol = trial
@@ -566,9 +663,16 @@ def _solve(residual, starts, x_scale, scale):
 def _common(sol, scale, quantum, covariance):
     """The _FitResult fields shared by both fits (f_C and its std are set by the caller)."""
     res = -sol.fun * scale  # measured - model
-    return dict(covariance=covariance, residual=res, residual_rms=float(np.sqrt(np.mean(res**2))),
-                noise_floor=quantum / math.sqrt(12.0), n_fitted=int(res.size), success=bool(sol.success),
-                message=str(sol.message), nfev=int(sol.nfev))
+    return dict(
+        covariance=covariance,
+        residual=res,
+        residual_rms=float(np.sqrt(np.mean(res**2))),
+        noise_floor=quantum / math.sqrt(12.0),
+        n_fitted=int(res.size),
+        success=bool(sol.success),
+        message=str(sol.message),
+        nfev=int(sol.nfev),
+    )
 
 
 def _covariance(jac, s2):
@@ -651,7 +755,13 @@ def fit_free_decay(t, x, *, m, quantum=0.0, window="auto"):
     k_hat, f_hat = math.exp(sol.x[0]), math.exp(sol.x[1])
     cov, std = stats(np.array([k_hat, f_hat, 1.0, omega]))
     return FreeDecayFit(
-        k=k_hat, f_C=f_hat, k_std=float(std[0]), f_C_std=float(std[1]), x0=float(sol.x[2]),
-        v0=float(sol.x[3] * omega), envelope_estimate=(k0, f0_env * k0),
-        oscillator=DryFrictionOscillator(m=m, k=k_hat, f_C=f_hat), **_common(sol, scale, quantum, cov),
+        k=k_hat,
+        f_C=f_hat,
+        k_std=float(std[0]),
+        f_C_std=float(std[1]),
+        x0=float(sol.x[2]),
+        v0=float(sol.x[3] * omega),
+        envelope_estimate=(k0, f0_env * k0),
+        oscillator=DryFrictionOscillator(m=m, k=k_hat, f_C=f_hat),
+        **_common(sol, scale, quantum, cov),
     )

@@ -1,4 +1,5 @@
 """The CSV reader of a measured decay: :func:`read_decay_csv` -> :class:`DecayRecord`."""
+
 from __future__ import annotations
 
 import csv
@@ -25,8 +26,6 @@ class DecayRecord:
 
     def __iter__(self):  # t, x = read_decay_csv(...)
         return iter((self.t, self.x))
-
-
 
 
 #: seconds per unit of the time column
@@ -76,13 +75,17 @@ def read_decay_csv(path, *, time_unit="s", position_unit="rad", counts_per_rev=N
     V.check_choice("position_unit", position_unit, POSITION_UNITS)
     if position_unit == "counts":
         if counts_per_rev is None:
-            raise ValueError("counts_per_rev: position_unit='counts' needs the encoder's counts per revolution "
-                             "(e.g. counts_per_rev=2000)")
+            raise ValueError(
+                "counts_per_rev: position_unit='counts' needs the encoder's counts per revolution "
+                "(e.g. counts_per_rev=2000)"
+            )
         counts_per_rev = V.check_int("counts_per_rev", counts_per_rev, 1)
         position_scale = 2.0 * math.pi / counts_per_rev
     elif counts_per_rev is not None:
-        raise ValueError(f"counts_per_rev is only used with position_unit='counts', got {counts_per_rev!r} "
-                         f"with position_unit={position_unit!r}")
+        raise ValueError(
+            f"counts_per_rev is only used with position_unit='counts', got {counts_per_rev!r} "
+            f"with position_unit={position_unit!r}"
+        )
     else:
         position_scale = math.pi / 180.0 if position_unit == "deg" else 1.0
     if columns is None:
@@ -91,14 +94,16 @@ def read_decay_csv(path, *, time_unit="s", position_unit="rad", counts_per_rev=N
         raise ValueError(f"columns must be a pair (time, position) of indices or header names, got {columns!r}")
     raw_bytes = path.read_bytes()
     if b"\x00" in raw_bytes:
-        line = raw_bytes[:raw_bytes.index(b"\x00")].count(b"\n") + 1
+        line = raw_bytes[: raw_bytes.index(b"\x00")].count(b"\n") + 1
         raise ValueError(f"{path.name}, line {line}: a NUL byte: a binary file, not a text CSV export")
     try:
         text = raw_bytes.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        line = raw_bytes[:exc.start].count(b"\n") + 1
-        raise ValueError(f"{path.name}, line {line}: byte {raw_bytes[exc.start]:#04x} is not text (UTF-8): "
-                         "a binary file, not a text CSV export") from None
+        line = raw_bytes[: exc.start].count(b"\n") + 1
+        raise ValueError(
+            f"{path.name}, line {line}: byte {raw_bytes[exc.start]:#04x} is not text (UTF-8): "
+            "a binary file, not a text CSV export"
+        ) from None
     if not text.strip():
         raise ValueError(f"{path.name}, line 1: the file is empty (no header, no data lines)")
     lines = text.splitlines()
@@ -124,30 +129,40 @@ def read_decay_csv(path, *, time_unit="s", position_unit="rad", counts_per_rev=N
     for n, (number, fields) in enumerate(rows):
         for col, out, what in ((ti, t, "time"), (xi, x, "position")):
             if col >= len(fields):
-                raise ValueError(f"{path.name}, line {number}: has {len(fields)} column(s), the {what} "
-                                 f"column {col + 1} is missing")
+                raise ValueError(
+                    f"{path.name}, line {number}: has {len(fields)} column(s), the {what} column {col + 1} is missing"
+                )
             entry = fields[col].strip().strip('"')
             try:
                 value = float(entry)
             except ValueError:
-                raise ValueError(f"{path.name}, line {number}, column {col + 1} ({what}): {entry!r} is not "
-                                 "a number") from None
+                raise ValueError(
+                    f"{path.name}, line {number}, column {col + 1} ({what}): {entry!r} is not a number"
+                ) from None
             if not math.isfinite(value):
-                raise ValueError(f"{path.name}, line {number}, column {col + 1} ({what}): the sample is "
-                                 f"{entry!r}; every sample must be finite (drop or repair it)")
+                raise ValueError(
+                    f"{path.name}, line {number}, column {col + 1} ({what}): the sample is "
+                    f"{entry!r}; every sample must be finite (drop or repair it)"
+                )
             out[n] = value
     if len(rows) < MIN_SAMPLES:
-        raise ValueError(f"{path.name}, line {rows[-1][0]}: {len(rows)} data line(s); a decay needs at least "
-                         f"{MIN_SAMPLES}")
+        raise ValueError(
+            f"{path.name}, line {rows[-1][0]}: {len(rows)} data line(s); a decay needs at least {MIN_SAMPLES}"
+        )
     step = np.diff(t)
     if np.any(step <= 0):
         bad = int(np.argmax(step <= 0)) + 1
-        raise ValueError(f"{path.name}, line {rows[bad][0]}, column {ti + 1} (time): the time "
-                         f"{float(t[bad])!r} does not increase (previous {float(t[bad - 1])!r})")
+        raise ValueError(
+            f"{path.name}, line {rows[bad][0]}, column {ti + 1} (time): the time "
+            f"{float(t[bad])!r} does not increase (previous {float(t[bad - 1])!r})"
+        )
     names = header or []
-    return DecayRecord(t=t * TIME_UNITS[time_unit], x=x * position_scale,
-                       time_name=names[ti] if ti < len(names) else f"column {ti + 1}",
-                       position_name=names[xi] if xi < len(names) else f"column {xi + 1}")
+    return DecayRecord(
+        t=t * TIME_UNITS[time_unit],
+        x=x * position_scale,
+        time_name=names[ti] if ti < len(names) else f"column {ti + 1}",
+        position_name=names[xi] if xi < len(names) else f"column {xi + 1}",
+    )
 
 
 def _detect_delimiter(line):
@@ -174,8 +189,8 @@ def _numeric_row(fields):
 def _column_index(name, column, header, filename):
     if isinstance(column, str):
         if header is None or column not in header:
-            raise ValueError(f"{name}: {filename} has no column named {column!r} "
-                             f"(header: {header if header else 'none'})")
+            raise ValueError(
+                f"{name}: {filename} has no column named {column!r} (header: {header if header else 'none'})"
+            )
         return header.index(column)
     return V.check_int(name, column, 0)
-

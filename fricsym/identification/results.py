@@ -1,4 +1,5 @@
 """The results of the fits: :class:`DecayFit` (the P-controlled decay) and :class:`FreeDecayFit`."""
+
 from __future__ import annotations
 
 from operator import attrgetter
@@ -13,8 +14,10 @@ __all__ = ["DecayFit", "FreeDecayFit"]
 def _rotation_names(field: str) -> tuple[property, property]:
     """Read-only second names of the estimate ``field`` and of its uncertainty ``field_std``:
     the rotation's symbols (thesis Eqs. 2.16, 2.21/2.22: tau_C, J, k_t)."""
-    return tuple(property(attrgetter(name), doc=f"The same as ``{name}`` (the name for a rotation).")
-                 for name in (field, f"{field}_std"))
+    return tuple(
+        property(attrgetter(name), doc=f"The same as ``{name}`` (the name for a rotation).")
+        for name in (field, f"{field}_std")
+    )
 
 
 @result_dataclass

@@ -1,12 +1,21 @@
 """Signal helpers of a measured decay: checks of the record, its peaks, its rest, the encoder's quantiser."""
+
 from __future__ import annotations
 
 import numpy as np
 
 from .. import _validation as V
 
-__all__ = ["MIN_SAMPLES", "quantise", "encoder_reading", "find_peaks_hysteresis", "refine_peak_times", "check_record",
-           "rest_start", "peak_threshold"]
+__all__ = [
+    "MIN_SAMPLES",
+    "quantise",
+    "encoder_reading",
+    "find_peaks_hysteresis",
+    "refine_peak_times",
+    "check_record",
+    "rest_start",
+    "peak_threshold",
+]
 
 #: a decay record needs at least this many samples
 MIN_SAMPLES = 8

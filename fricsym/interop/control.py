@@ -21,6 +21,7 @@ The matrices come from the one loop builder that the stability analysis uses
 (``fricsym.core.loop``), so a loop structure added there (integral action, latency) appears
 here with it; the state names are the single place to extend.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -62,14 +63,24 @@ def to_control(system):
         raise ImportError("to_control() needs python-control: pip install fricsym[control]") from exc
     for attribute, meaning in _NOT_YET.items():
         if getattr(system, attribute, 0):
-            raise NotImplementedError(f"to_control: {attribute} (the {meaning}) is not supported yet; "
-                                      f"got {attribute}={getattr(system, attribute)!r}")
+            raise NotImplementedError(
+                f"to_control: {attribute} (the {meaning}) is not supported yet; "
+                f"got {attribute}={getattr(system, attribute)!r}"
+            )
     A = loop_matrices(system, system.delay, np.array([system.k_p]), np.array([system.k_d]))[0][0]
-    held = one_period_flow(system)[1]                 # response of (x, v) to a force held over t_s
+    held = one_period_flow(system)[1]  # response of (x, v) to a force held over t_s
     n = A.shape[0]
     B = np.zeros((n, 1))
     B[:2, 0] = held
     C = np.eye(2, n)
-    return control.StateSpace(A, B, C, np.zeros((2, 1)), system.t_s,
-                              inputs=["f"], outputs=["x", "v"], states=list(state_names(system.delay)),
-                              name="fricsym_loop")
+    return control.StateSpace(
+        A,
+        B,
+        C,
+        np.zeros((2, 1)),
+        system.t_s,
+        inputs=["f"],
+        outputs=["x", "v"],
+        states=list(state_names(system.delay)),
+        name="fricsym_loop",
+    )

@@ -52,6 +52,7 @@ sample included), or with a non-finite state; the arrays are then truncated ther
 MuJoCo is imported on first use (the ``mujoco`` extra); importing this module does not
 need it. No sympy here.
 """
+
 from __future__ import annotations
 
 import math
@@ -59,18 +60,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import as_float_array, check_choice, check_finite, check_int, check_positive, check_rtol, check_scalar
+from .._validation import (
+    as_float_array,
+    check_choice,
+    check_int,
+    check_positive,
+    check_rtol,
+    check_scalar,
+)
 from ..analysis.search import narrow_bracket
 from ..core.period import quantise
-from ..simulation.system import check_system as _check_system
 from ..core.period import sticks as _core_sticks
 from ..results import NOT_REACHED, result_dataclass
 from ..simulation.system import SampledOscillator
+from ..simulation.system import check_system as _check_system
 
 
 def sticks(sys, f_u, x):
     """The core's stick test |f_u - k x| <= f_C (within its tolerance) for the system ``sys``."""
     return _core_sticks(f_u, x, sys.k, sys.f_C)
+
 
 __all__ = [
     "DIVERGENCE_FACTOR",
@@ -177,18 +186,20 @@ class MujocoSettings:
         if self.solreffriction is not None:
             ref = _float_tuple("solreffriction", self.solreffriction, (2,), "two numbers (timeconst, dampratio)")
             if not (all(r > 0 for r in ref) or all(r <= 0 for r in ref)):
-                raise ValueError("solreffriction must be (timeconst > 0, dampratio > 0) or "
-                                 f"(-stiffness <= 0, -damping <= 0), got {ref!r}")
+                raise ValueError(
+                    "solreffriction must be (timeconst > 0, dampratio > 0) or "
+                    f"(-stiffness <= 0, -damping <= 0), got {ref!r}"
+                )
             check["solreffriction"] = ref
         if self.solimpfriction is not None:
-            imp = _float_tuple("solimpfriction", self.solimpfriction, (3, 5),
-                               "3 or 5 numbers (d0, d_width, width[, midpoint, power])")
+            imp = _float_tuple(
+                "solimpfriction", self.solimpfriction, (3, 5), "3 or 5 numbers (d0, d_width, width[, midpoint, power])"
+            )
             low, high = _IMPEDANCE_RANGE
             if not all(low <= d <= high for d in imp[:2]):
                 raise ValueError(f"solimpfriction[0:2] must lie in [{low:g}, {high:g}], got {imp!r}")
             if imp[2] < 0 or (len(imp) == 5 and not (0 < imp[3] < 1 and imp[4] >= 1)):
-                raise ValueError("solimpfriction must have width >= 0, 0 < midpoint < 1 and "
-                                 f"power >= 1, got {imp!r}")
+                raise ValueError(f"solimpfriction must have width >= 0, 0 < midpoint < 1 and power >= 1, got {imp!r}")
             check["solimpfriction"] = imp
         for name, value in check.items():
             object.__setattr__(self, name, value)
@@ -238,8 +249,10 @@ def _controller_parameters(sys: SampledOscillator):
     quantum = float(getattr(sys, "quantum", 0.0) or 0.0)
     f_S = getattr(sys, "f_S", None)
     if f_S is not None and float(f_S) != sys.f_C:
-        raise ValueError(f"MuJoCo's frictionloss has one friction level: the system's f_S = {float(f_S)!r} "
-                         f"must equal f_C = {sys.f_C!r} (or be None)")
+        raise ValueError(
+            f"MuJoCo's frictionloss has one friction level: the system's f_S = {float(f_S)!r} "
+            f"must equal f_C = {sys.f_C!r} (or be None)"
+        )
     return k_i, latency, quantum
 
 
@@ -265,19 +278,19 @@ def mjcf(sys: SampledOscillator, settings: MujocoSettings | None = None, **kwarg
         '<mujoco model="fricsym sampled oscillator">\n'
         f'  <option timestep="{r(settings.timestep(sys))}" gravity="0 0 0" '
         f'integrator="{settings.integrator}" noslip_iterations="{settings.noslip_iterations}"/>\n'
-        '  <worldbody>\n'
+        "  <worldbody>\n"
         '    <body name="mass">\n'
         # the joint's inertia is m for both joint types (hinge about z through the centre)
         f'      <inertial pos="0 0 0" mass="{r(m)}" diaginertia="{r(m)} {r(m)} {r(m)}"/>\n'
         f'      <joint name="x" type="{settings.joint}" axis="{axis}" limited="false" '
         f'frictionloss="{r(sys.f_C)}" damping="{r(sys.b)}" stiffness="{r(sys.k)}" springref="0"'
-        f'{friction}/>\n'
-        '    </body>\n'
-        '  </worldbody>\n'
-        '  <actuator>\n'
+        f"{friction}/>\n"
+        "    </body>\n"
+        "  </worldbody>\n"
+        "  <actuator>\n"
         '    <motor name="u" joint="x" gear="1" ctrllimited="false"/>\n'
-        '  </actuator>\n'
-        '</mujoco>\n'
+        "  </actuator>\n"
+        "</mujoco>\n"
     )
 
 
@@ -419,8 +432,10 @@ class _Runner:
         steps = latency / h
         self.latency_steps = int(round(steps))
         if abs(steps - self.latency_steps) > 1e-9 * max(1.0, steps) or self.latency_steps > settings.substeps:
-            raise ValueError(f"the system's latency {latency!r} s must be a multiple of the physics step "
-                             f"t_s/substeps = {h!r} s, at most t_s")
+            raise ValueError(
+                f"the system's latency {latency!r} s must be a multiple of the physics step "
+                f"t_s/substeps = {h!r} s, at most t_s"
+            )
         self.friction_type = int(mj.mjtConstraint.mjCNSTR_FRICTION_DOF)
 
     def _friction_holds(self, force) -> bool:
@@ -479,11 +494,20 @@ class _Runner:
             not_holding = np.flatnonzero(~holds)
             stop_index = int(not_holding[-1]) + 1 if not_holding.size else 0
         return PeerTrajectory(
-            system=sys, t=np.arange(n_kept + 1) * sys.t_s, x=xs[: n_kept + 1], v=vs[: n_kept + 1],
-            control_force=forces[:n_kept], integral=integral[: n_kept + 1], friction_holds=holds,
-            stopped=stop_index != NOT_REACHED, stop_index=stop_index,
-            diverged=diverge_index != NOT_REACHED, diverge_index=diverge_index,
-            x_prev=x_prev, v_prev=v_prev, settings=self.settings,
+            system=sys,
+            t=np.arange(n_kept + 1) * sys.t_s,
+            x=xs[: n_kept + 1],
+            v=vs[: n_kept + 1],
+            control_force=forces[:n_kept],
+            integral=integral[: n_kept + 1],
+            friction_holds=holds,
+            stopped=stop_index != NOT_REACHED,
+            stop_index=stop_index,
+            diverged=diverge_index != NOT_REACHED,
+            diverge_index=diverge_index,
+            x_prev=x_prev,
+            v_prev=v_prev,
+            settings=self.settings,
         )
 
 
@@ -494,8 +518,10 @@ def _scalar(name, value):
 def _initial(sys, x0, v0, x_prev, v_prev, latency):
     x0, v0 = _scalar("x0", x0), _scalar("v0", v0)
     if sys.delay == 0 and latency == 0.0 and (x_prev is not None or v_prev is not None):
-        raise ValueError("x_prev and v_prev are the sample held before t_0 and need delay=1 or a latency; "
-                         f"this system has delay={sys.delay} and no latency")
+        raise ValueError(
+            "x_prev and v_prev are the sample held before t_0 and need delay=1 or a latency; "
+            f"this system has delay={sys.delay} and no latency"
+        )
     x_prev = x0 if x_prev is None else _scalar("x_prev", x_prev)
     v_prev = v0 if v_prev is None else _scalar("v_prev", v_prev)
     return x0, v0, x_prev, v_prev
@@ -508,9 +534,18 @@ def _factor(divergence_factor):
     return factor
 
 
-def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_prev=None,
-             divergence_factor=DIVERGENCE_FACTOR, settings: MujocoSettings | None = None,
-             **engine) -> PeerTrajectory:
+def simulate(
+    sys: SampledOscillator,
+    x0,
+    v0=0.0,
+    *,
+    n_samples,
+    x_prev=None,
+    v_prev=None,
+    divergence_factor=DIVERGENCE_FACTOR,
+    settings: MujocoSettings | None = None,
+    **engine,
+) -> PeerTrajectory:
     """Run the sampled loop of ``sys`` in MuJoCo (the counterpart of ``fs.simulate``).
 
     Parameters
@@ -544,9 +579,17 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, x_prev=None, v_pr
     return runner.run(x0, v0, x_prev, v_prev, n_samples, _factor(divergence_factor))
 
 
-def critical_initial_position(sys: SampledOscillator, bracket, *, n_samples, v0=0.0, rtol=1e-4,
-                              divergence_factor=BOUNDARY_DIVERGENCE_FACTOR,
-                              settings: MujocoSettings | None = None, **engine) -> PeerBoundary:
+def critical_initial_position(
+    sys: SampledOscillator,
+    bracket,
+    *,
+    n_samples,
+    v0=0.0,
+    rtol=1e-4,
+    divergence_factor=BOUNDARY_DIVERGENCE_FACTOR,
+    settings: MujocoSettings | None = None,
+    **engine,
+) -> PeerBoundary:
     """The critical initial position of ``sys`` in MuJoCo, by bisection on the outcome.
 
     Each candidate x0 (with v0; with delay=1 the held sample is (x0, v0)) is run in MuJoCo
@@ -599,18 +642,21 @@ def critical_initial_position(sys: SampledOscillator, bracket, *, n_samples, v0=
         return traj.stopped
 
     if not at_rest(low):
-        raise ValueError(f"bracket[0] = {low!r} does not come to rest in MuJoCo within {n_samples} samples; "
-                         "pass a smaller x_low")
+        raise ValueError(
+            f"bracket[0] = {low!r} does not come to rest in MuJoCo within {n_samples} samples; pass a smaller x_low"
+        )
     if at_rest(high):
         raise ValueError(f"bracket[1] = {high!r} comes to rest in MuJoCo; pass a larger x_high")
     # one MuJoCo run per step: bisection at the midpoint (the package's one bracket search)
     found = narrow_bracket(lambda starts: np.array([not at_rest(float(x)) for x in starts]), low, high, rtol=rtol)
-    return PeerBoundary(critical=found.midpoint, low=found.low, high=found.high, n_runs=runs,
-                        n_undecided=undecided, settings=settings)
+    return PeerBoundary(
+        critical=found.midpoint, low=found.low, high=found.high, n_runs=runs, n_undecided=undecided, settings=settings
+    )
 
 
-def friction_law(sys: SampledOscillator, velocities, applied_force, *, x=0.0,
-                 settings: MujocoSettings | None = None, **engine) -> np.ndarray:
+def friction_law(
+    sys: SampledOscillator, velocities, applied_force, *, x=0.0, settings: MujocoSettings | None = None, **engine
+) -> np.ndarray:
     """The friction force MuJoCo's constraint applies at each joint velocity [N] (torque [N m]).
 
     For every v in ``velocities`` the joint is put at (x, v) under the actuator force
@@ -675,8 +721,10 @@ def one_period_matrix(sys: SampledOscillator, settings: MujocoSettings | None = 
     """
     _check_system(sys)
     if sys.f_C != 0 or sys.delay != 0:
-        raise ValueError(f"sys must have f_C = 0 and delay = 0 (a linear loop of state (x, v)), "
-                         f"got f_C = {sys.f_C!r}, delay = {sys.delay!r}")
+        raise ValueError(
+            f"sys must have f_C = 0 and delay = 0 (a linear loop of state (x, v)), "
+            f"got f_C = {sys.f_C!r}, delay = {sys.delay!r}"
+        )
     columns = [simulate(sys, x0, v0, n_samples=1, settings=settings, **engine) for x0, v0 in ((1.0, 0.0), (0.0, 1.0))]
     return np.array([[c.x[1] for c in columns], [c.v[1] for c in columns]])
 

@@ -18,6 +18,7 @@
 Every simulator is called as ``simulate_*(sys, x0, v0=0.0, *, ...)``, and every single-run
 result satisfies ``TrajectoryProtocol`` (``fricsym.results``).
 """
+
 import typing as _typing
 
 from ..core.period import DIVERGENCE_FACTOR, SNAP_RTOL, STICK_RTOL
@@ -42,8 +43,21 @@ _LAZY = {
     "DryFrictionOscillator": "continuous",
 }
 
-__all__ = ["SampledOscillator", "Ramp", "simulate", "simulate_batch", "advance_periods", "Trajectory", "BatchResult",
-           "TrajectoryProtocol", "NOT_REACHED", "DIVERGENCE_FACTOR", "STICK_RTOL", "SNAP_RTOL", *_LAZY]
+__all__ = [
+    "SampledOscillator",
+    "Ramp",
+    "simulate",
+    "simulate_batch",
+    "advance_periods",
+    "Trajectory",
+    "BatchResult",
+    "TrajectoryProtocol",
+    "NOT_REACHED",
+    "DIVERGENCE_FACTOR",
+    "STICK_RTOL",
+    "SNAP_RTOL",
+    *_LAZY,
+]
 
 
 def __getattr__(name: str):

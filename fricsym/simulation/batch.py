@@ -17,6 +17,7 @@ picked by the one rule of ``fricsym.engines.choose``:
 Both engines equal ``simulate`` run by run to rounding, hence each other. Memory is
 O(number of runs): only the final states and per-run flags are kept. No sympy here.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -66,15 +67,47 @@ def step_period(x, v, f_u, sys: SampledOscillator):
     return step_period_array(x, v, f_u, sys.period_constants)
 
 
-def _run(engine, sys, x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, decide, stop_index,
-         diverge_index, jumps=True, vc=None):
+def _run(
+    engine,
+    sys,
+    x,
+    v,
+    x_held,
+    v_held,
+    integral,
+    k_p,
+    k_d,
+    bound,
+    n_samples,
+    decide,
+    stop_index,
+    diverge_index,
+    jumps=True,
+    vc=None,
+):
     """Run the chosen engine in place on flat float arrays (``k_p``, ``k_d``: per-run or 1-element;
     ``vc``: the variant constants with the reference, default the system's)."""
     pc = sys.period_constants
     vc = sys.variant_constants if vc is None else vc
     if engine == "numba":
-        failures = load_numba_engine().run(x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples, sys.delay,
-                                           pc, vc, decide, stop_index, diverge_index, jumps=jumps)
+        failures = load_numba_engine().run(
+            x,
+            v,
+            x_held,
+            v_held,
+            integral,
+            k_p,
+            k_d,
+            bound,
+            n_samples,
+            sys.delay,
+            pc,
+            vc,
+            decide,
+            stop_index,
+            diverge_index,
+            jumps=jumps,
+        )
         mark_numba_used()
         if failures:
             raise RuntimeError(f"more than {MAX_PIECES} velocity zeros in one period for {sys!r}")
@@ -84,24 +117,40 @@ def _run(engine, sys, x, v, x_held, v_held, integral, k_p, k_d, bound, n_samples
     if not decide:
         out = numpy_engine.advance_arrays(x, v, x_held, v_held, integral, kp, kd, sys.delay, pc, vc, n_samples)
         # copies first: after one period with the delay the held sample *is* the input x
-        for target, value in zip((x, v, x_held, v_held, integral), [np.array(o, copy=True) for o in out]):
+        for target, value in zip((x, v, x_held, v_held, integral), [np.array(o, copy=True) for o in out], strict=False):
             target[...] = value
         return
     omega_loop = np.sqrt((k_p + sys.k) / sys.m) if k_p.size > 1 else sys.omega_loop
     for start in range(0, x.size, _NUMPY_CHUNK):
         chunk = slice(start, start + _NUMPY_CHUNK)  # basic slices are views: simulated in place
-        numpy_engine.run_chunk(x[chunk], v[chunk], x_held[chunk], v_held[chunk], integral[chunk],
-                               kp if np.ndim(kp) == 0 else kp[chunk], kd if np.ndim(kd) == 0 else kd[chunk],
-                               sys.delay, pc, vc, bound[chunk],
-                               omega_loop if np.ndim(omega_loop) == 0 else omega_loop[chunk],
-                               n_samples, stop_index[chunk], diverge_index[chunk], jumps=jumps)
+        numpy_engine.run_chunk(
+            x[chunk],
+            v[chunk],
+            x_held[chunk],
+            v_held[chunk],
+            integral[chunk],
+            kp if np.ndim(kp) == 0 else kp[chunk],
+            kd if np.ndim(kd) == 0 else kd[chunk],
+            sys.delay,
+            pc,
+            vc,
+            bound[chunk],
+            omega_loop if np.ndim(omega_loop) == 0 else omega_loop[chunk],
+            n_samples,
+            stop_index[chunk],
+            diverge_index[chunk],
+            jumps=jumps,
+        )
 
 
 def _kernel_loaded(sys, k_p, k_d, decide, jumps, vc=None):
     """For ``choose_engine``: whether the numba kernel of this job is loaded (asked only once numba has run)."""
+
     def loaded():
-        return load_numba_engine().kernel_loaded(sys.delay, sys.period_constants,
-                                                 sys.variant_constants if vc is None else vc, k_p, k_d, decide, jumps)
+        return load_numba_engine().kernel_loaded(
+            sys.delay, sys.period_constants, sys.variant_constants if vc is None else vc, k_p, k_d, decide, jumps
+        )
+
     return loaded
 
 
@@ -109,14 +158,25 @@ def _broadcast(names, arrays):
     try:
         arrays = np.broadcast_arrays(*arrays)
     except ValueError:
-        shapes = ", ".join(f"{n}: {np.shape(a)}" for n, a in zip(names, arrays))
+        shapes = ", ".join(f"{n}: {np.shape(a)}" for n, a in zip(names, arrays, strict=False))
         raise ValueError(f"{', '.join(names)} must broadcast together, got shapes {shapes}") from None
     shape = arrays[0].shape
     return shape, [np.array(a, dtype=float).ravel() for a in arrays]
 
 
-def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, reference=None, x_prev=None, v_prev=None,
-                   divergence_factor=DIVERGENCE_FACTOR, engine="auto", jumps=True) -> BatchResult:
+def simulate_batch(
+    sys: SampledOscillator,
+    x0,
+    v0=0.0,
+    *,
+    n_samples,
+    reference=None,
+    x_prev=None,
+    v_prev=None,
+    divergence_factor=DIVERGENCE_FACTOR,
+    engine="auto",
+    jumps=True,
+) -> BatchResult:
     """Exact simulation of many initial conditions at once (vectorised ``simulate``).
 
     Parameters
@@ -182,11 +242,28 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, reference=N
     diverge_index = np.full(x.shape, NOT_REACHED, dtype=np.int64)
     jumps = check_bool("jumps", jumps)
     vc = sys.tracking_constants(ramp)
-    engine = choose_engine(engine, x.size * n_samples,
-                           _kernel_loaded(sys, np.array([sys.k_p]), np.array([sys.k_d]), True, bool(jumps), vc))
+    engine = choose_engine(
+        engine, x.size * n_samples, _kernel_loaded(sys, np.array([sys.k_p]), np.array([sys.k_d]), True, bool(jumps), vc)
+    )
     integral = np.zeros_like(x)
-    _run(engine, sys, x, v, x_held, v_held, integral, np.array([sys.k_p]), np.array([sys.k_d]), bound, n_samples,
-         True, stop_index, diverge_index, jumps=bool(jumps), vc=vc)
+    _run(
+        engine,
+        sys,
+        x,
+        v,
+        x_held,
+        v_held,
+        integral,
+        np.array([sys.k_p]),
+        np.array([sys.k_d]),
+        bound,
+        n_samples,
+        True,
+        stop_index,
+        diverge_index,
+        jumps=bool(jumps),
+        vc=vc,
+    )
     stopped = stop_index != NOT_REACHED
     diverged = diverge_index != NOT_REACHED
     # the engines keep I_{j-1}, the integral before the sample they stopped at: add sample j
@@ -198,16 +275,22 @@ def simulate_batch(sys: SampledOscillator, x0, v0=0.0, *, n_samples, reference=N
         y = y - ramp.start
     integral = integral + sys.t_s * y
     return BatchResult(
-        system=sys, n_samples=n_samples,
-        x=x.reshape(shape), v=v.reshape(shape),
-        stopped=stopped.reshape(shape), stop_index=stop_index.reshape(shape),
-        diverged=diverged.reshape(shape), diverge_index=diverge_index.reshape(shape),
-        divergence_bound=bound.reshape(shape), integral=integral.reshape(shape),
+        system=sys,
+        n_samples=n_samples,
+        x=x.reshape(shape),
+        v=v.reshape(shape),
+        stopped=stopped.reshape(shape),
+        stop_index=stop_index.reshape(shape),
+        diverged=diverged.reshape(shape),
+        diverge_index=diverge_index.reshape(shape),
+        divergence_bound=bound.reshape(shape),
+        integral=integral.reshape(shape),
     )
 
 
-def advance_periods(sys: SampledOscillator, x, v, n_periods, *, x_held=None, v_held=None,
-                    k_p=None, k_d=None, engine="auto", jumps=True):
+def advance_periods(
+    sys: SampledOscillator, x, v, n_periods, *, x_held=None, v_held=None, k_p=None, k_d=None, engine="auto", jumps=True
+):
     """Advance many states by n_periods sampling periods (no stop or divergence bookkeeping).
 
     The building block for searches that decide runs by their own tests (e.g. the
@@ -247,14 +330,30 @@ def advance_periods(sys: SampledOscillator, x, v, n_periods, *, x_held=None, v_h
     x, v, x_held, v_held = check_initial(sys, x, v, x_held, v_held, scalar=False, names=("x", "v", "x_held", "v_held"))
     k_p = np.array(sys.k_p) if k_p is None else np.asarray(check_positive("k_p", k_p), dtype=float)
     k_d = np.array(sys.k_d) if k_d is None else np.asarray(check_nonnegative("k_d", k_d), dtype=float)
-    shape, (x, v, x_held, v_held, k_p, k_d) = _broadcast(("x", "v", "x_held", "v_held", "k_p", "k_d"),
-                                                        (x, v, x_held, v_held, k_p, k_d))
+    shape, (x, v, x_held, v_held, k_p, k_d) = _broadcast(
+        ("x", "v", "x_held", "v_held", "k_p", "k_d"), (x, v, x_held, v_held, k_p, k_d)
+    )
     if x.size == 0:  # no runs: the empty state of the broadcast shape (the engines index the first run)
         return tuple(a.reshape(shape) for a in (x, v, x_held, v_held))
     engine = choose_engine(engine, x.size * n_periods, _kernel_loaded(sys, k_p, k_d, False, jumps))  # as _run
     if sys.k_i > 0.0:
         raise ValueError("advance_periods does not carry the integral state: use simulate_batch for k_i > 0")
     none = np.zeros(0, dtype=np.int64)
-    _run(engine, sys, x, v, x_held, v_held, np.zeros_like(x), k_p, k_d, np.array([np.inf]), n_periods, False, none,
-         none, jumps=jumps)
+    _run(
+        engine,
+        sys,
+        x,
+        v,
+        x_held,
+        v_held,
+        np.zeros_like(x),
+        k_p,
+        k_d,
+        np.array([np.inf]),
+        n_periods,
+        False,
+        none,
+        none,
+        jumps=jumps,
+    )
     return tuple(a.reshape(shape) for a in (x, v, x_held, v_held))

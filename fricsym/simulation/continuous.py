@@ -28,6 +28,7 @@ tests; :func:`discrepancy_from_reference` compares the two. :func:`peak_envelope
 peak sequence through the velocity zeros, and :func:`eigenvalue_matched_model` the
 oscillator matched to the sampled map W (Ch. 4.3). numpy/scipy only.
 """
+
 from __future__ import annotations
 
 import math
@@ -39,9 +40,17 @@ import numpy as np
 from .. import _validation as V
 from ..results import NOT_REACHED, result_dataclass
 
-__all__ = ["DryFrictionOscillator", "ContinuousTrajectory", "simulate_continuous",
-           "simulate_continuous_reference", "OVERFLOW_GUARD_FACTOR", "discrepancy_from_reference",
-           "peak_envelope", "EquivalentOscillator", "eigenvalue_matched_model"]
+__all__ = [
+    "DryFrictionOscillator",
+    "ContinuousTrajectory",
+    "simulate_continuous",
+    "simulate_continuous_reference",
+    "OVERFLOW_GUARD_FACTOR",
+    "discrepancy_from_reference",
+    "peak_envelope",
+    "EquivalentOscillator",
+    "eigenvalue_matched_model",
+]
 
 OVERFLOW_GUARD_FACTOR = 1e100
 """A run also ends as ``diverged`` once a peak exceeds this times max(|x0|, |v0|/omega_n, f0),
@@ -72,8 +81,12 @@ class DryFrictionOscillator:
     c: float = 0.0
 
     def __post_init__(self):
-        for name, check in (("m", V.check_positive), ("k", V.check_positive),
-                            ("f_C", V.check_nonnegative), ("c", V.check_finite)):
+        for name, check in (
+            ("m", V.check_positive),
+            ("k", V.check_positive),
+            ("f_C", V.check_nonnegative),
+            ("c", V.check_finite),
+        ):
             object.__setattr__(self, name, V.check_scalar(name, getattr(self, name), check))
 
     @classmethod
@@ -125,8 +138,10 @@ def _arc(osc, y0, v0, tau):
         mu = math.sqrt(max(0.0, sigma**2 - wn2))
         cos = np.cosh(mu * tau)
         sin_over = np.sinh(mu * tau) / mu if mu > 0 else np.asarray(tau, dtype=float)
-    return (growth * (y0 * cos + (v0 - sigma * y0) * sin_over),
-            growth * (v0 * cos + (sigma * v0 - wn2 * y0) * sin_over))
+    return (
+        growth * (y0 * cos + (v0 - sigma * y0) * sin_over),
+        growth * (v0 * cos + (sigma * v0 - wn2 * y0) * sin_over),
+    )
 
 
 def _next_velocity_zero(osc, y0, v0):
@@ -264,8 +279,10 @@ class ContinuousTrajectory:
         x, v = self._evaluate(self, t)
         if np.any(np.isnan(x)):
             end = float(self.peak_times[-1]) if len(self.peak_times) else 0.0
-            raise ValueError(f"t must lie within the computed motion, 0 <= t <= {end:g} s (the run was "
-                             f"not followed further: raise t_end or max_half_cycles), got t = {float(np.max(t)):g}")
+            raise ValueError(
+                f"t must lie within the computed motion, 0 <= t <= {end:g} s (the run was "
+                f"not followed further: raise t_end or max_half_cycles), got t = {float(np.max(t)):g}"
+            )
         return x, v
 
 
@@ -352,8 +369,16 @@ def _follow_arcs(osc, x0, v0, max_half_cycles, amplitude_limit, arc, **dense):
         if abs(x) > amplitude_limit:
             ending["diverged"] = True
             break
-    return ContinuousTrajectory(system=osc, x0=x0, v0=v0, f0=osc.f0, peak_times=np.array(times),
-                                peak_positions=np.array(positions), **ending, **dense)
+    return ContinuousTrajectory(
+        system=osc,
+        x0=x0,
+        v0=v0,
+        f0=osc.f0,
+        peak_times=np.array(times),
+        peak_positions=np.array(positions),
+        **ending,
+        **dense,
+    )
 
 
 def simulate_continuous(sys, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_000, amplitude_limit=math.inf):
@@ -376,8 +401,7 @@ def simulate_continuous(sys, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_0
     -------
     ContinuousTrajectory
     """
-    x0, v0, t_end, max_half_cycles, amplitude_limit = _check_run(sys, x0, v0, t_end, max_half_cycles,
-                                                                 amplitude_limit)
+    x0, v0, t_end, max_half_cycles, amplitude_limit = _check_run(sys, x0, v0, t_end, max_half_cycles, amplitude_limit)
     pieces = []
 
     def arc(t, x, v, s):
@@ -394,12 +418,23 @@ def simulate_continuous(sys, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_0
         y, _ = _arc(sys, y0, v, tau)
         return t + tau, centre + float(y)
 
-    return _follow_arcs(sys, x0, v0, max_half_cycles, amplitude_limit, arc, _pieces=pieces,
-                        _evaluate=_dense_closed_form(sys))
+    return _follow_arcs(
+        sys, x0, v0, max_half_cycles, amplitude_limit, arc, _pieces=pieces, _evaluate=_dense_closed_form(sys)
+    )
 
 
-def simulate_continuous_reference(sys, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_000,
-                                  amplitude_limit=math.inf, rtol=1e-12, atol=1e-13, method="DOP853"):
+def simulate_continuous_reference(
+    sys,
+    x0,
+    v0=0.0,
+    *,
+    t_end=math.inf,
+    max_half_cycles=10_000,
+    amplitude_limit=math.inf,
+    rtol=1e-12,
+    atol=1e-13,
+    method="DOP853",
+):
     """Hybrid ``solve_ivp`` solution (terminal event at v = 0 per arc, stick test, restart).
 
     Same arguments and result as :func:`simulate_continuous` plus the integrator's ``rtol``,
@@ -408,8 +443,7 @@ def simulate_continuous_reference(sys, x0, v0=0.0, *, t_end=math.inf, max_half_c
     """
     from scipy.integrate import solve_ivp
 
-    x0, v0, t_end, max_half_cycles, amplitude_limit = _check_run(sys, x0, v0, t_end, max_half_cycles,
-                                                                 amplitude_limit)
+    x0, v0, t_end, max_half_cycles, amplitude_limit = _check_run(sys, x0, v0, t_end, max_half_cycles, amplitude_limit)
     m, c, k, f_C = sys.m, sys.c, sys.k, sys.f_C
     period_bound = 2 * math.pi / sys.omega_d if sys.zeta < 1 else math.inf
     solutions = []
@@ -426,8 +460,9 @@ def simulate_continuous_reference(sys, x0, v0=0.0, *, t_end=math.inf, max_half_c
         horizon = min(t_end, t + period_bound)
         if not math.isfinite(horizon):
             raise ValueError("t_end must be finite for an arc without a velocity zero (zeta >= 1)")
-        sol = solve_ivp(rhs, (t, horizon), [x, v], method=method, rtol=rtol, atol=atol,
-                        events=velocity_zero, dense_output=True)
+        sol = solve_ivp(
+            rhs, (t, horizon), [x, v], method=method, rtol=rtol, atol=atol, events=velocity_zero, dense_output=True
+        )
         solutions.append((t, sol.t[-1], sol.sol))
         if sol.status != 1:  # no event before the horizon
             return {}
@@ -485,11 +520,12 @@ def discrepancy_from_reference(sys, x0, v0=0.0, *, max_half_cycles, rtol=1e-12):
     t_last = min(exact.peak_times[n - 1], reference.peak_times[n - 1])
     grid = np.linspace(0.0, 1.05 * t_last if exact.stopped and same else t_last, 400)
     (xe, ve), (xr, vr) = exact.dense(grid), reference.dense(grid)
-    return same, {"peak times": float(np.abs(exact.peak_times[:n] - reference.peak_times[:n]).max()),
-                  "peak positions": float(np.abs(exact.peak_positions[:n] - reference.peak_positions[:n]).max()
-                                          / scale),
-                  "dense x": float(np.abs(xe - xr).max() / scale),
-                  "dense v": float(np.abs(ve - vr).max() / (scale * sys.omega_n))}
+    return same, {
+        "peak times": float(np.abs(exact.peak_times[:n] - reference.peak_times[:n]).max()),
+        "peak positions": float(np.abs(exact.peak_positions[:n] - reference.peak_positions[:n]).max() / scale),
+        "dense x": float(np.abs(xe - xr).max() / scale),
+        "dense v": float(np.abs(ve - vr).max() / (scale * sys.omega_n)),
+    }
 
 
 def peak_envelope(n, A0, f0, zeta, *, negative_damping):
@@ -569,5 +605,6 @@ def eigenvalue_matched_model(p, t_s=1.0) -> EquivalentOscillator:
     lam = eigenvalues[np.argmax(eigenvalues.imag)]
     sigma, omega_d = math.log(abs(lam)) / t_s, float(np.angle(lam)) / t_s
     omega_n = math.hypot(sigma, omega_d)
-    return EquivalentOscillator(omega_n, sigma / omega_n, math.exp(math.pi * sigma / omega_d),
-                                math.pi / (omega_d * t_s))
+    return EquivalentOscillator(
+        omega_n, sigma / omega_n, math.exp(math.pi * sigma / omega_d), math.pi / (omega_d * t_s)
+    )

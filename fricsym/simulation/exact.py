@@ -18,6 +18,7 @@ non-finite state, after ~1e308) and everything after them are NaN.
 Tolerances: ``STICK_RTOL`` (the stick test) and ``SNAP_RTOL`` (a velocity zero that falls
 on a sampling instant), defined once in ``fricsym.core.period``. No sympy here.
 """
+
 from __future__ import annotations
 
 import math
@@ -28,8 +29,8 @@ from .._validation import check_initial, check_int, check_positive, check_scalar
 from ..core.period import (
     DIVERGENCE_FACTOR,
     MAX_PIECES,
-    REC_PIECE,
     REC_EVENT_STUCK,
+    REC_PIECE,
     REC_WIDTH,
     SNAP_RTOL,
     STICK_RTOL,
@@ -96,8 +97,17 @@ def divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held, reference=N
     return float(bound) if np.ndim(bound) == 0 else bound
 
 
-def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, reference=None, x_prev=None, v_prev=None,
-             divergence_factor=DIVERGENCE_FACTOR) -> Trajectory:
+def simulate(
+    sys: SampledOscillator,
+    x0,
+    v0=0.0,
+    *,
+    n_samples,
+    reference=None,
+    x_prev=None,
+    v_prev=None,
+    divergence_factor=DIVERGENCE_FACTOR,
+) -> Trajectory:
     """Exact piecewise-analytical simulation of the sampled-data oscillator (the ground truth).
 
     m x'' + b x' + k x + f_C sgn(x') = f_u,j on [t_j, t_j + t_s), f_u,j = -k_p x_{j-d}
@@ -173,12 +183,14 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, reference=None, x
             rec, n_rec = _append(rec, n_rec, j * t_s, x)
             break
         if j == n_samples:
-            integrals[j] = integral + t_s * (quantise(x, sys.quantum) - reference_at(j * t_s, vc.r_start,
-                                                                                      vc.r_velocity))
+            integrals[j] = integral + t_s * (
+                quantise(x, sys.quantum) - reference_at(j * t_s, vc.r_start, vc.r_velocity)
+            )
             break
         while True:  # the record buffer grows and the period is redone (the step is deterministic)
-            step = advance_sample(x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, split, True,
-                                  rec, n_rec)
+            step = advance_sample(
+                x, v, x_held, v_held, integral, k_p, k_d, delay, j * t_s, pc, vc, split, True, rec, n_rec
+            )
             if step[6] <= rec.shape[0]:
                 break
             rec = _grown(rec, step[6])
@@ -192,8 +204,9 @@ def simulate(sys: SampledOscillator, x0, v0=0.0, *, n_samples, reference=None, x
             break
         x, v, n_rec = x_next, v_next, n_next
         xs[j + 1], vs[j + 1] = x, v
-        if diverge_index == NOT_REACHED and escaped(x - reference_at((j + 1) * t_s, vc.r_start, vc.r_velocity),
-                                                    v - vc.r_velocity, bound, omega_loop):
+        if diverge_index == NOT_REACHED and escaped(
+            x - reference_at((j + 1) * t_s, vc.r_start, vc.r_velocity), v - vc.r_velocity, bound, omega_loop
+        ):
             diverge_index = j + 1
     if n_rec == 0:
         rec, n_rec = _append(rec, n_rec, 0.0, x0, v0)
@@ -233,14 +246,14 @@ def _fill_rest(sys, vc, j, x, x_held, v_held, integral, xs, vs, integrals, force
     f_old, f_rest, _, _ = controller_forces(x, 0.0, x_held, v_held, integral, k_p, k_d, j * t_s, t_s, vc)
     if j < len(forces):
         forces[j] = f_old if sys.delay == 1 else f_rest
-        forces[j + 1:] = f_rest  # with k_i > 0 a stop needs y = 0: the integral is constant
+        forces[j + 1 :] = f_rest  # with k_i > 0 a stop needs y = 0: the integral is constant
     xs[j:] = x
     vs[j:] = 0.0
 
 
 def _grown(rec, needed):
     bigger = np.empty((max(2 * rec.shape[0], needed + 16), REC_WIDTH))
-    bigger[:rec.shape[0]] = rec
+    bigger[: rec.shape[0]] = rec
     return bigger
 
 

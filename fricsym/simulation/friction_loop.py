@@ -22,6 +22,7 @@ every sampling instant, so each period is integrated on its own:
 
 No sympy here.
 """
+
 from __future__ import annotations
 
 import math
@@ -30,15 +31,27 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._validation import (check_choice, check_finite, check_initial, check_int, check_open_interval, check_positive,
-                           check_scalar)
+from .._validation import (
+    check_choice,
+    check_finite,
+    check_initial,
+    check_int,
+    check_open_interval,
+    check_positive,
+    check_scalar,
+)
 from ..core.period import DIVERGENCE_FACTOR
 from ..friction import DynamicFrictionLaw, FrictionLaw, Karnopp, StaticFrictionLaw
 from ..results import NOT_REACHED, result_dataclass
 from .system import SampledOscillator, check_system
 
-__all__ = ["FrictionLoopResult", "simulate_friction_loop", "friction_loop_grows",
-           "critical_initial_position_friction_loop", "critical_viscous_damping"]
+__all__ = [
+    "FrictionLoopResult",
+    "simulate_friction_loop",
+    "friction_loop_grows",
+    "critical_initial_position_friction_loop",
+    "critical_viscous_damping",
+]
 
 
 # More velocity events than this in one period means a chattering (ill-posed) setup.
@@ -140,8 +153,10 @@ def _check_loop_system(sys) -> None:
     check_system(sys)
     for name, plain in _NOT_MODELLED.items():
         if getattr(sys, name) != plain:
-            raise ValueError(f"sys.{name} must be {plain:g}: simulate_friction_loop models m, k_p, t_s and delay "
-                             f"(the friction comes from law=); use simulate or simulate_reference for {sys!r}")
+            raise ValueError(
+                f"sys.{name} must be {plain:g}: simulate_friction_loop models m, k_p, t_s and delay "
+                f"(the friction comes from law=); use simulate or simulate_reference for {sys!r}"
+            )
 
 
 def simulate_friction_loop(
@@ -203,8 +218,9 @@ def simulate_friction_loop(
     rtol = check_open_interval("rtol", check_scalar("rtol", rtol), 0.0, 1.0)
 
     force_scale = _friction_level(law)
-    x_scale = max(abs(x0), abs(x_prev), abs(v0) * t_s, force_scale * t_s**2 / m,
-                  force_scale / k_p if k_p > 0 else 0.0, 1e-300)
+    x_scale = max(
+        abs(x0), abs(x_prev), abs(v0) * t_s, force_scale * t_s**2 / m, force_scale / k_p if k_p > 0 else 0.0, 1e-300
+    )
     v_scale = max(abs(v0), x_scale * max(math.sqrt(k_p / m), 1.0 / t_s))
     setup = _Setup(sys, law, m, k_p, t_s, delay, dense_per_sample, rtol, x_scale, v_scale)
 
@@ -296,8 +312,9 @@ def _simulate_smooth(setup: _Setup, x0, v0, x_prev, z0, n_samples, method) -> Fr
     for j in range(n_samples):
         f_u = setup.held_force(list(samples[: j + 1, 0]), j, x_prev)
         forces[j] = f_u
-        sol = solve_ivp(rhs, (times[j], times[j + 1]), y, method=method, args=(f_u,), rtol=setup.rtol,
-                        atol=atol, dense_output=True)
+        sol = solve_ivp(
+            rhs, (times[j], times[j + 1]), y, method=method, args=(f_u,), rtol=setup.rtol, atol=atol, dense_output=True
+        )
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed in sampling period {j}: {sol.message}")
         y = sol.y[:, -1]
@@ -308,9 +325,20 @@ def _simulate_smooth(setup: _Setup, x0, v0, x_prev, z0, n_samples, method) -> Fr
     dense.add(times[-1], samples[-1, 0], samples[-1, 1])
     t_dense, x_dense, v_dense = dense.arrays()
     return FrictionLoopResult(
-        system=setup.system, t=times, x=samples[:, 0].copy(), v=samples[:, 1].copy(), control_force=forces, x_prev=x_prev,
-        z=samples[:, 2:].copy() if dynamic else None, t_dense=t_dense, x_dense=x_dense, v_dense=v_dense,
-        stopped=False, stop_index=NOT_REACHED, stop_time=math.inf, law=law,
+        system=setup.system,
+        t=times,
+        x=samples[:, 0].copy(),
+        v=samples[:, 1].copy(),
+        control_force=forces,
+        x_prev=x_prev,
+        z=samples[:, 2:].copy() if dynamic else None,
+        t_dense=t_dense,
+        x_dense=x_dense,
+        v_dense=v_dense,
+        stopped=False,
+        stop_index=NOT_REACHED,
+        stop_time=math.inf,
+        law=law,
     )
 
 
@@ -331,8 +359,9 @@ def _simulate_mode_machine(setup: _Setup, x0, v0, x_prev, n_samples) -> Friction
 
         event.terminal = True
         event.direction = event_direction
-        sol = solve_ivp(rhs, (t0, t_end), [x, v], method="RK45", events=event, rtol=setup.rtol,
-                        atol=atol, dense_output=True)
+        sol = solve_ivp(
+            rhs, (t0, t_end), [x, v], method="RK45", events=event, rtol=setup.rtol, atol=atol, dense_output=True
+        )
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed on a sliding piece from t = {t0!r}: {sol.message}")
         hit = sol.status == 1
@@ -368,7 +397,7 @@ def _simulate_mode_machine(setup: _Setup, x0, v0, x_prev, n_samples) -> Friction
         forces[j] = f_u
         if at_rest_for_good(j):
             stopped, stop_index = True, j
-            forces[j + 1:] = -setup.k_p * x
+            forces[j + 1 :] = -setup.k_p * x
             xs.extend([x] * (n_samples - j))
             vs.extend([0.0] * (n_samples - j))
             dense.add(times[j:], np.full(n_samples + 1 - j, x), np.zeros(n_samples + 1 - j))
@@ -388,8 +417,14 @@ def _simulate_mode_machine(setup: _Setup, x0, v0, x_prev, n_samples) -> Friction
                 if mode == "slide":
                     rest_since = math.nan
                     t1, x1, v1, hit, piece = integrate(
-                        t, x, 0.0, t_end, lambda vel, s=direction: (f_u - law.kinetic_force(vel, s)) / m,
-                        0.0, -direction)
+                        t,
+                        x,
+                        0.0,
+                        t_end,
+                        lambda vel, s=direction: (f_u - law.kinetic_force(vel, s)) / m,
+                        0.0,
+                        -direction,
+                    )
                     mode = "rest" if hit else "slide"
                 else:
                     continue
@@ -404,20 +439,24 @@ def _simulate_mode_machine(setup: _Setup, x0, v0, x_prev, n_samples) -> Friction
                 rest_since = math.nan
                 direction = 1.0 if f_u > 0 else -1.0
                 t1, x1, v1, hit, piece = integrate(
-                    t, x, v, t_end, lambda _vel: (f_u - law.f_S * direction) / m, direction * law.D_v, direction)
+                    t, x, v, t_end, lambda _vel: (f_u - law.f_S * direction) / m, direction * law.D_v, direction
+                )
                 mode = "slide" if hit else "band"
             else:
                 direction = 1.0 if v > 0 else -1.0
                 target = direction * law.D_v if karnopp else 0.0
                 t1, x1, v1, hit, piece = integrate(
-                    t, x, v, t_end, lambda vel, s=direction: (f_u - law.kinetic_force(vel, s)) / m,
-                    target, -direction)
+                    t, x, v, t_end, lambda vel, s=direction: (f_u - law.kinetic_force(vel, s)) / m, target, -direction
+                )
                 if hit:
                     mode = "band" if karnopp else "rest"
             inside = grid[(grid > piece_start) & (grid < t1)]
             y_inside = piece(inside) if inside.size else np.empty((2, 0))
-            dense.add(np.concatenate(([piece_start], inside)), np.concatenate(([x], y_inside[0])),
-                      np.concatenate(([v], y_inside[1])))
+            dense.add(
+                np.concatenate(([piece_start], inside)),
+                np.concatenate(([x], y_inside[0])),
+                np.concatenate(([v], y_inside[1])),
+            )
             t, x, v = t1, x1, v1
             if mode == "rest":
                 v = 0.0
@@ -427,7 +466,8 @@ def _simulate_mode_machine(setup: _Setup, x0, v0, x_prev, n_samples) -> Friction
         else:
             raise RuntimeError(
                 f"more than {_MAX_EVENTS_PER_PERIOD} velocity events in sampling period {j}: the motion "
-                "chatters on a switching surface (e.g. a Karnopp band edge with viscous friction)")
+                "chatters on a switching surface (e.g. a Karnopp band edge with viscous friction)"
+            )
         xs.append(x)
         vs.append(v)
     else:
@@ -437,14 +477,26 @@ def _simulate_mode_machine(setup: _Setup, x0, v0, x_prev, n_samples) -> Friction
 
     t_dense, x_dense, v_dense = dense.arrays()
     return FrictionLoopResult(
-        system=setup.system, t=times, x=np.array(xs), v=np.array(vs), control_force=forces, x_prev=x_prev, z=None,
-        t_dense=t_dense, x_dense=x_dense, v_dense=v_dense, stopped=stopped, stop_index=stop_index,
-        stop_time=rest_since if stopped else math.inf, law=law,
+        system=setup.system,
+        t=times,
+        x=np.array(xs),
+        v=np.array(vs),
+        control_force=forces,
+        x_prev=x_prev,
+        z=None,
+        t_dense=t_dense,
+        x_dense=x_dense,
+        v_dense=v_dense,
+        stopped=stopped,
+        stop_index=stop_index,
+        stop_time=rest_since if stopped else math.inf,
+        law=law,
     )
 
 
-def friction_loop_grows(sys: SampledOscillator, x0: float, *, law: FrictionLaw, n_samples: int,
-                        rtol: float = 1e-10) -> bool:
+def friction_loop_grows(
+    sys: SampledOscillator, x0: float, *, law: FrictionLaw, n_samples: int, rtol: float = 1e-10
+) -> bool:
     """Does the loop started at rest at ``x0`` grow? (For bisecting the critical position.)
 
     A run of ``n_samples`` periods from (x0, 0) *grows* when the largest |x| of its dense
@@ -472,9 +524,16 @@ def friction_loop_grows(sys: SampledOscillator, x0: float, *, law: FrictionLaw, 
     return bool(np.max(np.abs(run.x_dense[last])) > abs(x0))
 
 
-def critical_initial_position_friction_loop(sys: SampledOscillator, *, law: FrictionLaw, low: float, high: float,
-                                            n_samples: int, steps: int = 20,
-                                            rtol: float = 1e-10) -> tuple[float, float]:
+def critical_initial_position_friction_loop(
+    sys: SampledOscillator,
+    *,
+    law: FrictionLaw,
+    low: float,
+    high: float,
+    n_samples: int,
+    steps: int = 20,
+    rtol: float = 1e-10,
+) -> tuple[float, float]:
     """Bracket of the critical initial position of the loop ``sys`` under ``law``, by bisection.
 
     The start at rest x0 = ``low`` must decay and x0 = ``high`` must grow (the criterion of
@@ -559,8 +618,10 @@ def critical_viscous_damping(sys: SampledOscillator) -> float:
     high = 1.0
     while excess(high) <= 0:  # p_NS(delta) ~ 2 delta: a few doublings at most
         if high == _NS_BINDS_BELOW:
-            raise ValueError(f"sys.p must be below p_NS({_NS_BINDS_BELOW}) = {neimark_sacker_gain(high):.6g} "
-                             f"(beyond it the flip gain limits the damped loop), got {sys.p!r}")
+            raise ValueError(
+                f"sys.p must be below p_NS({_NS_BINDS_BELOW}) = {neimark_sacker_gain(high):.6g} "
+                f"(beyond it the flip gain limits the damped loop), got {sys.p!r}"
+            )
         high = min(2.0 * high, _NS_BINDS_BELOW)
     return scale * brentq(excess, 0.0, high, xtol=1e-14 * high, rtol=1e-12)
 

@@ -6,6 +6,7 @@ for the continuous sliding oscillator (Eq. 2.26) and convex for viscous damping 
 These functions measure that from any run's arrays, whatever simulated it (the exact
 simulator, the friction-law loop, a peer engine). numpy only.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -49,7 +50,7 @@ def half_swing_peaks(t, x) -> tuple[np.ndarray, np.ndarray]:
     t, x = _check_curve(t, x)
     crossings = np.flatnonzero(np.sign(x[1:]) * np.sign(x[:-1]) < 0) + 1
     bounds = np.concatenate(([0], crossings))
-    at = [a + int(np.argmax(np.abs(x[a:b]))) for a, b in zip(bounds[:-1], bounds[1:])]
+    at = [a + int(np.argmax(np.abs(x[a:b]))) for a, b in zip(bounds[:-1], bounds[1:], strict=False)]
     return t[at], np.abs(x[at])
 
 
@@ -133,18 +134,21 @@ def friction_work_per_half_cycle(sys, x, v, control_force) -> np.ndarray:
     """
     check_system(sys)
     if sys.k != 0 or sys.b != 0 or sys.delay != 0:
-        raise ValueError(f"sys must have k = 0, b = 0 and delay = 0 (the work balance has no spring or damper), "
-                         f"got k = {sys.k!r}, b = {sys.b!r}, delay = {sys.delay!r}")
+        raise ValueError(
+            f"sys must have k = 0, b = 0 and delay = 0 (the work balance has no spring or damper), "
+            f"got k = {sys.k!r}, b = {sys.b!r}, delay = {sys.delay!r}"
+        )
     if not sys.f_C > 0:
         raise ValueError(f"sys.f_C must be > 0 (the unit of the work), got {sys.f_C!r}")
     x, v, force = as_float_array("x", x), as_float_array("v", v), as_float_array("control_force", control_force)
     if x.ndim != 1 or v.shape != x.shape or force.shape != (x.size - 1,):
-        raise ValueError(f"x and v must have shape (n + 1,) and control_force (n,), got {x.shape}, {v.shape} "
-                         f"and {force.shape}")
+        raise ValueError(
+            f"x and v must have shape (n + 1,) and control_force (n,), got {x.shape}, {v.shape} and {force.shape}"
+        )
     work = force * np.diff(x) - 0.5 * sys.m * np.diff(v**2)
     reversal = np.flatnonzero(np.sign(v[:-1]) != np.sign(v[1:]))  # the velocity changes sign in period j
     ratios = []
-    for j0, j1 in zip(reversal[:-1], reversal[1:]):
+    for j0, j1 in zip(reversal[:-1], reversal[1:], strict=False):
         deceleration = (force[j1] - np.sign(v[j1]) * sys.f_C) / sys.m
         turn = x[j1] - v[j1] ** 2 / (2 * deceleration)
         first, last = j0 + 1, j1 + 1

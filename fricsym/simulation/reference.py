@@ -16,6 +16,7 @@ object and the ``Trajectory`` container.
 
 No sympy here.
 """
+
 from __future__ import annotations
 
 import math
@@ -23,8 +24,15 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._validation import (check_choice, check_initial, check_int, check_nonnegative, check_open_interval,
-                           check_positive, check_scalar)
+from .._validation import (
+    check_choice,
+    check_initial,
+    check_int,
+    check_nonnegative,
+    check_open_interval,
+    check_positive,
+    check_scalar,
+)
 from ..core.period import DIVERGENCE_FACTOR, escaped, quantise
 from ..results import NOT_REACHED, Trajectory
 from .exact import divergence_bound
@@ -91,8 +99,15 @@ def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks=Non
         applied = f_previous if sys.delay == 1 else f_j  # f_u of this sample, as ``simulate`` reports it
         first = f_previous if old_first else f_j  # the force that acts first
         f_rest = law(y, 0.0, integral_j, r)  # every later sample's force at rest
-        if (sticks is not None and v == 0.0 and rate == 0.0 and (k_i == 0.0 or y == r) and v_hat == 0.0
-                and sticks(first, x) and sticks(f_rest, x)):
+        if (
+            sticks is not None
+            and v == 0.0
+            and rate == 0.0
+            and (k_i == 0.0 or y == r)
+            and v_hat == 0.0
+            and sticks(first, x)
+            and sticks(f_rest, x)
+        ):
             stop_index = j
             xs[j:], vs[j:] = x, 0.0
             integrals[j:] = -integral_j + t_s * (y - r) * np.arange(n_samples + 1 - j)
@@ -116,8 +131,9 @@ def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks=Non
             diverge_index = min(diverge_index, j + 1)
             break
         xs[j + 1], vs[j + 1] = x, v
-        if diverge_index == NOT_REACHED and escaped(x - (ramp.start + rate * ((j + 1) * t_s)), v - rate, bound,
-                                                    sys.omega_loop):
+        if diverge_index == NOT_REACHED and escaped(
+            x - (ramp.start + rate * ((j + 1) * t_s)), v - rate, bound, sys.omega_loop
+        ):
             diverge_index = j + 1
     return xs, vs, forces, integrals, stop_index, diverge_index
 
@@ -125,12 +141,21 @@ def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks=Non
 def _trajectory(sys, method, loop, reversal_times, reversal_positions, reversal_sticks, dense):
     xs, vs, forces, integrals, stop_index, diverge_index = loop
     return Trajectory(
-        system=sys, t=np.arange(len(xs)) * sys.t_s, x=xs, v=vs, control_force=forces,
-        stopped=stop_index != NOT_REACHED, stop_index=stop_index,
+        system=sys,
+        t=np.arange(len(xs)) * sys.t_s,
+        x=xs,
+        v=vs,
+        control_force=forces,
+        stopped=stop_index != NOT_REACHED,
+        stop_index=stop_index,
         reversal_times=np.asarray(reversal_times, dtype=float),
         reversal_positions=np.asarray(reversal_positions, dtype=float),
-        reversal_sticks=np.asarray(reversal_sticks, dtype=bool), method=method,
-        diverged=diverge_index != NOT_REACHED, diverge_index=diverge_index, integral=integrals, _dense=dense,
+        reversal_sticks=np.asarray(reversal_sticks, dtype=bool),
+        method=method,
+        diverged=diverge_index != NOT_REACHED,
+        diverge_index=diverge_index,
+        integral=integrals,
+        _dense=dense,
     )
 
 
@@ -138,8 +163,10 @@ def _plain_only(sys, name):
     """rk4 and smooth model the thesis' loop only (no stiction, integral action, latency, quantiser,
     compensation or differenced velocity; a reference is part of the controller and allowed)."""
     if sys.has_variants:
-        raise ValueError(f"{name} simulates the plain loop (f_S = f_C, k_i = 0, latency = 0, quantum = 0, "
-                         f"compensation = 0, velocity='measured'); use simulate or simulate_reference for {sys!r}")
+        raise ValueError(
+            f"{name} simulates the plain loop (f_S = f_C, k_i = 0, latency = 0, quantum = 0, "
+            f"compensation = 0, velocity='measured'); use simulate or simulate_reference for {sys!r}"
+        )
 
 
 def _fastest_rate(sys):
@@ -178,12 +205,25 @@ def _from_solution(solution):
     def evaluate(t):
         y = solution(t)
         return y[0], y[1]
+
     return evaluate
 
 
-def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, reference=None, x_prev=None, v_prev=None,
-                       rtol=1e-12, atol=None, method="DOP853", stick_rtol=1e-10,
-                       divergence_factor=DIVERGENCE_FACTOR) -> Trajectory:
+def simulate_reference(
+    sys: SampledOscillator,
+    x0,
+    v0=0.0,
+    *,
+    n_samples,
+    reference=None,
+    x_prev=None,
+    v_prev=None,
+    rtol=1e-12,
+    atol=None,
+    method="DOP853",
+    stick_rtol=1e-10,
+    divergence_factor=DIVERGENCE_FACTOR,
+) -> Trajectory:
     """Reference solution by ``solve_ivp`` run as a mode machine (no closed forms).
 
     Each smooth piece m x'' + b x' + k x = f - s f_C (s fixed, f the force acting) is
@@ -267,8 +307,17 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, referen
 
             velocity_zero.terminal = True
             velocity_zero.direction = -s
-            sol = solve_ivp(rhs, (t, t_end), [x, v], method=method, rtol=rtol, atol=atol,
-                            events=velocity_zero, dense_output=True, max_step=max_step)
+            sol = solve_ivp(
+                rhs,
+                (t, t_end),
+                [x, v],
+                method=method,
+                rtol=rtol,
+                atol=atol,
+                events=velocity_zero,
+                dense_output=True,
+                max_step=max_step,
+            )
             if not sol.success:
                 raise RuntimeError(f"solve_ivp failed at t = {t!r}: {sol.message}")
             dense.add(t, _from_solution(sol.sol))
@@ -284,12 +333,22 @@ def simulate_reference(sys: SampledOscillator, x0, v0=0.0, *, n_samples, referen
     loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks, reference)
     if loop[4] != NOT_REACHED:
         dense.add(loop[4] * sys.t_s, _at_rest(loop[0][loop[4]]))
-    ev = list(zip(*events)) if events else ([], [], [])
+    ev = list(zip(*events, strict=False)) if events else ([], [], [])
     return _trajectory(sys, "reference", loop, ev[0], ev[1], ev[2], dense)
 
 
-def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, reference=None, steps_per_sample=100,
-                 x_prev=None, v_prev=None, divergence_factor=DIVERGENCE_FACTOR) -> Trajectory:
+def simulate_rk4(
+    sys: SampledOscillator,
+    x0,
+    v0=0.0,
+    *,
+    n_samples,
+    reference=None,
+    steps_per_sample=100,
+    x_prev=None,
+    v_prev=None,
+    divergence_factor=DIVERGENCE_FACTOR,
+) -> Trajectory:
     """Naive fixed-step RK4 on m x'' + b x' + k x + f_C sgn(x') = f_u with sgn(0) = 0.
 
     The thesis' Matlab simulation (step t_s/100, §2.1). The held force is updated at
@@ -345,14 +404,26 @@ def simulate_rk4(sys: SampledOscillator, x0, v0=0.0, *, n_samples, reference=Non
         return x, v
 
     loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, period, reference=reference)
-    return _trajectory(sys, "rk4", loop, reversal_times, reversal_positions,
-                       np.zeros(len(reversal_times), dtype=bool), None)
+    return _trajectory(
+        sys, "rk4", loop, reversal_times, reversal_positions, np.zeros(len(reversal_times), dtype=bool), None
+    )
 
 
-def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, reference=None, x_prev=None,
-                    v_prev=None,
-                    rtol=1e-10, atol=None, method="LSODA",
-                    divergence_factor=DIVERGENCE_FACTOR) -> Trajectory:
+def simulate_smooth(
+    sys: SampledOscillator,
+    x0,
+    v0=0.0,
+    *,
+    n_samples,
+    epsilon,
+    reference=None,
+    x_prev=None,
+    v_prev=None,
+    rtol=1e-10,
+    atol=None,
+    method="LSODA",
+    divergence_factor=DIVERGENCE_FACTOR,
+) -> Trajectory:
     """The sampled-data oscillator with smooth Coulomb friction f_C tanh(v/epsilon).
 
     m x'' + b x' + k x + f_C tanh(x'/epsilon) = f_u,j, integrated by solve_ivp over one
@@ -406,8 +477,17 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, r
             return [[0.0, 1.0], [-k / m, -(b + slope) / m]]
 
         options = {} if method in ("RK45", "RK23", "DOP853") else {"jac": jac}
-        sol = solve_ivp(rhs, (t, t_end), [x, v], method=method, rtol=rtol,
-                        atol=atol, events=velocity_zero, dense_output=True, **options)
+        sol = solve_ivp(
+            rhs,
+            (t, t_end),
+            [x, v],
+            method=method,
+            rtol=rtol,
+            atol=atol,
+            events=velocity_zero,
+            dense_output=True,
+            **options,
+        )
         if not sol.success:
             raise RuntimeError(f"solve_ivp failed at t = {t!r}: {sol.message}")
         dense.add(t, _from_solution(sol.sol))
@@ -418,5 +498,6 @@ def simulate_smooth(sys: SampledOscillator, x0, v0=0.0, *, n_samples, epsilon, r
     loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, period, reference=reference)
     if not dense.starts:
         dense.add(0.0, lambda t: (np.full_like(t, x0), np.full_like(t, v0)))
-    return _trajectory(sys, "smooth", loop, reversal_times, reversal_positions,
-                       np.zeros(len(reversal_times), dtype=bool), dense)
+    return _trajectory(
+        sys, "smooth", loop, reversal_times, reversal_positions, np.zeros(len(reversal_times), dtype=bool), dense
+    )

@@ -25,6 +25,7 @@ With r = 0, f_hat_C = 0 and the measured velocity this is f_u,j above, bit for b
 
 No sympy here: the simulators are the independent check of the symbolic derivations.
 """
+
 from __future__ import annotations
 
 import math
@@ -74,9 +75,11 @@ def check_reference(reference, name: str = "reference") -> Ramp:
     if isinstance(reference, Ramp):
         return reference
     if isinstance(reference, (str, bytes)) or not np.ndim(reference) == 0:
-        raise TypeError(f"{name} must be None, a number (a constant target) or fricsym.Ramp(start, velocity), "
-                        f"got {reference!r}")
+        raise TypeError(
+            f"{name} must be None, a number (a constant target) or fricsym.Ramp(start, velocity), got {reference!r}"
+        )
     return Ramp(check_scalar(name, reference))
+
 
 #: the thesis' dimensionless groups: name -> (the field, n) with group = field t_s^n/m
 _GROUPS = {"p": ("k_p", 2), "psi": ("f_C", 2), "delta": ("b", 1), "kappa": ("k", 2), "d": ("k_d", 1), "p_i": ("k_i", 3)}
@@ -190,8 +193,10 @@ class SampledOscillator:
         if checked["latency"] > t_s:
             raise ValueError(f"latency must lie in [0, t_s] = [0, {t_s:g}] s, got {checked['latency']!r}")
         if checked["latency"] > 0.0 and checked["delay"] == 1:
-            raise ValueError("latency > 0 needs delay=0 (latency = t_s is the unit delay); got "
-                             f"latency={checked['latency']!r} with delay=1")
+            raise ValueError(
+                "latency > 0 needs delay=0 (latency = t_s is the unit delay); got "
+                f"latency={checked['latency']!r} with delay=1"
+            )
         for name, value in checked.items():
             object.__setattr__(self, name, value)
 
@@ -223,18 +228,28 @@ class SampledOscillator:
         kappa = check_scalar("kappa", kappa, check_nonnegative)
         d = check_scalar("d", d, check_nonnegative)
         groups = {"p": p, "psi": psi, "delta": delta, "kappa": kappa, "d": d}
-        return cls(m=m, t_s=t_s, delay=delay, **{_GROUPS[name][0]: value * m / t_s**_GROUPS[name][1]
-                                                 for name, value in groups.items()})
+        return cls(
+            m=m,
+            t_s=t_s,
+            delay=delay,
+            **{_GROUPS[name][0]: value * m / t_s ** _GROUPS[name][1] for name, value in groups.items()},
+        )
 
     # -- dimensionless groups (each = its field t_s^n/m, see _GROUPS) -----------------
     p = _group("p", "Dimensionless gain p = k_p t_s^2/m = (omega_n t_s)^2 [-] (thesis Eq. 2.35).")
-    psi = _group("psi", "Friction group psi = f_C t_s^2/m (thesis Eq. 2.35): a length [m] for a translating\n"
-                 "        mass (f_C [N], m [kg]), an angle [rad] for a rotating disk (tau_C [N m], J [kg m^2]).")
+    psi = _group(
+        "psi",
+        "Friction group psi = f_C t_s^2/m (thesis Eq. 2.35): a length [m] for a translating\n"
+        "        mass (f_C [N], m [kg]), an angle [rad] for a rotating disk (tau_C [N m], J [kg m^2]).",
+    )
     delta = _group("delta", "Dimensionless damping delta = b t_s/m [-] (Ch. 5).")
     kappa = _group("kappa", "Dimensionless physical stiffness kappa = k t_s^2/m [-].")
     d = _group("d", "Dimensionless derivative gain d = k_d t_s/m [-] (PD control, §3.1: stable iff p/2 < d < 2).")
-    p_i = _group("p_i", "Dimensionless integral gain p_i = k_i t_s^3/m [-] (PID region: p/2 < d < 2,\n"
-                 "        p_i < 2p(2d - p)/(p + 4 - 2d), notebook 06).")
+    p_i = _group(
+        "p_i",
+        "Dimensionless integral gain p_i = k_i t_s^3/m [-] (PID region: p/2 < d < 2,\n"
+        "        p_i < 2p(2d - p)/(p + 4 - 2d), notebook 06).",
+    )
 
     @property
     def f0(self) -> float:
@@ -261,8 +276,14 @@ class SampledOscillator:
     def has_variants(self) -> bool:
         """True for stiction (f_S > f_C), integral action, latency, a quantiser, friction compensation or
         the differenced velocity estimate."""
-        return (self.f_S > self.f_C or self.k_i > 0.0 or self.latency > 0.0 or self.quantum > 0.0
-                or self.compensation > 0.0 or self.velocity != "measured")
+        return (
+            self.f_S > self.f_C
+            or self.k_i > 0.0
+            or self.latency > 0.0
+            or self.quantum > 0.0
+            or self.compensation > 0.0
+            or self.velocity != "measured"
+        )
 
     @property
     def omega_n(self) -> float:
@@ -296,8 +317,15 @@ class SampledOscillator:
         """``fricsym.core.period.variant_constants`` of the system (f_S, k_i, quantum, latency, the
         flow coefficients of the latency's two sub-intervals, compensation and velocity estimate;
         the reference 0), computed on first use."""
-        return variant_constants(self.period_constants, self.f_S, self.k_i, self.quantum, self.latency,
-                                 self.compensation, self.velocity == "difference")
+        return variant_constants(
+            self.period_constants,
+            self.f_S,
+            self.k_i,
+            self.quantum,
+            self.latency,
+            self.compensation,
+            self.velocity == "difference",
+        )
 
     def tracking_constants(self, reference=None):
         """``variant_constants`` with the reference ``reference`` (None, a number or a ``Ramp``)."""
@@ -306,12 +334,11 @@ class SampledOscillator:
             return self.variant_constants
         return self.variant_constants._replace(r_start=ramp.start, r_velocity=ramp.velocity)
 
-    def with_(self, **changes) -> "SampledOscillator":
+    def with_(self, **changes) -> SampledOscillator:
         """Return a validated copy with some fields changed, e.g. ``sys.with_(delay=1)``."""
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
-            raise ValueError(f"with_() got unknown field(s) {sorted(unknown)}; valid: "
-                             f"{[f.name for f in fields(self)]}")
+            raise ValueError(f"with_() got unknown field(s) {sorted(unknown)}; valid: {[f.name for f in fields(self)]}")
         if "f_C" in changes and "f_S" not in changes and self.f_S == self.f_C:
             changes["f_S"] = None  # a Coulomb system stays Coulomb
         return replace(self, **changes)
@@ -324,8 +351,8 @@ class SampledOscillator:
 
     def __repr__(self) -> str:
         extra = "".join(
-            f", {name}={getattr(self, name):.6g}" for name in ("b", "k", "k_d", "k_i", "latency", "quantum",
-                                                             "compensation")
+            f", {name}={getattr(self, name):.6g}"
+            for name in ("b", "k", "k_d", "k_i", "latency", "quantum", "compensation")
             if getattr(self, name)
         )
         if self.velocity != "measured":
