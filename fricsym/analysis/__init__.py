@@ -28,6 +28,8 @@ Modules, one job each:
 * :mod:`.energy` — the energy the ZOH injects and friction removes in each period, §3.2
   (:func:`~.energy.energy_balance`, :func:`~.energy.path_per_period`);
 * :mod:`.periodicity` — the period in samples of a settled motion (:func:`~.periodicity.period_in_samples`).
+* :mod:`.tracking` — following a ramp: smooth or stick-slip (:func:`~.tracking.ramp_response`), the
+  critical velocity, the stick-slip cycle, the largest safe friction compensation.
 """
 
 from .boundary import stop_boundary
@@ -38,6 +40,16 @@ from .refinement import StoppingSet
 from .stepping import DIVERGED, STOPPED, UNDECIDED
 from .stopping import critical_initial_position, highest_gain_for_step, stopping_set
 from .sweeps import critical_initial_position_over_f0, critical_over_f0_cached, stopping_sets_over_f0
+from .tracking import (
+    CriticalVelocity,
+    RampResponse,
+    SafeCompensation,
+    StickSlipCycle,
+    critical_velocity,
+    largest_safe_compensation,
+    ramp_response,
+    stick_slip_cycle,
+)
 
 __all__ = [
     "STOPPED",
@@ -59,8 +71,16 @@ __all__ = [
     "basin_of_attraction",
     "escape_radius",
     "hunting_cycle",
+    "RampResponse",
+    "CriticalVelocity",
+    "StickSlipCycle",
+    "SafeCompensation",
+    "ramp_response",
+    "critical_velocity",
+    "stick_slip_cycle",
+    "largest_safe_compensation",
 ]
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return sorted(__all__)
