@@ -74,6 +74,7 @@ __all__ = [
     "TRACKING_STATES",
     "MIN_HORIZON",
     "MAX_HORIZON",
+    "SETTLED",
     "RampResponse",
     "CriticalVelocity",
     "StickSlipCycle",
@@ -94,6 +95,8 @@ TRACKING_STATES = (SMOOTH, STICK_SLIP, REVERSING, GROWING, DIVERGED_RAMP)
 MIN_HORIZON, MAX_HORIZON = 1_000, 2_000_000
 #: the error's deviation below this fraction of its scale is round-off, not growth
 ROUND_OFF = 1e-9
+#: a smooth run of the default horizon is doubled until its error moves by at most this fraction per period
+SETTLED = 1e-13
 #: settling runs of a regulation step: this many sampling periods at least, and at most
 MIN_SETTLING_HORIZON, MAX_SETTLING_HORIZON = 1_000, 200_000
 
@@ -339,7 +342,10 @@ def ramp_response(
     start : float, optional
         r(0) = x0 [m (rad)], finite (default 0).
     n_samples : int, optional
-        The horizon [samples], >= 2; default :func:`ramp_horizon` (``n_cycles`` cycles).
+        The horizon [samples], >= 2; default :func:`ramp_horizon` (``n_cycles`` cycles), and
+        where that run is smooth, doubled (up to ``MAX_HORIZON``) until its error moves by at
+        most ``SETTLED`` (1e-13) of max(|e|, f0) in the last period: ``tracking_error`` is
+        then the steady error to about that accuracy (for a geometric decay not too slow).
     n_cycles : int, optional
         Longest stick-slip cycles the default horizon holds, >= 2 (default 10).
     window : float, optional
@@ -350,7 +356,18 @@ def ramp_response(
     RampResponse
     """
     velocity, start, n_samples, n_cycles, window = _checked(sys, velocity, start, n_samples, n_cycles, window)
-    return _verdict(_run(sys, velocity, start, n_samples, n_cycles), velocity, start, window)
+    response = _verdict(_run(sys, velocity, start, n_samples, n_cycles), velocity, start, window)
+    horizon = response.n_samples
+    # a smooth run's error converges geometrically: lengthen the default run until it has settled
+    while n_samples is None and response.smooth and horizon < MAX_HORIZON and not _settled(sys, response):
+        horizon = min(2 * horizon, MAX_HORIZON)
+        response = _verdict(_run(sys, velocity, start, horizon, n_cycles), velocity, start, window)
+    return response
+
+
+def _settled(sys: SampledOscillator, response: RampResponse) -> bool:
+    """The sampled error moves by at most SETTLED of its scale max(|e|, f0) in the last period."""
+    return response.error_change <= SETTLED * max(abs(response.tracking_error), sys.f0)
 
 
 def critical_velocity(
@@ -415,7 +432,8 @@ def critical_velocity(
 
     def state(speed: float) -> str:
         if speed not in verdicts:
-            verdicts[speed] = ramp_response(sys, speed, n_cycles=n_cycles, window=window).state
+            run = _run(sys, speed, 0.0, None, n_cycles)  # the decision: one run of the default horizon
+            verdicts[speed] = _verdict(run, speed, 0.0, window).state
         return verdicts[speed]
 
     def no_stick_slip(speeds: np.ndarray) -> np.ndarray:
@@ -568,6 +586,9 @@ def largest_safe_compensation(
     n_scan = V.check_int("n_scan", n_scan, low=2)
     n_starts = V.check_int("n_starts", n_starts, low=4)
     V.check_choice("engine", engine, ENGINES)
+    top = 2.0 * sys.f_C if c_max is None else V.check_scalar("c_max", c_max, V.check_positive)
+    if n_samples is not None:
+        n_samples = V.check_int("n_samples", n_samples, low=1)
     band = _static(sys) / (sys.k_p + sys.k)
     uncompensated = sys.with_(compensation=0.0)
     if step is None:
@@ -582,8 +603,7 @@ def largest_safe_compensation(
         step = V.check_scalar("step", step, V.check_positive)
         if not step > band:
             raise ValueError(f"step must be > the static band f_S/(k_p + k) = {band:g}, got {step!r}")
-    top = 2.0 * sys.f_C if c_max is None else V.check_scalar("c_max", c_max, V.check_positive)
-    horizon = settling_horizon(sys, step) if n_samples is None else V.check_int("n_samples", n_samples, low=1)
+    horizon = settling_horizon(sys, step) if n_samples is None else n_samples
     x_min = band * (1.0 + 1e-9)  # just outside the band (inside it every start rests at once)
 
     def unsafe(compensations: np.ndarray) -> np.ndarray:

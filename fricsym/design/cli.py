@@ -83,6 +83,20 @@ def _parser():
         default=None,
         help="step for the settling runs [m or rad] (default: half the largest safe step)",
     )
+    track = parser.add_argument_group("tracking a ramp")
+    track.add_argument(
+        "--ramp",
+        type=float,
+        default=None,
+        help="speed of a ramp to follow [m/s or rad/s], > 0: adds the tracking error, smooth or stick-slip, "
+        "and the critical velocity per gain (default: no ramp)",
+    )
+    track.add_argument(
+        "--compensation",
+        type=float,
+        default=0.0,
+        help="friction compensation added by the controller [N or N m], >= 0 (default 0)",
+    )
     parser.add_argument("--out", type=Path, required=True, help="output folder (table and figure)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
@@ -139,6 +153,8 @@ def main(argv=None) -> int:
             b=args.b,
             k=args.k,
             quantum=args.quantum,
+            ramp=args.ramp,
+            compensation=args.compensation,
             step=args.step,
             progress=not args.no_progress,
             **static,

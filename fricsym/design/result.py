@@ -91,6 +91,21 @@ class DesignResult:
         exact sampled cycle is 5.9 % larger in amplitude and its period 7.3 % shorter; the
         same loop sampled at t_s/4: 2.1 % and 2.6 % (tests/test_design_hunting.py).
     limits : GainLimits
+    ramp : float or None
+        The ramp's speed V [m/s (rad/s)] of the tracking answers (``design(ramp=...)``); None: none.
+    tracking_error : ndarray
+        r - x at the end of the exact ramp run from rest [m (rad)]
+        (``fs.analysis.ramp_response``): the steady tracking error where the ramp is followed
+        smoothly, (f_C - f_hat_C + b V)/k_p for PD control with k = 0; the last lag of the
+        cycle where it stick-slips. NaN without a ramp.
+    tracking_state : ndarray of str
+        How the ramp is followed: ``"smooth"``, ``"stick-slip"``, or for a loop that is not
+        stable without friction ``"growing"``/``"diverged"``/``"reversing"``
+        (``fs.analysis.tracking``); ``""`` without a ramp.
+    critical_velocity : ndarray
+        V_c [m/s (rad/s)] (``fs.analysis.critical_velocity``): the loop stick-slips below it,
+        not above; 0.0 where no speed from 1e-3 f0/t_s on stick-slips, ``inf`` where every
+        speed up to 1e3 f0/t_s does; NaN without a ramp.
     """
 
     system: object
@@ -121,6 +136,10 @@ class DesignResult:
     hunting_frequency_formula: np.ndarray
     hunting_amplitude_formula: np.ndarray
     limits: GainLimits
+    ramp: float | None = None
+    tracking_error: np.ndarray | None = None
+    tracking_state: np.ndarray | None = None
+    critical_velocity: np.ndarray | None = None
 
     @property
     def position_unit(self) -> str:
@@ -164,6 +183,15 @@ class DesignResult:
             if np.any(self.k_i > 0)
             else []
         )
+        tracking = (
+            [
+                ("tracking_error", pos, self.tracking_error),
+                ("tracking", "", self.tracking_state),
+                ("critical_velocity", f"{pos}/s", self.critical_velocity),
+            ]
+            if self.ramp is not None
+            else []
+        )
         return [
             ("k_p", gain, self.k_p),
             ("k_d", gain.replace("/", " s/"), self.k_d),
@@ -178,6 +206,7 @@ class DesignResult:
             ("error_band", pos, self.error_band),
             ("linear_stable", "", self.linear_stable),
             *hunting,
+            *tracking,
         ]
 
     def to_table(self, fmt="text"):

@@ -3,7 +3,8 @@
 Every gain is one pure task (:func:`answer_gain` on a :class:`GainTask`, run through
 ``fricsym.parallel``): the boundary search for the largest step that settles, the derived
 formula beside it, the frictionless loop's stability, and one exact settling run (with
-integral action lengthened until its hunting cycle is decided). The answers come back as a
+integral action lengthened until its hunting cycle is decided), and with a ramp the exact ramp
+run and the critical velocity (``fricsym.analysis.tracking``). The answers come back as a
 :class:`GainAnswers` and :func:`design` gathers them into a :class:`DesignResult`.
 """
 
@@ -15,13 +16,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validation as V
+from ..analysis.tracking import MAX_SETTLING_HORIZON as MAX_HORIZON
+from ..analysis.tracking import MIN_SETTLING_HORIZON as MIN_HORIZON
+from ..analysis.tracking import settling_horizon
 from .limits import error_band, gain_limits, loop_eigenvalues
 from .result import DesignResult
 
 __all__ = ["design", "GainTask", "GainAnswers", "answer_gain", "MIN_HORIZON", "MAX_HORIZON", "MAX_HUNTING_HORIZON"]
 
-#: settling runs: this many sampling periods at least, and at most
-MIN_HORIZON, MAX_HORIZON = 1_000, 200_000
 #: hunting runs (integral action) are doubled from the settling horizon up to this many periods
 MAX_HUNTING_HORIZON = 1_600_000
 
@@ -47,6 +49,8 @@ class GainTask:
     pd_stable : float or None
         ``fs.formulas.pd_stable`` of the gain (1.0/0.0) when already evaluated (all gains at
         once, :func:`design`); None: evaluated by the task where it applies.
+    ramp : float or None
+        The ramp's speed V [m/s (rad/s)] of the tracking answers; None: no ramp run.
     """
 
     system: object
@@ -55,6 +59,7 @@ class GainTask:
     rtol: float
     largest_step: float | None = None
     pd_stable: float | None = None
+    ramp: float | None = None
 
 
 @dataclass(frozen=True)
@@ -77,6 +82,9 @@ class GainAnswers:
     hunting_amplitude: float = 0.0
     hunting_cycles: int = 0
     hunting_state: str = ""
+    tracking_error: float = math.nan
+    tracking_state: str = ""
+    critical_velocity: float = math.nan
 
 
 def design(
@@ -96,6 +104,8 @@ def design(
     k=0.0,
     k_i=0.0,
     quantum=0.0,
+    ramp=None,
+    compensation=0.0,
     step=None,
     n_samples=None,
     rtol=1e-6,
@@ -136,6 +146,17 @@ def design(
     quantum : float, optional
         Encoder resolution [m (rad)], >= 0 (2 pi/2000 for 2000 counts/rev); widens the
         band by k_p quantum/2/(k_p + k) (loop quantisation needs the core's ``quantum``).
+    ramp : float, optional
+        Speed V [m/s (rad/s)] of a ramp r(t) = V t to follow, 0 < V < inf: adds per gain the
+        tracking answers of one exact run from rest (``fs.analysis.ramp_response``: the
+        tracking error r - x at its end, and whether it slides smoothly or stick-slips) and
+        the critical velocity (``fs.analysis.critical_velocity`` at ``rtol``, at most 1e-3).
+        Default None: no tracking answers (NaN and "").
+    compensation : float, optional
+        Friction compensation f_hat_C [N (N m)], 0 <= f_hat_C < inf, added as f_hat_C sgn(v)
+        by the controller (``SampledOscillator(compensation=...)``) in every answer; 0
+        (default) leaves the loop as it is. With compensation the largest step is the stop
+        boundary of the variants (``fs.analysis.stop_boundary``) and no formula applies.
     step : float, optional
         Step [m (rad)] for the settling runs, > 0; default half of each gain's largest
         safe step (0.5 rad/m where every step settles).
@@ -188,6 +209,9 @@ def design(
     k = V.check_scalar("k", k, V.check_nonnegative)
     ki = _per_gain("k_i", k_i, gains)
     quantum = V.check_scalar("quantum", quantum, V.check_nonnegative)
+    if ramp is not None:
+        ramp = V.check_scalar("ramp", ramp, V.check_positive)
+    compensation = V.check_scalar("compensation", compensation, V.check_nonnegative)
     if step is not None:
         step = V.check_scalar("step", step, V.check_positive)
     if n_samples is not None:
@@ -197,7 +221,12 @@ def design(
     # the newer core's parameters only when asked for: today's core works, a newer one is used
     extra = {
         name: value
-        for name, value, default in (("f_S", static, None), ("latency", latency, 0.0), ("quantum", quantum, 0.0))
+        for name, value, default in (
+            ("f_S", static, None),
+            ("latency", latency, 0.0),
+            ("quantum", quantum, 0.0),
+            ("compensation", compensation, 0.0),
+        )
         if value != default
     }
 
@@ -235,7 +264,7 @@ def design(
     from ..parallel import run_chunks
 
     tasks = (
-        GainTask(sys, step, n_samples, rtol, largest, pd)
+        GainTask(sys, step, n_samples, rtol, largest, pd, ramp)
         for sys, largest, pd in zip(systems, _plain_boundaries(systems, rtol), _pd_stable_column(systems), strict=False)
     )
     try:
@@ -261,6 +290,8 @@ def design(
             "hunting_period",
             "hunting_frequency",
             "hunting_amplitude",
+            "tracking_error",
+            "critical_velocity",
         )
     }
     flags = {name: column(name, bool) for name in ("settled", "diverged", "linear_stable", "hunting")}
@@ -282,6 +313,8 @@ def design(
         hunting_frequency_formula=formula_hunt[:, 0],
         hunting_amplitude_formula=formula_hunt[:, 1],
         limits=gain_limits(mass, t_s, b, k, delay, extra),
+        ramp=ramp,
+        tracking_state=column("tracking_state", object).astype(str),
     )
 
 
@@ -290,6 +323,7 @@ def answer_gain(task: GainTask) -> GainAnswers:
     from .. import formulas
     from ..analysis import critical_initial_position, hunting_cycle, stop_boundary
     from ..analysis.hunting import TOO_SHORT
+    from ..analysis.tracking import critical_velocity, ramp_response
     from ..simulation import SampledOscillator, simulate
 
     sys, step, n_samples, rtol = task.system, task.step, task.n_samples, task.rtol
@@ -310,7 +344,7 @@ def answer_gain(task: GainTask) -> GainAnswers:
         if not stable:
             plain_crit = critical_initial_position(plain, rtol=1e-3)
             top = 4.0 * plain_crit if math.isfinite(plain_crit) else 1e3 * plain.f0
-            horizon = n_samples if n_samples is not None else _horizon(plain, top)
+            horizon = n_samples if n_samples is not None else settling_horizon(plain, top)
             largest = _divergence_boundary(sys, 1.001 * plain.f0, top, horizon, max(rtol, 1e-6))
     elif sys.has_variants:
         # stiction, latency or a quantiser: no escape-region proof, so the boundary is the
@@ -319,7 +353,7 @@ def answer_gain(task: GainTask) -> GainAnswers:
         top = 4.0 * critical_initial_position(plain, rtol=1e-3)
         largest = math.inf
         if math.isfinite(top):
-            horizon = n_samples if n_samples is not None else _horizon(plain, top)
+            horizon = n_samples if n_samples is not None else settling_horizon(plain, top)
             largest = stop_boundary(sys, 1.001 * plain.f0, top, n_samples=horizon, rtol=max(rtol, 1e-6))
     elif task.largest_step is not None:
         largest = task.largest_step
@@ -337,7 +371,7 @@ def answer_gain(task: GainTask) -> GainAnswers:
             sys.p / 2 < sys.d < 2.0 and sys.p_i < float(formulas.pid_integral_gain_limit(sys.p, sys.d))
         )
     x0 = step if step is not None else (0.5 * largest if math.isfinite(largest) else 0.5)
-    horizon = n_samples if n_samples is not None else _horizon(sys, x0)
+    horizon = n_samples if n_samples is not None else settling_horizon(sys, x0)
     tr = simulate(sys, x0, 0.0, n_samples=horizon)
     hunt = {}
     if integral_action:
@@ -361,6 +395,14 @@ def answer_gain(task: GainTask) -> GainAnswers:
     if tr.stopped:
         settling = float(tr.stop_index) * t_s
         final = abs(float(tr.x[-1]))
+    tracking = {}
+    if task.ramp is not None:
+        response = ramp_response(sys, task.ramp)
+        tracking = dict(
+            tracking_error=response.tracking_error,
+            tracking_state=response.state,
+            critical_velocity=critical_velocity(sys, rtol=min(rtol, 1e-3)).value,
+        )
     return GainAnswers(
         largest_step=largest,
         largest_step_formula=formula_value,
@@ -373,6 +415,7 @@ def answer_gain(task: GainTask) -> GainAnswers:
         settling_time=settling,
         final_error=final,
         **hunt,
+        **tracking,
     )
 
 
@@ -413,7 +456,10 @@ def _slow_windup_cycle(sys):
 
 
 def _pd_stable_column(systems):
-    """``fs.formulas.pd_stable`` (1.0/0.0) of every gain where it applies (k = 0, no latency, k_i = 0), at once; None elsewhere."""
+    """``fs.formulas.pd_stable`` (1.0/0.0) of every gain where it applies (k = 0, no latency, k_i = 0), at once.
+
+    None elsewhere.
+    """
     from .. import formulas
 
     where = [i for i, sys in enumerate(systems) if sys.k == 0.0 and sys.latency == 0.0 and sys.k_i == 0.0]
@@ -527,18 +573,9 @@ def _formula_step(sys):
 def _extras_of(sys):
     """The parameters of a newer core that no derived formula covers, when set."""
     out = {}
-    for name, default in (("latency", 0.0), ("quantum", 0.0), ("k_i", 0.0)):
+    for name, default in (("latency", 0.0), ("quantum", 0.0), ("k_i", 0.0), ("compensation", 0.0)):
         if getattr(sys, name, default) != default:
             out[name] = getattr(sys, name)
     if getattr(sys, "f_S", None) not in (None, getattr(sys, "f_C", None)):
         out["f_S"] = sys.f_S
     return out
-
-
-def _horizon(sys, step):
-    """Samples for a settling run: ~20 half cycles per f0 of step, clipped (a horizon only)."""
-    theta = min(math.sqrt(sys.p), math.pi / 2)  # angle per sample, roughly; a horizon needs no more
-    half = math.pi / theta
-    f0 = sys.f_C / (sys.k_p + sys.k) if sys.f_C > 0 else step
-    n = 20.0 * half * (step / f0 + 5.0)
-    return int(min(MAX_HORIZON, max(MIN_HORIZON, math.ceil(n))))
