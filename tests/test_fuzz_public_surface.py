@@ -158,6 +158,17 @@ EXAMPLES = {
     "analysis.escape_radius": lambda _: dict(sys=_sys()),
     "analysis.hunting_cycle": lambda _: _run(),
     "analysis.highest_gain_for_step": lambda _: dict(sys=_scanned(), step=0.05, k_p_min=0.5, k_p_max=2.0, xtol=0.1),
+    # -- tracking analysis (issue 26: fs.analysis.tracking; stiction for the stick-slip, cheap horizons)
+    "analysis.ramp_response": lambda _: dict(sys=_scanned().with_(f_S=0.02), velocity=0.005, n_samples=200),
+    "analysis.critical_velocity": lambda _: dict(
+        sys=_scanned(), rtol=0.01, v_low=0.01, v_high=0.1, n_scan=2, n_cycles=2, window=0.5
+    ),
+    "analysis.stick_slip_cycle": lambda _: dict(
+        sys=_scanned().with_(f_S=0.02), velocity=0.005, n_samples=300, min_cycles=1
+    ),
+    "analysis.largest_safe_compensation": lambda _: dict(
+        sys=_scanned(), step=0.02, c_max=0.01, rtol=0.05, n_scan=2, n_starts=4, n_samples=100, engine="numpy"
+    ),
     # -- design
     "design.design": lambda _: dict(m=0.7, f_C=0.1, t_s=0.05, k_p=2.0, n_samples=40),
     "design.error_band": lambda _: dict(k_p=2.0, f_C=0.1),
@@ -239,6 +250,16 @@ NOT_INPUT = {
             "identification.FreeDecayFit",
             "identification.DecayRecord",
             "friction.ImposedMotion",
+        )
+    },
+    # -- tracking analysis (issue 26): its result containers
+    **{
+        name: _OUTPUT
+        for name in (
+            "analysis.RampResponse",
+            "analysis.CriticalVelocity",
+            "analysis.StickSlipCycle",
+            "analysis.SafeCompensation",
         )
     },
     "results.TrajectoryProtocol": "a typing protocol (what every single-run result has), never called",

@@ -60,6 +60,7 @@ from __future__ import annotations
 import inspect as _inspect
 import sys as _sys
 import types as _types
+from typing import Any
 
 from .limits import GainLimits, error_band, loop_eigenvalues
 from .result import DesignResult
@@ -74,12 +75,12 @@ __signature__ = _inspect.signature(design)
 class _CallablePackage(_types.ModuleType):
     """``fs.design(...)`` is :func:`design` (module docstring: why the package is callable)."""
 
-    def __call__(self, *args, **kwargs):
+    def __call__(self, *args: Any, **kwargs: Any) -> DesignResult:
         return design(*args, **kwargs)
 
 
 _sys.modules[__name__].__class__ = _CallablePackage
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return sorted(__all__)

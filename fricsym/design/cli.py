@@ -20,7 +20,7 @@ from .sweep import design
 __all__ = ["main"]
 
 
-def _range(text):
+def _range(text: str) -> tuple[float, float, int | None]:
     """'lo:hi' or 'lo:hi:n' -> (lo, hi, n or None)."""
     parts = text.split(":")
     if len(parts) not in (2, 3):
@@ -37,7 +37,7 @@ def _range(text):
     return lo, hi, n
 
 
-def _parser():
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m fricsym design",
         description="Gain design of a sampled position loop with Coulomb friction, in physical units: per "
@@ -102,10 +102,10 @@ def _parser():
     return parser
 
 
-def _join_negative_values(argv):
+def _join_negative_values(argv: list[str]) -> list[str]:
     """``--J -1`` -> ``--J=-1``: argparse takes a token like ``-431e-7`` for an option, so a
     negative value would never reach the range checks; joined to its option it does."""
-    out = []
+    out: list[str] = []
     for token in argv:
         if out and out[-1].startswith("--") and "=" not in out[-1] and token.startswith("-") and _is_number(token):
             out[-1] = f"{out[-1]}={token}"
@@ -114,7 +114,7 @@ def _join_negative_values(argv):
     return out
 
 
-def _is_number(text):
+def _is_number(text: str) -> bool:
     """A number, or numbers joined by ':' (the LO:HI[:N] of --kp-range)."""
     try:
         [float(part) for part in text.split(":")]
@@ -123,7 +123,7 @@ def _is_number(text):
     return True
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     """``python -m fricsym design``: print the per-gain table, write ``design.csv`` and ``design.png``."""
     parser = _parser()
     args = parser.parse_args(_join_negative_values(_sys.argv[1:] if argv is None else list(argv)))

@@ -12,15 +12,16 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _validation as V
 from ..core import loop as core_loop
-from ..simulation.system import check_system
+from ..simulation.system import SampledOscillator, check_system
 
 __all__ = ["loop_eigenvalues", "GainLimits", "gain_limits", "error_band"]
 
 
-def loop_eigenvalues(sys):
+def loop_eigenvalues(sys: SampledOscillator) -> np.ndarray:
     """Eigenvalues of the frictionless loop's one-period map (``fricsym.core.loop.loop_eigenvalues``).
 
     Without friction the sampled loop is linear, z_{j+1} = M z_j with z = (x, t_s v) (and
@@ -71,7 +72,7 @@ class GainLimits:
     pd_delayed_k_d: float
 
 
-def gain_limits(mass, t_s, b, k, delay, extra) -> GainLimits:
+def gain_limits(mass: float, t_s: float, b: float, k: float, delay: int, extra: dict[str, float]) -> GainLimits:
     """The :class:`GainLimits` of the loop (m [kg], t_s [s], b [N s/m], k [N/m], delay; ``extra``:
     the loop variants set, e.g. ``{"latency": ...}``, where no formula applies)."""
     from .. import formulas
@@ -96,7 +97,9 @@ def gain_limits(mass, t_s, b, k, delay, extra) -> GainLimits:
     )
 
 
-def error_band(k_p, f_C, *, f_S=None, quantum=0.0, k=0.0):
+def error_band(
+    k_p: ArrayLike, f_C: float, *, f_S: float | None = None, quantum: float = 0.0, k: float = 0.0
+) -> np.ndarray | float:
     """Half-width of the set where the loop can rest, (f_S + k_p quantum/2)/(k_p + k) [m (rad)].
 
     At rest the held force -k_p y (y the encoder reading, |y - x| <= quantum/2) plus the

@@ -4,11 +4,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from .. import _validation as V
 from .limits import GainLimits
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ..simulation.system import SampledOscillator
 
 __all__ = ["DesignResult", "format_cell"]
 
@@ -108,7 +115,7 @@ class DesignResult:
         speed up to 1e3 f0/t_s does; NaN without a ramp.
     """
 
-    system: object
+    system: SampledOscillator
     rotation: bool
     k_p: np.ndarray
     k_d: np.ndarray
@@ -136,10 +143,10 @@ class DesignResult:
     hunting_frequency_formula: np.ndarray
     hunting_amplitude_formula: np.ndarray
     limits: GainLimits
-    ramp: float | None = None
-    tracking_error: np.ndarray | None = None
-    tracking_state: np.ndarray | None = None
-    critical_velocity: np.ndarray | None = None
+    ramp: float | None
+    tracking_error: np.ndarray
+    tracking_state: np.ndarray
+    critical_velocity: np.ndarray
 
     @property
     def position_unit(self) -> str:
@@ -149,7 +156,7 @@ class DesignResult:
     def gain_unit(self) -> str:
         return "N m/rad" if self.rotation else "N/m"
 
-    def feasible(self, step, accuracy=None):
+    def feasible(self, step: float, accuracy: float | None = None) -> np.ndarray:
         """Gains whose largest safe step exceeds ``step`` and whose band is within ``accuracy``.
 
         Parameters
@@ -169,7 +176,7 @@ class DesignResult:
             ok &= self.error_band <= V.check_positive("accuracy", accuracy)
         return ok
 
-    def columns(self):
+    def columns(self) -> list[tuple[str, str, np.ndarray]]:
         """(header, unit, values) of the table's columns."""
         pos, gain = self.position_unit, self.gain_unit
         integral = [("k_i", gain.replace("/", "/(") + " s)", self.k_i)] if np.any(self.k_i > 0) else []
@@ -209,7 +216,7 @@ class DesignResult:
             *tracking,
         ]
 
-    def to_table(self, fmt="text"):
+    def to_table(self, fmt: str = "text") -> str:
         """The per-gain table as text: ``"text"`` (aligned), ``"markdown"`` or ``"csv"``."""
         V.check_choice("fmt", fmt, ("text", "markdown", "csv"))
         cols = self.columns()
@@ -224,7 +231,7 @@ class DesignResult:
         fmt_row = lambda row: "  ".join(cell.rjust(w) for cell, w in zip(row, widths, strict=False))  # noqa: E731
         return "\n".join([fmt_row(head)] + [fmt_row(r) for r in body]) + "\n"
 
-    def plot(self, ax=None):
+    def plot(self, ax: Axes | None = None) -> Figure:
         """Chart in physical units: k_p (log) vs the largest safe step, colour = settling time.
 
         The exact boundary (line), the derived formula (dashed), the error band (shaded:
@@ -237,7 +244,7 @@ class DesignResult:
         if ax is None:
             fig, ax = plt.subplots(figsize=(7.0, 4.0))
         else:
-            fig = ax.figure
+            fig = cast("Figure", ax.figure)  # the figure of a given Axes (a SubFigure's Axes are not drawn here)
         pos = self.position_unit
         finite = np.isfinite(self.largest_step)
         ax.plot(
@@ -338,7 +345,7 @@ class DesignResult:
         return fig
 
 
-def format_cell(value) -> str:
+def format_cell(value: float | str | np.generic) -> str:
     """One table cell: 4 significant digits, "yes"/"no", "-" for NaN and empty text, "inf"."""
     if isinstance(value, (bool, np.bool_)):
         return "yes" if value else "no"

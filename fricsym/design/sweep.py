@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -21,6 +22,12 @@ from ..analysis.tracking import MIN_SETTLING_HORIZON as MIN_HORIZON
 from ..analysis.tracking import settling_horizon
 from .limits import error_band, gain_limits, loop_eigenvalues
 from .result import DesignResult
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..analysis.hunting import HuntingCycle
+    from ..simulation.system import SampledOscillator
 
 __all__ = ["design", "GainTask", "GainAnswers", "answer_gain", "MIN_HORIZON", "MAX_HORIZON", "MAX_HUNTING_HORIZON"]
 
@@ -53,7 +60,7 @@ class GainTask:
         The ramp's speed V [m/s (rad/s)] of the tracking answers; None: no ramp run.
     """
 
-    system: object
+    system: SampledOscillator
     step: float | None
     n_samples: int | None
     rtol: float
@@ -88,31 +95,31 @@ class GainAnswers:
 
 
 def design(
-    m=None,
-    f_C=None,
+    m: float | None = None,
+    f_C: float | None = None,
     *,
-    J=None,
-    tau_C=None,
-    t_s,
-    k_p,
-    k_d=0.0,
-    f_S=None,
-    tau_S=None,
-    delay=0,
-    latency=0.0,
-    b=0.0,
-    k=0.0,
-    k_i=0.0,
-    quantum=0.0,
-    ramp=None,
-    compensation=0.0,
-    step=None,
-    n_samples=None,
-    rtol=1e-6,
-    progress=False,
-    workers=1,
-    client=None,
-):
+    J: float | None = None,
+    tau_C: float | None = None,
+    t_s: float,
+    k_p: ArrayLike,
+    k_d: ArrayLike = 0.0,
+    f_S: float | None = None,
+    tau_S: float | None = None,
+    delay: int = 0,
+    latency: float = 0.0,
+    b: float = 0.0,
+    k: float = 0.0,
+    k_i: ArrayLike = 0.0,
+    quantum: float = 0.0,
+    ramp: float | None = None,
+    compensation: float = 0.0,
+    step: float | None = None,
+    n_samples: int | None = None,
+    rtol: float = 1e-6,
+    progress: bool = False,
+    workers: int = 1,
+    client: Any = None,
+) -> DesignResult:
     """Per-gain design answers in physical units (``fricsym.design``): safe step, settling, accuracy.
 
     Model: m x'' + b x' + k x + f_C sgn(x') = f_u,j on [t_j, t_j + t_s) (thesis Eqs. 2.16,
@@ -219,7 +226,7 @@ def design(
     rtol = V.check_scalar("rtol", rtol, V.check_positive)
     V.check_bool("progress", progress)
     # the newer core's parameters only when asked for: today's core works, a newer one is used
-    extra = {
+    extra: dict[str, Any] = {
         name: value
         for name, value, default in (
             ("f_S", static, None),
@@ -241,7 +248,7 @@ def design(
             k_d=float(kdd),
             delay=delay,
             **extra,
-            **({"k_i": float(kii)} if kii > 0.0 else {}),
+            **_integral(kii),
         )
         for kp, kdd, kii in zip(gains, kd, ki, strict=False)
     ]
@@ -256,27 +263,27 @@ def design(
         except ImportError:  # the bar is a convenience: the sweep runs without it
             pass
 
-    def store(i, answer):
+    def store(i: int, answer: object) -> None:
         answers[i] = answer
         if bar is not None:
             bar.update(1)
 
     from ..parallel import run_chunks
 
-    tasks = (
+    tasks = [
         GainTask(sys, step, n_samples, rtol, largest, pd, ramp)
         for sys, largest, pd in zip(systems, _plain_boundaries(systems, rtol), _pd_stable_column(systems), strict=False)
-    )
+    ]
     try:
         run_chunks(answer_gain, tasks, store, workers=workers, client=client)
     finally:
         if bar is not None:
             bar.close()
 
-    def column(name, dtype):
+    def column(name: str, dtype: Any) -> np.ndarray:
         return np.array([getattr(answer, name) for answer in answers], dtype=dtype)
 
-    band = error_band(gains, fric, f_S=static, quantum=quantum, k=k)
+    band = np.asarray(error_band(gains, fric, f_S=static, quantum=quantum, k=k))
     formula_hunt = np.array([_hunting_formula(sys) for sys in systems]).reshape(n, 2)
     floats = {
         name: column(name, float)
@@ -373,7 +380,7 @@ def answer_gain(task: GainTask) -> GainAnswers:
     x0 = step if step is not None else (0.5 * largest if math.isfinite(largest) else 0.5)
     horizon = n_samples if n_samples is not None else settling_horizon(sys, x0)
     tr = simulate(sys, x0, 0.0, n_samples=horizon)
-    hunt = {}
+    hunt: dict[str, Any] = {}
     if integral_action:
         cycle = hunting_cycle(tr)
         if n_samples is None and cycle.state == TOO_SHORT:
@@ -395,7 +402,7 @@ def answer_gain(task: GainTask) -> GainAnswers:
     if tr.stopped:
         settling = float(tr.stop_index) * t_s
         final = abs(float(tr.x[-1]))
-    tracking = {}
+    tracking: dict[str, Any] = {}
     if task.ramp is not None:
         response = ramp_response(sys, task.ramp)
         tracking = dict(
@@ -419,7 +426,7 @@ def answer_gain(task: GainTask) -> GainAnswers:
     )
 
 
-def _plain_boundaries(systems, rtol):
+def _plain_boundaries(systems: list[SampledOscillator], rtol: float) -> list[float | None]:
     """x0_crit [m] of every gain of the plain loop (no integral action, no variants), in one search; None elsewhere.
 
     The same starts and decisions as ``critical_initial_position`` gain by gain
@@ -438,7 +445,7 @@ def _plain_boundaries(systems, rtol):
     return out
 
 
-def _slow_windup_cycle(sys):
+def _slow_windup_cycle(sys: SampledOscillator) -> HuntingCycle | None:
     """The quasi-static cycle (``fs.analysis.hunting.quasi_static_cycle``) where the wind-up is slow; else None.
 
     Where a slip lasts at most QUASI_STATIC_MAX_RATIO of a wind-up (its error is then
@@ -449,13 +456,13 @@ def _slow_windup_cycle(sys):
     """
     from ..analysis.hunting import QUASI_STATIC_MAX_RATIO, quasi_static_cycle
 
-    if not (sys.f_S > sys.f_C and sys.k == 0.0 and sys.quantum == 0.0 and sys.delay == 0 and sys.latency == 0.0):
+    if not (_static(sys) > sys.f_C and sys.k == 0.0 and sys.quantum == 0.0 and sys.delay == 0 and sys.latency == 0.0):
         return None
     found = quasi_static_cycle(sys)
     return found.cycle if found.cycle.hunting and found.ratio <= QUASI_STATIC_MAX_RATIO else None
 
 
-def _pd_stable_column(systems):
+def _pd_stable_column(systems: list[SampledOscillator]) -> list[float | None]:
     """``fs.formulas.pd_stable`` (1.0/0.0) of every gain where it applies (k = 0, no latency, k_i = 0), at once.
 
     None elsewhere.
@@ -475,14 +482,14 @@ def _pd_stable_column(systems):
     return out
 
 
-def _hunting_formula(sys):
+def _hunting_formula(sys: SampledOscillator) -> tuple[float, float]:
     """(frequency [Hz], amplitude [m]) of the quasi-static hunting cycle; NaN where it does not apply."""
     from .. import formulas
 
-    if sys.k_i == 0.0 or sys.f_S <= sys.f_C or sys.k != 0.0:
+    if sys.k_i == 0.0 or _static(sys) <= sys.f_C or sys.k != 0.0:
         return math.nan, math.nan
     args = (sys.p, sys.d, sys.delta)
-    ratio = sys.f_S / sys.f_C
+    ratio = _static(sys) / sys.f_C
     try:
         period = float(formulas.hunting_period_quasi_static(*args, sys.p_i, ratio)) * sys.t_s
         amplitude = float(formulas.hunting_amplitude_quasi_static(*args, sys.psi, ratio))
@@ -491,7 +498,7 @@ def _hunting_formula(sys):
     return 1.0 / period, amplitude
 
 
-def _divergence_boundary(sys, lo, hi, horizon, rtol):
+def _divergence_boundary(sys: SampledOscillator, lo: float, hi: float, horizon: int, rtol: float) -> float:
     """The smallest start at rest in [lo, hi] [m] that diverges within ``horizon`` samples.
 
     A scan of 32 log-spaced starts with ``simulate_batch`` (its divergence flag: 1e3 times
@@ -502,7 +509,7 @@ def _divergence_boundary(sys, lo, hi, horizon, rtol):
     from ..analysis.search import first_failure
     from ..simulation import simulate, simulate_batch
 
-    def diverges(starts):
+    def diverges(starts: np.ndarray) -> np.ndarray:
         return np.array([simulate(sys, float(x), 0.0, n_samples=horizon).diverged for x in starts])
 
     return first_failure(
@@ -513,7 +520,17 @@ def _divergence_boundary(sys, lo, hi, horizon, rtol):
     )
 
 
-def _pick(name_a, a, name_b, b, required=True):
+def _integral(k_i: float) -> dict[str, Any]:
+    """The integral gain as a system keyword where it acts (k_i > 0): today's core without it otherwise."""
+    return {"k_i": float(k_i)} if k_i > 0.0 else {}
+
+
+def _static(sys: SampledOscillator) -> float:
+    """f_S [N] (the system sets it to f_C when not given)."""
+    return sys.f_C if sys.f_S is None else sys.f_S
+
+
+def _pick(name_a: str, a: Any, name_b: str, b: Any, required: bool = True) -> tuple[Any, bool]:
     if a is not None and b is not None:
         raise ValueError(f"give {name_a} or {name_b}, not both")
     if a is None and b is None:
@@ -523,7 +540,7 @@ def _pick(name_a, a, name_b, b, required=True):
     return (a, False) if a is not None else (b, True)
 
 
-def _gains(name, value):
+def _gains(name: str, value: ArrayLike) -> np.ndarray:
     if isinstance(value, (str, bytes)):
         raise ValueError(f"{name} must be a real number or an array of real numbers, got the string {value!r}")
     arr = np.atleast_1d(V.as_float_array(name, value)).astype(float)
@@ -534,7 +551,7 @@ def _gains(name, value):
     return arr
 
 
-def _per_gain(name, value, gains):
+def _per_gain(name: str, value: ArrayLike, gains: np.ndarray) -> np.ndarray:
     """A gain >= 0 given as one number for all k_p or one per k_p, as an array like ``gains``."""
     arr = _gains(name, value)
     V.check_nonnegative(name, arr)
@@ -545,7 +562,7 @@ def _per_gain(name, value, gains):
     return arr
 
 
-def _formula_step(sys):
+def _formula_step(sys: SampledOscillator) -> tuple[float, str]:
     """(value [m], name) of the derived critical position where a formula applies."""
     from .. import formulas
     from ..formulas.ch3 import STICKING_ORBIT_RANGE
@@ -570,7 +587,7 @@ def _formula_step(sys):
     return math.nan, ""
 
 
-def _extras_of(sys):
+def _extras_of(sys: SampledOscillator) -> dict[str, Any]:
     """The parameters of a newer core that no derived formula covers, when set."""
     out = {}
     for name, default in (("latency", 0.0), ("quantum", 0.0), ("k_i", 0.0), ("compensation", 0.0)):
