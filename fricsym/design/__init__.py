@@ -35,6 +35,14 @@ Coulomb friction asks (thesis Ch. 2-5, in kilograms, newtons, radians and second
   amplitude 0.0, period ``inf``, ``hunting`` False. The frictionless PID loop's eigenvalues
   come from the simulator too, with the derived Jury region beside them.
 
+* **tracking a ramp** (``ramp=V`` [m/s (rad/s)]): per gain the tracking error r - x at the
+  end of an exact ramp run from rest, whether the ramp is followed ``"smooth"``-ly or
+  ``"stick-slip"``s (``fs.analysis.ramp_response``; a loop unstable without friction
+  ``"growing"``/``"diverged"``), and the critical velocity V_c below which it stick-slips
+  (``fs.analysis.critical_velocity``). ``compensation=`` [N (N m)] adds the friction
+  compensation f_hat_C sgn(v) to the controller in every answer. Defaults (no ramp, no
+  compensation): the tracking columns are NaN/"" and not shown; every other answer is unchanged.
+
 Stiction f_S, latency and the encoder quantum are passed to ``SampledOscillator`` only when
 given (not default), integral action per gain; the error band's formula above covers f_S and
 the quantum either way. The derived step formulas exist for the plain, delayed and damped P
