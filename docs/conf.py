@@ -66,11 +66,20 @@ _LITERAL = re.compile(r"(``.*?``|`[^`]*`)")
 def _escape_bars(app, what, name, obj, options, lines):
     for i, line in enumerate(lines):
         bare = line.strip()
-        if "|" not in line or bare.startswith("+") or (bare.startswith("|") and bare.endswith("|") and len(bare) > 1 and bare.count("|") > 2):
+        table_line = bare.startswith("|") and bare.endswith("|") and len(bare) > 1 and bare.count("|") > 2
+        if "|" not in line or bare.startswith("+") or table_line:
             continue
         parts = _LITERAL.split(line)
         lines[i] = "".join(p if k % 2 else p.replace("|", r"\|") for k, p in enumerate(parts))
 
 
+def _split_attributes(app, what, name, obj, options, lines):
+    from fricsym.book import split_shared_attributes
+
+    split_shared_attributes(lines)
+
+
 def setup(app):
     app.connect("autodoc-process-docstring", _escape_bars)
+    # before napoleon (priority 500) turns the Attributes into :ivar: fields
+    app.connect("autodoc-process-docstring", _split_attributes, priority=400)

@@ -42,7 +42,7 @@ from sympy.printing.latex import LatexPrinter
 from sympy.printing.precedence import PRECEDENCE
 
 from ._numeric import NumericFormula, rebuild_expression
-from .derive.spec import FormulaSpec, latex_names, symbol_info
+from .derive.spec import Accuracy, FormulaSpec, latex_names, symbol_info
 
 __all__ = [
     "specs",
@@ -116,31 +116,36 @@ class _LatexPrinter(LatexPrinter):
 
     The derivations use ``log1p`` and ``expm1`` for their numerics; sympy would print them as
     operator names ("log 1p"). Here log1p(x) is ``\\log(1 + x)`` and expm1(x) is ``e^{x} - 1``,
-    bracketed wherever the sum needs it.
+    bracketed wherever the sum needs it; atan2(y, x) is ``\\operatorname{atan2}(y, x)``, not sympy's
+    subscripted "atan_2".
     """
 
-    def _print_log1p(self, expr, exp=None):
+    def _print_atan2(self, expr: sp.atan2, exp: str | None = None) -> str:
+        tex = rf"\operatorname{{atan2}}{{\left({self._print(expr.args[0])}, {self._print(expr.args[1])} \right)}}"
+        return tex if exp is None else rf"{tex}^{{{exp}}}"
+
+    def _print_log1p(self, expr: sp.Function, exp: str | None = None) -> str:
         inner = self._print_Add(sp.Add(sp.S.One, *sp.Add.make_args(expr.args[0]), evaluate=False), order="none")
         tex = rf"\log{{\left({inner} \right)}}"
         return tex if exp is None else rf"{tex}^{{{exp}}}"
 
-    def _print_expm1(self, expr, exp=None):
+    def _print_expm1(self, expr: sp.Function, exp: str | None = None) -> str:
         tex = f"e^{{{self._print(expr.args[0])}}} - 1"
         return tex if exp is None else rf"\left({tex}\right)^{{{exp}}}"
 
-    def _needs_mul_brackets(self, expr, first=False, last=False):
+    def _needs_mul_brackets(self, expr: sp.Basic, first: bool = False, last: bool = False) -> bool:
         return isinstance(expr, expm1) or super()._needs_mul_brackets(expr, first=first, last=last)
 
-    def _needs_add_brackets(self, expr):
+    def _needs_add_brackets(self, expr: sp.Basic) -> bool:
         return isinstance(expr, expm1) or super()._needs_add_brackets(expr)
 
-    def parenthesize(self, item, level, is_neg=False, strict=False):
+    def parenthesize(self, item: sp.Basic, level: int, is_neg: bool = False, strict: bool = False) -> str:
         if isinstance(item, expm1) and level >= PRECEDENCE["Add"]:
             return rf"\left({self._print(item)}\right)"
         return super().parenthesize(item, level, is_neg=is_neg, strict=strict)
 
 
-def latex(expr, **settings) -> str:
+def latex(expr: sp.Basic, **settings: object) -> str:
     """``expr`` in LaTeX as the formulas print it (sympy's printer; log1p, expm1 written out)."""
     return _LatexPrinter(settings).doprint(expr)
 
@@ -272,6 +277,19 @@ def _record(spec: FormulaSpec, cse: bool, shared=None) -> dict:
         "srepr": srepr,
         "sympy_names": sympy_names,
         "public": spec.public,
+        "accuracy": None if spec.accuracy is None else _accuracy_record(spec.accuracy),
+    }
+
+
+def _accuracy_record(accuracy: Accuracy) -> dict:
+    """An Accuracy as JSON data (``NumericFormula`` rebuilds it)."""
+    return {
+        "reference": accuracy.reference,
+        "bounds": [
+            [b.argument, b.low, b.high, b.error_min, b.error_max, [list(a) for a in b.at]] for b in accuracy.bounds
+        ],
+        "checks": list(accuracy.checks),
+        "note": accuracy.note,
     }
 
 
@@ -289,6 +307,7 @@ _KEYWORDS = (
     "srepr",
     "sympy_names",
     "public",
+    "accuracy",
 )
 
 

@@ -22,7 +22,9 @@ the defining relation and says so. A dispatcher's branches are in ``.methods``.
 The symbolic side costs nothing until asked for: ``.latex()`` returns the equation
 ``lhs = rhs`` from LaTeX strings that sympy wrote at generation time, and ``.expr`` imports
 sympy and rebuilds the derived expression from its stored ``srepr`` (milliseconds, no
-derivation). This module imports nothing of fricsym but ``_validation``.
+derivation). ``.accuracy`` is the formula's measured :class:`~fricsym._accuracy.Accuracy` (a
+dispatcher: its default method's). This module imports nothing of fricsym but ``_validation``
+and ``_accuracy``.
 """
 
 from __future__ import annotations
@@ -31,14 +33,26 @@ import functools
 import importlib
 import inspect
 import json
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
 from . import _validation as V
+from ._accuracy import Accuracy, Bound
 
-__all__ = ["NumericFormula", "FormulaTable", "Formula", "Relation", "formula_function"]
+__all__ = [
+    "NumericFormula",
+    "FormulaTable",
+    "Formula",
+    "Relation",
+    "formula_function",
+    "accuracy_from_record",
+    "Accuracy",
+    "Bound",
+]
 
 _CHECKS = {
     "positive": V.check_positive,
@@ -47,7 +61,7 @@ _CHECKS = {
 }
 
 
-def rebuild_expression(srepr: str, sympy_names: dict[str, str]):
+def rebuild_expression(srepr: str, sympy_names: dict[str, str]) -> Any:
     """The sympy object whose ``srepr`` is ``srepr`` (``eval`` of committed, generated text)."""
     import sympy
 
@@ -62,9 +76,20 @@ def _from_table(module: str, name: str) -> NumericFormula:
     return importlib.import_module(module).FORMULAS[name]
 
 
-def _attribute(module: str, name: str):
+def _attribute(module: str, name: str) -> Any:
     """``module.name``: how formulas are unpickled (by name, so a worker gets the same object)."""
     return getattr(importlib.import_module(module), name)
+
+
+def accuracy_from_record(record: dict | None) -> Accuracy | None:
+    """The Accuracy that the generator stored as JSON data (None: the spec states none)."""
+    if record is None:
+        return None
+    bounds = tuple(
+        Bound(argument, low, high, error_min, error_max, tuple((k, v) for k, v in at))
+        for argument, low, high, error_min, error_max, at in record["bounds"]
+    )
+    return Accuracy(record["reference"], bounds, tuple(record["checks"]), record["note"])
 
 
 class _Equation:
@@ -87,10 +112,12 @@ class Relation(_Equation):
 
     expr = None
 
-    def __init__(self, lhs: str, rhs: str, note: str):
+    def __init__(self, lhs: str, rhs: str, note: str, *, accuracy: Accuracy | None = None):
         if any(c in note for c in "_^\\{}$#%&"):  # set as \text{...}: plain words only
             raise ValueError(f"the note of a Relation must be plain text, got {note!r}")
         self.lhs, self.rhs, self.note = lhs, rhs, note
+        #: how close its evaluation is to the relation, as measured (None: not stated)
+        self.accuracy = accuracy
 
     def latex(self) -> str:
         return f"{self.lhs} = {self.rhs} \\quad \\text{{({self.note})}}"
@@ -115,28 +142,31 @@ class NumericFormula(_Equation):
         What the value is; its symbol and unit.
     lhs : str
         The left-hand side in LaTeX with the thesis' letters, e.g. ``x_{0,\\mathrm{crit}}(p, \\psi)``.
+    accuracy : Accuracy or None
+        How close the value is to what it describes, as measured (the spec's ``accuracy``).
     """
 
     def __init__(
         self,
-        name,
-        function,
+        name: str,
+        function: Callable[..., Any],
         *,
-        args,
-        domains,
-        shape=None,
-        complex_valued=False,
-        equation="",
-        description="",
-        result="",
-        doc="",
-        latex_lhs="",
-        latex_rhs="",
-        srepr="",
-        sympy_names=None,
-        public=True,
-        home=None,
-    ):
+        args: Sequence[str],
+        domains: dict[str, Sequence[Any]],
+        shape: Sequence[int] | None = None,
+        complex_valued: bool = False,
+        equation: str = "",
+        description: str = "",
+        result: str = "",
+        doc: str = "",
+        latex_lhs: str = "",
+        latex_rhs: str = "",
+        srepr: str = "",
+        sympy_names: dict[str, str] | None = None,
+        public: bool = True,
+        accuracy: dict | None = None,
+        home: str | None = None,
+    ) -> None:
         self.__name__ = self.__qualname__ = self.name = name
         self.__module__ = "fricsym.formulas"
         self._function = function
@@ -146,6 +176,7 @@ class NumericFormula(_Equation):
         self.complex_valued = complex_valued
         self.equation, self.description, self.result = equation, description, result
         self.public = public
+        self.accuracy = accuracy_from_record(accuracy)
         self.__doc__ = doc
         self.lhs, self._rhs = latex_lhs, latex_rhs
         self._home = home  # the module whose FORMULAS holds it (pickling by name)
@@ -157,7 +188,7 @@ class NumericFormula(_Equation):
 
     # -- symbolic side (sympy only on demand) ---------------------------------------
     @property
-    def expr(self):
+    def expr(self) -> Any:
         """The derived sympy expression (or Matrix) behind the numbers (imports sympy)."""
         if self._expr is None:
             self._expr = rebuild_expression(self._srepr, self._sympy_names)
@@ -174,7 +205,7 @@ class NumericFormula(_Equation):
     def __repr__(self) -> str:
         return f"<formula {self.name}({', '.join(self.args)}): {self.equation}>"
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[Callable[..., Any], tuple[str, str]]:
         if self._home is None:
             raise TypeError(
                 f"formula {self.name!r} was made in memory, not by a generated module: it cannot be pickled by name"
@@ -182,7 +213,7 @@ class NumericFormula(_Equation):
         return _from_table, (self._home, self.name)
 
     # -- numeric side ------------------------------------------------------------------
-    def _check(self, name, value):
+    def _check(self, name: str, value: Any) -> Any:
         kind, low, high, _ = self._domains[name]
         if kind == "open":
             return V.check_open_interval(name, value, low, high)
@@ -193,13 +224,13 @@ class NumericFormula(_Equation):
     def _validity(self) -> str:
         return "; ".join(self._domains[a][3] for a in self.args)
 
-    def _layout(self, raw, shape, dtype):
-        out = np.stack([np.broadcast_to(np.asarray(r, dtype=dtype), shape) for r in raw], axis=-1)
+    def _layout(self, raw: Sequence[Any], shape: tuple[int, ...], dtype: type) -> np.ndarray:
+        out: np.ndarray = np.stack([np.broadcast_to(np.asarray(r, dtype=dtype), shape) for r in raw], axis=-1)
         if self._shape is None:
             return out[..., 0]
         return out.reshape(shape + self._shape)
 
-    def unchecked(self, *arrays):
+    def unchecked(self, *arrays: np.ndarray) -> np.ndarray:
         """Evaluate on float arrays of one shape, positionally, without validation.
 
         For composites that have validated their inputs once and evaluate the formula in
@@ -209,7 +240,7 @@ class NumericFormula(_Equation):
         """
         return self._layout(self._function(*arrays), np.shape(arrays[0]), float)
 
-    def __call__(self, *args, **kwargs):
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
         try:
             bound = self.__signature__.bind(*args, **kwargs)
         except TypeError as exc:
@@ -249,7 +280,7 @@ class FormulaTable:
         self._records = data["formulas"]
         self.formulas: dict[str, NumericFormula] = {}
 
-    def formula(self, function) -> NumericFormula:
+    def formula(self, function: Callable[..., Any]) -> NumericFormula:
         """The NumericFormula named like ``function`` (a leading underscore marks an internal one)."""
         name = function.__name__.removeprefix("_")
         made = NumericFormula(name, function, **self._records[name], home=function.__module__)
@@ -268,7 +299,15 @@ class Formula(_Equation):
     ``.latex(method=...)`` another's. Made with :func:`formula_function`.
     """
 
-    def __init__(self, function, equation=None, *, methods=None):
+    __name__: str
+
+    def __init__(
+        self,
+        function: Callable[..., Any],
+        equation: NumericFormula | Relation | None = None,
+        *,
+        methods: dict[str, NumericFormula | Relation] | None = None,
+    ) -> None:
         if (equation is None) == (methods is None):
             raise TypeError("a Formula takes either its equation or its methods")
         functools.update_wrapper(self, function)
@@ -278,13 +317,14 @@ class Formula(_Equation):
         #: the method used when none is given (None: not a dispatcher)
         self.default = inspect.signature(function).parameters["method"].default if methods else None
 
-    def __call__(self, *args, **kwargs):
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
         return self._function(*args, **kwargs)
 
-    def _equation_of(self, method):
+    def _equation_of(self, method: str | None) -> NumericFormula | Relation:
         if not self.methods:
             if method is not None:
                 raise TypeError(f"{self.__name__} has no methods: call latex() without method=")
+            assert self._equation is not None  # the constructor takes an equation or methods
             return self._equation
         return self.methods[V.check_choice("method", self.default if method is None else method, tuple(self.methods))]
 
@@ -297,17 +337,24 @@ class Formula(_Equation):
         return self._equation_of(method).latex()
 
     @property
-    def expr(self):
+    def expr(self) -> Any:
         """The derived sympy expression (the default method's; None without a closed form; imports sympy)."""
         return self._equation_of(None).expr
+
+    @property
+    def accuracy(self) -> Accuracy | None:
+        """The measured accuracy (a dispatcher: its default method's; ``.methods[m].accuracy`` another's)."""
+        return self._equation_of(None).accuracy
 
     def __repr__(self) -> str:
         return f"<formula {self.__name__}{inspect.signature(self._function)}>"
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[Callable[..., Any], tuple[str, str]]:
         return _attribute, (self.__module__, self.__name__)
 
 
-def formula_function(equation=None, *, methods=None):
+def formula_function(
+    equation: NumericFormula | Relation | None = None, *, methods: dict[str, NumericFormula | Relation] | None = None
+) -> Callable[[Callable[..., Any]], Formula]:
     """Decorator: the function as a :class:`Formula` with ``equation`` or ``methods``."""
     return lambda function: Formula(function, equation, methods=methods)

@@ -15,6 +15,7 @@ The site is self-contained: MathJax is bundled, nothing is loaded from the netwo
 
 from __future__ import annotations
 
+import argparse
 import inspect
 import io
 import json
@@ -24,8 +25,19 @@ import shutil
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
-__all__ = ["build_book", "formula_reference", "notebook_checks", "thesis_equation", "thesis_place", "DOCS_DIR"]
+from ._accuracy import Accuracy
+
+__all__ = [
+    "build_book",
+    "formula_reference",
+    "notebook_checks",
+    "thesis_equation",
+    "thesis_place",
+    "split_shared_attributes",
+    "DOCS_DIR",
+]
 
 DOCS_DIR = Path(__file__).resolve().parent.parent / "docs"
 
@@ -79,10 +91,11 @@ def notebook_checks(folder: Path) -> list[dict]:
 
 def _equations(text: str) -> set[tuple[int, int]]:
     """The thesis equation numbers a text cites, ranges expanded: {(2, 33), (2, 34), (2, 35)}."""
-    found = set()
+    found: set[tuple[int, int]] = set()
     for m in _EQUATION.finditer(text):
-        first = tuple(int(x) for x in m[1].split("."))
-        last = tuple(int(x) for x in m[2].split(".")) if m[2] else first
+        a, b = (int(x) for x in m[1].split("."))
+        first = (a, b)
+        last = (int(m[2].split(".")[0]), int(m[2].split(".")[1])) if m[2] else first
         if first[0] == last[0]:
             found.update((first[0], k) for k in range(first[1], last[1] + 1))
         else:
@@ -97,7 +110,7 @@ def _checks_of(name: str, equation: str, checks: list[dict]) -> list[dict]:
     return [c for c in checks if word.search(c["name"]) or (eqs and eqs & _equations(c["reference"]))]
 
 
-def _symbol_rows(spec) -> list[str]:
+def _symbol_rows(spec: Any) -> list[str]:
     from .derive.spec import latex_names, symbol_info
 
     latex = {str(k): v for k, v in latex_names().items()}
@@ -141,7 +154,7 @@ _BEYOND_TOPIC = {
 _PLACE_EQUATION = re.compile(r"Thesis\s+Eqs?\.\s+\([\d.]+\)(?:[–-]\([\d.]+\))?|derived\s+here\s+for\s+§[\d.]*\d", re.I)
 
 
-def thesis_equation(obj) -> str:
+def thesis_equation(obj: object) -> str:
     """Where the thesis has a formula: its spec's ``equation``, else the first ``Thesis Eq. (N.M)``
     or ``derived here for §N.M`` of its docstring ("" when it names none)."""
     spec = getattr(obj, "spec", None)
@@ -187,15 +200,43 @@ def _headings(place: tuple) -> tuple[str, str]:
     return title, "§" + ".".join(map(str, section)) + (f" {name}" if name else "")
 
 
+def _statement(accuracy: Accuracy | None, checks: list[dict]) -> str:
+    """An accuracy as the reference shows it, each notebook check it names with what it measured."""
+    if accuracy is None:
+        return "not stated"
+    text = _md_escape(accuracy.describe())
+    for named in accuracy.checks:
+        notebook, check = named.split(": ", 1)
+        for c in checks:
+            if c["notebook"].startswith(notebook) and c["name"].startswith(check):
+                mark = "PASS" if c["passed"] else "FAIL"
+                detail = f": {_md_escape(c['detail'])}" if c.get("detail") else ""
+                text += f" ({mark}, {c['notebook']}{detail})"
+    return text
+
+
+def _accuracy_lines(obj: object, checks: list[dict]) -> list[str]:
+    """The **Accuracy:** paragraph of a formula: its statement (a dispatcher: one per method)."""
+    methods = getattr(obj, "methods", None)
+    if not methods:
+        return [f"**Accuracy:** {_statement(getattr(obj, 'accuracy', None), checks)}.", ""]
+    default = getattr(obj, "default", None)
+    lines = ["**Accuracy:**", ""]
+    for method, equation in methods.items():
+        mark = " (the default)" if method == default else ""
+        lines.append(f'- `method="{method}"`{mark}: {_statement(getattr(equation, "accuracy", None), checks)}.')
+    return [*lines, ""]
+
+
 def formula_reference(checks: list[dict] | None = None) -> str:
     """The formula reference page (MyST Markdown), generated from the published formulas.
 
     Every formula of :mod:`fricsym.formulas`, the generated ones (``specs()``) and the composites
     of ``names()`` alike, grouped by thesis chapter and section in the thesis' order
     (:func:`thesis_place`): its name, description, the equation as ``.latex()`` returns it,
-    its symbols with units and validity ranges, the thesis equation, and the accuracy measured
-    by the notebook checks that name it or cite its equation (an optional ``spec.accuracy``
-    string is shown as well).
+    its symbols with units and validity ranges, the thesis equation, its measured accuracy
+    (``.accuracy``, a dispatcher's per method; re-measured by ``tests/test_formula_accuracy.py``)
+    and the notebook checks that name it or cite its equation.
     """
     from . import formulas
 
@@ -215,8 +256,12 @@ def formula_reference(checks: list[dict] | None = None) -> str:
         "Every formula of `fricsym.formulas`, grouped by the chapters and sections of the thesis "
         "in its order, the results derived beyond it last. Each equation is printed from the "
         "derived sympy expression itself (`fricsym.formulas.NAME.latex()`), not typed in. "
-        "*Measured* lists the notebook checks that name the formula or cite its thesis equation, "
-        "with the values they measured when the notebooks were executed.",
+        "*Accuracy* is the formula's measured accuracy (`fricsym.formulas.NAME.accuracy`), re-measured "
+        "by the tests: *exact (symbolic identity)* means the formula is the derived result itself, "
+        "evaluated to within 1e-10 relative of the same expression at 50 digits over its stated range; "
+        "otherwise the relative error against the stated reference on stated ranges, or the notebook "
+        "checks that measure it. *Measured* lists the notebook checks that name the formula or cite "
+        "its thesis equation, with the values they measured when the notebooks were executed.",
         "",
     ]
     shown_chapter = shown_section = None
@@ -238,19 +283,17 @@ def formula_reference(checks: list[dict] | None = None) -> str:
         latex = obj.latex() if callable(getattr(obj, "latex", None)) else None
         if latex:
             lines += ["```{math}", latex, "```", ""]
-        if spec is not None and getattr(spec, "args", ()):
+        if spec is not None and spec.args:
             lines += ["| symbol | meaning | unit | validity |", "|---|---|---|---|", *_symbol_rows(spec), ""]
         else:
             lines += [
                 f"Signature: `{name}{inspect.signature(obj)}`; its docstring is in the [API reference](api.md).",
                 "",
             ]
-        accuracy = getattr(spec, "accuracy", None)
+        lines += _accuracy_lines(obj, checks)
         measured = _checks_of(name, equation, checks)
-        if accuracy or measured:
+        if measured:
             lines += ["**Measured:**", ""]
-            if accuracy:
-                lines += [f"- {_md_escape(accuracy)}"]
             for c in measured:
                 mark = "PASS" if c["passed"] else "FAIL"
                 detail = f": {_md_escape(c['detail'])}" if c.get("detail") else ""
@@ -259,6 +302,46 @@ def formula_reference(checks: list[dict] | None = None) -> str:
                 ]
             lines += [""]
     return "\n".join(lines)
+
+
+_SHARED_FIELD = re.compile(r"^(\s*)([A-Za-z_]\w*(?:\s*,\s*[A-Za-z_]\w*)+)\s*:\s*(.*)$")
+
+
+def split_shared_attributes(lines: list[str]) -> None:
+    """In a numpy docstring's ``Attributes`` section, one entry per name (in place).
+
+    napoleon writes each attribute as ``:ivar name:``, and Sphinx reads ``:ivar m, m_std:`` as
+    the type "m," of an attribute "m_std". It splits a Parameters line ``b, b_std : float``
+    itself; this does the same for the Attributes: each name gets the type and description.
+    """
+    out: list[str] = []
+    section = ""
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        if i + 1 < len(lines) and lines[i + 1].strip() and set(lines[i + 1].strip()) == {"-"} and line.strip():
+            section = line.strip()
+            out += [line, lines[i + 1]]
+            i += 2
+            continue
+        m = _SHARED_FIELD.match(line) if section == "Attributes" else None
+        if m is None:
+            out.append(line)
+            i += 1
+            continue
+        indent, names, kind = m[1], [n.strip() for n in m[2].split(",")], m[3]
+        body = []
+        i += 1
+        while i < len(lines) and (not lines[i].strip() or len(lines[i]) - len(lines[i].lstrip()) > len(indent)):
+            body.append(lines[i])
+            i += 1
+        trailing = []
+        while body and not body[-1].strip():  # blank lines after the entry stay after the last copy
+            trailing.append(body.pop())
+        for name in names:
+            out += [f"{indent}{name} : {kind}" if kind else f"{indent}{name}", *body]
+        out += trailing
+    lines[:] = out
 
 
 def _public_modules() -> list[str]:
@@ -363,7 +446,7 @@ def build_book(
     return out / "index.html"
 
 
-def add_command(subparsers) -> None:
+def add_command(subparsers: argparse._SubParsersAction) -> None:
     """Register ``python -m fricsym book`` on the command line's subparsers."""
     book = subparsers.add_parser(
         "book", help="build the static HTML book (executed notebooks, formula and API reference)"
@@ -380,7 +463,7 @@ def add_command(subparsers) -> None:
     book.set_defaults(run=_run)
 
 
-def _run(parser, args) -> int:
+def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
     try:
         index = build_book(args.out, notebooks=args.notebooks, executed=args.executed)
     except FileNotFoundError as exc:

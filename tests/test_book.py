@@ -4,6 +4,7 @@ The browser is Debian's ``chromium`` with its ``chromedriver`` (``.ci/run`` inst
 when missing), driven by selenium over file:// URLs, as a reader opens the site offline.
 """
 
+import inspect
 import json
 import re
 import shutil
@@ -102,12 +103,16 @@ class _Ids(HTMLParser):
         self.ids.update(v for k, v in attrs if k in {"id", "name"} and v)
 
 
-def _ids(path: Path, cache={}):
-    if path not in cache:
+_IDS: dict[Path, set[str]] = {}
+
+
+def _ids(path: Path) -> set[str]:
+    """The ids and anchor names of a page (parsed once)."""
+    if path not in _IDS:
         parser = _Ids()
         parser.feed(path.read_text(encoding="utf-8"))
-        cache[path] = parser.ids
-    return cache[path]
+        _IDS[path] = parser.ids
+    return _IDS[path]
 
 
 def _pages(site):
@@ -179,6 +184,40 @@ def test_formula_reference_lists_every_spec_with_its_symbols(site):
     # the check citing W's equation appears under W, with the error it measured
     assert "map (2.34) equals adaptive integration of (2.28) over one period" in sections["W"]
     assert "max relative error" in sections["W"]
+
+
+def test_every_formula_in_the_reference_shows_its_accuracy(site):
+    page = (site / "formulas.html").read_text(encoding="utf-8")
+    heading = re.compile(r'<code[^>]*><span class="pre">([^<]+)</span></code>')
+    sections = {m[1]: part.split("</section>", 1)[0] for part in page.split("<h4>")[1:] if (m := heading.match(part))}
+    assert set(formulas.specs()) | set(formulas.names()) <= set(sections)
+    for name, body in sections.items():
+        text = re.sub(r"<[^>]+>", "", body)
+        assert "Accuracy:" in text and "not stated" not in text, f"{name}: no accuracy shown"
+        dispatcher = getattr(getattr(formulas, name, None), "methods", None)
+        for method in dispatcher or ():
+            assert f'method="{method}"' in text.replace("&quot;", '"'), f"{name}: no accuracy of method {method}"
+    assert "exact (symbolic identity)" in re.sub(r"<[^>]+>", "", sections["W"])
+    assert "relative error against the true critical initial position" in re.sub(
+        r"<[^>]+>", "", sections["critical_initial_position_passivity"]
+    )
+
+
+def test_attributes_sharing_a_line_render_one_entry_each(site):
+    """``m, m_std : float`` in an Attributes section: one field per name, not a type "m," of m_std."""
+    from sphinx.ext.napoleon import Config
+    from sphinx.ext.napoleon.docstring import NumpyDocstring
+
+    from fricsym.book import split_shared_attributes
+    from fricsym.identification.results import DecayFit
+
+    lines = inspect.getdoc(DecayFit).splitlines()
+    split_shared_attributes(lines)
+    fields = re.findall(r"^:ivar ([^:]+):", str(NumpyDocstring(lines, Config(napoleon_use_ivar=True))), re.M)
+    assert {"m", "m_std", "b", "b_std"} <= set(fields) and not [f for f in fields if "," in f], fields
+    api = re.sub(r"<[^>]+>", "", (site / "api.html").read_text(encoding="utf-8"))
+    assert "m_std (m,)" not in api and "b_std (b,)" not in api
+    assert re.search(r"b_std \(float\)", api), "DecayFit.b_std is not its own entry"
 
 
 def test_checks_are_matched_by_name_or_thesis_equation():

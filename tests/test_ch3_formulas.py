@@ -166,7 +166,7 @@ def test_modified_energy_is_scaled_by_det_W():
     rng = np.random.default_rng(1)
     for p_ in (0.05, 1.0, 7.0, 15.0):
         Wn = W_numeric(p_)
-        h = lambda z: z[1] ** 2 / 2 + p_ * z[0] ** 2 / 2 - p_ / 4 * z[0] * z[1]  # noqa: E731
+        h = lambda z, p_=p_: z[1] ** 2 / 2 + p_ * z[0] ** 2 / 2 - p_ / 4 * z[0] * z[1]  # noqa: E731
         z = rng.normal(size=2)
         assert h(Wn @ z) == pytest.approx((1 + p_ / 2) * h(z), rel=1e-12)
     # positive definite iff p < 16
@@ -572,69 +572,6 @@ def test_sticking_orbit_range():
         assert (abs(true / orbit - 1) < 2e-6) == on_orbit, (p_, true, orbit)
     with pytest.raises(ValueError, match="p must satisfy"):
         F.critical_initial_position(10.7, 10.7, method="sticking_orbit")
-
-
-# -- the documented accuracies (docstrings of fs.formulas.critical_initial_position{,_delayed}) --
-CLAIM_GRID = np.concatenate([np.geomspace(1e-3, 4, 24), np.linspace(4, 10.68, 12)[1:], [11, 12, 13, 14, 15, 15.9]])
-
-# (method, p_low, p_high, documented min, documented max of formula/true - 1 on p_low < p <= p_high)
-CLAIMS = [
-    ("peak_map", 0, 0.1, -2.0e-5, 0.0),
-    ("peak_map", 0, 1, -8.9e-4, 5e-5),
-    ("peak_map", 0, 2, -8.9e-4, 1.45e-3),
-    ("peak_map", 2, 4, 0.0, 8.0e-3),
-    ("peak_map", 4, 10.69, -9.2e-3, 0.244),
-    ("peak_map", 10.69, 16, 0.12, 0.444),
-    ("dominant_frequency", 0, 0.1, -5.4e-3, 0.0),
-    ("dominant_frequency", 0, 1, -6.0e-2, 0.0),
-    ("passivity", 0, 0.1, -1.4e-2, 0.0),
-    ("passivity", 0, 1, -0.14, 0.0),
-    # phase_resolved to p = 2: the search's resolution at rtol = 1e-7 (the radii self-consistent)
-    ("phase_resolved", 0, 0.1, -6.3e-9, 6.3e-9),
-    ("phase_resolved", 0, 1, -7e-9, 7e-9),
-    ("phase_resolved", 0, 2, -8.1e-9, 8.1e-9),
-    ("phase_resolved", 0, 4, -3.3e-5, 3.3e-5),
-    ("phase_resolved", 4, 10.69, -3.2e-2, 8.6e-2),
-    ("sticking_orbit", 3.99, 10.68, -1.1e-8, 1.1e-8),
-    ("delayed", 0, 0.01, -4.8e-7, 4.8e-7),
-    ("delayed", 0.01, 0.1, -8e-5, 8e-5),
-    ("delayed", 0.1, 0.5, 2e-4, 4.0e-3),
-    ("delayed", 0.5, 1, 1.0e-2, 1.12e-2),
-    ("delayed", 1, 2, 1.7e-2, 1.78e-2),
-    ("delayed", 2, 16, 1.7e-2, 2.26e-2),
-    ("delayed_phase_resolved", 0, 6, -6e-9, 6e-9),  # the search's resolution at rtol = 1e-7
-]
-
-
-@pytest.fixture(scope="module")
-def claim_boundaries():
-    # the full search is the reference: the claims are about the formulas, measured at its
-    # resolution (the fast interval path agrees with it to rtol, not to its last digits)
-    true = fs.analysis.critical_initial_position_over_f0(CLAIM_GRID, rtol=1e-7, method="full")
-    delayed = fs.analysis.critical_initial_position_over_f0(CLAIM_GRID, delay=1, rtol=1e-7)
-    return true, delayed
-
-
-@pytest.mark.parametrize("method, low, high, doc_min, doc_max", CLAIMS)
-def test_documented_accuracy(claim_boundaries, method, low, high, doc_min, doc_max):
-    """Each documented range holds on CLAIM_GRID, and its widest end is met (to 10 %): not loose."""
-    true, delayed = claim_boundaries
-    sel = (CLAIM_GRID > low) & (CLAIM_GRID <= high)
-    p_ = CLAIM_GRID[sel]
-    if method == "delayed":
-        error = F.critical_initial_position_delayed(p_, p_) / delayed[sel] - 1
-    elif method == "delayed_phase_resolved":
-        error = F.critical_initial_position_delayed(p_, p_, method="phase_resolved") / delayed[sel] - 1
-    else:
-        error = F.critical_initial_position(p_, p_, method=method) / true[sel] - 1
-    scale = max(abs(doc_min), abs(doc_max))
-    slack = 0.03 * scale
-    assert doc_min - slack <= error.min() and error.max() <= doc_max + slack, (error.min(), error.max())
-    if doc_min == -doc_max:  # documented as |error| <= doc_max
-        widest = np.max(np.abs(error))
-    else:
-        widest = error.min() if abs(doc_min) >= abs(doc_max) else error.max()
-    assert abs(widest) >= 0.9 * scale or scale <= 1.2e-8, (widest, scale)  # the search resolves ~1e-8
 
 
 # -- full precision over the stated range (against the same expression at 50 digits) ---------

@@ -141,3 +141,20 @@ def test_formulas_and_their_methods_pickle_by_name():
 
     for obj in (F.critical_initial_position, F.W_damped, F.critical_initial_position.methods["passivity"]):
         assert pickle.loads(pickle.dumps(obj)) is obj
+
+
+def test_atan2_prints_as_one_operator_name():
+    import sympy as sp
+
+    from fricsym._lambdify import latex
+
+    x, y = sp.symbols("x y")
+    assert latex(sp.atan2(y, x)) == r"\operatorname{atan2}{\left(y, x \right)}"
+    assert latex(sp.atan2(y, x) ** 2) == r"\operatorname{atan2}{\left(y, x \right)}^{2}"
+    assert latex(1 / sp.atan2(y, x)) == r"\frac{1}{\operatorname{atan2}{\left(y, x \right)}}"
+    sidecar = pathlib.Path(_generated.__file__).with_suffix(".json")
+    records = json.loads(sidecar.read_text(encoding="utf-8"))["formulas"]
+    uses_atan2 = [n for n, r in records.items() if "atan2(" in r["srepr"]]
+    assert uses_atan2 and all(r"\operatorname{atan2}{\left(" in records[n]["latex_rhs"] for n in uses_atan2)
+    assert not any("atan}_{2}" in r["latex_rhs"] for r in records.values())
+    assert r"\operatorname{atan2}" in F.critical_initial_position.latex()

@@ -59,8 +59,12 @@ def test_validation_imports_nothing_of_fricsym():
     assert _fricsym_imports(ROOT / "fricsym" / "_validation.py") - _CHECK_SYSTEM == set()
 
 
-def test_numeric_imports_only_validation():
-    assert _fricsym_imports(ROOT / "fricsym" / "_numeric.py") == {"fricsym._validation"}
+def test_numeric_imports_only_validation_and_accuracy():
+    assert _fricsym_imports(ROOT / "fricsym" / "_numeric.py") == {"fricsym._validation", "fricsym._accuracy"}
+
+
+def test_accuracy_imports_nothing():
+    assert _fricsym_imports(ROOT / "fricsym" / "_accuracy.py") == set()
 
 
 _FORMULA_LAYER = ("fricsym._validation", "fricsym._numeric", "fricsym.formulas")

@@ -34,7 +34,7 @@ from functools import cache
 
 import sympy as sp
 
-from .spec import Domain, FormulaSpec, sym
+from .spec import EXACT, Domain, FormulaSpec, sym
 
 __all__ = [
     "derive_power_coefficients",
@@ -207,6 +207,7 @@ FORMULAS = (
         build=derive_n_step_map,
         args=("p", "t_s", "n_samples"),
         equation="derived here (beyond the thesis), from Thesis Eq. (2.35)",
+        accuracy=EXACT,
         description="W^n in closed form: n sampling periods of sliding in one direction, 0 < p < 16",
         result="W^n [[1, s], [1/s, 1]]",
         latex_name=r"\mathbf{W}^n",

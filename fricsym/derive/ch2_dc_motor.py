@@ -19,7 +19,7 @@ from functools import cache
 
 import sympy as sp
 
-from .spec import FormulaSpec, sym
+from .spec import EXACT, FormulaSpec, sym
 
 __all__ = [
     "derive_combined_motor_equation",
@@ -176,6 +176,7 @@ FORMULAS = (
         "Electrical time constant t_e of the armature",
         "t_e [s]",
         latex_name="t_e",
+        accuracy=EXACT,
     ),
     FormulaSpec(
         "mechanical_time_constant",
@@ -185,6 +186,7 @@ FORMULAS = (
         "Mechanical time constant t_m of the unloaded motor",
         "t_m [s]",
         latex_name="t_m",
+        accuracy=EXACT,
     ),
     FormulaSpec(
         "motor_characteristic_roots",
@@ -194,6 +196,7 @@ FORMULAS = (
         "Characteristic roots (lambda_1, lambda_2) of the unloaded motor; complex when t_m/t_e < 4",
         "lambda [1/s], shape (..., 2), complex",
         latex_name=r"\lambda_{1,2}",
+        accuracy=EXACT,
         complex_valued=True,
     ),
     FormulaSpec(
@@ -204,6 +207,7 @@ FORMULAS = (
         "Effective torsional stiffness k_L due to the armature inductance",
         "k_L [N m/rad]",
         latex_name="k_L",
+        accuracy=EXACT,
     ),
     FormulaSpec(
         "effective_resistance_damping",
@@ -213,6 +217,7 @@ FORMULAS = (
         "Effective viscous damping b_R due to the armature resistance",
         "b_R [N m s/rad]",
         latex_name="b_R",
+        accuracy=EXACT,
     ),
     FormulaSpec(
         "proportional_gain_from_kappa",
@@ -222,5 +227,6 @@ FORMULAS = (
         "Proportional position gain k_p realised by the controller gain kappa on encoder counts",
         "k_p [N m/rad]",
         latex_name="k_p",
+        accuracy=EXACT,
     ),
 )

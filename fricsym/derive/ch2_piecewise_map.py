@@ -15,7 +15,7 @@ from functools import cache
 
 import sympy as sp
 
-from .spec import Domain, FormulaSpec, sym
+from .spec import EXACT, Domain, FormulaSpec, sym
 
 __all__ = [
     "derive_general_solution",
@@ -140,6 +140,7 @@ FORMULAS = (
         build=_W,
         args=("p", "t_s"),
         equation="Thesis Eq. (2.35)",
+        accuracy=EXACT,
         description="Matrix W of the sampled sliding-oscillator map z_{j+1} = W z_j − w sgn(ẋ), z = (x, v)",
         result="W [[1, s], [1/s, 1]]",
         latex_name=r"\mathbf{W}",
@@ -149,6 +150,7 @@ FORMULAS = (
         build=_w,
         args=("psi", "t_s"),
         equation="Thesis Eq. (2.35)",
+        accuracy=EXACT,
         description="Friction vector w of the map z_{j+1} = W z_j − w sgn(ẋ)",
         result="w [m (rad), m/s (rad/s)]",
         latex_name=r"\mathbf{w}",

@@ -20,7 +20,7 @@ from functools import cache
 
 import sympy as sp
 
-from .spec import Domain, FormulaSpec, sym
+from .spec import EXACT, Domain, FormulaSpec, sym
 
 __all__ = [
     "derive_half_cycle_arc",
@@ -177,6 +177,7 @@ FORMULAS = (
         "phi [m (rad)]",
         domains={"t": Domain("nonnegative"), "n": Domain("nonnegative")},
         latex_name=r"\varphi(t)",
+        accuracy=EXACT,
     ),
     FormulaSpec(
         "sliding_oscillator_staircase_envelope",
@@ -187,6 +188,7 @@ FORMULAS = (
         "phi [m (rad)]",
         domains={"t": Domain("nonnegative")},
         latex_name=r"\phi(t)",
+        accuracy=EXACT,
     ),
     FormulaSpec(
         "sliding_oscillator_envelope",
@@ -197,6 +199,7 @@ FORMULAS = (
         "Phi [m (rad)]",
         domains={"t": Domain("nonnegative")},
         latex_name=r"\Phi(t)",
+        accuracy=EXACT,
     ),
     FormulaSpec(
         "sliding_oscillator_half_cycles_to_stop",
@@ -206,6 +209,7 @@ FORMULAS = (
         "Number of half cycles until the continuous sliding oscillator sticks (first peak with |x| <= f0)",
         "n_s [1]",
         latex_name="n_s",
+        accuracy=EXACT,
     ),
     FormulaSpec(
         "sliding_oscillator_stop_time",
@@ -215,5 +219,6 @@ FORMULAS = (
         "Time at which the continuous sliding oscillator comes to rest for good",
         "t_s,stop [s]",
         latex_name=r"t_{\mathrm{stop}}",
+        accuracy=EXACT,
     ),
 )

@@ -22,7 +22,7 @@ import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
 
 from . import ch2_piecewise_map as ch2
-from .spec import Domain, formula_table, sym
+from .spec import EXACT, Accuracy, Bound, Domain, formula_table, sym
 
 __all__ = [
     "schur_cohn_conditions",
@@ -630,6 +630,27 @@ def _delayed_coefficients():
 _P = {"p": Domain("open", 0, 16)}
 _P_PSI = {"p": Domain("open", 0, 16), "psi": Domain("positive")}
 
+
+def _against_the_boundary(*bounds: tuple[float, float, float, float]) -> Accuracy:
+    """Relative errors against the true boundary (v0 = 0), each (p_low, p_high, min, max)."""
+    return Accuracy("boundary", tuple(Bound("p", *b) for b in bounds))
+
+
+# measured on 24 log-spaced p in [1e-3, 4], 11 evenly spaced in (4, 10.68] and p = 11 ... 15.9
+# (tests/test_formula_accuracy.py); the peak map is exact at the special gains p_N
+PEAK_MAP_ACCURACY = _against_the_boundary(
+    (0, 0.1, -2.0e-5, 0.0),
+    (0, 1, -8.9e-4, 5e-5),
+    (0, 2, -8.9e-4, 1.45e-3),
+    (2, 4, 0.0, 8.0e-3),
+    (4, 10.69, -9.2e-3, 0.244),
+    (10.69, 16, 0.12, 0.444),
+)
+DOMINANT_FREQUENCY_ACCURACY = _against_the_boundary((0, 0.1, -5.4e-3, 0.0), (0, 1, -6.0e-2, 0.0))
+PASSIVITY_ACCURACY = _against_the_boundary((0, 0.1, -1.4e-2, 0.0), (0, 1, -0.14, 0.0))
+# the search's resolution at rtol = 1e-7
+STICKING_ORBIT_ACCURACY = _against_the_boundary((3.99, 10.68, -1.1e-8, 1.1e-8))
+
 FORMULAS = (
     formula_table(
         # name, build, args, result, latex_name, description[, fields of this row]
@@ -721,6 +742,7 @@ FORMULAS = (
             {"domains": {"d": Domain("nonnegative")}},
         ),
         equation="derived here for §3.1",
+        accuracy=EXACT,
         domains=_P,
     )
     + formula_table(
@@ -734,6 +756,7 @@ FORMULAS = (
             {"domains": {"x": Domain("finite"), "v": Domain("finite")}},
         ),
         equation="derived here for §3.2",
+        accuracy=EXACT,
     )
     + formula_table(
         (
@@ -763,6 +786,7 @@ FORMULAS = (
             {"equation": "derived here for §3.2.1 (Colgate's leading-order value)"},
         ),
         equation="derived here for §3.2.1",
+        accuracy=EXACT,
     )
     + formula_table(
         (
@@ -781,7 +805,7 @@ FORMULAS = (
             "x0_crit [m (rad)]",
             r"x_{0,\mathrm{crit}}^{\mathrm{pass}}",
             "Passivity estimate 8 f0/(pi sqrt(p)) of the critical initial position (omega = omega_n)",
-            {"public": False},
+            {"public": False, "accuracy": PASSIVITY_ACCURACY},
         ),
         (
             "critical_initial_position_dominant_frequency",
@@ -790,9 +814,10 @@ FORMULAS = (
             "x0_crit [m (rad)]",
             r"x_{0,\mathrm{crit}}^{\omega_d}",
             "Passivity estimate 8 f0/(pi theta) of the critical initial position (omega = theta/t_s)",
-            {"public": False},
+            {"public": False, "accuracy": DOMINANT_FREQUENCY_ACCURACY},
         ),
         equation="derived here for §3.2.2",
+        accuracy=EXACT,
         domains=_P_PSI,
     )
     + formula_table(
@@ -822,7 +847,11 @@ FORMULAS = (
             r"x_{0,\mathrm{crit}}^{(2)}",
             "Two-sample sticking orbit f0 p^2/(p^2 - 4p + 8): the critical initial position "
             "for 4 <= p <= 10.687 (use critical_initial_position(..., method='sticking_orbit'))",
-            {"domains": {"p": Domain("open", 2, 16), "psi": Domain("positive")}, "public": False},
+            {
+                "domains": {"p": Domain("open", 2, 16), "psi": Domain("positive")},
+                "public": False,
+                "accuracy": STICKING_ORBIT_ACCURACY,
+            },
         ),
         (
             "special_subset_gain_accurate",
@@ -841,9 +870,10 @@ FORMULAS = (
             "x0_crit [m (rad)]",
             r"x_{0,\mathrm{crit}}",
             "Unstable limit cycle f0 (q + 1)/(q - 1) = critical initial position for v0 = 0",
-            {"public": False},
+            {"public": False, "accuracy": PEAK_MAP_ACCURACY},
         ),
         equation="derived here for §3.3",
+        accuracy=EXACT,
         domains=_P_PSI,
     )
 )

@@ -26,7 +26,7 @@ from functools import cache
 
 import sympy as sp
 
-from .spec import Domain, formula_table, sym
+from .spec import EXACT, Accuracy, Bound, Domain, formula_table, sym
 
 __all__ = [
     "derive_arc",
@@ -290,6 +290,11 @@ def _undamped_peak_sequence():
 _ZETA = {"zeta": Domain("open", 0.0, 1.0)}
 _GAIN = {"p": Domain("open", 0.0, 16.0), "psi": Domain("nonnegative")}
 
+# as estimates of the sampled loop's boundary (v0 = 0), measured by tests/test_formula_accuracy.py;
+# the eigenvalue model is the peak map's coth form, the Colgate model is low for every p
+EIGENVALUE_MODEL_ACCURACY = Accuracy("boundary", (Bound("p", 0, 0.1, -2.0e-5, 0.0), Bound("p", 0, 2, -8.9e-4, 1.45e-3)))
+COLGATE_MODEL_ACCURACY = Accuracy("boundary", (Bound("p", 0, 0.1, -1.24e-2, 0.0), Bound("p", 0, 4, -0.306, 0.0)))
+
 FORMULAS = formula_table(
     # name, build, args, result, latex_name, description[, fields of this row]
     (
@@ -332,6 +337,7 @@ FORMULAS = formula_table(
         {"equation": "§4.2, Thesis Eq. (2.26)", "domains": {"n": Domain("nonnegative"), "phi0": Domain("positive")}},
     ),
     equation="derived here for §4.2",
+    accuracy=EXACT,
 ) + formula_table(
     (
         "critical_initial_position_eigenvalue_model",
@@ -341,7 +347,7 @@ FORMULAS = formula_table(
         r"x_{0,\mathrm{crit}}^{\lambda}",
         "x0_crit of the continuous model matched to the eigenvalues of W "
         "(sigma = ln(1 + p/2)/(2 t_s), omega_d = theta/t_s)",
-        {"public": False},
+        {"public": False, "accuracy": EIGENVALUE_MODEL_ACCURACY},
     ),
     (
         "critical_initial_position_colgate_model",
@@ -350,8 +356,9 @@ FORMULAS = formula_table(
         "x0_crit [m (rad)]",
         r"x_{0,\mathrm{crit}}^{\mathrm{C}}",
         "x0_crit of the continuous model with the Colgate negative damping c = k_p t_s/2 (zeta = sqrt(p)/4)",
-        {"public": False},
+        {"public": False, "accuracy": COLGATE_MODEL_ACCURACY},
     ),
     equation="derived here for §4.3",
+    accuracy=EXACT,
     domains=_GAIN,
 )

@@ -36,7 +36,7 @@ from sympy.codegen.cfunctions import expm1, log1p
 from sympy.functions.elementary.hyperbolic import HyperbolicFunction
 
 from .ch2_piecewise_map import read_off_period_map
-from .spec import Domain, FormulaSpec, sym
+from .spec import EXACT, Accuracy, Bound, Domain, FormulaSpec, sym
 
 __all__ = [
     "derive_piece_solution",
@@ -602,8 +602,27 @@ _CLOSED_RANGE = "accurate to 1e-10 relative for 0.1 <= {0} <= 1000, where the co
 _SERIES_RANGE = "accurate to 1e-10 relative for {0} < 0.1, where the composite uses it"
 
 
+def _truncation(error: float) -> Accuracy:
+    """A Taylor (Laurent) branch against the closed form it truncates, where it is used (delta < 0.1):
+    the largest truncation error measured at 50 digits (tests/test_formula_accuracy.py), far below
+    double rounding."""
+    return Accuracy("closed form", (Bound("delta", 0.0, 0.1, -error, error),))
+
+
 def _branches(
-    name, closed, series, args, *, what, result, latex_name, equation, domains=None, laurent=False, split="delta"
+    name,
+    closed,
+    series,
+    args,
+    *,
+    what,
+    result,
+    latex_name,
+    equation,
+    truncation,
+    domains=None,
+    laurent=False,
+    split="delta",
 ):
     """The two internal branches ``<name>_closed_form`` and ``<name>_series`` of a composite ``name``
     (which uses the series where ``split`` < 0.1)."""
@@ -614,6 +633,7 @@ def _branches(
         FormulaSpec(
             name=f"{name}_closed_form",
             build=closed,
+            accuracy=EXACT,
             domains=domains,
             **common,
             description=f"{what} (closed form, {_CLOSED_RANGE.format(split)}; use {name})",
@@ -621,6 +641,7 @@ def _branches(
         FormulaSpec(
             name=f"{name}_series",
             build=series,
+            accuracy=_truncation(truncation),
             domains=domains if laurent else {**domains, **_SMALL},
             **common,
             description=f"{kind} polynomial in delta to order {SERIES_ORDER - 1} of {what} "
@@ -636,6 +657,7 @@ FORMULAS = (
         _W_series,
         ("p", "delta", "t_s"),
         equation="derived here for §5.1",
+        truncation=2.1e-21,
         what="Matrix W_b of the damped sampled map z_{j+1} = W_b z_j − w_b sgn(ẋ)",
         result="W_b [[1, s], [1/s, 1]]",
         latex_name=r"\mathbf{W}_b",
@@ -646,6 +668,7 @@ FORMULAS = (
         _w_series,
         ("psi", "delta", "t_s"),
         equation="derived here for §5.1",
+        truncation=1.7e-22,
         what="Friction vector w_b of the damped sampled map",
         result="w_b [m (rad), m/s (rad/s)]",
         latex_name=r"\mathbf{w}_b",
@@ -657,6 +680,7 @@ FORMULAS = (
         derive_neimark_sacker_series,
         ("delta",),
         equation="derived here for §5.1",
+        truncation=2.5e-22,
         what="p_NS(delta): det W_b = 1",
         result="p_NS [1]",
         latex_name=r"p_{\mathrm{NS}}",
@@ -667,6 +691,7 @@ FORMULAS = (
         derive_flip_gain_series,
         ("delta",),
         equation="derived here for §5.1",
+        truncation=3e-28,
         what="p_flip(delta): an eigenvalue of W_b at -1",
         result="p_flip [1]",
         latex_name=r"p_{\mathrm{flip}}",
@@ -677,6 +702,11 @@ FORMULAS = (
         build=derive_critical_position_damped_passivity,
         args=("p", "psi", "delta"),
         equation="derived here for §5.2",
+        # at delta = 0 it is the passivity estimate of §3.2.2; for delta > 0 it is measured in notebook 05
+        accuracy=Accuracy(
+            "boundary",
+            (Bound("p", 0, 0.1, -1.4e-2, 0.0, (("delta", 0.0),)), Bound("p", 0, 1, -0.14, 0.0, (("delta", 0.0),))),
+        ),
         description="Describing-function (passivity) estimate 8 f0/(pi sqrt(p) (1 - 2 delta/p)); "
         "use critical_initial_position_damped(..., method='passivity')",
         result="x0_crit [m (rad)]",
@@ -690,6 +720,7 @@ FORMULAS = (
         _g_series,
         ("sigma", "delta"),
         equation="derived here for §5.2",
+        truncation=1.7e-22,
         what="g(sigma): state after sigma t_s of a unit force per mass from rest, in (t_s^2, t_s)",
         result="g [1]",
         latex_name=r"\mathbf{g}",
@@ -701,6 +732,7 @@ FORMULAS = (
         build=_g_undamped,
         args=("sigma",),
         equation="derived here for §5.2, Thesis Eq. (2.32)",
+        accuracy=EXACT,
         description="g(sigma) at delta = 0: (sigma^2/2, sigma) (use partial_period_response)",
         result="g [1]",
         latex_name=r"\mathbf{g}",
@@ -712,6 +744,7 @@ FORMULAS = (
         build=_reversal_fraction_accurate,
         args=("delta", "eta"),
         equation="derived here for §5.2",
+        accuracy=EXACT,
         description="tau*/t_s = ln(1 + delta eta)/delta: where in the period the velocity vanishes, "
         "eta = v_j t_s/(p y_j) about the current centre, real for 1 + delta eta > 0 "
         "(use reversal_fraction, which covers delta = 0)",
@@ -726,6 +759,7 @@ FORMULAS = (
         _pd_gain_limit_series,
         ("delta",),
         equation="derived here for §5.3",
+        truncation=9.7e-21,
         result="(p_max, d*) [1]",
         latex_name=r"(p_{\max}, d^*)",
         what="(p_max, d*): largest gain that PD control with the unit delay stabilises, and the derivative gain there",
@@ -735,6 +769,7 @@ FORMULAS = (
         build=_pd_margins,
         args=("p", "d", "delta"),
         equation="derived here for §5.3",
+        accuracy=_truncation(2.1e-21),
         description="Jury margins (1 - a0, 1 + a0, P(1), P(-1)) of PD control with viscous damping, "
         "no delay: stable iff all > 0 (Taylor polynomial in delta below delta = 0.1; "
         "1e-10 relative for 1e-8 <= p <= 1e3, 0 <= d <= 100, 1e-12 <= delta <= 1e3)",
@@ -747,6 +782,7 @@ FORMULAS = (
         build=_pd_margins_delayed,
         args=("p", "d", "delta"),
         equation="derived here for §5.3",
+        accuracy=_truncation(7.7e-19),
         description="Jury margins of PD control with viscous damping and a unit delay: stable iff all > 0 "
         "(Taylor polynomial in delta below delta = 0.1; 1e-10 relative, 1e-15 absolute where a "
         "margin is below 1e-5 (near a stability boundary), for 1e-8 <= p <= 1e3, 0 <= d <= 100, "

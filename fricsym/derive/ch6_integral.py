@@ -37,7 +37,7 @@ import sympy as sp
 
 from . import ch2_piecewise_map as ch2
 from .ch6_latency import affine_fixed_point, cubic_jury_margins, period_piece
-from .spec import Domain, formula_table, sym
+from .spec import EXACT, Accuracy, Domain, formula_table, sym
 
 __all__ = [
     "derive_pid_map",
@@ -305,6 +305,7 @@ FORMULAS = formula_table(
             {
                 "equation": "derived here (beyond the thesis: quasi-static continuous-time hunting)",
                 "domains": _HUNTING_DOMAINS,
+                "accuracy": Accuracy(checks=("06: quasi-static cycle within 12 % of the exact one",)),
             },
         )
         for key, args, result, latex, text in (
@@ -326,5 +327,6 @@ FORMULAS = formula_table(
         )
     ),
     equation="derived here (beyond the thesis: integral action)",
+    accuracy=EXACT,
     domains=_GAINS,
 )

@@ -31,7 +31,7 @@ import sympy as sp
 
 from . import ch2_piecewise_map as ch2
 from . import ch3_sampled_oscillator as ch3
-from .spec import Domain, formula_table, sym
+from .spec import EXACT, Accuracy, Bound, Domain, formula_table, sym
 
 __all__ = [
     "period_piece",
@@ -375,8 +375,17 @@ FORMULAS = formula_table(
         "x0_crit [m (rad)]",
         r"x_{0,\mathrm{crit}}^{\mathrm{pass},\rho}",
         "Passivity estimate 8 f0/(pi sqrt(p) (1 + 2 rho)) of the critical initial position with latency rho t_s",
-        {"domains": {"rho": _RHO["rho"]}, "public": False},
+        {
+            "domains": {"rho": _RHO["rho"]},
+            "public": False,
+            # at rho = 0 it is the passivity estimate of §3.2.2 (measured at rho = 0 only)
+            "accuracy": Accuracy(
+                "boundary",
+                (Bound("p", 0, 0.1, -1.4e-2, 0.0, (("rho", 0.0),)), Bound("p", 0, 1, -0.14, 0.0, (("rho", 0.0),))),
+            ),
+        },
     ),
     equation="derived here (beyond the thesis: latency)",
+    accuracy=EXACT,
     domains=_RHO,
 )

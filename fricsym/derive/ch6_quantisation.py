@@ -22,7 +22,7 @@ from functools import cache
 
 import sympy as sp
 
-from .spec import FormulaSpec, sym
+from .spec import EXACT, FormulaSpec, sym
 
 __all__ = [
     "derive_quantiser",
@@ -110,6 +110,7 @@ FORMULAS = (
         build=derive_rest_half_width,
         args=("f_S", "k_p", "Delta"),
         equation="derived here (beyond the thesis: quantisation, cf. Thesis §2.1)",
+        accuracy=EXACT,
         result="x_rest [m (rad)]",
         latex_name=r"N\Delta",
         description="Half-width N Delta, N = floor(f_S/(k_p Delta) + 1/2), of the set [-N Delta, N Delta) "

@@ -13,7 +13,21 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-__all__ = ["Domain", "FormulaSpec", "SymbolInfo", "SYMBOLS", "symbol_info", "sym", "latex_names", "formula_table"]
+from .._accuracy import EXACT, Accuracy, Bound
+
+__all__ = [
+    "Accuracy",
+    "Bound",
+    "EXACT",
+    "Domain",
+    "FormulaSpec",
+    "SymbolInfo",
+    "SYMBOLS",
+    "symbol_info",
+    "sym",
+    "latex_names",
+    "formula_table",
+]
 
 
 @dataclass(frozen=True)
@@ -161,6 +175,10 @@ class FormulaSpec:
         ``False`` for a branch that a composite of ``fricsym.formulas`` combines (a closed
         form and its series): kept out of the ``fricsym.formulas`` namespace, reachable as
         ``fricsym.formulas.formula(name)``.
+    accuracy : Accuracy
+        How close the value is to what it describes, as measured (``EXACT`` for the derived
+        result itself; bounds against a reference; notebook checks). Every published formula
+        states one (``tests/test_formula_accuracy.py`` re-measures it); ``None`` fails there.
     """
 
     name: str
@@ -173,6 +191,7 @@ class FormulaSpec:
     latex_name: str = ""
     complex_valued: bool = False
     public: bool = True
+    accuracy: Accuracy | None = None
 
     def domain(self, arg: str) -> Domain:
         return self.domains.get(arg, Domain("positive"))
@@ -185,7 +204,7 @@ class FormulaSpec:
 TABLE_COLUMNS = ("name", "build", "args", "result", "latex_name", "description")
 
 
-def formula_table(*rows, **shared) -> tuple[FormulaSpec, ...]:
+def formula_table(*rows: tuple, **shared: object) -> tuple[FormulaSpec, ...]:
     """The FormulaSpecs of a table: one row per formula, the fields they share given once.
 
     Each row is ``(name, build, args, result, latex_name, description)`` (see

@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = 'a58e414ace68ca0535173dbd4862cecc7eec9c58f2e6f217d4b70eee12630451'
+SOURCE_HASH = '0ba65d1caf999c9d89f9be6144b1dd2c4f0191735816de6e320c8e6c83912c79'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _validation as V
-from .._numeric import Relation, formula_function
+from .._numeric import Accuracy, Bound, Relation, formula_function
 from ._phase_resolved import delayed_phase_resolved_critical_position
 from ._table import formula as _formula
 
@@ -31,11 +31,38 @@ __all__ = [
 STICKING_ORBIT_RANGE = (4.0, 10.687)
 
 #: largest p for ``critical_initial_position_delayed(..., method="phase_resolved")`` (checked against
-#: the boundary search up to there, ``tests/test_ch3_formulas.py::test_documented_accuracy``; its
+#: the boundary search up to there, ``tests/test_formula_accuracy.py``; its
 #: orbit settles on a 0.01 grid of 2 <= p <= 7 except near p = 2.43, ``test_delayed_phase_resolved_settles``)
 DELAYED_PHASE_RESOLVED_MAX_P = 6.0
 
 _X0_CRIT = r"x_{0,\mathrm{crit}}(p, \psi)"
+
+# relative errors against the true boundaries, (p_low, p_high, min, max), measured on the grid of
+# tests/test_formula_accuracy.py; |error| ~ 1e-8 is the search's resolution at rtol = 1e-7
+_PHASE_RESOLVED_ACCURACY = Accuracy(
+    "boundary",
+    tuple(
+        Bound("p", *b)
+        for b in ((0, 0.1, -6.3e-9, 6.3e-9), (0, 1, -7e-9, 7e-9), (0, 2, -8.1e-9, 8.1e-9), (0, 4, -3.3e-5, 3.3e-5))
+    )
+    + (Bound("p", 4, 10.69, -3.2e-2, 8.6e-2),),
+)
+_DELAYED_PEAK_MAP_ACCURACY = Accuracy(
+    "delayed boundary",
+    tuple(
+        Bound("p", *b)
+        for b in (
+            (0, 0.01, -4.8e-7, 4.8e-7),
+            (0.01, 0.1, -8e-5, 8e-5),
+            (0.1, 0.5, 2e-4, 4.0e-3),
+            (0.5, 1, 1.0e-2, 1.12e-2),
+            (1, 2, 1.7e-2, 1.78e-2),
+            (2, 16, 1.7e-2, 2.26e-2),
+        )
+    ),
+)
+_DELAYED_PHASE_RESOLVED_ACCURACY = Accuracy("delayed boundary", (Bound("p", 0, 6, -6e-9, 6e-9),))
+_ROOT_ACCURACY = Accuracy(note="a numerical root (numpy.linalg.eigvals), to rounding")
 _NUMERIC_ROOT = "no closed form: the root of the cubic by numpy.linalg.eigvals"
 
 #: the phase-resolved peak recursion (§5.2), shared by the undelayed and the delayed loop
@@ -54,6 +81,7 @@ _PHASE_RESOLVED = (
             _X0_CRIT,
             _PHASE_RESOLVED,
             "no closed form: the peak recursion with phase-resolved decrements, summed over the reversals (delta = 0)",
+            accuracy=_PHASE_RESOLVED_ACCURACY,
         ),
         "sticking_orbit": _formula("critical_initial_position_sticking_orbit"),
     }
@@ -93,24 +121,19 @@ def critical_initial_position(p, psi, *, method="peak_map"):
 
     Notes
     -----
-    Relative error against the true boundary (``fs.analysis.critical_initial_position``,
-    v0 = 0), measured in ``tests/test_ch3_formulas.py::test_documented_accuracy`` on
-    ``CLAIM_GRID`` (24 log-spaced p in [1e-3, 4], 11 evenly spaced in (4, 10.68], and
-    p = 11, 12, 13, 14, 15, 15.9):
-
-    * ``peak_map``: low by at most 2.0e-5 for p <= 0.1; −0.089 % ... +0.005 % for p <= 1;
-      −0.089 % ... +0.145 % for p <= 2; 0 ... +0.80 % for 2 < p <= 4 (exact at the special
-      gains p_N); −0.92 % ... +24.4 % for 4 < p < 10.69 and +12 % ... +44.4 % above;
-    * ``dominant_frequency`` / ``passivity``: low, by up to 0.54 % / 1.4 % for p <= 0.1 and
-      6.0 % / 14 % for p <= 1;
-    * ``phase_resolved``: |error| <= 8.1e-9 for p <= 2 (the search's resolution at
-      rtol = 1e-7), 3.3e-5 for p <= 4; −3.2 % ... +8.6 % for 4 < p < 10.69;
-    * ``sticking_orbit``: the true boundary (|error| <= 1.1e-8, the search's resolution) for
-      4 <= p <= 10.68; it stays the boundary up to p = 10.68704 (bisection on p; the
-      ends of ``STICKING_ORBIT_RANGE`` are checked in ``test_sticking_orbit_range``).
-      For 9.95 < p < 10.69 the starts that stop do not form an interval: thin slivers of
-      diverging starts begin at the orbit (``fs.analysis.stopping_set``; Ch. 3 notebook). Above the window the set is an interval again
-      (x0_crit = 1.59078 f0 at p = 11, 1.52886 f0 at p = 12), not at p = 15.
+    The relative error of each method against the true boundary (``fs.analysis``, v0 = 0) is
+    stated in ``critical_initial_position.methods[method].accuracy`` (the formula reference
+    shows it) and re-measured by ``tests/test_formula_accuracy.py`` on 24 log-spaced p in
+    [1e-3, 4], 11 evenly spaced in (4, 10.68] and p = 11, 12, 13, 14, 15, 15.9. In short:
+    ``peak_map`` is within −0.089 % ... +0.145 % for p <= 2 (exact at the special gains p_N)
+    and drifts above p = 4; the passivity estimates are low (by up to 14 % for p <= 1);
+    ``phase_resolved`` is at the search's resolution (~1e-8) for p <= 2; ``sticking_orbit`` is
+    the true boundary for 4 <= p <= 10.68, and it stays the boundary up to p = 10.68704
+    (bisection on p; the ends of ``STICKING_ORBIT_RANGE`` are checked in
+    ``test_sticking_orbit_range``). For 9.95 < p < 10.69 the starts that stop do not form an
+    interval: thin slivers of diverging starts begin at the orbit (``fs.analysis.stopping_set``;
+    Ch. 3 notebook). Above the window the set is an interval again (x0_crit = 1.59078 f0 at
+    p = 11, 1.52886 f0 at p = 12), not at p = 15.
     """
     V.check_choice("method", method, tuple(critical_initial_position.methods))
     if method == "sticking_orbit":
@@ -137,6 +160,7 @@ def critical_initial_position(p, psi, *, method="peak_map"):
         r"\arg\max_{\lambda^3 - 2\lambda^2 + (1 + p/2)\lambda + p/2 = 0,\; "
         r"\operatorname{Im}\lambda > 0} |\lambda|",
         _NUMERIC_ROOT,
+        accuracy=_ROOT_ACCURACY,
     )
 )
 def delayed_dominant_root(p):
@@ -181,12 +205,14 @@ def delayed_dominant_root(p):
             r"f_0 \frac{q_d + 1}{q_d - 1},\; q_d = |\lambda_d|^{\pi/\theta_d},\; "
             r"\theta_d = \arg \lambda_d",
             _NUMERIC_ROOT,
+            accuracy=_DELAYED_PEAK_MAP_ACCURACY,
         ),
         "phase_resolved": Relation(
             r"x_{0,\mathrm{crit}}^{(1)}(p, \psi)",
             _PHASE_RESOLVED,
             "no closed form: the phase-resolved recursion on the unit-delay map, "
             "repeated until the orbit's radii are self-consistent",
+            accuracy=_DELAYED_PHASE_RESOLVED_ACCURACY,
         ),
     }
 )
@@ -227,15 +253,12 @@ def critical_initial_position_delayed(p, psi, *, method="peak_map"):
 
     Notes
     -----
-    Relative error against the true delayed boundary (``fs.analysis``, delay=1), measured in
-    ``tests/test_ch3_formulas.py::test_documented_accuracy`` on ``CLAIM_GRID``: |error| <=
-    4.8e-7 for p <= 0.01, at most +0.008 % for p <= 0.1, +0.02 % ... +0.40 % for
-    0.1 < p <= 0.5, +1.0 % ... +1.12 % for 0.5 < p <= 1, +1.7 % ... +1.78 % for 1 < p <= 2
-    and +1.7 % ... +2.26 % for 2 < p < 16 (always high above p = 0.1). As p → 0 it tends to
+    The relative error against the true delayed boundary (``fs.analysis``, delay=1) is stated
+    in ``.methods[method].accuracy`` and re-measured by ``tests/test_formula_accuracy.py``:
+    ``peak_map`` is within 8e-5 for p <= 0.1 and high by 1.7 % ... 2.26 % above p = 1. As p → 0 it tends to
     8 f0/(3π√p): the delay triples the ZOH's negative damping (k_p t_s/2 + k_p t_s).
 
-    ``phase_resolved``: |error| <= 6e-9 on the 25 points p <= 6 of ``CLAIM_GRID`` (the
-    search's resolution at rtol = 1e-7; 5.6e-9 measured, ``test_documented_accuracy``), and
+    ``phase_resolved``: at the search's resolution (rtol = 1e-7) for p <= 6 (its ``.accuracy``), and
     within the 5e-9 resolution of a bisection with an independent exact stepper at p = 0.64
     and 1.1 (``tests/test_ch3_formulas.py::test_delayed_phase_resolved_on_the_stepper``).
     A single pass on the fixed radius R* (the first-order approximation that the damped
@@ -275,6 +298,7 @@ def critical_initial_position_delayed(p, psi, *, method="peak_map"):
         r"\left\lceil \frac{\ln\left((A^* - f_0)/(A^* - \varphi_0)\right)}{\ln q} \right\rceil,\; "
         r"A^* = f_0 \frac{q + 1}{q - 1}",
         "no closed form: rounded up; 0 inside the stick band, infinite above the boundary",
+        accuracy=Accuracy(checks=("03: number of half cycles to stop: peak map = exact motion",)),
     )
 )
 def number_of_half_cycles_to_stop(phi0, p, psi):

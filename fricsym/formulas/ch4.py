@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _validation as V
-from .._numeric import Relation, formula_function
+from .._numeric import Accuracy, Relation, formula_function
 from ._table import formula as _formula
 
 __all__ = [
@@ -46,7 +46,14 @@ _GROWTH = r"q = e^{\pm \pi \zeta/\sqrt{1 - \zeta^2}}"
 _PIECEWISE = "no closed form: evaluated piecewise, each sign of the damping and zeta = 0 apart"
 
 
-@formula_function(Relation(r"A_{n+1}(A, f_0, \zeta)", r"q \left(A - f_0\right) - f_0,\; " + _GROWTH, _PIECEWISE))
+@formula_function(
+    Relation(
+        r"A_{n+1}(A, f_0, \zeta)",
+        r"q \left(A - f_0\right) - f_0,\; " + _GROWTH,
+        _PIECEWISE,
+        accuracy=Accuracy(checks=("04: simulated peaks = peak map",)),
+    )
+)
 def continuous_peak_map(A, f0, zeta, *, damping="negative"):
     """Next peak amplitude A_{n+1} = q (A_n − f0) − f0, q = exp(±πζ/√(1 − ζ²)) (derived here for §4.2).
 
@@ -81,6 +88,7 @@ def continuous_peak_map(A, f0, zeta, *, damping="negative"):
         r"\left\lceil \frac{\ln\left((A^* - f_0)/(A^* - A_0)\right)}{\ln q} \right\rceil,\; "
         r"A^* = f_0 \frac{q + 1}{q - 1},\; " + _GROWTH,
         _PIECEWISE + "; rounded up",
+        accuracy=Accuracy(checks=("04: half cycles to stop = ceil",)),
     )
 )
 def continuous_half_cycles_to_stop(A0, f0, zeta, *, damping="negative"):
@@ -135,6 +143,7 @@ def continuous_half_cycles_to_stop(A0, f0, zeta, *, damping="negative"):
         r"\omega_d \tau = \operatorname{atan2}\left(s \omega_d v_0,\, "
         r"s (\sigma v_0 - \omega_n^2 y_0)\right)",
         "no closed form: the elapsed time from the two-argument arctangent",
+        accuracy=Accuracy(checks=("04: first velocity zero from (x0, v0) = peak map of A_eq",)),
     )
 )
 def continuous_equivalent_peak(x0, v0, f0, omega_n, zeta, *, damping="negative"):

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _validation as V
-from .._numeric import Relation, formula_function
+from .._numeric import Accuracy, Relation, formula_function
 from ._phase_resolved import PHASE_RESOLVED_MAX_TERMS, Spiral, classify, phase_resolved_critical_position
 from ._table import formula as _formula
 
@@ -164,6 +164,7 @@ def flip_gain(delta):
         r"p_{\max}(\delta)",
         r"\min\left(p_{\mathrm{NS}}(\delta),\, p_{\mathrm{flip}}(\delta)\right)",
         "no closed form of its own: the smaller of two closed forms",
+        accuracy=Accuracy(note="the smaller of two exact closed forms"),
     )
 )
 def stability_limit_gain(delta):
@@ -257,6 +258,7 @@ def reversal_fraction(delta, eta):
         r"\frac{K(1 - \tau^*/t_s)}{\lambda_b^{1 - \varphi}},\; "
         r"K(\sigma) = 1 - p \left(g_x(\sigma) + \gamma g_v(\sigma)\right)",
         "no closed form: the eigenvalues of the damped map and the reversal time evaluated numerically",
+        accuracy=Accuracy(checks=("05: one simulated period with a reversal = the jump-factor prediction",)),
     )
 )
 def reversal_jump_factor(p, delta, phase):
@@ -320,11 +322,18 @@ _X0_CRIT_DAMPED = r"x_{0,\mathrm{crit}}(p, \psi, \delta)"
             r"f_0 \left(1 + 2 \sum_{n \ge 1} D_n\, q_b^{-n}\right),\; "
             r"R_{n+1} = q_b \left(R_n - 2 f_0 D_n\right)",
             "no closed form: the decrements of the reversals, phase-resolved, summed numerically",
+            accuracy=Accuracy(
+                checks=(
+                    "05: phase-resolved peak map within 0.004 %",
+                    "05: phase-resolved peak map within 0.24 %",
+                )
+            ),
         ),
         "peak_map": Relation(
             _X0_CRIT_DAMPED,
             r"f_0 \frac{q_b + 1}{q_b - 1},\; q_b = |\lambda_b|^{\pi/\theta_b}",
             "no closed form: the eigenvalues of the damped map evaluated numerically",
+            accuracy=Accuracy(checks=("05: the plain peak map: within 0.46 %",)),
         ),
         "passivity": _formula("critical_initial_position_damped_passivity"),
     }
@@ -392,7 +401,7 @@ def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
     δ = 0.32 δ_NS) and off by up to +2.03 % and −2.89 % for 2 < p <= 4, where damping moves
     θ_b off the special value π/2 at which reversals fall on sampling instants and the
     reversal phases lock or drift slowly. At δ = 0 on the 24 gains 1e-3 <= p <= 4 of
-    ``tests/test_ch3_formulas.py`` ``phase_resolved`` is within 8.1e-9 for p <= 2 (the search's
+    ``tests/test_formula_accuracy.py`` ``phase_resolved`` is within 8.1e-9 for p <= 2 (the search's
     resolution; the first pass alone: 1.1e-5) and 3.3e-5 for p <= 4. For p > 4 both drift
     (``phase_resolved`` at δ = 0: −3.2 % ... +8.6 % for 4 < p < 10.69): use the simulated
     boundary there.
@@ -448,6 +457,7 @@ def _pd_matrix(p, d, delta, delay):
         r"\mathrm{stable}(p, d)",
         r"\rho\left(\mathbf{M}_{\mathrm{PD}}\right) < 1",
         "no closed form: the spectral radius of the closed-loop map by numpy.linalg.eigvals",
+        accuracy=Accuracy(note="the spectral radius by numpy.linalg.eigvals, to rounding"),
     )
 )
 def pd_stable(p, d, *, delay=0, delta=0.0):

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _validation as V
-from .._numeric import Relation, formula_function
+from .._numeric import Accuracy, Relation, formula_function
 from ._table import formula as _formula
 
 __all__ = ["latency_dominant_eigenvalue", "critical_initial_position_latency", "pd_latency_stable"]
@@ -25,6 +25,7 @@ _EIGVALS = "no closed form: the eigenvalues of the latency map by numpy.linalg.e
         r"\arg\max_{\lambda \in \operatorname{eig} \mathbf{M}_\rho(p, d, \rho),\; "
         r"\operatorname{Im}\lambda \ge 0} |\lambda|",
         _EIGVALS,
+        accuracy=Accuracy(note="a numerical eigenvalue (numpy.linalg.eigvals), to rounding"),
     )
 )
 def latency_dominant_eigenvalue(p, rho, *, d=0.0):
@@ -64,6 +65,7 @@ def latency_dominant_eigenvalue(p, rho, *, d=0.0):
             r"x_{0,\mathrm{crit}}^{\rho}(p, \psi, \rho)",
             r"f_0 \frac{q + 1}{q - 1},\; q = |\lambda_d|^{\pi/\theta_d},\; \theta_d = \arg \lambda_d",
             _EIGVALS,
+            accuracy=Accuracy(checks=("06: latency peak map vs the simulated boundary",)),
         ),
         "passivity": _formula("critical_initial_position_latency_passivity"),
     }
@@ -114,6 +116,7 @@ def critical_initial_position_latency(p, psi, rho, *, method="peak_map"):
         r"\mathrm{stable}(p, d, \rho)",
         r"\min \mathbf{J}_\rho(p, d, \rho) > 0",
         "no closed form of its own: all six Jury margins of the latency cubic positive",
+        accuracy=Accuracy(note="the signs of six exact closed forms"),
     )
 )
 def pd_latency_stable(p, d, rho):
