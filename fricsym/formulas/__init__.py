@@ -20,6 +20,11 @@ method's, ``.latex(method=...)`` another's; JupyterLab typesets it), the right-h
 printed by sympy from the derived expression at generation time. Where there is no closed
 form (an iteration, a numerically picked eigenvalue) it is the defining relation, and says so.
 
+Every formula states its measured accuracy, ``.accuracy`` (a dispatcher: its default method's,
+``.methods[m].accuracy`` another's): exact (symbolic identity), or the relative error against
+a stated reference on stated ranges, or the notebook checks that measure it; the tests
+re-measure each stated figure and the book's formula reference shows it.
+
 >>> import fricsym as fs
 >>> fs.formulas.W(p=0.3, t_s=0.01)          # Thesis Eq. (2.35)
 array([[  0.85,   0.01],
