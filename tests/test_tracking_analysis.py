@@ -61,6 +61,23 @@ def test_critical_velocity_bracket_against_the_oracle(critical, d):
     assert zeros >= 4 and resting >= 4
 
 
+def test_critical_velocity_is_the_top_of_the_stick_slip_islands():
+    # the disk with k_d = 0.05 J/t_s, f_S = 2 f_C: stick-slip up to 1.32 rad/s, smooth at 1.34, stick-slip again at
+    # 1.40, smooth above ~1.425 (a scan of 71 speeds, 0.9-1.6 rad/s, measured with ramp_response): the first change
+    # of the verdict is not the boundary above which the loop slides
+    disk = fs.parameters.disk_model(tau_C=1.48e-3, delay=0)
+    sys = disk.with_(k_d=0.05 * disk.m / disk.t_s, f_S=2.0 * disk.f_C)
+    assert tracking.ramp_response(sys, 1.34).state == tracking.SMOOTH
+    assert tracking.ramp_response(sys, 1.40).state == tracking.STICK_SLIP
+    found = tracking.critical_velocity(sys)
+    assert 1.40 < found.low < found.value < found.high and found.above == tracking.SMOOTH
+    # the oracle agrees on both sides of the bracket
+    zeros, resting, _ = _oracle_window(sys, found.low * (1.0 - 1e-6), tracking.ramp_horizon(sys, found.low, 10))
+    assert zeros >= 4 and resting >= 4
+    zeros, resting, _ = _oracle_window(sys, found.high * (1.0 + 1e-6), tracking.ramp_horizon(sys, found.high, 10))
+    assert zeros == 0 and resting == 0
+
+
 def test_a_loop_without_stiction_slides_at_every_speed():
     found = tracking.critical_velocity(_loop(0.2, ratio=1.0))
     assert found.value == 0.0 and found.low == 0.0 and found.smooth_above

@@ -75,6 +75,7 @@ __all__ = [
     "MIN_HORIZON",
     "MAX_HORIZON",
     "SETTLED",
+    "REFINE_SPEEDS",
     "RampResponse",
     "CriticalVelocity",
     "StickSlipCycle",
@@ -97,6 +98,9 @@ MIN_HORIZON, MAX_HORIZON = 1_000, 2_000_000
 ROUND_OFF = 1e-9
 #: a smooth run of the default horizon is doubled until its error moves by at most this fraction per period
 SETTLED = 1e-13
+#: speeds scanned inside the coarse scan's first bracket for its top stick-slipping speed (a spacing of
+#: 3.16**(1/33) - 1 = 3.5 % at two scan speeds per decade)
+REFINE_SPEEDS = 32
 #: settling runs of a regulation step: this many sampling periods at least, and at most
 MIN_SETTLING_HORIZON, MAX_SETTLING_HORIZON = 1_000, 200_000
 
@@ -385,10 +389,15 @@ def critical_velocity(
     Each speed V is decided by :func:`ramp_response` (one exact run from rest at the ramp's
     start 0; "stick-slip": a stick phase begins in the steady window, the module docstring):
     a scan of ``n_scan`` speeds log-spaced in [v_low, v_high] finds the first bracket (the
-    last speed that stick-slips below the first that does not), which the package's bracket
-    search (``fricsym.analysis.search.narrow_bracket``, bisection) narrows until
-    high - low <= rtol high. Like every scan it assumes that the speeds that stick-slip form an
-    interval below V_c where it matters (a gap narrower than the scan's spacing is not seen).
+    last speed that stick-slips below the first that does not); ``REFINE_SPEEDS`` speeds
+    log-spaced inside it find its top stick-slipping speed, and the package's bracket search
+    (``fricsym.analysis.search.narrow_bracket``, bisection) narrows the step above it until
+    high - low <= rtol high. The refinement matters: near V_c the stick-slip speeds of a lightly
+    damped sampled loop can form islands (the disk with k_d = 0.05 J/t_s, f_S = 2 f_C
+    stick-slips up to 1.32 rad/s, slides at 1.33-1.35 and stick-slips again at 1.36-1.42 rad/s;
+    tests/test_tracking_analysis.py), and the first change of the verdict is not the boundary
+    above which the loop slides. Like every scan it assumes that no island lies above the
+    result closer than the refined spacing, nor above the first bracket of the coarse scan.
 
     With stiction f_S > f_C a stable PD loop stick-slips below V_c and slides smoothly above
     (``above == "smooth"``; p = 0.3, f_S = 2 f_C: V_c = 0.545 f0/t_s at d = 0.2 and
@@ -446,7 +455,12 @@ def critical_velocity(
         return CriticalVelocity(math.inf, float(hi), math.inf, rtol, "", False, len(verdicts))
     if i == 0:
         return CriticalVelocity(0.0, 0.0, float(lo), rtol, state(float(lo)), state(float(lo)) == SMOOTH, len(verdicts))
-    bracket = narrow_bracket(no_stick_slip, float(speeds[i - 1]), float(speeds[i]), rtol=rtol)
+    # near V_c the stick-slip speeds of a lightly damped sampled loop can form islands (the
+    # sample phase at break-away decides whether the first overshoot sticks): the refining scan
+    # takes the top one, so that no refined speed above the result stick-slips
+    refined = np.geomspace(float(speeds[i - 1]), float(speeds[i]), REFINE_SPEEDS + 2)
+    top = max(k for k, speed in enumerate(refined[:-1]) if state(float(speed)) == STICK_SLIP)
+    bracket = narrow_bracket(no_stick_slip, float(refined[top]), float(refined[top + 1]), rtol=rtol)
     above = state(bracket.high)
     return CriticalVelocity(bracket.midpoint, bracket.low, bracket.high, rtol, above, above == SMOOTH, len(verdicts))
 
