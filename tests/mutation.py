@@ -7,11 +7,13 @@ Run from the repository root (not collected by pytest: the file name does not st
     python tests/mutation.py --module engines --sample 40
     python tests/mutation.py --module ch3 --sample 30 --seed 1
     python tests/mutation.py --list                   # the mutants, without running them
+    python tests/mutation.py --forked --only "STICK_RTOL|sticks"   # the mutants whose key matches
 
 Each mutant changes one node of the module's syntax tree:
 
 * ``compare``: flips a comparison, < <-> <=, > <-> >=, == <-> !=;
-* ``constant``: a numeric literal c becomes c + 1, and c * 2 (c - 1 for c = 0);
+* ``constant``: a numeric literal c becomes c + 1, and c * 2 (c - 1 for c = 0); for c = 1 the
+  two are the same mutant, made once;
 * ``branch``: the body of an ``if`` becomes ``pass``, or its test becomes True, or False
   (the same for a conditional expression ``a if t else b``);
 * ``arith``: swaps + and - (binary, and the augmented += and -=).
@@ -39,6 +41,7 @@ import ast
 import copy
 import os
 import random
+import re
 import shutil
 import subprocess
 import sys
@@ -52,7 +55,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: module -> (source file, the focused tests that exercise it)
 TARGETS = {
-    "period": ("fricsym/core/period.py", ["tests/test_period_step.py", "tests/test_oracle.py"]),
+    "period": (
+        "fricsym/core/period.py",
+        ["tests/test_period_step_mutants.py", "tests/test_period_step.py", "tests/test_oracle.py"],
+    ),
     "engines": (
         "fricsym/engines/numpy_engine.py",
         ["tests/test_simulation_exact.py", "tests/test_period_step.py", "tests/test_simulation_batch.py"],
@@ -142,7 +148,7 @@ def mutants(tree):
                     add(func, "compare", text, ast.unparse(new), node, path, ("replace", new))
         elif _numeric(node):
             c = node.value
-            for value in (c + 1, c * 2 if c != 0 else c - 1):
+            for value in dict.fromkeys((c + 1, c * 2 if c != 0 else c - 1)):  # c = 1: one mutant, not two
                 add(func, "constant", repr(c), repr(value), node, path, ("replace", ast.Constant(value)))
         elif isinstance(node, ast.If):
             test = ast.unparse(node.test)
@@ -302,6 +308,17 @@ def _run_forked(source_path, mutated_tree, tests, timeout):
         time.sleep(0.02)
 
 
+def _mutant_timeout(minimum, baseline_seconds):
+    """Seconds a mutant may run: at least ``minimum``, and 5 times the unmutated run.
+
+    On a loaded machine the unmutated run itself can take minutes; a fixed limit would then
+    count slow but passing mutants as killed.
+    """
+    timeout = max(minimum, 5.0 * baseline_seconds)
+    print(f"unmutated run: {baseline_seconds:.0f} s; a mutant is killed by timeout after {timeout:.0f} s", flush=True)
+    return timeout
+
+
 def _run_copies(args, source_path, tests, tree, chosen, results):
     """Every mutant in a copy of the checkout, the tests in a fresh interpreter (the default)."""
     with tempfile.TemporaryDirectory(prefix="fricsym-mutation-") as tmp:
@@ -319,8 +336,10 @@ def _run_copies(args, source_path, tests, tree, chosen, results):
         )
         assert check.stdout.strip().startswith(str(copies[0])), f"the copy is not the package imported: {check.stdout}"
         (copies[0] / source_path).write_text(ast.unparse(tree))  # the unmutated, unparsed source must pass first
+        started = time.monotonic()
         baseline = _run_tests(copies[0], tests, args.timeout * 3)
         assert baseline == "passed", f"the focused tests fail on the unmutated copy: {baseline}"
+        timeout = _mutant_timeout(args.timeout, time.monotonic() - started)
         queue = list(enumerate(chosen, 1))
         lock = threading.Lock()
 
@@ -331,7 +350,7 @@ def _run_copies(args, source_path, tests, tree, chosen, results):
                         return
                     n, m = queue.pop(0)
                 (dest / source_path).write_text(ast.unparse(_apply(tree, m)))
-                status = _run_tests(dest, tests, args.timeout)
+                status = _run_tests(dest, tests, timeout)
                 flag = {"passed": "SURVIVED", "failed": "killed", "timeout": "killed (timeout)"}.get(status, status)
                 if m.key in EQUIVALENT:
                     flag += " [listed equivalent]"
@@ -368,11 +387,13 @@ def _main_forked(args, source_path, tests, tree, chosen):
     ):  # imported once, in the parent
         importlib.import_module(name)
     del pytest  # imported here too: the children only collect and run
+    started = time.monotonic()
     baseline = _run_forked(source_path, tree, tests, args.timeout * 3)
     assert baseline == "passed", f"the focused tests fail on the unmutated source: {baseline}"
+    timeout = _mutant_timeout(args.timeout, time.monotonic() - started)
     results = {}
     for n, m in enumerate(chosen, 1):
-        status = _run_forked(source_path, _apply(tree, m), tests, args.timeout)
+        status = _run_forked(source_path, _apply(tree, m), tests, timeout)
         results[m.key] = status
         flag = {"passed": "SURVIVED", "failed": "killed", "timeout": "killed (timeout)"}[status]
         print(
@@ -395,12 +416,14 @@ def main(argv=None):
         action="store_true",
         help="run each mutant in a fork of this process instead of a copy of the checkout (faster)",
     )
+    parser.add_argument("--only", default="", help="run only the mutants whose key matches this regular expression")
     parser.add_argument("--list", action="store_true", help="list the mutants and exit")
     args = parser.parse_args(argv)
     source_path, tests = TARGETS[args.module]
     tree = ast.parse((ROOT / source_path).read_text())
     every = mutants(tree)
-    chosen = every if not args.sample else random.Random(args.seed).sample(every, min(args.sample, len(every)))
+    pool = [m for m in every if re.search(args.only, m.key)] if args.only else every
+    chosen = pool if not args.sample else random.Random(args.seed).sample(pool, min(args.sample, len(pool)))
     chosen.sort(key=lambda m: m.line)
     if args.list:
         for m in chosen:
@@ -426,6 +449,9 @@ def main(argv=None):
     )
     for m in survivors:
         print(f"  survivor: line {m.line}: {m.key}")
+    for m in chosen:
+        if results[m.key] == "timeout":
+            print(f"  killed by timeout (check it is not just a slow machine): line {m.line}: {m.key}")
     for m, status in errors:
         print(f"  error: line {m.line}: {m.key}: {status}")
     listed_killed = [m for m in chosen if m.key in EQUIVALENT and m not in equivalent]
