@@ -19,14 +19,18 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any, TypeVar
 
-__all__ = ["FAST", "resolution", "check", "save_figure", "png_bytes", "setup", "equation", "table"]
+__all__ = ["FAST", "resolution", "check", "save_figure", "png_bytes", "setup", "equation"]
 
 FAST: bool = os.environ.get("FRICSYM_FAST", "").strip().lower() in {"1", "true", "yes"}
 
+_T = TypeVar("_T")
 
-def resolution(full, fast):
+
+def resolution(full: _T, fast: _T) -> _T:
     """Return ``fast`` in fast mode (tests), ``full`` otherwise (readers)."""
     return fast if FAST else full
 
@@ -61,7 +65,7 @@ def check(name: str, reference: str, passed: bool, detail: str = "") -> None:
         raise CheckFailed(f"check failed: {name} [{reference}] {detail}".rstrip())
 
 
-def save_figure(fig, name: str) -> None:
+def save_figure(fig: Any, name: str) -> None:
     """Write ``fig`` to ``$FRICSYM_FIGURE_DIR/<name>.png`` when that folder is set.
 
     Returns nothing: a cell that ends with this call shows the figure once (the inline
@@ -73,7 +77,7 @@ def save_figure(fig, name: str) -> None:
         (Path(folder) / f"{name}.png").write_bytes(png_bytes(fig, dpi=120))
 
 
-def png_bytes(fig, dpi: float | None = None) -> bytes:
+def png_bytes(fig: Any, dpi: float | None = None) -> bytes:
     """``fig`` as a small PNG: 256-colour palette, no dithering, optimised.
 
     A plot of lines needs few colours; the palette halves the size of a typical figure
@@ -124,7 +128,7 @@ def setup() -> None:
         shell.display_formatter.formatters["image/png"].for_type(Figure, png_bytes)
 
 
-def equation(lhs, rhs=None, *, tag: str | None = None):
+def equation(lhs: Any, rhs: Any = None, *, tag: str | None = None) -> None:
     """Display ``lhs = rhs`` (sympy objects or LaTeX strings) with the thesis' equation number.
 
     ``tag="2.4"`` prints (2.4) at the right, as in the thesis; derived-here results use
@@ -135,7 +139,7 @@ def equation(lhs, rhs=None, *, tag: str | None = None):
 
     from .derive.spec import latex_names
 
-    def tex(obj):
+    def tex(obj: Any) -> str:
         return obj if isinstance(obj, str) else sp.latex(obj, symbol_names=latex_names())
 
     body = tex(lhs) if rhs is None else f"{tex(lhs)} = {tex(rhs)}"
@@ -144,26 +148,7 @@ def equation(lhs, rhs=None, *, tag: str | None = None):
     display(Math(body))
 
 
-def table(rows, header, *, floatfmt: str = ".4g"):
-    """Display rows as a Markdown table with rounded numbers (deterministic output)."""
-    from IPython.display import Markdown, display
-
-    def fmt(v):
-        if isinstance(v, bool):
-            return "yes" if v else "no"
-        if isinstance(v, (int,)):
-            return str(v)
-        try:
-            return format(float(v), floatfmt)
-        except (TypeError, ValueError):
-            return str(v)
-
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(fmt(v) for v in row) + " |" for row in rows]
-    display(Markdown("\n".join(lines)))
-
-
-def _format_cell(value, floatfmt: str) -> str:
+def _format_cell(value: object, floatfmt: str) -> str:
     """One table entry: booleans as yes/no, integers as they are, other numbers with ``floatfmt``."""
     import numbers
 
@@ -178,7 +163,7 @@ def _format_cell(value, floatfmt: str) -> str:
     return str(value).replace("|", r"\|")  # a literal pipe would split the cell
 
 
-def markdown_table(rows, headers, *, floatfmt: str = ".4g") -> str:
+def markdown_table(rows: Iterable[Sequence[Any]], headers: Sequence[Any], *, floatfmt: str = ".4g") -> str:
     """The rows as a GitHub-flavoured Markdown table (a header row, a rule, one line per row).
 
     Parameters
@@ -203,19 +188,19 @@ def markdown_table(rows, headers, *, floatfmt: str = ".4g") -> str:
     return "\n".join(lines)
 
 
-def _markdown_class():
+def _markdown_class() -> type:
     from IPython.display import Markdown
 
     class MarkdownTable(Markdown):
         """Markdown whose plain-text form is the Markdown itself (nbval compares it; a terminal shows it)."""
 
-        def __repr__(self):
-            return self.data
+        def __repr__(self) -> str:
+            return str(self.data)
 
     return MarkdownTable
 
 
-def show_table(rows, headers, *, floatfmt: str = ".4g"):
+def show_table(rows: Iterable[Sequence[Any]], headers: Sequence[Any], *, floatfmt: str = ".4g") -> None:
     """Display rows as a table: rendered (HTML) in JupyterLab and the book, Markdown as plain text.
 
     The displayed object carries ``text/markdown`` and a ``text/plain`` that is the same
@@ -231,7 +216,7 @@ def show_table(rows, headers, *, floatfmt: str = ".4g"):
 __all__ += ["markdown_table", "show_table"]
 
 
-def decade_above(value) -> float:
+def decade_above(value: object) -> float:
     """The power of ten at or above |value|, at least the one above the double epsilon (2.2e-16).
 
     For a notebook's printed round-off error: the error itself differs between CPUs and

@@ -18,7 +18,7 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
 
-CHECKED = [  # the remaining notebooks join this list once they are converted
+CHECKED = [  # every notebook of notebooks/ (test_every_notebook_is_checked)
     "00_index",
     "01_friction_laws",
     "02_1_dc_motor_positioning",
@@ -26,6 +26,7 @@ CHECKED = [  # the remaining notebooks join this list once they are converted
     "02_3_piecewise_map",
     "03_sampled_sliding_oscillator",
     "04_damped_oscillator_dry_friction",
+    "05_viscous_and_dry_friction",
     "06_beyond_the_thesis",
     "07_design_guide",
     "08_mujoco_cross_check",
@@ -89,6 +90,10 @@ def math_problems(markdown: str) -> list[str]:
                 f"display math inside a paragraph (put $$ ... $$ on its own, blank lines around): {text[:50]!r}"
             )
     return found
+
+
+def test_every_notebook_is_checked():
+    assert sorted(CHECKED) == sorted(path.stem for path in NOTEBOOKS.glob("*.ipynb"))
 
 
 @pytest.mark.parametrize("name", CHECKED)
