@@ -66,3 +66,16 @@ def test_friction_law_curve_draws_the_curve_and_the_set_valued_segment():
     friction_law_curve(Coulomb(1e-3), v, ax=ax, color="C3")
     assert ax.get_lines()[1].get_color() == ax.get_lines()[0].get_color()
     plt.close(fig)
+
+
+def test_show_table_is_the_one_way_a_notebook_shows_a_table():
+    import json
+    import pathlib
+
+    assert "show_table" in notebook.__all__ and not hasattr(notebook, "table")
+    calls = []
+    for path in sorted((pathlib.Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb")):
+        for cell in json.loads(path.read_text(encoding="utf-8"))["cells"]:
+            source = "".join(cell["source"]) if cell["cell_type"] == "code" else ""
+            calls += [path.stem for line in source.splitlines() if line.lstrip().startswith("table(")]
+    assert calls == []
