@@ -70,9 +70,26 @@ TARGETS = {
 #: mutants that cannot change behaviour, with the reason (keys as printed by ``--list``)
 EQUIVALENT = {
     # -- fricsym/core/period.py
-    "flow_coefficients: branch: if alpha == 0.0 and w2 == 0.0 -> if False #1": "b = k = 0 then takes the Taylor series, whose terms beyond the first vanish for alpha = w2 = 0: "
-    "it returns the same tau, 1.0, 0.5 tau^2 bit for bit",
-    "first_velocity_zero: compare: denominator > 0.0 -> denominator >= 0.0 #1": "denominator == 0.0 has returned inf just before: here the denominator is never 0",
+    "flow_coefficients: branch: if alpha == 0.0 and w2 == 0.0 -> if False #1": (
+        "b = k = 0 then takes the Taylor series, whose terms beyond the first vanish for alpha = w2 = 0: "
+        "it returns the same tau, 1.0, 0.5 tau^2 bit for bit"
+    ),
+    "first_velocity_zero: compare: denominator > 0.0 -> denominator >= 0.0 #1": (
+        "denominator == 0.0 has returned inf just before: here the denominator is never 0"
+    ),
+    "<module>: constant: 26 -> 27 #1": (
+        "SERIES_TERMS (equivalent within rounding): the series runs only where alpha tau <= 1 and "
+        "w2 tau^2 <= 1, and term n of the sums (g/tau, g', G/tau^2, of scale 1) is at most n 2^n/n!, "
+        "below 4e-19 from n = 27 on: more terms move a result by less than the few ulps of its natural "
+        "scale (tau, 1, tau^2) that flow_coefficients documents (bit-identical at 20000 random points)"
+    ),
+    "<module>: constant: 26 -> 52 #1": "SERIES_TERMS: as for 26 -> 27 (terms 27 to 53 are all below 4e-19)",
+    "<module>: constant: 0.0 -> -1.0 #1": (
+        "REC_PIECE: the record kinds are labels, compared only by name (fricsym/simulation/exact.py); "
+        "-1 is still distinct from REC_EVENT and REC_EVENT_STUCK"
+    ),
+    "<module>: constant: 2.0 -> 3.0 #1": "REC_EVENT_STUCK: a label compared by name, still distinct (as REC_PIECE)",
+    "<module>: constant: 2.0 -> 4.0 #1": "REC_EVENT_STUCK: a label compared by name, still distinct (as REC_PIECE)",
 }
 
 COMPARE_FLIPS = {
