@@ -74,6 +74,11 @@ EQUIVALENT = {
         "b = k = 0 then takes the Taylor series, whose terms beyond the first vanish for alpha = w2 = 0: "
         "it returns the same tau, 1.0, 0.5 tau^2 bit for bit"
     ),
+    "flow_coefficients: constant: 0.0 -> -1.0 #1": (
+        "alpha == -1.0 never holds (alpha = b/(2m) >= 0): b = k = 0 then takes the Taylor series, "
+        "bit for bit the same as the shortcut (as for the shortcut's test made False)"
+    ),
+    "flow_coefficients: constant: 0.0 -> -1.0 #2": "w2 == -1.0 never holds (w2 = k/m >= 0): as for alpha == -1.0",
     "first_velocity_zero: compare: denominator > 0.0 -> denominator >= 0.0 #1": (
         "denominator == 0.0 has returned inf just before: here the denominator is never 0"
     ),

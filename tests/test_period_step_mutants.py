@@ -111,3 +111,17 @@ def test_the_default_divergence_bound_is_1e3_to_the_sample():
     pick = close[0]
     run = fs.simulate(sys, 1.0, float(c[pick, 0]) * omega, n_samples=80)
     assert run.diverged and run.diverge_index == first[pick]
+
+
+@pytest.mark.parametrize("tau", [0.3, 1.0, 2.5])
+def test_flow_coefficients_of_a_pure_damper_and_a_pure_spring_at_unit_rates(tau):
+    """alpha = 1 with k = 0, and w2 = 1 with b = 0: the double-integrator shortcut must not take them.
+
+    y'' + 2 y' = 0: g = (1 - e^{-2 tau})/2, g' = e^{-2 tau}, G = (2 tau - 1 + e^{-2 tau})/4;
+    y'' + y = 0: g = sin tau, g' = cos tau, G = 1 - cos tau.
+    """
+    e = math.exp(-2.0 * tau)
+    damper = period.flow_coefficients(1.0, 0.0, 1.0, tau)
+    np.testing.assert_allclose(damper, ((1 - e) / 2, e, (2 * tau - 1 + e) / 4), rtol=1e-13)
+    spring = period.flow_coefficients(0.0, 1.0, -1.0, tau)
+    np.testing.assert_allclose(spring, (math.sin(tau), math.cos(tau), 1 - math.cos(tau)), rtol=1e-13)
