@@ -67,6 +67,11 @@ TARGETS = {
     "ch5": ("fricsym/formulas/ch5.py", ["tests/test_ch5.py"]),
 }
 
+_EVENT_ROW = (
+    "the v and c entries of a velocity-zero record row are never read: a Trajectory takes kind, t and x "
+    "of the event rows, and the dense output reads only the piece rows"
+)
+
 #: mutants that cannot change behaviour, with the reason (keys as printed by ``--list``)
 EQUIVALENT = {
     # -- fricsym/core/period.py
@@ -79,6 +84,14 @@ EQUIVALENT = {
         "bit for bit the same as the shortcut (as for the shortcut's test made False)"
     ),
     "flow_coefficients: constant: 0.0 -> -1.0 #2": "w2 == -1.0 never holds (w2 = k/m >= 0): as for alpha == -1.0",
+    "step_interval: constant: 0.0 -> 1.0 #9": _EVENT_ROW,
+    "step_interval: constant: 0.0 -> -1.0 #9": _EVENT_ROW,
+    "step_interval: constant: 0.0 -> 1.0 #10": _EVENT_ROW,
+    "step_interval: constant: 0.0 -> -1.0 #10": _EVENT_ROW,
+    "step_interval: constant: 0.0 -> 1.0 #12": _EVENT_ROW,
+    "step_interval: constant: 0.0 -> -1.0 #12": _EVENT_ROW,
+    "step_interval: constant: 0.0 -> 1.0 #13": _EVENT_ROW,
+    "step_interval: constant: 0.0 -> -1.0 #13": _EVENT_ROW,
     "first_velocity_zero: compare: denominator > 0.0 -> denominator >= 0.0 #1": (
         "denominator == 0.0 has returned inf just before: here the denominator is never 0"
     ),
