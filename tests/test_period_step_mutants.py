@@ -125,3 +125,17 @@ def test_flow_coefficients_of_a_pure_damper_and_a_pure_spring_at_unit_rates(tau)
     np.testing.assert_allclose(damper, ((1 - e) / 2, e, (2 * tau - 1 + e) / 4), rtol=1e-13)
     spring = period.flow_coefficients(0.0, 1.0, -1.0, tau)
     np.testing.assert_allclose(spring, (math.sin(tau), math.cos(tau), 1 - math.cos(tau)), rtol=1e-13)
+
+
+def test_a_latency_run_records_its_pieces_at_their_times():
+    """With latency the period is two intervals; the second starts at t_j + tau: the dense output
+    must pass through every sample and the reversals lie in order inside the run."""
+    import fricsym as fs
+
+    sys = fs.SampledOscillator(m=1.0, f_C=0.1, k_p=1.0, t_s=1.0, latency=0.3)
+    run = fs.simulate(sys, 3.0, 0.0, n_samples=30)
+    x_dense, v_dense = run.dense(run.t)
+    np.testing.assert_allclose(x_dense, run.x, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(v_dense, run.v, rtol=1e-12, atol=1e-12)
+    times = run.reversal_times
+    assert times.size > 3 and np.all(np.diff(times) > 0) and 0.0 < times[0] and times[-1] <= run.t[-1]
