@@ -17,12 +17,15 @@ import sys
 from pathlib import Path
 
 
-def _add_reproduce(rep):
+def _add_reproduce(rep: argparse.ArgumentParser) -> None:
     rep.add_argument("--notebooks", type=Path, default=Path("notebooks"), help="folder of the notebooks")
     rep.add_argument("--out", type=Path, default=Path("build/reproduce"), help="output folder")
     rep.add_argument("--fast", action="store_true", help="coarser grids, same assertions (what the tests use)")
     rep.add_argument("--only", default=None, help="run only notebooks whose file name contains this text")
     rep.add_argument("--timeout", type=int, default=1800, help="seconds allowed per cell")
+    rep.add_argument(
+        "--jobs", type=int, default=None, help="notebooks executed at once (default: the usable cores; 1: in turn)"
+    )
     rep.add_argument(
         "--update-notebooks",
         action="store_true",
@@ -30,14 +33,22 @@ def _add_reproduce(rep):
     )
 
 
-def _run_reproduce(args, parser) -> int:
+def _run_reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from .reproduce import reproduce
 
     if not args.notebooks.is_dir():
         parser.error(f"--notebooks: folder {args.notebooks} not found (run from the repository root)")
+    if args.jobs is not None and args.jobs < 1:
+        parser.error(f"--jobs: {args.jobs} notebooks at once; give 1 or more")
     try:
         results = reproduce(
-            args.notebooks, args.out, fast=args.fast, only=args.only, timeout=args.timeout, update=args.update_notebooks
+            args.notebooks,
+            args.out,
+            fast=args.fast,
+            only=args.only,
+            timeout=args.timeout,
+            update=args.update_notebooks,
+            jobs=args.jobs,
         )
     except FileNotFoundError as exc:
         parser.error(f"--only/--notebooks: {exc}")

@@ -40,8 +40,10 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import IO, Any, TextIO
 
 __all__ = ["NotebookResult", "reproduce", "find_notebooks", "RunInterrupted", "OutputLocked"]
 
@@ -88,7 +90,7 @@ def find_notebooks(folder: Path, only: str | None = None) -> list[Path]:
     return found
 
 
-def _failing_cell(nb) -> tuple[int | None, str]:
+def _failing_cell(nb: Any) -> tuple[int | None, str]:
     for index, cell in enumerate(nb.cells):
         for out in cell.get("outputs", []):
             if out.get("output_type") == "error":
@@ -96,32 +98,34 @@ def _failing_cell(nb) -> tuple[int | None, str]:
     return None, ""
 
 
-def _client_class():
+def _client_class() -> type:
     from nbclient import NotebookClient
 
     class InterruptibleClient(NotebookClient):
         """nbclient answers SIGINT by killing the kernel mid-cell (DeadKernelError, then an
-        AssertionError in its own cleanup). Take SIGINT over once the kernel is starting:
-        cancel the run, let nbclient shut the kernel down normally, and remember why."""
+        AssertionError in its own cleanup), and removes the loop's SIGINT handler whenever a
+        notebook ends. Take SIGINT over once the kernel is starting, after nbclient set its own:
+        the run's handler (``on_sigint``) cancels the run and lets nbclient shut the kernels down
+        normally."""
 
-        interrupted_at = None  # cell index at the interruption, -1 during kernel start-up
-        current_cell = -1
+        current_cell = -1  # index of the cell executing, -1 during kernel start-up
+        on_sigint: Callable[[], None] | None = None
 
-        async def async_start_new_kernel(self, **kwargs):
-            task, loop = asyncio.current_task(), asyncio.get_running_loop()
-
-            def on_sigint():
-                if self.interrupted_at is None:
-                    self.interrupted_at = self.current_cell
-                    task.cancel()
-
-            try:
-                loop.add_signal_handler(signal.SIGINT, on_sigint)
-            except (RuntimeError, NotImplementedError):  # not the main thread: no handler
-                pass
+        async def async_start_new_kernel(self, **kwargs: Any) -> None:
+            _take_sigint(self.on_sigint)
             await super().async_start_new_kernel(**kwargs)
 
     return InterruptibleClient
+
+
+def _take_sigint(handler: Callable[[], None] | None) -> None:
+    """Make ``handler`` the running loop's SIGINT handler (nothing outside the main thread)."""
+    if handler is None:
+        return
+    try:
+        asyncio.get_running_loop().add_signal_handler(signal.SIGINT, handler)
+    except (RuntimeError, NotImplementedError):  # not the main thread: no handler
+        pass
 
 
 def _code_cell(position: int, n_code: int) -> str:
@@ -129,20 +133,12 @@ def _code_cell(position: int, n_code: int) -> str:
     return f"code cell {position}/{n_code}"
 
 
-class _Progress:
-    """One live line per notebook: ``code cell k/n, elapsed s (expected ~E s)``.
+class _Row:
+    """The progress of one running notebook: ``[k/n] name code cell i/m, elapsed s (expected ~E s)``."""
 
-    On a terminal the line is redrawn every second; elsewhere (logs, CI) a line is printed
-    at a cell start at most every ``every`` seconds, and never when ``every`` is None.
-    """
-
-    def __init__(self, stream, label: str, n_cells: int, expected: float | None, every: float | None):
-        self.stream, self.label, self.n, self.expected = stream, label, n_cells, expected
-        self.tty = bool(getattr(stream, "isatty", lambda: False)())
-        self.every = every
+    def __init__(self, label: str, n_cells: int, expected: float | None):
+        self.label, self.n, self.expected = label, n_cells, expected
         self.cell, self.start, self.last = 0, time.perf_counter(), -float("inf")
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._tick, daemon=True) if self.tty else None
 
     def line(self) -> str:
         elapsed = time.perf_counter() - self.start
@@ -150,29 +146,74 @@ class _Progress:
         where = _code_cell(self.cell, self.n) if self.cell else "starting the kernel"
         return f"{self.label} {where}, {elapsed:.0f} s{expected}"
 
-    def _tick(self):
-        while not self._stop.wait(1.0):
-            self._draw()
 
-    def _draw(self):
+class _Progress:
+    """The live progress of the notebooks running now, one :class:`_Row` each.
+
+    On a terminal one line holds every running notebook's row and is redrawn every second;
+    elsewhere (logs, CI) a notebook's row is printed at a cell start at most every ``every``
+    seconds, and never when ``every`` is None. A notebook's result line is printed when it ends.
+    """
+
+    def __init__(self, stream: TextIO, every: float | None):
+        self.stream, self.every = stream, every
+        self.tty = bool(getattr(stream, "isatty", lambda: False)())
+        self.rows: list[_Row] = []
+        self._lock = threading.Lock()  # the redraw thread and the run both write
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._tick, daemon=True) if self.tty else None
+
+    def _width(self) -> int:
+        try:
+            return os.get_terminal_size(self.stream.fileno()).columns
+        except (AttributeError, OSError, ValueError):
+            return 0
+
+    def line(self) -> str:
+        text = "  |  ".join(row.line() for row in self.rows)
+        width = self._width()
+        return text[: width - 1] if width > 1 else text  # a wrapped line would not be redrawn in place
+
+    def _tick(self) -> None:
+        while not self._stop.wait(1.0):
+            with self._lock:
+                self._draw()
+
+    def _draw(self) -> None:
         self.stream.write("\r\033[K" + self.line())
         self.stream.flush()
 
-    def __enter__(self):
+    def __enter__(self) -> _Progress:
         if self._thread:
-            self._draw()
             self._thread.start()
         return self
 
-    def on_cell(self, position: int):
-        self.cell = position
-        if self.tty:
-            self._draw()
-        elif self.every is not None and time.perf_counter() - self.last >= self.every:
-            self.last = time.perf_counter()
-            print("    " + self.line(), file=self.stream, flush=True)
+    def add(self, row: _Row) -> None:
+        with self._lock:
+            self.rows.append(row)
+            if self.tty:
+                self._draw()
 
-    def __exit__(self, *exc):
+    def on_cell(self, row: _Row, position: int) -> None:
+        with self._lock:
+            row.cell = position
+            if self.tty:
+                self._draw()
+            elif self.every is not None and time.perf_counter() - row.last >= self.every:
+                row.last = time.perf_counter()
+                print("    " + row.line(), file=self.stream, flush=True)
+
+    def finish(self, row: _Row, lines: list[str]) -> None:
+        """Remove ``row`` and print ``lines`` (the notebook's result) on a line of their own."""
+        with self._lock:
+            self.rows.remove(row)
+            if self.tty:
+                self.stream.write("\r\033[K")
+            print("\n".join(lines), file=self.stream, flush=True)
+            if self.tty and self.rows:
+                self._draw()
+
+    def __exit__(self, *exc: object) -> None:
         if self._thread:
             self._stop.set()
             self._thread.join()
@@ -180,7 +221,7 @@ class _Progress:
             self.stream.flush()
 
 
-def _write_notebook(nb, path: Path) -> None:
+def _write_notebook(nb: Any, path: Path) -> None:
     """Write a notebook atomically (a Ctrl-C never leaves half a file)."""
     import nbformat
 
@@ -189,74 +230,180 @@ def _write_notebook(nb, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def _execute(
-    path: Path, out_dir: Path, *, fast: bool, timeout: int, update: bool = False, progress: _Progress | None = None
-) -> NotebookResult:
-    import nbformat
-    from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
-
-    result = NotebookResult(path.stem, fast=fast)
-    checks_file = out_dir / "checks" / f"{path.stem}.jsonl"
-    figure_dir = out_dir / "figures" / path.stem
-    checks_file.parent.mkdir(parents=True, exist_ok=True)
-    figure_dir.mkdir(parents=True, exist_ok=True)
-    env = {
-        **os.environ,
-        "FRICSYM_FAST": "1" if fast else "0",
-        "FRICSYM_CHECKS_FILE": str(checks_file.resolve()),
-        "FRICSYM_FIGURE_DIR": str(figure_dir.resolve()),
-        "MPLBACKEND": "module://matplotlib_inline.backend_inline",
-        "PYDEVD_DISABLE_FILE_VALIDATION": "1",
-    }
-    nb = nbformat.read(path, as_version=4)
-    code_cells = [i for i, c in enumerate(nb.cells) if c.cell_type == "code"]
-    position = {index: k for k, index in enumerate(code_cells, 1)}
-
-    client_class = _client_class()
-    client = None
-
-    def on_cell_start(cell, cell_index, **_):
-        if cell.cell_type != "code":  # nbclient calls this hook for Markdown cells too
-            return
-        client.current_cell = cell_index
-        if progress is not None:
-            progress.on_cell(position.get(cell_index, 0))
-
-    # no per-cell timestamps: committed notebooks must be deterministic
-    client = client_class(
-        nb,
-        timeout=timeout,
-        kernel_name="python3",
-        record_timing=False,
-        resources={"metadata": {"path": str(path.parent.resolve())}},
-        on_cell_start=on_cell_start,
-    )
-    start = time.perf_counter()
+def usable_cores() -> int:
+    """The CPU cores this process may run on (its affinity), the default number of notebooks run at once."""
     try:
-        # the kernel's own stderr only carries its start-up chatter; cell errors arrive as outputs
-        client.execute(env=env, stderr=subprocess.DEVNULL)
-    except (CellExecutionError, CellTimeoutError, DeadKernelError, asyncio.CancelledError, KeyboardInterrupt) as exc:
-        if client.interrupted_at is not None or isinstance(exc, (asyncio.CancelledError, KeyboardInterrupt)):
-            at = client.interrupted_at if client.interrupted_at is not None else client.current_cell
-            where = _code_cell(position[at], len(code_cells)) if at in position else "kernel start-up"
-            raise RunInterrupted(f"interrupted: {path.name}, {where}") from None
-        cell, message = _failing_cell(nb)
-        where = _code_cell(position[cell], len(code_cells)) if cell in position else "kernel"
-        result.error = f"{path.name}, {where}: {message or type(exc).__name__}"
-    result.seconds = time.perf_counter() - start
-    (out_dir / "notebooks").mkdir(parents=True, exist_ok=True)
-    nbformat.write(nb, out_dir / "notebooks" / path.name)
-    if update and result.error is None:
-        nb.metadata["kernelspec"] = dict(KERNELSPEC)
-        # a duration measured elsewhere is no estimate for this machine: none is committed
-        nb.metadata.get("fricsym", {}).pop("expected_seconds", None)
-        if nb.metadata.get("fricsym") == {}:
-            del nb.metadata["fricsym"]
-        _write_notebook(nb, path)
-    if checks_file.exists():
-        result.checks = [json.loads(line) for line in checks_file.read_text().splitlines() if line.strip()]
-    result.figures = sorted(p.name for p in figure_dir.glob("*.png"))
-    return result
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # no affinity on this platform
+        return os.cpu_count() or 1
+
+
+# Full-mode seconds of each chapter, measured on a 2-core machine: only the order in which a run
+# starts the notebooks (longest first, so that the cores finish together) where its output folder
+# holds no measurement of them. Never shown as an estimate (the progress line shows only what
+# was measured in that folder).
+TYPICAL_SECONDS = {
+    "00_index": 2.0,
+    "01_friction_laws": 20.0,
+    "02_1_dc_motor_positioning": 5.0,
+    "02_2_simplest_model": 5.0,
+    "02_3_piecewise_map": 10.0,
+    "03_sampled_sliding_oscillator": 72.0,
+    "04_damped_oscillator_dry_friction": 14.0,
+    "05_viscous_and_dry_friction": 101.0,
+    "06_beyond_the_thesis": 139.0,
+    "07_design_guide": 52.0,
+    "08_mujoco_cross_check": 62.0,
+    "09_sweeps_at_scale": 30.0,
+}
+
+
+def start_order(names: list[str], measured: dict[str, float]) -> list[int]:
+    """Indices of ``names`` in the order a run starts them: longest expected first (the
+    duration ``measured`` in the output folder, else :data:`TYPICAL_SECONDS`, else 0), ties
+    in the given order."""
+
+    def cost(index: int) -> float:
+        name = names[index]
+        return measured.get(name, TYPICAL_SECONDS.get(name, 0.0))
+
+    return sorted(range(len(names)), key=lambda index: -cost(index))
+
+
+class _Run:
+    """The notebooks of one run, ``jobs`` at a time, each in its own kernel, on one event loop.
+
+    Ctrl-C (SIGINT) cancels every notebook executing; :meth:`run` then raises
+    :class:`RunInterrupted` naming the cell each one was in.
+    """
+
+    def __init__(
+        self,
+        paths: list[Path],
+        out_dir: Path,
+        expected_seconds: dict[str, float],
+        *,
+        fast: bool,
+        timeout: int,
+        update: bool,
+        progress: _Progress,
+        jobs: int,
+    ):
+        self.paths, self.out_dir, self.expected = paths, out_dir, expected_seconds
+        self.fast, self.timeout, self.update, self.progress = fast, timeout, update, progress
+        self.jobs = max(1, min(int(jobs), len(paths)))
+        self.active: dict[Path, tuple[Any, dict[int, int], int]] = {}  # client, cell positions, code cells
+        self.interrupted: list[str] | None = None  # where each executing notebook was at Ctrl-C
+        self.tasks: list[asyncio.Task[None]] = []
+
+    def on_sigint(self) -> None:
+        if self.interrupted is not None:
+            return
+        self.interrupted = []
+        for path, (client, position, n_code) in self.active.items():
+            at = client.current_cell
+            where = _code_cell(position[at], n_code) if at in position else "kernel start-up"
+            self.interrupted.append(f"{path.name}, {where}")
+        for task in self.tasks:
+            task.cancel()
+
+    async def run(self) -> list[NotebookResult]:
+        _take_sigint(self.on_sigint)
+        queue = start_order([p.stem for p in self.paths], self.expected)
+        results: dict[int, NotebookResult] = {}
+
+        async def worker() -> None:
+            while queue:
+                index = queue.pop(0)
+                results[index] = await self._execute(index)
+
+        self.tasks = [asyncio.ensure_future(worker()) for _ in range(self.jobs)]
+        outcomes = await asyncio.gather(*self.tasks, return_exceptions=True)
+        if self.interrupted is not None:
+            if not self.interrupted:  # between notebooks: the caller names the run
+                raise KeyboardInterrupt
+            raise RunInterrupted("interrupted: " + " and ".join(self.interrupted))
+        for outcome in outcomes:
+            if isinstance(outcome, BaseException):
+                raise outcome
+        return [results[index] for index in range(len(self.paths))]
+
+    async def _execute(self, index: int) -> NotebookResult:
+        import nbformat
+        from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
+
+        path, out_dir = self.paths[index], self.out_dir
+        result = NotebookResult(path.stem, fast=self.fast)
+        checks_file = out_dir / "checks" / f"{path.stem}.jsonl"
+        figure_dir = out_dir / "figures" / path.stem
+        checks_file.parent.mkdir(parents=True, exist_ok=True)
+        figure_dir.mkdir(parents=True, exist_ok=True)
+        env = {
+            **os.environ,
+            "FRICSYM_FAST": "1" if self.fast else "0",
+            "FRICSYM_CHECKS_FILE": str(checks_file.resolve()),
+            "FRICSYM_FIGURE_DIR": str(figure_dir.resolve()),
+            "MPLBACKEND": "module://matplotlib_inline.backend_inline",
+            "PYDEVD_DISABLE_FILE_VALIDATION": "1",
+        }
+        nb = nbformat.read(path, as_version=4)
+        code_cells = [i for i, c in enumerate(nb.cells) if c.cell_type == "code"]
+        position = {cell: k for k, cell in enumerate(code_cells, 1)}
+        label = f"[{index + 1}/{len(self.paths)}] {path.name}"
+        row = _Row(label, len(code_cells), self.expected.get(path.stem))
+
+        def on_cell_start(cell: Any, cell_index: int, **_: Any) -> None:
+            if cell.cell_type != "code":  # nbclient calls this hook for Markdown cells too
+                return
+            client.current_cell = cell_index
+            self.progress.on_cell(row, position.get(cell_index, 0))
+
+        # no per-cell timestamps: committed notebooks must be deterministic
+        client = _client_class()(
+            nb,
+            timeout=self.timeout,
+            kernel_name="python3",
+            record_timing=False,
+            resources={"metadata": {"path": str(path.parent.resolve())}},
+            on_cell_start=on_cell_start,
+        )
+        client.on_sigint = self.on_sigint
+        self.active[path] = (client, position, len(code_cells))
+        self.progress.add(row)
+        start = time.perf_counter()
+        try:
+            # the kernel's own stderr only carries its start-up chatter; cell errors arrive as outputs
+            await client.async_execute(env=env, stderr=subprocess.DEVNULL)
+        except (CellExecutionError, CellTimeoutError, DeadKernelError) as exc:
+            if self.interrupted is not None:  # the kernel was shut down by the interruption
+                raise asyncio.CancelledError from None
+            cell, message = _failing_cell(nb)
+            where = _code_cell(position[cell], len(code_cells)) if cell in position else "kernel"
+            result.error = f"{path.name}, {where}: {message or type(exc).__name__}"
+        finally:
+            del self.active[path]
+            _take_sigint(self.on_sigint)  # nbclient removed the loop's handler as this kernel shut down
+        result.seconds = time.perf_counter() - start
+        (out_dir / "notebooks").mkdir(parents=True, exist_ok=True)
+        nbformat.write(nb, out_dir / "notebooks" / path.name)
+        if self.update and result.error is None:
+            nb.metadata["kernelspec"] = dict(KERNELSPEC)
+            # a duration measured elsewhere is no estimate for this machine: none is committed
+            nb.metadata.get("fricsym", {}).pop("expected_seconds", None)
+            if nb.metadata.get("fricsym") == {}:
+                del nb.metadata["fricsym"]
+            _write_notebook(nb, path)
+        if checks_file.exists():
+            result.checks = [json.loads(line) for line in checks_file.read_text().splitlines() if line.strip()]
+        result.figures = sorted(p.name for p in figure_dir.glob("*.png"))
+        status = "ok" if result.passed else "FAILED"
+        lines = [
+            f"{label} {status} ({len(result.checks)} checks, {len(result.figures)} figures, {result.seconds:.0f} s)"
+        ]
+        if result.error:
+            lines.append(f"    error: {result.error}")
+        self.progress.finish(row, lines)
+        return result
 
 
 DURATIONS = "durations.json"
@@ -276,14 +423,14 @@ def _read_durations(out_dir: Path) -> dict:
         return {"fast": {}, "full": {}}
 
 
-def _write_durations(durations: dict, results, folder: Path) -> None:
+def _write_durations(durations: dict[str, dict[str, float]], results: list[NotebookResult], folder: Path) -> None:
     for res in results:
         if res.error is None:  # a notebook that stopped early measured no full run
-            durations[_mode(res.fast)][res.name] = round(res.seconds, 1)
+            durations[_mode(bool(res.fast))][res.name] = round(res.seconds, 1)
     (folder / DURATIONS).write_text(json.dumps(durations, indent=1, sort_keys=True) + "\n", encoding="utf-8")
 
 
-def _lock(out_dir: Path):
+def _lock(out_dir: Path) -> IO[str]:
     """Hold an exclusive lock for ``out_dir``; :func:`_unlock` removes the lock file again.
 
     The lock is ``flock`` on ``.<out>.lock`` beside the folder, so a run killed outright
@@ -316,7 +463,7 @@ def _lock(out_dir: Path):
     return handle
 
 
-def _unlock(handle) -> None:
+def _unlock(handle: IO[str]) -> None:
     """Remove the lock file, then release it (in this order: no one locks a removed file)."""
     try:
         os.unlink(handle.name)
@@ -380,8 +527,9 @@ def reproduce(
     only: str | None = None,
     timeout: int = 1800,
     update: bool = False,
-    stream=sys.stdout,
+    stream: TextIO = sys.stdout,
     progress_every: float | None = 30.0,
+    jobs: int | None = None,
 ) -> list[NotebookResult]:
     """Execute the notebooks, write results under ``out_dir`` and print progress + summary.
 
@@ -389,7 +537,9 @@ def reproduce(
     keeps its results of the other notebooks. ``update=True`` also writes each successfully
     executed notebook back in place (how the committed outputs are made; use it in full
     mode), with its kernelspec. ``progress_every`` is the interval of progress lines when
-    ``stream`` is not a terminal (None: none).
+    ``stream`` is not a terminal (None: none). ``jobs`` notebooks execute at once, each in its
+    own kernel (default: :func:`usable_cores`; 1 runs them one after the other), the longest
+    first (:func:`start_order`).
 
     Returns the results of the notebooks executed now (the kept ones are in ``summary.json``).
 
@@ -427,6 +577,7 @@ def reproduce(
                 update=update,
                 stream=stream,
                 progress_every=progress_every,
+                jobs=usable_cores() if jobs is None else jobs,
             )
             _write_summary(results, staging, stream, kept=others, shown=out_dir)
             _write_durations(durations, results, staging)
@@ -446,33 +597,30 @@ def reproduce(
 
 
 def _run_all(
-    paths, staging, expected_seconds, *, fast, timeout, update, stream, progress_every
+    paths: list[Path],
+    staging: Path,
+    expected_seconds: dict[str, float],
+    *,
+    fast: bool,
+    timeout: int,
+    update: bool,
+    stream: TextIO,
+    progress_every: float | None,
+    jobs: int,
 ) -> list[NotebookResult]:
-    results = []
-    for k, path in enumerate(paths, 1):
-        label = f"[{k}/{len(paths)}] {path.name}"
-        expected = expected_seconds.get(path.stem)
-        n_code = sum(c.get("cell_type") == "code" for c in json.loads(path.read_text(encoding="utf-8"))["cells"])
-        with _Progress(stream, label, n_code, expected, progress_every) as bar:
-            res = _execute(path, staging, fast=fast, timeout=timeout, update=update, progress=bar)
-        status = "ok" if res.passed else "FAILED"
-        print(
-            f"{label} {status} ({len(res.checks)} checks, {len(res.figures)} figures, {res.seconds:.0f} s)",
-            file=stream,
-            flush=True,
+    with _Progress(stream, progress_every) as progress:
+        run = _Run(
+            paths, staging, expected_seconds, fast=fast, timeout=timeout, update=update, progress=progress, jobs=jobs
         )
-        if res.error:
-            print(f"    error: {res.error}", file=stream)
-        results.append(res)
-    return results
+        return asyncio.run(run.run())
 
 
-def _cell(text) -> str:
+def _cell(text: object) -> str:
     """A Markdown table cell: bars escaped, line breaks flattened."""
     return str(text).replace("\\", "\\\\").replace("|", "\\|").replace("\r", " ").replace("\n", " ")
 
 
-def _verdict(results) -> tuple[int, str]:
+def _verdict(results: list[NotebookResult]) -> tuple[int, str]:
     n_checks = sum(len(r.checks) for r in results)
     failed_checks = sum(not c["passed"] for r in results for c in r.checks)
     # a failing check also stops its notebook; count only the notebooks that raised otherwise
@@ -481,7 +629,14 @@ def _verdict(results) -> tuple[int, str]:
     return n_checks, "all passed" if not problems else ", ".join(problems)
 
 
-def _write_summary(results, out_dir: Path, stream, *, kept=(), shown: Path | None = None) -> None:
+def _write_summary(
+    results: list[NotebookResult],
+    out_dir: Path,
+    stream: TextIO,
+    *,
+    kept: list[NotebookResult] | tuple[()] = (),
+    shown: Path | None = None,
+) -> None:
     """Print the checks of ``results`` and write ``summary.md``/``summary.json`` of the whole
     run: ``results`` and the ``kept`` results of an earlier run, in notebook order."""
     print("\nChecks:", file=stream)

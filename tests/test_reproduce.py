@@ -124,7 +124,8 @@ def test_summary_escapes_bars_and_shows_the_measured_detail(tmp_path):
     _notebook(
         tmp_path / "nbs" / "01_bars.ipynb",
         [
-            "from fricsym.notebook import check\ncheck('|F| < f_C in the band', 'Eq. (2.12)', True, 'max |F| = 0.46 f_C')",
+            "from fricsym.notebook import check\n"
+            "check('|F| < f_C in the band', 'Eq. (2.12)', True, 'max |F| = 0.46 f_C')",
         ],
     )
     res = _run(tmp_path)
@@ -325,6 +326,8 @@ def test_progress_expects_the_duration_measured_in_the_last_run_here(tmp_path):
     assert re.search(rf"code cell 2/2, \d+ s \(expected ~{seconds:.0f} s\)", screen), screen
     assert "330" not in screen
     # a run in the other mode keeps this mode's measurement
+    fast_before = json.loads((tmp_path / "out" / "durations.json").read_text())["fast"]
+    assert fast_before["01_two"] >= 2.5
     _notebook(tmp_path / "nbs" / "01_two.ipynb", ["x = 1"])
     res = subprocess.run(
         [
@@ -342,7 +345,10 @@ def test_progress_expects_the_duration_measured_in_the_last_run_here(tmp_path):
     )
     assert res.returncode == 0, res.stdout + res.stderr
     measured_after = json.loads((tmp_path / "out" / "durations.json").read_text())
-    assert measured_after["fast"]["01_two"] >= 2.5 and 0 < measured_after["full"]["01_two"] < 2.5
+    # the fast measurement is kept as it was; the full one is this run's (its summary), not the fast one
+    (entry,) = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert entry["fast"] is False and entry["seconds"] > 0
+    assert measured_after == {"fast": fast_before, "full": {"01_two": entry["seconds"]}}
 
 
 def test_progress_lines_in_a_log(tmp_path):
@@ -463,3 +469,58 @@ def test_update_notebooks_writes_kernelspec_and_no_duration(tmp_path):
     # a duration depends on the machine: the committed notebook carries none
     assert "fricsym" not in nb.metadata
     assert nb.cells[0].outputs[0]["text"] == "2\n"
+
+
+def _waits_for(mine, other):
+    """Cells that mark ``mine`` and check that ``other`` appears within a minute: true only when
+    both notebooks execute at the same time."""
+    return [
+        "import os, time\nfrom fricsym.notebook import check",
+        f"open({str(mine)!r}, 'w').close()\ndeadline = time.monotonic() + 60\n"
+        f"while not os.path.exists({str(other)!r}) and time.monotonic() < deadline:\n    time.sleep(0.1)\n"
+        f"check('the other notebook runs meanwhile', 'jobs', os.path.exists({str(other)!r}))",
+    ]
+
+
+def test_notebooks_execute_side_by_side(tmp_path):
+    import io
+
+    from fricsym.reproduce import reproduce
+
+    (tmp_path / "nbs").mkdir()
+    _notebook(tmp_path / "nbs" / "01_a.ipynb", _waits_for(tmp_path / "a", tmp_path / "b"))
+    _notebook(tmp_path / "nbs" / "02_b.ipynb", _waits_for(tmp_path / "b", tmp_path / "a"))
+    _notebook(tmp_path / "nbs" / "03_c.ipynb", ["from fricsym.notebook import check\ncheck('c', 'y', True)"])
+    stream = io.StringIO()
+    results = reproduce(tmp_path / "nbs", tmp_path / "out", fast=True, stream=stream, jobs=2)
+    # the results and the summary in notebook order, whichever finished first
+    assert [r.name for r in results] == ["01_a", "02_b", "03_c"]
+    assert all(r.passed for r in results), stream.getvalue()
+    assert "3 notebooks, 3 checks: all passed" in stream.getvalue()
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert [r["notebook"] for r in summary] == ["01_a", "02_b", "03_c"]
+    for k, name in enumerate(["01_a", "02_b", "03_c"], 1):
+        assert f"[{k}/3] {name}.ipynb ok (1 checks, 0 figures, " in stream.getvalue()
+
+
+def test_one_job_executes_in_turn(tmp_path):
+    import io
+
+    from fricsym.reproduce import reproduce
+
+    (tmp_path / "nbs").mkdir()
+    # with one job the other notebook never runs meanwhile: the first one's check fails
+    _notebook(tmp_path / "nbs" / "01_a.ipynb", _waits_for(tmp_path / "a", tmp_path / "never"))
+    stream = io.StringIO()
+    (result,) = reproduce(tmp_path / "nbs", tmp_path / "out", fast=True, stream=stream, jobs=1)
+    assert not result.passed and "1 checks FAILED" in stream.getvalue()
+
+
+def test_the_longest_notebook_starts_first():
+    from fricsym.reproduce import TYPICAL_SECONDS, start_order
+
+    names = ["00_index", "05_viscous_and_dry_friction", "06_beyond_the_thesis", "x_new", "y_new"]
+    assert TYPICAL_SECONDS["06_beyond_the_thesis"] > TYPICAL_SECONDS["05_viscous_and_dry_friction"]
+    assert start_order(names, {}) == [2, 1, 0, 3, 4]  # unmeasured, unknown ones last, in their order
+    # a duration measured in the output folder comes before the typical one
+    assert start_order(names, {"00_index": 500.0, "y_new": 200.0}) == [0, 4, 2, 1, 3]
