@@ -1,11 +1,13 @@
 """The main job: execute every chapter notebook headless and summarise its checks.
 
-``python -m fricsym reproduce --out build/reproduce`` runs each ``notebooks/*.ipynb`` in
-order with a fresh kernel, writes the executed notebook to ``<out>/notebooks/``, the
-figures it saves (``fricsym.notebook.save_figure``) to ``<out>/figures/<notebook>/``, and
-prints one line per check the notebook asserted (``fricsym.notebook.check``): name,
-thesis reference, pass/fail. A failing check or any notebook error makes the exit code
-non-zero and names the notebook and the cell.
+``python -m fricsym reproduce --out build/reproduce`` runs each ``notebooks/*.ipynb`` with
+a fresh kernel, as many side by side as there are usable cores (``--jobs``; the longest
+first, by the durations measured in that folder, else :data:`TYPICAL_SECONDS`), writes the
+executed notebook to ``<out>/notebooks/``, the figures it saves
+(``fricsym.notebook.save_figure``) to ``<out>/figures/<notebook>/``, and prints one line per
+check the notebook asserted (``fricsym.notebook.check``): name, thesis reference, pass/fail,
+in notebook order whichever finished first. A failing check or any notebook error makes the
+exit code non-zero and names the notebook and the cell.
 
 ``--only TEXT`` runs the notebooks whose name contains TEXT. Into a folder that holds an
 earlier run, their results replace those of the same notebooks and every other notebook's
@@ -17,13 +19,13 @@ n, ``code cell k/n``, the same in the progress line, an error and an interruptio
 Faults. A run writes into a temporary folder beside ``<out>`` and moves it into place
 only when every notebook has run, so ``<out>`` always holds one complete run (passed or
 failed), never a mix of two, and an interrupted run leaves the previous one untouched.
-Ctrl-C prints one line naming the notebook and cell that was interrupted and exits with
+Ctrl-C prints one line naming each notebook and cell that was interrupted and exits with
 130 (:class:`RunInterrupted`). A second run into the same folder while one is going fails
 at once with :class:`OutputLocked`; the lock file beside ``<out>`` is removed when the run
 ends, passed, failed or interrupted.
 
-While a notebook runs, a progress line shows the cell, the elapsed time and the chapter's
-expected duration: the time the notebook took when it last passed in this output folder in
+While the notebooks run, a progress line shows each one's cell, the elapsed time and the
+chapter's expected duration: the time the notebook took when it last passed in this output folder in
 the same mode (``<out>/durations.json``, measured on this machine), else no estimate.
 """
 
