@@ -524,3 +524,49 @@ def test_the_longest_notebook_starts_first():
     assert start_order(names, {}) == [2, 1, 0, 3, 4]  # unmeasured, unknown ones last, in their order
     # a duration measured in the output folder comes before the typical one
     assert start_order(names, {"00_index": 500.0, "y_new": 200.0}) == [0, 4, 2, 1, 3]
+
+
+def test_ctrl_c_names_every_notebook_it_interrupted(tmp_path):
+    import os
+    import signal
+    import time
+
+    (tmp_path / "nbs").mkdir()
+    markers = [tmp_path / "a", tmp_path / "b"]
+    for name, marker in zip(["01_a", "02_b"], markers, strict=True):
+        _notebook(
+            tmp_path / "nbs" / f"{name}.ipynb", ["import time", f"open({str(marker)!r}, 'w').close()\ntime.sleep(120)"]
+        )
+    run = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "fricsym",
+            "reproduce",
+            "--notebooks",
+            str(tmp_path / "nbs"),
+            "--out",
+            str(tmp_path / "out"),
+        ]
+        + ["--fast", "--jobs", "2"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not all(m.exists() for m in markers) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert all(m.exists() for m in markers)
+        os.killpg(run.pid, signal.SIGINT)
+        stderr = run.communicate(timeout=60)[1]
+    finally:
+        if run.poll() is None:
+            run.kill()
+    assert run.returncode == 130
+    assert stderr.strip().splitlines() == [
+        "interrupted: 01_a.ipynb, code cell 2/2 and 02_b.ipynb, code cell 2/2; "
+        f"nothing was written to {tmp_path / 'out'}"
+    ]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "b", "nbs"]
