@@ -240,23 +240,24 @@ def usable_cores() -> int:
         return os.cpu_count() or 1
 
 
-# Full-mode seconds of each chapter, measured on a 2-core machine: only the order in which a run
-# starts the notebooks (longest first, so that the cores finish together) where its output folder
-# holds no measurement of them. Never shown as an estimate (the progress line shows only what
-# was measured in that folder).
+# Full-mode seconds of each chapter in one run of the main job on a 2-core machine shared with other
+# work (two notebooks side by side, an empty numba cache): only the order in which a run starts
+# the notebooks (longest first, so that the cores finish together) where its output folder holds
+# no measurement of them. Never shown as an estimate (the progress line shows only what was
+# measured in that folder).
 TYPICAL_SECONDS = {
-    "00_index": 2.0,
-    "01_friction_laws": 20.0,
-    "02_1_dc_motor_positioning": 5.0,
-    "02_2_simplest_model": 5.0,
-    "02_3_piecewise_map": 10.0,
-    "03_sampled_sliding_oscillator": 72.0,
-    "04_damped_oscillator_dry_friction": 14.0,
-    "05_viscous_and_dry_friction": 101.0,
-    "06_beyond_the_thesis": 139.0,
-    "07_design_guide": 52.0,
-    "08_mujoco_cross_check": 62.0,
-    "09_sweeps_at_scale": 30.0,
+    "00_index": 5.0,
+    "01_friction_laws": 253.0,
+    "02_1_dc_motor_positioning": 30.0,
+    "02_2_simplest_model": 35.0,
+    "02_3_piecewise_map": 23.0,
+    "03_sampled_sliding_oscillator": 220.0,
+    "04_damped_oscillator_dry_friction": 79.0,
+    "05_viscous_and_dry_friction": 1023.0,
+    "06_beyond_the_thesis": 1293.0,
+    "07_design_guide": 158.0,
+    "08_mujoco_cross_check": 365.0,
+    "09_sweeps_at_scale": 232.0,
 }
 
 

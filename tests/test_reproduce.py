@@ -523,7 +523,7 @@ def test_the_longest_notebook_starts_first():
     assert TYPICAL_SECONDS["06_beyond_the_thesis"] > TYPICAL_SECONDS["05_viscous_and_dry_friction"]
     assert start_order(names, {}) == [2, 1, 0, 3, 4]  # unmeasured, unknown ones last, in their order
     # a duration measured in the output folder comes before the typical one
-    assert start_order(names, {"00_index": 500.0, "y_new": 200.0}) == [0, 4, 2, 1, 3]
+    assert start_order(names, {"00_index": 5000.0, "y_new": 2000.0}) == [0, 4, 2, 1, 3]
 
 
 def test_ctrl_c_names_every_notebook_it_interrupted(tmp_path):
