@@ -2,7 +2,7 @@
 
 ``python -m fricsym reproduce --out build/reproduce`` runs each ``notebooks/*.ipynb`` with
 a fresh kernel, as many side by side as there are usable cores (``--jobs``; the longest
-first, by the durations measured in that folder, else :data:`TYPICAL_SECONDS`), writes the
+first, by the durations measured in that folder, else ``TYPICAL_SECONDS``), writes the
 executed notebook to ``<out>/notebooks/``, the figures it saves
 (``fricsym.notebook.save_figure``) to ``<out>/figures/<notebook>/``, and prints one line per
 check the notebook asserted (``fricsym.notebook.check``): name, thesis reference, pass/fail,
@@ -541,8 +541,8 @@ def reproduce(
     executed notebook back in place (how the committed outputs are made; use it in full
     mode), with its kernelspec. ``progress_every`` is the interval of progress lines when
     ``stream`` is not a terminal (None: none). ``jobs`` notebooks execute at once, each in its
-    own kernel (default: :func:`usable_cores`; 1 runs them one after the other), the longest
-    first (:func:`start_order`).
+    own kernel (default: ``usable_cores()``; 1 runs them one after the other), the longest
+    first (``start_order``).
 
     Returns the results of the notebooks executed now (the kept ones are in ``summary.json``).
 
