@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_float_array, as_result, check_finite, check_nonnegative, check_positive, check_scalar
 from .base import DynamicFrictionLaw, at_least, stribeck_kernel
@@ -39,7 +40,7 @@ class Dahl(DynamicFrictionLaw):
     _: dataclasses.KW_ONLY
     alpha: float = 1.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._assign(
             f_C=check_scalar("f_C", self.f_C, check_positive),
             sigma_0=check_scalar("sigma_0", self.sigma_0, check_positive),
@@ -50,16 +51,16 @@ class Dahl(DynamicFrictionLaw):
     def state_scale(self) -> float:
         return self.f_C / self.sigma_0
 
-    def _state_derivative(self, v, z):
+    def _state_derivative(self, v: float | NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
         u = 1.0 - self.sigma_0 * z * np.sign(v) / self.f_C
         return v * np.abs(u) ** self.alpha * np.sign(u)
 
-    def _force(self, v, z):
+    def _force(self, v: float | NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
         return self.sigma_0 * z + 0.0 * v
 
-    def steady_state_state(self, v):
-        v = as_float_array("v", v)
-        return as_result(self.f_C * np.sign(v) / self.sigma_0, float)
+    def steady_state_state(self, v: ArrayLike) -> float | NDArray[np.float64]:
+        velocity = as_float_array("v", v)
+        return as_result(self.f_C * np.sign(velocity) / self.sigma_0, float)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,7 +104,7 @@ class LuGre(DynamicFrictionLaw):
     _: dataclasses.KW_ONLY
     delta_S: float = 2.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._assign_checked(
             check_positive,
             sigma_0=check_positive,
@@ -117,24 +118,25 @@ class LuGre(DynamicFrictionLaw):
     def state_scale(self) -> float:
         return self.f_S / self.sigma_0
 
-    def stribeck_curve(self, v):
+    def stribeck_curve(self, v: ArrayLike) -> float | NDArray[np.float64]:
         """g(v) [N], the steady sliding force magnitude without the viscous term."""
         return as_result(stribeck_kernel(as_float_array("v", v), self.f_C, self.f_S, self.v_S, self.delta_S), float)
 
-    def _state_derivative(self, v, z):
+    def _state_derivative(self, v: float | NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
         g = stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S)
         return v - self.sigma_0 * np.abs(v) * z / g
 
-    def _force(self, v, z):
+    def _force(self, v: float | NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
         return self.sigma_0 * z + self.sigma_1 * self._state_derivative(v, z) + self.sigma_2 * v
 
-    def steady_state_state(self, v):
-        v = as_float_array("v", v)
+    def steady_state_state(self, v: ArrayLike) -> float | NDArray[np.float64]:
+        velocity = as_float_array("v", v)
         return as_result(
-            stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S) * np.sign(v) / self.sigma_0, float
+            stribeck_kernel(velocity, self.f_C, self.f_S, self.v_S, self.delta_S) * np.sign(velocity) / self.sigma_0,
+            float,
         )
 
-    def steady_state_force(self, v):
+    def steady_state_force(self, v: ArrayLike) -> float | NDArray[np.float64]:
         # dz/dt = 0 exactly in steady state; evaluating it would let sigma_1 amplify rounding.
-        v = as_float_array("v", v)
-        return as_result(self.sigma_0 * np.asarray(self.steady_state_state(v)) + self.sigma_2 * v, float)
+        velocity = as_float_array("v", v)
+        return as_result(self.sigma_0 * np.asarray(self.steady_state_state(velocity)) + self.sigma_2 * velocity, float)

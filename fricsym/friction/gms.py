@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_float_array, as_result, check_nonnegative, check_positive, check_scalar
 from .base import DynamicFrictionLaw, kinetic_and_static, stribeck_kernel
@@ -13,7 +15,12 @@ from .base import DynamicFrictionLaw, kinetic_and_static, stribeck_kernel
 __all__ = ["GeneralizedMaxwellSlip"]
 
 
-def _element_parameter(name: str, value, check, n: int | None) -> np.ndarray:
+def _element_parameter(
+    name: str,
+    value: float | Sequence[float],
+    check: Callable[[str, ArrayLike], float | NDArray[np.float64]],
+    n: int | None,
+) -> NDArray[np.float64]:
     """A per-element parameter as a 1-D float array (a single number is one element, or
     broadcast to ``n`` elements when ``n`` is given)."""
     arr = np.asarray(check(name, value), dtype=float)
@@ -125,27 +132,27 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
     a scalar z is accepted.
     """
 
-    stiffness: tuple
-    weights: tuple
+    stiffness: float | Sequence[float]
+    weights: float | Sequence[float]
     f_C: float
     f_S: float
     v_S: float
     _: dataclasses.KW_ONLY
     delta_S: float = 2.0
     C: float
-    sigma: tuple = 0.0
+    sigma: float | Sequence[float] = 0.0
     sigma_2: float = 0.0
     switch_width: float = 1e-3
     # element arrays and precomputed rates, derived from the parameters above
-    _k: np.ndarray = dataclasses.field(init=False, repr=False, compare=False)
-    _alpha: np.ndarray = dataclasses.field(init=False, repr=False, compare=False)
-    _sigma: np.ndarray = dataclasses.field(init=False, repr=False, compare=False)
-    _slip_rate_scale: np.ndarray = dataclasses.field(init=False, repr=False, compare=False)
+    _k: NDArray[np.float64] = dataclasses.field(init=False, repr=False, compare=False)
+    _alpha: NDArray[np.float64] = dataclasses.field(init=False, repr=False, compare=False)
+    _sigma: NDArray[np.float64] = dataclasses.field(init=False, repr=False, compare=False)
+    _slip_rate_scale: NDArray[np.float64] = dataclasses.field(init=False, repr=False, compare=False)
     _damped: bool = dataclasses.field(init=False, repr=False, compare=False)
-    _k_per_alpha: list = dataclasses.field(init=False, repr=False, compare=False)
-    _slip_rate_list: list = dataclasses.field(init=False, repr=False, compare=False)
+    _k_per_alpha: list[float] = dataclasses.field(init=False, repr=False, compare=False)
+    _slip_rate_list: list[float] = dataclasses.field(init=False, repr=False, compare=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         k = _element_parameter("stiffness", self.stiffness, check_positive, None)
         alpha = _element_parameter("weights", self.weights, check_positive, k.size)
         total = float(alpha.sum())
@@ -198,40 +205,41 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
         # The smallest element slip displacement alpha_i f_S / k_i, so every element is resolved.
         return float(np.min(self._alpha * self.f_S / self._k))
 
-    def slip_displacements(self, v=0.0):
+    def slip_displacements(self, v: ArrayLike = 0.0) -> float | NDArray[np.float64]:
         """alpha_i s(v)/k_i [m]: the deflection at which each element slips, shape v.shape + (N,)."""
-        v = as_float_array("v", v)
+        velocity = as_float_array("v", v)
         return as_result(
-            self._alpha * stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S)[..., None] / self._k, float
+            self._alpha * stribeck_kernel(velocity, self.f_C, self.f_S, self.v_S, self.delta_S)[..., None] / self._k,
+            float,
         )
 
-    def stribeck_curve(self, v):
+    def stribeck_curve(self, v: ArrayLike) -> float | NDArray[np.float64]:
         """s(v) [N], the steady sliding force magnitude without the viscous term."""
-        v = as_float_array("v", v)
-        return as_result(stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S), float)
+        velocity = as_float_array("v", v)
+        return as_result(stribeck_kernel(velocity, self.f_C, self.f_S, self.v_S, self.delta_S), float)
 
-    def _states(self, z):
-        z = as_float_array("z", z)
-        if z.ndim == 0 and self.n_states == 1:
-            z = z[None]
-        if z.ndim == 0 or z.shape[-1] != self.n_states:
+    def _states(self, z: ArrayLike) -> NDArray[np.float64]:
+        states = as_float_array("z", z)
+        if states.ndim == 0 and self.n_states == 1:
+            states = states[None]
+        if states.ndim == 0 or states.shape[-1] != self.n_states:
             raise ValueError(
-                f"z must have its last axis of length {self.n_states} (one state per element), got shape {z.shape}"
+                f"z must have its last axis of length {self.n_states} (one state per element), got shape {states.shape}"
             )
-        return z
+        return states
 
-    def _state_derivative(self, v, z):
+    def _state_derivative(self, v: float | NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
         if np.ndim(v) == 0 and np.ndim(z) == 1:
             return self._state_derivative_single(float(v), z)
-        v = np.asarray(v, dtype=float)[..., None]
-        direction = np.sign(v)
-        limit = self._alpha * stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S)
+        velocity = np.asarray(v, dtype=float)[..., None]
+        direction = np.sign(velocity)
+        limit = self._alpha * stribeck_kernel(velocity, self.f_C, self.f_S, self.v_S, self.delta_S)
         loading = self._k * z * direction / limit
         t = np.clip((loading - 1.0 + self.switch_width) / self.switch_width, 0.0, 1.0)
         w = t * t * (3.0 - 2.0 * t)
-        return (1.0 - w) * v + w * self._slip_rate_scale * direction * (1.0 - loading)
+        return (1.0 - w) * velocity + w * self._slip_rate_scale * direction * (1.0 - loading)
 
-    def _state_derivative_single(self, v: float, z: np.ndarray) -> np.ndarray:
+    def _state_derivative_single(self, v: float, z: NDArray[np.float64]) -> NDArray[np.float64]:
         """The same state equation for one velocity and one state vector, element by element
         in plain floats: the simulators' right-hand side calls it at every step, and for a
         handful of elements this is several times faster than the array kernel."""
@@ -241,7 +249,7 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
         scale = direction / (self.f_C + (self.f_S - self.f_C) * math.exp(-(abs(v / self.v_S) ** self.delta_S)))
         stick_below = 1.0 - self.switch_width
         inverse_width = 1.0 / self.switch_width
-        rates = []
+        rates: list[float] = []
         for stiffness_per_weight, slip_rate_scale, state in zip(
             self._k_per_alpha, self._slip_rate_list, z.tolist(), strict=False
         ):
@@ -257,26 +265,26 @@ class GeneralizedMaxwellSlip(DynamicFrictionLaw):
                 rates.append(v + t * t * (3.0 - 2.0 * t) * (slip_rate - v))
         return np.array(rates)
 
-    def _force(self, v, z):
+    def _force(self, v: float | NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
         if not self._damped and np.ndim(v) == 0 and np.ndim(z) == 1:  # the simulators' call
             return self._k @ z + self.sigma_2 * v  # a numpy scalar, as the array path returns
-        v = np.asarray(v, dtype=float)
+        velocity = np.asarray(v, dtype=float)
         spring = (self._k * z).sum(axis=-1)
         if self._damped:
-            spring = spring + (self._sigma * self._state_derivative(v, z)).sum(axis=-1)
-        return spring + self.sigma_2 * v
+            spring = spring + (self._sigma * self._state_derivative(velocity, z)).sum(axis=-1)
+        return spring + self.sigma_2 * velocity
 
-    def steady_state_state(self, v):
-        v = as_float_array("v", v)
+    def steady_state_state(self, v: ArrayLike) -> float | NDArray[np.float64]:
+        velocity = as_float_array("v", v)
         return as_result(
             self._alpha
-            * (stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S) * np.sign(v))[..., None]
+            * (stribeck_kernel(velocity, self.f_C, self.f_S, self.v_S, self.delta_S) * np.sign(velocity))[..., None]
             / self._k,
             float,
         )
 
-    def steady_state_force(self, v):
+    def steady_state_force(self, v: ArrayLike) -> float | NDArray[np.float64]:
         # dz/dt = 0 exactly in steady state; evaluating it would let sigma_i amplify rounding.
-        v = as_float_array("v", v)
-        z = np.asarray(self.steady_state_state(v))
-        return as_result((self._k * z).sum(axis=-1) + self.sigma_2 * v, float)
+        velocity = as_float_array("v", v)
+        z = np.asarray(self.steady_state_state(velocity))
+        return as_result((self._k * z).sum(axis=-1) + self.sigma_2 * velocity, float)

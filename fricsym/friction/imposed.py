@@ -13,6 +13,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_float_array, check_int, check_positive, check_scalar
 from .base import DynamicFrictionLaw
@@ -23,12 +24,12 @@ __all__ = ["ImposedMotion", "imposed_sinusoid", "imposed_path"]
 class ImposedMotion(NamedTuple):
     """Displacement x [m (rad)], velocity v [m/s (rad/s)] and friction force F [N (N m)] along a motion."""
 
-    x: np.ndarray
-    v: np.ndarray
-    force: np.ndarray
+    x: NDArray[np.float64]
+    v: NDArray[np.float64]
+    force: NDArray[np.float64]
 
 
-def _check_law(law) -> DynamicFrictionLaw:
+def _check_law(law: object) -> DynamicFrictionLaw:
     if not isinstance(law, DynamicFrictionLaw):
         raise TypeError(
             f"law must be a dynamic friction law (Dahl, LuGre, GeneralizedMaxwellSlip), got {type(law).__name__}"
@@ -37,7 +38,13 @@ def _check_law(law) -> DynamicFrictionLaw:
 
 
 def imposed_sinusoid(
-    law, amplitude, omega, *, n_periods: int = 8, points: int = 4000, rtol: float = 1e-10
+    law: DynamicFrictionLaw,
+    amplitude: float,
+    omega: float,
+    *,
+    n_periods: int = 8,
+    points: int = 4000,
+    rtol: float = 1e-10,
 ) -> ImposedMotion:
     """The last period of the force of ``law`` under x(t) = A sin(ωt), from a relaxed state.
 
@@ -77,7 +84,7 @@ def imposed_sinusoid(
     rtol = check_scalar("rtol", rtol, check_positive)
     period = 2 * math.pi / omega
 
-    def velocity(t):
+    def velocity(t: NDArray[np.float64]) -> NDArray[np.float64]:
         return amplitude * omega * np.cos(omega * t)
 
     t_end = period * n_periods
@@ -98,7 +105,9 @@ def imposed_sinusoid(
     return ImposedMotion(amplitude * np.sin(omega * t), v, np.asarray(law.force(v, states)))
 
 
-def imposed_path(law, waypoints, *, speed: float = 1e-5, points: int = 241, rtol: float = 1e-11) -> list[ImposedMotion]:
+def imposed_path(
+    law: DynamicFrictionLaw, waypoints: ArrayLike, *, speed: float = 1e-5, points: int = 241, rtol: float = 1e-11
+) -> list[ImposedMotion]:
     """The force of ``law`` while x runs from 0 through ``waypoints`` at the constant speed |v|.
 
     One segment per waypoint, from a relaxed state at x = 0; each segment is integrated with
@@ -134,17 +143,17 @@ def imposed_path(law, waypoints, *, speed: float = 1e-5, points: int = 241, rtol
     points_x = as_float_array("waypoints", waypoints)
     if points_x.ndim != 1:
         raise ValueError(f"waypoints must be a 1-D sequence of positions, got shape {points_x.shape}")
-    waypoints = [float(w) for w in points_x]
+    turning_points = [float(w) for w in points_x]
     z = np.zeros(law.n_states)
     x_start, segments = 0.0, []
-    for i, x_end in enumerate(waypoints):
+    for i, x_end in enumerate(turning_points):
         if x_end == x_start:
             raise ValueError(f"waypoints[{i}] must differ from the point before it, got {x_end!r} twice")
         v = speed * math.copysign(1.0, x_end - x_start)
         duration = abs(x_end - x_start) / speed
         t = np.linspace(0.0, duration, points)
         sol = solve_ivp(
-            lambda _t, state: np.atleast_1d(law.state_derivative(v, state)),
+            lambda _t, state, v=v: np.atleast_1d(law.state_derivative(v, state)),  # this segment's v
             (0.0, duration),
             z,
             method="LSODA",

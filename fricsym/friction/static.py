@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_float_array, as_result, check_nonnegative, check_positive
 from .base import StaticFrictionLaw, stribeck_kernel
@@ -16,7 +17,11 @@ __all__ = ["Coulomb", "Stiction", "Viscous", "Stribeck", "Karnopp", "SmoothCoulo
 class _DryFriction(StaticFrictionLaw):
     """The kinetic force f_C sgn(v) + b v shared by Coulomb, stiction and Karnopp."""
 
-    def kinetic_force(self, v, direction):
+    f_C: float
+
+    def kinetic_force(
+        self, v: float | NDArray[np.float64], direction: float | NDArray[np.float64]
+    ) -> NDArray[np.float64]:
         return self.f_C * direction + getattr(self, "b", 0.0) * np.asarray(v, dtype=float)
 
 
@@ -36,7 +41,7 @@ class Coulomb(_DryFriction):
 
     f_C: float
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._assign_checked(f_C=check_nonnegative)
 
 
@@ -60,7 +65,7 @@ class Stiction(_DryFriction):
     f_C: float
     f_S: float
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._assign_checked(check_nonnegative)
 
 
@@ -80,10 +85,12 @@ class Viscous(StaticFrictionLaw):
     b: float
     is_smooth = True
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._assign_checked(b=check_nonnegative)
 
-    def kinetic_force(self, v, direction):
+    def kinetic_force(
+        self, v: float | NDArray[np.float64], direction: float | NDArray[np.float64]
+    ) -> NDArray[np.float64]:
         return self.b * np.asarray(v, dtype=float)
 
 
@@ -119,16 +126,18 @@ class Stribeck(StaticFrictionLaw):
     delta_S: float = 2.0
     b: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._assign_checked(check_nonnegative, v_S=check_positive, delta_S=check_positive, b=check_nonnegative)
 
-    def stribeck_curve(self, v):
+    def stribeck_curve(self, v: ArrayLike) -> float | NDArray[np.float64]:
         """g(v) [N], the sliding-force magnitude without the viscous term."""
         return as_result(stribeck_kernel(as_float_array("v", v), self.f_C, self.f_S, self.v_S, self.delta_S), float)
 
-    def kinetic_force(self, v, direction):
-        v = np.asarray(v, dtype=float)
-        return stribeck_kernel(v, self.f_C, self.f_S, self.v_S, self.delta_S) * direction + self.b * v
+    def kinetic_force(
+        self, v: float | NDArray[np.float64], direction: float | NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        velocity = np.asarray(v, dtype=float)
+        return stribeck_kernel(velocity, self.f_C, self.f_S, self.v_S, self.delta_S) * direction + self.b * velocity
 
 
 @dataclasses.dataclass(frozen=True)
@@ -163,14 +172,14 @@ class Karnopp(_DryFriction):
     _: dataclasses.KW_ONLY
     b: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._assign_checked(check_nonnegative, D_v=check_positive, b=check_nonnegative)
 
-    def in_stick_band(self, v):
+    def in_stick_band(self, v: ArrayLike) -> NDArray[np.bool_]:
         """True where |v| < D_v."""
         return self.at_rest(as_float_array("v", v))
 
-    def at_rest(self, v):
+    def at_rest(self, v: ArrayLike) -> NDArray[np.bool_]:
         return np.abs(np.asarray(v, dtype=float)) < self.D_v
 
 
@@ -195,8 +204,10 @@ class SmoothCoulomb(StaticFrictionLaw):
     epsilon: float
     is_smooth = True
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self._assign_checked(f_C=check_nonnegative, epsilon=check_positive)
 
-    def kinetic_force(self, v, direction):
+    def kinetic_force(
+        self, v: float | NDArray[np.float64], direction: float | NDArray[np.float64]
+    ) -> NDArray[np.float64]:
         return self.f_C * np.tanh(np.asarray(v, dtype=float) / self.epsilon)
