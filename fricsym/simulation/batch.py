@@ -20,10 +20,13 @@ O(number of runs): only the final states and per-run flags are kept. No sympy he
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._validation import check_bool, check_choice, check_initial, check_int, check_nonnegative, check_positive
-from ..core.period import DIVERGENCE_FACTOR, MAX_PIECES
+from ..core.period import DIVERGENCE_FACTOR, MAX_PIECES, VariantConstants
 from ..engines import numpy_engine
 from ..engines.choose import (
     AUTO_NUMBA_MIN_STEPS,
@@ -36,7 +39,7 @@ from ..engines.choose import (
 from ..engines.numpy_engine import step_period_array
 from ..results import NOT_REACHED, BatchResult
 from .exact import divergence_bound
-from .system import SampledOscillator, check_reference, check_system
+from .system import Ramp, SampledOscillator, check_reference, check_system
 
 __all__ = [
     "AUTO_NUMBA_MIN_STEPS",
@@ -54,7 +57,9 @@ __all__ = [
 _NUMPY_CHUNK = 1 << 16  # runs per chunk of the numpy engine: its temporaries stay in cache
 
 
-def step_period(x, v, f_u, sys: SampledOscillator):
+def step_period(
+    x: ArrayLike, v: ArrayLike, f_u: ArrayLike, sys: SampledOscillator
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """One sampling period of ``sys`` under the held forces f_u [N], exactly, for arrays of states.
 
     The numpy engine's step (``numpy_engine.step_period_array``) for any b, k >= 0.
@@ -68,23 +73,23 @@ def step_period(x, v, f_u, sys: SampledOscillator):
 
 
 def _run(
-    engine,
-    sys,
-    x,
-    v,
-    x_held,
-    v_held,
-    integral,
-    k_p,
-    k_d,
-    bound,
-    n_samples,
-    decide,
-    stop_index,
-    diverge_index,
-    jumps=True,
-    vc=None,
-):
+    engine: str,
+    sys: SampledOscillator,
+    x: NDArray[np.float64],
+    v: NDArray[np.float64],
+    x_held: NDArray[np.float64],
+    v_held: NDArray[np.float64],
+    integral: NDArray[np.float64],
+    k_p: NDArray[np.float64],
+    k_d: NDArray[np.float64],
+    bound: NDArray[np.float64],
+    n_samples: int,
+    decide: bool,
+    stop_index: NDArray[np.int64],
+    diverge_index: NDArray[np.int64],
+    jumps: bool = True,
+    vc: VariantConstants | None = None,
+) -> None:
     """Run the chosen engine in place on flat float arrays (``k_p``, ``k_d``: per-run or 1-element;
     ``vc``: the variant constants with the reference, default the system's)."""
     pc = sys.period_constants
@@ -112,15 +117,15 @@ def _run(
         if failures:
             raise RuntimeError(f"more than {MAX_PIECES} velocity zeros in one period for {sys!r}")
         return
-    kp = k_p if k_p.size > 1 else float(k_p[0])
-    kd = k_d if k_d.size > 1 else float(k_d[0])
+    kp: float | NDArray[np.float64] = k_p if k_p.size > 1 else float(k_p[0])
+    kd: float | NDArray[np.float64] = k_d if k_d.size > 1 else float(k_d[0])
     if not decide:
         out = numpy_engine.advance_arrays(x, v, x_held, v_held, integral, kp, kd, sys.delay, pc, vc, n_samples)
         # copies first: after one period with the delay the held sample *is* the input x
         for target, value in zip((x, v, x_held, v_held, integral), [np.array(o, copy=True) for o in out], strict=False):
             target[...] = value
         return
-    omega_loop = np.sqrt((k_p + sys.k) / sys.m) if k_p.size > 1 else sys.omega_loop
+    omega_loop: float | NDArray[np.float64] = np.sqrt((k_p + sys.k) / sys.m) if k_p.size > 1 else sys.omega_loop
     for start in range(0, x.size, _NUMPY_CHUNK):
         chunk = slice(start, start + _NUMPY_CHUNK)  # basic slices are views: simulated in place
         numpy_engine.run_chunk(
@@ -129,13 +134,13 @@ def _run(
             x_held[chunk],
             v_held[chunk],
             integral[chunk],
-            kp if np.ndim(kp) == 0 else kp[chunk],
-            kd if np.ndim(kd) == 0 else kd[chunk],
+            kp if isinstance(kp, float) else kp[chunk],
+            kd if isinstance(kd, float) else kd[chunk],
             sys.delay,
             pc,
             vc,
             bound[chunk],
-            omega_loop if np.ndim(omega_loop) == 0 else omega_loop[chunk],
+            omega_loop if isinstance(omega_loop, float) else omega_loop[chunk],
             n_samples,
             stop_index[chunk],
             diverge_index[chunk],
@@ -143,10 +148,17 @@ def _run(
         )
 
 
-def _kernel_loaded(sys, k_p, k_d, decide, jumps, vc=None):
+def _kernel_loaded(
+    sys: SampledOscillator,
+    k_p: NDArray[np.float64],
+    k_d: NDArray[np.float64],
+    decide: bool,
+    jumps: bool,
+    vc: VariantConstants | None = None,
+) -> Callable[[], bool]:
     """For ``choose_engine``: whether the numba kernel of this job is loaded (asked only once numba has run)."""
 
-    def loaded():
+    def loaded() -> bool:
         return load_numba_engine().kernel_loaded(
             sys.delay, sys.period_constants, sys.variant_constants if vc is None else vc, k_p, k_d, decide, jumps
         )
@@ -154,28 +166,28 @@ def _kernel_loaded(sys, k_p, k_d, decide, jumps, vc=None):
     return loaded
 
 
-def _broadcast(names, arrays):
+def _broadcast(names: Sequence[str], arrays: Sequence[ArrayLike]) -> tuple[tuple[int, ...], list[NDArray[np.float64]]]:
     try:
-        arrays = np.broadcast_arrays(*arrays)
+        broadcast = np.broadcast_arrays(*arrays)
     except ValueError:
         shapes = ", ".join(f"{n}: {np.shape(a)}" for n, a in zip(names, arrays, strict=False))
         raise ValueError(f"{', '.join(names)} must broadcast together, got shapes {shapes}") from None
-    shape = arrays[0].shape
-    return shape, [np.array(a, dtype=float).ravel() for a in arrays]
+    shape = broadcast[0].shape
+    return shape, [np.array(a, dtype=float).ravel() for a in broadcast]
 
 
 def simulate_batch(
     sys: SampledOscillator,
-    x0,
-    v0=0.0,
+    x0: ArrayLike,
+    v0: ArrayLike = 0.0,
     *,
-    n_samples,
-    reference=None,
-    x_prev=None,
-    v_prev=None,
-    divergence_factor=DIVERGENCE_FACTOR,
-    engine="auto",
-    jumps=True,
+    n_samples: int,
+    reference: float | Ramp | None = None,
+    x_prev: ArrayLike | None = None,
+    v_prev: ArrayLike | None = None,
+    divergence_factor: float = DIVERGENCE_FACTOR,
+    engine: str = "auto",
+    jumps: bool = True,
 ) -> BatchResult:
     """Exact simulation of many initial conditions at once (vectorised ``simulate``).
 
@@ -289,8 +301,18 @@ def simulate_batch(
 
 
 def advance_periods(
-    sys: SampledOscillator, x, v, n_periods, *, x_held=None, v_held=None, k_p=None, k_d=None, engine="auto", jumps=True
-):
+    sys: SampledOscillator,
+    x: ArrayLike,
+    v: ArrayLike,
+    n_periods: int,
+    *,
+    x_held: ArrayLike | None = None,
+    v_held: ArrayLike | None = None,
+    k_p: ArrayLike | None = None,
+    k_d: ArrayLike | None = None,
+    engine: str = "auto",
+    jumps: bool = True,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Advance many states by n_periods sampling periods (no stop or divergence bookkeeping).
 
     The building block for searches that decide runs by their own tests (e.g. the
@@ -334,7 +356,7 @@ def advance_periods(
         ("x", "v", "x_held", "v_held", "k_p", "k_d"), (x, v, x_held, v_held, k_p, k_d)
     )
     if x.size == 0:  # no runs: the empty state of the broadcast shape (the engines index the first run)
-        return tuple(a.reshape(shape) for a in (x, v, x_held, v_held))
+        return x.reshape(shape), v.reshape(shape), x_held.reshape(shape), v_held.reshape(shape)
     engine = choose_engine(engine, x.size * n_periods, _kernel_loaded(sys, k_p, k_d, False, jumps))  # as _run
     if sys.k_i > 0.0:
         raise ValueError("advance_periods does not carry the integral state: use simulate_batch for k_i > 0")
@@ -356,4 +378,4 @@ def advance_periods(
         none,
         jumps=jumps,
     )
-    return tuple(a.reshape(shape) for a in (x, v, x_held, v_held))
+    return x.reshape(shape), v.reshape(shape), x_held.reshape(shape), v_held.reshape(shape)

@@ -32,10 +32,12 @@ oscillator matched to the sampled map W (Ch. 4.3). numpy/scipy only.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import KW_ONLY, dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validation as V
 from ..results import NOT_REACHED, result_dataclass
@@ -80,7 +82,7 @@ class DryFrictionOscillator:
     _: KW_ONLY
     c: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name, check in (
             ("m", V.check_positive),
             ("k", V.check_positive),
@@ -90,7 +92,9 @@ class DryFrictionOscillator:
             object.__setattr__(self, name, V.check_scalar(name, getattr(self, name), check))
 
     @classmethod
-    def from_ratios(cls, omega_n, zeta, f0, *, negative_damping=False, m=1.0):
+    def from_ratios(
+        cls, omega_n: float, zeta: float, f0: float, *, negative_damping: bool = False, m: float = 1.0
+    ) -> DryFrictionOscillator:
         """Build from ω_n [rad/s], ζ >= 0 [1], f0 = f_C/k [m]; ``negative_damping`` flips c."""
         omega_n = V.check_scalar("omega_n", omega_n, V.check_positive)
         zeta = V.check_scalar("zeta", zeta, V.check_nonnegative)
@@ -127,7 +131,9 @@ class DryFrictionOscillator:
         return self.omega_n * math.sqrt(max(0.0, 1 - self.zeta**2))
 
 
-def _arc(osc, y0, v0, tau):
+def _arc(
+    osc: DryFrictionOscillator, y0: float, v0: float, tau: float | NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(y, v) after tau on an arc, y = x − centre (closed form; tau may be an array)."""
     sigma, wn2 = osc.sigma, osc.omega_n**2
     growth = np.exp(sigma * tau)
@@ -144,7 +150,7 @@ def _arc(osc, y0, v0, tau):
     )
 
 
-def _next_velocity_zero(osc, y0, v0):
+def _next_velocity_zero(osc: DryFrictionOscillator, y0: float, v0: float) -> float:
     """First tau > 0 with v(tau) = 0 on the arc (inf if there is none)."""
     sigma, wn2 = osc.sigma, osc.omega_n**2
     if osc.zeta < 1:
@@ -205,15 +211,16 @@ class ContinuousTrajectory:
     x0: float
     v0: float
     f0: float
-    peak_times: np.ndarray
-    peak_positions: np.ndarray
+    peak_times: NDArray[np.float64]
+    peak_positions: NDArray[np.float64]
     stopped: bool
     stop_time: float
     stop_position: float
     settles: bool = False
     diverged: bool = False
-    _pieces: list = field(default_factory=list, repr=False)
-    _evaluate: object = field(default=None, repr=False)
+    # the arcs: (start, end, centre, y0, v0) closed-form, (start, end, dense solution) of the reference
+    _pieces: list[tuple[Any, ...]] = field(default_factory=list, repr=False)
+    _evaluate: DenseEvaluator | None = field(default=None, repr=False)
 
     @property
     def t(self) -> np.ndarray:
@@ -269,25 +276,32 @@ class ContinuousTrajectory:
         """Number of arcs travelled (the half cycles to the stop when ``stopped``)."""
         return len(self.peak_times)
 
-    def dense(self, t):
+    def dense(self, t: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Exact (x(t), v(t)) for t >= 0 [s] (arrays of the shape of t).
 
         Raises ``ValueError`` for times past the computed motion of a run that did not
         come to rest (after a stop the body stays at ``stop_position``).
         """
-        t = np.asarray(V.check_nonnegative("t", t), dtype=float)
-        x, v = self._evaluate(self, t)
+        times = np.asarray(V.check_nonnegative("t", t), dtype=float)
+        x, v = cast(DenseEvaluator, self._evaluate)(self, times)  # both simulators set it
         if np.any(np.isnan(x)):
             end = float(self.peak_times[-1]) if len(self.peak_times) else 0.0
             raise ValueError(
                 f"t must lie within the computed motion, 0 <= t <= {end:g} s (the run was "
-                f"not followed further: raise t_end or max_half_cycles), got t = {float(np.max(t)):g}"
+                f"not followed further: raise t_end or max_half_cycles), got t = {float(np.max(times)):g}"
             )
         return x, v
 
 
-def _dense_closed_form(osc):
-    def evaluate(traj, t):
+DenseEvaluator = Callable[[ContinuousTrajectory, NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]
+"""(x(t), v(t)) of a run at the times t: the dense output of ``ContinuousTrajectory``."""
+
+#: the end of one arc: its velocity zero (t, x), or the result fields that say why the run ends in it
+ArcEnd = tuple[float, float] | dict[str, Any]
+
+
+def _dense_closed_form(osc: DryFrictionOscillator) -> DenseEvaluator:
+    def evaluate(traj: ContinuousTrajectory, t: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         x = np.full(t.shape, np.nan)
         v = np.full(t.shape, np.nan)
         starts = np.array([piece[0] for piece in traj._pieces] + [np.inf])
@@ -304,7 +318,9 @@ def _dense_closed_form(osc):
     return evaluate
 
 
-def _check_run(osc, x0, v0, t_end, max_half_cycles, amplitude_limit):
+def _check_run(
+    osc: object, x0: float, v0: float, t_end: float, max_half_cycles: int, amplitude_limit: float
+) -> tuple[float, float, float, int, float]:
     if not isinstance(osc, DryFrictionOscillator):
         raise TypeError(f"sys must be a DryFrictionOscillator, got {type(osc).__name__}")
     x0 = V.check_scalar("x0", x0)
@@ -319,7 +335,7 @@ def _check_run(osc, x0, v0, t_end, max_half_cycles, amplitude_limit):
     return x0, v0, t_end, max_half_cycles, amplitude_limit
 
 
-def _positive_or_inf(name, value):
+def _positive_or_inf(name: str, value: float) -> float:
     """A single number in (0, inf]; inf means "no limit"."""
     if isinstance(value, (str, bytes)) or np.ndim(value) != 0:
         raise ValueError(f"{name} must be a single real number in (0, inf], got {value!r}")
@@ -332,7 +348,7 @@ def _positive_or_inf(name, value):
     return number
 
 
-def _direction(osc, x, v):
+def _direction(osc: DryFrictionOscillator, x: float, v: float) -> float | None:
     """s for the next arc, or None if the body sticks (v = 0 and |k x| <= f_C)."""
     if v != 0.0:
         return math.copysign(1.0, v)
@@ -341,7 +357,15 @@ def _direction(osc, x, v):
     return -math.copysign(1.0, x)
 
 
-def _follow_arcs(osc, x0, v0, max_half_cycles, amplitude_limit, arc, **dense):
+def _follow_arcs(
+    osc: DryFrictionOscillator,
+    x0: float,
+    v0: float,
+    max_half_cycles: int,
+    amplitude_limit: float,
+    arc: Callable[[float, float, float, float], ArcEnd],
+    **dense: Any,
+) -> ContinuousTrajectory:
     """The motion from (x0, v0) at t = 0, arc by arc: the loop both simulators share.
 
     ``arc(t, x, v, s)`` follows one arc of direction s from (x, v) at time t and returns its
@@ -350,8 +374,9 @@ def _follow_arcs(osc, x0, v0, max_half_cycles, amplitude_limit, arc, **dense):
     ``_pieces`` and ``_evaluate``.
     """
     t, x, v = 0.0, x0, v0
-    times, positions = [], []
-    ending = {"stopped": False, "stop_time": math.inf, "stop_position": math.nan}
+    times: list[float] = []
+    positions: list[float] = []
+    ending: dict[str, Any] = {"stopped": False, "stop_time": math.inf, "stop_position": math.nan}
     for _ in range(max_half_cycles + 1):
         s = _direction(osc, x, v)
         if s is None:
@@ -381,7 +406,15 @@ def _follow_arcs(osc, x0, v0, max_half_cycles, amplitude_limit, arc, **dense):
     )
 
 
-def simulate_continuous(sys, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_000, amplitude_limit=math.inf):
+def simulate_continuous(
+    sys: DryFrictionOscillator,
+    x0: float,
+    v0: float = 0.0,
+    *,
+    t_end: float = math.inf,
+    max_half_cycles: int = 10_000,
+    amplitude_limit: float = math.inf,
+) -> ContinuousTrajectory:
     """Exact piecewise-analytical solution from (x0, v0) at t = 0.
 
     Parameters
@@ -402,9 +435,9 @@ def simulate_continuous(sys, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_0
     ContinuousTrajectory
     """
     x0, v0, t_end, max_half_cycles, amplitude_limit = _check_run(sys, x0, v0, t_end, max_half_cycles, amplitude_limit)
-    pieces = []
+    pieces: list[tuple[Any, ...]] = []
 
-    def arc(t, x, v, s):
+    def arc(t: float, x: float, v: float, s: float) -> ArcEnd:
         centre = -s * sys.f0
         y0 = x - centre
         tau = _next_velocity_zero(sys, y0, v)
@@ -424,17 +457,17 @@ def simulate_continuous(sys, x0, v0=0.0, *, t_end=math.inf, max_half_cycles=10_0
 
 
 def simulate_continuous_reference(
-    sys,
-    x0,
-    v0=0.0,
+    sys: DryFrictionOscillator,
+    x0: float,
+    v0: float = 0.0,
     *,
-    t_end=math.inf,
-    max_half_cycles=10_000,
-    amplitude_limit=math.inf,
-    rtol=1e-12,
-    atol=1e-13,
-    method="DOP853",
-):
+    t_end: float = math.inf,
+    max_half_cycles: int = 10_000,
+    amplitude_limit: float = math.inf,
+    rtol: float = 1e-12,
+    atol: float = 1e-13,
+    method: str = "DOP853",
+) -> ContinuousTrajectory:
     """Hybrid ``solve_ivp`` solution (terminal event at v = 0 per arc, stick test, restart).
 
     Same arguments and result as :func:`simulate_continuous` plus the integrator's ``rtol``,
@@ -446,17 +479,18 @@ def simulate_continuous_reference(
     x0, v0, t_end, max_half_cycles, amplitude_limit = _check_run(sys, x0, v0, t_end, max_half_cycles, amplitude_limit)
     m, c, k, f_C = sys.m, sys.c, sys.k, sys.f_C
     period_bound = 2 * math.pi / sys.omega_d if sys.zeta < 1 else math.inf
-    solutions = []
+    solutions: list[tuple[Any, ...]] = []
 
-    def arc(t, x, v, s):
-        def rhs(_t, z):
+    def arc(t: float, x: float, v: float, s: float) -> ArcEnd:
+        def rhs(_t: float, z: NDArray[np.float64]) -> list[float]:
             return [z[1], -(c * z[1] + k * z[0] + f_C * s) / m]
 
-        def velocity_zero(_t, z):
+        def velocity_zero(_t: float, z: NDArray[np.float64]) -> float:
             return z[1]
 
-        velocity_zero.terminal = True
-        velocity_zero.direction = -s
+        # solve_ivp reads these attributes off the event function; mypy allows no function attributes
+        velocity_zero.terminal = True  # type: ignore[attr-defined]
+        velocity_zero.direction = -s  # type: ignore[attr-defined]
         horizon = min(t_end, t + period_bound)
         if not math.isfinite(horizon):
             raise ValueError("t_end must be finite for an arc without a velocity zero (zeta >= 1)")
@@ -468,7 +502,9 @@ def simulate_continuous_reference(
             return {}
         return float(sol.t_events[0][0]), float(sol.y_events[0][0][0])
 
-    def evaluate(traj, tq):
+    def evaluate(
+        traj: ContinuousTrajectory, tq: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         xq = np.full(tq.shape, np.nan)
         vq = np.full(tq.shape, np.nan)
         for start, end, dense in solutions:
@@ -484,7 +520,9 @@ def simulate_continuous_reference(
     return _follow_arcs(sys, x0, v0, max_half_cycles, amplitude_limit, arc, _pieces=solutions, _evaluate=evaluate)
 
 
-def discrepancy_from_reference(sys, x0, v0=0.0, *, max_half_cycles, rtol=1e-12):
+def discrepancy_from_reference(
+    sys: DryFrictionOscillator, x0: float, v0: float = 0.0, *, max_half_cycles: int, rtol: float = 1e-12
+) -> tuple[bool, dict[str, float]]:
     """How far :func:`simulate_continuous` is from :func:`simulate_continuous_reference`.
 
     Both run from (x0, v0) for at most ``max_half_cycles`` arcs; the reference integrates
@@ -528,7 +566,9 @@ def discrepancy_from_reference(sys, x0, v0=0.0, *, max_half_cycles, rtol=1e-12):
     }
 
 
-def peak_envelope(n, A0, f0, zeta, *, negative_damping):
+def peak_envelope(
+    n: ArrayLike, A0: float, f0: float, zeta: float, *, negative_damping: bool
+) -> float | NDArray[np.float64]:
     """A_n [m]: the peak after n half cycles from the peak A0, n continuous (derived here for §4.2).
 
     The half-cycle map A_{n+1} = q (A_n - f0) - f0 of the damped oscillator with dry friction
@@ -577,7 +617,7 @@ class EquivalentOscillator(NamedTuple):
     """π/θ with θ = arg λ = ω_d t_s: sampling periods per half cycle [-]."""
 
 
-def eigenvalue_matched_model(p, t_s=1.0) -> EquivalentOscillator:
+def eigenvalue_matched_model(p: float, t_s: float = 1.0) -> EquivalentOscillator:
     """The continuous model e^{(σ ± iω_d) t_s} = λ, λ the eigenvalues of W(p, t_s) (derived here for §4.3).
 
     Between two velocity reversals the sampled sliding oscillator (thesis Eq. 2.28) is the

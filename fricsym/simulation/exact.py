@@ -22,8 +22,10 @@ on a sampling instant), defined once in ``fricsym.core.period``. No sympy here.
 from __future__ import annotations
 
 import math
+from typing import overload
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._validation import check_initial, check_int, check_positive, check_scalar
 from ..core.period import (
@@ -34,6 +36,8 @@ from ..core.period import (
     REC_WIDTH,
     SNAP_RTOL,
     STICK_RTOL,
+    PeriodConstants,
+    VariantConstants,
     advance_sample,
     controller_forces,
     escaped,
@@ -44,7 +48,7 @@ from ..core.period import (
 )
 from ..engines.numpy_engine import flow_coefficients_array
 from ..results import NOT_REACHED, Trajectory
-from .system import SampledOscillator, check_reference, check_system
+from .system import Ramp, SampledOscillator, check_reference, check_system
 
 __all__ = [
     "DIVERGENCE_FACTOR",
@@ -59,18 +63,18 @@ __all__ = [
 class _ExactPieces:
     """The stored closed-form pieces of one exact run, evaluated for ``Trajectory.dense``."""
 
-    def __init__(self, pc, starts, x0, v0, c):
+    def __init__(self, pc: PeriodConstants, starts: ArrayLike, x0: ArrayLike, v0: ArrayLike, c: ArrayLike) -> None:
         self.pc = pc
         self.starts = np.asarray(starts, dtype=float)
         self.x0 = np.asarray(x0, dtype=float)
         self.v0 = np.asarray(v0, dtype=float)
         self.c = np.asarray(c, dtype=float)
 
-    def __call__(self, t: np.ndarray):
+    def __call__(self, t: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         shape = t.shape
-        t = t.ravel()
-        idx = np.clip(np.searchsorted(self.starts, t, side="right") - 1, 0, len(self.starts) - 1)
-        tau = np.maximum(t - self.starts[idx], 0.0)
+        times = t.ravel()
+        idx = np.clip(np.searchsorted(self.starts, times, side="right") - 1, 0, len(self.starts) - 1)
+        tau = np.maximum(times - self.starts[idx], 0.0)
         alpha, w2, beta2 = self.pc.alpha, self.pc.w2, self.pc.beta2
         g, gp, big_g = flow_coefficients_array(alpha, w2, beta2, tau)
         x = self.x0[idx] + self.v0[idx] * g + self.c[idx] * big_g
@@ -78,7 +82,35 @@ class _ExactPieces:
         return x.reshape(shape), v.reshape(shape)
 
 
-def divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held, reference=None):
+@overload
+def divergence_bound(
+    sys: SampledOscillator,
+    divergence_factor: float,
+    x0: float,
+    v0: float,
+    x_held: float,
+    v_held: float,
+    reference: Ramp | None = None,
+) -> float: ...
+@overload
+def divergence_bound(
+    sys: SampledOscillator,
+    divergence_factor: float,
+    x0: float | NDArray[np.float64],
+    v0: float | NDArray[np.float64],
+    x_held: float | NDArray[np.float64],
+    v_held: float | NDArray[np.float64],
+    reference: Ramp | None = None,
+) -> float | NDArray[np.float64]: ...
+def divergence_bound(
+    sys: SampledOscillator,
+    divergence_factor: float,
+    x0: float | NDArray[np.float64],
+    v0: float | NDArray[np.float64],
+    x_held: float | NDArray[np.float64],
+    v_held: float | NDArray[np.float64],
+    reference: Ramp | None = None,
+) -> float | NDArray[np.float64]:
     """divergence_factor * max(|x0|, |v0|/omega_loop, f0[, |x_held|, |v_held|/omega_loop]) [m].
 
     Scalars or arrays (the bound of ``simulate`` and ``simulate_batch``). With a ``reference``
@@ -99,14 +131,14 @@ def divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held, reference=N
 
 def simulate(
     sys: SampledOscillator,
-    x0,
-    v0=0.0,
+    x0: float,
+    v0: float = 0.0,
     *,
-    n_samples,
-    reference=None,
-    x_prev=None,
-    v_prev=None,
-    divergence_factor=DIVERGENCE_FACTOR,
+    n_samples: int,
+    reference: float | Ramp | None = None,
+    x_prev: float | None = None,
+    v_prev: float | None = None,
+    divergence_factor: float = DIVERGENCE_FACTOR,
 ) -> Trajectory:
     """Exact piecewise-analytical simulation of the sampled-data oscillator (the ground truth).
 
@@ -232,7 +264,19 @@ def simulate(
     )
 
 
-def _fill_rest(sys, vc, j, x, x_held, v_held, integral, xs, vs, integrals, forces):
+def _fill_rest(
+    sys: SampledOscillator,
+    vc: VariantConstants,
+    j: int,
+    x: float,
+    x_held: float,
+    v_held: float,
+    integral: float,
+    xs: NDArray[np.float64],
+    vs: NDArray[np.float64],
+    integrals: NDArray[np.float64],
+    forces: NDArray[np.float64],
+) -> None:
     """The samples from a permanent stop at sample j on: at rest at x, the controller repeats.
 
     The force of sample j is the one the loop applies there (the unit delay's from the held
@@ -251,13 +295,15 @@ def _fill_rest(sys, vc, j, x, x_held, v_held, integral, xs, vs, integrals, force
     vs[j:] = 0.0
 
 
-def _grown(rec, needed):
+def _grown(rec: NDArray[np.float64], needed: int) -> NDArray[np.float64]:
     bigger = np.empty((max(2 * rec.shape[0], needed + 16), REC_WIDTH))
     bigger[: rec.shape[0]] = rec
     return bigger
 
 
-def _append(rec, n_rec, t, x, v=0.0):
+def _append(
+    rec: NDArray[np.float64], n_rec: int, t: float, x: float, v: float = 0.0
+) -> tuple[NDArray[np.float64], int]:
     """A piece at rest (or, for an empty run, the initial state) starting at t."""
     if n_rec >= rec.shape[0]:
         rec = _grown(rec, n_rec + 1)

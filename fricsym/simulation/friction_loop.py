@@ -26,9 +26,12 @@ No sympy here.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from .._validation import (
@@ -102,15 +105,15 @@ class FrictionLoopResult:
     """
 
     system: SampledOscillator
-    t: np.ndarray
-    x: np.ndarray
-    v: np.ndarray
-    control_force: np.ndarray
+    t: NDArray[np.float64]
+    x: NDArray[np.float64]
+    v: NDArray[np.float64]
+    control_force: NDArray[np.float64]
     x_prev: float
-    z: np.ndarray | None
-    t_dense: np.ndarray
-    x_dense: np.ndarray
-    v_dense: np.ndarray
+    z: NDArray[np.float64] | None
+    t_dense: NDArray[np.float64]
+    x_dense: NDArray[np.float64]
+    v_dense: NDArray[np.float64]
     stopped: bool
     stop_index: int
     stop_time: float
@@ -148,7 +151,7 @@ def _friction_level(law: FrictionLaw) -> float:
 _NOT_MODELLED = {"b": 0.0, "k": 0.0, "k_d": 0.0, "k_i": 0.0, "latency": 0.0, "quantum": 0.0}
 
 
-def _check_loop_system(sys) -> None:
+def _check_loop_system(sys: object) -> None:
     """``sys`` must be a ``SampledOscillator`` whose loop this module models (m, k_p, t_s, delay)."""
     check_system(sys)
     for name, plain in _NOT_MODELLED.items():
@@ -167,7 +170,7 @@ def simulate_friction_loop(
     law: FrictionLaw,
     n_samples: int,
     x_prev: float | None = None,
-    z0=None,
+    z0: ArrayLike | None = None,
     dense_per_sample: int = 16,
     method: str | None = None,
     rtol: float = 1e-10,
@@ -225,10 +228,10 @@ def simulate_friction_loop(
     setup = _Setup(sys, law, m, k_p, t_s, delay, dense_per_sample, rtol, x_scale, v_scale)
 
     if isinstance(law, DynamicFrictionLaw):
-        z0 = np.zeros(law.n_states) if z0 is None else np.atleast_1d(np.asarray(check_finite("z0", z0), float))
-        if z0.shape != (law.n_states,):
-            raise ValueError(f"z0 must hold {law.n_states} value(s), got shape {z0.shape}")
-        return _simulate_smooth(setup, x0, v0, x_prev, z0, n_samples, method or "LSODA")
+        z_start = np.zeros(law.n_states) if z0 is None else np.atleast_1d(np.asarray(check_finite("z0", z0), float))
+        if z_start.shape != (law.n_states,):
+            raise ValueError(f"z0 must hold {law.n_states} value(s), got shape {z_start.shape}")
+        return _simulate_smooth(setup, x0, v0, x_prev, z_start, n_samples, method or "LSODA")
     if z0 is not None:
         raise ValueError(f"z0 is only meaningful for dynamic friction laws, not {type(law).__name__}")
     if not isinstance(law, StaticFrictionLaw):
@@ -251,7 +254,7 @@ class _Setup:
     x_scale: float
     v_scale: float
 
-    def atol(self, z_scale: float | None = None) -> np.ndarray:
+    def atol(self, z_scale: float | None = None) -> NDArray[np.float64]:
         scales = [self.x_scale, self.v_scale] + ([] if z_scale is None else [z_scale])
         return 1e-3 * self.rtol * np.array(scales)
 
@@ -260,22 +263,24 @@ class _Setup:
         index = j - self.delay
         return -self.k_p * (x_samples[index] if index >= 0 else x_prev)
 
-    def dense_grid(self, t_j: float) -> np.ndarray:
+    def dense_grid(self, t_j: float) -> NDArray[np.float64]:
         return t_j + self.t_s * np.arange(self.dense_per_sample) / self.dense_per_sample
 
 
 class _Dense:
     """Collects dense (t, x, v) pieces."""
 
-    def __init__(self):
-        self.t, self.x, self.v = [], [], []
+    def __init__(self) -> None:
+        self.t: list[NDArray[np.float64]] = []
+        self.x: list[NDArray[np.float64]] = []
+        self.v: list[NDArray[np.float64]] = []
 
-    def add(self, t, x, v):
+    def add(self, t: ArrayLike, x: ArrayLike, v: ArrayLike) -> None:
         self.t.append(np.atleast_1d(t))
         self.x.append(np.atleast_1d(x))
         self.v.append(np.atleast_1d(v))
 
-    def arrays(self):
+    def arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         t, x, v = (np.concatenate(a) for a in (self.t, self.x, self.v))
         order = np.argsort(t, kind="stable")
         t, x, v = t[order], x[order], v[order]
@@ -283,28 +288,40 @@ class _Dense:
         return t[keep], x[keep], v[keep]
 
 
-def _simulate_smooth(setup: _Setup, x0, v0, x_prev, z0, n_samples, method) -> FrictionLoopResult:
+def _simulate_smooth(
+    setup: _Setup,
+    x0: float,
+    v0: float,
+    x_prev: float,
+    z0: NDArray[np.float64] | None,
+    n_samples: int,
+    method: str,
+) -> FrictionLoopResult:
     law, m, t_s = setup.law, setup.m, setup.t_s
     dynamic = z0 is not None
-    if dynamic:
-        n_z = law.n_states
+    rhs: Callable[[float, NDArray[np.float64], float], ArrayLike]
+    y: NDArray[np.float64]
+    if z0 is not None:
+        dynamic_law = cast(DynamicFrictionLaw, law)  # z0 is given for the dynamic laws only
+        n_z = dynamic_law.n_states
 
-        def rhs(_t, y, f_u):
+        def rhs(_t: float, y: NDArray[np.float64], f_u: float) -> NDArray[np.float64]:
             v, z = y[1], y[2:]
-            rate, friction = law.state_derivative_and_force(v, z)
+            rate, friction = dynamic_law.state_derivative_and_force(v, z)
             return np.concatenate(([v, (f_u - friction) / m], rate))
 
         y = np.concatenate(([x0, v0], z0))
-        atol = np.concatenate((setup.atol()[:2], np.full(n_z, 1e-3 * setup.rtol * law.state_scale)))
+        atol = np.concatenate((setup.atol()[:2], np.full(n_z, 1e-3 * setup.rtol * dynamic_law.state_scale)))
     else:
+        smooth_law = cast(StaticFrictionLaw, law)  # a smooth static law without a state
 
-        def rhs(_t, y, f_u):
-            return [y[1], (f_u - float(law.kinetic_force(y[1], 1.0))) / m]
+        def rhs(_t: float, y: NDArray[np.float64], f_u: float) -> list[float]:
+            return [y[1], (f_u - float(smooth_law.kinetic_force(y[1], 1.0))) / m]
 
         y = np.array([x0, v0])
         atol = setup.atol()
 
-    times = t_s * np.arange(n_samples + 1)
+    times = t_s * np.arange(n_samples + 1, dtype=np.float64)
     samples = np.empty((n_samples + 1, y.size))
     samples[0] = y
     forces = np.empty(n_samples)
@@ -342,23 +359,33 @@ def _simulate_smooth(setup: _Setup, x0, v0, x_prev, z0, n_samples, method) -> Fr
     )
 
 
-def _simulate_mode_machine(setup: _Setup, x0, v0, x_prev, n_samples) -> FrictionLoopResult:
-    law, m, t_s = setup.law, setup.m, setup.t_s
+def _simulate_mode_machine(setup: _Setup, x0: float, v0: float, x_prev: float, n_samples: int) -> FrictionLoopResult:
+    m, t_s = setup.m, setup.t_s
+    law = cast(StaticFrictionLaw, setup.law)  # the set-valued static laws come here
     karnopp = isinstance(law, Karnopp)
     f_break = law.breakaway_force
     atol = setup.atol()
 
-    def integrate(t0, x, v, t_end, acceleration, event_velocity, event_direction):
+    def integrate(
+        t0: float,
+        x: float,
+        v: float,
+        t_end: float,
+        acceleration: Callable[[float], float | NDArray[np.float64]],
+        event_velocity: float,
+        event_direction: float,
+    ) -> tuple[float, float, float, bool, Callable[[NDArray[np.float64]], NDArray[np.float64]]]:
         """One smooth piece; stops at t_end or when v reaches event_velocity."""
 
-        def rhs(_t, y):
+        def rhs(_t: float, y: NDArray[np.float64]) -> list[float | NDArray[np.float64]]:
             return [y[1], acceleration(y[1])]
 
-        def event(_t, y):
+        def event(_t: float, y: NDArray[np.float64]) -> float:
             return y[1] - event_velocity
 
-        event.terminal = True
-        event.direction = event_direction
+        # solve_ivp reads these attributes off the event function; mypy allows no function attributes
+        event.terminal = True  # type: ignore[attr-defined]
+        event.direction = event_direction  # type: ignore[attr-defined]
         sol = solve_ivp(
             rhs, (t0, t_end), [x, v], method="RK45", events=event, rtol=setup.rtol, atol=atol, dense_output=True
         )
@@ -372,14 +399,14 @@ def _simulate_mode_machine(setup: _Setup, x0, v0, x_prev, n_samples) -> Friction
             t1, x1, v1 = sol.t[-1], sol.y[0, -1], sol.y[1, -1]
         return t1, x1, v1, hit, sol.sol
 
-    times = t_s * np.arange(n_samples + 1)
+    times = t_s * np.arange(n_samples + 1, dtype=np.float64)
     xs, vs = [x0], [v0]
     forces = np.empty(n_samples)
     dense = _Dense()
     # Modes: "rest" (v = 0), "slide" (v ≠ 0 outside any band), "band" (Karnopp, |v| < D_v).
     if v0 == 0:
         mode = "rest"
-    elif karnopp and abs(v0) < law.D_v:
+    elif isinstance(law, Karnopp) and abs(v0) < law.D_v:
         mode = "band"
     else:
         mode = "slide"
@@ -387,7 +414,14 @@ def _simulate_mode_machine(setup: _Setup, x0, v0, x_prev, n_samples) -> Friction
     stopped, stop_index = False, NOT_REACHED
     x, v = x0, v0
 
-    def at_rest_for_good(j):
+    # the accelerations of the pieces, bound to the held force and the direction of each piece
+    def sliding(f_u: float, direction: float) -> Callable[[float], NDArray[np.float64]]:
+        return lambda vel: (f_u - law.kinetic_force(vel, direction)) / m
+
+    def in_band(f_u: float, direction: float, f_S: float) -> Callable[[float], float]:
+        return lambda _vel: (f_u - f_S * direction) / m
+
+    def at_rest_for_good(j: int) -> bool:
         """At rest at t_j, and every force still to come (from x_{j-d} .. x_j) is holdable."""
         upcoming = [xs[i] if i >= 0 else x_prev for i in range(j - setup.delay, j + 1)]
         return mode == "rest" and all(abs(setup.k_p * xi) <= f_break for xi in upcoming)
@@ -421,7 +455,7 @@ def _simulate_mode_machine(setup: _Setup, x0, v0, x_prev, n_samples) -> Friction
                         x,
                         0.0,
                         t_end,
-                        lambda vel, s=direction: (f_u - law.kinetic_force(vel, s)) / m,
+                        sliding(f_u, direction),
                         0.0,
                         -direction,
                     )
@@ -438,16 +472,15 @@ def _simulate_mode_machine(setup: _Setup, x0, v0, x_prev, n_samples) -> Friction
                     continue
                 rest_since = math.nan
                 direction = 1.0 if f_u > 0 else -1.0
+                band_law = cast(Karnopp, law)  # the band is Karnopp's only
                 t1, x1, v1, hit, piece = integrate(
-                    t, x, v, t_end, lambda _vel: (f_u - law.f_S * direction) / m, direction * law.D_v, direction
+                    t, x, v, t_end, in_band(f_u, direction, band_law.f_S), direction * band_law.D_v, direction
                 )
                 mode = "slide" if hit else "band"
             else:
                 direction = 1.0 if v > 0 else -1.0
-                target = direction * law.D_v if karnopp else 0.0
-                t1, x1, v1, hit, piece = integrate(
-                    t, x, v, t_end, lambda vel, s=direction: (f_u - law.kinetic_force(vel, s)) / m, target, -direction
-                )
+                target = direction * law.D_v if isinstance(law, Karnopp) else 0.0
+                t1, x1, v1, hit, piece = integrate(t, x, v, t_end, sliding(f_u, direction), target, -direction)
                 if hit:
                     mode = "band" if karnopp else "rest"
             inside = grid[(grid > piece_start) & (grid < t1)]
@@ -569,7 +602,7 @@ def critical_initial_position_friction_loop(
         raise ValueError(f"high must be > low = {low!r}, got {high!r}")
     steps = check_int("steps", steps, low=0)
 
-    def grows(x0):
+    def grows(x0: float) -> bool:
         return friction_loop_grows(sys, x0, law=law, n_samples=n_samples, rtol=rtol)
 
     if grows(low):
@@ -612,7 +645,7 @@ def critical_viscous_damping(sys: SampledOscillator) -> float:
         raise ValueError(f"sys.delay must be 0 (p_NS is the gain limit without delay), got {sys.delay!r}")
     scale = sys.m / sys.t_s  # b = scale * delta
 
-    def excess(delta):
+    def excess(delta: float) -> float:
         return float(neimark_sacker_gain(delta)) - sys.p
 
     high = 1.0

@@ -12,9 +12,10 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_float_array, check_positive, check_scalar
-from .system import check_system
+from .system import SampledOscillator, check_system
 
 __all__ = ["half_swing_peaks", "EnvelopeShape", "envelope_shape", "friction_work_per_half_cycle"]
 
@@ -22,14 +23,14 @@ CONCAVITY_THRESHOLD = 0.02
 """|concavity index| below this (a share of x0) counts as a linear envelope."""
 
 
-def _check_curve(t, x):
+def _check_curve(t: ArrayLike, x: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     t, x = as_float_array("t", t), as_float_array("x", x)
     if t.ndim != 1 or t.shape != x.shape:
         raise ValueError(f"t and x must be 1-D arrays of one length, got shapes {t.shape} and {x.shape}")
     return t, x
 
 
-def half_swing_peaks(t, x) -> tuple[np.ndarray, np.ndarray]:
+def half_swing_peaks(t: ArrayLike, x: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(t_n [s], A_n [m]): the largest |x| of each complete half swing of a densely sampled x(t).
 
     A half swing runs between two sign changes of x (zero crossings of the position); the
@@ -59,14 +60,15 @@ class EnvelopeShape(NamedTuple):
 
     shape: str
     """"concave", "convex", "linear", "grows" or "too few swings"."""
-    index: float
+    # a field named like tuple.index, which it shadows (the public name is kept)
+    index: float  # type: ignore[assignment]
     """Mean height of the interior peaks above the first-to-last chord, in units of x0 (NaN
     unless decaying with at least three peaks)."""
-    t: np.ndarray
-    peaks: np.ndarray
+    t: NDArray[np.float64]
+    peaks: NDArray[np.float64]
 
 
-def envelope_shape(t, x, x0, *, threshold: float = CONCAVITY_THRESHOLD) -> EnvelopeShape:
+def envelope_shape(t: ArrayLike, x: ArrayLike, x0: float, *, threshold: float = CONCAVITY_THRESHOLD) -> EnvelopeShape:
     """Classify the envelope of the half-swing peaks of x(t) (concave as in thesis Fig. 2.9).
 
     The peaks of :func:`half_swing_peaks` above 1e-3 |x0| are compared with the straight
@@ -106,7 +108,9 @@ def envelope_shape(t, x, x0, *, threshold: float = CONCAVITY_THRESHOLD) -> Envel
     return EnvelopeShape(shape, index, t_n, a_n)
 
 
-def friction_work_per_half_cycle(sys, x, v, control_force) -> np.ndarray:
+def friction_work_per_half_cycle(
+    sys: SampledOscillator, x: ArrayLike, v: ArrayLike, control_force: ArrayLike
+) -> NDArray[np.float64]:
     """Friction work per whole half cycle of a sampled run, in units of f_C times the path [-].
 
     Over one sampling period the held force f_u,j is constant, so for m x'' = f_u - F (no
@@ -147,7 +151,7 @@ def friction_work_per_half_cycle(sys, x, v, control_force) -> np.ndarray:
         )
     work = force * np.diff(x) - 0.5 * sys.m * np.diff(v**2)
     reversal = np.flatnonzero(np.sign(v[:-1]) != np.sign(v[1:]))  # the velocity changes sign in period j
-    ratios = []
+    ratios: list[float] = []
     for j0, j1 in zip(reversal[:-1], reversal[1:], strict=False):
         deceleration = (force[j1] - np.sign(v[j1]) * sys.f_C) / sys.m
         turn = x[j1] - v[j1] ** 2 / (2 * deceleration)

@@ -20,8 +20,11 @@ No sympy here.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from .._validation import (
@@ -36,23 +39,43 @@ from .._validation import (
 from ..core.period import DIVERGENCE_FACTOR, escaped, quantise
 from ..results import NOT_REACHED, Trajectory
 from .exact import divergence_bound
-from .system import SampledOscillator, check_reference, check_system
+from .system import Ramp, SampledOscillator, check_reference, check_system
 
 __all__ = ["simulate_reference", "simulate_rk4", "simulate_smooth"]
 
 _SOLVE_IVP_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
+#: ``hold(t, t_end, x, v, f)``: (x, v) at t_end after the constant force f [N] acted from (x, v) at t
+Hold = Callable[[float, float, float, float, float], tuple[float, float]]
+#: (xs, vs, forces, integrals, stop_index, diverge_index) of ``_sample_loop``
+SampleLoop = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int, int]
+#: one piece's dense output: (x(t), v(t)) at the times t
+PieceEvaluator = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]
 
-def _initial(sys, x0, v0, x_prev, v_prev):
+
+def _initial(
+    sys: SampledOscillator, x0: float, v0: float, x_prev: float | None, v_prev: float | None
+) -> tuple[float, float, float, float]:
     check_system(sys)
     return check_initial(sys, x0, v0, x_prev, v_prev)
 
 
-def _finite(x, v) -> bool:
+def _finite(x: float, v: float) -> bool:
     return math.isfinite(x) and math.isfinite(v)
 
 
-def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks=None, reference=None):
+def _sample_loop(
+    sys: SampledOscillator,
+    x0: float,
+    v0: float,
+    x_held: float,
+    v_held: float,
+    n_samples: int,
+    bound: float,
+    hold: Hold,
+    sticks: Callable[[float, float], bool] | None = None,
+    reference: float | Ramp | None = None,
+) -> SampleLoop:
     """The sampled loop shared by the reference integrators: the controller, the held forces, the checks.
 
     Written here from the model, not taken from the core: y_j = q(x_j) (y = x without a
@@ -76,7 +99,7 @@ def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks=Non
     ramp = check_reference(reference)
     rate = ramp.velocity
 
-    def law(y, v_hat, integral, r):
+    def law(y: float, v_hat: float, integral: float, r: float) -> float:
         sgn = 1.0 if v_hat > 0.0 else (-1.0 if v_hat < 0.0 else 0.0)
         return k_p * (r - y) + k_d * (rate - v_hat) + k_i * integral + compensation * sgn
 
@@ -138,7 +161,15 @@ def _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks=Non
     return xs, vs, forces, integrals, stop_index, diverge_index
 
 
-def _trajectory(sys, method, loop, reversal_times, reversal_positions, reversal_sticks, dense):
+def _trajectory(
+    sys: SampledOscillator,
+    method: str,
+    loop: SampleLoop,
+    reversal_times: Sequence[float],
+    reversal_positions: Sequence[float],
+    reversal_sticks: ArrayLike,
+    dense: _PiecewiseDense | None,
+) -> Trajectory:
     xs, vs, forces, integrals, stop_index, diverge_index = loop
     return Trajectory(
         system=sys,
@@ -159,7 +190,7 @@ def _trajectory(sys, method, loop, reversal_times, reversal_positions, reversal_
     )
 
 
-def _plain_only(sys, name):
+def _plain_only(sys: SampledOscillator, name: str) -> None:
     """rk4 and smooth model the thesis' loop only (no stiction, integral action, latency, quantiser,
     compensation or differenced velocity; a reference is part of the controller and allowed)."""
     if sys.has_variants:
@@ -169,7 +200,7 @@ def _plain_only(sys, name):
         )
 
 
-def _fastest_rate(sys):
+def _fastest_rate(sys: SampledOscillator) -> float:
     """Largest natural rate of the pieces [1/s]: resolves their oscillation and decay."""
     return max(math.sqrt((sys.k_p + sys.k) / sys.m), sys.b / sys.m, 1.0 / sys.t_s)
 
@@ -177,32 +208,32 @@ def _fastest_rate(sys):
 class _PiecewiseDense:
     """Dense output assembled from per-piece callables (solve_ivp OdeSolution or constants)."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.starts: list[float] = []
-        self.evaluators: list = []
+        self.evaluators: list[PieceEvaluator] = []
 
-    def add(self, t_start, evaluator):
+    def add(self, t_start: float, evaluator: PieceEvaluator) -> None:
         self.starts.append(t_start)
         self.evaluators.append(evaluator)
 
-    def __call__(self, t):
+    def __call__(self, t: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         shape = t.shape
-        t = t.ravel()
-        idx = np.clip(np.searchsorted(np.asarray(self.starts), t, side="right") - 1, 0, len(self.starts) - 1)
-        x = np.empty_like(t)
-        v = np.empty_like(t)
+        times = t.ravel()
+        idx = np.clip(np.searchsorted(np.asarray(self.starts), times, side="right") - 1, 0, len(self.starts) - 1)
+        x = np.empty_like(times)
+        v = np.empty_like(times)
         for piece in np.unique(idx):
             sel = idx == piece
-            x[sel], v[sel] = self.evaluators[piece](t[sel])
+            x[sel], v[sel] = self.evaluators[piece](times[sel])
         return x.reshape(shape), v.reshape(shape)
 
 
-def _at_rest(x_rest):
+def _at_rest(x_rest: float) -> PieceEvaluator:
     return lambda t: (np.full_like(t, x_rest), np.zeros_like(t))
 
 
-def _from_solution(solution):
-    def evaluate(t):
+def _from_solution(solution: Callable[[NDArray[np.float64]], NDArray[np.float64]]) -> PieceEvaluator:
+    def evaluate(t: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         y = solution(t)
         return y[0], y[1]
 
@@ -211,18 +242,18 @@ def _from_solution(solution):
 
 def simulate_reference(
     sys: SampledOscillator,
-    x0,
-    v0=0.0,
+    x0: float,
+    v0: float = 0.0,
     *,
-    n_samples,
-    reference=None,
-    x_prev=None,
-    v_prev=None,
-    rtol=1e-12,
-    atol=None,
-    method="DOP853",
-    stick_rtol=1e-10,
-    divergence_factor=DIVERGENCE_FACTOR,
+    n_samples: int,
+    reference: float | Ramp | None = None,
+    x_prev: float | None = None,
+    v_prev: float | None = None,
+    rtol: float = 1e-12,
+    atol: ArrayLike | None = None,
+    method: str = "DOP853",
+    stick_rtol: float = 1e-10,
+    divergence_factor: float = DIVERGENCE_FACTOR,
 ) -> Trajectory:
     """Reference solution by ``solve_ivp`` run as a mode machine (no closed forms).
 
@@ -280,15 +311,15 @@ def simulate_reference(
     atol = rtol * np.array([scale, scale * rate]) if atol is None else check_positive("atol", atol)
     max_step = min(sys.t_s, math.pi / rate) / 4.0  # never two velocity zeros within one step
     snap = 1e-10 * sys.t_s
-    m, b, k, f_C, f_S = sys.m, sys.b, sys.k, sys.f_C, sys.f_S
+    m, b, k, f_C, f_S = sys.m, sys.b, sys.k, sys.f_C, cast(float, sys.f_S)  # f_S: None only before __post_init__
 
-    def sticks(f, x):
+    def sticks(f: float, x: float) -> bool:
         return abs(f - k * x) <= f_S + stick_rtol * (f_S + abs(f) + abs(k * x))
 
     dense = _PiecewiseDense()
-    events: list = []
+    events: list[tuple[float, float, bool]] = []
 
-    def hold(t, t_end, x, v, f):
+    def hold(t: float, t_end: float, x: float, v: float, f: float) -> tuple[float, float]:
         while True:
             if v == 0.0:
                 if sticks(f, x):
@@ -299,14 +330,15 @@ def simulate_reference(
                 s = math.copysign(1.0, v)
             force = f - s * f_C
 
-            def rhs(_t, y, force=force):
+            def rhs(_t: float, y: NDArray[np.float64], force: float = force) -> list[float]:
                 return [y[1], (force - b * y[1] - k * y[0]) / m]
 
-            def velocity_zero(_t, y):
+            def velocity_zero(_t: float, y: NDArray[np.float64]) -> float:
                 return y[1]
 
-            velocity_zero.terminal = True
-            velocity_zero.direction = -s
+            # solve_ivp reads these attributes off the event function; mypy allows no function attributes
+            velocity_zero.terminal = True  # type: ignore[attr-defined]
+            velocity_zero.direction = -s  # type: ignore[attr-defined]
             sol = solve_ivp(
                 rhs,
                 (t, t_end),
@@ -333,21 +365,21 @@ def simulate_reference(
     loop = _sample_loop(sys, x0, v0, x_held, v_held, n_samples, bound, hold, sticks, reference)
     if loop[4] != NOT_REACHED:
         dense.add(loop[4] * sys.t_s, _at_rest(loop[0][loop[4]]))
-    ev = list(zip(*events, strict=False)) if events else ([], [], [])
+    ev: Sequence[Sequence[Any]] = list(zip(*events, strict=False)) if events else ([], [], [])
     return _trajectory(sys, "reference", loop, ev[0], ev[1], ev[2], dense)
 
 
 def simulate_rk4(
     sys: SampledOscillator,
-    x0,
-    v0=0.0,
+    x0: float,
+    v0: float = 0.0,
     *,
-    n_samples,
-    reference=None,
-    steps_per_sample=100,
-    x_prev=None,
-    v_prev=None,
-    divergence_factor=DIVERGENCE_FACTOR,
+    n_samples: int,
+    reference: float | Ramp | None = None,
+    steps_per_sample: int = 100,
+    x_prev: float | None = None,
+    v_prev: float | None = None,
+    divergence_factor: float = DIVERGENCE_FACTOR,
 ) -> Trajectory:
     """Naive fixed-step RK4 on m x'' + b x' + k x + f_C sgn(x') = f_u with sgn(0) = 0.
 
@@ -379,13 +411,15 @@ def simulate_rk4(
     bound = divergence_bound(sys, divergence_factor, x0, v0, x_held, v_held, check_reference(reference))
     m, b, k, f_C = sys.m, sys.b, sys.k, sys.f_C
     h = sys.t_s / steps_per_sample
-    reversal_times, reversal_positions = [], []
+    reversal_times: list[float] = []
+    reversal_positions: list[float] = []
 
-    def accel(x_, v_, f_u):
+    def accel(x_: float, v_: float, f_u: float) -> float:
         friction = f_C if v_ > 0.0 else (-f_C if v_ < 0.0 else 0.0)
         return (f_u - friction - b * v_ - k * x_) / m
 
-    def period(t, _t_end, x, v, f_u):  # always a whole period here (the plain loop)
+    def period(t: float, _t_end: float, x: float, v: float, f_u: float) -> tuple[float, float]:
+        # always a whole period here (the plain loop)
         for i in range(steps_per_sample):
             a1 = accel(x, v, f_u)
             x2, v2 = x + 0.5 * h * v, v + 0.5 * h * a1
@@ -411,18 +445,18 @@ def simulate_rk4(
 
 def simulate_smooth(
     sys: SampledOscillator,
-    x0,
-    v0=0.0,
+    x0: float,
+    v0: float = 0.0,
     *,
-    n_samples,
-    epsilon,
-    reference=None,
-    x_prev=None,
-    v_prev=None,
-    rtol=1e-10,
-    atol=None,
-    method="LSODA",
-    divergence_factor=DIVERGENCE_FACTOR,
+    n_samples: int,
+    epsilon: float,
+    reference: float | Ramp | None = None,
+    x_prev: float | None = None,
+    v_prev: float | None = None,
+    rtol: float = 1e-10,
+    atol: ArrayLike | None = None,
+    method: str = "LSODA",
+    divergence_factor: float = DIVERGENCE_FACTOR,
 ) -> Trajectory:
     """The sampled-data oscillator with smooth Coulomb friction f_C tanh(v/epsilon).
 
@@ -463,20 +497,23 @@ def simulate_smooth(
     atol = rtol * np.array([scale, min(scale * rate, epsilon)]) if atol is None else check_positive("atol", atol)
     m, b, k, f_C = sys.m, sys.b, sys.k, sys.f_C
     dense = _PiecewiseDense()
-    reversal_times, reversal_positions = [], []
+    reversal_times: list[float] = []
+    reversal_positions: list[float] = []
 
-    def velocity_zero(_t, y):
+    def velocity_zero(_t: float, y: NDArray[np.float64]) -> float:
         return y[1]
 
-    def period(t, t_end, x, v, f_u):
-        def rhs(_t, y):
+    def period(t: float, t_end: float, x: float, v: float, f_u: float) -> tuple[float, float]:
+        def rhs(_t: float, y: NDArray[np.float64]) -> list[float]:
             return [y[1], (f_u - f_C * math.tanh(y[1] / epsilon) - b * y[1] - k * y[0]) / m]
 
-        def jac(_t, y):
+        def jac(_t: float, y: NDArray[np.float64]) -> list[list[float]]:
             slope = f_C / epsilon / math.cosh(y[1] / epsilon) ** 2 if abs(y[1] / epsilon) < 350 else 0.0
             return [[0.0, 1.0], [-k / m, -(b + slope) / m]]
 
-        options = {} if method in ("RK45", "RK23", "DOP853") else {"jac": jac}
+        options: dict[str, Callable[[float, NDArray[np.float64]], list[list[float]]]] = (
+            {} if method in ("RK45", "RK23", "DOP853") else {"jac": jac}
+        )
         sol = solve_ivp(
             rhs,
             (t, t_end),

@@ -31,11 +31,16 @@ from __future__ import annotations
 import math
 from dataclasses import KW_ONLY, dataclass, fields, replace
 from functools import cached_property
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._validation import check_choice, check_int, check_nonnegative, check_positive, check_scalar
-from ..core.period import period_constants, variant_constants
+from ..core.period import PeriodConstants, VariantConstants, period_constants, variant_constants
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["VELOCITY_ESTIMATES", "Ramp", "SampledOscillator", "check_reference", "check_system"]
 
@@ -59,16 +64,16 @@ class Ramp:
     start: float = 0.0
     velocity: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         object.__setattr__(self, "start", check_scalar("start", self.start))
         object.__setattr__(self, "velocity", check_scalar("velocity", self.velocity))
 
-    def __call__(self, t):
+    def __call__(self, t: float | NDArray[np.float64]) -> float | NDArray[np.float64]:
         """r(t) [m] at the time(s) t [s]."""
         return self.start + self.velocity * (np.asarray(t, dtype=float) if np.ndim(t) else t)
 
 
-def check_reference(reference, name: str = "reference") -> Ramp:
+def check_reference(reference: float | Ramp | None, name: str = "reference") -> Ramp:
     """The reference of a simulator as a ``Ramp``: None is the target 0, a finite number a constant target."""
     if reference is None:
         return Ramp()
@@ -144,8 +149,8 @@ class SampledOscillator:
     Notes
     -----
     The dimensionless groups are properties: ``p``, ``psi``, ``f0``, ``delta``,
-    ``kappa``, ``d``, ``p_i`` (k_i t_s^3/m), ``rho`` (tau/t_s) and ``omega_n``. Instances are immutable and hashable; use
-    ``with_(**changes)`` for a modified copy. Every bad argument raises ``ValueError``
+    ``kappa``, ``d``, ``p_i`` (k_i t_s^3/m), ``rho`` (tau/t_s) and ``omega_n``. Instances are
+    immutable and hashable; use ``with_(**changes)`` for a modified copy. Every bad argument raises ``ValueError``
     (or ``TypeError`` for a non-number such as a string) naming it.
     """
 
@@ -165,7 +170,7 @@ class SampledOscillator:
     compensation: float = 0.0
     velocity: str = "measured"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if isinstance(self.delay, (bool, np.bool_)):
             raise TypeError(f"delay must be an integer in [0, 1], got {self.delay!r}")
         if not isinstance(self.velocity, str):
@@ -201,7 +206,18 @@ class SampledOscillator:
             object.__setattr__(self, name, value)
 
     @classmethod
-    def from_dimensionless(cls, p, psi, t_s=1.0, *, m=1.0, delta=0.0, kappa=0.0, d=0.0, delay=0):
+    def from_dimensionless(
+        cls,
+        p: float,
+        psi: float,
+        t_s: float = 1.0,
+        *,
+        m: float = 1.0,
+        delta: float = 0.0,
+        kappa: float = 0.0,
+        d: float = 0.0,
+        delay: int = 0,
+    ) -> SampledOscillator:
         """Build a system from the thesis' dimensionless groups.
 
         Parameters
@@ -228,12 +244,11 @@ class SampledOscillator:
         kappa = check_scalar("kappa", kappa, check_nonnegative)
         d = check_scalar("d", d, check_nonnegative)
         groups = {"p": p, "psi": psi, "delta": delta, "kappa": kappa, "d": d}
-        return cls(
-            m=m,
-            t_s=t_s,
-            delay=delay,
-            **{_GROUPS[name][0]: value * m / t_s ** _GROUPS[name][1] for name, value in groups.items()},
-        )
+        # Any: mypy checks the values of a ** dict against every keyword of __init__ (velocity: str)
+        dimensional: dict[str, Any] = {
+            _GROUPS[name][0]: value * m / t_s ** _GROUPS[name][1] for name, value in groups.items()
+        }
+        return cls(m=m, t_s=t_s, delay=delay, **dimensional)
 
     # -- dimensionless groups (each = its field t_s^n/m, see _GROUPS) -----------------
     p = _group("p", "Dimensionless gain p = k_p t_s^2/m = (omega_n t_s)^2 [-] (thesis Eq. 2.35).")
@@ -264,7 +279,7 @@ class SampledOscillator:
     @property
     def f0_static(self) -> float:
         """Static stick band half-width f_S/k_p [m]."""
-        return self.f_S / self.k_p
+        return cast(float, self.f_S) / self.k_p  # __post_init__ resolves the default None to f_C
 
     @property
     def holds_previous_sample(self) -> bool:
@@ -277,7 +292,7 @@ class SampledOscillator:
         """True for stiction (f_S > f_C), integral action, latency, a quantiser, friction compensation or
         the differenced velocity estimate."""
         return (
-            self.f_S > self.f_C
+            cast(float, self.f_S) > self.f_C  # __post_init__ resolves the default None to f_C
             or self.k_i > 0.0
             or self.latency > 0.0
             or self.quantum > 0.0
@@ -307,13 +322,13 @@ class SampledOscillator:
 
     # -- the constants of the core's period step, computed once per system ------------
     @cached_property
-    def period_constants(self):
+    def period_constants(self) -> PeriodConstants:
         """``fricsym.core.period.period_constants`` of the system (m, f_C, k, t_s, alpha, omega_0^2,
         beta2 and the flow coefficients at t_s), computed on first use."""
         return period_constants(self.m, self.f_C, self.b, self.k, self.t_s)
 
     @cached_property
-    def variant_constants(self):
+    def variant_constants(self) -> VariantConstants:
         """``fricsym.core.period.variant_constants`` of the system (f_S, k_i, quantum, latency, the
         flow coefficients of the latency's two sub-intervals, compensation and velocity estimate;
         the reference 0), computed on first use."""
@@ -327,14 +342,14 @@ class SampledOscillator:
             self.velocity == "difference",
         )
 
-    def tracking_constants(self, reference=None):
+    def tracking_constants(self, reference: float | Ramp | None = None) -> VariantConstants:
         """``variant_constants`` with the reference ``reference`` (None, a number or a ``Ramp``)."""
         ramp = check_reference(reference)
         if ramp.start == 0.0 and ramp.velocity == 0.0:
             return self.variant_constants
         return self.variant_constants._replace(r_start=ramp.start, r_velocity=ramp.velocity)
 
-    def with_(self, **changes) -> SampledOscillator:
+    def with_(self, **changes: Any) -> SampledOscillator:
         """Return a validated copy with some fields changed, e.g. ``sys.with_(delay=1)``."""
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
@@ -343,7 +358,7 @@ class SampledOscillator:
             changes["f_S"] = None  # a Coulomb system stays Coulomb
         return replace(self, **changes)
 
-    def to_control(self):
+    def to_control(self) -> control.StateSpace:
         """The frictionless loop as a python-control ``StateSpace``, dt = t_s (:mod:`fricsym.interop.control`)."""
         from ..interop.control import to_control
 
@@ -366,7 +381,7 @@ class SampledOscillator:
         )
 
 
-def check_system(sys, name: str = "sys") -> SampledOscillator:
+def check_system(sys: object, name: str = "sys") -> SampledOscillator:
     """Return ``sys`` if it is a ``SampledOscillator``; TypeError naming the argument otherwise.
 
     The one type check of a system argument (every simulator, analysis, design and peer entry
