@@ -28,10 +28,24 @@ written anywhere: a sweep returns its result or nothing.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from collections.abc import Callable, Iterable
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ThreadPoolExecutor, wait
+from typing import TYPE_CHECKING, TypeVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ._validation import check_int
+
+if TYPE_CHECKING:
+    from dask.typing import Key
+    from distributed import Client
+    from distributed import Future as DaskFuture
+
+    from .simulation import SampledOscillator
+
+_Chunk = TypeVar("_Chunk")
+_Result = TypeVar("_Result")
 
 __all__ = ["resolve_workers", "chunk_slices", "row_chunk", "run_chunks", "simulate_chunk"]
 
@@ -44,7 +58,7 @@ the chunks spread over the cores; the split never depends on ``workers`` or ``cl
 so every way of running it computes the same chunks and gives the same bits."""
 
 
-def resolve_workers(workers) -> int:
+def resolve_workers(workers: int) -> int:
     """The number of threads for ``workers`` (int >= 1, or -1 for all usable cores)."""
     if isinstance(workers, bool) or not isinstance(workers, int):
         raise TypeError(f"workers must be an int (>= 1, or -1 for all cores), got {workers!r}")
@@ -70,7 +84,7 @@ def row_chunk(n_rows: int, n_cols: int) -> int:
     return max(1, min(by_count, by_size))
 
 
-def _pool(n):
+def _pool(n: int) -> Executor:
     """n worker processes forked from this one (they inherit the loaded modules and compiled
     kernels, so they start at once); threads where fork does not exist. Processes measure
     better than threads: the sweeps' bookkeeping between compiled calls holds the GIL."""
@@ -82,7 +96,7 @@ def _pool(n):
     return ThreadPoolExecutor(max_workers=n, thread_name_prefix="fricsym-sweep")
 
 
-def _check_client(client):
+def _check_client(client: object) -> Client:
     try:
         from distributed import Client
     except ImportError:
@@ -93,7 +107,12 @@ def _check_client(client):
 
 
 def run_chunks(
-    task: Callable, chunks: Sequence, on_result: Callable[[int, object], None], *, workers=1, client=None
+    task: Callable[[_Chunk], _Result],
+    chunks: Iterable[_Chunk],
+    on_result: Callable[[int, _Result], None],
+    *,
+    workers: int = 1,
+    client: Client | None = None,
 ) -> None:
     """Call ``task(chunk)`` for every chunk and ``on_result(index, result)`` for each result.
 
@@ -111,7 +130,7 @@ def run_chunks(
             on_result(index, task(chunk))
         return None
     with _pool(n_threads) as pool:
-        pending = {}
+        pending: dict[Future[_Result], int] = {}
         try:
             # at most 2 chunks per thread in flight: inputs and outputs stay O(chunk)
             queue = iter(enumerate(chunks))
@@ -134,7 +153,12 @@ def run_chunks(
     return None
 
 
-def _run_dask(task, chunks, on_result, client) -> None:
+def _run_dask(
+    task: Callable[[_Chunk], _Result],
+    chunks: Iterable[_Chunk],
+    on_result: Callable[[int, _Result], None],
+    client: Client,
+) -> None:
     from dask.base import tokenize
     from distributed import as_completed
 
@@ -143,11 +167,11 @@ def _run_dask(task, chunks, on_result, client) -> None:
     n_threads = sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values()) or 1
     window = 4 * n_threads
     queue = enumerate(chunks)
-    index_of = {}
-    live = {}
+    index_of: dict[Key, int] = {}
+    live: dict[Key, DaskFuture] = {}
     futures = as_completed(with_results=True)
 
-    def submit_next():
+    def submit_next() -> bool:
         for index, chunk in queue:
             # a deterministic key per chunk: a task re-run after a worker died is the same task
             key = f"fricsym-chunk-{tokenize(task, chunk)}-{index}"
@@ -172,7 +196,9 @@ def _run_dask(task, chunks, on_result, client) -> None:
     return None
 
 
-def simulate_chunk(spec):
+def simulate_chunk(
+    spec: tuple[SampledOscillator, ArrayLike, ArrayLike, int, str],
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
     """A pure sweep task: ``(system, x0, v0, n_samples, engine)`` -> per-run outcomes.
 
     Returns ``(stop_index, diverge_index, x, v)`` of ``simulate_batch`` on the chunk; the
@@ -185,7 +211,7 @@ def simulate_chunk(spec):
     return result.stop_index, result.diverge_index, result.x, result.v
 
 
-def best_wall_time(task: Callable, *, repeats: int = 2) -> float:
+def best_wall_time(task: Callable[[], object], *, repeats: int = 2) -> float:
     """The shortest wall time [s] of ``repeats`` calls of ``task()`` (``time.perf_counter``).
 
     The minimum, not the mean: other work on the machine only ever adds time, so the
@@ -212,7 +238,7 @@ def best_wall_time(task: Callable, *, repeats: int = 2) -> float:
     return best
 
 
-def scheduler_overhead(client, *, n_tasks: int = 200) -> float:
+def scheduler_overhead(client: Client, *, n_tasks: int = 200) -> float:
     """The wall time [s] per task of ``n_tasks`` trivial tasks on a Dask cluster: the scheduler's cost per chunk.
 
     Each task is ``abs(i)``, submitted with ``pure=False`` (so none is taken from a cache),

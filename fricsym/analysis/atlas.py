@@ -10,13 +10,17 @@ or atlas at the grid's resolution. numpy only.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validation as V
-from .charts import stability_chart
+from .charts import StabilityChart, stability_chart
 from .stepping import STOPPED
+
+if TYPE_CHECKING:
+    from distributed import Client
 
 __all__ = ["StabilityAtlas", "stability_atlas", "first_unstopped_start"]
 
@@ -24,25 +28,25 @@ __all__ = ["StabilityAtlas", "stability_atlas", "first_unstopped_start"]
 class StabilityAtlas(NamedTuple):
     """Outcome codes ``outcome[a, b, i, j]`` for ``delta[a]``, ``d[b]``, ``p[i]``, ``x0_over_f0[j]`` (int8)."""
 
-    p: np.ndarray
-    x0_over_f0: np.ndarray
-    delta: np.ndarray
-    d: np.ndarray
-    outcome: np.ndarray
+    p: NDArray[np.float64]
+    x0_over_f0: NDArray[np.float64]
+    delta: NDArray[np.float64]
+    d: NDArray[np.float64]
+    outcome: NDArray[np.int8]
 
 
 def stability_atlas(
-    p_values,
-    x0_over_f0_values,
-    delta_values,
-    d_values,
+    p_values: ArrayLike,
+    x0_over_f0_values: ArrayLike,
+    delta_values: ArrayLike,
+    d_values: ArrayLike,
     *,
-    delay=0,
-    n_samples=None,
-    engine="auto",
-    workers=1,
-    client=None,
-    jumps=True,
+    delay: int = 0,
+    n_samples: int | None = None,
+    engine: str = "auto",
+    workers: int = 1,
+    client: Client | None = None,
+    jumps: bool = True,
 ) -> StabilityAtlas:
     """Outcome of every start (x0, v0 = 0) on a p × delta × d × x0/f0 grid: STOPPED, DIVERGED or UNDECIDED.
 
@@ -98,7 +102,7 @@ def stability_atlas(
     return StabilityAtlas(first.p, first.x0_over_f0, delta, d, outcome)
 
 
-def first_unstopped_start(chart) -> np.ndarray:
+def first_unstopped_start(chart: StabilityChart | StabilityAtlas) -> NDArray[np.float64]:
     """The smallest x0/f0 of each gain that does not come to rest: the boundary at the grid's resolution [1].
 
     The true boundary (the infimum of the starts that do not stop, §3.3) lies in

@@ -9,16 +9,28 @@ of :mod:`.search`. numpy only.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import _validation as V
 from ..simulation.batch import ENGINES, simulate_batch
+from ..simulation.system import SampledOscillator
 from ..simulation.system import check_system as check_system_type
 from .search import first_failure
 
 __all__ = ["stop_boundary"]
 
 
-def stop_boundary(sys, x_min, x_max, *, n_samples, rtol=1e-6, n_scan=64, engine="auto", jumps=True) -> float:
+def stop_boundary(
+    sys: SampledOscillator,
+    x_min: float,
+    x_max: float,
+    *,
+    n_samples: int,
+    rtol: float = 1e-6,
+    n_scan: int = 64,
+    engine: str = "auto",
+    jumps: bool = True,
+) -> float:
     """The smallest x0 in [x_min, x_max] (start at rest) whose run does not stop within n_samples.
 
     For any system, the loop variants included (stiction, latency, quantiser; with integral
@@ -64,7 +76,7 @@ def stop_boundary(sys, x_min, x_max, *, n_samples, rtol=1e-6, n_scan=64, engine=
     V.check_choice("engine", engine, ENGINES)
     jumps = V.check_bool("jumps", jumps)
 
-    def fails(starts):
+    def fails(starts: NDArray[np.float64]) -> NDArray[np.bool_]:
         return ~simulate_batch(sys, starts, n_samples=n_samples, engine=engine, jumps=jumps).stopped
 
     # a k-section evaluates the n_scan - 2 starts between the bracket's ends (known already)

@@ -7,9 +7,11 @@ numpy only.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from collections.abc import Callable
+from typing import TYPE_CHECKING, NamedTuple, TypeVar
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validation as V
 from ..parallel import chunk_slices, row_chunk, run_chunks
@@ -18,26 +20,44 @@ from ..simulation.system import SampledOscillator
 from .escape import check_system, default_horizon, escape_data
 from .stepping import Runs, choose_engine, evolve
 
+if TYPE_CHECKING:
+    from distributed import Client
+
+#: one chunk of a stability chart: (p, x0/f0, delay, delta, d, n_samples, engine, jumps)
+ChartChunk = tuple[NDArray[np.float64], NDArray[np.float64], int, float, float, int | None, str, bool]
+#: one chunk of a basin: (sys, x0, v0, n_samples, engine, jumps)
+BasinChunk = tuple[SampledOscillator, NDArray[np.float64], NDArray[np.float64], int | None, str, bool]
+_Spec = TypeVar("_Spec")
+
 __all__ = ["StabilityChart", "BasinOfAttraction", "stability_chart", "basin_of_attraction"]
 
 
 class StabilityChart(NamedTuple):
     """Outcome codes on the (p, x0/f0) plane: ``outcome[i, j]`` for ``p[i]``, ``x0_over_f0[j]``."""
 
-    p: np.ndarray
-    x0_over_f0: np.ndarray
-    outcome: np.ndarray
+    p: NDArray[np.float64]
+    x0_over_f0: NDArray[np.float64]
+    outcome: NDArray[np.int8]
 
 
 class BasinOfAttraction(NamedTuple):
     """Outcome codes on the (x0, v0) plane of one system: ``outcome[i, j]`` for ``x0[i]``, ``v0[j]``."""
 
-    x0: np.ndarray
-    v0: np.ndarray
-    outcome: np.ndarray
+    x0: NDArray[np.float64]
+    v0: NDArray[np.float64]
+    outcome: NDArray[np.int8]
 
 
-def _chart_runs(ref, delay, k_p, k_d, group, x0, v0, n_samples):
+def _chart_runs(
+    ref: SampledOscillator,
+    delay: int,
+    k_p: NDArray[np.float64],
+    k_d: NDArray[np.float64],
+    group: NDArray[np.intp],
+    x0: NDArray[np.float64],
+    v0: NDArray[np.float64],
+    n_samples: int | None,
+) -> Runs:
     """Runs for starts (x0[i], v0[i]) with the gains (k_p, k_d)[group[i]]."""
     esc = escape_data(ref, delay, k_p, k_d)
     horizon = default_horizon(esc.modulus) if n_samples is None else np.full(k_p.shape, n_samples, np.int64)
@@ -54,7 +74,7 @@ def _chart_runs(ref, delay, k_p, k_d, group, x0, v0, n_samples):
     )
 
 
-def _chart_rows(spec):
+def _chart_rows(spec: ChartChunk) -> NDArray[np.int8]:
     """Pure task: the outcome rows of ``stability_chart`` for some of its gains."""
     p, x0, delay, delta, d, n_samples, engine, jumps = spec
     pp, xx = np.meshgrid(p, x0, indexing="ij")
@@ -65,7 +85,7 @@ def _chart_rows(spec):
     return outcome.reshape(pp.shape)
 
 
-def _basin_rows(spec):
+def _basin_rows(spec: BasinChunk) -> NDArray[np.int8]:
     """Pure task: the outcome rows of ``basin_of_attraction`` for some of its x0."""
     sys, x0, v0, n_samples, engine, jumps = spec
     xx, vv = np.meshgrid(x0, v0, indexing="ij")
@@ -83,12 +103,19 @@ def _basin_rows(spec):
     return outcome.reshape(xx.shape)
 
 
-def _rows_in_chunks(task, specs_of, n_rows, n_cols, workers, client):
+def _rows_in_chunks(
+    task: Callable[[_Spec], NDArray[np.int8]],
+    specs_of: Callable[[slice], _Spec],
+    n_rows: int,
+    n_cols: int,
+    workers: int,
+    client: Client | None,
+) -> NDArray[np.int8]:
     """Outcome rows computed chunk by chunk (``fricsym.parallel``) into one int8 array."""
     outcome = np.empty((n_rows, n_cols), dtype=np.int8)
     rows = chunk_slices(n_rows, row_chunk(n_rows, n_cols))
 
-    def store(index, result):
+    def store(index: int, result: NDArray[np.int8]) -> None:
         outcome[rows[index]] = result
 
     run_chunks(task, (specs_of(r) for r in rows), store, workers=workers, client=client)
@@ -96,18 +123,18 @@ def _rows_in_chunks(task, specs_of, n_rows, n_cols, workers, client):
 
 
 def stability_chart(
-    p_values,
-    x0_over_f0_values,
+    p_values: ArrayLike,
+    x0_over_f0_values: ArrayLike,
     *,
-    delay=0,
-    delta=0.0,
-    d=0.0,
-    n_samples=None,
-    engine="auto",
-    workers=1,
-    client=None,
-    jumps=True,
-):
+    delay: int = 0,
+    delta: float = 0.0,
+    d: float = 0.0,
+    n_samples: int | None = None,
+    engine: str = "auto",
+    workers: int = 1,
+    client: Client | None = None,
+    jumps: bool = True,
+) -> StabilityChart:
     """Outcome of every start (x0, v0 = 0) on a (p, x0/f0) grid: STOPPED, DIVERGED or UNDECIDED.
 
     Exact discrete-state evolution of the dimensionless system (one batch over all
@@ -164,8 +191,16 @@ def stability_chart(
 
 
 def basin_of_attraction(
-    sys, x0_values, v0_values, *, n_samples=None, engine="auto", workers=1, client=None, jumps=True
-):
+    sys: SampledOscillator,
+    x0_values: ArrayLike,
+    v0_values: ArrayLike,
+    *,
+    n_samples: int | None = None,
+    engine: str = "auto",
+    workers: int = 1,
+    client: Client | None = None,
+    jumps: bool = True,
+) -> BasinOfAttraction:
     """Outcome of every start (x0, v0) of one system: STOPPED, DIVERGED or UNDECIDED.
 
     Parameters

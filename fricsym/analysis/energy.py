@@ -15,14 +15,18 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._validation import as_float_array
+from ..results import Trajectory
 from ..simulation.system import check_system
 
 __all__ = ["path_per_period", "EnergyBalance", "energy_balance"]
 
 
-def path_per_period(t, x, reversal_times, reversal_positions) -> np.ndarray:
+def path_per_period(
+    t: ArrayLike, x: ArrayLike, reversal_times: ArrayLike, reversal_positions: ArrayLike
+) -> NDArray[np.float64]:
     """The distance travelled in each sampling period, path_j [m], from a run's samples and velocity zeros.
 
     path_j = Σ |differences of (x_j, the positions of the velocity zeros strictly inside
@@ -65,7 +69,7 @@ def path_per_period(t, x, reversal_times, reversal_positions) -> np.ndarray:
     return path
 
 
-def _period_of_each_zero(t, times) -> np.ndarray:
+def _period_of_each_zero(t: NDArray[np.float64], times: NDArray[np.float64]) -> NDArray[np.intp]:
     """The period j with t_j < time < t_{j+1} of each velocity zero (-1 on a sampling instant or outside)."""
     after = np.searchsorted(t, times, side="right")  # the first sample later than the zero
     period = after - 1
@@ -76,11 +80,11 @@ def _period_of_each_zero(t, times) -> np.ndarray:
 class EnergyBalance(NamedTuple):
     """Both sides of E_{j+1} - E_j = (k_p/2) Δx_j² - f_C path_j for each period of a run."""
 
-    energy: np.ndarray
+    energy: NDArray[np.float64]
     """E_j = m v_j²/2 + k_p x_j²/2 [J] at each sample, shape (n + 1,)."""
-    injected: np.ndarray
+    injected: NDArray[np.float64]
     """(k_p/2) Δx_j² [J], what the zero-order hold puts in over period j, shape (n,)."""
-    dissipated: np.ndarray
+    dissipated: NDArray[np.float64]
     """f_C path_j [J], what Coulomb friction takes out over period j, shape (n,)."""
     reversal_periods: int
     """How many periods hold a velocity zero strictly inside (a reversal, or the start of a stick)."""
@@ -92,7 +96,7 @@ class EnergyBalance(NamedTuple):
         return float(np.max(np.abs(residual)) / np.max(self.energy))
 
 
-def energy_balance(run) -> EnergyBalance:
+def energy_balance(run: Trajectory) -> EnergyBalance:
     """The energy the ZOH injects and Coulomb friction removes in each period of a run (§3.2).
 
     Parameters
@@ -110,8 +114,7 @@ def energy_balance(run) -> EnergyBalance:
         ``energy``, ``injected``, ``dissipated`` [J] and ``reversal_periods``; its
         ``relative_error`` is the largest residual of the balance in units of max E.
     """
-    sys = run.system
-    check_system(sys)
+    sys = check_system(run.system)
     others = {name: getattr(sys, name) for name in ("b", "k", "k_d", "k_i", "delay", "latency", "quantum")}
     if any(value != 0 for value in others.values()):
         given = ", ".join(f"{name} = {value!r}" for name, value in others.items() if value != 0)

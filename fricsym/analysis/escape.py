@@ -27,8 +27,10 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..core.loop import loop_matrices
+from ..simulation.system import SampledOscillator
 from ..simulation.system import check_system as system_type_check
 
 __all__ = ["escape_radius"]
@@ -46,12 +48,12 @@ MAX_HORIZON = 400_000
 class Escape(NamedTuple):
     """Escape data of many gains: ``u`` (n, dim), ``radius`` (n,) and ``modulus`` (n,)."""
 
-    u: np.ndarray  # complex left eigenvectors of the dominant eigenvalue
-    radius: np.ndarray  # R; inf where |lambda| <= 1
-    modulus: np.ndarray  # |lambda| of the dominant eigenvalue
+    u: NDArray[np.complex128]  # complex left eigenvectors of the dominant eigenvalue
+    radius: NDArray[np.float64]  # R; inf where |lambda| <= 1
+    modulus: NDArray[np.float64]  # |lambda| of the dominant eigenvalue
 
 
-def escape_data(ref, delay, k_p, k_d) -> Escape:
+def escape_data(ref: SampledOscillator, delay: int, k_p: NDArray[np.float64], k_d: NDArray[np.float64]) -> Escape:
     """:class:`Escape` for the reference system with gains k_p[i], k_d[i] (arrays)."""
     M, e_x, e_v = loop_matrices(ref, delay, k_p, k_d)
     eigenvalues, vectors = np.linalg.eig(np.swapaxes(M, -1, -2))  # u^T M = lambda u^T
@@ -68,7 +70,7 @@ def escape_data(ref, delay, k_p, k_d) -> Escape:
     return Escape(u, radius, modulus)
 
 
-def check_system(sys):
+def check_system(sys: SampledOscillator) -> None:
     """A SampledOscillator (TypeError otherwise) with f_C > 0 (a boundary between stopping and
     diverging motions) of the plain loop (ValueError otherwise)."""
     system_type_check(sys)
@@ -84,7 +86,7 @@ def check_system(sys):
         )
 
 
-def escape_radius(sys):
+def escape_radius(sys: SampledOscillator) -> tuple[NDArray[np.complex128], float, float]:
     """The escape region of a system: (u, R, |lambda|) with |u^T z| > R => no rest, ever.
 
     z = (x, v) without delay and (x_j, v_j, x_{j-1}, v_{j-1}) with the unit delay; u is the
@@ -110,7 +112,9 @@ def escape_radius(sys):
     return esc.u[0], float(esc.radius[0]), float(esc.modulus[0])
 
 
-def scan_top(esc: Escape, delay, v0, x_min):
+def scan_top(
+    esc: Escape, delay: int, v0: float | NDArray[np.float64], x_min: float | NDArray[np.float64]
+) -> NDArray[np.float64]:
     """Smallest x0 >= x_min beyond which every start lies in the escape region (times a margin)."""
     u = esc.u
     a = u[:, 0] + (u[:, 2] if delay else 0.0)
@@ -125,13 +129,13 @@ def scan_top(esc: Escape, delay, v0, x_min):
     return np.maximum(root, x_min)
 
 
-def needed_horizon(modulus):
+def needed_horizon(modulus: ArrayLike) -> NDArray[np.float64]:
     """2 ln(1e12)/ln|lambda| + 64 samples: what runs 1e-12 from a boundary need to be decided."""
     with np.errstate(divide="ignore"):
         log_growth = np.abs(np.log(np.asarray(modulus, dtype=float)))
         return np.where(log_growth > 0.0, 2.0 * _HORIZON_DECADES * math.log(10.0) / log_growth + 64.0, np.inf)
 
 
-def default_horizon(modulus):
+def default_horizon(modulus: ArrayLike) -> NDArray[np.int64]:
     """The needed horizon, capped at MAX_HORIZON."""
     return np.minimum(np.ceil(needed_horizon(modulus)), MAX_HORIZON).astype(np.int64)

@@ -37,10 +37,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from .. import _validation as V
+
+if TYPE_CHECKING:
+    from ..results import Trajectory
+    from ..simulation import SampledOscillator
 
 __all__ = [
     "HuntingCycle",
@@ -104,11 +109,11 @@ class HuntingCycle:
     state: str
 
 
-def _no_hunting(state):
+def _no_hunting(state: str) -> HuntingCycle:
     return HuntingCycle(False, math.inf, 0.0, 0.0, 0.0, 0, 0.0, state)
 
 
-def hunting_cycle(run, *, window=0.5, min_cycles=10, sustain=0.5):
+def hunting_cycle(run: Trajectory, *, window: float = 0.5, min_cycles: int = 10, sustain: float = 0.5) -> HuntingCycle:
     """Period, frequency and amplitude of the hunting cycle of an exact run (module docstring).
 
     Parameters
@@ -137,7 +142,7 @@ def hunting_cycle(run, *, window=0.5, min_cycles=10, sustain=0.5):
         return _no_hunting(STOPPED_RUN)
     if run.diverged:
         return _no_hunting(DIVERGED_RUN)
-    sys = run.system
+    sys = cast("SampledOscillator", run.system)  # a Trajectory's system is a SampledOscillator
     floor = ROUND_OFF * sys.f_S / (sys.k_p + sys.k)
     sticks = run.reversal_sticks & (np.abs(run.reversal_positions) > floor)
     times, positions = run.reversal_times[sticks], run.reversal_positions[sticks]
@@ -197,7 +202,7 @@ class QuasiStaticCycle:
     ratio: float
 
 
-def quasi_static_cycle(sys, *, max_slip_samples=100_000):
+def quasi_static_cycle(sys: SampledOscillator, *, max_slip_samples: int = 100_000) -> QuasiStaticCycle:
     """The stick-slip cycle of a slow integral action, from one exact slip of the PD loop.
 
     While the body sticks at x_s the integral winds up by t_s x_s per sample; as

@@ -40,9 +40,15 @@ numpy only (the formula is a generated numeric function).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, cast
+
 import numpy as np
+from numpy.typing import NDArray
 
 from .stepping import STOPPED
+
+if TYPE_CHECKING:  # refinement imports this module
+    from .refinement import SearchGroups, _Scan
 
 __all__ = ["INTERVAL_MAX_P", "METHODS", "interval_groups", "guess_points", "monotone", "narrow_to_rtol"]
 
@@ -58,14 +64,16 @@ _SECTION_POINTS = 15  # interior starts per k-section: the cell shrinks 16-fold 
 _MAX_ROUNDS = 64  # a safeguard; rtol >= 1e-12 from a 1 % cell needs at most 9 rounds
 
 
-def interval_groups(groups, evaluate):
+def interval_groups(groups: SearchGroups, evaluate: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """Bool mask of the groups on which the interval path is tried: evaluated, and p <= INTERVAL_MAX_P."""
     ref = groups.ref
     p = groups.k_p * ref.t_s**2 / ref.m
     return np.asarray(evaluate, dtype=bool) & (p <= INTERVAL_MAX_P)
 
 
-def guess_points(groups, tried, lo, hi):
+def guess_points(
+    groups: SearchGroups, tried: NDArray[np.bool_], lo: NDArray[np.float64], hi: NDArray[np.float64]
+) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
     """(group, x0) of the starts around the peak-map formula, for the plain undamped loop at rest.
 
     Only where the formula applies (b = k = k_d = 0, no delay, v0 = 0, p < 4) and its
@@ -90,14 +98,14 @@ def guess_points(groups, tried, lo, hi):
     return np.repeat(chosen[inside], _GUESS_POINTS), pts[inside].ravel()
 
 
-def monotone(scan):
+def monotone(scan: _Scan) -> bool:
     """Whether the starts of a scan (sorted) stop up to the first that does not, and none after it."""
     stops = scan.outcome == STOPPED
     first = int(np.argmin(stops)) if not stops.all() else stops.size
     return not stops[first:].any()
 
 
-def _first_cell(scan, rtol):
+def _first_cell(scan: _Scan, rtol: float) -> tuple[float, float] | None:
     """(low, high) of the cell to k-section next, or None when resolved (or nothing fails, or x_min fails)."""
     stops = scan.outcome == STOPPED
     if stops.all() or not stops[0]:
@@ -107,19 +115,20 @@ def _first_cell(scan, rtol):
     return None if high - low <= rtol * abs(high) else (low, high)
 
 
-def narrow_to_rtol(groups, state, tried, rtol):
+def narrow_to_rtol(groups: SearchGroups, state: list[_Scan | None], tried: list[int], rtol: float) -> set[int]:
     """k-section the first change of outcome of every tried group to rtol; the groups that failed the certificate.
 
     ``state[i]`` is the group's scan (``refinement._Scan``), already holding its first batch;
     starts are inserted into it. Returns the set of groups whose outcomes are not one
     change from "stops" to "does not stop" (module docstring): those need the full search.
     """
-    failed = {i for i in tried if not monotone(state[i])}
+    scanned = cast("list[_Scan]", state)  # every tried group holds its scan
+    failed = {i for i in tried if not monotone(scanned[i])}
     active = [i for i in tried if i not in failed]
     interior = np.arange(1, _SECTION_POINTS + 1) / (_SECTION_POINTS + 1)
     for _ in range(_MAX_ROUNDS):
-        cells = [(i, _first_cell(state[i], rtol)) for i in active]
-        cells = [(i, c) for i, c in cells if c is not None]
+        candidates = [(i, _first_cell(scanned[i], rtol)) for i in active]
+        cells = [(i, c) for i, c in candidates if c is not None]
         if not cells:
             break
         low = np.array([c[0] for _, c in cells])
@@ -130,9 +139,9 @@ def narrow_to_rtol(groups, state, tried, rtol):
         active = []
         for n, (i, _) in enumerate(cells):
             sl = slice(n * _SECTION_POINTS, (n + 1) * _SECTION_POINTS)
-            state[i].insert(pts[sl], out[sl], dec[sl], cap[sl])
-            state[i].rounds += 1
-            if monotone(state[i]):
+            scanned[i].insert(pts[sl], out[sl], dec[sl], cap[sl])
+            scanned[i].rounds += 1
+            if monotone(scanned[i]):
                 active.append(i)
             else:
                 failed.add(i)

@@ -10,13 +10,16 @@ finds that period from the samples. numpy only.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validation import as_float_array, check_int, check_nonnegative, check_scalar
 
 __all__ = ["period_in_samples"]
 
 
-def period_in_samples(x, v, *, atol_x: float, atol_v: float, max_period: int | None = None) -> int | None:
+def period_in_samples(
+    x: ArrayLike, v: ArrayLike, *, atol_x: float, atol_v: float, max_period: int | None = None
+) -> int | None:
     """The smallest P >= 1 with x_{j+P} = x_j and v_{j+P} = v_j (to atol) over the samples given, or None.
 
     The comparison is over every j of the arrays passed, so pass the tail of a run, after

@@ -53,14 +53,18 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..simulation.batch import numba_available
+from ..simulation.system import SampledOscillator
 from .escape import Escape, default_horizon, escape_data, needed_horizon, scan_top
 from .interval import guess_points, interval_groups, narrow_to_rtol
-from .stepping import STOPPED, Runs, choose_engine, evolve
+from .stepping import STOPPED, RunOutcome, Runs, choose_engine, evolve
 
 __all__ = [
     "StoppingSet",
@@ -81,6 +85,9 @@ _DEEP_RTOL = 1e-13  # the deep zoom follows a peak of the decision time down to 
 _LOG_SCAN_POINTS = 1500  # per side of an accumulation point, 1e-12 ... 1e-6 (relative)
 _FINE_STEPS = 256  # aim: decision times resolved to 1/256 of the horizon (see _check_every)
 NUMBA_SEARCH_HORIZON = 1000  # "auto" searches on numba from this horizon on (search_engine)
+
+#: the first scan of a group: (x0, outcome, decided_at, capped)
+ScanArrays = tuple[NDArray[np.float64], NDArray[np.int8], NDArray[np.int64], NDArray[np.bool_]]
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,11 +118,11 @@ class StoppingSet:
     """
 
     critical: float
-    intervals: np.ndarray
+    intervals: NDArray[np.float64]
     is_interval: bool
-    x0: np.ndarray = field(repr=False)
-    outcome: np.ndarray = field(repr=False)
-    decided_at: np.ndarray = field(repr=False)
+    x0: NDArray[np.float64] = field(repr=False)
+    outcome: NDArray[np.int8] = field(repr=False)
+    decided_at: NDArray[np.int64] = field(repr=False)
     rtol: float = 1e-6
     escape_radius: float = math.inf
     growth: float = 1.0
@@ -129,7 +136,16 @@ class StoppingSet:
 class SearchGroups:
     """Many systems sharing one reference (m, f_C, t_s, b, k): gains and escape data per group."""
 
-    def __init__(self, ref, k_p, k_d, v0, horizon, engine, jumps=True):
+    def __init__(
+        self,
+        ref: SampledOscillator,
+        k_p: NDArray[np.float64],
+        k_d: NDArray[np.float64],
+        v0: ArrayLike,
+        horizon: int | None,
+        engine: str,
+        jumps: bool = True,
+    ) -> None:
         self.ref, self.delay, self.k_p, self.k_d = ref, ref.delay, k_p, k_d
         self.v0 = np.broadcast_to(np.asarray(v0, dtype=float), k_p.shape)
         self.esc: Escape = escape_data(ref, ref.delay, k_p, k_d)
@@ -141,7 +157,7 @@ class SearchGroups:
         self.jumps = jumps
         self.check_every = _check_every(self.horizon, self.engine)
 
-    def run(self, group, x0):
+    def run(self, group: NDArray[np.intp], x0: NDArray[np.float64]) -> RunOutcome:
         """(outcome, decided_at, capped) of the starts x0[i] of groups group[i], unpruned."""
         outcome = np.empty(x0.shape, dtype=np.int8)
         decided_at = np.empty(x0.shape, dtype=np.int64)
@@ -169,7 +185,7 @@ class SearchGroups:
         return outcome, decided_at, capped
 
 
-def search_engine(engine, n_groups, horizon):
+def search_engine(engine: str, n_groups: int, horizon: NDArray[np.int64]) -> str:
     """The engine of a search of n_groups groups up to ``horizon`` samples (``choose_engine`` on its scan).
 
     ``"auto"`` also takes numba (when importable) where the horizon reaches
@@ -188,7 +204,7 @@ def search_engine(engine, n_groups, horizon):
     return chosen
 
 
-def _check_every(horizon, engine):
+def _check_every(horizon: NDArray[np.int64], engine: str) -> NDArray[np.int64]:
     """Samples between the tests: a power of two, horizon/_FINE_STEPS, at most the engine's default.
 
     The search reads the decision times, so they are resolved to about 1/256 of the
@@ -202,16 +218,29 @@ def _check_every(horizon, engine):
 class _Scan:
     """The starts evaluated for one group, sorted by x0, with what the refinement needs."""
 
-    def __init__(self, x, outcome, decided_at, capped):
+    def __init__(
+        self,
+        x: NDArray[np.float64],
+        outcome: NDArray[np.int8],
+        decided_at: NDArray[np.int64],
+        capped: NDArray[np.bool_],
+    ) -> None:
         self.x, self.outcome, self.decided_at, self.capped = x, outcome, decided_at, capped
         self.born = np.full(x.shape, -1.0)  # the larger decision time of the cell a start was put in
         self.rounds = 0
 
-    def timing(self):
+    def timing(self) -> NDArray[np.float64]:
         """Decision times as floats (runs never decided: a large number, not an overflow)."""
         return np.minimum(self.decided_at, np.iinfo(np.int64).max // 2).astype(float)
 
-    def insert(self, x, outcome, decided_at, capped, born=None):
+    def insert(
+        self,
+        x: NDArray[np.float64],
+        outcome: NDArray[np.int8],
+        decided_at: NDArray[np.int64],
+        capped: NDArray[np.bool_],
+        born: NDArray[np.float64] | None = None,
+    ) -> None:
         xs = np.concatenate([self.x, x])
         order = np.argsort(xs, kind="stable")
         self.x = xs[order]
@@ -222,7 +251,7 @@ class _Scan:
         self.born = np.concatenate([self.born, born])[order]
 
 
-def _peaks(members, t):
+def _peaks(members: NDArray[np.bool_], t: NDArray[np.float64]) -> NDArray[np.intp]:
     """Indices of the members (a bool mask) at a strict local maximum of their decision time t."""
     t = np.where(members, t, -1.0)
     left = np.concatenate([[-1.0], t[:-1]])
@@ -230,7 +259,7 @@ def _peaks(members, t):
     return np.flatnonzero(members & (((t > left) & (t >= right)) | ((t >= left) & (t > right))))
 
 
-def _cells_to_refine(scan: _Scan, rtol, every_peak, fast=False):
+def _cells_to_refine(scan: _Scan, rtol: float, every_peak: bool, fast: bool = False) -> NDArray[np.intp]:
     """Cells (i, i+1) to subdivide: a change of outcome, or next to a peak of T.
 
     Where T is resolved to the sample (``every_peak``: check_every = 1, p >~ 0.5) every
@@ -253,7 +282,16 @@ def _cells_to_refine(scan: _Scan, rtol, every_peak, fast=False):
     return np.flatnonzero(wide & (change | peak[:-1] | peak[1:]))
 
 
-def stopping_sets(groups: SearchGroups, x_min, x_max, *, rtol, n_scan, fast_first_pass=True, method="auto"):
+def stopping_sets(
+    groups: SearchGroups,
+    x_min: float | NDArray[np.float64],
+    x_max: float | NDArray[np.float64] | None,
+    *,
+    rtol: float,
+    n_scan: int,
+    fast_first_pass: bool = True,
+    method: str = "auto",
+) -> tuple[list[_Scan | None], NDArray[np.float64], NDArray[np.float64]]:
     """Refined scans of every group: (list of _Scan (None where nothing was evaluated), lo, hi).
 
     ``method="auto"`` takes the interval path of :mod:`.interval` on the groups with
@@ -279,8 +317,8 @@ def stopping_sets(groups: SearchGroups, x_min, x_max, *, rtol, n_scan, fast_firs
     guess_g, guess_x = guess_points(groups, tried, lo, hi)
     flat_g = np.repeat(np.flatnonzero(evaluate), n_scan)
     out, dec, cap = groups.run(np.concatenate([flat_g, guess_g]), np.concatenate([x[evaluate].ravel(), guess_x]))
-    state: list = [None] * n_groups
-    scans = {}
+    state: list[_Scan | None] = [None] * n_groups
+    scans: dict[int | np.integer[Any], ScanArrays] = {}
     for k, i in enumerate(np.flatnonzero(evaluate)):
         sl = slice(k * n_scan, (k + 1) * n_scan)
         scans[i] = (x[i], out[sl], dec[sl], cap[sl])
@@ -296,12 +334,18 @@ def stopping_sets(groups: SearchGroups, x_min, x_max, *, rtol, n_scan, fast_firs
     if full_groups:
         full = [_Scan(*scans[i]) if i in full_groups else None for i in range(n_groups)]
         _full_search(groups, full, scans, rtol, fast_first_pass)
-        for i in full_groups:
-            state[i] = full[i]
+        for group in full_groups:
+            state[group] = full[group]
     return state, lo, hi
 
 
-def _full_search(groups, state, scans, rtol, fast_first_pass):
+def _full_search(
+    groups: SearchGroups,
+    state: list[_Scan | None],
+    scans: dict[int | np.integer[Any], ScanArrays],
+    rtol: float,
+    fast_first_pass: bool,
+) -> None:
     """The full search of the groups whose ``state`` is a scan (the module docstring), in place."""
     # first pass, fast: only growing peaks of T, deep zoom only where T grew down to rtol and
     # no end of S is resolved there. Where it sees a sign of the window (more than one
@@ -324,12 +368,12 @@ def _full_search(groups, state, scans, rtol, fast_first_pass):
             state[i] = full[i]
 
 
-def _n_intervals(scan):
+def _n_intervals(scan: _Scan) -> int:
     stops = scan.outcome == STOPPED
     return int(stops[0]) + int(np.count_nonzero(~stops[:-1] & stops[1:]))
 
 
-def _search(groups, state, rtol, fast):
+def _search(groups: SearchGroups, state: list[_Scan | None], rtol: float, fast: bool) -> set[int]:
     """Refine, deep zoom, refine again where it found slivers; the groups it flagged (a set)."""
     _refine(groups, state, rtol, fast)
     flagged = _deep_zoom(groups, state, rtol, fast)
@@ -338,11 +382,13 @@ def _search(groups, state, rtol, fast):
     return flagged
 
 
-def _refine(groups, state, rtol, fast=False):
+def _refine(groups: SearchGroups, state: list[_Scan | None], rtol: float, fast: bool = False) -> None:
     """Subdivide the cells of _cells_to_refine, all groups in one batch per round, until none is left."""
     interior = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
     for _ in range(_MAX_ROUNDS):
-        new_x, new_g, new_born = [], [], []
+        new_x: list[NDArray[np.float64]] = []
+        new_g: list[NDArray[np.intp]] = []
+        new_born: list[NDArray[np.float64]] = []
         for i, scan in enumerate(state):
             if scan is None:
                 continue
@@ -363,14 +409,14 @@ def _refine(groups, state, rtol, fast=False):
             state[i].insert(nx[sel], out[sel], dec[sel], cap[sel], nb[sel])
 
 
-def _failure_near(scan, x, rtol):
+def _failure_near(scan: _Scan, x: float, rtol: float) -> bool:
     """Whether a start that does not stop is known within rtol |x| of x (then nothing to resolve)."""
     k = int(np.searchsorted(scan.x, x))
     near = slice(max(k - 2, 0), k + 2)
     return bool(np.any((scan.outcome[near] != STOPPED) & (np.abs(scan.x[near] - x) <= rtol * abs(x))))
 
 
-def _may_accumulate(pk):
+def _may_accumulate(pk: list[Any]) -> bool:
     """Whether the peak pk can still pass the test of ``_deep_zoom`` (T grew in >= 2/3 of the rounds).
 
     Each round shrinks the cell 16-fold, so the rounds left until _DEEP_RTOL are known; a
@@ -384,7 +430,7 @@ def _may_accumulate(pk):
     return grew + left >= 2 * (played + left) / 3
 
 
-def _deep_zoom(groups, state, rtol, fast=False):
+def _deep_zoom(groups: SearchGroups, state: list[_Scan | None], rtol: float, fast: bool = False) -> set[int]:
     """Follow every peak of the decision time down to _DEEP_RTOL: is T unbounded there?
 
     A start whose neighbours' decision times grow without bound lies on the stable set of
@@ -400,7 +446,7 @@ def _deep_zoom(groups, state, rtol, fast=False):
     within rtol of a start that does not stop (a resolved end of S) are not followed.
     Returns the groups in which it found starts that do not stop (a set).
     """
-    peaks = []  # (group, left, centre, right, t_start, n_grew)
+    peaks: list[list[Any]] = []  # [group, left, centre, right, t_start, t_peak, n_grew, one None per round]
     for i, scan in enumerate(state):
         # on slowly growing loops (T coarser than a sample) the refinement follows growing
         # peaks already (_cells_to_refine); the deep zoom serves the fast ones
@@ -417,7 +463,7 @@ def _deep_zoom(groups, state, rtol, fast=False):
             peaks.append([i, left, xs[j], right, int(dc[j]), int(dc[j]), 0])
     if not peaks:
         return set()
-    found = set()  # the groups in which it found starts that do not stop (slivers)
+    found: set[int] = set()  # the groups in which it found starts that do not stop (slivers)
     side = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
     rounds = 0
     while True:
@@ -470,12 +516,14 @@ def _deep_zoom(groups, state, rtol, fast=False):
     failed = out != STOPPED
     for i in np.unique(grp[failed]):
         sel = failed & (grp == i)
-        state[i].insert(pts[sel], out[sel], dec[sel], cap[sel])
+        cast(_Scan, state[i]).insert(pts[sel], out[sel], dec[sel], cap[sel])  # a group that ran has a scan
         found.add(int(i))
     return found
 
 
-def summarise(groups, i, st, lo, hi, rtol, scale):
+def summarise(
+    groups: SearchGroups, i: int, st: _Scan | None, lo: float, hi: float, rtol: float, scale: float
+) -> StoppingSet:
     """StoppingSet of group i from its refined scan, positions times ``scale``."""
     esc = groups.esc
     if st is None:  # |lambda| <= 1 and no x_max: every start comes to rest
@@ -524,16 +572,18 @@ def summarise(groups, i, st, lo, hi, rtol, scale):
 class HorizonView:
     """What ``warn_if_horizon_short`` reads of the groups of a search done in chunks."""
 
-    horizon: np.ndarray
-    modulus: np.ndarray
-    k_p: np.ndarray
+    horizon: NDArray[np.int64]
+    modulus: NDArray[np.float64]
+    k_p: NDArray[np.float64]
 
     @property
-    def esc(self):
+    def esc(self) -> HorizonView:
         return self
 
 
-def warn_if_horizon_short(groups, sets, name, stacklevel=3):
+def warn_if_horizon_short(
+    groups: SearchGroups | HorizonView, sets: Sequence[StoppingSet], name: str, stacklevel: int = 3
+) -> None:
     """Warn where runs reached a horizon shorter than the growth |lambda| needs to decide them.
 
     Undecided runs count as *not at rest*, so there the boundary found may be too low (a

@@ -27,11 +27,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["Bracket", "first_failure", "narrow_bracket"]
 
 #: ``fails(starts) -> bool array``: True where the run from that start does not have the property
-Predicate = Callable[[np.ndarray], np.ndarray]
+Predicate = Callable[[NDArray[np.float64]], NDArray[np.bool_]]
 
 
 @dataclass(frozen=True)
@@ -75,7 +76,7 @@ def narrow_bracket(fails: Predicate, low: float, high: float, *, rtol: float, po
 
 
 def first_failure(
-    fails: Predicate, starts, *, rtol: float, points: int = 1, scan_fails: Predicate | None = None
+    fails: Predicate, starts: ArrayLike, *, rtol: float, points: int = 1, scan_fails: Predicate | None = None
 ) -> float:
     """The first start in ``starts`` (increasing) at which ``fails`` holds, refined to rtol [m].
 

@@ -31,14 +31,17 @@ outcomes and decision times are those of the sliced loop. No sympy here.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validation as V
 from ..core.loop import loop_matrices
 from ..core.period import sticks
 from ..engines.choose import load_numba_engine, mark_numba_used
 from ..simulation.batch import AUTO_NUMBA_MIN_STEPS, ENGINES, advance_periods, numba_available
+from ..simulation.system import SampledOscillator
 
 __all__ = ["STOPPED", "DIVERGED", "UNDECIDED"]
 
@@ -51,6 +54,9 @@ UNDECIDED = 0
 
 NEVER = np.iinfo(np.int64).max
 """decided_at of a run never decided (the project's NOT_REACHED value)."""
+
+#: (outcome, decided_at, capped) of a batch of runs: outcome code, decision sample, horizon reached
+RunOutcome = tuple[NDArray[np.int8], NDArray[np.int64], NDArray[np.bool_]]
 
 _CHECK_EVERY = {"numpy": 16, "numba": 64}  # samples between the stop/escape tests (both are absorbing)
 
@@ -67,20 +73,20 @@ numba engine's before the compiled call; for tests and benchmarks/bench_jumps.py
 class Runs:
     """Per-run arrays for :func:`evolve` (all shape (n,); u has shape (n, dim))."""
 
-    x: np.ndarray
-    v: np.ndarray
-    x_held: np.ndarray
-    v_held: np.ndarray
-    k_p: np.ndarray
-    k_d: np.ndarray
-    u: np.ndarray
-    radius: np.ndarray
-    horizon: np.ndarray
-    group: np.ndarray | None = None  # for pruning: runs of one bracket share a group ...
-    rank: np.ndarray | None = None  # ... and are ordered by rank (increasing x0)
+    x: NDArray[np.float64]
+    v: NDArray[np.float64]
+    x_held: NDArray[np.float64]
+    v_held: NDArray[np.float64]
+    k_p: NDArray[np.float64]
+    k_d: NDArray[np.float64]
+    u: NDArray[np.complex128]
+    radius: NDArray[np.float64]
+    horizon: NDArray[np.int64]
+    group: NDArray[np.intp] | None = None  # for pruning: runs of one bracket share a group ...
+    rank: NDArray[np.int64] | None = None  # ... and are ordered by rank (increasing x0)
 
 
-def choose_engine(engine, n_runs, horizon):
+def choose_engine(engine: str, n_runs: int, horizon: ArrayLike) -> str:
     """The engine of ``advance_periods`` for a job of n_runs runs up to ``horizon`` samples.
 
     ``"auto"`` takes numba (when importable) for jobs of at least AUTO_NUMBA_MIN_STEPS
@@ -95,8 +101,15 @@ def choose_engine(engine, n_runs, horizon):
 
 
 def evolve(
-    ref, delay: int, runs: Runs, n_groups: int = 0, engine: str = "auto", check_every=None, jumps=True, loop="compiled"
-):
+    ref: SampledOscillator,
+    delay: int,
+    runs: Runs,
+    n_groups: int = 0,
+    engine: str = "auto",
+    check_every: int | None = None,
+    jumps: bool = True,
+    loop: str = "compiled",
+) -> RunOutcome:
     """Step every run until it stops, escapes or reaches its horizon.
 
     With ``runs.group`` given, a run is dropped as soon as a run of lower rank in its
@@ -124,7 +137,8 @@ def evolve(
     ids = np.arange(n)
     x, v, xh, vh = (np.array(a, dtype=float) for a in (runs.x, runs.v, runs.x_held, runs.v_held))
     kp, kd, u, radius, horizon = runs.k_p, runs.k_d, runs.u, runs.radius, runs.horizon
-    group, rank = runs.group, runs.rank
+    # arrays when pruning (runs.group given), read only then
+    group, rank = cast(NDArray[np.intp], runs.group), cast(NDArray[np.int64], runs.rank)
     f_C, k = ref.f_C, ref.k
     j = 0
     while ids.size:
@@ -166,7 +180,7 @@ def evolve(
     return outcome, decided_at, capped
 
 
-def _evolve_compiled(ref, runs: Runs, check_every, jumps):
+def _evolve_compiled(ref: SampledOscillator, runs: Runs, check_every: int, jumps: bool) -> RunOutcome:
     """``evolve`` (unpruned) on the compiled engine: each run once until its event, then the tests replayed."""
     n = runs.x.shape[0]
     x, v, xh, vh = (np.array(a, dtype=float).reshape(-1) for a in (runs.x, runs.v, runs.x_held, runs.v_held))
@@ -202,7 +216,9 @@ def _evolve_compiled(ref, runs: Runs, check_every, jumps):
     return _replay_tests(stop, enter, horizon, check_every)
 
 
-def _replay_tests(stop, enter, horizon, check_every):
+def _replay_tests(
+    stop: NDArray[np.int64], enter: NDArray[np.int64], horizon: NDArray[np.int64], check_every: int
+) -> RunOutcome:
     """(outcome, decided_at, capped) of ``evolve``'s loop from the sample of each run's event.
 
     ``stop``/``enter``: the first sample at which a run rests for good / is in the escape
@@ -244,7 +260,9 @@ def _replay_tests(stop, enter, horizon, check_every):
     return outcome, decided_at, capped
 
 
-def _sliding_centre(ref, k_p, k_d, u):
+def _sliding_centre(
+    ref: SampledOscillator, k_p: NDArray[np.float64], k_d: NDArray[np.float64], u: NDArray[np.complex128]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Per run (Y, ln|lambda|) for the jumps' escape guard (``lanes.ESCAPE_JUMP_MARGIN``).
 
     While the body slides with sign s the sampled map is z_{j+1} = M z_j - s e with e in the

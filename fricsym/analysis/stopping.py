@@ -14,9 +14,11 @@ import dataclasses
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _validation as V
 from ..simulation.batch import ENGINES
+from ..simulation.system import SampledOscillator
 from .escape import check_system
 from .interval import METHODS
 from .refinement import SCAN_POINTS, SearchGroups, StoppingSet, stopping_sets, summarise, warn_if_horizon_short
@@ -24,7 +26,20 @@ from .refinement import SCAN_POINTS, SearchGroups, StoppingSet, stopping_sets, s
 __all__ = ["stopping_set", "critical_initial_position", "stopping_sets_over_gains", "highest_gain_for_step"]
 
 
-def _search_one(sys, v0, *, x_max, rtol, x_min, n_samples, n_scan, engine, jumps, method, name) -> StoppingSet:
+def _search_one(
+    sys: SampledOscillator,
+    v0: float,
+    *,
+    x_max: float | None,
+    rtol: float,
+    x_min: float | None,
+    n_samples: int | None,
+    n_scan: int,
+    engine: str,
+    jumps: bool,
+    method: str,
+    name: str,
+) -> StoppingSet:
     """The checked arguments of :func:`stopping_set`, searched by the engine (one group)."""
     check_system(sys)
     v0 = V.check_scalar("v0", v0)
@@ -54,17 +69,17 @@ def _search_one(sys, v0, *, x_max, rtol, x_min, n_samples, n_scan, engine, jumps
 
 
 def stopping_set(
-    sys,
-    v0=0.0,
+    sys: SampledOscillator,
+    v0: float = 0.0,
     *,
-    x_max=None,
-    rtol=1e-6,
-    x_min=None,
-    n_samples=None,
-    n_scan=SCAN_POINTS,
-    engine="auto",
-    jumps=True,
-    method="auto",
+    x_max: float | None = None,
+    rtol: float = 1e-6,
+    x_min: float | None = None,
+    n_samples: int | None = None,
+    n_scan: int = SCAN_POINTS,
+    engine: str = "auto",
+    jumps: bool = True,
+    method: str = "auto",
 ) -> StoppingSet:
     """The starts x0 (with v0) whose motion comes to rest: intervals, and their infimum x0_crit.
 
@@ -144,17 +159,17 @@ def stopping_set(
 
 
 def critical_initial_position(
-    sys,
-    v0=0.0,
+    sys: SampledOscillator,
+    v0: float = 0.0,
     *,
-    x_max=None,
-    rtol=1e-6,
-    x_min=None,
-    n_samples=None,
-    n_scan=SCAN_POINTS,
-    engine="auto",
-    jumps=True,
-    method="auto",
+    x_max: float | None = None,
+    rtol: float = 1e-6,
+    x_min: float | None = None,
+    n_samples: int | None = None,
+    n_scan: int = SCAN_POINTS,
+    engine: str = "auto",
+    jumps: bool = True,
+    method: str = "auto",
 ) -> float:
     """The true critical initial position [m]: the infimum of the starts x0 that do not stop.
 
@@ -186,7 +201,16 @@ def critical_initial_position(
     )
 
 
-def stopping_sets_over_gains(sys, k_p, k_d, *, rtol=1e-6, method="auto", engine="auto", jumps=True) -> list:
+def stopping_sets_over_gains(
+    sys: SampledOscillator,
+    k_p: ArrayLike,
+    k_d: ArrayLike,
+    *,
+    rtol: float = 1e-6,
+    method: str = "auto",
+    engine: str = "auto",
+    jumps: bool = True,
+) -> list[StoppingSet]:
     """``stopping_set(sys.with_(k_p=k_p[i], k_d=k_d[i]))`` for every i, v0 = 0, in one search.
 
     The gains of one system (``fs.design``'s sweep) are groups of one search, so every batch
@@ -223,7 +247,9 @@ def stopping_sets_over_gains(sys, k_p, k_d, *, rtol=1e-6, method="auto", engine=
     return sets
 
 
-def highest_gain_for_step(sys, step, k_p_min, k_p_max, *, xtol=1e-6) -> float:
+def highest_gain_for_step(
+    sys: SampledOscillator, step: float, k_p_min: float, k_p_max: float, *, xtol: float = 1e-6
+) -> float:
     """The largest k_p in [k_p_min, k_p_max] whose critical initial position is still >= ``step`` [N/m].
 
     The critical initial position (:func:`critical_initial_position`, the exact boundary
@@ -253,7 +279,7 @@ def highest_gain_for_step(sys, step, k_p_min, k_p_max, *, xtol=1e-6) -> float:
         raise ValueError(f"k_p_min must be below k_p_max, got {k_p_min!r} >= {k_p_max!r}")
     xtol = V.check_scalar("xtol", xtol, V.check_positive)
 
-    def excess(log_k_p):
+    def excess(log_k_p: float) -> float:
         return critical_initial_position(sys.with_(k_p=math.exp(log_k_p))) - step
 
     return math.exp(brentq(excess, math.log(k_p_min), math.log(k_p_max), xtol=xtol))

@@ -17,8 +17,10 @@ numpy only: no sympy, no formulas.
 from __future__ import annotations
 
 import functools
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validation as V
 from ..parallel import chunk_slices, row_chunk, run_chunks
@@ -37,10 +39,17 @@ from .refinement import (
     warn_if_horizon_short,
 )
 
+if TYPE_CHECKING:
+    from distributed import Client
+
+#: one chunk of a sweep: (p, delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine, jumps,
+#: fast_first_pass, method), the arguments of ``_chunk_sets``
+SweepChunk = tuple[NDArray[np.float64], int, float, float, float, float, int | None, int, str, bool, bool, str]
+
 __all__ = ["stopping_sets_over_f0", "critical_initial_position_over_f0", "critical_over_f0_cached"]
 
 
-def _chunk_sets(spec):
+def _chunk_sets(spec: SweepChunk) -> list[StoppingSet]:
     """Pure task: the stopping sets of some of the gains (``fricsym.parallel``)."""
     p, delay, delta, d, v0_over_f0, rtol, horizon, n_scan, engine, jumps, fast_first_pass, method = spec
     f0 = 1.0 / p
@@ -54,23 +63,23 @@ def _chunk_sets(spec):
 
 
 def _sweep(
-    p_values,
+    p_values: ArrayLike,
     *,
-    delay,
-    delta,
-    d,
-    v0_over_f0,
-    rtol,
-    n_samples,
-    n_scan,
-    engine,
-    workers,
-    client,
-    jumps,
-    fast_first_pass,
-    method,
-    name,
-) -> list:
+    delay: int,
+    delta: float,
+    d: float,
+    v0_over_f0: float,
+    rtol: float,
+    n_samples: int | None,
+    n_scan: int,
+    engine: str,
+    workers: int,
+    client: Client | None,
+    jumps: bool,
+    fast_first_pass: bool,
+    method: str,
+    name: str,
+) -> list[StoppingSet]:
     p = np.atleast_1d(V.check_positive("p_values", p_values)).astype(float)
     delay = V.check_int("delay", delay, 0, 1)
     jumps = V.check_bool("jumps", jumps)
@@ -90,9 +99,9 @@ def _sweep(
     engine = search_engine(engine, flat.size, full_horizon)  # one engine for every chunk
     # the gains are searched in chunks (fricsym.parallel): the same chunks however they are run
     chunks = chunk_slices(flat.size, row_chunk(flat.size, SCAN_POINTS))
-    sets = [None] * flat.size
+    sets: list[StoppingSet | None] = [None] * flat.size
 
-    def store(index, chunk_sets):
+    def store(index: int, chunk_sets: list[StoppingSet]) -> None:
         sets[chunks[index]] = chunk_sets
 
     specs = (
@@ -100,26 +109,27 @@ def _sweep(
         for c in chunks
     )
     run_chunks(_chunk_sets, specs, store, workers=workers, client=client)
-    warn_if_horizon_short(HorizonView(full_horizon, esc.modulus, flat), sets, name, stacklevel=4)
-    return sets
+    stored = cast(list[StoppingSet], sets)  # every chunk stored its sets
+    warn_if_horizon_short(HorizonView(full_horizon, esc.modulus, flat), stored, name, stacklevel=4)
+    return stored
 
 
 def stopping_sets_over_f0(
-    p_values,
+    p_values: ArrayLike,
     *,
-    delay=0,
-    delta=0.0,
-    d=0.0,
-    v0_over_f0=0.0,
-    rtol=1e-6,
-    n_samples=None,
-    n_scan=SCAN_POINTS,
-    engine="auto",
-    workers=1,
-    client=None,
-    jumps=True,
-    fast_first_pass=True,
-    method="auto",
+    delay: int = 0,
+    delta: float = 0.0,
+    d: float = 0.0,
+    v0_over_f0: float = 0.0,
+    rtol: float = 1e-6,
+    n_samples: int | None = None,
+    n_scan: int = SCAN_POINTS,
+    engine: str = "auto",
+    workers: int = 1,
+    client: Client | None = None,
+    jumps: bool = True,
+    fast_first_pass: bool = True,
+    method: str = "auto",
 ) -> list[StoppingSet]:
     """The stopping sets of many gains p at once, positions in units of f0 (x0/f0 [1]).
 
@@ -176,21 +186,21 @@ def stopping_sets_over_f0(
 
 
 def critical_initial_position_over_f0(
-    p_values,
+    p_values: ArrayLike,
     *,
-    delay=0,
-    delta=0.0,
-    d=0.0,
-    v0_over_f0=0.0,
-    rtol=1e-6,
-    n_samples=None,
-    n_scan=SCAN_POINTS,
-    engine="auto",
-    workers=1,
-    client=None,
-    jumps=True,
-    method="auto",
-) -> np.ndarray:
+    delay: int = 0,
+    delta: float = 0.0,
+    d: float = 0.0,
+    v0_over_f0: float = 0.0,
+    rtol: float = 1e-6,
+    n_samples: int | None = None,
+    n_scan: int = SCAN_POINTS,
+    engine: str = "auto",
+    workers: int = 1,
+    client: Client | None = None,
+    jumps: bool = True,
+    method: str = "auto",
+) -> NDArray[np.float64]:
     """True critical initial positions x0_crit/f0 [1] for many gains p at once (vectorised).
 
     The infima of :func:`stopping_sets_over_f0` (same arguments), shaped like ``p_values``.
@@ -220,11 +230,13 @@ def critical_initial_position_over_f0(
 
 
 @functools.lru_cache(maxsize=4096)
-def _cached(p, delta, delay, d, rtol):
+def _cached(p: float, delta: float, delay: int, d: float, rtol: float) -> float:
     return float(critical_initial_position_over_f0([p], delay=delay, delta=delta, d=d, rtol=rtol)[0])
 
 
-def critical_over_f0_cached(p, delta=0.0, *, delay=0, d=0.0, rtol=1e-6) -> float:
+def critical_over_f0_cached(
+    p: float, delta: float = 0.0, *, delay: int = 0, d: float = 0.0, rtol: float = 1e-6
+) -> float:
     """x0_crit/f0 [1] of one (p, delta, delay, d), v0 = 0, memoised for the process.
 
     For notebooks and studies that ask for the same boundary from several cells: the
