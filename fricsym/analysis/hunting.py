@@ -143,7 +143,7 @@ def hunting_cycle(run: Trajectory, *, window: float = 0.5, min_cycles: int = 10,
     if run.diverged:
         return _no_hunting(DIVERGED_RUN)
     sys = cast("SampledOscillator", run.system)  # a Trajectory's system is a SampledOscillator
-    floor = ROUND_OFF * sys.f_S / (sys.k_p + sys.k)
+    floor = ROUND_OFF * cast(float, sys.f_S) / (sys.k_p + sys.k)  # f_S: resolved by __post_init__
     sticks = run.reversal_sticks & (np.abs(run.reversal_positions) > floor)
     times, positions = run.reversal_times[sticks], run.reversal_positions[sticks]
     side = np.sign(positions)
@@ -239,9 +239,10 @@ def quasi_static_cycle(sys: SampledOscillator, *, max_slip_samples: int = 100_00
 
     if not isinstance(sys, SampledOscillator):
         raise ValueError(f"sys must be a SampledOscillator, got {type(sys).__name__}")
+    f_S = cast(float, sys.f_S)  # __post_init__ resolves the default None to f_C
     if not (
         sys.k_i > 0.0
-        and sys.f_S > sys.f_C
+        and f_S > sys.f_C
         and sys.k == 0.0
         and sys.quantum == 0.0
         and sys.delay == 0
@@ -252,7 +253,7 @@ def quasi_static_cycle(sys: SampledOscillator, *, max_slip_samples: int = 100_00
         )
     max_slip_samples = V.check_int("max_slip_samples", max_slip_samples, 1)
     slip_loop = SampledOscillator(sys.m, sys.f_C, sys.k_p, sys.t_s, b=sys.b, k_d=sys.k_d, f_S=sys.f_S)
-    start = sys.f_S / sys.k_p * (1.0 + 1e-9)  # just past the break-away force (the stick test's 1e-12 tolerance)
+    start = f_S / sys.k_p * (1.0 + 1e-9)  # just past the break-away force (the stick test's 1e-12 tolerance)
     slip = simulate(slip_loop, start, 0.0, n_samples=max_slip_samples)
     if not slip.stopped:
         return QuasiStaticCycle(_no_hunting(DIVERGED_RUN), math.inf)
@@ -262,7 +263,7 @@ def quasi_static_cycle(sys: SampledOscillator, *, max_slip_samples: int = 100_00
     extremes = np.abs(slip.reversal_positions + centre)
     amplitude = max(half_span, float(np.max(extremes, initial=0.0)))
     n_slip = float(slip.stop_index)
-    n_windup = 2.0 * abs(sys.f_S - sys.k_p * half_span) / (sys.k_i * sys.t_s * half_span)
+    n_windup = 2.0 * abs(f_S - sys.k_p * half_span) / (sys.k_i * sys.t_s * half_span)
     period = 2.0 * (n_windup + n_slip) * sys.t_s
     cycle = HuntingCycle(True, period, 1.0 / period, amplitude, 0.0, 0, 0.0, QUASI_STATIC)
     return QuasiStaticCycle(cycle, n_slip / n_windup)

@@ -24,8 +24,9 @@ Method (both fits)
 2. *Exact simulation* (the estimate). ``scipy.optimize.least_squares`` adjusts (ln m,
    ln f_C, x0) — (ln k_t, ln tau_C, x0, v0) for the free decay — so that the exact
    simulator (``fs.simulate``, ``simulate_continuous``) reproduces every recorded sample.
-   The standard uncertainties (``fit_free_decay``; ``fit_decay``: below) are those of the linearised least-squares problem,
-   s^2 (J^T J)^-1 with s^2 = RSS/(n - n_par): honest when the residuals are independent,
+   The standard uncertainties (``fit_free_decay``; ``fit_decay``: below) are those of the
+   linearised least-squares problem, s^2 (J^T J)^-1 with s^2 = RSS/(n - n_par): honest when
+   the residuals are independent,
    which is why the resting tail of the record is cut off (see below).
 
 Why the fit is robust to the discontinuity at the stop

@@ -7,12 +7,26 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validation as V
 from .results import DecayFit, FreeDecayFit
 from .signal import MIN_SAMPLES, check_record, find_peaks_hysteresis, peak_threshold, refine_peak_times, rest_start
+
+if TYPE_CHECKING:
+    from scipy.optimize import OptimizeResult
+
+    from ..results import Trajectory
+    from ..simulation import SampledOscillator
+
+#: a fit's residual: the scaled misfit of the model with the internal parameters u
+Residual = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+#: the bounds (lower, upper) of the internal parameters
+Bounds = tuple[NDArray[np.float64], NDArray[np.float64]]
 
 __all__ = ["FITTABLE", "MISFIT_CHI2", "fit_decay", "fit_free_decay"]
 
@@ -20,13 +34,15 @@ _F_C_STARTS = (1.0, 0.5, 2.0)  # starting friction, relative to the reversal-str
 _TIME_RTOL = 1e-3  # a CSV export prints rounded times: a spacing within 0.1 % of t_s is t_s
 
 
-def _loop_system(m, f_C, k_p, t_s, delay, b, k, k_d, extra):
+def _loop_system(
+    m: float, f_C: float, k_p: float, t_s: float, delay: int, b: float, k: float, k_d: float, extra: dict[str, Any]
+) -> SampledOscillator:
     from ..simulation import SampledOscillator
 
     return SampledOscillator(m, f_C, k_p, t_s, b=b, k=k, k_d=k_d, delay=delay, **extra)
 
 
-def _frictionless_eigenvalue(sys):
+def _frictionless_eigenvalue(sys: SampledOscillator) -> complex | None:
     """The dominant complex eigenvalue of the frictionless loop (``fricsym.core.loop.loop_eigenvalues``), or None."""
     from ..core.loop import loop_eigenvalues
 
@@ -37,7 +53,19 @@ def _frictionless_eigenvalue(sys):
     return complex_[np.argmax(np.abs(complex_))]
 
 
-def _peak_estimate(t, x, *, t_s, k_p, delay, b, k, k_d, threshold, extra):
+def _peak_estimate(
+    t: NDArray[np.float64],
+    x: NDArray[np.float64],
+    *,
+    t_s: float,
+    k_p: float,
+    delay: int,
+    b: float,
+    k: float,
+    k_d: float,
+    threshold: float,
+    extra: dict[str, Any],
+) -> tuple[float, float]:
     """(m, f_C) from the reversal structure: peak spacing -> theta -> m; peak map -> f_C."""
     from scipy.optimize import brentq
 
@@ -54,7 +82,7 @@ def _peak_estimate(t, x, *, t_s, k_p, delay, b, k, k_d, threshold, extra):
         raise ValueError(f"x: the peaks are {half:.3g} s apart, less than one sample t_s = {t_s:g} s")
     m_cont = (k_p + k) / (theta / t_s) ** 2  # continuous estimate, O(p) off
 
-    def angle(m):
+    def angle(m: float) -> float:
         lam = _frictionless_eigenvalue(_loop_system(m, 0.0, k_p, t_s, delay, b, k, k_d, extra))
         return math.pi if lam is None else abs(math.atan2(lam.imag, lam.real))
 
@@ -98,12 +126,23 @@ class _DecayModel:
     simulated positions x_0..x_{n-1}; ``to_physical(u)`` the Jacobian d(fitted physical)/du.
     """
 
-    def __init__(self, fit, known, *, k_p, t_s, delay, k_d, extra, units):
+    def __init__(
+        self,
+        fit: Sequence[str],
+        known: Mapping[str, Any],
+        *,
+        k_p: float,
+        t_s: float,
+        delay: int,
+        k_d: float,
+        extra: dict[str, Any],
+        units: dict[str, float],
+    ) -> None:
         self.fit, self.known, self.units = tuple(fit), dict(known), units
         self.k_p, self.t_s, self.delay, self.k_d, self.extra = k_p, t_s, delay, k_d, extra
         self.names = self.fit + ("x0",)
 
-    def values(self, u):
+    def values(self, u: NDArray[np.float64]) -> dict[str, float]:
         v = dict(self.known)
         for name, ui in zip(self.names, u, strict=False):
             if name in ("J", "tau_C"):
@@ -116,7 +155,9 @@ class _DecayModel:
         f_S = f_C + v["tau_S_excess"] if "tau_S" in self.fit else max(v.get("tau_S") or f_C, f_C)
         return dict(m=v["J"], f_C=f_C, b=v["b"], k=v["k"], f_S=f_S, offset=v["offset"], x0=v["x0"])
 
-    def system(self, values, k_p=None, t_s=None):
+    def system(
+        self, values: Mapping[str, float], k_p: float | None = None, t_s: float | None = None
+    ) -> SampledOscillator:
         from ..simulation import SampledOscillator
 
         f_S = values["f_S"] if values["f_S"] > values["f_C"] else None
@@ -133,7 +174,9 @@ class _DecayModel:
             **self.extra,
         )
 
-    def run(self, u, n, *, k_p=None, t_s=None):
+    def run(
+        self, u: NDArray[np.float64], n: int, *, k_p: float | None = None, t_s: float | None = None
+    ) -> tuple[NDArray[np.float64], Trajectory]:
         """(positions x_0..x_{n-1}, the trajectory) of the loop with the parameters u."""
         from ..simulation import simulate
 
@@ -145,7 +188,7 @@ class _DecayModel:
             out = np.concatenate([out, np.full(n - out.size, out[-1])])
         return out, tr
 
-    def to_physical(self, u):
+    def to_physical(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
         """d(the fitted physical parameters, x0)/du: diagonal except tau_S = tau_C + excess."""
         v = self.values(u)
         g = np.zeros((len(self.names), len(self.names)))
@@ -160,14 +203,14 @@ class _DecayModel:
             g[self.names.index("tau_S"), self.names.index("tau_C")] = v["f_C"]
         return g
 
-    def physical(self, u):
+    def physical(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
         """The fitted physical parameters and x0, in the order of ``names``."""
         v = self.values(u)
         key = {"J": "m", "tau_C": "f_C", "b": "b", "k": "k", "tau_S": "f_S", "offset": "offset", "x0": "x0"}
         return np.array([v[key[name]] for name in self.names])
 
 
-def _check_fit(fit):
+def _check_fit(fit: str | Iterable[str]) -> tuple[str, ...]:
     if isinstance(fit, str):
         fit = (fit,)
     try:
@@ -183,29 +226,29 @@ def _check_fit(fit):
 
 
 def fit_decay(
-    t,
-    x,
+    t: ArrayLike,
+    x: ArrayLike,
     *,
-    t_s,
-    k_p,
-    delay=0,
-    quantum=0.0,
-    fit=("J", "tau_C"),
-    J=None,
-    tau_C=None,
-    b=0.0,
-    k=0.0,
-    k_d=0.0,
-    tau_S=None,
-    offset=0.0,
-    k_p_std=0.0,
-    t_s_std=0.0,
-    uncertainty="auto",
-    n_bootstrap=40,
-    seed=0,
-    quantised_loop=False,
-    window="auto",
-):
+    t_s: float,
+    k_p: float,
+    delay: int = 0,
+    quantum: float = 0.0,
+    fit: str | Sequence[str] = ("J", "tau_C"),
+    J: float | None = None,
+    tau_C: float | None = None,
+    b: float = 0.0,
+    k: float = 0.0,
+    k_d: float = 0.0,
+    tau_S: float | None = None,
+    offset: float = 0.0,
+    k_p_std: float = 0.0,
+    t_s_std: float = 0.0,
+    uncertainty: str = "auto",
+    n_bootstrap: int = 40,
+    seed: int = 0,
+    quantised_loop: bool = False,
+    window: str = "auto",
+) -> DecayFit:
     """Estimate J (m), tau_C (f_C) and, on request, b, tau_S, k and a target offset from a measured decay.
 
     Model (thesis Eqs. 2.21/2.22, 2.16 with k): J phi'' + b phi' + k phi + tau_C sgn(phi') =
@@ -288,7 +331,7 @@ def fit_decay(
     delay = V.check_int("delay", delay, 0, 1)
     quantum = V.check_scalar("quantum", quantum, V.check_nonnegative)
     fit = _check_fit(fit)
-    known = {
+    known: dict[str, Any] = {  # a number, or None for an estimate without a known value
         "J": None if J is None else V.check_scalar("J", J, V.check_positive),
         "tau_C": None if tau_C is None else V.check_scalar("tau_C", tau_C, V.check_positive),
         "b": V.check_scalar("b", b, V.check_nonnegative),
@@ -320,7 +363,8 @@ def fit_decay(
             f"t must be spaced by t_s = {t_s:g} s (within {_TIME_RTOL:.0e} relative): "
             f"t[{j + 1}] - t[{j}] = {spacing[j]:g} s"
         )
-    extra = {"quantum": quantum} if quantised_loop and quantum > 0 else {}
+    # Any: mypy checks a ** dict against every keyword of SampledOscillator
+    extra: dict[str, Any] = {"quantum": quantum} if quantised_loop and quantum > 0 else {}
 
     # 1. a first window (robust rest detection) and the reversal structure (the starting point)
     rest, noise = rest_start(x, quantum)
@@ -346,8 +390,8 @@ def fit_decay(
     units = {"b": m_start / t_s * 1e-2, "k": k_p, "tau_S": f_start, "offset": f_start / k_p, "x0": scale}
     model = _DecayModel(fit, known, k_p=k_p, t_s=t_s, delay=delay, k_d=k_d, extra=extra, units=units)
 
-    def start(f_factor=1.0):
-        u = []
+    def start(f_factor: float = 1.0) -> NDArray[np.float64]:
+        u: list[float] = []
         for name in model.names:
             if name == "J":
                 u.append(math.log(m_start))
@@ -366,9 +410,10 @@ def fit_decay(
     bounds = (lower, np.full(lower.size, np.inf))
     n_fit = x.size if window == "all" else min(x.size, moving + _REST_MARGIN)
 
-    def solve(starts, n):
+    def solve(starts: Sequence[NDArray[np.float64]], n: int) -> OptimizeResult:
         y = x[:n]
-        sol, nfev = None, 0
+        sol: OptimizeResult = None  # the best of the starts (at least one)
+        nfev = 0
         for u0 in starts:
             trial = _least_squares(lambda u: (model.run(u, n)[0] - y) / scale, u0, bounds)
             nfev += trial.nfev
@@ -419,11 +464,15 @@ def fit_decay(
         du = pinv @ errors
         cov_u = du @ du.T / errors.shape[1]
     else:
-        draws = []
+        draws: list[NDArray[np.float64]] = []
         for _ in range(n_bootstrap):
             record = y_hat_all + _measurement_errors(y_hat_all, quantum, sigma_noise, 1, rng)[:, 0]
             y_b = record[:n_fit]
-            trial = _least_squares(lambda u, y_b=y_b: (model.run(u, n_fit)[0] - y_b) / scale, u_hat, bounds)
+
+            def misfit_of_draw(u: NDArray[np.float64], y_b: NDArray[np.float64] = y_b) -> NDArray[np.float64]:
+                return (model.run(u, n_fit)[0] - y_b) / scale
+
+            trial = _least_squares(misfit_of_draw, u_hat, bounds)
             nfev += trial.nfev
             draws.append(trial.x)
         du = np.array(draws) - u_hat
@@ -443,16 +492,16 @@ def fit_decay(
             cov_u = cov_u + weight * np.outer(d, d)
             method += ", widened by the profile likelihood of tau_C"
     # 5. the known inputs' uncertainty: the fit's exact linear response to k_p and t_s
-    assumed_exact = []
-    for name, value, std in (("k_p", k_p, k_p_std), ("t_s", t_s, t_s_std)):
-        if std == 0.0:
+    assumed_exact: list[str] = []
+    for name, value, value_std in (("k_p", k_p, k_p_std), ("t_s", t_s, t_s_std)):
+        if value_std == 0.0:
             assumed_exact.append(name)
             continue
         h = 1e-6 * value
         plus = model.run(u_hat, n_fit, **{name: value + h})[0]
         minus = model.run(u_hat, n_fit, **{name: value - h})[0]
         sens = -pinv @ ((plus - minus) / (2 * h))  # du/d(value)
-        cov_u = cov_u + np.outer(sens, sens) * std**2
+        cov_u = cov_u + np.outer(sens, sens) * value_std**2
     assumed_exact += ["delay", "k_d"] + [name for name in ("b", "k", "tau_S", "offset") if name not in fit]
     if "J" not in fit:
         assumed_exact.insert(0, "J")
@@ -515,7 +564,16 @@ def fit_decay(
     )
 
 
-def _profile_widening(model, u_hat, i_tau, sd, y, scale, s2, fit):
+def _profile_widening(
+    model: _DecayModel,
+    u_hat: NDArray[np.float64],
+    i_tau: int,
+    sd: float,
+    y: NDArray[np.float64],
+    scale: float,
+    s2: float,
+    fit: tuple[str, ...],
+) -> tuple[tuple[NDArray[np.float64], float] | None, int]:
     """((direction du, weight), nfev) that widen the bars to the profile likelihood of tau_C, or (None, nfev).
 
     At tau_C = hat * exp(c sd) (c = -5, -3, 3, 5, sd the linear sigma of ln tau_C) the other
@@ -528,7 +586,8 @@ def _profile_widening(model, u_hat, i_tau, sd, y, scale, s2, fit):
     rest_fit = tuple(name for name in fit if name != "tau_C")
     keep = [i for i in range(u_hat.size) if i != i_tau]
     rss = s2 * max(y.size - u_hat.size, 1)
-    worst, nfev = None, 0
+    worst: tuple[float, NDArray[np.float64]] | None = None
+    nfev = 0
     for c in (-5.0, -3.0, 3.0, 5.0):
         u_tau = u_hat[i_tau] + c * sd
         known = dict(model.known, tau_C=math.exp(u_tau))
@@ -543,9 +602,11 @@ def _profile_widening(model, u_hat, i_tau, sd, y, scale, s2, fit):
             units=model.units,
         )
         lower = np.array([0.0 if n in ("b", "k", "tau_S") else -np.inf for n in fixed.names])
-        sol = _least_squares(
-            lambda u: (fixed.run(u, y.size)[0] - y) / scale, u_hat[keep], (lower, np.full(lower.size, np.inf))
-        )
+
+        def misfit_at_tau(u: NDArray[np.float64], fixed: _DecayModel = fixed) -> NDArray[np.float64]:
+            return (fixed.run(u, y.size)[0] - y) / scale
+
+        sol = _least_squares(misfit_at_tau, u_hat[keep], (lower, np.full(lower.size, np.inf)))
         nfev += sol.nfev
         dchi2 = (float(np.sum((sol.fun * scale) ** 2)) - rss) / s2
         sigma = abs(c) * sd / math.sqrt(max(dchi2, 1.0))
@@ -558,14 +619,16 @@ def _profile_widening(model, u_hat, i_tau, sd, y, scale, s2, fit):
     return (d, (sigma**2 - sd**2) / d[i_tau] ** 2), nfev
 
 
-def _least_squares(residual, u0, bounds):
+def _least_squares(residual: Residual, u0: NDArray[np.float64], bounds: Bounds) -> OptimizeResult:
     from scipy.optimize import least_squares
 
     u0 = np.clip(u0, bounds[0], bounds[1])
     return least_squares(residual, u0, bounds=bounds, diff_step=1e-7, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=400)
 
 
-def _measurement_errors(y, quantum, sigma, n_draws, rng):
+def _measurement_errors(
+    y: NDArray[np.float64], quantum: float, sigma: float, n_draws: int, rng: np.random.Generator
+) -> NDArray[np.float64]:
     """(n, n_draws) errors of records of the noise-free y: Gaussian noise sigma, then the encoder's
     rounding with a random sub-count offset (the rounding error is then uniform, variance quantum^2/12)."""
     noise = sigma * rng.standard_normal((y.size, n_draws))
@@ -576,7 +639,7 @@ def _measurement_errors(y, quantum, sigma, n_draws, rng):
     return quantum * (np.floor(exact / quantum) + 0.5) - offset - y[:, None]
 
 
-def _noise_floor(x, n_fit, rest, tr, quantum):
+def _noise_floor(x: NDArray[np.float64], n_fit: int, rest: int, tr: Trajectory, quantum: float) -> tuple[float, str]:
     """(the RMS error the measurement alone leaves [rad], where it was measured), independent of the fit.
 
     From the resting tail (the samples after both the fitted window and the record's own rest,
@@ -593,10 +656,21 @@ def _noise_floor(x, n_fit, rest, tr, quantum):
     return math.sqrt(max(sigma**2, q2)), "the 4th differences"
 
 
-def _diagnose(model, u_hat, x, n_fit, scale, bounds, s2, floor, fit):
+def _diagnose(
+    model: _DecayModel,
+    u_hat: NDArray[np.float64],
+    x: NDArray[np.float64],
+    n_fit: int,
+    scale: float,
+    bounds: Bounds,
+    s2: float,
+    floor: float,
+    fit: tuple[str, ...],
+) -> str:
     """The misfit's message: which parameter not fitted lowers the residual most when added."""
     y = x[:n_fit]
-    best, best_s2 = None, s2
+    best: str | None = None
+    best_s2 = s2
     for name in ("b", "offset", "tau_S", "k"):
         if name in fit:
             continue
@@ -614,7 +688,11 @@ def _diagnose(model, u_hat, x, n_fit, scale, bounds, s2, floor, fit):
         base = dict(zip(model.names, u_hat, strict=False))
         u0 = np.array([base.get(n, 1e-2 if n in ("b", "k", "tau_S") else 0.0) for n in trial.names])
         lower = np.array([0.0 if n in ("b", "k", "tau_S") else -np.inf for n in trial.names])
-        sol = _least_squares(lambda u: (trial.run(u, n_fit)[0] - y) / scale, u0, (lower, np.full(lower.size, np.inf)))
+
+        def misfit_with(u: NDArray[np.float64], trial: _DecayModel = trial) -> NDArray[np.float64]:
+            return (trial.run(u, n_fit)[0] - y) / scale
+
+        sol = _least_squares(misfit_with, u0, (lower, np.full(lower.size, np.inf)))
         trial_s2 = float(np.sum((sol.fun * scale) ** 2)) / max(n_fit - sol.x.size, 1)
         if trial_s2 < best_s2:
             best, best_s2 = name, trial_s2
@@ -630,7 +708,9 @@ def _diagnose(model, u_hat, x, n_fit, scale, bounds, s2, floor, fit):
     )
 
 
-def _solve(residual, starts, x_scale, scale):
+def _solve(
+    residual: Residual, starts: Sequence[NDArray[np.float64]], x_scale: NDArray[np.float64], scale: float
+) -> tuple[OptimizeResult, Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]]:
     """least_squares from each start; the best solution and its covariance maker.
 
     The covariance of the internal parameters is s^2 (J^T J)^-1 with s^2 = RSS/(n - n_par)
@@ -639,7 +719,8 @@ def _solve(residual, starts, x_scale, scale):
     """
     from scipy.optimize import least_squares
 
-    sol, nfev = None, 0
+    sol: OptimizeResult = None  # the best of the starts (at least one)
+    nfev = 0
     for start in starts:
         trial = least_squares(
             residual, start, x_scale=x_scale, diff_step=1e-7, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=400
@@ -652,7 +733,7 @@ def _solve(residual, starts, x_scale, scale):
     s2 = float(np.sum((sol.fun * scale) ** 2)) / max(n - n_par, 1)
     internal = _covariance(sol.jac * scale, s2)
 
-    def stats(to_physical):
+    def stats(to_physical: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         d = np.diag(to_physical)
         cov = d @ internal @ d
         return cov, np.sqrt(np.clip(np.diag(cov), 0.0, None))
@@ -660,7 +741,7 @@ def _solve(residual, starts, x_scale, scale):
     return sol, stats
 
 
-def _common(sol, scale, quantum, covariance):
+def _common(sol: OptimizeResult, scale: float, quantum: float, covariance: NDArray[np.float64]) -> dict[str, Any]:
     """The _FitResult fields shared by both fits (f_C and its std are set by the caller)."""
     res = -sol.fun * scale  # measured - model
     return dict(
@@ -675,7 +756,7 @@ def _common(sol, scale, quantum, covariance):
     )
 
 
-def _covariance(jac, s2):
+def _covariance(jac: NDArray[np.float64], s2: float) -> NDArray[np.float64]:
     """s^2 (J^T J)^-1 via the SVD (a pseudo-inverse if J is rank deficient)."""
     _, sv, vt = np.linalg.svd(jac, full_matrices=False)
     keep = sv > sv[0] * 1e-12 if sv.size else sv.astype(bool)
@@ -686,7 +767,7 @@ def _covariance(jac, s2):
 # ---------------------------------------------------------------------------------------
 # fit_free_decay: the uncontrolled decay with stiffness (Fig. 2.5)
 # ---------------------------------------------------------------------------------------
-def fit_free_decay(t, x, *, m, quantum=0.0, window="auto"):
+def fit_free_decay(t: ArrayLike, x: ArrayLike, *, m: float, quantum: float = 0.0, window: str = "auto") -> FreeDecayFit:
     """Estimate k (k_t) and f_C (tau_C) from the uncontrolled decay with stiffness (Fig. 2.5).
 
     Model (thesis §2.2, Eqs. 2.23-2.26): m x'' + k x + f_C sgn(x') = 0 from the fitted state
@@ -740,13 +821,13 @@ def fit_free_decay(t, x, *, m, quantum=0.0, window="auto"):
     scale = max(span, 1e-300)
     v_start = float((x[1] - x[0]) / (t[1] - t[0]))
 
-    def model(params):
+    def model(params: NDArray[np.float64]) -> NDArray[np.float64]:
         k, f_C, x0, v0 = math.exp(params[0]), math.exp(params[1]), params[2], params[3] * omega
         osc = DryFrictionOscillator(m=m, k=k, f_C=f_C)
         run = simulate_continuous(osc, x0, v0, t_end=tt[-1] * (1 + 1e-9) + 1e-12)
         return run.dense(tt)[0]
 
-    def residual(params):
+    def residual(params: NDArray[np.float64]) -> NDArray[np.float64]:
         return (model(params) - y) / scale
 
     # v0 is fitted in units of omega (a length), so that all four unknowns are of order one

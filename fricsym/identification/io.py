@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import csv
 import math
+import os
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import _validation as V
 from ..results import result_dataclass
@@ -19,12 +22,12 @@ __all__ = ["DecayRecord", "POSITION_UNITS", "TIME_UNITS", "read_decay_csv"]
 class DecayRecord:
     """A measured record read by :func:`read_decay_csv`: times t [s] and positions x [m (rad)]."""
 
-    t: np.ndarray
-    x: np.ndarray
+    t: NDArray[np.float64]
+    x: NDArray[np.float64]
     time_name: str
     position_name: str
 
-    def __iter__(self):  # t, x = read_decay_csv(...)
+    def __iter__(self) -> Iterator[NDArray[np.float64]]:  # t, x = read_decay_csv(...)
         return iter((self.t, self.x))
 
 
@@ -34,7 +37,15 @@ TIME_UNITS = {"s": 1.0, "ms": 1e-3}
 POSITION_UNITS = ("rad", "deg", "counts")
 
 
-def read_decay_csv(path, *, time_unit="s", position_unit="rad", counts_per_rev=None, columns=None, delimiter=None):
+def read_decay_csv(
+    path: str | os.PathLike[str],
+    *,
+    time_unit: str = "s",
+    position_unit: str = "rad",
+    counts_per_rev: int | None = None,
+    columns: Sequence[int | str] | None = None,
+    delimiter: str | None = None,
+) -> DecayRecord:
     """Read a measured decay (time, position) from a CSV export, in seconds and radians.
 
     Header lines (any non-numeric first rows, e.g. ``"Time (ms)","Encoder (counts)"``) and
@@ -94,21 +105,21 @@ def read_decay_csv(path, *, time_unit="s", position_unit="rad", counts_per_rev=N
         raise ValueError(f"columns must be a pair (time, position) of indices or header names, got {columns!r}")
     raw_bytes = path.read_bytes()
     if b"\x00" in raw_bytes:
-        line = raw_bytes[: raw_bytes.index(b"\x00")].count(b"\n") + 1
-        raise ValueError(f"{path.name}, line {line}: a NUL byte: a binary file, not a text CSV export")
+        line_number = raw_bytes[: raw_bytes.index(b"\x00")].count(b"\n") + 1
+        raise ValueError(f"{path.name}, line {line_number}: a NUL byte: a binary file, not a text CSV export")
     try:
         text = raw_bytes.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        line = raw_bytes[: exc.start].count(b"\n") + 1
+        line_number = raw_bytes[: exc.start].count(b"\n") + 1
         raise ValueError(
-            f"{path.name}, line {line}: byte {raw_bytes[exc.start]:#04x} is not text (UTF-8): "
+            f"{path.name}, line {line_number}: byte {raw_bytes[exc.start]:#04x} is not text (UTF-8): "
             "a binary file, not a text CSV export"
         ) from None
     if not text.strip():
         raise ValueError(f"{path.name}, line 1: the file is empty (no header, no data lines)")
     lines = text.splitlines()
-    header = None
-    rows = []  # (line number, fields)
+    header: list[str] | None = None
+    rows: list[tuple[int, list[str]]] = []  # (line number, fields)
     for number, raw in enumerate(lines, start=1):
         line = raw.strip()
         if not line or line[0] in "#%":
@@ -165,20 +176,20 @@ def read_decay_csv(path, *, time_unit="s", position_unit="rad", counts_per_rev=N
     )
 
 
-def _detect_delimiter(line):
+def _detect_delimiter(line: str) -> str:
     for candidate in (",", ";", "\t"):
         if candidate in line:
             return candidate
     return " "  # blanks (a whitespace-separated export)
 
 
-def _split_fields(line, delimiter):
+def _split_fields(line: str, delimiter: str) -> list[str]:
     if delimiter == " ":
         return line.split()
     return next(csv.reader([line], delimiter=delimiter))
 
 
-def _numeric_row(fields):
+def _numeric_row(fields: list[str]) -> bool:
     try:
         [float(f.strip().strip('"')) for f in fields]
     except ValueError:
@@ -186,7 +197,7 @@ def _numeric_row(fields):
     return True
 
 
-def _column_index(name, column, header, filename):
+def _column_index(name: str, column: int | str, header: list[str] | None, filename: str) -> int:
     if isinstance(column, str):
         if header is None or column not in header:
             raise ValueError(

@@ -3,10 +3,16 @@
 from __future__ import annotations
 
 from operator import attrgetter
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..results import result_dataclass
+
+if TYPE_CHECKING:
+    from ..simulation.continuous import DryFrictionOscillator
+    from ..simulation.system import SampledOscillator
 
 __all__ = ["DecayFit", "FreeDecayFit"]
 
@@ -14,10 +20,11 @@ __all__ = ["DecayFit", "FreeDecayFit"]
 def _rotation_names(field: str) -> tuple[property, property]:
     """Read-only second names of the estimate ``field`` and of its uncertainty ``field_std``:
     the rotation's symbols (thesis Eqs. 2.16, 2.21/2.22: tau_C, J, k_t)."""
-    return tuple(
+    estimate, std = (
         property(attrgetter(name), doc=f"The same as ``{name}`` (the name for a rotation).")
         for name in (field, f"{field}_std")
     )
+    return estimate, std
 
 
 @result_dataclass
@@ -28,8 +35,8 @@ class _FitResult:
 
     f_C: float
     f_C_std: float
-    covariance: np.ndarray
-    residual: np.ndarray
+    covariance: NDArray[np.float64]
+    residual: NDArray[np.float64]
     residual_rms: float
     noise_floor: float
     n_fitted: int
@@ -85,7 +92,8 @@ class DecayFit(_FitResult):
         Reduced chi^2: the residual variance RSS/(n - n_par) over noise_floor² (about
         1 when the model fits).
     misfit : bool
-        ``chi2 > MISFIT_CHI2`` (3; a correct model stays below 2 on the disk's records): the model does not explain the record.
+        ``chi2 > MISFIT_CHI2`` (3; a correct model stays below 2 on the disk's records): the model
+        does not explain the record.
     diagnosis : str
         What the goodness of fit says; on a misfit, the parameter that is probably missing.
     n_fitted : int
@@ -117,17 +125,17 @@ class DecayFit(_FitResult):
     offset_std: float
     x0: float
     x0_std: float
-    parameters: tuple
-    correlation: np.ndarray
+    parameters: tuple[str, ...]
+    correlation: NDArray[np.float64]
     noise_floor_source: str
     chi2: float
     misfit: bool
     diagnosis: str
     uncertainty_method: str
-    assumed_exact: tuple
+    assumed_exact: tuple[str, ...]
     half_cycles: int
-    peak_estimate: tuple
-    system: object
+    peak_estimate: tuple[float, ...]
+    system: SampledOscillator
 
 
 @result_dataclass
@@ -156,5 +164,5 @@ class FreeDecayFit(_FitResult):
     k_std: float
     x0: float
     v0: float
-    envelope_estimate: tuple
-    oscillator: object
+    envelope_estimate: tuple[float, ...]
+    oscillator: DryFrictionOscillator

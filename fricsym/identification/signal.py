@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validation as V
 
@@ -21,7 +22,7 @@ __all__ = [
 MIN_SAMPLES = 8
 
 
-def quantise(x, quantum):
+def quantise(x: ArrayLike, quantum: float) -> NDArray[np.float64]:
     """Mid-riser quantiser: quantum (floor(x/quantum) + 1/2), the reading of an encoder.
 
     Parameters
@@ -38,7 +39,7 @@ def quantise(x, quantum):
     return quantise_array(x, quantum)
 
 
-def find_peaks_hysteresis(x, threshold):
+def find_peaks_hysteresis(x: ArrayLike, threshold: float) -> NDArray[np.int64]:
     """Indices of the alternating extrema of ``x``, each confirmed by a retreat > threshold.
 
     A zig-zag detector: a running maximum (minimum) is recorded as a peak once the signal
@@ -48,7 +49,7 @@ def find_peaks_hysteresis(x, threshold):
     """
     x = V.as_float_array("x", x)
     threshold = V.check_scalar("threshold", threshold, V.check_positive)
-    peaks = []
+    peaks: list[int] = []
     i_ext = 0
     direction = 0  # +1 tracking a maximum, -1 a minimum, 0 undecided
     for i in range(1, x.size):
@@ -73,7 +74,7 @@ def find_peaks_hysteresis(x, threshold):
     return np.array(peaks, dtype=np.int64)
 
 
-def refine_peak_times(t, x, idx):
+def refine_peak_times(t: NDArray[np.float64], x: NDArray[np.float64], idx: NDArray[np.int64]) -> NDArray[np.float64]:
     """Peak times refined by a parabola through the three samples around each extreme."""
     out = t[idx].astype(float)
     for n, i in enumerate(idx):
@@ -87,7 +88,7 @@ def refine_peak_times(t, x, idx):
     return out
 
 
-def check_record(t, x):
+def check_record(t: ArrayLike, x: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(t, x) as 1-D float arrays of equal length >= MIN_SAMPLES, finite, t increasing (ValueError naming t or x)."""
     for name, value in (("t", t), ("x", x)):
         if isinstance(value, (str, bytes)):
@@ -111,7 +112,7 @@ def check_record(t, x):
     return t, x
 
 
-def rest_start(x, quantum):
+def rest_start(x: NDArray[np.float64], quantum: float) -> tuple[int, float]:
     """(first sample of the rest, robust noise scale of the resting tail) of a record: a first window.
 
     The tail is the last 10 % (>= 10 samples), its centre the median and its noise scale
@@ -133,7 +134,7 @@ def rest_start(x, quantum):
     return start, sigma
 
 
-def peak_threshold(x, quantum, noise):
+def peak_threshold(x: NDArray[np.float64], quantum: float, noise: float) -> float:
     """Hysteresis of the peak detector: above rounding and noise, small against the motion."""
     span = float(np.max(x) - np.min(x))
     return max(10.0 * quantum, 8.0 * noise, 0.02 * span) if span > 0 else 1.0
@@ -142,7 +143,7 @@ def peak_threshold(x, quantum, noise):
 # ---------------------------------------------------------------------------------------
 
 
-def encoder_reading(x, quantum, noise, rng):
+def encoder_reading(x: ArrayLike, quantum: float, noise: float, rng: np.random.Generator) -> NDArray[np.float64]:
     """What an encoder records of the angles (positions) ``x``: x plus noise, then the quantiser.
 
     y = quantise(x + noise n, quantum) with n standard normal draws from ``rng`` (one per

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -311,7 +311,8 @@ def simulate_reference(
     atol = rtol * np.array([scale, scale * rate]) if atol is None else check_positive("atol", atol)
     max_step = min(sys.t_s, math.pi / rate) / 4.0  # never two velocity zeros within one step
     snap = 1e-10 * sys.t_s
-    m, b, k, f_C, f_S = sys.m, sys.b, sys.k, sys.f_C, sys.f_S
+    m, b, k, f_C = sys.m, sys.b, sys.k, sys.f_C
+    f_S = cast(float, sys.f_S)  # __post_init__ resolves the default None to f_C
 
     def sticks(f: float, x: float) -> bool:
         return abs(f - k * x) <= f_S + stick_rtol * (f_S + abs(f) + abs(k * x))

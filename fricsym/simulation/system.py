@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import KW_ONLY, dataclass, fields, replace
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -159,9 +159,7 @@ class SampledOscillator:
     k_p: float
     t_s: float
     _: KW_ONLY
-    # the default None means f_S = f_C, which __post_init__ stores: every system holds a float, and
-    # the field is typed as what it holds (a dataclass field has one type for __init__ and attribute)
-    f_S: float = None  # type: ignore[assignment]
+    f_S: float | None = None
     b: float = 0.0
     k: float = 0.0
     k_d: float = 0.0
@@ -281,7 +279,7 @@ class SampledOscillator:
     @property
     def f0_static(self) -> float:
         """Static stick band half-width f_S/k_p [m]."""
-        return self.f_S / self.k_p
+        return cast(float, self.f_S) / self.k_p  # __post_init__ resolves the default None to f_C
 
     @property
     def holds_previous_sample(self) -> bool:
@@ -294,7 +292,7 @@ class SampledOscillator:
         """True for stiction (f_S > f_C), integral action, latency, a quantiser, friction compensation or
         the differenced velocity estimate."""
         return (
-            self.f_S > self.f_C
+            cast(float, self.f_S) > self.f_C  # __post_init__ resolves the default None to f_C
             or self.k_i > 0.0
             or self.latency > 0.0
             or self.quantum > 0.0
