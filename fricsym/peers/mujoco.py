@@ -56,9 +56,13 @@ need it. No sympy here.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from types import ModuleType
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._validation import (
     as_float_array,
@@ -76,7 +80,7 @@ from ..simulation.system import SampledOscillator
 from ..simulation.system import check_system as _check_system
 
 
-def sticks(sys, f_u, x):
+def sticks(sys: SampledOscillator, f_u: float, x: float) -> bool:
     """The core's stick test |f_u - k x| <= f_C (within its tolerance) for the system ``sys``."""
     return _core_sticks(f_u, x, sys.k, sys.f_C)
 
@@ -124,7 +128,7 @@ _IMPEDANCE_RANGE = (1e-4, 0.9999)  # mjMINIMP, mjMAXIMP: MuJoCo clamps d to this
 _SATURATION_RTOL = 1e-9  # a sliding joint's friction force equals f_C to rounding
 
 
-def _mujoco():
+def _mujoco() -> ModuleType:
     try:
         import mujoco
     except ImportError as exc:  # pragma: no cover - exercised only without the extra
@@ -133,7 +137,7 @@ def _mujoco():
 
 
 # --------------------------------------------------------------------------- settings
-def _float_tuple(name, value, lengths, description):
+def _float_tuple(name: str, value: ArrayLike, lengths: tuple[int, ...], description: str) -> tuple[float, ...]:
     if isinstance(value, (str, bytes)):
         raise TypeError(f"{name} must be {description}, got the string {value!r}")
     arr = as_float_array(name, value)
@@ -172,12 +176,12 @@ class MujocoSettings:
     substeps: int
     joint: str = "slide"
     integrator: str = "Euler"
-    solreffriction: tuple | None = None
-    solimpfriction: tuple | None = None
+    solreffriction: Sequence[float] | None = None
+    solimpfriction: Sequence[float] | None = None
     noslip_iterations: int = 0
 
-    def __post_init__(self):
-        check = {
+    def __post_init__(self) -> None:
+        check: dict[str, object] = {
             "substeps": check_int("substeps", self.substeps, 1),
             "joint": check_choice("joint", self.joint, JOINTS),
             "integrator": check_choice("integrator", self.integrator, INTEGRATORS),
@@ -219,7 +223,7 @@ class MujocoSettings:
         return imp[0]
 
 
-def stiff_friction(substeps: int, **settings) -> MujocoSettings:
+def stiff_friction(substeps: int, **settings: Any) -> MujocoSettings:
     """Settings for the stiffest friction constraint MuJoCo allows at h = t_s/substeps.
 
     ``solreffriction = (1e-12, 1)`` (raised by MuJoCo to its floor, a time constant of
@@ -229,7 +233,7 @@ def stiff_friction(substeps: int, **settings) -> MujocoSettings:
     return MujocoSettings(substeps, solreffriction=(1e-12, 1.0), solimpfriction=STIFF_SOLIMP, **settings)
 
 
-def _settings(settings, kwargs) -> MujocoSettings:
+def _settings(settings: MujocoSettings | None, kwargs: dict[str, Any]) -> MujocoSettings:
     if settings is not None:
         if kwargs:
             raise ValueError(f"pass either settings= or the keywords {sorted(kwargs)}, not both")
@@ -242,7 +246,7 @@ def _settings(settings, kwargs) -> MujocoSettings:
 
 
 # --------------------------------------------------------------------------- the model
-def _controller_parameters(sys: SampledOscillator):
+def _controller_parameters(sys: SampledOscillator) -> tuple[float, float, float]:
     """(k_i, latency, quantum) of the system; 0 where the system has no such parameter."""
     k_i = float(getattr(sys, "k_i", 0.0) or 0.0)
     latency = float(getattr(sys, "latency", 0.0) or 0.0)
@@ -256,7 +260,7 @@ def _controller_parameters(sys: SampledOscillator):
     return k_i, latency, quantum
 
 
-def mjcf(sys: SampledOscillator, settings: MujocoSettings | None = None, **kwargs) -> str:
+def mjcf(sys: SampledOscillator, settings: MujocoSettings | None = None, **kwargs: Any) -> str:
     """The MJCF (MuJoCo XML) model of the plant of ``sys`` under ``settings``.
 
     One body of mass (inertia) m on a slide (hinge) joint with ``frictionloss`` f_C,
@@ -334,12 +338,12 @@ class PeerTrajectory:
     """
 
     system: SampledOscillator
-    t: np.ndarray
-    x: np.ndarray
-    v: np.ndarray
-    control_force: np.ndarray
-    integral: np.ndarray
-    friction_holds: np.ndarray
+    t: NDArray[np.float64]
+    x: NDArray[np.float64]
+    v: NDArray[np.float64]
+    control_force: NDArray[np.float64]
+    integral: NDArray[np.float64]
+    friction_holds: NDArray[np.bool_]
     stopped: bool
     stop_index: int
     diverged: bool
@@ -398,19 +402,19 @@ class _Controller:
     before t_0 the integrator is empty and the held sample (x_prev, v_prev) gives F_{-1}.
     """
 
-    def __init__(self, sys, k_i, quantum, x_prev, v_prev):
+    def __init__(self, sys: SampledOscillator, k_i: float, quantum: float, x_prev: float, v_prev: float) -> None:
         self.sys, self.k_i, self.quantum = sys, k_i, quantum
         self.integral = 0.0
         held = self._law(self.measure(x_prev), v_prev, 0.0)
         self.history = [held, held]  # F_{j-2}, F_{j-1}: before t_0 both are the held sample's
 
-    def measure(self, x):
+    def measure(self, x: float) -> float:
         return quantise(x, self.quantum)  # the core's mid-riser quantiser (x itself for quantum = 0)
 
-    def _law(self, y, v, integral):
+    def _law(self, y: float, v: float, integral: float) -> float:
         return -self.sys.k_p * y - self.sys.k_d * v - self.k_i * integral
 
-    def sample(self, x, v):
+    def sample(self, x: float, v: float) -> tuple[float, float]:
         """Take sample j: return (f_u,j-1, held until t_j + latency, and f_u,j = F_{j-d})."""
         y = self.measure(x)
         self.integral += self.sys.t_s * y
@@ -422,7 +426,7 @@ class _Controller:
 class _Runner:
     """A compiled MuJoCo model of one system under one set of settings, run by run."""
 
-    def __init__(self, sys, settings):
+    def __init__(self, sys: SampledOscillator, settings: MujocoSettings) -> None:
         mj = _mujoco()
         self.mj, self.sys, self.settings = mj, sys, settings
         self.k_i, latency, self.quantum = _controller_parameters(sys)
@@ -438,7 +442,7 @@ class _Runner:
             )
         self.friction_type = int(mj.mjtConstraint.mjCNSTR_FRICTION_DOF)
 
-    def _friction_holds(self, force) -> bool:
+    def _friction_holds(self, force: float) -> bool:
         """MuJoCo's friction constraint force is inside its bound f_C at the current state under ``force``.
 
         (The force, not ``efc_state``: MuJoCo reports a linear state for some rows whose
@@ -454,7 +458,9 @@ class _Runner:
         bound = data.efc_frictionloss[:n][rows]
         return bool(np.all(np.abs(data.efc_force[:n][rows]) < bound * (1.0 - _SATURATION_RTOL)))
 
-    def run(self, x0, v0, x_prev, v_prev, n_samples, divergence_factor) -> PeerTrajectory:
+    def run(
+        self, x0: float, v0: float, x_prev: float, v_prev: float, n_samples: int, divergence_factor: float
+    ) -> PeerTrajectory:
         mj, sys, data, model = self.mj, self.sys, self.data, self.model
         mj.mj_resetData(model, data)
         data.qpos[0], data.qvel[0] = x0, v0
@@ -495,7 +501,7 @@ class _Runner:
             stop_index = int(not_holding[-1]) + 1 if not_holding.size else 0
         return PeerTrajectory(
             system=sys,
-            t=np.arange(n_kept + 1) * sys.t_s,
+            t=np.arange(n_kept + 1, dtype=np.float64) * sys.t_s,
             x=xs[: n_kept + 1],
             v=vs[: n_kept + 1],
             control_force=forces[:n_kept],
@@ -511,11 +517,13 @@ class _Runner:
         )
 
 
-def _scalar(name, value):
+def _scalar(name: str, value: float) -> float:
     return check_scalar(name, value)
 
 
-def _initial(sys, x0, v0, x_prev, v_prev, latency):
+def _initial(
+    sys: SampledOscillator, x0: float, v0: float, x_prev: float | None, v_prev: float | None, latency: float
+) -> tuple[float, float, float, float]:
     x0, v0 = _scalar("x0", x0), _scalar("v0", v0)
     if sys.delay == 0 and latency == 0.0 and (x_prev is not None or v_prev is not None):
         raise ValueError(
@@ -527,7 +535,7 @@ def _initial(sys, x0, v0, x_prev, v_prev, latency):
     return x0, v0, x_prev, v_prev
 
 
-def _factor(divergence_factor):
+def _factor(divergence_factor: float) -> float:
     factor = check_positive("divergence_factor", divergence_factor)
     if not isinstance(factor, float):
         raise ValueError("divergence_factor must be a single real number (0 < divergence_factor < inf)")
@@ -536,15 +544,15 @@ def _factor(divergence_factor):
 
 def simulate(
     sys: SampledOscillator,
-    x0,
-    v0=0.0,
+    x0: float,
+    v0: float = 0.0,
     *,
-    n_samples,
-    x_prev=None,
-    v_prev=None,
-    divergence_factor=DIVERGENCE_FACTOR,
+    n_samples: int,
+    x_prev: float | None = None,
+    v_prev: float | None = None,
+    divergence_factor: float = DIVERGENCE_FACTOR,
     settings: MujocoSettings | None = None,
-    **engine,
+    **engine: Any,
 ) -> PeerTrajectory:
     """Run the sampled loop of ``sys`` in MuJoCo (the counterpart of ``fs.simulate``).
 
@@ -581,14 +589,14 @@ def simulate(
 
 def critical_initial_position(
     sys: SampledOscillator,
-    bracket,
+    bracket: tuple[float, float],
     *,
-    n_samples,
-    v0=0.0,
-    rtol=1e-4,
-    divergence_factor=BOUNDARY_DIVERGENCE_FACTOR,
+    n_samples: int,
+    v0: float = 0.0,
+    rtol: float = 1e-4,
+    divergence_factor: float = BOUNDARY_DIVERGENCE_FACTOR,
     settings: MujocoSettings | None = None,
-    **engine,
+    **engine: Any,
 ) -> PeerBoundary:
     """The critical initial position of ``sys`` in MuJoCo, by bisection on the outcome.
 
@@ -634,7 +642,7 @@ def critical_initial_position(
     runner = _Runner(sys, settings)
     runs = undecided = 0
 
-    def at_rest(x0):
+    def at_rest(x0: float) -> bool:
         nonlocal runs, undecided
         traj = runner.run(x0, v0, x0, v0, n_samples, factor)
         runs += 1
@@ -655,8 +663,14 @@ def critical_initial_position(
 
 
 def friction_law(
-    sys: SampledOscillator, velocities, applied_force, *, x=0.0, settings: MujocoSettings | None = None, **engine
-) -> np.ndarray:
+    sys: SampledOscillator,
+    velocities: ArrayLike,
+    applied_force: float,
+    *,
+    x: float = 0.0,
+    settings: MujocoSettings | None = None,
+    **engine: Any,
+) -> NDArray[np.float64]:
     """The friction force MuJoCo's constraint applies at each joint velocity [N] (torque [N m]).
 
     For every v in ``velocities`` the joint is put at (x, v) under the actuator force
@@ -698,7 +712,9 @@ def friction_law(
     return out.reshape(velocities.shape)
 
 
-def one_period_matrix(sys: SampledOscillator, settings: MujocoSettings | None = None, **engine) -> np.ndarray:
+def one_period_matrix(
+    sys: SampledOscillator, settings: MujocoSettings | None = None, **engine: Any
+) -> NDArray[np.float64]:
     """MuJoCo's one-period map of the frictionless loop: the 2 x 2 matrix M with z_1 = M z_0.
 
     Without friction (and without delay) the sampled loop is linear, z_{j+1} = M z_j with
@@ -729,7 +745,7 @@ def one_period_matrix(sys: SampledOscillator, settings: MujocoSettings | None = 
     return np.array([[c.x[1] for c in columns], [c.v[1] for c in columns]])
 
 
-def friction_linear_zone(velocities, force, f_C) -> tuple[float, float]:
+def friction_linear_zone(velocities: ArrayLike, force: ArrayLike, f_C: float) -> tuple[float, float]:
     """(lowest, highest) velocity [m/s (rad/s)] at which |force| is inside its bound f_C.
 
     MuJoCo's soft friction constraint (:func:`friction_law`) replaces the jump of Coulomb's
