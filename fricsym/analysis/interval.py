@@ -48,7 +48,7 @@ from numpy.typing import NDArray
 from .stepping import STOPPED
 
 if TYPE_CHECKING:  # refinement imports this module
-    from .refinement import SearchGroups, _Scan
+    from .refinement import Scan, SearchGroups
 
 __all__ = ["INTERVAL_MAX_P", "METHODS", "interval_groups", "guess_points", "monotone", "narrow_to_rtol"]
 
@@ -98,14 +98,14 @@ def guess_points(
     return np.repeat(chosen[inside], _GUESS_POINTS), pts[inside].ravel()
 
 
-def monotone(scan: _Scan) -> bool:
+def monotone(scan: Scan) -> bool:
     """Whether the starts of a scan (sorted) stop up to the first that does not, and none after it."""
     stops = scan.outcome == STOPPED
     first = int(np.argmin(stops)) if not stops.all() else stops.size
     return not stops[first:].any()
 
 
-def _first_cell(scan: _Scan, rtol: float) -> tuple[float, float] | None:
+def _first_cell(scan: Scan, rtol: float) -> tuple[float, float] | None:
     """(low, high) of the cell to k-section next, or None when resolved (or nothing fails, or x_min fails)."""
     stops = scan.outcome == STOPPED
     if stops.all() or not stops[0]:
@@ -115,14 +115,14 @@ def _first_cell(scan: _Scan, rtol: float) -> tuple[float, float] | None:
     return None if high - low <= rtol * abs(high) else (low, high)
 
 
-def narrow_to_rtol(groups: SearchGroups, state: list[_Scan | None], tried: list[int], rtol: float) -> set[int]:
+def narrow_to_rtol(groups: SearchGroups, state: list[Scan | None], tried: list[int], rtol: float) -> set[int]:
     """k-section the first change of outcome of every tried group to rtol; the groups that failed the certificate.
 
-    ``state[i]`` is the group's scan (``refinement._Scan``), already holding its first batch;
+    ``state[i]`` is the group's scan (``refinement.Scan``), already holding its first batch;
     starts are inserted into it. Returns the set of groups whose outcomes are not one
     change from "stops" to "does not stop" (module docstring): those need the full search.
     """
-    scanned = cast("list[_Scan]", state)  # every tried group holds its scan
+    scanned = cast("list[Scan]", state)  # every tried group holds its scan
     failed = {i for i in tried if not monotone(scanned[i])}
     active = [i for i in tried if i not in failed]
     interior = np.arange(1, _SECTION_POINTS + 1) / (_SECTION_POINTS + 1)

@@ -215,7 +215,7 @@ def _check_every(horizon: NDArray[np.int64], engine: str) -> NDArray[np.int64]:
     return np.minimum(2 ** np.floor(np.log2(ratio)), cap).astype(np.int64)
 
 
-class _Scan:
+class Scan:
     """The starts evaluated for one group, sorted by x0, with what the refinement needs."""
 
     def __init__(
@@ -259,7 +259,7 @@ def _peaks(members: NDArray[np.bool_], t: NDArray[np.float64]) -> NDArray[np.int
     return np.flatnonzero(members & (((t > left) & (t >= right)) | ((t >= left) & (t > right))))
 
 
-def _cells_to_refine(scan: _Scan, rtol: float, every_peak: bool, fast: bool = False) -> NDArray[np.intp]:
+def _cells_to_refine(scan: Scan, rtol: float, every_peak: bool, fast: bool = False) -> NDArray[np.intp]:
     """Cells (i, i+1) to subdivide: a change of outcome, or next to a peak of T.
 
     Where T is resolved to the sample (``every_peak``: check_every = 1, p >~ 0.5) every
@@ -291,8 +291,8 @@ def stopping_sets(
     n_scan: int,
     fast_first_pass: bool = True,
     method: str = "auto",
-) -> tuple[list[_Scan | None], NDArray[np.float64], NDArray[np.float64]]:
-    """Refined scans of every group: (list of _Scan (None where nothing was evaluated), lo, hi).
+) -> tuple[list[Scan | None], NDArray[np.float64], NDArray[np.float64]]:
+    """Refined scans of every group: (list of Scan (None where nothing was evaluated), lo, hi).
 
     ``method="auto"`` takes the interval path of :mod:`.interval` on the groups with
     p <= 4 (a k-section of the scan's first change of outcome, certified by the outcomes
@@ -317,12 +317,12 @@ def stopping_sets(
     guess_g, guess_x = guess_points(groups, tried, lo, hi)
     flat_g = np.repeat(np.flatnonzero(evaluate), n_scan)
     out, dec, cap = groups.run(np.concatenate([flat_g, guess_g]), np.concatenate([x[evaluate].ravel(), guess_x]))
-    state: list[_Scan | None] = [None] * n_groups
+    state: list[Scan | None] = [None] * n_groups
     scans: dict[int | np.integer[Any], ScanArrays] = {}
     for k, i in enumerate(np.flatnonzero(evaluate)):
         sl = slice(k * n_scan, (k + 1) * n_scan)
         scans[i] = (x[i], out[sl], dec[sl], cap[sl])
-        state[i] = _Scan(*scans[i])
+        state[i] = Scan(*scans[i])
     if guess_g.size:
         extra = slice(flat_g.size, None)
         for i in np.unique(guess_g):
@@ -332,7 +332,7 @@ def stopping_sets(
     failed = narrow_to_rtol(groups, state, [int(i) for i in np.flatnonzero(tried)], rtol)
     full_groups = [i for i in scans if not tried[i] or i in failed]
     if full_groups:
-        full = [_Scan(*scans[i]) if i in full_groups else None for i in range(n_groups)]
+        full = [Scan(*scans[i]) if i in full_groups else None for i in range(n_groups)]
         _full_search(groups, full, scans, rtol, fast_first_pass)
         for group in full_groups:
             state[group] = full[group]
@@ -341,7 +341,7 @@ def stopping_sets(
 
 def _full_search(
     groups: SearchGroups,
-    state: list[_Scan | None],
+    state: list[Scan | None],
     scans: dict[int | np.integer[Any], ScanArrays],
     rtol: float,
     fast_first_pass: bool,
@@ -362,18 +362,18 @@ def _full_search(
         and (i in flagged or _n_intervals(scan) > 1)
     ]
     if suspect:
-        full = [_Scan(*scans[i]) if i in suspect else None for i in range(len(state))]
+        full = [Scan(*scans[i]) if i in suspect else None for i in range(len(state))]
         _search(groups, full, rtol, fast=False)
         for i in suspect:
             state[i] = full[i]
 
 
-def _n_intervals(scan: _Scan) -> int:
+def _n_intervals(scan: Scan) -> int:
     stops = scan.outcome == STOPPED
     return int(stops[0]) + int(np.count_nonzero(~stops[:-1] & stops[1:]))
 
 
-def _search(groups: SearchGroups, state: list[_Scan | None], rtol: float, fast: bool) -> set[int]:
+def _search(groups: SearchGroups, state: list[Scan | None], rtol: float, fast: bool) -> set[int]:
     """Refine, deep zoom, refine again where it found slivers; the groups it flagged (a set)."""
     _refine(groups, state, rtol, fast)
     flagged = _deep_zoom(groups, state, rtol, fast)
@@ -382,7 +382,7 @@ def _search(groups: SearchGroups, state: list[_Scan | None], rtol: float, fast: 
     return flagged
 
 
-def _refine(groups: SearchGroups, state: list[_Scan | None], rtol: float, fast: bool = False) -> None:
+def _refine(groups: SearchGroups, state: list[Scan | None], rtol: float, fast: bool = False) -> None:
     """Subdivide the cells of _cells_to_refine, all groups in one batch per round, until none is left."""
     interior = np.arange(1, _ZOOM_POINTS + 1) / (_ZOOM_POINTS + 1)
     for _ in range(_MAX_ROUNDS):
@@ -409,7 +409,7 @@ def _refine(groups: SearchGroups, state: list[_Scan | None], rtol: float, fast: 
             state[i].insert(nx[sel], out[sel], dec[sel], cap[sel], nb[sel])
 
 
-def _failure_near(scan: _Scan, x: float, rtol: float) -> bool:
+def _failure_near(scan: Scan, x: float, rtol: float) -> bool:
     """Whether a start that does not stop is known within rtol |x| of x (then nothing to resolve)."""
     k = int(np.searchsorted(scan.x, x))
     near = slice(max(k - 2, 0), k + 2)
@@ -430,7 +430,7 @@ def _may_accumulate(pk: list[Any]) -> bool:
     return grew + left >= 2 * (played + left) / 3
 
 
-def _deep_zoom(groups: SearchGroups, state: list[_Scan | None], rtol: float, fast: bool = False) -> set[int]:
+def _deep_zoom(groups: SearchGroups, state: list[Scan | None], rtol: float, fast: bool = False) -> set[int]:
     """Follow every peak of the decision time down to _DEEP_RTOL: is T unbounded there?
 
     A start whose neighbours' decision times grow without bound lies on the stable set of
@@ -516,13 +516,13 @@ def _deep_zoom(groups: SearchGroups, state: list[_Scan | None], rtol: float, fas
     failed = out != STOPPED
     for i in np.unique(grp[failed]):
         sel = failed & (grp == i)
-        cast(_Scan, state[i]).insert(pts[sel], out[sel], dec[sel], cap[sel])  # a group that ran has a scan
+        cast(Scan, state[i]).insert(pts[sel], out[sel], dec[sel], cap[sel])  # a group that ran has a scan
         found.add(int(i))
     return found
 
 
 def summarise(
-    groups: SearchGroups, i: int, st: _Scan | None, lo: float, hi: float, rtol: float, scale: float
+    groups: SearchGroups, i: int, st: Scan | None, lo: float, hi: float, rtol: float, scale: float
 ) -> StoppingSet:
     """StoppingSet of group i from its refined scan, positions times ``scale``."""
     esc = groups.esc
