@@ -37,10 +37,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from .. import _validation as V
+
+if TYPE_CHECKING:
+    from ..results import Trajectory
+    from ..simulation import SampledOscillator
 
 __all__ = [
     "HuntingCycle",
@@ -104,11 +109,11 @@ class HuntingCycle:
     state: str
 
 
-def _no_hunting(state):
+def _no_hunting(state: str) -> HuntingCycle:
     return HuntingCycle(False, math.inf, 0.0, 0.0, 0.0, 0, 0.0, state)
 
 
-def hunting_cycle(run, *, window=0.5, min_cycles=10, sustain=0.5):
+def hunting_cycle(run: Trajectory, *, window: float = 0.5, min_cycles: int = 10, sustain: float = 0.5) -> HuntingCycle:
     """Period, frequency and amplitude of the hunting cycle of an exact run (module docstring).
 
     Parameters
@@ -137,8 +142,8 @@ def hunting_cycle(run, *, window=0.5, min_cycles=10, sustain=0.5):
         return _no_hunting(STOPPED_RUN)
     if run.diverged:
         return _no_hunting(DIVERGED_RUN)
-    sys = run.system
-    floor = ROUND_OFF * sys.f_S / (sys.k_p + sys.k)
+    sys = cast("SampledOscillator", run.system)  # a Trajectory's system is a SampledOscillator
+    floor = ROUND_OFF * cast(float, sys.f_S) / (sys.k_p + sys.k)  # f_S: resolved by __post_init__
     sticks = run.reversal_sticks & (np.abs(run.reversal_positions) > floor)
     times, positions = run.reversal_times[sticks], run.reversal_positions[sticks]
     side = np.sign(positions)
@@ -197,7 +202,7 @@ class QuasiStaticCycle:
     ratio: float
 
 
-def quasi_static_cycle(sys, *, max_slip_samples=100_000):
+def quasi_static_cycle(sys: SampledOscillator, *, max_slip_samples: int = 100_000) -> QuasiStaticCycle:
     """The stick-slip cycle of a slow integral action, from one exact slip of the PD loop.
 
     While the body sticks at x_s the integral winds up by t_s x_s per sample; as
@@ -234,9 +239,10 @@ def quasi_static_cycle(sys, *, max_slip_samples=100_000):
 
     if not isinstance(sys, SampledOscillator):
         raise ValueError(f"sys must be a SampledOscillator, got {type(sys).__name__}")
+    f_S = cast(float, sys.f_S)  # __post_init__ resolves the default None to f_C
     if not (
         sys.k_i > 0.0
-        and sys.f_S > sys.f_C
+        and f_S > sys.f_C
         and sys.k == 0.0
         and sys.quantum == 0.0
         and sys.delay == 0
@@ -247,7 +253,7 @@ def quasi_static_cycle(sys, *, max_slip_samples=100_000):
         )
     max_slip_samples = V.check_int("max_slip_samples", max_slip_samples, 1)
     slip_loop = SampledOscillator(sys.m, sys.f_C, sys.k_p, sys.t_s, b=sys.b, k_d=sys.k_d, f_S=sys.f_S)
-    start = sys.f_S / sys.k_p * (1.0 + 1e-9)  # just past the break-away force (the stick test's 1e-12 tolerance)
+    start = f_S / sys.k_p * (1.0 + 1e-9)  # just past the break-away force (the stick test's 1e-12 tolerance)
     slip = simulate(slip_loop, start, 0.0, n_samples=max_slip_samples)
     if not slip.stopped:
         return QuasiStaticCycle(_no_hunting(DIVERGED_RUN), math.inf)
@@ -257,7 +263,7 @@ def quasi_static_cycle(sys, *, max_slip_samples=100_000):
     extremes = np.abs(slip.reversal_positions + centre)
     amplitude = max(half_span, float(np.max(extremes, initial=0.0)))
     n_slip = float(slip.stop_index)
-    n_windup = 2.0 * abs(sys.f_S - sys.k_p * half_span) / (sys.k_i * sys.t_s * half_span)
+    n_windup = 2.0 * abs(f_S - sys.k_p * half_span) / (sys.k_i * sys.t_s * half_span)
     period = 2.0 * (n_windup + n_slip) * sys.t_s
     cycle = HuntingCycle(True, period, 1.0 / period, amplitude, 0.0, 0, 0.0, QUASI_STATIC)
     return QuasiStaticCycle(cycle, n_slip / n_windup)
