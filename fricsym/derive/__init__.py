@@ -15,6 +15,8 @@ ch2_dc_motor            §2.1  DC motor, load, PWM/encoder gain conversion, Eqs.
 ch2_sliding_oscillator  §2.2  continuous sliding oscillator, Eqs. (2.23)–(2.26)
 ch2_piecewise_map       §2.3  piecewise analytical solution and the map W, w, Eqs. (2.28)–(2.35)
 ch3_*, ch4_*, ch5_*     Chapters 3–5 (reconstructed; "derived here for §x.y")
+ch6_*, beyond_jump      beyond the thesis: latency, integral action, quantisation, the reversal jump
+ch7_tracking            beyond the thesis: ramp tracking, stick-slip, friction compensation
 """
 
 from .spec import SYMBOLS, Domain, FormulaSpec, latex_names, sym, symbol_info

@@ -80,6 +80,10 @@ _TABLE = {
     "f_S": ("static (break-away) friction force, f_S >= f_C", "N (N m)"),
     "r_S": ("stiction ratio r_S = f_S/f_C (break-away over sliding friction)", "1"),
     "Delta": ("quantum of the mid-riser position quantiser", "m (rad)"),
+    # beyond the thesis (notebook 10): tracking a ramp, stick-slip, friction compensation
+    "V": ("ramp speed of the reference r = r_0 + V t (V > 0: moving forwards)", "m/s (rad/s)"),
+    "psi_hat": ("dimensionless friction compensation psi_hat = f_hat_C t_s^2/m", "m (rad)", r"\hat{\psi}"),
+    "chi": ("phase omega_d t of a damped oscillation (at the next velocity minimum)", "rad", r"\chi"),
 }
 
 SYMBOLS: dict[str, SymbolInfo] = {}

@@ -6,7 +6,7 @@ Two kinds of names, both plain module attributes (tab completion sees them):
   module of ``fricsym.derive``: :class:`~fricsym._numeric.NumericFormula` objects whose code
   sympy's ``lambdify`` wrote into the committed module ``fricsym.formulas._generated``
   (``python -m fricsym generate`` rewrites it);
-* functions of the chapter modules ``fricsym.formulas.ch3``, ``ch4``, ``ch5``, ``ch6`` that
+* functions of the chapter modules ``fricsym.formulas.ch3``, ``ch4``, ``ch5``, ``ch6``, ``ch7`` that
   combine generated formulas (a ``method=`` dispatcher, a closed form with its series for
   small δ, an eigenvalue picked numerically) and the phase-resolved recursions (an iteration
   over the reversals): :class:`~fricsym._numeric.Formula` objects.
@@ -38,7 +38,7 @@ delta)``, kept in the order in which existing code calls it positionally.
 """
 
 from .._numeric import NumericFormula
-from . import ch3, ch4, ch5, ch6
+from . import ch3, ch4, ch5, ch6, ch7
 from ._generated import *  # noqa: F403 - the generated module's __all__: every public formula
 from ._generated import FORMULAS as _GENERATED
 from ._table import formula
@@ -69,9 +69,15 @@ from .ch5 import (
     w_damped,
 )
 from .ch6 import critical_initial_position_latency, latency_dominant_eigenvalue, pd_latency_stable
+from .ch7 import (
+    critical_initial_position_compensated,
+    critical_velocity_continuous,
+    critical_velocity_sampled,
+    largest_safe_compensation,
+)
 
 _COMPOSITES = tuple(
-    name for module in (ch3, ch4, ch5, ch6) for name in module.__all__ if callable(getattr(module, name))
+    name for module in (ch3, ch4, ch5, ch6, ch7) for name in module.__all__ if callable(getattr(module, name))
 )
 
 
@@ -88,7 +94,7 @@ def specs():
 
 
 #: the public surface: every formula, the three lookups and the chapter modules (for ``.methods``)
-__all__ = [*names(), "formula", "names", "specs", "NumericFormula", "ch3", "ch4", "ch5", "ch6"]
+__all__ = [*names(), "formula", "names", "specs", "NumericFormula", "ch3", "ch4", "ch5", "ch6", "ch7"]
 
 
 def __dir__():

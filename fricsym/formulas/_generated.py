@@ -9,14 +9,14 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = 'a58e414ace68ca0535173dbd4862cecc7eec9c58f2e6f217d4b70eee12630451'
+SOURCE_HASH = '1234b22d496ca12ee0dbc9587c84f9689abd110c0a45465ee7eccafd02efb139'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
 
 from .._numeric import FormulaTable
 
-__all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'delayed_map', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'half_cycle_growth', 'peak_map_next', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'pd_schur_margins', 'pd_schur_margins_delayed', 'pid_map', 'pid_characteristic_coefficients', 'pid_jury_margins', 'pid_integral_gain_limit', 'pid_latency_map', 'hunting_amplitude_quasi_static', 'hunting_period_quasi_static', 'latency_map', 'latency_characteristic_coefficients', 'latency_jury_margins', 'pd_latency_gain_limit', 'quantised_rest_half_width']
+__all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'delayed_map', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'half_cycle_growth', 'peak_map_next', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'pd_schur_margins', 'pd_schur_margins_delayed', 'pid_map', 'pid_characteristic_coefficients', 'pid_jury_margins', 'pid_integral_gain_limit', 'pid_latency_map', 'hunting_amplitude_quasi_static', 'hunting_period_quasi_static', 'latency_map', 'latency_characteristic_coefficients', 'latency_jury_margins', 'pd_latency_gain_limit', 'quantised_rest_half_width', 'ramp_tracking_error']
 
 _table = FormulaTable(__file__, SOURCE_HASH)
 
@@ -704,6 +704,30 @@ def _critical_initial_position_latency_passivity(p, psi, rho):
 @_table.formula
 def quantised_rest_half_width(f_S, k_p, Delta):
     return [Delta*floor(1/2 + f_S/(Delta*k_p))]
+
+
+@_table.formula
+def ramp_tracking_error(p, psi, psi_hat, delta, V, t_s):
+    return [(V*delta*t_s + psi - psi_hat)/p]
+
+
+@_table.formula
+def _stick_slip_phase_residual(chi, zeta):
+    x0 = zeta/sqrt(1 - zeta**2)
+    return [-x0*sin(chi) + cos(chi) - exp(-chi*x0)]
+
+
+@_table.formula
+def _critical_velocity_continuous_at_phase(p, psi, d, r_S, delta, t_s, chi):
+    x0 = 1/sqrt(p)
+    x1 = d + delta
+    x2 = sqrt(1 - 1/4*x1**2/p)
+    return [psi*x0*x2*(1 - r_S)*exp(-1/2*chi*x0*x1/x2)/(t_s*sin(chi))]
+
+
+@_table.formula
+def _critical_velocity_continuous_small_damping(p, psi, d, r_S, delta, t_s):
+    return [(1/2)*sqrt(2)*psi*(r_S - 1)/(sqrt(pi)*p**(1/4)*t_s*sqrt(d + delta))]
 
 
 FORMULAS = _table.formulas
