@@ -217,6 +217,13 @@ EXAMPLES = {
     "formulas.special_subset_gain": lambda _: dict(N=3),
     "formulas.stability_limit_gain": lambda _: dict(delta=0.2),
     "formulas.w_damped": lambda _: dict(psi=0.01, delta=0.2, t_s=0.01),
+    # -- tracking, stick-slip and friction compensation (fricsym.formulas.ch7)
+    "formulas.critical_velocity_continuous": lambda _: dict(p=0.3, psi=0.3, d=0.2, r_S=2.0, t_s=1.0, delta=0.1),
+    "formulas.critical_velocity_sampled": lambda _: dict(
+        p=0.3, psi=0.3, d=0.5, r_S=2.0, t_s=1.0, delta=0.1, psi_hat=0.1
+    ),
+    "formulas.critical_initial_position_compensated": lambda _: dict(p=0.5, psi=0.01, psi_hat=0.005),
+    "formulas.largest_safe_compensation": lambda _: dict(p=0.5, psi=0.01, x0=0.05),
 }
 
 _OUTPUT = "a result container the package fills from checked input; its fields are output, not user input"

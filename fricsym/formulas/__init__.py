@@ -37,6 +37,8 @@ period (``eta``, ``phase``): ``W_damped(p, delta, t_s)``, ``reversal_fraction(de
 delta)``, kept in the order in which existing code calls it positionally.
 """
 
+from typing import TYPE_CHECKING as _TYPE_CHECKING
+
 from .._numeric import NumericFormula
 from . import ch3, ch4, ch5, ch6, ch7
 from ._generated import *  # noqa: F403 - the generated module's __all__: every public formula
@@ -76,6 +78,9 @@ from .ch7 import (
     largest_safe_compensation,
 )
 
+if _TYPE_CHECKING:  # the derive layer imports sympy: only for the annotation
+    from ..derive.spec import FormulaSpec
+
 _COMPOSITES = tuple(
     name for module in (ch3, ch4, ch5, ch6, ch7) for name in module.__all__ if callable(getattr(module, name))
 )
@@ -86,7 +91,7 @@ def names() -> list[str]:
     return sorted({n for n, f in _GENERATED.items() if f.public} | set(_COMPOSITES))
 
 
-def specs():
+def specs() -> dict[str, FormulaSpec]:
     """All published FormulaSpec objects, keyed by name (imports sympy and the derive layer)."""
     from .._lambdify import specs as _specs
 
@@ -97,5 +102,5 @@ def specs():
 __all__ = [*names(), "formula", "names", "specs", "NumericFormula", "ch3", "ch4", "ch5", "ch6", "ch7"]
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return __all__

@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '1234b22d496ca12ee0dbc9587c84f9689abd110c0a45465ee7eccafd02efb139'
+SOURCE_HASH = '0ac6190ebdf845fcc16504ff862fe69adb86df482e96d4491ffbe454b075576a'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh

@@ -42,6 +42,8 @@ _PHASE_STEPS = 64
 _DECAYED = 1e-17
 #: speeds sampled per branch of the break-away sample before the bisection
 _BRANCH_POINTS = 32
+#: halvings of the break phase towards 0 after the uniform points of a branch
+_REFINE = 20
 #: most branches (break-away samples) scanned before giving up
 _MAX_BRANCHES = 20_000
 
@@ -84,7 +86,7 @@ def critical_velocity_continuous(
     cos χ − c sin χ = e^{−cχ} (``derive_continuous_critical_velocity``; the phase of the next
     velocity minimum). ζ ≥ 1: 0 (no velocity minimum after the break-away); ζ = 0: inf.
     ``method="small_damping"``: (f_S − f_C)/√(4π ζ k_p m), its leading term as ζ → 0 (relative
-    error measured in tests: below 5 % for ζ <= 0.01, 30 % at ζ = 0.2).
+    error measured in tests: 3.1 ζ for ζ <= 0.01, 31 % at ζ = 0.1, 72 % at ζ = 0.2).
 
     Valid while k_d V_c < f_S (the body is stuck when the pull starts). t_s only sets the
     units of the groups: the continuous model has no sampling.
@@ -160,62 +162,70 @@ def _sampled_velocities(p: float, d: float, delta: float) -> tuple[np.ndarray, n
 
 
 def _sampled_one(p: float, psi: float, d: float, r_S: float, t_s: float, delta: float, psi_hat: float) -> float:
-    """critical_velocity_sampled for one system (scalars)."""
+    """critical_velocity_sampled for one system (scalars).
+
+    In the groups (m = 1 units): q = (r_S psi − d V t_s)/(p V t_s) samples to the break-away,
+    j_b = max(⌊q⌋ + 1, 0), θ = j_b − q. For a fixed j_b = J the speeds form a branch on which
+    1/V is linear in q, and θ runs over (0, 1] (over (0, d/p) for J = 0, V > r_S psi/(d t_s)).
+    The branches are scanned from the fastest down, each on a grid uniform in q, until a
+    sampled velocity reaches 0; the boundary is then bisected.
+    """
     if not pd_stable(p, d, delta=delta):
         return math.inf  # the sliding state itself is unstable: it never slides smoothly
     a, c, g = _sampled_velocities(p, d, delta)
     drop = (r_S - 1.0) * psi + psi_hat  # (f_S − f_C + f̂_C) t_s²/m
+    numerator = c * drop + p * psi_hat * g  # p t_s v_n = V t_s D_n(θ) − numerator
 
-    def lowest(speed: float, breaks: int) -> float:
-        """min_n p t_s v_n [m] after the break-away at the sample ``breaks`` at the ramp speed
-        ``speed`` = V t_s [m]."""
-        theta = breaks - (r_S * psi - d * speed) / (p * speed)  # the break phase j_b − q
-        return float(np.min(p * speed * (1.0 - a) + c * ((d + delta - theta * p) * speed - drop) - p * psi_hat * g))
+    def denominator(theta: float) -> np.ndarray:
+        return p * (1.0 - a) + c * (d + delta - p * theta)
 
-    def bound(theta: float) -> float:
-        """sup_n V_n(theta) t_s: above it the motion is smooth for this break phase."""
-        denominator = p * (1.0 - a) + c * (d + delta - p * theta)
-        numerator = c * drop + p * psi_hat * g
-        if np.any((denominator <= 0.0) & (numerator >= 0.0)):
-            return math.inf
-        positive = denominator > 0.0
-        return float(np.max(numerator[positive] / denominator[positive], initial=0.0))
+    def speed_at(q: float) -> float:
+        """V t_s [m] at which the break-away comes q samples after the start."""
+        return r_S * psi / (p * q + d)
 
-    def branch_top(breaks: int) -> float:
-        """The largest V t_s [m] that breaks away at the sample ``breaks`` >= 1 (q = breaks − 1)."""
-        denominator = p * (breaks - 1) + d
-        return r_S * psi / denominator if denominator > 0.0 else math.inf
+    def lowest(q: float, breaks: int) -> float:
+        """min_n p t_s v_n [m] after the break-away at the sample ``breaks``, q samples after the start."""
+        return float(np.min(speed_at(q) * denominator(breaks - q) - numerator))
 
-    # theta lies in (0, 1] (in (0, d/p) when the damper alone breaks the body loose at t = 0);
-    # V_n is linear-fractional in theta, so its supremum over theta is at an end
-    top = max(bound(0.0), bound(max(1.0, d / p)))
-    if top == 0.0:
-        return 0.0  # smooth at every speed
-    if not math.isfinite(top):
-        return math.inf
-    upper = top * (1.0 + 1e-9)
-    q = (r_S * psi - d * upper) / (p * upper)
-    breaks = max(math.floor(q) + 1, 0)
+    # as V -> inf, theta -> d/p (d > 0: the damper alone breaks the body loose) or 1 (d = 0)
+    theta_fast = d / p if d > 0.0 else 1.0
+    if np.any(denominator(theta_fast) < 0.0):
+        return math.inf  # it sticks again at arbitrarily high speeds
+    theta_most = max(1.0, d / p)
+    # D_n is linear in theta: >= 0 at both ends is > 0 inside (theta = 0 itself is never reached)
+    if np.all(numerator <= 0.0) and np.all(denominator(0.0) >= 0.0) and np.all(denominator(theta_most) >= 0.0):
+        return 0.0  # every sampled velocity is > 0 at every speed and break phase: always smooth
+    # the fastest branch: J = 0 (d > 0, theta in (0, d/p)) or J = 1 (d = 0, theta in (0, 1)), V = inf excluded
+    breaks, theta_top, bounded = (0, d / p, False) if d > 0.0 else (1, 1.0, False)
+    positive = (denominator(0.0) > 0.0) & (denominator(theta_most) > 0.0)
+    if np.all(positive | (numerator < 0.0)):
+        # above sup_n V_n(theta) for both ends of theta (V_n is linear-fractional in theta) every
+        # break phase is smooth: start the scan there
+        top = max(float(np.max(numerator[positive] / denominator(t)[positive], initial=0.0)) for t in (0.0, theta_most))
+        q = (r_S * psi / (top * (1.0 + 1e-9)) - d) / p
+        if q >= 0.0:
+            breaks = math.floor(q) + 1
+            theta_top, bounded = breaks - q, True
     for _ in range(_MAX_BRANCHES):
-        # speeds of this break-away sample: (branch_top(breaks + 1), branch_top(breaks)]
-        lower = branch_top(breaks + 1) if breaks >= 1 else r_S * psi / d
-        upper = min(upper, branch_top(breaks)) if breaks >= 1 else upper
-        grid = np.linspace(upper, lower, _BRANCH_POINTS + 1)[:-1]  # from the top, lower end excluded
-        sticks = [i for i, speed in enumerate(grid) if lowest(float(speed), breaks) <= 0.0]
-        if sticks:
-            i = sticks[0]
-            if i == 0:
-                return float(grid[0]) / t_s
-            hi, lo = float(grid[i - 1]), float(grid[i])  # lowest(hi) > 0 >= lowest(lo)
-            while hi - lo > 1e-13 * hi:
-                middle = 0.5 * (lo + hi)
-                if lowest(middle, breaks) <= 0.0:
-                    lo = middle
-                else:
-                    hi = middle
-            return lo / t_s
-        breaks += 1
-        upper = lower
+        # from the fastest speed down: theta from its top towards 0, refined geometrically near 0
+        uniform = theta_top * (1.0 - np.arange(_BRANCH_POINTS) / _BRANCH_POINTS)
+        thetas = np.concatenate([uniform if bounded else uniform[1:], uniform[-1] * 0.5 ** np.arange(1, _REFINE + 1)])
+        previous = None
+        for theta in thetas:
+            q = breaks - float(theta)
+            if lowest(q, breaks) <= 0.0:
+                if previous is None:
+                    return speed_at(q) / t_s  # at the branch's fastest end (theta = 1)
+                fast, slow = previous, q  # smooth at q = fast, sticks at q = slow
+                while slow - fast > 1e-15 * max(abs(slow), 1.0):
+                    middle = 0.5 * (fast + slow)
+                    if lowest(middle, breaks) <= 0.0:
+                        slow = middle
+                    else:
+                        fast = middle
+                return speed_at(slow) / t_s
+            previous = q
+        breaks, theta_top, bounded = breaks + 1, 1.0, True
     raise RuntimeError(f"critical_velocity_sampled: no stick-slip found within {_MAX_BRANCHES} break-away samples")
 
 
