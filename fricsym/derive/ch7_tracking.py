@@ -19,14 +19,14 @@ the one-period map of §5.1 (``ch5_viscous_friction.derive_one_period_map``, wit
   loop about the sliding state, and within a period the velocity is monotone (b ≥ 0), so the
   motion stays smooth iff every sampled velocity after the break-away is > 0. With the break
   at the sample j_b = ⌊q⌋ + 1, q = (f_S − k_d V)/(k_p V t_s), and the break phase
-  θ = j_b − q ∈ (0, 1], the n-th velocity is linear in V: it is > 0 iff V > V_n(θ), a ratio of
+  θ = j_b − q ∈ (0, 1], the n-th velocity is linear in V: it is > 0 iff V > Vn(θ), a ratio of
   entries of the n-th power of the loop map (``derive_sampled_sliding_velocity``; exact). The
   sampled critical velocity follows from it in ``fricsym.formulas.ch7``;
 * the classic continuous spring–block result (mass m, spring k_p and damper k_d pulled at V,
   static f_S, kinetic f_C, damping b): the motion after the break-away sticks again iff the next
   minimum of the velocity reaches 0; at the critical speed the phase χ = ω_d t of that minimum
   solves cos χ − c sin χ = e^{−c χ}, c = ζ/√(1 − ζ²), ζ = (k_d + b)/(2 √(k_p m)), and
-  V_c = (f_S − f_C)/k_p · ω_d e^{−c χ}/(−sin χ); for small damping V_c ≈ (f_S − f_C)/√(4π ζ k_p m);
+  Vc = (f_S − f_C)/k_p · ω_d e^{−c χ}/(−sin χ); for small damping Vc ≈ (f_S − f_C)/√(4π ζ k_p m);
 * friction compensation in regulation (P control): the sliding centre moves to
   −s (f_C − f̂_C)/k_p, and at rest the compensation is off (sgn 0 = 0), so the body still sticks
   while |k_p x| ≤ f_S: the final error band is |x| ≤ f_S/k_p whatever f̂_C.
@@ -164,7 +164,7 @@ def derive_sliding_stability() -> sp.Expr:
 
 @cache
 def derive_sampled_sliding_velocity() -> sp.Expr:
-    """The ramp speed V_n(θ) at which the n-th sampled velocity after the break-away is 0.
+    """The ramp speed Vn(θ) at which the n-th sampled velocity after the break-away is 0.
 
     PD control (f̂_C included) started at rest at x = 0 on the ramp r_j = V t_j. At rest the
     force is u_j = k_p V t_j + k_d V (no compensation: sgn 0 = 0); it breaks the body loose at
@@ -174,8 +174,8 @@ def derive_sampled_sliding_velocity() -> sp.Expr:
     period lacks the compensation, so ε_1 = N ξ_0 − B f̂_C and ε_n = N^{n−1} ε_1. In the
     scaled state (x, t_s v) let a_n, c_n be the (2, 2), (2, 1) entries of the scaled N^n and g_n
     the second entry of N^{n−1} times the scaled response to a unit held force (all of §5.3's
-    PD map): t_s v_n = t_s V (1 − a_n) + c_n ξ_0 − psi_hat g_n. v_n > 0 iff V > V_n where this
-    is > 0 (solved here for V). Returns V_n t_s in p, psi, psi_hat, d, δ, r_S, θ, a_n, c_n, g_n.
+    PD map): t_s v_n = t_s V (1 − a_n) + c_n ξ_0 − psi_hat g_n. v_n > 0 iff V > Vn where this
+    is > 0 (solved here for V). Returns Vn t_s in p, psi, psi_hat, d, δ, r_S, θ, a_n, c_n, g_n.
     """
     e_ss = derive_tracking_error()  # in the groups
     # k_p r_{j_b} = f_S − k_d V + θ k_p V t_s, in the groups:
@@ -194,18 +194,19 @@ def derive_continuous_stick_slip() -> tuple[sp.Expr, sp.Symbol, sp.Symbol, sp.Sy
     m ẍ = k_p (V t − x) + k_d (V − ẋ) − b ẋ − f_C while sliding; stuck at x = 0 until the spring
     and damper force k_p V t + k_d V reaches f_S (at t_1). Differentiating, w obeys
     m ẅ + (k_d + b) ẇ + k_p w = 0 with w(t_1) = −V and ẇ(t_1) = (f_S − f_C)/m (from the equation
-    of motion at t_1). Returns w(τ), τ = t − t_1 (``dsolve``), underdamped form.
+    of motion at t_1). Its underdamped general solution e^{−ατ} (C1 cos ω_d τ + C2 sin ω_d τ),
+    checked to solve it for α = (k_d + b)/(2m), ω_d = √(k_p/m − α²), is fitted to these values.
+    Returns (w(τ), V, α, ω_d), τ = t − t_1, with α and ω_d as symbols.
     """
     x = sp.Function("x")
-    V_ = V
-    sliding = sp.Eq(m * x(t).diff(t, 2), k_p * (V_ * t - x(t)) + k_d * (V_ - x(t).diff(t)) - b * x(t).diff(t) - f_C)
-    t_1 = sp.solve(sp.Eq(k_p * V_ * t + k_d * V_, f_S), t)[0]
+    sliding = sp.Eq(m * x(t).diff(t, 2), k_p * (V * t - x(t)) + k_d * (V - x(t).diff(t)) - b * x(t).diff(t) - f_C)
+    t_1 = sp.solve(sp.Eq(k_p * V * t + k_d * V, f_S), t)[0]
     acceleration = sp.solve(sliding, x(t).diff(t, 2))[0].subs({x(t).diff(t): 0, x(t): 0, t: t_1})
     assert sp.simplify(acceleration - (f_S - f_C) / m) == 0
     differentiated = sp.expand(sliding.lhs.diff(t) - sliding.rhs.diff(t))
     w = sp.Function("w")
     homogeneous = differentiated.subs(x(t).diff(t, 3), w(t).diff(t, 2)).subs(x(t).diff(t, 2), w(t).diff(t))
-    homogeneous = homogeneous.subs(x(t).diff(t), w(t) + V_)
+    homogeneous = homogeneous.subs(x(t).diff(t), w(t) + V)
     assert sp.simplify(homogeneous - (m * w(t).diff(t, 2) + (k_d + b) * w(t).diff(t) + k_p * w(t))) == 0
     alpha, omega_d = sp.symbols("alpha omega_d", positive=True)  # (k_d + b)/(2m), damped frequency
     general = sp.exp(-alpha * t) * (sp.Symbol("C1") * sp.cos(omega_d * t) + sp.Symbol("C2") * sp.sin(omega_d * t))
@@ -213,26 +214,26 @@ def derive_continuous_stick_slip() -> tuple[sp.Expr, sp.Symbol, sp.Symbol, sp.Sy
     on_roots = check.subs({alpha: (k_d + b) / (2 * m), omega_d: sp.sqrt(k_p / m - (k_d + b) ** 2 / (4 * m**2))})
     assert sp.simplify(on_roots) == 0
     constants = sp.solve(
-        [general.subs(t, 0) + V_, general.diff(t).subs(t, 0) - acceleration], sp.symbols("C1 C2"), dict=True
+        [general.subs(t, 0) + V, general.diff(t).subs(t, 0) - acceleration], sp.symbols("C1 C2"), dict=True
     )[0]
-    return general.subs(constants), V_, alpha, omega_d
+    return general.subs(constants), V, alpha, omega_d
 
 
 @cache
 def derive_continuous_critical_velocity() -> tuple[sp.Expr, sp.Expr]:
-    """(the phase condition, V_c): cos χ − c sin χ − e^{−cχ} = 0 and V_c in χ, ζ (scaled).
+    """(the phase condition, Vc): cos χ − c sin χ − e^{−cχ} = 0 and Vc in χ, ζ (scaled).
 
     At the critical speed the next minimum of w = ẋ − V after the break-away, at τ*, is w = −V:
     w(τ*) = −V and ẇ(τ*) = 0, two equations linear in (V, f_S − f_C). A non-zero solution needs
     their determinant to vanish (the condition on χ = ω_d τ*, with c = α/ω_d = ζ/√(1 − ζ²));
     V then follows from the second. In the groups: ω t_s = √p, ζ = (d + δ)/(2√p),
-    (f_S − f_C)/k_p = (r_S − 1) psi/p. Returns (residual(χ, ζ), V_c(p, psi, r_S, ζ, χ, t_s)).
+    (f_S − f_C)/k_p = (r_S − 1) psi/p. Returns (residual(χ, ζ), Vc(p, psi, r_S, ζ, χ, t_s)).
     """
-    w, V_, alpha, omega_d = derive_continuous_stick_slip()
+    w, V, alpha, omega_d = derive_continuous_stick_slip()
     drop = sp.Symbol("Delta_f", positive=True)  # f_S − f_C
     w = sp.expand(w.subs(f_S, f_C + drop))
-    W1, W2 = w.coeff(V_), sp.expand(w - w.coeff(V_) * V_).coeff(drop)
-    assert sp.simplify(w - V_ * W1 - drop * W2) == 0
+    W1, W2 = w.coeff(V), sp.expand(w - w.coeff(V) * V).coeff(drop)
+    assert sp.simplify(w - V * W1 - drop * W2) == 0
     c = sp.Symbol("c", positive=True)
     to_phase = {t: chi / omega_d, alpha: c * omega_d}
     rows = [(W1 + 1, W2), (W1.diff(t), W2.diff(t))]
@@ -258,10 +259,10 @@ def derive_continuous_critical_velocity() -> tuple[sp.Expr, sp.Expr]:
 
 @cache
 def derive_continuous_critical_velocity_small_damping() -> sp.Expr:
-    """V_c ≈ (f_S − f_C)/√(4π ζ k_p m), the leading term as ζ → 0, in p, psi, r_S, ζ, t_s.
+    """Vc ≈ (f_S − f_C)/√(4π ζ k_p m), the leading term as ζ → 0, in p, psi, r_S, ζ, t_s.
 
     With χ = 2π − ε and c = γ ε², the condition's leading order (ε²) fixes γ = 1/(4π), so
-    ε = √(4π c); then V_c = (f_S − f_C)/k_p · ω/ε to leading order.
+    ε = √(4π c); then Vc = (f_S − f_C)/k_p · ω/ε to leading order.
     """
     residual, scaled = derive_continuous_critical_velocity()
     eps, gamma = sp.symbols("epsilon gamma", positive=True)
@@ -331,8 +332,8 @@ FORMULAS = formula_table(
         "critical_velocity_continuous_at_phase",
         _velocity_at_phase,
         ("p", "psi", "d", "r_S", "delta", "t_s", "chi"),
-        "V_c [m/s (rad/s)]",
-        r"V_c",
+        "Vc [m/s (rad/s)]",
+        r"Vc",
         "Continuous spring-block critical velocity (f_S - f_C)/k_p omega_d exp(-c chi)/(-sin chi) at the "
         "root chi of stick_slip_phase_residual (use critical_velocity_continuous)",
         {"domains": {**_STICK, "chi": Domain("positive")}, "public": False},
@@ -341,8 +342,8 @@ FORMULAS = formula_table(
         "critical_velocity_continuous_small_damping",
         _small_damping,
         ("p", "psi", "d", "r_S", "delta", "t_s"),
-        "V_c [m/s (rad/s)]",
-        r"V_c^{\zeta \to 0}",
+        "Vc [m/s (rad/s)]",
+        r"Vc^{\zeta \to 0}",
         "Leading term (f_S - f_C)/sqrt(4 pi zeta k_p m) of the continuous critical velocity for small "
         "damping zeta = (k_d + b)/(2 sqrt(k_p m)) (use critical_velocity_continuous(method='small_damping'))",
         {"domains": _STICK, "public": False},

@@ -91,7 +91,7 @@ def names() -> list[str]:
     return sorted({n for n, f in _GENERATED.items() if f.public} | set(_COMPOSITES))
 
 
-def specs() -> dict[str, FormulaSpec]:
+def specs() -> "dict[str, FormulaSpec]":
     """All published FormulaSpec objects, keyed by name (imports sympy and the derive layer)."""
     from .._lambdify import specs as _specs
 

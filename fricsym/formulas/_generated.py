@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '0ac6190ebdf845fcc16504ff862fe69adb86df482e96d4491ffbe454b075576a'
+SOURCE_HASH = 'ae9a72d3c29bd364173c84667d7d3d651b73a1e4c2e268d42819b9ce0ef0f96b'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh

@@ -27,7 +27,7 @@ from .. import _validation as V
 from .._numeric import Relation, formula_function
 from ._table import formula as _formula
 from .ch3 import critical_initial_position
-from .ch5 import _pd_matrix, pd_stable, w_damped
+from .ch5 import W_damped, pd_stable, w_damped
 
 __all__ = [
     "critical_velocity_continuous",
@@ -147,8 +147,12 @@ def _sampled_velocities(p: float, d: float, delta: float) -> tuple[np.ndarray, n
     """(a_n, c_n, g_n), n = 1, 2, ...: the (2, 2) and (2, 1) entries of N^n in the scaled state
     (x, t_s v) and the second entry of N^{n−1} times the response to a unit held force
     (``derive_sampled_sliding_velocity``), until N^n has decayed."""
-    M = _pd_matrix(np.float64(p), np.float64(d), np.float64(delta), 0)
+    # the PD loop map in the scaled state (x, t_s v), as pd_stable builds it: the open loop from
+    # the accurate W_b (its p-free entries) and the response w_b to a unit held force, closed by K
+    open_loop = np.asarray(W_damped(1.0, delta, 1.0), dtype=float)
     force = np.asarray(w_damped(1.0, delta, 1.0), dtype=float)  # (x, t_s v) after a unit psi over t_s
+    A = np.array([[1.0, open_loop[0, 1]], [0.0, open_loop[1, 1]]])
+    M = A + np.outer(force, [-p, -d])
     radius = float(np.max(np.abs(np.linalg.eigvals(M))))
     count = int(min(max(math.log(_DECAYED) / math.log(radius), 8.0), 2_000_000)) + 8
     a, c, g = np.empty(count), np.empty(count), np.empty(count)
@@ -257,7 +261,10 @@ def critical_velocity_sampled(
     the motion slides smoothly into the steady state of ``ramp_tracking_error``. Within a
     period the velocity is monotone, so the sampled velocities decide; each is linear in V
     given the break phase θ = j_b − q (``derive_sampled_sliding_velocity``), and the boundary
-    is found over the branches of the break-away sample j_b (bisection to 1e-13 relative).
+    is found over the branches of the break-away sample j_b, from the fastest down: a scan of
+    32 break phases per branch (with 20 halvings towards θ → 0), then bisection to rounding; a
+    window of stick-slip narrower than the scan's step could be missed (none was in the tests,
+    which check smooth sliding at 40 speeds up to 3 V_c on eight systems).
     Smooth sliding at some speeds below it is possible (the set of smooth speeds is not an
     interval: θ changes with V). Unstable frictionless PD loop (``pd_stable`` false): inf.
     As t_s → 0 at fixed ζ it tends to ``critical_velocity_continuous`` (measured in tests).
