@@ -20,7 +20,7 @@ from .sweep import design
 __all__ = ["main"]
 
 
-def _range(text):
+def _range(text: str) -> tuple[float, float, int | None]:
     """'lo:hi' or 'lo:hi:n' -> (lo, hi, n or None)."""
     parts = text.split(":")
     if len(parts) not in (2, 3):
@@ -37,7 +37,7 @@ def _range(text):
     return lo, hi, n
 
 
-def _parser():
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m fricsym design",
         description="Gain design of a sampled position loop with Coulomb friction, in physical units: per "
@@ -83,15 +83,29 @@ def _parser():
         default=None,
         help="step for the settling runs [m or rad] (default: half the largest safe step)",
     )
+    track = parser.add_argument_group("tracking a ramp")
+    track.add_argument(
+        "--ramp",
+        type=float,
+        default=None,
+        help="speed of a ramp to follow [m/s or rad/s], > 0: adds the tracking error, smooth or stick-slip, "
+        "and the critical velocity per gain (default: no ramp)",
+    )
+    track.add_argument(
+        "--compensation",
+        type=float,
+        default=0.0,
+        help="friction compensation added by the controller [N or N m], >= 0 (default 0)",
+    )
     parser.add_argument("--out", type=Path, required=True, help="output folder (table and figure)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
 
-def _join_negative_values(argv):
+def _join_negative_values(argv: list[str]) -> list[str]:
     """``--J -1`` -> ``--J=-1``: argparse takes a token like ``-431e-7`` for an option, so a
     negative value would never reach the range checks; joined to its option it does."""
-    out = []
+    out: list[str] = []
     for token in argv:
         if out and out[-1].startswith("--") and "=" not in out[-1] and token.startswith("-") and _is_number(token):
             out[-1] = f"{out[-1]}={token}"
@@ -100,7 +114,7 @@ def _join_negative_values(argv):
     return out
 
 
-def _is_number(text):
+def _is_number(text: str) -> bool:
     """A number, or numbers joined by ':' (the LO:HI[:N] of --kp-range)."""
     try:
         [float(part) for part in text.split(":")]
@@ -109,7 +123,7 @@ def _is_number(text):
     return True
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     """``python -m fricsym design``: print the per-gain table, write ``design.csv`` and ``design.png``."""
     parser = _parser()
     args = parser.parse_args(_join_negative_values(_sys.argv[1:] if argv is None else list(argv)))
@@ -139,6 +153,8 @@ def main(argv=None) -> int:
             b=args.b,
             k=args.k,
             quantum=args.quantum,
+            ramp=args.ramp,
+            compensation=args.compensation,
             step=args.step,
             progress=not args.no_progress,
             **static,

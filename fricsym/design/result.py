@@ -4,11 +4,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from .. import _validation as V
 from .limits import GainLimits
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ..simulation.system import SampledOscillator
 
 __all__ = ["DesignResult", "format_cell"]
 
@@ -91,9 +98,24 @@ class DesignResult:
         exact sampled cycle is 5.9 % larger in amplitude and its period 7.3 % shorter; the
         same loop sampled at t_s/4: 2.1 % and 2.6 % (tests/test_design_hunting.py).
     limits : GainLimits
+    ramp : float or None
+        The ramp's speed V [m/s (rad/s)] of the tracking answers (``design(ramp=...)``); None: none.
+    tracking_error : ndarray
+        r - x at the end of the exact ramp run from rest [m (rad)]
+        (``fs.analysis.ramp_response``): the steady tracking error where the ramp is followed
+        smoothly, (f_C - f_hat_C + b V)/k_p for PD control with k = 0; the last lag of the
+        cycle where it stick-slips. NaN without a ramp.
+    tracking_state : ndarray of str
+        How the ramp is followed: ``"smooth"``, ``"stick-slip"``, or for a loop that is not
+        stable without friction ``"growing"``/``"diverged"``/``"reversing"``
+        (``fs.analysis.tracking``); ``""`` without a ramp.
+    critical_velocity : ndarray
+        V_c [m/s (rad/s)] (``fs.analysis.critical_velocity``): the loop stick-slips below it,
+        not above; 0.0 where no speed from 1e-3 f0/t_s on stick-slips, ``inf`` where every
+        speed up to 1e3 f0/t_s does; NaN without a ramp.
     """
 
-    system: object
+    system: SampledOscillator
     rotation: bool
     k_p: np.ndarray
     k_d: np.ndarray
@@ -121,6 +143,10 @@ class DesignResult:
     hunting_frequency_formula: np.ndarray
     hunting_amplitude_formula: np.ndarray
     limits: GainLimits
+    ramp: float | None
+    tracking_error: np.ndarray
+    tracking_state: np.ndarray
+    critical_velocity: np.ndarray
 
     @property
     def position_unit(self) -> str:
@@ -130,7 +156,7 @@ class DesignResult:
     def gain_unit(self) -> str:
         return "N m/rad" if self.rotation else "N/m"
 
-    def feasible(self, step, accuracy=None):
+    def feasible(self, step: float, accuracy: float | None = None) -> np.ndarray:
         """Gains whose largest safe step exceeds ``step`` and whose band is within ``accuracy``.
 
         Parameters
@@ -150,7 +176,7 @@ class DesignResult:
             ok &= self.error_band <= V.check_positive("accuracy", accuracy)
         return ok
 
-    def columns(self):
+    def columns(self) -> list[tuple[str, str, np.ndarray]]:
         """(header, unit, values) of the table's columns."""
         pos, gain = self.position_unit, self.gain_unit
         integral = [("k_i", gain.replace("/", "/(") + " s)", self.k_i)] if np.any(self.k_i > 0) else []
@@ -162,6 +188,15 @@ class DesignResult:
                 ("formula_hunting_amplitude", pos, self.hunting_amplitude_formula),
             ]
             if np.any(self.k_i > 0)
+            else []
+        )
+        tracking = (
+            [
+                ("tracking_error", pos, self.tracking_error),
+                ("tracking", "", self.tracking_state),
+                ("critical_velocity", f"{pos}/s", self.critical_velocity),
+            ]
+            if self.ramp is not None
             else []
         )
         return [
@@ -178,9 +213,10 @@ class DesignResult:
             ("error_band", pos, self.error_band),
             ("linear_stable", "", self.linear_stable),
             *hunting,
+            *tracking,
         ]
 
-    def to_table(self, fmt="text"):
+    def to_table(self, fmt: str = "text") -> str:
         """The per-gain table as text: ``"text"`` (aligned), ``"markdown"`` or ``"csv"``."""
         V.check_choice("fmt", fmt, ("text", "markdown", "csv"))
         cols = self.columns()
@@ -195,7 +231,7 @@ class DesignResult:
         fmt_row = lambda row: "  ".join(cell.rjust(w) for cell, w in zip(row, widths, strict=False))  # noqa: E731
         return "\n".join([fmt_row(head)] + [fmt_row(r) for r in body]) + "\n"
 
-    def plot(self, ax=None):
+    def plot(self, ax: Axes | None = None) -> Figure:
         """Chart in physical units: k_p (log) vs the largest safe step, colour = settling time.
 
         The exact boundary (line), the derived formula (dashed), the error band (shaded:
@@ -208,7 +244,7 @@ class DesignResult:
         if ax is None:
             fig, ax = plt.subplots(figsize=(7.0, 4.0))
         else:
-            fig = ax.figure
+            fig = cast("Figure", ax.figure)  # the figure of a given Axes (a SubFigure's Axes are not drawn here)
         pos = self.position_unit
         finite = np.isfinite(self.largest_step)
         ax.plot(
@@ -309,7 +345,7 @@ class DesignResult:
         return fig
 
 
-def format_cell(value) -> str:
+def format_cell(value: float | str | np.generic) -> str:
     """One table cell: 4 significant digits, "yes"/"no", "-" for NaN and empty text, "inf"."""
     if isinstance(value, (bool, np.bool_)):
         return "yes" if value else "no"

@@ -3,7 +3,8 @@
 Every gain is one pure task (:func:`answer_gain` on a :class:`GainTask`, run through
 ``fricsym.parallel``): the boundary search for the largest step that settles, the derived
 formula beside it, the frictionless loop's stability, and one exact settling run (with
-integral action lengthened until its hunting cycle is decided). The answers come back as a
+integral action lengthened until its hunting cycle is decided), and with a ramp the exact ramp
+run and the critical velocity (``fricsym.analysis.tracking``). The answers come back as a
 :class:`GainAnswers` and :func:`design` gathers them into a :class:`DesignResult`.
 """
 
@@ -11,17 +12,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import _validation as V
+from ..analysis.tracking import MAX_SETTLING_HORIZON as MAX_HORIZON
+from ..analysis.tracking import MIN_SETTLING_HORIZON as MIN_HORIZON
+from ..analysis.tracking import settling_horizon
 from .limits import error_band, gain_limits, loop_eigenvalues
 from .result import DesignResult
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..analysis.hunting import HuntingCycle
+    from ..simulation.system import SampledOscillator
+
 __all__ = ["design", "GainTask", "GainAnswers", "answer_gain", "MIN_HORIZON", "MAX_HORIZON", "MAX_HUNTING_HORIZON"]
 
-#: settling runs: this many sampling periods at least, and at most
-MIN_HORIZON, MAX_HORIZON = 1_000, 200_000
 #: hunting runs (integral action) are doubled from the settling horizon up to this many periods
 MAX_HUNTING_HORIZON = 1_600_000
 
@@ -47,14 +56,17 @@ class GainTask:
     pd_stable : float or None
         ``fs.formulas.pd_stable`` of the gain (1.0/0.0) when already evaluated (all gains at
         once, :func:`design`); None: evaluated by the task where it applies.
+    ramp : float or None
+        The ramp's speed V [m/s (rad/s)] of the tracking answers; None: no ramp run.
     """
 
-    system: object
+    system: SampledOscillator
     step: float | None
     n_samples: int | None
     rtol: float
     largest_step: float | None = None
     pd_stable: float | None = None
+    ramp: float | None = None
 
 
 @dataclass(frozen=True)
@@ -77,32 +89,37 @@ class GainAnswers:
     hunting_amplitude: float = 0.0
     hunting_cycles: int = 0
     hunting_state: str = ""
+    tracking_error: float = math.nan
+    tracking_state: str = ""
+    critical_velocity: float = math.nan
 
 
 def design(
-    m=None,
-    f_C=None,
+    m: float | None = None,
+    f_C: float | None = None,
     *,
-    J=None,
-    tau_C=None,
-    t_s,
-    k_p,
-    k_d=0.0,
-    f_S=None,
-    tau_S=None,
-    delay=0,
-    latency=0.0,
-    b=0.0,
-    k=0.0,
-    k_i=0.0,
-    quantum=0.0,
-    step=None,
-    n_samples=None,
-    rtol=1e-6,
-    progress=False,
-    workers=1,
-    client=None,
-):
+    J: float | None = None,
+    tau_C: float | None = None,
+    t_s: float,
+    k_p: ArrayLike,
+    k_d: ArrayLike = 0.0,
+    f_S: float | None = None,
+    tau_S: float | None = None,
+    delay: int = 0,
+    latency: float = 0.0,
+    b: float = 0.0,
+    k: float = 0.0,
+    k_i: ArrayLike = 0.0,
+    quantum: float = 0.0,
+    ramp: float | None = None,
+    compensation: float = 0.0,
+    step: float | None = None,
+    n_samples: int | None = None,
+    rtol: float = 1e-6,
+    progress: bool = False,
+    workers: int = 1,
+    client: Any = None,
+) -> DesignResult:
     """Per-gain design answers in physical units (``fricsym.design``): safe step, settling, accuracy.
 
     Model: m x'' + b x' + k x + f_C sgn(x') = f_u,j on [t_j, t_j + t_s) (thesis Eqs. 2.16,
@@ -136,6 +153,17 @@ def design(
     quantum : float, optional
         Encoder resolution [m (rad)], >= 0 (2 pi/2000 for 2000 counts/rev); widens the
         band by k_p quantum/2/(k_p + k) (loop quantisation needs the core's ``quantum``).
+    ramp : float, optional
+        Speed V [m/s (rad/s)] of a ramp r(t) = V t to follow, 0 < V < inf: adds per gain the
+        tracking answers of one exact run from rest (``fs.analysis.ramp_response``: the
+        tracking error r - x at its end, and whether it slides smoothly or stick-slips) and
+        the critical velocity (``fs.analysis.critical_velocity`` at ``rtol``, at most 1e-3).
+        Default None: no tracking answers (NaN and "").
+    compensation : float, optional
+        Friction compensation f_hat_C [N (N m)], 0 <= f_hat_C < inf, added as f_hat_C sgn(v)
+        by the controller (``SampledOscillator(compensation=...)``) in every answer; 0
+        (default) leaves the loop as it is. With compensation the largest step is the stop
+        boundary of the variants (``fs.analysis.stop_boundary``) and no formula applies.
     step : float, optional
         Step [m (rad)] for the settling runs, > 0; default half of each gain's largest
         safe step (0.5 rad/m where every step settles).
@@ -188,6 +216,9 @@ def design(
     k = V.check_scalar("k", k, V.check_nonnegative)
     ki = _per_gain("k_i", k_i, gains)
     quantum = V.check_scalar("quantum", quantum, V.check_nonnegative)
+    if ramp is not None:
+        ramp = V.check_scalar("ramp", ramp, V.check_positive)
+    compensation = V.check_scalar("compensation", compensation, V.check_nonnegative)
     if step is not None:
         step = V.check_scalar("step", step, V.check_positive)
     if n_samples is not None:
@@ -195,9 +226,14 @@ def design(
     rtol = V.check_scalar("rtol", rtol, V.check_positive)
     V.check_bool("progress", progress)
     # the newer core's parameters only when asked for: today's core works, a newer one is used
-    extra = {
+    extra: dict[str, Any] = {
         name: value
-        for name, value, default in (("f_S", static, None), ("latency", latency, 0.0), ("quantum", quantum, 0.0))
+        for name, value, default in (
+            ("f_S", static, None),
+            ("latency", latency, 0.0),
+            ("quantum", quantum, 0.0),
+            ("compensation", compensation, 0.0),
+        )
         if value != default
     }
 
@@ -212,7 +248,7 @@ def design(
             k_d=float(kdd),
             delay=delay,
             **extra,
-            **({"k_i": float(kii)} if kii > 0.0 else {}),
+            **_integral(kii),
         )
         for kp, kdd, kii in zip(gains, kd, ki, strict=False)
     ]
@@ -227,27 +263,27 @@ def design(
         except ImportError:  # the bar is a convenience: the sweep runs without it
             pass
 
-    def store(i, answer):
+    def store(i: int, answer: object) -> None:
         answers[i] = answer
         if bar is not None:
             bar.update(1)
 
     from ..parallel import run_chunks
 
-    tasks = (
-        GainTask(sys, step, n_samples, rtol, largest, pd)
+    tasks = [
+        GainTask(sys, step, n_samples, rtol, largest, pd, ramp)
         for sys, largest, pd in zip(systems, _plain_boundaries(systems, rtol), _pd_stable_column(systems), strict=False)
-    )
+    ]
     try:
         run_chunks(answer_gain, tasks, store, workers=workers, client=client)
     finally:
         if bar is not None:
             bar.close()
 
-    def column(name, dtype):
+    def column(name: str, dtype: Any) -> np.ndarray:
         return np.array([getattr(answer, name) for answer in answers], dtype=dtype)
 
-    band = error_band(gains, fric, f_S=static, quantum=quantum, k=k)
+    band = np.asarray(error_band(gains, fric, f_S=static, quantum=quantum, k=k))
     formula_hunt = np.array([_hunting_formula(sys) for sys in systems]).reshape(n, 2)
     floats = {
         name: column(name, float)
@@ -261,6 +297,8 @@ def design(
             "hunting_period",
             "hunting_frequency",
             "hunting_amplitude",
+            "tracking_error",
+            "critical_velocity",
         )
     }
     flags = {name: column(name, bool) for name in ("settled", "diverged", "linear_stable", "hunting")}
@@ -282,6 +320,8 @@ def design(
         hunting_frequency_formula=formula_hunt[:, 0],
         hunting_amplitude_formula=formula_hunt[:, 1],
         limits=gain_limits(mass, t_s, b, k, delay, extra),
+        ramp=ramp,
+        tracking_state=column("tracking_state", object).astype(str),
     )
 
 
@@ -290,6 +330,7 @@ def answer_gain(task: GainTask) -> GainAnswers:
     from .. import formulas
     from ..analysis import critical_initial_position, hunting_cycle, stop_boundary
     from ..analysis.hunting import TOO_SHORT
+    from ..analysis.tracking import critical_velocity, ramp_response
     from ..simulation import SampledOscillator, simulate
 
     sys, step, n_samples, rtol = task.system, task.step, task.n_samples, task.rtol
@@ -310,7 +351,7 @@ def answer_gain(task: GainTask) -> GainAnswers:
         if not stable:
             plain_crit = critical_initial_position(plain, rtol=1e-3)
             top = 4.0 * plain_crit if math.isfinite(plain_crit) else 1e3 * plain.f0
-            horizon = n_samples if n_samples is not None else _horizon(plain, top)
+            horizon = n_samples if n_samples is not None else settling_horizon(plain, top)
             largest = _divergence_boundary(sys, 1.001 * plain.f0, top, horizon, max(rtol, 1e-6))
     elif sys.has_variants:
         # stiction, latency or a quantiser: no escape-region proof, so the boundary is the
@@ -319,7 +360,7 @@ def answer_gain(task: GainTask) -> GainAnswers:
         top = 4.0 * critical_initial_position(plain, rtol=1e-3)
         largest = math.inf
         if math.isfinite(top):
-            horizon = n_samples if n_samples is not None else _horizon(plain, top)
+            horizon = n_samples if n_samples is not None else settling_horizon(plain, top)
             largest = stop_boundary(sys, 1.001 * plain.f0, top, n_samples=horizon, rtol=max(rtol, 1e-6))
     elif task.largest_step is not None:
         largest = task.largest_step
@@ -337,9 +378,9 @@ def answer_gain(task: GainTask) -> GainAnswers:
             sys.p / 2 < sys.d < 2.0 and sys.p_i < float(formulas.pid_integral_gain_limit(sys.p, sys.d))
         )
     x0 = step if step is not None else (0.5 * largest if math.isfinite(largest) else 0.5)
-    horizon = n_samples if n_samples is not None else _horizon(sys, x0)
+    horizon = n_samples if n_samples is not None else settling_horizon(sys, x0)
     tr = simulate(sys, x0, 0.0, n_samples=horizon)
-    hunt = {}
+    hunt: dict[str, Any] = {}
     if integral_action:
         cycle = hunting_cycle(tr)
         if n_samples is None and cycle.state == TOO_SHORT:
@@ -361,6 +402,14 @@ def answer_gain(task: GainTask) -> GainAnswers:
     if tr.stopped:
         settling = float(tr.stop_index) * t_s
         final = abs(float(tr.x[-1]))
+    tracking: dict[str, Any] = {}
+    if task.ramp is not None:
+        response = ramp_response(sys, task.ramp)
+        tracking = dict(
+            tracking_error=response.tracking_error,
+            tracking_state=response.state,
+            critical_velocity=critical_velocity(sys, rtol=min(rtol, 1e-3)).value,
+        )
     return GainAnswers(
         largest_step=largest,
         largest_step_formula=formula_value,
@@ -373,10 +422,11 @@ def answer_gain(task: GainTask) -> GainAnswers:
         settling_time=settling,
         final_error=final,
         **hunt,
+        **tracking,
     )
 
 
-def _plain_boundaries(systems, rtol):
+def _plain_boundaries(systems: list[SampledOscillator], rtol: float) -> list[float | None]:
     """x0_crit [m] of every gain of the plain loop (no integral action, no variants), in one search; None elsewhere.
 
     The same starts and decisions as ``critical_initial_position`` gain by gain
@@ -395,7 +445,7 @@ def _plain_boundaries(systems, rtol):
     return out
 
 
-def _slow_windup_cycle(sys):
+def _slow_windup_cycle(sys: SampledOscillator) -> HuntingCycle | None:
     """The quasi-static cycle (``fs.analysis.hunting.quasi_static_cycle``) where the wind-up is slow; else None.
 
     Where a slip lasts at most QUASI_STATIC_MAX_RATIO of a wind-up (its error is then
@@ -406,14 +456,17 @@ def _slow_windup_cycle(sys):
     """
     from ..analysis.hunting import QUASI_STATIC_MAX_RATIO, quasi_static_cycle
 
-    if not (sys.f_S > sys.f_C and sys.k == 0.0 and sys.quantum == 0.0 and sys.delay == 0 and sys.latency == 0.0):
+    if not (_static(sys) > sys.f_C and sys.k == 0.0 and sys.quantum == 0.0 and sys.delay == 0 and sys.latency == 0.0):
         return None
     found = quasi_static_cycle(sys)
     return found.cycle if found.cycle.hunting and found.ratio <= QUASI_STATIC_MAX_RATIO else None
 
 
-def _pd_stable_column(systems):
-    """``fs.formulas.pd_stable`` (1.0/0.0) of every gain where it applies (k = 0, no latency, k_i = 0), at once; None elsewhere."""
+def _pd_stable_column(systems: list[SampledOscillator]) -> list[float | None]:
+    """``fs.formulas.pd_stable`` (1.0/0.0) of every gain where it applies (k = 0, no latency, k_i = 0), at once.
+
+    None elsewhere.
+    """
     from .. import formulas
 
     where = [i for i, sys in enumerate(systems) if sys.k == 0.0 and sys.latency == 0.0 and sys.k_i == 0.0]
@@ -429,14 +482,14 @@ def _pd_stable_column(systems):
     return out
 
 
-def _hunting_formula(sys):
+def _hunting_formula(sys: SampledOscillator) -> tuple[float, float]:
     """(frequency [Hz], amplitude [m]) of the quasi-static hunting cycle; NaN where it does not apply."""
     from .. import formulas
 
-    if sys.k_i == 0.0 or sys.f_S <= sys.f_C or sys.k != 0.0:
+    if sys.k_i == 0.0 or _static(sys) <= sys.f_C or sys.k != 0.0:
         return math.nan, math.nan
     args = (sys.p, sys.d, sys.delta)
-    ratio = sys.f_S / sys.f_C
+    ratio = _static(sys) / sys.f_C
     try:
         period = float(formulas.hunting_period_quasi_static(*args, sys.p_i, ratio)) * sys.t_s
         amplitude = float(formulas.hunting_amplitude_quasi_static(*args, sys.psi, ratio))
@@ -445,7 +498,7 @@ def _hunting_formula(sys):
     return 1.0 / period, amplitude
 
 
-def _divergence_boundary(sys, lo, hi, horizon, rtol):
+def _divergence_boundary(sys: SampledOscillator, lo: float, hi: float, horizon: int, rtol: float) -> float:
     """The smallest start at rest in [lo, hi] [m] that diverges within ``horizon`` samples.
 
     A scan of 32 log-spaced starts with ``simulate_batch`` (its divergence flag: 1e3 times
@@ -456,7 +509,7 @@ def _divergence_boundary(sys, lo, hi, horizon, rtol):
     from ..analysis.search import first_failure
     from ..simulation import simulate, simulate_batch
 
-    def diverges(starts):
+    def diverges(starts: np.ndarray) -> np.ndarray:
         return np.array([simulate(sys, float(x), 0.0, n_samples=horizon).diverged for x in starts])
 
     return first_failure(
@@ -467,7 +520,17 @@ def _divergence_boundary(sys, lo, hi, horizon, rtol):
     )
 
 
-def _pick(name_a, a, name_b, b, required=True):
+def _integral(k_i: float) -> dict[str, Any]:
+    """The integral gain as a system keyword where it acts (k_i > 0): today's core without it otherwise."""
+    return {"k_i": float(k_i)} if k_i > 0.0 else {}
+
+
+def _static(sys: SampledOscillator) -> float:
+    """f_S [N] (the system sets it to f_C when not given)."""
+    return sys.f_C if sys.f_S is None else sys.f_S
+
+
+def _pick(name_a: str, a: Any, name_b: str, b: Any, required: bool = True) -> tuple[Any, bool]:
     if a is not None and b is not None:
         raise ValueError(f"give {name_a} or {name_b}, not both")
     if a is None and b is None:
@@ -477,7 +540,7 @@ def _pick(name_a, a, name_b, b, required=True):
     return (a, False) if a is not None else (b, True)
 
 
-def _gains(name, value):
+def _gains(name: str, value: ArrayLike) -> np.ndarray:
     if isinstance(value, (str, bytes)):
         raise ValueError(f"{name} must be a real number or an array of real numbers, got the string {value!r}")
     arr = np.atleast_1d(V.as_float_array(name, value)).astype(float)
@@ -488,7 +551,7 @@ def _gains(name, value):
     return arr
 
 
-def _per_gain(name, value, gains):
+def _per_gain(name: str, value: ArrayLike, gains: np.ndarray) -> np.ndarray:
     """A gain >= 0 given as one number for all k_p or one per k_p, as an array like ``gains``."""
     arr = _gains(name, value)
     V.check_nonnegative(name, arr)
@@ -499,7 +562,7 @@ def _per_gain(name, value, gains):
     return arr
 
 
-def _formula_step(sys):
+def _formula_step(sys: SampledOscillator) -> tuple[float, str]:
     """(value [m], name) of the derived critical position where a formula applies."""
     from .. import formulas
     from ..formulas.ch3 import STICKING_ORBIT_RANGE
@@ -524,21 +587,12 @@ def _formula_step(sys):
     return math.nan, ""
 
 
-def _extras_of(sys):
+def _extras_of(sys: SampledOscillator) -> dict[str, Any]:
     """The parameters of a newer core that no derived formula covers, when set."""
     out = {}
-    for name, default in (("latency", 0.0), ("quantum", 0.0), ("k_i", 0.0)):
+    for name, default in (("latency", 0.0), ("quantum", 0.0), ("k_i", 0.0), ("compensation", 0.0)):
         if getattr(sys, name, default) != default:
             out[name] = getattr(sys, name)
     if getattr(sys, "f_S", None) not in (None, getattr(sys, "f_C", None)):
         out["f_S"] = sys.f_S
     return out
-
-
-def _horizon(sys, step):
-    """Samples for a settling run: ~20 half cycles per f0 of step, clipped (a horizon only)."""
-    theta = min(math.sqrt(sys.p), math.pi / 2)  # angle per sample, roughly; a horizon needs no more
-    half = math.pi / theta
-    f0 = sys.f_C / (sys.k_p + sys.k) if sys.f_C > 0 else step
-    n = 20.0 * half * (step / f0 + 5.0)
-    return int(min(MAX_HORIZON, max(MIN_HORIZON, math.ceil(n))))
