@@ -89,7 +89,7 @@ _ENTRY_POINTS = {
 __all__ = sorted({*_SUBMODULES, *_ENTRY_POINTS}) + ["__version__"]
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> object:
     from importlib import import_module
 
     if name in _SUBMODULES:
@@ -103,5 +103,5 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return __all__

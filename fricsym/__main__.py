@@ -14,10 +14,16 @@ import inspect
 import os
 import signal
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import ParamSpec
+
+_P = ParamSpec("_P")
+#: a command's run: (parsed arguments, its parser) -> exit code
+_Run = Callable[[argparse.Namespace, argparse.ArgumentParser], int]
 
 
-def _add_reproduce(rep):
+def _add_reproduce(rep: argparse.ArgumentParser) -> None:
     rep.add_argument("--notebooks", type=Path, default=Path("notebooks"), help="folder of the notebooks")
     rep.add_argument("--out", type=Path, default=Path("build/reproduce"), help="output folder")
     rep.add_argument("--fast", action="store_true", help="coarser grids, same assertions (what the tests use)")
@@ -30,7 +36,7 @@ def _add_reproduce(rep):
     )
 
 
-def _run_reproduce(args, parser) -> int:
+def _run_reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from .reproduce import reproduce
 
     if not args.notebooks.is_dir():
@@ -44,7 +50,7 @@ def _run_reproduce(args, parser) -> int:
     return 0 if all(r.passed for r in results) else 1
 
 
-def _add_formulas(sub):
+def _add_formulas(sub: argparse.ArgumentParser) -> None:
     sub.add_argument("name", nargs="?", help="show one formula in full: docstring and LaTeX")
     sub.add_argument(
         "--internal",
@@ -53,7 +59,7 @@ def _add_formulas(sub):
     )
 
 
-def _run_formulas(args, parser) -> int:
+def _run_formulas(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from . import formulas
     from .book import thesis_equation
 
@@ -79,7 +85,7 @@ def _run_formulas(args, parser) -> int:
     return 0
 
 
-def _add_generate(sub):
+def _add_generate(sub: argparse.ArgumentParser) -> None:
     sub.add_argument(
         "--check",
         action="store_true",
@@ -87,7 +93,7 @@ def _add_generate(sub):
     )
 
 
-def _run_generate(args, parser) -> int:
+def _run_generate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     import tempfile
 
     from ._lambdify import GENERATED, STALE_MESSAGE, write
@@ -107,7 +113,7 @@ def _run_generate(args, parser) -> int:
 
 
 #: command -> (help, set-up of its parser, run)
-COMMANDS = {
+COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], _Run]] = {
     "reproduce": ("execute every chapter notebook headless and summarise its checks", _add_reproduce, _run_reproduce),
     "formulas": (
         "list the formulas: signature, whether .latex() exists, thesis equation",
@@ -122,12 +128,12 @@ COMMANDS = {
 }
 
 
-def _closed_pipe_ends_quietly(run):
+def _closed_pipe_ends_quietly(run: Callable[_P, int]) -> Callable[_P, int]:
     """A reader that stops reading (``python -m fricsym formulas | head``) ends the command
     quietly: exit status 141 (128 + SIGPIPE, as a shell tool killed by it), no traceback."""
 
     @functools.wraps(run)
-    def quietly(*args, **kwargs):
+    def quietly(*args: _P.args, **kwargs: _P.kwargs) -> int:
         try:
             status = run(*args, **kwargs)
             sys.stdout.flush()  # what is still buffered meets the closed pipe here, not at exit
@@ -141,7 +147,7 @@ def _closed_pipe_ends_quietly(run):
 
 
 @_closed_pipe_ends_quietly
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["design"]:  # the design command parses its own options (python -m fricsym design --help)
         from .design.cli import main as design_main

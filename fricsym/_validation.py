@@ -12,9 +12,12 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable, Collection
 from numbers import Real
+from typing import Any, Literal, Protocol, TypeVar, overload
 
 import numpy as np
+from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 __all__ = [
     "as_float_array",
@@ -32,8 +35,26 @@ __all__ = [
     "check_path",
 ]
 
+#: a float array, the numeric type of the package's vectorised inputs and results
+FloatArray = NDArray[np.float64]
+#: what a vectorised check or formula returns: a float for a scalar input, a float array otherwise
+FloatOrArray = float | FloatArray
 
-def as_float_array(name: str, value) -> np.ndarray:
+_T = TypeVar("_T")
+
+
+class _HeldSampleSystem(Protocol):
+    """What ``check_initial`` reads of a system (``fricsym.simulation.System``; no import: lowest layer)."""
+
+    @property
+    def holds_previous_sample(self) -> bool: ...
+    @property
+    def delay(self) -> int: ...
+    @property
+    def latency(self) -> float: ...
+
+
+def as_float_array(name: str, value: object) -> FloatArray:
     """Return ``value`` as a float array; reject non-numbers (TypeError) and non-finite entries (ValueError)."""
     arr = _as_float(name, value)
     if not np.all(np.isfinite(arr)):
@@ -41,11 +62,11 @@ def as_float_array(name: str, value) -> np.ndarray:
     return arr
 
 
-def _as_float(name: str, value) -> np.ndarray:
+def _as_float(name: str, value: object) -> FloatArray:
     """``value`` as a float array, or TypeError: strings, bytes, complex numbers, bools and
     non-numeric objects are not real numbers."""
 
-    def not_a_number():  # the message only on failure: repr of a large array costs more than the check
+    def not_a_number() -> TypeError:  # the message only on failure: repr of a large array costs more than the check
         return TypeError(f"{name} must be a real number or an array of real numbers, got {value!r}")
 
     if value is None or isinstance(value, (str, bytes, bytearray, bool, np.bool_, complex, np.complexfloating)):
@@ -72,20 +93,38 @@ def _as_float(name: str, value) -> np.ndarray:
 _NOT_REAL = (str, bytes, bytearray, bool, np.bool_, complex, np.complexfloating)
 
 
-def as_result(out, dtype=None):
+@overload
+def as_result(out: ArrayLike, dtype: type[float]) -> FloatOrArray: ...
+@overload
+def as_result(out: ArrayLike, dtype: None = None) -> Any: ...  # the scalar's kind follows out's dtype
+
+
+def as_result(out: ArrayLike, dtype: DTypeLike | None = None) -> Any:
     """A computed result as the caller gets it: a 0-d array as a Python scalar of its kind
     (float, complex or bool), any other array as it is (converted to ``dtype`` if given)."""
     out = np.asarray(out, dtype=dtype)
     return out.item() if out.ndim == 0 else out
 
 
-def check_finite(name: str, value):
+@overload
+def check_finite(name: str, value: float) -> float: ...
+@overload
+def check_finite(name: str, value: object) -> FloatOrArray: ...
+
+
+def check_finite(name: str, value: object) -> FloatOrArray:
     """Finite real number or array; returns a float (scalar) or float array."""
     arr = as_float_array(name, value)
     return as_result(arr)
 
 
-def check_positive(name: str, value):
+@overload
+def check_positive(name: str, value: float) -> float: ...
+@overload
+def check_positive(name: str, value: object) -> FloatOrArray: ...
+
+
+def check_positive(name: str, value: object) -> FloatOrArray:
     """Finite and > 0."""
     arr = as_float_array(name, value)
     bad = arr <= 0
@@ -94,7 +133,13 @@ def check_positive(name: str, value):
     return as_result(arr)
 
 
-def check_nonnegative(name: str, value):
+@overload
+def check_nonnegative(name: str, value: float) -> float: ...
+@overload
+def check_nonnegative(name: str, value: object) -> FloatOrArray: ...
+
+
+def check_nonnegative(name: str, value: object) -> FloatOrArray:
     """Finite and >= 0."""
     arr = as_float_array(name, value)
     bad = arr < 0
@@ -103,7 +148,13 @@ def check_nonnegative(name: str, value):
     return as_result(arr)
 
 
-def check_open_interval(name: str, value, low: float, high: float):
+@overload
+def check_open_interval(name: str, value: float, low: float, high: float) -> float: ...
+@overload
+def check_open_interval(name: str, value: object, low: float, high: float) -> FloatOrArray: ...
+
+
+def check_open_interval(name: str, value: object, low: float, high: float) -> FloatOrArray:
     """Finite and strictly inside (low, high)."""
     arr = as_float_array(name, value)
     bad = (arr <= low) | (arr >= high)
@@ -112,7 +163,13 @@ def check_open_interval(name: str, value, low: float, high: float):
     return as_result(arr)
 
 
-def check_closed_interval(name: str, value, low: float, high: float):
+@overload
+def check_closed_interval(name: str, value: float, low: float, high: float) -> float: ...
+@overload
+def check_closed_interval(name: str, value: object, low: float, high: float) -> FloatOrArray: ...
+
+
+def check_closed_interval(name: str, value: object, low: float, high: float) -> FloatOrArray:
     """Finite and inside [low, high] (both ends included)."""
     arr = as_float_array(name, value)
     bad = (arr < low) | (arr > high)
@@ -121,7 +178,9 @@ def check_closed_interval(name: str, value, low: float, high: float):
     return as_result(arr)
 
 
-def check_scalar(name: str, value, check=None, *, hint: str = ""):
+def check_scalar(
+    name: str, value: object, check: Callable[[str, object], FloatOrArray] | None = None, *, hint: str = ""
+) -> float:
     """One real number (not an array): ``check(name, value)`` (default ``check_finite``) as a float.
 
     The one "must be a single number" test of the package; ``hint`` is appended to the
@@ -134,7 +193,50 @@ def check_scalar(name: str, value, check=None, *, hint: str = ""):
     return value
 
 
-def check_initial(sys, x0, v0, x_prev, v_prev, scalar=True, names=("x0", "v0", "x_prev", "v_prev")):
+_Names = tuple[str, str, str, str]
+
+
+@overload
+def check_initial(
+    sys: _HeldSampleSystem,
+    x0: object,
+    v0: object,
+    x_prev: object,
+    v_prev: object,
+    scalar: Literal[True] = True,
+    names: _Names = ...,
+) -> tuple[float, float, float, float]: ...
+@overload
+def check_initial(
+    sys: _HeldSampleSystem,
+    x0: object,
+    v0: object,
+    x_prev: object,
+    v_prev: object,
+    scalar: Literal[False],
+    names: _Names = ...,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]: ...
+@overload
+def check_initial(
+    sys: _HeldSampleSystem,
+    x0: object,
+    v0: object,
+    x_prev: object,
+    v_prev: object,
+    scalar: bool,
+    names: _Names = ...,
+) -> tuple[FloatOrArray, FloatOrArray, FloatOrArray, FloatOrArray]: ...
+
+
+def check_initial(
+    sys: _HeldSampleSystem,
+    x0: object,
+    v0: object,
+    x_prev: object,
+    v_prev: object,
+    scalar: bool = True,
+    names: _Names = ("x0", "v0", "x_prev", "v_prev"),
+) -> tuple[FloatOrArray, FloatOrArray, FloatOrArray, FloatOrArray]:
     """The initial state (x0 [m], v0 [m/s]) and the held sample (default: the initial state).
 
     Single numbers when ``scalar`` (for ``simulate``), float arrays otherwise. The held
@@ -142,7 +244,7 @@ def check_initial(sys, x0, v0, x_prev, v_prev, scalar=True, names=("x0", "v0", "
     names, used in the messages.
     """
 
-    def check(name, value):
+    def check(name: str, value: object) -> FloatOrArray:
         if scalar:
             return check_scalar(name, value, hint="use simulate_batch for arrays")
         return as_float_array(name, value)
@@ -160,7 +262,7 @@ def check_initial(sys, x0, v0, x_prev, v_prev, scalar=True, names=("x0", "v0", "
     return x0, v0, x_prev, v_prev
 
 
-def check_rtol(rtol, name: str = "rtol"):
+def check_rtol(rtol: object, name: str = "rtol") -> float:
     """A relative tolerance of a search: one number in [1e-12, 0.1) (finer is below rounding)."""
     rtol = check_finite(name, rtol)
     if not isinstance(rtol, float) or not 1e-12 <= rtol < 0.1:
@@ -168,7 +270,7 @@ def check_rtol(rtol, name: str = "rtol"):
     return rtol
 
 
-def check_choice(name: str, value, choices):
+def check_choice(name: str, value: _T, choices: Collection[_T]) -> _T:
     """``value`` must be one of ``choices``."""
     try:
         known = value in choices
@@ -180,35 +282,36 @@ def check_choice(name: str, value, choices):
     return value
 
 
-def check_text(name: str, value) -> str:
+def check_text(name: str, value: object) -> str:
     """``value`` must be a string (a name, a delimiter); anything else is a TypeError naming it."""
     if not isinstance(value, str):
         raise TypeError(f"{name} must be a string, got {value!r}")
     return value
 
 
-def check_path(name: str, value):
+def check_path(name: str, value: object) -> str | os.PathLike[str]:
     """``value`` must name a file: a string or a path-like object (TypeError naming it otherwise)."""
     if not isinstance(value, (str, os.PathLike)):
         raise TypeError(f"{name} must be a file path (a str or a pathlib.Path), got {value!r}")
     return value
 
 
-def check_bool(name: str, value) -> bool:
+def check_bool(name: str, value: object) -> bool:
     """``value`` must be True or False (a bool or numpy bool; 0, 1 and strings are refused)."""
     if not isinstance(value, (bool, np.bool_)):
         raise TypeError(f"{name} must be True or False, got {value!r}")
     return bool(value)
 
 
-def check_int(name: str, value, low: int | None = None, high: int | None = None) -> int:
+def check_int(name: str, value: object, low: int | None = None, high: int | None = None) -> int:
     """An integer (bools rejected) inside [low, high]."""
     # True is an int to Python, not a count to a user
     if isinstance(value, (str, bytes, bytearray, bool, np.bool_, complex, np.complexfloating)) or value is None:
         raise TypeError(f"{name} must be an integer, got {value!r}")
     if not isinstance(value, (int, np.integer)):
         if isinstance(value, Real) and math.isfinite(float(value)) and float(value).is_integer():
-            value = int(value)
+            # the stubs' numbers.Real declares no __int__; every concrete Real (Fraction, numpy's floats) has one
+            value = int(value)  # type: ignore[call-overload]
         else:
             raise ValueError(f"{name} must be an integer, got {value!r}")
     value = int(value)
@@ -219,7 +322,7 @@ def check_int(name: str, value, low: int | None = None, high: int | None = None)
     return value
 
 
-def _show(arr: np.ndarray, bad: np.ndarray) -> str:
+def _show(arr: FloatArray, bad: NDArray[np.bool_]) -> str:
     """The first offending entry, with its index, so a user finds it in a long array."""
     if arr.ndim == 0:
         return repr(float(arr))

@@ -14,9 +14,16 @@ objects for the thesis' setups: :func:`disk_model` (Eqs. 2.21/2.22) and
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from numpy.typing import ArrayLike
 
 from . import _validation as V
+
+if TYPE_CHECKING:  # imported where used, at run time (the tables load no simulator)
+    from .simulation import SampledOscillator
 
 __all__ = [
     "Quantity",
@@ -81,10 +88,10 @@ class Quantity:
         return self.status != PRINTED
 
 
-class ParameterSet(dict):
+class ParameterSet(dict[str, Quantity]):
     """A named table of :class:`Quantity` objects (a dict keyed by symbol)."""
 
-    def __init__(self, title: str, quantities):
+    def __init__(self, title: str, quantities: Iterable[Quantity]):
         super().__init__((q.symbol, q) for q in quantities)
         self.title = title
 
@@ -94,11 +101,11 @@ class ParameterSet(dict):
             raise ValueError(f"{self.title}: {symbol} was lost in the thesis extraction and has no value")
         return q.value
 
-    def rows(self):
+    def rows(self) -> list[tuple[str, str, str, str, str]]:
         """(symbol, display value, status, source, note) rows for a table."""
         return [(q.symbol, q.display, q.status, q.source, q.note) for q in self.values()]
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         body = "\n".join(f"  {s:<16} {d:<18} {st:<13} {src}" for s, d, st, src, _ in self.rows())
         return f"{self.title}\n{body}"
 
@@ -177,7 +184,7 @@ FIG_2_10 = {"stopped": (1.090, 1.150, 1.288), "diverged": (1.301, 1.382), "t_s":
 FIG_2_12 = {"phi0": 1.0, "f0": 0.05, "omega_n": 2 * math.pi, "t_end": 5.0}
 
 
-def proportional_gain(kappa):
+def proportional_gain(kappa: ArrayLike) -> V.FloatOrArray:
     """k_p [N m/rad] realised by the controller gain κ on encoder counts, Thesis Eq. (2.20).
 
     Uses the derived formula ``fs.formulas.proportional_gain_from_kappa`` with the motor
@@ -196,7 +203,7 @@ def proportional_gain(kappa):
     )
 
 
-def disk_model(tau_C: float, *, delay: int = 0, kappa: float | None = None):
+def disk_model(tau_C: float, *, delay: int = 0, kappa: float | None = None) -> SampledOscillator:
     """The rotating-disk model, Thesis Eq. (2.22) (``delay=0``) or Eq. (2.21) (``delay=1``).
 
     J φ̈ + τ_C sgn(φ̇) = −k_p φ(t_{j−d}), J = 431 g cm², t_s = 10 ms, k_p from κ = 0.5
@@ -211,7 +218,9 @@ def disk_model(tau_C: float, *, delay: int = 0, kappa: float | None = None):
     )
 
 
-def pendulum_model(tau_C: float, J: float, k_t: float, *, delay: int = 1, kappa: float | None = None):
+def pendulum_model(
+    tau_C: float, J: float, k_t: float, *, delay: int = 1, kappa: float | None = None
+) -> SampledOscillator:
     """The pendulum model, Thesis Eq. (2.16): J φ̈ + k_t φ + τ_C sgn(φ̇) = −k_p φ(t_{j−1}).
 
     t_s = 5 ms and k_p from κ = 2.8 (Table 2.2). J, k_t and τ_C were lost in the
@@ -231,5 +240,5 @@ def pendulum_model(tau_C: float, J: float, k_t: float, *, delay: int = 1, kappa:
     )
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return __all__

@@ -7,7 +7,21 @@ Each function takes the data it draws and an optional matplotlib ``Axes`` and re
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import ArrayLike
+
+from ._validation import FloatArray
+
+if TYPE_CHECKING:  # matplotlib and the friction laws load when a figure is drawn
+    from matplotlib.axes import Axes
+    from matplotlib.axis import Axis
+    from matplotlib.figure import Figure
+    from matplotlib.text import Text
+
+    from .friction import StaticFrictionLaw
 
 __all__ = [
     "sliding_oscillator_figure",
@@ -20,7 +34,7 @@ __all__ = [
 ]
 
 
-def _axes(ax):
+def _axes(ax: Axes | None) -> Axes:
     if ax is None:
         import matplotlib.pyplot as plt
 
@@ -28,7 +42,17 @@ def _axes(ax):
     return ax
 
 
-def sliding_oscillator_figure(t, phi, staircase, envelope, *, phi0, f0, omega_n, ax=None):
+def sliding_oscillator_figure(
+    t: ArrayLike,
+    phi: ArrayLike,
+    staircase: FloatArray,
+    envelope: FloatArray,
+    *,
+    phi0: float,
+    f0: float,
+    omega_n: float,
+    ax: Axes | None = None,
+) -> Axes:
     """Fig. 2.12: φ(t) of the sliding oscillator with ±φ(t) (2.25) and ±Φ(t) (2.26)."""
     ax = _axes(ax)
     ax.plot(t, phi, color="C0", lw=1.6, label=r"$\varphi(t)$, Eq. (2.24)")
@@ -46,7 +70,15 @@ def sliding_oscillator_figure(t, phi, staircase, envelope, *, phi0, f0, omega_n,
     return ax
 
 
-def time_history(t, x, *, ax=None, label=None, sampled=None, **style):
+def time_history(
+    t: ArrayLike,
+    x: ArrayLike,
+    *,
+    ax: Axes | None = None,
+    label: str | None = None,
+    sampled: tuple[ArrayLike, ArrayLike] | None = None,
+    **style: Any,
+) -> Axes:
     """A position time history; ``sampled=(t_j, x_j)`` adds the sampled states as dots."""
     ax = _axes(ax)
     ax.plot(t, x, label=label, **style)
@@ -56,7 +88,9 @@ def time_history(t, x, *, ax=None, label=None, sampled=None, **style):
     return ax
 
 
-def envelope_lines(t, envelope, *, ax=None, label=None, **style):
+def envelope_lines(
+    t: ArrayLike, envelope: ArrayLike, *, ax: Axes | None = None, label: str | None = None, **style: Any
+) -> Axes:
     """±envelope(t) as two lines of one style."""
     ax = _axes(ax)
     style = {"ls": "--", "lw": 1.0, "color": "C3", **style}
@@ -65,7 +99,7 @@ def envelope_lines(t, envelope, *, ax=None, label=None, **style):
     return ax
 
 
-def log_ticks(axis, subs=(1.0, 2.0, 5.0)):
+def log_ticks(axis: Axis, subs: Sequence[float] = (1.0, 2.0, 5.0)) -> Axis:
     """Readable ticks on a log ``axis`` (``ax.xaxis``) spanning a decade or two: labels at
     ``subs`` times the powers of ten, printed as plain numbers (0.02, 0.05, 0.1), and
     unlabelled minor ticks (matplotlib labels the minor ticks of a narrow log range, and
@@ -74,7 +108,7 @@ def log_ticks(axis, subs=(1.0, 2.0, 5.0)):
 
     axis.set_major_locator(LogLocator(base=10.0, subs=subs))
     axis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
-    axis.set_minor_locator(LogLocator(base=10.0, subs=np.arange(1.0, 10.0)))
+    axis.set_minor_locator(LogLocator(base=10.0, subs=np.arange(1.0, 10.0).tolist()))  # the stubs want a sequence
     axis.set_minor_formatter(NullFormatter())
     return axis
 
@@ -83,7 +117,7 @@ class TickLabelsOverlap(ValueError):
     """Two tick labels of one axis of a figure overlap (unreadable text)."""
 
 
-def _drawn_tick_labels(axis, side: str):
+def _drawn_tick_labels(axis: Axis, side: str) -> list[Text]:
     """The tick labels ``axis`` draws on one side (``label1``: bottom/left, ``label2``: top/right)."""
     lo, hi = sorted(axis.get_view_interval())
     span = (hi - lo) * 1e-9
@@ -96,7 +130,7 @@ def _drawn_tick_labels(axis, side: str):
     return labels
 
 
-def check_ticks(fig, *, pad: float = 1.0):
+def check_ticks(fig: Figure, *, pad: float = 1.0) -> Figure:
     """Raise :class:`TickLabelsOverlap` if two tick labels of one axis of ``fig`` overlap.
 
     The figure is drawn with the Agg renderer (as saved and as shown inline), and the bounding
@@ -141,7 +175,16 @@ def check_ticks(fig, *, pad: float = 1.0):
     return fig
 
 
-def friction_law_curve(law, v, *, ax=None, label=None, style="-", scale=1e3, **line):
+def friction_law_curve(
+    law: StaticFrictionLaw,
+    v: ArrayLike,
+    *,
+    ax: Axes | None = None,
+    label: str | None = None,
+    style: str = "-",
+    scale: float = 1e3,
+    **line: Any,
+) -> Axes:
     """The force–velocity curve of a static friction law (§1.1), in units of 1/``scale`` N (mN).
 
     Draws ``law.steady_state_force(v)`` and, for a law that can stick (finite

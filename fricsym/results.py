@@ -25,17 +25,28 @@ happened. No sympy here.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol, dataclass_transform, runtime_checkable
+from typing import Protocol, TypeVar, dataclass_transform, runtime_checkable
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from ._validation import as_float_array
+from ._validation import FloatArray, as_float_array
 
 __all__ = ["NOT_REACHED", "Trajectory", "BatchResult", "TrajectoryProtocol", "result_dataclass"]
 
 NOT_REACHED = int(np.iinfo(np.int64).max)
 """Index of an event that did not happen (a stop or a divergence not reached): the largest int64."""
+
+_T = TypeVar("_T")
+
+
+class _SampledSystem(Protocol):
+    """What a result reads of its ``system`` (a ``SampledOscillator``; not imported: a lower layer)."""
+
+    @property
+    def t_s(self) -> float: ...
 
 
 @runtime_checkable
@@ -57,18 +68,28 @@ class TrajectoryProtocol(Protocol):
       not ``diverged``.
     """
 
-    t: np.ndarray
-    x: np.ndarray
-    v: np.ndarray
-    stopped: bool
-    stop_index: int
-    stop_time: float
-    diverged: bool
-    diverge_index: int
+    # read-only members, so that the frozen result dataclasses (and properties such as
+    # ``Trajectory.stop_time``) satisfy the protocol statically as well as at run time
+    @property
+    def t(self) -> FloatArray: ...
+    @property
+    def x(self) -> FloatArray: ...
+    @property
+    def v(self) -> FloatArray: ...
+    @property
+    def stopped(self) -> bool: ...
+    @property
+    def stop_index(self) -> int: ...
+    @property
+    def stop_time(self) -> float: ...
+    @property
+    def diverged(self) -> bool: ...
+    @property
+    def diverge_index(self) -> int: ...
 
 
 @dataclass_transform(eq_default=False, frozen_default=True, field_specifiers=(field,))
-def result_dataclass(cls):
+def result_dataclass(cls: type[_T]) -> type[_T]:
     """``cls`` as a result dataclass: frozen, and ``eq=False`` (``==`` of two results holding
     arrays would raise; they compare by identity). Every result object of the package is one."""
     return dataclass(frozen=True, eq=False)(cls)
@@ -117,21 +138,22 @@ class Trajectory:
         solver); None from simulators without a controller state (rk4, smooth).
     """
 
-    system: object
-    t: np.ndarray
-    x: np.ndarray
-    v: np.ndarray
-    control_force: np.ndarray
+    system: _SampledSystem
+    t: FloatArray
+    x: FloatArray
+    v: FloatArray
+    control_force: FloatArray
     stopped: bool
     stop_index: int
-    reversal_times: np.ndarray
-    reversal_positions: np.ndarray
-    reversal_sticks: np.ndarray
+    reversal_times: FloatArray
+    reversal_positions: FloatArray
+    reversal_sticks: NDArray[np.bool_]
     method: str = "exact"
     diverged: bool = False
     diverge_index: int = NOT_REACHED
-    integral: np.ndarray | None = None
-    _dense: object = field(default=None, repr=False)
+    integral: FloatArray | None = None
+    #: the dense output: times [s] -> (x(t) [m], v(t) [m/s]); None where the simulator has none
+    _dense: Callable[[FloatArray], tuple[FloatArray, FloatArray]] | None = field(default=None, repr=False)
 
     @property
     def n_samples(self) -> int:
@@ -148,7 +170,7 @@ class Trajectory:
         """Time of the permanent stop t_{stop_index} [s]; ``math.inf`` if it did not stop."""
         return self.stop_index * float(self.system.t_s) if self.stopped else math.inf
 
-    def dense(self, t):
+    def dense(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Exact (x(t), v(t)) at arbitrary times t in [0, t_end] [s], for plots and checks.
 
         Returns arrays of the shape of ``t``. The exact simulator evaluates its stored
@@ -192,31 +214,31 @@ class BatchResult:
         stop sample of a stopped run), as ``Trajectory.integral[-1]``.
     """
 
-    system: object
+    system: _SampledSystem
     n_samples: int
-    x: np.ndarray
-    v: np.ndarray
-    stopped: np.ndarray
-    stop_index: np.ndarray
-    diverged: np.ndarray
-    diverge_index: np.ndarray
-    divergence_bound: np.ndarray
-    integral: np.ndarray | None = None
+    x: FloatArray
+    v: FloatArray
+    stopped: NDArray[np.bool_]
+    stop_index: NDArray[np.int64]
+    diverged: NDArray[np.bool_]
+    diverge_index: NDArray[np.int64]
+    divergence_bound: FloatArray
+    integral: FloatArray | None = None
 
     @property
-    def shape(self) -> tuple:
+    def shape(self) -> tuple[int, ...]:
         return self.x.shape
 
     @property
-    def bounded(self) -> np.ndarray:
+    def bounded(self) -> NDArray[np.bool_]:
         """Runs that neither stopped nor diverged within n_samples."""
         return ~(self.stopped | self.diverged)
 
     @property
-    def stop_time(self) -> np.ndarray:
+    def stop_time(self) -> FloatArray:
         """Time of the permanent stop [s]; ``inf`` where the run did not stop."""
         return np.where(self.stopped, self.stop_index * float(self.system.t_s), math.inf)
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return __all__
