@@ -33,16 +33,28 @@ import math
 import os
 import pkgutil
 import re
+import types
+from collections.abc import Callable, Collection, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import sympy as sp
+from numpy.typing import NDArray
 from sympy.codegen.cfunctions import expm1
 from sympy.printing.latex import LatexPrinter
 from sympy.printing.precedence import PRECEDENCE
 
 from ._numeric import NumericFormula, rebuild_expression
 from .derive.spec import FormulaSpec, latex_names, symbol_info
+
+# sympy ships no types (mypy reads its names as Any); the annotations below name what is meant
+#: a cse assignment: (symbol, the subexpression it stands for)
+_Assignment = tuple[sp.Symbol, sp.Expr]
+#: a run of cse assignments
+_Block = tuple[_Assignment, ...]
+#: what the generated module stores of one formula (JSON-like values of several kinds, see ``_record``)
+_Record = dict[str, Any]
 
 __all__ = [
     "specs",
@@ -90,7 +102,7 @@ def specs() -> dict[str, FormulaSpec]:
     return _SPECS
 
 
-def derived_expression(spec: FormulaSpec):
+def derived_expression(spec: FormulaSpec) -> sp.Basic:
     """The derived sympy expression of ``spec`` (derived once per process)."""
     if spec.name not in _EXPRESSIONS:
         expr = spec.build()
@@ -119,37 +131,37 @@ class _LatexPrinter(LatexPrinter):
     bracketed wherever the sum needs it.
     """
 
-    def _print_log1p(self, expr, exp=None):
+    def _print_log1p(self, expr: sp.Function, exp: str | None = None) -> str:
         inner = self._print_Add(sp.Add(sp.S.One, *sp.Add.make_args(expr.args[0]), evaluate=False), order="none")
         tex = rf"\log{{\left({inner} \right)}}"
         return tex if exp is None else rf"{tex}^{{{exp}}}"
 
-    def _print_expm1(self, expr, exp=None):
+    def _print_expm1(self, expr: sp.Function, exp: str | None = None) -> str:
         tex = f"e^{{{self._print(expr.args[0])}}} - 1"
         return tex if exp is None else rf"\left({tex}\right)^{{{exp}}}"
 
-    def _needs_mul_brackets(self, expr, first=False, last=False):
+    def _needs_mul_brackets(self, expr: sp.Basic, first: bool = False, last: bool = False) -> bool:
         return isinstance(expr, expm1) or super()._needs_mul_brackets(expr, first=first, last=last)
 
-    def _needs_add_brackets(self, expr):
+    def _needs_add_brackets(self, expr: sp.Basic) -> bool:
         return isinstance(expr, expm1) or super()._needs_add_brackets(expr)
 
-    def parenthesize(self, item, level, is_neg=False, strict=False):
+    def parenthesize(self, item: sp.Basic, level: int, is_neg: bool = False, strict: bool = False) -> str:
         if isinstance(item, expm1) and level >= PRECEDENCE["Add"]:
             return rf"\left({self._print(item)}\right)"
         return super().parenthesize(item, level, is_neg=is_neg, strict=strict)
 
 
-def latex(expr, **settings) -> str:
+def latex(expr: sp.Basic, **settings: object) -> str:
     """``expr`` in LaTeX as the formulas print it (sympy's printer; log1p, expm1 written out)."""
     return _LatexPrinter(settings).doprint(expr)
 
 
 # -- one formula ----------------------------------------------------------------------
-def _numpy_names(function, helpers=()) -> list[str]:
+def _numpy_names(function: types.FunctionType, helpers: Collection[str] = ()) -> list[str]:
     """Global names the lambdified code uses, each checked to be numpy's (or a builtin, or a
     shared helper of the generated module named in ``helpers``)."""
-    codes, names = [function.__code__], set()
+    codes, names = [function.__code__], set[str]()
     while codes:
         code = codes.pop()
         names |= set(code.co_names)
@@ -165,10 +177,10 @@ def _numpy_names(function, helpers=()) -> list[str]:
     return used
 
 
-def _sympy_names(expr, text: str) -> dict[str, str]:
+def _sympy_names(expr: sp.Basic, text: str) -> dict[str, str]:
     """Classes in ``expr`` that ``from sympy import *`` does not provide, by module (e.g. log1p)."""
     nodes = [expr] if not isinstance(expr, sp.MatrixBase) else list(expr)
-    found = {}
+    found: dict[str, str] = {}
     for node in (n for top in nodes for n in sp.preorder_traversal(top)):
         cls = type(node)
         name = cls.__name__
@@ -206,13 +218,13 @@ def _doc(spec: FormulaSpec) -> str:
     return "\n".join(lines)
 
 
-def _same_value(a, b) -> bool:
+def _same_value(a: sp.Basic, b: sp.Basic) -> bool:
     """Mathematically equal: srepr re-evaluates, so a factored product may come back distributed."""
     pairs = zip(a, b, strict=False) if isinstance(a, sp.MatrixBase) and isinstance(b, sp.MatrixBase) else [(a, b)]
     return all(sp.simplify(x - y) == 0 for x, y in pairs)
 
 
-def _elements(expr) -> tuple[tuple | None, list]:
+def _elements(expr: sp.Basic) -> tuple[tuple[int, ...] | None, list[sp.Expr]]:
     """The result shape and the list of expressions lambdify evaluates."""
     if isinstance(expr, sp.MatrixBase):
         # a column vector is returned as shape (..., rows), a matrix as (..., rows, cols)
@@ -220,12 +232,12 @@ def _elements(expr) -> tuple[tuple | None, list]:
     return None, [expr]
 
 
-def _cse(elements):
+def _cse(elements: list[sp.Expr]) -> tuple[list[_Assignment], list[sp.Expr]]:
     """The common subexpressions lambdify's ``cse=True`` takes out: (assignments, reduced)."""
     return sp.cse(elements, list=False)
 
 
-def _record(spec: FormulaSpec, cse: bool, shared=None) -> dict:
+def _record(spec: FormulaSpec, cse: bool, shared: tuple[str, Sequence[sp.Symbol], _Block] | None = None) -> _Record:
     """Everything the generated module stores about ``spec``: lambdify's source and the metadata.
 
     ``shared`` = (helper name, its arguments, assignments): the leading cse assignments that the
@@ -233,15 +245,18 @@ def _record(spec: FormulaSpec, cse: bool, shared=None) -> dict:
     """
     expr = derived_expression(spec)
     shape, elements = _elements(expr)
-    take_out = cse
+    # lambdify's cse: True (its own), or a function (elements -> (assignments, reduced))
+    take_out: bool | Callable[[list[sp.Expr]], tuple[list[_Assignment], list[sp.Expr]]] = cse
     if shared:
         helper, arguments, block = shared
 
-        def take_out(elements):
+        def shared_first(elements: list[sp.Expr]) -> tuple[list[_Assignment], list[sp.Expr]]:
             assignments, reduced = _cse(elements)
             assert tuple(assignments[: len(block)]) == block
             call = (sp.Tuple(*(symbol for symbol, _ in block)), sp.Function(helper)(*arguments))
             return [call, *assignments[len(block) :]], reduced
+
+        take_out = shared_first
 
     function = sp.lambdify(spec.symbols(), elements, modules="numpy", cse=take_out)
     source = inspect.getsource(function)
@@ -305,7 +320,7 @@ def numeric_formula(spec: FormulaSpec, *, cse: bool = True) -> NumericFormula:
     return NumericFormula(spec.name, namespace["_lambdifygenerated"], **{k: record[k] for k in _KEYWORDS})
 
 
-def reference_formula(spec: FormulaSpec, dps: int = 50):
+def reference_formula(spec: FormulaSpec, dps: int = 50) -> Callable[..., NDArray[np.inexact[Any]]]:
     """The derived expression of ``spec`` evaluated by mpmath at ``dps`` significant digits.
 
     The precision reference of the tests: the same expression the generated code evaluates,
@@ -320,7 +335,7 @@ def reference_formula(spec: FormulaSpec, dps: int = 50):
     shape = () if not isinstance(expr, sp.MatrixBase) else ((expr.rows,) if expr.cols == 1 else tuple(expr.shape))
     function = sp.lambdify(spec.symbols(), elements, modules=[{"expm1": mpmath.expm1, "log1p": mpmath.log1p}, "mpmath"])
 
-    def evaluate(*values):
+    def evaluate(*values: float) -> NDArray[np.inexact[Any]]:
         with mpmath.workdps(dps):
             out = [mpmath.mpmathify(e) for e in function(*(mpmath.mpf(float(v)) for v in values))]
             parts = (
@@ -347,7 +362,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 '''
 
 
-def _python_name(record) -> str:
+def _python_name(record: _Record) -> str:
     return record["name"] if record["public"] else f"_{record['name']}"
 
 
@@ -355,7 +370,7 @@ def _python_name(record) -> str:
 SHARED_CSE_MIN = 4
 
 
-def _shared_blocks(leading: dict[str, tuple]) -> dict[str, tuple]:
+def _shared_blocks(leading: dict[str, _Block]) -> dict[str, _Block]:
     """Formula name -> the longest run of leading cse assignments it shares with another formula.
 
     ``leading`` maps each formula to its cse assignments ((symbol, expression) pairs); runs
@@ -363,7 +378,7 @@ def _shared_blocks(leading: dict[str, tuple]) -> dict[str, tuple]:
     """
     blocks = {}
     for name, own in leading.items():
-        best = ()
+        best: _Block = ()
         for other, theirs in leading.items():
             n = 0
             while other != name and n < min(len(own), len(theirs)) and own[n] == theirs[n]:
@@ -374,7 +389,7 @@ def _shared_blocks(leading: dict[str, tuple]) -> dict[str, tuple]:
     return blocks
 
 
-def _helper_source(helper: str, arguments, block) -> tuple[str, list[str]]:
+def _helper_source(helper: str, arguments: Sequence[sp.Symbol], block: _Block) -> tuple[str, list[str]]:
     """lambdify's code of the helper that computes ``block`` (returns its symbols) and its numpy names."""
     function = sp.lambdify(
         arguments, [symbol for symbol, _ in block], modules="numpy", cse=lambda elements: (list(block), elements)
@@ -388,12 +403,12 @@ def generate_source(cse: bool = True) -> tuple[str, str]:
     With ``cse``, a run of leading cse assignments that several formulas share (e.g. the powers
     of delta in the series) is written once, as a helper function lambdify writes too.
     """
-    blocks = {}
+    blocks: dict[str, _Block] = {}
     if cse:
         blocks = _shared_blocks(
             {spec.name: tuple(_cse(_elements(derived_expression(spec))[1])[0]) for spec in specs().values()}
         )
-    helpers = {}  # block -> (helper name, its arguments), in the order of first use
+    helpers: dict[_Block, tuple[str, list[sp.Symbol]]] = {}  # block -> (helper name, its arguments), first use first
     for block in blocks.values():
         if block not in helpers:
             free = set().union(*(e.free_symbols for _, e in block)) - {symbol for symbol, _ in block}
@@ -461,7 +476,11 @@ def write(path: Path = GENERATED) -> bool:
 
 
 # -- scalar engine kernels ---------------------------------------------------------------
-def scalar_kernel_source(kernels: dict, *, source_module: str) -> str:
+def scalar_kernel_source(
+    kernels: dict[str, tuple[tuple[sp.Symbol, ...], Callable[[], sp.Basic | tuple[sp.Basic, ...]]]],
+    *,
+    source_module: str,
+) -> str:
     """Python source of scalar kernels (``math`` module) lambdified from sympy, for the engines.
 
     ``kernels`` maps a function name to ``(arguments, build)``; ``build()`` returns the

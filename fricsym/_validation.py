@@ -39,6 +39,10 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 #: what a vectorised check or formula returns: a float for a scalar input, a float array otherwise
 FloatOrArray = float | FloatArray
+#: a complex result (an eigenvalue): a complex for a scalar input, a complex array otherwise
+ComplexOrArray = complex | NDArray[np.complex128]
+#: a yes/no result (a stability test): a bool for a scalar input, a bool array otherwise
+BoolOrArray = bool | NDArray[np.bool_]
 
 _T = TypeVar("_T")
 

@@ -27,12 +27,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol, TypeVar, dataclass_transform, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, TypeVar, dataclass_transform, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validation import FloatArray, as_float_array
+
+if TYPE_CHECKING:  # the simulators build the results: a higher layer, named only in annotations
+    from .simulation import SampledOscillator
 
 __all__ = ["NOT_REACHED", "Trajectory", "BatchResult", "TrajectoryProtocol", "result_dataclass"]
 
@@ -40,13 +43,6 @@ NOT_REACHED = int(np.iinfo(np.int64).max)
 """Index of an event that did not happen (a stop or a divergence not reached): the largest int64."""
 
 _T = TypeVar("_T")
-
-
-class _SampledSystem(Protocol):
-    """What a result reads of its ``system`` (a ``SampledOscillator``; not imported: a lower layer)."""
-
-    @property
-    def t_s(self) -> float: ...
 
 
 @runtime_checkable
@@ -138,7 +134,7 @@ class Trajectory:
         solver); None from simulators without a controller state (rk4, smooth).
     """
 
-    system: _SampledSystem
+    system: SampledOscillator
     t: FloatArray
     x: FloatArray
     v: FloatArray
@@ -214,7 +210,7 @@ class BatchResult:
         stop sample of a stopped run), as ``Trajectory.integral[-1]``.
     """
 
-    system: _SampledSystem
+    system: SampledOscillator
     n_samples: int
     x: FloatArray
     v: FloatArray

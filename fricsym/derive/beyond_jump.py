@@ -30,6 +30,7 @@ Pure sympy.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import cache
 
 import sympy as sp
@@ -62,7 +63,7 @@ n_real = sp.Symbol("n_steps", nonnegative=True)
 
 
 @cache
-def derive_power_coefficients():
+def derive_power_coefficients() -> tuple[sp.Expr, sp.Expr]:
     """(α_n, β_n) of M^n = α_n M + β_n I for a 2x2 M with eigenvalues r e^{±iθ}.
 
     α_n solves α_{n+2} = T α_{n+1} − D α_n (Cayley–Hamilton), α_0 = 0, α_1 = 1; the
@@ -79,7 +80,7 @@ def derive_power_coefficients():
 
 
 @cache
-def derive_sliding_map():
+def derive_sliding_map() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """(M, c_s, z*) of one sliding period z_{j+1} = M z_j + c_s under f_u = −k_p x_j − k_d v_j.
 
     From the closed-form piece x = x_j + v_j g + c G, v = v_j g' + c g with
@@ -96,7 +97,7 @@ def derive_sliding_map():
     return M, c_s, centre
 
 
-def _modulus_and_angle(M):
+def _modulus_and_angle(M: sp.Matrix) -> tuple[sp.Expr, sp.Expr]:
     """r = sqrt(det M), θ = atan2(sqrt(4 det M − tr² M), tr M), the discriminant without cancellation."""
     trace = M[0, 0] + M[1, 1]
     # 4D − T² = −((m11 − m22)² + 4 m12 m21): no difference of two numbers near 4
@@ -105,7 +106,7 @@ def _modulus_and_angle(M):
 
 
 @cache
-def derive_jump():
+def derive_jump() -> sp.Matrix:
     """(x_{j+n}, v_{j+n}) after n sliding periods, from (x_j, v_j) and the direction s."""
     M, _, centre = derive_sliding_map()
     alpha_n, beta_n = derive_power_coefficients()
@@ -116,7 +117,7 @@ def derive_jump():
 
 
 @cache
-def derive_velocity_coefficients():
+def derive_velocity_coefficients() -> tuple[sp.Expr, sp.Expr]:
     """(A, B) of v_{j+n} = r^n (A sin nθ + B cos nθ)/sin θ, read off α_n, β_n (in r, θ)."""
     M, _, centre = derive_sliding_map()
     alpha_n, beta_n = derive_power_coefficients()
@@ -133,7 +134,7 @@ def derive_velocity_coefficients():
 
 
 @cache
-def derive_samples_to_reversal():
+def derive_samples_to_reversal() -> sp.Expr:
     """(π − φ)/θ, φ = atan2(sB, sA): the first sample after j whose velocity is not of sign s is its ceiling."""
     M, _, _ = derive_sliding_map()
     A_coef, B_coef = derive_velocity_coefficients()
@@ -143,7 +144,7 @@ def derive_samples_to_reversal():
 
 
 @cache
-def derive_velocity_envelope():
+def derive_velocity_envelope() -> sp.Expr:
     """max over 0 <= i <= n of the envelope r^i sqrt(A² + B²)/sin θ >= |v_{j+i}| (divergence guard)."""
     M, _, _ = derive_sliding_map()
     A_coef, B_coef = derive_velocity_coefficients()
@@ -153,7 +154,7 @@ def derive_velocity_envelope():
 
 
 @cache
-def derive_half_cycle_samples():
+def derive_half_cycle_samples() -> sp.Expr:
     """π/θ, the samples per half cycle of the sliding map (0 where its eigenvalues are real: no jumps)."""
     M, _, _ = derive_sliding_map()
     trace = M[0, 0] + M[1, 1]
@@ -162,7 +163,7 @@ def derive_half_cycle_samples():
 
 
 @cache
-def derive_position_sum():
+def derive_position_sum() -> sp.Expr:
     """S_n = x_j + x_{j+1} + ... + x_{j+n-1}, the positions the jump skips, from both ends.
 
     The controller's integral I = t_s sum x_i (``BatchResult.integral``, beyond the thesis)
@@ -179,7 +180,7 @@ def derive_position_sum():
 
 
 @cache
-def derive_n_step_map():
+def derive_n_step_map() -> sp.Matrix:
     """W^n of thesis Eq. (2.35) in closed form, in p, t_s and the number of samples n."""
     from .ch2_piecewise_map import derive_map
 
@@ -190,7 +191,10 @@ def derive_n_step_map():
     return power.subs(n, sym("n_samples")).applyfunc(sp.simplify)
 
 
-KERNELS = {
+#: a kernel's arguments, and the build of its expression (or tuple of expressions)
+_Kernel = tuple[tuple[sp.Symbol, ...], Callable[[], sp.Basic | tuple[sp.Basic, ...]]]
+
+KERNELS: dict[str, _Kernel] = {
     # name: (arguments, expressions) for the scalar engine kernels (fricsym.core._generated_jump)
     "jump_state": ((g, G, alpha, kp_m, kd_m, fc_m, s, x, v, n_real), lambda: tuple(derive_jump())),
     "samples_to_reversal": ((g, G, alpha, kp_m, kd_m, fc_m, s, x, v), derive_samples_to_reversal),

@@ -42,7 +42,7 @@ u0, i, omega, tau_fr, tau_L, phi = (sp.Function(n) for n in ("u_0", "i", "omega"
 
 
 @cache
-def motor_equations():
+def motor_equations() -> tuple[sp.Eq, sp.Eq]:
     """Eqs. (2.1)–(2.3) as sympy equations (electrical, mechanical, coupling substituted)."""
     electrical = sp.Eq(u0(t), R * i(t) + L * i(t).diff(t) + K_e * omega(t))
     mechanical = sp.Eq(J_r * omega(t).diff(t), K_m * i(t) - tau_fr(t) - tau_L(t))
@@ -50,7 +50,7 @@ def motor_equations():
 
 
 @cache
-def derive_combined_motor_equation():
+def derive_combined_motor_equation() -> sp.Expr:
     """Eq. (2.4): L J_r ω̈ + R J_r ω̇ + K_m K_e ω = K_m u0 − R τ_fr − L τ̇_fr − R τ_L − L τ̇_L.
 
     Returned as ``lhs - rhs`` = 0 with the current eliminated (from the mechanical
@@ -63,7 +63,7 @@ def derive_combined_motor_equation():
 
 
 @cache
-def derive_characteristic_equation():
+def derive_characteristic_equation() -> sp.Poly:
     """Eq. (2.5): t_e t_m λ² + t_m λ + 1 = 0 (no load), as a polynomial in λ.
 
     The homogeneous part of (2.4) with ω = e^{λt}, divided by K_m K_e and written in
@@ -77,13 +77,13 @@ def derive_characteristic_equation():
 
 
 @cache
-def derive_characteristic_roots():
+def derive_characteristic_roots() -> tuple[sp.Expr, sp.Expr]:
     """Eq. (2.6): λ_{1,2} = −(1 ± √(1 − 4 t_e/t_m))/(2 t_e)."""
     return tuple(sp.simplify(r) for r in sp.solve(derive_characteristic_equation().as_expr(), lam))
 
 
 @cache
-def derive_real_root_condition():
+def derive_real_root_condition() -> tuple[sp.Expr, sp.Expr]:
     """Eq. (2.7): the roots are real iff t_m/t_e ≥ 4, i.e. R² J_r/(K_m K_e L) ≥ 4.
 
     Returns ``(ratio_in_time_constants, ratio_in_motor_parameters)``: the quantity that
@@ -98,7 +98,7 @@ def derive_real_root_condition():
 
 
 @cache
-def derive_loaded_motor_equation():
+def derive_loaded_motor_equation() -> sp.Expr:
     """Eq. (2.9): L J φ⃛ + R J φ̈ + (K_m K_e + L k_t) φ̇ + R k_t φ = K_m u0 − R τ_fr − L τ̇_fr.
 
     (2.4) with the linearised load τ_L = J_L φ̈ + k_t φ (2.8), ω = φ̇ and J = J_r + J_L.
@@ -113,7 +113,7 @@ def derive_loaded_motor_equation():
 
 
 @cache
-def derive_reduced_equation():
+def derive_reduced_equation() -> tuple[sp.Expr, sp.Expr]:
     """Eqs. (2.10)–(2.11) with k_L = K_m K_e/L and b_R = K_m K_e/R.
 
     Returns ``(eq_2_10, eq_2_11)``, each as ``lhs − rhs`` = 0: (2.9) divided by R and
@@ -129,7 +129,7 @@ def derive_reduced_equation():
 
 
 @cache
-def derive_gain_conversion():
+def derive_gain_conversion() -> sp.Expr:
     """Eqs. (2.17)–(2.20): k_p from the controller gain κ acting on encoder counts.
 
     u0 = (δ_u/δ_max) u_n (2.17), τ_u = K_m u0/R (2.18), the controller sets
@@ -142,15 +142,15 @@ def derive_gain_conversion():
     return sp.simplify(torque / phi_)
 
 
-def _time_constant_electrical():
+def _time_constant_electrical() -> sp.Expr:
     return L / R
 
 
-def _time_constant_mechanical():
+def _time_constant_mechanical() -> sp.Expr:
     return R * J_r / (K_m * K_e)
 
 
-def _characteristic_roots():
+def _characteristic_roots() -> sp.Matrix:
     """λ1 as solved (−√t_m − √(t_m − 4 t_e) keeps its digits) and λ2 = (c/a)/λ1 by Vieta: the
     solved λ2 is a difference of square roots that cancels as t_e/t_m → 0."""
     a, _, c = derive_characteristic_equation().all_coeffs()
@@ -159,11 +159,11 @@ def _characteristic_roots():
     return sp.Matrix([first, c / (a * first)])
 
 
-def _k_L():
+def _k_L() -> sp.Expr:
     return K_m * K_e / L
 
 
-def _b_R():
+def _b_R() -> sp.Expr:
     return K_m * K_e / R
 
 

@@ -11,6 +11,7 @@ z_{j+1} = W z_j − w s (2.34) is *read off* as a Jacobian (2.35). Pure sympy.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from functools import cache
 
 import sympy as sp
@@ -37,7 +38,7 @@ m, f_C, k_p, t_s, p, psi = (sym(n) for n in ("m", "f_C", "k_p", "t_s", "p", "psi
 
 
 @cache
-def derive_general_solution():
+def derive_general_solution() -> sp.Expr:
     """Eq. (2.30): x_gen(t) for ẋ > 0 (s = +1), with integration constants C1, C2.
 
     Returns the expression for general s (s = +1 gives the thesis' form).
@@ -48,7 +49,7 @@ def derive_general_solution():
 
 
 @cache
-def derive_integration_constants():
+def derive_integration_constants() -> dict[sp.Symbol, sp.Expr]:
     """Eq. (2.31): C1, C2 from x(t_j) = x_j, ẋ(t_j) = v_j."""
     x_gen = derive_general_solution()
     eqs = [sp.Eq(x_gen.subs(t, t_j), x_j), sp.Eq(x_gen.diff(t).subs(t, t_j), v_j)]
@@ -56,13 +57,13 @@ def derive_integration_constants():
 
 
 @cache
-def derive_specific_solution():
+def derive_specific_solution() -> sp.Expr:
     """Eq. (2.32): x_spec(t) = (f_u − s f_C)/(2m) (t − t_j)² + v_j (t − t_j) + x_j."""
     return sp.expand(derive_general_solution().subs(derive_integration_constants()))
 
 
 @cache
-def derive_one_period_map():
+def derive_one_period_map() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """Eq. (2.33): (A, B, C) with z_{j+1} = A z_j + B f_u − C s f_C, z = (x, v).
 
     Obtained by evaluating the specific solution and its derivative at t_j + t_s.
@@ -71,7 +72,16 @@ def derive_one_period_map():
     return read_off_period_map(x_spec, t, t_j + t_s, state=(x_j, v_j), force=f_u, direction=s, friction=f_C)
 
 
-def read_off_period_map(x_piece, time, end, *, state, force, direction, friction):
+def read_off_period_map(
+    x_piece: sp.Expr,
+    time: sp.Symbol,
+    end: sp.Expr,
+    *,
+    state: Sequence[sp.Symbol],
+    force: sp.Symbol,
+    direction: sp.Symbol,
+    friction: sp.Symbol,
+) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """(A, B, C) of z_{j+1} = A z_j + B f_u − C s f_C from one closed-form piece x(time).
 
     Evaluates the piece and its derivative at ``end``, reads the matrices off as
@@ -88,7 +98,7 @@ def read_off_period_map(x_piece, time, end, *, state, force, direction, friction
 
 
 @cache
-def derive_map():
+def derive_map() -> tuple[sp.Matrix, sp.Matrix]:
     """Eqs. (2.34)–(2.35): W and w of z_{j+1} = W z_j − w s under f_u = −k_p x_j.
 
     The entries are rewritten in the dimensionless groups p = k_p t_s²/m and
@@ -104,7 +114,7 @@ def derive_map():
 
 
 @cache
-def derive_fixed_point():
+def derive_fixed_point() -> sp.Matrix:
     """Fixed point of the affine map for fixed s: (−s f0, 0), f0 = psi/p = f_C/k_p."""
     W, w = derive_map()
     x, v = sp.symbols("x v", real=True)
@@ -114,7 +124,7 @@ def derive_fixed_point():
 
 
 @cache
-def derive_reversal_time():
+def derive_reversal_time() -> sp.Expr:
     """Time after t_j at which the velocity of the piece with direction s vanishes.
 
     t* = −m v_j/(f_u − s f_C); a reversal (or a stop) happens inside the period iff
@@ -126,11 +136,11 @@ def derive_reversal_time():
     return sp.simplify(root[0])
 
 
-def _W():
+def _W() -> sp.Matrix:
     return derive_map()[0]
 
 
-def _w():
+def _w() -> sp.Matrix:
     return derive_map()[1]
 
 

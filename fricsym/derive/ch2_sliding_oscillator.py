@@ -40,13 +40,13 @@ s = sp.Symbol("s", real=True)  # direction of motion on the half cycle, ±1
 omega_n, f0, phi0 = sym("omega_n"), sym("f0"), sym("phi0")
 
 
-def equation_of_motion(x, direction):
+def equation_of_motion(x: sp.Expr, direction: sp.Expr) -> sp.Expr:
     """Left-hand side of (2.23) with sgn(φ̇) replaced by the fixed ``direction``."""
     return x.diff(t, 2) + omega_n**2 * x + f0 * omega_n**2 * direction
 
 
 @cache
-def derive_half_cycle_arc():
+def derive_half_cycle_arc() -> tuple[sp.Expr, sp.Symbol]:
     """Arc that starts at rest at x = X0 with direction s: x(τ) = −s f0 + (X0 + s f0) cos(ω_n τ).
 
     Returns ``(arc, X0)``.
@@ -59,7 +59,7 @@ def derive_half_cycle_arc():
 
 
 @cache
-def derive_peak_recursion():
+def derive_peak_recursion() -> sp.Expr:
     """|peak| after half cycle n: A_{n+1} = A_n − 2 f0 (from the arc at ω_n τ = π).
 
     A peak on the positive side (x = A_n > 0) starts a half cycle with s = −1; the arc
@@ -72,7 +72,7 @@ def derive_peak_recursion():
 
 
 @cache
-def derive_peaks():
+def derive_peaks() -> sp.Expr:
     """|peak n| = φ0 − 2 n f0 (rsolve of the peak recursion with A_0 = φ0)."""
     a = sp.Function("a")
     step = derive_peak_recursion().subs(A_n, a(n))
@@ -80,7 +80,7 @@ def derive_peaks():
 
 
 @cache
-def derive_closed_form():
+def derive_closed_form() -> sp.Expr:
     """Eq. (2.24) for half cycle n: φ(t) = (φ0 − f0 (2n + 1)) cos(ω_n t) + (−1)ⁿ f0.
 
     The n-th arc starts at t_n = nπ/ω_n from the peak (−1)ⁿ |A_n| with direction
@@ -96,7 +96,7 @@ def derive_closed_form():
 
 
 @cache
-def derive_envelopes():
+def derive_envelopes() -> tuple[sp.Expr, sp.Expr]:
     """Eqs. (2.25)–(2.26): (staircase φ(t), linear envelope Φ(t)).
 
     The staircase is the peak magnitude of the current half cycle, φ0 − 2 f0 ⌊ω_n t/π⌋;
@@ -110,7 +110,7 @@ def derive_envelopes():
 
 
 @cache
-def verify_closed_form():
+def verify_closed_form() -> dict[str, sp.Expr]:
     """Symbolic checks of (2.24); each entry must be zero.
 
     ``ode_residual``: the piece of half cycle n satisfies (2.23) with sgn(φ̇) = −(−1)ⁿ;
@@ -124,7 +124,7 @@ def verify_closed_form():
     t_n = n * sp.pi / omega_n
     prev = phi_n.subs(n, n - 1)
 
-    def at_tn(expr):
+    def at_tn(expr: sp.Expr) -> sp.Expr:
         e = sp.expand_trig(sp.expand(expr.subs(t, t_n)))
         return sp.simplify(e.subs({sp.sin(sp.pi * n): 0, sp.cos(sp.pi * n): (-1) ** n}))
 
@@ -142,27 +142,27 @@ def verify_closed_form():
     }
 
 
-def _linear_envelope():
+def _linear_envelope() -> sp.Expr:
     return derive_envelopes()[1]
 
 
-def _number_of_half_cycles():
+def _number_of_half_cycles() -> sp.Expr:
     # the motion stops at the first peak inside the stick band: φ0 − 2 n f0 ≤ f0
     return sp.ceiling((phi0 - f0) / (2 * f0))
 
 
-def _stop_time():
+def _stop_time() -> sp.Expr:
     return _number_of_half_cycles() * sp.pi / omega_n
 
 
-def _closed_form_in_spec_symbols():
+def _closed_form_in_spec_symbols() -> sp.Expr:
     # (-1)^n = cos(pi n) for the integer half-cycle index; the cosine keeps a real (non-NaN)
     # value if a non-integer n is passed
     n_any = sym("n")  # not declared integer, so cos(pi n) is not folded back into (-1)^n
     return derive_closed_form().subs(n, n_any).subs((-1) ** n_any, sp.cos(sp.pi * n_any))
 
 
-def _staircase():
+def _staircase() -> sp.Expr:
     return derive_envelopes()[0]
 
 

@@ -16,7 +16,9 @@ solve / integrate / series / limit / rsolve. Pure sympy.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from functools import cache
+from typing import TypedDict
 
 import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
@@ -81,11 +83,11 @@ _GROUPS = {k_p: p * m / t_s**2, f_C: psi * m / t_s**2}
 _TO_PHYSICAL = {p: k_p * t_s**2 / m, psi: f_C * t_s**2 / m}
 
 
-def _monic_coefficients(poly_expr):
+def _monic_coefficients(poly_expr: sp.Expr) -> list[sp.Expr]:
     return sp.Poly(sp.expand(poly_expr), lam).monic().all_coeffs()
 
 
-def schur_cohn_conditions(coefficients):
+def schur_cohn_conditions(coefficients: Sequence[sp.Expr]) -> list[sp.Expr]:
     """Schur–Cohn (Jury) conditions for all roots of a real polynomial in |λ| < 1.
 
     ``coefficients`` from the highest power down. The reduction
@@ -107,14 +109,14 @@ def schur_cohn_conditions(coefficients):
 
 # --------------------------------------------------------------------------- §3.1
 @cache
-def derive_characteristic_polynomial():
+def derive_characteristic_polynomial() -> sp.Expr:
     """det(λI − W) of the frictionless sampled loop: λ² − (2 − p/2) λ + 1 + p/2."""
     W, _ = ch2.derive_map()
     return sp.expand(W.charpoly(lam).as_expr())
 
 
 @cache
-def derive_eigenvalues():
+def derive_eigenvalues() -> tuple[sp.Expr, sp.Expr]:
     """(Re λ, Im λ) of the complex pair for 0 < p < 16: 1 − p/4, √(p(16 − p))/4.
 
     From the roots of the characteristic polynomial: the real part is half their sum,
@@ -128,14 +130,14 @@ def derive_eigenvalues():
 
 
 @cache
-def derive_eigenvalue_modulus():
+def derive_eigenvalue_modulus() -> sp.Expr:
     """|λ| = √(1 + p/2): > 1 for every p > 0 (the frictionless loop is unstable)."""
     real, imag = derive_eigenvalues()
     return sp.sqrt(sp.simplify(real**2 + imag**2))
 
 
 @cache
-def derive_dominant_angle():
+def derive_dominant_angle() -> sp.Expr:
     """θ = arg λ = atan2(Im λ, Re λ) = arccos((1 − p/4)/√(1 + p/2)), in (0, π) for 0 < p < 16.
 
     Written with atan2 of the derived parts, not arccos of their ratio: arccos near 1
@@ -146,24 +148,24 @@ def derive_dominant_angle():
 
 
 @cache
-def derive_dominant_frequency():
+def derive_dominant_frequency() -> sp.Expr:
     """ω_d = θ/t_s: the angle advanced per sample over the sampling time."""
     return derive_dominant_angle() / t_s
 
 
 @cache
-def derive_growth_rate():
+def derive_growth_rate() -> sp.Expr:
     """σ = ln|λ|/t_s = ln(1 + p/2)/(2 t_s): |z_j| ∝ e^{σ t_j} (written with log1p: exact as p → 0)."""
     return log1p_form(sp.expand_log(sp.log(derive_eigenvalue_modulus()), force=True)) / t_s
 
 
-def log1p_form(expr):
+def log1p_form(expr: sp.Expr) -> sp.Expr:
     """``expr`` with every ln(1 + u) written log1p(u) (no cancellation for small u)."""
     return expr.replace(lambda e: isinstance(e, sp.log), lambda e: log1p(sp.expand(e.args[0] - 1)))
 
 
 @cache
-def derive_delayed_map():
+def derive_delayed_map() -> tuple[sp.Matrix, sp.Matrix]:
     """(M, m_f) of Z_{j+1} = M Z_j − m_f s, Z = (x_j, v_j, x_{j−1}), held force −k_p x_{j−1}.
 
     Built from the one-period map (2.33): z_{j+1} = A z_j + B f_u − C s f_C.
@@ -179,14 +181,14 @@ def derive_delayed_map():
 
 
 @cache
-def derive_delayed_characteristic_polynomial():
+def derive_delayed_characteristic_polynomial() -> sp.Expr:
     """det(λI − M) = λ³ − 2λ² + (1 + p/2) λ + p/2 (unit delay)."""
     M, _ = derive_delayed_map()
     return sp.expand(M.charpoly(lam).as_expr())
 
 
 @cache
-def derive_delayed_fixed_point():
+def derive_delayed_fixed_point() -> sp.Matrix:
     """(−s f0, 0, −s f0): the fixed point of the delayed map for a fixed direction s.
 
     The same centre as without delay (``ch2.derive_fixed_point``), now also for the held
@@ -204,7 +206,7 @@ sigma = sym("sigma")
 
 
 @cache
-def derive_delayed_reversal():
+def derive_delayed_reversal() -> tuple[sp.Expr, sp.Matrix, sp.Matrix, sp.Matrix]:
     """The period of the unit-delay loop in which the body reverses, as affine maps of y.
 
     Frame: the motion before the reversal is leftward (s = −1), about its centre c = +f0
@@ -251,7 +253,7 @@ def derive_delayed_reversal():
     stuck_two = [x_rev, 0, x_rev]
     y = sp.Matrix([y_x, y_v, y_prev])
 
-    def affine(after):
+    def affine(after: Sequence[sp.Expr]) -> sp.Matrix:
         scaled = sp.Matrix([-(a / f_zero - c) for a, c in zip(after, new, strict=False)])
         scaled = scaled.subs(_GROUPS).subs(tau, (1 - sigma) * t_s).applyfunc(sp.expand)
         A_ = scaled.jacobian(y)
@@ -277,7 +279,7 @@ def derive_delayed_reversal():
 
 
 @cache
-def derive_delayed_instability():
+def derive_delayed_instability() -> tuple[list[sp.Expr], sp.Set]:
     """The set of p > 0 for which the delayed loop is Schur stable: the empty set.
 
     Returns (margins, stable_set): the Schur–Cohn margins (each must be > 0) and the set
@@ -294,7 +296,7 @@ def derive_delayed_instability():
 
 
 @cache
-def derive_pd_map():
+def derive_pd_map() -> sp.Matrix:
     """W_PD of the frictionless loop under f_u = −k_p x_j − k_d v_j (d = k_d t_s/m)."""
     A_, B_, _ = ch2.derive_one_period_map()
     W_phys = A_ + B_ * sp.Matrix([[-k_p, -k_d]])
@@ -302,13 +304,26 @@ def derive_pd_map():
 
 
 @cache
-def derive_pd_characteristic_polynomial():
+def derive_pd_characteristic_polynomial() -> sp.Expr:
     """λ² − (2 − p/2 − d) λ + (1 − d + p/2)."""
     return sp.expand(derive_pd_map().charpoly(lam).as_expr())
 
 
+#: ``derive_pd_stability``'s result (keys are the conditions' names, so the functional form)
+PDStability = TypedDict(
+    "PDStability",
+    {
+        "P(1)": sp.Expr,
+        "P(-1)": sp.Expr,
+        "P(0)": sp.Expr,
+        "margins": list[sp.Expr],
+        "d_bounds": dict[str, list[sp.Expr]],
+    },
+)
+
+
 @cache
-def derive_pd_stability():
+def derive_pd_stability() -> PDStability:
     """Jury conditions of the PD loop and the boundaries they put on d.
 
     Returns a dict: ``"P(1)"``, ``"P(-1)"``, ``"P(0)"`` (stable iff P(1) > 0, P(−1) > 0,
@@ -334,12 +349,12 @@ def derive_pd_stability():
 
 
 # --------------------------------------------------------------------------- §3.2
-def _energy(xx, vv):
+def _energy(xx: sp.Expr, vv: sp.Expr) -> sp.Expr:
     return m * vv**2 / 2 + k_p * xx**2 / 2
 
 
 @cache
-def derive_energy_change():
+def derive_energy_change() -> tuple[sp.Expr, sp.Symbol]:
     """ΔE_j over a period with fixed s, as a polynomial in Δx = x_{j+1} − x_j.
 
     E = m v²/2 + k_p x²/2 at the samples. v_j is eliminated in favour of x_{j+1}; the
@@ -355,7 +370,7 @@ def derive_energy_change():
 
 
 @cache
-def derive_modified_energy():
+def derive_modified_energy() -> tuple[sp.Expr, sp.Matrix]:
     """(H, P): H = zᵀ P z with Wᵀ P W = det(W) P, scaled so that H = k_p x²/2 + ….
 
     Solving the linear equations for a symmetric P gives
@@ -374,7 +389,7 @@ def derive_modified_energy():
 
 
 @cache
-def derive_effective_viscous_damping():
+def derive_effective_viscous_damping() -> sp.Expr:
     """b_eq = 4 f_C/(π ω A): Coulomb and viscous dissipation equal over x = A cos ωt.
 
     |v| = A ω sin ωt on the first half period; the cycle is twice that.
@@ -389,7 +404,7 @@ def derive_effective_viscous_damping():
 
 
 @cache
-def derive_zoh_negative_damping():
+def derive_zoh_negative_damping() -> sp.Expr:
     """b_ZOH = (m/t_s) ln(1 + p/2): the negative damping of the ZOH loop (magnitude).
 
     A continuous oscillator m ẍ + b ẋ + k_p x = 0 decays at Re r = (r₁ + r₂)/2 = −b/(2m);
@@ -405,42 +420,42 @@ def derive_zoh_negative_damping():
 
 
 @cache
-def derive_zoh_negative_damping_colgate():
+def derive_zoh_negative_damping_colgate() -> sp.Expr:
     """Colgate's k_p t_s/2: the leading term of the series of b_ZOH in t_s."""
     return sp.series(derive_zoh_negative_damping(), t_s, 0, 2).removeO()
 
 
 @cache
-def derive_passivity_bound():
+def derive_passivity_bound() -> sp.Expr:
     """A < 8 f_C/(π ω k_p t_s): Colgate–Schenkel b > k_p t_s/2 with b = b_eq(A)."""
     return sp.solve(sp.Eq(derive_effective_viscous_damping(), derive_zoh_negative_damping_colgate()), A)[0]
 
 
-def _in_groups(expr):
+def _in_groups(expr: sp.Expr) -> sp.Expr:
     return sp.simplify(expr.subs(_GROUPS))
 
 
 @cache
-def derive_critical_position_passivity():
+def derive_critical_position_passivity() -> sp.Expr:
     """x0_crit = 8 f0/(π √p): the passivity bound at ω = ω_n = √(k_p/m)."""
     return _in_groups(derive_passivity_bound().subs(omega, sp.sqrt(k_p / m)))
 
 
 @cache
-def derive_critical_position_dominant_frequency():
+def derive_critical_position_dominant_frequency() -> sp.Expr:
     """x0_crit = 8 f0/(π θ): the passivity bound at the dominant frequency ω = θ/t_s."""
     return _in_groups(derive_passivity_bound().subs(omega, derive_dominant_frequency()))
 
 
 # --------------------------------------------------------------------------- §3.3
 @cache
-def derive_samples_per_half_cycle():
+def derive_samples_per_half_cycle() -> sp.Expr:
     """N = π/θ: a half cycle turns the state by π, each sample by θ (not an integer)."""
     return sp.pi / derive_dominant_angle()
 
 
 @cache
-def derive_half_cycle_growth():
+def derive_half_cycle_growth() -> sp.Expr:
     """q = |λ|^N = (1 + p/2)^{π/(2θ)}: growth of the distance to the centre per half cycle.
 
     Written exp(N log1p(p/2)/2): the power of a rounded 1 + p/2 loses digits of q − 1 as p → 0.
@@ -450,7 +465,7 @@ def derive_half_cycle_growth():
 
 
 @cache
-def derive_peak_map():
+def derive_peak_map() -> sp.Expr:
     """A_{n+1} = q (A_n − f0) − f0 as a function of the symbols (A, q).
 
     From a peak A_n > 0 (v = 0) the body moves with s = −1, about the centre of the
@@ -463,7 +478,7 @@ def derive_peak_map():
 
 
 @cache
-def derive_peak_sequence():
+def derive_peak_sequence() -> sp.Expr:
     """A_n = A* + (φ0 − A*) qⁿ: ``rsolve`` of the peak map with A_0 = φ0."""
     peak = sp.Function("A_peak")
     step = derive_peak_map()
@@ -472,13 +487,13 @@ def derive_peak_sequence():
 
 
 @cache
-def derive_limit_cycle_in_q():
+def derive_limit_cycle_in_q() -> sp.Expr:
     """A* = f0 (q + 1)/(q − 1): fixed point of the peak map (symbol q)."""
     return sp.factor(sp.solve(sp.Eq(A, derive_peak_map()), A)[0])
 
 
 @cache
-def derive_critical_position():
+def derive_critical_position() -> sp.Expr:
     """x0_crit = f0 (q + 1)/(q − 1) with q = (1 + p/2)^{π/(2θ)}: the unstable limit cycle.
 
     Written with q − 1 = expm1(π log1p(p/2)/(2θ)), the same value without the cancellation
@@ -489,7 +504,7 @@ def derive_critical_position():
 
 
 @cache
-def derive_critical_position_coth():
+def derive_critical_position_coth() -> sp.Expr:
     """x0_crit = f0 coth(ln(q)/2) = f0 coth(π ln(1 + p/2)/(4θ)).
 
     (q + 1)/(q − 1) with q = e^{2u} is coth u; u = ln(q)/2 is read off the derived q.
@@ -499,7 +514,7 @@ def derive_critical_position_coth():
 
 
 @cache
-def derive_envelope():
+def derive_envelope() -> sp.Expr:
     """Φ(t) = A* − (A* − φ0) e^{σ t}: the peak sequence with n = t/T_half, T_half = π t_s/θ."""
     half_period = sp.pi * t_s / derive_dominant_angle()
     limit_cycle = derive_limit_cycle_in_q()
@@ -511,7 +526,7 @@ def derive_envelope():
 
 
 @cache
-def derive_envelope_continuous_limit():
+def derive_envelope_continuous_limit() -> sp.Expr:
     """lim_{t_s → 0} Φ(t) with k_p, m, f_C fixed: φ0 − 2 f0 ω_n t/π (Thesis Eq. (2.26)).
 
     The coth form of A* is used (same function, far quicker for ``limit``); for the limit
@@ -525,7 +540,7 @@ def derive_envelope_continuous_limit():
 
 
 @cache
-def derive_half_cycles_to_stop():
+def derive_half_cycles_to_stop() -> sp.Expr:
     """n_real with A_{n_real} = f0 (symbol q); the stop takes ⌈n_real⌉ half cycles.
 
     The motion stops at the first reversal inside the stick band |x| ≤ f0, i.e. at the
@@ -543,7 +558,7 @@ def derive_half_cycles_to_stop():
 
 
 @cache
-def derive_special_subset_gain():
+def derive_special_subset_gain() -> sp.Expr:
     """p_N = 4[(1 + c²) − √(c⁴ + 3c²)], c = cos(π/N): θ = π/N exactly.
 
     cos²θ (1 + p/2) = (1 − p/4)² is a quadratic in p; of its two roots the one with
@@ -560,7 +575,7 @@ def derive_special_subset_gain():
 
 
 @cache
-def derive_special_subset_gain_accurate():
+def derive_special_subset_gain_accurate() -> sp.Expr:
     """p_N = 4 sin²(π/N)/(2 − sin²(π/N) + cos(π/N) √(4 − sin²(π/N))), without cancellation.
 
     (1 + c²) − √(c⁴ + 3c²) cancels as N grows (c → 1); multiplying by its conjugate turns
@@ -576,7 +591,7 @@ def derive_special_subset_gain_accurate():
 
 # --------------------------------------------------------------------------- numeric
 @cache
-def derive_sticking_orbit():
+def derive_sticking_orbit() -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
     """Few samples per half cycle (p >= 4): the half cycle that ends at rest, and its orbit.
 
     Start at rest at x0 > f0 (moving left, s = −1, f_u = −k_p x0). Period 1 is one parabola
@@ -619,11 +634,11 @@ def derive_sticking_orbit():
     return x0_crit, fraction, x1_on_orbit, slope
 
 
-def _peak_map_in_p():
+def _peak_map_in_p() -> sp.Expr:
     return derive_peak_map().subs(q, derive_half_cycle_growth())
 
 
-def _delayed_coefficients():
+def _delayed_coefficients() -> sp.Matrix:
     return sp.Matrix(_monic_coefficients(derive_delayed_characteristic_polynomial()))
 
 

@@ -66,14 +66,14 @@ POSITIVE_DAMPING = {sigma: -zeta * omega_n, omega_d: omega_n * sp.sqrt(1 - zeta*
 
 
 @cache
-def derive_centre():
+def derive_centre() -> sp.Expr:
     """Equilibrium of the arc with direction s: x = −s f0 (k x + s f_C = 0, f0 = f_C/k)."""
     x = sp.Symbol("x", real=True)
     return sp.solve(sp.Eq(k * x + s * f_C, 0), x)[0].subs(f_C, f0 * k)
 
 
 @cache
-def derive_arc():
+def derive_arc() -> tuple[sp.Expr, sp.Expr]:
     """x(t), v(t) on one arc from (x0, v0) at t = 0 with direction s (``dsolve``).
 
     The ODE is written with the characteristic roots σ ± iω_d, i.e. ẍ − 2σẋ + (σ² + ω_d²)
@@ -91,14 +91,14 @@ def derive_arc():
 
 
 @cache
-def derive_stick_band():
+def derive_stick_band() -> sp.Interval:
     """At v = 0 the body sticks iff the spring force is within the friction: |x| <= f0."""
     x = sp.Symbol("x", real=True)
     return sp.solve_univariate_inequality(k * sp.Abs(x) <= f0 * k, x, relational=False)
 
 
 @cache
-def derive_half_cycle_map():
+def derive_half_cycle_map() -> tuple[sp.Expr, sp.Expr]:
     """A_{n+1}(A_n) and the half period: from the peak x = A_n > f0 (v = 0, s = −1) to the next
     velocity zero at t = π/ω_d, where x = −A_{n+1}."""
     x_arc, v_arc = derive_arc()
@@ -110,7 +110,7 @@ def derive_half_cycle_map():
 
 
 @cache
-def derive_half_cycle_growth(negative_damping: bool = True):
+def derive_half_cycle_growth(negative_damping: bool = True) -> sp.Expr:
     """q: the distance to the centre grows (q > 1) or shrinks (q < 1) by q per half cycle.
 
     Read off from A_{n+1} = q (A_n − f0) − f0; q = exp(±πζ/√(1 − ζ²)).
@@ -122,7 +122,7 @@ def derive_half_cycle_growth(negative_damping: bool = True):
 
 
 @cache
-def derive_peak_sequence():
+def derive_peak_sequence() -> sp.Expr:
     """A_n = A* + q^n (A_0 − A*) from ``rsolve`` of A_{n+1} = q (A_n − f0) − f0."""
     A_seq = sp.Function("A")
     solution = sp.rsolve(A_seq(n + 1) - q * (A_seq(n) - f0) + f0, A_seq(n), {A_seq(0): A0})
@@ -130,7 +130,7 @@ def derive_peak_sequence():
 
 
 @cache
-def derive_limit_cycle(negative_damping: bool = True):
+def derive_limit_cycle(negative_damping: bool = True) -> tuple[sp.Expr, sp.Expr]:
     """Fixed point of the peak map, A* = f0 (q + 1)/(q − 1) = f0 coth(ln q/2).
 
     Negative damping: A* = f0 coth(πζ/(2√(1 − ζ²))) > f0, the unstable limit cycle. Positive
@@ -145,7 +145,7 @@ def derive_limit_cycle(negative_damping: bool = True):
 
 
 @cache
-def derive_half_cycles_to_stop():
+def derive_half_cycles_to_stop() -> sp.Expr:
     """n where the peak sequence reaches the stick band, A_n = f0, from A_0 > f0.
 
     n = ln((A* − f0)/(A* − A0))/ln q, for both signs of damping (A0 < A* if q > 1; A* < 0 if
@@ -163,7 +163,7 @@ def derive_half_cycles_to_stop():
 
 
 @cache
-def derive_undamped_peak_sequence():
+def derive_undamped_peak_sequence() -> tuple[sp.Expr, sp.Expr]:
     """ζ = 0: the limit q → 1 of the peak sequence, A_n = A0 − 2 n f0 (the linear envelope),
     and the half cycles to the stop n = (A0 − f0)/(2 f0) (ceiling)."""
     linear = sp.simplify(sp.limit(derive_peak_sequence(), q, 1))
@@ -172,7 +172,7 @@ def derive_undamped_peak_sequence():
 
 
 @cache
-def derive_invariant():
+def derive_invariant() -> tuple[sp.Expr, sp.Expr]:
     """|Z|² e^{−2σt}, Z = y + i(v − σy)/ω_d, y = x + s f0, is constant on an arc.
 
     Returns (invariant along the arc as a function of the initial state, its value at a
@@ -189,7 +189,7 @@ def derive_invariant():
 
 
 @cache
-def derive_equivalent_peak():
+def derive_equivalent_peak() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     """Equivalent peak of a state (y0 = x0 + s f0, v0) on an arc with direction s.
 
     The arc through (y0, v0) left its previous (possibly virtual) velocity zero — a peak at
@@ -213,7 +213,7 @@ def derive_equivalent_peak():
 
 
 @cache
-def derive_eigenvalue_model():
+def derive_eigenvalue_model() -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
     """(σ, ω_d, ζ) of the continuous model matched to the eigenvalues λ = e^{(σ ± iω_d) t_s} of W.
 
     |λ|² = det W = 1 + p/2 and θ = arg λ (``fricsym.derive.ch2_piecewise_map.derive_map``).
@@ -232,47 +232,47 @@ def derive_eigenvalue_model():
 
 
 @cache
-def derive_colgate_model():
+def derive_colgate_model() -> sp.Expr:
     """ζ of negative damping c = k_p t_s/2 with k = k_p: ζ = √p/4."""
     damping_ratio = (k_p * t_s / 2) / (2 * m * sp.sqrt(k_p / m))
     return sp.simplify(damping_ratio.subs(k_p, p * m / t_s**2))
 
 
-def _limit_cycle_in(ratio_sigma_over_omega_d):
+def _limit_cycle_in(ratio_sigma_over_omega_d: sp.Expr) -> sp.Expr:
     """A* = f0 coth(π σ/(2 ω_d)) with f0 = psi/p (the centres of the sampled map)."""
     fixed, _ = derive_limit_cycle()
     return sp.simplify(fixed.subs(q, sp.exp(sp.pi * ratio_sigma_over_omega_d)).rewrite(sp.coth)).subs(f0, psi / p)
 
 
 @cache
-def derive_critical_position_eigenvalue_model():
+def derive_critical_position_eigenvalue_model() -> sp.Expr:
     """x0_crit = f0 coth(π ln(1 + p/2)/(4θ)) of the eigenvalue-matched model (f0 = psi/p)."""
     growth, frequency, _, _ = derive_eigenvalue_model()
     return sp.simplify(_limit_cycle_in(sp.simplify(growth / frequency)))
 
 
 @cache
-def derive_critical_position_colgate_model():
+def derive_critical_position_colgate_model() -> sp.Expr:
     """x0_crit = f0 coth(π ζ/(2√(1 − ζ²))), ζ = √p/4, of the Colgate-damping model (p < 16)."""
     damping_ratio = derive_colgate_model()
     return sp.simplify(_limit_cycle_in(damping_ratio / sp.sqrt(1 - damping_ratio**2)))
 
 
-def _growth_negative():
+def _growth_negative() -> sp.Expr:
     return derive_half_cycle_growth(True)
 
 
-def _limit_cycle_amplitude():
+def _limit_cycle_amplitude() -> sp.Expr:
     """A* with coth(u) written 1/tanh(u): the numeric printer's (e^u + e^-u)/(e^u − e^-u) cancels as u → 0."""
     return derive_limit_cycle(True)[1].replace(sp.coth, lambda u: 1 / sp.tanh(u))
 
 
-def _in_spec_symbols(expr):
+def _in_spec_symbols(expr: sp.Expr) -> sp.Expr:
     """The peak sequences in the spec's symbols (n, q, phi0 for A_0) for the numeric layer."""
     return expr.subs({n: sym("n"), q: sym("q"), A0: sym("phi0")})
 
 
-def _peak_sequence():
+def _peak_sequence() -> sp.Expr:
     """A_n = A_0 q^n − f0 (q + 1)(q^n − 1)/(q − 1), with q^n − 1 = expm1(n ln q): the solved form
     A* + q^n (A_0 − A*) cancels where f0 ≫ A_0 and where q → 1."""
     from sympy.codegen.cfunctions import expm1
@@ -283,7 +283,7 @@ def _peak_sequence():
     return _in_spec_symbols(accurate)
 
 
-def _undamped_peak_sequence():
+def _undamped_peak_sequence() -> sp.Expr:
     return _in_spec_symbols(derive_undamped_peak_sequence()[0])
 
 

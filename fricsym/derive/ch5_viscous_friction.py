@@ -29,7 +29,9 @@ between the two. Pure sympy.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import cache
+from typing import TypedDict
 
 import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
@@ -97,7 +99,7 @@ _GROUPS = {b: delta * m / t_s, k_p: p * m / t_s**2, f_C: psi * m / t_s**2, k_d: 
 
 
 @cache
-def derive_piece_solution():
+def derive_piece_solution() -> sp.Expr:
     """x(τ) of m ẍ + b ẋ = f_u − s f_C with x(0) = x_j, ẋ(0) = v_j (``dsolve``), τ = t − t_j."""
     x = sp.Function("x")
     ode = sp.Eq(m * x(tau).diff(tau, 2) + b * x(tau).diff(tau), f_u - s * f_C)
@@ -108,7 +110,7 @@ def derive_piece_solution():
 
 
 @cache
-def derive_one_period_map():
+def derive_one_period_map() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """(A, B, C) with z_{j+1} = A z_j + B f_u − C s f_C, z = (x, v) (physical units)."""
     return read_off_period_map(
         derive_piece_solution(), tau, t_s, state=(x_j, v_j), force=f_u, direction=s, friction=f_C
@@ -116,7 +118,7 @@ def derive_one_period_map():
 
 
 @cache
-def derive_damped_map():
+def derive_damped_map() -> tuple[sp.Matrix, sp.Matrix]:
     """W_b, w_b of z_{j+1} = W_b z_j − w_b s under f_u = −k_p x_j, in p, psi, δ, t_s."""
     A_mat, B_vec, C_vec = derive_one_period_map()
     W_b = (A_mat + B_vec * sp.Matrix([[-k_p, 0]])).subs(_GROUPS).applyfunc(sp.simplify)
@@ -125,7 +127,7 @@ def derive_damped_map():
 
 
 @cache
-def derive_fixed_point():
+def derive_fixed_point() -> sp.Matrix:
     """Fixed point of the affine map for fixed s: (−s f0, 0) with f0 = psi/p, as with b = 0."""
     W_b, w_b = derive_damped_map()
     # z = W_b z − w_b s  ⇔  (I − W_b) z = −w_b s, solved by elimination
@@ -133,7 +135,7 @@ def derive_fixed_point():
 
 
 @cache
-def derive_reversal_time():
+def derive_reversal_time() -> sp.Expr:
     """τ* > 0 at which the velocity of the piece with direction s vanishes (closed form).
 
     τ* = (m/b) ln(1 − b v_j/(f_u − s f_C)); a stop/reversal inside the period iff 0 < τ* < t_s.
@@ -145,26 +147,26 @@ def derive_reversal_time():
 
 
 @cache
-def derive_undamped_limit():
+def derive_undamped_limit() -> tuple[sp.Matrix, sp.Matrix]:
     """lim_{δ→0} of (W_b, w_b): the map W, w of Thesis Eq. (2.35)."""
     W_b, w_b = derive_damped_map()
     return W_b.applyfunc(lambda e: sp.limit(e, delta, 0)), w_b.applyfunc(lambda e: sp.limit(e, delta, 0))
 
 
 @cache
-def derive_characteristic_polynomial():
+def derive_characteristic_polynomial() -> sp.Expr:
     """det(λ I − W_b) = λ² − tr(W_b) λ + det(W_b), frictionless."""
     W_b, _ = derive_damped_map()
     return sp.collect(sp.expand((lam * sp.eye(2) - W_b).det()), lam)
 
 
-def _trace_det():
+def _trace_det() -> tuple[sp.Expr, sp.Expr]:
     W_b, _ = derive_damped_map()
     return sp.simplify(W_b.trace()), sp.simplify(W_b.det())
 
 
 @cache
-def derive_schur_margins():
+def derive_schur_margins() -> sp.Matrix:
     """Jury conditions of the frictionless damped map: all three > 0 iff |λ1,2| < 1.
 
     (1 − det W_b, P(1), P(−1)) with P the characteristic polynomial; P(1) > 0 holds for every
@@ -176,7 +178,7 @@ def derive_schur_margins():
 
 
 @cache
-def derive_neimark_sacker_gain():
+def derive_neimark_sacker_gain() -> sp.Expr:
     """p_NS(δ): det W_b = 1 solved for p (eigenvalues on the unit circle, complex pair)."""
     _, det = _trace_det()
     roots = sp.solve(sp.Eq(det, 1), p)
@@ -185,7 +187,7 @@ def derive_neimark_sacker_gain():
 
 
 @cache
-def derive_flip_gain():
+def derive_flip_gain() -> sp.Expr:
     """p_flip(δ): P(−1) = 0 solved for p (an eigenvalue at λ = −1), in the tanh form."""
     P = derive_characteristic_polynomial()
     roots = sp.solve(sp.Eq(P.subs(lam, -1), 0), p)
@@ -200,7 +202,7 @@ def derive_flip_gain():
     return result
 
 
-def _series(expr, order=SERIES_ORDER):
+def _series(expr: sp.Expr, order: int = SERIES_ORDER) -> sp.Expr:
     """Taylor/Laurent polynomial of ``expr`` in δ at 0, terms below δ**order.
 
     Each e^{kδ} is replaced by its Taylor polynomial (exact to beyond ``order``), and the
@@ -209,7 +211,7 @@ def _series(expr, order=SERIES_ORDER):
     """
     extra = 6
 
-    def truncated_exp(e):
+    def truncated_exp(e: sp.exp) -> sp.Expr:
         k = sp.simplify(e.args[0] / delta)
         return sum((k * delta) ** n / sp.factorial(n) for n in range(order + extra))
 
@@ -225,26 +227,26 @@ def _series(expr, order=SERIES_ORDER):
     assert n_terms <= extra + order - 2, "truncated exponentials too short for this order"
     num = [numerator.coeff_monomial(delta ** (low_num + i)) for i in range(n_terms)]
     den = [denominator.coeff_monomial(delta ** (low_den + i)) for i in range(n_terms)]
-    quotient = []
+    quotient: list[sp.Expr] = []
     for i in range(n_terms):
         quotient.append(sp.cancel((num[i] - sum(quotient[j] * den[i - j] for j in range(i))) / den[0]))
     return sp.expand(sum(c * delta ** (i + shift) for i, c in enumerate(quotient)))
 
 
 @cache
-def derive_neimark_sacker_series():
+def derive_neimark_sacker_series() -> sp.Expr:
     """Taylor polynomial of p_NS(δ) at δ = 0: 2δ + δ²/3 − δ³/18 + …"""
     return _series(derive_neimark_sacker_gain())
 
 
 @cache
-def derive_flip_gain_series():
+def derive_flip_gain_series() -> sp.Expr:
     """Laurent polynomial of p_flip(δ) at δ = 0: 24/δ + 12δ/5 − …"""
     return _series(derive_flip_gain())
 
 
 @cache
-def derive_colgate_condition():
+def derive_colgate_condition() -> tuple[sp.Expr, sp.Expr]:
     """Leading order of p < p_NS(δ) solved for b: b > k_p t_s/2 (Colgate–Schenkel).
 
     Returns (p_leading, b_min): the first term of the series of p_NS and the damping at
@@ -257,21 +259,21 @@ def derive_colgate_condition():
 
 
 @cache
-def derive_boundary_crossing(digits: int = 15):
+def derive_boundary_crossing(digits: int = 15) -> sp.Float:
     """δ at which p_NS(δ) = p_flip(δ) (``nsolve``); above it the flip boundary binds."""
     difference = derive_neimark_sacker_gain() - derive_flip_gain()
     return sp.nsolve(difference, delta, 3.7, prec=digits + 5)
 
 
 @cache
-def derive_peak_map_fixed_point():
+def derive_peak_map_fixed_point() -> sp.Expr:
     """Fixed point A* of the peak map A_{n+1} = q_b (A_n − f0) − f0: f0 (q_b + 1)/(q_b − 1)."""
     A_next = q_b * (amplitude - f0) - f0
     return sp.simplify(sp.solve(sp.Eq(A_next, amplitude), amplitude)[0])
 
 
 @cache
-def derive_critical_position_damped():
+def derive_critical_position_damped() -> sp.Expr:
     """x0_crit(p, psi, δ) = f0 (q_b + 1)/(q_b − 1), q_b = |λ_b|^{π/θ_b}, f0 = psi/p.
 
     λ_b = |λ_b| e^{±iθ_b} are the complex eigenvalues of W_b (det W_b > tr²/4):
@@ -286,7 +288,7 @@ def derive_critical_position_damped():
 
 
 @cache
-def derive_effective_viscous_damping():
+def derive_effective_viscous_damping() -> sp.Expr:
     """b_eq = 4 f_C/(π ω A): Coulomb work per cycle of x = A cos ωt equals viscous work."""
     phase = sp.Symbol("phase", real=True)
     b_eq = sp.Symbol("b_eq", positive=True)
@@ -298,7 +300,7 @@ def derive_effective_viscous_damping():
 
 
 @cache
-def derive_critical_position_damped_passivity():
+def derive_critical_position_damped_passivity() -> sp.Expr:
     """Describing-function bound: A with b_eq(ω_n, A) + b = k_p t_s/2, in p, psi, δ.
 
     x0_crit ≈ 8 f0/(π √p (1 − 2δ/p)); positive only for δ < p/2 (otherwise the viscous
@@ -312,7 +314,7 @@ def derive_critical_position_damped_passivity():
 
 
 @cache
-def derive_partial_period_response():
+def derive_partial_period_response() -> sp.Matrix:
     """g(σ): the state after σ t_s of a constant force m a from rest, per a t_s² and a t_s.
 
     From the piece solution (``dsolve``) with x_j = v_j = 0: g = [(δσ − 1 + e^{−δσ})/δ²,
@@ -330,7 +332,7 @@ def derive_partial_period_response():
 
 
 @cache
-def derive_reversal_fraction():
+def derive_reversal_fraction() -> sp.Expr:
     """τ*/t_s = ln(1 + δη)/δ, η = v_j t_s/(p y_j), from ``derive_reversal_time``.
 
     In coordinates about the current centre (y = x − c_s, c_s = (−s f0, 0)) the held force
@@ -345,12 +347,12 @@ def derive_reversal_fraction():
 
 
 @cache
-def derive_reversal_fraction_undamped():
+def derive_reversal_fraction_undamped() -> sp.Expr:
     """lim_{δ→0} τ*/t_s = η (the undamped reversal time −v_j/(f_u − s f_C) of §2.3)."""
     return sp.limit(derive_reversal_fraction(), delta, 0)
 
 
-def _reversal_fraction_accurate():
+def _reversal_fraction_accurate() -> sp.Expr:
     """ln(1 + δη)/δ written with log1p: no loss of digits for small δη."""
     accurate = derive_reversal_fraction().replace(
         lambda e: isinstance(e, sp.log), lambda e: log1p(sp.simplify(e.args[0] - 1))
@@ -359,7 +361,7 @@ def _reversal_fraction_accurate():
 
 
 @cache
-def derive_left_eigenvector():
+def derive_left_eigenvector() -> sp.Expr:
     """γ with (1, γ) W_b = λ_b (1, γ): the coordinate Z = y_x + γ y_v of the sampled spiral.
 
     Between reversals Z_{j+1} = λ_b Z_j exactly; |Z| is the invariant radius (|Z| = |x| on
@@ -379,7 +381,7 @@ def derive_left_eigenvector():
 
 
 @cache
-def derive_reversal_jump_factor():
+def derive_reversal_jump_factor() -> tuple[sp.Expr, sp.Expr]:
     """(K(σ), e(φ)): the exact jump of Z at a reversal inside a period, f0 = 1.
 
     If the body reverses at t_j + τ* (friction switches from −s f_C to +s f_C), then
@@ -399,7 +401,7 @@ def derive_reversal_jump_factor():
 
 
 @cache
-def derive_jump_factor_at_samples():
+def derive_jump_factor_at_samples() -> tuple[sp.Expr, sp.Expr]:
     """K(1) − λ_b = 0 and K(0) = 1: e(0) = e(1) = 1, the peak map is exact when the reversals
     fall on sampling instants (§3.3.2, here with damping).
 
@@ -417,7 +419,7 @@ def derive_jump_factor_at_samples():
 
 
 @cache
-def derive_discounted_decrement_sum():
+def derive_discounted_decrement_sum() -> tuple[sp.Expr, sp.Expr]:
     """x0_crit = f0 + 2 f0 Σ_{n≥1} D_n q_b^{−n}, and its value f0 (q_b + 1)/(q_b − 1) for D ≡ 1.
 
     The radius about the current centre just before reversal n, R_n, obeys
@@ -437,7 +439,7 @@ def derive_discounted_decrement_sum():
 
 
 @cache
-def derive_pd_characteristic_polynomial(delay: int = 0):
+def derive_pd_characteristic_polynomial(delay: int = 0) -> sp.Expr:
     """Characteristic polynomial in λ of PD control f_u = −k_p x_{j−delay} − k_d v_{j−delay}.
 
     ``delay=0``: det(λ I − (A + B K)), a quadratic; ``delay=1``: state (x_j, v_j, f_u held),
@@ -457,7 +459,7 @@ def derive_pd_characteristic_polynomial(delay: int = 0):
 
 
 @cache
-def derive_pd_schur_margins(delay: int = 0):
+def derive_pd_schur_margins(delay: int = 0) -> sp.Matrix:
     """Jury conditions of the PD characteristic polynomial: stable iff every entry is > 0.
 
     Quadratic λ² + a1 λ + a0: (1 − a0, 1 + a0, P(1), P(−1)).
@@ -485,7 +487,7 @@ def derive_pd_schur_margins(delay: int = 0):
 
 
 @cache
-def derive_pd_delayed_gain_limit():
+def derive_pd_delayed_gain_limit() -> tuple[sp.Expr, sp.Expr]:
     """(p_max(δ), d*(δ)): the largest gain that PD control with the unit delay can stabilise.
 
     The last Jury margin of the delayed cubic, 1 − a0² + (a0 a2 − a1), is a quadratic
@@ -505,14 +507,14 @@ def derive_pd_delayed_gain_limit():
     return p_max, d_star
 
 
-def accurate_form(expr):
+def accurate_form(expr: sp.Expr | sp.MatrixBase) -> sp.Expr | sp.MatrixBase:
     """``expr`` with e^{±δ} written through X = expm1(−δ): no overflow for large δ, and
     1 − e^{−δ} evaluated without cancellation (δ − 1 + e^{−δ} still cancels for small δ;
     the series polynomials cover that range). A factor 1 + X is written back as e^{−δ}:
     for large δ it is tiny and 1 + expm1(−δ) would keep none of its digits."""
     X = sp.Symbol("X")
 
-    def through_X(e):
+    def through_X(e: sp.exp) -> sp.Expr:
         multiple = sp.simplify(e.args[0] / (-delta))
         assert multiple.is_Integer, f"cannot rewrite {e} through expm1(-delta)"
         return (1 + X) ** multiple
@@ -526,31 +528,31 @@ def accurate_form(expr):
     return simplified.xreplace({X + 1: sp.exp(-delta)}).subs(X, expm1(-delta))
 
 
-def _series_matrix(M):
+def _series_matrix(M: sp.MatrixBase) -> sp.Matrix:
     return M.applyfunc(_series)
 
 
-def _W_closed():
+def _W_closed() -> sp.Matrix:
     return accurate_form(derive_damped_map()[0])
 
 
-def _w_closed():
+def _w_closed() -> sp.Matrix:
     return accurate_form(derive_damped_map()[1])
 
 
-def _W_series():
+def _W_series() -> sp.Matrix:
     return _series_matrix(derive_damped_map()[0])
 
 
-def _w_series():
+def _w_series() -> sp.Matrix:
     return _series_matrix(derive_damped_map()[1])
 
 
-def _ns_closed():
+def _ns_closed() -> sp.Expr:
     return accurate_form(derive_neimark_sacker_gain())
 
 
-def closed_or_series(expr):
+def closed_or_series(expr: sp.Expr | sp.MatrixBase) -> sp.Piecewise | sp.MatrixBase:
     """Piecewise in δ: the Taylor polynomial below ``SERIES_BELOW``, the accurate closed form above.
 
     For a formula published without a composite of ``fricsym.formulas.ch5`` around it (the
@@ -561,23 +563,23 @@ def closed_or_series(expr):
     return sp.Piecewise((_series(expr), delta < SERIES_BELOW), (accurate_form(expr), True))
 
 
-def _pd_margins():
+def _pd_margins() -> sp.Matrix:
     return closed_or_series(derive_pd_schur_margins(0))
 
 
-def _pd_margins_delayed():
+def _pd_margins_delayed() -> sp.Matrix:
     return closed_or_series(derive_pd_schur_margins(1))
 
 
-def _pd_gain_limit_closed():
+def _pd_gain_limit_closed() -> sp.Matrix:
     return sp.Matrix([accurate_form(e) for e in derive_pd_delayed_gain_limit()])
 
 
-def _pd_gain_limit_series():
+def _pd_gain_limit_series() -> sp.Matrix:
     return sp.Matrix([_series(e) for e in derive_pd_delayed_gain_limit()])
 
 
-def _g_closed():
+def _g_closed() -> sp.Matrix:
     """g(σ) through X = expm1(−δσ): 1 − e^{−δσ} without cancellation."""
     X = sp.Symbol("X")
     g = derive_partial_period_response().applyfunc(lambda e: e.subs(sp.exp(-delta * sigma), 1 + X))
@@ -585,13 +587,13 @@ def _g_closed():
     return g.subs(sigma, sym("sigma"))
 
 
-def _g_undamped():
+def _g_undamped() -> sp.Matrix:
     """lim_{δ→0} g(σ) = (σ²/2, σ): the parabola of Eq. (2.32)."""
     g = derive_partial_period_response().applyfunc(lambda e: sp.limit(e, delta, 0))
     return g.subs(sigma, sym("sigma"))
 
 
-def _g_series():
+def _g_series() -> sp.Matrix:
     return _series_matrix(derive_partial_period_response()).subs(sigma, sym("sigma"))
 
 
@@ -602,14 +604,35 @@ _CLOSED_RANGE = "accurate to 1e-10 relative for 0.1 <= {0} <= 1000, where the co
 _SERIES_RANGE = "accurate to 1e-10 relative for {0} < 0.1, where the composite uses it"
 
 
+class _SharedFields(TypedDict):
+    """The FormulaSpec fields the two branches of a composite share."""
+
+    public: bool
+    args: tuple[str, ...]
+    equation: str
+    result: str
+    latex_name: str
+
+
 def _branches(
-    name, closed, series, args, *, what, result, latex_name, equation, domains=None, laurent=False, split="delta"
-):
+    name: str,
+    closed: Callable[[], sp.Basic],
+    series: Callable[[], sp.Basic],
+    args: tuple[str, ...],
+    *,
+    what: str,
+    result: str,
+    latex_name: str,
+    equation: str,
+    domains: dict[str, Domain] | None = None,
+    laurent: bool = False,
+    split: str = "delta",
+) -> tuple[FormulaSpec, FormulaSpec]:
     """The two internal branches ``<name>_closed_form`` and ``<name>_series`` of a composite ``name``
     (which uses the series where ``split`` < 0.1)."""
     domains = domains or {}
     kind = "Laurent" if laurent else "Taylor"
-    common = dict(public=False, args=args, equation=equation, result=result, latex_name=latex_name)
+    common: _SharedFields = dict(public=False, args=args, equation=equation, result=result, latex_name=latex_name)
     return (
         FormulaSpec(
             name=f"{name}_closed_form",

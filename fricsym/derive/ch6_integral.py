@@ -32,6 +32,7 @@ Derived here:
 from __future__ import annotations
 
 from functools import cache
+from typing import TypedDict
 
 import sympy as sp
 
@@ -64,14 +65,14 @@ s = ch2.s
 _GROUPS = {k_p: p * m / t_s**2, f_C: psi * m / t_s**2, k_d: d * m / t_s, k_i: p_i * m / t_s**3}
 
 
-def _law():
+def _law() -> tuple[sp.Expr, sp.Expr]:
     """(I_j, f_u,j) from the state: the integral including the new sample, then the force."""
     integral = integral_prev + t_s * x_j
     return integral, -k_p * x_j - k_d * v_j - k_i * integral
 
 
 @cache
-def derive_pid_map():
+def derive_pid_map() -> tuple[sp.Matrix, sp.Matrix]:
     """(M, m_f) of Z_{j+1} = M Z_j − m_f s, Z = (x_j, v_j, I_{j−1}), in p, d, p_i, t_s, m."""
     integral, force = _law()
     x_end, v_end = period_piece(x_j, v_j, force, t_s)
@@ -84,26 +85,36 @@ def derive_pid_map():
 
 
 @cache
-def derive_pid_fixed_point():
+def derive_pid_fixed_point() -> sp.Matrix:
     """Fixed point for fixed s: (0, 0, −s psi/p_i t_s) = (0, 0, −s f_C/k_i), x = 0."""
     return affine_fixed_point(*derive_pid_map(), "X V J")
 
 
 @cache
-def derive_pid_characteristic_polynomial():
+def derive_pid_characteristic_polynomial() -> sp.Expr:
     """det(λI − M), monic cubic in λ with coefficients in p, d, p_i."""
     M, _ = derive_pid_map()
     return sp.collect(sp.expand(M.charpoly(lam).as_expr()), lam)
 
 
 @cache
-def derive_pid_jury_margins():
+def derive_pid_jury_margins() -> sp.Matrix:
     """The six Jury margins of the PID cubic (stable iff all > 0)."""
     return cubic_jury_margins(derive_pid_characteristic_polynomial())
 
 
+class PIDStabilityRegion(TypedDict):
+    """``derive_pid_stability_region``'s result."""
+
+    d_lower: sp.Expr
+    d_upper: sp.Expr
+    p_i_upper: sp.Expr
+    p_i_supremum: sp.Expr
+    fifth_margin_parts: tuple[sp.Expr, sp.Expr]
+
+
 @cache
-def derive_pid_stability_region():
+def derive_pid_stability_region() -> PIDStabilityRegion:
     """The PID stability region in closed form, from the Jury margins.
 
     P(1) = p_i > 0; −P(−1) = 4 (2 − d) > 0; 1 + a0 = d − p/2 > 0; 1 − a0 = (p + 4 − 2d)/2
@@ -141,7 +152,7 @@ def derive_pid_stability_region():
 
 
 @cache
-def derive_pid_latency_map():
+def derive_pid_latency_map() -> sp.Matrix:
     """M of the PID loop with latency ρ t_s, Z = (x_j, v_j, I_{j−1}, f_{j−1}), scaled state
     (x, t_s v, I/t_s, t_s² f/m) so that M depends on p, d, p_i, ρ only."""
     integral, force = _law()
@@ -157,13 +168,13 @@ def derive_pid_latency_map():
 
 
 @cache
-def derive_pid_latency_characteristic_polynomial():
+def derive_pid_latency_characteristic_polynomial() -> sp.Expr:
     """det(λI − M) of the PID loop with latency: a monic quartic in λ (p, d, p_i, ρ)."""
     return sp.collect(sp.expand(derive_pid_latency_map().charpoly(lam).as_expr()), lam)
 
 
 @cache
-def derive_hunting_quasi_static():
+def derive_hunting_quasi_static() -> dict[str, sp.Expr]:
     """The symmetric hunting cycle of PID control with stiction, quasi-static and continuous.
 
     Slip from rest at x = −a (to the right): the held force k_p a + F_I has just reached
@@ -211,7 +222,7 @@ def derive_hunting_quasi_static():
     }
 
 
-def _in_stiction_excess(expr):
+def _in_stiction_excess(expr: sp.Expr) -> sp.Expr:
     """``expr`` written in r_S - 1, formed once: the expanded sums cancel as r_S -> 1."""
     excess = sp.Dummy("excess")
     numerator, denominator = sp.fraction(sp.together(expr.subs(r_S, 1 + excess)))
@@ -223,15 +234,15 @@ def _in_stiction_excess(expr):
     return collected
 
 
-def _hunting(key):
+def _hunting(key: str) -> sp.Expr:
     return derive_hunting_quasi_static()[key]
 
 
-def _coefficients():
+def _coefficients() -> sp.Matrix:
     return sp.Matrix(sp.Poly(derive_pid_characteristic_polynomial(), lam).all_coeffs())
 
 
-def _p_i_upper():
+def _p_i_upper() -> sp.Expr:
     return derive_pid_stability_region()["p_i_upper"]
 
 

@@ -62,7 +62,7 @@ _GROUPS = {k_p: p * m / t_s**2, f_C: psi * m / t_s**2, k_d: d * m / t_s}
 _TO_PHYSICAL = {p: k_p * t_s**2 / m, psi: f_C * t_s**2 / m, d: k_d * t_s / m}
 
 
-def period_piece(x0, v0, force, duration):
+def period_piece(x0: sp.Expr, v0: sp.Expr, force: sp.Expr, duration: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     """(x, v) after ``duration`` of the parabola (2.32) with held ``force`` and direction s."""
     # simultaneous: x0, v0 and the force are expressions in the same symbols x_j, v_j
     x_piece = ch2.derive_specific_solution().subs(
@@ -72,7 +72,7 @@ def period_piece(x0, v0, force, duration):
 
 
 @cache
-def derive_latency_period_map():
+def derive_latency_period_map() -> sp.Matrix:
     """The exact period with latency, in physical units: Z_{j+1} as expressions in Z_j, s.
 
     [t_j, t_j + ρ t_s): the old force f_{j−1}; [t_j + ρ t_s, t_{j+1}): the new force
@@ -86,7 +86,7 @@ def derive_latency_period_map():
 
 
 @cache
-def derive_latency_map():
+def derive_latency_map() -> tuple[sp.Matrix, sp.Matrix]:
     """(M, m_f) of Z_{j+1} = M Z_j − m_f s, Z = (x_j, v_j, f_{j−1}); M in p, d, ρ, t_s, m.
 
     Read off as Jacobians of the period map, which is checked to be affine in (Z, s).
@@ -101,7 +101,7 @@ def derive_latency_map():
 
 
 @cache
-def derive_latency_map_scaled():
+def derive_latency_map_scaled() -> tuple[sp.Matrix, sp.Matrix]:
     """(M̃, m̃_f) in the scaled state (x_j, t_s v_j, t_s² f_{j−1}/m): M̃ depends on p, d, ρ only.
 
     M̃ = T M T⁻¹ with T = diag(1, t_s, t_s²/m); m̃_f = T m_f is (psi (1/2), psi, 0).
@@ -114,7 +114,7 @@ def derive_latency_map_scaled():
 
 
 @cache
-def derive_latency_fixed_point():
+def derive_latency_fixed_point() -> sp.Matrix:
     """Fixed point of the affine map for fixed s: (−s f0, 0, s f_C), f0 = psi/p.
 
     The same centre as without latency (§2.3): at rest at x = −s f0 the held force
@@ -124,7 +124,7 @@ def derive_latency_fixed_point():
     return affine_fixed_point(*derive_latency_map(), "X V F")
 
 
-def affine_fixed_point(M, friction, names):
+def affine_fixed_point(M: sp.Matrix, friction: sp.Matrix, names: str) -> sp.Matrix:
     """The one state Z with Z = M Z + friction s (the affine map for a fixed direction s).
 
     ``names`` names the unknowns (one per state, separated by spaces); each entry simplified.
@@ -136,7 +136,7 @@ def affine_fixed_point(M, friction, names):
 
 
 @cache
-def derive_latency_characteristic_polynomial(derivative: bool = False):
+def derive_latency_characteristic_polynomial(derivative: bool = False) -> sp.Expr:
     """det(λI − M): a monic cubic in λ with coefficients in p, ρ (and d if ``derivative``).
 
     P control: λ³ + (p (1 − ρ)²/2 − 2) λ² + (1 + p/2 + p ρ (1 − ρ)) λ + p ρ²/2; at ρ = 0 it
@@ -148,7 +148,7 @@ def derive_latency_characteristic_polynomial(derivative: bool = False):
     return sp.collect(sp.expand(M.charpoly(lam).as_expr()), lam)
 
 
-def cubic_jury_margins(poly):
+def cubic_jury_margins(poly: sp.Expr) -> sp.Matrix:
     """Jury conditions of a monic real cubic λ³ + a2 λ² + a1 λ + a0: all roots in |λ| < 1 iff
     every entry is > 0.
 
@@ -174,7 +174,7 @@ def cubic_jury_margins(poly):
 
 
 @cache
-def derive_latency_jury_margins(derivative: bool = True):
+def derive_latency_jury_margins(derivative: bool = True) -> sp.Matrix:
     """Jury margins of the latency cubic (PD control if ``derivative``, else P control).
 
     See :func:`derive_latency_p_control_unstable` (P control is never stable) and
@@ -184,7 +184,7 @@ def derive_latency_jury_margins(derivative: bool = True):
 
 
 @cache
-def derive_latency_small_gain_modulus():
+def derive_latency_small_gain_modulus() -> sp.Expr:
     """|λ_d|² = 1 + (1/2 + ρ) p + O(p²) for the dominant pair of the P-control cubic.
 
     Perturbation of the double root λ = 1 at p = 0: with p = ε² and
@@ -209,7 +209,7 @@ def derive_latency_small_gain_modulus():
 
 
 @cache
-def derive_latency_negative_damping():
+def derive_latency_negative_damping() -> sp.Expr:
     """b_ZOH,τ = k_p (t_s/2 + τ): the negative viscous damping of the ZOH with latency.
 
     Matches the small-gain growth rate σ = ln|λ_d|/t_s ≈ (1/2 + ρ) p/(2 t_s) with the decay
@@ -222,7 +222,7 @@ def derive_latency_negative_damping():
 
 
 @cache
-def derive_critical_position_latency_passivity():
+def derive_critical_position_latency_passivity() -> sp.Expr:
     """x0_crit ≈ 8 f0/(π √p (1 + 2ρ)): Coulomb's b_eq(ω_n, A) = k_p (t_s/2 + τ).
 
     ρ = 0 is §3.2's 8 f0/(π √p); ρ = 1 is the unit delay's 8 f0/(3π √p).
@@ -235,7 +235,7 @@ def derive_critical_position_latency_passivity():
 
 
 @cache
-def derive_latency_p_control_unstable():
+def derive_latency_p_control_unstable() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     """Proof that no latency ρ ∈ [0, 1] makes frictionless P control stable, for any p > 0.
 
     The third Jury margin is 1 − a0 = 1 − w/2 with w = p ρ² (a0 = p ρ²/2): stability needs
@@ -254,7 +254,7 @@ def derive_latency_p_control_unstable():
 
 
 @cache
-def derive_pd_latency_gain_limit():
+def derive_pd_latency_gain_limit() -> dict[str, sp.Expr]:
     """p_max(ρ): the largest gain that frictionless PD control with latency ρ t_s stabilises.
 
     The sixth Jury margin is −Q(d)/4 with Q a quadratic in d with leading coefficient 4ρ > 0,
@@ -312,7 +312,7 @@ def derive_pd_latency_gain_limit():
     }
 
 
-def _pd_gain_limit():
+def _pd_gain_limit() -> sp.Expr:
     limit = derive_pd_latency_gain_limit()
     switch = sp.Float(sp.N(limit["switch"], 30), 30)
     # numpy evaluates both branches: keep the tangency branch finite at ρ = 0 (where it is
@@ -321,11 +321,11 @@ def _pd_gain_limit():
     return sp.Piecewise((limit["corner"], rho <= switch), (limit["tangency"].subs(rho, at_least_switch), True))
 
 
-def _scaled_map():
+def _scaled_map() -> sp.Matrix:
     return derive_latency_map_scaled()[0]
 
 
-def _coefficients():
+def _coefficients() -> sp.Matrix:
     return sp.Matrix(sp.Poly(derive_latency_characteristic_polynomial(True), lam).all_coeffs())
 
 

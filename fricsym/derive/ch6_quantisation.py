@@ -40,13 +40,13 @@ c = sp.Symbol("c", positive=True)  # f_S/(k_p Δ): the stick band in quanta
 
 
 @cache
-def derive_quantiser():
+def derive_quantiser() -> sp.Expr:
     """q(x) = Δ (floor(x/Δ) + 1/2), the mid-riser quantiser (Thesis §2.1, [58])."""
     return Delta * (sp.floor(x / Delta) + sp.Rational(1, 2))
 
 
 @cache
-def derive_rest_cells():
+def derive_rest_cells() -> tuple[sp.Expr, sp.Expr]:
     """(n_min, n_max): the cells n = floor(x/Δ) in which the body rests for good.
 
     |k_p q(x)| <= f_S with q = Δ (n + 1/2) is |n + 1/2| <= c; solved over the reals it is
@@ -62,7 +62,7 @@ def derive_rest_cells():
 
 
 @cache
-def derive_rest_half_width():
+def derive_rest_half_width() -> sp.Expr:
     """N Δ with N = floor(f_S/(k_p Δ) + 1/2): the rest set is [−N Δ, N Δ).
 
     The union of the cells n_min..n_max is [n_min Δ, (n_max + 1) Δ); n_min = −N and
@@ -81,7 +81,7 @@ def derive_rest_half_width():
 
 
 @cache
-def derive_rest_width_error():
+def derive_rest_width_error() -> tuple[sp.Expr, sp.Expr]:
     """(lower, upper) bounds of N Δ − f_S/k_p: (−Δ/2, Δ/2], from y − 1 < floor(y) <= y."""
     y = c + sp.Rational(1, 2)
     N = sp.floor(y)
@@ -92,7 +92,7 @@ def derive_rest_width_error():
 
 
 @cache
-def derive_quantiser_magnitude_bound():
+def derive_quantiser_magnitude_bound() -> sp.Expr:
     """min |q(x)|/Δ = min_n |n + 1/2| = 1/2: the controller never sees zero."""
     nearest = [abs(sp.Integer(k) + sp.Rational(1, 2)) for k in (-1, 0)]  # the two cells around 0
     # |n + 1/2| grows away from these two cells (|n + 1/2| >= 1/2 for every integer n)

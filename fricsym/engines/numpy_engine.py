@@ -28,12 +28,15 @@ from __future__ import annotations
 
 import math
 import types
+from typing import Literal, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
+from .._validation import FloatArray, FloatOrArray
 from ..core import _generated_jump, period
 from ..core.jump import JUMP_MARGIN, MIN_DEVIATION, half_cycle_samples, jumps_apply
-from ..core.period import MAX_PIECES, SERIES_TERMS, SNAP_RTOL
+from ..core.period import MAX_PIECES, SERIES_TERMS, SNAP_RTOL, PeriodConstants, VariantConstants
 
 __all__ = [
     "flow_coefficients_array",
@@ -58,7 +61,9 @@ per half cycle (0.96x at 7, 1.09x at 8, 1.36x at 10; the numba engine's, per run
 ``core.jump.MIN_HALF_CYCLE_SAMPLES`` = 20)."""
 
 
-def flow_coefficients_array(alpha: float, w2: float, beta2: float, tau):
+def flow_coefficients_array(
+    alpha: float, w2: float, beta2: float, tau: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Vectorised ``flow_coefficients``: the same formulas, regime by regime, over an array tau."""
     tau = np.asarray(tau, dtype=float)
     if alpha == 0.0 and w2 == 0.0:
@@ -117,14 +122,14 @@ def flow_coefficients_array(alpha: float, w2: float, beta2: float, tau):
     return g, gp, big_g
 
 
-def _phi1_array(z: np.ndarray) -> np.ndarray:
+def _phi1_array(z: FloatArray) -> FloatArray:
     out = np.ones_like(z)
     nonzero = z != 0.0
     out[nonzero] = np.expm1(z[nonzero]) / z[nonzero]
     return out
 
 
-def first_velocity_zero_array(v0, c, alpha: float, beta2: float) -> np.ndarray:
+def first_velocity_zero_array(v0: ArrayLike, c: ArrayLike, alpha: float, beta2: float) -> FloatArray:
     """Vectorised ``first_velocity_zero`` (same closed forms, same branches)."""
     v0 = np.asarray(v0, dtype=float)
     c = np.asarray(c, dtype=float)
@@ -133,7 +138,7 @@ def first_velocity_zero_array(v0, c, alpha: float, beta2: float) -> np.ndarray:
         return _first_velocity_zero_array(v0, c, alpha, beta2)
 
 
-def _first_velocity_zero_array(v0, c, alpha, beta2):
+def _first_velocity_zero_array(v0: FloatArray, c: FloatArray, alpha: float, beta2: float) -> FloatArray:
     out = np.full(v0.shape, np.inf)
     moving = v0 != 0.0
     if beta2 >= 0.0:
@@ -172,7 +177,14 @@ sticks_array = period.sticks
 """``core.period.sticks`` itself: |f_u - k x| <= f_C + STICK_RTOL (f_C + |f_u| + |k x|), also over arrays."""
 
 
-def step_period_array(x, v, f_u, pc, duration=None, f_stick=None):
+def step_period_array(
+    x: ArrayLike,
+    v: ArrayLike,
+    f_u: ArrayLike,
+    pc: PeriodConstants,
+    duration: float | None = None,
+    f_stick: float | None = None,
+) -> tuple[FloatArray, FloatArray]:
     """One sampling period of m x'' + b x' + k x + f_C sgn(x') = f_u, exactly, for arrays.
 
     ``core.period.step_interval`` over arrays (without records): every run is advanced piece
@@ -239,7 +251,7 @@ def step_period_array(x, v, f_u, pc, duration=None, f_stick=None):
     raise RuntimeError(f"more than {MAX_PIECES} velocity zeros in one period")
 
 
-def _over_arrays(name, **names):
+def _over_arrays(name: str, **names: object) -> types.FunctionType:
     """The core function ``name`` (``core.period``) over arrays: its code object, with ``math.floor``
     looked up as numpy's and the core functions it calls replaced by ``names``."""
     function = getattr(period, name)
@@ -265,7 +277,19 @@ controller_forces_array = _over_arrays(
 """``core.period.controller_forces`` over arrays: (f_old, f_new, I_j, v_hat_j)."""
 
 
-def advance_sample_array(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, t=0.0):
+def advance_sample_array(
+    x: FloatArray,
+    v: FloatArray,
+    x_held: FloatArray,
+    v_held: FloatArray,
+    integral: FloatArray,
+    k_p: FloatOrArray,
+    k_d: FloatOrArray,
+    delay: int,
+    pc: PeriodConstants,
+    vc: VariantConstants,
+    t: float | NDArray[np.floating] = 0.0,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Vectorised ``core.period.advance_sample`` (without records); ``t``: t_j [s] (scalar or per run).
 
     Returns (x, v, x_held, v_held, I_j) after one sample: new arrays.
@@ -285,7 +309,18 @@ def advance_sample_array(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc
     return x_next, v_next, x_held, v_held, integral
 
 
-def rests_for_good_array(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc):
+def rests_for_good_array(
+    x: FloatArray,
+    v: FloatArray,
+    x_held: FloatArray,
+    v_held: FloatArray,
+    integral: FloatArray,
+    k_p: FloatOrArray,
+    k_d: FloatOrArray,
+    delay: int,
+    k: float,
+    vc: VariantConstants,
+) -> NDArray[np.bool_]:
     """Vectorised ``core.period.rests_for_good``."""
     f_S, k_i, quantum, tau, r, compensation = vc.f_S, vc.k_i, vc.quantum, vc.latency, vc.r_start, vc.compensation
     y = quantise_array(x, quantum)
@@ -306,7 +341,7 @@ def rests_for_good_array(x, v, x_held, v_held, integral, k_p, k_d, delay, k, vc)
     return fixed
 
 
-def _array_kernel(name):
+def _array_kernel(name: str) -> types.FunctionType:
     """The generated jump kernel ``name`` (``core._generated_jump``) over arrays: the same code
     object, its ``math`` functions looked up as numpy's (``max`` of Max as the elementwise one)."""
     function = getattr(_generated_jump, name)
@@ -320,7 +355,19 @@ _velocity_envelope_array = _array_kernel("velocity_envelope")
 _position_sum_array = _array_kernel("position_sum")
 
 
-def sliding_jump_array(x, v, n_left, g, big_g, alpha, kp_m, kd_m, fc_m, omega_loop, bound):
+def sliding_jump_array(
+    x: FloatArray,
+    v: FloatArray,
+    n_left: FloatArray,
+    g: float,
+    big_g: float,
+    alpha: float,
+    kp_m: FloatOrArray,
+    kd_m: FloatOrArray,
+    fc_m: float,
+    omega_loop: FloatOrArray,
+    bound: FloatOrArray,
+) -> tuple[FloatArray, FloatArray, NDArray[np.int64], FloatArray]:
     """Vectorised ``core.jump.sliding_jump``: (x, v, n_skipped, position_sum) per run.
 
     The same tests in the same order, as masks: where no jump is safe n_skipped is 0 and
@@ -350,7 +397,9 @@ def sliding_jump_array(x, v, n_left, g, big_g, alpha, kp_m, kd_m, fc_m, omega_lo
     )
 
 
-def _runs_that_jump(k_p, k_d, delay, pc, vc):
+def _runs_that_jump(
+    k_p: FloatOrArray, k_d: FloatOrArray, delay: int, pc: PeriodConstants, vc: VariantConstants
+) -> Literal[True] | NDArray[np.bool_] | None:
     """None when no run may jump, else True or a per-run bool array: the model class admits
     jumps (``core.jump.jumps_apply``) and the run's gains give >= NUMPY_MIN_HALF_CYCLE_SAMPLES."""
     if not jumps_apply(delay, pc, vc):
@@ -364,23 +413,23 @@ def _runs_that_jump(k_p, k_d, delay, pc, vc):
 
 
 def run_chunk(
-    x,
-    v,
-    x_held,
-    v_held,
-    integral,
-    k_p,
-    k_d,
-    delay,
-    pc,
-    vc,
-    bound,
-    omega_loop,
-    n_samples,
-    stop_index,
-    diverge_index,
-    jumps=False,
-):
+    x: FloatArray,
+    v: FloatArray,
+    x_held: FloatArray,
+    v_held: FloatArray,
+    integral: FloatArray,
+    k_p: FloatOrArray,
+    k_d: FloatOrArray,
+    delay: int,
+    pc: PeriodConstants,
+    vc: VariantConstants,
+    bound: FloatArray,
+    omega_loop: FloatOrArray,
+    n_samples: int,
+    stop_index: NDArray[np.int64],
+    diverge_index: NDArray[np.int64],
+    jumps: bool = False,
+) -> None:
     """The numpy engine of ``simulate_batch`` on one chunk of runs: every array is updated in place.
 
     Per sample: the permanent-stop test (step 4), the held force, one period for the runs
@@ -397,8 +446,9 @@ def run_chunk(
     can_jump = _runs_that_jump(k_p, k_d, delay, pc, vc) if jumps else None
     tried = np.zeros(x.shape[0])  # direction of the half cycle whose jump each run tried (0: none yet)
 
-    def pick(a, is_array, idx):
-        return a[idx] if is_array else a
+    def pick(a: FloatOrArray, is_array: bool, idx: NDArray[np.intp]) -> FloatOrArray:
+        # is_array (per_run) is np.ndim(a) > 0, which the checker cannot see
+        return cast(FloatArray, a)[idx] if is_array else a
 
     while active.size:
         xa, va, xh, vh, ia = x[active], v[active], x_held[active], v_held[active], integral[active]
@@ -429,10 +479,10 @@ def run_chunk(
                     pc.g,
                     pc.big_g,
                     pc.alpha,
-                    kp[at] / m if per_run[0] else kp / m,
-                    kd[at] / m if per_run[1] else kd / m,
+                    pick(kp, per_run[0], at) / m,
+                    pick(kd, per_run[1], at) / m,
                     pc.f_C / m,
-                    omega[at] if per_run[2] else omega,
+                    pick(omega, per_run[2], at),
                     bound[runs],
                 )
                 took = skipped > 0
@@ -473,7 +523,19 @@ def run_chunk(
         active = active[~out]
 
 
-def advance_arrays(x, v, x_held, v_held, integral, k_p, k_d, delay, pc, vc, n_periods):
+def advance_arrays(
+    x: FloatArray,
+    v: FloatArray,
+    x_held: FloatArray,
+    v_held: FloatArray,
+    integral: FloatArray,
+    k_p: FloatOrArray,
+    k_d: FloatOrArray,
+    delay: int,
+    pc: PeriodConstants,
+    vc: VariantConstants,
+    n_periods: int,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Advance every run by n_periods periods (no stop or divergence test); returns new arrays
     (x, v, x_held, v_held, integral); the reference's time counts from 0."""
     for j in range(n_periods):

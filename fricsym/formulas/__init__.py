@@ -37,6 +37,8 @@ period (``eta``, ``phase``): ``W_damped(p, delta, t_s)``, ``reversal_fraction(de
 delta)``, kept in the order in which existing code calls it positionally.
 """
 
+from typing import TYPE_CHECKING
+
 from .._numeric import NumericFormula
 from . import ch3, ch4, ch5, ch6
 from ._generated import *  # noqa: F403 - the generated module's __all__: every public formula
@@ -80,7 +82,11 @@ def names() -> list[str]:
     return sorted({n for n, f in _GENERATED.items() if f.public} | set(_COMPOSITES))
 
 
-def specs():
+if TYPE_CHECKING:  # the derive layer imports sympy: never at run time here
+    from ..derive.spec import FormulaSpec
+
+
+def specs() -> dict[str, FormulaSpec]:
     """All published FormulaSpec objects, keyed by name (imports sympy and the derive layer)."""
     from .._lambdify import specs as _specs
 
@@ -91,5 +97,5 @@ def specs():
 __all__ = [*names(), "formula", "names", "specs", "NumericFormula", "ch3", "ch4", "ch5", "ch6"]
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return __all__

@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = 'a58e414ace68ca0535173dbd4862cecc7eec9c58f2e6f217d4b70eee12630451'
+SOURCE_HASH = '7dfe8e2d39216b31aaef2ecc43d91b4856213fc979c014183912b1ff7104b3a2'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh

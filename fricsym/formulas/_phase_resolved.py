@@ -14,8 +14,12 @@ numpy only; the generated formulas are fetched with ``fricsym.formulas.formula``
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Protocol, Self, TypeVar, cast
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import FloatArray, FloatOrArray
 from ._table import formula as _formula
 
 __all__ = [
@@ -36,13 +40,40 @@ PHASE_RESOLVED_MAX_TERMS = 4000
 _DISCOUNT_TOLERANCE = 1e-12
 
 
-def _W_damped(p, delta, t_s):
+ComplexArray = NDArray[np.complex128]
+BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.int_]
+
+#: a spiral's state at a crossing beyond its phase, and the state a reversal leaves (see _SpiralModel)
+_Crossing = TypeVar("_Crossing")
+_After = TypeVar("_After")
+
+
+class _SpiralModel(Protocol[_Crossing, _After]):
+    """What the passes over the reversals use of a spiral (:class:`Spiral`: no state beyond the
+    phase, None; :class:`DelayedSpiral`: the decaying mode ζ, and after a reversal also its sample)."""
+
+    @property
+    def theta(self) -> FloatArray: ...
+    @property
+    def log_modulus(self) -> FloatArray: ...
+    def growth(self) -> tuple[FloatArray, FloatArray]: ...
+    def start(self, excess: FloatArray) -> _Crossing: ...
+    def reverse(
+        self, phase: FloatArray, radius: FloatOrArray, state: _Crossing, active: BoolArray
+    ) -> tuple[ComplexArray, _After]: ...
+    def carry(self, state: _After, phase: FloatArray, advance: FloatArray) -> _Crossing: ...
+    def repeated(self, count: int) -> Self: ...
+    def take(self, mask: BoolArray) -> Self: ...
+
+
+def _W_damped(p: ArrayLike, delta: ArrayLike, t_s: ArrayLike) -> FloatArray:
     from .ch5 import W_damped  # ch5 imports this module at its top
 
     return W_damped(p, delta, t_s)
 
 
-def _small_delta():
+def _small_delta() -> float:
     from .ch5 import SMALL_DELTA
 
     return SMALL_DELTA
@@ -51,7 +82,7 @@ def _small_delta():
 class Spiral:
     """Eigen-structure of W_b (t_s = 1): λ_b = |λ_b| e^{iθ_b}, Z = y_x + γ y_v (derived γ)."""
 
-    def __init__(self, p, delta):
+    def __init__(self, p: ArrayLike, delta: ArrayLike):
         W = _W_damped(p, delta, 1.0)  # eigenvalues do not depend on t_s
         self.p, self.delta = np.asarray(p, float), np.asarray(delta, float)
         self.trace = W[..., 0, 0] + W[..., 1, 1]
@@ -67,26 +98,28 @@ class Spiral:
     _FIELDS = ("p", "delta", "trace", "det", "complex_pair", "lam", "gamma", "modulus", "theta")
 
     @property
-    def log_modulus(self):
+    def log_modulus(self) -> FloatArray:
         return np.log(self.modulus)
 
-    def growth(self):
+    def growth(self) -> tuple[FloatArray, FloatArray]:
         """(q_b, R*/f0): half-cycle growth |λ_b|^{π/θ_b} and the peak map's fixed radius 2 q_b/(q_b − 1)."""
         q = self.det ** (np.pi / (2 * self.theta))
         return q, 2 * q / (q - 1)
 
-    def start(self, excess):
+    def start(self, excess: FloatArray) -> None:
         """No state beyond the phase: Z is the whole state of the 2-D map."""
         return None
 
-    def reverse(self, phase, radius, state, active):
+    def reverse(
+        self, phase: FloatArray, radius: FloatOrArray, state: None, active: BoolArray
+    ) -> tuple[ComplexArray, None]:
         """Z at the crossing after the exact jump, R − 2 f0 e(φ) (f0 = 1), and the (empty) state."""
         return radius - 2 * self.jump_factor(phase), None
 
-    def carry(self, state, phase, advance):
+    def carry(self, state: None, phase: FloatArray, advance: FloatArray) -> None:
         return None
 
-    def repeated(self, count):
+    def repeated(self, count: int) -> Spiral:
         """The spiral with every entry repeated ``count`` times (1-D), for a vectorised pass."""
         part = object.__new__(Spiral)
         for name in self._FIELDS:
@@ -94,7 +127,7 @@ class Spiral:
         part._flatten()
         return part
 
-    def take(self, mask):
+    def take(self, mask: BoolArray) -> Spiral:
         """The spiral of the entries where ``mask`` holds (1-D), without recomputing W_b."""
         part = object.__new__(Spiral)
         for name in self._FIELDS:
@@ -102,13 +135,13 @@ class Spiral:
         part._flatten()
         return part
 
-    def _flatten(self):
+    def _flatten(self) -> None:
         """The constants of the jump-factor loop, flattened once."""
         flat = [np.ravel(a) for a in np.broadcast_arrays(self.p, self.delta, self.gamma, self.theta, self.modulus)]
         delta = flat[1].real
         self._flat = (flat[0].real, delta, flat[2], flat[3].real, flat[4].real, delta > 0, delta < _small_delta())
 
-    def jump_factor(self, phase):
+    def jump_factor(self, phase: ArrayLike) -> ComplexArray:
         """e(φ) = K(1 − τ*/t_s)/λ_b^{1−φ} for a crossing of the axis v = 0 at j + φ.
 
         Evaluated in a loop by the phase-resolved sum, so the generated formulas are called
@@ -144,7 +177,7 @@ class Spiral:
         return out.reshape(np.shape(self.p))
 
 
-def classify(spiral, p, delta):
+def classify(spiral: Spiral, p: ArrayLike, delta: ArrayLike) -> BoolArray:
     """Which entries grow (det W_b > 1, complex pair); ValueError where the peak map does not apply."""
     schur_stable = (spiral.det < 1) & (1 + spiral.trace + spiral.det > 0)
     growing = spiral.complex_pair & (spiral.det > 1)
@@ -161,7 +194,14 @@ def classify(spiral, p, delta):
     return growing
 
 
-def _reversal_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False):
+def _reversal_pass(
+    spiral: _SpiralModel[_Crossing, _After],
+    q: FloatArray,
+    r_star: FloatArray,
+    radii: FloatArray | None = None,
+    n_terms: IntArray | None = None,
+    keep: bool = False,
+) -> tuple[FloatArray, FloatArray | None, IntArray]:
     """One pass over the reversals: (x0/f0 − 1, the decrements D_n if ``keep``, the terms per entry).
 
     The spiral crosses the axis before reversal n with the radius ``radii[n − 1]`` (R* for
@@ -180,14 +220,14 @@ def _reversal_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False):
     log_modulus = spiral.log_modulus
     used = np.zeros(np.shape(q), dtype=int)
     active = np.ones(np.shape(q), dtype=bool)
-    kept = []
+    kept: list[FloatArray] = []
     n_max = PHASE_RESOLVED_MAX_TERMS if n_terms is None else int(np.max(n_terms))
     for n in range(1, n_max + 1):
         if n_terms is not None:
             active = n <= n_terms
         discount = np.where(active, discount / q, discount)
         radius = r_star if radii is None else radii[n - 1]
-        after, state = spiral.reverse(phase, radius, state, active)
+        after, left_behind = spiral.reverse(phase, radius, state, active)
         alpha = np.angle(after)
         decrement = np.where(active, (radius - np.abs(after) * np.exp(-alpha / spiral.theta * log_modulus)) / 2, 0.0)
         total += 2 * decrement * discount
@@ -196,7 +236,7 @@ def _reversal_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False):
         if keep:
             kept.append(decrement)
         advance = (np.pi - alpha) / spiral.theta
-        state = spiral.carry(state, phase, advance)
+        state = spiral.carry(left_behind, phase, advance)
         phase = np.where(active, np.mod(phase + advance, 1.0), phase)
         if n_terms is None:
             active = active & (discount >= _DISCOUNT_TOLERANCE)
@@ -211,12 +251,20 @@ def _reversal_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False):
 _NEWTON_STEPS = 30
 
 
-def _terms(q):
+def _terms(q: FloatArray) -> IntArray:
     """Terms each entry of a pass sums: up to the first n with q^{−n} < the tolerance, capped."""
     return np.minimum(np.floor(np.log(1 / _DISCOUNT_TOLERANCE) / np.log(q)) + 1, PHASE_RESOLVED_MAX_TERMS).astype(int)
 
 
-def _vector_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False, guess=None):
+def _vector_pass(
+    spiral: _SpiralModel[_Crossing, _After],
+    q: FloatArray,
+    r_star: FloatArray,
+    radii: FloatArray | None = None,
+    n_terms: IntArray | None = None,
+    keep: bool = False,
+    guess: FloatArray | None = None,
+) -> tuple[FloatArray, FloatArray | None, IntArray, FloatArray]:
     """``_reversal_pass`` with all reversals at once: (x0/f0 − 1, the decrements if ``keep``, the terms, the phases).
 
     For a spiral whose state at a crossing is its phase alone (the 2-D spiral; the delayed
@@ -241,10 +289,10 @@ def _vector_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False, guess=
     state = every.start(np.zeros(entries * count))
     active = np.ones(entries * count, dtype=bool)
 
-    def reversal(phase):
+    def reversal(phase: FloatArray) -> ComplexArray:
         return every.reverse(phase, radius, state, active)[0]
 
-    def advance(phase):
+    def advance(phase: FloatArray) -> FloatArray:
         return (np.pi - np.angle(reversal(phase))) / theta
 
     if guess is None:
@@ -295,11 +343,12 @@ def _vector_pass(spiral, q, r_star, radii=None, n_terms=None, keep=False, guess=
         )
         total[rest] = value
         decrement[rest] = 0.0
+        sequential = cast(FloatArray, sequential)  # keep=True: the decrements are kept
         decrement[rest, : len(sequential)] = sequential.T
     return total, (decrement.T if keep else None), used, phase
 
 
-def phase_resolved_critical_position(p, psi, delta):
+def phase_resolved_critical_position(p: FloatArray, psi: ArrayLike, delta: ArrayLike) -> FloatArray:
     """x0_crit = f0 (1 + 2 Σ_{n≥1} D_n q_b^{−n}) with the phase-resolved decrements D_n.
 
     ``derive_discounted_decrement_sum``: the radius before reversal n obeys
@@ -335,7 +384,7 @@ def phase_resolved_critical_position(p, psi, delta):
     return out
 
 
-def _orbit_radii(decrements, used, q):
+def _orbit_radii(decrements: FloatArray, used: IntArray, q: FloatArray) -> FloatArray:
     """R_n/f0 = 2 Σ_{k≥0} D_{n+k} q^{−k}: the recursion R_{n+1} = q (R_n − 2 f0 D_n) solved backwards.
 
     The tail beyond the last term an entry summed is taken with its mean decrement.
@@ -364,7 +413,9 @@ _DAMPED_SELF_CONSISTENT_P = 0.1
 _DAMPED_ITERATED_MAX_P = 4.0
 
 
-def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200, vectorised=False):
+def bounded_orbit_excess(
+    spiral: _SpiralModel[_Crossing, _After], *, rtol: float = 1e-12, max_passes: int = 200, vectorised: bool = False
+) -> tuple[FloatArray, BoolArray]:
     """x0/f0 − 1 of the bounded orbit: the decrements and the radii made self-consistent.
 
     The first pass evaluates every reversal on the fixed radius R* (the first-order
@@ -382,12 +433,15 @@ def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200, vectorised=False
     q, r_star = spiral.growth()
     phases = None  # a vectorised pass starts from the phases of the previous one
 
-    def one_pass(**radii):
+    def one_pass(
+        radii: FloatArray | None = None, n_terms: IntArray | None = None
+    ) -> tuple[FloatArray, FloatArray, IntArray]:
         nonlocal phases
         if not vectorised:
-            return _reversal_pass(spiral, q, r_star, keep=True, **radii)
-        *out, phases = _vector_pass(spiral, q, r_star, keep=True, guess=phases, **radii)
-        return out
+            excess, decrements, used = _reversal_pass(spiral, q, r_star, radii, n_terms, keep=True)
+        else:
+            excess, decrements, used, phases = _vector_pass(spiral, q, r_star, radii, n_terms, keep=True, guess=phases)
+        return excess, cast(FloatArray, decrements), used  # keep=True: the decrements are kept
 
     excess, decrements, used = one_pass()
     settled = np.zeros(np.shape(excess), dtype=bool)
@@ -400,7 +454,7 @@ def bounded_orbit_excess(spiral, *, rtol=1e-12, max_passes=200, vectorised=False
     return excess, settled
 
 
-def _delayed_root_offset(p):
+def _delayed_root_offset(p: FloatArray) -> ComplexArray:
     """u = λ_d − 1 of the dominant root of the unit-delay cubic, to full relative precision.
 
     With λ = 1 + u the cubic λ³ − 2λ² + (1 + p/2)λ + p/2 reads u³ + u² + (p/2)u + p = 0
@@ -430,7 +484,7 @@ class DelayedSpiral:
     a reversal may end in a stick of one or two periods (``derive_delayed_reversal``).
     """
 
-    def __init__(self, p):
+    def __init__(self, p: ArrayLike):
         self.p = np.ravel(np.asarray(p, float))
         u = _delayed_root_offset(self.p)  # λ − 1, to full relative precision
         self.lam = 1 + u
@@ -451,30 +505,32 @@ class DelayedSpiral:
         # ln|λ| = ln(1 + 2 Re w + |w|²)/2, both terms positive: no cancellation as p → 0
         self.log_modulus = 0.5 * np.log1p(2 * u.real + np.abs(u) ** 2)
 
-    def _eigenvectors(self, nu, w):
+    def _eigenvectors(self, nu: ComplexArray, w: ComplexArray) -> tuple[ComplexArray, ComplexArray]:
         """(ℓ, r) of M for its eigenvalue ν = 1 + w, ℓ·c = 1 and ℓ·r = 1."""
         one = np.ones_like(nu)
         left = np.stack([one, 1 / w, w], axis=-1) / nu[:, None]
         right = np.stack([nu, -self.p / w, one], axis=-1)
         return left, right / np.sum(left * right, axis=-1, keepdims=True)
 
-    def growth(self):
+    def growth(self) -> tuple[FloatArray, FloatArray]:
         """(q, R*/f0): q = |λ|^{π/θ} and 2q/(q − 1), with expm1 (no cancellation as p → 0)."""
         log_q = np.pi * self.log_modulus / self.theta
         return np.exp(log_q), 2 * np.exp(log_q) / np.expm1(log_q)
 
-    def _state(self, Z, zeta):
+    def _state(self, Z: ComplexArray, zeta: FloatArray) -> FloatArray:
         return np.einsum("nij,nj->ni", self.right, np.stack([Z, Z.conj(), zeta + 0j], axis=-1)).real
 
-    def _turn(self, Z, zeta, step):
+    def _turn(self, Z: ComplexArray, zeta: FloatArray, step: IntArray) -> tuple[ComplexArray, FloatArray]:
         """Z and ζ ``step`` samples later (step may be −1)."""
         return Z * self.lam**step, zeta * self.mu ** step.astype(float)
 
-    def start(self, excess):
+    def start(self, excess: FloatArray) -> FloatArray:
         """ζ at the sample before the first crossing: y_0 = (x0/f0 − 1) c, held sample x0, at rest."""
         return excess * self.mu ** np.floor(np.pi / self.theta)
 
-    def reverse(self, phase, radius, zeta, active):
+    def reverse(
+        self, phase: FloatArray, radius: FloatOrArray, zeta: FloatArray, active: BoolArray
+    ) -> tuple[ComplexArray, tuple[FloatArray, IntArray]]:
         """Z at the crossing after the reversal period, and (ζ after it, the index of that sample).
 
         The sample before the crossing at j + φ has Z = R |λ|^{−φ} e^{i(π − θφ)} and the
@@ -520,18 +576,18 @@ class DelayedSpiral:
 
     _FIELDS = ("p", "lam", "mu", "centre", "left", "left_mu", "right", "modulus", "theta", "log_modulus")
 
-    def repeated(self, count):
+    def repeated(self, count: int) -> DelayedSpiral:
         """The spiral with every entry repeated ``count`` times, for a vectorised pass."""
         part = object.__new__(DelayedSpiral)
         for name in self._FIELDS:
             setattr(part, name, np.repeat(getattr(self, name), count, axis=0))
         return part
 
-    def take(self, mask):
+    def take(self, mask: BoolArray) -> DelayedSpiral:
         """The spiral of the entries where ``mask`` holds."""
         return DelayedSpiral(self.p[mask])
 
-    def carry(self, state, phase, advance):
+    def carry(self, state: tuple[FloatArray, IntArray], phase: FloatArray, advance: FloatArray) -> FloatArray:
         """ζ at the sample before the next crossing, at j + φ + advance."""
         zeta, end = state
         return zeta * self.mu ** (np.floor(phase + advance) - end)
@@ -548,7 +604,7 @@ DELAYED_SMALL_GAIN = 1e-4
 _DELAYED_SELF_CONSISTENT_P = 0.03
 
 
-def delayed_phase_resolved_critical_position(p, psi):
+def delayed_phase_resolved_critical_position(p: ArrayLike, psi: ArrayLike) -> FloatArray:
     """x0_crit [m] of the unit-delay loop: the bounded orbit of the phase-resolved recursion.
 
     The decrements come from the exact reversal period of the delayed loop (slide or stick)

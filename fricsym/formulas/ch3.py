@@ -10,6 +10,7 @@ dispatcher's branches are in ``.methods``. Generated formulas come from
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _validation as V
 from .._numeric import Relation, formula_function
@@ -58,7 +59,7 @@ _PHASE_RESOLVED = (
         "sticking_orbit": _formula("critical_initial_position_sticking_orbit"),
     }
 )
-def critical_initial_position(p, psi, *, method="peak_map"):
+def critical_initial_position(p: ArrayLike, psi: ArrayLike, *, method: str = "peak_map") -> V.FloatOrArray:
     """Critical initial position x0_crit of the sampled sliding oscillator (v0 = 0, no delay).
 
     Below x0_crit the motion stops in finite time, above it grows without bound.
@@ -109,8 +110,9 @@ def critical_initial_position(p, psi, *, method="peak_map"):
       4 <= p <= 10.68; it stays the boundary up to p = 10.68704 (bisection on p; the
       ends of ``STICKING_ORBIT_RANGE`` are checked in ``test_sticking_orbit_range``).
       For 9.95 < p < 10.69 the starts that stop do not form an interval: thin slivers of
-      diverging starts begin at the orbit (``fs.analysis.stopping_set``; Ch. 3 notebook). Above the window the set is an interval again
-      (x0_crit = 1.59078 f0 at p = 11, 1.52886 f0 at p = 12), not at p = 15.
+      diverging starts begin at the orbit (``fs.analysis.stopping_set``; Ch. 3 notebook). Above the
+      window the set is an interval again (x0_crit = 1.59078 f0 at p = 11, 1.52886 f0 at p = 12),
+      not at p = 15.
     """
     V.check_choice("method", method, tuple(critical_initial_position.methods))
     if method == "sticking_orbit":
@@ -139,7 +141,7 @@ def critical_initial_position(p, psi, *, method="peak_map"):
         _NUMERIC_ROOT,
     )
 )
-def delayed_dominant_root(p):
+def delayed_dominant_root(p: ArrayLike) -> V.ComplexOrArray:
     """Dominant root λ_d of the unit-delay cubic λ³ − 2λ² + (1 + p/2)λ + p/2 = 0.
 
     The coefficients come from the generated formula
@@ -190,7 +192,7 @@ def delayed_dominant_root(p):
         ),
     }
 )
-def critical_initial_position_delayed(p, psi, *, method="peak_map"):
+def critical_initial_position_delayed(p: ArrayLike, psi: ArrayLike, *, method: str = "peak_map") -> V.FloatOrArray:
     """Critical initial position with one sample delay (held force −k_p x_{j−1}).
 
     ``method="peak_map"`` (default): the peak map of §3.3 with the dominant root λ_d of
@@ -277,7 +279,7 @@ def critical_initial_position_delayed(p, psi, *, method="peak_map"):
         "no closed form: rounded up; 0 inside the stick band, infinite above the boundary",
     )
 )
-def number_of_half_cycles_to_stop(phi0, p, psi):
+def number_of_half_cycles_to_stop(phi0: ArrayLike, p: ArrayLike, psi: ArrayLike) -> V.FloatOrArray:
     """Number of half cycles (reversals) until the motion stops, by the peak map.
 
     ⌈n_real⌉ with n_real = ln((A* − f0)/(A* − φ0))/ln q: the first k ≥ 1 with the signed
@@ -318,7 +320,7 @@ def number_of_half_cycles_to_stop(phi0, p, psi):
 
 
 @formula_function(_formula("special_subset_gain_accurate"))
-def special_subset_gain(N):
+def special_subset_gain(N: ArrayLike) -> V.FloatOrArray:
     """Gain p_N for which θ = π/N: N samples per half cycle, reversals on sampling instants.
 
     p_N = 4[(1 + c²) − √(c⁴ + 3c²)], c = cos(π/N) (derived here for §3.3.2); N = 2 → 4,

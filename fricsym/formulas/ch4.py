@@ -9,6 +9,7 @@ the formulas generated from :mod:`fricsym.derive.ch4_damped_oscillator`; each is
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _validation as V
 from .._numeric import Relation, formula_function
@@ -24,7 +25,7 @@ __all__ = [
 _DAMPING = ("negative", "positive")
 
 
-def _growth(zeta, damping):
+def _growth(zeta: ArrayLike, damping: str) -> V.FloatArray:
     """q per half cycle (1 at ζ = 0)."""
     zeta = np.asarray(zeta, dtype=float)
     q = np.ones(zeta.shape)
@@ -35,7 +36,7 @@ def _growth(zeta, damping):
     return q
 
 
-def _check_zeta(zeta):
+def _check_zeta(zeta: ArrayLike) -> V.FloatOrArray:
     zeta = V.check_nonnegative("zeta", zeta)
     if np.any(np.asarray(zeta) >= 1):
         raise ValueError(f"zeta must lie in [0, 1) (underdamped), got {zeta!r}")
@@ -47,7 +48,7 @@ _PIECEWISE = "no closed form: evaluated piecewise, each sign of the damping and 
 
 
 @formula_function(Relation(r"A_{n+1}(A, f_0, \zeta)", r"q \left(A - f_0\right) - f_0,\; " + _GROWTH, _PIECEWISE))
-def continuous_peak_map(A, f0, zeta, *, damping="negative"):
+def continuous_peak_map(A: ArrayLike, f0: ArrayLike, zeta: ArrayLike, *, damping: str = "negative") -> V.FloatOrArray:
     """Next peak amplitude A_{n+1} = q (A_n − f0) − f0, q = exp(±πζ/√(1 − ζ²)) (derived here for §4.2).
 
     Peaks alternate sides; a result <= f0 (in absolute value) means the body stops there.
@@ -83,7 +84,9 @@ def continuous_peak_map(A, f0, zeta, *, damping="negative"):
         _PIECEWISE + "; rounded up",
     )
 )
-def continuous_half_cycles_to_stop(A0, f0, zeta, *, damping="negative"):
+def continuous_half_cycles_to_stop(
+    A0: ArrayLike, f0: ArrayLike, zeta: ArrayLike, *, damping: str = "negative"
+) -> V.FloatOrArray:
     """Number of half cycles from the peak A0 to the stop (derived here for §4.2).
 
     n_s = ⌈ln((A* − f0)/(A* − A0))/ln q⌉ with A* = f0 (q + 1)/(q − 1), for both signs of the
@@ -137,7 +140,15 @@ def continuous_half_cycles_to_stop(A0, f0, zeta, *, damping="negative"):
         "no closed form: the elapsed time from the two-argument arctangent",
     )
 )
-def continuous_equivalent_peak(x0, v0, f0, omega_n, zeta, *, damping="negative"):
+def continuous_equivalent_peak(
+    x0: ArrayLike,
+    v0: ArrayLike,
+    f0: ArrayLike,
+    omega_n: ArrayLike,
+    zeta: ArrayLike,
+    *,
+    damping: str = "negative",
+) -> V.FloatOrArray:
     """Equivalent peak amplitude of an arbitrary state (x0, v0) (derived here for §4.2).
 
     The arc through (x0, v0) (direction s = sgn v0, centre −s f0) left its previous —
@@ -190,7 +201,7 @@ def continuous_equivalent_peak(x0, v0, f0, omega_n, zeta, *, damping="negative")
         "colgate": _formula("critical_initial_position_colgate_model"),
     }
 )
-def critical_initial_position_equivalent(p, psi, *, method="eigenvalue"):
+def critical_initial_position_equivalent(p: ArrayLike, psi: ArrayLike, *, method: str = "eigenvalue") -> V.FloatOrArray:
     """x0_crit of the sampled system predicted by an equivalent continuous model (derived here for §4.3).
 
     ``method="eigenvalue"``: σ = ln(1 + p/2)/(2 t_s), ω_d = θ/t_s matched to the eigenvalues of

@@ -21,7 +21,11 @@ expression.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import overload
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _validation as V
 from .._numeric import Relation, formula_function
@@ -47,7 +51,31 @@ __all__ = [
 SMALL_DELTA = 0.1
 
 
-def _composite(name, *args, delta_at=0, trailing=(), by=None):
+@overload
+def _composite(
+    name: str,
+    *args: ArrayLike,
+    delta_at: int = 0,
+    trailing: tuple[()] = (),
+    by: Callable[..., V.FloatArray] | None = None,
+) -> V.FloatOrArray: ...
+@overload
+def _composite(  # a matrix or vector result: an array, whatever the shape of the arguments
+    name: str,
+    *args: ArrayLike,
+    delta_at: int = 0,
+    trailing: tuple[int, *tuple[int, ...]],
+    by: Callable[..., V.FloatArray] | None = None,
+) -> V.FloatArray: ...
+
+
+def _composite(
+    name: str,
+    *args: ArrayLike,
+    delta_at: int = 0,
+    trailing: tuple[int, ...] = (),
+    by: Callable[..., V.FloatArray] | None = None,
+) -> V.FloatOrArray:
     """Formula ``name``: its ``_series`` where delta (or ``by(*args)``) < SMALL_DELTA, its ``_closed_form`` elsewhere.
 
     ``args`` in the formula's own order, delta at position ``delta_at``; each branch is
@@ -65,7 +93,7 @@ def _composite(name, *args, delta_at=0, trailing=(), by=None):
 
 
 @formula_function(_formula("W_damped_closed_form"))
-def W_damped(p, delta, t_s):
+def W_damped(p: ArrayLike, delta: ArrayLike, t_s: ArrayLike) -> V.FloatArray:
     """Matrix W_b of the damped sampled map z_{j+1} = W_b z_j − w_b sgn(ẋ), z = (x, v).
 
     Derived here for §5.1 from the closed-form solution of m ẍ + b ẋ = f_u − s f_C over one
@@ -94,7 +122,7 @@ def W_damped(p, delta, t_s):
 
 
 @formula_function(_formula("w_damped_closed_form"))
-def w_damped(psi, delta, t_s):
+def w_damped(psi: ArrayLike, delta: ArrayLike, t_s: ArrayLike) -> V.FloatArray:
     """Friction vector w_b of the damped sampled map (derived here for §5.1).
 
     w_b = [psi (δ − 1 + E)/δ², (psi/t_s)(1 − E)/δ], E = e^{−δ}; δ = 0 gives w of Thesis
@@ -121,7 +149,7 @@ def w_damped(psi, delta, t_s):
 
 
 @formula_function(_formula("neimark_sacker_gain_closed_form"))
-def neimark_sacker_gain(delta):
+def neimark_sacker_gain(delta: ArrayLike) -> V.FloatOrArray:
     """p_NS(δ) = δ²(e^δ − 1)/(e^δ − 1 − δ) ≈ 2δ + δ²/3: det W_b = 1 (derived here for §5.1).
 
     Without friction the damped sampled P control is stable iff p < min(p_NS, p_flip);
@@ -141,7 +169,7 @@ def neimark_sacker_gain(delta):
 
 
 @formula_function(_formula("flip_gain_closed_form"))
-def flip_gain(delta):
+def flip_gain(delta: ArrayLike) -> V.FloatOrArray:
     """p_flip(δ) = 2δ²/(δ − 2 tanh(δ/2)) ≈ 24/δ: an eigenvalue of W_b at −1 (derived here for §5.1).
 
     Binding (below p_NS) for δ > 3.72075399626792 (``derive_boundary_crossing``).
@@ -166,7 +194,7 @@ def flip_gain(delta):
         "no closed form of its own: the smaller of two closed forms",
     )
 )
-def stability_limit_gain(delta):
+def stability_limit_gain(delta: ArrayLike) -> V.FloatOrArray:
     """min(p_NS(δ), p_flip(δ)): frictionless damped sampled P control is stable iff p below it.
 
     Derived here for §5.1 from the Jury conditions (``derive_schur_margins``: P(1) > 0 always).
@@ -188,7 +216,7 @@ def stability_limit_gain(delta):
 
 
 @formula_function(_formula("partial_period_response_closed_form"))
-def partial_period_response(sigma, delta):
+def partial_period_response(sigma: ArrayLike, delta: ArrayLike) -> V.FloatArray:
     """g(σ): state after σ t_s of a unit force per unit mass from rest, with viscous damping.
 
     Derived here for §5.2 (``derive_partial_period_response``):
@@ -218,7 +246,7 @@ def partial_period_response(sigma, delta):
 
 
 @formula_function(_formula("reversal_fraction_damped"))
-def reversal_fraction(delta, eta):
+def reversal_fraction(delta: ArrayLike, eta: ArrayLike) -> V.FloatOrArray:
     """τ*/t_s = ln(1 + δη)/δ (η for δ = 0): where in the period the velocity vanishes.
 
     Derived here for §5.2 (``derive_reversal_fraction``) from the closed-form reversal time
@@ -259,7 +287,7 @@ def reversal_fraction(delta, eta):
         "no closed form: the eigenvalues of the damped map and the reversal time evaluated numerically",
     )
 )
-def reversal_jump_factor(p, delta, phase):
+def reversal_jump_factor(p: ArrayLike, delta: ArrayLike, phase: ArrayLike) -> V.ComplexOrArray:
     """Complex jump factor e(φ) of a reversal inside a sampling period (derived here for §5.2).
 
     In Z = y_x + γ y_v (``derive_left_eigenvector``: (1, γ) W_b = λ_b (1, γ)) the frictionless
@@ -299,7 +327,7 @@ def reversal_jump_factor(p, delta, phase):
     return V.as_result(spiral.jump_factor(phase_))
 
 
-def _damped_peak_map(p, psi, delta):
+def _damped_peak_map(p: V.FloatOrArray, psi: V.FloatOrArray, delta: V.FloatOrArray) -> V.FloatArray:
     spiral = Spiral(p, delta)
     growing = classify(spiral, p, delta)
     f0 = np.asarray(psi / p, dtype=float)
@@ -329,7 +357,9 @@ _X0_CRIT_DAMPED = r"x_{0,\mathrm{crit}}(p, \psi, \delta)"
         "passivity": _formula("critical_initial_position_damped_passivity"),
     }
 )
-def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
+def critical_initial_position_damped(
+    p: ArrayLike, psi: ArrayLike, delta: ArrayLike, *, method: str = "phase_resolved"
+) -> V.FloatOrArray:
     """Critical initial position x0_crit (v0 = 0) of sampled P control with viscous damping.
 
     Derived here for §5.2. Below x0_crit the motion stops in finite time, above it grows
@@ -421,7 +451,7 @@ def critical_initial_position_damped(p, psi, delta, *, method="phase_resolved"):
     return V.as_result(out)
 
 
-def _pd_matrix(p, d, delta, delay):
+def _pd_matrix(p: V.FloatOrArray, d: V.FloatOrArray, delta: V.FloatOrArray, delay: int) -> V.FloatArray:
     """Closed-loop matrix of PD control in the scaled state (x, t_s v[, t_s² f_u/m])."""
     # columns of the open-loop one-period map, from the derived W_b (p = 0 column) and w_b
     W0 = W_damped(1.0, delta, 1.0)
@@ -450,7 +480,7 @@ def _pd_matrix(p, d, delta, delay):
         "no closed form: the spectral radius of the closed-loop map by numpy.linalg.eigvals",
     )
 )
-def pd_stable(p, d, *, delay=0, delta=0.0):
+def pd_stable(p: ArrayLike, d: ArrayLike, *, delay: int = 0, delta: ArrayLike = 0.0) -> V.BoolOrArray:
     """Whether frictionless sampled PD control f_u = −k_p x_{j−delay} − k_d v_{j−delay} is stable.
 
     Derived here for §5.3: the closed-loop map (with viscous damping δ) is Schur stable. The
@@ -487,7 +517,7 @@ def pd_stable(p, d, *, delay=0, delta=0.0):
 
 
 @formula_function(_formula("pd_delayed_gain_limit_closed_form"))
-def pd_delayed_gain_limit(delta):
+def pd_delayed_gain_limit(delta: ArrayLike) -> V.FloatArray:
     """(p_max, d*): the largest gain sampled PD control with the unit delay can stabilise.
 
     Derived here for §5.3 (``derive_pd_delayed_gain_limit``): the last Jury margin of the

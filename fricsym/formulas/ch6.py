@@ -9,6 +9,7 @@ formulas come from :func:`fricsym.formulas.formula`.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _validation as V
 from .._numeric import Relation, formula_function
@@ -27,7 +28,7 @@ _EIGVALS = "no closed form: the eigenvalues of the latency map by numpy.linalg.e
         _EIGVALS,
     )
 )
-def latency_dominant_eigenvalue(p, rho, *, d=0.0):
+def latency_dominant_eigenvalue(p: ArrayLike, rho: ArrayLike, *, d: ArrayLike = 0.0) -> V.ComplexOrArray:
     """Dominant eigenvalue λ_d of the frictionless latency map (Im λ_d >= 0).
 
     The eigenvalues of the generated 3×3 map ``latency_map(p, d, rho)``
@@ -68,7 +69,9 @@ def latency_dominant_eigenvalue(p, rho, *, d=0.0):
         "passivity": _formula("critical_initial_position_latency_passivity"),
     }
 )
-def critical_initial_position_latency(p, psi, rho, *, method="peak_map"):
+def critical_initial_position_latency(
+    p: ArrayLike, psi: ArrayLike, rho: ArrayLike, *, method: str = "peak_map"
+) -> V.FloatOrArray:
     """Critical initial position x0_crit with latency τ = ρ t_s (v0 = 0).
 
     ``method="peak_map"`` (default): the peak map of §3.3 with the dominant eigenvalue λ_d of the latency map:
@@ -116,7 +119,7 @@ def critical_initial_position_latency(p, psi, rho, *, method="peak_map"):
         "no closed form of its own: all six Jury margins of the latency cubic positive",
     )
 )
-def pd_latency_stable(p, d, rho):
+def pd_latency_stable(p: ArrayLike, d: ArrayLike, rho: ArrayLike) -> V.BoolOrArray:
     """Whether frictionless PD control with latency ρ t_s is Schur stable (all six Jury
     margins of ``latency_jury_margins`` > 0; boundary points count as unstable).
 

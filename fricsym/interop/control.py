@@ -24,14 +24,16 @@ here with it; the state names are the single place to extend.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..core.loop import loop_matrices, one_period_flow, state_names
 
-if TYPE_CHECKING:  # the optional extra, imported by to_control itself
+if TYPE_CHECKING:  # the optional extra (imported by to_control itself) and a higher layer
     from control import StateSpace
+
+    from ..simulation import SampledOscillator
 
 __all__ = ["to_control"]
 
@@ -39,20 +41,7 @@ __all__ = ["to_control"]
 _NOT_YET = {"k_i": "integral gain k_i", "latency": "latency"}
 
 
-class _Loop(Protocol):
-    """What the bridge reads of a system (a ``SampledOscillator``; not imported: a lower layer)."""
-
-    @property
-    def t_s(self) -> float: ...
-    @property
-    def delay(self) -> int: ...
-    @property
-    def k_p(self) -> float: ...
-    @property
-    def k_d(self) -> float: ...
-
-
-def to_control(system: _Loop) -> StateSpace:
+def to_control(system: SampledOscillator) -> StateSpace:
     """The frictionless loop of ``system`` as a discrete-time ``control.StateSpace``.
 
     Parameters
