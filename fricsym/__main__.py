@@ -59,6 +59,13 @@ def _add_formulas(sub: argparse.ArgumentParser) -> None:
     )
 
 
+def _signature(obj: Callable[..., object]) -> str:
+    """The call signature as a reader writes the call: names and defaults, without the type hints."""
+    signature = inspect.signature(obj)
+    bare = [p.replace(annotation=inspect.Parameter.empty) for p in signature.parameters.values()]
+    return str(signature.replace(parameters=bare, return_annotation=inspect.Signature.empty))
+
+
 def _run_formulas(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from . import formulas
     from .book import thesis_equation
@@ -70,14 +77,14 @@ def _run_formulas(args: argparse.Namespace, parser: argparse.ArgumentParser) -> 
         if args.name not in listed and args.name not in formulas._GENERATED:
             parser.error(f"name: no formula {args.name!r} (see `python -m fricsym formulas`)")
         obj = formulas.formula(args.name) if args.name in formulas._GENERATED else getattr(formulas, args.name)
-        print(f"{args.name}{inspect.signature(obj)}\n\n{inspect.getdoc(obj)}")
+        print(f"{args.name}{_signature(obj)}\n\n{inspect.getdoc(obj)}")
         if hasattr(obj, "latex"):
             print(f"\nLaTeX: {obj.latex()}")
         return 0
     rows = []
     for name in listed:
         obj = formulas.formula(name) if name in formulas._GENERATED else getattr(formulas, name)
-        rows.append((f"{name}{inspect.signature(obj)}", thesis_equation(obj), "yes" if hasattr(obj, "latex") else "-"))
+        rows.append((f"{name}{_signature(obj)}", thesis_equation(obj), "yes" if hasattr(obj, "latex") else "-"))
     width = max(len(r[0]) for r in rows)
     print(f"{'formula (signature)':<{width}}  {'.latex()':<8}  thesis equation")
     for signature, equation, latex in rows:

@@ -86,7 +86,7 @@ if TYPE_CHECKING:  # the derive layer imports sympy: never at run time here
     from ..derive.spec import FormulaSpec
 
 
-def specs() -> dict[str, FormulaSpec]:
+def specs() -> dict[str, "FormulaSpec"]:
     """All published FormulaSpec objects, keyed by name (imports sympy and the derive layer)."""
     from .._lambdify import specs as _specs
 
