@@ -235,7 +235,9 @@ def workload(table, sys, x0_all, n, args, *, divergence_factor, plain=None, scal
     results = {}
     for engine in ("numpy", "numba"):
         seconds, res = timed(
-            lambda: simulate_batch(sys, x0_all, n_samples=n, divergence_factor=divergence_factor, engine=engine),
+            lambda engine=engine: simulate_batch(
+                sys, x0_all, n_samples=n, divergence_factor=divergence_factor, engine=engine
+            ),
             repeat=repeat,
         )
         results[engine] = res
@@ -437,7 +439,9 @@ def main(argv=None):
     emit("|---|---|---:|")
     basin = {}
     for engine in ("numba", "numpy"):
-        seconds, res = timed(lambda: simulate_batch(sys_, x0_grid, v0_grid, n_samples=n_basin, engine=engine))
+        seconds, res = timed(
+            lambda engine=engine: simulate_batch(sys_, x0_grid, v0_grid, n_samples=n_basin, engine=engine)
+        )
         basin[engine] = res
         emit(
             f"| {side} x {side} basin (x0, v0 in +-12 f0, +-12 f0 omega_n), {n_basin} samples | {engine} | "
@@ -459,7 +463,7 @@ def main(argv=None):
         formulas.critical_initial_position(p_values[:2], p_values[:2], method="phase_resolved")  # derive once
         for method in ("phase_resolved", "peak_map"):
             formula_seconds, values = timed(
-                lambda: formulas.critical_initial_position(p_values, p_values, method=method), repeat=3
+                lambda method=method: formulas.critical_initial_position(p_values, p_values, method=method), repeat=3
             )
             worst = np.max(np.abs(values / crit - 1))
             emit(

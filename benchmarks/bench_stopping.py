@@ -34,10 +34,10 @@ def main(quick=False):
     for label, p in cases[:2] if quick else cases:
         critical_initial_position_over_f0(p[:2])  # compile / warm
         full_s, full = timed(
-            lambda: np.array([s.critical for s in stopping_sets_over_f0(p, fast_first_pass=False, method="full")]),
+            lambda p=p: np.array([s.critical for s in stopping_sets_over_f0(p, fast_first_pass=False, method="full")]),
             repeat,
         )
-        fast_s, fast = timed(lambda: critical_initial_position_over_f0(p, method="full"), repeat)
+        fast_s, fast = timed(lambda p=p: critical_initial_position_over_f0(p, method="full"), repeat)
         emit(
             f"| {label} | {full_s:.3g} | {fast_s:.3g} | {full_s / fast_s:.3g} | {np.max(np.abs(fast / full - 1)):.2g} |"
         )

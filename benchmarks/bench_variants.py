@@ -67,7 +67,7 @@ def main(argv=None):
     for _ in range(repeat):  # interleaved: a load change on the shared machine hits every case alike
         for i, (_, sys) in enumerate(cases):
             seconds, result = timed(
-                lambda: simulate_batch(sys, x0, n_samples=n_samples, divergence_factor=1e300, engine="numba"), 1
+                lambda sys=sys: simulate_batch(sys, x0, n_samples=n_samples, divergence_factor=1e300, engine="numba"), 1
             )
             best[i] = min(best[i], seconds)
             steps[i] = active_steps(result, n_samples)
@@ -77,7 +77,7 @@ def main(argv=None):
     for i, (label, sys) in enumerate(cases):
         rate = steps[i] / best[i]
         np_seconds, np_result = timed(
-            lambda: simulate_batch(sys, few, n_samples=n_samples, divergence_factor=1e300, engine="numpy"), 1
+            lambda sys=sys: simulate_batch(sys, few, n_samples=n_samples, divergence_factor=1e300, engine="numpy"), 1
         )
         np_rate = active_steps(np_result, n_samples) / np_seconds
         emit(f"| {label} | {rate:.3g} | {rate / (steps[0] / best[0]):.2f} | {np_rate:.3g} |")

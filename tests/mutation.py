@@ -64,9 +64,13 @@ TARGETS = {
 #: mutants that cannot change behaviour, with the reason (keys as printed by ``--list``)
 EQUIVALENT = {
     # -- fricsym/core/period.py
-    "flow_coefficients: branch: if alpha == 0.0 and w2 == 0.0 -> if False #1": "b = k = 0 then takes the Taylor series, whose terms beyond the first vanish for alpha = w2 = 0: "
-    "it returns the same tau, 1.0, 0.5 tau^2 bit for bit",
-    "first_velocity_zero: compare: denominator > 0.0 -> denominator >= 0.0 #1": "denominator == 0.0 has returned inf just before: here the denominator is never 0",
+    "flow_coefficients: branch: if alpha == 0.0 and w2 == 0.0 -> if False #1": (
+        "b = k = 0 then takes the Taylor series, whose terms beyond the first vanish for alpha = w2 = 0: "
+        "it returns the same tau, 1.0, 0.5 tau^2 bit for bit"
+    ),
+    "first_velocity_zero: compare: denominator > 0.0 -> denominator >= 0.0 #1": (
+        "denominator == 0.0 has returned inf just before: here the denominator is never 0"
+    ),
 }
 
 COMPARE_FLIPS = {

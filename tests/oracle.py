@@ -13,8 +13,9 @@ f_u,j = -k_p y_{j-d} - k_d v_{j-d} - k_i t_s sum y_i.
 
 q the mid-riser quantiser q(x) = Delta (floor(x/Delta) + 1/2) (q(x) = x for Delta = 0). Delay
 d = 1 holds f_u,{j-1} over [t_j, t_{j+1}); the pre-start sample is (x_prev, v_prev) (default
-(x0, v0)) with I_{-1} = 0, r_{-1} = r_0 - V t_s and the velocity estimate v_prev. A latency 0 < tau < t_s (delay 0) applies f_u,{j-1} on
-[t_j, t_j + tau) and f_u,j on [t_j + tau, t_{j+1}); tau = t_s is the unit delay. Friction:
+(x0, v0)) with I_{-1} = 0, r_{-1} = r_0 - V t_s and the velocity estimate v_prev. A latency
+0 < tau < t_s (delay 0) applies f_u,{j-1} on [t_j, t_j + tau) and f_u,j on [t_j + tau, t_{j+1});
+tau = t_s is the unit delay. Friction:
 sliding, -s f_C with s = sgn(v); at zero velocity the body sticks while |f - k x| <= f_S
 (f_S >= f_C, default f_C), else it starts in the direction of f - k x. The run rests for
 good at sample j when v_j = 0, the reference stands still (V = 0), the estimate w_j is 0 and

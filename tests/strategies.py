@@ -30,6 +30,7 @@ STIFFNESS = st.one_of(st.just(0.0), st.floats(1e-6, 2.0), st.floats(50.0, 900.0)
 DERIVATIVE = st.one_of(st.just(0.0), st.floats(0.0, 1.5))
 SAMPLING_TIMES = st.floats(1e-4, 1.0)
 MASSES = st.floats(1e-4, 1e3)
+DELAYS = st.sampled_from([0, 1])
 
 
 @st.composite
@@ -41,7 +42,7 @@ def systems(
     delta=DAMPING,
     kappa=STIFFNESS,
     d=DERIVATIVE,
-    delay=st.sampled_from([0, 1]),
+    delay=DELAYS,
     t_s=SAMPLING_TIMES,
     m=MASSES,
     variants=False,

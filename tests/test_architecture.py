@@ -61,8 +61,9 @@ def test_import_fricsym_loads_neither_scipy_nor_numba():
 def test_the_scalar_core_imports_only_math():
     """fricsym/core is plain Python over floats: numba compiles it unchanged, simulate runs it as is.
 
-    ``typing`` gives the named tuples of the constants (numba compiles them as tuples). The one exception is ``core/loop.py``, the frictionless loop's matrices over many gains and
-    their eigenvalues: it needs numpy, is never compiled, and no compiled module imports it."""
+    ``typing`` gives the named tuples of the constants (numba compiles them as tuples). The one
+    exception is ``core/loop.py``, the frictionless loop's matrices over many gains and their
+    eigenvalues: it needs numpy, is never compiled, and no compiled module imports it."""
     import ast
 
     allowed = {"math", "typing", "__future__", ".", ".period", ".jump", "._generated_jump"}

@@ -243,7 +243,10 @@ def test_a_cached_kernel_loads_without_numbas_target_set_up_and_numba_still_comp
         "dot = numba.njit(lambda u, w: np.dot(u, w))\n"
         "print(*skipped, same, dot(np.arange(3.0), np.arange(3.0)) == 5.0)\n"
     )
-    run = lambda: subprocess.run([_sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+
+    def run():
+        return subprocess.run([_sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+
     first = run()  # compiles the kernel when the cache is empty, and stores it
     assert first.returncode == 0, first.stderr
     out = run()

@@ -54,7 +54,7 @@ VARIANTS = ["stiction", "integral", "latency", "quantum", "all"]
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_simulate_matches_the_independent_reference(variant, rng):
     worst = 0.0
-    for i in range(4):
+    for _ in range(4):
         sys = random_system(variant, rng)
         x0 = sys.f0 * rng.uniform(1.5, 4.0)
         exact = fs.simulate(sys, x0, n_samples=400)

@@ -111,10 +111,10 @@ def test_closed_form_against_numerical_integration():
     closed = f(ts, np.floor(wn * ts / np.pi), phi0, f0, wn)
     # integrate half cycle by half cycle (sign fixed on each), restarting at each rest point
     x, v, t0, out = phi0, 0.0, 0.0, np.empty_like(ts)
-    for k in range(9):
+    for _ in range(9):
         s = -1.0 if x > 0 else 1.0
         sol = solve_ivp(
-            lambda t, y: [y[1], -(wn**2) * y[0] - f0 * wn**2 * s],
+            lambda t, y, s=s: [y[1], -(wn**2) * y[0] - f0 * wn**2 * s],
             (t0, t0 + np.pi / wn),
             [x, v],
             rtol=1e-12,
@@ -155,7 +155,7 @@ def test_map_eq_2_35_symbolic():
 
 
 def test_fixed_point_is_shifted_centre():
-    s, f0 = pmap.s, sym("f0")
+    s = pmap.s
     z = pmap.derive_fixed_point()
     assert sp.simplify(z - sp.Matrix([-s * sym("psi") / sym("p"), 0])) == sp.zeros(2, 1)
     np.testing.assert_allclose(

@@ -166,7 +166,10 @@ def test_modified_energy_is_scaled_by_det_W():
     rng = np.random.default_rng(1)
     for p_ in (0.05, 1.0, 7.0, 15.0):
         Wn = W_numeric(p_)
-        h = lambda z: z[1] ** 2 / 2 + p_ * z[0] ** 2 / 2 - p_ / 4 * z[0] * z[1]  # noqa: E731
+
+        def h(z, p_=p_):
+            return z[1] ** 2 / 2 + p_ * z[0] ** 2 / 2 - p_ / 4 * z[0] * z[1]
+
         z = rng.normal(size=2)
         assert h(Wn @ z) == pytest.approx((1 + p_ / 2) * h(z), rel=1e-12)
     # positive definite iff p < 16

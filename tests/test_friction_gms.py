@@ -46,7 +46,7 @@ def impose(law, waypoints, speed=1e-5, points=201, z0=None):
         duration = abs(x_end - x_start) / speed
         t = np.linspace(0.0, duration, points)
         sol = solve_ivp(
-            lambda _t, state: np.atleast_1d(law.state_derivative(v, state)),
+            lambda _t, state, v=v: np.atleast_1d(law.state_derivative(v, state)),
             (0.0, duration),
             z,
             method="LSODA",

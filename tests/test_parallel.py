@@ -89,10 +89,13 @@ def test_a_killed_worker_does_not_change_the_result(cluster_client):
     pids = cluster_client.run(os.getpid)  # worker address -> process id
     victim = sorted(pids.values())[0]
 
-    def store_and_kill(index, result, state={"killed": False}):
-        if not state["killed"]:
+    killed = False
+
+    def store_and_kill(index, result):
+        nonlocal killed
+        if not killed:
             os.kill(victim, signal.SIGKILL)  # while the other chunks are queued or running
-            state["killed"] = True
+            killed = True
 
     chunks = _chunks(200)
     slices = chunk_slices(X0.size, 200)

@@ -22,6 +22,7 @@ from fricsym.peers import mujoco as pm  # noqa: E402
 DISK = fs.parameters.disk_model(tau_C=1.48e-3, delay=0)
 DISK_DELAYED = fs.parameters.disk_model(tau_C=4.3e-3, delay=1)
 DISK_DAMPED = DISK.with_(b=0.005 * DISK.m / DISK.t_s)  # delta = b t_s/m = 0.005
+DISK_FRICTIONLESS = DISK.with_(f_C=0.0)
 
 
 def _error(peer, exact):
@@ -229,7 +230,7 @@ class _LoopExtras(fs.SampledOscillator):
     quantum: float = 0.0
 
 
-def _system(base=DISK.with_(f_C=0.0), **extras):
+def _system(base=DISK_FRICTIONLESS, **extras):
     """``base`` with the API's controller parameters (the real fields once SampledOscillator has them)."""
     fields = {f.name for f in dataclasses.fields(fs.SampledOscillator)}
     if set(extras) <= fields:

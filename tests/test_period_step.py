@@ -88,7 +88,7 @@ def test_step_interval_is_the_oracles_interval(plant, stiction, fraction, rng):
         pieces = rec[rec[:, 0] == period.REC_PIECE]
         assert pieces[0, 1] == 0.0 and pieces[0, 2] == x
         assert np.all(np.diff(rec[:, 1]) >= 0.0)
-        for _, t, x_piece, v_piece, c in pieces:
+        for _, _t, x_piece, v_piece, c in pieces:
             if v_piece != 0.0 or c != 0.0:  # a moving piece: c = (f - s f_C)/m - k x/m, s the direction
                 s = math.copysign(1.0, v_piece) if v_piece != 0.0 else math.copysign(1.0, f - k * x_piece)
                 assert c == pytest.approx((f - s * f_C) / m - k * x_piece / m, rel=1e-12, abs=1e-15)
@@ -156,7 +156,8 @@ def test_quantiser_control_law_and_controller_forces():
     assert period.quantise(0.37, 0.1) == pytest.approx(0.35, rel=1e-15)
     assert period.quantise(-0.37, 0.1) == pytest.approx(-0.35, rel=1e-15)
     assert period.quantise(0.0, 0.1) == pytest.approx(0.05, rel=1e-15)
-    # control_law(y, v_hat, I_y, k_p, k_d, k_i, r, r', f_hat_C): -k_p (y - r) - k_d (v_hat - r') - k_i I_y + f_hat_C sgn(v_hat)
+    # control_law(y, v_hat, I_y, k_p, k_d, k_i, r, r', f_hat_C):
+    # -k_p (y - r) - k_d (v_hat - r') - k_i I_y + f_hat_C sgn(v_hat)
     assert period.control_law(2.0, 3.0, 5.0, 7.0, 11.0, 13.0, 0.0, 0.0, 0.0) == -7.0 * 2.0 - 11.0 * 3.0 - 13.0 * 5.0
     assert period.control_law(2.0, 3.0, 5.0, 7.0, 11.0, 0.0, 0.0, 0.0, 0.0) == -7.0 * 2.0 - 11.0 * 3.0
     assert period.control_law(2.0, -3.0, 5.0, 7.0, 11.0, 13.0, 0.5, 0.25, 0.125) == pytest.approx(

@@ -1,5 +1,6 @@
 """SampledOscillator: validation, dimensionless groups, copies and repr."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -33,7 +34,7 @@ def test_from_dimensionless_round_trips():
 def test_top_level_forwarding_and_immutability():
     assert fs.SampledOscillator is SampledOscillator
     sys = SampledOscillator(1.0, 0.1, 1.0, 0.1)
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         sys.m = 2.0
     assert hash(sys) == hash(SampledOscillator(1.0, 0.1, 1.0, 0.1))
     assert sys == SampledOscillator(1.0, 0.1, 1.0, 0.1)
