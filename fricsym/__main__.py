@@ -14,7 +14,13 @@ import inspect
 import os
 import signal
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import ParamSpec
+
+_P = ParamSpec("_P")
+#: a command's run: (parsed arguments, its parser) -> exit code
+_Run = Callable[[argparse.Namespace, argparse.ArgumentParser], int]
 
 
 def _add_reproduce(rep: argparse.ArgumentParser) -> None:
@@ -55,7 +61,7 @@ def _run_reproduce(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     return 0 if all(r.passed for r in results) else 1
 
 
-def _add_formulas(sub):
+def _add_formulas(sub: argparse.ArgumentParser) -> None:
     sub.add_argument("name", nargs="?", help="show one formula in full: docstring and LaTeX")
     sub.add_argument(
         "--internal",
@@ -64,7 +70,14 @@ def _add_formulas(sub):
     )
 
 
-def _run_formulas(args, parser) -> int:
+def _signature(obj: Callable[..., object]) -> str:
+    """The call signature as a reader writes the call: names and defaults, without the type hints."""
+    signature = inspect.signature(obj)
+    bare = [p.replace(annotation=inspect.Parameter.empty) for p in signature.parameters.values()]
+    return str(signature.replace(parameters=bare, return_annotation=inspect.Signature.empty))
+
+
+def _run_formulas(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from . import formulas
     from .book import thesis_equation
 
@@ -75,14 +88,14 @@ def _run_formulas(args, parser) -> int:
         if args.name not in listed and args.name not in formulas._GENERATED:
             parser.error(f"name: no formula {args.name!r} (see `python -m fricsym formulas`)")
         obj = formulas.formula(args.name) if args.name in formulas._GENERATED else getattr(formulas, args.name)
-        print(f"{args.name}{inspect.signature(obj)}\n\n{inspect.getdoc(obj)}")
+        print(f"{args.name}{_signature(obj)}\n\n{inspect.getdoc(obj)}")
         if hasattr(obj, "latex"):
             print(f"\nLaTeX: {obj.latex()}")
         return 0
     rows = []
     for name in listed:
         obj = formulas.formula(name) if name in formulas._GENERATED else getattr(formulas, name)
-        rows.append((f"{name}{inspect.signature(obj)}", thesis_equation(obj), "yes" if hasattr(obj, "latex") else "-"))
+        rows.append((f"{name}{_signature(obj)}", thesis_equation(obj), "yes" if hasattr(obj, "latex") else "-"))
     width = max(len(r[0]) for r in rows)
     print(f"{'formula (signature)':<{width}}  {'.latex()':<8}  thesis equation")
     for signature, equation, latex in rows:
@@ -90,7 +103,7 @@ def _run_formulas(args, parser) -> int:
     return 0
 
 
-def _add_generate(sub):
+def _add_generate(sub: argparse.ArgumentParser) -> None:
     sub.add_argument(
         "--check",
         action="store_true",
@@ -98,7 +111,7 @@ def _add_generate(sub):
     )
 
 
-def _run_generate(args, parser) -> int:
+def _run_generate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     import tempfile
 
     from ._lambdify import GENERATED, STALE_MESSAGE, write
@@ -118,7 +131,7 @@ def _run_generate(args, parser) -> int:
 
 
 #: command -> (help, set-up of its parser, run)
-COMMANDS = {
+COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], _Run]] = {
     "reproduce": ("execute every chapter notebook headless and summarise its checks", _add_reproduce, _run_reproduce),
     "formulas": (
         "list the formulas: signature, whether .latex() exists, thesis equation",
@@ -133,12 +146,12 @@ COMMANDS = {
 }
 
 
-def _closed_pipe_ends_quietly(run):
+def _closed_pipe_ends_quietly(run: Callable[_P, int]) -> Callable[_P, int]:
     """A reader that stops reading (``python -m fricsym formulas | head``) ends the command
     quietly: exit status 141 (128 + SIGPIPE, as a shell tool killed by it), no traceback."""
 
     @functools.wraps(run)
-    def quietly(*args, **kwargs):
+    def quietly(*args: _P.args, **kwargs: _P.kwargs) -> int:
         try:
             status = run(*args, **kwargs)
             sys.stdout.flush()  # what is still buffered meets the closed pipe here, not at exit
@@ -152,7 +165,7 @@ def _closed_pipe_ends_quietly(run):
 
 
 @_closed_pipe_ends_quietly
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["design"]:  # the design command parses its own options (python -m fricsym design --help)
         from .design.cli import main as design_main

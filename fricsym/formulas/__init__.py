@@ -42,7 +42,7 @@ period (``eta``, ``phase``): ``W_damped(p, delta, t_s)``, ``reversal_fraction(de
 delta)``, kept in the order in which existing code calls it positionally.
 """
 
-from typing import TYPE_CHECKING as _TYPE_CHECKING
+from typing import TYPE_CHECKING
 
 from .._numeric import NumericFormula
 from . import ch3, ch4, ch5, ch6, ch7
@@ -83,9 +83,6 @@ from .ch7 import (
     largest_safe_compensation,
 )
 
-if _TYPE_CHECKING:  # the derive layer imports sympy: only for the annotation
-    from ..derive.spec import FormulaSpec
-
 _COMPOSITES = tuple(
     name for module in (ch3, ch4, ch5, ch6, ch7) for name in module.__all__ if callable(getattr(module, name))
 )
@@ -96,7 +93,11 @@ def names() -> list[str]:
     return sorted({n for n, f in _GENERATED.items() if f.public} | set(_COMPOSITES))
 
 
-def specs() -> "dict[str, FormulaSpec]":
+if TYPE_CHECKING:  # the derive layer imports sympy: never at run time here
+    from ..derive.spec import FormulaSpec
+
+
+def specs() -> dict[str, "FormulaSpec"]:
     """All published FormulaSpec objects, keyed by name (imports sympy and the derive layer)."""
     from .._lambdify import specs as _specs
 

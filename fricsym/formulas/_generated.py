@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '33be4ecfb4d46985a109158e35fe2703ce7df1224853ffdc543c797c3cf2e4ee'
+SOURCE_HASH = '65a6a6f6947124e808ab355a2d7ed9a6a3ad76b2dda96e55776a0f6216aff5a8'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh

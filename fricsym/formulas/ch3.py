@@ -10,6 +10,7 @@ dispatcher's branches are in ``.methods``. Generated formulas come from
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import _validation as V
 from .._numeric import Accuracy, Bound, Relation, formula_function
@@ -86,7 +87,7 @@ _PHASE_RESOLVED = (
         "sticking_orbit": _formula("critical_initial_position_sticking_orbit"),
     }
 )
-def critical_initial_position(p, psi, *, method="peak_map"):
+def critical_initial_position(p: ArrayLike, psi: ArrayLike, *, method: str = "peak_map") -> V.FloatOrArray:
     """Critical initial position x0_crit of the sampled sliding oscillator (v0 = 0, no delay).
 
     Below x0_crit the motion stops in finite time, above it grows without bound.
@@ -163,7 +164,7 @@ def critical_initial_position(p, psi, *, method="peak_map"):
         accuracy=_ROOT_ACCURACY,
     )
 )
-def delayed_dominant_root(p):
+def delayed_dominant_root(p: ArrayLike) -> V.ComplexOrArray:
     """Dominant root λ_d of the unit-delay cubic λ³ − 2λ² + (1 + p/2)λ + p/2 = 0.
 
     The coefficients come from the generated formula
@@ -216,7 +217,7 @@ def delayed_dominant_root(p):
         ),
     }
 )
-def critical_initial_position_delayed(p, psi, *, method="peak_map"):
+def critical_initial_position_delayed(p: ArrayLike, psi: ArrayLike, *, method: str = "peak_map") -> V.FloatOrArray:
     """Critical initial position with one sample delay (held force −k_p x_{j−1}).
 
     ``method="peak_map"`` (default): the peak map of §3.3 with the dominant root λ_d of
@@ -301,7 +302,7 @@ def critical_initial_position_delayed(p, psi, *, method="peak_map"):
         accuracy=Accuracy(checks=("03: number of half cycles to stop: peak map = exact motion",)),
     )
 )
-def number_of_half_cycles_to_stop(phi0, p, psi):
+def number_of_half_cycles_to_stop(phi0: ArrayLike, p: ArrayLike, psi: ArrayLike) -> V.FloatOrArray:
     """Number of half cycles (reversals) until the motion stops, by the peak map.
 
     ⌈n_real⌉ with n_real = ln((A* − f0)/(A* − φ0))/ln q: the first k ≥ 1 with the signed
@@ -342,7 +343,7 @@ def number_of_half_cycles_to_stop(phi0, p, psi):
 
 
 @formula_function(_formula("special_subset_gain_accurate"))
-def special_subset_gain(N):
+def special_subset_gain(N: ArrayLike) -> V.FloatOrArray:
     """Gain p_N for which θ = π/N: N samples per half cycle, reversals on sampling instants.
 
     p_N = 4[(1 + c²) − √(c⁴ + 3c²)], c = cos(π/N) (derived here for §3.3.2); N = 2 → 4,
