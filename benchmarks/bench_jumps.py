@@ -141,7 +141,9 @@ def disk(t_s):
 
 
 def workload(name, sys, x0, n_samples, simulate_c, repeat):
-    engine = lambda jumps: lambda: fs.simulate_batch(sys, x0, n_samples=n_samples, engine="numba", jumps=jumps)
+    def engine(jumps):
+        return lambda: fs.simulate_batch(sys, x0, n_samples=n_samples, engine="numba", jumps=jumps)
+
     engine(True)(), engine(False)()  # compile outside the timing
     t_once, _ = timed(lambda: simulate_c(sys, x0, n_samples))
     rounds = max(repeat, min(40, int(0.5 / t_once)))  # a short workload takes more rounds: its best escapes the load
@@ -193,8 +195,12 @@ def cost_against_p(repeat, quick):
         n = int(math.ceil(half_cycles * math.pi / math.sqrt(p)))
         x0 = np.linspace(0.5, 0.9, 50 if quick else 200) * fs.formulas.critical_initial_position(p, sys.psi)
         fs.simulate_batch(sys, x0[:2], n_samples=n, engine="numba", jumps=True)
-        t_step, _ = timed(lambda: fs.simulate_batch(sys, x0, n_samples=n, engine="numba", jumps=False), repeat)
-        t_jump, _ = timed(lambda: fs.simulate_batch(sys, x0, n_samples=n, engine="numba", jumps=True), repeat)
+        t_step, _ = timed(
+            lambda sys=sys, x0=x0, n=n: fs.simulate_batch(sys, x0, n_samples=n, engine="numba", jumps=False), repeat
+        )
+        t_jump, _ = timed(
+            lambda sys=sys, x0=x0, n=n: fs.simulate_batch(sys, x0, n_samples=n, engine="numba", jumps=True), repeat
+        )
         rows.append((p, n, t_step / x0.size, t_jump / x0.size))
     return rows
 
@@ -254,7 +260,7 @@ def analysis_workloads(repeat, quick):
         best, results = {}, {}
         for _ in range(repeat):
             for mode, _ in modes:
-                t, results[mode] = timed(lambda: run(job, mode))
+                t, results[mode] = timed(lambda job=job, mode=mode: run(job, mode))
                 best[mode] = min(best.get(mode, math.inf), t)
         emit(f"### {title}")
         emit()

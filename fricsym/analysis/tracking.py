@@ -399,6 +399,13 @@ def critical_velocity(
     above which the loop slides. Like every scan it assumes that no island lies above the
     result closer than the refined spacing, nor above the first bracket of the coarse scan.
 
+    This is the boundary of *persistent* stick-slip. The derived
+    ``fricsym.formulas.critical_velocity_sampled`` is the largest speed at which the body
+    sticks again at least once after the break-away; between the two it sticks in the
+    transient and then slides, so the formula bounds this value from above (the disk with
+    k_d = 0.05-0.2 J/t_s, f_S = 2 f_C: by 0.3-3.4 % at 10 ms, 0.5 % at most at 1 ms;
+    notebook 10).
+
     With stiction f_S > f_C a stable PD loop stick-slips below V_c and slides smoothly above
     (``above == "smooth"``; p = 0.3, f_S = 2 f_C: V_c = 0.545 f0/t_s at d = 0.2 and
     0.113 f0/t_s at d = 0.5, f0 = f_C/k_p). Without stiction (f_S = f_C) the break-away
