@@ -326,7 +326,18 @@ class Formula(_Equation):
                 raise TypeError(f"{self.__name__} has no methods: call latex() without method=")
             assert self._equation is not None  # the constructor takes an equation or methods
             return self._equation
-        return self.methods[V.check_choice("method", self.default if method is None else method, tuple(self.methods))]
+        chosen = V.check_choice("method", self.default if method is None else method, tuple(self.methods))
+        return self.methods[str(chosen)]
+
+    def branch(self, method: str) -> NumericFormula:
+        """The numeric formula of ``method`` in ``.methods`` (a dispatcher's branch that has a closed form).
+
+        Raises TypeError when that method is a defining relation without a numeric form.
+        """
+        found = self.methods[method]
+        if not isinstance(found, NumericFormula):
+            raise TypeError(f"{self.__name__}: method {method!r} is a relation, not a numeric formula")
+        return found
 
     def latex(self, method: str | None = None) -> str:
         """The equation ``lhs = rhs`` in LaTeX (a dispatcher: of ``method``, default its default).

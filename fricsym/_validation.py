@@ -183,7 +183,7 @@ def check_closed_interval(name: str, value: object, low: float, high: float) -> 
 
 
 def check_scalar(
-    name: str, value: object, check: Callable[[str, object], FloatOrArray] | None = None, *, hint: str = ""
+    name: str, value: object, check: Callable[[str, Any], FloatOrArray] | None = None, *, hint: str = ""
 ) -> float:
     """One real number (not an array): ``check(name, value)`` (default ``check_finite``) as a float.
 

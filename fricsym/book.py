@@ -277,7 +277,8 @@ def formula_reference(checks: list[dict] | None = None) -> str:
         description = getattr(spec, "description", "") or doc
         lines += [f"#### `{name}`", "", _md_escape(description), ""]
         source = f"**Source:** {_md_escape(equation)}." if equation else ""
-        value = f" **Value:** {_md_escape(spec.result)}." if getattr(spec, "result", "") else ""
+        result = getattr(spec, "result", "")
+        value = f" **Value:** {_md_escape(result)}." if result else ""
         if source or value:
             lines += [(source + value).strip(), ""]
         latex = obj.latex() if callable(getattr(obj, "latex", None)) else None

@@ -142,7 +142,7 @@ def hunting_cycle(run: Trajectory, *, window: float = 0.5, min_cycles: int = 10,
         return _no_hunting(STOPPED_RUN)
     if run.diverged:
         return _no_hunting(DIVERGED_RUN)
-    sys = cast("SampledOscillator", run.system)  # a Trajectory's system is a SampledOscillator
+    sys = run.system
     floor = ROUND_OFF * cast(float, sys.f_S) / (sys.k_p + sys.k)  # f_S: resolved by __post_init__
     sticks = run.reversal_sticks & (np.abs(run.reversal_positions) > floor)
     times, positions = run.reversal_times[sticks], run.reversal_positions[sticks]

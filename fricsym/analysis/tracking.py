@@ -281,7 +281,7 @@ def _run(sys: SampledOscillator, velocity: float, start: float, n_samples: int |
 
 def _verdict(run: Trajectory, velocity: float, start: float, window: float) -> RampResponse:
     """The verdict of one ramp run (module docstring)."""
-    sys: SampledOscillator = run.system  # type: ignore[assignment]  # a Trajectory of fs.simulate
+    sys = run.system
     t_begin = (1.0 - window) * run.t_end
     in_window = run.reversal_times >= t_begin
     n_zeros = int(np.count_nonzero(in_window))

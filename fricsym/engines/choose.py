@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import functools
 import importlib
+from collections.abc import Callable
+from typing import Any
 
 from .._validation import check_choice
 
@@ -37,8 +39,11 @@ _numba_used = False  # set once a numba kernel has run: later calls cost nothing
 
 
 @functools.cache
-def load_numba_engine():
-    """The compiled engine module, or None when numba cannot be imported (first use only)."""
+def load_numba_engine() -> Any:
+    """The compiled engine module, or None when numba cannot be imported (first use only).
+
+    Typed ``Any``: the module holds the numba kernels, which the type check excludes (pyproject.toml).
+    """
     try:
         return importlib.import_module(f"{__package__}.numba_engine")
     except ImportError:
@@ -50,13 +55,13 @@ def numba_available() -> bool:
     return load_numba_engine() is not None
 
 
-def mark_numba_used():
+def mark_numba_used() -> None:
     """Record that a numba kernel ran: from now on "auto" takes numba for any size."""
     global _numba_used
     _numba_used = True
 
 
-def choose_engine(engine, nominal_steps: int, kernel_loaded=None) -> str:
+def choose_engine(engine: str, nominal_steps: int, kernel_loaded: Callable[[], bool] | None = None) -> str:
     """Resolve ``engine`` ("auto", "numpy" or "numba") for a job of ``nominal_steps`` sample-steps.
 
     ``kernel_loaded``: a callable without arguments, True when the numba kernel of this job is

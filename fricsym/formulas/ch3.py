@@ -145,14 +145,14 @@ def critical_initial_position(p: ArrayLike, psi: ArrayLike, *, method: str = "pe
                 "method='sticking_orbit' (two samples per half cycle, ending at rest; outside "
                 "it the orbit is not the boundary)"
             )
-        return critical_initial_position.methods["sticking_orbit"](p, psi)
+        return critical_initial_position.branch("sticking_orbit")(p, psi)
     if method == "phase_resolved":
         from .ch5 import critical_initial_position_damped
 
         V.check_open_interval("p", p, 0.0, 16.0)
         V.check_positive("psi", psi)
         return critical_initial_position_damped(p, psi, 0.0, method="phase_resolved")
-    return critical_initial_position.methods[method](p, psi)
+    return critical_initial_position.branch(method)(p, psi)
 
 
 @formula_function(

@@ -234,4 +234,4 @@ def critical_initial_position_equivalent(p: ArrayLike, psi: ArrayLike, *, method
         [m].
     """
     V.check_choice("method", method, tuple(critical_initial_position_equivalent.methods))
-    return critical_initial_position_equivalent.methods[method](p, psi)
+    return critical_initial_position_equivalent.branch(method)(p, psi)

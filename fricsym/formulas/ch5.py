@@ -454,9 +454,7 @@ def critical_initial_position_damped(
         out = np.full(p_.shape, np.inf)
         active = delta_ < p_ / 2
         if np.any(active):
-            out[active] = critical_initial_position_damped.methods["passivity"](
-                p_[active], psi_[active], delta_[active]
-            )
+            out[active] = critical_initial_position_damped.branch("passivity")(p_[active], psi_[active], delta_[active])
     return V.as_result(out)
 
 

@@ -105,7 +105,7 @@ def critical_initial_position_latency(
     """
     V.check_choice("method", method, tuple(critical_initial_position_latency.methods))
     if method == "passivity":
-        return critical_initial_position_latency.methods["passivity"](p, psi, rho)
+        return critical_initial_position_latency.branch("passivity")(p, psi, rho)
     psi = V.check_positive("psi", psi)
     root = np.asarray(latency_dominant_eigenvalue(p, rho))
     if np.any(root.imag <= 0):

@@ -127,7 +127,7 @@ def critical_velocity_continuous(
     if np.any(inside):
         args = [a[inside] for a in (p, psi, d, r_S, delta, t_s)]
         if method == "small_damping":
-            out[inside] = critical_velocity_continuous.methods["small_damping"](*args)
+            out[inside] = critical_velocity_continuous.branch("small_damping")(*args)
         else:
             residual = _formula("stick_slip_phase_residual")
             low = np.full(args[0].shape, math.pi)  # residual(pi) = -1 - e^{-c pi} < 0

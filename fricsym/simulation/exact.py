@@ -247,7 +247,7 @@ def simulate(
     events = rows[rows[:, 0] != REC_PIECE]
     return Trajectory(
         system=sys,
-        t=np.arange(n_samples + 1) * t_s,
+        t=np.arange(n_samples + 1, dtype=np.float64) * t_s,
         x=xs,
         v=vs,
         control_force=forces,

@@ -173,7 +173,7 @@ def _trajectory(
     xs, vs, forces, integrals, stop_index, diverge_index = loop
     return Trajectory(
         system=sys,
-        t=np.arange(len(xs)) * sys.t_s,
+        t=np.arange(len(xs), dtype=np.float64) * sys.t_s,
         x=xs,
         v=vs,
         control_force=forces,
