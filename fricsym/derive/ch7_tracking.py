@@ -41,7 +41,7 @@ from functools import cache
 import sympy as sp
 
 from . import ch5_viscous_friction as ch5
-from .spec import Domain, formula_table, sym
+from .spec import EXACT, Accuracy, Domain, formula_table, sym
 
 __all__ = [
     "derive_tracking_error_map",
@@ -316,7 +316,7 @@ FORMULAS = formula_table(
         r"e_{\mathrm{ss}}",
         "Steady error r - x of PD control sliding along the ramp r = V t (V > 0) with compensation "
         "psi_hat: (f_C - f_hat_C + b V)/k_p; measured velocity, k = 0, any delay; 0 with integral action",
-        {"domains": _TRACKING},
+        {"domains": _TRACKING, "accuracy": EXACT},
     ),
     (
         "stick_slip_phase_residual",
@@ -326,7 +326,7 @@ FORMULAS = formula_table(
         r"R(\chi, \zeta)",
         "cos chi - c sin chi - exp(-c chi), c = zeta/sqrt(1 - zeta^2): zero at the phase of the next "
         "velocity minimum at the continuous critical velocity (use critical_velocity_continuous)",
-        {"domains": {"chi": Domain("positive"), "zeta": Domain("open", 0.0, 1.0)}, "public": False},
+        {"domains": {"chi": Domain("positive"), "zeta": Domain("open", 0.0, 1.0)}, "public": False, "accuracy": EXACT},
     ),
     (
         "critical_velocity_continuous_at_phase",
@@ -336,7 +336,7 @@ FORMULAS = formula_table(
         r"Vc",
         "Continuous spring-block critical velocity (f_S - f_C)/k_p omega_d exp(-c chi)/(-sin chi) at the "
         "root chi of stick_slip_phase_residual (use critical_velocity_continuous)",
-        {"domains": {**_STICK, "chi": Domain("positive")}, "public": False},
+        {"domains": {**_STICK, "chi": Domain("positive")}, "public": False, "accuracy": EXACT},
     ),
     (
         "critical_velocity_continuous_small_damping",
@@ -346,7 +346,11 @@ FORMULAS = formula_table(
         r"Vc^{\zeta \to 0}",
         "Leading term (f_S - f_C)/sqrt(4 pi zeta k_p m) of the continuous critical velocity for small "
         "damping zeta = (k_d + b)/(2 sqrt(k_p m)) (use critical_velocity_continuous(method='small_damping'))",
-        {"domains": _STICK, "public": False},
+        {
+            "domains": _STICK,
+            "public": False,
+            "accuracy": Accuracy(checks=("10: the small-damping spring-block V_c is high by about 3 zeta",)),
+        },
     ),
     equation="derived here (beyond the thesis: tracking)",
 )

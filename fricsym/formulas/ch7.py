@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import _validation as V
+from .._accuracy import Accuracy
 from .._numeric import Relation, formula_function
 from ._table import formula as _formula
 from .ch3 import critical_initial_position
@@ -62,6 +63,7 @@ def _check_stiction(r_S: ArrayLike) -> np.ndarray:
             r"\frac{f_S - f_C}{k_p} \frac{\omega_d e^{-c \chi^*}}{-\sin \chi^*},\; "
             r"\cos \chi^* - c \sin \chi^* = e^{-c \chi^*},\; \chi^* \in (\pi, 2\pi),\; c = \zeta/\sqrt{1 - \zeta^2}",
             "no closed form in zeta: the phase chi* is the root of the derived condition (bisection)",
+            accuracy=Accuracy(note="the phase chi* by bisection of the derived condition, to rounding"),
         ),
         "small_damping": _formula("critical_velocity_continuous_small_damping"),
     }
@@ -241,6 +243,7 @@ def _sampled_one(p: float, psi: float, d: float, r_S: float, t_s: float, delta: 
         r"p \xi_0 = (d + \delta - \theta p) V t_s - (r_S - 1) \psi - \hat\psi",
         "no closed form: the largest speed at which a sampled velocity after the break-away reaches 0, "
         "from the derived sampled velocities, whose coefficients are entries of the powers of the PD loop map",
+        accuracy=Accuracy(checks=("10: the derived V_c (no stick after the break-away) bounds the persistent one",)),
     )
 )
 def critical_velocity_sampled(
@@ -316,6 +319,7 @@ _PEAK_RATIO = "the peak map of the critical initial position about the centre sh
         r"\max\left(\frac{\psi - \hat\psi}{p} \frac{q + 1}{q - 1}, \frac{\psi}{p}\right),\; "
         r"q = |\lambda|^{\pi/\theta}",
         _PEAK_RATIO,
+        accuracy=Accuracy(checks=("10: the derived compensated boundary follows the exact one",)),
     )
 )
 def critical_initial_position_compensated(p: ArrayLike, psi: ArrayLike, psi_hat: ArrayLike) -> Any:
@@ -359,6 +363,7 @@ def critical_initial_position_compensated(p: ArrayLike, psi: ArrayLike, psi_hat:
         r"\hat\psi_{\max}(p, \psi, x_0)",
         r"\psi - p x_0 \frac{q - 1}{q + 1}",
         _PEAK_RATIO + ", solved for the compensation",
+        accuracy=Accuracy(checks=("10: the derived largest safe compensation is on the safe side",)),
     )
 )
 def largest_safe_compensation(p: ArrayLike, psi: ArrayLike, x0: ArrayLike) -> Any:
