@@ -9,7 +9,7 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = '65a6a6f6947124e808ab355a2d7ed9a6a3ad76b2dda96e55776a0f6216aff5a8'
+SOURCE_HASH = 'db7ebe2075f1ecd982e6db85de5cede5bb7efc14d248bfc63d783f5cc1c3ab8b'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
