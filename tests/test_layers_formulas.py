@@ -36,11 +36,30 @@ def test_importing_the_formulas_loads_nothing_above_them():
     assert "sympy" not in loaded
 
 
+def _is_type_checking(node: ast.AST) -> bool:
+    """``if TYPE_CHECKING:`` (any alias ending in TYPE_CHECKING): a block that never runs (as import-linter sees it)."""
+    test = node.test if isinstance(node, ast.If) else None
+    name = test.id if isinstance(test, ast.Name) else test.attr if isinstance(test, ast.Attribute) else ""
+    return name.endswith("TYPE_CHECKING")
+
+
+def _runtime_nodes(tree: ast.AST):
+    """Every node of ``tree`` except those inside ``if TYPE_CHECKING:`` blocks (their ``else`` runs)."""
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        yield node
+        if _is_type_checking(node):
+            stack.extend(node.orelse)
+            continue
+        stack.extend(ast.iter_child_nodes(node))
+
+
 def _fricsym_imports(path: pathlib.Path, text: str | None = None) -> set[str]:
     """Every fricsym module ``path`` imports, at the top or inside a function, as a dotted name."""
     package = path.relative_to(ROOT).with_suffix("").parts[:-1]
     found = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8") if text is None else text)):
+    for node in _runtime_nodes(ast.parse(path.read_text(encoding="utf-8") if text is None else text)):
         if isinstance(node, ast.Import):
             found |= {alias.name for alias in node.names if alias.name.startswith("fricsym")}
         elif isinstance(node, ast.ImportFrom):
@@ -86,3 +105,10 @@ def test_the_check_sees_a_forbidden_import_inside_a_function():
     path = ROOT / "fricsym" / "formulas" / "ch3.py"
     text = path.read_text(encoding="utf-8") + "\n\ndef _late():\n    from ..analysis import stopping\n"
     assert _outside_the_layer(path, text) == ["fricsym.analysis"]
+
+
+def test_the_check_skips_only_what_never_runs():
+    # an import for the type checker alone never runs (import-linter excludes it too); its else branch does
+    path = ROOT / "fricsym" / "formulas" / "ch3.py"
+    planted = "\n\nif TYPE_CHECKING:\n    from ..analysis import stopping\nelse:\n    from ..simulation import system\n"
+    assert _outside_the_layer(path, path.read_text(encoding="utf-8") + planted) == ["fricsym.simulation"]

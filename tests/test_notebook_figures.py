@@ -16,7 +16,12 @@ from fricsym.plotting import TickLabelsOverlap, check_ticks, log_ticks  # noqa: 
 ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 # the notebooks that check every figure's ticks and caption every figure (the others follow)
-CHECKED = ("03_sampled_sliding_oscillator", "06_beyond_the_thesis", "09_sweeps_at_scale")
+CHECKED = (
+    "03_sampled_sliding_oscillator",
+    "06_beyond_the_thesis",
+    "09_sweeps_at_scale",
+    "10_tracking_and_compensation",
+)
 FIGURE_REPR = re.compile(r"^<Figure size [\d.]+x[\d.]+ with \d+ Axes>$")
 
 

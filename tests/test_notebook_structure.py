@@ -31,6 +31,7 @@ CHECKED = [  # every notebook of notebooks/ (test_every_notebook_is_checked)
     "07_design_guide",
     "08_mujoco_cross_check",
     "09_sweeps_at_scale",
+    "10_tracking_and_compensation",
 ]
 MAX_CODE_LINES = 40
 _COMMENT_MARKER = re.compile(r"^\s*#\s*(NBVAL_IGNORE_OUTPUT|PYTEST_VALIDATE_IGNORE_OUTPUT)\b", re.M)

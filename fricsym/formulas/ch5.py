@@ -352,8 +352,8 @@ _X0_CRIT_DAMPED = r"x_{0,\mathrm{crit}}(p, \psi, \delta)"
             "no closed form: the decrements of the reversals, phase-resolved, summed numerically",
             accuracy=Accuracy(
                 checks=(
-                    "05: phase-resolved peak map within 0.004 %",
-                    "05: phase-resolved peak map within 0.24 %",
+                    "05: phase-resolved peak map within 0.0021 %",
+                    "05: phase-resolved peak map within 0.20 %",
                 )
             ),
         ),

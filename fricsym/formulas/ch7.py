@@ -24,8 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import _validation as V
-from .._accuracy import Accuracy
-from .._numeric import Relation, formula_function
+from .._numeric import Accuracy, Relation, formula_function
 from ._table import formula as _formula
 from .ch3 import critical_initial_position
 from .ch5 import W_damped, pd_stable, w_damped
