@@ -135,7 +135,9 @@ def _first_zero(m, b, k, z, duration, grid=None):
         if v_t == 0.0:
             return t
         if v_prev * v_t < 0.0:
-            return brentq(lambda tau: _flow(m, b, k, tau)[1] @ z, t_prev, t, xtol=1e-300, rtol=1e-15)
+            # the zero does not depend on the state's scale: a unit state keeps brentq out of subnormal values
+            unit = z / np.max(np.abs(z))
+            return brentq(lambda tau, unit=unit: _flow(m, b, k, tau)[1] @ unit, t_prev, t, xtol=1e-300, rtol=1e-15)
         t_prev, v_prev = t, v_t
     return None
 

@@ -66,9 +66,18 @@ RANGES = {
 #: name -> floor: the error is taken relative to max(|value|, floor). The Jury margins cross zero
 #: on the stability boundaries, where no evaluation in double keeps relative digits; there
 #: they are held to 1e-10 x floor absolute
-FLOORS = {"pd_schur_margins_delayed": 1e-5}
+FLOORS = {
+    "pd_schur_margins_delayed": 1e-5,
+    # a residual meant to vanish (at the phase of the critical velocity): compared with its terms' scale, 1
+    "stick_slip_phase_residual": 1.0,
+}
 #: name -> condition on the arguments: the part of the grid where the stated range applies
 CONDITIONS = {
+    # e_ss = (psi - psi_hat + delta V t_s)/p: near exact compensation psi - psi_hat cancels, and the result
+    # is then good to an ulp of psi/p, not of itself: the stated precision holds away from it
+    "ramp_tracking_error": lambda p, psi, psi_hat, delta, V, t_s: np.abs(psi - psi_hat) >= 1e-3 * psi,
+    # c = zeta/sqrt(1 - zeta^2) inherits the rounding of 1 - zeta^2 as zeta -> 1 (as the hunting cycles do)
+    "stick_slip_phase_residual": lambda chi, zeta: zeta <= 0.9999,
     "partial_period_response_closed_form": lambda sigma, delta: delta * sigma >= 0.1,  # the composite's split
     # real for 1 + δη > 0; nearer than 1e-6 to the singularity the rounding of δη dominates
     "reversal_fraction_damped": lambda delta, eta: 1 + delta * eta >= 1e-6,

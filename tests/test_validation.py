@@ -480,6 +480,31 @@ TABLE = [
         dict(p=0.5, d=1.0, rho=0.3),
         dict(p="positive", d="nonnegative", rho="unit+array:nonnegative"),
     ),
+    # -- tracking (notebook 10) ------------------------------------------------------
+    (
+        "critical_velocity_sampled",
+        F.critical_velocity_sampled,
+        dict(p=0.3, psi=0.01, d=0.2, r_S=2.0, t_s=1.0),
+        dict(p="positive", psi="positive", d="nonnegative", t_s="positive"),
+    ),
+    (
+        "critical_velocity_continuous",
+        F.critical_velocity_continuous,
+        dict(p=0.3, psi=0.01, d=0.2, r_S=2.0, t_s=1.0),
+        dict(p="positive", psi="positive", d="nonnegative", t_s="positive"),
+    ),
+    (
+        "critical_initial_position_compensated",
+        F.critical_initial_position_compensated,
+        dict(p=0.3, psi=0.01, psi_hat=0.005),
+        dict(p="positive", psi="positive", psi_hat="nonnegative"),
+    ),
+    (
+        "largest_safe_compensation",
+        F.largest_safe_compensation,
+        dict(p=0.3, psi=0.01, x0=0.05),
+        dict(p="positive", psi="positive"),
+    ),
 ]
 
 _GOOD_FOR_DOMAIN = {"positive": 0.7, "nonnegative": 0.3, "finite": -0.4}
@@ -494,7 +519,8 @@ def _generated_formula_entries():
             domain = spec.domain(arg)
             if domain.kind in ("open", "closed"):
                 low, high = float(domain.low), float(domain.high)
-                good[arg] = 0.5 * (low + high)
+                # the midpoint, or above a finite end of a half-infinite interval (r_S in (1, inf))
+                good[arg] = 0.5 * (low + high) if np.isfinite(high) else low + 1.0
                 kinds[arg] = (domain.kind, low, high)
             else:
                 good[arg] = _GOOD_FOR_DOMAIN[domain.kind]
