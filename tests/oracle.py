@@ -42,6 +42,8 @@ from scipy.optimize import brentq
 
 #: relative rounding slack of the stick test |f - k x| <= f_S (forces are sums of a few products)
 STICK_SLACK = 1e-12
+#: brentq's step limit: bisection of a cell [0, 1] down to a zero at 1e-300 s takes ~1000 halvings
+BRENTQ_MAX_STEPS = 2000
 
 
 @dataclass(frozen=True)
@@ -137,7 +139,15 @@ def _first_zero(m, b, k, z, duration, grid=None):
         if v_prev * v_t < 0.0:
             # the zero does not depend on the state's scale: a unit state keeps brentq out of subnormal values
             unit = z / np.max(np.abs(z))
-            return brentq(lambda tau, unit=unit: _flow(m, b, k, tau)[1] @ unit, t_prev, t, xtol=1e-300, rtol=1e-15)
+            # a zero at 1e-201 s (a state of 1e-201) took brentq 148 steps, above its default 100
+            return brentq(
+                lambda tau, unit=unit: _flow(m, b, k, tau)[1] @ unit,
+                t_prev,
+                t,
+                xtol=1e-300,
+                rtol=1e-15,
+                maxiter=BRENTQ_MAX_STEPS,
+            )
         t_prev, v_prev = t, v_t
     return None
 
