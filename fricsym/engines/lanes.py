@@ -34,7 +34,7 @@ from ..core.period import (
     splits_period,
 )
 
-__all__ = ["JUMP_LANES", "LANES", "run_lanes", "speed_bound", "store_state", "variant_flags"]
+__all__ = ["JUMP_LANES", "LANES", "run_lanes", "speed_bound", "variant_flags"]
 
 LANES = 4
 """Runs advanced side by side by ``run_lanes`` when it steps every period. Two already fill the
@@ -232,20 +232,11 @@ def run_lanes(
                 next_run += 1
                 lane_run[lane] = i
                 lane_j[lane] = 0
-                store_state(
-                    lane_x,
-                    lane_v,
-                    lane_x_held,
-                    lane_v_held,
-                    lane_integral,
-                    lane,
-                    x[i],
-                    v[i],
-                    x_held[i],
-                    v_held[i],
-                    integral[i],
-                    held,
-                )
+                lane_x[lane] = x[i]  # the run's state into its lane (no helper call: see below)
+                lane_v[lane] = v[i]
+                lane_x_held[lane] = x_held[i]
+                lane_v_held[lane] = v_held[i]
+                lane_integral[lane] = integral[i]
                 lane_kp[lane] = k_p[i * kp_stride]
                 lane_kd[lane] = k_d[i * kd_stride]
                 lane_bound[lane] = bound[i * bound_stride]
@@ -356,24 +347,25 @@ def run_lanes(
                 ):  # the deviation from the reference
                     diverge_index[i] = j
                     done = True
-            store_state(lane_x, lane_v, lane_x_held, lane_v_held, lane_integral, lane, xi, vi, xh, vh, ii, held)
+            # written here, not by a helper: an inlined call taking the arrays, with a run-time branch
+            # (held), kept an atomic incref/decref of each array in every period (RESULTS_variants.md);
+            # the held entries are written unconditionally, since a lane reads them only where held
+            lane_x[lane] = xi
+            lane_v[lane] = vi
+            lane_x_held[lane] = xh
+            lane_v_held[lane] = vh
+            lane_integral[lane] = ii
             lane_j[lane] = j
             if done:  # the run's final state to its entries
-                store_state(x, v, x_held, v_held, integral, i, xi, vi, xh, vh, ii, held)
+                x[i] = xi
+                v[i] = vi
+                if held:  # the caller's held sample only exists with the delay, a latency or the difference
+                    x_held[i] = xh
+                    v_held[i] = vh
+                integral[i] = ii
                 lane_run[lane] = -1
                 unfinished -= 1
     return failures
-
-
-def store_state(x, v, x_held, v_held, integral, index, xi, vi, xh, vh, ii, held):
-    """Write one run's state into entry ``index`` of the state arrays (the held sample only where
-    ``held``: with the delay or a latency)."""
-    x[index] = xi
-    v[index] = vi
-    if held:
-        x_held[index] = xh
-        v_held[index] = vh
-    integral[index] = ii
 
 
 def speed_bound(bound, omega_loop):

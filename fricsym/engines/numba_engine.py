@@ -198,7 +198,7 @@ kernels = _compile_core(_TAG)
 kernels.update(_compile_jump(_TAG))
 """The compiled core functions by name (inlined into ``run_lanes``; for tests)."""
 
-_LANE_HELPERS = ("speed_bound", "store_state")
+_LANE_HELPERS = ("speed_bound",)
 _lane_helpers = {
     name: _jit(_rebind(getattr(lanes, name), dict(vars(lanes)), _TAG), inline=_INLINE) for name in _LANE_HELPERS
 }
