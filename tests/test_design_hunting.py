@@ -277,3 +277,44 @@ def test_a_slow_wind_up_is_decided_from_one_slip():
         assert 0.2 * quasi.ratio < abs(derived / measured - 1) < 2.0 * quasi.ratio
     with pytest.raises(ValueError, match="k_i > 0"):
         quasi_static_cycle(fs.parameters.disk_model(tau_C=TAU_C))
+
+
+def test_compensation_widens_the_hunting_as_derived():
+    """Friction compensation f_hat_C in PID hunting (fricsym.derive.ch7_tracking): the slip runs
+    against f_C - f_hat_C, the break-away still needs f_S, so a* = (f_S - f_C + f_hat_C)(1 + q)/(2 k_p).
+    Known limit: at f_hat_C = 0 the formulas are ch6's. Simulation: the exact cycles on the disk
+    (d = 0.1, p_i = 0.1 p_i,max, f_S = 1.5 f_C) grow in the derived ratio (f_S - f_C + f_hat_C)/(f_S - f_C)
+    (measured: 0.16 % at f_hat_C = f_C/2, 0.25 % at f_C), and the quasi-static cycle of one exact slip
+    follows them (measured 2.65 % in the amplitude, 10.8 % in the period at exact compensation; it
+    ignored the compensation before: 67 % off there). fs.design reports the compensated formula."""
+    from fricsym.analysis.hunting import quasi_static_cycle
+
+    base = fs.SampledOscillator(J, TAU_C, K_P, T_S, k_d=K_D, k_i=0.1 * PI_MAX * J / T_S**3, f_S=TAU_S)
+    psi = base.psi
+    amplitude_plain = fs.formulas.hunting_amplitude_quasi_static(P, 0.1, 0.0, psi, 1.5)
+    period_plain = fs.formulas.hunting_period_quasi_static(P, 0.1, 0.0, base.p_i, 1.5)
+    assert fs.formulas.hunting_amplitude_compensated(P, 0.1, 0.0, psi, 0.0, 1.5) == pytest.approx(
+        amplitude_plain, rel=1e-14
+    )
+    assert fs.formulas.hunting_period_compensated(P, 0.1, 0.0, base.p_i, psi, 0.0, 1.5) == pytest.approx(
+        period_plain, rel=1e-13
+    )
+    exact, quasi = {}, {}
+    for c in (0.0, 0.5, 1.0):
+        sys = base.with_(compensation=c * TAU_C)
+        exact[c] = fs.analysis.hunting_cycle(fs.simulate(sys, 1.0, n_samples=160_000))
+        quasi[c] = quasi_static_cycle(sys).cycle
+        assert exact[c].hunting
+        assert quasi[c].amplitude == pytest.approx(exact[c].amplitude, rel=0.03)
+        assert quasi[c].period == pytest.approx(exact[c].period, rel=0.11)
+        derived = fs.formulas.hunting_amplitude_compensated(P, 0.1, 0.0, psi, c * psi, 1.5)
+        assert derived / amplitude_plain == pytest.approx((0.5 + c) / 0.5, rel=1e-14)
+        assert exact[c].amplitude / exact[0.0].amplitude == pytest.approx((0.5 + c) / 0.5, rel=3e-3)
+    assert exact[0.0].period > exact[0.5].period > exact[1.0].period
+    res = fs.design(J=J, tau_C=TAU_C, t_s=T_S, k_p=K_P, k_d=K_D, k_i=base.k_i, tau_S=TAU_S, compensation=0.5 * TAU_C)
+    psi_hat = 0.5 * psi
+    assert res.hunting_amplitude_formula[0] == pytest.approx(
+        float(fs.formulas.hunting_amplitude_compensated(P, 0.1, 0.0, psi, psi_hat, 1.5)), rel=1e-14
+    )
+    period = float(fs.formulas.hunting_period_compensated(P, 0.1, 0.0, base.p_i, psi, psi_hat, 1.5)) * T_S
+    assert res.hunting_frequency_formula[0] == pytest.approx(1 / period, rel=1e-14)

@@ -252,7 +252,17 @@ def quasi_static_cycle(sys: SampledOscillator, *, max_slip_samples: int = 100_00
             f"quasi_static_cycle needs k_i > 0, f_S > f_C, k = 0, quantum = 0, delay = 0 and latency = 0, got {sys!r}"
         )
     max_slip_samples = V.check_int("max_slip_samples", max_slip_samples, 1)
-    slip_loop = SampledOscillator(sys.m, sys.f_C, sys.k_p, sys.t_s, b=sys.b, k_d=sys.k_d, f_S=sys.f_S)
+    slip_loop = SampledOscillator(
+        sys.m,
+        sys.f_C,
+        sys.k_p,
+        sys.t_s,
+        b=sys.b,
+        k_d=sys.k_d,
+        f_S=sys.f_S,
+        compensation=sys.compensation,
+        velocity=sys.velocity,
+    )  # the PD loop of the slip: all but the integral (the compensation acts while it slips)
     start = f_S / sys.k_p * (1.0 + 1e-9)  # just past the break-away force (the stick test's 1e-12 tolerance)
     slip = simulate(slip_loop, start, 0.0, n_samples=max_slip_samples)
     if not slip.stopped:

@@ -48,6 +48,7 @@ __all__ = [
     "derive_pid_stability_region",
     "derive_pid_latency_map",
     "derive_pid_latency_characteristic_polynomial",
+    "derive_hunting_cycle",
     "derive_hunting_quasi_static",
     "FORMULAS",
 ]
@@ -174,6 +175,41 @@ def derive_pid_latency_characteristic_polynomial() -> sp.Expr:
 
 
 @cache
+def derive_hunting_cycle(slip_friction: sp.Expr = f_C) -> dict[str, sp.Expr]:
+    """The symmetric quasi-static hunting cycle in physical units, for a slip against the friction
+    ``slip_friction`` (f_C; f_C − f̂_C with friction compensation, ``ch7_tracking``).
+
+    The steps of :func:`derive_hunting_quasi_static` (its docstring) before the thesis' groups:
+    the slip's ``"velocity"`` (f_S − slip_friction) e^{−αt} sin(ω_d t)/(m ω_d), the
+    ``"amplitude_physical"`` a*, the ``"stick_time"``, the ``"slip_time"`` π/ω_d and the
+    ``"period"`` T* = 2 (stick + slip), in (m, k_p, k_d, b, k_i, f_S and the friction), with
+    α = (k_d + b)/(2m), ω_d = √(k_p/m − α²). The break-away and the stick test at the turns use
+    f_S: at rest the velocity (and so any compensation sgn(v)) is 0.
+    """
+    a, t, alpha, omega = sp.symbols("a t alpha omega_d", positive=True)
+    x = sp.Function("x")
+    spring = m * (alpha**2 + omega**2)  # k_p
+    force_integral = f_S - spring * a
+    ode = sp.Eq(m * x(t).diff(t, 2) + 2 * m * alpha * x(t).diff(t) + spring * x(t), force_integral - slip_friction)
+    slip = sp.dsolve(ode, x(t), ics={x(0): -a, x(t).diff(t).subs(t, 0): 0}).rhs
+    velocity = sp.factor(sp.simplify(slip.diff(t)))
+    assert sp.simplify(velocity - (f_S - slip_friction) * sp.exp(-alpha * t) * sp.sin(omega * t) / (m * omega)) == 0
+    x_end = sp.simplify(slip.subs(t, sp.pi / omega))
+    (amplitude,) = sp.solve(sp.Eq(x_end, a), a)
+    # stuck at +a: -k_p a + F_I - k_i a T = -f_S
+    T = sp.Symbol("T", positive=True)
+    (stick,) = sp.solve(sp.Eq(-spring * a + force_integral - k_i * a * T, -f_S), T)
+    period = 2 * (stick + sp.pi / omega)
+    to_physical = {alpha: (k_d + b) / (2 * m), omega: sp.sqrt(k_p / m - (k_d + b) ** 2 / (4 * m**2))}
+    return {
+        "velocity": velocity,
+        "amplitude_physical": sp.simplify(amplitude.subs(to_physical)),
+        "stick_time": sp.simplify(stick.subs(a, amplitude).subs(to_physical)),
+        "period": period.subs(a, amplitude).subs(to_physical),
+        "slip_time": (sp.pi / omega).subs(to_physical),
+    }
+
+
 def derive_hunting_quasi_static() -> dict[str, sp.Expr]:
     """The symmetric hunting cycle of PID control with stiction, quasi-static and continuous.
 
@@ -184,41 +220,26 @@ def derive_hunting_quasi_static() -> dict[str, sp.Expr]:
     (f_S − f_C) e^{−αt} sin(ω_d t)/(m ω_d) > 0 up to t = π/ω_d, where the slip ends at x_1.
     Symmetry x_1 = a gives a*. Stuck at +a the force −k_p a + F_I (|.| <= f_S: it sticks)
     changes at the rate −k_i a (dI/dt = a) until it reaches −f_S: T_stick. One period is two
-    slips and two sticks.
+    slips and two sticks (:func:`derive_hunting_cycle`).
 
     Returns a dict of dimensionless results, ζ = (d + δ)/(2√p): ``"amplitude"`` a* [m]
     in (p, d, delta, psi, r_S), ``"period"`` T*/t_s [1] in (p, d, delta, p_i, r_S), and the
     steps ``"velocity"`` (the slip's v(t)), ``"amplitude_physical"``, ``"stick_time"``.
     """
-    a, t, alpha, omega = sp.symbols("a t alpha omega_d", positive=True)
-    x = sp.Function("x")
-    spring = m * (alpha**2 + omega**2)  # k_p
-    force_integral = f_S - spring * a
-    ode = sp.Eq(m * x(t).diff(t, 2) + 2 * m * alpha * x(t).diff(t) + spring * x(t), force_integral - f_C)
-    slip = sp.dsolve(ode, x(t), ics={x(0): -a, x(t).diff(t).subs(t, 0): 0}).rhs
-    velocity = sp.factor(sp.simplify(slip.diff(t)))
-    assert sp.simplify(velocity - (f_S - f_C) * sp.exp(-alpha * t) * sp.sin(omega * t) / (m * omega)) == 0
-    x_end = sp.simplify(slip.subs(t, sp.pi / omega))
-    (amplitude,) = sp.solve(sp.Eq(x_end, a), a)
-    # stuck at +a: -k_p a + F_I - k_i a T = -f_S
-    T = sp.Symbol("T", positive=True)
-    (stick,) = sp.solve(sp.Eq(-spring * a + force_integral - k_i * a * T, -f_S), T)
-    period = 2 * (stick + sp.pi / omega)
-    # to the thesis' groups: alpha = (k_d + b)/(2m), omega_d^2 = k_p/m - alpha^2, then p, d, delta, p_i
-    to_physical = {alpha: (k_d + b) / (2 * m), omega: sp.sqrt(k_p / m - (k_d + b) ** 2 / (4 * m**2))}
-    amplitude_physical = sp.simplify(amplitude.subs(to_physical))
+    cycle = derive_hunting_cycle(f_C)
+    amplitude_physical = cycle["amplitude_physical"]
+    # to the thesis' groups p, d, delta, p_i
     groups = {k_p: p * m / t_s**2, k_d: d * m / t_s, b: delta * m / t_s, k_i: p_i * m / t_s**3, f_S: r_S * f_C}
     amp = _in_stiction_excess(sp.simplify(amplitude_physical.subs(groups).subs(f_C, psi * m / t_s**2)))
     assert not amp.free_symbols & {m, t_s, f_C}
-    stick_physical = sp.simplify(stick.subs(a, amplitude).subs(to_physical))
-    per = _in_stiction_excess(sp.simplify(period.subs(a, amplitude).subs(to_physical).subs(groups) / t_s))
+    per = _in_stiction_excess(sp.simplify(cycle["period"].subs(groups) / t_s))
     assert not per.free_symbols & {m, t_s, f_C}
     return {
         "amplitude": amp,
         "period": per,
-        "velocity": velocity,
+        "velocity": cycle["velocity"],
         "amplitude_physical": amplitude_physical,
-        "stick_time": stick_physical,
+        "stick_time": cycle["stick_time"],
     }
 
 

@@ -29,7 +29,13 @@ the one-period map of §5.1 (``ch5_viscous_friction.derive_one_period_map``, wit
   Vc = (f_S − f_C)/k_p · ω_d e^{−c χ}/(−sin χ); for small damping Vc ≈ (f_S − f_C)/√(4π ζ k_p m);
 * friction compensation in regulation (P control): the sliding centre moves to
   −s (f_C − f̂_C)/k_p, and at rest the compensation is off (sgn 0 = 0), so the body still sticks
-  while |k_p x| ≤ f_S: the final error band is |x| ≤ f_S/k_p whatever f̂_C.
+  while |k_p x| ≤ f_S: the final error band is |x| ≤ f_S/k_p whatever f̂_C;
+* friction compensation in the hunting of PID control with stiction (the quasi-static cycle of
+  ``ch6_integral.derive_hunting_cycle``): the compensation acts only while the body slips
+  (sgn v̂ = 0 at rest), so the break-away still needs f_S but the slip runs against f_C − f̂_C.
+  The amplitude a* = (f_S − f_C + f̂_C)(1 + q)/(2 k_p) grows with f̂_C: compensation makes the
+  hunting wider and its wind-up shorter (valid while the body sticks at the turns,
+  (1 + q)(f_S − f_C + f̂_C) ≤ 2 f_S).
 
 Pure sympy.
 """
@@ -39,8 +45,10 @@ from __future__ import annotations
 from functools import cache
 
 import sympy as sp
+from sympy.codegen.cfunctions import expm1
 
 from . import ch5_viscous_friction as ch5
+from . import ch6_integral as ch6
 from .spec import EXACT, Accuracy, Domain, formula_table, sym
 
 __all__ = [
@@ -55,12 +63,13 @@ __all__ = [
     "derive_continuous_critical_velocity",
     "derive_continuous_critical_velocity_small_damping",
     "derive_compensated_centre",
+    "derive_hunting_compensated",
     "FORMULAS",
 ]
 
 m, b, f_C, f_S, k_p, k_d, k_i, t_s = (sym(n) for n in ("m", "b", "f_C", "f_S", "k_p", "k_d", "k_i", "t_s"))
 p, psi, psi_hat, d, delta, r_S, zeta, V = (sym(n) for n in ("p", "psi", "psi_hat", "d", "delta", "r_S", "zeta", "V"))
-chi = sym("chi")
+chi, p_i = sym("chi"), sym("p_i")
 f_hat = sp.Symbol("fhat_C", nonnegative=True)  # the compensation f̂_C [N], psi_hat = f̂_C t_s²/m
 e_j, de_j, u_held, integral = sp.symbols("e_j edot_j u_jm1 I_jm1", real=True)
 r_j = sp.Symbol("r_j", real=True)
@@ -291,6 +300,55 @@ def derive_compensated_centre() -> sp.Expr:
     return sp.simplify(solution[0][X].subs(_GROUPS))
 
 
+@cache
+def derive_hunting_compensated() -> dict[str, sp.Expr]:
+    """The quasi-static hunting cycle of PID control with stiction and compensation f̂_C.
+
+    The cycle of ``ch6_integral.derive_hunting_cycle`` with the slip against f_C − f̂_C: during
+    the slip sgn(v̂) = sgn(v) = +1 (the velocity e^{−αt} sin(ω_d t) > 0 on (0, π/ω_d)), at rest
+    the compensation is 0. Returns ``"amplitude"`` a* = E (1 + q)/(2p) in (p, d, delta, psi,
+    psi_hat, r_S), with the force excess E = psi (r_S − 1) + psi_hat = (f_S − f_C + f̂_C) t_s²/m,
+    and ``"period"`` T*/t_s = 2 (T_stick + π/ω_d)/t_s in (p, d, delta, p_i, psi, psi_hat, r_S),
+    T_stick/t_s = 2p (psi r_S (1 − q) + (psi − psi_hat)(1 + q))/(p_i E (1 + q)); each written
+    in q and E and asserted equal to the derived cycle; at psi_hat = 0 both equal ch6's (asserted).
+    """
+    cycle = ch6.derive_hunting_cycle(f_C - f_hat)
+    groups = {**_GROUPS, k_i: p_i * m / t_s**3}
+    scaled = {key: sp.simplify((cycle[key] / t_s).subs(groups)) for key in ("stick_time", "slip_time", "period")}
+    amplitude = sp.simplify((cycle["amplitude_physical"]).subs(groups))
+    for expr in (*scaled.values(), amplitude):
+        assert not expr.free_symbols & {m, t_s, f_C, f_hat}
+    # written with the overshoot q = e^{-a} of the slip and the force excess E = psi (r_S - 1) + psi_hat;
+    # the stick time's numerator f_S - k_p a* as psi r_S (1 - q) + (psi - psi_hat)(1 + q): two terms
+    # >= 0 up to exact compensation (their difference cancelled at psi_hat -> psi as zeta -> 0), 1 - q by expm1
+    zeta_d = (d + delta) / (2 * sp.sqrt(p))
+    exponent = sp.pi * zeta_d / sp.sqrt(1 - zeta_d**2)
+    overshoot = sp.exp(-exponent)
+    excess = psi * (r_S - 1) + psi_hat
+    results = {
+        "amplitude": excess * (1 + overshoot) / (2 * p),
+        "period": 2
+        * (
+            2
+            * p
+            * (-psi * r_S * expm1(-exponent) + (psi - psi_hat) * (1 + overshoot))
+            / (p_i * excess * (1 + overshoot))
+            + scaled["slip_time"]
+        ),
+    }
+    assert sp.simplify(results["amplitude"] - amplitude) == 0
+    assert sp.simplify(results["period"].replace(expm1, lambda x: sp.exp(x) - 1) - scaled["period"]) == 0
+    plain = ch6.derive_hunting_quasi_static()
+    for key in results:
+        at_zero = results[key].subs(psi_hat, 0).replace(expm1, lambda x: sp.exp(x) - 1)
+        assert sp.simplify(at_zero - plain[key]) == 0
+    return results
+
+
+def _hunting(key: str) -> sp.Expr:
+    return derive_hunting_compensated()[key]
+
+
 def _phase_residual() -> sp.Expr:
     return derive_continuous_critical_velocity()[0]
 
@@ -305,6 +363,14 @@ def _small_damping() -> sp.Expr:
 
 _TRACKING = {"psi_hat": Domain("nonnegative"), "delta": Domain("nonnegative"), "V": Domain("positive")}
 _STICK = {"d": Domain("nonnegative"), "delta": Domain("nonnegative"), "r_S": Domain("open", 1.0, float("inf"))}
+_HUNTING_VALIDITY = (
+    "; valid for p << 1, slow wind-up (small p_i), zeta = (d + delta)/(2 sqrt(p)) < 1, k = 0, and while the "
+    "body sticks at the turns, (1 + q)(f_S - f_C + f_hat_C) <= 2 f_S"
+)
+_HUNTING_CHECKS = {
+    "amplitude": "10: the derived compensated hunting amplitude within 7 %",
+    "period": "10: the derived compensated hunting period long by at most 27 %",
+}
 
 FORMULAS = formula_table(
     # name, build, args, result, latex_name, description[, fields of this row]
@@ -351,6 +417,39 @@ FORMULAS = formula_table(
             "public": False,
             "accuracy": Accuracy(checks=("10: the small-damping spring-block V_c is high by about 3 zeta",)),
         },
+    ),
+    *(
+        (
+            f"hunting_{key}_compensated",
+            lambda key=key: _hunting(key),
+            args,
+            result,
+            latex,
+            text + _HUNTING_VALIDITY,
+            {
+                "equation": "derived here (beyond the thesis: compensation in quasi-static hunting)",
+                "domains": {**_STICK, "psi_hat": Domain("nonnegative"), "p_i": Domain("positive")},
+                "accuracy": Accuracy(checks=(_HUNTING_CHECKS[key],)),
+            },
+        )
+        for key, args, result, latex, text in (
+            (
+                "amplitude",
+                ("p", "d", "delta", "psi", "psi_hat", "r_S"),
+                "a* [m (rad)]",
+                r"a^*_{\hat{f}}",
+                "Hunting amplitude (f_S - f_C + f_hat_C)(1 + q)/(2 k_p) of PID control with stiction and "
+                "friction compensation f_hat_C (psi_hat), q the slip's overshoot exp(-pi zeta/sqrt(1 - zeta^2))",
+            ),
+            (
+                "period",
+                ("p", "d", "delta", "p_i", "psi", "psi_hat", "r_S"),
+                "T*/t_s [1]",
+                r"T^*_{\hat{f}}/t_s",
+                "Hunting period over t_s of PID control with stiction and friction compensation psi_hat: two "
+                "wind-up sticks and two slips",
+            ),
+        )
     ),
     equation="derived here (beyond the thesis: tracking)",
 )

@@ -92,7 +92,10 @@ class DesignResult:
         The quasi-static continuous-time cycle derived in ``fricsym.derive.ch6_integral``
         (``fs.formulas.hunting_period_quasi_static``, ``hunting_amplitude_quasi_static``:
         a* = (f_S - f_C)(1 + q)/(2 k_p), q = exp(-pi zeta/sqrt(1 - zeta^2)),
-        zeta = (k_d + b)/(2 sqrt(k_p m))) [Hz, m (rad)]; NaN where it does not apply
+        zeta = (k_d + b)/(2 sqrt(k_p m)); with friction compensation f_hat_C
+        ``hunting_period_compensated``, ``hunting_amplitude_compensated`` of
+        ``fricsym.derive.ch7_tracking``: f_S - f_C + f_hat_C in place of f_S - f_C, the slip
+        running against f_C - f_hat_C) [Hz, m (rad)]; NaN where it does not apply
         (k_i = 0, f_S = f_C, k > 0, zeta >= 1). An approximation for p << 1 and slow
         wind-up: on the disk (p = 0.036, d = 0.1, f_S = 1.5 f_C, p_i = 0.05 p_i,max) the
         exact sampled cycle is 5.9 % larger in amplitude and its period 7.3 % shorter; the

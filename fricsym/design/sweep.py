@@ -491,8 +491,13 @@ def _hunting_formula(sys: SampledOscillator) -> tuple[float, float]:
     args = (sys.p, sys.d, sys.delta)
     ratio = _static(sys) / sys.f_C
     try:
-        period = float(formulas.hunting_period_quasi_static(*args, sys.p_i, ratio)) * sys.t_s
-        amplitude = float(formulas.hunting_amplitude_quasi_static(*args, sys.psi, ratio))
+        if sys.compensation > 0.0:  # the slip against f_C - f_hat_C (the break-away still at f_S)
+            psi_hat = sys.compensation * sys.t_s**2 / sys.m
+            period = float(formulas.hunting_period_compensated(*args, sys.p_i, sys.psi, psi_hat, ratio)) * sys.t_s
+            amplitude = float(formulas.hunting_amplitude_compensated(*args, sys.psi, psi_hat, ratio))
+        else:
+            period = float(formulas.hunting_period_quasi_static(*args, sys.p_i, ratio)) * sys.t_s
+            amplitude = float(formulas.hunting_amplitude_quasi_static(*args, sys.psi, ratio))
     except ValueError:  # overdamped slip (zeta >= 1): no overshoot, the formula has no real value
         return math.nan, math.nan
     return 1.0 / period, amplitude

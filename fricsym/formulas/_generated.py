@@ -9,14 +9,14 @@ version: ``tests/test_generated.py`` fails when the committed files no longer ma
 # fmt: off
 # ruff: noqa
 
-SOURCE_HASH = 'db7ebe2075f1ecd982e6db85de5cede5bb7efc14d248bfc63d783f5cc1c3ab8b'
+SOURCE_HASH = '415f8e2afda2df3c2e2871afb7b638e436963cec14318aa5f6284952e81f8051'
 SYMPY_VERSION = '1.14.0'
 
 from numpy import arctan2, ceil, cos, exp, expm1, floor, less, less_equal, log, log1p, nan, pi, select, sin, sqrt, tanh
 
 from .._numeric import FormulaTable
 
-__all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'delayed_map', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'half_cycle_growth', 'peak_map_next', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'pd_schur_margins', 'pd_schur_margins_delayed', 'pid_map', 'pid_characteristic_coefficients', 'pid_jury_margins', 'pid_integral_gain_limit', 'pid_latency_map', 'hunting_amplitude_quasi_static', 'hunting_period_quasi_static', 'latency_map', 'latency_characteristic_coefficients', 'latency_jury_margins', 'pd_latency_gain_limit', 'quantised_rest_half_width', 'ramp_tracking_error']
+__all__ = ['n_step_map', 'electrical_time_constant', 'mechanical_time_constant', 'motor_characteristic_roots', 'effective_inductance_stiffness', 'effective_resistance_damping', 'proportional_gain_from_kappa', 'W', 'w', 'sliding_oscillator_position', 'sliding_oscillator_staircase_envelope', 'sliding_oscillator_envelope', 'sliding_oscillator_half_cycles_to_stop', 'sliding_oscillator_stop_time', 'eigenvalue_modulus', 'dominant_angle', 'dominant_frequency', 'growth_rate', 'delayed_characteristic_coefficients', 'delayed_map', 'pd_map', 'modified_energy', 'effective_viscous_damping', 'zoh_negative_damping', 'zoh_negative_damping_colgate', 'passivity_amplitude_bound', 'half_cycle_growth', 'peak_map_next', 'continuous_half_cycle_growth', 'continuous_limit_cycle_amplitude', 'continuous_peak_sequence', 'continuous_peak_sequence_undamped', 'pd_schur_margins', 'pd_schur_margins_delayed', 'pid_map', 'pid_characteristic_coefficients', 'pid_jury_margins', 'pid_integral_gain_limit', 'pid_latency_map', 'hunting_amplitude_quasi_static', 'hunting_period_quasi_static', 'latency_map', 'latency_characteristic_coefficients', 'latency_jury_margins', 'pd_latency_gain_limit', 'quantised_rest_half_width', 'ramp_tracking_error', 'hunting_amplitude_compensated', 'hunting_period_compensated']
 
 _table = FormulaTable(__file__, SOURCE_HASH)
 
@@ -728,6 +728,23 @@ def _critical_velocity_continuous_at_phase(p, psi, d, r_S, delta, t_s, chi):
 @_table.formula
 def _critical_velocity_continuous_small_damping(p, psi, d, r_S, delta, t_s):
     return [(1/2)*sqrt(2)*psi*(r_S - 1)/(sqrt(pi)*p**(1/4)*t_s*sqrt(d + delta))]
+
+
+@_table.formula
+def hunting_amplitude_compensated(p, d, delta, psi, psi_hat, r_S):
+    x0 = p**(-1.0)
+    x1 = d + delta
+    return [(1/2)*x0*(1 + exp(-1/2*pi*x1/(sqrt(p)*sqrt(-1/4*x0*x1**2 + 1))))*(psi*(r_S - 1) + psi_hat)]
+
+
+@_table.formula
+def hunting_period_compensated(p, d, delta, p_i, psi, psi_hat, r_S):
+    x0 = 4*p
+    x1 = d + delta
+    x2 = x1**2
+    x3 = -1/2*pi*x1/(sqrt(p)*sqrt(1 - 1/4*x2/p))
+    x4 = exp(x3) + 1
+    return [4*pi/sqrt(x0 - x2) + x0*(-psi*r_S*expm1(x3) + x4*(psi - psi_hat))/(p_i*x4*(psi*(r_S - 1) + psi_hat))]
 
 
 FORMULAS = _table.formulas
