@@ -225,7 +225,11 @@ class NumericFormula(_Equation):
         return "; ".join(self._domains[a][3] for a in self.args)
 
     def _layout(self, raw: Sequence[Any], shape: tuple[int, ...], dtype: type) -> np.ndarray:
-        out: np.ndarray = np.stack([np.broadcast_to(np.asarray(r, dtype=dtype), shape) for r in raw], axis=-1)
+        # filled in place (assignment broadcasts): a broadcast view per element cost 7 us each in
+        # the phase-resolved inner loops
+        out: np.ndarray = np.empty(shape + (len(raw),), dtype=dtype)
+        for i, r in enumerate(raw):
+            out[..., i] = r
         if self._shape is None:
             return out[..., 0]
         return out.reshape(shape + self._shape)
