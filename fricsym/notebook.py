@@ -134,13 +134,13 @@ def equation(lhs: Any, rhs: Any = None, *, tag: str | None = None) -> None:
     ``tag="2.4"`` prints (2.4) at the right, as in the thesis; derived-here results use
     e.g. ``tag="§3.3"``.
     """
-    import sympy as sp
     from IPython.display import Math, display
 
+    from ._lambdify import latex
     from .derive.spec import latex_names
 
-    def tex(obj: Any) -> str:
-        return obj if isinstance(obj, str) else sp.latex(obj, symbol_names=latex_names())
+    def tex(obj: Any) -> str:  # the formulas' printer: log1p, expm1 and atan2 as a reader writes them
+        return obj if isinstance(obj, str) else latex(obj, symbol_names=latex_names())
 
     body = tex(lhs) if rhs is None else f"{tex(lhs)} = {tex(rhs)}"
     if tag:

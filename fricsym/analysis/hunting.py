@@ -227,7 +227,10 @@ def quasi_static_cycle(sys: SampledOscillator, *, max_slip_samples: int = 100_00
     Parameters
     ----------
     sys : SampledOscillator
-        With k_i > 0 and f_S > f_C, k = 0, quantum = 0, delay = 0, latency = 0.
+        With k_i > 0 and f_S > f_C, k = 0, quantum = 0, delay = 0, latency = 0; its friction
+        compensation and velocity estimate act in the slip (the compensated cycle is measured in
+        notebook 10, C4: within 2.65 % of the exact amplitude, 10.8 % of the period on the disk
+        at exact compensation, p_i = 0.1 p_i,max).
     max_slip_samples : int, optional
         Horizon of the slip run [samples], >= 1.
 
@@ -252,17 +255,7 @@ def quasi_static_cycle(sys: SampledOscillator, *, max_slip_samples: int = 100_00
             f"quasi_static_cycle needs k_i > 0, f_S > f_C, k = 0, quantum = 0, delay = 0 and latency = 0, got {sys!r}"
         )
     max_slip_samples = V.check_int("max_slip_samples", max_slip_samples, 1)
-    slip_loop = SampledOscillator(
-        sys.m,
-        sys.f_C,
-        sys.k_p,
-        sys.t_s,
-        b=sys.b,
-        k_d=sys.k_d,
-        f_S=sys.f_S,
-        compensation=sys.compensation,
-        velocity=sys.velocity,
-    )  # the PD loop of the slip: all but the integral (the compensation acts while it slips)
+    slip_loop = sys.with_(k_i=0.0)  # the PD loop of the slip: all but the integral (compensation included)
     start = f_S / sys.k_p * (1.0 + 1e-9)  # just past the break-away force (the stick test's 1e-12 tolerance)
     slip = simulate(slip_loop, start, 0.0, n_samples=max_slip_samples)
     if not slip.stopped:
