@@ -79,6 +79,10 @@ EQUIVALENT = {
         "b = k = 0 then takes the Taylor series, whose terms beyond the first vanish for alpha = w2 = 0: "
         "it returns the same tau, 1.0, 0.5 tau^2 bit for bit"
     ),
+    "flow_coefficients: branch: if alpha == 0.0 and w2 == 0.0: <body> -> if ...: pass #1": (
+        "without the shortcut's return, b = k = 0 falls through to the Taylor series: the same bits "
+        "(as for the shortcut's test made False)"
+    ),
     "flow_coefficients: constant: 0.0 -> -1.0 #1": (
         "alpha == -1.0 never holds (alpha = b/(2m) >= 0): b = k = 0 then takes the Taylor series, "
         "bit for bit the same as the shortcut (as for the shortcut's test made False)"
