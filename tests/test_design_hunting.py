@@ -279,6 +279,25 @@ def test_a_slow_wind_up_is_decided_from_one_slip():
         quasi_static_cycle(fs.parameters.disk_model(tau_C=TAU_C))
 
 
+def test_coulomb_friction_under_a_slow_wind_up_creeps_to_the_target():
+    """f_S = f_C without compensation: nothing to swing on (a* = 0), the quasi-static verdict is
+    "settling" (the body creeps to the target); the exact run agrees where it can decide (1e-3
+    p_i,max: stuck at x = 0 after about 3500 s), and fs.design decides it even where a run of its
+    longest horizon ended "too_short" (1e-7 p_i,max). With compensation the excess f_hat_C hunts."""
+    from fricsym.analysis.hunting import SETTLING, quasi_static_cycle
+
+    k_i = np.array([1e-3, 1e-7]) * PI_MAX * J / T_S**3
+    coulomb = fs.SampledOscillator(J, TAU_C, K_P, T_S, k_d=K_D, k_i=k_i[0])
+    quasi = quasi_static_cycle(coulomb)
+    assert quasi.cycle.state == SETTLING and not quasi.cycle.hunting
+    assert quasi.ratio == coulomb.k_i * T_S / K_P
+    exact = fs.analysis.hunting_cycle(fs.simulate(coulomb, 0.02, n_samples=400_000))
+    assert exact.state == SETTLING
+    res = fs.design(J=J, tau_C=TAU_C, t_s=T_S, k_p=[K_P, K_P], k_d=K_D, k_i=k_i)
+    assert list(res.hunting_state) == [SETTLING, SETTLING] and not res.hunting.any()
+    assert quasi_static_cycle(coulomb.with_(compensation=0.5 * TAU_C)).cycle.hunting
+
+
 def test_compensation_widens_the_hunting_as_derived():
     """Friction compensation f_hat_C in PID hunting (fricsym.derive.ch7_tracking): the slip runs
     against f_C - f_hat_C, the break-away still needs f_S, so a* = (f_S - f_C + f_hat_C)(1 + q)/(2 k_p).

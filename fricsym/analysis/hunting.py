@@ -147,7 +147,7 @@ def hunting_cycle(run: Trajectory, *, window: float = 0.5, min_cycles: int = 10,
     sticks = run.reversal_sticks & (np.abs(run.reversal_positions) > floor)
     times, positions = run.reversal_times[sticks], run.reversal_positions[sticks]
     side = np.sign(positions)
-    entry = np.flatnonzero(np.r_[True, side[1:] != side[:-1]])  # stick phases on a new side
+    entry = np.flatnonzero(np.r_[side.size > 0, side[1:] != side[:-1]])  # stick phases on a new side (none: none)
     if entry.size >= 3:
         last = np.abs(positions[entry[-3:]])
         if np.all(last[1:] < DECAY_RATIO * last[:-1]):
@@ -219,15 +219,22 @@ def quasi_static_cycle(sys: SampledOscillator, *, max_slip_samples: int = 100_00
     * period T = 2 (n_w + n_slip) t_s; amplitude: the largest |x| of the cycle's velocity
       zeros (A, or a deeper first swing of the slip).
 
+    With Coulomb friction (f_S = f_C) and no compensation the cycle has no force excess to swing
+    on (a* = 0 in ``fs.formulas.hunting_amplitude_quasi_static``): each break-away moves the
+    body by round-off and it creeps to the target as the integral winds up, x ~ exp(-k_i t/k_p),
+    so the verdict is ``"settling"`` with epsilon = k_i t_s/k_p (the creep's rate per sample);
+    the exact runs of the disk (d = 0.1) settle at 1e-3 and 0.05 p_i,max alike
+    (tests/test_design_hunting.py). With compensation the excess is f_S - f_C + f_hat_C > 0.
+
     Valid for epsilon = n_slip/n_w -> 0 (error about 1.3 epsilon, :class:`QuasiStaticCycle`),
-    plain loop without delay or latency, k = 0, quantum = 0, f_S > f_C, k_i > 0. Derived
+    plain loop without delay or latency, k = 0, quantum = 0, f_S >= f_C, k_i > 0. Derived
     here (the sampled counterpart of ``fs.formulas.hunting_period_quasi_static``, whose
     continuous-time slip is 5-7 % off on the disk at 100 Hz).
 
     Parameters
     ----------
     sys : SampledOscillator
-        With k_i > 0 and f_S > f_C, k = 0, quantum = 0, delay = 0, latency = 0; its friction
+        With k_i > 0 and f_S >= f_C, k = 0, quantum = 0, delay = 0, latency = 0; its friction
         compensation and velocity estimate act in the slip (the compensated cycle is measured in
         notebook 10, C4: within 2.65 % of the exact amplitude, 10.8 % of the period on the disk
         at exact compensation, p_i = 0.1 p_i,max).
@@ -245,16 +252,18 @@ def quasi_static_cycle(sys: SampledOscillator, *, max_slip_samples: int = 100_00
     f_S = cast(float, sys.f_S)  # __post_init__ resolves the default None to f_C
     if not (
         sys.k_i > 0.0
-        and f_S > sys.f_C
+        and f_S >= sys.f_C
         and sys.k == 0.0
         and sys.quantum == 0.0
         and sys.delay == 0
         and sys.latency == 0.0
     ):
         raise ValueError(
-            f"quasi_static_cycle needs k_i > 0, f_S > f_C, k = 0, quantum = 0, delay = 0 and latency = 0, got {sys!r}"
+            f"quasi_static_cycle needs k_i > 0, f_S >= f_C, k = 0, quantum = 0, delay = 0 and latency = 0, got {sys!r}"
         )
     max_slip_samples = V.check_int("max_slip_samples", max_slip_samples, 1)
+    if f_S - sys.f_C + sys.compensation == 0.0:  # Coulomb friction, no compensation: nothing to swing on
+        return QuasiStaticCycle(_no_hunting(SETTLING), sys.k_i * sys.t_s / sys.k_p)
     slip_loop = sys.with_(k_i=0.0)  # the PD loop of the slip: all but the integral (compensation included)
     start = f_S / sys.k_p * (1.0 + 1e-9)  # just past the break-away force (the stick test's 1e-12 tolerance)
     slip = simulate(slip_loop, start, 0.0, n_samples=max_slip_samples)

@@ -87,7 +87,9 @@ class DesignResult:
         (fewer than 10 cycles even in the longest run: undecided, not "no hunting"),
         ``"quasi_static"`` (a slow wind-up: a slip lasts at most 1e-3 of a wind-up, and the
         cycle is decided from one exact slip, ``fs.analysis.hunting.quasi_static_cycle``,
-        within about 0.13 %; ``hunting_cycles`` 0); ``""`` for k_i = 0.
+        within about 0.13 %; ``hunting_cycles`` 0; with Coulomb friction and no compensation
+        the same slow wind-up is decided ``"settling"``: the body creeps to the target);
+        ``""`` for k_i = 0.
     hunting_frequency_formula, hunting_amplitude_formula : ndarray
         The quasi-static continuous-time cycle derived in ``fricsym.derive.ch6_integral``
         (``fs.formulas.hunting_period_quasi_static``, ``hunting_amplitude_quasi_static``:

@@ -449,17 +449,19 @@ def _slow_windup_cycle(sys: SampledOscillator) -> HuntingCycle | None:
     """The quasi-static cycle (``fs.analysis.hunting.quasi_static_cycle``) where the wind-up is slow; else None.
 
     Where a slip lasts at most QUASI_STATIC_MAX_RATIO of a wind-up (its error is then
-    about 0.13 % at most), the cycle is decided from one exact slip instead of a run of
+    about 0.13 % at most), the cycle is decided from one exact slip (under Coulomb friction
+    without compensation: the creep to the target, ``"settling"``) instead of a run of
     >= 10 cycles (which there needs more than MAX_HUNTING_HORIZON samples and ends
     ``too_short``); elsewhere (or outside its validity: delay, latency, spring, quantiser)
     the run is lengthened as before.
     """
-    from ..analysis.hunting import QUASI_STATIC_MAX_RATIO, quasi_static_cycle
+    from ..analysis.hunting import QUASI_STATIC_MAX_RATIO, SETTLING, quasi_static_cycle
 
-    if not (_static(sys) > sys.f_C and sys.k == 0.0 and sys.quantum == 0.0 and sys.delay == 0 and sys.latency == 0.0):
+    if not (_static(sys) >= sys.f_C and sys.k == 0.0 and sys.quantum == 0.0 and sys.delay == 0 and sys.latency == 0.0):
         return None
     found = quasi_static_cycle(sys)
-    return found.cycle if found.cycle.hunting and found.ratio <= QUASI_STATIC_MAX_RATIO else None
+    decided = found.cycle.hunting or found.cycle.state == SETTLING  # a cycle, or the creep of Coulomb friction
+    return found.cycle if decided and found.ratio <= QUASI_STATIC_MAX_RATIO else None
 
 
 def _pd_stable_column(systems: list[SampledOscillator]) -> list[float | None]:
