@@ -72,6 +72,11 @@ _EVENT_ROW = (
     "of the event rows, and the dense output reads only the piece rows"
 )
 
+_BOUNDARY = (
+    "a switch between two forms of (g, g', G) both within the pinned ulps: only the boundary value itself "
+    "takes the other form"
+)
+
 #: mutants that cannot change behaviour, with the reason (keys as printed by ``--list``)
 EQUIVALENT = {
     # -- fricsym/core/period.py
@@ -88,6 +93,28 @@ EQUIVALENT = {
         "bit for bit the same as the shortcut (as for the shortcut's test made False)"
     ),
     "flow_coefficients: constant: 0.0 -> -1.0 #2": "w2 == -1.0 never holds (w2 = k/m >= 0): as for alpha == -1.0",
+    # the switches between two forms of (g, g', G) that are both within the pinned accuracy
+    # (tests/test_period_step.py::test_flow_coefficients_to_a_few_ulps_of_the_natural_scales): a flipped
+    # comparison moves only its boundary value itself to the other form
+    "flow_coefficients: compare: a_tau <= 1.0 -> a_tau < 1.0 #1": _BOUNDARY,
+    "flow_coefficients: compare: w2 * tau * tau <= 1.0 -> w2 * tau * tau < 1.0 #1": _BOUNDARY,
+    "flow_coefficients: compare: h <= 0.5 -> h < 0.5 #1": _BOUNDARY,
+    "flow_coefficients: compare: beta * tau < 0.5 -> beta * tau <= 0.5 #1": _BOUNDARY,
+    "flow_coefficients: arith: SERIES_TERMS + 2 -> SERIES_TERMS - 2 #1": (
+        "four terms fewer: the first dropped term is below 2^24/24! = 2.7e-17 of the natural scale, within "
+        "the pinned ulps (the test above passes on the mutant)"
+    ),
+    "flow_coefficients: constant: 2 -> 3 #2": "one more series term: as SERIES_TERMS 26 -> 27",
+    "flow_coefficients: constant: 2 -> 4 #2": "two more series terms: as SERIES_TERMS 26 -> 27",
+    "first_velocity_zero: compare: v0 > 0.0 -> v0 >= 0.0 #1": "v0 == 0.0 has returned inf above: v0 is never 0 here",
+    "first_velocity_zero: arith: alpha + beta -> alpha - beta #1": (
+        "alpha - beta = alpha - sqrt(alpha^2 - w2) > 0 wherever w2 > 0, as alpha + beta; at w2 = 0 the skipped "
+        "branch gives r1 = -0.0 instead of 0.0, and c + (-0.0) v0 == c + 0.0 v0 (a zero sum is 0 either way)"
+    ),
+    "first_velocity_zero: constant: 0.0 -> -1.0 #5": (
+        "max(alpha^2 - beta2, -1.0): alpha^2 - beta2 = w2 >= 0 up to one rounding (beta2 is passed factorised), "
+        "so the floor only matters for a result of -1 ulp, which moves r1 = -w2/(alpha + beta) by an ulp of alpha"
+    ),
     "step_interval: constant: 0.0 -> 1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> -1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> 1.0 #10": _EVENT_ROW,

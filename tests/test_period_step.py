@@ -392,3 +392,49 @@ def test_integral_of_g_of_a_heavily_overdamped_plant(alpha, w2, tau):
     omega0 = math.sqrt(w2)
     *_, big_g = period.flow_coefficients(alpha, w2, (alpha - omega0) * (alpha + omega0), tau)
     assert big_g == pytest.approx(float(exact), rel=1e-14)
+
+
+def _flow_exact(alpha, w2, tau):
+    """(g, g', G) of y'' + 2 alpha y' + w2 y = 0 in 40 digits, from the roots (w2 > 0, alpha^2 != w2)."""
+    import mpmath
+
+    with mpmath.workdps(40):
+        a, w, t = mpmath.mpf(alpha), mpmath.mpf(w2), mpmath.mpf(tau)
+        root = mpmath.sqrt(mpmath.mpc(a * a - w))  # real (overdamped) or imaginary (underdamped)
+        r1, r2 = -a + root, -a - root
+        g = (mpmath.exp(r1 * t) - mpmath.exp(r2 * t)) / (r1 - r2)
+        gp = (r1 * mpmath.exp(r1 * t) - r2 * mpmath.exp(r2 * t)) / (r1 - r2)
+        big_g = (mpmath.expm1(r1 * t) / r1 - mpmath.expm1(r2 * t) / r2) / (r1 - r2)
+        return float(mpmath.re(g)), float(mpmath.re(gp)), float(mpmath.re(big_g))
+
+
+#: measured worst error of flow_coefficients over the draws below, in ulps (2^-52) of the natural
+#: scales (tau, 1, tau^2): the series 1.58, its edge (alpha tau and w2 tau^2 near 1) 1.00,
+#: overdamped 0.84, underdamped 5.75 (sin and cos of omega tau up to 30); pinned just above
+FLOW_ULPS = {"series": 1.6, "edge": 1.05, "overdamped": 0.9, "underdamped": 5.8}
+
+
+@pytest.mark.parametrize("regime", list(FLOW_ULPS))
+def test_flow_coefficients_to_a_few_ulps_of_the_natural_scales(regime, rng):
+    """The docstring's claim, against the roots' closed forms in 40 digits: the Taylor series where
+    alpha tau <= 1 and w2 tau^2 <= 1, the closed forms elsewhere."""
+    worst = 0.0
+    for _ in range(150):
+        tau = 10 ** rng.uniform(-3, 1)
+        if regime == "series":
+            a_tau, w_tau2 = rng.uniform(0.0, 1.0), rng.uniform(1e-6, 1.0)
+        elif regime == "edge":
+            a_tau, w_tau2 = rng.uniform(0.8, 1.25), rng.uniform(0.8, 1.25)
+        elif regime == "overdamped":
+            a_tau = 10 ** rng.uniform(0.0, 2.0)
+            w_tau2 = rng.uniform(0.01, 0.98) * a_tau**2
+        else:
+            w_tau2 = 10 ** rng.uniform(0.0, 3.0)
+            a_tau = rng.uniform(0.0, 0.98) * math.sqrt(w_tau2)
+        alpha, w2 = a_tau / tau, w_tau2 / tau**2
+        omega0 = math.sqrt(w2)
+        got = period.flow_coefficients(alpha, w2, (alpha - omega0) * (alpha + omega0), tau)
+        exact = _flow_exact(alpha, w2, tau)
+        errors = [abs(got[i] - exact[i]) / scale for i, scale in enumerate((tau, 1.0, tau * tau))]
+        worst = max(worst, max(errors) / 2.0**-52)
+    assert worst <= FLOW_ULPS[regime], worst
