@@ -438,3 +438,68 @@ def test_flow_coefficients_to_a_few_ulps_of_the_natural_scales(regime, rng):
         errors = [abs(got[i] - exact[i]) / scale for i, scale in enumerate((tau, 1.0, tau * tau))]
         worst = max(worst, max(errors) / 2.0**-52)
     assert worst <= FLOW_ULPS[regime], worst
+
+
+def _first_zero_exact(v0, c, alpha, w2):
+    """The first tau > 0 with v(tau) = v0 g'(tau) + c g(tau) = 0, by bisection in 40 digits on the
+    roots' closed forms (None where v keeps its sign up to 40 time constants)."""
+    import mpmath
+
+    with mpmath.workdps(40):
+        a, w = mpmath.mpf(alpha), mpmath.mpf(w2)
+        root = mpmath.sqrt(mpmath.mpc(a * a - w))
+        r1, r2 = -a + root, -a - root
+
+        def v(t):
+            e1, e2 = mpmath.exp(r1 * t), mpmath.exp(r2 * t)
+            return mpmath.re(v0 * (r1 * e1 - r2 * e2) / (r1 - r2) + c * (e1 - e2) / (r1 - r2))
+
+        # bracket: the first sign change on a grid finer than the oscillation (a quarter period) and the fast
+        # decay; without oscillation (at most one zero) the steps grow, to reach the slow decay's time scale
+        rate = float(abs(r1.real) + abs(r2.real) + abs(root.imag)) or 1.0
+        step = mpmath.mpf(0.25) / rate
+        growth = 1.15 if root.imag == 0 else 1.0
+        lo, v_lo = mpmath.mpf(0), mpmath.mpf(v0)
+        for _ in range(160):
+            hi = lo + step
+            step *= growth
+            v_hi = v(hi)
+            if v_hi == 0 or (v_hi > 0) != (v_lo > 0):
+                for _ in range(200):
+                    mid = (lo + hi) / 2
+                    if (v(mid) > 0) == (v_lo > 0):
+                        lo = mid
+                    else:
+                        hi = mid
+                return float(hi)
+            lo, v_lo = hi, v_hi
+        return None
+
+
+#: measured worst relative error of first_velocity_zero over the draws below, in ulps (2^-52)
+FIRST_ZERO_ULPS = {"overdamped": 2.0, "underdamped": 2.5}
+
+
+@pytest.mark.parametrize("regime", list(FIRST_ZERO_ULPS))
+def test_first_velocity_zero_to_a_few_ulps(regime, rng):
+    """The docstring's claim: the first velocity zero in closed form, against a bisection in 40 digits
+    of the roots' velocity; where there is none, inf (no zero missed)."""
+    worst, zeros = 0.0, 0
+    for _ in range(120):
+        if regime == "overdamped":
+            alpha = 10 ** rng.uniform(-2, 2)
+            w2 = rng.uniform(0.0, 0.98) * alpha**2
+        else:
+            w2 = 10 ** rng.uniform(-2, 2)
+            alpha = rng.uniform(0.0, 0.98) * math.sqrt(w2)
+        omega0 = math.sqrt(w2)
+        v0 = rng.choice([-1.0, 1.0]) * 10 ** rng.uniform(-3, 1)
+        c = rng.uniform(-3.0, 3.0) * (alpha + omega0 + 1.0)
+        got = period.first_velocity_zero(v0, c, alpha, (alpha - omega0) * (alpha + omega0))
+        exact = _first_zero_exact(v0, c, alpha, w2)
+        if exact is None:
+            assert got == math.inf
+            continue
+        zeros += 1
+        worst = max(worst, abs(got / exact - 1) / 2.0**-52)
+    assert zeros >= 40 and worst <= FIRST_ZERO_ULPS[regime], (zeros, worst)
