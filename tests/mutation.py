@@ -77,6 +77,15 @@ _BOUNDARY = (
     "takes the other form"
 )
 
+_HORIZON = (
+    "the horizon slack: a zero past the horizon (the interval's end plus the snap) is beyond the interval "
+    "whether it is returned or replaced by inf"
+)
+_SAME_VALUE = (
+    "two closed forms of one value (the first zero), within the pinned 2 ulps of "
+    "tests/test_period_step.py::test_first_velocity_zero_to_a_few_ulps on the mutant"
+)
+
 #: mutants that cannot change behaviour, with the reason (keys as printed by ``--list``)
 EQUIVALENT = {
     # -- fricsym/core/period.py
@@ -115,6 +124,24 @@ EQUIVALENT = {
         "max(alpha^2 - beta2, -1.0): alpha^2 - beta2 = w2 >= 0 up to one rounding (beta2 is passed factorised), "
         "so the floor only matters for a result of -1 ulp, which moves r1 = -w2/(alpha + beta) by an ulp of alpha"
     ),
+    # the horizon test only skips a division for a zero certainly beyond the horizon; step_interval treats
+    # such a zero (returned or inf) alike, since its horizon is the interval's end plus the snap
+    "first_velocity_zero: compare: abs(v0) > abs(denominator) * horizon * (1.0 + 1e-11) -> abs(v0) >= abs("
+    "denominator) * horizon * (1.0 + 1e-11) #1": _HORIZON,
+    "first_velocity_zero: constant: 1e-11 -> 2e-11 #1": _HORIZON,
+    # the log form and log1p(y)/(2 beta) agree to rounding from y = 1e15 on (log1p(y) = log(y) there); the
+    # log form is needed only where rho overflows (tests/test_period_step.py, the overflow cases)
+    "first_velocity_zero: compare: y > 1000000000000000.0 -> y >= 1000000000000000.0 #1": _SAME_VALUE,
+    "first_velocity_zero: constant: 1000000000000000.0 -> 1000000000000001.0 #1": _SAME_VALUE,
+    "first_velocity_zero: constant: 1000000000000000.0 -> 2000000000000000.0 #1": _SAME_VALUE,
+    # log1p(y)/(2 beta) and rho log1p(y)/y are the same value for y > 0 (y = 2 beta rho): the split only
+    # keeps the division by y away from y = 0, which the y != 0 test guards (its mutants are killed)
+    "first_velocity_zero: branch: if y > 1.0: <body> -> if ...: pass #1": _SAME_VALUE,
+    "first_velocity_zero: branch: if y > 1.0 -> if False #1": _SAME_VALUE,
+    "first_velocity_zero: compare: y > 1.0 -> y >= 1.0 #1": _SAME_VALUE,
+    "first_velocity_zero: constant: 1.0 -> 2.0 #2": _SAME_VALUE,
+    "first_velocity_zero: compare: v0 > 0.0 -> v0 >= 0.0 #2": "v0 == 0.0 has returned above: v0 is never 0 here",
+    "first_velocity_zero: compare: q > 0.0 -> q >= 0.0 #1": "q == 0.0 has returned above: q is never 0 here",
     "step_interval: constant: 0.0 -> 1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> -1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> 1.0 #10": _EVENT_ROW,

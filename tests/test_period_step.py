@@ -503,3 +503,18 @@ def test_first_velocity_zero_to_a_few_ulps(regime, rng):
         zeros += 1
         worst = max(worst, abs(got / exact - 1) / 2.0**-52)
     assert zeros >= 40 and worst <= FIRST_ZERO_ULPS[regime], (zeros, worst)
+
+
+def test_first_velocity_zero_past_overflow_and_underflow():
+    """The closed form's guarded ends: rho = -v0/(c + r1 v0) overflowing (a zero 369 time constants
+    away, in logs) or 2 beta rho underflowing to 0 (then tau = rho); exact values in 40 digits."""
+    import mpmath
+
+    # b > 0, k = 0 (r1 = 0): v = v0 e^{-2 alpha t} + c (1 - e^{-2 alpha t})/(2 alpha),
+    # zero at log1p(-2 alpha v0/c)/(2 alpha)
+    for v0, c in ((1e300, -1e-20), (1.0, -1e-16), (-1e300, 1e-20)):
+        with mpmath.workdps(40):
+            exact = mpmath.log1p(-2 * mpmath.mpf(v0) / mpmath.mpf(c)) / 2
+        assert period.first_velocity_zero(v0, c, 1.0, 1.0) == pytest.approx(float(exact), rel=1e-15)
+    # beta = 1e-150 and rho = 1e-200: y = 2 beta rho underflows to 0, and the zero is rho itself
+    assert period.first_velocity_zero(1e-200, -1.0, 1.0, 1e-300) == pytest.approx(1e-200, rel=1e-15, abs=0.0)
