@@ -142,6 +142,16 @@ EQUIVALENT = {
     "first_velocity_zero: constant: 1.0 -> 2.0 #2": _SAME_VALUE,
     "first_velocity_zero: compare: v0 > 0.0 -> v0 >= 0.0 #2": "v0 == 0.0 has returned above: v0 is never 0 here",
     "first_velocity_zero: compare: q > 0.0 -> q >= 0.0 #1": "q == 0.0 has returned above: q is never 0 here",
+    "step_interval: compare: t_zero >= remaining - snap -> t_zero > remaining - snap #1": (
+        "a zero exactly SNAP_RTOL t_s before the end: placed on the end (original) or taken there with a "
+        "last piece of 1e-12 t_s from rest (mutant); both end at rest at the same x to rounding"
+    ),
+    "step_interval: branch: if elapsed == 0.0 -> if False #1": (
+        "the precomputed (g, g', G) at the duration are flow_coefficients at the duration: recomputing them "
+        "for remaining == duration gives the same bits"
+    ),
+    "step_interval: constant: 0.0 -> -1.0 #7": "elapsed >= 0 is never -1.0: the coefficients are recomputed, "
+    "the same bits (as the test made False)",
     "step_interval: constant: 0.0 -> 1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> -1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> 1.0 #10": _EVENT_ROW,

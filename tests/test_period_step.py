@@ -518,3 +518,22 @@ def test_first_velocity_zero_past_overflow_and_underflow():
         assert period.first_velocity_zero(v0, c, 1.0, 1.0) == pytest.approx(float(exact), rel=1e-15)
     # beta = 1e-150 and rho = 1e-200: y = 2 beta rho underflows to 0, and the zero is rho itself
     assert period.first_velocity_zero(1e-200, -1.0, 1.0, 1e-300) == pytest.approx(1e-200, rel=1e-15, abs=0.0)
+
+
+def test_step_interval_edges_a_mutant_would_move():
+    """A one-row record buffer still records; a zero just past the end of a short interval (a
+    latency's first part) snaps onto it; a zero exactly 1 s into a 2 s interval continues with the
+    coefficients of the remaining second, not of the whole interval."""
+    plant = (1.0, 0.5, 0.0, 0.0, 1.0)  # b = k = 0: v falls at |c| and vanishes at t = v0/|c|
+    pc = period.period_constants(*plant)
+    one_row = np.zeros((1, period.REC_WIDTH))
+    _, _, n_rec, _ = period.step_interval(0.0, 1.0, -0.5, 0.0, 1.0, pc.g, pc.gp, pc.big_g, 0.5, pc, True, one_row, 0)
+    assert n_rec == 2 and one_row[0, 0] == period.REC_PIECE and one_row[0, 3] == 1.0
+    # c = -1: a zero 5e-14 s after the end of a 0.1 s interval (within SNAP_RTOL t_s = 1e-12 s)
+    x1, v1, rec, ok = _interval(0.0, 0.1 + 5e-14, -0.5, 0.1, plant, 0.5)
+    assert ok and v1 == 0.0 and rec[-1, 0] == period.REC_EVENT_STUCK
+    # t_s = 2: the zero at t = 1 exactly (c = -2.5 from v0 = 2.5), then c = -1.5 for the remaining 1 s
+    long_plant = (1.0, 0.5, 0.0, 0.0, 2.0)
+    x1, v1, rec, ok = _interval(0.0, 2.5, -2.0, 2.0, long_plant, 0.5)
+    x_ref, v_ref, zeros = oracle.interval(_loop(*long_plant), 0.0, 2.5, -2.0, 2.0)
+    assert zeros[0] == 1.0 and x1 == pytest.approx(x_ref, rel=1e-14) and v1 == pytest.approx(v_ref, rel=1e-14)
