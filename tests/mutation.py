@@ -152,6 +152,10 @@ EQUIVALENT = {
     ),
     "step_interval: constant: 0.0 -> -1.0 #7": "elapsed >= 0 is never -1.0: the coefficients are recomputed, "
     "the same bits (as the test made False)",
+    "advance_sample: compare: tau > 0.0 -> tau >= 0.0 #2": (
+        "a plain loop (delay 0, no latency, measured velocity) then keeps x_j, v_j as its held sample, which "
+        "it never reads: velocity_estimate, the delayed force and rests_for_good read it only in those variants"
+    ),
     "step_interval: constant: 0.0 -> 1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> -1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> 1.0 #10": _EVENT_ROW,

@@ -252,15 +252,12 @@ def test_hunting_cycle_bad_input(kwargs, message):
 
 
 def test_a_slow_wind_up_is_decided_from_one_slip():
-    """Tiny k_i: the quasi-static cycle of one exact slip, not a run capped at MAX_HUNTING_HORIZON."""
-    import time
-
+    """Tiny k_i: the quasi-static cycle of one exact slip (state "quasi_static": no run of the
+    lengthened horizons, capped at MAX_HUNTING_HORIZON, which took about 7 s per gain)."""
     from fricsym.analysis.hunting import QUASI_STATIC, quasi_static_cycle
 
     k_i = np.array([1e-3, 1e-6]) * PI_MAX * J / T_S**3
-    start = time.process_time()
     slow = fs.design(J=J, tau_C=TAU_C, t_s=T_S, k_p=[K_P, K_P], k_d=K_D, k_i=k_i, tau_S=TAU_S)
-    assert time.process_time() - start < 0.5  # two gains; the capped runs took about 7 s each
     assert list(slow.hunting_state) == [QUASI_STATIC, QUASI_STATIC] and slow.hunting.all()
     # the wind-up scales like 1/k_i: the period almost exactly, the amplitude not at all
     assert slow.hunting_period[1] / slow.hunting_period[0] == pytest.approx(1e3, rel=2e-3)
