@@ -86,6 +86,8 @@ _SAME_VALUE = (
     "tests/test_period_step.py::test_first_velocity_zero_to_a_few_ulps on the mutant"
 )
 
+_CONSTANT_TARGET = "r_start + 0.0 t == r_start for every finite t (up to the sign of a zero, which y - r does not see)"
+
 #: mutants that cannot change behaviour, with the reason (keys as printed by ``--list``)
 EQUIVALENT = {
     # -- fricsym/core/period.py
@@ -156,6 +158,16 @@ EQUIVALENT = {
         "a plain loop (delay 0, no latency, measured velocity) then keeps x_j, v_j as its held sample, which "
         "it never reads: velocity_estimate, the delayed force and rests_for_good read it only in those variants"
     ),
+    "step_interval: compare: t_zero <= remaining + snap -> t_zero < remaining + snap #1": (
+        "a zero exactly SNAP_RTOL t_s past the end: snapped onto it (original) or left 1e-12 t_s beyond with "
+        "a speed of rounding size (mutant); the next period's first piece reaches the same zero"
+    ),
+    "step_interval: branch: if stuck -> if True #1": (
+        "s = 0 after every zero: the next piece tests the stick again and, when it does not stick, takes "
+        "s = sign(f_u - k x), the value the else branch gives"
+    ),
+    "reference_at: branch: if r_velocity == 0.0: <body> -> if ...: pass #1": _CONSTANT_TARGET,
+    "reference_at: branch: if r_velocity == 0.0 -> if False #1": _CONSTANT_TARGET,
     "step_interval: constant: 0.0 -> 1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> -1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> 1.0 #10": _EVENT_ROW,

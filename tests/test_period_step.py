@@ -537,3 +537,27 @@ def test_step_interval_edges_a_mutant_would_move():
     x1, v1, rec, ok = _interval(0.0, 2.5, -2.0, 2.0, long_plant, 0.5)
     x_ref, v_ref, zeros = oracle.interval(_loop(*long_plant), 0.0, 2.5, -2.0, 2.0)
     assert zeros[0] == 1.0 and x1 == pytest.approx(x_ref, rel=1e-14) and v1 == pytest.approx(v_ref, rel=1e-14)
+
+
+def test_variant_constants_defaults_flag_and_the_reference():
+    """The variant constants' defaults are the plain loop (no compensation, measured velocity, target 0),
+    the differenced estimate is the documented flag 1.0, and r(t) = r_0 + V t (r_0 alone for V = 0);
+    a snapped zero without recording writes no row."""
+    pc = period.period_constants(1.0, 0.5, 0.0, 0.0, 1.0)
+    plain = period.variant_constants(pc, 0.5, 0.0, 0.0, 0.0)
+    assert (plain.compensation, plain.difference, plain.r_start, plain.r_velocity) == (0.0, 0.0, 0.0, 0.0)
+    assert period.variant_constants(pc, 0.5, 0.0, 0.0, 0.0, difference=True).difference == 1.0
+    assert period.reference_at(2.0, 1.0, 0.5) == 2.0 and period.reference_at(2.0, 1.0, 0.0) == 1.0
+    x1, v1, rec, ok = _interval(0.0, 0.1 + 5e-14, -0.5, 0.1, (1.0, 0.5, 0.0, 0.0, 1.0), 0.5, record=False)
+    assert ok and v1 == 0.0 and rec.shape[0] == 0
+
+
+def test_velocity_estimate_and_the_integral_term_at_unit_gain():
+    """v_hat = (q(x_j) - q(x_{j-1}))/t_s with the differenced estimate (the measured v otherwise), and the
+    integral term -k_i I at k_i = 1 exactly."""
+    pc = period.period_constants(1.0, 0.5, 0.0, 0.0, 0.5)
+    measured = period.variant_constants(pc, 0.5, 0.0, 0.0, 0.0)
+    differenced = period.variant_constants(pc, 0.5, 0.0, 0.0, 0.0, difference=True)
+    assert period.velocity_estimate(0.3, 7.0, 0.1, 0.5, measured) == 7.0
+    assert period.velocity_estimate(0.3, 7.0, 0.1, 0.5, differenced) == pytest.approx(0.4, rel=1e-15)
+    assert period.control_law(0.1, 0.0, 2.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0) == pytest.approx(-2.1, rel=1e-15)
