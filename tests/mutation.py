@@ -168,6 +168,8 @@ EQUIVALENT = {
     ),
     "reference_at: branch: if r_velocity == 0.0: <body> -> if ...: pass #1": _CONSTANT_TARGET,
     "reference_at: branch: if r_velocity == 0.0 -> if False #1": _CONSTANT_TARGET,
+    "control_law: constant: 0.0 -> -1.0 #1": "k_i >= 0 (SampledOscillator validates it): k_i != -1.0 holds "
+    "wherever k_i != 0.0 does, and at k_i = 0 the term subtracts 0 * I",
     "step_interval: constant: 0.0 -> 1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> -1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> 1.0 #10": _EVENT_ROW,

@@ -548,6 +548,7 @@ def test_variant_constants_defaults_flag_and_the_reference():
     assert (plain.compensation, plain.difference, plain.r_start, plain.r_velocity) == (0.0, 0.0, 0.0, 0.0)
     assert period.variant_constants(pc, 0.5, 0.0, 0.0, 0.0, difference=True).difference == 1.0
     assert period.reference_at(2.0, 1.0, 0.5) == 2.0 and period.reference_at(2.0, 1.0, 0.0) == 1.0
+    assert period.reference_at(2.0, 1.0, 1.0) == 3.0 and period.reference_at(2.0, 1.0, -1.0) == -1.0
     x1, v1, rec, ok = _interval(0.0, 0.1 + 5e-14, -0.5, 0.1, (1.0, 0.5, 0.0, 0.0, 1.0), 0.5, record=False)
     assert ok and v1 == 0.0 and rec.shape[0] == 0
 
