@@ -88,6 +88,11 @@ _SAME_VALUE = (
 
 _CONSTANT_TARGET = "r_start + 0.0 t == r_start for every finite t (up to the sign of a zero, which y - r does not see)"
 
+_UNREAD_HELD = (
+    "a plain loop (delay 0, no latency, measured velocity) then keeps x_j, v_j as its held sample, which "
+    "it never reads: velocity_estimate, the delayed force and rests_for_good read it only in those variants"
+)
+
 #: mutants that cannot change behaviour, with the reason (keys as printed by ``--list``)
 EQUIVALENT = {
     # -- fricsym/core/period.py
@@ -154,10 +159,13 @@ EQUIVALENT = {
     ),
     "step_interval: constant: 0.0 -> -1.0 #7": "elapsed >= 0 is never -1.0: the coefficients are recomputed, "
     "the same bits (as the test made False)",
-    "advance_sample: compare: tau > 0.0 -> tau >= 0.0 #2": (
-        "a plain loop (delay 0, no latency, measured velocity) then keeps x_j, v_j as its held sample, which "
-        "it never reads: velocity_estimate, the delayed force and rests_for_good read it only in those variants"
-    ),
+    "advance_sample: compare: tau > 0.0 -> tau >= 0.0 #2": _UNREAD_HELD,
+    "advance_sample: branch: if delay != 0 or tau > 0.0 or vc.difference != 0.0 -> if True #1": _UNREAD_HELD,
+    # delay is 0 or 1, tau >= 0 and the difference flag 0.0 or 1.0: each of these tests is always true,
+    # so that a plain loop stores the held sample it never reads (as above)
+    "advance_sample: constant: 0 -> -1 #2": _UNREAD_HELD,
+    "advance_sample: constant: 0.0 -> -1.0 #2": _UNREAD_HELD,
+    "advance_sample: constant: 0.0 -> -1.0 #3": _UNREAD_HELD,
     "step_interval: compare: t_zero <= remaining + snap -> t_zero < remaining + snap #1": (
         "a zero exactly SNAP_RTOL t_s past the end: snapped onto it (original) or left 1e-12 t_s beyond with "
         "a speed of rounding size (mutant); the next period's first piece reaches the same zero"
@@ -170,6 +178,17 @@ EQUIVALENT = {
     "reference_at: branch: if r_velocity == 0.0 -> if False #1": _CONSTANT_TARGET,
     "control_law: constant: 0.0 -> -1.0 #1": "k_i >= 0 (SampledOscillator validates it): k_i != -1.0 holds "
     "wherever k_i != 0.0 does, and at k_i = 0 the term subtracts 0 * I",
+    "control_law: branch: if k_i != 0.0 -> if True #1": (
+        "at k_i = 0 the term subtracts 0 * I: the same f for every finite I (I sums samples |y| below the "
+        "escape bound), except that -0.0 may become +0.0, a sign no caller reads (sign(+-0) = 0, sticks "
+        "takes |f - k x|)"
+    ),
+    "control_law: branch: if compensation != 0.0 -> if True #1": (
+        "at f_hat_C = 0 the term adds 0 * sgn(v_hat): the same f, up to the sign of a zero force, which "
+        "no caller reads (as for the integral term)"
+    ),
+    "control_law: constant: 0.0 -> -1.0 #2": "f_hat_C >= 0 (SampledOscillator validates it): "
+    "f_hat_C != -1.0 holds wherever f_hat_C != 0.0 does, and at 0 the term adds 0 * sgn(v_hat)",
     "step_interval: constant: 0.0 -> 1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> -1.0 #9": _EVENT_ROW,
     "step_interval: constant: 0.0 -> 1.0 #10": _EVENT_ROW,

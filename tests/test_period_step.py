@@ -230,9 +230,9 @@ def test_first_velocity_zero_parabola_and_horizon():
     assert period.first_velocity_zero(1.0, -0.1, 3.0, 8.0) < math.inf
 
 
-def _drive(sys, x0, v0, n, x_prev=None):
+def _drive(sys, x0, v0, n, x_prev=None, reference=None):
     """The loop of ``simulate`` written out with the core functions, sample by sample."""
-    pc, vc = sys.period_constants, sys.variant_constants
+    pc, vc = sys.period_constants, sys.tracking_constants(reference)
     split = period.splits_period(sys.delay, vc.latency, sys.t_s)
     rec = np.zeros((0, period.REC_WIDTH))
     x, v = x0, v0
@@ -262,6 +262,16 @@ VARIANT_SYSTEMS = [
     dict(delta=0.3, kappa=0.2, d=0.4),
     dict(kappa=60.0, latency=0.6, f_S=1.3),
     dict(k_i=0.05, delay=1, quantum=0.0113),
+    # tracking: a ramp r_j = r_0 + V t_j (the integral of y - r, r_{j-1} in the held force), a
+    # standing target with integral action and a quantiser whose level it is (rests at y = r)
+    dict(ramp=(0.02, 0.3)),
+    dict(ramp=(0.02, 0.3), delay=1, d=0.4),
+    dict(ramp=(-0.01, 0.2), latency=0.4, k_i=0.05, d=0.2),
+    dict(ramp=(0.01 * 2.5, 0.0), k_i=0.05, quantum=0.01),
+    # friction compensation (the force's sgn(v_hat)) and the differenced velocity estimate
+    dict(compensation=0.8, d=0.3),
+    dict(compensation=1.0, velocity="difference", d=0.3, quantum=0.0137),
+    dict(velocity="difference", delay=1, d=0.4),
 ]
 
 
@@ -290,13 +300,20 @@ def test_advance_sample_and_rests_for_good_follow_the_oracle(variant):
         changes["latency"] = variant.pop("latency") * t_s
     if "quantum" in variant:
         changes["quantum"] = variant.pop("quantum")
+    if "compensation" in variant:
+        changes["compensation"] = variant.pop("compensation") * base.f_C
+    if "velocity" in variant:
+        changes["velocity"] = variant.pop("velocity")
+    r_0, rate = variant.pop("ramp", (0.0, 0.0))
+    reference = fs.Ramp(r_0, rate)
+    assert not variant, variant
     sys = base.with_(**changes) if changes else base
     for x0, v0, x_prev in [(0.7, 0.0, None), (-0.4, 0.9, 0.1), (0.0637, 0.0, 0.05)]:
         if x_prev is not None and not sys.holds_previous_sample:
             x_prev = None
         n = 80
-        run = oracle.simulate(sys, x0, v0, n_samples=n, x_prev=x_prev)
-        xs, vs, integrals, forces, rests = _drive(sys, x0, v0, n + 1, x_prev)
+        run = oracle.simulate(sys, x0, v0, n_samples=n, x_prev=x_prev, reference=reference)
+        xs, vs, integrals, forces, rests = _drive(sys, x0, v0, n + 1, x_prev, reference)
         k = len(run.x)
         scale = max(np.max(np.abs(run.x)), sys.f0)
         np.testing.assert_allclose(xs[:k], run.x, rtol=0, atol=1e-12 * scale)
@@ -306,7 +323,8 @@ def test_advance_sample_and_rests_for_good_follow_the_oracle(variant):
         # the force applied over sample j: f_u,j, or f_u,{j-1} with the unit delay (latency: f_u,j is returned)
         if sys.delay == 1:
             held = x0 if x_prev is None else x_prev  # the controller sees q(x) of the held sample too
-            f_first = oracle._force(oracle.loop_of(sys), oracle.quantise(held, sys.quantum), v0, 0.0, 0.0, 0.0)
+            y_held = oracle.quantise(held, sys.quantum)
+            f_first = oracle._force(oracle.loop_of(sys), y_held, v0, 0.0, r_0 - rate * t_s, rate)
             expected = np.concatenate([[f_first], run.force[: stop - 1]])
         else:
             expected = run.force[:stop]
@@ -335,6 +353,76 @@ def test_rests_for_good_needs_the_held_force_to_stick_as_well():
     assert period.rests_for_good(0.0, 0.0, 0.0, 0.0, 0.01 * f0 / 0.5 * sys.k_p, sys.k_p, 0.0, 0, 0.0, ivc)
     assert not period.rests_for_good(1e-6 * f0, 0.0, 0.0, 0.0, 0.0, sys.k_p, 0.0, 0, 0.0, ivc)
     assert not period.rests_for_good(0.0, 0.0, 0.0, 0.0, 3.0 * f0 * sys.k_p / 0.5, sys.k_p, 0.0, 0, 0.0, ivc)
+
+
+def test_rests_for_good_on_a_target_a_ramp_and_with_the_differenced_estimate():
+    """A rest with integral action needs y = r (not y = 0) on a standing target r != 0; a ramp never
+    rests; the differenced estimate needs the sample to repeat the held one; the held force of the
+    unit delay is taken at the reference's rate 0 (a damped loop: -k_d v_held, no k_d r')."""
+    sys = fs.SampledOscillator.from_dimensionless(0.6, 0.03, t_s=0.1, d=0.4)
+    f0, k_p, k_d = sys.f0, sys.k_p, sys.k_d
+    r = 0.4 * f0
+    integral = sys.with_(k_i=0.5)
+    on_target = integral.tracking_constants(r)
+    assert period.rests_for_good(r, 0.0, r, 0.0, 0.0, k_p, k_d, 0, 0.0, on_target)
+    assert not period.rests_for_good(r + 1e-9 * f0, 0.0, r, 0.0, 0.0, k_p, k_d, 0, 0.0, on_target)
+    # the same rest position under a ramp of 1e-9 m/s: the reference moves on, so does the body
+    assert period.rests_for_good(r, 0.0, r, 0.0, 0.0, k_p, k_d, 0, 0.0, sys.tracking_constants(r))
+    ramp = sys.tracking_constants(fs.Ramp(r, 1e-9))
+    assert not period.rests_for_good(r, 0.0, r, 0.0, 0.0, k_p, k_d, 0, 0.0, ramp)
+    # differenced estimate: at rest only when q(x_j) = q(x_{j-1}); the measured one ignores the held sample
+    differenced = sys.with_(velocity="difference").variant_constants
+    assert period.rests_for_good(0.5 * f0, 0.0, 0.5 * f0, 0.0, 0.0, k_p, k_d, 0, 0.0, differenced)
+    assert not period.rests_for_good(0.5 * f0, 0.0, 0.2 * f0, 0.0, 0.0, k_p, k_d, 0, 0.0, differenced)
+    assert period.rests_for_good(0.5 * f0, 0.0, 0.2 * f0, 0.0, 0.0, k_p, k_d, 0, 0.0, sys.variant_constants)
+    # unit delay, held sample at rest inside the band: its force is -k_p y_held, the rate term 0
+    # (k_d x 1 m/s would be 4/3 of f_C, enough to break it loose)
+    assert k_d > sys.f_C
+    delayed = sys.with_(delay=1).variant_constants
+    assert period.rests_for_good(0.5 * f0, 0.0, 0.5 * f0, 0.0, 0.0, k_p, k_d, 1, 0.0, delayed)
+
+
+def test_controller_forces_and_advance_sample_on_a_ramp():
+    """The controller's integral of y - r and its held force at r_{j-1} = r(t_j - t_s), against the
+    oracle's force law; the unit delay's held force over a period on a ramp; compensation at 1 N."""
+    sys = fs.SampledOscillator(m=1.0, f_C=0.1, k_p=2.0, t_s=0.01, k_d=0.5, k_i=0.25, compensation=0.05)
+    loop = oracle.loop_of(sys)
+    ramp = fs.Ramp(0.1, 0.5)
+    vc = sys.tracking_constants(ramp)
+    t, t_s = 0.3, 0.01
+    x, v, x_held, v_held, integral = 0.37, 0.2, -0.12, -0.4, 1.5
+    f_old, f_new, integral_new, v_hat = period.controller_forces(x, v, x_held, v_held, integral, 2.0, 0.5, t, t_s, vc)
+    assert v_hat == 0.2
+    assert integral_new == pytest.approx(1.5 + t_s * (x - ramp(t)), rel=1e-15)
+    # the oracle's integral is t_s sum (r - y): the package's with the opposite sign
+    assert f_new == pytest.approx(oracle._force(loop, x, v, -integral_new, ramp(t), 0.5), rel=1e-14)
+    assert f_old == pytest.approx(oracle._force(loop, x_held, v_held, -integral, ramp(t - t_s), 0.5), rel=1e-14)
+    # the unit delay applies f_old over the period; without delay f_new
+    delayed = sys.with_(delay=1, k_i=0.0)
+    rec = np.zeros((0, period.REC_WIDTH))
+    pc_d, vc_d = delayed.period_constants, delayed.tracking_constants(ramp)
+    *_, f_u, _, ok = period.advance_sample(x, v, x_held, v_held, 0.0, 2.0, 0.5, 1, t, pc_d, vc_d, False, False, rec, 0)
+    assert ok and f_u == pytest.approx(oracle._force(oracle.loop_of(delayed), x_held, v_held, 0.0, ramp(t - t_s), 0.5))
+    # compensation of exactly 1 N: +1 N sgn(v_hat)
+    assert period.control_law(0.0, 2.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0) == 1.0
+    assert period.control_law(0.0, -2.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0) == -1.0
+
+
+def test_a_latency_sample_fails_when_its_first_part_does(monkeypatch):
+    """With a latency the period is two intervals: when the first runs out of pieces the sample fails,
+    even though the short second part alone would succeed."""
+    plant = (1.0, 1e-4, 0.0, 900.0, 1.0)  # a zero every pi/30 s: ~8 in the first 0.9 s, at most 1 after
+    sys = fs.SampledOscillator(m=1.0, f_C=1e-4, k_p=1.0, t_s=1.0, k=900.0, latency=0.9)
+    assert (sys.m, sys.f_C, sys.b, sys.k, sys.t_s) == plant
+    pc, vc = sys.period_constants, sys.variant_constants
+    rec = np.zeros((0, period.REC_WIDTH))
+    args = (1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0, 0.0, pc, vc, True, False, rec, 0)
+    assert period.advance_sample(*args)[-1]
+    monkeypatch.setattr(period, "MAX_PIECES", 5)
+    assert not period.advance_sample(*args)[-1]
+    # the second part alone (0.1 s) fits in 5 pieces
+    *_, ok = period.step_interval(0.3, 0.0, 0.0, 0.0, 0.1, vc.g_b, vc.gp_b, vc.big_g_b, 1e-4, pc, False, rec, 0)
+    assert ok
 
 
 @pytest.mark.parametrize("plant", PLANTS)
