@@ -305,3 +305,45 @@ def test_stiff_spring_motion_is_not_flagged_diverged():
         assert np.all(np.abs(res.x) < np.abs(x0)), engine
     traj = simulate(sys, 1e-3, n_samples=2000, divergence_factor=batch.DIVERGENCE_FACTOR)
     assert not traj.diverged and np.max(np.abs(traj.v)) > 1e3 * 1e-3 * sys.omega_n
+
+
+@pytest.mark.requires_numba
+def test_kernel_compiles_copy_an_inlined_functions_blocks_with_one_scope_and_restore_numba():
+    """While a kernel compiles, numba's inliner copies the blocks of one function's IR with one memo: the
+    copies share one scope (as the original blocks do), two copies of the IR share nothing, and plain
+    numba (one scope copy per block) is back afterwards, also after an error."""
+    import copy
+
+    from numba.core import inline_closurecall, ir
+    from numba.core.compiler import run_frontend
+
+    from fricsym.engines import numba_engine
+
+    def branchy(x):
+        y = 0.0
+        for i in range(3):
+            if x > i:
+                y += x
+            else:
+                y -= i
+        return y
+
+    function_ir = run_frontend(branchy)
+    assert len(function_ir.blocks) > 3 and len({id(b.scope) for b in function_ir.blocks.values()}) == 1
+
+    def copy_blocks():  # what numba's InlineWorker.inline_ir does to the callee's IR
+        function_ir.copy()
+        return [inline_closurecall.copy.deepcopy(block) for block in function_ir.blocks.values()]
+
+    plain_copy = ir.FunctionIR.copy
+    assert len({id(b.scope) for b in copy_blocks()}) == len(function_ir.blocks)  # numba alone: one per block
+    with numba_engine._one_scope_copies():
+        first, second = copy_blocks(), copy_blocks()
+    for blocks in (first, second):
+        assert len({id(b.scope) for b in blocks}) == 1
+    assert first[0].scope is not second[0].scope and first[0].scope is not function_ir.blocks[0].scope
+    assert first[0].scope == function_ir.blocks[0].scope  # the same variables
+    assert inline_closurecall.copy is copy and ir.FunctionIR.copy is plain_copy
+    with pytest.raises(RuntimeError, match="a failed compile"), numba_engine._one_scope_copies():
+        raise RuntimeError("a failed compile")
+    assert inline_closurecall.copy is copy and ir.FunctionIR.copy is plain_copy

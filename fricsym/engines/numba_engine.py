@@ -35,15 +35,18 @@ so what remains of the first call is numba's own import (see
 
 from __future__ import annotations
 
+import contextlib
+import copy
 import functools
 import hashlib
 import types
 
 import numpy as np
 from numba import njit
-from numba.core import typeinfer
+from numba.core import inline_closurecall, ir, typeinfer
 from numba.core import types as nt
 from numba.core.caching import FunctionCache
+from numba.core.compiler_lock import global_compiler_lock
 from numba.core.errors import NumbaError
 from numba.core.runtime import rtsys
 
@@ -130,12 +133,62 @@ class _KernelCache(FunctionCache):
             return self._load_overload(sig, target_context)
 
 
+class _OneScopeCopy:
+    """The ``copy`` module as numba's inliner sees it while ``_one_scope_copies`` is active: the blocks
+    of one function's IR are deep-copied with one memo, so that they share one copy of its scope.
+
+    Why: to inline a call (``inline="always"``), numba copies the callee's IR block by block
+    (``inline_closurecall.InlineWorker.inline_ir``), each block with ``copy.deepcopy`` and a memo of
+    its own; every variable refers to the function's scope, so each block copy copies the whole
+    scope again: a cost of blocks x variables per inlined call. ``run_lanes`` inlines the core at
+    68 call sites; that copying was 65 % of a kernel's compile (profiled: 26 of 40 s). One memo
+    per function copy gives the copy numba made before copying block by block, a deep copy of the
+    whole IR (the blocks of a function share one scope object, and so do their copies): the same
+    IR, the same machine code.
+    """
+
+    memo: dict | None = None
+
+    def __getattr__(self, name):
+        return getattr(copy, name)
+
+    def deepcopy(self, x, memo=None):
+        if memo is None and self.memo is not None and isinstance(x, ir.Block):
+            return copy.deepcopy(x, self.memo)
+        return copy.deepcopy(x, memo)
+
+
+@contextlib.contextmanager
+def _one_scope_copies():
+    """Compile with ``_OneScopeCopy`` as the inliner's ``copy`` (numba's own objects restored after).
+
+    numba's inliner starts each copy of a function's IR with ``FunctionIR.copy``, which here also
+    starts a fresh memo, so that two copies never share an object. Taken under numba's compiler
+    lock, so that no other compile in the process sees the change.
+    """
+    shim = _OneScopeCopy()
+    plain_copy = ir.FunctionIR.copy
+
+    def copy_starting_a_memo(function_ir):
+        shim.memo = {}
+        return plain_copy(function_ir)
+
+    with global_compiler_lock:
+        inline_closurecall.copy, ir.FunctionIR.copy = shim, copy_starting_a_memo
+        try:
+            yield
+        finally:
+            inline_closurecall.copy, ir.FunctionIR.copy = copy, plain_copy
+
+
 def _jit_kernel(function, signature):
-    """``_jit(function, [signature])``, compiled now, with the kernel's cache loaded by ``_KernelCache``."""
+    """``_jit(function, [signature])``, compiled now (``_one_scope_copies``), with the kernel's cache loaded
+    by ``_KernelCache``."""
     dispatcher = _jit(function)
     if type(dispatcher._cache) is FunctionCache and hasattr(FunctionCache, "_load_overload"):  # the disk cache
         dispatcher._cache = _KernelCache(dispatcher.py_func)
-    with typeinfer.register_dispatcher(dispatcher):  # as numba's decorator does for explicit signatures
+    # as numba's decorator does for explicit signatures
+    with typeinfer.register_dispatcher(dispatcher), _one_scope_copies():
         dispatcher.compile(signature)
     dispatcher.disable_compile()
     return dispatcher
