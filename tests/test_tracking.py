@@ -56,10 +56,56 @@ def test_simulate_equals_the_oracle(case):
     )
 
 
-@pytest.mark.parametrize("engine", ["numpy", "numba"])
-@settings(settings.get_profile("costly"))
-@given(case=cases())
-def test_both_engines_equal_the_oracle(engine, case):
+#: The variant sets of the numba engine's draws: (delay, b = k = 0, variants). The engine compiles
+#: one kernel per delay, flat plant and set of variants present (``lanes.variant_flags``), each
+#: the same source with the absent variants' entries frozen to literals, ~10 s of compile apiece:
+#: random sets would compile a new kernel for nearly every example. In this palette every variant
+#: is present in two sets or more and absent from two or more, so that each bit's freezing is
+#: checked both ways, on both plants and both delays; the numpy engine and ``simulate`` above
+#: take every combination.
+NUMBA_PALETTE = [
+    (0, False, {"reference", "compensation", "difference"}),
+    (1, False, {"reference", "integral", "quantum"}),
+    (0, True, {"reference", "latency", "difference"}),
+    (0, False, {"integral", "latency", "quantum", "compensation"}),
+    (1, True, {"compensation", "difference", "quantum"}),
+]
+
+
+@st.composite
+def palette_cases(draw):
+    delay, flat, present = draw(st.sampled_from(NUMBA_PALETTE))
+    plant = dict(delta=st.just(0.0), kappa=st.just(0.0)) if flat else dict(kappa=st.floats(1e-6, 2.0))
+    sys = draw(systems(delay=st.just(delay), **plant))
+    changes = {}
+    if draw(st.booleans()):
+        changes["f_S"] = sys.f_C * draw(st.floats(1.0, 2.0, exclude_min=True))  # stiction: no kernel of its own
+    if "compensation" in present:
+        changes["compensation"] = sys.f_C * draw(st.floats(1e-3, 1.5))
+    if "difference" in present:
+        changes["velocity"] = "difference"
+    if "integral" in present:
+        changes["k_i"] = sys.m / sys.t_s**3 * draw(st.floats(1e-4, 0.1))
+    if "latency" in present:  # inside the period: a whole period is the unit delay's kernel
+        changes["latency"] = sys.t_s * draw(st.floats(0.01, 0.99))
+    if "quantum" in present:
+        changes["quantum"] = sys.f0 * draw(st.floats(0.1, 0.7))
+    sys = sys.with_(**changes)  # the magnitudes' floors keep each present variant nonzero
+    reference = None
+    if "reference" in present:
+        start = draw(st.sampled_from([-1.0, 1.0])) * draw(st.floats(1e-3, 10.0)) * sys.f0
+        reference = draw(st.sampled_from([start, fs.Ramp(start, draw(st.floats(-3.0, 3.0)) * sys.f0 / sys.t_s)]))
+    return sys, reference, *_start(sys, draw)
+
+
+def test_the_numba_palette_covers_every_variant_both_ways():
+    for name in ("latency", "integral", "quantum", "reference", "compensation", "difference"):
+        assert sum(name in present for *_, present in NUMBA_PALETTE) >= 2, name
+        assert sum(name not in present for *_, present in NUMBA_PALETTE) >= 2, name
+    assert {delay for delay, *_ in NUMBA_PALETTE} == {0, 1} and {flat for _, flat, _ in NUMBA_PALETTE} == {True, False}
+
+
+def _check_batch_against_the_oracle(engine, case):
     sys, reference, x0, v0, x_prev = case
     run = oracle.simulate(sys, x0, v0, n_samples=N_SAMPLES, reference=reference, x_prev=x_prev)
     batch = fs.simulate_batch(
@@ -71,6 +117,27 @@ def test_both_engines_equal_the_oracle(engine, case):
     assert abs(float(batch.x[0]) - run.x[last]) <= AGREEMENT * scale
     assert abs(float(batch.v[0]) - run.v[last]) <= AGREEMENT * scale * sys.omega_loop
     assert abs(float(batch.integral[0]) - run.integral[last]) <= AGREEMENT * scale * sys.t_s * (N_SAMPLES + 1)
+
+
+@settings(settings.get_profile("costly"))
+@given(case=cases())
+def test_the_numpy_engine_equals_the_oracle(case):
+    _check_batch_against_the_oracle("numpy", case)
+
+
+@pytest.mark.requires_numba
+@settings(settings.get_profile("costly"))
+@given(case=palette_cases())
+def test_the_numba_engine_equals_the_oracle(case):
+    from fricsym.engines import lanes
+
+    sys, reference = case[:2]
+    flags = lanes.variant_flags(sys.delay, sys.period_constants, sys.tracking_constants(reference))
+    names = {lanes.LATENCY: "latency", lanes.INTEGRAL: "integral", lanes.QUANTUM: "quantum"}
+    names.update({lanes.REFERENCE: "reference", lanes.COMPENSATION: "compensation", lanes.DIFFERENCE: "difference"})
+    drawn = (sys.delay, sys.b == 0.0 and sys.k == 0.0, {name for bit, name in names.items() if flags & bit})
+    assert drawn in NUMBA_PALETTE  # the kernel is one of the palette's
+    _check_batch_against_the_oracle("numba", case)
 
 
 @settings(settings.get_profile("slowest"))
