@@ -471,12 +471,12 @@ def test_update_notebooks_writes_kernelspec_and_no_duration(tmp_path):
     assert nb.cells[0].outputs[0]["text"] == "2\n"
 
 
-def _waits_for(mine, other):
-    """Cells that mark ``mine`` and check that ``other`` appears within a minute: true only when
+def _waits_for(mine, other, seconds=60):
+    """Cells that mark ``mine`` and check that ``other`` appears within ``seconds``: true only when
     both notebooks execute at the same time."""
     return [
         "import os, time\nfrom fricsym.notebook import check",
-        f"open({str(mine)!r}, 'w').close()\ndeadline = time.monotonic() + 60\n"
+        f"open({str(mine)!r}, 'w').close()\ndeadline = time.monotonic() + {seconds}\n"
         f"while not os.path.exists({str(other)!r}) and time.monotonic() < deadline:\n    time.sleep(0.1)\n"
         f"check('the other notebook runs meanwhile', 'jobs', os.path.exists({str(other)!r}))",
     ]
@@ -509,11 +509,14 @@ def test_one_job_executes_in_turn(tmp_path):
     from fricsym.reproduce import reproduce
 
     (tmp_path / "nbs").mkdir()
-    # with one job the other notebook never runs meanwhile: the first one's check fails
-    _notebook(tmp_path / "nbs" / "01_a.ipynb", _waits_for(tmp_path / "a", tmp_path / "never"))
+    # with one job the second notebook starts only after the first: the first waits for it in vain
+    # (20 s: far longer than a kernel takes to start beside it), the second finds the first's mark
+    _notebook(tmp_path / "nbs" / "01_a.ipynb", _waits_for(tmp_path / "a", tmp_path / "b", seconds=20))
+    _notebook(tmp_path / "nbs" / "02_b.ipynb", _waits_for(tmp_path / "b", tmp_path / "a", seconds=20))
     stream = io.StringIO()
-    (result,) = reproduce(tmp_path / "nbs", tmp_path / "out", fast=True, stream=stream, jobs=1)
-    assert not result.passed and "1 checks FAILED" in stream.getvalue()
+    first, second = reproduce(tmp_path / "nbs", tmp_path / "out", fast=True, stream=stream, jobs=1)
+    assert not first.passed and second.passed, stream.getvalue()
+    assert "1 checks FAILED" in stream.getvalue()
 
 
 def test_the_longest_notebook_starts_first():
