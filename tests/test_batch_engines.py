@@ -7,6 +7,7 @@ per process (and is loaded from its on-disk cache afterwards). No wall-clock ass
 """
 
 import math
+import os
 import subprocess
 import sys as _sys
 
@@ -347,3 +348,23 @@ def test_kernel_compiles_copy_an_inlined_functions_blocks_with_one_scope_and_res
     with pytest.raises(RuntimeError, match="a failed compile"), numba_engine._one_scope_copies():
         raise RuntimeError("a failed compile")
     assert inline_closurecall.copy is copy and ir.FunctionIR.copy is plain_copy
+
+
+@pytest.mark.requires_numba
+def test_the_numba_engine_runs_as_python_under_numbas_debugging_switch():
+    """NUMBA_DISABLE_JIT=1 (numba's switch for debugging in Python) makes ``njit`` return the Python
+    functions: the numba engine then runs its loop uncompiled, with the compiled loop's results."""
+    code = (
+        "import numpy as np, fricsym as fs\n"
+        "s = fs.SampledOscillator.from_dimensionless(0.3, 0.01, 0.01, delay=1)\n"
+        "x0 = np.linspace(1.2, 6.0, 5) * s.f0\n"
+        "a = fs.simulate_batch(s, x0, n_samples=300, engine='numba')\n"
+        "b = fs.simulate_batch(s, x0, n_samples=300, engine='numpy', jumps=False)\n"
+        "from fricsym.engines import numba_engine\n"
+        "print(type(numba_engine.run_lanes_variant(1, True)).__name__,\n"
+        "      np.array_equal(a.x, b.x) and np.array_equal(a.v, b.v) and np.array_equal(a.stop_index, b.stop_index))\n"
+    )
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    out = subprocess.run([_sys.executable, "-c", code], capture_output=True, text=True, timeout=600, env=env)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["function", "True"]

@@ -185,6 +185,8 @@ def _jit_kernel(function, signature):
     """``_jit(function, [signature])``, compiled now (``_one_scope_copies``), with the kernel's cache loaded
     by ``_KernelCache``."""
     dispatcher = _jit(function)
+    if not hasattr(dispatcher, "compile"):  # NUMBA_DISABLE_JIT=1: njit returned the Python function itself
+        return dispatcher
     if type(dispatcher._cache) is FunctionCache and hasattr(FunctionCache, "_load_overload"):  # the disk cache
         dispatcher._cache = _KernelCache(dispatcher.py_func)
     # as numba's decorator does for explicit signatures
