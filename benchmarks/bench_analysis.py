@@ -19,7 +19,12 @@ Workloads (each timed warm, after a first call, best of a few calls):
 * ``fs.design`` over 20 gains (J = 431e-7 kg m^2, tau_C = 1.48e-3 N m, t_s = 0.01 s,
   k_p = 5 ... 50 mN m/rad): against the 20 C bisections (the boundaries only; design also
   runs one settling simulation per gain and the formulas);
-* ``critical_initial_position_over_f0`` for 100 gains p in [0.02, 4]: against 100 C bisections.
+* ``critical_initial_position_over_f0`` for 100 gains p in [0.02, 4]: against 100 C bisections;
+* ``fs.design`` with slow integral action (the disk, PID with d = 0.1 and k_p at p = 0.0359),
+  per gain, against the goal of 0.1 s per gain (no C baseline: a hunting cycle, not a boundary):
+  stiction (tau_S = 1.5 tau_C) at k_i = 1e-3 and 1e-6 p_i,max (decided from one exact slip, the
+  quasi-static cycle), Coulomb friction at 1e-3 and 1e-7 p_i,max (the quasi-static verdict
+  "settling") and stiction at 0.05 p_i,max (an exact run of the hunting cycle).
 
 Run:  python benchmarks/bench_analysis.py [--baseline REV] [--quick] [--output benchmarks/RESULTS_analysis.md]
 Not part of the test suite.
@@ -100,14 +105,35 @@ jobs = {
     "design": lambda: fs.design(J=431e-7, tau_C=1.48e-3, t_s=0.01, k_p=gains).largest_step.tolist(),
     "over_f0": lambda: an.critical_initial_position_over_f0(p).tolist(),
 }
+J, tau_C, t_s = 431e-7, 1.48e-3, 0.01
+k_p, k_d = float(fs.parameters.proportional_gain(0.5)), 0.1 * J / t_s
+p_i_max = float(fs.formulas.pid_integral_gain_limit(k_p * t_s**2 / J, 0.1)) * J / t_s**3
+pid = dict(J=J, tau_C=tau_C, t_s=t_s, k_d=k_d)
+slow = {
+    "slow_stiction": (np.array([1e-3, 1e-6]), 1.5 * tau_C),
+    "slow_coulomb": (np.array([1e-3, 1e-7]), None),
+    "hunting_stiction": (np.array([0.05]), 1.5 * tau_C),
+}
+for name, (fraction, tau_S) in slow.items():
+    def job(fraction=fraction, tau_S=tau_S):
+        result = fs.design(k_p=np.full(fraction.size, k_p), k_i=fraction * p_i_max, tau_S=tau_S, **pid)
+        return np.asarray(result.hunting_period, dtype=float).tolist()
+
+    jobs[name] = job
 out = {}
 for name, job in jobs.items():
-    value = job()  # first call: compiles or loads the kernels
+    try:
+        value = job()  # first call: compiles or loads the kernels
+    except (TypeError, ValueError, AttributeError):  # a baseline without this workload's arguments
+        out[name] = None
+        continue
     best = float("inf")
     for _ in range(repeat if name in ("critical", "stopping_set") else max(1, repeat // 2)):
         start = time.perf_counter()
         value = job()
         best = min(best, time.perf_counter() - start)
+    if name in slow:
+        best /= slow[name][0].size  # per gain
     out[name] = [best, value]
 print(json.dumps(out))
 """
@@ -237,6 +263,30 @@ def main(argv=None):
         if "baseline" in results:
             t_base = results["baseline"][name][0]
             row += f" {1e3 * t_base:.4g} | {t_base / t_c:.4g} | {t_base / t_now:.3g} |"
+        emit(row)
+    emit()
+    slow_labels = {
+        "slow_stiction": "stiction, k_i = 1e-3 and 1e-6 p_i,max (one exact slip: quasi-static)",
+        "slow_coulomb": "Coulomb, k_i = 1e-3 and 1e-7 p_i,max (quasi-static: settling)",
+        "hunting_stiction": "stiction, k_i = 0.05 p_i,max (an exact run of the cycle)",
+    }
+    emit("`fs.design` with slow integral action (the disk, PID, d = 0.1), time per gain; the goal is 100 ms:")
+    emit()
+    header = "| workload | current [ms per gain] | current / goal |"
+    rule = "|---|---:|---:|"
+    if "baseline" in results:
+        header += " baseline [ms per gain] | baseline / current |"
+        rule += "---:|---:|"
+    emit(header)
+    emit(rule)
+    for name, label in slow_labels.items():
+        t_now = results["current"][name][0]
+        row = f"| {label} | {1e3 * t_now:.3g} | {t_now / 0.1:.3g} |"
+        if "baseline" in results and results["baseline"][name] is None:
+            row += " (not in the baseline) | |"
+        elif "baseline" in results:
+            t_base = results["baseline"][name][0]
+            row += f" {1e3 * t_base:.4g} | {t_base / t_now:.3g} |"
         emit(row)
     emit()
     emit("Largest relative difference of the boundaries found:")
