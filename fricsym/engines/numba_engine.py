@@ -28,9 +28,12 @@ are named with a hash of the core's and the lanes' sources, because numba checks
 timestamp of a function's own file and would otherwise load a kernel compiled against an
 older core. A cached variant is loaded without numba's full target set-up (``_KernelCache``),
 so what remains of the first call is numba's own import (see
-``benchmarks/bench_cold_start.py``). numba stores the machine code next to the source in
-``__pycache__`` when that is writable, otherwise in the user-wide cache directory (or
-``NUMBA_CACHE_DIR``). No sympy here.
+``benchmarks/bench_cold_start.py``). A variant's compile, on a cache miss, runs with numba's
+inliner copying each inlined function's blocks with one memo (``_one_scope_copies``): the first
+variant of a process 12-19 s instead of 28-41 s (``benchmarks/RESULTS_compile.md``). numba stores the
+machine code next to the source in ``__pycache__`` when that is writable, otherwise in the
+user-wide cache directory (or ``NUMBA_CACHE_DIR``). Under ``NUMBA_DISABLE_JIT=1`` the kernels are
+the Python functions themselves. No sympy here.
 """
 
 from __future__ import annotations
