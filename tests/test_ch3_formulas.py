@@ -575,6 +575,13 @@ def test_sticking_orbit_range():
         assert (abs(true / orbit - 1) < 2e-6) == on_orbit, (p_, true, orbit)
     with pytest.raises(ValueError, match="p must satisfy"):
         F.critical_initial_position(10.7, 10.7, method="sticking_orbit")
+    # the dispatcher's range is closed: both ends give the orbit, the next floats outside raise
+    for edge in (low, high):
+        orbit = edge * edge / (edge * edge - 4 * edge + 8)  # f0 = psi/p = 1
+        assert F.critical_initial_position(edge, edge, method="sticking_orbit") == pytest.approx(orbit, rel=1e-14)
+    for outside in (np.nextafter(low, 0.0), np.nextafter(high, 20.0)):
+        with pytest.raises(ValueError, match="p must satisfy"):
+            F.critical_initial_position(outside, outside, method="sticking_orbit")
 
 
 # -- full precision over the stated range (against the same expression at 50 digits) ---------

@@ -154,3 +154,21 @@ def test_advance_periods_with_the_delay_returns_the_held_sample_of_one_period():
             sys, x, np.zeros(5), 1, x_held=x.copy(), v_held=np.zeros(5), k_p=np.ones(5), k_d=np.zeros(5), engine=engine
         )
         assert np.array_equal(out[2], x) and np.array_equal(out[3], np.zeros(5))
+
+
+def test_the_numpy_engine_rests_on_a_standing_target_only_at_its_level():
+    """PID with a quantiser and the target r = 3.5 Delta (a quantiser level): a run rests for good only
+    where q(x) = r, at the samples ``simulate`` finds; the others keep hunting."""
+    from fricsym.core.period import quantise
+
+    base = fs.SampledOscillator.from_dimensionless(0.1, 0.01, 0.01, d=0.3)
+    quantum = base.f0 / 2
+    sys = base.with_(k_i=0.002 * base.m / base.t_s**3, quantum=quantum, f_S=1.5 * base.f_C)
+    r = 3.5 * quantum
+    x0 = r + np.linspace(-8.0, 8.0, 9) * base.f0
+    batch = simulate_batch(sys, x0, n_samples=4000, reference=r, engine="numpy")
+    runs = [fs.simulate(sys, float(x), n_samples=4000, reference=r) for x in x0]
+    assert [int(s) for s in batch.stop_index] == [run.stop_index for run in runs]
+    stopped = np.flatnonzero(batch.stopped)
+    assert stopped.size >= 3 and (~batch.stopped).sum() >= 3  # some rest after moving, some hunt on
+    assert all(quantise(float(batch.x[i]), quantum) == r for i in stopped)
