@@ -60,21 +60,46 @@ def systems(
         p_, p_ * draw(f0), draw(t_s), m=draw(m), delta=draw(delta), kappa=draw(kappa), d=draw(d), delay=draw(delay)
     )
     changes = {}
-    if tracking:
-        if draw(st.booleans()):
-            changes["compensation"] = sys.f_C * draw(st.floats(0.0, 1.5, exclude_min=True))
-        if draw(st.booleans()):
-            changes["velocity"] = "difference"
-    if not variants:
-        return sys.with_(**changes)
-    if draw(st.booleans()):
-        changes["f_S"] = sys.f_C * draw(st.floats(1.0, 2.0, exclude_min=True))
-    if draw(st.booleans()):
-        changes["k_i"] = sys.m / sys.t_s**3 * draw(st.floats(0.0, 0.1, exclude_min=True))
-    if sys.delay == 0 and draw(st.booleans()):
-        changes["latency"] = sys.t_s * draw(st.floats(0.0, 1.0, exclude_min=True))
-    if sys.f0 > 0 and draw(st.booleans()):
-        changes["quantum"] = sys.f0 * draw(st.floats(0.1, 0.7))
+    candidates = (("compensation", "difference") if tracking else ()) + (
+        ("stiction", "integral", "latency", "quantum") if variants else ()
+    )
+    for name in candidates:
+        if _applies(sys, name) and draw(st.booleans()):
+            changes.update(_variant(draw, sys, name))
+    return sys.with_(**changes)
+
+
+def _applies(sys, name):
+    """A latency needs delay 0 (with the unit delay it is tau = t_s); a quantum needs f0 > 0."""
+    return (name != "latency" or sys.delay == 0) and (name != "quantum" or sys.f0 > 0)
+
+
+def _variant(draw, sys, name):
+    """The field(s) of one loop variant of ``sys``, with the magnitude ``systems`` documents."""
+    if name == "compensation":
+        return {"compensation": sys.f_C * draw(st.floats(0.0, 1.5, exclude_min=True))}
+    if name == "difference":
+        return {"velocity": "difference"}
+    if name == "stiction":
+        return {"f_S": sys.f_C * draw(st.floats(1.0, 2.0, exclude_min=True))}
+    if name == "integral":
+        return {"k_i": sys.m / sys.t_s**3 * draw(st.floats(0.0, 0.1, exclude_min=True))}
+    if name == "latency":
+        return {"latency": sys.t_s * draw(st.floats(0.0, 1.0, exclude_min=True))}
+    if name == "quantum":
+        return {"quantum": sys.f0 * draw(st.floats(0.1, 0.7))}
+    raise ValueError(f"unknown variant {name!r}")
+
+
+@st.composite
+def systems_with(draw, names, **groups):
+    """``systems(**groups)`` with exactly the variants ``names`` (of compensation, difference,
+    stiction, integral, latency, quantum) switched on, each with its documented magnitude."""
+    sys = draw(systems(**groups))
+    changes = {}
+    for name in names:
+        assert _applies(sys, name), (name, sys)
+        changes.update(_variant(draw, sys, name))
     return sys.with_(**changes)
 
 
