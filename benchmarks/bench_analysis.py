@@ -200,6 +200,14 @@ def child(tree: Path, repeat: int) -> dict:
     return json.loads(run.stdout.strip().splitlines()[-1])
 
 
+def _emit_header(columns, with_baseline, baseline_columns):
+    """A Markdown table's header and rule: workload, ``columns``, and with a baseline its
+    ``baseline_columns`` and baseline / current."""
+    columns = columns + (baseline_columns + ["baseline / current"] if with_baseline else [])
+    emit("| workload | " + " | ".join(columns) + " |")
+    emit("|---|" + "---:|" * len(columns))
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", default="main", help="git revision to compare with")
@@ -250,13 +258,8 @@ def main(argv=None):
         "design": "`fs.design`, 20 gains 5-50 mNm/rad",
         "over_f0": "`critical_initial_position_over_f0`, 100 p",
     }
-    header = "| workload | C bisection [ms] | current [ms] | current / C |"
-    rule = "|---|---:|---:|---:|"
-    if "baseline" in results:
-        header += " baseline [ms] | baseline / C | baseline / current |"
-        rule += "---:|---:|---:|"
-    emit(header)
-    emit(rule)
+    with_baseline = "baseline" in results
+    _emit_header(["C bisection [ms]", "current [ms]", "current / C"], with_baseline, ["baseline [ms]", "baseline / C"])
     for name, label in labels.items():
         t_c, t_now = c_times[name], results["current"][name][0]
         row = f"| {label} | {1e3 * t_c:.3g} | {1e3 * t_now:.3g} | {t_now / t_c:.3g} |"
@@ -272,13 +275,7 @@ def main(argv=None):
     }
     emit("`fs.design` with slow integral action (the disk, PID, d = 0.1), time per gain; the goal is 100 ms:")
     emit()
-    header = "| workload | current [ms per gain] | current / goal |"
-    rule = "|---|---:|---:|"
-    if "baseline" in results:
-        header += " baseline [ms per gain] | baseline / current |"
-        rule += "---:|---:|"
-    emit(header)
-    emit(rule)
+    _emit_header(["current [ms per gain]", "current / goal"], with_baseline, ["baseline [ms per gain]"])
     for name, label in slow_labels.items():
         t_now = results["current"][name][0]
         row = f"| {label} | {1e3 * t_now:.3g} | {t_now / 0.1:.3g} |"
